@@ -1,0 +1,75 @@
+"""The NumPy backend: a standalone Python module (needs NumPy only), and an in-process loader."""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+from collections.abc import Callable, Mapping, Sequence
+from types import ModuleType
+
+import sympy as sp
+
+from .. import __version__
+from ..fileio import atomic_write_text, cache_dir
+from ..program import Param, Program
+from .printers import PythonNumpyPrinter, straight_line
+from .templating import render
+
+_LOADED: dict[str, ModuleType] = {}
+
+
+def python_function_name(program: Program) -> str:
+    """``acvf_guidance`` is printed as ``guidance``; other names lose the ``acvf_`` prefix too."""
+    return program.name.removeprefix("acvf_")
+
+
+def numpy_source(program: Program, title: str | None = None) -> str:
+    """Source of a Python module defining the program as a NumPy-broadcasting function.
+
+    The output is deterministic: the same program gives byte-identical text.
+    """
+    printer = PythonNumpyPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+    lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
+    return render(
+        "guidance.py.j2",
+        title=title or f"{program.name}: generated guidance terms",
+        version=__version__,
+        header=program.header,
+        params=program.params,
+        param_names=program.param_names,
+        inputs=[s.name for s in program.inputs],
+        outputs=program.outputs,
+        function=python_function_name(program),
+        lines=lines,
+    )
+
+
+def load_source(source: str, label: str = "program") -> ModuleType:
+    """Import generated module ``source`` from the cache folder (written once, keyed by its hash)."""
+    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
+    if digest in _LOADED:
+        return _LOADED[digest]
+    path = cache_dir() / f"{label}_{digest}.py"
+    if not path.exists() or path.read_text(encoding="utf-8") != source:
+        atomic_write_text(path, source)
+    spec = importlib.util.spec_from_file_location(f"acvf_generated_{label}_{digest}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    _LOADED[digest] = module
+    return module
+
+
+def load_program(program: Program) -> Callable[..., dict]:
+    """The program's generated NumPy function, imported in this process."""
+    module = load_source(numpy_source(program), label="numpy")
+    return getattr(module, python_function_name(program))
+
+
+def load_function(
+    exprs: Mapping[str, sp.Expr], inputs: Sequence[sp.Symbol], params: Sequence[Param] = ()
+) -> Callable[..., dict]:
+    """A NumPy function returning ``{name: expr}`` evaluated at ``inputs`` (a one-step-per-output program)."""
+    steps = tuple((sp.Symbol(name, real=True), expr) for name, expr in exprs.items())
+    program = Program("acvf_terms", tuple(inputs), tuple(params), steps, tuple(exprs))
+    return load_program(program)

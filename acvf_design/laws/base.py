@@ -1,0 +1,124 @@
+"""The law interface: a law turns a path's :class:`~acvf_design.geometry.Geometry` into a Program.
+
+Every law outputs at least ``e, chi_t, chi_t_dot, chi_d, chi_tilde, chi_c`` (the generated-code
+contract of ``shared/DESIGN.md``); the simulator flies ``chi_dot = alpha (chi_c - chi)``.
+Laws that command a turn rate ``omega`` directly set ``chi_c = chi + omega/alpha`` so that the course
+model passes ``omega`` through exactly.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import sympy as sp
+
+from .. import symbols as S
+from ..geometry import CHI_T, CHI_T_DOT, E, E_DOT, Geometry
+from ..program import Param, Program
+
+#: Outputs every guidance program returns, in order.
+REQUIRED_OUTPUTS = ("e", "chi_t", "chi_t_dot", "chi_d", "chi_tilde", "chi_c")
+
+CHI_D = S.real("chi_d")
+CHI_TILDE = S.real("chi_tilde")
+OMEGA = S.real("omega")
+CHI_C = S.real("chi_c")
+DELTA = S.real("delta")
+DELTA_DE = S.real("ddelta_de")
+CHI_D_DOT = S.real("chi_d_dot")
+
+#: The course-model constant of eq. (3); it cancels from chi_dot for every law here.
+ALPHA = Param("alpha", 1.0, "course-model constant α of eq. (3), 1/s (cancels from χ̇ under every law here)", "paper eq. (3); value not given in the paper, it cancels")
+
+
+def wrap(angle: sp.Expr) -> sp.Expr:
+    """``angle`` wrapped to (-pi, pi] as ``atan2(sin a, cos a)`` (smooth, exact at the branch cut)."""
+    return sp.atan2(sp.sin(angle), sp.cos(angle))
+
+
+def sat(z: sp.Expr) -> sp.Expr:
+    """The saturation of eq. (20): ``z`` clipped to [-1, 1]."""
+    return sp.Min(1, sp.Max(-1, z))
+
+
+class Law(ABC):
+    """A guidance law, defined once symbolically; every backend is generated from :meth:`program`.
+
+    Subclasses set the class attributes and implement :meth:`law_steps`.
+    """
+
+    name: ClassVar[str]
+    title: ClassVar[str]
+    citation: ClassVar[str]
+    params: ClassVar[tuple[Param, ...]]
+    #: True where the formula is our reconstruction of a law whose formula is not available to us.
+    reconstruction: ClassVar[bool] = False
+
+    @abstractmethod
+    def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
+        """Steps after the geometry's; they must assign ``chi_d``, ``chi_tilde`` and ``chi_c``."""
+
+    def extra_outputs(self) -> tuple[str, ...]:
+        """Outputs beyond :data:`REQUIRED_OUTPUTS` (for reports and verification)."""
+        return ()
+
+    def program(self, geometry: Geometry) -> Program:
+        """The law on ``geometry`` as a :class:`~acvf_design.program.Program` named ``acvf_guidance``."""
+        steps = geometry.steps() + self.law_steps(geometry)
+        header = (
+            f"path: {geometry.spec.text}",
+            f"  {geometry.describe()}",
+            f"law: {self.name} -- {self.title}",
+            f"  {self.citation}" + ("  [RECONSTRUCTION: the published formula is not available]" if self.reconstruction else ""),
+            "parameters: " + ", ".join(f"{p.name} = {p.default!r}" for p in self.params),
+        )
+        return Program(
+            name="acvf_guidance",
+            inputs=S.STATE_INPUTS,
+            params=self.params,
+            steps=tuple(steps),
+            outputs=REQUIRED_OUTPUTS + self.extra_outputs(),
+            header=header,
+        )
+
+
+class SlidingModeLaw(Law):
+    """A vector field ``chi_d = chi_t + delta(e)`` flown with the sliding-mode course command of (16)/(19).
+
+    ``chi_c = chi + (chi_t_dot + delta'(e) e_dot - gain * switch(chi_tilde/eps)) / alpha`` so that
+    ``d/dt chi_tilde = -gain * switch(chi_tilde/eps)`` exactly, with ``switch`` = sat or sign.
+    """
+
+    gain_name: ClassVar[str] = "eta"
+    switching: ClassVar[str] = "sat"
+
+    @abstractmethod
+    def profile(self, e: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
+        """The offset ``delta(e)`` from the tangent and its derivative ``d delta / d e``."""
+
+    def param_symbol(self, name: str) -> sp.Symbol:
+        """The symbol of this law's parameter ``name``."""
+        return next(p.symbol for p in self.params if p.name == name)
+
+    def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
+        delta, slope = self.profile(E)
+        gain = self.param_symbol(self.gain_name)
+        alpha = self.param_symbol("alpha")
+        if self.switching == "sat":
+            switch = sat(CHI_TILDE / self.param_symbol("eps"))
+        else:
+            switch = sp.sign(CHI_TILDE)
+        chi_d = CHI_T + DELTA if geometry.spec.kind == "explicit" else wrap(CHI_T + DELTA)
+        return [
+            (DELTA, delta),
+            (DELTA_DE, slope),
+            (CHI_D, chi_d),
+            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (CHI_D_DOT, CHI_T_DOT + DELTA_DE * E_DOT),
+            (OMEGA, CHI_D_DOT - gain * switch),
+            (CHI_C, S.chi + OMEGA / alpha),
+        ]
+
+    def extra_outputs(self) -> tuple[str, ...]:
+        return ("e_dot", "chi_d_dot", "ddelta_de", "omega")
