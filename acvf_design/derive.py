@@ -15,7 +15,7 @@ import sympy as sp
 
 from . import __version__
 from . import symbols as S
-from .geometry import CHI_T, CHI_T_DOT, E, E_DOT, GRAD, Geometry, geometry
+from .geometry import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
 from .laws import Law, SlidingModeLaw, get_law
 from .laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
 from .paths import PathSpec, parse_path
@@ -161,7 +161,8 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
                 "composite V̇ = e ė + μ χ̃ dχ̃/dt under the law",
                 r"\dot V",
                 "23",
-                E * E_DOT + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (steps[CHI_C].xreplace({OMEGA: steps[OMEGA]}) - S.chi) - CHI_D_DOT),
+                E * E_DOT
+                + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (steps[CHI_C].xreplace({OMEGA: steps[OMEGA]}) - S.chi) - CHI_D_DOT),
             ),
         ]
     else:

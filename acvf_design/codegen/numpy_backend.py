@@ -1,4 +1,4 @@
-"""The NumPy backend: a standalone Python module (needs NumPy only), and an in-process loader."""
+"""The Python backends: a standalone NumPy module (needs NumPy only), a scalar ``math`` module, and a loader."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import sympy as sp
 from .. import __version__
 from ..fileio import atomic_write_text, cache_dir
 from ..program import Param, Program
-from .printers import PythonNumpyPrinter, straight_line
+from .printers import PythonMathPrinter, PythonNumpyPrinter, straight_line
 from .templating import render
 
 _LOADED: dict[str, ModuleType] = {}
@@ -23,12 +23,14 @@ def python_function_name(program: Program) -> str:
     return program.name.removeprefix("acvf_")
 
 
-def numpy_source(program: Program, title: str | None = None) -> str:
-    """Source of a Python module defining the program as a NumPy-broadcasting function.
+def numpy_source(program: Program, title: str | None = None, module: str = "numpy") -> str:
+    """Source of a Python module defining the program as a function of NumPy arrays (or of floats).
 
+    ``module="math"`` prints a scalar version on the standard library, for fast single runs.
     The output is deterministic: the same program gives byte-identical text.
     """
-    printer = PythonNumpyPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+    settings = {"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False}
+    printer = PythonNumpyPrinter(settings) if module == "numpy" else PythonMathPrinter(settings)
     lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
     return render(
         "guidance.py.j2",
@@ -41,6 +43,7 @@ def numpy_source(program: Program, title: str | None = None) -> str:
         outputs=program.outputs,
         function=python_function_name(program),
         lines=lines,
+        module=module,
     )
 
 
@@ -60,15 +63,13 @@ def load_source(source: str, label: str = "program") -> ModuleType:
     return module
 
 
-def load_program(program: Program) -> Callable[..., dict]:
-    """The program's generated NumPy function, imported in this process."""
-    module = load_source(numpy_source(program), label="numpy")
-    return getattr(module, python_function_name(program))
+def load_program(program: Program, module: str = "numpy") -> Callable[..., dict]:
+    """The program's generated NumPy (or, with ``module="math"``, scalar) function, imported in this process."""
+    loaded = load_source(numpy_source(program, module=module), label=module)
+    return getattr(loaded, python_function_name(program))
 
 
-def load_function(
-    exprs: Mapping[str, sp.Expr], inputs: Sequence[sp.Symbol], params: Sequence[Param] = ()
-) -> Callable[..., dict]:
+def load_function(exprs: Mapping[str, sp.Expr], inputs: Sequence[sp.Symbol], params: Sequence[Param] = ()) -> Callable[..., dict]:
     """A NumPy function returning ``{name: expr}`` evaluated at ``inputs`` (a one-step-per-output program)."""
     steps = tuple((sp.Symbol(name, real=True), expr) for name, expr in exprs.items())
     program = Program("acvf_terms", tuple(inputs), tuple(params), steps, tuple(exprs))

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.pycode import PythonCodePrinter
 
 from ..program import Program
 
@@ -85,6 +86,13 @@ class PythonNumpyPrinter(NumPyPrinter):
 
     def _print_Abs(self, expr: sp.Abs) -> str:
         return f"numpy.abs({self._print(expr.args[0])})"
+
+
+class PythonMathPrinter(PythonCodePrinter):
+    """Scalar Python printer on :mod:`math` with exact floats (``min``/``max``/conditional expressions)."""
+
+    def _print_Float(self, expr: sp.Float) -> str:
+        return _float_literal(float(expr))
 
 
 class C99Printer(C99CodePrinter):

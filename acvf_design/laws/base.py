@@ -14,7 +14,7 @@ from typing import ClassVar
 import sympy as sp
 
 from .. import symbols as S
-from ..geometry import CHI_T, CHI_T_DOT, E, E_DOT, Geometry
+from ..geometry import CHI_T, CHI_T_DOT, E_DOT, E, Geometry
 from ..program import Param, Program
 
 #: Outputs every guidance program returns, in order.
@@ -29,7 +29,12 @@ DELTA_DE = S.real("ddelta_de")
 CHI_D_DOT = S.real("chi_d_dot")
 
 #: The course-model constant of eq. (3); it cancels from chi_dot for every law here.
-ALPHA = Param("alpha", 1.0, "course-model constant α of eq. (3), 1/s (cancels from χ̇ under every law here)", "paper eq. (3); value not given in the paper, it cancels")
+ALPHA = Param(
+    "alpha",
+    1.0,
+    "course-model constant α of eq. (3), 1/s (cancels from χ̇ under every law here)",
+    "paper eq. (3); value not given in the paper, it cancels",
+)
 
 
 def wrap(angle: sp.Expr) -> sp.Expr:

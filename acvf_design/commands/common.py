@@ -1,0 +1,89 @@
+"""Option types and parsing shared by the commands: start, wind, gains, JSON output."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Annotated, Any
+
+import typer
+
+from ..errors import ParameterError
+
+JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of text.")]
+PathOption = Annotated[str, typer.Option("--path", help='Path y = f(x), e.g. "10*sin(0.05*x)".')]
+StartOption = Annotated[
+    str, typer.Option("--start", help="Start X,Y,CHI_DEG (m, m, degrees); write --start=-100,-20,90 for negative numbers.")
+]
+AirspeedOption = Annotated[float, typer.Option("--airspeed", help="Airspeed v_a (m/s).")]
+WindOption = Annotated[
+    str, typer.Option("--wind", help="Steady wind SPEED,DIR_DEG: m/s, and the direction the air moves toward (deg from +x, CCW).")
+]
+LawOption = Annotated[str, typer.Option("--law", help="Guidance law (see `acvf laws`).")]
+KOption = Annotated[float | None, typer.Option("--k", help="Vector-field gain k (1/m); default the law's.")]
+EtaOption = Annotated[float | None, typer.Option("--eta", help="Sliding-mode gain η (rad/s); default the law's.")]
+EpsOption = Annotated[float | None, typer.Option("--eps", help="Boundary-layer width ε (rad); default the law's.")]
+AlphaOption = Annotated[float | None, typer.Option("--alpha", help="Course-model constant α (1/s); default 1 (it cancels).")]
+ParamOption = Annotated[list[str] | None, typer.Option("--param", help="Any other law parameter NAME=VALUE (repeatable).")]
+DurationOption = Annotated[float, typer.Option("--duration", help="Simulated time (s).")]
+StepOption = Annotated[float, typer.Option("--dt", help="RK4 step (s).")]
+AmaxOption = Annotated[float | None, typer.Option("--a-max", help="Limit on |a_u| (m/s²); default none, as in the paper.")]
+
+
+def emit(payload: dict[str, Any], as_json: bool, text: str) -> None:
+    """Print ``payload`` as one JSON object (NaN refused), or ``text`` for people."""
+    if as_json:
+        typer.echo(json.dumps(payload, indent=2, allow_nan=False))
+    else:
+        typer.echo(text)
+
+
+def parse_numbers(text: str, count: int, what: str) -> tuple[float, ...]:
+    """``"a,b,c"`` as ``count`` finite floats, or a :class:`ParameterError` naming ``what``."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != count:
+        raise ParameterError(f"{what} needs {count} comma-separated numbers, got {text!r}")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise ParameterError(f"{what} needs {count} comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise ParameterError(f"{what} must be finite, got {text!r}")
+    return values
+
+
+def parse_start(text: str) -> tuple[float, float, float]:
+    """``"X,Y,CHI_DEG"`` as ``(x, y, chi)`` with chi in radians."""
+    x, y, chi_deg = parse_numbers(text, 3, "--start X,Y,CHI_DEG")
+    return x, y, math.radians(chi_deg)
+
+
+def parse_wind(text: str) -> tuple[float, float]:
+    """``"SPEED,DIR_DEG"`` as ``(speed, direction in degrees)``."""
+    speed, direction = parse_numbers(text, 2, "--wind SPEED,DIR_DEG")
+    if speed < 0:
+        raise ParameterError(f"wind speed must be non-negative, got {speed:g} m/s")
+    return speed, direction
+
+
+def gather_params(law_param_names: tuple[str, ...], named: dict[str, float | None], extra: list[str] | None) -> dict[str, float]:
+    """Law parameters from the named options (``--k`` ...) and ``--param NAME=VALUE``; unknown names are errors."""
+    params: dict[str, float] = {}
+    for name, value in named.items():
+        if value is None:
+            continue
+        if name not in law_param_names:
+            raise ParameterError(f"this law has no parameter {name!r}; it takes {', '.join(law_param_names)}")
+        params[name] = value
+    for item in extra or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(f"--param needs NAME=VALUE, got {item!r}")
+        if name not in law_param_names:
+            raise ParameterError(f"this law has no parameter {name!r}; it takes {', '.join(law_param_names)}")
+        try:
+            params[name] = float(value)
+        except ValueError:
+            raise ParameterError(f"--param {name} needs a number, got {value!r}") from None
+    return params

@@ -1,0 +1,54 @@
+"""``acvf derive``: every term of a law on a path, printed, and the generated code written."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import JsonOption, emit
+
+ORDER = 10
+
+
+def derive(
+    expr: Annotated[str, typer.Argument(help='Path y = f(x), e.g. "0.008*x**2".')],
+    out: Annotated[Path | None, typer.Option("--out", help="Folder to write guidance.py, guidance.c, guidance.h, derivation.md.")] = None,
+    law: Annotated[str, typer.Option("--law", help="Guidance law (see `acvf laws`).")] = "proposed",
+    as_json: JsonOption = False,
+) -> None:
+    """Derive every term of a law on a path with SymPy, print them, and write the generated code."""
+    from ..derive import derive as derive_law
+    from ..fileio import atomic_write_text
+    from ..generate import generated_files
+
+    start = time.perf_counter()
+    derivation = derive_law(expr, law)
+    files = generated_files(derivation)
+    written = [str(atomic_write_text(out / name, text)) for name, text in files.items()] if out is not None else []
+    elapsed = time.perf_counter() - start
+    terms = derivation.as_text()
+    payload = {
+        "path": derivation.spec.text,
+        "path_description": derivation.spec.describe(),
+        "law": derivation.law.name,
+        "parameters": {p.name: p.default for p in derivation.law.params},
+        "terms": terms,
+        "files": written,
+        "derive_time_s": round(elapsed, 4),
+    }
+    width = max(len(key) for key in terms)
+    lines = [f"path: {derivation.spec.describe()}", f"law:  {derivation.law.name} -- {derivation.law.title}", ""]
+    for term in derivation.terms:
+        eq = f"  ({term.equation})" if term.equation else ""
+        lines.append(f"  {term.key:<{width}} = {term.expr}{eq}")
+    if written:
+        lines += ["", "wrote " + ", ".join(written)]
+    emit(payload, as_json, "\n".join(lines))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``derive`` to ``app``."""
+    app.command()(derive)

@@ -1,0 +1,41 @@
+"""``acvf laws``: the registered guidance laws with their parameters, defaults and sources."""
+
+from __future__ import annotations
+
+import typer
+
+from .common import JsonOption, emit
+
+ORDER = 90
+
+
+def laws(as_json: JsonOption = False) -> None:
+    """List the guidance laws with their parameters, defaults and sources."""
+    from ..laws import get_law, law_names
+
+    rows = []
+    for name in law_names():
+        law = get_law(name)
+        rows.append(
+            {
+                "name": law.name,
+                "title": law.title,
+                "citation": law.citation,
+                "reconstruction": law.reconstruction,
+                "parameters": [
+                    {"name": p.name, "default": p.default, "description": p.description, "source": p.source} for p in law.params
+                ],
+            }
+        )
+    text = []
+    for row in rows:
+        flag = "  [reconstruction]" if row["reconstruction"] else ""
+        text.append(f"{row['name']}: {row['title']}{flag}")
+        for p in row["parameters"]:
+            text.append(f"    {p['name']} = {p['default']:g}  {p['description']} ({p['source']})")
+    emit({"laws": rows}, as_json, "\n".join(text))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``laws`` to ``app``."""
+    app.command()(laws)

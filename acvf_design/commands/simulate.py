@@ -1,0 +1,87 @@
+"""``acvf simulate``: one closed-loop run of a law on a path in steady wind, with its metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import (
+    AirspeedOption,
+    AlphaOption,
+    AmaxOption,
+    DurationOption,
+    EpsOption,
+    EtaOption,
+    JsonOption,
+    KOption,
+    LawOption,
+    ParamOption,
+    PathOption,
+    StartOption,
+    StepOption,
+    WindOption,
+    emit,
+    gather_params,
+    parse_start,
+    parse_wind,
+)
+
+ORDER = 20
+
+
+def simulate(
+    path: PathOption = "10*sin(0.05*x)",
+    start: StartOption = "-100,-20,90",
+    airspeed: AirspeedOption = 10.0,
+    wind: WindOption = "5,30",
+    law: LawOption = "proposed",
+    k: KOption = None,
+    eta: EtaOption = None,
+    eps: EpsOption = None,
+    alpha: AlphaOption = None,
+    param: ParamOption = None,
+    duration: DurationOption = 15.0,
+    dt: StepOption = 1e-3,
+    a_max: AmaxOption = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure (PNG or SVG) here.")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fly a law on a path from a start in steady wind (RK4) and print settling time, effort and peak a_u."""
+    from ..fileio import atomic_write_bytes
+    from ..laws import get_law
+    from ..model import Model
+    from ..simulate import simulate as run
+
+    law_obj = get_law(law)
+    params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
+    speed, direction = parse_wind(wind)
+    model = Model.from_degrees(airspeed, speed, direction, a_max)
+    result = run(path, law_obj, parse_start(start), model, params, duration=duration, dt=dt)
+    if plot is not None:
+        import io
+
+        fig = result.plot()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
+        atomic_write_bytes(plot, buffer.getvalue())
+    m = result.metrics
+    payload = {**result.to_dict(), "peak_accel": m.peak_accel}
+    settle = f"{m.settling_time_s:.3f} s" if m.settled else f"did not settle within {m.duration_s:g} s"
+    text = "\n".join(
+        [
+            f"{law_obj.name} on y = {result.path}, start {start}, v_a = {airspeed:g} m/s, wind {wind}",
+            f"  settling time (|e| <= 0.2 m): {settle}",
+            f"  control effort  ∫a_u² dt:     {m.control_effort:.2f} m²/s³",
+            f"  peak |a_u|:                   {m.peak_accel:.2f} m/s²",
+            f"  overshoot:                    {m.overshoot_m:.4f} m",
+            f"  final error:                  {m.final_error_m:.3g} m",
+        ]
+    )
+    emit(payload, as_json, text)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``simulate`` to ``app``."""
+    app.command()(simulate)

@@ -1,0 +1,345 @@
+"""Closed-loop simulation: a batched fixed-step RK4 over many cases at once, fed by the generated law.
+
+The state is ``(x, y, chi, J)`` with ``J = ∫ a_u² dt`` integrated alongside, so the control effort is
+as accurate as the trajectory. The law is never re-typed: the right-hand side calls the NumPy
+function generated from the law's :class:`~acvf_design.program.Program`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .codegen.numpy_backend import load_program
+from .derive import Derivation, derive
+from .errors import ParameterError, PathDomainError
+from .laws import Law
+from .metrics import SETTLING_BAND, Metrics, MetricTracker, metrics_from_history
+from .model import Model, course_rate, ground_speed, kinematics
+from .paths import PathSpec
+
+#: Default integration step (s): 1 ms, converged to < 1 ms in settling time and < 0.1 % in effort.
+DEFAULT_DT = 1e-3
+
+#: The paper's Table I start: (-100 m, -20 m, 90°).
+TABLE1_START = (-100.0, -20.0, math.pi / 2)
+
+#: Arrays recorded at every step of a single run.
+HISTORY_KEYS = ("t", "x", "y", "chi", "v_g", "e", "chi_t", "chi_d", "chi_tilde", "chi_c", "chi_dot", "a_u", "effort")
+
+
+def _check_timing(duration: float, dt: float) -> int:
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"duration must be positive, got {duration:g} s")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"step must be positive, got {dt:g} s")
+    if dt > duration:
+        raise ParameterError(f"step {dt:g} s is longer than the duration {duration:g} s")
+    steps = duration / dt
+    n = int(round(steps))
+    if abs(steps - n) > 1e-6 * max(1.0, steps):
+        raise ParameterError(f"duration {duration:g} s is not a whole number of steps of {dt:g} s")
+    return n
+
+
+@dataclass
+class ClosedLoop:
+    """The closed-loop right-hand side of one law on one path, for arrays of cases.
+
+    Parameters
+    ----------
+    derivation
+        The derived law (its program is loaded as generated NumPy code).
+    model
+        Airspeed, wind and acceleration limit; ``wind_x``/``wind_y``/``airspeed`` may be overridden
+        per case by arrays in :meth:`rhs`.
+    params
+        Law parameters (scalars or arrays of the batch size), checked against the law.
+    """
+
+    derivation: Derivation
+    model: Model
+    params: Mapping[str, Any]
+    scalar: bool = False
+    guidance: Callable[..., dict[str, np.ndarray]] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.xp = math if self.scalar else np
+        self.guidance = load_program(self.derivation.program, module="math" if self.scalar else "numpy")
+        self.params = _check_params(self.derivation, self.params)
+        wx, wy = self.model.wind
+        self.wind_x, self.wind_y, self.airspeed = wx, wy, self.model.airspeed
+
+    def rhs(self, x: Any, y: Any, chi: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        """``((ẋ, ẏ, χ̇, J̇), terms)`` at the given states; terms include ``v_g``, ``chi_dot`` and ``a_u``.
+
+        With ``scalar=True`` the states are floats and a math domain error raises ``ValueError``.
+        """
+        xp = self.xp
+        v_g = ground_speed(chi, self.airspeed, self.wind_x, self.wind_y, xp)
+        terms = dict(self.guidance(x, y, chi, v_g, **self.params))
+        chi_dot = course_rate(chi, terms["chi_c"], self.params["alpha"], v_g, self.model.a_max, xp)
+        x_dot, y_dot = kinematics(chi, v_g, xp)
+        a_u = v_g * chi_dot
+        terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u)
+        return (x_dot, y_dot, chi_dot, a_u * a_u), terms
+
+
+def _check_params(derivation: Derivation, params: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Defaults overridden by ``params``; arrays allowed (each element checked)."""
+    program = derivation.program
+    given = dict(params or {})
+    unknown = set(given) - set(program.param_names)
+    if unknown:
+        raise ParameterError(
+            f"law {derivation.law.name!r} has no parameter(s) {', '.join(sorted(unknown))}; it takes {', '.join(program.param_names)}"
+        )
+    resolved: dict[str, Any] = {}
+    for p in program.params:
+        value = given.get(p.name, p.default)
+        array = np.asarray(value, dtype=float)
+        if array.ndim == 0:
+            resolved[p.name] = p.check(float(array))
+        else:
+            for item in np.unique(array):
+                p.check(float(item))
+            resolved[p.name] = array
+    return resolved
+
+
+@dataclass
+class SimResult:
+    """One closed-loop run: its configuration, time histories and metrics.
+
+    Attributes
+    ----------
+    history
+        Arrays keyed by :data:`HISTORY_KEYS`, one sample per step (including t = 0).
+    metrics
+        The run's :class:`~acvf_design.metrics.Metrics`.
+    """
+
+    path: str
+    law: str
+    params: dict[str, float]
+    model: Model
+    start: tuple[float, float, float]
+    dt: float
+    history: dict[str, np.ndarray]
+    metrics: Metrics
+    label: str = ""
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        history = self.__dict__.get("history", {})
+        if name in history:
+            return history[name]
+        raise AttributeError(name)
+
+    def to_dict(self, include_history: bool = False) -> dict[str, Any]:
+        """JSON-ready summary (histories only when asked)."""
+        wx, wy = self.model.wind
+        out: dict[str, Any] = {
+            "path": self.path,
+            "law": self.law,
+            "label": self.label or self.law,
+            "params": self.params,
+            "airspeed": self.model.airspeed,
+            "wind": {
+                "speed": self.model.wind_speed,
+                "direction_deg": round(math.degrees(self.model.wind_direction), 9),
+                "w_x": wx,
+                "w_y": wy,
+            },
+            "a_max": self.model.a_max,
+            "start": {"x": self.start[0], "y": self.start[1], "chi_deg": round(math.degrees(self.start[2]), 9)},
+            "dt": self.dt,
+            **self.metrics.to_dict(),
+        }
+        if include_history:
+            out["history"] = {key: value.tolist() for key, value in self.history.items()}
+        return out
+
+    def plot(self, axes: Any = None, label: str | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)) -> Any:
+        """Draw the four panels of the paper's Figs. 3-5; returns the figure.
+
+        Panels: (a) trajectory over the path, (b) course, (c) tracking error with a zoomed inset,
+        (d) lateral acceleration. Pass the ``axes`` of an earlier call to overlay runs.
+        """
+        from .plotting import plot_runs
+
+        return plot_runs([self], axes=axes, labels=[label or self.label or self.law], zoom=zoom)
+
+
+@dataclass
+class BatchResult:
+    """Many closed-loop runs of one law: metrics per case and the final states (no histories)."""
+
+    path: str
+    law: str
+    metrics: list[Metrics | None]
+    final_state: np.ndarray
+    failures: list[str | None]
+
+    @property
+    def settled_fraction(self) -> float:
+        """Fraction of cases that settled within the horizon (failed cases count as not settled)."""
+        return float(np.mean([m is not None and m.settled for m in self.metrics]))
+
+
+def _resolve(path: PathSpec | str | Derivation, law: Law | str) -> Derivation:
+    if isinstance(path, Derivation):
+        return path
+    return derive(path, law)
+
+
+def _check_start(derivation: Derivation, x0: np.ndarray) -> None:
+    spec = derivation.spec
+    if spec.kind == "explicit":
+        spec.evaluate(x0)
+
+
+def simulate(
+    path: PathSpec | str | Derivation,
+    law: Law | str = "proposed",
+    start: Sequence[float] = TABLE1_START,
+    model: Model | None = None,
+    params: Mapping[str, float] | None = None,
+    duration: float = 15.0,
+    dt: float = DEFAULT_DT,
+    label: str = "",
+) -> SimResult:
+    """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` (chi in radians) with RK4 and record everything.
+
+    Raises
+    ------
+    PathDomainError
+        If the path is undefined at the start or where the vehicle flies.
+    ParameterError
+        For a non-positive gain, duration or step, or wind at or above airspeed.
+    """
+    derivation = _resolve(path, law)
+    model = model or Model()
+    n_steps = _check_timing(duration, dt)
+    loop = ClosedLoop(derivation, model, params or {}, scalar=True)
+    x0, y0, chi0 = (float(v) for v in start)
+    if not all(math.isfinite(v) for v in (x0, y0, chi0)):
+        raise ParameterError("start must be three finite numbers x, y, chi")
+    _check_start(derivation, np.array([x0]))
+    state = (x0, y0, chi0, 0.0)
+    records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS}
+    half = 0.5 * dt
+    for i in range(n_steps + 1):
+        t = i * dt
+        try:
+            k1, terms = loop.rhs(*state[:3])
+            terms.update(t=t, x=state[0], y=state[1], chi=state[2], effort=state[3])
+            for key in HISTORY_KEYS:
+                records[key].append(terms[key])
+            if i == n_steps:
+                break
+            x, y, chi, effort = state
+            k2, _ = loop.rhs(x + half * k1[0], y + half * k1[1], chi + half * k1[2])
+            k3, _ = loop.rhs(x + half * k2[0], y + half * k2[1], chi + half * k2[2])
+            k4, _ = loop.rhs(x + dt * k3[0], y + dt * k3[1], chi + dt * k3[2])
+        except (ValueError, ZeroDivisionError, OverflowError):
+            _raise_undefined(derivation, state, t)
+        state = tuple(s + dt / 6.0 * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
+        if not all(math.isfinite(v) for v in state):
+            _raise_undefined(derivation, state, t + dt)
+    history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
+    _check_finite(derivation, history)
+    metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]))
+    return SimResult(
+        path=derivation.spec.text,
+        law=derivation.law.name,
+        params={k: float(v) for k, v in loop.params.items()},
+        model=model,
+        start=(x0, y0, chi0),
+        dt=dt,
+        history=history,
+        metrics=metrics,
+        label=label,
+    )
+
+
+def _raise_undefined(derivation: Derivation, state: Sequence[float], t: float) -> None:
+    raise PathDomainError(
+        f"law {derivation.law.name!r} on path '{derivation.spec.text}' is undefined or not finite "
+        f"at x = {state[0]:g}, y = {state[1]:g} (t = {t:g} s)"
+    )
+
+
+def _check_finite(derivation: Derivation, history: Mapping[str, np.ndarray]) -> None:
+    bad = ~np.ones_like(history["t"], dtype=bool)
+    for key in ("x", "y", "e", "chi_c", "a_u"):
+        bad |= ~np.isfinite(history[key])
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        _raise_undefined(derivation, (history["x"][i], history["y"][i]), float(history["t"][i]))
+
+
+def simulate_batch(
+    path: PathSpec | str | Derivation,
+    law: Law | str = "proposed",
+    starts: np.ndarray | Sequence[Sequence[float]] = (TABLE1_START,),
+    model: Model | None = None,
+    params: Mapping[str, Any] | None = None,
+    duration: float = 15.0,
+    dt: float = DEFAULT_DT,
+    wind: tuple[np.ndarray, np.ndarray] | None = None,
+    airspeed: np.ndarray | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> BatchResult:
+    """Fly many cases at once: ``starts`` is ``(n, 3)`` of ``(x, y, chi)``; params may be arrays of length n.
+
+    ``wind = (w_x, w_y)`` and ``airspeed`` override the model per case. A case that leaves the path's
+    domain stops there and is reported in ``failures`` (its metrics are ``None``): never NaN.
+    """
+    derivation = _resolve(path, law)
+    model = model or Model()
+    n_steps = _check_timing(duration, dt)
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    if starts.ndim != 2 or starts.shape[1] != 3 or not np.all(np.isfinite(starts)):
+        raise ParameterError("starts must be an (n, 3) array of finite x, y, chi")
+    n = starts.shape[0]
+    loop = ClosedLoop(derivation, model, params or {})
+    if wind is not None:
+        loop.wind_x = np.broadcast_to(np.asarray(wind[0], dtype=float), (n,))
+        loop.wind_y = np.broadcast_to(np.asarray(wind[1], dtype=float), (n,))
+    if airspeed is not None:
+        loop.airspeed = np.broadcast_to(np.asarray(airspeed, dtype=float), (n,))
+    speed = np.hypot(loop.wind_x, loop.wind_y)
+    if np.any(speed >= loop.airspeed):
+        raise ParameterError("wind speed is at or above the airspeed in some cases")
+    if derivation.spec.kind == "explicit":
+        _check_start(derivation, starts[:, 0])
+    state = [starts[:, 0].copy(), starts[:, 1].copy(), starts[:, 2].copy(), np.zeros(n)]
+    alive = np.ones(n, dtype=bool)
+    failures: list[str | None] = [None] * n
+    tracker = MetricTracker(n, SETTLING_BAND)
+    report_every = max(1, n_steps // 100)
+    for i in range(n_steps + 1):
+        t = i * dt
+        k1, terms = loop.rhs(*state[:3])
+        finite = np.isfinite(terms["e"]) & np.isfinite(terms["a_u"]) & np.isfinite(state[0]) & np.isfinite(state[1])
+        newly_dead = alive & ~finite
+        for j in np.flatnonzero(newly_dead):
+            failures[j] = f"undefined or not finite at x = {state[0][j]:g}, y = {state[1][j]:g} (t = {t:g} s)"
+        alive &= finite
+        tracker.update(t, np.where(alive, terms["e"], 0.0), np.where(alive, terms["a_u"], 0.0))
+        if i == n_steps:
+            break
+        k2, _ = loop.rhs(*(s + 0.5 * dt * k for s, k in zip(state[:3], k1[:3], strict=True)))
+        k3, _ = loop.rhs(*(s + 0.5 * dt * k for s, k in zip(state[:3], k2[:3], strict=True)))
+        k4, _ = loop.rhs(*(s + dt * k for s, k in zip(state[:3], k3[:3], strict=True)))
+        new_state = [s + dt / 6.0 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)]
+        state = [np.where(alive, new, old) for new, old in zip(new_state, state, strict=True)]
+        if progress is not None and (i % report_every == 0):
+            progress(i, n_steps)
+    results = tracker.results(state[3])
+    metrics: list[Metrics | None] = [m if alive[j] else None for j, m in enumerate(results)]
+    return BatchResult(derivation.spec.text, derivation.law.name, metrics, np.stack(state[:3], axis=1), failures)
