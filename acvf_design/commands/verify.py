@@ -1,0 +1,116 @@
+"""``acvf verify``: sample the Lyapunov derivatives of a sliding-mode law, refine counterexamples, certify what holds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import (
+    AirspeedOption,
+    AlphaOption,
+    EpsOption,
+    EtaOption,
+    JsonOption,
+    KOption,
+    ParamOption,
+    PathOption,
+    WindOption,
+    emit,
+    gather_params,
+    parse_wind,
+)
+
+ORDER = 40
+
+
+def verify(
+    path: PathOption = "10*sin(0.05*x)",
+    law: Annotated[str, typer.Option("--law", help="Sliding-mode law: proposed (sat, eq. 19) or proposed-sign (eq. 16).")] = "proposed",
+    k: KOption = None,
+    eta: EtaOption = None,
+    eps: EpsOption = None,
+    alpha: AlphaOption = None,
+    mu: Annotated[float, typer.Option("--mu", help="Weight μ > 0 of the course error in V = e²/2 + μχ̃²/2 (eq. 21).")] = 1.0,
+    param: ParamOption = None,
+    airspeed: AirspeedOption = 10.0,
+    wind: WindOption = "5,30",
+    samples: Annotated[int, typer.Option("--samples", help="Number of samples of the box (Sobol), or about that many (grid).")] = 65536,
+    design: Annotated[str, typer.Option("--design", help="Sampling design: sobol (scrambled, seeded) or grid.")] = "sobol",
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the Sobol scrambling (the Monte Carlo starts use seed + 1).")] = 0,
+    box: Annotated[
+        str,
+        typer.Option(
+            "--box",
+            help="Sampled box XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG]: x along the path (m), error e = f(x) - y (m), "
+            "course (deg; default every course). Write --box=-150,150,-40,40 for negative numbers.",
+        ),
+    ] = "-150,150,-40,40",
+    worst: Annotated[int, typer.Option("--worst", help="Number of worst samples kept and refined with IPOPT.")] = 5,
+    refine: Annotated[bool, typer.Option("--refine/--no-refine", help="Refine the worst samples with CasADi + IPOPT.")] = True,
+    certify: Annotated[
+        bool, typer.Option("--certify/--no-certify", help="Interval branch-and-bound proof of Proposition 1 on |e| >= --e-min.")
+    ] = True,
+    e_min: Annotated[float, typer.Option("--e-min", help="Smallest |e| (m) of the certified manifold region (V̇₁ = 0 at e = 0).")] = 0.01,
+    mc_cases: Annotated[
+        int, typer.Option("--mc-cases", help="Monte Carlo: closed-loop runs from random starts in the box (0: none).")
+    ] = 64,
+    mc_duration: Annotated[float, typer.Option("--mc-duration", help="Monte Carlo horizon T (s): a case counts as settled by T.")] = 20.0,
+    mc_dt: Annotated[float, typer.Option("--mc-dt", help="Monte Carlo RK4 step (s).")] = 1e-3,
+    out: Annotated[Path | None, typer.Option("--out", help="Also write the full verification result (JSON) to this file.")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Check Proposition 1, the reaching condition (18) and Theorem 1 of a law on a path, and report what holds.
+
+    Samples V̇ of the composite V = e²/2 + μχ̃²/2 (Theorem 1), V̇₁ on the manifold χ = χ_d
+    (Proposition 1) and V̇₂ (18) over a box in (x, e, χ); refines the worst samples with IPOPT to a
+    counterexample checked in interval arithmetic; certifies Proposition 1 with an interval
+    branch-and-bound; estimates the largest violation-free level set; and flies Monte Carlo starts.
+    Statuses: "counterexample found", "no violation in N samples" (empirical) or "certified" (proof).
+    """
+    import json
+
+    from ..errors import ParameterError
+    from ..fileio import atomic_write_text
+    from ..laws import get_law
+    from ..model import Model
+    from ..verify import Box
+    from ..verify import verify as run
+
+    law_obj = get_law(law)
+    params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
+    if not mu > 0:
+        raise ParameterError(f"mu must be positive, got {mu:g}")
+    params["mu"] = mu
+    if mc_cases < 0:
+        raise ParameterError(f"--mc-cases must be 0 or more, got {mc_cases}")
+    speed, direction = parse_wind(wind)
+    model = Model.from_degrees(airspeed, speed, direction)
+    result = run(
+        path,
+        law_obj,
+        params,
+        model,
+        Box.from_text(box),
+        samples=samples,
+        design=design,
+        seed=seed,
+        worst=worst,
+        refine=refine,
+        certify=certify,
+        e_min=e_min,
+        montecarlo_cases=mc_cases,
+        montecarlo_duration=mc_duration,
+        montecarlo_dt=mc_dt,
+        progress=not as_json,
+    )
+    payload = result.to_dict()
+    if out is not None:
+        atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
+    emit(payload, as_json, result.summary())
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``verify`` to ``app``."""
+    app.command()(verify)
