@@ -94,9 +94,20 @@ class PythonMathPrinter(PythonCodePrinter):
     def _print_Float(self, expr: sp.Float) -> str:
         return _float_literal(float(expr))
 
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        # ``(-1.0)**1.5`` is a complex number in Python; ``math.pow`` raises ValueError like every other
+        # math domain error, so only integer and ±1/2 exponents keep the operator form.
+        base, exponent = expr.args
+        if exponent.is_Integer or exponent in (sp.S.Half, -sp.S.Half):
+            return super()._print_Pow(expr, rational=rational)
+        return f"math.pow({self._print(base)}, {self._print(exponent)})"
+
 
 class C99Printer(C99CodePrinter):
     """C99 printer with exact floats, numeric constants and small integer powers as products."""
+
+    #: No ``M_PI``/``M_LN2``/``M_SQRT2``...: they are POSIX, not C99 (``-std=c99`` rejects them).
+    math_macros: dict = {}
 
     def _print_Float(self, expr: sp.Float) -> str:
         return _float_literal(float(expr))
