@@ -25,11 +25,16 @@ from .paths import PathSpec
 #: Default integration step (s): 1 ms, converged to < 1 ms in settling time and < 0.1 % in effort.
 DEFAULT_DT = 1e-3
 
+#: Samples per metric-tracker update in :func:`simulate_batch`.
+METRIC_BLOCK = 500
+
 #: The paper's Table I start: (-100 m, -20 m, 90°).
 TABLE1_START = (-100.0, -20.0, math.pi / 2)
 
 #: Arrays recorded at every step of a single run.
 HISTORY_KEYS = ("t", "x", "y", "chi", "v_g", "e", "chi_t", "chi_d", "chi_tilde", "chi_c", "chi_dot", "a_u", "effort")
+#: Outputs of curve programs also recorded when the law returns them (course-hold guard, projection state and flags).
+FLAG_KEYS = ("guard", "w_star", "evolute", "reseeded", "jump")
 
 
 def _check_timing(duration: float, dt: float) -> int:
@@ -66,12 +71,16 @@ class ClosedLoop:
     params: Mapping[str, Any]
     scalar: bool = False
     guidance: Callable[..., dict[str, np.ndarray]] = field(init=False, repr=False)
+    #: Caller-owned state of a stateful program (parametric curves: the last accepted ``w_star``).
+    w_prev: Any = field(init=False, default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.xp = math if self.scalar else np
         self.guidance = load_program(self.derivation.program, module="math" if self.scalar else "numpy")
-        self.params = _check_params(self.derivation, self.params)
+        self.stateful = "w_prev" in {s.name for s in self.derivation.program.inputs}
+        self.flag_keys = tuple(key for key in FLAG_KEYS if key in self.derivation.program.outputs)
         wx, wy = self.model.wind
+        self.params = _check_params(self.derivation, self.params, wind=(wx, wy))
         self.wind_x, self.wind_y, self.airspeed = wx, wy, self.model.airspeed
 
     def rhs(self, x: Any, y: Any, chi: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
@@ -81,18 +90,44 @@ class ClosedLoop:
         """
         xp = self.xp
         v_g = ground_speed(chi, self.airspeed, self.wind_x, self.wind_y, xp)
-        terms = dict(self.guidance(x, y, chi, v_g, **self.params))
+        state = (self.state_input(x, y),) if self.stateful else ()
+        terms = dict(self.guidance(x, y, chi, v_g, *state, **self.params))
         chi_dot = course_rate(chi, terms["chi_c"], self.params["alpha"], v_g, self.model.a_max, xp)
         x_dot, y_dot = kinematics(chi, v_g, xp)
         a_u = v_g * chi_dot
         terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u)
         return (x_dot, y_dot, chi_dot, a_u * a_u), terms
 
+    def state_input(self, x: Any, y: Any) -> Any:
+        """``w_prev`` of a stateful program; on first use, seeded by a dense global search (caller side)."""
+        if self.w_prev is None:
+            from .parametric import closest_parameter
 
-def _check_params(derivation: Derivation, params: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Defaults overridden by ``params``; arrays allowed (each element checked)."""
+            self.w_prev = closest_parameter(self.derivation.spec, x, y)
+        return self.w_prev
+
+    def accept(self, terms: Mapping[str, Any]) -> None:
+        """Carry the caller-owned state: calls after an accepted step warm-start from its ``w_star``."""
+        if self.stateful:
+            self.w_prev = terms["w_star"]
+
+
+#: Law parameters that are a wind estimate; unless given they are set to the true wind (a perfect estimate).
+WIND_ESTIMATE_PARAMS = ("w_x", "w_y")
+
+
+def _check_params(derivation: Derivation, params: Mapping[str, Any] | None, wind: tuple[Any, Any] | None = None) -> dict[str, Any]:
+    """Defaults overridden by ``params``; arrays allowed (each element checked).
+
+    A law that takes a wind estimate (parameters ``w_x``, ``w_y``, e.g. NPFG) gets ``wind`` (the model's
+    true wind) where they are not given.
+    """
     program = derivation.program
     given = dict(params or {})
+    if wind is not None:
+        for name, value in zip(WIND_ESTIMATE_PARAMS, wind, strict=True):
+            if name in program.param_names and name not in given:
+                given[name] = value
     unknown = set(given) - set(program.param_names)
     if unknown:
         raise ParameterError(
@@ -118,7 +153,8 @@ class SimResult:
     Attributes
     ----------
     history
-        Arrays keyed by :data:`HISTORY_KEYS`, one sample per step (including t = 0).
+        Arrays keyed by :data:`HISTORY_KEYS` (and the :data:`FLAG_KEYS` the law returns), one sample per
+        step (including t = 0).
     metrics
         The run's :class:`~acvf_design.metrics.Metrics`.
     """
@@ -230,15 +266,16 @@ def simulate(
         raise ParameterError("start must be three finite numbers x, y, chi")
     _check_start(derivation, np.array([x0]))
     state = (x0, y0, chi0, 0.0)
-    records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS}
+    records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS + loop.flag_keys}
     half = 0.5 * dt
     for i in range(n_steps + 1):
         t = i * dt
         try:
             k1, terms = loop.rhs(*state[:3])
+            loop.accept(terms)
             terms.update(t=t, x=state[0], y=state[1], chi=state[2], effort=state[3])
-            for key in HISTORY_KEYS:
-                records[key].append(terms[key])
+            for key, values in records.items():
+                values.append(terms[key])
             if i == n_steps:
                 break
             x, y, chi, effort = state
@@ -310,6 +347,9 @@ def simulate_batch(
     if wind is not None:
         loop.wind_x = np.broadcast_to(np.asarray(wind[0], dtype=float), (n,))
         loop.wind_y = np.broadcast_to(np.asarray(wind[1], dtype=float), (n,))
+        for name, value in zip(WIND_ESTIMATE_PARAMS, (loop.wind_x, loop.wind_y), strict=True):
+            if name in loop.params and name not in (params or {}):
+                loop.params[name] = value
     if airspeed is not None:
         loop.airspeed = np.broadcast_to(np.asarray(airspeed, dtype=float), (n,))
     speed = np.hypot(loop.wind_x, loop.wind_y)
@@ -322,15 +362,28 @@ def simulate_batch(
     failures: list[str | None] = [None] * n
     tracker = MetricTracker(n, SETTLING_BAND)
     report_every = max(1, n_steps // 100)
+    # The tracker is updated once per block of samples (one vectorised pass instead of one per step).
+    block = max(1, min(METRIC_BLOCK, n_steps + 1))
+    block_t = np.empty(block)
+    block_e = np.empty((block, n))
+    block_a = np.empty((block, n))
+    filled = 0
     for i in range(n_steps + 1):
         t = i * dt
         k1, terms = loop.rhs(*state[:3])
+        loop.accept(terms)
         finite = np.isfinite(terms["e"]) & np.isfinite(terms["a_u"]) & np.isfinite(state[0]) & np.isfinite(state[1])
         newly_dead = alive & ~finite
         for j in np.flatnonzero(newly_dead):
             failures[j] = f"undefined or not finite at x = {state[0][j]:g}, y = {state[1][j]:g} (t = {t:g} s)"
         alive &= finite
-        tracker.update(t, np.where(alive, terms["e"], 0.0), np.where(alive, terms["a_u"], 0.0))
+        block_t[filled] = t
+        block_e[filled] = np.where(alive, terms["e"], 0.0)
+        block_a[filled] = np.where(alive, terms["a_u"], 0.0)
+        filled += 1
+        if filled == block or i == n_steps:
+            tracker.update_block(block_t[:filled], block_e[:filled], block_a[:filled])
+            filled = 0
         if i == n_steps:
             break
         k2, _ = loop.rhs(*(s + 0.5 * dt * k for s, k in zip(state[:3], k1[:3], strict=True)))
@@ -343,3 +396,105 @@ def simulate_batch(
     results = tracker.results(state[3])
     metrics: list[Metrics | None] = [m if alive[j] else None for j, m in enumerate(results)]
     return BatchResult(derivation.spec.text, derivation.law.name, metrics, np.stack(state[:3], axis=1), failures)
+
+
+class _Undefined(Exception):
+    """Raised inside the adaptive integrator's right-hand side where the law is undefined."""
+
+    def __init__(self, state: Sequence[float], t: float) -> None:
+        super().__init__()
+        self.state, self.t = state, t
+
+
+def simulate_reference(
+    path: PathSpec | str | Derivation,
+    law: Law | str = "proposed",
+    start: Sequence[float] = TABLE1_START,
+    model: Model | None = None,
+    params: Mapping[str, float] | None = None,
+    duration: float = 15.0,
+    *,
+    sample_dt: float = DEFAULT_DT,
+    method: str = "DOP853",
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    label: str = "",
+) -> SimResult:
+    """The same closed loop integrated adaptively by :func:`scipy.integrate.solve_ivp` (the convergence reference).
+
+    The right-hand side is :meth:`ClosedLoop.rhs`, exactly as in :func:`simulate`; the state carries the
+    effort ``J = ∫ a_u² dt``. Histories are sampled every ``sample_dt`` from the dense output, and the
+    settling time is refined to the integrator's accuracy by root-finding ``|e(t)| = band`` on the dense
+    output between the last outside sample and the next.
+
+    Meant for smooth laws (the sat laws are continuous with a kink, which the step control handles); the
+    discontinuous ``sign`` laws chatter and have no converged reference.
+
+    Raises
+    ------
+    PathDomainError
+        If the law is undefined where the vehicle flies.
+    ParameterError
+        For bad timing, gains, wind or start.
+    """
+    import dataclasses
+
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    derivation = _resolve(path, law)
+    model = model or Model()
+    n_samples = _check_timing(duration, sample_dt)
+    loop = ClosedLoop(derivation, model, params or {}, scalar=True)
+    x0, y0, chi0 = (float(v) for v in start)
+    if not all(math.isfinite(v) for v in (x0, y0, chi0)):
+        raise ParameterError("start must be three finite numbers x, y, chi")
+    _check_start(derivation, np.array([x0]))
+
+    def fun(t: float, s: np.ndarray) -> list[float]:
+        try:
+            deriv, _ = loop.rhs(float(s[0]), float(s[1]), float(s[2]))
+        except (ValueError, ZeroDivisionError, OverflowError):
+            raise _Undefined(s, t) from None
+        if not all(math.isfinite(v) for v in deriv):
+            raise _Undefined(s, t)
+        return list(deriv)
+
+    times = np.linspace(0.0, duration, n_samples + 1)
+    try:
+        sol = solve_ivp(fun, (0.0, duration), [x0, y0, chi0, 0.0], method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
+    except _Undefined as exc:
+        _raise_undefined(derivation, exc.state, exc.t)
+    if not sol.success:
+        raise PathDomainError(f"adaptive integration of law {derivation.law.name!r} failed: {sol.message}")
+    records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS}
+    for j, t in enumerate(sol.t):
+        x, y, chi, effort = (float(v) for v in sol.y[:, j])
+        _, terms = loop.rhs(x, y, chi)
+        terms.update(t=float(t), x=x, y=y, chi=chi, effort=effort)
+        for key in HISTORY_KEYS:
+            records[key].append(terms[key])
+    history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
+    _check_finite(derivation, history)
+    metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]))
+    if metrics.settled and metrics.settling_time_s is not None and metrics.settling_time_s > 0:
+        outside = np.flatnonzero(np.abs(history["e"]) > SETTLING_BAND)
+        i = int(outside[-1])
+
+        def excess(t: float) -> float:
+            state = sol.sol(t)
+            return abs(loop.rhs(float(state[0]), float(state[1]), float(state[2]))[1]["e"]) - SETTLING_BAND
+
+        settle = brentq(excess, float(history["t"][i]), float(history["t"][i + 1]), xtol=1e-13, rtol=4 * np.finfo(float).eps)
+        metrics = dataclasses.replace(metrics, settling_time_s=float(settle))
+    return SimResult(
+        path=derivation.spec.text,
+        law=derivation.law.name,
+        params={k: float(v) for k, v in loop.params.items()},
+        model=model,
+        start=(x0, y0, chi0),
+        dt=sample_dt,
+        history=history,
+        metrics=metrics,
+        label=label,
+    )

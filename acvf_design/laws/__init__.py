@@ -3,10 +3,19 @@
 from __future__ import annotations
 
 from ..errors import ParameterError
+from .arcsine import ArcsineLaw
 from .base import REQUIRED_OUTPUTS, Law, SlidingModeLaw
+from .carrot import CarrotLaw
+from .gvf import GvfLaw
+from .l1 import L1Law
+from .lqr import LqrLaw
+from .nelson import NelsonLaw
+from .npfg import NpfgLaw
 from .proposed import ProposedLaw, ProposedSignLaw
 
-_LAWS: dict[str, type[Law]] = {cls.name: cls for cls in (ProposedLaw, ProposedSignLaw)}
+_LAWS: dict[str, type[Law]] = {
+    cls.name: cls for cls in (ProposedLaw, ProposedSignLaw, NelsonLaw, ArcsineLaw, L1Law, NpfgLaw, GvfLaw, LqrLaw, CarrotLaw)
+}
 
 
 def register(cls: type[Law]) -> type[Law]:

@@ -1,0 +1,61 @@
+"""``acvf compare``: every law on one of the paper's scenarios, one row each, beside the published numbers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import JsonOption, emit
+
+ORDER = 30
+
+
+def compare(
+    scenario: Annotated[
+        str, typer.Option("--scenario", help="Scenario name (table1, parabola1, parabola2, polynomial1, polynomial2) or a TOML file.")
+    ] = "table1",
+    laws: Annotated[
+        str | None, typer.Option("--laws", help="Comma-separated laws (default: the scenario's list; see `acvf laws`).")
+    ] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="Override the scenario's horizon (s).")] = None,
+    dt: Annotated[float | None, typer.Option("--dt", help="Override the RK4 step (s).")] = None,
+    workers: Annotated[int, typer.Option("--workers", help="Processes to fly the laws in.")] = 1,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure of every run (PNG or SVG) here.")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fly every law on a scenario and print settling time, effort, peak a_u and final error per law."""
+    import sys
+
+    from tqdm import tqdm
+
+    from ..compare import compare as run_compare
+    from ..errors import ParameterError
+    from ..fileio import atomic_write_bytes
+    from ..scenarios import load_scenario
+
+    scen = load_scenario(scenario)
+    names = [name.strip() for name in laws.split(",")] if laws is not None else list(scen.laws)
+    if any(not name for name in names):
+        raise ParameterError(f"--laws needs comma-separated law names, got {laws!r}")
+    if workers < 1:
+        raise ParameterError(f"--workers must be at least 1, got {workers}")
+    bar = tqdm(total=len(names), desc=f"compare {scen.name}", unit="law", file=sys.stderr, disable=as_json or not sys.stderr.isatty())
+    try:
+        result = run_compare(scen, names, duration=duration, dt=dt, workers=workers, progress=lambda _name: bar.update(1))
+    finally:
+        bar.close()
+    if plot is not None:
+        import io
+
+        fig = result.plot()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
+        atomic_write_bytes(plot, buffer.getvalue())
+    emit(result.to_dict(), as_json, result.table())
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``compare`` to ``app``."""
+    app.command()(compare)

@@ -1,0 +1,205 @@
+"""Reference points on an explicit path as fixed symbolic steps: the closest point, a point at distance L, a point
+at arc length δ ahead.
+
+The look-ahead baselines (L1/NLGL, NPFG, carrot chasing) need points on the path that have no closed form.
+They are found here by a FIXED number of Newton or bisection steps, each one a program step, so the
+generated NumPy, scalar, C and CasADi code is straight-line (no loops, no allocation, no state) and the
+law is the same function of the state in every backend.
+
+Only explicit paths ``y = f(x)`` (flown toward +x) are supported: the unknown is the abscissa ``X`` of the
+point ``(X, f(X))``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .. import symbols as S
+from ..errors import ParameterError
+from ..geometry import E, Geometry
+
+#: Newton steps of the closest-point projection (fixed; enough for < 1e-9 m residual on the paper's paths
+#: once within a few metres, and a monotone decrease of the distance far away).
+CLOSEST_NEWTON_STEPS = 5
+
+
+def require_explicit(geometry: Geometry, law_name: str) -> None:
+    """Raise a :class:`ParameterError` unless the path is explicit ``y = f(x)``."""
+    if geometry.spec.kind != "explicit":
+        raise ParameterError(f"law {law_name!r} needs an explicit path y = f(x) (it projects onto the path by its abscissa)")
+
+
+def f_at(geometry: Geometry, at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """``f``, ``f'`` and ``f''`` of the explicit path evaluated at ``at``."""
+    spec = geometry.spec
+    sub = {S.x: at}
+    return spec.expr.xreplace(sub), spec.df.xreplace(sub), spec.d2f.xreplace(sub)
+
+
+def clip(value: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> sp.Expr:
+    """``value`` clipped to ``[lo, hi]``."""
+    return sp.Min(sp.Max(value, lo), hi)
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Symbols assigned by :func:`closest_point` (all real, in program order).
+
+    Attributes
+    ----------
+    steps
+        The program steps.
+    xc, yc
+        The closest point ``(X_c, f(X_c))``.
+    slope
+        ``f'(X_c)``.
+    tx, ty
+        Unit tangent at the closest point, in the direction of travel (+x).
+    curvature
+        Signed curvature ``f''/(1 + f'^2)^{3/2}`` at the closest point (> 0 turning counter-clockwise).
+    distance
+        Signed distance to the closest point, ``t × (p_c − p)``: > 0 when the path is to the left of the
+        direction of travel, i.e. with the sign of the paper's ``e``.
+    chi_tc
+        Course of the tangent at the closest point, ``atan f'(X_c)``.
+    residual
+        The stationarity residual ``(X_c − x) + (f(X_c) − y) f'(X_c)`` (zero at an exact projection).
+    """
+
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    xc: sp.Symbol
+    yc: sp.Symbol
+    slope: sp.Symbol
+    tx: sp.Symbol
+    ty: sp.Symbol
+    curvature: sp.Symbol
+    distance: sp.Symbol
+    chi_tc: sp.Symbol
+    residual: sp.Symbol
+
+
+def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefix: str = "cp") -> Projection:
+    """The closest point of the explicit path to ``(x, y)`` by ``n_steps`` safeguarded Newton steps from ``X = x``.
+
+    The squared distance ``D(X) = (X − x)² + (f(X) − y)²`` is stationary where
+    ``F(X) = (X − x) + (f(X) − y) f'(X) = 0``; Newton uses ``F' = 1 + f'² + (f − y) f''`` but never less than
+    ``(1 + f'²)/2`` (beyond the local centre of curvature ``F'`` may vanish: the step then becomes a damped
+    Gauss-Newton step). Every iterate is clipped to ``[x − |e|, x + |e|]``, where the closest point must lie
+    because the vertical foot ``(x, f(x))`` is at distance ``|e|``.
+    """
+    x, y = S.x, S.y
+    bound = sp.Abs(E)
+    current: sp.Expr = x
+    steps: list[tuple[sp.Symbol, sp.Expr]] = []
+    for i in range(n_steps):
+        f, f1, f2 = f_at(geometry, current)
+        r = f - y
+        big_f = (current - x) + r * f1
+        slope_sq = 1 + f1**2
+        denom = sp.Max(slope_sq + r * f2, slope_sq / 2)
+        new = S.real(f"{prefix}_x{i + 1}")
+        steps.append((new, clip(current - big_f / denom, x - bound, x + bound)))
+        current = new
+    xc, yc, slope, norm = S.real(f"{prefix}_xc"), S.real(f"{prefix}_yc"), S.real(f"{prefix}_slope"), S.real(f"{prefix}_norm")
+    tx, ty, curv = S.real(f"{prefix}_tx"), S.real(f"{prefix}_ty"), S.real(f"{prefix}_curvature")
+    dist, chi_tc, residual = S.real(f"{prefix}_distance"), S.real(f"{prefix}_chi_t"), S.real(f"{prefix}_residual")
+    f, f1, f2 = f_at(geometry, current)
+    steps += [
+        (xc, current),
+        (yc, f),
+        (slope, f1),
+        (norm, sp.sqrt(1 + slope**2)),
+        (tx, 1 / norm),
+        (ty, slope / norm),
+        (curv, f2 / norm**3),
+        (dist, tx * (yc - y) - ty * (xc - x)),
+        (chi_tc, sp.atan(slope)),
+        (residual, (xc - x) + (yc - y) * slope),
+    ]
+    return Projection(tuple(steps), xc, yc, slope, tx, ty, curv, dist, chi_tc, residual)
+
+
+def point_at_distance(
+    geometry: Geometry, projection: Projection, radius: sp.Expr, n_bisect: int = 6, n_newton: int = 3, prefix: str = "ref"
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, sp.Symbol]:
+    """The point of the path ahead of the closest point at Euclidean distance ``radius`` from ``(x, y)``.
+
+    Solves ``g(X) = (X − x)² + (f(X) − y)² − radius² = 0`` on ``[X_c, x + radius]`` (``g(X_c) < 0`` whenever
+    the path is closer than ``radius``; ``g(x + radius) ≥ 0`` always) by ``n_bisect`` bisection steps and
+    ``n_newton`` Newton steps kept inside the bracket. Where the path is farther than ``radius`` the bracket
+    is invalid and the caller must not use the result (see :class:`~acvf_design.laws.l1.L1Law`).
+
+    Returns the steps and the symbols of ``X_ref`` and ``f(X_ref)``.
+    """
+    x, y = S.x, S.y
+
+    def g(at: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+        f, f1, _ = f_at(geometry, at)
+        return (at - x) ** 2 + (f - y) ** 2 - radius**2, 2 * (at - x) + 2 * (f - y) * f1
+
+    lo: sp.Expr = projection.xc
+    hi: sp.Expr = x + radius
+    steps: list[tuple[sp.Symbol, sp.Expr]] = []
+    for i in range(n_bisect):
+        mid, g_mid = S.real(f"{prefix}_m{i}"), S.real(f"{prefix}_g{i}")
+        new_lo, new_hi = S.real(f"{prefix}_lo{i + 1}"), S.real(f"{prefix}_hi{i + 1}")
+        steps += [
+            (mid, (lo + hi) / 2),
+            (g_mid, g(mid)[0]),
+            (new_lo, sp.Piecewise((mid, g_mid < 0), (lo, True))),
+            (new_hi, sp.Piecewise((hi, g_mid < 0), (mid, True))),
+        ]
+        lo, hi = new_lo, new_hi
+    current: sp.Expr = (lo + hi) / 2
+    for i in range(n_newton):
+        value, slope = g(current)
+        new = S.real(f"{prefix}_x{i + 1}")
+        step = sp.Piecewise((current - value / slope, slope > 0), (current, True))
+        steps.append((new, clip(step, lo, hi)))
+        current = new
+    x_ref, y_ref = S.real(f"{prefix}_xr"), S.real(f"{prefix}_yr")
+    steps += [(x_ref, current), (y_ref, f_at(geometry, current)[0])]
+    return steps, x_ref, y_ref
+
+
+#: Gauss-Legendre nodes and weights on [-1, 1] (3 points: exact for polynomials of degree 5).
+_GL3 = (
+    (-sp.sqrt(sp.Rational(3, 5)), sp.Rational(5, 9)),
+    (sp.Integer(0), sp.Rational(8, 9)),
+    (sp.sqrt(sp.Rational(3, 5)), sp.Rational(5, 9)),
+)
+
+
+def arc_length(geometry: Geometry, a: sp.Expr, b: sp.Expr) -> sp.Expr:
+    """Arc length of the explicit path from abscissa ``a`` to ``b`` by 3-point Gauss-Legendre quadrature."""
+    half, mid = (b - a) / 2, (a + b) / 2
+    total = sp.Integer(0)
+    for node, weight in _GL3:
+        _, f1, _ = f_at(geometry, mid + half * node)
+        total += weight * sp.sqrt(1 + f1**2)
+    return half * total
+
+
+def point_ahead_along(
+    geometry: Geometry, projection: Projection, length: sp.Expr, n_newton: int = 3, prefix: str = "carrot"
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, sp.Symbol]:
+    """The point at arc length ``length`` ahead of the closest point, by Newton on the quadrature arc length.
+
+    Starts from the first-order guess ``X_c + length/sqrt(1 + f'(X_c)²)``; each step solves
+    ``s(X) = length`` with ``s'(X) = sqrt(1 + f'(X)²)``. Returns the steps and the symbols of the point.
+    """
+    current: sp.Expr = projection.xc + length / sp.sqrt(1 + projection.slope**2)
+    steps: list[tuple[sp.Symbol, sp.Expr]] = []
+    first = S.real(f"{prefix}_x0")
+    steps.append((first, current))
+    current = first
+    for i in range(n_newton):
+        _, f1, _ = f_at(geometry, current)
+        new = S.real(f"{prefix}_x{i + 1}")
+        steps.append((new, current - (arc_length(geometry, projection.xc, current) - length) / sp.sqrt(1 + f1**2)))
+        current = new
+    x_t, y_t = S.real(f"{prefix}_xt"), S.real(f"{prefix}_yt")
+    steps += [(x_t, current), (y_t, f_at(geometry, current)[0])]
+    return steps, x_t, y_t

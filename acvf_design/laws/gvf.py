@@ -1,0 +1,79 @@
+"""Guiding vector field (GVF) of Kapitanyuk, Proskurnikov & Cao, as flown by Paparazzi's ``gvf`` module.
+
+Sources: Y. A. Kapitanyuk, A. V. Proskurnikov, M. Cao, "A Guiding Vector-Field Algorithm for Path-Following
+Control of Nonholonomic Mobile Robots", IEEE Trans. Control Systems Technology 26(4), 2018 (arXiv
+1610.04391, 2017); Paparazzi ``sw/airborne/modules/guidance/gvf/gvf.c`` (``gvf_control_2D``).
+
+The path is the level set φ_K(x, y) = 0 with Kapitanyuk's sign φ_K = y − f(x) for y = f(x), i.e. the
+NEGATIVE of this toolkit's φ = f(x) − y. With n = ∇φ_K, E the rotation by −90° and direction s_K:
+
+    ṗ_d = s_K E n − k_e φ_K n,     m̂_d = ṗ_d/|ṗ_d|,     ω = ω_d + k_n (m × m̂_d),
+
+m = (cos χ, sin χ) the unit ground velocity and ω_d the rate of the field's direction along the motion
+(Paparazzi evaluates it from the Hessian of φ; here it is the exact symbolic derivative of
+χ_d = atan2(m̂_d) along ẋ = v_g cos χ, ẏ = v_g sin χ). Because φ_K = −φ, E n = E ∇φ_K is our tangent
+(−φ_y, φ_x) = (1, f') for y = f(x), so s_K = s (+1: toward +x), and the error term −k_e φ_K ∇φ_K =
+−k_e φ ∇φ is unchanged. The field reads in this toolkit's symbols
+
+    ṗ_d = s (−φ_y, φ_x) − k_e φ ∇φ,
+
+which works for any level set φ (explicit or implicit) with raw φ, as Paparazzi does: the effective gain
+depends on how φ is written (``shared/GENERAL_CURVES.md`` §1).
+
+Parameters: k_e = 1 1/m and k_n = 1 1/s, Paparazzi's defaults (``gvf_init``: ke = kn = 1). Note that
+Paparazzi's own line and sinusoid trajectories call the controller with 1e-2·k_e (an effective 0.01 1/m)
+while its ellipse uses k_e as is; the sensitivity study shows k_e = 0.01, 0.12 and 1.
+The command is a turn rate: χ_c = χ + ω/α.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .. import symbols as S
+from ..errors import ParameterError
+from ..geometry import Geometry
+from ..program import Param
+from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+
+KE = Param(
+    "k_e", 1.0, "field gain k_e on the raw level set φ, 1/m", "Paparazzi gvf_init default ke = 1 (its sin/line trajectories use 1e-2 ke)"
+)
+KN = Param("k_n", 1.0, "heading gain k_n, 1/s", "Paparazzi gvf_init default kn = 1")
+
+FIELD_X, FIELD_Y = S.real("gvf_field_x"), S.real("gvf_field_y")
+OMEGA_D = S.real("gvf_omega_d")
+
+
+class GvfLaw(Law):
+    """Kapitanyuk et al. guiding vector field τ − k_e φ ∇φ with ω = ω_d + k_n (m × m̂_d) (Paparazzi defaults)."""
+
+    name = "gvf"
+    title = "guiding vector field tau - k_e phi grad(phi), omega = omega_d + k_n (m x m_d) (Kapitanyuk et al.; Paparazzi gvf)"
+    citation = "Kapitanyuk, Proskurnikov, Cao, 'A Guiding Vector-Field Algorithm for Path-Following Control of Nonholonomic Mobile Robots', IEEE TCST 2018; Paparazzi gvf"
+    params = (KE, KN, ALPHA)
+
+    def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
+        if geometry.spec.kind not in ("explicit", "implicit"):
+            raise ParameterError(f"law {self.name!r} needs a level-set path (explicit y = f(x) or implicit phi = 0)")
+        k_e, k_n, alpha = (p.symbol for p in self.params)
+        phi, s = geometry.phi, geometry.s
+        phi_x, phi_y = geometry.phi_x, geometry.phi_y
+        field_x = s * (-phi_y) - k_e * phi * phi_x
+        field_y = s * phi_x - k_e * phi * phi_y
+        # Rate of atan2(field_y, field_x) along the ground velocity, exactly.
+        v = (S.v_g * sp.cos(S.chi), S.v_g * sp.sin(S.chi))
+        d_fx = sp.diff(field_x, S.x) * v[0] + sp.diff(field_x, S.y) * v[1]
+        d_fy = sp.diff(field_y, S.x) * v[0] + sp.diff(field_y, S.y) * v[1]
+        return [
+            (FIELD_X, field_x),
+            (FIELD_Y, field_y),
+            (CHI_D, sp.atan2(FIELD_Y, FIELD_X)),
+            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (OMEGA_D, (FIELD_X * d_fy - FIELD_Y * d_fx) / (FIELD_X**2 + FIELD_Y**2)),
+            (OMEGA, OMEGA_D - k_n * sp.sin(CHI_TILDE)),
+            (CHI_C, S.chi + OMEGA / alpha),
+        ]
+
+    def extra_outputs(self) -> tuple[str, ...]:
+        return ("omega", "gvf_omega_d")

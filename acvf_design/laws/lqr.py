@@ -1,0 +1,97 @@
+"""LQR on the linearised cross-track / course-error dynamics, with the path-curvature feed-forward χ̇_t.
+
+Design (python-control ``lqr``): about on-path flight at the nominal ground speed V, with the normal
+distance d (> 0 with the path to the left of travel: d = e/|∇φ| = e cos χ_t for y = f(x)) and the course
+error ψ = χ − χ_t,
+
+    ḋ = V sin(χ_t − χ) ≈ −V ψ,     ψ̇ = ω − χ̇_t = v,
+
+so A = [[0, −V], [0, 0]], B = [[0], [1]], and v = −K [d, ψ] minimises ∫ (x'Qx + v'Rv) dt. The law is
+
+    ω = χ̇_t + k_d d − k_χ wrap(χ − χ_t),     k_d = −K₁ > 0,  k_χ = K₂,     χ_c = χ + ω/α;
+
+its implied desired course (reported as ``chi_d``) is χ_t + (k_d/k_χ) d, where ω = χ̇_t.
+
+Weights by Bryson's rule: largest acceptable d = 5 m, ψ = 0.5 rad and v = 0.5 rad/s, i.e.
+Q = diag(1/25, 4), R = 4, at V = 10 m/s (the paper's airspeed, the ground speed in calm air). This gives
+K = [−0.1, √3] (ω_n = 1 rad/s, ζ = 0.87); :func:`design_gains` recomputes them with ``control.lqr`` for
+other weights or speeds, and a test checks that the defaults are its output.
+"""
+
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from .. import symbols as S
+from ..errors import ParameterError
+from ..geometry import CHI_T, CHI_T_DOT, GRAD, E, Geometry
+from ..program import Param
+from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+
+#: The design point and Bryson weights of the default gains.
+V_NOMINAL = 10.0
+Q_WEIGHTS = (1.0 / 25.0, 4.0)
+R_WEIGHT = 4.0
+
+KD = Param(
+    "k_d",
+    0.1,
+    "cross-track gain k_d = −K₁, rad/(s m)",
+    "python-control lqr, Q = diag(1/25, 4), R = 4 (Bryson: 5 m, 0.5 rad, 0.5 rad/s), V = 10 m/s",
+)
+KCHI = Param(
+    "k_chi",
+    math.sqrt(3.0),
+    "course-error gain k_χ = K₂, 1/s",
+    "python-control lqr, Q = diag(1/25, 4), R = 4 (Bryson: 5 m, 0.5 rad, 0.5 rad/s), V = 10 m/s",
+)
+
+NORMAL_DISTANCE = S.real("lqr_distance")
+COURSE_ERROR = S.real("lqr_course_error")
+
+
+def design_gains(v_nominal: float = V_NOMINAL, q: tuple[float, float] = Q_WEIGHTS, r: float = R_WEIGHT) -> dict[str, float]:
+    """LQR gains ``{"k_d", "k_chi"}`` for the linearised error dynamics at ``v_nominal`` (python-control ``lqr``).
+
+    Raises
+    ------
+    ParameterError
+        For a non-positive speed, weight or control weight.
+    """
+    if not (v_nominal > 0 and r > 0 and all(w > 0 for w in q)):
+        raise ParameterError("LQR design needs a positive speed, positive state weights and a positive control weight")
+    import control
+    import numpy as np
+
+    a = np.array([[0.0, -v_nominal], [0.0, 0.0]])
+    b = np.array([[0.0], [1.0]])
+    gain, _, _ = control.lqr(a, b, np.diag(q), np.array([[r]]))
+    return {"k_d": float(-gain[0, 0]), "k_chi": float(gain[0, 1])}
+
+
+class LqrLaw(Law):
+    """LQR on the linearised cross-track / course-error dynamics, plus the curvature feed-forward χ̇_t."""
+
+    name = "lqr"
+    title = "LQR on linearised cross-track/course-error dynamics (python-control lqr) + curvature feed-forward"
+    citation = "linear-quadratic regulator (python-control lqr); cf. the LQR path follower in Sujit et al., IEEE CSM 34(1), 2014"
+    params = (KD, KCHI, ALPHA)
+
+    def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
+        if geometry.spec.kind not in ("explicit", "implicit"):
+            raise ParameterError(f"law {self.name!r} needs a level-set path (explicit y = f(x) or implicit phi = 0)")
+        k_d, k_chi, alpha = (p.symbol for p in self.params)
+        distance = E / GRAD if geometry.spec.error_mode == "raw" else E
+        return [
+            (NORMAL_DISTANCE, distance),
+            (COURSE_ERROR, wrap(S.chi - CHI_T)),
+            (CHI_D, CHI_T + k_d * NORMAL_DISTANCE / k_chi),
+            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (OMEGA, CHI_T_DOT + k_d * NORMAL_DISTANCE - k_chi * COURSE_ERROR),
+            (CHI_C, S.chi + OMEGA / alpha),
+        ]
+
+    def extra_outputs(self) -> tuple[str, ...]:
+        return ("omega", "lqr_distance")
