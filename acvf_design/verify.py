@@ -721,6 +721,10 @@ def verify(
     # region estimate: the smallest V among violations (sampled, then minimised with IPOPT)
     region_level, region_point = (float(-lowest.values[0]), lowest.points[0].copy()) if lowest.values.size else (math.inf, None)
     region_refinements = []
+    for start in lowest.points:
+        shrunk = _shrink_along_ray(evaluator, start, mu, gain, box)
+        if shrunk is not None and shrunk[0] < region_level:
+            region_level, region_point = shrunk
     if refiner is not None:
         for start in lowest.points:
             point, status, iters = refiner.minimise_level(start)
@@ -912,6 +916,32 @@ def verify(
         "samples_per_s": total / t_sample if t_sample > 0 else None,
     }
     return VerificationResult(problem, sampling, composite, manifold, reaching, cascade, mc_dict, composite_status, verdict, timing)
+
+
+def _shrink_along_ray(
+    evaluator: _Evaluator, point: np.ndarray, mu: float, gain: float, box: Box, steps: int = 64
+) -> tuple[float, np.ndarray] | None:
+    """The violation of smallest V on the ray from the manifold point (x, e = 0, χ̃ = 0) through ``point``.
+
+    Scales (e, χ̃) by 2^-j, j = 1..steps, at the same x. Near the origin V̇ and V are both quadratic,
+    so a violation along a direction of the indefinite quadratic form persists all the way down.
+    """
+    x, e, chi = (float(v) for v in point)
+    chi_tilde = evaluator.point(x, e, chi)["chi_tilde"]
+    scale = 2.0 ** -np.arange(1, steps + 1)
+    xs, es = np.full(steps, x), e * scale
+    chi_d = evaluator(xs, es, np.zeros(steps))["chi_d"]
+    chis = chi_d + chi_tilde * scale
+    if not box.full_circle:
+        chis = chis + 2 * math.pi * np.round((0.5 * (box.chi[0] + box.chi[1]) - chis) / (2 * math.pi))
+    out = evaluator(xs, es, chis)
+    inside = np.ones(steps, dtype=bool) if box.full_circle else (chis >= box.chi[0]) & (chis <= box.chi[1])
+    bad = violation_mask(out, mu, gain) & inside
+    if not np.any(bad):
+        return None
+    levels = np.where(bad, 0.5 * out["e"] ** 2 + 0.5 * mu * out["chi_tilde"] ** 2, np.inf)
+    j = int(np.argmin(levels))
+    return float(levels[j]), np.array([x, es[j], chis[j]])
 
 
 def _region(box: Box, mu: float, level: float, point: np.ndarray | None, chi_margin: float, evaluator: _Evaluator) -> dict[str, Any]:

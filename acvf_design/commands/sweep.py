@@ -1,0 +1,84 @@
+"""``acvf sweep``: a resumable parameter sweep from a TOML config into an SQLite store, locally or on Dask."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import JsonOption, emit
+
+ORDER = 50
+
+
+def sweep(
+    config: Annotated[Path | None, typer.Argument(help="Sweep configuration (TOML); see --example.")] = None,
+    store: Annotated[Path | None, typer.Option("--store", help="SQLite store of the results (created if missing; reruns resume).")] = None,
+    example: Annotated[bool, typer.Option("--example", help="Print a valid example configuration (216 cases) and exit.")] = False,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Run on a dask.distributed scheduler, e.g. tcp://127.0.0.1:8786 (default: local processes)."),
+    ] = None,
+    workers: Annotated[int, typer.Option("--workers", help="Local worker processes (0: run in this process).")] = 2,
+    export: Annotated[
+        Path | None,
+        typer.Option("--export", help="After the run, write this config's stored cases to FILE.csv or FILE.parquet (one row per case)."),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Plan only: count the cases and those already stored; compute nothing.")
+    ] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Run every case of CONFIG that is not yet in the store: plan -> run -> store.
+
+    Each case (a combination of path, law, gains, wind, airspeed and initial-condition set) is keyed
+    by a hash of its parameters and written to the SQLite store (WAL) in its own transaction as soon as
+    it finishes, so an interrupted or killed sweep loses only the cases in flight and a rerun computes
+    only the missing ones. With --export the config's cases are also written as CSV or Parquet.
+    """
+    from ..errors import ConfigError, ParameterError
+
+    if example:
+        from ..sweep import EXAMPLE_CONFIG
+
+        typer.echo(EXAMPLE_CONFIG, nl=False)
+        return
+    if config is None:
+        raise ConfigError("a sweep needs a CONFIG file (see `acvf sweep --example`)")
+    if store is None:
+        raise ConfigError("a sweep needs --store PATH (the SQLite file the results go to)")
+    if export is not None and export.suffix.lower() not in (".csv", ".parquet", ".pq"):
+        raise ParameterError(f"--export file must end in .csv or .parquet, got {export.name!r}")
+    from ..sweep import SweepStore, export_sweep, load_config, plan, run_sweep
+
+    cfg = load_config(config)
+    if dry_run:
+        cases = plan(cfg)
+        with SweepStore(store) as db:
+            done = len(db.done_keys(c.key for c in cases))
+        payload = {"cases_total": len(cases), "cases_done": done, "cases_computed": 0, "store": str(store), "config_hash": cfg.digest()}
+        emit(payload, as_json, f"{cfg.source}: {len(cases)} cases, {done} already in {store}, {len(cases) - done} to compute")
+        return
+    summary = run_sweep(cfg, store, scheduler=scheduler, workers=workers, progress=not as_json)
+    if export is not None:
+        summary.export = str(export_sweep(cfg, store, export))
+    payload = summary.to_dict()
+    rate = f", {summary.cases_per_s:.2f} cases/s" if summary.cases_per_s else ""
+    lines = [
+        f"{cfg.source}: {summary.cases_total} cases, {summary.cases_done} in {store} "
+        f"({summary.cases_computed} computed now in {summary.seconds:.1f} s{rate}; {summary.scheduler})",
+    ]
+    if summary.cases_errors:
+        lines.append(f"  {summary.cases_errors} cases ended in a user error (stored; see the error column)")
+    if summary.cases_failed:
+        lines.append(f"  {summary.cases_failed} cases crashed and were not stored (a rerun retries them):")
+        lines += [f"    {f}" for f in summary.failures[:5]]
+    if summary.export:
+        lines.append(f"  exported to {summary.export}")
+    emit(payload, as_json, "\n".join(lines))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``sweep`` to ``app``."""
+    app.command()(sweep)

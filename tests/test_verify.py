@@ -1,0 +1,304 @@
+"""Stability verification: interval arithmetic, the three Lyapunov checks, Monte Carlo, and ``acvf verify``.
+
+Independent checks use the paper's closed forms typed here (eqs. (6), (10), (24)), not the toolkit's
+generated code, so a wrong derivation or a wrong sampler would show.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from acvf_design import symbols as S
+from acvf_design.cli import main
+from acvf_design.derive import derive
+from acvf_design.errors import ParameterError
+from acvf_design.interval import IntervalDomainError, interval, interval_eval, lower, prove_negative, upper
+from acvf_design.model import Model, ground_speed
+from acvf_design.montecarlo import monte_carlo
+from acvf_design.verify import (
+    E_BOX,
+    STATUS_CERTIFIED,
+    STATUS_COUNTEREXAMPLE,
+    Box,
+    composite_expression,
+    manifold_expression,
+    verify,
+)
+
+PATH = "10*sin(0.05*x)"
+MODEL = Model.from_degrees(10.0, 5.0, 30.0)
+WX, WY = MODEL.wind
+
+
+def paper_vdot(x, y, chi, k=0.12, eta=1.0, eps=1.0, mu=1.0):
+    """V̇ = e ė − μ η χ̃ sat(χ̃/ε) from eqs. (4), (6), (7) and (24), typed independently of the toolkit."""
+    e = 10 * np.sin(0.05 * x) - y
+    chi_t = np.arctan(0.5 * np.cos(0.05 * x))
+    v_g = ground_speed(chi, 10.0, WX, WY)
+    e_dot = v_g * np.sin(chi_t - chi) / np.cos(chi_t)
+    chi_d = np.where(
+        e <= 0,
+        chi_t - np.pi / 2 + np.arccos(1 - np.exp(k * np.minimum(e, 0))),
+        chi_t + np.pi / 2 - np.arccos(1 - np.exp(-k * np.maximum(e, 0))),
+    )
+    chi_tilde = np.angle(np.exp(1j * (chi - chi_d)))
+    return e * e_dot - mu * eta * chi_tilde * np.clip(chi_tilde / eps, -1, 1)
+
+
+@pytest.fixture(scope="module")
+def default_result():
+    return verify(PATH, samples=8192, seed=3, montecarlo_cases=0)
+
+
+# ------------------------------------------------------------------------------------------
+# interval arithmetic
+# ------------------------------------------------------------------------------------------
+
+
+def test_interval_encloses_the_manifold_expression_on_random_boxes():
+    derivation = derive(PATH)
+    expr = manifold_expression(derivation, MODEL)
+    k = sp.Symbol("k", positive=True)
+    rng = np.random.default_rng(0)
+    from acvf_design.codegen.numpy_backend import load_program
+
+    prog = load_program(derivation.analysis)
+    for _ in range(20):
+        x0 = rng.uniform(-150, 140)
+        e0 = rng.uniform(0.05, 30)
+        box_x, box_e = (x0, x0 + rng.uniform(0.1, 10)), (e0, e0 + rng.uniform(0.01, 5))
+        enclosure = interval_eval(expr, {S.x: interval(*box_x), E_BOX: interval(*box_e), k: interval(0.12)})
+        xs = rng.uniform(*box_x, 200)
+        es = rng.uniform(*box_e, 200)
+        ys = 10 * np.sin(0.05 * xs) - es
+        chi_d = np.arctan(0.5 * np.cos(0.05 * xs)) + np.arcsin(1 - np.exp(-0.12 * es))
+        out = prog(xs, ys, chi_d, ground_speed(chi_d, 10.0, WX, WY), k=0.12, eta=1.0, eps=1.0, alpha=1.0, mu=1.0)
+        values = out["v1dot_manifold"]
+        assert np.all(values >= lower(enclosure)) and np.all(values <= upper(enclosure))
+
+
+def test_interval_functions_are_sound_at_points_and_across_the_branch_cut():
+    t = sp.Symbol("t", real=True)
+    for value in (-0.99, -0.3, 0.0, 0.4, 1.0):
+        for fn, ref in ((sp.asin, math.asin), (sp.atan, math.atan), (sp.acos, math.acos), (sp.tanh, math.tanh)):
+            got = interval_eval(fn(t), {t: interval(value)})
+            assert lower(got) <= ref(value) <= upper(got)
+            assert upper(got) - lower(got) < 1e-14
+    # atan2 on a box that straddles the negative x axis covers the whole circle
+    y = sp.Symbol("y", real=True)
+    got = interval_eval(sp.atan2(y, t), {y: interval(-0.1, 0.1), t: interval(-2.0, -1.0)})
+    assert lower(got) <= -3.1 and upper(got) >= 3.1
+    with pytest.raises(IntervalDomainError):
+        interval_eval(sp.sqrt(t), {t: interval(-1.0, 1.0)})
+    with pytest.raises(IntervalDomainError):
+        interval_eval(sp.asin(t), {t: interval(0.5, 1.5)})
+
+
+def test_branch_and_bound_certifies_refutes_and_gives_up_honestly():
+    x = sp.Symbol("x", real=True)
+    # -(x^2 - x + 0.3) < 0 on [0, 1] (its minimum gap is 0.05): the naive enclosure fails, bisection proves it.
+    proof = prove_negative(-(x**2 - x + sp.Rational(3, 10)), [x], [(0.0, 1.0)])
+    assert proof.status == "certified" and proof.boxes > 1 and proof.max_upper < 0
+    # -(x^2 - x + 0.24) is positive at x = 0.5: refuted with a witness.
+    proof = prove_negative(-(x**2 - x + sp.Rational(24, 100)), [x], [(0.0, 1.0)])
+    assert proof.status == "refuted" and proof.witness_lower > 0
+    # -(x - 0.5)^2 touches 0: it cannot be proven strictly negative, and it is not claimed.
+    proof = prove_negative(-((x - sp.Rational(1, 2)) ** 2), [x], [(0.0, 1.0)], max_boxes=300)
+    assert proof.status == "undecided" and proof.undecided_count > 0
+
+
+# ------------------------------------------------------------------------------------------
+# the three checks
+# ------------------------------------------------------------------------------------------
+
+
+def test_composite_counterexample_matches_the_papers_closed_form_and_is_proven(default_result):
+    r = default_result.to_dict()
+    assert r["status"] == STATUS_COUNTEREXAMPLE
+    ce = r["composite"]["counterexample"]
+    independent = float(paper_vdot(np.array(ce["x"]), np.array(ce["y"]), np.array(ce["chi"])))
+    assert independent == pytest.approx(ce["vdot"], rel=1e-9)
+    assert ce["vdot"] == r["composite"]["max_vdot"] > 0
+    assert ce["proven_by_interval_arithmetic"] and ce["vdot_interval"][0] > 0
+    # the failing step: e*edot > 0 off the manifold while V1dot < 0 on it at the same (x, e)
+    assert ce["e_edot"] > 0 > ce["v1dot_manifold_same_x_e"]
+    assert ce["e_edot"] + ce["mu_v2dot"] == pytest.approx(ce["vdot"], rel=1e-12)
+    # the maximum over the box is at least the best sample, and refinement only improves it
+    assert r["composite"]["max_vdot"] >= r["composite"]["max_vdot_sampled"]
+    assert "Proposition 1" in default_result.verdict and "chi = chi_d" in default_result.verdict
+
+
+def test_sampled_violation_count_agrees_with_the_independent_formula():
+    result = verify(PATH, samples=4096, seed=11, refine=False, certify=False, worst=4096)
+    worst = result.to_dict()["composite"]["worst_samples"]
+    xs = np.array([w["x"] for w in worst])
+    ys = np.array([w["y"] for w in worst])
+    chis = np.array([w["chi"] for w in worst])
+    independent = paper_vdot(xs, ys, chis)
+    np.testing.assert_allclose(independent, [w["vdot"] for w in worst], rtol=1e-9, atol=1e-9)
+    borderline = int(np.sum(np.abs(independent) < 1e-9))
+    assert abs(result.composite["violations"] - int(np.sum(independent > 0))) <= borderline
+    assert 0.2 < result.composite["violation_fraction"] < 0.8
+
+
+def test_manifold_is_certified_and_matches_eq_10(default_result):
+    m = default_result.to_dict()["manifold"]
+    assert m["status"] == STATUS_CERTIFIED
+    assert m["certificate"]["status"] == STATUS_CERTIFIED and m["certificate"]["boxes"] >= 2
+    assert all(region["max_upper_bound"] < 0 for region in m["certificate"]["regions"])
+    assert m["violations"] == 0 and m["max_vdot"] < 0
+    # eq. (10) at the reported argmax: V1dot = -|e| v_g (1 - exp(-k|e|)) / cos chi_t with v_g along chi_d
+    a = m["argmax"]
+    chi_t = math.atan(0.5 * math.cos(0.05 * a["x"]))
+    v_g = float(ground_speed(a["chi_d"], 10.0, WX, WY))
+    eq10 = -abs(a["e"]) * v_g * (1 - math.exp(-0.12 * abs(a["e"]))) / math.cos(chi_t)
+    assert eq10 == pytest.approx(m["max_vdot"], rel=1e-6, abs=1e-15)
+
+
+def test_reaching_condition_is_an_identity_and_18_fails_only_inside_the_layer(default_result):
+    r = default_result.to_dict()["reaching"]
+    assert r["symbolic_identity"] and r["status"] == STATUS_CERTIFIED
+    assert r["max_abs_residual_sampled"] < 1e-9
+    assert r["literal_18_violations"] > 0  # inside |chi~| < eps the sat law gives -eta chi~^2/eps > -eta|chi~|
+    assert r["max_vdot2_plus_eta_abs_chi_tilde_outside_layer"] <= 1e-9
+    sign = verify(PATH, "proposed-sign", samples=2048, refine=False, certify=False).to_dict()["reaching"]
+    assert sign["symbolic_identity"] and sign["literal_18_violations"] == 0
+
+
+def test_local_mu_threshold_separates_local_success_from_failure():
+    small = Box(x=(-150.0, 150.0), e=(-1.0, 1.0))
+    base = verify(PATH, box=small, samples=2048, refine=False, certify=False)
+    threshold = base.composite["local_mu_threshold"]
+    # independent: max over the path of |grad phi| v_g(chi_t) eps / (4 k eta)
+    xs = np.linspace(-150, 150, 4097)
+    chi_t = np.arctan(0.5 * np.cos(0.05 * xs))
+    expected = np.max(np.sqrt(1 + 0.25 * np.cos(0.05 * xs) ** 2) * ground_speed(chi_t, 10.0, WX, WY)) / (4 * 0.12)
+    assert threshold == pytest.approx(expected, rel=1e-9)
+    below = verify(PATH, params={"mu": 0.5 * threshold}, box=small, samples=8192, worst=3)
+    above = verify(PATH, params={"mu": 1.5 * threshold}, box=small, samples=8192, worst=3)
+    assert below.status == STATUS_COUNTEREXAMPLE
+    assert below.composite["region"]["c"] < 1e-6  # violations arbitrarily close to the origin
+    assert above.status == "no violation in 8192 samples"
+    assert above.composite["region"]["limited_by"] == "the box's e range"
+
+
+def test_region_estimate_is_below_every_sampled_violation():
+    mu = 60.0
+    result = verify(PATH, params={"mu": mu}, samples=8192, worst=3, certify=False)
+    region = result.composite["region"]
+    assert result.status == STATUS_COUNTEREXAMPLE and 0 < region["c"] < 0.5 * 40.0**2
+    assert region["violation_proven"]
+    # every sampled violation lies at a level >= c (checked on the worst samples, independently)
+    for w in result.composite["worst_samples"]:
+        level = 0.5 * w["e"] ** 2 + 0.5 * mu * w["chi_tilde"] ** 2
+        assert level >= region["c"] - 1e-9
+
+
+def test_chunking_and_seeds_do_not_change_the_result():
+    kw = {"samples": 3000, "refine": False, "certify": False, "seed": 5}
+    a = verify(PATH, chunk=3000, **kw).to_dict()
+    b = verify(PATH, chunk=256, **kw).to_dict()
+    for key in ("max_vdot", "violations"):
+        assert a["composite"][key] == b["composite"][key]
+    assert a["manifold"]["max_vdot"] == b["manifold"]["max_vdot"]
+    grid = verify(PATH, design="grid", samples=1000, refine=False, certify=False).to_dict()
+    assert grid["sampling"]["per_axis"] == 10 and grid["composite"]["samples"] == 1000
+
+
+def test_composite_expression_agrees_with_the_sampled_program():
+    derivation = derive(PATH)
+    expr = composite_expression(derivation, MODEL)
+    consts = {p.symbol: v for p, v in zip(derivation.analysis.params, (0.12, 1.0, 1.0, 1.0, 1.0), strict=True)}
+    for x, e, chi in ((3.0, 2.0, 0.4), (-80.0, -12.0, 2.9), (140.0, 35.0, -3.0)):
+        enclosure = interval_eval(
+            expr, {S.x: interval(x), E_BOX: interval(e), S.chi: interval(chi), **{k: interval(v) for k, v in consts.items()}}
+        )
+        value = float(paper_vdot(np.array(x), np.array(10 * math.sin(0.05 * x) - e), np.array(chi)))
+        assert lower(enclosure) - 1e-9 <= value <= upper(enclosure) + 1e-9
+
+
+# ------------------------------------------------------------------------------------------
+# Monte Carlo
+# ------------------------------------------------------------------------------------------
+
+
+def test_monte_carlo_fraction_distribution_and_worst_case():
+    derivation = derive(PATH)
+    box = Box(x=(-100.0, -50.0), e=(-30.0, 30.0))
+    params = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0, "mu": 1.0}
+    long = monte_carlo(derivation, params, MODEL, box, n=6, duration=15.0, dt=2e-3, seed=2)
+    d = long.to_dict()
+    assert d["settled_fraction"] == 1.0 and d["settled"] == 6
+    times = long.settling_times
+    assert d["worst"]["settling_time_s"] == pytest.approx(np.max(times))
+    assert d["settling_time_quantiles_s"]["p0"] <= d["settling_time_quantiles_s"]["p50"] <= d["settling_time_quantiles_s"]["p100"]
+    assert sum(d["settling_time_histogram"]["counts"]) == 6
+    short = monte_carlo(derivation, params, MODEL, box, n=6, duration=1.0, dt=2e-3, seed=2).to_dict()
+    assert short["settled_fraction"] < 1.0 and short["worst"]["settled"] is False and short["worst"]["settling_time_s"] is None
+    json.dumps(short, allow_nan=False)
+
+
+# ------------------------------------------------------------------------------------------
+# bad input and the command line
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"params": {"mu": 0.0}}, "mu must be positive"),
+        ({"params": {"mu": -1.0}}, "mu must be positive"),
+        ({"params": {"k": 0.0}}, "k must be positive"),
+        ({"samples": 0}, "samples"),
+        ({"design": "lhs"}, "design"),
+    ],
+)
+def test_bad_verify_arguments_are_parameter_errors(kwargs, message):
+    with pytest.raises(ParameterError, match=message):
+        verify(PATH, **kwargs)
+
+
+def test_bad_boxes_are_parameter_errors():
+    with pytest.raises(ParameterError, match="zero width"):
+        Box(x=(1.0, 1.0))
+    with pytest.raises(ParameterError, match="upper end below"):
+        Box(e=(2.0, 1.0))
+    with pytest.raises(ParameterError, match="XMIN,XMAX"):
+        Box.from_text("1,2,3")
+    with pytest.raises(ParameterError, match="more than one turn"):
+        Box.from_text("0,1,-1,1,-200,200")
+
+
+def test_cli_verify_json_contract(capsys):
+    code = main(["verify", "--samples", "2048", "--mc-cases", "3", "--mc-duration", "12", "--mc-dt", "0.002", "--json"])
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["status"] == STATUS_COUNTEREXAMPLE
+    ce = payload["composite"]["counterexample"]
+    assert {"x", "y", "chi"} <= set(ce) and payload["composite"]["max_vdot"] > 0
+    assert payload["manifold"]["max_vdot"] < 0
+    assert payload["problem"]["params"] == {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0, "mu": 1.0}
+    assert payload["problem"]["wind_speed"] == 5.0 and payload["problem"]["wind_direction_deg"] == pytest.approx(30.0)
+    assert payload["montecarlo"]["cases"] == 3
+    assert {"numpy", "sympy", "casadi", "mpmath", "acvf_design"} <= set(payload["versions"])
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["verify", "--mu", "0"], "mu must be positive"),
+        (["verify", "--box", "0,0,-1,1"], "zero width"),
+        (["verify", "--box=-1,1,2,2"], "zero width"),
+        (["verify", "--path", "__import__('os')"], "column"),
+        (["verify", "--wind", "12,0"], "at or above the airspeed"),
+    ],
+)
+def test_cli_verify_bad_input_is_one_line(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("acvf: error:") and message in err and "\n" not in err
