@@ -113,6 +113,7 @@ class Comparison:
         labels = [_label(self.row(r.law)) for r in runs]
         fig = plot_runs(runs, labels=labels, zoom=zoom)
         fig.suptitle(self.scenario.title, fontsize=9)
+        fig.tight_layout(rect=(0, 0, 1, 0.97))
         return fig
 
     def table(self) -> str:
