@@ -1007,19 +1007,19 @@ def _local_results(cases: Sequence[Case], workers: int) -> Iterable[tuple[Case, 
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask_results(cases: Sequence[Case], address: str) -> Iterable[tuple[Case, dict[str, Any]]]:
+def _dask_results(cases: Sequence[Case], address: str, timeout: float = 30.0) -> Iterable[tuple[Case, dict[str, Any]]]:
     """Results as they finish, from a ``dask.distributed`` scheduler at ``address``."""
     try:
         from distributed import Client, as_completed
     except ImportError:  # pragma: no cover
         raise ConfigError("--scheduler needs dask.distributed (pip install distributed)") from None
     try:
-        client = Client(address, timeout=30, set_as_default=False)
+        client = Client(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError) as exc:
         raise ConfigError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split())}") from None
     try:
         futures = {client.submit(compute_case, case.spec, key=f"acvf-case-{case.key}", pure=False): case for case in cases}
-        for future in as_completed(futures):
+        for future in as_completed(futures, loop=client.loop):
             yield futures[future], future.result()
     finally:
         client.close()
@@ -1033,6 +1033,7 @@ def run_sweep(
     workers: int = 2,
     progress: bool = False,
     on_case: Callable[[Case, Mapping[str, Any]], None] | None = None,
+    connect_timeout: float = 30.0,
 ) -> SweepSummary:
     """Compute every case of ``cfg`` that is not yet in ``store``, writing each as it finishes.
 
@@ -1050,6 +1051,8 @@ def run_sweep(
         Show a tqdm bar with ETA on stderr (when it is a terminal).
     on_case
         Called after each case is stored (for tests and callers that stream results).
+    connect_timeout
+        Seconds to wait for the Dask scheduler.
     """
     if scheduler is None and (int(workers) != workers or workers < 0):
         raise ParameterError(f"workers must be 0 or more, got {workers!r}")
@@ -1065,7 +1068,7 @@ def run_sweep(
         bar = _progress(len(missing), progress)
         try:
             if missing:
-                stream = _dask_results(missing, scheduler) if scheduler else _local_results(missing, int(workers))
+                stream = _dask_results(missing, scheduler, connect_timeout) if scheduler else _local_results(missing, int(workers))
                 for case, outcome in stream:
                     if outcome["status"] == "crash":
                         failures.append(f"{case.key}: {outcome['error']}")

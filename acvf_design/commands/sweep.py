@@ -21,6 +21,7 @@ def sweep(
         typer.Option("--scheduler", help="Run on a dask.distributed scheduler, e.g. tcp://127.0.0.1:8786 (default: local processes)."),
     ] = None,
     workers: Annotated[int, typer.Option("--workers", help="Local worker processes (0: run in this process).")] = 2,
+    connect_timeout: Annotated[float, typer.Option("--connect-timeout", help="Seconds to wait for the Dask scheduler.")] = 30.0,
     export: Annotated[
         Path | None,
         typer.Option("--export", help="After the run, write this config's stored cases to FILE.csv or FILE.parquet (one row per case)."),
@@ -60,7 +61,7 @@ def sweep(
         payload = {"cases_total": len(cases), "cases_done": done, "cases_computed": 0, "store": str(store), "config_hash": cfg.digest()}
         emit(payload, as_json, f"{cfg.source}: {len(cases)} cases, {done} already in {store}, {len(cases) - done} to compute")
         return
-    summary = run_sweep(cfg, store, scheduler=scheduler, workers=workers, progress=not as_json)
+    summary = run_sweep(cfg, store, scheduler=scheduler, workers=workers, progress=not as_json, connect_timeout=connect_timeout)
     if export is not None:
         summary.export = str(export_sweep(cfg, store, export))
     payload = summary.to_dict()

@@ -1,0 +1,364 @@
+"""Sweeps: configuration errors, planning, the SQLite store, kill -9 resume, Dask, export, stability maps."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from acvf_design.cli import main
+from acvf_design.errors import ConfigError
+from acvf_design.sweep import (
+    EXAMPLE_CONFIG,
+    SweepStore,
+    case_key,
+    export_sweep,
+    parse_config,
+    plan,
+    run_sweep,
+    stability_maps,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+
+SMALL = """\
+[sweep]
+compute = ["metrics"]
+
+[parameters]
+k = [0.12, 0.24]
+wind_speed = [0.0, 5.0]
+
+[simulation]
+duration = 6.0
+dt = 0.002
+"""
+
+
+def small_config(extra: str = "") -> str:
+    return SMALL + extra
+
+
+# ------------------------------------------------------------------------------------------
+# configuration and plan
+# ------------------------------------------------------------------------------------------
+
+
+def test_example_config_is_valid_and_has_at_least_200_distinct_cases(capsys):
+    assert main(["sweep", "--example"]) == 0
+    printed = capsys.readouterr().out
+    assert printed == EXAMPLE_CONFIG
+    cfg = parse_config(printed, "example.toml")
+    cases = plan(cfg)
+    assert len(cases) == 216 and len({c.key for c in cases}) == 216
+    assert [c.key for c in plan(parse_config(printed))] == [c.key for c in cases]  # keys are deterministic
+    assert {c.spec["wind_direction_deg"] for c in cases} == {0.0, 90.0, 180.0, 270.0}
+    assert all(c.key == case_key(c.spec) for c in cases)
+
+
+def test_case_keys_follow_the_parameters_not_the_labels():
+    a = plan(parse_config(small_config("[initial_conditions.table1]\nstarts = [[-100.0, -20.0, 90.0]]\n")))
+    renamed = small_config("[initial_conditions.mine]\nstarts = [[-100.0, -20.0, 90.0]]\n").replace(
+        "[parameters]\n", '[parameters]\ninitial_conditions = "mine"\n'
+    )
+    b = plan(parse_config(renamed))
+    assert sorted(c.key for c in a) == sorted(c.key for c in b)
+    moved = plan(parse_config(small_config("[initial_conditions.table1]\nstarts = [[-100.0, -21.0, 90.0]]\n")))
+    assert not {c.key for c in moved} & {c.key for c in a}
+    # a gain the law does not take is merged away rather than duplicating cases
+    sign = plan(parse_config(SMALL.replace("[parameters]\n", '[parameters]\nlaw = "proposed-sign"\neps = [0.5, 1.0]\n')))
+    assert len(sign) == 4
+
+
+def test_random_design_draws_within_ranges_reproducibly():
+    text = """
+[sweep]
+design = "random"
+cases = 12
+seed = 4
+[parameters]
+k = {min = 0.05, max = 0.3}
+wind_direction_deg = [0.0, 180.0]
+"""
+    cases = plan(parse_config(text))
+    again = plan(parse_config(text))
+    assert [c.key for c in cases] == [c.key for c in again] and len(cases) == 12
+    assert all(0.05 <= c.spec["params"]["k"] <= 0.3 for c in cases)
+    assert {c.spec["wind_direction_deg"] for c in cases} <= {0.0, 180.0}
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("[sweep]\ndesign = 'grid'\n[parameters]\nk = [0.1,\n", "malformed TOML"),
+        ("[sweep]\ncompute = ['metrics']\n\n[parameters]\nk = [0.1]\nkay = [0.2]\n", "parameters.kay (line 6): unknown parameter 'kay'"),
+        ("[sweep]\ncompute = ['metrics']\nworkers = 3\n", "sweep.workers (line 3): unknown key 'workers'"),
+        ("[sweeps]\ncompute = ['metrics']\n", "sweeps (line 1): unknown table"),
+        ("[parameters]\nk = []\n", "parameters.k (line 2): empty design: k is an empty list"),
+        ("[sweep]\ndesign = 'random'\ncases = 0\n", "sweep.cases (line 3): empty design"),
+        ("[parameters]\nmu = [1.0, 0.0]\n[sweep]\ncompute = ['verify']\n", "parameters.mu (line 2): mu must be positive"),
+        ("[verify]\nsamples = 100\nx = [5.0, 5.0]\n", "verify.x (line 3): [5, 5] has zero width"),
+        ("[parameters]\nwind_speed = [5.0, 12.0]\n", "parameters.wind_speed (line 2): wind speed 12 m/s is at or above the airspeed"),
+        ("[parameters]\npath = ['10*sin(0.05*x)', 'os.system(1)']\n", "parameters.path (line 2): path 'os.system(1)'"),
+        ("[parameters]\ninitial_conditions = 'ring'\n", "no initial-condition set 'ring'"),
+        ("[initial_conditions.a]\nstarts = [[1, 2]]\n[parameters]\ninitial_conditions = 'a'\n", "initial_conditions.a.starts (line 2)"),
+        ("[parameters]\nk = {min = 0.1, max = 0.2}\n", "needs design = 'random'"),
+    ],
+)
+def test_bad_configs_name_the_key_and_line(text, needle):
+    with pytest.raises(ConfigError) as info:
+        parse_config(text, "bad.toml")
+    message = str(info.value)
+    assert needle in message and message.startswith("bad.toml") and "\n" not in message
+
+
+def test_cli_bad_config_is_one_line(tmp_path, capsys):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[parameters]\nk = [0.1]\nkk = 2\n")
+    assert main(["sweep", str(cfg), "--store", str(tmp_path / "s.db")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("acvf: error:") and "parameters.kk (line 3)" in err and "\n" not in err
+    assert main(["sweep", str(cfg)]) == 2
+    assert "--store" in capsys.readouterr().err
+    assert main(["sweep", str(tmp_path / "missing.toml"), "--store", str(tmp_path / "s.db")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------------------
+# store, resume, export
+# ------------------------------------------------------------------------------------------
+
+
+def test_rerun_computes_only_missing_cases_and_exports(tmp_path):
+    store = tmp_path / "s.db"
+    cfg = parse_config(small_config())
+    first = run_sweep(cfg, store, workers=0)
+    assert (first.cases_total, first.cases_done, first.cases_computed) == (4, 4, 4)
+    again = run_sweep(cfg, store, workers=0)
+    assert (again.cases_done, again.cases_computed) == (4, 0)
+    bigger = parse_config(small_config().replace("k = [0.12, 0.24]", "k = [0.12, 0.24, 0.48]"))
+    grown = run_sweep(bigger, store, workers=0)
+    assert (grown.cases_total, grown.cases_done, grown.cases_computed) == (6, 6, 2)
+    with SweepStore(store) as db:
+        rows = db.rows(c.key for c in plan(bigger))
+        assert db.integrity() == "ok"
+    # stronger wind from the Table I start settles differently: results are per case, not copies
+    efforts = {(r["spec"]["params"]["k"], r["spec"]["wind_speed"]): r["result"]["metrics"]["first_effort"] for r in rows}
+    assert len(set(efforts.values())) == 6
+    import pyarrow.parquet as pq
+
+    csv_path = export_sweep(bigger, store, tmp_path / "out.csv")
+    pq_path = export_sweep(bigger, store, tmp_path / "out.parquet")
+    table = pq.read_table(pq_path)
+    assert table.num_rows == 6 and {"key", "k", "wind_speed", "metrics.settled_fraction", "metrics.first_effort"} <= set(table.column_names)
+    assert sorted(table.column("metrics.first_effort").to_pylist()) == sorted(efforts.values())
+    lines = csv_path.read_text().splitlines()
+    assert len(lines) == 7 and lines[0].startswith("key,status,error,path,law")
+
+
+def test_user_errors_are_stored_and_crashes_are_retried(tmp_path, monkeypatch):
+    store = tmp_path / "s.db"
+    paths = '[parameters]\npath = ["10*sin(0.05*x)", "sqrt(x)"]\n'
+    # metrics only: a start where the path is undefined is a failed start of an ok case
+    summary = run_sweep(parse_config(small_config().replace("[parameters]\n", paths)), store, workers=0)
+    assert (summary.cases_total, summary.cases_errors) == (8, 0)
+    with SweepStore(store) as db:
+        sqrt_rows = [r for r in db.rows() if r["spec"]["path"] == "sqrt(x)"]
+    assert len(sqrt_rows) == 4 and all(
+        r["result"]["metrics"]["failed"] == 1 and r["result"]["metrics"]["settled_fraction"] == 0 for r in sqrt_rows
+    )
+    # verify over x in [-150, 150]: sqrt(x) is undefined in the box, a user error of the case, stored as such
+    with_verify = (
+        small_config("[verify]\nsamples = 256\n")
+        .replace("[parameters]\n", paths)
+        .replace('compute = ["metrics"]', 'compute = ["metrics", "verify"]')
+    )
+    summary = run_sweep(parse_config(with_verify), tmp_path / "v.db", workers=0)
+    assert (summary.cases_total, summary.cases_done, summary.cases_errors) == (8, 8, 4)
+    with SweepStore(tmp_path / "v.db") as db:
+        errors = [r for r in db.rows() if r["status"] == "error"]
+    assert len(errors) == 4 and all("PathDomainError" in r["error"] and r["spec"]["path"] == "sqrt(x)" for r in errors)
+    assert run_sweep(parse_config(with_verify), tmp_path / "v.db", workers=0).cases_computed == 0  # errors are not retried
+
+    import acvf_design.sweep as sweep_module
+
+    store2 = tmp_path / "s2.db"
+    real = sweep_module._metrics
+
+    def flaky(spec):
+        if spec["params"]["k"] == 0.24:
+            raise RuntimeError("simulated bug")
+        return real(spec)
+
+    monkeypatch.setattr(sweep_module, "_metrics", flaky)
+    broken = run_sweep(parse_config(small_config()), store2, workers=0)
+    assert (broken.cases_computed, broken.cases_failed, broken.cases_done) == (2, 2, 2)
+    assert "RuntimeError: simulated bug" in broken.failures[0]
+    monkeypatch.setattr(sweep_module, "_metrics", real)
+    fixed = run_sweep(parse_config(small_config()), store2, workers=0)
+    assert (fixed.cases_computed, fixed.cases_failed, fixed.cases_done) == (2, 0, 4)
+
+
+KILL_CONFIG = """\
+[sweep]
+compute = ["metrics"]
+
+[parameters]
+k = [0.08, 0.1, 0.12, 0.14, 0.16, 0.18]
+eta = [0.6, 0.8, 1.0, 1.2, 1.4]
+
+[simulation]
+duration = 10.0
+dt = 0.001
+"""
+
+
+def _count(store: Path) -> int:
+    if not store.exists():
+        return 0
+    try:
+        db = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=5)
+        try:
+            return int(db.execute("SELECT count(*) FROM cases").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.OperationalError:
+        return 0
+
+
+def test_kill_9_mid_run_loses_only_cases_in_flight_and_resumes(tmp_path):
+    cfg_path = tmp_path / "kill.toml"
+    cfg_path.write_text(KILL_CONFIG)
+    store = tmp_path / "kill.db"
+    total = len(plan(parse_config(KILL_CONFIG)))
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "acvf_design.cli", "sweep", str(cfg_path), "--store", str(store), "--json"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+        env=env,
+    )
+    try:
+        deadline = time.monotonic() + 90
+        while _count(store) < 4 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert proc.poll() is None, "the sweep finished before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)  # the coordinator and its worker processes, at once
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL
+    with SweepStore(store) as db:
+        assert db.integrity() == "ok"
+        survived = db.rows()
+    n_after_kill = len(survived)
+    assert 4 <= n_after_kill < total
+    assert all(r["status"] == "ok" and r["result"]["metrics"]["starts"] == 1 for r in survived)  # every stored row complete
+    killed_run = {r["run_id"] for r in survived}
+    assert len(killed_run) == 1
+
+    resumed = run_sweep(parse_config(KILL_CONFIG), store, workers=0)
+    assert resumed.cases_computed == total - n_after_kill
+    assert resumed.cases_done == resumed.cases_total == total
+    with SweepStore(store) as db:
+        assert db.integrity() == "ok"
+        rows = db.rows()
+        runs = db.db.execute("SELECT run_id, finished_at, cases_computed FROM runs ORDER BY started_at").fetchall()
+    assert len(rows) == total and len({r["key"] for r in rows}) == total
+    per_run = {run_id: sum(1 for r in rows if r["run_id"] == run_id) for run_id, _, _ in runs}
+    (first_id, first_finished, _), (second_id, second_finished, second_computed) = runs
+    assert first_finished is None and second_finished is not None  # the killed run never finished
+    assert per_run[first_id] == n_after_kill and per_run[second_id] == second_computed == total - n_after_kill  # none computed twice
+
+
+def test_dask_local_cluster_gives_the_same_results_as_local(tmp_path):
+    from distributed import LocalCluster
+
+    cfg = parse_config(small_config())
+    local = run_sweep(cfg, tmp_path / "local.db", workers=0)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1", protocol="tcp://", dashboard_address=None
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        remote = run_sweep(cfg, tmp_path / "dask.db", scheduler=address)
+    assert (remote.cases_total, remote.cases_computed, remote.cases_done) == (4, 4, 4) and remote.scheduler == address
+    with SweepStore(tmp_path / "local.db") as a, SweepStore(tmp_path / "dask.db") as b:
+        ra = {r["key"]: r["result"] for r in a.rows()}
+        rb = {r["key"]: r["result"] for r in b.rows()}
+    assert ra == rb and local.cases_computed == 4
+
+
+def test_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(small_config())
+    code = main(
+        ["sweep", str(cfg), "--store", str(tmp_path / "s.db"), "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "2", "--json"]
+    )
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and err.startswith("acvf: error: cannot reach the Dask scheduler") and "\n" not in err
+
+
+def test_cli_sweep_json_contract_and_dry_run(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(small_config())
+    store = tmp_path / "s.db"
+    assert main(["sweep", str(cfg), "--store", str(store), "--dry-run", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["cases_done"] == 0
+    assert main(["sweep", str(cfg), "--store", str(store), "--workers", "0", "--export", str(tmp_path / "o.csv"), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert (payload["cases_total"], payload["cases_done"], payload["cases_computed"]) == (4, 4, 4)
+    assert payload["export"].endswith("o.csv") and (tmp_path / "o.csv").exists()
+    assert main(["sweep", str(cfg), "--store", str(store), "--export", str(tmp_path / "o.xlsx")]) == 2
+
+
+# ------------------------------------------------------------------------------------------
+# stability maps
+# ------------------------------------------------------------------------------------------
+
+
+def test_stability_maps_pivot_the_grids(tmp_path):
+    maps = stability_maps(
+        tmp_path / "maps.db",
+        k_values=(0.06, 0.24),
+        eta_values=(0.5, 2.0),
+        wind_speeds=(0.0, 5.0),
+        wind_directions_deg=(0.0, 180.0),
+        starts=2,
+        duration=12.0,
+        dt=0.002,
+        verify_samples=512,
+        workers=0,
+    )
+    d = maps.to_dict()
+    for grid in (d["gains"], d["winds"]):
+        for key in ("settled_fraction", "worst_settling_time_s", "max_vdot"):
+            assert len(grid[key]) == 2 and all(len(line) == 2 for line in grid[key])
+        assert all(0.0 <= v <= 1.0 for line in grid["settled_fraction"] for v in line)
+        assert all(v > 0 for line in grid["max_vdot"] for v in line)  # Theorem 1's V is violated in every cell
+    # the wind map's calm row does not depend on direction; the windy row does
+    calm, windy = d["winds"]["max_vdot"]
+    assert calm[0] == pytest.approx(calm[1]) and windy[0] != pytest.approx(windy[1])
+    again = stability_maps(
+        tmp_path / "maps.db",
+        k_values=(0.06, 0.24),
+        eta_values=(0.5, 2.0),
+        wind_speeds=(0.0, 5.0),
+        wind_directions_deg=(0.0, 180.0),
+        starts=2,
+        duration=12.0,
+        dt=0.002,
+        verify_samples=512,
+        workers=0,
+    )
+    assert again.to_dict()["gains"] == d["gains"]
+    assert all(run["cases_computed"] == 0 for run in again.settings["runs"])
