@@ -561,7 +561,7 @@ class OcpResult:
 # ---------------------------------------------------------------------------------------------------
 
 
-def _infeasible_message(problem: OcpProblem, outcomes: Sequence[SolveOutcome]) -> str:
+def _infeasible_message(problem: OcpProblem, outcomes: Sequence[SolveOutcome], note: str = "") -> str:
     counts: dict[str, int] = {}
     for o in outcomes:
         counts[o.status] = counts.get(o.status, 0) + 1
@@ -569,7 +569,7 @@ def _infeasible_message(problem: OcpProblem, outcomes: Sequence[SolveOutcome]) -
     limit = f" with |a_u| <= {problem.model.a_max:g} m/s^2" if problem.model.a_max is not None else ""
     return (
         f"infeasible: no converged solution settles within {problem.band:g} m by {problem.settle_by:g} s{limit} "
-        f"(IPOPT status from {len(outcomes)} start(s): {statuses}); no bound is reported"
+        f"(IPOPT status from {len(outcomes)} start(s): {statuses}{note}); no bound is reported"
     )
 
 
@@ -647,8 +647,7 @@ def solve_ocp(
         ``(label, w)`` decision vectors of this transcription's layout (e.g. a neighbour on a Pareto front).
     perturbations
         Perturbed copies of each law start (rollouts of its course rate plus seeded smooth noise),
-        solved after the unperturbed starts; skipped when IPOPT reported every one of those
-        ``Infeasible_Problem_Detected``.
+        solved after the unperturbed starts; skipped when none of those converged.
     perturbation_scale
         Noise amplitude as a fraction of the start's RMS course rate.
     refine
@@ -694,12 +693,13 @@ def solve_ocp(
         if progress is not None:
             progress(label)
         outcomes.append(tr.solve(w0, bounds, label))
-    # Perturbed copies of the law starts, to escape poor local optima. Skipped when IPOPT declared
-    # every start locally infeasible: perturbing them costs ~2 s each and has not changed that verdict.
-    all_infeasible = all(o.status == "Infeasible_Problem_Detected" for o in outcomes)
+    # Perturbed copies of the law starts, to escape poor local optima of a problem the law starts
+    # solved. Skipped when none of them converged (an infeasible request): each failing start costs
+    # seconds of restoration or the iteration limit, and the perturbed copies start from the same place.
+    converged = any(o.success for o in outcomes)
     rng = np.random.default_rng(seed)
     law_starts = [(label, w) for label, w in starts if any(label == r.law for r in runs)]
-    for label, w in law_starts if not all_infeasible else []:
+    for label, w in law_starts if converged else []:
         for i in range(perturbations):
             name = f"{label}+perturbed#{i + 1}"
             if progress is not None:
@@ -708,7 +708,8 @@ def solve_ocp(
     solve_time = sum(o.solve_time_s for o in outcomes)
     good = [o for o in outcomes if o.success]
     if not good:
-        raise InfeasibleError(_infeasible_message(problem, outcomes))
+        note = f"; {perturbations * len(law_starts)} perturbed start(s) not tried" if perturbations and law_starts else ""
+        raise InfeasibleError(_infeasible_message(problem, outcomes, note))
     best = min(good, key=lambda o: o.objective)  # type: ignore[arg-type, return-value]
     assert best.w is not None and best.objective is not None
     states, controls = tr.unpack(best.w)

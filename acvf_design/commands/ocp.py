@@ -1,0 +1,151 @@
+"""``acvf ocp``: the minimum-effort bound for settling by a given time, beside every law's effort."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import (
+    AirspeedOption,
+    AlphaOption,
+    AmaxOption,
+    DurationOption,
+    EpsOption,
+    EtaOption,
+    JsonOption,
+    KOption,
+    LawOption,
+    ParamOption,
+    PathOption,
+    StartOption,
+    StepOption,
+    WindOption,
+    emit,
+    gather_params,
+    parse_start,
+    parse_wind,
+)
+
+ORDER = 40
+
+SettleByOption = Annotated[
+    float | None,
+    typer.Option("--settle-by", help="Settle within 0.2 m by this time (s) and stay; default the --law's own settling time."),
+]
+IntervalsOption = Annotated[int, typer.Option("--intervals", help="Shooting intervals N (the 2N check doubles it).")]
+PerturbOption = Annotated[int, typer.Option("--perturbations", help="Perturbed warm starts per law trajectory.")]
+RefineOption = Annotated[bool, typer.Option("--refine/--no-refine", help="Check the discretisation by solving again at 2N.")]
+LawsOption = Annotated[
+    str | None, typer.Option("--laws", help="Comma-separated laws to warm-start from and compare (default: every registered law).")
+]
+PlotOption = Annotated[Path | None, typer.Option("--plot", help="Write the optimum over the --law's run (PNG or SVG) here.")]
+
+
+def ocp(
+    path: PathOption = "10*sin(0.05*x)",
+    start: StartOption = "-100,-20,90",
+    airspeed: AirspeedOption = 10.0,
+    wind: WindOption = "5,30",
+    law: LawOption = "proposed",
+    k: KOption = None,
+    eta: EtaOption = None,
+    eps: EpsOption = None,
+    alpha: AlphaOption = None,
+    param: ParamOption = None,
+    duration: DurationOption = 15.0,
+    dt: StepOption = 1e-3,
+    a_max: AmaxOption = None,
+    settle_by: SettleByOption = None,
+    intervals: IntervalsOption = 750,
+    perturbations: PerturbOption = 1,
+    refine: RefineOption = True,
+    laws: LawsOption = None,
+    plot: PlotOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Minimum ∫a_u² dt over course-rate histories that settle within 0.2 m by --settle-by (CasADi + IPOPT).
+
+    Warm-started from every law's closed-loop run plus perturbed copies; the result is the best
+    local optimum found, not a certified minimum. The --law (with --k, --eta, ...) is reported beside
+    it; an infeasible request is an error with IPOPT's status, never a number.
+    """
+    import sys
+
+    from tqdm import tqdm
+
+    from ..errors import ParameterError
+    from ..laws import get_law, law_names
+    from ..model import Model
+    from ..ocp import BOUND_KIND, OcpProblem, check_request, law_runs, solve_ocp
+
+    law_obj = get_law(law)
+    params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
+    speed, direction = parse_wind(wind)
+    model = Model.from_degrees(airspeed, speed, direction, a_max)
+    start_state = parse_start(start)
+    # Refuse a malformed request before any law is flown (a missing --settle-by is checked later).
+    check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, start=start_state)
+    if perturbations < 0:
+        raise ParameterError(f"--perturbations must be >= 0, got {perturbations}")
+    names = [n.strip() for n in laws.split(",") if n.strip()] if laws is not None else law_names()
+    for name in names:
+        get_law(name)  # an unknown name is a one-line error, not a skipped start
+    if law not in names:
+        names = [law, *names]
+    runs = law_runs(path, start_state, model, duration, names, {law: params}, dt)
+    chosen = next(r for r in runs if r.law == law)
+    if chosen.sim is None:
+        raise ParameterError(f"law {law!r} failed on this scenario: {chosen.error}")
+    if settle_by is None:
+        m = chosen.sim.metrics
+        if not m.settled or m.settling_time_s is None:
+            raise ParameterError(f"law {law!r} does not settle within {duration:g} s; give --settle-by")
+        settle_by = float(m.settling_time_s)
+    problem = OcpProblem(path, settle_by, start_state, model, duration, intervals)
+    show = sys.stderr.isatty() and not as_json
+    with tqdm(desc="ocp starts", unit="start", disable=not show, leave=False) as bar:
+        result = solve_ocp(problem, runs=runs, perturbations=perturbations, refine=refine, progress=lambda label: bar.update(1))
+
+    if plot is not None:
+        import io
+
+        from ..fileio import atomic_write_bytes
+        from ..plotting import plot_runs
+
+        fig = plot_runs([result.trajectory, chosen.sim], labels=[result.trajectory.label, law])
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
+        atomic_write_bytes(plot, buffer.getvalue())
+
+    payload = result.to_dict()
+    row = next(g for g in result.laws if g.law == law)
+    payload["law"] = row.to_dict()
+    bound = result.effort_lower_bound
+    lines = [
+        f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on y = {problem.spec.text}"
+        f" (start {start}, wind {wind}, {duration:g} s, N = {intervals})",
+        f"  effort bound:  {bound:.2f} m²/s³  ({BOUND_KIND})",
+        f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
+        f"  time:          build {result.build_time_s:.3f} s, solve {result.solve_time_s:.2f} s over {len(result.starts)} starts",
+    ]
+    ref = result.refinement
+    if ref is not None:
+        if ref["bound"] is not None:
+            lines.append(f"  2N check:      N = {ref['intervals']}: {ref['bound']:.2f} ({100 * ref['rel_diff']:.3g} % apart)")
+        else:
+            lines.append(f"  2N check:      N = {ref['intervals']}: no solution ({ref['status']})")
+    lines.append(f"  {'law':<16}{'settling (s)':>14}{'effort':>12}{'effort/bound':>14}")
+    for g in result.laws:
+        settle = f"{g.settling_time_s:.3f}" if g.settling_time_s is not None else "not settled"
+        flag = "" if g.settles_by_deadline else f"  (settles after {settle_by:.4g} s)" if g.settled else ""
+        lines.append(f"  {g.law:<16}{settle:>14}{g.control_effort:>12.2f}{g.ratio_to_bound:>14.3f}{flag}")
+    for name, why in result.skipped_laws.items():
+        lines.append(f"  {name:<16} skipped: {why}")
+    emit(payload, as_json, "\n".join(lines))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``ocp`` to ``app``."""
+    app.command()(ocp)

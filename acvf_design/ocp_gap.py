@@ -1,0 +1,404 @@
+"""The OCP gap study: each law's effort beside the minimum-effort bound, and the bound's Pareto front.
+
+For a scenario (path, start, wind, horizon) every registered law is flown once; its closed-loop run
+is both a point ``(settling time, effort)`` and a warm start. The minimum-effort problem
+(:mod:`acvf_design.ocp`) is then solved over a grid of settle-by times that includes every law's own
+settling time, giving
+
+- the *front*: the best bound found against the settle-by time (non-increasing: a solution for a
+  shorter settle-by time is feasible for every longer one, and the sweep re-solves any point that
+  came out above its left neighbour from that neighbour's solution);
+- the *gap*: for each law that settles, its effort divided by the bound at its own settling time —
+  how far it is from the cheapest course-rate history that settles as fast.
+
+Bounds are the best local optima found, not certified minima; a settle-by time where no start
+converged is reported as infeasible with IPOPT's statuses, never as a number.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InfeasibleError
+from .model import Model
+from .ocp import DEFAULT_INTERVALS, LawRun, OcpProblem, Transcription, law_runs, solve_ocp
+from .simulate import TABLE1_START
+
+#: Fractions of the horizon always on the settle-by grid (the laws' settling times are added).
+DEFAULT_FRACTIONS = (0.14, 0.15, 0.16, 0.18, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+
+
+@dataclass(frozen=True)
+class GapScenario:
+    """What one gap study flies: path, start, model, horizon and per-law parameters."""
+
+    name: str
+    path: str
+    start: tuple[float, float, float]
+    model: Model
+    horizon: float
+    law_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    description: str = ""
+
+
+def table1_scenario() -> GapScenario:
+    """The paper's §V comparison: y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s."""
+    return GapScenario(
+        "table1",
+        "10*sin(0.05*x)",
+        TABLE1_START,
+        Model.from_degrees(10.0, 5.0, 30.0),
+        15.0,
+        {},
+        "paper §V / Table I: y = 10 sin(0.05 x), start (-100 m, -20 m, 90°), v_a = 10 m/s, wind 5 m/s toward 30°, 15 s",
+    )
+
+
+def _from_registry(name: str) -> GapScenario | None:
+    """The scenario ``name`` from :mod:`acvf_design.scenarios` when that module provides it, else ``None``."""
+    try:
+        from . import scenarios as registry  # another engineer's module; absent in early checkouts
+    except ImportError:
+        return None
+    load = getattr(registry, "load_scenario", None)
+    if load is None:
+        return None
+    sc = load(name)
+    model = getattr(sc, "model", None)
+    if model is None:
+        wind = getattr(sc, "wind", (5.0, 30.0))
+        model = Model.from_degrees(float(getattr(sc, "airspeed", 10.0)), float(wind[0]), float(wind[1]), getattr(sc, "a_max", None))
+    horizon = float(getattr(sc, "duration", getattr(sc, "horizon", 15.0)))
+    start = tuple(float(v) for v in sc.start)
+    params = getattr(sc, "law_params", None) or getattr(sc, "params", None) or {}
+    return GapScenario(name, str(sc.path), start, model, horizon, dict(params), str(getattr(sc, "description", "")))  # type: ignore[arg-type]
+
+
+def scenario(name: str) -> GapScenario:
+    """A scenario by name: from :mod:`acvf_design.scenarios` where available; ``table1`` is always known."""
+    found = _from_registry(name)
+    if found is not None:
+        return found
+    if name == "table1":
+        return table1_scenario()
+    from .errors import ParameterError
+
+    raise ParameterError(f"unknown scenario {name!r}; known: table1")
+
+
+def paper_scenarios() -> list[str]:
+    """Names of the paper's scenarios known to this checkout (``table1`` at least)."""
+    try:
+        from . import scenarios as registry
+    except ImportError:
+        return ["table1"]
+    names = getattr(registry, "scenario_names", None) or getattr(registry, "paper_scenarios", None)
+    if callable(names):
+        return list(names())
+    return ["table1"]
+
+
+@dataclass
+class FrontPoint:
+    """One settle-by time on the front: the bound found there, or why there is none."""
+
+    settle_by: float
+    bound: float | None
+    status: str
+    best_start: str | None
+    iterations: int
+    solve_time_s: float
+    starts: int
+    w: np.ndarray | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "settle_by_s": self.settle_by,
+            "bound": self.bound,
+            "status": self.status,
+            "best_start": self.best_start,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "starts": self.starts,
+        }
+
+
+@dataclass
+class GapRow:
+    """One law beside the bound at its own settling time."""
+
+    law: str
+    settled: bool
+    settling_time_s: float | None
+    control_effort: float | None
+    bound_at_settling: float | None
+    ratio: float | None
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "law": self.law,
+            "settled": self.settled,
+            "settling_time_s": self.settling_time_s,
+            "control_effort": self.control_effort,
+            "bound_at_settling": self.bound_at_settling,
+            "effort_over_bound": self.ratio,
+            "note": self.note,
+        }
+
+
+@dataclass
+class GapStudy:
+    """The front and the gap table of one scenario."""
+
+    scenario: GapScenario
+    intervals: int
+    front: list[FrontPoint]
+    rows: list[GapRow]
+    runs: list[LawRun] = field(repr=False)
+    elapsed_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        sc = self.scenario
+        return {
+            "scenario": sc.name,
+            "description": sc.description,
+            "path": sc.path,
+            "start": {"x": sc.start[0], "y": sc.start[1], "chi_deg": round(math.degrees(sc.start[2]), 9)},
+            "airspeed": sc.model.airspeed,
+            "wind": {"speed": sc.model.wind_speed, "direction_deg": round(math.degrees(sc.model.wind_direction), 9)},
+            "horizon_s": sc.horizon,
+            "intervals": self.intervals,
+            "bound_kind": "best local optimum found from the warm starts (not a certified minimum)",
+            "front": [p.to_dict() for p in self.front],
+            "laws": [r.to_dict() for r in self.rows],
+            "elapsed_s": self.elapsed_s,
+        }
+
+    def plot(self, ax: Any = None) -> Any:
+        """The front (bound against settle-by time) with every settled law as a point; returns the figure."""
+        from .plotting import _pyplot
+
+        plt = _pyplot()
+        if ax is None:
+            fig, ax = plt.subplots(figsize=(8, 5.5))
+        else:
+            fig = ax.figure
+        feasible = [p for p in self.front if p.bound is not None]
+        if feasible:
+            ax.plot([p.settle_by for p in feasible], [p.bound for p in feasible], "k.-", lw=1.5, label="minimum-effort bound (best found)")
+        infeasible = [p.settle_by for p in self.front if p.bound is None]
+        if infeasible:
+            ax.axvspan(
+                min(self.front[0].settle_by, min(infeasible)), max(infeasible), color="0.85", zorder=0, label="no feasible solution found"
+            )
+        for row in self.rows:
+            if row.settled and row.settling_time_s is not None and row.control_effort is not None:
+                ax.plot(
+                    row.settling_time_s,
+                    row.control_effort,
+                    "o",
+                    ms=7,
+                    label=f"{row.law} ({row.ratio:.2f}× bound)" if row.ratio else row.law,
+                )
+        unsettled = [row.law for row in self.rows if not row.settled]
+        if unsettled:
+            ax.text(0.01, 0.01, "not settled within the horizon: " + ", ".join(unsettled), transform=ax.transAxes, fontsize=8, va="bottom")
+        ax.set_yscale("log")
+        ax.set(
+            xlabel="settling time / settle-by time (s)",
+            ylabel="control effort ∫a_u² dt (m²/s³)",
+            title=f"{self.scenario.name}: effort against settling time, y = {self.scenario.path}",
+        )
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        return fig
+
+
+def settle_grid(
+    horizon: float, runs: Sequence[LawRun], extra: Sequence[float] = (), fractions: Sequence[float] = DEFAULT_FRACTIONS
+) -> list[float]:
+    """Settle-by times: ``fractions`` of the horizon, every settled law's settling time, and ``extra``; sorted, unique."""
+    times = {round(f * horizon, 9) for f in fractions}
+    for run in runs:
+        if run.sim is not None and run.sim.metrics.settled and run.sim.metrics.settling_time_s is not None:
+            times.add(float(run.sim.metrics.settling_time_s))
+    times.update(float(t) for t in extra)
+    return sorted(t for t in times if 0 < t < horizon)
+
+
+def pareto_front(
+    sc: GapScenario,
+    settle_times: Sequence[float],
+    runs: Sequence[LawRun],
+    intervals: int = DEFAULT_INTERVALS,
+    perturbations: int = 0,
+    progress: Callable[[float], None] | None = None,
+) -> list[FrontPoint]:
+    """The best bound found at each settle-by time, from the law runs and the neighbouring solutions.
+
+    The sweep runs from the longest settle-by time to the shortest, each point warm-started from the
+    laws and from the solution of the point after it; it stops at the first point where no start
+    converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
+    point whose bound exceeds its left neighbour's from that neighbour's (feasible) solution.
+    """
+    tr = Transcription(_spec(sc), sc.model, sc.horizon, intervals)
+    order = sorted(set(float(t) for t in settle_times), reverse=True)
+    points: dict[float, FrontPoint] = {}
+    previous: np.ndarray | None = None
+    stopped_at: float | None = None
+    for t_s in order:
+        if stopped_at is not None:
+            points[t_s] = FrontPoint(t_s, None, f"not attempted: no solution was found at {stopped_at:g} s", None, 0, 0.0, 0)
+            continue
+        if progress is not None:
+            progress(t_s)
+        extra = [("front neighbour", previous)] if previous is not None else []
+        points[t_s] = _solve_point(sc, tr, t_s, runs, extra, perturbations, intervals)
+        if points[t_s].bound is None:
+            stopped_at = t_s
+        else:
+            previous = points[t_s].w
+    ascending = sorted(points)
+    for left, right in zip(ascending, ascending[1:], strict=False):
+        a, b = points[left], points[right]
+        if a.bound is None or a.w is None or (b.bound is not None and b.bound <= a.bound * (1 + 1e-9)):
+            continue
+        retry = _solve_point(sc, tr, right, [], [("front neighbour (shorter settle-by)", a.w)], 0, intervals)
+        if retry.bound is not None and (b.bound is None or retry.bound < b.bound):
+            retry.starts += b.starts
+            retry.solve_time_s += b.solve_time_s
+            points[right] = retry
+    return [points[t] for t in ascending]
+
+
+def _spec(sc: GapScenario) -> Any:
+    from .paths import parse_path
+
+    return parse_path(sc.path)
+
+
+def _solve_point(
+    sc: GapScenario,
+    tr: Transcription,
+    t_s: float,
+    runs: Sequence[LawRun],
+    extra: Sequence[tuple[str, np.ndarray]],
+    perturbations: int,
+    intervals: int,
+) -> FrontPoint:
+    problem = OcpProblem(tr.spec, t_s, sc.start, sc.model, sc.horizon, intervals)
+    try:
+        result = solve_ocp(problem, runs=list(runs), extra_starts=extra, perturbations=perturbations, refine=False, transcription=tr)
+    except InfeasibleError as exc:
+        return FrontPoint(t_s, None, str(exc), None, 0, 0.0, 0)
+    return FrontPoint(
+        t_s,
+        result.effort_lower_bound,
+        result.solver_status,
+        result.best_start,
+        result.iterations,
+        result.solve_time_s,
+        len(result.starts),
+        tr.pack(result.states, result.controls),
+    )
+
+
+def gap_rows(runs: Sequence[LawRun], front: Sequence[FrontPoint]) -> list[GapRow]:
+    """Each law beside the bound at its own settling time (looked up on ``front``)."""
+    by_time = {p.settle_by: p for p in front}
+    rows = []
+    for run in runs:
+        if run.sim is None:
+            rows.append(GapRow(run.law, False, None, None, None, None, f"skipped: {run.error}"))
+            continue
+        m = run.sim.metrics
+        if not m.settled or m.settling_time_s is None:
+            rows.append(GapRow(run.law, False, None, m.control_effort, None, None, f"did not settle within {m.duration_s:g} s"))
+            continue
+        point = by_time.get(float(m.settling_time_s))
+        if point is None or point.bound is None:
+            note = point.status if point is not None else "settling time not on the front grid"
+            rows.append(GapRow(run.law, True, m.settling_time_s, m.control_effort, None, None, note))
+            continue
+        rows.append(GapRow(run.law, True, m.settling_time_s, m.control_effort, point.bound, m.control_effort / point.bound))
+    return rows
+
+
+def gap_study(
+    sc: GapScenario,
+    intervals: int = DEFAULT_INTERVALS,
+    laws: Sequence[str] | None = None,
+    fractions: Sequence[float] = DEFAULT_FRACTIONS,
+    extra_times: Sequence[float] = (),
+    perturbations: int = 0,
+    show_progress: bool = True,
+) -> GapStudy:
+    """Fly every law on ``sc``, sweep the front over a settle-by grid that includes their settling times, tabulate the gap."""
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    runs = law_runs(sc.path, sc.start, sc.model, sc.horizon, laws, sc.law_params)
+    grid = settle_grid(sc.horizon, runs, extra_times, fractions)
+    bar = tqdm(total=len(grid), desc=f"ocp front {sc.name}", unit="point", disable=not show_progress, leave=False)
+    try:
+        front = pareto_front(sc, grid, runs, intervals, perturbations, progress=lambda t: bar.update(1))
+    finally:
+        bar.close()
+    return GapStudy(sc, intervals, front, gap_rows(runs, front), runs, time.perf_counter() - t0)
+
+
+def run_study(
+    out_dir: str | Path,
+    names: Sequence[str] | None = None,
+    intervals: int = DEFAULT_INTERVALS,
+    laws: Sequence[str] | None = None,
+    show_progress: bool = True,
+) -> dict[str, Any]:
+    """Run the gap study on each scenario; write ``ocp_gap.json`` and ``ocp_gap_<scenario>.png`` into ``out_dir``.
+
+    Returns the JSON payload that was written.
+    """
+    import io
+    import json
+
+    from .fileio import atomic_write_bytes, atomic_write_text
+
+    out = Path(out_dir)
+    payload: dict[str, Any] = {"scenarios": []}
+    for name in names or paper_scenarios():
+        study = gap_study(scenario(name), intervals, laws, show_progress=show_progress)
+        fig = study.plot()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=120)
+        atomic_write_bytes(out / f"ocp_gap_{name}.png", buffer.getvalue())
+        payload["scenarios"].append({**study.to_dict(), "figure": f"ocp_gap_{name}.png"})
+    atomic_write_text(out / "ocp_gap.json", json.dumps(payload, indent=2, allow_nan=False))
+    return payload
+
+
+__all__ = [
+    "FrontPoint",
+    "GapRow",
+    "GapScenario",
+    "GapStudy",
+    "gap_rows",
+    "gap_study",
+    "paper_scenarios",
+    "pareto_front",
+    "run_study",
+    "scenario",
+    "settle_grid",
+    "table1_scenario",
+]
