@@ -531,26 +531,33 @@ def _resolve(path: PathSpec | str | Derivation, law: Law | str) -> Derivation:
 def local_mu_threshold(derivation: Derivation, params: Mapping[str, float], model: Model, box: Box, n: int = 4097) -> dict[str, Any]:
     """Where the quadratic part of V̇ at the origin is negative definite (sat law).
 
-    Near e = 0, χ̃ = 0: ė ≈ −a(k e + χ̃) with a = |∇φ| v_g, and μχ̃ dχ̃/dt = −(μη/ε)χ̃², so
-    V̇ ≈ −a k e² − a e χ̃ − (μη/ε) χ̃², negative definite iff μ > a ε /(4 k η). The threshold is
-    the largest a over ``n`` points of the path in the box (sampled, so indicative). The sign law's
-    −μη|χ̃| is first order and dominates near the origin for every μ > 0.
+    Near e = 0, χ̃ = 0: ė ≈ −a(s e + χ̃) with a = |∇φ| v_g and s = dχ_d/de at e = 0 (k for the
+    arccosine field), and μχ̃ dχ̃/dt = −(μη/ε)χ̃², so V̇ ≈ −a s e² − a e χ̃ − (μη/ε) χ̃², negative
+    definite iff μ > a ε /(4 s η). The threshold is the largest a/s over ``n`` points of the path in
+    the box (sampled, so indicative). The sign law's −μη|χ̃| is first order and dominates near the
+    origin for every μ > 0, so its threshold is 0.
     """
     law = derivation.law
     assert isinstance(law, SlidingModeLaw)
     x = np.linspace(box.x[0], box.x[1], n)
-    local = load_program(derivation.program.subset(("grad_norm", "chi_t"), name="acvf_local"))
+    local = load_program(derivation.program.subset(("grad_norm", "chi_t", "ddelta_de"), name="acvf_local"))
     y = derivation.spec.evaluate(x)["f"]
     law_params = {k: v for k, v in params.items() if k in derivation.program.param_names}
     terms = local(x, y, np.zeros_like(x), np.ones_like(x), **law_params)
-    grad = np.broadcast_to(np.asarray(terms["grad_norm"], dtype=float), x.shape)
-    chi_t = np.broadcast_to(np.asarray(terms["chi_t"], dtype=float), x.shape)
+    grad, chi_t, slope = (np.broadcast_to(np.asarray(terms[key], dtype=float), x.shape) for key in ("grad_norm", "chi_t", "ddelta_de"))
     wind_x, wind_y = model.wind
     a = grad * ground_speed(chi_t, model.airspeed, wind_x, wind_y)
-    i = int(np.argmax(a))
-    out: dict[str, Any] = {"max_grad_norm": float(np.max(grad)), "max_a": float(a[i]), "at_x": float(x[i]), "path_points": n}
+    ratio = a / slope
+    i = int(np.argmax(ratio))
+    out: dict[str, Any] = {
+        "max_grad_norm": float(np.max(grad)),
+        "a_at_max": float(a[i]),
+        "slope_at_e0": float(slope[i]),
+        "at_x": float(x[i]),
+        "path_points": n,
+    }
     if law.switching == "sat":
-        out["threshold"] = float(a[i] * params["eps"] / (4 * params["k"] * params[law.gain_name]))
+        out["threshold"] = float(ratio[i] * params["eps"] / (4 * params[law.gain_name]))
     else:
         out["threshold"] = 0.0
     return out

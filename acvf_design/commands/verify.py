@@ -22,7 +22,7 @@ from .common import (
     parse_wind,
 )
 
-ORDER = 40
+ORDER = 45
 
 
 def verify(
