@@ -1203,14 +1203,16 @@ class StabilityMaps:
             for col, (key, title) in enumerate(quantities):
                 ax = axes[row][col]
                 data = np.array([[np.nan if v is None else v for v in line] for line in grid[key]], dtype=float)
-                image = ax.imshow(data, origin="lower", aspect="auto", cmap="viridis")
+                limits = {"vmin": 0.0, "vmax": 1.0} if key == "settled_fraction" else {}
+                image = ax.imshow(data, origin="lower", aspect="auto", cmap="viridis", **limits)
                 ax.set_xticks(range(len(grid[xname])), [f"{v:g}" for v in grid[xname]])
                 ax.set_yticks(range(len(grid[yname])), [f"{v:g}" for v in grid[yname]])
                 ax.set_xlabel(xlabel)
                 ax.set_ylabel(ylabel)
                 ax.set_title(title)
                 for (i, j), value in np.ndenumerate(data):
-                    ax.text(j, i, "—" if not np.isfinite(value) else f"{value:.3g}", ha="center", va="center", color="w", fontsize=8)
+                    text, color = ("not settled", "k") if not np.isfinite(value) else (f"{value:.3g}", "w")
+                    ax.text(j, i, text, ha="center", va="center", color=color, fontsize=8)
                 fig.colorbar(image, ax=ax)
         return fig
 
@@ -1299,6 +1301,7 @@ def stability_maps(
         "verify_samples": verify_samples,
         "runs": [s.to_dict() for s in summaries],
         "worst_settling_time": "largest settling time over the starts; None where some start did not settle",
+        "max_vdot": "largest sampled composite Vdot of Theorem 1 over the verify box (x in [-150, 150] m, e in [-40, 40] m, every course)",
     }
     return StabilityMaps(gains, winds, settings)
 

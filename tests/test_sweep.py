@@ -362,3 +362,23 @@ def test_stability_maps_pivot_the_grids(tmp_path):
     )
     assert again.to_dict()["gains"] == d["gains"]
     assert all(run["cases_computed"] == 0 for run in again.settings["runs"])
+
+
+def test_ocp_bound_per_case_is_below_the_laws_effort(tmp_path):
+    text = """
+[sweep]
+compute = ["ocp"]
+[parameters]
+k = 0.12
+[ocp]
+intervals = 150
+"""
+    cfg = parse_config(text)
+    assert cfg.compute == ("metrics", "ocp")  # the bound needs the law's run (its settling time and effort)
+    summary = run_sweep(cfg, tmp_path / "ocp.db", workers=0)
+    assert summary.cases_computed == 1
+    with SweepStore(tmp_path / "ocp.db") as db:
+        (row,) = db.rows()
+    metrics, ocp = row["result"]["metrics"], row["result"]["ocp"]
+    assert ocp["settle_by_s"] == pytest.approx(metrics["first_settling_time_s"])
+    assert 0 < ocp["effort_lower_bound"] <= metrics["first_effort"] * 1.01 and ocp["gap"] >= 0.99
