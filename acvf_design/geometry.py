@@ -15,7 +15,7 @@ from functools import cached_property
 import sympy as sp
 
 from . import symbols as S
-from .paths import PathSpec
+from .paths import PathSpec, real_derivative
 
 # Names of the steps every geometry assigns (used by every law).
 E = S.real("e")
@@ -53,15 +53,20 @@ class Geometry:
 
     @cached_property
     def phi_x(self) -> sp.Expr:
-        return sp.diff(self.phi, S.x)
+        return real_derivative(self.phi, S.x)
 
     @cached_property
     def phi_y(self) -> sp.Expr:
-        return sp.diff(self.phi, S.y)
+        return real_derivative(self.phi, S.y)
 
     @cached_property
     def hessian(self) -> sp.Matrix:
-        return sp.Matrix([[sp.diff(self.phi_x, S.x), sp.diff(self.phi_x, S.y)], [sp.diff(self.phi_y, S.x), sp.diff(self.phi_y, S.y)]])
+        return sp.Matrix(
+            [
+                [real_derivative(self.phi_x, S.x), real_derivative(self.phi_x, S.y)],
+                [real_derivative(self.phi_y, S.x), real_derivative(self.phi_y, S.y)],
+            ]
+        )
 
     @cached_property
     def grad_norm(self) -> sp.Expr:
@@ -101,12 +106,12 @@ class Geometry:
     @cached_property
     def e_dot_chain(self) -> sp.Expr:
         """ė by the chain rule along ẋ = v_g cos chi, ẏ = v_g sin chi (for checking the closed form)."""
-        return sp.diff(self.e, S.x) * S.v_g * sp.cos(S.chi) + sp.diff(self.e, S.y) * S.v_g * sp.sin(S.chi)
+        return real_derivative(self.e, S.x) * S.v_g * sp.cos(S.chi) + real_derivative(self.e, S.y) * S.v_g * sp.sin(S.chi)
 
     @cached_property
     def chi_t_dot_chain(self) -> sp.Expr:
         """χ̇_t by the chain rule (for checking the closed form)."""
-        return sp.diff(self.chi_t, S.x) * S.v_g * sp.cos(S.chi) + sp.diff(self.chi_t, S.y) * S.v_g * sp.sin(S.chi)
+        return real_derivative(self.chi_t, S.x) * S.v_g * sp.cos(S.chi) + real_derivative(self.chi_t, S.y) * S.v_g * sp.sin(S.chi)
 
     def steps(self) -> list[tuple[sp.Symbol, sp.Expr]]:
         """Program steps assigning ``e``, ``chi_t``, ``grad_norm``, ``chi_t_dot`` and ``e_dot``."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ast
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -129,6 +130,8 @@ class _Builder:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             kind = "a string" if isinstance(value, (str, bytes)) else f"the literal {value!r}"
             raise self.fail(node, f"{kind} is not allowed in a path")
+        if isinstance(value, int) and abs(value) > MAX_CONSTANT:  # before float(): a long literal overflows it
+            raise self.fail(node, "number too large")
         if not math.isfinite(value) or abs(value) > MAX_CONSTANT:
             raise self.fail(node, "number too large")
         if isinstance(value, int):
@@ -242,7 +245,10 @@ def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str 
     if not stripped:
         raise PathSyntaxError(f"empty {what} expression")
     try:
-        tree = ast.parse(stripped, mode="eval")
+        with warnings.catch_warnings():
+            # "1if x else 2" only warns (invalid decimal literal) and would print a second line: refuse it instead.
+            warnings.simplefilter("error", SyntaxWarning)
+            tree = ast.parse(stripped, mode="eval")
     except SyntaxError as exc:
         column = (exc.offset or 1) + offset
         reason = (exc.msg or "invalid syntax").split("\n")[0]
@@ -257,9 +263,31 @@ def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str 
     return expr
 
 
-def _derivative(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
-    """d expr / d var, with the delta of ``d|u|²/du²`` taken as 0 (its value away from the kink)."""
-    return sp.diff(expr, var).replace(sp.DiracDelta, lambda *args: sp.Integer(0))
+class _RealAbs(sp.Function):
+    """``|u|`` for a real ``u``: d|u|/du = sign(u), whatever SymPy can prove about ``u``."""
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return _RealSign(self.args[0])
+
+
+class _RealSign(sp.Function):
+    """``sign(u)`` for a real ``u``, with derivative 0 (its value away from the jump)."""
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return sp.Integer(0)
+
+
+def real_derivative(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
+    """d expr / d var of a real-valued expression, with the delta of ``d|u|²/du²`` taken as 0.
+
+    A path is real where it is defined, so ``abs`` and ``sign`` are differentiated as functions of a
+    real argument (``|u|' = sign(u) u'``, ``sign' = 0``); SymPy's own rule would bring in ``re``,
+    ``im`` and ``DiracDelta`` whenever it cannot prove ``u`` real (``abs(log(x))``), which no
+    backend can print.
+    """
+    real = expr.replace(sp.Abs, _RealAbs).replace(sp.sign, _RealSign)
+    derivative = sp.diff(real, var).replace(_RealAbs, sp.Abs).replace(_RealSign, sp.sign)
+    return derivative.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
 
 
 @dataclass(frozen=True)
@@ -293,12 +321,12 @@ class PathSpec:
     @cached_property
     def df(self) -> sp.Expr:
         """f'(x)."""
-        return _derivative(self.expr, S.x)
+        return real_derivative(self.expr, S.x)
 
     @cached_property
     def d2f(self) -> sp.Expr:
         """f''(x)."""
-        return _derivative(self.df, S.x)
+        return real_derivative(self.df, S.x)
 
     @cached_property
     def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
@@ -340,7 +368,10 @@ def parse_path(text: str) -> PathSpec:
     Raises
     ------
     PathSyntaxError
-        If the text is outside the safe path language.
+        If the text is outside the safe path language, or its slope is not real (``(-1)**x``).
     """
     expr = parse_expression(text, ("x",))
-    return explicit_path(expr, text.strip())
+    spec = explicit_path(expr, text.strip())
+    if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
+        raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")
+    return spec

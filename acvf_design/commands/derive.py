@@ -21,13 +21,19 @@ def derive(
 ) -> None:
     """Derive every term of a law on a path with SymPy, print them, and write the generated code."""
     from ..derive import derive as derive_law
+    from ..errors import ParameterError
     from ..fileio import atomic_write_text
     from ..generate import generated_files
 
     start = time.perf_counter()
     derivation = derive_law(expr, law)
     files = generated_files(derivation)
-    written = [str(atomic_write_text(out / name, text)) for name, text in files.items()] if out is not None else []
+    if out is not None and out.exists() and not out.is_dir():
+        raise ParameterError(f"--out {out} exists and is not a folder")
+    try:
+        written = [str(atomic_write_text(out / name, text)) for name, text in files.items()] if out is not None else []
+    except OSError as exc:
+        raise ParameterError(f"cannot write to --out {out}: {exc.strerror or exc}") from None
     elapsed = time.perf_counter() - start
     terms = derivation.as_text()
     payload = {
