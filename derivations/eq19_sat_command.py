@@ -68,13 +68,13 @@ def eq14(chi_c: sp.Expr) -> sp.Expr:
 def check_sat_is_eq20() -> Finding:
     """The package's sat(z) = Min(1, Max(-1, z)) is (20): z inside [-1, 1], sign(z) outside."""
     z = sp.Symbol("z", real=True)
-    grid = np.concatenate([np.linspace(-3, 3, 6001), [-1.0, 1.0, 0.0, -1e300, 1e300]])
+    grid = np.concatenate([np.linspace(-3, 3, 601), [-1.0, 1.0, 0.0, -1e300, 1e300, 1 - 2**-52, -1 - 2**-52]])
     ours = load_function({"s": sat(z)}, (z,))(grid)["s"]
     for value, got in zip(grid, np.broadcast_to(ours, grid.shape), strict=True):
         assert got == float(paper_sat(sp.Float(value))), value
     d = sp.Symbol("d", nonnegative=True)
     assert sat(1 + d) == 1 and sat(-1 - d) == -1  # SymPy proves the outside branches symbolically
-    return Finding(HOLDS, "Min(1, Max(-1, z)) equals (20) exactly (6006 points and symbolically outside [-1, 1])")
+    return Finding(HOLDS, "Min(1, Max(-1, z)) equals (20) exactly (608 points, and symbolically outside [-1, 1])")
 
 
 def check_closed_loop_error_rate() -> Finding:

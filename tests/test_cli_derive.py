@@ -1,0 +1,144 @@
+"""``acvf derive`` as a user runs it: in a fresh process, with its files, its determinism and its refusals."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from acvf_design import __version__
+
+FILES = ("guidance.py", "guidance.c", "guidance.h", "derivation.md")
+
+
+def _run(args: list[str], cwd: Path, cache: Path, hash_seed: str = "0") -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, ACVF_CACHE_DIR=str(cache), PYTHONHASHSEED=hash_seed)
+    env.pop("ACVF_DEBUG", None)
+    return subprocess.run(
+        [sys.executable, "-m", "acvf_design.cli", "derive", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
+    )
+
+
+def _parallel(jobs: list[tuple[list[str], Path, Path, str]]) -> list[subprocess.CompletedProcess[str]]:
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        return list(pool.map(lambda job: _run(*job), jobs))
+
+
+PAPER_PARABOLA = "0.008*x**2"
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
+    """Every ``acvf derive`` process of this module, run once and concurrently (each fresh process costs ~1 s of imports).
+
+    Hostile cases alternate between an existing --out folder (holding a file that must stay as it is) and a new one
+    (that must not appear); each runs in an empty folder of its own, with a cache folder of its own.
+    """
+    root = tmp_path_factory.mktemp("cli")
+    (root / "a-file").write_text("")
+    cases: dict[str, dict] = {
+        "seed-1": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-1"), "--json"], "seed": "1"},
+        "seed-4242": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-4242")], "seed": "4242"},
+        "minus": {"args": ["--out", str(root / "minus"), "--", "-0.008*x**2"]},
+        "unknown-law": {"args": [PAPER_PARABOLA, "--law", "no-such-law", "--out", str(root / "never")]},
+        "out-is-a-file": {"args": [PAPER_PARABOLA, "--out", str(root / "a-file")]},
+        "out-below-a-file": {"args": [PAPER_PARABOLA, "--out", str(root / "a-file" / "below")]},
+    }
+    for i, (name, text) in enumerate(HOSTILE.items()):
+        cwd = root / f"hostile-{name}"
+        cwd.mkdir()
+        existing = i % 2 == 0
+        out = cwd / ("existing" if existing else "new")
+        if existing:
+            out.mkdir()
+            (out / "keep.txt").write_text("untouched")
+        args = [text, "--out", str(out)] + (["--json"] if i % 3 == 0 else [])
+        cases[f"hostile-{name}"] = {"args": args, "cwd": cwd, "out": out, "existing": existing}
+    jobs = [(case["args"], case.get("cwd", root), root / f"cache-{name}", case.get("seed", "0")) for name, case in cases.items()]
+    for (name, case), run in zip(cases.items(), _parallel(jobs), strict=True):
+        case.update(run=run, cache=root / f"cache-{name}", root=root)
+    return cases
+
+
+def test_writes_the_four_files_and_json(runs: dict[str, dict]) -> None:
+    run = runs["seed-1"]["run"]
+    assert run.returncode == 0, run.stderr
+    payload = json.loads(run.stdout)
+    assert payload["path"] == PAPER_PARABOLA and payload["law"] == "proposed"
+    assert sorted(Path(p).name for p in payload["files"]) == sorted(FILES)
+    assert {"e", "e_dot", "chi_t", "chi_t_dot", "chi_d", "ddelta_de", "chi_d_dot", "chi_c_sign", "chi_c", "v1dot_manifold", "vdot"} <= set(
+        payload["terms"]
+    )
+    assert payload["parameters"] == {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0}
+    out = runs["seed-1"]["root"] / "seed-1"
+    for name in FILES:
+        assert (out / name).stat().st_size > 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(FILES)  # no temporary files left behind
+
+
+def test_output_is_byte_identical_across_hash_seeds(runs: dict[str, dict]) -> None:
+    root = runs["seed-1"]["root"]
+    assert runs["seed-4242"]["run"].returncode == 0, runs["seed-4242"]["run"].stderr
+    for name in FILES:
+        first, second = (root / "seed-1" / name).read_bytes(), (root / "seed-4242" / name).read_bytes()
+        assert first == second, name
+        head = first.decode()[:1500]
+        assert PAPER_PARABOLA in head, name  # the header names the source expression,
+        assert "proposed" in head, name  # the law
+        assert f"acvf_design {__version__}" in head, name  # and the version
+        assert "do not edit" in head, name
+
+
+def test_a_path_starting_with_minus_goes_after_double_dash(runs: dict[str, dict]) -> None:
+    assert runs["minus"]["run"].returncode == 0, runs["minus"]["run"].stderr
+    assert "-0.008*x**2" in (runs["minus"]["root"] / "minus" / "guidance.py").read_text()
+
+
+HOSTILE = {
+    "import": "__import__('os').system('touch pwned')",
+    "attribute": "x.__class__.__bases__",
+    "lambda": "(lambda: __import__('os'))()",
+    "string": "'rm -rf /'",
+    "exec": 'exec(\'open("pwned", "w")\')',
+    "unknown-names": "y + q",
+    "unbalanced": "(x + 1",
+    "empty": "",
+    "20kB": "x+" * 10_000 + "x",
+    "huge-exponent": "9**9**9",
+    "deep-nesting": "sin(" * 80 + "x" + ")" * 80,
+    "non-ascii": "x·sin(x)²",
+    "warning-only": "1if x else 2",
+}
+
+
+@pytest.mark.parametrize("name", list(HOSTILE))
+def test_hostile_text_is_refused_cleanly(name: str, runs: dict[str, dict]) -> None:
+    case = runs[f"hostile-{name}"]
+    run = case["run"]
+    assert run.returncode == 2, (run.returncode, run.stderr)
+    lines = run.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("acvf: error: "), run.stderr
+    assert "Traceback" not in run.stderr and run.stdout == ""
+    # No side effect: the folder it ran in holds only what the test put there, --out is as it was.
+    if case["existing"]:
+        assert [p.name for p in case["out"].iterdir()] == ["keep.txt"]
+        assert (case["out"] / "keep.txt").read_text() == "untouched"
+        assert [p.name for p in case["cwd"].iterdir()] == ["existing"]
+    else:
+        assert not case["out"].exists() and list(case["cwd"].iterdir()) == []
+    assert not case["cache"].exists() or not any(case["cache"].iterdir())
+
+
+def test_unknown_law_and_bad_out_are_one_line_errors(runs: dict[str, dict]) -> None:
+    for name in ("unknown-law", "out-is-a-file", "out-below-a-file"):
+        run = runs[name]["run"]
+        assert run.returncode == 2 and len(run.stderr.splitlines()) == 1 and "Traceback" not in run.stderr, (name, run.stderr)
+    root = runs["unknown-law"]["root"]
+    assert "known laws" in runs["unknown-law"]["run"].stderr and not (root / "never").exists()
+    assert "not a folder" in runs["out-is-a-file"]["run"].stderr and (root / "a-file").read_text() == ""
+    assert "cannot write" in runs["out-below-a-file"]["run"].stderr

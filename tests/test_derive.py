@@ -1,0 +1,178 @@
+"""The symbolic derivation: its terms against independent derivations, and chi_d_dot against a simulated trajectory."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from acvf_design import symbols as S
+from acvf_design.codegen.numpy_backend import load_function, load_program
+from acvf_design.derive import Derivation, derive
+from acvf_design.errors import ParameterError
+from acvf_design.geometry import Geometry
+from acvf_design.laws import REQUIRED_OUTPUTS, get_law
+from acvf_design.model import Model, ground_speed
+from acvf_design.paths import parse_path, real_derivative
+from acvf_design.simulate import simulate
+
+PAPER_PATHS = ("0.008*x**2", "0.0005*x**3 - 0.05*x**2 + 0.5*x", "10*sin(0.05*x)")
+MORE_PATHS = ("8*sin(0.04*x) + 3*cos(0.11*x + 1)", "25*tanh(0.03*x)", "abs(x) + 0.01*x**2", "sqrt(1 + 0.01*x**2)")
+GAINS = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0}
+
+
+@cache
+def derivation(text: str, law: str = "proposed") -> Derivation:
+    return derive(text, law)
+
+
+def _states(text: str, n: int, seed: int) -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(seed)
+    xs = rng.uniform(-150, 150, n)
+    f_x = np.asarray(load_program(derivation(text).program)(xs, 0.0, 0.0, 1.0, **GAINS)["e"])
+    ys = f_x - np.concatenate([[0.0, 1e4, -1e4], rng.normal(0, 40, n - 3)])
+    return xs, ys, rng.uniform(-math.pi, math.pi, n), rng.uniform(2, 15, n)
+
+
+def test_terms_and_equation_numbers() -> None:
+    d = derivation(PAPER_PATHS[0])
+    keys = [t.key for t in d.terms]
+    expected = [
+        "e",
+        "e_dot",
+        "chi_t",
+        "chi_t_dot",
+        "chi_d",
+        "ddelta_de",
+        "chi_d_dot",
+        "chi_tilde",
+        "chi_c_sign",
+        "chi_c",
+        "v1dot_manifold",
+        "vdot",
+    ]
+    assert set(expected) <= set(keys)
+    numbers = {t.key: t.equation for t in d.terms}
+    assert numbers["e"] == "4" and numbers["e_dot"] == "6" and numbers["chi_t"] == "5" and numbers["chi_d"] == "7"
+    assert numbers["chi_d_dot"] == "13" and numbers["chi_c_sign"] == "16" and numbers["chi_c"] == "19"
+    assert numbers["v1dot_manifold"] == "10" and numbers["vdot"] == "23"
+    assert d.program.outputs[: len(REQUIRED_OUTPUTS)] == REQUIRED_OUTPUTS
+    assert sp.simplify(d.term("e").expr - (sp.Float(0.008) * S.x**2 - S.y)) == 0
+    assert sp.simplify(d.term("chi_t").expr - sp.atan(sp.Float(0.016) * S.x)) == 0
+
+
+def test_markdown_has_every_term_in_latex() -> None:
+    d = derivation(PAPER_PATHS[2])
+    text = d.markdown()
+    assert text.startswith("# Derivation: `proposed` on `10*sin(0.05*x)`")
+    for term in d.terms:
+        assert f"{term.latex_name} = {sp.latex(term.expr)}" in text, term.key
+    assert text.count("$$") % 2 == 0 and "eq. (19)" in text and "eq. (13)" in text
+
+
+@pytest.mark.parametrize("text", PAPER_PATHS + MORE_PATHS)
+def test_error_map_equals_chain_rule(text: str) -> None:
+    geom = Geometry(parse_path(text))
+    f = parse_path(text).expr
+    chain = sp.diff(f, S.x) * S.v_g * sp.cos(S.chi) - S.v_g * sp.sin(S.chi)
+    chain = chain.replace(sp.DiracDelta, lambda *a: sp.Integer(0))
+    xs, ys, chis, speeds = _states(text, 50, seed=1)
+    closed = load_function({"e_dot": geom.e_dot, "chi_t_dot": geom.chi_t_dot}, S.STATE_INPUTS)(xs, ys, chis, speeds)
+    reference = load_function({"e_dot": chain, "chi_t_dot": geom.chi_t_dot_chain}, S.STATE_INPUTS)(xs, ys, chis, speeds)
+    for key in ("e_dot", "chi_t_dot"):
+        assert np.allclose(closed[key], reference[key], rtol=1e-10, atol=1e-12), key
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_slope_is_the_derivative_of_the_profile(sign: int) -> None:
+    """ddelta_de (stable form) equals d delta / de on each side of e = 0, and k at e = 0."""
+    law = get_law("proposed")
+    e = sp.Symbol("e", real=True)
+    delta, slope = law.profile(e)
+    e_side = sp.Symbol("a", positive=True) * sign
+    exact = real_derivative(delta, e).subs(e, e_side)
+    k = law.param_symbol("k")
+    fn = load_function({"exact": exact, "slope": slope.subs(e, e_side)}, (sp.Symbol("a", positive=True),), law.params[:1])
+    out = fn(np.logspace(-8, 2, 40), k=0.12)
+    assert np.allclose(out["exact"], out["slope"], rtol=1e-9, atol=0)
+    # SymPy's own derivative is the paper's 0/0-prone form: not finite far from the path, where the stable one is.
+    far = fn(np.array([1e3, 1e4]), k=0.12)
+    assert not np.any(np.isfinite(far["exact"])) and np.all(np.isfinite(far["slope"])) and np.all(far["slope"] >= 0)
+    assert slope.subs(e, 0).subs(k, 0.12) == pytest.approx(0.12)
+
+
+@pytest.mark.parametrize("law", ["proposed", "proposed-sign"])
+@pytest.mark.parametrize("text", PAPER_PATHS + MORE_PATHS[:2])
+def test_closed_loop_course_error_rate(law: str, text: str) -> None:
+    """Under the law, chi_tilde_dot = -eta sat(chi_tilde/eps) (or -eta sign) and V_dot = e e_dot - mu eta chi_tilde sat."""
+    d = derivation(text, law)
+    xs, ys, chis, speeds = _states(text, 200, seed=2)
+    gains = {"k": 0.2, "eta": 1.3, "alpha": 0.6} | ({"eps": 0.4} if law == "proposed" else {})
+    out = load_program(d.analysis)(xs, ys, chis, speeds, **gains, mu=0.7)
+    switch = np.clip(out["chi_tilde"] / 0.4, -1, 1) if law == "proposed" else np.sign(out["chi_tilde"])
+    assert np.allclose(out["chi_tilde_dot"], -1.3 * switch, rtol=1e-9, atol=1e-9)
+    assert np.allclose(out["vdot"], out["e"] * out["e_dot"] - 0.7 * 1.3 * out["chi_tilde"] * switch, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("text", PAPER_PATHS)
+def test_manifold_lyapunov_is_negative(text: str) -> None:
+    """On chi = chi_d (with v_g along chi_d), v1dot_manifold = -|e| v_g (1 - exp(-k|e|))/cos chi_t < 0 for e != 0."""
+    d = derivation(text)
+    xs, ys, _, _ = _states(text, 300, seed=3)
+    chi_d = load_program(d.program)(xs, ys, 0.0, 1.0, **GAINS)["chi_d"]
+    model = Model.from_degrees(10, 5, 30)
+    speeds = ground_speed(chi_d, model.airspeed, *model.wind)
+    out = load_program(d.analysis)(xs, ys, chi_d, speeds, **GAINS, mu=1.0)
+    nonzero = np.abs(out["e"]) > 0
+    assert np.all(out["v1dot_manifold"][nonzero] < 0) and np.all(out["v1dot_manifold"][~nonzero] == 0)
+
+
+def _finite_difference_error(result, rate: np.ndarray) -> float:
+    t, chi_d = result.history["t"], result.history["chi_d"]
+    central = (chi_d[2:] - chi_d[:-2]) / (t[2:] - t[:-2])
+    return float(np.max(np.abs(central - rate[1:-1]) / (1.0 + np.abs(rate[1:-1]))))
+
+
+@pytest.mark.parametrize(
+    ("text", "start"),
+    [
+        ("10*sin(0.05*x)", (-100.0, -20.0, math.radians(90.0))),  # Table I start
+        ("0.008*x**2", (-100.0, 125.0, 0.0)),  # Fig. 3 case 2
+        ("0.0005*x**3 - 0.05*x**2 + 0.5*x", (0.0, -50.0, math.radians(90.0))),  # Fig. 4 case 1
+    ],
+)
+def test_chi_d_dot_matches_finite_differences_along_a_trajectory(text: str, start: tuple[float, float, float]) -> None:
+    """chi_d_dot of (13) at the recorded states equals the central difference of the recorded chi_d."""
+    result = simulate(text, "proposed", start, Model.from_degrees(10, 5, 30), duration=6.0, dt=1e-3)
+    h = result.history
+    assert np.any(np.diff(np.sign(h["e"])) != 0) or abs(h["e"][-1]) < abs(h["e"][0])  # the run approaches (or crosses) the path
+    d = derivation(text)
+    rate = np.asarray(load_program(d.program)(h["x"], h["y"], h["chi"], h["v_g"], **GAINS)["chi_d_dot"])
+    assert _finite_difference_error(result, rate) < 1e-5
+    # The test can tell a wrong rate: e_dot taken at chi_d instead of the actual chi (the manifold form) is far off.
+    terms = load_program(d.program)(h["x"], h["y"], h["chi"], h["v_g"], **GAINS)
+    wrong = terms["chi_t_dot"] + terms["ddelta_de"] * h["v_g"] * np.sin(terms["chi_t"] - terms["chi_d"]) / np.cos(terms["chi_t"])
+    assert _finite_difference_error(result, np.asarray(wrong)) > 1e-3
+
+
+def test_unknown_law_and_parameters_are_refused() -> None:
+    with pytest.raises(ParameterError, match="known laws: .*proposed"):
+        derive(PAPER_PATHS[0], "no-such-law")
+    program = derivation(PAPER_PATHS[0]).program
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        program.resolve({"kk": 1.0})
+    with pytest.raises(ParameterError, match="k must be positive"):
+        program.resolve({"k": -1.0})
+    with pytest.raises(ParameterError, match="finite"):
+        program.resolve({"eta": float("nan")})
+    assert program.resolve({"k": 0.3}) == {"k": 0.3, "eta": 1.0, "eps": 1.0, "alpha": 1.0}
+
+
+def test_derive_accepts_a_spec_and_a_law_object() -> None:
+    spec = parse_path("25*tanh(0.03*x)")
+    d = derive(spec, get_law("proposed-sign"))
+    assert d.spec is spec and d.law.name == "proposed-sign" and "eps" not in d.program.param_names
+    assert d.term("chi_c").equation == "16"
