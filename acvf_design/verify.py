@@ -57,6 +57,8 @@ LEVEL_RATE = 1e-3
 DEFAULT_SAMPLES = 2**16
 #: Samples evaluated at once (memory stays flat in the total).
 DEFAULT_CHUNK = 2**16
+#: At most this many of the kept worst samples are refined (IPOPT, ray shrink); the rest are only reported.
+MAX_REFINED = 16
 #: Default smallest |e| (m) of the certified manifold region (V̇₁ = 0 at e = 0).
 DEFAULT_E_MIN = 0.01
 
@@ -603,7 +605,8 @@ def verify(
     design
         ``"sobol"`` (scrambled, seeded) or ``"grid"``.
     worst
-        Number of worst samples kept and refined.
+        Number of worst samples kept (the largest V̇, and the violations of smallest V); the first
+        :data:`MAX_REFINED` of each are refined.
     refine
         Refine the worst samples with IPOPT.
     certify
@@ -686,12 +689,16 @@ def verify(
 
     # ---- composite: worst cases, refinement, interval check ---------------------------------
     t_refine = time.perf_counter()
-    worst_cases = [{**_point_dict(evaluator.point(*p)), "vdot": float(v)} for v, p in zip(top.values, top.points, strict=True)]
+    at_worst = evaluator(top.points[:, 0], top.points[:, 1], top.points[:, 2])
+    worst_cases = [
+        {**_point_dict({key: float(at_worst[key][i]) for key in ("x", "y", "chi", "e", "chi_tilde")}), "vdot": float(v)}
+        for i, v in enumerate(top.values)
+    ]
     best_value, best_point = float(top.values[0]), top.points[0].copy()
     refinements = []
     refiner = _Refiner(derivation, resolved, model, box) if refine else None
     if refiner is not None:
-        for start in top.points:
+        for start in top.points[:MAX_REFINED]:
             point, status, iters = refiner.maximise(start)
             value = evaluator.point(*point)["vdot"]
             refinements.append(
@@ -728,12 +735,12 @@ def verify(
     # region estimate: the smallest V among violations (sampled, then minimised with IPOPT)
     region_level, region_point = (float(-lowest.values[0]), lowest.points[0].copy()) if lowest.values.size else (math.inf, None)
     region_refinements = []
-    for start in lowest.points:
+    for start in lowest.points[:MAX_REFINED]:
         shrunk = _shrink_along_ray(evaluator, start, mu, gain, box)
         if shrunk is not None and shrunk[0] < region_level:
             region_level, region_point = shrunk
     if refiner is not None:
-        for start in lowest.points:
+        for start in lowest.points[:MAX_REFINED]:
             point, status, iters = refiner.minimise_level(start)
             ev = evaluator.point(*point)
             level = 0.5 * ev["e"] ** 2 + 0.5 * mu * ev["chi_tilde"] ** 2
