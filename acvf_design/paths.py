@@ -246,8 +246,9 @@ def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str 
         raise PathSyntaxError(f"empty {what} expression")
     try:
         with warnings.catch_warnings():
-            # "1if x else 2" only warns (invalid decimal literal) and would print a second line: refuse it instead.
-            warnings.simplefilter("error", SyntaxWarning)
+            # "1if x else 2" and '"\ "' only warn (SyntaxWarning, DeprecationWarning) and would print a second
+            # line on stderr: any warning from the parser refuses the text instead.
+            warnings.simplefilter("error")
             tree = ast.parse(stripped, mode="eval")
     except SyntaxError as exc:
         column = (exc.offset or 1) + offset
