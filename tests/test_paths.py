@@ -131,6 +131,7 @@ def _syntax_error(text: str) -> str:
         ("(-1)**x", ["slope"]),
         ("x; import os", ["syntax error", "column 2"]),
         ("1if x else 2", ["syntax error", "invalid decimal literal"]),  # only a SyntaxWarning to Python
+        ('"\\ "', ["syntax error", "invalid escape sequence"]),  # only a DeprecationWarning to Python 3.11
         ("import os", ["syntax error"]),
     ],
 )
