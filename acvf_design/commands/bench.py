@@ -1,0 +1,31 @@
+"""``acvf bench``: batched simulation and V̇ sampling rates on the compiled kernels, against a scalar-C baseline."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from .common import JsonOption, emit
+
+ORDER = 80
+
+
+def bench(
+    quick: Annotated[bool, typer.Option("--quick", help="Small sizes (a smoke run of every stage in seconds).")] = False,
+    threads: Annotated[int | None, typer.Option("--threads", help="Threads of the compiled kernels (default: every CPU).")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr."""
+    from ..bench import run_bench, summary
+    from ..errors import ParameterError
+
+    if threads is not None and threads < 1:
+        raise ParameterError(f"--threads must be at least 1, got {threads}")
+    result = run_bench(quick=quick, progress=lambda line: typer.echo(f"acvf bench: {line}", err=True), threads=threads)
+    emit(result, as_json, summary(result))
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``bench`` to ``app``."""
+    app.command()(bench)

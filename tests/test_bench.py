@@ -1,0 +1,71 @@
+"""``acvf bench``: the command-line contract, the figures it must report, and their internal consistency.
+
+Speeds are not asserted (benchmark figures, not timed tests); what is asserted is that every stage
+ran, that the ratios are the quotients of the figures they name, and that the compiled paths agree
+with the NumPy path and the scalar baseline on the cases they timed.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from acvf_design.bench import PAPER_PATHS, BenchSizes, table1_starts
+from acvf_design.cli import main
+from acvf_design.kernels.compiler import compiler_available
+
+
+def _no_nan(text: str) -> dict:
+    def refuse(name: str) -> None:
+        raise AssertionError(f"{name} in JSON output")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.skipif(not compiler_available(), reason="no C compiler on this machine")
+def test_bench_quick_json_reports_every_stage(capsys):
+    assert main(["bench", "--quick", "--json"]) == 0
+    captured = capsys.readouterr()
+    out = _no_nan(captured.out)
+    sizes = BenchSizes.quick()
+    assert out["quick"] is True and out["sizes"]["cases"] == sizes.cases
+    # the contract's keys and the scalar-C baseline
+    assert out["sim_steps_per_s"] > 0 and out["vdot_samples_per_s"] > 0
+    base = out["baseline"]
+    assert base["threads"] == 1 and base["flags"] == ["-O3"]
+    assert base["rhs_evals_per_s"] == pytest.approx(4 * base["sim_steps_per_s"])
+    assert out["ratios"]["sim_vs_baseline"] == pytest.approx(out["sim_steps_per_s"] / base["sim_steps_per_s"])
+    assert out["ratios"]["vdot_vs_baseline_rhs"] == pytest.approx(out["vdot_samples_per_s"] / base["rhs_evals_per_s"])
+    assert out["sim_steps_per_s"] == pytest.approx(sizes.cases * sizes.steps / out["sim"]["wall_s"])
+    assert set(out["targets"]) == {"sim_vs_baseline", "vdot_vs_baseline_rhs", "peak_memory_mb"}
+    # the timed runs agree with each other
+    assert base["max_rel_effort_difference_vs_kernel"] <= 1e-12
+    assert out["numpy"]["max_rel_effort_difference_vs_kernel"] <= 1e-12
+    assert out["sim"]["max_rel_effort_difference_one_vs_all_threads"] == 0.0
+    if out["numba"].get("sim_steps_per_s") is not None:
+        assert out["numba"]["max_rel_effort_difference_vs_kernel"] <= 1e-12
+    # the V-dot stage sampled what it says, and found a positive V-dot (Theorem 1 fails off the manifold)
+    vdot = out["vdot"]
+    assert vdot["samples"] == sizes.vdot_samples and vdot["nonfinite"] == 0 and vdot["max"] > 0
+    assert -40.0 <= vdot["state"]["e_sample"] <= 40.0
+    assert set(out["derive_s"]) == set(PAPER_PATHS)
+    assert out["ocp"].get("build_plus_solve_s") is not None or out["ocp"].get("reason")
+    assert out["peak_memory_mb"] is None or out["peak_memory_mb"] > 0
+    assert len(out["load_average"]["start"]) == 3
+    # one progress line per stage on stderr
+    lines = [line for line in captured.err.splitlines() if line.startswith("acvf bench: ")]
+    for stage in ("derive", "sim:", "baseline:", "numba:", "numpy:", "vdot:", "ocp:", "memory:"):
+        assert any(line.startswith(f"acvf bench: {stage}") for line in lines), stage
+
+
+def test_bench_rejects_bad_threads(capsys):
+    assert main(["bench", "--threads", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("acvf: error: ") and "--threads" in err[0]
+
+
+def test_table1_starts_are_reproducible_and_include_the_paper_start():
+    a, b = table1_starts(100), table1_starts(100)
+    assert (a == b).all() and tuple(a[0]) == pytest.approx((-100.0, -20.0, 1.5707963267948966))
+    assert a[:, 0].min() >= -150 and a[:, 0].max() <= -50 and abs(a[:, 1]).max() <= 40
