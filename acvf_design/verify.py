@@ -636,6 +636,8 @@ def verify(
         raise ParameterError(f"chunk must be a positive whole number, got {chunk!r}")
     if int(worst) != worst or worst < 1:
         raise ParameterError(f"worst must be a positive whole number, got {worst!r}")
+    if not (math.isfinite(e_min) and e_min > 0):
+        raise ParameterError(f"e_min must be positive, got {e_min:g} m")
     samples, chunk, worst = int(samples), int(chunk), int(worst)
     total = samples if design == "sobol" else _grid_size(samples) ** 3
     mu = resolved["mu"]
