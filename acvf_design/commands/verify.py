@@ -15,7 +15,6 @@ from .common import (
     JsonOption,
     KOption,
     ParamOption,
-    PathOption,
     WindOption,
     emit,
     gather_params,
@@ -26,7 +25,9 @@ ORDER = 45
 
 
 def verify(
-    path: PathOption = "10*sin(0.05*x)",
+    path: Annotated[
+        str, typer.Option("--path", help='Explicit path y = f(x), e.g. "10*sin(0.05*x)" (the box is sampled in x and e = f(x) - y).')
+    ] = "10*sin(0.05*x)",
     law: Annotated[str, typer.Option("--law", help="Sliding-mode law: proposed (sat, eq. 19) or proposed-sign (eq. 16).")] = "proposed",
     k: KOption = None,
     eta: EtaOption = None,
@@ -47,7 +48,7 @@ def verify(
             "course (deg; default every course). Write --box=-150,150,-40,40 for negative numbers.",
         ),
     ] = "-150,150,-40,40",
-    worst: Annotated[int, typer.Option("--worst", help="Number of worst samples kept and refined with IPOPT.")] = 5,
+    worst: Annotated[int, typer.Option("--worst", help="Number of worst samples kept (up to 16 of them refined with IPOPT).")] = 5,
     refine: Annotated[bool, typer.Option("--refine/--no-refine", help="Refine the worst samples with CasADi + IPOPT.")] = True,
     certify: Annotated[
         bool, typer.Option("--certify/--no-certify", help="Interval branch-and-bound proof of Proposition 1 on |e| >= --e-min.")
