@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,82 +27,28 @@ from typing import Any
 import numpy as np
 
 from .errors import InfeasibleError
-from .model import Model
-from .ocp import DEFAULT_INTERVALS, LawRun, OcpProblem, Transcription, law_runs, solve_ocp
-from .simulate import TABLE1_START
+from .ocp import LawRun, OcpProblem, Transcription, law_runs, solve_ocp
+from .scenarios import Scenario, load_scenario, scenario_names
 
+#: Shooting intervals per second of horizon in the study (h = 0.04 s; the 2N check is reported).
+INTERVALS_PER_SECOND = 25
 #: Fractions of the horizon always on the settle-by grid (the laws' settling times are added).
 DEFAULT_FRACTIONS = (0.14, 0.15, 0.16, 0.18, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 
 
-@dataclass(frozen=True)
-class GapScenario:
-    """What one gap study flies: path, start, model, horizon and per-law parameters."""
-
-    name: str
-    path: str
-    start: tuple[float, float, float]
-    model: Model
-    horizon: float
-    law_params: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
-    description: str = ""
-
-
-def table1_scenario() -> GapScenario:
-    """The paper's §V comparison: y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s."""
-    return GapScenario(
-        "table1",
-        "10*sin(0.05*x)",
-        TABLE1_START,
-        Model.from_degrees(10.0, 5.0, 30.0),
-        15.0,
-        {},
-        "paper §V / Table I: y = 10 sin(0.05 x), start (-100 m, -20 m, 90°), v_a = 10 m/s, wind 5 m/s toward 30°, 15 s",
-    )
-
-
-def _from_registry(name: str) -> GapScenario | None:
-    """The scenario ``name`` from :mod:`acvf_design.scenarios` when that module provides it, else ``None``."""
-    try:
-        from . import scenarios as registry  # another engineer's module; absent in early checkouts
-    except ImportError:
-        return None
-    load = getattr(registry, "load_scenario", None)
-    if load is None:
-        return None
-    sc = load(name)
-    model = getattr(sc, "model", None)
-    if model is None:
-        wind = getattr(sc, "wind", (5.0, 30.0))
-        model = Model.from_degrees(float(getattr(sc, "airspeed", 10.0)), float(wind[0]), float(wind[1]), getattr(sc, "a_max", None))
-    horizon = float(getattr(sc, "duration", getattr(sc, "horizon", 15.0)))
-    start = tuple(float(v) for v in sc.start)
-    params = getattr(sc, "law_params", None) or getattr(sc, "params", None) or {}
-    return GapScenario(name, str(sc.path), start, model, horizon, dict(params), str(getattr(sc, "description", "")))  # type: ignore[arg-type]
-
-
-def scenario(name: str) -> GapScenario:
-    """A scenario by name: from :mod:`acvf_design.scenarios` where available; ``table1`` is always known."""
-    found = _from_registry(name)
-    if found is not None:
-        return found
-    if name == "table1":
-        return table1_scenario()
-    from .errors import ParameterError
-
-    raise ParameterError(f"unknown scenario {name!r}; known: table1")
+def table1_scenario() -> Scenario:
+    """The paper's §V comparison (Table I): y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s."""
+    return load_scenario("table1")
 
 
 def paper_scenarios() -> list[str]:
-    """Names of the paper's scenarios known to this checkout (``table1`` at least)."""
-    try:
-        from . import scenarios as registry
-    except ImportError:
-        return ["table1"]
-    names = getattr(registry, "scenario_names", None) or getattr(registry, "paper_scenarios", None)
-    if callable(names):
-        return list(names())
-    return ["table1"]
+    """Names of the shipped scenarios (the paper's five cases)."""
+    return scenario_names()
+
+
+def default_intervals(horizon: float) -> int:
+    """Shooting intervals for a study's horizon: :data:`INTERVALS_PER_SECOND` per second (N = 375 for Table I's 15 s)."""
+    return max(2, int(round(INTERVALS_PER_SECOND * horizon)))
 
 
 @dataclass
@@ -160,26 +106,28 @@ class GapRow:
 class GapStudy:
     """The front and the gap table of one scenario."""
 
-    scenario: GapScenario
+    scenario: Scenario
     intervals: int
     front: list[FrontPoint]
     rows: list[GapRow]
     runs: list[LawRun] = field(repr=False)
     elapsed_s: float = 0.0
+    discretisation: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary."""
         sc = self.scenario
         return {
             "scenario": sc.name,
-            "description": sc.description,
+            "title": sc.title,
             "path": sc.path,
             "start": {"x": sc.start[0], "y": sc.start[1], "chi_deg": round(math.degrees(sc.start[2]), 9)},
             "airspeed": sc.model.airspeed,
             "wind": {"speed": sc.model.wind_speed, "direction_deg": round(math.degrees(sc.model.wind_direction), 9)},
-            "horizon_s": sc.horizon,
+            "horizon_s": sc.duration,
             "intervals": self.intervals,
             "bound_kind": "best local optimum found from the warm starts (not a certified minimum)",
+            "discretisation": self.discretisation,
             "front": [p.to_dict() for p in self.front],
             "laws": [r.to_dict() for r in self.rows],
             "elapsed_s": self.elapsed_s,
@@ -239,12 +187,14 @@ def settle_grid(
 
 
 def pareto_front(
-    sc: GapScenario,
+    sc: Scenario,
     settle_times: Sequence[float],
     runs: Sequence[LawRun],
-    intervals: int = DEFAULT_INTERVALS,
+    intervals: int | None = None,
     perturbations: int = 0,
     progress: Callable[[float], None] | None = None,
+    law_starts: str = "all",
+    transcription: Transcription | None = None,
 ) -> list[FrontPoint]:
     """The best bound found at each settle-by time, from the law runs and the neighbouring solutions.
 
@@ -252,8 +202,18 @@ def pareto_front(
     laws and from the solution of the point after it; it stops at the first point where no start
     converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
     point whose bound exceeds its left neighbour's from that neighbour's (feasible) solution.
+
+    Parameters
+    ----------
+    law_starts
+        ``"all"``: every law run is a start at every point. ``"settled"``: only the laws that settle
+        by that point's time (their runs are feasible points there), or every law where none does —
+        several times cheaper on long horizons; each law's own settling time still starts from it.
     """
-    tr = Transcription(_spec(sc), sc.model, sc.horizon, intervals)
+    if law_starts not in ("all", "settled"):
+        raise ValueError(f"law_starts must be 'all' or 'settled', got {law_starts!r}")
+    intervals = intervals or default_intervals(sc.duration)
+    tr = transcription or Transcription(_spec(sc), sc.model, sc.duration, intervals)
     order = sorted(set(float(t) for t in settle_times), reverse=True)
     points: dict[float, FrontPoint] = {}
     previous: np.ndarray | None = None
@@ -265,7 +225,8 @@ def pareto_front(
         if progress is not None:
             progress(t_s)
         extra = [("front neighbour", previous)] if previous is not None else []
-        points[t_s] = _solve_point(sc, tr, t_s, runs, extra, perturbations, intervals)
+        chosen = list(runs) if law_starts == "all" else [r for r in runs if _settles_by(r, t_s)] or list(runs)
+        points[t_s] = _solve_point(sc, tr, t_s, chosen, extra, perturbations, intervals)
         if points[t_s].bound is None:
             stopped_at = t_s
         else:
@@ -283,14 +244,19 @@ def pareto_front(
     return [points[t] for t in ascending]
 
 
-def _spec(sc: GapScenario) -> Any:
+def _settles_by(run: LawRun, t_s: float) -> bool:
+    m = run.sim.metrics if run.sim is not None else None
+    return bool(m is not None and m.settled and m.settling_time_s is not None and m.settling_time_s <= t_s)
+
+
+def _spec(sc: Scenario) -> Any:
     from .paths import parse_path
 
     return parse_path(sc.path)
 
 
 def _solve_point(
-    sc: GapScenario,
+    sc: Scenario,
     tr: Transcription,
     t_s: float,
     runs: Sequence[LawRun],
@@ -298,7 +264,7 @@ def _solve_point(
     perturbations: int,
     intervals: int,
 ) -> FrontPoint:
-    problem = OcpProblem(tr.spec, t_s, sc.start, sc.model, sc.horizon, intervals)
+    problem = OcpProblem(tr.spec, t_s, sc.start, sc.model, sc.duration, intervals)
     try:
         result = solve_ocp(problem, runs=list(runs), extra_starts=extra, perturbations=perturbations, refine=False, transcription=tr)
     except InfeasibleError as exc:
@@ -337,32 +303,54 @@ def gap_rows(runs: Sequence[LawRun], front: Sequence[FrontPoint]) -> list[GapRow
 
 
 def gap_study(
-    sc: GapScenario,
-    intervals: int = DEFAULT_INTERVALS,
+    sc: Scenario,
+    intervals: int | None = None,
     laws: Sequence[str] | None = None,
     fractions: Sequence[float] = DEFAULT_FRACTIONS,
     extra_times: Sequence[float] = (),
     perturbations: int = 0,
+    law_starts: str = "settled",
     show_progress: bool = True,
 ) -> GapStudy:
-    """Fly every law on ``sc``, sweep the front over a settle-by grid that includes their settling times, tabulate the gap."""
+    """Fly every law on ``sc``, sweep the front over a settle-by grid that includes their settling times, tabulate the gap.
+
+    The discretisation is checked at one point — the settling time of the proposed law (else of the
+    first law that settles) — by solving again at 2N (``GapStudy.discretisation``).
+    """
     from tqdm import tqdm
 
+    from .ocp import refine_solution
+
     t0 = time.perf_counter()
-    runs = law_runs(sc.path, sc.start, sc.model, sc.horizon, laws, sc.law_params)
-    grid = settle_grid(sc.horizon, runs, extra_times, fractions)
+    intervals = intervals or default_intervals(sc.duration)
+    names = list(laws) if laws is not None else (list(sc.laws) or None)
+    runs = law_runs(sc.path, sc.start, sc.model, sc.duration, names, sc.params, sc.dt)
+    grid = settle_grid(sc.duration, runs, extra_times, fractions)
+    tr = Transcription(_spec(sc), sc.model, sc.duration, intervals)
     bar = tqdm(total=len(grid), desc=f"ocp front {sc.name}", unit="point", disable=not show_progress, leave=False)
     try:
-        front = pareto_front(sc, grid, runs, intervals, perturbations, progress=lambda t: bar.update(1))
+        front = pareto_front(sc, grid, runs, intervals, perturbations, lambda t: bar.update(1), law_starts, tr)
     finally:
         bar.close()
-    return GapStudy(sc, intervals, front, gap_rows(runs, front), runs, time.perf_counter() - t0)
+    rows = gap_rows(runs, front)
+    check = None
+    reference = sorted((r for r in rows if r.bound_at_settling is not None), key=lambda r: r.law != "proposed")
+    if reference:
+        point = next(p for p in front if p.settle_by == reference[0].settling_time_s)
+        assert point.w is not None and point.bound is not None
+        problem = OcpProblem(tr.spec, point.settle_by, sc.start, sc.model, sc.duration, intervals)
+        check = {
+            "settle_by_s": point.settle_by,
+            "law": reference[0].law,
+            **refine_solution(problem, tr, tr.unpack(point.w)[1], point.bound),
+        }
+    return GapStudy(sc, intervals, front, rows, runs, time.perf_counter() - t0, check)
 
 
 def run_study(
     out_dir: str | Path,
     names: Sequence[str] | None = None,
-    intervals: int = DEFAULT_INTERVALS,
+    intervals: int | None = None,
     laws: Sequence[str] | None = None,
     show_progress: bool = True,
 ) -> dict[str, Any]:
@@ -374,31 +362,66 @@ def run_study(
     import json
 
     from .fileio import atomic_write_bytes, atomic_write_text
+    from .plotting import _pyplot
 
     out = Path(out_dir)
     payload: dict[str, Any] = {"scenarios": []}
     for name in names or paper_scenarios():
-        study = gap_study(scenario(name), intervals, laws, show_progress=show_progress)
+        study = gap_study(load_scenario(name), intervals, laws, show_progress=show_progress)
         fig = study.plot()
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=120)
         atomic_write_bytes(out / f"ocp_gap_{name}.png", buffer.getvalue())
+        _pyplot().close(fig)
         payload["scenarios"].append({**study.to_dict(), "figure": f"ocp_gap_{name}.png"})
     atomic_write_text(out / "ocp_gap.json", json.dumps(payload, indent=2, allow_nan=False))
     return payload
 
 
+def study_main(argv: Sequence[str] | None = None) -> int:
+    """Command line of ``studies/ocp_gap.py``: ``--out DIR [--scenario NAME ...] [--intervals N] [--laws A,B]``.
+
+    Prints the files written; bad input is one line on stderr and exit status 2.
+    """
+    import argparse
+    import sys
+
+    from .errors import AcvfError, ParameterError
+
+    parser = argparse.ArgumentParser(prog="ocp_gap.py", description=(__doc__ or "").split("\n")[0])
+    parser.add_argument("--out", required=True, help="folder for ocp_gap.json and the figures")
+    parser.add_argument("--scenario", action="append", default=None, help="scenario name (repeatable; default: all shipped)")
+    parser.add_argument("--intervals", type=int, default=None, help=f"shooting intervals (default {INTERVALS_PER_SECOND} per second)")
+    parser.add_argument("--laws", default=None, help="comma-separated laws (default: each scenario's)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        if args.intervals is not None and args.intervals < 2:
+            raise ParameterError(f"--intervals must be >= 2, got {args.intervals}")
+        laws = [n.strip() for n in args.laws.split(",") if n.strip()] if args.laws else None
+        payload = run_study(args.out, args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
+    except AcvfError as exc:
+        print(f"ocp_gap: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    print(out / "ocp_gap.json")
+    for item in payload["scenarios"]:
+        print(out / item["figure"])
+    return 0
+
+
 __all__ = [
     "FrontPoint",
     "GapRow",
-    "GapScenario",
+    "Scenario",
     "GapStudy",
     "gap_rows",
     "gap_study",
     "paper_scenarios",
     "pareto_front",
     "run_study",
-    "scenario",
+    "default_intervals",
     "settle_grid",
+    "study_main",
     "table1_scenario",
 ]

@@ -33,15 +33,20 @@ DISCRETISATION_SLACK = 5e-3
 IPOPT_STATUSES = ("Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded", "Restoration_Failed", "error")
 
 
+#: RK4 step of the laws' runs in these tests: 2 ms halves their cost; each law's effort is that of its own run.
+LAW_DT = 2e-3
+
+
 @pytest.fixture(scope="module")
 def table1_runs():
     """Every registered law flown on Table I (the warm starts)."""
-    return law_runs(TABLE1_PATH, TABLE1_START, TABLE1_MODEL, 15.0)
+    return law_runs(TABLE1_PATH, TABLE1_START, TABLE1_MODEL, 15.0, dt=LAW_DT)
 
 
 @pytest.fixture(scope="module")
 def table1_result(table1_runs):
-    problem = OcpProblem(TABLE1_PATH, SETTLE_BY, TABLE1_START, TABLE1_MODEL, 15.0, 750)
+    """N = 375 (h = 0.04 s) and its 2N check at 750."""
+    problem = OcpProblem(TABLE1_PATH, SETTLE_BY, TABLE1_START, TABLE1_MODEL, 15.0, 375)
     return solve_ocp(problem, runs=table1_runs, perturbations=0, refine=True)
 
 
@@ -51,7 +56,7 @@ def test_table1_bound_below_proposed_and_converged_in_n(table1_result, table1_ru
     proposed = next(run for run in table1_runs if run.law == "proposed").sim
     assert r.effort_lower_bound < proposed.metrics.control_effort
     assert r.refinement is not None and r.refinement["bound"] is not None
-    assert r.refinement["intervals"] == 1500
+    assert r.refinement["intervals"] == 750
     assert r.refinement["rel_diff"] < 5e-3
     ok = [s for s in r.starts if s.success]
     assert r.effort_lower_bound == min(s.objective for s in ok)
@@ -209,7 +214,7 @@ def _strict_json(text):
 
 
 def test_cli_ocp_json(capsys):
-    args = ["ocp", "--settle-by", "4.25", "--laws", "proposed", "--intervals", "150", "--perturbations", "0", "--json"]
+    args = ["ocp", "--settle-by", "4.25", "--laws", "proposed", "--intervals", "150", "--perturbations", "0", "--dt", "0.002", "--json"]
     assert main(args) == 0
     out = _strict_json(capsys.readouterr().out)
     for key in ("effort_lower_bound", "solver_status", "solve_time_s", "build_time_s", "best_start", "discretisation", "laws"):
@@ -230,7 +235,8 @@ def test_cli_ocp_json(capsys):
     ],
 )
 def test_cli_ocp_bad_input_is_one_line(capsys, extra, needle):
-    assert main(["ocp", "--laws", "proposed", "--intervals", "150", "--perturbations", "0", "--no-refine", *extra, "--json"]) == 2
+    base = ["ocp", "--laws", "proposed", "--intervals", "150", "--perturbations", "0", "--no-refine", "--dt", "0.002"]
+    assert main([*base, *extra, "--json"]) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
     lines = captured.err.strip().splitlines()
