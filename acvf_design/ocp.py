@@ -17,8 +17,8 @@ Transcription: direct multiple shooting, ``N`` intervals of ``h = T/N``, the con
 interval, one RK4 step per interval with the effort integrated as a quadrature in the same step.
 The step is an SX function mapped over the intervals (``Function.map``) and the NLP is an MX graph of
 the mapped calls, solved with the IPOPT that ships with CasADi (exact Hessian). Building it this way
-takes ~0.03 s at N = 750, against ~0.7 s for the fully expanded SX graph; the solve is ~0.2 s either
-way (see :func:`ocp_benchmark`).
+takes ~0.03 s at N = 750, against ~0.7 s for the fully expanded SX graph, and the solve ~0.2 s
+against ~0.1 s (measured on an idle 2-core machine; see :func:`ocp_benchmark`).
 
 The problem is non-convex, so it is solved from several warm starts — every registered law's
 closed-loop trajectory, plus rollouts of perturbed copies of their course-rate histories — and the best
@@ -45,7 +45,7 @@ from .simulate import DEFAULT_DT, HISTORY_KEYS, TABLE1_START, SimResult
 
 #: IPOPT statuses accepted as a solution (``Solved_To_Acceptable_Level`` only with a small violation).
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-#: Largest constraint violation accepted in a converged solution (m for the band, rad/s for defects).
+#: Largest constraint violation accepted in a converged solution (m or rad: band, shooting defects, bounds).
 MAX_VIOLATION = 1e-5
 #: Slack on the band when the replayed optimum's settling time is measured (m). The NLP holds
 #: |e| <= band at the nodes only; between nodes and within IPOPT's tolerance the replay may exceed it
@@ -256,8 +256,17 @@ class Transcription:
         # The path's error map, converted from its symbolic form.
         geom = geometry(spec)
         env = {S.x: s[0], S.y: s[1]}
-        e_expr = to_casadi(geom.e, env)
-        chi_t_expr = to_casadi(geom.chi_t, env)
+        extra = sorted(str(v) for v in (geom.e.free_symbols | geom.chi_t.free_symbols) - {S.x, S.y})
+        if extra:
+            raise ParameterError(
+                f"the optimal-control bound needs the error as a function of x and y; on path '{spec.text}' it also depends on "
+                f"{', '.join(extra)} (a parametric curve's closest-point state): use an explicit or implicit path"
+            )
+        try:
+            e_expr = to_casadi(geom.e, env)
+            chi_t_expr = to_casadi(geom.chi_t, env)
+        except NotImplementedError as exc:
+            raise ParameterError(f"path '{spec.text}' has no CasADi form for the optimal-control bound: {exc}") from None
         self.path_terms = ca.Function("path_terms", [s], [e_expr, chi_t_expr], ["s"], ["e", "chi_t"])
         node_terms = [e_expr, ca.cos(s[2] - chi_t_expr)] if forward else [e_expr]
         node_fn = ca.Function("node_terms", [s], [ca.vertcat(*node_terms)])

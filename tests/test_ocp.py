@@ -241,3 +241,9 @@ def test_cli_ocp_bad_input_is_one_line(capsys, extra, needle):
     assert captured.out == ""
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("acvf: error:") and needle in lines[0]
+
+
+def test_parametric_path_without_an_error_map_is_refused():
+    problem = OcpProblem("parametric: 50*cos(t), 50*sin(t); t in [0, 6.283185307179586]", 8.0, (0.0, -80.0, 0.0), TABLE1_MODEL, 15.0, 150)
+    with pytest.raises(ParameterError, match="function of x and y"):
+        solve_ocp(problem, runs=[])

@@ -124,7 +124,7 @@ def ocp(
     payload["law"] = row.to_dict()
     bound = result.effort_lower_bound
     lines = [
-        f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on y = {problem.spec.text}"
+        f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on path '{problem.spec.text}'"
         f" (start {start}, wind {wind}, {duration:g} s, N = {intervals})",
         f"  effort bound:  {bound:.2f} m²/s³  ({BOUND_KIND})",
         f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
