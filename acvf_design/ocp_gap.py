@@ -148,7 +148,7 @@ class GapStudy:
         infeasible = [p.settle_by for p in self.front if p.bound is None]
         if infeasible:
             ax.axvspan(
-                min(self.front[0].settle_by, min(infeasible)), max(infeasible), color="0.85", zorder=0, label="no feasible solution found"
+                0.0, max(infeasible), color="0.88", zorder=0, label=f"no feasible solution found (settle-by <= {max(infeasible):.3g} s)"
             )
         for row in self.rows:
             if row.settled and row.settling_time_s is not None and row.control_effort is not None:
@@ -163,6 +163,7 @@ class GapStudy:
         if unsettled:
             ax.text(0.01, 0.01, "not settled within the horizon: " + ", ".join(unsettled), transform=ax.transAxes, fontsize=8, va="bottom")
         ax.set_yscale("log")
+        ax.set_xlim(0.0, self.scenario.duration)
         ax.set(
             xlabel="settling time / settle-by time (s)",
             ylabel="control effort ∫a_u² dt (m²/s³)",
