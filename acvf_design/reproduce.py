@@ -286,6 +286,34 @@ def run_study(name: str, out: str | Path | None = None, **options: Any) -> Study
     return result
 
 
+def study_main(name: str, argv: Sequence[str] | None = None) -> int:
+    """Command line of the thin scripts in ``studies/``: ``--out DIR [--duration S] [--dt S]``; returns the exit status.
+
+    Bad input is one line on stderr and exit status 2 (never a traceback).
+    """
+    import argparse
+    import sys
+
+    from .errors import AcvfError
+
+    parser = argparse.ArgumentParser(prog=f"{name}.py", description=(_studies()[name].__doc__ or "").split("\n")[0])
+    parser.add_argument("--out", required=True, help="folder for the figures and data files")
+    parser.add_argument("--duration", type=float, default=None, help="override the horizon (s), e.g. a short run")
+    parser.add_argument("--dt", type=float, default=None, help="override the RK4 step (s)")
+    args = parser.parse_args(argv)
+    options = {key: value for key, value in (("duration", args.duration), ("dt", args.dt)) if value is not None}
+    try:
+        result = run_study(name, **options)
+        written = result.write(args.out)
+    except AcvfError as exc:
+        print(f"{name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    result.close()
+    for path in written:
+        print(path)
+    return 0
+
+
 __all__ = [
     "FIG5_LAWS",
     "StudyResult",
@@ -294,6 +322,7 @@ __all__ = [
     "fig5_comparison",
     "history_sample",
     "run_study",
+    "study_main",
     "study_names",
     "table1",
 ]

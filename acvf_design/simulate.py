@@ -330,11 +330,14 @@ def simulate_batch(
     wind: tuple[np.ndarray, np.ndarray] | None = None,
     airspeed: np.ndarray | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: str = "auto",
 ) -> BatchResult:
     """Fly many cases at once: ``starts`` is ``(n, 3)`` of ``(x, y, chi)``; params may be arrays of length n.
 
     ``wind = (w_x, w_y)`` and ``airspeed`` override the model per case. A case that leaves the path's
     domain stops there and is reported in ``failures`` (its metrics are ``None``): never NaN.
+    ``backend``: ``"compiled"`` runs the compiled kernel of :mod:`acvf_design.kernels` (same results
+    to 1e-12), ``"numpy"`` the loop below, ``"auto"`` the kernel where it can (else NumPy).
     """
     derivation = _resolve(path, law)
     model = model or Model()
@@ -357,6 +360,12 @@ def simulate_batch(
         raise ParameterError("wind speed is at or above the airspeed in some cases")
     if derivation.spec.kind == "explicit":
         _check_start(derivation, starts[:, 0])
+    if backend != "numpy":
+        from .kernels import compiled_batch
+
+        compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend)
+        if compiled is not None:
+            return compiled
     state = [starts[:, 0].copy(), starts[:, 1].copy(), starts[:, 2].copy(), np.zeros(n)]
     alive = np.ones(n, dtype=bool)
     failures: list[str | None] = [None] * n
@@ -398,12 +407,22 @@ def simulate_batch(
     return BatchResult(derivation.spec.text, derivation.law.name, metrics, np.stack(state[:3], axis=1), failures)
 
 
+#: Right-hand-side evaluations :func:`simulate_reference` may spend (base + per simulated second) before it
+#: reports a stall (the step shrinking without end near a singularity of the law or the path).
+REFERENCE_EVALUATIONS_BASE = 20_000
+REFERENCE_EVALUATIONS_PER_S = 2_000
+
+
 class _Undefined(Exception):
     """Raised inside the adaptive integrator's right-hand side where the law is undefined."""
 
     def __init__(self, state: Sequence[float], t: float) -> None:
         super().__init__()
         self.state, self.t = state, t
+
+
+class _Stalled(_Undefined):
+    """Raised inside the adaptive integrator's right-hand side when the evaluation budget is spent."""
 
 
 def simulate_reference(
@@ -451,7 +470,13 @@ def simulate_reference(
         raise ParameterError("start must be three finite numbers x, y, chi")
     _check_start(derivation, np.array([x0]))
 
+    budget = int(REFERENCE_EVALUATIONS_BASE + REFERENCE_EVALUATIONS_PER_S * duration)
+    calls = [0]
+
     def fun(t: float, s: np.ndarray) -> list[float]:
+        calls[0] += 1
+        if calls[0] > budget:
+            raise _Stalled(s, t)
         try:
             deriv, _ = loop.rhs(float(s[0]), float(s[1]), float(s[2]))
         except (ValueError, ZeroDivisionError, OverflowError):
@@ -463,6 +488,12 @@ def simulate_reference(
     times = np.linspace(0.0, duration, n_samples + 1)
     try:
         sol = solve_ivp(fun, (0.0, duration), [x0, y0, chi0, 0.0], method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
+    except _Stalled as exc:
+        raise PathDomainError(
+            f"adaptive integration of law {derivation.law.name!r} on path '{derivation.spec.text}' stalled at "
+            f"x = {exc.state[0]:g}, y = {exc.state[1]:g} (t = {exc.t:g} s) after {budget} evaluations: "
+            "the law or the path is singular near there"
+        ) from None
     except _Undefined as exc:
         _raise_undefined(derivation, exc.state, exc.t)
     if not sol.success:
