@@ -248,3 +248,17 @@ def test_backend_names_and_unsupported_programs():
     stateful = dataclasses.replace(d, program=dataclasses.replace(d.program, inputs=d.program.inputs + (sp.Symbol("w_prev", real=True),)))
     with pytest.raises(Unsupported):
         check_supported(stateful)
+
+
+def test_verify_samples_on_the_kernels_as_on_numpy():
+    from acvf_design.verify import verify
+
+    kw = dict(samples=4096, refine=False, certify=False)
+    ref = verify(PATH, "proposed", **kw, backend="numpy").to_dict()
+    out = verify(PATH, "proposed", **kw, backend="compiled").to_dict()
+    for part in ("composite", "manifold"):
+        assert out[part]["max_vdot"] == pytest.approx(ref[part]["max_vdot"], rel=TOL, abs=TOL)
+    ce_ref, ce_out = ref["composite"]["counterexample"], out["composite"]["counterexample"]
+    assert (ce_ref is None) == (ce_out is None)
+    if ce_ref is not None:
+        assert (ce_out["x"], ce_out["y"], ce_out["chi"]) == pytest.approx((ce_ref["x"], ce_ref["y"], ce_ref["chi"]), rel=TOL)

@@ -161,16 +161,25 @@ def program_kernel(program: Program, native: bool = True) -> ProgramKernel:
     return kernel
 
 
-def program_function(program: Program, backend: str = "auto") -> Callable[..., dict[str, Any]]:
+#: ``backend="auto"`` builds an array kernel only for at least this many evaluations (NumPy takes
+#: ~1.3 µs each on the analysis program, a first build ~1 s; then it is cached on disk).
+AUTO_MIN_SAMPLES = 1 << 19
+
+
+def program_function(program: Program, backend: str = "auto", samples: int | None = None) -> Callable[..., dict[str, Any]]:
     """The program as a function of arrays: compiled where possible (``backend`` ``"auto"`` or ``"compiled"``), else NumPy.
 
-    ``"auto"`` falls back to the generated NumPy function with a one-line warning when there is no
-    compiler; ``"compiled"`` raises :class:`~acvf_design.kernels.compiler.CompilerUnavailable` instead.
+    ``"auto"`` compiles when the kernel is already built in this process, or ``samples`` (the number
+    of evaluations expected; ``None``: many) is at least :data:`AUTO_MIN_SAMPLES`, and falls back to
+    the generated NumPy function with a one-line warning when there is no compiler;
+    ``"compiled"`` raises :class:`~acvf_design.kernels.compiler.CompilerUnavailable` instead.
     """
     from ..codegen.numpy_backend import load_program
 
     check_backend(backend)
     if backend == "numpy":
+        return load_program(program)
+    if backend == "auto" and samples is not None and samples < AUTO_MIN_SAMPLES and (program, True) not in _PROGRAM_KERNELS:
         return load_program(program)
     try:
         return program_kernel(program)
