@@ -10,7 +10,7 @@ course points at it and the course rate is proportional to the course error:
     χ_d = atan2(y_t − y, x_t − x),      χ̇ = κ wrap(χ_d − χ).
 
 The closest point is found by 5 safeguarded Newton steps and the carrot by 3 Newton steps on the arc
-length (3-point Gauss-Legendre quadrature of sqrt(1 + f'²)), all fixed program steps
+length (5-point Gauss-Legendre quadrature of sqrt(1 + f'²)), all fixed program steps
 (:mod:`acvf_design.laws.closest`). The survey's acceleration limit u_max is not applied by the law (use
 the model's ``a_max``).
 

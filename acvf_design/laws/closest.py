@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from .. import symbols as S
@@ -164,19 +165,15 @@ def point_at_distance(
     return steps, x_ref, y_ref
 
 
-#: Gauss-Legendre nodes and weights on [-1, 1] (3 points: exact for polynomials of degree 5).
-_GL3 = (
-    (-sp.sqrt(sp.Rational(3, 5)), sp.Rational(5, 9)),
-    (sp.Integer(0), sp.Rational(8, 9)),
-    (sp.sqrt(sp.Rational(3, 5)), sp.Rational(5, 9)),
-)
+#: Gauss-Legendre nodes and weights on [-1, 1] (5 points: exact for polynomials of degree 9).
+_GL5 = tuple((sp.Float(float(node)), sp.Float(float(weight))) for node, weight in zip(*np.polynomial.legendre.leggauss(5), strict=True))
 
 
 def arc_length(geometry: Geometry, a: sp.Expr, b: sp.Expr) -> sp.Expr:
-    """Arc length of the explicit path from abscissa ``a`` to ``b`` by 3-point Gauss-Legendre quadrature."""
+    """Arc length of the explicit path from abscissa ``a`` to ``b`` by 5-point Gauss-Legendre quadrature."""
     half, mid = (b - a) / 2, (a + b) / 2
     total = sp.Integer(0)
-    for node, weight in _GL3:
+    for node, weight in _GL5:
         _, f1, _ = f_at(geometry, mid + half * node)
         total += weight * sp.sqrt(1 + f1**2)
     return half * total
