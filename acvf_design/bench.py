@@ -15,8 +15,10 @@ Stages (one progress line each on stderr):
    ``x ∈ [-150, 150] m, e ∈ [-40, 40] m, χ ∈ [-π, π]`` inside the kernel, reduced to its maximum
    (constant memory); and the same program on caller-supplied arrays (the interface ``verify`` uses).
 6. ``ocp`` -- :func:`acvf_design.ocp.ocp_benchmark` (build + solve of the Table I problem) if present.
-7. ``memory`` -- peak resident memory (``resource.getrusage``) of a fresh process running a
-   10⁶-sample V̇ verification on the kernels.
+7. ``memory`` -- peak resident memory (``resource.getrusage``; ``VmHWM`` beside it) of a fresh
+   process running a 10⁶-sample V̇ verification on the kernels (``verify`` without IPOPT refinement
+   and interval certificate, whose cost does not grow with the samples). It runs first: Linux
+   carries a parent's resident size at spawn time into the child's ``ru_maxrss``.
 
 Compile times are measured and reported apart from the runs (builds are cached by source hash).
 """
@@ -133,7 +135,19 @@ def _memory_child(samples: int) -> None:
         res = sample_vdot(derivation, samples)
         result = {"max_vdot": res.max}
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(json.dumps({"peak_mb": peak, "after_imports_mb": before, "how": how, **result}))
+    print(json.dumps({"peak_mb": peak, "vm_hwm_mb": _vm_hwm_mb(), "after_imports_mb": before, "how": how, **result}))
+
+
+def _vm_hwm_mb() -> float | None:
+    """Peak resident set of this process image from ``/proc/self/status`` (``VmHWM``), MB; None where unavailable."""
+    try:
+        with open("/proc/self/status", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return None
 
 
 def _memory(samples: int) -> dict[str, Any]:
@@ -164,7 +178,44 @@ def _ocp(repeats: int) -> dict[str, Any]:
     }
 
 
-def run_bench(quick: bool = False, progress: Callable[[str], None] | None = None, threads: int | None = None) -> dict[str, Any]:
+#: Builds of the batched kernel compared by ``--variants`` (one thread each): name, BatchKernel keywords.
+VARIANTS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("scalar -O3 (the baseline)", {"variant": "scalar"}),
+    ("simd, no -march (SSE2)", {"variant": "simd", "native": False}),
+    ("simd -march=native, 256-bit", {"variant": "simd", "extra_flags": ("-mprefer-vector-width=256",)}),
+    ("simd -march=native, 512-bit (default)", {"variant": "simd"}),
+    ("simd -march=native, libm instead of libmvec (a_max builds)", {"variant": "simd", "vector_math": False}),
+)
+
+
+def compare_variants(derivation: Any, cases: int, steps: int, progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """Single-thread steps/s of each build in :data:`VARIANTS` on the same cases, and its largest difference from the first."""
+    from .kernels.batch import BatchKernel
+
+    say = progress or (lambda line: None)
+    starts = table1_starts(cases)
+    rows: list[dict[str, Any]] = []
+    reference = None
+    for name, kw in VARIANTS:
+        kernel, build = _timed(lambda kw=kw: BatchKernel(derivation, **kw))
+        values = _kernel_values(derivation, kernel)
+        kernel.run(starts[:64], values, 2, 1e-3, threads=1)
+        state, wall = _timed(lambda kernel=kernel, values=values: kernel.run(starts, values, steps, 1e-3, threads=1))
+        if reference is None:
+            reference = state["J"]
+        rate = cases * steps / wall
+        diff = float(np.max(np.abs(state["J"] - reference) / np.maximum(1.0, np.abs(reference))))
+        rows.append({"build": name, "flags": list(kernel.flags), "steps_per_s": rate, "build_s": build, "max_rel_effort_difference": diff})
+        say(f"variant {name}: {rate:.4g} steps/s (1 thread)")
+    base = rows[0]["steps_per_s"]
+    for row in rows:
+        row["vs_baseline"] = row["steps_per_s"] / base
+    return rows
+
+
+def run_bench(
+    quick: bool = False, progress: Callable[[str], None] | None = None, threads: int | None = None, variants: bool = False
+) -> dict[str, Any]:
     """Measure every stage; returns the ``acvf bench --json`` object (no NaN: missing figures are ``None``).
 
     Parameters
@@ -175,6 +226,8 @@ def run_bench(quick: bool = False, progress: Callable[[str], None] | None = None
         Called with one line per stage.
     threads
         Threads of the compiled kernels (default: every CPU this process may use).
+    variants
+        Also compare builds of the kernel (:func:`compare_variants`: ``-march``, vector width, libmvec).
     """
     from .kernels.compiler import BASELINE_FLAGS, compiler_available, default_threads, kernel_flags, toolchain
 
@@ -183,6 +236,11 @@ def run_bench(quick: bool = False, progress: Callable[[str], None] | None = None
     threads = threads or default_threads()
     load_start = os.getloadavg()
     out: dict[str, Any] = {"quick": quick, "sizes": sizes.__dict__, "threads": threads}
+
+    # ---- memory (first: a child's getrusage peak includes this process's size when it is spawned) ----
+    out["memory"] = _memory(sizes.memory_samples)
+    out["peak_memory_mb"] = out["memory"].get("peak_mb")
+    say(f"memory: peak {out['peak_memory_mb']} MB (getrusage) for a {sizes.memory_samples}-sample V-dot verification")
 
     # ---- derive ------------------------------------------------------------------------------
     from .derive import derive
@@ -339,15 +397,13 @@ def run_bench(quick: bool = False, progress: Callable[[str], None] | None = None
     )
     del sk
 
+    if variants:
+        out["variants"] = compare_variants(derivation, min(sizes.cases, 2000), sizes.steps, say)
+
     # ---- ocp ----------------------------------------------------------------------------------
     out["ocp"] = _ocp(sizes.ocp_repeats)
     ocp_total = out["ocp"].get("build_plus_solve_s")
     say("ocp: " + (f"build + solve {ocp_total:.3f} s" if ocp_total is not None else str(out["ocp"].get("reason"))))
-
-    # ---- memory -------------------------------------------------------------------------------
-    out["memory"] = _memory(sizes.memory_samples)
-    out["peak_memory_mb"] = out["memory"].get("peak_mb")
-    say(f"memory: peak {out['peak_memory_mb']} MB for {sizes.memory_samples} samples")
 
     # ---- ratios and targets --------------------------------------------------------------------
     sim_ratio = sim_rate / base_rate
@@ -391,7 +447,7 @@ def summary(result: dict[str, Any]) -> str:
         f"  numba (same loop):    {result['numba'].get('sim_steps_per_s') or 0:.4g} steps/s",
         f"  NumPy path:           {result['numpy']['sim_steps_per_s']:.4g} steps/s",
         f"  V-dot sampling:       {result['vdot_samples_per_s']:.4g} states/s  ({r['vdot_vs_baseline_rhs']:.2f}x the baseline rhs rate)",
-        f"  peak memory (1e6 V-dot verification): {result.get('peak_memory_mb')} MB",
+        f"  peak memory ({result['memory'].get('samples')}-sample V-dot verification): {result.get('peak_memory_mb')} MB",
     ]
     ocp = result.get("ocp", {})
     if ocp.get("build_plus_solve_s") is not None:
@@ -399,4 +455,6 @@ def summary(result: dict[str, Any]) -> str:
     else:
         lines.append(f"  OCP: {ocp.get('reason')}")
     lines.append("  derive: " + ", ".join(f"{p!r} {s:.3f} s" for p, s in result["derive_s"].items()))
+    for row in result.get("variants", []):
+        lines.append(f"  build {row['build']}: {row['steps_per_s']:.4g} steps/s, {row['vs_baseline']:.2f}x the baseline (1 thread)")
     return "\n".join(lines)

@@ -25,7 +25,7 @@ def _no_nan(text: str) -> dict:
 
 @pytest.mark.skipif(not compiler_available(), reason="no C compiler on this machine")
 def test_bench_quick_json_reports_every_stage(capsys):
-    assert main(["bench", "--quick", "--json"]) == 0
+    assert main(["bench", "--quick", "--variants", "--json"]) == 0
     captured = capsys.readouterr()
     out = _no_nan(captured.out)
     sizes = BenchSizes.quick()
@@ -53,6 +53,10 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert out["ocp"].get("build_plus_solve_s") is not None or out["ocp"].get("reason")
     assert out["peak_memory_mb"] is None or out["peak_memory_mb"] > 0
     assert len(out["load_average"]["start"]) == 3
+    # --variants: every build timed on the same cases, all agreeing with the scalar baseline
+    assert [row["build"] for row in out["variants"]][0].startswith("scalar")
+    assert all(row["steps_per_s"] > 0 and row["max_rel_effort_difference"] <= 1e-12 for row in out["variants"])
+    assert out["variants"][0]["vs_baseline"] == 1.0
     # one progress line per stage on stderr
     lines = [line for line in captured.err.splitlines() if line.startswith("acvf bench: ")]
     for stage in ("derive", "sim:", "baseline:", "numba:", "numpy:", "vdot:", "ocp:", "memory:"):

@@ -14,6 +14,9 @@ ORDER = 80
 def bench(
     quick: Annotated[bool, typer.Option("--quick", help="Small sizes (a smoke run of every stage in seconds).")] = False,
     threads: Annotated[int | None, typer.Option("--threads", help="Threads of the compiled kernels (default: every CPU).")] = None,
+    variants: Annotated[
+        bool, typer.Option("--variants", help="Also time builds of the kernel: -march, vector width, libmvec or libm (1 thread each).")
+    ] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr."""
@@ -22,7 +25,7 @@ def bench(
 
     if threads is not None and threads < 1:
         raise ParameterError(f"--threads must be at least 1, got {threads}")
-    result = run_bench(quick=quick, progress=lambda line: typer.echo(f"acvf bench: {line}", err=True), threads=threads)
+    result = run_bench(quick=quick, progress=lambda line: typer.echo(f"acvf bench: {line}", err=True), threads=threads, variants=variants)
     emit(result, as_json, summary(result))
 
 

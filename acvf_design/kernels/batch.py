@@ -56,10 +56,18 @@ class BatchKernel:
         the turn rate is saturated at ``a_max`` nothing feeds the course error back, so that bias is
         integrated open-loop and the metrics drift from NumPy's by up to ~4e-11 over 8 s. Without
         them the loop calls libm itself, as NumPy does for these functions, and agrees to 1e-13.
+    extra_flags
+        Appended to the compiler flags (``acvf bench --variants`` compares builds with them).
     """
 
     def __init__(
-        self, derivation: Derivation, limited: bool = False, variant: str = "simd", native: bool = True, vector_math: bool | None = None
+        self,
+        derivation: Derivation,
+        limited: bool = False,
+        variant: str = "simd",
+        native: bool = True,
+        vector_math: bool | None = None,
+        extra_flags: tuple[str, ...] = (),
     ) -> None:
         if variant not in ("simd", "scalar"):
             raise ValueError(f"variant must be 'simd' or 'scalar', got {variant!r}")
@@ -71,7 +79,7 @@ class BatchKernel:
         self.vector_math = bool(simd and (not limited if vector_math is None else vector_math) and tc.vector_math)
         decls = tc.simd_declarations() if self.vector_math else ()
         self.source = batch_source(self.closed_loop.program, simd=simd, simd_declarations=decls)
-        self.flags = kernel_flags(native, self.vector_math) if simd else BASELINE_FLAGS
+        self.flags = (kernel_flags(native, self.vector_math) if simd else BASELINE_FLAGS) + tuple(extra_flags)
         self.library = build_library(self.source, self.flags, label=f"batch_{variant}")
         self._fn = self.library.acvf_batch
         self._fn.argtypes = _ARGTYPES
