@@ -238,7 +238,8 @@ def run_bench(
     out: dict[str, Any] = {"quick": quick, "sizes": sizes.__dict__, "threads": threads}
 
     # ---- memory (first: a child's getrusage peak includes this process's size when it is spawned) ----
-    out["memory"] = _memory(sizes.memory_samples)
+    compiled = compiler_available()
+    out["memory"] = _memory(sizes.memory_samples) if compiled else {"peak_mb": None, "reason": "no C compiler"}
     out["peak_memory_mb"] = out["memory"].get("peak_mb")
     say(f"memory: peak {out['peak_memory_mb']} MB (getrusage) for a {sizes.memory_samples}-sample V-dot verification")
 
@@ -253,7 +254,7 @@ def run_bench(
     out["derive_s"] = derive_s
     derivation = derivations[TABLE1_PATH]
 
-    if not compiler_available():
+    if not compiled:
         out.update(sim_steps_per_s=None, vdot_samples_per_s=None, reason="no C compiler: the compiled kernels are unavailable")
         say("no C compiler: kernels skipped")
         return out

@@ -73,3 +73,19 @@ def test_table1_starts_are_reproducible_and_include_the_paper_start():
     a, b = table1_starts(100), table1_starts(100)
     assert (a == b).all() and tuple(a[0]) == pytest.approx((-100.0, -20.0, 1.5707963267948966))
     assert a[:, 0].min() >= -150 and a[:, 0].max() <= -50 and abs(a[:, 1]).max() <= 40
+
+
+def test_bench_without_a_compiler_reports_nulls_with_the_reason(monkeypatch):
+    from acvf_design.bench import run_bench
+    from acvf_design.kernels import compiler
+
+    monkeypatch.setenv("ACVF_CC", "")
+    compiler.toolchain.cache_clear()
+    try:
+        out = run_bench(quick=True)
+    finally:
+        monkeypatch.undo()
+        compiler.toolchain.cache_clear()
+    assert out["sim_steps_per_s"] is None and out["vdot_samples_per_s"] is None
+    assert "no C compiler" in out["reason"] and out["memory"]["peak_mb"] is None
+    assert set(out["derive_s"]) == set(PAPER_PATHS)

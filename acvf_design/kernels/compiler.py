@@ -325,4 +325,6 @@ def warn_fallback(reason: str) -> None:
     if reason in _WARNED:
         return
     _WARNED.add(reason)
-    warnings.warn(f"acvf: compiled kernels unavailable ({reason}); using the NumPy path", RuntimeWarning, stacklevel=3)
+    message = f"acvf: compiled kernels unavailable ({' '.join(reason.split())}); using the NumPy path"
+    # warn_explicit with no source line: the warning prints as exactly one line
+    warnings.warn_explicit(message, RuntimeWarning, filename="acvf_design.kernels", lineno=0)
