@@ -1,0 +1,86 @@
+"""Every study of the reproduction runs on a short horizon and writes its figures and data files."""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from acvf_design.reproduce import run_study, study_names
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Files each study writes (besides NAME.json), and a short horizon that still exercises it.
+EXPECTED = {
+    "table1": (["table1.csv", "table1_paper_vs_toolkit.png"], 1.0),
+    "fig3_parabolic": (["fig3_parabolic.csv", "fig3_parabolic.png"], 1.0),
+    "fig4_polynomial": (["fig4_polynomial.csv", "fig4_polynomial.png"], 1.0),
+    "fig5_comparison": (["fig5_comparison.csv", "fig5_comparison.png", "fig5_all_laws.png"], 1.0),
+    "sensitivity_nelson": (["sensitivity_nelson.csv", "sensitivity_nelson.png"], 0.5),
+    "sensitivity_chattering": (["sensitivity_chattering.csv", "sensitivity_chattering.png"], 0.5),
+    "sensitivity_horizon": (["sensitivity_horizon.csv", "sensitivity_horizon.png"], 5.0),
+    "sensitivity_effort_definition": (["sensitivity_effort_definition.csv", "sensitivity_effort_definition.png"], 1.0),
+    "sensitivity_arcsine": (["sensitivity_arcsine.csv", "sensitivity_arcsine.png"], 1.0),
+}
+
+
+def test_every_study_is_covered_and_has_a_script():
+    assert set(study_names()) == set(EXPECTED)
+    for name in EXPECTED:
+        assert (ROOT / "studies" / f"{name}.py").is_file(), name
+
+
+@pytest.mark.parametrize("name", list(EXPECTED))
+def test_study_runs_on_a_short_horizon_and_writes_its_files(name, tmp_path):
+    files, duration = EXPECTED[name]
+    result = run_study(name, out=tmp_path, duration=duration)
+    result.close()
+    data = json.loads((tmp_path / f"{name}.json").read_text())
+    assert data["study"] == name
+    for file in files:
+        path = tmp_path / file
+        assert path.is_file() and path.stat().st_size > 0, file
+        if file.endswith(".png"):
+            assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    with open(tmp_path / f"{name}.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert rows and len(rows) == len(result.rows)
+
+
+def test_table1_study_marks_what_reproduces(tmp_path):
+    result = run_study("table1", duration=1.0, laws=["proposed", "nelson", "arcsine"])
+    rows = {(row["law"], row["metric"]): row for row in result.rows}
+    assert set(rows) == {(law, m) for law in ("proposed", "nelson", "arcsine") for m in ("settling_time_s", "control_effort")}
+    # At 1 s nothing has settled: the settling rows cannot reproduce and have no difference (never a NaN).
+    for law in ("proposed", "nelson", "arcsine"):
+        assert rows[(law, "settling_time_s")]["toolkit"] is None and rows[(law, "settling_time_s")]["reproduces"] is False
+        effort = rows[(law, "control_effort")]
+        assert effort["difference"] == pytest.approx(effort["toolkit"] - effort["paper"])
+    assert rows[("arcsine", "control_effort")]["reconstruction"] is True
+    result.close()
+
+
+def test_sensitivity_nelson_flags_chattering_as_unresolved():
+    result = run_study("sensitivity_nelson", duration=0.5, kappas=(1.0, 5.0), epss=(1.0, 0.001))
+    by_case = {(row["kappa"], row["eps"]): row for row in result.rows}
+    # kappa*dt/eps = 5 > 2.785: RK4 cannot resolve the boundary layer at 1 ms.
+    assert by_case[(5.0, 0.001)]["rk4_boundary_layer_stable"] is False and by_case[(5.0, 0.001)]["step_converged"] is False
+    assert by_case[(1.0, 1.0)]["rk4_boundary_layer_stable"] is True and by_case[(1.0, 1.0)]["step_converged"] is True
+    result.close()
+
+
+def test_a_study_script_runs_from_the_command_line(tmp_path):
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "studies" / "fig4_polynomial.py"), "--out", str(tmp_path), "--duration", "0.5"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "fig4_polynomial.png").is_file() and (tmp_path / "fig4_polynomial.json").is_file()
+    bad = subprocess.run(
+        [sys.executable, str(ROOT / "studies" / "table1.py"), "--out", str(tmp_path), "--duration", "0"], capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "duration must be positive" in bad.stderr
