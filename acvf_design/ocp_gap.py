@@ -178,12 +178,19 @@ class GapStudy:
 def settle_grid(
     horizon: float, runs: Sequence[LawRun], extra: Sequence[float] = (), fractions: Sequence[float] = DEFAULT_FRACTIONS
 ) -> list[float]:
-    """Settle-by times: ``fractions`` of the horizon, every settled law's settling time, and ``extra``; sorted, unique."""
-    times = {round(f * horizon, 9) for f in fractions}
+    """Settle-by times: ``fractions`` of the horizon, every settled law's settling time, and ``extra``; sorted, unique.
+
+    A fraction within 1 µs of a law's settling time gives way to it (so each law's own time is on the grid).
+    """
+    exact: set[float] = set(float(t) for t in extra)
     for run in runs:
         if run.sim is not None and run.sim.metrics.settled and run.sim.metrics.settling_time_s is not None:
-            times.add(float(run.sim.metrics.settling_time_s))
-    times.update(float(t) for t in extra)
+            exact.add(float(run.sim.metrics.settling_time_s))
+    times = set(exact)
+    for f in fractions:
+        t = round(f * horizon, 9)
+        if all(abs(t - other) > 1e-6 for other in exact):
+            times.add(t)
     return sorted(t for t in times if 0 < t < horizon)
 
 
