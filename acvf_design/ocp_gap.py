@@ -13,6 +13,14 @@ settling time, giving
 
 Bounds are the best local optima found, not certified minima; a settle-by time where no start
 converged is reported as infeasible with IPOPT's statuses, never as a number.
+
+What the bound allows: "settled" means |e| <= 0.2 m from t_s on, nothing about where the path is
+joined. On ``polynomial2`` (start (0, 50) above the cubic's S-bend) the best bound found flies nearly
+straight over the bend and joins the path on its rising branch near x = 110 m by t_s = 9.2 s
+(53.8 m²/s³), while every law descends to the nearest point of the path and then flies the bend
+(~250 m²/s³ of its effort). Its large effort/bound ratios there measure the settling definition as
+much as the laws. (Flying the path backwards is excluded by the forward-flight constraint of
+:mod:`acvf_design.ocp`.)
 """
 
 from __future__ import annotations
