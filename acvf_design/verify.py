@@ -155,15 +155,21 @@ class _TopK:
 class _Evaluator:
     """Evaluates the analysis program on arrays of (x, e, chi) with the model's ground speed."""
 
-    def __init__(self, derivation: Derivation, params: Mapping[str, float], model: Model) -> None:
+    def __init__(
+        self, derivation: Derivation, params: Mapping[str, float], model: Model, backend: str = "numpy", samples: int | None = None
+    ) -> None:
+        from .kernels import program_function
+
         self.derivation = derivation
         self.spec = derivation.spec
         self.params = dict(params)
         self.model = model
         self.wind_x, self.wind_y = model.wind
         analysis = derivation.analysis
-        self.analysis = load_program(analysis)
-        self.manifold = load_program(analysis.subset(("e", "e_dot_manifold", "v1dot_manifold"), name="acvf_manifold"))
+        # compiled array kernels of the same programs where backend allows (acvf_design.kernels), else NumPy
+        self.analysis = program_function(analysis, backend, samples)
+        manifold = analysis.subset(("e", "e_dot_manifold", "v1dot_manifold"), name="acvf_manifold")
+        self.manifold = program_function(manifold, backend, samples)
 
     def ground_speed(self, chi: np.ndarray) -> np.ndarray:
         return ground_speed(chi, self.model.airspeed, self.wind_x, self.wind_y)
@@ -585,6 +591,7 @@ def verify(
     montecarlo_duration: float = 30.0,
     montecarlo_dt: float = 1e-3,
     progress: bool = False,
+    backend: str = "auto",
 ) -> VerificationResult:
     """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a sliding-mode law on a path.
 
@@ -613,6 +620,9 @@ def verify(
         Attempt the interval certificate of Proposition 1 on ``|e| >= e_min``.
     montecarlo_cases
         Number of closed-loop runs from random starts in the box (0: none).
+    backend
+        Sampling on the compiled array kernels (``"compiled"``), on the generated NumPy code
+        (``"numpy"``), or ``"auto"``: compiled for large runs where a C compiler exists.
 
     Raises
     ------
@@ -643,7 +653,7 @@ def verify(
     mu = resolved["mu"]
     gain = resolved[sm_law.gain_name]
     eps = resolved.get("eps")
-    evaluator = _Evaluator(derivation, resolved, model)
+    evaluator = _Evaluator(derivation, resolved, model, backend, total)
     derivation.spec.evaluate(np.linspace(box.x[0], box.x[1], 257))  # a path undefined in the box fails early, by name
 
     # ---- sampling --------------------------------------------------------------------------
