@@ -10,10 +10,12 @@ code from when ``grad phi`` can vanish (the critical points found by :mod:`acvf_
 - the union of discs of radius ``guard_radius_m`` (default 2 m, capped at half the distance to the
   curve) around every isolated critical point found before code generation, and
 - as a backstop, wherever ``|grad phi| < 1e-3 min_curve |grad phi|`` (non-isolated critical sets, and any
-  critical point outside the searched box).
+  critical point outside the searched box) or ``grad phi`` is not finite (phi not differentiable there,
+  e.g. ``sqrt(x**2 + y**2) - R`` at the centre; such points are not found by the search).
 
 Inside it the law holds course: ``omega = 0`` and ``chi_c = chi`` (applied to every law by
-:meth:`ImplicitGeometry.apply_guard`), ``chi_t_dot = e_dot = 0``, and the normalised error is reported
+:meth:`ImplicitGeometry.apply_guard`), ``chi_t_dot = e_dot = 0``, ``chi_t`` (undefined there) is
+reported as the current course, and the normalised error is reported
 as ``s phi / G_ref`` (``G_ref`` the median ``|grad phi|`` along the curve) so that it stays finite at the
 critical point itself (``G_ref`` comes from the traced contour, so inside the guard the invariances
 law(c phi) = law(phi) and law(-phi, s) = law(phi, -s) hold only to the trace's precision, ~1e-3;
@@ -71,16 +73,20 @@ class ImplicitGeometry(Geometry):
         g = self.critical.grad_median
         return g if g > 0 else 1.0
 
-    def guard_condition(self) -> sp.Basic:
-        """The guard region as a SymPy condition in x, y (see the module docstring)."""
+    def outside_condition(self) -> sp.Basic:
+        """The complement of the guard region as a SymPy condition in x, y (see the module docstring).
+
+        Written as the conjunction of "far enough" tests so that a NaN gradient (phi not
+        differentiable there) fails it and lands inside the guard.
+        """
         terms = []
         for point in self.critical.points:
             if point.guard_radius_m > 0:
                 dx, dy = S.x - sp.Float(point.x), S.y - sp.Float(point.y)
-                terms.append(dx**2 + dy**2 < sp.Float(point.guard_radius_m) ** 2)
+                terms.append(dx**2 + dy**2 >= sp.Float(point.guard_radius_m) ** 2)
         g_min = self.critical.grad_min if self.critical.grad_min > 0 else self.grad_reference
-        terms.append(GRAD < sp.Float(GRADIENT_GUARD_FRACTION * g_min))
-        return sp.Or(*terms)
+        terms.append(GRAD >= sp.Float(GRADIENT_GUARD_FRACTION * g_min))
+        return sp.And(*terms)
 
     def steps(self) -> list[tuple[sp.Symbol, sp.Expr]]:
         """``grad_norm``, ``guard``, then ``e``, ``chi_t``, ``chi_t_dot``, ``e_dot`` with safe divisions."""
@@ -101,9 +107,9 @@ class ImplicitGeometry(Geometry):
             e_dot = S.v_g * sp.sin(CHI_T - S.chi) - E * S.v_g * (grad.T * hc)[0] / g_safe**2
         return [
             (GRAD, self.grad_norm),
-            (GUARD, sp.Piecewise((sp.Float(1.0), self.guard_condition()), (sp.Float(0.0), True))),
+            (GUARD, sp.Piecewise((sp.Float(0.0), self.outside_condition()), (sp.Float(1.0), True))),
             (E, e),
-            (CHI_T, self.chi_t),
+            (CHI_T, sp.Piecewise((S.chi, inside), (self.chi_t, True))),
             (CHI_T_DOT, sp.Piecewise((sp.Integer(0), inside), (chi_t_dot, True))),
             (E_DOT, sp.Piecewise((sp.Integer(0), inside), (e_dot, True))),
         ]

@@ -157,3 +157,17 @@ def test_a_start_exactly_at_a_critical_point_gives_a_finite_flagged_settled_run(
     m = result.metrics
     assert m.settled and m.settling_time_s < 15.0
     assert m.peak_accel < 30.0  # the unguarded law demands 166-316 m/s² within 0.6 m of these points
+
+
+def test_a_point_where_phi_is_not_differentiable_falls_in_the_guard_not_in_nan():
+    """sqrt(x² + y²) - 50 has no critical point the search can find, but its gradient is 0/0 at the centre."""
+    der = derive(parse_path("implicit: sqrt(x**2 + y**2) - 50", "ccw"))
+    assert der.spec.meta["critical"].points == ()
+    out = load_program(der.program)(np.array([0.0, 10.0]), np.array([0.0, 0.0]), 0.3, 10.0, **der.program.defaults())
+    values = {k: np.broadcast_to(np.asarray(v, dtype=float), (2,)) for k, v in out.items()}
+    assert all(np.all(np.isfinite(v)) for v in values.values())
+    assert values["guard"].tolist() == [1.0, 0.0]
+    assert values["chi_c"][0] == 0.3 and values["e"][0] == pytest.approx(-50.0)
+    # the scalar simulator, whose math backend raises on 0/0, refuses in one line instead
+    with pytest.raises(PathDomainError, match="undefined or not finite at x = 0, y = 0"):
+        simulate(der, "proposed", (0.0, 0.0, 0.0), duration=1.0)
