@@ -10,6 +10,10 @@ the reference and the fallback.
 - :mod:`~acvf_design.kernels.program_kernel` -- any program over arrays (``verify``'s evaluator).
 - :mod:`~acvf_design.kernels.sampling` -- V̇ maximum over millions of states in constant memory.
 - :mod:`~acvf_design.kernels.numba_engine` -- the same loop in numba (measured against, slower).
+
+Environment: ``ACVF_CC`` the C compiler (empty: none, i.e. NumPy only), ``ACVF_THREADS`` the
+number of threads, ``ACVF_VECTOR_MATH=0`` libm instead of libmvec in the vectorised loops (slower,
+bit-for-bit closer to NumPy), ``ACVF_CACHE_DIR`` where builds are cached.
 """
 
 from .batch import BatchKernel, batch_kernel, compiled_batch, run_batch

@@ -31,7 +31,7 @@ from pathlib import Path
 from ..errors import AcvfError
 from ..fileio import atomic_write_text, cache_dir
 
-#: Flags of the batched kernels (``-march=native`` is added where ``native`` is true).
+#: Flags of the batched kernels (:attr:`Toolchain.native_flags` are added where ``native`` is true).
 KERNEL_FLAGS = ("-O3", "-fno-math-errno", "-ffp-contract=off", "-fopenmp-simd")
 #: Flags of the scalar-C baseline of ``acvf bench``, as the issue asks: plain ``-O3``.
 BASELINE_FLAGS = ("-O3",)
@@ -83,12 +83,16 @@ class Toolchain:
         CPU architecture and model (part of the cache key, since ``-march=native`` depends on it).
     vector_math
         libm functions whose libmvec variants the kernels may call (empty where there are none).
+    native_flags
+        The flags for this CPU that the compiler accepts (``-march=native`` and, on x86-64,
+        ``-mprefer-vector-width=512``; empty where it accepts neither).
     """
 
     cc: str
     version: str
     machine: str
     vector_math: tuple[str, ...] = field(default=())
+    native_flags: tuple[str, ...] = field(default=())
 
     def simd_flags(self) -> tuple[str, ...]:
         """Extra flags where vector math is used (GCC), none of which changes a result.
@@ -151,7 +155,22 @@ void probe(long n, const double *restrict a, const double *restrict b, double *r
 """
 
 
-def _probe_vector_math(cc: str, names: tuple[str, ...]) -> bool:
+def _probe_native_flags(cc: str) -> tuple[str, ...]:
+    """The longest of the candidate CPU-specific flag sets that ``cc`` builds a shared library with."""
+    candidates: list[tuple[str, ...]] = []
+    if platform.machine() in ("x86_64", "AMD64"):
+        candidates.append(("-march=native", "-mprefer-vector-width=512"))
+    candidates.append(("-march=native",))
+    with tempfile.TemporaryDirectory(prefix="acvf_probe_") as tmp:
+        src, lib = Path(tmp) / "flags.c", Path(tmp) / "flags.so"
+        src.write_text("double acvf_probe(double x) { return 2.0 * x; }\n", encoding="utf-8")
+        for flags in candidates:
+            if _run([cc, *_COMMON, *KERNEL_FLAGS, *flags, str(src), "-o", str(lib)]).returncode == 0:
+                return flags
+    return ()
+
+
+def _probe_vector_math(cc: str, names: tuple[str, ...], native: tuple[str, ...] = ()) -> bool:
     """Whether an ``omp simd`` loop calling the libmvec variants of ``names`` builds, loads and agrees with libm."""
     decls = Toolchain(cc, "", "", names).simd_declarations()
     terms = []
@@ -168,7 +187,7 @@ def _probe_vector_math(cc: str, names: tuple[str, ...]) -> bool:
     with tempfile.TemporaryDirectory(prefix="acvf_probe_") as tmp:
         src, lib = Path(tmp) / "probe.c", Path(tmp) / "probe.so"
         src.write_text(source, encoding="utf-8")
-        result = _run([cc, *_COMMON, *KERNEL_FLAGS, "-march=native", str(src), "-o", str(lib), "-lm"])
+        result = _run([cc, *_COMMON, *KERNEL_FLAGS, *native, str(src), "-o", str(lib), "-lm"])
         if result.returncode != 0:
             return False
         try:
@@ -220,32 +239,34 @@ def toolchain() -> Toolchain:
     machine = _cpu_identity()
     key = hashlib.sha256(f"{cc}|{version}|{machine}|{KERNEL_FLAGS}".encode()).hexdigest()[:20]
     record = cache_dir() / "kernels" / f"toolchain_{key}.json"
-    if os.environ.get("ACVF_VECTOR_MATH", "1") == "0":
-        return Toolchain(cc, version, machine, ())
     try:
-        return Toolchain(cc, version, machine, tuple(json.loads(record.read_text(encoding="utf-8"))["vector_math"]))
+        saved = json.loads(record.read_text(encoding="utf-8"))
+        vector_math, native = tuple(saved["vector_math"]), tuple(saved["native_flags"])
     except (OSError, ValueError, KeyError, TypeError):
-        pass
-    vector_math: tuple[str, ...] = ()
-    gcc = "clang" not in version.lower() and ("gcc" in version.lower() or "free software foundation" in result.stdout.lower())
-    if gcc and platform.machine() in ("x86_64", "AMD64") and platform.system() == "Linux":
-        for names in (VECTOR_MATH_1 + VECTOR_MATH_2, VECTOR_MATH_OLD):
-            if _probe_vector_math(cc, names):
-                vector_math = names
-                break
-    atomic_write_text(record, json.dumps({"cc": cc, "version": version, "machine": machine, "vector_math": list(vector_math)}))
-    return Toolchain(cc, version, machine, vector_math)
+        native = _probe_native_flags(cc)
+        vector_math = ()
+        gcc = "clang" not in version.lower() and ("gcc" in version.lower() or "free software foundation" in result.stdout.lower())
+        if gcc and platform.machine() in ("x86_64", "AMD64") and platform.system() == "Linux":
+            for names in (VECTOR_MATH_1 + VECTOR_MATH_2, VECTOR_MATH_OLD):
+                if _probe_vector_math(cc, names, native):
+                    vector_math = names
+                    break
+        info = {"cc": cc, "version": version, "machine": machine, "vector_math": list(vector_math), "native_flags": list(native)}
+        atomic_write_text(record, json.dumps(info))
+    if os.environ.get("ACVF_VECTOR_MATH", "1") == "0":
+        vector_math = ()
+    return Toolchain(cc, version, machine, vector_math, native)
 
 
 def kernel_flags(native: bool = True, vector_math: bool = True) -> tuple[str, ...]:
-    """Flags of the vectorised kernels on this toolchain; ``native`` adds ``-march=native -mprefer-vector-width=512``.
+    """Flags of the vectorised kernels on this toolchain; ``native`` adds :attr:`Toolchain.native_flags`.
 
     Without ``-march=native`` GCC vectorises for SSE2 only and, on the Table I kernel, does not
     vectorise at all (no speed-up over scalar); with it the loop runs on AVX-512 and libmvec's
     8-wide variants (see ``acvf bench`` and the module notes).
     """
     tc = toolchain()
-    extra = ("-march=native", "-mprefer-vector-width=512") if native else ()
+    extra = tc.native_flags if native else ()
     return KERNEL_FLAGS + (tc.simd_flags() if vector_math else ()) + extra
 
 
