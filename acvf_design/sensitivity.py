@@ -57,8 +57,8 @@ def _table1(duration: float | None, dt: float | None) -> tuple[Scenario, float, 
     return scen, float(duration if duration is not None else scen.duration), float(dt if dt is not None else scen.dt)
 
 
-#: Grids at least this large run batched (NumPy over cases); smaller ones as scalar runs, which are faster there.
-BATCH_THRESHOLD = 24
+#: Grids at least this large run batched (the compiled kernel where available, else NumPy over cases).
+BATCH_THRESHOLD = 4
 
 
 def _sweep(scen: Scenario, law: str, grid: Sequence[dict[str, float]], duration: float, dt: float) -> list[dict[str, Any]]:
@@ -196,12 +196,31 @@ def chattering(
                 "peak_accel": m.peak_accel,
             }
         )
+    # Runs whose effort lands within 1 % of a published effort: listed with the half-step effort, which
+    # shows whether such a match is a property of the law or of the integration step.
+    matches = [
+        {
+            "law": row["law"],
+            "eps": row["eps"],
+            "dt": row["dt"],
+            "control_effort": row["control_effort"],
+            "control_effort_half_step": row["control_effort_half_step"],
+            "published_law": name,
+            "published_effort": values["control_effort"],
+        }
+        for row in rows
+        for name, values in scen.published.items()
+        if "control_effort" in values
+        and row["control_effort"] is not None
+        and abs(row["control_effort"] / values["control_effort"] - 1.0) <= 0.01
+    ]
     data = {
         "study": "sensitivity_chattering",
         "scenario": scen.name,
         "duration": horizon,
         "dt": step,
         "published": scen.published,
+        "published_effort_matches": matches,
         "finding": (
             "As eps -> 0 the sat laws tend to the sign law; once gain*dt/eps exceeds RK4's stability limit the course error "
             "chatters at the step and the effort grows; for the sign law the effort changes with every step size."
