@@ -9,8 +9,9 @@ paper leaves open and shows whether it can account for the gap:
   the step: the effort stays within a few hundred m²/s³ wherever the run is converged; it reaches the
   published 1560.8 only where the boundary layer is so thin that fixed-step RK4 chatters (κ·dt/ε beyond
   RK4's stability limit ≈ 2.785), i.e. where the number depends on the integration step.
-- :func:`chattering` -- ε → 0 for the sliding-mode laws and the discontinuous sign law: the effort of
-  the sign law (16) is not a property of the law but of the step.
+- :func:`chattering` -- ε → 0 for the sliding-mode laws and the discontinuous sign law: once the
+  boundary layer is thinner than RK4 resolves, the effort jumps and depends on the step; the sign law (16)
+  chatters at every step size, far above the ideal sliding-mode effort.
 - :func:`horizon` -- the integration horizon of the effort: how the effort grows with T, and at which
   T (if any within the run) each law's effort would equal the published value.
 - :func:`effort_definition` -- a_u = v_g·χ̇ (shared/DESIGN.md; reproduces the proposed row) against the
@@ -222,8 +223,11 @@ def chattering(
         "published": scen.published,
         "published_effort_matches": matches,
         "finding": (
-            "As eps -> 0 the sat laws tend to the sign law; once gain*dt/eps exceeds RK4's stability limit the course error "
-            "chatters at the step and the effort grows; for the sign law the effort changes with every step size."
+            "While gain*dt/eps stays below RK4's stability limit (2.785) the sat laws are resolved and their effort tends, as "
+            "eps -> 0, to the ideal sliding-mode value; beyond it the course error chatters at the step, the effort jumps and "
+            "halving the step changes it. The sign law (16) switches by +-eta within every step whatever the step, which adds "
+            "a term of the order of v_g^2 eta^2 to a_u^2: its effort barely changes with the step but stays far above the ideal "
+            "sliding value."
         ),
         "rows": rows,
     }
@@ -240,7 +244,7 @@ def chattering(
     sign_rows = [row for row in rows if row["switching"] == "sign"]
     ax_sign.loglog([r["dt"] for r in sign_rows], [r["control_effort"] for r in sign_rows], "o-", label="proposed-sign (eq. 16)")
     ax_sat.set(xlabel="ε (rad)", ylabel="effort (m²/s³)", title="sat laws: ε → 0 (o dt, x dt/2)")
-    ax_sign.set(xlabel="RK4 step (s)", ylabel="effort (m²/s³)", title="sign law: effort depends on the step")
+    ax_sign.set(xlabel="RK4 step (s)", ylabel="effort (m²/s³)", title="sign law (16): chattering at every step size")
     for ax in (ax_sat, ax_sign):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
