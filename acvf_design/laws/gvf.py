@@ -24,7 +24,7 @@ Parameters: k_e = 1 1/m and k_n = 1 1/s, Paparazzi's defaults (``gvf_init``: ke 
 Paparazzi's own line and sinusoid trajectories call the controller with 1e-2·k_e (an effective 0.01 1/m)
 while its ellipse uses k_e as is. On the Table I scenario (``acvf simulate --law gvf --param k_e=...``):
 k_e = 1 settles in 2.63 s with effort 1235.8 and a 88.4 m/s² peak; k_e = 0.12 (Table I's VF gain) in 4.01 s,
-369.0, 15.7 m/s² (for an explicit path GVF's field is then atan(k_e e |∇φ|²)-like, close to Nelson's);
+369.0, 15.7 m/s² (for an explicit path GVF's offset is then atan(k_e e |∇φ|), close to Nelson's field);
 k_e = 0.01 (Paparazzi's effective sinusoid gain) does not settle within 15 s (final error 1.4 m).
 The command is a turn rate: χ_c = χ + ω/α.
 """
