@@ -15,7 +15,8 @@ def generated_files(derivation: Derivation) -> dict[str, str]:
     All text is produced before anything is written, and is byte-identical for the same input.
     """
     title = f"Guidance law '{derivation.law.name}' on the path {derivation.spec.text}"
-    c_program = derivation.program.subset(REQUIRED_OUTPUTS)
+    # curves add their state and flags (w_star, guard, ...) to the C contract's fields
+    c_program = derivation.program.subset(REQUIRED_OUTPUTS + derivation.geometry.extra_outputs())
     c_text, h_text = c_sources(c_program, header_file="guidance.h", title=title)
     return {
         "guidance.py": numpy_source(derivation.program, title=title),

@@ -127,7 +127,28 @@ class Geometry:
         """One line on how the path is flown and what e means."""
         return self.spec.describe()
 
+    @property
+    def inputs(self) -> tuple[sp.Symbol, ...]:
+        """Inputs of the generated function: the state (a parametric curve adds its ``w_prev``)."""
+        return S.STATE_INPUTS
+
+    def extra_outputs(self) -> tuple[str, ...]:
+        """Outputs this geometry adds to every law's (``guard``, ``w_star``, ... for curves)."""
+        return ()
+
+    def apply_guard(self, steps: list[tuple[sp.Symbol, sp.Expr]]) -> list[tuple[sp.Symbol, sp.Expr]]:
+        """The law's steps with any course-hold guard applied (none for an explicit path)."""
+        return steps
+
 
 def geometry(spec: PathSpec) -> Geometry:
-    """The :class:`Geometry` of ``spec``."""
+    """The :class:`Geometry` of ``spec``: guarded implicit and closest-point parametric maps for curves."""
+    if spec.kind == "implicit":
+        from .implicit import ImplicitGeometry
+
+        return ImplicitGeometry(spec)
+    if spec.kind == "parametric":
+        from .parametric import ParametricGeometry
+
+        return ParametricGeometry(spec)
     return Geometry(spec)

@@ -23,7 +23,7 @@ import numpy as np
 import sympy as sp
 
 from . import symbols as S
-from .errors import PathDomainError, PathSyntaxError
+from .errors import ParameterError, PathDomainError, PathSyntaxError
 
 #: Longest path text accepted (characters).
 MAX_TEXT_LENGTH = 1000
@@ -300,15 +300,20 @@ class PathSpec:
     text
         The text the user typed.
     kind
-        ``"explicit"`` for ``y = f(x)``.
+        ``"explicit"`` for ``y = f(x)``, ``"implicit"`` for ``phi(x, y) = 0``, ``"parametric"`` for
+        ``(X(t), Y(t))`` (see :mod:`acvf_design.curves`).
     expr
-        ``f(x)`` for an explicit path.
+        ``f(x)`` for an explicit path, ``phi`` for an implicit one, ``Tuple(X, Y)`` for a parametric one.
     phi
-        The level-set function ``phi(x, y)`` whose zero set is the path (``f(x) - y``).
+        The level-set function ``phi(x, y)`` whose zero set is the path (``f(x) - y``); ``None`` for
+        a parametric curve.
     direction
-        ``+1`` or ``-1``; an explicit path is flown toward +x with ``s = +1``.
+        ``+1`` or ``-1``: ``s`` (``d`` for a parametric curve); an explicit path is flown toward +x with ``s = +1``.
     error_mode
-        ``"raw"`` (``e = s*phi``, the paper's eq. (4)) or ``"normalised"`` (``e = s*phi/|grad phi|``).
+        ``"raw"`` (``e = s*phi``, the paper's eq. (4)), ``"normalised"`` (``e = s*phi/|grad phi|``) or,
+        for a parametric curve, ``"distance"`` (signed distance to the closest point).
+    curve, domain, closed
+        Parametric curves only: ``(X, Y)`` in ``t``, the domain ``(a, b)`` and whether the ends meet.
     """
 
     text: str
@@ -318,6 +323,9 @@ class PathSpec:
     direction: int = 1
     error_mode: str = "raw"
     meta: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    curve: tuple[sp.Expr, sp.Expr] | None = None
+    domain: tuple[float, float] | None = None
+    closed: bool = False
 
     @cached_property
     def df(self) -> sp.Expr:
@@ -353,6 +361,10 @@ class PathSpec:
 
     def describe(self) -> str:
         """One line saying what the path is and how it is flown."""
+        if self.kind != "explicit":
+            from .curves import describe_curve
+
+            return describe_curve(self)
         return f"explicit path y = {self.expr}, flown toward +x (s = +1), raw error e = f(x) - y"
 
 
@@ -361,17 +373,36 @@ def explicit_path(expr: sp.Expr, text: str | None = None) -> PathSpec:
     return PathSpec(text=text if text is not None else str(expr), kind="explicit", expr=expr, phi=expr - S.y)
 
 
-def parse_path(text: str) -> PathSpec:
+def parse_path(text: str, direction: str | int | None = None, **options: Any) -> PathSpec:
     """Parse path text into a :class:`PathSpec`.
 
-    ``"0.008*x**2"`` is the explicit path ``y = 0.008 x²`` flown toward +x.
+    ``"0.008*x**2"`` (or ``"explicit: 0.008*x**2"``) is the explicit path ``y = 0.008 x²`` flown toward +x.
+    ``"implicit: PHI"`` and ``"parametric: X, Y; t in [A, B]"`` are curves flown in ``direction``
+    (``"ccw"``, the default, or ``"cw"``); see :mod:`acvf_design.curves`, which also takes ``options``
+    (``error_mode``, ``box``, ``guard_radius``, ...).
 
     Raises
     ------
     PathSyntaxError
         If the text is outside the safe path language, or its slope is not real (``(-1)**x``).
+    ParameterError
+        For a direction other than the default on an explicit path, or an unknown direction.
+    PathDomainError
+        For an implicit curve with a singular point on it, or a parametric curve that stops.
     """
-    expr = parse_expression(text, ("x",))
+    from .curves import parse_direction, split_kind
+
+    kind, body = split_kind(text)
+    if kind != "explicit":
+        from .curves import parse_curve
+
+        return parse_curve(text, direction, **options)
+    if parse_direction(direction) not in (None, "ccw", 1) or options:
+        raise ParameterError(
+            "an explicit path y = f(x) is flown toward +x (s = +1) with the raw error; direction and curve options "
+            "apply to 'implicit: PHI' and 'parametric: X, Y; t in [A, B]' paths"
+        )
+    expr = parse_expression(body, ("x",))
     spec = explicit_path(expr, text.strip())
     if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
         raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")

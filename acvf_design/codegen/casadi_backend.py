@@ -33,6 +33,7 @@ def _unary(ca: Any) -> dict[type, Any]:
         sp.log: ca.log,
         sp.Abs: ca.fabs,
         sp.sign: ca.sign,
+        sp.floor: ca.floor,
         expm1: ca.expm1,
         log1p: ca.log1p,
     }

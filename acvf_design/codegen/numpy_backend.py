@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 from collections.abc import Callable, Mapping, Sequence
+from functools import lru_cache
 from types import ModuleType
 
 import sympy as sp
@@ -64,7 +65,16 @@ def load_source(source: str, label: str = "program") -> ModuleType:
 
 
 def load_program(program: Program, module: str = "numpy") -> Callable[..., dict]:
-    """The program's generated NumPy (or, with ``module="math"``, scalar) function, imported in this process."""
+    """The program's generated NumPy (or, with ``module="math"``, scalar) function, imported in this process.
+
+    Memoised per (program, module): printing a long program (a parametric curve's projection) takes
+    seconds, and every simulation loads its law.
+    """
+    return _load_program_cached(program, module)
+
+
+@lru_cache(maxsize=128)
+def _load_program_cached(program: Program, module: str) -> Callable[..., dict]:
     loaded = load_source(numpy_source(program, module=module), label=module)
     return getattr(loaded, python_function_name(program))
 

@@ -11,7 +11,22 @@ import typer
 from ..errors import ParameterError
 
 JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of text.")]
-PathOption = Annotated[str, typer.Option("--path", help='Path y = f(x), e.g. "10*sin(0.05*x)".')]
+PathOption = Annotated[
+    str,
+    typer.Option(
+        "--path",
+        help='Path y = f(x), e.g. "10*sin(0.05*x)"; or a curve "implicit: x**2 + y**2 - 2500" or '
+        '"parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]".',
+    ),
+]
+DirectionOption = Annotated[
+    str | None,
+    typer.Option(
+        "--direction",
+        help="ccw or cw: the rotation sense an implicit or parametric curve is flown in (default ccw; "
+        "explicit paths are always flown toward +x).",
+    ),
+]
 StartOption = Annotated[
     str, typer.Option("--start", help="Start X,Y,CHI_DEG (m, m, degrees); write --start=-100,-20,90 for negative numbers.")
 ]

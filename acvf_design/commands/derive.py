@@ -8,25 +8,30 @@ from typing import Annotated
 
 import typer
 
-from .common import JsonOption, emit
+from .common import DirectionOption, JsonOption, emit
 
 ORDER = 10
 
 
 def derive(
-    expr: Annotated[str, typer.Argument(help='Path y = f(x), e.g. "0.008*x**2".')],
+    expr: Annotated[
+        str, typer.Argument(help='Path y = f(x), e.g. "0.008*x**2"; or "implicit: PHI(x, y)" or "parametric: X(t), Y(t); t in [A, B]".')
+    ],
     out: Annotated[Path | None, typer.Option("--out", help="Folder to write guidance.py, guidance.c, guidance.h, derivation.md.")] = None,
     law: Annotated[str, typer.Option("--law", help="Guidance law (see `acvf laws`).")] = "proposed",
+    direction: DirectionOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Derive every term of a law on a path with SymPy, print them, and write the generated code."""
+    from ..curves import curve_report, curve_report_lines
     from ..derive import derive as derive_law
     from ..errors import ParameterError
     from ..fileio import atomic_write_text
     from ..generate import generated_files
+    from ..paths import parse_path
 
     start = time.perf_counter()
-    derivation = derive_law(expr, law)
+    derivation = derive_law(parse_path(expr, direction=direction), law)
     files = generated_files(derivation)
     if out is not None and out.exists() and not out.is_dir():
         raise ParameterError(f"--out {out} exists and is not a folder")
@@ -44,9 +49,17 @@ def derive(
         "terms": terms,
         "files": written,
         "derive_time_s": round(elapsed, 4),
+        "inputs": [s.name for s in derivation.program.inputs],
+        "outputs": list(derivation.program.outputs),
+        "curve": curve_report(derivation.spec),
     }
     width = max(len(key) for key in terms)
-    lines = [f"path: {derivation.spec.describe()}", f"law:  {derivation.law.name} -- {derivation.law.title}", ""]
+    lines = [
+        f"path: {derivation.spec.describe()}",
+        *curve_report_lines(derivation.spec),
+        f"law:  {derivation.law.name} -- {derivation.law.title}",
+        "",
+    ]
     for term in derivation.terms:
         eq = f"  ({term.equation})" if term.equation else ""
         lines.append(f"  {term.key:<{width}} = {term.expr}{eq}")

@@ -11,6 +11,7 @@ from .common import (
     AirspeedOption,
     AlphaOption,
     AmaxOption,
+    DirectionOption,
     DurationOption,
     EpsOption,
     EtaOption,
@@ -33,6 +34,7 @@ ORDER = 20
 
 def simulate(
     path: PathOption = "10*sin(0.05*x)",
+    direction: DirectionOption = None,
     start: StartOption = "-100,-20,90",
     airspeed: AirspeedOption = 10.0,
     wind: WindOption = "5,30",
@@ -49,16 +51,19 @@ def simulate(
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path from a start in steady wind (RK4) and print settling time, effort and peak a_u."""
+    from ..curves import flag_summary
     from ..fileio import atomic_write_bytes
     from ..laws import get_law
     from ..model import Model
+    from ..paths import parse_path
     from ..simulate import simulate as run
 
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
-    speed, direction = parse_wind(wind)
-    model = Model.from_degrees(airspeed, speed, direction, a_max)
-    result = run(path, law_obj, parse_start(start), model, params, duration=duration, dt=dt)
+    speed, wind_direction = parse_wind(wind)
+    model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
+    spec = parse_path(path, direction=direction)
+    result = run(spec, law_obj, parse_start(start), model, params, duration=duration, dt=dt)
     if plot is not None:
         import io
 
@@ -67,16 +72,19 @@ def simulate(
         fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
         atomic_write_bytes(plot, buffer.getvalue())
     m = result.metrics
-    payload = {**result.to_dict(), "peak_accel": m.peak_accel}
+    flags = flag_summary(result.history)
+    payload = {**result.to_dict(), "peak_accel": m.peak_accel, "path_description": spec.describe(), "curve_flags": flags}
     settle = f"{m.settling_time_s:.3f} s" if m.settled else f"did not settle within {m.duration_s:g} s"
     text = "\n".join(
         [
-            f"{law_obj.name} on y = {result.path}, start {start}, v_a = {airspeed:g} m/s, wind {wind}",
+            f"{law_obj.name} on {'y = ' if spec.kind == 'explicit' else ''}{result.path}, start {start}, v_a = {airspeed:g} m/s, wind {wind}",
+            *([f"  {spec.describe()}"] if spec.kind != "explicit" else []),
             f"  settling time (|e| <= 0.2 m): {settle}",
             f"  control effort  ∫a_u² dt:     {m.control_effort:.2f} m²/s³",
             f"  peak |a_u|:                   {m.peak_accel:.2f} m/s²",
             f"  overshoot:                    {m.overshoot_m:.4f} m",
             f"  final error:                  {m.final_error_m:.3g} m",
+            *([f"  curve flags:                  {flags}"] if flags else []),
         ]
     )
     emit(payload, as_json, text)

@@ -70,7 +70,7 @@ class Law(ABC):
 
     def program(self, geometry: Geometry) -> Program:
         """The law on ``geometry`` as a :class:`~acvf_design.program.Program` named ``acvf_guidance``."""
-        steps = geometry.steps() + self.law_steps(geometry)
+        steps = geometry.apply_guard(geometry.steps() + self.law_steps(geometry))
         header = (
             f"path: {geometry.spec.text}",
             f"  {geometry.describe()}",
@@ -80,10 +80,10 @@ class Law(ABC):
         )
         return Program(
             name="acvf_guidance",
-            inputs=S.STATE_INPUTS,
+            inputs=geometry.inputs,
             params=self.params,
             steps=tuple(steps),
-            outputs=REQUIRED_OUTPUTS + self.extra_outputs(),
+            outputs=REQUIRED_OUTPUTS + self.extra_outputs() + geometry.extra_outputs(),
             header=header,
         )
 
