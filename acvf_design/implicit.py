@@ -27,7 +27,9 @@ is never reached and the values are the exact formulas.
 from __future__ import annotations
 
 from functools import cached_property
+from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from . import symbols as S
@@ -121,4 +123,41 @@ class ImplicitGeometry(Geometry):
         return ("guard",)
 
 
-__all__ = ["GUARD", "ImplicitGeometry", "hold_course"]
+def guard_summary(geom: ImplicitGeometry, x: Any, y: Any) -> dict[str, Any]:
+    """Where points ``(x, y)`` meet the guard regions of an implicit curve (for trajectories and sample sets).
+
+    Returns a JSON-ready dict: ``samples``, ``inside_guard`` (how many lie in the guard region of the
+    generated law, by its own ``guard`` program step), and per critical point its location, type, guard
+    radius, the smallest distance of any point to it and how many points lie within its guard disc.
+    """
+    inside = guard_mask(geom, x, y)
+    xs, ys = (np.ravel(np.asarray(v, dtype=float)) for v in np.broadcast_arrays(x, y))
+    points = []
+    for point in geom.critical.points:
+        distance = np.hypot(xs - point.x, ys - point.y)
+        points.append(
+            {
+                "x": point.x,
+                "y": point.y,
+                "kind": point.kind,
+                "guard_radius_m": point.guard_radius_m,
+                "min_distance_m": float(np.min(distance)) if distance.size else None,
+                "inside_disc": int(np.count_nonzero(distance < point.guard_radius_m)),
+            }
+        )
+    return {"samples": int(xs.size), "inside_guard": int(np.count_nonzero(inside)), "critical_points": points}
+
+
+def guard_mask(geom: ImplicitGeometry, x: Any, y: Any) -> np.ndarray:
+    """True where ``(x, y)`` lies in the guard region (the program's ``guard`` step, evaluated with NumPy)."""
+    from .codegen.numpy_backend import load_function
+
+    steps = dict(geom.steps())
+    fn = load_function({"guard": steps[GUARD].xreplace({GRAD: geom.grad_norm})}, (S.x, S.y))
+    xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    with np.errstate(all="ignore"):
+        value = np.broadcast_to(np.asarray(fn(xs, ys)["guard"], dtype=float), xs.shape)
+    return np.ravel(value > 0.5)
+
+
+__all__ = ["GUARD", "ImplicitGeometry", "guard_mask", "guard_summary", "hold_course"]

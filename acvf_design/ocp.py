@@ -9,9 +9,24 @@ Minimise the control effort ``J = ∫₀ᵀ a_u² dt`` (``a_u = v_g χ̇``) over
   with ``e(x, y)`` the path's symbolic error map (:func:`acvf_design.geometry.geometry`) converted
   by :func:`acvf_design.codegen.casadi_backend.to_casadi`, not re-typed;
 - forward flight along the path after ``t_s``: ``cos(χ - χ_t) >= 0`` (the path is flown in its
-  direction, toward +x for ``y = f(x)``; without it the optimum on the Table I scenario turns round
+  direction, toward +x for ``y = f(x)``, the curve's direction s or d for a curve; without it the optimum on the Table I scenario turns round
   and flies the path backwards into the wind, where the ground speed is lower);
 - optionally ``|a_u| <= a_max`` at both ends of every interval.
+
+**Curves** (``shared/GENERAL_CURVES.md``). An implicit curve's error is the smooth, unguarded
+``e = s phi/|grad phi|`` of its geometry, converted like any other (the forward constraint uses its
+``chi_t = atan2(s phi_x, -s phi_y)``); a start where it is undefined (a critical point of phi) is refused,
+and where the optimum passes through the law's guard region around a critical point — where that error is
+not a distance — the result carries a warning (:func:`curve_checks`). A parametric curve's error is the
+signed distance to the closest point, which is not a function of (x, y) in closed form: the closest-point
+parameter ``w*_k`` of every node is a decision variable, tied to the node's position from ``t_s`` on by
+the orthogonality condition ``(r(w*_k) - p_k)·r'(w*_k)/|r'| = 0`` and the local-minimum condition
+``F'/|r'|² = 1 - kappa e >= delta`` (0.05: off the evolute), and held within :data:`CURVE_WINDOW` of the
+domain around the warm start's closest parameter, so that the stationary point is the closest one on the
+same branch (not the far side of a loop, nor the other branch at a figure-eight's crossing). Then
+``e = d((x - X)Y' - (y - Y)X')/|r'|`` and ``chi_t = atan2(d Y', d X')`` at ``w*_k``. Before ``t_s`` the
+parameters enter no bounded row and are fixed at the warm start's. The replay and the check compare each
+node's error with the one at the true closest point (a dense global search).
 
 Transcription: direct multiple shooting, ``N`` intervals of ``h = T/N``, the control constant on each
 interval, one RK4 step per interval with the effort integrated as a quadrature in the same step.
@@ -57,6 +72,10 @@ DEFAULT_INTERVALS = 750
 DEFAULT_MAX_ITER = 200
 #: What the reported bound is.
 BOUND_KIND = "best local optimum found from the warm starts (not a certified minimum)"
+#: Half-width, as a fraction of the parameter domain, of the window each closest-point parameter of a
+#: parametric curve may move in around the start's value (an eighth: far from the far side of a loop,
+#: at T/2, and from the other branch at a figure-eight's crossing).
+CURVE_WINDOW = 1.0 / 8.0
 
 
 def _casadi() -> Any:
@@ -77,7 +96,8 @@ class OcpProblem:
     Attributes
     ----------
     path
-        Path text (parsed by :func:`acvf_design.paths.parse_path`) or a :class:`PathSpec`.
+        Path text (parsed by :func:`acvf_design.paths.parse_path`, so a curve is flown counter-clockwise)
+        or a :class:`PathSpec` (a curve in either direction: ``parse_path(text, direction="cw")``).
     settle_by
         ``t_s`` in s: ``|e| <= band`` at every node from ``t_s`` to the horizon; ``0 < t_s < horizon``.
     start
@@ -226,11 +246,15 @@ class Transcription:
         wx, wy = model.wind
 
         # --- variables: w = [x_0, y_0, chi_0, x_1, ..., chi_N, u_0, ..., u_{N-1}] ---------------------
+        # (a parametric curve adds its closest-point parameters w*_0, ..., w*_N after the controls)
+        self.parametric = spec.kind == "parametric"
         self.n_states = 3 * (n + 1)
-        self.n_w = self.n_states + n
+        self.n_curve = n + 1 if self.parametric else 0
+        self.n_w = self.n_states + n + self.n_curve
         w = ca.MX.sym("w", self.n_w)
         states = ca.reshape(w[: self.n_states], 3, n + 1)
-        controls = ca.reshape(w[self.n_states :], 1, n)
+        controls = ca.reshape(w[self.n_states : self.n_states + n], 1, n)
+        curve_w = ca.reshape(w[self.n_states + n :], 1, n + 1) if self.parametric else None
 
         # --- dynamics: the simulator's model with xp = casadi; one RK4 step with the effort quadrature --
         s = ca.SX.sym("s", 3)
@@ -253,36 +277,56 @@ class Transcription:
         v_g_node = ground_speed(s[2], model.airspeed, wx, wy, ca)
         self.ground_speed = ca.Function("v_g", [s], [v_g_node])
 
-        # The path's error map, converted from its symbolic form.
+        # The path's error map, converted from its symbolic form. For an implicit curve this is the
+        # smooth, unguarded e = s phi/|grad phi| (the guard is a law's, not the path's; see check_curve).
+        # For a parametric curve e depends on the closest-point parameter w*, a decision variable per
+        # node tied to the state by the orthogonality condition (see curve_bounds).
         geom = geometry(spec)
+        self.geometry = geom
+        wk = ca.SX.sym("wk")
         env = {S.x: s[0], S.y: s[1]}
-        extra = sorted(str(v) for v in (geom.e.free_symbols | geom.chi_t.free_symbols) - {S.x, S.y})
+        if self.parametric:
+            from .parametric import W_STAR, node_expressions
+
+            env[W_STAR] = wk
+            exprs = node_expressions(geom)  # type: ignore[arg-type]
+        else:
+            exprs = {"e": geom.e, "chi_t": geom.chi_t}
+        extra = sorted(str(v) for v in (exprs["e"].free_symbols | exprs["chi_t"].free_symbols) - set(env))
         if extra:
             raise ParameterError(
                 f"the optimal-control bound needs the error as a function of x and y; on path '{spec.text}' it also depends on "
-                f"{', '.join(extra)} (a parametric curve's closest-point state): use an explicit or implicit path"
+                f"{', '.join(extra)}: use an explicit path, an implicit or a parametric curve"
             )
         try:
-            e_expr = to_casadi(geom.e, env)
-            chi_t_expr = to_casadi(geom.chi_t, env)
+            e_expr = to_casadi(exprs["e"], env)
+            chi_t_expr = to_casadi(exprs["chi_t"], env)
+            curve_rows = [to_casadi(exprs["residual"], env), to_casadi(exprs["fp_ratio"], env)] if self.parametric else []
         except NotImplementedError as exc:
             raise ParameterError(f"path '{spec.text}' has no CasADi form for the optimal-control bound: {exc}") from None
-        self.path_terms = ca.Function("path_terms", [s], [e_expr, chi_t_expr], ["s"], ["e", "chi_t"])
+        node_inputs = [s, wk] if self.parametric else [s]
+        self.path_terms = ca.Function("path_terms", node_inputs, [e_expr, chi_t_expr])
         node_terms = [e_expr, ca.cos(s[2] - chi_t_expr)] if forward else [e_expr]
-        node_fn = ca.Function("node_terms", [s], [ca.vertcat(*node_terms)])
+        node_fn = ca.Function("node_terms", node_inputs, [ca.vertcat(*node_terms)])
         self.n_node_terms = len(node_terms)
+        node_args = [states, curve_w] if self.parametric else [states]
 
         step_map = self.step.map(n)
         next_states, quadratures = step_map(states[:, :n], controls, h)
 
         # --- constraints: shooting defects, band and forward flight at nodes, optional |a_u| <= a_max -
         defects = ca.vec(next_states - states[:, 1:])
-        path_rows = ca.vec(node_fn.map(n + 1)(states))
+        path_rows = ca.vec(node_fn.map(n + 1)(*node_args))
         rows = [defects, path_rows]
         if self.limited:
             speeds = self.ground_speed.map(n + 1)(states)
             accel = ca.vertcat(speeds[:, :n] * controls, speeds[:, 1:] * controls)
             rows.append(ca.vec(accel))
+        self.n_accel = 2 * n if self.limited else 0
+        if self.parametric:
+            # closest point at each node: (r(w*) - p)·r'/|r'| = 0 and F'/|r'|² = 1 - kappa e >= delta
+            self.curve_rows = ca.Function("curve_rows", node_inputs, [ca.vertcat(*curve_rows)])
+            rows.append(ca.vec(self.curve_rows.map(n + 1)(*node_args)))
         g = ca.vertcat(*rows)
         self.n_defects = 3 * n
         self.n_path = self.n_node_terms * (n + 1)
@@ -312,14 +356,28 @@ class Transcription:
         """Node times ``t_k = k h``, k = 0..N."""
         return np.linspace(0.0, self.horizon, self.intervals + 1)
 
-    def pack(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
-        """Decision vector from states ``(3, N+1)`` and controls ``(N,)``."""
-        return np.concatenate([np.asarray(states, dtype=float).T.ravel(), np.asarray(controls, dtype=float).ravel()])
+    def pack(self, states: np.ndarray, controls: np.ndarray, curve_w: np.ndarray | None = None) -> np.ndarray:
+        """Decision vector from states ``(3, N+1)`` and controls ``(N,)``.
+
+        On a parametric curve the closest-point parameters ``curve_w`` ``(N+1,)`` follow; by default they
+        are found from the states (:meth:`curve_parameters`).
+        """
+        parts = [np.asarray(states, dtype=float).T.ravel(), np.asarray(controls, dtype=float).ravel()]
+        if self.parametric:
+            parts.append(self.curve_parameters(states) if curve_w is None else np.asarray(curve_w, dtype=float).ravel())
+        return np.concatenate(parts)
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """States ``(3, N+1)`` and controls ``(N,)`` of a decision vector."""
         w = np.asarray(w, dtype=float).ravel()
-        return w[: self.n_states].reshape(self.intervals + 1, 3).T.copy(), w[self.n_states :].copy()
+        end = self.n_states + self.intervals
+        return w[: self.n_states].reshape(self.intervals + 1, 3).T.copy(), w[self.n_states : end].copy()
+
+    def unpack_curve(self, w: np.ndarray) -> np.ndarray | None:
+        """The closest-point parameters ``(N+1,)`` of a decision vector (``None`` unless the path is parametric)."""
+        if not self.parametric:
+            return None
+        return np.asarray(w, dtype=float).ravel()[self.n_states + self.intervals :].copy()
 
     def bounds(
         self, start: Sequence[float], settle_by: float, band: float = SETTLING_BAND, a_max: float | None = None
@@ -331,6 +389,16 @@ class Transcription:
         lbg = np.zeros(self.n_g)
         ubg = np.zeros(self.n_g)
         active = self.times >= settle_by - 1e-9 * max(1.0, self.horizon)
+        if self.parametric:
+            from .parametric import EVOLUTE_DELTA
+
+            curve_lb = np.full((self.intervals + 1, 2), -np.inf)
+            curve_ub = np.full((self.intervals + 1, 2), np.inf)
+            curve_lb[active] = (0.0, EVOLUTE_DELTA)
+            curve_ub[active, 0] = 0.0
+            start_row = self.n_defects + self.n_path + self.n_accel
+            lbg[start_row:] = curve_lb.ravel()
+            ubg[start_row:] = curve_ub.ravel()
         path_lb = np.full((self.intervals + 1, self.n_node_terms), -np.inf)
         path_ub = np.full((self.intervals + 1, self.n_node_terms), np.inf)
         path_lb[active, 0] = -band
@@ -342,15 +410,58 @@ class Transcription:
         ubg[sl] = path_ub.ravel()
         if self.limited:
             limit = math.inf if a_max is None else float(a_max)
-            lbg[self.n_defects + self.n_path :] = -limit
-            ubg[self.n_defects + self.n_path :] = limit
+            lbg[self.n_defects + self.n_path : self.n_defects + self.n_path + self.n_accel] = -limit
+            ubg[self.n_defects + self.n_path : self.n_defects + self.n_path + self.n_accel] = limit
         return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+
+    def curve_bounds(self, w0: np.ndarray, bounds: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """``bounds`` with the parametric curve's parameter window taken from the start ``w0``.
+
+        At the nodes where the band holds (from ``t_s`` on) each ``w*_k`` may move within
+        :data:`CURVE_WINDOW` of the domain around ``w0``'s value (the start's closest parameter), so the
+        orthogonality condition picks the closest point on the same branch, not a farther stationary
+        point (the far side of a loop, or the other branch at a figure-eight's crossing); open curves are
+        also held to their domain. Before ``t_s`` the parameters do not enter any bounded row and are
+        fixed at ``w0``'s values. Explicit and implicit paths: ``bounds`` unchanged.
+        """
+        if not self.parametric:
+            return dict(bounds)
+        out = {key: np.array(value, dtype=float, copy=True) for key, value in bounds.items()}
+        first = self.n_states + self.intervals
+        w_start = np.asarray(w0, dtype=float)[first:]
+        band_rows = out["lbg"][self.n_defects : self.n_defects + self.n_path : self.n_node_terms]
+        active = np.isfinite(band_rows)
+        lo, hi = (float(v) for v in self.spec.domain)  # type: ignore[misc]
+        half = CURVE_WINDOW * (hi - lo)
+        lower = np.where(active, w_start - half, w_start)
+        upper = np.where(active, w_start + half, w_start)
+        if not self.spec.closed:
+            lower, upper = np.clip(lower, lo, hi), np.clip(upper, lo, hi)
+        out["lbx"][first:] = lower
+        out["ubx"][first:] = upper
+        return out
+
+    def curve_parameters(self, states: np.ndarray) -> np.ndarray:
+        """The closest parameter ``w*`` at each state (columns of ``states``), continuous on a closed curve."""
+        from .parametric import project_points, unwrap_parameter
+
+        states = np.asarray(states, dtype=float)
+        return unwrap_parameter(self.spec, project_points(self.spec, states[0], states[1]))
+
+    def path_values(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``e`` and ``chi_t`` at each state (columns of ``states``; the closest point found for a parametric curve)."""
+        states = np.asarray(states, dtype=float)
+        n = states.shape[1]
+        args = [states, self.curve_parameters(states).reshape(1, -1)] if self.parametric else [states]
+        e, chi_t = (np.asarray(v, dtype=float).ravel() for v in self.path_terms.map(n)(*args))
+        return e, chi_t
 
     # --- solving ---------------------------------------------------------------------------------
 
     def solve(self, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str = "") -> SolveOutcome:
         """Run IPOPT from ``w0``; success means an accepted status and a violation <= :data:`MAX_VIOLATION`."""
         t0 = time.perf_counter()
+        bounds = self.curve_bounds(w0, bounds)
         try:
             sol = self.solver(x0=np.asarray(w0, dtype=float), **bounds)
         except RuntimeError as exc:  # an evaluation error inside IPOPT's callbacks
@@ -528,6 +639,7 @@ class OcpResult:
     max_band_excursion_m: float
     states: np.ndarray = field(repr=False)
     controls: np.ndarray = field(repr=False)
+    curve: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no histories, no NaN)."""
@@ -562,6 +674,7 @@ class OcpResult:
             "starts": [s.to_dict() for s in self.starts],
             "laws": [g.to_dict() for g in self.laws],
             "skipped_laws": dict(self.skipped_laws),
+            "curve": self.curve,
         }
 
 
@@ -591,7 +704,7 @@ def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substep
     states, effort = tr.rollout(problem.start, controls, substeps)
     n = states.shape[1]
     t = np.linspace(0.0, tr.horizon, n)
-    e, chi_t = (np.asarray(v, dtype=float).ravel() for v in tr.path_terms.map(n)(states))
+    e, chi_t = tr.path_values(states)
     v_g = np.asarray(tr.ground_speed.map(n)(states), dtype=float).ravel()
     fine_u = np.repeat(np.asarray(controls, dtype=float), substeps)
     chi_dot = np.r_[fine_u, fine_u[-1:]]
@@ -688,6 +801,12 @@ def solve_ocp(
     ):
         raise ParameterError("the transcription given was built for another path, model, grid or horizon")
     bounds = tr.bounds(problem.start, problem.settle_by, problem.band, problem.model.a_max)
+    e_start, chi_t_start = tr.path_values(np.asarray(problem.start, dtype=float).reshape(3, 1))
+    if not (np.all(np.isfinite(e_start)) and np.all(np.isfinite(chi_t_start))):
+        raise ParameterError(
+            f"the path's error is undefined at the start ({problem.start[0]:g}, {problem.start[1]:g}) "
+            "(a critical point of phi, where grad phi = 0): the optimal-control bound needs a start where it is defined"
+        )
 
     starts: list[tuple[str, np.ndarray]] = []
     for run in runs:
@@ -723,6 +842,7 @@ def solve_ocp(
     assert best.w is not None and best.objective is not None
     states, controls = tr.unpack(best.w)
     trajectory, excursion = replay(tr, problem, controls)
+    curve = curve_checks(tr, problem, best.w, trajectory)
 
     refinement = None
     if refine:
@@ -761,7 +881,61 @@ def solve_ocp(
         max_band_excursion_m=excursion,
         states=states,
         controls=controls,
+        curve=curve,
     )
+
+
+def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajectory: SimResult) -> dict[str, Any] | None:
+    """What the optimum does near a curve's singular sets (``None`` for an explicit path).
+
+    Implicit curves: the NLP uses the smooth error ``s phi/|grad phi|``, which is not a distance near a
+    critical point of phi; the replayed optimum is checked against the guard regions of the generated law
+    (:func:`acvf_design.implicit.guard_summary`) and a warning is given where it enters one. Parametric
+    curves: at every node from ``t_s`` on, the NLP's error (at its own ``w*_k``) is compared with the error
+    at the true closest point (a dense global search); a difference means the window held the parameter
+    on another branch, and is a warning. The smallest ``F'/|r'|² = 1 - kappa e`` there is reported too.
+    """
+    spec = problem.spec
+    warnings_: list[str] = []
+    if spec.kind == "implicit":
+        from .implicit import guard_summary
+
+        h = trajectory.history
+        summary = guard_summary(tr.geometry, h["x"], h["y"])  # type: ignore[arg-type]
+        if summary["inside_guard"]:
+            near = ", ".join(f"({p['x']:g}, {p['y']:g}) {p['kind']}" for p in summary["critical_points"] if p["inside_disc"])
+            warnings_.append(
+                f"the optimum passes through the guard region of the law ({summary['inside_guard']} of {summary['samples']} replay samples"
+                + (f"; near {near}" if near else "")
+                + "): there the smooth error s*phi/|grad phi| the bound uses is not a distance"
+            )
+        return {"kind": "implicit", "error": "s*phi/|grad phi| (smooth, unguarded)", "guard": summary, "warnings": warnings_}
+    if spec.kind == "parametric":
+        from .parametric import EVOLUTE_DELTA
+
+        states, _ = tr.unpack(w)
+        curve_w = tr.unpack_curve(w)
+        assert curve_w is not None
+        active = tr.times >= problem.settle_by - 1e-9 * max(1.0, tr.horizon)
+        e_nlp = np.asarray(tr.path_terms.map(tr.intervals + 1)(states, curve_w.reshape(1, -1))[0], dtype=float).ravel()
+        e_true, _ = tr.path_values(states)
+        gap = float(np.max(np.abs(e_nlp[active] - e_true[active]))) if np.any(active) else 0.0
+        if gap > 1e-6:
+            warnings_.append(
+                f"at some node after t_s the NLP's closest-point parameter is not the true closest point (|e| differs by {gap:.3g} m): "
+                "the parameter window held it on another branch"
+            )
+        fp = np.asarray(tr.curve_rows.map(tr.intervals + 1)(states, curve_w.reshape(1, -1)), dtype=float)[1]
+        return {
+            "kind": "parametric",
+            "error": "signed distance to the closest point, w*_k a decision variable per node with (r(w*) - p).r' = 0",
+            "window_fraction": CURVE_WINDOW,
+            "max_error_gap_after_settle_by_m": gap,
+            "min_fp_ratio_after_settle_by": float(np.min(fp[active])) if np.any(active) else None,
+            "evolute_delta": EVOLUTE_DELTA,
+            "warnings": warnings_,
+        }
+    return None
 
 
 def refine_solution(

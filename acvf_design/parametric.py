@@ -313,6 +313,21 @@ class ParametricGeometry(Geometry):
     def extra_outputs(self) -> tuple[str, ...]:
         return PARAMETRIC_OUTPUTS
 
+    def closest_symbols(self) -> dict[str, sp.Symbol]:
+        """The symbols :meth:`steps` assigns for the curve at ``w_star``: ``X, Y, dX, dY, d2X, d2Y, speed2, F, Fp``.
+
+        Laws that need the closest point itself (NPFG, L1) build on these instead of projecting again.
+        """
+        return {key: _sym(f"s_{key}") for key in ("X", "Y", "dX", "dY", "d2X", "d2Y", "speed2", "F", "Fp")}
+
+    @cached_property
+    def speed_range(self) -> tuple[float, float]:
+        """``(min, max)`` of ``|r'|`` over 2001 samples of the domain (m per unit of t)."""
+        w = np.linspace(self.lo, self.hi, 2001)
+        v = _numeric(self.derivatives)(w)
+        speed = np.hypot(np.broadcast_to(v["dX"], w.shape), np.broadcast_to(v["dY"], w.shape))
+        return float(np.min(speed)), float(np.max(speed))
+
 
 def _numeric(exprs: dict[str, sp.Expr]) -> Any:
     from .codegen.numpy_backend import load_function
@@ -338,4 +353,70 @@ def closest_parameter(spec: PathSpec, x: Any, y: Any) -> np.ndarray | float:
     return float(out[0]) if shape == () else out.reshape(shape)
 
 
-__all__ = ["PARAMETRIC_OUTPUTS", "W_PREV", "W_STAR", "ParametricGeometry", "closest_parameter"]
+#: Newton steps of :func:`project_points` after the dense global search.
+PROJECT_NEWTON_STEPS = 6
+
+
+def project_points(spec: PathSpec, x: Any, y: Any) -> np.ndarray:
+    """The true closest parameter ``w*`` of each point: the dense 4000-sample search, then Newton steps.
+
+    Each step is ``-F/F'`` where ``F' > delta |r'|²`` (else a gradient step ``-F/|r'|²``), clipped to
+    a thousandth of the domain, wrapped modulo the period (closed curves) or clamped (open ones). The
+    caller-side, NumPy counterpart of the program's projection (used to place the optimal-control
+    problem's curve parameters and to sample verification boxes).
+    """
+    geom = ParametricGeometry(spec)
+    fn = _numeric(geom.derivatives)
+    xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    w = np.asarray(closest_parameter(spec, xs, ys), dtype=float).reshape(xs.shape)
+    lo, span = geom.lo, geom.span
+    for _ in range(PROJECT_NEWTON_STEPS):
+        r = {key: np.broadcast_to(np.asarray(value, dtype=float), w.shape) for key, value in fn(w).items()}
+        dx, dy = r["X"] - xs, r["Y"] - ys
+        speed2 = r["dX"] ** 2 + r["dY"] ** 2
+        f = dx * r["dX"] + dy * r["dY"]
+        fp = speed2 + dx * r["d2X"] + dy * r["d2Y"]
+        denom = np.where(fp > EVOLUTE_DELTA * speed2, fp, speed2)
+        w = w + np.clip(-f / np.maximum(denom, geom.speed_floor), -span / 1000.0, span / 1000.0)
+        w = lo + np.mod(w - lo, span) if spec.closed else np.clip(w, lo, geom.hi)
+    return w
+
+
+def unwrap_parameter(spec: PathSpec, w: np.ndarray) -> np.ndarray:
+    """A sequence of parameters made continuous (steps of less than half a period) on a closed curve."""
+    w = np.asarray(w, dtype=float)
+    if not spec.closed:
+        return w
+    span = float(spec.domain[1] - spec.domain[0])  # type: ignore[index]
+    return np.unwrap(w, period=span)
+
+
+def node_expressions(geom: ParametricGeometry) -> dict[str, sp.Expr]:
+    """The closest-point terms as expressions in x, y and the symbol ``w_star`` (the optimal-control node terms).
+
+    ``e`` and ``chi_t`` are the program's (:meth:`ParametricGeometry.error_map`); ``residual`` is the
+    orthogonality condition written in metres, ``F/|r'| = (r - p)·r'/|r'|`` (zero at a closest point), and
+    ``fp_ratio`` is ``F'/|r'|² = 1 - kappa e`` (positive at a local minimum of the distance; the evolute is
+    where it vanishes).
+    """
+    r = geom.at(W_STAR)
+    speed2 = r["dX"] ** 2 + r["dY"] ** 2
+    dxp, dyp = r["X"] - S.x, r["Y"] - S.y
+    return {
+        "e": geom.e,
+        "chi_t": geom.chi_t,
+        "residual": (dxp * r["dX"] + dyp * r["dY"]) / sp.sqrt(speed2),
+        "fp_ratio": (speed2 + dxp * r["d2X"] + dyp * r["d2Y"]) / speed2,
+    }
+
+
+__all__ = [
+    "PARAMETRIC_OUTPUTS",
+    "W_PREV",
+    "W_STAR",
+    "ParametricGeometry",
+    "closest_parameter",
+    "node_expressions",
+    "project_points",
+    "unwrap_parameter",
+]

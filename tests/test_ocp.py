@@ -243,7 +243,20 @@ def test_cli_ocp_bad_input_is_one_line(capsys, extra, needle):
     assert len(lines) == 1 and lines[0].startswith("acvf: error:") and needle in lines[0]
 
 
-def test_parametric_path_without_an_error_map_is_refused():
-    problem = OcpProblem("parametric: 50*cos(t), 50*sin(t); t in [0, 6.283185307179586]", 8.0, (0.0, -80.0, 0.0), TABLE1_MODEL, 15.0, 150)
-    with pytest.raises(ParameterError, match="function of x and y"):
-        solve_ocp(problem, runs=[])
+def test_parametric_path_adds_a_closest_point_parameter_per_node():
+    """A parametric curve's error needs w* per node (a decision variable); here placed from the states (tests/test_curves_phase2.py solves it)."""
+    spec = parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 6.283185307179586]")
+    tr = Transcription(spec, TABLE1_MODEL, 15.0, 150)
+    assert tr.n_w == 3 * 151 + 150 + 151
+    states, _ = tr.rollout((0.0, -80.0, 0.0), np.full(150, 0.05))
+    w = tr.pack(states, np.full(150, 0.05))
+    back, controls = tr.unpack(w)
+    np.testing.assert_array_equal(back, states)
+    np.testing.assert_array_equal(controls, np.full(150, 0.05))
+    curve_w = tr.unpack_curve(w)
+    radius = np.hypot(states[0], states[1])
+    np.testing.assert_allclose(np.cos(curve_w), states[0] / radius, atol=1e-9)  # the closest point is at the polar angle
+    np.testing.assert_allclose(np.sin(curve_w), states[1] / radius, atol=1e-9)
+    e, chi_t = tr.path_values(states)
+    np.testing.assert_allclose(e, radius - 50.0, atol=1e-9)
+    assert Transcription(parse_path(TABLE1_PATH), TABLE1_MODEL, 15.0, 150).unpack_curve(w) is None

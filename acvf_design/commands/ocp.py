@@ -11,6 +11,7 @@ from .common import (
     AirspeedOption,
     AlphaOption,
     AmaxOption,
+    DirectionOption,
     DurationOption,
     EpsOption,
     EtaOption,
@@ -45,6 +46,7 @@ PlotOption = Annotated[Path | None, typer.Option("--plot", help="Write the optim
 
 def ocp(
     path: PathOption = "10*sin(0.05*x)",
+    direction: DirectionOption = None,
     start: StartOption = "-100,-20,90",
     airspeed: AirspeedOption = 10.0,
     wind: WindOption = "5,30",
@@ -79,11 +81,12 @@ def ocp(
     from ..laws import get_law, law_names
     from ..model import Model
     from ..ocp import BOUND_KIND, OcpProblem, check_request, law_runs, solve_ocp
+    from ..paths import parse_path
 
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
-    speed, direction = parse_wind(wind)
-    model = Model.from_degrees(airspeed, speed, direction, a_max)
+    speed, wind_direction = parse_wind(wind)
+    model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
     start_state = parse_start(start)
     # Refuse a malformed request before any law is flown (a missing --settle-by is checked later).
     check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, start=start_state)
@@ -94,7 +97,8 @@ def ocp(
         get_law(name)  # an unknown name is a one-line error, not a skipped start
     if law not in names:
         names = [law, *names]
-    runs = law_runs(path, start_state, model, duration, names, {law: params}, dt)
+    spec = parse_path(path, direction=direction)
+    runs = law_runs(spec, start_state, model, duration, names, {law: params}, dt)
     chosen = next(r for r in runs if r.law == law)
     if chosen.sim is None:
         raise ParameterError(f"law {law!r} failed on this scenario: {chosen.error}")
@@ -103,7 +107,7 @@ def ocp(
         if not m.settled or m.settling_time_s is None:
             raise ParameterError(f"law {law!r} does not settle within {duration:g} s; give --settle-by")
         settle_by = float(m.settling_time_s)
-    problem = OcpProblem(path, settle_by, start_state, model, duration, intervals)
+    problem = OcpProblem(spec, settle_by, start_state, model, duration, intervals)
     show = sys.stderr.isatty() and not as_json
     with tqdm(desc="ocp starts", unit="start", disable=not show, leave=False) as bar:
         result = solve_ocp(problem, runs=runs, perturbations=perturbations, refine=refine, progress=lambda label: bar.update(1))
@@ -143,6 +147,8 @@ def ocp(
         lines.append(f"  {g.law:<16}{settle:>14}{g.control_effort:>12.2f}{g.ratio_to_bound:>14.3f}{flag}")
     for name, why in result.skipped_laws.items():
         lines.append(f"  {name:<16} skipped: {why}")
+    for warning in (result.curve or {}).get("warnings", []):
+        lines.append(f"  warning: {warning}")
     emit(payload, as_json, "\n".join(lines))
 
 
