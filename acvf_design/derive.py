@@ -28,6 +28,33 @@ V2DOT = S.real("v2dot")
 VDOT = S.real("vdot")
 CHI_TILDE_DOT = S.real("chi_tilde_dot")
 E_DOT_ON_S = S.real("e_dot_manifold")
+E2DOT_ON_S = S.real("e2dot_manifold")
+
+
+def lyapunov_v1(geom: Geometry) -> tuple[str, sp.Expr]:
+    """Proposition 1's V1 on ``geom`` and its name: ``phi^2/2`` for an implicit curve with the normalised error, else ``e^2/2``.
+
+    For the normalised implicit error ``e = s phi/|grad phi|``, ``e^2/2`` is not a Lyapunov function in
+    general (``shared/GENERAL_CURVES.md`` §1: it grows on the manifold near a saddle of phi, where
+    |grad phi| changes fast); ``phi^2/2`` is, since only the sign of the offset enters. With the raw error
+    (the explicit path, ``e = phi``) the two are the same function.
+    """
+    if geom.spec.kind == "implicit" and geom.spec.error_mode == "normalised":
+        return "phi^2/2", geom.phi**2 / 2
+    return "e^2/2", E**2 / 2
+
+
+def lyapunov_v1_rate(geom: Geometry, chi: sp.Expr, e_dot: sp.Expr) -> sp.Expr:
+    """dV1/dt flying course ``chi`` at ground speed ``v_g`` (program symbols), with ``e_dot`` the error rate there.
+
+    ``phi^2/2``: ``phi phi_dot`` with ``phi_dot = grad phi · v = v_g (phi_x cos chi + phi_y sin chi)`` (chain
+    rule, written from phi itself, not from chi_t); ``e^2/2``: ``e e_dot``. On the manifold
+    (``chi = chi_d``) the first is ``-|phi| |grad phi| v_g (1 - exp(-k|e|))`` (Proposition 1, generalised).
+    """
+    name, _ = lyapunov_v1(geom)
+    if name == "phi^2/2":
+        return geom.phi * S.v_g * (geom.phi_x * sp.cos(chi) + geom.phi_y * sp.sin(chi))
+    return E * e_dot
 
 
 @dataclass(frozen=True)
@@ -62,14 +89,26 @@ class Derivation:
         if not isinstance(self.law, SlidingModeLaw):
             raise TypeError(f"law {self.law.name!r} has no sliding-manifold analysis")
         e_dot_on_s = self.geometry.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
+        curve = self.spec.kind != "explicit"
+        v1_name, _ = lyapunov_v1(self.geometry)
+        if v1_name == "phi^2/2":
+            v1dot_manifold = lyapunov_v1_rate(self.geometry, CHI_D, E_DOT_ON_S)
+            v1dot = lyapunov_v1_rate(self.geometry, S.chi, E_DOT)
+        else:
+            v1dot_manifold = self.lyapunov_e_factor() * E_DOT_ON_S
+            v1dot = E * E_DOT
         steps = list(self.program.steps) + [
             (CHI_TILDE_DOT, self.law.param_symbol("alpha") * (CHI_C - S.chi) - CHI_D_DOT),
             (E_DOT_ON_S, e_dot_on_s),
-            (V1DOT_MANIFOLD, self.lyapunov_e_factor() * E_DOT_ON_S),
+            (V1DOT_MANIFOLD, v1dot_manifold),
             (V2DOT, CHI_TILDE * CHI_TILDE_DOT),
-            (VDOT, E * E_DOT + MU.symbol * V2DOT),
+            (VDOT, v1dot + MU.symbol * V2DOT),
         ]
         outputs = ("e", "chi_tilde", "e_dot", "chi_tilde_dot", "e_dot_manifold", "v1dot_manifold", "v2dot", "vdot")
+        if curve:
+            # e e_dot on the manifold beside V1's rate (the two differ for phi^2/2), and the curve's flags
+            steps.append((E2DOT_ON_S, E * E_DOT_ON_S))
+            outputs += ("e2dot_manifold",) + self.geometry.extra_outputs()
         return Program(
             name="acvf_analysis",
             inputs=self.program.inputs,
@@ -80,8 +119,17 @@ class Derivation:
         )
 
     def lyapunov_e_factor(self) -> sp.Expr:
-        """∂V₁/∂e written as the factor multiplying ė: e for V₁ = e²/2."""
+        """∂V₁/∂e written as the factor multiplying ė: e for V₁ = e²/2.
+
+        For an implicit curve with the normalised error V₁ is φ²/2 (:func:`lyapunov_v1`), whose rate
+        φ·∇φ·v is not a multiple of ė; :meth:`analysis` then uses :func:`lyapunov_v1_rate` instead.
+        """
         return E
+
+    @property
+    def lyapunov_function(self) -> str:
+        """The name of Proposition 1's V₁ here: ``"phi^2/2"`` or ``"e^2/2"``."""
+        return lyapunov_v1(self.geometry)[0]
 
     def term(self, key: str) -> Term:
         """The term called ``key``."""
@@ -154,14 +202,22 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
         else:
             terms.append(Term("chi_c", "commanded course with sign", r"\chi_c", "16", steps[CHI_C].xreplace({OMEGA: steps[OMEGA]})))
         e_dot_on_s = geom.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
+        v1_name, _ = lyapunov_v1(geom)
+        rate = "φ φ̇ (V₁ = φ²/2)" if v1_name == "phi^2/2" else "e ė"
         terms += [
-            Term("v1dot_manifold", "V̇₁ = e ė on the manifold χ = χ_d", r"\dot V_1\big|_{\mathcal S}", "10", E * e_dot_on_s),
+            Term(
+                "v1dot_manifold",
+                f"V̇₁ = {rate} on the manifold χ = χ_d",
+                r"\dot V_1\big|_{\mathcal S}",
+                "10",
+                lyapunov_v1_rate(geom, CHI_D, e_dot_on_s),
+            ),
             Term(
                 "vdot",
-                "composite V̇ = e ė + μ χ̃ dχ̃/dt under the law",
+                f"composite V̇ = {rate} + μ χ̃ dχ̃/dt under the law",
                 r"\dot V",
                 "23",
-                E * E_DOT
+                lyapunov_v1_rate(geom, S.chi, E_DOT)
                 + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (steps[CHI_C].xreplace({OMEGA: steps[OMEGA]}) - S.chi) - CHI_D_DOT),
             ),
         ]
@@ -191,4 +247,4 @@ def derive(path: PathSpec | str, law: Law | str = "proposed") -> Derivation:
     return Derivation(spec, law_obj, geom, program, _terms_for(law_obj, geom, program))
 
 
-__all__ = ["CHI_T_DOT", "E_DOT", "MU", "Derivation", "Term", "derive"]
+__all__ = ["CHI_T_DOT", "E_DOT", "MU", "Derivation", "Term", "derive", "lyapunov_v1", "lyapunov_v1_rate"]

@@ -20,6 +20,9 @@ Three checks on a box over (position along the path x, error e, course chi), wit
 
 Statuses are honest: ``"counterexample found"``, ``"no violation in N samples"`` (empirical), or
 ``"certified"`` only where interval arithmetic proved the sign on every sub-box.
+
+Implicit and parametric curves have no (x, e) chart: :func:`verify` hands them to
+:mod:`acvf_design.verify_curves` (V₁ = φ²/2 or e²/2 over (x, y), the composite over (x, y, χ)).
 """
 
 from __future__ import annotations
@@ -576,7 +579,7 @@ def verify(
     law: Law | str = "proposed",
     params: Mapping[str, float] | None = None,
     model: Model | None = None,
-    box: Box | None = None,
+    box: Box | Any | None = None,
     *,
     samples: int = DEFAULT_SAMPLES,
     design: str = "sobol",
@@ -594,6 +597,11 @@ def verify(
     backend: str = "auto",
 ) -> VerificationResult:
     """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a sliding-mode law on a path.
+
+    On an implicit or parametric curve this is :func:`acvf_design.verify_curves.verify_curve` (V₁ = φ²/2
+    or e²/2 sampled over an (x, y, χ) :class:`~acvf_design.verify_curves.CurveBox`, the guard regions
+    excluded and named), which returns a :class:`~acvf_design.verify_curves.CurveVerificationResult`;
+    the refinement, certificate and Monte Carlo options are those of explicit paths.
 
     Parameters
     ----------
@@ -631,6 +639,13 @@ def verify(
     PathDomainError
         Where the path or the closed loop is undefined in the box.
     """
+    if _is_curve(path):
+        # implicit and parametric curves: V1 = phi^2/2 or e^2/2 over an (x, y, chi) box (acvf_design.verify_curves)
+        from .verify_curves import CurveBox, verify_curve
+
+        if box is not None and not isinstance(box, CurveBox):
+            raise ParameterError("on an implicit or parametric curve the box is over (x, y, chi): pass a verify_curves.CurveBox")
+        return verify_curve(path, law, params, model, box, samples=samples, seed=seed, progress=progress)  # type: ignore[return-value]
     started = time.perf_counter()
     derivation = _resolve(path, law)
     sm_law = derivation.law
@@ -942,6 +957,17 @@ def verify(
         "samples_per_s": total / t_sample if t_sample > 0 else None,
     }
     return VerificationResult(problem, sampling, composite, manifold, reaching, cascade, mc_dict, composite_status, verdict, timing)
+
+
+def _is_curve(path: PathSpec | str | Derivation) -> bool:
+    """True for an implicit or parametric curve (text, spec or derivation)."""
+    if isinstance(path, Derivation):
+        return path.spec.kind != "explicit"
+    if isinstance(path, PathSpec):
+        return path.kind != "explicit"
+    from .curves import split_kind
+
+    return isinstance(path, str) and split_kind(path)[0] != "explicit"
 
 
 def _shrink_along_ray(

@@ -302,3 +302,23 @@ def test_cli_verify_bad_input_is_one_line(capsys, argv, message):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("acvf: error:") and message in err and "\n" not in err
+
+
+def test_v1_is_e_squared_on_explicit_paths_and_phi_squared_on_normalised_implicit_curves():
+    """The raw implicit sine is the explicit path: the same V1 and the same sampled V1dot; a circle gets phi^2/2."""
+    from acvf_design.codegen.numpy_backend import load_program
+    from acvf_design.paths import parse_path
+
+    explicit = derive(PATH)
+    raw = derive(parse_path("implicit: 10*sin(0.05*x) - y", error_mode="raw", guard_radius=0.0))
+    assert explicit.lyapunov_function == raw.lyapunov_function == "e^2/2"
+    assert derive("implicit: x**2 + y**2 - 2500").lyapunov_function == "phi^2/2"
+    rng = np.random.default_rng(5)
+    x, y, chi = rng.uniform(-150, 150, 200), rng.uniform(-40, 40, 200), rng.uniform(-math.pi, math.pi, 200)
+    v_g = ground_speed(chi, 10.0, WX, WY)
+    gains = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0, "mu": 1.0}
+    a = load_program(explicit.analysis)(x, y, chi, v_g, **gains)
+    b = load_program(raw.analysis)(x, y, chi, v_g, **gains)
+    for key in ("v1dot_manifold", "vdot"):
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(a["vdot"], paper_vdot(x, y, chi), rtol=1e-9, atol=1e-9)

@@ -10,6 +10,7 @@ import typer
 from .common import (
     AirspeedOption,
     AlphaOption,
+    DirectionOption,
     EpsOption,
     EtaOption,
     JsonOption,
@@ -26,8 +27,14 @@ ORDER = 45
 
 def verify(
     path: Annotated[
-        str, typer.Option("--path", help='Explicit path y = f(x), e.g. "10*sin(0.05*x)" (the box is sampled in x and e = f(x) - y).')
+        str,
+        typer.Option(
+            "--path",
+            help='Explicit path y = f(x), e.g. "10*sin(0.05*x)" (the box is sampled in x and e = f(x) - y); or a curve '
+            '"implicit: PHI" / "parametric: X, Y; t in [A, B]" (the box is sampled in x and y).',
+        ),
     ] = "10*sin(0.05*x)",
+    direction: DirectionOption = None,
     law: Annotated[str, typer.Option("--law", help="Sliding-mode law: proposed (sat, eq. 19) or proposed-sign (eq. 16).")] = "proposed",
     k: KOption = None,
     eta: EtaOption = None,
@@ -41,13 +48,14 @@ def verify(
     design: Annotated[str, typer.Option("--design", help="Sampling design: sobol (scrambled, seeded) or grid.")] = "sobol",
     seed: Annotated[int, typer.Option("--seed", help="Seed of the Sobol scrambling (the Monte Carlo starts use seed + 1).")] = 0,
     box: Annotated[
-        str,
+        str | None,
         typer.Option(
             "--box",
             help="Sampled box XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG]: x along the path (m), error e = f(x) - y (m), "
-            "course (deg; default every course). Write --box=-150,150,-40,40 for negative numbers.",
+            "course (deg; default every course); default -150,150,-40,40. On a curve XMIN,XMAX,YMIN,YMAX[,...] in x and y, "
+            "default the curve's bounding box grown by max(20 m, 25 %). Write --box=-150,150,-40,40 for negative numbers.",
         ),
-    ] = "-150,150,-40,40",
+    ] = None,
     worst: Annotated[int, typer.Option("--worst", help="Number of worst samples kept (up to 16 of them refined with IPOPT).")] = 5,
     refine: Annotated[bool, typer.Option("--refine/--no-refine", help="Refine the worst samples with CasADi + IPOPT.")] = True,
     certify: Annotated[
@@ -76,6 +84,7 @@ def verify(
     from ..fileio import atomic_write_text
     from ..laws import get_law
     from ..model import Model
+    from ..paths import parse_path
     from ..verify import Box
     from ..verify import verify as run
 
@@ -86,14 +95,38 @@ def verify(
     params["mu"] = mu
     if mc_cases < 0:
         raise ParameterError(f"--mc-cases must be 0 or more, got {mc_cases}")
-    speed, direction = parse_wind(wind)
-    model = Model.from_degrees(airspeed, speed, direction)
+    wind_speed, wind_direction = parse_wind(wind)
+    model = Model.from_degrees(airspeed, wind_speed, wind_direction)
+    spec = parse_path(path, direction=direction)
+    if spec.kind != "explicit":
+        from ..verify_curves import CurveBox, verify_curve
+
+        curve_result = verify_curve(
+            spec,
+            law_obj,
+            params,
+            model,
+            CurveBox.from_text(box) if box is not None else None,
+            samples=samples,
+            seed=seed,
+            progress=not as_json,
+        )
+        payload = curve_result.to_dict()
+        payload["montecarlo"] = None
+        payload["note"] = (
+            "on curves the IPOPT refinement, the interval certificate and the Monte Carlo runs are not done "
+            "(they work in the explicit path's (x, e) chart); see general_curves_table() for closed-loop runs on curves"
+        )
+        if out is not None:
+            atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
+        emit(payload, as_json, curve_result.summary())
+        return
     result = run(
         path,
         law_obj,
         params,
         model,
-        Box.from_text(box),
+        Box.from_text(box if box is not None else "-150,150,-40,40"),
         samples=samples,
         design=design,
         seed=seed,
