@@ -6,8 +6,12 @@ They are found here by a FIXED number of Newton or bisection steps, each one a p
 generated NumPy, scalar, C and CasADi code is straight-line (no loops, no allocation, no state) and the
 law is the same function of the state in every backend.
 
-Only explicit paths ``y = f(x)`` (flown toward +x) are supported: the unknown is the abscissa ``X`` of the
-point ``(X, f(X))``.
+For explicit paths ``y = f(x)`` (flown toward +x) the unknown is the abscissa ``X`` of the point
+``(X, f(X))``. For a parametric curve the closest point is the curve's own projection (the caller-owned
+``w_prev -> w_star`` program of :mod:`acvf_design.parametric`, which every law on it already runs):
+:func:`path_projection` reads it off, and :func:`path_point_at_distance` finds the point at distance L
+ahead along the curve by a fixed scan, bisection and Newton steps in the parameter. An implicit curve has
+no closest point in closed form: laws that need one refuse it and name the parametric form.
 """
 
 from __future__ import annotations
@@ -30,6 +34,15 @@ def require_explicit(geometry: Geometry, law_name: str) -> None:
     """Raise a :class:`ParameterError` unless the path is explicit ``y = f(x)``."""
     if geometry.spec.kind != "explicit":
         raise ParameterError(f"law {law_name!r} needs an explicit path y = f(x) (it projects onto the path by its abscissa)")
+
+
+def require_closest_point(geometry: Geometry, law_name: str) -> None:
+    """Raise a :class:`ParameterError` unless the path has a closest-point map (explicit, or a parametric curve)."""
+    if geometry.spec.kind == "implicit":
+        raise ParameterError(
+            f"law {law_name!r} needs the closest point of the path, which an implicit curve does not give: write the curve in "
+            "parametric form 'parametric: X(t), Y(t); t in [A, B]' (or use an explicit path y = f(x))"
+        )
 
 
 def f_at(geometry: Geometry, at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
@@ -55,7 +68,7 @@ class Projection:
     xc, yc
         The closest point ``(X_c, f(X_c))``.
     slope
-        ``f'(X_c)``.
+        ``f'(X_c)`` (``None`` on a parametric curve).
     tx, ty
         Unit tangent at the closest point, in the direction of travel (+x).
     curvature
@@ -120,6 +133,132 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
         (residual, (xc - x) + (yc - y) * slope),
     ]
     return Projection(tuple(steps), xc, yc, slope, tx, ty, curv, dist, chi_tc, residual)
+
+
+def curve_closest_point(geometry: Geometry, prefix: str = "cp") -> Projection:
+    """The :class:`Projection` of a parametric curve, read off its closest-point program (no further steps to solve).
+
+    The tangent is taken in the direction of travel ``d r'/|r'|``; the signed curvature
+    ``d (X'Y'' - Y'X'')/|r'|³`` (> 0 turning counter-clockwise along the travel); the distance has the
+    sign of the curve's ``e``; the residual is the orthogonality condition ``F/|r'|`` in metres.
+    """
+    from ..parametric import ParametricGeometry
+
+    assert isinstance(geometry, ParametricGeometry)
+    c = geometry.closest_symbols()
+    d = geometry.s
+    xc, yc, norm = S.real(f"{prefix}_xc"), S.real(f"{prefix}_yc"), S.real(f"{prefix}_norm")
+    tx, ty, curv = S.real(f"{prefix}_tx"), S.real(f"{prefix}_ty"), S.real(f"{prefix}_curvature")
+    dist, chi_tc, residual = S.real(f"{prefix}_distance"), S.real(f"{prefix}_chi_t"), S.real(f"{prefix}_residual")
+    steps = (
+        (xc, c["X"]),
+        (yc, c["Y"]),
+        (norm, sp.sqrt(sp.Max(c["speed2"], sp.Float(geometry.speed_floor)))),
+        (tx, d * c["dX"] / norm),
+        (ty, d * c["dY"] / norm),
+        (curv, d * (c["dX"] * c["d2Y"] - c["dY"] * c["d2X"]) / norm**3),
+        (dist, tx * (yc - S.y) - ty * (xc - S.x)),
+        (chi_tc, sp.atan2(ty, tx)),
+        (residual, c["F"] / norm),
+    )
+    return Projection(steps, xc, yc, None, tx, ty, curv, dist, chi_tc, residual)  # type: ignore[arg-type]
+
+
+def path_projection(geometry: Geometry, law_name: str) -> Projection:
+    """The closest point: :func:`closest_point` on an explicit path, :func:`curve_closest_point` on a parametric curve.
+
+    Raises
+    ------
+    ParameterError
+        On an implicit curve (see :func:`require_closest_point`).
+    """
+    require_closest_point(geometry, law_name)
+    if geometry.spec.kind == "parametric":
+        return curve_closest_point(geometry)
+    return closest_point(geometry)
+
+
+#: Scan points of :func:`curve_point_at_distance` before its bisection.
+CURVE_SCAN = 16
+
+
+def curve_point_at_distance(
+    geometry: Geometry, projection: Projection, radius: sp.Expr, n_bisect: int = 6, n_newton: int = 3, prefix: str = "ref"
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, sp.Symbol]:
+    """The first point of a parametric curve ahead of the closest point at distance ``radius`` from ``(x, y)``.
+
+    ``g(w) = |r(w) - p|² - radius²`` is negative at ``w*`` when the curve is closer than ``radius``. It is
+    scanned at :data:`CURVE_SCAN` parameters ``w* + d j Δ/M`` ahead (``Δ = 2 (radius + |e|)/min|r'|``,
+    at most half the period of a closed curve; an open curve is clamped to its domain); the first sign
+    change brackets the point, refined by ``n_bisect`` bisection and ``n_newton`` Newton steps kept
+    inside the bracket. Where no sign change is found (the curve never gets that far from the vehicle
+    within the scan) the result is the last scanned point; callers use it only where ``|e| < radius``.
+    """
+    from ..parametric import W_STAR, ParametricGeometry
+
+    assert isinstance(geometry, ParametricGeometry)
+    d = geometry.s
+    x, y = S.x, S.y
+
+    def at(w: sp.Expr) -> dict[str, sp.Expr]:
+        return geometry.at(geometry.wrap(w))
+
+    def g(w: sp.Expr) -> sp.Expr:
+        r = at(w)
+        return (r["X"] - x) ** 2 + (r["Y"] - y) ** 2 - radius**2
+
+    reach = S.real(f"{prefix}_reach")
+    limit = geometry.span / 2 if geometry.spec.closed else geometry.span
+    steps: list[tuple[sp.Symbol, sp.Expr]] = [
+        (reach, sp.Min(sp.Float(limit), 2 * (radius + sp.Abs(projection.distance)) / sp.Float(geometry.speed_range[0])))
+    ]
+    ws, gs = [W_STAR], [S.real(f"{prefix}_g0")]
+    steps.append((gs[0], g(W_STAR)))
+    for j in range(1, CURVE_SCAN + 1):
+        w_j, g_j = S.real(f"{prefix}_w{j}"), S.real(f"{prefix}_gs{j}")
+        steps += [(w_j, W_STAR + d * reach * sp.Rational(j, CURVE_SCAN)), (g_j, g(w_j))]
+        ws.append(w_j)
+        gs.append(g_j)
+    lo: sp.Expr = ws[-2]
+    hi: sp.Expr = ws[-1]
+    for j in range(CURVE_SCAN, 0, -1):  # descending: the last assignment is the first crossing
+        crossed = sp.And(gs[j] >= 0, gs[j - 1] < 0)
+        new_lo, new_hi = S.real(f"{prefix}_blo{j}"), S.real(f"{prefix}_bhi{j}")
+        steps += [(new_lo, sp.Piecewise((ws[j - 1], crossed), (lo, True))), (new_hi, sp.Piecewise((ws[j], crossed), (hi, True)))]
+        lo, hi = new_lo, new_hi
+    for i in range(n_bisect):
+        mid, g_mid = S.real(f"{prefix}_m{i}"), S.real(f"{prefix}_g{i + 1}")
+        new_lo, new_hi = S.real(f"{prefix}_lo{i + 1}"), S.real(f"{prefix}_hi{i + 1}")
+        steps += [
+            (mid, (lo + hi) / 2),
+            (g_mid, g(mid)),
+            (new_lo, sp.Piecewise((mid, g_mid < 0), (lo, True))),
+            (new_hi, sp.Piecewise((hi, g_mid < 0), (mid, True))),
+        ]
+        lo, hi = new_lo, new_hi
+    current: sp.Expr = (lo + hi) / 2
+    first, last = (lo, hi) if d > 0 else (hi, lo)
+    for i in range(n_newton):
+        r = at(current)
+        value = (r["X"] - x) ** 2 + (r["Y"] - y) ** 2 - radius**2
+        slope = 2 * ((r["X"] - x) * r["dX"] + (r["Y"] - y) * r["dY"])
+        new = S.real(f"{prefix}_x{i + 1}")
+        step = sp.Piecewise((current - value / slope, sp.Abs(slope) > 0), (current, True))
+        steps.append((new, clip(step, first, last)))
+        current = new
+    x_ref, y_ref = S.real(f"{prefix}_xr"), S.real(f"{prefix}_yr")
+    r = at(current)
+    steps += [(x_ref, r["X"]), (y_ref, r["Y"])]
+    return steps, x_ref, y_ref
+
+
+def path_point_at_distance(
+    geometry: Geometry, projection: Projection, radius: sp.Expr, prefix: str = "ref"
+) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, sp.Symbol]:
+    """:func:`point_at_distance` on an explicit path, :func:`curve_point_at_distance` on a parametric curve."""
+    if geometry.spec.kind == "parametric":
+        return curve_point_at_distance(geometry, projection, radius, prefix=prefix)
+    return point_at_distance(geometry, projection, radius, prefix=prefix)
 
 
 def point_at_distance(

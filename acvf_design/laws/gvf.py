@@ -20,6 +20,18 @@ m = (cos χ, sin χ) the unit ground velocity and ω_d the rate of the field's d
 which works for any level set φ (explicit or implicit) with raw φ, as Paparazzi does: the effective gain
 depends on how φ is written (``shared/GENERAL_CURVES.md`` §1).
 
+**Implicit curves** ``implicit: PHI`` (direction s): the same field on the same derived terms as the
+proposed law (φ, ∇φ, s from :class:`~acvf_design.geometry.Geometry`; the course-hold guard around the
+critical points of φ from :class:`~acvf_design.implicit.ImplicitGeometry`). Since
+ṗ_d = |∇φ| (τ + k_e s φ n_left), the desired course is χ_d = χ_t + atan(k_e s φ). **Scale: the raw φ as
+typed, as Kapitanyuk and Paparazzi** (not the toolkit's normalised error): with the normalised error
+e = s φ/|∇φ| this is atan(k_e |∇φ| e), an effective gain k_e |∇φ| per metre, so the same k_e is a
+different law on ``x**2 + y**2 - 2500`` (|∇φ| = 100 on the curve: 100/m at k_e = 1) and on
+``sqrt(x**2 + y**2) - 50`` (|∇φ| = 1). ``acvf derive`` reports |∇φ| along the curve; choose
+k_e = k_eff / |∇φ|. The field's norm |∇φ| sqrt(1 + k_e² φ²) vanishes only at a critical point of φ; the
+divisions by it are floored so that the law stays finite there (it holds course inside the guard).
+A parametric curve has no φ and is refused.
+
 Parameters: k_e = 1 1/m and k_n = 1 1/s, Paparazzi's defaults (``gvf_init``: ke = kn = 1). Note that
 Paparazzi's own line and sinusoid trajectories call the controller with 1e-2·k_e (an effective 0.01 1/m)
 while its ellipse uses k_e as is. On the Table I scenario (``acvf simulate --law gvf --param k_e=...``):
@@ -58,7 +70,9 @@ class GvfLaw(Law):
 
     def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
         if geometry.spec.kind not in ("explicit", "implicit"):
-            raise ParameterError(f"law {self.name!r} needs a level-set path (explicit y = f(x) or implicit phi = 0)")
+            raise ParameterError(
+                f"law {self.name!r} needs a level-set path (explicit y = f(x) or 'implicit: PHI'); a parametric curve has no phi"
+            )
         k_e, k_n, alpha = (p.symbol for p in self.params)
         phi, s = geometry.phi, geometry.s
         phi_x, phi_y = geometry.phi_x, geometry.phi_y
@@ -73,7 +87,8 @@ class GvfLaw(Law):
             (FIELD_Y, field_y),
             (CHI_D, sp.atan2(FIELD_Y, FIELD_X)),
             (CHI_TILDE, wrap(S.chi - CHI_D)),
-            (OMEGA_D, (FIELD_X * d_fy - FIELD_Y * d_fx) / (FIELD_X**2 + FIELD_Y**2)),
+            # |field|² = |grad phi|² (1 + k_e² phi²) >= 1 on an explicit path; the floor only acts at a critical point of phi
+            (OMEGA_D, (FIELD_X * d_fy - FIELD_Y * d_fx) / sp.Max(FIELD_X**2 + FIELD_Y**2, sp.Float(1e-300))),
             (OMEGA, OMEGA_D - k_n * sp.sin(CHI_TILDE)),
             (CHI_C, S.chi + OMEGA / alpha),
         ]

@@ -19,6 +19,11 @@ closest point, is clipped to ±45° (ArduPilot clips sin ν1 to ±0.7071), and �
 Not modelled: ArduPilot's cross-track integrator (``NAVL1_XTRACK_I`` = 0.02, active near the track only)
 and its loiter/waypoint-switch logic.
 
+On a parametric curve the closest point is the curve's own projection (the ``w_prev -> w_star`` program)
+and the point at distance L1 ahead is found by a 16-point scan of the parameter, 6 bisection and 3 Newton
+steps (:func:`acvf_design.laws.closest.curve_point_at_distance`); it is the first such point along the
+direction of travel. An implicit curve is refused (write it in parametric form).
+
 The command is a turn rate: ω = a / V = K V sin η / L1 (so that a_u = v_g χ̇ = a), and χ_c = χ + ω/α.
 Because K ≠ 2 for ζ ≠ 1/√2, on a curved path the steady state is off the path (ArduPilot issue #2650:
 "cross-track error does not converge to zero on curves"); the comparison shows it.
@@ -34,7 +39,7 @@ from .. import symbols as S
 from ..geometry import Geometry
 from ..program import Param
 from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
-from .closest import clip, closest_point, point_at_distance, require_explicit
+from .closest import clip, path_point_at_distance, path_projection
 
 PERIOD = Param("period", 17.0, "L1 period T, s (L1 = ζ T V/π)", "ArduPilot AP_L1_Control NAVL1_PERIOD default 17 s")
 DAMPING = Param("damping", 0.75, "L1 damping ζ (K = 4ζ²)", "ArduPilot AP_L1_Control NAVL1_DAMPING default 0.75")
@@ -56,12 +61,11 @@ class L1Law(Law):
     params = (PERIOD, DAMPING, CAPTURE, ALPHA)
 
     def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        require_explicit(geometry, self.name)
         period, damping, capture, alpha = (p.symbol for p in self.params)
-        proj = closest_point(geometry)
+        proj = path_projection(geometry, self.name)
         steps = list(proj.steps)
         steps.append((L1_DIST, damping * period * S.v_g / sp.pi))
-        ref_steps, x_ref, y_ref = point_at_distance(geometry, proj, L1_DIST)
+        ref_steps, x_ref, y_ref = path_point_at_distance(geometry, proj, L1_DIST)
         steps += ref_steps
         # Bearing of the reference point relative to the tangent at the closest point; where the path is
         # farther than L1 there is no reference point and the approach is perpendicular before the clip.

@@ -1,4 +1,4 @@
-"""PX4's nonlinear path-following guidance (NPFG), lateral part, on the closest point of an explicit path.
+"""PX4's nonlinear path-following guidance (NPFG), lateral part, on the closest point of an explicit path or parametric curve.
 
 Sources: T. Stastny, R. Siegwart, "On Flying Backwards: Preventing Run-away of Small, Low-speed, Fixed-wing
 UAVs in Strong Winds", IROS 2019; PX4 ``src/lib/npfg/npfg.cpp`` (``guideToPath`` and helpers).
@@ -22,6 +22,10 @@ The lateral acceleration acts on the air-relative velocity (ψ̇_a = a/v_a, as P
 atan(a/g) does); the wind triangle turns it into the course rate ω = a cos(ψ_a − χ)/V_g with
 cos(ψ_a − χ) = (V_g − w·ĉ)/v_a, and χ_c = χ + ω/α.
 
+On a parametric curve p_c, t̂ and κ are the curve's own closest point (its ``w_prev -> w_star`` program,
+:func:`acvf_design.laws.closest.curve_closest_point`); an implicit curve is refused (write it in
+parametric form).
+
 Parameters: period T = 10 s, damping ζ = 0.7 (PX4 ``NPFG_PERIOD``, ``NPFG_DAMPING``); the wind estimate
 (w_x, w_y) is a law parameter (``compare`` and the studies set it to the true wind: a perfect estimate).
 Not modelled (constant airspeed in this model): the airspeed-reference increase, minimum ground speed and
@@ -36,7 +40,7 @@ from .. import symbols as S
 from ..geometry import Geometry
 from ..program import Param
 from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
-from .closest import clip, closest_point, require_explicit
+from .closest import clip, path_projection
 
 PERIOD = Param("period", 10.0, "NPFG period T, s (k_p = 4πζ/T, e_b = V_g T ζ)", "PX4 NPFG_PERIOD default 10 s")
 DAMPING = Param("damping", 0.7, "NPFG damping ζ", "PX4 NPFG_DAMPING default 0.7")
@@ -75,9 +79,8 @@ class NpfgLaw(Law):
     params = (PERIOD, DAMPING, WIND_X, WIND_Y, ALPHA)
 
     def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        require_explicit(geometry, self.name)
         period, damping, wx, wy, alpha = (p.symbol for p in self.params)
-        proj = closest_point(geometry)
+        proj = path_projection(geometry, self.name)
         steps = list(proj.steps)
         c = (sp.cos(S.chi), sp.sin(S.chi))
         w = (wx, wy)
