@@ -193,10 +193,11 @@ def compare(
     if not (math.isfinite(horizon) and horizon > 0):
         raise ParameterError(f"duration must be positive, got {horizon:g} s")
     jobs = []
+    path = scen.spec() if scen.direction else scen.path  # a curve scenario's direction travels with its parsed path
     for name in names:
         overrides = scen.law_params(name)
         overrides.update(dict((params or {}).get(name, {})))
-        jobs.append((scen.path, name, scen.start, scen.model, overrides, horizon, step))
+        jobs.append((path, name, scen.start, scen.model, overrides, horizon, step))
     if workers > 1 and len(jobs) > 1:
         from concurrent.futures import ProcessPoolExecutor
 

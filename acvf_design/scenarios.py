@@ -11,6 +11,7 @@ File layout::
     title = "..."
     source = "..."
     path = "10*sin(0.05*x)"
+    direction = "ccw"        # optional, implicit/parametric curves only: "ccw" or "cw" (default ccw)
     duration = 15.0          # s
     dt = 0.001               # s (optional, default 1 ms)
     laws = ["proposed", ...] # optional, default every registered law
@@ -27,6 +28,11 @@ File layout::
 
     [params.LAW]             # optional overrides of LAW's parameters
     [published.LAW]          # optional published metrics (settling_time_s, control_effort, ...)
+
+Scenarios on curves (``implicit: ...`` or ``parametric: ...`` paths, e.g. ``curve_circle``) are shipped
+beside the paper's; :func:`scenario_names` lists them only when asked (``include_curves=True``), so the
+paper's studies keep iterating over the paper's five cases. Fly a curve scenario through
+:meth:`Scenario.spec`, which carries its direction.
 """
 
 from __future__ import annotations
@@ -46,7 +52,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-_TOP_KEYS = {"name", "title", "source", "path", "duration", "dt", "laws", "start", "model", "params", "published"}
+_TOP_KEYS = {"name", "title", "source", "path", "direction", "duration", "dt", "laws", "start", "model", "params", "published"}
 _START_KEYS = {"x", "y", "chi_deg"}
 _MODEL_KEYS = {"airspeed", "wind_speed", "wind_direction_deg", "a_max"}
 _PUBLISHED_KEYS = {"settling_time_s", "control_effort", "peak_accel", "final_error_m"}
@@ -77,6 +83,13 @@ class Scenario:
     laws: tuple[str, ...] = ()
     params: dict[str, dict[str, float]] = field(default_factory=dict)
     published: dict[str, dict[str, float]] = field(default_factory=dict)
+    direction: str | None = None
+
+    def spec(self) -> Any:
+        """The parsed path with this scenario's direction (a :class:`~acvf_design.paths.PathSpec`)."""
+        from .paths import parse_path
+
+        return parse_path(self.path, direction=self.direction)
 
     def law_params(self, law: str) -> dict[str, float]:
         """The parameter overrides of ``law`` in this scenario (empty where none)."""
@@ -89,6 +102,7 @@ class Scenario:
             "title": self.title,
             "source": self.source,
             "path": self.path,
+            "direction": self.direction,
             "start": {"x": self.start[0], "y": self.start[1], "chi_deg": round(math.degrees(self.start[2]), 9)},
             "model": {
                 "airspeed": self.model.airspeed,
@@ -108,9 +122,20 @@ def _scenario_dir() -> Any:
     return resources.files("acvf_design") / "scenarios"
 
 
-def scenario_names() -> list[str]:
-    """Names of the shipped scenarios, sorted."""
-    return sorted(entry.name[: -len(".toml")] for entry in _scenario_dir().iterdir() if entry.name.endswith(".toml"))
+def scenario_names(include_curves: bool = False) -> list[str]:
+    """Names of the shipped scenarios, sorted: the paper's (explicit paths), and the curve ones when ``include_curves``."""
+    from .curves import split_kind
+
+    names = []
+    for entry in _scenario_dir().iterdir():
+        if not entry.name.endswith(".toml"):
+            continue
+        if not include_curves:
+            path = tomllib.loads(entry.read_text(encoding="utf-8")).get("path", "")
+            if isinstance(path, str) and split_kind(path)[0] != "explicit":
+                continue
+        names.append(entry.name[: -len(".toml")])
+    return sorted(names)
 
 
 def _number(where: str, table: dict[str, Any], key: str, *, positive: bool = False, required: bool = True) -> float | None:
@@ -162,8 +187,11 @@ def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
         raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_TOP_KEYS))}")
     name = _text(where, data, "name")
     path = _text(where, data, "path")
+    direction = data.get("direction")
+    if direction is not None and direction not in ("ccw", "cw"):
+        raise ConfigError(f'{where}: \'direction\' must be "ccw" or "cw", got {direction!r}')
     try:
-        parse_path(path)
+        parse_path(path, direction=direction)
     except AcvfError as exc:
         raise ConfigError(f"{where}: bad 'path': {exc}") from None
     duration = _number(where, data, "duration", positive=True)
@@ -219,6 +247,7 @@ def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
         laws=tuple(laws_value),
         params=params,
         published=published,
+        direction=direction,
     )
 
 
@@ -239,8 +268,8 @@ def load_scenario(name: str | Path) -> Scenario:
         except OSError as exc:
             raise ConfigError(f"cannot read scenario file {where}: {exc.strerror or exc}") from None
     else:
-        if text_name not in scenario_names():
-            raise ConfigError(f"unknown scenario {text_name!r}; known scenarios: {', '.join(scenario_names())}")
+        if text_name not in scenario_names(include_curves=True):
+            raise ConfigError(f"unknown scenario {text_name!r}; known scenarios: {', '.join(scenario_names(include_curves=True))}")
         where = f"scenario {text_name!r}"
         raw = (_scenario_dir() / f"{text_name}.toml").read_bytes()
     try:

@@ -14,7 +14,12 @@ ORDER = 30
 
 def compare(
     scenario: Annotated[
-        str, typer.Option("--scenario", help="Scenario name (table1, parabola1, parabola2, polynomial1, polynomial2) or a TOML file.")
+        str,
+        typer.Option(
+            "--scenario",
+            help="Scenario name (table1, parabola1, parabola2, polynomial1, polynomial2; on curves curve_circle, "
+            "curve_ellipse_parametric) or a TOML file.",
+        ),
     ] = "table1",
     laws: Annotated[
         str | None, typer.Option("--laws", help="Comma-separated laws (default: the scenario's list; see `acvf laws`).")
