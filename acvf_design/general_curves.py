@@ -324,7 +324,10 @@ def curve_checks(
     -----
     The bound's settle-by time is the law's own settling time on the same error (so the law is a feasible
     point, up to the discretisation) and the effort is over the same 30 s, so ``law / bound >= 1`` is the
-    gap. Cost on the 2-core machine (measured, defaults): about 10 s for the bounds, 8 s for the verifications
+    gap. The band is enforced at the shooting nodes from the first node at or after ``t_s``, so the
+    replayed optimum may still be outside it until that node (``replay_settling_time_s`` is at most one
+    interval after ``t_s``; ``max_band_excursion_after_settle_by_m`` says by how much): the bound is that of a
+    problem relaxed by up to one interval, so still a lower bound for the law. Cost on the 2-core machine (measured, defaults): about 10 s for the bounds, 8 s for the verifications
     and 25 s for the baselines.
     """
     import time
@@ -376,6 +379,8 @@ def curve_checks(
             horizon_s=duration,
             intervals=intervals,
             solve_time_s=result.solve_time_s,
+            replay_settling_time_s=result.trajectory.metrics.settling_time_s,
+            max_band_excursion_after_settle_by_m=result.max_band_excursion_m,
             warnings=(result.curve or {}).get("warnings", []),
         )
         ocp_rows.append(row)
@@ -477,10 +482,10 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
         for line in _curve_polylines(spec):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
         h, o = sim.history, result.trajectory.history
-        ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed ({sim.metrics.control_effort:.1f})")
+        ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {sim.metrics.control_effort:.1f} m²/s³)")
         ax.plot(o["x"], o["y"], lw=1.2, label=f"minimum effort ({result.effort_lower_bound:.1f})")
         ax.plot(h["x"][0], h["y"][0], "ko", ms=4)
-        ax.set_title(f"{label}: settle by {result.problem.settle_by:.2f} s (the law's), 30 s effort", fontsize=9)
+        ax.set_title(f"{label}: settle by {result.problem.settle_by:.2f} s (the law's)", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set(xlabel="x (m)", ylabel="y (m)")
         ax.legend(fontsize=7)
