@@ -326,3 +326,25 @@ def test_compare_flies_a_curve_scenario_in_its_direction(tmp_path):
         json.dumps(result.to_dict(), allow_nan=False)
     for law in ("proposed", "gvf"):
         assert turns["ccw", law] > 0 > turns["cw", law], law
+
+
+# --------------------------------------------------------------------------------------------------------
+# the report's data
+# --------------------------------------------------------------------------------------------------------
+
+
+def test_curve_checks_gives_bounds_below_the_law_verdicts_and_a_figure():
+    from acvf_design.general_curves import VERIFY_CURVES, curve_checks
+
+    c = curve_checks(directions=("ccw",), intervals=200, samples=2**10, baselines=False, duration=20.0, dt=LAW_DT, progress=False)
+    assert [r["curve"] for r in c.ocp] == ["circle R = 50 m", "ellipse 80 x 40 m"]
+    for r in c.ocp:
+        assert r["solver_status"] == "Solve_Succeeded" and r["settle_by_s"] == pytest.approx(r["law_settling_time_s"])
+        assert r["ratio"] >= 1 - DISCRETISATION_SLACK and r["refinement_rel_diff"] < 1e-2
+    assert [r["curve"] for r in c.verification] == list(VERIFY_CURVES)
+    kinds = {r["curve"]: r["lyapunov_function"] for r in c.verification}
+    assert kinds["figure-eight 60 x 30 m"] == "e^2/2" and kinds["Cassini oval c = 40, a = 50"] == "phi^2/2"
+    assert all(r["violations"] == 0 for r in c.verification)
+    json.dumps(c.to_dict(), allow_nan=False)
+    assert "| circle R = 50 m | ccw |" in c.markdown()
+    assert len(c.figure.axes) == 3
