@@ -628,6 +628,15 @@ def parse_curve(text: str, direction: str | int | None = None, **options: Any) -
 # description
 
 
+def curve_polylines(spec: PathSpec) -> list[np.ndarray]:
+    """The traced curve as closed or open polylines of (x, y) points, for drawing."""
+    trace = spec.meta.get("trace")
+    if spec.kind == "implicit":
+        return [np.vstack([c, c[:1]]) if closed else c for c, closed in zip(trace.components, trace.closed, strict=True)]
+    pts = trace.points
+    return [np.vstack([pts, pts[:1]]) if trace.closed else pts]
+
+
 def rotation_word(sign: int, ccw_sign: int, has_rotation: bool) -> str:
     """``counter-clockwise``/``clockwise`` for a sign on a curve, or a phrase for curves without rotation."""
     if not has_rotation:

@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from .curves import curve_polylines
+
 #: The prototype's Table A rows for these starts: (settle s, effort m²/s³, peak m/s²) per direction.
 PROTOTYPE_SOURCE = "shared/GENERAL_CURVES.md Table A (prototype, settle by the true distance)"
 
@@ -181,14 +183,6 @@ def rows_markdown(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def _curve_polylines(spec: Any) -> list[np.ndarray]:
-    trace = spec.meta.get("trace")
-    if spec.kind == "implicit":
-        return [np.vstack([c, c[:1]]) if closed else c for c, closed in zip(trace.components, trace.closed, strict=True)]
-    pts = trace.points
-    return [np.vstack([pts, pts[:1]]) if trace.closed else pts]
-
-
 def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
     """One panel per curve: the curve (dashed), each run's trajectory and start, equal axes."""
     import matplotlib
@@ -201,7 +195,7 @@ def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
     fig, axes = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 4.4), squeeze=False)
     for ax, case in zip(axes[0], cases, strict=True):
         spec = parse_path(case.path)
-        for k, line in enumerate(_curve_polylines(spec)):
+        for k, line in enumerate(curve_polylines(spec)):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         for run in runs:
             if run.path != spec.text:
@@ -458,7 +452,7 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
     cassini = verifications.get("Cassini oval c = 40, a = 50")
     if cassini is not None:
         spec = parse_path(CURVES[2].path)
-        for k, line in enumerate(_curve_polylines(spec)):
+        for k, line in enumerate(curve_polylines(spec)):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         pts = cassini.points.get("e2_violations", np.empty((0, 2)))
         ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2['violations']} samples)")
@@ -479,7 +473,7 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
         panels.append((result, sim, label))
     for ax, (result, sim, label) in zip(axes[0][1:], panels[:2], strict=False):
         spec = parse_path(sim.path)
-        for line in _curve_polylines(spec):
+        for line in curve_polylines(spec):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
         h, o = sim.history, result.trajectory.history
         ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {sim.metrics.control_effort:.1f} m²/s³)")

@@ -75,6 +75,11 @@ def _draw_paths(ax: Any, runs: Sequence[Any]) -> None:
         except Exception:
             continue
         if spec.kind != "explicit":
+            from .curves import curve_polylines
+
+            for i, line in enumerate(curve_polylines(spec)):
+                label = f"path {run.path}" if (len(seen) == 1 and i == 0) else None
+                ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label=label)
             continue
         xs = np.asarray(run.history["x"])
         lo, hi = float(np.min(xs)), float(np.max(xs))
