@@ -1,0 +1,105 @@
+"""``acvf report``: the comparison report -- one HTML page with its figures, ``results.json`` and ``summary.md``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from .common import JsonOption, emit
+
+ORDER = 5
+
+
+def report(
+    out: Annotated[Path, typer.Option("--out", help="Folder to write index.html, figures/, code/, results.json and summary.md.")] = Path(
+        "report"
+    ),
+    path: Annotated[
+        str | None,
+        typer.Option(
+            "--path",
+            help='Build the report for your own path instead of the paper\'s scenarios: y = f(x), e.g. "0.01*x**2", or a curve '
+            '"implicit: x**2 + y**2 - 2500" (flown counter-clockwise).',
+        ),
+    ] = None,
+    start: Annotated[
+        str | None, typer.Option("--start", help="With --path: start X,Y,CHI_DEG (default -100,-20,90); write --start=-100,-20,90.")
+    ] = None,
+    airspeed: Annotated[float | None, typer.Option("--airspeed", help="With --path: airspeed v_a in m/s (default 10).")] = None,
+    wind: Annotated[
+        str | None, typer.Option("--wind", help="With --path: wind SPEED,DIR_DEG, the direction the air moves toward (default 5,30).")
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="With --path: simulated time in s (default 30; 6 with --quick).")
+    ] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="Short horizons and small samples (for tests and a first look).")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Run the studies and write the comparison report (Reproduction, Baselines, Optimality gap, Stability, General curves,
+    Generated code, Provenance).
+
+    Without --path it covers the paper's scenarios (about 3-4 minutes on 2 cores); with --path, every law, the OCP bound,
+    the verification and the generated code for your path. Bad input is refused before anything is written.
+    """
+    from ..report import build_report, check_out
+    from ..report.config import ReportOptions
+
+    user = None
+    if path is None:
+        given = [
+            name
+            for name, value in (("--start", start), ("--airspeed", airspeed), ("--wind", wind), ("--duration", duration))
+            if value is not None
+        ]
+        if given:
+            from ..errors import ParameterError
+
+            raise ParameterError(f"{', '.join(given)} only apply with --path (the paper's scenarios carry their own)")
+    else:
+        user = _user_case(path, start, airspeed, wind, duration, quick)
+    check_out(out)
+    options = ReportOptions(
+        out=out, quick=quick, user=user, command=["acvf", *sys.argv[1:]] if sys.argv[1:2] == ["report"] else ["acvf", "report"]
+    )
+    outcome = build_report(options, progress=not as_json)
+    payload = outcome.to_dict()
+    lines = [f"wrote {outcome.index} (and results.json, summary.md, figures/, code/) in {outcome.elapsed_s:.1f} s"]
+    for part in outcome.failed_parts:
+        lines.append(f"  {part['section']}: {part['part']} failed: {part['reason']}")
+    emit(payload, as_json, "\n".join(lines))
+    if outcome.failed_parts:
+        typer.echo(f"acvf: {len(outcome.failed_parts)} part(s) of the report failed (marked in the page)", err=True)
+        raise typer.Exit(1)
+
+
+def _user_case(path: str, start: str | None, airspeed: float | None, wind: str | None, duration: float | None, quick: bool) -> Any:
+    """The checked :class:`~acvf_design.report.config.UserCase`: path parsed, start on its domain, wind below airspeed, positive horizon."""
+    import numpy as np
+
+    from ..errors import PathDomainError
+    from ..model import Model
+    from ..paths import parse_path
+    from ..report.config import DEFAULT, QUICK, UserCase, check_duration
+    from .common import parse_start, parse_wind
+
+    spec = parse_path(path)
+    x0, y0, chi0 = parse_start(start if start is not None else "-100,-20,90")
+    speed, direction = parse_wind(wind if wind is not None else "5,30")
+    model = Model.from_degrees(airspeed if airspeed is not None else 10.0, speed, direction)
+    horizon = check_duration(duration) if duration is not None else (QUICK if quick else DEFAULT).user_duration_s
+    if spec.kind == "explicit":
+        try:
+            values = spec.evaluate(np.array([x0], dtype=float))
+        except PathDomainError as exc:
+            raise PathDomainError(f"the start x = {x0:g} m is outside the path's domain: {exc}") from None
+        if not all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in values.values()):
+            raise PathDomainError(f"the path is not finite at the start x = {x0:g} m")
+    return UserCase(path=path, start=(x0, y0, chi0), model=model, duration=horizon)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``report`` to ``app``."""
+    app.command()(report)

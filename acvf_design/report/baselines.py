@@ -1,0 +1,154 @@
+"""The Baselines section: every registered law on every scenario (the paper's five, or the user's path).
+
+Runs come from :func:`acvf_design.compare.compare`; the comparisons are kept in the build context so
+that the Optimality section warm-starts the OCP from these very runs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..compare import compare
+from ..laws import get_law, law_names
+from ..scenarios import load_scenario, scenario_names
+from .context import Context
+from .section import Section
+from .tables import Table
+
+#: Scenario order on the page: the comparison of §V first, then the figures' cases.
+PAPER_ORDER = ("table1", "parabola1", "parabola2", "polynomial1", "polynomial2")
+
+
+def paper_scenarios() -> list[str]:
+    """The shipped scenarios, Table I first."""
+    names = scenario_names()
+    return [n for n in PAPER_ORDER if n in names] + [n for n in names if n not in PAPER_ORDER]
+
+
+def scenarios_of(ctx: Context) -> list[Any]:
+    """The scenarios this report flies (the paper's, or the user's path with every registered law)."""
+    if ctx.options.user is not None:
+        return [ctx.options.user.scenario(tuple(law_names()))]
+    chosen = ctx.settings.baseline_scenarios
+    return [load_scenario(name) for name in paper_scenarios() if chosen is None or name in chosen]
+
+
+def legend_below(fig: Any) -> Any:
+    """Move the trajectory panel's legend (one entry per law) below the four panels, where it hides no curve."""
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    if legend is None:
+        return fig
+    handles, labels = ax.get_legend_handles_labels()
+    legend.remove()
+    fig.legend(handles, labels, loc="lower center", ncol=min(6, len(labels)), fontsize=9, frameon=False)
+    rows = -(-len(labels) // 6)
+    fig.tight_layout(rect=(0, 0.03 + 0.03 * rows, 1, 0.97))
+    return fig
+
+
+def build(ctx: Context, sec: Section) -> None:
+    """Fly every law on every scenario; matrices of settling time and effort, a table and an overlay figure per scenario."""
+    s = ctx.settings
+    scenarios = scenarios_of(ctx)
+    sec.put(["horizon_override_s"], s.horizon_s if ctx.options.user is None else None)
+    if s.quick and ctx.options.user is None:
+        sec.put(["scenario_names"], ", ".join(sc.name for sc in scenarios))
+        sec.p(
+            "Quick mode: {} s horizons and only these scenarios: {}. The default report flies every law on every scenario.",
+            sec.cell(["horizon_override_s"], "g4"),
+            sec.cell(["scenario_names"], "text"),
+            kind="warning",
+        )
+    done = []
+    for scen in scenarios:
+        with sec.part(f"scenario {scen.name}"):
+            ctx.step(f"baselines: {scen.name}")
+            comparison = compare(scen, duration=s.horizon_s if ctx.options.user is None else None)
+            ctx.comparisons[scen.name] = comparison
+            sec.put(["scenarios", scen.name], comparison.to_dict())
+            done.append(scen.name)
+    if not done:
+        return
+    laws = list(dict.fromkeys(row["law"] for name in done for row in sec.value(["scenarios", name, "rows"])))
+    recon = {law for law in laws if get_law(law).reconstruction}
+    sec.put(["laws"], laws)
+    sec.p(
+        "Every registered law flown through the same RK4 simulator (dt = 1 ms) with the same vehicle model and wind. "
+        "Laws and their defaults: `acvf laws` and acvf_design/laws/README.md. * = RECONSTRUCTION (the formula of the "
+        "arcsine law [19] is not available; ours is a labelled reconstruction)."
+    )
+    index = {name: {row["law"]: i for i, row in enumerate(sec.value(["scenarios", name, "rows"]))} for name in done}
+    for key, title, spec in (
+        ("settling_time_s", "Settling time (s): first time after which |e| stays within 0.2 m; — = not settled within the horizon", "f3"),
+        ("control_effort", "Control effort ∫a_u² dt (m²/s³) over each scenario's horizon", "f1"),
+        ("peak_accel", "Peak |a_u| (m/s²)", "f2"),
+    ):
+        table = Table(
+            ["law", *[f"{n} ({sec.value(['scenarios', n, 'duration']):g} s)" for n in done]], column_css=["", *["num"] * len(done)]
+        )
+        for law in laws:
+            cells: list[Any] = [f"{law}*" if law in recon else law]
+            for name in done:
+                i = index[name].get(law)
+                if i is None:
+                    cells.append("not flown")
+                elif sec.value(["scenarios", name, "rows", i, "error"]) is not None:
+                    cells.append("error")
+                else:
+                    cells.append(sec.cell(["scenarios", name, "rows", i, key], spec))
+            table.add(cells)
+        table.caption = title + (
+            "; error = the law cannot be flown here (reason in the scenario's table)"
+            if any(
+                sec.value(["scenarios", n, "rows", j, "error"]) is not None
+                for n in done
+                for j in range(len(sec.value(["scenarios", n, "rows"])))
+            )
+            else ""
+        )
+        sec.table(table)
+    for name in done:
+        comparison = ctx.comparisons[name]
+        sec.h3(f"{name}: {comparison.scenario.title}")
+        table = Table(
+            [
+                "law",
+                "settled",
+                "settling (s)",
+                "effort (m²/s³)",
+                "peak |a_u| (m/s²)",
+                "final e (m)",
+                "overshoot (m)",
+                "paper settling (s)",
+                "paper effort",
+                "note",
+            ],
+            column_css=["", "", "num", "num", "num", "num", "num", "num", "num", ""],
+        )
+        for i, row in enumerate(sec.value(["scenarios", name, "rows"])):
+            base = ["scenarios", name, "rows", i]
+            published = row["published"] or {}
+            table.add(
+                [
+                    f"{row['law']}*" if row["reconstruction"] else row["law"],
+                    sec.cell([*base, "settled"], "yesno") if row["error"] is None else "error",
+                    sec.cell([*base, "settling_time_s"], "f4"),
+                    sec.cell([*base, "control_effort"], "f2"),
+                    sec.cell([*base, "peak_accel"], "f2"),
+                    sec.cell([*base, "final_error_m"], "g3"),
+                    sec.cell([*base, "overshoot_m"], "g3"),
+                    sec.cell([*base, "published", "settling_time_s"], "g6") if "settling_time_s" in published else "",
+                    sec.cell([*base, "published", "control_effort"], "g6") if "control_effort" in published else "",
+                    row["error"] or "",
+                ]
+            )
+        sec.details(f"{name}: table of every law")
+        sec.table(table)
+        sec.end()
+        sec.figure(
+            legend_below(comparison.plot()), name, f"{name}: every law overlaid — (a) trajectory, (b) course, (c) error with zoom, (d) a_u."
+        )
+
+
+__all__ = ["PAPER_ORDER", "build", "paper_scenarios", "scenarios_of"]

@@ -1,0 +1,202 @@
+"""What a report runs: the user's request (:class:`ReportOptions`) and the study sizes (:class:`Settings`).
+
+Two sizes: the default (every study the report shows, sized to finish within about five minutes on
+a 2-core machine from a cold cache), and ``quick`` (short horizons, small samples: for tests and a
+first look; its numbers are *not* the paper's comparison and the page says so).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import ParameterError
+from ..model import Model
+from ..scenarios import Scenario
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Sizes of the studies (see the module docstring); every field is recorded in ``results.json``."""
+
+    quick: bool
+    #: Horizon override of the reproduction and baseline runs (None: each scenario's own).
+    horizon_s: float | None
+    nelson_kappas: tuple[float, ...]
+    nelson_epss: tuple[float, ...]
+    chatter_epss: tuple[float, ...]
+    sign_dts: tuple[float, ...]
+    horizons: tuple[float, ...]
+    arcsine_etas: tuple[float, ...]
+    arcsine_epss: tuple[float, ...]
+    #: Scenarios of the Baselines section (None: every shipped scenario).
+    baseline_scenarios: tuple[str, ...] | None
+    #: OCP: fractions of the horizon on the Table I front (the laws' settling times are added).
+    front_fractions: tuple[float, ...]
+    #: OCP: horizon of the Table I front (None: the scenario's 15 s).
+    ocp_horizon_s: float | None
+    #: OCP: perturbed copies of each law start per point of the Table I front.
+    front_perturbations: int
+    #: OCP: perturbed copies of each law start for the bound at the proposed law's settling time.
+    ocp_perturbations: int
+    #: OCP: also bound the proposed law on the other paper scenarios.
+    ocp_other_scenarios: bool
+    verify_samples: int
+    mc_cases: int
+    mc_duration_s: float
+    map_k: tuple[float, ...]
+    map_eta: tuple[float, ...]
+    map_wind_speeds: tuple[float, ...]
+    map_wind_directions_deg: tuple[float, ...]
+    map_starts: int
+    map_duration_s: float
+    map_verify_samples: int
+    curves_duration_s: float
+    curves_directions: tuple[str, ...]
+    curves_verify_samples: int
+    curves_baselines: bool
+    user_duration_s: float
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        from dataclasses import asdict
+
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+
+DEFAULT = Settings(
+    quick=False,
+    horizon_s=None,
+    baseline_scenarios=None,
+    nelson_kappas=(0.5, math.pi / 2, 3.0, 5.0, 10.0),
+    nelson_epss=(1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001),
+    chatter_epss=(1.0, 0.1, 0.01, 0.001, 0.0003, 0.0001),
+    sign_dts=(2e-3, 1e-3, 5e-4),
+    horizons=(5.0, 10.0, 15.0, 20.0, 30.0, 60.0),
+    arcsine_etas=(0.5, 1.0, 2.0),
+    arcsine_epss=(1.0, 0.3, 0.1),
+    front_fractions=(0.2, 0.3, 0.5, 0.8),
+    ocp_horizon_s=None,
+    front_perturbations=1,
+    ocp_perturbations=0,
+    ocp_other_scenarios=True,
+    verify_samples=2**16,
+    mc_cases=64,
+    mc_duration_s=20.0,
+    map_k=(0.06, 0.12, 0.24),
+    map_eta=(0.5, 1.0, 2.0),
+    map_wind_speeds=(0.0, 5.0, 8.0),
+    map_wind_directions_deg=(0.0, 90.0, 180.0),
+    map_starts=16,
+    map_duration_s=20.0,
+    map_verify_samples=4096,
+    curves_duration_s=30.0,
+    curves_directions=("ccw", "cw"),
+    curves_verify_samples=2**14,
+    curves_baselines=True,
+    user_duration_s=30.0,
+)
+
+QUICK = Settings(
+    quick=True,
+    horizon_s=5.0,
+    baseline_scenarios=("table1", "parabola1"),
+    nelson_kappas=(math.pi / 2, 5.0),
+    nelson_epss=(1.0, 0.001),
+    chatter_epss=(1.0, 0.01),
+    sign_dts=(1e-3,),
+    horizons=(2.5, 5.0),
+    arcsine_etas=(1.0,),
+    arcsine_epss=(1.0,),
+    front_fractions=(0.9,),
+    ocp_horizon_s=6.0,
+    front_perturbations=0,
+    ocp_perturbations=0,
+    ocp_other_scenarios=False,
+    verify_samples=4096,
+    mc_cases=8,
+    mc_duration_s=5.0,
+    map_k=(0.12, 0.24),
+    map_eta=(1.0,),
+    map_wind_speeds=(5.0,),
+    map_wind_directions_deg=(30.0, 210.0),
+    map_starts=16,
+    map_duration_s=5.0,
+    map_verify_samples=1024,
+    curves_duration_s=5.0,
+    curves_directions=("ccw",),
+    curves_verify_samples=1024,
+    curves_baselines=False,
+    user_duration_s=6.0,
+)
+
+
+@dataclass(frozen=True)
+class UserCase:
+    """A user's own path: the text, a start ``(x, y, chi)`` (chi in radians), the model and the horizon."""
+
+    path: str
+    start: tuple[float, float, float]
+    model: Model
+    duration: float
+
+    def scenario(self, laws: tuple[str, ...]) -> Scenario:
+        """The case as a :class:`~acvf_design.scenarios.Scenario` (name ``user``) flying ``laws``."""
+        x, y, chi = self.start
+        title = (
+            f"your path {self.path}, start ({x:g}, {y:g}) m at {math.degrees(chi):g} deg, "
+            f"v_a {self.model.airspeed:g} m/s, wind {self.model.wind_speed:g} m/s toward {math.degrees(self.model.wind_direction):g} deg"
+        )
+        return Scenario(
+            name="user",
+            title=title,
+            source="acvf report --path",
+            path=self.path,
+            start=self.start,
+            model=self.model,
+            duration=self.duration,
+            laws=laws,
+        )
+
+
+@dataclass(frozen=True)
+class ReportOptions:
+    """One ``acvf report`` request.
+
+    Attributes
+    ----------
+    out
+        The report folder (created, or replaced when it holds an earlier report).
+    quick
+        Small studies (see :data:`QUICK`).
+    user
+        A user's path (``acvf report --path``), or None for the paper's scenarios.
+    command
+        The command line, for the provenance section.
+    """
+
+    out: Path
+    quick: bool = False
+    user: UserCase | None = None
+    command: list[str] = field(default_factory=list)
+
+    @property
+    def settings(self) -> Settings:
+        """The study sizes."""
+        return QUICK if self.quick else DEFAULT
+
+    @property
+    def mode(self) -> str:
+        """``"paper"`` or ``"user"``."""
+        return "paper" if self.user is None else "user"
+
+
+def check_duration(duration: float) -> float:
+    """A finite positive horizon, or a :class:`ParameterError`."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"--duration must be a positive number of seconds, got {duration:g}")
+    return float(duration)
+
+
+__all__ = ["DEFAULT", "QUICK", "ReportOptions", "Settings", "UserCase", "check_duration"]

@@ -1,0 +1,194 @@
+"""The General-curves section: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight.
+
+From :func:`acvf_design.general_curves.general_curves_table`: one row per curve and direction, the
+prototype's values (``shared/GENERAL_CURVES.md`` Table A) beside ours where it has them, and the figure.
+"""
+
+from __future__ import annotations
+
+from ..general_curves import curve_checks, general_curves_table
+from .context import Context
+from .section import Section
+from .tables import Table
+
+
+def build(ctx: Context, sec: Section) -> None:
+    """Fill ``sec``; a ``--path`` report points to the default report instead."""
+    if ctx.options.user is not None:
+        sec.put(["applies_to"], "the default report (acvf report without --path)")
+        sec.p(
+            "The general-curves study (circle, ellipse, Cassini oval, figure-eight) runs in the default report; your path's "
+            "runs are in Baselines.",
+            kind="note",
+        )
+        return
+    s = ctx.settings
+    ctx.step("general curves")
+    result = general_curves_table(duration=s.curves_duration_s, directions=s.curves_directions, progress=False)
+    sec.put(["duration_s"], s.curves_duration_s)
+    sec.put(["rows"], result.rows)
+    sec.p(
+        "Implicit curves use the normalised error e = s·φ/|∇φ| (first-order distance), the figure-eight the signed distance "
+        "to the closest point; settling = |e| ≤ 0.2 m from then on, over {} s, v_a = 10 m/s, wind 5 m/s toward 30°, "
+        "k = 0.12, η = 1, ε = 1. The prototype's values (shared/GENERAL_CURVES.md, Table A) measured settling on the true "
+        "distance: a sanity range, not a target.",
+        sec.cell(["duration_s"], "g4"),
+    )
+    table = Table(
+        [
+            "curve",
+            "dir.",
+            "start (x, y, χ0°)",
+            "settled",
+            "settling (s)",
+            "effort (m²/s³)",
+            "peak |a_u| (m/s²)",
+            "settling (s)",
+            "effort",
+            "peak",
+            "flags",
+        ],
+        column_css=["nowrap", "", "nowrap", "", "num", "num", "num", "num", "num", "num", ""],
+        groups=[("", 3), ("toolkit", 4), ("prototype (Table A)", 3), ("", 1)],
+    )
+    for i, row in enumerate(sec.value(["rows"])):
+        base = ["rows", i]
+        st = row["start"]
+        proto = row["prototype"]
+        flags = row["flags"] or {}
+        flag_text = [f"{key.removesuffix('_samples')} ×{value}" for key, value in flags.items() if key.endswith("_samples") and value]
+        table.add(
+            [
+                row["curve"],
+                row["direction"],
+                f"({st['x']:g}, {st['y']:g}, {st['chi_deg']:g})",
+                sec.cell([*base, "settled"], "yesno"),
+                sec.cell([*base, "settling_time_s"], "f3"),
+                sec.cell([*base, "control_effort"], "f1"),
+                sec.cell([*base, "peak_accel"], "f2"),
+                sec.cell([*base, "prototype", "settling_time_s"], "g4") if proto else "—",
+                sec.cell([*base, "prototype", "control_effort"], "g4") if proto else "—",
+                sec.cell([*base, "prototype", "peak_accel"], "g4") if proto else "—",
+                ", ".join(flag_text) or "none",
+            ]
+        )
+    table.caption = "The proposed law on closed curves, counter-clockwise (ccw) and clockwise (cw), from a start outside each."
+    sec.table(table)
+    if result.figure is not None:
+        sec.figure(result.figure, "trajectories", "Trajectories over the curves (dashed), each start marked.")
+    with sec.part("checks on curves (bound, verification, baselines)"):
+        ctx.step("general curves: bound, verification, baselines")
+        checks = curve_checks(
+            result,
+            directions=s.curves_directions,
+            intervals=max(2, round(25 * s.curves_duration_s)),
+            samples=s.curves_verify_samples,
+            baselines=s.curves_baselines,
+            duration=s.curves_duration_s,
+            progress=False,
+        )
+        sec.put(["checks"], checks.to_dict())
+        if not s.curves_baselines:
+            sec.p("Quick mode: the baselines on the curve scenarios are not flown (the default report flies them).", kind="note")
+        _show_checks(sec, checks)
+
+
+def _show_checks(sec: Section, checks: object) -> None:
+    """The bound beside the law, the verification verdicts and the baselines on the curve scenarios."""
+    ocp = sec.value(["checks", "ocp"])
+    if ocp:
+        sec.h3("Minimum-effort bound on curves (best found: a local optimum, not a certified minimum)")
+        table = Table(
+            ["curve", "dir.", "settling (s)", "effort (m²/s³)", "bound (m²/s³)", "law / bound", "2N change", "IPOPT status / reason"],
+            column_css=["nowrap", "", "num", "num", "num", "num", "num", ""],
+            groups=[("", 2), ("proposed law", 2), ("bound at the law's settling time", 4)],
+        )
+        for i, row in enumerate(ocp):
+            base = ["checks", "ocp", i]
+            table.add(
+                [
+                    row["curve"],
+                    row["direction"],
+                    sec.cell_if([*base, "law_settling_time_s"], "f3"),
+                    sec.cell_if([*base, "law_effort"], "f2"),
+                    sec.cell_if([*base, "effort_lower_bound"], "f2"),
+                    sec.cell_if([*base, "ratio"], "x3"),
+                    sec.cell_if([*base, "refinement_rel_diff"], "e3"),
+                    row.get("error") or row.get("solver_status") or "",
+                ]
+            )
+        table.caption = "acvf_design.general_curves.curve_checks: the bound at the proposed law's own settling time, the law's run as the warm start; 2N = discretisation check."
+        sec.table(table)
+    verification = sec.value(["checks", "verification"])
+    if verification:
+        sec.h3("Verification on curves (sampled over the plane, guard regions excluded and named)")
+        table = Table(
+            [
+                "curve",
+                "V₁",
+                "Proposition 1 (generalised)",
+                "violations",
+                "e²/2 with normalised e: growth samples",
+                "composite (Theorem 1)",
+                "reaching",
+                "excluded (samples)",
+            ],
+            column_css=["nowrap", "nowrap", "", "num", "num", "", "", ""],
+        )
+        for i, row in enumerate(verification):
+            base = ["checks", "verification", i]
+            excluded = "; ".join(f"{g['name']}: {g['samples']}" for g in row.get("excluded", []) if g.get("samples")) or "none"
+            table.add(
+                [
+                    row["curve"],
+                    sec.cell_if([*base, "lyapunov_function"], "text"),
+                    sec.cell_if([*base, "status"], "text"),
+                    sec.cell_if([*base, "violations"], "int"),
+                    sec.cell_if([*base, "e2_normalised", "violations"], "int") if row.get("e2_normalised") else "—",
+                    sec.cell_if([*base, "composite_status"], "text"),
+                    sec.cell_if([*base, "reaching_status"], "text"),
+                    excluded,
+                ]
+            )
+        table.caption = (
+            "acvf_design.verify_curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
+            "implicit error is sampled beside it and is not a Lyapunov function near a saddle of φ. Statuses are empirical."
+        )
+        sec.table(table)
+    baselines = sec.value(["checks", "baselines"])
+    if baselines:
+        sec.h3("Every law on the curve scenarios")
+        table = Table(
+            ["scenario", "law", "settled", "settling (s)", "effort (m²/s³)", "peak |a_u| (m/s²)", "final e (m)", "note"],
+            column_css=["nowrap", "nowrap", "", "num", "num", "num", "num", ""],
+        )
+        for i, row in enumerate(baselines):
+            base = ["checks", "baselines", i]
+            law = f"{row['law']}*" if row.get("reconstruction") else row["law"]
+            if row.get("error"):
+                table.add([row["scenario"], law, "refused", "", "", "", "", row["error"]])
+                continue
+            table.add(
+                [
+                    row["scenario"],
+                    law,
+                    sec.cell_if([*base, "settled"], "yesno"),
+                    sec.cell_if([*base, "settling_time_s"], "f3"),
+                    sec.cell_if([*base, "control_effort"], "f2"),
+                    sec.cell_if([*base, "peak_accel"], "f2"),
+                    sec.cell_if([*base, "final_error_m"], "g3"),
+                    "",
+                ]
+            )
+        table.caption = "acvf compare on the shipped curve scenarios (* = RECONSTRUCTION); a law that cannot fly a curve kind says why."
+        sec.table(table)
+    fig = getattr(checks, "figure", None)
+    if fig is not None:
+        sec.figure(
+            fig,
+            "checks",
+            "Left: where e²/2 with the normalised error grows near the Cassini saddle (φ²/2 does not); right: the minimum-effort optimum beside the proposed law.",
+        )
+
+
+__all__ = ["build"]

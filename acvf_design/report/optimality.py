@@ -1,0 +1,225 @@
+"""The Optimality-gap section: the minimum-effort bound (best found, a local optimum), law/bound ratios, the front.
+
+- Table I: :func:`acvf_design.ocp_gap.gap_study` on a reduced settle-by grid (a few fractions of the
+  horizon plus every law's own settling time), N = 25 intervals per second, with the 2N check at the
+  proposed law's settling time.
+- The other paper scenarios (default report) and a user's path: :func:`acvf_design.ocp.solve_ocp` at
+  the proposed law's settling time, warm-started from the runs of the Baselines section, with the 2N check.
+
+Every bound is the best local optimum found from the warm starts, not a certified minimum.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from ..compare import compare
+from ..ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
+from ..ocp_gap import default_intervals, gap_study
+from ..paths import parse_path
+from ..scenarios import load_scenario
+from .baselines import scenarios_of
+from .context import Context
+from .section import Section
+from .tables import Table
+
+#: Where the bound and the law join the path further apart than this (m), the page says so.
+JOIN_NOTE_M = 10.0
+
+
+def build(ctx: Context, sec: Section) -> None:
+    """Fill ``sec`` (see the module docstring)."""
+    s = ctx.settings
+    sec.put(["bound_kind"], BOUND_KIND)
+    sec.p(
+        "The bound is the smallest control effort ∫a_u² dt found for any course-rate history that brings |e| within 0.2 m by "
+        "the settle-by time and keeps it there (direct multiple shooting, CasADi + IPOPT, warm-started from every law's run): "
+        "the best bound found, a local optimum, not a certified minimum. law / bound = 1 would mean the law is as cheap as "
+        "the best history found that settles as fast.",
+        kind="note",
+    )
+    if ctx.options.user is None:
+        with sec.part("Table I front"):
+            ctx.step("optimality: Table I front")
+            _table1_front(ctx, sec)
+        others = [sc for sc in scenarios_of(ctx) if sc.name != "table1"] if s.ocp_other_scenarios else []
+        if not s.ocp_other_scenarios:
+            sec.p("Quick mode: the bound on the other scenarios is not computed.", kind="note")
+    else:
+        others = scenarios_of(ctx)
+    if others:
+        sec.h3("Bound at the proposed law's settling time" + (" on the other scenarios" if ctx.options.user is None else ""))
+    for sc in others:
+        with sec.part(f"bound on {sc.name}"):
+            ctx.step(f"optimality: bound on {sc.name}")
+            _bound_at_proposed(ctx, sec, sc)
+    _bound_table(sec)
+
+
+def _table1_front(ctx: Context, sec: Section) -> None:
+    s = ctx.settings
+    sc = load_scenario("table1")
+    if s.ocp_horizon_s is not None:
+        sc = dataclasses.replace(sc, duration=s.ocp_horizon_s)
+    study = gap_study(sc, fractions=s.front_fractions, perturbations=s.front_perturbations, law_starts="settled", show_progress=False)
+    sec.put(["table1"], study.to_dict())
+    sec.put(["table1", "fractions"], ", ".join(f"{f:g}" for f in s.front_fractions))
+    sec.put(["table1", "front_points"], len(study.front))
+    sec.put(["table1", "perturbations"], s.front_perturbations)
+    sec.h3("Table I: each law beside the bound at its own settling time")
+    sec.p(
+        "Horizon {} s, N = {} shooting intervals (25 per second), settle-by grid: {} fractions of the horizon and every law's own "
+        "settling time ({} points); perturbed starts per point: {}.",
+        sec.cell(["table1", "horizon_s"], "g4"),
+        sec.cell(["table1", "intervals"], "int"),
+        sec.cell(["table1", "fractions"], "text"),
+        sec.cell(["table1", "front_points"], "int"),
+        sec.cell(["table1", "perturbations"], "int"),
+    )
+    table = Table(
+        ["law", "settled", "settling (s)", "effort (m²/s³)", "bound at its settling time (m²/s³)", "law / bound", "note"],
+        column_css=["", "", "num", "num", "num", "num", ""],
+    )
+    for i, row in enumerate(sec.value(["table1", "laws"])):
+        base = ["table1", "laws", i]
+        table.add(
+            [
+                f"{row['law']}*" if row["law"] == "arcsine" else row["law"],
+                sec.cell([*base, "settled"], "yesno"),
+                sec.cell([*base, "settling_time_s"], "f4"),
+                sec.cell([*base, "control_effort"], "f2"),
+                sec.cell([*base, "bound_at_settling"], "f2"),
+                sec.cell([*base, "effort_over_bound"], "x3"),
+                row["note"],
+            ]
+        )
+    table.caption = (
+        "A law that does not settle within the horizon has no settling time and so no bound to compare with. * = RECONSTRUCTION."
+    )
+    sec.table(table)
+    disc = sec.value(["table1", "discretisation"])
+    if disc:
+        sec.p(
+            "Discretisation check at the {} law's settling time ({} s): solving again with {} intervals gives {} m²/s³, "
+            "a relative change of {}.",
+            sec.cell(["table1", "discretisation", "law"], "text"),
+            sec.cell(["table1", "discretisation", "settle_by_s"], "f4"),
+            sec.cell(["table1", "discretisation", "intervals"], "int"),
+            sec.cell(["table1", "discretisation", "bound"], "f3"),
+            sec.cell(["table1", "discretisation", "rel_diff"], "e3"),
+        )
+    front = Table(["settle-by (s)", "bound (m²/s³)", "IPOPT status", "best start", "starts"], column_css=["num", "num", "", "", "num"])
+    for i, _ in enumerate(sec.value(["table1", "front"])):
+        base = ["table1", "front", i]
+        front.add(
+            [
+                sec.cell([*base, "settle_by_s"], "f4"),
+                sec.cell([*base, "bound"], "f2"),
+                sec.cell([*base, "status"], "text"),
+                sec.cell([*base, "best_start"], "text"),
+                sec.cell([*base, "starts"], "int"),
+            ]
+        )
+    front.caption = "The front: best bound found at each settle-by time (non-increasing in the settle-by time)."
+    sec.details("Pareto front points (table)")
+    sec.table(front)
+    sec.end()
+    sec.figure(
+        study.plot(), "table1_front", "Table I: minimum-effort bound (best found) against the settle-by time, every settled law as a point."
+    )
+
+
+def _law_runs(ctx: Context, sc: Any) -> list[LawRun]:
+    comparison = ctx.comparisons.get(sc.name)
+    if comparison is None:  # the Baselines section did not fly it
+        comparison = compare(sc, duration=ctx.settings.horizon_s if ctx.options.user is None else None)
+    return [LawRun(row.law, row.result, row.error) for row in comparison.rows]
+
+
+def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
+    from ..errors import InfeasibleError
+
+    runs = _law_runs(ctx, sc)
+    proposed = next((r for r in runs if r.law == "proposed"), None)
+    if proposed is None or proposed.sim is None:
+        raise InfeasibleError(f"the proposed law could not be flown on {sc.name}: {proposed.error if proposed else 'not flown'}")
+    m = proposed.sim.metrics
+    horizon = proposed.sim.history["t"][-1]
+    if not m.settled or m.settling_time_s is None:
+        raise InfeasibleError(
+            f"the proposed law did not settle within {m.duration_s:g} s on {sc.name}, so there is no settle-by time to bound"
+        )
+    t_s = float(m.settling_time_s)
+    problem = OcpProblem(parse_path(sc.path), t_s, sc.start, sc.model, float(horizon), default_intervals(float(horizon)))
+    result = solve_ocp(problem, runs=runs, perturbations=ctx.settings.ocp_perturbations, refine=True)
+    data = result.to_dict()
+    data.pop("starts", None)
+    data["starts_tried"] = len(result.starts)
+    data["proposed"] = {
+        "settling_time_s": t_s,
+        "control_effort": m.control_effort,
+        "effort_over_bound": m.control_effort / result.effort_lower_bound,
+    }
+    data["join_x_bound_m"] = float(np.interp(t_s, result.trajectory.history["t"], result.trajectory.history["x"]))
+    data["join_x_proposed_m"] = float(np.interp(t_s, proposed.sim.history["t"], proposed.sim.history["x"]))
+    sec.put(["bounds", sc.name], data)
+
+
+def _bound_table(sec: Section) -> None:
+    bounds = sec.data.get("bounds") or {}
+    if not bounds:
+        return
+    table = Table(
+        [
+            "scenario",
+            "settling (s)",
+            "effort (m²/s³)",
+            "bound (m²/s³)",
+            "law / bound",
+            "2N change",
+            "IPOPT status",
+            "best start",
+            "bound",
+            "law",
+        ],
+        column_css=["", "num", "num", "num", "num", "num", "", "", "num", "num"],
+        groups=[("", 1), ("proposed law", 2), ("bound at its settling time", 5), ("x at settle-by (m)", 2)],
+    )
+    for name, data in bounds.items():
+        base = ["bounds", name]
+        disc = data.get("discretisation") or {}
+        table.add(
+            [
+                name,
+                sec.cell([*base, "proposed", "settling_time_s"], "f4"),
+                sec.cell([*base, "proposed", "control_effort"], "f2"),
+                sec.cell([*base, "effort_lower_bound"], "f2"),
+                sec.cell([*base, "proposed", "effort_over_bound"], "x3"),
+                sec.cell([*base, "discretisation", "rel_diff"], "e3") if disc else "",
+                sec.cell([*base, "solver_status"], "text"),
+                sec.cell([*base, "best_start"], "text"),
+                sec.cell([*base, "join_x_bound_m"], "f1"),
+                sec.cell([*base, "join_x_proposed_m"], "f1"),
+            ]
+        )
+    table.caption = (
+        "The bound at the proposed law's own settling time, from every law's run as a warm start (N = 25 intervals per second; "
+        "2N = the discretisation check)."
+    )
+    sec.table(table)
+    for name, data in bounds.items():
+        if abs(data["join_x_bound_m"] - data["join_x_proposed_m"]) > JOIN_NOTE_M:
+            sec.p(
+                f"{name}: at the settle-by time the bound's trajectory is at x = {{}} m and the proposed law's at x = {{}} m — the "
+                "bound joins the path elsewhere. 'Settled' means |e| ≤ 0.2 m from then on, nothing about where the path is "
+                "joined, so a large law / bound ratio here measures the settling definition as much as the law.",
+                sec.cell(["bounds", name, "join_x_bound_m"], "f1"),
+                sec.cell(["bounds", name, "join_x_proposed_m"], "f1"),
+                kind="note",
+            )
+
+
+__all__ = ["build"]

@@ -1,0 +1,244 @@
+"""A report section: its data (what goes into ``results.json``) and its blocks (what the page shows).
+
+Section builders fill :attr:`Section.data` with JSON-ready values and add blocks that *refer* to those
+values: :meth:`Section.cell` looks a value up by its path in the data and formats it with
+:func:`~acvf_design.report.tables.fmt`, so a number is never typed twice. A part of a section that
+fails is caught by :meth:`Section.part` and shown as "X failed: <one-line reason>" (or "X: not
+available: <reason>" for a user error such as a path kind a check does not support), while the rest
+of the section still renders.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import AcvfError
+from ..fileio import atomic_write_bytes
+from .tables import Cell, Table, fmt, pointer
+
+#: Section statuses.
+OK, PARTIAL, FAILED = "ok", "partial", "failed"
+#: Keys of a section's entry in ``results.json`` that its data may not use.
+RESERVED = ("title", "status", "failures", "elapsed_s")
+
+
+def one_line(exc: BaseException) -> str:
+    """``exc`` as one line: its message (and its type, for an error that is not the user's)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if isinstance(exc, AcvfError) else f"{type(exc).__name__}: {text}"
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with NumPy types as Python ones and non-finite floats as ``None`` (JSON without NaN)."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        number = float(value)
+        return number if math.isfinite(number) else None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+@dataclass
+class Block:
+    """One thing on the page: ``kind`` is h3, p, note, finding, warning, table, figure, code, failure, unavailable, terms, details or end."""
+
+    kind: str
+    content: Any = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class Section:
+    """Builder of one section (see the module docstring).
+
+    Parameters
+    ----------
+    key
+        The section's key in ``results.json`` and its HTML id.
+    title
+        Its heading.
+    figures_dir
+        Where :meth:`figure` writes PNG files (``<report>/figures``).
+    """
+
+    def __init__(self, key: str, title: str, figures_dir: Path) -> None:
+        self.key = key
+        self.title = title
+        self.figures_dir = figures_dir
+        self.data: dict[str, Any] = {}
+        self.blocks: list[Block] = []
+        self.files: list[str] = []
+        self.failures: list[dict[str, str]] = []
+        self.status = OK
+        self.elapsed_s = 0.0
+        self._started = time.perf_counter()
+
+    # ---- values -------------------------------------------------------------------------------------
+    def put(self, path: Sequence[str | int], value: Any) -> Any:
+        """Store ``value`` (made JSON-ready) at ``path`` in the data, creating dicts on the way; returns it."""
+        node: Any = self.data
+        for part in path[:-1]:
+            if isinstance(node, list):
+                node = node[int(part)]
+            else:
+                node = node.setdefault(str(part), {})
+        value = jsonable(value)
+        if isinstance(node, list):
+            node[int(path[-1])] = value
+        else:
+            node[str(path[-1])] = value
+        return value
+
+    def value(self, path: Sequence[str | int]) -> Any:
+        """The stored value at ``path``."""
+        node: Any = self.data
+        for part in path:
+            node = node[int(part)] if isinstance(node, list) else node[str(part)]
+        return node
+
+    def has(self, path: Sequence[str | int]) -> bool:
+        """True when a value (possibly None) is stored at ``path``."""
+        try:
+            self.value(path)
+        except (KeyError, IndexError, TypeError, ValueError):
+            return False
+        return True
+
+    def cell_if(self, path: Sequence[str | int], spec: str = "g4", css: str = "", default: str = "—") -> Cell:
+        """:meth:`cell` where ``path`` holds a value, else a plain ``default`` cell (a check that does not report it)."""
+        return self.cell(path, spec, css) if self.has(path) else Cell(default)
+
+    def cell(self, path: Sequence[str | int], spec: str = "g4", css: str = "") -> Cell:
+        """A cell showing the stored value at ``path`` formatted by ``spec``, pointing at it in ``results.json``."""
+        return Cell(fmt(self.value(path), spec), pointer([self.key, *path]), spec, css)
+
+    # ---- blocks -------------------------------------------------------------------------------------
+    def h3(self, text: str) -> None:
+        """A sub-heading."""
+        self.blocks.append(Block("h3", text))
+
+    def p(self, template: str = "", *cells: Cell, kind: str = "p") -> None:
+        """A paragraph: ``template`` with ``{}`` placeholders filled by ``cells`` (values shown with their keys).
+
+        ``kind`` is ``"p"``, ``"note"`` (a reader's aside) or ``"finding"`` / ``"warning"`` (a result in a box).
+        """
+        parts = re.split(r"\{\}", template)
+        if len(parts) != len(cells) + 1:
+            raise ValueError(f"{len(parts) - 1} placeholders for {len(cells)} cells in {template!r}")
+        fragments: list[str | Cell] = []
+        for i, text in enumerate(parts):
+            if text:
+                fragments.append(text)
+            if i < len(cells):
+                fragments.append(cells[i])
+        self.blocks.append(Block(kind, fragments))
+
+    def table(self, table: Table) -> None:
+        """A table."""
+        self.blocks.append(Block("table", table))
+
+    def code(self, text: str, title: str = "", language: str = "") -> None:
+        """A preformatted block."""
+        self.blocks.append(Block("code", text, {"title": title, "language": language}))
+
+    def details(self, summary: str) -> None:
+        """Open a collapsed block (closed by :meth:`end`)."""
+        self.blocks.append(Block("details", summary))
+
+    def end(self) -> None:
+        """Close the block opened by :meth:`details`."""
+        self.blocks.append(Block("end"))
+
+    def figure(self, fig: Any, stem: str, caption: str, dpi: int = 100, close: bool = True) -> str:
+        """Write ``fig`` as ``figures/<section>_<stem>.png`` and show it; returns the relative file name."""
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=dpi)
+        if close:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
+        name = f"{self.key}_{stem}.png"
+        atomic_write_bytes(self.figures_dir / name, buffer.getvalue())
+        relative = f"figures/{name}"
+        self.files.append(relative)
+        self.blocks.append(Block("figure", relative, {"caption": caption}))
+        return relative
+
+    def image(self, data: bytes, stem: str, suffix: str, alt: str) -> str:
+        """Write an image file (e.g. an SVG of an equation) and return its relative name (not shown by itself)."""
+        name = f"{self.key}_{stem}.{suffix}"
+        atomic_write_bytes(self.figures_dir / name, data)
+        relative = f"figures/{name}"
+        self.files.append(relative)
+        return relative
+
+    # ---- failures -----------------------------------------------------------------------------------
+    @contextmanager
+    def part(self, name: str) -> Iterator[None]:
+        """Run one part of the section; a failure inside is recorded and shown instead of raised.
+
+        An :class:`~acvf_design.errors.AcvfError` (a check that does not apply to this input) is shown
+        as "not available"; anything else as "failed" (a bug), which makes the report's exit status 1.
+        """
+        try:
+            yield
+        except (KeyboardInterrupt, SystemExit):
+            raise
+        except AcvfError as exc:
+            self._fail(name, "not available", one_line(exc))
+        except Exception as exc:
+            self._fail(name, "failed", one_line(exc))
+
+    def _fail(self, name: str, kind: str, reason: str) -> None:
+        self.failures.append({"part": name, "kind": kind, "reason": reason})
+        if kind == "failed":
+            self.blocks.append(Block("failure", f"{name} failed: {reason}"))
+        else:
+            self.blocks.append(Block("unavailable", f"{name}: {kind}: {reason}"))
+        if kind == "failed":
+            self.status = PARTIAL if self.status == OK else self.status
+
+    def fail_all(self, exc: BaseException) -> None:
+        """The whole section failed: keep what was shown and say why."""
+        self.status = FAILED
+        reason = one_line(exc)
+        self.failures.append({"part": self.title, "kind": "failed", "reason": reason})
+        self.blocks.append(Block("failure", f"section {self.title} failed: {reason}"))
+
+    def finish(self) -> dict[str, Any]:
+        """The section's entry in ``results.json``: status, failures, time and the data."""
+        self.elapsed_s = time.perf_counter() - self._started
+        clash = sorted(set(self.data) & set(RESERVED))
+        if clash:
+            raise ValueError(f"section {self.key!r} data uses reserved keys {clash}")
+        return jsonable(
+            {
+                "title": self.title,
+                "status": self.status,
+                "failures": self.failures,
+                "elapsed_s": self.elapsed_s,
+                **self.data,
+            }
+        )
+
+
+__all__ = ["FAILED", "OK", "PARTIAL", "Block", "Section", "jsonable", "one_line"]
