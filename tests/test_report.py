@@ -366,6 +366,15 @@ def test_fmt(value, spec, text):
     assert fmt(value, spec) == text
 
 
+def test_provenance_names_the_commit_or_says_unknown(tmp_path):
+    from acvf_design.report.provenance import git_commit
+
+    assert git_commit(tmp_path) == {"commit": "unknown", "dirty": None, "checkout": None}
+    here = git_commit(Path(__file__).resolve().parents[1])
+    if (Path(__file__).resolve().parents[1] / ".git").exists():
+        assert re.fullmatch(r"[0-9a-f]{40}", str(here["commit"]))
+
+
 def test_pointers_round_trip():
     doc = {"a/b": [{"c~d": 3}]}
     assert resolve(doc, pointer(["a/b", 0, "c~d"])) == 3

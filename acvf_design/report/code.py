@@ -63,11 +63,17 @@ def build(ctx: Context, sec: Section) -> None:
     sec.put(["parameters"], {p.name: p.default for p in derivation.law.params})
     sec.put(["files"], written)
     sec.p(
-        f"The proposed law derived with SymPy on {derivation.spec.describe()}; the generated files are in the report folder: "
-        + ", ".join(written)
-        + ". Every term's LaTeX source is shown (the page needs no network); where matplotlib's mathtext can draw it, the "
-        "rendering is shown above the source."
+        f"The proposed law derived with SymPy on {derivation.spec.describe()}. Every term's LaTeX source is shown (the page "
+        "needs no network); where matplotlib's mathtext can draw it, the rendering is shown above the source. The generated "
+        "files (as `acvf derive PATH --out DIR` writes them):"
     )
+    labels = {
+        "code/derivation.md": "every term in LaTeX, with the program steps",
+        "code/guidance.c": "C99 guidance function, no allocation",
+        "code/guidance.h": "its header (acvf_params, acvf_terms)",
+        "code/guidance.py": "NumPy/scalar Python, importable without sympy or casadi",
+    }
+    sec.links([(name, labels.get(name, "generated file")) for name in written])
     terms = []
     rendered = 0
     with matplotlib.rc_context({"svg.fonttype": "path"}):

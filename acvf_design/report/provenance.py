@@ -29,22 +29,41 @@ def versions() -> dict[str, str]:
     return out
 
 
-def git_commit(root: Path | None = None) -> dict[str, object]:
-    """The commit of the checkout the package runs from, and whether tracked files changed; "unknown" outside git."""
-    root = root or Path(__file__).resolve().parents[2]
-    unknown = {"commit": "unknown", "dirty": None}
+def _git(root: Path) -> dict[str, object] | None:
     if not (root / ".git").exists():
-        return unknown
+        return None
     try:
         commit = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
         status = subprocess.run(
             ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True, timeout=10
         )
     except (OSError, subprocess.SubprocessError):
-        return unknown
+        return None
     if commit.returncode != 0:
-        return unknown
-    return {"commit": commit.stdout.strip(), "dirty": bool(status.stdout.strip()) if status.returncode == 0 else None}
+        return None
+    return {
+        "commit": commit.stdout.strip(),
+        "dirty": bool(status.stdout.strip()) if status.returncode == 0 else None,
+        "checkout": str(root),
+    }
+
+
+def git_commit(root: Path | None = None) -> dict[str, object]:
+    """The git commit of the checkout the package runs from -- or, for an installed copy (``pip install .``), of the
+    working directory when it is a checkout of this project -- and whether tracked files changed; "unknown" otherwise."""
+    candidates = [root] if root is not None else [Path(__file__).resolve().parents[2]]
+    if root is None:
+        cwd = Path.cwd()
+        try:
+            if 'name = "acvf-design"' in (cwd / "pyproject.toml").read_text(encoding="utf-8"):
+                candidates.append(cwd)
+        except OSError:
+            pass
+    for candidate in candidates:
+        found = _git(candidate)
+        if found is not None:
+            return found
+    return {"commit": "unknown", "dirty": None, "checkout": None}
 
 
 def machine() -> dict[str, object]:

@@ -152,6 +152,10 @@ class Section:
                 fragments.append(cells[i])
         self.blocks.append(Block(kind, fragments))
 
+    def links(self, items: Sequence[tuple[str, str]]) -> None:
+        """A list of links ``(relative file, label)`` to files of the report folder."""
+        self.blocks.append(Block("links", list(items)))
+
     def table(self, table: Table) -> None:
         """A table."""
         self.blocks.append(Block("table", table))
