@@ -163,8 +163,14 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
 
 def _move_into_place(tmp: Path, target: Path) -> None:
-    """Replace ``target`` by ``tmp``: two renames in the same folder (the old report is removed after)."""
-    os.chmod(tmp, 0o755)
+    """Replace ``target`` by ``tmp``: two renames in the same folder (the old report is removed after).
+
+    The files are made readable by everyone (temporary files are created private), like any other output folder.
+    """
+    for folder, _dirs, files in os.walk(tmp):
+        os.chmod(folder, 0o755)
+        for name in files:
+            os.chmod(os.path.join(folder, name), 0o644)
     old = None
     if target.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))

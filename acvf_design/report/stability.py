@@ -229,6 +229,12 @@ def _tables(sec: Section, done: list[str]) -> None:
                 sec.cell_if([*quantiles, "p100"], "f3"),
             ]
         )
+    no_mc = [sec.value(["verification", key, "label"]) for key in done if not sec.has(["verification", key, "montecarlo"])]
+    if no_mc:
+        sec.p(
+            "Monte Carlo: not run for " + ", ".join(no_mc) + " (its starts are drawn at y = f(x) − e, so it needs an explicit path).",
+            kind="note",
+        )
     if table.rows:
         table.caption = "Monte Carlo: closed-loop runs from scrambled Sobol starts in the same box (y = f(x) − e), settled = |e| ≤ 0.2 m by the horizon."
         sec.table(table)
