@@ -68,6 +68,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
     sec.put(["table1"], study.to_dict())
     sec.put(["table1", "fractions"], ", ".join(f"{f:g}" for f in s.front_fractions))
     sec.put(["table1", "front_points"], len(study.front))
+    recon = sec.put(["table1", "reconstructions"], [r.law for r in study.rows if _is_reconstruction(r.law)])
     sec.put(["table1", "perturbations"], s.front_perturbations)
     sec.h3("Table I: each law beside the bound at its own settling time")
     sec.p(
@@ -87,7 +88,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
         base = ["table1", "laws", i]
         table.add(
             [
-                f"{row['law']}*" if row["law"] == "arcsine" else row["law"],
+                f"{row['law']}*" if row["law"] in recon else row["law"],
                 sec.cell([*base, "settled"], "yesno"),
                 sec.cell([*base, "settling_time_s"], "f4"),
                 sec.cell([*base, "control_effort"], "f2"),
@@ -130,6 +131,16 @@ def _table1_front(ctx: Context, sec: Section) -> None:
     sec.figure(
         study.plot(), "table1_front", "Table I: minimum-effort bound (best found) against the settle-by time, every settled law as a point."
     )
+
+
+def _is_reconstruction(name: str) -> bool:
+    from ..errors import AcvfError
+    from ..laws import get_law
+
+    try:
+        return get_law(name).reconstruction
+    except AcvfError:
+        return False
 
 
 def _law_runs(ctx: Context, sc: Any) -> list[LawRun]:

@@ -370,12 +370,13 @@ def _show_sensitivity(sec: Section, studies: dict[str, Any]) -> None:
         table.caption = "The sign law (16) at several RK4 steps: it switches by ±η within every step, whatever the step."
         sec.table(table)
     rows = sec.value(["sensitivity", "effort_definition", "rows"])
+    t1_laws = sec.value(["table1", "laws"]) if sec.has(["table1", "laws"]) else {}
     table = Table(["law", "a_u definition", "effort (m²/s³)", "paper (m²/s³)", "paper / toolkit"], column_css=["", "", "num", "num", "num"])
     for i, row in enumerate(rows):
         base = ["sensitivity", "effort_definition", "rows", i]
         table.add(
             [
-                row["law"] + ("*" if row["law"] == "arcsine" else ""),
+                row["law"] + ("*" if t1_laws.get(row["law"], {}).get("reconstruction") else ""),
                 row["definition"],
                 sec.cell([*base, "control_effort"], "f2"),
                 sec.cell([*base, "paper"], "g6"),
