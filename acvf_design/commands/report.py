@@ -41,7 +41,7 @@ def report(
     """Run the studies and write the comparison report (Reproduction, Baselines, Optimality gap, Stability, General curves,
     Generated code, Provenance).
 
-    Without --path it covers the paper's scenarios (about 3-4 minutes on 2 cores); with --path, every law, the OCP bound,
+    Without --path it covers the paper's scenarios (about 2.5 minutes on 2 cores); with --path, every law, the OCP bound,
     the verification and the generated code for your path. Bad input is refused before anything is written.
     """
     from ..report import build_report, check_out
