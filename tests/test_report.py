@@ -240,8 +240,22 @@ BAD = [
     (["--path", "0.01*x**2", "--duration", "0"], "--duration"),
     (["--path", "log(x)", "--start=-100,-20,90"], "domain"),
     (["--start=0,0,0"], "only apply with --path"),
+    (["--direction", "cw"], "only apply with --path"),
+    (["--path", "0.01*x**2", "--direction", "cw"], "explicit path"),
     (["--path", "0.01*x**2", "--start", "1,2"], "--start"),
 ]
+
+
+def test_a_report_for_a_user_curve_flown_clockwise(tmp_path):
+    out = tmp_path / "circle"
+    args = ["report", "--quick", "--path", "implicit: x**2 + y**2 - 2500", "--direction", "cw", "--start=90,40,180", "--out", str(out)]
+    assert cli.main(args) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["report"]["user_direction"] == "cw"
+    assert results["report"]["failed_parts"] == []
+    page = (out / "index.html").read_text()
+    assert "(cw)" in page
+    assert "sweep map covers explicit paths" in page
 
 
 @pytest.mark.parametrize(("args", "needle"), BAD)

@@ -22,7 +22,7 @@ def report(
         typer.Option(
             "--path",
             help='Build the report for your own path instead of the paper\'s scenarios: y = f(x), e.g. "0.01*x**2", or a curve '
-            '"implicit: x**2 + y**2 - 2500" (flown counter-clockwise).',
+            '"implicit: x**2 + y**2 - 2500" (see --direction).',
         ),
     ] = None,
     start: Annotated[
@@ -34,6 +34,9 @@ def report(
     ] = None,
     duration: Annotated[
         float | None, typer.Option("--duration", help="With --path: simulated time in s (default 30; 6 with --quick).")
+    ] = None,
+    direction: Annotated[
+        str | None, typer.Option("--direction", help="With --path of an implicit or parametric curve: ccw (default) or cw.")
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Short horizons and small samples (for tests and a first look).")] = False,
     as_json: JsonOption = False,
@@ -51,7 +54,13 @@ def report(
     if path is None:
         given = [
             name
-            for name, value in (("--start", start), ("--airspeed", airspeed), ("--wind", wind), ("--duration", duration))
+            for name, value in (
+                ("--start", start),
+                ("--airspeed", airspeed),
+                ("--wind", wind),
+                ("--duration", duration),
+                ("--direction", direction),
+            )
             if value is not None
         ]
         if given:
@@ -59,7 +68,7 @@ def report(
 
             raise ParameterError(f"{', '.join(given)} only apply with --path (the paper's scenarios carry their own)")
     else:
-        user = _user_case(path, start, airspeed, wind, duration, quick)
+        user = _user_case(path, start, airspeed, wind, duration, quick, direction)
     check_out(out)
     options = ReportOptions(
         out=out, quick=quick, user=user, command=["acvf", *sys.argv[1:]] if sys.argv[1:2] == ["report"] else ["acvf", "report"]
@@ -75,7 +84,9 @@ def report(
         raise typer.Exit(1)
 
 
-def _user_case(path: str, start: str | None, airspeed: float | None, wind: str | None, duration: float | None, quick: bool) -> Any:
+def _user_case(
+    path: str, start: str | None, airspeed: float | None, wind: str | None, duration: float | None, quick: bool, direction: str | None
+) -> Any:
     """The checked :class:`~acvf_design.report.config.UserCase`: path parsed, start on its domain, wind below airspeed, positive horizon."""
     import numpy as np
 
@@ -85,10 +96,10 @@ def _user_case(path: str, start: str | None, airspeed: float | None, wind: str |
     from ..report.config import DEFAULT, QUICK, UserCase, check_duration
     from .common import parse_start, parse_wind
 
-    spec = parse_path(path)
+    spec = parse_path(path, direction=direction)
     x0, y0, chi0 = parse_start(start if start is not None else "-100,-20,90")
-    speed, direction = parse_wind(wind if wind is not None else "5,30")
-    model = Model.from_degrees(airspeed if airspeed is not None else 10.0, speed, direction)
+    speed, wind_direction = parse_wind(wind if wind is not None else "5,30")
+    model = Model.from_degrees(airspeed if airspeed is not None else 10.0, speed, wind_direction)
     horizon = check_duration(duration) if duration is not None else (QUICK if quick else DEFAULT).user_duration_s
     if spec.kind == "explicit":
         try:
@@ -97,7 +108,7 @@ def _user_case(path: str, start: str | None, airspeed: float | None, wind: str |
             raise PathDomainError(f"the start x = {x0:g} m is outside the path's domain: {exc}") from None
         if not all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in values.values()):
             raise PathDomainError(f"the path is not finite at the start x = {x0:g} m")
-    return UserCase(path=path, start=(x0, y0, chi0), model=model, duration=horizon)
+    return UserCase(path=path, start=(x0, y0, chi0), model=model, duration=horizon, direction=direction)
 
 
 def register(app: typer.Typer) -> None:

@@ -142,6 +142,7 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
                 "mode": options.mode,
                 "quick": options.quick,
                 "user_path": options.user.path if options.user else None,
+                "user_direction": options.user.direction if options.user else None,
                 "sections": [s.key for s in sections],
                 "failed_parts": failed,
                 "files": ["index.html", "results.json", "summary.md", *[f for s in sections for f in s.files]],

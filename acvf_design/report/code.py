@@ -48,9 +48,9 @@ def build(ctx: Context, sec: Section) -> None:
     """Fill ``sec`` (see the module docstring)."""
     import matplotlib
 
-    path = ctx.options.user.path if ctx.options.user is not None else load_scenario("table1").path
+    spec = ctx.options.user.spec() if ctx.options.user is not None else parse_path(load_scenario("table1").path)
     ctx.step("generated code: derive")
-    derivation = derive(parse_path(path), "proposed")
+    derivation = derive(spec, "proposed")
     files = generated_files(derivation)
     written = []
     for name, text in sorted(files.items()):

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..errors import ParameterError
 from ..model import Model
+from ..paths import PathSpec, parse_path
 from ..scenarios import Scenario
 
 
@@ -140,12 +141,17 @@ class UserCase:
     start: tuple[float, float, float]
     model: Model
     duration: float
+    direction: str | None = None
+
+    def spec(self) -> PathSpec:
+        """The parsed path, flown in this case's direction (curves only)."""
+        return parse_path(self.path, direction=self.direction)
 
     def scenario(self, laws: tuple[str, ...]) -> Scenario:
         """The case as a :class:`~acvf_design.scenarios.Scenario` (name ``user``) flying ``laws``."""
         x, y, chi = self.start
         title = (
-            f"your path {self.path}, start ({x:g}, {y:g}) m at {math.degrees(chi):g} deg, "
+            f"your path {self.path}{f' ({self.direction})' if self.direction else ''}, start ({x:g}, {y:g}) m at {math.degrees(chi):g} deg, "
             f"v_a {self.model.airspeed:g} m/s, wind {self.model.wind_speed:g} m/s toward {math.degrees(self.model.wind_direction):g} deg"
         )
         return Scenario(
@@ -157,6 +163,7 @@ class UserCase:
             model=self.model,
             duration=self.duration,
             laws=laws,
+            direction=self.direction,
         )
 
 

@@ -19,7 +19,6 @@ import numpy as np
 from ..compare import compare
 from ..ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
 from ..ocp_gap import default_intervals, gap_study
-from ..paths import parse_path
 from ..scenarios import load_scenario
 from .baselines import scenarios_of
 from .context import Context
@@ -164,7 +163,7 @@ def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
             f"the proposed law did not settle within {m.duration_s:g} s on {sc.name}, so there is no settle-by time to bound"
         )
     t_s = float(m.settling_time_s)
-    problem = OcpProblem(parse_path(sc.path), t_s, sc.start, sc.model, float(horizon), default_intervals(float(horizon)))
+    problem = OcpProblem(sc.spec(), t_s, sc.start, sc.model, float(horizon), default_intervals(float(horizon)))
     result = solve_ocp(problem, runs=runs, perturbations=ctx.settings.ocp_perturbations, refine=True)
     data = result.to_dict()
     data.pop("starts", None)

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError
-from ..paths import parse_path
 from ..scenarios import load_scenario
 from ..verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, verify
 from .context import Context
@@ -30,11 +29,11 @@ PAPER_CASES = (
 )
 
 
-def _cases(ctx: Context) -> list[tuple[str, str, str, Any, str]]:
+def _cases(ctx: Context) -> list[tuple[str, str, Any, Any, str]]:
     """(key, label, path, model, law) of every verification run."""
     if ctx.options.user is not None:
         u = ctx.options.user
-        return [("user", f"your path {u.path}, sat law (19)", u.path, u.model, "proposed")]
+        return [("user", f"your path {u.path}, sat law (19)", u.spec(), u.model, "proposed")]
     out = []
     for key, label, scenario, law in PAPER_CASES:
         sc = load_scenario(scenario)
@@ -269,6 +268,8 @@ def _maps(ctx: Context, sec: Section) -> None:
 
     s = ctx.settings
     path = ctx.options.user.path if ctx.options.user is not None else load_scenario("table1").path
+    if ctx.options.user is not None and ctx.options.user.spec().kind != "explicit":
+        raise ParameterError("the sweep map covers explicit paths y = f(x) (its initial conditions are offsets e from y = f(x))")
     with tempfile.TemporaryDirectory(prefix="acvf-report-sweep-") as tmp:
         maps = stability_maps(
             Path(tmp) / "sweep.sqlite",
@@ -290,8 +291,6 @@ def _maps(ctx: Context, sec: Section) -> None:
     failures = [f for run in runs for f in run.get("failures", [])]
     if runs and not any(run.get("cases_done") for run in runs):
         reason = f"the sweep computed none of its cases ({failures[0].split(': ', 1)[-1] if failures else 'no reason given'})"
-        if ctx.options.user is not None and parse_path(path).kind != "explicit":
-            raise ParameterError(f"{reason}; the sweep does not handle this path kind")
         raise RuntimeError(reason)
     sec.put(["maps"], data)
     sec.h3("Stability map")
