@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from .boxes import check_sides, parse_box_text
 from .derive import Derivation, derive
 from .errors import ParameterError
 from .laws import Law, SlidingModeLaw
@@ -74,30 +75,12 @@ class CurveBox:
     chi: tuple[float, float] = (-math.pi, math.pi)
 
     def __post_init__(self) -> None:
-        for name in ("x", "y", "chi"):
-            side = getattr(self, name)
-            if len(side) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in side):
-                raise ParameterError(f"box side {name} needs two finite numbers, got {side!r}")
-            lo, hi = float(side[0]), float(side[1])
-            if hi <= lo:
-                what = "zero width" if hi == lo else "its upper end below its lower end"
-                raise ParameterError(f"box side {name} = [{lo:g}, {hi:g}] has {what}")
-            object.__setattr__(self, name, (lo, hi))
-        if self.chi[1] - self.chi[0] > 2 * math.pi + 1e-12:
-            raise ParameterError("box side chi spans more than one turn (360 degrees)")
+        check_sides(self, ("x", "y", "chi"))
 
     @classmethod
     def from_text(cls, text: str) -> CurveBox:
         """``"XMIN,XMAX,YMIN,YMAX"`` or ``"XMIN,XMAX,YMIN,YMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees)."""
-        parts = [p.strip() for p in text.split(",")]
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            values = []
-        if len(values) not in (4, 6) or not all(math.isfinite(v) for v in values):
-            raise ParameterError(f"--box on a curve needs XMIN,XMAX,YMIN,YMAX[,CHIMIN_DEG,CHIMAX_DEG] (finite numbers), got {text!r}")
-        chi = (math.radians(values[4]), math.radians(values[5])) if len(values) == 6 else (-math.pi, math.pi)
-        return cls((values[0], values[1]), (values[2], values[3]), chi)
+        return cls(*parse_box_text(text, "--box on a curve needs XMIN,XMAX,YMIN,YMAX[,CHIMIN_DEG,CHIMAX_DEG] (finite numbers)"))
 
     @classmethod
     def around(cls, spec: PathSpec) -> CurveBox:
