@@ -40,7 +40,25 @@ EtaOption = Annotated[float | None, typer.Option("--eta", help="Sliding-mode gai
 EpsOption = Annotated[float | None, typer.Option("--eps", help="Boundary-layer width ε (rad); default the law's.")]
 AlphaOption = Annotated[float | None, typer.Option("--alpha", help="Course-model constant α (1/s); default 1 (it cancels).")]
 ParamOption = Annotated[list[str] | None, typer.Option("--param", help="Any other law parameter NAME=VALUE (repeatable).")]
-DurationOption = Annotated[float, typer.Option("--duration", help="Simulated time (s).")]
+DurationOption = Annotated[
+    float | None,
+    typer.Option(
+        "--duration", help="Simulated time (s); default 15 for y = f(x) (Table I's horizon), 30 for implicit and parametric curves."
+    ),
+]
+
+#: Default horizon (s) for explicit paths (Table I integrates over 15 s) and for curves (a lap of the prototype's 30 s).
+DEFAULT_DURATION_EXPLICIT = 15.0
+DEFAULT_DURATION_CURVE = 30.0
+
+
+def default_duration(kind: str, duration: float | None) -> float:
+    """``duration``, or the default horizon for a path of this ``kind``."""
+    if duration is not None:
+        return duration
+    return DEFAULT_DURATION_EXPLICIT if kind == "explicit" else DEFAULT_DURATION_CURVE
+
+
 StepOption = Annotated[float, typer.Option("--dt", help="RK4 step (s).")]
 AmaxOption = Annotated[float | None, typer.Option("--a-max", help="Limit on |a_u| (m/s²); default none, as in the paper.")]
 

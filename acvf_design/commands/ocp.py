@@ -23,6 +23,7 @@ from .common import (
     StartOption,
     StepOption,
     WindOption,
+    default_duration,
     emit,
     gather_params,
     parse_start,
@@ -56,7 +57,7 @@ def ocp(
     eps: EpsOption = None,
     alpha: AlphaOption = None,
     param: ParamOption = None,
-    duration: DurationOption = 15.0,
+    duration: DurationOption = None,
     dt: StepOption = 1e-3,
     a_max: AmaxOption = None,
     settle_by: SettleByOption = None,
@@ -88,6 +89,7 @@ def ocp(
     speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
     start_state = parse_start(start)
+    duration = default_duration(parse_path(path, direction=direction).kind, duration)
     # Refuse a malformed request before any law is flown (a missing --settle-by is checked later).
     check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, start=start_state)
     if perturbations < 0:

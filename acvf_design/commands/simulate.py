@@ -23,6 +23,7 @@ from .common import (
     StartOption,
     StepOption,
     WindOption,
+    default_duration,
     emit,
     gather_params,
     parse_start,
@@ -44,7 +45,7 @@ def simulate(
     eps: EpsOption = None,
     alpha: AlphaOption = None,
     param: ParamOption = None,
-    duration: DurationOption = 15.0,
+    duration: DurationOption = None,
     dt: StepOption = 1e-3,
     a_max: AmaxOption = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure (PNG or SVG) here.")] = None,
@@ -63,6 +64,7 @@ def simulate(
     speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
     spec = parse_path(path, direction=direction)
+    duration = default_duration(spec.kind, duration)
     result = run(spec, law_obj, parse_start(start), model, params, duration=duration, dt=dt)
     if plot is not None:
         import io
