@@ -290,12 +290,25 @@ def simulate(
     history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
     _check_finite(derivation, history)
     metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]))
+    return _result(derivation, loop, (x0, y0, chi0), dt, history, metrics, label)
+
+
+def _result(
+    derivation: Derivation,
+    loop: ClosedLoop,
+    start: tuple[float, float, float],
+    dt: float,
+    history: dict[str, np.ndarray],
+    metrics: Metrics,
+    label: str,
+) -> SimResult:
+    """The :class:`SimResult` of a single run of ``loop`` (fixed-step or reference)."""
     return SimResult(
         path=derivation.spec.text,
         law=derivation.law.name,
         params={k: float(v) for k, v in loop.params.items()},
-        model=model,
-        start=(x0, y0, chi0),
+        model=loop.model,
+        start=start,
         dt=dt,
         history=history,
         metrics=metrics,
@@ -518,14 +531,4 @@ def simulate_reference(
 
         settle = brentq(excess, float(history["t"][i]), float(history["t"][i + 1]), xtol=1e-13, rtol=4 * np.finfo(float).eps)
         metrics = dataclasses.replace(metrics, settling_time_s=float(settle))
-    return SimResult(
-        path=derivation.spec.text,
-        law=derivation.law.name,
-        params={k: float(v) for k, v in loop.params.items()},
-        model=model,
-        start=(x0, y0, chi0),
-        dt=sample_dt,
-        history=history,
-        metrics=metrics,
-        label=label,
-    )
+    return _result(derivation, loop, (x0, y0, chi0), sample_dt, history, metrics, label)
