@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .errors import ParameterError
+from acvf_design.errors import ParameterError
 
 
 @dataclass(frozen=True)

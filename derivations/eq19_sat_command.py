@@ -36,9 +36,9 @@ from _common import (
 )
 
 from acvf_design.codegen.numpy_backend import load_function, load_program
-from acvf_design.derive import derive
 from acvf_design.laws.base import sat
-from acvf_design.model import Model, ground_speed
+from acvf_design.laws.derive import derive
+from acvf_design.sim.model import Model, ground_speed
 
 chi_tilde = sp.Symbol("chi_tilde", real=True)
 chi_t_dot = sp.Symbol("chi_t_dot", real=True)

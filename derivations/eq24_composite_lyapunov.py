@@ -40,10 +40,10 @@ from _common import (
 )
 
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.derive import derive
 from acvf_design.laws.base import sat
-from acvf_design.model import Model, ground_speed
-from acvf_design.simulate import simulate
+from acvf_design.laws.derive import derive
+from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.simulate import simulate
 
 chi_tilde = sp.Symbol("chi_tilde", real=True)
 e_dot = sp.Symbol("e_dot", real=True)

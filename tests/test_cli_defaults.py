@@ -2,7 +2,7 @@
 
 import json
 
-from acvf_design import cli
+from acvf_design.commands import cli
 
 
 def _simulate(capsys, *args):

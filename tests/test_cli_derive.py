@@ -20,7 +20,7 @@ def _run(args: list[str], cwd: Path, cache: Path, hash_seed: str = "0") -> subpr
     env = dict(os.environ, ACVF_CACHE_DIR=str(cache), PYTHONHASHSEED=hash_seed)
     env.pop("ACVF_DEBUG", None)
     return subprocess.run(
-        [sys.executable, "-m", "acvf_design.cli", "derive", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
+        [sys.executable, "-m", "acvf_design.commands.cli", "derive", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=120
     )
 
 

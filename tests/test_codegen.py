@@ -25,9 +25,9 @@ from hypothesis import strategies as st
 from acvf_design.codegen import c_sources, numpy_source
 from acvf_design.codegen.casadi_backend import casadi_function
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.derive import Derivation, derive
-from acvf_design.generate import generated_files
 from acvf_design.laws import REQUIRED_OUTPUTS
+from acvf_design.laws.derive import Derivation, derive
+from acvf_design.laws.generate import generated_files
 from acvf_design.program import Program
 
 PAPER_PATHS = ("0.008*x**2", "0.0005*x**3 - 0.05*x**2 + 0.5*x", "10*sin(0.05*x)")

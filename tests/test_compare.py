@@ -8,10 +8,10 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from acvf_design.compare import ROW_METRICS, compare
+from acvf_design.analysis.compare import ROW_METRICS, compare
 from acvf_design.errors import ConfigError, ParameterError
 from acvf_design.laws import law_names
-from acvf_design.scenarios import load_scenario, scenario_names
+from acvf_design.sim.scenarios import load_scenario, scenario_names
 
 PAPER_SCENARIOS = {"table1", "parabola1", "parabola2", "polynomial1", "polynomial2"}
 
@@ -34,7 +34,7 @@ eta = 2.0
 
 
 def acvf(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "acvf_design.cli", *args], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "acvf_design.commands.cli", *args], capture_output=True, text=True, timeout=timeout)
 
 
 def test_the_paper_scenarios_ship_with_the_package():
@@ -154,7 +154,7 @@ BAD_INPUT = [
     (("compare", "--scenario", "nope"), "unknown scenario 'nope'"),
 ]
 
-#: More of the same, run in this process through ``acvf_design.cli.main`` (same code path, no start-up cost).
+#: More of the same, run in this process through ``acvf_design.commands.cli.main`` (same code path, no start-up cost).
 MORE_BAD_INPUT = [
     (("simulate", "--wind", "12,0", "--duration", "1"), "at or above the airspeed"),
     (("simulate", "--eta", "-1", "--duration", "1"), "eta must be positive"),
@@ -185,7 +185,7 @@ def test_bad_input_is_one_line_and_a_nonzero_exit():
 
 @pytest.mark.parametrize("args, match", MORE_BAD_INPUT)
 def test_more_bad_input_in_process(args, match, capsys):
-    from acvf_design.cli import main
+    from acvf_design.commands.cli import main
 
     code = main([*args, "--json"])
     captured = capsys.readouterr()

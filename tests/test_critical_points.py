@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.critical_points import classify
-from acvf_design.derive import derive
 from acvf_design.errors import PathDomainError
-from acvf_design.paths import parse_path
-from acvf_design.simulate import simulate
+from acvf_design.laws.derive import derive
+from acvf_design.paths.critical_points import classify
+from acvf_design.paths.language import parse_path
+from acvf_design.sim.simulate import simulate
 
 CIRCLE = "implicit: x**2 + y**2 - 2500"
 ELLIPSE = "implicit: x**2/6400 + y**2/1600 - 1"
@@ -147,7 +147,7 @@ def test_generated_law_is_finite_and_holds_course_exactly_at_each_critical_point
 
 @pytest.mark.parametrize("text, at", [(CIRCLE, (0.0, 0.0)), (ELLIPSE, (0.0, 0.0)), (CASSINI, (0.0, 0.0)), (CASSINI, (40.0, 0.0))])
 def test_a_start_exactly_at_a_critical_point_gives_a_finite_flagged_settled_run(text, at):
-    from acvf_design.curves import flag_summary
+    from acvf_design.paths.curves import flag_summary
 
     result = simulate(parse_path(text, "ccw"), "proposed", (*at, 0.0), duration=16.0)
     flags = flag_summary(result.history)

@@ -10,15 +10,15 @@ import pytest
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.cli import main
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.curves import implicit_path, parse_direction
-from acvf_design.derive import derive
+from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError, PathSyntaxError
-from acvf_design.geometry import CHI_T, GRAD, Geometry
-from acvf_design.model import Model
-from acvf_design.paths import PathSpec, parse_path
-from acvf_design.simulate import simulate
+from acvf_design.geometry.base import CHI_T, GRAD, Geometry
+from acvf_design.laws.derive import derive
+from acvf_design.paths.curves import implicit_path, parse_direction
+from acvf_design.paths.language import PathSpec, parse_path
+from acvf_design.sim.model import Model
+from acvf_design.sim.simulate import simulate
 
 CIRCLE = "implicit: x**2 + y**2 - 2500"
 ELLIPSE = "implicit: x**2/6400 + y**2/1600 - 1"

@@ -8,17 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.cli import main
+from acvf_design.analysis.ocp import CURVE_WINDOW, OcpProblem, Transcription, law_runs, solve_ocp
+from acvf_design.analysis.verify import Box, verify
+from acvf_design.analysis.verify_curves import CurveBox, CurveVerificationResult, medial_axis_mask, verify_curve
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.derive import derive
+from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError, ParameterError
-from acvf_design.model import Model, ground_speed
-from acvf_design.ocp import CURVE_WINDOW, OcpProblem, Transcription, law_runs, solve_ocp
-from acvf_design.parametric import closest_parameter, project_points
-from acvf_design.paths import parse_path
-from acvf_design.scenarios import load_scenario, parse_scenario, scenario_names
-from acvf_design.verify import Box, verify
-from acvf_design.verify_curves import CurveBox, CurveVerificationResult, medial_axis_mask, verify_curve
+from acvf_design.geometry.parametric import closest_parameter, project_points
+from acvf_design.laws.derive import derive
+from acvf_design.paths.language import parse_path
+from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.scenarios import load_scenario, parse_scenario, scenario_names
 
 CIRCLE = "implicit: x**2 + y**2 - 2500"
 CIRCLE_P = "parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"
@@ -306,7 +306,7 @@ def test_curve_scenarios_ship_with_a_direction_and_stay_out_of_the_paper_list():
 
 
 def test_compare_flies_a_curve_scenario_in_its_direction(tmp_path):
-    from acvf_design.compare import compare
+    from acvf_design.analysis.compare import compare
 
     text = (
         'name = "cw"\npath = "implicit: x**2 + y**2 - 2500"\ndirection = "DIR"\nduration = 6.0\ndt = 0.002\n'
@@ -334,7 +334,7 @@ def test_compare_flies_a_curve_scenario_in_its_direction(tmp_path):
 
 
 def test_curve_checks_gives_bounds_below_the_law_verdicts_and_a_figure():
-    from acvf_design.general_curves import VERIFY_CURVES, curve_checks
+    from acvf_design.studies.general_curves import VERIFY_CURVES, curve_checks
 
     c = curve_checks(directions=("ccw",), intervals=200, samples=2**10, baselines=False, duration=20.0, dt=LAW_DT, progress=False)
     assert [r["curve"] for r in c.ocp] == ["circle R = 50 m", "ellipse 80 x 40 m"]

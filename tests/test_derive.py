@@ -11,13 +11,13 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.numpy_backend import load_function, load_program
-from acvf_design.derive import Derivation, derive
 from acvf_design.errors import ParameterError
-from acvf_design.geometry import Geometry
+from acvf_design.geometry.base import Geometry
 from acvf_design.laws import REQUIRED_OUTPUTS, get_law
-from acvf_design.model import Model, ground_speed
-from acvf_design.paths import parse_path, real_derivative
-from acvf_design.simulate import simulate
+from acvf_design.laws.derive import Derivation, derive
+from acvf_design.paths.language import parse_path, real_derivative
+from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.simulate import simulate
 
 PAPER_PATHS = ("0.008*x**2", "0.0005*x**3 - 0.05*x**2 + 0.5*x", "10*sin(0.05*x)")
 MORE_PATHS = ("8*sin(0.04*x) + 3*cos(0.11*x + 1)", "25*tanh(0.03*x)", "abs(x) + 0.01*x**2", "sqrt(1 + 0.01*x**2)")

@@ -15,18 +15,18 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from acvf_design.analysis.sampling import sample_vdot, sampling_program
+from acvf_design.codegen import compiler
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.derive import derive
+from acvf_design.codegen.program_kernel import ProgramKernel, program_kernel
 from acvf_design.errors import AcvfError, ParameterError
-from acvf_design.kernels import batch as batch_module
-from acvf_design.kernels import compiler
-from acvf_design.kernels.batch import BatchKernel, batch_kernel
-from acvf_design.kernels.closed_loop import AIRSPEED, WIND_X, WIND_Y, Unsupported, check_supported
-from acvf_design.kernels.program_kernel import ProgramKernel, program_kernel
-from acvf_design.kernels.sampling import sample_vdot, sampling_program
-from acvf_design.model import Model
+from acvf_design.laws.derive import derive
 from acvf_design.program import Program
-from acvf_design.simulate import TABLE1_START, simulate, simulate_batch
+from acvf_design.sim import batch as batch_module
+from acvf_design.sim.batch import BatchKernel, batch_kernel
+from acvf_design.sim.closed_loop import AIRSPEED, WIND_X, WIND_Y, Unsupported, check_supported
+from acvf_design.sim.model import Model
+from acvf_design.sim.simulate import TABLE1_START, simulate, simulate_batch
 
 pytestmark = pytest.mark.skipif(not compiler.compiler_available(), reason="no C compiler on this machine")
 
@@ -127,7 +127,7 @@ def test_threads_give_identical_results_and_progress_is_reported():
 
 
 def test_scalar_baseline_and_numba_agree_with_the_vectorised_kernel():
-    from acvf_design.kernels.numba_engine import NumbaBatchKernel, numba_available
+    from acvf_design.sim.numba_engine import NumbaBatchKernel, numba_available
 
     d = derive(PATH)
     wx, wy = MODEL.wind
@@ -251,7 +251,7 @@ def test_backend_names_and_unsupported_programs():
 
 
 def test_verify_samples_on_the_kernels_as_on_numpy():
-    from acvf_design.verify import verify
+    from acvf_design.analysis.verify import verify
 
     kw = dict(samples=4096, refine=False, certify=False)
     ref = verify(PATH, "proposed", **kw, backend="numpy").to_dict()

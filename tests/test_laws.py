@@ -11,12 +11,12 @@ import sympy as sp
 from scipy.integrate import quad
 
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.derive import derive
 from acvf_design.errors import ParameterError
-from acvf_design.generate import generated_files
 from acvf_design.laws import REQUIRED_OUTPUTS, SlidingModeLaw, get_law, law_names
-from acvf_design.model import Model, ground_speed
-from acvf_design.simulate import simulate
+from acvf_design.laws.derive import derive
+from acvf_design.laws.generate import generated_files
+from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.simulate import simulate
 
 ALL_LAWS = law_names()
 BASELINES = ["nelson", "arcsine", "l1", "npfg", "gvf", "lqr", "carrot"]

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.metrics import SETTLING_BAND, MetricTracker, metrics_from_history
+from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker, metrics_from_history
 
 
 def test_settling_time_of_an_exponential_is_the_band_crossing():

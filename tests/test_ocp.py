@@ -1,4 +1,4 @@
-"""The minimum-effort optimal-control bound (acvf_design.ocp, acvf_design.ocp_gap, ``acvf ocp``)."""
+"""The minimum-effort optimal-control bound (acvf_design.analysis.ocp, acvf_design.studies.ocp_gap, ``acvf ocp``)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.cli import main
-from acvf_design.errors import InfeasibleError, ParameterError
-from acvf_design.model import Model, ground_speed
-from acvf_design.ocp import (
+from acvf_design.analysis.ocp import (
     REPLAY_BAND_TOLERANCE,
     OcpProblem,
     Transcription,
@@ -19,9 +16,12 @@ from acvf_design.ocp import (
     ocp_benchmark,
     solve_ocp,
 )
-from acvf_design.ocp_gap import gap_study, pareto_front, table1_scenario
-from acvf_design.paths import parse_path
-from acvf_design.simulate import HISTORY_KEYS, TABLE1_START
+from acvf_design.commands.cli import main
+from acvf_design.errors import InfeasibleError, ParameterError
+from acvf_design.paths.language import parse_path
+from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.simulate import HISTORY_KEYS, TABLE1_START
+from acvf_design.studies.ocp_gap import gap_study, pareto_front, table1_scenario
 
 TABLE1_PATH = "10*sin(0.05*x)"
 TABLE1_MODEL = Model.from_degrees(10.0, 5.0, 30.0)

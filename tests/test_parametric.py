@@ -14,13 +14,13 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.numpy_backend import load_program
-from acvf_design.curves import flag_summary
-from acvf_design.derive import derive
 from acvf_design.errors import PathDomainError
-from acvf_design.generate import generated_files
-from acvf_design.parametric import closest_parameter
-from acvf_design.paths import parse_path
-from acvf_design.simulate import simulate
+from acvf_design.geometry.parametric import closest_parameter
+from acvf_design.laws.derive import derive
+from acvf_design.laws.generate import generated_files
+from acvf_design.paths.curves import flag_summary
+from acvf_design.paths.language import parse_path
+from acvf_design.sim.simulate import simulate
 
 ELLIPSE = "parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]"
 CIRCLE = "parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"

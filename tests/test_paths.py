@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from acvf_design import symbols as S
 from acvf_design.errors import AcvfError, PathDomainError, PathSyntaxError
-from acvf_design.paths import FUNCTIONS, MAX_DEPTH, MAX_TEXT_LENGTH, parse_expression, parse_path
+from acvf_design.paths.language import FUNCTIONS, MAX_DEPTH, MAX_TEXT_LENGTH, parse_expression, parse_path
 
 x = S.x
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from acvf_design import cli
+from acvf_design.commands import cli
 from acvf_design.report import ReportOptions, build_report, fmt, is_report, resolve
 from acvf_design.report import build as build_module
 from acvf_design.report.section import Section
@@ -269,7 +269,7 @@ def test_bad_input_is_one_line_and_writes_nothing(args, needle, tmp_path, capsys
 
 def test_bad_input_from_the_shell_is_one_line_and_exit_2(tmp_path):
     done = subprocess.run(
-        [sys.executable, "-m", "acvf_design.cli", "report", "--path", "x +* 2", "--out", str(tmp_path / "r")],
+        [sys.executable, "-m", "acvf_design.commands.cli", "report", "--path", "x +* 2", "--out", str(tmp_path / "r")],
         capture_output=True,
         text=True,
         timeout=120,

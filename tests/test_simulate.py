@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.derive import derive
 from acvf_design.errors import ParameterError, PathDomainError
-from acvf_design.model import Model, course_rate, ground_speed, heading
-from acvf_design.simulate import ClosedLoop, simulate, simulate_batch, simulate_reference
+from acvf_design.laws.derive import derive
+from acvf_design.sim.model import Model, course_rate, ground_speed, heading
+from acvf_design.sim.simulate import ClosedLoop, simulate, simulate_batch, simulate_reference
 
 SINE = "10*sin(0.05*x)"
 START = (-100.0, -20.0, math.pi / 2)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from acvf_design.reproduce import run_study, study_names
+from acvf_design.studies.reproduce import run_study, study_names
 
 ROOT = Path(__file__).resolve().parents[1]
 

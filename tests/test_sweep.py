@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from acvf_design.cli import main
+from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError
-from acvf_design.sweep import (
+from acvf_design.sweep.sweep import (
     EXAMPLE_CONFIG,
     SweepStore,
     case_key,
@@ -187,7 +187,7 @@ def test_user_errors_are_stored_and_crashes_are_retried(tmp_path, monkeypatch):
     assert len(errors) == 4 and all("PathDomainError" in r["error"] and r["spec"]["path"] == "sqrt(x)" for r in errors)
     assert run_sweep(parse_config(with_verify), tmp_path / "v.db", workers=0).cases_computed == 0  # errors are not retried
 
-    import acvf_design.sweep as sweep_module
+    import acvf_design.sweep.sweep as sweep_module
 
     store2 = tmp_path / "s2.db"
     real = sweep_module._metrics
@@ -240,7 +240,7 @@ def test_kill_9_mid_run_loses_only_cases_in_flight_and_resumes(tmp_path):
     total = len(plan(parse_config(KILL_CONFIG)))
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "acvf_design.cli", "sweep", str(cfg_path), "--store", str(store), "--json"],
+        [sys.executable, "-m", "acvf_design.commands.cli", "sweep", str(cfg_path), "--store", str(store), "--json"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,

@@ -14,13 +14,9 @@ import pytest
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.cli import main
-from acvf_design.derive import derive
-from acvf_design.errors import ParameterError
-from acvf_design.interval import IntervalDomainError, interval, interval_eval, lower, prove_negative, upper
-from acvf_design.model import Model, ground_speed
-from acvf_design.montecarlo import monte_carlo
-from acvf_design.verify import (
+from acvf_design.analysis.interval import IntervalDomainError, interval, interval_eval, lower, prove_negative, upper
+from acvf_design.analysis.montecarlo import monte_carlo
+from acvf_design.analysis.verify import (
     E_BOX,
     STATUS_CERTIFIED,
     STATUS_COUNTEREXAMPLE,
@@ -29,6 +25,10 @@ from acvf_design.verify import (
     manifold_expression,
     verify,
 )
+from acvf_design.commands.cli import main
+from acvf_design.errors import ParameterError
+from acvf_design.laws.derive import derive
+from acvf_design.sim.model import Model, ground_speed
 
 PATH = "10*sin(0.05*x)"
 MODEL = Model.from_degrees(10.0, 5.0, 30.0)
@@ -307,7 +307,7 @@ def test_cli_verify_bad_input_is_one_line(capsys, argv, message):
 def test_v1_is_e_squared_on_explicit_paths_and_phi_squared_on_normalised_implicit_curves():
     """The raw implicit sine is the explicit path: the same V1 and the same sampled V1dot; a circle gets phi^2/2."""
     from acvf_design.codegen.numpy_backend import load_program
-    from acvf_design.paths import parse_path
+    from acvf_design.paths.language import parse_path
 
     explicit = derive(PATH)
     raw = derive(parse_path("implicit: 10*sin(0.05*x) - y", error_mode="raw", guard_radius=0.0))

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from .. import __version__
-from ..program import Program
-from .printers import C99Printer, straight_line
-from .templating import render
+from acvf_design.codegen.printers import C99Printer, straight_line
+from acvf_design.codegen.templating import render
+from acvf_design.program import Program
+from acvf_design.version import __version__
 
 
 def c_sources(program: Program, header_file: str = "guidance.h", title: str | None = None) -> tuple[str, str]:

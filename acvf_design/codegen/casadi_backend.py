@@ -9,7 +9,7 @@ from typing import Any
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
-from ..program import Program
+from acvf_design.program import Program
 
 
 def _casadi() -> Any:

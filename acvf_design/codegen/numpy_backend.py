@@ -10,11 +10,11 @@ from types import ModuleType
 
 import sympy as sp
 
-from .. import __version__
-from ..fileio import atomic_write_text, cache_dir
-from ..program import Param, Program
-from .printers import PythonMathPrinter, PythonNumpyPrinter, straight_line
-from .templating import render
+from acvf_design.codegen.printers import PythonMathPrinter, PythonNumpyPrinter, straight_line
+from acvf_design.codegen.templating import render
+from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.program import Param, Program
+from acvf_design.version import __version__
 
 _LOADED: dict[str, ModuleType] = {}
 

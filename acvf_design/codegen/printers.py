@@ -14,7 +14,7 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
-from ..program import Program
+from acvf_design.program import Program
 
 #: Prefix of the temporaries introduced by common-subexpression elimination.
 TEMP_PREFIX = "tmp"

@@ -6,7 +6,7 @@ from functools import lru_cache
 
 import jinja2
 
-from .printers import _float_literal
+from acvf_design.codegen.printers import _float_literal
 
 
 @lru_cache(maxsize=1)

@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from .common import JsonOption, emit
+from acvf_design.commands.common import JsonOption, emit
 
 ORDER = 80
 
@@ -20,8 +20,8 @@ def bench(
     as_json: JsonOption = False,
 ) -> None:
     """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr."""
-    from ..bench import run_bench, summary
-    from ..errors import ParameterError
+    from acvf_design.errors import ParameterError
+    from acvf_design.studies.benchmark import run_bench, summary
 
     if threads is not None and threads < 1:
         raise ParameterError(f"--threads must be at least 1, got {threads}")

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import JsonOption, emit
+from acvf_design.commands.common import JsonOption, emit
 
 ORDER = 30
 
@@ -35,10 +35,10 @@ def compare(
 
     from tqdm import tqdm
 
-    from ..compare import compare as run_compare
-    from ..errors import ParameterError
-    from ..fileio import atomic_write_bytes
-    from ..scenarios import load_scenario
+    from acvf_design.analysis.compare import compare as run_compare
+    from acvf_design.errors import ParameterError
+    from acvf_design.fileio import atomic_write_bytes
+    from acvf_design.sim.scenarios import load_scenario
 
     scen = load_scenario(scenario)
     names = [name.strip() for name in laws.split(",")] if laws is not None else list(scen.laws)

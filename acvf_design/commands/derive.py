@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from .common import DirectionOption, JsonOption, emit
+from acvf_design.commands.common import DirectionOption, JsonOption, emit
 
 ORDER = 10
 
@@ -23,12 +23,12 @@ def derive(
     as_json: JsonOption = False,
 ) -> None:
     """Derive every term of a law on a path with SymPy, print them, and write the generated code."""
-    from ..curves import curve_report, curve_report_lines
-    from ..derive import derive as derive_law
-    from ..errors import ParameterError
-    from ..fileio import atomic_write_text
-    from ..generate import generated_files
-    from ..paths import parse_path
+    from acvf_design.errors import ParameterError
+    from acvf_design.fileio import atomic_write_text
+    from acvf_design.laws.derive import derive as derive_law
+    from acvf_design.laws.generate import generated_files
+    from acvf_design.paths.curves import curve_report, curve_report_lines
+    from acvf_design.paths.language import parse_path
 
     start = time.perf_counter()
     derivation = derive_law(parse_path(expr, direction=direction), law)

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import typer
 
-from .common import JsonOption, emit
+from acvf_design.commands.common import JsonOption, emit
 
 ORDER = 90
 
 
 def laws(as_json: JsonOption = False) -> None:
     """List the guidance laws with their parameters, defaults and sources."""
-    from ..laws import get_law, law_names
+    from acvf_design.laws import get_law, law_names
 
     rows = []
     for name in law_names():

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import (
+from acvf_design.commands.common import (
     AirspeedOption,
     AlphaOption,
     AmaxOption,
@@ -78,11 +78,11 @@ def ocp(
 
     from tqdm import tqdm
 
-    from ..errors import ParameterError
-    from ..laws import get_law, law_names
-    from ..model import Model
-    from ..ocp import BOUND_KIND, OcpProblem, check_request, law_runs, solve_ocp
-    from ..paths import parse_path
+    from acvf_design.analysis.ocp import BOUND_KIND, OcpProblem, check_request, law_runs, solve_ocp
+    from acvf_design.errors import ParameterError
+    from acvf_design.laws import get_law, law_names
+    from acvf_design.paths.language import parse_path
+    from acvf_design.sim.model import Model
 
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
@@ -117,8 +117,8 @@ def ocp(
     if plot is not None:
         import io
 
-        from ..fileio import atomic_write_bytes
-        from ..plotting import plot_runs
+        from acvf_design.fileio import atomic_write_bytes
+        from acvf_design.sim.plotting import plot_runs
 
         fig = plot_runs([result.trajectory, chosen.sim], labels=[result.trajectory.label, law])
         buffer = io.BytesIO()

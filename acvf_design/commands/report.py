@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from .common import JsonOption, emit
+from acvf_design.commands.common import JsonOption, emit
 
 ORDER = 5
 
@@ -47,8 +47,8 @@ def report(
     Without --path it covers the paper's scenarios (about 2.5 minutes on 2 cores); with --path, every law, the OCP bound,
     the verification and the generated code for your path. Bad input is refused before anything is written.
     """
-    from ..report import build_report, check_out
-    from ..report.config import ReportOptions
+    from acvf_design.report import build_report, check_out
+    from acvf_design.report.config import ReportOptions
 
     user = None
     if path is None:
@@ -64,7 +64,7 @@ def report(
             if value is not None
         ]
         if given:
-            from ..errors import ParameterError
+            from acvf_design.errors import ParameterError
 
             raise ParameterError(f"{', '.join(given)} only apply with --path (the paper's scenarios carry their own)")
     else:
@@ -90,11 +90,11 @@ def _user_case(
     """The checked :class:`~acvf_design.report.config.UserCase`: path parsed, start on its domain, wind below airspeed, positive horizon."""
     import numpy as np
 
-    from ..errors import PathDomainError
-    from ..model import Model
-    from ..paths import parse_path
-    from ..report.config import DEFAULT, QUICK, UserCase, check_duration
-    from .common import parse_start, parse_wind
+    from acvf_design.commands.common import parse_start, parse_wind
+    from acvf_design.errors import PathDomainError
+    from acvf_design.paths.language import parse_path
+    from acvf_design.report.config import DEFAULT, QUICK, UserCase, check_duration
+    from acvf_design.sim.model import Model
 
     spec = parse_path(path, direction=direction)
     x0, y0, chi0 = parse_start(start if start is not None else "-100,-20,90")

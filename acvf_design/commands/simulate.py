@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import (
+from acvf_design.commands.common import (
     AirspeedOption,
     AlphaOption,
     AmaxOption,
@@ -52,12 +52,12 @@ def simulate(
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path from a start in steady wind (RK4) and print settling time, effort and peak a_u."""
-    from ..curves import flag_summary
-    from ..fileio import atomic_write_bytes
-    from ..laws import get_law
-    from ..model import Model
-    from ..paths import parse_path
-    from ..simulate import simulate as run
+    from acvf_design.fileio import atomic_write_bytes
+    from acvf_design.laws import get_law
+    from acvf_design.paths.curves import flag_summary
+    from acvf_design.paths.language import parse_path
+    from acvf_design.sim.model import Model
+    from acvf_design.sim.simulate import simulate as run
 
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)

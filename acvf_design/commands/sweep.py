@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import JsonOption, emit
+from acvf_design.commands.common import JsonOption, emit
 
 ORDER = 50
 
@@ -38,10 +38,10 @@ def sweep(
     it finishes, so an interrupted or killed sweep loses only the cases in flight and a rerun computes
     only the missing ones. With --export the config's cases are also written as CSV or Parquet.
     """
-    from ..errors import ConfigError, ParameterError
+    from acvf_design.errors import ConfigError, ParameterError
 
     if example:
-        from ..sweep import EXAMPLE_CONFIG
+        from acvf_design.sweep.sweep import EXAMPLE_CONFIG
 
         typer.echo(EXAMPLE_CONFIG, nl=False)
         return
@@ -51,7 +51,7 @@ def sweep(
         raise ConfigError("a sweep needs --store PATH (the SQLite file the results go to)")
     if export is not None and export.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise ParameterError(f"--export file must end in .csv or .parquet, got {export.name!r}")
-    from ..sweep import SweepStore, export_sweep, load_config, plan, run_sweep
+    from acvf_design.sweep.sweep import SweepStore, export_sweep, load_config, plan, run_sweep
 
     cfg = load_config(config)
     if dry_run:

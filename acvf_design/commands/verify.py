@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import (
+from acvf_design.commands.common import (
     AirspeedOption,
     AlphaOption,
     DirectionOption,
@@ -80,13 +80,13 @@ def verify(
     """
     import json
 
-    from ..errors import ParameterError
-    from ..fileio import atomic_write_text
-    from ..laws import get_law
-    from ..model import Model
-    from ..paths import parse_path
-    from ..verify import Box
-    from ..verify import verify as run
+    from acvf_design.analysis.verify import Box
+    from acvf_design.analysis.verify import verify as run
+    from acvf_design.errors import ParameterError
+    from acvf_design.fileio import atomic_write_text
+    from acvf_design.laws import get_law
+    from acvf_design.paths.language import parse_path
+    from acvf_design.sim.model import Model
 
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
@@ -99,7 +99,7 @@ def verify(
     model = Model.from_degrees(airspeed, wind_speed, wind_direction)
     spec = parse_path(path, direction=direction)
     if spec.kind != "explicit":
-        from ..verify_curves import CurveBox, verify_curve
+        from acvf_design.analysis.verify_curves import CurveBox, verify_curve
 
         curve_result = verify_curve(
             spec,

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-from ..errors import ParameterError
-from .arcsine import ArcsineLaw
-from .base import REQUIRED_OUTPUTS, Law, SlidingModeLaw
-from .carrot import CarrotLaw
-from .gvf import GvfLaw
-from .l1 import L1Law
-from .lqr import LqrLaw
-from .nelson import NelsonLaw
-from .npfg import NpfgLaw
-from .proposed import ProposedLaw, ProposedSignLaw
+from acvf_design.errors import ParameterError
+from acvf_design.laws.arcsine import ArcsineLaw
+from acvf_design.laws.base import REQUIRED_OUTPUTS, Law, SlidingModeLaw
+from acvf_design.laws.carrot import CarrotLaw
+from acvf_design.laws.gvf import GvfLaw
+from acvf_design.laws.l1 import L1Law
+from acvf_design.laws.lqr import LqrLaw
+from acvf_design.laws.nelson import NelsonLaw
+from acvf_design.laws.npfg import NpfgLaw
+from acvf_design.laws.proposed import ProposedLaw, ProposedSignLaw
 
 _LAWS: dict[str, type[Law]] = {
     cls.name: cls for cls in (ProposedLaw, ProposedSignLaw, NelsonLaw, ArcsineLaw, L1Law, NpfgLaw, GvfLaw, LqrLaw, CarrotLaw)

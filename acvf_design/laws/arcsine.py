@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..program import Param
-from .base import ALPHA, SlidingModeLaw
+from acvf_design.laws.base import ALPHA, SlidingModeLaw
+from acvf_design.program import Param
 
 K = Param("k", 0.12, "vector-field gain k (slope of the offset at e = 0), 1/m", "paper Table I (k = 0.12 for every law)")
 ETA = Param("eta", 1.0, "sliding-mode gain η, rad/s", "RECONSTRUCTION: the paper's η = 1 (§IV); [19]'s value is not available")

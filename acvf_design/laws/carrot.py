@@ -24,11 +24,11 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .. import symbols as S
-from ..geometry import Geometry
-from ..program import Param
-from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
-from .closest import closest_point, point_ahead_along, require_explicit
+from acvf_design import symbols as S
+from acvf_design.geometry.base import Geometry
+from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.laws.closest import closest_point, point_ahead_along, require_explicit
+from acvf_design.program import Param
 
 KAPPA = Param(
     "kappa",

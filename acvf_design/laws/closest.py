@@ -8,7 +8,7 @@ law is the same function of the state in every backend.
 
 For explicit paths ``y = f(x)`` (flown toward +x) the unknown is the abscissa ``X`` of the point
 ``(X, f(X))``. For a parametric curve the closest point is the curve's own projection (the caller-owned
-``w_prev -> w_star`` program of :mod:`acvf_design.parametric`, which every law on it already runs):
+``w_prev -> w_star`` program of :mod:`acvf_design.geometry.parametric`, which every law on it already runs):
 :func:`path_projection` reads it off, and :func:`path_point_at_distance` finds the point at distance L
 ahead along the curve by a fixed scan, bisection and Newton steps in the parameter. An implicit curve has
 no closest point in closed form: laws that need one refuse it and name the parametric form.
@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .. import symbols as S
-from ..errors import ParameterError
-from ..geometry import E, Geometry
+from acvf_design import symbols as S
+from acvf_design.errors import ParameterError
+from acvf_design.geometry.base import E, Geometry
 
 #: Newton steps of the closest-point projection (fixed; enough for < 1e-9 m residual on the paper's paths
 #: once within a few metres, and a monotone decrease of the distance far away).
@@ -142,7 +142,7 @@ def curve_closest_point(geometry: Geometry, prefix: str = "cp") -> Projection:
     ``d (X'Y'' - Y'X'')/|r'|³`` (> 0 turning counter-clockwise along the travel); the distance has the
     sign of the curve's ``e``; the residual is the orthogonality condition ``F/|r'|`` in metres.
     """
-    from ..parametric import ParametricGeometry
+    from acvf_design.geometry.parametric import ParametricGeometry
 
     assert isinstance(geometry, ParametricGeometry)
     c = geometry.closest_symbols()
@@ -194,7 +194,7 @@ def curve_point_at_distance(
     inside the bracket. Where no sign change is found (the curve never gets that far from the vehicle
     within the scan) the result is the last scanned point; callers use it only where ``|e| < radius``.
     """
-    from ..parametric import W_STAR, ParametricGeometry
+    from acvf_design.geometry.parametric import W_STAR, ParametricGeometry
 
     assert isinstance(geometry, ParametricGeometry)
     d = geometry.s

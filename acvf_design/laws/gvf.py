@@ -21,8 +21,8 @@ which works for any level set φ (explicit or implicit) with raw φ, as Paparazz
 depends on how φ is written (``shared/GENERAL_CURVES.md`` §1).
 
 **Implicit curves** ``implicit: PHI`` (direction s): the same field on the same derived terms as the
-proposed law (φ, ∇φ, s from :class:`~acvf_design.geometry.Geometry`; the course-hold guard around the
-critical points of φ from :class:`~acvf_design.implicit.ImplicitGeometry`). Since
+proposed law (φ, ∇φ, s from :class:`~acvf_design.geometry.base.Geometry`; the course-hold guard around the
+critical points of φ from :class:`~acvf_design.geometry.implicit.ImplicitGeometry`). Since
 ṗ_d = |∇φ| (τ + k_e s φ n_left), the desired course is χ_d = χ_t + atan(k_e s φ). **Scale: the raw φ as
 typed, as Kapitanyuk and Paparazzi** (not the toolkit's normalised error): with the normalised error
 e = s φ/|∇φ| this is atan(k_e |∇φ| e), an effective gain k_e |∇φ| per metre, so the same k_e is a
@@ -45,11 +45,11 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .. import symbols as S
-from ..errors import ParameterError
-from ..geometry import Geometry
-from ..program import Param
-from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design import symbols as S
+from acvf_design.errors import ParameterError
+from acvf_design.geometry.base import Geometry
+from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.program import Param
 
 KE = Param(
     "k_e", 1.0, "field gain k_e on the raw level set φ, 1/m", "Paparazzi gvf_init default ke = 1 (its sin/line trajectories use 1e-2 ke)"

@@ -35,11 +35,11 @@ import math
 
 import sympy as sp
 
-from .. import symbols as S
-from ..geometry import Geometry
-from ..program import Param
-from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
-from .closest import clip, path_point_at_distance, path_projection
+from acvf_design import symbols as S
+from acvf_design.geometry.base import Geometry
+from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.laws.closest import clip, path_point_at_distance, path_projection
+from acvf_design.program import Param
 
 PERIOD = Param("period", 17.0, "L1 period T, s (L1 = ζ T V/π)", "ArduPilot AP_L1_Control NAVL1_PERIOD default 17 s")
 DAMPING = Param("damping", 0.75, "L1 damping ζ (K = 4ζ²)", "ArduPilot AP_L1_Control NAVL1_DAMPING default 0.75")

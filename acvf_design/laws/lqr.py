@@ -24,11 +24,11 @@ import math
 
 import sympy as sp
 
-from .. import symbols as S
-from ..errors import ParameterError
-from ..geometry import CHI_T, CHI_T_DOT, GRAD, E, Geometry
-from ..program import Param
-from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design import symbols as S
+from acvf_design.errors import ParameterError
+from acvf_design.geometry.base import CHI_T, CHI_T_DOT, GRAD, E, Geometry
+from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.program import Param
 
 #: The design point and Bryson weights of the default gains.
 V_NOMINAL = 10.0

@@ -20,7 +20,7 @@ which is :class:`~acvf_design.laws.base.SlidingModeLaw` with the gain called ``k
 Parameters: k = 0.12 1/m (the paper's Table I sets the VF gain of every law to 0.12), χ∞ = π/2,
 κ = π/2 rad/s and ε = 0.1 rad. The last three are the values used by third-party reimplementations
 (``shared/BASELINES.md``); they could not be checked against the 2007 paper itself. The studies
-(:mod:`acvf_design.sensitivity`) sweep κ and ε because the published row depends on them.
+(:mod:`acvf_design.studies.sensitivity`) sweep κ and ε because the published row depends on them.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import math
 
 import sympy as sp
 
-from ..program import Param
-from .base import ALPHA, SlidingModeLaw
+from acvf_design.laws.base import ALPHA, SlidingModeLaw
+from acvf_design.program import Param
 
 K = Param("k", 0.12, "vector-field gain k, 1/m", "paper Table I (k = 0.12 for every law)")
 CHI_INF = Param(

@@ -36,11 +36,11 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .. import symbols as S
-from ..geometry import Geometry
-from ..program import Param
-from .base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
-from .closest import clip, path_projection
+from acvf_design import symbols as S
+from acvf_design.geometry.base import Geometry
+from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.laws.closest import clip, path_projection
+from acvf_design.program import Param
 
 PERIOD = Param("period", 10.0, "NPFG period T, s (k_p = 4πζ/T, e_b = V_g T ζ)", "PX4 NPFG_PERIOD default 10 s")
 DAMPING = Param("damping", 0.7, "NPFG damping ζ", "PX4 NPFG_DAMPING default 0.7")

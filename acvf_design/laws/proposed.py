@@ -5,8 +5,8 @@ from __future__ import annotations
 import sympy as sp
 from sympy.codegen.cfunctions import expm1
 
-from ..program import Param
-from .base import ALPHA, SlidingModeLaw
+from acvf_design.laws.base import ALPHA, SlidingModeLaw
+from acvf_design.program import Param
 
 K = Param("k", 0.12, "vector-field gain k of eq. (7), 1/m", "paper §IV (k = 0.12)")
 ETA = Param("eta", 1.0, "sliding-mode gain η of eq. (19), rad/s", "paper §IV (η = 1)")

@@ -7,9 +7,9 @@ here), and writes the folder atomically (see :mod:`acvf_design.report.build` for
 
 from __future__ import annotations
 
-from .build import SECTIONS, ReportOutcome, build_report, check_out, is_report
-from .config import DEFAULT, QUICK, ReportOptions, Settings, UserCase
-from .tables import fmt, resolve
+from acvf_design.report.build import SECTIONS, ReportOutcome, build_report, check_out, is_report
+from acvf_design.report.config import DEFAULT, QUICK, ReportOptions, Settings, UserCase
+from acvf_design.report.tables import fmt, resolve
 
 __all__ = [
     "DEFAULT",

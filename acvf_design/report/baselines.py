@@ -1,6 +1,6 @@
 """The Baselines section: every registered law on every scenario (the paper's five, or the user's path).
 
-Runs come from :func:`acvf_design.compare.compare`; the comparisons are kept in the build context so
+Runs come from :func:`acvf_design.analysis.compare.compare`; the comparisons are kept in the build context so
 that the Optimality section warm-starts the OCP from these very runs.
 """
 
@@ -8,12 +8,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..compare import compare
-from ..laws import get_law, law_names
-from ..scenarios import load_scenario, scenario_names
-from .context import Context
-from .section import Section
-from .tables import Table
+from acvf_design.analysis.compare import compare
+from acvf_design.laws import get_law, law_names
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Table
+from acvf_design.sim.scenarios import load_scenario, scenario_names
 
 #: Scenario order on the page: the comparison of §V first, then the figures' cases.
 PAPER_ORDER = ("table1", "parabola1", "parabola2", "polynomial1", "polynomial2")

@@ -25,13 +25,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
-from ..errors import ParameterError
-from ..fileio import atomic_write_text
-from . import baselines, code, curves, optimality, provenance, reproduction, stability
-from .config import ReportOptions
-from .context import Context
-from .section import FAILED, Section, jsonable
+from acvf_design.errors import ParameterError
+from acvf_design.fileio import atomic_write_text
+from acvf_design.report import baselines, code, curves, optimality, provenance, reproduction, stability
+from acvf_design.report.config import ReportOptions
+from acvf_design.report.context import Context
+from acvf_design.report.section import FAILED, Section, jsonable
+from acvf_design.version import __version__
 
 #: Marker key of ``results.json`` that identifies a report folder.
 MARKER = "acvf_report"
@@ -111,7 +111,7 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
     """
     from tqdm import tqdm
 
-    from .render import render_html, render_summary
+    from acvf_design.report.render import render_html, render_summary
 
     started = time.perf_counter()
     target = check_out(options.out)

@@ -1,7 +1,7 @@
 """The Generated-code section: the derivation in LaTeX (source, and rendered by matplotlib mathtext where it can) and the C.
 
-The derivation is :func:`acvf_design.derive.derive` of the proposed law on the Table I path (or the
-user's path); the files are :func:`acvf_design.generate.generated_files`, written under ``code/`` in the
+The derivation is :func:`acvf_design.laws.derive.derive` of the proposed law on the Table I path (or the
+user's path); the files are :func:`acvf_design.laws.generate.generated_files`, written under ``code/`` in the
 report. The page must be readable offline, so no MathJax: each term's LaTeX source is shown in a
 ``<pre>`` block, with an SVG rendered by mathtext beside it where mathtext parses the expression.
 """
@@ -13,13 +13,13 @@ import warnings
 
 import sympy as sp
 
-from ..derive import derive
-from ..fileio import atomic_write_text
-from ..generate import generated_files
-from ..paths import parse_path
-from ..scenarios import load_scenario
-from .context import Context
-from .section import Block, Section
+from acvf_design.fileio import atomic_write_text
+from acvf_design.laws.derive import derive
+from acvf_design.laws.generate import generated_files
+from acvf_design.paths.language import parse_path
+from acvf_design.report.context import Context
+from acvf_design.report.section import Block, Section
+from acvf_design.sim.scenarios import load_scenario
 
 #: Longest LaTeX source rendered as an image (longer ones would not fit the page width).
 MAX_RENDERED_CHARS = 220
@@ -27,7 +27,7 @@ MAX_RENDERED_CHARS = 220
 
 def render_latex(source: str, fontsize: int = 17) -> bytes | None:
     """``source`` rendered as an SVG by matplotlib mathtext, or None where mathtext cannot parse it."""
-    from ..plotting import _pyplot
+    from acvf_design.sim.plotting import _pyplot
 
     plt = _pyplot()
     fig = plt.figure(figsize=(0.01, 0.01))

@@ -11,10 +11,10 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import ParameterError
-from ..model import Model
-from ..paths import PathSpec, parse_path
-from ..scenarios import Scenario
+from acvf_design.errors import ParameterError
+from acvf_design.paths.language import PathSpec, parse_path
+from acvf_design.sim.model import Model
+from acvf_design.sim.scenarios import Scenario
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ class UserCase:
         return parse_path(self.path, direction=self.direction)
 
     def scenario(self, laws: tuple[str, ...]) -> Scenario:
-        """The case as a :class:`~acvf_design.scenarios.Scenario` (name ``user``) flying ``laws``."""
+        """The case as a :class:`~acvf_design.sim.scenarios.Scenario` (name ``user``) flying ``laws``."""
         x, y, chi = self.start
         title = (
             f"your path {self.path}{f' ({self.direction})' if self.direction else ''}, start ({x:g}, {y:g}) m at {math.degrees(chi):g} deg, "

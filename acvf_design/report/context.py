@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .config import ReportOptions, Settings
+from acvf_design.report.config import ReportOptions, Settings
 
 
 @dataclass
@@ -21,7 +21,7 @@ class Context:
     folder
         The folder being built (a temporary folder beside the final one).
     comparisons
-        :class:`~acvf_design.compare.Comparison` of each scenario flown by the Baselines section, by
+        :class:`~acvf_design.analysis.compare.Comparison` of each scenario flown by the Baselines section, by
         scenario name; later sections reuse these runs (e.g. as OCP warm starts) instead of flying them again.
     results
         The finished sections' entries of ``results.json``, by key.

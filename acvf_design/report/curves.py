@@ -1,15 +1,15 @@
 """The General-curves section: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight.
 
-From :func:`acvf_design.general_curves.general_curves_table`: one row per curve and direction, the
+From :func:`acvf_design.studies.general_curves.general_curves_table`: one row per curve and direction, the
 prototype's values (``shared/GENERAL_CURVES.md`` Table A) beside ours where it has them, and the figure.
 """
 
 from __future__ import annotations
 
-from ..general_curves import curve_checks, general_curves_table
-from .context import Context
-from .section import Section
-from .tables import Table
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Table
+from acvf_design.studies.general_curves import curve_checks, general_curves_table
 
 
 def build(ctx: Context, sec: Section) -> None:
@@ -117,7 +117,7 @@ def _show_checks(sec: Section, checks: object) -> None:
                     row.get("error") or row.get("solver_status") or "",
                 ]
             )
-        table.caption = "acvf_design.general_curves.curve_checks: the bound at the proposed law's own settling time, the law's run as the warm start; 2N = discretisation check."
+        table.caption = "acvf_design.studies.general_curves.curve_checks: the bound at the proposed law's own settling time, the law's run as the warm start; 2N = discretisation check."
         sec.table(table)
     verification = sec.value(["checks", "verification"])
     if verification:
@@ -151,7 +151,7 @@ def _show_checks(sec: Section, checks: object) -> None:
                 ]
             )
         table.caption = (
-            "acvf_design.verify_curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
+            "acvf_design.analysis.verify_curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
             "implicit error is sampled beside it and is not a Lyapunov function near a saddle of φ. Statuses are empirical."
         )
         sec.table(table)

@@ -1,9 +1,9 @@
 """The Optimality-gap section: the minimum-effort bound (best found, a local optimum), law/bound ratios, the front.
 
-- Table I: :func:`acvf_design.ocp_gap.gap_study` on a reduced settle-by grid (a few fractions of the
+- Table I: :func:`acvf_design.studies.ocp_gap.gap_study` on a reduced settle-by grid (a few fractions of the
   horizon plus every law's own settling time), N = 25 intervals per second, with the 2N check at the
   proposed law's settling time.
-- The other paper scenarios (default report) and a user's path: :func:`acvf_design.ocp.solve_ocp` at
+- The other paper scenarios (default report) and a user's path: :func:`acvf_design.analysis.ocp.solve_ocp` at
   the proposed law's settling time, warm-started from the runs of the Baselines section, with the 2N check.
 
 Every bound is the best local optimum found from the warm starts, not a certified minimum.
@@ -16,14 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from ..compare import compare
-from ..ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
-from ..ocp_gap import default_intervals, gap_study
-from ..scenarios import load_scenario
-from .baselines import scenarios_of
-from .context import Context
-from .section import Section
-from .tables import Table
+from acvf_design.analysis.compare import compare
+from acvf_design.analysis.ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
+from acvf_design.report.baselines import scenarios_of
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Table
+from acvf_design.sim.scenarios import load_scenario
+from acvf_design.studies.ocp_gap import default_intervals, gap_study
 
 #: Where the bound and the law join the path further apart than this (m), the page says so.
 JOIN_NOTE_M = 10.0
@@ -133,8 +133,8 @@ def _table1_front(ctx: Context, sec: Section) -> None:
 
 
 def _is_reconstruction(name: str) -> bool:
-    from ..errors import AcvfError
-    from ..laws import get_law
+    from acvf_design.errors import AcvfError
+    from acvf_design.laws import get_law
 
     try:
         return get_law(name).reconstruction
@@ -150,7 +150,7 @@ def _law_runs(ctx: Context, sc: Any) -> list[LawRun]:
 
 
 def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
-    from ..errors import InfeasibleError
+    from acvf_design.errors import InfeasibleError
 
     runs = _law_runs(ctx, sc)
     proposed = next((r for r in runs if r.law == "proposed"), None)

@@ -9,10 +9,10 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-from .. import __version__
-from .context import Context
-from .section import Section
-from .tables import Table
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Table
+from acvf_design.version import __version__
 
 #: Distributions whose versions are recorded.
 PACKAGES = ("numpy", "scipy", "sympy", "casadi", "control", "matplotlib", "jinja2", "numba")

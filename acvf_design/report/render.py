@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .section import Section
-from .tables import Cell, fmt, resolve
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Cell, fmt, resolve
 
 
 def _environment(autoescape: bool) -> Any:

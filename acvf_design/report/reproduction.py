@@ -1,7 +1,7 @@
 """The Reproduction section: Table I paper vs toolkit, why what differs differs, and Figs. 3-5.
 
-Every number comes from :mod:`acvf_design.reproduce` (Table I, Figs. 3-5) and
-:mod:`acvf_design.sensitivity` (the studies that explain the published numbers that do not reproduce);
+Every number comes from :mod:`acvf_design.studies.reproduce` (Table I, Figs. 3-5) and
+:mod:`acvf_design.studies.sensitivity` (the studies that explain the published numbers that do not reproduce);
 the sentences that say what reproduces are built from those results, not typed.
 """
 
@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from .. import reproduce, sensitivity
-from .context import Context
-from .section import Section
-from .tables import Cell, Table
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Cell, Table
+from acvf_design.studies import reproduce, sensitivity
 
 #: Laws of Table I, in the paper's order.
 TABLE1_LAWS = ("proposed", "nelson", "arcsine")
@@ -310,7 +310,7 @@ def _explain(sec: Section) -> None:
 def _show_sensitivity(sec: Section, studies: dict[str, Any]) -> None:
     sec.h3("Sensitivity evidence")
     sec.p(
-        "Each study varies one thing the paper leaves open (acvf_design.sensitivity); their data are in results.json "
+        "Each study varies one thing the paper leaves open (acvf_design.studies.sensitivity); their data are in results.json "
         "under reproduction/sensitivity."
     )
     n = sec.value(["sensitivity", "nelson"])

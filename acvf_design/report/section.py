@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import AcvfError
-from ..fileio import atomic_write_bytes
-from .tables import Cell, Table, fmt, pointer
+from acvf_design.errors import AcvfError
+from acvf_design.fileio import atomic_write_bytes
+from acvf_design.report.tables import Cell, Table, fmt, pointer
 
 #: Section statuses.
 OK, PARTIAL, FAILED = "ok", "partial", "failed"

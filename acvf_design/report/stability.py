@@ -1,9 +1,9 @@
 """The Stability section: Lyapunov verification verdicts, counterexamples, region estimates, Monte Carlo, a sweep map.
 
-Everything comes from :func:`acvf_design.verify.verify` (Theorem 1's composite V̇ sampled and refined to
+Everything comes from :func:`acvf_design.analysis.verify.verify` (Theorem 1's composite V̇ sampled and refined to
 a counterexample checked in interval arithmetic, Proposition 1 certified by interval branch-and-bound,
 the reaching condition checked as a symbolic identity, Monte Carlo from random starts) and
-:func:`acvf_design.sweep.stability_maps` (a small map over gains and winds). The headline sentences are
+:func:`acvf_design.sweep.sweep.stability_maps` (a small map over gains and winds). The headline sentences are
 built from the statuses in the results.
 """
 
@@ -13,12 +13,12 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParameterError
-from ..scenarios import load_scenario
-from ..verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, verify
-from .context import Context
-from .section import Section
-from .tables import Table
+from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, verify
+from acvf_design.errors import ParameterError
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+from acvf_design.report.tables import Table
+from acvf_design.sim.scenarios import load_scenario
 
 #: Paper cases: (key, label, scenario whose path and wind are used, law).
 PAPER_CASES = (
@@ -178,7 +178,7 @@ def _tables(sec: Section, done: list[str]) -> None:
     table.caption = (
         "Region c: the largest level of V inside the box below every violation found (with μ = 1 below the local threshold, "
         "violations reach the origin and c is ~0). Local μ threshold: V is a Lyapunov function near the origin only for μ above it. "
-        "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.verify_curves, guard regions excluded)."
+        "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.analysis.verify_curves, guard regions excluded)."
     )
     sec.table(table)
     table = Table(
@@ -264,7 +264,7 @@ def readable_annotations(fig: Any) -> Any:
 
 
 def _maps(ctx: Context, sec: Section) -> None:
-    from ..sweep import stability_maps
+    from acvf_design.sweep.sweep import stability_maps
 
     s = ctx.settings
     path = ctx.options.user.path if ctx.options.user is not None else load_scenario("table1").path

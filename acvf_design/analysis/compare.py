@@ -1,0 +1,233 @@
+"""Fly several laws on one scenario and tabulate their metrics beside the paper's published numbers.
+
+:func:`compare` runs every law of a :class:`~acvf_design.sim.scenarios.Scenario` (or the ones asked for)
+through the same fixed-step simulator (:func:`acvf_design.sim.simulate.simulate`) and returns a
+:class:`Comparison`: one :class:`CompareRow` per law with its metrics, the paper's value where it
+publishes one, and the run itself for plotting. A law that cannot be flown on the scenario (for example
+a closest-point law on a non-explicit path) gives a row with its error message, never a missing row or
+a NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from acvf_design.errors import AcvfError, ParameterError
+from acvf_design.sim.metrics import Metrics
+from acvf_design.sim.scenarios import Scenario, load_scenario
+from acvf_design.sim.simulate import SimResult
+
+#: Metric keys of a row, in table order.
+ROW_METRICS = (
+    "settled",
+    "settling_time_s",
+    "control_effort",
+    "peak_accel",
+    "final_error_m",
+    "overshoot_m",
+    "rms_error_after_settling_m",
+    "duration_s",
+)
+
+
+@dataclass
+class CompareRow:
+    """One law on one scenario: its metrics (or why it could not be flown) and the paper's numbers."""
+
+    law: str
+    title: str
+    reconstruction: bool
+    params: dict[str, float]
+    metrics: Metrics | None
+    published: dict[str, float] = field(default_factory=dict)
+    error: str | None = None
+    result: SimResult | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready row: the metric keys (``None`` where absent), the published values and the differences."""
+        row: dict[str, Any] = {
+            "law": self.law,
+            "title": self.title,
+            "reconstruction": self.reconstruction,
+            "params": self.params,
+            "error": self.error,
+        }
+        values = self.metrics.to_dict() if self.metrics is not None else {}
+        for key in ROW_METRICS:
+            row[key] = values.get(key)
+        row["published"] = dict(self.published) or None
+        row["difference"] = self.differences() or None
+        return row
+
+    def differences(self) -> dict[str, float | None]:
+        """Toolkit minus paper for each published metric (``None`` where the toolkit has no value)."""
+        out: dict[str, float | None] = {}
+        values = self.metrics.to_dict() if self.metrics is not None else {}
+        for key, paper in self.published.items():
+            ours = values.get(key)
+            out[key] = None if ours is None else float(ours) - float(paper)
+        return out
+
+
+@dataclass
+class Comparison:
+    """Every law's row on one scenario."""
+
+    scenario: Scenario
+    duration: float
+    dt: float
+    rows: list[CompareRow]
+
+    def row(self, law: str) -> CompareRow:
+        """The row of ``law``."""
+        for row in self.rows:
+            if row.law == law:
+                return row
+        raise KeyError(law)
+
+    def results(self) -> list[SimResult]:
+        """The runs that completed, in row order."""
+        return [row.result for row in self.rows if row.result is not None]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready comparison (no histories)."""
+        return {
+            "scenario": self.scenario.name,
+            "title": self.scenario.title,
+            "source": self.scenario.source,
+            "path": self.scenario.path,
+            "duration": self.duration,
+            "dt": self.dt,
+            "setup": self.scenario.to_dict(),
+            "rows": [row.to_dict() for row in self.rows],
+        }
+
+    def plot(self, laws: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)) -> Any:
+        """The four panels of Figs. 3-5 with every completed run (or those of ``laws``) overlaid."""
+        from acvf_design.sim.plotting import plot_runs
+
+        runs = [r for r in self.results() if laws is None or r.law in laws]
+        labels = [_label(self.row(r.law)) for r in runs]
+        fig = plot_runs(runs, labels=labels, zoom=zoom)
+        fig.suptitle(self.scenario.title, fontsize=9)
+        fig.tight_layout(rect=(0, 0, 1, 0.97))
+        return fig
+
+    def table(self) -> str:
+        """A plain-text table (settling, effort, peak, final error; the paper's values where published)."""
+        header = f"{'law':<16} {'settling (s)':>14} {'effort (m²/s³)':>15} {'peak |a_u|':>11} {'final e (m)':>12}   paper"
+        lines = [self.scenario.title, header, "-" * len(header)]
+        for row in self.rows:
+            if row.metrics is None:
+                lines.append(f"{_label(row):<16} error: {row.error}")
+                continue
+            m = row.metrics
+            settle = f"{m.settling_time_s:.4f}" if m.settled and m.settling_time_s is not None else f"> {m.duration_s:g} (no)"
+            paper = ""
+            if row.published:
+                paper = ", ".join(f"{_SHORT.get(key, key)} {value:g}" for key, value in row.published.items())
+            lines.append(
+                f"{_label(row):<16} {settle:>14} {m.control_effort:>15.2f} {m.peak_accel:>11.2f} {m.final_error_m:>12.3g}   {paper}"
+            )
+        if any(row.reconstruction for row in self.rows):
+            lines.append("* RECONSTRUCTION: the published formula of this law is not available; the paper's number is shown beside ours.")
+        return "\n".join(lines)
+
+
+_SHORT = {"settling_time_s": "settling", "control_effort": "effort", "peak_accel": "peak", "final_error_m": "final e"}
+
+
+def _label(row: CompareRow) -> str:
+    return f"{row.law}*" if row.reconstruction else row.law
+
+
+def _run_one(args: tuple[str, str, tuple[float, float, float], Any, dict[str, float], float, float]) -> tuple[SimResult | None, str | None]:
+    from acvf_design.sim.simulate import simulate
+
+    path, law, start, model, params, duration, dt = args
+    try:
+        return simulate(path, law, start, model, params, duration=duration, dt=dt, label=law), None
+    except AcvfError as exc:
+        return None, " ".join(str(exc).split())
+
+
+def compare(
+    scenario: Scenario | str,
+    laws: Sequence[str] | None = None,
+    *,
+    duration: float | None = None,
+    dt: float | None = None,
+    params: Mapping[str, Mapping[str, float]] | None = None,
+    workers: int = 1,
+    progress: Callable[[str], None] | None = None,
+) -> Comparison:
+    """Fly ``laws`` (default: the scenario's list) on ``scenario`` and collect one row per law.
+
+    Parameters
+    ----------
+    scenario
+        A :class:`~acvf_design.sim.scenarios.Scenario` or a scenario name / TOML path.
+    laws
+        Law names; unknown names are a :class:`ParameterError` before anything runs.
+    duration, dt
+        Override the scenario's horizon and step (e.g. a short horizon in tests).
+    params
+        Extra ``{law: {parameter: value}}`` overrides on top of the scenario's.
+    workers
+        Processes to run the laws in (1: in this process).
+    progress
+        Called with each law's name as it completes.
+    """
+    from acvf_design.laws import get_law
+
+    scen = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    names = list(laws) if laws is not None else list(scen.laws)
+    if not names:
+        raise ParameterError("no laws to compare")
+    law_objs = [get_law(name) for name in names]
+    horizon = float(duration if duration is not None else scen.duration)
+    step = float(dt if dt is not None else scen.dt)
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ParameterError(f"duration must be positive, got {horizon:g} s")
+    jobs = []
+    path = scen.spec() if scen.direction else scen.path  # a curve scenario's direction travels with its parsed path
+    for name in names:
+        overrides = scen.law_params(name)
+        overrides.update(dict((params or {}).get(name, {})))
+        jobs.append((path, name, scen.start, scen.model, overrides, horizon, step))
+    if workers > 1 and len(jobs) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+            outcomes = []
+            for name, outcome in zip(names, pool.map(_run_one, jobs), strict=True):
+                outcomes.append(outcome)
+                if progress is not None:
+                    progress(name)
+    else:
+        outcomes = []
+        for name, job in zip(names, jobs, strict=True):
+            outcomes.append(_run_one(job))
+            if progress is not None:
+                progress(name)
+    rows = []
+    for law, job, (result, error) in zip(law_objs, jobs, outcomes, strict=True):
+        rows.append(
+            CompareRow(
+                law=law.name,
+                title=law.title,
+                reconstruction=law.reconstruction,
+                params=dict(result.params) if result is not None else dict(job[4]),
+                metrics=result.metrics if result is not None else None,
+                published=dict(scen.published.get(law.name, {})),
+                error=error,
+                result=result,
+            )
+        )
+    return Comparison(scen, horizon, step, rows)
+
+
+__all__ = ["ROW_METRICS", "CompareRow", "Comparison", "compare"]

@@ -1,0 +1,122 @@
+"""C sources of the kernels, printed from a :class:`~acvf_design.program.Program` with the C99 backend's printer.
+
+The straight-line code is exactly what :func:`acvf_design.codegen.c_sources` prints for the same
+program (same common-subexpression pass, same printer); only the loops around it are new.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import sympy as sp
+
+from acvf_design.codegen.printers import C99Printer, straight_line
+from acvf_design.codegen.templating import render
+from acvf_design.program import Program
+from acvf_design.version import __version__
+
+#: Arrays of the batched RK4 kernel, one double per case each: state, metric accumulators, failure record.
+BATCH_ARRAYS = (
+    "x",
+    "y",
+    "chi",
+    "J",
+    "prev_abs",
+    "prev_out",
+    "settle",
+    "sq_sum",
+    "count",
+    "peak",
+    "init_sign",
+    "overshoot",
+    "last_e",
+    "alive",
+    "fail_t",
+    "fail_x",
+    "fail_y",
+    "started",
+)
+
+#: Cases per block of the vectorised kernel: its arrays (about 25 doubles a case) stay in L1.
+BLOCK = 64
+
+
+class KernelPrinter(C99Printer):
+    """The C99 backend's printer, with ``Min``/``Max`` as NaN-propagating selects (``acvf_min``/``acvf_max``).
+
+    libm's ``fmin``/``fmax`` drop a NaN argument and are calls that stop vectorisation; the selects
+    vectorise and propagate NaN as NumPy's ``minimum``/``maximum`` do, so a case that goes undefined
+    is reported as failed on both paths.
+    """
+
+    def _print_Min(self, expr: sp.Min) -> str:
+        return self._nest("acvf_min", expr.args)
+
+    def _print_Max(self, expr: sp.Max) -> str:
+        return self._nest("acvf_max", expr.args)
+
+    def _print_sign(self, expr: sp.sign) -> str:
+        return f"acvf_sign({self._print(expr.args[0])})"
+
+    def _nest(self, fn: str, args: tuple[sp.Expr, ...]) -> str:
+        text = self._print(args[-1])
+        for arg in reversed(args[:-1]):
+            text = f"{fn}({self._print(arg)}, {text})"
+        return text
+
+
+def _lines(program: Program) -> tuple[list[dict[str, str]], set[str]]:
+    printer = KernelPrinter()
+    lines = straight_line(program)
+    used = set().union(*(line.expr.free_symbols for line in lines)) if lines else set()
+    return [{"name": line.name, "code": printer.doprint(line.expr)} for line in lines], {s.name for s in used}
+
+
+def batch_source(program: Program, simd: bool = True, simd_declarations: Sequence[str] = (), block: int = BLOCK) -> str:
+    """The batched RK4 kernel of a closed-loop program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u``).
+
+    ``simd=False`` gives the scalar baseline: one case integrated at a time, no vector pragmas.
+    """
+    expected = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u")
+    if tuple(program.outputs) != expected:
+        raise ValueError(f"a batch kernel needs outputs {expected}, got {program.outputs}")
+    lines, used = _lines(program)
+    return render(
+        "kernel_batch.c.j2",
+        title=f"{program.name}: batched RK4 kernel" + ("" if simd else " (scalar baseline)"),
+        version=__version__,
+        header=program.header,
+        params=list(program.param_names),
+        unused_params=[name for name in program.param_names if name not in used],
+        unused_inputs=[s.name for s in program.inputs if s.name not in used],
+        outputs=program.outputs,
+        lines=lines,
+        arrays=BATCH_ARRAYS,
+        simd=simd,
+        simd_decls=list(simd_declarations) if simd else [],
+        block=block,
+    )
+
+
+def program_source(program: Program, simd_declarations: Sequence[str] = ()) -> str:
+    """A kernel evaluating every output of ``program`` over arrays, and a sampler reducing one output to its maximum."""
+    lines, used = _lines(program)
+    inputs = [s.name for s in program.inputs]
+    params = list(program.param_names)
+    return render(
+        "kernel_program.c.j2",
+        arg_decl=", ".join(f"double {name}" for name in inputs + params) or "void",
+        call_uniform=", ".join([f"in_{name}[j]" for name in inputs] + [f"pu_{name}" for name in params]),
+        call_per_element=", ".join([f"in_{name}[j]" for name in inputs] + [f"par_{name}[j]" for name in params]),
+        call_sample=", ".join([f"st_{name}" for name in inputs] + [f"pu_{name}" for name in params]),
+        title=f"{program.name}: array kernel",
+        version=__version__,
+        header=program.header,
+        inputs=[s.name for s in program.inputs],
+        params=list(program.param_names),
+        unused_params=[name for name in program.param_names if name not in used],
+        unused_inputs=[s.name for s in program.inputs if s.name not in used],
+        outputs=program.outputs,
+        lines=lines,
+        simd_decls=list(simd_declarations),
+    )

@@ -1,0 +1,250 @@
+"""Symbolic derivation of a guidance law on a path: every term, the generated program, the Lyapunov terms.
+
+``derive(parse_path("0.008*x**2"))`` gives a :class:`Derivation` with the paper's terms e (4),
+ė (6), χ_t (5), χ̇_t, χ_d (7), dχ_d/de, χ̇_d (13), χ_c with sign (16) and sat (19), V̇₁ on the
+manifold (10) and the composite V̇ of (21)/(23), plus the :class:`~acvf_design.program.Program`
+every backend is generated from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import sympy as sp
+
+from acvf_design import symbols as S
+from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
+from acvf_design.laws import Law, SlidingModeLaw, get_law
+from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
+from acvf_design.paths.language import PathSpec, parse_path
+from acvf_design.program import Param, Program
+from acvf_design.version import __version__
+
+MU = Param("mu", 1.0, "weight μ of the course error in the composite Lyapunov function (21)", "paper eq. (21)")
+
+V1DOT_MANIFOLD = S.real("v1dot_manifold")
+V2DOT = S.real("v2dot")
+VDOT = S.real("vdot")
+CHI_TILDE_DOT = S.real("chi_tilde_dot")
+E_DOT_ON_S = S.real("e_dot_manifold")
+E2DOT_ON_S = S.real("e2dot_manifold")
+
+
+def lyapunov_v1(geom: Geometry) -> tuple[str, sp.Expr]:
+    """Proposition 1's V1 on ``geom`` and its name: ``phi^2/2`` for an implicit curve with the normalised error, else ``e^2/2``.
+
+    For the normalised implicit error ``e = s phi/|grad phi|``, ``e^2/2`` is not a Lyapunov function in
+    general (``shared/GENERAL_CURVES.md`` §1: it grows on the manifold near a saddle of phi, where
+    |grad phi| changes fast); ``phi^2/2`` is, since only the sign of the offset enters. With the raw error
+    (the explicit path, ``e = phi``) the two are the same function.
+    """
+    if geom.spec.kind == "implicit" and geom.spec.error_mode == "normalised":
+        return "phi^2/2", geom.phi**2 / 2
+    return "e^2/2", E**2 / 2
+
+
+def lyapunov_v1_rate(geom: Geometry, chi: sp.Expr, e_dot: sp.Expr) -> sp.Expr:
+    """dV1/dt flying course ``chi`` at ground speed ``v_g`` (program symbols), with ``e_dot`` the error rate there.
+
+    ``phi^2/2``: ``phi phi_dot`` with ``phi_dot = grad phi · v = v_g (phi_x cos chi + phi_y sin chi)`` (chain
+    rule, written from phi itself, not from chi_t); ``e^2/2``: ``e e_dot``. On the manifold
+    (``chi = chi_d``) the first is ``-|phi| |grad phi| v_g (1 - exp(-k|e|))`` (Proposition 1, generalised).
+    """
+    name, _ = lyapunov_v1(geom)
+    if name == "phi^2/2":
+        return geom.phi * S.v_g * (geom.phi_x * sp.cos(chi) + geom.phi_y * sp.sin(chi))
+    return E * e_dot
+
+
+@dataclass(frozen=True)
+class Term:
+    """One derived term: a label, its equation number, and its expression in the program's symbols."""
+
+    key: str
+    label: str
+    latex_name: str
+    equation: str
+    expr: sp.Expr
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """All derived terms of ``law`` on ``spec``, the guidance program and the analysis program."""
+
+    spec: PathSpec
+    law: Law
+    geometry: Geometry
+    program: Program
+    terms: tuple[Term, ...] = field(default=())
+
+    @cached_property
+    def analysis(self) -> Program:
+        """Program with the Lyapunov terms (sliding-mode laws only): V̇₁ on S, V̇₂ and the composite V̇.
+
+        Inputs are the guidance inputs; ``v_g`` is the ground speed along ``chi``. For
+        ``v1dot_manifold`` the state is taken on the manifold (χ = χ_d) with the same ``v_g``,
+        so callers evaluate it with the ground speed along χ_d.
+        """
+        if not isinstance(self.law, SlidingModeLaw):
+            raise TypeError(f"law {self.law.name!r} has no sliding-manifold analysis")
+        e_dot_on_s = self.geometry.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
+        curve = self.spec.kind != "explicit"
+        v1_name, _ = lyapunov_v1(self.geometry)
+        if v1_name == "phi^2/2":
+            v1dot_manifold = lyapunov_v1_rate(self.geometry, CHI_D, E_DOT_ON_S)
+            v1dot = lyapunov_v1_rate(self.geometry, S.chi, E_DOT)
+        else:
+            v1dot_manifold = self.lyapunov_e_factor() * E_DOT_ON_S
+            v1dot = E * E_DOT
+        steps = list(self.program.steps) + [
+            (CHI_TILDE_DOT, self.law.param_symbol("alpha") * (CHI_C - S.chi) - CHI_D_DOT),
+            (E_DOT_ON_S, e_dot_on_s),
+            (V1DOT_MANIFOLD, v1dot_manifold),
+            (V2DOT, CHI_TILDE * CHI_TILDE_DOT),
+            (VDOT, v1dot + MU.symbol * V2DOT),
+        ]
+        outputs = ("e", "chi_tilde", "e_dot", "chi_tilde_dot", "e_dot_manifold", "v1dot_manifold", "v2dot", "vdot")
+        if curve:
+            # e e_dot on the manifold beside V1's rate (the two differ for phi^2/2), and the curve's flags
+            steps.append((E2DOT_ON_S, E * E_DOT_ON_S))
+            outputs += ("e2dot_manifold",) + self.geometry.extra_outputs()
+        return Program(
+            name="acvf_analysis",
+            inputs=self.program.inputs,
+            params=self.program.params + (MU,),
+            steps=tuple(steps),
+            outputs=outputs,
+            header=self.program.header,
+        )
+
+    def lyapunov_e_factor(self) -> sp.Expr:
+        """∂V₁/∂e written as the factor multiplying ė: e for V₁ = e²/2.
+
+        For an implicit curve with the normalised error V₁ is φ²/2 (:func:`lyapunov_v1`), whose rate
+        φ·∇φ·v is not a multiple of ė; :meth:`analysis` then uses :func:`lyapunov_v1_rate` instead.
+        """
+        return E
+
+    @property
+    def lyapunov_function(self) -> str:
+        """The name of Proposition 1's V₁ here: ``"phi^2/2"`` or ``"e^2/2"``."""
+        return lyapunov_v1(self.geometry)[0]
+
+    def term(self, key: str) -> Term:
+        """The term called ``key``."""
+        return next(t for t in self.terms if t.key == key)
+
+    def expanded(self, key: str) -> sp.Expr:
+        """Term ``key`` with every intermediate substituted: an expression in x, y, chi, v_g and gains."""
+        env = {symbol: expr for symbol, expr in self.program.steps}
+        expr = self.term(key).expr
+        for _ in range(len(env) + 1):
+            new = expr.xreplace(env)
+            if new == expr:
+                break
+            expr = new
+        return expr
+
+    def markdown(self) -> str:
+        """``derivation.md``: every term in LaTeX, with its equation number and the program steps."""
+        lines = [
+            f"# Derivation: `{self.law.name}` on `{self.spec.text}`",
+            "",
+            f"Generated by acvf_design {__version__} -- do not edit.",
+            "",
+            f"- Path: {self.spec.describe()}.",
+            f"- Law: {self.law.title}. {self.law.citation}.",
+        ]
+        if self.law.reconstruction:
+            lines.append("- **Reconstruction:** the published formula of this law is not available; this is our reconstruction.")
+        lines.append("- Parameters: " + ", ".join(f"{p.name} = {p.default:g} ({p.description}; {p.source})" for p in self.law.params))
+        lines += ["", "## Terms", ""]
+        for term in self.terms:
+            eq = f" — eq. ({term.equation})" if term.equation else ""
+            lines += [f"**{term.label}**{eq}", "", "$$", f"{term.latex_name} = {sp.latex(term.expr)}", "$$", ""]
+        lines += ["## Program (evaluation order of the generated code)", ""]
+        for symbol, expr in self.program.steps:
+            lines += ["$$", f"{sp.latex(symbol)} = {sp.latex(expr)}", "$$", ""]
+        return "\n".join(lines)
+
+    def as_text(self) -> dict[str, str]:
+        """Every term as plain text (for printing and ``--json``)."""
+        return {t.key: str(t.expr) for t in self.terms}
+
+
+def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
+    chi_t_dot = geom.chi_t_dot
+    terms = [
+        Term("e", "tracking error e", "e", "4", geom.e),
+        Term("e_dot", "error rate ė", r"\dot e", "6", geom.e_dot_closed(CHI_T, GRAD)),
+        Term("grad_norm", "|∇φ| (= 1/cos χ_t for y = f(x))", r"\lVert\nabla\phi\rVert", "", geom.grad_norm),
+        Term("chi_t", "path course χ_t", r"\chi_t", "5", geom.chi_t),
+        Term("chi_t_dot", "path course rate χ̇_t", r"\dot\chi_t", "", chi_t_dot),
+    ]
+    steps = dict(program.steps)
+    if isinstance(law, SlidingModeLaw):
+        terms += [
+            Term("delta", "offset of the desired course from the tangent", r"\delta(e)", "7", steps[DELTA]),
+            Term("chi_d", "desired course χ_d", r"\chi_d", "7", steps[CHI_D]),
+            Term("ddelta_de", "dχ_d/de (stable form)", r"\frac{\partial \chi_d}{\partial e}", "13", steps[DELTA_DE]),
+            Term("chi_d_dot", "desired course rate χ̇_d", r"\dot\chi_d", "13", steps[CHI_D_DOT]),
+            Term("chi_tilde", "course error χ̃ (wrapped)", r"\tilde\chi", "12", steps[CHI_TILDE]),
+        ]
+        if law.switching == "sat":
+            eps = law.param_symbol("eps")
+            sat_cmd = steps[CHI_C].xreplace({OMEGA: steps[OMEGA]})
+            sign_cmd = sat_cmd.xreplace({sp.Min(1, sp.Max(-1, CHI_TILDE / eps)): sp.sign(CHI_TILDE)})
+            terms += [
+                Term("chi_c_sign", "commanded course with sign", r"\chi_c^{\mathrm{sign}}", "16", sign_cmd),
+                Term("chi_c", "commanded course with sat", r"\chi_c", "19", sat_cmd),
+            ]
+        else:
+            terms.append(Term("chi_c", "commanded course with sign", r"\chi_c", "16", steps[CHI_C].xreplace({OMEGA: steps[OMEGA]})))
+        e_dot_on_s = geom.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
+        v1_name, _ = lyapunov_v1(geom)
+        rate = "φ φ̇ (V₁ = φ²/2)" if v1_name == "phi^2/2" else "e ė"
+        terms += [
+            Term(
+                "v1dot_manifold",
+                f"V̇₁ = {rate} on the manifold χ = χ_d",
+                r"\dot V_1\big|_{\mathcal S}",
+                "10",
+                lyapunov_v1_rate(geom, CHI_D, e_dot_on_s),
+            ),
+            Term(
+                "vdot",
+                f"composite V̇ = {rate} + μ χ̃ dχ̃/dt under the law",
+                r"\dot V",
+                "23",
+                lyapunov_v1_rate(geom, S.chi, E_DOT)
+                + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (steps[CHI_C].xreplace({OMEGA: steps[OMEGA]}) - S.chi) - CHI_D_DOT),
+            ),
+        ]
+    else:
+        terms += [
+            Term("chi_d", "desired course χ_d", r"\chi_d", "", steps[CHI_D]),
+            Term("chi_tilde", "course error χ̃", r"\tilde\chi", "", steps[CHI_TILDE]),
+            Term("chi_c", "commanded course χ_c", r"\chi_c", "", steps[CHI_C]),
+        ]
+    return tuple(terms)
+
+
+def derive(path: PathSpec | str, law: Law | str = "proposed") -> Derivation:
+    """Derive ``law`` on ``path``.
+
+    Parameters
+    ----------
+    path
+        A :class:`~acvf_design.paths.language.PathSpec` or path text (parsed with :func:`parse_path`).
+    law
+        A :class:`~acvf_design.laws.Law` or its registered name.
+    """
+    spec = parse_path(path) if isinstance(path, str) else path
+    law_obj = get_law(law) if isinstance(law, str) else law
+    geom = geometry(spec)
+    program = law_obj.program(geom)
+    return Derivation(spec, law_obj, geom, program, _terms_for(law_obj, geom, program))
+
+
+__all__ = ["CHI_T_DOT", "E_DOT", "MU", "Derivation", "Term", "derive", "lyapunov_v1", "lyapunov_v1_rate"]

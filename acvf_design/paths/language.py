@@ -1,0 +1,409 @@
+"""The safe path language: user text to a checked SymPy expression, never through ``eval``.
+
+A path such as ``"0.008*x**2"`` is parsed with :mod:`ast` and every node is checked against an
+allow-list (numbers, the path's variables, ``+ - * / **``, unary minus, ``pi``, ``E`` and a fixed
+table of functions). The SymPy expression is built from the checked tree by this module; the text
+itself is never handed to ``eval``, ``sympify``, ``parse_expr`` or ``lambdify``.
+
+An explicit path ``y = f(x)`` is stored as the level set ``phi(x, y) = f(x) - y`` flown with
+direction ``s = +1`` and the raw error ``e = phi``, which is exactly the paper's eq. (4).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from acvf_design import symbols as S
+from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
+
+#: Longest path text accepted (characters).
+MAX_TEXT_LENGTH = 1000
+#: Deepest expression tree accepted.
+MAX_DEPTH = 60
+#: Largest number of tree nodes accepted.
+MAX_NODES = 600
+#: Largest magnitude of a constant sub-expression.
+MAX_CONSTANT = 1e100
+#: Largest magnitude of a constant exponent.
+MAX_EXPONENT = 100
+
+#: The functions a path may use, with their SymPy and float implementations.
+FUNCTIONS: dict[str, tuple[Callable[[sp.Expr], sp.Expr], Callable[[float], float]]] = {
+    "sin": (sp.sin, math.sin),
+    "cos": (sp.cos, math.cos),
+    "tan": (sp.tan, math.tan),
+    "asin": (sp.asin, math.asin),
+    "acos": (sp.acos, math.acos),
+    "atan": (sp.atan, math.atan),
+    "sinh": (sp.sinh, math.sinh),
+    "cosh": (sp.cosh, math.cosh),
+    "tanh": (sp.tanh, math.tanh),
+    "exp": (sp.exp, math.exp),
+    "log": (sp.log, math.log),
+    "sqrt": (sp.sqrt, math.sqrt),
+    "abs": (sp.Abs, abs),
+}
+
+#: Named constants a path may use.
+CONSTANTS: dict[str, tuple[sp.Expr, float]] = {"pi": (sp.pi, math.pi), "E": (sp.E, math.e)}
+
+_BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
+
+_DESCRIBE = {
+    ast.Attribute: "attribute access",
+    ast.Lambda: "a lambda",
+    ast.Subscript: "subscripting",
+    ast.Compare: "a comparison",
+    ast.BoolOp: "a boolean operator",
+    ast.IfExp: "a conditional expression",
+    ast.List: "a list",
+    ast.Tuple: "a tuple",
+    ast.Dict: "a dict",
+    ast.Set: "a set",
+    ast.ListComp: "a comprehension",
+    ast.SetComp: "a comprehension",
+    ast.DictComp: "a comprehension",
+    ast.GeneratorExp: "a generator",
+    ast.JoinedStr: "a string",
+    ast.NamedExpr: "an assignment expression",
+    ast.Starred: "unpacking",
+    ast.Await: "await",
+    ast.Yield: "yield",
+    ast.YieldFrom: "yield",
+}
+
+
+def _snippet(text: str, node: ast.AST) -> str:
+    segment = ast.get_source_segment(text, node) or ""
+    return segment if len(segment) <= 30 else segment[:27] + "..."
+
+
+class _Builder:
+    """Walks a checked :mod:`ast` tree and builds the SymPy expression node by node.
+
+    Each visit returns ``(expr, value)`` where ``value`` is the float value of a constant
+    sub-expression (``None`` where the sub-expression depends on a variable), so that constant
+    overflow, division by zero and huge exponents are caught before SymPy tries them.
+    """
+
+    def __init__(self, text: str, variables: dict[str, sp.Symbol], offset: int) -> None:
+        self.text = text
+        self.variables = variables
+        self.offset = offset
+        self.nodes = 0
+
+    def fail(self, node: ast.AST, message: str, hint: str = "") -> PathSyntaxError:
+        column = getattr(node, "col_offset", 0) + 1 + self.offset
+        tail = f"; {hint}" if hint else ""
+        return PathSyntaxError(f"{message} at column {column}: {_snippet(self.text, node)!r}{tail}")
+
+    def visit(self, node: ast.AST, depth: int) -> tuple[sp.Expr, float | None]:
+        self.nodes += 1
+        if depth > MAX_DEPTH:
+            raise self.fail(node, f"expression nested deeper than {MAX_DEPTH} levels")
+        if self.nodes > MAX_NODES:
+            raise self.fail(node, f"expression has more than {MAX_NODES} parts")
+        if isinstance(node, ast.Constant):
+            return self.constant(node)
+        if isinstance(node, ast.Name):
+            return self.name(node)
+        if isinstance(node, ast.UnaryOp):
+            return self.unary(node, depth)
+        if isinstance(node, ast.BinOp):
+            return self.binary(node, depth)
+        if isinstance(node, ast.Call):
+            return self.call(node, depth)
+        what = _DESCRIBE.get(type(node), f"'{type(node).__name__}'")
+        raise self.fail(node, f"{what} is not allowed in a path")
+
+    def constant(self, node: ast.Constant) -> tuple[sp.Expr, float]:
+        value = node.value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            kind = "a string" if isinstance(value, (str, bytes)) else f"the literal {value!r}"
+            raise self.fail(node, f"{kind} is not allowed in a path")
+        if isinstance(value, int) and abs(value) > MAX_CONSTANT:  # before float(): a long literal overflows it
+            raise self.fail(node, "number too large")
+        if not math.isfinite(value) or abs(value) > MAX_CONSTANT:
+            raise self.fail(node, "number too large")
+        if isinstance(value, int):
+            return sp.Integer(value), float(value)
+        return sp.Float(value), value
+
+    def name(self, node: ast.Name) -> tuple[sp.Expr, float | None]:
+        if node.id in self.variables:
+            return self.variables[node.id], None
+        if node.id in CONSTANTS:
+            return CONSTANTS[node.id]
+        if node.id in FUNCTIONS:
+            raise self.fail(node, f"function '{node.id}' used without an argument")
+        allowed = ", ".join([*self.variables, *CONSTANTS])
+        raise self.fail(node, f"unknown name '{node.id}'", f"allowed names: {allowed}")
+
+    def unary(self, node: ast.UnaryOp, depth: int) -> tuple[sp.Expr, float | None]:
+        if not isinstance(node.op, (ast.USub, ast.UAdd)):
+            raise self.fail(node, f"operator '{type(node.op).__name__}' is not allowed")
+        expr, value = self.visit(node.operand, depth + 1)
+        if isinstance(node.op, ast.UAdd):
+            return expr, value
+        return -expr, (None if value is None else -value)
+
+    def binary(self, node: ast.BinOp, depth: int) -> tuple[sp.Expr, float | None]:
+        symbol = _BINARY.get(type(node.op))
+        if symbol is None:
+            raise self.fail(node, f"operator '{type(node.op).__name__}' is not allowed", "use + - * / **")
+        left, a = self.visit(node.left, depth + 1)
+        right, b = self.visit(node.right, depth + 1)
+        if symbol == "**" and b is not None and abs(b) > MAX_EXPONENT:
+            raise self.fail(node, f"exponent larger than {MAX_EXPONENT}")
+        if symbol == "/" and b == 0:
+            raise self.fail(node, "division by zero")
+        value = None
+        if a is not None and b is not None:
+            value = self.fold(node, symbol, a, b)
+        if symbol == "+":
+            return left + right, value
+        if symbol == "-":
+            return left - right, value
+        if symbol == "*":
+            return left * right, value
+        if symbol == "/":
+            return left / right, value
+        return left**right, value
+
+    def fold(self, node: ast.AST, symbol: str, a: float, b: float) -> float:
+        try:
+            if symbol == "**":
+                if a < 0 and not float(b).is_integer():
+                    raise ValueError
+                value = math.pow(a, b)
+            else:
+                value = {"+": a + b, "-": a - b, "*": a * b, "/": a / b}[symbol]
+        except (OverflowError, ZeroDivisionError, ValueError):
+            raise self.fail(node, "constant is undefined or too large") from None
+        if not math.isfinite(value) or abs(value) > MAX_CONSTANT:
+            raise self.fail(node, "constant is too large")
+        return value
+
+    def call(self, node: ast.Call, depth: int) -> tuple[sp.Expr, float | None]:
+        if not isinstance(node.func, ast.Name):
+            what = _DESCRIBE.get(type(node.func), "calling an expression")
+            raise self.fail(node.func, f"{what} is not allowed in a path")
+        name = node.func.id
+        if name not in FUNCTIONS:
+            allowed = ", ".join(FUNCTIONS)
+            raise self.fail(node.func, f"unknown function '{name}'", f"allowed functions: {allowed}")
+        if node.keywords or len(node.args) != 1:
+            raise self.fail(node, f"function '{name}' takes exactly one argument")
+        arg, value = self.visit(node.args[0], depth + 1)
+        sym_fn, float_fn = FUNCTIONS[name]
+        if value is not None:
+            try:
+                value = float_fn(value)
+            except (OverflowError, ValueError):
+                raise self.fail(node, f"'{name}' is undefined or too large at this constant") from None
+            if not math.isfinite(value) or abs(value) > MAX_CONSTANT:
+                raise self.fail(node, f"'{name}' of this constant is too large")
+        return sym_fn(arg), value
+
+
+def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str = "path") -> sp.Expr:
+    """Parse ``text`` into a SymPy expression over ``variables`` using the safe allow-list.
+
+    Parameters
+    ----------
+    text
+        The user's expression, e.g. ``"0.008*x**2"``.
+    variables
+        Names the expression may use (from ``x``, ``y``, ``t``).
+    what
+        Word used in error messages ("path", "phi", ...).
+
+    Raises
+    ------
+    PathSyntaxError
+        For anything outside the language, naming the offending token and its 1-based column.
+    """
+    if not isinstance(text, str):
+        raise PathSyntaxError(f"{what} must be text, not {type(text).__name__}")
+    if len(text) > MAX_TEXT_LENGTH:
+        raise PathSyntaxError(f"{what} text is {len(text)} characters long; the limit is {MAX_TEXT_LENGTH}")
+    for column, char in enumerate(text, start=1):
+        if not (char.isascii() and (char.isprintable() or char == " ")):
+            raise PathSyntaxError(f"character {char!r} at column {column} is not allowed in a {what}")
+    stripped = text.lstrip()
+    offset = len(text) - len(stripped)
+    stripped = stripped.rstrip()
+    if not stripped:
+        raise PathSyntaxError(f"empty {what} expression")
+    try:
+        with warnings.catch_warnings():
+            # "1if x else 2" and '"\ "' only warn (SyntaxWarning, DeprecationWarning) and would print a second
+            # line on stderr: any warning from the parser refuses the text instead.
+            warnings.simplefilter("error")
+            tree = ast.parse(stripped, mode="eval")
+    except SyntaxError as exc:
+        column = (exc.offset or 1) + offset
+        reason = (exc.msg or "invalid syntax").split("\n")[0]
+        raise PathSyntaxError(f"syntax error in {what} at column {column}: {reason}") from None
+    except (ValueError, RecursionError, MemoryError) as exc:
+        raise PathSyntaxError(f"{what} cannot be parsed: {type(exc).__name__}") from None
+    symbol_table = {"x": S.x, "y": S.y, "t": S.t}
+    builder = _Builder(stripped, {name: symbol_table[name] for name in variables}, offset)
+    expr, _ = builder.visit(tree.body, depth=0)
+    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
+        raise PathSyntaxError(f"{what} is not a finite real expression: {expr}")
+    return expr
+
+
+class _RealAbs(sp.Function):
+    """``|u|`` for a real ``u``: d|u|/du = sign(u), whatever SymPy can prove about ``u``."""
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return _RealSign(self.args[0])
+
+
+class _RealSign(sp.Function):
+    """``sign(u)`` for a real ``u``, with derivative 0 (its value away from the jump)."""
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return sp.Integer(0)
+
+
+def real_derivative(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
+    """d expr / d var of a real-valued expression, with the delta of ``d|u|²/du²`` taken as 0.
+
+    A path is real where it is defined, so ``abs`` and ``sign`` are differentiated as functions of a
+    real argument (``|u|' = sign(u) u'``, ``sign' = 0``); SymPy's own rule would bring in ``re``,
+    ``im`` and ``DiracDelta`` whenever it cannot prove ``u`` real (``abs(log(x))``), which no
+    backend can print.
+    """
+    real = expr.replace(sp.Abs, _RealAbs).replace(sp.sign, _RealSign)
+    derivative = sp.diff(real, var).replace(_RealAbs, sp.Abs).replace(_RealSign, sp.sign)
+    return derivative.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """A checked path: the expression, its level-set form, and the direction it is flown.
+
+    Attributes
+    ----------
+    text
+        The text the user typed.
+    kind
+        ``"explicit"`` for ``y = f(x)``, ``"implicit"`` for ``phi(x, y) = 0``, ``"parametric"`` for
+        ``(X(t), Y(t))`` (see :mod:`acvf_design.paths.curves`).
+    expr
+        ``f(x)`` for an explicit path, ``phi`` for an implicit one, ``Tuple(X, Y)`` for a parametric one.
+    phi
+        The level-set function ``phi(x, y)`` whose zero set is the path (``f(x) - y``); ``None`` for
+        a parametric curve.
+    direction
+        ``+1`` or ``-1``: ``s`` (``d`` for a parametric curve); an explicit path is flown toward +x with ``s = +1``.
+    error_mode
+        ``"raw"`` (``e = s*phi``, the paper's eq. (4)), ``"normalised"`` (``e = s*phi/|grad phi|``) or,
+        for a parametric curve, ``"distance"`` (signed distance to the closest point).
+    curve, domain, closed
+        Parametric curves only: ``(X, Y)`` in ``t``, the domain ``(a, b)`` and whether the ends meet.
+    """
+
+    text: str
+    kind: str
+    expr: sp.Expr
+    phi: sp.Expr
+    direction: int = 1
+    error_mode: str = "raw"
+    meta: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    curve: tuple[sp.Expr, sp.Expr] | None = None
+    domain: tuple[float, float] | None = None
+    closed: bool = False
+
+    @cached_property
+    def df(self) -> sp.Expr:
+        """f'(x)."""
+        return real_derivative(self.expr, S.x)
+
+    @cached_property
+    def d2f(self) -> sp.Expr:
+        """f''(x)."""
+        return real_derivative(self.df, S.x)
+
+    @cached_property
+    def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
+        from acvf_design.codegen.numpy_backend import load_function
+
+        return load_function({"f": self.expr, "df": self.df, "d2f": self.d2f}, (S.x,))
+
+    def evaluate(self, x: Any) -> dict[str, np.ndarray]:
+        """f, f' and f'' at ``x`` (scalar or array).
+
+        Raises
+        ------
+        PathDomainError
+            Where any of them is undefined or not finite, naming the first such x.
+        """
+        xs = np.asarray(x, dtype=float)
+        values = {key: np.broadcast_to(np.asarray(val, dtype=float), xs.shape) for key, val in self._numeric(xs).items()}
+        bad = ~(np.isfinite(values["f"]) & np.isfinite(values["df"]) & np.isfinite(values["d2f"]))
+        if np.any(bad):
+            where = float(np.ravel(np.broadcast_to(xs, bad.shape))[np.argmax(np.ravel(bad))])
+            raise PathDomainError(f"path '{self.text}' is undefined or not finite at x = {where:g}")
+        return values
+
+    def describe(self) -> str:
+        """One line saying what the path is and how it is flown."""
+        if self.kind != "explicit":
+            from acvf_design.paths.curves import describe_curve
+
+            return describe_curve(self)
+        return f"explicit path y = {self.expr}, flown toward +x (s = +1), raw error e = f(x) - y"
+
+
+def explicit_path(expr: sp.Expr, text: str | None = None) -> PathSpec:
+    """The explicit path ``y = expr(x)`` as a :class:`PathSpec`."""
+    return PathSpec(text=text if text is not None else str(expr), kind="explicit", expr=expr, phi=expr - S.y)
+
+
+def parse_path(text: str, direction: str | int | None = None, **options: Any) -> PathSpec:
+    """Parse path text into a :class:`PathSpec`.
+
+    ``"0.008*x**2"`` (or ``"explicit: 0.008*x**2"``) is the explicit path ``y = 0.008 x²`` flown toward +x.
+    ``"implicit: PHI"`` and ``"parametric: X, Y; t in [A, B]"`` are curves flown in ``direction``
+    (``"ccw"``, the default, or ``"cw"``); see :mod:`acvf_design.paths.curves`, which also takes ``options``
+    (``error_mode``, ``box``, ``guard_radius``, ...).
+
+    Raises
+    ------
+    PathSyntaxError
+        If the text is outside the safe path language, or its slope is not real (``(-1)**x``).
+    ParameterError
+        For a direction other than the default on an explicit path, or an unknown direction.
+    PathDomainError
+        For an implicit curve with a singular point on it, or a parametric curve that stops.
+    """
+    from acvf_design.paths.curves import parse_direction, split_kind
+
+    kind, body = split_kind(text)
+    if kind != "explicit":
+        from acvf_design.paths.curves import parse_curve
+
+        return parse_curve(text, direction, **options)
+    if parse_direction(direction) not in (None, "ccw", 1) or options:
+        raise ParameterError(
+            "an explicit path y = f(x) is flown toward +x (s = +1) with the raw error; direction and curve options "
+            "apply to 'implicit: PHI' and 'parametric: X, Y; t in [A, B]' paths"
+        )
+    expr = parse_expression(body, ("x",))
+    spec = explicit_path(expr, text.strip())
+    if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
+        raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")
+    return spec

@@ -1,0 +1,296 @@
+"""The batched closed-loop kernel: RK4 over many cases with the metrics accumulated online, compiled from C.
+
+:class:`BatchKernel` compiles (once, cached) the closed-loop program of a derivation and runs it over
+an array of cases, split across threads (ctypes releases the GIL). :func:`run_batch` is what
+:func:`acvf_design.sim.simulate.simulate_batch` calls: same inputs, same :class:`BatchResult`, the same
+numbers as the NumPy path to rounding (1e-12).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from acvf_design.codegen.c_kernel import BATCH_ARRAYS, BLOCK, batch_source
+from acvf_design.codegen.compiler import (
+    BASELINE_FLAGS,
+    CompilerUnavailable,
+    build_library,
+    default_threads,
+    kernel_flags,
+    toolchain,
+    warn_fallback,
+)
+from acvf_design.laws.derive import Derivation
+from acvf_design.sim.closed_loop import A_MAX, AIRSPEED, WIND_X, WIND_Y, ClosedLoopProgram, closed_loop_program
+from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker
+
+_ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes.c_void_p)] * 2
+
+
+@dataclass
+class BatchState:
+    """Arrays of a batched run (one entry per case), named as :data:`~acvf_design.codegen.c_kernel.BATCH_ARRAYS`."""
+
+    arrays: dict[str, np.ndarray]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.arrays[name]
+
+
+class BatchKernel:
+    """The compiled batched RK4 kernel of one law on one path.
+
+    Parameters
+    ----------
+    derivation
+        The derived law; its program is printed into the kernel.
+    limited
+        Clip the lateral acceleration to ``a_max`` (then ``a_max`` is a per-case parameter).
+    variant
+        ``"simd"`` (vectorised across cases, ``-march=native`` when ``native``) or ``"scalar"``
+        (the single-core scalar baseline, plain ``-O3``).
+    native
+        Compile the vectorised kernel for this CPU (``-march=native``).
+    vector_math
+        Call libmvec's vector sin/cos/exp/... (default: yes, except with an acceleration limit).
+        They are within 3 ulp of libm but not unbiased (cos is off by -0.05 ulp on average); while
+        the turn rate is saturated at ``a_max`` nothing feeds the course error back, so that bias is
+        integrated open-loop and the metrics drift from NumPy's by up to ~4e-11 over 8 s. Without
+        them the loop calls libm itself, as NumPy does for these functions, and agrees to 1e-13.
+    extra_flags
+        Appended to the compiler flags (``acvf bench --variants`` compares builds with them).
+    """
+
+    def __init__(
+        self,
+        derivation: Derivation,
+        limited: bool = False,
+        variant: str = "simd",
+        native: bool = True,
+        vector_math: bool | None = None,
+        extra_flags: tuple[str, ...] = (),
+    ) -> None:
+        if variant not in ("simd", "scalar"):
+            raise ValueError(f"variant must be 'simd' or 'scalar', got {variant!r}")
+        self.derivation = derivation
+        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited)
+        self.variant = variant
+        tc = toolchain()
+        simd = variant == "simd"
+        self.vector_math = bool(simd and (not limited if vector_math is None else vector_math) and tc.vector_math)
+        decls = tc.simd_declarations() if self.vector_math else ()
+        self.source = batch_source(self.closed_loop.program, simd=simd, simd_declarations=decls)
+        self.flags = (kernel_flags(native, self.vector_math) if simd else BASELINE_FLAGS) + tuple(extra_flags)
+        self.library = build_library(self.source, self.flags, label=f"batch_{variant}")
+        self._fn = self.library.acvf_batch
+        self._fn.argtypes = _ARGTYPES
+        self._fn.restype = None
+        layout = self.library.acvf_layout()
+        expected = len(self.closed_loop.program.params) * 1000 + len(BATCH_ARRAYS)
+        if layout != expected:
+            raise RuntimeError(f"kernel layout {layout} does not match {expected}")
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        """Per-case parameters in kernel order: the law's, then ``model_w_x, model_w_y, model_v_a`` (and ``model_a_max``)."""
+        return self.closed_loop.program.param_names
+
+    def run(
+        self,
+        starts: np.ndarray,
+        params: Mapping[str, Any],
+        n_steps: int,
+        dt: float,
+        band: float = SETTLING_BAND,
+        threads: int | None = None,
+        progress: Callable[[int, int], None] | None = None,
+        slices: int | None = None,
+    ) -> BatchState:
+        """Fly every case of ``starts`` (``(n, 3)`` of ``x, y, chi``) for ``n_steps`` RK4 steps of ``dt``.
+
+        ``params`` maps every name of :attr:`param_names` to a scalar or an array of length n.
+        ``progress(i, n_steps)`` is called between time slices (``slices`` of them, default 1, or 100
+        with a progress callback).
+        """
+        starts = np.asarray(starts, dtype=float)
+        n = starts.shape[0]
+        arrays = {name: np.zeros(n) for name in BATCH_ARRAYS}
+        arrays["x"][:] = starts[:, 0]
+        arrays["y"][:] = starts[:, 1]
+        arrays["chi"][:] = starts[:, 2]
+        arrays["alive"][:] = 1.0
+        arrays["settle"][:] = np.nan
+        for name in ("fail_t", "fail_x", "fail_y"):
+            arrays[name][:] = np.nan
+        missing = set(self.param_names) - set(params)
+        if missing:
+            raise ValueError(f"missing kernel parameters {sorted(missing)}")
+        per_case = [np.ascontiguousarray(np.broadcast_to(np.asarray(params[name], dtype=float), (n,))) for name in self.param_names]
+        a_ptr = (ctypes.c_void_p * len(BATCH_ARRAYS))(*[arrays[name].ctypes.data for name in BATCH_ARRAYS])
+        p_ptr = (ctypes.c_void_p * len(per_case))(*[arr.ctypes.data for arr in per_case])
+        threads = min(threads or default_threads(), max(1, math.ceil(n / BLOCK)))
+        if slices is None:
+            slices = 100 if progress is not None else 1
+        slices = max(1, min(slices, n_steps + 1))
+        bounds = np.linspace(0, n_steps + 1, slices + 1).astype(int)
+        # Case chunks: a few per thread (whole blocks), taken in turn so a busy core does not hold the rest back.
+        blocks = math.ceil(n / BLOCK)
+        pieces = min(blocks, threads * 4) if threads > 1 else 1
+        per = math.ceil(blocks / pieces) * BLOCK
+        chunks = [(lo, min(n, lo + per)) for lo in range(0, n, per)]
+        fn = self._fn
+
+        def work(lo: int, hi: int, i0: int, i1: int) -> None:
+            fn(lo, hi, i0, i1, n_steps, dt, band, a_ptr, p_ptr)
+
+        pool = ThreadPoolExecutor(threads) if threads > 1 and len(chunks) > 1 else None
+        try:
+            for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+                if i1 <= i0:
+                    continue
+                if pool is None:
+                    for lo, hi in chunks:
+                        work(lo, hi, int(i0), int(i1))
+                else:
+                    for future in [pool.submit(work, lo, hi, int(i0), int(i1)) for lo, hi in chunks]:
+                        future.result()
+                if progress is not None:
+                    progress(min(int(i1), n_steps), n_steps)
+        finally:
+            if pool is not None:
+                pool.shutdown()
+        # keep the parameter buffers alive until here
+        del per_case
+        return BatchState(arrays)
+
+
+_KERNELS: dict[tuple[Any, ...], BatchKernel] = {}
+
+
+def batch_kernel(derivation: Derivation, limited: bool = False, variant: str = "simd", native: bool = True) -> BatchKernel:
+    """The :class:`BatchKernel` of ``derivation``, built once per process (and compiled once per machine)."""
+    key = (derivation.program, derivation.spec.text, limited, variant, native)
+    kernel = _KERNELS.get(key)
+    if kernel is None:
+        kernel = BatchKernel(derivation, limited, variant, native)
+        _KERNELS[key] = kernel
+    return kernel
+
+
+def tracker_from_state(state: BatchState, n_steps: int, dt: float, band: float = SETTLING_BAND) -> MetricTracker:
+    """A :class:`~acvf_design.sim.metrics.MetricTracker` holding the kernel's accumulators (for its ``results``)."""
+    n = state["x"].size
+    tracker = MetricTracker(n, band)
+    tracker.settle = state["settle"].copy()
+    tracker.sq_sum = state["sq_sum"].copy()
+    tracker.count = state["count"].copy()
+    tracker.peak = state["peak"].copy()
+    tracker.overshoot = state["overshoot"].copy()
+    tracker.initial_sign = state["init_sign"].copy()
+    tracker.last_e = state["last_e"].copy()
+    tracker.prev_abs = state["prev_abs"].copy()
+    tracker.prev_outside = state["prev_out"] != 0.0
+    tracker.prev_t = n_steps * dt
+    tracker.last_t = n_steps * dt
+    return tracker
+
+
+def run_batch(
+    derivation: Derivation, loop: Any, starts: np.ndarray, n_steps: int, dt: float, progress: Callable[[int, int], None] | None = None
+) -> Any:
+    """:func:`acvf_design.sim.simulate.simulate_batch` on the compiled kernel: the same :class:`~acvf_design.sim.simulate.BatchResult`.
+
+    Parameters
+    ----------
+    derivation
+        The derived law (checked with :func:`~acvf_design.sim.closed_loop.check_supported`).
+    loop
+        The simulator's :class:`~acvf_design.sim.simulate.ClosedLoop`: its checked parameters, per-case wind
+        ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max``.
+    starts
+        ``(n, 3)`` starts.
+    n_steps, dt
+        Number and length of the RK4 steps.
+    progress
+        Called as ``progress(i, n_steps)`` while it runs.
+    """
+    from acvf_design.sim.simulate import BatchResult
+
+    a_max = loop.model.a_max
+    kernel = batch_kernel(derivation, limited=a_max is not None)
+    n = starts.shape[0]
+    values: dict[str, Any] = dict(loop.params)
+    values[WIND_X.name] = loop.wind_x
+    values[WIND_Y.name] = loop.wind_y
+    values[AIRSPEED.name] = loop.airspeed
+    if a_max is not None:
+        values[A_MAX.name] = a_max
+    state = kernel.run(starts, values, n_steps, dt, SETTLING_BAND, progress=progress)
+    tracker = tracker_from_state(state, n_steps, dt)
+    alive = state["alive"] != 0.0
+    results = tracker.results(state["J"])
+    metrics = [m if alive[j] else None for j, m in enumerate(results)]
+    failures: list[str | None] = [None] * n
+    for j in np.flatnonzero(~alive):
+        failures[j] = f"undefined or not finite at x = {state['fail_x'][j]:g}, y = {state['fail_y'][j]:g} (t = {state['fail_t'][j]:g} s)"
+    final = np.stack([state["x"], state["y"], state["chi"]], axis=1)
+    return BatchResult(derivation.spec.text, derivation.law.name, metrics, final, failures)
+
+
+#: ``backend="auto"`` builds a kernel only for runs NumPy would take at least this long on (s):
+#: a first build takes 0.3-2 s (then it is cached on disk).
+AUTO_MIN_NUMPY_SECONDS = 0.5
+
+
+def numpy_seconds_estimate(cases: int, steps: int) -> float:
+    """Rough wall time of the NumPy path: 0.2 ms per RK4 step plus 1 µs per case-step (Table I law, this machine)."""
+    return steps * (2e-4 + 1e-6 * cases)
+
+
+def compiled_batch(
+    derivation: Derivation,
+    loop: Any,
+    starts: np.ndarray,
+    n_steps: int,
+    dt: float,
+    progress: Callable[[int, int], None] | None = None,
+    backend: str = "auto",
+) -> Any:
+    """:func:`run_batch` if ``backend`` allows it and the kernel can run this law; else ``None`` (use NumPy).
+
+    ``"auto"``: the compiled kernel where there is a compiler, the law is a pure function of the
+    state (a stateful parametric-curve program stays on NumPy) and the run pays for a build: the
+    kernel is already built in this process, or NumPy would take longer than a first build
+    (:func:`numpy_seconds_estimate` >= :data:`AUTO_MIN_NUMPY_SECONDS`); without a compiler a
+    one-line warning says NumPy is used. ``"compiled"``: the kernel or an error saying why not.
+    """
+    from acvf_design.codegen.program_kernel import check_backend
+    from acvf_design.errors import ParameterError
+    from acvf_design.sim.closed_loop import Unsupported, check_supported
+
+    check_backend(backend)
+    if backend == "numpy":
+        return None
+    try:
+        check_supported(derivation)
+        if backend == "auto":
+            key = (derivation.program, derivation.spec.text, loop.model.a_max is not None, "simd", True)
+            if key not in _KERNELS and numpy_seconds_estimate(starts.shape[0], n_steps) < AUTO_MIN_NUMPY_SECONDS:
+                return None
+        return run_batch(derivation, loop, starts, n_steps, dt, progress)
+    except Unsupported as exc:
+        if backend == "compiled":
+            raise ParameterError(f"backend 'compiled' cannot run this law: {exc}") from None
+        return None
+    except CompilerUnavailable as exc:
+        if backend == "compiled":
+            raise
+        warn_fallback(str(exc))
+        return None

@@ -1,0 +1,131 @@
+"""The closed loop as one symbolic :class:`~acvf_design.program.Program`: model (2)-(3) plus the law.
+
+The compiled kernels are printed from this program. It is not typed again: the wind triangle, the
+course model and the kinematics are the functions of :mod:`acvf_design.sim.model`, called here on SymPy
+symbols through a small array namespace, and the law's steps are the derivation's own program.
+
+Inputs are the state ``(x, y, chi)``; every per-case value (the law's gains, the wind
+``model_w_x, model_w_y``, the airspeed ``model_v_a`` and, when the acceleration is limited,
+``model_a_max``) is a parameter, so that one compiled kernel serves any batch. Outputs: ``x_dot, y_dot, chi_dot, j_dot`` (``j_dot = a_u²``, the
+effort integrand) and the terms the metrics need, ``e`` and ``a_u``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from acvf_design import symbols as S
+from acvf_design.laws.derive import Derivation
+from acvf_design.program import Param, Program
+from acvf_design.sim.model import course_rate, ground_speed, kinematics
+
+#: State outputs in RK4 order (the effort J is the fourth state).
+RATE_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot")
+#: Terms the online metrics need.
+METRIC_OUTPUTS = ("e", "a_u")
+
+# Model values as per-case parameters, named apart from any law parameter (NPFG's wind estimate is w_x, w_y).
+WIND_X = Param("model_w_x", 0.0, "true wind component along +x, m/s", "model eq. (2)", "real")
+WIND_Y = Param("model_w_y", 0.0, "true wind component along +y, m/s", "model eq. (2)", "real")
+AIRSPEED = Param("model_v_a", 10.0, "airspeed v_a, m/s", "model eq. (2)")
+A_MAX = Param("model_a_max", 1.0, "limit on |a_u|, m/s^2", "model (optional limit)")
+MODEL_PARAMS = (WIND_X, WIND_Y, AIRSPEED)
+
+#: Names the closed loop adds after the law's steps.
+_ADDED = ("v_g", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot")
+
+
+class SymbolicNamespace:
+    """The functions :mod:`acvf_design.sim.model` asks of its array namespace ``xp``, on SymPy expressions."""
+
+    cos = staticmethod(sp.cos)
+    sin = staticmethod(sp.sin)
+    sqrt = staticmethod(sp.sqrt)
+    atan2 = staticmethod(sp.atan2)
+    fmin = staticmethod(sp.Min)
+    fmax = staticmethod(sp.Max)
+
+
+@dataclass(frozen=True)
+class ClosedLoopProgram:
+    """A closed-loop program and how its parameters map onto a law and a model.
+
+    Attributes
+    ----------
+    program
+        Inputs ``x, y, chi``; parameters: the law's, then ``model_w_x, model_w_y, model_v_a`` (and ``model_a_max``).
+    law_params
+        Names of the law's parameters, in order.
+    limited
+        Whether the lateral acceleration is clipped (``a_max`` is then the last parameter).
+    """
+
+    program: Program
+    law_params: tuple[str, ...]
+    limited: bool
+
+
+class Unsupported(ValueError):
+    """A program the compiled kernels cannot run (the NumPy path runs it)."""
+
+
+def check_supported(derivation: Derivation) -> None:
+    """Raise :class:`Unsupported` unless the law's program is a pure function of ``(x, y, chi, v_g)`` with ``chi_c`` and ``alpha``.
+
+    Stateful programs (parametric curves carry the caller-owned ``w_prev``) stay on the NumPy path.
+    """
+    program = derivation.program
+    names = tuple(s.name for s in program.inputs)
+    if names != tuple(s.name for s in S.STATE_INPUTS):
+        raise Unsupported(f"law {derivation.law.name!r} on '{derivation.spec.text}' takes inputs {names}, not (x, y, chi, v_g)")
+    if "chi_c" not in program.outputs or "alpha" not in program.param_names:
+        raise Unsupported(f"law {derivation.law.name!r} has no chi_c output or no course-model constant alpha")
+    clash = {p.name for p in MODEL_PARAMS + (A_MAX,)} & set(program.param_names)
+    if clash:
+        raise Unsupported(f"law {derivation.law.name!r} has parameters {sorted(clash)}, names the kernels reserve")
+
+
+def closed_loop_program(derivation: Derivation, limited: bool = False) -> ClosedLoopProgram:
+    """The closed loop of ``derivation``'s law in the model of :mod:`acvf_design.sim.model`.
+
+    Parameters
+    ----------
+    derivation
+        The derived law on its path; its program is used step for step.
+    limited
+        Clip the course rate to ``±a_max/v_g`` (``a_max`` becomes a parameter).
+    """
+    guidance = derivation.program
+    check_supported(derivation)
+    clash = set(_ADDED[1:]) & {s.name for s, _ in guidance.steps}
+    if clash:
+        raise Unsupported(f"law {derivation.law.name!r} assigns {sorted(clash)}, names the closed loop needs")
+    xp = SymbolicNamespace
+    alpha = next(p.symbol for p in guidance.params if p.name == "alpha")
+    chi_c = next(s for s, _ in guidance.steps if s.name == "chi_c")
+    model_params = MODEL_PARAMS + ((A_MAX,) if limited else ())
+    w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
+    chi_dot, a_u = S.real("chi_dot"), S.real("a_u")
+    x_dot_expr, y_dot_expr = kinematics(S.chi, S.v_g, xp)
+    steps = (
+        ((S.v_g, ground_speed(S.chi, v_a, w_x, w_y, xp)),)
+        + guidance.steps
+        + (
+            (chi_dot, course_rate(S.chi, chi_c, alpha, S.v_g, A_MAX.symbol if limited else None, xp)),
+            (S.real("x_dot"), x_dot_expr),
+            (S.real("y_dot"), y_dot_expr),
+            (a_u, S.v_g * chi_dot),
+            (S.real("j_dot"), a_u * a_u),
+        )
+    )
+    program = Program(
+        name="acvf_closed_loop",
+        inputs=(S.x, S.y, S.chi),
+        params=guidance.params + model_params,
+        steps=steps,
+        outputs=RATE_OUTPUTS + METRIC_OUTPUTS,
+        header=guidance.header + ("closed loop: model eqs. (2)-(3)" + (" with |a_u| <= a_max" if limited else ""),),
+    )
+    return ClosedLoopProgram(program, guidance.param_names, limited)

@@ -1,0 +1,104 @@
+"""The batched RK4 kernel as numba code emitted by the Python backend: the alternative to the C kernel.
+
+Kept so that ``acvf bench`` can measure both on the same closed-loop program (the C kernel won: see
+:mod:`acvf_design.studies.benchmark`). The scalar-``math`` printer of :mod:`acvf_design.codegen.printers` prints
+the straight-line code; a template wraps it in a ``prange`` loop over cases (no fastmath: results
+agree with NumPy to rounding). numba's own compilation is cached next to the generated module.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import sys
+from collections.abc import Mapping
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from acvf_design.codegen.c_kernel import BATCH_ARRAYS
+from acvf_design.codegen.printers import PythonMathPrinter, straight_line
+from acvf_design.codegen.templating import render
+from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.laws.derive import Derivation
+from acvf_design.sim.batch import BatchState
+from acvf_design.sim.closed_loop import closed_loop_program
+from acvf_design.sim.metrics import SETTLING_BAND
+from acvf_design.version import __version__
+
+
+def numba_available() -> bool:
+    """Whether numba can be imported."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def numba_source(derivation: Derivation, limited: bool = False) -> str:
+    """Python source of the numba batched kernel of ``derivation``'s closed loop."""
+    program = closed_loop_program(derivation, limited).program
+    printer = PythonMathPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+    lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
+    return render(
+        "kernel_batch_numba.py.j2",
+        title=f"{program.name}: batched RK4 kernel (numba)",
+        version=__version__,
+        header=program.header,
+        params=list(program.param_names),
+        outputs=program.outputs,
+        lines=lines,
+        arrays=BATCH_ARRAYS,
+    )
+
+
+def load_module(source: str, label: str = "numba_batch") -> ModuleType:
+    """Import generated ``source`` from the cache folder under a registered name (numba's cache needs one)."""
+    digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
+    name = f"acvf_generated_{label}_{digest}"
+    if name in sys.modules:
+        return sys.modules[name]
+    path = cache_dir() / "kernels" / f"{name}.py"
+    if not path.exists() or path.read_text(encoding="utf-8") != source:
+        atomic_write_text(path, source)
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return module
+
+
+class NumbaBatchKernel:
+    """The numba counterpart of :class:`~acvf_design.sim.batch.BatchKernel` (same arrays, same results)."""
+
+    def __init__(self, derivation: Derivation, limited: bool = False) -> None:
+        self.closed_loop = closed_loop_program(derivation, limited)
+        self.source = numba_source(derivation, limited)
+        self.module = load_module(self.source)
+
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        """Per-case parameters, in kernel order."""
+        return self.closed_loop.program.param_names
+
+    def run(self, starts: np.ndarray, params: Mapping[str, Any], n_steps: int, dt: float, band: float = SETTLING_BAND) -> BatchState:
+        """Fly every case of ``starts`` for ``n_steps`` RK4 steps of ``dt`` (all threads numba has)."""
+        starts = np.asarray(starts, dtype=float)
+        n = starts.shape[0]
+        a = np.zeros((len(BATCH_ARRAYS), n))
+        index = {name: i for i, name in enumerate(BATCH_ARRAYS)}
+        a[index["x"]], a[index["y"]], a[index["chi"]] = starts[:, 0], starts[:, 1], starts[:, 2]
+        a[index["alive"]] = 1.0
+        for name in ("settle", "fail_t", "fail_x", "fail_y"):
+            a[index[name]] = math.nan
+        p = np.stack([np.broadcast_to(np.asarray(params[name], dtype=float), (n,)) for name in self.param_names])
+        self.module.batch(a, np.ascontiguousarray(p), 0, n, 0, n_steps + 1, n_steps, float(dt), float(band))
+        return BatchState({name: a[i] for name, i in index.items()})

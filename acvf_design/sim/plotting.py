@@ -1,0 +1,97 @@
+"""The four-panel figure of the paper's Figs. 3-5: trajectory, course, tracking error (zoomed), a_u."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_runs(
+    runs: Sequence[Any], axes: Any = None, labels: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)
+) -> Any:
+    """Overlay ``runs`` (:class:`~acvf_design.sim.simulate.SimResult`) on four panels; returns the figure."""
+    plt = _pyplot()
+    if axes is None:
+        fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    else:
+        fig = np.ravel(axes)[0].figure
+    ax_traj, ax_course, ax_err, ax_acc = np.ravel(axes)
+    labels = list(labels) if labels is not None else [r.label or r.law for r in runs]
+    for run, label in zip(runs, labels, strict=True):
+        h = run.history
+        line = ax_traj.plot(h["x"], h["y"], label=label)[0]
+        ax_traj.plot(h["x"][0], h["y"][0], "o", color=line.get_color(), ms=4)
+        ax_course.plot(h["t"], np.degrees(h["chi"]), label=label)
+        ax_err.plot(h["t"], h["e"], label=label)
+        ax_acc.plot(h["t"], h["a_u"], label=label)
+    _draw_paths(ax_traj, runs)
+    ax_traj.set(xlabel="x (m)", ylabel="y (m)", title="(a) trajectory")
+    ax_traj.set_aspect("equal", adjustable="datalim")
+    ax_course.set(xlabel="t (s)", ylabel="course χ (deg)", title="(b) course angle")
+    ax_err.set(xlabel="t (s)", ylabel="e (m)", title="(c) tracking error")
+    ax_acc.set(xlabel="t (s)", ylabel="a_u (m/s²)", title="(d) lateral acceleration")
+    ax_err.axhspan(-0.2, 0.2, color="0.9", zorder=0)
+    if zoom is not None and runs:
+        t_end = max(float(r.history["t"][-1]) for r in runs)
+        inset = ax_err.inset_axes([0.45, 0.45, 0.5, 0.45])
+        for run in runs:
+            inset.plot(run.history["t"], run.history["e"])
+        inset.set_xlim(0.2 * t_end, t_end)
+        inset.set_ylim(*zoom)
+        inset.axhline(0.2, color="0.6", lw=0.6, ls="--")
+        inset.axhline(-0.2, color="0.6", lw=0.6, ls="--")
+        inset.set_title("zoom", fontsize=8)
+        inset.tick_params(labelsize=7)
+    for ax in (ax_traj, ax_course, ax_err, ax_acc):
+        ax.grid(True, alpha=0.3)
+    ax_traj.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _draw_paths(ax: Any, runs: Sequence[Any]) -> None:
+    """Draw each distinct path once, over the x-range the runs cover."""
+    from acvf_design.paths.language import parse_path
+
+    seen: set[str] = set()
+    for run in runs:
+        if run.path in seen:
+            continue
+        seen.add(run.path)
+        try:
+            spec = parse_path(run.path)
+        except Exception:
+            continue
+        if spec.kind != "explicit":
+            from acvf_design.paths.curves import curve_polylines
+
+            for i, line in enumerate(curve_polylines(spec)):
+                label = f"path {run.path}" if (len(seen) == 1 and i == 0) else None
+                ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label=label)
+            continue
+        xs = np.asarray(run.history["x"])
+        lo, hi = float(np.min(xs)), float(np.max(xs))
+        pad = 0.05 * max(hi - lo, 1.0)
+        grid = np.linspace(lo - pad, hi + pad, 600)
+        try:
+            ys = spec.evaluate(grid)["f"]
+        except Exception:
+            continue
+        ax.plot(grid, ys, "k--", lw=1.0, label=f"path y = {run.path}" if len(seen) == 1 else None)
+
+
+def degrees(value: float) -> float:
+    """Radians to degrees (for labels)."""
+    return math.degrees(value)

@@ -1,0 +1,443 @@
+"""The OCP gap study: each law's effort beside the minimum-effort bound, and the bound's Pareto front.
+
+For a scenario (path, start, wind, horizon) every registered law is flown once; its closed-loop run
+is both a point ``(settling time, effort)`` and a warm start. The minimum-effort problem
+(:mod:`acvf_design.analysis.ocp`) is then solved over a grid of settle-by times that includes every law's own
+settling time, giving
+
+- the *front*: the best bound found against the settle-by time (non-increasing: a solution for a
+  shorter settle-by time is feasible for every longer one, and the sweep re-solves any point that
+  came out above its left neighbour from that neighbour's solution);
+- the *gap*: for each law that settles, its effort divided by the bound at its own settling time —
+  how far it is from the cheapest course-rate history that settles as fast.
+
+Bounds are the best local optima found, not certified minima; a settle-by time where no start
+converged is reported as infeasible with IPOPT's statuses, never as a number.
+
+What the bound allows: "settled" means |e| <= 0.2 m from t_s on, nothing about where the path is
+joined. On ``polynomial2`` (start (0, 50) above the cubic's S-bend) the best bound found flies nearly
+straight over the bend and joins the path on its rising branch near x = 110 m by t_s = 9.2 s
+(53.8 m²/s³), while every law descends to the nearest point of the path and then flies the bend
+(~250 m²/s³ of its effort). Its large effort/bound ratios there measure the settling definition as
+much as the laws. (Flying the path backwards is excluded by the forward-flight constraint of
+:mod:`acvf_design.analysis.ocp`.)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from acvf_design.analysis.ocp import LawRun, OcpProblem, Transcription, law_runs, solve_ocp
+from acvf_design.errors import InfeasibleError
+from acvf_design.sim.scenarios import Scenario, load_scenario, scenario_names
+
+#: Shooting intervals per second of horizon in the study (h = 0.04 s; the 2N check is reported).
+INTERVALS_PER_SECOND = 25
+#: Fractions of the horizon always on the settle-by grid (the laws' settling times are added).
+DEFAULT_FRACTIONS = (0.14, 0.15, 0.16, 0.18, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+
+
+def table1_scenario() -> Scenario:
+    """The paper's §V comparison (Table I): y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s."""
+    return load_scenario("table1")
+
+
+def paper_scenarios() -> list[str]:
+    """Names of the shipped scenarios (the paper's five cases)."""
+    return scenario_names()
+
+
+def default_intervals(horizon: float) -> int:
+    """Shooting intervals for a study's horizon: :data:`INTERVALS_PER_SECOND` per second (N = 375 for Table I's 15 s)."""
+    return max(2, int(round(INTERVALS_PER_SECOND * horizon)))
+
+
+@dataclass
+class FrontPoint:
+    """One settle-by time on the front: the bound found there, or why there is none."""
+
+    settle_by: float
+    bound: float | None
+    status: str
+    best_start: str | None
+    iterations: int
+    solve_time_s: float
+    starts: int
+    w: np.ndarray | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "settle_by_s": self.settle_by,
+            "bound": self.bound,
+            "status": self.status,
+            "best_start": self.best_start,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "starts": self.starts,
+        }
+
+
+@dataclass
+class GapRow:
+    """One law beside the bound at its own settling time."""
+
+    law: str
+    settled: bool
+    settling_time_s: float | None
+    control_effort: float | None
+    bound_at_settling: float | None
+    ratio: float | None
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "law": self.law,
+            "settled": self.settled,
+            "settling_time_s": self.settling_time_s,
+            "control_effort": self.control_effort,
+            "bound_at_settling": self.bound_at_settling,
+            "effort_over_bound": self.ratio,
+            "note": self.note,
+        }
+
+
+@dataclass
+class GapStudy:
+    """The front and the gap table of one scenario."""
+
+    scenario: Scenario
+    intervals: int
+    front: list[FrontPoint]
+    rows: list[GapRow]
+    runs: list[LawRun] = field(repr=False)
+    elapsed_s: float = 0.0
+    discretisation: dict[str, Any] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        sc = self.scenario
+        return {
+            "scenario": sc.name,
+            "title": sc.title,
+            "path": sc.path,
+            "start": {"x": sc.start[0], "y": sc.start[1], "chi_deg": round(math.degrees(sc.start[2]), 9)},
+            "airspeed": sc.model.airspeed,
+            "wind": {"speed": sc.model.wind_speed, "direction_deg": round(math.degrees(sc.model.wind_direction), 9)},
+            "horizon_s": sc.duration,
+            "intervals": self.intervals,
+            "bound_kind": "best local optimum found from the warm starts (not a certified minimum)",
+            "discretisation": self.discretisation,
+            "front": [p.to_dict() for p in self.front],
+            "laws": [r.to_dict() for r in self.rows],
+            "elapsed_s": self.elapsed_s,
+        }
+
+    def plot(self, ax: Any = None) -> Any:
+        """The front (bound against settle-by time) with every settled law as a point; returns the figure."""
+        from acvf_design.sim.plotting import _pyplot
+
+        plt = _pyplot()
+        if ax is None:
+            fig, ax = plt.subplots(figsize=(8, 5.5))
+        else:
+            fig = ax.figure
+        feasible = [p for p in self.front if p.bound is not None]
+        if feasible:
+            ax.plot([p.settle_by for p in feasible], [p.bound for p in feasible], "k.-", lw=1.5, label="minimum-effort bound (best found)")
+        infeasible = [p.settle_by for p in self.front if p.bound is None]
+        if infeasible:
+            ax.axvspan(
+                0.0, max(infeasible), color="0.88", zorder=0, label=f"no feasible solution found (settle-by <= {max(infeasible):.3g} s)"
+            )
+        for row in self.rows:
+            if row.settled and row.settling_time_s is not None and row.control_effort is not None:
+                ax.plot(
+                    row.settling_time_s,
+                    row.control_effort,
+                    "o",
+                    ms=7,
+                    label=f"{row.law} ({row.ratio:.2f}× bound)" if row.ratio else row.law,
+                )
+        unsettled = [row.law for row in self.rows if not row.settled]
+        if unsettled:
+            ax.text(0.01, 0.01, "not settled within the horizon: " + ", ".join(unsettled), transform=ax.transAxes, fontsize=8, va="bottom")
+        ax.set_yscale("log")
+        ax.set_xlim(0.0, self.scenario.duration)
+        ax.set(
+            xlabel="settling time / settle-by time (s)",
+            ylabel="control effort ∫a_u² dt (m²/s³)",
+            title=f"{self.scenario.name}: effort against settling time, y = {self.scenario.path}",
+        )
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        return fig
+
+
+def settle_grid(
+    horizon: float, runs: Sequence[LawRun], extra: Sequence[float] = (), fractions: Sequence[float] = DEFAULT_FRACTIONS
+) -> list[float]:
+    """Settle-by times: ``fractions`` of the horizon, every settled law's settling time, and ``extra``; sorted, unique.
+
+    A fraction within 1 µs of a law's settling time gives way to it (so each law's own time is on the grid).
+    """
+    exact: set[float] = set(float(t) for t in extra)
+    for run in runs:
+        if run.sim is not None and run.sim.metrics.settled and run.sim.metrics.settling_time_s is not None:
+            exact.add(float(run.sim.metrics.settling_time_s))
+    times = set(exact)
+    for f in fractions:
+        t = round(f * horizon, 9)
+        if all(abs(t - other) > 1e-6 for other in exact):
+            times.add(t)
+    return sorted(t for t in times if 0 < t < horizon)
+
+
+def pareto_front(
+    sc: Scenario,
+    settle_times: Sequence[float],
+    runs: Sequence[LawRun],
+    intervals: int | None = None,
+    perturbations: int = 0,
+    progress: Callable[[float], None] | None = None,
+    law_starts: str = "all",
+    transcription: Transcription | None = None,
+) -> list[FrontPoint]:
+    """The best bound found at each settle-by time, from the law runs and the neighbouring solutions.
+
+    The sweep runs from the longest settle-by time to the shortest, each point warm-started from the
+    laws and from the solution of the point after it; it stops at the first point where no start
+    converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
+    point whose bound exceeds its left neighbour's from that neighbour's (feasible) solution.
+
+    Parameters
+    ----------
+    law_starts
+        ``"all"``: every law run is a start at every point. ``"settled"``: only the laws that settle
+        by that point's time (their runs are feasible points there), or every law where none does —
+        several times cheaper on long horizons; each law's own settling time still starts from it.
+    """
+    if law_starts not in ("all", "settled"):
+        raise ValueError(f"law_starts must be 'all' or 'settled', got {law_starts!r}")
+    intervals = intervals or default_intervals(sc.duration)
+    tr = transcription or Transcription(_spec(sc), sc.model, sc.duration, intervals)
+    order = sorted(set(float(t) for t in settle_times), reverse=True)
+    points: dict[float, FrontPoint] = {}
+    previous: np.ndarray | None = None
+    stopped_at: float | None = None
+    for t_s in order:
+        if stopped_at is not None:
+            points[t_s] = FrontPoint(t_s, None, f"not attempted: no solution was found at {stopped_at:g} s", None, 0, 0.0, 0)
+            continue
+        if progress is not None:
+            progress(t_s)
+        extra = [("front neighbour", previous)] if previous is not None else []
+        chosen = list(runs) if law_starts == "all" else [r for r in runs if _settles_by(r, t_s)] or list(runs)
+        points[t_s] = _solve_point(sc, tr, t_s, chosen, extra, perturbations, intervals)
+        if points[t_s].bound is None:
+            stopped_at = t_s
+        else:
+            previous = points[t_s].w
+    ascending = sorted(points)
+    for left, right in zip(ascending, ascending[1:], strict=False):
+        a, b = points[left], points[right]
+        if a.bound is None or a.w is None or (b.bound is not None and b.bound <= a.bound * (1 + 1e-9)):
+            continue
+        retry = _solve_point(sc, tr, right, [], [("front neighbour (shorter settle-by)", a.w)], 0, intervals)
+        if retry.bound is not None and (b.bound is None or retry.bound < b.bound):
+            retry.starts += b.starts
+            retry.solve_time_s += b.solve_time_s
+            points[right] = retry
+    return [points[t] for t in ascending]
+
+
+def _settles_by(run: LawRun, t_s: float) -> bool:
+    m = run.sim.metrics if run.sim is not None else None
+    return bool(m is not None and m.settled and m.settling_time_s is not None and m.settling_time_s <= t_s)
+
+
+def _spec(sc: Scenario) -> Any:
+    from acvf_design.paths.language import parse_path
+
+    return parse_path(sc.path)
+
+
+def _solve_point(
+    sc: Scenario,
+    tr: Transcription,
+    t_s: float,
+    runs: Sequence[LawRun],
+    extra: Sequence[tuple[str, np.ndarray]],
+    perturbations: int,
+    intervals: int,
+) -> FrontPoint:
+    problem = OcpProblem(tr.spec, t_s, sc.start, sc.model, sc.duration, intervals)
+    try:
+        result = solve_ocp(problem, runs=list(runs), extra_starts=extra, perturbations=perturbations, refine=False, transcription=tr)
+    except InfeasibleError as exc:
+        return FrontPoint(t_s, None, str(exc), None, 0, 0.0, 0)
+    return FrontPoint(
+        t_s,
+        result.effort_lower_bound,
+        result.solver_status,
+        result.best_start,
+        result.iterations,
+        result.solve_time_s,
+        len(result.starts),
+        tr.pack(result.states, result.controls),
+    )
+
+
+def gap_rows(runs: Sequence[LawRun], front: Sequence[FrontPoint]) -> list[GapRow]:
+    """Each law beside the bound at its own settling time (looked up on ``front``)."""
+    by_time = {p.settle_by: p for p in front}
+    rows = []
+    for run in runs:
+        if run.sim is None:
+            rows.append(GapRow(run.law, False, None, None, None, None, f"skipped: {run.error}"))
+            continue
+        m = run.sim.metrics
+        if not m.settled or m.settling_time_s is None:
+            rows.append(GapRow(run.law, False, None, m.control_effort, None, None, f"did not settle within {m.duration_s:g} s"))
+            continue
+        point = by_time.get(float(m.settling_time_s))
+        if point is None or point.bound is None:
+            note = point.status if point is not None else "settling time not on the front grid"
+            rows.append(GapRow(run.law, True, m.settling_time_s, m.control_effort, None, None, note))
+            continue
+        rows.append(GapRow(run.law, True, m.settling_time_s, m.control_effort, point.bound, m.control_effort / point.bound))
+    return rows
+
+
+def gap_study(
+    sc: Scenario,
+    intervals: int | None = None,
+    laws: Sequence[str] | None = None,
+    fractions: Sequence[float] = DEFAULT_FRACTIONS,
+    extra_times: Sequence[float] = (),
+    perturbations: int = 0,
+    law_starts: str = "settled",
+    show_progress: bool = True,
+) -> GapStudy:
+    """Fly every law on ``sc``, sweep the front over a settle-by grid that includes their settling times, tabulate the gap.
+
+    The discretisation is checked at one point — the settling time of the proposed law (else of the
+    first law that settles) — by solving again at 2N (``GapStudy.discretisation``).
+    """
+    from tqdm import tqdm
+
+    from acvf_design.analysis.ocp import refine_solution
+
+    t0 = time.perf_counter()
+    intervals = intervals or default_intervals(sc.duration)
+    names = list(laws) if laws is not None else (list(sc.laws) or None)
+    runs = law_runs(sc.path, sc.start, sc.model, sc.duration, names, sc.params, sc.dt)
+    grid = settle_grid(sc.duration, runs, extra_times, fractions)
+    tr = Transcription(_spec(sc), sc.model, sc.duration, intervals)
+    bar = tqdm(total=len(grid), desc=f"ocp front {sc.name}", unit="point", disable=not show_progress, leave=False)
+    try:
+        front = pareto_front(sc, grid, runs, intervals, perturbations, lambda t: bar.update(1), law_starts, tr)
+    finally:
+        bar.close()
+    rows = gap_rows(runs, front)
+    check = None
+    reference = sorted((r for r in rows if r.bound_at_settling is not None), key=lambda r: r.law != "proposed")
+    if reference:
+        point = next(p for p in front if p.settle_by == reference[0].settling_time_s)
+        assert point.w is not None and point.bound is not None
+        problem = OcpProblem(tr.spec, point.settle_by, sc.start, sc.model, sc.duration, intervals)
+        check = {
+            "settle_by_s": point.settle_by,
+            "law": reference[0].law,
+            **refine_solution(problem, tr, tr.unpack(point.w)[1], point.bound),
+        }
+    return GapStudy(sc, intervals, front, rows, runs, time.perf_counter() - t0, check)
+
+
+def run_study(
+    out_dir: str | Path,
+    names: Sequence[str] | None = None,
+    intervals: int | None = None,
+    laws: Sequence[str] | None = None,
+    show_progress: bool = True,
+) -> dict[str, Any]:
+    """Run the gap study on each scenario; write ``ocp_gap.json`` and ``ocp_gap_<scenario>.png`` into ``out_dir``.
+
+    Returns the JSON payload that was written.
+    """
+    import io
+    import json
+
+    from acvf_design.fileio import atomic_write_bytes, atomic_write_text
+    from acvf_design.sim.plotting import _pyplot
+
+    out = Path(out_dir)
+    payload: dict[str, Any] = {"scenarios": []}
+    for name in names or paper_scenarios():
+        study = gap_study(load_scenario(name), intervals, laws, show_progress=show_progress)
+        fig = study.plot()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=120)
+        atomic_write_bytes(out / f"ocp_gap_{name}.png", buffer.getvalue())
+        _pyplot().close(fig)
+        payload["scenarios"].append({**study.to_dict(), "figure": f"ocp_gap_{name}.png"})
+    atomic_write_text(out / "ocp_gap.json", json.dumps(payload, indent=2, allow_nan=False))
+    return payload
+
+
+def study_main(argv: Sequence[str] | None = None) -> int:
+    """Command line of ``studies/ocp_gap.py``: ``--out DIR [--scenario NAME ...] [--intervals N] [--laws A,B]``.
+
+    Prints the files written; bad input is one line on stderr and exit status 2.
+    """
+    import argparse
+    import sys
+
+    from acvf_design.errors import AcvfError, ParameterError
+
+    parser = argparse.ArgumentParser(prog="ocp_gap.py", description=(__doc__ or "").split("\n")[0])
+    parser.add_argument("--out", required=True, help="folder for ocp_gap.json and the figures")
+    parser.add_argument("--scenario", action="append", default=None, help="scenario name (repeatable; default: all shipped)")
+    parser.add_argument("--intervals", type=int, default=None, help=f"shooting intervals (default {INTERVALS_PER_SECOND} per second)")
+    parser.add_argument("--laws", default=None, help="comma-separated laws (default: each scenario's)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        if args.intervals is not None and args.intervals < 2:
+            raise ParameterError(f"--intervals must be >= 2, got {args.intervals}")
+        laws = [n.strip() for n in args.laws.split(",") if n.strip()] if args.laws else None
+        payload = run_study(args.out, args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
+    except AcvfError as exc:
+        print(f"ocp_gap: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    print(out / "ocp_gap.json")
+    for item in payload["scenarios"]:
+        print(out / item["figure"])
+    return 0
+
+
+__all__ = [
+    "FrontPoint",
+    "GapRow",
+    "Scenario",
+    "GapStudy",
+    "gap_rows",
+    "gap_study",
+    "paper_scenarios",
+    "pareto_front",
+    "run_study",
+    "default_intervals",
+    "settle_grid",
+    "study_main",
+    "table1_scenario",
+]

@@ -1,0 +1,474 @@
+"""Sensitivity studies that explain the published numbers this toolkit does not reproduce.
+
+Table I's proposed row reproduces (4.2479 s / 342.75 against 4.24 / 342.5); Nelson's settling time
+reproduces (4.108 s against 4.11) but its effort (1560.8) does not, and neither does the arcsine row of
+[19], whose formula is not available (our row is a RECONSTRUCTION). Each study here varies one thing the
+paper leaves open and shows whether it can account for the gap:
+
+- :func:`nelson_gains` -- Nelson's κ and ε (not given in the paper) over a grid, at the step and at half
+  the step: the effort stays within a few hundred m²/s³ wherever the run is converged; it reaches the
+  published 1560.8 only where the boundary layer is so thin that fixed-step RK4 chatters (κ·dt/ε beyond
+  RK4's stability limit ≈ 2.785), i.e. where the number depends on the integration step.
+- :func:`chattering` -- ε → 0 for the sliding-mode laws and the discontinuous sign law: once the
+  boundary layer is thinner than RK4 resolves, the effort jumps and depends on the step; the sign law (16)
+  chatters at every step size, far above the ideal sliding-mode effort.
+- :func:`horizon` -- the integration horizon of the effort: how the effort grows with T, and at which
+  T (if any within the run) each law's effort would equal the published value.
+- :func:`effort_definition` -- a_u = v_g·χ̇ (shared/DESIGN.md; reproduces the proposed row) against the
+  paper's §IV text a_u = v_g·χ̃ and against v_a·χ̇.
+- :func:`arcsine_reconstructions` -- other plausible arcsine arguments and the (η, ε) of the chosen one:
+  the spread of what a reconstruction of [19] can give, beside the published 4.63 s / 1121.1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import sympy as sp
+
+from acvf_design.laws.arcsine import ArcsineLaw
+from acvf_design.laws.base import SlidingModeLaw
+from acvf_design.laws.derive import derive
+from acvf_design.sim.scenarios import Scenario, load_scenario
+from acvf_design.sim.simulate import SimResult, simulate, simulate_batch
+from acvf_design.studies.reproduce import FIG5_LAWS, StudyResult
+
+#: Stability limit of classical RK4 on the negative real axis (h·λ): inside the boundary layer the
+#: sliding-mode laws give dχ̃/dt = −(gain/ε) χ̃, so gain·dt/ε beyond this chatters.
+RK4_REAL_STABILITY = 2.785293563405282
+
+NELSON_KAPPAS = (0.5, math.pi / 2, 3.0, 5.0, 10.0)
+NELSON_EPSS = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
+CHATTER_EPSS = (1.0, 0.1, 0.01, 0.001, 0.0003, 0.0001)
+SIGN_DTS = (2e-3, 1e-3, 5e-4)
+HORIZONS = (5.0, 10.0, 15.0, 20.0, 30.0, 60.0)
+
+
+def _plt() -> Any:
+    from acvf_design.sim.plotting import _pyplot
+
+    return _pyplot()
+
+
+def _table1(duration: float | None, dt: float | None) -> tuple[Scenario, float, float]:
+    scen = load_scenario("table1")
+    return scen, float(duration if duration is not None else scen.duration), float(dt if dt is not None else scen.dt)
+
+
+#: Grids at least this large run batched (the compiled kernel where available, else NumPy over cases).
+BATCH_THRESHOLD = 4
+
+
+def _sweep(scen: Scenario, law: str, grid: Sequence[dict[str, float]], duration: float, dt: float) -> list[dict[str, Any]]:
+    """Metrics of ``law`` on ``scen`` for every parameter dict of ``grid`` (one batched run, or scalar runs)."""
+    derivation = derive(scen.path, law)
+    if len(grid) < BATCH_THRESHOLD:
+        out = []
+        for case in grid:
+            result = simulate(
+                derivation, start=scen.start, model=scen.model, params={**scen.law_params(law), **case}, duration=duration, dt=dt
+            )
+            out.append({**case, **result.metrics.to_dict(), "failure": None})
+        return out
+    names = sorted({key for case in grid for key in case})
+    params = {name: np.array([case[name] for case in grid], dtype=float) for name in names}
+    starts = np.tile(np.asarray(scen.start, dtype=float), (len(grid), 1))
+    params = {**scen.law_params(law), **params}
+    batch = simulate_batch(derivation, starts=starts, model=scen.model, params=params, duration=duration, dt=dt)
+    out = []
+    for case, metrics, failure in zip(grid, batch.metrics, batch.failures, strict=True):
+        out.append({**case, **(metrics.to_dict() if metrics is not None else {}), "failure": failure})
+    return out
+
+
+def nelson_gains(
+    duration: float | None = None, dt: float | None = None, kappas: Sequence[float] = NELSON_KAPPAS, epss: Sequence[float] = NELSON_EPSS
+) -> StudyResult:
+    """Nelson's κ and ε on the Table I scenario, at the step and half the step, beside the published row."""
+    scen, horizon, step = _table1(duration, dt)
+    grid = [{"kappa": float(kappa), "eps": float(eps)} for kappa in kappas for eps in epss]
+    full = _sweep(scen, "nelson", grid, horizon, step)
+    half = _sweep(scen, "nelson", grid, horizon, step / 2)
+    paper = scen.published.get("nelson", {})
+    rows = []
+    for case, a, b in zip(grid, full, half, strict=True):
+        effort, effort_half = a.get("control_effort"), b.get("control_effort")
+        change = None if effort is None or effort_half is None else abs(effort_half - effort) / max(abs(effort), 1e-300)
+        stiffness = case["kappa"] * step / case["eps"]
+        rows.append(
+            {
+                **case,
+                "settling_time_s": a.get("settling_time_s"),
+                "control_effort": effort,
+                "peak_accel": a.get("peak_accel"),
+                "settling_time_s_half_step": b.get("settling_time_s"),
+                "control_effort_half_step": effort_half,
+                "effort_change_on_halving": change,
+                "rk4_stiffness": stiffness,
+                "rk4_boundary_layer_stable": stiffness < RK4_REAL_STABILITY,
+                # Resolved: RK4 is stable inside the boundary layer AND halving the step changes the effort < 0.1 %.
+                "step_converged": change is not None and change < 1e-3 and stiffness < RK4_REAL_STABILITY,
+            }
+        )
+    converged = [row["control_effort"] for row in rows if row["step_converged"] and row["control_effort"] is not None]
+    data = {
+        "study": "sensitivity_nelson",
+        "scenario": scen.name,
+        "duration": horizon,
+        "dt": step,
+        "published": paper,
+        "converged_effort_range": [min(converged), max(converged)] if converged else None,
+        "finding": (
+            "Where the run is resolved (RK4 stable inside the boundary layer, kappa*dt/eps < 2.785, and halving the step changes "
+            "the effort < 0.1 %) the effort stays in the range above, far below the published value, while the settling time "
+            "stays at the published 4.11 s; larger efforts appear only where the boundary layer is thinner than RK4 can resolve "
+            "at this step: chattering, step-dependent numbers."
+        ),
+        "rows": rows,
+    }
+    plt = _plt()
+    fig, (ax_e, ax_t) = plt.subplots(1, 2, figsize=(11, 4))
+    for kappa in kappas:
+        sel = [row for row in rows if row["kappa"] == float(kappa)]
+        eps_values = [row["eps"] for row in sel]
+        line = ax_e.loglog(eps_values, [row["control_effort"] or np.nan for row in sel], "o-", label=f"κ = {kappa:.3g}")[0]
+        ax_e.loglog(eps_values, [row["control_effort_half_step"] or np.nan for row in sel], "x--", color=line.get_color())
+        ax_t.semilogx(eps_values, [row["settling_time_s"] or np.nan for row in sel], "o-", color=line.get_color())
+    if "control_effort" in paper:
+        ax_e.axhline(paper["control_effort"], color="k", ls=":", label=f"paper {paper['control_effort']:g}")
+    if "settling_time_s" in paper:
+        ax_t.axhline(paper["settling_time_s"], color="k", ls=":", label=f"paper {paper['settling_time_s']:g}")
+    ax_e.set(xlabel="ε (rad)", ylabel="effort ∫a_u² dt (m²/s³)", title=f"Nelson: effort (o dt = {step:g} s, x dt/2)")
+    ax_t.set(xlabel="ε (rad)", ylabel="settling time (s)", title="Nelson: settling time")
+    for ax in (ax_e, ax_t):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return StudyResult("sensitivity_nelson", data, rows, {"sensitivity_nelson": fig})
+
+
+def chattering(
+    duration: float | None = None,
+    dt: float | None = None,
+    laws: Sequence[str] = FIG5_LAWS,
+    epss: Sequence[float] = CHATTER_EPSS,
+    sign_dts: Sequence[float] = SIGN_DTS,
+) -> StudyResult:
+    """ε → 0 for the sat laws (at the step and half of it) and the sign law (16) at several steps."""
+    scen, horizon, step = _table1(duration, dt)
+    rows: list[dict[str, Any]] = []
+    for law in laws:
+        grid = [{"eps": float(eps)} for eps in epss]
+        full = _sweep(scen, law, grid, horizon, step)
+        half = _sweep(scen, law, grid, horizon, step / 2)
+        for case, a, b in zip(grid, full, half, strict=True):
+            rows.append(
+                {
+                    "law": law,
+                    "switching": "sat",
+                    "eps": case["eps"],
+                    "dt": step,
+                    "settling_time_s": a.get("settling_time_s"),
+                    "control_effort": a.get("control_effort"),
+                    "control_effort_half_step": b.get("control_effort"),
+                    "peak_accel": a.get("peak_accel"),
+                }
+            )
+    for sign_dt in sign_dts:
+        n = horizon / sign_dt
+        if abs(n - round(n)) > 1e-6 * n:
+            continue
+        result = simulate(
+            scen.path, "proposed-sign", scen.start, scen.model, scen.law_params("proposed-sign"), duration=horizon, dt=sign_dt
+        )
+        m = result.metrics
+        rows.append(
+            {
+                "law": "proposed-sign",
+                "switching": "sign",
+                "eps": 0.0,
+                "dt": sign_dt,
+                "settling_time_s": m.settling_time_s,
+                "control_effort": m.control_effort,
+                "control_effort_half_step": None,
+                "peak_accel": m.peak_accel,
+            }
+        )
+    # Runs whose effort lands within 1 % of a published effort: listed with the half-step effort, which
+    # shows whether such a match is a property of the law or of the integration step.
+    matches = [
+        {
+            "law": row["law"],
+            "eps": row["eps"],
+            "dt": row["dt"],
+            "control_effort": row["control_effort"],
+            "control_effort_half_step": row["control_effort_half_step"],
+            "published_law": name,
+            "published_effort": values["control_effort"],
+        }
+        for row in rows
+        for name, values in scen.published.items()
+        if "control_effort" in values
+        and row["control_effort"] is not None
+        and abs(row["control_effort"] / values["control_effort"] - 1.0) <= 0.01
+    ]
+    data = {
+        "study": "sensitivity_chattering",
+        "scenario": scen.name,
+        "duration": horizon,
+        "dt": step,
+        "published": scen.published,
+        "published_effort_matches": matches,
+        "finding": (
+            "While gain*dt/eps stays below RK4's stability limit (2.785) the sat laws are resolved and their effort tends, as "
+            "eps -> 0, to the ideal sliding-mode value; beyond it the course error chatters at the step, the effort jumps and "
+            "halving the step changes it. The sign law (16) switches by +-eta within every step whatever the step, which adds "
+            "a term of the order of v_g^2 eta^2 to a_u^2: its effort barely changes with the step but stays far above the ideal "
+            "sliding value."
+        ),
+        "rows": rows,
+    }
+    plt = _plt()
+    fig, (ax_sat, ax_sign) = plt.subplots(1, 2, figsize=(11, 4))
+    for law in laws:
+        sel = [row for row in rows if row["law"] == law and row["switching"] == "sat"]
+        line = ax_sat.loglog([r["eps"] for r in sel], [r["control_effort"] or np.nan for r in sel], "o-", label=f"{law} dt={step:g}")[0]
+        ax_sat.loglog([r["eps"] for r in sel], [r["control_effort_half_step"] or np.nan for r in sel], "x--", color=line.get_color())
+    for law, values in scen.published.items():
+        if "control_effort" in values:
+            ax_sat.axhline(values["control_effort"], ls=":", color="0.4", lw=0.8)
+            ax_sat.text(max(epss), values["control_effort"], f" paper {law}", fontsize=7, va="bottom", ha="right")
+    sign_rows = [row for row in rows if row["switching"] == "sign"]
+    ax_sign.loglog([r["dt"] for r in sign_rows], [r["control_effort"] for r in sign_rows], "o-", label="proposed-sign (eq. 16)")
+    ax_sat.set(xlabel="ε (rad)", ylabel="effort (m²/s³)", title="sat laws: ε → 0 (o dt, x dt/2)")
+    ax_sign.set(xlabel="RK4 step (s)", ylabel="effort (m²/s³)", title="sign law (16): chattering at every step size")
+    for ax in (ax_sat, ax_sign):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return StudyResult("sensitivity_chattering", data, rows, {"sensitivity_chattering": fig})
+
+
+def _effort_at(result: SimResult, t: float) -> float:
+    return float(np.interp(t, result.history["t"], result.history["effort"]))
+
+
+def horizon(
+    duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS, horizons: Sequence[float] = HORIZONS
+) -> StudyResult:
+    """Effort integrated to each horizon T (from one run to the longest), and the T matching the published effort."""
+    scen, _, step = _table1(None, dt)
+    longest = float(duration if duration is not None else max(horizons))
+    rows: list[dict[str, Any]] = []
+    runs: dict[str, SimResult] = {}
+    for law in laws:
+        result = simulate(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=longest, dt=step, label=law)
+        runs[law] = result
+        paper = scen.published.get(law, {}).get("control_effort")
+        effort = result.history["effort"]
+        reach = None
+        if paper is not None and effort[-1] >= paper:
+            reach = float(np.interp(paper, effort, result.history["t"]))
+        for t in horizons:
+            if t <= longest + 1e-9:
+                rows.append({"law": law, "horizon_s": float(t), "control_effort": _effort_at(result, t), "paper_effort_at_15_s": paper})
+        rows.append(
+            {"law": law, "horizon_s": None, "control_effort": None, "paper_effort_at_15_s": paper, "horizon_reaching_paper_effort_s": reach}
+        )
+    data = {
+        "study": "sensitivity_horizon",
+        "scenario": scen.name,
+        "duration": longest,
+        "dt": step,
+        "published": scen.published,
+        "finding": "Effort keeps growing after settling (flying the curved path costs a_u too); the horizon that would match each published effort is listed where it lies within the run.",
+        "rows": rows,
+    }
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for law, result in runs.items():
+        line = ax.plot(result.history["t"], result.history["effort"], label=law)[0]
+        paper = scen.published.get(law, {}).get("control_effort")
+        if paper is not None:
+            ax.plot([15.0], [paper], "s", color=line.get_color(), ms=6)
+    ax.axvline(15.0, color="0.5", ls=":", lw=0.8)
+    ax.set(xlabel="horizon T (s)", ylabel="∫₀ᵀ a_u² dt (m²/s³)", title="effort against the integration horizon (squares: Table I at 15 s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return StudyResult("sensitivity_horizon", data, rows, {"sensitivity_horizon": fig})
+
+
+#: Effort definitions compared by :func:`effort_definition`: name -> (description, integrand from the history).
+EFFORT_DEFINITIONS: dict[str, tuple[str, Callable[[dict[str, np.ndarray], float], np.ndarray]]] = {
+    "v_g*chi_dot": ("a_u = v_g χ̇ (shared/DESIGN.md; the toolkit's definition)", lambda h, va: h["v_g"] * h["chi_dot"]),
+    "v_g*chi_tilde": ("a_u = v_g χ̃ (the paper's §IV text)", lambda h, va: h["v_g"] * h["chi_tilde"]),
+    "v_a*chi_dot": ("a_u = v_a χ̇ (airspeed instead of ground speed)", lambda h, va: va * h["chi_dot"]),
+}
+
+
+def effort_definition(duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS) -> StudyResult:
+    """The Table I effort under each definition of a_u (trapezoidal ∫a_u² dt over the recorded samples)."""
+    scen, horizon_s, step = _table1(duration, dt)
+    rows: list[dict[str, Any]] = []
+    for law in laws:
+        result = simulate(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=horizon_s, dt=step)
+        paper = scen.published.get(law, {}).get("control_effort")
+        for key, (description, integrand) in EFFORT_DEFINITIONS.items():
+            a_u = integrand(result.history, scen.model.airspeed)
+            effort = float(np.trapezoid(a_u * a_u, result.history["t"]))
+            rows.append(
+                {
+                    "law": law,
+                    "definition": key,
+                    "description": description,
+                    "control_effort": effort,
+                    "paper": paper,
+                    "ratio_paper_to_toolkit": None if paper is None or effort == 0 else paper / effort,
+                }
+            )
+        rows.append(
+            {
+                "law": law,
+                "definition": "v_g*chi_dot (integrated state)",
+                "description": "the same definition integrated by RK4 as a state (the simulator's number)",
+                "control_effort": result.metrics.control_effort,
+                "paper": paper,
+                "ratio_paper_to_toolkit": None if paper is None else paper / result.metrics.control_effort,
+            }
+        )
+    data = {
+        "study": "sensitivity_effort_definition",
+        "scenario": scen.name,
+        "duration": horizon_s,
+        "dt": step,
+        "published": scen.published,
+        "reproduced_within_1_percent": {
+            key: [
+                row["law"]
+                for row in rows
+                if row["definition"] == key and row["paper"] is not None and abs(row["control_effort"] / row["paper"] - 1) <= 0.01
+            ]
+            for key in EFFORT_DEFINITIONS
+        },
+        "rows": rows,
+    }
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    keys = list(EFFORT_DEFINITIONS)
+    pos = np.arange(len(laws))
+    width = 0.8 / (len(keys) + 1)
+    for i, key in enumerate(keys):
+        values = [next(r["control_effort"] for r in rows if r["law"] == law and r["definition"] == key) for law in laws]
+        ax.bar(pos + i * width, values, width, label=key)
+    ax.bar(
+        pos + len(keys) * width,
+        [scen.published.get(law, {}).get("control_effort", np.nan) for law in laws],
+        width,
+        label="paper",
+        color="k",
+    )
+    ax.set_xticks(pos + width * len(keys) / 2, [f"{law}{'*' if law == 'arcsine' else ''}" for law in laws])
+    ax.set_yscale("log")
+    ax.set(ylabel="∫a_u² dt (m²/s³)", title="Table I effort under each a_u definition (* reconstruction)")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return StudyResult("sensitivity_effort_definition", data, rows, {"sensitivity_effort_definition": fig})
+
+
+class _ArcsineVariant(SlidingModeLaw):
+    """An arcsine field asin(u(k e)) with the sliding-mode command (19): a study object, not a registered law."""
+
+    params = ArcsineLaw.params
+    reconstruction = True
+    gain_name = "eta"
+    switching = "sat"
+    citation = ArcsineLaw.citation
+    VARIANTS: ClassVar[dict[str, str]] = {
+        "rational": "asin(k e / (1 + k|e|))  [the registered reconstruction]",
+        "tanh": "asin(tanh(k e))",
+        "algebraic": "asin(k e / sqrt(1 + (k e)^2)) = atan(k e)  [identical to Nelson's field with chi_inf = pi/2]",
+    }
+
+    def __init__(self, variant: str) -> None:
+        if variant not in self.VARIANTS:
+            raise ValueError(variant)
+        self.variant = variant
+        self.name = f"arcsine-{variant}"
+        self.title = f"RECONSTRUCTION variant: chi_t + {self.VARIANTS[variant]}"
+
+    def profile(self, e: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
+        k = self.param_symbol("k")
+        ke = k * sp.Abs(e)
+        if self.variant == "rational":
+            return sp.asin(k * e / (1 + ke)), k / ((1 + ke) * sp.sqrt(1 + 2 * ke))
+        if self.variant == "tanh":
+            return sp.asin(sp.tanh(k * e)), k / sp.cosh(k * e)
+        return sp.asin(k * e / sp.sqrt(1 + (k * e) ** 2)), k / (1 + (k * e) ** 2)
+
+
+ARCSINE_ETAS = (0.5, 1.0, 2.0)
+ARCSINE_EPSS = (1.0, 0.3, 0.1)
+
+
+def arcsine_reconstructions(
+    duration: float | None = None, dt: float | None = None, etas: Sequence[float] = ARCSINE_ETAS, epss: Sequence[float] = ARCSINE_EPSS
+) -> StudyResult:
+    """What a reconstruction of [19] can give: three arcsine arguments, and (η, ε) for the registered one."""
+    scen, horizon_s, step = _table1(duration, dt)
+    paper = scen.published.get("arcsine", {})
+    rows: list[dict[str, Any]] = []
+    runs = []
+    for variant, description in _ArcsineVariant.VARIANTS.items():
+        law = _ArcsineVariant(variant)
+        result = simulate(derive(scen.path, law), start=scen.start, model=scen.model, duration=horizon_s, dt=step, label=law.name)
+        runs.append(result)
+        rows.append({"variant": variant, "field": description, "eta": 1.0, "eps": 1.0, **result.metrics.to_dict()})
+    grid = [{"eta": float(eta), "eps": float(eps)} for eta in etas for eps in epss]
+    for case in _sweep(scen, "arcsine", grid, horizon_s, step):
+        rows.append({"variant": "rational", "field": _ArcsineVariant.VARIANTS["rational"], **case})
+    settles = [row["settling_time_s"] for row in rows if row.get("settling_time_s") is not None]
+    efforts = [row["control_effort"] for row in rows if row.get("control_effort") is not None]
+    data = {
+        "study": "sensitivity_arcsine",
+        "scenario": scen.name,
+        "duration": horizon_s,
+        "dt": step,
+        "published": paper,
+        "note": "RECONSTRUCTION: the formula of [19] is not available; these are candidate fields, not [19].",
+        "settling_time_range_s": [min(settles), max(settles)] if settles else None,
+        "effort_range": [min(efforts), max(efforts)] if efforts else None,
+        "rows": rows,
+    }
+    from acvf_design.sim.plotting import plot_runs
+
+    fig = plot_runs(runs)
+    fig.suptitle(
+        f"arcsine RECONSTRUCTION candidates (paper [19]: {paper.get('settling_time_s')} s, {paper.get('control_effort')} m²/s³)", fontsize=9
+    )
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    return StudyResult("sensitivity_arcsine", data, rows, {"sensitivity_arcsine": fig})
+
+
+SENSITIVITY_STUDIES: dict[str, Callable[..., StudyResult]] = {
+    "sensitivity_nelson": nelson_gains,
+    "sensitivity_chattering": chattering,
+    "sensitivity_horizon": horizon,
+    "sensitivity_effort_definition": effort_definition,
+    "sensitivity_arcsine": arcsine_reconstructions,
+}
+
+__all__ = [
+    "EFFORT_DEFINITIONS",
+    "RK4_REAL_STABILITY",
+    "SENSITIVITY_STUDIES",
+    "arcsine_reconstructions",
+    "chattering",
+    "effort_definition",
+    "horizon",
+    "nelson_gains",
+]

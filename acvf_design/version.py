@@ -1,0 +1,3 @@
+"""The package version, kept in one module so any module can read it without importing the package root."""
+
+__version__ = "0.1.0"
