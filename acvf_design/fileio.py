@@ -1,10 +1,14 @@
-"""Atomic file writing: a reader sees the old file or the new one, never half of either."""
+"""Atomic file writing (a reader sees the old file or the new one, never half of either) and strict-JSON values."""
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
@@ -43,3 +47,29 @@ def cache_dir() -> Path:
         base = Path(tempfile.gettempdir()) / "acvf_design_cache"
         base.mkdir(parents=True, exist_ok=True)
     return base
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` ready for strict JSON: NumPy types as Python ones, non-finite floats as ``None``.
+
+    Dicts keep their order (keys become strings), tuples become lists, arrays nested lists and paths
+    strings; anything else is returned as it is.
+    """
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        number = float(value)
+        return number if math.isfinite(number) else None
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return value

@@ -327,6 +327,11 @@ class PathSpec:
     domain: tuple[float, float] | None = None
     closed: bool = False
 
+    @property
+    def default_duration_s(self) -> float:
+        """Default simulated horizon (s): 15 for y = f(x) (Table I's), 30 for implicit and parametric curves (a lap)."""
+        return 15.0 if self.kind == "explicit" else 30.0
+
     @cached_property
     def df(self) -> sp.Expr:
         """f'(x)."""

@@ -1,0 +1,56 @@
+"""The one classical RK4 step, shared by the scalar simulator, the batched NumPy path and the OCP.
+
+The step is plain arithmetic, so the same function integrates Python floats (a tuple state),
+NumPy arrays (one row per case) and CasADi symbols (the OCP's transcription). The compiled C and
+numba kernels print the same stages in their templates and are tested equal to it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+State = TypeVar("State")
+
+
+def _shift(state: Any, h: float, k: Any) -> Any:
+    if isinstance(state, (tuple, list)):
+        return tuple(s + h * d for s, d in zip(state, k, strict=False))
+    return state + h * k
+
+
+def _combine(state: Any, dt: float, k1: Any, k2: Any, k3: Any, k4: Any) -> Any:
+    if isinstance(state, (tuple, list)):
+        return tuple(s + dt / 6.0 * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=False))
+    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def rk4_step(rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float) -> tuple[State, Any, tuple[Any, Any, Any, Any]]:
+    """One RK4 step of ``ds/dt = rhs(s)``.
+
+    Parameters
+    ----------
+    rhs
+        ``rhs(state) -> (derivative, extra)``; ``extra`` (the law's outputs at the stage) is kept
+        for the first stage only.
+    state
+        A tuple of floats, a NumPy array or a CasADi expression. A tuple state may be longer than
+        the derivative (trailing entries are carried unchanged only if the derivative covers them).
+    dt
+        Step length (s).
+
+    Returns
+    -------
+    (new_state, extra_at_start, (k1, k2, k3, k4))
+    """
+    k1, extra = rhs(state)
+    k2, _ = rhs(_shift(state, dt / 2, k1))
+    k3, _ = rhs(_shift(state, dt / 2, k2))
+    k4, _ = rhs(_shift(state, dt, k3))
+    return _combine(state, dt, k1, k2, k3, k4), extra, (k1, k2, k3, k4)
+
+
+def stages(k: Sequence[Any]) -> Any:
+    """The RK4 weighted sum ``(k1 + 2 k2 + 2 k3 + k4) / 6`` of four stage values (a quadrature)."""
+    k1, k2, k3, k4 = k
+    return (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
