@@ -16,7 +16,7 @@ import sympy as sp
 from _common import HOLDS, NOTE, PAPER_PATHS, Finding, chi, chi_t, f, is_zero, run, t, v_g, x
 
 from acvf_design.geometry.base import Geometry
-from acvf_design.paths.language import explicit_path, parse_path
+from acvf_design.paths import explicit_path, parse_path
 
 
 def chain_rule_error_rate() -> sp.Expr:

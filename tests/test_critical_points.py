@@ -10,8 +10,8 @@ import pytest
 from acvf_design.codegen.numpy_backend import load_program
 from acvf_design.errors import PathDomainError
 from acvf_design.laws.derive import derive
+from acvf_design.paths import parse_path
 from acvf_design.paths.critical_points import classify
-from acvf_design.paths.language import parse_path
 from acvf_design.sim.simulate import simulate
 
 CIRCLE = "implicit: x**2 + y**2 - 2500"
@@ -22,7 +22,7 @@ LEMNISCATE = "implicit: (x**2 + y**2)**2 - 2*50**2*(x**2 - y**2)"
 
 
 def _points(text: str, **options) -> list:
-    return list(parse_path(text, **options).meta["critical"].points)
+    return list(parse_path(text, **options).critical.points)
 
 
 def _at(points, x, y):
@@ -67,7 +67,7 @@ def test_superellipse_centre_is_degenerate_and_behaves_as_a_minimum():
 
 
 def test_non_polynomial_phi_is_searched_numerically():
-    report = parse_path("implicit: cosh(x/30) - cosh(y/30) - 0.5").meta["critical"]
+    report = parse_path("implicit: cosh(x/30) - cosh(y/30) - 0.5").critical
     assert report.method == "numeric"
     (p,) = report.points
     assert p.kind == "saddle" and abs(p.x) < 1e-9 and abs(p.y) < 1e-9
@@ -105,15 +105,15 @@ def test_turn_limit_radius_follows_the_hessian():
     assert p.turn_limit_radius_m == pytest.approx(15.0, rel=1e-4)
     (q,) = _points(ELLIPSE, v_g_max=15.0, omega_max=3.0)
     assert q.turn_limit_radius_m == pytest.approx(4 * 15.0 / 3.0, rel=1e-4)
-    report = parse_path(CIRCLE).meta["critical"]
+    report = parse_path(CIRCLE).critical
     assert report.radius_estimate_m == 15.0
 
 
 def test_gradient_scale_along_the_curve_and_effective_gain_of_the_raw_error():
-    circle = parse_path(CIRCLE).meta["critical"]
+    circle = parse_path(CIRCLE).critical
     assert (circle.grad_min, circle.grad_max) == pytest.approx((100.0, 100.0), rel=1e-6)
     assert circle.k_eff(0.12) == pytest.approx((12.0, 12.0), rel=1e-6)
-    ellipse = parse_path(ELLIPSE).meta["critical"]
+    ellipse = parse_path(ELLIPSE).critical
     assert ellipse.k_eff(0.12) == pytest.approx((0.003, 0.006), rel=1e-3)
 
 
@@ -129,7 +129,7 @@ def test_generated_law_is_finite_and_holds_course_exactly_at_each_critical_point
     der = derive(parse_path(text, "cw"))
     for module in ("numpy", "math"):
         fn = load_program(der.program, module=module)
-        for p in der.spec.meta["critical"].points:
+        for p in der.spec.critical.points:
             for chi in (0.0, 2.0):
                 out = fn(p.x, p.y, chi, 12.0, **der.program.defaults())
                 assert all(math.isfinite(float(v)) for v in out.values()), out
@@ -137,7 +137,7 @@ def test_generated_law_is_finite_and_holds_course_exactly_at_each_critical_point
                 assert float(out["chi_c"]) == chi and float(out["omega"]) == 0.0
         # just outside the guard disc the law is the unguarded formula again; around a degenerate point
         # (|grad phi| ~ r³) the gradient backstop |grad phi| < 1e-3 min_curve |grad phi| reaches farther
-        p = der.spec.meta["critical"].points[0]
+        p = der.spec.critical.points[0]
         r = 1.05 * p.guard_radius_m if p.kind != "degenerate" else 6.0
         inside = fn(p.x + 0.95 * p.guard_radius_m, p.y, 0.0, 12.0, **der.program.defaults())
         out = fn(p.x + r, p.y, 1.0, 12.0, **der.program.defaults())  # chi = 1 is off chi_d: omega != 0
@@ -147,7 +147,7 @@ def test_generated_law_is_finite_and_holds_course_exactly_at_each_critical_point
 
 @pytest.mark.parametrize("text, at", [(CIRCLE, (0.0, 0.0)), (ELLIPSE, (0.0, 0.0)), (CASSINI, (0.0, 0.0)), (CASSINI, (40.0, 0.0))])
 def test_a_start_exactly_at_a_critical_point_gives_a_finite_flagged_settled_run(text, at):
-    from acvf_design.paths.curves import flag_summary
+    from acvf_design.paths import flag_summary
 
     result = simulate(parse_path(text, "ccw"), "proposed", (*at, 0.0), duration=16.0)
     flags = flag_summary(result.history)
@@ -162,7 +162,7 @@ def test_a_start_exactly_at_a_critical_point_gives_a_finite_flagged_settled_run(
 def test_a_point_where_phi_is_not_differentiable_falls_in_the_guard_not_in_nan():
     """sqrt(x² + y²) - 50 has no critical point the search can find, but its gradient is 0/0 at the centre."""
     der = derive(parse_path("implicit: sqrt(x**2 + y**2) - 50", "ccw"))
-    assert der.spec.meta["critical"].points == ()
+    assert der.spec.critical.points == ()
     out = load_program(der.program)(np.array([0.0, 10.0]), np.array([0.0, 0.0]), 0.3, 10.0, **der.program.defaults())
     values = {k: np.broadcast_to(np.asarray(v, dtype=float), (2,)) for k, v in out.items()}
     assert all(np.all(np.isfinite(v)) for v in values.values())

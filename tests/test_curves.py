@@ -15,8 +15,7 @@ from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError, PathSyntaxError
 from acvf_design.geometry.base import CHI_T, GRAD, Geometry
 from acvf_design.laws.derive import derive
-from acvf_design.paths.curves import implicit_path, parse_direction
-from acvf_design.paths.language import PathSpec, parse_path
+from acvf_design.paths import ExplicitPath, ImplicitCurve, ParametricCurve, implicit_path, parse_direction, parse_path
 from acvf_design.sim.model import Model
 from acvf_design.sim.simulate import simulate
 
@@ -33,7 +32,7 @@ PHI = sp.Function("phi")(S.x, S.y)
 
 
 def _generic(s: int, mode: str) -> Geometry:
-    return Geometry(PathSpec(text="generic", kind="implicit", expr=PHI, phi=PHI, direction=s, error_mode=mode))
+    return Geometry(ImplicitCurve(text="generic", phi=PHI, direction=s, error_mode=mode))
 
 
 def _closed_form(geom: Geometry) -> sp.Expr:
@@ -74,7 +73,8 @@ def test_tangent_is_unit_orthogonal_to_gradient_and_phi_negative_on_the_left(s):
 def test_explicit_path_is_the_special_case_phi_f_minus_y():
     f = sp.Function("f")
     phi = f(S.x) - S.y
-    geom = Geometry(PathSpec(text="f", kind="explicit", expr=f(S.x), phi=phi))
+    geom = Geometry(ExplicitPath(text="f", f=f(S.x)))
+    assert geom.phi == phi
     fp, fpp = sp.diff(f(S.x), S.x), sp.diff(f(S.x), S.x, 2)
     assert sp.simplify(geom.chi_t_dot - fpp / (1 + fp**2) * S.v_g * sp.cos(S.chi)) == 0
     # eq. (6): e_dot = v_g sin(chi_t - chi)/cos chi_t, with |grad phi| = 1/cos chi_t = sqrt(1 + f'^2)
@@ -111,7 +111,7 @@ def test_proposition_1_generalised_on_the_manifold(mode):
 
 def test_curve_texts_parse_with_the_same_allow_list_and_columns_count_from_the_whole_text():
     spec = parse_path(ELLIPSE)
-    assert spec.kind == "implicit" and spec.error_mode == "normalised"
+    assert isinstance(spec, ImplicitCurve) and spec.error_mode == "normalised"
     assert spec.phi == S.x**2 / 6400 + S.y**2 / 1600 - 1
     with pytest.raises(PathSyntaxError, match="unknown name 'z' at column 18"):
         parse_path("implicit: x**2 + z")
@@ -125,7 +125,7 @@ def test_curve_texts_parse_with_the_same_allow_list_and_columns_count_from_the_w
 
 def test_parametric_domain_bounds_are_constant_expressions():
     spec = parse_path("parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]")
-    assert spec.kind == "parametric" and spec.closed
+    assert isinstance(spec, ParametricCurve) and spec.closed
     assert spec.domain == (0.0, 2 * math.pi)
     assert parse_path("parametric: t, t**2; t in [-sqrt(4), 3]").domain == (-2.0, 3.0)
     assert not parse_path("parametric: t, t**2; t in [-2, 3]").closed
@@ -142,7 +142,7 @@ def test_parametric_domain_bounds_are_constant_expressions():
 
 def test_explicit_paths_keep_working_and_take_no_other_direction():
     spec = parse_path(SINE)
-    assert spec.kind == "explicit" and spec.direction == 1 and spec.error_mode == "raw"
+    assert isinstance(spec, ExplicitPath) and spec.direction == 1 and spec.error_mode == "raw"
     assert parse_path("explicit: " + SINE).expr == spec.expr
     assert parse_path(SINE, direction="ccw").direction == 1
     with pytest.raises(ParameterError, match="flown toward \\+x"):

@@ -18,8 +18,7 @@ from acvf_design.errors import PathDomainError
 from acvf_design.geometry.parametric import closest_parameter
 from acvf_design.laws.derive import derive
 from acvf_design.laws.generate import generated_files
-from acvf_design.paths.curves import flag_summary
-from acvf_design.paths.language import parse_path
+from acvf_design.paths import flag_summary, parse_path
 from acvf_design.sim.simulate import simulate
 
 ELLIPSE = "parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]"
@@ -154,11 +153,11 @@ def test_open_curves_clamp_the_parameter_and_stopping_curves_are_rejected():
 
 def test_figure_eight_is_closed_without_rotation_and_its_crossing_is_reported():
     spec = parse_path(EIGHT, "cw")
-    trace = spec.meta["trace"]
+    trace = spec.trace
     assert spec.closed and not trace.has_rotation and spec.direction == -1
     assert len(trace.self_intersections) == 1 and np.allclose(trace.self_intersections[0], (0.0, 0.0), atol=1e-3)
     # the ellipse's tightest turn is at the ends of its major axis: 1/kappa_max = b²/a
-    assert parse_path(ELLIPSE).meta["trace"].min_radius_of_curvature == pytest.approx(40**2 / 80, rel=1e-6)
+    assert parse_path(ELLIPSE).trace.min_radius_of_curvature == pytest.approx(40**2 / 80, rel=1e-6)
     assert "no net rotation" in spec.describe()
     assert parse_path(ELLIPSE, "cw").direction == -1 and parse_path(ELLIPSE, "ccw").direction == 1
 

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from acvf_design import symbols as S
 from acvf_design.errors import AcvfError, PathDomainError, PathSyntaxError
-from acvf_design.paths.language import FUNCTIONS, MAX_DEPTH, MAX_TEXT_LENGTH, parse_expression, parse_path
+from acvf_design.paths import ExplicitPath, parse_path
+from acvf_design.paths.language import FUNCTIONS, MAX_DEPTH, MAX_TEXT_LENGTH, parse_expression
 
 x = S.x
 
@@ -226,5 +227,5 @@ def test_fuzz_parse_path(tokens: list[str]) -> None:
         spec = parse_path("".join(tokens))
     except PathSyntaxError:
         return
-    assert spec.kind == "explicit" and spec.expr.free_symbols <= {x}
+    assert isinstance(spec, ExplicitPath) and spec.expr.free_symbols <= {x}
     assert not spec.df.has(sp.I, sp.zoo, sp.nan)

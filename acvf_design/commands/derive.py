@@ -28,7 +28,7 @@ def derive(
     from acvf_design.laws.derive import derive as derive_law
     from acvf_design.laws.generate import generated_files
     from acvf_design.paths.curves import curve_report, curve_report_lines
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import parse_path
 
     start = time.perf_counter()
     derivation = derive_law(parse_path(expr, direction=direction), law)

@@ -92,7 +92,7 @@ def _user_case(
 
     from acvf_design.commands.common import parse_start, parse_wind
     from acvf_design.errors import PathDomainError
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import parse_path
     from acvf_design.report.config import DEFAULT, QUICK, UserCase, check_duration
     from acvf_design.sim.model import Model
 

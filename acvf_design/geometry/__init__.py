@@ -1,1 +1,37 @@
-"""geometry"""
+"""Geometry: the error map of a path -- signed error e, tangent course chi_t and their rates, derived symbolically.
+
+- :mod:`~acvf_design.geometry.base` -- the level-set map (explicit paths; the base of the others) and the course-hold guard;
+- :mod:`~acvf_design.geometry.implicit` -- implicit curves, guarded around the critical points of phi;
+- :mod:`~acvf_design.geometry.parametric` -- parametric curves, by closest-point projection with a caller-owned state.
+"""
+
+from functools import singledispatch
+
+from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
+from acvf_design.geometry.implicit import ImplicitGeometry
+from acvf_design.geometry.parametric import ParametricGeometry
+from acvf_design.paths.specs import ExplicitPath, ImplicitCurve, ParametricCurve, PathSpec
+
+
+@singledispatch
+def geometry(spec: PathSpec) -> Geometry:
+    """The :class:`Geometry` of ``spec``: guarded implicit and closest-point parametric maps for curves."""
+    raise TypeError(f"no geometry for {type(spec).__name__}")
+
+
+@geometry.register
+def _(spec: ExplicitPath) -> Geometry:
+    return Geometry(spec)
+
+
+@geometry.register
+def _(spec: ImplicitCurve) -> Geometry:
+    return ImplicitGeometry(spec)
+
+
+@geometry.register
+def _(spec: ParametricCurve) -> Geometry:
+    return ParametricGeometry(spec)
+
+
+__all__ = ["CHI_T", "CHI_T_DOT", "E", "E_DOT", "GRAD", "GUARD", "Geometry", "ImplicitGeometry", "ParametricGeometry", "geometry", "hold_course"]

@@ -15,7 +15,8 @@ from functools import cached_property
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.paths.language import PathSpec, real_derivative
+from acvf_design.paths.language import real_derivative
+from acvf_design.paths.specs import PathSpec
 
 # Names of the steps every geometry assigns (used by every law).
 E = S.real("e")
@@ -23,6 +24,8 @@ CHI_T = S.real("chi_t")
 GRAD = sp.Symbol("grad_norm", positive=True)
 CHI_T_DOT = S.real("chi_t_dot")
 E_DOT = S.real("e_dot")
+#: The guard flag a curve geometry assigns (1 inside a course-hold region).
+GUARD = S.real("guard")
 
 
 @dataclass(frozen=True)
@@ -140,15 +143,26 @@ class Geometry:
         """The law's steps with any course-hold guard applied (none for an explicit path)."""
         return steps
 
+    def lyapunov_v1(self) -> tuple[str, sp.Expr]:
+        """Proposition 1's V1 on this path and its name: ``e^2/2`` (``phi^2/2`` for the normalised implicit error)."""
+        return "e^2/2", E**2 / 2
 
-def geometry(spec: PathSpec) -> Geometry:
-    """The :class:`Geometry` of ``spec``: guarded implicit and closest-point parametric maps for curves."""
-    if spec.kind == "implicit":
-        from acvf_design.geometry.implicit import ImplicitGeometry
 
-        return ImplicitGeometry(spec)
-    if spec.kind == "parametric":
-        from acvf_design.geometry.parametric import ParametricGeometry
+def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> list[tuple[sp.Symbol, sp.Expr]]:
+    """``steps`` with ``omega = 0`` and ``chi_c = chi`` where ``guard > 0.5`` (every law holds course there)."""
+    inside = guard > sp.Rational(1, 2)
+    out = []
+    for symbol, expr in steps:
+        if symbol.name == "chi_c":
+            expr = sp.Piecewise((S.chi, inside), (expr, True))
+        elif symbol.name == "omega":
+            expr = sp.Piecewise((sp.Integer(0), inside), (expr, True))
+        out.append((symbol, expr))
+    return out
 
-        return ParametricGeometry(spec)
-    return Geometry(spec)
+
+def geometry(spec: PathSpec) -> Geometry:  # pragma: no cover - transitional
+    """Transitional alias of :func:`acvf_design.geometry.geometry`."""
+    from acvf_design.geometry import geometry as factory
+
+    return factory(spec)

@@ -33,27 +33,14 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry
+from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
 from acvf_design.paths.critical_points import CriticalPointReport, analyse_critical_points
+from acvf_design.paths.tracing import DEFAULT_BOX, trace_implicit
 
-GUARD = S.real("guard")
 #: Backstop: |grad phi| below this fraction of its minimum along the curve is inside the guard.
 GRADIENT_GUARD_FRACTION = 1e-3
 #: Floor of |grad phi| in divisions, relative to its median along the curve.
 GRADIENT_FLOOR_FRACTION = 1e-12
-
-
-def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> list[tuple[sp.Symbol, sp.Expr]]:
-    """``steps`` with ``omega = 0`` and ``chi_c = chi`` where ``guard > 0.5`` (every law holds course there)."""
-    inside = guard > sp.Rational(1, 2)
-    out = []
-    for symbol, expr in steps:
-        if symbol.name == "chi_c":
-            expr = sp.Piecewise((S.chi, inside), (expr, True))
-        elif symbol.name == "omega":
-            expr = sp.Piecewise((sp.Integer(0), inside), (expr, True))
-        out.append((symbol, expr))
-    return out
 
 
 class ImplicitGeometry(Geometry):
@@ -62,12 +49,21 @@ class ImplicitGeometry(Geometry):
     @cached_property
     def critical(self) -> CriticalPointReport:
         """The critical-point analysis made when the path was parsed (or made now)."""
-        report = self.spec.meta.get("critical")
+        report = self.spec.critical
         if report is None:
-            from acvf_design.paths.curves import DEFAULT_BOX, trace_implicit
-
             report = analyse_critical_points(self.phi, DEFAULT_BOX, trace=trace_implicit(self.phi, DEFAULT_BOX), text=self.spec.text)
         return report
+
+    def lyapunov_v1(self) -> tuple[str, sp.Expr]:
+        """``phi^2/2`` for the normalised error ``e = s phi/|grad phi|`` (``e^2/2`` with the raw error).
+
+        ``e^2/2`` is not a Lyapunov function in general for the normalised error: it grows on the
+        manifold near a saddle of phi, where |grad phi| changes fast; ``phi^2/2`` is, since only the
+        sign of the offset enters. With the raw error the two are the same function.
+        """
+        if self.spec.error_mode == "normalised":
+            return "phi^2/2", self.phi**2 / 2
+        return super().lyapunov_v1()
 
     @cached_property
     def grad_reference(self) -> float:

@@ -50,10 +50,9 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry
-from acvf_design.geometry.implicit import GUARD, hold_course
-from acvf_design.paths.curves import ParametricTrace, parametric_derivatives, trace_parametric
-from acvf_design.paths.language import PathSpec
+from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
+from acvf_design.paths.specs import PathSpec
+from acvf_design.paths.tracing import ParametricTrace, parametric_derivatives, trace_parametric
 
 W_PREV = S.real("w_prev")
 W_STAR = S.real("w_star")
@@ -99,7 +98,7 @@ class ParametricGeometry(Geometry):
 
     @cached_property
     def trace(self) -> ParametricTrace:
-        trace = self.spec.meta.get("trace")
+        trace = self.spec.trace
         return trace if trace is not None else trace_parametric(*self.spec.curve, *self.spec.domain)
 
     @property
@@ -340,7 +339,7 @@ def closest_parameter(spec: PathSpec, x: Any, y: Any) -> np.ndarray | float:
 
     The caller-side start of the ``w`` state (a dense global search; the program refines it).
     """
-    trace: ParametricTrace = spec.meta.get("trace") or trace_parametric(*spec.curve, *spec.domain)  # type: ignore[misc]
+    trace: ParametricTrace = spec.trace or trace_parametric(*spec.curve, *spec.domain)  # type: ignore[misc]
     xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     shape = np.broadcast(xs, ys).shape
     px, py = np.broadcast_to(xs, shape).ravel(), np.broadcast_to(ys, shape).ravel()

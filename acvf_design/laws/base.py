@@ -114,7 +114,7 @@ class SlidingModeLaw(Law):
             switch = sat(CHI_TILDE / self.param_symbol("eps"))
         else:
             switch = sp.sign(CHI_TILDE)
-        chi_d = CHI_T + DELTA if geometry.spec.kind == "explicit" else wrap(CHI_T + DELTA)
+        chi_d = wrap(CHI_T + DELTA) if geometry.spec.wraps_course else CHI_T + DELTA
         return [
             (DELTA, delta),
             (DELTA_DE, slope),

@@ -32,13 +32,13 @@ CLOSEST_NEWTON_STEPS = 5
 
 def require_explicit(geometry: Geometry, law_name: str) -> None:
     """Raise a :class:`ParameterError` unless the path is explicit ``y = f(x)``."""
-    if geometry.spec.kind != "explicit":
+    if geometry.spec.is_curve:
         raise ParameterError(f"law {law_name!r} needs an explicit path y = f(x) (it projects onto the path by its abscissa)")
 
 
 def require_closest_point(geometry: Geometry, law_name: str) -> None:
     """Raise a :class:`ParameterError` unless the path has a closest-point map (explicit, or a parametric curve)."""
-    if geometry.spec.kind == "implicit":
+    if not geometry.spec.has_closest_point:
         raise ParameterError(
             f"law {law_name!r} needs the closest point of the path, which an implicit curve does not give: write the curve in "
             "parametric form 'parametric: X(t), Y(t); t in [A, B]' (or use an explicit path y = f(x))"
@@ -173,7 +173,7 @@ def path_projection(geometry: Geometry, law_name: str) -> Projection:
         On an implicit curve (see :func:`require_closest_point`).
     """
     require_closest_point(geometry, law_name)
-    if geometry.spec.kind == "parametric":
+    if geometry.spec.has_projection_state:
         return curve_closest_point(geometry)
     return closest_point(geometry)
 
@@ -256,7 +256,7 @@ def path_point_at_distance(
     geometry: Geometry, projection: Projection, radius: sp.Expr, prefix: str = "ref"
 ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, sp.Symbol]:
     """:func:`point_at_distance` on an explicit path, :func:`curve_point_at_distance` on a parametric curve."""
-    if geometry.spec.kind == "parametric":
+    if geometry.spec.has_projection_state:
         return curve_point_at_distance(geometry, projection, radius, prefix=prefix)
     return point_at_distance(geometry, projection, radius, prefix=prefix)
 

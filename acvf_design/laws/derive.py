@@ -14,10 +14,10 @@ from functools import cached_property
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
+from acvf_design.geometry import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
 from acvf_design.laws import Law, SlidingModeLaw, get_law
 from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
-from acvf_design.paths.language import PathSpec, parse_path
+from acvf_design.paths import PathSpec, parse_path
 from acvf_design.program import Param, Program
 from acvf_design.version import __version__
 
@@ -34,14 +34,9 @@ E2DOT_ON_S = S.real("e2dot_manifold")
 def lyapunov_v1(geom: Geometry) -> tuple[str, sp.Expr]:
     """Proposition 1's V1 on ``geom`` and its name: ``phi^2/2`` for an implicit curve with the normalised error, else ``e^2/2``.
 
-    For the normalised implicit error ``e = s phi/|grad phi|``, ``e^2/2`` is not a Lyapunov function in
-    general (``shared/GENERAL_CURVES.md`` §1: it grows on the manifold near a saddle of phi, where
-    |grad phi| changes fast); ``phi^2/2`` is, since only the sign of the offset enters. With the raw error
-    (the explicit path, ``e = phi``) the two are the same function.
+    Each geometry says which (:meth:`~acvf_design.geometry.base.Geometry.lyapunov_v1`).
     """
-    if geom.spec.kind == "implicit" and geom.spec.error_mode == "normalised":
-        return "phi^2/2", geom.phi**2 / 2
-    return "e^2/2", E**2 / 2
+    return geom.lyapunov_v1()
 
 
 def lyapunov_v1_rate(geom: Geometry, chi: sp.Expr, e_dot: sp.Expr) -> sp.Expr:
@@ -89,7 +84,7 @@ class Derivation:
         if not isinstance(self.law, SlidingModeLaw):
             raise TypeError(f"law {self.law.name!r} has no sliding-manifold analysis")
         e_dot_on_s = self.geometry.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
-        curve = self.spec.kind != "explicit"
+        curve = self.spec.is_curve
         v1_name, _ = lyapunov_v1(self.geometry)
         if v1_name == "phi^2/2":
             v1dot_manifold = lyapunov_v1_rate(self.geometry, CHI_D, E_DOT_ON_S)
@@ -236,7 +231,7 @@ def derive(path: PathSpec | str, law: Law | str = "proposed") -> Derivation:
     Parameters
     ----------
     path
-        A :class:`~acvf_design.paths.language.PathSpec` or path text (parsed with :func:`parse_path`).
+        A :class:`~acvf_design.paths.specs.PathSpec` or path text (parsed with :func:`parse_path`).
     law
         A :class:`~acvf_design.laws.Law` or its registered name.
     """

@@ -69,7 +69,7 @@ class GvfLaw(Law):
     params = (KE, KN, ALPHA)
 
     def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        if geometry.spec.kind not in ("explicit", "implicit"):
+        if not geometry.spec.has_level_set:
             raise ParameterError(
                 f"law {self.name!r} needs a level-set path (explicit y = f(x) or 'implicit: PHI'); a parametric curve has no phi"
             )

@@ -80,7 +80,7 @@ class LqrLaw(Law):
     params = (KD, KCHI, ALPHA)
 
     def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        if geometry.spec.kind not in ("explicit", "implicit"):
+        if not geometry.spec.has_level_set:
             raise ParameterError(f"law {self.name!r} needs a level-set path (explicit y = f(x) or implicit phi = 0)")
         k_d, k_chi, alpha = (p.symbol for p in self.params)
         distance = E / GRAD if geometry.spec.error_mode == "raw" else E

@@ -31,6 +31,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.errors import PathDomainError
 from acvf_design.paths.language import real_derivative
+from acvf_design.paths.tracing import trace_implicit
 
 #: Grid points per axis for seeding the numeric search.
 SEED_GRID = 121
@@ -367,7 +368,7 @@ def analyse_critical_points(
     box
         Mission box ``(x_min, x_max, y_min, y_max)``.
     trace
-        The :class:`~acvf_design.paths.curves.ImplicitTrace` of the curve (traced here when omitted).
+        The :class:`~acvf_design.paths.tracing.ImplicitTrace` of the curve (traced here when omitted).
     v_g_max, omega_max
         Ground speed (m/s) and turn-rate limit (rad/s) for the turn-limit radius.
     guard_radius
@@ -378,8 +379,6 @@ def analyse_critical_points(
     PathDomainError
         If a critical point lies on the curve (``phi = 0`` there): a self-intersection or cusp.
     """
-    from acvf_design.paths.curves import trace_implicit
-
     if trace is None:
         trace = trace_implicit(phi, box)
     label = text or f"implicit: {phi}"

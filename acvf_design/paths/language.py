@@ -1,29 +1,28 @@
-"""The safe path language: user text to a checked SymPy expression, never through ``eval``.
+"""The safe path language: user text to checked SymPy expressions, never through ``eval``.
 
 A path such as ``"0.008*x**2"`` is parsed with :mod:`ast` and every node is checked against an
 allow-list (numbers, the path's variables, ``+ - * / **``, unary minus, ``pi``, ``E`` and a fixed
 table of functions). The SymPy expression is built from the checked tree by this module; the text
 itself is never handed to ``eval``, ``sympify``, ``parse_expr`` or ``lambdify``.
 
-An explicit path ``y = f(x)`` is stored as the level set ``phi(x, y) = f(x) - y`` flown with
-direction ``s = +1`` and the raw error ``e = phi``, which is exactly the paper's eq. (4).
+The text forms of a path are read here too: the ``implicit:``/``parametric:``/``explicit:`` prefix,
+the ``X(t), Y(t); t in [A, B]`` form of a parametric curve, and a direction word (``ccw``/``cw``).
+Error columns count from the start of the whole text the user typed.
 """
 
 from __future__ import annotations
 
 import ast
 import math
+import re
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from functools import cached_property
-from typing import Any
 
 import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
+from acvf_design.errors import ParameterError, PathSyntaxError
 
 #: Longest path text accepted (characters).
 MAX_TEXT_LENGTH = 1000
@@ -291,124 +290,130 @@ def real_derivative(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
     return derivative.replace(sp.DiracDelta, lambda *args: sp.Integer(0))
 
 
-@dataclass(frozen=True)
-class PathSpec:
-    """A checked path: the expression, its level-set form, and the direction it is flown.
+IMPLICIT_PREFIX = "implicit:"
+PARAMETRIC_PREFIX = "parametric:"
+EXPLICIT_PREFIX = "explicit:"
 
-    Attributes
-    ----------
-    text
-        The text the user typed.
-    kind
-        ``"explicit"`` for ``y = f(x)``, ``"implicit"`` for ``phi(x, y) = 0``, ``"parametric"`` for
-        ``(X(t), Y(t))`` (see :mod:`acvf_design.paths.curves`).
-    expr
-        ``f(x)`` for an explicit path, ``phi`` for an implicit one, ``Tuple(X, Y)`` for a parametric one.
-    phi
-        The level-set function ``phi(x, y)`` whose zero set is the path (``f(x) - y``); ``None`` for
-        a parametric curve.
-    direction
-        ``+1`` or ``-1``: ``s`` (``d`` for a parametric curve); an explicit path is flown toward +x with ``s = +1``.
-    error_mode
-        ``"raw"`` (``e = s*phi``, the paper's eq. (4)), ``"normalised"`` (``e = s*phi/|grad phi|``) or,
-        for a parametric curve, ``"distance"`` (signed distance to the closest point).
-    curve, domain, closed
-        Parametric curves only: ``(X, Y)`` in ``t``, the domain ``(a, b)`` and whether the ends meet.
+DIRECTIONS = {"ccw": 1, "cw": -1}
+
+
+# ---------------------------------------------------------------------------------------------------------
+# direction
+
+
+def parse_direction(direction: str | int | None) -> str | int | None:
+    """``"ccw"``/``"cw"`` (any case), ``+1``/``-1`` (the sign s or d itself) or ``None`` (the default).
+
+    Raises
+    ------
+    ParameterError
+        For anything else.
     """
-
-    text: str
-    kind: str
-    expr: sp.Expr
-    phi: sp.Expr
-    direction: int = 1
-    error_mode: str = "raw"
-    meta: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
-    curve: tuple[sp.Expr, sp.Expr] | None = None
-    domain: tuple[float, float] | None = None
-    closed: bool = False
-
-    @property
-    def default_duration_s(self) -> float:
-        """Default simulated horizon (s): 15 for y = f(x) (Table I's), 30 for implicit and parametric curves (a lap)."""
-        return 15.0 if self.kind == "explicit" else 30.0
-
-    @cached_property
-    def df(self) -> sp.Expr:
-        """f'(x)."""
-        return real_derivative(self.expr, S.x)
-
-    @cached_property
-    def d2f(self) -> sp.Expr:
-        """f''(x)."""
-        return real_derivative(self.df, S.x)
-
-    @cached_property
-    def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
-        from acvf_design.codegen.numpy_backend import load_function
-
-        return load_function({"f": self.expr, "df": self.df, "d2f": self.d2f}, (S.x,))
-
-    def evaluate(self, x: Any) -> dict[str, np.ndarray]:
-        """f, f' and f'' at ``x`` (scalar or array).
-
-        Raises
-        ------
-        PathDomainError
-            Where any of them is undefined or not finite, naming the first such x.
-        """
-        xs = np.asarray(x, dtype=float)
-        values = {key: np.broadcast_to(np.asarray(val, dtype=float), xs.shape) for key, val in self._numeric(xs).items()}
-        bad = ~(np.isfinite(values["f"]) & np.isfinite(values["df"]) & np.isfinite(values["d2f"]))
-        if np.any(bad):
-            where = float(np.ravel(np.broadcast_to(xs, bad.shape))[np.argmax(np.ravel(bad))])
-            raise PathDomainError(f"path '{self.text}' is undefined or not finite at x = {where:g}")
-        return values
-
-    def describe(self) -> str:
-        """One line saying what the path is and how it is flown."""
-        if self.kind != "explicit":
-            from acvf_design.paths.curves import describe_curve
-
-            return describe_curve(self)
-        return f"explicit path y = {self.expr}, flown toward +x (s = +1), raw error e = f(x) - y"
+    if direction is None:
+        return None
+    if isinstance(direction, str):
+        word = direction.strip().lower()
+        if word in DIRECTIONS:
+            return word
+        if word in ("+1", "1", "-1"):
+            return int(word)
+        raise ParameterError(f"direction must be 'ccw' or 'cw', got {direction!r}")
+    if isinstance(direction, (int, np.integer)) and not isinstance(direction, bool) and int(direction) in (1, -1):
+        return int(direction)
+    raise ParameterError(f"direction must be 'ccw', 'cw', +1 or -1, got {direction!r}")
 
 
-def explicit_path(expr: sp.Expr, text: str | None = None) -> PathSpec:
-    """The explicit path ``y = expr(x)`` as a :class:`PathSpec`."""
-    return PathSpec(text=text if text is not None else str(expr), kind="explicit", expr=expr, phi=expr - S.y)
+# ---------------------------------------------------------------------------------------------------------
+# text
 
 
-def parse_path(text: str, direction: str | int | None = None, **options: Any) -> PathSpec:
-    """Parse path text into a :class:`PathSpec`.
+def split_kind(text: str) -> tuple[str, str]:
+    """``(kind, body)`` of path text; ``body`` is the text with the ``kind:`` prefix blanked by spaces.
 
-    ``"0.008*x**2"`` (or ``"explicit: 0.008*x**2"``) is the explicit path ``y = 0.008 x²`` flown toward +x.
-    ``"implicit: PHI"`` and ``"parametric: X, Y; t in [A, B]"`` are curves flown in ``direction``
-    (``"ccw"``, the default, or ``"cw"``); see :mod:`acvf_design.paths.curves`, which also takes ``options``
-    (``error_mode``, ``box``, ``guard_radius``, ...).
+    Blanking (rather than cutting) keeps every column of an error message counted from the start
+    of the text the user typed.
+    """
+    if not isinstance(text, str):
+        raise PathSyntaxError(f"path must be text, not {type(text).__name__}")
+    stripped = text.lstrip()
+    lead = len(text) - len(stripped)
+    for kind, prefix in (("implicit", IMPLICIT_PREFIX), ("parametric", PARAMETRIC_PREFIX), ("explicit", EXPLICIT_PREFIX)):
+        if stripped[: len(prefix)].lower() == prefix:
+            return kind, " " * (lead + len(prefix)) + stripped[len(prefix) :]
+    return "explicit", text
+
+
+def _blank_except(text: str, start: int, stop: int) -> str:
+    """``text`` with every character outside ``[start, stop)`` replaced by a space."""
+    return " " * start + text[start:stop] + " " * (len(text) - stop)
+
+
+def _split_top(text: str, sep: str, start: int, stop: int) -> list[tuple[int, int]]:
+    """Spans of ``text[start:stop]`` between top-level (bracket depth 0) separators ``sep``."""
+    spans: list[tuple[int, int]] = []
+    depth = 0
+    begin = start
+    for i in range(start, stop):
+        char = text[i]
+        if char in "([":
+            depth += 1
+        elif char in ")]":
+            depth -= 1
+        elif char == sep and depth == 0:
+            spans.append((begin, i))
+            begin = i + 1
+    spans.append((begin, stop))
+    return spans
+
+
+_DOMAIN = re.compile(r"^\s*t\s+in\s*\[(?P<inner>.*)\]\s*$", re.DOTALL)
+
+PARAMETRIC_FORM = "parametric: X(t), Y(t); t in [A, B]"
+
+
+def parse_parametric_text(body: str) -> tuple[sp.Expr, sp.Expr, float, float]:
+    """``(X, Y, a, b)`` from the body of ``parametric: X(t), Y(t); t in [a, b]``.
 
     Raises
     ------
     PathSyntaxError
-        If the text is outside the safe path language, or its slope is not real (``(-1)**x``).
-    ParameterError
-        For a direction other than the default on an explicit path, or an unknown direction.
-    PathDomainError
-        For an implicit curve with a singular point on it, or a parametric curve that stops.
+        If the text does not have that form, an expression is outside the language, or the domain
+        is not a finite interval with ``a < b``.
     """
-    from acvf_design.paths.curves import parse_direction, split_kind
+    parts = _split_top(body, ";", 0, len(body))
+    if len(parts) != 2:
+        raise PathSyntaxError(f"a parametric path is written '{PARAMETRIC_FORM}' (one ';' before the domain)")
+    (c0, c1), (d0, d1) = parts
+    coords = _split_top(body, ",", c0, c1)
+    if len(coords) != 2:
+        raise PathSyntaxError(f"a parametric path needs two coordinates X(t), Y(t) separated by ',': '{PARAMETRIC_FORM}'")
+    X, Y = (parse_expression(_blank_except(body, a, b), ("t",), what="parametric coordinate") for a, b in coords)
+    if not (X.has(S.t) or Y.has(S.t)):
+        raise PathSyntaxError("a parametric path must depend on t")
+    match = _DOMAIN.match(body[d0:d1])
+    if match is None:
+        raise PathSyntaxError(f"the domain of a parametric path is written 't in [A, B]', got {body[d0:d1].strip()!r}")
+    i0 = d0 + match.start("inner")
+    bounds = _split_top(body, ",", i0, d0 + match.end("inner"))
+    if len(bounds) != 2:
+        raise PathSyntaxError("the domain 't in [A, B]' needs two bounds separated by ','")
+    values = []
+    for a, b in bounds:
+        expr = parse_expression(_blank_except(body, a, b), (), what="domain bound")
+        value = float(sp.N(expr))
+        if not math.isfinite(value):
+            raise PathSyntaxError(f"domain bound {body[a:b].strip()!r} is not finite")
+        values.append(value)
+    lo, hi = values
+    if not hi > lo:
+        raise PathSyntaxError(f"the domain [A, B] needs A < B, got [{lo:g}, {hi:g}]")
+    return X, Y, lo, hi
 
-    kind, body = split_kind(text)
-    if kind != "explicit":
-        from acvf_design.paths.curves import parse_curve
 
-        return parse_curve(text, direction, **options)
-    if parse_direction(direction) not in (None, "ccw", 1) or options:
-        raise ParameterError(
-            "an explicit path y = f(x) is flown toward +x (s = +1) with the raw error; direction and curve options "
-            "apply to 'implicit: PHI' and 'parametric: X, Y; t in [A, B]' paths"
-        )
-    expr = parse_expression(body, ("x",))
-    spec = explicit_path(expr, text.strip())
-    if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
-        raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")
-    return spec
+# Transitional: names that moved to acvf_design.paths (removed once every caller imports from there).
+def __getattr__(name: str):  # pragma: no cover - transitional
+    if name in ("PathSpec", "parse_path", "explicit_path"):
+        import acvf_design.paths as paths
+
+        return getattr(paths, name)
+    raise AttributeError(name)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from acvf_design.errors import ParameterError
-from acvf_design.paths.language import PathSpec, parse_path
+from acvf_design.paths import PathSpec, parse_path
 from acvf_design.sim.model import Model
 from acvf_design.sim.scenarios import Scenario
 

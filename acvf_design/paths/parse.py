@@ -1,0 +1,49 @@
+"""Path text to a typed spec: the one entry point, at the edge of the toolkit.
+
+``"0.008*x**2"`` (or ``"explicit: 0.008*x**2"``) is the explicit path ``y = 0.008 x²`` flown toward
++x; ``"implicit: PHI"`` and ``"parametric: X, Y; t in [A, B]"`` are curves flown in ``direction``.
+Everything downstream takes the spec, never the text.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import sympy as sp
+
+from acvf_design.errors import ParameterError, PathSyntaxError
+from acvf_design.paths.curves import explicit_path, parse_curve
+from acvf_design.paths.language import parse_direction, parse_expression, split_kind
+from acvf_design.paths.specs import PathSpec
+
+
+def parse_path(text: str, direction: str | int | None = None, **options: Any) -> PathSpec:
+    """Parse path text into an :class:`ExplicitPath`, :class:`ImplicitCurve` or :class:`ParametricCurve`.
+
+    ``direction`` (``"ccw"``, the default, or ``"cw"``) and ``options`` (``error_mode``, ``box``,
+    ``guard_radius``, ...) apply to curves (see :mod:`acvf_design.paths.curves`).
+
+    Raises
+    ------
+    PathSyntaxError
+        If the text is outside the safe path language, or its slope is not real (``(-1)**x``).
+    ParameterError
+        For a direction other than the default on an explicit path, or an unknown direction.
+    PathDomainError
+        For an implicit curve with a singular point on it, or a parametric curve that stops.
+    """
+    if isinstance(text, PathSpec):
+        return text
+    kind, body = split_kind(text)
+    if kind != "explicit":
+        return parse_curve(text, direction, **options)
+    if parse_direction(direction) not in (None, "ccw", 1) or options:
+        raise ParameterError(
+            "an explicit path y = f(x) is flown toward +x (s = +1) with the raw error; direction and curve options "
+            "apply to 'implicit: PHI' and 'parametric: X, Y; t in [A, B]' paths"
+        )
+    expr = parse_expression(body, ("x",))
+    spec = explicit_path(expr, text.strip())
+    if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
+        raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")
+    return spec

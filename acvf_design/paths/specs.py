@@ -1,0 +1,312 @@
+"""Typed path specs: an explicit path ``y = f(x)``, an implicit curve ``phi(x, y) = 0``, a parametric curve.
+
+Every consumer asks a spec what it needs (its description, its polylines, whether it has a level set
+or a closest point, its default horizon) instead of branching on the kind of path. ``kind`` stays as
+a label for JSON and text output only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, ClassVar
+
+import numpy as np
+import sympy as sp
+
+from acvf_design import symbols as S
+from acvf_design.errors import PathDomainError
+from acvf_design.paths.critical_points import CriticalPointReport
+from acvf_design.paths.language import real_derivative
+from acvf_design.paths.tracing import DEFAULT_BOX, ImplicitTrace, ParametricTrace, trace_implicit, trace_parametric
+
+#: Default radius (m) of the course-hold guard around each isolated critical point of an implicit phi.
+DEFAULT_GUARD_RADIUS = 2.0
+
+
+@dataclass(frozen=True)
+class CurveOptions:
+    """Options of an implicit curve beyond its text.
+
+    Attributes
+    ----------
+    box
+        Mission box ``(x_min, x_max, y_min, y_max)`` (m) for tracing and the critical-point search.
+    guard_radius
+        Radius (m) of the course-hold guard around each isolated critical point of an implicit phi
+        (capped at half the point's distance to the curve).
+    v_g_max, omega_max
+        Largest ground speed (m/s) and turn-rate limit (rad/s) for the radius around each critical
+        point inside which the demanded turn rate exceeds the limit.
+    """
+
+    box: tuple[float, float, float, float] = DEFAULT_BOX
+    guard_radius: float = DEFAULT_GUARD_RADIUS
+    v_g_max: float = 15.0
+    omega_max: float = 1.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def rotation_word(sign: int, ccw_sign: int, has_rotation: bool) -> str:
+    """``counter-clockwise``/``clockwise`` for a sign on a curve, or ``""`` for curves without rotation."""
+    if not has_rotation:
+        return ""
+    return "counter-clockwise" if sign == ccw_sign else "clockwise"
+
+
+class PathSpec:
+    """A checked path: its text, its expression and the direction it is flown (base of the three kinds).
+
+    Attributes
+    ----------
+    text
+        The text the user typed.
+    expr
+        ``f(x)`` for an explicit path, ``phi`` for an implicit curve, ``Tuple(X, Y)`` for a parametric one.
+    phi
+        The level-set function ``phi(x, y)`` whose zero set is the path; ``None`` for a parametric curve.
+    direction
+        ``+1`` or ``-1``: ``s`` (``d`` for a parametric curve).
+    error_mode
+        ``"raw"`` (``e = s*phi``, the paper's eq. (4)), ``"normalised"`` (``e = s*phi/|grad phi|``) or
+        ``"distance"`` (signed distance to the closest point of a parametric curve).
+    """
+
+    text: str
+    direction: int
+    error_mode: str
+
+    #: Label of the kind of path, for JSON and text output (never for dispatch).
+    kind: ClassVar[str] = ""
+    #: True for implicit and parametric curves (flown in a direction, traced in a box).
+    is_curve: ClassVar[bool] = False
+    #: True where the path is a level set ``phi = 0`` (laws built on phi need it).
+    has_level_set: ClassVar[bool] = True
+    #: True where the path has a closest-point map (laws that look ahead along the path need it).
+    has_closest_point: ClassVar[bool] = True
+    #: True where the generated code keeps a caller-owned state (the closest parameter ``w``).
+    has_projection_state: ClassVar[bool] = False
+    #: True where the tangent course can leave (-pi/2, pi/2), so the desired course is wrapped.
+    wraps_course: ClassVar[bool] = True
+    #: Default simulated horizon (s): a lap of a curve.
+    default_duration_s: ClassVar[float] = 30.0
+    #: What the error e measures, in words.
+    error_description: ClassVar[str] = ""
+
+    def describe(self) -> str:
+        """One line saying what the path is and how it is flown."""
+        raise NotImplementedError
+
+    def polylines(self) -> list[np.ndarray]:
+        """The traced curve as closed or open polylines of (x, y) points, for drawing (none for y = f(x))."""
+        return []
+
+    def report(self, k: float = 0.12) -> dict[str, Any] | None:
+        """JSON-ready facts about a curve (traced shape, critical points, projection state); ``None`` for y = f(x)."""
+        return None
+
+    def report_lines(self) -> list[str]:
+        """A few lines for people about a curve (empty for y = f(x))."""
+        return []
+
+    def check_start(self, x: Any) -> None:
+        """Raise :class:`~acvf_design.errors.PathDomainError` where the path is undefined at start abscissa ``x``."""
+
+    def label(self) -> str:
+        """The path as people read it in a one-line summary."""
+        return self.text
+
+
+@dataclass(frozen=True)
+class ExplicitPath(PathSpec):
+    """The explicit path ``y = f(x)``: the level set ``phi = f(x) - y`` flown toward +x with ``s = +1``, raw ``e = phi``."""
+
+    text: str
+    f: sp.Expr
+    direction: int = 1
+    error_mode: str = "raw"
+
+    kind: ClassVar[str] = "explicit"
+    wraps_course: ClassVar[bool] = False
+    default_duration_s: ClassVar[float] = 15.0
+    error_description: ClassVar[str] = "explicit error f(x) - y"
+
+    @property
+    def expr(self) -> sp.Expr:
+        return self.f
+
+    @property
+    def phi(self) -> sp.Expr:
+        return self.f - S.y
+
+    @cached_property
+    def df(self) -> sp.Expr:
+        """f'(x)."""
+        return real_derivative(self.f, S.x)
+
+    @cached_property
+    def d2f(self) -> sp.Expr:
+        """f''(x)."""
+        return real_derivative(self.df, S.x)
+
+    @cached_property
+    def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
+        from acvf_design.codegen.numpy_backend import load_function
+
+        return load_function({"f": self.f, "df": self.df, "d2f": self.d2f}, (S.x,))
+
+    def evaluate(self, x: Any) -> dict[str, np.ndarray]:
+        """f, f' and f'' at ``x`` (scalar or array).
+
+        Raises
+        ------
+        PathDomainError
+            Where any of them is undefined or not finite, naming the first such x.
+        """
+        xs = np.asarray(x, dtype=float)
+        values = {key: np.broadcast_to(np.asarray(val, dtype=float), xs.shape) for key, val in self._numeric(xs).items()}
+        bad = ~(np.isfinite(values["f"]) & np.isfinite(values["df"]) & np.isfinite(values["d2f"]))
+        if np.any(bad):
+            where = float(np.ravel(np.broadcast_to(xs, bad.shape))[np.argmax(np.ravel(bad))])
+            raise PathDomainError(f"path '{self.text}' is undefined or not finite at x = {where:g}")
+        return values
+
+    def check_start(self, x: Any) -> None:
+        self.evaluate(x)
+
+    def describe(self) -> str:
+        return f"explicit path y = {self.f}, flown toward +x (s = +1), raw error e = f(x) - y"
+
+    def label(self) -> str:
+        return f"y = {self.text}"
+
+
+@dataclass(frozen=True)
+class ImplicitCurve(PathSpec):
+    """The implicit curve ``phi(x, y) = 0``, flown with direction ``s``, traced and checked for critical points."""
+
+    text: str
+    phi: sp.Expr
+    direction: int = 1
+    error_mode: str = "normalised"
+    trace: ImplicitTrace | None = field(default=None, compare=False, hash=False, repr=False)
+    critical: CriticalPointReport | None = field(default=None, compare=False, hash=False, repr=False)
+    options: CurveOptions | None = field(default=None, compare=False, hash=False, repr=False)
+
+    kind: ClassVar[str] = "implicit"
+    is_curve: ClassVar[bool] = True
+    has_closest_point: ClassVar[bool] = False
+    error_description: ClassVar[str] = "normalised implicit error s*phi/|grad phi| (first-order distance)"
+
+    @property
+    def expr(self) -> sp.Expr:
+        return self.phi
+
+    def _trace(self) -> ImplicitTrace:
+        return self.trace or trace_implicit(self.phi, DEFAULT_BOX)
+
+    def polylines(self) -> list[np.ndarray]:
+        trace = self._trace()
+        return [np.vstack([c, c[:1]]) if closed else c for c, closed in zip(trace.components, trace.closed, strict=True)]
+
+    def describe(self) -> str:
+        trace = self._trace()
+        s = self.direction
+        left, right = ("phi<0", "phi>0") if s > 0 else ("phi>0", "phi<0")
+        word = rotation_word(s, trace.ccw_sign, trace.has_rotation)
+        sense = word if word else "open curve (no rotation sense), along " + ("(-phi_y, phi_x)" if s > 0 else "(phi_y, -phi_x)")
+        shape = "closed" if trace.is_closed else ("partly closed" if trace.has_rotation else "open within the mission box")
+        error = "e = s*phi/|grad phi| (normalised: the first-order distance, m)" if self.error_mode == "normalised" else "e = s*phi (raw)"
+        return f"implicit curve phi = {self.phi} = 0 ({shape}); s={s:+d}: {sense}, {left} on the left, e>0 on the right ({right}); {error}"
+
+    def report(self, k: float = 0.12) -> dict[str, Any] | None:
+        return {
+            "kind": "implicit",
+            "s": self.direction,
+            "error_mode": self.error_mode,
+            "trace": self.trace.to_dict() if self.trace is not None else None,
+            "critical_points": self.critical.to_dict(k) if self.critical is not None else None,
+            "guard": {
+                "radius_m": self.options.guard_radius if self.options is not None else DEFAULT_GUARD_RADIUS,
+                "rule": "course held (omega = 0, chi_c = chi) within guard radius of each isolated critical point, "
+                "and wherever |grad phi| < 1e-3 of its minimum on the curve; output 'guard' = 1 there",
+            },
+        }
+
+    def report_lines(self) -> list[str]:
+        return self.critical.summary().splitlines() if self.critical is not None else []
+
+
+@dataclass(frozen=True)
+class ParametricCurve(PathSpec):
+    """The parametric curve ``(X(t), Y(t))``, ``t`` in ``domain``, flown with direction ``d`` (closest-point error)."""
+
+    text: str
+    curve: tuple[sp.Expr, sp.Expr]
+    domain: tuple[float, float]
+    direction: int = 1
+    closed: bool = False
+    error_mode: str = "distance"
+    trace: ParametricTrace | None = field(default=None, compare=False, hash=False, repr=False)
+
+    kind: ClassVar[str] = "parametric"
+    is_curve: ClassVar[bool] = True
+    has_level_set: ClassVar[bool] = False
+    has_projection_state: ClassVar[bool] = True
+    error_description: ClassVar[str] = "signed distance to the closest point"
+
+    @property
+    def expr(self) -> sp.Expr:
+        return sp.Tuple(*self.curve)
+
+    @property
+    def phi(self) -> None:
+        return None
+
+    def _trace(self) -> ParametricTrace:
+        return self.trace or trace_parametric(*self.curve, *self.domain)
+
+    def polylines(self) -> list[np.ndarray]:
+        trace = self._trace()
+        pts = trace.points
+        return [np.vstack([pts, pts[:1]]) if trace.closed else pts]
+
+    def describe(self) -> str:
+        ptrace = self._trace()
+        d = self.direction
+        word = rotation_word(d, ptrace.ccw_sign, ptrace.has_rotation)
+        t_sense = "increasing t" if d > 0 else "decreasing t"
+        if word:
+            sense = f"{word} ({t_sense})"
+        elif ptrace.closed:
+            sense = f"{t_sense} (closed with no net rotation: the lobes turn opposite ways)"
+        else:
+            sense = f"{t_sense} (open curve)"
+        lo, hi = self.domain
+        shape = "closed" if ptrace.closed else "open"
+        return (
+            f"parametric curve (X, Y) = ({self.curve[0]}, {self.curve[1]}), t in [{lo:g}, {hi:g}] ({shape}); "
+            f"d={d:+d}: {sense}, e>0 on the right; e = signed distance to the closest point (m); "
+            "caller-owned state w: pass w_prev = the last w_star"
+        )
+
+    def report(self, k: float = 0.12) -> dict[str, Any] | None:
+        return {
+            "kind": "parametric",
+            "d": self.direction,
+            "domain": list(self.domain),
+            "trace": self._trace().to_dict(),
+            "state": "caller-owned: input w_prev (the last w_star), output w_star",
+            "flags": ["guard", "evolute", "reseeded", "jump"],
+        }
+
+    def report_lines(self) -> list[str]:
+        t = self._trace()
+        crossings = f"{len(t.self_intersections)} self-intersection(s)" if t.self_intersections else "no self-intersection"
+        rho = f"{t.min_radius_of_curvature:.4g} m" if math.isfinite(t.min_radius_of_curvature) else "inf"
+        return [
+            f"parametric curve: {'closed' if t.closed else 'open'}, length {t.length:.4g} m, {crossings}, min radius of curvature 1/kappa_max = {rho}",
+            "  generated code keeps caller-owned state: pass w_prev = the last w_star (any value on the first call)",
+        ]
