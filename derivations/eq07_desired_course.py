@@ -17,7 +17,7 @@ import sympy as sp
 from _common import HOLDS, NOTE, PAPER_GAINS, Finding, chi_t, k, paper_chi_d, run
 from sympy.codegen.cfunctions import expm1
 
-from acvf_design.codegen.numpy_backend import load_function
+from acvf_design.codegen.load import load_function
 from acvf_design.laws.proposed import arccosine_profile
 
 e_pos = sp.Symbol("e", positive=True)

@@ -15,7 +15,7 @@ import numpy as np
 import sympy as sp
 from _common import HOLDS, LOOSE, PAPER_AIRSPEED, PAPER_GAINS, PAPER_PATHS, PAPER_WIND, Finding, chi_t, is_zero, k, run, v_g
 
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.laws.derive import derive
 from acvf_design.sim.model import Model, ground_speed
 

@@ -17,7 +17,7 @@ import numpy as np
 import sympy as sp
 from _common import HOLDS, NOTE, PAPER_GAINS, PAPER_PATHS, Finding, chi, f, is_zero, k, run, t, v_g, x, y
 
-from acvf_design.codegen.numpy_backend import load_function, load_program
+from acvf_design.codegen.load import load_function, load_program
 from acvf_design.laws.derive import derive
 from acvf_design.laws.proposed import arccosine_profile
 from acvf_design.paths.language import real_derivative

@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 from _common import HOLDS, PAPER_GAINS, PAPER_PATHS, Finding, alpha, chi, chi_t, e, is_zero, k, run, t, v_g
 
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.laws.derive import derive
 
 chi_c = sp.Symbol("chi_c", real=True)

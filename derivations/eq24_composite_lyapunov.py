@@ -39,7 +39,7 @@ from _common import (
     v_g,
 )
 
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.laws.base import sat
 from acvf_design.laws.derive import derive
 from acvf_design.sim.model import Model, ground_speed

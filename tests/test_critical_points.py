@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import PathDomainError
 from acvf_design.laws.derive import derive
 from acvf_design.paths import parse_path

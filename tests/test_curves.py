@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError, PathSyntaxError
 from acvf_design.geometry.base import CHI_T, GRAD, Geometry
@@ -88,7 +88,7 @@ def test_proposition_1_generalised_on_the_manifold(mode):
     der = derive(parse_path(ELLIPSE, "cw", error_mode=mode))
     fn = load_program(der.program)
     phi = sp.Matrix([der.geometry.phi, der.geometry.phi_x, der.geometry.phi_y])
-    from acvf_design.codegen.numpy_backend import load_function
+    from acvf_design.codegen.load import load_function
 
     pf = load_function({"phi": phi[0], "px": phi[1], "py": phi[2]}, (S.x, S.y))
     rng = np.random.default_rng(3)

@@ -10,13 +10,13 @@ import pytest
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.codegen.numpy_backend import load_function, load_program
+from acvf_design.codegen.load import load_function, load_program
 from acvf_design.errors import ParameterError
 from acvf_design.geometry.base import Geometry
 from acvf_design.laws import REQUIRED_OUTPUTS, get_law
 from acvf_design.laws.derive import Derivation, derive
-from acvf_design.paths.language import real_derivative
 from acvf_design.paths import parse_path
+from acvf_design.paths.language import real_derivative
 from acvf_design.sim.model import Model, ground_speed
 from acvf_design.sim.simulate import simulate
 

@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 from scipy.integrate import quad
 
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
 from acvf_design.laws import REQUIRED_OUTPUTS, SlidingModeLaw, get_law, law_names
 from acvf_design.laws.derive import derive

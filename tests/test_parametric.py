@@ -13,7 +13,7 @@ import pytest
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import PathDomainError
 from acvf_design.geometry.parametric import closest_parameter
 from acvf_design.laws.derive import derive

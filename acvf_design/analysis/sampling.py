@@ -37,11 +37,11 @@ def sampling_program(derivation: Derivation) -> Program:
     spec = derivation.spec
     w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
-    if spec.kind == "explicit":
+    if spec.is_curve:
+        inputs = (S.x, S.y, S.chi)
+    else:
         inputs = (S.x, E_SAMPLE, S.chi)
         steps.append((S.y, spec.expr - E_SAMPLE))
-    else:
-        inputs = (S.x, S.y, S.chi)
     steps.append((S.v_g, ground_speed(S.chi, v_a, w_x, w_y, SymbolicNamespace)))
     return Program(
         name="acvf_vdot_sampler",

@@ -1,19 +1,17 @@
-"""The Python backends: a standalone NumPy module (needs NumPy only), a scalar ``math`` module, and a loader."""
+"""The Python backends: a standalone NumPy module (needs NumPy only) and a scalar ``math`` module, imported from the cache."""
 
 from __future__ import annotations
 
 import hashlib
 import importlib.util
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
 from functools import lru_cache
 from types import ModuleType
-
-import sympy as sp
 
 from acvf_design.codegen.printers import PythonMathPrinter, PythonNumpyPrinter, straight_line
 from acvf_design.codegen.templating import render
 from acvf_design.fileio import atomic_write_text, cache_dir
-from acvf_design.program import Param, Program
+from acvf_design.program import Program
 from acvf_design.version import __version__
 
 _LOADED: dict[str, ModuleType] = {}
@@ -64,23 +62,12 @@ def load_source(source: str, label: str = "program") -> ModuleType:
     return module
 
 
-def load_program(program: Program, module: str = "numpy") -> Callable[..., dict]:
+@lru_cache(maxsize=128)
+def python_function(program: Program, module: str = "numpy") -> Callable[..., dict]:
     """The program's generated NumPy (or, with ``module="math"``, scalar) function, imported in this process.
 
-    Memoised per (program, module): printing a long program (a parametric curve's projection) takes
-    seconds, and every simulation loads its law.
+    Memoised per (program, module): printing a long program (a parametric curve's projection) is slow,
+    and every simulation loads its law. Callers use :func:`acvf_design.codegen.load.load_program`.
     """
-    return _load_program_cached(program, module)
-
-
-@lru_cache(maxsize=128)
-def _load_program_cached(program: Program, module: str) -> Callable[..., dict]:
     loaded = load_source(numpy_source(program, module=module), label=module)
     return getattr(loaded, python_function_name(program))
-
-
-def load_function(exprs: Mapping[str, sp.Expr], inputs: Sequence[sp.Symbol], params: Sequence[Param] = ()) -> Callable[..., dict]:
-    """A NumPy function returning ``{name: expr}`` evaluated at ``inputs`` (a one-step-per-output program)."""
-    steps = tuple((sp.Symbol(name, real=True), expr) for name, expr in exprs.items())
-    program = Program("acvf_terms", tuple(inputs), tuple(params), steps, tuple(exprs))
-    return load_program(program)

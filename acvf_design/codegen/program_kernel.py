@@ -1,7 +1,7 @@
 """A compiled kernel evaluating every output of a :class:`~acvf_design.program.Program` over arrays.
 
 :class:`ProgramKernel` is a drop-in for the generated NumPy function of the same program
-(:func:`acvf_design.codegen.numpy_backend.load_program`): ``kernel(x, y, chi, v_g, **params)``
+(:func:`acvf_design.codegen.load.load_program`): ``kernel(x, y, chi, v_g, **params)``
 returns ``{output: array}``, broadcasting its arguments, and agrees with NumPy to rounding. The
 elements are split across threads (ctypes releases the GIL); the loop over elements is vectorised.
 """
@@ -9,14 +9,13 @@ elements are split across threads (ctypes releases the GIL); the loop over eleme
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 
 from acvf_design.codegen.c_kernel import program_source
-from acvf_design.codegen.compiler import CompilerUnavailable, build_library, default_threads, kernel_flags, toolchain, warn_fallback
+from acvf_design.codegen.compiler import build_library, default_threads, kernel_flags, toolchain
 from acvf_design.program import Program
 
 #: Elements below which one thread evaluates everything (thread start-up costs more than it saves).
@@ -159,35 +158,6 @@ def program_kernel(program: Program, native: bool = True) -> ProgramKernel:
         kernel = ProgramKernel(program, native)
         _PROGRAM_KERNELS[key] = kernel
     return kernel
-
-
-#: ``backend="auto"`` builds an array kernel only for at least this many evaluations (NumPy takes
-#: ~1.3 µs each on the analysis program, a first build ~1 s; then it is cached on disk).
-AUTO_MIN_SAMPLES = 1 << 19
-
-
-def program_function(program: Program, backend: str = "auto", samples: int | None = None) -> Callable[..., dict[str, Any]]:
-    """The program as a function of arrays: compiled where possible (``backend`` ``"auto"`` or ``"compiled"``), else NumPy.
-
-    ``"auto"`` compiles when the kernel is already built in this process, or ``samples`` (the number
-    of evaluations expected; ``None``: many) is at least :data:`AUTO_MIN_SAMPLES`, and falls back to
-    the generated NumPy function with a one-line warning when there is no compiler;
-    ``"compiled"`` raises :class:`~acvf_design.codegen.compiler.CompilerUnavailable` instead.
-    """
-    from acvf_design.codegen.numpy_backend import load_program
-
-    check_backend(backend)
-    if backend == "numpy":
-        return load_program(program)
-    if backend == "auto" and samples is not None and samples < AUTO_MIN_SAMPLES and (program, True) not in _PROGRAM_KERNELS:
-        return load_program(program)
-    try:
-        return program_kernel(program)
-    except CompilerUnavailable as exc:
-        if backend == "compiled":
-            raise
-        warn_fallback(str(exc))
-        return load_program(program)
 
 
 def check_backend(backend: str) -> None:

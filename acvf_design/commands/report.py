@@ -101,13 +101,10 @@ def _user_case(
     speed, wind_direction = parse_wind(wind if wind is not None else "5,30")
     model = Model.from_degrees(airspeed if airspeed is not None else 10.0, speed, wind_direction)
     horizon = check_duration(duration) if duration is not None else (QUICK if quick else DEFAULT).user_duration_s
-    if spec.kind == "explicit":
-        try:
-            values = spec.evaluate(np.array([x0], dtype=float))
-        except PathDomainError as exc:
-            raise PathDomainError(f"the start x = {x0:g} m is outside the path's domain: {exc}") from None
-        if not all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in values.values()):
-            raise PathDomainError(f"the path is not finite at the start x = {x0:g} m")
+    try:
+        spec.check_start(np.array([x0], dtype=float))
+    except PathDomainError as exc:
+        raise PathDomainError(f"the start x = {x0:g} m is outside the path's domain: {exc}") from None
     return UserCase(path=path, start=(x0, y0, chi0), model=model, duration=horizon, direction=direction)
 
 

@@ -146,7 +146,7 @@ def guard_summary(geom: ImplicitGeometry, x: Any, y: Any) -> dict[str, Any]:
 
 def guard_mask(geom: ImplicitGeometry, x: Any, y: Any) -> np.ndarray:
     """True where ``(x, y)`` lies in the guard region (the program's ``guard`` step, evaluated with NumPy)."""
-    from acvf_design.codegen.numpy_backend import load_function
+    from acvf_design.codegen.load import load_function
 
     steps = dict(geom.steps())
     fn = load_function({"guard": steps[GUARD].xreplace({GRAD: geom.grad_norm})}, (S.x, S.y))

@@ -329,7 +329,7 @@ class ParametricGeometry(Geometry):
 
 
 def _numeric(exprs: dict[str, sp.Expr]) -> Any:
-    from acvf_design.codegen.numpy_backend import load_function
+    from acvf_design.codegen.load import load_function
 
     return load_function(exprs, (S.t,))
 

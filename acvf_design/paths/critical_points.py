@@ -163,7 +163,7 @@ class CriticalPointReport:
 
 
 def _functions(phi: sp.Expr) -> Any:
-    from acvf_design.codegen.numpy_backend import load_function
+    from acvf_design.codegen.load import load_function
 
     px, py = real_derivative(phi, S.x), real_derivative(phi, S.y)
     exprs = {
@@ -335,7 +335,7 @@ def _sample_family(sol: dict, box: tuple[float, float, float, float]) -> np.ndar
         free = [S.x]
     var = free[0]
     lo, hi = (box[0], box[1]) if var == S.x else (box[2], box[3])
-    from acvf_design.codegen.numpy_backend import load_function
+    from acvf_design.codegen.load import load_function
 
     exprs = {"x": sol.get(S.x, S.x) + 0 * var, "y": sol.get(S.y, S.y) + 0 * var}
     fn = load_function(exprs, (var,))

@@ -153,7 +153,7 @@ class ExplicitPath(PathSpec):
 
     @cached_property
     def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
-        from acvf_design.codegen.numpy_backend import load_function
+        from acvf_design.codegen.load import load_function
 
         return load_function({"f": self.f, "df": self.df, "d2f": self.d2f}, (S.x,))
 

@@ -37,7 +37,7 @@ ROTATION_TOLERANCE = 1e-3
 
 
 def _numeric(exprs: dict[str, sp.Expr], inputs: tuple[sp.Symbol, ...]) -> Any:
-    from acvf_design.codegen.numpy_backend import load_function
+    from acvf_design.codegen.load import load_function
 
     return load_function(exprs, inputs)
 

@@ -11,7 +11,6 @@ of the section still renders.
 from __future__ import annotations
 
 import io
-import math
 import re
 import time
 from collections.abc import Iterator, Sequence
@@ -20,10 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from acvf_design.errors import AcvfError
-from acvf_design.fileio import atomic_write_bytes
+from acvf_design.fileio import atomic_write_bytes, jsonable
 from acvf_design.report.tables import Cell, Table, fmt, pointer
 
 #: Section statuses.
@@ -36,26 +33,6 @@ def one_line(exc: BaseException) -> str:
     """``exc`` as one line: its message (and its type, for an error that is not the user's)."""
     text = " ".join(str(exc).split()) or type(exc).__name__
     return text if isinstance(exc, AcvfError) else f"{type(exc).__name__}: {text}"
-
-
-def jsonable(value: Any) -> Any:
-    """``value`` with NumPy types as Python ones and non-finite floats as ``None`` (JSON without NaN)."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        number = float(value)
-        return number if math.isfinite(number) else None
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 @dataclass

@@ -1,0 +1,197 @@
+"""The package's shape: folders import only folders below them, no import cycles (function-level imports
+included), consumers ask the path spec instead of comparing kind strings, modules stay short, library code
+leaves the matplotlib backend alone, and nothing points at files a user who clones the repo does not have."""
+
+from __future__ import annotations
+
+import ast
+import re
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "acvf_design"
+ROOT = PACKAGE.parent
+
+#: The flow, lowest first: a module imports only its own folder or folders before it in this list.
+LAYERS = [
+    ("errors", "version", "fileio", "symbols", "program"),
+    ("codegen",),
+    ("paths",),
+    ("geometry",),
+    ("laws",),
+    ("sim",),
+    ("analysis",),
+    ("studies",),
+    ("sweep",),
+    ("report",),
+    ("commands",),
+]
+MAX_LINES = 500
+KINDS = {"explicit", "implicit", "parametric"}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _targets(module: str, node: ast.AST) -> list[str]:
+    """Package modules an import statement (anywhere in the file) loads."""
+    is_package = MODULES[module].name == "__init__.py"
+    base = module.split(".") if is_package else module.split(".")[:-1]
+    names: list[str] = []
+    if isinstance(node, ast.Import):
+        names = [alias.name for alias in node.names]
+    elif isinstance(node, ast.ImportFrom):
+        if node.level:
+            target = ".".join(base[: len(base) - node.level + 1] + ([node.module] if node.module else []))
+        else:
+            target = node.module or ""
+        names = [f"{target}.{alias.name}" if f"{target}.{alias.name}" in MODULES else target for alias in node.names]
+    out = []
+    for name in names:
+        while name not in MODULES and "." in name:
+            name = name.rsplit(".", 1)[0]
+        if name in MODULES and name != module and name.startswith("acvf_design"):
+            out.append(name)
+    return out
+
+
+def _graph() -> dict[str, set[str]]:
+    graph: dict[str, set[str]] = defaultdict(set)
+    for module, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                graph[module].update(_targets(module, node))
+    return graph
+
+
+def _layer(module: str) -> int:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return len(LAYERS)  # the package root: the public API, above everything
+    for index, folders in enumerate(LAYERS):
+        if parts[1] in folders:
+            return index
+    raise AssertionError(f"{module} is in no layer: add its folder to LAYERS (and to docs/layout.md)")
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+    counter = [0]
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(MODULES):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_import_walk_sees_function_level_imports():
+    graph = _graph()
+    # commands import the package inside their functions (to keep --help fast): the walk must see those
+    assert any(t.startswith("acvf_design.laws") for t in graph["acvf_design.commands.derive"])
+
+
+def test_no_import_cycles():
+    assert _cycles(_graph()) == []
+
+
+def test_cycle_finder_finds_a_cycle():
+    fake = {"acvf_design.paths.language": {"acvf_design.paths.specs"}, "acvf_design.paths.specs": {"acvf_design.paths.language"}}
+    assert _cycles(fake) == [["acvf_design.paths.language", "acvf_design.paths.specs"]]
+
+
+def test_no_module_imports_a_folder_above_it():
+    upward = [f"{m} -> {t}" for m, targets in _graph().items() for t in sorted(targets) if _layer(t) > _layer(m)]
+    assert upward == []
+
+
+def _kind_comparisons(tree: ast.AST) -> list[int]:
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            operands = [node.left, *node.comparators]
+            names_kind = any(isinstance(o, ast.Attribute) and o.attr == "kind" for o in operands)
+            constants = set()
+            for o in operands:
+                if isinstance(o, ast.Constant) and isinstance(o.value, str):
+                    constants.add(o.value)
+                if isinstance(o, (ast.Tuple, ast.List, ast.Set)):
+                    constants |= {e.value for e in o.elts if isinstance(e, ast.Constant) and isinstance(e.value, str)}
+            if names_kind and constants & KINDS:
+                lines.append(node.lineno)
+    return lines
+
+
+def test_consumers_ask_the_spec_instead_of_comparing_kind_strings():
+    found = {
+        str(path.relative_to(ROOT)): lines
+        for module, path in MODULES.items()
+        if not module.startswith("acvf_design.paths")
+        for lines in [_kind_comparisons(ast.parse(path.read_text(encoding="utf-8")))]
+        if lines
+    }
+    assert found == {}
+
+
+def test_kind_comparison_finder_finds_one():
+    assert _kind_comparisons(ast.parse('if spec.kind == "explicit": pass')) == [1]
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_module_is_short(module: str):
+    lines = MODULES[module].read_text(encoding="utf-8").count("\n")
+    assert lines <= MAX_LINES, f"{module} has {lines} lines (split it along its seams)"
+
+
+def test_library_code_leaves_the_matplotlib_backend_alone():
+    offenders = []
+    for module, path in MODULES.items():
+        if module.startswith(("acvf_design.commands", "acvf_design.report")):
+            continue  # the CLI and the report write files and choose Agg
+        if re.search(r"matplotlib\.use\(|\.switch_backend\(", path.read_text(encoding="utf-8")):
+            offenders.append(module)
+    assert offenders == []
+
+
+def test_nothing_points_at_files_outside_the_repo():
+    texts = [*PACKAGE.rglob("*.py"), *PACKAGE.rglob("*.md"), *PACKAGE.rglob("*.j2"), ROOT / "README.md", *(ROOT / "docs").rglob("*.md")]
+    offenders = [str(p.relative_to(ROOT)) for p in texts if p.exists() and "shared/" in p.read_text(encoding="utf-8")]
+    assert offenders == []
