@@ -1,6 +1,6 @@
 """Stability sweep: maps over (k, η) and over (wind speed, wind direction) of settled fraction, worst settling time, max V̇.
 
-Thin script: the study is :func:`acvf_design.sweep.sweep.stability_maps`; it runs (or resumes from --store)
+Thin script: the study is :func:`acvf_design.sweep.stability_map.stability_maps`; it runs (or resumes from --store)
 two grid sweeps, each cell flying Sobol starts and sampling Theorem 1's composite V̇, and this script
 writes the figure and the data (JSON) into --out. Run:
 
@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from acvf_design.fileio import atomic_write_bytes, atomic_write_text
-from acvf_design.sweep.sweep import stability_maps
+from acvf_design.sweep.stability_map import stability_maps
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ import pytest
 
 from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError
-from acvf_design.sweep.sweep import (
+from acvf_design.sweep import (
     EXAMPLE_CONFIG,
     SweepStore,
     case_key,
@@ -152,7 +152,7 @@ def test_rerun_computes_only_missing_cases_and_exports(tmp_path):
     # stronger wind from the Table I start settles differently: results are per case, not copies
     efforts = {(r["spec"]["params"]["k"], r["spec"]["wind_speed"]): r["result"]["metrics"]["first_effort"] for r in rows}
     assert len(set(efforts.values())) == 6
-    import pyarrow.parquet as pq
+    pq = pytest.importorskip("pyarrow.parquet")
 
     csv_path = export_sweep(bigger, store, tmp_path / "out.csv")
     pq_path = export_sweep(bigger, store, tmp_path / "out.parquet")
@@ -187,21 +187,21 @@ def test_user_errors_are_stored_and_crashes_are_retried(tmp_path, monkeypatch):
     assert len(errors) == 4 and all("PathDomainError" in r["error"] and r["spec"]["path"] == "sqrt(x)" for r in errors)
     assert run_sweep(parse_config(with_verify), tmp_path / "v.db", workers=0).cases_computed == 0  # errors are not retried
 
-    import acvf_design.sweep.sweep as sweep_module
+    import acvf_design.sweep.compute as compute_module
 
     store2 = tmp_path / "s2.db"
-    real = sweep_module._metrics
+    real = compute_module._metrics
 
     def flaky(spec):
         if spec["params"]["k"] == 0.24:
             raise RuntimeError("simulated bug")
         return real(spec)
 
-    monkeypatch.setattr(sweep_module, "_metrics", flaky)
+    monkeypatch.setattr(compute_module, "_metrics", flaky)
     broken = run_sweep(parse_config(small_config()), store2, workers=0)
     assert (broken.cases_computed, broken.cases_failed, broken.cases_done) == (2, 2, 2)
     assert "RuntimeError: simulated bug" in broken.failures[0]
-    monkeypatch.setattr(sweep_module, "_metrics", real)
+    monkeypatch.setattr(compute_module, "_metrics", real)
     fixed = run_sweep(parse_config(small_config()), store2, workers=0)
     assert (fixed.cases_computed, fixed.cases_failed, fixed.cases_done) == (2, 0, 4)
 
@@ -233,6 +233,7 @@ def _count(store: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_kill_9_mid_run_loses_only_cases_in_flight_and_resumes(tmp_path):
     cfg_path = tmp_path / "kill.toml"
     cfg_path.write_text(KILL_CONFIG)
@@ -281,7 +282,7 @@ def test_kill_9_mid_run_loses_only_cases_in_flight_and_resumes(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_results_as_local(tmp_path):
-    from distributed import LocalCluster
+    LocalCluster = pytest.importorskip("distributed").LocalCluster
 
     cfg = parse_config(small_config())
     local = run_sweep(cfg, tmp_path / "local.db", workers=0)
@@ -299,6 +300,7 @@ def test_dask_local_cluster_gives_the_same_results_as_local(tmp_path):
 
 
 def test_unreachable_scheduler_is_a_one_line_error(tmp_path, capsys):
+    pytest.importorskip("distributed")
     cfg = tmp_path / "c.toml"
     cfg.write_text(small_config())
     code = main(

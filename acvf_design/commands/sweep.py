@@ -41,7 +41,7 @@ def sweep(
     from acvf_design.errors import ConfigError, ParameterError
 
     if example:
-        from acvf_design.sweep.sweep import EXAMPLE_CONFIG
+        from acvf_design.sweep import EXAMPLE_CONFIG
 
         typer.echo(EXAMPLE_CONFIG, nl=False)
         return
@@ -51,8 +51,11 @@ def sweep(
         raise ConfigError("a sweep needs --store PATH (the SQLite file the results go to)")
     if export is not None and export.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise ParameterError(f"--export file must end in .csv or .parquet, got {export.name!r}")
-    from acvf_design.sweep.sweep import SweepStore, export_sweep, load_config, plan, run_sweep
+    from acvf_design.sweep import SweepStore, export_sweep, load_config, plan, run_sweep
+    from acvf_design.sweep.export import PARQUET_SUFFIXES, require_parquet
 
+    if export is not None and export.suffix.lower() in PARQUET_SUFFIXES:
+        require_parquet()  # before the run, not after it
     cfg = load_config(config)
     if dry_run:
         cases = plan(cfg)

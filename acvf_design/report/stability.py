@@ -3,7 +3,7 @@
 Everything comes from :func:`acvf_design.analysis.verify.verify` (Theorem 1's composite V̇ sampled and refined to
 a counterexample checked in interval arithmetic, Proposition 1 certified by interval branch-and-bound,
 the reaching condition checked as a symbolic identity, Monte Carlo from random starts) and
-:func:`acvf_design.sweep.sweep.stability_maps` (a small map over gains and winds). The headline sentences are
+:func:`acvf_design.sweep.stability_map.stability_maps` (a small map over gains and winds). The headline sentences are
 built from the statuses in the results.
 """
 
@@ -264,7 +264,7 @@ def readable_annotations(fig: Any) -> Any:
 
 
 def _maps(ctx: Context, sec: Section) -> None:
-    from acvf_design.sweep.sweep import stability_maps
+    from acvf_design.sweep.stability_map import stability_maps
 
     s = ctx.settings
     path = ctx.options.user.path if ctx.options.user is not None else load_scenario("table1").path

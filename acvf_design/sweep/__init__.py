@@ -1,1 +1,52 @@
-"""sweep"""
+"""Parameter sweeps: plan → run → store, resumable, process-parallel or on a Dask cluster.
+
+A TOML configuration names a **design** (a grid, or random draws) over gains (k, η, ε, μ, α), airspeed,
+wind speed and direction, paths, laws and initial-condition sets, and **what to compute** per case
+(``metrics`` of closed-loop runs, ``verify`` of the Lyapunov claims, the ``ocp`` effort bound).
+
+- **Config** (:mod:`~acvf_design.sweep.config`, :mod:`~acvf_design.sweep.schema`): the TOML read and
+  checked into a :class:`SweepConfig`, every error one line naming the key and its line.
+- **Plan** (:mod:`~acvf_design.sweep.plan`): the design expands into :class:`Case` objects, each keyed
+  by the SHA-256 of its canonical parameters (what is computed and how, never labels), duplicates merged.
+- **Compute** (:mod:`~acvf_design.sweep.compute`): what one case computes, in a worker, never raising.
+- **Run** (:mod:`~acvf_design.sweep.run`, :mod:`~acvf_design.sweep.executors`): only the cases whose key
+  is not in the store are submitted — to a local ``ProcessPoolExecutor`` (2 workers by default), to a
+  ``dask.distributed`` scheduler (``scheduler="tcp://host:port"``), or in this process (``workers=0``).
+- **Store** (:mod:`~acvf_design.sweep.store`): SQLite in WAL mode; each finished case is written in its
+  own transaction, by the coordinating process only. ``kill -9`` at any moment loses at most the cases
+  in flight; the store is never half-written, and a rerun computes exactly the missing cases.
+- **Export** (:mod:`~acvf_design.sweep.export`): CSV and Parquet, one row per case, parameters and
+  results flattened.
+
+:mod:`~acvf_design.sweep.stability_map` is a study built on the sweep: maps over gains and winds.
+"""
+
+from acvf_design.sweep.compute import case_starts, compute_case
+from acvf_design.sweep.config import config_from_dict, load_config, parse_config
+from acvf_design.sweep.export import export_rows, export_sweep, flatten_row
+from acvf_design.sweep.plan import Case, case_key, plan
+from acvf_design.sweep.run import SweepSummary, run_sweep
+from acvf_design.sweep.schema import EXAMPLE_CONFIG, SweepConfig
+from acvf_design.sweep.stability_map import StabilityMaps, stability_maps
+from acvf_design.sweep.store import SweepStore
+
+__all__ = [
+    "EXAMPLE_CONFIG",
+    "Case",
+    "StabilityMaps",
+    "SweepConfig",
+    "SweepStore",
+    "SweepSummary",
+    "case_key",
+    "case_starts",
+    "compute_case",
+    "config_from_dict",
+    "export_rows",
+    "export_sweep",
+    "flatten_row",
+    "load_config",
+    "parse_config",
+    "plan",
+    "run_sweep",
+    "stability_maps",
+]
