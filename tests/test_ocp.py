@@ -18,7 +18,7 @@ from acvf_design.analysis.ocp import (
 )
 from acvf_design.commands.cli import main
 from acvf_design.errors import InfeasibleError, ParameterError
-from acvf_design.paths.language import parse_path
+from acvf_design.paths import parse_path
 from acvf_design.sim.model import Model, ground_speed
 from acvf_design.sim.simulate import HISTORY_KEYS, TABLE1_START
 from acvf_design.studies.ocp_gap import gap_study, pareto_front, table1_scenario
@@ -198,12 +198,115 @@ def test_gap_study_puts_each_law_beside_its_own_bound():
     assert len(fig.axes[0].lines) == 1 + len(study.rows)
 
 
-def test_benchmark_reports_times_and_the_bound():
+def test_benchmark_reports_times_and_the_bound(table1_runs):
     b = ocp_benchmark(intervals=150, repeats=2)
     assert b["solver_status"] == "Solve_Succeeded"
     assert b["build_time_s"]["min"] > 0 and b["solve_time_s"]["min"] > 0
     assert b["build_plus_solve_s"]["median"] >= b["solve_time_s"]["median"]
-    assert 0 < b["effort_lower_bound"] < 342.75
+    # Every law the simulator flies into the band by the benchmark's settle-by time is a feasible point
+    # of the problem (up to the discretisation), so its effort is an upper bound on the minimum.
+    settle_by = b["settle_by_s"]
+    feasible = [r.sim.metrics.control_effort for r in table1_runs if r.sim is not None and _settles_by(r.sim.metrics, settle_by)]
+    assert feasible, "no law settles by the benchmark's settle-by time"
+    assert 0 < b["effort_lower_bound"] <= min(feasible) * (1 + DISCRETISATION_SLACK)
+
+
+def _settles_by(metrics, settle_by):
+    return bool(metrics.settled and metrics.settling_time_s is not None and metrics.settling_time_s <= settle_by)
+
+
+def _ground_speed(chi, airspeed, wind_speed, wind_direction):
+    """The wind triangle, written out here: the ground speed along course ``chi``."""
+    wx, wy = wind_speed * math.cos(wind_direction), wind_speed * math.sin(wind_direction)
+    along = wx * math.cos(chi) + wy * math.sin(chi)
+    cross = -wx * math.sin(chi) + wy * math.cos(chi)
+    return along + math.sqrt(airspeed**2 - cross**2)
+
+
+def test_bound_is_the_effort_of_its_controls_integrated_independently(table1_result):
+    """The returned course rates, flown with SciPy's DOP853 on the kinematic model, give the bound, its nodes and its band."""
+    from scipy.integrate import solve_ivp
+
+    r = table1_result
+    p = r.problem
+    h = p.horizon / p.intervals
+    args = (p.model.airspeed, p.model.wind_speed, p.model.wind_direction)
+    z = np.array([*p.start, 0.0])  # x, y, chi and the effort
+    nodes = [z[:3].copy()]
+    for u in r.controls:
+
+        def rhs(_t, z, u=u):
+            v_g = _ground_speed(z[2], *args)
+            return [v_g * math.cos(z[2]), v_g * math.sin(z[2]), u, (v_g * u) ** 2]
+
+        z = solve_ivp(rhs, (0.0, h), z, method="DOP853", rtol=1e-11, atol=1e-11).y[:, -1]
+        nodes.append(z[:3].copy())
+    nodes = np.array(nodes).T
+    # The effort integral of the controls is the bound (one RK4 step per 0.04 s interval: agreement to ~1e-10).
+    assert z[3] == pytest.approx(r.effort_lower_bound, rel=1e-8)
+    # The NLP's node states are the flown trajectory (shooting defects closed).
+    np.testing.assert_allclose(nodes, r.states, atol=1e-6)
+    # The band holds at every node from t_s on, with e = f(x) - y written out here.
+    t = np.linspace(0.0, p.horizon, p.intervals + 1)
+    e = 10.0 * np.sin(0.05 * nodes[0]) - nodes[1]
+    assert np.max(np.abs(e[t >= p.settle_by])) <= p.band + 1e-5
+    assert np.max(np.abs(e[t < p.settle_by])) > p.band  # it starts outside the band, so the constraint is what bites
+
+
+def test_transcription_step_is_rk4_with_the_effort_as_a_quadrature():
+    """The shooting step against RK4 and its quadrature written out here (NumPy)."""
+    tr = Transcription(parse_path(TABLE1_PATH), TABLE1_MODEL, 15.0, 10)
+    args = (TABLE1_MODEL.airspeed, TABLE1_MODEL.wind_speed, TABLE1_MODEL.wind_direction)
+    s, u, dt = np.array([3.0, -2.0, 0.7]), 0.3, 0.05
+
+    def f(state):
+        v_g = _ground_speed(state[2], *args)
+        return np.array([v_g * math.cos(state[2]), v_g * math.sin(state[2]), u]), (v_g * u) ** 2
+
+    k1, q1 = f(s)
+    k2, q2 = f(s + dt / 2 * k1)
+    k3, q3 = f(s + dt / 2 * k2)
+    k4, q4 = f(s + dt * k3)
+    s_next, q = tr.step(s, u, dt)
+    np.testing.assert_allclose(np.asarray(s_next).ravel(), s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), rtol=1e-14, atol=1e-14)
+    assert float(q) == pytest.approx(dt / 6 * (q1 + 2 * q2 + 2 * q3 + q4), rel=1e-14)
+
+
+@pytest.mark.parametrize(
+    "path",
+    [TABLE1_PATH, "implicit: x**2 + y**2 - 2500", "parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"],
+    ids=["explicit", "implicit", "parametric"],
+)
+def test_library_default_horizon_is_the_paths(path):
+    spec = parse_path(path)
+    assert OcpProblem(path, 4.0).horizon == spec.default_duration_s == (15.0 if spec.kind == "explicit" else 30.0)
+    assert OcpProblem(spec, 4.0).horizon == spec.default_duration_s
+    assert OcpProblem(path, 4.0, horizon=12.0).horizon == 12.0
+    problem = OcpProblem(path, 4.0)
+    assert problem.spec is problem.spec and problem.spec.text == spec.text  # parsed once
+    with pytest.raises(ParameterError, match="shorter than the horizon"):
+        OcpProblem(path, spec.default_duration_s)
+
+
+def test_law_runs_default_horizon_is_the_paths():
+    (run,) = law_runs("implicit: x**2 + y**2 - 2500", (70.0, 20.0, math.pi), Model(), laws=["proposed"], dt=0.01)
+    assert run.sim is not None and run.sim.history["t"][-1] == pytest.approx(30.0)
+
+
+def test_result_repr_is_short_and_plot_keeps_the_backend(table1_result):
+    import matplotlib
+
+    r = table1_result
+    text = repr(r)
+    assert "\n" not in text and len(text) < 300 and "array" not in text
+    assert f"{r.effort_lower_bound:.6g}" in text and r.best_start in text
+    backend = matplotlib.get_backend()
+    fig = r.plot()
+    assert matplotlib.get_backend() == backend
+    (line,) = [ln for ln in fig.axes[0].lines if len(ln.get_xdata()) > 2]
+    np.testing.assert_array_equal(line.get_ydata(), r.trajectory.history["a_u"])
+    assert r.plot(ax=fig.axes[0]) is fig
+    fig.clf()
 
 
 def _strict_json(text):
@@ -213,15 +316,24 @@ def _strict_json(text):
     return json.loads(text, parse_constant=refuse)
 
 
-def test_cli_ocp_json(capsys):
+def test_cli_ocp_json(capsys, table1_result):
     args = ["ocp", "--settle-by", "4.25", "--laws", "proposed", "--intervals", "150", "--perturbations", "0", "--dt", "0.002", "--json"]
     assert main(args) == 0
     out = _strict_json(capsys.readouterr().out)
+    assert list(out) == [*table1_result.to_dict(), "law"]  # the CLI prints the result's to_dict() and the --law's row
     for key in ("effort_lower_bound", "solver_status", "solve_time_s", "build_time_s", "best_start", "discretisation", "laws"):
         assert key in out
     assert out["solver_status"] == "Solve_Succeeded"
     assert out["discretisation"]["intervals"] == 300 and out["discretisation"]["rel_diff"] < 5e-3
     assert out["law"]["law"] == "proposed" and out["law"]["control_effort"] > out["effort_lower_bound"]
+
+
+def test_cli_ocp_default_horizon_is_the_librarys(capsys):
+    path = "implicit: x**2 + y**2 - 2500"
+    args = ["ocp", "--path", path, "--start=70,20,180", "--laws", "proposed", "--intervals", "150", "--perturbations", "0"]
+    assert main([*args, "--no-refine", "--dt", "0.01", "--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)
+    assert out["horizon_s"] == parse_path(path).default_duration_s == OcpProblem(path, 4.0).horizon
 
 
 @pytest.mark.parametrize(

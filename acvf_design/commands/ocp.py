@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -23,12 +23,15 @@ from acvf_design.commands.common import (
     StartOption,
     StepOption,
     WindOption,
-    default_duration,
     emit,
     gather_params,
     parse_start,
     parse_wind,
 )
+
+if TYPE_CHECKING:
+    from acvf_design.analysis.ocp import LawRun, OcpResult
+    from acvf_design.sim.simulate import SimResult
 
 ORDER = 40
 
@@ -78,10 +81,10 @@ def ocp(
 
     from tqdm import tqdm
 
-    from acvf_design.analysis.ocp import BOUND_KIND, OcpProblem, check_request, law_runs, solve_ocp
+    from acvf_design.analysis.ocp import OcpProblem, check_request, law_runs, solve_ocp
     from acvf_design.errors import ParameterError
-    from acvf_design.laws import get_law, law_names
-    from acvf_design.paths.language import parse_path
+    from acvf_design.laws import get_law
+    from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
     law_obj = get_law(law)
@@ -89,50 +92,72 @@ def ocp(
     speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
     start_state = parse_start(start)
-    duration = default_duration(parse_path(path, direction=direction).kind, duration)
+    spec = parse_path(path, direction=direction)
+    duration = spec.default_duration_s if duration is None else duration
     # Refuse a malformed request before any law is flown (a missing --settle-by is checked later).
     check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, start=start_state)
     if perturbations < 0:
         raise ParameterError(f"--perturbations must be >= 0, got {perturbations}")
-    names = [n.strip() for n in laws.split(",") if n.strip()] if laws is not None else law_names()
-    for name in names:
-        get_law(name)  # an unknown name is a one-line error, not a skipped start
-    if law not in names:
-        names = [law, *names]
-    spec = parse_path(path, direction=direction)
-    runs = law_runs(spec, start_state, model, duration, names, {law: params}, dt)
+    runs = law_runs(spec, start_state, model, duration, _law_names(law, laws), {law: params}, dt)
     chosen = next(r for r in runs if r.law == law)
     if chosen.sim is None:
         raise ParameterError(f"law {law!r} failed on this scenario: {chosen.error}")
-    if settle_by is None:
-        m = chosen.sim.metrics
-        if not m.settled or m.settling_time_s is None:
-            raise ParameterError(f"law {law!r} does not settle within {duration:g} s; give --settle-by")
-        settle_by = float(m.settling_time_s)
-    problem = OcpProblem(spec, settle_by, start_state, model, duration, intervals)
+    problem = OcpProblem(spec, _settle_by(chosen, settle_by, duration), start_state, model, duration, intervals)
     show = sys.stderr.isatty() and not as_json
     with tqdm(desc="ocp starts", unit="start", disable=not show, leave=False) as bar:
         result = solve_ocp(problem, runs=runs, perturbations=perturbations, refine=refine, progress=lambda label: bar.update(1))
-
     if plot is not None:
-        import io
-
-        from acvf_design.fileio import atomic_write_bytes
-        from acvf_design.sim.plotting import plot_runs
-
-        fig = plot_runs([result.trajectory, chosen.sim], labels=[result.trajectory.label, law])
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
-        atomic_write_bytes(plot, buffer.getvalue())
-
+        _write_plot(plot, result, chosen.sim, law)
     payload = result.to_dict()
-    row = next(g for g in result.laws if g.law == law)
-    payload["law"] = row.to_dict()
-    bound = result.effort_lower_bound
+    payload["law"] = next(g for g in result.laws if g.law == law).to_dict()
+    emit(payload, as_json, _text(result, start, wind))
+
+
+def _law_names(law: str, laws: str | None) -> list[str]:
+    """The laws to fly: ``--laws`` (default every registered one), with ``--law`` first when it is not among them."""
+    from acvf_design.laws import get_law, law_names
+
+    names = [n.strip() for n in laws.split(",") if n.strip()] if laws is not None else law_names()
+    for name in names:
+        get_law(name)  # an unknown name is a one-line error, not a skipped start
+    return names if law in names else [law, *names]
+
+
+def _settle_by(chosen: LawRun, settle_by: float | None, duration: float) -> float:
+    """``--settle-by``, or the chosen law's own settling time."""
+    from acvf_design.errors import ParameterError
+
+    if settle_by is not None:
+        return settle_by
+    m = chosen.sim.metrics  # type: ignore[union-attr]
+    if not m.settled or m.settling_time_s is None:
+        raise ParameterError(f"law {chosen.law!r} does not settle within {duration:g} s; give --settle-by")
+    return float(m.settling_time_s)
+
+
+def _write_plot(plot: Path, result: OcpResult, sim: SimResult, law: str) -> None:
+    """The optimum over the law's run, written to ``plot`` (its suffix picks the format)."""
+    import io
+
+    from acvf_design.fileio import atomic_write_bytes
+    from acvf_design.sim.plotting import plot_runs
+
+    fig = plot_runs([result.trajectory, sim], labels=[result.trajectory.label, law])
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
+    atomic_write_bytes(plot, buffer.getvalue())
+
+
+def _text(result: OcpResult, start: str, wind: str) -> str:
+    """The human-readable report: the bound, IPOPT, times, the 2N check, every law beside the bound, warnings."""
+    from acvf_design.analysis.ocp import BOUND_KIND
+
+    problem = result.problem
+    settle_by = problem.settle_by
     lines = [
         f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on path '{problem.spec.text}'"
-        f" (start {start}, wind {wind}, {duration:g} s, N = {intervals})",
-        f"  effort bound:  {bound:.2f} m²/s³  ({BOUND_KIND})",
+        f" (start {start}, wind {wind}, {problem.horizon:g} s, N = {problem.intervals})",
+        f"  effort bound:  {result.effort_lower_bound:.2f} m²/s³  ({BOUND_KIND})",
         f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
         f"  time:          build {result.build_time_s:.3f} s, solve {result.solve_time_s:.2f} s over {len(result.starts)} starts",
     ]
@@ -151,7 +176,7 @@ def ocp(
         lines.append(f"  {name:<16} skipped: {why}")
     for warning in (result.curve or {}).get("warnings", []):
         lines.append(f"  warning: {warning}")
-    emit(payload, as_json, "\n".join(lines))
+    return "\n".join(lines)
 
 
 def register(app: typer.Typer) -> None:

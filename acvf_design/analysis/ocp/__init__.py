@@ -1,0 +1,85 @@
+"""The minimum-effort optimal-control problem: the best effort any course-rate history can achieve.
+
+Minimise the control effort ``J = ∫₀ᵀ a_u² dt`` (``a_u = v_g χ̇``) over the course-rate history
+``u(t) = χ̇(t)`` subject to
+
+- the vehicle model the simulator flies (:mod:`acvf_design.sim.model`: ``ground_speed`` and
+  ``kinematics`` evaluated with ``xp = casadi``), states ``(x, y, χ)``, from the given start;
+- ``|e(t)| <= band`` (0.2 m, the settling band) at every node ``t_k >= t_s``, the settle-by time,
+  with ``e(x, y)`` the path's symbolic error map (:func:`acvf_design.geometry.base.geometry`) converted
+  by :func:`acvf_design.codegen.casadi_backend.to_casadi`, not re-typed;
+- forward flight along the path after ``t_s``: ``cos(χ - χ_t) >= 0`` (the path is flown in its
+  direction, toward +x for ``y = f(x)``, the curve's direction s or d for a curve; without it the optimum
+  on the Table I scenario turns round and flies the path backwards into the wind, where the ground speed is lower);
+- optionally ``|a_u| <= a_max`` at both ends of every interval.
+
+**Curves.** An implicit curve's error is the smooth, unguarded ``e = s phi/|grad phi|`` of its geometry,
+converted like any other (the forward constraint uses its ``chi_t = atan2(s phi_x, -s phi_y)``); a start
+where it is undefined (a critical point of phi) is refused, and where the optimum passes through the law's
+guard region around a critical point — where that error is not a distance — the result carries a warning
+(:func:`curve_checks`). A parametric curve's error is the signed distance to the closest point, which is
+not a function of (x, y) in closed form: the closest-point parameter ``w*_k`` of every node is a decision
+variable, tied to the node's position from ``t_s`` on by the orthogonality condition
+``(r(w*_k) - p_k)·r'(w*_k)/|r'| = 0`` and the local-minimum condition ``F'/|r'|² = 1 - kappa e >= delta``
+(0.05: off the evolute), and held within :data:`CURVE_WINDOW` of the domain around the warm start's closest
+parameter, so that the stationary point is the closest one on the same branch (not the far side of a loop,
+nor the other branch at a figure-eight's crossing). Then ``e = d((x - X)Y' - (y - Y)X')/|r'|`` and
+``chi_t = atan2(d Y', d X')`` at ``w*_k``. Before ``t_s`` the parameters enter no bounded row and are fixed
+at the warm start's. The replay and the check compare each node's error with the one at the true closest
+point (a dense global search).
+
+Transcription (:class:`Transcription`): direct multiple shooting, ``N`` intervals of ``h = T/N``, the
+control constant on each interval, one RK4 step per interval with the effort integrated as a quadrature
+in the same step; IPOPT with the exact Hessian (:func:`ocp_benchmark` times it).
+
+The problem is non-convex, so it is solved from several warm starts — every registered law's
+closed-loop trajectory, plus rollouts of perturbed copies of their course-rate histories — and the best
+converged result is kept (:func:`solve_ocp`). That is the *best bound found*, a local optimum of the
+discretised problem, not a certified minimum. The discretisation is checked by solving again at ``2N``
+from the ``N`` solution (:func:`refine_solution`).
+
+Modules, in the order of the flow: :mod:`.problem` (the request), :mod:`.curves` (what a curve adds),
+:mod:`.solve` (one start), :mod:`.transcription` (the NLP), :mod:`.guesses` (warm starts),
+:mod:`.trajectory` (the replay), :mod:`.checks` (curve checks), :mod:`.result`, :mod:`.multistart`
+(:func:`solve_ocp`) and :mod:`.benchmark`.
+"""
+
+from __future__ import annotations
+
+from acvf_design.analysis.ocp.benchmark import ocp_benchmark
+from acvf_design.analysis.ocp.checks import curve_checks
+from acvf_design.analysis.ocp.curves import CURVE_WINDOW
+from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
+from acvf_design.analysis.ocp.multistart import refine_solution, solve_ocp
+from acvf_design.analysis.ocp.problem import DEFAULT_INTERVALS, DEFAULT_MAX_ITER, OcpProblem, check_request
+from acvf_design.analysis.ocp.result import BOUND_KIND, LawGap, OcpResult, law_gaps
+from acvf_design.analysis.ocp.solve import MAX_VIOLATION, SUCCESS_STATUSES, SolveOutcome
+from acvf_design.analysis.ocp.trajectory import REPLAY_BAND_TOLERANCE, replay
+from acvf_design.analysis.ocp.transcription import Transcription
+
+__all__ = [
+    "BOUND_KIND",
+    "CURVE_WINDOW",
+    "DEFAULT_INTERVALS",
+    "DEFAULT_MAX_ITER",
+    "MAX_VIOLATION",
+    "REPLAY_BAND_TOLERANCE",
+    "SUCCESS_STATUSES",
+    "LawGap",
+    "LawRun",
+    "OcpProblem",
+    "OcpResult",
+    "SolveOutcome",
+    "Transcription",
+    "check_request",
+    "curve_checks",
+    "guess_from_history",
+    "law_gaps",
+    "law_runs",
+    "ocp_benchmark",
+    "perturbed_guess",
+    "refine_solution",
+    "replay",
+    "solve_ocp",
+    "straight_guess",
+]

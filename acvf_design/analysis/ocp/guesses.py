@@ -1,0 +1,103 @@
+"""Initial guesses for the NLP: every law's closed-loop run, perturbed copies of them, and straight flight."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.paths import parse_path
+from acvf_design.sim.model import Model
+from acvf_design.sim.simulate import DEFAULT_DT, SimResult
+
+if TYPE_CHECKING:
+    from acvf_design.paths import PathSpec
+
+
+@dataclass
+class LawRun:
+    """One law's closed-loop run used as a warm start.
+
+    Attributes
+    ----------
+    law
+        The law's registered name.
+    sim
+        Its run, ``None`` when the law failed.
+    error
+        Why it failed (``"<Exception>: message"``), ``None`` when it flew.
+    simulate_time_s
+        Wall time of the run (s).
+    """
+
+    law: str
+    sim: SimResult | None
+    error: str | None = None
+    simulate_time_s: float = 0.0
+
+
+def law_runs(
+    path: str | PathSpec,
+    start: Sequence[float],
+    model: Model,
+    horizon: float | None = None,
+    laws: Sequence[str] | None = None,
+    params: Mapping[str, Mapping[str, float]] | None = None,
+    dt: float = DEFAULT_DT,
+) -> list[LawRun]:
+    """Fly every law (default: every registered one) over the horizon; a law that fails is recorded, not raised.
+
+    Parameters
+    ----------
+    horizon
+        Seconds flown; ``None`` takes the path's ``default_duration_s`` (15 s for ``y = f(x)``, 30 s for a curve).
+    params
+        Per-law parameters, ``{"proposed": {"k": 0.12}}``; laws not named fly their defaults.
+    """
+    from acvf_design.laws import law_names
+    from acvf_design.sim.simulate import simulate
+
+    if horizon is None:
+        path = parse_path(path) if isinstance(path, str) else path
+        horizon = float(path.default_duration_s)
+    runs = []
+    for name in laws if laws is not None else law_names():
+        t0 = time.perf_counter()
+        try:
+            sim = simulate(path, name, tuple(start), model, dict((params or {}).get(name, {})), duration=horizon, dt=dt)
+        except Exception as exc:  # other engineers' laws may fail on some paths: skip them, say why
+            runs.append(LawRun(name, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0))
+            continue
+        runs.append(LawRun(name, sim, None, time.perf_counter() - t0))
+    return runs
+
+
+def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> np.ndarray:
+    """A decision vector from a recorded run: its states at the nodes, the course rate as node differences."""
+    t = tr.times
+    src_t = np.asarray(history["t"], dtype=float)
+    states = np.vstack([np.interp(t, src_t, np.asarray(history[key], dtype=float)) for key in ("x", "y", "chi")])
+    controls = np.diff(states[2]) / tr.h
+    return tr.pack(states, controls)
+
+
+def perturbed_guess(tr: Transcription, start: Sequence[float], base: np.ndarray, rng: np.random.Generator, scale: float) -> np.ndarray:
+    """The base guess's course rate plus smooth noise (1 s moving average, ``scale`` × its RMS), rolled out."""
+    _, controls = tr.unpack(base)
+    width = max(1, int(round(1.0 / tr.h)))
+    noise = np.convolve(rng.standard_normal(tr.intervals + width - 1), np.ones(width) / width, mode="valid")
+    noise /= max(float(np.std(noise)), 1e-12)
+    rms = float(np.sqrt(np.mean(controls**2))) or 0.1
+    perturbed = controls + scale * rms * noise
+    states, _ = tr.rollout(start, perturbed)
+    return tr.pack(states, perturbed)
+
+
+def straight_guess(tr: Transcription, start: Sequence[float]) -> np.ndarray:
+    """Straight flight from ``start`` (zero course rate), rolled out: the start when no law flew."""
+    straight, _ = tr.rollout(start, np.zeros(tr.intervals))
+    return tr.pack(straight, np.zeros(tr.intervals))

@@ -1,0 +1,215 @@
+"""Solving from many starts: every law's run, perturbed copies of them, the best kept, the 2N check."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from acvf_design.analysis.ocp.checks import curve_checks
+from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
+from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER, OcpProblem
+from acvf_design.analysis.ocp.result import OcpResult, law_gaps
+from acvf_design.analysis.ocp.solve import SolveOutcome
+from acvf_design.analysis.ocp.trajectory import replay
+from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.errors import InfeasibleError, ParameterError
+
+Start = tuple[str, np.ndarray]
+
+
+def solve_ocp(
+    problem: OcpProblem,
+    runs: Sequence[LawRun] | None = None,
+    laws: Sequence[str] | None = None,
+    law_params: Mapping[str, Mapping[str, float]] | None = None,
+    extra_starts: Sequence[Start] = (),
+    perturbations: int = 1,
+    perturbation_scale: float = 0.25,
+    refine: bool = True,
+    seed: int = 0,
+    transcription: Transcription | None = None,
+    max_iter: int = DEFAULT_MAX_ITER,
+    progress: Callable[[str], None] | None = None,
+) -> OcpResult:
+    """Solve the minimum-effort problem from every law's trajectory and perturbed copies; keep the best.
+
+    Parameters
+    ----------
+    problem
+        The request.
+    runs
+        Law runs to warm-start from (default: :func:`law_runs` of ``laws``, every registered law when ``None``).
+    law_params
+        Per-law parameters for the default runs.
+    extra_starts
+        ``(label, w)`` decision vectors of this transcription's layout (e.g. a neighbour on a Pareto front).
+    perturbations
+        Perturbed copies of each law start (rollouts of its course rate plus seeded smooth noise),
+        solved after the unperturbed starts; skipped when none of those converged.
+    perturbation_scale
+        Noise amplitude as a fraction of the start's RMS course rate.
+    refine
+        Solve again at ``2N`` from this solution and report the relative change.
+    transcription
+        A prebuilt :class:`Transcription` of the same path, model, horizon and grid (reused across calls).
+    progress
+        Called with each start's label before it is solved.
+
+    Raises
+    ------
+    InfeasibleError
+        When no start converges to a feasible point; the message carries IPOPT's statuses.
+    """
+    if perturbations < 0:
+        raise ParameterError(f"perturbations must be >= 0, got {perturbations}")
+    if runs is None:
+        runs = law_runs(problem.spec, problem.start, problem.model, problem.horizon, laws, law_params)
+    tr = _transcription_for(problem, transcription, max_iter)
+    bounds = tr.bounds(problem.start, problem.settle_by, problem.band, problem.model.a_max)
+    _check_start_is_defined(tr, problem)
+    starts = _initial_starts(tr, problem, runs, extra_starts)
+    outcomes = [_solve(tr, w0, bounds, label, progress) for label, w0 in starts]
+    # Perturbed copies of the law starts, to escape poor local optima of a problem the law starts
+    # solved. Skipped when none of them converged (an infeasible request): each failing start costs
+    # seconds of restoration or the iteration limit, and the perturbed copies start from the same place.
+    law_starts = [(label, w) for label, w in starts if any(label == r.law for r in runs)]
+    if any(o.success for o in outcomes):
+        outcomes += _perturbed_outcomes(tr, problem, law_starts, bounds, perturbations, perturbation_scale, seed, progress)
+    good = [o for o in outcomes if o.success]
+    if not good:
+        note = f"; {perturbations * len(law_starts)} perturbed start(s) not tried" if perturbations and law_starts else ""
+        raise InfeasibleError(_infeasible_message(problem, outcomes, note))
+    best = min(good, key=lambda o: o.objective)  # type: ignore[arg-type, return-value]
+    return _result(tr, problem, runs, outcomes, best, refine, max_iter)
+
+
+def _transcription_for(problem: OcpProblem, transcription: Transcription | None, max_iter: int) -> Transcription:
+    """``transcription`` when it was built for this problem's path, model, grid and horizon, else a new one."""
+    spec = problem.spec
+    if transcription is None:
+        return Transcription(spec, problem.model, problem.horizon, problem.intervals, problem.forward, max_iter)  # type: ignore[arg-type]
+    tr = transcription
+    wanted = (spec, problem.model, problem.intervals, problem.horizon, problem.forward)
+    if (tr.spec, tr.model, tr.intervals, tr.horizon, tr.forward) != wanted:
+        raise ParameterError("the transcription given was built for another path, model, grid or horizon")
+    return tr
+
+
+def _check_start_is_defined(tr: Transcription, problem: OcpProblem) -> None:
+    """Refuse a start where the path's error is undefined (a critical point of an implicit curve's phi)."""
+    e_start, chi_t_start = tr.path_values(np.asarray(problem.start, dtype=float).reshape(3, 1))
+    if not (np.all(np.isfinite(e_start)) and np.all(np.isfinite(chi_t_start))):
+        raise ParameterError(
+            f"the path's error is undefined at the start ({problem.start[0]:g}, {problem.start[1]:g}) "
+            "(a critical point of phi, where grad phi = 0): the optimal-control bound needs a start where it is defined"
+        )
+
+
+def _initial_starts(tr: Transcription, problem: OcpProblem, runs: Sequence[LawRun], extra_starts: Sequence[Start]) -> list[Start]:
+    """Every law run that flew, then the caller's starts; straight flight when there is none."""
+    starts: list[Start] = [(run.law, guess_from_history(tr, run.sim.history)) for run in runs if run.sim is not None]
+    starts.extend((label, np.asarray(w, dtype=float)) for label, w in extra_starts)
+    if not starts:  # no law flew: start from straight flight
+        starts.append(("straight flight", straight_guess(tr, problem.start)))
+    return starts
+
+
+def _solve(
+    tr: Transcription, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str, progress: Callable[[str], None] | None
+) -> SolveOutcome:
+    if progress is not None:
+        progress(label)
+    return tr.solve(w0, bounds, label)
+
+
+def _perturbed_outcomes(
+    tr: Transcription,
+    problem: OcpProblem,
+    law_starts: Sequence[Start],
+    bounds: Mapping[str, np.ndarray],
+    perturbations: int,
+    scale: float,
+    seed: int,
+    progress: Callable[[str], None] | None,
+) -> list[SolveOutcome]:
+    """``perturbations`` seeded copies of each law start (:func:`perturbed_guess`), solved in order."""
+    rng = np.random.default_rng(seed)
+    outcomes = []
+    for label, w in law_starts:
+        for i in range(perturbations):
+            name = f"{label}+perturbed#{i + 1}"
+            if progress is not None:
+                progress(name)
+            outcomes.append(tr.solve(perturbed_guess(tr, problem.start, w, rng, scale), bounds, name))
+    return outcomes
+
+
+def _infeasible_message(problem: OcpProblem, outcomes: Sequence[SolveOutcome], note: str = "") -> str:
+    counts: dict[str, int] = {}
+    for o in outcomes:
+        counts[o.status] = counts.get(o.status, 0) + 1
+    statuses = ", ".join(f"{status} x{count}" for status, count in counts.items()) or "no start could be formed"
+    limit = f" with |a_u| <= {problem.model.a_max:g} m/s^2" if problem.model.a_max is not None else ""
+    return (
+        f"infeasible: no converged solution settles within {problem.band:g} m by {problem.settle_by:g} s{limit} "
+        f"(IPOPT status from {len(outcomes)} start(s): {statuses}{note}); no bound is reported"
+    )
+
+
+def _result(
+    tr: Transcription,
+    problem: OcpProblem,
+    runs: Sequence[LawRun],
+    outcomes: list[SolveOutcome],
+    best: SolveOutcome,
+    refine: bool,
+    max_iter: int,
+) -> OcpResult:
+    """The :class:`OcpResult` of the best outcome: its replay, curve checks, 2N check and the laws beside it."""
+    assert best.w is not None and best.objective is not None
+    states, controls = tr.unpack(best.w)
+    trajectory, excursion = replay(tr, problem, controls)
+    curve = curve_checks(tr, problem, best.w, trajectory)
+    refinement = refine_solution(problem, tr, controls, best.objective, max_iter) if refine else None
+    gaps, skipped = law_gaps(runs, best.objective, problem.settle_by)
+    return OcpResult(
+        problem=problem,
+        effort_lower_bound=best.objective,
+        solver_status=best.status,
+        iterations=best.iterations,
+        build_time_s=tr.build_time_s,
+        solve_time_s=sum(o.solve_time_s for o in outcomes),
+        best_start=best.label,
+        starts=outcomes,
+        trajectory=trajectory,
+        laws=gaps,
+        skipped_laws=skipped,
+        refinement=refinement,
+        max_band_excursion_m=excursion,
+        states=states,
+        controls=controls,
+        curve=curve,
+    )
+
+
+def refine_solution(
+    problem: OcpProblem, tr: Transcription, controls: np.ndarray, bound: float, max_iter: int = DEFAULT_MAX_ITER
+) -> dict[str, Any]:
+    """Solve at ``2N`` from the ``N`` solution (each control held over two half-intervals, rolled out)."""
+    fine = Transcription(problem.spec, problem.model, problem.horizon, 2 * tr.intervals, problem.forward, max_iter)  # type: ignore[arg-type]
+    fine_controls = np.repeat(controls, 2)
+    fine_states, _ = fine.rollout(problem.start, fine_controls)
+    bounds = fine.bounds(problem.start, problem.settle_by, problem.band, problem.model.a_max)
+    outcome = fine.solve(fine.pack(fine_states, fine_controls), bounds, "2N")
+    rel = abs(outcome.objective - bound) / bound if outcome.success and outcome.objective is not None and bound > 0 else None
+    return {
+        "intervals": fine.intervals,
+        "bound": outcome.objective if outcome.success else None,
+        "rel_diff": rel,
+        "status": outcome.status,
+        "iterations": outcome.iterations,
+        "build_time_s": fine.build_time_s,
+        "solve_time_s": outcome.solve_time_s,
+    }

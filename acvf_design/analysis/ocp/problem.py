@@ -1,0 +1,103 @@
+"""The minimum-effort request: path, settle-by time, start, model, horizon and grid, checked once."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from acvf_design.errors import ParameterError
+from acvf_design.paths import parse_path
+from acvf_design.sim.metrics import SETTLING_BAND
+from acvf_design.sim.model import Model
+from acvf_design.sim.simulate import TABLE1_START
+
+if TYPE_CHECKING:
+    from acvf_design.paths import PathSpec
+
+#: Default number of shooting intervals (h = 0.02 s over the 15 s of Table I).
+DEFAULT_INTERVALS = 750
+#: IPOPT's iteration limit per start: warm starts from the laws converge in 20-50 iterations.
+DEFAULT_MAX_ITER = 200
+
+
+def check_request(
+    settle_by: float, horizon: float, intervals: int, band: float = SETTLING_BAND, start: Sequence[float] = TABLE1_START
+) -> None:
+    """Refuse a request that cannot be posed, each with a one-line :class:`ParameterError`.
+
+    Raises
+    ------
+    ParameterError
+        Non-finite or non-positive settle-by time, one at or beyond the horizon, fewer than 2
+        intervals, a non-positive band, or a start that is not three finite numbers.
+    """
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ParameterError(f"horizon (duration) must be positive, got {horizon:g} s")
+    if not (isinstance(settle_by, int | float) and math.isfinite(settle_by)):
+        raise ParameterError(f"settle-by time must be a finite number of seconds, got {settle_by!r}")
+    if settle_by <= 0:
+        raise ParameterError(f"settle-by time must be positive, got {settle_by:g} s")
+    if settle_by >= horizon:
+        raise ParameterError(f"settle-by time {settle_by:g} s must be shorter than the horizon {horizon:g} s")
+    if isinstance(intervals, bool) or not isinstance(intervals, int | np.integer) or intervals < 2:
+        raise ParameterError(f"the number of intervals must be an integer >= 2, got {intervals!r}")
+    if not (math.isfinite(band) and band > 0):
+        raise ParameterError(f"settling band must be positive, got {band:g} m")
+    if len(start) != 3 or not all(math.isfinite(float(v)) for v in start):
+        raise ParameterError("start must be three finite numbers x, y, chi")
+
+
+@dataclass(frozen=True)
+class OcpProblem:
+    """One minimum-effort request.
+
+    Attributes
+    ----------
+    path
+        Path text (parsed once by :func:`acvf_design.paths.parse_path`, so a curve is flown counter-clockwise)
+        or a parsed spec (a curve in either direction: ``parse_path(text, direction="cw")``).
+    settle_by
+        ``t_s`` in s: ``|e| <= band`` at every node from ``t_s`` to the horizon; ``0 < t_s < horizon``.
+    start
+        ``(x, y, chi)``, chi in radians.
+    model
+        Airspeed, wind and the optional ``a_max``.
+    horizon
+        ``T`` in s, the interval the effort is integrated over; ``None`` (the default) takes the
+        path's ``default_duration_s`` (15 s for ``y = f(x)``, Table I's; 30 s for a curve), as ``acvf ocp`` does.
+    intervals
+        ``N``, the number of shooting intervals.
+    band
+        Half-width of the settling band in m.
+    forward
+        Require ``cos(chi - chi_t) >= 0`` after ``t_s`` (fly the path in its direction).
+    """
+
+    path: str | PathSpec
+    settle_by: float
+    start: tuple[float, float, float] = TABLE1_START
+    model: Model = field(default_factory=Model)
+    horizon: float | None = None
+    intervals: int = DEFAULT_INTERVALS
+    band: float = SETTLING_BAND
+    forward: bool = True
+
+    def __post_init__(self) -> None:
+        if self.horizon is None:
+            object.__setattr__(self, "horizon", float(self.spec.default_duration_s))
+        check_request(self.settle_by, self.horizon, self.intervals, self.band, self.start)  # type: ignore[arg-type]
+
+    @cached_property
+    def spec(self) -> PathSpec:
+        """The parsed path (parsed on first use, then kept)."""
+        return parse_path(self.path) if isinstance(self.path, str) else self.path
+
+    @property
+    def step(self) -> float:
+        """``h = T / N`` in s."""
+        return self.horizon / self.intervals  # type: ignore[operator]
