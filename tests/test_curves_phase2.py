@@ -11,12 +11,12 @@ import pytest
 from acvf_design.analysis.ocp import CURVE_WINDOW, OcpProblem, Transcription, law_runs, solve_ocp
 from acvf_design.analysis.verify import Box, verify
 from acvf_design.analysis.verify_curves import CurveBox, CurveVerificationResult, medial_axis_mask, verify_curve
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError, ParameterError
 from acvf_design.geometry.parametric import closest_parameter, project_points
 from acvf_design.laws.derive import derive
-from acvf_design.paths.language import parse_path
+from acvf_design.paths import parse_path
 from acvf_design.sim.model import Model, ground_speed
 from acvf_design.sim.scenarios import load_scenario, parse_scenario, scenario_names
 

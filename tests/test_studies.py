@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from acvf_design.studies.reproduce import run_study, study_names
+from acvf_design.studies.catalog import run_study, study_names
+from acvf_design.studies.registry import STUDIES, StudyResult, register
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,10 +27,51 @@ EXPECTED = {
 }
 
 
+#: The registered studies with options of their own, each run on a reduced set-up by a test below.
+OTHERS = ("ocp_gap", "general_curves")
+
+
 def test_every_study_is_covered_and_has_a_script():
-    assert set(study_names()) == set(EXPECTED)
-    for name in EXPECTED:
+    assert set(study_names()) == set(EXPECTED) | set(OTHERS)
+    assert set(study_names()) == set(STUDIES)
+    for name in study_names():
         assert (ROOT / "studies" / f"{name}.py").is_file(), name
+
+
+def test_the_registry_refuses_a_second_study_of_one_name_and_results_print_short():
+    with pytest.raises(ValueError, match="registered twice"):
+        register("table1")(lambda: None)
+    result = StudyResult("x", {"study": "x", "values": list(range(1000))}, [{"a": 1.0}])
+    assert len(repr(result)) < 120 and result.to_dict() == result.data
+
+
+def test_ocp_gap_study_on_one_scenario_writes_its_files(tmp_path):
+    result = run_study("ocp_gap", out=tmp_path, scenarios=["table1"], intervals=30, laws=["proposed"])
+    result.close()
+    data = json.loads((tmp_path / "ocp_gap.json").read_text())
+    (item,) = data["scenarios"]
+    assert item["scenario"] == "table1" and item["figure"] == "ocp_gap_table1.png" and item["intervals"] == 30
+    assert [row["law"] for row in item["laws"]] == ["proposed"]
+    assert (tmp_path / "ocp_gap_table1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_general_curves_study_on_a_short_horizon_writes_its_files(tmp_path):
+    result = run_study("general_curves", out=tmp_path, duration=1.0, directions=("ccw",), samples=2**8, baselines=False, progress=False)
+    result.close()
+    data = json.loads((tmp_path / "general_curves.json").read_text())
+    assert data["study"] == "general_curves" and data["duration"] == 1.0
+    assert [row["curve"] for row in data["rows"]] == [
+        "circle R = 50 m",
+        "ellipse 80 x 40 m",
+        "Cassini oval c = 40, a = 50",
+        "figure-eight 60 x 30 m",
+    ]
+    assert [row["curve"] for row in data["checks"]["ocp"]] == ["circle R = 50 m", "ellipse 80 x 40 m"]
+    with open(tmp_path / "general_curves.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 4 and rows[0]["start.x"] == "90.0"
+    for stem in ("general_curves", "general_curves_checks"):
+        assert (tmp_path / f"{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.mark.parametrize("name", list(EXPECTED))

@@ -1,7 +1,7 @@
 """The General-curves section: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight.
 
 From :func:`acvf_design.studies.general_curves.general_curves_table`: one row per curve and direction, the
-prototype's values (``shared/GENERAL_CURVES.md`` Table A) beside ours where it has them, and the figure.
+prototype's values (``docs/curves.md`` Table A) beside ours where it has them, and the figure.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def build(ctx: Context, sec: Section) -> None:
     sec.p(
         "Implicit curves use the normalised error e = s·φ/|∇φ| (first-order distance), the figure-eight the signed distance "
         "to the closest point; settling = |e| ≤ 0.2 m from then on, over {} s, v_a = 10 m/s, wind 5 m/s toward 30°, "
-        "k = 0.12, η = 1, ε = 1. The prototype's values (shared/GENERAL_CURVES.md, Table A) measured settling on the true "
+        "k = 0.12, η = 1, ε = 1. The prototype's values (docs/curves.md, Table A) measured settling on the true "
         "distance: a sanity range, not a target.",
         sec.cell(["duration_s"], "g4"),
     )

@@ -1,4 +1,4 @@
-"""Scenarios as data: the paper's five cases shipped as TOML in ``acvf_design/scenarios/``.
+"""Scenarios as data: the paper's five cases shipped as TOML in ``acvf_design/sim/scenarios/``.
 
 A scenario names a path, a start, the vehicle model, the horizon and step, the laws compared on it,
 per-law parameter overrides and, where the paper publishes them, its numbers (``[published.LAW]``).
@@ -87,7 +87,7 @@ class Scenario:
 
     def spec(self) -> Any:
         """The parsed path with this scenario's direction (a :class:`~acvf_design.paths.language.PathSpec`)."""
-        from acvf_design.paths.language import parse_path
+        from acvf_design.paths import parse_path
 
         return parse_path(self.path, direction=self.direction)
 
@@ -124,7 +124,7 @@ def _scenario_dir() -> Any:
 
 def scenario_names(include_curves: bool = False) -> list[str]:
     """Names of the shipped scenarios, sorted: the paper's (explicit paths), and the curve ones when ``include_curves``."""
-    from acvf_design.paths.curves import split_kind
+    from acvf_design.paths import split_kind
 
     names = []
     for entry in _scenario_dir().iterdir():
@@ -180,7 +180,7 @@ def _table(where: str, data: dict[str, Any], key: str, allowed: set[str] | None,
 def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
     """A :class:`Scenario` from parsed TOML ``data``; ``where`` names the file in error messages."""
     from acvf_design.laws import get_law, law_names
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import parse_path
 
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:

@@ -2,7 +2,7 @@
 
 :func:`general_curves_table` flies each curve counter-clockwise and clockwise from a start outside it
 (30 s, RK4 at 1 ms, v_a = 10 m/s, wind 5 m/s toward 30°, k = 0.12, eta = 1, eps = 1: the set-up of
-``shared/GENERAL_CURVES.md``) and returns one row per run, with the prototype's Table A values beside
+``docs/curves.md``) and returns one row per run, with the prototype's Table A values beside
 ours where it has them, and a figure of the trajectories over the curves.
 
 Settling is measured on the error e the law itself uses (|e| <= 0.2 m from then on): for the implicit
@@ -15,489 +15,106 @@ are a sanity range, not a target.
 circle and the ellipse (settle-by = the law's settling time, same 30 s effort), the verification verdicts
 (φ²/2 on the three implicit curves, e²/2 on the figure-eight, the guard regions excluded and named, the
 normalised e²/2 shown growing near the Cassini saddle) and the baselines flown on the curve scenarios.
+
+The table is :mod:`acvf_design.studies.curve_table`, the checks :mod:`acvf_design.studies.curve_checks`; this module
+registers the study (``general_curves``, :func:`general_curves`) and keeps their names importable from here.
 """
 
 from __future__ import annotations
 
-import math
-import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
-from acvf_design.paths.curves import curve_polylines
-
-#: The prototype's Table A rows for these starts: (settle s, effort m²/s³, peak m/s²) per direction.
-PROTOTYPE_SOURCE = "shared/GENERAL_CURVES.md Table A (prototype, settle by the true distance)"
-
-
-@dataclass(frozen=True)
-class CurveCase:
-    """One curve of the study: a label, its path text, a start ``(x, y, chi_deg)`` and prototype values."""
-
-    label: str
-    path: str
-    start: tuple[float, float, float]
-    prototype: dict[str, tuple[float, float, float]] | None = None
-
-
-#: The curves of the report section, with the starts used in ``shared/GENERAL_CURVES.md`` Table A.
-CURVES: tuple[CurveCase, ...] = (
-    CurveCase("circle R = 50 m", "implicit: x**2 + y**2 - 2500", (90.0, 40.0, 180.0), {"ccw": (14.68, 7, 1), "cw": (15.24, 12, 3)}),
-    CurveCase(
-        "ellipse 80 x 40 m", "implicit: x**2/6400 + y**2/1600 - 1", (120.0, -60.0, 180.0), {"ccw": (11.96, 36, 6), "cw": (15.38, 21, 5)}
-    ),
-    CurveCase(
-        "Cassini oval c = 40, a = 50",
-        "implicit: (x**2 + y**2)**2 - 2*40**2*(x**2 - y**2) - (50**4 - 40**4)",
-        (0.0, 80.0, 0.0),
-        {"ccw": (15.49, 247, 16), "cw": (9.12, 146, 16)},
-    ),
-    CurveCase("figure-eight 60 x 30 m", "parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]", (90.0, 40.0, 180.0), None),
+from acvf_design.studies.curve_checks import BASELINE_SCENARIOS, OCP_CURVES, VERIFY_CURVES, CurveChecks, curve_checks, plot_curve_checks
+from acvf_design.studies.curve_table import (
+    CURVES,
+    DT_S,
+    DURATION_S,
+    PROTOTYPE_SOURCE,
+    CurveCase,
+    GeneralCurvesResult,
+    general_curves_table,
+    plot_general_curves,
+    rows_markdown,
 )
+from acvf_design.studies.ocp_gap import default_intervals
+from acvf_design.studies.registry import StudyResult, register
+
+#: Nested row fields written as ``key.field`` CSV columns (left out where ``None``).
+_NESTED = ("start", "flags", "prototype")
 
 
-@dataclass
-class GeneralCurvesResult:
-    """Rows (one per curve and direction), the runs themselves, and the figure."""
-
-    rows: list[dict[str, Any]]
-    runs: list[Any] = field(repr=False)
-    figure: Any = field(default=None, repr=False)
-
-    def markdown(self) -> str:
-        """The rows as a Markdown table."""
-        return rows_markdown(self.rows)
-
-
-def _error_measure(kind: str) -> str:
-    if kind == "implicit":
-        return "normalised implicit error s*phi/|grad phi| (first-order distance)"
-    if kind == "parametric":
-        return "signed distance to the closest point"
-    return "explicit error f(x) - y"
-
-
-def general_curves_table(
-    cases: Sequence[CurveCase] = CURVES,
+@register("general_curves")
+def general_curves(
+    duration: float | None = None,
+    dt: float | None = None,
     directions: Sequence[str] = ("ccw", "cw"),
-    duration: float = 30.0,
-    dt: float = 1e-3,
-    model: Any = None,
-    params: dict[str, float] | None = None,
-    law: str = "proposed",
-    figure: bool = True,
-    progress: bool | None = None,
-) -> GeneralCurvesResult:
-    """Fly ``law`` on every curve in every direction and tabulate settle, effort, peak and the curve flags.
-
-    Parameters
-    ----------
-    cases
-        Curves and starts (default :data:`CURVES`).
-    directions
-        ``"ccw"`` and/or ``"cw"``.
-    duration, dt
-        Simulated time and RK4 step (s).
-    model
-        The vehicle :class:`~acvf_design.sim.model.Model` (default 10 m/s, wind 5 m/s toward 30°).
-    figure
-        Draw the trajectories (one panel per curve).
-    progress
-        tqdm bar on stderr (default: when stderr is a terminal).
-    """
-    from tqdm import tqdm
-
-    from acvf_design.laws.derive import derive
-    from acvf_design.paths.curves import flag_summary
-    from acvf_design.paths.language import parse_path
-    from acvf_design.sim.model import Model
-    from acvf_design.sim.simulate import simulate
-
-    model = model or Model()
-    jobs = [(case, direction) for case in cases for direction in directions]
-    show = sys.stderr.isatty() if progress is None else progress
-    rows: list[dict[str, Any]] = []
-    runs = []
-    for case, direction in tqdm(jobs, desc="general curves", disable=not show, file=sys.stderr):
-        spec = parse_path(case.path, direction=direction)
-        derivation = derive(spec, law)
-        x0, y0, chi_deg = case.start
-        result = simulate(
-            derivation, law, (x0, y0, math.radians(chi_deg)), model, params, duration=duration, dt=dt, label=f"{case.label}, {direction}"
-        )
-        m = result.metrics
-        proto = (case.prototype or {}).get(direction)
-        rows.append(
-            {
-                "curve": case.label,
-                "path": case.path,
-                "kind": spec.kind,
-                "direction": direction,
-                "sign": spec.direction,
-                "start": {"x": x0, "y": y0, "chi_deg": chi_deg},
-                "settled": m.settled,
-                "settling_time_s": m.settling_time_s,
-                "control_effort": m.control_effort,
-                "peak_accel": m.peak_accel,
-                "final_error_m": m.final_error_m,
-                "duration_s": m.duration_s,
-                "error_measure": _error_measure(spec.kind),
-                "flags": flag_summary(result.history),
-                "prototype": None if proto is None else {"settling_time_s": proto[0], "control_effort": proto[1], "peak_accel": proto[2]},
-            }
-        )
-        runs.append(result)
-    fig = plot_general_curves(cases, runs) if figure else None
-    return GeneralCurvesResult(rows=rows, runs=runs, figure=fig)
-
-
-def _fmt(value: float | None, digits: int) -> str:
-    return "—" if value is None else f"{value:.{digits}f}"
-
-
-def rows_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """Markdown table: curve, direction, start, settle / effort / peak (ours and the prototype's), flags."""
-    lines = [
-        "| curve | dir | start (x, y, χ0°) | settle (s) | effort (m²/s³) | peak (m/s²) | prototype settle / effort / peak | flags |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for row in rows:
-        st = row["start"]
-        proto = row["prototype"]
-        proto_text = "—" if proto is None else f"{proto['settling_time_s']:g} / {proto['control_effort']:g} / {proto['peak_accel']:g}"
-        flags = row["flags"] or {}
-        flag_text = []
-        if flags.get("guard_samples"):
-            flag_text.append(f"guard {flags['time_in_guard_s']:.3f} s")
-        for key in ("reseeded", "jump", "evolute"):
-            if flags.get(f"{key}_samples"):
-                flag_text.append(f"{key} ×{flags[f'{key}_samples']}")
-        settle = _fmt(row["settling_time_s"], 3) if row["settled"] else f"> {row['duration_s']:g}"
-        lines.append(
-            f"| {row['curve']} | {row['direction']} | ({st['x']:g}, {st['y']:g}, {st['chi_deg']:g}) | {settle} | "
-            f"{row['control_effort']:.2f} | {row['peak_accel']:.2f} | {proto_text} | {', '.join(flag_text) or 'none'} |"
-        )
-    return "\n".join(lines)
-
-
-def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
-    """One panel per curve: the curve (dashed), each run's trajectory and start, equal axes."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from acvf_design.paths.language import parse_path
-
-    fig, axes = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 4.4), squeeze=False)
-    for ax, case in zip(axes[0], cases, strict=True):
-        spec = parse_path(case.path)
-        for k, line in enumerate(curve_polylines(spec)):
-            ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
-        for run in runs:
-            if run.path != spec.text:
-                continue
-            h = run.history
-            direction = run.label.rsplit(", ", 1)[-1]
-            line = ax.plot(h["x"], h["y"], lw=1.2, label=direction)[0]
-            ax.plot(h["x"][0], h["y"][0], "o", color=line.get_color(), ms=4)
-        ax.set_title(case.label, fontsize=10)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set(xlabel="x (m)", ylabel="y (m)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
-
-
-# ---------------------------------------------------------------------------------------------------------
-# the checks beyond simulation: optimal-control bound, verification, baselines
-
-
-#: The curves whose optimal-control bound is computed (circle and ellipse of :data:`CURVES`).
-OCP_CURVES = ("circle R = 50 m", "ellipse 80 x 40 m")
-#: The curves verified: the three implicit ones (V1 = phi^2/2) and the figure-eight (parametric, e^2/2).
-VERIFY_CURVES = ("circle R = 50 m", "ellipse 80 x 40 m", "Cassini oval c = 40, a = 50", "figure-eight 60 x 30 m")
-#: The curve scenarios the baselines are compared on (``acvf compare --scenario ...``).
-BASELINE_SCENARIOS = ("curve_circle", "curve_ellipse_parametric")
-
-
-@dataclass
-class CurveChecks:
-    """The optimal-control bound, the verification verdicts and the baselines on the curves, JSON-ready."""
-
-    ocp: list[dict[str, Any]]
-    verification: list[dict[str, Any]]
-    baselines: list[dict[str, Any]]
-    timing: dict[str, float]
-    figure: Any = field(default=None, repr=False)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready (no NaN, no arrays)."""
-        return {"ocp": self.ocp, "verification": self.verification, "baselines": self.baselines, "timing_s": self.timing}
-
-    def markdown(self) -> str:
-        """Three Markdown tables: bound vs law, verification verdicts, baselines."""
-        lines = [
-            "| curve | dir | law settle (s) | law effort | effort bound | law / bound | 2N change | IPOPT |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for r in self.ocp:
-            if r["effort_lower_bound"] is None:
-                lines.append(
-                    f"| {r['curve']} | {r['direction']} | {_fmt(r['law_settling_time_s'], 3)} | {_fmt(r['law_effort'], 2)} | — | — | — | {r['error']} |"
-                )
-                continue
-            rel = r["refinement_rel_diff"]
-            lines.append(
-                f"| {r['curve']} | {r['direction']} | {r['law_settling_time_s']:.3f} | {r['law_effort']:.2f} | {r['effort_lower_bound']:.3f} | "
-                f"{r['ratio']:.2f} | {'—' if rel is None else f'{100 * rel:.2g} %'} | {r['solver_status']} |"
-            )
-        lines += ["", "| curve | V1 | Proposition 1 | e²/2 (normalised e) | excluded (named) | composite |", "|---|---|---|---|---|---|"]
-        for r in self.verification:
-            e2 = r["e2_normalised"]
-            e2_text = (
-                "—"
-                if e2 is None
-                else (
-                    f"grows at {e2['violations']} samples in x {_range(e2['x_range'])}, y {_range(e2['y_range'])}"
-                    if e2["violations"]
-                    else "no growth sampled"
-                )
-            )
-            excluded = "; ".join(f"{g['name']}: {g['samples']}" for g in r["excluded"] if g["samples"]) or "none"
-            lines.append(f"| {r['curve']} | {r['lyapunov_function']} | {r['status']} | {e2_text} | {excluded} | {r['composite_status']} |")
-        lines += ["", "| scenario | law | settle (s) | effort (m²/s³) | peak (m/s²) | final e (m) |", "|---|---|---|---|---|---|"]
-        for r in self.baselines:
-            if r["error"]:
-                lines.append(f"| {r['scenario']} | {r['law']} | refused: {r['error']} | | | |")
-                continue
-            settle = _fmt(r["settling_time_s"], 3) if r["settled"] else f"> {r['duration_s']:g}"
-            lines.append(
-                f"| {r['scenario']} | {r['law']} | {settle} | {r['control_effort']:.2f} | {r['peak_accel']:.2f} | {r['final_error_m']:.3g} |"
-            )
-        return "\n".join(lines)
-
-
-def _range(values: Sequence[float] | None) -> str:
-    return "—" if values is None else f"[{values[0]:.3g}, {values[1]:.3g}]"
-
-
-def curve_checks(
-    table: GeneralCurvesResult | None = None,
-    *,
-    directions: Sequence[str] = ("ccw", "cw"),
-    intervals: int = 750,
+    checks: bool = True,
     samples: int = 2**14,
     baselines: bool = True,
-    duration: float = 30.0,
-    dt: float = 1e-3,
-    figure: bool = True,
     progress: bool | None = None,
-) -> CurveChecks:
-    """The optimal-control bound beside the proposed law, the verification verdicts and the baselines on curves.
+) -> StudyResult:
+    """General curves: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight, and the checks on curves.
+
+    The bound uses :func:`~acvf_design.studies.ocp_gap.default_intervals` shooting intervals (750 over 30 s), as the report.
 
     Parameters
     ----------
-    table
-        A :func:`general_curves_table` result whose proposed-law runs are reused as the bound's warm starts and
-        settle-by times (else the law is flown here).
+    duration, dt
+        Horizon and RK4 step (s); default :data:`~acvf_design.studies.curve_table.DURATION_S` and
+        :data:`~acvf_design.studies.curve_table.DT_S`.
     directions
-        Directions of the bound rows (circle and ellipse of :data:`OCP_CURVES`).
-    intervals
-        Shooting intervals over ``duration`` (750 over 30 s: h = 0.04 s; the 2N check is reported).
+        ``"ccw"`` and/or ``"cw"``.
+    checks
+        Add :func:`curve_checks` (the bound, the verification verdicts and, with ``baselines``, the baselines).
     samples
-        Sobol samples of each verification check (:func:`acvf_design.analysis.verify_curves.verify_curve`).
-    baselines
-        Fly the laws of the curve scenarios :data:`BASELINE_SCENARIOS` (``acvf compare``).
-
-    Notes
-    -----
-    The bound's settle-by time is the law's own settling time on the same error (so the law is a feasible
-    point, up to the discretisation) and the effort is over the same 30 s, so ``law / bound >= 1`` is the
-    gap. The band is enforced at the shooting nodes from the first node at or after ``t_s``, so the
-    replayed optimum may still be outside it until that node (``replay_settling_time_s`` is at most one
-    interval after ``t_s``; ``max_band_excursion_after_settle_by_m`` says by how much): the bound is that of a
-    problem relaxed by up to one interval, so still a lower bound for the law. Cost on the 2-core machine (measured, defaults): about 10 s for the bounds, 8 s for the verifications
-    and 25 s for the baselines.
+        Sobol samples of each verification check.
     """
-    import time
-
-    from tqdm import tqdm
-
-    from acvf_design.analysis.ocp import LawRun, OcpProblem, law_runs, solve_ocp
-    from acvf_design.analysis.verify_curves import verify_curve
-    from acvf_design.paths.language import parse_path
-    from acvf_design.sim.model import Model
-
-    model = Model()
-    show = sys.stderr.isatty() if progress is None else progress
-    by_label = {case.label: case for case in CURVES}
-    timing: dict[str, float] = {}
-
-    # --- optimal-control bound ---------------------------------------------------------------------
-    t0 = time.perf_counter()
-    ocp_rows: list[dict[str, Any]] = []
-    jobs = [(by_label[label], direction) for label in OCP_CURVES for direction in directions]
-    ocp_results = []
-    for case, direction in tqdm(jobs, desc="curve bounds", disable=not show, file=sys.stderr):
-        spec = parse_path(case.path, direction=direction)
-        start = (case.start[0], case.start[1], math.radians(case.start[2]))
-        sim = None
-        if table is not None:
-            sim = next((r for r in table.runs if r.label == f"{case.label}, {direction}" and r.law == "proposed"), None)
-        if sim is None:
-            (run,) = law_runs(spec, start, model, duration, ["proposed"], dt=dt)
-            sim = run.sim
-        row: dict[str, Any] = {"curve": case.label, "path": case.path, "direction": direction, "law": "proposed", "error": None}
-        m = sim.metrics if sim is not None else None
-        row.update(law_settling_time_s=m.settling_time_s if m else None, law_effort=m.control_effort if m else None)
-        row.update(effort_lower_bound=None, ratio=None, refinement_rel_diff=None, solver_status=None)
-        if m is None or not m.settled or m.settling_time_s is None:
-            row["error"] = "the law does not settle within the horizon"
-            ocp_rows.append(row)
-            ocp_results.append(None)
-            continue
-        problem = OcpProblem(spec, float(m.settling_time_s), start, model, duration, intervals)
-        result = solve_ocp(problem, runs=[LawRun("proposed", sim)], perturbations=1, refine=True)
-        ref = result.refinement or {}
-        row.update(
-            effort_lower_bound=result.effort_lower_bound,
-            ratio=m.control_effort / result.effort_lower_bound,
-            refinement_rel_diff=ref.get("rel_diff"),
-            solver_status=result.solver_status,
-            settle_by_s=problem.settle_by,
-            horizon_s=duration,
-            intervals=intervals,
-            solve_time_s=result.solve_time_s,
-            replay_settling_time_s=result.trajectory.metrics.settling_time_s,
-            max_band_excursion_after_settle_by_m=result.max_band_excursion_m,
-            warnings=(result.curve or {}).get("warnings", []),
+    horizon = DURATION_S if duration is None else float(duration)
+    step = DT_S if dt is None else float(dt)
+    table = general_curves_table(directions=directions, duration=horizon, dt=step, progress=progress)
+    figures: dict[str, Any] = {"general_curves": table.figure}
+    data: dict[str, Any] = {"study": "general_curves", "duration": horizon, "dt": step, "rows": table.rows, "checks": None}
+    if checks:
+        result = curve_checks(
+            table,
+            directions=directions,
+            intervals=default_intervals(horizon),
+            samples=samples,
+            baselines=baselines,
+            duration=horizon,
+            dt=step,
+            progress=progress,
         )
-        ocp_rows.append(row)
-        ocp_results.append((result, sim, f"{case.label}, {direction}"))
-    timing["ocp"] = time.perf_counter() - t0
-
-    # --- verification ------------------------------------------------------------------------------
-    t0 = time.perf_counter()
-    verify_rows: list[dict[str, Any]] = []
-    verifications = {}
-    for label in tqdm(VERIFY_CURVES, desc="curve verification", disable=not show, file=sys.stderr):
-        case = by_label[label]
-        v = verify_curve(
-            parse_path(case.path, direction="ccw"), "proposed", None, model, samples=samples, keep_points=4000 if figure else 0
-        )
-        verifications[label] = v
-        e2 = v.manifold_e2
-        verify_rows.append(
-            {
-                "curve": label,
-                "path": case.path,
-                "kind": v.problem["kind"],
-                "direction": "ccw",
-                "lyapunov_function": v.manifold["lyapunov_function"],
-                "status": v.manifold["status"],
-                "violations": v.manifold["violations"],
-                "samples": v.manifold["samples"],
-                "max_vdot": v.manifold["max_vdot"],
-                "box": v.problem["box"],
-                "excluded": [{"name": g["name"], "samples": g["manifold_samples"]} for g in v.guards["regions"]],
-                "e2_normalised": None
-                if e2 is None
-                else {
-                    "violations": e2["violations"],
-                    "x_range": e2["violation_region"]["x_range"],
-                    "y_range": e2["violation_region"]["y_range"],
-                },
-                "composite_status": v.composite["status"],
-                "reaching_status": v.reaching["status"],
-                "verdict": v.verdict,
-            }
-        )
-    timing["verification"] = time.perf_counter() - t0
-
-    # --- baselines -----------------------------------------------------------------------------------
-    t0 = time.perf_counter()
-    baseline_rows: list[dict[str, Any]] = []
-    if baselines:
-        from acvf_design.analysis.compare import compare
-
-        for name in tqdm(BASELINE_SCENARIOS, desc="curve baselines", disable=not show, file=sys.stderr):
-            comparison = compare(name, duration=duration, dt=dt)
-            for row in comparison.rows:
-                baseline_rows.append(
-                    {"scenario": name, "path": comparison.scenario.path, "direction": comparison.scenario.direction, **row.to_dict()}
-                )
-    timing["baselines"] = time.perf_counter() - t0
-    fig = plot_curve_checks(ocp_results, verifications) if figure else None
-    return CurveChecks(ocp_rows, verify_rows, baseline_rows, timing, fig)
+        data["checks"] = result.to_dict()
+        figures["general_curves_checks"] = result.figure
+    return StudyResult("general_curves", data, [_flat(row) for row in table.rows], figures)
 
 
-def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any]) -> Any:
-    """Left: where e²/2 with the normalised error grows near the Cassini saddle (φ²/2 does not), with the guard
-    discs; right: the minimum-effort optimum beside the proposed law on the circle and the ellipse (first direction).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from acvf_design.paths.language import parse_path
-
-    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.4), squeeze=False)
-    ax = axes[0][0]
-    cassini = verifications.get("Cassini oval c = 40, a = 50")
-    if cassini is not None:
-        spec = parse_path(CURVES[2].path)
-        for k, line in enumerate(curve_polylines(spec)):
-            ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
-        pts = cassini.points.get("e2_violations", np.empty((0, 2)))
-        ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2['violations']} samples)")
-        for region in cassini.guards["regions"]:
-            if "radius_m" in region:
-                ax.add_patch(plt.Circle((region["x"], region["y"]), region["radius_m"], color="tab:blue", alpha=0.4))
-        ax.set_title(f"Cassini oval: φ²/2 {cassini.manifold['violations']} violations, e²/2 grows near the saddle", fontsize=9)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.legend(fontsize=7, loc="upper right")
-    ax.set(xlabel="x (m)", ylabel="y (m)")
-    done = [r for r in ocp_results if r is not None]
-    seen: set[str] = set()
-    panels = []
-    for result, sim, label in done:
-        if sim.path in seen:
-            continue
-        seen.add(sim.path)
-        panels.append((result, sim, label))
-    for ax, (result, sim, label) in zip(axes[0][1:], panels[:2], strict=False):
-        spec = parse_path(sim.path)
-        for line in curve_polylines(spec):
-            ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
-        h, o = sim.history, result.trajectory.history
-        ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {sim.metrics.control_effort:.1f} m²/s³)")
-        ax.plot(o["x"], o["y"], lw=1.2, label=f"minimum effort ({result.effort_lower_bound:.1f})")
-        ax.plot(h["x"][0], h["y"][0], "ko", ms=4)
-        ax.set_title(f"{label}: settle by {result.problem.settle_by:.2f} s (the law's)", fontsize=9)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set(xlabel="x (m)", ylabel="y (m)")
-        ax.legend(fontsize=7)
-    for ax in axes[0]:
-        ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    return fig
+def _flat(row: dict[str, Any]) -> dict[str, Any]:
+    """One CSV row: nested dicts (start, flags, prototype) as ``key.field`` columns."""
+    out: dict[str, Any] = {}
+    for key, value in row.items():
+        if isinstance(value, dict):
+            out.update({f"{key}.{name}": item for name, item in value.items()})
+        elif not (value is None and key in _NESTED):
+            out[key] = value
+    return out
 
 
 __all__ = [
     "BASELINE_SCENARIOS",
     "CURVES",
+    "DT_S",
+    "DURATION_S",
     "OCP_CURVES",
+    "PROTOTYPE_SOURCE",
     "VERIFY_CURVES",
     "CurveCase",
     "CurveChecks",
     "GeneralCurvesResult",
     "curve_checks",
+    "general_curves",
     "general_curves_table",
     "plot_curve_checks",
     "plot_general_curves",

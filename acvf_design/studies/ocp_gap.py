@@ -29,7 +29,6 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,6 +36,7 @@ import numpy as np
 from acvf_design.analysis.ocp import LawRun, OcpProblem, Transcription, law_runs, solve_ocp
 from acvf_design.errors import InfeasibleError
 from acvf_design.sim.scenarios import Scenario, load_scenario, scenario_names
+from acvf_design.studies.registry import StudyResult, register
 
 #: Shooting intervals per second of horizon in the study (h = 0.04 s; the 2N check is reported).
 INTERVALS_PER_SECOND = 25
@@ -143,9 +143,8 @@ class GapStudy:
 
     def plot(self, ax: Any = None) -> Any:
         """The front (bound against settle-by time) with every settled law as a point; returns the figure."""
-        from acvf_design.sim.plotting import _pyplot
+        import matplotlib.pyplot as plt
 
-        plt = _pyplot()
         if ax is None:
             fig, ax = plt.subplots(figsize=(8, 5.5))
         else:
@@ -266,7 +265,7 @@ def _settles_by(run: LawRun, t_s: float) -> bool:
 
 
 def _spec(sc: Scenario) -> Any:
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import parse_path
 
     return parse_path(sc.path)
 
@@ -363,44 +362,33 @@ def gap_study(
     return GapStudy(sc, intervals, front, rows, runs, time.perf_counter() - t0, check)
 
 
-def run_study(
-    out_dir: str | Path,
-    names: Sequence[str] | None = None,
+@register("ocp_gap")
+def gap_studies(
+    scenarios: Sequence[str] | None = None,
     intervals: int | None = None,
     laws: Sequence[str] | None = None,
-    show_progress: bool = True,
-) -> dict[str, Any]:
-    """Run the gap study on each scenario; write ``ocp_gap.json`` and ``ocp_gap_<scenario>.png`` into ``out_dir``.
-
-    Returns the JSON payload that was written.
-    """
-    import io
-    import json
-
-    from acvf_design.fileio import atomic_write_bytes, atomic_write_text
-    from acvf_design.sim.plotting import _pyplot
-
-    out = Path(out_dir)
+    show_progress: bool = False,
+) -> StudyResult:
+    """The gap study on each scenario (default: every shipped paper scenario): ``ocp_gap.json`` and ``ocp_gap_<scenario>.png``."""
     payload: dict[str, Any] = {"scenarios": []}
-    for name in names or paper_scenarios():
+    figures: dict[str, Any] = {}
+    for name in scenarios or paper_scenarios():
         study = gap_study(load_scenario(name), intervals, laws, show_progress=show_progress)
-        fig = study.plot()
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=120)
-        atomic_write_bytes(out / f"ocp_gap_{name}.png", buffer.getvalue())
-        _pyplot().close(fig)
+        figures[f"ocp_gap_{name}"] = study.plot()
         payload["scenarios"].append({**study.to_dict(), "figure": f"ocp_gap_{name}.png"})
-    atomic_write_text(out / "ocp_gap.json", json.dumps(payload, indent=2, allow_nan=False))
-    return payload
+    return StudyResult("ocp_gap", payload, figures=figures)
 
 
 def study_main(argv: Sequence[str] | None = None) -> int:
     """Command line of ``studies/ocp_gap.py``: ``--out DIR [--scenario NAME ...] [--intervals N] [--laws A,B]``.
 
-    Prints the files written; bad input is one line on stderr and exit status 2.
+    Prints the files written; bad input is one line on stderr and exit status 2. The command line only writes files,
+    so it draws with matplotlib's Agg backend.
     """
     import argparse
     import sys
+
+    import matplotlib
 
     from acvf_design.errors import AcvfError, ParameterError
 
@@ -415,14 +403,15 @@ def study_main(argv: Sequence[str] | None = None) -> int:
         if args.intervals is not None and args.intervals < 2:
             raise ParameterError(f"--intervals must be >= 2, got {args.intervals}")
         laws = [n.strip() for n in args.laws.split(",") if n.strip()] if args.laws else None
-        payload = run_study(args.out, args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
+        matplotlib.use("Agg")
+        result = gap_studies(args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
+        written = result.write(args.out)
     except AcvfError as exc:
         print(f"ocp_gap: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    print(out / "ocp_gap.json")
-    for item in payload["scenarios"]:
-        print(out / item["figure"])
+    result.close()
+    for path in written:
+        print(path)
     return 0
 
 
@@ -432,10 +421,10 @@ __all__ = [
     "Scenario",
     "GapStudy",
     "gap_rows",
+    "gap_studies",
     "gap_study",
     "paper_scenarios",
     "pareto_front",
-    "run_study",
     "default_intervals",
     "settle_grid",
     "study_main",

@@ -1,31 +1,29 @@
 """The paper's reproduction: Table I and Figs. 3-5, as functions returning data and figures.
 
-Each study returns a :class:`StudyResult` (JSON-ready data, rows for a CSV table, matplotlib figures)
-that :meth:`StudyResult.write` saves atomically into a folder; the thin scripts in ``studies/`` and the
-report call these functions. Every number comes from this toolkit's simulator; the paper's published
-values are carried beside them (from the scenario files), never substituted for them.
+Each study returns a :class:`~acvf_design.studies.registry.StudyResult` (JSON-ready data, rows for a CSV
+table, matplotlib figures) that :meth:`~acvf_design.studies.registry.StudyResult.write` saves atomically into a
+folder; the thin scripts in ``studies/`` and the report call these functions. Every number comes from this
+toolkit's simulator; the paper's published values are carried beside them (from the scenario files), never
+substituted for them.
 
-:data:`STUDIES` names every study, including the sensitivity studies of :mod:`acvf_design.studies.sensitivity`
-that explain the published numbers that do not reproduce.
+Each study is registered in :mod:`acvf_design.studies.registry`; :mod:`acvf_design.studies.catalog` names every
+study, including the sensitivity studies of :mod:`acvf_design.studies.sensitivity` that explain the published
+numbers that do not reproduce.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from acvf_design.analysis.compare import Comparison, compare
-from acvf_design.fileio import atomic_write_bytes, atomic_write_text
 from acvf_design.sim.scenarios import load_scenario
 from acvf_design.sim.simulate import SimResult, simulate
+from acvf_design.studies.paper import FIG5_LAWS
+from acvf_design.studies.registry import StudyResult, register
 
 #: Tolerances of "reproduces" (the issue's acceptance: settling within 0.01 s, effort within 1 %).
 SETTLING_TOLERANCE_S = 0.01
@@ -34,79 +32,6 @@ EFFORT_TOLERANCE = 0.01
 #: History keys kept (every :data:`HISTORY_STRIDE_S`) in the data files of the figure studies.
 FIGURE_KEYS = ("t", "x", "y", "chi", "e", "a_u")
 HISTORY_STRIDE_S = 0.01
-
-
-@dataclass
-class StudyResult:
-    """What one study produced.
-
-    Attributes
-    ----------
-    name
-        File stem of the data files (``NAME.json``, ``NAME.csv``).
-    data
-        JSON-ready results (no NaN: ``None`` where a value does not exist).
-    rows
-        Flat rows for the CSV table (may be empty).
-    figures
-        ``{file stem: matplotlib Figure}``, written as PNG.
-    """
-
-    name: str
-    data: dict[str, Any]
-    rows: list[dict[str, Any]] = field(default_factory=list)
-    figures: dict[str, Any] = field(default_factory=dict)
-
-    def write(self, out: str | Path, dpi: int = 120) -> list[Path]:
-        """Write ``NAME.json``, ``NAME.csv`` (when there are rows) and one PNG per figure into ``out``."""
-        folder = Path(out)
-        written = [atomic_write_text(folder / f"{self.name}.json", json.dumps(_jsonable(self.data), indent=2, allow_nan=False) + "\n")]
-        if self.rows:
-            buffer = io.StringIO()
-            keys = list(dict.fromkeys(key for row in self.rows for key in row))
-            writer = csv.DictWriter(buffer, fieldnames=keys, lineterminator="\n")
-            writer.writeheader()
-            for row in self.rows:
-                writer.writerow({key: _csv_value(row.get(key)) for key in keys})
-            written.append(atomic_write_text(folder / f"{self.name}.csv", buffer.getvalue()))
-        for stem, fig in self.figures.items():
-            png = io.BytesIO()
-            fig.savefig(png, format="png", dpi=dpi)
-            written.append(atomic_write_bytes(folder / f"{stem}.png", png.getvalue()))
-        return written
-
-    def close(self) -> None:
-        """Release the figures' memory."""
-        import matplotlib.pyplot as plt
-
-        for fig in self.figures.values():
-            plt.close(fig)
-
-
-def _csv_value(value: Any) -> Any:
-    if value is None:
-        return ""
-    if isinstance(value, float):
-        return repr(value)
-    return value
-
-
-def _jsonable(value: Any) -> Any:
-    """``value`` with NumPy scalars/arrays as Python types and non-finite floats as ``None``."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        number = float(value)
-        return number if math.isfinite(number) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
 
 
 def history_sample(result: SimResult, stride_s: float = HISTORY_STRIDE_S, keys: Sequence[str] = FIGURE_KEYS) -> dict[str, list[float]]:
@@ -125,6 +50,7 @@ def _reproduces(metric: str, paper: float, ours: float | None) -> bool | None:
     return None
 
 
+@register("table1")
 def table1(duration: float | None = None, dt: float | None = None, laws: Sequence[str] | None = None) -> StudyResult:
     """Table I: for every law, the paper's value (where published), the toolkit's value and the difference.
 
@@ -166,9 +92,8 @@ def table1(duration: float | None = None, dt: float | None = None, laws: Sequenc
 
 
 def _table1_figure(comparison: Comparison) -> Any:
-    from acvf_design.sim.plotting import _pyplot
+    import matplotlib.pyplot as plt
 
-    plt = _pyplot()
     published = [row for row in comparison.rows if row.published]
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for ax, metric, label in zip(axes, ("settling_time_s", "control_effort"), ("settling time (s)", "control effort (m²/s³)"), strict=True):
@@ -222,20 +147,19 @@ def _two_cases(names: Sequence[str], law: str, duration: float | None, dt: float
     return StudyResult(study, data, rows, {study: fig})
 
 
+@register("fig3_parabolic")
 def fig3_parabolic(duration: float | None = None, dt: float | None = None, law: str = "proposed") -> StudyResult:
     """Fig. 3: the parabola y = 0.008 x² from the paper's two starts (trajectory, course, error, a_u)."""
     return _two_cases(("parabola1", "parabola2"), law, duration, dt, "fig3_parabolic", f"Fig. 3: parabola y = 0.008 x², law {law}")
 
 
+@register("fig4_polynomial")
 def fig4_polynomial(duration: float | None = None, dt: float | None = None, law: str = "proposed") -> StudyResult:
     """Fig. 4: the cubic y = 0.0005 x³ − 0.05 x² + 0.5 x from the paper's two starts."""
     return _two_cases(("polynomial1", "polynomial2"), law, duration, dt, "fig4_polynomial", f"Fig. 4: cubic path, law {law}")
 
 
-#: The paper's Fig. 5 compares these three laws.
-FIG5_LAWS = ("proposed", "nelson", "arcsine")
-
-
+@register("fig5_comparison")
 def fig5_comparison(duration: float | None = None, dt: float | None = None, laws: Sequence[str] | None = None) -> StudyResult:
     """Fig. 5: the Table I sinusoid with the paper's three laws, and a second figure with every law.
 
@@ -256,64 +180,6 @@ def fig5_comparison(duration: float | None = None, dt: float | None = None, laws
     return StudyResult("fig5_comparison", data, rows, figures)
 
 
-def _studies() -> dict[str, Callable[..., StudyResult]]:
-    from acvf_design.studies import sensitivity
-
-    return {
-        "table1": table1,
-        "fig3_parabolic": fig3_parabolic,
-        "fig4_polynomial": fig4_polynomial,
-        "fig5_comparison": fig5_comparison,
-        **sensitivity.SENSITIVITY_STUDIES,
-    }
-
-
-def study_names() -> list[str]:
-    """Names of every study (reproduction and sensitivity)."""
-    return list(_studies())
-
-
-def run_study(name: str, out: str | Path | None = None, **options: Any) -> StudyResult:
-    """Run study ``name`` with ``options`` (e.g. ``duration``) and, given ``out``, write its files there."""
-    from acvf_design.errors import ParameterError
-
-    studies = _studies()
-    if name not in studies:
-        raise ParameterError(f"unknown study {name!r}; known studies: {', '.join(studies)}")
-    result = studies[name](**options)
-    if out is not None:
-        result.write(out)
-    return result
-
-
-def study_main(name: str, argv: Sequence[str] | None = None) -> int:
-    """Command line of the thin scripts in ``studies/``: ``--out DIR [--duration S] [--dt S]``; returns the exit status.
-
-    Bad input is one line on stderr and exit status 2 (never a traceback).
-    """
-    import argparse
-    import sys
-
-    from acvf_design.errors import AcvfError
-
-    parser = argparse.ArgumentParser(prog=f"{name}.py", description=(_studies()[name].__doc__ or "").split("\n")[0])
-    parser.add_argument("--out", required=True, help="folder for the figures and data files")
-    parser.add_argument("--duration", type=float, default=None, help="override the horizon (s), e.g. a short run")
-    parser.add_argument("--dt", type=float, default=None, help="override the RK4 step (s)")
-    args = parser.parse_args(argv)
-    options = {key: value for key, value in (("duration", args.duration), ("dt", args.dt)) if value is not None}
-    try:
-        result = run_study(name, **options)
-        written = result.write(args.out)
-    except AcvfError as exc:
-        print(f"{name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-    result.close()
-    for path in written:
-        print(path)
-    return 0
-
-
 __all__ = [
     "FIG5_LAWS",
     "StudyResult",
@@ -321,8 +187,5 @@ __all__ = [
     "fig4_polynomial",
     "fig5_comparison",
     "history_sample",
-    "run_study",
-    "study_main",
-    "study_names",
     "table1",
 ]

@@ -14,7 +14,7 @@ paper leaves open and shows whether it can account for the gap:
   chatters at every step size, far above the ideal sliding-mode effort.
 - :func:`horizon` -- the integration horizon of the effort: how the effort grows with T, and at which
   T (if any within the run) each law's effort would equal the published value.
-- :func:`effort_definition` -- a_u = v_g·χ̇ (shared/DESIGN.md; reproduces the proposed row) against the
+- :func:`effort_definition` -- a_u = v_g·χ̇ (docs/conventions.md; reproduces the proposed row) against the
   paper's §IV text a_u = v_g·χ̃ and against v_a·χ̇.
 - :func:`arcsine_reconstructions` -- other plausible arcsine arguments and the (η, ε) of the chosen one:
   the spread of what a reconstruction of [19] can give, beside the published 4.63 s / 1121.1.
@@ -34,7 +34,8 @@ from acvf_design.laws.base import SlidingModeLaw
 from acvf_design.laws.derive import derive
 from acvf_design.sim.scenarios import Scenario, load_scenario
 from acvf_design.sim.simulate import SimResult, simulate, simulate_batch
-from acvf_design.studies.reproduce import FIG5_LAWS, StudyResult
+from acvf_design.studies.paper import FIG5_LAWS
+from acvf_design.studies.registry import StudyResult, register
 
 #: Stability limit of classical RK4 on the negative real axis (h·λ): inside the boundary layer the
 #: sliding-mode laws give dχ̃/dt = −(gain/ε) χ̃, so gain·dt/ε beyond this chatters.
@@ -45,12 +46,6 @@ NELSON_EPSS = (1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001)
 CHATTER_EPSS = (1.0, 0.1, 0.01, 0.001, 0.0003, 0.0001)
 SIGN_DTS = (2e-3, 1e-3, 5e-4)
 HORIZONS = (5.0, 10.0, 15.0, 20.0, 30.0, 60.0)
-
-
-def _plt() -> Any:
-    from acvf_design.sim.plotting import _pyplot
-
-    return _pyplot()
 
 
 def _table1(duration: float | None, dt: float | None) -> tuple[Scenario, float, float]:
@@ -84,6 +79,7 @@ def _sweep(scen: Scenario, law: str, grid: Sequence[dict[str, float]], duration:
     return out
 
 
+@register("sensitivity_nelson")
 def nelson_gains(
     duration: float | None = None, dt: float | None = None, kappas: Sequence[float] = NELSON_KAPPAS, epss: Sequence[float] = NELSON_EPSS
 ) -> StudyResult:
@@ -129,7 +125,8 @@ def nelson_gains(
         ),
         "rows": rows,
     }
-    plt = _plt()
+    import matplotlib.pyplot as plt
+
     fig, (ax_e, ax_t) = plt.subplots(1, 2, figsize=(11, 4))
     for kappa in kappas:
         sel = [row for row in rows if row["kappa"] == float(kappa)]
@@ -150,6 +147,7 @@ def nelson_gains(
     return StudyResult("sensitivity_nelson", data, rows, {"sensitivity_nelson": fig})
 
 
+@register("sensitivity_chattering")
 def chattering(
     duration: float | None = None,
     dt: float | None = None,
@@ -231,7 +229,8 @@ def chattering(
         ),
         "rows": rows,
     }
-    plt = _plt()
+    import matplotlib.pyplot as plt
+
     fig, (ax_sat, ax_sign) = plt.subplots(1, 2, figsize=(11, 4))
     for law in laws:
         sel = [row for row in rows if row["law"] == law and row["switching"] == "sat"]
@@ -256,6 +255,7 @@ def _effort_at(result: SimResult, t: float) -> float:
     return float(np.interp(t, result.history["t"], result.history["effort"]))
 
 
+@register("sensitivity_horizon")
 def horizon(
     duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS, horizons: Sequence[float] = HORIZONS
 ) -> StudyResult:
@@ -287,7 +287,8 @@ def horizon(
         "finding": "Effort keeps growing after settling (flying the curved path costs a_u too); the horizon that would match each published effort is listed where it lies within the run.",
         "rows": rows,
     }
-    plt = _plt()
+    import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(7, 4))
     for law, result in runs.items():
         line = ax.plot(result.history["t"], result.history["effort"], label=law)[0]
@@ -304,12 +305,13 @@ def horizon(
 
 #: Effort definitions compared by :func:`effort_definition`: name -> (description, integrand from the history).
 EFFORT_DEFINITIONS: dict[str, tuple[str, Callable[[dict[str, np.ndarray], float], np.ndarray]]] = {
-    "v_g*chi_dot": ("a_u = v_g χ̇ (shared/DESIGN.md; the toolkit's definition)", lambda h, va: h["v_g"] * h["chi_dot"]),
+    "v_g*chi_dot": ("a_u = v_g χ̇ (docs/conventions.md; the toolkit's definition)", lambda h, va: h["v_g"] * h["chi_dot"]),
     "v_g*chi_tilde": ("a_u = v_g χ̃ (the paper's §IV text)", lambda h, va: h["v_g"] * h["chi_tilde"]),
     "v_a*chi_dot": ("a_u = v_a χ̇ (airspeed instead of ground speed)", lambda h, va: va * h["chi_dot"]),
 }
 
 
+@register("sensitivity_effort_definition")
 def effort_definition(duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS) -> StudyResult:
     """The Table I effort under each definition of a_u (trapezoidal ∫a_u² dt over the recorded samples)."""
     scen, horizon_s, step = _table1(duration, dt)
@@ -356,7 +358,8 @@ def effort_definition(duration: float | None = None, dt: float | None = None, la
         },
         "rows": rows,
     }
-    plt = _plt()
+    import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(8, 4))
     keys = list(EFFORT_DEFINITIONS)
     pos = np.arange(len(laws))
@@ -415,6 +418,7 @@ ARCSINE_ETAS = (0.5, 1.0, 2.0)
 ARCSINE_EPSS = (1.0, 0.3, 0.1)
 
 
+@register("sensitivity_arcsine")
 def arcsine_reconstructions(
     duration: float | None = None, dt: float | None = None, etas: Sequence[float] = ARCSINE_ETAS, epss: Sequence[float] = ARCSINE_EPSS
 ) -> StudyResult:
@@ -454,6 +458,7 @@ def arcsine_reconstructions(
     return StudyResult("sensitivity_arcsine", data, rows, {"sensitivity_arcsine": fig})
 
 
+#: The sensitivity studies by registered name (each is also in :data:`acvf_design.studies.registry.STUDIES`).
 SENSITIVITY_STUDIES: dict[str, Callable[..., StudyResult]] = {
     "sensitivity_nelson": nelson_gains,
     "sensitivity_chattering": chattering,
