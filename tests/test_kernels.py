@@ -17,7 +17,7 @@ import sympy as sp
 
 from acvf_design.analysis.sampling import sample_vdot, sampling_program
 from acvf_design.codegen import compiler
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
 from acvf_design.codegen.program_kernel import ProgramKernel, program_kernel
 from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.laws.derive import derive
@@ -89,6 +89,21 @@ def test_table1_row_on_the_kernel_matches_the_single_run():
     assert abs(m.settling_time_s - single.metrics.settling_time_s) <= TOL * 10
     assert abs(m.control_effort - single.metrics.control_effort) <= TOL * abs(single.metrics.control_effort)
     assert abs(m.settling_time_s - 4.2479) < 1e-4 and abs(m.control_effort - 342.749) < 1e-3  # what we reproduce (paper 4.24, 342.5)
+
+
+@pytest.mark.parametrize("a_max", [None, 4.0])
+def test_compiled_and_numpy_batches_equal_the_scalar_rk4_step_path(a_max):
+    # simulate() steps every case with sim.integrators.rk4_step on floats; the kernels print their own stages.
+    model = Model.from_degrees(10.0, 5.0, 30.0, a_max=a_max)
+    s = starts(4, 8)
+    singles = [simulate(PATH, "proposed", tuple(row), model, duration=2.0) for row in s]
+    scalar_final = np.array([[run.history[k][-1] for k in ("x", "y", "chi")] for run in singles])
+    for backend in ("numpy", "compiled"):
+        batch = simulate_batch(PATH, "proposed", s, model, duration=2.0, backend=backend)
+        assert np.max(np.abs(batch.final_state - scalar_final)) <= 1e-10, backend
+        for got, run in zip(batch.metrics, singles, strict=True):
+            assert got.control_effort == pytest.approx(run.metrics.control_effort, rel=1e-11), backend
+            assert got.peak_accel == pytest.approx(run.metrics.peak_accel, rel=1e-11), backend
 
 
 def test_acceleration_limit_matches_numpy():

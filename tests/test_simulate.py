@@ -2,13 +2,21 @@
 
 import json
 import math
+import pickle
+import warnings
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.laws.derive import derive
+from acvf_design.paths import parse_path
+from acvf_design.sim.integrators import rk4_step
 from acvf_design.sim.model import Model, course_rate, ground_speed, heading
+from acvf_design.sim.results import BatchResult, SimResult
 from acvf_design.sim.simulate import ClosedLoop, simulate, simulate_batch, simulate_reference
 
 SINE = "10*sin(0.05*x)"
@@ -49,16 +57,73 @@ def test_fixed_step_agrees_with_the_adaptive_reference(law, derivations):
         assert np.max(np.abs(fixed.history[key] - ref.history[key])) < 1e-5
 
 
-def test_table1_proposed_row_reproduces_on_both_integrators(derivations):
+def independent_table1_run(law: str, duration: float = 15.0) -> tuple[float, float, np.ndarray]:
+    """Settling time, effort and final (x, y, chi) of Table I, written here apart from the simulator.
+
+    The model is typed out from the paper (wind triangle (2), course model (3) with alpha, path
+    y = 10 sin(0.05 x), e = f(x) - y); only the law's command comes from its own generated code. The
+    closed loop is integrated by DOP853 at rtol = atol = 1e-11 and the band crossing is found on the
+    dense output.
+    """
+    program = derive(SINE, law).program
+    command = load_program(program, module="math")
+    params = program.defaults()
+    alpha, v_a = params["alpha"], MODEL.airspeed
+    w_x, w_y = 5.0 * math.cos(math.radians(30.0)), 5.0 * math.sin(math.radians(30.0))
+
+    def rhs(t, s):
+        x, y, chi, _ = s
+        c, n = math.cos(chi), math.sin(chi)
+        v_g = w_x * c + w_y * n + math.sqrt(v_a**2 - (w_x * n - w_y * c) ** 2)
+        chi_dot = alpha * (command(x, y, chi, v_g, **params)["chi_c"] - chi)
+        return [v_g * c, v_g * n, chi_dot, (v_g * chi_dot) ** 2]
+
+    sol = solve_ivp(rhs, (0.0, duration), [*START, 0.0], method="DOP853", rtol=1e-11, atol=1e-11, dense_output=True)
+    assert sol.success
+
+    def outside(t):
+        x, y = sol.sol(t)[:2]
+        return abs(10.0 * math.sin(0.05 * x) - y) - 0.2
+
+    grid = np.linspace(0.0, duration, int(round(duration * 1000)) + 1)
+    last_out = max(i for i, t in enumerate(grid) if outside(t) > 0)
+    settle = brentq(outside, grid[last_out], grid[last_out + 1], xtol=1e-13)
+    return settle, float(sol.y[3, -1]), sol.y[:3, -1]
+
+
+def test_table1_proposed_row_agrees_with_an_independent_integration(derivations):
+    settle, effort, final = independent_table1_run("proposed")
+    # The paper prints 4.24 s and 342.5 m²/s³.
+    assert abs(settle - 4.24) <= 0.01 and abs(effort - 342.5) <= 0.01 * 342.5
     for result in (
         simulate(derivations["proposed"], start=START, model=MODEL),
         simulate_reference(derivations["proposed"], start=START, model=MODEL),
     ):
-        assert abs(result.metrics.settling_time_s - 4.24) <= 0.01
-        assert abs(result.metrics.control_effort - 342.5) <= 0.01 * 342.5
-    # Pinned: what this toolkit computes (the paper prints 4.24 s and 342.5).
-    assert result.metrics.settling_time_s == pytest.approx(4.247869, abs=2e-6)
-    assert result.metrics.control_effort == pytest.approx(342.7489, abs=1e-3)
+        assert result.metrics.settled
+        assert abs(result.metrics.settling_time_s - settle) < 1e-5
+        assert result.metrics.control_effort == pytest.approx(effort, rel=1e-6)
+        assert np.max(np.abs([result.history[k][-1] for k in ("x", "y", "chi")] - final)) < 1e-5
+
+
+def test_straight_line_without_wind_is_flown_exactly():
+    # On y = 0, on the path and along it, with no wind: x = v_a t, y = chi = 0, no effort, settled at once.
+    result = simulate("0*x", "proposed", (-5.0, 0.0, 0.0), Model(10.0, 0.0, 0.0), duration=2.0)
+    h = result.history
+    assert np.max(np.abs(h["x"] - (-5.0 + 10.0 * h["t"]))) < 1e-9
+    assert np.all(h["y"] == 0.0) and np.all(h["chi"] == 0.0) and np.all(h["a_u"] == 0.0)
+    m = result.metrics
+    assert m.settled and m.settling_time_s == 0.0 and m.control_effort == 0.0 and m.peak_accel == 0.0
+
+
+def test_every_step_is_the_shared_rk4_step(derivations):
+    loop = ClosedLoop(derivations["proposed"], MODEL, {}, scalar=True)
+    state = (*START, 0.0)
+    for _ in range(3):
+        state, _, _ = rk4_step(lambda s: loop.rhs(s[0], s[1], s[2]), state, 1e-3)
+    run = simulate(derivations["proposed"], start=START, model=MODEL, duration=3e-3, dt=1e-3)
+    assert tuple(run.history[k][-1] for k in ("x", "y", "chi", "effort")) == state  # bit for bit
+    batch = simulate_batch(derivations["proposed"], starts=[START, START], model=MODEL, duration=3e-3, dt=1e-3, backend="numpy")
+    assert np.array_equal(batch.final_state, np.array([state[:3], state[:3]]))
 
 
 def test_batch_equals_single_runs_with_per_case_gains_and_winds(derivations):
@@ -176,16 +241,71 @@ def test_wind_estimate_parameters_default_to_the_true_wind(derivations):
     assert "w_x" not in ClosedLoop(derivations["proposed"], MODEL, {}, scalar=True).params
 
 
+def test_a_start_course_in_degrees_warns():
+    with pytest.warns(UserWarning, match="degrees were probably meant"):
+        simulate(SINE, "proposed", (-100.0, -20.0, 90.0), MODEL, duration=0.01)
+    with pytest.warns(UserWarning, match="degrees were probably meant"):
+        simulate_batch(SINE, "proposed", [(-100.0, -20.0, 0.0), (-100.0, -20.0, -180.0)], MODEL, duration=0.01, backend="numpy")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(SINE, "proposed", (-100.0, -20.0, -2 * math.pi), MODEL, duration=0.01)
+
+
+def test_default_horizon_is_the_paths(derivations):
+    assert simulate(derivations["proposed"], start=START, model=MODEL, dt=0.01).metrics.duration_s == pytest.approx(15.0)
+    circle = parse_path("implicit: x**2 + y**2 - 2500")
+    assert circle.default_duration_s == 30.0
+    assert simulate(circle, "proposed", (0.0, -70.0, 0.0), MODEL, dt=0.01).metrics.duration_s == pytest.approx(30.0)
+    assert simulate_batch(circle, "proposed", [(0.0, -70.0, 0.0)], MODEL, dt=0.01).metrics[0].duration_s == pytest.approx(30.0)
+
+
+def test_result_is_a_dataclass_with_a_short_repr_and_no_magic_attributes(derivations):
+    result = simulate(derivations["proposed"], start=START, model=MODEL, duration=5.0)
+    assert isinstance(result, SimResult)
+    text = repr(result)
+    assert len(text.splitlines()) <= 3 and len(text) < 400
+    assert "proposed" in text and "settling time 4.248 s" in text and "effort" in text and "peak |a_u|" in text
+    with pytest.raises(AttributeError):
+        result.x  # noqa: B018 -- histories are result.history["x"]
+    copy = pickle.loads(pickle.dumps(result))  # results travel back from worker processes
+    assert copy.spec is None and copy.metrics == result.metrics and np.array_equal(copy.history["x"], result.history["x"])
+    batch = simulate_batch(derivations["proposed"], starts=[START, (-80.0, 15.0, 0.0)], model=MODEL, duration=5.0, backend="numpy")
+    assert isinstance(batch, BatchResult) and "2 cases" in repr(batch) and len(repr(batch).splitlines()) == 1
+    payload = json.loads(json.dumps(batch.to_dict(), allow_nan=False))
+    assert payload["cases"] == 2 and payload["metrics"][0]["settling_time_s"] == pytest.approx(result.metrics.settling_time_s, abs=1e-9)
+
+
+def test_plotting_leaves_the_backend_alone(derivations):
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    before = matplotlib.get_backend()
+    try:
+        plt.switch_backend("svg")
+        result = simulate(derivations["proposed"], start=START, model=MODEL, duration=1.0)
+        fig = result.plot()
+        batch = simulate_batch(derivations["proposed"], starts=[START], model=MODEL, duration=1.0, backend="numpy")
+        ax = batch.plot()
+        assert matplotlib.get_backend() == "svg"
+        plt.close(fig)
+        plt.close(ax.figure)
+    finally:
+        plt.switch_backend(before)
+
+
 def test_result_serialises_without_nan_and_plots_four_panels(derivations):
     result = simulate(derivations["l1"], start=START, model=MODEL, duration=3.0)
     assert not result.metrics.settled
     payload = json.loads(json.dumps(result.to_dict(), allow_nan=False))
     assert payload["settling_time_s"] is None and payload["settled"] is False
+    assert len(json.loads(json.dumps(result.to_dict(include_history=True), allow_nan=False))["history"]["t"]) == 3001
     fig = result.plot()
     titles = [ax.get_title() for ax in fig.axes]
     assert titles[:4] == ["(a) trajectory", "(b) course angle", "(c) tracking error", "(d) lateral acceleration"]
     assert [child.get_title() for child in fig.axes[2].child_axes] == ["zoom"]
     assert len(fig.axes[0].lines) >= 3  # trajectory, start marker, path
+    lines = len(fig.axes[0].lines)
+    assert result.plot(ax=fig.axes[:4], label="again") is fig and len(fig.axes[0].lines) > lines  # overlaid
     import matplotlib.pyplot as plt
 
     plt.close(fig)

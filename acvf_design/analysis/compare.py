@@ -16,9 +16,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from acvf_design.errors import AcvfError, ParameterError
+from acvf_design.fileio import jsonable
+from acvf_design.laws import get_law
 from acvf_design.sim.metrics import Metrics
+from acvf_design.sim.results import SimResult
 from acvf_design.sim.scenarios import Scenario, load_scenario
-from acvf_design.sim.simulate import SimResult
+from acvf_design.sim.simulate import simulate
 
 #: Metric keys of a row, in table order.
 ROW_METRICS = (
@@ -33,9 +36,27 @@ ROW_METRICS = (
 )
 
 
-@dataclass
+@dataclass(repr=False)
 class CompareRow:
-    """One law on one scenario: its metrics (or why it could not be flown) and the paper's numbers."""
+    """One law on one scenario: its metrics (or why it could not be flown) and the paper's numbers.
+
+    Attributes
+    ----------
+    law, title
+        The law's registered name and its title.
+    reconstruction
+        Whether the law is a reconstruction (its published formula is not available).
+    params
+        The law's parameters as flown (or as asked for, when the run failed).
+    metrics
+        The run's metrics; ``None`` when it could not be flown.
+    published
+        The paper's values of this row (``{metric: value}``), empty where it publishes none.
+    error
+        Why the law could not be flown on the scenario, else ``None``.
+    result
+        The run itself (histories, for plotting); ``None`` when it failed.
+    """
 
     law: str
     title: str
@@ -45,6 +66,13 @@ class CompareRow:
     published: dict[str, float] = field(default_factory=dict)
     error: str | None = None
     result: SimResult | None = None
+
+    def __repr__(self) -> str:
+        if self.metrics is None:
+            return f"CompareRow({self.law!r}: error {self.error!r})"
+        m = self.metrics
+        settle = f"settling {m.settling_time_s:.4g} s" if m.settled and m.settling_time_s is not None else "not settled"
+        return f"CompareRow({self.law!r}: {settle}, effort {m.control_effort:.4g} m²/s³, peak |a_u| {m.peak_accel:.4g} m/s²)"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready row: the metric keys (``None`` where absent), the published values and the differences."""
@@ -60,7 +88,7 @@ class CompareRow:
             row[key] = values.get(key)
         row["published"] = dict(self.published) or None
         row["difference"] = self.differences() or None
-        return row
+        return jsonable(row)
 
     def differences(self) -> dict[str, float | None]:
         """Toolkit minus paper for each published metric (``None`` where the toolkit has no value)."""
@@ -72,14 +100,31 @@ class CompareRow:
         return out
 
 
-@dataclass
+@dataclass(repr=False)
 class Comparison:
-    """Every law's row on one scenario."""
+    """Every law's row on one scenario.
+
+    Attributes
+    ----------
+    scenario
+        The scenario flown.
+    duration, dt
+        Horizon and RK4 step used (s).
+    rows
+        One :class:`CompareRow` per law, in the order asked for.
+    """
 
     scenario: Scenario
     duration: float
     dt: float
     rows: list[CompareRow]
+
+    def __repr__(self) -> str:
+        failed = sum(row.metrics is None for row in self.rows)
+        return (
+            f"Comparison(scenario={self.scenario.name!r}, {len(self.rows)} laws, {failed} failed, "
+            f"{self.duration:g} s at dt = {self.dt:g} s)"
+        )
 
     def row(self, law: str) -> CompareRow:
         """The row of ``law``."""
@@ -93,25 +138,30 @@ class Comparison:
         return [row.result for row in self.rows if row.result is not None]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready comparison (no histories)."""
-        return {
-            "scenario": self.scenario.name,
-            "title": self.scenario.title,
-            "source": self.scenario.source,
-            "path": self.scenario.path,
-            "duration": self.duration,
-            "dt": self.dt,
-            "setup": self.scenario.to_dict(),
-            "rows": [row.to_dict() for row in self.rows],
-        }
+        """Strict-JSON comparison (no histories)."""
+        return jsonable(
+            {
+                "scenario": self.scenario.name,
+                "title": self.scenario.title,
+                "source": self.scenario.source,
+                "path": self.scenario.path,
+                "duration": self.duration,
+                "dt": self.dt,
+                "setup": self.scenario.to_dict(),
+                "rows": [row.to_dict() for row in self.rows],
+            }
+        )
 
-    def plot(self, laws: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)) -> Any:
-        """The four panels of Figs. 3-5 with every completed run (or those of ``laws``) overlaid."""
+    def plot(self, ax: Any = None, laws: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)) -> Any:
+        """The four panels of Figs. 3-5 with every completed run (or those of ``laws``) overlaid; returns the figure.
+
+        ``ax``: the four panels of an earlier figure to draw into. The matplotlib backend is left as it is.
+        """
         from acvf_design.sim.plotting import plot_runs
 
         runs = [r for r in self.results() if laws is None or r.law in laws]
         labels = [_label(self.row(r.law)) for r in runs]
-        fig = plot_runs(runs, labels=labels, zoom=zoom)
+        fig = plot_runs(runs, axes=ax, labels=labels, zoom=zoom)
         fig.suptitle(self.scenario.title, fontsize=9)
         fig.tight_layout(rect=(0, 0, 1, 0.97))
         return fig
@@ -145,8 +195,6 @@ def _label(row: CompareRow) -> str:
 
 
 def _run_one(args: tuple[str, str, tuple[float, float, float], Any, dict[str, float], float, float]) -> tuple[SimResult | None, str | None]:
-    from acvf_design.sim.simulate import simulate
-
     path, law, start, model, params, duration, dt = args
     try:
         return simulate(path, law, start, model, params, duration=duration, dt=dt, label=law), None
@@ -181,8 +229,6 @@ def compare(
     progress
         Called with each law's name as it completes.
     """
-    from acvf_design.laws import get_law
-
     scen = load_scenario(scenario) if isinstance(scenario, str) else scenario
     names = list(laws) if laws is not None else list(scen.laws)
     if not names:

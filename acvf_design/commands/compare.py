@@ -37,7 +37,6 @@ def compare(
 
     from acvf_design.analysis.compare import compare as run_compare
     from acvf_design.errors import ParameterError
-    from acvf_design.fileio import atomic_write_bytes
     from acvf_design.sim.scenarios import load_scenario
 
     scen = load_scenario(scenario)
@@ -52,12 +51,12 @@ def compare(
     finally:
         bar.close()
     if plot is not None:
-        import io
+        import matplotlib
 
-        fig = result.plot()
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
-        atomic_write_bytes(plot, buffer.getvalue())
+        matplotlib.use("Agg")  # the command line only writes the figure to a file
+        from acvf_design.sim.plotting import save_figure
+
+        save_figure(result.plot(), plot)
     emit(result.to_dict(), as_json, result.table())
 
 

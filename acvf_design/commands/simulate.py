@@ -23,7 +23,6 @@ from acvf_design.commands.common import (
     StartOption,
     StepOption,
     WindOption,
-    default_duration,
     emit,
     gather_params,
     parse_start,
@@ -52,10 +51,8 @@ def simulate(
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path from a start in steady wind (RK4) and print settling time, effort and peak a_u."""
-    from acvf_design.fileio import atomic_write_bytes
     from acvf_design.laws import get_law
-    from acvf_design.paths.curves import flag_summary
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import flag_summary, parse_path
     from acvf_design.sim.model import Model
     from acvf_design.sim.simulate import simulate as run
 
@@ -63,16 +60,16 @@ def simulate(
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
     speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
-    spec = parse_path(path, direction=direction)
-    duration = default_duration(spec.kind, duration)
+    spec = parse_path(path, direction=direction)  # the text becomes a spec here, once
+    # duration None: the library's default horizon for this kind of path (15 s for y = f(x), 30 s for curves).
     result = run(spec, law_obj, parse_start(start), model, params, duration=duration, dt=dt)
     if plot is not None:
-        import io
+        import matplotlib
 
-        fig = result.plot()
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
-        atomic_write_bytes(plot, buffer.getvalue())
+        matplotlib.use("Agg")  # the command line only writes the figure to a file
+        from acvf_design.sim.plotting import save_figure
+
+        save_figure(result.plot(), plot)
     m = result.metrics
     flags = flag_summary(result.history)
     payload = {**result.to_dict(), "peak_accel": m.peak_accel, "path_description": spec.describe(), "curve_flags": flags}

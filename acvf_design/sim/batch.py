@@ -1,9 +1,11 @@
 """The batched closed-loop kernel: RK4 over many cases with the metrics accumulated online, compiled from C.
 
 :class:`BatchKernel` compiles (once, cached) the closed-loop program of a derivation and runs it over
-an array of cases, split across threads (ctypes releases the GIL). :func:`run_batch` is what
-:func:`acvf_design.sim.simulate.simulate_batch` calls: same inputs, same :class:`BatchResult`, the same
-numbers as the NumPy path to rounding (1e-12).
+an array of cases, split across threads (ctypes releases the GIL). :func:`compiled_batch` is what
+:func:`acvf_design.sim.simulate.simulate_batch` calls: same inputs, same
+:class:`~acvf_design.sim.results.BatchResult`, the same numbers as the NumPy path to rounding (1e-12).
+The kernel prints its own RK4 stages (the template's), tested equal to
+:func:`~acvf_design.sim.integrators.rk4_step` through the scalar simulator.
 """
 
 from __future__ import annotations
@@ -27,9 +29,22 @@ from acvf_design.codegen.compiler import (
     toolchain,
     warn_fallback,
 )
+from acvf_design.codegen.program_kernel import check_backend
+from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
-from acvf_design.sim.closed_loop import A_MAX, AIRSPEED, WIND_X, WIND_Y, ClosedLoopProgram, closed_loop_program
+from acvf_design.sim.closed_loop import (
+    A_MAX,
+    AIRSPEED,
+    WIND_X,
+    WIND_Y,
+    ClosedLoopProgram,
+    Unsupported,
+    check_supported,
+    closed_loop_program,
+)
+from acvf_design.sim.loop import ClosedLoop
 from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker
+from acvf_design.sim.results import BatchResult
 
 _ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes.c_void_p)] * 2
 
@@ -203,16 +218,21 @@ def tracker_from_state(state: BatchState, n_steps: int, dt: float, band: float =
 
 
 def run_batch(
-    derivation: Derivation, loop: Any, starts: np.ndarray, n_steps: int, dt: float, progress: Callable[[int, int], None] | None = None
-) -> Any:
-    """:func:`acvf_design.sim.simulate.simulate_batch` on the compiled kernel: the same :class:`~acvf_design.sim.simulate.BatchResult`.
+    derivation: Derivation,
+    loop: ClosedLoop,
+    starts: np.ndarray,
+    n_steps: int,
+    dt: float,
+    progress: Callable[[int, int], None] | None = None,
+) -> BatchResult:
+    """:func:`acvf_design.sim.simulate.simulate_batch` on the compiled kernel: the same :class:`~acvf_design.sim.results.BatchResult`.
 
     Parameters
     ----------
     derivation
         The derived law (checked with :func:`~acvf_design.sim.closed_loop.check_supported`).
     loop
-        The simulator's :class:`~acvf_design.sim.simulate.ClosedLoop`: its checked parameters, per-case wind
+        The simulator's :class:`~acvf_design.sim.loop.ClosedLoop`: its checked parameters, per-case wind
         ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max``.
     starts
         ``(n, 3)`` starts.
@@ -221,8 +241,6 @@ def run_batch(
     progress
         Called as ``progress(i, n_steps)`` while it runs.
     """
-    from acvf_design.sim.simulate import BatchResult
-
     a_max = loop.model.a_max
     kernel = batch_kernel(derivation, limited=a_max is not None)
     n = starts.shape[0]
@@ -256,13 +274,13 @@ def numpy_seconds_estimate(cases: int, steps: int) -> float:
 
 def compiled_batch(
     derivation: Derivation,
-    loop: Any,
+    loop: ClosedLoop,
     starts: np.ndarray,
     n_steps: int,
     dt: float,
     progress: Callable[[int, int], None] | None = None,
     backend: str = "auto",
-) -> Any:
+) -> BatchResult | None:
     """:func:`run_batch` if ``backend`` allows it and the kernel can run this law; else ``None`` (use NumPy).
 
     ``"auto"``: the compiled kernel where there is a compiler, the law is a pure function of the
@@ -271,10 +289,6 @@ def compiled_batch(
     (:func:`numpy_seconds_estimate` >= :data:`AUTO_MIN_NUMPY_SECONDS`); without a compiler a
     one-line warning says NumPy is used. ``"compiled"``: the kernel or an error saying why not.
     """
-    from acvf_design.codegen.program_kernel import check_backend
-    from acvf_design.errors import ParameterError
-    from acvf_design.sim.closed_loop import Unsupported, check_supported
-
     check_backend(backend)
     if backend == "numpy":
         return None

@@ -1,30 +1,51 @@
-"""The four-panel figure of the paper's Figs. 3-5: trajectory, course, tracking error (zoomed), a_u."""
+"""The four-panel figure of the paper's Figs. 3-5: trajectory, course, tracking error (zoomed), a_u.
+
+Nothing here chooses a matplotlib backend: figures are made with whatever backend the user (or the
+command line, which picks Agg before writing a file) has set.
+"""
 
 from __future__ import annotations
 
+import io
 import math
+import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from acvf_design.fileio import atomic_write_bytes
 
-def _pyplot() -> Any:
-    import matplotlib
 
-    matplotlib.use("Agg", force=False)
+def pyplot() -> Any:
+    """``matplotlib.pyplot``, imported on first use (the backend is left as it is)."""
     import matplotlib.pyplot as plt
 
     return plt
 
 
+#: The name other modules import.
+_pyplot = pyplot
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 120) -> None:
+    """Write ``fig`` to ``path`` atomically, in the format its suffix names (PNG when there is none)."""
+    path = Path(path)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
 def plot_runs(
     runs: Sequence[Any], axes: Any = None, labels: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)
 ) -> Any:
-    """Overlay ``runs`` (:class:`~acvf_design.sim.simulate.SimResult`) on four panels; returns the figure."""
-    plt = _pyplot()
+    """Overlay ``runs`` (:class:`~acvf_design.sim.results.SimResult`) on four panels; returns the figure.
+
+    ``axes``: the four panels of an earlier figure (a 2x2 array or ``fig.axes[:4]``) to draw into.
+    """
     if axes is None:
-        fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+        fig, axes = pyplot().subplots(2, 2, figsize=(11, 8))
     else:
         fig = np.ravel(axes)[0].figure
     ax_traj, ax_course, ax_err, ax_acc = np.ravel(axes)
@@ -63,17 +84,19 @@ def plot_runs(
 
 def _draw_paths(ax: Any, runs: Sequence[Any]) -> None:
     """Draw each distinct path once, over the x-range the runs cover."""
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import parse_path
 
     seen: set[str] = set()
     for run in runs:
         if run.path in seen:
             continue
         seen.add(run.path)
-        try:
-            spec = parse_path(run.path)
-        except Exception:
-            continue
+        spec = run.spec
+        if spec is None:
+            try:
+                spec = parse_path(run.path)
+            except Exception:
+                continue
         if spec.kind != "explicit":
             from acvf_design.paths.curves import curve_polylines
 

@@ -1,0 +1,247 @@
+"""The closed loop of one law on one path, evaluated numerically: the right-hand side every simulator integrates.
+
+:class:`ClosedLoop` calls the NumPy (or ``math``) function generated from the law's
+:class:`~acvf_design.program.Program` (the law is never re-typed) and the model of
+:mod:`acvf_design.sim.model`. The fixed-step simulator, the batched NumPy path and the adaptive
+reference all step it; the compiled kernels run the symbolic twin of
+:mod:`acvf_design.sim.closed_loop`. The checks every run makes first (timing, start, parameters) and
+the error a run raises where the law is undefined live here too, so that each is written once.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from acvf_design.codegen.load import load_program
+from acvf_design.errors import ParameterError, PathDomainError
+from acvf_design.laws import Law
+from acvf_design.laws.derive import Derivation, derive
+from acvf_design.paths import PathSpec
+from acvf_design.sim.integrators import rk4_step
+from acvf_design.sim.metrics import Metrics
+from acvf_design.sim.model import Model, course_rate, ground_speed, kinematics
+from acvf_design.sim.results import SimResult
+
+#: Default integration step (s): 1 ms, converged to < 1 ms in settling time and < 0.1 % in effort.
+DEFAULT_DT = 1e-3
+
+#: The paper's Table I start: (-100 m, -20 m, 90°).
+TABLE1_START = (-100.0, -20.0, math.pi / 2)
+
+#: Arrays recorded at every step of a single run.
+HISTORY_KEYS = ("t", "x", "y", "chi", "v_g", "e", "chi_t", "chi_d", "chi_tilde", "chi_c", "chi_dot", "a_u", "effort")
+#: Outputs of curve programs also recorded when the law returns them (course-hold guard, projection state and flags).
+FLAG_KEYS = ("guard", "w_star", "evolute", "reseeded", "jump")
+
+#: Law parameters that are a wind estimate; unless given they are set to the true wind (a perfect estimate).
+WIND_ESTIMATE_PARAMS = ("w_x", "w_y")
+
+
+@dataclass
+class ClosedLoop:
+    """The closed-loop right-hand side of one law on one path, for arrays of cases (or floats).
+
+    Parameters
+    ----------
+    derivation
+        The derived law (its program is loaded as generated NumPy code).
+    model
+        Airspeed, wind and acceleration limit; ``wind_x``/``wind_y``/``airspeed`` may be overridden
+        per case by arrays after construction.
+    params
+        Law parameters (scalars or arrays of the batch size), checked against the law.
+    scalar
+        Evaluate on floats with the ``math`` module (a single run) instead of NumPy arrays.
+    """
+
+    derivation: Derivation
+    model: Model
+    params: Mapping[str, Any]
+    scalar: bool = False
+    guidance: Callable[..., dict[str, np.ndarray]] = field(init=False, repr=False)
+    #: Caller-owned state of a stateful program (parametric curves: the last accepted ``w_star``).
+    w_prev: Any = field(init=False, default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        self.xp = math if self.scalar else np
+        self.guidance = load_program(self.derivation.program, module="math" if self.scalar else "numpy")
+        self.stateful = "w_prev" in {s.name for s in self.derivation.program.inputs}
+        self.flag_keys = tuple(key for key in FLAG_KEYS if key in self.derivation.program.outputs)
+        wx, wy = self.model.wind
+        self.params = check_params(self.derivation, self.params, wind=(wx, wy))
+        self.wind_x, self.wind_y, self.airspeed = wx, wy, self.model.airspeed
+
+    def rhs(self, x: Any, y: Any, chi: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        """``((ẋ, ẏ, χ̇, J̇), terms)`` at the given states; terms include ``v_g``, ``chi_dot`` and ``a_u``.
+
+        With ``scalar=True`` the states are floats and a math domain error raises ``ValueError``.
+        """
+        xp = self.xp
+        v_g = ground_speed(chi, self.airspeed, self.wind_x, self.wind_y, xp)
+        state = (self.state_input(x, y),) if self.stateful else ()
+        terms = dict(self.guidance(x, y, chi, v_g, *state, **self.params))
+        chi_dot = course_rate(chi, terms["chi_c"], self.params["alpha"], v_g, self.model.a_max, xp)
+        x_dot, y_dot = kinematics(chi, v_g, xp)
+        a_u = v_g * chi_dot
+        terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u)
+        return (x_dot, y_dot, chi_dot, a_u * a_u), terms
+
+    def step(self, state: Sequence[Any], dt: float) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        """One RK4 step (:func:`~acvf_design.sim.integrators.rk4_step`) of ``state = (x, y, chi, J)``.
+
+        Returns the new state and the terms at ``state``. Those first-stage terms are accepted
+        (:meth:`accept`) before the other stages run, so a stateful program's later stages and steps
+        warm-start from them.
+        """
+        first = True
+
+        def rates(s: Sequence[Any]) -> tuple[tuple[Any, ...], dict[str, Any]]:
+            nonlocal first
+            k, terms = self.rhs(s[0], s[1], s[2])
+            if first:
+                self.accept(terms)
+                first = False
+            return k, terms
+
+        new_state, terms, _ = rk4_step(rates, tuple(state), dt)
+        return new_state, terms
+
+    def state_input(self, x: Any, y: Any) -> Any:
+        """``w_prev`` of a stateful program; on first use, seeded by a dense global search (caller side)."""
+        if self.w_prev is None:
+            from acvf_design.geometry.parametric import closest_parameter
+
+            self.w_prev = closest_parameter(self.derivation.spec, x, y)
+        return self.w_prev
+
+    def accept(self, terms: Mapping[str, Any]) -> None:
+        """Carry the caller-owned state: calls after an accepted step warm-start from its ``w_star``."""
+        if self.stateful:
+            self.w_prev = terms["w_star"]
+
+    def result(
+        self, start: tuple[float, float, float], dt: float, history: dict[str, np.ndarray], metrics: Metrics, label: str
+    ) -> SimResult:
+        """The :class:`~acvf_design.sim.results.SimResult` of a single run of this loop (fixed-step or reference)."""
+        return SimResult(
+            path=self.derivation.spec.text,
+            law=self.derivation.law.name,
+            params={k: float(v) for k, v in self.params.items()},
+            model=self.model,
+            start=start,
+            dt=dt,
+            history=history,
+            metrics=metrics,
+            label=label,
+            spec=self.derivation.spec,
+        )
+
+    def raise_undefined(self, state: Sequence[float], t: float) -> None:
+        """Raise the :class:`~acvf_design.errors.PathDomainError` of a run that reached ``state`` at ``t``."""
+        raise_undefined(self.derivation, state, t)
+
+    def check_finite(self, history: Mapping[str, np.ndarray]) -> None:
+        """Raise :meth:`raise_undefined` at the first sample where a recorded value is not finite."""
+        bad = ~np.ones_like(history["t"], dtype=bool)
+        for key in ("x", "y", "e", "chi_c", "a_u"):
+            bad |= ~np.isfinite(history[key])
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            self.raise_undefined((history["x"][i], history["y"][i]), float(history["t"][i]))
+
+
+def check_params(derivation: Derivation, params: Mapping[str, Any] | None, wind: tuple[Any, Any] | None = None) -> dict[str, Any]:
+    """Defaults overridden by ``params``; arrays allowed (each element checked).
+
+    A law that takes a wind estimate (parameters ``w_x``, ``w_y``, e.g. NPFG) gets ``wind`` (the model's
+    true wind) where they are not given.
+    """
+    program = derivation.program
+    given = dict(params or {})
+    if wind is not None:
+        for name, value in zip(WIND_ESTIMATE_PARAMS, wind, strict=True):
+            if name in program.param_names and name not in given:
+                given[name] = value
+    unknown = set(given) - set(program.param_names)
+    if unknown:
+        raise ParameterError(
+            f"law {derivation.law.name!r} has no parameter(s) {', '.join(sorted(unknown))}; it takes {', '.join(program.param_names)}"
+        )
+    resolved: dict[str, Any] = {}
+    for p in program.params:
+        value = given.get(p.name, p.default)
+        array = np.asarray(value, dtype=float)
+        if array.ndim == 0:
+            resolved[p.name] = p.check(float(array))
+        else:
+            for item in np.unique(array):
+                p.check(float(item))
+            resolved[p.name] = array
+    return resolved
+
+
+def resolve(path: PathSpec | str | Derivation, law: Law | str) -> Derivation:
+    """``path`` if it is already a derivation, else ``law`` derived on it (text is parsed here, once)."""
+    if isinstance(path, Derivation):
+        return path
+    return derive(path, law)
+
+
+def check_timing(duration: float | None, dt: float, derivation: Derivation) -> tuple[float, int]:
+    """``(duration, steps)``: ``duration`` (default: the path's :attr:`default_duration_s`) as whole steps of ``dt``."""
+    if duration is None:
+        duration = derivation.spec.default_duration_s
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"duration must be positive, got {duration:g} s")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"step must be positive, got {dt:g} s")
+    if dt > duration:
+        raise ParameterError(f"step {dt:g} s is longer than the duration {duration:g} s")
+    steps = duration / dt
+    n = int(round(steps))
+    if abs(steps - n) > 1e-6 * max(1.0, steps):
+        raise ParameterError(f"duration {duration:g} s is not a whole number of steps of {dt:g} s")
+    return duration, n
+
+
+def check_course_units(chi: Any, stacklevel: int = 3) -> None:
+    """Warn (:class:`UserWarning`) where a start course is beyond ±2π: degrees were probably meant."""
+    worst = float(np.max(np.abs(chi))) if np.size(chi) else 0.0
+    if worst > 2 * math.pi:
+        warnings.warn(
+            f"start course chi = {worst:g} rad is beyond 2*pi: the simulator takes radians, degrees were probably meant "
+            f"(math.radians({worst:g}) = {math.radians(worst):g})",
+            UserWarning,
+            stacklevel=stacklevel,
+        )
+
+
+def check_start(derivation: Derivation, start: Sequence[float]) -> tuple[float, float, float]:
+    """``start = (x, y, chi)`` as floats (chi in radians), checked finite and where the path is defined."""
+    x0, y0, chi0 = (float(v) for v in start)
+    if not all(math.isfinite(v) for v in (x0, y0, chi0)):
+        raise ParameterError("start must be three finite numbers x, y, chi")
+    check_course_units(chi0, stacklevel=4)
+    check_start_x(derivation, np.array([x0]))
+    return x0, y0, chi0
+
+
+def check_start_x(derivation: Derivation, x0: np.ndarray) -> None:
+    """Raise :class:`~acvf_design.errors.PathDomainError` where an explicit path is undefined at the start abscissae."""
+    spec = derivation.spec
+    if spec.kind == "explicit":
+        spec.evaluate(x0)
+
+
+def raise_undefined(derivation: Derivation, state: Sequence[float], t: float) -> None:
+    """Raise the :class:`~acvf_design.errors.PathDomainError` of a run of ``derivation`` that reached ``state`` at ``t``."""
+    raise PathDomainError(
+        f"law {derivation.law.name!r} on path '{derivation.spec.text}' is undefined or not finite "
+        f"at x = {state[0]:g}, y = {state[1]:g} (t = {t:g} s)"
+    )

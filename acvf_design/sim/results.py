@@ -1,0 +1,193 @@
+"""What a simulation returns: :class:`SimResult` (one run, with histories) and :class:`BatchResult` (many, metrics only).
+
+Both the fixed-step and adaptive simulators (:mod:`acvf_design.sim.simulate`, :mod:`acvf_design.sim.reference`)
+and the compiled batch kernel (:mod:`acvf_design.sim.batch`) build these, so they live below all three.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from acvf_design.fileio import jsonable
+from acvf_design.sim.metrics import SETTLING_BAND, Metrics
+from acvf_design.sim.model import Model
+
+if TYPE_CHECKING:
+    from acvf_design.paths import PathSpec
+
+
+def _settling_text(m: Metrics) -> str:
+    if m.settled and m.settling_time_s is not None:
+        return f"settling time {m.settling_time_s:.4g} s"
+    return f"did not settle within {m.duration_s:g} s"
+
+
+@dataclass(repr=False)
+class SimResult:
+    """One closed-loop run: its configuration, time histories and metrics.
+
+    Attributes
+    ----------
+    path
+        The path's text, as the user wrote it.
+    law
+        Registered name of the guidance law (``"ocp"`` for a replayed optimal control).
+    params
+        The law's parameters as flown (defaults filled in), floats.
+    model
+        Airspeed, wind and acceleration limit of the run.
+    start
+        ``(x, y, chi)`` at t = 0: metres, metres, radians.
+    dt
+        Integration step, or the sampling step of an adaptive run (s).
+    history
+        Arrays keyed by :data:`~acvf_design.sim.loop.HISTORY_KEYS` (and the
+        :data:`~acvf_design.sim.loop.FLAG_KEYS` the law returns), one sample per step including t = 0.
+    metrics
+        The run's :class:`~acvf_design.sim.metrics.Metrics`.
+    label
+        Legend label (default: the law's name).
+    spec
+        The parsed path the run flew (``None`` where only the text is known); plotting draws it
+        without parsing the text again. It is not pickled (a used spec holds generated functions):
+        a result sent between processes arrives with ``spec = None`` and plotting parses ``path``.
+    """
+
+    path: str
+    law: str
+    params: dict[str, float]
+    model: Model
+    start: tuple[float, float, float]
+    dt: float
+    history: dict[str, np.ndarray]
+    metrics: Metrics
+    label: str = ""
+    spec: PathSpec | None = field(default=None, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["spec"] = None
+        return state
+
+    def __repr__(self) -> str:
+        m = self.metrics
+        samples = len(self.history.get("t", ()))
+        return (
+            f"SimResult(law={self.law!r}, path={self.path!r}, {samples} samples over {m.duration_s:g} s, dt = {self.dt:g} s)\n"
+            f"  {_settling_text(m)} (|e| <= {SETTLING_BAND:g} m), effort {m.control_effort:.4g} m²/s³, "
+            f"peak |a_u| {m.peak_accel:.4g} m/s²"
+        )
+
+    def to_dict(self, include_history: bool = False) -> dict[str, Any]:
+        """Strict-JSON summary: configuration and metrics (the histories only when asked)."""
+        wx, wy = self.model.wind
+        out: dict[str, Any] = {
+            "path": self.path,
+            "law": self.law,
+            "label": self.label or self.law,
+            "params": self.params,
+            "airspeed": self.model.airspeed,
+            "wind": {
+                "speed": self.model.wind_speed,
+                "direction_deg": round(math.degrees(self.model.wind_direction), 9),
+                "w_x": wx,
+                "w_y": wy,
+            },
+            "a_max": self.model.a_max,
+            "start": {"x": self.start[0], "y": self.start[1], "chi_deg": round(math.degrees(self.start[2]), 9)},
+            "dt": self.dt,
+            **self.metrics.to_dict(),
+        }
+        if include_history:
+            out["history"] = dict(self.history)
+        return jsonable(out)
+
+    def plot(self, ax: Any = None, label: str | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)) -> Any:
+        """Draw the four panels of the paper's Figs. 3-5 and return the figure (the backend is left as it is).
+
+        Panels: (a) trajectory over the path, (b) course, (c) tracking error with a zoomed inset,
+        (d) lateral acceleration. Pass the four axes of an earlier call (``fig.axes[:4]``) as ``ax``
+        to overlay runs.
+        """
+        from acvf_design.sim.plotting import plot_runs
+
+        return plot_runs([self], axes=ax, labels=[label or self.label or self.law], zoom=zoom)
+
+
+@dataclass(repr=False)
+class BatchResult:
+    """Many closed-loop runs of one law on one path: metrics per case and the final states (no histories).
+
+    Attributes
+    ----------
+    path
+        The path's text.
+    law
+        Registered name of the guidance law.
+    metrics
+        One :class:`~acvf_design.sim.metrics.Metrics` per case, ``None`` for a case that failed.
+    final_state
+        ``(n, 3)`` array of ``(x, y, chi)`` at the end (m, m, rad); a failed case keeps its last
+        defined state.
+    failures
+        Per case, why it stopped (it left the path's domain or a value was not finite), else ``None``.
+    """
+
+    path: str
+    law: str
+    metrics: list[Metrics | None]
+    final_state: np.ndarray
+    failures: list[str | None]
+
+    @property
+    def settled_fraction(self) -> float:
+        """Fraction of cases that settled within the horizon (failed cases count as not settled)."""
+        return float(np.mean([m is not None and m.settled for m in self.metrics]))
+
+    def settling_times(self) -> np.ndarray:
+        """Settling times (s) of the cases that settled, in case order."""
+        return np.array([m.settling_time_s for m in self.metrics if m is not None and m.settled], dtype=float)
+
+    def __repr__(self) -> str:
+        n = len(self.metrics)
+        failed = sum(f is not None for f in self.failures)
+        times = self.settling_times()
+        spread = f", settling {np.min(times):.4g}-{np.max(times):.4g} s" if times.size else ""
+        return f"BatchResult(law={self.law!r}, path={self.path!r}, {n} cases: {self.settled_fraction:.1%} settled{spread}, {failed} failed)"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Strict-JSON form: per-case metrics (``None`` for failures), final states and failure messages."""
+        return jsonable(
+            {
+                "path": self.path,
+                "law": self.law,
+                "cases": len(self.metrics),
+                "settled_fraction": self.settled_fraction,
+                "metrics": [m.to_dict() if m is not None else None for m in self.metrics],
+                "final_state": self.final_state,
+                "failures": self.failures,
+            }
+        )
+
+    def plot(self, ax: Any = None) -> Any:
+        """Histogram of the settling times of the cases that settled; returns the axes (the backend is left as it is)."""
+        if ax is None:
+            from acvf_design.sim.plotting import pyplot
+
+            _, ax = pyplot().subplots(figsize=(6, 4))
+        times = self.settling_times()
+        if times.size:
+            ax.hist(times, bins=min(50, max(5, int(math.sqrt(times.size)))))
+        unsettled = len(self.metrics) - times.size
+        ax.set(
+            xlabel="settling time (s)", ylabel="cases", title=f"{self.law} on {self.path}: {unsettled} of {len(self.metrics)} not settled"
+        )
+        ax.grid(True, alpha=0.3)
+        return ax
+
+
+__all__ = ["BatchResult", "SimResult"]
