@@ -105,7 +105,7 @@ def _user_case(
         spec.check_start(np.array([x0], dtype=float))
     except PathDomainError as exc:
         raise PathDomainError(f"the start x = {x0:g} m is outside the path's domain: {exc}") from None
-    return UserCase(path=path, start=(x0, y0, chi0), model=model, duration=horizon, direction=direction)
+    return UserCase(path=path, start=(x0, y0, chi0), model=model, duration=horizon, direction=direction, parsed=spec)
 
 
 def register(app: typer.Typer) -> None:

@@ -135,17 +135,24 @@ QUICK = Settings(
 
 @dataclass(frozen=True)
 class UserCase:
-    """A user's own path: the text, a start ``(x, y, chi)`` (chi in radians), the model and the horizon."""
+    """A user's own path: the text, a start ``(x, y, chi)`` (chi in radians), the model and the horizon.
+
+    ``parsed`` is the spec the command line made of the text (parsed once, at the edge); without it the
+    text is parsed on first use.
+    """
 
     path: str
     start: tuple[float, float, float]
     model: Model
     duration: float
     direction: str | None = None
+    parsed: PathSpec | None = field(default=None, compare=False, repr=False)
 
     def spec(self) -> PathSpec:
         """The parsed path, flown in this case's direction (curves only)."""
-        return parse_path(self.path, direction=self.direction)
+        if self.parsed is None:
+            object.__setattr__(self, "parsed", parse_path(self.path, direction=self.direction))
+        return self.parsed  # type: ignore[return-value]
 
     def scenario(self, laws: tuple[str, ...]) -> Scenario:
         """The case as a :class:`~acvf_design.sim.scenarios.Scenario` (name ``user``) flying ``laws``."""

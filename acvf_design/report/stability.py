@@ -268,7 +268,7 @@ def _maps(ctx: Context, sec: Section) -> None:
 
     s = ctx.settings
     path = ctx.options.user.path if ctx.options.user is not None else load_scenario("table1").path
-    if ctx.options.user is not None and ctx.options.user.spec().kind != "explicit":
+    if ctx.options.user is not None and ctx.options.user.spec().is_curve:
         raise ParameterError("the sweep map covers explicit paths y = f(x) (its initial conditions are offsets e from y = f(x))")
     with tempfile.TemporaryDirectory(prefix="acvf-report-sweep-") as tmp:
         maps = stability_maps(

@@ -14,15 +14,16 @@ State = TypeVar("State")
 
 
 def _shift(state: Any, h: float, k: Any) -> Any:
-    if isinstance(state, (tuple, list)):
-        return tuple(s + h * d for s, d in zip(state, k, strict=False))
+    if type(state) is tuple:  # the scalar simulator's hot path: a list comprehension is the fastest form
+        return tuple([s + h * d for s, d in zip(state, k)])  # noqa: B905
     return state + h * k
 
 
 def _combine(state: Any, dt: float, k1: Any, k2: Any, k3: Any, k4: Any) -> Any:
-    if isinstance(state, (tuple, list)):
-        return tuple(s + dt / 6.0 * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=False))
-    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    w = dt / 6.0
+    if type(state) is tuple:
+        return tuple([s + w * (a + 2.0 * b + 2.0 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4)])  # noqa: B905
+    return state + w * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def rk4_step(rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float) -> tuple[State, Any, tuple[Any, Any, Any, Any]]:
@@ -43,6 +44,8 @@ def rk4_step(rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float) -> 
     -------
     (new_state, extra_at_start, (k1, k2, k3, k4))
     """
+    if isinstance(state, list):
+        state = tuple(state)  # type: ignore[assignment]
     k1, extra = rhs(state)
     k2, _ = rhs(_shift(state, dt / 2, k1))
     k3, _ = rhs(_shift(state, dt / 2, k2))

@@ -103,14 +103,6 @@ class GeneralCurvesResult:
         return rows_markdown(self.rows)
 
 
-def _error_measure(kind: str) -> str:
-    if kind == "implicit":
-        return "normalised implicit error s*phi/|grad phi| (first-order distance)"
-    if kind == "parametric":
-        return "signed distance to the closest point"
-    return "explicit error f(x) - y"
-
-
 def general_curves_table(
     cases: Sequence[CurveCase] = CURVES,
     directions: Sequence[str] = ("ccw", "cw"),
@@ -174,7 +166,7 @@ def general_curves_table(
                 "peak_accel": m.peak_accel,
                 "final_error_m": m.final_error_m,
                 "duration_s": m.duration_s,
-                "error_measure": _error_measure(spec.kind),
+                "error_measure": spec.error_description,
                 "flags": flag_summary(result.history),
                 "prototype": None if proto is None else {"settling_time_s": proto[0], "control_effort": proto[1], "peak_accel": proto[2]},
             }

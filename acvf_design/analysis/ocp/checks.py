@@ -9,6 +9,7 @@ import numpy as np
 from acvf_design.analysis.ocp.curves import CURVE_WINDOW
 from acvf_design.analysis.ocp.problem import OcpProblem
 from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.paths import ImplicitCurve, ParametricCurve
 from acvf_design.sim.simulate import SimResult
 
 
@@ -23,9 +24,9 @@ def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajecto
     on another branch, and is a warning. The smallest ``F'/|r'|² = 1 - kappa e`` there is reported too.
     """
     spec = problem.spec
-    if spec.kind == "implicit":
+    if isinstance(spec, ImplicitCurve):
         return _implicit_checks(tr, trajectory)
-    if spec.kind == "parametric":
+    if isinstance(spec, ParametricCurve):
         return _parametric_checks(tr, problem, w)
     return None
 

@@ -76,7 +76,7 @@ class Transcription:
         self.spec, self.model, self.horizon, self.intervals, self.forward = spec, model, float(horizon), int(intervals), forward
         self.limited = model.a_max is not None
         self.h = self.horizon / self.intervals
-        self.parametric = spec.kind == "parametric"
+        self.parametric = spec.has_projection_state
         w, states, controls, curve_w = self._variables()
         self._dynamics()
         self._path_functions()
