@@ -5,7 +5,6 @@ leaves the matplotlib backend alone, and nothing points at files a user who clon
 from __future__ import annotations
 
 import ast
-import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -181,14 +180,35 @@ def test_module_is_short(module: str):
     assert lines <= MAX_LINES, f"{module} has {lines} lines (split it along its seams)"
 
 
+def _backend_switches(tree: ast.AST) -> list[tuple[str, int]]:
+    """(enclosing function, line) of every ``matplotlib.use(...)`` / ``switch_backend(...)`` call."""
+    found = []
+
+    def visit(node: ast.AST, function: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            name = child.name if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) else function
+            if isinstance(child, ast.Call) and isinstance(child.func, ast.Attribute) and child.func.attr in ("use", "switch_backend"):
+                owner = child.func.value
+                if isinstance(owner, ast.Name) and owner.id in ("matplotlib", "plt", "pyplot"):
+                    found.append((function, child.lineno))
+            visit(child, name)
+
+    visit(tree, "<module>")
+    return found
+
+
 def test_library_code_leaves_the_matplotlib_backend_alone():
+    """Only the CLI, the report and command-line entry points (``*main``) choose a backend."""
     offenders = []
     for module, path in MODULES.items():
         if module.startswith(("acvf_design.commands", "acvf_design.report")):
-            continue  # the CLI and the report write files and choose Agg
-        if re.search(r"matplotlib\.use\(|\.switch_backend\(", path.read_text(encoding="utf-8")):
-            offenders.append(module)
+            continue
+        offenders += [f"{module}:{line} in {fn}" for fn, line in _backend_switches(ast.parse(path.read_text(encoding="utf-8"))) if not fn.endswith("main")]
     assert offenders == []
+
+
+def test_backend_switch_finder_finds_one():
+    assert _backend_switches(ast.parse("import matplotlib\ndef f():\n    matplotlib.use('Agg')\n")) == [("f", 3)]
 
 
 def test_nothing_points_at_files_outside_the_repo():

@@ -47,18 +47,6 @@ DurationOption = Annotated[
     ),
 ]
 
-#: Default horizon (s) for explicit paths (Table I integrates over 15 s) and for curves (a lap of the prototype's 30 s).
-DEFAULT_DURATION_EXPLICIT = 15.0
-DEFAULT_DURATION_CURVE = 30.0
-
-
-def default_duration(kind: str, duration: float | None) -> float:
-    """``duration``, or the default horizon for a path of this ``kind``."""
-    if duration is not None:
-        return duration
-    return DEFAULT_DURATION_EXPLICIT if kind == "explicit" else DEFAULT_DURATION_CURVE
-
-
 StepOption = Annotated[float, typer.Option("--dt", help="RK4 step (s).")]
 AmaxOption = Annotated[float | None, typer.Option("--a-max", help="Limit on |a_u| (m/s²); default none, as in the paper.")]
 

@@ -27,7 +27,6 @@ def derive(
     from acvf_design.fileio import atomic_write_text
     from acvf_design.laws.derive import derive as derive_law
     from acvf_design.laws.generate import generated_files
-    from acvf_design.paths.curves import curve_report, curve_report_lines
     from acvf_design.paths import parse_path
 
     start = time.perf_counter()
@@ -51,12 +50,12 @@ def derive(
         "derive_time_s": round(elapsed, 4),
         "inputs": [s.name for s in derivation.program.inputs],
         "outputs": list(derivation.program.outputs),
-        "curve": curve_report(derivation.spec),
+        "curve": derivation.spec.report(),
     }
     width = max(len(key) for key in terms)
     lines = [
         f"path: {derivation.spec.describe()}",
-        *curve_report_lines(derivation.spec),
+        *derivation.spec.report_lines(),
         f"law:  {derivation.law.name} -- {derivation.law.title}",
         "",
     ]

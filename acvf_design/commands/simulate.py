@@ -76,8 +76,8 @@ def simulate(
     settle = f"{m.settling_time_s:.3f} s" if m.settled else f"did not settle within {m.duration_s:g} s"
     text = "\n".join(
         [
-            f"{law_obj.name} on {'y = ' if spec.kind == 'explicit' else ''}{result.path}, start {start}, v_a = {airspeed:g} m/s, wind {wind}",
-            *([f"  {spec.describe()}"] if spec.kind != "explicit" else []),
+            f"{law_obj.name} on {spec.label()}, start {start}, v_a = {airspeed:g} m/s, wind {wind}",
+            *([f"  {spec.describe()}"] if spec.is_curve else []),
             f"  settling time (|e| <= 0.2 m): {settle}",
             f"  control effort  ∫a_u² dt:     {m.control_effort:.2f} m²/s³",
             f"  peak |a_u|:                   {m.peak_accel:.2f} m/s²",

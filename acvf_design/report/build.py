@@ -109,7 +109,10 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
     progress
         A tqdm bar over the sections on stderr (only when stderr is a terminal).
     """
+    import matplotlib
     from tqdm import tqdm
+
+    matplotlib.use("Agg")  # the report only writes figures to files
 
     from acvf_design.report.render import render_html, render_summary
 

@@ -234,9 +234,7 @@ def check_start(derivation: Derivation, start: Sequence[float]) -> tuple[float, 
 
 def check_start_x(derivation: Derivation, x0: np.ndarray) -> None:
     """Raise :class:`~acvf_design.errors.PathDomainError` where an explicit path is undefined at the start abscissae."""
-    spec = derivation.spec
-    if spec.kind == "explicit":
-        spec.evaluate(x0)
+    derivation.spec.check_start(x0)
 
 
 def raise_undefined(derivation: Derivation, state: Sequence[float], t: float) -> None:

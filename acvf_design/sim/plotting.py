@@ -97,10 +97,8 @@ def _draw_paths(ax: Any, runs: Sequence[Any]) -> None:
                 spec = parse_path(run.path)
             except Exception:
                 continue
-        if spec.kind != "explicit":
-            from acvf_design.paths.curves import curve_polylines
-
-            for i, line in enumerate(curve_polylines(spec)):
+        if spec.is_curve:
+            for i, line in enumerate(spec.polylines()):
                 label = f"path {run.path}" if (len(seen) == 1 and i == 0) else None
                 ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label=label)
             continue

@@ -156,8 +156,7 @@ def simulate_batch(
     speed = np.hypot(loop.wind_x, loop.wind_y)
     if np.any(speed >= loop.airspeed):
         raise ParameterError("wind speed is at or above the airspeed in some cases")
-    if derivation.spec.kind == "explicit":
-        check_start_x(derivation, starts[:, 0])
+    check_start_x(derivation, starts[:, 0])
     if backend != "numpy":
         compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend)
         if compiled is not None:

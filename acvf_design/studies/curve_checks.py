@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.paths.curves import curve_polylines
 from acvf_design.studies.curve_table import CURVES, DT_S, DURATION_S, GeneralCurvesResult, fmt_or_dash
 
 #: The curves whose optimal-control bound is computed (circle and ellipse of :data:`CURVES`).
@@ -133,7 +132,7 @@ def curve_checks(
     from tqdm import tqdm
 
     from acvf_design.analysis.ocp import LawRun, OcpProblem, law_runs, solve_ocp
-    from acvf_design.analysis.verify_curves import verify_curve
+    from acvf_design.analysis.verify import verify_curve
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
@@ -253,7 +252,7 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
     cassini = verifications.get("Cassini oval c = 40, a = 50")
     if cassini is not None:
         spec = parse_path(CURVES[2].path)
-        for k, line in enumerate(curve_polylines(spec)):
+        for k, line in enumerate(spec.polylines()):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         pts = cassini.points.get("e2_violations", np.empty((0, 2)))
         ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2['violations']} samples)")
@@ -274,7 +273,7 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
         panels.append((result, sim, label))
     for ax, (result, sim, label) in zip(axes[0][1:], panels[:2], strict=False):
         spec = parse_path(sim.path)
-        for line in curve_polylines(spec):
+        for line in spec.polylines():
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
         h, o = sim.history, result.trajectory.history
         ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {sim.metrics.control_effort:.1f} m²/s³)")

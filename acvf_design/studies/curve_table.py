@@ -13,7 +13,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from acvf_design.paths.curves import curve_polylines
 from acvf_design.sim.scenarios import load_scenario
 
 #: Horizon and RK4 step of the study (s), as the prototype's Table A and the shipped curve scenarios.
@@ -215,7 +214,7 @@ def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
     fig, axes = plt.subplots(1, len(cases), figsize=(4.2 * len(cases), 4.4), squeeze=False)
     for ax, case in zip(axes[0], cases, strict=True):
         spec = parse_path(case.path)
-        for k, line in enumerate(curve_polylines(spec)):
+        for k, line in enumerate(spec.polylines()):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         for run in runs:
             if run.path != spec.text:
