@@ -25,9 +25,11 @@ def _no_nan(text: str) -> dict:
 
 @pytest.mark.skipif(not compiler_available(), reason="no C compiler on this machine")
 def test_bench_quick_json_reports_every_stage(capsys):
-    assert main(["bench", "--quick", "--variants", "--json"]) == 0
+    status = main(["bench", "--quick", "--variants", "--json"])
     captured = capsys.readouterr()
     out = _no_nan(captured.out)
+    # no stage failed: a crash is recorded in "errors" (and the stage's "error"), never passed off as a figure
+    assert out["errors"] == {} and status == 0, (status, out["errors"])
     sizes = BenchSizes.quick()
     assert out["quick"] is True and out["sizes"]["cases"] == sizes.cases
     # the contract's keys and the scalar-C baseline
@@ -50,8 +52,10 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert vdot["samples"] == sizes.vdot_samples and vdot["nonfinite"] == 0 and vdot["max"] > 0
     assert -40.0 <= vdot["state"]["e_sample"] <= 40.0
     assert set(out["derive_s"]) == set(PAPER_PATHS)
-    assert out["ocp"].get("build_plus_solve_s") is not None or out["ocp"].get("reason")
-    assert out["peak_memory_mb"] is None or out["peak_memory_mb"] > 0
+    ocp = out["ocp"]
+    assert "error" not in ocp and ocp["solver_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level"), ocp
+    assert ocp["build_plus_solve_s"] > 0 and ocp["effort_lower_bound"] > 0
+    assert "error" not in out["memory"] and out["peak_memory_mb"] > 0, out["memory"]
     assert len(out["load_average"]["start"]) == 3
     # --variants: every build timed on the same cases, all agreeing with the scalar baseline
     assert [row["build"] for row in out["variants"]][0].startswith("scalar")
@@ -88,4 +92,28 @@ def test_bench_without_a_compiler_reports_nulls_with_the_reason(monkeypatch):
         compiler.toolchain.cache_clear()
     assert out["sim_steps_per_s"] is None and out["vdot_samples_per_s"] is None
     assert "no C compiler" in out["reason"] and out["memory"]["peak_mb"] is None
-    assert set(out["derive_s"]) == set(PAPER_PATHS)
+    assert set(out["derive_s"]) == set(PAPER_PATHS) and out["errors"] == {}
+
+
+@pytest.mark.skipif(not compiler_available(), reason="no C compiler on this machine")
+def test_a_failing_ocp_stage_is_recorded_as_an_error(monkeypatch, capsys):
+    """The OCP stage's crash is caught (the rest of the bench still runs) but named in ``errors`` and the summary."""
+    from acvf_design.analysis import ocp
+    from acvf_design.studies import benchmark
+    from acvf_design.studies.benchmark import run_bench, summary
+
+    def boom(**kwargs):
+        raise RuntimeError("IPOPT exploded")
+
+    monkeypatch.setattr(ocp, "ocp_benchmark", boom)
+    out = run_bench(quick=True)
+    message = "ocp_benchmark failed: RuntimeError: IPOPT exploded"
+    assert out["ocp"] == {"build_plus_solve_s": None, "error": message} and out["errors"] == {"ocp": message}
+    assert out["sim_steps_per_s"] > 0 and out["vdot_samples_per_s"] > 0
+    assert f"FAILED ocp: {message}" in summary(out)
+    # the command prints the figures it has and exits 1
+    monkeypatch.setattr(benchmark, "run_bench", lambda **kwargs: out)
+    assert main(["bench", "--quick", "--json"]) == 1
+    captured = capsys.readouterr()
+    assert _no_nan(captured.out)["errors"] == {"ocp": message}
+    assert captured.err.strip().splitlines()[-1] == "acvf: 1 bench stage(s) failed: ocp"

@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -22,9 +23,10 @@ import sympy as sp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from acvf_design.codegen import c_sources, numpy_source
+from acvf_design.codegen.c_backend import c_sources
 from acvf_design.codegen.casadi_backend import casadi_function
-from acvf_design.codegen.numpy_backend import load_program
+from acvf_design.codegen.load import load_program
+from acvf_design.codegen.numpy_backend import numpy_source
 from acvf_design.laws import REQUIRED_OUTPUTS
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.laws.generate import generated_files
@@ -365,9 +367,39 @@ def test_generated_python_runs_with_sympy_and_casadi_blocked(module: str, tmp_pa
         assert np.allclose(got[name], np.broadcast_to(want[name], (4,)), rtol=1e-13, atol=1e-13), name
 
 
-def test_generation_is_deterministic_in_process() -> None:
-    first = generated_files(derive(PAPER_PATHS[1]))
-    second = generated_files(derive(PAPER_PATHS[1]))
-    assert first == second
-    program = derivation(PAPER_PATHS[1]).program
-    assert numpy_source(program) == numpy_source(program) and c_sources(program) == c_sources(program)
+#: Prints every generated text of a few paths as one JSON object (run under different hash seeds).
+GENERATE = """
+import json
+from acvf_design.codegen.numpy_backend import numpy_source
+from acvf_design.codegen.c_kernel import batch_source, program_source
+from acvf_design.laws.derive import derive
+from acvf_design.laws.generate import generated_files
+from acvf_design.sim.closed_loop import closed_loop_program
+
+out = {}
+for text in ("0.0005*x**3 - 0.05*x**2 + 0.5*x", "implicit: x**2/6400 + y**2/1600 - 1",
+             "parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]"):
+    derivation = derive(text)
+    for name, body in generated_files(derivation).items():
+        out[f"{text} | {name}"] = body
+    out[f"{text} | math module"] = numpy_source(derivation.program, module="math")
+    if not text.startswith("parametric"):  # the batch kernel flies stateless error maps only
+        out[f"{text} | batch kernel"] = batch_source(closed_loop_program(derivation).program)
+out["nelson | guidance.c"] = generated_files(derive("10*sin(0.05*x)", "nelson"))["guidance.c"]
+out["analysis kernel"] = program_source(derive("10*sin(0.05*x)").analysis)
+print(json.dumps(out))
+"""
+
+
+def test_generation_is_byte_identical_across_processes(tmp_path: Path) -> None:
+    """Generated text does not depend on set or dict order: two processes with different hash seeds print the same bytes."""
+    outputs = []
+    for seed in ("0", "4242"):
+        env = {**os.environ, "PYTHONHASHSEED": seed, "ACVF_CACHE_DIR": str(tmp_path / f"cache{seed}")}
+        run = subprocess.run([sys.executable, "-c", GENERATE], capture_output=True, env=env, timeout=300, cwd=tmp_path)
+        assert run.returncode == 0, run.stderr.decode()
+        outputs.append(run.stdout)
+    first, second = (json.loads(out) for out in outputs)
+    assert len(first) == 19 and all(first.values())
+    differ = [name for name in first if first[name] != second.get(name)]
+    assert differ == [] and outputs[0] == outputs[1], differ

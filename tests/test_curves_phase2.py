@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from acvf_design.analysis.ocp import CURVE_WINDOW, OcpProblem, Transcription, law_runs, solve_ocp
-from acvf_design.analysis.verify import Box, verify
-from acvf_design.analysis.verify_curves import CurveBox, CurveVerificationResult, medial_axis_mask, verify_curve
+from acvf_design.analysis.verify import Box, CurveBox, CurveVerificationResult, medial_axis_mask, verify, verify_curve
 from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError, ParameterError

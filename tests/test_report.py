@@ -1,7 +1,8 @@
 """``acvf report``: the page parses, every file it references exists, every number shown equals results.json.
 
 The quick report of the paper's scenarios and a quick report of a user's path are each built ONCE per
-test session (module-scoped fixtures); the remaining tests use a stub section list, so they run in
+test session (module-scoped fixtures); the tests that build or read a real report are marked ``slow``
+(``pytest -m "not slow"`` leaves them out); the remaining tests use a stub section list, so they run in
 well under a second each.
 """
 
@@ -119,6 +120,7 @@ def user_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     return out, json.loads(stdout.getvalue())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "user"])
 def test_the_page_parses_and_has_every_section(which, paper_report, user_report):
     folder = paper_report if which == "paper" else user_report[0]
@@ -131,6 +133,7 @@ def test_the_page_parses_and_has_every_section(which, paper_report, user_report)
         assert results[key]["status"] == "ok", (key, results[key]["failures"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "user"])
 def test_every_referenced_file_exists(which, paper_report, user_report):
     folder = paper_report if which == "paper" else user_report[0]
@@ -149,6 +152,7 @@ def test_every_referenced_file_exists(which, paper_report, user_report):
     assert not list(folder.parent.glob(f".{folder.name}.*")), "temporary build folders left behind"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["paper", "user"])
 def test_every_number_shown_equals_results_json(which, paper_report, user_report):
     folder = paper_report if which == "paper" else user_report[0]
@@ -163,6 +167,7 @@ def test_every_number_shown_equals_results_json(which, paper_report, user_report
     assert unkeyed == []
 
 
+@pytest.mark.slow
 def test_table1_rows_are_the_toolkit_numbers_beside_the_paper(paper_report):
     results = strict_json(paper_report / "results.json")
     laws = results["reproduction"]["table1"]["laws"]
@@ -178,6 +183,7 @@ def test_table1_rows_are_the_toolkit_numbers_beside_the_paper(paper_report):
     assert "RECONSTRUCTION" in html and "Quick mode" in html
 
 
+@pytest.mark.slow
 def test_stability_verdicts_come_from_the_verification(paper_report):
     results = strict_json(paper_report / "results.json")
     stability = results["stability"]
@@ -193,6 +199,7 @@ def test_stability_verdicts_come_from_the_verification(paper_report):
     assert stability["maps"]["gains"]["settled_fraction"]
 
 
+@pytest.mark.slow
 def test_optimality_gap_is_a_ratio_to_the_bound(paper_report):
     results = strict_json(paper_report / "results.json")
     opt = results["optimality"]
@@ -205,6 +212,7 @@ def test_optimality_gap_is_a_ratio_to_the_bound(paper_report):
     assert (paper_report / "figures" / "optimality_table1_front.png").is_file()
 
 
+@pytest.mark.slow
 def test_summary_repeats_the_page_numbers(paper_report):
     results = strict_json(paper_report / "results.json")
     summary = (paper_report / "summary.md").read_text(encoding="utf-8")
@@ -214,6 +222,7 @@ def test_summary_repeats_the_page_numbers(paper_report):
     assert "quick mode" in summary and "Theorem 1" in summary
 
 
+@pytest.mark.slow
 def test_a_report_for_a_user_path(user_report):
     folder, answer = user_report
     assert answer["mode"] == "user" and answer["quick"] is True and answer["failed_parts"] == []
@@ -246,6 +255,7 @@ BAD = [
 ]
 
 
+@pytest.mark.slow
 def test_a_report_for_a_user_curve_flown_clockwise(tmp_path):
     out = tmp_path / "circle"
     args = ["report", "--quick", "--path", "implicit: x**2 + y**2 - 2500", "--direction", "cw", "--start=90,40,180", "--out", str(out)]

@@ -19,7 +19,10 @@ def bench(
     ] = False,
     as_json: JsonOption = False,
 ) -> None:
-    """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr."""
+    """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr.
+
+    A stage that fails does not stop the others; it is named in the result's ``errors`` and the exit status is 1.
+    """
     from acvf_design.errors import ParameterError
     from acvf_design.studies.benchmark import run_bench, summary
 
@@ -27,6 +30,9 @@ def bench(
         raise ParameterError(f"--threads must be at least 1, got {threads}")
     result = run_bench(quick=quick, progress=lambda line: typer.echo(f"acvf bench: {line}", err=True), threads=threads, variants=variants)
     emit(result, as_json, summary(result))
+    if result.get("errors"):
+        typer.echo(f"acvf: {len(result['errors'])} bench stage(s) failed: {', '.join(result['errors'])}", err=True)
+        raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:

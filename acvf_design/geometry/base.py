@@ -1,7 +1,7 @@
 """The error map of a path: signed error e, tangent course chi_t, and their rates, derived symbolically.
 
 Everything is derived from the level set ``phi(x, y) = 0`` flown with direction ``s``
-(``shared/GENERAL_CURVES.md`` §1). For an explicit path ``phi = f(x) - y``, ``s = +1`` and the raw
+(``docs/curves.md`` §1). For an explicit path ``phi = f(x) - y``, ``s = +1`` and the raw
 error ``e = phi``, so the formulas reduce exactly to the paper's (4), (5) and (6):
 ``chi_t = atan2(f', 1) = atan f'``, ``|grad phi| = 1/cos chi_t`` and
 ``e_dot = |grad phi| v_g sin(chi_t - chi) = v_g sin(chi_t - chi)/cos chi_t``.

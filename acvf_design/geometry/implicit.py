@@ -1,6 +1,6 @@
 """The guarded error map of an implicit curve phi(x, y) = 0: the program steps every law builds on.
 
-The formulas are the :class:`~acvf_design.geometry.base.Geometry` ones (``shared/GENERAL_CURVES.md`` §1):
+The formulas are the :class:`~acvf_design.geometry.base.Geometry` ones (``docs/curves.md`` §1):
 ``e = s phi/|grad phi|`` (or the raw ``s phi``), ``chi_t = atan2(s phi_x, -s phi_y)``, ``chi_t_dot`` from
 the Hessian and ``e_dot`` in closed form. What this module adds is what makes them safe to generate
 code from when ``grad phi`` can vanish (the critical points found by :mod:`acvf_design.paths.critical_points`):

@@ -1,6 +1,6 @@
 """The closest-point error map of a parametric curve (X(w), Y(w)): a stateful, allocation-free program.
 
-``shared/GENERAL_CURVES.md`` §2. The closest point ``w*`` solves ``F = (r - p)·r' = 0`` with
+``docs/curves.md`` §2. The closest point ``w*`` solves ``F = (r - p)·r' = 0`` with
 ``F' = |r'|² + (r - p)·r'' > 0``; then, with direction ``d``,
 
 - ``e = d((x - X)Y' - (y - Y)X')/|r'|`` (signed distance, metres, > 0 on the right of travel),

@@ -1,7 +1,7 @@
 """The law interface: a law turns a path's :class:`~acvf_design.geometry.base.Geometry` into a Program.
 
 Every law outputs at least ``e, chi_t, chi_t_dot, chi_d, chi_tilde, chi_c`` (the generated-code
-contract of ``shared/DESIGN.md``); the simulator flies ``chi_dot = alpha (chi_c - chi)``.
+contract of ``docs/conventions.md``); the simulator flies ``chi_dot = alpha (chi_c - chi)``.
 Laws that command a turn rate ``omega`` directly set ``chi_c = chi + omega/alpha`` so that the course
 model passes ``omega`` through exactly.
 """

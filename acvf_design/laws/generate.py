@@ -11,7 +11,7 @@ from acvf_design.laws.derive import Derivation
 def generated_files(derivation: Derivation) -> dict[str, str]:
     """``{file name: text}`` for ``guidance.py``, ``guidance.c``, ``guidance.h`` and ``derivation.md``.
 
-    The C files carry exactly the ``acvf_terms`` fields of the contract in ``shared/DESIGN.md``;
+    The C files carry exactly the ``acvf_terms`` fields of the contract in ``docs/conventions.md``;
     the Python module also returns the law's extra terms (``e_dot``, ``omega``, ...).
     All text is produced before anything is written, and is byte-identical for the same input.
     """

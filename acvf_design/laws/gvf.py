@@ -18,7 +18,7 @@ m = (cos χ, sin χ) the unit ground velocity and ω_d the rate of the field's d
     ṗ_d = s (−φ_y, φ_x) − k_e φ ∇φ,
 
 which works for any level set φ (explicit or implicit) with raw φ, as Paparazzi does: the effective gain
-depends on how φ is written (``shared/GENERAL_CURVES.md`` §1).
+depends on how φ is written (``docs/curves.md`` §1).
 
 **Implicit curves** ``implicit: PHI`` (direction s): the same field on the same derived terms as the
 proposed law (φ, ∇φ, s from :class:`~acvf_design.geometry.base.Geometry`; the course-hold guard around the

@@ -19,7 +19,7 @@ which is :class:`~acvf_design.laws.base.SlidingModeLaw` with the gain called ``k
 
 Parameters: k = 0.12 1/m (the paper's Table I sets the VF gain of every law to 0.12), χ∞ = π/2,
 κ = π/2 rad/s and ε = 0.1 rad. The last three are the values used by third-party reimplementations
-(``shared/BASELINES.md``); they could not be checked against the 2007 paper itself. The studies
+(``docs/baselines.md``); they could not be checked against the 2007 paper itself. The studies
 (:mod:`acvf_design.studies.sensitivity`) sweep κ and ε because the published row depends on them.
 """
 
@@ -43,13 +43,13 @@ KAPPA = Param(
     "kappa",
     math.pi / 2,
     "sliding-mode gain κ, rad/s",
-    "third-party reimplementations of Nelson et al. 2007 (shared/BASELINES.md); not verified against the paper",
+    "third-party reimplementations of Nelson et al. 2007 (docs/baselines.md); not verified against the paper",
 )
 EPS = Param(
     "eps",
     0.1,
     "boundary-layer width ε of sat(χ̃/ε), rad",
-    "third-party reimplementations of Nelson et al. 2007 (shared/BASELINES.md); not verified against the paper",
+    "third-party reimplementations of Nelson et al. 2007 (docs/baselines.md); not verified against the paper",
 )
 
 

@@ -2,7 +2,7 @@
 
 At a critical point the tangent course ``chi_t = atan2(s phi_x, -s phi_y)`` is undefined and nearby
 ``|grad chi_t|`` grows like 1/distance, so the demanded turn rate ``v_g |grad chi_t|`` exceeds any limit
-close enough (``shared/GENERAL_CURVES.md`` §1 (i), §4). This module
+close enough (``docs/curves.md`` §1, §4). This module
 
 1. finds the critical points: ``sympy.solve`` on ``grad phi = 0`` when phi is a polynomial, otherwise
    ``scipy.optimize.root`` seeded from the local minima of ``|grad phi|`` on a grid over the mission box;

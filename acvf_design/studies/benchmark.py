@@ -14,13 +14,16 @@ Stages (one progress line each on stderr):
 5. ``vdot`` -- the composite V̇ of eq. (23) at 4,000,000 states drawn in the verification box
    ``x ∈ [-150, 150] m, e ∈ [-40, 40] m, χ ∈ [-π, π]`` inside the kernel, reduced to its maximum
    (constant memory); and the same program on caller-supplied arrays (the interface ``verify`` uses).
-6. ``ocp`` -- :func:`acvf_design.analysis.ocp.ocp_benchmark` (build + solve of the Table I problem) if present.
+6. ``ocp`` -- :func:`acvf_design.analysis.ocp.ocp_benchmark` (build + solve of the Table I problem).
 7. ``memory`` -- peak resident memory (``resource.getrusage``; ``VmHWM`` beside it) of a fresh
    process running a 10⁶-sample V̇ verification on the kernels (``verify`` without IPOPT refinement
    and interval certificate, whose cost does not grow with the samples). It runs first: Linux
    carries a parent's resident size at spawn time into the child's ``ru_maxrss``.
 
 Compile times are measured and reported apart from the runs (builds are cached by source hash).
+A stage that fails (the OCP, the memory child) does not stop the others: its figures are ``None``, its
+``error`` says why, and the result's ``errors`` maps each failed stage to that message, so a caller
+(and the tests) can tell a failure from a figure that does not apply (``reason``: no compiler, no numba).
 """
 
 from __future__ import annotations
@@ -37,6 +40,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from acvf_design.fileio import jsonable
 
 #: The paper's paths, in the order of its figures.
 PAPER_PATHS = ("0.008*x**2", "0.0005*x**3 - 0.05*x**2 + 0.5*x", "10*sin(0.05*x)")
@@ -112,30 +117,16 @@ def _memory_child(samples: int) -> None:
     """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print peak RSS (MB) as JSON."""
     import resource
 
+    from acvf_design.analysis.verify import verify
     from acvf_design.laws.derive import derive
 
     derivation = derive(TABLE1_PATH, "proposed")
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    how = "acvf_design.analysis.sampling.sample_vdot (in-kernel states)"
-    result: dict[str, Any] = {}
-    try:
-        import inspect
-
-        from acvf_design.analysis import verify as verify_module
-
-        if "backend" in inspect.signature(verify_module.verify).parameters:
-            out = verify_module.verify(derivation, samples=samples, refine=False, certify=False, backend="compiled")
-            how = "acvf_design.analysis.verify.verify(samples, refine=False, certify=False, backend='compiled')"
-            result = {"status": out.to_dict().get("status")}
-        else:
-            raise ImportError("verify has no backend argument")
-    except ImportError:
-        from acvf_design.analysis.sampling import sample_vdot
-
-        res = sample_vdot(derivation, samples)
-        result = {"max_vdot": res.max}
+    out = verify(derivation, samples=samples, refine=False, certify=False, backend="compiled")
+    how = "acvf_design.analysis.verify.verify(samples, refine=False, certify=False, backend='compiled')"
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(json.dumps({"peak_mb": peak, "vm_hwm_mb": _vm_hwm_mb(), "after_imports_mb": before, "how": how, **result}))
+    record = {"peak_mb": peak, "vm_hwm_mb": _vm_hwm_mb(), "after_imports_mb": before, "how": how, "status": out.to_dict().get("status")}
+    print(json.dumps(jsonable(record)))
 
 
 def _vm_hwm_mb() -> float | None:
@@ -154,19 +145,19 @@ def _memory(samples: int) -> dict[str, Any]:
     code = f"from acvf_design.studies.benchmark import _memory_child; _memory_child({int(samples)})"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=False)
     if proc.returncode != 0:
-        return {"peak_mb": None, "reason": (proc.stderr.strip().splitlines() or ["failed"])[-1][:300]}
+        last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1][:300]
+        return {"peak_mb": None, "error": f"the memory child failed: {last}"}
     return {"samples": samples, **json.loads(proc.stdout.strip().splitlines()[-1])}
 
 
 def _ocp(repeats: int) -> dict[str, Any]:
+    """The OCP stage; a failure (import or solve) is returned as ``error``, so the rest of the bench still runs."""
     try:
         from acvf_design.analysis.ocp import ocp_benchmark
-    except ImportError as exc:
-        return {"build_plus_solve_s": None, "reason": f"acvf_design.analysis.ocp.ocp_benchmark not available: {exc}"}
-    try:
+
         out = ocp_benchmark(repeats=repeats)
-    except Exception as exc:  # the OCP's own failure is reported, the rest of the bench still runs
-        return {"build_plus_solve_s": None, "reason": f"ocp_benchmark failed: {type(exc).__name__}: {exc}"}
+    except Exception as exc:
+        return {"build_plus_solve_s": None, "error": f"ocp_benchmark failed: {type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
     return {
         "build_s": out["build_time_s"]["median"],
         "solve_s": out["solve_time_s"]["median"],
@@ -235,13 +226,17 @@ def run_bench(
     sizes = BenchSizes.quick() if quick else BenchSizes()
     threads = threads or default_threads()
     load_start = os.getloadavg()
-    out: dict[str, Any] = {"quick": quick, "sizes": sizes.__dict__, "threads": threads}
+    out: dict[str, Any] = {"quick": quick, "sizes": sizes.__dict__, "threads": threads, "errors": {}}
 
     # ---- memory (first: a child's getrusage peak includes this process's size when it is spawned) ----
     compiled = compiler_available()
     out["memory"] = _memory(sizes.memory_samples) if compiled else {"peak_mb": None, "reason": "no C compiler"}
     out["peak_memory_mb"] = out["memory"].get("peak_mb")
-    say(f"memory: peak {out['peak_memory_mb']} MB (getrusage) for a {sizes.memory_samples}-sample V-dot verification")
+    if "error" in out["memory"]:
+        out["errors"]["memory"] = out["memory"]["error"]
+        say(f"memory: {out['memory']['error']}")
+    else:
+        say(f"memory: peak {out['peak_memory_mb']} MB (getrusage) for a {sizes.memory_samples}-sample V-dot verification")
 
     # ---- derive ------------------------------------------------------------------------------
     from acvf_design.laws.derive import derive
@@ -257,7 +252,7 @@ def run_bench(
     if not compiled:
         out.update(sim_steps_per_s=None, vdot_samples_per_s=None, reason="no C compiler: the compiled kernels are unavailable")
         say("no C compiler: kernels skipped")
-        return out
+        return jsonable(out)
     tc = toolchain()
     out["machine"] = {
         "cpu": platform.processor() or platform.machine(),
@@ -340,12 +335,7 @@ def run_bench(
     np_starts = starts[: sizes.numpy_cases]
     duration = sizes.numpy_steps * 1e-3
     model = Model.from_degrees(10.0, 5.0, 30.0)
-    kw: dict[str, Any] = {}
-    import inspect
-
-    if "backend" in inspect.signature(simulate_batch).parameters:
-        kw["backend"] = "numpy"
-    ref, wall_np = _timed(lambda: simulate_batch(derivation, "proposed", np_starts, model, duration=duration, **kw))
+    ref, wall_np = _timed(lambda: simulate_batch(derivation, "proposed", np_starts, model, duration=duration, backend="numpy"))
     np_rate = sizes.numpy_cases * sizes.numpy_steps / wall_np
     short = kernel.run(np_starts, values, sizes.numpy_steps, 1e-3, threads=threads)
     final = np.stack([short["x"], short["y"], short["chi"]], axis=1)
@@ -404,7 +394,9 @@ def run_bench(
     # ---- ocp ----------------------------------------------------------------------------------
     out["ocp"] = _ocp(sizes.ocp_repeats)
     ocp_total = out["ocp"].get("build_plus_solve_s")
-    say("ocp: " + (f"build + solve {ocp_total:.3f} s" if ocp_total is not None else str(out["ocp"].get("reason"))))
+    if "error" in out["ocp"]:
+        out["errors"]["ocp"] = out["ocp"]["error"]
+    say("ocp: " + (f"build + solve {ocp_total:.3f} s" if ocp_total is not None else str(out["ocp"].get("error"))))
 
     # ---- ratios and targets --------------------------------------------------------------------
     sim_ratio = sim_rate / base_rate
@@ -417,22 +409,7 @@ def run_bench(
         "peak_memory_mb": {"target": TARGET_MEMORY_MB, "value": peak, "met": None if peak is None else peak <= TARGET_MEMORY_MB},
     }
     out["load_average"] = {"start": list(load_start), "end": list(os.getloadavg())}
-    return _clean(out)
-
-
-def _clean(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by ``None`` (JSON has no NaN)."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, np.floating):
-        return _clean(float(value))
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
+    return jsonable(out)
 
 
 def summary(result: dict[str, Any]) -> str:
@@ -454,8 +431,10 @@ def summary(result: dict[str, Any]) -> str:
     if ocp.get("build_plus_solve_s") is not None:
         lines.append(f"  OCP build + solve:    {ocp['build_plus_solve_s']:.3f} s")
     else:
-        lines.append(f"  OCP: {ocp.get('reason')}")
+        lines.append(f"  OCP failed: {ocp.get('error')}")
     lines.append("  derive: " + ", ".join(f"{p!r} {s:.3f} s" for p, s in result["derive_s"].items()))
+    for stage, message in result.get("errors", {}).items():
+        lines.append(f"  FAILED {stage}: {message}")
     for row in result.get("variants", []):
         lines.append(f"  build {row['build']}: {row['steps_per_s']:.4g} steps/s, {row['vs_baseline']:.2f}x the baseline (1 thread)")
     return "\n".join(lines)
