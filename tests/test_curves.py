@@ -1,4 +1,4 @@
-"""Implicit curves: the identities of GENERAL_CURVES.md §1, the path language, direction, invariances, closed loop."""
+"""Implicit curves: the identities of docs/curves.md §1, the path language, direction, invariances, closed loop."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Parametric curves: the closest-point identities of GENERAL_CURVES.md §2, the stateful projection, the flags,
+"""Parametric curves: the closest-point identities of docs/curves.md §2, the stateful projection, the flags,
 the generated C, and closed-loop flights."""
 
 from __future__ import annotations

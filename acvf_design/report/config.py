@@ -1,7 +1,7 @@
 """What a report runs: the user's request (:class:`ReportOptions`) and the study sizes (:class:`Settings`).
 
-Two sizes: the default (every study the report shows, sized to finish within about five minutes on
-a 2-core machine from a cold cache), and ``quick`` (short horizons, small samples: for tests and a
+Two sizes: the default (every study the report shows; ``acvf report`` prints how long each part
+took), and ``quick`` (short horizons, small samples: for tests and a
 first look; its numbers are *not* the paper's comparison and the page says so).
 """
 

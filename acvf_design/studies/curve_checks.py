@@ -124,8 +124,7 @@ def curve_checks(
     gap. The band is enforced at the shooting nodes from the first node at or after ``t_s``, so the
     replayed optimum may still be outside it until that node (``replay_settling_time_s`` is at most one
     interval after ``t_s``; ``max_band_excursion_after_settle_by_m`` says by how much): the bound is that of a
-    problem relaxed by up to one interval, so still a lower bound for the law. Cost on the 2-core machine (measured, defaults): about 10 s for the bounds, 8 s for the verifications
-    and 25 s for the baselines.
+    problem relaxed by up to one interval, so still a lower bound for the law.
     """
     import time
 

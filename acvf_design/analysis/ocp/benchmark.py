@@ -1,4 +1,4 @@
-"""How long building and solving the Table I problem takes (``acvf benchmark``'s ``ocp`` entry)."""
+"""How long building and solving the Table I problem takes (``acvf bench``'s ``ocp`` entry)."""
 
 from __future__ import annotations
 
