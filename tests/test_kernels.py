@@ -16,9 +16,9 @@ import pytest
 import sympy as sp
 
 from acvf_design.analysis.sampling import sample_vdot, sampling_program
-from acvf_design.codegen import compiler
+from acvf_design.codegen.c_kernel import compiler
+from acvf_design.codegen.c_kernel.library import ProgramKernel, program_kernel
 from acvf_design.codegen.load import load_program
-from acvf_design.codegen.program_kernel import ProgramKernel, program_kernel
 from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.laws.derive import derive
 from acvf_design.program import Program

@@ -6,19 +6,22 @@ from functools import lru_cache
 
 import jinja2
 
-from acvf_design.codegen.printers import _float_literal
+from acvf_design.codegen.common import float_literal
+
+#: The backend folders that hold templates.
+BACKENDS = ("python", "c99", "c_kernel", "numba_kernel")
 
 
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    """Templates from ``acvf_design/codegen/templates`` with strict undefined names."""
+    """Templates from each backend's ``templates/`` folder, with strict undefined names (template names are unique)."""
     env = jinja2.Environment(
-        loader=jinja2.PackageLoader("acvf_design.codegen", "templates"),
+        loader=jinja2.ChoiceLoader([jinja2.PackageLoader(f"acvf_design.codegen.{backend}", "templates") for backend in BACKENDS]),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         autoescape=False,
     )
-    env.filters["float_literal"] = _float_literal
+    env.filters["float_literal"] = float_literal
     return env
 
 

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from acvf_design.codegen.c_backend import c_sources
-from acvf_design.codegen.numpy_backend import numpy_source
+from acvf_design.codegen.c99.source import c_sources
+from acvf_design.codegen.python.module import numpy_source
 from acvf_design.laws import REQUIRED_OUTPUTS
 from acvf_design.laws.derive import Derivation
 

@@ -19,8 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel import BATCH_ARRAYS, BLOCK, batch_source
-from acvf_design.codegen.compiler import (
+from acvf_design.codegen.c_kernel.compiler import (
     BASELINE_FLAGS,
     CompilerUnavailable,
     build_library,
@@ -29,7 +28,8 @@ from acvf_design.codegen.compiler import (
     toolchain,
     warn_fallback,
 )
-from acvf_design.codegen.program_kernel import check_backend
+from acvf_design.codegen.c_kernel.library import check_backend
+from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS, BLOCK, batch_source
 from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.closed_loop import (
@@ -51,7 +51,7 @@ _ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes
 
 @dataclass
 class BatchState:
-    """Arrays of a batched run (one entry per case), named as :data:`~acvf_design.codegen.c_kernel.BATCH_ARRAYS`."""
+    """Arrays of a batched run (one entry per case), named as :data:`~acvf_design.codegen.c_kernel.source.BATCH_ARRAYS`."""
 
     arrays: dict[str, np.ndarray]
 

@@ -1,9 +1,8 @@
 """The batched RK4 kernel as numba code emitted by the Python backend: the alternative to the C kernel.
 
 Kept so that ``acvf bench`` can measure both on the same closed-loop program (the C kernel won: see
-:mod:`acvf_design.studies.benchmark`). The scalar-``math`` printer of :mod:`acvf_design.codegen.printers` prints
-the straight-line code; a template wraps it in a ``prange`` loop over cases (no fastmath: results
-agree with NumPy to rounding). numba's own compilation is cached next to the generated module.
+:mod:`acvf_design.studies.benchmark`). The source is printed by :mod:`acvf_design.codegen.numba_kernel.source`; numba's own compilation is cached next to
+the generated module.
 """
 
 from __future__ import annotations
@@ -18,15 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel import BATCH_ARRAYS
-from acvf_design.codegen.printers import PythonMathPrinter, straight_line
-from acvf_design.codegen.templating import render
+from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
+from acvf_design.codegen.numba_kernel.source import batch_source
 from acvf_design.fileio import atomic_write_text, cache_dir
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.batch import BatchState
 from acvf_design.sim.closed_loop import closed_loop_program
 from acvf_design.sim.metrics import SETTLING_BAND
-from acvf_design.version import __version__
 
 
 def numba_available() -> bool:
@@ -40,19 +37,7 @@ def numba_available() -> bool:
 
 def numba_source(derivation: Derivation, limited: bool = False) -> str:
     """Python source of the numba batched kernel of ``derivation``'s closed loop."""
-    program = closed_loop_program(derivation, limited).program
-    printer = PythonMathPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
-    lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
-    return render(
-        "kernel_batch_numba.py.j2",
-        title=f"{program.name}: batched RK4 kernel (numba)",
-        version=__version__,
-        header=program.header,
-        params=list(program.param_names),
-        outputs=program.outputs,
-        lines=lines,
-        arrays=BATCH_ARRAYS,
-    )
+    return batch_source(closed_loop_program(derivation, limited).program)
 
 
 def load_module(source: str, label: str = "numba_batch") -> ModuleType:

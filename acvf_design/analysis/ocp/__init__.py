@@ -7,7 +7,7 @@ Minimise the control effort ``J = ∫₀ᵀ a_u² dt`` (``a_u = v_g χ̇``) over
   ``kinematics`` evaluated with ``xp = casadi``), states ``(x, y, χ)``, from the given start;
 - ``|e(t)| <= band`` (0.2 m, the settling band) at every node ``t_k >= t_s``, the settle-by time,
   with ``e(x, y)`` the path's symbolic error map (:func:`acvf_design.geometry.base.geometry`) converted
-  by :func:`acvf_design.codegen.casadi_backend.to_casadi`, not re-typed;
+  by :func:`acvf_design.codegen.casadi.function.to_casadi`, not re-typed;
 - forward flight along the path after ``t_s``: ``cos(χ - χ_t) >= 0`` (the path is flown in its
   direction, toward +x for ``y = f(x)``, the curve's direction s or d for a curve; without it the optimum
   on the Table I scenario turns round and flies the path backwards into the wind, where the ground speed is lower);

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel import program_source
-from acvf_design.codegen.compiler import build_library, default_threads, kernel_flags, toolchain
+from acvf_design.codegen.c_kernel.compiler import build_library, default_threads, kernel_flags, toolchain
+from acvf_design.codegen.c_kernel.source import program_source
 from acvf_design.program import Program
 
 #: Elements below which one thread evaluates everything (thread start-up costs more than it saves).

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from acvf_design.codegen.printers import C99Printer, straight_line
+from acvf_design.codegen.c99.printer import C99Printer
+from acvf_design.codegen.common import straight_line
 from acvf_design.codegen.templating import render
 from acvf_design.program import Program
 from acvf_design.version import __version__

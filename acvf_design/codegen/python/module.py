@@ -8,7 +8,8 @@ from collections.abc import Callable
 from functools import lru_cache
 from types import ModuleType
 
-from acvf_design.codegen.printers import PythonMathPrinter, PythonNumpyPrinter, straight_line
+from acvf_design.codegen.common import straight_line
+from acvf_design.codegen.python.printer import PythonMathPrinter, PythonNumpyPrinter
 from acvf_design.codegen.templating import render
 from acvf_design.fileio import atomic_write_text, cache_dir
 from acvf_design.program import Program

@@ -10,7 +10,8 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from acvf_design.codegen.printers import C99Printer, straight_line
+from acvf_design.codegen.c99.printer import C99Printer
+from acvf_design.codegen.common import straight_line
 from acvf_design.codegen.templating import render
 from acvf_design.program import Program
 from acvf_design.version import __version__

@@ -1,0 +1,1 @@
+"""The compiled kernels: batched closed-loop and array-evaluation C, built at run time and cached."""

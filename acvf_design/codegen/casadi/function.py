@@ -1,0 +1,140 @@
+"""The CasADi backend: the program as a ``casadi.Function`` built from the symbolic tree (no text)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import sympy as sp
+from sympy.codegen.cfunctions import expm1, log1p
+
+from acvf_design.program import Program
+
+
+def _casadi() -> Any:
+    import casadi
+
+    return casadi
+
+
+def _unary(ca: Any) -> dict[type, Any]:
+    return {
+        sp.sin: ca.sin,
+        sp.cos: ca.cos,
+        sp.tan: ca.tan,
+        sp.asin: ca.asin,
+        sp.acos: ca.acos,
+        sp.atan: ca.atan,
+        sp.sinh: ca.sinh,
+        sp.cosh: ca.cosh,
+        sp.tanh: ca.tanh,
+        sp.exp: ca.exp,
+        sp.log: ca.log,
+        sp.Abs: ca.fabs,
+        sp.sign: ca.sign,
+        sp.floor: ca.floor,
+        expm1: ca.expm1,
+        log1p: ca.log1p,
+    }
+
+
+def to_casadi(expr: sp.Expr, env: Mapping[sp.Symbol, Any], memo: dict[sp.Expr, Any] | None = None) -> Any:
+    """Convert a SymPy expression into CasADi (SX or MX), symbols looked up in ``env``."""
+    ca = _casadi()
+    memo = {} if memo is None else memo
+    unary = _unary(ca)
+
+    def walk(node: sp.Expr) -> Any:
+        if node in memo:
+            return memo[node]
+        if node.is_Symbol:
+            result = env[node]
+        elif node is sp.pi:
+            result = math.pi
+        elif node is sp.E:
+            result = math.e
+        elif node.is_Number:
+            result = float(node)
+        elif node in (sp.true, sp.false):
+            result = 1.0 if node == sp.true else 0.0
+        elif node.is_Add:
+            result = walk(node.args[0])
+            for arg in node.args[1:]:
+                result = result + walk(arg)
+        elif node.is_Mul:
+            result = walk(node.args[0])
+            for arg in node.args[1:]:
+                result = result * walk(arg)
+        elif node.is_Pow:
+            base, exponent = node.args
+            if exponent == sp.Rational(1, 2):
+                result = ca.sqrt(walk(base))
+            elif exponent.is_Integer:
+                result = walk(base) ** int(exponent)
+            else:
+                result = walk(base) ** walk(exponent)
+        elif node.func in unary:
+            result = unary[node.func](walk(node.args[0]))
+        elif node.func == sp.atan2:
+            result = ca.atan2(walk(node.args[0]), walk(node.args[1]))
+        elif node.func in (sp.Min, sp.Max):
+            fn = ca.fmin if node.func == sp.Min else ca.fmax
+            result = walk(node.args[0])
+            for arg in node.args[1:]:
+                result = fn(result, walk(arg))
+        elif isinstance(node, sp.Piecewise):
+            *pairs, (last, _) = node.args
+            result = walk(last)
+            for value, cond in reversed(pairs):
+                result = ca.if_else(walk(cond), walk(value), result)
+        elif isinstance(node, sp.core.relational.Relational):
+            lhs, rhs = walk(node.lhs), walk(node.rhs)
+            ops = {"<": ca.lt, "<=": ca.le, ">": ca.gt, ">=": ca.ge, "==": ca.eq, "!=": ca.ne}
+            result = ops[node.rel_op](lhs, rhs)
+        elif isinstance(node, sp.And):
+            result = walk(node.args[0])
+            for arg in node.args[1:]:
+                result = ca.logic_and(result, walk(arg))
+        elif isinstance(node, sp.Or):
+            result = walk(node.args[0])
+            for arg in node.args[1:]:
+                result = ca.logic_or(result, walk(arg))
+        elif isinstance(node, sp.Not):
+            result = ca.logic_not(walk(node.args[0]))
+        else:
+            raise NotImplementedError(f"no CasADi form for {node.func}")
+        memo[node] = result
+        return result
+
+    return walk(expr)
+
+
+def casadi_terms(program: Program, env: Mapping[str, Any]) -> dict[str, Any]:
+    """Evaluate the program's steps on CasADi values ``env`` (inputs and parameters by name)."""
+    symbols: dict[sp.Symbol, Any] = {}
+    for s in program.inputs:
+        symbols[s] = env[s.name]
+    for p in program.params:
+        symbols[p.symbol] = env[p.name]
+    memo: dict[sp.Expr, Any] = {}
+    values: dict[str, Any] = {}
+    for symbol, expr in program.steps:
+        symbols[symbol] = to_casadi(expr, symbols, memo)
+        values[symbol.name] = symbols[symbol]
+    return {name: values[name] for name in program.outputs}
+
+
+def casadi_function(program: Program) -> Any:
+    """The program as ``casadi.Function(name, [inputs..., params...], [outputs...])`` on SX."""
+    ca = _casadi()
+    names = [s.name for s in program.inputs] + list(program.param_names)
+    env = {name: ca.SX.sym(name) for name in names}
+    outputs = casadi_terms(program, env)
+    return ca.Function(
+        program.name,
+        [env[name] for name in names],
+        [outputs[name] for name in program.outputs],
+        names,
+        list(program.outputs),
+    )

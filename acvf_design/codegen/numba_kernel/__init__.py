@@ -1,0 +1,1 @@
+"""The batched closed-loop kernel as numba code (measured against the C kernel by ``acvf bench``)."""

@@ -1,0 +1,29 @@
+"""The numba kernel's source: the closed-loop program's straight-line code (scalar ``math`` printer) in a ``prange`` loop.
+
+No fastmath: results agree with NumPy to rounding.
+"""
+
+from __future__ import annotations
+
+from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
+from acvf_design.codegen.common import straight_line
+from acvf_design.codegen.python.printer import PythonMathPrinter
+from acvf_design.codegen.templating import render
+from acvf_design.program import Program
+from acvf_design.version import __version__
+
+
+def batch_source(program: Program) -> str:
+    """Python source of the numba batched RK4 kernel of a closed-loop ``program``."""
+    printer = PythonMathPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+    lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
+    return render(
+        "kernel_batch_numba.py.j2",
+        title=f"{program.name}: batched RK4 kernel (numba)",
+        version=__version__,
+        header=program.header,
+        params=list(program.param_names),
+        outputs=program.outputs,
+        lines=lines,
+        arrays=BATCH_ARRAYS,
+    )
