@@ -65,7 +65,7 @@ def test_interval_encloses_the_manifold_expression_on_random_boxes():
     expr = manifold_expression(derivation, MODEL)
     k = sp.Symbol("k", positive=True)
     rng = np.random.default_rng(0)
-    from acvf_design.codegen.numpy_backend import load_program
+    from acvf_design.codegen.load import load_program
 
     prog = load_program(derivation.analysis)
     for _ in range(20):
@@ -306,8 +306,8 @@ def test_cli_verify_bad_input_is_one_line(capsys, argv, message):
 
 def test_v1_is_e_squared_on_explicit_paths_and_phi_squared_on_normalised_implicit_curves():
     """The raw implicit sine is the explicit path: the same V1 and the same sampled V1dot; a circle gets phi^2/2."""
-    from acvf_design.codegen.numpy_backend import load_program
-    from acvf_design.paths.language import parse_path
+    from acvf_design.codegen.load import load_program
+    from acvf_design.paths import parse_path
 
     explicit = derive(PATH)
     raw = derive(parse_path("implicit: 10*sin(0.05*x) - y", error_mode="raw", guard_radius=0.0))
@@ -322,3 +322,60 @@ def test_v1_is_e_squared_on_explicit_paths_and_phi_squared_on_normalised_implici
     for key in ("v1dot_manifold", "vdot"):
         np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(a["vdot"], paper_vdot(x, y, chi), rtol=1e-9, atol=1e-9)
+
+
+# ------------------------------------------------------------------------------------------
+# the shared machinery: one Sobol sampler, the checks, the result objects
+# ------------------------------------------------------------------------------------------
+
+
+def test_sobol_read_in_chunks_is_the_sequence_read_at_once():
+    from acvf_design.analysis.sobol import sobol_box, sobol_chunks
+
+    bounds = [(-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi)]
+    whole = sobol_box(1000, bounds, seed=3)
+    chunks = list(sobol_chunks(bounds, 1000, 64, seed=3))
+    assert [len(c) for c in chunks] == [64] * 15 + [40]
+    np.testing.assert_array_equal(np.vstack(chunks), whole)
+    assert np.all((whole >= [b[0] for b in bounds]) & (whole <= [b[1] for b in bounds]))
+
+
+def test_the_manifold_check_counts_the_same_on_kept_samples_as_on_all_of_them():
+    """A check fed with keep = everything finds what it finds with no mask; a mask drops exactly the masked samples."""
+    from acvf_design.analysis.verify.checks import CompositeCheck, ManifoldCheck
+
+    rng = np.random.default_rng(1)
+    rate, points = rng.normal(size=500), rng.normal(size=(500, 3))
+    keep = rng.random(500) < 0.7
+    free, masked, everything = ManifoldCheck(top=True, peak=True), ManifoldCheck(top=True, peak=True), ManifoldCheck(top=True, peak=True)
+    free.update(rate, 0.0, points=points, record=lambda i: i)
+    everything.update(rate, 0.0, keep=np.ones(500, dtype=bool), points=points, record=lambda i: i)
+    masked.update(rate, 0.0, keep=keep, points=points, record=lambda i: i)
+    a, b, c = free.finish(), everything.finish(), masked.finish()
+    assert (a.violations, a.max_rate, a.peak_value, a.peak_record) == (b.violations, b.max_rate, b.peak_value, b.peak_record)
+    assert c.violations == int(np.sum(keep & (rate > 0))) and c.checked == int(np.sum(keep))
+    assert c.peak_value == c.max_rate == c.top_value == float(np.max(rate[keep]))
+    composite = CompositeCheck(worst=3)
+    bad = composite.update(rate, 0.5, points=points)
+    assert composite.finish().violations == int(np.sum(rate > 0.5)) == int(np.sum(bad))
+    np.testing.assert_array_equal(composite.finish().top_values, np.sort(rate)[::-1][:3])
+
+
+def test_results_have_short_reprs_and_plot_without_touching_the_backend(default_result):
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    from acvf_design.analysis.verify import verify_curve
+
+    backend = matplotlib.get_backend()
+    text = repr(default_result)
+    assert text.startswith("VerificationResult(") and "\n" not in text and len(text) < 300
+    ax = default_result.plot()
+    assert ax.get_xlabel() == "x (m)" and ax.get_xlim() == tuple(default_result.problem["box"]["x"])
+    curve = verify_curve("implicit: x**2 + y**2 - 2500", samples=512, keep_points=50)
+    assert repr(curve).startswith("CurveVerificationResult(") and "\n" not in repr(curve)
+    curve.plot()
+    mc = monte_carlo(derive(PATH), {"mu": 1.0}, MODEL, Box(x=(-100.0, -50.0), e=(-5.0, 5.0)), n=2, duration=2.0, dt=1e-2)
+    assert repr(mc).startswith("MonteCarloResult(") and mc.plot().get_xlabel() == "settling time (s)"
+    assert matplotlib.get_backend() == backend
+    plt.close("all")

@@ -1,12 +1,25 @@
-"""Checks and parsing shared by the sampling boxes of :mod:`acvf_design.analysis.verify` and :mod:`acvf_design.analysis.verify_curves`."""
+"""The sampled boxes of the verification: :class:`Box` over (x, e, chi) for y = f(x), :class:`CurveBox` over (x, y, chi) for curves.
+
+Both are checked the same way (:func:`check_sides`) and parsed from the same ``--box`` text form
+(:func:`parse_box_text`).
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from acvf_design.errors import ParameterError
+
+if TYPE_CHECKING:
+    from acvf_design.paths import PathSpec
+
+#: Margin (m, and fraction of the curve's size) the default curve box adds around the traced curve.
+BOX_MARGIN_M, BOX_MARGIN_FRACTION = 20.0, 0.25
 
 
 def check_sides(box: Any, names: Sequence[str]) -> None:
@@ -46,3 +59,77 @@ def parse_box_text(text: str, usage: str) -> tuple[tuple[float, float], tuple[fl
         raise ParameterError(f"{usage}, got {text!r}")
     chi = (math.radians(values[4]), math.radians(values[5])) if len(values) == 6 else (-math.pi, math.pi)
     return (values[0], values[1]), (values[2], values[3]), chi
+
+
+@dataclass(frozen=True)
+class Box:
+    """The sampled region of an explicit path: ranges of x (m), the tracking error e (m) and the course chi (rad).
+
+    Every side must have positive width; chi spans at most one turn.
+    """
+
+    x: tuple[float, float] = (-150.0, 150.0)
+    e: tuple[float, float] = (-40.0, 40.0)
+    chi: tuple[float, float] = (-math.pi, math.pi)
+
+    def __post_init__(self) -> None:
+        check_sides(self, ("x", "e", "chi"))
+
+    @classmethod
+    def from_text(cls, text: str) -> Box:
+        """``"XMIN,XMAX,EMIN,EMAX"`` or ``"XMIN,XMAX,EMIN,EMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees)."""
+        return cls(*parse_box_text(text, "--box needs XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG] (finite numbers)"))
+
+    @property
+    def full_circle(self) -> bool:
+        """True when chi covers every course."""
+        return self.chi[1] - self.chi[0] >= 2 * math.pi - 1e-12
+
+    def bounds(self) -> list[tuple[float, float]]:
+        """``[(x_lo, x_hi), (e_lo, e_hi), (chi_lo, chi_hi)]``."""
+        return [self.x, self.e, self.chi]
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """JSON-ready form (chi in radians and in degrees)."""
+        return {"x": list(self.x), "e": list(self.e), "chi": list(self.chi), "chi_deg": [math.degrees(c) for c in self.chi]}
+
+
+@dataclass(frozen=True)
+class CurveBox:
+    """The sampled region for a curve: ranges of x and y (m) and of the course chi (rad)."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    chi: tuple[float, float] = (-math.pi, math.pi)
+
+    def __post_init__(self) -> None:
+        check_sides(self, ("x", "y", "chi"))
+
+    @classmethod
+    def from_text(cls, text: str) -> CurveBox:
+        """``"XMIN,XMAX,YMIN,YMAX"`` or ``"XMIN,XMAX,YMIN,YMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees)."""
+        return cls(*parse_box_text(text, "--box on a curve needs XMIN,XMAX,YMIN,YMAX[,CHIMIN_DEG,CHIMAX_DEG] (finite numbers)"))
+
+    @classmethod
+    def around(cls, spec: PathSpec) -> CurveBox:
+        """The traced curve's bounding box grown by ``max(BOX_MARGIN_M, BOX_MARGIN_FRACTION × size)`` on every side."""
+        pts = spec.trace.points
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        margin = max(BOX_MARGIN_M, BOX_MARGIN_FRACTION * float(np.max(hi - lo)))
+        return cls((float(lo[0] - margin), float(hi[0] + margin)), (float(lo[1] - margin), float(hi[1] + margin)))
+
+    @property
+    def full_circle(self) -> bool:
+        """True when chi covers every course."""
+        return self.chi[1] - self.chi[0] >= 2 * math.pi - 1e-12
+
+    def bounds(self) -> list[tuple[float, float]]:
+        """``[(x_lo, x_hi), (y_lo, y_hi), (chi_lo, chi_hi)]``."""
+        return [self.x, self.y, self.chi]
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """JSON-ready form (chi in radians and degrees)."""
+        return {"x": list(self.x), "y": list(self.y), "chi": list(self.chi), "chi_deg": [math.degrees(c) for c in self.chi]}
+
+
+__all__ = ["BOX_MARGIN_FRACTION", "BOX_MARGIN_M", "Box", "CurveBox", "check_sides", "parse_box_text"]

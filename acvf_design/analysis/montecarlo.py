@@ -9,32 +9,20 @@ the settling-time distribution and the worst case (the last to settle, or one th
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from acvf_design.analysis.sobol import sobol_box
 from acvf_design.errors import ParameterError
+from acvf_design.fileio import jsonable
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.model import Model
 
 #: Quantiles of the settling time reported.
 QUANTILES = (0.0, 0.5, 0.9, 0.99, 1.0)
-
-
-def sobol_box(n: int, bounds: list[tuple[float, float]], seed: int) -> np.ndarray:
-    """``n`` scrambled Sobol points in the box ``bounds`` (one ``(lo, hi)`` per dimension), shape ``(n, d)``."""
-    from scipy.stats import qmc
-
-    sampler = qmc.Sobol(d=len(bounds), scramble=True, seed=seed)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # balance is exact only for powers of two; recorded by callers
-        unit = sampler.random(n)
-    lo = np.array([b[0] for b in bounds], dtype=float)
-    hi = np.array([b[1] for b in bounds], dtype=float)
-    return lo + unit * (hi - lo)
 
 
 @dataclass
@@ -43,10 +31,22 @@ class MonteCarloResult:
 
     Attributes
     ----------
+    n
+        Number of cases.
+    duration, dt
+        Horizon and RK4 step (s).
+    seed
+        Seed of the Sobol scrambling of the starts.
+    box
+        The sampled box: ``x`` and ``e`` (m), ``chi_deg`` (deg).
     starts
         ``(n, 3)`` array of ``(x, y, chi)`` starts (chi in radians).
     settling_times
         Settling time of each case in seconds, NaN where it did not settle (never serialised as NaN).
+    efforts, peaks, final_errors
+        Control effort, peak acceleration (m/s²) and final |e| (m) of each case, NaN for a failed run.
+    failures
+        Why each case failed (None where it ran), empty when none failed.
     """
 
     n: int
@@ -60,6 +60,9 @@ class MonteCarloResult:
     peaks: np.ndarray
     final_errors: np.ndarray
     failures: list[str | None] = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        return f"MonteCarloResult({int(np.sum(self.settled))} of {self.n} settled within {self.duration:g} s, seed {self.seed})"
 
     @property
     def settled(self) -> np.ndarray:
@@ -102,21 +105,37 @@ class MonteCarloResult:
                 "final_error_m": _finite_or_none(self.final_errors[i]),
                 "failure": self.failures[i] if self.failures else None,
             }
-        return {
-            "cases": self.n,
-            "duration_s": self.duration,
-            "dt": self.dt,
-            "seed": self.seed,
-            "design": "scrambled Sobol over (x, e, chi), y = f(x) - e",
-            "box": self.box,
-            "settled": int(np.sum(self.settled)),
-            "settled_fraction": self.settled_fraction,
-            "failed": int(sum(1 for f in self.failures if f)),
-            "settling_time_quantiles_s": quantiles,
-            "settling_time_mean_s": float(np.mean(times)) if times.size else None,
-            "settling_time_histogram": histogram,
-            "worst": worst,
-        }
+        return jsonable(
+            {
+                "cases": self.n,
+                "duration_s": self.duration,
+                "dt": self.dt,
+                "seed": self.seed,
+                "design": "scrambled Sobol over (x, e, chi), y = f(x) - e",
+                "box": self.box,
+                "settled": int(np.sum(self.settled)),
+                "settled_fraction": self.settled_fraction,
+                "failed": int(sum(1 for f in self.failures if f)),
+                "settling_time_quantiles_s": quantiles,
+                "settling_time_mean_s": float(np.mean(times)) if times.size else None,
+                "settling_time_histogram": histogram,
+                "worst": worst,
+            }
+        )
+
+    def plot(self, ax: Any = None) -> Any:
+        """Histogram of the settling times (s) of the settled cases; draws on ``ax`` (new figure when None), backend untouched."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(5.0, 3.5))
+        times = self.settling_times[self.settled]
+        if times.size:
+            ax.hist(times, bins=min(20, max(1, times.size)), color="tab:blue")
+        ax.set_xlabel("settling time (s)")
+        ax.set_ylabel("cases")
+        ax.set_title(f"{int(np.sum(self.settled))} of {self.n} starts settled within {self.duration:g} s", fontsize="small")
+        return ax
 
 
 def _finite_or_none(value: float) -> float | None:

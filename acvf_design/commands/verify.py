@@ -80,12 +80,12 @@ def verify(
     """
     import json
 
-    from acvf_design.analysis.verify import Box
+    from acvf_design.analysis.verify import Box, CurveBox, verify_curve
     from acvf_design.analysis.verify import verify as run
     from acvf_design.errors import ParameterError
     from acvf_design.fileio import atomic_write_text
     from acvf_design.laws import get_law
-    from acvf_design.paths.language import parse_path
+    from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
     law_obj = get_law(law)
@@ -97,10 +97,8 @@ def verify(
         raise ParameterError(f"--mc-cases must be 0 or more, got {mc_cases}")
     wind_speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, wind_speed, wind_direction)
-    spec = parse_path(path, direction=direction)
+    spec = parse_path(path, direction=direction)  # the one parse of the text: the checks take the spec
     if spec.kind != "explicit":
-        from acvf_design.analysis.verify_curves import CurveBox, verify_curve
-
         curve_result = verify_curve(
             spec,
             law_obj,
@@ -122,7 +120,7 @@ def verify(
         emit(payload, as_json, curve_result.summary())
         return
     result = run(
-        path,
+        spec,
         law_obj,
         params,
         model,

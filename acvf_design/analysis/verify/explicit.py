@@ -1,0 +1,332 @@
+"""Verification of a sliding-mode law on an explicit path y = f(x): the checks run over a box in (x, e, chi).
+
+Samples are placed at ``y = f(x) - e`` with the ground speed from the wind triangle. One pass over
+the samples feeds every sampled check (:mod:`acvf_design.analysis.verify.checks`, the region's
+:class:`~acvf_design.analysis.verify.region.RegionCheck`); then the counterexample search refines the
+worst samples with IPOPT and checks them in interval arithmetic, the region estimate is finished, the
+manifold is certified with interval branch-and-bound, and Monte Carlo starts are flown.
+
+Statuses are honest: ``"counterexample found"``, ``"no violation in N samples"`` (empirical), or
+``"certified"`` only where interval arithmetic proved the sign on every sub-box.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+import numpy as np
+
+from acvf_design.analysis.boxes import Box
+from acvf_design.analysis.sobol import sobol_chunks
+from acvf_design.analysis.verify.cascade import cascade_section, local_mu_threshold
+from acvf_design.analysis.verify.checks import CompositeCheck, ManifoldCheck, ReachingCheck
+from acvf_design.analysis.verify.common import (
+    STATUS_CERTIFIED,
+    STATUS_COUNTEREXAMPLE,
+    TOLERANCE,
+    path_composite_limit,
+    progress_bar,
+    status_empirical,
+    threshold,
+    whole,
+)
+from acvf_design.analysis.verify.evaluate import PathEvaluator
+from acvf_design.analysis.verify.refine import CounterexampleSearch, Refiner
+from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
+from acvf_design.analysis.verify.result import VerificationResult, verdict_text
+from acvf_design.analysis.verify.symbolic import (
+    DEFAULT_E_MIN,
+    IntervalCertificate,
+    composite_expression,
+    param_symbols,
+    reaching_identity,
+    require_explicit,
+)
+from acvf_design.errors import ParameterError
+from acvf_design.laws import SlidingModeLaw
+from acvf_design.laws.derive import Derivation
+from acvf_design.sim.model import Model
+
+#: Default number of samples.
+DEFAULT_SAMPLES = 2**16
+#: Samples evaluated at once (memory stays flat in the total).
+DEFAULT_CHUNK = 2**16
+
+
+def grid_size(n: int) -> int:
+    """Points per axis of the grid design of about ``n`` samples (the nearest cube, at least 2 per axis)."""
+    return max(2, int(round(n ** (1.0 / 3.0))))
+
+
+def design_chunks(design: str, n: int, chunk: int, box: Box, seed: int) -> Iterator[np.ndarray]:
+    """Points of the sampling design, ``chunk`` at a time, each an ``(m, 3)`` array of (x, e, chi) in the box."""
+    if design == "sobol":
+        yield from sobol_chunks(box.bounds(), n, chunk, seed)
+        return
+    per_axis = grid_size(n)
+    axes = [np.linspace(a, b, per_axis) for a, b in box.bounds()]
+    total = per_axis**3
+    for start in range(0, total, chunk):
+        idx = np.arange(start, min(total, start + chunk))
+        i, j, k = np.unravel_index(idx, (per_axis,) * 3)
+        yield np.column_stack([axes[0][i], axes[1][j], axes[2][k]])
+
+
+class _PathChecks:
+    """The sampled checks of an explicit path, fed by one pass over the samples."""
+
+    def __init__(self, law: SlidingModeLaw, resolved: Mapping[str, float], box: Box, worst: int, e_min: float) -> None:
+        self.mu, self.gain = resolved["mu"], resolved[law.gain_name]
+        self.composite = CompositeCheck(worst, dims=3)
+        self.manifold = ManifoldCheck(e_min=e_min, top=True, dims=3)
+        self.reaching = ReachingCheck(law, self.gain, resolved.get("eps"))
+        self.region = RegionCheck(box, self.mu, self.gain, worst)
+
+    def update(self, points: np.ndarray, out: Mapping[str, np.ndarray]) -> None:
+        e = points[:, 1]
+        chi_tilde = out["chi_tilde"]
+        bad = self.composite.update(out["vdot"], path_composite_limit(out, self.mu, self.gain), points=points)
+        self.region.update(points, e, chi_tilde, out["chi_d"], bad)
+        # V1dot > 0 is a violation on the manifold of an explicit path (no tolerance: threshold of a zero size)
+        self.manifold.update(out["v1dot_manifold"], threshold(0.0), points=points, abs_e=np.abs(e))
+        self.reaching.update(chi_tilde, out["chi_tilde_dot"], out["v2dot"])
+
+
+def verify_path(
+    derivation: Derivation,
+    params: Mapping[str, float] | None = None,
+    model: Model | None = None,
+    box: Box | None = None,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    design: str = "sobol",
+    seed: int = 0,
+    chunk: int = DEFAULT_CHUNK,
+    worst: int = 5,
+    refine: bool = True,
+    certify: bool = True,
+    e_min: float = DEFAULT_E_MIN,
+    max_boxes: int = 20000,
+    montecarlo_cases: int = 0,
+    montecarlo_duration: float = 30.0,
+    montecarlo_dt: float = 1e-3,
+    progress: bool = False,
+    backend: str = "auto",
+) -> VerificationResult:
+    """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a derived law on an explicit path.
+
+    The arguments are those of :func:`acvf_design.analysis.verify.verify` (which parses text and
+    derives the law); ``derivation`` must be of a sliding-mode law on y = f(x).
+    """
+    started = time.perf_counter()
+    sm_law = _sliding_mode(derivation)
+    require_explicit(derivation)
+    model = model or Model()
+    box = box or Box()
+    resolved = derivation.analysis.resolve(params or {})
+    if design not in ("sobol", "grid"):
+        raise ParameterError(f"design must be 'sobol' or 'grid', got {design!r}")
+    samples, chunk, worst = whole("samples", samples), whole("chunk", chunk), whole("worst", worst)
+    if not (math.isfinite(e_min) and e_min > 0):
+        raise ParameterError(f"e_min must be positive, got {e_min:g} m")
+    total = samples if design == "sobol" else grid_size(samples) ** 3
+    mu, gain, eps = resolved["mu"], resolved[sm_law.gain_name], resolved.get("eps")
+    evaluator = PathEvaluator(derivation, resolved, model, backend, total)
+    derivation.spec.evaluate(np.linspace(box.x[0], box.x[1], 257))  # a path undefined in the box fails early, by name
+
+    checks = _PathChecks(sm_law, resolved, box, worst, e_min)
+    bar = progress_bar(total, progress)
+    t_sample = time.perf_counter()
+    for points in design_chunks(design, samples, chunk, box, seed):
+        checks.update(points, evaluator(points[:, 0], points[:, 1], points[:, 2]))
+        bar.update(points.shape[0])
+    bar.close()
+    t_sample = time.perf_counter() - t_sample
+
+    t_refine = time.perf_counter()
+    refiner = Refiner(derivation, resolved, model, box) if refine else None
+    composite_expr = composite_expression(derivation, model)
+    constants = param_symbols(derivation, resolved)
+    composite_samples = checks.composite.finish()
+    found = CounterexampleSearch(evaluator, refiner, composite_expr, constants, mu, gain).finish(composite_samples)
+    region = checks.region.finish(evaluator, refiner, composite_expr, constants)
+    t_refine = time.perf_counter() - t_refine
+    local = local_mu_threshold(derivation, resolved, model, box)
+    composite = _composite_section(composite_samples, found, region, local, sm_law)
+
+    t_cert = time.perf_counter()
+    certificate = IntervalCertificate(derivation, resolved, model, box, e_min, max_boxes).finish().to_dict() if certify else None
+    t_cert = time.perf_counter() - t_cert
+    manifold = _manifold_section(checks.manifold, evaluator, certificate, e_min)
+    identity = reaching_identity(derivation)
+    reaching = _reaching_section(checks.reaching, sm_law, identity, total)
+    cascade = cascade_section(sm_law, gain, eps, model, box, local, reaching["identity"] if identity else None, manifold["status"])
+
+    t_mc = time.perf_counter()
+    mc_dict = _montecarlo(derivation, resolved, model, box, montecarlo_cases, montecarlo_duration, montecarlo_dt, seed + 1, progress)
+    t_mc = time.perf_counter() - t_mc
+
+    verdict = verdict_text(composite, manifold, reaching, mc_dict, mu)
+    timing = {
+        "total": time.perf_counter() - started,
+        "sampling": t_sample,
+        "refinement": t_refine,
+        "certificate": t_cert,
+        "montecarlo": t_mc,
+        "samples_per_s": total / t_sample if t_sample > 0 else None,
+    }
+    problem, sampling = _problem(derivation, resolved, model, box), _sampling(design, seed, samples, total, chunk)
+    return VerificationResult(problem, sampling, composite, manifold, reaching, cascade, mc_dict, composite["status"], verdict, timing)
+
+
+def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model, box: Box) -> dict[str, Any]:
+    """The JSON section naming what was verified: path, law, gains, airspeed, wind and box."""
+    return {
+        "path": derivation.spec.text,
+        "path_description": derivation.spec.describe(),
+        "law": derivation.law.name,
+        "params": dict(resolved),
+        "airspeed": model.airspeed,
+        "wind_speed": model.wind_speed,
+        "wind_direction_deg": math.degrees(model.wind_direction),
+        "box": box.to_dict(),
+    }
+
+
+def _sampling(design: str, seed: int, samples: int, total: int, chunk: int) -> dict[str, Any]:
+    """The JSON section of the sampling design."""
+    sampling: dict[str, Any] = {
+        "design": design,
+        "scrambled": design == "sobol",
+        "seed": seed,
+        "samples": total,
+        "chunk": chunk,
+        "dimensions": ["x", "e", "chi"],
+        "placement": "y = f(x) - e; v_g from the wind triangle along chi",
+    }
+    if design == "sobol" and total & (total - 1):
+        sampling["note"] = "Sobol balance properties are exact only for powers of two"
+    if design == "grid":
+        sampling["per_axis"] = grid_size(samples)
+    return sampling
+
+
+def _sliding_mode(derivation: Derivation) -> SlidingModeLaw:
+    """The derivation's law, which must be a vector-field sliding-mode law (it has a manifold and a V)."""
+    if not isinstance(derivation.law, SlidingModeLaw):
+        raise ParameterError(
+            f"law {derivation.law.name!r} is not a vector-field sliding-mode law; verification needs its manifold and V (e.g. --law proposed)"
+        )
+    return derivation.law
+
+
+def _composite_section(samples: Any, found: Any, region: RegionEstimate, local: dict[str, Any], law: SlidingModeLaw) -> dict[str, Any]:
+    """Theorem 1's JSON section."""
+    total = samples.samples
+    return {
+        "claim": "Theorem 1: Vdot < 0 for (e, chi~) != 0 with V = e^2/2 + mu chi~^2/2 (eq. 21)",
+        "status": STATUS_COUNTEREXAMPLE if found.counterexample else status_empirical(total),
+        "samples": total,
+        "violations": samples.violations,
+        "violation_fraction": samples.violations / total,
+        "max_vdot": found.max_vdot,
+        "max_vdot_sampled": found.max_vdot_sampled,
+        "argmax": found.argmax,
+        "counterexample": found.counterexample,
+        "worst_samples": found.worst_samples,
+        "refinements": found.refinements,
+        "region": region.to_dict(),
+        "local_mu_threshold": local["threshold"] if law.switching == "sat" else None,
+        "local_analysis": local,
+        "tolerance": f"Vdot > {TOLERANCE:g} x (|e|(v_g + |edot|) + mu|chi~|(eta + |d chi~/dt|)) counts as a violation",
+    }
+
+
+def _manifold_section(check: ManifoldCheck, evaluator: PathEvaluator, certificate: dict[str, Any] | None, e_min: float) -> dict[str, Any]:
+    """Proposition 1's JSON section: the sampled maximum of V̇₁ on χ = χ_d and the interval certificate."""
+    result = check.finish()
+    v1_point = evaluator.point(*result.top_point)
+    if result.violations > 0:
+        status = STATUS_COUNTEREXAMPLE
+    elif certificate is not None and certificate["status"] == STATUS_CERTIFIED:
+        status = STATUS_CERTIFIED
+    else:
+        status = status_empirical(result.samples)
+    return {
+        "claim": "Proposition 1: V1dot = e edot < 0 on the manifold chi = chi_d for e != 0 (eq. 10)",
+        "status": status,
+        "samples": result.samples,
+        "violations": result.violations,
+        "max_vdot": result.max_rate,
+        "max_vdot_abs_e_ge_e_min": result.max_rate_far if math.isfinite(result.max_rate_far) else None,
+        "e_min": e_min,
+        "argmax": {
+            "x": v1_point["x"],
+            "y": v1_point["y"],
+            "e": v1_point["e"],
+            "chi_d": v1_point["chi_d"],
+            "chi_d_deg": math.degrees(v1_point["chi_d"]),
+        },
+        "certificate": certificate,
+        "ground_speed": "v_g along chi_d from the wind triangle",
+    }
+
+
+def _reaching_section(check: ReachingCheck, law: SlidingModeLaw, identity: bool, total: int) -> dict[str, Any]:
+    """The reaching condition's JSON section: the symbolic identity for dχ̃/dt and the sampled residuals of (18)."""
+    result = check.finish()
+    if law.switching == "sat":
+        identity_text = "d chi~/dt = -eta sat(chi~/eps) exactly (symbolic identity of the generated closed loop)"
+        note = (
+            "(18) Vdot2 <= -eta|chi~| is the sign law's; under sat it holds for |chi~| >= eps and inside the boundary layer "
+            "Vdot2 = -(eta/eps) chi~^2 > -eta|chi~|: reaching the layer takes at most (pi - eps)/eta s, then chi~ decays exponentially. "
+            "The paper's (24) writes -(mu eta/eps)|chi~| for |chi~| >= eps; the correct term is -mu eta |chi~| (equal at eps = 1)."
+        )
+    else:
+        identity_text = "d chi~/dt = -eta sign(chi~) exactly (symbolic identity of the generated closed loop)"
+        note = "(18) holds with equality: Vdot2 = -eta|chi~|, so chi~ reaches 0 within |chi~(0)|/eta <= pi/eta s."
+    residual = result.max_abs_v2dot_residual
+    status = STATUS_CERTIFIED if identity else (STATUS_COUNTEREXAMPLE if residual > 1e-6 else status_empirical(total))
+    return {
+        "claim": "(18): Vdot2 = chi~ d chi~/dt <= -eta |chi~| (sign law); -eta chi~ sat(chi~/eps) for the sat law (19)",
+        "status": status,
+        "identity": identity_text if identity else "the closed loop did NOT reduce symbolically to -eta switch(chi~/eps)",
+        "symbolic_identity": identity,
+        "max_abs_residual_sampled": residual,
+        "literal_18_violations": result.literal_violations,
+        "literal_18_holds_in_samples": result.literal_violations == 0,
+        "max_vdot2_plus_eta_abs_chi_tilde_outside_layer": result.max_outside_layer if math.isfinite(result.max_outside_layer) else None,
+        "note": note,
+    }
+
+
+def _montecarlo(
+    derivation: Derivation,
+    params: Mapping[str, float],
+    model: Model,
+    box: Box,
+    cases: int,
+    duration: float,
+    dt: float,
+    seed: int,
+    progress: bool,
+) -> dict[str, Any] | None:
+    """The Monte Carlo check: ``cases`` closed-loop runs from Sobol starts in the box (None when ``cases`` is 0)."""
+    if not cases:
+        return None
+    from acvf_design.analysis.montecarlo import monte_carlo
+
+    bar = progress_bar(100, progress, desc="monte carlo", unit="%")
+
+    def step(i: int, n_steps: int) -> None:
+        bar.update(int(100 * i / max(n_steps, 1)) - bar.n)
+
+    mc = monte_carlo(derivation, params, model, box, n=cases, duration=duration, dt=dt, seed=seed, progress=step)
+    bar.close()
+    return mc.to_dict()
+
+
+__all__ = ["DEFAULT_CHUNK", "DEFAULT_SAMPLES", "design_chunks", "grid_size", "verify_path"]
