@@ -107,7 +107,7 @@ def check_boundary_layer_dynamics() -> Finding:
 def check_paper_case_in_layer() -> Finding:
     """The paper's comparison start (-100, -20, 90 deg) on 10 sin(0.05 x) begins inside the layer eps = 1 rad."""
     derivation = derive(PAPER_PATHS[2])
-    guidance = load_program(derivation.program, module="math")
+    guidance = load_program(derivation.program, backend="math")
     model = Model.from_degrees(PAPER_AIRSPEED, *PAPER_WIND)
     chi0 = math.radians(90.0)
     speed = ground_speed(chi0, model.airspeed, *model.wind, xp=math)

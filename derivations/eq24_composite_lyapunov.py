@@ -103,8 +103,8 @@ def check_case_outside_layer() -> Finding:
     assert sp.simplify(true_values[0].subs(d, 0) - inside_at_edge) == 0
     assert sp.simplify(printed_values[0].subs(d, 0) - inside_at_edge - mu * eta * (eps - 1)) == 0
     # The package, at eps = 0.5 and |chi_tilde| = 1: V_dot - e e_dot = -mu eta |chi_tilde| = -1, not -2.
-    analysis = load_program(derive(PAPER_PATHS[0]).analysis, module="math")
-    guidance = load_program(derive(PAPER_PATHS[0]).program, module="math")
+    analysis = load_program(derive(PAPER_PATHS[0]).analysis, backend="math")
+    guidance = load_program(derive(PAPER_PATHS[0]).program, backend="math")
     gains = {"k": 0.12, "eta": 1.0, "eps": 0.5, "alpha": 1.0}
     chi_d = guidance(0.0, -10.0, 0.0, 10.0, **gains)["chi_d"]
     out = analysis(0.0, -10.0, chi_d + 1.0, 10.0, **gains, mu=1.0)
@@ -123,7 +123,7 @@ def _paper_state() -> dict[str, float]:
     model = Model.from_degrees(PAPER_AIRSPEED, *PAPER_WIND)
     chi_value = -math.pi / 2
     speed = float(ground_speed(chi_value, model.airspeed, *model.wind, xp=math))
-    analysis = load_program(derive(PAPER_PATHS[0]).analysis, module="math")
+    analysis = load_program(derive(PAPER_PATHS[0]).analysis, backend="math")
     out = dict(analysis(0.0, -10.0, chi_value, speed, **PAPER_GAINS, mu=1.0))
     out["v_g"] = speed
     return out
@@ -157,7 +157,7 @@ def check_no_mu_repairs_it() -> Finding:
     worst = []
     for text in PAPER_PATHS:
         derivation = derive(text)
-        analysis, guidance = load_program(derivation.analysis, module="math"), load_program(derivation.program, module="math")
+        analysis, guidance = load_program(derivation.analysis, backend="math"), load_program(derivation.program, backend="math")
         for mu_value in (0.01, 0.1, 1.0, 10.0, 100.0):
             e_value = 1.01 * float(threshold.subs({mu: mu_value, eta: PAPER_GAINS["eta"]})) + 0.1
             for x_value in (-80.0, 0.0, 55.0):

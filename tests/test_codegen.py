@@ -86,7 +86,7 @@ def tolerance(name: str, want: float, gains: dict[str, float]) -> float:
 
 def path_value(text: str, x: float) -> float:
     """f(x) from the generated scalar code (its e at y = 0)."""
-    return load_program(derivation(text).program, module="math")(x, 0.0, 0.0, 1.0, k=0.12, eta=1.0, eps=1.0, alpha=1.0)["e"]
+    return load_program(derivation(text).program, backend="math")(x, 0.0, 0.0, 1.0, k=0.12, eta=1.0, eps=1.0, alpha=1.0)["e"]
 
 
 def on_path(text: str, xs: np.ndarray, module: str = "numpy") -> np.ndarray:
@@ -94,7 +94,7 @@ def on_path(text: str, xs: np.ndarray, module: str = "numpy") -> np.ndarray:
 
     The generated e sums ``-y`` and the terms of f(x) in SymPy's order, so y = f(x) can miss 0 by an ulp.
     """
-    fn = load_program(derivation(text).program, module=module)
+    fn = load_program(derivation(text).program, backend=module)
     gains = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0}
 
     def error(x: float, y: float) -> float:
@@ -158,8 +158,8 @@ def test_generated_python_equals_symbolic(text: str, state: dict[str, float]) ->
     # chi_tilde is discontinuous at +-pi (the wrap); states within rounding of the cut are not comparable.
     assume(abs(abs(want["chi_tilde"]) - math.pi) > 1e-6)
     program = derivation(text).program
-    vector = load_program(program, module="numpy")(np.array([x, x]), np.array([y, y]), chi, v_g, **gains)
-    scalar = load_program(program, module="math")(x, y, chi, v_g, **gains)
+    vector = load_program(program, backend="numpy")(np.array([x, x]), np.array([y, y]), chi, v_g, **gains)
+    scalar = load_program(program, backend="math")(x, y, chi, v_g, **gains)
     for name in program.outputs:
         for got in (float(np.broadcast_to(vector[name], (2,))[0]), float(scalar[name])):
             assert math.isfinite(got), (name, got)
@@ -170,8 +170,8 @@ def test_generated_python_equals_symbolic(text: str, state: dict[str, float]) ->
 def test_no_nan_at_zero_and_large_error(text: str) -> None:
     program = derivation(text).program
     xs = np.linspace(-150.0, 150.0, 61)
-    vector = load_program(program, module="numpy")
-    scalar = load_program(program, module="math")
+    vector = load_program(program, backend="numpy")
+    scalar = load_program(program, backend="math")
     gains = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0}
     f_x = np.asarray(vector(xs, 0.0, 0.0, 1.0, **gains)["e"])
     on = on_path(text, xs, "numpy")
@@ -195,7 +195,7 @@ def test_no_nan_at_zero_and_large_error(text: str) -> None:
 
 def test_scalar_module_raises_value_error_outside_the_domain() -> None:
     """The math backend raises ValueError (not a complex number or TypeError) where a power is undefined."""
-    scalar = load_program(derive("x**1.5").program, module="math")
+    scalar = load_program(derive("x**1.5").program, backend="math")
     with pytest.raises(ValueError):
         scalar(-1.0, 0.0, 0.0, 10.0, k=0.12, eta=1.0, eps=1.0, alpha=1.0)
     assert math.isfinite(scalar(2.0, 0.0, 0.0, 10.0, k=0.12, eta=1.0, eps=1.0, alpha=1.0)["chi_c"])
@@ -284,7 +284,7 @@ def test_every_function_compiles_strictly(text: str, tmp_path: Path) -> None:
     lib = _compile(program, tmp_path)
     out, params = _Terms(), _Params(k=0.12, eta=1.0, eps=1.0, alpha=1.0)
     lib.acvf_guidance(30.0, -2.0, 0.4, 9.0, ctypes.byref(params), ctypes.byref(out))
-    want = load_program(program, module="math")(30.0, -2.0, 0.4, 9.0, k=0.12, eta=1.0, eps=1.0, alpha=1.0)
+    want = load_program(program, backend="math")(30.0, -2.0, 0.4, 9.0, k=0.12, eta=1.0, eps=1.0, alpha=1.0)
     for name in REQUIRED_OUTPUTS:
         assert abs(getattr(out, name) - want[name]) <= 1e-12 * (1 + abs(want[name])), name
 

@@ -128,7 +128,7 @@ def test_guard_radius_is_capped_at_half_the_distance_to_the_curve():
 def test_generated_law_is_finite_and_holds_course_exactly_at_each_critical_point(text):
     der = derive(parse_path(text, "cw"))
     for module in ("numpy", "math"):
-        fn = load_program(der.program, module=module)
+        fn = load_program(der.program, backend=module)
         for p in der.spec.critical.points:
             for chi in (0.0, 2.0):
                 out = fn(p.x, p.y, chi, 12.0, **der.program.defaults())

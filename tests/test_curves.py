@@ -171,7 +171,7 @@ def test_error_is_plus_delta_a_distance_delta_to_the_right():
     """CCW around the circle the outside is on the right; CW it is the inside."""
     for direction, sign in (("ccw", 1), ("cw", -1)):
         der = derive(parse_path(CIRCLE, direction))
-        fn = load_program(der.program, module="math")
+        fn = load_program(der.program, backend="math")
         for delta in (0.01, 0.5, 3.0):
             out = fn(50.0 + sign * delta, 0.0, 0.0, 10.0, **der.program.defaults())
             assert out["e"] == pytest.approx(delta, rel=delta / 50)  # first-order distance: (r²-R²)/2r

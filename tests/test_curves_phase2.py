@@ -241,7 +241,7 @@ def test_gvf_on_an_implicit_curve_is_the_tangent_plus_atan_of_the_raw_phi(direct
 
 def test_gvf_is_finite_and_holds_course_exactly_at_a_critical_point():
     d = derive(parse_path(CIRCLE), "gvf")
-    out = load_program(d.program, module="math")(0.0, 0.0, 0.3, 10.0, k_e=1.0, k_n=1.0, alpha=1.0)
+    out = load_program(d.program, backend="math")(0.0, 0.0, 0.3, 10.0, k_e=1.0, k_n=1.0, alpha=1.0)
     assert out["guard"] == 1.0 and out["chi_c"] == 0.3 and all(math.isfinite(v) for v in out.values())
 
 

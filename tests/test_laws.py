@@ -38,7 +38,7 @@ def test_every_baseline_is_registered_and_every_parameter_has_a_source():
 
 def _guidance(path, law, scalar=True):
     derivation = derive(path, law)
-    return derivation, load_program(derivation.program, module="math" if scalar else "numpy")
+    return derivation, load_program(derivation.program, backend="math" if scalar else "numpy")
 
 
 def _f(derivation):
@@ -223,7 +223,7 @@ def test_look_ahead_laws_need_an_explicit_path_and_gvf_takes_an_implicit_one():
             derive(circle, law)
     for law in ("gvf", "lqr"):
         derivation = derive(circle, law)
-        fn = load_program(derivation.program, module="math")
+        fn = load_program(derivation.program, backend="math")
         params = _params(derivation)
         # On the circle's tangent at (R + 5, 0), counter-clockwise (chi = 90 deg): the path is to the left.
         outside = fn(55.0, 0.0, math.pi / 2, 10.0, **params)
@@ -275,7 +275,7 @@ def test_generated_c_compiles_cleanly_and_matches_python(law, tmp_path):
     fn = lib.acvf_guidance
     fn.argtypes = [ctypes.c_double] * 4 + [ctypes.POINTER(Params), ctypes.POINTER(Terms)]
     fn.restype = None
-    python = load_program(derivation.program, module="math")
+    python = load_program(derivation.program, backend="math")
     p = Params(*[params[n] for n in names])
     for state in [(-100.0, -20.0, math.pi / 2, 11.3), (0.0, 0.0, 0.0, 14.3), (37.0, 12.0, -2.5, 7.1)]:
         out = Terms()

@@ -69,13 +69,13 @@ def _derived(text: str, direction: str = "ccw"):
 
 def _law(text: str, direction: str = "ccw"):
     der = _derived(text, direction)
-    return der, load_program(der.program, module="math"), der.program.defaults()
+    return der, load_program(der.program, backend="math"), der.program.defaults()
 
 
 def test_closest_point_on_a_circle_equals_the_implicit_law_with_phi_r_minus_R():
     par, fp, defaults = _law(CIRCLE, "cw")
     imp = _derived("implicit: sqrt(x**2 + y**2) - 50", "cw")
-    fi = load_program(imp.program, module="math")
+    fi = load_program(imp.program, backend="math")
     rng = np.random.default_rng(5)
     for _ in range(300):
         r, a = rng.uniform(5.0, 150.0), rng.uniform(-math.pi, math.pi)
@@ -214,7 +214,7 @@ def test_generated_code_carries_the_caller_owned_state_and_allocates_nothing(tmp
         check=True,
     )
     lines = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split("\n")
-    f = load_program(der.program, module="math")
+    f = load_program(der.program, backend="math")
     for (x, y, c, v, w0), line in zip(states, lines, strict=False):
         ref = f(x, y, c, v, w0, **der.program.defaults())
         got = [float(s) for s in line.split()]

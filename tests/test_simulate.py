@@ -66,7 +66,7 @@ def independent_table1_run(law: str, duration: float = 15.0) -> tuple[float, flo
     dense output.
     """
     program = derive(SINE, law).program
-    command = load_program(program, module="math")
+    command = load_program(program, backend="math")
     params = program.defaults()
     alpha, v_a = params["alpha"], MODEL.airspeed
     w_x, w_y = 5.0 * math.cos(math.radians(30.0)), 5.0 * math.sin(math.radians(30.0))

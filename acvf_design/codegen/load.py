@@ -28,7 +28,7 @@ AUTO_MIN_SAMPLES = 1 << 19
 BACKENDS = ("numpy", "math", "compiled", "auto")
 
 
-def load_program(program: Program, backend: str = "numpy", *, samples: int | None = None, module: str | None = None) -> Callable[..., dict[str, Any]]:
+def load_program(program: Program, backend: str = "numpy", *, samples: int | None = None) -> Callable[..., dict[str, Any]]:
     """``program`` as a function on ``backend`` (see the module docstring).
 
     Parameters
@@ -40,16 +40,12 @@ def load_program(program: Program, backend: str = "numpy", *, samples: int | Non
     samples
         For ``"auto"``: how many evaluations are expected (``None``: many); fewer than
         :data:`AUTO_MIN_SAMPLES` stay on NumPy unless the kernel is already built in this process.
-    module
-        Transitional spelling of ``backend`` for ``"numpy"``/``"math"``.
 
     Raises
     ------
     CompilerUnavailable
         For ``"compiled"`` without a working C compiler.
     """
-    if module is not None:
-        backend = module
     if backend not in BACKENDS:
         raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend in ("numpy", "math"):
@@ -72,8 +68,3 @@ def load_function(
     """A function returning ``{name: expr}`` evaluated at ``inputs``: a one-step-per-output program, loaded."""
     steps = tuple((sp.Symbol(name, real=True), expr) for name, expr in exprs.items())
     return load_program(Program("acvf_terms", tuple(inputs), tuple(params), steps, tuple(exprs)), backend)
-
-
-def program_function(program: Program, backend: str = "auto", samples: int | None = None) -> Callable[..., dict[str, Any]]:  # pragma: no cover
-    """Transitional name of :func:`load_program` with ``backend="auto"``."""
-    return load_program(program, backend, samples=samples)

@@ -98,7 +98,7 @@ def verify(
     wind_speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, wind_speed, wind_direction)
     spec = parse_path(path, direction=direction)  # the one parse of the text: the checks take the spec
-    if spec.kind != "explicit":
+    if spec.is_curve:
         curve_result = verify_curve(
             spec,
             law_obj,

@@ -159,10 +159,3 @@ def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> lis
             expr = sp.Piecewise((sp.Integer(0), inside), (expr, True))
         out.append((symbol, expr))
     return out
-
-
-def geometry(spec: PathSpec) -> Geometry:  # pragma: no cover - transitional
-    """Transitional alias of :func:`acvf_design.geometry.geometry`."""
-    from acvf_design.geometry import geometry as factory
-
-    return factory(spec)

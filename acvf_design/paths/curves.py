@@ -159,24 +159,3 @@ def flag_summary(history: dict[str, np.ndarray]) -> dict[str, Any] | None:
             flags = np.asarray(history[key]) > 0.5
             out[f"{key}_samples"] = int(np.sum(flags[1:]))  # the first sample warm-starts from the seed
     return out
-
-
-# Transitional names (removed once every caller asks the spec).
-def curve_polylines(spec: Any) -> list[np.ndarray]:  # pragma: no cover - transitional
-    return spec.polylines()
-
-
-def describe_curve(spec: Any) -> str:  # pragma: no cover - transitional
-    return spec.describe()
-
-
-def curve_report(spec: Any, k: float = 0.12) -> dict[str, Any] | None:  # pragma: no cover - transitional
-    return spec.report(k)
-
-
-def curve_report_lines(spec: Any) -> list[str]:  # pragma: no cover - transitional
-    return spec.report_lines()
-
-
-from acvf_design.paths.language import DIRECTIONS, EXPLICIT_PREFIX, PARAMETRIC_FORM  # noqa: E402,F401
-from acvf_design.paths.tracing import DEFAULT_BOX, ImplicitTrace, ParametricTrace, parametric_derivatives, signed_area  # noqa: E402,F401

@@ -408,12 +408,3 @@ def parse_parametric_text(body: str) -> tuple[sp.Expr, sp.Expr, float, float]:
     if not hi > lo:
         raise PathSyntaxError(f"the domain [A, B] needs A < B, got [{lo:g}, {hi:g}]")
     return X, Y, lo, hi
-
-
-# Transitional: names that moved to acvf_design.paths (removed once every caller imports from there).
-def __getattr__(name: str):  # pragma: no cover - transitional
-    if name in ("PathSpec", "parse_path", "explicit_path"):
-        import acvf_design.paths as paths
-
-        return getattr(paths, name)
-    raise AttributeError(name)

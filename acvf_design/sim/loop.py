@@ -70,7 +70,7 @@ class ClosedLoop:
 
     def __post_init__(self) -> None:
         self.xp = math if self.scalar else np
-        self.guidance = load_program(self.derivation.program, module="math" if self.scalar else "numpy")
+        self.guidance = load_program(self.derivation.program, backend="math" if self.scalar else "numpy")
         self.stateful = "w_prev" in {s.name for s in self.derivation.program.inputs}
         self.flag_keys = tuple(key for key in FLAG_KEYS if key in self.derivation.program.outputs)
         wx, wy = self.model.wind

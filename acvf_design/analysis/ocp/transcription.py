@@ -122,7 +122,7 @@ class Transcription:
 
     def _path_functions(self) -> None:
         """``path_terms(s[, w*]) -> (e, chi_t)``, the bounded node terms and, on a parametric curve, ``curve_rows``."""
-        from acvf_design.geometry.base import geometry
+        from acvf_design.geometry import geometry
 
         ca = _casadi()
         s = ca.SX.sym("s", 3)

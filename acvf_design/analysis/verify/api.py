@@ -89,7 +89,7 @@ def verify(
         derivation = path
     else:
         derivation = derive(parse_path(path) if isinstance(path, str) else path, law)
-    if derivation.spec.kind != "explicit":
+    if derivation.spec.is_curve:
         # implicit and parametric curves: V1 = phi^2/2 or e^2/2 over an (x, y, chi) box
         if box is not None and not isinstance(box, CurveBox):
             raise ParameterError("on an implicit or parametric curve the box is over (x, y, chi): pass a CurveBox")

@@ -245,7 +245,7 @@ def curve_sections(
         "chunk": chunk,
         "dimensions": {"manifold": ["x", "y"], "composite": ["x", "y", "chi"]},
         "placement": "chi = chi_d(x, y) on the manifold; v_g from the wind triangle"
-        + ("; w_prev = the true closest parameter of each sample" if spec.kind == "parametric" else ""),
+        + ("; w_prev = the true closest parameter of each sample" if spec.has_projection_state else ""),
     }
     if samples & (samples - 1):
         sampling["note"] = "Sobol balance properties are exact only for powers of two"

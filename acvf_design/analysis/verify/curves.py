@@ -63,7 +63,7 @@ def _resolve(path: PathSpec | str | Derivation, law: Law | str, direction: str |
     else:
         spec = parse_path(path, direction=direction) if isinstance(path, str) else path
         derivation = derive(spec, law)
-    if derivation.spec.kind not in ("implicit", "parametric"):
+    if not derivation.spec.is_curve:
         raise ParameterError(f"verify_curve takes implicit and parametric curves; '{derivation.spec.text}' is {derivation.spec.kind}")
     if not isinstance(derivation.law, SlidingModeLaw):
         raise ParameterError(
@@ -126,7 +126,7 @@ class _CurveChecks:
         self.phi_squared = derivation.lyapunov_function == "phi^2/2"
         self.v1 = ManifoldCheck(peak=True, extent=True, level_set=True)
         self.e2 = ManifoldCheck(extent=True)
-        self.projection = _ProjectionCheck(derivation.spec) if derivation.spec.kind == "parametric" else None
+        self.projection = _ProjectionCheck(derivation.spec) if derivation.spec.has_projection_state else None
         self.kept: dict[str, list[np.ndarray]] = {"v1_violations": [], "e2_violations": [], "excluded": []}
         self.composite = CompositeCheck(peak=True)
         self.reaching = ReachingCheck(law, self.gain, resolved.get("eps"))

@@ -101,7 +101,7 @@ class CurveEvaluator:
         self.params = dict(params)
         self.model = model
         self.analysis = load_program(derivation.analysis)
-        self.parametric = self.spec.kind == "parametric"
+        self.parametric = self.spec.has_projection_state
 
     def ground_speed(self, chi: np.ndarray) -> np.ndarray:
         """Ground speed (m/s) flying course ``chi`` (rad) in the model's wind."""

@@ -57,7 +57,7 @@ def medial_axis_mask(spec: PathSpec, x: np.ndarray, y: np.ndarray, tolerance: fl
 def guard_regions(derivation: Derivation) -> list[dict[str, Any]]:
     """The named guard regions of the curve (what the checks exclude)."""
     spec = derivation.spec
-    if spec.kind == "implicit":
+    if spec.has_level_set:
         geom = derivation.geometry
         regions = [
             {
@@ -81,7 +81,7 @@ def classify(derivation: Derivation, out: Mapping[str, np.ndarray], x: np.ndarra
     """One mask per named guard region (in :func:`guard_regions` order)."""
     spec = derivation.spec
     guard = np.asarray(out["guard"]) > 0.5
-    if spec.kind == "implicit":
+    if spec.has_level_set:
         masks = []
         claimed = np.zeros_like(guard)
         for p in derivation.geometry.critical.points:  # type: ignore[attr-defined]

@@ -33,7 +33,7 @@ DEFAULT_E_MIN = 0.01
 
 def require_explicit(derivation: Derivation) -> None:
     """Raise :class:`ParameterError` unless the derivation is on an explicit path y = f(x)."""
-    if derivation.spec.kind != "explicit":
+    if derivation.spec.is_curve:
         raise ParameterError(f"verification samples explicit paths y = f(x); '{derivation.spec.text}' is {derivation.spec.kind}")
 
 
