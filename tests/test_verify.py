@@ -379,3 +379,11 @@ def test_results_have_short_reprs_and_plot_without_touching_the_backend(default_
     assert repr(mc).startswith("MonteCarloResult(") and mc.plot().get_xlabel() == "settling time (s)"
     assert matplotlib.get_backend() == backend
     plt.close("all")
+
+
+def test_region_text_says_why_there_is_no_level():
+    """A box that does not contain e = 0 has no region level: the verdict says so instead of failing to format None."""
+    from acvf_design.analysis.verify.result import _region_text
+
+    assert _region_text({"c": None, "limited_by": "the box does not contain e = 0"}) == "none (the box does not contain e = 0)"
+    assert _region_text({"c": 12.5, "limited_by": "box e range"}) == "c = 12.5 (box e range)"

@@ -176,7 +176,7 @@ def verdict_text(composite: dict, manifold: dict, reaching: dict, mc: dict | Non
             more = "below" if mu <= threshold else "above"
             lines.append(
                 f"Near the origin V is a Lyapunov function only for mu > {threshold:.4g} (linearisation); mu = {mu:g} is {more} it. "
-                f"Region estimate: c = {composite['region']['c']:.6g} ({composite['region']['limited_by']})."
+                f"Region estimate: {_region_text(composite.get('region', {}))}."
             )
     else:
         lines.append(f"Theorem 1's composite Vdot: {composite['status']} (empirical; not a proof).")
@@ -192,3 +192,10 @@ def verdict_text(composite: dict, manifold: dict, reaching: dict, mc: dict | Non
 
 
 __all__ = ["VerificationResult", "verdict_text"]
+
+
+def _region_text(region: dict) -> str:
+    """``c = LEVEL (limited by ...)``, or why there is no level (a box that does not contain e = 0)."""
+    if region.get("c") is None:
+        return f"none ({region.get('limited_by', 'the box does not contain e = 0')})"
+    return f"c = {region['c']:.6g} ({region.get('limited_by')})"
