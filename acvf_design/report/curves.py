@@ -151,7 +151,7 @@ def _show_checks(sec: Section, checks: object) -> None:
                 ]
             )
         table.caption = (
-            "acvf_design.analysis.verify_curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
+            "acvf_design.analysis.verify.curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
             "implicit error is sampled beside it and is not a Lyapunov function near a saddle of φ. Statuses are empirical."
         )
         sec.table(table)

@@ -178,7 +178,7 @@ def _tables(sec: Section, done: list[str]) -> None:
     table.caption = (
         "Region c: the largest level of V inside the box below every violation found (with μ = 1 below the local threshold, "
         "violations reach the origin and c is ~0). Local μ threshold: V is a Lyapunov function near the origin only for μ above it. "
-        "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.analysis.verify_curves, guard regions excluded)."
+        "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.analysis.verify.curves, guard regions excluded)."
     )
     sec.table(table)
     table = Table(

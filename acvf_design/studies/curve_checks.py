@@ -113,7 +113,7 @@ def curve_checks(
     intervals
         Shooting intervals over ``duration`` (750 over 30 s: h = 0.04 s; the 2N check is reported).
     samples
-        Sobol samples of each verification check (:func:`acvf_design.analysis.verify_curves.verify_curve`).
+        Sobol samples of each verification check (:func:`acvf_design.analysis.verify.verify_curve`).
     baselines
         Fly the laws of the curve scenarios :data:`BASELINE_SCENARIOS` (``acvf compare``).
 
