@@ -10,7 +10,8 @@ The notebook API, python-control style::
     run.plot()                                            # on the current matplotlib backend
 
 ``acvf.derive`` gives every term of a law, ``acvf.compare`` flies several laws, ``acvf.verify``
-checks the Lyapunov claims, ``acvf.ocp`` finds the best minimum-effort trajectory, ``acvf.Model``
+checks the Lyapunov claims, ``acvf.ocp(acvf.OcpProblem(spec, settle_by=5.0))`` finds the best
+minimum-effort trajectory found from many starts (a local optimum: an upper bound on the minimum), ``acvf.Model``
 is the vehicle and wind, ``acvf.laws`` the law registry. Names load on first use, so importing
 the package stays cheap.
 """
@@ -40,6 +41,7 @@ _API: dict[str, tuple[str, str]] = {
     "Comparison": ("acvf_design.analysis.compare", "Comparison"),
     "verify": ("acvf_design.analysis.verify", "verify"),
     "ocp": ("acvf_design.analysis.ocp", "solve_ocp"),
+    "OcpProblem": ("acvf_design.analysis.ocp", "OcpProblem"),
     "load_scenario": ("acvf_design.sim.scenarios", "load_scenario"),
 }
 
