@@ -15,7 +15,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.codegen.load import load_program
 from acvf_design.errors import PathDomainError
-from acvf_design.geometry.parametric import closest_parameter
+from acvf_design.geometry.parametric import closest_parameter, project_points
 from acvf_design.laws.derive import derive
 from acvf_design.laws.generate import generated_files
 from acvf_design.paths import flag_summary, parse_path
@@ -108,6 +108,20 @@ def test_warm_start_converges_to_the_dense_global_projection():
         dmin = np.min(np.hypot(80 * np.cos(ts) - x, 40 * np.sin(ts) - y))
         assert abs(out["e"]) == pytest.approx(dmin, abs=1e-3)
         assert out["reseeded"] == 0.0 and out["jump"] == 0.0
+
+
+def test_caller_side_projection_runs_the_generated_newton_step_and_agrees_with_the_program():
+    """project_points (the OCP's and the verification's placement) takes the program's own Newton step."""
+    der, f, defaults = _law(ELLIPSE)
+    rng = np.random.default_rng(11)
+    x, y = rng.uniform(-150, 150, 300), rng.uniform(-150, 150, 300)
+    w = project_points(der.spec, x, y)
+    program_w = np.array([f(xi, yi, 0.3, 10.0, closest_parameter(der.spec, xi, yi), **defaults)["w_star"] for xi, yi in zip(x, y, strict=True)])
+    gap = np.abs(np.angle(np.exp(1j * (w - program_w))))
+    assert np.max(gap) < 1e-9
+    # the orthogonality condition F = (r - p)·r' = 0 holds at every projected parameter
+    F = (80 * np.cos(w) - x) * -80 * np.sin(w) + (40 * np.sin(w) - y) * 40 * np.cos(w)
+    assert np.max(np.abs(F)) < 1e-7 * 80 * 150
 
 
 def test_a_bad_warm_start_is_reseeded_by_the_unrolled_global_search_and_flagged_as_a_jump():

@@ -167,6 +167,16 @@ class ParametricGeometry(Geometry):
         h = sp.Float(self.span / 16.0)
         return self.wrap(w + _min(h, _max(-h, -local["F"] / fp_safe)))
 
+    def newton_function(self) -> Any:
+        """:meth:`newton_step` as a NumPy function ``(x, y, w) -> {"w_next": ...}``: the generated code's step, evaluated outside it."""
+        w = _sym("w_in")
+        local_steps, local = self.local_steps(w, "n")
+        steps = tuple(local_steps) + ((_sym("w_next"), self.newton_step(w, local)),)
+        from acvf_design.codegen.load import load_program
+        from acvf_design.program import Program
+
+        return load_program(Program("acvf_newton_step", (S.x, S.y, w), (), steps, ("w_next",)))
+
     def _branch(self, start: sp.Symbol, tag: str) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, dict[str, sp.Symbol]]:
         """``NEWTON_STEPS`` Newton steps from ``start``; returns the steps, the result and the curve there."""
         steps: list[tuple[sp.Symbol, sp.Expr]] = []
@@ -359,26 +369,17 @@ PROJECT_NEWTON_STEPS = 6
 def project_points(spec: PathSpec, x: Any, y: Any) -> np.ndarray:
     """The true closest parameter ``w*`` of each point: the dense 4000-sample search, then Newton steps.
 
-    Each step is ``-F/F'`` where ``F' > delta |r'|²`` (else a gradient step ``-F/|r'|²``), clipped to
-    a thousandth of the domain, wrapped modulo the period (closed curves) or clamped (open ones). The
-    caller-side, NumPy counterpart of the program's projection (used to place the optimal-control
-    problem's curve parameters and to sample verification boxes).
+    The steps are the generated code's own (:meth:`ParametricGeometry.newton_step`, loaded once), so the
+    caller side (the optimal-control problem's curve parameters, the verification samples) and the
+    generated projection are one piece of machinery.
     """
     geom = ParametricGeometry(spec)
-    fn = _numeric(geom.derivatives)
+    step = geom.newton_function()
     xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     w = np.asarray(closest_parameter(spec, xs, ys), dtype=float).reshape(xs.shape)
-    lo, span = geom.lo, geom.span
     for _ in range(PROJECT_NEWTON_STEPS):
-        r = {key: np.broadcast_to(np.asarray(value, dtype=float), w.shape) for key, value in fn(w).items()}
-        dx, dy = r["X"] - xs, r["Y"] - ys
-        speed2 = r["dX"] ** 2 + r["dY"] ** 2
-        f = dx * r["dX"] + dy * r["dY"]
-        fp = speed2 + dx * r["d2X"] + dy * r["d2Y"]
-        denom = np.where(fp > EVOLUTE_DELTA * speed2, fp, speed2)
-        w = w + np.clip(-f / np.maximum(denom, geom.speed_floor), -span / 1000.0, span / 1000.0)
-        w = lo + np.mod(w - lo, span) if spec.closed else np.clip(w, lo, geom.hi)
-    return w
+        w = np.broadcast_to(np.asarray(step(xs, ys, w)["w_next"], dtype=float), xs.shape)
+    return np.array(w)
 
 
 def unwrap_parameter(spec: PathSpec, w: np.ndarray) -> np.ndarray:
