@@ -26,7 +26,9 @@ def _combine(state: Any, dt: float, k1: Any, k2: Any, k3: Any, k4: Any) -> Any:
     return state + w * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def rk4_step(rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float) -> tuple[State, Any, tuple[Any, Any, Any, Any]]:
+def rk4_step(
+    rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float, first: tuple[Any, Any] | None = None
+) -> tuple[State, Any, tuple[Any, Any, Any, Any]]:
     """One RK4 step of ``ds/dt = rhs(s)``.
 
     Parameters
@@ -39,6 +41,8 @@ def rk4_step(rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float) -> 
         the derivative (trailing entries are carried unchanged only if the derivative covers them).
     dt
         Step length (s).
+    first
+        ``rhs(state)`` when the caller has it already (the first stage is then not evaluated again).
 
     Returns
     -------
@@ -46,7 +50,13 @@ def rk4_step(rhs: Callable[[Any], tuple[Any, Any]], state: State, dt: float) -> 
     """
     if isinstance(state, list):
         state = tuple(state)  # type: ignore[assignment]
-    k1, extra = rhs(state)
+    k1, extra = rhs(state) if first is None else first
+    if type(state) is tuple:  # the scalar simulator's hot path, written out (same arithmetic as below)
+        h = dt / 2
+        k2, _ = rhs(tuple([s + h * d for s, d in zip(state, k1)]))  # noqa: B905
+        k3, _ = rhs(tuple([s + h * d for s, d in zip(state, k2)]))  # noqa: B905
+        k4, _ = rhs(tuple([s + dt * d for s, d in zip(state, k3)]))  # noqa: B905
+        return _combine(state, dt, k1, k2, k3, k4), extra, (k1, k2, k3, k4)  # type: ignore[return-value]
     k2, _ = rhs(_shift(state, dt / 2, k1))
     k3, _ = rhs(_shift(state, dt / 2, k2))
     k4, _ = rhs(_shift(state, dt, k3))

@@ -99,18 +99,14 @@ class ClosedLoop:
         (:meth:`accept`) before the other stages run, so a stateful program's later stages and steps
         warm-start from them.
         """
-        first = True
-
-        def rates(s: Sequence[Any]) -> tuple[tuple[Any, ...], dict[str, Any]]:
-            nonlocal first
-            k, terms = self.rhs(s[0], s[1], s[2])
-            if first:
-                self.accept(terms)
-                first = False
-            return k, terms
-
-        new_state, terms, _ = rk4_step(rates, tuple(state), dt)
+        state = tuple(state)
+        first = self.rhs(state[0], state[1], state[2])
+        self.accept(first[1])
+        new_state, terms, _ = rk4_step(self._rates, state, dt, first)
         return new_state, terms
+
+    def _rates(self, s: Sequence[Any]) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        return self.rhs(s[0], s[1], s[2])
 
     def state_input(self, x: Any, y: Any) -> Any:
         """``w_prev`` of a stateful program; on first use, seeded by a dense global search (caller side)."""
