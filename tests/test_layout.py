@@ -5,6 +5,7 @@ leaves the matplotlib backend alone, and nothing points at files a user who clon
 from __future__ import annotations
 
 import ast
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -211,7 +212,30 @@ def test_backend_switch_finder_finds_one():
     assert _backend_switches(ast.parse("import matplotlib\ndef f():\n    matplotlib.use('Agg')\n")) == [("f", 3)]
 
 
-def test_nothing_points_at_files_outside_the_repo():
+#: Markdown files the toolkit writes (``acvf derive`` and ``acvf report``), not pages of the repository.
+WRITTEN_FILES = {"derivation.md", "summary.md"}
+MARKDOWN_NAME = re.compile(r"[\w./-]*\b[\w-]+\.md\b")
+
+
+def _missing_pages(path: Path, text: str) -> list[str]:
+    """Markdown files ``text`` names that are neither in the repository nor written by the toolkit."""
+    missing = []
+    for name in MARKDOWN_NAME.findall(text):
+        if Path(name).name in WRITTEN_FILES:
+            continue
+        if not any((base / name).exists() for base in (path.parent, ROOT, ROOT / "docs")):
+            missing.append(name)
+    return missing
+
+
+def test_every_page_the_code_and_docs_name_is_in_the_repo():
+    """A user who clones the repository has every page it points to (notes kept elsewhere are not there)."""
     texts = [*PACKAGE.rglob("*.py"), *PACKAGE.rglob("*.md"), *PACKAGE.rglob("*.j2"), ROOT / "README.md", *(ROOT / "docs").rglob("*.md")]
-    offenders = [str(p.relative_to(ROOT)) for p in texts if p.exists() and "shared/" in p.read_text(encoding="utf-8")]
-    assert offenders == []
+    texts += [*(ROOT / "derivations").glob("*"), *(ROOT / "studies").glob("*.py")]
+    offenders = {str(p.relative_to(ROOT)): m for p in texts if p.is_file() for m in [_missing_pages(p, p.read_text(encoding="utf-8"))] if m}
+    assert offenders == {}
+
+
+def test_missing_page_finder_finds_one(tmp_path: Path):
+    page = tmp_path / "a.py"
+    assert _missing_pages(page, "see NOTES_ELSEWHERE.md and docs/curves.md; writes summary.md") == ["NOTES_ELSEWHERE.md"]
