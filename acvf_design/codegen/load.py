@@ -16,7 +16,7 @@ from typing import Any
 import sympy as sp
 
 from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
-from acvf_design.codegen.c_kernel.library import _PROGRAM_KERNELS, check_backend, program_kernel
+from acvf_design.codegen.c_kernel.library import kernel_built, program_kernel
 from acvf_design.codegen.python.module import python_function
 from acvf_design.errors import ParameterError
 from acvf_design.program import Param, Program
@@ -50,8 +50,7 @@ def load_program(program: Program, backend: str = "numpy", *, samples: int | Non
         raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend in ("numpy", "math"):
         return python_function(program, backend)
-    check_backend(backend)
-    if backend == "auto" and samples is not None and samples < AUTO_MIN_SAMPLES and (program, True) not in _PROGRAM_KERNELS:
+    if backend == "auto" and samples is not None and samples < AUTO_MIN_SAMPLES and not kernel_built(program):
         return python_function(program, "numpy")
     try:
         return program_kernel(program)

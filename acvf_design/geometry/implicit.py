@@ -33,6 +33,7 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
+from acvf_design.codegen.load import load_function
 from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
 from acvf_design.paths.critical_points import CriticalPointReport, analyse_critical_points
 from acvf_design.paths.tracing import DEFAULT_BOX, trace_implicit
@@ -146,8 +147,6 @@ def guard_summary(geom: ImplicitGeometry, x: Any, y: Any) -> dict[str, Any]:
 
 def guard_mask(geom: ImplicitGeometry, x: Any, y: Any) -> np.ndarray:
     """True where ``(x, y)`` lies in the guard region (the program's ``guard`` step, evaluated with NumPy)."""
-    from acvf_design.codegen.load import load_function
-
     steps = dict(geom.steps())
     fn = load_function({"guard": steps[GUARD].xreplace({GRAD: geom.grad_norm})}, (S.x, S.y))
     xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))

@@ -50,9 +50,11 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
+from acvf_design.codegen.load import load_function, load_program
 from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
 from acvf_design.paths.specs import PathSpec
 from acvf_design.paths.tracing import ParametricTrace, parametric_derivatives, trace_parametric
+from acvf_design.program import Program
 
 W_PREV = S.real("w_prev")
 W_STAR = S.real("w_star")
@@ -172,9 +174,6 @@ class ParametricGeometry(Geometry):
         w = _sym("w_in")
         local_steps, local = self.local_steps(w, "n")
         steps = tuple(local_steps) + ((_sym("w_next"), self.newton_step(w, local)),)
-        from acvf_design.codegen.load import load_program
-        from acvf_design.program import Program
-
         return load_program(Program("acvf_newton_step", (S.x, S.y, w), (), steps, ("w_next",)))
 
     def _branch(self, start: sp.Symbol, tag: str) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, dict[str, sp.Symbol]]:
@@ -192,7 +191,7 @@ class ParametricGeometry(Geometry):
     @cached_property
     def coarse_count(self) -> int:
         """Number of baked samples of the global branch: 32..256 from total turning and curvature."""
-        fn = _numeric(self.derivatives)
+        fn = load_function(self.derivatives, (S.t,))
         w = np.linspace(self.lo, self.hi, 2001)
         v = fn(w)
         dX, dY = np.broadcast_to(v["dX"], w.shape), np.broadcast_to(v["dY"], w.shape)
@@ -208,7 +207,7 @@ class ParametricGeometry(Geometry):
         """``(w_j, X_j, Y_j)`` of the global branch."""
         m = self.coarse_count
         w = self.lo + self.span * np.arange(m) / m if self.spec.closed else np.linspace(self.lo, self.hi, m)
-        v = _numeric(self.derivatives)(w)
+        v = load_function(self.derivatives, (S.t,))(w)
         return w, np.broadcast_to(v["X"], w.shape), np.broadcast_to(v["Y"], w.shape)
 
     def projection_steps(self) -> list[tuple[sp.Symbol, sp.Expr]]:
@@ -333,15 +332,9 @@ class ParametricGeometry(Geometry):
     def speed_range(self) -> tuple[float, float]:
         """``(min, max)`` of ``|r'|`` over 2001 samples of the domain (m per unit of t)."""
         w = np.linspace(self.lo, self.hi, 2001)
-        v = _numeric(self.derivatives)(w)
+        v = load_function(self.derivatives, (S.t,))(w)
         speed = np.hypot(np.broadcast_to(v["dX"], w.shape), np.broadcast_to(v["dY"], w.shape))
         return float(np.min(speed)), float(np.max(speed))
-
-
-def _numeric(exprs: dict[str, sp.Expr]) -> Any:
-    from acvf_design.codegen.load import load_function
-
-    return load_function(exprs, (S.t,))
 
 
 def closest_parameter(spec: PathSpec, x: Any, y: Any) -> np.ndarray | float:

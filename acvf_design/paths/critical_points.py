@@ -29,6 +29,7 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
+from acvf_design.codegen.load import load_function
 from acvf_design.errors import PathDomainError
 from acvf_design.paths.language import real_derivative
 from acvf_design.paths.tracing import trace_implicit
@@ -163,8 +164,6 @@ class CriticalPointReport:
 
 
 def _functions(phi: sp.Expr) -> Any:
-    from acvf_design.codegen.load import load_function
-
     px, py = real_derivative(phi, S.x), real_derivative(phi, S.y)
     exprs = {
         "phi": phi,
@@ -335,8 +334,6 @@ def _sample_family(sol: dict, box: tuple[float, float, float, float]) -> np.ndar
         free = [S.x]
     var = free[0]
     lo, hi = (box[0], box[1]) if var == S.x else (box[2], box[3])
-    from acvf_design.codegen.load import load_function
-
     exprs = {"x": sol.get(S.x, S.x) + 0 * var, "y": sol.get(S.y, S.y) + 0 * var}
     fn = load_function(exprs, (var,))
     values = np.linspace(lo, hi, 401)

@@ -17,6 +17,7 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
+from acvf_design.codegen.load import load_function
 from acvf_design.errors import PathDomainError
 from acvf_design.paths.critical_points import CriticalPointReport
 from acvf_design.paths.language import real_derivative
@@ -153,8 +154,6 @@ class ExplicitPath(PathSpec):
 
     @cached_property
     def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
-        from acvf_design.codegen.load import load_function
-
         return load_function({"f": self.f, "df": self.df, "d2f": self.d2f}, (S.x,))
 
     def evaluate(self, x: Any) -> dict[str, np.ndarray]:

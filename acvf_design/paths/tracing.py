@@ -16,6 +16,7 @@ import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
+from acvf_design.codegen.load import load_function
 from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.paths.language import real_derivative
 
@@ -34,12 +35,6 @@ ROTATION_TOLERANCE = 1e-3
 
 # ---------------------------------------------------------------------------------------------------------
 # numeric helpers
-
-
-def _numeric(exprs: dict[str, sp.Expr], inputs: tuple[sp.Symbol, ...]) -> Any:
-    from acvf_design.codegen.load import load_function
-
-    return load_function(exprs, inputs)
 
 
 def _evaluate(fn: Any, *args: np.ndarray) -> dict[str, np.ndarray]:
@@ -125,7 +120,7 @@ class ImplicitTrace:
 
 
 def _grad_functions(phi: sp.Expr) -> Any:
-    return _numeric({"phi": phi, "phi_x": real_derivative(phi, S.x), "phi_y": real_derivative(phi, S.y)}, (S.x, S.y))
+    return load_function({"phi": phi, "phi_x": real_derivative(phi, S.x), "phi_y": real_derivative(phi, S.y)}, (S.x, S.y))
 
 
 def _refine_onto_curve(fn: Any, pts: np.ndarray, steps: int = 3) -> np.ndarray:
@@ -305,7 +300,7 @@ def trace_parametric(X: sp.Expr, Y: sp.Expr, lo: float, hi: float) -> Parametric
         If the curve is undefined somewhere on its domain, or stops (``|r'| = 0``: a cusp or a
         stationary point, where the tangent and the projection are undefined).
     """
-    fn = _numeric(parametric_derivatives(X, Y), (S.t,))
+    fn = load_function(parametric_derivatives(X, Y), (S.t,))
     w = np.linspace(lo, hi, PARAMETRIC_SAMPLES + 1)
     v = _evaluate(fn, w)
     bad = ~np.all(np.isfinite(np.stack(list(v.values()))), axis=0)

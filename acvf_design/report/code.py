@@ -27,9 +27,9 @@ MAX_RENDERED_CHARS = 220
 
 def render_latex(source: str, fontsize: int = 17) -> bytes | None:
     """``source`` rendered as an SVG by matplotlib mathtext, or None where mathtext cannot parse it."""
-    from acvf_design.sim.plotting import _pyplot
+    from acvf_design.sim.plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig = plt.figure(figsize=(0.01, 0.01))
     try:
         fig.text(0, 0, f"${source}$", fontsize=fontsize)

@@ -7,15 +7,13 @@ numba kernels print the same stages in their templates and are tested equal to i
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any, TypeVar
 
 State = TypeVar("State")
 
 
 def _shift(state: Any, h: float, k: Any) -> Any:
-    if type(state) is tuple:  # the scalar simulator's hot path: a list comprehension is the fastest form
-        return tuple([s + h * d for s, d in zip(state, k)])  # noqa: B905
     return state + h * k
 
 
@@ -61,9 +59,3 @@ def rk4_step(
     k3, _ = rhs(_shift(state, dt / 2, k2))
     k4, _ = rhs(_shift(state, dt, k3))
     return _combine(state, dt, k1, k2, k3, k4), extra, (k1, k2, k3, k4)
-
-
-def stages(k: Sequence[Any]) -> Any:
-    """The RK4 weighted sum ``(k1 + 2 k2 + 2 k3 + k4) / 6`` of four stage values (a quadrature)."""
-    k1, k2, k3, k4 = k
-    return (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0

@@ -224,13 +224,8 @@ def check_start(derivation: Derivation, start: Sequence[float]) -> tuple[float, 
     if not all(math.isfinite(v) for v in (x0, y0, chi0)):
         raise ParameterError("start must be three finite numbers x, y, chi")
     check_course_units(chi0, stacklevel=4)
-    check_start_x(derivation, np.array([x0]))
+    derivation.spec.check_start(np.array([x0]))
     return x0, y0, chi0
-
-
-def check_start_x(derivation: Derivation, x0: np.ndarray) -> None:
-    """Raise :class:`~acvf_design.errors.PathDomainError` where an explicit path is undefined at the start abscissae."""
-    derivation.spec.check_start(x0)
 
 
 def raise_undefined(derivation: Derivation, state: Sequence[float], t: float) -> None:

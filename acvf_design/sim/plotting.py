@@ -25,10 +25,6 @@ def pyplot() -> Any:
     return plt
 
 
-#: The name other modules import.
-_pyplot = pyplot
-
-
 def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 120) -> None:
     """Write ``fig`` to ``path`` atomically, in the format its suffix names (PNG when there is none)."""
     path = Path(path)

@@ -30,7 +30,6 @@ from acvf_design.sim.loop import (
     ClosedLoop,
     check_course_units,
     check_start,
-    check_start_x,
     check_timing,
     resolve,
 )
@@ -156,7 +155,7 @@ def simulate_batch(
     speed = np.hypot(loop.wind_x, loop.wind_y)
     if np.any(speed >= loop.airspeed):
         raise ParameterError("wind speed is at or above the airspeed in some cases")
-    check_start_x(derivation, starts[:, 0])
+    derivation.spec.check_start(starts[:, 0])
     if backend != "numpy":
         compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend)
         if compiled is not None:

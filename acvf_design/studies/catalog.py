@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from acvf_design.studies import general_curves, ocp_gap, reproduce, sensitivity
-from acvf_design.studies.registry import STUDIES, StudyResult
+from acvf_design.studies.registry import STUDIES, StudyResult, write_study
 
 #: The modules whose studies are registered (imported above for that).
 STUDY_MODULES = (reproduce, sensitivity, ocp_gap, general_curves)
@@ -48,11 +48,8 @@ def study_main(name: str, argv: Sequence[str] | None = None) -> int:
     draws with matplotlib's Agg backend.
     """
     import argparse
-    import sys
 
     import matplotlib
-
-    from acvf_design.errors import AcvfError
 
     parser = argparse.ArgumentParser(prog=f"{name}.py", description=(get_study(name).__doc__ or "").split("\n")[0])
     parser.add_argument("--out", required=True, help="folder for the figures and data files")
@@ -60,17 +57,8 @@ def study_main(name: str, argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--dt", type=float, default=None, help="override the RK4 step (s)")
     args = parser.parse_args(argv)
     options = {key: value for key, value in (("duration", args.duration), ("dt", args.dt)) if value is not None}
-    matplotlib.use("Agg")
-    try:
-        result = run_study(name, **options)
-        written = result.write(args.out)
-    except AcvfError as exc:
-        print(f"{name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-    result.close()
-    for path in written:
-        print(path)
-    return 0
+    matplotlib.use("Agg")  # a script only writes figures to files
+    return write_study(name, lambda: run_study(name, **options), args.out)
 
 
 __all__ = ["STUDY_MODULES", "get_study", "run_study", "study_main", "study_names"]

@@ -36,7 +36,7 @@ import numpy as np
 from acvf_design.analysis.ocp import LawRun, OcpProblem, Transcription, law_runs, solve_ocp
 from acvf_design.errors import InfeasibleError
 from acvf_design.sim.scenarios import Scenario, load_scenario, scenario_names
-from acvf_design.studies.registry import StudyResult, register
+from acvf_design.studies.registry import StudyResult, register, write_study
 
 #: Shooting intervals per second of horizon in the study (h = 0.04 s; the 2N check is reported).
 INTERVALS_PER_SECOND = 25
@@ -390,7 +390,7 @@ def study_main(argv: Sequence[str] | None = None) -> int:
 
     import matplotlib
 
-    from acvf_design.errors import AcvfError, ParameterError
+    from acvf_design.errors import ParameterError
 
     parser = argparse.ArgumentParser(prog="ocp_gap.py", description=(__doc__ or "").split("\n")[0])
     parser.add_argument("--out", required=True, help="folder for ocp_gap.json and the figures")
@@ -399,20 +399,15 @@ def study_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--laws", default=None, help="comma-separated laws (default: each scenario's)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    try:
+
+    def build() -> StudyResult:
         if args.intervals is not None and args.intervals < 2:
             raise ParameterError(f"--intervals must be >= 2, got {args.intervals}")
         laws = [n.strip() for n in args.laws.split(",") if n.strip()] if args.laws else None
-        matplotlib.use("Agg")
-        result = gap_studies(args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
-        written = result.write(args.out)
-    except AcvfError as exc:
-        print(f"ocp_gap: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-    result.close()
-    for path in written:
-        print(path)
-    return 0
+        return gap_studies(args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
+
+    matplotlib.use("Agg")  # a script only writes figures to files
+    return write_study("ocp_gap", build, args.out)
 
 
 __all__ = [

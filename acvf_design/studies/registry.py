@@ -101,4 +101,25 @@ def register(name: str) -> Callable[[_Study], _Study]:
     return record
 
 
-__all__ = ["STUDIES", "StudyResult", "register"]
+def write_study(name: str, build: Callable[[], StudyResult], out: str | Path) -> int:
+    """A study script's ending: build the result, write it to ``out`` and print each file.
+
+    Returns the exit status: 0, or 2 with a one-line error on stderr for bad input.
+    """
+    import sys
+
+    from acvf_design.errors import AcvfError
+
+    try:
+        result = build()
+        written = result.write(out)
+    except AcvfError as exc:
+        print(f"{name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    result.close()
+    for path in written:
+        print(path)
+    return 0
+
+
+__all__ = ["STUDIES", "StudyResult", "register", "write_study"]

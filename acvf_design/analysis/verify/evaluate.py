@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import PathDomainError
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.model import Model, ground_speed
@@ -29,8 +30,6 @@ class PathEvaluator:
     def __init__(
         self, derivation: Derivation, params: Mapping[str, float], model: Model, backend: str = "numpy", samples: int | None = None
     ) -> None:
-        from acvf_design.codegen.load import load_program
-
         self.derivation = derivation
         self.spec = derivation.spec
         self.params = dict(params)
@@ -94,8 +93,6 @@ class CurveEvaluator:
     """The analysis program of a curve on arrays of (x, y, chi), with the ground speed from the wind triangle."""
 
     def __init__(self, derivation: Derivation, params: Mapping[str, float], model: Model) -> None:
-        from acvf_design.codegen.load import load_program
-
         self.derivation = derivation
         self.spec = derivation.spec
         self.params = dict(params)

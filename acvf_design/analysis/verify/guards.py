@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from acvf_design.codegen.load import load_function
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
 
@@ -96,7 +97,6 @@ def classify(derivation: Derivation, out: Mapping[str, np.ndarray], x: np.ndarra
 
 def grad_norm(derivation: Derivation, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """|grad phi| at (x, y) (implicit curves)."""
-    from acvf_design.codegen.load import load_function
     from acvf_design.symbols import x as sx
     from acvf_design.symbols import y as sy
 

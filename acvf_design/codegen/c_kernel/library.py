@@ -160,6 +160,11 @@ def program_kernel(program: Program, native: bool = True) -> ProgramKernel:
     return kernel
 
 
+def kernel_built(program: Program) -> bool:
+    """Whether this process has already built the native kernel of ``program``."""
+    return (program, True) in _PROGRAM_KERNELS
+
+
 def check_backend(backend: str) -> None:
     """``backend`` must be ``"auto"``, ``"numpy"`` or ``"compiled"``."""
     from acvf_design.errors import ParameterError
