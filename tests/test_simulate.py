@@ -309,3 +309,16 @@ def test_result_serialises_without_nan_and_plots_four_panels(derivations):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def test_a_law_has_one_colour_in_every_figure():
+    """Each law is drawn in its registry colour, so figures of different studies can be read together."""
+    from acvf_design.laws import law_names
+    from acvf_design.sim.plotting import law_color, plot_runs
+
+    spec = parse_path("10*sin(0.05*x)")
+    runs = [simulate(spec, law, (-100.0, -20.0, math.radians(90.0)), duration=1.0) for law in ("nelson", "proposed")]
+    fig = plot_runs(runs)
+    colours = [line.get_color() for line in fig.axes[2].get_lines()[:2]]
+    assert colours == [law_color("nelson"), law_color("proposed")] == [f"C{law_names().index('nelson')}", "C0"]
+    assert law_color("no-such-law") is None

@@ -33,6 +33,25 @@ def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 120) -> None:
     atomic_write_bytes(path, buffer.getvalue())
 
 
+def law_color(law: str) -> str | None:
+    """The colour of ``law`` in every figure: its place in the law registry on matplotlib's ``C0``..``C9`` cycle.
+
+    ``None`` (the axes' own cycle) for a name that is not a registered law.
+    """
+    from acvf_design.laws import law_names
+
+    names = law_names()
+    return f"C{names.index(law) % 10}" if law in names else None
+
+
+def run_colors(runs: Sequence[Any]) -> list[str | None]:
+    """One colour per run: the law's own where each law flies once, else the axes' cycle (runs of one law)."""
+    laws = [getattr(run, "law", None) for run in runs]
+    if len(set(laws)) < len(laws):
+        return [None] * len(runs)
+    return [law_color(law) if law else None for law in laws]
+
+
 def plot_runs(
     runs: Sequence[Any], axes: Any = None, labels: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)
 ) -> Any:
@@ -46,13 +65,16 @@ def plot_runs(
         fig = np.ravel(axes)[0].figure
     ax_traj, ax_course, ax_err, ax_acc = np.ravel(axes)
     labels = list(labels) if labels is not None else [r.label or r.law for r in runs]
-    for run, label in zip(runs, labels, strict=True):
+    drawn = []
+    for run, label, color in zip(runs, labels, run_colors(runs), strict=True):
         h = run.history
-        line = ax_traj.plot(h["x"], h["y"], label=label)[0]
-        ax_traj.plot(h["x"][0], h["y"][0], "o", color=line.get_color(), ms=4)
-        ax_course.plot(h["t"], np.degrees(h["chi"]), label=label)
-        ax_err.plot(h["t"], h["e"], label=label)
-        ax_acc.plot(h["t"], h["a_u"], label=label)
+        line = ax_traj.plot(h["x"], h["y"], label=label, color=color)[0]
+        color = line.get_color()
+        ax_traj.plot(h["x"][0], h["y"][0], "o", color=color, ms=4)
+        ax_course.plot(h["t"], np.degrees(h["chi"]), label=label, color=color)
+        ax_err.plot(h["t"], h["e"], label=label, color=color)
+        ax_acc.plot(h["t"], h["a_u"], label=label, color=color)
+        drawn.append(color)
     _draw_paths(ax_traj, runs)
     ax_traj.set(xlabel="x (m)", ylabel="y (m)", title="(a) trajectory")
     ax_traj.set_aspect("equal", adjustable="datalim")
@@ -63,13 +85,13 @@ def plot_runs(
     if zoom is not None and runs:
         t_end = max(float(r.history["t"][-1]) for r in runs)
         inset = ax_err.inset_axes([0.45, 0.45, 0.5, 0.45])
-        for run in runs:
-            inset.plot(run.history["t"], run.history["e"])
+        for run, color in zip(runs, drawn, strict=True):
+            inset.plot(run.history["t"], run.history["e"], color=color)
         inset.set_xlim(0.2 * t_end, t_end)
         inset.set_ylim(*zoom)
         inset.axhline(0.2, color="0.6", lw=0.6, ls="--")
         inset.axhline(-0.2, color="0.6", lw=0.6, ls="--")
-        inset.set_title("zoom", fontsize=8)
+        inset.set_title("zoom: e (m) against t (s)", fontsize=8)
         inset.tick_params(labelsize=7)
     for ax in (ax_traj, ax_course, ax_err, ax_acc):
         ax.grid(True, alpha=0.3)

@@ -35,6 +35,7 @@ import numpy as np
 
 from acvf_design.analysis.ocp import LawRun, OcpProblem, Transcription, law_runs, solve_ocp
 from acvf_design.errors import InfeasibleError
+from acvf_design.sim.plotting import law_color
 from acvf_design.sim.scenarios import Scenario, load_scenario, scenario_names
 from acvf_design.studies.registry import StudyResult, register, write_study
 
@@ -164,6 +165,7 @@ class GapStudy:
                     row.control_effort,
                     "o",
                     ms=7,
+                    color=law_color(row.law),
                     label=f"{row.law} ({row.ratio:.2f}× bound)" if row.ratio else row.law,
                 )
         unsettled = [row.law for row in self.rows if not row.settled]

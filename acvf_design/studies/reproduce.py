@@ -107,8 +107,9 @@ def _table1_figure(comparison: Comparison) -> Any:
         ax.bar(pos + 0.2, ours, 0.4, label="acvf_design")
         ax.set_xticks(pos, names)
         ax.set_ylabel(label)
+        ax.set_ylim(0.0, 1.3 * np.nanmax([*paper, *ours, 0.0]) or 1.0)  # room above the bars for the legend
         ax.grid(True, axis="y", alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper center", ncol=2)
     fig.suptitle("Table I: paper vs toolkit (* = reconstruction, formula not available)", fontsize=9)
     fig.tight_layout()
     return fig
