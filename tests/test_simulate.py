@@ -302,7 +302,7 @@ def test_result_serialises_without_nan_and_plots_four_panels(derivations):
     fig = result.plot()
     titles = [ax.get_title() for ax in fig.axes]
     assert titles[:4] == ["(a) trajectory", "(b) course angle", "(c) tracking error", "(d) lateral acceleration"]
-    assert [child.get_title() for child in fig.axes[2].child_axes] == ["zoom"]
+    assert [child.get_title() for child in fig.axes[2].child_axes] == ["zoom: e (m) against t (s)"]
     assert len(fig.axes[0].lines) >= 3  # trajectory, start marker, path
     lines = len(fig.axes[0].lines)
     assert result.plot(ax=fig.axes[:4], label="again") is fig and len(fig.axes[0].lines) > lines  # overlaid
