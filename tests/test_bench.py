@@ -54,7 +54,7 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert set(out["derive_s"]) == set(PAPER_PATHS)
     ocp = out["ocp"]
     assert "error" not in ocp and ocp["solver_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level"), ocp
-    assert ocp["build_plus_solve_s"] > 0 and ocp["effort_lower_bound"] > 0
+    assert ocp["build_plus_solve_s"] > 0 and ocp["effort_best_found"] > 0
     assert "error" not in out["memory"] and out["peak_memory_mb"] > 0, out["memory"]
     assert len(out["load_average"]["start"]) == 3
     # --variants: every build timed on the same cases, all agreeing with the scalar baseline

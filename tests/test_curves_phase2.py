@@ -65,13 +65,13 @@ def test_circle_bound_is_below_the_law_that_settles_by_the_deadline(circle_bound
         assert result.solver_status == "Solve_Succeeded", text
         (gap,) = result.laws
         assert gap.settles_by_deadline, text
-        assert result.effort_lower_bound <= sim.metrics.control_effort * (1 + DISCRETISATION_SLACK), text
+        assert result.effort_best_found <= sim.metrics.control_effort * (1 + DISCRETISATION_SLACK), text
         assert result.curve is not None and result.curve["warnings"] == []
         json.dumps(result.to_dict(), allow_nan=False)
 
 
 def test_implicit_and_parametric_circle_bounds_agree(circle_bounds):
-    implicit, parametric = (circle_bounds[t][0].effort_lower_bound for t in (CIRCLE, CIRCLE_P))
+    implicit, parametric = (circle_bounds[t][0].effort_best_found for t in (CIRCLE, CIRCLE_P))
     assert implicit == pytest.approx(parametric, rel=0.03)
 
 
@@ -126,7 +126,7 @@ def test_cli_ocp_on_a_curve_takes_the_direction(capsys):
     assert main([*args, "--direction", "cw"]) == 0
     out = _strict_json(capsys.readouterr().out)
     assert out["solver_status"] == "Solve_Succeeded" and out["curve"]["kind"] == "implicit"
-    assert out["law"]["settles_by_deadline"] and out["law"]["control_effort"] >= out["effort_lower_bound"]
+    assert out["law"]["settles_by_deadline"] and out["law"]["control_effort"] >= out["effort_best_found"]
     assert main([*args, "--direction", "sideways"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("acvf: error:") and "direction" in err and "\n" not in err

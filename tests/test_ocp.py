@@ -54,12 +54,12 @@ def test_table1_bound_below_proposed_and_converged_in_n(table1_result, table1_ru
     r = table1_result
     assert r.solver_status == "Solve_Succeeded"
     proposed = next(run for run in table1_runs if run.law == "proposed").sim
-    assert r.effort_lower_bound < proposed.metrics.control_effort
+    assert r.effort_best_found < proposed.metrics.control_effort
     assert r.refinement is not None and r.refinement["bound"] is not None
     assert r.refinement["intervals"] == 750
     assert r.refinement["rel_diff"] < 5e-3
     ok = [s for s in r.starts if s.success]
-    assert r.effort_lower_bound == min(s.objective for s in ok)
+    assert r.effort_best_found == min(s.objective for s in ok)
     assert r.best_start in {s.label for s in ok}
 
 
@@ -69,8 +69,8 @@ def test_bound_below_every_law_that_settles_in_time(table1_result):
     assert "proposed" in {g.law for g in qualifying}
     for g in qualifying:
         assert g.settling_time_s <= SETTLE_BY
-        assert r.effort_lower_bound <= g.control_effort * (1 + DISCRETISATION_SLACK), g.law
-        assert g.ratio_to_bound == pytest.approx(g.control_effort / r.effort_lower_bound)
+        assert r.effort_best_found <= g.control_effort * (1 + DISCRETISATION_SLACK), g.law
+        assert g.ratio_to_best_found == pytest.approx(g.control_effort / r.effort_best_found)
 
 
 def test_optimum_is_a_simresult_on_the_same_model_and_path(table1_result):
@@ -80,7 +80,7 @@ def test_optimum_is_a_simresult_on_the_same_model_and_path(table1_result):
     assert set(h) == set(HISTORY_KEYS)
     assert traj.law == "ocp" and traj.path == TABLE1_PATH
     # The replay's effort is the bound (finer RK4 of the same controls).
-    assert traj.metrics.control_effort == pytest.approx(r.effort_lower_bound, rel=1e-4)
+    assert traj.metrics.control_effort == pytest.approx(r.effort_best_found, rel=1e-4)
     assert traj.metrics.settled and traj.metrics.settling_time_s <= SETTLE_BY + 1e-9
     assert r.max_band_excursion_m <= 0.2 + REPLAY_BAND_TOLERANCE
     # e is the path's error map, f(x) - y, evaluated here independently with NumPy.
@@ -100,7 +100,7 @@ def test_optimum_is_a_simresult_on_the_same_model_and_path(table1_result):
     assert (h["x"][0], h["y"][0], h["chi"][0]) == pytest.approx(TABLE1_START)
     d = r.to_dict()
     json.dumps(d, allow_nan=False)
-    assert d["effort_lower_bound"] == r.effort_lower_bound and "not a certified minimum" in d["bound_kind"]
+    assert d["effort_best_found"] == r.effort_best_found and "not a certified minimum" in d["bound_kind"]
 
 
 @pytest.mark.parametrize(
@@ -145,7 +145,7 @@ def test_failing_law_is_skipped_and_perturbed_starts_recorded():
     r = solve_ocp(problem, laws=["proposed", "no-such-law"], perturbations=2, refine=False)
     assert "no-such-law" in r.skipped_laws and "unknown law" in r.skipped_laws["no-such-law"]
     assert [s.label for s in r.starts] == ["proposed", "proposed+perturbed#1", "proposed+perturbed#2"]
-    assert r.effort_lower_bound == min(s.objective for s in r.starts if s.success)
+    assert r.effort_best_found == min(s.objective for s in r.starts if s.success)
     assert [g.law for g in r.laws] == ["proposed"]
 
 
@@ -167,7 +167,7 @@ def test_error_map_follows_the_path_parabola():
     assert r.max_band_excursion_m <= 0.2 + REPLAY_BAND_TOLERANCE
     (proposed,) = r.laws
     if proposed.settles_by_deadline:
-        assert r.effort_lower_bound <= proposed.control_effort * (1 + DISCRETISATION_SLACK)
+        assert r.effort_best_found <= proposed.control_effort * (1 + DISCRETISATION_SLACK)
 
 
 def test_front_is_non_increasing_and_below_the_laws(table1_runs):
@@ -208,7 +208,7 @@ def test_benchmark_reports_times_and_the_bound(table1_runs):
     settle_by = b["settle_by_s"]
     feasible = [r.sim.metrics.control_effort for r in table1_runs if r.sim is not None and _settles_by(r.sim.metrics, settle_by)]
     assert feasible, "no law settles by the benchmark's settle-by time"
-    assert 0 < b["effort_lower_bound"] <= min(feasible) * (1 + DISCRETISATION_SLACK)
+    assert 0 < b["effort_best_found"] <= min(feasible) * (1 + DISCRETISATION_SLACK)
 
 
 def _settles_by(metrics, settle_by):
@@ -243,7 +243,7 @@ def test_bound_is_the_effort_of_its_controls_integrated_independently(table1_res
         nodes.append(z[:3].copy())
     nodes = np.array(nodes).T
     # The effort integral of the controls is the bound (one RK4 step per 0.04 s interval: agreement to ~1e-10).
-    assert z[3] == pytest.approx(r.effort_lower_bound, rel=1e-8)
+    assert z[3] == pytest.approx(r.effort_best_found, rel=1e-8)
     # The NLP's node states are the flown trajectory (shooting defects closed).
     np.testing.assert_allclose(nodes, r.states, atol=1e-6)
     # The band holds at every node from t_s on, with e = f(x) - y written out here.
@@ -299,7 +299,7 @@ def test_result_repr_is_short_and_plot_keeps_the_backend(table1_result):
     r = table1_result
     text = repr(r)
     assert "\n" not in text and len(text) < 300 and "array" not in text
-    assert f"{r.effort_lower_bound:.6g}" in text and r.best_start in text
+    assert f"{r.effort_best_found:.6g}" in text and r.best_start in text
     backend = matplotlib.get_backend()
     fig = r.plot()
     assert matplotlib.get_backend() == backend
@@ -321,11 +321,11 @@ def test_cli_ocp_json(capsys, table1_result):
     assert main(args) == 0
     out = _strict_json(capsys.readouterr().out)
     assert list(out) == [*table1_result.to_dict(), "law"]  # the CLI prints the result's to_dict() and the --law's row
-    for key in ("effort_lower_bound", "solver_status", "solve_time_s", "build_time_s", "best_start", "discretisation", "laws"):
+    for key in ("effort_best_found", "solver_status", "solve_time_s", "build_time_s", "best_start", "discretisation", "laws"):
         assert key in out
     assert out["solver_status"] == "Solve_Succeeded"
     assert out["discretisation"]["intervals"] == 300 and out["discretisation"]["rel_diff"] < 5e-3
-    assert out["law"]["law"] == "proposed" and out["law"]["control_effort"] > out["effort_lower_bound"]
+    assert out["law"]["law"] == "proposed" and out["law"]["control_effort"] > out["effort_best_found"]
 
 
 def test_cli_ocp_default_horizon_is_the_librarys(capsys):

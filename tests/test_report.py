@@ -207,8 +207,8 @@ def test_optimality_gap_is_a_ratio_to_the_bound(paper_report):
     rows = {row["law"]: row for row in opt["table1"]["laws"]}
     proposed = rows["proposed"]
     assert proposed["settled"] and proposed["bound_at_settling"] > 0
-    assert proposed["effort_over_bound"] == pytest.approx(proposed["control_effort"] / proposed["bound_at_settling"])
-    assert proposed["effort_over_bound"] >= 1.0 - 1e-6  # the law is a feasible point of the problem it is compared with
+    assert proposed["effort_over_best_found"] == pytest.approx(proposed["control_effort"] / proposed["bound_at_settling"])
+    assert proposed["effort_over_best_found"] >= 1.0 - 1e-6  # the law is a feasible point of the problem it is compared with
     assert (paper_report / "figures" / "optimality_table1_front.png").is_file()
 
 

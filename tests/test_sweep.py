@@ -383,4 +383,4 @@ intervals = 150
         (row,) = db.rows()
     metrics, ocp = row["result"]["metrics"], row["result"]["ocp"]
     assert ocp["settle_by_s"] == pytest.approx(metrics["first_settling_time_s"])
-    assert 0 < ocp["effort_lower_bound"] <= metrics["first_effort"] * 1.01 and ocp["gap"] >= 0.99
+    assert 0 < ocp["effort_best_found"] <= metrics["first_effort"] * 1.01 and ocp["gap"] >= 0.99

@@ -157,7 +157,7 @@ def _text(result: OcpResult, start: str, wind: str) -> str:
     lines = [
         f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on path '{problem.spec.text}'"
         f" (start {start}, wind {wind}, {problem.horizon:g} s, N = {problem.intervals})",
-        f"  effort bound:  {result.effort_lower_bound:.2f} m²/s³  ({BOUND_KIND})",
+        f"  effort bound:  {result.effort_best_found:.2f} m²/s³  ({BOUND_KIND})",
         f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
         f"  time:          build {result.build_time_s:.3f} s, solve {result.solve_time_s:.2f} s over {len(result.starts)} starts",
     ]
@@ -171,7 +171,7 @@ def _text(result: OcpResult, start: str, wind: str) -> str:
     for g in result.laws:
         settle = f"{g.settling_time_s:.3f}" if g.settling_time_s is not None else "not settled"
         flag = "" if g.settles_by_deadline else f"  (settles after {settle_by:.4g} s)" if g.settled else ""
-        lines.append(f"  {g.law:<16}{settle:>14}{g.control_effort:>12.2f}{g.ratio_to_bound:>14.3f}{flag}")
+        lines.append(f"  {g.law:<16}{settle:>14}{g.control_effort:>12.2f}{g.ratio_to_best_found:>14.3f}{flag}")
     for name, why in result.skipped_laws.items():
         lines.append(f"  {name:<16} skipped: {why}")
     for warning in (result.curve or {}).get("warnings", []):

@@ -111,7 +111,7 @@ def _show_checks(sec: Section, checks: object) -> None:
                     row["direction"],
                     sec.cell_if([*base, "law_settling_time_s"], "f3"),
                     sec.cell_if([*base, "law_effort"], "f2"),
-                    sec.cell_if([*base, "effort_lower_bound"], "f2"),
+                    sec.cell_if([*base, "effort_best_found"], "f2"),
                     sec.cell_if([*base, "ratio"], "x3"),
                     sec.cell_if([*base, "refinement_rel_diff"], "e3"),
                     row.get("error") or row.get("solver_status") or "",

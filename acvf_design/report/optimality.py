@@ -92,7 +92,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
                 sec.cell([*base, "settling_time_s"], "f4"),
                 sec.cell([*base, "control_effort"], "f2"),
                 sec.cell([*base, "bound_at_settling"], "f2"),
-                sec.cell([*base, "effort_over_bound"], "x3"),
+                sec.cell([*base, "effort_over_best_found"], "x3"),
                 row["note"],
             ]
         )
@@ -171,7 +171,7 @@ def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
     data["proposed"] = {
         "settling_time_s": t_s,
         "control_effort": m.control_effort,
-        "effort_over_bound": m.control_effort / result.effort_lower_bound,
+        "effort_over_best_found": m.control_effort / result.effort_best_found,
     }
     data["join_x_bound_m"] = float(np.interp(t_s, result.trajectory.history["t"], result.trajectory.history["x"]))
     data["join_x_proposed_m"] = float(np.interp(t_s, proposed.sim.history["t"], proposed.sim.history["x"]))
@@ -206,8 +206,8 @@ def _bound_table(sec: Section) -> None:
                 name,
                 sec.cell([*base, "proposed", "settling_time_s"], "f4"),
                 sec.cell([*base, "proposed", "control_effort"], "f2"),
-                sec.cell([*base, "effort_lower_bound"], "f2"),
-                sec.cell([*base, "proposed", "effort_over_bound"], "x3"),
+                sec.cell([*base, "effort_best_found"], "f2"),
+                sec.cell([*base, "proposed", "effort_over_best_found"], "x3"),
                 sec.cell([*base, "discretisation", "rel_diff"], "e3") if disc else "",
                 sec.cell([*base, "solver_status"], "text"),
                 sec.cell([*base, "best_start"], "text"),

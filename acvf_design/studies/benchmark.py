@@ -165,7 +165,7 @@ def _ocp(repeats: int) -> dict[str, Any]:
         "repeats": out["repeats"],
         "intervals": out["intervals"],
         "solver_status": out["solver_status"],
-        "effort_lower_bound": out["effort_lower_bound"],
+        "effort_best_found": out["effort_best_found"],
     }
 
 

@@ -49,14 +49,14 @@ class CurveChecks:
             "|---|---|---|---|---|---|---|---|",
         ]
         for r in self.ocp:
-            if r["effort_lower_bound"] is None:
+            if r["effort_best_found"] is None:
                 lines.append(
                     f"| {r['curve']} | {r['direction']} | {fmt_or_dash(r['law_settling_time_s'], 3)} | {fmt_or_dash(r['law_effort'], 2)} | — | — | — | {r['error']} |"
                 )
                 continue
             rel = r["refinement_rel_diff"]
             lines.append(
-                f"| {r['curve']} | {r['direction']} | {r['law_settling_time_s']:.3f} | {r['law_effort']:.2f} | {r['effort_lower_bound']:.3f} | "
+                f"| {r['curve']} | {r['direction']} | {r['law_settling_time_s']:.3f} | {r['law_effort']:.2f} | {r['effort_best_found']:.3f} | "
                 f"{r['ratio']:.2f} | {'—' if rel is None else f'{100 * rel:.2g} %'} | {r['solver_status']} |"
             )
         lines += ["", "| curve | V1 | Proposition 1 | e²/2 (normalised e) | excluded (named) | composite |", "|---|---|---|---|---|---|"]
@@ -157,7 +157,7 @@ def curve_checks(
         row: dict[str, Any] = {"curve": case.label, "path": case.path, "direction": direction, "law": "proposed", "error": None}
         m = sim.metrics if sim is not None else None
         row.update(law_settling_time_s=m.settling_time_s if m else None, law_effort=m.control_effort if m else None)
-        row.update(effort_lower_bound=None, ratio=None, refinement_rel_diff=None, solver_status=None)
+        row.update(effort_best_found=None, ratio=None, refinement_rel_diff=None, solver_status=None)
         if m is None or not m.settled or m.settling_time_s is None:
             row["error"] = "the law does not settle within the horizon"
             ocp_rows.append(row)
@@ -167,8 +167,8 @@ def curve_checks(
         result = solve_ocp(problem, runs=[LawRun("proposed", sim)], perturbations=1, refine=True)
         ref = result.refinement or {}
         row.update(
-            effort_lower_bound=result.effort_lower_bound,
-            ratio=m.control_effort / result.effort_lower_bound,
+            effort_best_found=result.effort_best_found,
+            ratio=m.control_effort / result.effort_best_found,
             refinement_rel_diff=ref.get("rel_diff"),
             solver_status=result.solver_status,
             settle_by_s=problem.settle_by,
@@ -276,7 +276,7 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
         h, o = sim.history, result.trajectory.history
         ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {sim.metrics.control_effort:.1f} m²/s³)")
-        ax.plot(o["x"], o["y"], lw=1.2, label=f"minimum effort ({result.effort_lower_bound:.1f})")
+        ax.plot(o["x"], o["y"], lw=1.2, label=f"minimum effort ({result.effort_best_found:.1f})")
         ax.plot(h["x"][0], h["y"][0], "ko", ms=4)
         ax.set_title(f"{label}: settle by {result.problem.settle_by:.2f} s (the law's)", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")

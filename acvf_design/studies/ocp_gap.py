@@ -106,7 +106,7 @@ class GapRow:
             "settling_time_s": self.settling_time_s,
             "control_effort": self.control_effort,
             "bound_at_settling": self.bound_at_settling,
-            "effort_over_bound": self.ratio,
+            "effort_over_best_found": self.ratio,
             "note": self.note,
         }
 
@@ -288,7 +288,7 @@ def _solve_point(
         return FrontPoint(t_s, None, str(exc), None, 0, 0.0, 0)
     return FrontPoint(
         t_s,
-        result.effort_lower_bound,
+        result.effort_best_found,
         result.solver_status,
         result.best_start,
         result.iterations,

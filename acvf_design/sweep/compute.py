@@ -135,17 +135,17 @@ def _ocp(spec: Mapping[str, Any], metrics: Mapping[str, Any]) -> dict[str, Any]:
     if settle_by == "law":
         settle_by = metrics.get("first_settling_time_s")
         if settle_by is None or not (0 < settle_by < duration):
-            return {"status": "skipped: the law did not settle from the first start", "effort_lower_bound": None, "gap": None}
+            return {"status": "skipped: the law did not settle from the first start", "effort_best_found": None, "gap": None}
     problem = OcpProblem(spec["path"], float(settle_by), case_starts(spec)[0], _model(spec), horizon=duration, intervals=o["intervals"])
     result = solve_ocp(
         problem, laws=[spec["law"]], law_params={spec["law"]: spec["params"]}, perturbations=o["perturbations"], refine=False
     )
-    bound = result.effort_lower_bound
+    bound = result.effort_best_found
     effort = metrics.get("first_effort")
     return {
         "status": result.solver_status,
         "settle_by_s": float(settle_by),
-        "effort_lower_bound": bound,
+        "effort_best_found": bound,
         "gap": effort / bound if effort is not None and bound else None,
     }
 
@@ -169,7 +169,7 @@ def compute_case(spec: Mapping[str, Any]) -> dict[str, Any]:
             try:
                 result["ocp"] = _ocp(spec, result.get("metrics", {}))
             except AcvfError as exc:  # an infeasible OCP is a result of the case, not a failure of it
-                result["ocp"] = {"status": f"{type(exc).__name__}: {' '.join(str(exc).split())}", "effort_lower_bound": None, "gap": None}
+                result["ocp"] = {"status": f"{type(exc).__name__}: {' '.join(str(exc).split())}", "effort_best_found": None, "gap": None}
         status, error = "ok", None
     except AcvfError as exc:
         status, error = "error", f"{type(exc).__name__}: {' '.join(str(exc).split())}"

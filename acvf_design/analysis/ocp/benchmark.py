@@ -54,7 +54,7 @@ def ocp_benchmark(intervals: int = DEFAULT_INTERVALS, settle_by: float = 4.24, r
         "solve_time_s": _spread(solves),
         "build_plus_solve_s": _spread(totals),
         "warm_start_simulation_s": warm_time,
-        "effort_lower_bound": outcome.objective,
+        "effort_best_found": outcome.objective,
         "solver_status": outcome.status,
         "iterations": outcome.iterations,
     }

@@ -176,7 +176,7 @@ def _result(
     gaps, skipped = law_gaps(runs, best.objective, problem.settle_by)
     return OcpResult(
         problem=problem,
-        effort_lower_bound=best.objective,
+        effort_best_found=best.objective,
         solver_status=best.status,
         iterations=best.iterations,
         build_time_s=tr.build_time_s,

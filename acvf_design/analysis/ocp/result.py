@@ -33,7 +33,7 @@ class LawGap:
         Its settling time (s), ``None`` when it did not settle.
     control_effort
         Its ``∫ a_u² dt`` (m²/s³).
-    ratio_to_bound
+    ratio_to_best_found
         ``control_effort`` / the bound.
     settles_by_deadline
         It settled by the problem's settle-by time (its run is then a feasible point, up to the discretisation).
@@ -43,7 +43,7 @@ class LawGap:
     settled: bool
     settling_time_s: float | None
     control_effort: float
-    ratio_to_bound: float
+    ratio_to_best_found: float
     settles_by_deadline: bool
 
     def to_dict(self) -> dict[str, Any]:
@@ -54,7 +54,7 @@ class LawGap:
                 "settled": self.settled,
                 "settling_time_s": self.settling_time_s,
                 "control_effort": self.control_effort,
-                "ratio_to_bound": self.ratio_to_bound,
+                "ratio_to_best_found": self.ratio_to_best_found,
                 "settles_by_deadline": self.settles_by_deadline,
             }
         )
@@ -82,7 +82,7 @@ class OcpResult:
     ----------
     problem
         The request solved.
-    effort_lower_bound
+    effort_best_found
         The best objective ``J`` over the converged starts (m²/s³) — a local optimum, see :data:`BOUND_KIND`.
     solver_status, iterations
         IPOPT's status and iteration count for the start that gave it.
@@ -114,7 +114,7 @@ class OcpResult:
     """
 
     problem: OcpProblem
-    effort_lower_bound: float
+    effort_best_found: float
     solver_status: str
     iterations: int
     build_time_s: float
@@ -133,7 +133,7 @@ class OcpResult:
     def __repr__(self) -> str:
         p = self.problem
         return (
-            f"OcpResult(bound={self.effort_lower_bound:.6g} m²/s³ on {p.spec.text!r}, settle_by={p.settle_by:.4g} s, "
+            f"OcpResult(bound={self.effort_best_found:.6g} m²/s³ on {p.spec.text!r}, settle_by={p.settle_by:.4g} s, "
             f"T={p.horizon:g} s, N={p.intervals}, {self.solver_status} in {self.iterations} iterations, "
             f"best start {self.best_start!r} of {len(self.starts)}, {len(self.laws)} laws)"
         )
@@ -144,7 +144,7 @@ class OcpResult:
         traj = self.trajectory.metrics
         return jsonable(
             {
-                "effort_lower_bound": self.effort_lower_bound,
+                "effort_best_found": self.effort_best_found,
                 "bound_kind": BOUND_KIND,
                 "solver_status": self.solver_status,
                 "iterations": self.iterations,
@@ -188,7 +188,7 @@ class OcpResult:
         else:
             fig = ax.figure
         h = self.trajectory.history
-        ax.plot(h["t"], h["a_u"], "k-", lw=1.2, label=f"minimum effort, J = {self.effort_lower_bound:.4g} m²/s³")
+        ax.plot(h["t"], h["a_u"], "k-", lw=1.2, label=f"minimum effort, J = {self.effort_best_found:.4g} m²/s³")
         ax.axvline(self.problem.settle_by, color="0.5", ls="--", lw=1.0, label=f"settle by {self.problem.settle_by:.4g} s")
         ax.set(xlabel="t (s)", ylabel="a_u (m/s²)", xlim=(0.0, float(h["t"][-1])))
         ax.set_title(f"minimum-effort bound on {self.problem.spec.text}", fontsize=9)
