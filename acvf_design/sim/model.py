@@ -29,12 +29,18 @@ class Model:
         ψ_w in radians, the direction the air moves toward, from +x counter-clockwise.
     a_max
         Limit on |a_u| = |v_g χ̇| in m/s² (minimum turn radius v_g²/a_max); ``None`` for none (the paper).
+    bank_limit
+        Limit φ_max on the bank angle of a coordinated turn, radians in (0, π/2); ``None`` for none (the paper).
+    roll_tau
+        Time constant τ_φ of a first-order roll lag, s; 0 for an instantaneous bank (the default).
     """
 
     airspeed: float = 10.0
     wind_speed: float = 5.0
     wind_direction: float = math.radians(30.0)
     a_max: float | None = None
+    bank_limit: float | None = None
+    roll_tau: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.airspeed) and self.airspeed > 0):
@@ -50,6 +56,10 @@ class Model:
             raise ParameterError("wind direction must be finite")
         if self.a_max is not None and not (math.isfinite(self.a_max) and self.a_max > 0):
             raise ParameterError(f"a_max must be positive, got {self.a_max:g} m/s^2")
+        if self.bank_limit is not None and not (math.isfinite(self.bank_limit) and 0 < self.bank_limit < math.pi / 2):
+            raise ParameterError(f"bank limit must be between 0 and 90 degrees, got {math.degrees(self.bank_limit):g} deg")
+        if not (math.isfinite(self.roll_tau) and self.roll_tau >= 0):
+            raise ParameterError(f"roll time constant must be non-negative, got {self.roll_tau:g} s")
 
     @classmethod
     def from_degrees(cls, airspeed: float, wind_speed: float, wind_direction_deg: float, a_max: float | None = None) -> Model:
@@ -77,6 +87,27 @@ def heading(chi: Any, v_g: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any
     """Air-relative heading ψ_a that gives course chi (eq. (2) solved for ψ_a)."""
     atan2 = getattr(xp, "atan2", None) or xp.arctan2
     return atan2(v_g * xp.sin(chi) - wind_y, v_g * xp.cos(chi) - wind_x)
+
+
+#: Standard gravity, m/s².
+GRAVITY = 9.80665
+
+
+def crab_cosine(chi: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np) -> Any:
+    """cos(χ − ψ), ψ the air-relative heading that gives course χ: ``sqrt(v_a² − (w×c)²) / v_a`` (> 0 below v_w < v_a)."""
+    cross = wind_x * xp.sin(chi) - wind_y * xp.cos(chi)
+    return xp.sqrt(airspeed**2 - cross**2) / airspeed
+
+
+def bank_command(chi_dot: Any, v_g: Any, cos_crab: Any, xp: Any = np) -> Any:
+    """The bank φ_c = atan(v_g χ̇ / (g cos(χ − ψ))) of a coordinated turn that gives course rate χ̇ (radians)."""
+    atan = getattr(xp, "atan", None) or xp.arctan
+    return atan(v_g * chi_dot / (GRAVITY * cos_crab))
+
+
+def bank_course_rate(phi: Any, v_g: Any, cos_crab: Any, xp: Any = np) -> Any:
+    """χ̇ = (g / v_g) tan φ cos(χ − ψ): the course rate a coordinated turn at bank φ gives (rad/s)."""
+    return GRAVITY / v_g * xp.tan(phi) * cos_crab
 
 
 def course_rate(chi: Any, chi_c: Any, alpha: Any, v_g: Any, a_max: float | None = None, xp: Any = np) -> Any:
