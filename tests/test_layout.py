@@ -22,6 +22,7 @@ LAYERS = [
     ("geometry",),
     ("laws",),
     ("sim",),
+    ("sixdof",),
     ("analysis",),
     ("studies",),
     ("sweep",),
