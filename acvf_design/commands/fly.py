@@ -1,0 +1,183 @@
+"""``acvf fly``: fly a law on a path on a JSBSim 6-DoF airframe, with the kinematic run from the same start beside it."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from acvf_design.commands.common import (
+    AlphaOption,
+    EpsOption,
+    EtaOption,
+    JsonOption,
+    KOption,
+    ParamOption,
+    PathOption,
+    StartOption,
+    WindOption,
+    emit,
+    gather_params,
+    parse_start,
+    parse_wind,
+)
+from acvf_design.errors import ParameterError
+
+ORDER = 25
+
+_ROWS = (
+    ("settling_time_2m_s", "settling to ±2 m (s)"),
+    ("settling_time_5m_s", "settling to ±5 m (s)"),
+    ("rms_after_settling_m", "RMS |e| after ±2 m (m)"),
+    ("max_after_settling_m", "max |e| after ±2 m (m)"),
+    ("rms_final_third_m", "RMS |e| last third (m)"),
+    ("max_final_third_m", "max |e| last third (m)"),
+    ("bank_saturation_fraction", "time at the bank limit"),
+    ("peak_bank_deg", "peak |bank| (deg)"),
+    ("altitude_excursion_m", "altitude excursion (m)"),
+    ("airspeed_excursion_mps", "airspeed excursion (m/s)"),
+    ("peak_sideslip_deg", "peak |sideslip| (deg)"),
+)
+
+
+def read_gains(path: Path, law: str) -> dict[str, float]:
+    """Law gains from a JSON file ``{"gains": {NAME: VALUE}}`` (as ``acvf tune --json`` writes), or per law ``{"gains": {LAW: {...}}}``."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"--gains {str(path)!r}: cannot read a JSON object ({exc})") from None
+    gains = data.get("gains") if isinstance(data, dict) else None
+    if not isinstance(gains, dict):
+        raise ParameterError(f'--gains {str(path)!r} needs a JSON object with a "gains" object')
+    if gains and all(isinstance(v, dict) for v in gains.values()):
+        gains = gains.get(law, {})
+    elif isinstance(data.get("law"), str) and data["law"] != law:
+        return {}
+    try:
+        return {str(k): float(v) for k, v in gains.items()}
+    except (TypeError, ValueError):
+        raise ParameterError(f"--gains {str(path)!r}: every gain must be a number") from None
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        return f"{value:.3g}"
+    return str(value)
+
+
+def _text(result: Any) -> str:
+    d = result.to_dict()
+    lines = [
+        f"{d['law']} on y = {d['path']} ({d['setup']['aircraft']}, {d['setup']['airspeed']:g} m/s, turbulence {d['setup']['turbulence']})"
+    ]
+    lines += [f"  {note}" for note in d["notes"]]
+    lines.append(f"  {'':28s} {'kinematic':>10s} {'6-DoF':>10s}")
+    kin = d["kinematic"] or {}
+    for key, label in _ROWS:
+        lines.append(f"  {label:28s} {_fmt(kin.get(key)):>10s} {_fmt(d['sixdof'].get(key)):>10s}")
+    lines.append(f"  wall time {d['wall_time_s']:.2f} s")
+    return "\n".join(lines)
+
+
+def fly(
+    path: PathOption = "10*sin(0.05*x)",
+    aircraft: Annotated[
+        str, typer.Option("--aircraft", help="J3Cub, c172p, c172x, or the path of your own JSBSim aircraft folder.")
+    ] = "J3Cub",
+    airspeed: Annotated[float | None, typer.Option("--airspeed", help="Airspeed (m/s); default the airframe's cruise speed.")] = None,
+    wind: WindOption = "5,30",
+    start: StartOption = "-100,-20,90",
+    altitude: Annotated[float, typer.Option("--altitude", help="Altitude held (m above the terrain at 0 m).")] = 300.0,
+    duration: Annotated[float, typer.Option("--duration", help="Flight time (s).")] = 60.0,
+    law: Annotated[
+        str, typer.Option("--law", help="Guidance law (see `acvf laws`), or `all` for every law with the paper's gains.")
+    ] = "proposed",
+    k: KOption = None,
+    eta: EtaOption = None,
+    eps: EpsOption = None,
+    alpha: AlphaOption = None,
+    param: ParamOption = None,
+    gains: Annotated[Path | None, typer.Option("--gains", help='Law gains from a JSON file {"gains": {...}} (e.g. tuned ones).')] = None,
+    bank_limit: Annotated[float, typer.Option("--bank-limit", help="Bank limit φ_max (deg).")] = 30.0,
+    turbulence: Annotated[str, typer.Option("--turbulence", help="none, light, moderate or severe (JSBSim's Dryden model).")] = "none",
+    seed: Annotated[int, typer.Option("--seed", help="Random seed of the turbulence.")] = 0,
+    scale: Annotated[
+        str | None,
+        typer.Option("--scale", help="auto: scale path, start and gains from 10 m/s to the airspeed by s = (V/10)²; or a number s."),
+    ] = None,
+    rate: Annotated[float, typer.Option("--rate", help="Guidance and inner-loop rate (Hz); JSBSim runs at 100 Hz.")] = 50.0,
+    backend: Annotated[
+        str, typer.Option("--backend", help="How the generated guidance runs: compiled (C via ctypes), math or numpy.")
+    ] = "compiled",
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (track, error, bank) here (PNG or SVG).")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Fly a law on a path on a JSBSim 6-DoF airframe (trimmed in wind, own inner loop) beside the kinematic model."""
+    from acvf_design.laws import get_law, law_names
+    from acvf_design.sixdof.aircraft import BUNDLED
+    from acvf_design.sixdof.fly import FlightSetup
+    from acvf_design.sixdof.fly import fly as run
+
+    began = time.perf_counter()
+    if airspeed is None:
+        airspeed = BUNDLED[aircraft].default_airspeed if aircraft in BUNDLED else 25.0
+    speed, direction = parse_wind(wind)
+    if backend not in ("compiled", "math", "numpy"):
+        raise ParameterError(f"--backend must be compiled, math or numpy, got {backend!r}")
+    setup = FlightSetup(
+        aircraft=aircraft,
+        airspeed=airspeed,
+        wind_speed=speed,
+        wind_direction=math.radians(direction),
+        altitude=altitude,
+        duration=duration,
+        bank_limit=math.radians(bank_limit),
+        turbulence=turbulence,
+        seed=seed,
+        guidance_rate=rate,
+        backend=backend,
+    )
+    scale_value: float | str | None = None
+    if scale is not None and scale != "none":
+        try:
+            scale_value = "auto" if scale == "auto" else float(scale)
+        except ValueError:
+            raise ParameterError(f"--scale must be auto, none or a number, got {scale!r}") from None
+    laws = law_names() if law == "all" else [law]
+    named = {"k": k, "eta": eta, "eps": eps, "alpha": alpha}
+    results = []
+    for name in laws:
+        law_obj = get_law(name)
+        names = tuple(p.name for p in law_obj.params)
+        params = read_gains(gains, name) if gains is not None else {}
+        if law == "all":
+            params = {key: value for key, value in params.items() if key in names}
+        else:
+            params.update(gather_params(names, named, param))
+        results.append(run(path, law_obj, parse_start(start), setup, params, scale=scale_value))
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")  # the command line only writes the figure to a file
+        from acvf_design.sim.plotting import save_figure
+
+        save_figure(results[0].plot(), plot)
+    wall = time.perf_counter() - began
+    if law == "all":
+        payload: dict[str, Any] = {"laws": [r.to_dict() for r in results], "wall_time_s": wall}
+        if gains is None:
+            payload["gains"] = "each law's defaults (the paper's gains); pass --gains FILE.json for tuned ones"
+    else:
+        payload = {**results[0].to_dict(), "wall_time_s": wall}
+    emit(payload, as_json, "\n\n".join(_text(r) for r in results) + f"\n(total wall time {wall:.2f} s)")
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``fly`` to ``app``."""
+    app.command()(fly)

@@ -1,0 +1,358 @@
+"""Fly a law on a path on a JSBSim airframe, with the kinematic run from the same start beside it.
+
+The guidance is evaluated by the **generated code** a user would embed (by default the compiled C, called
+through ctypes: :func:`acvf_design.codegen.load.load_program` with ``backend="compiled"``) at
+``guidance_rate`` (50 Hz), JSBSim steps at ``fdm_rate`` (100 Hz). The law's course-rate command
+χ̇_c = α(χ_c − χ) becomes the bank of a coordinated turn, φ_c = atan(v_g χ̇_c / (g cos(χ − ψ))), limited to
+φ_max (:func:`acvf_design.sim.model.bank_command`, the conversion of the bank-limited kinematic model), and
+the inner loop of :mod:`acvf_design.sixdof.inner_loop` flies it. The aircraft is trimmed in the steady wind
+at the start state (:mod:`acvf_design.sixdof.trim`); turbulence is JSBSim's own MIL-F-8785C Dryden model.
+Every frame conversion is in :mod:`acvf_design.sixdof.frames`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from acvf_design.codegen.load import load_program
+from acvf_design.errors import InfeasibleError, ParameterError
+from acvf_design.laws import Law
+from acvf_design.laws.derive import Derivation
+from acvf_design.paths import PathSpec, parse_path
+from acvf_design.sim.loop import check_params, raise_undefined, resolve
+from acvf_design.sim.model import Model, bank_command, crab_cosine
+from acvf_design.sim.simulate import simulate
+from acvf_design.sixdof.aircraft import open_fdm
+from acvf_design.sixdof.frames import FT, bank_from_roll, latlon_to_local, ne_to_xy, roll_from_bank, wrap
+from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
+from acvf_design.sixdof.metrics import run_metrics
+from acvf_design.sixdof.result import FlightResult
+from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
+from acvf_design.sixdof.trim import trim
+
+#: Turbulence levels: ``{name: (MIL-F-8785C wind speed at 20 ft, kt; probability-of-exceedance index)}``.
+TURBULENCE = {"none": None, "light": (15.0, 3), "moderate": (30.0, 4), "severe": (45.0, 6)}
+#: JSBSim's ``atmosphere/turb-type`` of the MIL-F-8785C Dryden model.
+TURB_TYPE_MILSPEC_DRYDEN = 3
+#: The kinematic run's RK4 step, s (the ±2 m and ±5 m metrics are converged at it).
+KINEMATIC_DT = 0.01
+#: Below this height above the ground (m) a run is stopped: the airframe is not flying the path any more.
+MIN_HEIGHT = 20.0
+
+
+@dataclass(frozen=True)
+class FlightSetup:
+    """Where and how to fly (SI units, angles in radians).
+
+    Attributes
+    ----------
+    aircraft
+        A bundled model (``J3Cub``, ``c172p``, ``c172x``) or the path of an aircraft folder.
+    airspeed
+        Trimmed airspeed, m/s.
+    wind_speed, wind_direction
+        Steady wind, m/s, and the direction the air moves toward (rad, CCW from +x).
+    altitude
+        Altitude held, m above sea level (the terrain is at 0 m).
+    duration
+        Flight time, s.
+    bank_limit
+        φ_max, rad.
+    turbulence
+        ``none``, ``light``, ``moderate`` or ``severe``.
+    seed
+        JSBSim's random seed (turbulence repeats with it).
+    guidance_rate, fdm_rate
+        Hz of the guidance and inner loop, and of JSBSim.
+    backend
+        How the generated guidance is evaluated: ``compiled`` (C through ctypes), ``math`` or ``numpy``.
+    gains
+        Inner-loop gains.
+    """
+
+    aircraft: str = "J3Cub"
+    airspeed: float = 25.0
+    wind_speed: float = 5.0
+    wind_direction: float = math.radians(30.0)
+    altitude: float = 300.0
+    duration: float = 60.0
+    bank_limit: float = math.radians(30.0)
+    turbulence: str = "none"
+    seed: int = 0
+    guidance_rate: float = 50.0
+    fdm_rate: float = 100.0
+    backend: str = "compiled"
+    gains: InnerLoopGains = field(default_factory=InnerLoopGains)
+
+    def __post_init__(self) -> None:
+        Model(self.airspeed, self.wind_speed, self.wind_direction, bank_limit=self.bank_limit)  # the common checks
+        if self.turbulence not in TURBULENCE:
+            raise ParameterError(f"turbulence must be one of {', '.join(TURBULENCE)}, got {self.turbulence!r}")
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"duration must be positive, got {self.duration:g} s")
+        if not (math.isfinite(self.altitude) and self.altitude > 2 * MIN_HEIGHT):
+            raise ParameterError(f"altitude must be above {2 * MIN_HEIGHT:g} m, got {self.altitude:g} m")
+        if not (self.guidance_rate > 0 and self.fdm_rate > 0):
+            raise ParameterError("guidance and JSBSim rates must be positive")
+        ratio = self.fdm_rate / self.guidance_rate
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ParameterError(
+                f"JSBSim rate {self.fdm_rate:g} Hz must be a whole multiple of the guidance rate {self.guidance_rate:g} Hz"
+            )
+
+    @property
+    def wind(self) -> tuple[float, float]:
+        """(w_x, w_y), m/s."""
+        return self.wind_speed * math.cos(self.wind_direction), self.wind_speed * math.sin(self.wind_direction)
+
+    @property
+    def model(self) -> Model:
+        """The bank-limited kinematic model of the same flight."""
+        return Model(self.airspeed, self.wind_speed, self.wind_direction, bank_limit=self.bank_limit)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict (angles in degrees)."""
+        out = asdict(self)
+        out["wind_direction_deg"] = math.degrees(out.pop("wind_direction"))
+        out["bank_limit_deg"] = math.degrees(out.pop("bank_limit"))
+        return out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A law on a path from a start with its parameters, after any scaling (what both runs fly).
+
+    Attributes
+    ----------
+    derivation
+        The law derived on the (scaled) path.
+    start
+        ``(x, y, chi)``, m, m, rad.
+    params
+        The law parameters flown.
+    scale
+        The length scale applied (1 for none).
+    notes
+        What the scaling changed, for people.
+    """
+
+    derivation: Derivation
+    start: tuple[float, float, float]
+    params: dict[str, float]
+    scale: float = 1.0
+    notes: tuple[str, ...] = ()
+
+
+def scenario(
+    path: PathSpec | str,
+    law: Law | str,
+    start: Sequence[float],
+    airspeed: float,
+    params: Mapping[str, float] | None = None,
+    scale: float | str | None = None,
+) -> Scenario:
+    """The law on ``path`` from ``start``, scaled when asked (``scale="auto"``: s = (V/10)²; a number: that s).
+
+    Parameters given explicitly are scaled with the law's defaults (they are read as values for 10 m/s).
+    """
+    spec = parse_path(path) if isinstance(path, str) else path
+    s = 1.0
+    notes: list[str] = []
+    if scale is not None:
+        s = auto_scale(airspeed) if scale == "auto" else float(scale)
+        if not (math.isfinite(s) and s > 0):
+            raise ParameterError(f"scale must be 'auto' or a positive number, got {scale!r}")
+    if s != 1.0:
+        scaled = scale_path(spec, s)
+        notes.append(f"scaled by s = {s:.6g} (lengths x s, time x {time_scale(s):.4g}): path y = {spec.text} -> {scaled.text}")
+        spec = scaled
+        start = scale_start(tuple(start), s)  # type: ignore[arg-type]
+    derivation = resolve(spec, law)
+    program = derivation.program
+    given = dict(params or {})
+    full = {p.name: float(given.get(p.name, p.default)) for p in program.params if p.name not in ("w_x", "w_y")}
+    unknown = set(given) - set(program.param_names)
+    if unknown:
+        raise ParameterError(f"law {derivation.law.name!r} has no parameter(s) {', '.join(sorted(unknown))}")
+    if s != 1.0:
+        full, changed = scale_params(full, {p.name: p.description for p in program.params}, s)
+        notes.append("gains for dynamic similarity (k x 1/s, rates x 10/V, eps kept): " + ("; ".join(changed) or "none changed"))
+    x0, y0, chi0 = (float(v) for v in start)
+    return Scenario(derivation, (x0, y0, chi0), full, s, tuple(notes))
+
+
+def _set_turbulence(fdm: Any, level: str) -> None:
+    spec = TURBULENCE[level]
+    if spec is None:
+        fdm["atmosphere/turb-type"] = 0
+        return
+    w20_kt, severity = spec
+    fdm["atmosphere/turb-type"] = TURB_TYPE_MILSPEC_DRYDEN
+    fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_kt * 1852.0 / 3600.0 / FT
+    fdm["atmosphere/turbulence/milspec/severity"] = severity
+
+
+def _state(fdm: Any, origin: tuple[float, float, float, float]) -> dict[str, float]:
+    """The measured state in the toolkit's frame and SI units (the loop's only reader of JSBSim)."""
+    lat0, lon0, x0, y0 = origin
+    radius = fdm["position/radius-to-vehicle-ft"] * FT  # Earth radius + altitude
+    dx, dy = latlon_to_local(fdm["position/lat-gc-rad"], fdm["position/long-gc-rad"], lat0, lon0, radius)
+    vx, vy = ne_to_xy(fdm["velocities/v-north-fps"] * FT, fdm["velocities/v-east-fps"] * FT)
+    return {
+        "x": x0 + dx,
+        "y": y0 + dy,
+        "chi": math.atan2(vy, vx),
+        "v_g": math.hypot(vx, vy),
+        "phi": fdm["attitude/phi-rad"],
+        "theta": fdm["attitude/theta-rad"],
+        "p": fdm["velocities/p-rad_sec"],
+        "q": fdm["velocities/q-rad_sec"],
+        "r": fdm["velocities/r-rad_sec"],
+        "beta": fdm["aero/beta-rad"],
+        "h": fdm["position/h-sl-ft"] * FT,
+        "h_dot": -fdm["velocities/v-down-fps"] * FT,
+        "airspeed": fdm["velocities/vtrue-fps"] * FT,
+    }
+
+
+_RECORDED = ("t", "x", "y", "chi", "e", "bank_cmd", "bank", "saturated", "h", "airspeed", "beta")
+
+
+def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Fly ``sc`` on the airframe of ``setup``; returns the histories (at the guidance rate) and the trim.
+
+    Raises
+    ------
+    InfeasibleError
+        When the trim fails or the airframe loses the altitude it holds (below :data:`MIN_HEIGHT`).
+    PathDomainError
+        When the guidance is undefined where the airframe flies.
+    """
+    fdm = open_fdm(setup.aircraft, 1.0 / setup.fdm_rate)
+    fdm["simulation/randomseed"] = int(setup.seed)
+    x0, y0, chi0 = sc.start
+    wx, wy = setup.wind
+    state_trim = trim(fdm, setup.airspeed, (wx, wy), chi0, setup.altitude)
+    if math.hypot(state_trim.wind[0] - wx, state_trim.wind[1] - wy) > 0.05:
+        raise InfeasibleError(f"JSBSim holds wind {state_trim.wind} m/s after the trim, not the {(wx, wy)} asked for")
+    _set_turbulence(fdm, setup.turbulence)
+    origin = (fdm["position/lat-gc-rad"], fdm["position/long-gc-rad"], x0, y0)
+    guidance = load_program(sc.derivation.program, backend=setup.backend)
+    params = check_params(sc.derivation, sc.params, wind=(wx, wy))
+    stateful = "w_prev" in {s.name for s in sc.derivation.program.inputs}
+    w_prev = None
+    dt = 1.0 / setup.guidance_rate
+    substeps = int(round(setup.fdm_rate / setup.guidance_rate))
+    loop = InnerLoop(setup.gains, state_trim, dt)
+    n = int(round(setup.duration / dt))
+    rec = {key: np.empty(n + 1) for key in _RECORDED}
+    alpha = params["alpha"]
+    for i in range(n + 1):
+        s = _state(fdm, origin)
+        if stateful and w_prev is None:
+            from acvf_design.geometry.parametric import closest_parameter
+
+            w_prev = closest_parameter(sc.derivation.spec, s["x"], s["y"])
+        extra = (w_prev,) if stateful else ()
+        terms = guidance(s["x"], s["y"], s["chi"], s["v_g"], *extra, **params)
+        e, chi_c = float(np.asarray(terms["e"])), float(np.asarray(terms["chi_c"]))
+        if not (math.isfinite(e) and math.isfinite(chi_c)):
+            raise_undefined(sc.derivation, (s["x"], s["y"]), i * dt)
+        if stateful:
+            w_prev = float(np.asarray(terms["w_star"]))
+        chi_dot_c = alpha * wrap(chi_c - s["chi"])
+        cos_crab = crab_cosine(s["chi"], setup.airspeed, wx, wy, math)
+        bank_c = bank_command(chi_dot_c, s["v_g"], cos_crab, math)
+        saturated = abs(bank_c) >= setup.bank_limit
+        bank_c = max(-setup.bank_limit, min(setup.bank_limit, bank_c))
+        for key, value in (("t", i * dt), ("e", e), ("bank_cmd", bank_c), ("bank", bank_from_roll(s["phi"])), ("saturated", saturated)):
+            rec[key][i] = value
+        for key in ("x", "y", "chi", "h", "airspeed", "beta"):
+            rec[key][i] = s[key]
+        if s["h"] < MIN_HEIGHT:
+            raise InfeasibleError(
+                f"the airframe lost its altitude (h = {s['h']:.0f} m at t = {i * dt:g} s): the inner loop cannot fly this"
+            )
+        if i == n:
+            break
+        cmd = loop.command(s, roll_from_bank(bank_c))
+        fdm["fcs/aileron-cmd-norm"] = cmd["aileron"]
+        fdm["fcs/elevator-cmd-norm"] = cmd["elevator"]
+        fdm["fcs/rudder-cmd-norm"] = cmd["rudder"]
+        fdm["fcs/throttle-cmd-norm"] = cmd["throttle"]
+        for _ in range(substeps):
+            fdm.run()
+    return rec, state_trim.to_dict()
+
+
+def fly_kinematic(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
+    """The kinematic run of ``sc`` from the same start (bank-limited model, RK4 at :data:`KINEMATIC_DT`)."""
+    model = setup.model
+    dt = KINEMATIC_DT
+    duration = round(setup.duration / dt) * dt
+    result = simulate(sc.derivation, start=sc.start, model=model, params=sc.params, duration=duration, dt=dt)
+    h = result.history
+    if "phi" in h and "bank_saturated" in h:  # the bank-limited simulator records the bank flown and where it was clipped
+        bank, saturated = h["phi"], h["bank_saturated"] > 0.5
+    else:
+        wx, wy = model.wind
+        bank = bank_command(h["chi_dot"], h["v_g"], crab_cosine(h["chi"], model.airspeed, wx, wy))
+        saturated = np.abs(bank) >= setup.bank_limit * (1 - 1e-9)
+    return {"t": h["t"], "x": h["x"], "y": h["y"], "chi": h["chi"], "e": h["e"], "bank": bank, "saturated": saturated}
+
+
+def fly(
+    path: PathSpec | str,
+    law: Law | str = "proposed",
+    start: Sequence[float] = (-100.0, -20.0, math.pi / 2),
+    setup: FlightSetup | None = None,
+    params: Mapping[str, float] | None = None,
+    scale: float | str | None = None,
+    kinematic: bool = True,
+) -> FlightResult:
+    """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` (m, m, rad) on a JSBSim airframe, and kinematically beside it.
+
+    ``scale`` (``"auto"`` or a number) scales the path, the start and the gains for dynamic similarity
+    (:mod:`acvf_design.sixdof.scaling`); ``params`` are then read as the values for 10 m/s.
+    """
+    began = time.perf_counter()
+    setup = setup or FlightSetup()
+    sc = scenario(path, law, start, setup.airspeed, params, scale)
+    rec, trim_state = fly_sixdof(sc, setup)
+    targets = (trim_state["altitude"], trim_state["airspeed"])
+    six = run_metrics(rec["t"], rec["e"], rec["bank"], rec["saturated"], rec["h"], rec["airspeed"], rec["beta"], targets)
+    kin_rec = kin = None
+    notes = list(sc.notes)
+    if kinematic:
+        kin_rec = fly_kinematic(sc, setup)
+        kin = run_metrics(kin_rec["t"], kin_rec["e"], kin_rec["bank"], kin_rec["saturated"])
+        if kin.peak_bank_deg > math.degrees(setup.bank_limit) + 0.01:
+            notes.append(
+                f"the kinematic model flew a {kin.peak_bank_deg:.1f} deg bank, beyond the {math.degrees(setup.bank_limit):g} deg limit: "
+                "its simulator does not limit the bank (the saturation fraction is the time the law asked for more)"
+            )
+    return FlightResult(
+        path=sc.derivation.spec.text,
+        law=sc.derivation.law.name,
+        params=sc.params,
+        start=sc.start,
+        scale=sc.scale,
+        notes=tuple(notes),
+        setup=setup,
+        trim=trim_state,
+        sixdof=six,
+        kinematic=kin,
+        sixdof_history=rec,
+        kinematic_history=kin_rec,
+        spec=sc.derivation.spec,
+        wall_time_s=time.perf_counter() - began,
+    )
+
+
+__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "fly", "fly_kinematic", "fly_sixdof", "scenario"]

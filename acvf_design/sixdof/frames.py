@@ -1,0 +1,104 @@
+"""The one place frames are converted between the toolkit (x/y, angles CCW from +x) and JSBSim (north-east-down).
+
+The toolkit's frame is flat, x/y in metres, with the course χ and the wind direction measured from +x
+counter-clockwise. JSBSim works in north-east-down (NED) with headings and courses clockwise from north,
+in feet and ft/s. Here the toolkit's **+x is east and +y is north**, so
+
+- a position ``(x, y)`` is ``(east, north)``, and ``north = y``, ``east = x``;
+- an angle χ (CCW from +x) is the NED angle ``π/2 − χ`` (clockwise from north), and back the same way;
+- a bank φ is the NED roll (right wing down positive); a *left* turn in the toolkit (χ̇ > 0) is a
+  negative NED roll, so the toolkit's signed bank is ``−roll``;
+- latitude/longitude become local metres on a sphere of radius R + h (Earth radius plus altitude):
+  leaving the altitude out costs about 0.15 ppm per metre of altitude, as large as the tracking error
+  measured at a few km from the origin.
+
+Nothing else in :mod:`acvf_design.sixdof` converts a frame or a unit.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Metres per foot.
+FT = 0.3048
+#: Knots to m/s.
+KT = 1852.0 / 3600.0
+
+
+def ft_to_m(value: float) -> float:
+    """Feet (or ft/s) to metres (or m/s)."""
+    return value * FT
+
+
+def m_to_ft(value: float) -> float:
+    """Metres (or m/s) to feet (or ft/s)."""
+    return value / FT
+
+
+def wrap(angle: float) -> float:
+    """``angle`` wrapped to (−π, π]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def course_to_ned(chi: float) -> float:
+    """Toolkit angle χ (rad, CCW from +x = east) → NED angle (rad, clockwise from north), in [0, 2π)."""
+    return (math.pi / 2 - chi) % (2 * math.pi)
+
+
+def course_from_ned(psi: float) -> float:
+    """NED angle (rad, clockwise from north) → toolkit angle (rad, CCW from +x = east), in (−π, π]."""
+    return wrap(math.pi / 2 - psi)
+
+
+def xy_to_ne(x: float, y: float) -> tuple[float, float]:
+    """Toolkit ``(x, y)`` → ``(north, east)`` (any unit: vectors convert the same way)."""
+    return y, x
+
+
+def ne_to_xy(north: float, east: float) -> tuple[float, float]:
+    """``(north, east)`` → toolkit ``(x, y)``."""
+    return east, north
+
+
+def bank_from_roll(roll: float) -> float:
+    """NED roll φ (right wing down positive) → the toolkit's signed bank (positive turns left, CCW)."""
+    return -roll
+
+
+def roll_from_bank(bank: float) -> float:
+    """The toolkit's signed bank (positive turns left) → NED roll (right wing down positive)."""
+    return -bank
+
+
+def latlon_to_local(lat: float, lon: float, lat0: float, lon0: float, radius: float) -> tuple[float, float]:
+    """Geocentric latitude/longitude (rad) → toolkit ``(x, y)`` in metres about the origin ``(lat0, lon0)``.
+
+    ``radius`` is the distance from the Earth's centre to the vehicle (Earth radius **plus altitude**), m.
+    The map is the local tangent plane's: north = (lat − lat0)·r, east = (lon − lon0)·r·cos(lat0).
+    """
+    north = (lat - lat0) * radius
+    east = wrap(lon - lon0) * radius * math.cos(lat0)
+    return ne_to_xy(north, east)
+
+
+def local_to_latlon(x: float, y: float, lat0: float, lon0: float, radius: float) -> tuple[float, float]:
+    """Toolkit ``(x, y)`` in metres about ``(lat0, lon0)`` → geocentric latitude/longitude (rad); inverse of :func:`latlon_to_local`."""
+    north, east = xy_to_ne(x, y)
+    return lat0 + north / radius, lon0 + east / (radius * math.cos(lat0))
+
+
+__all__ = [
+    "FT",
+    "KT",
+    "bank_from_roll",
+    "course_from_ned",
+    "course_to_ned",
+    "ft_to_m",
+    "latlon_to_local",
+    "local_to_latlon",
+    "m_to_ft",
+    "ne_to_xy",
+    "roll_from_bank",
+    "wrap",
+    "xy_to_ne",
+]

@@ -1,0 +1,139 @@
+"""The result of a flight on an airframe: both runs' metrics, their histories and the figure that shows them."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from acvf_design.fileio import jsonable
+
+
+@dataclass
+class FlightResult:
+    """A law flown on a JSBSim airframe and kinematically, from the same start.
+
+    Attributes
+    ----------
+    path, law
+        The path flown (after scaling) and the law's name.
+    params
+        The law parameters flown (after scaling).
+    start
+        ``(x, y, chi)``: m, m, rad.
+    scale
+        The length scale s applied (1 for none).
+    notes
+        What the scaling changed and anything the numbers need said beside them.
+    setup
+        The :class:`~acvf_design.sixdof.fly.FlightSetup` (airframe, wind, rates, turbulence, inner-loop gains).
+    trim
+        The trimmed state (controls, attitude, airspeed and wind read back).
+    sixdof, kinematic
+        The :class:`~acvf_design.sixdof.metrics.RunMetrics` of each run (``kinematic`` ``None`` when not run).
+    sixdof_history, kinematic_history
+        Arrays at the guidance rate / the kinematic step: ``t, x, y, chi, e, bank`` (rad, toolkit sign:
+        positive turns left), ``saturated``; the 6-DoF run adds ``bank_cmd, h, airspeed, beta``.
+    spec
+        The parsed path (for drawing).
+    wall_time_s
+        Wall-clock time of both runs, s.
+    """
+
+    path: str
+    law: str
+    params: dict[str, float]
+    start: tuple[float, float, float]
+    scale: float
+    notes: tuple[str, ...]
+    setup: Any
+    trim: dict[str, Any]
+    sixdof: Any
+    kinematic: Any
+    sixdof_history: dict[str, np.ndarray] = field(repr=False)
+    kinematic_history: dict[str, np.ndarray] | None = field(repr=False)
+    spec: Any = field(default=None, repr=False)
+    wall_time_s: float = 0.0
+
+    def __repr__(self) -> str:
+        s = self.sixdof.settling_time_2m_s
+        k = self.kinematic.settling_time_2m_s if self.kinematic is not None else None
+        fmt = lambda v: "not settled" if v is None else f"{v:.1f} s"  # noqa: E731
+        return f"FlightResult({self.law} on y = {self.path}, {self.setup.aircraft}: ±2 m in {fmt(s)} (kinematic {fmt(k)}))"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Strict-JSON dict: ``kinematic``, ``sixdof`` (metrics), ``wall_time_s`` and the setting of the runs."""
+        return jsonable(
+            {
+                "path": self.path,
+                "law": self.law,
+                "params": self.params,
+                "start": {"x": self.start[0], "y": self.start[1], "chi_deg": math.degrees(self.start[2])},
+                "scale": self.scale,
+                "notes": list(self.notes),
+                "setup": self.setup.to_dict(),
+                "trim": self.trim,
+                "kinematic": self.kinematic.to_dict() if self.kinematic is not None else None,
+                "sixdof": self.sixdof.to_dict(),
+                "wall_time_s": self.wall_time_s,
+            }
+        )
+
+    def plot(self, ax: Any = None) -> Any:
+        """Track over the path, error vs time, bank command vs actual; ``ax``: three axes, or ``None`` for a new figure.
+
+        Returns the figure. Never changes the matplotlib backend.
+        """
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), constrained_layout=True)
+        else:
+            axes = list(ax)
+            fig = axes[0].figure
+        a_track, a_err, a_bank = axes
+        six, kin = self.sixdof_history, self.kinematic_history
+        _draw_path(a_track, self.spec, six["x"])
+        if kin is not None:
+            a_track.plot(kin["x"], kin["y"], color="tab:blue", lw=1.2, label="kinematic")
+            a_err.plot(kin["t"], kin["e"], color="tab:blue", lw=1.2, label="kinematic")
+            a_bank.plot(kin["t"], np.degrees(kin["bank"]), color="tab:blue", lw=1.0, label="kinematic bank")
+        a_track.plot(six["x"], six["y"], color="tab:red", lw=1.2, label=f"6-DoF ({self.setup.aircraft})")
+        a_track.plot([self.start[0]], [self.start[1]], "ko", ms=4)
+        a_track.set(xlabel="x (m)", ylabel="y (m)", title=f"{self.law}: track over the path")
+        a_track.set_aspect("equal", adjustable="datalim")
+        a_track.legend(fontsize=8)
+        a_err.plot(six["t"], six["e"], color="tab:red", lw=1.2, label="6-DoF")
+        for band in (2.0, -2.0):
+            a_err.axhline(band, color="0.6", lw=0.8, ls=":")
+        a_err.set(xlabel="t (s)", ylabel="e (m)", title="error (±2 m dotted)")
+        a_err.set_ylim(-10, 10)
+        a_err.legend(fontsize=8)
+        a_bank.plot(six["t"], np.degrees(six["bank_cmd"]), color="tab:orange", lw=1.0, label="6-DoF bank command")
+        a_bank.plot(six["t"], np.degrees(six["bank"]), color="tab:red", lw=1.0, label="6-DoF bank flown")
+        limit = math.degrees(self.setup.bank_limit)
+        for v in (limit, -limit):
+            a_bank.axhline(v, color="0.6", lw=0.8, ls=":")
+        a_bank.set(xlabel="t (s)", ylabel="bank (deg, + turns left)", title="bank: command vs flown")
+        a_bank.legend(fontsize=8)
+        return fig
+
+
+def _draw_path(ax: Any, spec: Any, xs: np.ndarray) -> None:
+    if spec is None:
+        return
+    if spec.is_curve:
+        for line in spec.polylines():
+            ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
+        return
+    lo, hi = float(np.min(xs)), float(np.max(xs))
+    grid = np.linspace(lo, hi, 600)
+    try:
+        ax.plot(grid, spec.evaluate(grid)["f"], "k--", lw=1.0, label="path")
+    except Exception:  # the path is undefined somewhere on the grid: leave it out of the figure
+        return
+
+
+__all__ = ["FlightResult"]
