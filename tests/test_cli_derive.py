@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -13,7 +14,7 @@ import pytest
 
 from acvf_design import __version__
 
-FILES = ("guidance.py", "guidance.c", "guidance.h", "derivation.md")
+FILES = ("guidance.py", "guidance.c", "guidance.h", "derivation.md", "example_main.c", "test_runner.c", "test_vectors.csv", "Makefile", "README.md")
 
 
 def _run(args: list[str], cwd: Path, cache: Path, hash_seed: str = "0") -> subprocess.CompletedProcess[str]:
@@ -45,6 +46,12 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
         "seed-1": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-1"), "--json"], "seed": "1"},
         "seed-4242": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-4242")], "seed": "4242"},
         "minus": {"args": ["--out", str(root / "minus"), "--", "-0.008*x**2"]},
+        "family": {
+            "args": ["A*sin(w*x)", "--path-param", "A=10", "--path-params", "w=0.05", "--frame", "ned", "--precision", "float"]
+            + ["--prefix", "fam", "--bank-limit", "30", "--out", str(root / "family"), "--json"]
+        },
+        "family-unknown-name": {"args": ["A*sin(B*x)", "--path-param", "A=10", "--out", str(root / "never-family")]},
+        "family-bad-value": {"args": ["A*x", "--path-param", "A=ten"]},
         "unknown-law": {"args": [PAPER_PARABOLA, "--law", "no-such-law", "--out", str(root / "never")]},
         "out-is-a-file": {"args": [PAPER_PARABOLA, "--out", str(root / "a-file")]},
         "out-below-a-file": {"args": [PAPER_PARABOLA, "--out", str(root / "a-file" / "below")]},
@@ -87,11 +94,31 @@ def test_output_is_byte_identical_across_hash_seeds(runs: dict[str, dict]) -> No
     for name in FILES:
         first, second = (root / "seed-1" / name).read_bytes(), (root / "seed-4242" / name).read_bytes()
         assert first == second, name
+        if name.endswith(".csv"):  # data: a header row of names, no prose
+            continue
         head = first.decode()[:1500]
         assert PAPER_PARABOLA in head, name  # the header names the source expression,
         assert "proposed" in head, name  # the law
         assert f"acvf_design {__version__}" in head, name  # and the version
         assert "do not edit" in head, name
+
+
+def test_a_path_family_in_ned_float_with_a_prefix(runs: dict[str, dict]) -> None:
+    run = runs["family"]["run"]
+    assert run.returncode == 0, run.stderr
+    payload = json.loads(run.stdout)
+    assert payload["path_parameters"] == {"A": 10.0, "w": 0.05} and payload["frame"] == "ned" and payload["prefix"] == "fam"
+    out = runs["family"]["root"] / "family"
+    header = (out / "fam_guidance.h").read_text()
+    assert "#ifndef FAM_H" in header and "float k, eta, eps, alpha, A, w, bank_limit; } fam_params;" in header
+    assert "unsigned fam_command(float north, float east, float course, float v_g, float v_a, float wind_n, float wind_e," in header
+    code = "\n".join(line for line in (out / "fam_guidance.c").read_text().splitlines() if not line.startswith(("/*", " *")))
+    assert "sinf(" in code and not re.search(r"\b(sin|cos|atan|atan2|sqrt|exp|expm1|fabs|asin|fmin|fmax)\(", code)  # float libm only
+    for name in ("family-unknown-name", "family-bad-value"):
+        bad = runs[name]["run"]
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and bad.stderr.startswith("acvf: error:"), bad.stderr
+    assert "unknown name 'B'" in runs["family-unknown-name"]["run"].stderr
+    assert not (runs["family"]["root"] / "never-family").exists()
 
 
 def test_a_path_starting_with_minus_goes_after_double_dash(runs: dict[str, dict]) -> None:

@@ -400,6 +400,6 @@ def test_generation_is_byte_identical_across_processes(tmp_path: Path) -> None:
         assert run.returncode == 0, run.stderr.decode()
         outputs.append(run.stdout)
     first, second = (json.loads(out) for out in outputs)
-    assert len(first) == 19 and all(first.values())
+    assert len(first) == 34 and all(first.values())  # 9 files per path now (the folder that builds)
     differ = [name for name in first if first[name] != second.get(name)]
     assert differ == [] and outputs[0] == outputs[1], differ

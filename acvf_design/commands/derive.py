@@ -20,9 +20,18 @@ def derive(
     out: Annotated[Path | None, typer.Option("--out", help="Folder to write guidance.py, guidance.c, guidance.h, derivation.md.")] = None,
     law: Annotated[str, typer.Option("--law", help="Guidance law (see `acvf laws`).")] = "proposed",
     direction: DirectionOption = None,
+    path_param: Annotated[
+        list[str] | None, typer.Option("--path-param", help="A path-family parameter NAME=DEFAULT, e.g. A=10 (repeatable); a run-time parameter of the code.")
+    ] = None,
+    path_params: Annotated[str | None, typer.Option("--path-params", help="Path-family parameters NAME=DEFAULT,NAME=DEFAULT (e.g. A=10,w=0.05).")] = None,
+    frame: Annotated[str, typer.Option("--frame", help="Frame of the flight-stack code: xy (x, y, course CCW from +x) or ned (north, east, course CW from north).")] = "xy",
+    precision: Annotated[str, typer.Option("--precision", help="C precision: double or float (f-suffixed libm and literals).")] = "double",
+    prefix: Annotated[str, typer.Option("--prefix", help="Prefix of every C symbol, the file names and the include guard.")] = "acvf",
+    bank_limit: Annotated[float | None, typer.Option("--bank-limit", help="Bank limit (deg) on phi_c, with a flag output when active; default none.")] = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Derive every term of a law on a path with SymPy, print them, and write the generated code."""
+    """Derive every term of a law on a path with SymPy, print them, and write the generated code and its test folder."""
+    from acvf_design.codegen.flight import FlightOptions
     from acvf_design.errors import ParameterError
     from acvf_design.fileio import atomic_write_text
     from acvf_design.laws.derive import derive as derive_law
@@ -30,8 +39,10 @@ def derive(
     from acvf_design.paths import parse_path
 
     start = time.perf_counter()
-    derivation = derive_law(parse_path(expr, direction=direction), law)
-    files = generated_files(derivation)
+    options = FlightOptions(frame=frame.strip().lower(), precision=precision.strip().lower(), prefix=prefix, bank_limit_deg=bank_limit)
+    family = _family(path_param, path_params)
+    derivation = derive_law(parse_path(expr, direction=direction, path_params=family), law)
+    files = generated_files(derivation, options)
     if out is not None and out.exists() and not out.is_dir():
         raise ParameterError(f"--out {out} exists and is not a folder")
     try:
@@ -45,6 +56,10 @@ def derive(
         "path_description": derivation.spec.describe(),
         "law": derivation.law.name,
         "parameters": {p.name: p.default for p in derivation.law.params},
+        "path_parameters": {p.name: p.default for p in derivation.spec.family_params()},
+        "frame": options.frame,
+        "precision": options.precision,
+        "prefix": options.prefix,
         "terms": terms,
         "files": written,
         "derive_time_s": round(elapsed, 4),
@@ -65,6 +80,26 @@ def derive(
     if written:
         lines += ["", "wrote " + ", ".join(written)]
     emit(payload, as_json, "\n".join(lines))
+
+
+def _family(items: list[str] | None, joined: str | None) -> dict[str, float]:
+    """``--path-param A=10 --path-param w=0.05`` and ``--path-params A=10,w=0.05`` as ``{name: default}``."""
+    from acvf_design.errors import ParameterError
+
+    pairs = list(items or []) + ([part for part in joined.split(",") if part.strip()] if joined else [])
+    out: dict[str, float] = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep:
+            raise ParameterError(f"--path-param takes NAME=DEFAULT, got {pair!r}")
+        name = name.strip()
+        if name in out:
+            raise ParameterError(f"path parameter {name} is given twice")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ParameterError(f"path parameter {name} needs a number, got {value.strip()!r}") from None
+    return out
 
 
 def register(app: typer.Typer) -> None:

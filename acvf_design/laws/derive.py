@@ -8,12 +8,14 @@ every backend is generated from.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import sympy as sp
 
 from acvf_design import symbols as S
+from acvf_design.errors import ParameterError
 from acvf_design.geometry import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
 from acvf_design.laws import Law, SlidingModeLaw, get_law
 from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
@@ -225,7 +227,7 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
     return tuple(terms)
 
 
-def derive(path: PathSpec | str, law: Law | str = "proposed") -> Derivation:
+def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mapping[str, float] | None = None) -> Derivation:
     """Derive ``law`` on ``path``.
 
     Parameters
@@ -234,11 +236,28 @@ def derive(path: PathSpec | str, law: Law | str = "proposed") -> Derivation:
         A :class:`~acvf_design.paths.specs.PathSpec` or path text (parsed with :func:`parse_path`).
     law
         A :class:`~acvf_design.laws.Law` or its registered name.
+    path_params
+        With path text: the path-family parameters ``{name: default}`` (see :func:`parse_path`); they
+        become parameters of the program, after the law's.
+
+    Raises
+    ------
+    ParameterError
+        For a path parameter named like a parameter of the law or a step of its program.
     """
-    spec = parse_path(path) if isinstance(path, str) else path
+    if path_params and not isinstance(path, str):
+        raise ParameterError("path_params go with path text; a parsed spec already has its parameters")
+    spec = parse_path(path, path_params=path_params) if isinstance(path, str) else path
     law_obj = get_law(law) if isinstance(law, str) else law
+    family = {p.name for p in spec.family_params()}
+    clash = family & {p.name for p in law_obj.params}
+    if clash:
+        raise ParameterError(f"path parameter(s) {', '.join(sorted(clash))} are named like parameters of law {law_obj.name!r}; rename them")
     geom = geometry(spec)
     program = law_obj.program(geom)
+    clash = family & ({s.name for s, _ in program.steps} | {s.name for s in program.inputs})
+    if clash:
+        raise ParameterError(f"path parameter(s) {', '.join(sorted(clash))} are named like a term of the program; rename them")
     return Derivation(spec, law_obj, geom, program, _terms_for(law_obj, geom, program))
 
 

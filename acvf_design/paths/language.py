@@ -16,7 +16,7 @@ import ast
 import math
 import re
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import sympy as sp
@@ -34,6 +34,24 @@ MAX_NODES = 600
 MAX_CONSTANT = 1e100
 #: Largest magnitude of a constant exponent.
 MAX_EXPONENT = 100
+#: Largest total degree: exponents multiply through nesting (``(x**10)**10`` is 100) and add through
+#: products and quotients, so that no nesting of allowed exponents builds a huge power.
+MAX_DEGREE = 200
+
+#: Names a path parameter may not take: the variables and inputs of the generated code, the language's
+#: own names, and words of Python and C.
+RESERVED_NAMES = frozenset(
+    {"x", "y", "t", "chi", "v_g", "v_a", "w_prev", "w_star", "p", "out", "status", "north", "east", "wind_x", "wind_y"}
+    | {"wind_n", "wind_e", "g", "e", "delta", "omega", "guard", "numpy", "math", "main", "inf", "nan", "INFINITY", "NAN"}
+    | {"auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern", "float"}
+    | {"for", "goto", "if", "inline", "int", "long", "register", "restrict", "return", "short", "signed", "sizeof", "static"}
+    | {"struct", "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "and", "as", "assert", "async"}
+    | {"await", "class", "def", "del", "elif", "except", "finally", "from", "global", "import", "in", "is", "lambda"}
+    | {"nonlocal", "not", "or", "pass", "raise", "try", "with", "yield", "None", "True", "False"}
+    | {"flags", "cross_wind", "crab_cos", "phi_raw", "wind_bad", "bank_limited", "bank_limit", "phi_c", "a_u", "course"}
+    | {"inputs", "bad_in", "bad_out", "failed", "course_in", "chi_c", "chi_d", "chi_t", "chi_tilde"}
+)
+_PARAM_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,30}$")
 
 #: The functions a path may use, with their SymPy and float implementations.
 FUNCTIONS: dict[str, tuple[Callable[[sp.Expr], sp.Expr], Callable[[float], float]]] = {
@@ -56,6 +74,8 @@ FUNCTIONS: dict[str, tuple[Callable[[sp.Expr], sp.Expr], Callable[[float], float
 CONSTANTS: dict[str, tuple[sp.Expr, float]] = {"pi": (sp.pi, math.pi), "E": (sp.E, math.e)}
 
 _BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
+#: Operators whose chains (``a + b - c + ...``, ``a * b / c``) are one level of nesting, not one per term.
+_FAMILY = {ast.Add: "sum", ast.Sub: "sum", ast.Mult: "product", ast.Div: "product"}
 
 _DESCRIBE = {
     ast.Attribute: "attribute access",
@@ -89,9 +109,11 @@ def _snippet(text: str, node: ast.AST) -> str:
 class _Builder:
     """Walks a checked :mod:`ast` tree and builds the SymPy expression node by node.
 
-    Each visit returns ``(expr, value)`` where ``value`` is the float value of a constant
-    sub-expression (``None`` where the sub-expression depends on a variable), so that constant
-    overflow, division by zero and huge exponents are caught before SymPy tries them.
+    Each visit returns ``(expr, value, degree)`` where ``value`` is the float value of a constant
+    sub-expression (``None`` where the sub-expression depends on a variable or a parameter), so that
+    constant overflow, division by zero and huge exponents are caught before SymPy tries them, and
+    ``degree`` bounds the total degree (see :data:`MAX_DEGREE`). ``depth`` counts true nesting: a
+    chain of sums or of products is one level whatever its number of terms.
     """
 
     def __init__(self, text: str, variables: dict[str, sp.Symbol], offset: int) -> None:
@@ -105,14 +127,14 @@ class _Builder:
         tail = f"; {hint}" if hint else ""
         return PathSyntaxError(f"{message} at column {column}: {_snippet(self.text, node)!r}{tail}")
 
-    def visit(self, node: ast.AST, depth: int) -> tuple[sp.Expr, float | None]:
+    def visit(self, node: ast.AST, depth: int) -> tuple[sp.Expr, float | None, float]:
         self.nodes += 1
         if depth > MAX_DEPTH:
             raise self.fail(node, f"expression nested deeper than {MAX_DEPTH} levels")
         if self.nodes > MAX_NODES:
             raise self.fail(node, f"expression has more than {MAX_NODES} parts")
         if isinstance(node, ast.Constant):
-            return self.constant(node)
+            return (*self.constant(node), 0.0)
         if isinstance(node, ast.Name):
             return self.name(node)
         if isinstance(node, ast.UnaryOp):
@@ -123,6 +145,11 @@ class _Builder:
             return self.call(node, depth)
         what = _DESCRIBE.get(type(node), f"'{type(node).__name__}'")
         raise self.fail(node, f"{what} is not allowed in a path")
+
+    def check_degree(self, node: ast.AST, degree: float) -> float:
+        if degree > MAX_DEGREE:
+            raise self.fail(node, f"total degree larger than {MAX_DEGREE} (exponents multiply through nesting and add through products)")
+        return degree
 
     def constant(self, node: ast.Constant) -> tuple[sp.Expr, float]:
         value = node.value
@@ -137,46 +164,71 @@ class _Builder:
             return sp.Integer(value), float(value)
         return sp.Float(value), value
 
-    def name(self, node: ast.Name) -> tuple[sp.Expr, float | None]:
+    def name(self, node: ast.Name) -> tuple[sp.Expr, float | None, float]:
         if node.id in self.variables:
-            return self.variables[node.id], None
+            return self.variables[node.id], None, 1.0
         if node.id in CONSTANTS:
-            return CONSTANTS[node.id]
+            return (*CONSTANTS[node.id], 0.0)
         if node.id in FUNCTIONS:
             raise self.fail(node, f"function '{node.id}' used without an argument")
         allowed = ", ".join([*self.variables, *CONSTANTS])
         raise self.fail(node, f"unknown name '{node.id}'", f"allowed names: {allowed}")
 
-    def unary(self, node: ast.UnaryOp, depth: int) -> tuple[sp.Expr, float | None]:
+    def unary(self, node: ast.UnaryOp, depth: int) -> tuple[sp.Expr, float | None, float]:
         if not isinstance(node.op, (ast.USub, ast.UAdd)):
             raise self.fail(node, f"operator '{type(node.op).__name__}' is not allowed")
-        expr, value = self.visit(node.operand, depth + 1)
+        expr, value, degree = self.visit(node.operand, depth + 1)
         if isinstance(node.op, ast.UAdd):
-            return expr, value
-        return -expr, (None if value is None else -value)
+            return expr, value, degree
+        return -expr, (None if value is None else -value), degree
 
-    def binary(self, node: ast.BinOp, depth: int) -> tuple[sp.Expr, float | None]:
+    def binary(self, node: ast.BinOp, depth: int) -> tuple[sp.Expr, float | None, float]:
         symbol = _BINARY.get(type(node.op))
         if symbol is None:
             raise self.fail(node, f"operator '{type(node.op).__name__}' is not allowed", "use + - * / **")
-        left, a = self.visit(node.left, depth + 1)
-        right, b = self.visit(node.right, depth + 1)
-        if symbol == "**" and b is not None and abs(b) > MAX_EXPONENT:
+        family = _FAMILY.get(type(node.op))
+        if family is None:
+            return self.power(node, depth)
+        # the left spine of one family (a + b - c + ...) iteratively: one level of nesting for the whole chain
+        chain: list[ast.BinOp] = []
+        head: ast.AST = node
+        while isinstance(head, ast.BinOp) and _FAMILY.get(type(head.op)) == family:
+            chain.append(head)
+            head = head.left
+            if len(chain) > 1:
+                self.nodes += 1
+                if self.nodes > MAX_NODES:
+                    raise self.fail(node, f"expression has more than {MAX_NODES} parts")
+        expr, value, degree = self.visit(head, depth + 1)
+        for link in reversed(chain):
+            op = _BINARY[type(link.op)]
+            right, b, right_degree = self.visit(link.right, depth + 1)
+            if op == "/" and b == 0:
+                raise self.fail(link, "division by zero")
+            folded = self.fold(link, op, value, b) if value is not None and b is not None else None
+            if op == "+":
+                expr = expr + right
+            elif op == "-":
+                expr = expr - right
+            elif op == "*":
+                expr = expr * right
+            else:
+                expr = expr / right
+            degree = max(degree, right_degree) if family == "sum" else self.check_degree(link, degree + right_degree)
+            value = folded
+        return expr, value, degree
+
+    def power(self, node: ast.BinOp, depth: int) -> tuple[sp.Expr, float | None, float]:
+        left, a, base_degree = self.visit(node.left, depth + 1)
+        right, b, exp_degree = self.visit(node.right, depth + 1)
+        if b is not None and abs(b) > MAX_EXPONENT:
             raise self.fail(node, f"exponent larger than {MAX_EXPONENT}")
-        if symbol == "/" and b == 0:
-            raise self.fail(node, "division by zero")
-        value = None
-        if a is not None and b is not None:
-            value = self.fold(node, symbol, a, b)
-        if symbol == "+":
-            return left + right, value
-        if symbol == "-":
-            return left - right, value
-        if symbol == "*":
-            return left * right, value
-        if symbol == "/":
-            return left / right, value
-        return left**right, value
+        value = self.fold(node, "**", a, b) if a is not None and b is not None else None
+        if b is not None:
+            degree = base_degree * abs(b)
+        else:  # a variable exponent: at least as hard as exp() of it
+            degree = max(1.0, base_degree + exp_degree)
+        return left**right, value, self.check_degree(node, degree)
 
     def fold(self, node: ast.AST, symbol: str, a: float, b: float) -> float:
         try:
@@ -192,7 +244,7 @@ class _Builder:
             raise self.fail(node, "constant is too large")
         return value
 
-    def call(self, node: ast.Call, depth: int) -> tuple[sp.Expr, float | None]:
+    def call(self, node: ast.Call, depth: int) -> tuple[sp.Expr, float | None, float]:
         if not isinstance(node.func, ast.Name):
             what = _DESCRIBE.get(type(node.func), "calling an expression")
             raise self.fail(node.func, f"{what} is not allowed in a path")
@@ -202,7 +254,7 @@ class _Builder:
             raise self.fail(node.func, f"unknown function '{name}'", f"allowed functions: {allowed}")
         if node.keywords or len(node.args) != 1:
             raise self.fail(node, f"function '{name}' takes exactly one argument")
-        arg, value = self.visit(node.args[0], depth + 1)
+        arg, value, degree = self.visit(node.args[0], depth + 1)
         sym_fn, float_fn = FUNCTIONS[name]
         if value is not None:
             try:
@@ -211,10 +263,42 @@ class _Builder:
                 raise self.fail(node, f"'{name}' is undefined or too large at this constant") from None
             if not math.isfinite(value) or abs(value) > MAX_CONSTANT:
                 raise self.fail(node, f"'{name}' of this constant is too large")
-        return sym_fn(arg), value
+        return sym_fn(arg), value, (0.0 if value is not None else max(1.0, degree))
 
 
-def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str = "path") -> sp.Expr:
+def check_path_parameters(parameters: Mapping[str, float] | None) -> dict[str, float]:
+    """Path-family parameters ``{name: default}`` checked: identifiers, not reserved, finite defaults.
+
+    Raises
+    ------
+    ParameterError
+        For a name that is not an identifier, clashes with a variable, function, constant or a word of
+        Python or C, or a default that is not a finite number.
+    """
+    out: dict[str, float] = {}
+    for name, value in (parameters or {}).items():
+        if not isinstance(name, str) or not _PARAM_NAME.match(name):
+            raise ParameterError(f"path parameter name {name!r} must be a letter then letters, digits or '_' (at most 31)")
+        if name in RESERVED_NAMES or name in FUNCTIONS or name in CONSTANTS or name.startswith(("tmp", "acvf", "_", "g_")):
+            raise ParameterError(f"path parameter name {name!r} is reserved; choose another")
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"path parameter {name} must be a number, got {value!r}") from None
+        if not math.isfinite(number):
+            raise ParameterError(f"path parameter {name} must be finite, got {value!r}")
+        out[name] = number
+    return out
+
+
+def parameter_symbol(name: str) -> sp.Symbol:
+    """The SymPy symbol of path parameter ``name`` (real; the same as the law program's ``Param`` symbol)."""
+    return sp.Symbol(name, real=True)
+
+
+def parse_expression(
+    text: str, variables: Sequence[str] = ("x",), *, what: str = "path", parameters: Mapping[str, float] | None = None
+) -> sp.Expr:
     """Parse ``text`` into a SymPy expression over ``variables`` using the safe allow-list.
 
     Parameters
@@ -225,6 +309,9 @@ def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str 
         Names the expression may use (from ``x``, ``y``, ``t``).
     what
         Word used in error messages ("path", "phi", ...).
+    parameters
+        Path-family parameters ``{name: default}`` the expression may name besides ``variables``
+        (checked by :func:`check_path_parameters`); only these names are admitted.
 
     Raises
     ------
@@ -256,8 +343,10 @@ def parse_expression(text: str, variables: Sequence[str] = ("x",), *, what: str 
     except (ValueError, RecursionError, MemoryError) as exc:
         raise PathSyntaxError(f"{what} cannot be parsed: {type(exc).__name__}") from None
     symbol_table = {"x": S.x, "y": S.y, "t": S.t}
-    builder = _Builder(stripped, {name: symbol_table[name] for name in variables}, offset)
-    expr, _ = builder.visit(tree.body, depth=0)
+    names = {name: symbol_table[name] for name in variables}
+    names.update({name: parameter_symbol(name) for name in check_path_parameters(parameters)})
+    builder = _Builder(stripped, names, offset)
+    expr, _, _ = builder.visit(tree.body, depth=0)
     if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
         raise PathSyntaxError(f"{what} is not a finite real expression: {expr}")
     return expr

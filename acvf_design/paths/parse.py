@@ -7,21 +7,27 @@ Everything downstream takes the spec, never the text.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import sympy as sp
 
 from acvf_design.errors import ParameterError, PathSyntaxError
 from acvf_design.paths.curves import explicit_path, parse_curve
-from acvf_design.paths.language import parse_direction, parse_expression, split_kind
-from acvf_design.paths.specs import PathSpec
+from acvf_design.paths.language import check_path_parameters, parse_direction, parse_expression, split_kind
+from acvf_design.paths.specs import ExplicitPath, PathSpec
 
 
-def parse_path(text: str, direction: str | int | None = None, **options: Any) -> PathSpec:
+def parse_path(
+    text: str, direction: str | int | None = None, path_params: Mapping[str, float] | None = None, **options: Any
+) -> PathSpec:
     """Parse path text into an :class:`ExplicitPath`, :class:`ImplicitCurve` or :class:`ParametricCurve`.
 
     ``direction`` (``"ccw"``, the default, or ``"cw"``) and ``options`` (``error_mode``, ``box``,
     ``guard_radius``, ...) apply to curves (see :mod:`acvf_design.paths.curves`).
+    ``path_params`` (``{"A": 10, "w": 0.05}``) declares the names of a path family ``A*sin(w*x)``:
+    the only names admitted besides ``x``, with their defaults (run-time parameters of the generated
+    code; the spec's domain checks run at the defaults). Families are explicit paths.
 
     Raises
     ------
@@ -35,6 +41,9 @@ def parse_path(text: str, direction: str | int | None = None, **options: Any) ->
     if isinstance(text, PathSpec):
         return text
     kind, body = split_kind(text)
+    params = check_path_parameters(path_params)
+    if params and kind != "explicit":
+        raise ParameterError("path parameters (a path family) apply to explicit paths y = f(x), not to implicit or parametric curves")
     if kind != "explicit":
         return parse_curve(text, direction, **options)
     if parse_direction(direction) not in (None, "ccw", 1) or options:
@@ -42,8 +51,11 @@ def parse_path(text: str, direction: str | int | None = None, **options: Any) ->
             "an explicit path y = f(x) is flown toward +x (s = +1) with the raw error; direction and curve options "
             "apply to 'implicit: PHI' and 'parametric: X, Y; t in [A, B]' paths"
         )
-    expr = parse_expression(body, ("x",))
-    spec = explicit_path(expr, text.strip())
+    expr = parse_expression(body, ("x",), parameters=params)
+    unused = sorted(set(params) - {s.name for s in expr.free_symbols})
+    if unused:
+        raise ParameterError(f"path parameter(s) {', '.join(unused)} do not appear in the path {text.strip()!r}")
+    spec = ExplicitPath(text=text.strip(), f=expr, parameters=tuple(params.items())) if params else explicit_path(expr, text.strip())
     if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
         raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")
     return spec

@@ -22,6 +22,7 @@ from acvf_design.errors import PathDomainError
 from acvf_design.paths.critical_points import CriticalPointReport
 from acvf_design.paths.language import real_derivative
 from acvf_design.paths.tracing import DEFAULT_BOX, ImplicitTrace, ParametricTrace, trace_implicit, trace_parametric
+from acvf_design.program import Param
 
 #: Default radius (m) of the course-hold guard around each isolated critical point of an implicit phi.
 DEFAULT_GUARD_RADIUS = 2.0
@@ -119,6 +120,10 @@ class PathSpec:
         """The path as people read it in a one-line summary."""
         return self.text
 
+    def family_params(self) -> tuple[Param, ...]:
+        """The path-family parameters as program parameters (with their defaults); none for a fixed path."""
+        return ()
+
 
 @dataclass(frozen=True)
 class ExplicitPath(PathSpec):
@@ -128,6 +133,8 @@ class ExplicitPath(PathSpec):
     f: sp.Expr
     direction: int = 1
     error_mode: str = "raw"
+    #: Path-family parameters ``((name, default), ...)``: symbols of ``f`` besides ``x`` (empty for a fixed path).
+    parameters: tuple[tuple[str, float], ...] = ()
 
     kind: ClassVar[str] = "explicit"
     wraps_course: ClassVar[bool] = False
@@ -153,8 +160,15 @@ class ExplicitPath(PathSpec):
         return real_derivative(self.df, S.x)
 
     @cached_property
+    def at_defaults(self) -> dict[sp.Symbol, sp.Float]:
+        """The substitution of every family parameter by its default (empty for a fixed path)."""
+        return {sp.Symbol(name, real=True): sp.Float(value) for name, value in self.parameters}
+
+    @cached_property
     def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
-        return load_function({"f": self.f, "df": self.df, "d2f": self.d2f}, (S.x,))
+        # a family is checked at its defaults (the generated code takes the parameters at run time)
+        exprs = {"f": self.f, "df": self.df, "d2f": self.d2f}
+        return load_function({key: expr.xreplace(self.at_defaults) for key, expr in exprs.items()}, (S.x,))
 
     def evaluate(self, x: Any) -> dict[str, np.ndarray]:
         """f, f' and f'' at ``x`` (scalar or array).
@@ -175,8 +189,18 @@ class ExplicitPath(PathSpec):
     def check_start(self, x: Any) -> None:
         self.evaluate(x)
 
+    def family_params(self) -> tuple[Param, ...]:
+        return tuple(
+            Param(name, value, f"path-family parameter {name} of y = {self.f}", "the path text (--path-param)", constraint="real")
+            for name, value in self.parameters
+        )
+
     def describe(self) -> str:
-        return f"explicit path y = {self.f}, flown toward +x (s = +1), raw error e = f(x) - y"
+        family = ""
+        if self.parameters:
+            values = ", ".join(f"{name} = {value!r}" for name, value in self.parameters)
+            family = f"; a family with run-time parameters {values} (defaults; domain checks run at the defaults)"
+        return f"explicit path y = {self.f}, flown toward +x (s = +1), raw error e = f(x) - y{family}"
 
     def label(self) -> str:
         return f"y = {self.text}"

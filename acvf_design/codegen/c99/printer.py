@@ -1,13 +1,32 @@
-"""The C99 printer: exact floats, numeric constants (C99 has no ``M_PI``), small integer powers as products."""
+"""The C99 printer: exact floats, numeric constants (C99 has no ``M_PI``), small integer powers as products.
+
+``precision="float"`` prints ``float`` code: the ``f``-suffixed libm functions (``sinf``, ``atan2f``) and
+literals (the shortest text that reads back as the same ``float``), so nothing is promoted to double.
+"""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import sympy as sp
+from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
 from acvf_design.codegen.common import float_literal
+
+
+def c_literal(value: float, precision: str = "double") -> str:
+    """``value`` as a C literal: ``repr`` for double; the shortest round-tripping ``float`` text with ``f`` for float."""
+    text = float_literal(value)
+    if precision == "double":
+        return text
+    single = str(np.float32(float(value)))
+    if not math.isfinite(float(np.float32(float(value)))):
+        raise ValueError(f"constant {text} overflows float")
+    if not any(c in single for c in ".en"):
+        single += ".0"
+    return single + "f"
 
 
 class C99Printer(C99CodePrinter):
@@ -16,20 +35,37 @@ class C99Printer(C99CodePrinter):
     #: No ``M_PI``/``M_LN2``/``M_SQRT2``...: they are POSIX, not C99 (``-std=c99`` rejects them).
     math_macros: dict = {}
 
+    def __init__(self, settings: dict | None = None, precision: str = "double") -> None:
+        settings = dict(settings or {})
+        if precision == "float":
+            settings.setdefault("type_aliases", {real: float32})
+        super().__init__(settings)
+        self.precision = precision
+
+    def lit(self, value: float) -> str:
+        """A literal of this printer's precision."""
+        return c_literal(value, self.precision)
+
     def _print_Float(self, expr: sp.Float) -> str:
-        return float_literal(float(expr))
+        return self.lit(float(expr))
 
     def _print_Pi(self, expr: sp.Expr) -> str:
-        return repr(math.pi)
+        return self.lit(math.pi)
 
     def _print_Exp1(self, expr: sp.Expr) -> str:
-        return repr(math.e)
+        return self.lit(math.e)
 
     def _print_Rational(self, expr: sp.Rational) -> str:
-        return f"({float(expr.p)!r}/{float(expr.q)!r})"
+        return f"({self.lit(float(expr.p))}/{self.lit(float(expr.q))})"
 
     def _print_Integer(self, expr: sp.Integer) -> str:
-        return repr(float(expr)) if abs(int(expr)) < 2**53 else super()._print_Integer(expr)
+        return self.lit(float(expr)) if abs(int(expr)) < 2**53 else super()._print_Integer(expr)
+
+    def _print_sign(self, expr: sp.Expr) -> str:
+        if self.precision == "double":
+            return super()._print_sign(expr)
+        arg = self._print(expr.args[0])
+        return f"(({arg}) > 0.0f ? 1.0f : (({arg}) < 0.0f ? -1.0f : 0.0f))"
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, exponent = expr.args
@@ -37,7 +73,7 @@ class C99Printer(C99CodePrinter):
             factor = f"({self._print(base)})"
             return "(" + "*".join([factor] * int(exponent)) + ")"
         if exponent == -1:
-            return f"(1.0/({self._print(base)}))"
+            return f"({self.lit(1.0)}/({self._print(base)}))"
         return super()._print_Pow(expr)
 
     def _print_Piecewise(self, expr: sp.Piecewise) -> str:

@@ -138,3 +138,39 @@ def casadi_function(program: Program) -> Any:
         names,
         list(program.outputs),
     )
+
+
+def casadi_command(flight: Program) -> Any:
+    """A flight program (:func:`~acvf_design.codegen.flight.flight_program`) as a ``casadi.Function`` with a ``status`` output.
+
+    Inputs: the flight inputs (frame, airspeed, wind, ``w_prev`` for curves) then the parameters; outputs:
+    the flight outputs less ``flags``, then ``status`` (the bits of the C code; on a non-finite input or
+    output the commands ``omega``, ``a_u``, ``phi_c`` are 0 and ``chi_c`` is the wrapped course input).
+    """
+    ca = _casadi()
+    names = [s.name for s in flight.inputs] + list(flight.param_names)
+    env = {name: ca.SX.sym(name) for name in names}
+    values = casadi_terms(flight, env)
+
+    def finite(v: Any) -> Any:
+        return ca.fabs(v) < ca.inf
+
+    outputs = [name for name in flight.outputs if name != "flags"]
+    ok_in = finite(env[flight.inputs[0].name])
+    for s in flight.inputs[1:]:
+        ok_in = ca.logic_and(ok_in, finite(env[s.name]))
+    ok_out = finite(values["flags"])
+    for name in outputs:
+        ok_out = ca.logic_and(ok_out, finite(values[name]))
+    bad = ca.logic_not(ca.logic_and(ok_in, ok_out))
+    status = ca.if_else(bad, ca.if_else(ok_in, 0, 1) + ca.if_else(ok_out, 0, 2), values["flags"])
+    course = env[flight.inputs[2].name]
+    result = []
+    for name in outputs:
+        value = values[name]
+        if name in ("omega", "a_u", "phi_c"):
+            value = ca.if_else(bad, 0, value)
+        elif name == "chi_c":
+            value = ca.if_else(bad, ca.if_else(finite(course), ca.atan2(ca.sin(course), ca.cos(course)), 0), value)
+        result.append(value)
+    return ca.Function(flight.name, [env[n] for n in names], [*result, status], names, [*outputs, "status"])

@@ -23,15 +23,30 @@ def python_function_name(program: Program) -> str:
     return program.name.removeprefix("acvf_")
 
 
-def numpy_source(program: Program, title: str | None = None, module: str = "numpy") -> str:
+def numpy_source(program: Program, title: str | None = None, module: str = "numpy", flight: Program | None = None) -> str:
     """Source of a Python module defining the program as a function of NumPy arrays (or of floats).
 
     ``module="math"`` prints a scalar version on the standard library, for fast single runs.
+    ``flight`` (a :func:`~acvf_design.codegen.flight.flight_program`) adds ``command(...)``, the
+    flight-stack outputs with a ``"status"`` word (NumPy module only).
     The output is deterministic: the same program gives byte-identical text.
     """
     settings = {"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False}
     printer = PythonNumpyPrinter(settings) if module == "numpy" else PythonMathPrinter(settings)
     lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
+    command = None
+    if flight is not None:
+        if module != "numpy":
+            raise ValueError("the flight-stack command is generated for the NumPy module only")
+        command = dict(
+            inputs=[s.name for s in flight.inputs],
+            params=flight.params,
+            param_names=list(flight.param_names),
+            outputs=[name for name in flight.outputs if name != "flags"],
+            commands=[name for name in ("omega", "a_u", "phi_c") if name in flight.outputs],
+            course=flight.inputs[2].name,
+            lines=[{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(flight)],
+        )
     return render(
         "guidance.py.j2",
         title=title or f"{program.name}: generated guidance terms",
@@ -44,6 +59,7 @@ def numpy_source(program: Program, title: str | None = None, module: str = "nump
         function=python_function_name(program),
         lines=lines,
         module=module,
+        command=command,
     )
 
 
