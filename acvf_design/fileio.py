@@ -1,18 +1,60 @@
-"""Atomic file writing (a reader sees the old file or the new one, never half of either) and strict-JSON values."""
+"""Atomic file writing (a reader sees the old file or the new one, never half of either), folder replacement, strict-JSON values.
+
+Files are written through a temporary file in the same folder and ``os.replace``, with the mode any
+other tool would give them: an existing file keeps its mode, a new one gets ``0o666`` less the umask
+(temporary files are created private, ``0o600``, so the mode is set before the rename).
+
+A whole folder (a report) is replaced by :func:`replace_folder`: on Linux one ``renameat2``
+exchange, so ``DIR`` is the old folder or the new one at every instant. Where the system has no
+exchange it takes two renames (``DIR`` aside to ``.DIR.old-*``, then the new folder in); a process
+killed between them leaves no ``DIR`` but the aside copy, which :func:`recover_folder` -- called by
+every reader and writer of such a folder before it looks -- puts back.
+"""
 
 from __future__ import annotations
 
 import math
 import os
+import shutil
+import sys
 import tempfile
+import threading
+import uuid
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+_UMASK_LOCK = threading.Lock()
+
+
+def current_umask() -> int:
+    """The process umask, read without changing it where the system allows (``/proc/self/status`` on Linux)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:  # elsewhere the only way to read it is to set it (briefly)
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def _final_mode(target: Path) -> int:
+    try:
+        return target.stat().st_mode & 0o7777
+    except OSError:
+        return 0o666 & ~current_umask()
+
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``.
+
+    The file gets the mode of the file it replaces, or ``0o666`` less the umask when it is new.
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
@@ -20,6 +62,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
+            os.fchmod(handle.fileno(), _final_mode(target))
             os.fsync(handle.fileno())
         os.replace(tmp, target)
     except BaseException:
@@ -32,6 +75,77 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write UTF-8 ``text`` to ``path`` atomically (see :func:`atomic_write_bytes`)."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap ``a`` and ``b`` in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``); False where unsupported."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    at_fdcwd, rename_exchange = -100, 2
+    if renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+        return True
+    return False  # ENOSYS, EINVAL (file system without exchange), ...: the caller falls back
+
+
+def aside_prefix(target: Path) -> str:
+    """Name prefix of the aside copy of ``target`` that a two-rename :func:`replace_folder` makes."""
+    return f".{target.name}.old-"
+
+
+def replace_folder(new: str | os.PathLike[str], target: str | os.PathLike[str]) -> Path:
+    """Put the folder ``new`` at ``target`` (same parent folder), replacing what is there; the old one is deleted.
+
+    A missing ``target`` takes one rename. An existing one is exchanged with ``new`` in one atomic step
+    where the system can (Linux); elsewhere ``target`` is renamed aside to ``.NAME.old-*`` first, and a
+    crash between the two renames is repaired by :func:`recover_folder`.
+    """
+    new, target = Path(new), Path(target)
+    recover_folder(target)
+    if not target.exists():
+        os.rename(new, target)
+        return target
+    if _exchange(new, target):
+        shutil.rmtree(new, ignore_errors=True)  # ``new`` now holds the old folder
+        return target
+    old = target.parent / f"{aside_prefix(target)}{uuid.uuid4().hex[:12]}"
+    os.rename(target, old)
+    try:
+        os.rename(new, target)
+    except BaseException:
+        os.rename(old, target)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+    return target
+
+
+def recover_folder(target: str | os.PathLike[str]) -> Path | None:
+    """Put back the aside copy of ``target`` left by a :func:`replace_folder` cut off between its two renames.
+
+    Only when ``target`` is missing; the newest aside copy is restored (and returned), older ones are
+    left alone. ``None`` when there was nothing to do.
+    """
+    target = Path(target)
+    if target.exists() or not target.parent.is_dir():
+        return None
+    asides = sorted(
+        (p for p in target.parent.iterdir() if p.name.startswith(aside_prefix(target)) and p.is_dir()),
+        key=lambda p: p.stat().st_mtime,
+    )
+    if not asides:
+        return None
+    try:
+        os.rename(asides[-1], target)
+    except FileNotFoundError:  # another process restored it first
+        return None
+    return target
 
 
 def cache_dir() -> Path:

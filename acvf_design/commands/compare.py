@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from acvf_design.commands.common import JsonOption, emit
+from acvf_design.commands.common import BankLimitOption, JsonOption, RollTauOption, emit, with_bank
 
 ORDER = 30
 
@@ -28,6 +28,8 @@ def compare(
     dt: Annotated[float | None, typer.Option("--dt", help="Override the RK4 step (s).")] = None,
     workers: Annotated[int, typer.Option("--workers", help="Processes to fly the laws in.")] = 1,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure of every run (PNG or SVG) here.")] = None,
+    bank_limit: BankLimitOption = None,
+    roll_tau: RollTauOption = 0.0,
     as_json: JsonOption = False,
 ) -> None:
     """Fly every law on a scenario and print settling time, effort, peak a_u and final error per law."""
@@ -36,10 +38,12 @@ def compare(
     from tqdm import tqdm
 
     from acvf_design.analysis.compare import compare as run_compare
+    from acvf_design.commands.simulate import check_plot_file, write_plot
     from acvf_design.errors import ParameterError
     from acvf_design.sim.scenarios import load_scenario
 
-    scen = load_scenario(scenario)
+    plot = check_plot_file(plot)
+    scen = with_bank(load_scenario(scenario), bank_limit, roll_tau)
     names = [name.strip() for name in laws.split(",")] if laws is not None else list(scen.laws)
     if any(not name for name in names):
         raise ParameterError(f"--laws needs comma-separated law names, got {laws!r}")
@@ -54,9 +58,7 @@ def compare(
         import matplotlib
 
         matplotlib.use("Agg")  # the command line only writes the figure to a file
-        from acvf_design.sim.plotting import save_figure
-
-        save_figure(result.plot(), plot)
+        write_plot(result.plot(), plot)
     emit(result.to_dict(), as_json, result.table())
 
 

@@ -11,6 +11,7 @@ from acvf_design.commands.common import (
     AirspeedOption,
     AlphaOption,
     AmaxOption,
+    BankLimitOption,
     DirectionOption,
     DurationOption,
     EpsOption,
@@ -20,6 +21,7 @@ from acvf_design.commands.common import (
     LawOption,
     ParamOption,
     PathOption,
+    RollTauOption,
     StartOption,
     StepOption,
     WindOption,
@@ -30,6 +32,40 @@ from acvf_design.commands.common import (
 )
 
 ORDER = 20
+
+#: Figure formats ``--plot`` writes (by suffix; none means PNG).
+PLOT_FORMATS = ("png", "svg", "pdf", "jpg", "jpeg", "webp", "tif", "tiff", "eps", "ps")
+
+
+def check_plot_file(path: Path | None, option: str = "--plot") -> Path | None:
+    """``path`` checked as a figure file to write (a PNG or SVG name, not a folder), before any work is done."""
+    if path is None:
+        return None
+    from acvf_design.errors import ParameterError
+
+    path = Path(path)
+    if path.is_dir() or str(path).endswith(("/", "\\")):
+        raise ParameterError(f"{option} {path} is a folder; give a file name such as {path / 'run.png'}")
+    suffix = path.suffix.lstrip(".").lower()
+    if suffix and suffix not in PLOT_FORMATS:
+        raise ParameterError(f"{option} {path}: unknown figure format '.{suffix}'; use one of {', '.join('.' + f for f in PLOT_FORMATS)}")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ParameterError(f"{option} {path}: {parent} is not a folder")
+            break
+    return path
+
+
+def write_plot(figure: object, path: Path, option: str = "--plot") -> None:
+    """Write ``figure`` to ``path`` atomically; a file-system refusal is a one-line error."""
+    from acvf_design.errors import ParameterError
+    from acvf_design.sim.plotting import save_figure
+
+    try:
+        save_figure(figure, path)
+    except OSError as exc:
+        raise ParameterError(f"cannot write {option} {path}: {exc.strerror or exc}") from None
 
 
 def simulate(
@@ -47,7 +83,13 @@ def simulate(
     duration: DurationOption = None,
     dt: StepOption = 1e-3,
     a_max: AmaxOption = None,
+    bank_limit: BankLimitOption = None,
+    roll_tau: RollTauOption = 0.0,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure (PNG or SVG) here.")] = None,
+    max_steps: Annotated[
+        int | None,
+        typer.Option("--max-steps", help="Refuse runs of more RK4 steps than this (default $ACVF_MAX_STEPS, else 1000000: ~0.5 GB of histories)."),
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path from a start in steady wind (RK4) and print settling time, effort and peak a_u."""
@@ -56,20 +98,19 @@ def simulate(
     from acvf_design.sim.model import Model
     from acvf_design.sim.simulate import simulate as run
 
+    plot = check_plot_file(plot)
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
     speed, wind_direction = parse_wind(wind)
-    model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
+    model = Model.from_degrees(airspeed, speed, wind_direction, a_max, bank_limit_deg=bank_limit, roll_tau=roll_tau)
     spec = parse_path(path, direction=direction)  # the text becomes a spec here, once
     # duration None: the library's default horizon for this kind of path (15 s for y = f(x), 30 s for curves).
-    result = run(spec, law_obj, parse_start(start), model, params, duration=duration, dt=dt)
+    result = run(spec, law_obj, parse_start(start), model, params, duration=duration, dt=dt, max_steps=max_steps)
     if plot is not None:
         import matplotlib
 
         matplotlib.use("Agg")  # the command line only writes the figure to a file
-        from acvf_design.sim.plotting import save_figure
-
-        save_figure(result.plot(), plot)
+        write_plot(result.plot(), plot)
     m = result.metrics
     flags = flag_summary(result.history)
     payload = {**result.to_dict(), "peak_accel": m.peak_accel, "path_description": spec.describe(), "curve_flags": flags}

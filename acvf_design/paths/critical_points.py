@@ -4,9 +4,10 @@ At a critical point the tangent course ``chi_t = atan2(s phi_x, -s phi_y)`` is u
 ``|grad chi_t|`` grows like 1/distance, so the demanded turn rate ``v_g |grad chi_t|`` exceeds any limit
 close enough (``docs/curves.md`` §1, §4). This module
 
-1. finds the critical points: ``sympy.solve`` on ``grad phi = 0`` when phi is a polynomial, otherwise
-   ``scipy.optimize.root`` seeded from the local minima of ``|grad phi|`` on a grid over the mission box;
-   deduplicated;
+1. finds the critical points: by exact elimination when phi is a polynomial within the size budget of
+   :mod:`acvf_design.paths.polynomial` (``method = "symbolic"``), otherwise ``scipy.optimize.root``
+   seeded from the local minima of ``|grad phi|`` on a grid over the mission box (``method =
+   "numeric"``, with a note saying why); deduplicated;
 2. classifies each with the Hessian: ``minimum``, ``maximum``, ``saddle`` or ``degenerate`` (singular
    Hessian; its ``detail`` says how phi behaves around it);
 3. reports the radius inside which ``v_g,max |grad chi_t| > omega_max`` (measured on circles around
@@ -14,6 +15,11 @@ close enough (``docs/curves.md`` §1, §4). This module
 4. rejects a critical point ON the curve (``phi = 0``: a self-intersection or a cusp, e.g. the
    lemniscate's centre) with a one-line :class:`~acvf_design.errors.PathDomainError` pointing to the
    parametric form, since no sign s describes the curve through it.
+
+Every "is it zero" test is relative to the size of the terms at the point (:func:`value_and_size`:
+the sum of the magnitudes of the terms, which is what rounding scales with), never to a scale taken
+from elsewhere on the curve: ``x**7*y**5 + x**6 + y**9 - 3*x*y - 1`` has gradients of 1e13 on its
+trace, but phi(0, 0) = -1 is not zero.
 
 The generated law holds course in a guard disc around each isolated critical point
 (:mod:`acvf_design.geometry.implicit`).
@@ -32,7 +38,9 @@ from acvf_design import symbols as S
 from acvf_design.codegen.load import load_function
 from acvf_design.errors import PathDomainError
 from acvf_design.paths.language import real_derivative
-from acvf_design.paths.tracing import trace_implicit
+from acvf_design.paths.magnitude import value_and_size, values_and_sizes
+from acvf_design.paths.polynomial import polynomial_critical_set
+from acvf_design.paths.tracing import check_derivative_size, trace_implicit
 
 #: Grid points per axis for seeding the numeric search.
 SEED_GRID = 121
@@ -40,6 +48,12 @@ SEED_GRID = 121
 MAX_SEEDS = 60
 #: Relative Hessian size below which a critical point is degenerate.
 DEGENERATE_TOLERANCE = 1e-6
+#: |phi| at a critical point, relative to the size of its terms there, below which the point is on the curve.
+ON_CURVE_TOLERANCE = 1e-9
+#: |grad phi| relative to the size of its terms below which a numerically found point is critical.
+ROOT_TOLERANCE = 1e-9
+#: Largest total size (tree nodes) of phi's three second derivatives.
+SECOND_DERIVATIVE_NODES = 60_000
 
 
 @dataclass(frozen=True)
@@ -163,17 +177,17 @@ class CriticalPointReport:
         return "\n".join(lines)
 
 
-def _functions(phi: sp.Expr) -> Any:
+def _derivatives(phi: sp.Expr) -> dict[str, sp.Expr]:
+    """phi and its first and second derivatives (the second ones within :data:`SECOND_DERIVATIVE_NODES`)."""
     px, py = real_derivative(phi, S.x), real_derivative(phi, S.y)
-    exprs = {
-        "phi": phi,
-        "phi_x": px,
-        "phi_y": py,
-        "phi_xx": real_derivative(px, S.x),
-        "phi_xy": real_derivative(px, S.y),
-        "phi_yy": real_derivative(py, S.y),
-    }
-    return load_function(exprs, (S.x, S.y))
+    check_derivative_size((px, py), "phi")
+    second = (real_derivative(px, S.x), real_derivative(px, S.y), real_derivative(py, S.y))
+    check_derivative_size(second, "phi", SECOND_DERIVATIVE_NODES)
+    return {"phi": phi, "phi_x": px, "phi_y": py, "phi_xx": second[0], "phi_xy": second[1], "phi_yy": second[2]}
+
+
+def _functions(phi: sp.Expr, exprs: dict[str, sp.Expr] | None = None) -> Any:
+    return load_function(exprs if exprs is not None else _derivatives(phi), (S.x, S.y))
 
 
 def _eval(fn: Any, x: Any, y: Any) -> dict[str, np.ndarray]:
@@ -197,31 +211,12 @@ def classify(eigenvalues: tuple[float, float], scale: float) -> str:
     return "saddle"
 
 
-def _symbolic(phi: sp.Expr) -> tuple[list[tuple[float, float]], list[dict]] | None:
-    """Real solutions of grad phi = 0 for a polynomial phi: (isolated points, non-isolated solution dicts)."""
-    if not phi.is_polynomial(S.x, S.y):
-        return None
-    exact = sp.nsimplify(phi, rational=True)
-    gx, gy = sp.diff(exact, S.x), sp.diff(exact, S.y)
-    equations = [g for g in (gx, gy) if g != 0]
-    try:
-        solutions = sp.solve(equations, [S.x, S.y], dict=True) if equations else [{}]
-    except (NotImplementedError, ValueError):
-        return None
-    points: list[tuple[float, float]] = []
-    families: list[dict] = []
-    for sol in solutions:
-        if S.x in sol and S.y in sol and not (sol[S.x].free_symbols or sol[S.y].free_symbols):
-            vx, vy = complex(sp.N(sol[S.x], 30)), complex(sp.N(sol[S.y], 30))
-            if abs(vx.imag) <= 1e-12 * max(1.0, abs(vx.real)) and abs(vy.imag) <= 1e-12 * max(1.0, abs(vy.real)):
-                points.append((vx.real, vy.real))
-        else:
-            families.append(sol)
-    return points, families
+def _numeric_points(fn: Any, box: tuple[float, float, float, float], gradient: tuple[sp.Expr, sp.Expr]) -> list[tuple[float, float]]:
+    """Critical points by scipy root from the local minima of |grad phi| on a grid over the box.
 
-
-def _numeric_points(fn: Any, box: tuple[float, float, float, float]) -> list[tuple[float, float]]:
-    """Critical points by scipy root from the local minima of |grad phi| on a grid over the box."""
+    A converged point is kept where each gradient component is zero relative to the size of its terms
+    there (:func:`value_and_size`).
+    """
     from scipy.optimize import root
 
     xs = np.linspace(box[0], box[1], SEED_GRID)
@@ -240,7 +235,6 @@ def _numeric_points(fn: Any, box: tuple[float, float, float, float]) -> list[tup
     is_min &= np.isfinite(centre)
     idx = np.argwhere(is_min)
     order = np.argsort(centre[is_min])[:MAX_SEEDS]
-    scale = float(np.median(g[np.isfinite(g)])) if np.any(np.isfinite(g)) else 1.0
     found: list[tuple[float, float]] = []
 
     def grad(p: np.ndarray) -> np.ndarray:
@@ -257,11 +251,13 @@ def _numeric_points(fn: Any, box: tuple[float, float, float, float]) -> list[tup
         p = sol.x
         if not np.all(np.isfinite(p)):
             continue
-        if np.linalg.norm(grad(p)) > 1e-9 * max(scale, 1e-300):
-            continue
         if not (box[0] <= p[0] <= box[1] and box[2] <= p[1] <= box[3]):
             continue  # the search covers the mission box only
-        found.append((float(p[0]), float(p[1])))
+        if any(_dedupe([(float(p[0]), float(p[1])), q], 1e-9 * max(1.0, float(np.hypot(*p)))) == [q] for q in found):
+            continue
+        sizes = values_and_sizes(gradient, float(p[0]), float(p[1]))
+        if all(math.isfinite(v) and abs(v) <= ROOT_TOLERANCE * m for v, m in sizes):
+            found.append((float(p[0]), float(p[1])))
     return found
 
 
@@ -320,30 +316,31 @@ def _degenerate_detail(fn: Any, p: tuple[float, float], phi0: float, rho: float)
     return "phi rises and falls around it: saddle-like"
 
 
-def _family_text(sol: dict) -> str:
-    if not sol:
-        return "grad phi = 0 everywhere (phi is constant)"
-    return ", ".join(f"{k} = {v}" for k, v in sol.items()) + " (a curve of critical points)"
+def _family_on_curve(phi: sp.Expr, family: sp.Expr, box: tuple[float, float, float, float]) -> tuple[float, float] | None:
+    """A point of the critical curve ``family = 0`` inside the box where phi is zero too, or None."""
+    from acvf_design.errors import PathDomainError as _NoZero
+
+    try:
+        pts = trace_implicit(family, box).points
+    except _NoZero:
+        return None  # no real point of the critical curve in the box
+    for k in np.linspace(0, len(pts) - 1, min(len(pts), 25)).astype(int):
+        value, size = value_and_size(phi, float(pts[k, 0]), float(pts[k, 1]))
+        # the trace is refined to the family's zero to ~1e-12 m, where phi (critical there) changes to second order
+        if abs(value) <= 1e-6 * size:
+            return float(pts[k, 0]), float(pts[k, 1])
+    return None
 
 
-def _sample_family(sol: dict, box: tuple[float, float, float, float]) -> np.ndarray:
-    """Points of a non-isolated critical set inside the box (sampled on its free variable)."""
-    pts = []
-    free = [v for v in (S.x, S.y) if v not in sol]
-    if not free:
-        free = [S.x]
-    var = free[0]
-    lo, hi = (box[0], box[1]) if var == S.x else (box[2], box[3])
-    exprs = {"x": sol.get(S.x, S.x) + 0 * var, "y": sol.get(S.y, S.y) + 0 * var}
-    fn = load_function(exprs, (var,))
-    values = np.linspace(lo, hi, 401)
-    with np.errstate(all="ignore"):
-        out = fn(values)
-    xs = np.broadcast_to(np.asarray(out["x"], dtype=float), values.shape)
-    ys = np.broadcast_to(np.asarray(out["y"], dtype=float), values.shape)
-    ok = np.isfinite(xs) & np.isfinite(ys)
-    pts = np.stack([xs[ok], ys[ok]], axis=1)
-    return pts
+def _on_curve(phi: sp.Expr, p: tuple[float, float], hessian_norm: float) -> tuple[bool, float]:
+    """``(on the curve, phi)`` at a critical point: phi zero relative to the size of its terms there.
+
+    Beside rounding, the point itself is known to about ``delta = 1e-9 max(1, |p|)``, over which phi
+    (critical there) changes by ``|H| delta² / 2``.
+    """
+    value, size = value_and_size(phi, p[0], p[1])
+    delta2 = 1e-18 * max(1.0, p[0] ** 2 + p[1] ** 2)
+    return abs(value) <= ON_CURVE_TOLERANCE * size + 0.5 * hessian_norm * delta2, value
 
 
 def analyse_critical_points(
@@ -379,43 +376,40 @@ def analyse_critical_points(
     if trace is None:
         trace = trace_implicit(phi, box)
     label = text or f"implicit: {phi}"
-    fn = _functions(phi)
+    derivatives = _derivatives(phi)
+    fn = _functions(phi, derivatives)
     curve_pts = trace.points
-    size = float(np.max(np.ptp(curve_pts, axis=0))) if len(curve_pts) > 1 else 1.0
-    size = max(size, 1e-9)
-    g_ref = trace.grad_median if trace.grad_median > 0 else 1.0
-    on_curve_tol = 1e-8 * g_ref * max(size, 1.0)
-    symbolic = _symbolic(phi)
+    exact, why = polynomial_critical_set(phi)
     notes: list[str] = []
-    families: list[dict] = []
-    if symbolic is not None:
-        raw_points, families = symbolic
+    families: tuple[sp.Expr, ...] = ()
+    if exact is not None:
+        raw_points, families = list(exact.points), exact.families
         method = "symbolic"
     else:
-        raw_points = _numeric_points(fn, box)
+        raw_points = _numeric_points(fn, box, (derivatives["phi_x"], derivatives["phi_y"]))
         method = "numeric"
-        notes.append("phi is not a polynomial: critical points searched numerically from seeds over the box only")
+        notes.append(f"{why}: critical points searched numerically from seeds over the box only")
     half_diag = 0.5 * math.hypot(box[1] - box[0], box[3] - box[2])
     points = _dedupe(raw_points, 1e-7 * half_diag)
     non_isolated = []
-    for sol in families:
-        pts = _sample_family(sol, box) if sol else np.empty((0, 2))
-        if len(pts):
-            values = _eval(fn, pts[:, 0], pts[:, 1])["phi"]
-            if np.any(np.abs(values) <= on_curve_tol):
-                k = int(np.argmin(np.abs(values)))
-                raise PathDomainError(_singular_message(label, float(pts[k, 0]), float(pts[k, 1]), "a whole curve of singular points"))
-        non_isolated.append(_family_text(sol))
-    h_scale = g_ref / max(size, 1e-9)
+    for family in families:
+        if family == 0:
+            non_isolated.append("grad phi = 0 everywhere (phi is constant)")
+            continue
+        hit = _family_on_curve(phi, family, box)
+        if hit is not None:
+            raise PathDomainError(_singular_message(label, hit[0], hit[1], "a whole curve of singular points"))
+        non_isolated.append(f"{family} = 0 (a curve of critical points)")
     result = []
+    second = (derivatives["phi_xx"], derivatives["phi_xy"], derivatives["phi_yy"])
     for px, py in points:
         v = _eval(fn, px, py)
-        phi0 = float(v["phi"])
-        if abs(phi0) <= on_curve_tol:
-            raise PathDomainError(_singular_message(label, px, py, "a self-intersection or cusp"))
         hess = np.array([[float(v["phi_xx"]), float(v["phi_xy"])], [float(v["phi_xy"]), float(v["phi_yy"])]])
+        on_curve, phi0 = _on_curve(phi, (px, py), float(np.max(np.abs(hess))) if np.all(np.isfinite(hess)) else math.inf)
+        if on_curve:
+            raise PathDomainError(_singular_message(label, px, py, "a self-intersection or cusp"))
         lo, hi = (float(e) for e in np.linalg.eigvalsh(hess))
-        kind = classify((lo, hi), h_scale)
+        kind = classify((lo, hi), max(m for _, m in values_and_sizes(second, px, py)))
         dist = float(np.min(np.hypot(curve_pts[:, 0] - px, curve_pts[:, 1] - py))) if len(curve_pts) else None
         r_max = dist if dist is not None else half_diag
         detail = _degenerate_detail(fn, (px, py), phi0, 0.01 * r_max) if kind == "degenerate" else ""

@@ -17,7 +17,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.load import load_function
-from acvf_design.errors import ParameterError, PathDomainError
+from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
 from acvf_design.paths.language import real_derivative
 
 #: Default mission box ``(x_min, x_max, y_min, y_max)`` in metres: where implicit curves are traced and
@@ -31,6 +31,10 @@ PARAMETRIC_SAMPLES = 4000
 CLOSED_TOLERANCE = 1e-7
 #: Relative |signed area| / bounding-box area below which a closed curve has no rotation sense.
 ROTATION_TOLERANCE = 1e-3
+#: Largest total size (expression-tree nodes) of phi's first derivatives that is traced and analysed.
+#: Each derivative order multiplies a product's size by its number of factors, and the law needs phi's
+#: second derivatives: a phi past this is refused in bounded time instead of differentiated for minutes.
+MAX_DERIVATIVE_NODES = 6000
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -119,8 +123,32 @@ class ImplicitTrace:
         }
 
 
+def tree_size(expr: sp.Expr, limit: int | None = None) -> int:
+    """Nodes of ``expr``'s tree (counting stops past ``limit``)."""
+    n = 0
+    for _ in sp.preorder_traversal(expr):
+        n += 1
+        if limit is not None and n > limit:
+            break
+    return n
+
+
+def check_derivative_size(derivatives: tuple[sp.Expr, ...], what: str, limit: int = MAX_DERIVATIVE_NODES) -> None:
+    """Refuse (:class:`~acvf_design.errors.PathSyntaxError`) derivatives whose trees add up to more than ``limit`` nodes."""
+    total = 0
+    for d in derivatives:
+        total += tree_size(d, limit - total)
+        if total > limit:
+            raise PathSyntaxError(
+                f"{what} is too large to analyse: its derivatives exceed {limit} expression nodes "
+                "(a product of many factors grows with each derivative); simplify it or split it into fewer factors"
+            )
+
+
 def _grad_functions(phi: sp.Expr) -> Any:
-    return load_function({"phi": phi, "phi_x": real_derivative(phi, S.x), "phi_y": real_derivative(phi, S.y)}, (S.x, S.y))
+    gradient = (real_derivative(phi, S.x), real_derivative(phi, S.y))
+    check_derivative_size(gradient, f"phi = {phi}" if tree_size(phi, 60) <= 60 else "phi")
+    return load_function({"phi": phi, "phi_x": gradient[0], "phi_y": gradient[1]}, (S.x, S.y))
 
 
 def _refine_onto_curve(fn: Any, pts: np.ndarray, steps: int = 3) -> np.ndarray:
@@ -162,11 +190,33 @@ def trace_implicit(phi: sp.Expr, box: tuple[float, float, float, float] = DEFAUL
             continue
         lines = contourpy.contour_generator(xs, ys, np.ma.masked_invalid(z), line_type="Separate").lines(0.0)
         lines = [np.asarray(line, dtype=float) for line in lines if len(line) >= 3]
+        lines = _drop_false_crossings(fn, lines, float(xs[1] - xs[0]), float(ys[1] - ys[0]))
         if lines:
             return _finish_trace(fn, trial, lines)
     raise PathDomainError(
         f"phi = {phi} has no zero crossing in the mission box {box} (nor in one 125 times larger): there is no curve to fly"
     )
+
+
+def _drop_false_crossings(fn: Any, lines: list[np.ndarray], hx: float, hy: float) -> list[np.ndarray]:
+    """Contour lines cut where they are not on the curve: a sign change of phi across a pole (``1/(x - 3.5) - y``).
+
+    A vertex is kept where phi is finite and its first-order distance ``|phi| / |grad phi|`` to the zero
+    set is within a grid cell; a line is cut at every other vertex (a cut closed line becomes open).
+    """
+    cell = math.hypot(hx, hy)
+    out: list[np.ndarray] = []
+    for line in lines:
+        v = _evaluate(fn, line[:, 0], line[:, 1])
+        with np.errstate(all="ignore"):
+            distance = np.abs(v["phi"]) / np.hypot(v["phi_x"], v["phi_y"])
+        good = (v["phi"] == 0) | (np.isfinite(distance) & (distance <= cell))
+        if np.all(good):
+            out.append(line)
+            continue
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], good.astype(int), [0]])))
+        out.extend(line[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= 3)
+    return out
 
 
 def _finish_trace(fn: Any, box: tuple[float, float, float, float], lines: list[np.ndarray]) -> ImplicitTrace:

@@ -17,6 +17,7 @@ from acvf_design.errors import PathDomainError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
+from acvf_design.sim.limits import check_steps, reach_regions
 from acvf_design.sim.loop import DEFAULT_DT, HISTORY_KEYS, TABLE1_START, ClosedLoop, check_start, check_timing, resolve
 from acvf_design.sim.metrics import SETTLING_BAND, metrics_from_history
 from acvf_design.sim.model import Model
@@ -38,6 +39,14 @@ class _Undefined(Exception):
 
 class _Stalled(_Undefined):
     """Raised inside the adaptive integrator's right-hand side when the evaluation budget is spent."""
+
+
+class _Entered(_Undefined):
+    """Raised inside the adaptive integrator's right-hand side when the run enters a region the path cannot be flown in."""
+
+    def __init__(self, state: Sequence[float], t: float, message: str) -> None:
+        super().__init__(state, t)
+        self.message = message
 
 
 def simulate_reference(
@@ -68,9 +77,9 @@ def simulate_reference(
     Raises
     ------
     PathDomainError
-        If the law is undefined where the vehicle flies.
+        If the path is undefined within reach of the start, or the law where the vehicle flies.
     ParameterError
-        For bad timing, gains, wind or start.
+        For bad timing, gains, wind or start, or more samples than the step limit.
     """
     from scipy.integrate import solve_ivp
     from scipy.optimize import brentq
@@ -78,16 +87,25 @@ def simulate_reference(
     derivation = resolve(path, law)
     model = model or Model()
     duration, n_samples = check_timing(duration, sample_dt, derivation)
+    check_steps(n_samples, sample_dt)
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)
     x0, y0, chi0 = check_start(derivation, start)
+    regions = reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration)
 
     budget = int(REFERENCE_EVALUATIONS_BASE + REFERENCE_EVALUATIONS_PER_S * duration)
     calls = [0]
+    last_x = [x0]
 
     def fun(t: float, s: np.ndarray) -> list[float]:
         calls[0] += 1
         if calls[0] > budget:
             raise _Stalled(s, t)
+        if regions:
+            # consecutive evaluations lie within one step of each other: their segments cover the trajectory
+            message = regions.crossed(last_x[0], float(s[0]))
+            last_x[0] = float(s[0])
+            if message is not None:
+                raise _Entered(s, t, message)
         try:
             deriv, _ = loop.rhs(float(s[0]), float(s[1]), float(s[2]))
         except (ValueError, ZeroDivisionError, OverflowError):
@@ -99,6 +117,8 @@ def simulate_reference(
     times = np.linspace(0.0, duration, n_samples + 1)
     try:
         sol = solve_ivp(fun, (0.0, duration), [x0, y0, chi0, 0.0], method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
+    except _Entered as exc:
+        raise PathDomainError(f"run stopped at x = {exc.state[0]:g} (t = {exc.t:g} s): {exc.message}") from None
     except _Stalled as exc:
         raise PathDomainError(
             f"adaptive integration of law {derivation.law.name!r} on path '{derivation.spec.text}' stalled at "

@@ -21,6 +21,7 @@ from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
 from acvf_design.sim.batch import compiled_batch
+from acvf_design.sim.limits import check_steps, reach_regions, stop_if_entered
 from acvf_design.sim.loop import (
     DEFAULT_DT,
     FLAG_KEYS,
@@ -51,6 +52,7 @@ def simulate(
     duration: float | None = None,
     dt: float = DEFAULT_DT,
     label: str = "",
+    max_steps: int | None = None,
 ) -> SimResult:
     """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` with RK4 and record everything.
 
@@ -74,19 +76,24 @@ def simulate(
         RK4 step (s).
     label
         Legend label of the run.
+    max_steps
+        Step limit (default ``$ACVF_MAX_STEPS`` or :data:`~acvf_design.sim.limits.DEFAULT_MAX_STEPS`).
 
     Raises
     ------
     PathDomainError
-        If the path is undefined at the start or where the vehicle flies.
+        If the path is undefined at the start, or the run enters a region where it is undefined,
+        singular, too steep or too sharply bent (:func:`~acvf_design.sim.limits.reach_regions`).
     ParameterError
-        For a non-positive gain, duration or step, or wind at or above airspeed.
+        For a non-positive gain, duration or step, wind at or above airspeed, or more steps than the limit.
     """
     derivation = resolve(path, law)
     model = model or Model()
-    _, n_steps = check_timing(duration, dt, derivation)
+    duration_s, n_steps = check_timing(duration, dt, derivation)
+    check_steps(n_steps, dt, max_steps)
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)
     x0, y0, chi0 = check_start(derivation, start)
+    regions = reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration_s)
     state: tuple[float, ...] = (x0, y0, chi0, 0.0)
     records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS + loop.flag_keys}
     for i in range(n_steps + 1):
@@ -104,9 +111,11 @@ def simulate(
             values.append(terms[key])
         if i == n_steps:
             break
+        if not all(math.isfinite(v) for v in new_state):
+            loop.raise_undefined(new_state, t + dt)
+        if regions:
+            stop_if_entered(regions, state[0], new_state[0], t + dt)
         state = new_state
-        if not all(math.isfinite(v) for v in state):
-            loop.raise_undefined(state, t + dt)
     history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
     loop.check_finite(history)
     metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]))
@@ -125,6 +134,7 @@ def simulate_batch(
     airspeed: np.ndarray | None = None,
     progress: Callable[[int, int], None] | None = None,
     backend: str = "auto",
+    max_steps: int | None = None,
 ) -> BatchResult:
     """Fly many cases at once: ``starts`` is ``(n, 3)`` of ``(x, y, chi)``; params may be arrays of length n.
 
@@ -133,11 +143,12 @@ def simulate_batch(
     override the model per case. A case that leaves the path's domain stops there and is reported in
     ``failures`` (its metrics are ``None``): never NaN. ``backend``: ``"compiled"`` runs the compiled
     kernel of :mod:`acvf_design.sim.batch` (same results to 1e-12), ``"numpy"`` the loop below,
-    ``"auto"`` the kernel where it can (else NumPy).
+    ``"auto"`` the kernel where it can (else NumPy). ``max_steps`` limits the steps as in :func:`simulate`.
     """
     derivation = resolve(path, law)
     model = model or Model()
     _, n_steps = check_timing(duration, dt, derivation)
+    check_steps(n_steps, dt, max_steps, recorded=False)
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
     if starts.ndim != 2 or starts.shape[1] != 3 or not np.all(np.isfinite(starts)):
         raise ParameterError("starts must be an (n, 3) array of finite x, y, chi")

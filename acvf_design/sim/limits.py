@@ -1,0 +1,94 @@
+"""What a run may cost and where it may go, checked before it starts.
+
+- **Steps.** A single run records every step (about 0.5 kB per step across its histories), so
+  ``--duration 1e6`` at 1 ms would need ~500 GB. A run of more than :data:`DEFAULT_MAX_STEPS` steps is
+  refused with the estimate, unless the limit is raised: the ``max_steps`` argument (``acvf simulate
+  --max-steps N``) or the environment variable ``ACVF_MAX_STEPS``.
+- **Reach.** Over ``duration`` the vehicle moves at most ``(v_a + v_w) * duration`` from its start, so
+  an explicit path is checked over that x-range (:func:`acvf_design.paths.domain.undefined_regions`)
+  before anything is integrated. A start inside a region where the path is undefined, singular, too
+  steep or too sharply bent is refused; a run that later enters one is stopped there, naming x (a run
+  that never gets there is not refused for it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from acvf_design.errors import ParameterError, PathDomainError
+from acvf_design.paths.domain import UndefinedRegions, undefined_regions
+
+#: Largest number of RK4 steps of one recorded run (1000 s at the default 1 ms step).
+DEFAULT_MAX_STEPS = 1_000_000
+#: Environment variable that overrides :data:`DEFAULT_MAX_STEPS`.
+MAX_STEPS_ENV = "ACVF_MAX_STEPS"
+#: Approximate memory of one recorded step (bytes): ~16 histories, a Python float and a list slot each.
+BYTES_PER_STEP = 16 * 32
+
+
+def max_steps(value: int | None = None) -> int:
+    """The step limit in force: ``value`` if given, else ``$ACVF_MAX_STEPS``, else :data:`DEFAULT_MAX_STEPS`."""
+    if value is None:
+        text = os.environ.get(MAX_STEPS_ENV)
+        if text is None:
+            return DEFAULT_MAX_STEPS
+        try:
+            value = int(float(text))
+        except ValueError:
+            raise ParameterError(f"{MAX_STEPS_ENV} must be a whole number of steps, got {text!r}") from None
+    if not (isinstance(value, (int, np.integer)) and value >= 1):
+        raise ParameterError(f"the step limit must be a positive whole number, got {value!r}")
+    return int(value)
+
+
+def check_steps(n_steps: int, dt: float, limit: int | None = None, *, recorded: bool = True) -> None:
+    """Refuse a run of ``n_steps`` steps of ``dt`` above the step limit (:func:`max_steps`), with its cost."""
+    allowed = max_steps(limit)
+    if n_steps <= allowed:
+        return
+    cost = f" (~{_bytes(n_steps * BYTES_PER_STEP)} of histories)" if recorded else ""
+    raise ParameterError(
+        f"{n_steps:.4g} steps of {dt:g} s ({n_steps * dt:g} s){cost} is above the limit of {allowed} steps; "
+        f"shorten the duration, take a larger step, or raise the limit (--max-steps N or {MAX_STEPS_ENV}=N)"
+    )
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n / 1e3:.3g} kB"
+
+
+def reach_regions(spec: Any, x_starts: Any, speed: float, duration: float) -> UndefinedRegions:
+    """Where ``spec`` cannot be flown within reach of ``x_starts`` at ground speed ``<= speed`` (m/s) over ``duration`` (s).
+
+    Raises
+    ------
+    PathDomainError
+        If a start itself lies in such a region.
+    """
+    xs = np.asarray(x_starts, dtype=float).ravel()
+    reach = float(speed) * float(duration)
+    if not math.isfinite(reach):
+        raise ParameterError(f"speed {speed:g} m/s over {duration:g} s is not a finite distance")
+    regions = undefined_regions(spec, float(np.min(xs)) - reach, float(np.max(xs)) + reach, context="that the run can reach")
+    for x in xs:
+        message = regions.crossed(float(x), float(x))
+        if message is not None:
+            raise PathDomainError(f"{message} (the start x = {x:g} is in it)")
+    return regions
+
+
+def stop_if_entered(regions: UndefinedRegions, x_from: float, x_to: float, t: float) -> None:
+    """Raise :class:`~acvf_design.errors.PathDomainError` if a step from ``x_from`` to ``x_to`` (ending at ``t`` s) enters a region."""
+    message = regions.crossed(x_from, x_to)
+    if message is not None:
+        raise PathDomainError(f"run stopped at x = {x_to:g} (t = {t:g} s): {message}")
+
+
+__all__ = ["BYTES_PER_STEP", "DEFAULT_MAX_STEPS", "MAX_STEPS_ENV", "check_steps", "max_steps", "reach_regions", "stop_if_entered"]
