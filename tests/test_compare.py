@@ -190,3 +190,21 @@ def test_more_bad_input_in_process(args, match, capsys):
     code = main([*args, "--json"])
     captured = capsys.readouterr()
     _check_one_line(args, match, code, captured.out, captured.err)
+
+
+def test_compare_under_a_bank_limit_reports_the_bank():
+    import dataclasses
+    import math
+
+    from acvf_design.analysis.compare import compare
+    from acvf_design.sim.scenarios import load_scenario
+
+    scen = load_scenario("table1")
+    limited = dataclasses.replace(scen, model=dataclasses.replace(scen.model, bank_limit=math.radians(40.0)), duration=6.0)
+    result = compare(limited, ["proposed", "npfg"])
+    for row in result.rows:
+        assert row.metrics.peak_bank_deg <= 40.0 + 1e-9
+        assert row.metrics.bank_saturation_fraction > 0.0  # both laws ask for more than 40 deg early on
+    assert "bank limited to 40 deg" in result.table()
+    rows = result.to_dict()["rows"]
+    assert all(isinstance(r["peak_bank_deg"], float) for r in rows)

@@ -141,21 +141,26 @@ def test_threads_give_identical_results_and_progress_is_reported():
     assert [i for i, _ in calls] == sorted(i for i, _ in calls)
 
 
-def test_scalar_baseline_and_numba_agree_with_the_vectorised_kernel():
+@pytest.mark.parametrize("bank_limited", [False, True])
+def test_scalar_baseline_and_numba_agree_with_the_vectorised_kernel(bank_limited):
+    from acvf_design.sim.closed_loop import BANK_LIMIT
     from acvf_design.sim.numba_engine import NumbaBatchKernel, numba_available
 
     d = derive(PATH)
     wx, wy = MODEL.wind
     values = {**d.program.defaults(), WIND_X.name: wx, WIND_Y.name: wy, AIRSPEED.name: 10.0}
+    if bank_limited:
+        values[BANK_LIMIT.name] = math.radians(30.0)
     s = starts(16, 5)
-    vec = batch_kernel(d).run(s, values, 300, 1e-3)
-    scalar = BatchKernel(d, variant="scalar").run(s, values, 300, 1e-3)
+    vec = batch_kernel(d, bank_limited=bank_limited).run(s, values, 300, 1e-3)
+    scalar = BatchKernel(d, variant="scalar", bank_limited=bank_limited).run(s, values, 300, 1e-3)
     runs = [scalar]
     if numba_available():
-        runs.append(NumbaBatchKernel(d).run(s, values, 300, 1e-3))
+        runs.append(NumbaBatchKernel(d, bank_limited=bank_limited).run(s, values, 300, 1e-3))
     for other in runs:
-        for name in ("x", "y", "chi", "J", "peak", "last_e"):
+        for name in ("x", "y", "chi", "J", "peak", "last_e", "peak_bank", "sat_count"):
             assert np.allclose(other[name], vec[name], rtol=TOL, atol=TOL), name
+    assert (np.max(vec["sat_count"]) > 0) == bank_limited
 
 
 def test_program_kernel_matches_generated_numpy():

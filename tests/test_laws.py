@@ -283,3 +283,69 @@ def test_generated_c_compiles_cleanly_and_matches_python(law, tmp_path):
         expected = python(*state, **params)
         for key in REQUIRED_OUTPUTS:
             assert getattr(out, key) == pytest.approx(expected[key], rel=1e-9, abs=1e-12), key
+
+
+def test_closest_point_is_global_30_to_45_m_off_the_sinusoid():
+    """The scan-seeded projection finds the global closest point where Newton from X = x alone does not."""
+    from acvf_design.geometry import geometry
+    from acvf_design.laws.closest import closest_point
+    from acvf_design.program import Program
+
+    derivation, fn = _guidance(SINE, "npfg", scalar=False)
+    f = _f(derivation)
+    rng = np.random.default_rng(3)
+    x0 = rng.uniform(-150.0, 150.0, 400)
+    y0 = f(x0) + rng.uniform(30.0, 45.0, 400) * rng.choice([-1.0, 1.0], 400)
+    out = fn(x0, y0, np.zeros(400), np.full(400, 10.0), **_params(derivation))
+    grid = np.linspace(-260.0, 260.0, 52001)
+    best = np.sqrt(np.min((grid[None, :] - x0[:, None]) ** 2 + (f(grid)[None, :] - y0[:, None]) ** 2, axis=1))
+    found = np.max(np.abs(np.abs(out["npfg_track_error"]) - best))
+    assert found < 2e-3  # the grid's own resolution
+    # Newton alone from X = x (scan = 1, the former projection) misses some of these states
+    geo = geometry(derivation.spec)
+    proj = closest_point(geo, scan=1, prefix="nw")
+    newton = load_program(
+        Program("newton_only", geo.inputs, (), tuple(geo.steps()) + proj.steps, ("nw_distance",)), backend="numpy"
+    )
+    missed = np.abs(np.abs(newton(x0, y0, np.zeros(400), np.full(400, 10.0))["nw_distance"]) - best)
+    assert np.max(missed) > 10 * max(found, 1e-3)
+
+
+def test_l1_sums_nu1_and_nu2_unwrapped_as_ardupilot():
+    """Where ν1 + ν2 passes ±π, ArduPilot clips the unwrapped sum (turning one way) where a wrapped error turns the other."""
+    derivation, fn = _guidance("0.0*x", "l1")
+    params = _params(derivation)
+    v_g = 10.0
+    l1 = 0.75 * 17.0 * v_g / math.pi
+    for y0, chi in ((-10.0, math.radians(-170.0)), (10.0, math.radians(170.0)), (-10.0, math.radians(100.0)), (5.0, 0.2)):
+        out = fn(0.0, y0, chi, v_g, **params)
+        nu1 = math.asin(max(-0.7071, min(0.7071, -y0 / l1)))  # the path is on the left (> 0) when y0 < 0
+        nu2 = math.atan2(math.sin(-chi), math.cos(-chi))  # from the velocity to the track (course 0)
+        nu = max(-math.pi / 2, min(math.pi / 2, nu1 + nu2))
+        assert out["eta_l1"] == pytest.approx(nu, abs=1e-12)
+        assert out["a_cmd"] == pytest.approx(4 * 0.75**2 * v_g**2 / l1 * math.sin(nu), rel=1e-12)
+    # the first two states are the ~148 deg cases: ArduPilot turns away from the wrapped error's sense
+    out = fn(0.0, -10.0, math.radians(-170.0), v_g, **params)
+    wrapped = math.atan2(math.sin(math.asin(10.0 / l1) + math.radians(170.0)), math.cos(math.asin(10.0 / l1) + math.radians(170.0)))
+    assert out["a_cmd"] > 0 > wrapped
+
+
+@pytest.mark.parametrize("law", ["l1", "npfg", "gvf"])
+def test_bank_commanding_laws_are_flown_as_the_coordinated_turn(law):
+    """L1, NPFG and GVF command a bank atan(a_cmd/g): the model flies a_cmd cos(χ − ψ)/v_g with the true wind."""
+    from acvf_design.sim.loop import ClosedLoop
+    from acvf_design.sim.model import crab_cosine
+
+    derivation = derive(SINE, law)
+    loop = ClosedLoop(derivation, MODEL, {}, scalar=True)
+    for x0, y0, chi in ((-60.0, -20.0, 1.2), (10.0, 25.0, -0.4), (40.0, 3.0, 2.5)):
+        (_, _, chi_dot, _), terms = loop.rhs(x0, y0, chi)
+        cos_crab = crab_cosine(chi, MODEL.airspeed, *MODEL.wind)
+        assert chi_dot == pytest.approx(terms["a_cmd"] * cos_crab / terms["v_g"], rel=1e-12)
+        assert terms["phi"] == pytest.approx(math.atan(terms["a_cmd"] / 9.80665), rel=1e-12)
+        if law == "npfg":  # NPFG's own prediction (its wind estimate is the true wind) is what is flown
+            assert chi_dot == pytest.approx(terms["chi_c"] - chi, rel=1e-9)
+
+
+def test_l1_is_labelled_park_with_ardupilot_gains():
+    assert get_law("l1").title.startswith("L1 (Park et al.; ArduPilot gains)")

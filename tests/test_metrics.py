@@ -82,3 +82,14 @@ def test_block_updates_equal_one_pass(block):
         assert got["settled"] == single["settled"]
         for key, value in single.items():
             assert got[key] == (pytest.approx(value, rel=1e-12, abs=1e-15) if isinstance(value, float) else value), key
+
+
+def test_bank_metrics_from_history_in_degrees_and_fractions():
+    t = np.linspace(0.0, 1.0, 11)
+    phi = np.radians(np.r_[np.linspace(0.0, 40.0, 6), np.full(5, -45.0)])
+    saturated = (np.abs(phi) >= np.radians(45.0) - 1e-12).astype(float)
+    m = metrics_from_history(t, np.zeros_like(t), np.zeros_like(t), 0.0, phi=phi, saturated=saturated)
+    assert m.peak_bank_deg == pytest.approx(45.0)
+    assert m.bank_saturation_fraction == pytest.approx(5 / 11)
+    assert m.to_dict()["peak_bank_deg"] == pytest.approx(45.0)
+    assert metrics_from_history(t, np.zeros_like(t), np.zeros_like(t), 0.0).peak_bank_deg is None

@@ -33,6 +33,8 @@ ROW_METRICS = (
     "overshoot_m",
     "rms_error_after_settling_m",
     "duration_s",
+    "peak_bank_deg",
+    "bank_saturation_fraction",
 )
 
 
@@ -168,23 +170,33 @@ class Comparison:
 
     def table(self) -> str:
         """A plain-text table (settling, effort, peak, final error; the paper's values where published)."""
-        header = f"{'law':<16} {'settling (s)':>14} {'effort (m²/s³)':>15} {'peak |a_u|':>11} {'final e (m)':>12}   paper"
-        lines = [self.scenario.title, header, "-" * len(header)]
+        header = f"{'law':<16} {'settling (s)':>14} {'effort (m²/s³)':>15} {'peak |a_u|':>11} {'peak bank':>10} {'final e (m)':>12}   paper"
+        model = self.scenario.model
+        title = self.scenario.title
+        if model.bank_limit is not None:
+            title += f"; bank limited to {math.degrees(model.bank_limit):g} deg"
+        if model.roll_tau > 0:
+            title += f"; roll lag {model.roll_tau:g} s"
+        lines = [title, header, "-" * len(header)]
         for row in self.rows:
             if row.metrics is None:
                 lines.append(f"{_label(row):<16} error: {row.error}")
                 continue
             m = row.metrics
-            settle = f"{m.settling_time_s:.4f}" if m.settled and m.settling_time_s is not None else f"> {m.duration_s:g} (no)"
+            settle = f"{m.settling_time_s:.2f}" if m.settled and m.settling_time_s is not None else f"> {m.duration_s:g} (no)"
             paper = ""
             if row.published:
                 paper = ", ".join(f"{_SHORT.get(key, key)} {value:g}" for key, value in row.published.items())
             lines.append(
-                f"{_label(row):<16} {settle:>14} {m.control_effort:>15.2f} {m.peak_accel:>11.2f} {m.final_error_m:>12.3g}   {paper}"
+                f"{_label(row):<16} {settle:>14} {m.control_effort:>15.2f} {m.peak_accel:>11.2f} {_bank(m):>10} {m.final_error_m:>12.3g}   {paper}"
             )
         if any(row.reconstruction for row in self.rows):
             lines.append("* RECONSTRUCTION: the published formula of this law is not available; the paper's number is shown beside ours.")
         return "\n".join(lines)
+
+
+def _bank(m: Metrics) -> str:
+    return "" if m.peak_bank_deg is None else f"{m.peak_bank_deg:.1f}°"
 
 
 _SHORT = {"settling_time_s": "settling", "control_effort": "effort", "peak_accel": "peak", "final_error_m": "final e"}

@@ -1,4 +1,4 @@
-"""Option types and parsing shared by the commands: start, wind, gains, JSON output."""
+"""Option types and parsing shared by the commands: start, wind, gains, the vehicle model, JSON output."""
 
 from __future__ import annotations
 
@@ -49,6 +49,38 @@ DurationOption = Annotated[
 
 StepOption = Annotated[float, typer.Option("--dt", help="RK4 step (s).")]
 AmaxOption = Annotated[float | None, typer.Option("--a-max", help="Limit on |a_u| (m/s²); default none, as in the paper.")]
+BankLimitOption = Annotated[
+    float | None,
+    typer.Option(
+        "--bank-limit",
+        help="Bank limit φ_max (deg, 0-90): every law's command is flown as a coordinated turn with |φ| <= φ_max; "
+        "default none, the paper's model.",
+    ),
+]
+RollTauOption = Annotated[
+    float, typer.Option("--roll-tau", help="Roll time constant τ_φ (s) of a first-order lag on the bank; 0 = instantaneous.")
+]
+
+
+def build_model(
+    airspeed: float, wind: str, a_max: float | None = None, bank_limit: float | None = None, roll_tau: float = 0.0
+) -> Any:
+    """The :class:`~acvf_design.sim.model.Model` of the command-line values (``--wind`` text, ``--bank-limit`` in degrees)."""
+    from acvf_design.sim.model import Model
+
+    speed, direction = parse_wind(wind)
+    return Model.from_degrees(airspeed, speed, direction, a_max, bank_limit_deg=bank_limit, roll_tau=roll_tau)
+
+
+def with_bank(scenario: Any, bank_limit: float | None = None, roll_tau: float = 0.0) -> Any:
+    """``scenario`` (a :class:`~acvf_design.sim.scenarios.Scenario`) with the command line's bank limit (deg) and roll lag (s)."""
+    import dataclasses
+
+    if bank_limit is None and roll_tau == 0.0:
+        return scenario
+    model = scenario.model
+    bank = None if bank_limit is None else math.radians(bank_limit)
+    return dataclasses.replace(scenario, model=type(model)(model.airspeed, model.wind_speed, model.wind_direction, model.a_max, bank, roll_tau))
 
 
 def emit(payload: dict[str, Any], as_json: bool, text: str) -> None:

@@ -24,6 +24,9 @@ CHI_D = S.real("chi_d")
 CHI_TILDE = S.real("chi_tilde")
 OMEGA = S.real("omega")
 CHI_C = S.real("chi_c")
+#: The lateral acceleration (m/s²) of a law that commands a bank atan(a_cmd / g) (L1, NPFG, GVF): the
+#: vehicle model flies that coordinated turn (sim.model.course_rate) instead of α(χ_c − χ).
+A_CMD = S.real("a_cmd")
 DELTA = S.real("delta")
 DELTA_DE = S.real("ddelta_de")
 CHI_D_DOT = S.real("chi_d_dot")
@@ -81,7 +84,7 @@ class Law(ABC):
         return Program(
             name="acvf_guidance",
             inputs=geometry.inputs,
-            params=self.params,
+            params=self.params + geometry.spec.family_params(),
             steps=tuple(steps),
             outputs=REQUIRED_OUTPUTS + self.extra_outputs() + geometry.extra_outputs(),
             header=header,

@@ -28,6 +28,10 @@ from acvf_design.geometry.base import E, Geometry
 #: Newton steps of the closest-point projection (fixed; enough for < 1e-9 m residual on the paper's paths
 #: once within a few metres, and a monotone decrease of the distance far away).
 CLOSEST_NEWTON_STEPS = 5
+#: Samples of the global scan that seeds the Newton steps (odd, so that X = x is one of them): the same
+#: design as the parametric curve's global reseed (a running minimum of the distance over samples, then
+#: Newton from the best), over the window [x − |e|, x + |e|] where the closest point must lie.
+CLOSEST_SCAN = 25
 
 
 def require_explicit(geometry: Geometry, law_name: str) -> None:
@@ -94,8 +98,13 @@ class Projection:
     residual: sp.Symbol
 
 
-def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefix: str = "cp") -> Projection:
-    """The closest point of the explicit path to ``(x, y)`` by ``n_steps`` safeguarded Newton steps from ``X = x``.
+def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefix: str = "cp", scan: int = CLOSEST_SCAN) -> Projection:
+    """The closest point of the explicit path to ``(x, y)``: a global scan, then ``n_steps`` safeguarded Newton steps.
+
+    The scan evaluates the squared distance at ``scan`` abscissae spread evenly over ``[x − |e|, x + |e|]``
+    (``X = x`` among them) and keeps the nearest as a running minimum, as the parametric curve's global
+    reseed does (:mod:`acvf_design.geometry.parametric`); ``scan = 1`` starts from ``X = x`` (Newton alone
+    misses the global closest point for some states tens of metres off a sinusoid).
 
     The squared distance ``D(X) = (X − x)² + (f(X) − y)²`` is stationary where
     ``F(X) = (X − x) + (f(X) − y) f'(X) = 0``; Newton uses ``F' = 1 + f'² + (f − y) f''`` but never less than
@@ -107,6 +116,23 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
     bound = sp.Abs(E)
     current: sp.Expr = x
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
+    if scan > 1:
+        half = (scan - 1) // 2
+        best_x, best_d = S.real(f"{prefix}_sx_{half}"), S.real(f"{prefix}_sd_{half}")
+        steps += [(best_x, x), (best_d, E**2)]
+        for j in range(scan):
+            if j == half:
+                continue
+            at = x + bound * sp.Rational(j - half, half)
+            f_j = f_at(geometry, at)[0]
+            d_j, new_x, new_d = S.real(f"{prefix}_sq_{j}"), S.real(f"{prefix}_sx_{j}"), S.real(f"{prefix}_sd_{j}")
+            steps += [
+                (d_j, (at - x) ** 2 + (f_j - y) ** 2),
+                (new_x, sp.Piecewise((at, d_j < best_d), (best_x, True))),
+                (new_d, sp.Min(d_j, best_d)),
+            ]
+            best_x, best_d = new_x, new_d
+        current = best_x
     for i in range(n_steps):
         f, f1, f2 = f_at(geometry, current)
         r = f - y

@@ -38,7 +38,14 @@ while its ellipse uses k_e as is. On the Table I scenario (``acvf simulate --law
 k_e = 1 settles in 2.63 s with effort 1235.8 and a 88.4 m/s² peak; k_e = 0.12 (Table I's VF gain) in 4.01 s,
 369.0, 15.7 m/s² (for an explicit path GVF's offset is then atan(k_e e |∇φ|), close to Nelson's field);
 k_e = 0.01 (Paparazzi's effective sinusoid gain) does not settle within 15 s (final error 1.4 m).
-The command is a turn rate: χ_c = χ + ω/α.
+The command is a bank: Paparazzi commands roll = −atan(ω V_g / g) (its frame is clockwise). The law's
+output ``a_cmd`` = ω V_g is flown by the vehicle model as the coordinated turn at bank atan(a_cmd/g),
+whose course rate is ω cos(χ − ψ) with the true wind's crab angle (:func:`acvf_design.sim.model.course_rate`,
+the same realisation as L1 and NPFG); ``chi_c`` = χ + ω/α is that command in still air.
+
+The default k_e stays Paparazzi's ``gvf_init`` value (1), the comparison with the paper's Table I is made
+at it; the sinusoid's effective 0.01 does not settle, and gains that a guidance engineer would fly on
+this airframe come from ``acvf tune``.
 """
 
 from __future__ import annotations
@@ -48,7 +55,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.errors import ParameterError
 from acvf_design.geometry.base import Geometry
-from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.program import Param
 
 KE = Param(
@@ -90,8 +97,9 @@ class GvfLaw(Law):
             # |field|² = |grad phi|² (1 + k_e² phi²) >= 1 on an explicit path; the floor only acts at a critical point of phi
             (OMEGA_D, (FIELD_X * d_fy - FIELD_Y * d_fx) / sp.Max(FIELD_X**2 + FIELD_Y**2, sp.Float(1e-300))),
             (OMEGA, OMEGA_D - k_n * sp.sin(CHI_TILDE)),
+            (A_CMD, OMEGA * S.v_g),
             (CHI_C, S.chi + OMEGA / alpha),
         ]
 
     def extra_outputs(self) -> tuple[str, ...]:
-        return ("omega", "gvf_omega_d")
+        return ("omega", "a_cmd", "gvf_omega_d")

@@ -15,7 +15,11 @@ How the reference point is found (fixed steps, :mod:`acvf_design.laws.closest`):
 safeguarded Newton steps; then the point at distance L1 ahead of it by 6 bisection + 3 Newton steps on
 |P(X) − p| = L1. Where the path is farther than L1 there is no such point; as in ArduPilot the approach is
 then made at the capture angle: the bearing to the reference point, measured from the tangent at the
-closest point, is clipped to ±45° (ArduPilot clips sin ν1 to ±0.7071), and η is clipped to ±π/2 as there.
+closest point, is clipped to ±45° (ArduPilot clips sin ν1 to ±0.7071). η is ArduPilot's ``Nu = Nu1 + Nu2``:
+the clipped bearing ν1 plus the wrapped angle from the ground velocity to the tangent, summed WITHOUT
+wrapping and then clipped to ±π/2, as ``AP_L1_Control::update_waypoint`` does. Where the course is more
+than 180° − |ν1| from the track (|ν1 + ν2| > π) this turns the other way from a wrapped bearing
+error; following ArduPilot's sign there is what makes the law ArduPilot's on a straight line.
 Not modelled: ArduPilot's cross-track integrator (``NAVL1_XTRACK_I`` = 0.02, active near the track only)
 and its loiter/waypoint-switch logic.
 
@@ -24,7 +28,11 @@ and the point at distance L1 ahead is found by a 16-point scan of the parameter,
 steps (:func:`acvf_design.laws.closest.curve_point_at_distance`); it is the first such point along the
 direction of travel. An implicit curve is refused (write it in parametric form).
 
-The command is a turn rate: ω = a / V = K V sin η / L1 (so that a_u = v_g χ̇ = a), and χ_c = χ + ω/α.
+The command is a bank: ArduPilot turns the lateral acceleration into roll = atan(a / (g cos θ)) (θ the
+pitch, 0 here), so the law's output ``a_cmd`` = a is flown by the vehicle model as the coordinated turn
+at bank atan(a/g), whose course rate is a cos(χ − ψ)/V_g with the true wind's crab angle
+(:func:`acvf_design.sim.model.course_rate`; the same realisation as NPFG and GVF). ``chi_c`` = χ + ω/α
+with ω = a/V is that command in still air (what the generated code reports as the course command).
 Because K ≠ 2 for ζ ≠ 1/√2, on a curved path the steady state is off the path (ArduPilot issue #2650:
 "cross-track error does not converge to zero on curves"); the comparison shows it.
 """
@@ -37,7 +45,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.geometry.base import Geometry
-from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import clip, path_point_at_distance, path_projection
 from acvf_design.program import Param
 
@@ -50,13 +58,14 @@ CAPTURE = Param(
 L1_DIST = S.real("l1_distance")
 ETA_L1 = S.real("eta_l1")
 BEARING = S.real("ref_bearing")
+NU1 = S.real("l1_nu1")
 
 
 class L1Law(Law):
-    """L1/NLGL: a = 4ζ² V²/L1 sin η toward the path point at distance L1 = ζ T V/π (ArduPilot gains)."""
+    """L1/NLGL (Park et al.; ArduPilot gains): a = 4ζ² V²/L1 sin η toward the path point at distance L1 = ζ T V/π."""
 
     name = "l1"
-    title = "L1 / NLGL, a = K V^2/L1 sin(eta), K = 4 zeta^2, L1 = zeta T V/pi (ArduPilot parameterisation)"
+    title = "L1 (Park et al.; ArduPilot gains): a = K V^2/L1 sin(eta), K = 4 zeta^2, L1 = zeta T V/pi"
     citation = "Park, Deyst, How, 'A New Nonlinear Guidance Logic for Trajectory Tracking', AIAA GNC 2004; ArduPilot AP_L1_Control"
     params = (PERIOD, DAMPING, CAPTURE, ALPHA)
 
@@ -74,14 +83,17 @@ class L1Law(Law):
             (sp.sign(proj.distance) * sp.pi / 2, True),
         )
         steps += [
-            (BEARING, proj.chi_tc + clip(relative, -capture, capture)),
+            (NU1, clip(relative, -capture, capture)),
+            (BEARING, proj.chi_tc + NU1),
             (CHI_D, BEARING),
             (CHI_TILDE, wrap(S.chi - CHI_D)),
-            (ETA_L1, clip(wrap(BEARING - S.chi), -sp.pi / 2, sp.pi / 2)),
-            (OMEGA, 4 * damping**2 * S.v_g * sp.sin(ETA_L1) / L1_DIST),
+            # ArduPilot: Nu = Nu1 + Nu2 (Nu2 the wrapped angle from the velocity to the track), not wrapped, then clipped
+            (ETA_L1, clip(NU1 + wrap(proj.chi_tc - S.chi), -sp.pi / 2, sp.pi / 2)),
+            (A_CMD, 4 * damping**2 * S.v_g**2 * sp.sin(ETA_L1) / L1_DIST),
+            (OMEGA, A_CMD / S.v_g),
             (CHI_C, S.chi + OMEGA / alpha),
         ]
         return steps
 
     def extra_outputs(self) -> tuple[str, ...]:
-        return ("omega", "l1_distance", "eta_l1", "cp_xc", "cp_distance", "cp_residual", "ref_xr")
+        return ("omega", "a_cmd", "l1_distance", "eta_l1", "cp_xc", "cp_distance", "cp_residual", "ref_xr")

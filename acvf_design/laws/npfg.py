@@ -18,9 +18,11 @@ unit tangent, n̂ the left normal, w the wind, v_a the airspeed and V_g the grou
 - curvature feed-forward v_a (1 + w·t̂ / sqrt(v_a² − (w × t̂)²)) κ_p max(V_g·t̂, 0), κ_p = κ/max(1 − κ e_t,
   0.5|κ|), scaled by f(b̂) f(t̂) sin²θ_l.
 
-The lateral acceleration acts on the air-relative velocity (ψ̇_a = a/v_a, as PX4's roll command
-atan(a/g) does); the wind triangle turns it into the course rate ω = a cos(ψ_a − χ)/V_g with
-cos(ψ_a − χ) = (V_g − w·ĉ)/v_a, and χ_c = χ + ω/α.
+The command is a bank: PX4 commands roll = atan(a/g). The law's output ``a_cmd`` = a is flown by the
+vehicle model as that coordinated turn, whose course rate is a cos(χ − ψ)/V_g with the TRUE wind's crab
+angle (:func:`acvf_design.sim.model.course_rate`, the same realisation as L1 and GVF). ``chi_c`` = χ + ω/α
+with ω = a cos(ψ_a − χ)/V_g, cos(ψ_a − χ) = (V_g − w·ĉ)/v_a from the law's wind estimate, is NPFG's own
+prediction of that course rate (equal to the flown one when the estimate is the true wind).
 
 On a parametric curve p_c, t̂ and κ are the curve's own closest point (its ``w_prev -> w_star`` program,
 :func:`acvf_design.laws.closest.curve_closest_point`); an implicit curve is refused (write it in
@@ -38,7 +40,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.geometry.base import Geometry
-from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
+from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import clip, path_projection
 from acvf_design.program import Param
 
@@ -138,6 +140,7 @@ class NpfgLaw(Law):
                 v_a * (1 + wdt / sp.Max(sp.sqrt(sp.Max(v_a**2 - wct**2, 0)), NPFG_EPSILON)) * kappa_p * sp.Max(S.v_g * _dot(c, t), 0),
             ),
             (accel, lat + feas * feas_t * proximity * ff),
+            (A_CMD, accel),
             (CHI_D, sp.atan2(b_y, b_x)),
             (CHI_TILDE, wrap(S.chi - CHI_D)),
             (OMEGA, accel * (S.v_g - _dot(w, c)) / (v_a * S.v_g)),
@@ -146,4 +149,4 @@ class NpfgLaw(Law):
         return steps
 
     def extra_outputs(self) -> tuple[str, ...]:
-        return ("omega", "npfg_accel", "npfg_track_error", "npfg_look_ahead", "npfg_feasibility", "cp_residual")
+        return ("omega", "a_cmd", "npfg_accel", "npfg_track_error", "npfg_look_ahead", "npfg_feasibility", "cp_residual")

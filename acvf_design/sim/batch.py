@@ -35,6 +35,7 @@ from acvf_design.laws.derive import Derivation
 from acvf_design.sim.closed_loop import (
     A_MAX,
     AIRSPEED,
+    BANK_LIMIT,
     WIND_X,
     WIND_Y,
     ClosedLoopProgram,
@@ -43,7 +44,7 @@ from acvf_design.sim.closed_loop import (
     closed_loop_program,
 )
 from acvf_design.sim.loop import ClosedLoop
-from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker
+from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker, with_bank
 from acvf_design.sim.results import BatchResult
 
 _ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes.c_void_p)] * 2
@@ -81,6 +82,9 @@ class BatchKernel:
         them the loop calls libm itself, as NumPy does for these functions, and agrees to 1e-13.
     extra_flags
         Appended to the compiler flags (``acvf bench --variants`` compares builds with them).
+    bank_limited
+        Fly the command as a coordinated turn with |φ| <= φ_max (then ``model_bank_limit`` is a per-case
+        parameter); vector math is off by default here too, for the same reason as with ``a_max``.
     """
 
     def __init__(
@@ -91,15 +95,16 @@ class BatchKernel:
         native: bool = True,
         vector_math: bool | None = None,
         extra_flags: tuple[str, ...] = (),
+        bank_limited: bool = False,
     ) -> None:
         if variant not in ("simd", "scalar"):
             raise ValueError(f"variant must be 'simd' or 'scalar', got {variant!r}")
         self.derivation = derivation
-        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited)
+        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited, bank_limited)
         self.variant = variant
         tc = toolchain()
         simd = variant == "simd"
-        self.vector_math = bool(simd and (not limited if vector_math is None else vector_math) and tc.vector_math)
+        self.vector_math = bool(simd and (not (limited or bank_limited) if vector_math is None else vector_math) and tc.vector_math)
         decls = tc.simd_declarations() if self.vector_math else ()
         self.source = batch_source(self.closed_loop.program, simd=simd, simd_declarations=decls)
         self.flags = (kernel_flags(native, self.vector_math) if simd else BASELINE_FLAGS) + tuple(extra_flags)
@@ -114,7 +119,7 @@ class BatchKernel:
 
     @property
     def param_names(self) -> tuple[str, ...]:
-        """Per-case parameters in kernel order: the law's, then ``model_w_x, model_w_y, model_v_a`` (and ``model_a_max``)."""
+        """Per-case parameters in kernel order: the law's, then ``model_w_x, model_w_y, model_v_a`` (``model_a_max``, ``model_bank_limit``)."""
         return self.closed_loop.program.param_names
 
     def run(
@@ -189,12 +194,24 @@ class BatchKernel:
 _KERNELS: dict[tuple[Any, ...], BatchKernel] = {}
 
 
-def batch_kernel(derivation: Derivation, limited: bool = False, variant: str = "simd", native: bool = True) -> BatchKernel:
+def _kernel_key(derivation: Derivation, limited: bool, bank_limited: bool, variant: str = "simd", native: bool = True) -> tuple[Any, ...]:
+    return (derivation.program, derivation.spec.text, limited, bank_limited, variant, native)
+
+
+def check_model_supported(loop: ClosedLoop) -> None:
+    """Raise :class:`~acvf_design.sim.closed_loop.Unsupported` for a model the kernels do not fly: a roll lag (the bank as a state)."""
+    if loop.model.roll_tau > 0:
+        raise Unsupported(f"a roll lag (roll_tau = {loop.model.roll_tau:g} s) makes the bank a state; the kernels fly an instantaneous bank")
+
+
+def batch_kernel(
+    derivation: Derivation, limited: bool = False, variant: str = "simd", native: bool = True, bank_limited: bool = False
+) -> BatchKernel:
     """The :class:`BatchKernel` of ``derivation``, built once per process (and compiled once per machine)."""
-    key = (derivation.program, derivation.spec.text, limited, variant, native)
+    key = _kernel_key(derivation, limited, bank_limited, variant, native)
     kernel = _KERNELS.get(key)
     if kernel is None:
-        kernel = BatchKernel(derivation, limited, variant, native)
+        kernel = BatchKernel(derivation, limited, variant, native, bank_limited=bank_limited)
         _KERNELS[key] = kernel
     return kernel
 
@@ -233,7 +250,8 @@ def run_batch(
         The derived law (checked with :func:`~acvf_design.sim.closed_loop.check_supported`).
     loop
         The simulator's :class:`~acvf_design.sim.loop.ClosedLoop`: its checked parameters, per-case wind
-        ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max``.
+        ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max`` and ``bank_limit`` (a roll lag is
+        :class:`~acvf_design.sim.closed_loop.Unsupported`).
     starts
         ``(n, 3)`` starts.
     n_steps, dt
@@ -241,8 +259,9 @@ def run_batch(
     progress
         Called as ``progress(i, n_steps)`` while it runs.
     """
-    a_max = loop.model.a_max
-    kernel = batch_kernel(derivation, limited=a_max is not None)
+    check_model_supported(loop)
+    a_max, bank_limit = loop.model.a_max, loop.model.bank_limit
+    kernel = batch_kernel(derivation, limited=a_max is not None, bank_limited=bank_limit is not None)
     n = starts.shape[0]
     values: dict[str, Any] = dict(loop.params)
     values[WIND_X.name] = loop.wind_x
@@ -250,11 +269,16 @@ def run_batch(
     values[AIRSPEED.name] = loop.airspeed
     if a_max is not None:
         values[A_MAX.name] = a_max
+    if bank_limit is not None:
+        values[BANK_LIMIT.name] = bank_limit
     state = kernel.run(starts, values, n_steps, dt, SETTLING_BAND, progress=progress)
     tracker = tracker_from_state(state, n_steps, dt)
     alive = state["alive"] != 0.0
     results = tracker.results(state["J"])
-    metrics = [m if alive[j] else None for j, m in enumerate(results)]
+    samples = n_steps + 1
+    metrics = [
+        with_bank(m, float(state["peak_bank"][j]), float(state["sat_count"][j]) / samples) if alive[j] else None for j, m in enumerate(results)
+    ]
     failures: list[str | None] = [None] * n
     for j in np.flatnonzero(~alive):
         failures[j] = f"undefined or not finite at x = {state['fail_x'][j]:g}, y = {state['fail_y'][j]:g} (t = {state['fail_t'][j]:g} s)"
@@ -294,8 +318,9 @@ def compiled_batch(
         return None
     try:
         check_supported(derivation)
+        check_model_supported(loop)
         if backend == "auto":
-            key = (derivation.program, derivation.spec.text, loop.model.a_max is not None, "simd", True)
+            key = _kernel_key(derivation, loop.model.a_max is not None, loop.model.bank_limit is not None)
             if key not in _KERNELS and numpy_seconds_estimate(starts.shape[0], n_steps) < AUTO_MIN_NUMPY_SECONDS:
                 return None
         return run_batch(derivation, loop, starts, n_steps, dt, progress)

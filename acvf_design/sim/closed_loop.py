@@ -6,8 +6,11 @@ symbols through a small array namespace, and the law's steps are the derivation'
 
 Inputs are the state ``(x, y, chi)``; every per-case value (the law's gains, the wind
 ``model_w_x, model_w_y``, the airspeed ``model_v_a`` and, when the acceleration is limited,
-``model_a_max``) is a parameter, so that one compiled kernel serves any batch. Outputs: ``x_dot, y_dot, chi_dot, j_dot`` (``j_dot = a_u²``, the
-effort integrand) and the terms the metrics need, ``e`` and ``a_u``.
+``model_a_max``, and with a bank limit ``model_bank_limit``) is a parameter, so that one compiled kernel
+serves any batch. Outputs: ``x_dot, y_dot, chi_dot, j_dot`` (``j_dot = a_u²``, the effort integrand) and
+the terms the metrics need: ``e``, ``a_u``, ``phi`` (the bank of the turn flown, atan(v_g χ̇ / (g cos(χ − ψ))))
+and ``bank_sat`` (1 where the commanded bank is beyond the limit). A roll lag
+(the bank as a state) is not in the kernels: :class:`Unsupported` sends those runs to NumPy.
 """
 
 from __future__ import annotations
@@ -19,22 +22,23 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Param, Program
-from acvf_design.sim.model import course_rate, ground_speed, kinematics
+from acvf_design.sim.model import bank_command, bank_saturated, course_rate, crab_cosine, ground_speed, kinematics
 
 #: State outputs in RK4 order (the effort J is the fourth state).
 RATE_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot")
 #: Terms the online metrics need.
-METRIC_OUTPUTS = ("e", "a_u")
+METRIC_OUTPUTS = ("e", "a_u", "phi", "bank_sat")
 
 # Model values as per-case parameters, named apart from any law parameter (NPFG's wind estimate is w_x, w_y).
 WIND_X = Param("model_w_x", 0.0, "true wind component along +x, m/s", "model eq. (2)", "real")
 WIND_Y = Param("model_w_y", 0.0, "true wind component along +y, m/s", "model eq. (2)", "real")
 AIRSPEED = Param("model_v_a", 10.0, "airspeed v_a, m/s", "model eq. (2)")
 A_MAX = Param("model_a_max", 1.0, "limit on |a_u|, m/s^2", "model (optional limit)")
+BANK_LIMIT = Param("model_bank_limit", 0.7853981633974483, "bank limit phi_max of the coordinated turn, rad", "model (optional limit)")
 MODEL_PARAMS = (WIND_X, WIND_Y, AIRSPEED)
 
 #: Names the closed loop adds after the law's steps.
-_ADDED = ("v_g", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot")
+_ADDED = ("v_g", "cos_crab", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot", "phi", "bank_sat")
 
 
 class SymbolicNamespace:
@@ -43,7 +47,11 @@ class SymbolicNamespace:
     cos = staticmethod(sp.cos)
     sin = staticmethod(sp.sin)
     sqrt = staticmethod(sp.sqrt)
+    tan = staticmethod(sp.tan)
+    atan = staticmethod(sp.atan)
     atan2 = staticmethod(sp.atan2)
+    sign = staticmethod(sp.sign)
+    fabs = staticmethod(sp.Abs)
     fmin = staticmethod(sp.Min)
     fmax = staticmethod(sp.Max)
 
@@ -59,12 +67,15 @@ class ClosedLoopProgram:
     law_params
         Names of the law's parameters, in order.
     limited
-        Whether the lateral acceleration is clipped (``a_max`` is then the last parameter).
+        Whether the lateral acceleration is clipped (``a_max`` is then a parameter after the wind and airspeed).
+    bank_limited
+        Whether the bank is limited (``model_bank_limit`` is then the last parameter).
     """
 
     program: Program
     law_params: tuple[str, ...]
     limited: bool
+    bank_limited: bool = False
 
 
 class Unsupported(ValueError):
@@ -82,12 +93,12 @@ def check_supported(derivation: Derivation) -> None:
         raise Unsupported(f"law {derivation.law.name!r} on '{derivation.spec.text}' takes inputs {names}, not (x, y, chi, v_g)")
     if "chi_c" not in program.outputs or "alpha" not in program.param_names:
         raise Unsupported(f"law {derivation.law.name!r} has no chi_c output or no course-model constant alpha")
-    clash = {p.name for p in MODEL_PARAMS + (A_MAX,)} & set(program.param_names)
+    clash = {p.name for p in MODEL_PARAMS + (A_MAX, BANK_LIMIT)} & set(program.param_names)
     if clash:
         raise Unsupported(f"law {derivation.law.name!r} has parameters {sorted(clash)}, names the kernels reserve")
 
 
-def closed_loop_program(derivation: Derivation, limited: bool = False) -> ClosedLoopProgram:
+def closed_loop_program(derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> ClosedLoopProgram:
     """The closed loop of ``derivation``'s law in the model of :mod:`acvf_design.sim.model`.
 
     Parameters
@@ -96,6 +107,9 @@ def closed_loop_program(derivation: Derivation, limited: bool = False) -> Closed
         The derived law on its path; its program is used step for step.
     limited
         Clip the course rate to ``±a_max/v_g`` (``a_max`` becomes a parameter).
+    bank_limited
+        Fly the command as a coordinated turn with |φ| <= φ_max (:func:`~acvf_design.sim.model.course_rate`;
+        ``model_bank_limit`` becomes a parameter).
     """
     guidance = derivation.program
     check_supported(derivation)
@@ -105,19 +119,28 @@ def closed_loop_program(derivation: Derivation, limited: bool = False) -> Closed
     xp = SymbolicNamespace
     alpha = next(p.symbol for p in guidance.params if p.name == "alpha")
     chi_c = next(s for s, _ in guidance.steps if s.name == "chi_c")
-    model_params = MODEL_PARAMS + ((A_MAX,) if limited else ())
+    # a law that commands a bank: its a_cmd is flown as the coordinated turn atan(a_cmd / g) (sim.model.commanded_rate)
+    a_cmd = next((s for s, _ in guidance.steps if s.name == "a_cmd"), None) if "a_cmd" in guidance.outputs else None
+    model_params = MODEL_PARAMS + ((A_MAX,) if limited else ()) + ((BANK_LIMIT,) if bank_limited else ())
     w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
-    chi_dot, a_u = S.real("chi_dot"), S.real("a_u")
+    bank_limit = BANK_LIMIT.symbol if bank_limited else None
+    chi_dot, a_u, cos_crab = S.real("chi_dot"), S.real("a_u"), S.real("cos_crab")
     x_dot_expr, y_dot_expr = kinematics(S.chi, S.v_g, xp)
+    rate = course_rate(
+        S.chi, chi_c, alpha, S.v_g, A_MAX.symbol if limited else None, xp, bank_limit=bank_limit, cos_crab=cos_crab, a_cmd=a_cmd
+    )
     steps = (
         ((S.v_g, ground_speed(S.chi, v_a, w_x, w_y, xp)),)
         + guidance.steps
         + (
-            (chi_dot, course_rate(S.chi, chi_c, alpha, S.v_g, A_MAX.symbol if limited else None, xp)),
+            (cos_crab, crab_cosine(S.chi, v_a, w_x, w_y, xp)),
+            (chi_dot, rate),
             (S.real("x_dot"), x_dot_expr),
             (S.real("y_dot"), y_dot_expr),
             (a_u, S.v_g * chi_dot),
             (S.real("j_dot"), a_u * a_u),
+            (S.real("phi"), bank_command(chi_dot, S.v_g, cos_crab, xp)),
+            (S.real("bank_sat"), bank_saturated(S.chi, chi_c, alpha, S.v_g, cos_crab, bank_limit, xp, a_cmd)),
         )
     )
     program = Program(
@@ -126,6 +149,7 @@ def closed_loop_program(derivation: Derivation, limited: bool = False) -> Closed
         params=guidance.params + model_params,
         steps=steps,
         outputs=RATE_OUTPUTS + METRIC_OUTPUTS,
-        header=guidance.header + ("closed loop: model eqs. (2)-(3)" + (" with |a_u| <= a_max" if limited else ""),),
+        header=guidance.header
+        + ("closed loop: model eqs. (2)-(3)" + (" with |a_u| <= a_max" if limited else "") + (" with |phi| <= phi_max" if bank_limited else ""),),
     )
-    return ClosedLoopProgram(program, guidance.param_names, limited)
+    return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited)

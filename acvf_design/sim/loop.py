@@ -24,8 +24,18 @@ from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import PathSpec
 from acvf_design.sim.integrators import rk4_step
-from acvf_design.sim.metrics import Metrics
-from acvf_design.sim.model import Model, course_rate, ground_speed, kinematics
+from acvf_design.sim.metrics import Metrics, with_bank
+from acvf_design.sim.model import (
+    Model,
+    bank_command,
+    bank_saturated,
+    bank_target,
+    course_rate,
+    crab_cosine,
+    ground_speed,
+    kinematics,
+    roll_rate,
+)
 from acvf_design.sim.results import SimResult
 
 #: Default integration step (s): 1 ms, converged to < 1 ms in settling time and < 0.1 % in effort.
@@ -35,9 +45,13 @@ DEFAULT_DT = 1e-3
 TABLE1_START = (-100.0, -20.0, math.pi / 2)
 
 #: Arrays recorded at every step of a single run.
-HISTORY_KEYS = ("t", "x", "y", "chi", "v_g", "e", "chi_t", "chi_d", "chi_tilde", "chi_c", "chi_dot", "a_u", "effort")
+#: ``chi_dot``, ``a_u`` and ``phi`` are the step's averages (Δχ/dt of the RK4 step; the RK4-weighted mean of the
+#: stages' v_g χ̇ and bank), so a chattering command is recorded as the turn actually flown; ``phi`` is in rad.
+HISTORY_KEYS = ("t", "x", "y", "chi", "v_g", "e", "chi_t", "chi_d", "chi_tilde", "chi_c", "chi_dot", "a_u", "phi", "effort")
 #: Outputs of curve programs also recorded when the law returns them (course-hold guard, projection state and flags).
 FLAG_KEYS = ("guard", "w_star", "evolute", "reseeded", "jump")
+#: Recorded at every step too: 1 where the commanded bank was beyond the bank limit, else 0.
+SATURATION_KEY = "bank_saturated"
 
 #: Law parameters that are a wind estimate; unless given they are set to the true wind (a perfect estimate).
 WIND_ESTIMATE_PARAMS = ("w_x", "w_y")
@@ -67,46 +81,104 @@ class ClosedLoop:
     guidance: Callable[..., dict[str, np.ndarray]] = field(init=False, repr=False)
     #: Caller-owned state of a stateful program (parametric curves: the last accepted ``w_star``).
     w_prev: Any = field(init=False, default=None, repr=False)
+    #: The bank flown (rad) when it is a state (``model.roll_tau > 0``); ``None`` until first use (then wings level).
+    phi: Any = field(init=False, default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.xp = math if self.scalar else np
         self.guidance = load_program(self.derivation.program, backend="math" if self.scalar else "numpy")
         self.stateful = "w_prev" in {s.name for s in self.derivation.program.inputs}
-        self.flag_keys = tuple(key for key in FLAG_KEYS if key in self.derivation.program.outputs)
+        #: The law commands a bank (its output ``a_cmd``, m/s²), realised by the model with the true wind's crab.
+        self.bank_law = "a_cmd" in self.derivation.program.outputs
+        self.flag_keys = tuple(key for key in FLAG_KEYS if key in self.derivation.program.outputs) + (SATURATION_KEY,)
+        self.bank_peak: Any = None
+        self.bank_saturated_count: Any = None
+        self.bank_samples = 0
         wx, wy = self.model.wind
         self.params = check_params(self.derivation, self.params, wind=(wx, wy))
         self.wind_x, self.wind_y, self.airspeed = wx, wy, self.model.airspeed
 
-    def rhs(self, x: Any, y: Any, chi: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
-        """``((ẋ, ẏ, χ̇, J̇), terms)`` at the given states; terms include ``v_g``, ``chi_dot`` and ``a_u``.
+    def rhs(self, x: Any, y: Any, chi: Any, phi: Any = None) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        """``((ẋ, ẏ, χ̇, J̇[, φ̇]), terms)`` at the given states; terms include ``v_g``, ``chi_dot``, ``a_u``, ``phi``.
 
+        The command is realised by :func:`~acvf_design.sim.model.course_rate` (bank limit and roll lag
+        of the model). With a roll lag (``model.roll_tau > 0``) the bank ``phi`` is a fifth state and
+        φ̇ is returned too; ``phi=None`` takes the carried bank :attr:`phi` (wings level at the start).
         With ``scalar=True`` the states are floats and a math domain error raises ``ValueError``.
         """
         xp = self.xp
+        model = self.model
         v_g = ground_speed(chi, self.airspeed, self.wind_x, self.wind_y, xp)
         state = (self.state_input(x, y),) if self.stateful else ()
         terms = dict(self.guidance(x, y, chi, v_g, *state, **self.params))
-        chi_dot = course_rate(chi, terms["chi_c"], self.params["alpha"], v_g, self.model.a_max, xp)
+        alpha, chi_c = self.params["alpha"], terms["chi_c"]
+        a_cmd = terms["a_cmd"] if self.bank_law else None
+        cos_crab = crab_cosine(chi, self.airspeed, self.wind_x, self.wind_y, xp)
+        lagged = model.roll_tau > 0
+        if lagged and phi is None:
+            phi = self.bank_state(chi)
+        chi_dot = course_rate(
+            chi, chi_c, alpha, v_g, model.a_max, xp, bank_limit=model.bank_limit, cos_crab=cos_crab, phi=phi if lagged else None, a_cmd=a_cmd
+        )
         x_dot, y_dot = kinematics(chi, v_g, xp)
         a_u = v_g * chi_dot
-        terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u)
-        return (x_dot, y_dot, chi_dot, a_u * a_u), terms
+        bank = phi if lagged else bank_command(chi_dot, v_g, cos_crab, xp)
+        saturated = bank_saturated(chi, chi_c, alpha, v_g, cos_crab, model.bank_limit, xp, a_cmd)
+        terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u, phi=bank, bank_saturated=saturated, cos_crab=cos_crab)
+        rates = (x_dot, y_dot, chi_dot, a_u * a_u)
+        if lagged:
+            target = bank_target(chi, chi_c, alpha, v_g, cos_crab, model.bank_limit, xp, a_cmd)
+            rates += (roll_rate(phi, target, model.roll_tau),)
+        return rates, terms
+
+    def bank_state(self, chi: Any) -> Any:
+        """The carried bank of a roll-lagged run: wings level (0) on first use, shaped like ``chi``."""
+        if self.phi is None:
+            self.phi = 0.0 if self.scalar else np.zeros_like(np.asarray(chi, dtype=float))
+        return self.phi
 
     def step(self, state: Sequence[Any], dt: float) -> tuple[tuple[Any, ...], dict[str, Any]]:
         """One RK4 step (:func:`~acvf_design.sim.integrators.rk4_step`) of ``state = (x, y, chi, J)``.
 
-        Returns the new state and the terms at ``state``. Those first-stage terms are accepted
-        (:meth:`accept`) before the other stages run, so a stateful program's later stages and steps
-        warm-start from them.
+        Returns the new state and the terms at ``state``, with ``chi_dot`` replaced by the step's average
+        course rate (Δχ/dt), ``a_u`` by the RK4-weighted average of the stages' v_g χ̇ and, when the bank
+        follows the command at once, ``phi`` by the same average of the stages' banks (each within the
+        limits, so the averages are too). Those first-stage terms are carried (:meth:`carry`)
+        before the other stages run, so a stateful program's later stages and steps warm-start from
+        them. With a roll lag the bank is integrated in the same step and carried in :attr:`phi`.
         """
         state = tuple(state)
-        first = self.rhs(state[0], state[1], state[2])
-        self.accept(first[1])
-        new_state, terms, _ = rk4_step(self._rates, state, dt, first)
+        lagged = self.model.roll_tau > 0
+        self._stages: list[Mapping[str, Any]] = []
+        if lagged:
+            phi = self.bank_state(state[2])
+            first = self.rhs(state[0], state[1], state[2], phi)
+            self.carry(first[1])
+            new_state, terms, ks = rk4_step(self._lagged_rates, state[:4] + (phi,), dt, first)
+            self.phi = new_state[4]
+            new_state = new_state[:4] + tuple(state[4:])
+        else:
+            first = self.rhs(state[0], state[1], state[2])
+            self.carry(first[1])
+            new_state, terms, ks = rk4_step(self._rates, state, dt, first)
+        terms = dict(terms)
+        k2, k3, k4 = self._stages
+        terms["chi_dot"] = (ks[0][2] + 2.0 * ks[1][2] + 2.0 * ks[2][2] + ks[3][2]) / 6.0
+        terms["a_u"] = (terms["a_u"] + 2.0 * k2["a_u"] + 2.0 * k3["a_u"] + k4["a_u"]) / 6.0
+        if not lagged:
+            terms["phi"] = (terms["phi"] + 2.0 * k2["phi"] + 2.0 * k3["phi"] + k4["phi"]) / 6.0
+        self.track_bank(terms)
         return new_state, terms
 
     def _rates(self, s: Sequence[Any]) -> tuple[tuple[Any, ...], dict[str, Any]]:
-        return self.rhs(s[0], s[1], s[2])
+        out = self.rhs(s[0], s[1], s[2])
+        self._stages.append(out[1])
+        return out
+
+    def _lagged_rates(self, s: Sequence[Any]) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        out = self.rhs(s[0], s[1], s[2], s[4])
+        self._stages.append(out[1])
+        return out
 
     def state_input(self, x: Any, y: Any) -> Any:
         """``w_prev`` of a stateful program; on first use, seeded by a dense global search (caller side)."""
@@ -117,14 +189,51 @@ class ClosedLoop:
         return self.w_prev
 
     def accept(self, terms: Mapping[str, Any]) -> None:
+        """Accept the terms of a sample that is not stepped from (the last one): carry the state, track the bank."""
+        self.carry(terms)
+        self.track_bank(terms)
+
+    def carry(self, terms: Mapping[str, Any]) -> None:
         """Carry the caller-owned state: calls after an accepted step warm-start from its ``w_star``."""
         if self.stateful:
             self.w_prev = terms["w_star"]
 
+    def track_bank(self, terms: Mapping[str, Any]) -> None:
+        """Add one sample's bank to the running peak |φ| and count of saturated samples (every case at once)."""
+        bank = np.abs(terms["phi"])
+        saturated = terms[SATURATION_KEY]
+        if self.bank_peak is None:
+            self.bank_peak, self.bank_saturated_count, self.bank_samples = bank, saturated, 1
+        else:
+            self.bank_peak = np.maximum(self.bank_peak, bank)
+            self.bank_saturated_count = self.bank_saturated_count + saturated
+            self.bank_samples += 1
+
+    def with_bank(self, metrics: Sequence[Metrics]) -> list[Metrics]:
+        """``metrics`` (one per case, in case order) with the bank metrics this loop tracked while stepping."""
+        if self.bank_peak is None:
+            return list(metrics)
+        n = len(metrics)
+        peak = np.broadcast_to(np.asarray(self.bank_peak, dtype=float), (n,))
+        count = np.broadcast_to(np.asarray(self.bank_saturated_count, dtype=float), (n,))
+        return [
+            m if m is None else with_bank(m, float(peak[j]), float(count[j]) / self.bank_samples) for j, m in enumerate(metrics)
+        ]
+
     def result(
         self, start: tuple[float, float, float], dt: float, history: dict[str, np.ndarray], metrics: Metrics, label: str
     ) -> SimResult:
-        """The :class:`~acvf_design.sim.results.SimResult` of a single run of this loop (fixed-step or reference)."""
+        """The :class:`~acvf_design.sim.results.SimResult` of a single run of this loop (fixed-step or reference).
+
+        The bank metrics are filled in from the history (``phi`` and, when recorded, ``bank_saturated``;
+        else a sample counts as saturated where |φ| is at the limit).
+        """
+        if metrics.peak_bank_deg is None and "phi" in history:
+            saturated = history.get(SATURATION_KEY)
+            if saturated is None:
+                limit = self.model.bank_limit
+                saturated = np.zeros_like(history["phi"]) if limit is None else (np.abs(history["phi"]) >= limit * (1 - 1e-9)).astype(float)
+            metrics = with_bank(metrics, float(np.max(np.abs(history["phi"]))), float(np.mean(saturated)))
         return SimResult(
             path=self.derivation.spec.text,
             law=self.derivation.law.name,

@@ -9,6 +9,7 @@ never a number.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -21,7 +22,13 @@ SETTLING_BAND = 0.2
 
 @dataclass(frozen=True)
 class Metrics:
-    """Metrics of one run (units: s, m²/s³, m/s², m)."""
+    """Metrics of one run (units: s, m²/s³, m/s², m).
+
+    ``peak_bank_deg`` is the largest |φ| flown (degrees; the bank of a coordinated turn at the recorded
+    course rate, or the roll-lag state), ``bank_saturation_fraction`` the fraction of samples at which the
+    commanded bank was at or beyond the bank limit (0 without a limit). Both are ``None`` where a
+    backend did not track the bank.
+    """
 
     settled: bool
     settling_time_s: float | None
@@ -31,6 +38,8 @@ class Metrics:
     rms_error_after_settling_m: float | None
     final_error_m: float
     duration_s: float
+    peak_bank_deg: float | None = None
+    bank_saturation_fraction: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict (``None`` where a value does not exist)."""
@@ -134,8 +143,32 @@ class MetricTracker:
         return out
 
 
-def metrics_from_history(t: np.ndarray, e: np.ndarray, a_u: np.ndarray, effort: float, band: float = SETTLING_BAND) -> Metrics:
-    """The :class:`Metrics` of one recorded run (samples ``t``, ``e``, ``a_u``; integrated ``effort``)."""
+def metrics_from_history(
+    t: np.ndarray,
+    e: np.ndarray,
+    a_u: np.ndarray,
+    effort: float,
+    band: float = SETTLING_BAND,
+    phi: np.ndarray | None = None,
+    saturated: np.ndarray | None = None,
+) -> Metrics:
+    """The :class:`Metrics` of one recorded run (samples ``t``, ``e``, ``a_u``; integrated ``effort``).
+
+    ``phi`` (bank flown, rad) and ``saturated`` (1 where the commanded bank was clipped, else 0) fill the
+    bank metrics when given.
+    """
     tracker = MetricTracker(1, band)
     tracker.update_block(np.asarray(t, dtype=float), np.reshape(e, (-1, 1)), np.reshape(a_u, (-1, 1)))
-    return tracker.results(np.array([effort]), start_time=float(t[0]))[0]
+    metrics = tracker.results(np.array([effort]), start_time=float(t[0]))[0]
+    if phi is None:
+        return metrics
+    return with_bank(metrics, float(np.max(np.abs(phi))), float(np.mean(saturated)) if saturated is not None else None)
+
+
+def with_bank(metrics: Metrics, peak_bank_rad: float, saturation_fraction: float | None) -> Metrics:
+    """``metrics`` with the bank metrics set: the peak |φ| (given in radians, stored in degrees) and the saturated fraction."""
+    return dataclasses.replace(
+        metrics,
+        peak_bank_deg=math.degrees(peak_bank_rad),
+        bank_saturation_fraction=None if saturation_fraction is None else float(saturation_fraction),
+    )

@@ -62,9 +62,19 @@ class Model:
             raise ParameterError(f"roll time constant must be non-negative, got {self.roll_tau:g} s")
 
     @classmethod
-    def from_degrees(cls, airspeed: float, wind_speed: float, wind_direction_deg: float, a_max: float | None = None) -> Model:
-        """A model with the wind direction given in degrees."""
-        return cls(airspeed, wind_speed, math.radians(wind_direction_deg), a_max)
+    def from_degrees(
+        cls,
+        airspeed: float,
+        wind_speed: float,
+        wind_direction_deg: float,
+        a_max: float | None = None,
+        *,
+        bank_limit_deg: float | None = None,
+        roll_tau: float = 0.0,
+    ) -> Model:
+        """A model with the wind direction and the bank limit given in degrees."""
+        bank = None if bank_limit_deg is None else math.radians(bank_limit_deg)
+        return cls(airspeed, wind_speed, math.radians(wind_direction_deg), a_max, bank, roll_tau)
 
     @property
     def wind(self) -> tuple[float, float]:
@@ -110,17 +120,109 @@ def bank_course_rate(phi: Any, v_g: Any, cos_crab: Any, xp: Any = np) -> Any:
     return GRAVITY / v_g * xp.tan(phi) * cos_crab
 
 
-def course_rate(chi: Any, chi_c: Any, alpha: Any, v_g: Any, a_max: float | None = None, xp: Any = np) -> Any:
-    """χ̇ = α(χ_c − χ) (eq. (3)), clipped to ±a_max/v_g when a lateral-acceleration limit is set."""
-    rate = alpha * (chi_c - chi)
+def _clip(value: Any, limit: Any, xp: Any) -> Any:
+    """``value`` clipped to ``±limit`` in the namespace ``xp`` (NumPy, ``math``, CasADi or SymPy)."""
+    if xp is np:
+        return np.clip(value, -limit, limit)
+    if xp is math:
+        return max(-limit, min(limit, value))
+    return xp.fmin(xp.fmax(value, -limit), limit)
+
+
+def commanded_rate(chi: Any, chi_c: Any, alpha: Any, v_g: Any, cos_crab: Any = None, a_cmd: Any = None) -> Any:
+    """The course rate a law commands (rad/s): α(χ_c − χ), or for a law that commands a bank, a_cmd cos(χ − ψ) / v_g.
+
+    A law that commands the bank φ_c = atan(a_cmd / g) of a coordinated turn (ArduPilot's L1, PX4's NPFG,
+    Paparazzi's GVF: an output ``a_cmd`` in m/s²) is realised as that bank, whose course rate is
+    (g / v_g) tan φ_c cos(χ − ψ) = a_cmd cos(χ − ψ) / v_g with the true wind's crab angle.
+    """
+    if a_cmd is None:
+        return alpha * (chi_c - chi)
+    if cos_crab is None:
+        raise ValueError("a bank command (a_cmd) needs cos_crab (crab_cosine(chi, v_a, w_x, w_y))")
+    return a_cmd * cos_crab / v_g
+
+
+def course_rate(
+    chi: Any,
+    chi_c: Any,
+    alpha: Any,
+    v_g: Any,
+    a_max: Any = None,
+    xp: Any = np,
+    *,
+    bank_limit: Any = None,
+    cos_crab: Any = None,
+    phi: Any = None,
+    a_cmd: Any = None,
+) -> Any:
+    """The course rate the vehicle flies for the command ``chi_c`` (rad/s): the one realisation of every law.
+
+    χ̇_c = :func:`commanded_rate` is each law's commanded course rate: α(χ_c − χ) (eq. (3)), or
+    a_cmd cos(χ − ψ)/v_g for a law that commands a bank. With ``bank_limit`` φ_max it is flown as a
+    coordinated turn at bank φ = clip(φ_c, ±φ_max), φ_c = atan(v_g χ̇_c / (g cos(χ − ψ))), which is
+    exactly χ̇_c clipped to ±(g / v_g) tan φ_max cos(χ − ψ) (the form used here, so a run that never
+    reaches the limit is the unlimited run to the last bit). With ``phi`` (the bank state of a roll lag)
+    the rate is the turn at that bank, (g / v_g) tan φ cos(χ − ψ). ``a_max`` then clips |v_g χ̇| to
+    a_max (the older lateral-acceleration limit).
+
+    Parameters
+    ----------
+    chi, chi_c, alpha, v_g
+        Course and commanded course (rad), the course-model constant α (1/s), the ground speed (m/s).
+    a_max
+        Limit on |a_u| (m/s²), or ``None``.
+    xp
+        Array namespace: ``numpy``, ``math``, ``casadi`` or a symbolic one with ``fmin``/``fmax``/``tan``.
+    bank_limit
+        φ_max in radians, or ``None`` (the paper's model: no limit).
+    cos_crab
+        cos(χ − ψ) from :func:`crab_cosine`; needed with ``bank_limit``, ``phi`` or ``a_cmd``.
+    phi
+        The bank actually flown (rad) when it is a state (roll lag); ``None`` when the bank follows the command at once.
+    a_cmd
+        The lateral acceleration (m/s²) whose bank atan(a_cmd / g) a bank-commanding law asks for; ``None`` for a course command.
+    """
+    if (bank_limit is not None or phi is not None) and cos_crab is None:
+        raise ValueError("course_rate needs cos_crab (crab_cosine(chi, v_a, w_x, w_y)) with a bank limit or a bank state")
+    if phi is not None:
+        rate = bank_course_rate(phi, v_g, cos_crab, xp)
+    else:
+        rate = commanded_rate(chi, chi_c, alpha, v_g, cos_crab, a_cmd)
+        if bank_limit is not None:
+            rate = _clip(rate, GRAVITY / v_g * xp.tan(bank_limit) * cos_crab, xp)
     if a_max is None:
         return rate
-    limit = a_max / v_g
+    return _clip(rate, a_max / v_g, xp)
+
+
+def bank_target(
+    chi: Any, chi_c: Any, alpha: Any, v_g: Any, cos_crab: Any, bank_limit: Any = None, xp: Any = np, a_cmd: Any = None
+) -> Any:
+    """clip(φ_c, ±φ_max): the bank a roll lag converges to, φ_c = :func:`bank_command` of :func:`commanded_rate` (rad)."""
+    phi_c = bank_command(commanded_rate(chi, chi_c, alpha, v_g, cos_crab, a_cmd), v_g, cos_crab, xp)
+    return phi_c if bank_limit is None else _clip(phi_c, bank_limit, xp)
+
+
+def roll_rate(phi: Any, target: Any, roll_tau: float) -> Any:
+    """φ̇ = (target − φ) / τ_φ: the first-order roll lag (rad/s)."""
+    return (target - phi) / roll_tau
+
+
+def bank_saturated(
+    chi: Any, chi_c: Any, alpha: Any, v_g: Any, cos_crab: Any, bank_limit: Any, xp: Any = np, a_cmd: Any = None
+) -> Any:
+    """1.0 where the commanded bank is beyond the limit (the command is clipped), else 0.0; zero without a limit."""
+    if bank_limit is None:
+        return 0.0 * chi
+    rate = commanded_rate(chi, chi_c, alpha, v_g, cos_crab, a_cmd)
+    demand = abs(rate) if xp in (np, math) else xp.fabs(rate)
+    limit = GRAVITY / v_g * xp.tan(bank_limit) * cos_crab
     if xp is np:
-        return np.clip(rate, -limit, limit)
+        return (demand > limit).astype(float)
     if xp is math:
-        return max(-limit, min(limit, rate))
-    return xp.fmin(xp.fmax(rate, -limit), limit)
+        return 1.0 if demand > limit else 0.0
+    return (1 + xp.sign(demand - limit)) / 2
 
 
 def kinematics(chi: Any, v_g: Any, xp: Any = np) -> tuple[Any, Any]:

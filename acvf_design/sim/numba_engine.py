@@ -35,9 +35,9 @@ def numba_available() -> bool:
     return True
 
 
-def numba_source(derivation: Derivation, limited: bool = False) -> str:
+def numba_source(derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> str:
     """Python source of the numba batched kernel of ``derivation``'s closed loop."""
-    return batch_source(closed_loop_program(derivation, limited).program)
+    return batch_source(closed_loop_program(derivation, limited, bank_limited).program)
 
 
 def load_module(source: str, label: str = "numba_batch") -> ModuleType:
@@ -64,9 +64,9 @@ def load_module(source: str, label: str = "numba_batch") -> ModuleType:
 class NumbaBatchKernel:
     """The numba counterpart of :class:`~acvf_design.sim.batch.BatchKernel` (same arrays, same results)."""
 
-    def __init__(self, derivation: Derivation, limited: bool = False) -> None:
-        self.closed_loop = closed_loop_program(derivation, limited)
-        self.source = numba_source(derivation, limited)
+    def __init__(self, derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> None:
+        self.closed_loop = closed_loop_program(derivation, limited, bank_limited)
+        self.source = numba_source(derivation, limited, bank_limited)
         self.module = load_module(self.source)
 
     @property

@@ -33,13 +33,20 @@ def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 120) -> None:
     atomic_write_bytes(path, buffer.getvalue())
 
 
-def law_color(law: str) -> str | None:
-    """The colour of ``law`` in every figure: its place in the law registry on matplotlib's ``C0``..``C9`` cycle.
+#: The colour of the minimum-effort (best found) trajectory and front in every figure.
+BEST_FOUND_COLOR = "k"
 
-    ``None`` (the axes' own cycle) for a name that is not a registered law.
+
+def law_color(law: str) -> str | None:
+    """The colour of ``law`` in every figure (the one palette): its place in the law registry on matplotlib's ``C0``..``C9`` cycle.
+
+    ``"ocp"`` (the best-found minimum-effort run) is :data:`BEST_FOUND_COLOR`; ``None`` (the axes' own
+    cycle) for a name that is not a registered law.
     """
     from acvf_design.laws import law_names
 
+    if law == "ocp":
+        return BEST_FOUND_COLOR
     names = law_names()
     return f"C{names.index(law) % 10}" if law in names else None
 
@@ -95,8 +102,15 @@ def plot_runs(
         inset.tick_params(labelsize=7)
     for ax in (ax_traj, ax_course, ax_err, ax_acc):
         ax.grid(True, alpha=0.3)
-    ax_traj.legend(fontsize=8)
-    fig.tight_layout()
+    # the legend goes below the four panels, off the data (one entry per run, and the path)
+    handles, names = ax_traj.get_legend_handles_labels()
+    for old in fig.legends:
+        old.remove()
+    rows = math.ceil(len(names) / 5) if names else 0
+    bottom = min(0.2, 0.035 * rows + 0.01)
+    if names:
+        fig.legend(handles, names, loc="lower center", ncol=min(5, len(names)), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
     return fig
 
 

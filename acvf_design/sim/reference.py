@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from acvf_design.errors import PathDomainError
+from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
@@ -86,6 +86,8 @@ def simulate_reference(
 
     derivation = resolve(path, law)
     model = model or Model()
+    if model.roll_tau > 0:
+        raise ParameterError("the adaptive reference integrates (x, y, chi, J) only: it has no bank state, so roll_tau must be 0")
     duration, n_samples = check_timing(duration, sample_dt, derivation)
     check_steps(n_samples, sample_dt)
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)

@@ -98,6 +98,8 @@ class SimResult:
                 "w_y": wy,
             },
             "a_max": self.model.a_max,
+            "bank_limit_deg": None if self.model.bank_limit is None else math.degrees(self.model.bank_limit),
+            "roll_tau_s": self.model.roll_tau,
             "start": {"x": self.start[0], "y": self.start[1], "chi_deg": round(math.degrees(self.start[2]), 9)},
             "dt": self.dt,
             **self.metrics.to_dict(),
@@ -156,7 +158,7 @@ class BatchResult:
         n = len(self.metrics)
         failed = sum(f is not None for f in self.failures)
         times = self.settling_times()
-        spread = f", settling {np.min(times):.4g}-{np.max(times):.4g} s" if times.size else ""
+        spread = f", settling {np.min(times):.2f}-{np.max(times):.2f} s" if times.size else ""
         return f"BatchResult(law={self.law!r}, path={self.path!r}, {n} cases: {self.settled_fraction:.1%} settled{spread}, {failed} failed)"
 
     def to_dict(self) -> dict[str, Any]:

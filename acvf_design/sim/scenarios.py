@@ -54,7 +54,7 @@ else:  # pragma: no cover - Python 3.10
 
 _TOP_KEYS = {"name", "title", "source", "path", "direction", "duration", "dt", "laws", "start", "model", "params", "published"}
 _START_KEYS = {"x", "y", "chi_deg"}
-_MODEL_KEYS = {"airspeed", "wind_speed", "wind_direction_deg", "a_max"}
+_MODEL_KEYS = {"airspeed", "wind_speed", "wind_direction_deg", "a_max", "bank_limit_deg", "roll_tau_s"}
 _PUBLISHED_KEYS = {"settling_time_s", "control_effort", "peak_accel", "final_error_m"}
 
 
@@ -205,6 +205,8 @@ def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
             _number(f"{where} [model]", model_table, "wind_speed"),
             _number(f"{where} [model]", model_table, "wind_direction_deg"),
             _number(f"{where} [model]", model_table, "a_max", positive=True, required=False),
+            bank_limit_deg=_number(f"{where} [model]", model_table, "bank_limit_deg", positive=True, required=False),
+            roll_tau=_number(f"{where} [model]", model_table, "roll_tau_s", required=False) or 0.0,
         )
     except ConfigError:
         raise

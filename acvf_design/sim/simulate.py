@@ -206,7 +206,7 @@ def simulate_batch(
         state = [np.where(alive, new, old) for new, old in zip(new_state, state, strict=True)]
         if progress is not None and (i % report_every == 0):
             progress(i, n_steps)
-    results = tracker.results(state[3])
+    results = loop.with_bank(tracker.results(state[3]))
     metrics: list[Metrics | None] = [m if alive[j] else None for j, m in enumerate(results)]
     return BatchResult(derivation.spec.text, derivation.law.name, metrics, np.stack(state[:3], axis=1), failures)
 

@@ -66,7 +66,9 @@ class OcpProblem:
     start
         ``(x, y, chi)``, chi in radians.
     model
-        Airspeed, wind and the optional ``a_max``.
+        Airspeed, wind, the optional ``a_max`` and the optional bank limit (the same bound on φ as the
+        simulator's coordinated turn, so the best found is the best under that limit). A roll lag is refused:
+        the transcription's control is the course rate, with no bank state.
     horizon
         ``T`` in s, the interval the effort is integrated over; ``None`` (the default) takes the
         path's ``default_duration_s`` (15 s for ``y = f(x)``, Table I's; 30 s for a curve), as ``acvf ocp`` does.
@@ -91,6 +93,10 @@ class OcpProblem:
         if self.horizon is None:
             object.__setattr__(self, "horizon", float(self.spec.default_duration_s))
         check_request(self.settle_by, self.horizon, self.intervals, self.band, self.start)  # type: ignore[arg-type]
+        if self.model.roll_tau > 0:
+            raise ParameterError(
+                f"the minimum-effort problem has no roll lag (roll time constant {self.model.roll_tau:g} s): its control is the course rate"
+            )
 
     @cached_property
     def spec(self) -> PathSpec:

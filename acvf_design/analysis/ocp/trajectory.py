@@ -7,6 +7,7 @@ import numpy as np
 from acvf_design.analysis.ocp.problem import OcpProblem
 from acvf_design.analysis.ocp.transcription import Transcription
 from acvf_design.sim.metrics import metrics_from_history
+from acvf_design.sim.model import bank_command, crab_cosine
 from acvf_design.sim.simulate import DEFAULT_DT, HISTORY_KEYS, SimResult
 
 #: Slack on the band when the replayed optimum's settling time is measured (m). The NLP holds
@@ -35,6 +36,7 @@ def _history(tr: Transcription, states: np.ndarray, effort: np.ndarray, controls
         "chi_c": states[2] + chi_dot,
         "chi_dot": chi_dot,
         "a_u": v_g * chi_dot,
+        "phi": bank_command(chi_dot, v_g, crab_cosine(states[2], tr.model.airspeed, *tr.model.wind)),
         "effort": effort,
     }
     assert set(history) == set(HISTORY_KEYS)
@@ -51,7 +53,11 @@ def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substep
     states, effort = tr.rollout(problem.start, controls, substeps)
     history = _history(tr, states, effort, controls, substeps)
     t, e = history["t"], history["e"]
-    metrics = metrics_from_history(t, e, history["a_u"], float(effort[-1]), problem.band + REPLAY_BAND_TOLERANCE)
+    limit = problem.model.bank_limit
+    saturated = np.zeros_like(t) if limit is None else (np.abs(history["phi"]) >= limit * (1 - 1e-3)).astype(float)
+    metrics = metrics_from_history(
+        t, e, history["a_u"], float(effort[-1]), problem.band + REPLAY_BAND_TOLERANCE, phi=history["phi"], saturated=saturated
+    )
     after = t >= problem.settle_by - 1e-12
     excursion = float(np.max(np.abs(e[after]))) if np.any(after) else 0.0
     sim = SimResult(

@@ -21,7 +21,7 @@ from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER
 from acvf_design.analysis.ocp.solve import SolveOutcome, solve_start
 from acvf_design.sim.integrators import rk4_step
 from acvf_design.sim.metrics import SETTLING_BAND
-from acvf_design.sim.model import Model, ground_speed, kinematics
+from acvf_design.sim.model import GRAVITY, Model, crab_cosine, ground_speed, kinematics
 
 if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
@@ -43,8 +43,10 @@ class Transcription:
     The decision vector is ``w = [x_0, y_0, chi_0, x_1, ..., chi_N, u_0, ..., u_{N-1}]``, followed on a
     parametric curve by the closest-point parameters ``w*_0, ..., w*_N``. The constraint rows are the
     shooting defects (``3N``), the node terms ``e`` and ``cos(chi - chi_t)`` (``N + 1`` each), the
-    accelerations ``v_g u`` at both ends of every interval when ``a_max`` is set (``2N``) and, on a
-    parametric curve, the closest-point rows (``2(N + 1)``).
+    accelerations ``v_g u`` at both ends of every interval when ``a_max`` is set (``2N``), the bank
+    tangents ``tan φ = v_g u / (g cos(χ − ψ))`` at both ends of every interval when the model has a bank
+    limit (``2N``, bounded by ±tan φ_max: the simulator's coordinated turn, :func:`~acvf_design.sim.model.course_rate`)
+    and, on a parametric curve, the closest-point rows (``2(N + 1)``).
 
     Parameters
     ----------
@@ -75,6 +77,7 @@ class Transcription:
         t0 = time.perf_counter()
         self.spec, self.model, self.horizon, self.intervals, self.forward = spec, model, float(horizon), int(intervals), forward
         self.limited = model.a_max is not None
+        self.bank_limited = model.bank_limit is not None
         self.h = self.horizon / self.intervals
         self.parametric = spec.has_projection_state
         w, states, controls, curve_w = self._variables()
@@ -119,6 +122,9 @@ class Transcription:
         end, _, _ = rk4_step(rhs, ca.vertcat(s, 0), dt)
         self.step = ca.Function("rk4_step", [s, u, dt], [end[:3], end[3]], ["s", "u", "dt"], ["s_next", "q"])
         self.ground_speed = ca.Function("v_g", [s], [ground_speed(s[2], model.airspeed, wx, wy, ca)])
+        # tan φ per unit course rate: tan φ = v_g χ̇ / (g cos(χ − ψ)) (sim.model.bank_command before its atan)
+        v_g = ground_speed(s[2], model.airspeed, wx, wy, ca)
+        self.bank_tangent = ca.Function("tan_bank_per_rate", [s], [v_g / (GRAVITY * crab_cosine(s[2], model.airspeed, wx, wy, ca))])
 
     def _path_functions(self) -> None:
         """``path_terms(s[, w*]) -> (e, chi_t)``, the bounded node terms and, on a parametric curve, ``curve_rows``."""
@@ -148,12 +154,16 @@ class Transcription:
         if self.limited:
             speeds = self.ground_speed.map(n + 1)(states)
             rows.append(ca.vec(ca.vertcat(speeds[:, :n] * controls, speeds[:, 1:] * controls)))
+        if self.bank_limited:
+            tangents = self.bank_tangent.map(n + 1)(states)
+            rows.append(ca.vec(ca.vertcat(tangents[:, :n] * controls, tangents[:, 1:] * controls)))
         if self.parametric:
             rows.append(ca.vec(self.curve_rows.map(n + 1)(*node_args)))
         g = ca.vertcat(*rows)
         self.n_defects = 3 * n
         self.n_path = self.n_node_terms * (n + 1)
         self.n_accel = 2 * n if self.limited else 0
+        self.n_bank = 2 * n if self.bank_limited else 0
         self.n_g = int(g.shape[0])
         return g, ca.sum2(quadratures)
 
@@ -209,9 +219,17 @@ class Transcription:
     # --- bounds ----------------------------------------------------------------------------------------
 
     def bounds(
-        self, start: Sequence[float], settle_by: float, band: float = SETTLING_BAND, a_max: float | None = None
+        self,
+        start: Sequence[float],
+        settle_by: float,
+        band: float = SETTLING_BAND,
+        a_max: float | None = None,
+        bank_limit: float | None = None,
     ) -> dict[str, np.ndarray]:
-        """``lbx, ubx, lbg, ubg`` for a start, settle-by time, band and acceleration limit."""
+        """``lbx, ubx, lbg, ubg`` for a start, settle-by time, band, acceleration limit and bank limit.
+
+        ``bank_limit`` (rad) defaults to the model's; it applies only when the model has one (the rows exist).
+        """
         lbx = np.full(self.n_w, -np.inf)
         ubx = np.full(self.n_w, np.inf)
         lbx[:3] = ubx[:3] = np.asarray(start, dtype=float)
@@ -224,8 +242,12 @@ class Transcription:
         if self.limited:
             limit = math.inf if a_max is None else float(a_max)
             lbg[accel], ubg[accel] = -limit, limit
+        bank = slice(accel.stop, accel.stop + self.n_bank)
+        if self.bank_limited:
+            tangent = math.tan(float(self.model.bank_limit if bank_limit is None else bank_limit))
+            lbg[bank], ubg[bank] = -tangent, tangent
         if self.parametric:
-            lbg[accel.stop :], ubg[accel.stop :] = curve_row_bounds(active)
+            lbg[bank.stop :], ubg[bank.stop :] = curve_row_bounds(active)
         return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
 
     def _node_term_bounds(self, active: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:

@@ -36,9 +36,11 @@ BATCH_ARRAYS = (
     "fail_x",
     "fail_y",
     "started",
+    "peak_bank",
+    "sat_count",
 )
 
-#: Cases per block of the vectorised kernel: its arrays (about 25 doubles a case) stay in L1.
+#: Cases per block of the vectorised kernel: its arrays (about 27 doubles a case) stay in L1.
 BLOCK = 64
 
 
@@ -74,11 +76,11 @@ def _lines(program: Program) -> tuple[list[dict[str, str]], set[str]]:
 
 
 def batch_source(program: Program, simd: bool = True, simd_declarations: Sequence[str] = (), block: int = BLOCK) -> str:
-    """The batched RK4 kernel of a closed-loop program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u``).
+    """The batched RK4 kernel of a closed-loop program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat``).
 
     ``simd=False`` gives the scalar baseline: one case integrated at a time, no vector pragmas.
     """
-    expected = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u")
+    expected = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_sat")
     if tuple(program.outputs) != expected:
         raise ValueError(f"a batch kernel needs outputs {expected}, got {program.outputs}")
     lines, used = _lines(program)
