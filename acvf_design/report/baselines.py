@@ -33,20 +33,6 @@ def scenarios_of(ctx: Context) -> list[Any]:
     return [load_scenario(name) for name in paper_scenarios() if chosen is None or name in chosen]
 
 
-def legend_below(fig: Any) -> Any:
-    """Move the trajectory panel's legend (one entry per law) below the four panels, where it hides no curve."""
-    ax = fig.axes[0]
-    legend = ax.get_legend()
-    if legend is None:
-        return fig
-    handles, labels = ax.get_legend_handles_labels()
-    legend.remove()
-    fig.legend(handles, labels, loc="lower center", ncol=min(6, len(labels)), fontsize=9, frameon=False)
-    rows = -(-len(labels) // 6)
-    fig.tight_layout(rect=(0, 0.03 + 0.03 * rows, 1, 0.97))
-    return fig
-
-
 def build(ctx: Context, sec: Section) -> None:
     """Fly every law on every scenario; matrices of settling time and effort, a table and an overlay figure per scenario."""
     s = ctx.settings
@@ -147,7 +133,7 @@ def build(ctx: Context, sec: Section) -> None:
         sec.table(table)
         sec.end()
         sec.figure(
-            legend_below(comparison.plot()), name, f"{name}: every law overlaid — (a) trajectory, (b) course, (c) error with zoom, (d) a_u."
+            comparison.plot(), name, f"{name}: every law overlaid — (a) trajectory, (b) course, (c) error with zoom, (d) a_u."
         )
 
 
