@@ -126,3 +126,33 @@ def test_a_study_script_runs_from_the_command_line(tmp_path):
         [sys.executable, str(ROOT / "studies" / "table1.py"), "--out", str(tmp_path), "--duration", "0"], capture_output=True, text=True
     )
     assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "duration must be positive" in bad.stderr
+
+
+def test_sensitivity_findings_are_computed_from_the_rows():
+    """The Nelson finding states the resolved runs' numbers, so it changes when they change (no fixed '4.11 s')."""
+    result = run_study("sensitivity_nelson", duration=0.5, kappas=(1.0, 5.0), epss=(1.0, 0.001))
+    finding, facts = result.data["finding"], result.data["finding_facts"]
+    resolved = [r for r in result.rows if r["step_converged"]]
+    assert facts["resolved_runs"] == len(resolved) and f"The {len(resolved)} resolved runs" in finding
+    efforts = [r["control_effort"] for r in resolved]
+    assert facts["resolved_effort_range"] == [min(efforts), max(efforts)]
+    assert f"{min(efforts):.4g}" in finding
+    settles = [r["settling_time_s"] for r in resolved if r["settling_time_s"] is not None]
+    assert ("settling times of" in finding) == bool(settles)  # at 0.5 s nothing settles: no settling time is claimed
+    result.close()
+    from acvf_design.studies.sensitivity_findings import horizon_finding, nelson_finding
+
+    rows = [
+        {"kappa": 1.0, "eps": 1.0, "step_converged": True, "control_effort": 300.0, "settling_time_s": 4.2},
+        {"kappa": 5.0, "eps": 0.001, "step_converged": False, "control_effort": 1560.0, "settling_time_s": 4.1},
+    ]
+    text, facts = nelson_finding(rows, {"control_effort": 1560.8, "settling_time_s": 4.11})
+    assert "efforts of 300 m²/s³, below the published 1560.8" in text and "4.200 s (against the published 4.11 s)" in text
+    assert facts["published_effort_within_1_percent"] == [{"kappa": 5.0, "eps": 0.001, "resolved": False}] and "all unresolved" in text
+    horizon_rows = [
+        {"law": "proposed", "horizon_s": 5.0, "control_effort": 1.0},
+        {"law": "proposed", "horizon_s": 10.0, "control_effort": 2.0},
+        {"law": "proposed", "horizon_s": None, "control_effort": None, "paper_effort_at_15_s": 3.0, "horizon_reaching_paper_effort_s": None},
+    ]
+    text, facts = horizon_finding(horizon_rows)
+    assert facts["proposed"]["effort_increases_with_horizon"] and "the published 3 is not reached within the run" in text

@@ -14,7 +14,8 @@ import pytest
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.analysis.interval import IntervalDomainError, interval, interval_eval, lower, prove_negative, upper
+from acvf_design.analysis.branch_and_bound import prove_negative
+from acvf_design.analysis.interval import IntervalDomainError, interval, interval_eval, lower, upper
 from acvf_design.analysis.montecarlo import monte_carlo
 from acvf_design.analysis.verify import (
     E_BOX,
@@ -26,7 +27,7 @@ from acvf_design.analysis.verify import (
     verify,
 )
 from acvf_design.commands.cli import main
-from acvf_design.errors import ParameterError
+from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.laws.derive import derive
 from acvf_design.sim.model import Model, ground_speed
 
@@ -146,11 +147,17 @@ def test_sampled_violation_count_agrees_with_the_independent_formula():
     assert 0.2 < result.composite["violation_fraction"] < 0.8
 
 
-def test_manifold_is_certified_and_matches_eq_10(default_result):
+def test_manifold_is_proven_symbolically_and_matches_eq_10(default_result):
     m = default_result.to_dict()["manifold"]
-    assert m["status"] == STATUS_CERTIFIED
-    assert m["certificate"]["status"] == STATUS_CERTIFIED and m["certificate"]["boxes"] >= 2
-    assert all(region["max_upper_bound"] < 0 for region in m["certificate"]["regions"])
+    assert m["status"] == STATUS_CERTIFIED and m["proof"] == "symbolic"
+    proof = m["symbolic_proof"]
+    assert proof["factor_squared_is_1_plus_fprime_squared"] and proof["same_factor_both_sides"]
+    # the factor is |grad phi| = sqrt(1 + f'^2) of this path: check it at a few x, independently
+    x = sp.Symbol("x", real=True)
+    factor = sp.sympify(proof["factor"], locals={"x": x})
+    for xv in (-120.0, 0.0, 33.3):
+        assert float(factor.subs(x, xv)) == pytest.approx(math.sqrt(1 + (0.5 * math.cos(0.05 * xv)) ** 2), rel=1e-12)
+    assert m["certificate"] is None  # the interval certificate is the fallback, not needed here
     assert m["violations"] == 0 and m["max_vdot"] < 0
     # eq. (10) at the reported argmax: V1dot = -|e| v_g (1 - exp(-k|e|)) / cos chi_t with v_g along chi_d
     a = m["argmax"]
@@ -160,14 +167,51 @@ def test_manifold_is_certified_and_matches_eq_10(default_result):
     assert eq10 == pytest.approx(m["max_vdot"], rel=1e-6, abs=1e-15)
 
 
-def test_reaching_condition_is_an_identity_and_18_fails_only_inside_the_layer(default_result):
+def test_the_interval_certificate_names_its_scope_where_the_symbolic_proof_does_not_reduce():
+    """A path whose quotient SymPy cannot show positive falls back to the interval certificate, whose scope is the box."""
+    path = "exp(0.01*x) + sin(x)/(x**2 + 1)"
+    box = Box(x=(-20.0, 20.0), e=(-10.0, 10.0))
+    result = verify(path, box=box, samples=1024, refine=False, max_boxes=4000).to_dict()
+    m = result["manifold"]
+    assert m["symbolic_proof"]["status"] != STATUS_CERTIFIED
+    assert m["certificate"] is not None and m["certificate"]["method"].startswith("python-flint")
+    if m["status"] == STATUS_CERTIFIED:
+        assert m["proof"] == "interval" and "x in [-20, 20] m" in m["scope"] and "0.01 <= |e| <= 10 m" in m["scope"]
+        assert "certified with interval arithmetic" in result["verdict"] and m["scope"] in result["verdict"]
+    else:
+        assert m["status"] in ("undecided", "no_violation_sampled")
+
+
+def test_reaching_condition_is_proven_along_the_vector_field_and_18_fails_only_inside_the_layer(default_result):
     r = default_result.to_dict()["reaching"]
-    assert r["symbolic_identity"] and r["status"] == STATUS_CERTIFIED
+    assert r["status"] == STATUS_CERTIFIED and r["field_proof"]["status"] == STATUS_CERTIFIED and r["program_identity"]
     assert r["max_abs_residual_sampled"] < 1e-9
     assert r["literal_18_violations"] > 0  # inside |chi~| < eps the sat law gives -eta chi~^2/eps > -eta|chi~|
     assert r["max_vdot2_plus_eta_abs_chi_tilde_outside_layer"] <= 1e-9
     sign = verify(PATH, "proposed-sign", samples=2048, refine=False, certify=False).to_dict()["reaching"]
-    assert sign["symbolic_identity"] and sign["literal_18_violations"] == 0
+    assert sign["status"] == STATUS_CERTIFIED and sign["literal_18_violations"] == 0
+
+
+def test_the_field_proof_is_independent_of_the_programs_own_course_rate_term():
+    """Differentiating chi~ along the field catches a wrong chi_d_dot: a law program with the term scaled is not proven."""
+    from acvf_design.analysis.verify.proofs import field_residual, reaching_field_proof
+
+    derivation = derive(PATH)
+    assert reaching_field_proof(derivation, MODEL)["status"] == STATUS_CERTIFIED
+    residual = field_residual(derivation, MODEL)
+    # numerically at a point the residual is 0 (to rounding), and the turn limit makes it non-zero where it binds
+    point = {S.x: 10.0, S.y: 3.0, S.chi: 0.4, S.v_g: 12.0}
+    gains = {p.symbol: v for p, v in zip(derivation.analysis.params, (0.12, 1.0, 1.0, 1.0, 1.0), strict=True)}
+    assert abs(float(residual.xreplace({**point, **gains}))) < 1e-12
+    limited = Model(10.0, 5.0, math.radians(30.0), a_max=0.05)
+    assert reaching_field_proof(derivation, limited)["status"] == "not_attempted"
+    # a command whose course-rate term is off by 1 % is not proven, although the program's own chi~dot output is unchanged
+    law = derivation.law
+    chi_c = derivation.program.expression("chi_c")
+    wrong = chi_c + 0.01 * (chi_c - S.chi)
+    assert reaching_field_proof(derivation, MODEL, command=wrong)["status"] == "undecided"
+    assert abs(float(field_residual(derivation, MODEL, command=wrong).xreplace({**point, **gains}))) > 1e-6
+    assert law.switching == "sat"
 
 
 def test_local_mu_threshold_separates_local_success_from_failure():
@@ -182,15 +226,17 @@ def test_local_mu_threshold_separates_local_success_from_failure():
     below = verify(PATH, params={"mu": 0.5 * threshold}, box=small, samples=8192, worst=3)
     above = verify(PATH, params={"mu": 1.5 * threshold}, box=small, samples=8192, worst=3)
     assert below.status == STATUS_COUNTEREXAMPLE
-    assert below.composite["region"]["c"] < 1e-6  # violations arbitrarily close to the origin
-    assert above.status == "no violation in 8192 samples"
-    assert above.composite["region"]["limited_by"] == "the box's e range"
+    assert below.composite["region"]["c"] is None and below.composite["region"]["certified"] is False
+    assert below.composite["region"]["estimate"]["c"] < 1e-6  # violations arbitrarily close to the origin
+    assert above.status == "no_violation_sampled" and above.composite["samples"] == 8192 and above.composite["violations"] == 0
+    assert above.composite["region"]["estimate"]["limited_by"] == "the box's e range"
+    assert "no violation in 8192 samples" in above.verdict
 
 
 def test_region_estimate_is_below_every_sampled_violation():
     mu = 60.0
     result = verify(PATH, params={"mu": mu}, samples=8192, worst=3, certify=False)
-    region = result.composite["region"]
+    region = result.composite["region"]["estimate"]
     assert result.status == STATUS_COUNTEREXAMPLE and 0 < region["c"] < 0.5 * 40.0**2
     assert region["violation_proven"]
     # every sampled violation lies at a level >= c (checked on the worst samples, independently)
@@ -381,9 +427,178 @@ def test_results_have_short_reprs_and_plot_without_touching_the_backend(default_
     plt.close("all")
 
 
-def test_region_text_says_why_there_is_no_level():
-    """A box that does not contain e = 0 has no region level: the verdict says so instead of failing to format None."""
-    from acvf_design.analysis.verify.result import _region_text
+def test_a_box_without_e_zero_runs_and_says_there_is_no_region(capsys):
+    """An e-range that does not contain 0 (e.g. 5..40 m) is a valid box: no region level, no internal error."""
+    code = main(["verify", "--box=-150,150,5,40", "--samples", "1024", "--mc-cases", "0", "--no-refine", "--json"])
+    assert code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["composite"]["region"]["c"] is None
+    assert payload["composite"]["region"]["estimate"]["limited_by"] == "the box does not contain e = 0"
+    assert "No sublevel set of V is certified" in payload["verdict"]
 
-    assert _region_text({"c": None, "limited_by": "the box does not contain e = 0"}) == "none (the box does not contain e = 0)"
-    assert _region_text({"c": 12.5, "limited_by": "box e range"}) == "c = 12.5 (box e range)"
+
+# ------------------------------------------------------------------------------------------
+# the model's turn limits, bad input, and the verdict checked against the numbers
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "model", [Model(10.0, 5.0, math.radians(30.0), a_max=2.0), Model(10.0, 5.0, math.radians(30.0), bank_limit=math.radians(5.0))]
+)
+def test_verify_flies_the_models_course_rate_like_the_simulator(model):
+    """With a_max or a bank limit, dchi~/dt in verify is the simulator's realised chi_dot minus chi_d_dot, not the command's."""
+    from acvf_design.analysis.verify.evaluate import PathEvaluator
+    from acvf_design.sim.loop import ClosedLoop
+
+    derivation = derive(PATH)
+    params = derivation.analysis.resolve({})
+    evaluator = PathEvaluator(derivation, params, model, "numpy")
+    free = PathEvaluator(derivation, params, Model(), "numpy")
+    loop = ClosedLoop(derivation, model, {}, scalar=True)
+    rng = np.random.default_rng(4)
+    clipped = 0
+    for x, e, chi in zip(rng.uniform(-150, 150, 25), rng.uniform(-40, 40, 25), rng.uniform(-math.pi, math.pi, 25), strict=True):
+        got = evaluator.point(x, e, chi)
+        _, terms = loop.rhs(x, got["y"], chi)
+        assert got["chi_tilde_dot"] == pytest.approx(terms["chi_dot"] - terms["chi_d_dot"], rel=1e-9, abs=1e-12)
+        assert got["vdot"] == pytest.approx(got["e"] * got["e_dot"] + got["chi_tilde"] * got["chi_tilde_dot"], rel=1e-9, abs=1e-9)
+        clipped += abs(got["chi_tilde_dot"] - free.point(x, e, chi)["chi_tilde_dot"]) > 1e-9
+    assert clipped > 0  # the limit binds somewhere, so the check is not vacuous
+    result = verify(PATH, model=model, samples=1024, refine=False, certify=False, run_duration=0).to_dict()
+    assert result["reaching"]["field_proof"]["status"] == "not_attempted" and result["cascade"]["status"] == "not_attempted"
+    reaching = result["reaching"]
+    if reaching["status"] == STATUS_COUNTEREXAMPLE:
+        assert f"by up to {reaching['max_abs_residual_sampled']:.3g} rad/s over {reaching['samples']} samples" in result["verdict"]
+    else:
+        assert f"no violation in {reaching['samples']} samples" in result["verdict"]
+    assert "Convergence (the cascade argument): not proven here; it needs the reaching identity" in result["verdict"]
+    assert result["problem"]["a_max"] == model.a_max
+
+
+def test_a_roll_lag_and_a_baseline_law_are_refused():
+    with pytest.raises(ParameterError, match="roll_tau"):
+        verify(PATH, model=Model(10.0, 5.0, 0.5, roll_tau=0.3), samples=64)
+    with pytest.raises(ParameterError, match="'nelson' is not one of them"):
+        verify(PATH, "nelson", samples=64)
+
+
+def test_the_sample_budget_is_stated_and_can_be_raised():
+    with pytest.raises(ParameterError, match=r"samples: 1e\+11 exceeds the limit .*raise max_samples \(--max-samples\)"):
+        verify(PATH, samples=10**11)
+    with pytest.raises(ParameterError, match="exceeds the limit 100"):
+        verify(PATH, samples=128, max_samples=100)
+    assert verify(PATH, samples=128, max_samples=128, refine=False, certify=False, run_duration=0).composite["samples"] == 128
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["verify", "--law", "nelson"], "'nelson' is not one of them"),
+        (["verify", "--samples", "100000000000"], "exceeds the limit"),
+        (["verify", "--roll-tau", "0.5"], "roll_tau"),
+    ],
+)
+def test_cli_verify_refuses_in_one_line(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("acvf: error:") and message in err and "\n" not in err
+
+
+def test_cli_verify_out_folder_is_refused_and_counterexample_can_fail_the_run(tmp_path, capsys):
+    assert main(["verify", "--out", str(tmp_path), "--samples", "64"]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    out = tmp_path / "v.json"
+    quick = ["verify", "--samples", "1024", "--mc-cases", "0", "--no-refine", "--out", str(out), "--json"]
+    assert main(quick) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["statuses"]["composite"] == STATUS_COUNTEREXAMPLE and json.loads(out.read_text())["status"] == payload["status"]
+    assert main([*quick, "--fail-on-counterexample"]) == 1
+    capsys.readouterr()
+    # no check finds a counterexample (mu above the local threshold, a small e range): the flag does not fail the run
+    calm = ["verify", "--samples", "1024", "--mc-cases", "0", "--box=-150,150,-1,1", "--mu", "60", "--fail-on-counterexample", "--json"]
+    assert main(calm) == 0
+    assert STATUS_COUNTEREXAMPLE not in json.loads(capsys.readouterr().out)["statuses"].values()
+
+
+def test_statuses_are_enum_values_and_the_verdict_states_what_was_computed(default_result):
+    from acvf_design.analysis.verify import STATUSES
+
+    r = default_result.to_dict()
+    assert set(r["statuses"].values()) <= set(STATUSES) and r["status"] == r["statuses"]["composite"]
+    for section in ("composite", "manifold", "reaching", "cascade"):
+        assert r[section]["status"] in STATUSES and not any(ch.isdigit() for ch in r[section]["status"])
+    verdict = default_result.verdict
+    c = r["composite"]
+    ce, w, run = c["counterexample"], c["any_mu"], c["run_from_counterexample"]
+    # Theorem 1: the proof's step, not the theorem, with the numbers of this run
+    assert "The step Vdot < 0 of Theorem 1's proof fails" in verdict and "does not hold" not in verdict
+    assert f"Vdot = {ce['vdot']:.6g} > 0" in verdict and f"{c['violations']} of {c['samples']} samples" in verdict
+    assert ("its sign proven with interval arithmetic" in verdict) == ce["proven_by_interval_arithmetic"]
+    # for every mu: the threshold is mu eta pi/(v_a - v_w), and the witness is positive in interval arithmetic
+    assert w["e_threshold_m"] == pytest.approx(1.0 * 1.0 * math.pi / 5.0) and w["vdot_interval"][0] > 0
+    assert f"= {w['e_threshold_m']:.4g} m for mu = 1" in verdict
+    # the run from the counterexample: settled or not, as computed; V rising first as computed
+    assert run["v_rises_first"] == (run["v_max"] > run["v_start"]) and run["settled"]
+    assert f"settles (|e| <= 0.2 m) at t = {run['settling_time_s']:.3g} s" in verdict and "not refuted" in verdict
+    independent = verify_run_settles(ce)
+    assert independent == pytest.approx(run["settling_time_s"], abs=0.05)
+    # Proposition 1 names its proof and scope; the cascade states its computed constants
+    assert "Proposition 1: proven symbolically" in verdict and r["manifold"]["scope"] in verdict
+    cas = r["cascade"]
+    assert cas["status"] == STATUS_CERTIFIED and f"c = {cas['iss_constant_per_rad']:.4g} /rad" in verdict
+    # c = L/(v_a - v_w), L = v_a + v_w + v_w (1 + v_w/sqrt(v_a^2 - v_w^2)), computed here independently
+    lip = 15.0 + 5.0 * (1 + 5.0 / math.sqrt(75.0))
+    assert cas["iss_constant_per_rad"] == pytest.approx(lip / 5.0, rel=1e-12) and cas["iss_constant_per_rad"] >= lip / 5.0
+    assert cas["time_to_boundary_layer_s"] == pytest.approx(math.pi - 1.0, rel=1e-12)
+    assert cas["time_to_iss_region_s"] == pytest.approx(math.pi - 1.0 + math.log(lip / 5.0), rel=1e-9)
+    assert "No sublevel set of V is certified" in verdict and c["region"]["c"] is None
+    assert f"only for mu > {c['local_mu_threshold']:.4g}" in verdict and "mu = 1 is below it" in verdict
+    assert "Reaching condition: proven (symbolic (along the closed-loop vector field))" in verdict
+    assert f"within {cas['time_to_boundary_layer_s']:.4g} s" in verdict and f"from t = {cas['time_to_iss_region_s']:.4g} s on" in verdict
+
+
+def verify_run_settles(ce):
+    """The settling time of a run from the counterexample, flown here with a finer step than verify's."""
+    from acvf_design.sim.simulate import simulate
+
+    run = simulate(PATH, start=(ce["x"], ce["y"], ce["chi"]), model=MODEL, duration=30.0, dt=2e-3)
+    return run.metrics.settling_time_s
+
+
+@pytest.mark.parametrize(("path", "message"), [("1/(x+50)", "x = -50"), ("log(x - 100)", "undefined"), ("tan(0.05*x)", "x = ")])
+def test_a_path_undefined_in_the_box_is_refused_before_sampling(path, message):
+    with pytest.raises(PathDomainError, match=message):
+        verify(path, samples=64, refine=False, certify=False)
+
+
+def test_the_curve_verdict_states_the_computed_counts():
+    from acvf_design.analysis.verify import verify_curve
+
+    result = verify_curve("implicit: x**2/6400 + y**2/1600 - 1", samples=1024)
+    d = result.to_dict()
+    m, c, r = d["manifold"], d["composite"], d["reaching"]
+    assert d["status"] == c["status"] == d["statuses"]["composite"]
+    if m["violations"]:
+        assert f"at {m['violations']} of {m['samples_checked']} samples" in result.verdict
+    else:
+        assert f"no violation in {m['samples_checked']} samples" in result.verdict
+    if c["violations"]:
+        assert (
+            f"({c['violations']} of {c['samples_checked']} samples)" in result.verdict and "does not refute convergence" in result.verdict
+        )
+    assert f"over {r['samples_checked']} samples" in result.verdict and f"{r['max_abs_residual_sampled']:.3g} rad/s" in result.verdict
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["verify", "--box=-1e308,1e308,-40,40"], "reaches beyond"),
+        (["verify", "--box=-150,150,-1e300,1e300"], "reaches beyond"),
+        (["verify", "--mc-dt", "0"], "must be positive"),
+        (["verify", "--mc-cases", "1000000000"], "use fewer --mc-cases"),
+    ],
+)
+def test_cli_verify_refuses_huge_boxes_and_unbounded_monte_carlo(capsys, argv, message):
+    assert main([*argv, "--samples", "256"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("acvf: error:") and message in err and "\n" not in err

@@ -20,6 +20,9 @@ if TYPE_CHECKING:
 
 #: Margin (m, and fraction of the curve's size) the default curve box adds around the traced curve.
 BOX_MARGIN_M, BOX_MARGIN_FRACTION = 20.0, 0.25
+#: Largest |coordinate| (m) of a box side: far beyond any flight, and small enough that e², V and the
+#: interval enclosures stay finite.
+MAX_BOX_M = 1e7
 
 
 def check_sides(box: Any, names: Sequence[str]) -> None:
@@ -37,6 +40,10 @@ def check_sides(box: Any, names: Sequence[str]) -> None:
         if len(side) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in side):
             raise ParameterError(f"box side {name} needs two finite numbers, got {side!r}")
         lo, hi = float(side[0]), float(side[1])
+        if name != "chi" and max(abs(lo), abs(hi)) > MAX_BOX_M:
+            raise ParameterError(
+                f"box side {name} = [{lo:g}, {hi:g}] reaches beyond ±{MAX_BOX_M:g} m, the largest box this verification takes"
+            )
         if hi <= lo:
             what = "zero width" if hi == lo else "its upper end below its lower end"
             raise ParameterError(f"box side {name} = [{lo:g}, {hi:g}] has {what}")
@@ -65,7 +72,7 @@ def parse_box_text(text: str, usage: str) -> tuple[tuple[float, float], tuple[fl
 class Box:
     """The sampled region of an explicit path: ranges of x (m), the tracking error e (m) and the course chi (rad).
 
-    Every side must have positive width; chi spans at most one turn.
+    Every side must have positive width and stay within ±:data:`MAX_BOX_M` m; chi spans at most one turn.
     """
 
     x: tuple[float, float] = (-150.0, 150.0)
@@ -132,4 +139,4 @@ class CurveBox:
         return {"x": list(self.x), "y": list(self.y), "chi": list(self.chi), "chi_deg": [math.degrees(c) for c in self.chi]}
 
 
-__all__ = ["BOX_MARGIN_FRACTION", "BOX_MARGIN_M", "Box", "CurveBox", "check_sides", "parse_box_text"]
+__all__ = ["BOX_MARGIN_FRACTION", "BOX_MARGIN_M", "MAX_BOX_M", "Box", "CurveBox", "check_sides", "parse_box_text"]

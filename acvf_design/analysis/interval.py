@@ -1,30 +1,40 @@
 """Rigorous interval evaluation of SymPy expressions and a branch-and-bound sign prover.
 
-:func:`interval_eval` walks a SymPy expression tree node by node and evaluates it in
-:mod:`mpmath.iv` interval arithmetic (outward rounding), so the result encloses every value the
-expression takes on the input box. Nothing is printed or parsed as text: no ``lambdify``, no
-``sympify``. Functions without an mpmath interval form (``atan``, ``asin``, ``acos``, ``tanh`` ...)
-are monotone and are enclosed from their values at the endpoints, each computed as a rigorous
-interval itself. A node with no interval form raises :class:`IntervalUnsupported`; a node evaluated
-outside its domain (``sqrt`` of a possibly negative interval, ``log`` of a non-positive one, ...)
-raises :class:`IntervalDomainError` — the caller then splits the box or reports it undecided.
+An :class:`Interval` is a pair of floats ``[lo, hi]``. Every primitive is evaluated in
+`python-flint <https://python-flint.readthedocs.io>`_'s ``arb`` ball arithmetic (each ball is
+guaranteed to contain the exact value), and the ball's bounds are rounded outward to floats
+(:func:`_down`, :func:`_up`), so an enclosure computed here contains every value the expression takes on
+the input box. Nothing is printed or parsed as text: no ``lambdify``, no ``sympify``.
 
-:func:`prove_negative` is a branch-and-bound: a box is proven when the upper bound of the
-expression on it is below zero, refuted when the lower bound at a point of it is above zero, and
-otherwise bisected along its widest (relative) side until a budget of boxes is spent.
+- ``+ - * /`` and integer powers: from the endpoints (each endpoint product or sum an arb ball);
+- monotone functions (exp, expm1, log, log1p, sqrt, atan, asin, acos, tanh, sinh): arb at the two
+  endpoints; cosh and the even powers from the endpoints and the minimum at 0;
+- sin, cos, tan and real powers: arb on the ball that contains the interval (wider by a few ulps at
+  most), sin and cos clipped to [-1, 1];
+- atan2: from the four corners where the box avoids the cut (the closed half-line x <= 0, y = 0) and
+  the origin — there atan2 is monotone in each argument — and the whole (-pi, pi] where it does not.
+
+A node with no interval form raises :class:`IntervalUnsupported`; a node evaluated outside its domain
+(``sqrt`` of a possibly negative interval, ``log`` of a non-positive one, a pole of ``tan``, an
+overflow ...) raises :class:`IntervalDomainError` — the caller then splits the box or reports it
+undecided.
+
+The sign prover built on these enclosures is :func:`acvf_design.analysis.branch_and_bound.prove_negative`.
 """
 
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import sympy as sp
-from mpmath import iv
+from flint import arb
 from sympy.codegen.cfunctions import expm1, log1p
+
+#: What the enclosures are computed with (named in the certificates).
+METHOD = "python-flint arb balls, bounds rounded outward to floats"
 
 
 class IntervalUnsupported(NotImplementedError):
@@ -35,161 +45,258 @@ class IntervalDomainError(ArithmeticError):
     """A node was evaluated on an interval that leaves its domain (the box must be split)."""
 
 
-Interval = Any  # an mpmath ``ivmpf``
+def _down(ball: arb) -> float:
+    """The largest float at or below every point of ``ball``."""
+    if not ball.is_finite():
+        raise IntervalDomainError("an enclosure is not finite (a domain edge or an overflow)")
+    bound = ball.lower()
+    value = float(bound)
+    for _ in range(4):
+        if arb(value) <= bound:
+            break
+        value = math.nextafter(value, -math.inf)
+    else:
+        value = -math.inf
+    if not math.isfinite(value):
+        raise IntervalDomainError("an enclosure overflowed the float range")
+    return value
+
+
+def _up(ball: arb) -> float:
+    """The smallest float at or above every point of ``ball``."""
+    if not ball.is_finite():
+        raise IntervalDomainError("an enclosure is not finite (a domain edge or an overflow)")
+    bound = ball.upper()
+    value = float(bound)
+    for _ in range(4):
+        if arb(value) >= bound:
+            break
+        value = math.nextafter(value, math.inf)
+    else:
+        value = math.inf
+    if not math.isfinite(value):
+        raise IntervalDomainError("an enclosure overflowed the float range")
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """The closed interval ``[lo, hi]`` of reals (finite float endpoints, ``lo <= hi``)."""
+
+    lo: float
+    hi: float
+
+    def __repr__(self) -> str:
+        return f"Interval({self.lo!r}, {self.hi!r})"
+
+    @staticmethod
+    def of_balls(*balls: arb) -> Interval:
+        """The hull of arb balls, rounded outward."""
+        return Interval(min(_down(b) for b in balls), max(_up(b) for b in balls))
+
+    def ball(self) -> arb:
+        """An arb ball containing the interval."""
+        return arb(self.lo).union(arb(self.hi))
+
+    def contains(self, value: float) -> bool:
+        """True when ``lo <= value <= hi``."""
+        return self.lo <= value <= self.hi
+
+    @property
+    def is_point(self) -> bool:
+        return self.lo == self.hi
+
+    def __neg__(self) -> Interval:
+        return Interval(-self.hi, -self.lo)
+
+    def __add__(self, other: Interval) -> Interval:
+        return Interval(_down(arb(self.lo) + arb(other.lo)), _up(arb(self.hi) + arb(other.hi)))
+
+    def __sub__(self, other: Interval) -> Interval:
+        return self + (-other)
+
+    def __mul__(self, other: Interval) -> Interval:
+        products = [arb(a) * arb(b) for a in (self.lo, self.hi) for b in (other.lo, other.hi)]
+        return Interval.of_balls(*products)
+
+    def __truediv__(self, other: Interval) -> Interval:
+        if not (other.lo > 0 or other.hi < 0):
+            raise IntervalDomainError("division by an interval that contains 0")
+        quotients = [arb(a) / arb(b) for a in (self.lo, self.hi) for b in (other.lo, other.hi)]
+        return Interval.of_balls(*quotients)
 
 
 def interval(lo: float, hi: float | None = None) -> Interval:
-    """The interval ``[lo, hi]`` (a point when ``hi`` is omitted); floats are converted exactly."""
-    return iv.mpf([lo, lo if hi is None else hi])
+    """The interval ``[lo, hi]`` (a point when ``hi`` is omitted); floats are taken exactly."""
+    lo = float(lo)
+    hi = lo if hi is None else float(hi)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+        raise ValueError(f"not an interval: [{lo!r}, {hi!r}]")
+    return Interval(lo, hi)
 
 
 def lower(v: Interval) -> float:
-    """Lower endpoint, rounded down to a float."""
-    return _round_down(v.a)
+    """Lower endpoint (a float at or below every value)."""
+    return v.lo
 
 
 def upper(v: Interval) -> float:
-    """Upper endpoint, rounded up to a float."""
-    return _round_up(v.b)
+    """Upper endpoint (a float at or above every value)."""
+    return v.hi
 
 
-def _round_down(point: Interval) -> float:
-    value = float(point.a)
-    return value if iv.mpf(value) <= point else math.nextafter(value, -math.inf)
-
-
-def _round_up(point: Interval) -> float:
-    value = float(point.b)
-    return value if iv.mpf(value) >= point else math.nextafter(value, math.inf)
-
-
-def _hull(*values: Interval) -> Interval:
-    lo = min((v.a for v in values), key=lambda p: p.a)
-    hi = max((v.b for v in values), key=lambda p: p.b)
-    return iv.mpf([lo, hi])
-
-
-def _monotone(fn: Any, v: Interval, increasing: bool = True) -> Interval:
-    """Enclosure of a monotone ``fn`` on ``v`` from rigorous enclosures of its endpoint values."""
-    at_lo, at_hi = fn(v.a), fn(v.b)
+def _monotone(fn: Callable[[arb], arb], v: Interval, increasing: bool = True) -> Interval:
+    """Enclosure of a monotone ``fn`` on ``v`` from arb enclosures of its endpoint values."""
+    at_lo = fn(arb(v.lo))
+    at_hi = at_lo if v.is_point else fn(arb(v.hi))
     if increasing:
-        return iv.mpf([at_lo.a, at_hi.b])
-    return iv.mpf([at_hi.a, at_lo.b])
+        return Interval(_down(at_lo), _up(at_hi))
+    return Interval(_down(at_hi), _up(at_lo))
 
 
-def _atan(v: Interval) -> Interval:
-    return _monotone(lambda p: iv.atan2(p, iv.mpf(1)), v)
+def _on_ball(fn: Callable[[arb], arb], v: Interval) -> Interval:
+    """Enclosure of ``fn`` on ``v`` from arb on a ball containing ``v`` (no monotonicity needed)."""
+    ball = arb(v.lo) if v.is_point else v.ball()
+    return Interval.of_balls(fn(ball))
 
 
-def _asin(v: Interval) -> Interval:
-    if v.a < -1 or v.b > 1:
-        raise IntervalDomainError("asin of an interval outside [-1, 1]")
-
-    def point(p: Interval) -> Interval:
-        if p == 1:
-            return iv.pi / 2
-        if p == -1:
-            return -iv.pi / 2
-        return iv.atan2(p, iv.sqrt(1 - p * p))
-
-    return _monotone(point, v)
+_PI = Interval.of_balls(arb.pi())
+_WHOLE_CIRCLE = Interval(-_PI.hi, _PI.hi)
 
 
-def _acos(v: Interval) -> Interval:
-    return iv.pi / 2 - _asin(v)
+def _clip_unit(v: Interval) -> Interval:
+    return Interval(max(v.lo, -1.0), min(v.hi, 1.0))
 
 
-def _sqrt(v: Interval) -> Interval:
-    if v.a < 0:
-        raise IntervalDomainError("sqrt of an interval that may be negative")
-    return iv.sqrt(v)
+def _sin(v: Interval) -> Interval:
+    return _clip_unit(_on_ball(arb.sin, v))
 
 
-def _log(v: Interval) -> Interval:
-    if not v.a > 0:
-        raise IntervalDomainError("log of an interval that may be non-positive")
-    return iv.log(v)
-
-
-def _log1p(v: Interval) -> Interval:
-    if not v.a > -1:
-        raise IntervalDomainError("log1p of an interval that may be <= -1")
-    return iv.log1p(v)
+def _cos(v: Interval) -> Interval:
+    return _clip_unit(_on_ball(arb.cos, v))
 
 
 def _tan(v: Interval) -> Interval:
-    c = iv.cos(v)
-    if not (c.a > 0 or c.b < 0):
+    cos = _cos(v)
+    if not (cos.lo > 0 or cos.hi < 0):
         raise IntervalDomainError("tan of an interval that may contain a pole")
-    return _monotone(lambda p: iv.sin(p) / iv.cos(p), v)
+    return _monotone(arb.tan, v)
+
+
+def _exp(v: Interval) -> Interval:
+    return _monotone(arb.exp, v)
+
+
+def _expm1(v: Interval) -> Interval:
+    return _monotone(arb.expm1, v)
+
+
+def _log(v: Interval) -> Interval:
+    if not v.lo > 0:
+        raise IntervalDomainError("log of an interval that may be non-positive")
+    return _monotone(arb.log, v)
+
+
+def _log1p(v: Interval) -> Interval:
+    if not v.lo > -1:
+        raise IntervalDomainError("log1p of an interval that may be <= -1")
+    return _monotone(arb.log1p, v)
+
+
+def _sqrt(v: Interval) -> Interval:
+    if v.lo < 0:
+        raise IntervalDomainError("sqrt of an interval that may be negative")
+    return _monotone(arb.sqrt, v)
+
+
+def _atan(v: Interval) -> Interval:
+    return _monotone(arb.atan, v)
+
+
+def _asin(v: Interval) -> Interval:
+    if v.lo < -1 or v.hi > 1:
+        raise IntervalDomainError("asin of an interval outside [-1, 1]")
+    return _monotone(arb.asin, v)
+
+
+def _acos(v: Interval) -> Interval:
+    if v.lo < -1 or v.hi > 1:
+        raise IntervalDomainError("acos of an interval outside [-1, 1]")
+    return _monotone(arb.acos, v, increasing=False)
 
 
 def _tanh(v: Interval) -> Interval:
-    return _monotone(lambda p: iv.expm1(2 * p) / (iv.exp(2 * p) + 1), v)
+    return _clip_unit(_monotone(arb.tanh, v))
 
 
 def _sinh(v: Interval) -> Interval:
-    return _monotone(lambda p: (iv.exp(p) - iv.exp(-p)) / 2, v)
+    return _monotone(arb.sinh, v)
 
 
 def _cosh(v: Interval) -> Interval:
-    if v.a >= 0:
-        return _monotone(lambda p: (iv.exp(p) + iv.exp(-p)) / 2, v)
-    if v.b <= 0:
-        return _monotone(lambda p: (iv.exp(p) + iv.exp(-p)) / 2, v, increasing=False)
-    top = _hull((iv.exp(v.a) + iv.exp(-v.a)) / 2, (iv.exp(v.b) + iv.exp(-v.b)) / 2)
-    return iv.mpf([1, top.b])
+    if v.lo >= 0:
+        return _monotone(arb.cosh, v)
+    if v.hi <= 0:
+        return _monotone(arb.cosh, v, increasing=False)
+    return Interval(1.0, _up(arb.cosh(arb(max(-v.lo, v.hi)))))
 
 
 def _abs(v: Interval) -> Interval:
-    if v.a >= 0:
+    if v.lo >= 0:
         return v
-    if v.b <= 0:
+    if v.hi <= 0:
         return -v
-    return iv.mpf([0, max(-v.a, v.b, key=lambda p: p.b)])
+    return Interval(0.0, max(-v.lo, v.hi))
 
 
 def _sign(v: Interval) -> Interval:
-    if v.a > 0:
-        return iv.mpf(1)
-    if v.b < 0:
-        return iv.mpf(-1)
-    if v.a == 0 and v.b == 0:
-        return iv.mpf(0)
-    return iv.mpf([0 if v.a == 0 else -1, 0 if v.b == 0 else 1])
+    lo = -1.0 if v.lo < 0 else (0.0 if v.lo == 0 else 1.0)
+    hi = 1.0 if v.hi > 0 else (0.0 if v.hi == 0 else -1.0)
+    return Interval(lo, hi)
 
 
 def _min(values: Sequence[Interval]) -> Interval:
-    lo = min((v.a for v in values), key=lambda p: p.a)
-    hi = min((v.b for v in values), key=lambda p: p.b)
-    return iv.mpf([lo, hi])
+    return Interval(min(v.lo for v in values), min(v.hi for v in values))
 
 
 def _max(values: Sequence[Interval]) -> Interval:
-    lo = max((v.a for v in values), key=lambda p: p.a)
-    hi = max((v.b for v in values), key=lambda p: p.b)
-    return iv.mpf([lo, hi])
+    return Interval(max(v.lo for v in values), max(v.hi for v in values))
 
 
 def _atan2(y: Interval, x: Interval) -> Interval:
-    # mpmath's atan2 is correct away from the branch cut; across it the hull is (-pi, pi].
-    if x.b < 0 and not (y.a > 0 or y.b < 0):
-        return iv.mpf([-iv.pi.b, iv.pi.b])
-    return iv.atan2(y, x)
+    """atan2(y, x) ∈ (-π, π]: corners where the box avoids the cut {x <= 0, y = 0} and the origin, else the whole circle.
+
+    Off the cut and the origin atan2 is smooth with ∂/∂y = x/r² and ∂/∂x = -y/r², each of one sign on
+    a box that lies in x > 0, y > 0 or y < 0 (and on y >= 0 away from the origin, where the upper
+    half-plane includes the cut's value π continuously), so its extremes on the box are at corners.
+    """
+    if y.lo == 0 == y.hi and x.hi < 0:
+        return _PI
+    avoids_origin = x.lo > 0 or x.hi < 0 or y.lo > 0 or y.hi < 0
+    if x.lo > 0 or y.hi < 0 or (y.lo >= 0 and avoids_origin):
+        corners = [arb.atan2(arb(b), arb(a)) for b in (y.lo, y.hi) for a in (x.lo, x.hi)]
+        result = Interval.of_balls(*corners)
+        return Interval(max(result.lo, _WHOLE_CIRCLE.lo), min(result.hi, _WHOLE_CIRCLE.hi))
+    return _WHOLE_CIRCLE
 
 
 def _float_node(node: sp.Float) -> Interval:
     value = float(node)
     if sp.Float(value, precision=max(53, node._prec)) == node:
-        return iv.mpf(value)
-    return iv.mpf([math.nextafter(value, -math.inf), math.nextafter(value, math.inf)])
+        return Interval(value, value)
+    return Interval(math.nextafter(value, -math.inf), math.nextafter(value, math.inf))
 
 
-_UNARY = {
-    sp.sin: iv.sin,
-    sp.cos: iv.cos,
-    sp.exp: iv.exp,
-    expm1: iv.expm1,
+def _rational(p: int, q: int) -> Interval:
+    ball = arb(p) / arb(q)
+    return Interval(_down(ball), _up(ball))
+
+
+_UNARY: dict[Any, Callable[[Interval], Interval]] = {
+    sp.sin: _sin,
+    sp.cos: _cos,
+    sp.exp: _exp,
+    expm1: _expm1,
     sp.log: _log,
     log1p: _log1p,
     sp.atan: _atan,
@@ -204,25 +311,38 @@ _UNARY = {
 }
 
 
+def _int_power(base: Interval, n: int) -> Interval:
+    if n == 0:
+        return Interval(1.0, 1.0)
+    if n % 2 == 1:
+        return _monotone(lambda p: p**n, base)
+    if base.lo >= 0:
+        return _monotone(lambda p: p**n, base)
+    if base.hi <= 0:
+        return _monotone(lambda p: p**n, base, increasing=False)
+    return Interval(0.0, _up(arb(max(-base.lo, base.hi)) ** n))
+
+
 def _power(base: Interval, exponent: sp.Expr) -> Interval:
     if exponent.is_Integer:
         n = int(exponent)
         if n >= 0:
-            return base**n
-        if not (base.a > 0 or base.b < 0):
+            return _int_power(base, n)
+        if not (base.lo > 0 or base.hi < 0):
             raise IntervalDomainError("negative power of an interval that contains 0")
-        return 1 / (base ** (-n))
+        return Interval(1.0, 1.0) / _int_power(base, -n)
     if exponent == sp.Rational(1, 2):
         return _sqrt(base)
     if exponent == sp.Rational(-1, 2):
         root = _sqrt(base)
-        if not root.a > 0:
+        if not root.lo > 0:
             raise IntervalDomainError("1/sqrt of an interval that contains 0")
-        return 1 / root
+        return Interval(1.0, 1.0) / root
     if exponent.is_Rational or exponent.is_Float:
-        if not base.a > 0:
+        if not base.lo > 0:
             raise IntervalDomainError("non-integer power of an interval that may be non-positive")
-        return iv.exp(interval_eval(exponent, {}) * iv.log(base))
+        p = _rational(int(exponent.p), int(exponent.q)) if exponent.is_Rational else _float_node(exponent)
+        return _exp(p * _log(base))
     raise IntervalUnsupported(f"no interval form for the power {exponent}")
 
 
@@ -236,7 +356,7 @@ def interval_eval(expr: sp.Expr, env: Mapping[sp.Symbol, Interval], memo: dict[s
         sin, cos, tan, exp, expm1, log, log1p, atan, asin, acos, sinh, cosh, tanh, Abs, sign,
         atan2, Min and Max.
     env
-        An mpmath interval (see :func:`interval`) for every free symbol of ``expr``.
+        An :class:`Interval` (see :func:`interval`) for every free symbol of ``expr``.
     memo
         Cache of sub-expression values shared between calls with the same ``env``.
 
@@ -259,13 +379,13 @@ def interval_eval(expr: sp.Expr, env: Mapping[sp.Symbol, Interval], memo: dict[s
             except KeyError:
                 raise IntervalUnsupported(f"no interval given for the symbol {node}") from None
         elif node is sp.pi:
-            result = iv.pi
+            result = _PI
         elif node is sp.E:
-            result = iv.e
+            result = _exp(Interval(1.0, 1.0))
         elif node.is_Integer:
-            result = iv.mpf(int(node))
+            result = _rational(int(node), 1)
         elif node.is_Rational:
-            result = iv.mpf(int(node.p)) / iv.mpf(int(node.q))
+            result = _rational(int(node.p), int(node.q))
         elif node.is_Float:
             result = _float_node(node)
         elif node.is_Add:
@@ -294,141 +414,13 @@ def interval_eval(expr: sp.Expr, env: Mapping[sp.Symbol, Interval], memo: dict[s
     return walk(expr)
 
 
-@dataclass
-class ProofResult:
-    """Outcome of :func:`prove_negative` on one box.
-
-    Attributes
-    ----------
-    status
-        ``"certified"`` (every leaf proven), ``"refuted"`` (a point with a rigorously positive value
-        was found: ``witness``) or ``"undecided"`` (budget spent; ``undecided`` leaves remain).
-    boxes
-        Number of boxes evaluated.
-    proven
-        Number of leaves proven negative.
-    max_upper
-        Largest upper bound over the proven leaves (negative when certified).
-    undecided
-        Up to 20 undecided leaves, each a list of ``(lo, hi)`` per variable.
-    witness
-        A point (one value per variable) where the expression is rigorously positive, when refuted.
-    """
-
-    status: str
-    boxes: int
-    proven: int
-    max_upper: float | None
-    undecided: list[list[tuple[float, float]]] = field(default_factory=list)
-    undecided_count: int = 0
-    witness: list[float] | None = None
-    witness_lower: float | None = None
-    seconds: float = 0.0
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "status": self.status,
-            "boxes": self.boxes,
-            "proven": self.proven,
-            "max_upper_bound": self.max_upper,
-            "undecided_count": self.undecided_count,
-            "undecided": [[list(side) for side in box] for box in self.undecided],
-            "witness": self.witness,
-            "witness_lower_bound": self.witness_lower,
-            "seconds": round(self.seconds, 4),
-        }
-
-
-def prove_negative(
-    expr: sp.Expr,
-    variables: Sequence[sp.Symbol],
-    box: Sequence[tuple[float, float]],
-    constants: Mapping[sp.Symbol, float] | None = None,
-    max_boxes: int = 20000,
-    min_width: Sequence[float] | None = None,
-) -> ProofResult:
-    """Branch-and-bound proof that ``expr < 0`` on every point of ``box``.
-
-    Parameters
-    ----------
-    expr
-        The expression; its free symbols are ``variables`` and the keys of ``constants``.
-    variables
-        The symbols that range over ``box`` (one ``(lo, hi)`` per variable, ``lo <= hi``).
-    constants
-        Values of the remaining symbols (gains ...), taken exactly as floats.
-    max_boxes
-        Budget: the number of interval evaluations before giving up.
-    min_width
-        Per variable, the side below which a box is not split further (default: 1e-9 of the side).
-    """
-    start = time.perf_counter()
-    consts = {sym: iv.mpf(float(value)) for sym, value in (constants or {}).items()}
-    widths = [hi - lo for lo, hi in box]
-    floor = list(min_width) if min_width is not None else [max(w * 1e-9, 1e-300) for w in widths]
-    scale = [w if w > 0 else 1.0 for w in widths]
-    stack: list[list[tuple[float, float]]] = [[(float(lo), float(hi)) for lo, hi in box]]
-    boxes = proven = 0
-    max_upper: float | None = None
-    undecided: list[list[tuple[float, float]]] = []
-
-    def evaluate(current: Sequence[tuple[float, float]]) -> Interval:
-        env = dict(consts)
-        env.update({sym: interval(lo, hi) for sym, (lo, hi) in zip(variables, current, strict=True)})
-        return interval_eval(expr, env)
-
-    while stack:
-        current = stack.pop()
-        if boxes >= max_boxes:
-            undecided.append(current)
-            continue
-        boxes += 1
-        try:
-            value = evaluate(current)
-            if value.b < 0:
-                proven += 1
-                bound = upper(value)
-                max_upper = bound if max_upper is None else max(max_upper, bound)
-                continue
-        except IntervalDomainError:
-            value = None
-        mid = [0.5 * (lo + hi) for lo, hi in current]
-        try:
-            at_mid = evaluate([(m, m) for m in mid])
-        except IntervalDomainError:
-            at_mid = None
-        if at_mid is not None and at_mid.a > 0:
-            return ProofResult(
-                "refuted", boxes, proven, max_upper, witness=mid, witness_lower=lower(at_mid), seconds=time.perf_counter() - start
-            )
-        side = max(range(len(current)), key=lambda i: (current[i][1] - current[i][0]) / scale[i])
-        lo, hi = current[side]
-        if hi - lo <= floor[side]:
-            undecided.append(current)
-            continue
-        left, right = list(current), list(current)
-        left[side], right[side] = (lo, 0.5 * (lo + hi)), (0.5 * (lo + hi), hi)
-        stack += [right, left]
-    status = "certified" if not undecided else "undecided"
-    return ProofResult(
-        status,
-        boxes,
-        proven,
-        max_upper,
-        undecided=undecided[:20],
-        undecided_count=len(undecided),
-        seconds=time.perf_counter() - start,
-    )
-
-
 __all__ = [
+    "METHOD",
+    "Interval",
     "IntervalDomainError",
     "IntervalUnsupported",
-    "ProofResult",
     "interval",
     "interval_eval",
     "lower",
-    "prove_negative",
     "upper",
 ]

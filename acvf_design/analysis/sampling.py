@@ -19,6 +19,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.c_kernel.library import ProgramKernel, program_kernel
+from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Program
 from acvf_design.sim.closed_loop import AIRSPEED, MODEL_PARAMS, WIND_X, WIND_Y, SymbolicNamespace
@@ -130,8 +131,18 @@ def sample_vdot(
         Law parameters and ``mu``; defaults are the law's.
     chunk
         Samples per call of the kernel (memory is constant whatever ``samples`` is).
+
+    Raises
+    ------
+    ParameterError
+        For a model with a turn limit or a roll lag: the sampled program flies the commanded course rate,
+        so it would ignore them (:func:`acvf_design.analysis.verify.verify` flies the model's course rate).
     """
     model = model or Model()
+    if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
+        raise ParameterError(
+            "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"
+        )
     kernel = sampler_kernel(derivation)
     resolved = derivation.analysis.resolve(params or {})
     wx, wy = model.wind

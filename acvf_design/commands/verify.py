@@ -10,12 +10,15 @@ import typer
 from acvf_design.commands.common import (
     AirspeedOption,
     AlphaOption,
+    AmaxOption,
+    BankLimitOption,
     DirectionOption,
     EpsOption,
     EtaOption,
     JsonOption,
     KOption,
     ParamOption,
+    RollTauOption,
     WindOption,
     emit,
     gather_params,
@@ -35,7 +38,13 @@ def verify(
         ),
     ] = "10*sin(0.05*x)",
     direction: DirectionOption = None,
-    law: Annotated[str, typer.Option("--law", help="Sliding-mode law: proposed (sat, eq. 19) or proposed-sign (eq. 16).")] = "proposed",
+    law: Annotated[
+        str,
+        typer.Option(
+            "--law",
+            help="proposed (sat, eq. 19) or proposed-sign (eq. 16): the laws whose Lyapunov analysis is the paper's; others are refused.",
+        ),
+    ] = "proposed",
     k: KOption = None,
     eta: EtaOption = None,
     eps: EpsOption = None,
@@ -45,6 +54,9 @@ def verify(
     airspeed: AirspeedOption = 10.0,
     wind: WindOption = "5,30",
     samples: Annotated[int, typer.Option("--samples", help="Number of samples of the box (Sobol), or about that many (grid).")] = 65536,
+    max_samples: Annotated[
+        int, typer.Option("--max-samples", help="Refuse more samples than this (about a minute of sampling per 1e8); raise it to run more.")
+    ] = 2**28,
     design: Annotated[str, typer.Option("--design", help="Sampling design: sobol (scrambled, seeded) or grid.")] = "sobol",
     seed: Annotated[int, typer.Option("--seed", help="Seed of the Sobol scrambling (the Monte Carlo starts use seed + 1).")] = 0,
     box: Annotated[
@@ -59,36 +71,61 @@ def verify(
     worst: Annotated[int, typer.Option("--worst", help="Number of worst samples kept (up to 16 of them refined with IPOPT).")] = 5,
     refine: Annotated[bool, typer.Option("--refine/--no-refine", help="Refine the worst samples with CasADi + IPOPT.")] = True,
     certify: Annotated[
-        bool, typer.Option("--certify/--no-certify", help="Interval branch-and-bound proof of Proposition 1 on |e| >= --e-min.")
+        bool,
+        typer.Option(
+            "--certify/--no-certify",
+            help="Interval branch-and-bound proof of Proposition 1 on |e| >= --e-min where the symbolic proof does not reduce.",
+        ),
     ] = True,
-    e_min: Annotated[float, typer.Option("--e-min", help="Smallest |e| (m) of the certified manifold region (V̇₁ = 0 at e = 0).")] = 0.01,
+    e_min: Annotated[
+        float, typer.Option("--e-min", help="Smallest |e| (m) of the interval certificate's region (V̇₁ = 0 at e = 0).")
+    ] = 0.01,
     mc_cases: Annotated[
         int, typer.Option("--mc-cases", help="Monte Carlo: closed-loop runs from random starts in the box (0: none).")
     ] = 64,
     mc_duration: Annotated[float, typer.Option("--mc-duration", help="Monte Carlo horizon T (s): a case counts as settled by T.")] = 20.0,
     mc_dt: Annotated[float, typer.Option("--mc-dt", help="Monte Carlo RK4 step (s).")] = 1e-3,
     out: Annotated[Path | None, typer.Option("--out", help="Also write the full verification result (JSON) to this file.")] = None,
+    bank_limit: BankLimitOption = None,
+    roll_tau: RollTauOption = 0.0,
+    a_max: AmaxOption = None,
+    fail_on_counterexample: Annotated[
+        bool,
+        typer.Option(
+            "--fail-on-counterexample",
+            help="Exit with status 1 when any check found a counterexample (for CI pipelines); the result is still printed and written.",
+        ),
+    ] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Check Proposition 1, the reaching condition (18) and Theorem 1 of a law on a path, and report what holds.
 
-    Samples V̇ of the composite V = e²/2 + μχ̃²/2 (Theorem 1), V̇₁ on the manifold χ = χ_d
+    Samples V̇ of the composite V = e²/2 + μχ̃²/2 (Theorem 1's proof step), V̇₁ on the manifold χ = χ_d
     (Proposition 1) and V̇₂ (18) over a box in (x, e, χ); refines the worst samples with IPOPT to a
-    counterexample checked in interval arithmetic; certifies Proposition 1 with an interval
-    branch-and-bound; estimates the largest violation-free level set; and flies Monte Carlo starts.
-    Statuses: "counterexample found", "no violation in N samples" (empirical) or "certified" (proof).
+    counterexample checked in interval arithmetic and flies the closed loop from it; proves Proposition 1
+    symbolically (else certifies it with interval branch-and-bound on the box); proves the reaching
+    condition by differentiating χ̃ along the closed-loop vector field; checks the cascade argument
+    (convergence from every start); and flies Monte Carlo starts. The model's a_max and bank limit are
+    flown as the simulator flies them; a roll lag is refused.
+    Each check has a status — certified (with its proof, symbolic or interval, and scope), counterexample,
+    no_violation_sampled (empirical), undecided or not_attempted — and its counts; the top-level status is
+    Theorem 1's composite claim. With --fail-on-counterexample a counterexample in any check exits 1.
     """
     import json
 
     from acvf_design.analysis.verify import Box, CurveBox, verify_curve
     from acvf_design.analysis.verify import verify as run
+    from acvf_design.analysis.verify.common import require_verified_law
     from acvf_design.errors import ParameterError
     from acvf_design.fileio import atomic_write_text
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
+    if out is not None and out.is_dir():
+        raise ParameterError(f"--out {out} is a folder: give the name of the JSON file to write")
     law_obj = get_law(law)
+    require_verified_law(law_obj)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
     if not mu > 0:
         raise ParameterError(f"mu must be positive, got {mu:g}")
@@ -96,7 +133,7 @@ def verify(
     if mc_cases < 0:
         raise ParameterError(f"--mc-cases must be 0 or more, got {mc_cases}")
     wind_speed, wind_direction = parse_wind(wind)
-    model = Model.from_degrees(airspeed, wind_speed, wind_direction)
+    model = Model.from_degrees(airspeed, wind_speed, wind_direction, bank_limit_deg=bank_limit, roll_tau=roll_tau, a_max=a_max)
     spec = parse_path(path, direction=direction)  # the one parse of the text: the checks take the spec
     if spec.is_curve:
         curve_result = verify_curve(
@@ -108,6 +145,7 @@ def verify(
             samples=samples,
             seed=seed,
             progress=not as_json,
+            max_samples=max_samples,
         )
         payload = curve_result.to_dict()
         payload["montecarlo"] = None
@@ -118,6 +156,7 @@ def verify(
         if out is not None:
             atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
         emit(payload, as_json, curve_result.summary())
+        _exit_on_counterexample(payload, fail_on_counterexample)
         return
     result = run(
         spec,
@@ -136,11 +175,21 @@ def verify(
         montecarlo_duration=mc_duration,
         montecarlo_dt=mc_dt,
         progress=not as_json,
+        max_samples=max_samples,
     )
     payload = result.to_dict()
     if out is not None:
         atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
     emit(payload, as_json, result.summary())
+    _exit_on_counterexample(payload, fail_on_counterexample)
+
+
+def _exit_on_counterexample(payload: dict, enabled: bool) -> None:
+    """Exit with status 1 when ``enabled`` and any check of ``payload`` found a counterexample."""
+    from acvf_design.analysis.verify.common import STATUS_COUNTEREXAMPLE
+
+    if enabled and STATUS_COUNTEREXAMPLE in payload.get("statuses", {}).values():
+        raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:

@@ -76,8 +76,8 @@ def build(ctx: Context, sec: Section) -> None:
     sec.table(table)
     if result.figure is not None:
         sec.figure(result.figure, "trajectories", "Trajectories over the curves (dashed), each start marked.")
-    with sec.part("checks on curves (bound, verification, baselines)"):
-        ctx.step("general curves: bound, verification, baselines")
+    with sec.part("checks on curves (best-found effort, verification, baselines)"):
+        ctx.step("general curves: best-found effort, verification, baselines")
         checks = curve_checks(
             result,
             directions=s.curves_directions,
@@ -94,14 +94,23 @@ def build(ctx: Context, sec: Section) -> None:
 
 
 def _show_checks(sec: Section, checks: object) -> None:
-    """The bound beside the law, the verification verdicts and the baselines on the curve scenarios."""
+    """The best-found effort beside the law, the verification verdicts and the baselines on the curve scenarios."""
     ocp = sec.value(["checks", "ocp"])
     if ocp:
-        sec.h3("Minimum-effort bound on curves (best found: a local optimum, not a certified minimum)")
+        sec.h3("Minimum effort on curves (best found: a local optimum, not a certified minimum — an upper bound on the minimum)")
         table = Table(
-            ["curve", "dir.", "settling (s)", "effort (m²/s³)", "bound (m²/s³)", "law / bound", "2N change", "IPOPT status / reason"],
+            [
+                "curve",
+                "dir.",
+                "settling (s)",
+                "effort (m²/s³)",
+                "best found (m²/s³)",
+                "law / best found",
+                "2N change",
+                "IPOPT status / reason",
+            ],
             column_css=["nowrap", "", "num", "num", "num", "num", "num", ""],
-            groups=[("", 2), ("proposed law", 2), ("bound at the law's settling time", 4)],
+            groups=[("", 2), ("proposed law", 2), ("best found at the law's settling time", 4)],
         )
         for i, row in enumerate(ocp):
             base = ["checks", "ocp", i]
@@ -117,7 +126,7 @@ def _show_checks(sec: Section, checks: object) -> None:
                     row.get("error") or row.get("solver_status") or "",
                 ]
             )
-        table.caption = "acvf_design.studies.general_curves.curve_checks: the bound at the proposed law's own settling time, the law's run as the warm start; 2N = discretisation check."
+        table.caption = "acvf_design.studies.general_curves.curve_checks: the best-found effort at the proposed law's own settling time, the law's run as the warm start; 2N = discretisation check."
         sec.table(table)
     verification = sec.value(["checks", "verification"])
     if verification:
@@ -152,7 +161,8 @@ def _show_checks(sec: Section, checks: object) -> None:
             )
         table.caption = (
             "acvf_design.analysis.verify.curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
-            "implicit error is sampled beside it and is not a Lyapunov function near a saddle of φ. Statuses are empirical."
+            "implicit error is sampled beside it and is not a Lyapunov function near a saddle of φ. Statuses are sampled "
+            "(no_violation_sampled: no violation among the samples outside the guard regions; empirical, not a proof)."
         )
         sec.table(table)
     baselines = sec.value(["checks", "baselines"])

@@ -1,4 +1,4 @@
-"""The Optimality-gap section: the minimum-effort bound (best found, a local optimum), law/bound ratios, the front.
+"""The Optimality-gap section: the best-found minimum effort (a local optimum), law / best-found ratios, the front.
 
 - Table I: :func:`acvf_design.studies.ocp_gap.gap_study` on a reduced settle-by grid (a few fractions of the
   horizon plus every law's own settling time), N = 25 intervals per second, with the 2N check at the
@@ -6,7 +6,8 @@
 - The other paper scenarios (default report) and a user's path: :func:`acvf_design.analysis.ocp.solve_ocp` at
   the proposed law's settling time, warm-started from the runs of the Baselines section, with the 2N check.
 
-Every bound is the best local optimum found from the warm starts, not a certified minimum.
+Every best-found effort is the best local optimum found from the warm starts, not a certified minimum: an upper bound on
+the true minimum, so law / best found is a lower bound on the law's true excess over the optimum.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario
 from acvf_design.studies.ocp_gap import default_intervals, gap_study
 
-#: Where the bound and the law join the path further apart than this (m), the page says so.
+#: Where the best-found trajectory and the law join the path further apart than this (m), the page says so.
 JOIN_NOTE_M = 10.0
 
 
@@ -34,10 +35,11 @@ def build(ctx: Context, sec: Section) -> None:
     s = ctx.settings
     sec.put(["bound_kind"], BOUND_KIND)
     sec.p(
-        "The bound is the smallest control effort ∫a_u² dt found for any course-rate history that brings |e| within 0.2 m by "
+        "The best-found effort is the smallest control effort ∫a_u² dt found for any course-rate history that brings |e| within 0.2 m by "
         "the settle-by time and keeps it there (direct multiple shooting, CasADi + IPOPT, warm-started from every law's run): "
-        "the best bound found, a local optimum, not a certified minimum. law / bound = 1 would mean the law is as cheap as "
-        "the best history found that settles as fast.",
+        "a local optimum, not a certified minimum: an upper bound on the true minimum, so law / best found is a lower bound on "
+        "the law's excess over the optimum (1.14 means at least 1.14× the optimum); 1 would mean the law is as cheap as the best "
+        "history found that settles as fast.",
         kind="note",
     )
     if ctx.options.user is None:
@@ -46,14 +48,14 @@ def build(ctx: Context, sec: Section) -> None:
             _table1_front(ctx, sec)
         others = [sc for sc in scenarios_of(ctx) if sc.name != "table1"] if s.ocp_other_scenarios else []
         if not s.ocp_other_scenarios:
-            sec.p("Quick mode: the bound on the other scenarios is not computed.", kind="note")
+            sec.p("Quick mode: the best-found effort on the other scenarios is not computed.", kind="note")
     else:
         others = scenarios_of(ctx)
     if others:
-        sec.h3("Bound at the proposed law's settling time" + (" on the other scenarios" if ctx.options.user is None else ""))
+        sec.h3("Best-found effort at the proposed law's settling time" + (" on the other scenarios" if ctx.options.user is None else ""))
     for sc in others:
-        with sec.part(f"bound on {sc.name}"):
-            ctx.step(f"optimality: bound on {sc.name}")
+        with sec.part(f"best found on {sc.name}"):
+            ctx.step(f"optimality: best found on {sc.name}")
             _bound_at_proposed(ctx, sec, sc)
     _bound_table(sec)
 
@@ -69,7 +71,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
     sec.put(["table1", "front_points"], len(study.front))
     recon = sec.put(["table1", "reconstructions"], [r.law for r in study.rows if _is_reconstruction(r.law)])
     sec.put(["table1", "perturbations"], s.front_perturbations)
-    sec.h3("Table I: each law beside the bound at its own settling time")
+    sec.h3("Table I: each law beside the best-found effort at its own settling time")
     sec.p(
         "Horizon {} s, N = {} shooting intervals (25 per second), settle-by grid: {} fractions of the horizon and every law's own "
         "settling time ({} points); perturbed starts per point: {}.",
@@ -80,7 +82,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
         sec.cell(["table1", "perturbations"], "int"),
     )
     table = Table(
-        ["law", "settled", "settling (s)", "effort (m²/s³)", "bound at its settling time (m²/s³)", "law / bound", "note"],
+        ["law", "settled", "settling (s)", "effort (m²/s³)", "best found at its settling time (m²/s³)", "law / best found", "note"],
         column_css=["", "", "num", "num", "num", "num", ""],
     )
     for i, row in enumerate(sec.value(["table1", "laws"])):
@@ -96,9 +98,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
                 row["note"],
             ]
         )
-    table.caption = (
-        "A law that does not settle within the horizon has no settling time and so no bound to compare with. * = RECONSTRUCTION."
-    )
+    table.caption = "A law that does not settle within the horizon has no settling time and so no best-found effort to compare with. * = RECONSTRUCTION."
     sec.table(table)
     disc = sec.value(["table1", "discretisation"])
     if disc:
@@ -111,7 +111,7 @@ def _table1_front(ctx: Context, sec: Section) -> None:
             sec.cell(["table1", "discretisation", "bound"], "f3"),
             sec.cell(["table1", "discretisation", "rel_diff"], "e3"),
         )
-    front = Table(["settle-by (s)", "bound (m²/s³)", "IPOPT status", "best start", "starts"], column_css=["num", "num", "", "", "num"])
+    front = Table(["settle-by (s)", "best found (m²/s³)", "IPOPT status", "best start", "starts"], column_css=["num", "num", "", "", "num"])
     for i, _ in enumerate(sec.value(["table1", "front"])):
         base = ["table1", "front", i]
         front.add(
@@ -123,13 +123,11 @@ def _table1_front(ctx: Context, sec: Section) -> None:
                 sec.cell([*base, "starts"], "int"),
             ]
         )
-    front.caption = "The front: best bound found at each settle-by time (non-increasing in the settle-by time)."
+    front.caption = "The front: the best-found effort at each settle-by time (non-increasing in the settle-by time)."
     sec.details("Pareto front points (table)")
     sec.table(front)
     sec.end()
-    sec.figure(
-        study.plot(), "table1_front", "Table I: minimum-effort bound (best found) against the settle-by time, every settled law as a point."
-    )
+    sec.figure(study.plot(), "table1_front", "Table I: best-found minimum effort against the settle-by time, every settled law as a point.")
 
 
 def _is_reconstruction(name: str) -> bool:
@@ -160,7 +158,7 @@ def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
     horizon = proposed.sim.history["t"][-1]
     if not m.settled or m.settling_time_s is None:
         raise InfeasibleError(
-            f"the proposed law did not settle within {m.duration_s:g} s on {sc.name}, so there is no settle-by time to bound"
+            f"the proposed law did not settle within {m.duration_s:g} s on {sc.name}, so there is no settle-by time to solve for"
         )
     t_s = float(m.settling_time_s)
     problem = OcpProblem(sc.spec(), t_s, sc.start, sc.model, float(horizon), default_intervals(float(horizon)))
@@ -187,16 +185,16 @@ def _bound_table(sec: Section) -> None:
             "scenario",
             "settling (s)",
             "effort (m²/s³)",
-            "bound (m²/s³)",
-            "law / bound",
+            "best found (m²/s³)",
+            "law / best found",
             "2N change",
             "IPOPT status",
             "best start",
-            "bound",
+            "best found",
             "law",
         ],
         column_css=["", "num", "num", "num", "num", "num", "", "", "num", "num"],
-        groups=[("", 1), ("proposed law", 2), ("bound at its settling time", 5), ("x at settle-by (m)", 2)],
+        groups=[("", 1), ("proposed law", 2), ("best found at its settling time", 5), ("x at settle-by (m)", 2)],
     )
     for name, data in bounds.items():
         base = ["bounds", name]
@@ -216,16 +214,16 @@ def _bound_table(sec: Section) -> None:
             ]
         )
     table.caption = (
-        "The bound at the proposed law's own settling time, from every law's run as a warm start (N = 25 intervals per second; "
+        "The best-found effort at the proposed law's own settling time, from every law's run as a warm start (N = 25 intervals per second; "
         "2N = the discretisation check)."
     )
     sec.table(table)
     for name, data in bounds.items():
         if abs(data["join_x_bound_m"] - data["join_x_proposed_m"]) > JOIN_NOTE_M:
             sec.p(
-                f"{name}: at the settle-by time the bound's trajectory is at x = {{}} m and the proposed law's at x = {{}} m — the "
-                "bound joins the path elsewhere. 'Settled' means |e| ≤ 0.2 m from then on, nothing about where the path is "
-                "joined, so a large law / bound ratio here measures the settling definition as much as the law.",
+                f"{name}: at the settle-by time the best-found trajectory is at x = {{}} m and the proposed law's at x = {{}} m — the "
+                "best-found trajectory joins the path elsewhere. 'Settled' means |e| ≤ 0.2 m from then on, nothing about where the path is "
+                "joined, so a large law / best-found ratio here measures the settling definition as much as the law.",
                 sec.cell(["bounds", name, "join_x_bound_m"], "f1"),
                 sec.cell(["bounds", name, "join_x_proposed_m"], "f1"),
                 kind="note",

@@ -1,10 +1,12 @@
-"""The Stability section: Lyapunov verification verdicts, counterexamples, region estimates, Monte Carlo, a sweep map.
+"""The Stability section: what is proven about the law, what of the paper's proof fails, Monte Carlo, a sweep map.
 
-Everything comes from :func:`acvf_design.analysis.verify.verify` (Theorem 1's composite V̇ sampled and refined to
-a counterexample checked in interval arithmetic, Proposition 1 certified by interval branch-and-bound,
-the reaching condition checked as a symbolic identity, Monte Carlo from random starts) and
-:func:`acvf_design.sweep.stability_map.stability_maps` (a small map over gains and winds). The headline sentences are
-built from the statuses in the results.
+Everything comes from :func:`acvf_design.analysis.verify.verify`: Proposition 1 proven symbolically (or certified
+by interval branch-and-bound, its scope named), the reaching condition proven along the closed-loop vector field,
+the cascade argument checked (convergence from every start, with its computed constants), Theorem 1's composite
+V̇ sampled and refined to a counterexample checked in interval arithmetic, the run flown from that
+counterexample, and Monte Carlo from random starts; and from
+:func:`acvf_design.sweep.stability_map.stability_maps` (a small map over gains and winds). The headline
+sentences are built from the statuses and numbers in the results.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, verify
+from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, STATUS_NO_VIOLATION, STATUSES, verify
 from acvf_design.errors import ParameterError
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
@@ -62,22 +64,8 @@ def build(ctx: Context, sec: Section) -> None:
             data["label"] = label
             sec.put(["verification", key], data)
             done.append(key)
-    region = None
-    if done:
-        first = done[0]
-        threshold = (sec.value(["verification", first, "composite"]) or {}).get("local_mu_threshold")
-        if threshold:
-            with sec.part("region estimate above the local μ threshold"):
-                ctx.step("stability: region estimate")
-                key, label, path, model, law = next(c for c in cases if c[0] == first)
-                mu = float(f"{2 * threshold:.2g}")
-                result = verify(path, law, {"mu": mu}, model, samples=s.verify_samples, montecarlo_cases=0)
-                region = result.to_dict()
-                sec.put(["region_above_threshold"], {"case": first, "mu": mu, "threshold": threshold, **region})
     _headline(sec, done)
     _tables(sec, done)
-    if region is not None:
-        _region(sec)
     for key in done[:1]:
         sec.details(f"Verdict text of {sec.value(['verification', key, 'label'])} (from results.json)")
         sec.code(sec.value(["verification", key, "verdict"]), title="verify verdict")
@@ -87,49 +75,82 @@ def build(ctx: Context, sec: Section) -> None:
         _maps(ctx, sec)
 
 
-def _counts(statuses: dict[str, str]) -> dict[str, int]:
-    """How many statuses are certified, counterexamples, and empirical ("no violation in N samples ...")."""
-    certified = sum(1 for v in statuses.values() if v == STATUS_CERTIFIED)
-    counter = sum(1 for v in statuses.values() if v == STATUS_COUNTEREXAMPLE)
-    return {"certified": certified, "counterexample": counter, "no_violation_sampled": len(statuses) - certified - counter}
+def _counts(statuses: dict[str, str | None]) -> dict[str, int]:
+    """How many cases have each status (every :data:`~acvf_design.analysis.verify.STATUSES` value, 0 where none)."""
+    return {status: sum(1 for v in statuses.values() if v == status) for status in STATUSES}
 
 
 def _headline(sec: Section, done: list[str]) -> None:
     if not done:
         return
-    sec.h3("What holds and what does not")
-    claims = {part: {k: sec.value(["verification", k, part, "status"]) for k in done} for part in ("composite", "manifold", "reaching")}
-    proven = [
-        k for k in done if (sec.value(["verification", k, "composite"]).get("counterexample") or {}).get("proven_by_interval_arithmetic")
+    parts = ("composite", "manifold", "reaching", "cascade")
+    claims = {part: {k: sec.value(["verification", k, part, "status"]) for k in done} for part in parts}
+    composite = {k: sec.value(["verification", k, "composite"]) for k in done}
+    proven = [k for k in done if (composite[k].get("counterexample") or {}).get("proven_by_interval_arithmetic")]
+    runs = [composite[k].get("run_from_counterexample") for k in done if composite[k].get("run_from_counterexample")]
+    symbolic = [
+        k for k in done if sec.value(["verification", k, "manifold", "proof"]) == "symbolic" and claims["manifold"][k] == STATUS_CERTIFIED
     ]
-    sec.put(["summary"], {"cases": len(done), "proven_counterexamples": len(proven), **{p: _counts(v) for p, v in claims.items()}})
+    sec.put(
+        ["summary"],
+        {
+            "cases": len(done),
+            "proven_counterexamples": len(proven),
+            "runs_from_counterexample": len(runs),
+            "runs_from_counterexample_settled": sum(1 for r in runs if r["settled"]),
+            "manifold_proven_symbolically": len(symbolic),
+            **{p: _counts(v) for p, v in claims.items()},
+        },
+    )
     n = sec.value(["summary"])
-    if n["composite"]["counterexample"]:
+    sec.h3("What is proven")
+    sec.p(
+        "Convergence, by the cascade argument (checked by the tool): proven on {} of {} cases. χ̃ obeys dχ̃/dt = −η·sat(χ̃/ε) (−η·sign(χ̃) for (16)) "
+        "on its own (proven by differentiating χ̃ along the closed-loop vector field), so it enters the boundary layer (reaches 0 under (16)) in a "
+        "bounded time and decays exponentially; the e-subsystem driven by χ̃ is input-to-state stable with a computed gain "
+        "(e² decreases whenever |e| > −ln(1 − c|χ̃|)/k), so e → 0 and χ̃ → 0 from every start. The constants of each case "
+        "are in the table below.",
+        sec.cell(["summary", "cascade", STATUS_CERTIFIED], "int"),
+        sec.cell(["summary", "cases"], "int"),
+        kind="finding" if n["cascade"][STATUS_CERTIFIED] == n["cases"] else "warning",
+    )
+    sec.p(
+        "Proposition 1 (V̇₁ < 0 on the manifold χ = χ_d): proven on {} of {} cases, {} of them symbolically for every x and "
+        "every e ≠ 0 (V̇₁ = −|e|·√(1+f′²)·(1 − e^(−k|e|))·v_g(χ_d), v_g ≥ v_a − v_w > 0), the others by interval "
+        "certificates on the box (scope in the table); counterexample on {}.",
+        sec.cell(["summary", "manifold", STATUS_CERTIFIED], "int"),
+        sec.cell(["summary", "cases"], "int"),
+        sec.cell(["summary", "manifold_proven_symbolically"], "int"),
+        sec.cell(["summary", "manifold", STATUS_COUNTEREXAMPLE], "int"),
+        kind="finding" if n["manifold"][STATUS_COUNTEREXAMPLE] == 0 else "warning",
+    )
+    sec.p(
+        "Reaching condition (dχ̃/dt = −η·switch(χ̃/ε) along the vector field): proven on {}, sampled without violation on {}, "
+        "counterexample on {} — of {} cases.",
+        sec.cell(["summary", "reaching", STATUS_CERTIFIED], "int"),
+        sec.cell(["summary", "reaching", STATUS_NO_VIOLATION], "int"),
+        sec.cell(["summary", "reaching", STATUS_COUNTEREXAMPLE], "int"),
+        sec.cell(["summary", "cases"], "int"),
+        kind="finding" if n["reaching"][STATUS_COUNTEREXAMPLE] == 0 else "warning",
+    )
+    sec.h3("What of the paper's proof fails")
+    if n["composite"][STATUS_COUNTEREXAMPLE]:
         sec.p(
-            "Theorem 1 fails off the manifold: the composite V (V₁ + μχ̃²/2) has V̇ > 0 at a counterexample on {} of {} cases "
-            "({} of them proven with interval arithmetic). The proof's step 'eė < 0 from Proposition 1' uses ė on the manifold "
-            "χ = χ_d; off it eė can be positive.",
-            sec.cell(["summary", "composite", "counterexample"], "int"),
+            "The step V̇ < 0 of Theorem 1's proof fails: the composite V = V₁ + μχ̃²/2 has V̇ > 0 at a counterexample on {} of {} "
+            "cases ({} proven with interval arithmetic). V is a Lyapunov function for no μ: at χ = χ_t − π/2, "
+            "V̇ ≥ e(v_a − v_w) − μηπ > 0 once e > μηπ/(v_a − v_w). The theorem's conclusion is not refuted: the runs flown from "
+            "the counterexample states settle on {} of {}. No sublevel set of V is certified.",
+            sec.cell(["summary", "composite", STATUS_COUNTEREXAMPLE], "int"),
             sec.cell(["summary", "cases"], "int"),
             sec.cell(["summary", "proven_counterexamples"], "int"),
+            sec.cell(["summary", "runs_from_counterexample_settled"], "int"),
+            sec.cell(["summary", "runs_from_counterexample"], "int"),
             kind="warning",
         )
     else:
         sec.p(
             "Theorem 1's composite V̇: no counterexample found on any of the {} cases (sampled: empirical, not a proof).",
             sec.cell(["summary", "cases"], "int"),
-        )
-    for part, text in (
-        ("manifold", "Proposition 1 on the manifold χ = χ_d"),
-        ("reaching", "Reaching condition, dχ̃/dt = −η·switch(χ̃/ε) (certified = an exact symbolic identity of the generated closed loop)"),
-    ):
-        sec.p(
-            text + ": certified on {}, no violation in the samples (empirical) on {}, counterexample on {} — of {} cases.",
-            sec.cell(["summary", part, "certified"], "int"),
-            sec.cell(["summary", part, "no_violation_sampled"], "int"),
-            sec.cell(["summary", part, "counterexample"], "int"),
-            sec.cell(["summary", "cases"], "int"),
-            kind="finding" if n[part]["counterexample"] == 0 else "warning",
         )
 
 
@@ -152,16 +173,18 @@ def _tables(sec: Section, done: list[str]) -> None:
             "max V̇",
             "samples with V̇ > 0",
             "Proposition 1",
-            "certificate",
+            "proof",
             "reaching (18)",
-            "region c",
+            "cascade",
+            "ISS c (1/rad)",
+            "|χ̃| < 1/c from (s)",
             "local μ threshold",
         ],
-        column_css=["", "", "num", "num", "", "", "", "num", "num"],
+        column_css=["", "", "num", "num", "", "", "", "", "num", "num", "num"],
     )
     for key in done:
         base = ["verification", key]
-        statuses = {part: sec.value([*base, part, "status"]) for part in ("composite", "manifold", "reaching")}
+        statuses = {part: sec.value([*base, part, "status"]) for part in ("composite", "manifold", "reaching", "cascade")}
         table.add(
             [
                 sec.cell([*base, "label"], "text"),
@@ -169,21 +192,37 @@ def _tables(sec: Section, done: list[str]) -> None:
                 sec.cell_if([*base, "composite", "max_vdot"], "g4"),
                 sec.cell_if([*base, "composite", "violation_fraction"], "pct1"),
                 sec.cell([*base, "manifold", "status"], "text", "good" if statuses["manifold"] == STATUS_CERTIFIED else ""),
-                sec.cell_if([*base, "manifold", "certificate", "status"], "text", default="not attempted"),
+                sec.cell_if([*base, "manifold", "proof"], "text"),
                 sec.cell([*base, "reaching", "status"], "text", "good" if statuses["reaching"] == STATUS_CERTIFIED else ""),
-                sec.cell_if([*base, "composite", "region", "c"], "g3"),
+                sec.cell_if([*base, "cascade", "status"], "text", "good" if statuses["cascade"] == STATUS_CERTIFIED else ""),
+                sec.cell_if([*base, "cascade", "iss_constant_per_rad"], "g4"),
+                sec.cell_if([*base, "cascade", "time_to_iss_region_s"], "g4"),
                 sec.cell_if([*base, "composite", "local_mu_threshold"], "g4"),
             ]
         )
     table.caption = (
-        "Region c: the largest level of V inside the box below every violation found (with μ = 1 below the local threshold, "
-        "violations reach the origin and c is ~0). Local μ threshold: V is a Lyapunov function near the origin only for μ above it. "
+        "Proposition 1's proof: symbolic (every x, every e ≠ 0) or interval (on the box; the scope is in results.json). "
+        "Cascade: the convergence argument — ISS c: e² decreases whenever |e| > −ln(1 − c|χ̃|)/k; |χ̃| < 1/c from the time shown. "
+        "Local μ threshold: the quadratic part of V̇ at the origin is negative definite only for μ above it (sampled along the path). "
         "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.analysis.verify.curves, guard regions excluded)."
     )
     sec.table(table)
     table = Table(
-        ["case", "x (m)", "y (m)", "χ (deg)", "e (m)", "χ̃ (deg)", "V̇", "e·ė", "μ·V̇₂", "V̇₁ on S at same (x, e)", "proven (interval)"],
-        column_css=["", "num", "num", "num", "num", "num", "num", "num", "num", "num", ""],
+        [
+            "case",
+            "x (m)",
+            "y (m)",
+            "χ (deg)",
+            "e (m)",
+            "χ̃ (deg)",
+            "V̇",
+            "e·ė",
+            "μ·V̇₂",
+            "V̇₁ on S at same (x, e)",
+            "proven (interval)",
+            "run from it settles at (s)",
+        ],
+        column_css=["", "num", "num", "num", "num", "num", "num", "num", "num", "num", "", "num"],
     )
     for key in done:
         base = ["verification", key, "composite", "counterexample"]
@@ -202,10 +241,14 @@ def _tables(sec: Section, done: list[str]) -> None:
                 sec.cell_if([*base, "mu_v2dot"], "g4"),
                 sec.cell_if([*base, "v1dot_manifold_same_x_e"], "g4"),
                 sec.cell_if([*base, "proven_by_interval_arithmetic"], "yesno"),
+                sec.cell_if(["verification", key, "composite", "run_from_counterexample", "settling_time_s"], "f3", default="not settled"),
             ]
         )
     if table.rows:
-        table.caption = "Counterexamples to Theorem 1 (the worst sample refined with IPOPT, V̇ enclosed in interval arithmetic)."
+        table.caption = (
+            "Counterexamples to the step V̇ < 0 of Theorem 1's proof (the worst sample refined with IPOPT, V̇ enclosed in interval "
+            "arithmetic), and the settling time of the closed loop flown from each."
+        )
         sec.table(table)
     table = Table(
         ["case", "starts", "settled", "settled fraction", "horizon (s)", "median settling (s)", "90 % (s)", "max (s)"],
@@ -237,20 +280,6 @@ def _tables(sec: Section, done: list[str]) -> None:
     if table.rows:
         table.caption = "Monte Carlo: closed-loop runs from scrambled Sobol starts in the same box (y = f(x) − e), settled = |e| ≤ 0.2 m by the horizon."
         sec.table(table)
-
-
-def _region(sec: Section) -> None:
-    base = ["region_above_threshold"]
-    sec.p(
-        "Region estimate above the local threshold: with μ = {} (twice the threshold {}) on {}, the composite check gives "
-        "'{}', and the largest violation-free level is c = {} ({}).",
-        sec.cell([*base, "mu"], "g3"),
-        sec.cell([*base, "threshold"], "g4"),
-        sec.cell([*base, "case"], "text"),
-        sec.cell([*base, "status"], "text"),
-        sec.cell([*base, "composite", "region", "c"], "g4"),
-        sec.cell([*base, "composite", "region", "limited_by"], "text"),
-    )
 
 
 def readable_annotations(fig: Any) -> Any:

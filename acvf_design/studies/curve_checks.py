@@ -1,4 +1,4 @@
-"""The checks on curves beyond simulation: the minimum-effort bound beside the proposed law, the verification
+"""The checks on curves beyond simulation: the best-found minimum effort beside the proposed law, the verification
 verdicts and the baselines flown on the curve scenarios, with their figure.
 
 See :mod:`acvf_design.studies.general_curves` for the study; the curves are those of
@@ -17,7 +17,7 @@ import numpy as np
 
 from acvf_design.studies.curve_table import CURVES, DT_S, DURATION_S, GeneralCurvesResult, fmt_or_dash
 
-#: The curves whose optimal-control bound is computed (circle and ellipse of :data:`CURVES`).
+#: The curves whose best-found minimum effort is computed (circle and ellipse of :data:`CURVES`).
 OCP_CURVES = ("circle R = 50 m", "ellipse 80 x 40 m")
 #: The curves verified: the three implicit ones (V1 = phi^2/2) and the figure-eight (parametric, e^2/2).
 VERIFY_CURVES = ("circle R = 50 m", "ellipse 80 x 40 m", "Cassini oval c = 40, a = 50", "figure-eight 60 x 30 m")
@@ -27,7 +27,7 @@ BASELINE_SCENARIOS = ("curve_circle", "curve_ellipse_parametric")
 
 @dataclass
 class CurveChecks:
-    """The optimal-control bound, the verification verdicts and the baselines on the curves, JSON-ready."""
+    """The best-found minimum effort, the verification verdicts and the baselines on the curves, JSON-ready."""
 
     ocp: list[dict[str, Any]]
     verification: list[dict[str, Any]]
@@ -43,9 +43,9 @@ class CurveChecks:
         return {"ocp": self.ocp, "verification": self.verification, "baselines": self.baselines, "timing_s": self.timing}
 
     def markdown(self) -> str:
-        """Three Markdown tables: bound vs law, verification verdicts, baselines."""
+        """Three Markdown tables: best found vs law, verification verdicts, baselines."""
         lines = [
-            "| curve | dir | law settle (s) | law effort | effort bound | law / bound | 2N change | IPOPT |",
+            "| curve | dir | law settle (s) | law effort | best-found effort | law / best found | 2N change | IPOPT |",
             "|---|---|---|---|---|---|---|---|",
         ]
         for r in self.ocp:
@@ -101,15 +101,15 @@ def curve_checks(
     figure: bool = True,
     progress: bool | None = None,
 ) -> CurveChecks:
-    """The optimal-control bound beside the proposed law, the verification verdicts and the baselines on curves.
+    """The best-found minimum effort beside the proposed law, the verification verdicts and the baselines on curves.
 
     Parameters
     ----------
     table
-        A :func:`general_curves_table` result whose proposed-law runs are reused as the bound's warm starts and
+        A :func:`general_curves_table` result whose proposed-law runs are reused as the warm starts of the minimum-effort problem and
         settle-by times (else the law is flown here).
     directions
-        Directions of the bound rows (circle and ellipse of :data:`OCP_CURVES`).
+        Directions of the best-found rows (circle and ellipse of :data:`OCP_CURVES`).
     intervals
         Shooting intervals over ``duration`` (750 over 30 s: h = 0.04 s; the 2N check is reported).
     samples
@@ -119,12 +119,13 @@ def curve_checks(
 
     Notes
     -----
-    The bound's settle-by time is the law's own settling time on the same error (so the law is a feasible
-    point, up to the discretisation) and the effort is over the same 30 s, so ``law / bound >= 1`` is the
+    The minimum-effort problem's settle-by time is the law's own settling time on the same error (so the law is a feasible
+    point, up to the discretisation) and the effort is over the same 30 s, so ``law / best found >= 1`` is the
     gap. The band is enforced at the shooting nodes from the first node at or after ``t_s``, so the
     replayed optimum may still be outside it until that node (``replay_settling_time_s`` is at most one
-    interval after ``t_s``; ``max_band_excursion_after_settle_by_m`` says by how much): the bound is that of a
-    problem relaxed by up to one interval, so still a lower bound for the law.
+    interval after ``t_s``; ``max_band_excursion_after_settle_by_m`` says by how much): the best found is that of a
+    problem relaxed by up to one interval. A local optimum is an upper bound on that problem's minimum, so
+    law / best found is a lower bound on the law's excess over the optimum.
     """
     import time
 
@@ -140,7 +141,7 @@ def curve_checks(
     by_label = {case.label: case for case in CURVES}
     timing: dict[str, float] = {}
 
-    # --- optimal-control bound ---------------------------------------------------------------------
+    # --- best-found minimum effort ---------------------------------------------------------------------
     t0 = time.perf_counter()
     ocp_rows: list[dict[str, Any]] = []
     jobs = [(by_label[label], direction) for label in OCP_CURVES for direction in directions]
@@ -204,6 +205,7 @@ def curve_checks(
                 "status": v.manifold["status"],
                 "violations": v.manifold["violations"],
                 "samples": v.manifold["samples"],
+                "samples_checked": v.manifold["samples_checked"],
                 "max_vdot": v.manifold["max_vdot"],
                 "box": v.problem["box"],
                 "excluded": [{"name": g["name"], "samples": g["manifold_samples"]} for g in v.guards["regions"]],

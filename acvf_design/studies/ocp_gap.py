@@ -1,24 +1,24 @@
-"""The OCP gap study: each law's effort beside the minimum-effort bound, and the bound's Pareto front.
+"""The OCP gap study: each law's effort beside the best-found minimum effort, and its Pareto front.
 
 For a scenario (path, start, wind, horizon) every registered law is flown once; its closed-loop run
 is both a point ``(settling time, effort)`` and a warm start. The minimum-effort problem
 (:mod:`acvf_design.analysis.ocp`) is then solved over a grid of settle-by times that includes every law's own
 settling time, giving
 
-- the *front*: the best bound found against the settle-by time (non-increasing: a solution for a
+- the *front*: the best-found effort against the settle-by time (non-increasing: a solution for a
   shorter settle-by time is feasible for every longer one, and the sweep re-solves any point that
   came out above its left neighbour from that neighbour's solution);
-- the *gap*: for each law that settles, its effort divided by the bound at its own settling time —
+- the *gap*: for each law that settles, its effort divided by the best-found effort at its own settling time —
   how far it is from the cheapest course-rate history that settles as fast.
 
 Bounds are the best local optima found, not certified minima; a settle-by time where no start
 converged is reported as infeasible with IPOPT's statuses, never as a number.
 
-What the bound allows: "settled" means |e| <= 0.2 m from t_s on, nothing about where the path is
-joined. On ``polynomial2`` (start (0, 50) above the cubic's S-bend) the best bound found flies nearly
+What the minimum-effort problem allows: "settled" means |e| <= 0.2 m from t_s on, nothing about where the path is
+joined. On ``polynomial2`` (start (0, 50) above the cubic's S-bend) the best-found trajectory flies nearly
 straight over the bend and joins the path on its rising branch near x = 110 m by t_s = 9.2 s
 (53.8 m²/s³), while every law descends to the nearest point of the path and then flies the bend
-(~250 m²/s³ of its effort). Its large effort/bound ratios there measure the settling definition as
+(~250 m²/s³ of its effort). Its large effort / best-found ratios there measure the settling definition as
 much as the laws. (Flying the path backwards is excluded by the forward-flight constraint of
 :mod:`acvf_design.analysis.ocp`.)
 """
@@ -62,7 +62,7 @@ def default_intervals(horizon: float) -> int:
 
 @dataclass
 class FrontPoint:
-    """One settle-by time on the front: the bound found there, or why there is none."""
+    """One settle-by time on the front: the best-found effort there, or why there is none."""
 
     settle_by: float
     bound: float | None
@@ -88,7 +88,7 @@ class FrontPoint:
 
 @dataclass
 class GapRow:
-    """One law beside the bound at its own settling time."""
+    """One law beside the best-found effort at its own settling time."""
 
     law: str
     settled: bool
@@ -143,7 +143,7 @@ class GapStudy:
         }
 
     def plot(self, ax: Any = None) -> Any:
-        """The front (bound against settle-by time) with every settled law as a point; returns the figure."""
+        """The front (best-found effort against settle-by time) with every settled law as a point; returns the figure."""
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -152,7 +152,7 @@ class GapStudy:
             fig = ax.figure
         feasible = [p for p in self.front if p.bound is not None]
         if feasible:
-            ax.plot([p.settle_by for p in feasible], [p.bound for p in feasible], "k.-", lw=1.5, label="minimum-effort bound (best found)")
+            ax.plot([p.settle_by for p in feasible], [p.bound for p in feasible], "k.-", lw=1.5, label="minimum effort (best found)")
         infeasible = [p.settle_by for p in self.front if p.bound is None]
         if infeasible:
             ax.axvspan(
@@ -166,7 +166,7 @@ class GapStudy:
                     "o",
                     ms=7,
                     color=law_color(row.law),
-                    label=f"{row.law} ({row.ratio:.2f}× bound)" if row.ratio else row.law,
+                    label=f"{row.law} ({row.ratio:.2f}× best found)" if row.ratio else row.law,
                 )
         unsettled = [row.law for row in self.rows if not row.settled]
         if unsettled:
@@ -213,12 +213,12 @@ def pareto_front(
     law_starts: str = "all",
     transcription: Transcription | None = None,
 ) -> list[FrontPoint]:
-    """The best bound found at each settle-by time, from the law runs and the neighbouring solutions.
+    """The best-found effort at each settle-by time, from the law runs and the neighbouring solutions.
 
     The sweep runs from the longest settle-by time to the shortest, each point warm-started from the
     laws and from the solution of the point after it; it stops at the first point where no start
     converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
-    point whose bound exceeds its left neighbour's from that neighbour's (feasible) solution.
+    point whose best-found effort exceeds its left neighbour's from that neighbour's (feasible) solution.
 
     Parameters
     ----------
@@ -299,7 +299,7 @@ def _solve_point(
 
 
 def gap_rows(runs: Sequence[LawRun], front: Sequence[FrontPoint]) -> list[GapRow]:
-    """Each law beside the bound at its own settling time (looked up on ``front``)."""
+    """Each law beside the best-found effort at its own settling time (looked up on ``front``)."""
     by_time = {p.settle_by: p for p in front}
     rows = []
     for run in runs:

@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 import sympy as sp
 
+from acvf_design.laws import get_law
 from acvf_design.laws.arcsine import ArcsineLaw
 from acvf_design.laws.base import SlidingModeLaw
 from acvf_design.laws.derive import derive
@@ -36,6 +37,7 @@ from acvf_design.sim.scenarios import Scenario, load_scenario
 from acvf_design.sim.simulate import SimResult, simulate, simulate_batch
 from acvf_design.studies.paper import FIG5_LAWS
 from acvf_design.studies.registry import StudyResult, register
+from acvf_design.studies.sensitivity_findings import chattering_finding, horizon_finding, nelson_finding
 
 #: Stability limit of classical RK4 on the negative real axis (h·λ): inside the boundary layer the
 #: sliding-mode laws give dχ̃/dt = −(gain/ε) χ̃, so gain·dt/ε beyond this chatters.
@@ -117,14 +119,9 @@ def nelson_gains(
         "dt": step,
         "published": paper,
         "converged_effort_range": [min(converged), max(converged)] if converged else None,
-        "finding": (
-            "Where the run is resolved (RK4 stable inside the boundary layer, kappa*dt/eps < 2.785, and halving the step changes "
-            "the effort < 0.1 %) the effort stays in the range above, far below the published value, while the settling time "
-            "stays at the published 4.11 s; larger efforts appear only where the boundary layer is thinner than RK4 can resolve "
-            "at this step: chattering, step-dependent numbers."
-        ),
         "rows": rows,
     }
+    data["finding"], data["finding_facts"] = nelson_finding(rows, paper)
     import matplotlib.pyplot as plt
 
     fig, (ax_e, ax_t) = plt.subplots(1, 2, figsize=(11, 4))
@@ -162,6 +159,7 @@ def chattering(
         grid = [{"eps": float(eps)} for eps in epss]
         full = _sweep(scen, law, grid, horizon, step)
         half = _sweep(scen, law, grid, horizon, step / 2)
+        gain = _gain(scen, law)
         for case, a, b in zip(grid, full, half, strict=True):
             rows.append(
                 {
@@ -169,6 +167,8 @@ def chattering(
                     "switching": "sat",
                     "eps": case["eps"],
                     "dt": step,
+                    "gain": gain,
+                    "rk4_stiffness": gain * step / case["eps"],
                     "settling_time_s": a.get("settling_time_s"),
                     "control_effort": a.get("control_effort"),
                     "control_effort_half_step": b.get("control_effort"),
@@ -220,15 +220,9 @@ def chattering(
         "dt": step,
         "published": scen.published,
         "published_effort_matches": matches,
-        "finding": (
-            "While gain*dt/eps stays below RK4's stability limit (2.785) the sat laws are resolved and their effort tends, as "
-            "eps -> 0, to the ideal sliding-mode value; beyond it the course error chatters at the step, the effort jumps and "
-            "halving the step changes it. The sign law (16) switches by +-eta within every step whatever the step, which adds "
-            "a term of the order of v_g^2 eta^2 to a_u^2: its effort barely changes with the step but stays far above the ideal "
-            "sliding value."
-        ),
         "rows": rows,
     }
+    data["finding"], data["finding_facts"] = chattering_finding(rows, RK4_REAL_STABILITY)
     import matplotlib.pyplot as plt
 
     fig, (ax_sat, ax_sign) = plt.subplots(1, 2, figsize=(11, 4))
@@ -249,6 +243,14 @@ def chattering(
         ax.legend(fontsize=7)
     fig.tight_layout()
     return StudyResult("sensitivity_chattering", data, rows, {"sensitivity_chattering": fig})
+
+
+def _gain(scen: Scenario, law: str) -> float:
+    """The sliding-mode gain (η, κ, ...) ``law`` flies on ``scen``: the scenario's value, else the law's default."""
+    law_obj = get_law(law)
+    name = getattr(law_obj, "gain_name", None)
+    defaults = {p.name: p.default for p in law_obj.params}
+    return float({**defaults, **scen.law_params(law)}.get(name, math.nan)) if name else math.nan
 
 
 def _effort_at(result: SimResult, t: float) -> float:
@@ -284,9 +286,9 @@ def horizon(
         "duration": longest,
         "dt": step,
         "published": scen.published,
-        "finding": "Effort keeps growing after settling (flying the curved path costs a_u too); the horizon that would match each published effort is listed where it lies within the run.",
         "rows": rows,
     }
+    data["finding"], data["finding_facts"] = horizon_finding(rows)
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))

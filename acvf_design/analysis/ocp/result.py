@@ -15,13 +15,13 @@ from acvf_design.analysis.ocp.solve import SolveOutcome
 from acvf_design.fileio import jsonable
 from acvf_design.sim.simulate import SimResult
 
-#: What the reported bound is.
+#: What the reported best-found effort is (an upper bound on the true minimum).
 BOUND_KIND = "best local optimum found from the warm starts (not a certified minimum)"
 
 
 @dataclass
 class LawGap:
-    """One law beside the bound.
+    """One law beside the best-found effort.
 
     Attributes
     ----------
@@ -34,7 +34,7 @@ class LawGap:
     control_effort
         Its ``∫ a_u² dt`` (m²/s³).
     ratio_to_best_found
-        ``control_effort`` / the bound.
+        ``control_effort`` / the best-found effort (a lower bound on the law's excess over the optimum).
     settles_by_deadline
         It settled by the problem's settle-by time (its run is then a feasible point, up to the discretisation).
     """
@@ -61,7 +61,7 @@ class LawGap:
 
 
 def law_gaps(runs: Sequence[LawRun], bound: float, settle_by: float) -> tuple[list[LawGap], dict[str, str]]:
-    """Every law that flew beside ``bound``, and ``{law: why}`` for those that failed."""
+    """Every law that flew beside the best-found effort ``bound``, and ``{law: why}`` for those that failed."""
     gaps = []
     skipped = {}
     for run in runs:
@@ -98,7 +98,7 @@ class OcpResult:
         its settling time is measured with the band widened by
         :data:`~acvf_design.analysis.ocp.trajectory.REPLAY_BAND_TOLERANCE`.
     laws
-        Every law that flew, with its effort / bound.
+        Every law that flew, with its effort / best found.
     skipped_laws
         ``{law: why}`` for the laws that failed to fly.
     refinement
@@ -111,6 +111,11 @@ class OcpResult:
     curve
         What the optimum does near a curve's singular sets (``None`` for ``y = f(x)``; see
         :func:`~acvf_design.analysis.ocp.checks.curve_checks`).
+    stopping_rule, starts_planned
+        When the multi-start stopped (:class:`~acvf_design.analysis.ocp.stopping.StoppingRule`, in words)
+        and how many starts were planned; ``starts_run`` (the property) is ``len(starts)``.
+    jobs, multistart_wall_time_s
+        Processes that solved the starts, and the wall time of the multi-start (refinement excluded), in s.
     """
 
     problem: OcpProblem
@@ -129,11 +134,20 @@ class OcpResult:
     states: np.ndarray = field(repr=False)
     controls: np.ndarray = field(repr=False)
     curve: dict[str, Any] | None = None
+    stopping_rule: str = "every planned start (no early stop)"
+    starts_planned: int = 0
+    jobs: int = 1
+    multistart_wall_time_s: float = 0.0
+
+    @property
+    def starts_run(self) -> int:
+        """Starts whose outcome the result is made of (the planned ones the stopping rule left out are not)."""
+        return len(self.starts)
 
     def __repr__(self) -> str:
         p = self.problem
         return (
-            f"OcpResult(bound={self.effort_best_found:.6g} m²/s³ on {p.spec.text!r}, settle_by={p.settle_by:.4g} s, "
+            f"OcpResult(best_found={self.effort_best_found:.6g} m²/s³ on {p.spec.text!r}, settle_by={p.settle_by:.4g} s, "
             f"T={p.horizon:g} s, N={p.intervals}, {self.solver_status} in {self.iterations} iterations, "
             f"best start {self.best_start!r} of {len(self.starts)}, {len(self.laws)} laws)"
         )
@@ -169,6 +183,11 @@ class OcpResult:
                     "max_band_excursion_m": self.max_band_excursion_m,
                     "replay_dt": self.trajectory.dt,
                 },
+                "stopping_rule": self.stopping_rule,
+                "starts_run": self.starts_run,
+                "starts_planned": self.starts_planned,
+                "jobs": self.jobs,
+                "multistart_wall_time_s": self.multistart_wall_time_s,
                 "starts": [s.to_dict() for s in self.starts],
                 "laws": [g.to_dict() for g in self.laws],
                 "skipped_laws": dict(self.skipped_laws),
@@ -191,6 +210,6 @@ class OcpResult:
         ax.plot(h["t"], h["a_u"], "k-", lw=1.2, label=f"minimum effort, J = {self.effort_best_found:.4g} m²/s³")
         ax.axvline(self.problem.settle_by, color="0.5", ls="--", lw=1.0, label=f"settle by {self.problem.settle_by:.4g} s")
         ax.set(xlabel="t (s)", ylabel="a_u (m/s²)", xlim=(0.0, float(h["t"][-1])))
-        ax.set_title(f"minimum-effort bound on {self.problem.spec.text}", fontsize=9)
+        ax.set_title(f"best-found minimum effort on {self.problem.spec.text}", fontsize=9)
         ax.legend(fontsize=8)
         return fig

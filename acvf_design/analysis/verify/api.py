@@ -6,11 +6,14 @@ from collections.abc import Mapping
 from typing import Any
 
 from acvf_design.analysis.boxes import Box, CurveBox
+from acvf_design.analysis.verify.common import MAX_SAMPLES, require_verified_law
 from acvf_design.analysis.verify.curve_result import CurveVerificationResult
 from acvf_design.analysis.verify.curves import verify_curve
+from acvf_design.analysis.verify.evaluate import require_static_model
 from acvf_design.analysis.verify.explicit import DEFAULT_CHUNK, DEFAULT_SAMPLES, verify_path
 from acvf_design.analysis.verify.result import VerificationResult
 from acvf_design.analysis.verify.symbolic import DEFAULT_E_MIN
+from acvf_design.analysis.verify.theorem1 import RUN_DURATION_S
 from acvf_design.errors import ParameterError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation, derive
@@ -39,6 +42,8 @@ def verify(
     montecarlo_dt: float = 1e-3,
     progress: bool = False,
     backend: str = "auto",
+    max_samples: int = MAX_SAMPLES,
+    run_duration: float = RUN_DURATION_S,
 ) -> VerificationResult | CurveVerificationResult:
     """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a sliding-mode law on a path.
 
@@ -77,14 +82,22 @@ def verify(
     backend
         Sampling on the compiled array kernels (``"compiled"``), on the generated NumPy code
         (``"numpy"``), or ``"auto"``: compiled for large runs where a C compiler exists.
+    max_samples
+        Refuse more samples than this (:data:`~acvf_design.analysis.verify.common.MAX_SAMPLES`, about
+        a minute of sampling per 1e8 samples); raise it to run more.
+    run_duration
+        Horizon (s) of the closed-loop run flown from a counterexample state (0: none).
 
     Raises
     ------
     ParameterError
-        For μ <= 0 or another bad gain, a zero-width box, no samples, or a law without a manifold.
+        For μ <= 0 or another bad gain, a zero-width box, no samples or more than ``max_samples``, a law
+        other than the proposed ones, or a model with a roll lag (``roll_tau > 0``).
     PathDomainError
         Where the path or the closed loop is undefined in the box.
     """
+    require_verified_law(path.law if isinstance(path, Derivation) else law)
+    require_static_model(model or Model())
     if isinstance(path, Derivation):
         derivation = path
     else:
@@ -93,7 +106,7 @@ def verify(
         # implicit and parametric curves: V1 = phi^2/2 or e^2/2 over an (x, y, chi) box
         if box is not None and not isinstance(box, CurveBox):
             raise ParameterError("on an implicit or parametric curve the box is over (x, y, chi): pass a CurveBox")
-        return verify_curve(derivation, law, params, model, box, samples=samples, seed=seed, progress=progress)
+        return verify_curve(derivation, law, params, model, box, samples=samples, seed=seed, progress=progress, max_samples=max_samples)
     return verify_path(
         derivation,
         params,
@@ -113,6 +126,8 @@ def verify(
         montecarlo_dt=montecarlo_dt,
         progress=progress,
         backend=backend,
+        max_samples=max_samples,
+        run_duration=run_duration,
     )
 
 

@@ -1,19 +1,24 @@
 """What holds when Theorem 1's composite claim fails: the linearisation at the origin and the cascade argument.
 
 :func:`local_mu_threshold` finds the weight μ above which the quadratic part of V̇ at the origin is
-negative definite (sat law); :func:`cascade_section` states the bounds of the cascade (χ̃ reaches the
-boundary layer in finite time, e stays bounded meanwhile, then Proposition 1 takes over).
+negative definite (sat law, sampled along the path: indicative); :func:`cascade_section` checks the
+cascade — χ̃ reaches the boundary layer in a bounded time and decays, and the e-subsystem driven by χ̃
+is input-to-state stable with a computed gain — and states what it proves.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+import sympy as sp
+from flint import arb
 
+from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
+from acvf_design.analysis.interval import Interval, IntervalDomainError, IntervalUnsupported, interval, interval_eval
+from acvf_design.analysis.verify.common import STATUS_CERTIFIED, STATUS_NOT_ATTEMPTED
 from acvf_design.codegen.load import load_program
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
@@ -55,6 +60,25 @@ def local_mu_threshold(derivation: Derivation, params: Mapping[str, float], mode
     return out
 
 
+def _up(ball: arb) -> float:
+    """A float at or above every point of ``ball`` (the interval module's outward rounding)."""
+    return Interval.of_balls(ball).hi
+
+
+def grad_norm_bound(derivation: Derivation, x_range: tuple[float, float], pieces: int = 64) -> float | None:
+    """A rigorous upper bound of |∇φ| = sqrt(1 + f'(x)²) over ``x_range`` (interval enclosures on ``pieces`` sub-intervals), or None."""
+    slope = sp.diff(derivation.spec.expr, S.x)
+    grad = sp.sqrt(1 + slope**2)
+    edges = np.linspace(x_range[0], x_range[1], pieces + 1)
+    best = 1.0
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        try:
+            best = max(best, interval_eval(grad, {S.x: interval(float(lo), float(hi))}).hi)
+        except (IntervalDomainError, IntervalUnsupported):
+            return None
+    return best
+
+
 def cascade_section(
     law: SlidingModeLaw,
     gain: float,
@@ -62,33 +86,81 @@ def cascade_section(
     model: Model,
     box: Box,
     local: Mapping[str, Any],
-    identity_text: str | None,
-    manifold_status: str,
+    reaching_proof: Mapping[str, Any],
+    manifold_proof: Mapping[str, Any],
+    grad_bound: float | None,
 ) -> dict[str, Any]:
-    """JSON-ready statement of the cascade: reaching time, decay rate in the layer, and the bound on e meanwhile."""
-    v_max = model.airspeed + model.wind_speed
+    """The cascade argument, checked: what it proves about convergence, with its constants as rigorous upper bounds.
+
+    The argument (sat law; the sign law reaches χ̃ = 0 in finite time instead of decaying):
+
+    1. χ̃ obeys dχ̃/dt = −η sat(χ̃/ε) on its own (``reaching_proof``, symbolic along the vector field), so
+       |χ̃| <= ε after at most T₁ = (π − ε)/η and |χ̃(t)| <= ε exp(−(η/ε)(t − T₁)) afterwards.
+    2. V̇₁ = e ė with ė = |∇φ| v_g(χ) sin(χ_t − χ). On the manifold e ė = −|e| |∇φ| (1 − e^{−k|e|}) v_g(χ_d)
+       (``manifold_proof``, symbolic) and off it the mean-value theorem in χ gives
+       |ė − ė_manifold| <= |∇φ| L |χ̃| with L = v_a + v_w + v_w (1 + v_w/sqrt(v_a² − v_w²)) >= sup |d/dχ (v_g sin(χ_t − χ))|.
+       So V̇₁ <= −|e| |∇φ| ((1 − e^{−k|e|})(v_a − v_w) − L|χ̃|): e² decreases whenever
+       |e| > γ(|χ̃|) = −ln(1 − c|χ̃|)/k, c = L/(v_a − v_w) — an ISS gain, valid once |χ̃| < 1/c.
+    3. |χ̃| < 1/c from T₂ on (computed), and decreases; before T₂ |ė| <= G (v_a + v_w), G >= |∇φ| on the
+       box's x-range (interval enclosure). Hence e(t) → 0 and χ̃(t) → 0 from every start.
+    """
+    out: dict[str, Any] = {
+        "claim": "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)",
+        "method": "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up",
+    }
+    missing = [
+        name
+        for name, proof in (
+            ("the reaching identity along the vector field (not proven)", reaching_proof),
+            ("Proposition 1's factorisation (not proven)", manifold_proof),
+        )
+        if proof.get("status") != STATUS_CERTIFIED
+    ]
+    if not (
+        manifold_proof.get("factor_squared_is_1_plus_fprime_squared")
+        and manifold_proof.get("e_dot_is_v_g_times_fprime_cos_chi_minus_sin_chi")
+    ):
+        missing.append("the form edot = |grad phi| v_g sin(chi_t - chi) with |grad phi| = sqrt(1 + f'^2) (not shown)")
+    if missing:
+        return {**out, "status": STATUS_NOT_ATTEMPTED, "reason": " and ".join(missing)}
+    va, vw = arb(model.airspeed), arb(model.wind_speed)
+    lipschitz = va + vw + vw * (1 + vw / (va * va - vw * vw).sqrt())
+    # q (the program's |grad phi|) may differ from sqrt(1 + f'^2) by float rounding: q^2 >= (1 + f'^2)(1 - d), so c grows by 1/sqrt(1 - d)
+    offset = arb(manifold_proof.get("factor_squared_offset") or 0.0)
+    c = lipschitz / (va - vw) / (1 - offset).sqrt()
+    c_up = _up(c)
+    threshold = 1.0 / c_up  # a float at or below 1/c (c rounded up)
+    eta = arb(gain)
     if law.switching == "sat":
         assert eps is not None
-        t_reach = (math.pi - eps) / gain if eps < math.pi else 0.0
-        decay = gain / eps
+        layer = arb(eps)
+        t_reach = max(arb(0), (arb.pi() - layer) / eta)
+        if threshold >= eps:
+            t_iss = max(arb(0), (arb.pi() - arb(threshold)) / eta)
+        else:
+            t_iss = t_reach + layer / eta * (layer / arb(threshold)).log()
+        decay = _up(eta / layer)
     else:
-        t_reach, decay = math.pi / gain, None
+        t_reach = arb.pi() / eta
+        t_iss = max(arb(0), (arb.pi() - arb(threshold)) / eta)
+        decay = None
     e_max = max(abs(box.e[0]), abs(box.e[1]))
-    return {
-        "chi_tilde_dot": identity_text,
-        "time_to_boundary_layer_s": t_reach,
-        "decay_rate_in_layer_per_s": decay,
-        "max_grad_norm_sampled": local["max_grad_norm"],
-        "e_rate_bound_m_per_s": local["max_grad_norm"] * v_max,
-        "e_bound_at_layer_m": e_max + local["max_grad_norm"] * v_max * t_reach,
-        "manifold_status": manifold_status,
-        "argument": (
-            "chi~ obeys its own equation, independent of e: it reaches the boundary layer |chi~| <= eps within (pi - eps)/eta s "
-            "and then decays like exp(-eta t/eps); over that finite time |edot| <= |grad phi| (v_a + v_w) keeps e bounded; on the "
-            "manifold Proposition 1 makes e -> 0. The cascade (e-dynamics driven by a decaying chi~) is the argument that replaces "
-            "Theorem 1's; the Monte Carlo runs check it from many starts. The tool does not prove the cascade step."
-        ),
-    }
+    out.update(
+        status=STATUS_CERTIFIED,
+        scope="every start (x0, e0, chi0) on y = f(x) while f is C^2 where flown; the e bound before T2 on the box's x-range",
+        time_to_boundary_layer_s=_up(t_reach),
+        decay_rate_in_layer_per_s=decay,
+        course_lipschitz_m_per_s=_up(lipschitz),
+        iss_constant_per_rad=c_up,
+        iss_gain="|e| decreases whenever |e| > -ln(1 - c|chi~|)/k (c = iss_constant_per_rad)",
+        chi_tilde_iss_threshold_rad=threshold,
+        time_to_iss_region_s=_up(t_iss),
+        grad_norm_bound=grad_bound,
+        e_rate_bound_m_per_s=None if grad_bound is None else _up(arb(grad_bound) * (va + vw)),
+        e_bound_until_iss_region_m=None if grad_bound is None else _up(arb(e_max) + arb(grad_bound) * (va + vw) * t_iss),
+        max_grad_norm_sampled=local["max_grad_norm"],
+    )
+    return out
 
 
-__all__ = ["cascade_section", "local_mu_threshold"]
+__all__ = ["cascade_section", "grad_norm_bound", "local_mu_threshold"]

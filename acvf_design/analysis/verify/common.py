@@ -22,6 +22,7 @@ import math
 import platform
 import sys
 from collections.abc import Callable, Mapping
+from enum import Enum
 from importlib import metadata
 from typing import Any
 
@@ -33,18 +34,60 @@ from acvf_design.version import __version__
 #: A rate counts as a violation where it exceeds this fraction of the size of its terms.
 TOLERANCE = 1e-10
 
-STATUS_COUNTEREXAMPLE = "counterexample found"
-STATUS_CERTIFIED = "certified"
+
+class Status(str, Enum):
+    """What a check established; the counts (samples, violations, boxes) are fields beside it, never inside it.
+
+    - ``certified`` — proven (symbolically or with interval arithmetic; the check's ``proof`` names
+      which and its ``scope`` what it covers);
+    - ``counterexample`` — a violation was found (``proven_by_interval_arithmetic`` says whether its sign is proven);
+    - ``no_violation_sampled`` — no violation among the check's samples (empirical, not a proof);
+    - ``undecided`` — a proof was attempted and its budget ran out;
+    - ``not_attempted`` — the check did not run (its ``reason`` says why).
+    """
+
+    CERTIFIED = "certified"
+    COUNTEREXAMPLE = "counterexample"
+    NO_VIOLATION_SAMPLED = "no_violation_sampled"
+    UNDECIDED = "undecided"
+    NOT_ATTEMPTED = "not_attempted"
 
 
-def status_empirical(n: int) -> str:
-    """The status of a check with no violation among ``n`` samples (empirical, not a proof)."""
-    return f"no violation in {n} samples"
+STATUS_CERTIFIED = Status.CERTIFIED.value
+STATUS_COUNTEREXAMPLE = Status.COUNTEREXAMPLE.value
+STATUS_NO_VIOLATION = Status.NO_VIOLATION_SAMPLED.value
+STATUS_UNDECIDED = Status.UNDECIDED.value
+STATUS_NOT_ATTEMPTED = Status.NOT_ATTEMPTED.value
+#: Every status value, for checking.
+STATUSES = tuple(s.value for s in Status)
 
 
-def status_outside_guards(n: int) -> str:
-    """The status of a check with no violation among ``n`` samples outside the guard regions (curves)."""
-    return f"no violation in {n} samples (outside the guard regions)"
+#: The laws whose Lyapunov analysis (the paper's arccosine field, V₁ and V = V₁ + μχ̃²/2) verify checks.
+VERIFIED_LAWS = ("proposed", "proposed-sign")
+#: The most samples a verification takes unless the caller raises the limit (about a minute of sampling per 1e8).
+MAX_SAMPLES = 2**28
+#: The most RK4 steps (cases × duration / dt) of a Monte Carlo check unless the caller raises the limit.
+MAX_MC_STEPS = 2 * 10**8
+
+
+def require_verified_law(law: Any) -> None:
+    """Refuse a law whose Lyapunov analysis is not the paper's (the baselines have their own fields and no V to check)."""
+    name = getattr(law, "name", law)
+    if name not in VERIFIED_LAWS:
+        raise ParameterError(
+            f"verify checks the paper's Lyapunov analysis, which is that of the laws {', '.join(VERIFIED_LAWS)}; {name!r} is not one of them"
+        )
+
+
+def require_budget(what: str, amount: float, limit: float, remedy: str) -> None:
+    """Refuse work above ``limit`` (``amount`` of ``what``), saying how to run it anyway (``remedy``)."""
+    if amount > limit:
+        raise ParameterError(f"{what}: {amount:.3g} exceeds the limit {limit:.3g}; {remedy}")
+
+
+def sampled_status(violations: int) -> str:
+    """The status of a sampled check: ``counterexample`` with a violation, else ``no_violation_sampled`` (empirical)."""
+    return STATUS_COUNTEREXAMPLE if violations else STATUS_NO_VIOLATION
 
 
 def threshold(*sizes: Any) -> Any:
@@ -84,7 +127,7 @@ def curve_composite_limit(v1dot: Any, chi_tilde: Any, chi_tilde_dot: Any, mu: fl
 def versions() -> dict[str, str]:
     """Versions of the toolkit and of the libraries a verification result depends on (its provenance)."""
     out = {"acvf_design": __version__, "python": platform.python_version()}
-    for name in ("numpy", "scipy", "sympy", "casadi", "mpmath"):
+    for name in ("numpy", "scipy", "sympy", "casadi", "mpmath", "python-flint"):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
@@ -181,8 +224,15 @@ def progress_bar(total: int, enabled: bool, desc: str = "verify", unit: str = "s
 
 
 __all__ = [
+    "MAX_MC_STEPS",
+    "MAX_SAMPLES",
+    "STATUSES",
     "STATUS_CERTIFIED",
     "STATUS_COUNTEREXAMPLE",
+    "STATUS_NOT_ATTEMPTED",
+    "STATUS_NO_VIOLATION",
+    "STATUS_UNDECIDED",
+    "Status",
     "TOLERANCE",
     "Extent",
     "Peak",
@@ -191,8 +241,10 @@ __all__ = [
     "curve_composite_limit",
     "path_composite_limit",
     "progress_bar",
-    "status_empirical",
-    "status_outside_guards",
+    "VERIFIED_LAWS",
+    "require_budget",
+    "require_verified_law",
+    "sampled_status",
     "threshold",
     "versions",
     "violates",

@@ -11,7 +11,7 @@ import numpy as np
 
 from acvf_design.analysis.boxes import CurveBox
 from acvf_design.analysis.verify.checks import CompositeSamples, ManifoldSamples, ReachingSamples
-from acvf_design.analysis.verify.common import STATUS_COUNTEREXAMPLE, status_outside_guards
+from acvf_design.analysis.verify.common import sampled_status
 from acvf_design.fileio import jsonable
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
@@ -39,13 +39,15 @@ class CurveVerificationResult:
     guards
         The named guard regions and the samples each excluded.
     status
-        The status of the manifold check (Proposition 1's claim).
+        The status of Theorem 1's composite claim (as on explicit paths; each check has its own ``status``).
     verdict
         What holds and what does not, in a few sentences.
     timing
         Wall-clock seconds of each stage (``total``, ``manifold``, ``composite``).
     versions
         Versions of the toolkit and the libraries (provenance).
+    statuses
+        Every check's status by name (``composite``, ``manifold``, ``manifold_e2``, ``reaching``).
     points
         Up to ``keep_points`` sample points (n, 2) of each kind: ``"v1_violations"``, ``"e2_violations"``, ``"excluded"``.
     """
@@ -61,6 +63,7 @@ class CurveVerificationResult:
     verdict: str
     timing: dict[str, float]
     versions: dict[str, str] = field(default_factory=dict)
+    statuses: dict[str, str] = field(default_factory=dict)
     points: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
@@ -75,6 +78,7 @@ class CurveVerificationResult:
         return jsonable(
             {
                 "status": self.status,
+                "statuses": self.statuses,
                 "verdict": self.verdict,
                 "problem": self.problem,
                 "sampling": self.sampling,
@@ -179,7 +183,8 @@ def curve_sections(
         "rate": "phi grad(phi).v = -|phi| |grad phi| v_g (1 - exp(-k|e|))"
         if v1_name == "phi^2/2"
         else "e e_dot = -|e| v_g (1 - exp(-k|e|))",
-        "status": STATUS_COUNTEREXAMPLE if v1.violations else status_outside_guards(checked),
+        "status": sampled_status(v1.violations),
+        "scope": "the sampled (x, y) box outside the guard regions",
         "samples": samples,
         "samples_checked": checked,
         "samples_on_curve": v1.on_level_set,
@@ -196,14 +201,15 @@ def curve_sections(
         manifold_e2 = {
             "claim": "e^2/2 with the normalised e = s phi/|grad phi| decreases on the manifold (NOT claimed: shown for comparison)",
             "lyapunov_function": "e^2/2 (normalised e)",
-            "status": STATUS_COUNTEREXAMPLE if e2.violations else status_outside_guards(checked),
+            "status": sampled_status(e2.violations),
             "violations": e2.violations,
             "violation_region": e2.extent.to_dict() if e2.extent is not None else None,
             "max_vdot": _finite(e2.max_rate),
         }
     composite_section = {
         "claim": f"Theorem 1 with V = {v1_name} + mu chi~^2/2: Vdot < 0 off (phi, chi~) = 0",
-        "status": STATUS_COUNTEREXAMPLE if composite.violations else status_outside_guards(c_checked),
+        "status": sampled_status(composite.violations),
+        "scope": "the sampled (x, y, chi) box outside the guard regions",
         "samples": samples,
         "samples_checked": c_checked,
         "violations": composite.violations,
@@ -215,7 +221,8 @@ def curve_sections(
     residual = reaching.max_abs_rate_residual
     reaching_section = {
         "claim": f"d chi~/dt = -eta {switch_text} outside the guard regions (inside them the law holds course)",
-        "status": status_outside_guards(c_checked) if residual <= 1e-6 else STATUS_COUNTEREXAMPLE,
+        "status": sampled_status(int(residual > 1e-6)),
+        "samples_checked": c_checked,
         "max_abs_residual_sampled": residual,
     }
     guards = {
@@ -257,7 +264,13 @@ def curve_sections(
         "composite": composite_section,
         "reaching": reaching_section,
         "guards": guards,
-        "status": manifold["status"],
+        "status": composite_section["status"],
+        "statuses": {
+            "composite": composite_section["status"],
+            "manifold": manifold["status"],
+            **({"manifold_e2": manifold_e2["status"]} if manifold_e2 is not None else {}),
+            "reaching": reaching_section["status"],
+        },
         "verdict": curve_verdict(manifold, manifold_e2, composite_section, reaching_section, guards),
     }
 
@@ -266,9 +279,14 @@ def curve_verdict(manifold: dict, manifold_e2: dict | None, composite: dict, rea
     """What holds and what does not on a curve, in a few sentences (the excluded guard regions named)."""
     names = "; ".join(f"{r['name']} ({r['manifold_samples']} samples)" for r in guards["regions"] if r["manifold_samples"])
     lines = [
-        f"Proposition 1 with V1 = {manifold['lyapunov_function']}: {manifold['status']}"
+        f"Proposition 1 with V1 = {manifold['lyapunov_function']}: "
+        + (
+            f"counterexample: V1 grows on the manifold at {manifold['violations']} of {manifold['samples_checked']} samples"
+            if manifold["violations"]
+            else f"no violation in {manifold['samples_checked']} samples"
+        )
         + (f", excluding {names}" if names else ", nothing excluded")
-        + " (empirical; not a proof)."
+        + " (sampled; not a proof)."
     ]
     if manifold_e2 is not None:
         if manifold_e2["violations"]:
@@ -282,12 +300,17 @@ def curve_verdict(manifold: dict, manifold_e2: dict | None, composite: dict, rea
     ce = composite["counterexample"]
     if ce:
         lines.append(
-            f"Theorem 1's composite claim fails here as on explicit paths: Vdot = {ce['vdot']:.6g} > 0 at x = {ce['x']:.4f}, y = {ce['y']:.4f}, "
-            f"chi = {ce['chi_deg']:.3f} deg; what holds is the cascade (chi~ reaches the boundary layer, then Proposition 1)."
+            f"The step Vdot < 0 of Theorem 1's proof fails here as on explicit paths: Vdot = {ce['vdot']:.6g} > 0 at x = {ce['x']:.4f}, "
+            f"y = {ce['y']:.4f}, chi = {ce['chi_deg']:.3f} deg ({composite['violations']} of {composite['samples_checked']} samples); "
+            "that does not refute convergence."
         )
     else:
-        lines.append(f"Composite Vdot: {composite['status']}.")
-    lines.append(f"Reaching condition: {reaching['status']} (max residual {reaching['max_abs_residual_sampled']:.3g} rad/s).")
+        lines.append(f"Composite Vdot: no violation in {composite['samples_checked']} samples (sampled; not a proof).")
+    residual = reaching["max_abs_residual_sampled"]
+    lines.append(
+        f"Reaching condition: {'residual above 1e-6 rad/s' if residual > 1e-6 else 'holds at every sample'} "
+        f"(max residual {residual:.3g} rad/s over {reaching['samples_checked']} samples; sampled, not a proof)."
+    )
     return "\n".join(lines)
 
 

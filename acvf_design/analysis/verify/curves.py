@@ -22,8 +22,8 @@ Points on the curve itself (``e = 0``, where V̇₁ = 0) are counted, not violat
 true closest parameter of each sample (:func:`acvf_design.geometry.parametric.project_points`), so the program's
 warm branch starts at the global closest point; its ``w_star`` is then checked against it.
 
-Statuses are empirical: ``"no violation in N samples (outside the guard regions)"`` or
-``"counterexample found"``; nothing here is a proof.
+Statuses are empirical: ``no_violation_sampled`` or ``counterexample``, with the counts beside them
+(``samples_checked``, ``violations``) and the scope "outside the guard regions"; nothing here is a proof.
 """
 
 from __future__ import annotations
@@ -38,7 +38,16 @@ import numpy as np
 from acvf_design.analysis.boxes import CurveBox
 from acvf_design.analysis.sobol import sobol_chunks
 from acvf_design.analysis.verify.checks import CompositeCheck, ManifoldCheck, ReachingCheck
-from acvf_design.analysis.verify.common import curve_composite_limit, progress_bar, threshold, versions, whole
+from acvf_design.analysis.verify.common import (
+    MAX_SAMPLES,
+    curve_composite_limit,
+    progress_bar,
+    require_budget,
+    require_verified_law,
+    threshold,
+    versions,
+    whole,
+)
 from acvf_design.analysis.verify.curve_result import CurveVerificationResult, curve_sections
 from acvf_design.analysis.verify.evaluate import CurveEvaluator
 from acvf_design.analysis.verify.guards import classify, grad_norm, guard_regions
@@ -65,6 +74,7 @@ def _resolve(path: PathSpec | str | Derivation, law: Law | str, direction: str |
         derivation = derive(spec, law)
     if not derivation.spec.is_curve:
         raise ParameterError(f"verify_curve takes implicit and parametric curves; '{derivation.spec.text}' is {derivation.spec.kind}")
+    require_verified_law(derivation.law)
     if not isinstance(derivation.law, SlidingModeLaw):
         raise ParameterError(
             f"law {derivation.law.name!r} is not a vector-field sliding-mode law; verification needs its manifold and V (e.g. --law proposed)"
@@ -192,6 +202,7 @@ def verify_curve(
     chunk: int = CURVE_CHUNK,
     progress: bool = False,
     keep_points: int = 0,
+    max_samples: int = MAX_SAMPLES,
 ) -> CurveVerificationResult:
     """Sample Proposition 1's V₁ (``phi²/2`` or ``e²/2``), the composite V̇ and the reaching condition on a curve.
 
@@ -226,6 +237,7 @@ def verify_curve(
     box = box or CurveBox.around(derivation.spec)
     resolved = derivation.analysis.resolve(params or {})
     samples, chunk = whole("samples", samples), whole("chunk", chunk)
+    require_budget("samples", 2 * samples, max_samples, "raise max_samples (--max-samples) to run it anyway")
     ev = CurveEvaluator(derivation, resolved, model)
     checks = _CurveChecks(derivation, ev, resolved, keep_points)
     bar = progress_bar(2 * samples, progress)

@@ -9,19 +9,52 @@ and, on curves, ``guard``, ``e2dot_manifold``, ``w_star`` ...).
   V̇₁ on the manifold χ = χ_d at the same (x, e);
 - :class:`CurveEvaluator` takes samples of (x, y, chi) of a curve (and the projection state of a
   parametric curve).
+
+**The realised course rate.** The analysis program has the law's commanded rate α(χ_c − χ). Where the
+model limits the turn (``Model.a_max``, ``Model.bank_limit``) the vehicle flies
+:func:`acvf_design.sim.model.course_rate` instead — the one realisation the simulators and the Monte
+Carlo runs use — so :func:`rate_correction` adds the difference to dχ̃/dt, V̇₂ and V̇
+(:meth:`PathEvaluator.__call__`, and the symbolic and CasADi forms of the composite V̇). A roll lag
+(``Model.roll_tau > 0``) adds a bank state the verified state (x, e, χ) does not have: it is refused
+(:func:`require_static_model`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from acvf_design.codegen.load import load_program
-from acvf_design.errors import PathDomainError
+from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.laws.derive import Derivation
-from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.model import Model, course_rate, crab_cosine, ground_speed
+
+
+def require_static_model(model: Model) -> None:
+    """Refuse a model with a roll lag: its bank is a state, and the verified state (x, e, χ) has none."""
+    if model.roll_tau > 0:
+        raise ParameterError(
+            f"verify needs roll_tau = 0 (got {model.roll_tau:g} s): a roll lag adds a bank state the verified state (x, e, chi) does not have"
+        )
+
+
+def turn_limited(model: Model) -> bool:
+    """True when the model limits the course rate (``a_max`` or ``bank_limit``)."""
+    return model.a_max is not None or model.bank_limit is not None
+
+
+def rate_correction(model: Model, chi: Any, chi_c: Any, alpha: Any, v_g: Any, xp: Any = np) -> Any:
+    """The realised course rate minus the commanded one, :func:`~acvf_design.sim.model.course_rate` − α(χ_c − χ) (rad/s).
+
+    Zero where the model's limits are not reached; ``xp`` is NumPy, CasADi or a SymPy namespace.
+    """
+    wind_x, wind_y = model.wind
+    cos_crab = crab_cosine(chi, model.airspeed, wind_x, wind_y, xp) if model.bank_limit is not None else None
+    realised = course_rate(chi, chi_c, alpha, v_g, model.a_max, xp, bank_limit=model.bank_limit, cos_crab=cos_crab)
+    return realised - alpha * (chi_c - chi)
 
 
 class PathEvaluator:
@@ -40,6 +73,11 @@ class PathEvaluator:
         self.analysis = load_program(analysis, backend, samples=samples)
         manifold = analysis.subset(("e", "e_dot_manifold", "v1dot_manifold"), name="acvf_manifold")
         self.manifold = load_program(manifold, backend, samples=samples)
+        require_static_model(model)
+        self.limited = turn_limited(model)
+        if self.limited:
+            self.command = load_program(derivation.program.subset(("chi_c",), name="acvf_command"), backend, samples=samples)
+            self.command_params = {k: v for k, v in self.params.items() if k in derivation.program.param_names}
 
     def ground_speed(self, chi: np.ndarray) -> np.ndarray:
         """Ground speed (m/s) flying course ``chi`` (rad) in the model's wind."""
@@ -57,6 +95,12 @@ class PathEvaluator:
         y = f - e
         v_g = self.ground_speed(chi)
         out = {key: np.asarray(val, dtype=float) for key, val in self.analysis(x, y, chi, v_g, **self.params).items()}
+        if self.limited:
+            chi_c = np.broadcast_to(np.asarray(self.command(x, y, chi, v_g, **self.command_params)["chi_c"], dtype=float), x.shape)
+            delta = rate_correction(self.model, chi, chi_c, self.params["alpha"], v_g)
+            out["chi_tilde_dot"] = out["chi_tilde_dot"] + delta
+            out["v2dot"] = out["v2dot"] + out["chi_tilde"] * delta
+            out["vdot"] = out["vdot"] + self.params["mu"] * out["chi_tilde"] * delta
         chi_d = chi - out["chi_tilde"]
         on_s = self.manifold(x, y, chi_d, self.ground_speed(chi_d), **self.params)
         out["v1dot_manifold"] = np.broadcast_to(np.asarray(on_s["v1dot_manifold"], dtype=float), x.shape)
@@ -99,6 +143,11 @@ class CurveEvaluator:
         self.model = model
         self.analysis = load_program(derivation.analysis)
         self.parametric = self.spec.has_projection_state
+        require_static_model(model)
+        self.limited = turn_limited(model)
+        if self.limited:
+            self.command = load_program(derivation.program.subset(("chi_c",), name="acvf_command"))
+            self.command_params = {k: v for k, v in self.params.items() if k in derivation.program.param_names}
 
     def ground_speed(self, chi: np.ndarray) -> np.ndarray:
         """Ground speed (m/s) flying course ``chi`` (rad) in the model's wind."""
@@ -109,8 +158,18 @@ class CurveEvaluator:
         """Every program output at the samples (``w``: the projection state of a parametric curve)."""
         state = (w,) if self.parametric else ()
         with np.errstate(all="ignore"):
-            out = self.analysis(x, y, chi, self.ground_speed(chi), *state, **self.params)
-        return {key: np.broadcast_to(np.asarray(value, dtype=float), x.shape) for key, value in out.items()}
+            v_g = self.ground_speed(chi)
+            out = self.analysis(x, y, chi, v_g, *state, **self.params)
+            out = {key: np.broadcast_to(np.asarray(value, dtype=float), x.shape) for key, value in out.items()}
+            if self.limited:
+                chi_c = np.broadcast_to(
+                    np.asarray(self.command(x, y, chi, v_g, *state, **self.command_params)["chi_c"], dtype=float), x.shape
+                )
+                delta = rate_correction(self.model, chi, chi_c, self.params["alpha"], v_g)
+                out["chi_tilde_dot"] = out["chi_tilde_dot"] + delta
+                out["v2dot"] = out["v2dot"] + out["chi_tilde"] * delta
+                out["vdot"] = out["vdot"] + self.params["mu"] * out["chi_tilde"] * delta
+        return out
 
     def projection(self, x: np.ndarray, y: np.ndarray) -> np.ndarray | None:
         """The true closest parameter of each point (parametric curves), None for implicit curves."""
@@ -121,4 +180,4 @@ class CurveEvaluator:
         return project_points(self.spec, x, y)
 
 
-__all__ = ["CurveEvaluator", "PathEvaluator", "point_dict"]
+__all__ = ["CurveEvaluator", "PathEvaluator", "point_dict", "rate_correction", "require_static_model", "turn_limited"]

@@ -3,11 +3,16 @@
 Samples are placed at ``y = f(x) - e`` with the ground speed from the wind triangle. One pass over
 the samples feeds every sampled check (:mod:`acvf_design.analysis.verify.checks`, the region's
 :class:`~acvf_design.analysis.verify.region.RegionCheck`); then the counterexample search refines the
-worst samples with IPOPT and checks them in interval arithmetic, the region estimate is finished, the
-manifold is certified with interval branch-and-bound, and Monte Carlo starts are flown.
+worst samples with IPOPT and checks them in interval arithmetic (the closed loop is flown from the
+counterexample, and the bound that holds for every μ is evaluated), the region estimate is finished (an
+estimate: no sublevel set is certified), Proposition 1 is proven symbolically (else certified with
+interval branch-and-bound on the box), the reaching condition is proven along the vector field, the
+cascade argument is checked, and Monte Carlo starts are flown.
 
-Statuses are honest: ``"counterexample found"``, ``"no violation in N samples"`` (empirical), or
-``"certified"`` only where interval arithmetic proved the sign on every sub-box.
+Statuses are one of :class:`~acvf_design.analysis.verify.common.Status` — ``counterexample``,
+``no_violation_sampled`` (empirical), ``certified`` (with ``proof``: symbolic or interval, and its
+``scope``), ``undecided``, ``not_attempted`` — with the counts beside them. The top-level ``status`` is
+Theorem 1's composite claim, on explicit paths and curves alike; ``statuses`` has every check's.
 """
 
 from __future__ import annotations
@@ -21,19 +26,26 @@ import numpy as np
 
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.sobol import sobol_chunks
-from acvf_design.analysis.verify.cascade import cascade_section, local_mu_threshold
+from acvf_design.analysis.verify.cascade import cascade_section, grad_norm_bound, local_mu_threshold
 from acvf_design.analysis.verify.checks import CompositeCheck, ManifoldCheck, ReachingCheck
 from acvf_design.analysis.verify.common import (
+    MAX_MC_STEPS,
+    MAX_SAMPLES,
     STATUS_CERTIFIED,
     STATUS_COUNTEREXAMPLE,
+    STATUS_NO_VIOLATION,
+    STATUS_UNDECIDED,
     TOLERANCE,
     path_composite_limit,
     progress_bar,
-    status_empirical,
+    require_budget,
+    require_verified_law,
+    sampled_status,
     threshold,
     whole,
 )
 from acvf_design.analysis.verify.evaluate import PathEvaluator
+from acvf_design.analysis.verify.proofs import manifold_sign_proof, reaching_field_proof
 from acvf_design.analysis.verify.refine import CounterexampleSearch, Refiner
 from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
 from acvf_design.analysis.verify.result import VerificationResult, verdict_text
@@ -45,9 +57,11 @@ from acvf_design.analysis.verify.symbolic import (
     reaching_identity,
     require_explicit,
 )
+from acvf_design.analysis.verify.theorem1 import RUN_DT_S, RUN_DURATION_S, any_mu_witness, fly_from
 from acvf_design.errors import ParameterError
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
+from acvf_design.paths.domain import check_defined
 from acvf_design.sim.model import Model
 
 #: Default number of samples.
@@ -115,6 +129,8 @@ def verify_path(
     montecarlo_dt: float = 1e-3,
     progress: bool = False,
     backend: str = "auto",
+    max_samples: int = MAX_SAMPLES,
+    run_duration: float = RUN_DURATION_S,
 ) -> VerificationResult:
     """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a derived law on an explicit path.
 
@@ -133,9 +149,21 @@ def verify_path(
     if not (math.isfinite(e_min) and e_min > 0):
         raise ParameterError(f"e_min must be positive, got {e_min:g} m")
     total = samples if design == "sobol" else grid_size(samples) ** 3
+    require_budget("samples", total, max_samples, "raise max_samples (--max-samples) to run it anyway")
+    if montecarlo_cases:
+        if not (math.isfinite(montecarlo_duration) and montecarlo_duration > 0 and math.isfinite(montecarlo_dt) and montecarlo_dt > 0):
+            raise ParameterError(
+                f"the Monte Carlo horizon and step must be positive, got {montecarlo_duration:g} s and {montecarlo_dt:g} s"
+            )
+        require_budget(
+            "Monte Carlo RK4 steps (cases x duration / dt)",
+            montecarlo_cases * montecarlo_duration / montecarlo_dt,
+            MAX_MC_STEPS,
+            "use fewer --mc-cases or a larger --mc-dt",
+        )
     mu, gain, eps = resolved["mu"], resolved[sm_law.gain_name], resolved.get("eps")
+    check_domain(derivation, box)
     evaluator = PathEvaluator(derivation, resolved, model, backend, total)
-    derivation.spec.evaluate(np.linspace(box.x[0], box.x[1], 257))  # a path undefined in the box fails early, by name
 
     checks = _PathChecks(sm_law, resolved, box, worst, e_min)
     bar = progress_bar(total, progress)
@@ -156,20 +184,28 @@ def verify_path(
     t_refine = time.perf_counter() - t_refine
     local = local_mu_threshold(derivation, resolved, model, box)
     composite = _composite_section(composite_samples, found, region, local, sm_law)
+    composite["any_mu"] = any_mu_witness(evaluator, sm_law, resolved, model, box, composite_expr, constants)
+    ce = composite["counterexample"]
+    composite["run_from_counterexample"] = (
+        fly_from(derivation, resolved, model, ce, run_duration, RUN_DT_S) if ce and run_duration > 0 else None
+    )
 
     t_cert = time.perf_counter()
-    certificate = IntervalCertificate(derivation, resolved, model, box, e_min, max_boxes).finish().to_dict() if certify else None
+    sign_proof = manifold_sign_proof(derivation)
+    certificate = None
+    if certify and sign_proof["status"] != STATUS_CERTIFIED:
+        certificate = IntervalCertificate(derivation, resolved, model, box, e_min, max_boxes).finish().to_dict()
     t_cert = time.perf_counter() - t_cert
-    manifold = _manifold_section(checks.manifold, evaluator, certificate, e_min)
-    identity = reaching_identity(derivation)
-    reaching = _reaching_section(checks.reaching, sm_law, identity, total)
-    cascade = cascade_section(sm_law, gain, eps, model, box, local, reaching["identity"] if identity else None, manifold["status"])
+    manifold = _manifold_section(checks.manifold, evaluator, sign_proof, certificate, e_min, resolved, model, box)
+    field_proof = reaching_field_proof(derivation, model)
+    reaching = _reaching_section(checks.reaching, sm_law, field_proof, reaching_identity(derivation), total)
+    cascade = cascade_section(sm_law, gain, eps, model, box, local, field_proof, sign_proof, grad_norm_bound(derivation, box.x))
 
     t_mc = time.perf_counter()
     mc_dict = _montecarlo(derivation, resolved, model, box, montecarlo_cases, montecarlo_duration, montecarlo_dt, seed + 1, progress)
     t_mc = time.perf_counter() - t_mc
 
-    verdict = verdict_text(composite, manifold, reaching, mc_dict, mu)
+    verdict = verdict_text(composite, manifold, reaching, cascade, mc_dict, mu)
     timing = {
         "total": time.perf_counter() - started,
         "sampling": t_sample,
@@ -179,7 +215,15 @@ def verify_path(
         "samples_per_s": total / t_sample if t_sample > 0 else None,
     }
     problem, sampling = _problem(derivation, resolved, model, box), _sampling(design, seed, samples, total, chunk)
-    return VerificationResult(problem, sampling, composite, manifold, reaching, cascade, mc_dict, composite["status"], verdict, timing)
+    statuses = {
+        "composite": composite["status"],
+        "manifold": manifold["status"],
+        "reaching": reaching["status"],
+        "cascade": cascade["status"],
+    }
+    return VerificationResult(
+        problem, sampling, composite, manifold, reaching, cascade, mc_dict, composite["status"], verdict, timing, statuses
+    )
 
 
 def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model, box: Box) -> dict[str, Any]:
@@ -192,6 +236,9 @@ def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model
         "airspeed": model.airspeed,
         "wind_speed": model.wind_speed,
         "wind_direction_deg": math.degrees(model.wind_direction),
+        "a_max": model.a_max,
+        "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
+        "course_rate": "the model's course_rate (eq. (3), clipped by a_max / the bank limit where set)",
         "box": box.to_dict(),
     }
 
@@ -215,7 +262,8 @@ def _sampling(design: str, seed: int, samples: int, total: int, chunk: int) -> d
 
 
 def _sliding_mode(derivation: Derivation) -> SlidingModeLaw:
-    """The derivation's law, which must be a vector-field sliding-mode law (it has a manifold and a V)."""
+    """The derivation's law, which must be one whose Lyapunov analysis is the paper's (proposed or proposed-sign)."""
+    require_verified_law(derivation.law)
     if not isinstance(derivation.law, SlidingModeLaw):
         raise ParameterError(
             f"law {derivation.law.name!r} is not a vector-field sliding-mode law; verification needs its manifold and V (e.g. --law proposed)"
@@ -223,12 +271,19 @@ def _sliding_mode(derivation: Derivation) -> SlidingModeLaw:
     return derivation.law
 
 
+def check_domain(derivation: Derivation, box: Box) -> None:
+    """Refuse a path that is undefined (a pole, a non-finite value) over the box's x-range, naming x (:func:`~acvf_design.paths.domain.check_defined`)."""
+    check_defined(derivation.spec, box.x[0], box.x[1])
+
+
 def _composite_section(samples: Any, found: Any, region: RegionEstimate, local: dict[str, Any], law: SlidingModeLaw) -> dict[str, Any]:
     """Theorem 1's JSON section."""
     total = samples.samples
     return {
-        "claim": "Theorem 1: Vdot < 0 for (e, chi~) != 0 with V = e^2/2 + mu chi~^2/2 (eq. 21)",
-        "status": STATUS_COUNTEREXAMPLE if found.counterexample else status_empirical(total),
+        "claim": "Theorem 1's proof step: Vdot < 0 for (e, chi~) != 0 with V = e^2/2 + mu chi~^2/2 (eq. 21)",
+        "status": STATUS_COUNTEREXAMPLE if found.counterexample else STATUS_NO_VIOLATION,
+        "proof": "sampled, the worst samples refined with IPOPT, the counterexample's Vdot enclosed in interval arithmetic",
+        "scope": "the sampled (x, e, chi) box",
         "samples": total,
         "violations": samples.violations,
         "violation_fraction": samples.violations / total,
@@ -245,19 +300,41 @@ def _composite_section(samples: Any, found: Any, region: RegionEstimate, local: 
     }
 
 
-def _manifold_section(check: ManifoldCheck, evaluator: PathEvaluator, certificate: dict[str, Any] | None, e_min: float) -> dict[str, Any]:
-    """Proposition 1's JSON section: the sampled maximum of V̇₁ on χ = χ_d and the interval certificate."""
+def _manifold_section(
+    check: ManifoldCheck,
+    evaluator: PathEvaluator,
+    sign_proof: dict[str, Any],
+    certificate: dict[str, Any] | None,
+    e_min: float,
+    params: Mapping[str, float],
+    model: Model,
+    box: Box,
+) -> dict[str, Any]:
+    """Proposition 1's JSON section: the symbolic sign proof, else the interval certificate (its scope named), and the samples."""
     result = check.finish()
     v1_point = evaluator.point(*result.top_point)
     if result.violations > 0:
-        status = STATUS_COUNTEREXAMPLE
+        status, proof, scope = STATUS_COUNTEREXAMPLE, "sampled", "the sampled (x, e) box"
+    elif sign_proof["status"] == STATUS_CERTIFIED:
+        status, proof, scope = STATUS_CERTIFIED, "symbolic", sign_proof["scope"]
     elif certificate is not None and certificate["status"] == STATUS_CERTIFIED:
-        status = STATUS_CERTIFIED
+        status, proof = STATUS_CERTIFIED, "interval"
+        scope = (
+            f"x in [{box.x[0]:g}, {box.x[1]:g}] m, {e_min:g} <= |e| <= {max(abs(box.e[0]), abs(box.e[1])):g} m within the box, "
+            f"k = {params.get('k')}, v_a = {model.airspeed:g} m/s, wind {model.wind_speed:g} m/s toward {math.degrees(model.wind_direction):g} deg"
+        )
+    elif certificate is not None and certificate["status"] == STATUS_COUNTEREXAMPLE:
+        status, proof, scope = STATUS_COUNTEREXAMPLE, "interval (a point with V1dot > 0 proven)", "the box"
+    elif certificate is not None and certificate["status"] == STATUS_UNDECIDED:
+        status, proof, scope = STATUS_UNDECIDED, "interval (budget spent)", "none"
     else:
-        status = status_empirical(result.samples)
+        status, proof, scope = STATUS_NO_VIOLATION, "sampled", "the sampled (x, e) box"
     return {
         "claim": "Proposition 1: V1dot = e edot < 0 on the manifold chi = chi_d for e != 0 (eq. 10)",
         "status": status,
+        "proof": proof,
+        "scope": scope,
+        "symbolic_proof": sign_proof,
         "samples": result.samples,
         "violations": result.violations,
         "max_vdot": result.max_rate,
@@ -275,27 +352,36 @@ def _manifold_section(check: ManifoldCheck, evaluator: PathEvaluator, certificat
     }
 
 
-def _reaching_section(check: ReachingCheck, law: SlidingModeLaw, identity: bool, total: int) -> dict[str, Any]:
-    """The reaching condition's JSON section: the symbolic identity for dχ̃/dt and the sampled residuals of (18)."""
+def _reaching_section(
+    check: ReachingCheck, law: SlidingModeLaw, field_proof: dict[str, Any], program_identity: bool, total: int
+) -> dict[str, Any]:
+    """The reaching condition's JSON section: the proof along the vector field, the program's own identity, the sampled residuals of (18)."""
     result = check.finish()
     if law.switching == "sat":
-        identity_text = "d chi~/dt = -eta sat(chi~/eps) exactly (symbolic identity of the generated closed loop)"
         note = (
             "(18) Vdot2 <= -eta|chi~| is the sign law's; under sat it holds for |chi~| >= eps and inside the boundary layer "
             "Vdot2 = -(eta/eps) chi~^2 > -eta|chi~|: reaching the layer takes at most (pi - eps)/eta s, then chi~ decays exponentially. "
             "The paper's (24) writes -(mu eta/eps)|chi~| for |chi~| >= eps; the correct term is -mu eta |chi~| (equal at eps = 1)."
         )
     else:
-        identity_text = "d chi~/dt = -eta sign(chi~) exactly (symbolic identity of the generated closed loop)"
         note = "(18) holds with equality: Vdot2 = -eta|chi~|, so chi~ reaches 0 within |chi~(0)|/eta <= pi/eta s."
-    residual = result.max_abs_v2dot_residual
-    status = STATUS_CERTIFIED if identity else (STATUS_COUNTEREXAMPLE if residual > 1e-6 else status_empirical(total))
+    residual = result.max_abs_rate_residual
+    switch_text = "sat(chi~/eps)" if law.switching == "sat" else "sign(chi~)"
+    if field_proof["status"] == STATUS_CERTIFIED:
+        status, proof, scope = STATUS_CERTIFIED, "symbolic (along the closed-loop vector field)", field_proof["scope"]
+    else:
+        status, proof, scope = sampled_status(int(residual > 1e-6)), "sampled", "the sampled (x, e, chi) box"
     return {
-        "claim": "(18): Vdot2 = chi~ d chi~/dt <= -eta |chi~| (sign law); -eta chi~ sat(chi~/eps) for the sat law (19)",
+        "claim": f"(18) as the law realises it: d chi~/dt = -eta {switch_text}, so Vdot2 = -eta chi~ {switch_text}",
         "status": status,
-        "identity": identity_text if identity else "the closed loop did NOT reduce symbolically to -eta switch(chi~/eps)",
-        "symbolic_identity": identity,
+        "proof": proof,
+        "scope": scope,
+        "field_proof": field_proof,
+        "symbolic_identity": field_proof["status"] == STATUS_CERTIFIED,
+        "program_identity": program_identity,
+        "samples": total,
         "max_abs_residual_sampled": residual,
+        "max_abs_vdot2_residual_sampled": result.max_abs_v2dot_residual,
         "literal_18_violations": result.literal_violations,
         "literal_18_holds_in_samples": result.literal_violations == 0,
         "max_vdot2_plus_eta_abs_chi_tilde_outside_layer": result.max_outside_layer if math.isfinite(result.max_outside_layer) else None,

@@ -21,7 +21,7 @@ from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.verify.checks import CompositeSamples
 from acvf_design.analysis.verify.common import violates
-from acvf_design.analysis.verify.evaluate import PathEvaluator, point_dict
+from acvf_design.analysis.verify.evaluate import PathEvaluator, point_dict, rate_correction, turn_limited
 from acvf_design.analysis.verify.symbolic import interval_at
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.model import Model, ground_speed
@@ -45,7 +45,11 @@ class Refiner:
         y = to_casadi(derivation.spec.expr, {S.x: x}) - e
         wind_x, wind_y = model.wind
         v_g = ground_speed(chi, model.airspeed, wind_x, wind_y, xp=ca)
-        terms = casadi_terms(derivation.analysis, {"x": x, "y": y, "chi": chi, "v_g": v_g, **params})
+        inputs = {"x": x, "y": y, "chi": chi, "v_g": v_g, **params}
+        terms = dict(casadi_terms(derivation.analysis, inputs))
+        if turn_limited(model):  # the realised course rate, as the evaluator and the simulators fly it
+            chi_c = casadi_terms(derivation.program, inputs)["chi_c"]
+            terms["vdot"] = terms["vdot"] + params["mu"] * terms["chi_tilde"] * rate_correction(model, chi, chi_c, params["alpha"], v_g, ca)
         level = 0.5 * e**2 + 0.5 * params["mu"] * terms["chi_tilde"] ** 2
         opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": 300, "ipopt.tol": 1e-10}
         self.lbx = [b[0] for b in box.bounds()]

@@ -3,7 +3,9 @@
 :class:`RegionCheck` accumulates, chunk by chunk, the violations of smallest V and how close χ_d comes
 to the edges of a partial course range; :meth:`RegionCheck.finish` shrinks each kept violation along
 its ray toward the manifold, minimises V over the violations with IPOPT, and bounds c by the box and
-by the lowest violation. It is an estimate, not a proof: no violation was found below c.
+by the lowest violation. It is an estimate, not a proof: no violation was found below c. The JSON form
+therefore reports no certified region (``c`` is None, ``certified`` false) and the estimate beside it;
+what is proven about convergence is :mod:`acvf_design.analysis.verify.cascade`.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from acvf_design.analysis.boxes import Box
-from acvf_design.analysis.verify.common import TopK, violates, violation_mask
+from acvf_design.analysis.verify.common import STATUS_NOT_ATTEMPTED, TopK, violates, violation_mask
 from acvf_design.analysis.verify.evaluate import PathEvaluator, point_dict
 from acvf_design.analysis.verify.refine import MAX_REFINED, Refiner
 from acvf_design.analysis.verify.symbolic import interval_at
@@ -60,26 +62,27 @@ class RegionEstimate:
         return f"RegionEstimate(c = {level}, limited by {self.limited_by})"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
+        """JSON-ready form: no certified level (``c`` is None, ``status`` not_attempted) and the sampled estimate beside it."""
         c = self.c
-        if c is None:
-            out: dict[str, Any] = {"c": None, "limited_by": self.limited_by, "violation_point": None}
-        else:
-            out = {
-                "c": c,
-                "limited_by": self.limited_by,
-                "e_bound_m": math.sqrt(2 * c),
-                "chi_tilde_bound_rad": math.sqrt(2 * c / self.mu),
-                "violation_point": self.violation,
-                "kind": self.KIND,
-                "violation_proven": False,
-                "degenerate": bool(self.violation is not None and c < 1e-12),
-            }
-        out["refinements"] = self.refinements
+        estimate: dict[str, Any] = {"c": c, "limited_by": self.limited_by, "kind": self.KIND, "violation_point": self.violation}
+        if c is not None:
+            estimate.update(
+                e_bound_m=math.sqrt(2 * c),
+                chi_tilde_bound_rad=math.sqrt(2 * c / self.mu),
+                degenerate=bool(self.violation is not None and c < 1e-12),
+            )
+        estimate["refinements"] = self.refinements
+        estimate["violation_proven"] = False
         if self.searched:
-            out["violation_vdot_interval"] = list(self.enclosure) if self.enclosure else None
-            out["violation_proven"] = bool(self.enclosure and self.enclosure[0] > 0)
-        return out
+            estimate["violation_vdot_interval"] = list(self.enclosure) if self.enclosure else None
+            estimate["violation_proven"] = bool(self.enclosure and self.enclosure[0] > 0)
+        return {
+            "status": STATUS_NOT_ATTEMPTED,
+            "c": None,
+            "certified": False,
+            "reason": "no sublevel set {V <= c} is certified (the tool does not attempt one; the cascade section is what is proven)",
+            "estimate": estimate,
+        }
 
 
 class RegionCheck:
@@ -185,4 +188,3 @@ def _level_bound(box: Box, mu: float, chi_margin: float) -> tuple[float | None, 
 
 
 __all__ = ["RegionCheck", "RegionEstimate", "shrink_along_ray"]
-__all__ = ["RegionCheck", "shrink_along_ray"]

@@ -31,11 +31,13 @@ class VerificationResult:
     montecarlo
         Convergence of many closed-loop runs (:meth:`~acvf_design.analysis.montecarlo.MonteCarloResult.to_dict`), or None.
     status
-        The status of the composite check (Theorem 1's claim).
+        The status of the composite check (Theorem 1's claim; a :class:`~acvf_design.analysis.verify.common.Status` value).
     verdict
         What holds and what does not, in a few sentences.
     timing
         Wall-clock seconds of each stage (``total``, ``sampling``, ``refinement``, ``certificate``, ``montecarlo``).
+    statuses
+        Every check's status by name (``composite``, ``manifold``, ``reaching``, ``cascade``).
     versions
         Versions of the toolkit and the libraries (provenance).
     """
@@ -50,6 +52,7 @@ class VerificationResult:
     status: str
     verdict: str
     timing: dict[str, float]
+    statuses: dict[str, str] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=versions)
 
     def __repr__(self) -> str:
@@ -64,6 +67,7 @@ class VerificationResult:
         return jsonable(
             {
                 "status": self.status,
+                "statuses": self.statuses,
                 "verdict": self.verdict,
                 "problem": self.problem,
                 "sampling": self.sampling,
@@ -97,16 +101,13 @@ class VerificationResult:
                 f"(e = {ce['e']:.4f} m, chi~ = {ce['chi_tilde_deg']:.3f} deg): Vdot = {ce['vdot']:.6g} "
                 f"= e*edot {ce['e_edot']:.6g} + mu*V2dot {ce['mu_v2dot']:.6g}"
             )
-        region = c.get("region", {})
-        if region.get("c") is not None:
-            lines.append(f"    region estimate: largest level c = {region['c']:.6g} ({region['limited_by']})")
-        if c.get("local_mu_threshold") is not None:
-            lines.append(f"    linearisation at the origin: V is locally a Lyapunov function only for mu > {c['local_mu_threshold']:.4g}")
-        lines.append(f"  Proposition 1 (V1dot on chi = chi_d): {m['status']}; max V1dot = {m['max_vdot']:.6g}")
+        lines.append("    region: no certified sublevel set of V")
+        lines.append(f"  Proposition 1 (V1dot on chi = chi_d): {m['status']} ({m['proof']}); max sampled V1dot = {m['max_vdot']:.6g}")
         cert = m.get("certificate")
         if cert:
             lines.append(f"    interval certificate on |e| >= {cert['e_min']:g} m: {cert['status']} ({cert['boxes']} boxes)")
-        lines.append(f"  reaching condition: {r['status']}; {r['identity']}")
+        lines.append(f"  reaching condition: {r['status']} ({r['proof']}); max sampled residual {r['max_abs_residual_sampled']:.3g} rad/s")
+        lines.append(f"  cascade (convergence): {self.cascade['status']}")
         if self.montecarlo:
             mc = self.montecarlo
             lines.append(
@@ -121,7 +122,7 @@ class VerificationResult:
         return "\n".join(lines)
 
     def plot(self, ax: Any = None) -> Any:
-        """The worst samples of V̇ in (x, e) coloured by V̇, the counterexample, the manifold's argmax and the region's |e| bound.
+        """The worst samples of V̇ in (x, e) coloured by V̇, the counterexample and the manifold's argmax.
 
         Draws on ``ax`` (a new figure when None) without changing the matplotlib backend; returns the Axes.
         """
@@ -140,10 +141,6 @@ class VerificationResult:
         argmax = m.get("argmax")
         if argmax:
             ax.plot(argmax["x"], argmax["e"], "k^", label="max V1dot on the manifold")
-        bound = (c.get("region") or {}).get("e_bound_m")
-        if bound is not None:
-            for sign in (1, -1):
-                ax.axhline(sign * bound, color="0.4", linestyle="--", linewidth=0.8)
         ax.set_xlim(*self.problem["box"]["x"])
         ax.set_ylim(*self.problem["box"]["e"])
         ax.set_xlabel("x (m)")
@@ -154,48 +151,118 @@ class VerificationResult:
         return ax
 
 
-def verdict_text(composite: dict, manifold: dict, reaching: dict, mc: dict | None, mu: float) -> str:
-    """What holds and what does not on an explicit path, in a few sentences (the failing step of Theorem 1's proof named)."""
-    lines = []
-    ce = composite["counterexample"]
-    if ce:
+def verdict_text(composite: dict, manifold: dict, reaching: dict, cascade: dict, mc: dict | None, mu: float) -> str:
+    """What holds and what does not on an explicit path, in a few sentences, each from the computed sections."""
+    lines = [_theorem1_text(composite, mu)]
+    threshold = composite.get("local_mu_threshold")
+    if threshold:
+        side = "below" if mu <= threshold else "above"
         lines.append(
-            f"Theorem 1 does not hold as stated: Vdot = {ce['vdot']:.6g} > 0 at x = {ce['x']:.4f} m, y = {ce['y']:.4f} m, "
-            f"chi = {ce['chi_deg']:.3f} deg (e = {ce['e']:.4f} m, chi~ = {ce['chi_tilde_deg']:.3f} deg)"
-            + (", proven with interval arithmetic" if ce["proven_by_interval_arithmetic"] else "")
-            + "."
+            f"Near the origin the quadratic part of Vdot is negative definite only for mu > {threshold:.4g} (linearisation, sampled along "
+            f"the path); mu = {mu:g} is {side} it. No sublevel set of V is certified."
         )
-        lines.append(
-            "Failing step: after (24) the proof takes e*edot < 0 for all e != 0 'from Proposition 1', but Proposition 1 "
-            "evaluates edot on the manifold chi = chi_d; off it edot = |grad phi| v_g sin(chi_t - chi) and "
-            f"e*edot = {ce['e_edot']:.6g} > 0 at the counterexample, while V1dot on the manifold at the same (x, e) is "
-            f"{ce['v1dot_manifold_same_x_e']:.6g}. The mu*V2dot term ({ce['mu_v2dot']:.6g}) does not compensate."
-        )
-        threshold = composite.get("local_mu_threshold")
-        if threshold:
-            more = "below" if mu <= threshold else "above"
-            lines.append(
-                f"Near the origin V is a Lyapunov function only for mu > {threshold:.4g} (linearisation); mu = {mu:g} is {more} it. "
-                f"Region estimate: {_region_text(composite.get('region', {}))}."
-            )
-    else:
-        lines.append(f"Theorem 1's composite Vdot: {composite['status']} (empirical; not a proof).")
-    lines.append(f"What holds: reaching condition — {reaching['status']}: {reaching['identity']}.")
-    cert = manifold.get("certificate")
-    cert_text = f"; interval certificate on |e| >= {cert['e_min']:g} m: {cert['status']}" if cert else ""
-    lines.append(f"Proposition 1 on the manifold — {manifold['status']} (max sampled V1dot = {manifold['max_vdot']:.3g}{cert_text}).")
+    lines.append(_reaching_text(reaching))
+    lines.append(_manifold_text(manifold))
+    lines.append(_cascade_text(cascade))
     if mc:
         lines.append(
-            f"Monte Carlo — {mc['settled']} of {mc['cases']} random starts in the box settled (|e| <= 0.2 m) within {mc['duration_s']:g} s."
+            f"Monte Carlo: {mc['settled']} of {mc['cases']} random starts in the box settled (|e| <= 0.2 m) within {mc['duration_s']:g} s."
         )
     return "\n".join(lines)
 
 
+def _theorem1_text(composite: dict, mu: float) -> str:
+    ce = composite["counterexample"]
+    if not ce:
+        return f"Theorem 1's composite Vdot: no violation in {composite['samples']} samples (sampled; not a proof)."
+    proven = (
+        "its sign proven with interval arithmetic"
+        if ce["proven_by_interval_arithmetic"]
+        else "its sign not proven with interval arithmetic"
+    )
+    parts = [
+        f"The step Vdot < 0 of Theorem 1's proof fails: Vdot = {ce['vdot']:.6g} > 0 at x = {ce['x']:.4f} m, y = {ce['y']:.4f} m, "
+        f"chi = {ce['chi_deg']:.3f} deg (e = {ce['e']:.4f} m, chi~ = {ce['chi_tilde_deg']:.3f} deg), {proven}; "
+        f"{composite['violations']} of {composite['samples']} samples have Vdot > 0. There e*edot = {ce['e_edot']:.6g} > 0 (off the "
+        f"manifold; on it at the same (x, e) V1dot = {ce['v1dot_manifold_same_x_e']:.6g}) and mu*V2dot = {ce['mu_v2dot']:.6g} does not compensate."
+    ]
+    w = composite.get("any_mu")
+    if w and w["bound_applies"] and w["proven_by_interval_arithmetic"]:
+        parts.append(
+            f"V = V1 + mu V2 is a Lyapunov function for no mu: Vdot >= e (v_a - v_w) - mu eta pi > 0 at chi = chi_t - pi/2 once "
+            f"e > mu eta pi/(v_a - v_w) = {w['e_threshold_m']:.4g} m for mu = {mu:g} (at e = {w['point']['e']:.4g} m, x = {w['point']['x']:.4g} m "
+            f"Vdot is in [{w['vdot_interval'][0]:.6g}, {w['vdot_interval'][1]:.6g}])."
+        )
+    run = composite.get("run_from_counterexample")
+    if run:
+        if run["settled"]:
+            outcome = f"settles (|e| <= 0.2 m) at t = {run['settling_time_s']:.3g} s"
+        else:
+            outcome = f"has not settled after {run['duration_s']:g} s (final |e| = {abs(run['final_error_m']):.3g} m)"
+        rise = (
+            f"V rises first, from {run['v_start']:.4g} to {run['v_max']:.4g} at t = {run['t_v_max_s']:.3g} s"
+            if run["v_rises_first"]
+            else "V does not rise"
+        )
+        parts.append(
+            f"The theorem's conclusion is {'not refuted' if run['settled'] else 'not shown by this run'}: the run from the counterexample "
+            f"state {outcome}; {rise}."
+        )
+    return " ".join(parts)
+
+
+def _reaching_text(reaching: dict) -> str:
+    if reaching["status"] == "certified":
+        return f"Reaching condition: proven ({reaching['proof']}) for {reaching['scope']}: {reaching['claim'].split(': ', 1)[1]}."
+    field = reaching["field_proof"]
+    why = f"the proof along the vector field is {field['status']}: {field.get('reason', '')}"
+    residual, n = reaching["max_abs_residual_sampled"], reaching["samples"]
+    if reaching["status"] == "counterexample":
+        return (
+            f"Reaching condition: counterexample: d chi~/dt differs from -eta switch(chi~/eps) by up to {residual:.3g} rad/s over "
+            f"{n} samples ({why})."
+        )
+    return f"Reaching condition: no violation in {n} samples (max residual {residual:.3g} rad/s; sampled, not a proof; {why})."
+
+
+def _manifold_text(manifold: dict) -> str:
+    status, proof = manifold["status"], manifold["proof"]
+    if status == "certified" and proof == "symbolic":
+        sp_ = manifold["symbolic_proof"]
+        return (
+            f"Proposition 1: proven symbolically: V1dot on chi = chi_d is -|e| q(x) (1 - exp(-k|e|)) v_g(chi_d) with q(x) = {sp_['factor']} > 0 "
+            f"and v_g >= v_a - v_w > 0, so V1dot < 0 for {manifold['scope']}."
+        )
+    sym = manifold["symbolic_proof"]
+    sym_text = f"the symbolic proof is {sym['status']} ({sym.get('reason', '')})"
+    if status == "certified":
+        cert = manifold["certificate"]
+        return f"Proposition 1: certified with interval arithmetic ({cert['boxes']} boxes) on {manifold['scope']}; {sym_text}."
+    if status == "counterexample" and manifold["violations"]:
+        return f"Proposition 1: counterexample: V1dot > 0 on the manifold at {manifold['violations']} of {manifold['samples']} samples."
+    if status == "counterexample":
+        return f"Proposition 1: counterexample: the interval certificate proves V1dot > 0 at a point of the box; {sym_text}."
+    if status == "undecided":
+        return (
+            f"Proposition 1: undecided: the interval certificate spent its budget ({manifold['certificate']['boxes']} boxes); {sym_text}."
+        )
+    return f"Proposition 1: no violation in {manifold['samples']} samples (max V1dot = {manifold['max_vdot']:.3g}; sampled, not a proof); {sym_text}."
+
+
+def _cascade_text(cascade: dict) -> str:
+    if cascade["status"] != "certified":
+        return f"Convergence (the cascade argument): not proven here; it needs {cascade.get('reason', cascade['status'])}."
+    decay = cascade["decay_rate_in_layer_per_s"]
+    phase = (
+        f"chi~ enters the boundary layer |chi~| <= eps within {cascade['time_to_boundary_layer_s']:.4g} s and then decays exponentially at rate {decay:.4g} /s"
+        if decay is not None
+        else f"chi~ reaches 0 within {cascade['time_to_boundary_layer_s']:.4g} s and stays there"
+    )
+    return (
+        f"Proven (the cascade): {phase}; e^2 decreases whenever |e| > -ln(1 - c|chi~|)/k with c = {cascade['iss_constant_per_rad']:.4g} /rad "
+        f"(an ISS gain of the e-subsystem), and |chi~| < 1/c = {cascade['chi_tilde_iss_threshold_rad']:.4g} rad from "
+        f"t = {cascade['time_to_iss_region_s']:.4g} s on; so e -> 0 and chi~ -> 0 from every start ({cascade['scope']})."
+    )
+
+
 __all__ = ["VerificationResult", "verdict_text"]
-
-
-def _region_text(region: dict) -> str:
-    """``c = LEVEL (limited by ...)``, or why there is no level (a box that does not contain e = 0)."""
-    if region.get("c") is None:
-        return f"none ({region.get('limited_by', 'the box does not contain e = 0')})"
-    return f"c = {region['c']:.6g} ({region.get('limited_by')})"

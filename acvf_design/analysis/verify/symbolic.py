@@ -17,12 +17,16 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
-from acvf_design.analysis.interval import IntervalDomainError, IntervalUnsupported, interval, interval_eval, lower, prove_negative, upper
-from acvf_design.analysis.verify.common import STATUS_CERTIFIED
+from acvf_design.analysis.branch_and_bound import PROOF_CERTIFIED, PROOF_REFUTED, prove_negative
+from acvf_design.analysis.interval import METHOD as INTERVAL_METHOD
+from acvf_design.analysis.interval import IntervalDomainError, IntervalUnsupported, interval, interval_eval, lower, upper
+from acvf_design.analysis.verify.common import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, STATUS_NOT_ATTEMPTED, STATUS_UNDECIDED
+from acvf_design.analysis.verify.evaluate import rate_correction, require_static_model, turn_limited
 from acvf_design.errors import ParameterError
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.base import sat
-from acvf_design.laws.derive import Derivation
+from acvf_design.laws.derive import MU, Derivation
+from acvf_design.sim.closed_loop import SymbolicNamespace
 from acvf_design.sim.model import Model, ground_speed
 
 #: The error e as a coordinate of the box (``y = f(x) - e_box``).
@@ -73,11 +77,23 @@ def manifold_expression(derivation: Derivation, model: Model) -> sp.Expr:
 
 
 def composite_expression(derivation: Derivation, model: Model) -> sp.Expr:
-    """The composite V̇ as an expression in x, ``e_box``, chi and the gains (μ included)."""
+    """The composite V̇ as an expression in x, ``e_box``, chi and the gains (μ included).
+
+    With a turn limit in the model (``a_max``, ``bank_limit``) the realised course rate's difference
+    from the commanded one is added (:func:`~acvf_design.analysis.verify.evaluate.rate_correction`).
+    """
     require_explicit(derivation)
+    require_static_model(model)
     wind_x, wind_y = model.wind
     v_g = ground_speed(S.chi, sp.Float(model.airspeed), sp.Float(wind_x), sp.Float(wind_y), xp=sp)
-    return _on_box(derivation.analysis.expression("vdot"), derivation).xreplace({S.v_g: v_g})
+    vdot = derivation.analysis.expression("vdot")
+    if turn_limited(model):
+        law = derivation.law
+        assert isinstance(law, SlidingModeLaw)
+        chi_c = derivation.program.expression("chi_c")
+        delta = rate_correction(model, S.chi, chi_c, law.param_symbol("alpha"), S.v_g, SymbolicNamespace)
+        vdot = vdot + MU.symbol * derivation.analysis.expression("chi_tilde") * delta
+    return _on_box(vdot, derivation).xreplace({S.v_g: v_g})
 
 
 def param_symbols(derivation: Derivation, params: Mapping[str, float]) -> dict[sp.Symbol, float]:
@@ -103,7 +119,8 @@ class ManifoldCertificate:
     Attributes
     ----------
     status
-        ``"certified"``, ``"refuted"``, ``"undecided"`` or ``"not attempted: ..."``.
+        ``certified``, ``counterexample`` (a point where V̇₁ > 0 is proven), ``undecided`` or
+        ``not_attempted`` (:class:`~acvf_design.analysis.verify.common.Status` values; ``reason`` says why).
     e_min
         Smallest |e| (m) of the certified region.
     boxes
@@ -116,15 +133,23 @@ class ManifoldCertificate:
     e_min: float
     boxes: int
     regions: list[dict[str, Any]] = field(default_factory=list)
+    reason: str | None = None
 
-    METHOD = "mpmath.iv interval branch-and-bound over (x, e)"
+    METHOD = f"{INTERVAL_METHOD}: branch-and-bound over (x, e)"
 
     def __repr__(self) -> str:
         return f"ManifoldCertificate({self.status!r}, |e| >= {self.e_min:g} m, {self.boxes} boxes)"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
-        return {"e_min": self.e_min, "method": self.METHOD, "regions": self.regions, "status": self.status, "boxes": self.boxes}
+        return {
+            "e_min": self.e_min,
+            "method": self.METHOD,
+            "regions": self.regions,
+            "status": self.status,
+            "reason": self.reason,
+            "boxes": self.boxes,
+        }
 
 
 class IntervalCertificate:
@@ -153,11 +178,11 @@ class IntervalCertificate:
         if box.e[0] < -e_min:
             e_ranges.append((box.e[0], min(-e_min, box.e[1])))
         if not e_ranges:
-            return ManifoldCertificate("not attempted: the box has no |e| >= e_min", e_min, 0)
+            return ManifoldCertificate(STATUS_NOT_ATTEMPTED, e_min, 0, reason="the box has no |e| >= e_min")
         try:
             expr = manifold_expression(self.derivation, self.model)
         except ParameterError as exc:
-            return ManifoldCertificate(f"not attempted: {exc}", e_min, 0)
+            return ManifoldCertificate(STATUS_NOT_ATTEMPTED, e_min, 0, reason=str(exc))
         constants = param_symbols(self.derivation, self.params)
         regions: list[dict[str, Any]] = []
         statuses, total = [], 0
@@ -165,16 +190,16 @@ class IntervalCertificate:
             try:
                 proof = prove_negative(expr, [S.x, E_BOX], [box.x, e_range], constants, max_boxes=self.max_boxes)
             except IntervalUnsupported as exc:
-                return ManifoldCertificate(f"not attempted: {exc}", e_min, total, regions)
+                return ManifoldCertificate(STATUS_NOT_ATTEMPTED, e_min, total, regions, reason=str(exc))
             total += proof.boxes
             statuses.append(proof.status)
             regions.append({"x": list(box.x), "e": list(e_range), **proof.to_dict()})
-        if all(s == "certified" for s in statuses):
+        if all(s == PROOF_CERTIFIED for s in statuses):
             status = STATUS_CERTIFIED
-        elif "refuted" in statuses:
-            status = "refuted"
+        elif PROOF_REFUTED in statuses:
+            status = STATUS_COUNTEREXAMPLE
         else:
-            status = "undecided"
+            status = STATUS_UNDECIDED
         return ManifoldCertificate(status, e_min, total, regions)
 
 
@@ -183,8 +208,8 @@ def certify_manifold(
 ) -> dict[str, Any]:
     """Interval branch-and-bound proof that V̇₁ < 0 on χ = χ_d for every x in the box and ``e_min <= |e|`` in the box.
 
-    Returns a JSON-ready dict with ``status`` ("certified", "refuted", "undecided" or
-    "not attempted: ..."), the sub-regions and their proof statistics.
+    Returns a JSON-ready dict with ``status`` (certified, counterexample, undecided or not_attempted with a
+    ``reason``), the sub-regions and their proof statistics.
     """
     return IntervalCertificate(derivation, params, model, box, e_min, max_boxes).finish().to_dict()
 
