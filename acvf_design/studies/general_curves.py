@@ -11,7 +11,7 @@ true distance -- and for the parametric figure-eight it is the signed distance t
 The prototype measured the true distance (a KD-tree on 400,000 curve points), so its settling times
 are a sanity range, not a target.
 
-:func:`curve_checks` adds what is not simulation: the minimum-effort bound beside the proposed law on the
+:func:`curve_checks` adds what is not simulation: the best-found minimum effort (a local optimum of the OCP) beside the proposed law on the
 circle and the ellipse (settle-by = the law's settling time, same 30 s effort), the verification verdicts
 (φ²/2 on the three implicit curves, e²/2 on the figure-eight, the guard regions excluded and named, the
 normalised e²/2 shown growing near the Cassini saddle) and the baselines flown on the curve scenarios.
@@ -56,7 +56,7 @@ def general_curves(
 ) -> StudyResult:
     """General curves: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight, and the checks on curves.
 
-    The bound uses :func:`~acvf_design.studies.ocp_gap.default_intervals` shooting intervals (750 over 30 s), as the report.
+    The best-found effort uses :func:`~acvf_design.studies.ocp_gap.default_intervals` shooting intervals (750 over 30 s), as the report.
 
     Parameters
     ----------
@@ -66,7 +66,7 @@ def general_curves(
     directions
         ``"ccw"`` and/or ``"cw"``.
     checks
-        Add :func:`curve_checks` (the bound, the verification verdicts and, with ``baselines``, the baselines).
+        Add :func:`curve_checks` (the best-found effort, the verification verdicts and, with ``baselines``, the baselines).
     samples
         Sobol samples of each verification check.
     """
