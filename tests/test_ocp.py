@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import time
+from collections import OrderedDict
 
 import numpy as np
 import pytest
@@ -11,11 +14,16 @@ import pytest
 from acvf_design.analysis.ocp import (
     REPLAY_BAND_TOLERANCE,
     OcpProblem,
+    SolveOutcome,
+    StoppingRule,
     Transcription,
     law_runs,
+    multistart_benchmark,
     ocp_benchmark,
     solve_ocp,
 )
+from acvf_design.analysis.ocp.pool import WorkerPool, _solve_task, resolve_jobs
+from acvf_design.analysis.ocp.stopping import best_index
 from acvf_design.commands.cli import main
 from acvf_design.errors import InfeasibleError, ParameterError
 from acvf_design.paths import parse_path
@@ -372,3 +380,173 @@ def test_parametric_path_adds_a_closest_point_parameter_per_node():
     e, chi_t = tr.path_values(states)
     np.testing.assert_allclose(e, radius - 50.0, atol=1e-9)
     assert Transcription(parse_path(TABLE1_PATH), TABLE1_MODEL, 15.0, 150).unpack_curve(w) is None
+
+
+# --- the multi-start: stopping rule, order, processes -------------------------------------------------
+
+
+def _outcome(label, objective, success=True):
+    return SolveOutcome(label, "Solve_Succeeded" if success else "Maximum_Iterations_Exceeded", success, objective, 10, 0.1, 0.0)
+
+
+def test_stopping_rule_counts_laws_not_copies_and_asks_more_once_optima_differ():
+    rule = StoppingRule(agreement=3, agreement_several_optima=5, rtol=1e-6, min_starts=4)
+    same = [_outcome("a", 100.0), _outcome("a+perturbed#1", 100.0), _outcome("b", 100.00001), _outcome("c", 50.0, success=False)]
+    assert rule.agreeing_families(same) == 2  # a and its copy are one law
+    assert not rule.met(same)
+    agreed = [*same, _outcome("d", 100.0 - 1e-5)]
+    assert rule.agreeing_families(agreed) == 3 and rule.met(agreed)
+    assert not rule.met(agreed[:3] + [_outcome("d", 100.0)][:0])  # fewer than min_starts: never
+    # A converged start at a worse local optimum: the best must now be reached by 5 laws.
+    rough = [*agreed, _outcome("e", 130.0)]
+    assert rule.several_optima(rough) and rule.required(rough) == 5 and not rule.met(rough)
+    assert rule.met([*rough, _outcome("f", 100.0), _outcome("g", 100.0)])
+    # Ties go to the earliest start; nothing converged is no best.
+    assert best_index([_outcome("a", 7.0), _outcome("b", 7.0), _outcome("c", 7.5)]) == 0
+    assert best_index([_outcome("a", 7.0, success=False)]) is None
+    assert "3 different laws" in rule.describe() and "5 once" in rule.describe()
+    for bad in ({"agreement": 0}, {"agreement": 3, "agreement_several_optima": 2}, {"min_starts": 0}, {"rtol": -1.0}):
+        with pytest.raises(ParameterError):
+            StoppingRule(**bad)
+
+
+class _ScrambledPool:
+    """Solves in this process, as a worker would (from the packed description), but answers last-in first-out."""
+
+    def __init__(self, processes):
+        self.processes = processes
+        self.cache = OrderedDict()
+        self.pending = []
+        self.answered = []
+
+    def prepare(self, description):
+        pass
+
+    def idle(self):
+        return self.processes - len(self.pending)
+
+    def solve(self, description, w0, bounds, label):
+        key, data = description
+        task_id = len(self.answered) + len(self.pending)
+        self.pending.append((task_id, _solve_task(self.cache, (key, data, w0, bounds, label))))
+        return task_id
+
+    def results(self):
+        task_id, outcome = self.pending.pop()  # the newest first
+        self.answered.append(task_id)
+        return [(task_id, True, outcome)]
+
+    def forget(self):
+        self.pending.clear()
+
+
+#: Non-convex cases: from each, some start converges to a clearly worse local optimum than the best.
+#: "facing-away" starts Table I's vehicle facing away from the path (npfg's run leads to a worse optimum);
+#: "worse-first" plans that start first; "sinusoid" is a steeper, faster sinusoid from Table I's start,
+#: where most laws' runs lead to optima ten times worse than the best.
+NONCONVEX = {
+    "facing-away": ("10*sin(0.05*x)", (-100.0, -20.0, math.radians(-90.0)), 4.25, ["proposed", "nelson", "lqr", "arcsine", "npfg"], 1),
+    "worse-first": ("10*sin(0.05*x)", (-100.0, -20.0, math.radians(-90.0)), 4.25, ["npfg", "proposed", "nelson", "lqr"], 1),
+    "sinusoid": ("30*sin(0.1*x)", (-100.0, -20.0, math.radians(90.0)), 8.0, ["proposed", "nelson", "arcsine", "lqr", "gvf"], 0),
+}
+
+
+@pytest.fixture(scope="module")
+def nonconvex_runs():
+    """Each case's law runs, each law flown once per path and start (5 ms steps)."""
+    flown = {}
+    for path, start, _, laws, _ in NONCONVEX.values():
+        have = flown.setdefault((path, start), {})
+        missing = [law for law in laws if law not in have]
+        have.update({run.law: run for run in law_runs(path, start, TABLE1_MODEL, 15.0, missing, dt=5e-3)})
+    return {name: [flown[path, start][law] for law in laws] for name, (path, start, _, laws, _) in NONCONVEX.items()}
+
+
+def _nonconvex(name, runs, **kwargs):
+    path, start, settle_by, _, perturbations = NONCONVEX[name]
+    problem = OcpProblem(path, settle_by, start, TABLE1_MODEL, 15.0, 60)
+    return solve_ocp(problem, runs=runs[name], perturbations=perturbations, refine=False, **kwargs)
+
+
+@pytest.mark.parametrize("name", list(NONCONVEX))
+def test_early_stopped_parallel_multistart_finds_the_full_multistarts_best(name, nonconvex_runs):
+    full = _nonconvex(name, nonconvex_runs, stopping=None)
+    assert full.starts_run == full.starts_planned and full.stopping_rule == "every planned start (no early stop)"
+    converged = [s.objective for s in full.starts if s.success]
+    assert max(converged) > 1.05 * full.effort_best_found  # the case is non-convex: a start stopped clearly worse
+    parallel = _nonconvex(name, nonconvex_runs, jobs=2)
+    assert parallel.jobs == 2 and parallel.starts_run <= parallel.starts_planned == full.starts_planned
+    assert parallel.effort_best_found == pytest.approx(full.effort_best_found, rel=1e-6)
+    assert "different laws" in parallel.stopping_rule and parallel.multistart_wall_time_s > 0
+    # The processes change nothing: the parallel run's starts are the first of the full plan's, solved alike.
+    n = parallel.starts_run
+    assert [(s.label, s.objective) for s in parallel.starts] == [(s.label, s.objective) for s in full.starts[:n]]
+    if parallel.best_start in {s.label for s in full.starts[:n]}:
+        assert parallel.best_start == min(full.starts[:n], key=lambda s: s.objective if s.success else math.inf).label
+    d = parallel.to_dict()
+    assert (d["starts_run"], d["starts_planned"]) == (parallel.starts_run, parallel.starts_planned)
+    assert d["stopping_rule"] == parallel.stopping_rule
+
+
+def test_result_does_not_depend_on_the_order_starts_finish_in(nonconvex_runs, monkeypatch):
+    from acvf_design.analysis.ocp import multistart
+
+    sequential = _nonconvex("facing-away", nonconvex_runs, jobs=1)
+    assert sequential.starts_run < sequential.starts_planned  # it stopped early: the order could matter
+    pool = _ScrambledPool(3)
+    monkeypatch.setattr(multistart, "worker_pool", lambda processes: pool)
+    scrambled = _nonconvex("facing-away", nonconvex_runs, jobs=3)
+    assert pool.answered != sorted(pool.answered)  # the starts did finish out of order
+    assert [(s.label, s.objective) for s in scrambled.starts] == [(s.label, s.objective) for s in sequential.starts]
+    assert (scrambled.effort_best_found, scrambled.best_start) == (sequential.effort_best_found, sequential.best_start)
+
+
+def test_worker_pool_reports_a_dead_worker_and_carries_on():
+    pool = WorkerPool(1)
+    try:
+        pool.call(os._exit, 3)
+        ((_, ok, why),) = pool.results()
+        assert not ok and "died" in why and "3" in why
+        task = pool.call(math.hypot, 3.0, 4.0)
+        assert pool.results() == [(task, True, 5.0)]
+        task = pool.call(math.sqrt, -1.0)
+        ((got, ok, why),) = pool.results()
+        assert got == task and not ok and why.startswith("ValueError")
+        # A task nobody needs any more is stopped, not waited for: the worker is free long before 60 s.
+        pool.call(time.sleep, 60.0)
+        t0 = time.perf_counter()
+        pool.forget()
+        assert pool.results() == [] and pool.idle() == 1
+        assert time.perf_counter() - t0 < 30.0
+    finally:
+        pool.close()
+    with pytest.raises(ParameterError, match="jobs"):
+        resolve_jobs(-1)
+    assert resolve_jobs(0) >= 1 and resolve_jobs(3) == 3
+
+
+def test_cli_ocp_all_starts_agrees_with_the_early_stop(capsys):
+    base = ["ocp", "--settle-by", "4.25", "--laws", "proposed,nelson,lqr,arcsine", "--intervals", "60", "--no-refine", "--dt", "0.005"]
+    assert main([*base, "--jobs", "2", "--json"]) == 0
+    stopped = _strict_json(capsys.readouterr().out)
+    assert main([*base, "--jobs", "1", "--all-starts", "--json"]) == 0
+    full = _strict_json(capsys.readouterr().out)
+    assert full["starts_run"] == full["starts_planned"] == 8 and len(full["starts"]) == 8
+    assert stopped["jobs"] == 2 and stopped["starts_planned"] == 8 and stopped["starts_run"] == len(stopped["starts"]) <= 8
+    assert stopped["effort_best_found"] == pytest.approx(full["effort_best_found"], rel=1e-6)
+    assert main([*base, "--jobs", "-1", "--json"]) == 2
+    assert "jobs" in capsys.readouterr().err
+
+
+def test_multistart_benchmark_reports_wall_time_in_single_solves():
+    b = multistart_benchmark(intervals=60, jobs=2, repeats=1, dt=0.01, laws=["proposed", "nelson", "lqr"])
+    variants = {"sequential_all_starts", "sequential_stopped", "parallel_stopped_cold", "parallel_stopped", "parallel_stopped_warm"}
+    assert set(b["variants"]) == variants
+    assert b["one_solve_s"] > 0 and b["same_best"]
+    full = b["variants"]["sequential_all_starts"]
+    for v in b["variants"].values():
+        assert v["ratio_to_one_solve"] == pytest.approx(v["wall_s"] / b["one_solve_s"])
+        assert v["starts_run"] <= v["starts_planned"] == full["starts_planned"] == full["starts_run"]
+        assert v["meets_goal"] == (v["ratio_to_one_solve"] <= b["goal_ratio"])
+        assert v["multistart_wall_s"] <= v["wall_s"]
+    json.dumps(b, allow_nan=False)

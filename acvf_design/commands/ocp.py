@@ -1,4 +1,4 @@
-"""``acvf ocp``: the minimum-effort bound for settling by a given time, beside every law's effort."""
+"""``acvf ocp``: the best-found minimum effort for settling by a given time, beside every law's effort."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from acvf_design.commands.common import (
     AirspeedOption,
     AlphaOption,
     AmaxOption,
+    BankLimitOption,
     DirectionOption,
     DurationOption,
     EpsOption,
@@ -20,6 +21,7 @@ from acvf_design.commands.common import (
     LawOption,
     ParamOption,
     PathOption,
+    RollTauOption,
     StartOption,
     StepOption,
     WindOption,
@@ -46,6 +48,8 @@ LawsOption = Annotated[
     str | None, typer.Option("--laws", help="Comma-separated laws to warm-start from and compare (default: every registered law).")
 ]
 PlotOption = Annotated[Path | None, typer.Option("--plot", help="Write the optimum over the --law's run (PNG or SVG) here.")]
+JobsOption = Annotated[int, typer.Option("--jobs", help="Processes flying the laws and solving the starts (1: in turn; 0: one per core).")]
+AllStartsOption = Annotated[bool, typer.Option("--all-starts", help="Solve every planned start (no stop once the best is agreed on).")]
 
 
 def ocp(
@@ -63,12 +67,16 @@ def ocp(
     duration: DurationOption = None,
     dt: StepOption = 1e-3,
     a_max: AmaxOption = None,
+    bank_limit: BankLimitOption = None,
+    roll_tau: RollTauOption = 0.0,
     settle_by: SettleByOption = None,
     intervals: IntervalsOption = 750,
     perturbations: PerturbOption = 1,
     refine: RefineOption = True,
     laws: LawsOption = None,
     plot: PlotOption = None,
+    jobs: JobsOption = 0,
+    all_starts: AllStartsOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Minimum ∫a_u² dt over course-rate histories that settle within 0.2 m by --settle-by (CasADi + IPOPT).
@@ -81,7 +89,7 @@ def ocp(
 
     from tqdm import tqdm
 
-    from acvf_design.analysis.ocp import OcpProblem, check_request, law_runs, solve_ocp
+    from acvf_design.analysis.ocp import DEFAULT_STOPPING, OcpProblem, check_request, law_runs, solve_ocp
     from acvf_design.errors import ParameterError
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
@@ -90,7 +98,7 @@ def ocp(
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
     speed, wind_direction = parse_wind(wind)
-    model = Model.from_degrees(airspeed, speed, wind_direction, a_max)
+    model = Model.from_degrees(airspeed, speed, wind_direction, a_max, bank_limit_deg=bank_limit, roll_tau=roll_tau)
     start_state = parse_start(start)
     spec = parse_path(path, direction=direction)
     duration = spec.default_duration_s if duration is None else duration
@@ -98,14 +106,17 @@ def ocp(
     check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, start=start_state)
     if perturbations < 0:
         raise ParameterError(f"--perturbations must be >= 0, got {perturbations}")
-    runs = law_runs(spec, start_state, model, duration, _law_names(law, laws), {law: params}, dt)
+    runs = law_runs(spec, start_state, model, duration, _law_names(law, laws), {law: params}, dt, jobs=jobs)
     chosen = next(r for r in runs if r.law == law)
     if chosen.sim is None:
         raise ParameterError(f"law {law!r} failed on this scenario: {chosen.error}")
     problem = OcpProblem(spec, _settle_by(chosen, settle_by, duration), start_state, model, duration, intervals)
     show = sys.stderr.isatty() and not as_json
     with tqdm(desc="ocp starts", unit="start", disable=not show, leave=False) as bar:
-        result = solve_ocp(problem, runs=runs, perturbations=perturbations, refine=refine, progress=lambda label: bar.update(1))
+        stopping = None if all_starts else DEFAULT_STOPPING
+        result = solve_ocp(
+            problem, runs=runs, perturbations=perturbations, refine=refine, progress=lambda _: bar.update(1), jobs=jobs, stopping=stopping
+        )
     if plot is not None:
         _write_plot(plot, result, chosen.sim, law)
     payload = result.to_dict()
@@ -149,7 +160,7 @@ def _write_plot(plot: Path, result: OcpResult, sim: SimResult, law: str) -> None
 
 
 def _text(result: OcpResult, start: str, wind: str) -> str:
-    """The human-readable report: the bound, IPOPT, times, the 2N check, every law beside the bound, warnings."""
+    """The human-readable report: the best-found effort, IPOPT, times, the 2N check, every law beside it, warnings."""
     from acvf_design.analysis.ocp import BOUND_KIND
 
     problem = result.problem
@@ -157,7 +168,7 @@ def _text(result: OcpResult, start: str, wind: str) -> str:
     lines = [
         f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on path '{problem.spec.text}'"
         f" (start {start}, wind {wind}, {problem.horizon:g} s, N = {problem.intervals})",
-        f"  effort bound:  {result.effort_best_found:.2f} m²/s³  ({BOUND_KIND})",
+        f"  best found:    {result.effort_best_found:.2f} m²/s³  ({BOUND_KIND})",
         f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
         f"  time:          build {result.build_time_s:.3f} s, solve {result.solve_time_s:.2f} s over {len(result.starts)} starts",
     ]
@@ -167,7 +178,7 @@ def _text(result: OcpResult, start: str, wind: str) -> str:
             lines.append(f"  2N check:      N = {ref['intervals']}: {ref['bound']:.2f} ({100 * ref['rel_diff']:.3g} % apart)")
         else:
             lines.append(f"  2N check:      N = {ref['intervals']}: no solution ({ref['status']})")
-    lines.append(f"  {'law':<16}{'settling (s)':>14}{'effort':>12}{'effort/bound':>14}")
+    lines.append(f"  {'law':<16}{'settling (s)':>14}{'effort':>12}{'effort/best':>14}")
     for g in result.laws:
         settle = f"{g.settling_time_s:.3f}" if g.settling_time_s is not None else "not settled"
         flag = "" if g.settles_by_deadline else f"  (settles after {settle_by:.4g} s)" if g.settled else ""

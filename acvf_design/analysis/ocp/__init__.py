@@ -34,26 +34,32 @@ in the same step; IPOPT with the exact Hessian (:func:`ocp_benchmark` times it).
 
 The problem is non-convex, so it is solved from several warm starts — every registered law's
 closed-loop trajectory, plus rollouts of perturbed copies of their course-rate histories — and the best
-converged result is kept (:func:`solve_ocp`). That is the *best bound found*, a local optimum of the
-discretised problem, not a certified minimum. The discretisation is checked by solving again at ``2N``
+converged result is kept (:func:`solve_ocp`). The starts are solved in planned order, on one process or
+several (:mod:`.pool`, ``jobs``), until a stated rule is met (:class:`StoppingRule`: by default, once the
+best has been reached by the starts of 3 different laws); the result names the rule and how many of the
+planned starts it used, and is the same for any number of processes. That is the *best bound found*, a
+local optimum of the discretised problem, not a certified minimum. The discretisation is checked by solving again at ``2N``
 from the ``N`` solution (:func:`refine_solution`).
 
 Modules, in the order of the flow: :mod:`.problem` (the request), :mod:`.curves` (what a curve adds),
 :mod:`.solve` (one start), :mod:`.transcription` (the NLP), :mod:`.guesses` (warm starts),
 :mod:`.trajectory` (the replay), :mod:`.checks` (curve checks), :mod:`.result`, :mod:`.multistart`
-(:func:`solve_ocp`) and :mod:`.benchmark`.
+(:func:`solve_ocp`), :mod:`.stopping` (the rule), :mod:`.schedule` (the plan, run in order), :mod:`.pool`
+(worker processes) and :mod:`.benchmark`.
 """
 
 from __future__ import annotations
 
-from acvf_design.analysis.ocp.benchmark import ocp_benchmark
+from acvf_design.analysis.ocp.benchmark import multistart_benchmark, ocp_benchmark
 from acvf_design.analysis.ocp.checks import curve_checks
 from acvf_design.analysis.ocp.curves import CURVE_WINDOW
 from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
-from acvf_design.analysis.ocp.multistart import refine_solution, solve_ocp
+from acvf_design.analysis.ocp.multistart import DEFAULT_STOPPING, refine_solution, solve_ocp
+from acvf_design.analysis.ocp.pool import close_pool
 from acvf_design.analysis.ocp.problem import DEFAULT_INTERVALS, DEFAULT_MAX_ITER, OcpProblem, check_request
 from acvf_design.analysis.ocp.result import BOUND_KIND, LawGap, OcpResult, law_gaps
 from acvf_design.analysis.ocp.solve import MAX_VIOLATION, SUCCESS_STATUSES, SolveOutcome
+from acvf_design.analysis.ocp.stopping import StoppingRule
 from acvf_design.analysis.ocp.trajectory import REPLAY_BAND_TOLERANCE, replay
 from acvf_design.analysis.ocp.transcription import Transcription
 
@@ -62,6 +68,7 @@ __all__ = [
     "CURVE_WINDOW",
     "DEFAULT_INTERVALS",
     "DEFAULT_MAX_ITER",
+    "DEFAULT_STOPPING",
     "MAX_VIOLATION",
     "REPLAY_BAND_TOLERANCE",
     "SUCCESS_STATUSES",
@@ -70,12 +77,15 @@ __all__ = [
     "OcpProblem",
     "OcpResult",
     "SolveOutcome",
+    "StoppingRule",
     "Transcription",
     "check_request",
+    "close_pool",
     "curve_checks",
     "guess_from_history",
     "law_gaps",
     "law_runs",
+    "multistart_benchmark",
     "ocp_benchmark",
     "perturbed_guess",
     "refine_solution",

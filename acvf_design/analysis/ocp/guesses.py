@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from acvf_design.analysis.ocp.pool import bare_spec, resolve_jobs, worker_pool
 from acvf_design.analysis.ocp.transcription import Transcription
 from acvf_design.paths import parse_path
 from acvf_design.sim.model import Model
@@ -48,6 +49,7 @@ def law_runs(
     laws: Sequence[str] | None = None,
     params: Mapping[str, Mapping[str, float]] | None = None,
     dt: float = DEFAULT_DT,
+    jobs: int = 1,
 ) -> list[LawRun]:
     """Fly every law (default: every registered one) over the horizon; a law that fails is recorded, not raised.
 
@@ -57,23 +59,51 @@ def law_runs(
         Seconds flown; ``None`` takes the path's ``default_duration_s`` (15 s for ``y = f(x)``, 30 s for a curve).
     params
         Per-law parameters, ``{"proposed": {"k": 0.12}}``; laws not named fly their defaults.
+    jobs
+        Processes flying laws at once (the multi-start's worker pool, :mod:`.pool`); 1 flies them here, 0 one per core.
+        The runs come back in the laws' order either way.
     """
     from acvf_design.laws import law_names
+
+    path = parse_path(path) if isinstance(path, str) else path
+    if horizon is None:
+        horizon = float(path.default_duration_s)
+    names = list(laws) if laws is not None else law_names()
+    tasks = [(path, name, tuple(start), model, dict((params or {}).get(name, {})), float(horizon), dt) for name in names]
+    n_jobs = resolve_jobs(jobs)
+    if n_jobs == 1 or len(tasks) < 2:
+        return [fly_law(*task) for task in tasks]
+    pool = worker_pool(n_jobs)
+    bare = bare_spec(path)
+    tasks = [(bare, *task[1:]) for task in tasks]
+    runs: dict[int, LawRun] = {}
+    index_of: dict[int, int] = {}
+    try:
+        while len(runs) < len(tasks):
+            while pool.idle() and len(runs) + len(index_of) < len(tasks):
+                i = len(runs) + len(index_of)
+                index_of[pool.call(fly_law, *tasks[i])] = i
+            for task_id, ok, value in pool.results():
+                i = index_of.pop(task_id, None)
+                if i is not None:
+                    runs[i] = value if ok else LawRun(names[i], None, str(value))
+    finally:
+        pool.forget()
+    return [runs[i] for i in range(len(tasks))]
+
+
+def fly_law(
+    path: PathSpec, law: str, start: tuple[float, float, float], model: Model, params: dict[str, float], horizon: float, dt: float
+) -> LawRun:
+    """One law's run as a :class:`LawRun` (a failure recorded as ``"<Exception>: message"``, not raised)."""
     from acvf_design.sim.simulate import simulate
 
-    if horizon is None:
-        path = parse_path(path) if isinstance(path, str) else path
-        horizon = float(path.default_duration_s)
-    runs = []
-    for name in laws if laws is not None else law_names():
-        t0 = time.perf_counter()
-        try:
-            sim = simulate(path, name, tuple(start), model, dict((params or {}).get(name, {})), duration=horizon, dt=dt)
-        except Exception as exc:  # other engineers' laws may fail on some paths: skip them, say why
-            runs.append(LawRun(name, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0))
-            continue
-        runs.append(LawRun(name, sim, None, time.perf_counter() - t0))
-    return runs
+    t0 = time.perf_counter()
+    try:
+        sim = simulate(path, law, start, model, params, duration=horizon, dt=dt)
+    except Exception as exc:  # other engineers' laws may fail on some paths: skip them, say why
+        return LawRun(law, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0)
+    return LawRun(law, sim, None, time.perf_counter() - t0)
 
 
 def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> np.ndarray:

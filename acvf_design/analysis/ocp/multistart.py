@@ -1,7 +1,8 @@
-"""Solving from many starts: every law's run, perturbed copies of them, the best kept, the 2N check."""
+"""Solving from many starts: every law's run, perturbed copies of them, stopped by a rule, the best kept, the 2N check."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -9,14 +10,19 @@ import numpy as np
 
 from acvf_design.analysis.ocp.checks import curve_checks
 from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
+from acvf_design.analysis.ocp.pool import NlpDescription, resolve_jobs, worker_pool
 from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER, OcpProblem
 from acvf_design.analysis.ocp.result import OcpResult, law_gaps
+from acvf_design.analysis.ocp.schedule import Plan, run_plan
 from acvf_design.analysis.ocp.solve import SolveOutcome
+from acvf_design.analysis.ocp.stopping import PERTURBED_MARK, StoppingRule, best_index, describe
 from acvf_design.analysis.ocp.trajectory import replay
 from acvf_design.analysis.ocp.transcription import Transcription
 from acvf_design.errors import InfeasibleError, ParameterError
 
 Start = tuple[str, np.ndarray]
+#: The default stopping rule (:class:`StoppingRule`); ``stopping=None`` solves every planned start.
+DEFAULT_STOPPING = StoppingRule()
 
 
 def solve_ocp(
@@ -32,8 +38,15 @@ def solve_ocp(
     transcription: Transcription | None = None,
     max_iter: int = DEFAULT_MAX_ITER,
     progress: Callable[[str], None] | None = None,
+    jobs: int = 1,
+    stopping: StoppingRule | None = DEFAULT_STOPPING,
 ) -> OcpResult:
     """Solve the minimum-effort problem from every law's trajectory and perturbed copies; keep the best.
+
+    The starts are planned in order — every law that flew, ``extra_starts``, then ``perturbations``
+    copies of each law start — and solved until ``stopping`` says the best has been found often enough
+    (:class:`StoppingRule`: by default once 3 laws' starts agree on it), on ``jobs`` processes. The
+    result is that of the shortest prefix of the plan the rule accepts, the same for any ``jobs``.
 
     Parameters
     ----------
@@ -47,15 +60,21 @@ def solve_ocp(
         ``(label, w)`` decision vectors of this transcription's layout (e.g. a neighbour on a Pareto front).
     perturbations
         Perturbed copies of each law start (rollouts of its course rate plus seeded smooth noise),
-        solved after the unperturbed starts; skipped when none of those converged.
+        planned after the unperturbed starts; skipped when none of those converged.
     perturbation_scale
         Noise amplitude as a fraction of the start's RMS course rate.
     refine
         Solve again at ``2N`` from this solution and report the relative change.
     transcription
-        A prebuilt :class:`Transcription` of the same path, model, horizon and grid (reused across calls).
+        A prebuilt :class:`Transcription` of the same path, model, horizon and grid (reused across calls;
+        worker processes build their own from its path, model, grid and ``max_iter``).
     progress
-        Called with each start's label before it is solved.
+        Called with each start's label when it is handed out to be solved.
+    jobs
+        Processes solving starts at once: 1 solves them here, one after another; 0 takes one per core.
+        The workers are started once per process and kept (:mod:`.pool`).
+    stopping
+        When to stop before the end of the plan; ``None`` solves every planned start.
 
     Raises
     ------
@@ -64,25 +83,36 @@ def solve_ocp(
     """
     if perturbations < 0:
         raise ParameterError(f"perturbations must be >= 0, got {perturbations}")
+    n_jobs = resolve_jobs(jobs)
+    per_law = 1 + perturbations
+    planned = (len(runs) if runs is not None else len(laws) if laws is not None else 2) * per_law + len(extra_starts)
+    n_jobs = n_jobs if planned >= 2 else 1  # a single start gains nothing from other processes
+    pool = worker_pool(n_jobs) if n_jobs > 1 else None  # the workers start while the runs and the NLP are prepared
     if runs is None:
-        runs = law_runs(problem.spec, problem.start, problem.model, problem.horizon, laws, law_params)
+        runs = law_runs(problem.spec, problem.start, problem.model, problem.horizon, laws, law_params, jobs=n_jobs)
+    description = NlpDescription.of(problem, max_iter).packed() if pool is not None else None
+    if pool is not None and description is not None:
+        pool.prepare(description)  # the workers build their NLP while this process builds its own
     tr = _transcription_for(problem, transcription, max_iter)
     bounds = tr.bounds(problem.start, problem.settle_by, problem.band, problem.model.a_max)
     _check_start_is_defined(tr, problem)
     starts = _initial_starts(tr, problem, runs, extra_starts)
-    outcomes = [_solve(tr, w0, bounds, label, progress) for label, w0 in starts]
-    # Perturbed copies of the law starts, to escape poor local optima of a problem the law starts
-    # solved. Skipped when none of them converged (an infeasible request): each failing start costs
-    # seconds of restoration or the iteration limit, and the perturbed copies start from the same place.
     law_starts = [(label, w) for label, w in starts if any(label == r.law for r in runs)]
-    if any(o.success for o in outcomes):
-        outcomes += _perturbed_outcomes(tr, problem, law_starts, bounds, perturbations, perturbation_scale, seed, progress)
-    good = [o for o in outcomes if o.success]
-    if not good:
-        note = f"; {perturbations * len(law_starts)} perturbed start(s) not tried" if perturbations and law_starts else ""
+    plan = _plan(tr, problem, starts, law_starts, perturbations, perturbation_scale, seed)
+    t0 = time.perf_counter()
+    outcomes = run_plan(tr, plan, bounds, stopping, pool, description, progress)
+    wall = time.perf_counter() - t0
+    best = best_index(outcomes)
+    if best is None:
+        skipped = len(plan.labels) - len(outcomes)
+        note = f"; {skipped} perturbed start(s) not tried" if skipped and perturbations and law_starts else ""
         raise InfeasibleError(_infeasible_message(problem, outcomes, note))
-    best = min(good, key=lambda o: o.objective)  # type: ignore[arg-type, return-value]
-    return _result(tr, problem, runs, outcomes, best, refine, max_iter)
+    result = _result(tr, problem, runs, outcomes, outcomes[best], refine, max_iter)
+    result.stopping_rule = describe(stopping)
+    result.starts_planned = len(plan.labels)
+    result.jobs = n_jobs
+    result.multistart_wall_time_s = wall
+    return result
 
 
 def _transcription_for(problem: OcpProblem, transcription: Transcription | None, max_iter: int) -> Transcription:
@@ -116,34 +146,35 @@ def _initial_starts(tr: Transcription, problem: OcpProblem, runs: Sequence[LawRu
     return starts
 
 
-def _solve(
-    tr: Transcription, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str, progress: Callable[[str], None] | None
-) -> SolveOutcome:
-    if progress is not None:
-        progress(label)
-    return tr.solve(w0, bounds, label)
-
-
-def _perturbed_outcomes(
+def _plan(
     tr: Transcription,
     problem: OcpProblem,
+    starts: Sequence[Start],
     law_starts: Sequence[Start],
-    bounds: Mapping[str, np.ndarray],
     perturbations: int,
     scale: float,
     seed: int,
-    progress: Callable[[str], None] | None,
-) -> list[SolveOutcome]:
-    """``perturbations`` seeded copies of each law start (:func:`perturbed_guess`), solved in order."""
+) -> Plan:
+    """The initial starts, then ``perturbations`` seeded copies of each law start (:func:`perturbed_guess`).
+
+    The copies are rolled out when first asked for, in planned order, from one generator seeded with
+    ``seed``: the same vectors whichever process solves them, and none computed for a start never tried.
+    """
+    labels = [label for label, _ in starts]
+    copies = [(label, w) for label, w in law_starts for _ in range(perturbations)]
+    labels += [f"{label}{PERTURBED_MARK}{i % perturbations + 1}" for i, (label, _) in enumerate(copies)]
     rng = np.random.default_rng(seed)
-    outcomes = []
-    for label, w in law_starts:
-        for i in range(perturbations):
-            name = f"{label}+perturbed#{i + 1}"
-            if progress is not None:
-                progress(name)
-            outcomes.append(tr.solve(perturbed_guess(tr, problem.start, w, rng, scale), bounds, name))
-    return outcomes
+    expected = [len(starts)]  # the next copy's planned index
+
+    def guess(i: int) -> np.ndarray:
+        if i < len(starts):
+            return starts[i][1]
+        if i != expected[0]:
+            raise RuntimeError(f"perturbed start {i} asked for out of order (expected {expected[0]})")
+        expected[0] += 1
+        return perturbed_guess(tr, problem.start, copies[i - len(starts)][1], rng, scale)
+
+    return Plan(labels, len(starts), guess)
 
 
 def _infeasible_message(problem: OcpProblem, outcomes: Sequence[SolveOutcome], note: str = "") -> str:
