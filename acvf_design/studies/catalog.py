@@ -11,11 +11,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from acvf_design.studies import general_curves, ocp_gap, reproduce, sensitivity, sixdof
+from acvf_design.studies import general_curves, montecarlo_laws, ocp_gap, reproduce, sensitivity, sixdof, tuned
 from acvf_design.studies.registry import STUDIES, StudyResult, write_study
 
 #: The modules whose studies are registered (imported above for that).
-STUDY_MODULES = (reproduce, sensitivity, ocp_gap, general_curves, sixdof)
+STUDY_MODULES = (reproduce, sensitivity, ocp_gap, general_curves, sixdof, tuned, montecarlo_laws)
 
 
 def study_names() -> list[str]:

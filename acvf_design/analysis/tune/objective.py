@@ -1,0 +1,262 @@
+"""What a set of gains costs: every candidate flown on every scenario of the set in ONE batch, then scored.
+
+A candidate's cost on one scenario (start x wind) is its control effort ∫a_u² dt (plus
+``weight_settling`` x settling time, when asked) if it is *feasible* there — settled (|e| <= 0.2 m from
+then to the end of the horizon) by ``settle_by`` less a small margin, with its bank never beyond the
+limit — and ``PENALTY x (1 + violation)`` otherwise. The violation is a continuous measure (how late it
+settles, how far off the path it ends, how far beyond the bank limit it goes, each relative), so every
+feasible candidate beats every infeasible one and among infeasible ones the optimiser is pulled toward
+feasibility (a penalty form of Deb's feasibility rules that a population method can rank). The costs of
+the scenarios are combined by their worst (``robust="worst"``) or their mean.
+
+The bank of a run is the batch metric ``peak_bank_deg`` where the model reports it; otherwise it is
+bounded from the peak lateral acceleration, φ <= atan(peak|a_u| / (g cos(χ − ψ)_min)) with
+cos(χ − ψ)_min = sqrt(v_a² − v_w²)/v_a, an upper bound (so "within the limit" is never overstated).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from acvf_design.errors import ParameterError
+from acvf_design.laws.derive import Derivation
+from acvf_design.sim.metrics import SETTLING_BAND, Metrics
+from acvf_design.sim.model import GRAVITY, Model
+
+#: Cost of an infeasible scenario is PENALTY x (1 + violation); any feasible effort is capped below it.
+PENALTY = 1.0e6
+#: Tolerance of the bank constraint (radians; see :class:`TuneProblem`).
+BANK_TOLERANCE = math.radians(0.01)
+#: Ways of combining the scenarios' costs.
+ROBUST = ("worst", "mean")
+
+
+@dataclass(frozen=True)
+class TuneCase:
+    """One scenario of the set: a start ``(x, y, chi)`` (chi in radians) and a steady wind (m/s, radians toward)."""
+
+    start: tuple[float, float, float]
+    wind_speed: float
+    wind_direction: float
+
+    @property
+    def wind(self) -> tuple[float, float]:
+        """(w_x, w_y) in m/s."""
+        return self.wind_speed * math.cos(self.wind_direction), self.wind_speed * math.sin(self.wind_direction)
+
+    def model(self, base: Model) -> Model:
+        """``base`` (airspeed and limits) with this case's wind."""
+        return Model(base.airspeed, self.wind_speed, self.wind_direction, base.a_max, base.bank_limit, base.roll_tau)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (degrees, as on the command line)."""
+        x, y, chi = self.start
+        return {
+            "start": {"x": x, "y": y, "chi_deg": round(math.degrees(chi), 9)},
+            "wind": {"speed": self.wind_speed, "direction_deg": round(math.degrees(self.wind_direction), 9)},
+        }
+
+
+def scenario_set(starts: Sequence[Sequence[float]], winds: Sequence[tuple[float, float]]) -> list[TuneCase]:
+    """Every start with every wind: ``starts`` as (x, y, chi rad), ``winds`` as (speed m/s, direction rad)."""
+    if not starts or not winds:
+        raise ParameterError("a scenario set needs at least one start and one wind")
+    return [TuneCase(tuple(float(v) for v in s), float(w[0]), float(w[1])) for s in starts for w in winds]  # type: ignore[arg-type]
+
+
+@dataclass
+class TuneProblem:
+    """What is tuned and what a candidate must do.
+
+    Attributes
+    ----------
+    derivation
+        The law derived on the path.
+    cases
+        The scenario set.
+    model
+        Airspeed and the vehicle's limits (``bank_limit``, ``roll_tau``, ``a_max``); each case sets the wind.
+    settle_by
+        A feasible run settles (|e| <= 0.2 m to the end of the horizon) by this time (s).
+    bank_limit
+        A feasible run never banks beyond this (radians); ``None``: no bank constraint.
+    duration, dt
+        Horizon and RK4 step of the runs (s).
+    robust
+        ``"worst"`` or ``"mean"`` over the scenarios.
+    weight_settling
+        Cost per second of settling time added to the effort (m²/s⁴; 0: effort only).
+    settle_margin
+        The settling constraint is ``t_s <= settle_by - settle_margin`` (s): room for the change of step
+        between tuning and the check at the simulator's step.
+    bank_tolerance
+        The bank constraint is ``peak <= bank_limit + bank_tolerance`` (radians): the recorded bank is that of
+        the RK4 step's average course rate, which can pass a limit every stage keeps by ~1e-3 degrees.
+    """
+
+    derivation: Derivation
+    cases: list[TuneCase]
+    model: Model
+    settle_by: float
+    bank_limit: float | None
+    duration: float
+    dt: float
+    robust: str = "worst"
+    weight_settling: float = 0.0
+    settle_margin: float = 0.0
+    bank_tolerance: float = BANK_TOLERANCE
+    fixed_params: dict[str, float] = field(default_factory=dict)
+    #: Batch backend: ``"compiled"`` where the law can run on the compiled kernel (set on construction), else ``"numpy"``.
+    backend: str = field(default="", repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.backend:
+            self.backend = batch_backend(self.derivation)
+        if self.robust not in ROBUST:
+            raise ParameterError(f"--robust must be one of {', '.join(ROBUST)}, got {self.robust!r}")
+        if not (math.isfinite(self.settle_by) and 0 < self.settle_by <= self.duration):
+            raise ParameterError(f"settle-by time must be in (0, {self.duration:g}] s (the horizon), got {self.settle_by:g}")
+        if self.bank_limit is not None and not (0 < self.bank_limit < math.pi / 2):
+            raise ParameterError(f"bank limit must be between 0 and 90 degrees, got {math.degrees(self.bank_limit):g}")
+        if not (math.isfinite(self.weight_settling) and self.weight_settling >= 0):
+            raise ParameterError(f"settling-time weight must be non-negative, got {self.weight_settling:g}")
+        for case in self.cases:
+            if case.wind_speed >= self.model.airspeed:
+                raise ParameterError(f"wind {case.wind_speed:g} m/s is at or above the airspeed {self.model.airspeed:g} m/s")
+
+
+@dataclass
+class Evaluation:
+    """Metrics of ``m`` candidates on ``s`` scenarios (arrays of shape ``(m, s)``) and their costs (shape ``(m,)``)."""
+
+    settled: np.ndarray
+    settling_time: np.ndarray
+    effort: np.ndarray
+    peak_accel: np.ndarray
+    peak_bank: np.ndarray
+    final_error: np.ndarray
+    feasible: np.ndarray
+    violation: np.ndarray
+    scenario_cost: np.ndarray
+    cost: np.ndarray
+    bank_source: str
+
+
+def batch_backend(derivation: Derivation) -> str:
+    """``"compiled"`` where the compiled batched kernel can run the law (a stateless program), else ``"numpy"``.
+
+    A tuning batch is small (a population, a few scenarios), so ``"auto"`` would often stay on NumPy; the kernel is
+    built once (cached on disk) and pays for itself within the first generation.
+    """
+    from acvf_design.sim.closed_loop import Unsupported, check_supported
+
+    try:
+        check_supported(derivation)
+    except Unsupported:
+        return "numpy"
+    return "compiled"
+
+
+def run_batch(derivation: Derivation, backend: str, **kwargs: Any) -> Any:
+    """:func:`~acvf_design.sim.simulate.simulate_batch` on ``backend``; NumPy (with the usual one-line warning) where no compiler is found."""
+    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
+    from acvf_design.sim.simulate import simulate_batch
+
+    try:
+        return simulate_batch(derivation, backend=backend, **kwargs)
+    except CompilerUnavailable as exc:
+        warn_fallback(str(exc))
+        return simulate_batch(derivation, backend="numpy", **kwargs)
+
+
+def peak_bank(metrics: Metrics, case: TuneCase, airspeed: float) -> tuple[float, str]:
+    """Peak bank of a run (radians) and where it comes from (``"model"`` or ``"bound from peak |a_u|"``)."""
+    reported = getattr(metrics, "peak_bank_deg", None)
+    if reported is not None:
+        return math.radians(float(reported)), "model"
+    cos_min = math.sqrt(airspeed**2 - case.wind_speed**2) / airspeed
+    return math.atan(metrics.peak_accel / (GRAVITY * cos_min)), "bound from peak |a_u|"
+
+
+def simulate_candidates(problem: TuneProblem, gains: dict[str, np.ndarray], progress: Any = None) -> list[list[Metrics | None]]:
+    """Fly ``m`` candidates (``gains``: name -> array of m) on every case, as one batch of ``m x s`` runs."""
+    s = len(problem.cases)
+    m = int(np.size(next(iter(gains.values()))))
+    params: dict[str, Any] = {name: np.repeat(np.asarray(values, dtype=float).reshape(m), s) for name, values in gains.items()}
+    for name, value in problem.fixed_params.items():
+        params.setdefault(name, value)
+    starts = np.tile(np.array([c.start for c in problem.cases], dtype=float), (m, 1))
+    winds = np.array([c.wind for c in problem.cases], dtype=float)
+    wind = (np.tile(winds[:, 0], m), np.tile(winds[:, 1], m))
+    batch = run_batch(
+        problem.derivation,
+        problem.backend,
+        starts=starts,
+        model=problem.model,
+        params=params,
+        duration=problem.duration,
+        dt=problem.dt,
+        wind=wind,
+        progress=progress,
+    )
+    return [batch.metrics[i * s : (i + 1) * s] for i in range(m)]
+
+
+def evaluate(problem: TuneProblem, gains: dict[str, np.ndarray]) -> Evaluation:
+    """Fly and score ``m`` candidates (see the module docstring)."""
+    runs = simulate_candidates(problem, gains)
+    m, s = len(runs), len(problem.cases)
+    shape = (m, s)
+    settled = np.zeros(shape, dtype=bool)
+    t_s, effort, peak_a, bank, final = (np.full(shape, np.nan) for _ in range(5))
+    source = "none"
+    for i, row in enumerate(runs):
+        for j, metrics in enumerate(row):
+            if metrics is None:
+                continue
+            settled[i, j] = metrics.settled
+            t_s[i, j] = metrics.settling_time_s if metrics.settled and metrics.settling_time_s is not None else np.nan
+            effort[i, j] = metrics.control_effort
+            peak_a[i, j] = metrics.peak_accel
+            final[i, j] = abs(metrics.final_error_m)
+            bank[i, j], source = peak_bank(metrics, problem.cases[j], problem.model.airspeed)
+    violation = _violation(problem, settled, t_s, bank, final, failed=np.isnan(effort))
+    feasible = violation <= 0.0
+    capped = np.minimum(np.nan_to_num(effort, nan=PENALTY), 0.5 * PENALTY)
+    feasible_cost = capped + problem.weight_settling * np.nan_to_num(t_s, nan=problem.duration)
+    scenario_cost = np.where(feasible, feasible_cost, PENALTY * (1.0 + violation))
+    cost = scenario_cost.max(axis=1) if problem.robust == "worst" else scenario_cost.mean(axis=1)
+    return Evaluation(settled, t_s, effort, peak_a, bank, final, feasible, violation, scenario_cost, cost, source)
+
+
+def _violation(
+    problem: TuneProblem, settled: np.ndarray, t_s: np.ndarray, bank: np.ndarray, final: np.ndarray, failed: np.ndarray
+) -> np.ndarray:
+    """Relative constraint violation per run (0 where feasible): lateness, final error when unsettled, bank excess."""
+    target = problem.settle_by - problem.settle_margin
+    late = np.where(settled, np.maximum(np.nan_to_num(t_s, nan=0.0) - target, 0.0) / target, 0.0)
+    unsettled = np.where(settled, 0.0, 1.0 + (problem.duration - target) / target + np.log1p(np.nan_to_num(final, nan=1e6) / SETTLING_BAND))
+    over = np.zeros_like(late)
+    if problem.bank_limit is not None:
+        limit = problem.bank_limit + problem.bank_tolerance
+        over = np.maximum(np.nan_to_num(bank, nan=math.pi / 2) - limit, 0.0) / limit
+    return np.where(failed, 100.0, late + unsettled + over)
+
+
+__all__ = [
+    "BANK_TOLERANCE",
+    "PENALTY",
+    "ROBUST",
+    "Evaluation",
+    "TuneCase",
+    "TuneProblem",
+    "evaluate",
+    "peak_bank",
+    "scenario_set",
+    "simulate_candidates",
+]

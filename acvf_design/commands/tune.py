@@ -1,0 +1,161 @@
+"""``acvf tune``: design a law's gains by optimisation (least effort, settled by a time, bank within a limit)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from acvf_design.commands.common import (
+    AirspeedOption,
+    AmaxOption,
+    BankLimitOption,
+    DirectionOption,
+    DurationOption,
+    JsonOption,
+    LawOption,
+    PathOption,
+    RollTauOption,
+    emit,
+    parse_numbers,
+    parse_start,
+    parse_wind,
+)
+
+ORDER = 45
+
+StartsOption = Annotated[
+    list[str] | None,
+    typer.Option("--start", help="Start X,Y,CHI_DEG (repeatable: every start is flown in every wind); default -100,-20,90."),
+]
+WindsOption = Annotated[
+    list[str] | None,
+    typer.Option("--wind", help="Steady wind SPEED,DIR_DEG, toward DIR (repeatable: the scenario set is starts x winds); default 5,30."),
+]
+
+
+def tune(
+    path: PathOption = "10*sin(0.05*x)",
+    direction: DirectionOption = None,
+    law: LawOption = "proposed",
+    start: StartsOption = None,
+    wind: WindsOption = None,
+    airspeed: AirspeedOption = 10.0,
+    settle_by: Annotated[
+        float, typer.Option("--settle-by", help="Every scenario must settle (|e| <= 0.2 m to the end) by this time (s).")
+    ] = 6.0,
+    bank_limit: BankLimitOption = None,
+    roll_tau: RollTauOption = 0.0,
+    a_max: AmaxOption = None,
+    robust: Annotated[
+        str, typer.Option("--robust", help="Combine the scenarios by their worst cost or their mean: worst | mean.")
+    ] = "worst",
+    weight_settling: Annotated[
+        float, typer.Option("--weight-settling", help="Add this many m²/s³ per second of settling time to the effort (default 0).")
+    ] = 0.0,
+    duration: DurationOption = None,
+    dt: Annotated[float, typer.Option("--dt", help="RK4 step of the tuning runs (s); the result is checked at --check-dt.")] = 2e-3,
+    check_dt: Annotated[float, typer.Option("--check-dt", help="RK4 step of the check runs (s): acvf simulate's default.")] = 1e-3,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the optimiser (the same seed gives the same gains).")] = 0,
+    popsize: Annotated[int, typer.Option("--popsize", help="Population per tuned gain (differential evolution).")] = 10,
+    maxiter: Annotated[int, typer.Option("--maxiter", help="Generations at most.")] = 40,
+    tol: Annotated[float, typer.Option("--tol", help="Relative convergence tolerance of the population's costs.")] = 1e-3,
+    bounds: Annotated[
+        list[str] | None, typer.Option("--bounds", help="Search bounds NAME=LOW:HIGH of a gain (repeatable); default the law's.")
+    ] = None,
+    gains: Annotated[
+        str | None, typer.Option("--gains", help="Tune only these gains (comma-separated); the rest keep their defaults.")
+    ] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (history and per-scenario metrics) here.")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Tune a law's gains: least effort ∫a_u² over a scenario set, settled by --settle-by, bank within --bank-limit."""
+    from acvf_design.analysis.tune import scenario_set
+    from acvf_design.analysis.tune import tune as run
+    from acvf_design.errors import ParameterError
+    from acvf_design.laws import get_law
+    from acvf_design.paths import parse_path
+    from acvf_design.sim.model import Model
+
+    law_obj = get_law(law)
+    starts = [parse_start(s) for s in (start or ["-100,-20,90"])]
+    winds = []
+    for text in wind or ["5,30"]:
+        speed, direction_deg = parse_wind(text)
+        winds.append((speed, math.radians(direction_deg)))
+    if bank_limit is not None and not (0 < bank_limit < 90):
+        raise ParameterError(f"--bank-limit must be between 0 and 90 degrees, got {bank_limit:g}")
+    span = {}
+    for item in bounds or []:
+        name, sep, rest = item.partition("=")
+        if not sep:
+            raise ParameterError(f"--bounds needs NAME=LOW:HIGH, got {item!r}")
+        low, high = parse_numbers(rest.replace(":", ","), 2, f"--bounds {name.strip()}=LOW:HIGH")
+        span[name.strip()] = (low, high)
+    only = [g.strip() for g in gains.split(",") if g.strip()] if gains else None
+    spec = parse_path(path, direction=direction)
+    model = Model(airspeed, winds[0][0], winds[0][1], a_max, math.radians(bank_limit) if bank_limit is not None else None, roll_tau)
+    result = run(
+        spec,
+        law_obj,
+        scenario_set(starts, winds),
+        model,
+        settle_by,
+        duration=duration,
+        robust=robust,
+        weight_settling=weight_settling,
+        seed=seed,
+        popsize=popsize,
+        maxiter=maxiter,
+        tol=tol,
+        dt=dt,
+        check_dt=check_dt,
+        bounds=span,
+        only=only,
+        show_progress=sys.stderr.isatty(),
+    )
+    if plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")  # the command line only writes the figure to a file
+        from acvf_design.sim.plotting import save_figure
+
+        save_figure(result.plot(), plot)
+    emit(result.to_dict(), as_json, _text(result))
+
+
+def _text(result: object) -> str:
+    from acvf_design.analysis.tune import TuneResult
+
+    assert isinstance(result, TuneResult)
+    p = result.problem
+    lines = [
+        f"{result.law} on {result.path}: tuned for least effort, settled by {p['settle_by_s']:g} s"
+        + (f", bank within {p['bank_limit_deg']:g} deg" if p["bank_limit_deg"] is not None else "")
+        + f" ({p['robust']} of {len(p['scenarios'])} scenario(s); {result.evaluations} candidates, {result.elapsed_s:.1f} s)",
+        "  gains (tuned / law's own): " + ", ".join(f"{k} = {v:.4g} / {result.paper_gains[k]:.4g}" for k, v in result.gains.items()),
+    ]
+    for label, checks in (("tuned", result.tuned), ("own", result.paper)):
+        for c in checks or []:
+            m = c.metrics
+            if m is None:
+                lines.append(f"  {label:5s} {c.case.to_dict()}: {c.error}")
+                continue
+            settle = f"{m.settling_time_s:.2f} s" if m.settled and m.settling_time_s is not None else "not settled"
+            bank = f"{math.degrees(c.peak_bank):.2f} deg" if c.peak_bank is not None else "-"
+            x, y, chi = c.case.start
+            lines.append(
+                f"  {label:5s} start ({x:g}, {y:g}, {math.degrees(chi):g} deg), wind {c.case.wind_speed:g} m/s toward "
+                f"{math.degrees(c.case.wind_direction):g} deg: settling {settle}, effort {m.control_effort:.2f} m²/s³, peak bank {bank}"
+                + ("" if c.ok else "  (misses a constraint)")
+            )
+    lines.append("  " + ("every check run meets the constraints" if result.verified else "NOT every check run meets the constraints"))
+    return "\n".join(lines)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``tune`` to ``app``."""
+    app.command()(tune)

@@ -1,0 +1,294 @@
+"""The tuned comparison: every law tuned by :func:`~acvf_design.analysis.tune.tune` to the same settle-by time and
+bank limit, beside its own (published) gains, and each law's Pareto front over its own gains against the OCP's.
+
+- :func:`tuned_table` tunes each law on one scenario (its start and wind) and flies the law's own gains
+  under the same limit: one row per law with both;
+- :func:`law_front` tunes one law at a sequence of settle-by times (each warm-started from the previous
+  point's gains): the law's front, settling time against effort — a best-found front over its gains;
+- :func:`ocp_front` is the minimum-effort OCP's best-found front under the same bank limit
+  (:func:`acvf_design.studies.ocp_gap.pareto_front`), warm-started from the tuned laws' runs.
+
+Every point is a local optimum found by an optimiser (an upper bound on that law's, or any course-rate
+history's, least effort at that settling time), never a proven minimum.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from acvf_design.analysis.tune import TuneResult, scenario_set, tune
+from acvf_design.sim.scenarios import Scenario, load_scenario
+from acvf_design.studies.registry import StudyResult, register
+
+#: Laws of the tuned comparison.
+TUNED_LAWS = ("proposed", "nelson", "npfg", "gvf", "l1")
+#: RK4 step of the tuned laws' runs that warm-start the OCP (s).
+WARM_START_DT = 5e-3
+#: Settle-by time and bank limit of the comparison (s, degrees).
+SETTLE_BY_S = 6.0
+BANK_LIMIT_DEG = 45.0
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Optimiser budget of one tune: population multiplier, generations, tolerance, tuning step (s), seed."""
+
+    popsize: int = 10
+    maxiter: int = 40
+    tol: float = 1e-3
+    dt: float = 2e-3
+    seed: int = 1
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return dataclasses.asdict(self)
+
+
+#: The report's reduced budget (about 5 % of the command line's evaluations; see report/tuned.py).
+REPORT_BUDGET = Budget(popsize=5, maxiter=10, tol=1e-2, dt=5e-3, seed=1)
+
+
+def limited(sc: Scenario, bank_limit_deg: float | None, roll_tau: float = 0.0) -> Scenario:
+    """``sc`` with the bank limit (degrees) and roll lag (s) in its model."""
+    m = sc.model
+    bank = math.radians(bank_limit_deg) if bank_limit_deg is not None else None
+    return dataclasses.replace(sc, model=type(m)(m.airspeed, m.wind_speed, m.wind_direction, m.a_max, bank, roll_tau))
+
+
+def tune_on(sc: Scenario, law: str, settle_by: float, budget: Budget, initial: dict[str, float] | None = None) -> TuneResult:
+    """Tune ``law`` on scenario ``sc`` (its start and wind; its model's limits), settled by ``settle_by``."""
+    cases = scenario_set([sc.start], [(sc.model.wind_speed, sc.model.wind_direction)])
+    return tune(
+        sc.spec(),
+        law,
+        cases,
+        sc.model,
+        settle_by,
+        duration=sc.duration,
+        seed=budget.seed,
+        popsize=budget.popsize,
+        maxiter=budget.maxiter,
+        tol=budget.tol,
+        dt=budget.dt,
+        initial=initial,
+    )
+
+
+def row_of(result: TuneResult, best_found: float | None = None) -> dict[str, Any]:
+    """One table row: the law, tuned and own gains, their settling times, efforts, peak banks, and effort / best found."""
+    t, p = result.summary("tuned"), result.summary("paper")
+    effort = t["worst_effort"] if t["meets_constraints"] else None
+    return {
+        "law": result.law,
+        "gains": result.gains,
+        "paper_gains": result.paper_gains,
+        "tuned": t,
+        "paper": p,
+        "settling_time_s": t["worst_settling_time_s"],
+        "control_effort": t["worst_effort"],
+        "paper_settling_time_s": p["worst_settling_time_s"],
+        "paper_control_effort": p["worst_effort"],
+        "meets_constraints": t["meets_constraints"],
+        "paper_meets_constraints": p["meets_constraints"],
+        "effort_change_vs_paper": (t["worst_effort"] / p["worst_effort"] - 1.0) if t["worst_effort"] and p["worst_effort"] else None,
+        "best_found_at_settle_by": best_found,
+        "effort_over_best_found": effort / best_found if effort is not None and best_found else None,
+        "evaluations": result.evaluations,
+        "elapsed_s": result.elapsed_s,
+    }
+
+
+def tuned_table(
+    sc: Scenario, laws: Sequence[str] = TUNED_LAWS, settle_by: float = SETTLE_BY_S, budget: Budget = Budget()
+) -> dict[str, TuneResult]:
+    """Each law tuned on ``sc`` (the scenario's model carries the bank limit); a law that cannot be flown there is skipped."""
+    from acvf_design.errors import AcvfError
+
+    out: dict[str, TuneResult] = {}
+    for law in laws:
+        try:
+            out[law] = tune_on(sc, law, settle_by, budget)
+        except AcvfError:
+            continue
+    return out
+
+
+def law_front(sc: Scenario, law: str, settle_bys: Sequence[float], budget: Budget, first: TuneResult | None = None) -> list[dict[str, Any]]:
+    """``law`` tuned at each settle-by time (ascending, each from the previous point's gains): one point per time."""
+    points = []
+    previous = first.gains if first is not None else None
+    for t_s in sorted(settle_bys):
+        result = tune_on(sc, law, t_s, budget, initial=previous)
+        s = result.summary("tuned")
+        points.append(
+            {
+                "settle_by_s": t_s,
+                "gains": result.gains,
+                "settling_time_s": s["worst_settling_time_s"],
+                "control_effort": s["worst_effort"],
+                "meets_constraints": s["meets_constraints"],
+            }
+        )
+        if s["meets_constraints"]:
+            previous = result.gains
+    return points
+
+
+def ocp_front(
+    sc: Scenario, settle_bys: Sequence[float], tuned: dict[str, TuneResult], intervals: int | None = None
+) -> list[dict[str, Any]]:
+    """The OCP's best-found front under ``sc``'s model (bank limit included), warm-started from the tuned laws' runs."""
+    from acvf_design.analysis.ocp import law_runs
+    from acvf_design.studies.ocp_gap import pareto_front
+
+    params = {law: r.gains for law, r in tuned.items()}
+    # warm starts need no 1 ms accuracy: the OCP re-solves every point from them
+    runs = law_runs(sc.spec(), sc.start, sc.model, sc.duration, list(tuned), params, dt=WARM_START_DT)
+    front = pareto_front(sc, settle_bys, runs, intervals, 0, None, "settled")
+    return [p.to_dict() for p in front]
+
+
+def front_at(front: Sequence[dict[str, Any]], t_s: float) -> float | None:
+    """The OCP bound of ``front`` at settle-by ``t_s`` (the point with that time), else None."""
+    for p in front:
+        if abs(p["settle_by_s"] - t_s) < 1e-9:
+            return p["bound"]
+    return None
+
+
+def non_dominated(points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The points (sorted by settling time) that no other point beats in both settling time and effort."""
+    out: list[dict[str, Any]] = []
+    for p in sorted(points, key=lambda p: (p["settling_time_s"], p["control_effort"])):
+        if not out or p["control_effort"] < out[-1]["control_effort"]:
+            out.append(p)
+    return out
+
+
+def plot_fronts(fronts: dict[str, list[dict[str, Any]]], ocp: Sequence[dict[str, Any]], title: str, ax: Any = None) -> Any:
+    """Each law's tuned front (its non-dominated points, settling time vs effort) in its colour, dominated points hollow, and the
+    OCP's best-found front in black; returns the figure."""
+    import matplotlib.pyplot as plt
+
+    from acvf_design.sim.plotting import law_color
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 5))
+    else:
+        fig = ax.figure
+    feasible = [p for p in ocp if p.get("bound") is not None]
+    if feasible:
+        ax.plot([p["settle_by_s"] for p in feasible], [p["bound"] for p in feasible], "k.-", lw=1.5, label="OCP, best found")
+    efforts = [p["bound"] for p in feasible]
+    for law, points in fronts.items():
+        ok = [p for p in points if p["meets_constraints"] and p["settling_time_s"] is not None]
+        front = non_dominated(ok)
+        if front:
+            ax.plot(
+                [p["settling_time_s"] for p in front],
+                [p["control_effort"] for p in front],
+                "o-",
+                color=law_color(law),
+                ms=5,
+                label=f"{law}, tuned",
+            )
+        other = [p for p in ok if p not in front]
+        if other:
+            ax.plot(
+                [p["settling_time_s"] for p in other],
+                [p["control_effort"] for p in other],
+                "o",
+                color=law_color(law),
+                ms=5,
+                mfc="none",
+                alpha=0.6,
+            )
+        efforts += [p["control_effort"] for p in ok]
+    ax.set(xlabel="settling time (s)", ylabel="control effort ∫a_u² dt (m²/s³)", title=title)
+    if efforts and max(efforts) > 10 * min(efforts):
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    return fig
+
+
+@register("tuned")
+def tuned_study(
+    scenarios: Sequence[str] = ("table1", "polynomial2"),
+    laws: Sequence[str] = TUNED_LAWS,
+    settle_by: float = SETTLE_BY_S,
+    bank_limit_deg: float = BANK_LIMIT_DEG,
+    front_times: Sequence[float] = (5.0, 6.0, 8.0, 10.0),
+    budget: Budget = Budget(),
+    ocp: bool = True,
+    duration: float | None = None,
+    dt: float | None = None,
+) -> StudyResult:
+    """Every law tuned to one settle-by time and bank limit on each scenario, its front over its gains, and the OCP front."""
+    started = time.perf_counter()
+    if dt is not None:
+        budget = dataclasses.replace(budget, dt=dt)
+    payload: dict[str, Any] = {"settle_by_s": settle_by, "bank_limit_deg": bank_limit_deg, "budget": budget.to_dict(), "scenarios": {}}
+    figures: dict[str, Any] = {}
+    rows = []
+    for name in scenarios:
+        sc = limited(load_scenario(name), bank_limit_deg)
+        if duration is not None:
+            sc = dataclasses.replace(sc, duration=duration)
+        tuned = tuned_table(sc, laws, settle_by, budget)
+        times = sorted(set([*front_times, settle_by]))
+        times = [t for t in times if t < sc.duration]
+        ocp_points = ocp_front(sc, times, tuned) if ocp and tuned else []
+        bound = front_at(ocp_points, settle_by)
+        table = [row_of(r, bound) for r in tuned.values()]
+        fronts = {law: law_front(sc, law, [t for t in times if t != settle_by], budget, tuned[law]) for law in tuned}
+        for law, r in tuned.items():
+            s = r.summary("tuned")
+            fronts[law].append(
+                {
+                    "settle_by_s": settle_by,
+                    "gains": r.gains,
+                    "settling_time_s": s["worst_settling_time_s"],
+                    "control_effort": s["worst_effort"],
+                    "meets_constraints": s["meets_constraints"],
+                }
+            )
+            fronts[law].sort(key=lambda p: p["settle_by_s"])
+        payload["scenarios"][name] = {
+            "title": sc.title,
+            "path": sc.path,
+            "horizon_s": sc.duration,
+            "rows": table,
+            "fronts": fronts,
+            "ocp_front": ocp_points,
+            "tune": {law: r.to_dict() for law, r in tuned.items()},
+        }
+        rows += [{"scenario": name, "law": row["law"], **{k: v for k, v in row.items() if not isinstance(v, dict)}} for row in table]
+        figures[f"tuned_front_{name}"] = plot_fronts(fronts, ocp_points, f"{name}: tuned fronts, bank limit {bank_limit_deg:g}°")
+    payload["elapsed_s"] = time.perf_counter() - started
+    return StudyResult("tuned", payload, rows=rows, figures=figures)
+
+
+__all__ = [
+    "BANK_LIMIT_DEG",
+    "REPORT_BUDGET",
+    "SETTLE_BY_S",
+    "TUNED_LAWS",
+    "Budget",
+    "front_at",
+    "law_front",
+    "limited",
+    "non_dominated",
+    "ocp_front",
+    "plot_fronts",
+    "row_of",
+    "tune_on",
+    "tuned_study",
+    "tuned_table",
+]
