@@ -140,7 +140,7 @@ def test_cli_ocp_on_a_curve_takes_the_direction(capsys):
 def test_phi_squared_is_a_lyapunov_function_near_the_cassini_saddle_and_normalised_e_squared_is_not():
     r = verify_curve(CASSINI, samples=2**13)
     assert r.manifold["lyapunov_function"] == "phi^2/2"
-    assert r.manifold["violations"] == 0 and r.status.startswith("no violation")
+    assert r.manifold["violations"] == 0 and r.statuses["manifold"] == "no_violation_sampled"
     e2 = r.manifold_e2
     assert e2["violations"] > 20
     region = e2["violation_region"]
@@ -194,8 +194,8 @@ def test_verify_dispatches_curves_and_refuses_an_explicit_box():
     assert isinstance(r, CurveVerificationResult) and r.problem["kind"] == "implicit"
     with pytest.raises(ParameterError, match=r"\(x, y, chi\)"):
         verify(CIRCLE, box=Box())
-    with pytest.raises(ParameterError, match="sliding-mode"):
-        verify_curve(CIRCLE, law="gvf")
+    with pytest.raises(ParameterError, match="proposed, proposed-sign; .gvf. is not one of them"):
+        verify_curve(CIRCLE, law="gvf")  # the Lyapunov analysis is the sliding-mode (proposed) laws'
     with pytest.raises(ParameterError, match="zero width"):
         CurveBox((1.0, 1.0), (0.0, 1.0))
 
@@ -205,7 +205,8 @@ def test_cli_verify_on_a_curve_json_contract(capsys):
     assert code == 0
     out = _strict_json(capsys.readouterr().out)
     assert out["problem"]["direction"] == -1 and out["problem"]["box"]["y"] == [-80.0, 80.0]  # the curve's box grown by 40 m
-    assert out["manifold"]["max_vdot"] < 0 and out["status"].startswith("no violation")
+    assert out["manifold"]["max_vdot"] < 0 and out["statuses"]["manifold"] == "no_violation_sampled"
+    assert out["status"] == out["statuses"]["composite"] == "counterexample"  # the top-level status is Theorem 1's composite claim
     ce = out["composite"]["counterexample"]
     assert {"x", "y", "chi"} <= set(ce) and out["composite"]["max_vdot"] > 0
     assert main(["verify", "--path", ELLIPSE, "--samples", "64", "--box=-100,100,-60,60,0,90", "--json"]) == 0

@@ -27,8 +27,9 @@ EXPECTED = {
 }
 
 
-#: The registered studies with options of their own, each run on a reduced set-up by a test below.
-OTHERS = ("ocp_gap", "general_curves")
+#: The registered studies with options of their own, each run on a reduced set-up by a test below
+#: (``tuned`` and ``montecarlo_laws`` by tests/test_tune.py and tests/test_montecarlo_laws.py).
+OTHERS = ("ocp_gap", "general_curves", "tuned", "montecarlo_laws", "sixdof_table1", "sixdof_sec6")
 
 
 def test_every_study_is_covered_and_has_a_script():
@@ -53,6 +54,17 @@ def test_ocp_gap_study_on_one_scenario_writes_its_files(tmp_path):
     assert item["scenario"] == "table1" and item["figure"] == "ocp_gap_table1.png" and item["intervals"] == 30
     assert [row["law"] for row in item["laws"]] == ["proposed"]
     assert (tmp_path / "ocp_gap_table1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_sixdof_studies_on_a_short_horizon_write_their_files(tmp_path):
+    result = run_study("sixdof_table1", out=tmp_path, laws=["proposed"], duration=5.0, turbulence="none")
+    result.close()
+    data = json.loads((tmp_path / "sixdof_table1.json").read_text())
+    assert [row["law"] for row in data["rows"]] == ["proposed"] and data["scenario"]["scale"] > 1
+    assert (tmp_path / "sixdof_table1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    result = run_study("sixdof_sec6", out=tmp_path, duration=5.0)
+    result.close()
+    assert (tmp_path / "sixdof_sec6.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_general_curves_study_on_a_short_horizon_writes_its_files(tmp_path):
