@@ -34,15 +34,28 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert out["quick"] is True and out["sizes"]["cases"] == sizes.cases
     # the contract's keys and the scalar-C baseline
     assert out["sim_steps_per_s"] > 0 and out["vdot_samples_per_s"] > 0
-    base = out["baseline"]
-    assert base["threads"] == 1 and base["flags"] == ["-O3"]
+    base, generated = out["baseline"], out["generated_scalar"]
+    assert base["threads"] == 1 and base["flags"] == ["-O3", "-march=native"] and "hand-written" in base["kind"]
+    assert generated["flags"] == ["-O3"] and generated["vs_handwritten"] == pytest.approx(
+        generated["sim_steps_per_s"] / base["sim_steps_per_s"]
+    )
     assert base["rhs_evals_per_s"] == pytest.approx(4 * base["sim_steps_per_s"])
     assert out["ratios"]["sim_vs_baseline"] == pytest.approx(out["sim_steps_per_s"] / base["sim_steps_per_s"])
+    assert out["ratios"]["sim_vs_generated_scalar"] == pytest.approx(out["sim_steps_per_s"] / generated["sim_steps_per_s"])
+    ceiling = out["ceiling"]
+    assert ceiling["value"] == ceiling["cores"] * ceiling["simd_lanes"] and ceiling["simd_lanes"] in (2, 4, 8)
+    assert out["ratios"]["sim_vs_baseline_of_ceiling"] == pytest.approx(out["ratios"]["sim_vs_baseline"] / ceiling["value"])
+    # the example sweep ran every case, and its scalar-C comparison is the quotient it names
+    sweep = out["sweep"]
+    assert sweep["cases"] == 216 and sweep["crashed"] == sweep["errors"] == 0 and out["sweep_cases_per_s"] == sweep["cases_per_s"]
+    assert sweep["cases_per_s"] == pytest.approx(216 / sweep["seconds"])
+    assert sweep["vs_scalar_c"] == pytest.approx(sweep["seconds"] / (sweep["rk4_steps"] / base["sim_steps_per_s"]))
+    assert out["report"]["wall_s"] is None  # not timed with --quick
     assert out["ratios"]["vdot_vs_baseline_rhs"] == pytest.approx(out["vdot_samples_per_s"] / base["rhs_evals_per_s"])
     assert out["sim_steps_per_s"] == pytest.approx(sizes.cases * sizes.steps / out["sim"]["wall_s"])
     assert set(out["targets"]) == {"sim_vs_baseline", "vdot_vs_baseline_rhs", "peak_memory_mb"}
     # the timed runs agree with each other
-    assert base["max_rel_effort_difference_vs_kernel"] <= 1e-12
+    assert base["max_rel_effort_difference_vs_kernel"] <= 1e-12 and generated["max_rel_effort_difference_vs_kernel"] <= 1e-12
     assert out["numpy"]["max_rel_effort_difference_vs_kernel"] <= 1e-12
     assert out["sim"]["max_rel_effort_difference_one_vs_all_threads"] == 0.0
     if out["numba"].get("sim_steps_per_s") is not None:
@@ -63,7 +76,7 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert out["variants"][0]["vs_baseline"] == 1.0
     # one progress line per stage on stderr
     lines = [line for line in captured.err.splitlines() if line.startswith("acvf bench: ")]
-    for stage in ("derive", "sim:", "baseline:", "numba:", "numpy:", "vdot:", "ocp:", "memory:"):
+    for stage in ("derive", "sim:", "baseline:", "generated scalar", "numba:", "numpy:", "vdot:", "ocp:", "memory:", "sweep:"):
         assert any(line.startswith(f"acvf bench: {stage}") for line in lines), stage
 
 

@@ -12,6 +12,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -191,7 +192,7 @@ def test_stability_verdicts_come_from_the_verification(paper_report):
     summary = stability["summary"]
     assert summary["cases"] == len(cases) >= 3
     statuses = [case["composite"]["status"] for case in cases.values()]
-    assert summary["composite"]["counterexample"] == statuses.count("counterexample found")
+    assert summary["composite"]["counterexample"] == statuses.count("counterexample")
     sinusoid = cases["sinusoid"]
     # Theorem 1's composite Vdot is positive somewhere off the manifold; Proposition 1 holds on it; (18) is an identity.
     assert sinusoid["composite"]["counterexample"]["vdot"] > 0
@@ -240,11 +241,12 @@ def test_a_report_for_a_user_path(user_report):
     guidance = (folder / "code" / "guidance.c").read_text(encoding="utf-8")
     assert "0.004*x**2" in guidance and "acvf_guidance" in guidance
     opt = results["optimality"]
-    assert "user" in opt.get("bounds", {}) or any(f["part"] == "bound on user" for f in opt["failures"])
+    assert "user" in opt.get("bounds", {}) or any(f["part"] == "best found on user" for f in opt["failures"])
 
 
 BAD = [
     (["--path", "x +* 2"], "path"),
+    (["--jobs", "0"], "--jobs"),
     (["--path", "0.01*x**2", "--wind", "12,0"], "airspeed"),
     (["--path", "0.01*x**2", "--duration", "0"], "--duration"),
     (["--path", "log(x)", "--start=-100,-20,90"], "domain"),
@@ -404,3 +406,64 @@ def test_pointers_round_trip():
     assert resolve(doc, pointer(["a/b", 0, "c~d"])) == 3
     with pytest.raises(KeyError):
         resolve(doc, "/missing")
+
+
+def _figure(ctx, sec: Section) -> None:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2, 2))
+    ax.plot([0, 1], [0, 1])
+    sec.figure(fig, "line", "a line")
+    ctx.comparisons["shared"] = 41.5
+    sec.put(["pid_free"], 3)
+
+
+def _reads_shared(ctx, sec: Section) -> None:
+    sec.put(["shared"], ctx.comparisons.get("shared"))  # set by the section before it in its chain
+
+
+def _reads_results(ctx, sec: Section) -> None:
+    sec.put(["seen"], sorted(ctx.results))
+
+
+@pytest.mark.slow
+def test_sections_in_parallel_give_the_same_results(tmp_path, monkeypatch):
+    stub = (
+        ("fig", "Figure", _figure),
+        ("good", "Good", _good),
+        ("after_fig", "After the figure", _reads_shared),
+        ("broken", "Broken", _partly_broken),
+        ("end", "End", _reads_results),
+    )
+    monkeypatch.setattr(build_module, "SECTIONS", stub)
+    monkeypatch.setattr(build_module, "CHAINS", (("fig", "after_fig"),))
+    monkeypatch.setattr(build_module, "LAST", ("end",))
+    serial = build_report(ReportOptions(out=tmp_path / "a", jobs=1), progress=False)
+    parallel = build_report(ReportOptions(out=tmp_path / "b", jobs=2), progress=False)
+
+    def strip(results: dict) -> dict:
+        return {k: {kk: vv for kk, vv in v.items() if kk != "elapsed_s"} if isinstance(v, dict) else v for k, v in results.items()}
+
+    a, b = strict_json(tmp_path / "a" / "results.json"), strict_json(tmp_path / "b" / "results.json")
+    assert strip(a) == strip(b) and list(a) == list(b)
+    assert b["after_fig"]["shared"] == 41.5 and b["end"]["seen"] == ["after_fig", "broken", "fig", "good"]
+    assert (tmp_path / "b" / "figures" / "fig_line.png").read_bytes() == (tmp_path / "a" / "figures" / "fig_line.png").read_bytes()
+    assert [f["part"] for f in parallel.failed_parts] == [f["part"] for f in serial.failed_parts] == ["the broken part"]
+
+
+def test_stale_building_folders_are_removed_and_a_lost_swap_is_recovered(tmp_path, monkeypatch):
+    from acvf_design.report.parallel import stale_cleanup
+
+    monkeypatch.setattr(build_module, "SECTIONS", (("good", "Good", _good),))
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True, check=True)
+    dead_pid = int(dead.stdout)
+    (tmp_path / f".r.building-{dead_pid}-abc").mkdir()
+    (tmp_path / f".r.building-{os.getpid()}-live").mkdir()  # a build of this process: kept
+    (tmp_path / ".other.building-1-x").mkdir()  # another report's: not ours to judge
+    build_report(ReportOptions(out=tmp_path / "r"), progress=False)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == [".other.building-1-x", f".r.building-{os.getpid()}-live", "r"]
+    # a crash between the two renames of a swap: the old report is the only copy, and comes back
+    os.rename(tmp_path / "r", tmp_path / f".r.old-{dead_pid}-zz")
+    stale_cleanup(tmp_path / "r")
+    assert is_report(tmp_path / "r")

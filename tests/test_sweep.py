@@ -16,6 +16,7 @@ import pytest
 from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError
 from acvf_design.sweep import (
+    COMPUTES,
     EXAMPLE_CONFIG,
     SweepStore,
     case_key,
@@ -187,21 +188,22 @@ def test_user_errors_are_stored_and_crashes_are_retried(tmp_path, monkeypatch):
     assert len(errors) == 4 and all("PathDomainError" in r["error"] and r["spec"]["path"] == "sqrt(x)" for r in errors)
     assert run_sweep(parse_config(with_verify), tmp_path / "v.db", workers=0).cases_computed == 0  # errors are not retried
 
-    import acvf_design.sweep.compute as compute_module
-
     store2 = tmp_path / "s2.db"
-    real = compute_module._metrics
+    real = COMPUTES["metrics"]
 
-    def flaky(spec):
-        if spec["params"]["k"] == 0.24:
+    def flaky(specs, results):  # a bug in one case of the batch: the batch is rerun case by case
+        if any(s["params"]["k"] == 0.24 for s in specs):
             raise RuntimeError("simulated bug")
-        return real(spec)
+        return real(specs, results)
 
-    monkeypatch.setattr(compute_module, "_metrics", flaky)
+    monkeypatch.setitem(COMPUTES, "metrics", flaky)
     broken = run_sweep(parse_config(small_config()), store2, workers=0)
     assert (broken.cases_computed, broken.cases_failed, broken.cases_done) == (2, 2, 2)
     assert "RuntimeError: simulated bug" in broken.failures[0]
-    monkeypatch.setattr(compute_module, "_metrics", real)
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(small_config())
+    assert main(["sweep", str(cfg_path), "--store", str(tmp_path / "s3.db"), "--json"]) == 1  # a crashed case: exit status 1
+    monkeypatch.setitem(COMPUTES, "metrics", real)
     fixed = run_sweep(parse_config(small_config()), store2, workers=0)
     assert (fixed.cases_computed, fixed.cases_failed, fixed.cases_done) == (2, 0, 4)
 
@@ -213,6 +215,10 @@ compute = ["metrics"]
 [parameters]
 k = [0.08, 0.1, 0.12, 0.14, 0.16, 0.18]
 eta = [0.6, 0.8, 1.0, 1.2, 1.4]
+initial_conditions = "spread"
+
+[initial_conditions.spread]
+random = 64
 
 [simulation]
 duration = 10.0
@@ -263,7 +269,7 @@ def test_kill_9_mid_run_loses_only_cases_in_flight_and_resumes(tmp_path):
         survived = db.rows()
     n_after_kill = len(survived)
     assert 4 <= n_after_kill < total
-    assert all(r["status"] == "ok" and r["result"]["metrics"]["starts"] == 1 for r in survived)  # every stored row complete
+    assert all(r["status"] == "ok" and r["result"]["metrics"]["starts"] == 64 for r in survived)  # every stored row complete
     killed_run = {r["run_id"] for r in survived}
     assert len(killed_run) == 1
 
@@ -384,3 +390,150 @@ intervals = 150
     metrics, ocp = row["result"]["metrics"], row["result"]["ocp"]
     assert ocp["settle_by_s"] == pytest.approx(metrics["first_settling_time_s"])
     assert 0 < ocp["effort_best_found"] <= metrics["first_effort"] * 1.01 and ocp["gap"] >= 0.99
+
+
+# ------------------------------------------------------------------------------------------
+# batches on the kernel, limits, processes
+# ------------------------------------------------------------------------------------------
+
+
+def test_a_batch_gives_each_case_what_it_gives_alone():
+    from acvf_design.sweep import compute_batch, compute_case
+    from acvf_design.sweep.batches import group_key, make_batches
+
+    text = small_config("[initial_conditions.two]\nstarts = [[-100.0, -20.0, 90.0], [-80.0, 15.0, -45.0]]\n").replace(
+        "wind_speed = [0.0, 5.0]", 'wind_speed = [0.0, 5.0]\nairspeed = [10.0, 12.0]\ninitial_conditions = ["table1", "two"]'
+    )
+    text = text.replace('compute = ["metrics"]', 'compute = ["metrics", "verify"]') + "[verify]\nsamples = 512\n"
+    cases = plan(parse_config(text))
+    assert len(cases) == 16 and len({group_key(c.spec) for c in cases}) == 1
+    batched = compute_batch([c.spec for c in cases])
+    for case, outcome in zip(cases, batched, strict=True):
+        alone = compute_case(case.spec)
+        assert outcome["status"] == alone["status"] == "ok"
+        got, want = outcome["result"], alone["result"]
+        assert got["verify"] == want["verify"]
+        for key, value in want["metrics"].items():
+            assert got["metrics"][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    efforts = [o["result"]["metrics"]["mean_effort"] for o in batched]
+    assert len(set(efforts)) == 16  # every case its own gains, wind, airspeed and starts
+    # two paths are two groups; a split keeps the plan's cases, each once
+    two = plan(parse_config(text.replace("[parameters]\n", '[parameters]\npath = ["10*sin(0.05*x)", "0.008*x**2"]\n')))
+    batches = make_batches(two, workers=2)
+    assert sorted(c.key for b in batches for c in b) == sorted(c.key for c in two)
+    assert all(len({group_key(c.spec) for c in b}) == 1 for b in batches) and len(batches) >= 2
+
+
+def test_model_options_reach_the_case_and_split_the_groups():
+    from acvf_design.sweep.batches import group_key
+    from acvf_design.sweep.compute import model_of
+
+    cases = plan(parse_config(small_config().replace("[parameters]\n", "[parameters]\na_max = [2.0, 50.0]\n")))
+    assert {c.spec["model"]["a_max"] for c in cases} == {2.0, 50.0} and len({group_key(c.spec) for c in cases}) == 2
+    assert {model_of(c.spec).a_max for c in cases} == {2.0, 50.0}
+    outcome = run_sweep(parse_config(small_config().replace("[parameters]\n", "[parameters]\na_max = 0.5\n")), ":memory:", workers=0)
+    assert outcome.cases_computed == 4
+    for bad, needle in (("bank_limit_deg = 95.0", "between 0 and 90"), ("roll_tau_s = -1.0", "non-negative")):
+        with pytest.raises(ConfigError, match=needle):
+            parse_config(small_config().replace("[parameters]\n", f"[parameters]\n{bad}\n"))
+
+
+@pytest.mark.parametrize(
+    "axes, needle",
+    [
+        ("k = {start = 0.1, stop = 1.0, num = 100000}\neta = {start = 0.1, stop = 1.0, num = 100000}", "10,000,000,000 cases"),
+        ("k = {start = 0.1, stop = 1.0, num = 1000000000}", "num = 1,000,000,000"),
+    ],
+)
+def test_huge_designs_are_refused_before_planning(axes, needle):
+    text = f'[sweep]\ncompute = ["metrics"]\n[parameters]\n{axes}\n'
+    started = time.perf_counter()
+    with pytest.raises(ConfigError, match=needle) as info:
+        parse_config(text)
+    assert time.perf_counter() - started < 5 and "max_cases" in str(info.value)
+    random = '[sweep]\ndesign = "random"\ncases = 1000000000\n[parameters]\nk = {min = 0.1, max = 1.0}\n'
+    with pytest.raises(ConfigError, match="1,000,000,000 cases"):
+        parse_config(random)
+    small = "[parameters]\nk = {start = 0.1, stop = 1.0, num = 30}\n"
+    assert len(plan(parse_config(small))) == 30
+    with pytest.raises(ConfigError, match="above the limit of 20 cases"):
+        parse_config(small, max_cases=20)
+    with pytest.raises(ConfigError, match="starts per case"):
+        parse_config("[parameters]\ninitial_conditions = 'r'\n[initial_conditions.r]\nrandom = 100000000\n")
+
+
+def test_verify_options_of_the_full_method_are_refused_with_the_sampled_one():
+    with pytest.raises(ConfigError, match="method = 'full'"):
+        parse_config(small_config("[verify]\nrefine = true\n").replace('compute = ["metrics"]', 'compute = ["verify"]'))
+
+
+@pytest.mark.slow
+def test_the_full_verify_method_runs_the_complete_verification():
+    text = small_config('[verify]\nmethod = "full"\nsamples = 256\n').replace('compute = ["metrics"]', 'compute = ["verify"]')
+    cfg = parse_config(text.replace("k = [0.12, 0.24]", "k = 0.12").replace("wind_speed = [0.0, 5.0]", "wind_speed = 5.0"))
+    assert [c.spec["verify"]["method"] for c in plan(cfg)] == ["full"]
+    summary = run_sweep(cfg, ":memory:", workers=0)
+    assert summary.cases_computed == 1
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_die_with_a_killed_coordinator_and_ctrl_c_says_what_is_stored(tmp_path):
+    cfg_path = tmp_path / "kill.toml"
+    cfg_path.write_text(KILL_CONFIG)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    command = [sys.executable, "-m", "acvf_design.commands.cli", "sweep", str(cfg_path), "--workers", "1"]
+    proc = subprocess.Popen([*command, "--store", str(tmp_path / "a.db")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        workers: list[int] = []
+        while time.monotonic() < deadline and proc.poll() is None:
+            workers = [p for p in _children(proc.pid) if "spawn" in Path(f"/proc/{p}/cmdline").read_text(errors="replace")]
+            if workers:
+                break
+            time.sleep(0.05)
+        assert workers and proc.poll() is None
+        time.sleep(1.0)  # the worker is computing (or still importing)
+        proc.kill()  # the coordinator alone
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(_alive(p) for p in workers), "a worker outlived its coordinator"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    proc = subprocess.Popen(
+        [*command, "--store", str(tmp_path / "b.db")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True
+    )
+    deadline = time.monotonic() + 60
+    while not _children(proc.pid) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    stored = _count(tmp_path / "b.db")
+    assert proc.returncode == 130, err
+    assert "Exception ignored" not in err and "Traceback" not in err, err
+    assert f"interrupted: {stored} of 30 cases stored" in err and "rerun to resume" in err

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from collections.abc import Callable
+from typing import Annotated, Any
 
 import typer
 
@@ -17,6 +18,9 @@ def bench(
     variants: Annotated[
         bool, typer.Option("--variants", help="Also time builds of the kernel: -march, vector width, libmvec or libm (1 thread each).")
     ] = False,
+    report: Annotated[
+        bool | None, typer.Option("--report/--no-report", help="Also time `acvf report --quick` (default: yes, except with --quick).")
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr.
@@ -28,11 +32,59 @@ def bench(
 
     if threads is not None and threads < 1:
         raise ParameterError(f"--threads must be at least 1, got {threads}")
-    result = run_bench(quick=quick, progress=lambda line: typer.echo(f"acvf bench: {line}", err=True), threads=threads, variants=variants)
-    emit(result, as_json, summary(result))
+    say = lambda line: typer.echo(f"acvf bench: {line}", err=True)  # noqa: E731
+    result = run_bench(quick=quick, progress=say, threads=threads, variants=variants)
+    _extra_stages(result, quick, report, say)
+    emit(result, as_json, summary(result) + _extra_summary(result))
     if result.get("errors"):
         typer.echo(f"acvf: {len(result['errors'])} bench stage(s) failed: {', '.join(result['errors'])}", err=True)
         raise typer.Exit(1)
+
+
+def _extra_stages(result: dict[str, Any], quick: bool, report: bool | None, say: Callable[[str], None]) -> None:
+    """The stages above the studies: the example sweep (cases/s against the scalar loop) and a quick report build."""
+    if result.get("sim_steps_per_s") is None:
+        return
+    try:
+        from acvf_design.sweep.bench import sweep_benchmark
+
+        rate = (result.get("baseline") or {}).get("sim_steps_per_s")
+        result["sweep"] = sweep_benchmark(quick=quick, scalar_steps_per_s=rate, command=not quick)
+        s = result["sweep"]
+        say(
+            f"sweep: {s['cases']} cases in {s['seconds']:.2f} s = {s['cases_per_s']:.4g} cases/s ({s.get('vs_scalar_c', 0):.2f}x the scalar-C time)"
+        )
+    except Exception as exc:
+        result["sweep"] = {"cases_per_s": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
+        result.setdefault("errors", {})["sweep"] = result["sweep"]["error"]
+    result["sweep_cases_per_s"] = result["sweep"].get("cases_per_s")
+    if report is None:
+        report = not quick
+    if not report:
+        result["report"] = {"wall_s": None, "reason": "not run (--no-report, or --quick)"}
+        return
+    try:
+        from acvf_design.report.build import time_quick_report
+
+        result["report"] = time_quick_report()
+        say(f"report --quick: {result['report']['wall_s']:.1f} s ({result['report']['jobs']} jobs)")
+    except Exception as exc:
+        result["report"] = {"wall_s": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
+        result.setdefault("errors", {})["report"] = result["report"]["error"]
+
+
+def _extra_summary(result: dict[str, Any]) -> str:
+    lines = []
+    sweep = result.get("sweep") or {}
+    if sweep.get("cases_per_s"):
+        ratio = f", {sweep['vs_scalar_c']:.2f}x the scalar-C time of its simulations" if sweep.get("vs_scalar_c") else ""
+        lines.append(
+            f"  example sweep:        {sweep['cases_per_s']:.4g} cases/s ({sweep['cases']} cases in {sweep['seconds']:.2f} s{ratio})"
+        )
+    report = result.get("report") or {}
+    if report.get("wall_s"):
+        lines.append(f"  report --quick:       {report['wall_s']:.1f} s ({report['jobs']} jobs)")
+    return "".join("\n" + line for line in lines)
 
 
 def register(app: typer.Typer) -> None:

@@ -39,12 +39,16 @@ def report(
         str | None, typer.Option("--direction", help="With --path of an implicit or parametric curve: ccw (default) or cw.")
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Short horizons and small samples (for tests and a first look).")] = False,
+    jobs: Annotated[
+        int | None,
+        typer.Option("--jobs", help="Sections built at once in worker processes (default: one per CPU; 1: one after another)."),
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Run the studies and write the comparison report (Reproduction, Baselines, Optimality gap, Stability, General curves,
     Generated code, Provenance).
 
-    Without --path it covers the paper's scenarios (about 2.5 minutes on 2 cores); with --path, every law, the OCP bound,
+    Without --path it covers the paper's scenarios; with --path, every law, the OCP bound,
     the verification and the generated code for your path. Bad input is refused before anything is written.
     """
     from acvf_design.report import build_report, check_out
@@ -69,9 +73,17 @@ def report(
             raise ParameterError(f"{', '.join(given)} only apply with --path (the paper's scenarios carry their own)")
     else:
         user = _user_case(path, start, airspeed, wind, duration, quick, direction)
+    if jobs is not None and jobs < 1:
+        from acvf_design.errors import ParameterError
+
+        raise ParameterError(f"--jobs must be at least 1, got {jobs}")
     check_out(out)
     options = ReportOptions(
-        out=out, quick=quick, user=user, command=["acvf", *sys.argv[1:]] if sys.argv[1:2] == ["report"] else ["acvf", "report"]
+        out=out,
+        quick=quick,
+        user=user,
+        command=["acvf", *sys.argv[1:]] if sys.argv[1:2] == ["report"] else ["acvf", "report"],
+        jobs=jobs,
     )
     outcome = build_report(options, progress=not as_json)
     payload = outcome.to_dict()

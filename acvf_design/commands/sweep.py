@@ -20,7 +20,14 @@ def sweep(
         str | None,
         typer.Option("--scheduler", help="Run on a dask.distributed scheduler, e.g. tcp://127.0.0.1:8786 (default: local processes)."),
     ] = None,
-    workers: Annotated[int, typer.Option("--workers", help="Local worker processes (0: run in this process).")] = 2,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers",
+            help="Local worker processes (0: run in this process). Default: in this process when every compute runs on the "
+            "compiled kernels (metrics, verify method = 'sample': they use every core), else 2.",
+        ),
+    ] = None,
     connect_timeout: Annotated[float, typer.Option("--connect-timeout", help="Seconds to wait for the Dask scheduler.")] = 30.0,
     export: Annotated[
         Path | None,
@@ -29,6 +36,10 @@ def sweep(
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="Plan only: count the cases and those already stored; compute nothing.")
     ] = False,
+    max_cases: Annotated[
+        int | None,
+        typer.Option("--max-cases", help="Refuse designs with more cases than this (default: the config's max_cases, else 200,000)."),
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Run every case of CONFIG that is not yet in the store: plan -> run -> store.
@@ -37,6 +48,8 @@ def sweep(
     by a hash of its parameters and written to the SQLite store (WAL) in its own transaction as soon as
     it finishes, so an interrupted or killed sweep loses only the cases in flight and a rerun computes
     only the missing ones. With --export the config's cases are also written as CSV or Parquet.
+    Cases sharing a path, law and model are flown together on one compiled kernel. The exit status is 1
+    when a case crashed or ended in an error; Ctrl-C stops the workers and says how many cases are stored.
     """
     from acvf_design.errors import ConfigError, ParameterError
 
@@ -51,12 +64,12 @@ def sweep(
         raise ConfigError("a sweep needs --store PATH (the SQLite file the results go to)")
     if export is not None and export.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise ParameterError(f"--export file must end in .csv or .parquet, got {export.name!r}")
-    from acvf_design.sweep import SweepStore, export_sweep, load_config, plan, run_sweep
+    from acvf_design.sweep import SweepInterrupted, SweepStore, export_sweep, load_config, plan, run_sweep
     from acvf_design.sweep.export import PARQUET_SUFFIXES, require_parquet
 
     if export is not None and export.suffix.lower() in PARQUET_SUFFIXES:
         require_parquet()  # before the run, not after it
-    cfg = load_config(config)
+    cfg = load_config(config, max_cases=max_cases)
     if dry_run:
         cases = plan(cfg)
         with SweepStore(store) as db:
@@ -64,7 +77,11 @@ def sweep(
         payload = {"cases_total": len(cases), "cases_done": done, "cases_computed": 0, "store": str(store), "config_hash": cfg.digest()}
         emit(payload, as_json, f"{cfg.source}: {len(cases)} cases, {done} already in {store}, {len(cases) - done} to compute")
         return
-    summary = run_sweep(cfg, store, scheduler=scheduler, workers=workers, progress=not as_json, connect_timeout=connect_timeout)
+    try:
+        summary = run_sweep(cfg, store, scheduler=scheduler, workers=workers, progress=not as_json, connect_timeout=connect_timeout)
+    except SweepInterrupted as exc:
+        typer.echo(f"acvf: {exc}", err=True)
+        raise typer.Exit(130) from None
     if export is not None:
         summary.export = str(export_sweep(cfg, store, export))
     payload = summary.to_dict()
@@ -81,6 +98,13 @@ def sweep(
     if summary.export:
         lines.append(f"  exported to {summary.export}")
     emit(payload, as_json, "\n".join(lines))
+    if summary.cases_failed or summary.cases_errors:
+        typer.echo(
+            f"acvf: error: {summary.cases_failed} case(s) crashed (not stored; a rerun retries them) and "
+            f"{summary.cases_errors} ended in an error (stored)",
+            err=True,
+        )
+        raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:

@@ -10,6 +10,18 @@ line>", or "X: not available: <reason>" for a check that does not apply to the i
 
 An existing ``DIR`` is replaced only when it is an earlier report (its ``results.json`` says so) or
 empty; anything else is refused before any work starts, so ``--out`` never deletes a user's folder.
+The new report replaces the old one in one atomic exchange of the two folders (``renameat2`` with
+``RENAME_EXCHANGE`` on Linux; elsewhere two renames, and a crash between them leaves the old report in
+``.DIR.old-*`` beside it). Temporary folders left by a killed build (``.DIR.building-PID-*``, ``.DIR.old-PID-*``)
+are removed by the next build once their process is gone.
+
+**Parallel sections.** ``jobs > 1`` runs the sections in a process pool (:mod:`acvf_design.report.parallel`):
+each entry of :data:`SECTIONS` is a task, except the sections of one :data:`CHAINS` entry, which run in
+order in one worker and share its :class:`~acvf_design.report.context.Context` (Optimality reuses the runs
+Baselines flew), and the sections of :data:`LAST` (Provenance, which records the others' run times), which
+run afterwards in this process. A new section registers by adding its ``(key, title, builder)`` line to
+:data:`SECTIONS`; it runs in parallel with the others unless it is put in a chain. ``results.json`` is the
+same whatever ``jobs`` is, apart from the run times.
 """
 
 from __future__ import annotations
@@ -27,7 +39,7 @@ from typing import Any
 
 from acvf_design.errors import ParameterError
 from acvf_design.fileio import atomic_write_text
-from acvf_design.report import baselines, code, curves, optimality, provenance, reproduction, stability
+from acvf_design.report import baselines, code, curves, montecarlo_laws, optimality, provenance, reproduction, stability, tuned
 from acvf_design.report.config import ReportOptions
 from acvf_design.report.context import Context
 from acvf_design.report.section import FAILED, Section, jsonable
@@ -41,11 +53,17 @@ SECTIONS: tuple[tuple[str, str, Callable[[Context, Section], None]], ...] = (
     ("reproduction", "Reproduction", reproduction.build),
     ("baselines", "Baselines", baselines.build),
     ("optimality", "Optimality gap", optimality.build),
+    ("tuned", "Tuned comparison", tuned.build),
     ("stability", "Stability", stability.build),
+    ("montecarlo_laws", "Monte Carlo, every law", montecarlo_laws.build),
     ("general_curves", "General curves", curves.build),
     ("generated_code", "Generated code", code.build),
     ("provenance", "Provenance", provenance.build),
 )
+#: Sections that run in order in one worker, sharing its context (the later ones reuse what the first computed).
+CHAINS: tuple[tuple[str, ...], ...] = (("baselines", "optimality"),)
+#: Sections that run after every other one, in this process (they read the others' results).
+LAST: tuple[str, ...] = ("provenance",)
 
 
 @dataclass
@@ -114,28 +132,19 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
     matplotlib.use("Agg")  # the report only writes figures to files
 
+    from acvf_design.report.parallel import previous_times, run_sections, stale_cleanup
     from acvf_design.report.render import render_html, render_summary
 
     started = time.perf_counter()
     target = check_out(options.out)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.building-", dir=target.parent))
+    stale_cleanup(target)
+    hints = previous_times(target)  # the last build's section times order the parallel tasks, longest first
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.building-{os.getpid()}-", dir=target.parent))
     try:
         bar = tqdm(total=len(SECTIONS), desc="report", unit="section", file=sys.stderr, disable=not (progress and sys.stderr.isatty()))
         ctx = Context(options=options, folder=tmp, step=lambda label: bar.set_postfix_str(label, refresh=True))
-        sections: list[Section] = []
         try:
-            for key, title, builder in SECTIONS:
-                bar.set_description(title)
-                section = Section(key, title, ctx.figures)
-                try:
-                    builder(ctx, section)
-                except (KeyboardInterrupt, SystemExit):
-                    raise
-                except Exception as exc:
-                    section.fail_all(exc)
-                ctx.results[key] = section.finish()
-                sections.append(section)
-                bar.update(1)
+            sections = run_sections(ctx, SECTIONS, CHAINS, LAST, options.jobs, bar, hints)
         finally:
             bar.close()
         failed = [{"section": s.key, **f} for s in sections for f in s.failures if f["kind"] == "failed" or s.status == FAILED]
@@ -167,17 +176,22 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
 
 def _move_into_place(tmp: Path, target: Path) -> None:
-    """Replace ``target`` by ``tmp``: two renames in the same folder (the old report is removed after).
+    """Replace ``target`` by ``tmp``: one atomic exchange where the system has it, else two renames (the old report is removed after).
 
     The files are made readable by everyone (temporary files are created private), like any other output folder.
     """
+    from acvf_design.report.parallel import exchange
+
     for folder, _dirs, files in os.walk(tmp):
         os.chmod(folder, 0o755)
         for name in files:
             os.chmod(os.path.join(folder, name), 0o644)
+    if target.exists() and exchange(tmp, target):
+        shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old report
+        return
     old = None
     if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-{os.getpid()}-", dir=target.parent))
         os.rmdir(old)
         os.rename(target, old)
     try:
@@ -190,4 +204,17 @@ def _move_into_place(tmp: Path, target: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-__all__ = ["MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report"]
+def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
+    """Wall time (s) of a quick paper report built into a temporary folder (``acvf bench``'s report figure)."""
+    from acvf_design.report.parallel import default_jobs
+
+    jobs = jobs or default_jobs()
+    with tempfile.TemporaryDirectory(prefix="acvf-bench-report-") as folder:
+        started = time.perf_counter()
+        outcome = build_report(ReportOptions(out=Path(folder) / "report", quick=True, jobs=jobs), progress=False)
+        wall = time.perf_counter() - started
+        sections = {key: outcome.results[key]["elapsed_s"] for key in outcome.results["report"]["sections"]}
+    return {"what": "acvf report --quick", "wall_s": wall, "jobs": jobs, "sections_s": sections, "failed_parts": len(outcome.failed_parts)}
+
+
+__all__ = ["CHAINS", "LAST", "MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "time_quick_report"]

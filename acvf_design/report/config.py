@@ -188,12 +188,16 @@ class ReportOptions:
         A user's path (``acvf report --path``), or None for the paper's scenarios.
     command
         The command line, for the provenance section.
+    jobs
+        Sections built at once, in worker processes (1: one after another in this process; None: one per CPU).
+        ``results.json`` does not depend on it, apart from the run times.
     """
 
     out: Path
     quick: bool = False
     user: UserCase | None = None
     command: list[str] = field(default_factory=list)
+    jobs: int | None = 1
 
     @property
     def settings(self) -> Settings:

@@ -6,8 +6,11 @@ Stages (one progress line each on stderr):
 2. ``sim`` -- the Table I closed loop (path ``10*sin(0.05*x)``, proposed law, 10 m/s in 5 m/s wind
    toward 30°) from 10,000 initial conditions for 1,000 RK4 steps of 1 ms, on the compiled batched
    kernel (vectorised, every core); ``sim_steps_per_s`` = cases × steps / wall seconds.
-3. ``baseline`` -- the same generated step in a plain single-core scalar C loop compiled with ``-O3``
-   (one case after another, no vector pragmas, no ``-march``); the ratios are against it.
+3. ``baseline`` -- the same closed loop written by hand as the tightest single-core scalar C loop
+   (:mod:`acvf_design.studies.handwritten`, ``-O3 -march=native``, nothing generated): the honest
+   baseline; beside it ``generated_scalar``, the generated step in a plain single-core scalar C loop
+   (``-O3``, no vector pragmas, no ``-march``). Both ratios are reported, with the ceiling they are
+   measured against: cores × SIMD lanes (doubles per vector register of the kernel's build).
 4. ``numba`` -- the same loop as numba code emitted by the Python backend (the alternative the
    C kernel was measured against), and ``numpy`` -- :func:`~acvf_design.sim.simulate.simulate_batch`'s
    NumPy path on a slice of the cases, with the largest difference from the compiled kernel.
@@ -28,12 +31,9 @@ A stage that fails (the OCP, the memory child) does not stop the others: its fig
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import platform
-import subprocess
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from acvf_design.fileio import jsonable
+from acvf_design.studies.bench_memory import memory_run
 
 #: The paper's paths, in the order of its figures.
 PAPER_PATHS = ("0.008*x**2", "0.0005*x**3 - 0.05*x**2 + 0.5*x", "10*sin(0.05*x)")
@@ -96,6 +97,31 @@ def table1_starts(n: int, seed: int = 0) -> np.ndarray:
     return starts
 
 
+def model_wind() -> tuple[float, float]:
+    """(w_x, w_y) of the Table I wind: 5 m/s toward 30°."""
+    from acvf_design.sim.model import Model
+
+    return Model.from_degrees(10.0, 5.0, 30.0).wind
+
+
+def simd_lanes(flags: tuple[str, ...]) -> int:
+    """Doubles per vector register of a kernel built with ``flags`` on this CPU (8: AVX-512, 4: AVX, 2: SSE2)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            cpu = set(next((line for line in handle if line.startswith("flags")), "").split())
+    except OSError:
+        cpu = set()
+    if "-march=native" not in flags:
+        return 2
+    if "avx512f" in cpu and "-mprefer-vector-width=512" in flags:
+        return 8
+    return 4 if "avx" in cpu else 2
+
+
+def _rel_diff(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+
 def _timed(fn: Callable[[], Any]) -> tuple[Any, float]:
     t0 = time.perf_counter()
     value = fn()
@@ -111,43 +137,6 @@ def _kernel_values(derivation: Any, kernel: Any) -> dict[str, Any]:
     values: dict[str, Any] = dict(derivation.program.defaults())
     values.update({WIND_X.name: wx, WIND_Y.name: wy, AIRSPEED.name: model.airspeed})
     return {name: values[name] for name in kernel.param_names}
-
-
-def _memory_child(samples: int) -> None:
-    """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print peak RSS (MB) as JSON."""
-    import resource
-
-    from acvf_design.analysis.verify import verify
-    from acvf_design.laws.derive import derive
-
-    derivation = derive(TABLE1_PATH, "proposed")
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    out = verify(derivation, samples=samples, refine=False, certify=False, backend="compiled")
-    how = "acvf_design.analysis.verify.verify(samples, refine=False, certify=False, backend='compiled')"
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    record = {"peak_mb": peak, "vm_hwm_mb": _vm_hwm_mb(), "after_imports_mb": before, "how": how, "status": out.to_dict().get("status")}
-    print(json.dumps(jsonable(record)))
-
-
-def _vm_hwm_mb() -> float | None:
-    """Peak resident set of this process image from ``/proc/self/status`` (``VmHWM``), MB; None where unavailable."""
-    try:
-        with open("/proc/self/status", encoding="utf-8") as handle:
-            for line in handle:
-                if line.startswith("VmHWM:"):
-                    return float(line.split()[1]) / 1024.0
-    except OSError:
-        pass
-    return None
-
-
-def _memory(samples: int) -> dict[str, Any]:
-    code = f"from acvf_design.studies.benchmark import _memory_child; _memory_child({int(samples)})"
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=False)
-    if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1][:300]
-        return {"peak_mb": None, "error": f"the memory child failed: {last}"}
-    return {"samples": samples, **json.loads(proc.stdout.strip().splitlines()[-1])}
 
 
 def _ocp(repeats: int) -> dict[str, Any]:
@@ -177,6 +166,21 @@ VARIANTS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("simd -march=native, 512-bit (default)", {"variant": "simd"}),
     ("simd -march=native, libm instead of libmvec (a_max builds)", {"variant": "simd", "vector_math": False}),
 )
+
+
+def _ocp_multistart() -> dict[str, Any]:
+    """OCP multi-start wall time over one solve's, from :mod:`acvf_design.analysis.ocp.benchmark` where it offers such a function."""
+    try:
+        from acvf_design.analysis.ocp import benchmark as ocp_bench
+    except Exception as exc:
+        return {"value": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
+    names = sorted(n for n in dir(ocp_bench) if "multistart" in n.lower() and not n.startswith("_") and callable(getattr(ocp_bench, n)))
+    if not names:
+        return {"value": None, "reason": "acvf_design.analysis.ocp.benchmark has no multi-start benchmark yet"}
+    try:
+        return {"function": names[0], "result": jsonable(getattr(ocp_bench, names[0])())}
+    except Exception as exc:
+        return {"function": names[0], "value": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
 
 
 def compare_variants(derivation: Any, cases: int, steps: int, progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
@@ -230,7 +234,7 @@ def run_bench(
 
     # ---- memory (first: a child's getrusage peak includes this process's size when it is spawned) ----
     compiled = compiler_available()
-    out["memory"] = _memory(sizes.memory_samples) if compiled else {"peak_mb": None, "reason": "no C compiler"}
+    out["memory"] = memory_run(sizes.memory_samples) if compiled else {"peak_mb": None, "reason": "no C compiler"}
     out["peak_memory_mb"] = out["memory"].get("peak_mb")
     if "error" in out["memory"]:
         out["errors"]["memory"] = out["memory"]["error"]
@@ -287,24 +291,41 @@ def run_bench(
     }
     say(f"sim: {sizes.cases} cases x {sizes.steps} steps in {wall:.3f} s = {sim_rate:.4g} steps/s ({threads} threads; build {build:.2f} s)")
 
-    # ---- baseline: single-core scalar C over the same generated step ----------------------------
-    base, build_b = _timed(lambda: BatchKernel(derivation, variant="scalar"))
+    # ---- baselines: the hand-written scalar loop, and the generated step in a scalar loop ----------
+    from acvf_design.studies.handwritten import HANDWRITTEN_FLAGS, handwritten_library, handwritten_run
+
     b_starts = starts[: sizes.baseline_cases]
-    b_state, wall_b = _timed(lambda: base.run(b_starts, values, sizes.steps, 1e-3, threads=1))
-    base_rate = sizes.baseline_cases * sizes.steps / wall_b
-    agree = float(np.max(np.abs(b_state["J"] - state["J"][: sizes.baseline_cases]) / np.maximum(1.0, np.abs(b_state["J"]))))
+    _, build_h = _timed(handwritten_library)
+    wind = model_wind()
+    hand, wall_h = _timed(lambda: handwritten_run(b_starts, sizes.steps, 1e-3, wind=wind))
+    base_rate = sizes.baseline_cases * sizes.steps / wall_h
     out["baseline"] = {
+        "kind": "hand-written scalar C loop of the same closed loop (one case after another, one core, IEEE arithmetic)",
         "sim_steps_per_s": base_rate,
         "rhs_evals_per_s": 4.0 * base_rate,
         "cases": sizes.baseline_cases,
         "steps": sizes.steps,
+        "wall_s": wall_h,
+        "build_s": build_h,
+        "threads": 1,
+        "flags": list(HANDWRITTEN_FLAGS),
+        "max_rel_effort_difference_vs_kernel": _rel_diff(hand["J"], state["J"][: sizes.baseline_cases]),
+    }
+    say(f"baseline: hand-written scalar C -O3 -march=native, 1 core: {base_rate:.4g} steps/s = {4 * base_rate:.4g} rhs/s")
+    base, build_b = _timed(lambda: BatchKernel(derivation, variant="scalar"))
+    b_state, wall_b = _timed(lambda: base.run(b_starts, values, sizes.steps, 1e-3, threads=1))
+    gen_rate = sizes.baseline_cases * sizes.steps / wall_b
+    out["generated_scalar"] = {
+        "kind": "the generated step (with its metric tracking) in a scalar C loop, one core",
+        "sim_steps_per_s": gen_rate,
+        "cases": sizes.baseline_cases,
         "wall_s": wall_b,
         "build_s": build_b,
-        "threads": 1,
         "flags": list(BASELINE_FLAGS),
-        "max_rel_effort_difference_vs_kernel": agree,
+        "max_rel_effort_difference_vs_kernel": _rel_diff(b_state["J"], state["J"][: sizes.baseline_cases]),
+        "vs_handwritten": gen_rate / base_rate,
     }
-    say(f"baseline: scalar C -O3, 1 core: {base_rate:.4g} steps/s = {4 * base_rate:.4g} rhs/s")
+    say(f"generated scalar C -O3, 1 core: {gen_rate:.4g} steps/s ({gen_rate / base_rate:.2f}x the hand-written loop)")
 
     # ---- numba and numpy --------------------------------------------------------------------
     from acvf_design.sim.numba_engine import NumbaBatchKernel, numba_available
@@ -396,12 +417,28 @@ def run_bench(
     ocp_total = out["ocp"].get("build_plus_solve_s")
     if "error" in out["ocp"]:
         out["errors"]["ocp"] = out["ocp"]["error"]
+    out["ocp_multistart"] = _ocp_multistart() if not quick else {"value": None, "reason": "not run with --quick"}
+    if "error" in out["ocp_multistart"]:
+        out["errors"]["ocp_multistart"] = out["ocp_multistart"]["error"]
     say("ocp: " + (f"build + solve {ocp_total:.3f} s" if ocp_total is not None else str(out["ocp"].get("error"))))
 
     # ---- ratios and targets --------------------------------------------------------------------
     sim_ratio = sim_rate / base_rate
     vdot_ratio = res.samples_per_s / (4.0 * base_rate)
-    out["ratios"] = {"sim_vs_baseline": sim_ratio, "vdot_vs_baseline_rhs": vdot_ratio}
+    lanes = simd_lanes(kernel_flags())
+    out["ceiling"] = {
+        "cores": threads,
+        "simd_lanes": lanes,
+        "value": threads * lanes,
+        "meaning": "kernel steps/s over the single-core scalar loop's cannot exceed cores x lanes (doubles per vector) "
+        "unless the kernel also does less work per step",
+    }
+    out["ratios"] = {
+        "sim_vs_baseline": sim_ratio,
+        "sim_vs_generated_scalar": sim_rate / gen_rate,
+        "sim_vs_baseline_of_ceiling": sim_ratio / (threads * lanes),
+        "vdot_vs_baseline_rhs": vdot_ratio,
+    }
     peak = out["peak_memory_mb"]
     out["targets"] = {
         "sim_vs_baseline": {"target": TARGET_SIM_RATIO, "value": sim_ratio, "met": sim_ratio >= TARGET_SIM_RATIO},
@@ -420,8 +457,11 @@ def summary(result: dict[str, Any]) -> str:
         return "\n".join(lines)
     b, r = result["baseline"], result["ratios"]
     lines += [
-        f"  batched simulation:   {result['sim_steps_per_s']:.4g} steps/s   ({r['sim_vs_baseline']:.2f}x the scalar-C baseline)",
-        f"  scalar-C baseline:    {b['sim_steps_per_s']:.4g} steps/s = {b['rhs_evals_per_s']:.4g} rhs/s (1 core, -O3)",
+        f"  batched simulation:   {result['sim_steps_per_s']:.4g} steps/s   ({r['sim_vs_baseline']:.2f}x the hand-written scalar C, "
+        f"{r['sim_vs_generated_scalar']:.2f}x the generated scalar C; ceiling {result['ceiling']['value']} = "
+        f"{result['ceiling']['cores']} cores x {result['ceiling']['simd_lanes']} lanes)",
+        f"  scalar-C baseline:    {b['sim_steps_per_s']:.4g} steps/s = {b['rhs_evals_per_s']:.4g} rhs/s (hand-written, 1 core, "
+        f"{' '.join(b['flags'])}); generated scalar C {result['generated_scalar']['sim_steps_per_s']:.4g} steps/s",
         f"  numba (same loop):    {result['numba'].get('sim_steps_per_s') or 0:.4g} steps/s",
         f"  NumPy path:           {result['numpy']['sim_steps_per_s']:.4g} steps/s",
         f"  V-dot sampling:       {result['vdot_samples_per_s']:.4g} states/s  ({r['vdot_vs_baseline_rhs']:.2f}x the baseline rhs rate)",

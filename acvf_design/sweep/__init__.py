@@ -8,9 +8,11 @@ wind speed and direction, paths, laws and initial-condition sets, and **what to 
   checked into a :class:`SweepConfig`, every error one line naming the key and its line.
 - **Plan** (:mod:`~acvf_design.sweep.plan`): the design expands into :class:`Case` objects, each keyed
   by the SHA-256 of its canonical parameters (what is computed and how, never labels), duplicates merged.
-- **Compute** (:mod:`~acvf_design.sweep.compute`): what one case computes, in a worker, never raising.
-- **Run** (:mod:`~acvf_design.sweep.run`, :mod:`~acvf_design.sweep.executors`): only the cases whose key
-  is not in the store are submitted — to a local ``ProcessPoolExecutor`` (2 workers by default), to a
+- **Compute** (:mod:`~acvf_design.sweep.compute`): what a batch of cases computes, in a worker, never
+  raising: a registry of computes by name, each flying or sampling a whole batch on one compiled kernel.
+- **Run** (:mod:`~acvf_design.sweep.run`, :mod:`~acvf_design.sweep.batches`, :mod:`~acvf_design.sweep.executors`):
+  only the cases whose key is not in the store are grouped into batches (same path, law, model options and
+  simulation) and submitted — to a local ``ProcessPoolExecutor`` (2 workers by default), to a
   ``dask.distributed`` scheduler (``scheduler="tcp://host:port"``), or in this process (``workers=0``).
 - **Store** (:mod:`~acvf_design.sweep.store`): SQLite in WAL mode; each finished case is written in its
   own transaction, by the coordinating process only. ``kill -9`` at any moment loses at most the cases
@@ -21,24 +23,27 @@ wind speed and direction, paths, laws and initial-condition sets, and **what to 
 :mod:`~acvf_design.sweep.stability_map` is a study built on the sweep: maps over gains and winds.
 """
 
-from acvf_design.sweep.compute import case_starts, compute_case
+from acvf_design.sweep.compute import COMPUTES, case_starts, compute_batch, compute_case
 from acvf_design.sweep.config import config_from_dict, load_config, parse_config
 from acvf_design.sweep.export import export_rows, export_sweep, flatten_row
 from acvf_design.sweep.plan import Case, case_key, plan
-from acvf_design.sweep.run import SweepSummary, run_sweep
+from acvf_design.sweep.run import SweepInterrupted, SweepSummary, run_sweep
 from acvf_design.sweep.schema import EXAMPLE_CONFIG, SweepConfig
 from acvf_design.sweep.stability_map import StabilityMaps, stability_maps
 from acvf_design.sweep.store import SweepStore
 
 __all__ = [
+    "COMPUTES",
     "EXAMPLE_CONFIG",
     "Case",
     "StabilityMaps",
     "SweepConfig",
     "SweepStore",
+    "SweepInterrupted",
     "SweepSummary",
     "case_key",
     "case_starts",
+    "compute_batch",
     "compute_case",
     "config_from_dict",
     "export_rows",

@@ -1,8 +1,26 @@
-"""What one case of a sweep computes: closed-loop metrics, the Lyapunov check, the OCP effort bound.
+"""What a sweep computes, a batch of cases at a time: the registry of computes and :func:`compute_batch`.
 
-:func:`compute_case` runs in a worker (a process of the local pool, a Dask worker, or the
-coordinating process) on a case's spec alone, and never raises: the outcome says whether the case
-ended in a result, a user error (stored) or a crash (not stored, retried by the next run).
+A batch is a list of case specs of one group (same path, law, model options and simulation: see
+:mod:`acvf_design.sweep.batches`), so each compute flies or samples the whole batch through one compiled
+kernel: ``metrics`` runs every start of every case as one call of
+:func:`~acvf_design.sim.simulate.simulate_batch` (per-start gains, wind and airspeed as arrays),
+``verify`` samples the composite V̇ of each case on the compiled sampling kernel
+(:func:`~acvf_design.analysis.sampling.sample_vdot`), ``ocp`` solves one problem per case.
+
+**Adding a compute** (e.g. ``fly``): write ``def _fly(specs, results) -> list`` returning one entry per
+spec (a JSON-ready dict, or the exception that case raised), and register it with
+``COMPUTES["fly"] = _fly`` (the order of :data:`COMPUTES` is the order the computes run in; ``results``
+holds what the earlier computes returned for each case). The config accepts ``compute = ["fly"]`` from then
+on (its choices are this registry's keys); options of the compute are a ``[fly]`` table, listed in
+``acvf_design.sweep.config._TOP_LEVEL``, checked into the :class:`~acvf_design.sweep.schema.SweepConfig`
+and copied into each case spec under ``"fly"`` by :func:`acvf_design.sweep.plan.plan` (as ``verify`` and
+``ocp`` are), so that they are part of the case key. A compute that needs another kernel per model option
+needs nothing more: batches are grouped by path, law, model options and simulation already.
+
+:func:`compute_batch` runs in a worker (a process of the local pool, a Dask worker, or the coordinating
+process) and never raises: each case's outcome says whether it ended in a result, a user error (stored)
+or a crash (not stored, retried by the next run). A compute that fails for a whole batch is rerun case by
+case, so one bad case does not take its batch with it.
 """
 
 from __future__ import annotations
@@ -11,15 +29,15 @@ import math
 import os
 import socket
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from functools import lru_cache
 from typing import Any
 
-from acvf_design.errors import AcvfError
+from acvf_design.errors import AcvfError, ParameterError, PathDomainError
 from acvf_design.fileio import jsonable
 
-#: Up to this many starts are flown one by one with the scalar simulator; more go through the batched one.
-SCALAR_STARTS = 12
+#: One compute: ``(specs, results) -> one entry per spec`` (a dict, or the exception of that case).
+BatchCompute = Callable[[Sequence[Mapping[str, Any]], Sequence[Mapping[str, Any]]], list[Any]]
 
 
 @lru_cache(maxsize=32)
@@ -34,7 +52,7 @@ def case_starts(spec: Mapping[str, Any]) -> list[tuple[float, float, float]]:
     ic = spec["initial_conditions"]
     if "starts" in ic:
         return [(float(x), float(y), math.radians(float(c))) for x, y, c in ic["starts"]]
-    from acvf_design.analysis.montecarlo import sobol_box
+    from acvf_design.analysis.sobol import sobol_box
 
     derivation = _derivation(spec["path"], spec["law"])
     chi = [math.radians(v) for v in ic["chi_deg"]]
@@ -43,42 +61,35 @@ def case_starts(spec: Mapping[str, Any]) -> list[tuple[float, float, float]]:
     return [(float(x), float(fx - e), float(c)) for (x, e, c), fx in zip(points, f, strict=True)]
 
 
-def _model(spec: Mapping[str, Any]) -> Any:
+def model_of(spec: Mapping[str, Any]) -> Any:
+    """The :class:`~acvf_design.sim.model.Model` of a case: airspeed, wind and the model options it gives."""
     from acvf_design.sim.model import Model
 
-    return Model.from_degrees(spec["airspeed"], spec["wind_speed"], spec["wind_direction_deg"])
+    options = dict(spec.get("model", {}))
+    extra: dict[str, Any] = {}
+    if options.get("a_max") is not None:
+        extra["a_max"] = float(options["a_max"])
+    if options.get("bank_limit_deg") is not None:
+        extra["bank_limit"] = math.radians(float(options["bank_limit_deg"]))
+    if options.get("roll_tau_s") is not None:
+        extra["roll_tau"] = float(options["roll_tau_s"])
+    return Model(
+        airspeed=float(spec["airspeed"]),
+        wind_speed=float(spec["wind_speed"]),
+        wind_direction=math.radians(spec["wind_direction_deg"]),
+        **extra,
+    )
 
 
-def _metrics(spec: Mapping[str, Any]) -> dict[str, Any]:
-    import numpy as np
-
-    from acvf_design.sim.simulate import simulate, simulate_batch
-
-    derivation = _derivation(spec["path"], spec["law"])
-    model = _model(spec)
-    starts = case_starts(spec)
-    sim = spec["simulation"]
-    if len(starts) <= SCALAR_STARTS:
-        results: list[Any] = []
-        for start in starts:
-            try:
-                results.append(
-                    simulate(derivation, start=start, model=model, params=spec["params"], duration=sim["duration"], dt=sim["dt"]).metrics
-                )
-            except AcvfError:
-                results.append(None)
-    else:
-        batch = simulate_batch(
-            derivation, starts=np.array(starts), model=model, params=spec["params"], duration=sim["duration"], dt=sim["dt"]
-        )
-        results = list(batch.metrics)
+def _summarise(results: Sequence[Any]) -> dict[str, Any]:
+    """A case's metrics entry from the metrics of its starts (None where a start failed)."""
     settled = [m is not None and m.settled for m in results]
     times = [m.settling_time_s for m in results if m is not None and m.settled]
     efforts = [m.control_effort for m in results if m is not None]
     peaks = [m.peak_accel for m in results if m is not None]
     first = results[0]
     return {
-        "starts": len(starts),
+        "starts": len(results),
         "failed": sum(1 for m in results if m is None),
         "settled_fraction": sum(settled) / len(settled),
         "worst_settling_time_s": max(times) if times and all(settled) else None,
@@ -92,7 +103,102 @@ def _metrics(spec: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def _verify(spec: Mapping[str, Any]) -> dict[str, Any]:
+def _fly(spec: Mapping[str, Any], starts: Any, params: Mapping[str, Any], wind: Any, airspeed: Any) -> Any:
+    from acvf_design.sim.simulate import simulate_batch
+
+    sim = spec["simulation"]
+    derivation = _derivation(spec["path"], spec["law"])
+    return simulate_batch(
+        derivation, starts=starts, model=model_of(spec), params=params, duration=sim["duration"], dt=sim["dt"], wind=wind, airspeed=airspeed
+    )
+
+
+def _metrics_one(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """One case flown on its own, start by start where the batch as a whole is refused (a start off the path's domain)."""
+    starts = case_starts(spec)
+    model = model_of(spec)
+    try:
+        batch = _fly(spec, starts, spec["params"], model.wind, None)
+        return _summarise(list(batch.metrics))
+    except AcvfError:
+        if len(starts) == 1:
+            return _summarise([None])
+    out = []
+    for start in starts:
+        try:
+            out.append(_fly(spec, [start], spec["params"], model.wind, None).metrics[0])
+        except AcvfError:
+            out.append(None)
+    return _summarise(out)
+
+
+def _metrics(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """Closed-loop metrics: every start of every case of the batch in one kernel run."""
+    import numpy as np
+
+    if len(specs) == 1:
+        return [_metrics_one(specs[0])]
+    per_case = [case_starts(s) for s in specs]
+    counts = [len(s) for s in per_case]
+    starts = np.array([start for group in per_case for start in group], dtype=float)
+    models = [model_of(s) for s in specs]
+    names = list(specs[0]["params"])
+    if any(list(s["params"]) != names for s in specs):
+        raise ValueError("a batch mixes cases with different law parameters")
+    params = {name: np.repeat([float(s["params"][name]) for s in specs], counts) for name in names}
+    wind = tuple(np.repeat([m.wind[i] for m in models], counts) for i in (0, 1))
+    airspeed = np.repeat([m.airspeed for m in models], counts)
+    try:
+        batch = _fly(specs[0], starts, params, wind, airspeed)
+    except AcvfError:  # e.g. one case's start off the path's domain: fly each case alone
+        return [_metrics_one(s) for s in specs]
+    metrics = list(batch.metrics)
+    out, lo = [], 0
+    for n in counts:
+        out.append(_summarise(metrics[lo : lo + n]))
+        lo += n
+    return out
+
+
+def _verify_one(spec: Mapping[str, Any]) -> dict[str, Any]:
+    import numpy as np
+
+    v = spec["verify"]
+    if v.get("method", "sample") == "full":
+        return _verify_full(spec)
+    from acvf_design.analysis.sampling import sample_vdot
+
+    derivation = _derivation(spec["path"], spec["law"])
+    if derivation.spec.is_curve:
+        raise ParameterError(f"sweep verify samples explicit paths y = f(x) over (x, e, chi); '{spec['path']}' is a curve")
+    derivation.spec.evaluate(np.linspace(v["x"][0], v["x"][1], 257))  # a path undefined in the box fails by name
+    box = (tuple(v["x"]), tuple(v["e"]), (math.radians(v["chi_deg"][0]), math.radians(v["chi_deg"][1])))
+    result = sample_vdot(
+        derivation, int(v["samples"]), box, model_of(spec), {**spec["params"], "mu": spec["mu"]}, "vdot", int(v["seed"]), threads=1
+    )
+    if result.nonfinite:
+        raise PathDomainError(
+            f"the composite V-dot of {spec['law']!r} on '{spec['path']}' is not finite at {result.nonfinite} sampled states"
+        )
+    state = result.state or {}
+    x, e = state.get("x"), state.get("e_sample")
+    y = float(derivation.spec.evaluate(np.array([x]))["f"][0] - e) if x is not None and e is not None else None
+    return {
+        "method": "composite V-dot of eq. (23) at uniform random states of the box, on the compiled sampling kernel",
+        "status": "positive V-dot sampled" if result.positive else "no positive V-dot sampled",
+        "samples": result.samples,
+        "max_vdot": result.max,
+        "positive_samples": result.positive,
+        "positive_fraction": result.positive / result.samples if result.samples else None,
+        "argmax_x": x,
+        "argmax_y": y,
+        "argmax_e": e,
+        "argmax_chi": state.get("chi"),
+    }
+
+
+def _verify_full(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """``[verify] method = "full"``: :func:`acvf_design.analysis.verify.verify` of the case (refinement and certificate as configured)."""
     from acvf_design.analysis.verify import Box, verify
 
     v = spec["verify"]
@@ -100,7 +206,7 @@ def _verify(spec: Mapping[str, Any]) -> dict[str, Any]:
     result = verify(
         _derivation(spec["path"], spec["law"]),
         params={**spec["params"], "mu": spec["mu"]},
-        model=_model(spec),
+        model=model_of(spec),
         box=box,
         samples=v["samples"],
         seed=v["seed"],
@@ -112,6 +218,7 @@ def _verify(spec: Mapping[str, Any]) -> dict[str, Any]:
     c, m, r = result["composite"], result["manifold"], result["reaching"]
     ce = c["counterexample"] or {}
     return {
+        "method": "acvf_design.analysis.verify.verify",
         "status": result["status"],
         "max_vdot": c["max_vdot"],
         "violation_fraction": c["violation_fraction"],
@@ -126,7 +233,18 @@ def _verify(spec: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def _ocp(spec: Mapping[str, Any], metrics: Mapping[str, Any]) -> dict[str, Any]:
+def _verify(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """The sampled Lyapunov check of each case (one compiled sampling kernel for the batch's path and law)."""
+    out: list[Any] = []
+    for spec in specs:
+        try:
+            out.append(_verify_one(spec))
+        except AcvfError as exc:
+            out.append(exc)
+    return out
+
+
+def _ocp_one(spec: Mapping[str, Any], metrics: Mapping[str, Any]) -> dict[str, Any]:
     from acvf_design.analysis.ocp import OcpProblem, solve_ocp
 
     o = spec["ocp"]
@@ -136,7 +254,7 @@ def _ocp(spec: Mapping[str, Any], metrics: Mapping[str, Any]) -> dict[str, Any]:
         settle_by = metrics.get("first_settling_time_s")
         if settle_by is None or not (0 < settle_by < duration):
             return {"status": "skipped: the law did not settle from the first start", "effort_best_found": None, "gap": None}
-    problem = OcpProblem(spec["path"], float(settle_by), case_starts(spec)[0], _model(spec), horizon=duration, intervals=o["intervals"])
+    problem = OcpProblem(spec["path"], float(settle_by), case_starts(spec)[0], model_of(spec), horizon=duration, intervals=o["intervals"])
     result = solve_ocp(
         problem, laws=[spec["law"]], law_params={spec["law"]: spec["params"]}, perturbations=o["perturbations"], refine=False
     )
@@ -150,38 +268,104 @@ def _ocp(spec: Mapping[str, Any], metrics: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def compute_case(spec: Mapping[str, Any]) -> dict[str, Any]:
-    """Compute one case; never raises.
+def _ocp(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """The OCP effort bound of each case (an infeasible problem is a result of the case, not a failure of it)."""
+    out: list[Any] = []
+    for spec, done in zip(specs, results, strict=True):
+        try:
+            out.append(_ocp_one(spec, done.get("metrics", {})))
+        except AcvfError as exc:
+            out.append({"status": f"{type(exc).__name__}: {' '.join(str(exc).split())}", "effort_best_found": None, "gap": None})
+    return out
 
-    Returns ``{"status": "ok", "result": ...}``, ``{"status": "error", "error": ...}`` for a user
-    error (an :class:`~acvf_design.errors.AcvfError`: deterministic, stored, not retried) or
-    ``{"status": "crash", ...}`` for anything else (not stored, retried by the next run).
+
+#: The computes by name, in the order they run (see the module docstring to add one).
+COMPUTES: dict[str, BatchCompute] = {"metrics": _metrics, "verify": _verify, "ocp": _ocp}
+#: Computes that run on the compiled kernels, which thread over every core themselves.
+KERNEL_COMPUTES = frozenset({"metrics", "verify"})
+
+
+def kernel_only(spec: Mapping[str, Any]) -> bool:
+    """Whether every compute of a case runs on the compiled kernels (``verify`` with ``method = "sample"``)."""
+    if any(name not in KERNEL_COMPUTES for name in spec["compute"]):
+        return False
+    return "verify" not in spec["compute"] or spec["verify"].get("method", "sample") == "sample"
+
+
+def _one_line(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
+
+def _run(name: str, specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """``COMPUTES[name]`` over the batch; if it fails as a whole, case by case (each failure that case's entry)."""
+    fn = COMPUTES[name]
+    try:
+        out = fn(specs, results)
+        if len(out) != len(specs):
+            raise RuntimeError(f"compute {name!r} returned {len(out)} entries for {len(specs)} cases")
+        return out
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as exc:
+        if len(specs) == 1:
+            return [exc]
+    out = []
+    for spec, done in zip(specs, results, strict=True):
+        try:
+            out.extend(fn([spec], [done]))
+        except (KeyboardInterrupt, SystemExit):
+            raise
+        except Exception as exc:
+            out.append(exc)
+    return out
+
+
+def compute_batch(specs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Compute a batch of cases of one group; never raises. One outcome per spec, in order.
+
+    Each outcome is ``{"status": "ok", "result": ...}``, ``{"status": "error", "error": ...}`` for a
+    user error (an :class:`~acvf_design.errors.AcvfError`: deterministic, stored, not retried) or
+    ``{"status": "crash", ...}`` for anything else (not stored, retried by the next run); ``seconds``
+    is the batch's wall time shared evenly among its cases.
     """
     started = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
-    result: dict[str, Any] = {}
-    try:
-        if "metrics" in spec["compute"]:
-            result["metrics"] = _metrics(spec)
-        if "verify" in spec["compute"]:
-            result["verify"] = _verify(spec)
-        if "ocp" in spec["compute"]:
-            try:
-                result["ocp"] = _ocp(spec, result.get("metrics", {}))
-            except AcvfError as exc:  # an infeasible OCP is a result of the case, not a failure of it
-                result["ocp"] = {"status": f"{type(exc).__name__}: {' '.join(str(exc).split())}", "effort_best_found": None, "gap": None}
-        status, error = "ok", None
-    except AcvfError as exc:
-        status, error = "error", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    except Exception as exc:  # a bug: report it, do not store it, so that a fixed rerun recomputes the case
-        status, error = "crash", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-    return {
-        "status": status,
-        "error": error,
-        "result": jsonable(_scalar_leaves(result)) if status == "ok" else None,
-        "seconds": time.perf_counter() - started,
-        "worker": worker,
-    }
+    results: list[dict[str, Any]] = [{} for _ in specs]
+    failed: list[BaseException | None] = [None] * len(specs)
+    names = [n for n in COMPUTES if any(n in s["compute"] for s in specs)]
+    for name in names:
+        live = [i for i, s in enumerate(specs) if failed[i] is None and name in s["compute"]]
+        if not live:
+            continue
+        out = _run(name, [specs[i] for i in live], [results[i] for i in live])
+        for i, entry in zip(live, out, strict=True):
+            if isinstance(entry, BaseException):
+                failed[i] = entry
+            else:
+                results[i][name] = entry
+    share = (time.perf_counter() - started) / max(1, len(specs))
+    outcomes = []
+    for i in range(len(specs)):
+        exc = failed[i]
+        if exc is None:
+            status, error = "ok", None
+        else:
+            status, error = ("error" if isinstance(exc, AcvfError) else "crash"), _one_line(exc)
+        outcomes.append(
+            {
+                "status": status,
+                "error": error,
+                "result": jsonable(_scalar_leaves(results[i])) if status == "ok" else None,
+                "seconds": share,
+                "worker": worker,
+            }
+        )
+    return outcomes
+
+
+def compute_case(spec: Mapping[str, Any]) -> dict[str, Any]:
+    """One case on its own (a batch of one): see :func:`compute_batch`."""
+    return compute_batch([spec])[0]
 
 
 def _scalar_leaves(value: Any) -> Any:
@@ -203,4 +387,4 @@ def _scalar_leaves(value: Any) -> Any:
         return str(value)
 
 
-__all__ = ["SCALAR_STARTS", "case_starts", "compute_case"]
+__all__ = ["COMPUTES", "KERNEL_COMPUTES", "BatchCompute", "kernel_only", "case_starts", "compute_batch", "compute_case", "model_of"]

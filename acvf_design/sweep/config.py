@@ -12,27 +12,35 @@ import math
 import os
 import sys
 from collections.abc import Mapping, Sequence
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from acvf_design.errors import AcvfError, ConfigError
-from acvf_design.sweep.plan import plan
+from acvf_design.sweep.compute import COMPUTES
+from acvf_design.sweep.plan import check_size, plan
 from acvf_design.sweep.schema import (
     BUILTIN_INITIAL_CONDITIONS,
     CASE_DEFAULTS,
     CASE_PARAMETERS,
-    COMPUTE_CHOICES,
     EXAMPLE_CONFIG,
+    MAX_CASES,
+    MAX_STARTS,
     KeyLines,
     SweepConfig,
 )
 
+#: The computes a config may name (the registry's, in the order they run).
+COMPUTE_CHOICES = tuple(COMPUTES)
+#: ``[verify] method``: the sampled V̇ on the compiled kernel, or the complete verification of each case.
+VERIFY_METHODS = ("sample", "full")
+
 _TOP_LEVEL = {
-    "sweep": ("design", "cases", "seed", "compute", "name"),
+    "sweep": ("design", "cases", "seed", "compute", "name", "max_cases", "max_starts"),
     "parameters": None,  # checked against the parameter names
     "initial_conditions": None,  # one table per named set
     "simulation": ("duration", "dt"),
-    "verify": ("samples", "x", "e", "chi_deg", "refine", "certify", "e_min", "seed", "worst"),
+    "verify": ("method", "samples", "x", "e", "chi_deg", "refine", "certify", "e_min", "seed", "worst"),
     "ocp": ("settle_by", "intervals", "perturbations"),
 }
 _IC_KEYS = ("starts", "random", "x", "e", "chi_deg", "seed")
@@ -45,7 +53,7 @@ def _law_parameter_names() -> dict[str, list[str]]:
     return {name: [p.name for p in get_law(name).params] for name in law_names()}
 
 
-def load_config(path: str | os.PathLike[str]) -> SweepConfig:
+def load_config(path: str | os.PathLike[str], max_cases: int | None = None) -> SweepConfig:
     """Read and check a TOML sweep configuration.
 
     Raises
@@ -61,11 +69,11 @@ def load_config(path: str | os.PathLike[str]) -> SweepConfig:
         raise ConfigError(f"cannot read sweep config {source}: {exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise ConfigError(f"sweep config {source} is not UTF-8 text") from None
-    return parse_config(text, str(source))
+    return parse_config(text, str(source), max_cases=max_cases)
 
 
-def parse_config(text: str, source: str = "<config>") -> SweepConfig:
-    """Parse TOML ``text`` into a checked :class:`SweepConfig` (see :func:`load_config`)."""
+def parse_config(text: str, source: str = "<config>", max_cases: int | None = None) -> SweepConfig:
+    """Parse TOML ``text`` into a checked :class:`SweepConfig` (see :func:`load_config`; ``max_cases`` overrides the config's)."""
     if sys.version_info >= (3, 11):
         import tomllib
     else:  # pragma: no cover
@@ -74,11 +82,17 @@ def parse_config(text: str, source: str = "<config>") -> SweepConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source}: malformed TOML: {' '.join(str(exc).split())}") from None
-    return config_from_dict(data, source, KeyLines(text))
+    return config_from_dict(data, source, KeyLines(text), max_cases=max_cases)
 
 
-def config_from_dict(data: Mapping[str, Any], source: str = "<config>", lines: KeyLines | None = None) -> SweepConfig:
-    """Check a configuration given as nested dicts (the parsed TOML) and return a :class:`SweepConfig`."""
+def config_from_dict(
+    data: Mapping[str, Any], source: str = "<config>", lines: KeyLines | None = None, max_cases: int | None = None
+) -> SweepConfig:
+    """Check a configuration given as nested dicts (the parsed TOML) and return a :class:`SweepConfig`.
+
+    The design's size is checked against ``max_cases`` (default ``[sweep] max_cases``, else
+    :data:`~acvf_design.sweep.schema.MAX_CASES`) before anything is expanded.
+    """
     cfg = SweepConfig(source=source, lines=lines or KeyLines(None))
     data = copy.deepcopy(dict(data))
     for table, value in data.items():
@@ -95,6 +109,10 @@ def config_from_dict(data: Mapping[str, Any], source: str = "<config>", lines: K
     cfg.design = _choice(cfg, ["sweep", "design"], sweep.get("design", "grid"), ("grid", "random"))
     cfg.name = str(sweep.get("name", "sweep"))
     cfg.seed = _integer(cfg, ["sweep", "seed"], sweep.get("seed", 0), minimum=0)
+    cfg.max_cases = _integer(cfg, ["sweep", "max_cases"], sweep.get("max_cases", MAX_CASES), minimum=1)
+    if max_cases is not None:
+        cfg.max_cases = _integer(cfg, ["--max-cases"], max_cases, minimum=1)
+    cfg.max_starts = _integer(cfg, ["sweep", "max_starts"], sweep.get("max_starts", MAX_STARTS), minimum=1)
     compute = sweep.get("compute", ["metrics"])
     compute = [compute] if isinstance(compute, str) else compute
     if not isinstance(compute, list) or not compute:
@@ -146,7 +164,12 @@ def config_from_dict(data: Mapping[str, Any], source: str = "<config>", lines: K
         raise cfg.fail(["simulation", "dt"], "the step is longer than the duration")
 
     ver = data.get("verify", {})
+    method = _choice(cfg, ["verify", "method"], ver.get("method", "sample"), VERIFY_METHODS)
+    for option in ("refine", "certify", "e_min", "worst"):
+        if option in ver and method != "full":
+            raise cfg.fail(["verify", option], f"{option} applies to method = 'full' (the complete verification of each case) only")
     cfg.verify = {
+        "method": method,
         "samples": _integer(cfg, ["verify", "samples"], ver.get("samples", 4096), minimum=1),
         "x": _range(cfg, ["verify", "x"], ver.get("x", [-150.0, 150.0])),
         "e": _range(cfg, ["verify", "e"], ver.get("e", [-40.0, 40.0])),
@@ -176,8 +199,21 @@ def config_from_dict(data: Mapping[str, Any], source: str = "<config>", lines: K
             importlib.import_module("acvf_design.analysis.ocp")
         except ImportError:
             raise cfg.fail(["sweep", "compute"], "compute = 'ocp' needs acvf_design.analysis.ocp, which is not available") from None
+    check_size(cfg)
     plan(cfg)  # an empty or inconsistent design fails here, naming the key
     return cfg
+
+
+@lru_cache(maxsize=256)
+def _path_problem(text: str) -> str | None:
+    """Why ``text`` is not a path (one line), or None; each distinct text is parsed once per process."""
+    from acvf_design.paths import parse_path
+
+    try:
+        parse_path(text)
+    except AcvfError as exc:
+        return " ".join(str(exc).split())
+    return None
 
 
 def _values_of(axis: Any) -> list[Any]:
@@ -237,6 +273,10 @@ def _axis(cfg: SweepConfig, name: str, value: Any) -> Any:
             num = _integer(cfg, key + ["num"], value["num"], minimum=0)
             if num == 0:
                 raise cfg.fail(key + ["num"], f"empty design: {name} has num = 0")
+            if num > cfg.max_cases:
+                raise cfg.fail(
+                    key + ["num"], f"{name} has num = {num:,}, above the limit of {cfg.max_cases:,} cases (raise [sweep] max_cases)"
+                )
             lo, hi = _number(cfg, key + ["start"], value["start"]), _number(cfg, key + ["stop"], value["stop"])
             values = [lo + (hi - lo) * i / (num - 1) for i in range(num)] if num > 1 else [lo]
             return [_check_value(cfg, name, v) for v in values]
@@ -251,6 +291,8 @@ def _axis(cfg: SweepConfig, name: str, value: Any) -> Any:
     values = value if isinstance(value, list) else [value]
     if not values:
         raise cfg.fail(key, f"empty design: {name} is an empty list")
+    if len(values) > cfg.max_cases:
+        raise cfg.fail(key, f"{name} has {len(values):,} values, above the limit of {cfg.max_cases:,} cases (raise [sweep] max_cases)")
     return [_check_value(cfg, name, v) for v in values]
 
 
@@ -259,12 +301,9 @@ def _check_value(cfg: SweepConfig, name: str, value: Any) -> Any:
     if name == "path":
         if not isinstance(value, str):
             raise cfg.fail(key, f'a path is text such as "10*sin(0.05*x)", got {value!r}')
-        from acvf_design.paths import parse_path
-
-        try:
-            parse_path(value)
-        except AcvfError as exc:
-            raise cfg.fail(key, f"path {value!r}: {' '.join(str(exc).split())}") from None
+        problem = _path_problem(value)
+        if problem:
+            raise cfg.fail(key, f"path {value!r}: {problem}")
         return value
     if name == "law":
         from acvf_design.laws import law_names
@@ -278,6 +317,12 @@ def _check_value(cfg: SweepConfig, name: str, value: Any) -> Any:
     if name in ("wind_speed",):
         if number < 0:
             raise cfg.fail(key, f"wind speed must be non-negative, got {number:g}")
+    elif name == "roll_tau_s":
+        if number < 0:
+            raise cfg.fail(key, f"the roll time constant must be non-negative, got {number:g} s")
+    elif name == "bank_limit_deg":
+        if not 0 < number < 90:
+            raise cfg.fail(key, f"the bank limit must be between 0 and 90 degrees, got {number:g}")
     elif name == "wind_direction_deg":
         pass
     elif number <= 0:
@@ -309,6 +354,8 @@ def _initial_conditions(cfg: SweepConfig, name: str, spec: Any) -> dict[str, Any
     n = _integer(cfg, key + ["random"], spec["random"], minimum=0)
     if n == 0:
         raise cfg.fail(key + ["random"], "empty design: random = 0 starts")
+    if n > cfg.max_starts:
+        raise cfg.fail(key + ["random"], f"{n:,} starts per case is above the limit of {cfg.max_starts:,} (raise [sweep] max_starts)")
     return {
         "random": n,
         "x": _range(cfg, key + ["x"], spec.get("x", [-100.0, 100.0])),

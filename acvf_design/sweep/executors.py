@@ -1,40 +1,103 @@
-"""Where a sweep's cases are computed: a local process pool, this process, or a Dask ``distributed`` cluster.
+"""Where a sweep's batches are computed: a local process pool, this process, or a Dask ``distributed`` cluster.
 
-Each executor yields ``(case, outcome)`` pairs as the cases finish; the coordinator
-(:func:`acvf_design.sweep.run.run_sweep`) stores them. ``distributed`` is imported only when a
-scheduler is named (it is the optional ``cluster`` extra).
+Each executor yields ``(case, outcome)`` pairs, a finished batch at a time; the coordinator
+(:func:`acvf_design.sweep.run.run_sweep`) stores them, one transaction per case. ``distributed`` is
+imported only when a scheduler is named (it is the optional ``cluster`` extra).
+
+Local workers die with their coordinator: each asks the kernel for ``SIGKILL`` when its parent dies
+(``prctl(PR_SET_PDEATHSIG)`` on Linux) and also runs a watchdog thread that exits when the parent pid
+changes (every other system, and a parent that dies before the ``prctl``). Workers ignore ``SIGINT``,
+so Ctrl-C reaches the coordinator alone, which stops them.
 """
 
 from __future__ import annotations
 
+import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Iterable, Sequence
 from typing import Any
 
 from acvf_design.errors import ConfigError
-from acvf_design.sweep.compute import compute_case
+from acvf_design.sweep.compute import compute_batch
 from acvf_design.sweep.plan import Case
 
+#: How often (s) a worker's watchdog checks that its parent is alive.
+WATCHDOG_PERIOD_S = 0.5
+_PR_SET_PDEATHSIG = 1
 
-def local_results(cases: Sequence[Case], workers: int) -> Iterable[tuple[Case, dict[str, Any]]]:
-    """Results as they finish, from a spawn-based process pool (or this process when ``workers == 0``)."""
+
+def _die_with_parent(parent: int) -> None:
+    """Arrange for this process to end when ``parent`` does (see the module docstring)."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl: the watchdog alone
+            pass
+    if os.getppid() != parent:  # the parent died before the prctl took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(WATCHDOG_PERIOD_S)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="acvf-parent-watchdog", daemon=True).start()
+
+
+def worker_init(parent: int, threads: int) -> None:
+    """Initializer of a local worker: die with ``parent``, leave Ctrl-C to it, run the kernels on ``threads`` threads."""
+    _die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ["ACVF_THREADS"] = str(max(1, threads))
+
+
+def _pairs(batch: Sequence[Case], outcomes: Sequence[dict[str, Any]]) -> Iterable[tuple[Case, dict[str, Any]]]:
+    yield from zip(batch, outcomes, strict=True)
+
+
+def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[tuple[Case, dict[str, Any]]]:
+    """Results a batch at a time, from a spawn-based process pool (or this process when ``workers == 0``)."""
     if workers == 0:
-        for case in cases:
-            yield case, compute_case(case.spec)
+        for batch in batches:
+            yield from _pairs(batch, compute_batch([c.spec for c in batch]))
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    workers = max(1, min(workers, len(batches)))
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    threads = max(1, cpus // workers)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init, initargs=(os.getpid(), threads)
+    )
+    finished = False
     try:
-        futures = {pool.submit(compute_case, case.spec): case for case in cases}
+        futures = {pool.submit(compute_batch, [c.spec for c in batch]): batch for batch in batches}
         for future in as_completed(futures):
-            yield futures[future], future.result()
+            yield from _pairs(futures[future], future.result())
+        finished = True
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        if finished:
+            pool.shutdown(wait=True)
+        else:  # interrupted (Ctrl-C, an error, the consumer stopped): stop the workers now, do not wait for their batches
+            processes = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                if process.is_alive():
+                    process.kill()
+            for process in processes:
+                process.join(timeout=5)
 
 
-def dask_results(cases: Sequence[Case], address: str, timeout: float = 30.0) -> Iterable[tuple[Case, dict[str, Any]]]:
-    """Results as they finish, from a ``dask.distributed`` scheduler at ``address``."""
+def dask_results(batches: Sequence[Sequence[Case]], address: str, timeout: float = 30.0) -> Iterable[tuple[Case, dict[str, Any]]]:
+    """Results a batch at a time, from a ``dask.distributed`` scheduler at ``address``."""
     try:
         from distributed import Client, as_completed
     except ImportError:  # pragma: no cover
@@ -44,11 +107,14 @@ def dask_results(cases: Sequence[Case], address: str, timeout: float = 30.0) -> 
     except (OSError, TimeoutError) as exc:
         raise ConfigError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split())}") from None
     try:
-        futures = {client.submit(compute_case, case.spec, key=f"acvf-case-{case.key}", pure=False): case for case in cases}
+        futures = {
+            client.submit(compute_batch, [c.spec for c in batch], key=f"acvf-batch-{batch[0].key}-{len(batch)}", pure=False): batch
+            for batch in batches
+        }
         for future in as_completed(futures, loop=client.loop):
-            yield futures[future], future.result()
+            yield from _pairs(futures[future], future.result())
     finally:
         client.close()
 
 
-__all__ = ["dask_results", "local_results"]
+__all__ = ["dask_results", "local_results", "worker_init"]

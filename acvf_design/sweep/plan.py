@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from acvf_design.errors import ParameterError
-from acvf_design.sweep.schema import CASE_DEFAULTS, SCHEMA, SweepConfig, canonical_digest
+from acvf_design.sweep.schema import CASE_DEFAULTS, MODEL_OPTIONS, SCHEMA, SweepConfig, canonical_digest
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,29 @@ class Case:
 def case_key(spec: Mapping[str, Any]) -> str:
     """The key of a case spec: SHA-256 of its canonical JSON, 32 hex characters."""
     return canonical_digest(spec)[:32]
+
+
+def design_size(cfg: SweepConfig) -> int:
+    """Number of draws of the design before duplicates merge (the grid's product, or the random design's ``cases``), without expanding it."""
+    if cfg.design != "grid":
+        return int(cfg.cases or 0)
+    size = 1
+    for axis in cfg.parameters.values():
+        size *= max(1, len(axis)) if isinstance(axis, list) else 1
+    return size
+
+
+def check_size(cfg: SweepConfig) -> int:
+    """:func:`design_size`, or a :class:`ConfigError` when it exceeds ``cfg.max_cases`` (before any case is built)."""
+    size = design_size(cfg)
+    if size > cfg.max_cases:
+        key = ["sweep", "cases"] if cfg.design == "random" else ["parameters"]
+        raise cfg.fail(
+            key,
+            f"the design has {size:,} cases, above the limit of {cfg.max_cases:,} (about 2 kB of memory each while planning); "
+            "split the sweep or raise [sweep] max_cases (acvf sweep --max-cases)",
+        )
+    return size
 
 
 def _draws(cfg: SweepConfig) -> Iterable[dict[str, Any]]:
@@ -66,11 +89,12 @@ def plan(cfg: SweepConfig) -> list[Case]:
     Raises
     ------
     ConfigError
-        For an empty design or a case that cannot be flown (wind at or above airspeed, a law without
+        For a design larger than ``cfg.max_cases`` (:func:`check_size`, before anything is expanded), an empty design or a case that cannot be flown (wind at or above airspeed, a law without
         the manifold that ``verify`` needs), naming the key.
     """
     from acvf_design.laws import SlidingModeLaw, get_law
 
+    check_size(cfg)
     cases: dict[str, Case] = {}
     law_cache: dict[str, Any] = {}
     for draw in _draws(cfg):
@@ -91,6 +115,7 @@ def plan(cfg: SweepConfig) -> list[Case]:
                 ["parameters", "wind_speed"],
                 f"wind speed {values['wind_speed']:g} m/s is at or above the airspeed {values['airspeed']:g} m/s in some cases",
             )
+        model = {name: float(values[name]) for name in MODEL_OPTIONS if values.get(name) is not None}
         ic_name = values["initial_conditions"]
         spec: dict[str, Any] = {
             "schema": SCHEMA,
@@ -104,6 +129,8 @@ def plan(cfg: SweepConfig) -> list[Case]:
             "compute": list(cfg.compute),
             "simulation": dict(cfg.simulation),
         }
+        if model:
+            spec["model"] = model
         if "verify" in cfg.compute:
             spec["mu"] = float(values["mu"])
             spec["verify"] = dict(cfg.verify)
@@ -117,4 +144,4 @@ def plan(cfg: SweepConfig) -> list[Case]:
     return list(cases.values())
 
 
-__all__ = ["Case", "case_key", "plan"]
+__all__ = ["Case", "case_key", "check_size", "design_size", "plan"]

@@ -2,7 +2,9 @@
 
 :func:`run_sweep` is the coordinator: the only process that writes to the store (see
 :mod:`acvf_design.sweep.store`), so a killed run loses at most the cases in flight and a rerun
-computes exactly the missing cases.
+computes exactly the missing cases. The cases are flown in batches (:mod:`acvf_design.sweep.batches`)
+and each finished case is stored in its own transaction. Ctrl-C stops the workers and raises
+:class:`SweepInterrupted`, which says how many cases are stored.
 """
 
 from __future__ import annotations
@@ -16,10 +18,23 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from acvf_design.errors import ParameterError
+from acvf_design.sweep.batches import make_batches
+from acvf_design.sweep.compute import kernel_only
 from acvf_design.sweep.executors import dask_results, local_results
 from acvf_design.sweep.plan import Case, plan
 from acvf_design.sweep.schema import SweepConfig
 from acvf_design.sweep.store import SweepStore
+
+#: Local worker processes of a sweep whose computes do not all run on the kernels (``workers=None``).
+DEFAULT_WORKERS = 2
+
+
+class SweepInterrupted(Exception):
+    """A run stopped by Ctrl-C: ``stored`` of ``total`` cases are in the store (a rerun computes the rest)."""
+
+    def __init__(self, stored: int, total: int, computed: int) -> None:
+        super().__init__(f"interrupted: {stored} of {total} cases stored ({computed} this run), rerun to resume")
+        self.stored, self.total, self.computed = stored, total, computed
 
 
 @dataclass
@@ -100,7 +115,7 @@ def run_sweep(
     store: str | os.PathLike[str],
     *,
     scheduler: str | None = None,
-    workers: int = 2,
+    workers: int | None = None,
     progress: bool = False,
     on_case: Callable[[Case, Mapping[str, Any]], None] | None = None,
     connect_timeout: float = 30.0,
@@ -116,7 +131,10 @@ def run_sweep(
     scheduler
         ``"tcp://host:port"`` of a Dask scheduler; ``None`` runs locally.
     workers
-        Local worker processes (0: in this process).
+        Local worker processes (0: in this process). ``None`` (the default): in this process when every
+        compute of the plan runs on the compiled kernels (:func:`~acvf_design.sweep.compute.kernel_only`:
+        they thread over every core themselves, and starting processes would cost more than the run),
+        else :data:`DEFAULT_WORKERS` processes.
     progress
         Show a tqdm bar with ETA on stderr (when it is a terminal).
     on_case
@@ -124,9 +142,11 @@ def run_sweep(
     connect_timeout
         Seconds to wait for the Dask scheduler.
     """
-    if scheduler is None and (int(workers) != workers or workers < 0):
+    if scheduler is None and workers is not None and (int(workers) != workers or workers < 0):
         raise ParameterError(f"workers must be 0 or more, got {workers!r}")
     cases = plan(cfg)
+    if workers is None:
+        workers = 0 if all(kernel_only(c.spec) for c in cases) else DEFAULT_WORKERS
     run_id = uuid.uuid4().hex[:12]
     mode = scheduler or (f"local processes x{workers}" if workers else "in-process")
     with SweepStore(store) as db:
@@ -136,9 +156,11 @@ def run_sweep(
         computed, failures = 0, []
         started = time.perf_counter()
         bar = _progress(len(missing), progress)
+        stream = None
         try:
             if missing:
-                stream = dask_results(missing, scheduler, connect_timeout) if scheduler else local_results(missing, int(workers))
+                batches = make_batches(missing, 1 if scheduler else int(workers))
+                stream = dask_results(batches, scheduler, connect_timeout) if scheduler else local_results(batches, int(workers))
                 for case, outcome in stream:
                     if outcome["status"] == "crash":
                         failures.append(f"{case.key}: {outcome['error']}")
@@ -147,6 +169,12 @@ def run_sweep(
                         if on_case is not None:
                             on_case(case, outcome)
                     bar.update(1)
+        except KeyboardInterrupt:
+            if stream is not None:
+                stream.close()  # stops the workers
+            bar.close()
+            stored = len(db.done_keys(c.key for c in cases))
+            raise SweepInterrupted(stored, len(cases), computed) from None
         finally:
             bar.close()
         seconds = time.perf_counter() - started
@@ -167,4 +195,4 @@ def run_sweep(
     )
 
 
-__all__ = ["SweepSummary", "run_sweep"]
+__all__ = ["DEFAULT_WORKERS", "SweepInterrupted", "SweepSummary", "run_sweep"]

@@ -16,11 +16,19 @@ from typing import Any
 from acvf_design.errors import ConfigError
 
 #: Bumped when the meaning of a case's spec or result changes (old rows then no longer match).
-SCHEMA = 1
-#: What a case can compute.
+#: 2: ``verify`` samples V̇ on the compiled kernel by default (``method = "full"``: the complete verification).
+SCHEMA = 2
+#: What a case can compute (the names of :data:`acvf_design.sweep.compute.COMPUTES`, in the order they run).
 COMPUTE_CHOICES = ("metrics", "verify", "ocp")
+#: Model options a case may set (``None``: the paper's model): acceleration limit (m/s²), bank limit (deg), roll lag (s).
+MODEL_OPTIONS = ("a_max", "bank_limit_deg", "roll_tau_s")
+#: Largest design planned unless ``[sweep] max_cases`` (or ``acvf sweep --max-cases``) says otherwise: a
+#: planned case holds its spec in memory (about 2 kB), so 200,000 cases are about 0.4 GB.
+MAX_CASES = 200_000
+#: Largest initial-condition set of one case unless ``[sweep] max_starts`` says otherwise (a batch holds its starts' state).
+MAX_STARTS = 1_000_000
 #: Parameters of a case besides the laws' own gains.
-CASE_PARAMETERS = ("path", "law", "mu", "airspeed", "wind_speed", "wind_direction_deg", "initial_conditions")
+CASE_PARAMETERS = ("path", "law", "mu", "airspeed", "wind_speed", "wind_direction_deg", "initial_conditions", *MODEL_OPTIONS)
 #: Defaults of the case parameters (the paper's scenario).
 CASE_DEFAULTS: dict[str, Any] = {
     "path": "10*sin(0.05*x)",
@@ -67,12 +75,11 @@ duration = 20.0
 dt = 0.001
 
 [verify]
+method = "sample"          # "sample": composite V-dot on the compiled kernel; "full": the complete `acvf verify` per case
 samples = 4096
 x = [-150.0, 150.0]
 e = [-40.0, 40.0]
 chi_deg = [-180.0, 180.0]
-refine = false
-certify = false
 """
 
 
@@ -128,6 +135,8 @@ class SweepConfig:
 
     design: str = "grid"
     cases: int | None = None
+    max_cases: int = MAX_CASES
+    max_starts: int = MAX_STARTS
     seed: int = 0
     name: str = "sweep"
     compute: tuple[str, ...] = ("metrics",)
@@ -178,6 +187,9 @@ __all__ = [
     "CASE_PARAMETERS",
     "COMPUTE_CHOICES",
     "EXAMPLE_CONFIG",
+    "MAX_CASES",
+    "MAX_STARTS",
+    "MODEL_OPTIONS",
     "SCHEMA",
     "KeyLines",
     "SweepConfig",

@@ -97,7 +97,7 @@ def stability_maps(
     dt: float = 1e-3,
     verify_samples: int = 4096,
     scheduler: str | None = None,
-    workers: int = 2,
+    workers: int | None = None,
     progress: bool = False,
 ) -> StabilityMaps:
     """Run (or reuse from ``store``) the two grids and pivot them into maps.

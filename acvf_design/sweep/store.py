@@ -1,7 +1,10 @@
 """The SQLite store of a sweep: one row per finished case, one transaction per case, what a rerun resumes from.
 
-WAL journal and ``synchronous = FULL``; only the coordinating process writes, so ``kill -9`` at any
-moment loses at most the cases in flight and never leaves a half-written row.
+WAL journal and ``synchronous = NORMAL``; only the coordinating process writes, so ``kill -9`` at any
+moment loses at most the cases in flight and never leaves a half-written row. (In WAL mode NORMAL makes a
+commit durable against the death of the process, which is what a killed sweep needs; only a power cut or
+an operating-system crash can lose the last commits, never the file's consistency. FULL would add one
+``fsync`` per case, about 6 ms each here: longer than computing a case.)
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from acvf_design.version import __version__
 class SweepStore:
     """The SQLite store of a sweep: one row per finished case, keyed by the case key.
 
-    WAL journal, ``synchronous = FULL``, one transaction per case written; only the coordinating
+    WAL journal, ``synchronous = NORMAL``, one transaction per case written; only the coordinating
     process writes. Open it as a context manager.
     """
 
@@ -34,7 +37,7 @@ class SweepStore:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
             self.db = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
             self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=FULL")
+            self.db.execute("PRAGMA synchronous=NORMAL")
             self.db.execute("PRAGMA busy_timeout=30000")
             self.db.executescript(
                 """

@@ -1,0 +1,247 @@
+"""Running the report's sections: in order in this process, or as independent tasks in a process pool; and the folder housekeeping.
+
+:func:`run_sections` is what :func:`acvf_design.report.build.build_report` calls. With ``jobs > 1`` each
+section is a task of a spawn-based process pool (a chain of sections is one task, run in order with a
+shared context; the ``last`` sections run afterwards here, with every other section's results). Workers
+die with this process and leave Ctrl-C to it (:func:`acvf_design.sweep.executors.worker_init`), and the
+compiled kernels in each run on ``cores // jobs`` threads. A section's figures are written by its worker
+straight into the folder being built; its blocks and data come back pickled.
+
+:func:`stale_cleanup` removes what a killed build left beside the target, :func:`exchange` swaps two
+folders atomically where the system can.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import re
+import shutil
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from acvf_design.report.config import ReportOptions
+from acvf_design.report.context import Context
+from acvf_design.report.section import Section
+
+#: One section: ``(key, title, builder)``.
+Entry = tuple[str, str, Callable[[Context, Section], None]]
+#: A leftover folder without a process id in its name is removed once it is this old (s).
+STALE_AGE_S = 3600.0
+
+
+def default_jobs() -> int:
+    """The CPUs this process may use (the default of ``acvf report --jobs``)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_one(ctx: Context, entry: Entry) -> Section:
+    """Build one section in its guard (a failure of the whole section is recorded, not raised) and record its results."""
+    key, title, builder = entry
+    section = Section(key, title, ctx.figures)
+    try:
+        builder(ctx, section)
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as exc:
+        section.fail_all(exc)
+    ctx.results[key] = section.finish()
+    return section
+
+
+def _task(options: ReportOptions, folder: Path, entries: Sequence[Entry]) -> list[tuple[Section, dict[str, Any]]]:
+    """A worker's task: the sections of ``entries`` in order, sharing one context; each with its ``results.json`` entry."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # the report only writes figures to files
+    ctx = Context(options=options, folder=folder)
+    out = []
+    for entry in entries:
+        section = run_one(ctx, entry)
+        out.append((section, ctx.results[section.key]))
+    return out
+
+
+def _tasks(sections: Sequence[Entry], chains: Sequence[Sequence[str]], last: Sequence[str]) -> list[list[Entry]]:
+    by_key = {entry[0]: entry for entry in sections}
+    chained = {key for chain in chains for key in chain}
+    tasks = [[by_key[k] for k in chain if k in by_key] for chain in chains]
+    tasks = [t for t in tasks if t]
+    tasks += [[entry] for entry in sections if entry[0] not in chained and entry[0] not in last]
+    return tasks
+
+
+def previous_times(target: Path) -> dict[str, float]:
+    """Each section's run time (s) in the report already at ``target`` (empty when there is none): the pool's cost hints."""
+    import json
+
+    try:
+        results = json.loads((target / "results.json").read_text(encoding="utf-8"))
+        return {key: float(results[key]["elapsed_s"]) for key in results["report"]["sections"]}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+
+
+def run_sections(
+    ctx: Context,
+    sections: Sequence[Entry],
+    chains: Sequence[Sequence[str]],
+    last: Sequence[str],
+    jobs: int | None,
+    bar: Any,
+    hints: dict[str, float] | None = None,
+) -> list[Section]:
+    """Every section, its entry in ``ctx.results`` in page order; returns the sections in page order.
+
+    ``hints`` (section key → expected seconds, e.g. :func:`previous_times`) orders the pool's tasks longest
+    first, so that the longest one does not start last; without them chains go first, then page order.
+    """
+    jobs = default_jobs() if jobs is None else int(jobs)
+    tasks = _tasks(sections, chains, last)
+    if hints:
+        tasks.sort(key=lambda task: -sum(hints.get(entry[0], 0.0) for entry in task))
+    done: dict[str, Section] = {}
+    if jobs <= 1 or len(tasks) <= 1:
+        for entry in sections:
+            bar.set_description(entry[1])
+            done[entry[0]] = run_one(ctx, entry)
+            bar.update(1)
+        return [done[entry[0]] for entry in sections]
+    results: dict[str, Any] = {}
+    for section, result in _pool(ctx, tasks, jobs, bar):
+        done[section.key] = section
+        results[section.key] = result
+    ctx.results.clear()
+    for entry in sections:  # page order in results.json, whatever order the tasks finished in
+        if entry[0] in results:
+            ctx.results[entry[0]] = results[entry[0]]
+    for entry in sections:
+        if entry[0] in last:
+            bar.set_description(entry[1])
+            done[entry[0]] = run_one(ctx, entry)
+            bar.update(1)
+    return [done[entry[0]] for entry in sections]
+
+
+def _pool(ctx: Context, tasks: list[list[Entry]], jobs: int, bar: Any) -> list[tuple[Section, dict[str, Any]]]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    from acvf_design.sweep.executors import worker_init
+
+    workers = min(jobs, len(tasks))
+    threads = max(1, default_jobs() // workers)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init, initargs=(os.getpid(), threads)
+    )
+    out: list[tuple[Section, dict[str, Any]]] = []
+    finished = False
+    try:
+        options = ctx.options
+        if options.user is not None:  # the parsed path holds generated code, which does not pickle: workers parse the text again
+            options = dataclasses.replace(options, user=dataclasses.replace(options.user, parsed=None))
+        futures = {pool.submit(_task, options, ctx.folder, task): task for task in tasks}
+        bar.set_description(f"report ({workers} jobs)")
+        for future in as_completed(futures):
+            try:
+                sections = future.result()
+            except BrokenProcessPool as exc:  # a worker died (killed, out of memory): its sections failed
+                sections = []
+                for key, title, _ in futures[future]:
+                    section = Section(key, title, ctx.figures)
+                    section.fail_all(RuntimeError(f"the worker building it died: {exc}"))
+                    sections.append((section, section.finish()))
+            except Exception:  # the task could not travel to a worker (or back): build it here instead
+                sections = [(section, ctx.results[section.key]) for section in (run_one(ctx, entry) for entry in futures[future])]
+            for pair in sections:
+                out.append(pair)
+                bar.update(1)
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:
+            processes = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                if process.is_alive():
+                    process.kill()
+    return out
+
+
+# ---- the folder -------------------------------------------------------------------------------------
+
+_LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>building|old)-(?:(?P<pid>\d+)-)?[^/]*$")
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def stale_cleanup(target: Path) -> list[Path]:
+    """Remove ``.NAME.building-*`` / ``.NAME.old-*`` folders beside ``target`` whose build is gone; returns what was removed.
+
+    A folder is stale when the process id in its name no longer runs, or (no id in the name) when it is
+    older than :data:`STALE_AGE_S`. An ``.old-*`` folder that is the only copy of the report (``target`` is
+    missing: a crash between the two renames of a non-atomic swap) is renamed back to ``target`` instead.
+    """
+    removed: list[Path] = []
+    try:
+        entries = list(target.parent.iterdir())
+    except OSError:
+        return removed
+    now = time.time()
+    for entry in entries:
+        match = _LEFTOVER.match(entry.name)
+        if not match or match.group("name") != target.name or not entry.is_dir():
+            continue
+        pid = match.group("pid")
+        try:
+            stale = not _alive(int(pid)) if pid else now - entry.stat().st_mtime > STALE_AGE_S
+        except OSError:
+            continue
+        if not stale:
+            continue
+        if match.group("kind") == "old" and not target.exists():
+            try:
+                os.rename(entry, target)
+                continue
+            except OSError:
+                pass
+        shutil.rmtree(entry, ignore_errors=True)
+        removed.append(entry)
+    return removed
+
+
+def exchange(a: Path, b: Path) -> bool:
+    """Swap folders ``a`` and ``b`` in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``); False where that is not available."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
+
+
+__all__ = ["STALE_AGE_S", "default_jobs", "exchange", "previous_times", "run_one", "run_sections", "stale_cleanup"]

@@ -1,0 +1,57 @@
+"""The memory stage of ``acvf bench``: peak resident memory of a fresh process running a V̇ verification on the kernels.
+
+It runs in a child process, first: Linux carries a parent's resident size at spawn time into the
+child's ``ru_maxrss``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from typing import Any
+
+from acvf_design.fileio import jsonable
+
+#: The Table I path.
+TABLE1_PATH = "10*sin(0.05*x)"
+
+
+def memory_child(samples: int) -> None:
+    """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print peak RSS (MB) as JSON."""
+    import resource
+
+    from acvf_design.analysis.verify import verify
+    from acvf_design.laws.derive import derive
+
+    derivation = derive(TABLE1_PATH, "proposed")
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    out = verify(derivation, samples=samples, refine=False, certify=False, backend="compiled")
+    how = "acvf_design.analysis.verify.verify(samples, refine=False, certify=False, backend='compiled')"
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    record = {"peak_mb": peak, "vm_hwm_mb": vm_hwm_mb(), "after_imports_mb": before, "how": how, "status": out.to_dict().get("status")}
+    print(json.dumps(jsonable(record)))
+
+
+def vm_hwm_mb() -> float | None:
+    """Peak resident set of this process image from ``/proc/self/status`` (``VmHWM``), MB; None where unavailable."""
+    try:
+        with open("/proc/self/status", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return None
+
+
+def memory_run(samples: int) -> dict[str, Any]:
+    code = f"from acvf_design.studies.bench_memory import memory_child; memory_child({int(samples)})"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=False)
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1][:300]
+        return {"peak_mb": None, "error": f"the memory child failed: {last}"}
+    return {"samples": samples, **json.loads(proc.stdout.strip().splitlines()[-1])}
+
+
+__all__ = ["memory_child", "memory_run", "vm_hwm_mb"]
