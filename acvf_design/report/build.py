@@ -10,9 +10,9 @@ line>", or "X: not available: <reason>" for a check that does not apply to the i
 
 An existing ``DIR`` is replaced only when it is an earlier report (its ``results.json`` says so) or
 empty; anything else is refused before any work starts, so ``--out`` never deletes a user's folder.
-The new report replaces the old one in one atomic exchange of the two folders (``renameat2`` with
-``RENAME_EXCHANGE`` on Linux; elsewhere two renames, and a crash between them leaves the old report in
-``.DIR.old-*`` beside it). Temporary folders left by a killed build (``.DIR.building-PID-*``, ``.DIR.old-PID-*``)
+The new report replaces the old one in one atomic exchange of the two folders
+(:func:`~acvf_design.fileio.replace_folder`: ``renameat2`` with ``RENAME_EXCHANGE`` on Linux; elsewhere two
+renames, and a crash between them leaves the old report in ``.DIR.old-*`` beside it, put back by the next build). Temporary folders left by a killed build (``.DIR.building-PID-*``, ``.DIR.old-PID-*``)
 are removed by the next build once their process is gone.
 
 **Parallel sections.** ``jobs > 1`` runs the sections in a process pool (:mod:`acvf_design.report.parallel`):
@@ -38,8 +38,20 @@ from pathlib import Path
 from typing import Any
 
 from acvf_design.errors import ParameterError
-from acvf_design.fileio import atomic_write_text
-from acvf_design.report import baselines, code, curves, montecarlo_laws, optimality, provenance, reproduction, stability, tuned
+from acvf_design.fileio import atomic_write_text, replace_folder
+from acvf_design.report import (
+    baselines,
+    code,
+    curves,
+    glance,
+    montecarlo_laws,
+    optimality,
+    provenance,
+    reproduction,
+    sixdof,
+    stability,
+    tuned,
+)
 from acvf_design.report.config import ReportOptions
 from acvf_design.report.context import Context
 from acvf_design.report.section import FAILED, Section, jsonable
@@ -50,6 +62,7 @@ MARKER = "acvf_report"
 
 #: The sections in page order: (key, title, builder). Provenance comes last (it records the others' run times).
 SECTIONS: tuple[tuple[str, str, Callable[[Context, Section], None]], ...] = (
+    ("glance", "At a glance", glance.build),
     ("reproduction", "Reproduction", reproduction.build),
     ("baselines", "Baselines", baselines.build),
     ("optimality", "Optimality gap", optimality.build),
@@ -57,13 +70,15 @@ SECTIONS: tuple[tuple[str, str, Callable[[Context, Section], None]], ...] = (
     ("stability", "Stability", stability.build),
     ("montecarlo_laws", "Monte Carlo, every law", montecarlo_laws.build),
     ("general_curves", "General curves", curves.build),
+    ("sixdof", "On a 6-DoF airframe", sixdof.build),
     ("generated_code", "Generated code", code.build),
     ("provenance", "Provenance", provenance.build),
 )
 #: Sections that run in order in one worker, sharing its context (the later ones reuse what the first computed).
 CHAINS: tuple[tuple[str, ...], ...] = (("baselines", "optimality"),)
-#: Sections that run after every other one, in this process (they read the others' results).
-LAST: tuple[str, ...] = ("provenance",)
+#: Sections that run after every other one, in this process (they read the others' results): the verdict at the
+#: top of the page, and Provenance (the others' run times).
+LAST: tuple[str, ...] = ("glance", "provenance")
 
 
 @dataclass
@@ -176,32 +191,15 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
 
 def _move_into_place(tmp: Path, target: Path) -> None:
-    """Replace ``target`` by ``tmp``: one atomic exchange where the system has it, else two renames (the old report is removed after).
+    """Replace ``target`` by ``tmp`` (:func:`~acvf_design.fileio.replace_folder`: one atomic exchange where the system has it).
 
     The files are made readable by everyone (temporary files are created private), like any other output folder.
     """
-    from acvf_design.report.parallel import exchange
-
     for folder, _dirs, files in os.walk(tmp):
         os.chmod(folder, 0o755)
         for name in files:
             os.chmod(os.path.join(folder, name), 0o644)
-    if target.exists() and exchange(tmp, target):
-        shutil.rmtree(tmp, ignore_errors=True)  # tmp now holds the old report
-        return
-    old = None
-    if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-{os.getpid()}-", dir=target.parent))
-        os.rmdir(old)
-        os.rename(target, old)
-    try:
-        os.rename(tmp, target)
-    except BaseException:
-        if old is not None:
-            os.rename(old, target)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    replace_folder(tmp, target)
 
 
 def time_quick_report(jobs: int | None = None) -> dict[str, Any]:

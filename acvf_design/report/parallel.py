@@ -7,8 +7,8 @@ die with this process and leave Ctrl-C to it (:func:`acvf_design.sweep.executors
 compiled kernels in each run on ``cores // jobs`` threads. A section's figures are written by its worker
 straight into the folder being built; its blocks and data come back pickled.
 
-:func:`stale_cleanup` removes what a killed build left beside the target, :func:`exchange` swaps two
-folders atomically where the system can.
+:func:`stale_cleanup` removes what a killed build left beside the target (the swap itself is
+:func:`acvf_design.fileio.replace_folder`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import dataclasses
 import os
 import re
 import shutil
-import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -109,23 +108,22 @@ def run_sections(
     done: dict[str, Section] = {}
     if jobs <= 1 or len(tasks) <= 1:
         for entry in sections:
-            bar.set_description(entry[1])
-            done[entry[0]] = run_one(ctx, entry)
-            bar.update(1)
-        return [done[entry[0]] for entry in sections]
-    results: dict[str, Any] = {}
-    for section, result in _pool(ctx, tasks, jobs, bar):
-        done[section.key] = section
-        results[section.key] = result
-    ctx.results.clear()
-    for entry in sections:  # page order in results.json, whatever order the tasks finished in
-        if entry[0] in results:
-            ctx.results[entry[0]] = results[entry[0]]
+            if entry[0] not in last:
+                bar.set_description(entry[1])
+                done[entry[0]] = run_one(ctx, entry)
+                bar.update(1)
+    else:
+        for section, result in _pool(ctx, tasks, jobs, bar):
+            done[section.key] = section
+            ctx.results[section.key] = result
     for entry in sections:
         if entry[0] in last:
             bar.set_description(entry[1])
             done[entry[0]] = run_one(ctx, entry)
             bar.update(1)
+    ordered = {entry[0]: ctx.results[entry[0]] for entry in sections if entry[0] in ctx.results}
+    ctx.results.clear()
+    ctx.results.update(ordered)  # page order in results.json, whatever order the sections ran or finished in
     return [done[entry[0]] for entry in sections]
 
 
@@ -228,20 +226,4 @@ def stale_cleanup(target: Path) -> list[Path]:
     return removed
 
 
-def exchange(a: Path, b: Path) -> bool:
-    """Swap folders ``a`` and ``b`` in one atomic step (Linux ``renameat2(RENAME_EXCHANGE)``); False where that is not available."""
-    if not sys.platform.startswith("linux"):
-        return False
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        fn = libc.renameat2
-    except (OSError, AttributeError):
-        return False
-    at_fdcwd, rename_exchange = -100, 2
-    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    return fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
-
-
-__all__ = ["STALE_AGE_S", "default_jobs", "exchange", "previous_times", "run_one", "run_sections", "stale_cleanup"]
+__all__ = ["STALE_AGE_S", "default_jobs", "previous_times", "run_one", "run_sections", "stale_cleanup"]
