@@ -111,6 +111,10 @@ wind_direction_deg = [0.0, 180.0]
         ("[parameters]\ninitial_conditions = 'ring'\n", "no initial-condition set 'ring'"),
         ("[initial_conditions.a]\nstarts = [[1, 2]]\n[parameters]\ninitial_conditions = 'a'\n", "initial_conditions.a.starts (line 2)"),
         ("[parameters]\nk = {min = 0.1, max = 0.2}\n", "needs design = 'random'"),
+        ("[sweep]\ncompute = ['fly']\n[fly]\naircraft = 'Spitfire9'\n", "fly.aircraft (line 4): unknown aircraft 'Spitfire9'"),
+        ("[sweep]\ncompute = ['fly']\n[fly]\nrate = 30.0\n", "fly.rate (line 4): JSBSim rate 100 Hz must be a whole multiple"),
+        ("[sweep]\ncompute = ['fly']\n[fly]\nscale = 'big'\n", "fly.scale (line 4): must be 'auto', 'none' or a positive number"),
+        ("[sweep]\ncompute = ['fly']\n[fly]\nairspeed = 4.0\n", "fly.airspeed (line 4): in some cases: wind speed 5 m/s is at or above"),
     ],
 )
 def test_bad_configs_name_the_key_and_line(text, needle):
@@ -390,6 +394,72 @@ intervals = 150
     metrics, ocp = row["result"]["metrics"], row["result"]["ocp"]
     assert ocp["settle_by_s"] == pytest.approx(metrics["first_settling_time_s"])
     assert 0 < ocp["effort_best_found"] <= metrics["first_effort"] * 1.01 and ocp["gap"] >= 0.99
+
+
+# ------------------------------------------------------------------------------------------
+# fly: each case on a JSBSim 6-DoF airframe
+# ------------------------------------------------------------------------------------------
+
+FLY = """\
+[sweep]
+compute = ["fly"]
+
+[parameters]
+k = [0.12, 0.24]
+
+[fly]
+duration = 5.0
+turbulence = "none"
+"""
+
+
+def test_fly_stores_sixdof_metrics_of_the_flight_and_resumes(tmp_path):
+    import math
+
+    from acvf_design.sixdof.fly import FlightSetup, fly
+    from acvf_design.sweep.batches import make_batches
+    from acvf_design.sweep.compute import kernel_only
+
+    cfg = parse_config(FLY)
+    cases = plan(cfg)
+    assert len(cases) == 2 and not any(kernel_only(c.spec) for c in cases)  # so --workers defaults to processes
+    assert all(c.spec["fly"]["scale"] == pytest.approx((25.0 / 10.0) ** 2) for c in cases)  # J3Cub's 25 m/s from the case's 10
+    long = plan(parse_config(FLY.replace("duration = 5.0", "duration = 60.0")))
+    assert len(make_batches(cases, workers=1)) == 1 and len(make_batches(long, workers=1)) == 2  # a minute's flight is a batch of its own
+    store = tmp_path / "fly.db"
+    first = run_sweep(cfg, store, workers=0)
+    assert (first.cases_total, first.cases_computed, first.cases_errors) == (2, 2, 0)
+    with SweepStore(store) as db:
+        rows = {r["spec"]["params"]["k"]: r for r in db.rows()}
+    for row in rows.values():
+        got = row["result"]["fly"]
+        assert set(row["result"]) == {"fly"} and got["status"] == "flown" and got["aircraft"] == "J3Cub"
+        assert got["sixdof_peak_bank_deg"] > 0 and got["sixdof_altitude_excursion_m"] is not None
+        assert got["kinematic_peak_bank_deg"] <= 30.0 + 1e-6  # the kinematic run is bank-limited
+    assert rows[0.12]["result"]["fly"]["sixdof_final_error_m"] != rows[0.24]["result"]["fly"]["sixdof_final_error_m"]
+    # the stored flight is the one `fly` gives for the case: its wind, start, gains and scale
+    setup = FlightSetup(duration=5.0, wind_speed=5.0, wind_direction=math.radians(30.0))
+    direct = fly("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.radians(90.0)), setup, rows[0.24]["spec"]["params"], scale=6.25)
+    for name, value in direct.sixdof.to_dict().items():
+        stored = rows[0.24]["result"]["fly"][f"sixdof_{name}"]
+        assert stored == value if value is None else stored == pytest.approx(value, rel=1e-9, abs=1e-12), name
+    again = run_sweep(cfg, store, workers=0)
+    assert (again.cases_done, again.cases_computed) == (2, 0)
+
+
+def test_fly_runs_on_a_dask_cluster_as_locally(tmp_path):
+    LocalCluster = pytest.importorskip("distributed").LocalCluster
+
+    cfg = parse_config(FLY.replace("k = [0.12, 0.24]", "k = 0.12"))
+    run_sweep(cfg, tmp_path / "local.db", workers=0)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1", protocol="tcp://", dashboard_address=None
+    ) as cluster:
+        remote = run_sweep(cfg, tmp_path / "dask.db", scheduler=cluster.scheduler_address)
+    assert (remote.cases_computed, remote.cases_errors) == (1, 0)
+    with SweepStore(tmp_path / "local.db") as a, SweepStore(tmp_path / "dask.db") as b:
+        (ra,), (rb,) = [r["result"] for r in a.rows()], [r["result"] for r in b.rows()]
+    assert ra == rb and ra["fly"]["status"] == "flown"
 
 
 # ------------------------------------------------------------------------------------------

@@ -2,7 +2,8 @@
 
 A TOML configuration names a **design** (a grid, or random draws) over gains (k, η, ε, μ, α), airspeed,
 wind speed and direction, paths, laws and initial-condition sets, and **what to compute** per case
-(``metrics`` of closed-loop runs, ``verify`` of the Lyapunov claims, the ``ocp`` effort bound).
+(``metrics`` of closed-loop runs, ``verify`` of the Lyapunov claims, the ``ocp`` effort bound, ``fly``: a
+flight on a JSBSim 6-DoF airframe beside the kinematic model).
 
 - **Config** (:mod:`~acvf_design.sweep.config`, :mod:`~acvf_design.sweep.schema`): the TOML read and
   checked into a :class:`SweepConfig`, every error one line naming the key and its line.

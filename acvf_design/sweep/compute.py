@@ -5,9 +5,11 @@ A batch is a list of case specs of one group (same path, law, model options and 
 kernel: ``metrics`` runs every start of every case as one call of
 :func:`~acvf_design.sim.simulate.simulate_batch` (per-start gains, wind and airspeed as arrays),
 ``verify`` samples the composite V̇ of each case on the compiled sampling kernel
-(:func:`~acvf_design.analysis.sampling.sample_vdot`), ``ocp`` solves one problem per case.
+(:func:`~acvf_design.analysis.sampling.sample_vdot`), ``ocp`` solves one problem per case, ``fly``
+flies each case on a JSBSim airframe (:mod:`acvf_design.sweep.fly`; not a kernel compute, so its
+batches go to processes or Dask workers).
 
-**Adding a compute** (e.g. ``fly``): write ``def _fly(specs, results) -> list`` returning one entry per
+**Adding a compute** (as ``fly`` was added): write ``def _fly(specs, results) -> list`` returning one entry per
 spec (a JSON-ready dict, or the exception that case raised), and register it with
 ``COMPUTES["fly"] = _fly`` (the order of :data:`COMPUTES` is the order the computes run in; ``results``
 holds what the earlier computes returned for each case). The config accepts ``compute = ["fly"]`` from then
@@ -103,7 +105,7 @@ def _summarise(results: Sequence[Any]) -> dict[str, Any]:
     }
 
 
-def _fly(spec: Mapping[str, Any], starts: Any, params: Mapping[str, Any], wind: Any, airspeed: Any) -> Any:
+def _simulate(spec: Mapping[str, Any], starts: Any, params: Mapping[str, Any], wind: Any, airspeed: Any) -> Any:
     from acvf_design.sim.simulate import simulate_batch
 
     sim = spec["simulation"]
@@ -118,7 +120,7 @@ def _metrics_one(spec: Mapping[str, Any]) -> dict[str, Any]:
     starts = case_starts(spec)
     model = model_of(spec)
     try:
-        batch = _fly(spec, starts, spec["params"], model.wind, None)
+        batch = _simulate(spec, starts, spec["params"], model.wind, None)
         return _summarise(list(batch.metrics))
     except AcvfError:
         if len(starts) == 1:
@@ -126,7 +128,7 @@ def _metrics_one(spec: Mapping[str, Any]) -> dict[str, Any]:
     out = []
     for start in starts:
         try:
-            out.append(_fly(spec, [start], spec["params"], model.wind, None).metrics[0])
+            out.append(_simulate(spec, [start], spec["params"], model.wind, None).metrics[0])
         except AcvfError:
             out.append(None)
     return _summarise(out)
@@ -149,7 +151,7 @@ def _metrics(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, 
     wind = tuple(np.repeat([m.wind[i] for m in models], counts) for i in (0, 1))
     airspeed = np.repeat([m.airspeed for m in models], counts)
     try:
-        batch = _fly(specs[0], starts, params, wind, airspeed)
+        batch = _simulate(specs[0], starts, params, wind, airspeed)
     except AcvfError:  # e.g. one case's start off the path's domain: fly each case alone
         return [_metrics_one(s) for s in specs]
     metrics = list(batch.metrics)
@@ -279,8 +281,16 @@ def _ocp(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]
     return out
 
 
+def _fly(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """Each case flown on the JSBSim airframe of ``[fly]`` from its first start (:mod:`acvf_design.sweep.fly`)."""
+    from acvf_design.sweep.fly import fly_cases
+
+    return fly_cases(specs, [case_starts(spec)[0] for spec in specs])
+
+
 #: The computes by name, in the order they run (see the module docstring to add one).
 COMPUTES: dict[str, BatchCompute] = {"metrics": _metrics, "verify": _verify, "ocp": _ocp}
+COMPUTES["fly"] = _fly
 #: Computes that run on the compiled kernels, which thread over every core themselves.
 KERNEL_COMPUTES = frozenset({"metrics", "verify"})
 

@@ -18,6 +18,7 @@ from typing import Any
 
 from acvf_design.errors import AcvfError, ConfigError
 from acvf_design.sweep.compute import COMPUTES
+from acvf_design.sweep.fly import FLY_DEFAULTS, FLY_KEYS, default_airspeed
 from acvf_design.sweep.plan import check_size, plan
 from acvf_design.sweep.schema import (
     BUILTIN_INITIAL_CONDITIONS,
@@ -42,6 +43,7 @@ _TOP_LEVEL = {
     "simulation": ("duration", "dt"),
     "verify": ("method", "samples", "x", "e", "chi_deg", "refine", "certify", "e_min", "seed", "worst"),
     "ocp": ("settle_by", "intervals", "perturbations"),
+    "fly": FLY_KEYS,
 }
 _IC_KEYS = ("starts", "random", "x", "e", "chi_deg", "seed")
 
@@ -199,9 +201,53 @@ def config_from_dict(
             importlib.import_module("acvf_design.analysis.ocp")
         except ImportError:
             raise cfg.fail(["sweep", "compute"], "compute = 'ocp' needs acvf_design.analysis.ocp, which is not available") from None
+    cfg.fly = _fly_options(cfg, data.get("fly", {}))
     check_size(cfg)
     plan(cfg)  # an empty or inconsistent design fails here, naming the key
     return cfg
+
+
+def _fly_options(cfg: SweepConfig, table: Mapping[str, Any]) -> dict[str, Any]:
+    """The checked ``[fly]`` table ({} when the config neither computes ``fly`` nor gives the table)."""
+    if "fly" not in cfg.compute and not table:
+        return {}
+    from acvf_design.sixdof.aircraft import resolve_aircraft
+    from acvf_design.sixdof.fly import TURBULENCE, FlightSetup
+
+    aircraft = table.get("aircraft", FLY_DEFAULTS["aircraft"])
+    if not isinstance(aircraft, str) or not aircraft.strip():
+        raise cfg.fail(["fly", "aircraft"], f"an aircraft is a name such as 'J3Cub' or the path of an aircraft folder, got {aircraft!r}")
+    try:
+        name, parent = resolve_aircraft(aircraft)
+    except AcvfError as exc:
+        raise cfg.fail(["fly", "aircraft"], " ".join(str(exc).split())) from None
+    if parent is not None:  # a user's aircraft folder, by its absolute path (workers may run elsewhere)
+        aircraft = os.path.join(parent, name)
+    scale = table.get("scale", FLY_DEFAULTS["scale"])
+    if scale not in ("auto", "none"):
+        if isinstance(scale, str):
+            raise cfg.fail(["fly", "scale"], f"must be 'auto', 'none' or a positive number, got {scale!r}")
+        scale = _positive(cfg, ["fly", "scale"], scale)
+    bank = table.get("bank_limit_deg")
+    if bank is not None:
+        bank = _positive(cfg, ["fly", "bank_limit_deg"], bank)
+        if bank >= 90.0:
+            raise cfg.fail(["fly", "bank_limit_deg"], f"must be below 90 degrees, got {bank:g}")
+    options = {
+        "aircraft": aircraft,
+        "airspeed": _positive(cfg, ["fly", "airspeed"], table.get("airspeed", default_airspeed(aircraft))),
+        "scale": scale,
+        "turbulence": _choice(cfg, ["fly", "turbulence"], table.get("turbulence", FLY_DEFAULTS["turbulence"]), tuple(TURBULENCE)),
+        "seed": _integer(cfg, ["fly", "seed"], table.get("seed", FLY_DEFAULTS["seed"]), minimum=0),
+        "bank_limit_deg": bank,
+        "duration": _positive(cfg, ["fly", "duration"], table.get("duration", FLY_DEFAULTS["duration"])),
+        "rate": _positive(cfg, ["fly", "rate"], table.get("rate", FLY_DEFAULTS["rate"])),
+    }
+    try:  # what the flight itself refuses (e.g. a guidance rate JSBSim's 100 Hz is not a whole multiple of)
+        FlightSetup(airspeed=options["airspeed"], wind_speed=0.0, duration=options["duration"], guidance_rate=options["rate"])
+    except AcvfError as exc:
+        raise cfg.fail(["fly", "rate"], " ".join(str(exc).split())) from None
+    return options
 
 
 @lru_cache(maxsize=256)

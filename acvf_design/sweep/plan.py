@@ -83,6 +83,18 @@ def _draws(cfg: SweepConfig) -> Iterable[dict[str, Any]]:
         yield draw
 
 
+def _fly_spec(cfg: SweepConfig, spec: Mapping[str, Any], model: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``fly`` entry of a case (the ``[fly]`` options resolved for it), or a :class:`ConfigError` for a flight the airframe refuses."""
+    from acvf_design.sweep.fly import case_options, flight_setup
+
+    options = case_options(cfg.fly, spec["airspeed"], model)
+    try:
+        flight_setup({**spec, "fly": options})
+    except ParameterError as exc:
+        raise cfg.fail(["fly", "airspeed"], f"in some cases: {' '.join(str(exc).split())}") from None
+    return options
+
+
 def plan(cfg: SweepConfig) -> list[Case]:
     """Expand the design into cases (duplicates — e.g. a gain the law does not take — merged).
 
@@ -136,6 +148,8 @@ def plan(cfg: SweepConfig) -> list[Case]:
             spec["verify"] = dict(cfg.verify)
         if "ocp" in cfg.compute:
             spec["ocp"] = dict(cfg.ocp)
+        if "fly" in cfg.compute:
+            spec["fly"] = _fly_spec(cfg, spec, model)
         key = case_key(spec)
         if key not in cases:
             cases[key] = Case(key, spec, {"initial_conditions": ic_name})

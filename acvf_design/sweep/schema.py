@@ -19,7 +19,7 @@ from acvf_design.errors import ConfigError
 #: 2: ``verify`` samples V̇ on the compiled kernel by default (``method = "full"``: the complete verification).
 SCHEMA = 2
 #: What a case can compute (the names of :data:`acvf_design.sweep.compute.COMPUTES`, in the order they run).
-COMPUTE_CHOICES = ("metrics", "verify", "ocp")
+COMPUTE_CHOICES = ("metrics", "verify", "ocp", "fly")
 #: Model options a case may set (``None``: the paper's model): acceleration limit (m/s²), bank limit (deg), roll lag (s).
 MODEL_OPTIONS = ("a_max", "bank_limit_deg", "roll_tau_s")
 #: Largest design planned unless ``[sweep] max_cases`` (or ``acvf sweep --max-cases``) says otherwise: a
@@ -53,7 +53,7 @@ EXAMPLE_CONFIG = """\
 [sweep]
 name = "example"
 design = "grid"            # "grid": every combination; "random": `cases` draws (lists: choice, {min, max}: uniform)
-compute = ["metrics", "verify"]   # any of "metrics", "verify", "ocp"
+compute = ["metrics", "verify"]   # any of "metrics", "verify", "ocp", "fly" (a JSBSim 6-DoF flight, see [fly])
 
 [parameters]
 path = ["10*sin(0.05*x)", "0.008*x**2"]
@@ -130,7 +130,11 @@ class SweepConfig:
     initial_conditions
         Set name → ``{"starts": [[x, y, chi_deg], ...]}`` or ``{"random": n, "x", "e", "chi_deg", "seed"}``.
     compute
-        Which of ``metrics``, ``verify``, ``ocp`` each case computes.
+        Which of ``metrics``, ``verify``, ``ocp``, ``fly`` each case computes.
+    fly
+        The ``[fly]`` options (:data:`acvf_design.sweep.fly.FLY_KEYS`): airframe, its airspeed (m/s), scale
+        (``"auto"``, ``"none"`` or s), turbulence and seed, bank limit (deg; ``None``: the case's), duration (s),
+        guidance rate (Hz).
     """
 
     design: str = "grid"
@@ -145,6 +149,7 @@ class SweepConfig:
     simulation: dict[str, float] = field(default_factory=lambda: {"duration": 15.0, "dt": 1e-3})
     verify: dict[str, Any] = field(default_factory=dict)
     ocp: dict[str, Any] = field(default_factory=dict)
+    fly: dict[str, Any] = field(default_factory=dict)
     source: str = "<config>"
     lines: KeyLines = field(default_factory=lambda: KeyLines(None), repr=False)
 
@@ -169,6 +174,7 @@ class SweepConfig:
             "simulation": self.simulation,
             "verify": self.verify,
             "ocp": self.ocp,
+            **({"fly": self.fly} if "fly" in self.compute else {}),
         }
 
     def digest(self) -> str:
