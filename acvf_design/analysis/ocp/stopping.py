@@ -11,7 +11,9 @@ however many processes solved them, so ``jobs=1`` and ``jobs=2`` report the same
 start's index in the plan).
 
 It is a heuristic, not a guarantee: a local optimum reached first by several families can hide a better
-one that only a later start would find. The result stays a *best found* bound either way; ``None`` (or
+one that only a later start would find. Example: on the paper's polynomial case 2 under a 45° bank limit,
+settled by 20 s over 30 s, 16 of the 18 planned starts stop at 218.1 and only the last (carrot's perturbed
+copy) finds 34.62, so the early stop reports 218.1. The result stays a *best found* bound either way; ``None`` (or
 ``--all-starts`` on the command line) solves every planned start.
 """
 
