@@ -56,9 +56,9 @@ class StabilityMaps:
 
         fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), constrained_layout=True)
         quantities = (
-            ("settled_fraction", "settled fraction"),
-            ("worst_settling_time_s", "worst settling time (s)"),
-            ("max_vdot", "max V̇ (composite)"),
+            ("settled_fraction", "settled fraction", "fraction of starts settled (0–1)"),
+            ("worst_settling_time_s", "worst settling time (s)", "settling time (s)"),
+            ("max_vdot", "max V̇ (composite)", "V̇ (m²/s)"),
         )
         for row, (grid, xname, yname, xlabel, ylabel) in enumerate(
             (
@@ -66,7 +66,7 @@ class StabilityMaps:
                 (self.winds, "wind_direction_deg", "wind_speed", "wind direction (deg)", "wind speed (m/s)"),
             )
         ):
-            for col, (key, title) in enumerate(quantities):
+            for col, (key, title, unit) in enumerate(quantities):
                 ax = axes[row][col]
                 data = np.array([[np.nan if v is None else v for v in line] for line in grid[key]], dtype=float)
                 limits = {"vmin": 0.0, "vmax": 1.0} if key == "settled_fraction" else {}
@@ -79,7 +79,7 @@ class StabilityMaps:
                 for (i, j), value in np.ndenumerate(data):
                     text, color = ("not settled", "k") if not np.isfinite(value) else (f"{value:.3g}", "w")
                     ax.text(j, i, text, ha="center", va="center", color=color, fontsize=8)
-                fig.colorbar(image, ax=ax)
+                fig.colorbar(image, ax=ax, label=unit)
         return fig
 
 

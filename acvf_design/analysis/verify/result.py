@@ -134,7 +134,7 @@ class VerificationResult:
         worst = c.get("worst_samples") or []
         if worst:
             points = ax.scatter([w["x"] for w in worst], [w["e"] for w in worst], c=[w["vdot"] for w in worst], cmap="viridis", s=18)
-            ax.figure.colorbar(points, ax=ax, label="sampled Vdot")
+            ax.figure.colorbar(points, ax=ax, label="sampled V̇ (m²/s)")
         ce = c.get("counterexample")
         if ce:
             ax.plot(ce["x"], ce["e"], "rx", markersize=10, label=f"counterexample (Vdot = {ce['vdot']:.3g})")
