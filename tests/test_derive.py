@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 from functools import cache
 
@@ -177,3 +178,60 @@ def test_derive_accepts_a_spec_and_a_law_object() -> None:
     d = derive(spec, get_law("proposed-sign"))
     assert d.spec is spec and d.law.name == "proposed-sign" and "eps" not in d.program.param_names
     assert d.term("chi_c").equation == "16"
+
+
+def _fresh_derive_state(tmp_path, monkeypatch):
+    from acvf_design.laws import derive as derive_module
+
+    monkeypatch.setenv("ACVF_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(derive_module, "_DERIVED", {})
+    return derive_module
+
+
+@pytest.mark.parametrize("law", ["proposed", "npfg"])
+def test_a_derivation_from_the_disk_cache_equals_a_fresh_one(tmp_path, monkeypatch, law):
+    from acvf_design.codegen.python.module import numpy_source
+    from acvf_design.geometry import geometry
+
+    derive_module = _fresh_derive_state(tmp_path, monkeypatch)
+    text = "10*sin(0.05*x)"
+    reference = get_law(law).program(geometry(parse_path(text)))
+    first = derive(text, law)
+    assert list((tmp_path / "programs").glob("*.json")), "the program was not stored"
+    monkeypatch.setattr(derive_module, "_DERIVED", {})
+    second = derive(text, law)
+    assert second is not first
+    for got in (first.program, second.program):
+        assert got == reference
+        assert [sp.srepr(e) for _, e in got.steps] == [sp.srepr(e) for _, e in reference.steps]
+        assert got.params == reference.params and got.header == reference.header
+    assert first.terms == second.terms
+    assert numpy_source(second.program) == numpy_source(reference)
+
+
+def test_corrupted_or_stale_program_entries_are_derived_again(tmp_path, monkeypatch):
+    derive_module = _fresh_derive_state(tmp_path, monkeypatch)
+    text = "0.008*x**2"
+    reference = derive(text, "nelson").program
+    (entry,) = (tmp_path / "programs").glob("*.json")
+    good = entry.read_text()
+    checksum, body = good.split("\n", 1)
+    tampered = [
+        "not a cache entry",
+        good[: len(good) // 2],
+        checksum + "\n" + body.replace('"nelson', '"NELSON', 1),  # content changed, checksum not
+    ]
+    stale = body.replace('"key":"', '"key":"0', 1)
+    tampered.append(hashlib.sha256(stale.encode()).hexdigest() + "\n" + stale)  # valid checksum, another key
+    for text_on_disk in tampered:
+        entry.write_text(text_on_disk)
+        monkeypatch.setattr(derive_module, "_DERIVED", {})
+        assert derive(text, "nelson").program == reference
+        assert entry.read_text() == good  # rewritten
+
+
+def test_derivations_are_kept_per_process_by_path_law_and_path_parameters():
+    a = derive("A*sin(0.05*x)", "nelson", path_params={"A": 10.0})
+    assert derive("A*sin(0.05*x)", "nelson", path_params={"A": 10.0}) is a
+    b = derive("A*sin(0.05*x)", "nelson", path_params={"A": 12.0})
+    assert b is not a and b.spec.family_params() != a.spec.family_params()

@@ -282,3 +282,51 @@ def test_verify_samples_on_the_kernels_as_on_numpy():
     assert (ce_ref is None) == (ce_out is None)
     if ce_ref is not None:
         assert (ce_out["x"], ce_out["y"], ce_out["chi"]) == pytest.approx((ce_ref["x"], ce_ref["y"], ce_ref["chi"]), rel=TOL)
+
+
+def test_straight_line_code_from_the_disk_cache_prints_the_same_kernel(tmp_path, monkeypatch):
+    from acvf_design.codegen import common
+    from acvf_design.codegen.c_kernel.source import batch_source, program_source
+    from acvf_design.sim.closed_loop import closed_loop_program
+
+    monkeypatch.setenv("ACVF_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(common, "_MEMO", {})
+    program = closed_loop_program(derive("10*sin(0.05*x)", "carrot")).program
+    reference = common._eliminate(program)
+    cold = batch_source(program), program_source(program)
+    (entry,) = (tmp_path / "cse").glob("*.json")
+    monkeypatch.setattr(common, "_MEMO", {})
+    warm_lines = common.straight_line(program)
+    assert warm_lines == reference
+    assert [sp.srepr(line.expr) for line in warm_lines] == [sp.srepr(line.expr) for line in reference]
+    sources = sorted((tmp_path / "kernel_sources").glob("*.json"))
+    assert len(sources) == 2
+    for path in sources:
+        path.unlink()
+    assert (batch_source(program), program_source(program)) == cold  # printed again from the cached lines
+    assert (batch_source(program), program_source(program)) == cold  # read back as printed
+    kept = sources[0].read_text()
+    sources[0].write_text(kept.replace("acvf_", "acvg_"))
+    assert (batch_source(program), program_source(program)) == cold
+    assert sources[0].read_text() == kept
+    # a corrupted or stale entry is recomputed and rewritten, never used
+    good = entry.read_text()
+    checksum, body = good.split("\n", 1)
+    for text in ("garbage", checksum + "\n" + body.replace("tmp1", "tmp9", 1), checksum + "\n" + body[:-5]):
+        entry.write_text(text)
+        monkeypatch.setattr(common, "_MEMO", {})
+        assert common.straight_line(program) == reference
+        assert entry.read_text() == good
+
+
+def test_the_expression_store_loads_only_sympy_classes():
+    from acvf_design.codegen import expr_store
+
+    for data in ({"classes": ["os:system"], "nodes": [[0, "S"]]}, {"classes": ["sympy:Add"], "nodes": [[0, "node", [0]]]}, {}):
+        with pytest.raises(expr_store.StoreError):
+            expr_store.decode(data)
+    x = sp.Symbol("x", real=True)
+    expr = sp.Max(sp.Min(x, 1), -1) + sp.Float(0.1) * sp.sin(x) ** 2 - sp.Rational(1, 3) * sp.pi
+    encoder = expr_store.Encoder()
+    index = encoder.add(expr)
+    assert sp.srepr(expr_store.decode(encoder.data())[index]) == sp.srepr(expr)

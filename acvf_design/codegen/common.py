@@ -1,16 +1,28 @@
 """What every backend shares: the common-subexpression pass and exact float literals.
 
-Floats are printed with ``repr`` so every constant round-trips exactly.
+Floats are printed with ``repr`` so every constant round-trips exactly. The common-subexpression
+pass is the slow part of printing any backend (seconds for a long law), so its result is kept per
+process and on disk in ``cache_dir()/cse``, keyed by the program's steps, the package and SymPy
+versions and this pass's own source; an entry is used only if its checksum and key match, and is
+recomputed otherwise.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import platform
 from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
 
 import sympy as sp
 
+from acvf_design.codegen import expr_store
+from acvf_design.fileio import atomic_write_text, cache_dir
 from acvf_design.program import Program
+from acvf_design.version import __version__
 
 #: Prefix of the temporaries introduced by common-subexpression elimination.
 TEMP_PREFIX = "tmp"
@@ -25,12 +37,38 @@ class Line:
     output: bool
 
 
+#: Version of the on-disk format of the common-subexpression cache.
+CSE_CACHE_FORMAT = 1
+
+#: Programs whose straight-line code is kept in memory (the oldest is dropped first).
+MEMO_SIZE = 256
+
+_MEMO: dict[tuple[tuple[sp.Symbol, sp.Expr], ...], tuple[Line, ...]] = {}
+
+
 def straight_line(program: Program) -> list[Line]:
     """The program's steps with common subexpressions pulled out as numbered temporaries.
 
     Each step is eliminated on its own, with one running counter, so the result is deterministic
-    and every temporary is assigned before its first use.
+    and every temporary is assigned before its first use. Kept per process and on disk
+    (:func:`cse_cache_path`); a cached result is the same lines, argument for argument.
     """
+    steps = program.steps
+    lines = _MEMO.get(steps)
+    if lines is None:
+        key = cse_cache_key(program)
+        path = cse_cache_path(key)
+        lines = _load_lines(path, key, steps)
+        if lines is None:
+            lines = tuple(_eliminate(program))
+            _store_lines(path, key, lines)
+        if len(_MEMO) >= MEMO_SIZE:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[steps] = lines
+    return list(lines)
+
+
+def _eliminate(program: Program) -> list[Line]:
     lines: list[Line] = []
     counter = 0
     for symbol, expr in program.steps:
@@ -40,6 +78,72 @@ def straight_line(program: Program) -> list[Line]:
             lines.append(Line(temp.name, sub, False))
         counter += len(replacements)
         lines.append(Line(symbol.name, reduced, True))
+    return lines
+
+
+@lru_cache(maxsize=1)
+def _pass_digest() -> str:
+    """Digest of the source of this pass and of the expression store (a change to either invalidates the cache)."""
+    digest = hashlib.sha256()
+    for path in (Path(__file__), Path(expr_store.__file__)):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def cse_cache_key(program: Program) -> str:
+    """The cache key of ``program``'s straight-line code: its steps (:func:`~acvf_design.codegen.expr_store.digest`) and every version it depends on."""
+    try:
+        steps = expr_store.digest(item for step in program.steps for item in step)
+    except expr_store.StoreError:
+        steps = "srepr:" + hashlib.sha256(sp.srepr(program.steps).encode("utf-8")).hexdigest()
+    text = "\0".join([str(CSE_CACHE_FORMAT), __version__, sp.__version__, platform.python_version(), _pass_digest(), TEMP_PREFIX, steps])
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def cse_cache_path(key: str) -> Path:
+    """Where the straight-line code of cache key ``key`` is stored."""
+    return cache_dir() / "cse" / f"{key[:40]}.json"
+
+
+def _store_lines(path: Path, key: str, lines: tuple[Line, ...]) -> None:
+    try:
+        encoder = expr_store.Encoder()
+        rows = [[line.name, encoder.add(line.expr), line.output] for line in lines]
+    except expr_store.StoreError:
+        return  # kept in this process only
+    if not expr_store.round_trips(encoder, [line.expr for line in lines], [row[1] for row in rows]):
+        return
+    body = json.dumps({"key": key, "lines": rows, **encoder.data()}, separators=(",", ":"))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
+    except OSError:
+        pass  # a read-only cache only costs the recomputation
+
+
+def _load_lines(path: Path, key: str, steps: tuple[tuple[sp.Symbol, sp.Expr], ...]) -> tuple[Line, ...] | None:
+    """The cached lines at ``path``, or ``None`` when missing, corrupted (checksum), stale (key) or inconsistent with ``steps``."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    checksum, _, body = text.partition("\n")
+    if hashlib.sha256(body.encode("utf-8")).hexdigest() != checksum:
+        return None
+    try:
+        data = json.loads(body)
+        if data["key"] != key:
+            return None
+        nodes = expr_store.decode(data)
+        if not all(isinstance(row[1], int) and 0 <= row[1] < len(nodes) for row in data["lines"]):
+            return None
+        lines = tuple(Line(str(name), nodes[index], bool(output)) for name, index, output in data["lines"])
+    except (ValueError, KeyError, TypeError, IndexError):
+        return None
+    if [line.name for line in lines if line.output] != [symbol.name for symbol, _ in steps]:
+        return None
+    if not all(line.name.startswith(TEMP_PREFIX) for line in lines if not line.output):
+        return None
     return lines
 
 

@@ -19,6 +19,7 @@ from acvf_design.errors import ParameterError
 from acvf_design.geometry import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
 from acvf_design.laws import Law, SlidingModeLaw, get_law
 from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
+from acvf_design.laws.program_cache import cached_program, program_key
 from acvf_design.paths import PathSpec, parse_path
 from acvf_design.program import Param, Program
 from acvf_design.version import __version__
@@ -247,6 +248,26 @@ def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mappi
     """
     if path_params and not isinstance(path, str):
         raise ParameterError("path_params go with path text; a parsed spec already has its parameters")
+    memo = (
+        (path, law, type(get_law(law)), tuple(sorted((str(k), repr(v)) for k, v in (path_params or {}).items())))
+        if isinstance(path, str) and isinstance(law, str)
+        else None
+    )
+    if memo is not None and memo in _DERIVED:
+        return _DERIVED[memo]
+    derivation = _derive(path, law, path_params)
+    if memo is not None:
+        if len(_DERIVED) >= 128:
+            _DERIVED.pop(next(iter(_DERIVED)))  # the oldest
+        _DERIVED[memo] = derivation
+    return derivation
+
+
+#: Derivations of registered laws on path text in this process (a :class:`Derivation` is immutable).
+_DERIVED: dict[tuple[str, str, type, tuple[tuple[str, str], ...]], Derivation] = {}
+
+
+def _derive(path: PathSpec | str, law: Law | str, path_params: Mapping[str, float] | None) -> Derivation:
     spec = parse_path(path, path_params=path_params) if isinstance(path, str) else path
     law_obj = get_law(law) if isinstance(law, str) else law
     family = {p.name for p in spec.family_params()}
@@ -254,7 +275,13 @@ def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mappi
     if clash:
         raise ParameterError(f"path parameter(s) {', '.join(sorted(clash))} are named like parameters of law {law_obj.name!r}; rename them")
     geom = geometry(spec)
-    program = law_obj.program(geom)
+    if isinstance(path, str) and isinstance(law, str) and type(law_obj).__module__.startswith("acvf_design.laws."):
+        # a registered law of this package on path text: the key covers everything the program depends on
+        params = tuple(sorted((str(k), float(v)) for k, v in (path_params or {}).items()))
+        key = program_key(path, params, law_obj.name, law_obj.params)
+        program = cached_program(key, lambda: law_obj.program(geom))
+    else:
+        program = law_obj.program(geom)
     clash = family & ({s.name for s, _ in program.steps} | {s.name for s in program.inputs})
     if clash:
         raise ParameterError(f"path parameter(s) {', '.join(sorted(clash))} are named like a term of the program; rename them")

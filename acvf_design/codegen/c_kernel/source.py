@@ -1,18 +1,29 @@
 """C sources of the kernels, printed from a :class:`~acvf_design.program.Program` with the C99 backend's printer.
 
 The straight-line code is exactly what :func:`acvf_design.codegen.c_sources` prints for the same
-program (same common-subexpression pass, same printer); only the loops around it are new.
+program (same common-subexpression pass, same printer); only the loops around it are new. Printed
+sources are kept on disk in ``cache_dir()/kernel_sources``, keyed by the program, the arguments and
+a digest of the printer and templates; an entry is used only if its checksum and key match.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import hashlib
+import json
+import platform
+from collections.abc import Callable, Sequence
+from functools import lru_cache
+from pathlib import Path
 
+import jinja2
 import sympy as sp
 
+from acvf_design.codegen import expr_store
+from acvf_design.codegen.c99 import printer as c99_printer
 from acvf_design.codegen.c99.printer import C99Printer
 from acvf_design.codegen.common import straight_line
 from acvf_design.codegen.templating import render
+from acvf_design.fileio import atomic_write_text, cache_dir
 from acvf_design.program import Program
 from acvf_design.version import __version__
 
@@ -75,6 +86,53 @@ def _lines(program: Program) -> tuple[list[dict[str, str]], set[str]]:
     return [{"name": line.name, "code": printer.doprint(line.expr)} for line in lines], {s.name for s in used}
 
 
+@lru_cache(maxsize=1)
+def _printer_digest() -> str:
+    """Digest of everything that prints a kernel besides the program: this module, the printers, the templates, the versions."""
+    here = Path(__file__).resolve().parent
+    codegen = here.parent
+    files = [Path(__file__).resolve(), Path(c99_printer.__file__).resolve(), codegen / "common.py", codegen / "templating.py"]
+    files += sorted((here / "templates").glob("*.j2"))
+    digest = hashlib.sha256("\0".join([__version__, sp.__version__, jinja2.__version__, platform.python_version()]).encode("utf-8"))
+    for path in files:
+        digest.update(path.name.encode("utf-8") + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _source_key(kind: str, program: Program, options: list[object]) -> str | None:
+    try:
+        steps = expr_store.digest([*program.inputs, *(item for step in program.steps for item in step)])
+    except expr_store.StoreError:
+        return None
+    params = [[p.name, float(p.default).hex(), p.constraint] for p in program.params]
+    text = json.dumps([kind, _printer_digest(), steps, program.name, list(program.header), params, list(program.outputs), options])
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _cached_source(kind: str, program: Program, options: list[object], make: Callable[[], str]) -> str:
+    """``make()``, or its earlier result from the disk cache (used only when its checksum and key match)."""
+    key = _source_key(kind, program, options)
+    if key is None:
+        return make()
+    path = cache_dir() / "kernel_sources" / f"{kind}_{key[:40]}.json"
+    try:
+        checksum, _, body = path.read_text(encoding="utf-8").partition("\n")
+        if hashlib.sha256(body.encode("utf-8")).hexdigest() == checksum:
+            data = json.loads(body)
+            if data["key"] == key and isinstance(data["source"], str):
+                return data["source"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        pass
+    source = make()
+    body = json.dumps({"key": key, "source": source})
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
+    except OSError:
+        pass
+    return source
+
+
 def batch_source(program: Program, simd: bool = True, simd_declarations: Sequence[str] = (), block: int = BLOCK) -> str:
     """The batched RK4 kernel of a closed-loop program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat``).
 
@@ -83,6 +141,11 @@ def batch_source(program: Program, simd: bool = True, simd_declarations: Sequenc
     expected = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_sat")
     if tuple(program.outputs) != expected:
         raise ValueError(f"a batch kernel needs outputs {expected}, got {program.outputs}")
+    options: list[object] = [bool(simd), list(simd_declarations), int(block)]
+    return _cached_source("batch", program, options, lambda: _batch_source(program, simd, simd_declarations, block))
+
+
+def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str], block: int) -> str:
     lines, used = _lines(program)
     return render(
         "kernel_batch.c.j2",
@@ -103,6 +166,10 @@ def batch_source(program: Program, simd: bool = True, simd_declarations: Sequenc
 
 def program_source(program: Program, simd_declarations: Sequence[str] = ()) -> str:
     """A kernel evaluating every output of ``program`` over arrays, and a sampler reducing one output to its maximum."""
+    return _cached_source("program", program, [list(simd_declarations)], lambda: _program_source(program, simd_declarations))
+
+
+def _program_source(program: Program, simd_declarations: Sequence[str]) -> str:
     lines, used = _lines(program)
     inputs = [s.name for s in program.inputs]
     params = list(program.param_names)

@@ -1,0 +1,162 @@
+"""SymPy expressions to plain JSON data and back, rebuilt node by node without evaluating anything again.
+
+Pickling a SymPy tree calls each class's constructor on load, which re-evaluates it (a ``Min`` or
+``Max`` with symbolic arguments re-runs its pairwise comparisons, seconds for a long program). Here
+each node is stored as its class and arguments and rebuilt the way the constructor would have
+left it after evaluation (``Add``/``Mul`` from their ordered arguments, ``Min``/``Max`` with their
+argument set, functions with ``evaluate=False``), so a loaded tree is equal, argument for argument,
+to the one stored. Only classes defined in ``sympy`` modules are loaded.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+from collections.abc import Iterable
+from typing import Any
+
+import sympy as sp
+from sympy.core.function import Application
+from sympy.core.operations import AssocOp, LatticeOp
+from sympy.core.relational import Relational
+from sympy.core.singleton import Singleton
+from sympy.functions.elementary.piecewise import ExprCondPair, Piecewise
+
+
+class StoreError(ValueError):
+    """An expression that cannot be stored, or stored data that does not describe one."""
+
+
+def _class_name(cls: type) -> str:
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def _load_class(name: str) -> type:
+    module, _, qualname = name.partition(":")
+    if not (module == "sympy" or module.startswith("sympy.")) or not qualname or "." in qualname:
+        raise StoreError(f"not a SymPy class: {name!r}")
+    try:
+        cls = getattr(importlib.import_module(module), qualname)
+    except (ImportError, AttributeError) as exc:
+        raise StoreError(f"unknown class {name!r}") from exc
+    if not (isinstance(cls, type) and issubclass(cls, sp.Basic)):
+        raise StoreError(f"not a SymPy class: {name!r}")
+    return cls
+
+
+class Encoder:
+    """Collects expressions into one shared node table (equal subtrees are stored once)."""
+
+    def __init__(self) -> None:
+        self.classes: list[str] = []
+        self.nodes: list[list[Any]] = []
+        self._class_index: dict[type, int] = {}
+        self._node_index: dict[sp.Basic, int] = {}
+
+    def _cls(self, cls: type) -> int:
+        index = self._class_index.get(cls)
+        if index is None:
+            index = self._class_index[cls] = len(self.classes)
+            self.classes.append(_class_name(cls))
+        return index
+
+    def add(self, expr: sp.Basic) -> int:
+        """The index of ``expr`` in the node table (its subtrees first)."""
+        index = self._node_index.get(expr)
+        if index is not None:
+            return index
+        cls = type(expr)
+        if isinstance(cls, Singleton):
+            node = [self._cls(cls), "S"]
+        elif isinstance(expr, sp.Dummy) or isinstance(expr, sp.Wild):
+            raise StoreError(f"cannot store {cls.__name__} {expr}")
+        elif isinstance(expr, sp.Symbol):
+            if cls is not sp.Symbol:
+                raise StoreError(f"cannot store symbol class {cls.__name__}")
+            given = getattr(expr, "_assumptions_orig", None)
+            node = [self._cls(cls), "sym", expr.name, sorted((given if given is not None else expr.assumptions0).items())]
+        elif isinstance(expr, sp.Integer):
+            node = [self._cls(sp.Integer), "int", str(int(expr))]
+        elif isinstance(expr, sp.Rational):
+            node = [self._cls(sp.Rational), "rat", str(int(expr.p)), str(int(expr.q))]
+        elif isinstance(expr, sp.Float):
+            sign, man, exp, bc = expr._mpf_
+            node = [self._cls(sp.Float), "flt", [int(sign), hex(int(man)), int(exp), int(bc)], int(expr._prec)]
+        elif expr.is_Atom:
+            raise StoreError(f"cannot store atom {cls.__name__} {expr}")
+        else:
+            node = [self._cls(cls), "node", [self.add(arg) for arg in expr.args]]
+        index = self._node_index[expr] = len(self.nodes)
+        self.nodes.append(node)
+        return index
+
+    def data(self) -> dict[str, Any]:
+        """The class and node tables (JSON-ready)."""
+        return {"classes": self.classes, "nodes": self.nodes}
+
+
+def round_trips(encoder: Encoder, exprs: list[sp.Basic], roots: list[int]) -> bool:
+    """Whether ``encoder``'s data rebuilds ``exprs`` (at node indices ``roots``) exactly, down to ``srepr`` (checked before storing)."""
+    try:
+        nodes = decode(encoder.data())
+    except StoreError:
+        return False
+    return all(sp.srepr(nodes[i]) == sp.srepr(e) and type(nodes[i]) is type(e) for i, e in zip(roots, exprs, strict=True))
+
+
+def digest(exprs: Iterable[sp.Basic]) -> str:
+    """A SHA-256 of ``exprs`` in order: their classes, symbols with their assumptions and exact numbers (cheaper than ``srepr``)."""
+    encoder = Encoder()
+    roots = [encoder.add(expr) for expr in exprs]
+    return hashlib.sha256(json.dumps([roots, encoder.data()], separators=(",", ":")).encode("utf-8")).hexdigest()
+
+
+def _build(cls: type, args: tuple[sp.Basic, ...]) -> sp.Basic:
+    if issubclass(cls, LatticeOp):
+        obj = sp.Basic.__new__(cls, *args)
+        obj._argset = frozenset(args)
+        return obj
+    if issubclass(cls, AssocOp):
+        return cls._from_args(args)
+    if issubclass(cls, (Piecewise, ExprCondPair)):
+        return sp.Basic.__new__(cls, *args)
+    if issubclass(cls, (Application, sp.Pow, Relational)):
+        return cls(*args, evaluate=False)
+    return sp.Basic.__new__(cls, *args)
+
+
+def decode(data: dict[str, Any]) -> list[sp.Basic]:
+    """Every node of ``data`` (from :meth:`Encoder.data`), rebuilt; raises :class:`StoreError` on malformed data."""
+    try:
+        classes = [_load_class(name) for name in data["classes"]]
+        built: list[sp.Basic] = []
+        for node in data["nodes"]:
+            cls, tag = classes[node[0]], node[1]
+            if tag == "S":
+                if not isinstance(cls, Singleton):
+                    raise StoreError(f"{cls.__name__} is not a singleton")
+                value = getattr(sp.S, cls.__name__)
+            elif tag == "sym":
+                value = sp.Symbol(str(node[2]), **{str(k): v for k, v in node[3]})
+            elif tag == "int":
+                value = sp.Integer(int(node[2]))
+            elif tag == "rat":
+                value = sp.Rational(int(node[2]), int(node[3]))
+            elif tag == "flt":
+                sign, man, exp, bc = node[2]
+                value = sp.Float._new((int(sign), int(man, 16), int(exp), int(bc)), int(node[3]), zero=False)
+            elif tag == "node":
+                if not all(isinstance(i, int) and 0 <= i < len(built) for i in node[2]):
+                    raise StoreError("a node refers to one not yet built")
+                value = _build(cls, tuple(built[i] for i in node[2]))
+            else:
+                raise StoreError(f"unknown node tag {tag!r}")
+            if type(value) is not cls:
+                raise StoreError(f"{cls.__name__} rebuilt as {type(value).__name__}")
+            built.append(value)
+        return built
+    except StoreError:
+        raise
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+        raise StoreError(f"malformed expression data: {exc}") from exc

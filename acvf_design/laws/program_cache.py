@@ -1,0 +1,145 @@
+"""The derived program of a registered law on path text, kept on disk so a new process does not derive it again.
+
+Deriving a law with a closest-point construction (``l1``, ``npfg``, ``carrot``) takes seconds of
+SymPy, and every worker process of a report or sweep derives the same laws on the same paths. The
+program is stored in ``cache_dir()/programs`` keyed by the path text, the path parameters, the law's
+name and defaults, the package version and a digest of every source file the derivation reads
+(``laws/``, ``geometry/``, ``paths/``, the program and symbol modules, the expression store) and the
+SymPy version. An entry is used only when its checksum and key match and it rebuilds into a valid
+:class:`~acvf_design.program.Program`; anything else is derived again and rewritten.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+from acvf_design.codegen import expr_store
+from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.program import Param, Program
+from acvf_design.version import __version__
+
+#: Version of the on-disk format.
+PROGRAM_CACHE_FORMAT = 1
+
+
+@lru_cache(maxsize=1)
+def source_digest() -> str:
+    """Digest of every source file a derivation depends on (a change to any of them invalidates the cache)."""
+    package = Path(__file__).resolve().parent.parent
+    files = sorted(
+        [*(package / "laws").glob("*.py"), *(package / "geometry").glob("*.py"), *(package / "paths").glob("*.py")]
+        + [package / "program.py", package / "symbols.py", Path(expr_store.__file__).resolve()]
+    )
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(str(path.relative_to(package)).encode("utf-8") + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def program_key(path_text: str, path_params: tuple[tuple[str, float], ...], law_name: str, law_params: tuple[Param, ...]) -> str:
+    """The cache key of the program of registered law ``law_name`` (with ``law_params``) on ``path_text``."""
+    parts = [
+        str(PROGRAM_CACHE_FORMAT),
+        __version__,
+        sp.__version__,
+        platform.python_version(),
+        source_digest(),
+        path_text,
+        repr([(name, float(value).hex()) for name, value in path_params]),
+        law_name,
+        repr([(p.name, float(p.default).hex(), p.description, p.source, p.constraint) for p in law_params]),
+    ]
+    return hashlib.sha256("\0".join(parts).encode("utf-8")).hexdigest()
+
+
+def _path(key: str) -> Path:
+    return cache_dir() / "programs" / f"{key[:40]}.json"
+
+
+def _encode(program: Program, key: str) -> str | None:
+    encoder = expr_store.Encoder()
+    try:
+        inputs = [encoder.add(s) for s in program.inputs]
+        steps = [[encoder.add(s), encoder.add(e)] for s, e in program.steps]
+    except expr_store.StoreError:
+        return None
+    exprs = [*program.inputs, *(item for step in program.steps for item in step)]
+    if not expr_store.round_trips(encoder, exprs, inputs + [i for pair in steps for i in pair]):
+        return None  # a class the store cannot rebuild exactly: kept in this process only
+    data = {
+        "key": key,
+        "name": program.name,
+        "inputs": inputs,
+        "params": [[p.name, float(p.default).hex(), p.description, p.source, p.constraint] for p in program.params],
+        "steps": steps,
+        "outputs": list(program.outputs),
+        "header": list(program.header),
+        **encoder.data(),
+    }
+    return json.dumps(data, separators=(",", ":"))
+
+
+def _decode(body: str, key: str) -> Program | None:
+    data: dict[str, Any] = json.loads(body)
+    if data["key"] != key:
+        return None
+    nodes = expr_store.decode(data)
+
+    def node(index: Any) -> sp.Basic:
+        if not (isinstance(index, int) and 0 <= index < len(nodes)):
+            raise expr_store.StoreError("bad node index")
+        return nodes[index]
+
+    inputs = tuple(node(i) for i in data["inputs"])
+    steps = tuple((node(s), node(e)) for s, e in data["steps"])
+    if not all(isinstance(s, sp.Symbol) for s in inputs) or not all(isinstance(s, sp.Symbol) for s, _ in steps):
+        return None
+    params = tuple(Param(str(n), float.fromhex(d), str(desc), str(src), str(c)) for n, d, desc, src, c in data["params"])
+    # Program checks that every step uses only names assigned before it
+    return Program(str(data["name"]), inputs, params, steps, tuple(map(str, data["outputs"])), tuple(map(str, data["header"])))
+
+
+def load_program(key: str) -> Program | None:
+    """The cached program of ``key``, or ``None`` when missing, corrupted (checksum), stale (key) or invalid."""
+    try:
+        text = _path(key).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    checksum, _, body = text.partition("\n")
+    if hashlib.sha256(body.encode("utf-8")).hexdigest() != checksum:
+        return None
+    try:
+        return _decode(body, key)
+    except (ValueError, KeyError, TypeError, IndexError):
+        return None
+
+
+def store_program(key: str, program: Program) -> None:
+    """Write ``program`` under ``key`` (atomically; a program that cannot be stored, or a read-only cache, is skipped)."""
+    body = _encode(program, key)
+    if body is None:
+        return
+    try:
+        path = _path(key)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(path, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
+    except OSError:
+        pass
+
+
+def cached_program(key: str, build: Callable[[], Program]) -> Program:
+    """The program of ``key`` from the cache, else ``build()`` (then stored)."""
+    program = load_program(key)
+    if program is None:
+        program = build()
+        store_program(key, program)
+    return program
