@@ -62,3 +62,23 @@ def test_bad_requests_are_one_line_errors(kwargs):
     args.update(kwargs)
     with pytest.raises(ParameterError):
         monte_carlo_laws(**args)
+
+
+def test_chained_tail_samples_equal_runs_from_the_start_to_each_time():
+    from acvf_design.analysis.montecarlo_laws import TAIL_SAMPLES, _tail_samples
+    from acvf_design.analysis.tune.objective import batch_backend, run_batch
+    from acvf_design.laws.derive import derive
+
+    derivation = derive(PATH, "proposed")
+    backend = batch_backend(derivation)
+    model = Model(10.0, 0.0, 0.0, bank_limit=math.radians(45.0))
+    starts = np.array([[-50.0, 30.0, 2.0], [10.0, -35.0, -2.5], [60.0, 0.0, 3.0]])
+    wind = (np.array([0.0, 8.0, -8.0]), np.zeros(3))
+    dt, horizon = 5e-3, 6.0
+    got = _tail_samples(derivation, backend, starts, model, {}, wind, horizon, dt)
+    steps = int(round(horizon / dt))
+    ends = np.unique(np.round(np.linspace(2 * steps // 3, steps, TAIL_SAMPLES)).astype(int))
+    direct = [run_batch(derivation, backend, starts=starts, model=model, params={}, duration=end * dt, dt=dt, wind=wind) for end in ends]
+    expected = np.array([[m.final_error_m for m in batch.metrics] for batch in direct]).T
+    assert got.shape == expected.shape == (3, ends.size)
+    assert np.allclose(got, expected, rtol=0.0, atol=1e-9)

@@ -5,7 +5,7 @@ y = f(x) − e) and every law flies every start in every wind of the set, one ba
 that has not settled by the horizon is flown again to ``extend`` times the horizon and classified from
 numbers, not prose:
 
-- ``slow``: it settles within the extended horizon (the time is kept);
+- ``slow``: it settles within the extended horizon (the time is kept; the run is flown on from its state at the horizon);
 - ``limit cycle``: e still crosses zero at least twice in the last third of the extended run with an
   amplitude that does not decay (the largest |e| of the later half of those samples is at least half that of the earlier half);
 - ``steady offset``: |e| ends outside the band without crossing zero and without decaying (ratio > 0.8);
@@ -23,6 +23,7 @@ path, so a strong headwind (v_g → v_a − v_w) can make them slow without maki
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -247,6 +248,19 @@ def _median(values: np.ndarray) -> float | None:
 #: Samples of e over the last third of the extended horizon that a class is read from.
 TAIL_SAMPLES = 12
 
+#: Laws derived on path text in this process, by (text, law): each model and wind set of a study reuses them.
+_DERIVED: dict[tuple[str, str], Any] = {}
+
+
+def _derivation(path: PathSpec | str, spec: PathSpec, law: str) -> Any:
+    """``law`` derived on ``spec``; once per process where the path came as text (a derivation is immutable)."""
+    if not isinstance(path, str):
+        return derive(spec, law)
+    key = (path, law)
+    if key not in _DERIVED:
+        _DERIVED[key] = derive(spec, law)
+    return _DERIVED[key]
+
 
 def classify_samples(e: np.ndarray, band: float) -> str:
     """The class of an unsettled run from its error sampled evenly over the last third of the extended run (see the module docstring)."""
@@ -275,15 +289,45 @@ def _tail_samples(
     horizon: float,
     dt: float,
 ) -> np.ndarray | None:
-    """e at :data:`TAIL_SAMPLES` times over the last third of ``horizon`` (rows: starts), from batched runs ending at each time."""
+    """e at :data:`TAIL_SAMPLES` times over the last third of ``horizon`` (rows: starts), from batched runs ending at each time.
+
+    The runs are chained: each batch starts from the final states of the previous one and flies on to the next
+    sample time. The closed loop is autonomous and its state is (x, y, χ) (the effort integral does not feed
+    back), so the same RK4 steps are taken as by runs from t = 0 to each time, at a twelfth of the cost. A run
+    that fails stays failed (NaN from there on).
+    """
     from acvf_design.analysis.tune.objective import run_batch
 
     steps = int(round(horizon / dt))
     ends = np.unique(np.round(np.linspace(2 * steps // 3, steps, TAIL_SAMPLES)).astype(int))
     out = np.full((starts.shape[0], ends.size), np.nan)
+    state = np.array(starts, dtype=float)
+    alive = np.ones(starts.shape[0], dtype=bool)
+    done = 0
     for k, end in enumerate(ends):
-        batch = run_batch(derivation, backend, starts=starts, model=model, params=params, duration=end * dt, dt=dt, wind=wind)
-        out[:, k] = [m.final_error_m if m is not None else np.nan for m in batch.metrics]
+        idx = np.flatnonzero(alive)
+        if idx.size == 0:
+            break
+        case_params = {name: (np.asarray(v)[idx] if np.ndim(v) else v) for name, v in params.items()}
+        with warnings.catch_warnings():  # a chained start's course is the run's own, unwrapped (beyond 2π is no units slip here)
+            warnings.filterwarnings("ignore", message="start course chi")
+            batch = run_batch(
+                derivation,
+                backend,
+                starts=state[idx],
+                model=model,
+                params=case_params,
+                duration=(end - done) * dt,
+                dt=dt,
+                wind=(np.asarray(wind[0])[idx], np.asarray(wind[1])[idx]),
+            )
+        for row, (j, m) in enumerate(zip(idx, batch.metrics, strict=True)):
+            if m is None:
+                alive[j] = False
+                continue
+            out[j, k] = m.final_error_m
+            state[j] = batch.final_state[row]
+        done = end
     return out
 
 
@@ -335,7 +379,7 @@ def monte_carlo_laws(
     errors: dict[str, str] = {}
     for law in laws:
         try:
-            derivation = derive(spec, law)
+            derivation = _derivation(path, spec, law)
             backend = batch_backend(derivation)
             law_params = dict((params or {}).get(law, {}))
             batch = run_batch(
@@ -348,19 +392,25 @@ def monte_carlo_laws(
         unsettled = [j for j, m in enumerate(metrics) if m is not None and not m.settled]
         extended = np.full(len(metrics), np.nan)
         if unsettled and extend > 1:
-            again = run_batch(
-                derivation,
-                backend,
-                starts=all_starts[unsettled],
-                model=model,
-                params=law_params,
-                duration=extend * duration,
-                dt=dt,
-                wind=(wx[unsettled], wy[unsettled]),
-            )
+            # Flown on from where the horizon left them (the loop is autonomous in (x, y, chi), so these are the same RK4
+            # steps as a run from t = 0): an unsettled run ends outside the band, so a settling time t' of the rest is
+            # the run's own settling time minus the horizon.
+            steps = int(round(duration / dt))
+            with warnings.catch_warnings():  # the course is the run's own, unwrapped (beyond 2π is no units slip here)
+                warnings.filterwarnings("ignore", message="start course chi")
+                again = run_batch(
+                    derivation,
+                    backend,
+                    starts=batch.final_state[unsettled],
+                    model=model,
+                    params=law_params,
+                    duration=(int(round(extend * duration / dt)) - steps) * dt,
+                    dt=dt,
+                    wind=(wx[unsettled], wy[unsettled]),
+                )
             for j, m in zip(unsettled, again.metrics, strict=True):
                 if m is not None and m.settled and m.settling_time_s is not None:
-                    extended[j] = m.settling_time_s
+                    extended[j] = steps * dt + m.settling_time_s
         classes: list[str | None] = [None] * len(metrics)
         for j, m in enumerate(metrics):
             if m is None:

@@ -57,6 +57,8 @@ class Settings:
     curves_directions: tuple[str, ...]
     curves_verify_samples: int
     curves_baselines: bool
+    #: Step (s) of the recorded curve runs (figure, flags, warm starts); the metrics stay at 1 ms (see studies/curve_table.py).
+    curves_history_dt: float | None
     user_duration_s: float
 
     def to_dict(self) -> dict[str, object]:
@@ -96,6 +98,7 @@ DEFAULT = Settings(
     curves_directions=("ccw", "cw"),
     curves_verify_samples=2**14,
     curves_baselines=True,
+    curves_history_dt=0.01,
     user_duration_s=30.0,
 )
 
@@ -129,6 +132,7 @@ QUICK = Settings(
     curves_directions=("ccw",),
     curves_verify_samples=1024,
     curves_baselines=False,
+    curves_history_dt=0.01,
     user_duration_s=6.0,
 )
 

@@ -1,7 +1,9 @@
 """The General-curves section: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight.
 
 From :func:`acvf_design.studies.general_curves.general_curves_table`: one row per curve and direction, the
-prototype's values (``docs/curves.md`` Table A) beside ours where it has them, and the figure.
+prototype's values (``docs/curves.md`` Table A) beside ours where it has them, and the figure. The laws on the
+curve scenarios are not flown here when the Baselines section flies the same scenarios at the same horizon and
+step (:func:`baselines_elsewhere`): the page says where those rows are.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
-from acvf_design.studies.general_curves import curve_checks, general_curves_table
+from acvf_design.studies.general_curves import BASELINE_SCENARIOS, DT_S, curve_checks, general_curves_table
 
 
 def build(ctx: Context, sec: Section) -> None:
@@ -24,15 +26,24 @@ def build(ctx: Context, sec: Section) -> None:
         return
     s = ctx.settings
     ctx.step("general curves")
-    result = general_curves_table(duration=s.curves_duration_s, directions=s.curves_directions, progress=False)
+    result = general_curves_table(
+        duration=s.curves_duration_s, directions=s.curves_directions, progress=False, history_dt=s.curves_history_dt
+    )
     sec.put(["duration_s"], s.curves_duration_s)
     sec.put(["rows"], result.rows)
+    coarse = [row for row in result.rows if row["flags_dt_s"] > row["metrics_dt_s"]]
+    sec.put(["recorded_dt_s"], max((row["flags_dt_s"] for row in coarse), default=DT_S))
+    sec.put(["recorded_coarse"], ", ".join(sorted({row["curve"] for row in coarse})) or "none")
     sec.p(
         "Implicit curves use the normalised error e = s·φ/|∇φ| (first-order distance), the figure-eight the signed distance "
         "to the closest point; settling = |e| ≤ 0.2 m from then on, over {} s, v_a = 10 m/s, wind 5 m/s toward 30°, "
-        "k = 0.12, η = 1, ε = 1. The prototype's values (docs/curves.md, Table A) measured settling on the true "
-        "distance: a sanity range, not a target.",
+        "k = 0.12, η = 1, ε = 1, RK4 at 1 ms. The prototype's values (docs/curves.md, Table A) measured settling on the true "
+        "distance: a sanity range, not a target. Curves whose law is a pure function of the state ({}) take their metrics from "
+        "the compiled kernel at 1 ms (equal to the single-run simulator's); their trajectories, flags and the warm starts below "
+        "come from the same start flown again with RK4 at {} s (recorded; a figure and a warm start need no finer step).",
         sec.cell(["duration_s"], "g4"),
+        sec.cell(["recorded_coarse"], "text"),
+        sec.cell(["recorded_dt_s"], "g3"),
     )
     table = Table(
         [
@@ -78,19 +89,47 @@ def build(ctx: Context, sec: Section) -> None:
         sec.figure(result.figure, "trajectories", "Trajectories over the curves (dashed), each start marked.")
     with sec.part("checks on curves (best-found effort, verification, baselines)"):
         ctx.step("general curves: best-found effort, verification, baselines")
+        elsewhere = baselines_elsewhere(ctx)
         checks = curve_checks(
             result,
             directions=s.curves_directions,
             intervals=max(2, round(25 * s.curves_duration_s)),
             samples=s.curves_verify_samples,
-            baselines=s.curves_baselines,
+            baselines=s.curves_baselines and not elsewhere,
             duration=s.curves_duration_s,
             progress=False,
         )
         sec.put(["checks"], checks.to_dict())
-        if not s.curves_baselines:
+        if elsewhere:
+            sec.put(["checks", "baselines_in_section"], "baselines")
+            sec.put(["checks", "baseline_scenarios"], ", ".join(BASELINE_SCENARIOS))
+            sec.p(
+                "Every law on the curve scenarios ({}): those runs are the Baselines section's rows for these scenarios (the same "
+                "scenario files, {} s horizon, 1 ms step); they are flown once, there, and not again here.",
+                sec.cell(["checks", "baseline_scenarios"], "text"),
+                sec.cell(["duration_s"], "g4"),
+                kind="note",
+            )
+        elif not s.curves_baselines:
             sec.p("Quick mode: the baselines on the curve scenarios are not flown (the default report flies them).", kind="note")
         _show_checks(sec, checks)
+
+
+def baselines_elsewhere(ctx: Context) -> bool:
+    """True when the Baselines section flies the curve scenarios exactly as this section would (same horizon, 1 ms).
+
+    The Baselines section flies every scenario of ``baseline_scenarios`` (None: every shipped scenario) at its own
+    horizon unless ``horizon_s`` overrides it; the curve scenarios' horizon is the study's 30 s and their step 1 ms.
+    """
+    from acvf_design.sim.scenarios import load_scenario
+
+    s = ctx.settings
+    if ctx.options.user is not None or s.horizon_s is not None:
+        return False
+    chosen = s.baseline_scenarios
+    if chosen is not None and not set(BASELINE_SCENARIOS) <= set(chosen):
+        return False
+    return all(load_scenario(name).duration == s.curves_duration_s and load_scenario(name).dt == DT_S for name in BASELINE_SCENARIOS)
 
 
 def _show_checks(sec: Section, checks: object) -> None:
@@ -201,4 +240,4 @@ def _show_checks(sec: Section, checks: object) -> None:
         )
 
 
-__all__ = ["build"]
+__all__ = ["baselines_elsewhere", "build"]

@@ -26,6 +26,7 @@ from acvf_design.studies.tuned import (
     BANK_LIMIT_DEG,
     REPORT_BUDGET,
     TUNED_LAWS,
+    WARM_START_DT,
     Budget,
     front_at,
     law_front,
@@ -59,17 +60,20 @@ def build(ctx: Context, sec: Section) -> None:
     laws = QUICK_LAWS if quick else TUNED_LAWS
     sec.put(["budget"], budget.to_dict())
     sec.put(["bank_limit_deg"], BANK_LIMIT_DEG)
+    sec.put(["ocp_warm_start_dt_s"], WARM_START_DT)
     sec.p(
         "Each law's gains designed the same way: least control effort ∫a_u² dt subject to settling (|e| ≤ 0.2 m to the end of "
         "the horizon) by the settle-by time, flown by a vehicle whose bank is limited to {}° (coordinated turn; every law's "
         "command realised the same way). Optimiser: scipy's differential evolution over log10 of each gain, population {} per "
         "gain, {} generations at a {} s step, seed {} (acvf tune with a reduced budget); each result is flown again at 1 ms. "
-        "Best found: a larger budget can only lower a tuned effort.",
+        "Best found: a larger budget can only lower a tuned effort. The OCP's warm starts are the tuned laws flown at {} s "
+        "(the OCP re-solves every point from them on its own grid).",
         sec.cell(["bank_limit_deg"], "g3"),
         sec.cell(["budget", "popsize"], "int"),
         sec.cell(["budget", "maxiter"], "int"),
         sec.cell(["budget", "dt"], "g3"),
         sec.cell(["budget", "seed"], "int"),
+        sec.cell(["ocp_warm_start_dt_s"], "g3"),
         kind="note",
     )
     if quick:

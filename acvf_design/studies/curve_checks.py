@@ -107,7 +107,8 @@ def curve_checks(
     ----------
     table
         A :func:`general_curves_table` result whose proposed-law runs are reused as the warm starts of the minimum-effort problem and
-        settle-by times (else the law is flown here).
+        settle-by times (else the law is flown here). The law's settling time and effort are the table's metrics at its step
+        (:meth:`~acvf_design.studies.curve_table.GeneralCurvesResult.metrics_of`); the warm start is the recorded run.
     directions
         Directions of the best-found rows (circle and ellipse of :data:`OCP_CURVES`).
     intervals
@@ -157,6 +158,8 @@ def curve_checks(
             sim = run.sim
         row: dict[str, Any] = {"curve": case.label, "path": case.path, "direction": direction, "law": "proposed", "error": None}
         m = sim.metrics if sim is not None else None
+        if table is not None and sim is not None:
+            m = table.metrics_of(sim.label) or m  # at the study's step, where the run was recorded at a coarser one
         row.update(law_settling_time_s=m.settling_time_s if m else None, law_effort=m.control_effort if m else None)
         row.update(effort_best_found=None, ratio=None, refinement_rel_diff=None, solver_status=None)
         if m is None or not m.settled or m.settling_time_s is None:
@@ -181,7 +184,7 @@ def curve_checks(
             warnings=(result.curve or {}).get("warnings", []),
         )
         ocp_rows.append(row)
-        ocp_results.append((result, sim, f"{case.label}, {direction}"))
+        ocp_results.append((result, sim, f"{case.label}, {direction}", m.control_effort))
     timing["ocp"] = time.perf_counter() - t0
 
     # --- verification ------------------------------------------------------------------------------
@@ -267,17 +270,17 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
     done = [r for r in ocp_results if r is not None]
     seen: set[str] = set()
     panels = []
-    for result, sim, label in done:
+    for result, sim, label, *effort in done:  # (result, run, label[, the law's effort at the study's step])
         if sim.path in seen:
             continue
         seen.add(sim.path)
-        panels.append((result, sim, label))
-    for ax, (result, sim, label) in zip(axes[0][1:], panels[:2], strict=False):
+        panels.append((result, sim, label, effort[0] if effort else sim.metrics.control_effort))
+    for ax, (result, sim, label, law_effort) in zip(axes[0][1:], panels[:2], strict=False):
         spec = parse_path(sim.path)
         for line in spec.polylines():
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
         h, o = sim.history, result.trajectory.history
-        ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {sim.metrics.control_effort:.1f} m²/s³)")
+        ax.plot(h["x"], h["y"], lw=1.2, label=f"proposed (effort {law_effort:.1f} m²/s³)")
         ax.plot(o["x"], o["y"], lw=1.2, label=f"minimum effort ({result.effort_best_found:.1f})")
         ax.plot(h["x"][0], h["y"][0], "ko", ms=4)
         ax.set_title(f"{label}: settle by {result.problem.settle_by:.2f} s (the law's)", fontsize=9)

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from acvf_design.errors import AcvfError
 from acvf_design.sim.scenarios import load_scenario
 
 #: Horizon and RK4 step of the study (s), as the prototype's Table A and the shipped curve scenarios.
@@ -76,12 +77,23 @@ class GeneralCurvesResult:
         The trajectories (:func:`plot_general_curves`), or ``None``.
     cases
         The curves flown (what :meth:`plot` draws them over).
+    metrics
+        The :class:`~acvf_design.sim.metrics.Metrics` of each row at the study's step (those of ``runs`` unless the
+        runs were recorded at a coarser ``history_dt``); empty: those of ``runs``.
     """
 
     rows: list[dict[str, Any]]
     runs: list[Any] = field(repr=False)
     figure: Any = field(default=None, repr=False)
     cases: tuple[CurveCase, ...] = field(default=(), repr=False)
+    metrics: list[Any] = field(default_factory=list, repr=False)
+
+    def metrics_of(self, label: str) -> Any:
+        """The metrics at the study's step of the run labelled ``label`` (``"<curve>, <direction>"``), or ``None``."""
+        for i, run in enumerate(self.runs):
+            if run.label == label:
+                return self.metrics[i] if i < len(self.metrics) else run.metrics
+        return None
 
     def __repr__(self) -> str:
         settled = sum(1 for row in self.rows if row["settled"])
@@ -112,6 +124,7 @@ def general_curves_table(
     law: str = "proposed",
     figure: bool = True,
     progress: bool | None = None,
+    history_dt: float | None = None,
 ) -> GeneralCurvesResult:
     """Fly ``law`` on every curve in every direction and tabulate settle, effort, peak and the curve flags.
 
@@ -129,6 +142,12 @@ def general_curves_table(
         Draw the trajectories (one panel per curve).
     progress
         tqdm bar on stderr (default: when stderr is a terminal).
+    history_dt
+        Step (s) of the recorded run behind the figure, the flags and the runs kept (``None``: ``dt``). Where it
+        is coarser than ``dt`` and the law is a pure function of the state (the implicit curves), the metrics
+        come from the compiled kernel at ``dt`` (equal to the single-run simulator's to 1e-12) and only the
+        recorded run is flown at ``history_dt``; stateful laws (the parametric curve) are flown at ``dt``
+        with their histories as before. Each row says which step its flags were read at (``flags_dt_s``).
     """
     from tqdm import tqdm
 
@@ -142,14 +161,24 @@ def general_curves_table(
     show = sys.stderr.isatty() if progress is None else progress
     rows: list[dict[str, Any]] = []
     runs = []
+    metrics: list[Any] = []
     for case, direction in tqdm(jobs, desc="general curves", disable=not show, file=sys.stderr):
         spec = parse_path(case.path, direction=direction)
         derivation = derive(spec, law)
         x0, y0, chi_deg = case.start
-        result = simulate(
-            derivation, law, (x0, y0, math.radians(chi_deg)), model, params, duration=duration, dt=dt, label=f"{case.label}, {direction}"
-        )
-        m = result.metrics
+        start = (x0, y0, math.radians(chi_deg))
+        label = f"{case.label}, {direction}"
+        m = _kernel_metrics(derivation, start, model, params, duration, dt) if history_dt is not None and history_dt > dt else None
+        result = None
+        if m is not None:
+            try:
+                result = simulate(derivation, law, start, model, params, duration=duration, dt=history_dt, label=label)
+            except AcvfError:
+                m = None  # the coarse replay did not fly: fly the run at dt as usual
+        if result is None or m is None:
+            result = simulate(derivation, law, start, model, params, duration=duration, dt=dt, label=label)
+            m = result.metrics
+        metrics.append(m)
         proto = (case.prototype or {}).get(direction)
         rows.append(
             {
@@ -167,12 +196,28 @@ def general_curves_table(
                 "duration_s": m.duration_s,
                 "error_measure": spec.error_description,
                 "flags": flag_summary(result.history),
+                "flags_dt_s": result.dt,
+                "metrics_dt_s": dt,
                 "prototype": None if proto is None else {"settling_time_s": proto[0], "control_effort": proto[1], "peak_accel": proto[2]},
             }
         )
         runs.append(result)
     fig = plot_general_curves(cases, runs) if figure else None
-    return GeneralCurvesResult(rows=rows, runs=runs, figure=fig, cases=tuple(cases))
+    return GeneralCurvesResult(rows=rows, runs=runs, figure=fig, cases=tuple(cases), metrics=metrics)
+
+
+def _kernel_metrics(derivation: Any, start: tuple[float, float, float], model: Any, params: Any, duration: float, dt: float) -> Any:
+    """The run's metrics at ``dt`` from the compiled kernel, or ``None`` where the kernel cannot fly it (stateful law, no compiler, a failure)."""
+    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
+    from acvf_design.sim.closed_loop import Unsupported, check_supported
+    from acvf_design.sim.simulate import simulate_batch
+
+    try:
+        check_supported(derivation)
+        batch = simulate_batch(derivation, starts=[start], model=model, params=params, duration=duration, dt=dt, backend="compiled")
+    except (Unsupported, CompilerUnavailable, AcvfError):
+        return None
+    return batch.metrics[0]
 
 
 def fmt_or_dash(value: float | None, digits: int) -> str:

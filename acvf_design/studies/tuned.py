@@ -27,8 +27,9 @@ from acvf_design.studies.registry import StudyResult, register
 
 #: Laws of the tuned comparison.
 TUNED_LAWS = ("proposed", "nelson", "npfg", "gvf", "l1")
-#: RK4 step of the tuned laws' runs that warm-start the OCP (s).
-WARM_START_DT = 5e-3
+#: RK4 step of the tuned laws' runs that warm-start the OCP (s): half the OCP's 40 ms node spacing. The OCP re-solves
+#: every point from them; on the report's cases the front equals that from 5 ms warm starts to 1e-12 relative.
+WARM_START_DT = 2e-2
 #: Settle-by time and bank limit of the comparison (s, degrees).
 SETTLE_BY_S = 6.0
 BANK_LIMIT_DEG = 45.0
@@ -60,11 +61,26 @@ def limited(sc: Scenario, bank_limit_deg: float | None, roll_tau: float = 0.0) -
     return dataclasses.replace(sc, model=type(m)(m.airspeed, m.wind_speed, m.wind_direction, m.a_max, bank, roll_tau))
 
 
+#: Derivations of a law on a scenario's path in this process, by (path text, direction, law): a scenario's law is
+#: derived once, not once per tune, front point and warm start (a :class:`~acvf_design.laws.derive.Derivation` is immutable).
+_DERIVED: dict[tuple[str, str | None, str], Any] = {}
+
+
+def derivation_on(sc: Scenario, law: str) -> Any:
+    """``law`` derived on ``sc``'s path (in its direction), once per process."""
+    from acvf_design.laws.derive import derive
+
+    key = (sc.path, sc.direction, law)
+    if key not in _DERIVED:
+        _DERIVED[key] = derive(sc.spec(), law)
+    return _DERIVED[key]
+
+
 def tune_on(sc: Scenario, law: str, settle_by: float, budget: Budget, initial: dict[str, float] | None = None) -> TuneResult:
     """Tune ``law`` on scenario ``sc`` (its start and wind; its model's limits), settled by ``settle_by``."""
     cases = scenario_set([sc.start], [(sc.model.wind_speed, sc.model.wind_direction)])
     return tune(
-        sc.spec(),
+        derivation_on(sc, law),
         law,
         cases,
         sc.model,
@@ -143,12 +159,20 @@ def ocp_front(
     sc: Scenario, settle_bys: Sequence[float], tuned: dict[str, TuneResult], intervals: int | None = None
 ) -> list[dict[str, Any]]:
     """The OCP's best-found front under ``sc``'s model (bank limit included), warm-started from the tuned laws' runs."""
-    from acvf_design.analysis.ocp import law_runs
+    from acvf_design.analysis.ocp import LawRun
+    from acvf_design.sim.simulate import simulate
     from acvf_design.studies.ocp_gap import pareto_front
 
-    params = {law: r.gains for law, r in tuned.items()}
-    # warm starts need no 1 ms accuracy: the OCP re-solves every point from them
-    runs = law_runs(sc.spec(), sc.start, sc.model, sc.duration, list(tuned), params, dt=WARM_START_DT)
+    # warm starts need no 1 ms accuracy: the OCP re-solves every point from them; each law flies its derivation of the tune
+    runs = []
+    for law, r in tuned.items():
+        began = time.perf_counter()
+        try:
+            sim = simulate(derivation_on(sc, law), law, sc.start, sc.model, r.gains, duration=sc.duration, dt=WARM_START_DT)
+        except Exception as exc:  # as law_runs: a law that fails here is skipped, with why
+            runs.append(LawRun(law, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - began))
+            continue
+        runs.append(LawRun(law, sim, None, time.perf_counter() - began))
     front = pareto_front(sc, settle_bys, runs, intervals, 0, None, "settled")
     return [p.to_dict() for p in front]
 
@@ -281,6 +305,7 @@ __all__ = [
     "SETTLE_BY_S",
     "TUNED_LAWS",
     "Budget",
+    "derivation_on",
     "front_at",
     "law_front",
     "limited",
