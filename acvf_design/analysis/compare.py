@@ -1,9 +1,12 @@
 """Fly several laws on one scenario and tabulate their metrics beside the paper's published numbers.
 
 :func:`compare` runs every law of a :class:`~acvf_design.sim.scenarios.Scenario` (or the ones asked for)
-through the same fixed-step simulator (:func:`acvf_design.sim.simulate.simulate`) and returns a
-:class:`Comparison`: one :class:`CompareRow` per law with its metrics, the paper's value where it
-publishes one, and the run itself for plotting. A law that cannot be flown on the scenario (for example
+through the same fixed-step RK4 closed loop and returns a :class:`Comparison`: one :class:`CompareRow` per
+law with its metrics, the paper's value where it publishes one, and the run itself for plotting. Runs
+that are only tabulated take their metrics from the compiled batched kernel
+(:mod:`acvf_design.analysis.recorded`); runs kept for plotting are recorded by the scalar simulator
+(:func:`acvf_design.sim.simulate.simulate`, every step) or, with ``record_dt``, on the kernel every
+``record_dt`` seconds. A law that cannot be flown on the scenario (for example
 a closest-point law on a non-explicit path) gives a row with its error message, never a missing row or
 a NaN.
 """
@@ -15,6 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from acvf_design.analysis.recorded import fly_metrics, fly_recorded
 from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.fileio import jsonable
 from acvf_design.laws import get_law
@@ -206,12 +210,24 @@ def _label(row: CompareRow) -> str:
     return f"{row.law}*" if row.reconstruction else row.law
 
 
-def _run_one(args: tuple[str, str, tuple[float, float, float], Any, dict[str, float], float, float]) -> tuple[SimResult | None, str | None]:
-    path, law, start, model, params, duration, dt = args
+#: A job of :func:`_run_one`: path, law, start, model, params, duration, dt and how to record (see :func:`compare`).
+_Job = tuple[str, str, tuple[float, float, float], Any, dict[str, float], float, float, bool | float]
+
+
+def _run_one(args: _Job) -> tuple[SimResult | None, Metrics | None, dict[str, float] | None, str | None]:
+    """``(run, metrics, params as flown, error)``: ``record`` True = every step (scalar run), a float = every that many s, False = metrics only."""
+    path, law, start, model, params, duration, dt, record = args
     try:
-        return simulate(path, law, start, model, params, duration=duration, dt=dt, label=law), None
+        if record is False:
+            metrics, flown = fly_metrics(path, law, start, model, params, duration=duration, dt=dt)
+            return None, metrics, flown, None
+        if record is True:
+            result = simulate(path, law, start, model, params, duration=duration, dt=dt, label=law)
+        else:
+            result = fly_recorded(path, law, start, model, params, duration=duration, dt=dt, label=law, record_dt=float(record))
+        return result, result.metrics, dict(result.params), None
     except AcvfError as exc:
-        return None, " ".join(str(exc).split())
+        return None, None, None, " ".join(str(exc).split())
 
 
 def compare(
@@ -223,6 +239,8 @@ def compare(
     params: Mapping[str, Mapping[str, float]] | None = None,
     workers: int = 1,
     progress: Callable[[str], None] | None = None,
+    histories: bool | Sequence[str] = True,
+    record_dt: float | None = None,
 ) -> Comparison:
     """Fly ``laws`` (default: the scenario's list) on ``scenario`` and collect one row per law.
 
@@ -240,6 +258,14 @@ def compare(
         Processes to run the laws in (1: in this process).
     progress
         Called with each law's name as it completes.
+    histories
+        Which rows keep their run (for plotting): all (``True``), none (``False``) or these laws. A row
+        without one takes its metrics from the compiled batched kernel
+        (:func:`~acvf_design.analysis.recorded.fly_metrics`, the scalar run's to ~1e-12).
+    record_dt
+        Record the kept runs every ``record_dt`` s on the kernel
+        (:func:`~acvf_design.analysis.recorded.fly_recorded`: the same samples, far faster); ``None``:
+        the scalar simulator records every step.
     """
     scen = load_scenario(scenario) if isinstance(scenario, str) else scenario
     names = list(laws) if laws is not None else list(scen.laws)
@@ -252,10 +278,14 @@ def compare(
         raise ParameterError(f"duration must be positive, got {horizon:g} s")
     jobs = []
     path = scen.spec() if scen.direction else scen.path  # a curve scenario's direction travels with its parsed path
+    if record_dt is not None and not (math.isfinite(record_dt) and record_dt > 0):
+        raise ParameterError(f"record_dt must be positive, got {record_dt:g} s")
+    kept = set(names) if histories is True else set() if histories is False else set(histories)
     for name in names:
         overrides = scen.law_params(name)
         overrides.update(dict((params or {}).get(name, {})))
-        jobs.append((path, name, scen.start, scen.model, overrides, horizon, step))
+        record: bool | float = (True if record_dt is None else float(record_dt)) if name in kept else False
+        jobs.append((path, name, scen.start, scen.model, overrides, horizon, step, record))
     if workers > 1 and len(jobs) > 1:
         from concurrent.futures import ProcessPoolExecutor
 
@@ -272,14 +302,14 @@ def compare(
             if progress is not None:
                 progress(name)
     rows = []
-    for law, job, (result, error) in zip(law_objs, jobs, outcomes, strict=True):
+    for law, job, (result, metrics, flown, error) in zip(law_objs, jobs, outcomes, strict=True):
         rows.append(
             CompareRow(
                 law=law.name,
                 title=law.title,
                 reconstruction=law.reconstruction,
-                params=dict(result.params) if result is not None else dict(job[4]),
-                metrics=result.metrics if result is not None else None,
+                params=flown if flown is not None else dict(job[4]),
+                metrics=metrics,
                 published=dict(scen.published.get(law.name, {})),
                 error=error,
                 result=result,

@@ -1,6 +1,7 @@
 """The Baselines section: every registered law on every scenario (the paper's five, or the user's path).
 
-Runs come from :func:`acvf_design.analysis.compare.compare`; the comparisons are kept in the build context so
+Runs come from :func:`acvf_design.analysis.compare.compare`, recorded on the compiled kernel every
+:data:`~acvf_design.analysis.recorded.RECORD_DT` (the metrics at every step); the comparisons are kept in the build context so
 that the Optimality section warm-starts the OCP from these very runs.
 """
 
@@ -9,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from acvf_design.analysis.compare import compare
+from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.laws import get_law, law_names
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
@@ -50,7 +52,7 @@ def build(ctx: Context, sec: Section) -> None:
     for scen in scenarios:
         with sec.part(f"scenario {scen.name}"):
             ctx.step(f"baselines: {scen.name}")
-            comparison = compare(scen, duration=s.horizon_s if ctx.options.user is None else None)
+            comparison = compare(scen, duration=s.horizon_s if ctx.options.user is None else None, record_dt=RECORD_DT)
             ctx.comparisons[scen.name] = comparison
             sec.put(["scenarios", scen.name], comparison.to_dict())
             done.append(scen.name)

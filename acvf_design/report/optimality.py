@@ -19,6 +19,7 @@ import numpy as np
 
 from acvf_design.analysis.compare import compare
 from acvf_design.analysis.ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
+from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.report.baselines import scenarios_of
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
@@ -143,7 +144,7 @@ def _is_reconstruction(name: str) -> bool:
 def _law_runs(ctx: Context, sc: Any) -> list[LawRun]:
     comparison = ctx.comparisons.get(sc.name)
     if comparison is None:  # the Baselines section did not fly it
-        comparison = compare(sc, duration=ctx.settings.horizon_s if ctx.options.user is None else None)
+        comparison = compare(sc, duration=ctx.settings.horizon_s if ctx.options.user is None else None, record_dt=RECORD_DT)
     return [LawRun(row.law, row.result, row.error) for row in comparison.rows]
 
 

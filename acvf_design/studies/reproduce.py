@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 
 from acvf_design.analysis.compare import Comparison, compare
+from acvf_design.analysis.recorded import fly_recorded
 from acvf_design.sim.scenarios import load_scenario
-from acvf_design.sim.simulate import SimResult, simulate
+from acvf_design.sim.simulate import SimResult
 from acvf_design.studies.paper import FIG5_LAWS
 from acvf_design.studies.registry import StudyResult, register
 
@@ -35,8 +36,13 @@ HISTORY_STRIDE_S = 0.01
 
 
 def history_sample(result: SimResult, stride_s: float = HISTORY_STRIDE_S, keys: Sequence[str] = FIGURE_KEYS) -> dict[str, list[float]]:
-    """The run's histories every ``stride_s`` seconds (for redrawing a figure from the data file)."""
-    stride = max(1, int(round(stride_s / result.dt)))
+    """The run's histories every ``stride_s`` seconds (for redrawing a figure from the data file).
+
+    The stride is counted in the history's own samples (every RK4 step, or every few on the kernel).
+    """
+    t = result.history["t"]
+    spacing = float(t[1] - t[0]) if t.size > 1 else result.dt
+    stride = max(1, int(round(stride_s / spacing)))
     return {key: result.history[key][::stride].tolist() for key in keys}
 
 
@@ -57,7 +63,7 @@ def table1(duration: float | None = None, dt: float | None = None, laws: Sequenc
     A row "reproduces" when the settling time is within 0.01 s and the effort within 1 % of the paper's.
     The arcsine row is a RECONSTRUCTION (its formula is not available); it is marked as such.
     """
-    comparison = compare("table1", laws, duration=duration, dt=dt)
+    comparison = compare("table1", laws, duration=duration, dt=dt, histories=False)
     rows: list[dict[str, Any]] = []
     for row in comparison.rows:
         values = row.metrics.to_dict() if row.metrics is not None else {}
@@ -124,7 +130,7 @@ def _two_cases(names: Sequence[str], law: str, duration: float | None, dt: float
     rows: list[dict[str, Any]] = []
     for name in names:
         scen = load_scenario(name)
-        result = simulate(
+        result = fly_recorded(
             scen.path,
             law,
             scen.start,
@@ -133,6 +139,7 @@ def _two_cases(names: Sequence[str], law: str, duration: float | None, dt: float
             duration=duration if duration is not None else scen.duration,
             dt=dt if dt is not None else scen.dt,
             label=name,
+            record_dt=HISTORY_STRIDE_S,
         )
         x, y, chi = scen.start
         label = f"{name}: ({x:g}, {y:g}) m, {math.degrees(chi):g}°"
@@ -166,7 +173,7 @@ def fig5_comparison(duration: float | None = None, dt: float | None = None, laws
 
     The arcsine law is a RECONSTRUCTION (marked ``*`` in the legend).
     """
-    comparison = compare("table1", laws, duration=duration, dt=dt)
+    comparison = compare("table1", laws, duration=duration, dt=dt, record_dt=HISTORY_STRIDE_S)
     figures = {"fig5_comparison": comparison.plot(laws=[name for name in FIG5_LAWS if any(r.law == name for r in comparison.rows)])}
     figures["fig5_all_laws"] = comparison.plot()
     rows = [

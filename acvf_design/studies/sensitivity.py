@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 import sympy as sp
 
+from acvf_design.analysis.recorded import fly_metrics, fly_recorded
 from acvf_design.laws import get_law
 from acvf_design.laws.arcsine import ArcsineLaw
 from acvf_design.laws.base import SlidingModeLaw
@@ -55,6 +56,9 @@ def _table1(duration: float | None, dt: float | None) -> tuple[Scenario, float, 
     return scen, float(duration if duration is not None else scen.duration), float(dt if dt is not None else scen.dt)
 
 
+#: Spacing (s) of the effort history of :func:`horizon` (plotted, and interpolated for the T reaching the published effort).
+HORIZON_RECORD_DT = 0.05
+
 #: Grids at least this large run batched (the compiled kernel where available, else NumPy over cases).
 BATCH_THRESHOLD = 4
 
@@ -65,10 +69,8 @@ def _sweep(scen: Scenario, law: str, grid: Sequence[dict[str, float]], duration:
     if len(grid) < BATCH_THRESHOLD:
         out = []
         for case in grid:
-            result = simulate(
-                derivation, start=scen.start, model=scen.model, params={**scen.law_params(law), **case}, duration=duration, dt=dt
-            )
-            out.append({**case, **result.metrics.to_dict(), "failure": None})
+            metrics, _ = fly_metrics(derivation, start=scen.start, model=scen.model, params={**scen.law_params(law), **case}, duration=duration, dt=dt)
+            out.append({**case, **metrics.to_dict(), "failure": None})
         return out
     names = sorted({key for case in grid for key in case})
     params = {name: np.array([case[name] for case in grid], dtype=float) for name in names}
@@ -179,10 +181,7 @@ def chattering(
         n = horizon / sign_dt
         if abs(n - round(n)) > 1e-6 * n:
             continue
-        result = simulate(
-            scen.path, "proposed-sign", scen.start, scen.model, scen.law_params("proposed-sign"), duration=horizon, dt=sign_dt
-        )
-        m = result.metrics
+        m, _ = fly_metrics(scen.path, "proposed-sign", scen.start, scen.model, scen.law_params("proposed-sign"), duration=horizon, dt=sign_dt)
         rows.append(
             {
                 "law": "proposed-sign",
@@ -257,6 +256,18 @@ def _effort_at(result: SimResult, t: float) -> float:
     return float(np.interp(t, result.history["t"], result.history["effort"]))
 
 
+def _reach(scen: Scenario, law: str, longest: float, step: float, paper: float, result: SimResult) -> float:
+    """When the effort reaches ``paper``: the recorded interval holding it is flown again step by step, then interpolated."""
+    t, effort = result.history["t"], result.history["effort"]
+    k = int(np.searchsorted(effort, paper))
+    lo, hi = int(round(t[max(k - 1, 0)] / step)), int(round(t[min(k, t.size - 1)] / step))
+    if hi - lo > 1:
+        kw = {"duration": longest, "dt": step, "record_dt": longest, "extra_steps": range(lo, hi + 1)}
+        fine = fly_recorded(scen.path, law, scen.start, scen.model, scen.law_params(law), **kw)
+        t, effort = fine.history["t"], fine.history["effort"]
+    return float(np.interp(paper, effort, t))
+
+
 @register("sensitivity_horizon")
 def horizon(
     duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS, horizons: Sequence[float] = HORIZONS
@@ -267,13 +278,18 @@ def horizon(
     rows: list[dict[str, Any]] = []
     runs: dict[str, SimResult] = {}
     for law in laws:
-        result = simulate(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=longest, dt=step, label=law)
+        # Recorded every HORIZON_RECORD_DT and at each horizon (the effort there is the run's own, not interpolated).
+        marks = [int(round(t / step)) for t in horizons if t <= longest + 1e-9]
+        result = fly_recorded(
+            scen.path, law, scen.start, scen.model, scen.law_params(law), duration=longest, dt=step, label=law,
+            record_dt=HORIZON_RECORD_DT, extra_steps=marks,
+        )
         runs[law] = result
         paper = scen.published.get(law, {}).get("control_effort")
         effort = result.history["effort"]
         reach = None
         if paper is not None and effort[-1] >= paper:
-            reach = float(np.interp(paper, effort, result.history["t"]))
+            reach = _reach(scen, law, longest, step, paper, result)
         for t in horizons:
             if t <= longest + 1e-9:
                 rows.append({"law": law, "horizon_s": float(t), "control_effort": _effort_at(result, t), "paper_effort_at_15_s": paper})
@@ -431,7 +447,7 @@ def arcsine_reconstructions(
     runs = []
     for variant, description in _ArcsineVariant.VARIANTS.items():
         law = _ArcsineVariant(variant)
-        result = simulate(derive(scen.path, law), start=scen.start, model=scen.model, duration=horizon_s, dt=step, label=law.name)
+        result = fly_recorded(derive(scen.path, law), start=scen.start, model=scen.model, duration=horizon_s, dt=step, label=law.name)
         runs.append(result)
         rows.append({"variant": variant, "field": description, "eta": 1.0, "eps": 1.0, **result.metrics.to_dict()})
     grid = [{"eta": float(eta), "eps": float(eps)} for eta in etas for eps in epss]
