@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, STATUS_NO_VIOLATION, STATUSES, verify
+from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, STATUS_NO_VIOLATION, STATUS_NOT_ATTEMPTED, STATUSES, verify
 from acvf_design.errors import ParameterError
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
@@ -80,16 +80,21 @@ def _counts(statuses: dict[str, str | None]) -> dict[str, int]:
     return {status: sum(1 for v in statuses.values() if v == status) for status in STATUSES}
 
 
+def _status(sec: Section, path: list[str]) -> str:
+    """The status stored at ``path``; a check the verification of this case does not run (e.g. the cascade on a curve) is not attempted."""
+    return sec.value(path) if sec.has(path) else STATUS_NOT_ATTEMPTED
+
+
 def _headline(sec: Section, done: list[str]) -> None:
     if not done:
         return
     parts = ("composite", "manifold", "reaching", "cascade")
-    claims = {part: {k: sec.value(["verification", k, part, "status"]) for k in done} for part in parts}
+    claims = {part: {k: _status(sec, ["verification", k, part, "status"]) for k in done} for part in parts}
     composite = {k: sec.value(["verification", k, "composite"]) for k in done}
     proven = [k for k in done if (composite[k].get("counterexample") or {}).get("proven_by_interval_arithmetic")]
     runs = [composite[k].get("run_from_counterexample") for k in done if composite[k].get("run_from_counterexample")]
     symbolic = [
-        k for k in done if sec.value(["verification", k, "manifold", "proof"]) == "symbolic" and claims["manifold"][k] == STATUS_CERTIFIED
+        k for k in done if _status(sec, ["verification", k, "manifold", "proof"]) == "symbolic" and claims["manifold"][k] == STATUS_CERTIFIED
     ]
     sec.put(
         ["summary"],
@@ -184,7 +189,7 @@ def _tables(sec: Section, done: list[str]) -> None:
     )
     for key in done:
         base = ["verification", key]
-        statuses = {part: sec.value([*base, part, "status"]) for part in ("composite", "manifold", "reaching", "cascade")}
+        statuses = {part: _status(sec, [*base, part, "status"]) for part in ("composite", "manifold", "reaching", "cascade")}
         table.add(
             [
                 sec.cell([*base, "label"], "text"),
@@ -193,7 +198,7 @@ def _tables(sec: Section, done: list[str]) -> None:
                 sec.cell_if([*base, "composite", "violation_fraction"], "pct1"),
                 sec.cell([*base, "manifold", "status"], "text", "good" if statuses["manifold"] == STATUS_CERTIFIED else ""),
                 sec.cell_if([*base, "manifold", "proof"], "text"),
-                sec.cell([*base, "reaching", "status"], "text", "good" if statuses["reaching"] == STATUS_CERTIFIED else ""),
+                sec.cell_if([*base, "reaching", "status"], "text", "good" if statuses["reaching"] == STATUS_CERTIFIED else ""),
                 sec.cell_if([*base, "cascade", "status"], "text", "good" if statuses["cascade"] == STATUS_CERTIFIED else ""),
                 sec.cell_if([*base, "cascade", "iss_constant_per_rad"], "g4"),
                 sec.cell_if([*base, "cascade", "time_to_iss_region_s"], "g4"),
