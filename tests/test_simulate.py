@@ -35,10 +35,14 @@ def derivations():
 
 @pytest.mark.parametrize("law", SMOOTH_LAWS)
 def test_halving_the_step_changes_settling_by_under_1ms_and_effort_by_under_0p1_percent(law, derivations):
-    # The look-ahead laws cost 3-5x more per step; 10 s still covers NPFG's settling (9.25 s).
+    # The look-ahead laws cost 3-5x more per step; 10 s still covers NPFG's settling (9.25 s). Flown on the compiled
+    # kernel (the same closed loop as the scalar run, to ~1e-12: tests/test_kernels.py), both steps in one call each.
     duration = 10.0 if law in LOOK_AHEAD_LAWS else 15.0
-    coarse = simulate(derivations[law], start=START, model=MODEL, duration=duration, dt=1e-3).metrics
-    fine = simulate(derivations[law], start=START, model=MODEL, duration=duration, dt=5e-4).metrics
+
+    def run(dt: float):
+        return simulate_batch(derivations[law], starts=[START], model=MODEL, duration=duration, dt=dt, backend="compiled").metrics[0]
+
+    coarse, fine = run(1e-3), run(5e-4)
     assert coarse.settled == fine.settled
     if coarse.settled:
         assert abs(coarse.settling_time_s - fine.settling_time_s) < 1e-3

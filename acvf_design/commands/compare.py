@@ -51,7 +51,10 @@ def compare(
         raise ParameterError(f"--workers must be at least 1, got {workers}")
     bar = tqdm(total=len(names), desc=f"compare {scen.name}", unit="law", file=sys.stderr, disable=as_json or not sys.stderr.isatty())
     try:
-        result = run_compare(scen, names, duration=duration, dt=dt, workers=workers, progress=lambda _name: bar.update(1))
+        # histories only for the figure: without --plot every law's metrics come from the compiled kernel
+        result = run_compare(
+            scen, names, duration=duration, dt=dt, workers=workers, progress=lambda _name: bar.update(1), histories=plot is not None
+        )
     finally:
         bar.close()
     if plot is not None:
