@@ -29,7 +29,7 @@ from acvf_design.studies.tuned import (
     WARM_START_DT,
     Budget,
     front_at,
-    law_front,
+    law_fronts,
     limited,
     ocp_front,
     plot_fronts,
@@ -151,19 +151,7 @@ def _scenario(
     sec.table(table)
     if extra and ocp:
         ctx.step(f"tuned: fronts on {sc.name}")
-        fronts = {law: law_front(sc, law, extra, budget, tuned[law]) for law in tuned}
-        for law, r in tuned.items():
-            s = r.summary("tuned")
-            fronts[law].append(
-                {
-                    "settle_by_s": settle_by,
-                    "gains": r.gains,
-                    "settling_time_s": s["worst_settling_time_s"],
-                    "control_effort": s["worst_effort"],
-                    "meets_constraints": s["meets_constraints"],
-                }
-            )
-            fronts[law].sort(key=lambda p: p["settle_by_s"])
+        fronts = law_fronts(sc, tuned, extra, settle_by, budget)
         sec.put([*base, "fronts"], fronts)
         sec.figure(
             plot_fronts(fronts, ocp_points, f"{sc.name}: each law tuned at several settle-by times, bank limit {BANK_LIMIT_DEG:g}°"),

@@ -155,6 +155,26 @@ def law_front(sc: Scenario, law: str, settle_bys: Sequence[float], budget: Budge
     return points
 
 
+def law_fronts(
+    sc: Scenario, tuned: dict[str, TuneResult], settle_bys: Sequence[float], settle_by: float, budget: Budget
+) -> dict[str, list[dict[str, Any]]]:
+    """Each tuned law's front: tuned again at every ``settle_bys`` time, with its ``settle_by`` tuning as a point, by settle-by time."""
+    fronts = {law: law_front(sc, law, settle_bys, budget, result) for law, result in tuned.items()}
+    for law, result in tuned.items():
+        s = result.summary("tuned")
+        fronts[law].append(
+            {
+                "settle_by_s": settle_by,
+                "gains": result.gains,
+                "settling_time_s": s["worst_settling_time_s"],
+                "control_effort": s["worst_effort"],
+                "meets_constraints": s["meets_constraints"],
+            }
+        )
+        fronts[law].sort(key=lambda p: p["settle_by_s"])
+    return fronts
+
+
 def ocp_front(
     sc: Scenario, settle_bys: Sequence[float], tuned: dict[str, TuneResult], intervals: int | None = None
 ) -> list[dict[str, Any]]:
@@ -271,19 +291,7 @@ def tuned_study(
         ocp_points = ocp_front(sc, times, tuned) if ocp and tuned else []
         bound = front_at(ocp_points, settle_by)
         table = [row_of(r, bound) for r in tuned.values()]
-        fronts = {law: law_front(sc, law, [t for t in times if t != settle_by], budget, tuned[law]) for law in tuned}
-        for law, r in tuned.items():
-            s = r.summary("tuned")
-            fronts[law].append(
-                {
-                    "settle_by_s": settle_by,
-                    "gains": r.gains,
-                    "settling_time_s": s["worst_settling_time_s"],
-                    "control_effort": s["worst_effort"],
-                    "meets_constraints": s["meets_constraints"],
-                }
-            )
-            fronts[law].sort(key=lambda p: p["settle_by_s"])
+        fronts = law_fronts(sc, tuned, [t for t in times if t != settle_by], settle_by, budget)
         payload["scenarios"][name] = {
             "title": sc.title,
             "path": sc.path,
@@ -308,6 +316,7 @@ __all__ = [
     "derivation_on",
     "front_at",
     "law_front",
+    "law_fronts",
     "limited",
     "non_dominated",
     "ocp_front",
