@@ -178,7 +178,7 @@ def _failures(sec: Section, results: Mapping[str, Any]) -> None:
         for i in range(len(runs)):
             parts.append("{} of {} in {}")
             cells += [sec.cell([*base, "winds", i, k], f) for k, f in (("settled", "int"), ("starts", "int"), ("wind", "text"))]
-        text = "Where the proposed law falls short ({}): of the random starts, " + "; ".join(parts) + " settle within the horizon"
+        text = "Where the proposed law falls short, {}: of the random starts, " + "; ".join(parts) + " settle within the horizon"
         if facts["all_slow"]:
             text += "; every other one settles by {} s: slow, not unstable (near the path the error decays with time constant 1/(k·v_g) = {} s in the slowest wind)"
             slowest = max(range(len(runs)), key=lambda i: facts["winds"][i]["tail_time_constant_s"] or 0.0)
