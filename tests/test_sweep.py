@@ -230,6 +230,11 @@ dt = 0.001
 """
 
 
+#: The same design with far more work per case (30 cases, 1,024 starts each: ~6e8 RK4 steps), so a run interrupted
+#: after a second is certainly still computing however fast the kernels are.
+LONG_KILL_CONFIG = KILL_CONFIG.replace("random = 64", "random = 1024")
+
+
 def _count(store: Path) -> int:
     if not store.exists():
         return 0
@@ -571,7 +576,7 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_workers_die_with_a_killed_coordinator_and_ctrl_c_says_what_is_stored(tmp_path):
     cfg_path = tmp_path / "kill.toml"
-    cfg_path.write_text(KILL_CONFIG)
+    cfg_path.write_text(LONG_KILL_CONFIG)
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     command = [sys.executable, "-m", "acvf_design.commands.cli", "sweep", str(cfg_path), "--workers", "1"]
     proc = subprocess.Popen([*command, "--store", str(tmp_path / "a.db")], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
