@@ -599,8 +599,15 @@ def test_workers_die_with_a_killed_coordinator_and_ctrl_c_says_what_is_stored(tm
     finally:
         if proc.poll() is None:
             proc.kill()
+    # a test run started in the background inherits SIGINT ignored (non-interactive shells do that to '&' jobs), and Python
+    # then installs no KeyboardInterrupt: give the sweep the default disposition, as in a terminal
     proc = subprocess.Popen(
-        [*command, "--store", str(tmp_path / "b.db")], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True
+        [*command, "--store", str(tmp_path / "b.db")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60
     while not _children(proc.pid) and time.monotonic() < deadline and proc.poll() is None:
