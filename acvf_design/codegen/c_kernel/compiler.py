@@ -2,7 +2,8 @@
 
 The C compiler is ``$ACVF_CC`` or the first of ``cc``, ``gcc``, ``clang`` on ``PATH``. Libraries live
 in ``cache_dir()/kernels`` named by a digest of everything that changes the machine code (source,
-flags, compiler version, CPU), and are written atomically so concurrent builds are safe. They are
+flags, compiler version, CPU), and are written atomically; a per-library lock file makes processes that
+need the same library at once build it once (the others wait and load it). They are
 loaded with :mod:`ctypes`, whose foreign calls release the GIL, so Python threads run them in parallel.
 
 Flags: ``-O3 -fno-math-errno -ffp-contract=off -fopenmp-simd``. No fast-math: every operation is
@@ -24,6 +25,8 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -321,21 +324,43 @@ def build_library(source: str, flags: tuple[str, ...], label: str = "kernel") ->
     folder.mkdir(parents=True, exist_ok=True)
     lib = folder / f"{label}_{digest}.so"
     if not lib.exists():
-        src = folder / f"{label}_{digest}.c"
-        atomic_write_text(src, source)
-        fd, tmp = tempfile.mkstemp(prefix=f".{lib.name}.", suffix=".tmp", dir=folder)
-        os.close(fd)
-        try:
-            result = _run([tc.cc, *_COMMON, *flags, str(src), "-o", tmp, "-lm"])
-            if result.returncode != 0:
-                raise CompilerUnavailable(f"{tc.cc} failed on {src}: {result.stderr.strip()[:2000]}")
-            os.replace(tmp, lib)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        with _build_lock(folder / f".{label}_{digest}.lock"):
+            if not lib.exists():  # another process may have built it while this one waited
+                _compile(tc, source, flags, folder / f"{label}_{digest}.c", lib)
     handle = ctypes.CDLL(str(lib))
     _LOADED[digest] = handle
     return handle
+
+
+@contextmanager
+def _build_lock(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``path`` (POSIX ``flock``), so that processes needing the same library build it once."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: concurrent builds are still safe, only repeated
+        yield
+        return
+    with open(path, "a", encoding="utf-8") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _compile(tc: Toolchain, source: str, flags: tuple[str, ...], src: Path, lib: Path) -> None:
+    """Write ``source`` to ``src`` and compile it into ``lib`` (atomically: a temporary file, then a rename)."""
+    atomic_write_text(src, source)
+    fd, tmp = tempfile.mkstemp(prefix=f".{lib.name}.", suffix=".tmp", dir=lib.parent)
+    os.close(fd)
+    try:
+        result = _run([tc.cc, *_COMMON, *flags, str(src), "-o", tmp, "-lm"])
+        if result.returncode != 0:
+            raise CompilerUnavailable(f"{tc.cc} failed on {src}: {result.stderr.strip()[:2000]}")
+        os.replace(tmp, lib)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 _WARNED: set[str] = set()
