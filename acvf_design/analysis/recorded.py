@@ -5,9 +5,9 @@ at 1 ms. The compiled kernel (:mod:`acvf_design.sim.batch`) flies the same RK4 c
 a few milliseconds but keeps only the final state and the online metrics. Here:
 
 - :func:`fly_metrics` takes a run's metrics (full-resolution: settling, effort, peaks) from one kernel run;
-- :func:`fly_recorded` also records the history every ``record_dt`` seconds: the kernel is run in
-  chunks of whole steps, restarted from the state it stopped at (the state is ``(x, y, chi)`` for every
-  law it runs, so a restart continues the same trajectory), and the recorded terms (e, χ_c, a_u, ...)
+- :func:`fly_recorded` also records the history every ``record_dt`` seconds: one kernel run stops at
+  those steps and keeps the state ``(x, y, chi, J)`` there (:meth:`~acvf_design.sim.batch.BatchKernel.run`'s
+  ``record_at``), and the recorded terms (e, χ_c, a_u, ...)
   are evaluated at those states by one vectorised RK4 step of :class:`~acvf_design.sim.loop.ClosedLoop`
   over all samples at once: the same values the scalar run records at those samples (a_u and χ̇ as the
   step's RK4 averages, the last sample's at the state itself).
@@ -74,12 +74,13 @@ class _Setup:
         except (Unsupported, CompilerUnavailable):
             return None
 
-    def chunk(self, state: np.ndarray, steps: int, dt: float) -> tuple[np.ndarray, float] | None:
-        """``(x, y, chi)`` after ``steps`` steps from ``state`` and the effort accumulated on the way; ``None`` if it failed."""
-        out = self.kernel.run(state[None, :], self.values, steps, dt, threads=1)
-        if out["alive"][0] == 0.0:
+    def record(self, steps: np.ndarray, n_steps: int, dt: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(states (m, 3), effort (m,))`` at step indices ``steps`` of one kernel run; ``None`` if it failed."""
+        out = self.kernel.run(np.array([self.start]), self.values, n_steps, dt, threads=1, record_at=steps)
+        if out["alive"][0] == 0.0 or out.recorded is None:
             return None
-        return np.array([out["x"][0], out["y"][0], out["chi"][0]]), float(out["J"][0])
+        rec = out.recorded[:, 0, :]
+        return rec[:, :3].copy(), rec[:, 3].copy()
 
     def metrics(self, n_steps: int, dt: float) -> Metrics | None:
         batch = simulate_batch(
@@ -155,23 +156,17 @@ def fly_recorded(
         extra = list(extra_steps)
         if metrics is not None and metrics.settling_time_s is not None:  # the steps around it: read at t_s, the history is the every-step one
             extra += [math.floor(metrics.settling_time_s / dt), math.ceil(metrics.settling_time_s / dt)]
-        history = _history(setup, sample_steps(n_steps, stride, extra), dt) if metrics is not None else None
+        history = _history(setup, sample_steps(n_steps, stride, extra), n_steps, dt) if metrics is not None else None
         if history is not None:
             return setup.loop.result(setup.start, dt, history, metrics, label)
     return simulate(derivation, start=start, model=model, params=params, duration=duration, dt=dt, label=label)
 
 
-def _history(setup: _Setup, steps: np.ndarray, dt: float) -> dict[str, np.ndarray] | None:
-    m = steps.size
-    states = np.empty((m, 3))
-    effort = np.zeros(m)
-    states[0] = setup.start
-    for k in range(1, m):
-        out = setup.chunk(states[k - 1], int(steps[k] - steps[k - 1]), dt)
-        if out is None:
-            return None
-        states[k], gained = out
-        effort[k] = effort[k - 1] + gained
+def _history(setup: _Setup, steps: np.ndarray, n_steps: int, dt: float) -> dict[str, np.ndarray] | None:
+    recorded = setup.record(steps, n_steps, dt)
+    if recorded is None:
+        return None
+    states, effort = recorded
     return recorded_terms(setup.loop, states, effort, steps, dt, last_is_final=True)
 
 

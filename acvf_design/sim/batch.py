@@ -55,6 +55,8 @@ class BatchState:
     """Arrays of a batched run (one entry per case), named as :data:`~acvf_design.codegen.c_kernel.source.BATCH_ARRAYS`."""
 
     arrays: dict[str, np.ndarray]
+    #: With ``record_at``: ``(len(record_at), n, 4)`` of ``x, y, chi, J`` at those steps (else ``None``).
+    recorded: np.ndarray | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.arrays[name]
@@ -132,12 +134,15 @@ class BatchKernel:
         threads: int | None = None,
         progress: Callable[[int, int], None] | None = None,
         slices: int | None = None,
+        record_at: np.ndarray | None = None,
     ) -> BatchState:
         """Fly every case of ``starts`` (``(n, 3)`` of ``x, y, chi``) for ``n_steps`` RK4 steps of ``dt``.
 
         ``params`` maps every name of :attr:`param_names` to a scalar or an array of length n.
         ``progress(i, n_steps)`` is called between time slices (``slices`` of them, default 1, or 100
-        with a progress callback).
+        with a progress callback). ``record_at`` (sorted step indices in ``[0, n_steps]``) keeps the
+        state ``x, y, chi, J`` at those steps in :attr:`BatchState.recorded`: the kernel stops there and
+        goes on, so the run and its metrics are the same as without it.
         """
         starts = np.asarray(starts, dtype=float)
         n = starts.shape[0]
@@ -160,6 +165,15 @@ class BatchKernel:
             slices = 100 if progress is not None else 1
         slices = max(1, min(slices, n_steps + 1))
         bounds = np.linspace(0, n_steps + 1, slices + 1).astype(int)
+        marks = None if record_at is None else np.asarray(record_at, dtype=int)
+        recorded = None
+        if marks is not None:
+            if marks.size and (marks[0] < 0 or marks[-1] > n_steps or np.any(np.diff(marks) <= 0)):
+                raise ValueError("record_at must be increasing step indices in [0, n_steps]")
+            bounds = np.union1d(bounds, marks)
+            recorded = np.empty((marks.size, n, 4))
+            slot = {int(step): k for k, step in enumerate(marks)}
+            state_names = ("x", "y", "chi", "J")
         # Case chunks: a few per thread (whole blocks), taken in turn so a busy core does not hold the rest back.
         blocks = math.ceil(n / BLOCK)
         pieces = min(blocks, threads * 4) if threads > 1 else 1
@@ -172,6 +186,8 @@ class BatchKernel:
 
         pool = ThreadPoolExecutor(threads) if threads > 1 and len(chunks) > 1 else None
         try:
+            if recorded is not None and 0 in slot:
+                recorded[slot[0]] = np.stack([arrays[name] for name in state_names], axis=1)
             for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
                 if i1 <= i0:
                     continue
@@ -181,6 +197,8 @@ class BatchKernel:
                 else:
                     for future in [pool.submit(work, lo, hi, int(i0), int(i1)) for lo, hi in chunks]:
                         future.result()
+                if recorded is not None and int(i1) in slot:  # samples i0..i1-1 done: the state is step i1's
+                    recorded[slot[int(i1)]] = np.stack([arrays[name] for name in state_names], axis=1)
                 if progress is not None:
                     progress(min(int(i1), n_steps), n_steps)
         finally:
@@ -188,7 +206,7 @@ class BatchKernel:
                 pool.shutdown()
         # keep the parameter buffers alive until here
         del per_case
-        return BatchState(arrays)
+        return BatchState(arrays, recorded)
 
 
 _KERNELS: dict[tuple[Any, ...], BatchKernel] = {}
@@ -262,7 +280,6 @@ def run_batch(
     check_model_supported(loop)
     a_max, bank_limit = loop.model.a_max, loop.model.bank_limit
     kernel = batch_kernel(derivation, limited=a_max is not None, bank_limited=bank_limit is not None)
-    n = starts.shape[0]
     values: dict[str, Any] = dict(loop.params)
     values[WIND_X.name] = loop.wind_x
     values[WIND_Y.name] = loop.wind_y
@@ -272,6 +289,12 @@ def run_batch(
     if bank_limit is not None:
         values[BANK_LIMIT.name] = bank_limit
     state = kernel.run(starts, values, n_steps, dt, SETTLING_BAND, progress=progress)
+    return batch_result(derivation, state, n_steps, dt)
+
+
+def batch_result(derivation: Derivation, state: BatchState, n_steps: int, dt: float) -> BatchResult:
+    """The :class:`~acvf_design.sim.results.BatchResult` of a kernel run (``state`` from :meth:`BatchKernel.run`)."""
+    n = state["x"].size
     tracker = tracker_from_state(state, n_steps, dt)
     alive = state["alive"] != 0.0
     results = tracker.results(state["J"])
