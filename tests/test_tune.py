@@ -2,6 +2,7 @@
 
 import json
 import math
+import time
 
 import numpy as np
 import pytest
@@ -121,3 +122,71 @@ def test_the_tuned_study_writes_its_rows_fronts_and_figure(tmp_path):
     assert [p["settle_by_s"] for p in item["fronts"]["gvf"]] == [6.0, 8.0]
     assert item["ocp_front"] == [] and row["effort_over_best_found"] is None
     assert (tmp_path / "tuned_front_table1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_chunks_hold_whole_kernel_blocks_of_runs():
+    from acvf_design.analysis.tune.distributed import chunk_candidates
+
+    for candidates, scenarios, workers in ((30, 1, 2), (30, 4, 2), (200, 6, 3), (7, 64, 8), (1000, 3, 1)):
+        size = chunk_candidates(candidates, scenarios, workers)
+        assert (size * scenarios) % 64 == 0  # every chunk but the last is whole blocks of 64 runs
+        assert size >= 1 and (size >= candidates or size * scenarios >= 64)
+
+
+def test_chunks_of_whole_blocks_cost_what_one_batch_costs_to_the_bit():
+    from acvf_design.analysis.tune.distributed import chunk_candidates, concatenate, evaluate_chunk
+
+    d = derive(PATH, "proposed")
+    cases = scenario_set([START, (-80.0, 10.0, 0.3)], [WIND, (3.0, 1.0)])
+    problem = TuneProblem(d, cases, Model(10.0, *WIND), settle_by=6.0, bank_limit=math.radians(45.0), duration=6.0, dt=1e-2)
+    rng = np.random.default_rng(1)
+    m = 37
+    gains = {"k": 10 ** rng.uniform(-2, 0, m), "eta": 10 ** rng.uniform(-1, 1, m), "eps": 10 ** rng.uniform(-1, 1, m)}
+    size = chunk_candidates(m, len(cases), workers=2)
+    assert size == 16  # 4 scenarios: 16 candidates are one block of 64 runs
+    parts = [evaluate_chunk(problem, {k: v[lo : lo + size] for k, v in gains.items()}) for lo in range(0, m, size)]
+    chunked, whole = concatenate(parts), evaluate(problem, gains)
+    for name in ("cost", "scenario_cost", "effort", "settling_time", "peak_bank", "violation"):
+        assert np.array_equal(getattr(chunked, name), getattr(whole, name), equal_nan=True), name
+    assert np.array_equal(chunked.feasible, whole.feasible) and chunked.bank_source == whole.bank_source
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_same_costs_and_gains_as_one_local_batch():
+    """Chunks of whole kernel blocks on two worker processes: the costs equal to the bit, so the same seed tunes the same gains."""
+    distributed = pytest.importorskip("distributed")
+    from acvf_design.analysis.tune.distributed import DaskEvaluator
+
+    d = derive(PATH, "proposed")
+    cases = scenario_set([START, (-80.0, 10.0, 0.3)], [WIND, (3.0, 1.0)])  # 4 scenarios: chunks of 16 candidates
+    model = Model(10.0, *WIND)
+    problem = TuneProblem(d, cases, model, settle_by=6.0, bank_limit=math.radians(45.0), duration=8.0, dt=5e-3)
+    rng = np.random.default_rng(0)
+    m = 37  # not whole chunks: the last one is partial
+    gains = {"k": 10 ** rng.uniform(-2, 0, m), "eta": 10 ** rng.uniform(-1, 1, m), "eps": 10 ** rng.uniform(-1, 1, m)}
+    kwargs = dict(settle_by=6.0, duration=8.0, seed=3, popsize=8, maxiter=3, dt=5e-3, check=False)
+    local = tune(PATH, "proposed", cases, model, **kwargs)
+    with distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1", protocol="tcp://", dashboard_address=None
+    ) as cluster:
+        remote = DaskEvaluator(problem, cluster.scheduler_address, timeout=30.0)
+        try:
+            chunked, whole = remote(gains), evaluate(problem, gains)
+            assert remote.tasks == 3 and remote.workers == 2
+        finally:
+            remote.close()
+        dask = tune(PATH, "proposed", cases, model, scheduler=cluster.scheduler_address, **kwargs)
+    for name in ("cost", "scenario_cost", "effort", "settling_time", "peak_bank", "violation", "feasible"):
+        assert np.array_equal(getattr(chunked, name), getattr(whole, name), equal_nan=name != "feasible"), name
+    assert dask.gains == local.gains and dask.cost == local.cost and dask.evaluations == local.evaluations
+    assert [h["best_cost"] for h in dask.history] == [h["best_cost"] for h in local.history]
+    assert dask.problem["evaluated_on"]["tasks"] >= 2 * len(dask.history) and local.problem["evaluated_on"]["scheduler"] is None
+
+
+def test_an_unreachable_scheduler_is_a_one_line_error(capsys):
+    pytest.importorskip("distributed")
+    started = time.perf_counter()
+    code = main(["tune", "--maxiter", "1", "--popsize", "2", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "2", "--json"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and err.startswith("acvf: error: cannot reach the Dask scheduler at tcp://127.0.0.1:9") and "\n" not in err
+    assert time.perf_counter() - started < 30

@@ -70,9 +70,25 @@ def tune(
         str | None, typer.Option("--gains", help="Tune only these gains (comma-separated); the rest keep their defaults.")
     ] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (history and per-scenario metrics) here.")] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            help="Evaluate each generation on a dask.distributed scheduler, e.g. tcp://127.0.0.1:8786, in chunks "
+            "(the same gains as locally for the same --seed). Pays only for generations far above a second of "
+            "local kernel time, on workers on other machines (default: here, one batch per generation).",
+        ),
+    ] = None,
+    connect_timeout: Annotated[float, typer.Option("--connect-timeout", help="Seconds to wait for the Dask scheduler.")] = 30.0,
     as_json: JsonOption = False,
 ) -> None:
-    """Tune a law's gains: least effort ∫a_u² over a scenario set, settled by --settle-by, bank within --bank-limit."""
+    """Tune a law's gains: least effort ∫a_u² over a scenario set, settled by --settle-by, bank within --bank-limit.
+
+    Differential evolution hands over a whole generation (population x scenarios) at once, flown as one batch
+    on the compiled kernel on every core, some 0.1-1 s per generation for the defaults. With --scheduler the
+    generation is split into chunks evaluated on Dask workers and gathered in order: worth it only when a
+    generation takes many seconds here (large --popsize, many --start x --wind, long horizons).
+    """
     from acvf_design.analysis.tune import scenario_set
     from acvf_design.analysis.tune import tune as run
     from acvf_design.errors import ParameterError
@@ -116,6 +132,8 @@ def tune(
         bounds=span,
         only=only,
         show_progress=sys.stderr.isatty(),
+        scheduler=scheduler,
+        connect_timeout=connect_timeout,
     )
     if plot is not None:
         import matplotlib

@@ -3,6 +3,7 @@
 - :mod:`~acvf_design.analysis.tune.space` — which gains, their bounds (searched in log10);
 - :mod:`~acvf_design.analysis.tune.objective` — the scenario set, the penalised cost, a population as one batch;
 - :mod:`~acvf_design.analysis.tune.optimiser` — differential evolution and the final check at the simulator's step;
+- :mod:`~acvf_design.analysis.tune.distributed` — a generation in chunks on a Dask cluster (``scheduler=``), the local run's numbers;
 - :mod:`~acvf_design.analysis.tune.result` — :class:`TuneResult`.
 """
 

@@ -63,6 +63,8 @@ def tune(
     show_progress: bool = False,
     check: bool = True,
     initial: Mapping[str, float] | None = None,
+    scheduler: str | None = None,
+    connect_timeout: float = 30.0,
 ) -> TuneResult:
     """Tune ``law``'s gains on ``path`` over the scenario set ``cases`` (see the module docstring).
 
@@ -91,6 +93,10 @@ def tune(
         Fly the tuned and the law's own gains again at ``check_dt`` (the reported metrics).
     initial
         Gains put into the first population (default the law's own); e.g. a neighbouring point of a front.
+    scheduler, connect_timeout
+        ``"tcp://host:port"`` of a Dask scheduler: each generation is evaluated there in chunks
+        (:class:`~acvf_design.analysis.tune.distributed.DaskEvaluator`; the same gains as locally for
+        the same seed); ``None`` (default) evaluates it here as one batch. Seconds to wait for the scheduler.
     """
     from scipy.optimize import differential_evolution
     from tqdm import tqdm
@@ -121,11 +127,17 @@ def tune(
     history: list[dict[str, Any]] = []
     best: dict[str, Any] = {"cost": math.inf, "z": None}
     started = time.perf_counter()
+    remote = None
+    if scheduler is not None:
+        from acvf_design.analysis.tune.distributed import DaskEvaluator
+
+        remote = DaskEvaluator(problem, scheduler, connect_timeout)
     bar = tqdm(total=int(maxiter) + 1, desc=f"tune {derivation.law.name}", unit="gen", disable=not show_progress, leave=False)
 
     def objective(z: np.ndarray) -> np.ndarray:
         z = np.atleast_2d(np.asarray(z, dtype=float).T).T  # (n_gains, m)
-        result = evaluate(problem, space.gains(z))
+        gains_z = space.gains(z)
+        result = remote(gains_z) if remote is not None else evaluate(problem, gains_z)
         i = int(np.argmin(result.cost))
         if result.cost[i] < best["cost"]:
             best.update(cost=float(result.cost[i]), z=z[:, i].copy(), feasible=bool(result.feasible[i].all()))
@@ -163,6 +175,8 @@ def tune(
         )
     finally:
         bar.close()
+        if remote is not None:
+            remote.close()
     z_best = best["z"] if best["z"] is not None else out.x
     gains = {k: float(v) for k, v in space.gains(z_best).items()}
     elapsed = time.perf_counter() - started
@@ -178,7 +192,7 @@ def tune(
         paper_gains=space.default_gains(),
         cost=float(best["cost"]),
         feasible=bool(best.get("feasible", False)),
-        problem=_problem_dict(problem, seed, popsize, maxiter, tol, check_dt),
+        problem={**_problem_dict(problem, seed, popsize, maxiter, tol, check_dt), "evaluated_on": _where(remote)},
         history=history,
         tuned=tuned_checks,
         paper=paper_checks,
@@ -226,6 +240,13 @@ def realised_peak_bank(history: Mapping[str, np.ndarray], model: Model) -> float
     cos_crab = crab_cosine(history["chi"], model.airspeed, wx, wy)
     phi = np.arctan(history["v_g"] * history["chi_dot"] / (GRAVITY * cos_crab))
     return float(np.max(np.abs(phi)))
+
+
+def _where(remote: Any) -> dict[str, Any]:
+    """Where the generations were evaluated: here (one batch each) or on a Dask cluster (chunks)."""
+    if remote is None:
+        return {"scheduler": None, "batches": "one batch per generation, in this process"}
+    return {**remote.describe(), "batches": "chunks of whole kernel blocks per generation, gathered in order"}
 
 
 def _problem_dict(problem: TuneProblem, seed: int, popsize: int, maxiter: int, tol: float, check_dt: float) -> dict[str, Any]:
