@@ -542,6 +542,63 @@ def test_verify_options_of_the_full_method_are_refused_with_the_sampled_one():
         parse_config(small_config("[verify]\nrefine = true\n").replace('compute = ["metrics"]', 'compute = ["verify"]'))
 
 
+def test_the_numpy_sampler_draws_the_compiled_samplers_states():
+    import math
+
+    from acvf_design.analysis.sampling import sample_vdot
+    from acvf_design.codegen.c_kernel.compiler import compiler_available
+    from acvf_design.laws.derive import derive
+    from acvf_design.sim.model import Model
+    from acvf_design.sweep.numpy_sampler import sample_vdot_numpy
+
+    if not compiler_available():
+        pytest.skip("the reference is the compiled sampler: no C compiler here")
+    d = derive("10*sin(0.05*x)", "proposed")
+    box = ((-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi))
+    for seed, n, wind in ((0, 3001, (0.0, 0.0)), (7, 1000, (5.0, 0.5))):  # not whole tiles of 256; chunks of 512 below
+        args = (d, n, box, Model(10.0, *wind), {"k": 0.12, "mu": 1.0}, "vdot", seed)
+        want, got = sample_vdot(*args, threads=1), sample_vdot_numpy(*args, chunk=512)
+        assert (got.samples, got.nonfinite) == (want.samples, want.nonfinite) and abs(got.positive - want.positive) <= 1
+        assert got.max == pytest.approx(want.max, rel=1e-12) and got.state == want.state  # the same sample, bit for bit
+
+
+def test_without_a_c_compiler_sampled_verify_cases_fall_back_to_numpy(tmp_path):
+    """``ACVF_CC=`` (no compiler): the sweep warns once, computes every case on NumPy and stores what the compiled run stores."""
+    text = small_config("[verify]\nsamples = 1024\n").replace('compute = ["metrics"]', 'compute = ["metrics", "verify"]')
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(text)
+    run_sweep(parse_config(text), tmp_path / "cc.db", workers=0)
+    env = {**os.environ, "ACVF_CC": ""}
+    command = [sys.executable, "-m", "acvf_design.commands.cli", "sweep", str(cfg_path), "--store", str(tmp_path / "nocc.db"), "--json"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120, env=env, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("compiled kernels unavailable") == 1
+    with SweepStore(tmp_path / "cc.db") as a, SweepStore(tmp_path / "nocc.db") as b:
+        compiled = {r["key"]: r for r in a.rows()}
+        fallback = {r["key"]: r for r in b.rows()}
+    assert compiled.keys() == fallback.keys() and len(fallback) == 4
+    for key, row in fallback.items():
+        assert row["status"] == "ok" and "NumPy" in row["result"]["verify"]["method"]
+        got, want = row["result"], compiled[key]["result"]
+        for name in ("metrics", "verify"):
+            for field, value in want[name].items():
+                if isinstance(value, float):  # NumPy against the kernels: 1e-9 relative (the V-dot maximum is the same sample)
+                    assert got[name][field] == pytest.approx(value, rel=1e-9, abs=1e-12), (name, field)
+                elif field != "method":
+                    assert got[name][field] == value, (name, field)
+
+
+def test_a_missing_compiler_is_a_crash_retried_not_a_stored_error(tmp_path, monkeypatch):
+    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
+
+    def no_compiler(specs, results):
+        raise CompilerUnavailable("no C compiler found")
+
+    monkeypatch.setitem(COMPUTES, "metrics", no_compiler)
+    summary = run_sweep(parse_config(small_config()), tmp_path / "s.db", workers=0)
+    assert (summary.cases_failed, summary.cases_errors, summary.cases_done) == (4, 0, 0)
+
+
 @pytest.mark.slow
 def test_the_full_verify_method_runs_the_complete_verification():
     text = small_config('[verify]\nmethod = "full"\nsamples = 256\n').replace('compute = ["metrics"]', 'compute = ["verify"]')

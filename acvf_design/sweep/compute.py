@@ -5,7 +5,8 @@ A batch is a list of case specs of one group (same path, law, model options and 
 kernel: ``metrics`` runs every start of every case as one call of
 :func:`~acvf_design.sim.simulate.simulate_batch` (per-start gains, wind and airspeed as arrays),
 ``verify`` samples the composite V̇ of each case on the compiled sampling kernel
-(:func:`~acvf_design.analysis.sampling.sample_vdot`), ``ocp`` solves one problem per case, ``fly``
+(:func:`~acvf_design.analysis.sampling.sample_vdot`; without a C compiler the same states on NumPy,
+:mod:`acvf_design.sweep.numpy_sampler`), ``ocp`` solves one problem per case, ``fly``
 flies each case on a JSBSim airframe (:mod:`acvf_design.sweep.fly`; not a kernel compute, so its
 batches go to processes or Dask workers).
 
@@ -169,15 +170,23 @@ def _verify_one(spec: Mapping[str, Any]) -> dict[str, Any]:
     if v.get("method", "sample") == "full":
         return _verify_full(spec)
     from acvf_design.analysis.sampling import sample_vdot
+    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
 
     derivation = _derivation(spec["path"], spec["law"])
     if derivation.spec.is_curve:
         raise ParameterError(f"sweep verify samples explicit paths y = f(x) over (x, e, chi); '{spec['path']}' is a curve")
     derivation.spec.evaluate(np.linspace(v["x"][0], v["x"][1], 257))  # a path undefined in the box fails by name
     box = (tuple(v["x"]), tuple(v["e"]), (math.radians(v["chi_deg"][0]), math.radians(v["chi_deg"][1])))
-    result = sample_vdot(
-        derivation, int(v["samples"]), box, model_of(spec), {**spec["params"], "mu": spec["mu"]}, "vdot", int(v["seed"]), threads=1
-    )
+    args = (derivation, int(v["samples"]), box, model_of(spec), {**spec["params"], "mu": spec["mu"]}, "vdot", int(v["seed"]))
+    method = "composite V-dot of eq. (23) at uniform random states of the box, on the compiled sampling kernel"
+    try:
+        result = sample_vdot(*args, threads=1)
+    except CompilerUnavailable as exc:  # no C compiler: the same states on NumPy, with the kernels' one-line warning
+        from acvf_design.sweep.numpy_sampler import sample_vdot_numpy
+
+        warn_fallback(str(exc))
+        result = sample_vdot_numpy(*args)
+        method = "composite V-dot of eq. (23) at uniform random states of the box, on NumPy (no C compiler)"
     if result.nonfinite:
         raise PathDomainError(
             f"the composite V-dot of {spec['law']!r} on '{spec['path']}' is not finite at {result.nonfinite} sampled states"
@@ -186,7 +195,7 @@ def _verify_one(spec: Mapping[str, Any]) -> dict[str, Any]:
     x, e = state.get("x"), state.get("e_sample")
     y = float(derivation.spec.evaluate(np.array([x]))["f"][0] - e) if x is not None and e is not None else None
     return {
-        "method": "composite V-dot of eq. (23) at uniform random states of the box, on the compiled sampling kernel",
+        "method": method,
         "status": "positive V-dot sampled" if result.positive else "no positive V-dot sampled",
         "samples": result.samples,
         "max_vdot": result.max,
@@ -302,6 +311,13 @@ def kernel_only(spec: Mapping[str, Any]) -> bool:
     return "verify" not in spec["compute"] or spec["verify"].get("method", "sample") == "sample"
 
 
+def _user_error(exc: BaseException) -> bool:
+    """Whether a case's failure is deterministic and stored: a user error, but not a missing or failing C compiler (this machine's)."""
+    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
+
+    return isinstance(exc, AcvfError) and not isinstance(exc, CompilerUnavailable)
+
+
 def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
 
@@ -335,8 +351,8 @@ def compute_batch(specs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
     Each outcome is ``{"status": "ok", "result": ...}``, ``{"status": "error", "error": ...}`` for a
     user error (an :class:`~acvf_design.errors.AcvfError`: deterministic, stored, not retried) or
-    ``{"status": "crash", ...}`` for anything else (not stored, retried by the next run); ``seconds``
-    is the batch's wall time shared evenly among its cases.
+    ``{"status": "crash", ...}`` for anything else, a missing or failing C compiler included (not stored,
+    retried by the next run); ``seconds`` is the batch's wall time shared evenly among its cases.
     """
     started = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
@@ -360,7 +376,7 @@ def compute_batch(specs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         if exc is None:
             status, error = "ok", None
         else:
-            status, error = ("error" if isinstance(exc, AcvfError) else "crash"), _one_line(exc)
+            status, error = ("error" if _user_error(exc) else "crash"), _one_line(exc)
         outcomes.append(
             {
                 "status": status,
