@@ -51,6 +51,14 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert sweep["cases_per_s"] == pytest.approx(216 / sweep["seconds"])
     assert sweep["vs_scalar_c"] == pytest.approx(sweep["seconds"] / (sweep["rk4_steps"] / base["sim_steps_per_s"]))
     assert out["report"]["wall_s"] is None  # not timed with --quick
+    # the fly sweep flew every case on JSBSim (or says why it was skipped), and its rates are the quotients they name
+    fly = out["fly"]
+    if fly.get("reason") is None:
+        assert fly["cases"] == fly["flown"] == 2 and fly["crashed"] == fly["errors"] == 0 and out["fly_cases_per_s"] == fly["cases_per_s"]
+        assert fly["cases_per_s"] == pytest.approx(2 / fly["seconds"])
+        assert fly["flight_fdm_steps_per_s"] == pytest.approx(fly["flight_fdm_steps"] / fly["seconds"]) and fly["jsbsim_steps_per_s"] > 0
+    else:
+        assert "jsbsim" in fly["reason"] and out["fly_cases_per_s"] is None
     assert out["ratios"]["vdot_vs_baseline_rhs"] == pytest.approx(out["vdot_samples_per_s"] / base["rhs_evals_per_s"])
     assert out["sim_steps_per_s"] == pytest.approx(sizes.cases * sizes.steps / out["sim"]["wall_s"])
     assert set(out["targets"]) == {"sim_vs_baseline", "vdot_vs_baseline_rhs", "peak_memory_mb"}
@@ -76,7 +84,7 @@ def test_bench_quick_json_reports_every_stage(capsys):
     assert out["variants"][0]["vs_baseline"] == 1.0
     # one progress line per stage on stderr
     lines = [line for line in captured.err.splitlines() if line.startswith("acvf bench: ")]
-    for stage in ("derive", "sim:", "baseline:", "generated scalar", "numba:", "numpy:", "vdot:", "ocp:", "memory:", "sweep:"):
+    for stage in ("derive", "sim:", "baseline:", "generated scalar", "numba:", "numpy:", "vdot:", "ocp:", "memory:", "sweep:", "fly:"):
         assert any(line.startswith(f"acvf bench: {stage}") for line in lines), stage
 
 
@@ -130,3 +138,13 @@ def test_a_failing_ocp_stage_is_recorded_as_an_error(monkeypatch, capsys):
     captured = capsys.readouterr()
     assert _no_nan(captured.out)["errors"] == {"ocp": message}
     assert captured.err.strip().splitlines()[-1] == "acvf: 1 bench stage(s) failed: ocp"
+
+
+def test_the_fly_stage_is_skipped_with_its_reason_without_jsbsim(monkeypatch):
+    import importlib.util
+
+    from acvf_design.sweep.bench import fly_benchmark
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "jsbsim" else real(name, *a))
+    assert fly_benchmark(quick=True) == {"cases_per_s": None, "reason": "jsbsim is not installed (pip install jsbsim)"}

@@ -23,7 +23,7 @@ def bench(
     ] = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Measure the batched simulation, V̇ sampling, derive, OCP and memory; one progress line per stage on stderr.
+    """Measure the batched simulation, V̇ sampling, derive, OCP, memory, the example sweep and a JSBSim fly sweep; one progress line per stage on stderr.
 
     A stage that fails does not stop the others; it is named in the result's ``errors`` and the exit status is 1.
     """
@@ -42,7 +42,7 @@ def bench(
 
 
 def _extra_stages(result: dict[str, Any], quick: bool, report: bool | None, say: Callable[[str], None]) -> None:
-    """The stages above the studies: the example sweep (cases/s against the scalar loop) and a quick report build."""
+    """The stages above the studies: the example sweep (cases/s against the scalar loop), a fly sweep and a quick report build."""
     if result.get("sim_steps_per_s") is None:
         return
     try:
@@ -58,6 +58,7 @@ def _extra_stages(result: dict[str, Any], quick: bool, report: bool | None, say:
         result["sweep"] = {"cases_per_s": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
         result.setdefault("errors", {})["sweep"] = result["sweep"]["error"]
     result["sweep_cases_per_s"] = result["sweep"].get("cases_per_s")
+    _fly_stage(result, quick, say)
     if report is None:
         report = not quick
     if not report:
@@ -73,6 +74,25 @@ def _extra_stages(result: dict[str, Any], quick: bool, report: bool | None, say:
         result.setdefault("errors", {})["report"] = result["report"]["error"]
 
 
+def _fly_stage(result: dict[str, Any], quick: bool, say: Callable[[str], None]) -> None:
+    """A small ``compute = ["fly"]`` sweep on JSBSim: cases/s and JSBSim's steps/s (skipped, with the reason, without jsbsim)."""
+    try:
+        from acvf_design.sweep.bench import fly_benchmark
+
+        fly = result["fly"] = fly_benchmark(quick=quick)
+        if fly.get("cases_per_s") is None:
+            say(f"fly: skipped ({fly.get('reason')})")
+        else:
+            say(
+                f"fly: {fly['cases']} JSBSim flights in {fly['seconds']:.2f} s = {fly['cases_per_s']:.4g} cases/s "
+                f"({fly['flight_fdm_steps_per_s']:.4g} JSBSim steps/s in the flights, {fly['jsbsim_steps_per_s']:.4g} for JSBSim alone)"
+            )
+    except Exception as exc:
+        result["fly"] = {"cases_per_s": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
+        result.setdefault("errors", {})["fly"] = result["fly"]["error"]
+    result["fly_cases_per_s"] = result["fly"].get("cases_per_s")
+
+
 def _extra_summary(result: dict[str, Any]) -> str:
     lines = []
     sweep = result.get("sweep") or {}
@@ -81,6 +101,14 @@ def _extra_summary(result: dict[str, Any]) -> str:
         lines.append(
             f"  example sweep:        {sweep['cases_per_s']:.4g} cases/s ({sweep['cases']} cases in {sweep['seconds']:.2f} s{ratio})"
         )
+    fly = result.get("fly") or {}
+    if fly.get("cases_per_s"):
+        lines.append(
+            f"  fly sweep (JSBSim):   {fly['cases_per_s']:.4g} cases/s ({fly['cases']} flights of {fly['flight_fdm_steps'] // max(1, fly['cases'])}"
+            f" JSBSim steps, one core; JSBSim alone {fly['jsbsim_steps_per_s']:.4g} steps/s)"
+        )
+    elif fly.get("reason"):
+        lines.append(f"  fly sweep (JSBSim):   skipped: {fly['reason']}")
     report = result.get("report") or {}
     if report.get("wall_s"):
         lines.append(f"  report --quick:       {report['wall_s']:.1f} s ({report['jobs']} jobs)")

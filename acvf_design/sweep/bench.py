@@ -6,10 +6,14 @@ warm the kernel cache, then timed into a fresh store, in this process (:func:`ru
 of the same simulations is the sweep's RK4 steps over the hand-written loop's rate
 (:mod:`acvf_design.studies.handwritten`, measured on the Table I path; the example's second path,
 a parabola, costs about the same per step), so ``vs_scalar_c`` is an estimate and says so.
+
+The fly stage (:func:`fly_benchmark`) times a small ``compute = ["fly"]`` sweep: cases/s of JSBSim flights.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 import sys
@@ -78,4 +82,88 @@ def sweep_benchmark(quick: bool = False, scalar_steps_per_s: float | None = None
     return out
 
 
-__all__ = ["QUICK_EXAMPLE", "TARGET_VS_SCALAR_C", "sweep_benchmark"]
+#: The fly stage: the Table I path and start in 5 m/s wind toward 30°, one case per gain, on J3Cub (JSBSim at 100 Hz).
+FLY_CONFIG = """\
+[sweep]
+name = "bench-fly"
+compute = ["fly"]
+
+[parameters]
+k = [0.08, 0.12, 0.16, 0.24]
+wind_speed = 5.0
+wind_direction_deg = 30.0
+
+[fly]
+aircraft = "J3Cub"
+duration = 10.0
+turbulence = "none"
+"""
+#: JSBSim steps per second of flight in the fly stage (FlightSetup's ``fdm_rate``).
+FLY_FDM_RATE = 100.0
+
+
+def fly_benchmark(quick: bool = False) -> dict[str, Any]:
+    """Cases/s of a small ``compute = ["fly"]`` sweep in this process (one core), and JSBSim's own steps/s beside it.
+
+    The sweep (:data:`FLY_CONFIG`: 4 cases of 10 s, or 2 of 5 s with ``quick``) is run once on a one-case
+    warm-up (the guidance kernel and JSBSim's model files), then timed into a fresh store. A case's wall
+    time holds the trim, the 6-DoF flight (guidance, inner loop, JSBSim) and the kinematic run beside it, so
+    ``flight_fdm_steps_per_s`` (the flights' JSBSim steps over that time) is below ``jsbsim_steps_per_s``,
+    the trimmed airframe stepped by JSBSim alone with its controls held.
+    """
+    import importlib.util
+
+    if importlib.util.find_spec("jsbsim") is None:
+        return {"cases_per_s": None, "reason": "jsbsim is not installed (pip install jsbsim)"}
+    text = FLY_CONFIG
+    if quick:
+        text = text.replace("k = [0.08, 0.12, 0.16, 0.24]", "k = [0.12, 0.24]").replace("duration = 10.0", "duration = 5.0")
+    cfg = parse_config(text, "bench-fly.toml")
+    cases = plan(cfg)
+    duration = float(cases[0].spec["fly"]["duration"])
+    warm = parse_config(text.replace("k = [0.08, 0.12, 0.16, 0.24]", "k = 0.12").replace("k = [0.12, 0.24]", "k = 0.12"))
+    # JSBSim's banner can reach Python's sys.stdout where that is not file descriptor 1 (a captured stdout): keep it off the JSON
+    with contextlib.redirect_stdout(io.StringIO()), tempfile.TemporaryDirectory(prefix="acvf-bench-fly-") as folder:
+        run_sweep(warm, Path(folder) / "warm.sqlite", workers=0)
+        summary = run_sweep(cfg, Path(folder) / "timed.sqlite", workers=0)
+        from acvf_design.sweep.store import SweepStore
+
+        with SweepStore(Path(folder) / "timed.sqlite") as db:
+            flown = sum(1 for r in db.rows() if r["status"] == "ok" and (r["result"] or {}).get("fly", {}).get("status") == "flown")
+    fdm_steps = len(cases) * round(duration * FLY_FDM_RATE)
+    out: dict[str, Any] = {
+        "config": f"{len(cases)} cases (proposed law on 10*sin(0.05*x), k varied), J3Cub, {duration:g} s flights, no turbulence",
+        "cases": summary.cases_computed,
+        "flown": flown,
+        "crashed": summary.cases_failed,
+        "errors": summary.cases_errors,
+        "seconds": summary.seconds,
+        "cases_per_s": summary.cases_per_s,
+        "scheduler": summary.scheduler,
+        "flight_fdm_steps": fdm_steps,
+        "flight_fdm_steps_per_s": fdm_steps / summary.seconds if summary.seconds > 0 else None,
+        "note": "one core, in this process; acvf sweep runs fly batches on 2 local processes by default (--workers)",
+    }
+    with contextlib.redirect_stdout(io.StringIO()):
+        out.update(_jsbsim_rate(duration))
+    return out
+
+
+def _jsbsim_rate(duration: float) -> dict[str, Any]:
+    """JSBSim's steps/s on the trimmed J3Cub with its controls held (what a flight's steps cost without the toolkit around them)."""
+    import math
+
+    from acvf_design.sixdof.aircraft import open_fdm
+    from acvf_design.sixdof.trim import trim
+
+    fdm = open_fdm("J3Cub", 1.0 / FLY_FDM_RATE)
+    trim(fdm, 25.0, (0.0, 0.0), math.pi / 2, 300.0)
+    steps = round(duration * FLY_FDM_RATE)
+    started = time.perf_counter()
+    for _ in range(steps):
+        fdm.run()
+    wall = time.perf_counter() - started
+    return {"jsbsim_steps": steps, "jsbsim_steps_per_s": steps / wall if wall > 0 else None}
+
+
+__all__ = ["FLY_CONFIG", "QUICK_EXAMPLE", "TARGET_VS_SCALAR_C", "fly_benchmark", "sweep_benchmark"]
