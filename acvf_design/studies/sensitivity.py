@@ -35,7 +35,7 @@ from acvf_design.laws.arcsine import ArcsineLaw
 from acvf_design.laws.base import SlidingModeLaw
 from acvf_design.laws.derive import derive
 from acvf_design.sim.scenarios import Scenario, load_scenario
-from acvf_design.sim.simulate import SimResult, simulate, simulate_batch
+from acvf_design.sim.simulate import SimResult, simulate_batch
 from acvf_design.studies.paper import FIG5_LAWS
 from acvf_design.studies.registry import StudyResult, register
 from acvf_design.studies.sensitivity_findings import chattering_finding, horizon_finding, nelson_finding
@@ -335,7 +335,8 @@ def effort_definition(duration: float | None = None, dt: float | None = None, la
     scen, horizon_s, step = _table1(duration, dt)
     rows: list[dict[str, Any]] = []
     for law in laws:
-        result = simulate(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=horizon_s, dt=step)
+        # every step recorded (the trapezoid sums over every sample): one kernel run, the scalar run's history to ~1e-12
+        result = fly_recorded(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=horizon_s, dt=step, record_dt=step)
         paper = scen.published.get(law, {}).get("control_effort")
         for key, (description, integrand) in EFFORT_DEFINITIONS.items():
             a_u = integrand(result.history, scen.model.airspeed)

@@ -95,12 +95,17 @@ def law_runs(
 def fly_law(
     path: PathSpec, law: str, start: tuple[float, float, float], model: Model, params: dict[str, float], horizon: float, dt: float
 ) -> LawRun:
-    """One law's run as a :class:`LawRun` (a failure recorded as ``"<Exception>: message"``, not raised)."""
-    from acvf_design.sim.simulate import simulate
+    """One law's run as a :class:`LawRun` (a failure recorded as ``"<Exception>: message"``, not raised).
+
+    Flown on the compiled kernel with the history recorded every :data:`~acvf_design.analysis.recorded.RECORD_DT`
+    (a divisor of the OCP's 40 ms node spacing, so :func:`guess_from_history` reads recorded samples at the nodes);
+    the metrics are the full-resolution run's. Where the kernel cannot fly it, the scalar run (every step recorded).
+    """
+    from acvf_design.analysis.recorded import RECORD_DT, fly_recorded
 
     t0 = time.perf_counter()
     try:
-        sim = simulate(path, law, start, model, params, duration=horizon, dt=dt)
+        sim = fly_recorded(path, law, start, model, params, duration=horizon, dt=dt, record_dt=RECORD_DT)
     except Exception as exc:  # other engineers' laws may fail on some paths: skip them, say why
         return LawRun(law, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0)
     return LawRun(law, sim, None, time.perf_counter() - t0)
