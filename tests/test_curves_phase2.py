@@ -350,14 +350,44 @@ def test_curve_checks_gives_bounds_below_the_law_verdicts_and_a_figure():
     assert len(c.figure.axes) == 3
 
 
-def test_curve_table_with_a_coarse_recording_keeps_the_metrics_of_the_fine_step():
+def test_curve_table_with_a_coarse_recording_keeps_the_metrics_and_states_of_the_fine_run():
     from acvf_design.studies.curve_table import CURVES, general_curves_table
 
-    cases = (CURVES[0], CURVES[3])  # an implicit curve (on the kernel) and the parametric figure-eight (stateful: flown at dt)
+    cases = (CURVES[0], CURVES[3])  # an implicit curve (on the kernel) and the parametric figure-eight (stateful: every step)
     fine = general_curves_table(cases, directions=("ccw",), duration=4.0, figure=False, progress=False)
     coarse = general_curves_table(cases, directions=("ccw",), duration=4.0, figure=False, progress=False, history_dt=0.01)
     for a, b in zip(fine.rows, coarse.rows, strict=True):
         for key in ("settled", "settling_time_s", "control_effort", "peak_accel", "final_error_m"):
             assert (b[key] is None and a[key] is None) or b[key] == pytest.approx(a[key], rel=1e-9, abs=1e-9), key
+        assert b["flags"] == a["flags"]
     assert [r["flags_dt_s"] for r in coarse.rows] == [0.01, 1e-3] and all(r["metrics_dt_s"] == 1e-3 for r in coarse.rows)
-    assert coarse.runs[0].dt == 0.01 and coarse.metrics_of(coarse.runs[0].label) is coarse.metrics[0]
+    assert [r["flags_dt_s"] for r in fine.rows] == [1e-3, 1e-3]
+    run, full = coarse.runs[0], fine.runs[0]
+    assert run.dt == 1e-3 and coarse.metrics_of(run.label) is coarse.metrics[0] is run.metrics
+    # the recorded samples are the 1 ms run's own states (not a second run at 10 ms), every 10 ms and at the settling steps
+    steps = np.rint(run.history["t"] / 1e-3).astype(int)
+    grid = steps[steps % 10 == 0]
+    assert np.array_equal(grid, np.arange(0, 4001, 10)) and steps.size - grid.size <= 2 and full.history["t"].size == 4001
+    for key in ("x", "y", "chi", "e", "a_u"):
+        np.testing.assert_allclose(run.history[key], full.history[key][steps], rtol=0, atol=1e-9, err_msg=key)
+
+
+def test_curve_flags_are_read_from_evenly_spaced_samples_only():
+    from acvf_design.studies.curve_table import CurveCase, _evenly_spaced_flags, general_curves_table
+
+    # a recorded history with two extra samples (the steps around a settling time) between the 10 ms ones
+    t = np.array([0.0, 0.01, 0.02, 0.023, 0.024, 0.03])
+    history = {"t": t, "guard": np.array([1.0, 1.0, 0.0, 1.0, 1.0, 0.0])}
+    flags, spacing = _evenly_spaced_flags(history, 1e-3, 0.01)
+    assert spacing == 0.01 and flags["guard_samples"] == 2 and flags["time_in_guard_s"] == pytest.approx(0.02)
+    every = {"t": np.arange(5) * 1e-3, "guard": np.array([1.0, 1.0, 1.0, 0.0, 0.0])}
+    assert _evenly_spaced_flags(every, 1e-3, 0.01) == (_evenly_spaced_flags(every, 1e-3, 1e-3)[0], 1e-3)
+    # a start by the circle's centre (in the course-hold guard): the time in the guard, at 1 ms and every 10 ms of the same run
+    case = (CurveCase("circle", "implicit: x**2 + y**2 - 2500", (0.3, 0.2, 0.0)),)
+    fine, coarse = (
+        general_curves_table(case, directions=("ccw",), duration=1.0, figure=False, progress=False, history_dt=h).rows[0]
+        for h in (None, 0.01)
+    )
+    assert fine["flags"]["guard_at_start"] and coarse["flags"]["guard_at_start"]
+    assert fine["flags"]["time_in_guard_s"] > 0.05
+    assert abs(coarse["flags"]["time_in_guard_s"] - fine["flags"]["time_in_guard_s"]) <= coarse["flags_dt_s"] + 1e-12

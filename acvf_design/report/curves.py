@@ -34,16 +34,19 @@ def build(ctx: Context, sec: Section) -> None:
     coarse = [row for row in result.rows if row["flags_dt_s"] > row["metrics_dt_s"]]
     sec.put(["recorded_dt_s"], max((row["flags_dt_s"] for row in coarse), default=DT_S))
     sec.put(["recorded_coarse"], ", ".join(sorted({row["curve"] for row in coarse})) or "none")
+    sec.put(["recorded_every_step"], ", ".join(sorted({row["curve"] for row in result.rows if row not in coarse})) or "none")
     sec.p(
         "Implicit curves use the normalised error e = s·φ/|∇φ| (first-order distance), the figure-eight the signed distance "
         "to the closest point; settling = |e| ≤ 0.2 m from then on, over {} s, v_a = 10 m/s, wind 5 m/s toward 30°, "
         "k = 0.12, η = 1, ε = 1, RK4 at 1 ms. The prototype's values (docs/curves.md, Table A) measured settling on the true "
-        "distance: a sanity range, not a target. Curves whose law is a pure function of the state ({}) take their metrics from "
-        "the compiled kernel at 1 ms (equal to the single-run simulator's); their trajectories, flags and the warm starts below "
-        "come from the same start flown again with RK4 at {} s (recorded; a figure and a warm start need no finer step).",
+        "distance: a sanity range, not a target. Each run is flown once. Runs whose law is a pure function of "
+        "the state ({}) fly on the compiled kernel (the single-run simulator's metrics and states to ~1e-12); their "
+        "trajectories, flags and the warm starts below are read from that run's states every {} s. The others ({}; a "
+        "parametric curve's law carries its closest-point parameter from step to step) record every step.",
         sec.cell(["duration_s"], "g4"),
         sec.cell(["recorded_coarse"], "text"),
         sec.cell(["recorded_dt_s"], "g3"),
+        sec.cell(["recorded_every_step"], "text"),
     )
     table = Table(
         [

@@ -159,7 +159,7 @@ def curve_checks(
         row: dict[str, Any] = {"curve": case.label, "path": case.path, "direction": direction, "law": "proposed", "error": None}
         m = sim.metrics if sim is not None else None
         if table is not None and sim is not None:
-            m = table.metrics_of(sim.label) or m  # at the study's step, where the run was recorded at a coarser one
+            m = table.metrics_of(sim.label) or m  # at the study's step (a run recorded every few steps keeps every step's metrics)
         row.update(law_settling_time_s=m.settling_time_s if m else None, law_effort=m.control_effort if m else None)
         row.update(effort_best_found=None, ratio=None, refinement_rel_diff=None, solver_status=None)
         if m is None or not m.settled or m.settling_time_s is None:

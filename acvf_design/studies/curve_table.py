@@ -13,7 +13,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from acvf_design.errors import AcvfError
+import numpy as np
+
 from acvf_design.sim.scenarios import load_scenario
 
 #: Horizon and RK4 step of the study (s), as the prototype's Table A and the shipped curve scenarios.
@@ -78,8 +79,8 @@ class GeneralCurvesResult:
     cases
         The curves flown (what :meth:`plot` draws them over).
     metrics
-        The :class:`~acvf_design.sim.metrics.Metrics` of each row at the study's step (those of ``runs`` unless the
-        runs were recorded at a coarser ``history_dt``); empty: those of ``runs``.
+        The :class:`~acvf_design.sim.metrics.Metrics` of each row at the study's step (those of ``runs``: a run
+        recorded every ``history_dt`` keeps the metrics of its every step); empty: those of ``runs``.
     """
 
     rows: list[dict[str, Any]]
@@ -143,18 +144,19 @@ def general_curves_table(
     progress
         tqdm bar on stderr (default: when stderr is a terminal).
     history_dt
-        Step (s) of the recorded run behind the figure, the flags and the runs kept (``None``: ``dt``). Where it
-        is coarser than ``dt`` and the law is a pure function of the state (the implicit curves), the metrics
-        come from the compiled kernel at ``dt`` (equal to the single-run simulator's to 1e-12) and only the
-        recorded run is flown at ``history_dt``; stateful laws (the parametric curve) are flown at ``dt``
-        with their histories as before. Each row says which step its flags were read at (``flags_dt_s``).
+        Spacing (s) of the recorded history behind the figure, the flags and the runs kept (``None``: ``dt``, every
+        step). Each run is flown once at ``dt``: where the law is a pure function of the state (the implicit
+        curves) on the compiled kernel (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run
+        simulator's metrics and states to ~1e-12), its history recorded every ``history_dt``; stateful laws (the
+        parametric curve) by the single-run simulator, every step recorded. The flags are read from the
+        recorded samples of that run, evenly spaced; each row says at which spacing (``flags_dt_s``).
     """
     from tqdm import tqdm
 
+    from acvf_design.analysis.recorded import fly_recorded
     from acvf_design.laws.derive import derive
-    from acvf_design.paths import flag_summary, parse_path
+    from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
-    from acvf_design.sim.simulate import simulate
 
     model = model or Model()
     jobs = [(case, direction) for case in cases for direction in directions]
@@ -168,17 +170,11 @@ def general_curves_table(
         x0, y0, chi_deg = case.start
         start = (x0, y0, math.radians(chi_deg))
         label = f"{case.label}, {direction}"
-        m = _kernel_metrics(derivation, start, model, params, duration, dt) if history_dt is not None and history_dt > dt else None
-        result = None
-        if m is not None:
-            try:
-                result = simulate(derivation, law, start, model, params, duration=duration, dt=history_dt, label=label)
-            except AcvfError:
-                m = None  # the coarse replay did not fly: fly the run at dt as usual
-        if result is None or m is None:
-            result = simulate(derivation, law, start, model, params, duration=duration, dt=dt, label=label)
-            m = result.metrics
+        record_dt = dt if history_dt is None else max(history_dt, dt)
+        result = fly_recorded(derivation, law, start, model, params, duration=duration, dt=dt, label=label, record_dt=record_dt)
+        m = result.metrics
         metrics.append(m)
+        flags, flags_dt = _evenly_spaced_flags(result.history, dt, record_dt)
         proto = (case.prototype or {}).get(direction)
         rows.append(
             {
@@ -195,8 +191,8 @@ def general_curves_table(
                 "final_error_m": m.final_error_m,
                 "duration_s": m.duration_s,
                 "error_measure": spec.error_description,
-                "flags": flag_summary(result.history),
-                "flags_dt_s": result.dt,
+                "flags": flags,
+                "flags_dt_s": flags_dt,
                 "metrics_dt_s": dt,
                 "prototype": None if proto is None else {"settling_time_s": proto[0], "control_effort": proto[1], "peak_accel": proto[2]},
             }
@@ -206,18 +202,20 @@ def general_curves_table(
     return GeneralCurvesResult(rows=rows, runs=runs, figure=fig, cases=tuple(cases), metrics=metrics)
 
 
-def _kernel_metrics(derivation: Any, start: tuple[float, float, float], model: Any, params: Any, duration: float, dt: float) -> Any:
-    """The run's metrics at ``dt`` from the compiled kernel, or ``None`` where the kernel cannot fly it (stateful law, no compiler, a failure)."""
-    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
-    from acvf_design.sim.closed_loop import Unsupported, check_supported
-    from acvf_design.sim.simulate import simulate_batch
+def _evenly_spaced_flags(history: dict[str, Any], dt: float, record_dt: float) -> tuple[dict[str, Any] | None, float]:
+    """``(flags, spacing s)``: :func:`~acvf_design.paths.flag_summary` of the evenly spaced samples of a run's history.
 
-    try:
-        check_supported(derivation)
-        batch = simulate_batch(derivation, starts=[start], model=model, params=params, duration=duration, dt=dt, backend="compiled")
-    except (Unsupported, CompilerUnavailable, AcvfError):
-        return None
-    return batch.metrics[0]
+    A run recorded every ``record_dt`` also keeps the two steps around its settling time and its last step;
+    the flags (a time in the guard counts samples × spacing) are read from the samples every ``record_dt``
+    alone. A history of every step (the single-run simulator's) is read at ``dt``.
+    """
+    from acvf_design.paths import flag_summary
+
+    steps = np.rint(np.asarray(history["t"], dtype=float) / dt).astype(int)
+    every_step = steps.size > 1 and bool(np.all(np.diff(steps) == 1))
+    stride = 1 if every_step else max(1, int(round(record_dt / dt)))
+    keep = steps % stride == 0
+    return flag_summary({key: np.asarray(values)[keep] for key, values in history.items()}), stride * dt
 
 
 def fmt_or_dash(value: float | None, digits: int) -> str:

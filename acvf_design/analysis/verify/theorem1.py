@@ -63,11 +63,16 @@ def any_mu_witness(
 def fly_from(
     derivation: Derivation, params: Mapping[str, float], model: Model, state: Mapping[str, float], duration: float, dt: float
 ) -> dict[str, Any]:
-    """Fly the closed loop from ``state`` (its ``x``, ``y``, ``chi``) and record V = e²/2 + μχ̃²/2 along the run (JSON-ready)."""
-    from acvf_design.sim.simulate import simulate
+    """Fly the closed loop from ``state`` (its ``x``, ``y``, ``chi``) and record V = e²/2 + μχ̃²/2 along the run (JSON-ready).
+
+    V is read at every step (its peak and first rise are taken over all of them), from the compiled kernel where it
+    can fly the run (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run simulator's to ~1e-12).
+    """
+    from acvf_design.analysis.recorded import fly_recorded
 
     law_params = {k: v for k, v in params.items() if k != "mu"}
-    run = simulate(derivation, start=(state["x"], state["y"], state["chi"]), model=model, params=law_params, duration=duration, dt=dt)
+    start = (state["x"], state["y"], state["chi"])
+    run = fly_recorded(derivation, start=start, model=model, params=law_params, duration=duration, dt=dt, record_dt=dt)
     h = run.history
     level = 0.5 * h["e"] ** 2 + 0.5 * params["mu"] * h["chi_tilde"] ** 2
     i = int(np.argmax(level))
