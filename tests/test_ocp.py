@@ -152,7 +152,7 @@ def test_failing_law_is_skipped_and_perturbed_starts_recorded():
     problem = OcpProblem(TABLE1_PATH, SETTLE_BY, TABLE1_START, TABLE1_MODEL, 15.0, 150)
     r = solve_ocp(problem, laws=["proposed", "no-such-law"], perturbations=2, refine=False)
     assert "no-such-law" in r.skipped_laws and "unknown law" in r.skipped_laws["no-such-law"]
-    assert [s.label for s in r.starts] == ["proposed", "proposed+perturbed#1", "proposed+perturbed#2"]
+    assert [s.label for s in r.starts] == ["proposed", "proposed+held", "proposed+perturbed#1", "proposed+perturbed#2"]
     assert r.effort_best_found == min(s.objective for s in r.starts if s.success)
     assert [g.law for g in r.laws] == ["proposed"]
 
@@ -405,6 +405,9 @@ def test_stopping_rule_counts_laws_not_copies_and_asks_more_once_optima_differ()
     assert best_index([_outcome("a", 7.0), _outcome("b", 7.0), _outcome("c", 7.5)]) == 0
     assert best_index([_outcome("a", 7.0, success=False)]) is None
     assert "3 different laws" in rule.describe() and "5 once" in rule.describe()
+    # A law's held-course start counts as that law, like its perturbed copies.
+    held = [_outcome("a", 100.0), _outcome("a+held", 100.0), _outcome("a+perturbed#1", 100.0), _outcome("b+held", 100.0)]
+    assert rule.agreeing_families(held) == 2
     for bad in ({"agreement": 0}, {"agreement": 3, "agreement_several_optima": 2}, {"min_starts": 0}, {"rtol": -1.0}):
         with pytest.raises(ParameterError):
             StoppingRule(**bad)
@@ -488,6 +491,64 @@ def test_early_stopped_parallel_multistart_finds_the_full_multistarts_best(name,
     assert d["stopping_rule"] == parallel.stopping_rule
 
 
+#: Non-convex cases where the laws' runs turn onto the path at once and stop at a worse optimum than a start
+#: that joins it later: "cubic-valley" (a held course cuts across the cubic's valley: every law's own run and
+#: perturbed copy stops near 218 m²/s³, the held-course starts near 34.6) and "facing-west" (Table I's path
+#: from above it, heading away: optima at about 165, 185 and 580, the held-course starts at the worse ones).
+LATE_JOIN = {
+    "cubic-valley": ("0.0005*x**3 - 0.05*x**2 + 0.5*x", (0.0, 50.0, 0.0), 30.0, 20.0, 45.0, 75),
+    "facing-west": ("10*sin(0.05*x)", (0.0, 30.0, math.pi), 20.0, 10.0, None, 80),
+}
+#: Six laws, so that the rule's six agreeing laws once optima differ can be met before the plan's end.
+LATE_JOIN_LAWS = ["proposed", "proposed-sign", "nelson", "arcsine", "gvf", "lqr"]
+
+
+def _late_join(name, **kwargs):
+    path, start, horizon, settle_by, bank, intervals = LATE_JOIN[name]
+    model = Model.from_degrees(10.0, 5.0, 30.0, bank_limit_deg=bank)
+    runs = law_runs(path, start, model, horizon, LATE_JOIN_LAWS, dt=5e-3)
+    problem = OcpProblem(path, settle_by, start, model, horizon, intervals)
+    return solve_ocp(problem, runs=runs, refine=False, jobs=2, **kwargs)
+
+
+@pytest.mark.parametrize("name", ["cubic-valley", pytest.param("facing-west", marks=pytest.mark.slow)])
+def test_early_stop_finds_the_full_multistarts_best_where_the_laws_join_the_path_too_early(name):
+    full = _late_join(name, stopping=None)
+    stopped = _late_join(name)
+    best = full.effort_best_found
+    converged = [s for s in full.starts if s.success]
+    assert max(s.objective for s in converged) > 1.05 * best  # non-convex: some start stopped clearly worse
+    assert stopped.effort_best_found == pytest.approx(best, rel=1e-6)
+    n = stopped.starts_run
+    assert [(s.label, s.objective) for s in stopped.starts] == [(s.label, s.objective) for s in full.starts[:n]]
+    if name == "cubic-valley":
+        # Only held-course starts find the best: the rule stops early, and only after one of them.
+        assert all(s.objective > 1.05 * best for s in converged if "+held" not in s.label)
+        assert stopped.starts_run < stopped.starts_planned and "+held" in stopped.best_start
+        without = _late_join(name, hold=None)
+        assert without.effort_best_found > 1.05 * best  # what the plan without them reports
+    with pytest.raises(ParameterError, match="hold"):
+        solve_ocp(OcpProblem(TABLE1_PATH, SETTLE_BY, TABLE1_START, TABLE1_MODEL, 15.0, 60), runs=[], hold=1.5)
+
+
+def test_held_course_start_flies_straight_then_the_law_onto_the_path():
+    from acvf_design.analysis.ocp.guesses import straight_guess
+    from acvf_design.analysis.ocp.held import held_guess, hold_intervals
+
+    start = (0.0, 30.0, math.pi)  # h = 20/750 s: the held course is not a whole number of the run's steps
+    (run,) = law_runs(TABLE1_PATH, start, TABLE1_MODEL, 20.0, ["proposed"], dt=LAW_DT)
+    problem = OcpProblem(TABLE1_PATH, 10.0, start, TABLE1_MODEL, 20.0, 750)
+    tr = Transcription(problem.spec, TABLE1_MODEL, 20.0, 750)
+    n = hold_intervals(tr, problem.settle_by)
+    assert n == round(0.25 * 10.0 / tr.h) and hold_intervals(tr, 10.0, None) == 0 == hold_intervals(tr, 10.0, 0.0)
+    states, _ = tr.unpack(held_guess(tr, problem, run, n))
+    straight, _ = tr.unpack(straight_guess(tr, start))
+    np.testing.assert_allclose(states[:, : n + 1], straight[:, : n + 1], atol=1e-9)  # the held course: straight flight
+    e, _ = tr.path_values(states)
+    assert abs(e[n]) > 10.0 and np.all(np.abs(e[-100:]) < 0.2)  # then the law, from there, onto the path
+    assert np.abs(states[:, n + 1 :] - straight[:, n + 1 :]).max() > 50.0
+
+
 def test_result_does_not_depend_on_the_order_starts_finish_in(nonconvex_runs, monkeypatch):
     from acvf_design.analysis.ocp import multistart
 
@@ -531,8 +592,8 @@ def test_cli_ocp_all_starts_agrees_with_the_early_stop(capsys):
     stopped = _strict_json(capsys.readouterr().out)
     assert main([*base, "--jobs", "1", "--all-starts", "--json"]) == 0
     full = _strict_json(capsys.readouterr().out)
-    assert full["starts_run"] == full["starts_planned"] == 8 and len(full["starts"]) == 8
-    assert stopped["jobs"] == 2 and stopped["starts_planned"] == 8 and stopped["starts_run"] == len(stopped["starts"]) <= 8
+    assert full["starts_run"] == full["starts_planned"] == 12 and len(full["starts"]) == 12  # 4 laws, held and perturbed
+    assert stopped["jobs"] == 2 and stopped["starts_planned"] == 12 and stopped["starts_run"] == len(stopped["starts"]) <= 12
     assert stopped["effort_best_found"] == pytest.approx(full["effort_best_found"], rel=1e-6)
     assert main([*base, "--jobs", "-1", "--json"]) == 2
     assert "jobs" in capsys.readouterr().err

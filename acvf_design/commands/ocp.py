@@ -81,7 +81,8 @@ def ocp(
 ) -> None:
     """Minimum ∫a_u² dt over course-rate histories that settle within 0.2 m by --settle-by (CasADi + IPOPT).
 
-    Warm-started from every law's closed-loop run plus perturbed copies; the result is the best
+    Warm-started from every law's closed-loop run, each law flown after a held course (straight flight
+    for a quarter of --settle-by) and perturbed copies; the result is the best
     local optimum found, not a certified minimum. The --law (with --k, --eta, ...) is reported beside
     it; an infeasible request is an error with IPOPT's status, never a number.
     """

@@ -33,7 +33,8 @@ control constant on each interval, one RK4 step per interval with the effort int
 in the same step; IPOPT with the exact Hessian (:func:`ocp_benchmark` times it).
 
 The problem is non-convex, so it is solved from several warm starts — every registered law's
-closed-loop trajectory, plus rollouts of perturbed copies of their course-rate histories — and the best
+closed-loop trajectory, the same law flown after a held course (straight flight for a quarter of the
+settle-by time, :mod:`.held`), plus rollouts of perturbed copies of their course-rate histories — and the best
 converged result is kept (:func:`solve_ocp`). The starts are solved in planned order, on one process or
 several (:mod:`.pool`, ``jobs``), until a stated rule is met (:class:`StoppingRule`: by default, once the
 best has been reached by the starts of 3 different laws); the result names the rule and how many of the
@@ -42,7 +43,7 @@ local optimum of the discretised problem, not a certified minimum. The discretis
 from the ``N`` solution (:func:`refine_solution`).
 
 Modules, in the order of the flow: :mod:`.problem` (the request), :mod:`.curves` (what a curve adds),
-:mod:`.solve` (one start), :mod:`.transcription` (the NLP), :mod:`.guesses` (warm starts),
+:mod:`.solve` (one start), :mod:`.transcription` (the NLP), :mod:`.guesses` (warm starts), :mod:`.held` (held-course starts),
 :mod:`.trajectory` (the replay), :mod:`.checks` (curve checks), :mod:`.result`, :mod:`.multistart`
 (:func:`solve_ocp`), :mod:`.stopping` (the rule), :mod:`.schedule` (the plan, run in order), :mod:`.pool`
 (worker processes) and :mod:`.benchmark`.

@@ -10,12 +10,13 @@ import numpy as np
 
 from acvf_design.analysis.ocp.checks import curve_checks
 from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
+from acvf_design.analysis.ocp.held import HOLD_FRACTION, held_guess, hold_intervals
 from acvf_design.analysis.ocp.pool import NlpDescription, resolve_jobs, worker_pool
 from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER, OcpProblem
 from acvf_design.analysis.ocp.result import OcpResult, law_gaps
 from acvf_design.analysis.ocp.schedule import Plan, run_plan
 from acvf_design.analysis.ocp.solve import SolveOutcome
-from acvf_design.analysis.ocp.stopping import PERTURBED_MARK, StoppingRule, best_index, describe
+from acvf_design.analysis.ocp.stopping import HELD_MARK, PERTURBED_MARK, StoppingRule, best_index, describe
 from acvf_design.analysis.ocp.trajectory import replay
 from acvf_design.analysis.ocp.transcription import Transcription
 from acvf_design.errors import InfeasibleError, ParameterError
@@ -40,11 +41,13 @@ def solve_ocp(
     progress: Callable[[str], None] | None = None,
     jobs: int = 1,
     stopping: StoppingRule | None = DEFAULT_STOPPING,
+    hold: float | None = HOLD_FRACTION,
 ) -> OcpResult:
-    """Solve the minimum-effort problem from every law's trajectory and perturbed copies; keep the best.
+    """Solve the minimum-effort problem from every law's trajectory, held-course and perturbed copies; keep the best.
 
-    The starts are planned in order — every law that flew, ``extra_starts``, then ``perturbations``
-    copies of each law start — and solved until ``stopping`` says the best has been found often enough
+    The starts are planned in order — the first law's run and its held-course copy (:mod:`.held`), the
+    other laws' runs, ``extra_starts``, the other laws' held-course copies, then ``perturbations`` copies
+    of each law start — and solved until ``stopping`` says the best has been found often enough
     (:class:`StoppingRule`: by default once 3 laws' starts agree on it), on ``jobs`` processes. The
     result is that of the shortest prefix of the plan the rule accepts, the same for any ``jobs``.
 
@@ -75,6 +78,9 @@ def solve_ocp(
         The workers are started once per process and kept (:mod:`.pool`).
     stopping
         When to stop before the end of the plan; ``None`` solves every planned start.
+    hold
+        Fraction of the settle-by time a held-course start flies straight before its law takes over
+        (:data:`~acvf_design.analysis.ocp.held.HOLD_FRACTION`); ``None`` plans no held-course start.
 
     Raises
     ------
@@ -83,6 +89,8 @@ def solve_ocp(
     """
     if perturbations < 0:
         raise ParameterError(f"perturbations must be >= 0, got {perturbations}")
+    if hold is not None and not (0.0 <= hold < 1.0):
+        raise ParameterError(f"hold must be a fraction of the settle-by time in [0, 1), got {hold!r}")
     n_jobs = resolve_jobs(jobs)
     per_law = 1 + perturbations
     planned = (len(runs) if runs is not None else len(laws) if laws is not None else 2) * per_law + len(extra_starts)
@@ -98,7 +106,8 @@ def solve_ocp(
     _check_start_is_defined(tr, problem)
     starts = _initial_starts(tr, problem, runs, extra_starts)
     law_starts = [(label, w) for label, w in starts if any(label == r.law for r in runs)]
-    plan = _plan(tr, problem, starts, law_starts, perturbations, perturbation_scale, seed)
+    held = _held_starts(tr, problem, runs, law_starts, hold)
+    plan = _plan(tr, problem, starts, law_starts, perturbations, perturbation_scale, seed, held)
     t0 = time.perf_counter()
     outcomes = run_plan(tr, plan, bounds, stopping, pool, description, progress)
     wall = time.perf_counter() - t0
@@ -146,6 +155,21 @@ def _initial_starts(tr: Transcription, problem: OcpProblem, runs: Sequence[LawRu
     return starts
 
 
+def _held_starts(
+    tr: Transcription, problem: OcpProblem, runs: Sequence[LawRun], law_starts: Sequence[Start], hold: float | None
+) -> list[tuple[str, Callable[[], np.ndarray]]]:
+    """``(label, make)`` of each law start's held-course copy, built when first asked for (none when ``hold`` gives no interval)."""
+    intervals = hold_intervals(tr, problem.settle_by, hold)
+    if intervals < 1:
+        return []
+    run_of = {run.law: run for run in reversed(runs) if run.sim is not None}
+
+    def make(run: LawRun) -> Callable[[], np.ndarray]:
+        return lambda: held_guess(tr, problem, run, intervals)
+
+    return [(f"{label}{HELD_MARK}", make(run_of[label])) for label, _ in law_starts]
+
+
 def _plan(
     tr: Transcription,
     problem: OcpProblem,
@@ -154,27 +178,38 @@ def _plan(
     perturbations: int,
     scale: float,
     seed: int,
+    held: Sequence[tuple[str, Callable[[], np.ndarray]]] = (),
 ) -> Plan:
-    """The initial starts, then ``perturbations`` seeded copies of each law start (:func:`perturbed_guess`).
+    """The first start and its held-course copy, the other starts, their held copies, then the perturbed copies.
 
-    The copies are rolled out when first asked for, in planned order, from one generator seeded with
-    ``seed``: the same vectors whichever process solves them, and none computed for a start never tried.
+    ``held`` are the law starts' held-course copies, in the order of ``law_starts`` (the first law start
+    is ``starts[0]``). The perturbed copies (``perturbations`` seeded copies of each law start,
+    :func:`perturbed_guess`) are rolled out when first asked for, in planned order, from one generator
+    seeded with ``seed``: the same vectors whichever process solves them, and none computed for a start
+    never tried; a held-course copy is flown when first asked for too.
     """
-    labels = [label for label, _ in starts]
+    initial: list[tuple[str, Callable[[], np.ndarray]]] = [(label, _fixed(w)) for label, w in starts]
+    if held:
+        initial = [initial[0], held[0], *initial[1:], *held[1:]]
+    labels = [label for label, _ in initial]
     copies = [(label, w) for label, w in law_starts for _ in range(perturbations)]
     labels += [f"{label}{PERTURBED_MARK}{i % perturbations + 1}" for i, (label, _) in enumerate(copies)]
     rng = np.random.default_rng(seed)
-    expected = [len(starts)]  # the next copy's planned index
+    expected = [len(initial)]  # the next copy's planned index
 
     def guess(i: int) -> np.ndarray:
-        if i < len(starts):
-            return starts[i][1]
+        if i < len(initial):
+            return initial[i][1]()
         if i != expected[0]:
             raise RuntimeError(f"perturbed start {i} asked for out of order (expected {expected[0]})")
         expected[0] += 1
-        return perturbed_guess(tr, problem.start, copies[i - len(starts)][1], rng, scale)
+        return perturbed_guess(tr, problem.start, copies[i - len(initial)][1], rng, scale)
 
-    return Plan(labels, len(starts), guess)
+    return Plan(labels, len(initial), guess)
+
+
+def _fixed(w: np.ndarray) -> Callable[[], np.ndarray]:
+    return lambda: w
 
 
 def _infeasible_message(problem: OcpProblem, outcomes: Sequence[SolveOutcome], note: str = "") -> str:

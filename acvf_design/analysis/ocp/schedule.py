@@ -1,7 +1,7 @@
 """Running a multi-start plan: in this process, or on worker processes, in planned order, stopped by a rule.
 
-The plan is an ordered list of warm starts: the law runs and the caller's starts (the *initial* starts),
-then perturbed copies, which are only worth solving once an initial start has converged (each failing
+The plan is an ordered list of warm starts: the law runs, their held-course starts and the caller's starts
+(the *initial* starts), then perturbed copies, which are only worth solving once an initial start has converged (each failing
 start costs seconds of restoration or the iteration limit, and the copies start from the same places).
 Starts are handed out in planned order; results are taken in planned order too, so the outcome is the
 shortest prefix of the plan that satisfies the :class:`~acvf_design.analysis.ocp.stopping.StoppingRule`
@@ -31,10 +31,11 @@ class Plan:
     labels
         Every planned start's label.
     initial
-        How many of them are initial starts (the rest are perturbed copies).
+        How many of them are initial starts (law runs, held-course starts, the caller's; the rest are perturbed copies).
     guess
         ``guess(i)`` -> the decision vector of start ``i``; called once per start, in increasing ``i``
-        (the perturbed copies draw their noise from one seeded generator in that order).
+        (the perturbed copies draw their noise from one seeded generator in that order; a held-course
+        start flies its law when asked for).
     """
 
     labels: list[str]

@@ -1,20 +1,29 @@
 """When a multi-start may stop: the best objective reached by several starts from different laws.
 
-The starts are taken in their planned order (every law's run, the caller's starts, then the perturbed
-copies) and the rule is tested on each *prefix* of that order: the run stops after the first prefix of at
-least ``min_starts`` starts in which the best converged objective has been reached, within ``rtol``, by
-starts of ``agreement`` different families (a law's run and its perturbed copies are one family, each
-caller's start is its own) — or of ``agreement_several_optima`` families once some converged start of
-the prefix stopped at another, worse local optimum (the problem has shown itself non-convex there, so
-agreement counts for less). The result is then that prefix's, whatever order the starts finished in and
-however many processes solved them, so ``jobs=1`` and ``jobs=2`` report the same best (ties broken by the
-start's index in the plan).
+The starts are taken in their planned order — the first law's run and its held-course start (:mod:`.held`:
+straight flight for a quarter of the settle-by time, then the law), the other laws' runs and the caller's
+starts, the other laws' held-course starts, then the perturbed copies — and the rule is tested on each
+*prefix* of that order: the run stops after the first prefix of at least ``min_starts`` starts in which
+the best converged objective has been reached, within ``rtol``, by starts of ``agreement`` different
+families (a law's run, its held-course start and its perturbed copies are one family, each caller's start
+is its own) — or of ``agreement_several_optima`` families once some converged start of the prefix stopped
+at another, worse local optimum (the problem has shown itself non-convex there, so agreement counts for
+less). The result is then that prefix's, whatever order the starts finished in and however many processes
+solved them, so ``jobs=1`` and ``jobs=2`` report the same best (ties broken by the start's index in the plan).
 
-It is a heuristic, not a guarantee: a local optimum reached first by several families can hide a better
-one that only a later start would find. Example: on the paper's polynomial case 2 under a 45° bank limit,
-settled by 20 s over 30 s, 16 of the 18 planned starts stop at 218.1 and only the last (carrot's perturbed
-copy) finds 34.62, so the early stop reports 218.1. The result stays a *best found* bound either way; ``None`` (or
-``--all-starts`` on the command line) solves every planned start.
+Why the held-course start comes second: every law's run turns onto the path at once, so the law runs (and
+their perturbed copies, which stay near them) agree with one another even where a cheaper optimum joins
+the path later. On ``y = 0.0005x³ - 0.05x² + 0.5x`` from (0, 50) heading east, settled by 20 s of 30 s
+under a 45° bank limit, all 9 law runs and 7 of their 9 perturbed copies stop at 218.1 (npfg's copy fails,
+carrot's, planned last, finds 34.62), and the rule without held-course starts stopped after 4 of them. The
+warm starts' own costs do not tell them apart either: every start's initial objective lies between 230
+and 621, that of the copy that found 34.62 at 289. Every held-course start finds 34.62, so the second start
+of the plan shows two optima and the run goes on until 6 laws agree on 34.62 (15 of 27 starts). On Table I
+all agree on 300.91 and it stops after 4.
+
+It is a heuristic, not a guarantee: a local optimum reached by several families can still hide a better
+one that only a later start would find (or none of the planned starts). The result stays a *best found*
+bound either way; ``None`` (or ``--all-starts`` on the command line) solves every planned start.
 """
 
 from __future__ import annotations
@@ -27,11 +36,14 @@ from acvf_design.errors import ParameterError
 
 #: Separator between a law's name and the index of a perturbed copy of its run.
 PERTURBED_MARK = "+perturbed#"
+#: Suffix of a law's held-course start (:mod:`.held`).
+HELD_MARK = "+held"
 
 
 def family(label: str) -> str:
-    """The start's family: a perturbed copy ``"<law>+perturbed#i"`` belongs to ``<law>``."""
-    return label.split(PERTURBED_MARK, 1)[0]
+    """The start's family: a perturbed copy ``"<law>+perturbed#i"`` and a held-course start ``"<law>+held"`` belong to ``<law>``."""
+    label = label.split(PERTURBED_MARK, 1)[0]
+    return label[: -len(HELD_MARK)] if label.endswith(HELD_MARK) else label
 
 
 def best_index(outcomes: Sequence[SolveOutcome]) -> int | None:
@@ -106,7 +118,7 @@ class StoppingRule:
             f"stop after the first {self.min_starts} or more starts, in planned order, in which the best objective has been "
             f"reached within a relative {self.rtol:g} by the starts of {self.agreement} different laws "
             f"({self.agreement_several_optima} once a converged start has stopped at a worse local optimum; "
-            "a law's perturbed copies count as that law)"
+            "a law's held-course start and perturbed copies count as that law)"
         )
 
 
