@@ -168,7 +168,7 @@ def curve_checks(
             ocp_results.append(None)
             continue
         problem = OcpProblem(spec, float(m.settling_time_s), start, model, duration, intervals)
-        result = solve_ocp(problem, runs=[LawRun("proposed", sim)], perturbations=1, refine=True)
+        result = solve_ocp(problem, runs=[LawRun("proposed", sim)], perturbations=1, refine=True, hold=None)
         ref = result.refinement or {}
         row.update(
             effort_best_found=result.effort_best_found,

@@ -219,6 +219,8 @@ def pareto_front(
     laws and from the solution of the point after it; it stops at the first point where no start
     converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
     point whose best-found effort exceeds its left neighbour's from that neighbour's (feasible) solution.
+    Every planned start is solved, with no held-course copies (``solve_ocp(hold=None)``): the neighbours'
+    solutions are the front's other warm starts.
 
     Parameters
     ----------
@@ -283,7 +285,9 @@ def _solve_point(
 ) -> FrontPoint:
     problem = OcpProblem(tr.spec, t_s, sc.start, sc.model, sc.duration, intervals)
     try:
-        result = solve_ocp(problem, runs=list(runs), extra_starts=extra, perturbations=perturbations, refine=False, transcription=tr)
+        result = solve_ocp(
+            problem, runs=list(runs), extra_starts=extra, perturbations=perturbations, refine=False, transcription=tr, hold=None
+        )
     except InfeasibleError as exc:
         return FrontPoint(t_s, None, str(exc), None, 0, 0.0, 0)
     return FrontPoint(
