@@ -235,3 +235,75 @@ def test_derivations_are_kept_per_process_by_path_law_and_path_parameters():
     assert derive("A*sin(0.05*x)", "nelson", path_params={"A": 10.0}) is a
     b = derive("A*sin(0.05*x)", "nelson", path_params={"A": 12.0})
     assert b is not a and b.spec.family_params() != a.spec.family_params()
+
+
+def test_closest_point_min_max_are_the_ones_sympy_would_build():
+    """The solver's Min/Max are built unevaluated (SymPy's pairwise comparison of them costs seconds): the same expressions."""
+    from acvf_design.geometry import geometry
+    from acvf_design.laws import closest
+
+    geo = geometry(parse_path("0.008*x**2"))
+    lazy = closest.closest_point(geo, n_steps=2, scan=3)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(closest, "lazy_min", sp.Min)
+        mp.setattr(closest, "lazy_max", sp.Max)
+        evaluated = closest.closest_point(geo, n_steps=2, scan=3)
+    assert [sp.srepr(e) for _, e in lazy.steps] == [sp.srepr(e) for _, e in evaluated.steps]
+    assert any(isinstance(e, sp.Min) for _, e in lazy.steps) and any(e.has(sp.Max) for _, e in lazy.steps)
+    # the lazy forms still evaluate to the clipped value
+    assert closest.clip(sp.Float(5.0), sp.Integer(-1), sp.Integer(1)).doit() == 1
+
+
+def test_equal_specs_are_derived_once_and_each_keeps_its_own_spec(tmp_path, monkeypatch):
+    derive_module = _fresh_derive_state(tmp_path, monkeypatch)
+    calls = []
+    law = get_law("l1")
+    original = type(law).program
+    monkeypatch.setattr(type(law), "program", lambda self, geo: calls.append(geo) or original(self, geo))
+    text = "parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]"
+    first_spec, second_spec = parse_path(text), parse_path(text)
+    first, second = derive(first_spec, "l1"), derive(second_spec, "l1")
+    assert len(calls) == 1 and second.program is first.program and second.terms == first.terms
+    assert first.spec is first_spec and second.spec is second_spec and second.geometry.spec is second_spec
+    assert derive(parse_path(text, direction="cw"), "l1").program != first.program and len(calls) == 2
+    # a new process (an empty memo) reads the program from disk: no symbolic work
+    monkeypatch.setattr(derive_module, "_DERIVED", {})
+    third = derive(parse_path(text), "l1")
+    assert len(calls) == 2 and third.program == first.program
+    assert [sp.srepr(e) for _, e in third.program.steps] == [sp.srepr(e) for _, e in first.program.steps]
+
+
+def test_spec_fingerprint_covers_content_and_refuses_foreign_traces():
+    import dataclasses
+
+    from acvf_design.laws.program_cache import spec_fingerprint
+    from acvf_design.paths import trace_implicit
+
+    circle = "implicit: x**2 + y**2 - 2500"
+    assert spec_fingerprint(parse_path(circle)) == spec_fingerprint(parse_path(circle))
+    assert spec_fingerprint(parse_path(circle)) != spec_fingerprint(parse_path(circle, direction="cw"))
+    assert spec_fingerprint(parse_path(circle)) != spec_fingerprint(parse_path(circle, guard_radius=3.0))
+    assert spec_fingerprint(parse_path("A*sin(0.05*x)", path_params={"A": 10.0})) != spec_fingerprint(
+        parse_path("A*sin(0.05*x)", path_params={"A": 12.0})
+    )
+    spec = parse_path(circle)
+    foreign = dataclasses.replace(spec, trace=trace_implicit(spec.phi, (-70.0, 70.0, -70.0, 70.0)))
+    assert spec_fingerprint(foreign) is None
+    assert derive(foreign, "proposed").spec is foreign  # derived without the caches, still derived
+
+
+def test_the_store_check_agrees_with_the_srepr_round_trip():
+    """The cheap check before a program is stored (decode, encode again) gives the srepr check's verdict, both ways."""
+    from acvf_design.codegen import expr_store
+    from acvf_design.laws.program_cache import _rebuilds_exactly
+
+    x = S.x
+    for expr, stored in [
+        (sp.Min(x, 2 * x, evaluate=False), True),
+        (sp.Piecewise((x, x > 0), (-x, True)), True),
+        (sp.Function("f")(x) + 1, False),
+    ]:
+        encoder = expr_store.Encoder()
+        roots = [encoder.add(expr)]
+        assert _rebuilds_exactly(encoder, roots) is stored
+        assert expr_store.round_trips(encoder, [expr], roots) is stored

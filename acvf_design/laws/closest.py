@@ -56,9 +56,25 @@ def f_at(geometry: Geometry, at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     return spec.expr.xreplace(sub), spec.df.xreplace(sub), spec.d2f.xreplace(sub)
 
 
+def lazy_min(*args: sp.Expr) -> sp.Expr:
+    """``Min(*args)`` as written, without SymPy's pairwise comparison of the arguments.
+
+    Evaluating ``Min`` compares every pair of arguments symbolically (``a >= b`` through the assumptions
+    system): seconds for the large iterates of a fixed-step solver, where it decides nothing (every law's
+    program on the paper's paths and curves is the same, node for node, built either way). The value is
+    the same; only the attempt to simplify is skipped.
+    """
+    return sp.Min(*args, evaluate=False)
+
+
+def lazy_max(*args: sp.Expr) -> sp.Expr:
+    """``Max(*args)`` as written (see :func:`lazy_min`)."""
+    return sp.Max(*args, evaluate=False)
+
+
 def clip(value: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> sp.Expr:
-    """``value`` clipped to ``[lo, hi]``."""
-    return sp.Min(sp.Max(value, lo), hi)
+    """``value`` clipped to ``[lo, hi]``: ``Min(Max(value, lo), hi)``, built without SymPy's pairwise simplification."""
+    return lazy_min(lazy_max(value, lo), hi)
 
 
 @dataclass(frozen=True)
@@ -129,7 +145,7 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
             steps += [
                 (d_j, (at - x) ** 2 + (f_j - y) ** 2),
                 (new_x, sp.Piecewise((at, d_j < best_d), (best_x, True))),
-                (new_d, sp.Min(d_j, best_d)),
+                (new_d, lazy_min(d_j, best_d)),
             ]
             best_x, best_d = new_x, new_d
         current = best_x
@@ -138,7 +154,7 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
         r = f - y
         big_f = (current - x) + r * f1
         slope_sq = 1 + f1**2
-        denom = sp.Max(slope_sq + r * f2, slope_sq / 2)
+        denom = lazy_max(slope_sq + r * f2, slope_sq / 2)
         new = S.real(f"{prefix}_x{i + 1}")
         steps.append((new, clip(current - big_f / denom, x - bound, x + bound)))
         current = new
@@ -179,7 +195,7 @@ def curve_closest_point(geometry: Geometry, prefix: str = "cp") -> Projection:
     steps = (
         (xc, c["X"]),
         (yc, c["Y"]),
-        (norm, sp.sqrt(sp.Max(c["speed2"], sp.Float(geometry.speed_floor)))),
+        (norm, sp.sqrt(lazy_max(c["speed2"], sp.Float(geometry.speed_floor)))),
         (tx, d * c["dX"] / norm),
         (ty, d * c["dY"] / norm),
         (curv, d * (c["dX"] * c["d2Y"] - c["dY"] * c["d2X"]) / norm**3),
@@ -236,7 +252,7 @@ def curve_point_at_distance(
     reach = S.real(f"{prefix}_reach")
     limit = geometry.span / 2 if geometry.spec.closed else geometry.span
     steps: list[tuple[sp.Symbol, sp.Expr]] = [
-        (reach, sp.Min(sp.Float(limit), 2 * (radius + sp.Abs(projection.distance)) / sp.Float(geometry.speed_range[0])))
+        (reach, lazy_min(sp.Float(limit), 2 * (radius + sp.Abs(projection.distance)) / sp.Float(geometry.speed_range[0])))
     ]
     ws, gs = [W_STAR], [S.real(f"{prefix}_g0")]
     steps.append((gs[0], g(W_STAR)))

@@ -19,7 +19,7 @@ from acvf_design.errors import ParameterError
 from acvf_design.geometry import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
 from acvf_design.laws import Law, SlidingModeLaw, get_law
 from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
-from acvf_design.laws.program_cache import cached_program, program_key
+from acvf_design.laws.program_cache import cached_program, program_key, spec_fingerprint
 from acvf_design.paths import PathSpec, parse_path
 from acvf_design.program import Param, Program
 from acvf_design.version import __version__
@@ -189,16 +189,17 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
             Term("chi_d_dot", "desired course rate χ̇_d", r"\dot\chi_d", "13", steps[CHI_D_DOT]),
             Term("chi_tilde", "course error χ̃ (wrapped)", r"\tilde\chi", "12", steps[CHI_TILDE]),
         ]
+        chi_c = steps[CHI_C].xreplace({OMEGA: steps[OMEGA]})  # the command with omega written out
         if law.switching == "sat":
             eps = law.param_symbol("eps")
-            sat_cmd = steps[CHI_C].xreplace({OMEGA: steps[OMEGA]})
+            sat_cmd = chi_c
             sign_cmd = sat_cmd.xreplace({sp.Min(1, sp.Max(-1, CHI_TILDE / eps)): sp.sign(CHI_TILDE)})
             terms += [
                 Term("chi_c_sign", "commanded course with sign", r"\chi_c^{\mathrm{sign}}", "16", sign_cmd),
                 Term("chi_c", "commanded course with sat", r"\chi_c", "19", sat_cmd),
             ]
         else:
-            terms.append(Term("chi_c", "commanded course with sign", r"\chi_c", "16", steps[CHI_C].xreplace({OMEGA: steps[OMEGA]})))
+            terms.append(Term("chi_c", "commanded course with sign", r"\chi_c", "16", chi_c))
         e_dot_on_s = geom.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
         v1_name, _ = lyapunov_v1(geom)
         rate = "φ φ̇ (V₁ = φ²/2)" if v1_name == "phi^2/2" else "e ė"
@@ -215,8 +216,7 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
                 f"composite V̇ = {rate} + μ χ̃ dχ̃/dt under the law",
                 r"\dot V",
                 "23",
-                lyapunov_v1_rate(geom, S.chi, E_DOT)
-                + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (steps[CHI_C].xreplace({OMEGA: steps[OMEGA]}) - S.chi) - CHI_D_DOT),
+                lyapunov_v1_rate(geom, S.chi, E_DOT) + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (chi_c - S.chi) - CHI_D_DOT),
             ),
         ]
     else:
@@ -230,6 +230,12 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
 
 def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mapping[str, float] | None = None) -> Derivation:
     """Derive ``law`` on ``path``.
+
+    A registered law's derivation is kept in this process by path text and by the path's content
+    (:func:`~acvf_design.laws.program_cache.spec_fingerprint`), and its program on disk
+    (:mod:`~acvf_design.laws.program_cache`): deriving it again, from text or from an equal spec parsed
+    elsewhere, does no symbolic work. A spec equal in content to one derived before gets a
+    :class:`Derivation` of its own (``derivation.spec is spec``) sharing the program and the terms.
 
     Parameters
     ----------
@@ -257,14 +263,31 @@ def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mappi
         return _DERIVED[memo]
     derivation = _derive(path, law, path_params)
     if memo is not None:
-        if len(_DERIVED) >= 128:
-            _DERIVED.pop(next(iter(_DERIVED)))  # the oldest
-        _DERIVED[memo] = derivation
+        _remember(memo, derivation)
     return derivation
 
 
-#: Derivations of registered laws on path text in this process (a :class:`Derivation` is immutable).
-_DERIVED: dict[tuple[str, str, type, tuple[tuple[str, str], ...]], Derivation] = {}
+#: Derivations of registered laws in this process (a :class:`Derivation` is immutable), by path text and
+#: law name (``(text, law, law class, path parameters)``) and by content (``("program", program key)``).
+_DERIVED: dict[tuple[object, ...], Derivation] = {}
+#: Entries of :data:`_DERIVED` kept (the oldest is dropped first).
+_DERIVED_SIZE = 256
+
+
+def _remember(key: tuple[object, ...], derivation: Derivation) -> None:
+    if len(_DERIVED) >= _DERIVED_SIZE:
+        _DERIVED.pop(next(iter(_DERIVED)))  # the oldest
+    _DERIVED[key] = derivation
+
+
+def _registered(law: Law) -> bool:
+    """Whether ``law`` is a registered law of this package (its program is then fixed by its name and parameters)."""
+    if not type(law).__module__.startswith("acvf_design.laws."):
+        return False
+    try:
+        return type(get_law(law.name)) is type(law)
+    except ParameterError:
+        return False
 
 
 def _derive(path: PathSpec | str, law: Law | str, path_params: Mapping[str, float] | None) -> Derivation:
@@ -274,18 +297,23 @@ def _derive(path: PathSpec | str, law: Law | str, path_params: Mapping[str, floa
     clash = family & {p.name for p in law_obj.params}
     if clash:
         raise ParameterError(f"path parameter(s) {', '.join(sorted(clash))} are named like parameters of law {law_obj.name!r}; rename them")
+    fingerprint = spec_fingerprint(spec) if _registered(law_obj) else None
+    key = program_key(fingerprint, law_obj.name, law_obj.params) if fingerprint is not None else None
+    if key is not None and ("program", key) in _DERIVED:
+        known = _DERIVED[("program", key)]
+        if known.spec is spec:
+            return known if known.law is law_obj else Derivation(spec, law_obj, known.geometry, known.program, known.terms)
+        return Derivation(spec, law_obj, geometry(spec), known.program, known.terms)
     geom = geometry(spec)
-    if isinstance(path, str) and isinstance(law, str) and type(law_obj).__module__.startswith("acvf_design.laws."):
-        # a registered law of this package on path text: the key covers everything the program depends on
-        params = tuple(sorted((str(k), float(v)) for k, v in (path_params or {}).items()))
-        key = program_key(path, params, law_obj.name, law_obj.params)
-        program = cached_program(key, lambda: law_obj.program(geom))
-    else:
-        program = law_obj.program(geom)
+    # a registered law on a path known by content: the key covers everything the program depends on
+    program = cached_program(key, lambda: law_obj.program(geom)) if key is not None else law_obj.program(geom)
     clash = family & ({s.name for s, _ in program.steps} | {s.name for s in program.inputs})
     if clash:
         raise ParameterError(f"path parameter(s) {', '.join(sorted(clash))} are named like a term of the program; rename them")
-    return Derivation(spec, law_obj, geom, program, _terms_for(law_obj, geom, program))
+    derivation = Derivation(spec, law_obj, geom, program, _terms_for(law_obj, geom, program))
+    if key is not None:
+        _remember(("program", key), derivation)
+    return derivation
 
 
 __all__ = ["CHI_T_DOT", "E_DOT", "MU", "Derivation", "Term", "derive", "lyapunov_v1", "lyapunov_v1_rate"]

@@ -41,7 +41,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.geometry.base import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
-from acvf_design.laws.closest import clip, path_projection
+from acvf_design.laws.closest import clip, lazy_max, lazy_min, path_projection
 from acvf_design.program import Param
 
 PERIOD = Param("period", 10.0, "NPFG period T, s (k_p = 4πζ/T, e_b = V_g T ζ)", "PX4 NPFG_PERIOD default 10 s")
@@ -110,7 +110,7 @@ class NpfgLaw(Law):
             (p_gain, 4 * sp.pi * damping / period),
             (time_const, period * damping),
             (e_b, sp.Piecewise((S.v_g * time_const, S.v_g > 1), (time_const * (S.v_g**2 + 1) / 2, True))),
-            (e_bar, sp.Min(sp.Abs(e_t) / e_b, 1)),
+            (e_bar, lazy_min(sp.Abs(e_t) / e_b, 1)),
             (theta, sp.pi / 2 * (e_bar - 1) ** 2),
             (proximity, sp.sin(theta) ** 2),
             (b_x, sp.cos(theta) * (-sp.sign(e_t) * n_left[0]) + sp.sin(theta) * t[0]),
@@ -121,7 +121,7 @@ class NpfgLaw(Law):
             (wdt, _dot(w, t)),
             (feas, _feasibility(wcb, wdb, v_a, w_speed)),
             (feas_t, _feasibility(wct, wdt, v_a, w_speed)),
-            (air_dot_b, sp.sqrt(sp.Max(v_a**2 - wcb**2, 0))),
+            (air_dot_b, sp.sqrt(lazy_max(v_a**2 - wcb**2, 0))),
             (ref_x, air_dot_b * b_x - wcb * b_y),
             (ref_y, wcb * b_x + air_dot_b * b_y),
             (
@@ -134,10 +134,10 @@ class NpfgLaw(Law):
                     (p_gain * _cross((air_x, air_y), (ref_x, ref_y)) / v_a, True),
                 ),
             ),
-            (kappa_p, proj.curvature / sp.Max(1 - proj.curvature * e_t, sp.Abs(proj.curvature) * MIN_RADIUS)),
+            (kappa_p, proj.curvature / lazy_max(1 - proj.curvature * e_t, sp.Abs(proj.curvature) * MIN_RADIUS)),
             (
                 ff,
-                v_a * (1 + wdt / sp.Max(sp.sqrt(sp.Max(v_a**2 - wct**2, 0)), NPFG_EPSILON)) * kappa_p * sp.Max(S.v_g * _dot(c, t), 0),
+                v_a * (1 + wdt / lazy_max(sp.sqrt(lazy_max(v_a**2 - wct**2, 0)), NPFG_EPSILON)) * kappa_p * lazy_max(S.v_g * _dot(c, t), 0),
             ),
             (accel, lat + feas * feas_t * proximity * ff),
             (A_CMD, accel),

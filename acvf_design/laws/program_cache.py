@@ -1,10 +1,11 @@
-"""The derived program of a registered law on path text, kept on disk so a new process does not derive it again.
+"""The derived program of a registered law on a path, kept on disk so a new process does not derive it again.
 
-Deriving a law with a closest-point construction (``l1``, ``npfg``, ``carrot``) takes seconds of
-SymPy, and every worker process of a report or sweep derives the same laws on the same paths. The
-program is stored in ``cache_dir()/programs`` keyed by the path text, the path parameters, the law's
-name and defaults, the package version and a digest of every source file the derivation reads
-(``laws/``, ``geometry/``, ``paths/``, the program and symbol modules, the expression store) and the
+Deriving a law with a closest-point construction (``l1``, ``npfg``, ``carrot``) takes tenths of a second
+of SymPy, and every worker process of a report or sweep derives the same laws on the same paths. The
+program is stored in ``cache_dir()/programs`` keyed by the path's content (:func:`spec_fingerprint`: its
+text, expression, direction, error mode, family parameters and, on a curve, what was computed when it was
+parsed), the law's name and defaults, the package version and a digest of every source file the derivation
+reads (``laws/``, ``geometry/``, ``paths/``, the program and symbol modules, the expression store) and the
 SymPy version. An entry is used only when its checksum and key match and it rebuilds into a valid
 :class:`~acvf_design.program.Program`; anything else is derived again and rewritten.
 """
@@ -22,12 +23,14 @@ from typing import Any
 import sympy as sp
 
 from acvf_design.codegen import expr_store
+from acvf_design.errors import AcvfError
 from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.paths import DEFAULT_BOX, ExplicitPath, ImplicitCurve, ParametricCurve, PathSpec, trace_implicit, trace_parametric
 from acvf_design.program import Param, Program
 from acvf_design.version import __version__
 
 #: Version of the on-disk format.
-PROGRAM_CACHE_FORMAT = 1
+PROGRAM_CACHE_FORMAT = 2
 
 
 @lru_cache(maxsize=1)
@@ -45,16 +48,61 @@ def source_digest() -> str:
     return digest.hexdigest()
 
 
-def program_key(path_text: str, path_params: tuple[tuple[str, float], ...], law_name: str, law_params: tuple[Param, ...]) -> str:
-    """The cache key of the program of registered law ``law_name`` (with ``law_params``) on ``path_text``."""
+def spec_fingerprint(spec: PathSpec) -> str | None:
+    """Everything of ``spec`` that its geometry and a law's program depend on, as text; ``None`` where content cannot tell.
+
+    A curve carries what was computed when it was parsed: an implicit curve its trace (which decides the rotation
+    sense in the program's header) and its critical points (the guards), a parametric curve its trace (the
+    projection's samples and bounds). The critical-point report is written out in full (its fields are floats and
+    strings); a trace is accepted when it is the one parsing makes (``trace_implicit``/``trace_parametric`` of the
+    spec's own expression, memoised per process) or absent (the geometry then makes that same one), so it is
+    fixed by the expression. A spec of another class, or one carrying another trace, has no fingerprint: it is
+    derived every time.
+    """
+    try:
+        return _fingerprint(spec)
+    except (AcvfError, TypeError):  # a hand-made trace that parsing could not make (or an unhashable box)
+        return None
+
+
+def _fingerprint(spec: PathSpec) -> str | None:
+    kind = type(spec)
+    head = [kind.__name__, spec.text, str(int(spec.direction)), spec.error_mode]
+    if kind is ExplicitPath:
+        assert isinstance(spec, ExplicitPath)
+        body = [sp.srepr(spec.f), repr([(name, float(value).hex()) for name, value in spec.parameters])]
+    elif kind is ImplicitCurve:
+        assert isinstance(spec, ImplicitCurve)
+        box = spec.options.box if spec.options is not None else DEFAULT_BOX
+        if spec.trace is None:
+            traced = "default box"  # describe() traces over DEFAULT_BOX
+        elif spec.trace is trace_implicit(spec.phi, box):
+            traced = repr(tuple(float(v).hex() for v in box))
+        else:
+            return None
+        body = [sp.srepr(spec.phi), traced, repr(spec.critical)]
+    elif kind is ParametricCurve:
+        assert isinstance(spec, ParametricCurve)
+        if spec.trace is not None and spec.trace is not trace_parametric(*spec.curve, *spec.domain):
+            return None
+        body = [sp.srepr(sp.Tuple(*spec.curve)), repr([float(v).hex() for v in spec.domain]), str(bool(spec.closed))]
+    else:
+        return None
+    return "\0".join(head + body)
+
+
+def program_key(fingerprint: str, law_name: str, law_params: tuple[Param, ...]) -> str:
+    """The cache key of the program of registered law ``law_name`` (with ``law_params``) on the path of ``fingerprint``.
+
+    ``fingerprint`` is :func:`spec_fingerprint` of the path.
+    """
     parts = [
         str(PROGRAM_CACHE_FORMAT),
         __version__,
         sp.__version__,
         platform.python_version(),
         source_digest(),
-        path_text,
-        repr([(name, float(value).hex()) for name, value in path_params]),
+        fingerprint,
         law_name,
         repr([(p.name, float(p.default).hex(), p.description, p.source, p.constraint) for p in law_params]),
     ]
@@ -65,6 +113,24 @@ def _path(key: str) -> Path:
     return cache_dir() / "programs" / f"{key[:40]}.json"
 
 
+def _rebuilds_exactly(encoder: expr_store.Encoder, roots: list[int]) -> bool:
+    """Whether ``encoder``'s data decodes into trees that encode to the same data again (checked before storing).
+
+    The encoding records every node's class and arguments, each symbol's name and assumptions and each
+    number exactly, so equal data means the rebuilt trees are the stored ones, node for node: the check
+    of :func:`~acvf_design.codegen.expr_store.round_trips` without printing both trees with ``srepr``
+    (which orders the terms of every sum again, as long as deriving a closest-point law).
+    """
+    data = encoder.data()
+    try:
+        nodes = expr_store.decode(data)
+        again = expr_store.Encoder()
+        rebuilt = [again.add(nodes[i]) for i in roots]
+    except (expr_store.StoreError, IndexError):
+        return False
+    return rebuilt == roots and again.data() == data
+
+
 def _encode(program: Program, key: str) -> str | None:
     encoder = expr_store.Encoder()
     try:
@@ -72,8 +138,7 @@ def _encode(program: Program, key: str) -> str | None:
         steps = [[encoder.add(s), encoder.add(e)] for s, e in program.steps]
     except expr_store.StoreError:
         return None
-    exprs = [*program.inputs, *(item for step in program.steps for item in step)]
-    if not expr_store.round_trips(encoder, exprs, inputs + [i for pair in steps for i in pair]):
+    if not _rebuilds_exactly(encoder, inputs + [i for pair in steps for i in pair]):
         return None  # a class the store cannot rebuild exactly: kept in this process only
     data = {
         "key": key,
