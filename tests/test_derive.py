@@ -293,17 +293,25 @@ def test_spec_fingerprint_covers_content_and_refuses_foreign_traces():
 
 
 def test_the_store_check_agrees_with_the_srepr_round_trip():
-    """The cheap check before a program is stored (decode, encode again) gives the srepr check's verdict, both ways."""
+    """The cheap check before a tree is stored (decode, encode again) gives the srepr comparison's verdict, both ways."""
     from acvf_design.codegen import expr_store
-    from acvf_design.laws.program_cache import _rebuilds_exactly
+
+    def srepr_verdict(encoder, expr, root):
+        try:
+            nodes = expr_store.decode(encoder.data())
+        except expr_store.StoreError:
+            return False
+        return sp.srepr(nodes[root]) == sp.srepr(expr) and type(nodes[root]) is type(expr)
 
     x = S.x
     for expr, stored in [
         (sp.Min(x, 2 * x, evaluate=False), True),
         (sp.Piecewise((x, x > 0), (-x, True)), True),
+        (sp.sin(x) ** 2 + sp.Rational(3, 7) * sp.exp(-x) - sp.Symbol("w", positive=True), True),
         (sp.Function("f")(x) + 1, False),
     ]:
         encoder = expr_store.Encoder()
         roots = [encoder.add(expr)]
-        assert _rebuilds_exactly(encoder, roots) is stored
+        assert srepr_verdict(encoder, expr, roots[0]) is stored
+        assert expr_store.rebuilds_exactly(encoder, roots) is stored
         assert expr_store.round_trips(encoder, [expr], roots) is stored

@@ -113,24 +113,6 @@ def _path(key: str) -> Path:
     return cache_dir() / "programs" / f"{key[:40]}.json"
 
 
-def _rebuilds_exactly(encoder: expr_store.Encoder, roots: list[int]) -> bool:
-    """Whether ``encoder``'s data decodes into trees that encode to the same data again (checked before storing).
-
-    The encoding records every node's class and arguments, each symbol's name and assumptions and each
-    number exactly, so equal data means the rebuilt trees are the stored ones, node for node: the check
-    of :func:`~acvf_design.codegen.expr_store.round_trips` without printing both trees with ``srepr``
-    (which orders the terms of every sum again, as long as deriving a closest-point law).
-    """
-    data = encoder.data()
-    try:
-        nodes = expr_store.decode(data)
-        again = expr_store.Encoder()
-        rebuilt = [again.add(nodes[i]) for i in roots]
-    except (expr_store.StoreError, IndexError):
-        return False
-    return rebuilt == roots and again.data() == data
-
-
 def _encode(program: Program, key: str) -> str | None:
     encoder = expr_store.Encoder()
     try:
@@ -138,7 +120,7 @@ def _encode(program: Program, key: str) -> str | None:
         steps = [[encoder.add(s), encoder.add(e)] for s, e in program.steps]
     except expr_store.StoreError:
         return None
-    if not _rebuilds_exactly(encoder, inputs + [i for pair in steps for i in pair]):
+    if not expr_store.rebuilds_exactly(encoder, inputs + [i for pair in steps for i in pair]):
         return None  # a class the store cannot rebuild exactly: kept in this process only
     data = {
         "key": key,
