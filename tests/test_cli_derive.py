@@ -1,4 +1,12 @@
-"""``acvf derive`` as a user runs it: in a fresh process, with its files, its determinism and its refusals."""
+"""``acvf derive`` as a user runs it: its files, its determinism across processes and its refusals.
+
+The runs whose point is the process run as fresh ``acvf derive`` processes, concurrently, each with a
+cache folder of its own: the two hash seeds (byte-identical output needs two interpreters, each cold), and
+the hostile texts whose harm or noise would show only in a real process (a shell command run through
+``os.system``, a parser warning printed as a second line on stderr). Every other case runs in this
+process through ``cli.main``, the function the ``acvf`` script calls (the same parsing, messages and exit
+codes, without a ~1 s interpreter start each).
+"""
 
 from __future__ import annotations
 
@@ -13,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from acvf_design import __version__
+from acvf_design.commands.cli import main
 
 FILES = ("guidance.py", "guidance.c", "guidance.h", "derivation.md", "example_main.c", "test_runner.c", "test_vectors.csv", "Makefile", "README.md")
 
@@ -30,45 +39,55 @@ def _parallel(jobs: list[tuple[list[str], Path, Path, str]]) -> list[subprocess.
         return list(pool.map(lambda job: _run(*job), jobs))
 
 
+def _in_process(args: list[str], cwd: Path, cache: Path | None, capsys, monkeypatch) -> subprocess.CompletedProcess[str]:
+    """``acvf derive ARGS`` through ``cli.main`` in ``cwd`` (with ``cache`` as the cache folder when given): code and output."""
+    capsys.readouterr()
+    with monkeypatch.context() as patch:
+        patch.chdir(cwd)
+        patch.delenv("ACVF_DEBUG", raising=False)
+        if cache is not None:
+            patch.setenv("ACVF_CACHE_DIR", str(cache))
+        code = main(["derive", *args])
+    out = capsys.readouterr()
+    return subprocess.CompletedProcess(["acvf", "derive", *args], code, out.out, out.err)
+
+
 PAPER_PARABOLA = "0.008*x**2"
+
+#: Hostile texts run as their own process: their harm (a shell command) or their noise (a warning on stderr) is a process's.
+HOSTILE_IN_A_PROCESS = ("import", "warning-only")
+
+
+def _hostile_case(root: Path, index: int, name: str) -> dict:
+    """The folders of hostile case ``index``: alternately an existing --out (holding a file that must stay) and a new one."""
+    text = HOSTILE[name]
+    cwd = root / f"hostile-{name}"
+    cwd.mkdir()
+    existing = index % 2 == 0
+    out = cwd / ("existing" if existing else "new")
+    if existing:
+        out.mkdir()
+        (out / "keep.txt").write_text("untouched")
+    args = [text, "--out", str(out)] + (["--json"] if index % 3 == 0 else [])
+    return {"args": args, "cwd": cwd, "out": out, "existing": existing, "cache": root / f"cache-hostile-{name}"}
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
-    """Every ``acvf derive`` process of this module, run once and concurrently (each fresh process costs ~1 s of imports).
-
-    Hostile cases alternate between an existing --out folder (holding a file that must stay as it is) and a new one
-    (that must not appear); each runs in an empty folder of its own, with a cache folder of its own.
-    """
+    """The ``acvf derive`` processes of this module, run once and concurrently, each with a cache folder of its own."""
     root = tmp_path_factory.mktemp("cli")
-    (root / "a-file").write_text("")
     cases: dict[str, dict] = {
         "seed-1": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-1"), "--json"], "seed": "1"},
         "seed-4242": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-4242")], "seed": "4242"},
-        "minus": {"args": ["--out", str(root / "minus"), "--", "-0.008*x**2"]},
-        "family": {
-            "args": ["A*sin(w*x)", "--path-param", "A=10", "--path-params", "w=0.05", "--frame", "ned", "--precision", "float"]
-            + ["--prefix", "fam", "--bank-limit", "30", "--out", str(root / "family"), "--json"]
-        },
-        "family-unknown-name": {"args": ["A*sin(B*x)", "--path-param", "A=10", "--out", str(root / "never-family")]},
-        "family-bad-value": {"args": ["A*x", "--path-param", "A=ten"]},
-        "unknown-law": {"args": [PAPER_PARABOLA, "--law", "no-such-law", "--out", str(root / "never")]},
-        "out-is-a-file": {"args": [PAPER_PARABOLA, "--out", str(root / "a-file")]},
-        "out-below-a-file": {"args": [PAPER_PARABOLA, "--out", str(root / "a-file" / "below")]},
     }
-    for i, (name, text) in enumerate(HOSTILE.items()):
-        cwd = root / f"hostile-{name}"
-        cwd.mkdir()
-        existing = i % 2 == 0
-        out = cwd / ("existing" if existing else "new")
-        if existing:
-            out.mkdir()
-            (out / "keep.txt").write_text("untouched")
-        args = [text, "--out", str(out)] + (["--json"] if i % 3 == 0 else [])
-        cases[f"hostile-{name}"] = {"args": args, "cwd": cwd, "out": out, "existing": existing}
-    jobs = [(case["args"], case.get("cwd", root), root / f"cache-{name}", case.get("seed", "0")) for name, case in cases.items()]
-    for (name, case), run in zip(cases.items(), _parallel(jobs), strict=True):
-        case.update(run=run, cache=root / f"cache-{name}", root=root)
+    for i, name in enumerate(HOSTILE):
+        if name in HOSTILE_IN_A_PROCESS:
+            cases[f"hostile-{name}"] = _hostile_case(root, i, name)
+    for name, case in cases.items():
+        case.setdefault("cache", root / f"cache-{name}")
+    jobs = [(case["args"], case.get("cwd", root), case["cache"], case.get("seed", "0")) for case in cases.values()]
+    for case, run in zip(cases.values(), _parallel(jobs), strict=True):
+        case.update(run=run, root=root)
     return cases
 
 
@@ -103,12 +122,19 @@ def test_output_is_byte_identical_across_hash_seeds(runs: dict[str, dict]) -> No
         assert "do not edit" in head, name
 
 
-def test_a_path_family_in_ned_float_with_a_prefix(runs: dict[str, dict]) -> None:
+def test_a_path_family_in_ned_float_with_a_prefix(tmp_path: Path, capsys, monkeypatch) -> None:
+    family = ["A*sin(w*x)", "--path-param", "A=10", "--path-params", "w=0.05", "--frame", "ned", "--precision", "float"]
+    cases = {
+        "family": family + ["--prefix", "fam", "--bank-limit", "30", "--out", str(tmp_path / "family"), "--json"],
+        "family-unknown-name": ["A*sin(B*x)", "--path-param", "A=10", "--out", str(tmp_path / "never-family")],
+        "family-bad-value": ["A*x", "--path-param", "A=ten"],
+    }
+    runs = {name: {"run": _in_process(args, tmp_path, None, capsys, monkeypatch)} for name, args in cases.items()}
     run = runs["family"]["run"]
     assert run.returncode == 0, run.stderr
     payload = json.loads(run.stdout)
     assert payload["path_parameters"] == {"A": 10.0, "w": 0.05} and payload["frame"] == "ned" and payload["prefix"] == "fam"
-    out = runs["family"]["root"] / "family"
+    out = tmp_path / "family"
     header = (out / "fam_guidance.h").read_text()
     assert "#ifndef FAM_H" in header and "float k, eta, eps, alpha, A, w, bank_limit; } fam_params;" in header
     assert "unsigned fam_command(float north, float east, float course, float v_g, float v_a, float wind_n, float wind_e," in header
@@ -118,12 +144,13 @@ def test_a_path_family_in_ned_float_with_a_prefix(runs: dict[str, dict]) -> None
         bad = runs[name]["run"]
         assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and bad.stderr.startswith("acvf: error:"), bad.stderr
     assert "unknown name 'B'" in runs["family-unknown-name"]["run"].stderr
-    assert not (runs["family"]["root"] / "never-family").exists()
+    assert not (tmp_path / "never-family").exists()
 
 
-def test_a_path_starting_with_minus_goes_after_double_dash(runs: dict[str, dict]) -> None:
-    assert runs["minus"]["run"].returncode == 0, runs["minus"]["run"].stderr
-    assert "-0.008*x**2" in (runs["minus"]["root"] / "minus" / "guidance.py").read_text()
+def test_a_path_starting_with_minus_goes_after_double_dash(tmp_path: Path, capsys, monkeypatch) -> None:
+    run = _in_process(["--out", str(tmp_path / "minus"), "--", "-0.008*x**2"], tmp_path, None, capsys, monkeypatch)
+    assert run.returncode == 0, run.stderr
+    assert "-0.008*x**2" in (tmp_path / "minus" / "guidance.py").read_text()
 
 
 HOSTILE = {
@@ -144,8 +171,12 @@ HOSTILE = {
 
 
 @pytest.mark.parametrize("name", list(HOSTILE))
-def test_hostile_text_is_refused_cleanly(name: str, runs: dict[str, dict]) -> None:
-    case = runs[f"hostile-{name}"]
+def test_hostile_text_is_refused_cleanly(name: str, runs: dict[str, dict], tmp_path: Path, capsys, monkeypatch) -> None:
+    if name in HOSTILE_IN_A_PROCESS:
+        case = runs[f"hostile-{name}"]
+    else:
+        case = _hostile_case(tmp_path, list(HOSTILE).index(name), name)
+        case["run"] = _in_process(case["args"], case["cwd"], case["cache"], capsys, monkeypatch)
     run = case["run"]
     assert run.returncode == 2, (run.returncode, run.stderr)
     lines = run.stderr.splitlines()
@@ -161,11 +192,18 @@ def test_hostile_text_is_refused_cleanly(name: str, runs: dict[str, dict]) -> No
     assert not case["cache"].exists() or not any(case["cache"].iterdir())
 
 
-def test_unknown_law_and_bad_out_are_one_line_errors(runs: dict[str, dict]) -> None:
-    for name in ("unknown-law", "out-is-a-file", "out-below-a-file"):
+def test_unknown_law_and_bad_out_are_one_line_errors(tmp_path: Path, capsys, monkeypatch) -> None:
+    root = tmp_path
+    (root / "a-file").write_text("")
+    cases = {
+        "unknown-law": [PAPER_PARABOLA, "--law", "no-such-law", "--out", str(root / "never")],
+        "out-is-a-file": [PAPER_PARABOLA, "--out", str(root / "a-file")],
+        "out-below-a-file": [PAPER_PARABOLA, "--out", str(root / "a-file" / "below")],
+    }
+    runs = {name: {"run": _in_process(args, root, None, capsys, monkeypatch)} for name, args in cases.items()}
+    for name in cases:
         run = runs[name]["run"]
         assert run.returncode == 2 and len(run.stderr.splitlines()) == 1 and "Traceback" not in run.stderr, (name, run.stderr)
-    root = runs["unknown-law"]["root"]
     assert "known laws" in runs["unknown-law"]["run"].stderr and not (root / "never").exists()
     assert "not a folder" in runs["out-is-a-file"]["run"].stderr and (root / "a-file").read_text() == ""
     assert "cannot write" in runs["out-below-a-file"]["run"].stderr

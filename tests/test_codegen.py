@@ -6,7 +6,9 @@ assignment substituted) evaluated in 30-digit arithmetic at the exact binary val
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import io
 import json
 import math
 import os
@@ -392,14 +394,19 @@ print(json.dumps(out))
 
 
 def test_generation_is_byte_identical_across_processes(tmp_path: Path) -> None:
-    """Generated text does not depend on set or dict order: two processes with different hash seeds print the same bytes."""
-    outputs = []
-    for seed in ("0", "4242"):
-        env = {**os.environ, "PYTHONHASHSEED": seed, "ACVF_CACHE_DIR": str(tmp_path / f"cache{seed}")}
-        run = subprocess.run([sys.executable, "-c", GENERATE], capture_output=True, env=env, timeout=300, cwd=tmp_path)
-        assert run.returncode == 0, run.stderr.decode()
-        outputs.append(run.stdout)
-    first, second = (json.loads(out) for out in outputs)
+    """Generated text does not depend on set or dict order: a fresh process under another hash seed prints the same bytes.
+
+    The other process starts from an empty cache folder (everything generated there under its own seed); this one
+    prints the same texts under its own hash seed (random unless ``PYTHONHASHSEED`` is set, and never the other's).
+    """
+    seed = "4242" if os.environ.get("PYTHONHASHSEED") != "4242" else "0"
+    env = {**os.environ, "PYTHONHASHSEED": seed, "ACVF_CACHE_DIR": str(tmp_path / f"cache{seed}")}
+    run = subprocess.run([sys.executable, "-c", GENERATE], capture_output=True, env=env, timeout=300, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr.decode()
+    here = io.StringIO()
+    with contextlib.redirect_stdout(here):
+        exec(compile(GENERATE, "GENERATE", "exec"), {})
+    first, second = json.loads(here.getvalue()), json.loads(run.stdout)
     assert len(first) == 34 and all(first.values())  # 9 files per path now (the folder that builds)
     differ = [name for name in first if first[name] != second.get(name)]
-    assert differ == [] and outputs[0] == outputs[1], differ
+    assert differ == [] and here.getvalue().encode() == run.stdout, differ

@@ -1,4 +1,4 @@
-"""Scenarios as data, the comparison, and ``acvf compare`` / ``acvf simulate`` on good and bad input (subprocesses)."""
+"""Scenarios as data, the comparison, and ``acvf compare`` / ``acvf simulate`` on good and bad input (a few in subprocesses)."""
 
 import json
 import math
@@ -126,9 +126,8 @@ def test_a_law_that_cannot_fly_a_scenario_gives_an_error_row(tmp_path):
     assert json.loads(json.dumps(result.to_dict(), allow_nan=False))["rows"][1]["settling_time_s"] is None
 
 
-def test_acvf_compare_table1_json_gives_a_row_for_every_law(tmp_path):
-    plot = tmp_path / "compare.png"
-    done = acvf("compare", "--scenario", "table1", "--json", "--workers", "2", "--plot", str(plot))
+def test_acvf_compare_table1_json_gives_a_row_for_every_law():
+    done = acvf("compare", "--scenario", "table1", "--json", "--workers", "2")
     assert done.returncode == 0, done.stderr
     payload = json.loads(done.stdout)
     rows = {row["law"]: row for row in payload["rows"]}
@@ -140,22 +139,32 @@ def test_acvf_compare_table1_json_gives_a_row_for_every_law(tmp_path):
     assert abs(rows["proposed"]["control_effort"] - 342.5) <= 0.01 * 342.5
     assert rows["nelson"]["published"] == {"settling_time_s": 4.11, "control_effort": 1560.8}
     assert rows["arcsine"]["reconstruction"] is True
-    assert plot.stat().st_size > 10_000
 
 
-#: One case of each kind of bad input the issue lists, each run as its own ``acvf`` process.
+def test_acvf_compare_plot_draws_every_law(tmp_path, capsys):
+    """``--plot`` keeps every law's run for the figure (the rows of those runs equal the kernel's: see below); a short horizon."""
+    from acvf_design.commands.cli import main
+
+    plot = tmp_path / "compare.png"
+    assert main(["compare", "--scenario", "table1", "--duration", "2", "--json", "--plot", str(plot)]) == 0, capsys.readouterr().err
+    rows = {row["law"]: row for row in json.loads(capsys.readouterr().out)["rows"]}
+    assert set(rows) == set(law_names()) and all(row["error"] is None for row in rows.values())
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 10_000
+
+
+#: Bad input run as its own ``acvf`` process, one case per command (what a shell sees: the exit status, stderr).
 BAD_INPUT = [
     (("simulate", "--wind", "10,30", "--duration", "1"), "at or above the airspeed"),
-    (("simulate", "--path", "log(x)", "--start=-100,-20,90", "--duration", "1"), "undefined"),
-    (("simulate", "--k", "0", "--duration", "1"), "k must be positive"),
-    (("simulate", "--duration", "0"), "duration must be positive"),
-    (("simulate", "--dt", "0", "--duration", "1"), "step must be positive"),
-    (("simulate", "--law", "nope"), "unknown law 'nope'"),
     (("compare", "--scenario", "nope"), "unknown scenario 'nope'"),
 ]
 
 #: More of the same, run in this process through ``acvf_design.commands.cli.main`` (same code path, no start-up cost).
 MORE_BAD_INPUT = [
+    (("simulate", "--path", "log(x)", "--start=-100,-20,90", "--duration", "1"), "undefined"),
+    (("simulate", "--k", "0", "--duration", "1"), "k must be positive"),
+    (("simulate", "--duration", "0"), "duration must be positive"),
+    (("simulate", "--dt", "0", "--duration", "1"), "step must be positive"),
+    (("simulate", "--law", "nope"), "unknown law 'nope'"),
     (("simulate", "--wind", "12,0", "--duration", "1"), "at or above the airspeed"),
     (("simulate", "--eta", "-1", "--duration", "1"), "eta must be positive"),
     (("simulate", "--law", "npfg", "--param", "period=0", "--duration", "1"), "period must be positive"),

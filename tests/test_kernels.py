@@ -108,17 +108,18 @@ def test_compiled_and_numpy_batches_equal_the_scalar_rk4_step_path(a_max):
 
 def test_acceleration_limit_matches_numpy():
     model = Model.from_degrees(10.0, 5.0, 30.0, a_max=3.0)
-    ref = simulate_batch("0.008*x**2", "proposed", starts(8, 3), model, duration=4.0, backend="numpy")
-    out = simulate_batch("0.008*x**2", "proposed", starts(8, 3), model, duration=4.0, backend="compiled")
+    ref = simulate_batch("0.008*x**2", "proposed", starts(8, 3), model, duration=2.0, backend="numpy")
+    out = simulate_batch("0.008*x**2", "proposed", starts(8, 3), model, duration=2.0, backend="compiled")
     assert max(m.peak_accel for m in ref.metrics) == pytest.approx(3.0)  # the limit is active
     assert worst_difference(out, ref) <= TOL
 
 
 def test_failures_are_reported_as_on_numpy():
-    # y = sqrt(x + 120) is undefined for x < -120: the second case, 2 m away and flying there (chi = 180 deg), fails.
+    # y = sqrt(x + 120) is undefined for x < -120: the second case, 2 m away and flying there (chi = 180 deg), fails
+    # (at t = 0.37 s); the first flies on to the end.
     s = np.array([[-100.0, 3.0, 0.0], [-118.0, 3.0, math.pi]])
-    ref = simulate_batch("sqrt(x + 120)", "proposed", s, MODEL, duration=3.0, backend="numpy")
-    out = simulate_batch("sqrt(x + 120)", "proposed", s, MODEL, duration=3.0, backend="compiled")
+    ref = simulate_batch("sqrt(x + 120)", "proposed", s, MODEL, duration=1.0, backend="numpy")
+    out = simulate_batch("sqrt(x + 120)", "proposed", s, MODEL, duration=1.0, backend="compiled")
     assert ref.failures[0] is None and ref.failures[1] is not None
     assert out.failures == ref.failures
     assert out.metrics[1] is None and out.metrics[0] is not None

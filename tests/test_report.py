@@ -110,12 +110,16 @@ def paper_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def user_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
-    """A quick report on a user's parabola through the command line (in this process), with its --json answer."""
+    """A quick report on a user's parabola through the command line (in this process), with its --json answer.
+
+    Its sections run one after another in this process (``--jobs 1``), reusing what the paper's report derived; the
+    report for a user's curve below runs them in worker processes, as ``acvf report`` does by default.
+    """
     out = tmp_path_factory.mktemp("user") / "mine"
     stdout = io.StringIO()
     with contextlib.redirect_stdout(stdout):
         status = cli.main(
-            ["report", "--quick", "--path", "0.004*x**2", "--start=-60,-30,60", "--wind", "4,90", "--out", str(out), "--json"]
+            ["report", "--quick", "--path", "0.004*x**2", "--start=-60,-30,60", "--wind", "4,90", "--out", str(out), "--json", "--jobs", "1"]
         )
     assert status == 0
     return out, json.loads(stdout.getvalue())
@@ -259,6 +263,7 @@ BAD = [
 
 @pytest.mark.slow
 def test_a_report_for_a_user_curve_flown_clockwise(tmp_path):
+    """The one real report built with the command's default --jobs (its sections in worker processes, as a user's run)."""
     out = tmp_path / "circle"
     args = ["report", "--quick", "--path", "implicit: x**2 + y**2 - 2500", "--direction", "cw", "--start=90,40,180", "--out", str(out)]
     assert cli.main(args) == 0

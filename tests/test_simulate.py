@@ -52,8 +52,10 @@ def test_halving_the_step_changes_settling_by_under_1ms_and_effort_by_under_0p1_
 
 @pytest.mark.parametrize("law", ["proposed", "nelson", "gvf", "lqr", "npfg"])
 def test_fixed_step_agrees_with_the_adaptive_reference(law, derivations):
-    fixed = simulate(derivations[law], start=START, model=MODEL, duration=15.0)
-    ref = simulate_reference(derivations[law], start=START, model=MODEL, duration=15.0, rtol=1e-10, atol=1e-10)
+    # 10 s: every one of these laws has settled by then (NPFG, the slowest, at 9.25 s), so the runs are compared
+    # through the approach, the settling and the tracking after it (Table I's 15 s matter for its effort only).
+    fixed = simulate(derivations[law], start=START, model=MODEL, duration=10.0)
+    ref = simulate_reference(derivations[law], start=START, model=MODEL, duration=10.0, rtol=1e-10, atol=1e-10)
     assert ref.metrics.settled and fixed.metrics.settled
     assert abs(fixed.metrics.settling_time_s - ref.metrics.settling_time_s) < 1e-5
     assert fixed.metrics.control_effort == pytest.approx(ref.metrics.control_effort, rel=1e-6)
@@ -273,7 +275,7 @@ def test_result_is_a_dataclass_with_a_short_repr_and_no_magic_attributes(derivat
         result.x  # noqa: B018 -- histories are result.history["x"]
     copy = pickle.loads(pickle.dumps(result))  # results travel back from worker processes
     assert copy.spec is None and copy.metrics == result.metrics and np.array_equal(copy.history["x"], result.history["x"])
-    batch = simulate_batch(derivations["proposed"], starts=[START, (-80.0, 15.0, 0.0)], model=MODEL, duration=5.0, backend="numpy")
+    batch = simulate_batch(derivations["proposed"], starts=[START, (-80.0, 15.0, 0.0)], model=MODEL, duration=5.0)
     assert isinstance(batch, BatchResult) and "2 cases" in repr(batch) and len(repr(batch).splitlines()) == 1
     payload = json.loads(json.dumps(batch.to_dict(), allow_nan=False))
     assert payload["cases"] == 2 and payload["metrics"][0]["settling_time_s"] == pytest.approx(result.metrics.settling_time_s, abs=1e-9)

@@ -134,10 +134,19 @@ def test_a_study_script_runs_from_the_command_line(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "fig4_polynomial.png").is_file() and (tmp_path / "fig4_polynomial.json").is_file()
-    bad = subprocess.run(
-        [sys.executable, str(ROOT / "studies" / "table1.py"), "--out", str(tmp_path), "--duration", "0"], capture_output=True, text=True
-    )
-    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "duration must be positive" in bad.stderr
+
+
+def test_a_study_script_refuses_bad_input_with_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
+    """The script run as ``__main__`` in this process (the process start is the test above): its exit status and stderr."""
+    import runpy
+
+    script = ROOT / "studies" / "table1.py"
+    monkeypatch.setattr(sys, "argv", [str(script), "--out", str(tmp_path / "never"), "--duration", "0"])
+    with pytest.raises(SystemExit) as stop:
+        runpy.run_path(str(script), run_name="__main__")
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and err.strip().count("\n") == 0 and "duration must be positive" in err
+    assert not (tmp_path / "never").exists()
 
 
 def test_sensitivity_findings_are_computed_from_the_rows():
