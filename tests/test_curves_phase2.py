@@ -353,14 +353,14 @@ def test_curve_checks_gives_bounds_below_the_law_verdicts_and_a_figure():
 def test_curve_table_with_a_coarse_recording_keeps_the_metrics_and_states_of_the_fine_run():
     from acvf_design.studies.curve_table import CURVES, general_curves_table
 
-    cases = (CURVES[0], CURVES[3])  # an implicit curve (on the kernel) and the parametric figure-eight (stateful: every step)
+    cases = (CURVES[0], CURVES[3])  # an implicit curve and the parametric figure-eight (its law carries a state), both on the kernel
     fine = general_curves_table(cases, directions=("ccw",), duration=4.0, figure=False, progress=False)
     coarse = general_curves_table(cases, directions=("ccw",), duration=4.0, figure=False, progress=False, history_dt=0.01)
     for a, b in zip(fine.rows, coarse.rows, strict=True):
         for key in ("settled", "settling_time_s", "control_effort", "peak_accel", "final_error_m"):
             assert (b[key] is None and a[key] is None) or b[key] == pytest.approx(a[key], rel=1e-9, abs=1e-9), key
         assert b["flags"] == a["flags"]
-    assert [r["flags_dt_s"] for r in coarse.rows] == [0.01, 1e-3] and all(r["metrics_dt_s"] == 1e-3 for r in coarse.rows)
+    assert [r["flags_dt_s"] for r in coarse.rows] == [0.01, 0.01] and all(r["metrics_dt_s"] == 1e-3 for r in coarse.rows)
     assert [r["flags_dt_s"] for r in fine.rows] == [1e-3, 1e-3]
     run, full = coarse.runs[0], fine.runs[0]
     assert run.dt == 1e-3 and coarse.metrics_of(run.label) is coarse.metrics[0] is run.metrics

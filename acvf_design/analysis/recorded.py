@@ -10,10 +10,12 @@ a few milliseconds but keeps only the final state and the online metrics. Here:
   ``record_at``), and the recorded terms (e, χ_c, a_u, ...)
   are evaluated at those states by one vectorised RK4 step of :class:`~acvf_design.sim.loop.ClosedLoop`
   over all samples at once: the same values the scalar run records at those samples (a_u and χ̇ as the
-  step's RK4 averages, the last sample's at the state itself).
+  step's RK4 averages, the last sample's at the state itself). A stateful law (a parametric curve's) is
+  evaluated there from the closest-point parameter ``w`` the kernel carried to that sample (its fifth
+  recorded column), as the scalar run's warm start.
 
 Either falls back to the scalar simulator where the kernel cannot fly the run exactly as it would: no
-compiler, a law or model the kernel does not run (stateful curve programs, a roll lag), a path with
+compiler, a law or model the kernel does not run (a roll lag), a path with
 regions the run could reach where it is undefined, or a run that fails (the scalar run then raises the
 one-line error it always raised).
 """
@@ -65,7 +67,7 @@ class _Setup:
     ) -> _Setup | None:
         x0, y0, chi0 = check_start(derivation, start)
         try:
-            check_supported(derivation)
+            check_supported(derivation, allow_state=True)
             loop = ClosedLoop(derivation, model, dict(params))
             check_model_supported(loop)
             if reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration_s):
@@ -74,13 +76,17 @@ class _Setup:
         except (Unsupported, CompilerUnavailable):
             return None
 
-    def record(self, steps: np.ndarray, n_steps: int, dt: float) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(states (m, 3), effort (m,))`` at step indices ``steps`` of one kernel run; ``None`` if it failed."""
+    def record(self, steps: np.ndarray, n_steps: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
+        """``(states (m, 3), effort (m,), w (m,) or None)`` at step indices ``steps`` of one kernel run; ``None`` if it failed.
+
+        ``w`` is a stateful law's carried parameter at each sample (``None`` for a pure function of the state).
+        """
         out = self.kernel.run(np.array([self.start]), self.values, n_steps, dt, threads=1, record_at=steps)
         if out["alive"][0] == 0.0 or out.recorded is None:
             return None
         rec = out.recorded[:, 0, :]
-        return rec[:, :3].copy(), rec[:, 3].copy()
+        w = rec[:, 4].copy() if rec.shape[1] > 4 else None
+        return rec[:, :3].copy(), rec[:, 3].copy(), w
 
     def metrics(self, n_steps: int, dt: float) -> Metrics | None:
         batch = simulate_batch(
@@ -166,25 +172,41 @@ def _history(setup: _Setup, steps: np.ndarray, n_steps: int, dt: float) -> dict[
     recorded = setup.record(steps, n_steps, dt)
     if recorded is None:
         return None
-    states, effort = recorded
-    return recorded_terms(setup.loop, states, effort, steps, dt, last_is_final=True)
+    states, effort, w = recorded
+    return recorded_terms(setup.loop, states, effort, steps, dt, last_is_final=True, w=w)
 
 
 def recorded_terms(
-    loop: ClosedLoop, states: np.ndarray, effort: np.ndarray, steps: np.ndarray, dt: float, last_is_final: bool
+    loop: ClosedLoop,
+    states: np.ndarray,
+    effort: np.ndarray,
+    steps: np.ndarray,
+    dt: float,
+    last_is_final: bool,
+    w: np.ndarray | None = None,
 ) -> dict[str, np.ndarray] | None:
-    """The history of the scalar run at ``states`` (``(m, 3)``, at step indices ``steps``), every key it records."""
+    """The history of the scalar run at ``states`` (``(m, 3)``, at step indices ``steps``), every key it records.
+
+    A stateful law needs ``w`` (``(m,)``): the carried ``w_prev`` at each of those samples (the kernel's
+    recorded fifth column).
+    """
     m = states.shape[0]
     x, y, chi = states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
     n_stepped = m - 1 if last_is_final else m
     vec = ClosedLoop(loop.derivation, loop.model, loop.params)
+    if vec.stateful and (w is None or np.shape(w) != (m,)):
+        raise ValueError(f"a stateful law's recorded terms need its carried w at each of the {m} samples")
     columns: dict[str, np.ndarray] = {}
     keys = HISTORY_KEYS + vec.flag_keys
     parts = []
     if n_stepped:
+        if vec.stateful:
+            vec.w_prev = np.array(w[:n_stepped], dtype=float)
         _, terms = vec.step((x[:n_stepped], y[:n_stepped], chi[:n_stepped], effort[:n_stepped]), dt)
         parts.append((terms, n_stepped))
     if last_is_final:
+        if vec.stateful:
+            vec.w_prev = np.array(w[-1:], dtype=float)
         _, terms = vec.rhs(x[-1:], y[-1:], chi[-1:])
         parts.append((terms, 1))
     for key in keys:

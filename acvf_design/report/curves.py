@@ -39,15 +39,16 @@ def build(ctx: Context, sec: Section) -> None:
         "Implicit curves use the normalised error e = s·φ/|∇φ| (first-order distance), the figure-eight the signed distance "
         "to the closest point; settling = |e| ≤ 0.2 m from then on, over {} s, v_a = 10 m/s, wind 5 m/s toward 30°, "
         "k = 0.12, η = 1, ε = 1, RK4 at 1 ms. The prototype's values (docs/curves.md, Table A) measured settling on the true "
-        "distance: a sanity range, not a target. Each run is flown once. Runs whose law is a pure function of "
-        "the state ({}) fly on the compiled kernel (the single-run simulator's metrics and states to ~1e-12); their "
-        "trajectories, flags and the warm starts below are read from that run's states every {} s. The others ({}; a "
-        "parametric curve's law carries its closest-point parameter from step to step) record every step.",
+        "distance: a sanity range, not a target. Each run is flown once, on the compiled kernel where it can be (the "
+        "single-run simulator's metrics and states to ~1e-12; the figure-eight's closest-point parameter, carried from step "
+        "to step, is a state of the kernel). For {}, the trajectories, flags and warm starts below are read from the "
+        "run's states every {} s.",
         sec.cell(["duration_s"], "g4"),
         sec.cell(["recorded_coarse"], "text"),
         sec.cell(["recorded_dt_s"], "g3"),
-        sec.cell(["recorded_every_step"], "text"),
     )
+    if sec.value(["recorded_every_step"]) != "none":
+        sec.p("Recorded at every step (the single-run simulator): {}.", sec.cell(["recorded_every_step"], "text"))
     table = Table(
         [
             "curve",

@@ -6,6 +6,10 @@ an array of cases, split across threads (ctypes releases the GIL). :func:`compil
 :class:`~acvf_design.sim.results.BatchResult`, the same numbers as the NumPy path to rounding (1e-12).
 The kernel prints its own RK4 stages (the template's), tested equal to
 :func:`~acvf_design.sim.integrators.rk4_step` through the scalar simulator.
+
+A stateful law (a parametric curve's closest-point parameter ``w``) keeps ``w`` per case: seeded as the
+simulator seeds it (:func:`~acvf_design.geometry.parametric.closest_parameter` at the start) and carried
+after each sample's first stage, as :meth:`~acvf_design.sim.loop.ClosedLoop.step` does.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from acvf_design.codegen.c_kernel.compiler import (
     warn_fallback,
 )
 from acvf_design.codegen.c_kernel.library import check_backend
-from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS, BLOCK, batch_source
+from acvf_design.codegen.c_kernel.source import BLOCK, STATE_ARRAY, batch_arrays, batch_source
 from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.closed_loop import (
@@ -52,10 +56,11 @@ _ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes
 
 @dataclass
 class BatchState:
-    """Arrays of a batched run (one entry per case), named as :data:`~acvf_design.codegen.c_kernel.source.BATCH_ARRAYS`."""
+    """Arrays of a batched run (one entry per case), named as :func:`~acvf_design.codegen.c_kernel.source.batch_arrays`."""
 
     arrays: dict[str, np.ndarray]
-    #: With ``record_at``: ``(len(record_at), n, 4)`` of ``x, y, chi, J`` at those steps (else ``None``).
+    #: With ``record_at``: ``(len(record_at), n, 4)`` of ``x, y, chi, J`` at those steps (else ``None``); a stateful
+    #: kernel adds a fifth column, the carried ``w`` there (the ``w_prev`` of that step's first stage).
     recorded: np.ndarray | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -102,7 +107,9 @@ class BatchKernel:
         if variant not in ("simd", "scalar"):
             raise ValueError(f"variant must be 'simd' or 'scalar', got {variant!r}")
         self.derivation = derivation
-        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited, bank_limited)
+        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited, bank_limited, allow_state=True)
+        #: The kernel's arrays in pointer order (a stateful law adds ``w``).
+        self.arrays = batch_arrays(self.closed_loop.stateful)
         self.variant = variant
         tc = toolchain()
         simd = variant == "simd"
@@ -115,7 +122,7 @@ class BatchKernel:
         self._fn.argtypes = _ARGTYPES
         self._fn.restype = None
         layout = self.library.acvf_layout()
-        expected = len(self.closed_loop.program.params) * 1000 + len(BATCH_ARRAYS)
+        expected = len(self.closed_loop.program.params) * 1000 + len(self.arrays)
         if layout != expected:
             raise RuntimeError(f"kernel layout {layout} does not match {expected}")
 
@@ -135,6 +142,7 @@ class BatchKernel:
         progress: Callable[[int, int], None] | None = None,
         slices: int | None = None,
         record_at: np.ndarray | None = None,
+        w0: np.ndarray | None = None,
     ) -> BatchState:
         """Fly every case of ``starts`` (``(n, 3)`` of ``x, y, chi``) for ``n_steps`` RK4 steps of ``dt``.
 
@@ -142,14 +150,23 @@ class BatchKernel:
         ``progress(i, n_steps)`` is called between time slices (``slices`` of them, default 1, or 100
         with a progress callback). ``record_at`` (sorted step indices in ``[0, n_steps]``) keeps the
         state ``x, y, chi, J`` at those steps in :attr:`BatchState.recorded`: the kernel stops there and
-        goes on, so the run and its metrics are the same as without it.
+        goes on, so the run and its metrics are the same as without it. A stateful law starts from ``w0``
+        (per case; default the simulator's seed, :func:`~acvf_design.geometry.parametric.closest_parameter`
+        at the start) and records ``w`` as a fifth column.
         """
         starts = np.asarray(starts, dtype=float)
         n = starts.shape[0]
-        arrays = {name: np.zeros(n) for name in BATCH_ARRAYS}
+        names = self.arrays
+        arrays = {name: np.zeros(n) for name in names}
         arrays["x"][:] = starts[:, 0]
         arrays["y"][:] = starts[:, 1]
         arrays["chi"][:] = starts[:, 2]
+        if self.closed_loop.stateful:
+            if w0 is None:
+                from acvf_design.geometry.parametric import closest_parameter
+
+                w0 = closest_parameter(self.derivation.spec, starts[:, 0], starts[:, 1])
+            arrays[STATE_ARRAY][:] = np.broadcast_to(np.asarray(w0, dtype=float), (n,))
         arrays["alive"][:] = 1.0
         arrays["settle"][:] = np.nan
         for name in ("fail_t", "fail_x", "fail_y"):
@@ -158,7 +175,7 @@ class BatchKernel:
         if missing:
             raise ValueError(f"missing kernel parameters {sorted(missing)}")
         per_case = [np.ascontiguousarray(np.broadcast_to(np.asarray(params[name], dtype=float), (n,))) for name in self.param_names]
-        a_ptr = (ctypes.c_void_p * len(BATCH_ARRAYS))(*[arrays[name].ctypes.data for name in BATCH_ARRAYS])
+        a_ptr = (ctypes.c_void_p * len(names))(*[arrays[name].ctypes.data for name in names])
         p_ptr = (ctypes.c_void_p * len(per_case))(*[arr.ctypes.data for arr in per_case])
         threads = min(threads or default_threads(), max(1, math.ceil(n / BLOCK)))
         if slices is None:
@@ -171,9 +188,9 @@ class BatchKernel:
             if marks.size and (marks[0] < 0 or marks[-1] > n_steps or np.any(np.diff(marks) <= 0)):
                 raise ValueError("record_at must be increasing step indices in [0, n_steps]")
             bounds = np.union1d(bounds, marks)
-            recorded = np.empty((marks.size, n, 4))
+            state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ())
+            recorded = np.empty((marks.size, n, len(state_names)))
             slot = {int(step): k for k, step in enumerate(marks)}
-            state_names = ("x", "y", "chi", "J")
         # Case chunks: a few per thread (whole blocks), taken in turn so a busy core does not hold the rest back.
         blocks = math.ceil(n / BLOCK)
         pieces = min(blocks, threads * 4) if threads > 1 else 1
@@ -265,7 +282,8 @@ def run_batch(
     Parameters
     ----------
     derivation
-        The derived law (checked with :func:`~acvf_design.sim.closed_loop.check_supported`).
+        The derived law (checked with :func:`~acvf_design.sim.closed_loop.check_supported`; a stateful law
+        starts from ``loop.w_prev`` where the loop carries one, else from the simulator's seed).
     loop
         The simulator's :class:`~acvf_design.sim.loop.ClosedLoop`: its checked parameters, per-case wind
         ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max`` and ``bank_limit`` (a roll lag is
@@ -288,7 +306,8 @@ def run_batch(
         values[A_MAX.name] = a_max
     if bank_limit is not None:
         values[BANK_LIMIT.name] = bank_limit
-    state = kernel.run(starts, values, n_steps, dt, SETTLING_BAND, progress=progress)
+    w0 = loop.w_prev if loop.stateful else None
+    state = kernel.run(starts, values, n_steps, dt, SETTLING_BAND, progress=progress, w0=w0)
     return batch_result(derivation, state, n_steps, dt)
 
 
@@ -330,8 +349,8 @@ def compiled_batch(
 ) -> BatchResult | None:
     """:func:`run_batch` if ``backend`` allows it and the kernel can run this law; else ``None`` (use NumPy).
 
-    ``"auto"``: the compiled kernel where there is a compiler, the law is a pure function of the
-    state (a stateful parametric-curve program stays on NumPy) and the run pays for a build: the
+    ``"auto"``: the compiled kernel where there is a compiler, the kernel runs the law (a pure function of
+    the state, or a parametric curve's law, whose closest-point parameter the kernel carries) and the run pays for a build: the
     kernel is already built in this process, or NumPy would take longer than a first build
     (:func:`numpy_seconds_estimate` >= :data:`AUTO_MIN_NUMPY_SECONDS`); without a compiler a
     one-line warning says NumPy is used. ``"compiled"``: the kernel or an error saying why not.
@@ -340,7 +359,7 @@ def compiled_batch(
     if backend == "numpy":
         return None
     try:
-        check_supported(derivation)
+        check_supported(derivation, allow_state=True)
         check_model_supported(loop)
         if backend == "auto":
             key = _kernel_key(derivation, loop.model.a_max is not None, loop.model.bank_limit is not None)

@@ -11,6 +11,10 @@ serves any batch. Outputs: ``x_dot, y_dot, chi_dot, j_dot`` (``j_dot = a_u²``, 
 the terms the metrics need: ``e``, ``a_u``, ``phi`` (the bank of the turn flown, atan(v_g χ̇ / (g cos(χ − ψ))))
 and ``bank_sat`` (1 where the commanded bank is beyond the limit). A roll lag
 (the bank as a state) is not in the kernels: :class:`Unsupported` sends those runs to NumPy.
+
+A *stateful* law (a parametric curve's, which carries its closest-point parameter from call to call)
+takes one more input, ``w_prev``, and the closed loop one more output, ``w_star`` (:data:`STATE_OUTPUT`): the
+kernel keeps ``w`` per case and carries it as :meth:`acvf_design.sim.loop.ClosedLoop.step` does.
 """
 
 from __future__ import annotations
@@ -28,6 +32,9 @@ from acvf_design.sim.model import bank_command, bank_saturated, course_rate, cra
 RATE_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot")
 #: Terms the online metrics need.
 METRIC_OUTPUTS = ("e", "a_u", "phi", "bank_sat")
+#: Input and output of a stateful law's caller-owned state (the closest-point parameter of a parametric curve).
+STATE_INPUT = "w_prev"
+STATE_OUTPUT = "w_star"
 
 # Model values as per-case parameters, named apart from any law parameter (NPFG's wind estimate is w_x, w_y).
 WIND_X = Param("model_w_x", 0.0, "true wind component along +x, m/s", "model eq. (2)", "real")
@@ -70,27 +77,42 @@ class ClosedLoopProgram:
         Whether the lateral acceleration is clipped (``a_max`` is then a parameter after the wind and airspeed).
     bank_limited
         Whether the bank is limited (``model_bank_limit`` is then the last parameter).
+    stateful
+        Whether the law carries a caller-owned state: the program then takes ``w_prev`` after ``chi`` and
+        returns ``w_star`` last.
     """
 
     program: Program
     law_params: tuple[str, ...]
     limited: bool
     bank_limited: bool = False
+    stateful: bool = False
 
 
 class Unsupported(ValueError):
     """A program the compiled kernels cannot run (the NumPy path runs it)."""
 
 
-def check_supported(derivation: Derivation) -> None:
-    """Raise :class:`Unsupported` unless the law's program is a pure function of ``(x, y, chi, v_g)`` with ``chi_c`` and ``alpha``.
+def is_stateful(derivation: Derivation) -> bool:
+    """Whether ``derivation``'s program takes the caller-owned state ``w_prev`` (a parametric curve's)."""
+    return STATE_INPUT in {s.name for s in derivation.program.inputs}
 
-    Stateful programs (parametric curves carry the caller-owned ``w_prev``) stay on the NumPy path.
+
+def check_supported(derivation: Derivation, allow_state: bool = False) -> None:
+    """Raise :class:`Unsupported` unless the law's program is a function of ``(x, y, chi, v_g)`` with ``chi_c`` and ``alpha``.
+
+    With ``allow_state`` a stateful program is accepted too: inputs ``(x, y, chi, v_g, w_prev)`` and an output
+    ``w_star`` (the C batch kernel carries it; callers that evaluate the program on recorded states must pass
+    the carried ``w`` themselves, so the default refuses it).
     """
     program = derivation.program
     names = tuple(s.name for s in program.inputs)
-    if names != tuple(s.name for s in S.STATE_INPUTS):
-        raise Unsupported(f"law {derivation.law.name!r} on '{derivation.spec.text}' takes inputs {names}, not (x, y, chi, v_g)")
+    state = tuple(s.name for s in S.STATE_INPUTS)
+    if names not in ((state, state + (STATE_INPUT,)) if allow_state else (state,)):
+        wanted = "(x, y, chi, v_g[, w_prev])" if allow_state else "(x, y, chi, v_g)"
+        raise Unsupported(f"law {derivation.law.name!r} on '{derivation.spec.text}' takes inputs {names}, not {wanted}")
+    if names[-1] == STATE_INPUT and STATE_OUTPUT not in program.outputs:
+        raise Unsupported(f"law {derivation.law.name!r} takes w_prev but returns no w_star")
     if "chi_c" not in program.outputs or "alpha" not in program.param_names:
         raise Unsupported(f"law {derivation.law.name!r} has no chi_c output or no course-model constant alpha")
     clash = {p.name for p in MODEL_PARAMS + (A_MAX, BANK_LIMIT)} & set(program.param_names)
@@ -98,8 +120,12 @@ def check_supported(derivation: Derivation) -> None:
         raise Unsupported(f"law {derivation.law.name!r} has parameters {sorted(clash)}, names the kernels reserve")
 
 
-def closed_loop_program(derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> ClosedLoopProgram:
+def closed_loop_program(
+    derivation: Derivation, limited: bool = False, bank_limited: bool = False, allow_state: bool = False
+) -> ClosedLoopProgram:
     """The closed loop of ``derivation``'s law in the model of :mod:`acvf_design.sim.model`.
+
+    A stateful law's program adds the input ``w_prev`` and the output ``w_star`` (its own step).
 
     Parameters
     ----------
@@ -110,9 +136,11 @@ def closed_loop_program(derivation: Derivation, limited: bool = False, bank_limi
     bank_limited
         Fly the command as a coordinated turn with |φ| <= φ_max (:func:`~acvf_design.sim.model.course_rate`;
         ``model_bank_limit`` becomes a parameter).
+    allow_state
+        Accept a stateful law (:func:`check_supported`); only a kernel that carries ``w`` may ask for it.
     """
     guidance = derivation.program
-    check_supported(derivation)
+    check_supported(derivation, allow_state)
     clash = set(_ADDED[1:]) & {s.name for s, _ in guidance.steps}
     if clash:
         raise Unsupported(f"law {derivation.law.name!r} assigns {sorted(clash)}, names the closed loop needs")
@@ -143,13 +171,15 @@ def closed_loop_program(derivation: Derivation, limited: bool = False, bank_limi
             (S.real("bank_sat"), bank_saturated(S.chi, chi_c, alpha, S.v_g, cos_crab, bank_limit, xp, a_cmd)),
         )
     )
+    stateful = is_stateful(derivation)
+    w_prev = next(s for s in guidance.inputs if s.name == STATE_INPUT) if stateful else None
     program = Program(
         name="acvf_closed_loop",
-        inputs=(S.x, S.y, S.chi),
+        inputs=(S.x, S.y, S.chi) + ((w_prev,) if stateful else ()),
         params=guidance.params + model_params,
         steps=steps,
-        outputs=RATE_OUTPUTS + METRIC_OUTPUTS,
+        outputs=RATE_OUTPUTS + METRIC_OUTPUTS + ((STATE_OUTPUT,) if stateful else ()),
         header=guidance.header
         + ("closed loop: model eqs. (2)-(3)" + (" with |a_u| <= a_max" if limited else "") + (" with |phi| <= phi_max" if bank_limited else ""),),
     )
-    return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited)
+    return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited, stateful)

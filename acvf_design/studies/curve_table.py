@@ -145,10 +145,10 @@ def general_curves_table(
         tqdm bar on stderr (default: when stderr is a terminal).
     history_dt
         Spacing (s) of the recorded history behind the figure, the flags and the runs kept (``None``: ``dt``, every
-        step). Each run is flown once at ``dt``: where the law is a pure function of the state (the implicit
-        curves) on the compiled kernel (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run
-        simulator's metrics and states to ~1e-12), its history recorded every ``history_dt``; stateful laws (the
-        parametric curve) by the single-run simulator, every step recorded. The flags are read from the
+        step). Each run is flown once at ``dt`` on the compiled kernel where it can
+        (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run simulator's metrics and states to
+        ~1e-12; the parametric curve's closest-point parameter is carried by the kernel), its history recorded
+        every ``history_dt``; else by the single-run simulator, every step recorded. The flags are read from the
         recorded samples of that run, evenly spaced; each row says at which spacing (``flags_dt_s``).
     """
     from tqdm import tqdm

@@ -51,6 +51,24 @@ BATCH_ARRAYS = (
     "sat_count",
 )
 
+#: The array of a stateful program's caller-owned state (a parametric curve's closest-point parameter ``w``).
+STATE_ARRAY = "w"
+#: Input and output of that state in a closed-loop program.
+STATE_INPUT, STATE_OUTPUT = "w_prev", "w_star"
+#: Outputs of a closed-loop program that the batched kernel runs (a stateful one adds :data:`STATE_OUTPUT`).
+BATCH_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_sat")
+
+
+def batch_arrays(stateful: bool = False) -> tuple[str, ...]:
+    """Arrays of the batched kernel in pointer order: :data:`BATCH_ARRAYS`, then :data:`STATE_ARRAY` when ``stateful``."""
+    return BATCH_ARRAYS + ((STATE_ARRAY,) if stateful else ())
+
+
+def is_stateful_program(program: Program) -> bool:
+    """Whether a closed-loop program carries a caller-owned state (inputs ``x, y, chi, w_prev``, last output ``w_star``)."""
+    return tuple(s.name for s in program.inputs) == ("x", "y", "chi", STATE_INPUT) and tuple(program.outputs) == BATCH_OUTPUTS + (STATE_OUTPUT,)
+
+
 #: Cases per block of the vectorised kernel: its arrays (about 27 doubles a case) stay in L1.
 BLOCK = 64
 
@@ -136,17 +154,19 @@ def _cached_source(kind: str, program: Program, options: list[object], make: Cal
 def batch_source(program: Program, simd: bool = True, simd_declarations: Sequence[str] = (), block: int = BLOCK) -> str:
     """The batched RK4 kernel of a closed-loop program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat``).
 
-    ``simd=False`` gives the scalar baseline: one case integrated at a time, no vector pragmas.
+    ``simd=False`` gives the scalar baseline: one case integrated at a time, no vector pragmas. A stateful
+    program (inputs ``x, y, chi, w_prev``, outputs ending in ``w_star``) gets the per-case array ``w``
+    (:func:`batch_arrays`), carried after each sample's first stage as :meth:`acvf_design.sim.loop.ClosedLoop.step` does.
     """
-    expected = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_sat")
-    if tuple(program.outputs) != expected:
-        raise ValueError(f"a batch kernel needs outputs {expected}, got {program.outputs}")
+    if tuple(program.outputs) != BATCH_OUTPUTS and not is_stateful_program(program):
+        raise ValueError(f"a batch kernel needs outputs {BATCH_OUTPUTS} (and w_star after input w_prev), got {program.outputs}")
     options: list[object] = [bool(simd), list(simd_declarations), int(block)]
     return _cached_source("batch", program, options, lambda: _batch_source(program, simd, simd_declarations, block))
 
 
 def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str], block: int) -> str:
     lines, used = _lines(program)
+    stateful = is_stateful_program(program)
     return render(
         "kernel_batch.c.j2",
         title=f"{program.name}: batched RK4 kernel" + ("" if simd else " (scalar baseline)"),
@@ -157,7 +177,8 @@ def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str]
         unused_inputs=[s.name for s in program.inputs if s.name not in used],
         outputs=program.outputs,
         lines=lines,
-        arrays=BATCH_ARRAYS,
+        arrays=batch_arrays(stateful),
+        stateful=stateful,
         simd=simd,
         simd_decls=list(simd_declarations) if simd else [],
         block=block,
