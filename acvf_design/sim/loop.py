@@ -78,7 +78,7 @@ class ClosedLoop:
     model: Model
     params: Mapping[str, Any]
     scalar: bool = False
-    guidance: Callable[..., dict[str, np.ndarray]] = field(init=False, repr=False)
+    _guidance: Callable[..., dict[str, np.ndarray]] | None = field(init=False, default=None, repr=False)
     #: Caller-owned state of a stateful program (parametric curves: the last accepted ``w_star``).
     w_prev: Any = field(init=False, default=None, repr=False)
     #: The bank flown (rad) when it is a state (``model.roll_tau > 0``); ``None`` until first use (then wings level).
@@ -86,7 +86,6 @@ class ClosedLoop:
 
     def __post_init__(self) -> None:
         self.xp = math if self.scalar else np
-        self.guidance = load_program(self.derivation.program, backend="math" if self.scalar else "numpy")
         self.stateful = "w_prev" in {s.name for s in self.derivation.program.inputs}
         #: The law commands a bank (its output ``a_cmd``, m/s²), realised by the model with the true wind's crab.
         self.bank_law = "a_cmd" in self.derivation.program.outputs
@@ -97,6 +96,16 @@ class ClosedLoop:
         wx, wy = self.model.wind
         self.params = check_params(self.derivation, self.params, wind=(wx, wy))
         self.wind_x, self.wind_y, self.airspeed = wx, wy, self.model.airspeed
+
+    @property
+    def guidance(self) -> Callable[..., dict[str, np.ndarray]]:
+        """The law's generated program (``math`` for a single run, else NumPy), loaded on first use.
+
+        A loop built only for its checked parameters and wind (the compiled kernels' callers) never loads it.
+        """
+        if self._guidance is None:
+            self._guidance = load_program(self.derivation.program, backend="math" if self.scalar else "numpy")
+        return self._guidance
 
     def rhs(self, x: Any, y: Any, chi: Any, phi: Any = None) -> tuple[tuple[Any, ...], dict[str, Any]]:
         """``((ẋ, ẏ, χ̇, J̇[, φ̇]), terms)`` at the given states; terms include ``v_g``, ``chi_dot``, ``a_u``, ``phi``.
