@@ -68,16 +68,30 @@ def straight_line(program: Program) -> list[Line]:
     return list(lines)
 
 
+#: Stand-ins for Min and Max while :func:`sympy.cse` rebuilds the trees: it rebuilds every node with its
+#: arguments evaluated, and an evaluated Min/Max compares its arguments pairwise (symbolically), which was
+#: half of the pass's time and changed nothing (the lines are the same with the stand-ins).
+_MIN, _MAX = sp.Function("acvf_cse_min", real=True), sp.Function("acvf_cse_max", real=True)
+
+
+def _hide_min_max(expr: sp.Expr) -> sp.Expr:
+    return expr.replace(lambda n: isinstance(n, (sp.Min, sp.Max)), lambda n: (_MIN if isinstance(n, sp.Min) else _MAX)(*n.args))
+
+
+def _restore_min_max(expr: sp.Expr) -> sp.Expr:
+    return expr.replace(lambda n: getattr(n, "func", None) in (_MIN, _MAX), lambda n: (sp.Min if n.func == _MIN else sp.Max)(*n.args, evaluate=False))
+
+
 def _eliminate(program: Program) -> list[Line]:
     lines: list[Line] = []
     counter = 0
     for symbol, expr in program.steps:
         names = sp.numbered_symbols(TEMP_PREFIX, start=counter, real=True)
-        replacements, (reduced,) = sp.cse([expr], symbols=names, optimizations=None, order="canonical")
+        replacements, (reduced,) = sp.cse([_hide_min_max(expr)], symbols=names, optimizations=None, order="canonical")
         for temp, sub in replacements:
-            lines.append(Line(temp.name, sub, False))
+            lines.append(Line(temp.name, _restore_min_max(sub), False))
         counter += len(replacements)
-        lines.append(Line(symbol.name, reduced, True))
+        lines.append(Line(symbol.name, _restore_min_max(reduced), True))
     return lines
 
 
