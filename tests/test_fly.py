@@ -112,40 +112,6 @@ def test_generated_code_and_numpy_agree():
     assert np.max(np.abs(a["bank_cmd"] - b["bank_cmd"])) < 1e-8
 
 
-@pytest.mark.parametrize("law", ["proposed", "l1"])
-def test_kinematic_run_on_the_kernel_is_the_simulators_every_step(law, monkeypatch):
-    from acvf_design.sim.simulate import simulate
-    from acvf_design.sixdof import kinematic
-    from acvf_design.sixdof.fly import KINEMATIC_DT, fly_kinematic
-
-    setup = FlightSetup(duration=30.0, bank_limit=math.radians(20.0))
-    sc = scenario("10*sin(0.05*x)", law, (-100.0, -20.0, math.pi / 2), setup.airspeed, scale="auto")
-    ref = simulate(sc.derivation, start=sc.start, model=setup.model, params=sc.params, duration=30.0, dt=KINEMATIC_DT).history
-
-    def no_scalar_run(*args, **kwargs):
-        raise AssertionError("flown by the single-run simulator, not the kernel")
-
-    monkeypatch.setattr(kinematic, "simulate", no_scalar_run)
-    kin = fly_kinematic(sc, setup)
-    assert kin["t"].size == ref["t"].size == round(30.0 / KINEMATIC_DT) + 1
-    for key, ref_key in (("t", "t"), ("x", "x"), ("y", "y"), ("chi", "chi"), ("e", "e"), ("bank", "phi")):
-        np.testing.assert_allclose(kin[key], ref[ref_key], rtol=0, atol=1e-9, err_msg=key)
-    assert kin["saturated"].dtype == bool and np.array_equal(kin["saturated"], ref["bank_saturated"] > 0.5)
-    assert kin["saturated"].any() and not kin["saturated"].all()  # the 20 deg limit is met on the way in, not all along
-
-
-def test_kinematic_run_of_a_stateful_law_falls_back_to_the_simulator():
-    from acvf_design.sim.simulate import simulate
-    from acvf_design.sixdof.kinematic import kinematic_history
-
-    setup = FlightSetup(duration=2.0)
-    sc = scenario("parametric: 60*cos(t), 60*sin(t); t in [0, 2*pi]", "proposed", (100.0, 0.0, math.pi / 2), setup.airspeed)
-    kin = kinematic_history(sc.derivation, sc.start, setup.model, sc.params, 2.0, 0.01)
-    ref = simulate(sc.derivation, start=sc.start, model=setup.model, params=sc.params, duration=2.0, dt=0.01).history
-    np.testing.assert_array_equal(kin["e"], ref["e"])
-    np.testing.assert_array_equal(kin["bank"], ref["phi"])
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("aircraft", list(BUNDLED))
 def test_straight_line_converges_on_each_airframe(aircraft):

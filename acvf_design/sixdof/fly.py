@@ -27,10 +27,10 @@ from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec, parse_path
 from acvf_design.sim.loop import check_params, raise_undefined, resolve
 from acvf_design.sim.model import Model, bank_command, crab_cosine
+from acvf_design.sim.simulate import simulate
 from acvf_design.sixdof.aircraft import open_fdm
 from acvf_design.sixdof.frames import FT, bank_from_roll, latlon_to_local, ne_to_xy, roll_from_bank, wrap
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
-from acvf_design.sixdof.kinematic import kinematic_history
 from acvf_design.sixdof.metrics import run_metrics
 from acvf_design.sixdof.result import FlightResult
 from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
@@ -294,12 +294,21 @@ def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray],
 def fly_kinematic(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
     """The kinematic run of ``sc`` from the same start (bank-limited model, RK4 at :data:`KINEMATIC_DT`), every step.
 
-    On the compiled kernel where it can fly the run (:func:`~acvf_design.sixdof.kinematic.kinematic_history`:
-    the single-run simulator's states and terms to ~1e-12), else on the simulator.
+    Flown by the single-run simulator: the scenario's path is scaled to the airframe, so the batched kernel
+    would be compiled for this one run (about 0.6 s per law), more than the run costs here (about 0.3 s).
     """
+    model = setup.model
     dt = KINEMATIC_DT
     duration = round(setup.duration / dt) * dt
-    return kinematic_history(sc.derivation, sc.start, setup.model, sc.params, duration, dt)
+    result = simulate(sc.derivation, start=sc.start, model=model, params=sc.params, duration=duration, dt=dt)
+    h = result.history
+    if "phi" in h and "bank_saturated" in h:  # the bank-limited simulator records the bank flown and where it was clipped
+        bank, saturated = h["phi"], h["bank_saturated"] > 0.5
+    else:
+        wx, wy = model.wind
+        bank = bank_command(h["chi_dot"], h["v_g"], crab_cosine(h["chi"], model.airspeed, wx, wy))
+        saturated = np.abs(bank) >= setup.bank_limit * (1 - 1e-9)
+    return {"t": h["t"], "x": h["x"], "y": h["y"], "chi": h["chi"], "e": h["e"], "bank": bank, "saturated": saturated}
 
 
 def fly(
