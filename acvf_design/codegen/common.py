@@ -13,6 +13,7 @@ import hashlib
 import json
 import math
 import platform
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -74,12 +75,40 @@ def straight_line(program: Program) -> list[Line]:
 _MIN, _MAX = sp.Function("acvf_cse_min", real=True), sp.Function("acvf_cse_max", real=True)
 
 
+def _rebuild(expr: sp.Basic, swap: Callable[[sp.Basic, tuple[sp.Basic, ...]], sp.Basic | None], memo: dict[sp.Basic, sp.Basic]) -> sp.Basic:
+    """``expr`` rebuilt bottom-up, each node replaced by ``swap(node, new_args)`` where that is not ``None``.
+
+    Unlike :meth:`sympy.Basic.replace`, a node is built once, from arguments already swapped: a Min or Max
+    is never rebuilt (and so never evaluated) on the way.
+    """
+    done = memo.get(expr)
+    if done is not None:
+        return done
+    args = tuple(_rebuild(a, swap, memo) for a in expr.args)
+    out = swap(expr, args)
+    if out is None:
+        out = expr if all(a is b for a, b in zip(args, expr.args, strict=True)) else expr.func(*args)
+    memo[expr] = out
+    return out
+
+
 def _hide_min_max(expr: sp.Expr) -> sp.Expr:
-    return expr.replace(lambda n: isinstance(n, (sp.Min, sp.Max)), lambda n: (_MIN if isinstance(n, sp.Min) else _MAX)(*n.args))
+    def swap(node: sp.Basic, args: tuple[sp.Basic, ...]) -> sp.Basic | None:
+        if isinstance(node, (sp.Min, sp.Max)):
+            return (_MIN if isinstance(node, sp.Min) else _MAX)(*args)
+        return None
+
+    return _rebuild(expr, swap, {})
 
 
 def _restore_min_max(expr: sp.Expr) -> sp.Expr:
-    return expr.replace(lambda n: getattr(n, "func", None) in (_MIN, _MAX), lambda n: (sp.Min if n.func == _MIN else sp.Max)(*n.args, evaluate=False))
+    def swap(node: sp.Basic, args: tuple[sp.Basic, ...]) -> sp.Basic | None:
+        func = getattr(node, "func", None)
+        if func in (_MIN, _MAX):
+            return (sp.Min if func == _MIN else sp.Max)(*args, evaluate=False)
+        return None
+
+    return _rebuild(expr, swap, {})
 
 
 def _eliminate(program: Program) -> list[Line]:
