@@ -331,3 +331,31 @@ def test_the_expression_store_loads_only_sympy_classes():
     encoder = expr_store.Encoder()
     index = encoder.add(expr)
     assert sp.srepr(expr_store.decode(encoder.data())[index]) == sp.srepr(expr)
+
+
+def test_evaluation_only_program_kernel_has_the_same_outputs_and_no_sampler():
+    """load_program's compiled backend builds no sampler (most of a build); a kernel with one serves evaluation too."""
+    from acvf_design.codegen.c_kernel import library
+    from acvf_design.codegen.c_kernel.source import program_source
+    from acvf_design.codegen.load import load_program
+    from acvf_design.laws.derive import derive
+
+    derivation = derive("10*sin(0.05*x)", "nelson")
+    program = derivation.program
+    plain = library.ProgramKernel(program, sampler=False)
+    full = library.ProgramKernel(program, sampler=True)
+    assert "acvf_sample_max" not in plain.source and "acvf_sample_max" in full.source
+    assert program_source(program, sampler=True) == program_source(program)  # the default keeps the sampler
+    x, y = np.meshgrid(np.linspace(-60.0, 60.0, 9), np.linspace(-30.0, 30.0, 7))
+    params = {p.name: p.default for p in program.params}
+    a, b = plain(x, y, 0.4, 11.0, **params), full(x, y, 0.4, 11.0, **params)
+    for key in program.outputs:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    with pytest.raises(RuntimeError, match="without its sampler"):
+        plain.sample_max(program.outputs[0], ((0.0, 1.0),) * len(program.inputs), params, 16)
+    library._PROGRAM_KERNELS.pop((program, True, True), None)
+    library._PROGRAM_KERNELS.pop((program, True, False), None)
+    loaded = load_program(program, backend="compiled")
+    assert isinstance(loaded, library.ProgramKernel) and not loaded.sampler
+    sampling = library.program_kernel(program)  # asked with its sampler: built with it
+    assert sampling.sampler and library.program_kernel(program, sampler=False) is sampling

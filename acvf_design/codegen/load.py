@@ -53,7 +53,7 @@ def load_program(program: Program, backend: str = "numpy", *, samples: int | Non
     if backend == "auto" and samples is not None and samples < AUTO_MIN_SAMPLES and not kernel_built(program):
         return python_function(program, "numpy")
     try:
-        return program_kernel(program)
+        return program_kernel(program, sampler=False)  # evaluation only: the sampler is most of a build
     except CompilerUnavailable as exc:
         if backend == "compiled":
             raise

@@ -36,20 +36,26 @@ class ProgramKernel:
         Any straight-line program (inputs, parameters, outputs).
     native
         Compile for this CPU (``-march=native``).
+    sampler
+        Include :meth:`sample_max` (most of the build time: without it the library builds about six times
+        faster, for callers that only evaluate, such as a flight's guidance).
     """
 
-    def __init__(self, program: Program, native: bool = True) -> None:
+    def __init__(self, program: Program, native: bool = True, sampler: bool = True) -> None:
         self.program = program
+        self.sampler = sampler
         tc = toolchain()
-        self.source = program_source(program, tc.simd_declarations())
+        self.source = program_source(program, tc.simd_declarations(), sampler=sampler)
         self.flags = kernel_flags(native)
         self.library = build_library(self.source, self.flags, label="program")
         self._eval = self.library.acvf_eval
         self._eval.argtypes = _EVAL_ARGTYPES
         self._eval.restype = None
-        self._sample = self.library.acvf_sample_max
-        self._sample.argtypes = _SAMPLE_ARGTYPES
-        self._sample.restype = None
+        self._sample = None
+        if sampler:
+            self._sample = self.library.acvf_sample_max
+            self._sample.argtypes = _SAMPLE_ARGTYPES
+            self._sample.restype = None
         expected = len(program.inputs) * 1000000 + len(program.params) * 1000 + len(program.outputs)
         if self.library.acvf_layout() != expected:
             raise RuntimeError("program kernel layout does not match its program")
@@ -112,6 +118,8 @@ class ProgramKernel:
         sample number), so the result does not depend on ``chunk`` or ``threads``; memory is constant.
         Returns ``max``, ``argmax`` (sample number), ``state`` (its inputs), ``nonfinite`` and ``positive`` counts.
         """
+        if self._sample is None:
+            raise RuntimeError("this kernel was built without its sampler (program_kernel(program, sampler=True) has it)")
         if target not in self.program.outputs:
             raise KeyError(target)
         if len(box) != len(self.input_names):
@@ -147,22 +155,26 @@ class ProgramKernel:
         }
 
 
-_PROGRAM_KERNELS: dict[tuple[Program, bool], ProgramKernel] = {}
+_PROGRAM_KERNELS: dict[tuple[Program, bool, bool], ProgramKernel] = {}
 
 
-def program_kernel(program: Program, native: bool = True) -> ProgramKernel:
-    """The :class:`ProgramKernel` of ``program``, built once per process (and compiled once per machine)."""
-    key = (program, native)
-    kernel = _PROGRAM_KERNELS.get(key)
+def program_kernel(program: Program, native: bool = True, sampler: bool = True) -> ProgramKernel:
+    """The :class:`ProgramKernel` of ``program``, built once per process (and compiled once per machine).
+
+    ``sampler=False`` asks only for evaluation: a kernel with the sampler already built here serves too.
+    """
+    kernel = _PROGRAM_KERNELS.get((program, native, True))
+    if kernel is None and not sampler:
+        kernel = _PROGRAM_KERNELS.get((program, native, False))
     if kernel is None:
-        kernel = ProgramKernel(program, native)
-        _PROGRAM_KERNELS[key] = kernel
+        kernel = ProgramKernel(program, native, sampler)
+        _PROGRAM_KERNELS[(program, native, sampler)] = kernel
     return kernel
 
 
 def kernel_built(program: Program) -> bool:
-    """Whether this process has already built the native kernel of ``program``."""
-    return (program, True) in _PROGRAM_KERNELS
+    """Whether this process has already built a native kernel of ``program`` (with or without the sampler)."""
+    return (program, True, True) in _PROGRAM_KERNELS or (program, True, False) in _PROGRAM_KERNELS
 
 
 def check_backend(backend: str) -> None:

@@ -185,12 +185,16 @@ def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str]
     )
 
 
-def program_source(program: Program, simd_declarations: Sequence[str] = ()) -> str:
-    """A kernel evaluating every output of ``program`` over arrays, and a sampler reducing one output to its maximum."""
-    return _cached_source("program", program, [list(simd_declarations)], lambda: _program_source(program, simd_declarations))
+def program_source(program: Program, simd_declarations: Sequence[str] = (), sampler: bool = True) -> str:
+    """A kernel evaluating every output of ``program`` over arrays, and (``sampler``) a sampler reducing one output to its maximum.
+
+    Without the sampler the library compiles in about a sixth of the time (the sampler's loop is most of it).
+    """
+    options: list[object] = [list(simd_declarations)] if sampler else [list(simd_declarations), "no sampler"]
+    return _cached_source("program", program, options, lambda: _program_source(program, simd_declarations, sampler))
 
 
-def _program_source(program: Program, simd_declarations: Sequence[str]) -> str:
+def _program_source(program: Program, simd_declarations: Sequence[str], sampler: bool = True) -> str:
     lines, used = _lines(program)
     inputs = [s.name for s in program.inputs]
     params = list(program.param_names)
@@ -210,4 +214,5 @@ def _program_source(program: Program, simd_declarations: Sequence[str]) -> str:
         outputs=program.outputs,
         lines=lines,
         simd_decls=list(simd_declarations),
+        sampler=sampler,
     )
