@@ -169,15 +169,9 @@ class Transcription:
 
     @staticmethod
     def _solver(w: Any, objective: Any, g: Any, max_iter: int, ipopt_options: Mapping[str, Any] | None) -> Any:
-        """IPOPT with the exact Hessian, quiet, with the caller's options (``ipopt.`` prefix added).
-
-        The NLP's functions are expanded from the mapped MX graph into scalar SX (CasADi's ``expand``): the same
-        arithmetic, evaluated faster (Table I's 18 starts: 2.0 s in IPOPT instead of 3.4 s, the same iterations,
-        the same best found to 1e-15).
-        """
+        """IPOPT with the exact Hessian, quiet, with the caller's options (``ipopt.`` prefix added)."""
         ca = _casadi()
         options: dict[str, Any] = {
-            "expand": True,
             "print_time": False,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
