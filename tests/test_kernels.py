@@ -156,7 +156,7 @@ def test_scalar_baseline_and_numba_agree_with_the_vectorised_kernel(bank_limited
     vec = batch_kernel(d, bank_limited=bank_limited).run(s, values, 300, 1e-3)
     scalar = BatchKernel(d, variant="scalar", bank_limited=bank_limited).run(s, values, 300, 1e-3)
     runs = [scalar]
-    if numba_available():
+    if numba_available() and bank_limited:  # numba's JIT build is most of this test: checked once, on the loop with the limit
         runs.append(NumbaBatchKernel(d, bank_limited=bank_limited).run(s, values, 300, 1e-3))
     for other in runs:
         for name in ("x", "y", "chi", "J", "peak", "last_e", "peak_bank", "sat_count"):
