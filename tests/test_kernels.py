@@ -143,9 +143,9 @@ def test_threads_give_identical_results_and_progress_is_reported():
 
 
 @pytest.mark.parametrize("bank_limited", [False, True])
-def test_scalar_baseline_and_numba_agree_with_the_vectorised_kernel(bank_limited):
+def test_scalar_baseline_agrees_with_the_vectorised_kernel(bank_limited):
+    """The scalar-C build of the same loop; numba's kernel is compared with it in acvf bench's test (its JIT build is slow)."""
     from acvf_design.sim.closed_loop import BANK_LIMIT
-    from acvf_design.sim.numba_engine import NumbaBatchKernel, numba_available
 
     d = derive(PATH)
     wx, wy = MODEL.wind
@@ -155,12 +155,8 @@ def test_scalar_baseline_and_numba_agree_with_the_vectorised_kernel(bank_limited
     s = starts(16, 5)
     vec = batch_kernel(d, bank_limited=bank_limited).run(s, values, 300, 1e-3)
     scalar = BatchKernel(d, variant="scalar", bank_limited=bank_limited).run(s, values, 300, 1e-3)
-    runs = [scalar]
-    if numba_available() and bank_limited:  # numba's JIT build is most of this test: checked once, on the loop with the limit
-        runs.append(NumbaBatchKernel(d, bank_limited=bank_limited).run(s, values, 300, 1e-3))
-    for other in runs:
-        for name in ("x", "y", "chi", "J", "peak", "last_e", "peak_bank", "sat_count"):
-            assert np.allclose(other[name], vec[name], rtol=TOL, atol=TOL), name
+    for name in ("x", "y", "chi", "J", "peak", "last_e", "peak_bank", "sat_count"):
+        assert np.allclose(scalar[name], vec[name], rtol=TOL, atol=TOL), name
     assert (np.max(vec["sat_count"]) > 0) == bank_limited
 
 
