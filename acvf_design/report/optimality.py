@@ -163,7 +163,7 @@ def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
         )
     t_s = float(m.settling_time_s)
     problem = OcpProblem(sc.spec(), t_s, sc.start, sc.model, float(horizon), default_intervals(float(horizon)))
-    # every law's run and its perturbed copies, all solved (no held-course starts: the report's plan, half the solves)
+    # every law's run and its perturbed copies (no held-course starts: half the solves, the same best found here)
     result = solve_ocp(problem, runs=runs, perturbations=ctx.settings.ocp_perturbations, refine=True, hold=None)
     data = result.to_dict()
     data.pop("starts", None)

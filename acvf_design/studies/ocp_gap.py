@@ -219,8 +219,8 @@ def pareto_front(
     laws and from the solution of the point after it; it stops at the first point where no start
     converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
     point whose best-found effort exceeds its left neighbour's from that neighbour's (feasible) solution.
-    Every planned start is solved, with no held-course copies (``solve_ocp(hold=None)``): the neighbours'
-    solutions are the front's other warm starts.
+    The points plan no held-course copies (``solve_ocp(hold=None)``): the neighbours' solutions are the
+    front's other warm starts, and the copies doubled the solves for the same best found.
 
     Parameters
     ----------
