@@ -13,6 +13,7 @@ every reader and writer of such a folder before it looks -- puts back.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import shutil
@@ -161,6 +162,26 @@ def cache_dir() -> Path:
         base = Path(tempfile.gettempdir()) / "acvf_design_cache"
         base.mkdir(parents=True, exist_ok=True)
     return base
+
+
+def write_checksummed(path: str | os.PathLike[str], body: str) -> None:
+    """Write ``body`` atomically under a first line holding its SHA-256, for a cache entry; a read-only cache is skipped."""
+    target = Path(path)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(target, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
+    except OSError:
+        pass  # a cache that cannot be written only costs the recomputation
+
+
+def read_checksummed(path: str | os.PathLike[str]) -> str | None:
+    """The body :func:`write_checksummed` wrote at ``path``, or ``None`` when it is missing, unreadable or corrupted."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    checksum, _, body = text.partition("\n")
+    return body if hashlib.sha256(body.encode("utf-8")).hexdigest() == checksum else None
 
 
 def jsonable(value: Any) -> Any:

@@ -21,7 +21,7 @@ from pathlib import Path
 import sympy as sp
 
 from acvf_design.codegen import expr_store
-from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.fileio import cache_dir, read_checksummed, write_checksummed
 from acvf_design.program import Program
 from acvf_design.version import __version__
 
@@ -156,22 +156,13 @@ def _store_lines(path: Path, key: str, lines: tuple[Line, ...]) -> None:
         return  # kept in this process only
     if not expr_store.round_trips(encoder, [line.expr for line in lines], [row[1] for row in rows]):
         return
-    body = json.dumps({"key": key, "lines": rows, **encoder.data()}, separators=(",", ":"))
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
-    except OSError:
-        pass  # a read-only cache only costs the recomputation
+    write_checksummed(path, json.dumps({"key": key, "lines": rows, **encoder.data()}, separators=(",", ":")))
 
 
 def _load_lines(path: Path, key: str, steps: tuple[tuple[sp.Symbol, sp.Expr], ...]) -> tuple[Line, ...] | None:
     """The cached lines at ``path``, or ``None`` when missing, corrupted (checksum), stale (key) or inconsistent with ``steps``."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return None
-    checksum, _, body = text.partition("\n")
-    if hashlib.sha256(body.encode("utf-8")).hexdigest() != checksum:
+    body = read_checksummed(path)
+    if body is None:
         return None
     try:
         data = json.loads(body)

@@ -24,7 +24,7 @@ import sympy as sp
 
 from acvf_design.codegen import expr_store
 from acvf_design.errors import AcvfError
-from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.fileio import cache_dir, read_checksummed, write_checksummed
 from acvf_design.paths import DEFAULT_BOX, ExplicitPath, ImplicitCurve, ParametricCurve, PathSpec, trace_implicit, trace_parametric
 from acvf_design.program import Param, Program
 from acvf_design.version import __version__
@@ -157,12 +157,8 @@ def _decode(body: str, key: str) -> Program | None:
 
 def load_program(key: str) -> Program | None:
     """The cached program of ``key``, or ``None`` when missing, corrupted (checksum), stale (key) or invalid."""
-    try:
-        text = _path(key).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return None
-    checksum, _, body = text.partition("\n")
-    if hashlib.sha256(body.encode("utf-8")).hexdigest() != checksum:
+    body = read_checksummed(_path(key))
+    if body is None:
         return None
     try:
         return _decode(body, key)
@@ -173,14 +169,8 @@ def load_program(key: str) -> Program | None:
 def store_program(key: str, program: Program) -> None:
     """Write ``program`` under ``key`` (atomically; a program that cannot be stored, or a read-only cache, is skipped)."""
     body = _encode(program, key)
-    if body is None:
-        return
-    try:
-        path = _path(key)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
-    except OSError:
-        pass
+    if body is not None:
+        write_checksummed(_path(key), body)
 
 
 def cached_program(key: str, build: Callable[[], Program]) -> Program:

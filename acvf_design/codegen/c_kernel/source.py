@@ -23,7 +23,7 @@ from acvf_design.codegen.c99 import printer as c99_printer
 from acvf_design.codegen.c99.printer import C99Printer
 from acvf_design.codegen.common import straight_line
 from acvf_design.codegen.templating import render
-from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.fileio import cache_dir, read_checksummed, write_checksummed
 from acvf_design.program import Program
 from acvf_design.version import __version__
 
@@ -133,21 +133,16 @@ def _cached_source(kind: str, program: Program, options: list[object], make: Cal
     if key is None:
         return make()
     path = cache_dir() / "kernel_sources" / f"{kind}_{key[:40]}.json"
-    try:
-        checksum, _, body = path.read_text(encoding="utf-8").partition("\n")
-        if hashlib.sha256(body.encode("utf-8")).hexdigest() == checksum:
+    body = read_checksummed(path)
+    if body is not None:
+        try:
             data = json.loads(body)
             if data["key"] == key and isinstance(data["source"], str):
                 return data["source"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        pass
+        except (ValueError, KeyError, TypeError):
+            pass
     source = make()
-    body = json.dumps({"key": key, "source": source})
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(path, hashlib.sha256(body.encode("utf-8")).hexdigest() + "\n" + body)
-    except OSError:
-        pass
+    write_checksummed(path, json.dumps({"key": key, "source": source}))
     return source
 
 
