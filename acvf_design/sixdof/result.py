@@ -110,14 +110,16 @@ class FlightResult:
             a_err.axhline(band, color="0.6", lw=0.8, ls=":")
         a_err.set(xlabel="t (s)", ylabel="e (m)", title="error (±2 m dotted)")
         a_err.set_ylim(-10, 10)
-        a_err.legend(fontsize=8)
+        a_err.legend(fontsize=8, loc="lower right")  # the error is near 0 there once the run has joined the path
         a_bank.plot(six["t"], np.degrees(six["bank_cmd"]), color="tab:orange", lw=1.0, label="6-DoF bank command")
         a_bank.plot(six["t"], np.degrees(six["bank"]), color="tab:red", lw=1.0, label="6-DoF bank flown")
         limit = math.degrees(self.setup.bank_limit)
         for v in (limit, -limit):
             a_bank.axhline(v, color="0.6", lw=0.8, ls=":")
         a_bank.set(xlabel="t (s)", ylabel="bank (deg, + turns left)", title="bank: command vs flown")
-        a_bank.legend(fontsize=8)
+        low, high = a_bank.get_ylim()
+        a_bank.set_ylim(low, high + 0.3 * (high - low))  # a strip above the data for the legend
+        a_bank.legend(fontsize=8, loc="upper center", ncol=3, columnspacing=1.0, handlelength=1.5)
         return fig
 
 
