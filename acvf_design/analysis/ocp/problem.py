@@ -23,6 +23,49 @@ if TYPE_CHECKING:
 DEFAULT_INTERVALS = 750
 #: IPOPT's iteration limit per start: warm starts from the laws converge in 20-50 iterations.
 DEFAULT_MAX_ITER = 200
+#: Largest number of shooting intervals accepted unless raised (``$ACVF_MAX_INTERVALS``).
+MAX_INTERVALS = 20_000
+#: Environment variable that raises :data:`MAX_INTERVALS`.
+MAX_INTERVALS_ENV = "ACVF_MAX_INTERVALS"
+#: Approximate peak memory of one interval of the transcription and IPOPT's factorisation (bytes).
+BYTES_PER_INTERVAL = 250_000
+
+
+def check_intervals(intervals: int, option: str = "--intervals") -> None:
+    """Refuse ``intervals`` above the limit in force (:data:`MAX_INTERVALS` or ``$ACVF_MAX_INTERVALS``), with its memory.
+
+    Parameters
+    ----------
+    intervals
+        The number of shooting intervals asked for.
+    option
+        How the user gave it (``--intervals`` or ``[ocp] intervals``), for the message.
+
+    Raises
+    ------
+    ParameterError
+        Above the limit, with the estimated memory and how to raise the limit.
+
+    Examples
+    --------
+    >>> check_intervals(750)
+    """
+    import os
+
+    from acvf_design.workload import check_size, human_bytes
+
+    text = os.environ.get(MAX_INTERVALS_ENV)
+    try:
+        limit = int(float(text)) if text else MAX_INTERVALS
+    except ValueError:
+        raise ParameterError(f"{MAX_INTERVALS_ENV} must be a whole number of intervals, got {text!r}") from None
+    check_size(
+        intervals,
+        limit,
+        what=f"{option} {intervals}",
+        raise_with=f"{MAX_INTERVALS_ENV}=N",
+        estimate=f"~{human_bytes(float(intervals) * BYTES_PER_INTERVAL)} of memory",
+    )
 
 
 def check_request(
@@ -46,6 +89,7 @@ def check_request(
         raise ParameterError(f"settle-by time {settle_by:g} s must be shorter than the horizon {horizon:g} s")
     if isinstance(intervals, bool) or not isinstance(intervals, int | np.integer) or intervals < 2:
         raise ParameterError(f"the number of intervals must be an integer >= 2, got {intervals!r}")
+    check_intervals(int(intervals))
     if not (math.isfinite(band) and band > 0):
         raise ParameterError(f"settling band must be positive, got {band:g} m")
     if len(start) != 3 or not all(math.isfinite(float(v)) for v in start):
