@@ -85,6 +85,18 @@ def _text(result: Any) -> str:
     return "\n".join(lines)
 
 
+def _check_figure_format(path: Path) -> None:
+    """Refuse a ``--plot`` name whose suffix matplotlib cannot write (none: PNG)."""
+    suffix = path.suffix.lstrip(".").lower()
+    if not suffix:
+        return
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if suffix not in formats:
+        raise ParameterError(f"--plot {path}: cannot write a .{suffix} figure; use one of {', '.join(sorted(formats))}")
+
+
 def fly(
     path: PathOption = "10*sin(0.05*x)",
     aircraft: Annotated[
@@ -116,15 +128,24 @@ def fly(
         str, typer.Option("--backend", help="How the generated guidance runs: compiled (C via ctypes), math or numpy.")
     ] = "compiled",
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (track, error, bank) here (PNG or SVG).")] = None,
+    max_steps: Annotated[
+        int | None,
+        typer.Option("--max-steps", help="Most steps of one flight (JSBSim's or the kinematic run's); default $ACVF_MAX_STEPS or 1000000."),
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path on a JSBSim 6-DoF airframe (trimmed in wind, own inner loop) beside the kinematic model."""
     from acvf_design.laws import get_law, law_names
-    from acvf_design.sixdof.aircraft import BUNDLED
+    from acvf_design.sixdof.aircraft import BUNDLED, resolve_aircraft
     from acvf_design.sixdof.fly import FlightSetup
     from acvf_design.sixdof.fly import fly as run
+    from acvf_design.workload import check_output_file
 
     began = time.perf_counter()
+    if plot is not None:  # before any work: a figure that cannot be written is refused first
+        check_output_file(plot, "--plot")
+        _check_figure_format(plot)
+    resolve_aircraft(aircraft)  # a user's aircraft folder is read and refused here, before anything is derived
     if airspeed is None:
         airspeed = BUNDLED[aircraft].default_airspeed if aircraft in BUNDLED else 25.0
     speed, direction = parse_wind(wind)
@@ -142,6 +163,7 @@ def fly(
         seed=seed,
         guidance_rate=rate,
         backend=backend,
+        max_steps=max_steps,
     )
     scale_value: float | str | None = None
     if scale is not None and scale != "none":

@@ -25,6 +25,7 @@ from acvf_design.errors import InfeasibleError, ParameterError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec, parse_path
+from acvf_design.sim.limits import BYTES_PER_STEP, MAX_STEPS_ENV, max_steps
 from acvf_design.sim.loop import check_params, raise_undefined, resolve
 from acvf_design.sim.model import Model, bank_command, crab_cosine
 from acvf_design.sim.simulate import simulate
@@ -35,6 +36,7 @@ from acvf_design.sixdof.metrics import run_metrics
 from acvf_design.sixdof.result import FlightResult
 from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
 from acvf_design.sixdof.trim import trim
+from acvf_design.workload import human_bytes
 
 #: Turbulence levels: ``{name: (MIL-F-8785C wind speed at 20 ft, kt; probability-of-exceedance index)}``.
 TURBULENCE = {"none": None, "light": (15.0, 3), "moderate": (30.0, 4), "severe": (45.0, 6)}
@@ -44,6 +46,51 @@ TURB_TYPE_MILSPEC_DRYDEN = 3
 KINEMATIC_DT = 0.01
 #: Below this height above the ground (m) a run is stopped: the airframe is not flying the path any more.
 MIN_HEIGHT = 20.0
+
+
+def check_flight_steps(duration: float, guidance_rate: float, fdm_rate: float, limit: int | None = None, *, kinematic: bool = True) -> None:
+    """Refuse a flight whose steps are above the step limit, before any work, with its memory.
+
+    The flight is JSBSim's ``duration × fdm_rate`` steps, the guidance's ``duration × guidance_rate``
+    recorded samples and the kinematic run's ``duration / KINEMATIC_DT`` recorded RK4 steps; the larger
+    step count is held against :func:`acvf_design.sim.limits.max_steps` (``limit``, else
+    ``$ACVF_MAX_STEPS``, else one million).
+
+    Parameters
+    ----------
+    duration
+        Flight time, s.
+    guidance_rate, fdm_rate
+        Hz of the guidance and of JSBSim.
+    limit
+        The step limit (``acvf fly --max-steps N``); ``None`` for the environment's or the default.
+    kinematic
+        Whether the kinematic run beside it is flown (and counted).
+
+    Raises
+    ------
+    ParameterError
+        When the flight is above the limit (naming its steps, its memory and how to raise the limit).
+
+    Examples
+    --------
+    >>> check_flight_steps(60.0, 50.0, 100.0)
+    >>> check_flight_steps(1e9, 50.0, 100.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: a flight of 1e+09 s: 1e+11 JSBSim steps at 100 Hz and ... above the limit of 1000000 steps; ...
+    """
+    allowed = max_steps(limit)
+    fdm_steps = duration * fdm_rate
+    kin_steps = duration / KINEMATIC_DT if kinematic else 0.0
+    if max(fdm_steps, kin_steps) <= allowed:
+        return
+    memory = (duration * guidance_rate + 1) * len(_RECORDED) * 8 + (kin_steps + 1) * BYTES_PER_STEP * kinematic
+    kin = f" and {kin_steps:.4g} kinematic RK4 steps" if kinematic else ""
+    raise ParameterError(
+        f"a flight of {duration:g} s: {fdm_steps:.4g} JSBSim steps at {fdm_rate:g} Hz{kin} (~{human_bytes(memory)} of histories), "
+        f"above the limit of {allowed} steps; shorten the duration or raise the limit (--max-steps N or {MAX_STEPS_ENV}=N)"
+    )
 
 
 @dataclass(frozen=True)
@@ -74,6 +121,8 @@ class FlightSetup:
         How the generated guidance is evaluated: ``compiled`` (C through ctypes), ``math`` or ``numpy``.
     gains
         Inner-loop gains.
+    max_steps
+        The step limit of the flight (:func:`check_flight_steps`); ``None``: ``$ACVF_MAX_STEPS`` or the default.
     """
 
     aircraft: str = "J3Cub"
@@ -89,13 +138,16 @@ class FlightSetup:
     fdm_rate: float = 100.0
     backend: str = "compiled"
     gains: InnerLoopGains = field(default_factory=InnerLoopGains)
+    max_steps: int | None = None
 
     def __post_init__(self) -> None:
         Model(self.airspeed, self.wind_speed, self.wind_direction, bank_limit=self.bank_limit)  # the common checks
         if self.turbulence not in TURBULENCE:
             raise ParameterError(f"turbulence must be one of {', '.join(TURBULENCE)}, got {self.turbulence!r}")
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ParameterError(f"duration must be positive, got {self.duration:g} s")
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"duration must be a positive, finite number of seconds, got {self.duration!r}")
+        if not (math.isfinite(self.guidance_rate) and math.isfinite(self.fdm_rate)):
+            raise ParameterError("guidance and JSBSim rates must be finite")
         if not (math.isfinite(self.altitude) and self.altitude > 2 * MIN_HEIGHT):
             raise ParameterError(f"altitude must be above {2 * MIN_HEIGHT:g} m, got {self.altitude:g} m")
         if not (self.guidance_rate > 0 and self.fdm_rate > 0):
@@ -105,6 +157,9 @@ class FlightSetup:
             raise ParameterError(
                 f"JSBSim rate {self.fdm_rate:g} Hz must be a whole multiple of the guidance rate {self.guidance_rate:g} Hz"
             )
+        if self.duration * self.guidance_rate < 1:
+            raise ParameterError(f"duration {self.duration:g} s is shorter than one guidance step ({1 / self.guidance_rate:g} s)")
+        check_flight_steps(self.duration, self.guidance_rate, self.fdm_rate, self.max_steps)
 
     @property
     def wind(self) -> tuple[float, float]:
@@ -117,8 +172,10 @@ class FlightSetup:
         return Model(self.airspeed, self.wind_speed, self.wind_direction, bank_limit=self.bank_limit)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-ready dict (angles in degrees)."""
+        """Plain JSON-ready dict (angles in degrees; ``max_steps`` only when set)."""
         out = asdict(self)
+        if out["max_steps"] is None:
+            del out["max_steps"]
         out["wind_direction_deg"] = math.degrees(out.pop("wind_direction"))
         out["bank_limit_deg"] = math.degrees(out.pop("bank_limit"))
         return out
@@ -300,7 +357,7 @@ def fly_kinematic(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
     model = setup.model
     dt = KINEMATIC_DT
     duration = round(setup.duration / dt) * dt
-    result = simulate(sc.derivation, start=sc.start, model=model, params=sc.params, duration=duration, dt=dt)
+    result = simulate(sc.derivation, start=sc.start, model=model, params=sc.params, duration=duration, dt=dt, max_steps=setup.max_steps)
     h = result.history
     if "phi" in h and "bank_saturated" in h:  # the bank-limited simulator records the bank flown and where it was clipped
         bank, saturated = h["phi"], h["bank_saturated"] > 0.5
@@ -359,4 +416,4 @@ def fly(
     )
 
 
-__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "fly", "fly_kinematic", "fly_sixdof", "scenario"]
+__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "check_flight_steps", "fly", "fly_kinematic", "fly_sixdof", "scenario"]

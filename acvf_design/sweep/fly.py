@@ -128,9 +128,9 @@ def fly_case(spec: Mapping[str, Any], start: Sequence[float]) -> dict[str, Any]:
     """Fly one case from ``start = (x, y, chi)`` (m, m, rad, before scaling); the flat ``fly`` entry of its result."""
     from acvf_design.sixdof.fly import fly
 
-    setup = flight_setup(spec)
     scale = float(spec["fly"]["scale"])
     try:
+        setup = flight_setup(spec)  # a refused setup (a flight above the step limit) is this case's result, like a failed flight
         with _FLIGHT_LOCK:
             result = fly(spec["path"], spec["law"], tuple(start), setup, dict(spec["params"]), scale=None if scale == 1.0 else scale)
     except AcvfError as exc:
