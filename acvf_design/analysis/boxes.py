@@ -14,15 +14,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from acvf_design.errors import ParameterError
+from acvf_design.sim.limits import MAX_BOX_M  # largest |coordinate| of a box side, the same as of a start
 
 if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
 
 #: Margin (m, and fraction of the curve's size) the default curve box adds around the traced curve.
 BOX_MARGIN_M, BOX_MARGIN_FRACTION = 20.0, 0.25
-#: Largest |coordinate| (m) of a box side: far beyond any flight, and small enough that e², V and the
-#: interval enclosures stay finite.
-MAX_BOX_M = 1e7
 
 
 def check_sides(box: Any, names: Sequence[str]) -> None:

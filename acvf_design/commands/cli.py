@@ -5,9 +5,13 @@ Each command lives in its own module of :mod:`acvf_design.commands` and delegate
 
 from __future__ import annotations
 
+import errno
 import os
+import re
 import sys
-from typing import Annotated
+import warnings
+from pathlib import Path
+from typing import Annotated, Any
 
 import typer
 
@@ -57,28 +61,106 @@ _register_commands()
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``acvf`` script: runs the app, turns user errors into one line and exit 2."""
+    """Entry point of the ``acvf`` script: runs the app, turns user errors into one line and exit 2.
+
+    NumPy's and SciPy's floating-point warnings (``RuntimeWarning``) are held while the command runs:
+    dropped when it ends in a one-line error (they only led up to it), shown at the end otherwise. Every
+    other warning is shown at once, unchanged. An ``OSError`` that escapes a command (a full disk during a
+    write) is a one-line error too.
+    """
     command = typer.main.get_command(app)
     args = sys.argv[1:] if argv is None else argv
+    held: list[tuple[Any, ...]] = []
+    with warnings.catch_warnings():
+        show = warnings.showwarning
+
+        def hold(message: Any, category: type[Warning], filename: str, lineno: int, file: Any = None, line: str | None = None) -> None:
+            if _numeric_warning(message, category, filename):
+                held.append((message, category, filename, lineno, file, line))
+            else:
+                show(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = hold
+        code, clean_error = _run(command, args)
+        if not clean_error:
+            for record in held:
+                show(*record)
+    return code
+
+
+def _run(command: Any, args: list[str]) -> tuple[int, bool]:
+    """Run ``command`` on ``args``: its exit status, and whether it ended in a one-line error of the user's input."""
     try:
         result = command.main(args=args, prog_name="acvf", standalone_mode=False)
     except AcvfError as exc:
         typer.echo(f"acvf: error: {' '.join(str(exc).split())}", err=True)
-        return 2
+        return 2, True
     except typer.Exit as exc:
-        return int(exc.exit_code or 0)
+        return int(exc.exit_code or 0), False
     except (typer.Abort, KeyboardInterrupt):
         typer.echo("acvf: interrupted", err=True)
-        return 130
+        return 130, False
+    except OSError as exc:
+        if os.environ.get("ACVF_DEBUG"):
+            raise
+        typer.echo(f"acvf: error: {os_error_line(exc)}", err=True)
+        return 2, True
     except Exception as exc:
         if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):  # click's usage errors
             typer.echo(f"acvf: error: {' '.join(exc.format_message().split())}", err=True)
-            return 2
+            return 2, True
         if os.environ.get("ACVF_DEBUG"):
             raise
         typer.echo(f"acvf: internal error: {type(exc).__name__}: {' '.join(str(exc).split())} (set ACVF_DEBUG=1 for a traceback)", err=True)
-        return 1
-    return int(result or 0) if isinstance(result, int) else 0
+        return 1, False
+    return (int(result or 0) if isinstance(result, int) else 0), False
+
+
+#: Error numbers that only a write gives: the file named is one being written.
+_WRITE_ERRNOS = {errno.ENOSPC, errno.EROFS, errno.EFBIG, getattr(errno, "EDQUOT", errno.ENOSPC)}
+#: The temporary name :func:`acvf_design.fileio.atomic_write_bytes` writes through: ``.NAME.XXXXXXXX.tmp``.
+_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.[A-Za-z0-9_]{8}\.tmp$")
+
+
+def os_error_line(exc: OSError) -> str:
+    """``exc`` as the one line ``acvf: error:`` prints: ``cannot write FILE: STRERROR`` for a failed write.
+
+    Parameters
+    ----------
+    exc
+        The error that escaped a command.
+
+    Returns
+    -------
+    str
+        The message, without the ``acvf: error:`` prefix. A write through a temporary file names the file written.
+
+    Examples
+    --------
+    >>> import errno
+    >>> os_error_line(OSError(errno.ENOSPC, "No space left on device", "/data/.run.json.k2j4d9x1.tmp"))
+    'cannot write /data/run.json: No space left on device'
+    >>> os_error_line(OSError(errno.EACCES, "Permission denied", "/etc/acvf.toml"))
+    '/etc/acvf.toml: Permission denied'
+    """
+    reason = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    if not exc.filename:
+        return f"cannot write: {reason}" if exc.errno in _WRITE_ERRNOS else f"{reason} ({type(exc).__name__})"
+    path = Path(os.fsdecode(exc.filename))
+    temporary = _TEMPORARY.match(path.name)
+    if temporary:
+        path = path.with_name(temporary.group("name"))
+    if temporary or exc.errno in _WRITE_ERRNOS:
+        return f"cannot write {path}: {reason}"
+    return f"{path}: {reason}"
+
+
+def _numeric_warning(message: Any, category: type[Warning], filename: str) -> bool:
+    """True for a floating-point ``RuntimeWarning`` of NumPy or SciPy (raised in their code, or NumPy's "... encountered in ...")."""
+    if not issubclass(category, RuntimeWarning):
+        return False
+    where = Path(filename).parts
+    return "numpy" in where or "scipy" in where or " encountered in " in str(message)
 
 
 if __name__ == "__main__":

@@ -106,8 +106,13 @@ def parse_numbers(text: str, count: int, what: str) -> tuple[float, ...]:
 
 
 def parse_start(text: str) -> tuple[float, float, float]:
-    """``"X,Y,CHI_DEG"`` as ``(x, y, chi)`` with chi in radians."""
+    """``"X,Y,CHI_DEG"`` as ``(x, y, chi)`` with chi in radians; X and Y within ±1e7 m (:data:`~acvf_design.sim.limits.MAX_BOX_M`)."""
+    from acvf_design.sim.limits import MAX_BOX_M
+
     x, y, chi_deg = parse_numbers(text, 3, "--start X,Y,CHI_DEG")
+    for name, value in (("X", x), ("Y", y)):
+        if abs(value) > MAX_BOX_M:
+            raise ParameterError(f"--start {name} = {value:g} m is beyond ±{MAX_BOX_M:g} m, the largest coordinate a run takes")
     return x, y, math.radians(chi_deg)
 
 

@@ -38,10 +38,30 @@ PLOT_FORMATS = ("png", "svg", "pdf", "jpg", "jpeg", "webp", "tif", "tiff", "eps"
 
 
 def check_plot_file(path: Path | None, option: str = "--plot") -> Path | None:
-    """``path`` checked as a figure file to write (a PNG or SVG name, not a folder), before any work is done."""
+    """``path`` checked as a figure file to write, before any work is done.
+
+    Parameters
+    ----------
+    path
+        The figure's file name (its suffix names the format; none means PNG), or ``None``.
+    option
+        The option's name, for the error message.
+
+    Returns
+    -------
+    pathlib.Path or None
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    ParameterError
+        For a folder, an unknown format, a parent that is a file, or a folder that cannot be written
+        (:func:`acvf_design.workload.check_output_file`).
+    """
     if path is None:
         return None
     from acvf_design.errors import ParameterError
+    from acvf_design.workload import check_output_file
 
     path = Path(path)
     if path.is_dir() or str(path).endswith(("/", "\\")):
@@ -54,6 +74,7 @@ def check_plot_file(path: Path | None, option: str = "--plot") -> Path | None:
             if not parent.is_dir():
                 raise ParameterError(f"{option} {path}: {parent} is not a folder")
             break
+    check_output_file(path, option)
     return path
 
 

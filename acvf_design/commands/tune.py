@@ -84,6 +84,11 @@ def tune(
 ) -> None:
     """Tune a law's gains: least effort ∫a_u² over a scenario set, settled by --settle-by, bank within --bank-limit.
 
+    When no candidate meets the constraints the best one found is still printed (``feasible: false``, its
+    gains and its ``violation``) and the exit status is 2, as for any infeasible request. With --dt other
+    than --check-dt the settling constraint keeps a margin of max(1 % of --settle-by, 0.01 s): --settle-by
+    must be above it.
+
     Differential evolution hands over a whole generation (population x scenarios) at once, flown as one batch
     on the compiled kernel on every core, some 0.1-1 s per generation for the defaults. With --scheduler the
     generation is split into chunks evaluated on Dask workers and gathered in order: worth it only when a
@@ -91,11 +96,13 @@ def tune(
     """
     from acvf_design.analysis.tune import scenario_set
     from acvf_design.analysis.tune import tune as run
-    from acvf_design.errors import ParameterError
+    from acvf_design.commands.simulate import check_plot_file
+    from acvf_design.errors import InfeasibleError, ParameterError
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
+    plot = check_plot_file(plot)  # before the optimisation: an unwritable figure is refused now, not after it
     law_obj = get_law(law)
     starts = [parse_start(s) for s in (start or ["-100,-20,90"])]
     winds = []
@@ -139,10 +146,15 @@ def tune(
         import matplotlib
 
         matplotlib.use("Agg")  # the command line only writes the figure to a file
-        from acvf_design.sim.plotting import save_figure
+        from acvf_design.commands.simulate import write_plot
 
-        save_figure(result.plot(), plot)
+        write_plot(result.plot(), plot)
     emit(result.to_dict(), as_json, _text(result))
+    reason = result.infeasible_reason()
+    if reason is not None:
+        # the best candidate is printed above (feasible: false, its gains and violation); the exit status is the
+        # one of every infeasible request (acvf ocp's too): 2, with one line on stderr
+        raise InfeasibleError(reason)
 
 
 def _text(result: object) -> str:

@@ -121,9 +121,11 @@ def verify(
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
+    from acvf_design.workload import check_output_file
 
     if out is not None and out.is_dir():
         raise ParameterError(f"--out {out} is a folder: give the name of the JSON file to write")
+    check_output_file(out, "--out")  # before any sampling: /proc/x.json or a file's "subfolder" is refused now
     law_obj = get_law(law)
     require_verified_law(law_obj)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)

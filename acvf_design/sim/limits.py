@@ -9,6 +9,8 @@
   before anything is integrated. A start inside a region where the path is undefined, singular, too
   steep or too sharply bent is refused; a run that later enters one is stopped there, naming x (a run
   that never gets there is not refused for it).
+- **Coordinates.** A start beyond ±:data:`MAX_BOX_M` m in x or y is refused (:func:`check_start_coordinates`):
+  far beyond any flight, where a step of a few metres no longer changes the coordinate in floating point.
 """
 
 from __future__ import annotations
@@ -28,6 +30,9 @@ DEFAULT_MAX_STEPS = 1_000_000
 MAX_STEPS_ENV = "ACVF_MAX_STEPS"
 #: Approximate memory of one recorded step (bytes): ~16 histories, a Python float and a list slot each.
 BYTES_PER_STEP = 16 * 32
+#: Largest |coordinate| (m) of a start or a sampled box side: far beyond any flight, and small enough that
+#: a step still moves the vehicle in floating point and e², V and the interval enclosures stay finite.
+MAX_BOX_M = 1e7
 
 
 def max_steps(value: int | None = None) -> int:
@@ -55,6 +60,34 @@ def check_steps(n_steps: int, dt: float, limit: int | None = None, *, recorded: 
         f"{n_steps:.4g} steps of {dt:g} s ({n_steps * dt:g} s){cost} is above the limit of {allowed} steps; "
         f"shorten the duration, take a larger step, or raise the limit (--max-steps N or {MAX_STEPS_ENV}=N)"
     )
+
+
+def check_start_coordinates(x: Any, y: Any) -> None:
+    """Refuse start coordinates ``x``, ``y`` (m; numbers or arrays) beyond ±:data:`MAX_BOX_M`.
+
+    Parameters
+    ----------
+    x, y
+        The start positions (m), finite.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first coordinate beyond the limit.
+
+    Examples
+    --------
+    >>> check_start_coordinates(-100.0, [-20.0, 5e6])
+    >>> check_start_coordinates(1e308, 0.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: start x = 1e+308 m is beyond ±1e+07 m, the largest coordinate a run takes
+    """
+    for name, values in (("x", x), ("y", y)):
+        v = np.abs(np.asarray(values, dtype=float)).ravel()
+        if v.size and float(np.max(v)) > MAX_BOX_M:
+            worst = float(np.asarray(values, dtype=float).ravel()[int(np.argmax(v))])
+            raise ParameterError(f"start {name} = {worst:g} m is beyond ±{MAX_BOX_M:g} m, the largest coordinate a run takes")
 
 
 def _bytes(n: float) -> str:
@@ -91,4 +124,14 @@ def stop_if_entered(regions: UndefinedRegions, x_from: float, x_to: float, t: fl
         raise PathDomainError(f"run stopped at x = {x_to:g} (t = {t:g} s): {message}")
 
 
-__all__ = ["BYTES_PER_STEP", "DEFAULT_MAX_STEPS", "MAX_STEPS_ENV", "check_steps", "max_steps", "reach_regions", "stop_if_entered"]
+__all__ = [
+    "BYTES_PER_STEP",
+    "DEFAULT_MAX_STEPS",
+    "MAX_BOX_M",
+    "MAX_STEPS_ENV",
+    "check_start_coordinates",
+    "check_steps",
+    "max_steps",
+    "reach_regions",
+    "stop_if_entered",
+]

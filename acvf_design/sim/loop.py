@@ -24,6 +24,7 @@ from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import PathSpec
 from acvf_design.sim.integrators import rk4_step
+from acvf_design.sim.limits import check_start_coordinates
 from acvf_design.sim.metrics import Metrics, with_bank
 from acvf_design.sim.model import (
     Model,
@@ -337,10 +338,11 @@ def check_course_units(chi: Any, stacklevel: int = 3) -> None:
 
 
 def check_start(derivation: Derivation, start: Sequence[float]) -> tuple[float, float, float]:
-    """``start = (x, y, chi)`` as floats (chi in radians), checked finite and where the path is defined."""
+    """``start = (x, y, chi)`` as floats (chi in radians), checked finite, within ±1e7 m and where the path is defined."""
     x0, y0, chi0 = (float(v) for v in start)
     if not all(math.isfinite(v) for v in (x0, y0, chi0)):
         raise ParameterError("start must be three finite numbers x, y, chi")
+    check_start_coordinates(x0, y0)
     check_course_units(chi0, stacklevel=4)
     derivation.spec.check_start(np.array([x0]))
     return x0, y0, chi0

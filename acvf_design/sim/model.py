@@ -14,6 +14,9 @@ import numpy as np
 
 from acvf_design.errors import ParameterError
 
+#: Largest airspeed (m/s) a model takes: about Mach 3, far above any UAV, well below where the runs overflow.
+MAX_AIRSPEED = 1000.0
+
 
 @dataclass(frozen=True)
 class Model:
@@ -22,7 +25,7 @@ class Model:
     Attributes
     ----------
     airspeed
-        v_a in m/s (> 0).
+        v_a in m/s, ``0 < v_a <=`` :data:`MAX_AIRSPEED`.
     wind_speed
         v_w in m/s, ``0 <= v_w < v_a``.
     wind_direction
@@ -45,6 +48,8 @@ class Model:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.airspeed) and self.airspeed > 0):
             raise ParameterError(f"airspeed must be positive, got {self.airspeed:g} m/s")
+        if self.airspeed > MAX_AIRSPEED:
+            raise ParameterError(f"airspeed {self.airspeed:g} m/s is above {MAX_AIRSPEED:g} m/s, the largest this planar model takes")
         if not (math.isfinite(self.wind_speed) and self.wind_speed >= 0):
             raise ParameterError(f"wind speed must be non-negative, got {self.wind_speed:g} m/s")
         if self.wind_speed >= self.airspeed:

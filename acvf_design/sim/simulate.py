@@ -21,7 +21,7 @@ from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
 from acvf_design.sim.batch import compiled_batch
-from acvf_design.sim.limits import check_steps, reach_regions, stop_if_entered
+from acvf_design.sim.limits import check_start_coordinates, check_steps, reach_regions, stop_if_entered
 from acvf_design.sim.loop import (
     DEFAULT_DT,
     FLAG_KEYS,
@@ -35,7 +35,7 @@ from acvf_design.sim.loop import (
     resolve,
 )
 from acvf_design.sim.metrics import SETTLING_BAND, Metrics, MetricTracker, metrics_from_history
-from acvf_design.sim.model import Model
+from acvf_design.sim.model import MAX_AIRSPEED, Model
 from acvf_design.sim.reference import simulate_reference
 from acvf_design.sim.results import BatchResult, SimResult
 
@@ -152,6 +152,7 @@ def simulate_batch(
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
     if starts.ndim != 2 or starts.shape[1] != 3 or not np.all(np.isfinite(starts)):
         raise ParameterError("starts must be an (n, 3) array of finite x, y, chi")
+    check_start_coordinates(starts[:, 0], starts[:, 1])
     check_course_units(starts[:, 2])
     n = starts.shape[0]
     loop = ClosedLoop(derivation, model, params or {})
@@ -163,6 +164,8 @@ def simulate_batch(
                 loop.params[name] = value
     if airspeed is not None:
         loop.airspeed = np.broadcast_to(np.asarray(airspeed, dtype=float), (n,))
+        if not np.all(np.isfinite(loop.airspeed) & (loop.airspeed > 0) & (loop.airspeed <= MAX_AIRSPEED)):
+            raise ParameterError(f"airspeeds must be positive and at most {MAX_AIRSPEED:g} m/s in every case")
     speed = np.hypot(loop.wind_x, loop.wind_y)
     if np.any(speed >= loop.airspeed):
         raise ParameterError("wind speed is at or above the airspeed in some cases")

@@ -93,7 +93,7 @@ class TuneProblem:
         Cost per second of settling time added to the effort (m²/s⁴; 0: effort only).
     settle_margin
         The settling constraint is ``t_s <= settle_by - settle_margin`` (s): room for the change of step
-        between tuning and the check at the simulator's step.
+        between tuning and the check at the simulator's step; ``settle_by`` must be above it.
     bank_tolerance
         The bank constraint is ``peak <= bank_limit + bank_tolerance`` (radians): the recorded bank is that of
         the RK4 step's average course rate, which can pass a limit every stage keeps by ~1e-3 degrees.
@@ -123,6 +123,13 @@ class TuneProblem:
             raise ParameterError(f"settle-by time must be in (0, {self.duration:g}] s (the horizon), got {self.settle_by:g}")
         if self.bank_limit is not None and not (0 < self.bank_limit < math.pi / 2):
             raise ParameterError(f"bank limit must be between 0 and 90 degrees, got {math.degrees(self.bank_limit):g}")
+        if not (math.isfinite(self.settle_margin) and self.settle_margin >= 0):
+            raise ParameterError(f"settling margin must be non-negative, got {self.settle_margin:g} s")
+        if self.settle_by <= self.settle_margin:
+            raise ParameterError(
+                f"settle-by {self.settle_by:g} s is at or below the settling margin of {self.settle_margin:g} s (room for the change "
+                f"from the tuning step to the check step); the smallest settle-by allowed is just above {self.settle_margin:g} s"
+            )
         if not (math.isfinite(self.weight_settling) and self.weight_settling >= 0):
             raise ParameterError(f"settling-time weight must be non-negative, got {self.weight_settling:g}")
         for case in self.cases:

@@ -88,7 +88,17 @@ def tune(
         RK4 step of the tuning runs and of the final check (s).
     settle_margin
         Margin of the settling constraint (s); default 1 % of ``settle_by`` (at least 0.01 s) when
-        ``dt != check_dt``, else 0.
+        ``dt != check_dt``, else 0. ``settle_by`` must be above it.
+
+    Returns
+    -------
+    TuneResult
+        The best candidate found, feasible or not (``feasible``, ``violation``), and its check runs.
+
+    Raises
+    ------
+    ParameterError
+        For a settle-by at or below the settling margin, bad bounds, population or problem settings.
     check
         Fly the tuned and the law's own gains again at ``check_dt`` (the reported metrics).
     initial
@@ -140,7 +150,12 @@ def tune(
         result = remote(gains_z) if remote is not None else evaluate(problem, gains_z)
         i = int(np.argmin(result.cost))
         if result.cost[i] < best["cost"]:
-            best.update(cost=float(result.cost[i]), z=z[:, i].copy(), feasible=bool(result.feasible[i].all()))
+            best.update(
+                cost=float(result.cost[i]),
+                z=z[:, i].copy(),
+                feasible=bool(result.feasible[i].all()),
+                violation=[float(v) for v in np.maximum(result.violation[i], 0.0)],
+            )
         best_gains = space.gains(best["z"])
         history.append(
             {
@@ -192,6 +207,7 @@ def tune(
         paper_gains=space.default_gains(),
         cost=float(best["cost"]),
         feasible=bool(best.get("feasible", False)),
+        violation=best.get("violation") or [],
         problem={**_problem_dict(problem, seed, popsize, maxiter, tol, check_dt), "evaluated_on": _where(remote)},
         history=history,
         tuned=tuned_checks,

@@ -66,6 +66,9 @@ class TuneResult:
         The law's own gains (its published or flight-stack defaults), flown for comparison.
     cost, feasible
         The best penalised cost found at the tuning step, and whether it met every constraint there.
+    violation
+        The best candidate's relative constraint violation on each scenario at the tuning step (0 where it
+        meets every constraint; see :mod:`~acvf_design.analysis.tune.objective`).
     problem
         Settings: settle-by, bank limit, horizon, steps, robust mode, optimiser settings, the scenarios.
     history
@@ -91,6 +94,7 @@ class TuneResult:
     history: list[dict[str, Any]]
     tuned: list[CaseCheck] | None
     paper: list[CaseCheck] | None
+    violation: list[float] = field(default_factory=list)
     message: str = ""
     evaluations: int = 0
     elapsed_s: float = 0.0
@@ -100,6 +104,29 @@ class TuneResult:
     def verified(self) -> bool:
         """True when every check run of the tuned gains meets the constraints."""
         return bool(self.tuned) and all(c.ok for c in self.tuned or [])
+
+    @property
+    def meets_constraints(self) -> bool:
+        """True when the best candidate met every constraint at the tuning step and on every check run (where flown)."""
+        return self.feasible and (self.tuned is None or self.verified)
+
+    def infeasible_reason(self) -> str | None:
+        """Why the tuned gains do not meet the constraints, in one line; ``None`` when they do."""
+        if self.meets_constraints:
+            return None
+        gains = ", ".join(f"{k} = {v:.4g}" for k, v in self.gains.items())
+        if not self.feasible:
+            worst = max(self.violation, default=math.inf)
+            return (
+                f"no candidate met the constraints (settle by {self.problem.get('settle_by_s', math.nan):g} s"
+                + (f", bank within {self.problem['bank_limit_deg']:g} deg" if self.problem.get("bank_limit_deg") is not None else "")
+                + f") in {self.evaluations} candidates; the best found ({gains}) misses them by a relative violation of {worst:.3g}"
+            )
+        missed = sum(1 for c in self.tuned or [] if not c.ok)
+        return (
+            f"the best candidate ({gains}) met the constraints at the tuning step but misses them on {missed} of "
+            f"{len(self.tuned or [])} check run(s) at the check step"
+        )
 
     def at_bounds(self, tolerance: float = 0.01) -> list[str]:
         """The tuned gains within ``tolerance`` (in log10) of a search bound: widen those bounds (``--bounds``) to look further."""
@@ -146,6 +173,9 @@ class TuneResult:
                 "paper_scenarios": [c.to_dict() for c in self.paper or []],
                 "tuned_summary": self.summary("tuned"),
                 "paper_summary": self.summary("paper"),
+                "feasible": self.meets_constraints,
+                "violation": max(self.violation, default=None),
+                "violation_by_scenario": self.violation,
                 "verified": self.verified,
                 "gains_at_bounds": self.at_bounds(),
                 "cost_best_found": self.cost,
