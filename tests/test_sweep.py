@@ -171,13 +171,13 @@ def test_rerun_computes_only_missing_cases_and_exports(tmp_path):
 def test_user_errors_are_stored_and_crashes_are_retried(tmp_path, monkeypatch):
     store = tmp_path / "s.db"
     paths = '[parameters]\npath = ["10*sin(0.05*x)", "sqrt(x)"]\n'
-    # metrics only: a start where the path is undefined is a failed start of an ok case
+    # metrics only: a case whose only start lies where the path is undefined has no run at all, an error of the case
     summary = run_sweep(parse_config(small_config().replace("[parameters]\n", paths)), store, workers=0)
-    assert (summary.cases_total, summary.cases_errors) == (8, 0)
+    assert (summary.cases_total, summary.cases_errors) == (8, 4)
     with SweepStore(store) as db:
         sqrt_rows = [r for r in db.rows() if r["spec"]["path"] == "sqrt(x)"]
     assert len(sqrt_rows) == 4 and all(
-        r["result"]["metrics"]["failed"] == 1 and r["result"]["metrics"]["settled_fraction"] == 0 for r in sqrt_rows
+        r["status"] == "error" and "no start of the case could be flown" in r["error"] and "x = -100" in r["error"] for r in sqrt_rows
     )
     # verify over x in [-150, 150]: sqrt(x) is undefined in the box, a user error of the case, stored as such
     with_verify = (

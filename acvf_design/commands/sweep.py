@@ -40,6 +40,13 @@ def sweep(
         int | None,
         typer.Option("--max-cases", help="Refuse designs with more cases than this (default: the config's max_cases, else 200,000)."),
     ] = None,
+    wait: Annotated[
+        bool,
+        typer.Option(
+            "--wait/--no-wait",
+            help="When another run sharing the store has claimed some cases: wait until it stores them (default), or leave them to it.",
+        ),
+    ] = True,
     as_json: JsonOption = False,
 ) -> None:
     """Run every case of CONFIG that is not yet in the store: plan -> run -> store.
@@ -48,10 +55,13 @@ def sweep(
     by a hash of its parameters and written to the SQLite store (WAL) in its own transaction as soon as
     it finishes, so an interrupted or killed sweep loses only the cases in flight and a rerun computes
     only the missing ones. With --export the config's cases are also written as CSV or Parquet.
-    Cases sharing a path, law and model are flown together on one compiled kernel. The exit status is 1
-    when a case crashed or ended in an error; Ctrl-C stops the workers and says how many cases are stored.
+    Cases sharing a path, law and model are flown together on one compiled kernel. Two runs may share a
+    store: each claims the cases it computes, and waits for (or, with --no-wait, leaves) the cases the other
+    has claimed. The exit status is 1 when a case crashed or ended in an error (a case whose every run
+    stopped, e.g. off the path's domain, is an error); Ctrl-C stops the workers and says how many cases are stored.
     """
     from acvf_design.errors import ConfigError, ParameterError
+    from acvf_design.workload import check_output_file
 
     if example:
         from acvf_design.sweep import EXAMPLE_CONFIG
@@ -64,6 +74,9 @@ def sweep(
         raise ConfigError("a sweep needs --store PATH (the SQLite file the results go to)")
     if export is not None and export.suffix.lower() not in (".csv", ".parquet", ".pq"):
         raise ParameterError(f"--export file must end in .csv or .parquet, got {export.name!r}")
+    if str(store) != ":memory:":  # both targets probed before the config is planned or any case computed
+        check_output_file(store, "--store")
+    check_output_file(export, "--export")
     from acvf_design.sweep import SweepInterrupted, SweepStore, export_sweep, load_config, plan, run_sweep
     from acvf_design.sweep.export import PARQUET_SUFFIXES, require_parquet
 
@@ -78,7 +91,16 @@ def sweep(
         emit(payload, as_json, f"{cfg.source}: {len(cases)} cases, {done} already in {store}, {len(cases) - done} to compute")
         return
     try:
-        summary = run_sweep(cfg, store, scheduler=scheduler, workers=workers, progress=not as_json, connect_timeout=connect_timeout)
+        summary = run_sweep(
+            cfg,
+            store,
+            scheduler=scheduler,
+            workers=workers,
+            progress=not as_json,
+            connect_timeout=connect_timeout,
+            wait=wait,
+            notify=lambda message: typer.echo(f"acvf: {message}", err=True),
+        )
     except SweepInterrupted as exc:
         typer.echo(f"acvf: {exc}", err=True)
         raise typer.Exit(130) from None
@@ -90,17 +112,22 @@ def sweep(
         f"{cfg.source}: {summary.cases_total} cases, {summary.cases_done} in {store} "
         f"({summary.cases_computed} computed now in {summary.seconds:.1f} s{rate}; {summary.scheduler})",
     ]
+    others = ", ".join(summary.other_runs) or "another run"
+    if summary.cases_by_other_runs:
+        lines.append(f"  {summary.cases_by_other_runs} cases were claimed and stored by another run ({others}) while this one waited")
+    if summary.cases_left:
+        lines.append(f"  {summary.cases_left} cases left to another run ({others}): claimed by it, not stored yet")
     if summary.cases_errors:
         lines.append(f"  {summary.cases_errors} cases ended in a user error (stored; see the error column)")
-    if summary.cases_failed:
-        lines.append(f"  {summary.cases_failed} cases crashed and were not stored (a rerun retries them):")
+    if summary.cases_crashed:
+        lines.append(f"  {summary.cases_crashed} cases crashed and were not stored (a rerun retries them):")
         lines += [f"    {f}" for f in summary.failures[:5]]
     if summary.export:
         lines.append(f"  exported to {summary.export}")
     emit(payload, as_json, "\n".join(lines))
     if summary.cases_failed or summary.cases_errors:
         typer.echo(
-            f"acvf: error: {summary.cases_failed} case(s) crashed (not stored; a rerun retries them) and "
+            f"acvf: error: {summary.cases_crashed} case(s) crashed (not stored; a rerun retries them) and "
             f"{summary.cases_errors} ended in an error (stored)",
             err=True,
         )

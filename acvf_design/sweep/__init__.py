@@ -17,7 +17,9 @@ flight on a JSBSim 6-DoF airframe beside the kinematic model).
   ``dask.distributed`` scheduler (``scheduler="tcp://host:port"``), or in this process (``workers=0``).
 - **Store** (:mod:`~acvf_design.sweep.store`): SQLite in WAL mode; each finished case is written in its
   own transaction, by the coordinating process only. ``kill -9`` at any moment loses at most the cases
-  in flight; the store is never half-written, and a rerun computes exactly the missing cases.
+  in flight; the store is never half-written, and a rerun computes exactly the missing cases. Runs that
+  share a store claim the cases they compute (a lease per case), so each case is computed once; a run
+  waits for the cases another live run holds, and takes over those of a dead or expired one.
 - **Export** (:mod:`~acvf_design.sweep.export`): CSV and Parquet, one row per case, parameters and
   results flattened.
 

@@ -46,7 +46,7 @@ def sweep_benchmark(quick: bool = False, scalar_steps_per_s: float | None = None
         out: dict[str, Any] = {
             "config": "acvf sweep --example" + (" (2 s horizon, 512 V-dot samples: --quick)" if quick else ""),
             "cases": summary.cases_computed,
-            "crashed": summary.cases_failed,
+            "crashed": summary.cases_crashed,
             "errors": summary.cases_errors,
             "seconds": summary.seconds,
             "cases_per_s": summary.cases_per_s,
@@ -135,7 +135,7 @@ def fly_benchmark(quick: bool = False) -> dict[str, Any]:
         "config": f"{len(cases)} cases (proposed law on 10*sin(0.05*x), k varied), J3Cub, {duration:g} s flights, no turbulence",
         "cases": summary.cases_computed,
         "flown": flown,
-        "crashed": summary.cases_failed,
+        "crashed": summary.cases_crashed,
         "errors": summary.cases_errors,
         "seconds": summary.seconds,
         "cases_per_s": summary.cases_per_s,

@@ -84,8 +84,22 @@ def model_of(spec: Mapping[str, Any]) -> Any:
     )
 
 
-def _summarise(results: Sequence[Any]) -> dict[str, Any]:
-    """A case's metrics entry from the metrics of its starts (None where a start failed)."""
+def _summarise(results: Sequence[Any], stops: Sequence[str | None] | None = None, refused: str = "") -> dict[str, Any] | PathDomainError:
+    """A case's metrics entry from the metrics of its starts (None where a start has none), or the error of a case whose every run stopped.
+
+    ``stops`` gives, per start, why its run stopped (the simulation's reason: it entered a region where the
+    path is undefined, or a value was not finite), else None; a start without metrics and without a stop
+    reason was refused before it was flown (it lies off the path's domain; ``refused`` says why). A case where no
+    start has metrics is a :class:`~acvf_design.errors.PathDomainError` with the first stop reason, or the
+    refusal (stored as the case's error); where only some runs stopped or were refused the case is a result,
+    with ``failed``, ``runs_stopped`` and the first ``stop_reason``.
+    """
+    stops = list(stops) if stops is not None else [None] * len(results)
+    reasons = [r for m, r in zip(results, stops, strict=True) if m is None and r]
+    if all(m is None for m in results):
+        if reasons:
+            return PathDomainError(f"every run of the case stopped ({len(reasons)} of {len(results)} starts flown): {reasons[0]}")
+        return PathDomainError(f"no start of the case could be flown: {refused or 'every start lies where the path is undefined'}")
     settled = [m is not None and m.settled for m in results]
     times = [m.settling_time_s for m in results if m is not None and m.settled]
     efforts = [m.control_effort for m in results if m is not None]
@@ -94,6 +108,8 @@ def _summarise(results: Sequence[Any]) -> dict[str, Any]:
     return {
         "starts": len(results),
         "failed": sum(1 for m in results if m is None),
+        "runs_stopped": len(reasons),
+        "stop_reason": reasons[0] if reasons else None,
         "settled_fraction": sum(settled) / len(settled),
         "worst_settling_time_s": max(times) if times and all(settled) else None,
         "max_settling_time_s": max(times) if times else None,
@@ -116,23 +132,36 @@ def _simulate(spec: Mapping[str, Any], starts: Any, params: Mapping[str, Any], w
     )
 
 
-def _metrics_one(spec: Mapping[str, Any]) -> dict[str, Any]:
-    """One case flown on its own, start by start where the batch as a whole is refused (a start off the path's domain)."""
+def _metrics_one(spec: Mapping[str, Any]) -> dict[str, Any] | AcvfError:
+    """One case flown on its own, start by start where the batch as a whole is refused (a start off the path's domain).
+
+    A refusal of the case as a whole (a horizon above the step limit, wind at or above the airspeed) is returned
+    as the case's error, not turned into a case without metrics.
+    """
     starts = case_starts(spec)
     model = model_of(spec)
     try:
         batch = _simulate(spec, starts, spec["params"], model.wind, None)
-        return _summarise(list(batch.metrics))
-    except AcvfError:
+        return _summarise(list(batch.metrics), list(batch.failures))
+    except PathDomainError as exc:
         if len(starts) == 1:
-            return _summarise([None])
-    out = []
+            return _summarise([None], refused=" ".join(str(exc).split()))
+    except AcvfError as exc:
+        return exc
+    out, stops, refusal = [], [], ""
     for start in starts:
         try:
-            out.append(_simulate(spec, [start], spec["params"], model.wind, None).metrics[0])
-        except AcvfError:
+            one = _simulate(spec, [start], spec["params"], model.wind, None)
+        except PathDomainError as exc:
             out.append(None)
-    return _summarise(out)
+            stops.append(None)
+            refusal = refusal or " ".join(str(exc).split())
+        except AcvfError as exc:
+            return exc
+        else:
+            out.append(one.metrics[0])
+            stops.append(one.failures[0])
+    return _summarise(out, stops, refused=refusal)
 
 
 def _metrics(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
@@ -155,10 +184,10 @@ def _metrics(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, 
         batch = _simulate(specs[0], starts, params, wind, airspeed)
     except AcvfError:  # e.g. one case's start off the path's domain: fly each case alone
         return [_metrics_one(s) for s in specs]
-    metrics = list(batch.metrics)
+    metrics, stops = list(batch.metrics), list(batch.failures)
     out, lo = [], 0
     for n in counts:
-        out.append(_summarise(metrics[lo : lo + n]))
+        out.append(_summarise(metrics[lo : lo + n], stops[lo : lo + n]))
         lo += n
     return out
 

@@ -16,10 +16,10 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from acvf_design.errors import AcvfError, ConfigError
+from acvf_design.errors import AcvfError, ConfigError, ParameterError
 from acvf_design.sweep.compute import COMPUTES
 from acvf_design.sweep.fly import FLY_DEFAULTS, FLY_KEYS, default_airspeed
-from acvf_design.sweep.plan import check_size, plan
+from acvf_design.sweep.plan import check_max_cases, check_size, plan
 from acvf_design.sweep.schema import (
     BUILTIN_INITIAL_CONDITIONS,
     CASE_DEFAULTS,
@@ -114,6 +114,9 @@ def config_from_dict(
     cfg.max_cases = _integer(cfg, ["sweep", "max_cases"], sweep.get("max_cases", MAX_CASES), minimum=1)
     if max_cases is not None:
         cfg.max_cases = _integer(cfg, ["--max-cases"], max_cases, minimum=1)
+        check_max_cases(cfg, ["--max-cases"])
+    elif "max_cases" in sweep:
+        check_max_cases(cfg)  # before any axis is expanded
     cfg.max_starts = _integer(cfg, ["sweep", "max_starts"], sweep.get("max_starts", MAX_STARTS), minimum=1)
     compute = sweep.get("compute", ["metrics"])
     compute = [compute] if isinstance(compute, str) else compute
@@ -194,6 +197,7 @@ def config_from_dict(
         "intervals": _integer(cfg, ["ocp", "intervals"], ocp.get("intervals", 750), minimum=2),
         "perturbations": _integer(cfg, ["ocp", "perturbations"], ocp.get("perturbations", 0), minimum=0),
     }
+    _check_intervals(cfg, cfg.ocp["intervals"])
     if "ocp" in cfg.compute:
         try:
             import importlib
@@ -246,8 +250,20 @@ def _fly_options(cfg: SweepConfig, table: Mapping[str, Any]) -> dict[str, Any]:
     try:  # what the flight itself refuses (e.g. a guidance rate JSBSim's 100 Hz is not a whole multiple of)
         FlightSetup(airspeed=options["airspeed"], wind_speed=0.0, duration=options["duration"], guidance_rate=options["rate"])
     except AcvfError as exc:
-        raise cfg.fail(["fly", "rate"], " ".join(str(exc).split())) from None
+        message = " ".join(str(exc).split()).replace("--max-steps N or ", "")  # acvf sweep has no --max-steps
+        key = "duration" if message.startswith(("a flight of", "duration")) else "rate"
+        raise cfg.fail(["fly", key], message) from None
     return options
+
+
+def _check_intervals(cfg: SweepConfig, intervals: int) -> None:
+    """``[ocp] intervals`` against the OCP's limit (:func:`~acvf_design.analysis.ocp.problem.check_intervals`), as a config error."""
+    from acvf_design.analysis.ocp.problem import check_intervals
+
+    try:
+        check_intervals(intervals, option="[ocp] intervals")
+    except ParameterError as exc:
+        raise cfg.fail(["ocp", "intervals"], " ".join(str(exc).split())) from None
 
 
 @lru_cache(maxsize=256)

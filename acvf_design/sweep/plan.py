@@ -7,12 +7,24 @@ cases merge and a store recognises the cases it already holds.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Mapping
+import os
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from acvf_design.errors import ParameterError
-from acvf_design.sweep.schema import CASE_DEFAULTS, MODEL_OPTIONS, SCHEMA, SweepConfig, canonical_digest
+from acvf_design.errors import ConfigError, ParameterError
+from acvf_design.sweep.schema import (
+    CASE_DEFAULTS,
+    MAX_PLANNED_CASES,
+    MAX_PLANNED_CASES_ENV,
+    MODEL_OPTIONS,
+    PLAN_BYTES_PER_CASE,
+    PLAN_SECONDS_PER_CASE,
+    SCHEMA,
+    SweepConfig,
+    canonical_digest,
+)
+from acvf_design.workload import human_bytes
 
 
 @dataclass(frozen=True)
@@ -49,16 +61,107 @@ def design_size(cfg: SweepConfig) -> int:
     return size
 
 
-def check_size(cfg: SweepConfig) -> int:
-    """:func:`design_size`, or a :class:`ConfigError` when it exceeds ``cfg.max_cases`` (before any case is built)."""
-    size = design_size(cfg)
-    if size > cfg.max_cases:
-        key = ["sweep", "cases"] if cfg.design == "random" else ["parameters"]
+def planned_cases_limit() -> int:
+    """The most cases a plan may hold in memory: ``$ACVF_MAX_PLANNED_CASES``, else :data:`~acvf_design.sweep.schema.MAX_PLANNED_CASES`.
+
+    Returns
+    -------
+    int
+        The ceiling in force.
+
+    Raises
+    ------
+    ConfigError
+        When the environment variable is not a positive whole number.
+
+    Examples
+    --------
+    >>> planned_cases_limit() >= 1
+    True
+    """
+    text = os.environ.get(MAX_PLANNED_CASES_ENV)
+    if not text:
+        return MAX_PLANNED_CASES
+    try:
+        value = int(float(text))
+    except (ValueError, OverflowError):
+        value = 0
+    if value < 1:
+        raise ConfigError(f"{MAX_PLANNED_CASES_ENV} must be a positive whole number of cases, got {text!r}")
+    return value
+
+
+def plan_cost(cases: float) -> str:
+    """The memory and time of planning ``cases`` cases, in words (the estimate of a refusal).
+
+    Examples
+    --------
+    >>> plan_cost(1e9)
+    '~1.1 TB of memory and ~42 h to plan'
+    """
+    seconds = float(cases) * PLAN_SECONDS_PER_CASE
+    unit, size = next((u, n) for u, n in (("days", 86400.0), ("h", 3600.0), ("min", 60.0), ("s", 0.0)) if seconds >= n * 2 or n == 0.0)
+    value = seconds / size if size else seconds
+    time_text = f"{value:.2g} {unit}" if value < 10 else f"{value:,.0f} {unit}"
+    return f"~{human_bytes(float(cases) * PLAN_BYTES_PER_CASE)} of memory and ~{time_text} to plan"
+
+
+def check_max_cases(cfg: SweepConfig, key: Sequence[str] = ("sweep", "max_cases")) -> None:
+    """Refuse ``cfg.max_cases`` above what planning can hold in memory (:func:`planned_cases_limit`), naming ``key``.
+
+    Parameters
+    ----------
+    cfg
+        The configuration (its ``max_cases`` already read).
+    key
+        Where the limit was given, for the message (``["sweep", "max_cases"]`` or ``["--max-cases"]``).
+
+    Raises
+    ------
+    ConfigError
+        Above the ceiling, with the memory and time a design that size would take to plan.
+    """
+    ceiling = planned_cases_limit()
+    if cfg.max_cases > ceiling:
         raise cfg.fail(
-            key,
-            f"the design has {size:,} cases, above the limit of {cfg.max_cases:,} (about 2 kB of memory each while planning); "
-            "split the sweep or raise [sweep] max_cases (acvf sweep --max-cases)",
+            list(key),
+            f"max_cases = {cfg.max_cases:,} is above the {ceiling:,} cases a plan can hold in memory (a design that size: "
+            f"{plan_cost(cfg.max_cases)}); split the sweep into several configs or raise the ceiling with {MAX_PLANNED_CASES_ENV}=N",
         )
+
+
+def check_size(cfg: SweepConfig) -> int:
+    """The design's size (:func:`design_size`), refused before any case is built when it is too large.
+
+    Parameters
+    ----------
+    cfg
+        The configuration.
+
+    Returns
+    -------
+    int
+        The number of draws of the design.
+
+    Raises
+    ------
+    ConfigError
+        When the size is above ``cfg.max_cases`` or above the ceiling a plan can hold (:func:`planned_cases_limit`),
+        with the memory and time planning it would take and how to raise the limit.
+    """
+    size = design_size(cfg)
+    key = ["sweep", "cases"] if cfg.design == "random" else ["parameters"]
+    ceiling = planned_cases_limit()
+    limit = min(cfg.max_cases, ceiling)
+    if size > limit:
+        if size <= ceiling:
+            advice = "split the sweep or raise [sweep] max_cases (acvf sweep --max-cases)"
+        else:
+            advice = (
+                f"split the sweep into several configs ([sweep] max_cases goes up to {ceiling:,}, what a plan can hold in memory; "
+                f"{MAX_PLANNED_CASES_ENV}=N raises that)"
+            )
+        raise cfg.fail(key, f"the design has {size:,} cases ({plan_cost(size)}), above the limit of {limit:,} cases; {advice}")
     return size
 
 
@@ -158,4 +261,4 @@ def plan(cfg: SweepConfig) -> list[Case]:
     return list(cases.values())
 
 
-__all__ = ["Case", "case_key", "check_size", "design_size", "plan"]
+__all__ = ["Case", "case_key", "check_max_cases", "check_size", "design_size", "plan", "plan_cost", "planned_cases_limit"]

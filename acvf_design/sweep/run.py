@@ -1,10 +1,15 @@
-"""Running a sweep: plan, compute the cases the store lacks on an executor, store each as it finishes.
+"""Running a sweep: plan, claim and compute the cases the store lacks on an executor, store each as it finishes.
 
-:func:`run_sweep` is the coordinator: the only process that writes to the store (see
+:func:`run_sweep` is the coordinator: the only process of its run that writes to the store (see
 :mod:`acvf_design.sweep.store`), so a killed run loses at most the cases in flight and a rerun
 computes exactly the missing cases. The cases are flown in batches (:mod:`acvf_design.sweep.batches`)
 and each finished case is stored in its own transaction. Ctrl-C stops the workers and raises
 :class:`SweepInterrupted`, which says how many cases are stored.
+
+Two runs may share a store: a run first claims the cases it lacks (:meth:`~acvf_design.sweep.store.SweepStore.claim`)
+and computes only those; cases another live run holds are left to it, and the run waits (polling the store
+every :data:`POLL_S` seconds) until they are stored, computing any that the other run releases unstored or
+whose claim goes stale. With ``wait=False`` it leaves them and says so.
 """
 
 from __future__ import annotations
@@ -23,10 +28,12 @@ from acvf_design.sweep.compute import kernel_only
 from acvf_design.sweep.executors import dask_results, local_results
 from acvf_design.sweep.plan import Case, plan
 from acvf_design.sweep.schema import SweepConfig
-from acvf_design.sweep.store import SweepStore
+from acvf_design.sweep.store import LEASE_S, LeaseKeeper, SweepStore
 
 #: Local worker processes of a sweep whose computes do not all run on the kernels (``workers=None``).
 DEFAULT_WORKERS = 2
+#: Seconds between looks at the store while waiting for cases another run has claimed.
+POLL_S = 0.5
 
 
 class SweepInterrupted(Exception):
@@ -50,9 +57,20 @@ class SweepSummary:
     cases_computed
         Cases this run computed and stored.
     cases_failed
-        Cases that crashed in this run (not stored; a rerun retries them), described in ``failures``.
+        Cases this run computed that ended without a result: crashed (not stored; a rerun retries them, described
+        in ``failures``) or stored as an error (every run of the case stopped, or another user error).
+    cases_crashed
+        Of those, the cases that crashed.
     cases_errors
-        Stored cases that ended in a user error (deterministic, not retried).
+        Cases of the plan stored as an error (deterministic, not retried), by any run.
+    cases_attempted
+        Cases this run computed (stored, errors and crashes).
+    cases_by_other_runs
+        Cases that another run sharing the store claimed and stored while this run waited for them.
+    cases_left
+        Cases still claimed by another run when this run ended (``wait=False``), not stored.
+    other_runs
+        The other runs holding claims on cases of this plan, as ``"pid P on HOST"``.
     seconds
         Wall time of the computing part of the run (s).
     store, scheduler, config_hash, run_id
@@ -73,11 +91,16 @@ class SweepSummary:
     run_id: str
     failures: list[str] = field(default_factory=list)
     export: str | None = None
+    cases_crashed: int = 0
+    cases_attempted: int = 0
+    cases_by_other_runs: int = 0
+    cases_left: int = 0
+    other_runs: list[str] = field(default_factory=list)
 
     def __repr__(self) -> str:
         return (
             f"SweepSummary({self.cases_done}/{self.cases_total} cases in {self.store}, {self.cases_computed} computed in "
-            f"{self.seconds:.1f} s, {self.cases_failed} crashed, {self.cases_errors} user errors; {self.scheduler})"
+            f"{self.seconds:.1f} s, {self.cases_crashed} crashed, {self.cases_errors} user errors; {self.scheduler})"
         )
 
     @property
@@ -93,6 +116,11 @@ class SweepSummary:
             "cases_computed": self.cases_computed,
             "cases_failed": self.cases_failed,
             "cases_errors": self.cases_errors,
+            "cases_crashed": self.cases_crashed,
+            "cases_attempted": self.cases_attempted,
+            "cases_by_other_runs": self.cases_by_other_runs,
+            "cases_left": self.cases_left,
+            "other_runs": self.other_runs,
             "seconds": round(self.seconds, 4),
             "cases_per_s": self.cases_per_s,
             "store": self.store,
@@ -110,6 +138,11 @@ def _progress(total: int, enabled: bool) -> Any:
     return tqdm(total=total, unit="case", desc="sweep", file=sys.stderr, disable=not (enabled and sys.stderr.isatty()), smoothing=0.1)
 
 
+def _holders(others: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """The runs holding ``others``, as ``"pid P on HOST"`` (in order of first appearance)."""
+    return list(dict.fromkeys(f"pid {c['pid']} on {c['host']}" for c in others.values()))
+
+
 def run_sweep(
     cfg: SweepConfig,
     store: str | os.PathLike[str],
@@ -119,6 +152,9 @@ def run_sweep(
     progress: bool = False,
     on_case: Callable[[Case, Mapping[str, Any]], None] | None = None,
     connect_timeout: float = 30.0,
+    wait: bool = True,
+    notify: Callable[[str], None] | None = None,
+    lease_s: float = LEASE_S,
 ) -> SweepSummary:
     """Compute every case of ``cfg`` that is not yet in ``store``, writing each as it finishes.
 
@@ -141,6 +177,25 @@ def run_sweep(
         Called after each case is stored (for tests and callers that stream results).
     connect_timeout
         Seconds to wait for the Dask scheduler.
+    wait
+        Wait for the cases another run sharing the store has claimed until they are stored (the default), or
+        leave them to it (``cases_left``).
+    notify
+        Called with a one-line message when the run starts waiting for another run's cases.
+    lease_s
+        Seconds a claim of this run holds without renewal (renewed while it runs).
+
+    Returns
+    -------
+    SweepSummary
+        What the run did.
+
+    Raises
+    ------
+    ParameterError
+        For a negative number of workers.
+    SweepInterrupted
+        On Ctrl-C (the workers are stopped, and this run's claims released).
     """
     if scheduler is None and workers is not None and (int(workers) != workers or workers < 0):
         raise ParameterError(f"workers must be 0 or more, got {workers!r}")
@@ -153,38 +208,68 @@ def run_sweep(
         done = db.done_keys(c.key for c in cases)
         missing = [c for c in cases if c.key not in done]
         db.start_run(run_id, cfg, mode, len(cases))
-        computed, failures = 0, []
+        computed, crashed, failed, failures = 0, 0, 0, []
+        attempted: set[str] = set()
+        holders: list[str] = []
+        others: dict[str, dict[str, Any]] = {}
         started = time.perf_counter()
         bar = _progress(len(missing), progress)
         stream = None
+        keeper = LeaseKeeper(store, run_id, lease_s=lease_s, every_s=max(0.05, lease_s / 10))
+        todo = missing
         try:
-            if missing:
-                batches = make_batches(missing, 1 if scheduler else int(workers))
-                stream = dask_results(batches, scheduler, connect_timeout) if scheduler else local_results(batches, int(workers))
-                for case, outcome in stream:
-                    if outcome["status"] == "crash":
-                        failures.append(f"{case.key}: {outcome['error']}")
-                    elif db.write(case, outcome, run_id):
-                        computed += 1
-                        if on_case is not None:
-                            on_case(case, outcome)
-                    bar.update(1)
+            while todo:
+                mine, others = db.claim((c.key for c in todo), run_id, lease_s)
+                claimed = [c for c in todo if c.key in mine]
+                if claimed:
+                    batches = make_batches(claimed, 1 if scheduler else int(workers))
+                    stream = dask_results(batches, scheduler, connect_timeout) if scheduler else local_results(batches, int(workers))
+                    for case, outcome in stream:
+                        attempted.add(case.key)
+                        if outcome["status"] == "crash":
+                            crashed += 1
+                            failures.append(f"{case.key}: {outcome['error']}")
+                        elif db.write(case, outcome, run_id):
+                            computed += 1
+                            failed += outcome["status"] == "error"
+                            if on_case is not None:
+                                on_case(case, outcome)
+                        bar.update(1)
+                    stream = None
+                stored = db.done_keys(c.key for c in todo)
+                bar.update(sum(1 for c in todo if c.key in stored and c.key not in attempted))
+                todo = [c for c in todo if c.key not in stored and c.key not in attempted]
+                if not todo:
+                    break
+                waiting_on = _holders({k: v for k, v in others.items() if k in {c.key for c in todo}})
+                if not wait:
+                    holders = waiting_on
+                    break
+                if waiting_on and waiting_on != holders and notify is not None:
+                    notify(f"{len(todo)} cases claimed by another run ({', '.join(waiting_on)}); waiting for them")
+                holders = waiting_on or holders
+                time.sleep(POLL_S)
         except KeyboardInterrupt:
             if stream is not None:
                 stream.close()  # stops the workers
             bar.close()
+            keeper.stop()
+            db.release(run_id)  # before the count: the other runs may take them now
             stored = len(db.done_keys(c.key for c in cases))
             raise SweepInterrupted(stored, len(cases), computed) from None
         finally:
             bar.close()
+            keeper.stop()
+            db.release(run_id)
         seconds = time.perf_counter() - started
-        db.finish_run(run_id, computed)
+        db.finish_run(run_id, computed, len(attempted))
         rows = db.rows(c.key for c in cases)
+    missing_keys = {c.key for c in missing}
     return SweepSummary(
         cases_total=len(cases),
         cases_done=len(rows),
         cases_computed=computed,
-        cases_failed=len(failures),
+        cases_failed=crashed + failed,
         cases_errors=sum(1 for r in rows if r["status"] == "error"),
         seconds=seconds,
         store=str(store),
@@ -192,7 +277,12 @@ def run_sweep(
         config_hash=cfg.digest(),
         run_id=run_id,
         failures=failures,
+        cases_crashed=crashed,
+        cases_attempted=len(attempted),
+        cases_by_other_runs=sum(1 for r in rows if r["key"] in missing_keys and r["run_id"] != run_id),
+        cases_left=len(todo) if not wait else 0,
+        other_runs=holders,
     )
 
 
-__all__ = ["DEFAULT_WORKERS", "SweepInterrupted", "SweepSummary", "run_sweep"]
+__all__ = ["DEFAULT_WORKERS", "POLL_S", "SweepInterrupted", "SweepSummary", "run_sweep"]

@@ -23,8 +23,16 @@ COMPUTE_CHOICES = ("metrics", "verify", "ocp", "fly")
 #: Model options a case may set (``None``: the paper's model): acceleration limit (m/s²), bank limit (deg), roll lag (s).
 MODEL_OPTIONS = ("a_max", "bank_limit_deg", "roll_tau_s")
 #: Largest design planned unless ``[sweep] max_cases`` (or ``acvf sweep --max-cases``) says otherwise: a
-#: planned case holds its spec in memory (about 2 kB), so 200,000 cases are about 0.4 GB.
+#: planned case holds its spec in memory (:data:`PLAN_BYTES_PER_CASE`), so 200,000 cases are about 0.2 GB.
 MAX_CASES = 200_000
+#: Memory (bytes) of one planned case (its spec, label and key) and the time (s) planning it takes, for the estimates of
+#: a refusal (measured by planning 20,000 cases of a two-gain grid).
+PLAN_BYTES_PER_CASE = 1_100
+PLAN_SECONDS_PER_CASE = 150e-6
+#: The most cases a plan may hold in memory, whatever ``max_cases`` says (~2.2 GB and ~5 min of planning), unless the
+#: environment variable :data:`MAX_PLANNED_CASES_ENV` raises it: a larger sweep is split into several configs.
+MAX_PLANNED_CASES = 2_000_000
+MAX_PLANNED_CASES_ENV = "ACVF_MAX_PLANNED_CASES"
 #: Largest initial-condition set of one case unless ``[sweep] max_starts`` says otherwise (a batch holds its starts' state).
 MAX_STARTS = 1_000_000
 #: Parameters of a case besides the laws' own gains.
@@ -194,8 +202,12 @@ __all__ = [
     "COMPUTE_CHOICES",
     "EXAMPLE_CONFIG",
     "MAX_CASES",
+    "MAX_PLANNED_CASES",
+    "MAX_PLANNED_CASES_ENV",
     "MAX_STARTS",
     "MODEL_OPTIONS",
+    "PLAN_BYTES_PER_CASE",
+    "PLAN_SECONDS_PER_CASE",
     "SCHEMA",
     "KeyLines",
     "SweepConfig",

@@ -1,17 +1,27 @@
 """The SQLite store of a sweep: one row per finished case, one transaction per case, what a rerun resumes from.
 
-WAL journal and ``synchronous = NORMAL``; only the coordinating process writes, so ``kill -9`` at any
-moment loses at most the cases in flight and never leaves a half-written row. (In WAL mode NORMAL makes a
-commit durable against the death of the process, which is what a killed sweep needs; only a power cut or
-an operating-system crash can lose the last commits, never the file's consistency. FULL would add one
-``fsync`` per case, about 6 ms each here: longer than computing a case.)
+WAL journal and ``synchronous = NORMAL``; only a run's coordinating process writes (never its workers), so
+``kill -9`` at any moment loses at most the cases in flight and never leaves a half-written row. (In WAL mode
+NORMAL makes a commit durable against the death of the process, which is what a killed sweep needs; only a
+power cut or an operating-system crash can lose the last commits, never the file's consistency. FULL would
+add one ``fsync`` per case, about 6 ms each here: longer than computing a case.)
+
+**Claims.** Several runs may share a store. Before computing, a run claims the cases it lacks in the
+``claims`` table (case key, run id, process id, host, time claimed, lease expiry), in one transaction; it
+takes only cases that are unclaimed, whose lease has expired, or whose claimant is a dead process on this
+host. Storing a case releases its claim in the same transaction; a run releases the rest when it ends or
+is interrupted, and renews its leases while it runs (:class:`LeaseKeeper`). A run killed with ``kill -9``
+leaves its claims behind: a run on the same host takes them over at once (the process is gone), a run on
+another host once the lease (:data:`LEASE_S`) expires.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import socket
 import sqlite3
+import threading
 import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -21,6 +31,10 @@ from acvf_design.errors import ConfigError
 from acvf_design.sweep.plan import Case
 from acvf_design.sweep.schema import SCHEMA, SweepConfig
 from acvf_design.version import __version__
+
+#: Seconds a claim holds without renewal; a live run renews its claims every :data:`RENEW_S`.
+LEASE_S = 300.0
+RENEW_S = 30.0
 
 
 class SweepStore:
@@ -65,8 +79,20 @@ class SweepStore:
                     cases_computed INTEGER,
                     version TEXT
                 );
+                CREATE TABLE IF NOT EXISTS claims (
+                    key TEXT PRIMARY KEY,
+                    run_id TEXT NOT NULL,
+                    pid INTEGER NOT NULL,
+                    host TEXT NOT NULL,
+                    claimed_at REAL NOT NULL,
+                    expires_at REAL NOT NULL
+                );
                 """
             )
+            columns = {row[1] for row in self.db.execute("PRAGMA table_info(runs)")}
+            for name, kind in (("cases_attempted", "INTEGER"), ("pid", "INTEGER"), ("host", "TEXT")):
+                if name not in columns:  # a store written before claims: add the columns
+                    self.db.execute(f"ALTER TABLE runs ADD COLUMN {name} {kind}")
             self.db.execute("INSERT OR IGNORE INTO meta (name, value) VALUES ('schema', ?)", (str(SCHEMA),))
         except sqlite3.DatabaseError as exc:
             raise ConfigError(f"cannot open the sweep store {self.path}: {exc}") from None
@@ -110,21 +136,92 @@ class SweepStore:
                     time.time(),
                 ),
             )
+            self.db.execute("DELETE FROM claims WHERE key = ? AND run_id = ?", (case.key, run_id))
             return cursor.rowcount == 1
 
+    def claim(self, keys: Iterable[str], run_id: str, lease_s: float = LEASE_S) -> tuple[set[str], dict[str, dict[str, Any]]]:
+        """Claim the cases of ``keys`` that are neither stored nor held by another live run, in one transaction.
+
+        A claim is taken over when its lease has expired or its process is dead on this host.
+
+        Parameters
+        ----------
+        keys
+            The keys of the cases this run would compute.
+        run_id
+            This run's id.
+        lease_s
+            Seconds until the new claims expire unless renewed (:meth:`renew`).
+
+        Returns
+        -------
+        tuple of (set of str, dict)
+            The keys this run now holds (not yet stored), and for each key held by another run its claim
+            (``run_id``, ``pid``, ``host``, ``expires_at``).
+        """
+        wanted = list(dict.fromkeys(keys))
+        host, pid, now = socket.gethostname(), os.getpid(), time.time()
+        mine: set[str] = set()
+        others: dict[str, dict[str, Any]] = {}
+        with self._transaction():
+            for i in range(0, len(wanted), 500):
+                part = wanted[i : i + 500]
+                marks = ",".join("?" * len(part))
+                stored = {row[0] for row in self.db.execute(f"SELECT key FROM cases WHERE key IN ({marks})", part)}
+                held = {
+                    row[0]: {"run_id": row[1], "pid": row[2], "host": row[3], "expires_at": row[4]}
+                    for row in self.db.execute(f"SELECT key, run_id, pid, host, expires_at FROM claims WHERE key IN ({marks})", part)
+                }
+                for key in part:
+                    if key in stored:
+                        continue
+                    other = held.get(key)
+                    if other is not None and other["run_id"] != run_id and not _stale(other, host, now):
+                        others[key] = other
+                        continue
+                    self.db.execute(
+                        "INSERT OR REPLACE INTO claims (key, run_id, pid, host, claimed_at, expires_at) VALUES (?, ?, ?, ?, ?, ?)",
+                        (key, run_id, pid, host, now, now + lease_s),
+                    )
+                    mine.add(key)
+        return mine, others
+
+    def renew(self, run_id: str, lease_s: float = LEASE_S) -> None:
+        """Extend every claim of ``run_id`` to ``lease_s`` seconds from now."""
+        with self._transaction():
+            self.db.execute("UPDATE claims SET expires_at = ? WHERE run_id = ?", (time.time() + lease_s, run_id))
+
+    def release(self, run_id: str) -> int:
+        """Drop every claim of ``run_id`` (its unstored cases become free for other runs); the number dropped."""
+        with self._transaction():
+            return int(self.db.execute("DELETE FROM claims WHERE run_id = ?", (run_id,)).rowcount)
+
     def start_run(self, run_id: str, cfg: SweepConfig, scheduler: str, total: int) -> None:
-        """Record the start of a run."""
+        """Record the start of a run (with its process id and host)."""
         with self._transaction():
             self.db.execute(
-                "INSERT INTO runs (run_id, started_at, config_hash, config, scheduler, cases_total, cases_computed, version) "
-                "VALUES (?, ?, ?, ?, ?, ?, 0, ?)",
-                (run_id, time.time(), cfg.digest(), json.dumps(cfg.canonical(), sort_keys=True), scheduler, total, __version__),
+                "INSERT INTO runs (run_id, started_at, config_hash, config, scheduler, cases_total, cases_computed, version, "
+                "cases_attempted, pid, host) VALUES (?, ?, ?, ?, ?, ?, 0, ?, 0, ?, ?)",
+                (
+                    run_id,
+                    time.time(),
+                    cfg.digest(),
+                    json.dumps(cfg.canonical(), sort_keys=True),
+                    scheduler,
+                    total,
+                    __version__,
+                    os.getpid(),
+                    socket.gethostname(),
+                ),
             )
 
-    def finish_run(self, run_id: str, computed: int) -> None:
-        """Record the end of a run."""
+    def finish_run(self, run_id: str, computed: int, attempted: int | None = None) -> None:
+        """Record the end of a run: cases it stored, and cases it computed (``attempted``: stored, errors and crashes)."""
         with self._transaction():
-            self.db.execute("UPDATE runs SET finished_at = ?, cases_computed = ? WHERE run_id = ?", (time.time(), computed, run_id))
+            self.db.execute(
+                "UPDATE runs SET finished_at = ?, cases_computed = ?, cases_attempted = ? WHERE run_id = ?",
+                (time.time(), computed, computed if attempted is None else attempted, run_id),
+            )
 
     def rows(self, keys: Iterable[str] | None = None) -> list[dict[str, Any]]:
         """Stored cases (all, or those of ``keys`` in that order) as dicts with parsed spec, label and result."""
@@ -177,4 +274,69 @@ class SweepStore:
         return _Tx()
 
 
-__all__ = ["SweepStore"]
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this host (a process of another user counts as alive).
+
+    Examples
+    --------
+    >>> pid_alive(os.getpid())
+    True
+    """
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    except OSError:
+        return True
+    return True
+
+
+def _stale(claim: Mapping[str, Any], host: str, now: float) -> bool:
+    """Whether another run's claim may be taken over: its lease expired, or its process is gone from this host."""
+    return float(claim["expires_at"]) < now or (claim["host"] == host and not pid_alive(int(claim["pid"])))
+
+
+class LeaseKeeper:
+    """Renews a run's claims every :data:`RENEW_S` seconds from a thread with its own connection, until :meth:`stop`.
+
+    Parameters
+    ----------
+    path
+        The store's file (nothing is renewed for ``":memory:"``, which no other run can see).
+    run_id
+        The run whose claims are renewed.
+    lease_s, every_s
+        The lease given at each renewal, and the time between renewals (s).
+    """
+
+    def __init__(self, path: str | os.PathLike[str], run_id: str, lease_s: float = LEASE_S, every_s: float = RENEW_S) -> None:
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        if str(path) in ("", ":memory:"):
+            return
+        self._args = (str(path), run_id, lease_s, every_s)
+        self._thread = threading.Thread(target=self._run, name="acvf-sweep-lease", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        path, run_id, lease_s, every_s = self._args
+        while not self._stop.wait(every_s):
+            try:
+                db = sqlite3.connect(path, timeout=30.0, isolation_level=None)
+                try:
+                    db.execute("UPDATE claims SET expires_at = ? WHERE run_id = ?", (time.time() + lease_s, run_id))
+                finally:
+                    db.close()
+            except sqlite3.Error:  # a busy or vanished store: the next renewal tries again
+                continue
+
+    def stop(self) -> None:
+        """Stop renewing (the run then releases its claims)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+
+
+__all__ = ["LEASE_S", "RENEW_S", "LeaseKeeper", "SweepStore", "pid_alive"]
