@@ -9,22 +9,31 @@ exchange, so ``DIR`` is the old folder or the new one at every instant. Where th
 exchange it takes two renames (``DIR`` aside to ``.DIR.old-*``, then the new folder in); a process
 killed between them leaves no ``DIR`` but the aside copy, which :func:`recover_folder` -- called by
 every reader and writer of such a folder before it looks -- puts back.
+
+The cache folder (:func:`cache_dir`) holds code this package loads, so it is used only where it is
+private to the user: owned by them and writable by no one else, its subfolders too; otherwise a
+process works in a private temporary folder of its own (:func:`private_cache_dir`).
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import math
 import os
 import shutil
+import stat
 import sys
 import tempfile
 import threading
 import uuid
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from acvf_design.errors import ConfigError
 
 _UMASK_LOCK = threading.Lock()
 
@@ -149,19 +158,159 @@ def recover_folder(target: str | os.PathLike[str]) -> Path | None:
     return target
 
 
+#: Subfolders of the cache that hold code or what code is made from; each must be as private as the cache itself.
+CACHE_SUBFOLDERS = ("kernels", "kernels/__pycache__", "programs", "cse", "kernel_sources")
+
+_PRIVATE_CACHE: Path | None = None
+_PRIVATE_CACHE_LOCK = threading.Lock()
+_CACHE_WARNED: set[str] = set()
+
+
+def unsafe_folder_reason(path: str | os.PathLike[str]) -> str | None:
+    """Why the existing folder ``path`` may not hold code this process loads, or ``None`` when it may.
+
+    A folder is unsafe when it is not owned by the current user or when its group or others may write
+    to it (a sticky world-writable folder such as ``/tmp`` included). Where the system has no
+    ``os.getuid`` (Windows) nothing is checked.
+
+    Parameters
+    ----------
+    path
+        An existing folder.
+
+    Returns
+    -------
+    str or None
+        The reason in a few words, or ``None``.
+
+    Raises
+    ------
+    OSError
+        If ``path`` cannot be examined (it does not exist, for example).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     unsafe_folder_reason(folder) is None
+    True
+    """
+    getuid = getattr(os, "getuid", None)
+    if getuid is None:  # pragma: no cover - not POSIX
+        return None
+    info = os.stat(path)
+    if not stat.S_ISDIR(info.st_mode):
+        return "it is not a folder"
+    uid = getuid()
+    if info.st_uid != uid:
+        return f"it is owned by user id {info.st_uid}, not by this user ({uid})"
+    if info.st_mode & 0o022:
+        mode = info.st_mode & 0o7777
+        if mode & stat.S_ISVTX:
+            return f"its group or others may write to it (mode {mode:04o}, a shared folder)"
+        return f"its group or others may write to it (mode {mode:04o}; chmod go-w makes it usable)"
+    return None
+
+
+def _one_line(path: Path) -> str:
+    return os.fspath(path).replace("\n", "\\n").replace("\r", "\\r")
+
+
+class _UnsafeCache(Exception):
+    """A cache folder that exists and can be written but is not private to this user."""
+
+
+def _prepare_cache(base: Path) -> None:
+    """Create ``base`` and its :data:`CACHE_SUBFOLDERS` (private, ``0o700``, where new) and check that each is safe and writable.
+
+    Nothing is created in a folder before it has passed the check.
+    """
+    base.mkdir(mode=0o700, parents=True, exist_ok=True)
+    for folder in (base, *(base / sub for sub in CACHE_SUBFOLDERS)):
+        folder.mkdir(mode=0o700, exist_ok=True)
+        reason = unsafe_folder_reason(folder)
+        if reason is not None:
+            raise _UnsafeCache(f"{_one_line(folder)} is not safe to load code from: {reason}")
+    fd, probe = tempfile.mkstemp(prefix=".write-test-", dir=base)  # a unique name: processes probing at once do not collide
+    os.close(fd)
+    os.unlink(probe)
+
+
+def private_cache_dir() -> Path:
+    """This process's private cache folder (``tempfile.mkdtemp``, mode ``0o700``), made on the first call and reused.
+
+    It is removed when the process that made it exits.
+
+    Returns
+    -------
+    Path
+        The folder, with the :data:`CACHE_SUBFOLDERS` in it.
+
+    Raises
+    ------
+    ConfigError
+        If no folder can be made in the temporary folder either.
+    """
+    global _PRIVATE_CACHE
+    with _PRIVATE_CACHE_LOCK:
+        if _PRIVATE_CACHE is not None and _PRIVATE_CACHE.is_dir():
+            return _PRIVATE_CACHE
+        folder = None
+        try:
+            folder = Path(tempfile.mkdtemp(prefix="acvf_design-cache-"))
+            _prepare_cache(folder)
+        except (OSError, _UnsafeCache) as exc:
+            if folder is not None:
+                shutil.rmtree(folder, ignore_errors=True)
+            detail = " ".join(str(exc).split())
+            raise ConfigError(f"no private temporary cache folder can be made ({detail}); set ACVF_CACHE_DIR to a folder of your own") from None
+        owner = os.getpid()
+        atexit.register(lambda: os.getpid() == owner and shutil.rmtree(folder, ignore_errors=True))
+        _PRIVATE_CACHE = folder
+        return folder
+
+
+def _warn_cache(message: str) -> None:
+    if message in _CACHE_WARNED:
+        return
+    _CACHE_WARNED.add(message)
+    # warn_explicit with no source line: the warning prints as exactly one line
+    warnings.warn_explicit(message, RuntimeWarning, filename="acvf_design.fileio", lineno=0)
+
+
 def cache_dir() -> Path:
-    """The folder for generated and compiled artefacts (``$ACVF_CACHE_DIR`` or ``~/.cache/acvf_design``)."""
+    """The folder for generated and compiled artefacts (``$ACVF_CACHE_DIR`` or ``~/.cache/acvf_design``).
+
+    The folder and its :data:`CACHE_SUBFOLDERS` are made private (``0o700``) where this call creates
+    them. A folder that cannot be written, or that another user owns or that its group or others may
+    write to (see :func:`unsafe_folder_reason`), is not used: this process then works in its
+    :func:`private_cache_dir`, with a one-line warning that names both folders.
+
+    Returns
+    -------
+    Path
+        The folder to use.
+
+    Raises
+    ------
+    ConfigError
+        If neither the configured folder nor a private temporary one can be used.
+    """
     root = os.environ.get("ACVF_CACHE_DIR")
     base = Path(root) if root else Path.home() / ".cache" / "acvf_design"
     try:
-        base.mkdir(parents=True, exist_ok=True)
-        probe = base / ".write-test"
-        probe.touch()
-        probe.unlink()
-    except OSError:
-        base = Path(tempfile.gettempdir()) / "acvf_design_cache"
-        base.mkdir(parents=True, exist_ok=True)
-    return base
+        _prepare_cache(base)
+        return base
+    except OSError as exc:
+        problem = f"the cache folder {_one_line(base)} cannot be written ({exc.strerror or exc})"
+    except _UnsafeCache as exc:
+        problem = f"the cache folder {exc}"
+    try:
+        private = private_cache_dir()
+    except ConfigError as exc:
+        raise ConfigError(f"{problem}, and {exc}") from None
+    _warn_cache(f"acvf: {problem}; using a private cache for this process instead: {_one_line(private)}")
+    return private
 
 
 def write_checksummed(path: str | os.PathLike[str], body: str) -> None:

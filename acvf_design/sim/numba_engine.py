@@ -2,13 +2,14 @@
 
 Kept so that ``acvf bench`` can measure both on the same closed-loop program (the C kernel won: see
 :mod:`acvf_design.studies.benchmark`). The source is printed by :mod:`acvf_design.codegen.numba_kernel.source`; numba's own compilation is cached next to
-the generated module.
+the generated module (in ``cache_dir()/kernels/__pycache__``, a folder :func:`~acvf_design.fileio.cache_dir`
+checks is private to this user, since numba's index and code files there are unpickled when loaded).
+The module itself is run from its source text, never imported from the cache (no ``.pyc`` is read or written).
 """
 
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import math
 import sys
 from collections.abc import Mapping
@@ -19,6 +20,7 @@ import numpy as np
 
 from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
 from acvf_design.codegen.numba_kernel.source import batch_source
+from acvf_design.codegen.python.module import module_from_source
 from acvf_design.fileio import atomic_write_text, cache_dir
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.batch import BatchState
@@ -41,24 +43,23 @@ def numba_source(derivation: Derivation, limited: bool = False, bank_limited: bo
 
 
 def load_module(source: str, label: str = "numba_batch") -> ModuleType:
-    """Import generated ``source`` from the cache folder under a registered name (numba's cache needs one)."""
+    """Run generated ``source`` as a module registered under its name (numba's cache needs one), saved in the cache folder.
+
+    The file is written for numba, whose cache is keyed by the file's contents; the module is compiled
+    from ``source`` itself (:func:`~acvf_design.codegen.python.module.module_from_source`).
+    """
     digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
     name = f"acvf_generated_{label}_{digest}"
     if name in sys.modules:
         return sys.modules[name]
     path = cache_dir() / "kernels" / f"{name}.py"
-    if not path.exists() or path.read_text(encoding="utf-8") != source:
-        atomic_write_text(path, source)
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
     try:
-        spec.loader.exec_module(module)
-    except BaseException:
-        del sys.modules[name]
-        raise
-    return module
+        current = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        current = None
+    if current != source:
+        atomic_write_text(path, source)
+    return module_from_source(source, name, path, register=True)
 
 
 class NumbaBatchKernel:

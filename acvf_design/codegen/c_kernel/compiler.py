@@ -3,7 +3,9 @@
 The C compiler is ``$ACVF_CC`` or the first of ``cc``, ``gcc``, ``clang`` on ``PATH``. Libraries live
 in ``cache_dir()/kernels`` named by a digest of everything that changes the machine code (source,
 flags, compiler version, CPU), and are written atomically; a per-library lock file makes processes that
-need the same library at once build it once (the others wait and load it). They are
+need the same library at once build it once (the others wait and load it). Each build records the
+SHA-256 of the library's bytes beside it (``NAME.so.sha256``); a library whose bytes do not match its
+record, or that has none, is never loaded but built again. They are
 loaded with :mod:`ctypes`, whose foreign calls release the GIL, so Python threads run them in parallel.
 
 Flags: ``-O2 -fno-math-errno -ffp-contract=off -fopenmp-simd`` (``-O3`` gave the same machine speed and the
@@ -159,12 +161,15 @@ void probe(long n, const double *restrict a, const double *restrict b, double *r
 """
 
 
+#: The CPU-specific flag sets :func:`_probe_native_flags` tries, longest first (a saved toolchain record may name only these).
+_NATIVE_CANDIDATES = (("-march=native", "-mprefer-vector-width=512"), ("-march=native",))
+_NATIVE_FLAG_SETS = (*_NATIVE_CANDIDATES, ())
+_VECTOR_MATH_SETS = (VECTOR_MATH_1 + VECTOR_MATH_2, VECTOR_MATH_OLD, ())
+
+
 def _probe_native_flags(cc: str) -> tuple[str, ...]:
     """The longest of the candidate CPU-specific flag sets that ``cc`` builds a shared library with."""
-    candidates: list[tuple[str, ...]] = []
-    if platform.machine() in ("x86_64", "AMD64"):
-        candidates.append(("-march=native", "-mprefer-vector-width=512"))
-    candidates.append(("-march=native",))
+    candidates = [flags for flags in _NATIVE_CANDIDATES if "-mprefer-vector-width=512" not in flags or platform.machine() in ("x86_64", "AMD64")]
     with tempfile.TemporaryDirectory(prefix="acvf_probe_") as tmp:
         src, lib = Path(tmp) / "flags.c", Path(tmp) / "flags.so"
         src.write_text("double acvf_probe(double x) { return 2.0 * x; }\n", encoding="utf-8")
@@ -246,6 +251,8 @@ def toolchain() -> Toolchain:
     try:
         saved = json.loads(record.read_text(encoding="utf-8"))
         vector_math, native = tuple(saved["vector_math"]), tuple(saved["native_flags"])
+        if vector_math not in _VECTOR_MATH_SETS or native not in _NATIVE_FLAG_SETS:
+            raise ValueError("not a set this module probes")  # flags are passed to the compiler: only known ones
     except (OSError, ValueError, KeyError, TypeError):
         native = _probe_native_flags(cc)
         vector_math = ()
@@ -317,20 +324,87 @@ def build_library(source: str, flags: tuple[str, ...], label: str = "kernel") ->
     CompilerUnavailable
         If there is no compiler or the build fails (the compiler's message is included).
     """
-    tc = toolchain()
-    digest = hashlib.sha256("\0".join([source, *flags, tc.cc, tc.version, tc.machine]).encode()).hexdigest()[:24]
+    digest = _library_key(source, flags)
     if digest in _LOADED:
         return _LOADED[digest]
-    folder = cache_dir() / "kernels"
+    tc = toolchain()
+    lib = library_path(source, flags, label)
+    folder = lib.parent
     folder.mkdir(parents=True, exist_ok=True)
-    lib = folder / f"{label}_{digest}.so"
-    if not lib.exists():
+    if not library_verified(lib, digest):
         with _build_lock(folder / f".{label}_{digest}.lock"):
-            if not lib.exists():  # another process may have built it while this one waited
+            if not library_verified(lib, digest):  # another process may have built it while this one waited
                 _compile(tc, source, flags, folder / f"{label}_{digest}.c", lib)
+                _record_library(lib, digest)
     handle = ctypes.CDLL(str(lib))
     _LOADED[digest] = handle
     return handle
+
+
+def _library_key(source: str, flags: tuple[str, ...]) -> str:
+    tc = toolchain()
+    return hashlib.sha256("\0".join([source, *flags, tc.cc, tc.version, tc.machine]).encode()).hexdigest()[:24]
+
+
+def library_path(source: str, flags: tuple[str, ...], label: str = "kernel") -> Path:
+    """Where :func:`build_library` keeps the library of ``source`` built with ``flags`` (``cache_dir()/kernels/LABEL_KEY.so``).
+
+    Parameters
+    ----------
+    source, flags, label
+        As for :func:`build_library`.
+
+    Returns
+    -------
+    Path
+        The library's path (it need not exist); the key is a digest of the source, the flags and the toolchain.
+
+    Raises
+    ------
+    CompilerUnavailable
+        If there is no C compiler.
+    """
+    return cache_dir() / "kernels" / f"{label}_{_library_key(source, flags)}.so"
+
+
+def library_record(lib: Path) -> Path:
+    """The file beside ``lib`` that records the SHA-256 of its bytes and the key that names it (``NAME.so.sha256``)."""
+    return lib.with_name(lib.name + ".sha256")
+
+
+def _file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _record_library(lib: Path, key: str) -> None:
+    atomic_write_text(library_record(lib), json.dumps({"sha256": _file_sha256(lib), "key": key}) + "\n")
+
+
+def library_verified(lib: Path, key: str) -> bool:
+    """Whether ``lib`` exists and its bytes are those its record (:func:`library_record`) says were built under ``key``.
+
+    Parameters
+    ----------
+    lib
+        A cached shared library.
+    key
+        The digest of the source, flags and toolchain that names it.
+
+    Returns
+    -------
+    bool
+        False where the library or its record is missing, the record is unreadable or names another
+        key, or the bytes differ: such a library must not be loaded.
+    """
+    try:
+        record = json.loads(library_record(lib).read_text(encoding="utf-8"))
+        return isinstance(record, dict) and record.get("key") == key and record.get("sha256") == _file_sha256(lib)
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
 
 
 @contextmanager

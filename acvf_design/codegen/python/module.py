@@ -1,11 +1,18 @@
-"""The Python backends: a standalone NumPy module (needs NumPy only) and a scalar ``math`` module, imported from the cache."""
+"""The Python backends: a standalone NumPy module (needs NumPy only) and a scalar ``math`` module, run from their source text.
+
+A generated module is written to the cache folder (for reading, and for tracebacks) but never imported
+from it: its source text is compiled in memory (:func:`module_from_source`), so no bytecode is read
+from, or written to, a ``__pycache__`` beside it.
+"""
 
 from __future__ import annotations
 
 import hashlib
-import importlib.util
+import linecache
+import sys
 from collections.abc import Callable
 from functools import lru_cache
+from pathlib import Path
 from types import ModuleType
 
 from acvf_design.codegen.common import straight_line
@@ -63,18 +70,70 @@ def numpy_source(program: Program, title: str | None = None, module: str = "nump
     )
 
 
+def module_from_source(source: str, name: str, filename: str | Path, register: bool = False) -> ModuleType:
+    """A new module ``name`` made by running ``source``, compiled in memory (no import system, no bytecode files).
+
+    Parameters
+    ----------
+    source
+        Python source of the module.
+    name
+        The module's ``__name__``.
+    filename
+        The name its code and tracebacks show (``__file__``); the file is not read, and tracebacks
+        show ``source`` whatever the file holds.
+    register
+        Put the module in ``sys.modules`` under ``name`` while and after it runs (taken out again if it
+        fails), for code that looks its module up by name (numba's cache).
+
+    Returns
+    -------
+    ModuleType
+        The module.
+
+    Raises
+    ------
+    SyntaxError
+        If ``source`` is not valid Python; anything ``source`` raises when it runs.
+
+    Examples
+    --------
+    >>> module_from_source("ANSWER = 6 * 7", "acvf_example", "example.py").ANSWER
+    42
+    """
+    filename = str(filename)
+    code = compile(source, filename, "exec", dont_inherit=True)
+    module = ModuleType(name)
+    module.__file__ = filename
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)  # no mtime: never re-read from disk
+    if register:
+        sys.modules[name] = module
+    try:
+        exec(code, module.__dict__)  # noqa: S102 - the package's own generated source, not input
+    except BaseException:
+        if register:
+            sys.modules.pop(name, None)
+        raise
+    return module
+
+
+def _write_if_changed(path: Path, source: str) -> None:
+    try:
+        current = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        current = None
+    if current != source:
+        atomic_write_text(path, source)
+
+
 def load_source(source: str, label: str = "program") -> ModuleType:
-    """Import generated module ``source`` from the cache folder (written once, keyed by its hash)."""
+    """The generated module ``source``, written once to the cache folder (keyed by its hash) and run from the text itself."""
     digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
     if digest in _LOADED:
         return _LOADED[digest]
     path = cache_dir() / f"{label}_{digest}.py"
-    if not path.exists() or path.read_text(encoding="utf-8") != source:
-        atomic_write_text(path, source)
-    spec = importlib.util.spec_from_file_location(f"acvf_generated_{label}_{digest}", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    _write_if_changed(path, source)
+    module = module_from_source(source, f"acvf_generated_{label}_{digest}", path)
     _LOADED[digest] = module
     return module
 
