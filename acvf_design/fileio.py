@@ -63,7 +63,8 @@ def _final_mode(target: Path) -> int:
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``.
 
-    The file gets the mode of the file it replaces, or ``0o666`` less the umask when it is new.
+    The file gets the mode of the file it replaces, or ``0o666`` less the umask when it is new. An
+    ``OSError`` that names no file (a full disk during the write) is raised again naming ``path``.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -75,9 +76,11 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
             os.fchmod(handle.fileno(), _final_mode(target))
             os.fsync(handle.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:  # a full disk names no file: name the target
+            raise OSError(exc.errno, exc.strerror, str(target)) from exc
         raise
     return target
 

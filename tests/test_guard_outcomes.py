@@ -153,7 +153,7 @@ def test_a_full_disk_in_the_real_atomic_write_is_one_line_and_leaves_no_file(tmp
     target = tmp_path / "v.json"
     argv = ["verify", "--samples", "256", "--mc-cases", "0", "--no-refine", "--no-certify", "--out", str(target), "--json"]
     assert main(argv) == 2
-    assert _one_line_error(capsys.readouterr().err) == "acvf: error: cannot write: No space left on device"
+    assert _one_line_error(capsys.readouterr().err) == f"acvf: error: cannot write {target}: No space left on device"
     assert list(tmp_path.iterdir()) == []
 
 
