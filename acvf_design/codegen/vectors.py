@@ -1,15 +1,26 @@
-"""Test vectors of a program at high precision: every step evaluated in mpmath at 30 significant digits.
+"""Test vectors of a program at high precision, and the tolerance each value is checked to.
 
 The reference is the symbolic program itself (each step an expression of the inputs, the parameters and
 the steps before it), evaluated with :mod:`mpmath` at :data:`DIGITS` digits from the exact binary values
 of the inputs and the default parameters: what compiled code should give, less its own rounding.
+
+How much rounding that is depends on the state: a long sum whose terms cancel, or a large argument of
+``sin``, loses digits that no code can keep. :func:`rounding_bounds` bounds it by a running error
+analysis of the program's steps, and :func:`vectors_csv` writes :data:`SAFETY` times that bound beside
+each value (a ``tol_NAME`` column), which the test runner takes where it exceeds its fixed tolerance.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
 
 import mpmath
+import numpy as np
+import sympy as sp
 from sympy.printing.pycode import MpmathPrinter
 
 from acvf_design.codegen.common import float_literal
@@ -45,10 +56,269 @@ def reference_values(program: Program, states: Sequence[Sequence[float]]) -> lis
     return rows
 
 
-def vectors_csv(program: Program, states: Sequence[Sequence[float]]) -> str:
-    """``test_vectors.csv``: a header of the input then output names, one row per state (exact ``repr`` floats)."""
+#: Unit roundoff u of each precision: a correctly rounded operation has relative error at most u.
+UNIT_ROUNDOFF = {"double": 2.0**-53, "float": 2.0**-24}
+#: Safety factor of the rounding-error bound in the test runner's tolerance: libm functions are within
+#: 1 ulp (2u), not u; the C code's common subexpressions and operation order differ from the tree's.
+SAFETY = 8.0
+
+_COMPARE = {
+    sp.StrictGreaterThan: np.greater,
+    sp.GreaterThan: np.greater_equal,
+    sp.StrictLessThan: np.less,
+    sp.LessThan: np.less_equal,
+    sp.Equality: np.equal,
+    sp.Unequality: np.not_equal,
+}
+
+
+@lru_cache(maxsize=64)
+def _numeric(func: type, nargs: int) -> Callable[..., Any]:
+    """NumPy ``func(a, ...)`` (SymPy's, lambdified)."""
+    args = sp.symbols(f"a0:{nargs}", real=True)
+    return sp.lambdify(args, func(*args), "numpy")
+
+
+@lru_cache(maxsize=64)
+def _partials(func: type, nargs: int) -> tuple[Callable[..., Any], ...]:
+    """NumPy partial derivatives of ``func(a, ...)`` in each argument (SymPy's, lambdified)."""
+    args = sp.symbols(f"a0:{nargs}", real=True)
+    return tuple(sp.lambdify(args, sp.diff(func(*args), a), "numpy") for a in args)
+
+
+class _Bounds:
+    """First-order running error bounds: each node's value (float64) and a bound on its rounding error."""
+
+    def __init__(self, env: dict[str, tuple[np.ndarray, np.ndarray]], u: float, n: int) -> None:
+        self.env, self.u, self.n = env, u, n
+        self.memo: dict[sp.Basic, tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, node: sp.Basic) -> tuple[np.ndarray, np.ndarray]:
+        hit = self.memo.get(node)
+        if hit is None:
+            hit = self.memo[node] = self._node(node)
+        return hit
+
+    def _const(self, value: float) -> tuple[np.ndarray, np.ndarray]:
+        return np.full(self.n, value), np.zeros(self.n)
+
+    def _node(self, node: sp.Basic) -> tuple[np.ndarray, np.ndarray]:
+        u = self.u
+        if isinstance(node, sp.Symbol):
+            return self.env[node.name]
+        if node is sp.true or node is sp.false:
+            return self._const(float(bool(node)))
+        if node.is_Number or isinstance(node, sp.NumberSymbol):
+            value = float(node)
+            exact = node.is_Integer and abs(value) < 1.0 / u
+            return np.full(self.n, value), np.full(self.n, 0.0 if exact else u * abs(value))
+        if isinstance(node, sp.Piecewise):
+            branches = [(self(pair.expr), self(pair.cond)[0].astype(bool)) for pair in node.args]
+            conds = [c for _, c in branches]
+            value = np.select(conds, [b[0] for b, _ in branches], np.nan)
+            return value, np.select(conds, [b[1] for b, _ in branches], np.nan)  # the branch taken (a switch is not counted)
+        args = [self(a) for a in node.args]
+        values = [a[0] for a in args]
+        errors = [a[1] for a in args]
+        if isinstance(node, sp.Add):  # any summation order: |error| <= (n - 1) u sum |a_i| (Higham, Lemma 3.1 / 4.2)
+            value = np.sum(values, axis=0)
+            return value, np.sum(errors, axis=0) + (len(args) - 1) * u * np.sum(np.abs(values), axis=0)
+        if isinstance(node, sp.Mul):
+            value = np.prod(values, axis=0)
+            mags = np.abs(values)
+            spread = sum(errors[i] * np.prod(np.delete(mags, i, axis=0), axis=0) for i in range(len(args)))
+            exact = sum(1 for a in node.args if a.is_Number and a != 0 and math.frexp(abs(float(a)))[0] == 0.5)  # -1, 2, 1/2: exact
+            return value, spread + max(0, len(args) - 1 - exact) * u * np.abs(value)
+        if isinstance(node, (sp.Min, sp.Max)):
+            pick = np.minimum if isinstance(node, sp.Min) else np.maximum
+            return pick.reduce(values), np.maximum.reduce(errors)
+        if type(node) in _COMPARE:
+            return _COMPARE[type(node)](values[0], values[1]).astype(float), np.zeros(self.n)
+        if isinstance(node, (sp.And, sp.Or)):
+            join = np.logical_and if isinstance(node, sp.And) else np.logical_or
+            return join.reduce([v.astype(bool) for v in values]).astype(float), np.zeros(self.n)
+        if isinstance(node, sp.Not):
+            return np.logical_not(values[0].astype(bool)).astype(float), np.zeros(self.n)
+        if isinstance(node, (sp.sign, sp.floor, sp.ceiling, sp.Heaviside)):
+            return _numeric(node.func, len(args))(*values) * np.ones(self.n), np.zeros(self.n)  # steps: no error away from a jump
+        if isinstance(node, sp.Abs):
+            return np.abs(values[0]), errors[0]
+        if isinstance(node, sp.Pow) and node.exp.is_Number:
+            b = float(node.exp)
+            roundings = abs(b) - 1 if node.exp.is_Integer and 2 <= b <= 4 else 1  # x*x*x, or one division or pow
+            return self._unary(lambda a: a**b, lambda a: b * a ** (b - 1), values[0], errors[0], roundings=roundings)
+        if isinstance(node, sp.Function) or isinstance(node, sp.Pow):
+            func, partials = _numeric(node.func, len(args)), _partials(node.func, len(args))
+            if len(args) == 1:
+                return self._unary(func, partials[0], values[0], errors[0], periodic=isinstance(node, (sp.sin, sp.cos)))
+            value = np.asarray(func(*values), dtype=float) * np.ones(self.n)
+            spread = sum(np.abs(np.asarray(d(*values), dtype=float)) * e for d, e in zip(partials, errors, strict=True))
+            return value, spread + u * np.abs(value)
+        raise ValueError(f"no rounding-error rule for {type(node).__name__}")
+
+    def _unary(
+        self, f: Callable[..., Any], df: Callable[..., Any], a: np.ndarray, e: np.ndarray, periodic: bool = False, roundings: float = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """f(a) with error |f'(a)| e + u |f(a)| where f' is about constant over a ± e, else the change of f over a ± e (+ u |f(a)|)."""
+        value = np.asarray(f(a), dtype=float) * np.ones(self.n)
+        slope = np.abs(np.asarray(df(a), dtype=float))
+        ends = [np.abs(np.asarray(df(a + e), dtype=float)), np.abs(np.asarray(df(a - e), dtype=float))]
+        linear = np.isfinite(slope) & np.logical_and.reduce([(end <= 2 * slope) & (2 * end >= slope) for end in ends])
+        # where f' is not about constant over [a - e, a + e] (next to a singular point, an extremum): the change of f over it
+        spread = np.fmax(np.abs(np.asarray(f(a + e), dtype=float) - value), np.abs(np.asarray(f(a - e), dtype=float) - value))
+        bound = np.where(e > 0, np.where(linear, slope * e, spread), 0.0)  # NaN (undetermined) where no end is in the domain
+        if periodic:
+            bound = np.minimum(bound, 2.0)  # sin and cos stay in [-1, 1]
+        return value, bound + roundings * self.u * np.abs(value)
+
+
+def rounding_bounds(program: Program, states: Sequence[Sequence[float]], precision: str = "double") -> np.ndarray:
+    """A first-order bound on the rounding error of each output of ``program`` run in ``precision``, at each state.
+
+    A running error analysis of the program's steps: each operation's value has relative error at most the
+    unit roundoff u (``2**-53`` for double, ``2**-24`` for float), and each step's error propagates through
+    the steps after it by the magnitude of their derivatives. Inputs are exact in double (rounded once in
+    float); constants are rounded once. Sums use the bound of any summation order, (n − 1) u Σ|a_i|, so a
+    long sum whose terms cancel gets a large bound; a function near a singular point (``sqrt`` at 0,
+    ``asin`` at ±1) takes the change of f over the error interval instead of f′. Branches and steps
+    (``Piecewise``, ``sign``, ``floor``) count the branch taken: a state next to a switch is not covered.
+
+    Parameters
+    ----------
+    program
+        The program (its steps in order; default parameters).
+    states
+        One row per state, one value per input of ``program``.
+    precision
+        ``"double"`` or ``"float"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Absolute bounds, shape ``(len(states), len(program.outputs))``; ``inf`` where the error is not
+        determined (an argument interval leaves a function's domain).
+
+    Raises
+    ------
+    ValueError
+        For an unknown precision or a step with no rounding-error rule.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, y, d = sp.symbols("x y d", real=True)
+    >>> p = Program("difference", (x, y), (), ((d, x - y),), ("d",))
+    >>> print(f"{rounding_bounds(p, [[1e8 + 1, 1e8], [3.0, 1.0]])[:, 0]}")  # 1 from the cancellation of two 1e8
+    [2.22044606e-08 4.44089210e-16]
+    """
+    u = UNIT_ROUNDOFF[precision]
+    data = np.asarray(states, dtype=float).reshape(len(states), len(program.inputs))
+    n = len(data)
+    env = {s.name: (data[:, i], _rounded(data[:, i], precision)) for i, s in enumerate(program.inputs)}
+    for p in program.params:
+        value = np.full(n, float(p.default))
+        env[p.name] = (value, _rounded(value, precision))
+    walk = _Bounds(env, u, n)
+    with np.errstate(all="ignore"):
+        for symbol, expr in program.steps:
+            env[symbol.name] = walk(expr)
+            walk.memo.clear()
+    bounds = np.column_stack([env[name][1] for name in program.outputs]) if program.outputs else np.zeros((n, 0))
+    return np.where(np.isnan(bounds), np.inf, bounds)
+
+
+def _rounded(values: np.ndarray, precision: str) -> np.ndarray:
+    """The error of passing ``values`` (doubles) as ``precision``: none in double, the float rounding in float."""
+    if precision == "double":
+        return np.zeros(len(values))
+    return np.abs(values.astype(np.float32).astype(float) - values)
+
+
+@dataclass(frozen=True)
+class Vectors:
+    """``test_vectors.csv`` and what it was made of.
+
+    Attributes
+    ----------
+    csv
+        The file's text: the input names, the output names and one ``tol_NAME`` per output, one row per state.
+    values
+        The reference outputs, one ``{name: value}`` per state.
+    tolerances
+        :data:`SAFETY` times :func:`rounding_bounds`, rounded up to one significant digit (0 where it
+        is not finite: such a value is checked to the runner's fixed tolerance only); shape (states, outputs).
+    """
+
+    csv: str
+    values: list[dict[str, float]]
+    tolerances: np.ndarray
+
+
+def make_vectors(program: Program, states: Sequence[Sequence[float]], precision: str = "double") -> Vectors:
+    """The reference outputs of ``program`` at ``states`` and the conditioning tolerance of each (see :class:`Vectors`).
+
+    Parameters
+    ----------
+    program
+        The program the compiled code implements.
+    states
+        One row per state, one value per input.
+    precision
+        The compiled code's precision, ``"double"`` or ``"float"``.
+
+    Returns
+    -------
+    Vectors
+        The CSV text, the values and the tolerances.
+
+    Raises
+    ------
+    ValueError
+        For an unknown precision.
+    """
+    if precision not in UNIT_ROUNDOFF:
+        raise ValueError(f"precision must be one of {', '.join(UNIT_ROUNDOFF)}, got {precision!r}")
     outputs = reference_values(program, states)
-    lines = [",".join([s.name for s in program.inputs] + list(program.outputs))]
-    for state, row in zip(states, outputs, strict=True):
-        lines.append(",".join([float_literal(float(v)) for v in state] + [float_literal(row[name]) for name in program.outputs]))
-    return "\n".join(lines) + "\n"
+    try:
+        bounds = rounding_bounds(program, states, precision)
+    except ValueError:  # a step with no rule: the runner's fixed tolerance alone, as before there were bounds
+        bounds = np.zeros((len(outputs), len(program.outputs)))
+    tolerances = np.array([[_round_up(SAFETY * b) for b in row] for row in bounds]).reshape(bounds.shape)
+    names = list(program.outputs)
+    lines = [",".join([s.name for s in program.inputs] + names + [f"tol_{name}" for name in names])]
+    for state, row, tol in zip(states, outputs, tolerances, strict=True):
+        values = [float_literal(float(v)) for v in state] + [float_literal(row[name]) for name in names]
+        lines.append(",".join(values + [_tolerance_text(t) for t in tol]))
+    return Vectors("\n".join(lines) + "\n", outputs, tolerances)
+
+
+
+
+def vectors_csv(program: Program, states: Sequence[Sequence[float]], precision: str = "double") -> str:
+    """``test_vectors.csv``: a header of the input, output and ``tol_`` names, one row per state (see :func:`make_vectors`)."""
+    return make_vectors(program, states, precision).csv
+
+
+def _round_up(value: float) -> float:
+    """``value`` rounded up to one significant digit (0 for 0 or a non-finite value): the same text on every machine.
+
+    Examples
+    --------
+    >>> _round_up(3.21e-7), _round_up(9.5e-12), _round_up(0.0)
+    (4e-07, 1e-11, 0.0)
+    """
+    if not math.isfinite(value) or value <= 0:
+        return 0.0
+    exponent = math.floor(math.log10(value))
+    digit = math.ceil(value / 10.0**exponent * (1 - 1e-9))
+    if digit >= 10:
+        digit, exponent = 1, exponent + 1
+    return float(f"{max(digit, 1)}e{exponent}")
+
+
+def _tolerance_text(value: float) -> str:
+    return "0" if value == 0 else f"{value:.0e}".replace("e-0", "e-").replace("e+0", "e+")
+
+
+__all__ = ["DIGITS", "SAFETY", "UNIT_ROUNDOFF", "Vectors", "make_vectors", "reference_values", "rounding_bounds", "vectors_csv"]

@@ -8,6 +8,7 @@ The folder builds on its own: ``guidance.c``/``guidance.h`` (or ``<prefix>_guida
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from acvf_design.codegen.common import float_literal
 from acvf_design.codegen.flight import STATUS_BITS, STATUS_TEXT, FlightOptions, flight_program, frame_description
 from acvf_design.codegen.python.module import numpy_source
 from acvf_design.codegen.templating import render
-from acvf_design.codegen.vectors import vectors_csv
+from acvf_design.codegen.vectors import make_vectors
 from acvf_design.geometry.parametric import closest_parameter
 from acvf_design.laws import REQUIRED_OUTPUTS
 from acvf_design.laws.derive import Derivation
@@ -27,7 +28,13 @@ from acvf_design.version import __version__
 N_VECTORS = 300
 #: Tolerance of the test runner, relative to 1 + |value|: double agrees with the 30-digit reference to a few
 #: rounding steps; float to what float rounding of the inputs and of every step allows (docs/codegen.md).
+#: A value whose rounding bound is larger (its ``tol_NAME`` column, :func:`~acvf_design.codegen.vectors.make_vectors`)
+#: is checked to that bound instead.
 TOLERANCE = {"double": 1e-7, "float": 2e-3}
+#: Largest course rate (rad/s) an aircraft can be asked for: 10 rad/s at 10 m/s, about the slowest a
+#: fixed-wing UAV flies, is a lateral acceleration of 100 m/s² (10 g), and more at any faster speed: beyond
+#: any airframe (a 60° coordinated bank, 2 g, turns at 1.7 rad/s at 10 m/s). A path that demands more gets a warning.
+MAX_TURN_RATE = 10.0
 CFLAGS = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion"
 ANGLES = ("chi_t", "chi_d", "chi_c", "chi_tilde")
 FLAGS = ("bank_limited", "guard", "evolute", "reseeded", "jump")
@@ -76,16 +83,61 @@ def _to_frame(states: np.ndarray, frame: str, curve: bool) -> np.ndarray:
     return out
 
 
+def _path_turn_rate(derivation: Derivation, states: np.ndarray) -> tuple[float, int]:
+    """The largest |chi_t_dot| (rad/s) the path demands at ``states`` (toolkit frame), and at how many it is above :data:`MAX_TURN_RATE`.
+
+    chi_t_dot is the rate of the path's tangent course at the state's speed and course: what a vehicle
+    on the path must turn at, whatever the law. States in a curve's guard region (next to the evolute,
+    where the closest point jumps) are left out.
+    """
+    from acvf_design.codegen.load import load_program
+
+    program = derivation.program
+    with np.errstate(all="ignore"):  # the inputs x, y, chi, v_g[, w_prev] are the states' first columns
+        out = load_program(program, "numpy")(*[states[:, i] for i in range(len(program.inputs))], **program.defaults())
+        rates = np.abs(np.broadcast_to(np.asarray(out["chi_t_dot"], dtype=float), (len(states),)))
+        if "guard" in out:
+            rates = np.where(np.asarray(out["guard"]) > 0.5, 0.0, rates)
+    rates = np.where(np.isfinite(rates), rates, 0.0)
+    return (float(rates.max()) if rates.size else 0.0), int((rates > MAX_TURN_RATE).sum())
+
+
 def file_names(options: FlightOptions) -> tuple[str, str]:
     """``(c_file, header_file)``: ``guidance.c``/``.h``, or ``<prefix>_guidance.*`` with a prefix."""
     stem = "guidance" if options.prefix == "acvf" else f"{options.prefix}_guidance"
     return f"{stem}.c", f"{stem}.h"
 
 
+@dataclass(frozen=True)
+class GeneratedFolder:
+    """What ``acvf derive --out`` writes, and what it found while making the test vectors.
+
+    Attributes
+    ----------
+    files
+        ``{file name: text}`` (see :func:`generated_files`).
+    peak_turn_rate
+        The largest turn rate |chi_t_dot| (rad/s) the path demands at the test states (0 when none is finite).
+    warnings
+        One line each: the path's turn rate (chi_t_dot) above :data:`MAX_TURN_RATE` at the test states.
+    """
+
+    files: dict[str, str]
+    peak_turn_rate: float
+    warnings: tuple[str, ...]
+
+
 def generated_files(
     derivation: Derivation, options: FlightOptions | None = None, n_vectors: int = N_VECTORS, states: np.ndarray | None = None
 ) -> dict[str, str]:
-    """``{file name: text}``: the code, the derivation and the folder that builds and checks it.
+    """``{file name: text}``: the code, the derivation and the folder that builds and checks it (:func:`generated_folder`'s files)."""
+    return generated_folder(derivation, options, n_vectors, states).files
+
+
+def generated_folder(
+    derivation: Derivation, options: FlightOptions | None = None, n_vectors: int = N_VECTORS, states: np.ndarray | None = None
+) -> GeneratedFolder:
+    """The code, the derivation and the folder that builds and checks it, with the warnings on the path's demand.
 
     The C files carry the ``acvf_terms`` fields of the contract in ``docs/conventions.md`` (toolkit
     frame) and the flight-stack ``<prefix>_command`` in the frame of ``options``; the Python module also
@@ -94,6 +146,22 @@ def generated_files(
 
     ``states`` (rows ``x, y, chi, v_g, [w_prev,] v_a, wind_x, wind_y`` in the toolkit frame) replaces the
     ``n_vectors`` states drawn near the path for ``test_vectors.csv`` (e.g. states along a simulated run).
+
+    Parameters
+    ----------
+    derivation
+        The law on the path (:func:`acvf_design.laws.derive.derive`).
+    options
+        Frame, precision, prefix and bank limit (default :class:`~acvf_design.codegen.flight.FlightOptions`).
+    n_vectors
+        States drawn near the path for the test vectors.
+    states
+        The test states instead of drawn ones.
+
+    Returns
+    -------
+    GeneratedFolder
+        The files, the peak turn rate at the test states and the warnings.
     """
     options = options or FlightOptions()
     title = f"Guidance law '{derivation.law.name}' on the path {derivation.spec.text}"
@@ -131,7 +199,8 @@ def generated_files(
     )
     example_rows = [[float_literal(float(v)) for v in row] for row in states[:: max(1, len(states) // 6)][:6]]
     family = [p.name for p in derivation.spec.family_params()]
-    return {
+    vectors = make_vectors(flight, states.tolist(), options.precision)
+    files = {
         "guidance.py": numpy_source(derivation.program, title=title, flight=flight),
         c_file: c_text,
         h_file: h_text,
@@ -146,7 +215,7 @@ def generated_files(
             tol=float_literal(TOLERANCE[options.precision]),
             **common,
         ),
-        "test_vectors.csv": vectors_csv(flight, states.tolist()),
+        "test_vectors.csv": vectors.csv,
         "Makefile": render("Makefile.j2", **common),
         "README.md": render(
             "README.md.j2",
@@ -161,3 +230,11 @@ def generated_files(
             **common,
         ),
     }
+    peak, above = _path_turn_rate(derivation, drawn)
+    warnings: tuple[str, ...] = ()
+    if peak > MAX_TURN_RATE:
+        warnings = (
+            f"the path demands turn rates up to {peak:.3g} rad/s at the test states (its tangent's rate chi_t_dot, above "
+            f"{MAX_TURN_RATE:g} rad/s at {above} of {len(drawn)}; beyond any airframe): the code is checked, but no aircraft can fly this path",
+        )
+    return GeneratedFolder(files, peak, warnings)
