@@ -26,6 +26,7 @@ from acvf_design.sim.metrics import Metrics
 from acvf_design.sim.results import SimResult
 from acvf_design.sim.scenarios import Scenario, load_scenario
 from acvf_design.sim.simulate import simulate
+from acvf_design.workload import cap_jobs
 
 #: Metric keys of a row, in table order.
 ROW_METRICS = (
@@ -230,6 +231,38 @@ def _run_one(args: _Job) -> tuple[SimResult | None, Metrics | None, dict[str, fl
         return None, None, None, " ".join(str(exc).split())
 
 
+def compare_workers(workers: int, laws: int) -> int:
+    """Processes that fly ``laws`` laws for ``workers`` asked for: at most one per law and two per usable core.
+
+    Parameters
+    ----------
+    workers
+        The processes asked for (1: fly them in this process).
+    laws
+        The laws to fly.
+
+    Returns
+    -------
+    int
+        The processes to start (1: none, the laws are flown here).
+
+    Raises
+    ------
+    ParameterError
+        For fewer than one worker.
+
+    Examples
+    --------
+    >>> compare_workers(1000, 2)
+    2
+    >>> compare_workers(1, 7)
+    1
+    """
+    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
+        raise ParameterError(f"workers must be a whole number >= 1 (1: in this process), got {workers!r}")
+    return cap_jobs(int(workers), laws, option="--workers")
+
+
 def compare(
     scenario: Scenario | str,
     laws: Sequence[str] | None = None,
@@ -255,7 +288,8 @@ def compare(
     params
         Extra ``{law: {parameter: value}}`` overrides on top of the scenario's.
     workers
-        Processes to run the laws in (1: in this process).
+        Processes to run the laws in (1: in this process); never more than the laws or twice the usable cores
+        (:func:`compare_workers`), which changes nothing but the run time.
     progress
         Called with each law's name as it completes.
     histories
@@ -286,10 +320,11 @@ def compare(
         overrides.update(dict((params or {}).get(name, {})))
         record: bool | float = (True if record_dt is None else float(record_dt)) if name in kept else False
         jobs.append((path, name, scen.start, scen.model, overrides, horizon, step, record))
-    if workers > 1 and len(jobs) > 1:
+    processes = compare_workers(workers, len(jobs))
+    if processes > 1:
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        with ProcessPoolExecutor(max_workers=processes) as pool:
             outcomes = []
             for name, outcome in zip(names, pool.map(_run_one, jobs), strict=True):
                 outcomes.append(outcome)

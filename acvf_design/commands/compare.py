@@ -26,7 +26,9 @@ def compare(
     ] = None,
     duration: Annotated[float | None, typer.Option("--duration", help="Override the scenario's horizon (s).")] = None,
     dt: Annotated[float | None, typer.Option("--dt", help="Override the RK4 step (s).")] = None,
-    workers: Annotated[int, typer.Option("--workers", help="Processes to fly the laws in.")] = 1,
+    workers: Annotated[
+        int, typer.Option("--workers", help="Processes to fly the laws in (at most one per law and two per core; 1: here).")
+    ] = 1,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure of every run (PNG or SVG) here.")] = None,
     bank_limit: BankLimitOption = None,
     roll_tau: RollTauOption = 0.0,

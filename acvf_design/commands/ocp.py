@@ -91,11 +91,18 @@ def ocp(
     from tqdm import tqdm
 
     from acvf_design.analysis.ocp import DEFAULT_STOPPING, OcpProblem, check_request, law_runs, solve_ocp
+    from acvf_design.analysis.ocp.problem import check_intervals
+    from acvf_design.commands.simulate import check_plot_file
     from acvf_design.errors import ParameterError
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
+    # What the request costs and where it writes, refused before anything is parsed, flown or built.
+    check_intervals(intervals, option="--intervals")
+    if jobs < 0:
+        raise ParameterError(f"--jobs must be a whole number >= 0 (0: one per core), got {jobs}")
+    plot = check_plot_file(plot)  # a folder, an unknown format or a folder that cannot be written
     law_obj = get_law(law)
     params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
     speed, wind_direction = parse_wind(wind)
@@ -151,13 +158,17 @@ def _write_plot(plot: Path, result: OcpResult, sim: SimResult, law: str) -> None
     """The optimum over the law's run, written to ``plot`` (its suffix picks the format)."""
     import io
 
+    from acvf_design.errors import ParameterError
     from acvf_design.fileio import atomic_write_bytes
     from acvf_design.sim.plotting import plot_runs
 
     fig = plot_runs([result.trajectory, sim], labels=[result.trajectory.label, law])
     buffer = io.BytesIO()
     fig.savefig(buffer, format=plot.suffix.lstrip(".") or "png", dpi=120)
-    atomic_write_bytes(plot, buffer.getvalue())
+    try:
+        atomic_write_bytes(plot, buffer.getvalue())
+    except OSError as exc:  # the folder changed since it was checked
+        raise ParameterError(f"cannot write --plot {plot}: {exc.strerror or exc}") from None
 
 
 def _text(result: OcpResult, start: str, wind: str) -> str:

@@ -41,7 +41,9 @@ def report(
     quick: Annotated[bool, typer.Option("--quick", help="Short horizons and small samples (for tests and a first look).")] = False,
     jobs: Annotated[
         int | None,
-        typer.Option("--jobs", help="Sections built at once in worker processes (default: one per CPU; 1: one after another)."),
+        typer.Option(
+            "--jobs", help="Sections built at once in worker processes (default: one per CPU, at most two per CPU; 1: one after another)."
+        ),
     ] = None,
     as_json: JsonOption = False,
 ) -> None:

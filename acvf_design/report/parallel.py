@@ -25,6 +25,7 @@ from typing import Any
 from acvf_design.report.config import ReportOptions
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
+from acvf_design.workload import cap_jobs
 
 #: One section: ``(key, title, builder)``.
 Entry = tuple[str, str, Callable[[Context, Section], None]]
@@ -38,6 +39,36 @@ def default_jobs() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def section_workers(jobs: int | None, tasks: int) -> int:
+    """Worker processes for ``acvf report --jobs``: at most one per task and two per usable core (``None``: one per core).
+
+    Parameters
+    ----------
+    jobs
+        The processes asked for; ``None`` takes :func:`default_jobs`.
+    tasks
+        The independent tasks (sections and chains of sections) there are.
+
+    Returns
+    -------
+    int
+        The processes to start (1: build the sections here, one after another).
+
+    Raises
+    ------
+    ParameterError
+        For a negative or non-integer ``jobs``.
+
+    Examples
+    --------
+    >>> section_workers(1000, 2)
+    2
+    >>> section_workers(1, 12)
+    1
+    """
+    return cap_jobs(0 if jobs is None else jobs, tasks, option="--jobs")
 
 
 def run_one(ctx: Context, entry: Entry) -> Section:
@@ -101,8 +132,8 @@ def run_sections(
     ``hints`` (section key → expected seconds, e.g. :func:`previous_times`) orders the pool's tasks longest
     first, so that the longest one does not start last; without them chains go first, then page order.
     """
-    jobs = default_jobs() if jobs is None else int(jobs)
     tasks = _tasks(sections, chains, last)
+    jobs = section_workers(jobs, len(tasks))
     if hints:
         tasks.sort(key=lambda task: -sum(hints.get(entry[0], 0.0) for entry in task))
     done: dict[str, Section] = {}
@@ -134,7 +165,7 @@ def _pool(ctx: Context, tasks: list[list[Entry]], jobs: int, bar: Any) -> list[t
 
     from acvf_design.sweep.executors import worker_init
 
-    workers = min(jobs, len(tasks))
+    workers = section_workers(jobs, len(tasks))
     threads = max(1, default_jobs() // workers)
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init, initargs=(os.getpid(), threads)
@@ -226,4 +257,4 @@ def stale_cleanup(target: Path) -> list[Path]:
     return removed
 
 
-__all__ = ["STALE_AGE_S", "default_jobs", "previous_times", "run_one", "run_sections", "stale_cleanup"]
+__all__ = ["STALE_AGE_S", "default_jobs", "previous_times", "run_one", "run_sections", "section_workers", "stale_cleanup"]

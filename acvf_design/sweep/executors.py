@@ -20,9 +20,9 @@ import time
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from acvf_design.errors import ConfigError
 from acvf_design.sweep.compute import compute_batch
 from acvf_design.sweep.plan import Case
+from acvf_design.workload import cap_jobs, usable_cores
 
 #: How often (s) a worker's watchdog checks that its parent is alive.
 WATCHDOG_PERIOD_S = 0.5
@@ -62,8 +62,44 @@ def _pairs(batch: Sequence[Case], outcomes: Sequence[dict[str, Any]]) -> Iterabl
     yield from zip(batch, outcomes, strict=True)
 
 
+def local_workers(workers: int, batches: int) -> int:
+    """Local worker processes for ``workers`` asked for: 0 stays 0 (this process), else at most one per batch and two per core.
+
+    Parameters
+    ----------
+    workers
+        The processes asked for (``--workers``); 0 computes in this process.
+    batches
+        The batches there are to share out.
+
+    Returns
+    -------
+    int
+        The processes to start (0: none).
+
+    Raises
+    ------
+    ParameterError
+        For a negative or non-integer count.
+
+    Examples
+    --------
+    >>> local_workers(1000, 2)
+    2
+    >>> local_workers(0, 3)
+    0
+    """
+    if workers == 0 and not isinstance(workers, bool):
+        return 0
+    return cap_jobs(workers, max(1, batches), option="--workers")
+
+
 def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[tuple[Case, dict[str, Any]]]:
-    """Results a batch at a time, from a spawn-based process pool (or this process when ``workers == 0``)."""
+    """Results a batch at a time, from a spawn-based process pool (or this process when ``workers == 0``).
+
+    The pool has :func:`local_workers` processes: never more than the batches or twice the usable cores.
+    """
+    workers = local_workers(workers, len(batches))
     if workers == 0:
         for batch in batches:
             yield from _pairs(batch, compute_batch([c.spec for c in batch]))
@@ -71,9 +107,7 @@ def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[t
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    workers = max(1, min(workers, len(batches)))
-    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    threads = max(1, cpus // workers)
+    threads = max(1, usable_cores() // workers)
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init, initargs=(os.getpid(), threads)
     )
@@ -97,15 +131,24 @@ def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[t
 
 
 def dask_results(batches: Sequence[Sequence[Case]], address: str, timeout: float = 30.0) -> Iterable[tuple[Case, dict[str, Any]]]:
-    """Results a batch at a time, from a ``dask.distributed`` scheduler at ``address``."""
-    try:
-        from distributed import Client, as_completed
-    except ImportError:  # pragma: no cover
-        raise ConfigError("--scheduler needs dask.distributed (pip install distributed, or the acvf-design[cluster] extra)") from None
-    try:
-        client = Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise ConfigError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split())}") from None
+    """Results a batch at a time, from a ``dask.distributed`` scheduler at ``address``.
+
+    ``timeout`` is checked now (:func:`~acvf_design.analysis.tune.distributed.check_connect_timeout`: at
+    most 600 s); the scheduler is reached when the results are first asked for
+    (:func:`~acvf_design.analysis.tune.distributed.connect_client`: an unreachable address, a listener that
+    is not a Dask scheduler, or one without a worker within ``timeout`` is a one-line :class:`~acvf_design.errors.ConfigError`).
+    """
+    from acvf_design.analysis.tune.distributed import check_connect_timeout
+
+    return _dask_stream(batches, address, check_connect_timeout(timeout))
+
+
+def _dask_stream(batches: Sequence[Sequence[Case]], address: str, timeout: float) -> Iterable[tuple[Case, dict[str, Any]]]:
+    from acvf_design.analysis.tune.distributed import connect_client
+
+    client = connect_client(address, timeout)
+    from distributed import as_completed
+
     try:
         futures = {
             client.submit(compute_batch, [c.spec for c in batch], key=f"acvf-batch-{batch[0].key}-{len(batch)}", pure=False): batch
@@ -117,4 +160,4 @@ def dask_results(batches: Sequence[Sequence[Case]], address: str, timeout: float
         client.close()
 
 
-__all__ = ["dask_results", "local_results", "worker_init"]
+__all__ = ["dask_results", "local_results", "local_workers", "worker_init"]

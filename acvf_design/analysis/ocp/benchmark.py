@@ -112,7 +112,8 @@ def multistart_benchmark(
     they all found the same objective (relative 1e-6).
     """
     from acvf_design.analysis.ocp.multistart import DEFAULT_STOPPING
-    from acvf_design.analysis.ocp.pool import close_pool, resolve_jobs, usable_cores, worker_pool
+    from acvf_design.analysis.ocp.pool import close_pool, resolve_jobs, worker_pool
+    from acvf_design.workload import usable_cores
 
     if repeats < 1:
         raise ParameterError(f"repeats must be >= 1, got {repeats}")

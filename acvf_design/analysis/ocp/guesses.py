@@ -60,7 +60,8 @@ def law_runs(
     params
         Per-law parameters, ``{"proposed": {"k": 0.12}}``; laws not named fly their defaults.
     jobs
-        Processes flying laws at once (the multi-start's worker pool, :mod:`.pool`); 1 flies them here, 0 one per core.
+        Processes flying laws at once (the multi-start's worker pool, :mod:`.pool`); 1 flies them here, 0 one per core;
+        never more than the laws or twice the usable cores (:func:`~.pool.resolve_jobs`).
         The runs come back in the laws' order either way.
     """
     from acvf_design.laws import law_names
@@ -70,17 +71,17 @@ def law_runs(
         horizon = float(path.default_duration_s)
     names = list(laws) if laws is not None else law_names()
     tasks = [(path, name, tuple(start), model, dict((params or {}).get(name, {})), float(horizon), dt) for name in names]
-    n_jobs = resolve_jobs(jobs)
+    n_jobs = resolve_jobs(jobs, len(tasks))
     if n_jobs == 1 or len(tasks) < 2:
         return [fly_law(*task) for task in tasks]
-    pool = worker_pool(n_jobs)
+    pool = worker_pool(n_jobs, at_least=True)  # a multi-start's larger pool is kept for its starts
     bare = bare_spec(path)
     tasks = [(bare, *task[1:]) for task in tasks]
     runs: dict[int, LawRun] = {}
     index_of: dict[int, int] = {}
     try:
         while len(runs) < len(tasks):
-            while pool.idle() and len(runs) + len(index_of) < len(tasks):
+            while pool.idle() and len(index_of) < n_jobs and len(runs) + len(index_of) < len(tasks):
                 i = len(runs) + len(index_of)
                 index_of[pool.call(fly_law, *tasks[i])] = i
             for task_id, ok, value in pool.results():

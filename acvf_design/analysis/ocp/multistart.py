@@ -74,7 +74,8 @@ def solve_ocp(
     progress
         Called with each start's label when it is handed out to be solved.
     jobs
-        Processes solving starts at once: 1 solves them here, one after another; 0 takes one per core.
+        Processes solving starts at once: 1 solves them here, one after another; 0 takes one per core. Never
+        more than the planned starts or twice the usable cores (:func:`~.pool.resolve_jobs`); the result is the same.
         The workers are started once per process and kept (:mod:`.pool`).
     stopping
         When to stop before the end of the plan; ``None`` solves every planned start.
@@ -91,10 +92,10 @@ def solve_ocp(
         raise ParameterError(f"perturbations must be >= 0, got {perturbations}")
     if hold is not None and not (0.0 <= hold < 1.0):
         raise ParameterError(f"hold must be a fraction of the settle-by time in [0, 1), got {hold!r}")
-    n_jobs = resolve_jobs(jobs)
-    per_law = 1 + perturbations
-    planned = (len(runs) if runs is not None else len(laws) if laws is not None else 2) * per_law + len(extra_starts)
-    n_jobs = n_jobs if planned >= 2 else 1  # a single start gains nothing from other processes
+    per_law = 1 + perturbations + (hold is not None)  # the law start, its perturbed copies, its held-course copy
+    n_laws = len(runs) if runs is not None else len(laws) if laws is not None else len(_registered_laws())
+    planned = n_laws * per_law + len(extra_starts)  # at most: a law that fails to fly plans none
+    n_jobs = resolve_jobs(jobs, planned) if planned >= 2 else 1  # never more workers than starts; one start needs none
     pool = worker_pool(n_jobs) if n_jobs > 1 else None  # the workers start while the runs and the NLP are prepared
     if runs is None:
         runs = law_runs(problem.spec, problem.start, problem.model, problem.horizon, laws, law_params, jobs=n_jobs)
@@ -122,6 +123,12 @@ def solve_ocp(
     result.jobs = n_jobs
     result.multistart_wall_time_s = wall
     return result
+
+
+def _registered_laws() -> list[str]:
+    from acvf_design.laws import law_names
+
+    return law_names()
 
 
 def _transcription_for(problem: OcpProblem, transcription: Transcription | None, max_iter: int) -> Transcription:

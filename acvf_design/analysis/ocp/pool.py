@@ -29,6 +29,7 @@ import numpy as np
 from acvf_design.analysis.ocp.solve import SolveOutcome
 from acvf_design.analysis.ocp.transcription import Transcription
 from acvf_design.sim.model import Model
+from acvf_design.workload import cap_jobs
 
 if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
@@ -74,24 +75,41 @@ def bare_spec(spec: PathSpec) -> PathSpec:
     return bare
 
 
-def usable_cores() -> int:
-    """Cores this process may run on."""
-    if hasattr(os, "sched_getaffinity"):
-        return max(1, len(os.sched_getaffinity(0)))
-    return max(1, os.cpu_count() or 1)
+def resolve_jobs(jobs: int, items: int | None = None) -> int:
+    """Worker processes for ``jobs``, capped at the work and the machine (:func:`acvf_design.workload.cap_jobs`).
 
-
-def resolve_jobs(jobs: int) -> int:
-    """Worker processes for ``jobs``: itself when >= 1, the usable cores (at most :data:`MAX_AUTO_JOBS`) for 0.
-
+    ``min(jobs, items, usable cores x 2)``; 0 takes the usable cores, at most :data:`MAX_AUTO_JOBS`.
     Inside a daemonic process (a worker of another pool), which may not start processes, it is 1.
+
+    Parameters
+    ----------
+    jobs
+        The processes asked for (0: one per core).
+    items
+        The tasks there are to share out (laws to fly, starts to solve); ``None`` when not known.
+
+    Returns
+    -------
+    int
+        The number of worker processes to use, at least 1.
+
+    Raises
+    ------
+    ParameterError
+        For a negative or non-integer ``jobs``.
+
+    Examples
+    --------
+    >>> resolve_jobs(1000, items=2)
+    2
+    >>> resolve_jobs(1, items=10)
+    1
     """
     from acvf_design.errors import ParameterError
 
     if isinstance(jobs, bool) or not isinstance(jobs, int | np.integer) or jobs < 0:
         raise ParameterError(f"jobs must be an integer >= 0 (0: one per core), got {jobs!r}")
-    n = min(usable_cores(), MAX_AUTO_JOBS) if jobs == 0 else int(jobs)
-    return 1 if multiprocessing.current_process().daemon else n
+    return cap_jobs(int(jobs), items, option="jobs", auto=MAX_AUTO_JOBS)
 
 
 # --- the worker side -----------------------------------------------------------------------------------
@@ -253,6 +271,17 @@ class WorkerPool:
         while len(self._workers) < self.processes:
             self._workers.append(_Worker(self._context))
 
+    def resize(self, processes: int) -> None:
+        """Keep ``processes`` workers: start the missing ones, or stop the extra ones (idle ones first)."""
+        self.processes = int(processes)
+        extra = len(self._workers) - self.processes
+        for w in sorted(self._workers, key=lambda w: w.task is not None)[: max(0, extra)]:
+            if w.task is not None:
+                self._forgotten.add(w.task)  # a task stopped with its worker: nobody gets its result
+            w.close()
+            self._workers.remove(w)
+        self.start()
+
     def wait_ready(self) -> None:
         """Block until every idle worker has started (imported the toolkit and said so)."""
         for w in self._workers:
@@ -372,14 +401,17 @@ class WorkerStartError(RuntimeError):
 _POOL: WorkerPool | None = None
 
 
-def worker_pool(processes: int) -> WorkerPool:
-    """The process-wide pool of ``processes`` workers (started, or resized, on first use)."""
+def worker_pool(processes: int, at_least: bool = False) -> WorkerPool:
+    """The process-wide pool of ``processes`` workers (started on first use, resized in place after).
+
+    With ``at_least``, a pool that already has more workers is kept as it is (the caller hands out no more
+    than ``processes`` tasks at once), so that a short task list does not stop workers the next one needs.
+    """
     global _POOL
-    if _POOL is not None and _POOL.processes != processes:
-        _POOL.close()
-        _POOL = None
     if _POOL is None:
         _POOL = WorkerPool(processes)
+    elif _POOL.processes != processes and not (at_least and _POOL.processes > processes):
+        _POOL.resize(processes)
     _POOL.start()
     return _POOL
 

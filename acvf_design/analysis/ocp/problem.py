@@ -23,12 +23,16 @@ if TYPE_CHECKING:
 DEFAULT_INTERVALS = 750
 #: IPOPT's iteration limit per start: warm starts from the laws converge in 20-50 iterations.
 DEFAULT_MAX_ITER = 200
-#: Largest number of shooting intervals accepted unless raised (``$ACVF_MAX_INTERVALS``).
+#: Largest number of shooting intervals accepted unless raised (``$ACVF_MAX_INTERVALS``): at this N a
+#: solve peaks near 0.8 GB in one process, and near 3 GB with the 8 worker processes ``--jobs 0`` may start
+#: (each builds its own NLP at N: about 130 MB + 8 kB per interval).
 MAX_INTERVALS = 20_000
 #: Environment variable that raises :data:`MAX_INTERVALS`.
 MAX_INTERVALS_ENV = "ACVF_MAX_INTERVALS"
-#: Approximate peak memory of one interval of the transcription and IPOPT's factorisation (bytes).
-BYTES_PER_INTERVAL = 250_000
+#: Peak memory per shooting interval of one solve with its 2N check (bytes; about 150 MB more at any N):
+#: the slope of the maximum RSS of ``/usr/bin/time -v acvf ocp --intervals N --json --jobs 1 --laws proposed``
+#: over N = 200, 750, 3000, 6000 (a least-squares line, rounded up).
+BYTES_PER_INTERVAL = 32_000
 
 
 def check_intervals(intervals: int, option: str = "--intervals") -> None:

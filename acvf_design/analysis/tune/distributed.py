@@ -35,6 +35,144 @@ from acvf_design.errors import ConfigError
 
 #: Chunks per worker aimed at in each generation (so that a slow worker does not hold the generation back).
 CHUNKS_PER_WORKER = 2
+#: Longest ``--connect-timeout`` accepted (s).
+MAX_CONNECT_TIMEOUT_S = 600.0
+#: Seconds the scheduler probe may run past the connect timeout (its handshake and one reply).
+_PROBE_GRACE_S = 0.5
+
+
+def check_connect_timeout(timeout: float, option: str = "--connect-timeout") -> float:
+    """``timeout`` checked as seconds to wait for a Dask scheduler: more than 0, at most :data:`MAX_CONNECT_TIMEOUT_S`.
+
+    Parameters
+    ----------
+    timeout
+        The seconds asked for.
+    option
+        How the user gave it, for the message.
+
+    Returns
+    -------
+    float
+        ``timeout`` as a float.
+
+    Raises
+    ------
+    ConfigError
+        For a non-positive, non-finite or too long timeout.
+
+    Examples
+    --------
+    >>> check_connect_timeout(30)
+    30.0
+    >>> check_connect_timeout(1e9)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ConfigError: --connect-timeout 1e+09 s is above the limit of 600 s
+    """
+    if isinstance(timeout, bool) or not isinstance(timeout, int | float):
+        raise ConfigError(f"{option} must be a number of seconds, got {timeout!r}")
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise ConfigError(f"{option} must be positive, got {timeout:g}")
+    if timeout > MAX_CONNECT_TIMEOUT_S:
+        raise ConfigError(f"{option} {timeout:g} s is above the limit of {MAX_CONNECT_TIMEOUT_S:g} s")
+    return float(timeout)
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Ask ``address`` who it is, within ``timeout`` (+ :data:`_PROBE_GRACE_S`), on an event loop of its own.
+
+    ``distributed.Client`` waits without a limit for a listener that accepts the connection but never
+    answers, and reads another protocol's reply as a frame length (a ``MemoryError`` of exabytes); this
+    handshake is bounded, and what it meets is told apart in one line.
+    """
+    import asyncio
+    import threading
+
+    from distributed.comm import CommClosedError, connect
+
+    outcome: dict[str, Any] = {}
+
+    async def identity() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def run() -> None:
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(identity(), timeout + _PROBE_GRACE_S))
+        except BaseException as exc:  # reported below, in the caller's thread
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run, name="acvf-dask-probe", daemon=True)
+    thread.start()
+    thread.join(timeout + 4 * _PROBE_GRACE_S)
+    error = outcome.get("error")
+    silent = f"{address} accepted the connection but did not answer as a Dask scheduler within {timeout:g} s"
+    if thread.is_alive() or isinstance(error, asyncio.TimeoutError):
+        raise ConfigError(silent)
+    if isinstance(error, ValueError) and "reply" not in outcome and "address" in str(error).lower():
+        raise ConfigError(f"{address} is not a Dask scheduler address: {' '.join(str(error).split())}")
+    if isinstance(error, OSError) and not isinstance(error, CommClosedError):
+        raise ConfigError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(error).split())}")
+    if error is not None:
+        raise ConfigError(f"{address} is not a Dask scheduler: its reply is not Dask's protocol ({type(error).__name__})")
+    reply = outcome.get("reply")
+    kind = reply.get("type") if isinstance(reply, dict) else None
+    if kind != "Scheduler":
+        raise ConfigError(f"{address} is not a Dask scheduler (it says it is {kind or 'something else'})")
+
+
+def connect_client(address: str, timeout: float, *, need_workers: bool = True) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``, or a one-line error within about ``timeout`` seconds.
+
+    The address is probed first (:func:`_probe`), so an unreachable host, a listener that is not a Dask
+    scheduler and one that never answers are each refused in one line, and no half-made client is left
+    for the garbage collector to close (with its "Exception ignored" traceback).
+
+    Parameters
+    ----------
+    address
+        ``tcp://HOST:PORT`` of the scheduler.
+    timeout
+        Seconds to wait for it, and for its first worker (:func:`check_connect_timeout`).
+    need_workers
+        Wait up to ``timeout`` for a worker, and refuse a scheduler that has none.
+
+    Returns
+    -------
+    distributed.Client
+        The client (not set as the default one); the caller closes it.
+
+    Raises
+    ------
+    ConfigError
+        When ``distributed`` is missing, the timeout is out of range, or the scheduler cannot be reached,
+        is not one, or has no worker in time.
+    """
+    timeout = check_connect_timeout(timeout)
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover
+        raise ConfigError("--scheduler needs dask.distributed (pip install distributed, or the acvf-design[cluster] extra)") from None
+    _probe(address, timeout)
+    try:
+        client = Client(address, timeout=timeout, set_as_default=False)
+    except Exception as exc:  # it answered the probe a moment ago: gone, or overloaded
+        raise ConfigError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split()) or type(exc).__name__}") from None
+    try:
+        if need_workers:
+            try:
+                client.wait_for_workers(1, timeout=timeout)
+            except TimeoutError:
+                raise ConfigError(f"the Dask scheduler at {address} has no workers (waited {timeout:g} s)") from None
+    except BaseException:
+        client.close()
+        raise
+    return client
 
 
 def evaluate_chunk(problem: TuneProblem, gains: dict[str, np.ndarray]) -> Evaluation:
@@ -63,27 +201,15 @@ class DaskEvaluator:
     Raises
     ------
     ConfigError
-        When ``distributed`` is missing, or the scheduler cannot be reached (or has no worker) within ``timeout`` seconds.
+        When ``distributed`` is missing, ``timeout`` is not in (0, :data:`MAX_CONNECT_TIMEOUT_S`], or the scheduler
+        cannot be reached, is not one, or has no worker within ``timeout`` seconds (:func:`connect_client`).
     """
 
     def __init__(self, problem: TuneProblem, address: str, timeout: float = 30.0) -> None:
-        try:
-            from distributed import Client
-        except ImportError:  # pragma: no cover
-            raise ConfigError("--scheduler needs dask.distributed (pip install distributed, or the acvf-design[cluster] extra)") from None
-        if not (math.isfinite(timeout) and timeout > 0):
-            raise ConfigError(f"--connect-timeout must be positive, got {timeout:g}")
         self.address = address
         self.scenarios = len(problem.cases)
+        self.client = connect_client(address, timeout)  # the timeout is checked before anything is tried
         try:
-            self.client = Client(address, timeout=timeout, set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ConfigError(f"cannot reach the Dask scheduler at {address}: {' '.join(str(exc).split())}") from None
-        try:
-            try:
-                self.client.wait_for_workers(1, timeout=timeout)
-            except TimeoutError:
-                raise ConfigError(f"the Dask scheduler at {address} has no workers (waited {timeout:g} s)") from None
             self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
             self._problem = self.client.scatter(problem, broadcast=True, hash=False)
         except BaseException:
@@ -119,4 +245,13 @@ class DaskEvaluator:
         return {"scheduler": self.address, "workers": self.workers, "tasks": self.tasks}
 
 
-__all__ = ["CHUNKS_PER_WORKER", "DaskEvaluator", "chunk_candidates", "concatenate", "evaluate_chunk"]
+__all__ = [
+    "CHUNKS_PER_WORKER",
+    "MAX_CONNECT_TIMEOUT_S",
+    "DaskEvaluator",
+    "check_connect_timeout",
+    "chunk_candidates",
+    "concatenate",
+    "connect_client",
+    "evaluate_chunk",
+]
