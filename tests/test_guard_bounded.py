@@ -281,6 +281,19 @@ def test_connect_timeout_above_the_cap_is_refused_before_connecting(capsys, no_c
     )
     line = _one_line_error(rc, err)
     assert "--connect-timeout" in line and "600" in line
+    assert not (tmp_path / "s.db").exists()  # refused before the store is opened: no run row left behind
+
+
+def test_sweep_run_caps_its_workers_before_batching(tmp_path, capsys, monkeypatch, one_core):
+    from acvf_design.sweep import parse_config, run
+    from acvf_design.sweep.batches import make_batches
+
+    seen = []
+    monkeypatch.setattr(run, "make_batches", lambda cases, workers: seen.append(workers) or make_batches(cases, workers))
+    monkeypatch.setattr(run, "local_results", lambda batches, workers: iter(()))
+    assert main(["sweep", "--example"]) == 0
+    summary = run.run_sweep(parse_config(capsys.readouterr().out), tmp_path / "s.db", workers=1000, wait=False)
+    assert seen == [one_core] and summary.scheduler == f"local processes x{one_core}"
 
 
 def test_check_connect_timeout_range():

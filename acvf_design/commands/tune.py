@@ -103,6 +103,10 @@ def tune(
     from acvf_design.sim.model import Model
 
     plot = check_plot_file(plot)  # before the optimisation: an unwritable figure is refused now, not after it
+    if scheduler is not None:
+        from acvf_design.analysis.tune.distributed import check_connect_timeout
+
+        connect_timeout = check_connect_timeout(connect_timeout)
     law_obj = get_law(law)
     starts = [parse_start(s) for s in (start or ["-100,-20,90"])]
     winds = []

@@ -29,6 +29,7 @@ from acvf_design.sweep.executors import dask_results, local_results
 from acvf_design.sweep.plan import Case, plan
 from acvf_design.sweep.schema import SweepConfig
 from acvf_design.sweep.store import LEASE_S, LeaseKeeper, SweepStore
+from acvf_design.workload import cap_jobs
 
 #: Local worker processes of a sweep whose computes do not all run on the kernels (``workers=None``).
 DEFAULT_WORKERS = 2
@@ -199,14 +200,20 @@ def run_sweep(
     """
     if scheduler is None and workers is not None and (int(workers) != workers or workers < 0):
         raise ParameterError(f"workers must be 0 or more, got {workers!r}")
+    if scheduler is not None:  # before the store is touched: a refused timeout leaves no run row
+        from acvf_design.analysis.tune.distributed import check_connect_timeout
+
+        connect_timeout = check_connect_timeout(connect_timeout)
     cases = plan(cfg)
     if workers is None:
         workers = 0 if all(kernel_only(c.spec) for c in cases) else DEFAULT_WORKERS
     run_id = uuid.uuid4().hex[:12]
-    mode = scheduler or (f"local processes x{workers}" if workers else "in-process")
     with SweepStore(store) as db:
         done = db.done_keys(c.key for c in cases)
         missing = [c for c in cases if c.key not in done]
+        if not scheduler and workers:  # no more processes than batches of work or twice the cores
+            workers = cap_jobs(int(workers), len(missing), option="--workers")
+        mode = scheduler or (f"local processes x{workers}" if workers else "in-process")
         db.start_run(run_id, cfg, mode, len(cases))
         computed, crashed, failed, failures = 0, 0, 0, []
         attempted: set[str] = set()
