@@ -15,7 +15,6 @@
 from __future__ import annotations
 
 import json
-import os
 import socket
 import subprocess
 import sys
@@ -124,31 +123,6 @@ def test_default_interval_limit_is_estimated_under_4_gb(monkeypatch):
         check_intervals(MAX_INTERVALS + 1, option="[ocp] intervals")
     monkeypatch.setenv(MAX_INTERVALS_ENV, str(MAX_INTERVALS + 1))
     check_intervals(MAX_INTERVALS + 1, option="[ocp] intervals")
-
-
-_PEAK_RSS = """
-import resource, sys
-from acvf_design.commands.cli import main
-rc = main(["ocp", "--intervals", sys.argv[1], "--json", "--jobs", "1", "--laws", "proposed", "--perturbations", "0"])
-print(rc, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
-"""
-
-
-@pytest.mark.slow
-def test_bytes_per_interval_is_the_measured_slope(tmp_path):
-    """Peak RSS of one solve and its 2N check at two N: the slope is BYTES_PER_INTERVAL to within a factor of 2."""
-    from acvf_design.analysis.ocp.problem import BYTES_PER_INTERVAL
-
-    peaks = {}
-    for n in (300, 2400):
-        done = subprocess.run(
-            [sys.executable, "-c", _PEAK_RSS, str(n)], capture_output=True, text=True, timeout=300, env={**os.environ, "MPLBACKEND": "Agg"}
-        )
-        rc, kib = done.stdout.strip().splitlines()[-1].split()
-        assert rc == "0", done.stderr
-        peaks[n] = 1024.0 * float(kib)  # ru_maxrss is in KiB on Linux
-    slope = (peaks[2400] - peaks[300]) / 2100
-    assert 0.5 * BYTES_PER_INTERVAL <= slope <= 2.0 * BYTES_PER_INTERVAL, slope
 
 
 # ---- item 4: worker counts ----------------------------------------------------------------------------

@@ -240,3 +240,31 @@ def test_every_page_the_code_and_docs_name_is_in_the_repo():
 def test_missing_page_finder_finds_one(tmp_path: Path):
     page = tmp_path / "a.py"
     assert _missing_pages(page, "see NOTES_ELSEWHERE.md and docs/curves.md; writes summary.md") == ["NOTES_ELSEWHERE.md"]
+
+
+#: A test named in docs/hostile_inputs.md: ``FILE.py::TEST``.
+NAMED_TEST = re.compile(r"`(test_\w+\.py)::(test_\w+)`")
+
+
+def _missing_tests(text: str) -> list[str]:
+    """``FILE::TEST`` names in ``text`` whose test function is not defined in ``tests/FILE``."""
+    missing = []
+    for file, test in NAMED_TEST.findall(text):
+        path = ROOT / "tests" / file
+        source = path.read_text(encoding="utf-8") if path.is_file() else ""
+        if not re.search(rf"^def {test}\(", source, flags=re.MULTILINE):
+            missing.append(f"{file}::{test}")
+    return missing
+
+
+def test_every_test_the_hostile_input_table_names_exists():
+    """The table of hostile inputs is checked by the tests it names; a renamed or deleted test fails here."""
+    text = (ROOT / "docs" / "hostile_inputs.md").read_text(encoding="utf-8")
+    assert len(NAMED_TEST.findall(text)) >= 40
+    assert _missing_tests(text) == []
+
+
+def test_missing_test_finder_finds_one():
+    assert _missing_tests("`test_layout.py::test_no_such_thing` and `test_layout.py::test_missing_test_finder_finds_one`") == [
+        "test_layout.py::test_no_such_thing"
+    ]
