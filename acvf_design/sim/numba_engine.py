@@ -21,7 +21,7 @@ import numpy as np
 from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
 from acvf_design.codegen.numba_kernel.source import batch_source
 from acvf_design.codegen.python.module import module_from_source
-from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.fileio import cache_dir, write_text_if_changed
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.batch import BatchState
 from acvf_design.sim.closed_loop import closed_loop_program
@@ -53,12 +53,7 @@ def load_module(source: str, label: str = "numba_batch") -> ModuleType:
     if name in sys.modules:
         return sys.modules[name]
     path = cache_dir() / "kernels" / f"{name}.py"
-    try:
-        current = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        current = None
-    if current != source:
-        atomic_write_text(path, source)
+    write_text_if_changed(path, source)
     return module_from_source(source, name, path, register=True)
 
 

@@ -18,7 +18,7 @@ from types import ModuleType
 from acvf_design.codegen.common import straight_line
 from acvf_design.codegen.python.printer import PythonMathPrinter, PythonNumpyPrinter
 from acvf_design.codegen.templating import render
-from acvf_design.fileio import atomic_write_text, cache_dir
+from acvf_design.fileio import cache_dir, write_text_if_changed
 from acvf_design.program import Program
 from acvf_design.version import __version__
 
@@ -117,22 +117,13 @@ def module_from_source(source: str, name: str, filename: str | Path, register: b
     return module
 
 
-def _write_if_changed(path: Path, source: str) -> None:
-    try:
-        current = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        current = None
-    if current != source:
-        atomic_write_text(path, source)
-
-
 def load_source(source: str, label: str = "program") -> ModuleType:
     """The generated module ``source``, written once to the cache folder (keyed by its hash) and run from the text itself."""
     digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
     if digest in _LOADED:
         return _LOADED[digest]
     path = cache_dir() / f"{label}_{digest}.py"
-    _write_if_changed(path, source)
+    write_text_if_changed(path, source)
     module = module_from_source(source, f"acvf_generated_{label}_{digest}", path)
     _LOADED[digest] = module
     return module
