@@ -489,7 +489,10 @@ def test_a_batch_gives_each_case_what_it_gives_alone():
         got, want = outcome["result"], alone["result"]
         assert got["verify"] == want["verify"]
         for key, value in want["metrics"].items():
-            assert got["metrics"][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+            if isinstance(value, int | float):
+                assert got["metrics"][key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+            else:  # the stop reason: None or the same text
+                assert got["metrics"][key] == value, key
     efforts = [o["result"]["metrics"]["mean_effort"] for o in batched]
     assert len(set(efforts)) == 16  # every case its own gains, wind, airspeed and starts
     # two paths are two groups; a split keeps the plan's cases, each once
