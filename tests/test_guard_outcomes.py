@@ -109,15 +109,18 @@ def _unwritable(tmp_path, name: str) -> list[str]:
 def test_unwritable_outputs_are_refused_before_any_work(tmp_path, capsys, monkeypatch):
     import acvf_design.analysis.tune
     import acvf_design.analysis.verify
+    import acvf_design.report.build
     import acvf_design.sim.simulate
 
     monkeypatch.setattr(acvf_design.analysis.verify, "verify", _must_not_run)
     monkeypatch.setattr(acvf_design.analysis.tune, "tune", _must_not_run)
     monkeypatch.setattr(acvf_design.sim.simulate, "simulate", _must_not_run)
+    monkeypatch.setattr(acvf_design.report, "build_report", _must_not_run)
     for argv, name in (
         (["verify", "--samples", "64", "--out"], "x.json"),
         ([*QUICK_TUNE, "--plot"], "x.png"),
         (["simulate", "--plot"], "x.png"),
+        (["report", "--quick", "--out"], "report"),
     ):
         for target in _unwritable(tmp_path, name):
             assert main([*argv, target, "--json"]) == 2, (argv, target)

@@ -56,6 +56,7 @@ from acvf_design.report.config import ReportOptions
 from acvf_design.report.context import Context
 from acvf_design.report.section import FAILED, Section, jsonable
 from acvf_design.version import __version__
+from acvf_design.workload import check_output_folder
 
 #: Marker key of ``results.json`` that identifies a report folder.
 MARKER = "acvf_report"
@@ -113,14 +114,13 @@ def check_out(out: Path) -> Path:
         raise ParameterError(f"--out {out} exists and is not a folder")
     if target.is_dir() and any(target.iterdir()) and not is_report(target):
         raise ParameterError(f"--out {out} is a folder that does not hold an acvf report; choose a new or empty folder")
+    check_output_folder(target, "--out")  # the folder it is built in, beside the target, can be made
     parent = target.parent
     if not parent.is_dir():
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise ParameterError(f"cannot create the parent folder of --out {out}: {exc.strerror or exc}") from None
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(f"cannot write beside --out {out}: {parent} is not writable")
     return target
 
 
