@@ -21,11 +21,13 @@ import atexit
 import hashlib
 import math
 import os
+import re
 import shutil
 import stat
 import sys
 import tempfile
 import threading
+import time
 import uuid
 import warnings
 from pathlib import Path
@@ -290,6 +292,67 @@ def _warn_cache(message: str) -> None:
     _CACHE_WARNED.add(message)
     # warn_explicit with no source line: the warning prints as exactly one line
     warnings.warn_explicit(message, RuntimeWarning, filename="acvf_design.fileio", lineno=0)
+
+
+#: A leftover folder beside a target without a process id in its name is removed once it is this old (s).
+STALE_AGE_S = 3600.0
+#: What a build beside ``target`` leaves when it is killed: ``.NAME.building-PID-*`` or the aside ``.NAME.old-*``.
+_LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>building|old)-(?:(?P<pid>\d+)-)?[^/]*$")
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this host (a process of another user counts as alive).
+
+    Examples
+    --------
+    >>> pid_alive(os.getpid())
+    True
+    """
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except (OSError, OverflowError):  # PermissionError: another user's process
+        return True
+    return True
+
+
+def remove_stale_builds(target: str | os.PathLike[str]) -> list[Path]:
+    """Remove ``.NAME.building-*`` / ``.NAME.old-*`` folders beside ``target`` whose build is gone; returns what was removed.
+
+    A folder is stale when the process id in its name no longer runs, or (no id in the name) when it is
+    older than :data:`STALE_AGE_S`. An ``.old-*`` folder that is the only copy of the target (``target`` is
+    missing: a crash between the two renames of a non-atomic swap) is renamed back to ``target`` instead.
+    """
+    target = Path(target)
+    removed: list[Path] = []
+    try:
+        entries = list(target.parent.iterdir())
+    except OSError:
+        return removed
+    now = time.time()
+    for entry in entries:
+        match = _LEFTOVER.match(entry.name)
+        if not match or match.group("name") != target.name or not entry.is_dir():
+            continue
+        pid = match.group("pid")
+        try:
+            stale = not pid_alive(int(pid)) if pid else now - entry.stat().st_mtime > STALE_AGE_S
+        except OSError:
+            continue
+        if not stale:
+            continue
+        if match.group("kind") == "old" and not target.exists():
+            try:
+                os.rename(entry, target)
+                continue
+            except OSError:
+                pass
+        shutil.rmtree(entry, ignore_errors=True)
+        removed.append(entry)
+    return removed
 
 
 def cache_dir() -> Path:

@@ -457,7 +457,7 @@ def test_sections_in_parallel_give_the_same_results(tmp_path, monkeypatch):
 
 
 def test_stale_building_folders_are_removed_and_a_lost_swap_is_recovered(tmp_path, monkeypatch):
-    from acvf_design.report.parallel import stale_cleanup
+    from acvf_design.fileio import remove_stale_builds
 
     monkeypatch.setattr(build_module, "SECTIONS", (("good", "Good", _good),))
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True, check=True)
@@ -470,5 +470,5 @@ def test_stale_building_folders_are_removed_and_a_lost_swap_is_recovered(tmp_pat
     assert names == [".other.building-1-x", f".r.building-{os.getpid()}-live", "r"]
     # a crash between the two renames of a swap: the old report is the only copy, and comes back
     os.rename(tmp_path / "r", tmp_path / f".r.old-{dead_pid}-zz")
-    stale_cleanup(tmp_path / "r")
+    remove_stale_builds(tmp_path / "r")
     assert is_report(tmp_path / "r")

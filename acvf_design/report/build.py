@@ -147,12 +147,13 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
     matplotlib.use("Agg")  # the report only writes figures to files
 
-    from acvf_design.report.parallel import previous_times, run_sections, stale_cleanup
+    from acvf_design.fileio import remove_stale_builds
+    from acvf_design.report.parallel import previous_times, run_sections
     from acvf_design.report.render import render_html, render_summary
 
     started = time.perf_counter()
     target = check_out(options.out)
-    stale_cleanup(target)
+    remove_stale_builds(target)
     hints = previous_times(target)  # the last build's section times order the parallel tasks, longest first
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.building-{os.getpid()}-", dir=target.parent))
     try:

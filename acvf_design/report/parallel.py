@@ -7,17 +7,14 @@ die with this process and leave Ctrl-C to it (:func:`acvf_design.sweep.executors
 compiled kernels in each run on ``cores // jobs`` threads. A section's figures are written by its worker
 straight into the folder being built; its blocks and data come back pickled.
 
-:func:`stale_cleanup` removes what a killed build left beside the target (the swap itself is
-:func:`acvf_design.fileio.replace_folder`).
+:func:`acvf_design.fileio.remove_stale_builds` removes what a killed build left beside the target (the swap
+itself is :func:`acvf_design.fileio.replace_folder`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
-import re
-import shutil
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -29,8 +26,6 @@ from acvf_design.workload import cap_jobs
 
 #: One section: ``(key, title, builder)``.
 Entry = tuple[str, str, Callable[[Context, Section], None]]
-#: A leftover folder without a process id in its name is removed once it is this old (s).
-STALE_AGE_S = 3600.0
 
 
 def default_jobs() -> int:
@@ -205,56 +200,4 @@ def _pool(ctx: Context, tasks: list[list[Entry]], jobs: int, bar: Any) -> list[t
     return out
 
 
-# ---- the folder -------------------------------------------------------------------------------------
-
-_LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>building|old)-(?:(?P<pid>\d+)-)?[^/]*$")
-
-
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def stale_cleanup(target: Path) -> list[Path]:
-    """Remove ``.NAME.building-*`` / ``.NAME.old-*`` folders beside ``target`` whose build is gone; returns what was removed.
-
-    A folder is stale when the process id in its name no longer runs, or (no id in the name) when it is
-    older than :data:`STALE_AGE_S`. An ``.old-*`` folder that is the only copy of the report (``target`` is
-    missing: a crash between the two renames of a non-atomic swap) is renamed back to ``target`` instead.
-    """
-    removed: list[Path] = []
-    try:
-        entries = list(target.parent.iterdir())
-    except OSError:
-        return removed
-    now = time.time()
-    for entry in entries:
-        match = _LEFTOVER.match(entry.name)
-        if not match or match.group("name") != target.name or not entry.is_dir():
-            continue
-        pid = match.group("pid")
-        try:
-            stale = not _alive(int(pid)) if pid else now - entry.stat().st_mtime > STALE_AGE_S
-        except OSError:
-            continue
-        if not stale:
-            continue
-        if match.group("kind") == "old" and not target.exists():
-            try:
-                os.rename(entry, target)
-                continue
-            except OSError:
-                pass
-        shutil.rmtree(entry, ignore_errors=True)
-        removed.append(entry)
-    return removed
-
-
-__all__ = ["STALE_AGE_S", "default_jobs", "previous_times", "run_one", "run_sections", "section_workers", "stale_cleanup"]
+__all__ = ["default_jobs", "previous_times", "run_one", "run_sections", "section_workers"]

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from acvf_design.errors import ConfigError
+from acvf_design.fileio import pid_alive
 from acvf_design.sweep.plan import Case
 from acvf_design.sweep.schema import SCHEMA, SweepConfig
 from acvf_design.version import __version__
@@ -274,25 +275,6 @@ class SweepStore:
         return _Tx()
 
 
-def pid_alive(pid: int) -> bool:
-    """Whether process ``pid`` exists on this host (a process of another user counts as alive).
-
-    Examples
-    --------
-    >>> pid_alive(os.getpid())
-    True
-    """
-    try:
-        os.kill(int(pid), 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError):
-        return True
-    except OSError:
-        return True
-    return True
-
-
 def _stale(claim: Mapping[str, Any], host: str, now: float) -> bool:
     """Whether another run's claim may be taken over: its lease expired, or its process is gone from this host."""
     return float(claim["expires_at"]) < now or (claim["host"] == host and not pid_alive(int(claim["pid"])))
@@ -339,4 +321,4 @@ class LeaseKeeper:
             self._thread.join(timeout=5)
 
 
-__all__ = ["LEASE_S", "RENEW_S", "LeaseKeeper", "SweepStore", "pid_alive"]
+__all__ = ["LEASE_S", "RENEW_S", "LeaseKeeper", "SweepStore"]
