@@ -85,18 +85,6 @@ def _text(result: Any) -> str:
     return "\n".join(lines)
 
 
-def _check_figure_format(path: Path) -> None:
-    """Refuse a ``--plot`` name whose suffix matplotlib cannot write (none: PNG)."""
-    suffix = path.suffix.lstrip(".").lower()
-    if not suffix:
-        return
-    from matplotlib.backend_bases import FigureCanvasBase
-
-    formats = FigureCanvasBase.get_supported_filetypes()
-    if suffix not in formats:
-        raise ParameterError(f"--plot {path}: cannot write a .{suffix} figure; use one of {', '.join(sorted(formats))}")
-
-
 def fly(
     path: PathOption = "10*sin(0.05*x)",
     aircraft: Annotated[
@@ -135,16 +123,14 @@ def fly(
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path on a JSBSim 6-DoF airframe (trimmed in wind, own inner loop) beside the kinematic model."""
+    from acvf_design.commands.simulate import check_plot_file
     from acvf_design.laws import get_law, law_names
     from acvf_design.sixdof.aircraft import BUNDLED, resolve_aircraft
     from acvf_design.sixdof.fly import FlightSetup
     from acvf_design.sixdof.fly import fly as run
-    from acvf_design.workload import check_output_file
 
     began = time.perf_counter()
-    if plot is not None:  # before any work: a figure that cannot be written is refused first
-        check_output_file(plot, "--plot")
-        _check_figure_format(plot)
+    plot = check_plot_file(plot)  # before any work: a figure that cannot be written is refused first
     resolve_aircraft(aircraft)  # a user's aircraft folder is read and refused here, before anything is derived
     if airspeed is None:
         airspeed = BUNDLED[aircraft].default_airspeed if aircraft in BUNDLED else 25.0

@@ -69,11 +69,6 @@ def check_plot_file(path: Path | None, option: str = "--plot") -> Path | None:
     suffix = path.suffix.lstrip(".").lower()
     if suffix and suffix not in PLOT_FORMATS:
         raise ParameterError(f"{option} {path}: unknown figure format '.{suffix}'; use one of {', '.join('.' + f for f in PLOT_FORMATS)}")
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise ParameterError(f"{option} {path}: {parent} is not a folder")
-            break
     check_output_file(path, option)
     return path
 

@@ -160,7 +160,7 @@ def _pool(ctx: Context, tasks: list[list[Entry]], jobs: int, bar: Any) -> list[t
 
     from acvf_design.sweep.executors import worker_init
 
-    workers = section_workers(jobs, len(tasks))
+    workers = jobs  # already capped at the tasks and the cores by run_sections
     threads = max(1, default_jobs() // workers)
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=worker_init, initargs=(os.getpid(), threads)

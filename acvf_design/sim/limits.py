@@ -23,6 +23,7 @@ import numpy as np
 
 from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.paths.domain import UndefinedRegions, undefined_regions
+from acvf_design.workload import human_bytes
 
 #: Largest number of RK4 steps of one recorded run (1000 s at the default 1 ms step).
 DEFAULT_MAX_STEPS = 1_000_000
@@ -55,7 +56,7 @@ def check_steps(n_steps: int, dt: float, limit: int | None = None, *, recorded: 
     allowed = max_steps(limit)
     if n_steps <= allowed:
         return
-    cost = f" (~{_bytes(n_steps * BYTES_PER_STEP)} of histories)" if recorded else ""
+    cost = f" (~{human_bytes(n_steps * BYTES_PER_STEP)} of histories)" if recorded else ""
     raise ParameterError(
         f"{n_steps:.4g} steps of {dt:g} s ({n_steps * dt:g} s){cost} is above the limit of {allowed} steps; "
         f"shorten the duration, take a larger step, or raise the limit (--max-steps N or {MAX_STEPS_ENV}=N)"
@@ -88,13 +89,6 @@ def check_start_coordinates(x: Any, y: Any) -> None:
         if v.size and float(np.max(v)) > MAX_BOX_M:
             worst = float(np.asarray(values, dtype=float).ravel()[int(np.argmax(v))])
             raise ParameterError(f"start {name} = {worst:g} m is beyond ±{MAX_BOX_M:g} m, the largest coordinate a run takes")
-
-
-def _bytes(n: float) -> str:
-    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
-        if n >= size:
-            return f"{n / size:.3g} {unit}"
-    return f"{n / 1e3:.3g} kB"
 
 
 def reach_regions(spec: Any, x_starts: Any, speed: float, duration: float) -> UndefinedRegions:
