@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -235,28 +234,13 @@ def _rounded(values: np.ndarray, precision: str) -> np.ndarray:
     return np.abs(values.astype(np.float32).astype(float) - values)
 
 
-@dataclass(frozen=True)
-class Vectors:
-    """``test_vectors.csv`` and what it was made of.
+def vectors_csv(program: Program, states: Sequence[Sequence[float]], precision: str = "double") -> str:
+    """``test_vectors.csv``: the reference outputs of ``program`` at ``states`` and the tolerance each is checked to.
 
-    Attributes
-    ----------
-    csv
-        The file's text: the input names, the output names and one ``tol_NAME`` per output, one row per state.
-    values
-        The reference outputs, one ``{name: value}`` per state.
-    tolerances
-        :data:`SAFETY` times :func:`rounding_bounds`, rounded up to one significant digit (0 where it
-        is not finite: such a value is checked to the runner's fixed tolerance only); shape (states, outputs).
-    """
-
-    csv: str
-    values: list[dict[str, float]]
-    tolerances: np.ndarray
-
-
-def make_vectors(program: Program, states: Sequence[Sequence[float]], precision: str = "double") -> Vectors:
-    """The reference outputs of ``program`` at ``states`` and the conditioning tolerance of each (see :class:`Vectors`).
+    The header names the inputs, the outputs and one ``tol_NAME`` per output; each row holds a state, its
+    outputs (exact ``repr`` floats) and :data:`SAFETY` times :func:`rounding_bounds` rounded up to one
+    significant digit (0 where the bound is not finite: that value is checked to the runner's fixed
+    tolerance only).
 
     Parameters
     ----------
@@ -269,8 +253,8 @@ def make_vectors(program: Program, states: Sequence[Sequence[float]], precision:
 
     Returns
     -------
-    Vectors
-        The CSV text, the values and the tolerances.
+    str
+        The file's text.
 
     Raises
     ------
@@ -284,20 +268,12 @@ def make_vectors(program: Program, states: Sequence[Sequence[float]], precision:
         bounds = rounding_bounds(program, states, precision)
     except ValueError:  # a step with no rule: the runner's fixed tolerance alone, as before there were bounds
         bounds = np.zeros((len(outputs), len(program.outputs)))
-    tolerances = np.array([[_round_up(SAFETY * b) for b in row] for row in bounds]).reshape(bounds.shape)
     names = list(program.outputs)
     lines = [",".join([s.name for s in program.inputs] + names + [f"tol_{name}" for name in names])]
-    for state, row, tol in zip(states, outputs, tolerances, strict=True):
+    for state, row, bound in zip(states, outputs, bounds, strict=True):
         values = [float_literal(float(v)) for v in state] + [float_literal(row[name]) for name in names]
-        lines.append(",".join(values + [_tolerance_text(t) for t in tol]))
-    return Vectors("\n".join(lines) + "\n", outputs, tolerances)
-
-
-
-
-def vectors_csv(program: Program, states: Sequence[Sequence[float]], precision: str = "double") -> str:
-    """``test_vectors.csv``: a header of the input, output and ``tol_`` names, one row per state (see :func:`make_vectors`)."""
-    return make_vectors(program, states, precision).csv
+        lines.append(",".join(values + [_tolerance_text(_round_up(SAFETY * b)) for b in bound]))
+    return "\n".join(lines) + "\n"
 
 
 def _round_up(value: float) -> float:
@@ -321,4 +297,4 @@ def _tolerance_text(value: float) -> str:
     return "0" if value == 0 else f"{value:.0e}".replace("e-0", "e-").replace("e+0", "e+")
 
 
-__all__ = ["DIGITS", "SAFETY", "UNIT_ROUNDOFF", "Vectors", "make_vectors", "reference_values", "rounding_bounds", "vectors_csv"]
+__all__ = ["DIGITS", "SAFETY", "UNIT_ROUNDOFF", "reference_values", "rounding_bounds", "vectors_csv"]

@@ -18,7 +18,7 @@ from acvf_design.codegen.common import float_literal
 from acvf_design.codegen.flight import STATUS_BITS, STATUS_TEXT, FlightOptions, flight_program, frame_description
 from acvf_design.codegen.python.module import numpy_source
 from acvf_design.codegen.templating import render
-from acvf_design.codegen.vectors import make_vectors
+from acvf_design.codegen.vectors import vectors_csv
 from acvf_design.geometry.parametric import closest_parameter
 from acvf_design.laws import REQUIRED_OUTPUTS
 from acvf_design.laws.derive import Derivation
@@ -28,7 +28,7 @@ from acvf_design.version import __version__
 N_VECTORS = 300
 #: Tolerance of the test runner, relative to 1 + |value|: double agrees with the 30-digit reference to a few
 #: rounding steps; float to what float rounding of the inputs and of every step allows (docs/codegen.md).
-#: A value whose rounding bound is larger (its ``tol_NAME`` column, :func:`~acvf_design.codegen.vectors.make_vectors`)
+#: A value whose rounding bound is larger (its ``tol_NAME`` column, :func:`~acvf_design.codegen.vectors.vectors_csv`)
 #: is checked to that bound instead.
 TOLERANCE = {"double": 1e-7, "float": 2e-3}
 #: Largest course rate (rad/s) an aircraft can be asked for: 10 rad/s at 10 m/s, about the slowest a
@@ -199,7 +199,6 @@ def generated_folder(
     )
     example_rows = [[float_literal(float(v)) for v in row] for row in states[:: max(1, len(states) // 6)][:6]]
     family = [p.name for p in derivation.spec.family_params()]
-    vectors = make_vectors(flight, states.tolist(), options.precision)
     files = {
         "guidance.py": numpy_source(derivation.program, title=title, flight=flight),
         c_file: c_text,
@@ -215,7 +214,7 @@ def generated_folder(
             tol=float_literal(TOLERANCE[options.precision]),
             **common,
         ),
-        "test_vectors.csv": vectors.csv,
+        "test_vectors.csv": vectors_csv(flight, states.tolist(), options.precision),
         "Makefile": render("Makefile.j2", **common),
         "README.md": render(
             "README.md.j2",
