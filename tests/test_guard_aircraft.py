@@ -13,6 +13,7 @@ import socket
 from pathlib import Path
 
 import pytest
+from cli_checks import one_line_error as _one_line_error
 
 from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError
@@ -25,12 +26,6 @@ from acvf_design.sweep.fly import FLY_DEFAULTS, fly_case
 CONTROLS = "Conventional Controls.xml"
 
 
-def _one_line_error(rc: int, err: str) -> str:
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("acvf: error: "), err
-    assert "Traceback" not in err and "internal error" not in err
-    return lines[0]
 
 
 def _fly(capsys, *argv: str) -> tuple[int, str]:

@@ -24,6 +24,8 @@ from concurrent.futures import Future
 from types import SimpleNamespace
 
 import pytest
+from cli_checks import one_line_error as _one_line_error
+from cli_checks import run_cli as _cli
 
 from acvf_design.commands.cli import main
 
@@ -31,17 +33,8 @@ UNREACHABLE = "tcp://127.0.0.1:9"  # the discard port: nothing listens on it
 SMALL_OCP = ["ocp", "--laws", "proposed", "--settle-by", "4.25", "--intervals", "60", "--no-refine", "--dt", "0.005"]
 
 
-def _cli(capsys, *argv: str) -> tuple[int, str, str]:
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
 
 
-def _one_line_error(rc: int, err: str) -> str:
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("acvf: error: "), err
-    return lines[0]
 
 
 def _must_not_run(*args, **kwargs):

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_checks import one_line_error as _one_line_error
 from test_flight_stack import COMPILER
 
 from acvf_design.codegen.flight import FlightOptions
@@ -41,10 +42,6 @@ def _derive(capsys, *args: str) -> tuple[int, str, str]:
     return rc, out.out, out.err
 
 
-def _one_line_error(rc: int, err: str) -> str:
-    assert rc == 2 and len(err.splitlines()) == 1 and err.startswith("acvf: error: "), (rc, err)
-    assert "Traceback" not in err and "internal error" not in err
-    return err.strip()
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:

@@ -17,6 +17,7 @@ import warnings
 
 import numpy as np
 import pytest
+from cli_checks import one_line_error as _one_line_error
 
 from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError
@@ -25,11 +26,6 @@ from acvf_design.errors import ParameterError
 QUICK_TUNE = ["tune", "--popsize", "2", "--maxiter", "1"]
 
 
-def _one_line_error(err: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("acvf: error:") and "internal error" not in lines[0] and "Traceback" not in err, err
-    return lines[0]
 
 
 def _to_stderr(message, category, filename, lineno, file=None, line=None):
@@ -57,7 +53,7 @@ def test_a_settle_by_at_or_below_the_settling_margin_is_one_line_naming_the_smal
     # 0.01 was an internal ZeroDivisionError; 0.005 exited 0 with gains that never settle
     assert main([*QUICK_TUNE, "--settle-by", settle_by, "--bank-limit", "45", "--json"]) == 2
     out = capsys.readouterr()
-    line = _one_line_error(out.err)
+    line = _one_line_error(2, out.err)
     assert "settling margin of 0.01 s" in line and "smallest settle-by allowed is just above 0.01 s" in line
     assert out.out == ""
 
@@ -81,7 +77,7 @@ def test_an_infeasible_tune_exits_2_with_the_best_infeasible_candidate_in_the_js
     # 29.6 m from the path at <= 15 m/s: nothing settles by 0.5 s
     assert main([*QUICK_TUNE, "--settle-by", "0.5", "--json"]) == 2
     out = capsys.readouterr()
-    line = _one_line_error(out.err)
+    line = _one_line_error(2, out.err)
     assert "no candidate met the constraints (settle by 0.5 s)" in line and "relative violation" in line
     payload = json.loads(out.out)
     assert payload["feasible"] is False and payload["feasible_at_tuning_step"] is False and payload["verified"] is False
@@ -94,7 +90,7 @@ def test_an_infeasible_tune_in_text_prints_the_result_then_the_one_line_error(ca
     assert main([*QUICK_TUNE, "--settle-by", "0.5"]) == 2
     out = capsys.readouterr()
     assert "NOT every check run meets the constraints" in out.out
-    assert "no candidate met the constraints" in _one_line_error(out.err)
+    assert "no candidate met the constraints" in _one_line_error(2, out.err)
 
 
 # -- item 9: unwritable outputs, before any work ---------------------------------------------------------------
@@ -125,7 +121,7 @@ def test_unwritable_outputs_are_refused_before_any_work(tmp_path, capsys, monkey
         for target in _unwritable(tmp_path, name):
             assert main([*argv, target, "--json"]) == 2, (argv, target)
             out = capsys.readouterr()
-            line = _one_line_error(out.err)
+            line = _one_line_error(2, out.err)
             assert target in line and ("not writable" in line or "is not a folder" in line), line
             assert out.out == ""
 
@@ -141,7 +137,7 @@ def test_a_full_disk_during_a_write_is_one_line_naming_the_file(tmp_path, capsys
     monkeypatch.setattr(acvf_design.fileio, "atomic_write_text", full)
     argv = ["verify", "--samples", "256", "--mc-cases", "0", "--no-refine", "--no-certify", "--out", str(target), "--json"]
     assert main(argv) == 2
-    line = _one_line_error(capsys.readouterr().err)
+    line = _one_line_error(2, capsys.readouterr().err)
     assert line == f"acvf: error: cannot write {target}: No space left on device"
     assert not target.exists()
 
@@ -156,7 +152,7 @@ def test_a_full_disk_in_the_real_atomic_write_is_one_line_and_leaves_no_file(tmp
     target = tmp_path / "v.json"
     argv = ["verify", "--samples", "256", "--mc-cases", "0", "--no-refine", "--no-certify", "--out", str(target), "--json"]
     assert main(argv) == 2
-    assert _one_line_error(capsys.readouterr().err) == f"acvf: error: cannot write {target}: No space left on device"
+    assert _one_line_error(2, capsys.readouterr().err) == f"acvf: error: cannot write {target}: No space left on device"
     assert list(tmp_path.iterdir()) == []
 
 
@@ -185,7 +181,7 @@ def test_an_os_error_line_names_what_failed():
 def test_absurd_numbers_are_exactly_one_line_on_stderr(capsys, argv, needle):
     assert _run_showing_warnings([*argv, "--json"]) == 2
     out = capsys.readouterr()
-    assert needle in _one_line_error(out.err)
+    assert needle in _one_line_error(2, out.err)
     assert out.out == ""
 
 

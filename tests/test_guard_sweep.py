@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_checks import one_line_error as _one_line_error
 
 from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError
@@ -82,12 +83,6 @@ dt = 0.002
 """
 
 
-def _one_line_error(rc: int, err: str) -> str:
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("acvf: error: "), err
-    assert "Traceback" not in err and "internal error" not in err
-    return lines[0]
 
 
 def _claims(store: Path) -> list[tuple]:

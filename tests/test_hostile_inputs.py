@@ -21,9 +21,10 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from cli_checks import one_line_error as _one_line_error
+from cli_checks import run_cli as _cli
 
 from acvf_design import symbols as S
-from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
 from acvf_design.fileio import aside_prefix, atomic_write_bytes, atomic_write_text, recover_folder, replace_folder
 from acvf_design.paths import parse_path
@@ -39,17 +40,8 @@ HANG = "implicit: x**6*y**5 + 3*x**4*y**3 - x**2*y**7 + y**6 - 5*x**3 + 2*y - 7"
 FALSE_REFUSAL = "implicit: x**7*y**5 + x**6 + y**9 - 3*x*y - 1"
 
 
-def _cli(capsys, *argv: str) -> tuple[int, str, str]:
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
 
 
-def _one_line_error(rc: int, err: str) -> str:
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("acvf: error: "), err
-    return lines[0]
 
 
 def _is_critical(phi: sp.Expr, x: float, y: float) -> bool:
