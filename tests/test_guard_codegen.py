@@ -22,10 +22,11 @@ import pytest
 from cli_checks import one_line_error as _one_line_error
 from test_flight_stack import COMPILER
 
+from acvf_design.codegen.c99.project import TOLERANCE
 from acvf_design.codegen.flight import FlightOptions
 from acvf_design.commands.cli import main
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import MAX_TURN_RATE, TOLERANCE, generated_files, generated_folder
+from acvf_design.laws.generate import MAX_TURN_RATE, generated_files, generated_folder
 
 PARABOLA = "0.008*x**2"
 TABLE1 = "10*sin(0.05*x)"

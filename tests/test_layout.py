@@ -16,7 +16,7 @@ ROOT = PACKAGE.parent
 
 #: The flow, lowest first: a module imports only its own folder or folders before it in this list.
 LAYERS = [
-    ("errors", "version", "fileio", "workload", "symbols", "program"),
+    ("errors", "version", "fileio", "workload", "symbols", "program", "frames"),
     ("codegen",),
     ("paths",),
     ("geometry",),

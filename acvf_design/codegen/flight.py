@@ -5,8 +5,9 @@ into one whose inputs are in the chosen frame and whose outputs are what a fligh
 
 - ``frame="xy"``: inputs ``x, y`` (m), ``chi`` (rad, counter-clockwise from +x), wind ``wind_x, wind_y``;
 - ``frame="ned"``: inputs ``north, east`` (m), ``course`` (rad, clockwise from north), wind ``wind_n, wind_e``.
-  The map is ``x = east, y = north, chi = pi/2 - course`` (the same physical plane), so e > 0 is still
-  the right of the direction of travel and a positive turn rate is clockwise (a right turn).
+  The map is :mod:`acvf_design.frames`' (``x = east, y = north, chi = pi/2 - course``, the same physical
+  plane), so e > 0 is still the right of the direction of travel and a positive turn rate is clockwise (a
+  right turn).
 
 Outputs: ``e`` (m), ``chi_t, chi_d, chi_c`` (rad, frame, wrapped to (-pi, pi]), ``chi_tilde`` (rad),
 ``omega`` (commanded course rate, rad/s, positive toward increasing course), ``a_u = v_g omega`` (m/s²),
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from acvf_design.errors import ParameterError
+from acvf_design.frames import ne_to_xy, ned_angle, ned_turn
 from acvf_design.program import Param, Program
 
 #: Standard gravity (m/s²) of the bank command.
@@ -52,6 +54,8 @@ STATUS_TEXT = {
 }
 #: Curve outputs carried through, when the guidance program has them.
 CURVE_OUTPUTS = ("w_star", "guard", "evolute", "reseeded", "jump")
+#: Symbol prefix of the generated C when none is given (``acvf_guidance``, ``acvf_params``, ...).
+DEFAULT_PREFIX = "acvf"
 
 _PRIV = "g_"
 
@@ -67,14 +71,16 @@ class FlightOptions:
     precision
         ``"double"`` (default) or ``"float"`` (C only: ``float`` types, ``f``-suffixed libm and literals).
     prefix
-        Prefix of every C symbol (``acvf`` by default: ``acvf_guidance``, ``acvf_params``, ...).
+        Prefix of every C symbol, of the C file names and of the include guard; ``None`` (default) gives
+        ``acvf_guidance``, ``acvf_params``, ... in ``guidance.c``/``guidance.h`` (a prefix ``P`` gives
+        ``P_guidance`` in ``P_guidance.c``/``P_guidance.h``).
     bank_limit_deg
         Default bank limit (degrees, a run-time parameter ``bank_limit`` in radians), or ``None`` for none.
     """
 
     frame: str = "xy"
     precision: str = "double"
-    prefix: str = "acvf"
+    prefix: str | None = None
     bank_limit_deg: float | None = None
 
     def __post_init__(self) -> None:
@@ -82,10 +88,15 @@ class FlightOptions:
             raise ParameterError(f"frame must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         if self.precision not in PRECISIONS:
             raise ParameterError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
-        if not (isinstance(self.prefix, str) and self.prefix.isidentifier() and self.prefix.isascii() and len(self.prefix) <= 31):
+        if self.prefix is not None and not (isinstance(self.prefix, str) and self.prefix.isidentifier() and self.prefix.isascii() and len(self.prefix) <= 31):
             raise ParameterError(f"prefix must be a C identifier (letters, digits, '_', at most 31), got {self.prefix!r}")
         if self.bank_limit_deg is not None and not (0 < self.bank_limit_deg < 90):
             raise ParameterError(f"bank limit must be in (0, 90) degrees, got {self.bank_limit_deg:g}")
+
+    @property
+    def symbol_prefix(self) -> str:
+        """The prefix the C symbols get: :attr:`prefix`, or :data:`DEFAULT_PREFIX` when none is given."""
+        return DEFAULT_PREFIX if self.prefix is None else self.prefix
 
 
 def frame_inputs(frame: str) -> tuple[str, str, str, str, str]:
@@ -113,16 +124,19 @@ def flight_program(program: Program, options: FlightOptions, name: str = "acvf_c
     p1, p2, course = (sp.Symbol(n, real=True) for n in (n1, n2, nc)) if ned else (x, y, chi)
     extra_inputs = tuple(s for s in program.inputs if s.name not in ("x", "y", "chi", "v_g"))
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
-    if ned:  # x = east, y = north, chi = pi/2 - course
-        steps += [(x, p2), (y, p1), (chi, sp.pi / 2 - course)]
-    wind_x, wind_y = (w2, w1) if ned else (w1, w2)
+    if ned:
+        x_ned, y_ned = ne_to_xy(p1, p2)
+        steps += [(x, x_ned), (y, y_ned), (chi, ned_angle(course, sp.pi))]
+    wind_x, wind_y = ne_to_xy(w1, w2) if ned else (w1, w2)
     rename = {s: sp.Symbol(_PRIV + s.name, **s.assumptions0) for s, _ in program.steps}
     steps += [(rename[s], expr.xreplace(rename)) for s, expr in program.steps]
     g = {s.name: rename[s] for s, _ in program.steps}
-    sign = -1 if ned else 1
 
     def angle(value: sp.Expr) -> sp.Expr:
-        return _wrap(sp.pi / 2 - value) if ned else _wrap(value)
+        return _wrap(ned_angle(value, sp.pi)) if ned else _wrap(value)
+
+    def turn(value: sp.Expr) -> sp.Expr:
+        return ned_turn(value) if ned else value
 
     params = list(program.params)
     names = {p.name for p in params}
@@ -139,9 +153,9 @@ def flight_program(program: Program, options: FlightOptions, name: str = "acvf_c
         (sym["e"], g["e"]),
         (sym["chi_t"], angle(g["chi_t"])),
         (sym["chi_d"], angle(g["chi_d"])),
-        (sym["chi_tilde"], sign * g["chi_tilde"]),
+        (sym["chi_tilde"], turn(g["chi_tilde"])),
         (sym["chi_c"], angle(g["chi_c"])),
-        (sym["omega"], sign * omega_xy),
+        (sym["omega"], turn(omega_xy)),
         (sym["a_u"], v_g * sym["omega"]),
         (cross, wind_x * sp.sin(chi) - wind_y * sp.cos(chi)),
         (wind_bad, sp.Piecewise((sp.Float(1.0), sp.And(v_a > 0, cross**2 >= v_a**2)), (sp.Float(0.0), True))),
@@ -202,4 +216,15 @@ def frame_description(frame: str) -> str:
     )
 
 
-__all__ = ["CURVE_OUTPUTS", "FRAMES", "GRAVITY", "STATUS_BITS", "STATUS_TEXT", "FlightOptions", "flight_program", "frame_description"]
+__all__ = [
+    "CURVE_OUTPUTS",
+    "DEFAULT_PREFIX",
+    "FRAMES",
+    "GRAVITY",
+    "PRECISIONS",
+    "STATUS_BITS",
+    "STATUS_TEXT",
+    "FlightOptions",
+    "flight_program",
+    "frame_description",
+]

@@ -1,43 +1,48 @@
-"""The files ``acvf derive --out`` writes: generated Python and C, the derivation, and what ships beside the code.
+"""The main job: a law on a path to the folder ``acvf derive --out`` writes, from Python or the command line.
 
-The folder builds on its own: ``guidance.c``/``guidance.h`` (or ``<prefix>_guidance.*``), ``example_main.c``,
-``test_runner.c`` with ``test_vectors.csv`` (the flight program at 30 digits), a ``Makefile`` and a
-``README.md`` giving the one command that builds and runs both.
+:func:`generate_code` is the one route (``acvf derive`` calls it): the generated Python
+(``guidance.py``), the C project of :func:`~acvf_design.codegen.c99.project.c_project` (the C99 pair,
+``example_main.c``, ``test_runner.c`` with ``test_vectors.csv``, a ``Makefile``, a ``README.md``) and
+``derivation.md``.
+
+A folder is written as a whole (:func:`write_generated`): it is built beside ``DIR``
+(``.DIR.building-PID-*``, same file system) and swapped in at the end
+(:func:`~acvf_design.fileio.replace_folder`), so a full disk or a kill leaves ``DIR`` as it was, never
+part of a new folder. ``DIR`` may be new, empty, or an earlier ``acvf derive`` output (its
+``derivation.md`` says so); files there that this run does not write (a build's binaries, notes) are
+carried into the new folder. Any other non-empty folder is refused before anything is derived.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from acvf_design import symbols as S
-from acvf_design.codegen.c99.source import CurveInit, c_sources
-from acvf_design.codegen.common import float_literal
-from acvf_design.codegen.flight import STATUS_BITS, STATUS_TEXT, FlightOptions, flight_program, frame_description
+from acvf_design.codegen.c99.project import c_project, file_names
+from acvf_design.codegen.c99.source import CurveInit
+from acvf_design.codegen.flight import FlightOptions, flight_program
 from acvf_design.codegen.python.module import numpy_source
-from acvf_design.codegen.templating import render
-from acvf_design.codegen.vectors import vectors_csv
+from acvf_design.errors import ParameterError
 from acvf_design.geometry.parametric import closest_parameter
-from acvf_design.laws import REQUIRED_OUTPUTS
-from acvf_design.laws.derive import Derivation
-from acvf_design.version import __version__
+from acvf_design.laws import REQUIRED_OUTPUTS, Law
+from acvf_design.laws.derive import Derivation, derive
+from acvf_design.paths import PathSpec, parse_path
 
 #: States in ``test_vectors.csv``.
 N_VECTORS = 300
-#: Tolerance of the test runner, relative to 1 + |value|: double agrees with the 30-digit reference to a few
-#: rounding steps; float to what float rounding of the inputs and of every step allows (docs/codegen.md).
-#: A value whose rounding bound is larger (its ``tol_NAME`` column, :func:`~acvf_design.codegen.vectors.vectors_csv`)
-#: is checked to that bound instead.
-TOLERANCE = {"double": 1e-7, "float": 2e-3}
 #: Largest course rate (rad/s) an aircraft can be asked for: 10 rad/s at 10 m/s, about the slowest a
 #: fixed-wing UAV flies, is a lateral acceleration of 100 m/s² (10 g), and more at any faster speed: beyond
 #: any airframe (a 60° coordinated bank, 2 g, turns at 1.7 rad/s at 10 m/s). A path that demands more gets a warning.
 MAX_TURN_RATE = 10.0
-CFLAGS = "-std=c99 -O2 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wdouble-promotion"
-ANGLES = ("chi_t", "chi_d", "chi_c", "chi_tilde")
-FLAGS = ("bank_limited", "guard", "evolute", "reseeded", "jump")
 
 
 def _states_xy(derivation: Derivation, n: int, seed: int = 15) -> np.ndarray:
@@ -72,17 +77,6 @@ def _states_xy(derivation: Derivation, n: int, seed: int = 15) -> np.ndarray:
     return np.column_stack(columns)
 
 
-def _to_frame(states: np.ndarray, frame: str, curve: bool) -> np.ndarray:
-    if frame == "xy":
-        return states
-    out = states.copy()
-    out[:, 0], out[:, 1] = states[:, 1], states[:, 0]  # north = y, east = x
-    out[:, 2] = np.arctan2(np.sin(math.pi / 2 - states[:, 2]), np.cos(math.pi / 2 - states[:, 2]))
-    k = 5 if curve else 4
-    out[:, k + 1], out[:, k + 2] = states[:, k + 2], states[:, k + 1]  # wind_n = wind_y, wind_e = wind_x
-    return out
-
-
 def _path_turn_rate(derivation: Derivation, states: np.ndarray) -> tuple[float, int]:
     """The largest |chi_t_dot| (rad/s) the path demands at ``states`` (toolkit frame), and at how many it is above :data:`MAX_TURN_RATE`.
 
@@ -102,35 +96,57 @@ def _path_turn_rate(derivation: Derivation, states: np.ndarray) -> tuple[float, 
     return (float(rates.max()) if rates.size else 0.0), int((rates > MAX_TURN_RATE).sum())
 
 
-def file_names(options: FlightOptions) -> tuple[str, str]:
-    """``(c_file, header_file)``: ``guidance.c``/``.h``, or ``<prefix>_guidance.*`` with a prefix."""
-    stem = "guidance" if options.prefix == "acvf" else f"{options.prefix}_guidance"
-    return f"{stem}.c", f"{stem}.h"
+@dataclass(frozen=True, eq=False, repr=False)
+class GeneratedFolder(Mapping[str, str]):
+    """The files ``acvf derive --out`` writes, ``{relative path: text}``, and what was found making the test vectors.
 
-
-@dataclass(frozen=True)
-class GeneratedFolder:
-    """What ``acvf derive --out`` writes, and what it found while making the test vectors.
+    A read-only mapping of the files (``dict(folder)`` is a plain dict) with two attributes more.
 
     Attributes
     ----------
     files
-        ``{file name: text}`` (see :func:`generated_files`).
+        ``{file name: text}``, in the order they are listed and written.
     peak_turn_rate
         The largest turn rate |chi_t_dot| (rad/s) the path demands at the test states (0 when none is finite).
     warnings
         One line each: the path's turn rate (chi_t_dot) above :data:`MAX_TURN_RATE` at the test states.
+    options
+        The frame, precision, prefix and bank limit the code was generated with.
     """
 
     files: dict[str, str]
     peak_turn_rate: float
     warnings: tuple[str, ...]
+    options: FlightOptions = field(default_factory=FlightOptions)
+
+    def __getitem__(self, name: str) -> str:
+        return self.files[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.files)
+
+    def __len__(self) -> int:
+        return len(self.files)
+
+    def __repr__(self) -> str:
+        return f"GeneratedFolder({', '.join(self.files)}; peak turn rate {self.peak_turn_rate:.3g} rad/s; {len(self.warnings)} warnings)"
 
 
 def generated_files(
     derivation: Derivation, options: FlightOptions | None = None, n_vectors: int = N_VECTORS, states: np.ndarray | None = None
 ) -> dict[str, str]:
-    """``{file name: text}``: the code, the derivation and the folder that builds and checks it (:func:`generated_folder`'s files)."""
+    """``{file name: text}``: :func:`generated_folder`'s files as a plain dict.
+
+    Parameters
+    ----------
+    derivation, options, n_vectors, states
+        As for :func:`generated_folder`.
+
+    Returns
+    -------
+    dict of str to str
+        The files.
+    """
     return generated_folder(derivation, options, n_vectors, states).files
 
 
@@ -167,67 +183,30 @@ def generated_folder(
     title = f"Guidance law '{derivation.law.name}' on the path {derivation.spec.text}"
     # curves add their state and flags (w_star, guard, ...) to the C contract's fields
     c_program = derivation.program.subset(REQUIRED_OUTPUTS + derivation.geometry.extra_outputs())
-    flight = flight_program(derivation.program, options, name=f"{options.prefix}_command")
+    flight = flight_program(derivation.program, options, name=f"{options.symbol_prefix}_command")
     curve = None
     if derivation.spec.has_projection_state:
         d = derivation.geometry.derivatives
         spec = derivation.spec
         curve = CurveInit(d["X"], d["Y"], d["dX"], d["dY"], d["d2X"], d["d2Y"], spec.domain, spec.closed, S.t)
-    c_file, h_file = file_names(options)
-    c_text, h_text = c_sources(c_program, header_file=h_file, title=title, flight=flight, options=options, curve=curve)
-    is_curve = derivation.spec.has_projection_state
     drawn = _states_xy(derivation, n_vectors) if states is None else np.asarray(states, dtype=float)
-    states = _to_frame(drawn, options.frame, is_curve)
-    command = f"cc {CFLAGS} -o example example_main.c {c_file} -lm && ./example && cc {CFLAGS} -o test_runner test_runner.c {c_file} -lm && ./test_runner test_vectors.csv"
-    real = "float" if options.precision == "float" else "double"
-    outputs = [n for n in flight.outputs]
-    checks = []
-    for i, name in enumerate(outputs):
-        if name == "flags":
-            continue
-        kind = "angle" if name in ANGLES else ("exact" if name in FLAGS else "value")
-        checks.append({"index": i, "name": name, "expr": f"out.{name}", "kind": kind})
-    common = dict(
+    project = c_project(
+        c_program,
+        flight,
+        options,
+        drawn,
         title=title,
-        version=__version__,
-        prefix=options.prefix,
-        header_file=h_file,
-        c_file=c_file,
-        real=real,
-        command=command,
-        curve=curve is not None,
+        travel=derivation.spec.describe(),
+        family=[p.name for p in derivation.spec.family_params()],
+        curve=curve,
     )
-    example_rows = [[float_literal(float(v)) for v in row] for row in states[:: max(1, len(states) // 6)][:6]]
-    family = [p.name for p in derivation.spec.family_params()]
+    c_file, h_file = file_names(options)
     files = {
         "guidance.py": numpy_source(derivation.program, title=title, flight=flight),
-        c_file: c_text,
-        h_file: h_text,
+        c_file: project.pop(c_file),
+        h_file: project.pop(h_file),
         "derivation.md": derivation.markdown(),
-        "example_main.c": render("example_main.c.j2", inputs=[s.name for s in flight.inputs], states=example_rows, **common),
-        "test_runner.c": render(
-            "test_runner.c.j2",
-            inputs=[s.name for s in flight.inputs],
-            outputs=outputs,
-            checks=checks,
-            flags_index=outputs.index("flags"),
-            tol=float_literal(TOLERANCE[options.precision]),
-            **common,
-        ),
-        "test_vectors.csv": vectors_csv(flight, states.tolist(), options.precision),
-        "Makefile": render("Makefile.j2", **common),
-        "README.md": render(
-            "README.md.j2",
-            frame=frame_description(options.frame),
-            travel=derivation.spec.describe(),
-            inputs=[s.name for s in flight.inputs],
-            params=flight.params,
-            family=family,
-            bank=options.bank_limit_deg is not None,
-            status=[(name.upper(), bit, STATUS_TEXT[name]) for name, bit in STATUS_BITS.items()],
-            n_vectors=len(states),
-            **common,
-        ),
+        **project,
     }
     peak, above = _path_turn_rate(derivation, drawn)
     warnings: tuple[str, ...] = ()
@@ -236,4 +215,251 @@ def generated_folder(
             f"the path demands turn rates up to {peak:.3g} rad/s at the test states (its tangent's rate chi_t_dot, above "
             f"{MAX_TURN_RATE:g} rad/s at {above} of {len(drawn)}; beyond any airframe): the code is checked, but no aircraft can fly this path",
         )
-    return GeneratedFolder(files, peak, warnings)
+    return GeneratedFolder(files, peak, warnings, options)
+
+
+def generate_code(
+    spec_or_derivation: str | PathSpec | Derivation,
+    out: str | os.PathLike[str] | None = None,
+    *,
+    law: str | Law = "proposed",
+    frame: str = "xy",
+    precision: str = "double",
+    prefix: str | None = None,
+    path_params: Mapping[str, float] | None = None,
+    bank_limit: float | None = None,
+) -> GeneratedFolder:
+    """Generate the code of a law on a path: exactly the files ``acvf derive --out`` writes.
+
+    The files are ``guidance.py`` (NumPy only), the C99 pair ``guidance.c``/``guidance.h`` (no
+    allocation; ``<prefix>_guidance.*`` with a prefix), ``derivation.md``, ``example_main.c``,
+    ``test_runner.c`` with ``test_vectors.csv``, a ``Makefile`` and a ``README.md``
+    (see ``docs/codegen.md``). The same input gives the same bytes.
+
+    Parameters
+    ----------
+    spec_or_derivation
+        Path text (``"10*sin(0.05*x)"``, ``"implicit: ..."``, ``"parametric: ..."``), a parsed
+        :class:`~acvf_design.paths.specs.PathSpec`, or a :class:`~acvf_design.laws.derive.Derivation`
+        (then ``law`` and ``path_params`` are its own).
+    out
+        A folder to write the files to, as a whole (new, empty, or an earlier output of this function or
+        of ``acvf derive``; see the module docstring), or ``None`` to only return them.
+    law
+        The guidance law, by name (see :func:`~acvf_design.laws.law_names`) or as a
+        :class:`~acvf_design.laws.Law`.
+    frame
+        Frame of the flight-stack entry point: ``"xy"`` (x, y, course counter-clockwise from +x) or
+        ``"ned"`` (north, east, course clockwise from north).
+    precision
+        ``"double"`` or ``"float"`` (``float`` types, ``f``-suffixed libm calls and literals in the C).
+    prefix
+        Prefix of every C symbol, of the C file names and of the include guard (a C identifier); ``None``
+        gives ``acvf_*`` symbols in ``guidance.c``/``guidance.h``.
+    path_params
+        With path text: the path-family parameters ``{name: default}`` (``{"A": 10}`` for
+        ``"A*sin(0.05*x)"``), run-time parameters of the code.
+    bank_limit
+        Default bank limit (degrees) on the bank command ``phi_c``, with a flag output when active; ``None``
+        for none.
+
+    Returns
+    -------
+    GeneratedFolder
+        The files, ``{relative path: text}`` (a read-only mapping; ``dict(result)`` for a plain dict), with
+        the path's peak turn rate at the test states and the warnings on it. Also when ``out`` is given.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown law, frame or precision, a prefix that is not a C identifier, ``law`` or
+        ``path_params`` given with a derivation, or an ``out`` that is not replaceable or cannot be written.
+    PathSyntaxError
+        For path text outside the path language.
+
+    Examples
+    --------
+    >>> import acvf_design as acvf
+    >>> files = acvf.generate_code("0.008*x**2", frame="ned", prefix="para")
+    >>> sorted(files)[:4]
+    ['Makefile', 'README.md', 'derivation.md', 'example_main.c']
+    >>> "para_command" in files["para_guidance.h"]
+    True
+    """
+    options = FlightOptions(frame=frame, precision=precision, prefix=prefix, bank_limit_deg=bank_limit)
+    if isinstance(spec_or_derivation, Derivation):
+        derivation = spec_or_derivation
+        named = law if isinstance(law, str) else law.name
+        if named not in ("proposed", derivation.law.name) or path_params:
+            raise ParameterError("law and path_params go with a path; a derivation already has its law and parameters")
+    else:
+        spec = parse_path(spec_or_derivation, path_params=path_params) if isinstance(spec_or_derivation, str) else spec_or_derivation
+        if path_params and not isinstance(spec_or_derivation, str):
+            raise ParameterError("path_params go with path text; a parsed spec already has its parameters")
+        if out is not None:
+            check_replaceable(Path(out))  # before the symbolic work
+        derivation = derive(spec, law)
+    folder = generated_folder(derivation, options)
+    if out is not None:
+        write_generated(Path(out), folder.files)
+    return folder
+
+
+#: The first line of an ``acvf derive`` folder's ``derivation.md``, and what its header says: the folder may be replaced.
+_MARKER = re.compile(r"\A# Derivation: .*\n\nGenerated by acvf_design \S+ -- do not edit\.")
+
+
+def is_derive_output(folder: Path) -> bool:
+    """True when ``folder`` holds an ``acvf derive`` output (its ``derivation.md`` has the generated header).
+
+    Parameters
+    ----------
+    folder
+        The folder to look at.
+
+    Returns
+    -------
+    bool
+        Whether ``acvf derive --out folder`` (or :func:`generate_code`) may replace it.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> is_derive_output(Path(tempfile.mkdtemp()))
+    False
+    """
+    try:
+        with open(folder / "derivation.md", encoding="utf-8") as handle:
+            head = handle.read(2000)
+    except (OSError, UnicodeDecodeError):
+        return False
+    return _MARKER.match(head) is not None
+
+
+def check_replaceable(out: Path) -> None:
+    """Refuse a non-empty ``out`` that is not an earlier ``acvf derive`` output (before any work).
+
+    Parameters
+    ----------
+    out
+        The target folder.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ParameterError
+        When ``out`` cannot be read, or holds something else.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> check_replaceable(Path(tempfile.mkdtemp()) / "new")  # a new folder: nothing to say
+    """
+    from acvf_design.fileio import recover_folder
+
+    target = Path(os.path.realpath(out))  # a link to a folder: the folder it points to is replaced
+    recover_folder(target)  # an earlier swap cut off between its two renames
+    try:
+        occupied = target.is_dir() and any(target.iterdir())
+    except OSError as exc:
+        raise ParameterError(f"cannot read --out {out}: {exc.strerror or exc}") from None
+    if occupied and not is_derive_output(target):
+        raise ParameterError(f"--out {out} is a folder that does not hold acvf derive output; choose a new or empty folder")
+
+
+def write_generated(out: Path, files: Mapping[str, str]) -> Path:
+    """Write ``files`` as the folder ``out`` in one step: built beside it, then swapped in (see the module docstring).
+
+    Parameters
+    ----------
+    out
+        The target folder: missing, empty or an earlier ``acvf derive`` output.
+    files
+        ``{file name: text}``.
+
+    Returns
+    -------
+    pathlib.Path
+        The absolute target folder.
+
+    Raises
+    ------
+    ParameterError
+        When the folder cannot be written (``DIR`` is then as it was, and nothing is left beside it).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = write_generated(Path(tempfile.mkdtemp()) / "g", {"derivation.md": "# Derivation: demo"})
+    >>> sorted(p.name for p in folder.iterdir())
+    ['derivation.md']
+    """
+    from acvf_design.fileio import atomic_write_text, current_umask, remove_stale_builds, replace_folder
+
+    target = Path(os.path.realpath(out))  # a link to a folder: the folder it points to is replaced
+    check_replaceable(out)
+    remove_stale_builds(target)
+    tmp: Path | None = None
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.building-{os.getpid()}-", dir=target.parent))
+        for name, text in files.items():
+            atomic_write_text(tmp / name, text)
+        if target.is_dir():
+            _carry_over(target, tmp, set(files))
+        mode = target.stat().st_mode & 0o7777 if target.is_dir() else 0o777 & ~current_umask()
+        os.chmod(tmp, mode)
+        replace_folder(tmp, target)
+    except OSError as exc:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise ParameterError(f"cannot write --out {out}: {_reason(exc)}") from None
+    except BaseException:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return target
+
+
+def _reason(exc: OSError) -> str:
+    """The system's words for ``exc`` (``No space left on device``), also for an ``OSError(errno.ENOSPC)`` made with the number alone."""
+    if exc.strerror:
+        return exc.strerror
+    number = exc.errno if exc.errno is not None else (exc.args[0] if exc.args and isinstance(exc.args[0], int) else None)
+    return os.strerror(number) if number is not None else str(exc) or type(exc).__name__
+
+
+def _carry_over(old: Path, new: Path, written: set[str]) -> None:
+    """Hard-link (or copy) into ``new`` what ``old`` holds beside the generated files: an earlier run kept them too."""
+
+    def link(src: str, dst: str) -> None:
+        try:
+            os.link(src, dst)
+        except OSError:
+            shutil.copy2(src, dst)
+
+    for entry in old.iterdir():
+        if entry.name in written:
+            continue
+        if entry.is_symlink():
+            os.symlink(os.readlink(entry), new / entry.name)
+        elif entry.is_dir():
+            shutil.copytree(entry, new / entry.name, symlinks=True, copy_function=link)
+        else:
+            link(str(entry), str(new / entry.name))
+
+
+__all__ = [
+    "MAX_TURN_RATE",
+    "N_VECTORS",
+    "GeneratedFolder",
+    "check_replaceable",
+    "generate_code",
+    "generated_files",
+    "generated_folder",
+    "is_derive_output",
+    "write_generated",
+]

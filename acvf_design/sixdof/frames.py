@@ -1,13 +1,12 @@
-"""The one place frames are converted between the toolkit (x/y, angles CCW from +x) and JSBSim (north-east-down).
+"""Frames and units between the toolkit (x/y, angles CCW from +x) and JSBSim (north-east-down, feet).
 
-The toolkit's frame is flat, x/y in metres, with the course χ and the wind direction measured from +x
-counter-clockwise. JSBSim works in north-east-down (NED) with headings and courses clockwise from north,
-in feet and ft/s. Here the toolkit's **+x is east and +y is north**, so
+The map between the two frames is :mod:`acvf_design.frames` (+x is east, +y is north, an angle χ is the
+NED angle ``π/2 − χ``, a left turn is a negative NED roll); here it is applied to JSBSim's quantities:
 
-- a position ``(x, y)`` is ``(east, north)``, and ``north = y``, ``east = x``;
-- an angle χ (CCW from +x) is the NED angle ``π/2 − χ`` (clockwise from north), and back the same way;
-- a bank φ is the NED roll (right wing down positive); a *left* turn in the toolkit (χ̇ > 0) is a
-  negative NED roll, so the toolkit's signed bank is ``−roll``;
+- positions and velocities: :func:`xy_to_ne`, :func:`ne_to_xy`;
+- courses and headings: :func:`course_to_ned` (in [0, 2π)) and :func:`course_from_ned` (in (−π, π]);
+- a bank φ is the NED roll (right wing down positive), so the toolkit's signed bank is ``−roll``;
+- feet and knots to SI;
 - latitude/longitude become local metres on a sphere of radius R + h (Earth radius plus altitude):
   leaving the altitude out costs about 0.15 ppm per metre of altitude, as large as the tracking error
   measured at a few km from the origin.
@@ -18,6 +17,8 @@ Nothing else in :mod:`acvf_design.sixdof` converts a frame or a unit.
 from __future__ import annotations
 
 import math
+
+from acvf_design.frames import ne_to_xy, ned_angle, ned_turn, xy_to_ne
 
 #: Metres per foot.
 FT = 0.3048
@@ -42,32 +43,22 @@ def wrap(angle: float) -> float:
 
 def course_to_ned(chi: float) -> float:
     """Toolkit angle χ (rad, CCW from +x = east) → NED angle (rad, clockwise from north), in [0, 2π)."""
-    return (math.pi / 2 - chi) % (2 * math.pi)
+    return ned_angle(chi) % (2 * math.pi)
 
 
 def course_from_ned(psi: float) -> float:
     """NED angle (rad, clockwise from north) → toolkit angle (rad, CCW from +x = east), in (−π, π]."""
-    return wrap(math.pi / 2 - psi)
-
-
-def xy_to_ne(x: float, y: float) -> tuple[float, float]:
-    """Toolkit ``(x, y)`` → ``(north, east)`` (any unit: vectors convert the same way)."""
-    return y, x
-
-
-def ne_to_xy(north: float, east: float) -> tuple[float, float]:
-    """``(north, east)`` → toolkit ``(x, y)``."""
-    return east, north
+    return wrap(ned_angle(psi))
 
 
 def bank_from_roll(roll: float) -> float:
     """NED roll φ (right wing down positive) → the toolkit's signed bank (positive turns left, CCW)."""
-    return -roll
+    return ned_turn(roll)
 
 
 def roll_from_bank(bank: float) -> float:
     """The toolkit's signed bank (positive turns left) → NED roll (right wing down positive)."""
-    return -bank
+    return ned_turn(bank)
 
 
 def latlon_to_local(lat: float, lon: float, lat0: float, lon0: float, radius: float) -> tuple[float, float]:

@@ -56,15 +56,45 @@ def c_sources(
     The guidance function is ``void <name>(real <inputs>..., const <prefix>_params *p, <prefix>_terms *out)``
     with ``prefix`` the program name less ``_guidance`` (``acvf`` for ``acvf_guidance``) unless ``options``
     names one; ``real`` is ``double`` or, with ``options.precision == "float"``, ``float``.
+
+    Parameters
+    ----------
+    program
+        The toolkit-frame guidance program (its outputs are the fields of ``<prefix>_terms``).
+    header_file
+        Name of the header the source includes.
+    title
+        First line of both files' comment (default: from the program name).
+    flight
+        The flight-stack program (:func:`~acvf_design.codegen.flight.flight_program`), for ``<prefix>_command``.
+    options
+        Precision, frame and prefix (default :class:`~acvf_design.codegen.flight.FlightOptions`).
+    curve
+        A parametric curve's ``<prefix>_init_w`` data.
+
+    Returns
+    -------
+    tuple of str
+        ``(c_source, header_source)``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x = sp.Symbol("x", real=True)
+    >>> e = sp.Symbol("e", real=True)
+    >>> c, h = c_sources(Program("acvf_guidance", (x,), (), ((e, 2 * x),), ("e",)))
+    >>> "void acvf_guidance(" in c and "GUIDANCE_H_INCLUDED" in h
+    True
     """
     options = options or FlightOptions()
     printer = C99Printer(precision=options.precision)
     code, used_names = _body(program, printer)
     default_prefix = program.name.removesuffix("_guidance") if program.name.endswith("_guidance") else program.name
-    prefix = options.prefix if options.prefix != "acvf" else default_prefix
-    function = f"{prefix}_guidance" if options.prefix != "acvf" else program.name
+    prefix = default_prefix if options.prefix is None else options.prefix
+    function = program.name if options.prefix is None else f"{prefix}_guidance"
     params = flight.params if flight is not None else program.params
-    if options.prefix == "acvf" and header_file == "guidance.h":
+    if options.prefix is None and header_file == "guidance.h":
         guard = "GUIDANCE_H_INCLUDED"
     else:
         guard = prefix.upper() + "_H"
@@ -119,3 +149,6 @@ def c_sources(
         )
         context["curve"]["pos"] = [s.name for s in context["curve"]["pos"]]
     return render("guidance.c.j2", **context), render("guidance.h.j2", **context)
+
+
+__all__ = ["CurveInit", "c_sources"]
