@@ -25,12 +25,45 @@ def register(cls: type[Law]) -> type[Law]:
 
 
 def law_names() -> list[str]:
-    """Names of every registered law."""
+    """Names of every registered law, in the order ``acvf laws`` lists them.
+
+    Returns
+    -------
+    list of str
+        The names :func:`get_law` takes.
+
+    Examples
+    --------
+    >>> law_names()[:3]
+    ['proposed', 'proposed-sign', 'nelson']
+    """
     return list(_LAWS)
 
 
 def get_law(name: str) -> Law:
-    """The law called ``name``; an unknown name is a :class:`ParameterError` listing the known ones."""
+    """The law called ``name``, with its default parameters.
+
+    Parameters
+    ----------
+    name
+        A registered name (:func:`law_names`).
+
+    Returns
+    -------
+    Law
+        A new instance of the law's class.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (the message lists the known ones).
+
+    Examples
+    --------
+    >>> law = get_law("proposed")
+    >>> law.name, [p.name for p in law.params][:3]
+    ('proposed', ['k', 'eta', 'eps'])
+    """
     try:
         return _LAWS[name]()
     except KeyError:

@@ -16,7 +16,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.errors import ParameterError
-from acvf_design.geometry import CHI_T, CHI_T_DOT, E_DOT, GRAD, E, Geometry, geometry
+from acvf_design.geometry import CHI_T, E_DOT, GRAD, E, Geometry, geometry
 from acvf_design.laws import Law, SlidingModeLaw, get_law
 from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
 from acvf_design.laws.program_cache import cached_program, program_key, spec_fingerprint
@@ -57,7 +57,26 @@ def lyapunov_v1_rate(geom: Geometry, chi: sp.Expr, e_dot: sp.Expr) -> sp.Expr:
 
 @dataclass(frozen=True)
 class Term:
-    """One derived term: a label, its equation number, and its expression in the program's symbols."""
+    """One derived term: a label, its equation number, and its expression in the program's symbols.
+
+    Attributes
+    ----------
+    key
+        Its name in :meth:`Derivation.term` and ``--json`` (``"e"``, ``"chi_d"``, ...).
+    label
+        What it is, in words.
+    latex_name
+        Its symbol in LaTeX.
+    equation
+        The paper's equation number, or ``""``.
+    expr
+        The expression, in the program's symbols (intermediates not substituted: :meth:`Derivation.expanded`).
+
+    Examples
+    --------
+    >>> derive("0.008*x**2").term("e")
+    Term(key='e', label='tracking error e', latex_name='e', equation='4', expr=0.008*x**2 - y)
+    """
 
     key: str
     label: str
@@ -68,7 +87,32 @@ class Term:
 
 @dataclass(frozen=True)
 class Derivation:
-    """All derived terms of ``law`` on ``spec``, the guidance program and the analysis program."""
+    """All derived terms of ``law`` on ``spec``, the guidance program and the analysis program.
+
+    Made by :func:`derive`.
+
+    Attributes
+    ----------
+    spec
+        The path.
+    law
+        The law, with its default parameters.
+    geometry
+        The error map of the path (e, chi_t and their derivatives).
+    program
+        The guidance program every backend is generated from (inputs ``x, y, chi, v_g``, and ``w_prev`` on a
+        parametric curve).
+    terms
+        The derived terms (:class:`Term`), in the order they are printed.
+
+    Examples
+    --------
+    >>> d = derive("0.008*x**2")
+    >>> [t.key for t in d.terms][:5]
+    ['e', 'e_dot', 'grad_norm', 'chi_t', 'chi_t_dot']
+    >>> [s.name for s in d.program.inputs], d.lyapunov_function
+    (['x', 'y', 'chi', 'v_g'], 'e^2/2')
+    """
 
     spec: PathSpec
     law: Law
@@ -130,11 +174,38 @@ class Derivation:
         return lyapunov_v1(self.geometry)[0]
 
     def term(self, key: str) -> Term:
-        """The term called ``key``."""
+        """The term called ``key``.
+
+        Parameters
+        ----------
+        key
+            One of the keys of :attr:`terms` (``"e"``, ``"chi_d"``, ``"vdot"``, ...).
+
+        Returns
+        -------
+        Term
+            The term.
+        """
         return next(t for t in self.terms if t.key == key)
 
     def expanded(self, key: str) -> sp.Expr:
-        """Term ``key`` with every intermediate substituted: an expression in x, y, chi, v_g and gains."""
+        """Term ``key`` with every intermediate substituted: an expression in x, y, chi, v_g and gains.
+
+        Parameters
+        ----------
+        key
+            One of the keys of :attr:`terms`.
+
+        Returns
+        -------
+        sympy.Expr
+            The expression.
+
+        Examples
+        --------
+        >>> derive("0.008*x**2").expanded("chi_t")
+        atan(0.016*x)
+        """
         env = {symbol: expr for symbol, expr in self.program.steps}
         expr = self.term(key).expr
         for _ in range(len(env) + 1):
@@ -145,7 +216,13 @@ class Derivation:
         return expr
 
     def markdown(self) -> str:
-        """``derivation.md``: every term in LaTeX, with its equation number and the program steps."""
+        """``derivation.md``: every term in LaTeX, with its equation number and the program steps.
+
+        Returns
+        -------
+        str
+            The Markdown text.
+        """
         lines = [
             f"# Derivation: `{self.law.name}` on `{self.spec.text}`",
             "",
@@ -167,7 +244,13 @@ class Derivation:
         return "\n".join(lines)
 
     def as_text(self) -> dict[str, str]:
-        """Every term as plain text (for printing and ``--json``)."""
+        """Every term as plain text (for printing and ``--json``).
+
+        Returns
+        -------
+        dict of str to str
+            ``{key: expression}``.
+        """
         return {t.key: str(t.expr) for t in self.terms}
 
 
@@ -229,7 +312,7 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
 
 
 def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mapping[str, float] | None = None) -> Derivation:
-    """Derive ``law`` on ``path``.
+    """Derive ``law`` on ``path``: every term of the paper (e, ė, χ_t, χ_d, χ_c, V̇, ...) and the program.
 
     A registered law's derivation is kept in this process by path text and by the path's content
     (:func:`~acvf_design.laws.program_cache.spec_fingerprint`), and its program on disk
@@ -247,10 +330,23 @@ def derive(path: PathSpec | str, law: Law | str = "proposed", path_params: Mappi
         With path text: the path-family parameters ``{name: default}`` (see :func:`parse_path`); they
         become parameters of the program, after the law's.
 
+    Returns
+    -------
+    Derivation
+        The terms, the guidance program and (for sliding-mode laws) the Lyapunov analysis program.
+
     Raises
     ------
     ParameterError
         For a path parameter named like a parameter of the law or a step of its program.
+
+    Examples
+    --------
+    >>> d = derive("10*sin(0.05*x)", "proposed")
+    >>> d.law.name, d.term("chi_t").expr
+    ('proposed', atan(0.5*cos(0.05*x)))
+    >>> derive("A*sin(0.05*x)", "nelson", path_params={"A": 10}).program.param_names[-1]
+    'A'
     """
     if path_params and not isinstance(path, str):
         raise ParameterError("path_params go with path text; a parsed spec already has its parameters")
@@ -316,4 +412,4 @@ def _derive(path: PathSpec | str, law: Law | str, path_params: Mapping[str, floa
     return derivation
 
 
-__all__ = ["CHI_T_DOT", "E_DOT", "MU", "Derivation", "Term", "derive", "lyapunov_v1", "lyapunov_v1_rate"]
+__all__ = ["MU", "Derivation", "Term", "derive", "lyapunov_v1", "lyapunov_v1_rate"]

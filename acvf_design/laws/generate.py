@@ -112,6 +112,14 @@ class GeneratedFolder(Mapping[str, str]):
         One line each: the path's turn rate (chi_t_dot) above :data:`MAX_TURN_RATE` at the test states.
     options
         The frame, precision, prefix and bank limit the code was generated with.
+
+    Examples
+    --------
+    >>> folder = generate_code("10*sin(0.05*x)")
+    >>> folder["guidance.h"].count("acvf_guidance(")
+    1
+    >>> folder.peak_turn_rate < MAX_TURN_RATE, folder.warnings
+    (True, ())
     """
 
     files: dict[str, str]

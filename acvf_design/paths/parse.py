@@ -23,11 +23,27 @@ def parse_path(
 ) -> PathSpec:
     """Parse path text into an :class:`ExplicitPath`, :class:`ImplicitCurve` or :class:`ParametricCurve`.
 
-    ``direction`` (``"ccw"``, the default, or ``"cw"``) and ``options`` (``error_mode``, ``box``,
-    ``guard_radius``, ...) apply to curves (see :mod:`acvf_design.paths.curves`).
-    ``path_params`` (``{"A": 10, "w": 0.05}``) declares the names of a path family ``A*sin(w*x)``:
-    the only names admitted besides ``x``, with their defaults (run-time parameters of the generated
-    code; the spec's domain checks run at the defaults). Families are explicit paths.
+    The text is read with Python's ``ast`` against an allow-list (never ``eval`` or ``sympify``): numbers,
+    ``x`` (and ``y``, ``t`` in curves), ``+ - * / **``, ``pi``, ``E`` and the usual functions.
+
+    Parameters
+    ----------
+    text
+        ``"F(x)"`` or ``"explicit: F(x)"`` (the path y = F(x), flown toward +x), ``"implicit: PHI(x, y)"``
+        (the level set PHI = 0) or ``"parametric: X(t), Y(t); t in [A, B]"``. A spec is returned as it is.
+    direction
+        For a curve: ``"ccw"`` (the default) or ``"cw"`` (or ``+1``/``-1``), the sense it is flown in.
+    path_params
+        ``{"A": 10, "w": 0.05}`` declares the names of a path family ``A*sin(w*x)``: the only names admitted
+        besides ``x``, with their defaults (run-time parameters of the generated code; the spec's domain
+        checks run at the defaults). Families are explicit paths.
+    **options
+        For a curve: ``error_mode``, ``box``, ``guard_radius``, ... (see :mod:`acvf_design.paths.curves`).
+
+    Returns
+    -------
+    PathSpec
+        An :class:`ExplicitPath`, :class:`ImplicitCurve` or :class:`ParametricCurve`.
 
     Raises
     ------
@@ -37,6 +53,17 @@ def parse_path(
         For a direction other than the default on an explicit path, or an unknown direction.
     PathDomainError
         For an implicit curve with a singular point on it, or a parametric curve that stops.
+
+    Examples
+    --------
+    >>> parse_path("10*sin(0.05*x)").describe()
+    'explicit path y = 10*sin(0.05*x), flown toward +x (s = +1), raw error e = f(x) - y'
+    >>> parse_path("implicit: x**2/6400 + y**2/1600 - 1", direction="cw").kind
+    'implicit'
+    >>> parse_path("__import__('os')")
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathSyntaxError: unknown function '__import__' at column 1: ...
     """
     if isinstance(text, PathSpec):
         return text

@@ -74,6 +74,13 @@ class PathSpec:
     error_mode
         ``"raw"`` (``e = s*phi``, the paper's eq. (4)), ``"normalised"`` (``e = s*phi/|grad phi|``) or
         ``"distance"`` (signed distance to the closest point of a parametric curve).
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> spec = parse_path("implicit: x**2 + y**2 - 2500")
+    >>> isinstance(spec, PathSpec), spec.kind, spec.is_curve, spec.direction
+    (True, 'implicit', True, 1)
     """
 
     text: str
@@ -98,42 +105,117 @@ class PathSpec:
     error_description: ClassVar[str] = ""
 
     def describe(self) -> str:
-        """One line saying what the path is and how it is flown."""
+        """One line saying what the path is and how it is flown.
+
+        Returns
+        -------
+        str
+            The kind of path, its expression, the direction of travel and the error used.
+        """
         raise NotImplementedError
 
     def polylines(self) -> list[np.ndarray]:
-        """The traced curve as closed or open polylines of (x, y) points, for drawing (none for y = f(x))."""
+        """The traced curve as closed or open polylines of (x, y) points, for drawing (none for y = f(x)).
+
+        Returns
+        -------
+        list of numpy.ndarray
+            One ``(n, 2)`` array per component (a closed one repeats its first point).
+        """
         return []
 
     def report(self, k: float = 0.12) -> dict[str, Any] | None:
-        """JSON-ready facts about a curve (traced shape, critical points, projection state); ``None`` for y = f(x)."""
+        """JSON-ready facts about a curve (traced shape, critical points, projection state); ``None`` for y = f(x).
+
+        Parameters
+        ----------
+        k
+            Gain of the error map at which the critical points' guard radii are reported.
+
+        Returns
+        -------
+        dict or None
+            The facts, or ``None`` for an explicit path.
+        """
         return None
 
     def report_lines(self) -> list[str]:
-        """A few lines for people about a curve (empty for y = f(x))."""
+        """A few lines for people about a curve (empty for y = f(x)).
+
+        Returns
+        -------
+        list of str
+            The lines.
+        """
         return []
 
     def check_start(self, x: Any) -> None:
-        """Raise :class:`~acvf_design.errors.PathDomainError` where the path is undefined at start abscissa ``x``."""
+        """Raise :class:`~acvf_design.errors.PathDomainError` where the path is undefined at start abscissa ``x``.
+
+        Parameters
+        ----------
+        x
+            Start abscissa (m), a scalar or an array (only explicit paths check it).
+
+        Returns
+        -------
+        None
+        """
 
     def label(self) -> str:
-        """The path as people read it in a one-line summary."""
+        """The path as people read it in a one-line summary.
+
+        Returns
+        -------
+        str
+            ``y = TEXT`` for an explicit path, else the text.
+        """
         return self.text
 
     def family_params(self) -> tuple[Param, ...]:
-        """The path-family parameters as program parameters (with their defaults); none for a fixed path."""
+        """The path-family parameters as program parameters (with their defaults); none for a fixed path.
+
+        Returns
+        -------
+        tuple of Param
+            One run-time parameter of the generated code per family parameter.
+        """
         return ()
 
 
 @dataclass(frozen=True)
 class ExplicitPath(PathSpec):
-    """The explicit path ``y = f(x)``: the level set ``phi = f(x) - y`` flown toward +x with ``s = +1``, raw ``e = phi``."""
+    """The explicit path ``y = f(x)``: the level set ``phi = f(x) - y`` flown toward +x with ``s = +1``, raw ``e = phi``.
+
+    Made by :func:`~acvf_design.paths.parse.parse_path`, which checks the text.
+
+    Attributes
+    ----------
+    text
+        The text the user typed.
+    f
+        ``f(x)``.
+    direction
+        Always ``+1`` (flown toward +x).
+    error_mode
+        Always ``"raw"``: ``e = f(x) - y``.
+    parameters
+        Path-family parameters ``((name, default), ...)``: symbols of ``f`` besides ``x`` (empty for a fixed path).
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> spec = parse_path("A*sin(0.05*x)", path_params={"A": 10})
+    >>> spec.f, spec.parameters
+    (A*sin(0.05*x), (('A', 10.0),))
+    >>> float(spec.evaluate(0.0)["df"])
+    0.5
+    """
 
     text: str
     f: sp.Expr
     direction: int = 1
     error_mode: str = "raw"
-    #: Path-family parameters ``((name, default), ...)``: symbols of ``f`` besides ``x`` (empty for a fixed path).
     parameters: tuple[tuple[str, float], ...] = ()
 
     kind: ClassVar[str] = "explicit"
@@ -171,7 +253,17 @@ class ExplicitPath(PathSpec):
         return load_function({key: expr.xreplace(self.at_defaults) for key, expr in exprs.items()}, (S.x,))
 
     def evaluate(self, x: Any) -> dict[str, np.ndarray]:
-        """f, f' and f'' at ``x`` (scalar or array).
+        """f, f' and f'' at ``x`` (scalar or array), family parameters at their defaults.
+
+        Parameters
+        ----------
+        x
+            Abscissa (m), a scalar or an array.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            ``{"f": ..., "df": ..., "d2f": ...}``, each shaped like ``x``.
 
         Raises
         ------
@@ -208,7 +300,35 @@ class ExplicitPath(PathSpec):
 
 @dataclass(frozen=True)
 class ImplicitCurve(PathSpec):
-    """The implicit curve ``phi(x, y) = 0``, flown with direction ``s``, traced and checked for critical points."""
+    """The implicit curve ``phi(x, y) = 0``, flown with direction ``s``, traced and checked for critical points.
+
+    Made by :func:`~acvf_design.paths.parse.parse_path` from ``"implicit: PHI"``, which traces it and
+    finds its critical points.
+
+    Attributes
+    ----------
+    text
+        The text the user typed.
+    phi
+        ``phi(x, y)``.
+    direction
+        ``s``: ``+1`` flies with ``phi < 0`` on the left, ``-1`` the other way.
+    error_mode
+        ``"normalised"`` (``e = s*phi/|grad phi|``, default) or ``"raw"`` (``e = s*phi``).
+    trace
+        The traced zero contour in the mission box.
+    critical
+        The critical points of phi, classified, with their guard radii.
+    options
+        The mission box and guard options it was built with.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> circle = parse_path("implicit: x**2 + y**2 - 2500", direction="cw")
+    >>> circle.direction, circle.error_mode, circle.trace.is_closed
+    (-1, 'normalised', True)
+    """
 
     text: str
     phi: sp.Expr
@@ -264,7 +384,34 @@ class ImplicitCurve(PathSpec):
 
 @dataclass(frozen=True)
 class ParametricCurve(PathSpec):
-    """The parametric curve ``(X(t), Y(t))``, ``t`` in ``domain``, flown with direction ``d`` (closest-point error)."""
+    """The parametric curve ``(X(t), Y(t))``, ``t`` in ``domain``, flown with direction ``d`` (closest-point error).
+
+    Made by :func:`~acvf_design.paths.parse.parse_path` from ``"parametric: X, Y; t in [A, B]"``.
+
+    Attributes
+    ----------
+    text
+        The text the user typed.
+    curve
+        ``(X(t), Y(t))``.
+    domain
+        ``(A, B)``, the range of ``t``.
+    direction
+        ``d``: ``+1`` flies toward increasing ``t``, ``-1`` toward decreasing ``t``.
+    closed
+        Whether the curve ends where it starts (then ``t`` wraps).
+    error_mode
+        Always ``"distance"``: the signed distance to the closest point.
+    trace
+        Samples of the curve, its length, curvature and self-intersections.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> lemniscate = parse_path("parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]")
+    >>> lemniscate.closed, lemniscate.has_projection_state
+    (True, True)
+    """
 
     text: str
     curve: tuple[sp.Expr, sp.Expr]

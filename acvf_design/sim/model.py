@@ -36,6 +36,17 @@ class Model:
         Limit φ_max on the bank angle of a coordinated turn, radians in (0, π/2); ``None`` for none (the paper).
     roll_tau
         Time constant τ_φ of a first-order roll lag, s; 0 for an instantaneous bank (the default).
+
+    Examples
+    --------
+    >>> import math
+    >>> model = Model(airspeed=15.0, wind_speed=3.0, wind_direction=math.radians(90), bank_limit=math.radians(30))
+    >>> model.airspeed, model.wind_speed
+    (15.0, 3.0)
+    >>> Model(airspeed=10.0, wind_speed=12.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: wind speed 12 m/s is at or above the airspeed 10 m/s: some courses cannot be flown (v_g <= 0)
     """
 
     airspeed: float = 10.0

@@ -256,10 +256,27 @@ def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
 def load_scenario(name: str | Path) -> Scenario:
     """The shipped scenario ``name`` (see :func:`scenario_names`) or the TOML file at path ``name``.
 
+    Parameters
+    ----------
+    name
+        A shipped scenario (``"table1"``, ``"parabola1"``, ``"curve_circle"``, ...), or the path of a TOML
+        file (a :class:`~pathlib.Path`, or text ending in ``.toml`` or holding a ``/``).
+
+    Returns
+    -------
+    Scenario
+        The path, the start, the vehicle model, the horizon and step, the laws and the published values.
+
     Raises
     ------
     ConfigError
         For an unknown name, an unreadable or malformed file, or a bad key or value.
+
+    Examples
+    --------
+    >>> scenario = load_scenario("table1")
+    >>> scenario.path, scenario.start[:2], scenario.model.wind_speed
+    ('10*sin(0.05*x)', (-100.0, -20.0), 5.0)
     """
     text_name = str(name)
     if isinstance(name, Path) or text_name.endswith(".toml") or "/" in text_name:
