@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import os
 import subprocess
 import sys
 import types
@@ -151,3 +152,26 @@ def test_importing_the_package_loads_none_of_the_heavy_modules():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
     assert set(acvf.__all__) <= set(dir(acvf))
+
+
+def test_every_module_imports_without_side_effects_for_doctest_collection(tmp_path):
+    # pytest --doctest-modules imports every module of the package: none may write files (a cache, a log)
+    # or warn on import, wherever it is imported from
+    home, work = tmp_path / "home", tmp_path / "work"
+    home.mkdir()
+    work.mkdir()
+    code = (
+        "import importlib, pkgutil, warnings, acvf_design\n"
+        "warnings.simplefilter('error')\n"
+        "names = [m.name for m in pkgutil.walk_packages(acvf_design.__path__, 'acvf_design.')]\n"
+        "for name in names: importlib.import_module(name)\n"
+        "print(len(names))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("ACVF_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(HOME=str(home), PYTHONPATH=str(Path(acvf.__file__).parents[1]) + os.pathsep + env.get("PYTHONPATH", ""))
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=work, env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert int(run.stdout) > 100
+    assert list(work.rglob("*")) == []
+    written = sorted(str(p.relative_to(home)) for p in home.rglob("*") if p.is_file())
+    assert written == [], f"importing the modules wrote {len(written)} files under HOME (a module computes at import): {written[:3]}"

@@ -84,3 +84,6 @@ class C99Printer(C99CodePrinter):
         for value, cond in reversed(pairs):
             text = f"(({self._print(cond)}) ? ({self._print(value)}) : ({text}))"
         return text
+
+
+__all__ = ["C99Printer", "c_literal"]
