@@ -68,7 +68,7 @@ def _hostile_case(root: Path, index: int, name: str) -> dict:
     if existing:
         out.mkdir()
         (out / "keep.txt").write_text("untouched")
-    args = [text, "--out", str(out)] + (["--json"] if index % 3 == 0 else [])
+    args = ["--path", text, "--out", str(out)] + (["--json"] if index % 3 == 0 else [])
     return {"args": args, "cwd": cwd, "out": out, "existing": existing, "cache": root / f"cache-hostile-{name}"}
 
 
@@ -77,8 +77,8 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
     """The ``acvf derive`` processes of this module, run once and concurrently, each with a cache folder of its own."""
     root = tmp_path_factory.mktemp("cli")
     cases: dict[str, dict] = {
-        "seed-1": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-1"), "--json"], "seed": "1"},
-        "seed-4242": {"args": [PAPER_PARABOLA, "--out", str(root / "seed-4242")], "seed": "4242"},
+        "seed-1": {"args": ["--path", PAPER_PARABOLA, "--out", str(root / "seed-1"), "--json"], "seed": "1"},
+        "seed-4242": {"args": ["--path", PAPER_PARABOLA, "--out", str(root / "seed-4242")], "seed": "4242"},
     }
     for i, name in enumerate(HOSTILE):
         if name in HOSTILE_IN_A_PROCESS:
@@ -123,11 +123,11 @@ def test_output_is_byte_identical_across_hash_seeds(runs: dict[str, dict]) -> No
 
 
 def test_a_path_family_in_ned_float_with_a_prefix(tmp_path: Path, capsys, monkeypatch) -> None:
-    family = ["A*sin(w*x)", "--path-param", "A=10", "--path-params", "w=0.05", "--frame", "ned", "--precision", "float"]
+    family = ["--path", "A*sin(w*x)", "--path-param", "A=10", "--path-param", "w=0.05", "--frame", "NED", "--precision", "float"]
     cases = {
         "family": family + ["--prefix", "fam", "--bank-limit", "30", "--out", str(tmp_path / "family"), "--json"],
-        "family-unknown-name": ["A*sin(B*x)", "--path-param", "A=10", "--out", str(tmp_path / "never-family")],
-        "family-bad-value": ["A*x", "--path-param", "A=ten"],
+        "family-unknown-name": ["--path", "A*sin(B*x)", "--path-param", "A=10", "--out", str(tmp_path / "never-family")],
+        "family-bad-value": ["--path", "A*x", "--path-param", "A=ten"],
     }
     runs = {name: {"run": _in_process(args, tmp_path, None, capsys, monkeypatch)} for name, args in cases.items()}
     run = runs["family"]["run"]
@@ -147,8 +147,8 @@ def test_a_path_family_in_ned_float_with_a_prefix(tmp_path: Path, capsys, monkey
     assert not (tmp_path / "never-family").exists()
 
 
-def test_a_path_starting_with_minus_goes_after_double_dash(tmp_path: Path, capsys, monkeypatch) -> None:
-    run = _in_process(["--out", str(tmp_path / "minus"), "--", "-0.008*x**2"], tmp_path, None, capsys, monkeypatch)
+def test_a_path_starting_with_minus_is_an_option_value(tmp_path: Path, capsys, monkeypatch) -> None:
+    run = _in_process(["--path", "-0.008*x**2", "--out", str(tmp_path / "minus")], tmp_path, None, capsys, monkeypatch)
     assert run.returncode == 0, run.stderr
     assert "-0.008*x**2" in (tmp_path / "minus" / "guidance.py").read_text()
 
@@ -196,14 +196,14 @@ def test_unknown_law_and_bad_out_are_one_line_errors(tmp_path: Path, capsys, mon
     root = tmp_path
     (root / "a-file").write_text("")
     cases = {
-        "unknown-law": [PAPER_PARABOLA, "--law", "no-such-law", "--out", str(root / "never")],
-        "out-is-a-file": [PAPER_PARABOLA, "--out", str(root / "a-file")],
-        "out-below-a-file": [PAPER_PARABOLA, "--out", str(root / "a-file" / "below")],
+        "unknown-law": ["--path", PAPER_PARABOLA, "--law", "no-such-law", "--out", str(root / "never")],
+        "out-is-a-file": ["--path", PAPER_PARABOLA, "--out", str(root / "a-file")],
+        "out-below-a-file": ["--path", PAPER_PARABOLA, "--out", str(root / "a-file" / "below")],
     }
     runs = {name: {"run": _in_process(args, root, None, capsys, monkeypatch)} for name, args in cases.items()}
     for name in cases:
         run = runs[name]["run"]
         assert run.returncode == 2 and len(run.stderr.splitlines()) == 1 and "Traceback" not in run.stderr, (name, run.stderr)
-    assert "known laws" in runs["unknown-law"]["run"].stderr and not (root / "never").exists()
+    assert "is not one of" in runs["unknown-law"]["run"].stderr and not (root / "never").exists()
     assert "not a folder" in runs["out-is-a-file"]["run"].stderr and (root / "a-file").read_text() == ""
     assert "cannot write" in runs["out-below-a-file"]["run"].stderr

@@ -298,7 +298,7 @@ def test_cli_flies_the_circle_clockwise_and_reports_metrics(capsys):
 def test_cli_refuses_bad_curve_input_in_one_line(capsys):
     assert main(["simulate", "--path", SINE, "--direction", "cw"]) == 2
     assert main(["simulate", "--path", CIRCLE, "--direction", "up"]) == 2
-    assert main(["derive", "implicit: (x**2 + y**2)**2 - 2*50**2*(x**2 - y**2)"]) == 2
+    assert main(["derive", "--path", "implicit: (x**2 + y**2)**2 - 2*50**2*(x**2 - y**2)"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(line.startswith("acvf: error: ") for line in err)
     assert "parametric" in err[2]

@@ -153,7 +153,7 @@ def test_the_command_line_warns_in_one_line_and_still_works(fresh, monkeypatch, 
     monkeypatch.setenv("ACVF_CACHE_DIR", str(shared))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        rc = main(["derive", "0.01*x**2", "--out", str(fresh / "out"), "--json"])
+        rc = main(["derive", "--path", "0.01*x**2", "--out", str(fresh / "out"), "--json"])
     err = capsys.readouterr().err
     assert rc == 0, err
     assert "Traceback" not in err and "internal error" not in err

@@ -61,7 +61,7 @@ def _is_critical(phi: sp.Expr, x: float, y: float) -> bool:
 
 def test_the_derive_that_hung_in_sympy_solve_finishes_with_exact_critical_points(tmp_path):
     """A subprocess with a timeout: a regression fails here instead of hanging the suite."""
-    code = f"from acvf_design.commands.cli import main; raise SystemExit(main(['derive', {HANG!r}, '--out', {str(tmp_path / 'g')!r}, '--json']))"
+    code = f"from acvf_design.commands.cli import main; raise SystemExit(main(['derive', '--path', {HANG!r}, '--out', {str(tmp_path / 'g')!r}, '--json']))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "g" / "guidance.py").is_file()
@@ -295,7 +295,7 @@ def test_derive_and_plot_outputs_are_readable_like_any_other_tool_s(capsys, tmp_
     monkeypatch.chdir(tmp_path)
     old = os.umask(0o022)
     try:
-        rc, _, err = _cli(capsys, "derive", "0.008*x**2", "--out", "g")
+        rc, _, err = _cli(capsys, "derive", "--path", "0.008*x**2", "--out", "g")
         assert rc == 0, err
         rc, _, err = _cli(capsys, "simulate", "--duration", "0.2", "--plot", "run.png")
         assert rc == 0, err

@@ -17,8 +17,8 @@ def test_table1_proposed_row_reproduces():
 
 
 def test_the_documented_simulate_command_reproduces_table1():
-    args = ["simulate", "--path", "10*sin(0.05*x)", "--start=-100,-20,90", "--airspeed", "10", "--wind", "5,30"]
-    args += ["--k", "0.12", "--eta", "1", "--eps", "1", "--duration", "15", "--json"]
+    args = ["simulate", "--path", "10*sin(0.05*x)", "--start", "-100", "-20", "90", "--airspeed", "10", "--wind", "5", "30"]
+    args += ["--param", "k=0.12", "--param", "eta=1", "--param", "eps=1", "--duration", "15", "--json"]
     done = subprocess.run([sys.executable, "-m", "acvf_design.commands.cli", *args], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     payload = json.loads(done.stdout)

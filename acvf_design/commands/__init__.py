@@ -1,4 +1,5 @@
-"""One module per ``acvf`` command; each defines ``ORDER`` (its place in ``--help``) and ``register(app)``.
+"""One module per ``acvf`` command, each with ``register(app)``; :data:`acvf_design.commands.cli.COMMANDS` lists them.
 
-Modules import heavy dependencies inside the command function, so ``acvf --help`` stays fast.
+Modules import heavy dependencies inside the command function; building the app reads only the law
+registry (for ``--law``'s choices).
 """

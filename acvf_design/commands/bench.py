@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 import typer
 
-from acvf_design.commands.common import JsonOption, emit
+from acvf_design.commands.options import JsonOption, emit
 
 ORDER = 80
 

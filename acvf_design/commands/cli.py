@@ -1,11 +1,15 @@
 """The ``acvf`` command line (typer). Every command takes ``--json``; bad input is one line and exit 2.
 
-Each command lives in its own module of :mod:`acvf_design.commands` and delegates to the package.
+Each command lives in its own module of :mod:`acvf_design.commands` and delegates to the package;
+:data:`COMMANDS` lists them. With ``--json`` an error is also a JSON object ``{"error": ..., "kind": ...}``
+on stdout (``kind``: the :mod:`acvf_design.errors` class, ``UsageError`` for the command line's own
+refusals, ``OSError``, ``InternalError``), unless the command printed its result object before it failed.
 """
 
 from __future__ import annotations
 
 import errno
+import json
 import os
 import re
 import sys
@@ -14,7 +18,10 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from typer.core import TyperCommand
 
+from acvf_design.commands import bench, compare, derive, fly, laws, ocp, report, simulate, sweep, tune, verify
+from acvf_design.commands.options import NumberListCommand, take_printed_json
 from acvf_design.errors import AcvfError
 from acvf_design.version import __version__
 
@@ -23,7 +30,7 @@ app = typer.Typer(
     help=(
         "Design and check arccosine vector-field path-following guidance for UAVs.\n\n"
         'Paths are typed as expressions in x, e.g. "0.008*x**2" (y = f(x), flown toward +x). '
-        "Angles on the command line are in degrees; wind SPEED,DIR is the direction the air moves toward."
+        "Angles on the command line are in degrees; --wind SPEED DIR is the direction the air moves toward."
     ),
     no_args_is_help=True,
     add_completion=False,
@@ -41,23 +48,15 @@ def _root(
         raise typer.Exit()
 
 
-def _register_commands() -> None:
-    """Add every command module in :mod:`acvf_design.commands` (each defines ``ORDER`` and ``register(app)``)."""
-    import importlib
-    import pkgutil
+#: Every command, in the order ``acvf --help`` lists them; each module's ``register(app)`` adds its own.
+COMMANDS = (report, derive, simulate, fly, compare, ocp, tune, verify, sweep, bench, laws)
 
-    from acvf_design import commands
-
-    modules = []
-    for info in pkgutil.iter_modules(commands.__path__):
-        if info.name.startswith("_") or info.name in ("common", "cli"):
-            continue
-        modules.append(importlib.import_module(f"{commands.__name__}.{info.name}"))
-    for module in sorted(modules, key=lambda m: (getattr(m, "ORDER", 100), m.__name__)):
-        module.register(app)
-
-
-_register_commands()
+for _module in COMMANDS:
+    _module.register(app)
+for _command in app.registered_commands:
+    # every command also takes the comma form of its number options (--start=-100,-20,90)
+    if _command.cls in (None, TyperCommand):
+        _command.cls = NumberListCommand
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,11 +89,12 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(command: Any, args: list[str]) -> tuple[int, bool]:
     """Run ``command`` on ``args``: its exit status, and whether it ended in a one-line error of the user's input."""
+    as_json = "--json" in (args[: args.index("--")] if "--" in args else args)
+    take_printed_json()
     try:
         result = command.main(args=args, prog_name="acvf", standalone_mode=False)
     except AcvfError as exc:
-        typer.echo(f"acvf: error: {' '.join(str(exc).split())}", err=True)
-        return 2, True
+        return _error(" ".join(str(exc).split()), type(exc).__name__, as_json), True
     except typer.Exit as exc:
         return int(exc.exit_code or 0), False
     except (typer.Abort, KeyboardInterrupt):
@@ -103,17 +103,24 @@ def _run(command: Any, args: list[str]) -> tuple[int, bool]:
     except OSError as exc:
         if os.environ.get("ACVF_DEBUG"):
             raise
-        typer.echo(f"acvf: error: {os_error_line(exc)}", err=True)
-        return 2, True
+        return _error(os_error_line(exc), "OSError", as_json), True
     except Exception as exc:
         if hasattr(exc, "format_message") and hasattr(exc, "exit_code"):  # click's usage errors
-            typer.echo(f"acvf: error: {' '.join(exc.format_message().split())}", err=True)
-            return 2, True
+            return _error(" ".join(exc.format_message().split()), "UsageError", as_json), True
         if os.environ.get("ACVF_DEBUG"):
             raise
-        typer.echo(f"acvf: internal error: {type(exc).__name__}: {' '.join(str(exc).split())} (set ACVF_DEBUG=1 for a traceback)", err=True)
+        message = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        _error(message, "InternalError", as_json, line=f"acvf: internal error: {message} (set ACVF_DEBUG=1 for a traceback)")
         return 1, False
     return (int(result or 0) if isinstance(result, int) else 0), False
+
+
+def _error(message: str, kind: str, as_json: bool, line: str | None = None) -> int:
+    """Print the one ``acvf: error:`` line (or ``line``) on stderr and, for ``--json``, the error object on stdout; exit status 2."""
+    typer.echo(line or f"acvf: error: {message}", err=True)
+    if as_json and not take_printed_json():  # a command that printed its result before failing keeps stdout one object
+        typer.echo(json.dumps({"error": message, "kind": kind}, indent=2))
+    return 2
 
 
 #: Error numbers that only a write gives: the file named is one being written.

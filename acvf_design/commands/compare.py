@@ -7,9 +7,7 @@ from typing import Annotated
 
 import typer
 
-from acvf_design.commands.common import BankLimitOption, JsonOption, RollTauOption, emit, with_bank
-
-ORDER = 30
+from acvf_design.commands.options import BankLimitOption, JsonOption, RollTauOption, check_plot_file, emit, with_bank, write_plot
 
 
 def compare(
@@ -40,8 +38,8 @@ def compare(
     from tqdm import tqdm
 
     from acvf_design.analysis.compare import compare as run_compare
-    from acvf_design.commands.simulate import check_plot_file, write_plot
     from acvf_design.errors import ParameterError
+    from acvf_design.laws import get_law
     from acvf_design.sim.scenarios import load_scenario
 
     plot = check_plot_file(plot)
@@ -49,6 +47,7 @@ def compare(
     names = [name.strip() for name in laws.split(",")] if laws is not None else list(scen.laws)
     if any(not name for name in names):
         raise ParameterError(f"--laws needs comma-separated law names, got {laws!r}")
+    names = [get_law(name).name for name in names]  # any case: L1 is l1
     if workers < 1:
         raise ParameterError(f"--workers must be at least 1, got {workers}")
     bar = tqdm(total=len(names), desc=f"compare {scen.name}", unit="law", file=sys.stderr, disable=as_json or not sys.stderr.isatty())

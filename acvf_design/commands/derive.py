@@ -19,24 +19,49 @@ from typing import Annotated
 
 import typer
 
-from acvf_design.commands.common import DirectionOption, JsonOption, emit
+from acvf_design.commands.options import PROPOSED, Choice, DirectionOption, JsonOption, LawOption, emit, value_of
 
-ORDER = 10
+
+class Frame(Choice):
+    """The frame of the flight-stack code: x, y and course CCW from +x, or north, east and course CW from north."""
+
+    xy = "xy"
+    ned = "ned"
+
+
+class Precision(Choice):
+    """The C code's floating-point type (``float``: f-suffixed libm and literals)."""
+
+    double = "double"
+    float = "float"
+
 
 
 def derive(
     expr: Annotated[
-        str, typer.Argument(help='Path y = f(x), e.g. "0.008*x**2"; or "implicit: PHI(x, y)" or "parametric: X(t), Y(t); t in [A, B]".')
+        str,
+        typer.Option(
+            "--path", help='Path y = f(x), e.g. "0.008*x**2"; or "implicit: PHI(x, y)" or "parametric: X(t), Y(t); t in [A, B]".'
+        ),
     ],
     out: Annotated[Path | None, typer.Option("--out", help="Folder to write guidance.py, guidance.c, guidance.h, derivation.md.")] = None,
-    law: Annotated[str, typer.Option("--law", help="Guidance law (see `acvf laws`).")] = "proposed",
+    law: LawOption = PROPOSED,
     direction: DirectionOption = None,
     path_param: Annotated[
-        list[str] | None, typer.Option("--path-param", help="A path-family parameter NAME=DEFAULT, e.g. A=10 (repeatable); a run-time parameter of the code.")
+        list[str] | None,
+        typer.Option(
+            "--path-param",
+            metavar="NAME=DEFAULT",
+            help="A path-family parameter, e.g. --path-param A=10 --path-param w=0.05 (repeatable); a run-time parameter of the code.",
+        ),
     ] = None,
-    path_params: Annotated[str | None, typer.Option("--path-params", help="Path-family parameters NAME=DEFAULT,NAME=DEFAULT (e.g. A=10,w=0.05).")] = None,
-    frame: Annotated[str, typer.Option("--frame", help="Frame of the flight-stack code: xy (x, y, course CCW from +x) or ned (north, east, course CW from north).")] = "xy",
-    precision: Annotated[str, typer.Option("--precision", help="C precision: double or float (f-suffixed libm and literals).")] = "double",
+    frame: Annotated[
+        Frame,
+        typer.Option("--frame", case_sensitive=False, help="Frame of the flight-stack code: x, y, course CCW from +x; or north, east, course CW from north."),
+    ] = Frame.xy,
+    precision: Annotated[
+        Precision, typer.Option("--precision", case_sensitive=False, help="C precision (float: f-suffixed libm and literals).")
+    ] = Precision.double,
     prefix: Annotated[str, typer.Option("--prefix", help="Prefix of every C symbol, the file names and the include guard.")] = "acvf",
     bank_limit: Annotated[float | None, typer.Option("--bank-limit", help="Bank limit (deg) on phi_c, with a flag output when active; default none.")] = None,
     as_json: JsonOption = False,
@@ -49,9 +74,10 @@ def derive(
     from acvf_design.workload import check_output_folder
 
     start = time.perf_counter()
+    law, direction, frame, precision = value_of(law), value_of(direction), value_of(frame), value_of(precision)
     check_output_folder(out, "--out")  # a file, /proc/..., a read-only parent: refused before any work
     options = FlightOptions(frame=frame.strip().lower(), precision=precision.strip().lower(), prefix=prefix, bank_limit_deg=bank_limit)
-    family = _family(path_param, path_params)
+    family = _family(path_param)
     spec = parse_path(expr, direction=direction, path_params=family)
     if out is not None:
         _check_replaceable(out)
@@ -97,13 +123,12 @@ def derive(
     emit(payload, as_json, "\n".join(lines))
 
 
-def _family(items: list[str] | None, joined: str | None) -> dict[str, float]:
-    """``--path-param A=10 --path-param w=0.05`` and ``--path-params A=10,w=0.05`` as ``{name: default}``."""
+def _family(items: list[str] | None) -> dict[str, float]:
+    """``--path-param A=10 --path-param w=0.05`` as ``{name: default}``."""
     from acvf_design.errors import ParameterError
 
-    pairs = list(items or []) + ([part for part in joined.split(",") if part.strip()] if joined else [])
     out: dict[str, float] = {}
-    for pair in pairs:
+    for pair in items or []:
         name, sep, value = pair.partition("=")
         if not sep:
             raise ParameterError(f"--path-param takes NAME=DEFAULT, got {pair!r}")

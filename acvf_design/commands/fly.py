@@ -10,24 +10,38 @@ from typing import Annotated, Any
 
 import typer
 
-from acvf_design.commands.common import (
-    AlphaOption,
-    EpsOption,
-    EtaOption,
+from acvf_design.commands.options import (
+    START,
+    WIND,
+    Choice,
     JsonOption,
-    KOption,
     ParamOption,
     PathOption,
     StartOption,
     WindOption,
+    check_plot_file,
     emit,
     gather_params,
     parse_start,
     parse_wind,
+    value_of,
 )
 from acvf_design.errors import ParameterError
+from acvf_design.laws import law_names
+from acvf_design.sixdof.aircraft import BUNDLED
 
-ORDER = 25
+#: ``--law``: a registered law, or every one of them.
+FlyLaw = Choice("FlyLaw", [(name, name) for name in [*law_names(), "all"]], module=__name__, qualname="FlyLaw")  # type: ignore[misc]
+
+
+class Backend(Choice):
+    """How the generated guidance runs in the flight: C through ctypes, or the generated Python (math or NumPy)."""
+
+    compiled = "compiled"
+    math = "math"
+    numpy = "numpy"
+
+
 
 _ROWS = (
     ("settling_time_2m_s", "settling to ±2 m (s)"),
@@ -88,20 +102,19 @@ def _text(result: Any) -> str:
 def fly(
     path: PathOption = "10*sin(0.05*x)",
     aircraft: Annotated[
-        str, typer.Option("--aircraft", help="J3Cub, c172p, c172x, or the path of your own JSBSim aircraft folder.")
+        str,
+        typer.Option(
+            "--aircraft", metavar=f"[{'|'.join(BUNDLED)}|FOLDER]", help="A bundled airframe, or the path of your own JSBSim aircraft folder."
+        ),
     ] = "J3Cub",
     airspeed: Annotated[float | None, typer.Option("--airspeed", help="Airspeed (m/s); default the airframe's cruise speed.")] = None,
-    wind: WindOption = "5,30",
-    start: StartOption = "-100,-20,90",
+    wind: WindOption = WIND,
+    start: StartOption = START,
     altitude: Annotated[float, typer.Option("--altitude", help="Altitude held (m above the terrain at 0 m).")] = 300.0,
     duration: Annotated[float, typer.Option("--duration", help="Flight time (s).")] = 60.0,
     law: Annotated[
-        str, typer.Option("--law", help="Guidance law (see `acvf laws`), or `all` for every law with the paper's gains.")
-    ] = "proposed",
-    k: KOption = None,
-    eta: EtaOption = None,
-    eps: EpsOption = None,
-    alpha: AlphaOption = None,
+        FlyLaw, typer.Option("--law", case_sensitive=False, help="Guidance law (see `acvf laws`), or all: every law with the paper's gains.")
+    ] = FlyLaw.proposed,  # type: ignore[attr-defined]
     param: ParamOption = None,
     gains: Annotated[Path | None, typer.Option("--gains", help='Law gains from a JSON file {"gains": {...}} (e.g. tuned ones).')] = None,
     bank_limit: Annotated[float, typer.Option("--bank-limit", help="Bank limit φ_max (deg).")] = 30.0,
@@ -113,8 +126,8 @@ def fly(
     ] = None,
     rate: Annotated[float, typer.Option("--rate", help="Guidance and inner-loop rate (Hz); JSBSim runs at 100 Hz.")] = 50.0,
     backend: Annotated[
-        str, typer.Option("--backend", help="How the generated guidance runs: compiled (C via ctypes), math or numpy.")
-    ] = "compiled",
+        Backend, typer.Option("--backend", case_sensitive=False, help="How the generated guidance runs: C via ctypes, or Python (math or NumPy).")
+    ] = Backend.compiled,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (track, error, bank) here (PNG or SVG).")] = None,
     max_steps: Annotated[
         int | None,
@@ -123,20 +136,18 @@ def fly(
     as_json: JsonOption = False,
 ) -> None:
     """Fly a law on a path on a JSBSim 6-DoF airframe (trimmed in wind, own inner loop) beside the kinematic model."""
-    from acvf_design.commands.simulate import check_plot_file
-    from acvf_design.laws import get_law, law_names
-    from acvf_design.sixdof.aircraft import BUNDLED, resolve_aircraft
+    from acvf_design.laws import get_law
+    from acvf_design.sixdof.aircraft import resolve_aircraft
     from acvf_design.sixdof.fly import FlightSetup
     from acvf_design.sixdof.fly import fly as run
 
     began = time.perf_counter()
+    law, backend = value_of(law), value_of(backend)
     plot = check_plot_file(plot)  # before any work: a figure that cannot be written is refused first
     resolve_aircraft(aircraft)  # a user's aircraft folder is read and refused here, before anything is derived
     if airspeed is None:
         airspeed = BUNDLED[aircraft].default_airspeed if aircraft in BUNDLED else 25.0
     speed, direction = parse_wind(wind)
-    if backend not in ("compiled", "math", "numpy"):
-        raise ParameterError(f"--backend must be compiled, math or numpy, got {backend!r}")
     setup = FlightSetup(
         aircraft=aircraft,
         airspeed=airspeed,
@@ -158,7 +169,6 @@ def fly(
         except ValueError:
             raise ParameterError(f"--scale must be auto, none or a number, got {scale!r}") from None
     laws = law_names() if law == "all" else [law]
-    named = {"k": k, "eta": eta, "eps": eps, "alpha": alpha}
     results = []
     for name in laws:
         law_obj = get_law(name)
@@ -167,7 +177,7 @@ def fly(
         if law == "all":
             params = {key: value for key, value in params.items() if key in names}
         else:
-            params.update(gather_params(names, named, param))
+            params.update(gather_params(names, param))
         results.append(run(path, law_obj, parse_start(start), setup, params, scale=scale_value))
     if plot is not None:
         import matplotlib

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from acvf_design.commands.common import JsonOption, emit
-
-ORDER = 90
+from acvf_design.commands.options import JsonOption, emit
 
 
 def laws(as_json: JsonOption = False) -> None:

@@ -7,17 +7,16 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from acvf_design.commands.common import (
+from acvf_design.commands.options import (
+    PROPOSED,
+    START,
+    WIND,
     AirspeedOption,
-    AlphaOption,
     AmaxOption,
     BankLimitOption,
     DirectionOption,
     DurationOption,
-    EpsOption,
-    EtaOption,
     JsonOption,
-    KOption,
     LawOption,
     ParamOption,
     PathOption,
@@ -25,17 +24,19 @@ from acvf_design.commands.common import (
     StartOption,
     StepOption,
     WindOption,
+    check_plot_file,
     emit,
+    format_numbers,
     gather_params,
     parse_start,
     parse_wind,
+    value_of,
 )
 
 if TYPE_CHECKING:
     from acvf_design.analysis.ocp import LawRun, OcpResult
     from acvf_design.sim.simulate import SimResult
 
-ORDER = 40
 
 SettleByOption = Annotated[
     float | None,
@@ -55,14 +56,10 @@ AllStartsOption = Annotated[bool, typer.Option("--all-starts", help="Solve every
 def ocp(
     path: PathOption = "10*sin(0.05*x)",
     direction: DirectionOption = None,
-    start: StartOption = "-100,-20,90",
+    start: StartOption = START,
     airspeed: AirspeedOption = 10.0,
-    wind: WindOption = "5,30",
-    law: LawOption = "proposed",
-    k: KOption = None,
-    eta: EtaOption = None,
-    eps: EpsOption = None,
-    alpha: AlphaOption = None,
+    wind: WindOption = WIND,
+    law: LawOption = PROPOSED,
     param: ParamOption = None,
     duration: DurationOption = None,
     dt: StepOption = 1e-3,
@@ -83,7 +80,7 @@ def ocp(
 
     Warm-started from every law's closed-loop run, each law flown after a held course (straight flight
     for a quarter of --settle-by) and perturbed copies; the result is the best
-    local optimum found, not a certified minimum. The --law (with --k, --eta, ...) is reported beside
+    local optimum found, not a certified minimum. The --law (with its --param values) is reported beside
     it; an infeasible request is an error with IPOPT's status, never a number.
     """
     import sys
@@ -92,19 +89,19 @@ def ocp(
 
     from acvf_design.analysis.ocp import DEFAULT_STOPPING, OcpProblem, check_request, law_runs, solve_ocp
     from acvf_design.analysis.ocp.problem import check_intervals
-    from acvf_design.commands.simulate import check_plot_file
     from acvf_design.errors import ParameterError
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
+    law, direction = value_of(law), value_of(direction)
     # What the request costs and where it writes, refused before anything is parsed, flown or built.
     check_intervals(intervals, option="--intervals")
     if jobs < 0:
         raise ParameterError(f"--jobs must be a whole number >= 0 (0: one per core), got {jobs}")
     plot = check_plot_file(plot)  # a folder, an unknown format or a folder that cannot be written
     law_obj = get_law(law)
-    params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
+    params = gather_params(tuple(p.name for p in law_obj.params), param)
     speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, speed, wind_direction, a_max, bank_limit_deg=bank_limit, roll_tau=roll_tau)
     start_state = parse_start(start)
@@ -137,8 +134,7 @@ def _law_names(law: str, laws: str | None) -> list[str]:
     from acvf_design.laws import get_law, law_names
 
     names = [n.strip() for n in laws.split(",") if n.strip()] if laws is not None else law_names()
-    for name in names:
-        get_law(name)  # an unknown name is a one-line error, not a skipped start
+    names = [get_law(name).name for name in names]  # any case (L1 is l1); an unknown name is a one-line error, not a skipped start
     return names if law in names else [law, *names]
 
 
@@ -171,7 +167,7 @@ def _write_plot(plot: Path, result: OcpResult, sim: SimResult, law: str) -> None
         raise ParameterError(f"cannot write --plot {plot}: {exc.strerror or exc}") from None
 
 
-def _text(result: OcpResult, start: str, wind: str) -> str:
+def _text(result: OcpResult, start: tuple[float, ...], wind: tuple[float, ...]) -> str:
     """The human-readable report: the best-found effort, IPOPT, times, the 2N check, every law beside it, warnings."""
     from acvf_design.analysis.ocp import BOUND_KIND
 
@@ -179,7 +175,7 @@ def _text(result: OcpResult, start: str, wind: str) -> str:
     settle_by = problem.settle_by
     lines = [
         f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on path '{problem.spec.text}'"
-        f" (start {start}, wind {wind}, {problem.horizon:g} s, N = {problem.intervals})",
+        f" (start {format_numbers(start)}, wind {format_numbers(wind)}, {problem.horizon:g} s, N = {problem.intervals})",
         f"  best found:    {result.effort_best_found:.2f} m²/s³  ({BOUND_KIND})",
         f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
         f"  time:          build {result.build_time_s:.3f} s, solve {result.solve_time_s:.2f} s over {len(result.starts)} starts",

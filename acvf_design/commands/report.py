@@ -8,9 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from acvf_design.commands.common import JsonOption, emit
-
-ORDER = 5
+from acvf_design.commands.options import START, WIND, Direction, JsonOption, emit, format_numbers, value_of
 
 
 def report(
@@ -26,17 +24,26 @@ def report(
         ),
     ] = None,
     start: Annotated[
-        str | None, typer.Option("--start", help="With --path: start X,Y,CHI_DEG (default -100,-20,90); write --start=-100,-20,90.")
+        tuple[float, float, float] | None,
+        typer.Option(
+            "--start", metavar="X Y CHI_DEG", help=f"With --path: start position (m) and course (deg), or X,Y,CHI_DEG (default {format_numbers(START)})."
+        ),
     ] = None,
     airspeed: Annotated[float | None, typer.Option("--airspeed", help="With --path: airspeed v_a in m/s (default 10).")] = None,
     wind: Annotated[
-        str | None, typer.Option("--wind", help="With --path: wind SPEED,DIR_DEG, the direction the air moves toward (default 5,30).")
+        tuple[float, float] | None,
+        typer.Option(
+            "--wind",
+            metavar="SPEED DIR_DEG",
+            help=f"With --path: wind m/s and the direction the air moves toward (deg), or SPEED,DIR_DEG (default {format_numbers(WIND)}).",
+        ),
     ] = None,
     duration: Annotated[
         float | None, typer.Option("--duration", help="With --path: simulated time in s (default 30; 6 with --quick).")
     ] = None,
     direction: Annotated[
-        str | None, typer.Option("--direction", help="With --path of an implicit or parametric curve: ccw (default) or cw.")
+        Direction | None,
+        typer.Option("--direction", case_sensitive=False, help="With --path of an implicit or parametric curve: its rotation sense (default ccw)."),
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Short horizons and small samples (for tests and a first look).")] = False,
     jobs: Annotated[
@@ -57,6 +64,7 @@ def report(
     from acvf_design.report.config import ReportOptions
 
     user = None
+    direction = value_of(direction)
     if path is None:
         given = [
             name
@@ -99,20 +107,26 @@ def report(
 
 
 def _user_case(
-    path: str, start: str | None, airspeed: float | None, wind: str | None, duration: float | None, quick: bool, direction: str | None
+    path: str,
+    start: tuple[float, float, float] | None,
+    airspeed: float | None,
+    wind: tuple[float, float] | None,
+    duration: float | None,
+    quick: bool,
+    direction: str | None,
 ) -> Any:
     """The checked :class:`~acvf_design.report.config.UserCase`: path parsed, start on its domain, wind below airspeed, positive horizon."""
     import numpy as np
 
-    from acvf_design.commands.common import parse_start, parse_wind
+    from acvf_design.commands.options import parse_start, parse_wind
     from acvf_design.errors import PathDomainError
     from acvf_design.paths import parse_path
     from acvf_design.report.config import DEFAULT, QUICK, UserCase, check_duration
     from acvf_design.sim.model import Model
 
     spec = parse_path(path, direction=direction)
-    x0, y0, chi0 = parse_start(start if start is not None else "-100,-20,90")
-    speed, wind_direction = parse_wind(wind if wind is not None else "5,30")
+    x0, y0, chi0 = parse_start(start if start is not None else START)
+    speed, wind_direction = parse_wind(wind if wind is not None else WIND)
     model = Model.from_degrees(airspeed if airspeed is not None else 10.0, speed, wind_direction)
     horizon = check_duration(duration) if duration is not None else (QUICK if quick else DEFAULT).user_duration_s
     try:

@@ -7,9 +7,7 @@ from typing import Annotated
 
 import typer
 
-from acvf_design.commands.common import JsonOption, emit
-
-ORDER = 50
+from acvf_design.commands.options import JsonOption, emit
 
 
 def sweep(

@@ -9,7 +9,10 @@ from typing import Annotated
 
 import typer
 
-from acvf_design.commands.common import (
+from acvf_design.commands.options import (
+    PROPOSED,
+    START,
+    WIND,
     AirspeedOption,
     AmaxOption,
     BankLimitOption,
@@ -19,28 +22,39 @@ from acvf_design.commands.common import (
     LawOption,
     PathOption,
     RollTauOption,
+    check_plot_file,
     emit,
+    format_numbers,
     parse_numbers,
     parse_start,
     parse_wind,
+    value_of,
+    write_plot,
 )
 
-ORDER = 45
-
+# typer has no list of tuples: each --start or --wind arrives as one comma-separated word (options.number_words)
 StartsOption = Annotated[
     list[str] | None,
-    typer.Option("--start", help="Start X,Y,CHI_DEG (repeatable: every start is flown in every wind); default -100,-20,90."),
+    typer.Option(
+        "--start",
+        metavar="X Y CHI_DEG",
+        help=f"Start position (m) and course (deg); or X,Y,CHI_DEG. Repeatable: every start is flown in every wind; default {format_numbers(START)}.",
+    ),
 ]
 WindsOption = Annotated[
     list[str] | None,
-    typer.Option("--wind", help="Steady wind SPEED,DIR_DEG, toward DIR (repeatable: the scenario set is starts x winds); default 5,30."),
+    typer.Option(
+        "--wind",
+        metavar="SPEED DIR_DEG",
+        help=f"Steady wind (m/s, deg toward); or SPEED,DIR_DEG. Repeatable: the scenario set is starts x winds; default {format_numbers(WIND)}.",
+    ),
 ]
 
 
 def tune(
     path: PathOption = "10*sin(0.05*x)",
     direction: DirectionOption = None,
-    law: LawOption = "proposed",
+    law: LawOption = PROPOSED,
     start: StartsOption = None,
     wind: WindsOption = None,
     airspeed: AirspeedOption = 10.0,
@@ -96,7 +110,6 @@ def tune(
     """
     from acvf_design.analysis.tune import scenario_set
     from acvf_design.analysis.tune import tune as run
-    from acvf_design.commands.simulate import check_plot_file
     from acvf_design.errors import InfeasibleError, ParameterError
     from acvf_design.laws import get_law
     from acvf_design.paths import parse_path
@@ -107,10 +120,10 @@ def tune(
         from acvf_design.analysis.tune.distributed import check_connect_timeout
 
         connect_timeout = check_connect_timeout(connect_timeout)
-    law_obj = get_law(law)
-    starts = [parse_start(s) for s in (start or ["-100,-20,90"])]
+    law_obj = get_law(value_of(law))
+    starts = [parse_start(s) for s in (start or [START])]
     winds = []
-    for text in wind or ["5,30"]:
+    for text in wind or [WIND]:
         speed, direction_deg = parse_wind(text)
         winds.append((speed, math.radians(direction_deg)))
     if bank_limit is not None and not (0 < bank_limit < 90):
@@ -123,7 +136,7 @@ def tune(
         low, high = parse_numbers(rest.replace(":", ","), 2, f"--bounds {name.strip()}=LOW:HIGH")
         span[name.strip()] = (low, high)
     only = [g.strip() for g in gains.split(",") if g.strip()] if gains else None
-    spec = parse_path(path, direction=direction)
+    spec = parse_path(path, direction=value_of(direction))
     model = Model(airspeed, winds[0][0], winds[0][1], a_max, math.radians(bank_limit) if bank_limit is not None else None, roll_tau)
     result = run(
         spec,
@@ -150,8 +163,6 @@ def tune(
         import matplotlib
 
         matplotlib.use("Agg")  # the command line only writes the figure to a file
-        from acvf_design.commands.simulate import write_plot
-
         write_plot(result.plot(), plot)
     emit(result.to_dict(), as_json, _text(result))
     reason = result.infeasible_reason()

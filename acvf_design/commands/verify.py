@@ -3,29 +3,38 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from acvf_design.commands.common import (
+from acvf_design.commands.options import (
+    PROPOSED,
+    WIND,
     AirspeedOption,
-    AlphaOption,
     AmaxOption,
     BankLimitOption,
+    Choice,
     DirectionOption,
-    EpsOption,
-    EtaOption,
     JsonOption,
-    KOption,
+    LawName,
     ParamOption,
     RollTauOption,
     WindOption,
     emit,
+    finite,
     gather_params,
     parse_wind,
+    value_of,
 )
 
-ORDER = 45
+
+class Design(Choice):
+    """How the box is sampled: a scrambled, seeded Sobol sequence or a grid."""
+
+    sobol = "sobol"
+    grid = "grid"
+
+
 
 
 def verify(
@@ -39,34 +48,36 @@ def verify(
     ] = "10*sin(0.05*x)",
     direction: DirectionOption = None,
     law: Annotated[
-        str,
+        LawName,
         typer.Option(
             "--law",
+            case_sensitive=False,
             help="proposed (sat, eq. 19) or proposed-sign (eq. 16): the laws whose Lyapunov analysis is the paper's; others are refused.",
         ),
-    ] = "proposed",
-    k: KOption = None,
-    eta: EtaOption = None,
-    eps: EpsOption = None,
-    alpha: AlphaOption = None,
+    ] = PROPOSED,
     mu: Annotated[float, typer.Option("--mu", help="Weight μ > 0 of the course error in V = e²/2 + μχ̃²/2 (eq. 21).")] = 1.0,
     param: ParamOption = None,
     airspeed: AirspeedOption = 10.0,
-    wind: WindOption = "5,30",
+    wind: WindOption = WIND,
     samples: Annotated[int, typer.Option("--samples", help="Number of samples of the box (Sobol), or about that many (grid).")] = 65536,
     max_samples: Annotated[
         int, typer.Option("--max-samples", help="Refuse more samples than this (about a minute of sampling per 1e8); raise it to run more.")
     ] = 2**28,
-    design: Annotated[str, typer.Option("--design", help="Sampling design: sobol (scrambled, seeded) or grid.")] = "sobol",
+    design: Annotated[Design, typer.Option("--design", case_sensitive=False, help="Sampling design: Sobol (scrambled, seeded) or a grid.")] = Design.sobol,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the Sobol scrambling (the Monte Carlo starts use seed + 1).")] = 0,
     box: Annotated[
-        str | None,
+        tuple[float, float, float, float] | None,
         typer.Option(
             "--box",
-            help="Sampled box XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG]: x along the path (m), error e = f(x) - y (m), "
-            "course (deg; default every course); default -150,150,-40,40. On a curve XMIN,XMAX,YMIN,YMAX[,...] in x and y, "
-            "default the curve's bounding box grown by max(20 m, 25 %). Write --box=-150,150,-40,40 for negative numbers.",
+            metavar="XMIN XMAX EMIN EMAX",
+            help="Sampled box: x along the path (m) and error e = f(x) - y (m); default -150 150 -40 40. On a curve XMIN XMAX "
+            "YMIN YMAX in x and y, default the curve's bounding box grown by max(20 m, 25 %). Or the comma form "
+            "XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG], the last two for --box-course.",
         ),
+    ] = None,
+    box_course: Annotated[
+        tuple[float, float] | None,
+        typer.Option("--box-course", metavar="CHIMIN_DEG CHIMAX_DEG", help="The box's course range (deg); default every course."),
     ] = None,
     worst: Annotated[int, typer.Option("--worst", help="Number of worst samples kept (up to 16 of them refined with IPOPT).")] = 5,
     refine: Annotated[bool, typer.Option("--refine/--no-refine", help="Refine the worst samples with CasADi + IPOPT.")] = True,
@@ -113,8 +124,8 @@ def verify(
     """
     import json
 
-    from acvf_design.analysis.verify import Box, CurveBox, verify_curve
     from acvf_design.analysis.verify import verify as run
+    from acvf_design.analysis.verify import verify_curve
     from acvf_design.analysis.verify.common import require_verified_law
     from acvf_design.errors import ParameterError
     from acvf_design.fileio import atomic_write_text
@@ -123,12 +134,13 @@ def verify(
     from acvf_design.sim.model import Model
     from acvf_design.workload import check_output_file
 
+    law, direction, design = value_of(law), value_of(direction), value_of(design)
     if out is not None and out.is_dir():
         raise ParameterError(f"--out {out} is a folder: give the name of the JSON file to write")
     check_output_file(out, "--out")  # before any sampling: /proc/x.json or a file's "subfolder" is refused now
     law_obj = get_law(law)
     require_verified_law(law_obj)
-    params = gather_params(tuple(p.name for p in law_obj.params), {"k": k, "eta": eta, "eps": eps, "alpha": alpha}, param)
+    params = gather_params(tuple(p.name for p in law_obj.params), param)
     if not mu > 0:
         raise ParameterError(f"mu must be positive, got {mu:g}")
     params["mu"] = mu
@@ -137,13 +149,14 @@ def verify(
     wind_speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, wind_speed, wind_direction, bank_limit_deg=bank_limit, roll_tau=roll_tau, a_max=a_max)
     spec = parse_path(path, direction=direction)  # the one parse of the text: the checks take the spec
+    sampled = _sampled_box(spec, box, box_course)
     if spec.is_curve:
         curve_result = verify_curve(
             spec,
             law_obj,
             params,
             model,
-            CurveBox.from_text(box) if box is not None else None,
+            sampled,
             samples=samples,
             seed=seed,
             progress=not as_json,
@@ -165,7 +178,7 @@ def verify(
         law_obj,
         params,
         model,
-        Box.from_text(box if box is not None else "-150,150,-40,40"),
+        sampled,
         samples=samples,
         design=design,
         seed=seed,
@@ -184,6 +197,29 @@ def verify(
         atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
     emit(payload, as_json, result.summary())
     _exit_on_counterexample(payload, fail_on_counterexample)
+
+
+def _sampled_box(spec: Any, box: tuple[float, ...] | None, course: tuple[float, ...] | None) -> Any:
+    """The box ``--box`` and ``--box-course`` give: a :class:`Box` on y = f(x), a :class:`CurveBox` on a curve.
+
+    Without either, :class:`Box`'s default on y = f(x) and ``None`` (the traced curve's box) on a curve.
+    """
+    import dataclasses
+    import math
+
+    from acvf_design.analysis.verify import Box, CurveBox
+
+    sides = {}
+    if course is not None:
+        sides["chi"] = tuple(math.radians(v) for v in finite(course, "--box-course", course))
+    if box is not None:
+        a0, a1, b0, b1 = finite(box, "--box", box)
+        sides.update({"x": (a0, a1), ("y" if spec.is_curve else "e"): (b0, b1)})
+    if not spec.is_curve:
+        return Box(**sides)
+    if box is None:
+        return dataclasses.replace(CurveBox.around(spec), **sides) if sides else None
+    return CurveBox(**sides)
 
 
 def _exit_on_counterexample(payload: dict, enabled: bool) -> None:

@@ -30,11 +30,32 @@ def law_names() -> list[str]:
 
 
 def get_law(name: str) -> Law:
-    """The law called ``name``; an unknown name is a :class:`ParameterError` listing the known ones."""
-    try:
-        return _LAWS[name]()
-    except KeyError:
-        raise ParameterError(f"unknown law {name!r}; known laws: {', '.join(_LAWS)}") from None
+    """The law called ``name``, in any case (``L1`` is ``l1``).
+
+    Parameters
+    ----------
+    name
+        A registered law's name (:func:`law_names`), surrounding spaces and case ignored.
+
+    Returns
+    -------
+    Law
+        A new instance of the law.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name, listing the known ones.
+
+    Examples
+    --------
+    >>> get_law("L1").name
+    'l1'
+    """
+    cls = _LAWS.get(name) or {key.casefold(): law for key, law in _LAWS.items()}.get(str(name).strip().casefold())
+    if cls is None:
+        raise ParameterError(f"unknown law {name!r}; known laws: {', '.join(_LAWS)}")
+    return cls()
 
 
 __all__ = ["REQUIRED_OUTPUTS", "Law", "SlidingModeLaw", "get_law", "law_names", "register"]
