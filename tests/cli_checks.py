@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 from acvf_design.commands.cli import main
 
 
@@ -19,3 +21,10 @@ def one_line_error(rc: int, err: str) -> str:
     assert len(lines) == 1 and lines[0].startswith("acvf: error: "), err
     assert "Traceback" not in err and "internal error" not in err, err
     return lines[0]
+
+
+def json_error(out: str, line: str) -> str:
+    """The ``kind`` of the error object a refusal with ``--json`` prints on stdout: its only output there, naming ``line``'s message."""
+    error = json.loads(out)
+    assert set(error) == {"error", "kind"} and error["error"] == line.removeprefix("acvf: error: "), (out, line)
+    return error["kind"]

@@ -181,7 +181,8 @@ def test_hostile_text_is_refused_cleanly(name: str, runs: dict[str, dict], tmp_p
     assert run.returncode == 2, (run.returncode, run.stderr)
     lines = run.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("acvf: error: "), run.stderr
-    assert "Traceback" not in run.stderr and run.stdout == ""
+    assert "Traceback" not in run.stderr
+    assert (json.loads(run.stdout)["error"] == lines[0].removeprefix("acvf: error: ")) if "--json" in case["args"] else run.stdout == ""
     # No side effect: the folder it ran in holds only what the test put there, --out is as it was.
     if case["existing"]:
         assert [p.name for p in case["out"].iterdir()] == ["keep.txt"]

@@ -182,7 +182,8 @@ def _check_one_line(args, match, code, out, err):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("acvf: error: "), (args, err)
     assert match in lines[0], (args, lines[0])
-    assert "Traceback" not in err and out == ""
+    assert "Traceback" not in err
+    assert json.loads(out)["error"] == lines[0].removeprefix("acvf: error: ")  # with --json the error is an object on stdout too
 
 
 def test_bad_input_is_one_line_and_a_nonzero_exit():

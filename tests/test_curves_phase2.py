@@ -214,7 +214,7 @@ def test_cli_verify_on_a_curve_json_contract(capsys):
     assert box["x"] == [-100.0, 100.0] and box["y"] == [-60.0, 60.0] and box["chi_deg"] == pytest.approx([0.0, 90.0])
     assert main(["verify", "--path", CIRCLE, "--box", "1,2,3"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("acvf: error:") and "XMIN,XMAX,YMIN,YMAX" in err and "\n" not in err
+    assert err.startswith("acvf: error:") and "--box needs 4 numbers" in err and "YMIN YMAX" in err and "\n" not in err
 
 
 # --------------------------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from cli_checks import json_error
 
 from acvf_design import fileio
 from acvf_design.errors import ConfigError
@@ -176,7 +177,7 @@ def test_no_usable_cache_at_all_is_a_one_line_error(fresh, monkeypatch, capsys):
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()
     assert rc == 2 and len(lines) == 1 and lines[0].startswith("acvf: error:"), captured.err
-    assert "ACVF_CACHE_DIR" in lines[0] and str(blocker / "cache") in lines[0] and captured.out == ""
+    assert "ACVF_CACHE_DIR" in lines[0] and str(blocker / "cache") in lines[0] and json_error(captured.out, lines[0]) == "ConfigError"
 
 
 # --- generated Python: never imported through __pycache__ -------------------------------------------------

@@ -17,6 +17,7 @@ import warnings
 
 import numpy as np
 import pytest
+from cli_checks import json_error
 from cli_checks import one_line_error as _one_line_error
 
 from acvf_design.commands.cli import main
@@ -55,7 +56,7 @@ def test_a_settle_by_at_or_below_the_settling_margin_is_one_line_naming_the_smal
     out = capsys.readouterr()
     line = _one_line_error(2, out.err)
     assert "settling margin of 0.01 s" in line and "smallest settle-by allowed is just above 0.01 s" in line
-    assert out.out == ""
+    assert json_error(out.out, line) == "ParameterError"
 
 
 def test_the_tune_problem_refuses_a_settle_by_at_its_margin():
@@ -123,7 +124,7 @@ def test_unwritable_outputs_are_refused_before_any_work(tmp_path, capsys, monkey
             out = capsys.readouterr()
             line = _one_line_error(2, out.err)
             assert target in line and ("not writable" in line or "is not a folder" in line), line
-            assert out.out == ""
+            assert json_error(out.out, line) == "ParameterError"
 
 
 def test_a_full_disk_during_a_write_is_one_line_naming_the_file(tmp_path, capsys, monkeypatch):
@@ -181,8 +182,8 @@ def test_an_os_error_line_names_what_failed():
 def test_absurd_numbers_are_exactly_one_line_on_stderr(capsys, argv, needle):
     assert _run_showing_warnings([*argv, "--json"]) == 2
     out = capsys.readouterr()
-    assert needle in _one_line_error(2, out.err)
-    assert out.out == ""
+    line = _one_line_error(2, out.err)
+    assert needle in line and json_error(out.out, line) == "ParameterError"
 
 
 def test_a_start_beyond_the_box_limit_is_refused_where_it_enters_a_simulation():

@@ -10,6 +10,7 @@ from collections import OrderedDict
 
 import numpy as np
 import pytest
+from cli_checks import json_error
 
 from acvf_design.analysis.ocp import (
     REPLAY_BAND_TOLERANCE,
@@ -358,9 +359,9 @@ def test_cli_ocp_bad_input_is_one_line(capsys, extra, needle):
     base = ["ocp", "--laws", "proposed", "--intervals", "150", "--perturbations", "0", "--no-refine", "--dt", "0.002"]
     assert main([*base, *extra, "--json"]) == 2
     captured = capsys.readouterr()
-    assert captured.out == ""
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("acvf: error:") and needle in lines[0]
+    assert json_error(captured.out, lines[0])
 
 
 def test_parametric_path_adds_a_closest_point_parameter_per_node():

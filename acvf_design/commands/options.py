@@ -140,6 +140,8 @@ NUMBER_OPTIONS: dict[str, tuple[str, ...]] = {
 }
 #: ``--box``'s comma form has always taken the course range as its 5th and 6th numbers: they go to ``--box-course``.
 _CONTINUED = {"--box": "--box-course"}
+#: What an error message adds about an option's numbers.
+_NOTES = {"--box": "; on a curve YMIN YMAX in place of EMIN EMAX"}
 
 
 def number_words(args: list[str], takes: dict[str, int]) -> list[str]:
@@ -194,7 +196,10 @@ def number_words(args: list[str], takes: dict[str, int]) -> list[str]:
             out += [word, *args[i : i + more]]
             i += more
             continue
-        count, usage = len(names), f"{name} needs {len(names)} numbers {' '.join(names)} (or {','.join(names)})"
+        count = len(names)
+        more_names = "".join(f",{n}" for n in NUMBER_OPTIONS.get(_CONTINUED.get(name, ""), ()))
+        comma_form = ",".join(names) + (f"[{more_names}]" if more_names else "")
+        usage = f"{name} needs {count} numbers {' '.join(names)} (or {comma_form})"
         if "," in first:
             i += 0 if eq else 1
             parts = [part.strip() for part in first.split(",")]
@@ -205,14 +210,14 @@ def number_words(args: list[str], takes: dict[str, int]) -> list[str]:
             elif name in _CONTINUED and len(parts) == count + len(NUMBER_OPTIONS[_CONTINUED[name]]):
                 out += [name, *parts[:count], _CONTINUED[name], *parts[count:]]
             else:
-                raise ParameterError(f"{usage}, got {first!r}")
+                raise ParameterError(f"{usage}, got {first!r}{_NOTES.get(name, '')}")
             continue
         more = count - 1 if eq else count
         words = ([inline] if eq else []) + args[i : i + more]
         i += more
         if nargs == 1:
             if len(words) < count or any(w.startswith("--") for w in words):
-                raise ParameterError(f"{usage}, got {' '.join(words)!r}")
+                raise ParameterError(f"{usage}, got {' '.join(words)!r}{_NOTES.get(name, '')}")
             out += [name, ",".join(words)]
         else:
             out += [word, *args[i - more : i]]
