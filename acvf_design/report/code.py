@@ -65,7 +65,7 @@ def build(ctx: Context, sec: Section) -> None:
     sec.p(
         f"The proposed law derived with SymPy on {derivation.spec.describe()}. Every term's LaTeX source is shown (the page "
         "needs no network); where matplotlib's mathtext can draw it, the rendering is shown above the source. The generated "
-        "files (as `acvf derive PATH --out DIR` writes them):"
+        "files (as `acvf derive --path PATH --out DIR` writes them):"
     )
     labels = {
         "code/derivation.md": "every term in LaTeX, with the program steps",
