@@ -67,5 +67,21 @@ def compare(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``compare`` to ``app``."""
+    """Add ``acvf compare`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['compare']
+    """
     app.command()(compare)
+
+
+__all__ = ["register"]

@@ -259,5 +259,21 @@ def _carry_over(old: Path, new: Path, written: set[str]) -> None:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``derive`` to ``app``."""
+    """Add ``acvf derive`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['derive']
+    """
     app.command()(derive)
+
+
+__all__ = ["Frame", "Precision", "is_derive_output", "register", "write_folder"]

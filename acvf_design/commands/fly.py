@@ -59,7 +59,34 @@ _ROWS = (
 
 
 def read_gains(path: Path, law: str) -> dict[str, float]:
-    """Law gains from a JSON file ``{"gains": {NAME: VALUE}}`` (as ``acvf tune --json`` writes), or per law ``{"gains": {LAW: {...}}}``."""
+    """Law gains from a JSON file ``{"gains": {NAME: VALUE}}`` (as ``acvf tune --json`` writes), or per law ``{"gains": {LAW: {...}}}``.
+
+    Parameters
+    ----------
+    path
+        The JSON file (``--gains``).
+    law
+        The law flown: its entry of a per-law file; a flat file written for another law (its ``"law"``) gives none.
+
+    Returns
+    -------
+    dict
+        ``{name: value}``, empty when the file holds nothing for ``law``.
+
+    Raises
+    ------
+    ParameterError
+        For a file that cannot be read as such an object, or a gain that is not a number.
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     file = Path(folder) / "tuned.json"
+    ...     _ = file.write_text(json.dumps({"law": "proposed", "gains": {"k": 0.05, "eta": 0.5}}))
+    ...     read_gains(file, "proposed"), read_gains(file, "l1")
+    ({'k': 0.05, 'eta': 0.5}, {})
+    """
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
@@ -197,5 +224,21 @@ def fly(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``fly`` to ``app``."""
+    """Add ``acvf fly`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['fly']
+    """
     app.command()(fly)
+
+
+__all__ = ["Backend", "FlyLaw", "read_gains", "register"]

@@ -35,5 +35,21 @@ def laws(as_json: JsonOption = False) -> None:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``laws`` to ``app``."""
+    """Add ``acvf laws`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['laws']
+    """
     app.command()(laws)
+
+
+__all__ = ["register"]

@@ -199,5 +199,21 @@ def _text(result: OcpResult, start: tuple[float, ...], wind: tuple[float, ...]) 
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``ocp`` to ``app``."""
+    """Add ``acvf ocp`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['ocp']
+    """
     app.command()(ocp)
+
+
+__all__ = ["register"]

@@ -24,7 +24,13 @@ from acvf_design.laws import law_names
 
 
 class Choice(str, Enum):
-    """A value from a fixed set: a ``str`` equal to its value, printed as its value."""
+    """A value from a fixed set: a ``str`` equal to its value, printed as its value.
+
+    Examples
+    --------
+    >>> Direction("cw") == "cw", f"{Direction.cw}", str(Direction.cw)
+    (True, 'cw', 'cw')
+    """
 
     __str__ = str.__str__
     __format__ = str.__format__

@@ -137,5 +137,21 @@ def _user_case(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``report`` to ``app``."""
+    """Add ``acvf report`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['report']
+    """
     app.command()(report)
+
+
+__all__ = ["register"]

@@ -94,5 +94,21 @@ def simulate(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``simulate`` to ``app``."""
+    """Add ``acvf simulate`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['simulate']
+    """
     app.command()(simulate)
+
+
+__all__ = ["register"]

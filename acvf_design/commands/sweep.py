@@ -133,5 +133,21 @@ def sweep(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``sweep`` to ``app``."""
+    """Add ``acvf sweep`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['sweep']
+    """
     app.command()(sweep)
+
+
+__all__ = ["register"]

@@ -104,9 +104,9 @@ def tune(
     must be above it.
 
     Differential evolution hands over a whole generation (population x scenarios) at once, flown as one batch
-    on the compiled kernel on every core, some 0.1-1 s per generation for the defaults. With --scheduler the
-    generation is split into chunks evaluated on Dask workers and gathered in order: worth it only when a
-    generation takes many seconds here (large --popsize, many --start x --wind, long horizons).
+    on the compiled kernel on every core. With --scheduler the generation is split into chunks evaluated on
+    Dask workers and gathered in order: worth it only when a generation takes many seconds here (large
+    --popsize, many --start x --wind, long horizons).
     """
     from acvf_design.analysis.tune import scenario_set
     from acvf_design.analysis.tune import tune as run
@@ -202,5 +202,21 @@ def _text(result: object) -> str:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``tune`` to ``app``."""
+    """Add ``acvf tune`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['tune']
+    """
     app.command()(tune)
+
+
+__all__ = ["register"]

@@ -231,5 +231,21 @@ def _exit_on_counterexample(payload: dict, enabled: bool) -> None:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``verify`` to ``app``."""
+    """Add ``acvf verify`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['verify']
+    """
     app.command()(verify)
+
+
+__all__ = ["Design", "register"]
