@@ -153,3 +153,30 @@ def test_errors_with_json_are_an_object_on_stdout_and_a_line_on_stderr(capsys):
 def test_commands_are_registered_from_one_list():
     names = [command.name for command in typer.main.get_command(app).commands.values()]
     assert names == [module.__name__.rsplit(".", 1)[1] for module in COMMANDS]
+
+
+def test_an_internal_error_with_json_is_an_object_too(capsys, monkeypatch):
+    import acvf_design.commands.laws as laws_command
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(laws_command, "emit", broken)
+    rc, out, err = run_cli(capsys, "laws", "--json")
+    assert rc == 1 and err.strip().splitlines() == ["acvf: internal error: RuntimeError: a bug (set ACVF_DEBUG=1 for a traceback)"]
+    assert json.loads(out) == {"error": "RuntimeError: a bug", "kind": "InternalError"}
+
+
+def test_a_result_printed_before_the_error_stays_the_only_object(capsys, monkeypatch):
+    import acvf_design.commands.laws as laws_command
+    from acvf_design.commands.options import emit
+    from acvf_design.errors import InfeasibleError
+
+    def emit_then_fail(payload, as_json, text):
+        emit({"feasible": False}, as_json, text)
+        raise InfeasibleError("no candidate met the constraints")
+
+    monkeypatch.setattr(laws_command, "emit", emit_then_fail)
+    rc, out, err = run_cli(capsys, "laws", "--json")
+    assert one_line_error(rc, err) == "acvf: error: no candidate met the constraints"
+    assert json.loads(out) == {"feasible": False}
