@@ -36,7 +36,6 @@ class Precision(Choice):
     float = "float"
 
 
-
 def derive(
     expr: Annotated[
         str,

@@ -42,7 +42,6 @@ class Backend(Choice):
     numpy = "numpy"
 
 
-
 _ROWS = (
     ("settling_time_2m_s", "settling to ±2 m (s)"),
     ("settling_time_5m_s", "settling to ±5 m (s)"),
@@ -131,7 +130,9 @@ def fly(
     aircraft: Annotated[
         str,
         typer.Option(
-            "--aircraft", metavar=f"[{'|'.join(BUNDLED)}|FOLDER]", help="A bundled airframe, or the path of your own JSBSim aircraft folder."
+            "--aircraft",
+            metavar=f"[{'|'.join(BUNDLED)}|FOLDER]",
+            help="A bundled airframe, or the path of your own JSBSim aircraft folder.",
         ),
     ] = "J3Cub",
     airspeed: Annotated[float | None, typer.Option("--airspeed", help="Airspeed (m/s); default the airframe's cruise speed.")] = None,
@@ -140,7 +141,8 @@ def fly(
     altitude: Annotated[float, typer.Option("--altitude", help="Altitude held (m above the terrain at 0 m).")] = 300.0,
     duration: Annotated[float, typer.Option("--duration", help="Flight time (s).")] = 60.0,
     law: Annotated[
-        FlyLaw, typer.Option("--law", case_sensitive=False, help="Guidance law (see `acvf laws`), or all: every law with the paper's gains.")
+        FlyLaw,
+        typer.Option("--law", case_sensitive=False, help="Guidance law (see `acvf laws`), or all: every law with the paper's gains."),
     ] = FlyLaw.proposed,  # type: ignore[attr-defined]
     param: ParamOption = None,
     gains: Annotated[Path | None, typer.Option("--gains", help='Law gains from a JSON file {"gains": {...}} (e.g. tuned ones).')] = None,
@@ -153,7 +155,8 @@ def fly(
     ] = None,
     rate: Annotated[float, typer.Option("--rate", help="Guidance and inner-loop rate (Hz); JSBSim runs at 100 Hz.")] = 50.0,
     backend: Annotated[
-        Backend, typer.Option("--backend", case_sensitive=False, help="How the generated guidance runs: C via ctypes, or Python (math or NumPy).")
+        Backend,
+        typer.Option("--backend", case_sensitive=False, help="How the generated guidance runs: C via ctypes, or Python (math or NumPy)."),
     ] = Backend.compiled,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (track, error, bank) here (PNG or SVG).")] = None,
     max_steps: Annotated[

@@ -76,9 +76,7 @@ def value_of(choice: Enum | None) -> Any:
 START: tuple[float, float, float] = (-100.0, -20.0, 90.0)
 WIND: tuple[float, float] = (5.0, 30.0)
 
-JsonOption = Annotated[
-    bool, typer.Option("--json", help="Print one JSON object on stdout instead of text (an error too: {error, kind}).")
-]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout instead of text (an error too: {error, kind}).")]
 PathOption = Annotated[
     str,
     typer.Option(
@@ -488,7 +486,9 @@ def with_bank(scenario: Any, bank_limit: float | None = None, roll_tau: float = 
         return scenario
     model = scenario.model
     bank = None if bank_limit is None else math.radians(bank_limit)
-    return dataclasses.replace(scenario, model=type(model)(model.airspeed, model.wind_speed, model.wind_direction, model.a_max, bank, roll_tau))
+    return dataclasses.replace(
+        scenario, model=type(model)(model.airspeed, model.wind_speed, model.wind_direction, model.a_max, bank, roll_tau)
+    )
 
 
 #: Whether this process's command has printed its JSON object (then an error that follows prints no second one).

@@ -26,7 +26,9 @@ def report(
     start: Annotated[
         tuple[float, float, float] | None,
         typer.Option(
-            "--start", metavar="X Y CHI_DEG", help=f"With --path: start position (m) and course (deg), or X,Y,CHI_DEG (default {format_numbers(START)})."
+            "--start",
+            metavar="X Y CHI_DEG",
+            help=f"With --path: start position (m) and course (deg), or X,Y,CHI_DEG (default {format_numbers(START)}).",
         ),
     ] = None,
     airspeed: Annotated[float | None, typer.Option("--airspeed", help="With --path: airspeed v_a in m/s (default 10).")] = None,
@@ -43,7 +45,9 @@ def report(
     ] = None,
     direction: Annotated[
         Direction | None,
-        typer.Option("--direction", case_sensitive=False, help="With --path of an implicit or parametric curve: its rotation sense (default ccw)."),
+        typer.Option(
+            "--direction", case_sensitive=False, help="With --path of an implicit or parametric curve: its rotation sense (default ccw)."
+        ),
     ] = None,
     quick: Annotated[bool, typer.Option("--quick", help="Short horizons and small samples (for tests and a first look).")] = False,
     jobs: Annotated[

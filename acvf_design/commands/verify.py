@@ -35,8 +35,6 @@ class Design(Choice):
     grid = "grid"
 
 
-
-
 def verify(
     path: Annotated[
         str,
@@ -63,7 +61,9 @@ def verify(
     max_samples: Annotated[
         int, typer.Option("--max-samples", help="Refuse more samples than this (about a minute of sampling per 1e8); raise it to run more.")
     ] = 2**28,
-    design: Annotated[Design, typer.Option("--design", case_sensitive=False, help="Sampling design: Sobol (scrambled, seeded) or a grid.")] = Design.sobol,
+    design: Annotated[
+        Design, typer.Option("--design", case_sensitive=False, help="Sampling design: Sobol (scrambled, seeded) or a grid.")
+    ] = Design.sobol,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the Sobol scrambling (the Monte Carlo starts use seed + 1).")] = 0,
     box: Annotated[
         tuple[float, float, float, float] | None,
