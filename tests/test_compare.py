@@ -161,15 +161,15 @@ BAD_INPUT = [
 #: More of the same, run in this process through ``acvf_design.commands.cli.main`` (same code path, no start-up cost).
 MORE_BAD_INPUT = [
     (("simulate", "--path", "log(x)", "--start=-100,-20,90", "--duration", "1"), "undefined"),
-    (("simulate", "--k", "0", "--duration", "1"), "k must be positive"),
+    (("simulate", "--param", "k=0", "--duration", "1"), "k must be positive"),
     (("simulate", "--duration", "0"), "duration must be positive"),
     (("simulate", "--dt", "0", "--duration", "1"), "step must be positive"),
-    (("simulate", "--law", "nope"), "unknown law 'nope'"),
+    (("simulate", "--law", "nope"), "'nope' is not one of 'proposed'"),
     (("simulate", "--wind", "12,0", "--duration", "1"), "at or above the airspeed"),
-    (("simulate", "--eta", "-1", "--duration", "1"), "eta must be positive"),
+    (("simulate", "--param", "eta=-1", "--duration", "1"), "eta must be positive"),
     (("simulate", "--law", "npfg", "--param", "period=0", "--duration", "1"), "period must be positive"),
     (("simulate", "--duration", "-3"), "duration must be positive"),
-    (("simulate", "--law", "gvf", "--k", "0.1"), "no parameter 'k'"),
+    (("simulate", "--law", "GVF", "--param", "k=0.1"), "no parameter 'k'"),
     (("simulate", "--path", "sqrt(60 - x)", "--start=50,0,0", "--duration", "3"), "undefined"),
     (("compare", "--scenario", "table1", "--laws", "proposed,nope"), "unknown law 'nope'"),
     (("compare", "--scenario", "table1", "--duration", "0"), "duration must be positive"),
@@ -182,7 +182,8 @@ def _check_one_line(args, match, code, out, err):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("acvf: error: "), (args, err)
     assert match in lines[0], (args, lines[0])
-    assert "Traceback" not in err and out == ""
+    assert "Traceback" not in err
+    assert json.loads(out)["error"] == lines[0].removeprefix("acvf: error: ")  # with --json the error is an object on stdout too
 
 
 def test_bad_input_is_one_line_and_a_nonzero_exit():

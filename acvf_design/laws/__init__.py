@@ -41,33 +41,35 @@ def law_names() -> list[str]:
 
 
 def get_law(name: str) -> Law:
-    """The law called ``name``, with its default parameters.
+    """The law called ``name``, in any case (``L1`` is ``l1``).
 
     Parameters
     ----------
     name
-        A registered name (:func:`law_names`).
+        A registered law's name (:func:`law_names`), surrounding spaces and case ignored.
 
     Returns
     -------
     Law
-        A new instance of the law's class.
+        A new instance of the law.
 
     Raises
     ------
     ParameterError
-        For an unknown name (the message lists the known ones).
+        For an unknown name, listing the known ones.
 
     Examples
     --------
     >>> law = get_law("proposed")
     >>> law.name, [p.name for p in law.params][:3]
     ('proposed', ['k', 'eta', 'eps'])
+    >>> get_law("L1").name
+    'l1'
     """
-    try:
-        return _LAWS[name]()
-    except KeyError:
-        raise ParameterError(f"unknown law {name!r}; known laws: {', '.join(_LAWS)}") from None
+    cls = _LAWS.get(name) or {key.casefold(): law for key, law in _LAWS.items()}.get(str(name).strip().casefold())
+    if cls is None:
+        raise ParameterError(f"unknown law {name!r}; known laws: {', '.join(_LAWS)}")
+    return cls()
 
 
 __all__ = ["REQUIRED_OUTPUTS", "Law", "SlidingModeLaw", "get_law", "law_names", "register"]
