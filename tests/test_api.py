@@ -71,7 +71,7 @@ def _read_folder(folder: Path) -> dict[str, bytes]:
 
 @pytest.mark.parametrize(("path", "kwargs", "argv"), DERIVE_CASES, ids=["table1", "ned-float-prefix", "implicit-nelson", "family"])
 def test_generate_code_writes_what_acvf_derive_writes_byte_for_byte(tmp_path, capsys, path, kwargs, argv):
-    rc, _, err = run_cli(capsys, "derive", path, *argv, "--out", str(tmp_path / "cli"))
+    rc, _, err = run_cli(capsys, "derive", "--path", path, *argv, "--out", str(tmp_path / "cli"))
     assert rc == 0, err
     files = acvf.generate_code(path, **kwargs)  # the file map
     written = acvf.generate_code(path, tmp_path / "api", **kwargs)  # a folder
