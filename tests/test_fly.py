@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from acvf_design.errors import ParameterError
 from acvf_design.sixdof import frames
 from acvf_design.sixdof.aircraft import BUNDLED, open_fdm
-from acvf_design.sixdof.fly import FlightSetup, fly, scenario
-from acvf_design.sixdof.metrics import settling_time
+from acvf_design.sixdof.guided_flight import FlightSetup, fly, scenario
+from acvf_design.sixdof.outcome import settling_time
 from acvf_design.sixdof.scaling import auto_scale, scale_params
 from acvf_design.sixdof.trim import trim
 

@@ -18,10 +18,9 @@ from cli_checks import one_line_error as _one_line_error
 from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError
 from acvf_design.sixdof import aircraft as aircraft_module
-from acvf_design.sixdof.aircraft import open_fdm, output_count, resolve_aircraft, root_dir
-from acvf_design.sixdof.fly import FlightSetup
-from acvf_design.sixdof.guard import include_candidates
-from acvf_design.sweep.fly import FLY_DEFAULTS, fly_case
+from acvf_design.sixdof.aircraft import include_candidates, open_fdm, output_count, resolve_aircraft, root_dir
+from acvf_design.sixdof.guided_flight import FlightSetup
+from acvf_design.sweep.compute import FLY_DEFAULTS, fly_case
 
 CONTROLS = "Conventional Controls.xml"
 

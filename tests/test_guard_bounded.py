@@ -253,7 +253,7 @@ def test_connect_timeout_above_the_cap_is_refused_before_connecting(capsys, no_c
 
 def test_sweep_run_caps_its_workers_before_batching(tmp_path, capsys, monkeypatch, one_core):
     from acvf_design.sweep import parse_config, run
-    from acvf_design.sweep.batches import make_batches
+    from acvf_design.sweep.run import make_batches
 
     seen = []
     monkeypatch.setattr(run, "make_batches", lambda cases, workers: seen.append(workers) or make_batches(cases, workers))

@@ -421,9 +421,9 @@ turbulence = "none"
 def test_fly_stores_sixdof_metrics_of_the_flight_and_resumes(tmp_path):
     import math
 
-    from acvf_design.sixdof.fly import FlightSetup, fly
-    from acvf_design.sweep.batches import make_batches
+    from acvf_design.sixdof.guided_flight import FlightSetup, fly
     from acvf_design.sweep.compute import kernel_only
+    from acvf_design.sweep.run import make_batches
 
     cfg = parse_config(FLY)
     cases = plan(cfg)
@@ -474,7 +474,7 @@ def test_fly_runs_on_a_dask_cluster_as_locally(tmp_path):
 
 def test_a_batch_gives_each_case_what_it_gives_alone():
     from acvf_design.sweep import compute_batch, compute_case
-    from acvf_design.sweep.batches import group_key, make_batches
+    from acvf_design.sweep.run import group_key, make_batches
 
     text = small_config("[initial_conditions.two]\nstarts = [[-100.0, -20.0, 90.0], [-80.0, 15.0, -45.0]]\n").replace(
         "wind_speed = [0.0, 5.0]", 'wind_speed = [0.0, 5.0]\nairspeed = [10.0, 12.0]\ninitial_conditions = ["table1", "two"]'
@@ -503,8 +503,8 @@ def test_a_batch_gives_each_case_what_it_gives_alone():
 
 
 def test_model_options_reach_the_case_and_split_the_groups():
-    from acvf_design.sweep.batches import group_key
     from acvf_design.sweep.compute import model_of
+    from acvf_design.sweep.run import group_key
 
     cases = plan(parse_config(small_config().replace("[parameters]\n", "[parameters]\na_max = [2.0, 50.0]\n")))
     assert {c.spec["model"]["a_max"] for c in cases} == {2.0, 50.0} and len({group_key(c.spec) for c in cases}) == 2
@@ -548,11 +548,10 @@ def test_verify_options_of_the_full_method_are_refused_with_the_sampled_one():
 def test_the_numpy_sampler_draws_the_compiled_samplers_states():
     import math
 
-    from acvf_design.analysis.sampling import sample_vdot
+    from acvf_design.analysis.sampling import sample_vdot, sample_vdot_numpy
     from acvf_design.codegen.c_kernel.compiler import compiler_available
     from acvf_design.laws.derive import derive
     from acvf_design.sim.model import Model
-    from acvf_design.sweep.numpy_sampler import sample_vdot_numpy
 
     if not compiler_available():
         pytest.skip("the reference is the compiled sampler: no C compiler here")

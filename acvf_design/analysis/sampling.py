@@ -15,10 +15,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.c_kernel.library import ProgramKernel, program_kernel
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Program
@@ -151,3 +153,100 @@ def sample_vdot(
     result = kernel.sample_max(output, box, values, int(samples), seed=seed, chunk=chunk, threads=threads)
     seconds = time.perf_counter() - started
     return SampleResult(output, result["max"], result["state"], result["samples"], result["nonfinite"], result["positive"], seconds)
+
+
+# ---- the same sampling on NumPy (no C compiler) ----
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+def uniform(seed: int, counters: np.ndarray) -> np.ndarray:
+    """Uniform draws in [0, 1) of the compiled sampler's stream: splitmix64 of ``seed`` and each counter (53-bit mantissa)."""
+    c = np.asarray(counters, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        z = np.uint64(int(seed) % (1 << 64)) + (c + np.uint64(1)) * _GOLDEN
+        z = (z ^ (z >> np.uint64(30))) * _MIX1
+        z = (z ^ (z >> np.uint64(27))) * _MIX2
+    z ^= z >> np.uint64(31)
+    return (z >> np.uint64(11)).astype(np.float64) * 2.0**-53
+
+
+def sample_vdot_numpy(
+    derivation: Derivation,
+    samples: int,
+    box: tuple[tuple[float, float], tuple[float, float], tuple[float, float]],
+    model: Model | None = None,
+    params: Mapping[str, float] | None = None,
+    output: str = "vdot",
+    seed: int = 0,
+    chunk: int = 1 << 15,
+) -> SampleResult:
+    """:func:`sample_vdot` on NumPy, for a machine with no C compiler: the same states and the same reductions.
+
+    The states are the compiled sampler's (the counter-based splitmix64 stream of :func:`uniform`) and
+    the program is the same :func:`sampling_program`, evaluated by its generated NumPy function; the
+    maximum, the first sample of the maximum and the non-finite and positive counts are kept as the
+    kernel keeps them. So the result is that of :func:`sample_vdot` up to the rounding of NumPy's
+    elementary functions against libm's (a maximum within that rounding of another sample could pick
+    the other state). It is much slower than the kernel: a fallback.
+
+    Parameters
+    ----------
+    derivation, samples, box, model, params, output, seed
+        As :func:`sample_vdot`.
+    chunk
+        Samples evaluated per NumPy call (memory is constant whatever ``samples`` is).
+
+    Returns
+    -------
+    SampleResult
+        The largest sampled value of ``output``, its state and the counts.
+
+    Raises
+    ------
+    ParameterError
+        For a model with a turn limit or a roll lag (as :func:`sample_vdot`).
+    """
+    model = model or Model()
+    if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
+        raise ParameterError(
+            "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"
+        )
+    program = sampling_program(derivation)
+    if output not in program.outputs:
+        raise KeyError(output)
+    fn = load_program(program, "numpy")
+    wx, wy = model.wind
+    values: dict[str, Any] = {**derivation.analysis.resolve(params or {}), WIND_X.name: wx, WIND_Y.name: wy, AIRSPEED.name: model.airspeed}
+    kwargs = {name: float(values[name]) for name in program.param_names}
+    names = [s.name for s in program.inputs]
+    n_in = len(names)
+    lo = [float(b[0]) for b in box]
+    span = [float(b[1]) - float(b[0]) for b in box]
+    best, best_index, nonfinite, positive = -math.inf, -1, 0, 0
+    started = time.perf_counter()
+    for first in range(0, int(samples), int(chunk)):
+        index = np.arange(first, min(int(samples), first + int(chunk)), dtype=np.uint64)
+        states = [lo[d] + span[d] * uniform(seed, index * np.uint64(n_in) + np.uint64(d)) for d in range(n_in)]
+        with np.errstate(all="ignore"):
+            value = np.broadcast_to(np.asarray(fn(*states, **kwargs)[output], dtype=float), index.shape)
+        finite = np.isfinite(value)
+        nonfinite += int(index.size - finite.sum())
+        positive += int((value[finite] > 0.0).sum())
+        if finite.any():
+            masked = np.where(finite, value, -np.inf)
+            i = int(np.argmax(masked))
+            if masked[i] > best:
+                best, best_index = float(masked[i]), first + i
+    seconds = time.perf_counter() - started
+    state = None
+    if best_index >= 0:
+        c = np.array([best_index * n_in + d for d in range(n_in)], dtype=np.uint64)
+        u = uniform(seed, c)
+        state = {name: float(lo[d] + span[d] * u[d]) for d, name in enumerate(names)}
+    return SampleResult(output, best if best_index >= 0 else None, state, int(samples), nonfinite, positive, seconds)
+
+
+__all__ = ["SampleResult", "sample_vdot", "sample_vdot_numpy", "sampling_program"]

@@ -126,8 +126,8 @@ def fly(
     from acvf_design.commands.simulate import check_plot_file
     from acvf_design.laws import get_law, law_names
     from acvf_design.sixdof.aircraft import BUNDLED, resolve_aircraft
-    from acvf_design.sixdof.fly import FlightSetup
-    from acvf_design.sixdof.fly import fly as run
+    from acvf_design.sixdof.guided_flight import FlightSetup
+    from acvf_design.sixdof.guided_flight import fly as run
 
     began = time.perf_counter()
     plot = check_plot_file(plot)  # before any work: a figure that cannot be written is refused first

@@ -78,7 +78,7 @@ def sweep(
         check_output_file(store, "--store")
     check_output_file(export, "--export")
     from acvf_design.sweep import SweepInterrupted, SweepStore, export_sweep, load_config, plan, run_sweep
-    from acvf_design.sweep.export import PARQUET_SUFFIXES, require_parquet
+    from acvf_design.sweep.store import PARQUET_SUFFIXES, require_parquet
 
     if export is not None and export.suffix.lower() in PARQUET_SUFFIXES:
         require_parquet()  # before the run, not after it

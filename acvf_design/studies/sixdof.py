@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from acvf_design.laws import law_names
-from acvf_design.sixdof.fly import FlightSetup, fly
+from acvf_design.sixdof.guided_flight import FlightSetup, fly
 from acvf_design.sixdof.multirotor import Multirotor, fly_multirotor
 from acvf_design.studies.registry import StudyResult, register
 

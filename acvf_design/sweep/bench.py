@@ -22,11 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from acvf_design.sweep.batches import case_steps
-from acvf_design.sweep.config import parse_config
-from acvf_design.sweep.plan import plan
-from acvf_design.sweep.run import run_sweep
-from acvf_design.sweep.schema import EXAMPLE_CONFIG
+from acvf_design.sweep.config import EXAMPLE_CONFIG, parse_config, plan
+from acvf_design.sweep.run import case_steps, run_sweep
 
 #: The example shortened for ``acvf bench --quick``.
 QUICK_EXAMPLE = EXAMPLE_CONFIG.replace("duration = 20.0", "duration = 2.0").replace("samples = 4096", "samples = 512")

@@ -1,24 +1,35 @@
 """What a sweep computes, a batch of cases at a time: the registry of computes and :func:`compute_batch`.
 
 A batch is a list of case specs of one group (same path, law, model options and simulation: see
-:mod:`acvf_design.sweep.batches`), so each compute flies or samples the whole batch through one compiled
-kernel: ``metrics`` runs every start of every case as one call of
+:func:`acvf_design.sweep.run.make_batches`), so each compute flies or samples the whole batch through one
+compiled kernel: ``metrics`` runs every start of every case as one call of
 :func:`~acvf_design.sim.simulate.simulate_batch` (per-start gains, wind and airspeed as arrays),
 ``verify`` samples the composite V̇ of each case on the compiled sampling kernel
 (:func:`~acvf_design.analysis.sampling.sample_vdot`; without a C compiler the same states on NumPy,
-:mod:`acvf_design.sweep.numpy_sampler`), ``ocp`` solves one problem per case, ``fly``
-flies each case on a JSBSim airframe (:mod:`acvf_design.sweep.fly`; not a kernel compute, so its
-batches go to processes or Dask workers).
+:func:`~acvf_design.analysis.sampling.sample_vdot_numpy`), ``ocp`` solves one problem per case, and
+``fly`` flies each case on a JSBSim airframe (not a kernel compute, so its batches go to processes or
+Dask workers).
 
-**Adding a compute** (as ``fly`` was added): write ``def _fly(specs, results) -> list`` returning one entry per
-spec (a JSON-ready dict, or the exception that case raised), and register it with
-``COMPUTES["fly"] = _fly`` (the order of :data:`COMPUTES` is the order the computes run in; ``results``
-holds what the earlier computes returned for each case). The config accepts ``compute = ["fly"]`` from then
-on (its choices are this registry's keys); options of the compute are a ``[fly]`` table, listed in
-``acvf_design.sweep.config._TOP_LEVEL``, checked into the :class:`~acvf_design.sweep.schema.SweepConfig`
-and copied into each case spec under ``"fly"`` by :func:`acvf_design.sweep.plan.plan` (as ``verify`` and
-``ocp`` are), so that they are part of the case key. A compute that needs another kernel per model option
-needs nothing more: batches are grouped by path, law, model options and simulation already.
+**The fly compute.** A case is flown by :func:`acvf_design.sixdof.guided_flight.fly` from the first start
+of its initial-condition set, in its wind, on the airframe and at the airspeed of the config's ``[fly]``
+table. A sweep's cases are designed at their own ``airspeed`` (10 m/s by default); ``scale = "auto"`` (the
+default) flies them at the airframe's speed V by dynamic similarity, s = (V / airspeed)² (path, start and
+gains scaled by :mod:`acvf_design.sixdof.scaling`); ``scale = "none"`` flies the path as written. The
+metrics of both runs (settling to ±2 m and ±5 m, the error after settling and over the last third, the
+bank, and on the airframe the altitude, airspeed and sideslip excursions) are stored flat, ``sixdof_*``
+and ``kinematic_*``. A flight that the airframe cannot fly (the trim fails, it loses its altitude, the
+guidance is undefined where it flies) is a result of the case: its ``status`` names the error and its
+metrics are ``None``.
+
+**Adding a compute**: write ``def _name(specs, results) -> list`` returning one entry per spec (a
+JSON-ready dict, or the exception that case raised), and register it in :data:`COMPUTES` (its order is
+the order the computes run in; ``results`` holds what the earlier computes returned for each case). The
+config accepts ``compute = ["name"]`` from then on (its choices are this registry's keys); options of the
+compute are a ``[name]`` table, listed in ``acvf_design.sweep.config._TOP_LEVEL``, checked into the
+:class:`~acvf_design.sweep.config.SweepConfig` and copied into each case spec by
+:func:`acvf_design.sweep.config.plan` (as ``verify``, ``ocp`` and ``fly`` are), so that they are part of
+the case key. A compute that needs another kernel per model option needs nothing more: batches are
+grouped by path, law, model options and simulation already.
 
 :func:`compute_batch` runs in a worker (a process of the local pool, a Dask worker, or the coordinating
 process) and never raises: each case's outcome says whether it ended in a result, a user error (stored)
@@ -28,9 +39,11 @@ case, so one bad case does not take its batch with it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import socket
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from functools import lru_cache
@@ -51,7 +64,24 @@ def _derivation(path: str, law: str) -> Any:
 
 
 def case_starts(spec: Mapping[str, Any]) -> list[tuple[float, float, float]]:
-    """The starts ``(x, y, chi)`` (chi in radians) of a case's initial-condition set."""
+    """The starts ``(x, y, chi)`` (chi in radians) of a case's initial-condition set.
+
+    Parameters
+    ----------
+    spec
+        A case spec (:attr:`acvf_design.sweep.config.Case.spec`): its listed starts, or ``random`` Sobol
+        starts in its ``(x, e, chi_deg)`` box about the path.
+
+    Returns
+    -------
+    list of tuple of float
+        ``(x, y, chi)``: m, m, rad.
+
+    Examples
+    --------
+    >>> case_starts({"initial_conditions": {"starts": [[-100.0, -20.0, 90.0]]}})
+    [(-100.0, -20.0, 1.5707963267948966)]
+    """
     ic = spec["initial_conditions"]
     if "starts" in ic:
         return [(float(x), float(y), math.radians(float(c))) for x, y, c in ic["starts"]]
@@ -65,7 +95,24 @@ def case_starts(spec: Mapping[str, Any]) -> list[tuple[float, float, float]]:
 
 
 def model_of(spec: Mapping[str, Any]) -> Any:
-    """The :class:`~acvf_design.sim.model.Model` of a case: airspeed, wind and the model options it gives."""
+    """The :class:`~acvf_design.sim.model.Model` of a case: airspeed, wind and the model options it gives.
+
+    Parameters
+    ----------
+    spec
+        A case spec: ``airspeed``, ``wind_speed``, ``wind_direction_deg`` and optional ``model`` options
+        (``a_max``, ``bank_limit_deg``, ``roll_tau_s``).
+
+    Returns
+    -------
+    Model
+        The vehicle and wind of the case.
+
+    Examples
+    --------
+    >>> model_of({"airspeed": 10.0, "wind_speed": 5.0, "wind_direction_deg": 90.0}).wind_speed
+    5.0
+    """
     from acvf_design.sim.model import Model
 
     options = dict(spec.get("model", {}))
@@ -211,7 +258,7 @@ def _verify_one(spec: Mapping[str, Any]) -> dict[str, Any]:
     try:
         result = sample_vdot(*args, threads=1)
     except CompilerUnavailable as exc:  # no C compiler: the same states on NumPy, with the kernels' one-line warning
-        from acvf_design.sweep.numpy_sampler import sample_vdot_numpy
+        from acvf_design.analysis.sampling import sample_vdot_numpy
 
         warn_fallback(str(exc))
         result = sample_vdot_numpy(*args)
@@ -319,16 +366,149 @@ def _ocp(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]
     return out
 
 
-def _fly(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
-    """Each case flown on the JSBSim airframe of ``[fly]`` from its first start (:mod:`acvf_design.sweep.fly`)."""
-    from acvf_design.sweep.fly import fly_cases
+# ---- the fly compute: each case flown on a JSBSim airframe ----
 
+#: Keys of the ``[fly]`` table.
+FLY_KEYS = ("aircraft", "airspeed", "scale", "turbulence", "seed", "bank_limit_deg", "duration", "rate")
+#: ``[fly]`` defaults (``airspeed``: the airframe's cruise speed; ``bank_limit_deg``: the case's, else this).
+FLY_DEFAULTS: dict[str, Any] = {
+    "aircraft": "J3Cub",
+    "scale": "auto",
+    "turbulence": "none",
+    "seed": 0,
+    "bank_limit_deg": 30.0,
+    "duration": 60.0,
+    "rate": 50.0,
+}
+#: Airspeed (m/s) of an aircraft folder the toolkit does not know (as ``acvf fly``).
+OTHER_AIRSPEED = 25.0
+#: RK4 steps of the batched kernel that cost about as much as one guidance step of a flight (the guidance,
+#: the inner loop and JSBSim's steps), so that :func:`~acvf_design.sweep.run.make_batches` weighs a flight
+#: against kernel work.
+GUIDANCE_STEP_COST = 2_000
+#: Metrics the kinematic run does not have.
+SIXDOF_ONLY = ("altitude_excursion_m", "airspeed_excursion_mps", "peak_sideslip_deg")
+
+# JSBSim prints its banner from C++ on file descriptor 1, which the 6-DoF layer silences by redirecting
+# it; two flights in threads of one process (a threaded Dask worker) would race on that redirection.
+_FLIGHT_LOCK = threading.Lock()
+
+
+def default_airspeed(aircraft: str) -> float:
+    """The cruise airspeed (m/s) of a bundled airframe, else :data:`OTHER_AIRSPEED`."""
+    from acvf_design.sixdof.aircraft import BUNDLED
+
+    return BUNDLED[aircraft].default_airspeed if aircraft in BUNDLED else OTHER_AIRSPEED
+
+
+def case_options(options: Mapping[str, Any], airspeed: float, model: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``fly`` entry of a case spec: the ``[fly]`` options with the scale and bank limit resolved for the case.
+
+    ``scale = "auto"`` becomes s = (V / airspeed)², ``"none"`` becomes 1; the bank limit is the ``[fly]``
+    table's when it gives one, else the case's ``bank_limit_deg``, else 30°.
+    """
+    out = {key: options[key] for key in FLY_KEYS if key not in ("scale", "bank_limit_deg")}
+    scale = options["scale"]
+    out["scale"] = (options["airspeed"] / airspeed) ** 2 if scale == "auto" else 1.0 if scale == "none" else float(scale)
+    bank = options.get("bank_limit_deg")
+    if bank is None:
+        bank = model.get("bank_limit_deg", FLY_DEFAULTS["bank_limit_deg"])
+    out["bank_limit_deg"] = float(bank)
+    return out
+
+
+def flight_setup(spec: Mapping[str, Any]) -> Any:
+    """The :class:`~acvf_design.sixdof.guided_flight.FlightSetup` of a case (raises ``ParameterError`` for one it refuses)."""
+    from acvf_design.sixdof.guided_flight import FlightSetup
+
+    f = spec["fly"]
+    return FlightSetup(
+        aircraft=f["aircraft"],
+        airspeed=float(f["airspeed"]),
+        wind_speed=float(spec["wind_speed"]),
+        wind_direction=math.radians(float(spec["wind_direction_deg"])),
+        duration=float(f["duration"]),
+        bank_limit=math.radians(float(f["bank_limit_deg"])),
+        turbulence=f["turbulence"],
+        seed=int(f["seed"]),
+        guidance_rate=float(f["rate"]),
+    )
+
+
+def flight_cost(spec: Mapping[str, Any]) -> int:
+    """A case's flight in RK4-step equivalents (guidance steps × :data:`GUIDANCE_STEP_COST`), 0 without ``fly``."""
+    if "fly" not in spec["compute"]:
+        return 0
+    f = spec["fly"]
+    return max(1, math.ceil(float(f["duration"]) * float(f["rate"]))) * GUIDANCE_STEP_COST
+
+
+def _metric_names() -> list[str]:
+    from acvf_design.sixdof.outcome import RunMetrics
+
+    return [f.name for f in dataclasses.fields(RunMetrics)]
+
+
+def _entry(spec: Mapping[str, Any], status: str, result: Any = None) -> dict[str, Any]:
+    f = spec["fly"]
+    out: dict[str, Any] = {
+        "status": status,
+        "aircraft": f["aircraft"],
+        "airspeed": float(f["airspeed"]),
+        "scale": result.scale if result is not None else float(f["scale"]),
+        "turbulence": f["turbulence"],
+    }
+    six = result.sixdof.to_dict() if result is not None else {}
+    kin = result.kinematic.to_dict() if result is not None and result.kinematic is not None else {}
+    for name in _metric_names():
+        out[f"sixdof_{name}"] = six.get(name)
+    for name in _metric_names():
+        if name not in SIXDOF_ONLY:
+            out[f"kinematic_{name}"] = kin.get(name)
+    return out
+
+
+def fly_case(spec: Mapping[str, Any], start: Sequence[float]) -> dict[str, Any]:
+    """Fly one case on its ``[fly]`` airframe from ``start``; never raises for a flight the airframe cannot fly.
+
+    Parameters
+    ----------
+    spec
+        A case spec with its ``fly`` entry (the ``[fly]`` options resolved for the case).
+    start
+        ``(x, y, chi)``: m, m, rad, before scaling.
+
+    Returns
+    -------
+    dict
+        The flat ``fly`` entry of the case's result: ``status`` (``"flown"``, or the error that stopped
+        the flight), the airframe, airspeed, scale and turbulence, and the ``sixdof_*`` and ``kinematic_*``
+        metrics (``None`` when not flown).
+    """
+    from acvf_design.sixdof.guided_flight import fly
+
+    scale = float(spec["fly"]["scale"])
+    try:
+        setup = flight_setup(spec)  # a refused setup (a flight above the step limit) is this case's result, like a failed flight
+        with _FLIGHT_LOCK:
+            result = fly(spec["path"], spec["law"], tuple(start), setup, dict(spec["params"]), scale=None if scale == 1.0 else scale)
+    except AcvfError as exc:
+        return _entry(spec, f"{type(exc).__name__}: {' '.join(str(exc).split())}")
+    return _entry(spec, "flown", result)
+
+
+def fly_cases(specs: Sequence[Mapping[str, Any]], starts: Sequence[Sequence[float]]) -> list[Any]:
+    """Each case flown from its start (one entry per case; see :func:`fly_case`)."""
+    return [fly_case(spec, start) for spec, start in zip(specs, starts, strict=True)]
+
+
+def _fly(specs: Sequence[Mapping[str, Any]], results: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """Each case flown on the JSBSim airframe of ``[fly]`` from its first start."""
     return fly_cases(specs, [case_starts(spec)[0] for spec in specs])
 
 
 #: The computes by name, in the order they run (see the module docstring to add one).
-COMPUTES: dict[str, BatchCompute] = {"metrics": _metrics, "verify": _verify, "ocp": _ocp}
-COMPUTES["fly"] = _fly
+COMPUTES: dict[str, BatchCompute] = {"metrics": _metrics, "verify": _verify, "ocp": _ocp, "fly": _fly}
 #: Computes that run on the compiled kernels, which thread over every core themselves.
 KERNEL_COMPUTES = frozenset({"metrics", "verify"})
 
@@ -378,10 +558,20 @@ def _run(name: str, specs: Sequence[Mapping[str, Any]], results: Sequence[Mappin
 def compute_batch(specs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Compute a batch of cases of one group; never raises. One outcome per spec, in order.
 
-    Each outcome is ``{"status": "ok", "result": ...}``, ``{"status": "error", "error": ...}`` for a
-    user error (an :class:`~acvf_design.errors.AcvfError`: deterministic, stored, not retried) or
-    ``{"status": "crash", ...}`` for anything else, a missing or failing C compiler included (not stored,
-    retried by the next run); ``seconds`` is the batch's wall time shared evenly among its cases.
+    Parameters
+    ----------
+    specs
+        Case specs of one group (:func:`acvf_design.sweep.run.make_batches`): same path, law, model
+        options, simulation and computes.
+
+    Returns
+    -------
+    list of dict
+        Each outcome is ``{"status": "ok", "result": ...}``, ``{"status": "error", "error": ...}`` for a
+        user error (an :class:`~acvf_design.errors.AcvfError`: deterministic, stored, not retried) or
+        ``{"status": "crash", ...}`` for anything else, a missing or failing C compiler included (not
+        stored, retried by the next run); ``seconds`` is the batch's wall time shared evenly among its
+        cases, ``worker`` the host and process that computed it.
     """
     started = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
@@ -419,7 +609,26 @@ def compute_batch(specs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 
 def compute_case(spec: Mapping[str, Any]) -> dict[str, Any]:
-    """One case on its own (a batch of one): see :func:`compute_batch`."""
+    """One case on its own (a batch of one); never raises.
+
+    Parameters
+    ----------
+    spec
+        A case spec (:attr:`acvf_design.sweep.config.Case.spec`).
+
+    Returns
+    -------
+    dict
+        The case's outcome, as :func:`compute_batch` gives it.
+
+    Examples
+    --------
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> spec = plan(parse_config("[parameters]\\nk = 0.12\\n[simulation]\\nduration = 5.0\\n"))[0].spec
+    >>> outcome = compute_case(spec)
+    >>> outcome["status"], outcome["result"]["metrics"]["starts"]
+    ('ok', 1)
+    """
     return compute_batch([spec])[0]
 
 
@@ -442,4 +651,4 @@ def _scalar_leaves(value: Any) -> Any:
         return str(value)
 
 
-__all__ = ["COMPUTES", "KERNEL_COMPUTES", "BatchCompute", "kernel_only", "case_starts", "compute_batch", "compute_case", "model_of"]
+__all__ = ["COMPUTES", "FLY_DEFAULTS", "FLY_KEYS", "case_starts", "compute_batch", "compute_case", "fly_case", "model_of"]

@@ -1,35 +1,481 @@
-"""Reading and checking a sweep configuration: TOML text or nested dicts into a :class:`SweepConfig`.
+"""A sweep's configuration: TOML text or nested dicts checked into a :class:`SweepConfig`, and the cases it plans.
 
-Every error is one :class:`~acvf_design.errors.ConfigError` line naming the key and its line; the
-check ends by planning the design (:func:`acvf_design.sweep.plan.plan`), so an empty or unflyable
-design fails at load time.
+Every error is one :class:`~acvf_design.errors.ConfigError` line naming the key and its line. The check
+ends by planning the design (:func:`plan`), so an empty or unflyable design fails at load time.
+
+**Planning** expands the design (a grid, or random draws) into :class:`Case` objects. A case's key is the
+SHA-256 of its canonical spec (what is computed and how, never labels), so equal cases merge and a store
+recognises the cases it already holds. A design too large to hold in memory is refused before any case is
+built, with the memory and time planning it would take.
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
+import itertools
+import json
 import math
 import os
+import re
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from acvf_design.errors import AcvfError, ConfigError, ParameterError
-from acvf_design.sweep.compute import COMPUTES
-from acvf_design.sweep.fly import FLY_DEFAULTS, FLY_KEYS, default_airspeed
-from acvf_design.sweep.plan import check_max_cases, check_size, plan
-from acvf_design.sweep.schema import (
-    BUILTIN_INITIAL_CONDITIONS,
-    CASE_DEFAULTS,
-    CASE_PARAMETERS,
-    EXAMPLE_CONFIG,
-    MAX_CASES,
-    MAX_STARTS,
-    KeyLines,
-    SweepConfig,
-)
+from acvf_design.sweep.compute import COMPUTES, FLY_DEFAULTS, FLY_KEYS, case_options, default_airspeed, flight_setup
+from acvf_design.workload import human_bytes
+
+#: Bumped when the meaning of a case's spec or result changes (old rows then no longer match).
+#: 2: ``verify`` samples V̇ on the compiled kernel by default (``method = "full"``: the complete verification).
+SCHEMA = 2
+#: Model options a case may set (``None``: the paper's model): acceleration limit (m/s²), bank limit (deg), roll lag (s).
+MODEL_OPTIONS = ("a_max", "bank_limit_deg", "roll_tau_s")
+#: Largest design planned unless ``[sweep] max_cases`` (or ``acvf sweep --max-cases``) says otherwise: a
+#: planned case holds its spec in memory (:data:`PLAN_BYTES_PER_CASE`), so 200,000 cases are about 0.2 GB.
+MAX_CASES = 200_000
+#: Memory (bytes) of one planned case (its spec, label and key) and the time (s) planning it takes, for the estimates of
+#: a refusal.
+PLAN_BYTES_PER_CASE = 1_100
+PLAN_SECONDS_PER_CASE = 150e-6
+#: The most cases a plan may hold in memory, whatever ``max_cases`` says (~2.2 GB and ~5 min of planning), unless the
+#: environment variable :data:`MAX_PLANNED_CASES_ENV` raises it: a larger sweep is split into several configs.
+MAX_PLANNED_CASES = 2_000_000
+MAX_PLANNED_CASES_ENV = "ACVF_MAX_PLANNED_CASES"
+#: Largest initial-condition set of one case unless ``[sweep] max_starts`` says otherwise (a batch holds its starts' state).
+MAX_STARTS = 1_000_000
+#: Parameters of a case besides the laws' own gains.
+CASE_PARAMETERS = ("path", "law", "mu", "airspeed", "wind_speed", "wind_direction_deg", "initial_conditions", *MODEL_OPTIONS)
+#: Defaults of the case parameters (the paper's scenario).
+CASE_DEFAULTS: dict[str, Any] = {
+    "path": "10*sin(0.05*x)",
+    "law": "proposed",
+    "mu": 1.0,
+    "airspeed": 10.0,
+    "wind_speed": 5.0,
+    "wind_direction_deg": 30.0,
+    "initial_conditions": "table1",
+}
+#: The built-in initial-condition set: the paper's Table I start.
+BUILTIN_INITIAL_CONDITIONS: dict[str, dict[str, Any]] = {"table1": {"starts": [[-100.0, -20.0, 90.0]]}}
+
+#: A valid configuration of 216 cases (what ``acvf sweep --example`` prints).
+EXAMPLE_CONFIG = """\
+# acvf sweep example: 216 cases (3 k x 3 eta x 3 wind speeds x 4 wind directions x 2 paths),
+# closed-loop metrics from the Table I start plus a 4096-sample Lyapunov check per case.
+# Run:    acvf sweep example.toml --store example.sqlite
+# Resume: run the same command again (only missing cases are computed).
+# Export: acvf sweep example.toml --store example.sqlite --export example.parquet
+
+[sweep]
+name = "example"
+design = "grid"            # "grid": every combination; "random": `cases` draws (lists: choice, {min, max}: uniform)
+compute = ["metrics", "verify"]   # any of "metrics", "verify", "ocp", "fly" (a JSBSim 6-DoF flight, see [fly])
+
+[parameters]
+path = ["10*sin(0.05*x)", "0.008*x**2"]
+law = "proposed"
+k = [0.06, 0.12, 0.24]
+eta = [0.5, 1.0, 2.0]
+eps = 1.0
+mu = 1.0
+airspeed = 10.0
+wind_speed = [0.0, 2.5, 5.0]
+wind_direction_deg = {start = 0.0, stop = 270.0, num = 4}
+initial_conditions = "table1"
+
+[initial_conditions.table1]
+starts = [[-100.0, -20.0, 90.0]]   # x (m), y (m), course (deg)
+
+[simulation]
+duration = 20.0
+dt = 0.001
+
+[verify]
+method = "sample"          # "sample": composite V-dot on the compiled kernel; "full": the complete `acvf verify` per case
+samples = 4096
+x = [-150.0, 150.0]
+e = [-40.0, 40.0]
+chi_deg = [-180.0, 180.0]
+"""
+
+
+class KeyLines:
+    """Line numbers of the keys of a TOML text (tables, dotted keys, keys inside tables)."""
+
+    _HEADER = re.compile(r"^\[\[?\s*([^\]]+?)\s*\]\]?$")
+    _KEY = re.compile(r'^((?:"[^"]*"|[A-Za-z0-9_\-]+)(?:\s*\.\s*(?:"[^"]*"|[A-Za-z0-9_\-]+))*)\s*=')
+
+    def __init__(self, text: str | None) -> None:
+        self.lines: dict[tuple[str, ...], int] = {}
+        table: tuple[str, ...] = ()
+        for number, raw in enumerate((text or "").splitlines(), start=1):
+            line = raw.strip()
+            header = self._HEADER.match(line)
+            if header:
+                table = self._split(header.group(1))
+                self.lines.setdefault(table, number)
+                continue
+            key = self._KEY.match(line)
+            if key:
+                self.lines.setdefault(table + self._split(key.group(1)), number)
+
+    @staticmethod
+    def _split(dotted: str) -> tuple[str, ...]:
+        return tuple(part.strip().strip('"') for part in re.findall(r'"[^"]*"|[^.]+', dotted))
+
+    def line(self, key: Sequence[str]) -> int | None:
+        """The line of ``key`` or, failing that, of its nearest enclosing table or key."""
+        key = tuple(key)
+        while key:
+            if key in self.lines:
+                return self.lines[key]
+            key = key[:-1]
+        return None
+
+
+@dataclass
+class SweepConfig:
+    """A parsed and checked sweep configuration (see :data:`EXAMPLE_CONFIG`).
+
+    Attributes
+    ----------
+    design
+        ``"grid"`` or ``"random"``.
+    parameters
+        Parameter name → list of values (grid axis or random choice) or ``{"min", "max"}`` (random uniform).
+    initial_conditions
+        Set name → ``{"starts": [[x, y, chi_deg], ...]}`` or ``{"random": n, "x", "e", "chi_deg", "seed"}``.
+    compute
+        Which of ``metrics``, ``verify``, ``ocp``, ``fly`` each case computes.
+    fly
+        The ``[fly]`` options (:data:`acvf_design.sweep.compute.FLY_KEYS`): airframe, its airspeed (m/s), scale
+        (``"auto"``, ``"none"`` or s), turbulence and seed, bank limit (deg; ``None``: the case's), duration (s),
+        guidance rate (Hz).
+    """
+
+    design: str = "grid"
+    cases: int | None = None
+    max_cases: int = MAX_CASES
+    max_starts: int = MAX_STARTS
+    seed: int = 0
+    name: str = "sweep"
+    compute: tuple[str, ...] = ("metrics",)
+    parameters: dict[str, Any] = field(default_factory=dict)
+    initial_conditions: dict[str, dict[str, Any]] = field(default_factory=dict)
+    simulation: dict[str, float] = field(default_factory=lambda: {"duration": 15.0, "dt": 1e-3})
+    verify: dict[str, Any] = field(default_factory=dict)
+    ocp: dict[str, Any] = field(default_factory=dict)
+    fly: dict[str, Any] = field(default_factory=dict)
+    source: str = "<config>"
+    lines: KeyLines = field(default_factory=lambda: KeyLines(None), repr=False)
+
+    def where(self, *key: str) -> str:
+        """``"<source>: a.b (line N)"`` for error messages."""
+        line = self.lines.line(key)
+        return f"{self.source}: {'.'.join(key)}" + (f" (line {line})" if line else "")
+
+    def fail(self, key: Sequence[str], message: str) -> ConfigError:
+        """A one-line :class:`ConfigError` naming ``key`` and its line."""
+        return ConfigError(f"{self.where(*key)}: {message}")
+
+    def canonical(self) -> dict[str, Any]:
+        """The configuration as plain data (for hashing and the run log)."""
+        return {
+            "design": self.design,
+            "cases": self.cases,
+            "seed": self.seed,
+            "compute": list(self.compute),
+            "parameters": self.parameters,
+            "initial_conditions": self.initial_conditions,
+            "simulation": self.simulation,
+            "verify": self.verify,
+            "ocp": self.ocp,
+            **({"fly": self.fly} if "fly" in self.compute else {}),
+        }
+
+    def digest(self) -> str:
+        """SHA-256 of :meth:`canonical`."""
+        return canonical_digest(self.canonical())
+
+
+def canonical_digest(data: Any) -> str:
+    """SHA-256 (hex) of ``data`` as canonical JSON (sorted keys, no spaces, no NaN)."""
+    return hashlib.sha256(json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False).encode("utf-8")).hexdigest()
+
+
+# ---- planning: the design expanded into keyed cases ----
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a sweep.
+
+    Attributes
+    ----------
+    key
+        SHA-256 (hex, 32 characters) of ``spec``: the case's identity in the store.
+    spec
+        Everything that determines the result: path, law, gains, wind, starts, what to compute and how.
+    label
+        Names that do not change the result (the initial-condition set's name).
+    """
+
+    key: str
+    spec: dict[str, Any]
+    label: dict[str, Any]
+
+
+def case_key(spec: Mapping[str, Any]) -> str:
+    """The key of a case spec: SHA-256 of its canonical JSON, 32 hex characters.
+
+    Parameters
+    ----------
+    spec
+        The case's spec (JSON-ready: no NaN).
+
+    Returns
+    -------
+    str
+        The first 32 hex characters of the digest.
+
+    Examples
+    --------
+    >>> case_key({"path": "10*sin(0.05*x)", "law": "proposed"})
+    '1965278183b62719935337ce5cdb7ce6'
+    """
+    return canonical_digest(spec)[:32]
+
+
+def design_size(cfg: SweepConfig) -> int:
+    """Number of draws of the design before duplicates merge (the grid's product, or the random design's ``cases``), without expanding it."""
+    if cfg.design != "grid":
+        return int(cfg.cases or 0)
+    size = 1
+    for axis in cfg.parameters.values():
+        size *= max(1, len(axis)) if isinstance(axis, list) else 1
+    return size
+
+
+def planned_cases_limit() -> int:
+    """The most cases a plan may hold in memory: ``$ACVF_MAX_PLANNED_CASES``, else :data:`MAX_PLANNED_CASES`.
+
+    Returns
+    -------
+    int
+        The ceiling in force.
+
+    Raises
+    ------
+    ConfigError
+        When the environment variable is not a positive whole number.
+
+    Examples
+    --------
+    >>> planned_cases_limit() >= 1
+    True
+    """
+    text = os.environ.get(MAX_PLANNED_CASES_ENV)
+    if not text:
+        return MAX_PLANNED_CASES
+    try:
+        value = int(float(text))
+    except (ValueError, OverflowError):
+        value = 0
+    if value < 1:
+        raise ConfigError(f"{MAX_PLANNED_CASES_ENV} must be a positive whole number of cases, got {text!r}")
+    return value
+
+
+def plan_cost(cases: float) -> str:
+    """The memory and time of planning ``cases`` cases, in words (the estimate of a refusal).
+
+    Examples
+    --------
+    >>> plan_cost(1e9)
+    '~1.1 TB of memory and ~42 h to plan'
+    """
+    seconds = float(cases) * PLAN_SECONDS_PER_CASE
+    unit, size = next((u, n) for u, n in (("days", 86400.0), ("h", 3600.0), ("min", 60.0), ("s", 0.0)) if seconds >= n * 2 or n == 0.0)
+    value = seconds / size if size else seconds
+    time_text = f"{value:.2g} {unit}" if value < 10 else f"{value:,.0f} {unit}"
+    return f"~{human_bytes(float(cases) * PLAN_BYTES_PER_CASE)} of memory and ~{time_text} to plan"
+
+
+def check_max_cases(cfg: SweepConfig, key: Sequence[str] = ("sweep", "max_cases")) -> None:
+    """Refuse ``cfg.max_cases`` above what planning can hold in memory (:func:`planned_cases_limit`), naming ``key``.
+
+    Parameters
+    ----------
+    cfg
+        The configuration (its ``max_cases`` already read).
+    key
+        Where the limit was given, for the message (``["sweep", "max_cases"]`` or ``["--max-cases"]``).
+
+    Raises
+    ------
+    ConfigError
+        Above the ceiling, with the memory and time a design that size would take to plan.
+    """
+    ceiling = planned_cases_limit()
+    if cfg.max_cases > ceiling:
+        raise cfg.fail(
+            list(key),
+            f"max_cases = {cfg.max_cases:,} is above the {ceiling:,} cases a plan can hold in memory (a design that size: "
+            f"{plan_cost(cfg.max_cases)}); split the sweep into several configs or raise the ceiling with {MAX_PLANNED_CASES_ENV}=N",
+        )
+
+
+def check_size(cfg: SweepConfig) -> int:
+    """The design's size (:func:`design_size`), refused before any case is built when it is too large.
+
+    Parameters
+    ----------
+    cfg
+        The configuration.
+
+    Returns
+    -------
+    int
+        The number of draws of the design.
+
+    Raises
+    ------
+    ConfigError
+        When the size is above ``cfg.max_cases`` or above the ceiling a plan can hold (:func:`planned_cases_limit`),
+        with the memory and time planning it would take and how to raise the limit.
+    """
+    size = design_size(cfg)
+    key = ["sweep", "cases"] if cfg.design == "random" else ["parameters"]
+    ceiling = planned_cases_limit()
+    limit = min(cfg.max_cases, ceiling)
+    if size > limit:
+        if size <= ceiling:
+            advice = "split the sweep or raise [sweep] max_cases (acvf sweep --max-cases)"
+        else:
+            advice = (
+                f"split the sweep into several configs ([sweep] max_cases goes up to {ceiling:,}, what a plan can hold in memory; "
+                f"{MAX_PLANNED_CASES_ENV}=N raises that)"
+            )
+        raise cfg.fail(key, f"the design has {size:,} cases ({plan_cost(size)}), above the limit of {limit:,} cases; {advice}")
+    return size
+
+
+def _draws(cfg: SweepConfig) -> Iterable[dict[str, Any]]:
+    names = sorted(cfg.parameters)
+    if cfg.design == "grid":
+        axes = [cfg.parameters[n] for n in names]
+        for combo in itertools.product(*axes):
+            yield dict(zip(names, combo, strict=True))
+        return
+    import numpy as np
+
+    rng = np.random.default_rng(cfg.seed)
+    for _ in range(int(cfg.cases or 0)):
+        draw = {}
+        for n in names:
+            axis = cfg.parameters[n]
+            if isinstance(axis, dict):
+                draw[n] = float(rng.uniform(axis["min"], axis["max"]))
+            else:
+                draw[n] = axis[int(rng.integers(len(axis)))]
+        yield draw
+
+
+def _fly_spec(cfg: SweepConfig, spec: Mapping[str, Any], model: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``fly`` entry of a case (the ``[fly]`` options resolved for it), or a :class:`ConfigError` for a flight the airframe refuses."""
+    options = case_options(cfg.fly, spec["airspeed"], model)
+    try:
+        flight_setup({**spec, "fly": options})
+    except ParameterError as exc:
+        raise cfg.fail(["fly", "airspeed"], f"in some cases: {' '.join(str(exc).split())}") from None
+    return options
+
+
+def plan(cfg: SweepConfig) -> list[Case]:
+    """Expand the design into cases (duplicates — e.g. a gain the law does not take — merged).
+
+    Parameters
+    ----------
+    cfg
+        The checked configuration.
+
+    Returns
+    -------
+    list of Case
+        The distinct cases, in the order of the design's draws.
+
+    Raises
+    ------
+    ConfigError
+        For a design larger than ``cfg.max_cases`` (:func:`check_size`, before anything is expanded), an
+        empty design or a case that cannot be flown (wind at or above airspeed, a law without the manifold
+        that ``verify`` needs), naming the key.
+
+    Examples
+    --------
+    >>> cases = plan(parse_config("[parameters]\\nk = [0.12, 0.24]\\n"))
+    >>> [case.spec["params"]["k"] for case in cases]
+    [0.12, 0.24]
+    """
+    from acvf_design.laws import SlidingModeLaw, get_law
+
+    check_size(cfg)
+    cases: dict[str, Case] = {}
+    law_cache: dict[str, Any] = {}
+    for draw in _draws(cfg):
+        values = {**CASE_DEFAULTS, **draw}
+        law_name = values["law"]
+        law = law_cache.setdefault(law_name, get_law(law_name))
+        if "verify" in cfg.compute and not isinstance(law, SlidingModeLaw):
+            raise cfg.fail(["parameters", "law"], f"verify needs a sliding-mode law; {law_name!r} is not one")
+        params = {}
+        for p in law.params:
+            value = values.get(p.name, p.default)
+            try:
+                params[p.name] = p.check(value)
+            except ParameterError as exc:
+                raise cfg.fail(["parameters", p.name], str(exc)) from None
+        if values["wind_speed"] >= values["airspeed"]:
+            raise cfg.fail(
+                ["parameters", "wind_speed"],
+                f"wind speed {values['wind_speed']:g} m/s is at or above the airspeed {values['airspeed']:g} m/s in some cases",
+            )
+        model = {name: float(values[name]) for name in MODEL_OPTIONS if values.get(name) is not None}
+        ic_name = values["initial_conditions"]
+        spec: dict[str, Any] = {
+            "schema": SCHEMA,
+            "path": values["path"],
+            "law": law_name,
+            "params": params,
+            "airspeed": float(values["airspeed"]),
+            "wind_speed": float(values["wind_speed"]),
+            "wind_direction_deg": float(values["wind_direction_deg"]),
+            "initial_conditions": cfg.initial_conditions[ic_name],
+            "compute": list(cfg.compute),
+            "simulation": dict(cfg.simulation),
+        }
+        if model:
+            spec["model"] = model
+        if "verify" in cfg.compute:
+            spec["mu"] = float(values["mu"])
+            spec["verify"] = dict(cfg.verify)
+        if "ocp" in cfg.compute:
+            spec["ocp"] = dict(cfg.ocp)
+        if "fly" in cfg.compute:
+            spec["fly"] = _fly_spec(cfg, spec, model)
+        key = case_key(spec)
+        if key not in cases:
+            cases[key] = Case(key, spec, {"initial_conditions": ic_name})
+    if not cases:
+        raise cfg.fail(["parameters"], "empty design: no cases")
+    return list(cases.values())
+
+
+# ---- reading and checking a configuration ----
 
 #: The computes a config may name (the registry's, in the order they run).
 COMPUTE_CHOICES = tuple(COMPUTES)
@@ -56,13 +502,33 @@ def _law_parameter_names() -> dict[str, list[str]]:
 
 
 def load_config(path: str | os.PathLike[str], max_cases: int | None = None) -> SweepConfig:
-    """Read and check a TOML sweep configuration.
+    """Read and check a TOML sweep configuration (``acvf sweep --example`` prints one).
+
+    Parameters
+    ----------
+    path
+        The TOML file.
+    max_cases
+        The most cases the design may have, overriding ``[sweep] max_cases``; ``None`` keeps the config's.
+
+    Returns
+    -------
+    SweepConfig
+        The checked configuration (its design already planned once, so an unflyable one fails here).
 
     Raises
     ------
     ConfigError
         For unreadable or malformed TOML (with tomllib's line and column), an unknown key (with its
         line), a bad value, or an empty design.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> _ = (folder / "sweep.toml").write_text("[parameters]\\nk = [0.12, 0.24]\\n", encoding="utf-8")
+    >>> load_config(folder / "sweep.toml").parameters
+    {'k': [0.12, 0.24]}
     """
     source = Path(path)
     try:
@@ -75,7 +541,32 @@ def load_config(path: str | os.PathLike[str], max_cases: int | None = None) -> S
 
 
 def parse_config(text: str, source: str = "<config>", max_cases: int | None = None) -> SweepConfig:
-    """Parse TOML ``text`` into a checked :class:`SweepConfig` (see :func:`load_config`; ``max_cases`` overrides the config's)."""
+    """Parse TOML ``text`` into a checked :class:`SweepConfig`.
+
+    Parameters
+    ----------
+    text
+        The TOML text.
+    source
+        Its name in error messages.
+    max_cases
+        The most cases the design may have, overriding ``[sweep] max_cases``; ``None`` keeps the config's.
+
+    Returns
+    -------
+    SweepConfig
+        The checked configuration.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`load_config`.
+
+    Examples
+    --------
+    >>> parse_config("[parameters]\\nk = [0.12, 0.24]\\n").compute
+    ('metrics',)
+    """
     if sys.version_info >= (3, 11):
         import tomllib
     else:  # pragma: no cover
@@ -93,7 +584,34 @@ def config_from_dict(
     """Check a configuration given as nested dicts (the parsed TOML) and return a :class:`SweepConfig`.
 
     The design's size is checked against ``max_cases`` (default ``[sweep] max_cases``, else
-    :data:`~acvf_design.sweep.schema.MAX_CASES`) before anything is expanded.
+    :data:`MAX_CASES`) before anything is expanded.
+
+    Parameters
+    ----------
+    data
+        The tables: ``sweep``, ``parameters``, ``initial_conditions``, ``simulation``, ``verify``, ``ocp``, ``fly``.
+    source
+        The configuration's name in error messages.
+    lines
+        The line of each key in the TOML text (:class:`KeyLines`), for error messages; ``None`` for none.
+    max_cases
+        The most cases the design may have, overriding ``[sweep] max_cases``; ``None`` keeps the config's.
+
+    Returns
+    -------
+    SweepConfig
+        The checked configuration.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown table or key, a bad value, an empty or too large design, or a case that cannot be flown.
+
+    Examples
+    --------
+    >>> cfg = config_from_dict({"parameters": {"wind_speed": [0.0, 5.0]}, "simulation": {"duration": 10.0}})
+    >>> cfg.parameters, cfg.simulation
+    ({'wind_speed': [0.0, 5.0]}, {'duration': 10.0, 'dt': 0.001})
     """
     cfg = SweepConfig(source=source, lines=lines or KeyLines(None))
     data = copy.deepcopy(dict(data))
@@ -216,7 +734,7 @@ def _fly_options(cfg: SweepConfig, table: Mapping[str, Any]) -> dict[str, Any]:
     if "fly" not in cfg.compute and not table:
         return {}
     from acvf_design.sixdof.aircraft import resolve_aircraft
-    from acvf_design.sixdof.fly import TURBULENCE, FlightSetup
+    from acvf_design.sixdof.guided_flight import TURBULENCE, FlightSetup
 
     aircraft = table.get("aircraft", FLY_DEFAULTS["aircraft"])
     if not isinstance(aircraft, str) or not aircraft.strip():
@@ -427,4 +945,13 @@ def _initial_conditions(cfg: SweepConfig, name: str, spec: Any) -> dict[str, Any
     }
 
 
-__all__ = ["EXAMPLE_CONFIG", "SweepConfig", "config_from_dict", "load_config", "parse_config"]
+__all__ = [
+    "EXAMPLE_CONFIG",
+    "Case",
+    "SweepConfig",
+    "case_key",
+    "config_from_dict",
+    "load_config",
+    "parse_config",
+    "plan",
+]

@@ -21,7 +21,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from acvf_design.sweep.compute import compute_batch
-from acvf_design.sweep.plan import Case
+from acvf_design.sweep.config import Case
 from acvf_design.workload import cap_jobs, usable_cores
 
 #: How often (s) a worker's watchdog checks that its parent is alive.

@@ -2,32 +2,39 @@
 
 :func:`run_sweep` is the coordinator: the only process of its run that writes to the store (see
 :mod:`acvf_design.sweep.store`), so a killed run loses at most the cases in flight and a rerun
-computes exactly the missing cases. The cases are flown in batches (:mod:`acvf_design.sweep.batches`)
-and each finished case is stored in its own transaction. Ctrl-C stops the workers and raises
-:class:`SweepInterrupted`, which says how many cases are stored.
+computes exactly the missing cases. Ctrl-C stops the workers and raises :class:`SweepInterrupted`,
+which says how many cases are stored.
 
-Two runs may share a store: a run first claims the cases it lacks (:meth:`~acvf_design.sweep.store.SweepStore.claim`)
-and computes only those; cases another live run holds are left to it, and the run waits (polling the store
-every :data:`POLL_S` seconds) until they are stored, computing any that the other run releases unstored or
-whose claim goes stale. With ``wait=False`` it leaves them and says so.
+**Batches.** Cases with the same path, law, model options, simulation and computes share one compiled
+closed-loop kernel and one sampling kernel, so a group is flown as one batch
+(:func:`acvf_design.sweep.compute.compute_batch`); a group is split where it holds more work than
+:data:`BATCH_STEPS` RK4 steps, or where there are fewer batches than workers (a 6-DoF flight of ``fly``
+counts as RK4 steps of the same cost, so a long flight is a batch of its own). A batch is the unit a
+worker gets and the unit a ``kill -9`` can lose; each of its cases is still stored in its own transaction.
+
+**Shared stores.** Two runs may share a store: a run first claims the cases it lacks
+(:meth:`~acvf_design.sweep.store.SweepStore.claim`) and computes only those; cases another live run holds
+are left to it, and the run waits (polling the store every :data:`POLL_S` seconds) until they are stored,
+computing any that the other run releases unstored or whose claim goes stale. With ``wait=False`` it
+leaves them and says so.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import sys
 import time
 import uuid
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from acvf_design.errors import ParameterError
-from acvf_design.sweep.batches import make_batches
-from acvf_design.sweep.compute import kernel_only
+from acvf_design.sweep.compute import flight_cost, kernel_only
+from acvf_design.sweep.config import Case, SweepConfig, plan
 from acvf_design.sweep.executors import dask_results, local_results
-from acvf_design.sweep.plan import Case, plan
-from acvf_design.sweep.schema import SweepConfig
 from acvf_design.sweep.store import LEASE_S, LeaseKeeper, SweepStore
 from acvf_design.workload import cap_jobs
 
@@ -35,6 +42,80 @@ from acvf_design.workload import cap_jobs
 DEFAULT_WORKERS = 2
 #: Seconds between looks at the store while waiting for cases another run has claimed.
 POLL_S = 0.5
+
+
+#: RK4 steps (starts × steps, over the batch's cases) above which a group is split: large enough that a
+#: batch's fixed cost (its kernel's set-up) stays small, small enough that a kill loses little.
+BATCH_STEPS = 4_000_000
+#: Batches per worker aimed at (so a slow batch does not hold the others back).
+BATCHES_PER_WORKER = 2
+
+
+def group_key(spec: Mapping[str, Any]) -> str:
+    """What selects a batch's kernels: path, law, model options, simulation, computes and their options (never the gains or winds)."""
+    shared = {
+        "path": spec["path"],
+        "law": spec["law"],
+        "model": spec.get("model", {}),
+        "simulation": spec["simulation"],
+        "compute": spec["compute"],
+        "params": sorted(spec["params"]),
+    }
+    return json.dumps(shared, sort_keys=True)
+
+
+def case_steps(spec: Mapping[str, Any]) -> int:
+    """RK4 steps of a case's metrics (starts × steps), 0 when it flies nothing on the kernel."""
+    if "metrics" not in spec["compute"]:
+        return 0
+    ic = spec["initial_conditions"]
+    starts = len(ic["starts"]) if "starts" in ic else int(ic["random"])
+    sim = spec["simulation"]
+    return starts * max(1, math.ceil(sim["duration"] / sim["dt"]))
+
+
+def case_work(spec: Mapping[str, Any]) -> int:
+    """What a case costs in RK4 steps: :func:`case_steps` plus its 6-DoF flight in RK4-step equivalents (at least 1)."""
+    return max(1, case_steps(spec) + flight_cost(spec))
+
+
+def make_batches(cases: Sequence[Case], workers: int = 1) -> list[list[Case]]:
+    """The cases grouped by :func:`group_key` and split into batches, largest first, in plan order within each.
+
+    Parameters
+    ----------
+    cases
+        The cases to compute.
+    workers
+        The workers that will share the batches: with more than one, a group is split until there are
+        about :data:`BATCHES_PER_WORKER` batches per worker.
+
+    Returns
+    -------
+    list of list of Case
+        The batches.
+    """
+    groups: dict[str, list[Case]] = {}
+    for case in cases:
+        groups.setdefault(group_key(case.spec), []).append(case)
+    total = sum(case_work(c.spec) for c in cases)
+    wanted = max(1, workers) * BATCHES_PER_WORKER if workers > 1 else 1
+    limit = max(1, min(BATCH_STEPS, math.ceil(total / wanted)))
+    batches: list[list[Case]] = []
+    for members in groups.values():
+        batch: list[Case] = []
+        work = 0
+        for case in members:
+            steps = case_work(case.spec)
+            if batch and work + steps > limit:
+                batches.append(batch)
+                batch, work = [], 0
+            batch.append(case)
+            work += steps
+        if batch:
+            batches.append(batch)
+    batches.sort(key=lambda b: -sum(case_work(c.spec) for c in b))  # largest first
+    return batches
 
 
 class SweepInterrupted(Exception):
@@ -162,25 +243,26 @@ def run_sweep(
     Parameters
     ----------
     cfg
-        The configuration (:func:`~acvf_design.sweep.config.load_config`).
+        The checked configuration (:func:`~acvf_design.sweep.config.load_config`,
+        :func:`~acvf_design.sweep.config.parse_config` or :func:`~acvf_design.sweep.config.config_from_dict`).
     store
-        Path of the SQLite store (created if missing).
+        Path of the SQLite store (created if missing; ``":memory:"`` for one that lasts as long as the call).
     scheduler
         ``"tcp://host:port"`` of a Dask scheduler; ``None`` runs locally.
     workers
         Local worker processes (0: in this process). ``None`` (the default): in this process when every
         compute of the plan runs on the compiled kernels (:func:`~acvf_design.sweep.compute.kernel_only`:
         they thread over every core themselves, and starting processes would cost more than the run),
-        else :data:`DEFAULT_WORKERS` processes.
+        else :data:`DEFAULT_WORKERS` processes. Capped at the batches of work and twice the usable cores.
     progress
         Show a tqdm bar with ETA on stderr (when it is a terminal).
     on_case
-        Called after each case is stored (for tests and callers that stream results).
+        Called with the case and its outcome after each case is stored (for callers that stream results).
     connect_timeout
-        Seconds to wait for the Dask scheduler.
+        Seconds to wait for the Dask scheduler (at most 600).
     wait
         Wait for the cases another run sharing the store has claimed until they are stored (the default), or
-        leave them to it (``cases_left``).
+        leave them to it (counted in ``cases_left``).
     notify
         Called with a one-line message when the run starts waiting for another run's cases.
     lease_s
@@ -189,14 +271,28 @@ def run_sweep(
     Returns
     -------
     SweepSummary
-        What the run did.
+        What the run did: ``cases_total``, ``cases_done``, ``cases_computed``, failures, crashes, timing,
+        and the cases other runs sharing the store computed or still hold.
 
     Raises
     ------
     ParameterError
         For a negative number of workers.
+    ConfigError
+        For a connect timeout out of range, a store that cannot be opened, or a Dask scheduler that cannot
+        be reached.
     SweepInterrupted
         On Ctrl-C (the workers are stopped, and this run's claims released).
+
+    Examples
+    --------
+    Two cases (two values of k) of one-second runs, computed in this process into a store in memory:
+
+    >>> from acvf_design.sweep.config import config_from_dict
+    >>> cfg = config_from_dict({"parameters": {"k": [0.12, 0.24]}, "simulation": {"duration": 1.0, "dt": 0.01}})
+    >>> summary = run_sweep(cfg, ":memory:", workers=0)
+    >>> summary.cases_total, summary.cases_computed, summary.cases_failed
+    (2, 2, 0)
     """
     if scheduler is None and workers is not None and (int(workers) != workers or workers < 0):
         raise ParameterError(f"workers must be 0 or more, got {workers!r}")
@@ -292,4 +388,4 @@ def run_sweep(
     )
 
 
-__all__ = ["DEFAULT_WORKERS", "POLL_S", "SweepInterrupted", "SweepSummary", "run_sweep"]
+__all__ = ["DEFAULT_WORKERS", "SweepInterrupted", "SweepSummary", "make_batches", "run_sweep"]

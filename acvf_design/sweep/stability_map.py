@@ -13,10 +13,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from acvf_design.fileio import jsonable
-from acvf_design.sweep.config import config_from_dict
-from acvf_design.sweep.plan import plan
+from acvf_design.sweep.config import SweepConfig, config_from_dict, plan
 from acvf_design.sweep.run import run_sweep
-from acvf_design.sweep.schema import SweepConfig
 from acvf_design.sweep.store import SweepStore
 
 

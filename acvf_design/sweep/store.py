@@ -4,7 +4,7 @@ WAL journal and ``synchronous = NORMAL``; only a run's coordinating process writ
 ``kill -9`` at any moment loses at most the cases in flight and never leaves a half-written row. (In WAL mode
 NORMAL makes a commit durable against the death of the process, which is what a killed sweep needs; only a
 power cut or an operating-system crash can lose the last commits, never the file's consistency. FULL would
-add one ``fsync`` per case, about 6 ms each here: longer than computing a case.)
+add one ``fsync`` per case, which can take longer than computing the case.)
 
 **Claims.** Several runs may share a store. Before computing, a run claims the cases it lacks in the
 ``claims`` table (case key, run id, process id, host, time claimed, lease expiry), in one transaction; it
@@ -13,24 +13,29 @@ host. Storing a case releases its claim in the same transaction; a run releases 
 is interrupted, and renews its leases while it runs (:class:`LeaseKeeper`). A run killed with ``kill -9``
 leaves its claims behind: a run on the same host takes them over at once (the process is gone), a run on
 another host once the lease (:data:`LEASE_S`) expires.
+
+**Export.** The stored cases of a configuration, flattened into one row per case (parameters, then
+results as ``metrics.settled_fraction`` ...), are written as CSV or Parquet (:func:`export_sweep`).
+Parquet needs ``pyarrow`` (the optional ``parquet`` extra), imported only when a Parquet file is written.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import socket
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from acvf_design.errors import ConfigError
-from acvf_design.fileio import pid_alive
-from acvf_design.sweep.plan import Case
-from acvf_design.sweep.schema import SCHEMA, SweepConfig
+from acvf_design.errors import ConfigError, ParameterError
+from acvf_design.fileio import atomic_write_bytes, atomic_write_text, pid_alive
+from acvf_design.sweep.config import SCHEMA, Case, SweepConfig, plan
 from acvf_design.version import __version__
 
 #: Seconds a claim holds without renewal; a live run renews its claims every :data:`RENEW_S`.
@@ -43,6 +48,22 @@ class SweepStore:
 
     WAL journal, ``synchronous = NORMAL``, one transaction per case written; only the coordinating
     process writes. Open it as a context manager.
+
+    Parameters
+    ----------
+    path
+        The store's file (created, with its folder, if missing), or ``":memory:"``.
+
+    Raises
+    ------
+    ConfigError
+        When the file cannot be opened as a SQLite database.
+
+    Examples
+    --------
+    >>> with SweepStore(":memory:") as db:
+    ...     db.done_keys(["0123"]), db.integrity()
+    (set(), 'ok')
     """
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
@@ -321,4 +342,130 @@ class LeaseKeeper:
             self._thread.join(timeout=5)
 
 
-__all__ = ["LEASE_S", "RENEW_S", "LeaseKeeper", "SweepStore"]
+# ---- export: the stored cases flattened, one row per case ----
+
+#: File suffixes written as Parquet.
+PARQUET_SUFFIXES = (".parquet", ".pq")
+
+
+def require_parquet() -> None:
+    """Check that Parquet can be written (``pyarrow`` is installed), before a run whose export needs it.
+
+    Raises
+    ------
+    ConfigError
+        When ``pyarrow`` is missing.
+    """
+    import importlib.util
+
+    if importlib.util.find_spec("pyarrow") is None:
+        raise ConfigError("a Parquet export needs pyarrow (pip install pyarrow, or the acvf-design[parquet] extra)")
+
+
+def flatten_row(row: Mapping[str, Any]) -> dict[str, Any]:
+    """One stored case as flat columns: key, status, parameters, then results (``metrics.settled_fraction`` ...).
+
+    Parameters
+    ----------
+    row
+        A row of :meth:`SweepStore.rows`.
+
+    Returns
+    -------
+    dict
+        Column name to value.
+    """
+    spec = row["spec"]
+    flat: dict[str, Any] = {
+        "key": row["key"],
+        "status": row["status"],
+        "error": row["error"],
+        "path": spec["path"],
+        "law": spec["law"],
+        **{name: value for name, value in spec["params"].items()},
+        "mu": spec.get("mu"),
+        "airspeed": spec["airspeed"],
+        "wind_speed": spec["wind_speed"],
+        "wind_direction_deg": spec["wind_direction_deg"],
+        "initial_conditions": row["label"].get("initial_conditions"),
+        "seconds": row["seconds"],
+        "worker": row["worker"],
+    }
+    for group, values in (row["result"] or {}).items():
+        for name, value in values.items():
+            flat[f"{group}.{name}"] = value
+    return flat
+
+
+def export_rows(rows: Sequence[Mapping[str, Any]], target: str | os.PathLike[str]) -> Path:
+    """Write flattened rows to ``target`` (``.csv`` or ``.parquet``) atomically.
+
+    Parameters
+    ----------
+    rows
+        Rows of :meth:`SweepStore.rows`.
+    target
+        The file: ``.csv``, or ``.parquet`` / ``.pq`` (needs ``pyarrow``).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    ParameterError
+        For another suffix.
+    ConfigError
+        For Parquet without ``pyarrow``.
+    """
+    path = Path(target)
+    flat = [flatten_row(r) for r in rows]
+    columns: list[str] = []
+    for item in flat:
+        for name in item:
+            if name not in columns:
+                columns.append(name)
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+        writer.writeheader()
+        for item in flat:
+            writer.writerow({c: ("" if item.get(c) is None else item.get(c)) for c in columns})
+        return atomic_write_text(path, buffer.getvalue())
+    if suffix in PARQUET_SUFFIXES:
+        require_parquet()
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pylist([{c: item.get(c) for c in columns} for item in flat])
+        sink = io.BytesIO()
+        pq.write_table(table, sink)
+        return atomic_write_bytes(path, sink.getvalue())
+    raise ParameterError(f"export file must end in .csv or .parquet, got {path.name!r}")
+
+
+def export_sweep(cfg: SweepConfig, store: str | os.PathLike[str], target: str | os.PathLike[str]) -> Path:
+    """Export the stored cases of ``cfg`` (in plan order) to CSV or Parquet.
+
+    Parameters
+    ----------
+    cfg
+        The configuration whose cases are exported (cases of other configurations in the store are not).
+    store
+        The store's file.
+    target
+        The file to write (see :func:`export_rows`).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    with SweepStore(store) as db:
+        rows = db.rows(c.key for c in plan(cfg))
+    return export_rows(rows, target)
+
+
+__all__ = ["PARQUET_SUFFIXES", "SweepStore", "export_rows", "export_sweep", "flatten_row", "require_parquet"]

@@ -32,8 +32,7 @@ from acvf_design.sim.simulate import simulate
 from acvf_design.sixdof.aircraft import open_fdm
 from acvf_design.sixdof.frames import FT, bank_from_roll, latlon_to_local, ne_to_xy, roll_from_bank, wrap
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
-from acvf_design.sixdof.metrics import run_metrics
-from acvf_design.sixdof.result import FlightResult
+from acvf_design.sixdof.outcome import FlightResult, run_metrics
 from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
 from acvf_design.sixdof.trim import trim
 from acvf_design.workload import human_bytes
@@ -214,9 +213,38 @@ def scenario(
     params: Mapping[str, float] | None = None,
     scale: float | str | None = None,
 ) -> Scenario:
-    """The law on ``path`` from ``start``, scaled when asked (``scale="auto"``: s = (V/10)²; a number: that s).
+    """The law on ``path`` from ``start``, scaled when asked: what both runs of a flight fly.
 
-    Parameters given explicitly are scaled with the law's defaults (they are read as values for 10 m/s).
+    Parameters
+    ----------
+    path
+        The path (text or a parsed :class:`~acvf_design.paths.PathSpec`).
+    law
+        A registered law's name or a :class:`~acvf_design.laws.Law`.
+    start
+        ``(x, y, chi)``: m, m, rad.
+    airspeed
+        The airframe's airspeed, m/s (it sets ``s = (V/10)²`` for ``scale="auto"``).
+    params
+        Law parameters; with a scale they are read as the values for 10 m/s and scaled with the law's defaults.
+    scale
+        ``None`` (no scaling), ``"auto"`` (s = (V/10)²) or a positive length scale s.
+
+    Returns
+    -------
+    Scenario
+        The derivation on the (scaled) path, the (scaled) start and parameters, the scale and notes.
+
+    Raises
+    ------
+    ParameterError
+        For a scale that is neither ``"auto"`` nor a positive number, or a parameter the law does not have.
+
+    Examples
+    --------
+    >>> sc = scenario("10*sin(0.05*x)", "proposed", (-100.0, -20.0, 1.5708), 25.0, scale="auto")
+    >>> sc.scale, sc.start[:2]
+    (6.25, (-625.0, -125.0))
     """
     spec = parse_path(path) if isinstance(path, str) else path
     s = 1.0
@@ -282,7 +310,20 @@ _RECORDED = ("t", "x", "y", "chi", "e", "bank_cmd", "bank", "saturated", "h", "a
 
 
 def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Fly ``sc`` on the airframe of ``setup``; returns the histories (at the guidance rate) and the trim.
+    """Fly ``sc`` on the JSBSim airframe of ``setup``.
+
+    Parameters
+    ----------
+    sc
+        The scenario (law on the scaled path, start, parameters).
+    setup
+        The airframe, wind, turbulence, rates, inner-loop gains and duration.
+
+    Returns
+    -------
+    tuple of (dict of numpy.ndarray, dict)
+        The histories at the guidance rate (see :class:`~acvf_design.sixdof.outcome.FlightResult`)
+        and the trimmed state as a dict.
 
     Raises
     ------
@@ -348,11 +389,23 @@ def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray],
     return rec, state_trim.to_dict()
 
 
-def fly_kinematic(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
+def kinematic_run(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
     """The kinematic run of ``sc`` from the same start (bank-limited model, RK4 at :data:`KINEMATIC_DT`), every step.
 
     Flown by the single-run simulator: the scenario's path is scaled to the airframe, so the batched kernel
-    would be compiled for this one run (about 0.6 s per law), more than the run costs here (about 0.3 s).
+    would be compiled for this one run, which costs more than the run itself.
+
+    Parameters
+    ----------
+    sc
+        The scenario (law on the scaled path, start, parameters).
+    setup
+        The flight's setup: its airspeed, wind, bank limit, duration and step limit.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``t, x, y, chi, e, bank`` (rad, positive turns left) and ``saturated``, one value per RK4 step.
     """
     model = setup.model
     dt = KINEMATIC_DT
@@ -377,10 +430,58 @@ def fly(
     scale: float | str | None = None,
     kinematic: bool = True,
 ) -> FlightResult:
-    """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` (m, m, rad) on a JSBSim airframe, and kinematically beside it.
+    """Fly ``law`` on ``path`` on a JSBSim 6-DoF airframe, with the kinematic run from the same start beside it.
 
-    ``scale`` (``"auto"`` or a number) scales the path, the start and the gains for dynamic similarity
-    (:mod:`acvf_design.sixdof.scaling`); ``params`` are then read as the values for 10 m/s.
+    The guidance is the law's generated code (``setup.backend``; compiled C by default) at the guidance
+    rate; its course-rate command becomes the bank of a coordinated turn, limited to the bank limit and
+    flown by the inner loop on the airframe trimmed in the setup's steady wind.
+
+    Parameters
+    ----------
+    path
+        The path: text in the path language (``"10*sin(0.05*x)"``, ``"implicit: ..."``) or a parsed
+        :class:`~acvf_design.paths.PathSpec`.
+    law
+        A registered law's name (``acvf laws``) or a :class:`~acvf_design.laws.Law`.
+    start
+        ``(x, y, chi)``: m, m, and the course in rad (counter-clockwise from +x), before any scaling.
+    setup
+        The airframe, airspeed, wind, altitude, duration, bank limit, turbulence, rates, guidance backend
+        and inner-loop gains; ``None`` for :class:`FlightSetup`'s defaults (J3Cub at 25 m/s, 5 m/s wind
+        toward 30°, 60 s).
+    params
+        Law parameters (the law's defaults for the others); with ``scale`` they are read as the values
+        for 10 m/s.
+    scale
+        ``None`` flies the path as written; ``"auto"`` or a positive number scales the path, the start
+        and the gains for dynamic similarity (:mod:`acvf_design.sixdof.scaling`; ``"auto"``: s = (V/10)²).
+    kinematic
+        Whether to fly the bank-limited kinematic model from the same start beside the airframe.
+
+    Returns
+    -------
+    FlightResult
+        The metrics of both runs (``sixdof``, ``kinematic``), their histories, the trim, the setting
+        flown (after scaling) and notes.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown law or aircraft, a bad scale or parameter, or a flight above the step limit.
+    InfeasibleError
+        When the airframe cannot be trimmed in the wind or loses its altitude.
+    PathDomainError
+        When the guidance is undefined where the airframe flies.
+
+    Examples
+    --------
+    A one-second flight on the default airframe, without the kinematic run:
+
+    >>> result = fly("10*sin(0.05*x)", "proposed", setup=FlightSetup(duration=1.0), kinematic=False)
+    >>> result.setup.aircraft, len(result.sixdof_history["t"])
+    ('J3Cub', 51)
+    >>> result.sixdof.settling_time_2m_s is None  # 1 s is far too short to settle from 20 m off the path
+    True
     """
     began = time.perf_counter()
     setup = setup or FlightSetup()
@@ -391,7 +492,7 @@ def fly(
     kin_rec = kin = None
     notes = list(sc.notes)
     if kinematic:
-        kin_rec = fly_kinematic(sc, setup)
+        kin_rec = kinematic_run(sc, setup)
         kin = run_metrics(kin_rec["t"], kin_rec["e"], kin_rec["bank"], kin_rec["saturated"])
         if kin.peak_bank_deg > math.degrees(setup.bank_limit) + 0.01:
             notes.append(
@@ -416,4 +517,4 @@ def fly(
     )
 
 
-__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "check_flight_steps", "fly", "fly_kinematic", "fly_sixdof", "scenario"]
+__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "check_flight_steps", "fly", "scenario"]
