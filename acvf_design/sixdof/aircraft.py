@@ -306,6 +306,11 @@ def resolve_aircraft(aircraft: str) -> tuple[str, str | None]:
     ParameterError
         For a name that is neither a bundled model nor a folder holding ``NAME.xml``, or a folder whose XML
         would make JSBSim write files, open sockets or load another aircraft.
+
+    Examples
+    --------
+    >>> resolve_aircraft("J3Cub")
+    ('J3Cub', None)
     """
     if aircraft in BUNDLED:
         return aircraft, None
@@ -329,21 +334,25 @@ def resolve_aircraft(aircraft: str) -> tuple[str, str | None]:
 
 @contextlib.contextmanager
 def quiet_stdout() -> Iterator[None]:
-    """Send file descriptor 1 to the null device for the duration (JSBSim prints its banner from C++ on stdout)."""
+    """Silence standard output for the duration: file descriptor 1 and Python's ``sys.stdout``.
+
+    JSBSim prints its banner from C++ on file descriptor 1, and through its Python bindings on
+    ``sys.stdout`` when that is not the process's own (a notebook, a doctest, ``redirect_stdout``).
+    """
     sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:  # no file descriptor 1 (embedded interpreters): nothing to silence
-        yield
-        return
-    try:
-        with open(os.devnull, "w") as null:
+    with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
+        try:
+            saved = os.dup(1)
+        except OSError:  # no file descriptor 1 (embedded interpreters): sys.stdout alone
+            yield
+            return
+        try:
             os.dup2(null.fileno(), 1)
             yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
+        finally:
+            sys.stdout.flush()
+            os.dup2(saved, 1)
+            os.close(saved)
 
 
 def output_count(fdm: Any) -> int:
@@ -400,6 +409,12 @@ def open_fdm(aircraft: str, dt: float = 0.01):  # noqa: ANN201 (jsbsim.FGFDMExec
     ParameterError
         For an unknown aircraft, a folder refused by :func:`resolve_aircraft`, a model JSBSim cannot load,
         or a user's model with an output JSBSim set up.
+
+    Examples
+    --------
+    >>> fdm = open_fdm("J3Cub", 0.01)
+    >>> fdm.get_delta_t(), output_count(fdm)
+    (0.01, 0)
     """
     import jsbsim
 
@@ -424,14 +439,4 @@ def open_fdm(aircraft: str, dt: float = 0.01):  # noqa: ANN201 (jsbsim.FGFDMExec
     return fdm
 
 
-__all__ = [
-    "BUNDLED",
-    "Airframe",
-    "include_candidates",
-    "open_fdm",
-    "output_count",
-    "quiet_stdout",
-    "resolve_aircraft",
-    "root_dir",
-    "scan_aircraft_folder",
-]
+__all__ = ["BUNDLED", "Airframe", "open_fdm", "resolve_aircraft", "scan_aircraft_folder"]

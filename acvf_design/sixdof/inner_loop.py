@@ -74,7 +74,28 @@ class InnerLoopGains:
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any] | None) -> InnerLoopGains:
-        """Defaults overridden by ``values``; an unknown name is a :class:`ParameterError`."""
+        """The default gains with those of ``values`` instead.
+
+        Parameters
+        ----------
+        values
+            Gain name to value; ``None`` or empty for the defaults.
+
+        Returns
+        -------
+        InnerLoopGains
+            The gains.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown gain's name, or a negative or non-finite gain.
+
+        Examples
+        --------
+        >>> InnerLoopGains.from_mapping({"roll_kp": 3.0}).roll_kp
+        3.0
+        """
         values = dict(values or {})
         known = {f.name for f in fields(cls)}
         unknown = set(values) - known
@@ -114,10 +135,20 @@ class InnerLoop:
         self.airspeed_target = self.trim.airspeed
 
     def command(self, s: dict[str, float], roll_c: float) -> dict[str, float]:
-        """JSBSim commands ``{aileron, elevator, rudder, throttle}`` for the NED roll command ``roll_c`` (rad).
+        """JSBSim's commands for the NED roll command ``roll_c``, one control step on.
 
-        ``s`` holds the measured state: ``phi, theta, p, q, r, beta`` (rad, rad/s), ``h`` (m), ``h_dot`` (m/s)
-        and ``airspeed`` (m/s).
+        Parameters
+        ----------
+        s
+            The measured state: ``phi, theta, p, q, r, beta`` (rad, rad/s), ``h`` (m), ``h_dot`` (m/s) and
+            ``airspeed`` (m/s).
+        roll_c
+            The roll command, rad (NED: right wing down positive).
+
+        Returns
+        -------
+        dict of str to float
+            ``aileron``, ``elevator``, ``rudder`` in [-1, 1] and ``throttle`` in [0, 1].
         """
         g, t, dt = self.gains, self.trim, self.dt
         # roll: PI on bank error, roll-rate damping

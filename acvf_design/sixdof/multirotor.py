@@ -123,7 +123,18 @@ class MultirotorResult:
         }
 
     def plot(self, ax: Any = None) -> Any:
-        """Fig. 6: the track (path, reference, tracked) and x, y, z and yaw vs time; ``ax``: five axes or ``None``."""
+        """Fig. 6: the track (path, reference, tracked) and x, y, z and yaw vs time.
+
+        Parameters
+        ----------
+        ax
+            Five matplotlib axes to draw on, or ``None`` for a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
+        """
         if ax is None:
             import matplotlib.pyplot as plt
 
@@ -156,7 +167,22 @@ class MultirotorResult:
 
 
 def track_reference(ref: dict[str, np.ndarray], vehicle: Multirotor, start: tuple[float, float, float, float]) -> dict[str, np.ndarray]:
-    """Integrate the multirotor (semi-implicit Euler at the reference's step) from ``start = (x, y, z, yaw)``."""
+    """Integrate the multirotor (semi-implicit Euler at the reference's step) from ``start``.
+
+    Parameters
+    ----------
+    ref
+        The reference: ``t`` (uniform steps), ``x_ref``, ``y_ref``, ``z_ref`` (m) and ``yaw_ref`` (rad).
+    vehicle
+        The multirotor.
+    start
+        ``(x, y, z, yaw)``: m, m, m, rad.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``x``, ``y``, ``z`` and ``yaw`` at the reference's times.
+    """
     t = ref["t"]
     dt = float(t[1] - t[0])
     wn, zeta, amax = vehicle.bandwidth, vehicle.damping, vehicle.a_max
@@ -187,7 +213,32 @@ def fly_multirotor(
     duration: float = 30.0,
     dt: float = 0.01,
 ) -> MultirotorResult:
-    """The Sec. VI scenario: the law's reference on y = 0.8 sin(πx) at 0.3 m/s, tracked by ``vehicle``."""
+    """The Sec. VI scenario: the law's reference on y = 0.8 sin(πx) at 0.3 m/s, tracked by ``vehicle``.
+
+    Parameters
+    ----------
+    law
+        A registered law's name.
+    vehicle
+        The multirotor; ``None`` for :class:`Multirotor`'s defaults.
+    params
+        Law parameters (those the law does not take are ignored); ``None`` for :data:`SEC6_PARAMS`.
+    duration
+        Run time, s.
+    dt
+        Step of the reference run and of the multirotor's integration, s.
+
+    Returns
+    -------
+    MultirotorResult
+        The reference and tracked trajectories and how far apart they are.
+
+    Examples
+    --------
+    >>> result = fly_multirotor("proposed", duration=2.0)
+    >>> result.history["t"].size, result.tracking_rms_m < 0.2
+    (201, True)
+    """
     vehicle = vehicle or Multirotor()
     spec = parse_path(SEC6_PATH)
     given = dict(SEC6_PARAMS if params is None else params)
@@ -228,4 +279,4 @@ def fly_multirotor(
     )
 
 
-__all__ = ["SEC6_PARAMS", "SEC6_PATH", "SEC6_SPEED", "SEC6_START", "Multirotor", "MultirotorResult", "fly_multirotor", "track_reference"]
+__all__ = ["Multirotor", "MultirotorResult", "fly_multirotor", "track_reference"]

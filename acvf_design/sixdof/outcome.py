@@ -21,7 +21,25 @@ BANDS = (2.0, 5.0)
 
 
 def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float | None:
-    """The first time after which ``|e| <= band`` to the end (interpolated), or ``None`` if the last sample is outside."""
+    """The first time after which ``|e| <= band`` to the end (interpolated), or ``None`` if the last sample is outside.
+
+    Parameters
+    ----------
+    t, e
+        Times (s) and path errors (m) of a run.
+    band
+        The half-width of the band, m.
+
+    Returns
+    -------
+    float or None
+        The settling time, s.
+
+    Examples
+    --------
+    >>> settling_time(np.array([0.0, 1.0, 2.0]), np.array([6.0, 3.0, 1.0]), 2.0)
+    1.5
+    """
     outside = np.abs(e) > band
     if outside[-1]:
         return None
@@ -84,7 +102,34 @@ def run_metrics(
     beta: np.ndarray | None = None,
     targets: tuple[float, float] | None = None,
 ) -> RunMetrics:
-    """:class:`RunMetrics` from histories (``bank``, ``beta`` in rad; ``targets`` = trimmed altitude and airspeed)."""
+    """The :class:`RunMetrics` of one run from its histories.
+
+    Parameters
+    ----------
+    t, e
+        Times (s) and path errors (m).
+    bank
+        Bank flown, rad.
+    saturated
+        Whether the bank command was at the limit, per sample.
+    altitude, airspeed, beta
+        6-DoF only: altitude (m), airspeed (m/s) and sideslip (rad); ``None`` for a kinematic run.
+    targets
+        6-DoF only: the trimmed altitude (m) and airspeed (m/s) the excursions are measured from.
+
+    Returns
+    -------
+    RunMetrics
+        Settling to ±2 m and ±5 m, the error after settling and over the last third, the bank, and (6-DoF)
+        the excursions.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 4.0, 5)
+    >>> m = run_metrics(t, np.array([6.0, 3.0, 1.0, 0.5, 0.0]), np.zeros(5), np.zeros(5, bool))
+    >>> m.settling_time_2m_s, m.settling_time_5m_s, m.final_error_m
+    (1.5, 0.3333333333333333, 0.0)
+    """
     t, e = np.asarray(t, float), np.asarray(e, float)
     s2, s5 = (settling_time(t, e, band) for band in BANDS)
     rms = peak = None
@@ -185,9 +230,17 @@ class FlightResult:
         )
 
     def plot(self, ax: Any = None) -> Any:
-        """Track over the path, error vs time, bank command vs actual; ``ax``: three axes, or ``None`` for a new figure.
+        """Track over the path, error vs time, bank command vs flown. Never changes the matplotlib backend.
 
-        Returns the figure. Never changes the matplotlib backend.
+        Parameters
+        ----------
+        ax
+            Three matplotlib axes to draw on, or ``None`` for a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
         """
         if ax is None:
             import matplotlib.pyplot as plt
@@ -241,4 +294,4 @@ def _draw_path(ax: Any, spec: Any, xs: np.ndarray) -> None:
         return
 
 
-__all__ = ["BANDS", "FlightResult", "RunMetrics", "run_metrics", "settling_time"]
+__all__ = ["FlightResult", "RunMetrics", "run_metrics", "settling_time"]

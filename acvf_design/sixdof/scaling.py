@@ -53,12 +53,44 @@ _UNIT_DIMENSIONS = {"1/m": (-1, 0), "rad/s": (0, -1), "1/s": (0, -1), "s": (0, 1
 
 
 def auto_scale(airspeed: float) -> float:
-    """``s = (V/10)²`` for an airframe flying at ``airspeed`` m/s."""
+    """The length scale ``s = (V/10)²`` of an airframe flying at ``airspeed``.
+
+    Parameters
+    ----------
+    airspeed
+        The airframe's airspeed V, m/s.
+
+    Returns
+    -------
+    float
+        s.
+
+    Examples
+    --------
+    >>> auto_scale(25.0)
+    6.25
+    """
     return (airspeed / DESIGN_SPEED) ** 2
 
 
 def time_scale(scale: float) -> float:
-    """Time scale ``sqrt(s)`` (= V/10) of a length scale ``s``."""
+    """The time scale ``sqrt(s)`` (= V/10) of a length scale ``s``.
+
+    Parameters
+    ----------
+    scale
+        The length scale s.
+
+    Returns
+    -------
+    float
+        The time scale.
+
+    Examples
+    --------
+    >>> time_scale(6.25)
+    2.5
+    """
     return math.sqrt(scale)
 
 
@@ -73,9 +105,29 @@ def dimension(name: str, description: str = "") -> tuple[int, int] | None:
 
 
 def scale_params(params: Mapping[str, float], descriptions: Mapping[str, str], scale: float) -> tuple[dict[str, float], list[str]]:
-    """Parameters scaled for dynamic similarity at length scale ``scale``; returns ``(scaled, notes)``.
+    """Law parameters scaled for dynamic similarity at length scale ``scale``.
 
-    A parameter of unknown dimension is kept and named in the notes.
+    A parameter of dimension L^a T^b is multiplied by ``s^a (sqrt s)^b``; one of unknown dimension (neither
+    in :data:`DIMENSIONS` nor given by a unit at the end of its description) is kept and named in the notes.
+
+    Parameters
+    ----------
+    params
+        Parameter name to value (for 10 m/s).
+    descriptions
+        Parameter name to its description (``"..., 1/m"``), for parameters not in :data:`DIMENSIONS`.
+    scale
+        The length scale s.
+
+    Returns
+    -------
+    tuple of (dict, list of str)
+        The scaled parameters, and one note per parameter changed or kept for want of a dimension.
+
+    Examples
+    --------
+    >>> scale_params({"k": 0.12, "eta": 1.0, "eps": 1.0}, {}, 6.25)[0]
+    {'k': 0.0192, 'eta': 0.4, 'eps': 1.0}
     """
     tau = time_scale(scale)
     scaled: dict[str, float] = {}
@@ -120,10 +172,28 @@ def path_text(expr: sp.Expr) -> str:
 def scale_path(spec: PathSpec, scale: float) -> PathSpec:
     """The path scaled by ``scale`` in both axes: ``y = s f(x/s)``, or ``φ(x/s, y/s) = 0``; parsed back through the language.
 
+    Parameters
+    ----------
+    spec
+        An explicit path y = f(x) or an implicit curve.
+    scale
+        The length scale s.
+
+    Returns
+    -------
+    PathSpec
+        The scaled path, parsed from its printed expression.
+
     Raises
     ------
     ParameterError
         For a parametric curve (scale its X(t), Y(t) by hand) or a non-positive scale.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> scale_path(parse_path("10*sin(0.05*x)"), 6.25).text
+    '62.5*sin(0.008*x)'
     """
     if not (math.isfinite(scale) and scale > 0):
         raise ParameterError(f"scale must be positive, got {scale:g}")
@@ -139,8 +209,26 @@ def scale_path(spec: PathSpec, scale: float) -> PathSpec:
 
 
 def scale_start(start: tuple[float, float, float], scale: float) -> tuple[float, float, float]:
-    """``(x, y, chi)`` with the position scaled by ``scale`` (the course is kept)."""
+    """``start = (x, y, chi)`` with the position scaled by ``scale`` (the course is kept).
+
+    Parameters
+    ----------
+    start
+        ``(x, y, chi)``: m, m, rad.
+    scale
+        The length scale s.
+
+    Returns
+    -------
+    tuple of float
+        The scaled start.
+
+    Examples
+    --------
+    >>> scale_start((-100.0, -20.0, 1.5708), 6.25)
+    (-625.0, -125.0, 1.5708)
+    """
     return start[0] * scale, start[1] * scale, start[2]
 
 
-__all__ = ["DESIGN_SPEED", "DIMENSIONS", "auto_scale", "dimension", "path_text", "scale_params", "scale_path", "scale_start", "time_scale"]
+__all__ = ["DESIGN_SPEED", "auto_scale", "scale_params", "scale_path", "scale_start", "time_scale"]

@@ -61,7 +61,26 @@ class TrimState:
 
 
 def set_initial_conditions(fdm: Any, airspeed: float, wind: tuple[float, float], chi: float, altitude: float) -> float:
-    """Write the initial conditions of straight, level flight on course ``chi`` in ``wind``; returns the heading (toolkit frame)."""
+    """Write the initial conditions of straight, level flight on course ``chi`` in ``wind`` (the recipe of the module docstring).
+
+    Parameters
+    ----------
+    fdm
+        A ``jsbsim.FGFDMExec`` with its model loaded.
+    airspeed
+        m/s.
+    wind
+        ``(w_x, w_y)``, m/s.
+    chi
+        Course, rad (toolkit frame).
+    altitude
+        m above sea level.
+
+    Returns
+    -------
+    float
+        The air-relative heading, rad (toolkit frame).
+    """
     wx, wy = wind
     v_g = float(ground_speed(chi, airspeed, wx, wy, math))
     psi_a = float(heading(chi, v_g, airspeed, wx, wy, math))
@@ -84,12 +103,38 @@ def set_initial_conditions(fdm: Any, airspeed: float, wind: tuple[float, float],
 
 
 def trim(fdm: Any, airspeed: float, wind: tuple[float, float], chi: float, altitude: float) -> TrimState:
-    """Initialise and trim ``fdm`` straight and level at ``airspeed`` (m/s) on course ``chi`` (rad) in ``wind`` (m/s).
+    """Initialise and trim ``fdm`` straight and level at ``airspeed`` on course ``chi`` in ``wind``.
+
+    Parameters
+    ----------
+    fdm
+        A ``jsbsim.FGFDMExec`` with its model loaded (:func:`acvf_design.sixdof.aircraft.open_fdm`).
+    airspeed
+        m/s.
+    wind
+        ``(w_x, w_y)``, m/s.
+    chi
+        Course, rad (toolkit frame: counter-clockwise from +x).
+    altitude
+        m above sea level.
+
+    Returns
+    -------
+    TrimState
+        The trimmed commands and attitude, and the airspeed, sideslip, wind and altitude read back.
 
     Raises
     ------
     InfeasibleError
         When JSBSim's trim fails, or leaves the airspeed or sideslip off by more than the tolerances.
+
+    Examples
+    --------
+    >>> import math
+    >>> from acvf_design.sixdof.aircraft import open_fdm
+    >>> state = trim(open_fdm("J3Cub"), 25.0, (0.0, 0.0), math.pi / 2, 300.0)
+    >>> round(state.airspeed, 1), round(state.altitude)
+    (25.0, 300)
     """
     import jsbsim
 
@@ -122,4 +167,4 @@ def trim(fdm: Any, airspeed: float, wind: tuple[float, float], chi: float, altit
     )
 
 
-__all__ = ["TrimState", "set_initial_conditions", "trim"]
+__all__ = ["TrimState", "trim"]
