@@ -26,12 +26,24 @@ BOX_MARGIN_M, BOX_MARGIN_FRACTION = 20.0, 0.25
 def check_sides(box: Any, names: Sequence[str]) -> None:
     """Check each side of a frozen box dataclass (two finite numbers, positive width) and store it as floats.
 
-    The course side ``chi`` may span at most one turn.
+    The course side ``chi`` may span at most one turn; the others stay within ±:data:`MAX_BOX_M` m.
+
+    Parameters
+    ----------
+    box
+        The box (its sides are rewritten as float pairs).
+    names
+        The names of its sides.
 
     Raises
     ------
     ParameterError
         Naming the side that is malformed, of zero width or reversed.
+
+    Examples
+    --------
+    >>> Box(x=(0, 1)).x  # Box checks its sides here
+    (0.0, 1.0)
     """
     for name in names:
         side = getattr(box, name)
@@ -53,7 +65,27 @@ def check_sides(box: Any, names: Sequence[str]) -> None:
 def parse_box_text(text: str, usage: str) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
     """``"A0,A1,B0,B1[,CHIMIN_DEG,CHIMAX_DEG]"`` as ``((A0, A1), (B0, B1), chi)``, chi in radians (default a full turn).
 
-    ``usage`` is the error message's description of the expected text (``--box needs ...``).
+    Parameters
+    ----------
+    text
+        The comma-separated numbers.
+    usage
+        The error message's description of the expected text (``--box needs ...``).
+
+    Returns
+    -------
+    tuple
+        The two sides and the course range.
+
+    Raises
+    ------
+    ParameterError
+        For other than 4 or 6 finite numbers.
+
+    Examples
+    --------
+    >>> parse_box_text("-100,100,-40,40,0,90", "--box needs XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG]")
+    ((-100.0, 100.0), (-40.0, 40.0), (0.0, 1.5707963267948966))
     """
     parts = [p.strip() for p in text.split(",")]
     try:
@@ -82,7 +114,23 @@ class Box:
 
     @classmethod
     def from_text(cls, text: str) -> Box:
-        """``"XMIN,XMAX,EMIN,EMAX"`` or ``"XMIN,XMAX,EMIN,EMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees)."""
+        """The box of ``--box`` text.
+
+        Parameters
+        ----------
+        text
+            ``"XMIN,XMAX,EMIN,EMAX"`` or ``"XMIN,XMAX,EMIN,EMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees).
+
+        Returns
+        -------
+        Box
+            The box (chi a full turn when not given).
+
+        Examples
+        --------
+        >>> Box.from_text("-100,100,-40,40").x
+        (-100.0, 100.0)
+        """
         return cls(*parse_box_text(text, "--box needs XMIN,XMAX,EMIN,EMAX[,CHIMIN_DEG,CHIMAX_DEG] (finite numbers)"))
 
     @property
@@ -112,12 +160,39 @@ class CurveBox:
 
     @classmethod
     def from_text(cls, text: str) -> CurveBox:
-        """``"XMIN,XMAX,YMIN,YMAX"`` or ``"XMIN,XMAX,YMIN,YMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees)."""
+        """The box of ``--box`` text on a curve.
+
+        Parameters
+        ----------
+        text
+            ``"XMIN,XMAX,YMIN,YMAX"`` or ``"XMIN,XMAX,YMIN,YMAX,CHIMIN_DEG,CHIMAX_DEG"`` (degrees).
+
+        Returns
+        -------
+        CurveBox
+            The box (chi a full turn when not given).
+
+        Examples
+        --------
+        >>> CurveBox.from_text("-50,50,-30,30").y
+        (-30.0, 30.0)
+        """
         return cls(*parse_box_text(text, "--box on a curve needs XMIN,XMAX,YMIN,YMAX[,CHIMIN_DEG,CHIMAX_DEG] (finite numbers)"))
 
     @classmethod
     def around(cls, spec: PathSpec) -> CurveBox:
-        """The traced curve's bounding box grown by ``max(BOX_MARGIN_M, BOX_MARGIN_FRACTION × size)`` on every side."""
+        """The traced curve's bounding box grown by ``max(BOX_MARGIN_M, BOX_MARGIN_FRACTION × size)`` on every side.
+
+        Parameters
+        ----------
+        spec
+            A curve (its ``trace`` gives the points).
+
+        Returns
+        -------
+        CurveBox
+            The box, every course.
+        """
         pts = spec.trace.points
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         margin = max(BOX_MARGIN_M, BOX_MARGIN_FRACTION * float(np.max(hi - lo)))
@@ -137,4 +212,4 @@ class CurveBox:
         return {"x": list(self.x), "y": list(self.y), "chi": list(self.chi), "chi_deg": [math.degrees(c) for c in self.chi]}
 
 
-__all__ = ["BOX_MARGIN_FRACTION", "BOX_MARGIN_M", "MAX_BOX_M", "Box", "CurveBox", "check_sides", "parse_box_text"]
+__all__ = ["BOX_MARGIN_FRACTION", "BOX_MARGIN_M", "Box", "CurveBox", "check_sides", "parse_box_text"]

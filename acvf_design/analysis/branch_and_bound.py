@@ -90,13 +90,30 @@ def prove_negative(
     expr
         The expression; its free symbols are ``variables`` and the keys of ``constants``.
     variables
-        The symbols that range over ``box`` (one ``(lo, hi)`` per variable, ``lo <= hi``).
+        The symbols that range over ``box``.
     constants
         Values of the remaining symbols (gains ...), taken exactly as floats.
     max_boxes
         Budget: the number of interval evaluations before giving up.
+    box
+        One ``(lo, hi)`` per variable, ``lo <= hi``.
     min_width
         Per variable, the side below which a box is not split further (default: 1e-9 of the side).
+
+    Returns
+    -------
+    ProofResult
+        ``certified`` (every leaf proven negative), ``refuted`` (with a witness where the expression is
+        rigorously positive) or ``undecided`` (the budget spent, or leaves too narrow to split).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> prove_negative(x**2 - 4, [x], [(-1.0, 1.0)])
+    ProofResult('certified', 1 boxes, 1 proven, 0 undecided)
+    >>> prove_negative(x - 0.5, [x], [(0.0, 1.0)]).witness
+    [0.75]
     """
     start = time.perf_counter()
     consts = {sym: interval(float(value)) for sym, value in (constants or {}).items()}

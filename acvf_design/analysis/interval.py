@@ -1,4 +1,4 @@
-"""Rigorous interval evaluation of SymPy expressions and a branch-and-bound sign prover.
+"""Rigorous interval evaluation of SymPy expressions: an enclosure of every value an expression takes on a box.
 
 An :class:`Interval` is a pair of floats ``[lo, hi]``. Every primitive is evaluated in
 `python-flint <https://python-flint.readthedocs.io>`_'s ``arb`` ball arithmetic (each ball is
@@ -19,7 +19,8 @@ A node with no interval form raises :class:`IntervalUnsupported`; a node evaluat
 overflow ...) raises :class:`IntervalDomainError` — the caller then splits the box or reports it
 undecided.
 
-The sign prover built on these enclosures is :func:`acvf_design.analysis.branch_and_bound.prove_negative`.
+The sign prover built on these enclosures, a separate algorithm, is
+:func:`acvf_design.analysis.branch_and_bound.prove_negative`.
 """
 
 from __future__ import annotations
@@ -91,7 +92,18 @@ class Interval:
 
     @staticmethod
     def of_balls(*balls: arb) -> Interval:
-        """The hull of arb balls, rounded outward."""
+        """The hull of arb balls, rounded outward.
+
+        Parameters
+        ----------
+        *balls
+            One or more ``flint.arb`` balls.
+
+        Returns
+        -------
+        Interval
+            The smallest float interval containing them all.
+        """
         return Interval(min(_down(b) for b in balls), max(_up(b) for b in balls))
 
     def ball(self) -> arb:
@@ -99,7 +111,18 @@ class Interval:
         return arb(self.lo).union(arb(self.hi))
 
     def contains(self, value: float) -> bool:
-        """True when ``lo <= value <= hi``."""
+        """Whether ``lo <= value <= hi``.
+
+        Parameters
+        ----------
+        value
+            A number.
+
+        Returns
+        -------
+        bool
+            True inside the interval (its ends included).
+        """
         return self.lo <= value <= self.hi
 
     @property
@@ -127,7 +150,30 @@ class Interval:
 
 
 def interval(lo: float, hi: float | None = None) -> Interval:
-    """The interval ``[lo, hi]`` (a point when ``hi`` is omitted); floats are taken exactly."""
+    """The interval ``[lo, hi]`` (a point when ``hi`` is omitted); floats are taken exactly.
+
+    Parameters
+    ----------
+    lo
+        The lower endpoint.
+    hi
+        The upper endpoint; ``None`` for the point ``[lo, lo]``.
+
+    Returns
+    -------
+    Interval
+        The interval.
+
+    Raises
+    ------
+    ValueError
+        For a non-finite endpoint or ``hi < lo``.
+
+    Examples
+    --------
+    >>> interval(1.0, 2.0), interval(0.5)
+    (Interval(1.0, 2.0), Interval(0.5, 0.5))
+    """
     lo = float(lo)
     hi = lo if hi is None else float(hi)
     if not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
@@ -136,12 +182,44 @@ def interval(lo: float, hi: float | None = None) -> Interval:
 
 
 def lower(v: Interval) -> float:
-    """Lower endpoint (a float at or below every value)."""
+    """The lower endpoint of ``v``: a float at or below every value it encloses.
+
+    Parameters
+    ----------
+    v
+        An interval.
+
+    Returns
+    -------
+    float
+        ``v.lo``.
+
+    Examples
+    --------
+    >>> lower(interval(1.0, 2.0))
+    1.0
+    """
     return v.lo
 
 
 def upper(v: Interval) -> float:
-    """Upper endpoint (a float at or above every value)."""
+    """The upper endpoint of ``v``: a float at or above every value it encloses.
+
+    Parameters
+    ----------
+    v
+        An interval.
+
+    Returns
+    -------
+    float
+        ``v.hi``.
+
+    Examples
+    --------
+    >>> upper(interval(1.0, 2.0))
+    2.0
+    """
     return v.hi
 
 
@@ -360,12 +438,24 @@ def interval_eval(expr: sp.Expr, env: Mapping[sp.Symbol, Interval], memo: dict[s
     memo
         Cache of sub-expression values shared between calls with the same ``env``.
 
+    Returns
+    -------
+    Interval
+        An enclosure: it contains every value of ``expr`` on the box (it may be wider than their range).
+
     Raises
     ------
     IntervalUnsupported
         For a node with no interval form.
     IntervalDomainError
         Where a node may leave its domain on the given intervals.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> interval_eval(x**2 - 1, {x: interval(-1.0, 2.0)})
+    Interval(-1.0, 3.0)
     """
     memo = {} if memo is None else memo
 

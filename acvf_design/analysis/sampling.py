@@ -1,4 +1,4 @@
-"""V̇ sampling over millions of states on the compiled kernels, in chunks, with memory that does not grow.
+"""V̇ sampling over millions of states on the compiled kernels, in chunks, with memory that does not grow, and on NumPy.
 
 The sampled program is the derivation's analysis program (``vdot``, ``v2dot``, ``v1dot_manifold``,
 ...) with the model in front of it: ``v_g`` from the wind triangle of :mod:`acvf_design.sim.model`
@@ -35,6 +35,23 @@ def sampling_program(derivation: Derivation) -> Program:
     """The analysis program of ``derivation`` on states ``(x, e, chi)`` (explicit paths) or ``(x, y, chi)``.
 
     ``v_g`` is the ground speed along ``chi`` (parameters ``model_w_x, model_w_y, model_v_a``).
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law on a path (it needs an analysis program).
+
+    Returns
+    -------
+    Program
+        The program the samplers evaluate: inputs ``x, e_sample, chi`` (or ``x, y, chi`` on a curve),
+        outputs those of the analysis program (``vdot`` ...).
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> [s.name for s in sampling_program(derive("10*sin(0.05*x)", "proposed")).inputs]
+    ['x', 'e_sample', 'chi']
     """
     analysis = derivation.analysis
     spec = derivation.spec
@@ -131,14 +148,32 @@ def sample_vdot(
         Airspeed and wind (default :class:`~acvf_design.sim.model.Model`).
     params
         Law parameters and ``mu``; defaults are the law's.
+    output
+        The output sampled (``vdot``: the composite V̇ of eq. (23)).
+    seed
+        Seed of the kernel's counter-based state generator (the same seed draws the same states).
     chunk
         Samples per call of the kernel (memory is constant whatever ``samples`` is).
+    threads
+        Kernel threads; ``None`` for ``$ACVF_THREADS`` or every usable core.
+
+    Returns
+    -------
+    SampleResult
+        The largest value, the state where it was drawn, and the non-finite and positive counts.
 
     Raises
     ------
     ParameterError
         For a model with a turn limit or a roll lag: the sampled program flies the commanded course rate,
         so it would ignore them (:func:`acvf_design.analysis.verify.verify` flies the model's course rate).
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> result = sample_vdot(derive("10*sin(0.05*x)", "proposed"), 1000, seed=0)
+    >>> result.samples, result.positive > 0  # the composite V-dot is positive somewhere in the default box
+    (1000, True)
     """
     model = model or Model()
     if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
@@ -163,7 +198,25 @@ _MIX2 = np.uint64(0x94D049BB133111EB)
 
 
 def uniform(seed: int, counters: np.ndarray) -> np.ndarray:
-    """Uniform draws in [0, 1) of the compiled sampler's stream: splitmix64 of ``seed`` and each counter (53-bit mantissa)."""
+    """Uniform draws in [0, 1) of the compiled sampler's stream: splitmix64 of ``seed`` and each counter (53-bit mantissa).
+
+    Parameters
+    ----------
+    seed
+        The stream's seed.
+    counters
+        The draws' counters (sample number × dimension + coordinate).
+
+    Returns
+    -------
+    numpy.ndarray
+        One draw per counter.
+
+    Examples
+    --------
+    >>> bool(((uniform(0, np.arange(4)) >= 0) & (uniform(0, np.arange(4)) < 1)).all())
+    True
+    """
     c = np.asarray(counters, dtype=np.uint64)
     with np.errstate(over="ignore"):
         z = np.uint64(int(seed) % (1 << 64)) + (c + np.uint64(1)) * _GOLDEN
@@ -208,6 +261,14 @@ def sample_vdot_numpy(
     ------
     ParameterError
         For a model with a turn limit or a roll lag (as :func:`sample_vdot`).
+
+    Examples
+    --------
+    >>> import math
+    >>> from acvf_design.laws.derive import derive
+    >>> box = ((-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi))
+    >>> sample_vdot_numpy(derive("10*sin(0.05*x)", "proposed"), 1000, box).samples
+    1000
     """
     model = model or Model()
     if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:

@@ -26,6 +26,16 @@ def sobol_chunks(bounds: Sequence[tuple[float, float]], n: int, chunk: int, seed
         Largest number of points per yielded array (each an ``(m, d)`` array, ``m <= chunk``).
     seed
         Seed of the scrambling.
+
+    Yields
+    ------
+    numpy.ndarray
+        The next ``(m, d)`` points, ``m <= chunk``.
+
+    Examples
+    --------
+    >>> [c.shape for c in sobol_chunks([(0.0, 1.0)], 5, 2, 0)]
+    [(2, 1), (2, 1), (1, 1)]
     """
     from scipy.stats import qmc
 
@@ -43,7 +53,27 @@ def sobol_chunks(bounds: Sequence[tuple[float, float]], n: int, chunk: int, seed
 
 
 def sobol_box(n: int, bounds: Sequence[tuple[float, float]], seed: int) -> np.ndarray:
-    """``n`` scrambled Sobol points in the box ``bounds`` (one ``(lo, hi)`` per dimension), shape ``(n, d)``."""
+    """``n`` scrambled Sobol points in the box ``bounds``: the points :func:`sobol_chunks` yields, at once.
+
+    Parameters
+    ----------
+    n
+        Number of points.
+    bounds
+        One ``(lo, hi)`` per dimension.
+    seed
+        Seed of the scrambling.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n, d)``.
+
+    Examples
+    --------
+    >>> sobol_box(4, [(0.0, 1.0), (10.0, 20.0)], 0).shape
+    (4, 2)
+    """
     points = list(sobol_chunks(bounds, n, max(int(n), 1), seed))
     return points[0] if points else np.empty((0, len(bounds)))
 

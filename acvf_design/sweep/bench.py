@@ -3,9 +3,8 @@
 The example configuration (:data:`~acvf_design.sweep.schema.EXAMPLE_CONFIG`, 216 cases) is run once to
 warm the kernel cache, then timed into a fresh store, in this process (:func:`run_sweep`) and as the
 ``acvf sweep`` command in a fresh process (start-up, config check and store included). The scalar-C time
-of the same simulations is the sweep's RK4 steps over the hand-written loop's rate
-(:mod:`acvf_design.studies.handwritten`, measured on the Table I path; the example's second path,
-a parabola, costs about the same per step), so ``vs_scalar_c`` is an estimate and says so.
+of the same simulations is the sweep's RK4 steps over the hand-written loop's rate on the Table I path
+(:mod:`acvf_design.studies.handwritten`), so ``vs_scalar_c`` is an estimate and says so.
 
 The fly stage (:func:`fly_benchmark`) times a small ``compute = ["fly"]`` sweep: cases/s of JSBSim flights.
 """
@@ -32,7 +31,24 @@ TARGET_VS_SCALAR_C = 3.0
 
 
 def sweep_benchmark(quick: bool = False, scalar_steps_per_s: float | None = None, command: bool = True) -> dict[str, Any]:
-    """Time the example sweep (see the module docstring); ``scalar_steps_per_s`` is the hand-written loop's rate."""
+    """Time the example sweep (see the module docstring).
+
+    Parameters
+    ----------
+    quick
+        Run :data:`QUICK_EXAMPLE` (2 s horizon, 512 V̇ samples) instead of the example.
+    scalar_steps_per_s
+        The hand-written scalar C loop's RK4 steps per second, for the ``vs_scalar_c`` estimate; ``None``
+        leaves it out.
+    command
+        Also time ``acvf sweep`` in a fresh process.
+
+    Returns
+    -------
+    dict
+        Cases, seconds, cases/s, RK4 steps/s and the scheduler; with ``command`` the command's wall time;
+        with ``scalar_steps_per_s`` the comparison with scalar C and whether :data:`TARGET_VS_SCALAR_C` is met.
+    """
     text = QUICK_EXAMPLE if quick else EXAMPLE_CONFIG
     cfg = parse_config(text, "example.toml")
     cases = plan(cfg)
@@ -107,6 +123,17 @@ def fly_benchmark(quick: bool = False) -> dict[str, Any]:
     time holds the trim, the 6-DoF flight (guidance, inner loop, JSBSim) and the kinematic run beside it, so
     ``flight_fdm_steps_per_s`` (the flights' JSBSim steps over that time) is below ``jsbsim_steps_per_s``,
     the trimmed airframe stepped by JSBSim alone with its controls held.
+
+    Parameters
+    ----------
+    quick
+        Two cases of 5 s instead of four of 10 s.
+
+    Returns
+    -------
+    dict
+        Cases flown, seconds, cases/s, the flights' JSBSim steps/s and JSBSim's own; without ``jsbsim``,
+        ``cases_per_s`` None and the reason.
     """
     import importlib.util
 
@@ -163,4 +190,4 @@ def _jsbsim_rate(duration: float) -> dict[str, Any]:
     return {"jsbsim_steps": steps, "jsbsim_steps_per_s": steps / wall if wall > 0 else None}
 
 
-__all__ = ["FLY_CONFIG", "QUICK_EXAMPLE", "TARGET_VS_SCALAR_C", "fly_benchmark", "sweep_benchmark"]
+__all__ = ["fly_benchmark", "sweep_benchmark"]

@@ -174,12 +174,41 @@ class SweepConfig:
     lines: KeyLines = field(default_factory=lambda: KeyLines(None), repr=False)
 
     def where(self, *key: str) -> str:
-        """``"<source>: a.b (line N)"`` for error messages."""
+        """``"<source>: a.b (line N)"`` for error messages.
+
+        Parameters
+        ----------
+        *key
+            The key's parts (``"sweep", "cases"``).
+
+        Returns
+        -------
+        str
+            The source, the dotted key and its line when known.
+        """
         line = self.lines.line(key)
         return f"{self.source}: {'.'.join(key)}" + (f" (line {line})" if line else "")
 
     def fail(self, key: Sequence[str], message: str) -> ConfigError:
-        """A one-line :class:`ConfigError` naming ``key`` and its line."""
+        """A one-line :class:`ConfigError` naming ``key`` and its line.
+
+        Parameters
+        ----------
+        key
+            The key's parts.
+        message
+            What is wrong with it.
+
+        Returns
+        -------
+        ConfigError
+            The error, to raise.
+
+        Examples
+        --------
+        >>> SweepConfig(source="s.toml").fail(["sweep", "cases"], "must be positive")
+        ConfigError('s.toml: sweep.cases: must be positive')
+        """
         return ConfigError(f"{self.where(*key)}: {message}")
 
     def canonical(self) -> dict[str, Any]:

@@ -52,7 +52,15 @@ def _die_with_parent(parent: int) -> None:
 
 
 def worker_init(parent: int, threads: int) -> None:
-    """Initializer of a local worker: die with ``parent``, leave Ctrl-C to it, run the kernels on ``threads`` threads."""
+    """Initializer of a local worker: die with ``parent``, leave Ctrl-C to it, run the kernels on ``threads`` threads.
+
+    Parameters
+    ----------
+    parent
+        The coordinator's process id.
+    threads
+        Kernel threads of this worker (``$ACVF_THREADS``; at least 1).
+    """
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ["ACVF_THREADS"] = str(max(1, threads))
@@ -98,6 +106,19 @@ def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[t
     """Results a batch at a time, from a spawn-based process pool (or this process when ``workers == 0``).
 
     The pool has :func:`local_workers` processes: never more than the batches or twice the usable cores.
+    Stopping the iteration early (Ctrl-C, ``close()``) kills the workers without waiting for their batches.
+
+    Parameters
+    ----------
+    batches
+        The batches of cases (:func:`acvf_design.sweep.run.make_batches`).
+    workers
+        The processes asked for; 0 computes in this process.
+
+    Yields
+    ------
+    tuple of (Case, dict)
+        Each case of a finished batch and its outcome (:func:`acvf_design.sweep.compute.compute_batch`).
     """
     workers = local_workers(workers, len(batches))
     if workers == 0:
@@ -133,6 +154,22 @@ def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[t
 def dask_results(batches: Sequence[Sequence[Case]], address: str, timeout: float = 30.0) -> Iterable[tuple[Case, dict[str, Any]]]:
     """Results a batch at a time, from a ``dask.distributed`` scheduler at ``address``.
 
+    Parameters
+    ----------
+    batches
+        The batches of cases.
+    address
+        The scheduler, ``"tcp://host:port"``.
+    timeout
+        Seconds to wait for the scheduler and a worker.
+
+    Returns
+    -------
+    Iterable of tuple of (Case, dict)
+        Each case of a finished batch and its outcome.
+
+    Notes
+    -----
     ``timeout`` is checked now (:func:`~acvf_design.analysis.tune.distributed.check_connect_timeout`: at
     most 600 s); the scheduler is reached when the results are first asked for
     (:func:`~acvf_design.analysis.tune.distributed.connect_client`: an unreachable address, a listener that

@@ -119,7 +119,17 @@ def make_batches(cases: Sequence[Case], workers: int = 1) -> list[list[Case]]:
 
 
 class SweepInterrupted(Exception):
-    """A run stopped by Ctrl-C: ``stored`` of ``total`` cases are in the store (a rerun computes the rest)."""
+    """A run stopped by Ctrl-C: ``stored`` of ``total`` cases are in the store (a rerun computes the rest).
+
+    Parameters
+    ----------
+    stored
+        Cases of the plan in the store when the run stopped.
+    total
+        Cases of the plan.
+    computed
+        Cases this run computed and stored.
+    """
 
     def __init__(self, stored: int, total: int, computed: int) -> None:
         super().__init__(f"interrupted: {stored} of {total} cases stored ({computed} this run), rerun to resume")

@@ -102,6 +102,43 @@ def stability_maps(
 
     Each cell flies ``starts`` Sobol starts drawn in ``start_box`` (x, e, chi_deg) and samples the
     composite V̇; the gain map uses the paper's wind (5 m/s toward 30°), the wind map the paper's gains.
+
+    Parameters
+    ----------
+    store
+        The sweep store both grids are run into (cases already there are reused).
+    path
+        The path flown.
+    k_values, eta_values
+        The gain map's rows (k, 1/m) and columns (η, rad/s).
+    wind_speeds, wind_directions_deg
+        The wind map's rows (m/s) and columns (deg, the direction the air moves toward).
+    starts
+        Sobol starts per cell.
+    start_box
+        ``x``, ``e`` and ``chi_deg`` ranges of the starts (defaults ±100 m, ±40 m, every course).
+    duration, dt
+        Horizon and step of each run, s.
+    verify_samples
+        Composite V̇ samples per cell.
+    scheduler, workers, progress
+        As :func:`~acvf_design.sweep.run.run_sweep`.
+
+    Returns
+    -------
+    StabilityMaps
+        The two maps and the setting they were computed in.
+
+    Examples
+    --------
+    One cell per map, two one-second runs and 64 V̇ samples each:
+
+    >>> import tempfile
+    >>> store = os.path.join(tempfile.mkdtemp(), "maps.sqlite")
+    >>> maps = stability_maps(store, k_values=[0.12], eta_values=[1.0], wind_speeds=[5.0], wind_directions_deg=[30.0],
+    ...                       starts=2, duration=1.0, dt=0.01, verify_samples=64, workers=0)
+    >>> maps.gains["settled_fraction"], maps.winds["settled_fraction"]
+    ([[0.0]], [[0.0]])
     """
     box = {"x": [-100.0, 100.0], "e": [-40.0, 40.0], "chi_deg": [-180.0, 180.0], **dict(start_box or {})}
     ic = {"random": int(starts), "x": list(box["x"]), "e": list(box["e"]), "chi_deg": list(box["chi_deg"]), "seed": 7}

@@ -130,7 +130,18 @@ class SweepStore:
         self.db.close()
 
     def done_keys(self, keys: Iterable[str]) -> set[str]:
-        """The subset of ``keys`` that is in the store."""
+        """The subset of ``keys`` that is in the store.
+
+        Parameters
+        ----------
+        keys
+            Case keys.
+
+        Returns
+        -------
+        set of str
+            Those stored (results and user errors).
+        """
         wanted = list(keys)
         found: set[str] = set()
         for i in range(0, len(wanted), 500):
@@ -140,7 +151,22 @@ class SweepStore:
         return found
 
     def write(self, case: Case, outcome: Mapping[str, Any], run_id: str) -> bool:
-        """Store one finished case in its own transaction; False if it was already there."""
+        """Store one finished case in its own transaction, releasing this run's claim on it.
+
+        Parameters
+        ----------
+        case
+            The case.
+        outcome
+            Its outcome (:func:`acvf_design.sweep.compute.compute_batch`).
+        run_id
+            The run that computed it.
+
+        Returns
+        -------
+        bool
+            False if the case was already stored (the row is then left as it was).
+        """
         with self._transaction():
             cursor = self.db.execute(
                 "INSERT INTO cases (key, spec, label, status, error, result, seconds, worker, run_id, finished_at) "
@@ -209,17 +235,48 @@ class SweepStore:
         return mine, others
 
     def renew(self, run_id: str, lease_s: float = LEASE_S) -> None:
-        """Extend every claim of ``run_id`` to ``lease_s`` seconds from now."""
+        """Extend every claim of ``run_id`` to ``lease_s`` seconds from now.
+
+        Parameters
+        ----------
+        run_id
+            The run whose claims are renewed.
+        lease_s
+            Seconds from now the claims expire.
+        """
         with self._transaction():
             self.db.execute("UPDATE claims SET expires_at = ? WHERE run_id = ?", (time.time() + lease_s, run_id))
 
     def release(self, run_id: str) -> int:
-        """Drop every claim of ``run_id`` (its unstored cases become free for other runs); the number dropped."""
+        """Drop every claim of ``run_id`` (its unstored cases become free for other runs).
+
+        Parameters
+        ----------
+        run_id
+            The run whose claims are dropped.
+
+        Returns
+        -------
+        int
+            The number of claims dropped.
+        """
         with self._transaction():
             return int(self.db.execute("DELETE FROM claims WHERE run_id = ?", (run_id,)).rowcount)
 
     def start_run(self, run_id: str, cfg: SweepConfig, scheduler: str, total: int) -> None:
-        """Record the start of a run (with its process id and host)."""
+        """Record the start of a run (with its process id and host).
+
+        Parameters
+        ----------
+        run_id
+            The run's id.
+        cfg
+            Its configuration (its digest and canonical form are recorded).
+        scheduler
+            Where the cases run, in words.
+        total
+            Cases of the plan.
+        """
         with self._transaction():
             self.db.execute(
                 "INSERT INTO runs (run_id, started_at, config_hash, config, scheduler, cases_total, cases_computed, version, "
@@ -238,7 +295,17 @@ class SweepStore:
             )
 
     def finish_run(self, run_id: str, computed: int, attempted: int | None = None) -> None:
-        """Record the end of a run: cases it stored, and cases it computed (``attempted``: stored, errors and crashes)."""
+        """Record the end of a run.
+
+        Parameters
+        ----------
+        run_id
+            The run's id.
+        computed
+            Cases it stored.
+        attempted
+            Cases it computed (stored, errors and crashes); ``None`` for ``computed``.
+        """
         with self._transaction():
             self.db.execute(
                 "UPDATE runs SET finished_at = ?, cases_computed = ?, cases_attempted = ? WHERE run_id = ?",
@@ -246,7 +313,19 @@ class SweepStore:
             )
 
     def rows(self, keys: Iterable[str] | None = None) -> list[dict[str, Any]]:
-        """Stored cases (all, or those of ``keys`` in that order) as dicts with parsed spec, label and result."""
+        """Stored cases as dicts with parsed spec, label and result.
+
+        Parameters
+        ----------
+        keys
+            The cases wanted, in that order (those not stored are left out); ``None`` for every case, in
+            the order they were stored.
+
+        Returns
+        -------
+        list of dict
+            ``key, spec, label, status, error, result, seconds, worker, run_id`` per case.
+        """
         if keys is None:
             cursor = self.db.execute("SELECT key, spec, label, status, error, result, seconds, worker, run_id FROM cases ORDER BY rowid")
             raw = list(cursor)
