@@ -1,6 +1,6 @@
 """The sweep stage of ``acvf bench``: the example sweep's cases/s, beside a single-core scalar C loop doing the same simulations.
 
-The example configuration (:data:`~acvf_design.sweep.schema.EXAMPLE_CONFIG`, 216 cases) is run once to
+The example configuration (:data:`~acvf_design.sweep.config.EXAMPLE_CONFIG`, 216 cases) is run once to
 warm the kernel cache, then timed into a fresh store, in this process (:func:`run_sweep`) and as the
 ``acvf sweep`` command in a fresh process (start-up, config check and store included). The scalar-C time
 of the same simulations is the sweep's RK4 steps over the hand-written loop's rate on the Table I path

@@ -524,7 +524,6 @@ _IC_KEYS = ("starts", "random", "x", "e", "chi_deg", "seed")
 
 
 def _law_parameter_names() -> dict[str, list[str]]:
-    """Every registered law's parameter names."""
     from acvf_design.laws import get_law, law_names
 
     return {name: [p.name for p in get_law(name).params] for name in law_names()}

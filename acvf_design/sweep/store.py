@@ -126,7 +126,6 @@ class SweepStore:
         self.close()
 
     def close(self) -> None:
-        """Close the connection."""
         self.db.close()
 
     def done_keys(self, keys: Iterable[str]) -> set[str]:
