@@ -1,4 +1,4 @@
-"""V̇ sampling over millions of states on the compiled kernels, in chunks, with memory that does not grow.
+"""V̇ sampling over millions of states on the compiled kernels, in chunks, with memory that does not grow, and on NumPy.
 
 The sampled program is the derivation's analysis program (``vdot``, ``v2dot``, ``v1dot_manifold``,
 ...) with the model in front of it: ``v_g`` from the wind triangle of :mod:`acvf_design.sim.model`
@@ -15,10 +15,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.c_kernel.library import ProgramKernel, program_kernel
+from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Program
@@ -33,6 +35,23 @@ def sampling_program(derivation: Derivation) -> Program:
     """The analysis program of ``derivation`` on states ``(x, e, chi)`` (explicit paths) or ``(x, y, chi)``.
 
     ``v_g`` is the ground speed along ``chi`` (parameters ``model_w_x, model_w_y, model_v_a``).
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law on a path (it needs an analysis program).
+
+    Returns
+    -------
+    Program
+        The program the samplers evaluate: inputs ``x, e_sample, chi`` (or ``x, y, chi`` on a curve),
+        outputs those of the analysis program (``vdot`` ...).
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> [s.name for s in sampling_program(derive("10*sin(0.05*x)", "proposed")).inputs]
+    ['x', 'e_sample', 'chi']
     """
     analysis = derivation.analysis
     spec = derivation.spec
@@ -129,14 +148,32 @@ def sample_vdot(
         Airspeed and wind (default :class:`~acvf_design.sim.model.Model`).
     params
         Law parameters and ``mu``; defaults are the law's.
+    output
+        The output sampled (``vdot``: the composite V̇ of eq. (23)).
+    seed
+        Seed of the kernel's counter-based state generator (the same seed draws the same states).
     chunk
         Samples per call of the kernel (memory is constant whatever ``samples`` is).
+    threads
+        Kernel threads; ``None`` for ``$ACVF_THREADS`` or every usable core.
+
+    Returns
+    -------
+    SampleResult
+        The largest value, the state where it was drawn, and the non-finite and positive counts.
 
     Raises
     ------
     ParameterError
         For a model with a turn limit or a roll lag: the sampled program flies the commanded course rate,
         so it would ignore them (:func:`acvf_design.analysis.verify.verify` flies the model's course rate).
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> result = sample_vdot(derive("10*sin(0.05*x)", "proposed"), 1000, seed=0)
+    >>> result.samples, result.positive > 0  # the composite V-dot is positive somewhere in the default box
+    (1000, True)
     """
     model = model or Model()
     if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
@@ -151,3 +188,126 @@ def sample_vdot(
     result = kernel.sample_max(output, box, values, int(samples), seed=seed, chunk=chunk, threads=threads)
     seconds = time.perf_counter() - started
     return SampleResult(output, result["max"], result["state"], result["samples"], result["nonfinite"], result["positive"], seconds)
+
+
+# ---- the same sampling on NumPy (no C compiler) ----
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+def uniform(seed: int, counters: np.ndarray) -> np.ndarray:
+    """Uniform draws in [0, 1) of the compiled sampler's stream: splitmix64 of ``seed`` and each counter (53-bit mantissa).
+
+    Parameters
+    ----------
+    seed
+        The stream's seed.
+    counters
+        The draws' counters (sample number × dimension + coordinate).
+
+    Returns
+    -------
+    numpy.ndarray
+        One draw per counter.
+
+    Examples
+    --------
+    >>> bool(((uniform(0, np.arange(4)) >= 0) & (uniform(0, np.arange(4)) < 1)).all())
+    True
+    """
+    c = np.asarray(counters, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        z = np.uint64(int(seed) % (1 << 64)) + (c + np.uint64(1)) * _GOLDEN
+        z = (z ^ (z >> np.uint64(30))) * _MIX1
+        z = (z ^ (z >> np.uint64(27))) * _MIX2
+    z ^= z >> np.uint64(31)
+    return (z >> np.uint64(11)).astype(np.float64) * 2.0**-53
+
+
+def sample_vdot_numpy(
+    derivation: Derivation,
+    samples: int,
+    box: tuple[tuple[float, float], tuple[float, float], tuple[float, float]],
+    model: Model | None = None,
+    params: Mapping[str, float] | None = None,
+    output: str = "vdot",
+    seed: int = 0,
+    chunk: int = 1 << 15,
+) -> SampleResult:
+    """:func:`sample_vdot` on NumPy, for a machine with no C compiler: the same states and the same reductions.
+
+    The states are the compiled sampler's (the counter-based splitmix64 stream of :func:`uniform`) and
+    the program is the same :func:`sampling_program`, evaluated by its generated NumPy function; the
+    maximum, the first sample of the maximum and the non-finite and positive counts are kept as the
+    kernel keeps them. So the result is that of :func:`sample_vdot` up to the rounding of NumPy's
+    elementary functions against libm's (a maximum within that rounding of another sample could pick
+    the other state). It is much slower than the kernel: a fallback.
+
+    Parameters
+    ----------
+    derivation, samples, box, model, params, output, seed
+        As :func:`sample_vdot`.
+    chunk
+        Samples evaluated per NumPy call (memory is constant whatever ``samples`` is).
+
+    Returns
+    -------
+    SampleResult
+        The largest sampled value of ``output``, its state and the counts.
+
+    Raises
+    ------
+    ParameterError
+        For a model with a turn limit or a roll lag (as :func:`sample_vdot`).
+
+    Examples
+    --------
+    >>> import math
+    >>> from acvf_design.laws.derive import derive
+    >>> box = ((-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi))
+    >>> sample_vdot_numpy(derive("10*sin(0.05*x)", "proposed"), 1000, box).samples
+    1000
+    """
+    model = model or Model()
+    if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
+        raise ParameterError(
+            "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"
+        )
+    program = sampling_program(derivation)
+    if output not in program.outputs:
+        raise KeyError(output)
+    fn = load_program(program, "numpy")
+    wx, wy = model.wind
+    values: dict[str, Any] = {**derivation.analysis.resolve(params or {}), WIND_X.name: wx, WIND_Y.name: wy, AIRSPEED.name: model.airspeed}
+    kwargs = {name: float(values[name]) for name in program.param_names}
+    names = [s.name for s in program.inputs]
+    n_in = len(names)
+    lo = [float(b[0]) for b in box]
+    span = [float(b[1]) - float(b[0]) for b in box]
+    best, best_index, nonfinite, positive = -math.inf, -1, 0, 0
+    started = time.perf_counter()
+    for first in range(0, int(samples), int(chunk)):
+        index = np.arange(first, min(int(samples), first + int(chunk)), dtype=np.uint64)
+        states = [lo[d] + span[d] * uniform(seed, index * np.uint64(n_in) + np.uint64(d)) for d in range(n_in)]
+        with np.errstate(all="ignore"):
+            value = np.broadcast_to(np.asarray(fn(*states, **kwargs)[output], dtype=float), index.shape)
+        finite = np.isfinite(value)
+        nonfinite += int(index.size - finite.sum())
+        positive += int((value[finite] > 0.0).sum())
+        if finite.any():
+            masked = np.where(finite, value, -np.inf)
+            i = int(np.argmax(masked))
+            if masked[i] > best:
+                best, best_index = float(masked[i]), first + i
+    seconds = time.perf_counter() - started
+    state = None
+    if best_index >= 0:
+        c = np.array([best_index * n_in + d for d in range(n_in)], dtype=np.uint64)
+        u = uniform(seed, c)
+        state = {name: float(lo[d] + span[d] * u[d]) for d, name in enumerate(names)}
+    return SampleResult(output, best if best_index >= 0 else None, state, int(samples), nonfinite, positive, seconds)
+
+
+__all__ = ["SampleResult", "sample_vdot", "sample_vdot_numpy", "sampling_program"]

@@ -168,8 +168,8 @@ def fly(
     """Fly a law on a path on a JSBSim 6-DoF airframe (trimmed in wind, own inner loop) beside the kinematic model."""
     from acvf_design.laws import get_law
     from acvf_design.sixdof.aircraft import resolve_aircraft
-    from acvf_design.sixdof.fly import FlightSetup
-    from acvf_design.sixdof.fly import fly as run
+    from acvf_design.sixdof.guided_flight import FlightSetup
+    from acvf_design.sixdof.guided_flight import fly as run
 
     began = time.perf_counter()
     law, backend = value_of(law), value_of(backend)

@@ -1,0 +1,297 @@
+"""What a flight on an airframe gives: the metrics of each run and :class:`FlightResult`, with its figure.
+
+The paper's ±0.2 m band is too fine for a 6-DoF airframe (one slow excursion of a few decimetres pushes it
+past the horizon), so a run is judged by its settling to **±2 m** and **±5 m**, the RMS and largest |e| after
+it settled to ±2 m, and the bank it needed. A band the run ends outside was not settled into: ``None``,
+never a number.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from acvf_design.fileio import jsonable
+
+#: The settling bands, metres.
+BANDS = (2.0, 5.0)
+
+
+def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float | None:
+    """The first time after which ``|e| <= band`` to the end (interpolated), or ``None`` if the last sample is outside.
+
+    Parameters
+    ----------
+    t, e
+        Times (s) and path errors (m) of a run.
+    band
+        The half-width of the band, m.
+
+    Returns
+    -------
+    float or None
+        The settling time, s.
+
+    Examples
+    --------
+    >>> settling_time(np.array([0.0, 1.0, 2.0]), np.array([6.0, 3.0, 1.0]), 2.0)
+    1.5
+    """
+    outside = np.abs(e) > band
+    if outside[-1]:
+        return None
+    if not outside.any():
+        return float(t[0])
+    i = int(np.flatnonzero(outside)[-1])  # last sample outside; i + 1 is inside
+    a, b = abs(e[i]), abs(e[i + 1])
+    frac = (a - band) / (a - b) if a != b else 1.0
+    return float(t[i] + frac * (t[i + 1] - t[i]))
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The metrics of one run (s, m, deg, m/s); ``None`` where a value does not exist.
+
+    Attributes
+    ----------
+    settling_time_2m_s, settling_time_5m_s
+        First time after which |e| stays within 2 m / 5 m to the end.
+    rms_after_settling_m, max_after_settling_m
+        RMS and largest |e| after settling to ±2 m.
+    bank_saturation_fraction
+        Fraction of the run with the bank command at the limit (kinematic: the bank the law asks for beyond it).
+    peak_bank_deg
+        Largest |bank| flown (kinematic: the bank of a coordinated turn at the course rate flown).
+    final_error_m
+        |e| at the end.
+    rms_final_third_m, max_final_third_m
+        RMS and largest |e| over the last third of the run, settled or not (the steady error; the largest |e|
+        after settling to ±2 m is at most 2 m by construction, this one is not).
+    altitude_excursion_m, airspeed_excursion_mps, peak_sideslip_deg
+        6-DoF only: the largest departure from the trimmed altitude and airspeed, and the largest |β|.
+    """
+
+    settling_time_2m_s: float | None
+    settling_time_5m_s: float | None
+    rms_after_settling_m: float | None
+    max_after_settling_m: float | None
+    bank_saturation_fraction: float
+    peak_bank_deg: float
+    final_error_m: float
+    rms_final_third_m: float = 0.0
+    max_final_third_m: float = 0.0
+    altitude_excursion_m: float | None = None
+    airspeed_excursion_mps: float | None = None
+    peak_sideslip_deg: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict."""
+        return asdict(self)
+
+
+def run_metrics(
+    t: np.ndarray,
+    e: np.ndarray,
+    bank: np.ndarray,
+    saturated: np.ndarray,
+    altitude: np.ndarray | None = None,
+    airspeed: np.ndarray | None = None,
+    beta: np.ndarray | None = None,
+    targets: tuple[float, float] | None = None,
+) -> RunMetrics:
+    """The :class:`RunMetrics` of one run from its histories.
+
+    Parameters
+    ----------
+    t, e
+        Times (s) and path errors (m).
+    bank
+        Bank flown, rad.
+    saturated
+        Whether the bank command was at the limit, per sample.
+    altitude, airspeed, beta
+        6-DoF only: altitude (m), airspeed (m/s) and sideslip (rad); ``None`` for a kinematic run.
+    targets
+        6-DoF only: the trimmed altitude (m) and airspeed (m/s) the excursions are measured from.
+
+    Returns
+    -------
+    RunMetrics
+        Settling to ±2 m and ±5 m, the error after settling and over the last third, the bank, and (6-DoF)
+        the excursions.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 4.0, 5)
+    >>> m = run_metrics(t, np.array([6.0, 3.0, 1.0, 0.5, 0.0]), np.zeros(5), np.zeros(5, bool))
+    >>> m.settling_time_2m_s, m.settling_time_5m_s, m.final_error_m
+    (1.5, 0.3333333333333333, 0.0)
+    """
+    t, e = np.asarray(t, float), np.asarray(e, float)
+    s2, s5 = (settling_time(t, e, band) for band in BANDS)
+    rms = peak = None
+    if s2 is not None:
+        after = np.abs(e[t >= s2])
+        if after.size:
+            rms, peak = float(np.sqrt(np.mean(after**2))), float(np.max(after))
+    tail = e[t >= t[0] + (t[-1] - t[0]) * 2.0 / 3.0]
+    extra: dict[str, float] = {}
+    if altitude is not None and targets is not None:
+        extra["altitude_excursion_m"] = float(np.max(np.abs(np.asarray(altitude) - targets[0])))
+    if airspeed is not None and targets is not None:
+        extra["airspeed_excursion_mps"] = float(np.max(np.abs(np.asarray(airspeed) - targets[1])))
+    if beta is not None:
+        extra["peak_sideslip_deg"] = math.degrees(float(np.max(np.abs(beta))))
+    return RunMetrics(
+        settling_time_2m_s=s2,
+        settling_time_5m_s=s5,
+        rms_after_settling_m=rms,
+        max_after_settling_m=peak,
+        bank_saturation_fraction=float(np.mean(np.asarray(saturated, bool))),
+        peak_bank_deg=math.degrees(float(np.max(np.abs(bank)))),
+        final_error_m=float(abs(e[-1])),
+        rms_final_third_m=float(np.sqrt(np.mean(tail**2))),
+        max_final_third_m=float(np.max(np.abs(tail))),
+        **extra,
+    )
+
+
+@dataclass
+class FlightResult:
+    """A law flown on a JSBSim airframe and kinematically, from the same start.
+
+    Attributes
+    ----------
+    path, law
+        The path flown (after scaling) and the law's name.
+    params
+        The law parameters flown (after scaling).
+    start
+        ``(x, y, chi)``: m, m, rad.
+    scale
+        The length scale s applied (1 for none).
+    notes
+        What the scaling changed and anything the numbers need said beside them.
+    setup
+        The :class:`~acvf_design.sixdof.guided_flight.FlightSetup` (airframe, wind, rates, turbulence, inner-loop gains).
+    trim
+        The trimmed state (controls, attitude, airspeed and wind read back).
+    sixdof, kinematic
+        The :class:`RunMetrics` of each run (``kinematic`` ``None`` when not run).
+    sixdof_history, kinematic_history
+        Arrays at the guidance rate / the kinematic step: ``t, x, y, chi, e, bank`` (rad, toolkit sign:
+        positive turns left), ``saturated``; the 6-DoF run adds ``bank_cmd, h, airspeed, beta``.
+    spec
+        The parsed path (for drawing).
+    wall_time_s
+        Wall-clock time of both runs, s.
+    """
+
+    path: str
+    law: str
+    params: dict[str, float]
+    start: tuple[float, float, float]
+    scale: float
+    notes: tuple[str, ...]
+    setup: Any
+    trim: dict[str, Any]
+    sixdof: Any
+    kinematic: Any
+    sixdof_history: dict[str, np.ndarray] = field(repr=False)
+    kinematic_history: dict[str, np.ndarray] | None = field(repr=False)
+    spec: Any = field(default=None, repr=False)
+    wall_time_s: float = 0.0
+
+    def __repr__(self) -> str:
+        s = self.sixdof.settling_time_2m_s
+        k = self.kinematic.settling_time_2m_s if self.kinematic is not None else None
+        fmt = lambda v: "not settled" if v is None else f"{v:.1f} s"  # noqa: E731
+        return f"FlightResult({self.law} on y = {self.path}, {self.setup.aircraft}: ±2 m in {fmt(s)} (kinematic {fmt(k)}))"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Strict-JSON dict: ``kinematic``, ``sixdof`` (metrics), ``wall_time_s`` and the setting of the runs."""
+        return jsonable(
+            {
+                "path": self.path,
+                "law": self.law,
+                "params": self.params,
+                "start": {"x": self.start[0], "y": self.start[1], "chi_deg": math.degrees(self.start[2])},
+                "scale": self.scale,
+                "notes": list(self.notes),
+                "setup": self.setup.to_dict(),
+                "trim": self.trim,
+                "kinematic": self.kinematic.to_dict() if self.kinematic is not None else None,
+                "sixdof": self.sixdof.to_dict(),
+                "wall_time_s": self.wall_time_s,
+            }
+        )
+
+    def plot(self, ax: Any = None) -> Any:
+        """Track over the path, error vs time, bank command vs flown. Never changes the matplotlib backend.
+
+        Parameters
+        ----------
+        ax
+            Three matplotlib axes to draw on, or ``None`` for a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
+        """
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), constrained_layout=True)
+        else:
+            axes = list(ax)
+            fig = axes[0].figure
+        a_track, a_err, a_bank = axes
+        six, kin = self.sixdof_history, self.kinematic_history
+        _draw_path(a_track, self.spec, six["x"])
+        if kin is not None:
+            a_track.plot(kin["x"], kin["y"], color="tab:blue", lw=1.2, label="kinematic")
+            a_err.plot(kin["t"], kin["e"], color="tab:blue", lw=1.2, label="kinematic")
+            a_bank.plot(kin["t"], np.degrees(kin["bank"]), color="tab:blue", lw=1.0, label="kinematic bank")
+        a_track.plot(six["x"], six["y"], color="tab:red", lw=1.2, label=f"6-DoF ({self.setup.aircraft})")
+        a_track.plot([self.start[0]], [self.start[1]], "ko", ms=4)
+        a_track.set(xlabel="x (m)", ylabel="y (m)", title=f"{self.law}: track over the path")
+        a_track.set_aspect("equal", adjustable="datalim")
+        a_track.legend(fontsize=8)
+        a_err.plot(six["t"], six["e"], color="tab:red", lw=1.2, label="6-DoF")
+        for band in (2.0, -2.0):
+            a_err.axhline(band, color="0.6", lw=0.8, ls=":")
+        a_err.set(xlabel="t (s)", ylabel="e (m)", title="error (±2 m dotted)")
+        a_err.set_ylim(-10, 10)
+        a_err.legend(fontsize=8, loc="lower right")  # the error is near 0 there once the run has joined the path
+        a_bank.plot(six["t"], np.degrees(six["bank_cmd"]), color="tab:orange", lw=1.0, label="6-DoF bank command")
+        a_bank.plot(six["t"], np.degrees(six["bank"]), color="tab:red", lw=1.0, label="6-DoF bank flown")
+        limit = math.degrees(self.setup.bank_limit)
+        for v in (limit, -limit):
+            a_bank.axhline(v, color="0.6", lw=0.8, ls=":")
+        a_bank.set(xlabel="t (s)", ylabel="bank (deg, + turns left)", title="bank: command vs flown")
+        low, high = a_bank.get_ylim()
+        a_bank.set_ylim(low, high + 0.3 * (high - low))  # a strip above the data for the legend
+        a_bank.legend(fontsize=8, loc="upper center", ncol=3, columnspacing=1.0, handlelength=1.5)
+        return fig
+
+
+def _draw_path(ax: Any, spec: Any, xs: np.ndarray) -> None:
+    if spec is None:
+        return
+    if spec.is_curve:
+        for line in spec.polylines():
+            ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0)
+        return
+    lo, hi = float(np.min(xs)), float(np.max(xs))
+    grid = np.linspace(lo, hi, 600)
+    try:
+        ax.plot(grid, spec.evaluate(grid)["f"], "k--", lw=1.0, label="path")
+    except Exception:  # the path is undefined somewhere on the grid: leave it out of the figure
+        return
+
+
+__all__ = ["FlightResult", "RunMetrics", "run_metrics", "settling_time"]
