@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.analysis.ocp import CURVE_WINDOW, OcpProblem, Transcription, law_runs, solve_ocp
+from acvf_design.analysis.ocp import OcpProblem, Transcription, law_runs, solve_ocp
+from acvf_design.analysis.ocp.transcription import CURVE_WINDOW
 from acvf_design.analysis.verify import Box, CurveBox, CurveVerificationResult, medial_axis_mask, verify, verify_curve
 from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main

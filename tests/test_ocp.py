@@ -12,9 +12,7 @@ import numpy as np
 import pytest
 
 from acvf_design.analysis.ocp import (
-    REPLAY_BAND_TOLERANCE,
     OcpProblem,
-    SolveOutcome,
     StoppingRule,
     Transcription,
     law_runs,
@@ -22,8 +20,9 @@ from acvf_design.analysis.ocp import (
     ocp_benchmark,
     solve_ocp,
 )
+from acvf_design.analysis.ocp.multistart import best_index
 from acvf_design.analysis.ocp.pool import WorkerPool, _solve_task, resolve_jobs
-from acvf_design.analysis.ocp.stopping import best_index
+from acvf_design.analysis.ocp.transcription import REPLAY_BAND_TOLERANCE, SolveOutcome
 from acvf_design.commands.cli import main
 from acvf_design.errors import InfeasibleError, ParameterError
 from acvf_design.paths import parse_path
@@ -532,8 +531,7 @@ def test_early_stop_finds_the_full_multistarts_best_where_the_laws_join_the_path
 
 
 def test_held_course_start_flies_straight_then_the_law_onto_the_path():
-    from acvf_design.analysis.ocp.guesses import straight_guess
-    from acvf_design.analysis.ocp.held import held_guess, hold_intervals
+    from acvf_design.analysis.ocp.warm_starts import held_guess, hold_intervals, straight_guess
 
     start = (0.0, 30.0, math.pi)  # h = 20/750 s: the held course is not a whole number of the run's steps
     (run,) = law_runs(TABLE1_PATH, start, TABLE1_MODEL, 20.0, ["proposed"], dt=LAW_DT)

@@ -1,4 +1,4 @@
-"""The OCP's warm-start runs (acvf_design.analysis.ocp.guesses.fly_law): flown on the compiled kernel with the history
+"""The OCP's warm-start runs (acvf_design.analysis.ocp.warm_starts.fly_law): flown on the compiled kernel with the history
 recorded every RECORD_DT, the same metrics and node guesses as the scalar run's; the scalar run where the kernel cannot fly it."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.analysis.ocp import Transcription, guess_from_history, law_runs
-from acvf_design.analysis.ocp.guesses import fly_law
+from acvf_design.analysis.ocp import Transcription, law_runs
+from acvf_design.analysis.ocp.warm_starts import fly_law, guess_from_history
 from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.codegen.c_kernel.compiler import compiler_available
 from acvf_design.paths import parse_path

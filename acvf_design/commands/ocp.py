@@ -90,8 +90,8 @@ def ocp(
 
     from tqdm import tqdm
 
-    from acvf_design.analysis.ocp import DEFAULT_STOPPING, OcpProblem, check_request, law_runs, solve_ocp
-    from acvf_design.analysis.ocp.problem import check_intervals
+    from acvf_design.analysis.ocp import DEFAULT_STOPPING, OcpProblem, law_runs, solve_ocp
+    from acvf_design.analysis.ocp.problem import check_intervals, check_request
     from acvf_design.commands.simulate import check_plot_file
     from acvf_design.errors import ParameterError
     from acvf_design.laws import get_law

@@ -17,11 +17,11 @@ Minimise the control effort ``J = ∫₀ᵀ a_u² dt`` (``a_u = v_g χ̇``) over
 converted like any other (the forward constraint uses its ``chi_t = atan2(s phi_x, -s phi_y)``); a start
 where it is undefined (a critical point of phi) is refused, and where the optimum passes through the law's
 guard region around a critical point — where that error is not a distance — the result carries a warning
-(:func:`curve_checks`). A parametric curve's error is the signed distance to the closest point, which is
+(:func:`~.transcription.curve_checks`). A parametric curve's error is the signed distance to the closest point, which is
 not a function of (x, y) in closed form: the closest-point parameter ``w*_k`` of every node is a decision
 variable, tied to the node's position from ``t_s`` on by the orthogonality condition
 ``(r(w*_k) - p_k)·r'(w*_k)/|r'| = 0`` and the local-minimum condition ``F'/|r'|² = 1 - kappa e >= delta``
-(0.05: off the evolute), and held within :data:`CURVE_WINDOW` of the domain around the warm start's closest
+(0.05: off the evolute), and held within :data:`~.transcription.CURVE_WINDOW` of the domain around the warm start's closest
 parameter, so that the stationary point is the closest one on the same branch (not the far side of a loop,
 nor the other branch at a figure-eight's crossing). Then ``e = d((x - X)Y' - (y - Y)X')/|r'|`` and
 ``chi_t = atan2(d Y', d X')`` at ``w*_k``. Before ``t_s`` the parameters enter no bounded row and are fixed
@@ -34,7 +34,7 @@ in the same step; IPOPT with the exact Hessian (:func:`ocp_benchmark` times it).
 
 The problem is non-convex, so it is solved from several warm starts — every registered law's
 closed-loop trajectory, the same law flown after a held course (straight flight for a quarter of the
-settle-by time, :mod:`.held`), plus rollouts of perturbed copies of their course-rate histories — and the best
+settle-by time, :mod:`.warm_starts`), plus rollouts of perturbed copies of their course-rate histories — and the best
 converged result is kept (:func:`solve_ocp`). The starts are solved in planned order, on one process or
 several (:mod:`.pool`, ``jobs``), until a stated rule is met (:class:`StoppingRule`: by default, once the
 best has been reached by the starts of 3 different laws); the result names the rule and how many of the
@@ -42,55 +42,35 @@ planned starts it used, and is the same for any number of processes. That is the
 local optimum of the discretised problem, not a certified minimum. The discretisation is checked by solving again at ``2N``
 from the ``N`` solution (:func:`refine_solution`).
 
-Modules, in the order of the flow: :mod:`.problem` (the request), :mod:`.curves` (what a curve adds),
-:mod:`.solve` (one start), :mod:`.transcription` (the NLP), :mod:`.guesses` (warm starts), :mod:`.held` (held-course starts),
-:mod:`.trajectory` (the replay), :mod:`.checks` (curve checks), :mod:`.result`, :mod:`.multistart`
-(:func:`solve_ocp`), :mod:`.stopping` (the rule), :mod:`.schedule` (the plan, run in order), :mod:`.pool`
-(worker processes) and :mod:`.benchmark`.
+Modules, in the order of the flow: :mod:`.problem` (the request, :class:`OcpProblem`), :mod:`.transcription`
+(the NLP, what a curve adds to it, one solve, the replay and the curve checks), :mod:`.pool` (worker
+processes that build the NLP once each), :mod:`.warm_starts` (the law runs and the starts made from them),
+:mod:`.multistart` (:func:`solve_ocp`: the plan, the stopping rule, the 2N check and :class:`OcpResult`) and
+:mod:`.benchmark` (``acvf bench``'s timings).
 """
 
 from __future__ import annotations
 
 from acvf_design.analysis.ocp.benchmark import multistart_benchmark, ocp_benchmark
-from acvf_design.analysis.ocp.checks import curve_checks
-from acvf_design.analysis.ocp.curves import CURVE_WINDOW
-from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
-from acvf_design.analysis.ocp.multistart import DEFAULT_STOPPING, refine_solution, solve_ocp
+from acvf_design.analysis.ocp.multistart import BOUND_KIND, DEFAULT_STOPPING, LawGap, OcpResult, StoppingRule, refine_solution, solve_ocp
 from acvf_design.analysis.ocp.pool import close_pool
-from acvf_design.analysis.ocp.problem import DEFAULT_INTERVALS, DEFAULT_MAX_ITER, OcpProblem, check_request
-from acvf_design.analysis.ocp.result import BOUND_KIND, LawGap, OcpResult, law_gaps
-from acvf_design.analysis.ocp.solve import MAX_VIOLATION, SUCCESS_STATUSES, SolveOutcome
-from acvf_design.analysis.ocp.stopping import StoppingRule
-from acvf_design.analysis.ocp.trajectory import REPLAY_BAND_TOLERANCE, replay
+from acvf_design.analysis.ocp.problem import OcpProblem
 from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.analysis.ocp.warm_starts import LawRun, law_runs
 
 __all__ = [
     "BOUND_KIND",
-    "CURVE_WINDOW",
-    "DEFAULT_INTERVALS",
-    "DEFAULT_MAX_ITER",
     "DEFAULT_STOPPING",
-    "MAX_VIOLATION",
-    "REPLAY_BAND_TOLERANCE",
-    "SUCCESS_STATUSES",
     "LawGap",
     "LawRun",
     "OcpProblem",
     "OcpResult",
-    "SolveOutcome",
     "StoppingRule",
     "Transcription",
-    "check_request",
     "close_pool",
-    "curve_checks",
-    "guess_from_history",
-    "law_gaps",
     "law_runs",
     "multistart_benchmark",
     "ocp_benchmark",
-    "perturbed_guess",
     "refine_solution",
-    "replay",
     "solve_ocp",
-    "straight_guess",
 ]

@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.analysis.ocp.guesses import guess_from_history, law_runs
 from acvf_design.analysis.ocp.problem import DEFAULT_INTERVALS, OcpProblem
 from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.analysis.ocp.warm_starts import guess_from_history, law_runs
 from acvf_design.errors import ParameterError
 from acvf_design.sim.model import Model
 from acvf_design.sim.simulate import DEFAULT_DT, TABLE1_START

@@ -1,25 +1,238 @@
-"""Solving from many starts: every law's run, perturbed copies of them, stopped by a rule, the best kept, the 2N check."""
+"""Solving from many starts: the plan of starts, the rule that stops it, the best kept, the 2N check, the result.
+
+The plan is an ordered list of warm starts: the law runs, their held-course starts and the caller's starts
+(the *initial* starts), then perturbed copies, which are only worth solving once an initial start has
+converged (each failing start costs seconds of restoration or the iteration limit, and the copies start
+from the same places). Starts are handed out in planned order; results are taken in planned order too, so
+the outcome is the shortest prefix of the plan that satisfies the :class:`StoppingRule` (or the whole
+plan, or the initial starts when none of them converged) — the same prefix whatever the number of
+processes and the order they finished in.
+
+**When a multi-start may stop.** The rule is tested on each *prefix* of the planned order — the first
+law's run and its held-course start, the other laws' runs and the caller's starts, the other laws'
+held-course starts, then the perturbed copies: the run stops after the first prefix of at least
+``min_starts`` starts in which the best converged objective has been reached, within ``rtol``, by starts
+of ``agreement`` different families (a law's run, its held-course start and its perturbed copies are one
+family, each caller's start is its own) — or of ``agreement_several_optima`` families once some converged
+start of the prefix stopped at another, worse local optimum (the problem has shown itself non-convex
+there, so agreement counts for less). The result is then that prefix's, whatever order the starts
+finished in and however many processes solved them, so ``jobs=1`` and ``jobs=2`` report the same best
+(ties broken by the start's index in the plan).
+
+The held-course start comes second because every law's run turns onto the path at once: the law runs
+(and their perturbed copies, which stay near them) agree with one another even where a cheaper optimum
+joins the path later, and the warm starts' own costs do not tell them apart. A held-course start early in
+the plan shows the second optimum soon, and the rule then asks for more agreement.
+
+It is a heuristic, not a guarantee: a local optimum reached by several families can still hide a better
+one that only a later start would find (or none of the planned starts). The result stays a *best found*
+bound either way; ``None`` (or ``--all-starts`` on the command line) solves every planned start.
+"""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from acvf_design.analysis.ocp.checks import curve_checks
-from acvf_design.analysis.ocp.guesses import LawRun, guess_from_history, law_runs, perturbed_guess, straight_guess
-from acvf_design.analysis.ocp.held import HOLD_FRACTION, held_guess, hold_intervals
-from acvf_design.analysis.ocp.pool import NlpDescription, resolve_jobs, worker_pool
+from acvf_design.analysis.ocp.pool import NlpDescription, WorkerPool, resolve_jobs, worker_pool
 from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER, OcpProblem
-from acvf_design.analysis.ocp.result import OcpResult, law_gaps
-from acvf_design.analysis.ocp.schedule import Plan, run_plan
-from acvf_design.analysis.ocp.solve import SolveOutcome
-from acvf_design.analysis.ocp.stopping import HELD_MARK, PERTURBED_MARK, StoppingRule, best_index, describe
-from acvf_design.analysis.ocp.trajectory import replay
-from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.analysis.ocp.transcription import SolveOutcome, Transcription, curve_checks, replay
+from acvf_design.analysis.ocp.warm_starts import (
+    HOLD_FRACTION,
+    LawRun,
+    guess_from_history,
+    held_guess,
+    hold_intervals,
+    law_runs,
+    perturbed_guess,
+    straight_guess,
+)
 from acvf_design.errors import InfeasibleError, ParameterError
+from acvf_design.fileio import jsonable
+from acvf_design.sim.simulate import SimResult
+
+#: Separator between a law's name and the index of a perturbed copy of its run.
+PERTURBED_MARK = "+perturbed#"
+#: Suffix of a law's held-course start (:mod:`.warm_starts`).
+HELD_MARK = "+held"
+
+
+def family(label: str) -> str:
+    """The start's family: a perturbed copy ``"<law>+perturbed#i"`` and a held-course start ``"<law>+held"`` belong to ``<law>``."""
+    label = label.split(PERTURBED_MARK, 1)[0]
+    return label[: -len(HELD_MARK)] if label.endswith(HELD_MARK) else label
+
+
+def best_index(outcomes: Sequence[SolveOutcome]) -> int | None:
+    """Index of the lowest converged objective (the earliest on a tie), ``None`` when none converged."""
+    good = [(o.objective, i) for i, o in enumerate(outcomes) if o.success and o.objective is not None]
+    return min(good)[1] if good else None
+
+
+@dataclass(frozen=True)
+class StoppingRule:
+    """Stop once the best objective has been reached by the starts of enough different families.
+
+    Attributes
+    ----------
+    agreement
+        Families that must reach the best objective while every converged start agrees on it (>= 1).
+    agreement_several_optima
+        Families that must reach it once a converged start has stopped at a worse local optimum (>= ``agreement``).
+    rtol
+        Relative tolerance of "reached": ``J <= J_best + rtol max(J_best, 1 m²/s³)``.
+    min_starts
+        Never stop before this many planned starts (4: with two processes the fourth start runs beside
+        the third, so it costs no extra wall time).
+    """
+
+    agreement: int = 3
+    agreement_several_optima: int = 6
+    rtol: float = 1e-6
+    min_starts: int = 4
+
+    def __post_init__(self) -> None:
+        if isinstance(self.agreement, bool) or not isinstance(self.agreement, int) or self.agreement < 1:
+            raise ParameterError(f"the stopping rule's agreement must be an integer >= 1, got {self.agreement!r}")
+        several = self.agreement_several_optima
+        if isinstance(several, bool) or not isinstance(several, int) or several < self.agreement:
+            raise ParameterError(f"the stopping rule's agreement_several_optima must be an integer >= agreement, got {several!r}")
+        if not (self.rtol >= 0):
+            raise ParameterError(f"the stopping rule's rtol must be >= 0, got {self.rtol!r}")
+        if isinstance(self.min_starts, bool) or not isinstance(self.min_starts, int) or self.min_starts < 1:
+            raise ParameterError(f"the stopping rule's min_starts must be an integer >= 1, got {self.min_starts!r}")
+
+    def _limit(self, j_best: float) -> float:
+        return j_best + self.rtol * max(abs(j_best), 1.0)
+
+    def agreeing_families(self, outcomes: Sequence[SolveOutcome]) -> int:
+        """How many families reached the best converged objective of ``outcomes`` (0 when none converged)."""
+        best = best_index(outcomes)
+        if best is None:
+            return 0
+        limit = self._limit(float(outcomes[best].objective))  # type: ignore[arg-type]
+        return len({family(o.label) for o in outcomes if o.success and o.objective is not None and o.objective <= limit})
+
+    def several_optima(self, outcomes: Sequence[SolveOutcome]) -> bool:
+        """Whether some converged start of ``outcomes`` stopped above the best (beyond ``rtol``)."""
+        best = best_index(outcomes)
+        if best is None:
+            return False
+        limit = self._limit(float(outcomes[best].objective))  # type: ignore[arg-type]
+        return any(o.success and o.objective is not None and o.objective > limit for o in outcomes)
+
+    def required(self, outcomes: Sequence[SolveOutcome]) -> int:
+        """Families the best must be reached by after this prefix."""
+        return self.agreement_several_optima if self.several_optima(outcomes) else self.agreement
+
+    def met(self, outcomes: Sequence[SolveOutcome]) -> bool:
+        """Whether the run may stop after this prefix of the plan."""
+        return len(outcomes) >= self.min_starts and self.agreeing_families(outcomes) >= self.required(outcomes)
+
+    def describe(self) -> str:
+        """The rule in words (what the result's ``stopping_rule`` says)."""
+        return (
+            f"stop after the first {self.min_starts} or more starts, in planned order, in which the best objective has been "
+            f"reached within a relative {self.rtol:g} by the starts of {self.agreement} different laws "
+            f"({self.agreement_several_optima} once a converged start has stopped at a worse local optimum; "
+            "a law's held-course start and perturbed copies count as that law)"
+        )
+
+
+#: What the result says when every planned start was solved.
+EVERY_START = "every planned start (no early stop)"
+
+
+def describe(rule: StoppingRule | None) -> str:
+    """``rule.describe()``, or :data:`EVERY_START` when there is no rule."""
+    return EVERY_START if rule is None else rule.describe()
+
+
+@dataclass
+class Plan:
+    """The starts to solve, in order.
+
+    Attributes
+    ----------
+    labels
+        Every planned start's label.
+    initial
+        How many of them are initial starts (law runs, held-course starts, the caller's; the rest are perturbed copies).
+    guess
+        ``guess(i)`` -> the decision vector of start ``i``; called once per start, in increasing ``i``
+        (the perturbed copies draw their noise from one seeded generator in that order; a held-course
+        start flies its law when asked for).
+    """
+
+    labels: list[str]
+    initial: int
+    guess: Callable[[int], np.ndarray]
+
+
+def finished(done: Sequence[SolveOutcome], plan: Plan, rule: StoppingRule | None) -> bool:
+    """Whether the prefix ``done`` ends the run: the whole plan, the rule met, or no initial start converged."""
+    if len(done) >= len(plan.labels):
+        return True
+    if len(done) == plan.initial and not any(o.success for o in done):
+        return True
+    return rule is not None and rule.met(done)
+
+
+def run_plan(
+    tr: Transcription,
+    plan: Plan,
+    bounds: Mapping[str, np.ndarray],
+    rule: StoppingRule | None,
+    pool: WorkerPool | None = None,
+    description: tuple[str, bytes] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> list[SolveOutcome]:
+    """Solve the plan's starts until :func:`finished`; returns the prefix's outcomes in planned order.
+
+    With ``pool`` (and the NLP's packed ``description``) the starts are solved on its workers, as many at
+    a time as it has; without, one after another on ``tr``. ``progress`` gets each label as it is handed out.
+    """
+    done: list[SolveOutcome] = []
+    if pool is None:
+        while not finished(done, plan, rule):
+            label = plan.labels[len(done)]
+            if progress is not None:
+                progress(label)
+            done.append(tr.solve(plan.guess(len(done)), bounds, label))
+        return done
+    assert description is not None
+    arrived: dict[int, SolveOutcome] = {}
+    index_of: dict[int, int] = {}  # task id -> planned index
+    handed_out = 0
+    converged_initial = False
+    try:
+        while not finished(done, plan, rule):
+            while pool.idle() and handed_out < len(plan.labels) and (handed_out < plan.initial or converged_initial):
+                label = plan.labels[handed_out]
+                if progress is not None:
+                    progress(label)
+                index_of[pool.solve(description, plan.guess(handed_out), bounds, label)] = handed_out
+                handed_out += 1
+            if not index_of:  # nothing running and nothing to hand out: cannot happen while not finished
+                raise RuntimeError(f"multi-start stalled after {len(done)} of {len(plan.labels)} starts")
+            for task_id, ok, value in pool.results():
+                i = index_of.pop(task_id, None)
+                if i is None:  # not one of this plan's starts
+                    continue
+                outcome = value if ok else SolveOutcome(plan.labels[i], f"error: {value}", False, None, 0, 0.0, None)
+                arrived[i] = outcome
+                converged_initial = converged_initial or (i < plan.initial and outcome.success)
+            while len(done) in arrived and not finished(done, plan, rule):  # the rule is tested on every prefix
+                done.append(arrived.pop(len(done)))
+    finally:
+        pool.forget()  # starts still running are not needed: their results are dropped
+    return done
+
 
 Start = tuple[str, np.ndarray]
 #: The default stopping rule (:class:`StoppingRule`); ``stopping=None`` solves every planned start.
@@ -45,7 +258,7 @@ def solve_ocp(
 ) -> OcpResult:
     """Solve the minimum-effort problem from every law's trajectory, held-course and perturbed copies; keep the best.
 
-    The starts are planned in order — the first law's run and its held-course copy (:mod:`.held`), the
+    The starts are planned in order — the first law's run and its held-course copy (:mod:`.warm_starts`), the
     other laws' runs, ``extra_starts``, the other laws' held-course copies, then ``perturbations`` copies
     of each law start — and solved until ``stopping`` says the best has been found often enough
     (:class:`StoppingRule`: by default once 3 laws' starts agree on it), on ``jobs`` processes. The
@@ -81,7 +294,7 @@ def solve_ocp(
         When to stop before the end of the plan; ``None`` solves every planned start.
     hold
         Fraction of the settle-by time a held-course start flies straight before its law takes over
-        (:data:`~acvf_design.analysis.ocp.held.HOLD_FRACTION`); ``None`` plans no held-course start.
+        (:data:`~acvf_design.analysis.ocp.warm_starts.HOLD_FRACTION`); ``None`` plans no held-course start.
 
     Raises
     ------
@@ -286,3 +499,203 @@ def refine_solution(
         "build_time_s": fine.build_time_s,
         "solve_time_s": outcome.solve_time_s,
     }
+
+
+#: What the reported best-found effort is (an upper bound on the true minimum).
+BOUND_KIND = "best local optimum found from the warm starts (not a certified minimum)"
+
+
+@dataclass
+class LawGap:
+    """One law beside the best-found effort.
+
+    Attributes
+    ----------
+    law
+        The law's registered name.
+    settled
+        Whether its run settled within the band before the horizon.
+    settling_time_s
+        Its settling time (s), ``None`` when it did not settle.
+    control_effort
+        Its ``∫ a_u² dt`` (m²/s³).
+    ratio_to_best_found
+        ``control_effort`` / the best-found effort (a lower bound on the law's excess over the optimum).
+    settles_by_deadline
+        It settled by the problem's settle-by time (its run is then a feasible point, up to the discretisation).
+    """
+
+    law: str
+    settled: bool
+    settling_time_s: float | None
+    control_effort: float
+    ratio_to_best_found: float
+    settles_by_deadline: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return jsonable(
+            {
+                "law": self.law,
+                "settled": self.settled,
+                "settling_time_s": self.settling_time_s,
+                "control_effort": self.control_effort,
+                "ratio_to_best_found": self.ratio_to_best_found,
+                "settles_by_deadline": self.settles_by_deadline,
+            }
+        )
+
+
+def law_gaps(runs: Sequence[LawRun], bound: float, settle_by: float) -> tuple[list[LawGap], dict[str, str]]:
+    """Every law that flew beside the best-found effort ``bound``, and ``{law: why}`` for those that failed."""
+    gaps = []
+    skipped = {}
+    for run in runs:
+        if run.sim is None:
+            skipped[run.law] = run.error or "failed"
+            continue
+        m = run.sim.metrics
+        in_time = bool(m.settled and m.settling_time_s is not None and m.settling_time_s <= settle_by)
+        gaps.append(LawGap(run.law, m.settled, m.settling_time_s, m.control_effort, m.control_effort / bound, in_time))
+    return gaps, skipped
+
+
+@dataclass(repr=False)
+class OcpResult:
+    """The best minimum-effort solution found, how it was found, and every law beside it.
+
+    Attributes
+    ----------
+    problem
+        The request solved.
+    effort_best_found
+        The best objective ``J`` over the converged starts (m²/s³) — a local optimum, see :data:`BOUND_KIND`.
+    solver_status, iterations
+        IPOPT's status and iteration count for the start that gave it.
+    build_time_s, solve_time_s
+        Time to build the NLP, and IPOPT's time summed over every start (refinement excluded), in s.
+    best_start
+        Label of the winning start (a law name, ``"<law>+perturbed#i"``, or a caller's label).
+    starts
+        Every start tried, with its status and objective.
+    trajectory
+        The optimum replayed with RK4 at a step near 1 ms, as a :class:`SimResult`
+        (law ``"ocp"``; ``chi_d = chi``, ``chi_tilde = 0``, ``chi_c = chi + chi_dot``, i.e. α = 1);
+        its settling time is measured with the band widened by
+        :data:`~acvf_design.analysis.ocp.transcription.REPLAY_BAND_TOLERANCE`.
+    laws
+        Every law that flew, with its effort / best found.
+    skipped_laws
+        ``{law: why}`` for the laws that failed to fly.
+    refinement
+        The 2N check: ``intervals``, ``bound``, ``rel_diff``, ``status``, ``iterations``,
+        ``build_time_s``, ``solve_time_s`` (``None`` when not run).
+    max_band_excursion_m
+        The largest ``|e|`` of the replay after ``t_s`` (m).
+    states, controls
+        The optimum at the nodes: states ``(3, N+1)`` (x, y in m, chi in rad) and course rates ``(N,)`` (rad/s).
+    curve
+        What the optimum does near a curve's singular sets (``None`` for ``y = f(x)``; see
+        :func:`~acvf_design.analysis.ocp.transcription.curve_checks`).
+    stopping_rule, starts_planned
+        When the multi-start stopped (:class:`~acvf_design.analysis.ocp.multistart.StoppingRule`, in words)
+        and how many starts were planned; ``starts_run`` (the property) is ``len(starts)``.
+    jobs, multistart_wall_time_s
+        Processes that solved the starts, and the wall time of the multi-start (refinement excluded), in s.
+    """
+
+    problem: OcpProblem
+    effort_best_found: float
+    solver_status: str
+    iterations: int
+    build_time_s: float
+    solve_time_s: float
+    best_start: str
+    starts: list[SolveOutcome]
+    trajectory: SimResult
+    laws: list[LawGap]
+    skipped_laws: dict[str, str]
+    refinement: dict[str, Any] | None
+    max_band_excursion_m: float
+    states: np.ndarray = field(repr=False)
+    controls: np.ndarray = field(repr=False)
+    curve: dict[str, Any] | None = None
+    stopping_rule: str = "every planned start (no early stop)"
+    starts_planned: int = 0
+    jobs: int = 1
+    multistart_wall_time_s: float = 0.0
+
+    @property
+    def starts_run(self) -> int:
+        """Starts whose outcome the result is made of (the planned ones the stopping rule left out are not)."""
+        return len(self.starts)
+
+    def __repr__(self) -> str:
+        p = self.problem
+        return (
+            f"OcpResult(best_found={self.effort_best_found:.6g} m²/s³ on {p.spec.text!r}, settle_by={p.settle_by:.4g} s, "
+            f"T={p.horizon:g} s, N={p.intervals}, {self.solver_status} in {self.iterations} iterations, "
+            f"best start {self.best_start!r} of {len(self.starts)}, {len(self.laws)} laws)"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no histories, no NaN): what ``acvf ocp --json`` prints, less its ``law`` row."""
+        p = self.problem
+        traj = self.trajectory.metrics
+        return jsonable(
+            {
+                "effort_best_found": self.effort_best_found,
+                "bound_kind": BOUND_KIND,
+                "solver_status": self.solver_status,
+                "iterations": self.iterations,
+                "build_time_s": self.build_time_s,
+                "solve_time_s": self.solve_time_s,
+                "best_start": self.best_start,
+                "settle_by_s": p.settle_by,
+                "horizon_s": p.horizon,
+                "intervals": p.intervals,
+                "band_m": p.band,
+                "forward": p.forward,
+                "a_max": p.model.a_max,
+                "path": p.spec.text,
+                "start": {"x": p.start[0], "y": p.start[1], "chi_deg": round(math.degrees(p.start[2]), 9)},
+                "airspeed": p.model.airspeed,
+                "wind": {"speed": p.model.wind_speed, "direction_deg": round(math.degrees(p.model.wind_direction), 9)},
+                "discretisation": self.refinement,
+                "trajectory": {
+                    "replay_effort": traj.control_effort,
+                    "settling_time_s": traj.settling_time_s,
+                    "peak_accel": traj.peak_accel,
+                    "max_band_excursion_m": self.max_band_excursion_m,
+                    "replay_dt": self.trajectory.dt,
+                },
+                "stopping_rule": self.stopping_rule,
+                "starts_run": self.starts_run,
+                "starts_planned": self.starts_planned,
+                "jobs": self.jobs,
+                "multistart_wall_time_s": self.multistart_wall_time_s,
+                "starts": [s.to_dict() for s in self.starts],
+                "laws": [g.to_dict() for g in self.laws],
+                "skipped_laws": dict(self.skipped_laws),
+                "curve": self.curve,
+            }
+        )
+
+    def plot(self, ax: Any = None) -> Any:
+        """The optimum's lateral acceleration ``a_u(t)`` with the settle-by time marked; returns the figure.
+
+        Draws on ``ax`` when given (the current backend is left as it is).
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig, ax = plt.subplots(figsize=(8, 4))
+        else:
+            fig = ax.figure
+        h = self.trajectory.history
+        ax.plot(h["t"], h["a_u"], "k-", lw=1.2, label=f"minimum effort, J = {self.effort_best_found:.4g} m²/s³")
+        ax.axvline(self.problem.settle_by, color="0.5", ls="--", lw=1.0, label=f"settle by {self.problem.settle_by:.4g} s")
+        ax.set(xlabel="t (s)", ylabel="a_u (m/s²)", xlim=(0.0, float(h["t"][-1])))
+        ax.set_title(f"best-found minimum effort on {self.problem.spec.text}", fontsize=9)
+        ax.legend(fontsize=8)
+        return fig

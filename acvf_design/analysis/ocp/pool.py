@@ -26,8 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from acvf_design.analysis.ocp.solve import SolveOutcome
-from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.analysis.ocp.transcription import SolveOutcome, Transcription
 from acvf_design.sim.model import Model
 from acvf_design.workload import cap_jobs
 

@@ -1,10 +1,23 @@
-"""The multiple-shooting NLP of one path, model and grid: variables, dynamics, constraints, objective, solver.
+"""The multiple-shooting NLP of one path, model and grid, solved from one start, and what is read off its solution.
 
 Direct multiple shooting: ``N`` intervals of ``h = T/N``, the course rate constant on each interval,
 one RK4 step per interval (:func:`acvf_design.sim.integrators.rk4_step`) with the effort ``∫ a_u² dt``
 integrated as a fourth state of the same step. The step is an SX function mapped over the intervals
 (``Function.map``) and the NLP is an MX graph of the mapped calls, solved with the IPOPT that ships
 with CasADi (exact Hessian); building it this way is much faster than a fully expanded SX graph.
+
+What a path adds to the NLP: its error map in CasADi form and, for a parametric curve, the closest-point
+rows. An implicit curve's error is the smooth, unguarded ``e = s phi/|grad phi|`` of its geometry (the
+guard is a law's, not the path's; see :func:`curve_checks`). A parametric curve's error depends on the
+closest-point parameter ``w*``, a decision variable per node tied to the node's position by the
+orthogonality condition ``(r(w*) - p)·r'/|r'| = 0`` and the local-minimum condition
+``F'/|r'|² = 1 - kappa e >= delta``, and held within :data:`CURVE_WINDOW` of the domain around the warm
+start's value.
+
+A solve from one warm start (:meth:`Transcription.solve`) gives a :class:`SolveOutcome`: IPOPT's verdict,
+checked against the bounds. The optimum is replayed with finer RK4 steps as a
+:class:`~acvf_design.sim.simulate.SimResult` (:func:`replay`) and, on a curve, checked near the curve's
+singular sets (:func:`curve_checks`).
 """
 
 from __future__ import annotations
@@ -12,19 +25,194 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from acvf_design.analysis.ocp.curves import casadi_path_terms, curve_parameters, curve_row_bounds, parameter_window
-from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER
-from acvf_design.analysis.ocp.solve import SolveOutcome, solve_start
+from acvf_design.analysis.ocp.problem import DEFAULT_MAX_ITER, OcpProblem
+from acvf_design.errors import ParameterError
+from acvf_design.fileio import jsonable
+from acvf_design.paths import ImplicitCurve, ParametricCurve
 from acvf_design.sim.integrators import rk4_step
-from acvf_design.sim.metrics import SETTLING_BAND
-from acvf_design.sim.model import GRAVITY, Model, crab_cosine, ground_speed, kinematics
+from acvf_design.sim.metrics import SETTLING_BAND, metrics_from_history
+from acvf_design.sim.model import GRAVITY, Model, bank_command, crab_cosine, ground_speed, kinematics
+from acvf_design.sim.simulate import DEFAULT_DT, HISTORY_KEYS, SimResult
 
 if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
+
+
+#: Half-width, as a fraction of the parameter domain, of the window each closest-point parameter of a
+#: parametric curve may move in around the start's value (an eighth: far from the far side of a loop,
+#: at T/2, and from the other branch at a figure-eight's crossing).
+CURVE_WINDOW = 1.0 / 8.0
+
+
+def _symbolic_terms(geom: Any, parametric: bool) -> dict[str, Any]:
+    """The path's SymPy node terms: ``e`` and ``chi_t``, plus ``residual`` and ``fp_ratio`` on a parametric curve."""
+    if parametric:
+        from acvf_design.geometry.parametric import node_expressions
+
+        return node_expressions(geom)
+    return {"e": geom.e, "chi_t": geom.chi_t}
+
+
+def casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: bool) -> tuple[Any, Any, list[Any]]:
+    """``e``, ``chi_t`` and the closest-point rows (empty unless parametric) as CasADi expressions of ``s`` (and ``wk``).
+
+    Raises
+    ------
+    ParameterError
+        When the error depends on more than ``x``, ``y`` (and ``w*``), or has no CasADi form.
+    """
+    from acvf_design import symbols as S
+    from acvf_design.codegen.casadi.function import to_casadi
+
+    env = {S.x: s[0], S.y: s[1]}
+    if parametric:
+        from acvf_design.geometry.parametric import W_STAR
+
+        env[W_STAR] = wk
+    exprs = _symbolic_terms(geom, parametric)
+    extra = sorted(str(v) for v in (exprs["e"].free_symbols | exprs["chi_t"].free_symbols) - set(env))
+    if extra:
+        raise ParameterError(
+            f"the optimal-control bound needs the error as a function of x and y; on path '{spec.text}' it also depends on "
+            f"{', '.join(extra)}: use an explicit path, an implicit or a parametric curve"
+        )
+    try:
+        e_expr = to_casadi(exprs["e"], env)
+        chi_t_expr = to_casadi(exprs["chi_t"], env)
+        curve_rows = [to_casadi(exprs["residual"], env), to_casadi(exprs["fp_ratio"], env)] if parametric else []
+    except NotImplementedError as exc:
+        raise ParameterError(f"path '{spec.text}' has no CasADi form for the optimal-control bound: {exc}") from None
+    return e_expr, chi_t_expr, curve_rows
+
+
+def curve_parameters(spec: PathSpec, states: np.ndarray) -> np.ndarray:
+    """The closest parameter ``w*`` at each state (columns of ``states``), continuous on a closed curve."""
+    from acvf_design.geometry.parametric import project_points, unwrap_parameter
+
+    states = np.asarray(states, dtype=float)
+    return unwrap_parameter(spec, project_points(spec, states[0], states[1]))
+
+
+def curve_row_bounds(active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on the closest-point rows ``(residual, fp_ratio)`` per node, flattened: ``= 0`` and ``>= delta`` where ``active``."""
+    from acvf_design.geometry.parametric import EVOLUTE_DELTA
+
+    lower = np.full((active.size, 2), -np.inf)
+    upper = np.full((active.size, 2), np.inf)
+    lower[active] = (0.0, EVOLUTE_DELTA)
+    upper[active, 0] = 0.0
+    return lower.ravel(), upper.ravel()
+
+
+def parameter_window(spec: PathSpec, w_start: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on the closest-point parameters: :data:`CURVE_WINDOW` around ``w_start`` where ``active``, fixed elsewhere.
+
+    The window keeps the orthogonality condition on the closest point of the same branch, not a
+    farther stationary point (the far side of a loop, or the other branch at a figure-eight's
+    crossing); an open curve is also held to its domain.
+    """
+    lo, hi = (float(v) for v in spec.domain)  # type: ignore[union-attr]
+    half = CURVE_WINDOW * (hi - lo)
+    lower = np.where(active, w_start - half, w_start)
+    upper = np.where(active, w_start + half, w_start)
+    if not spec.closed:  # type: ignore[union-attr]
+        lower, upper = np.clip(lower, lo, hi), np.clip(upper, lo, hi)
+    return lower, upper
+
+
+#: IPOPT statuses accepted as a solution (``Solved_To_Acceptable_Level`` only with a small violation).
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: Largest constraint violation accepted in a converged solution (m or rad: band, shooting defects, bounds).
+MAX_VIOLATION = 1e-5
+
+
+@dataclass
+class SolveOutcome:
+    """What IPOPT returned from one warm start.
+
+    Attributes
+    ----------
+    label
+        The start's name (a law, ``"<law>+perturbed#i"``, ``"2N"`` or a caller's label).
+    status
+        IPOPT's return status, or ``"error: ..."`` when an evaluation failed inside IPOPT.
+    success
+        An accepted status, finite numbers and a violation <= :data:`MAX_VIOLATION`.
+    objective
+        ``J`` at the returned point (m²/s³), ``None`` when not finite.
+    iterations
+        IPOPT's iteration count.
+    solve_time_s
+        Wall time of the solve (s).
+    max_violation
+        Largest violation of any constraint or variable bound (m or rad), ``None`` when not finite.
+    w
+        The returned decision vector (``None`` when not finite).
+    """
+
+    label: str
+    status: str
+    success: bool
+    objective: float | None
+    iterations: int
+    solve_time_s: float
+    max_violation: float | None
+    w: np.ndarray | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record (no arrays, no NaN)."""
+        return jsonable(
+            {
+                "label": self.label,
+                "status": self.status,
+                "success": self.success,
+                "objective": self.objective,
+                "iterations": self.iterations,
+                "solve_time_s": self.solve_time_s,
+                "max_violation": self.max_violation,
+            }
+        )
+
+
+def _finite_or_none(value: float) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _violation(sol_w: np.ndarray, sol_g: np.ndarray, bounds: Mapping[str, np.ndarray]) -> float:
+    """Largest excess of the constraints over ``lbg..ubg`` and of the variables over ``lbx..ubx`` (0 when none)."""
+    over = np.maximum(bounds["lbg"] - sol_g, sol_g - bounds["ubg"])
+    fixed = np.maximum(bounds["lbx"] - sol_w, sol_w - bounds["ubx"])
+    return float(max(0.0, np.max(over, initial=0.0), np.max(fixed, initial=0.0)))
+
+
+def solve_start(solver: Any, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str = "") -> SolveOutcome:
+    """Run the CasADi IPOPT ``solver`` from ``w0`` within ``bounds`` (``lbx, ubx, lbg, ubg``).
+
+    Success means an accepted status (:data:`SUCCESS_STATUSES`), finite numbers and a violation
+    <= :data:`MAX_VIOLATION`; an evaluation error inside IPOPT is an unsuccessful outcome, not raised.
+    """
+    t0 = time.perf_counter()
+    try:
+        sol = solver(x0=np.asarray(w0, dtype=float), **bounds)
+    except RuntimeError as exc:  # an evaluation error inside IPOPT's callbacks
+        return SolveOutcome(label, f"error: {' '.join(str(exc).split())[:200]}", False, None, 0, time.perf_counter() - t0, None)
+    elapsed = time.perf_counter() - t0
+    stats = solver.stats()
+    status = str(stats.get("return_status", "unknown"))
+    iterations = int(stats.get("iter_count", 0))
+    w = np.asarray(sol["x"], dtype=float).ravel()
+    g = np.asarray(sol["g"], dtype=float).ravel()
+    objective = _finite_or_none(float(sol["f"]))
+    finite = bool(np.all(np.isfinite(w)) and np.all(np.isfinite(g)))
+    violation = _violation(w, g, bounds) if finite else None
+    success = status in SUCCESS_STATUSES and finite and objective is not None and violation is not None and violation <= MAX_VIOLATION
+    return SolveOutcome(label, status, success, objective, iterations, elapsed, violation, w if finite else None)
 
 
 def _casadi() -> Any:
@@ -264,9 +452,9 @@ class Transcription:
         """``bounds`` with the parametric curve's parameter window taken from the start ``w0``.
 
         At the nodes where the band holds (from ``t_s`` on) each ``w*_k`` may move within
-        :data:`~acvf_design.analysis.ocp.curves.CURVE_WINDOW` of the domain around ``w0``'s value (the
+        :data:`~acvf_design.analysis.ocp.transcription.CURVE_WINDOW` of the domain around ``w0``'s value (the
         start's closest parameter); before ``t_s`` the parameters do not enter any bounded row and are
-        fixed at ``w0``'s values (:func:`~acvf_design.analysis.ocp.curves.parameter_window`).
+        fixed at ``w0``'s values (:func:`~acvf_design.analysis.ocp.transcription.parameter_window`).
         Explicit and implicit paths: ``bounds`` unchanged.
         """
         if not self.parametric:
@@ -294,7 +482,7 @@ class Transcription:
         return e, chi_t
 
     def solve(self, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str = "") -> SolveOutcome:
-        """Run IPOPT from ``w0`` (:func:`~acvf_design.analysis.ocp.solve.solve_start`), the curve window taken from ``w0``."""
+        """Run IPOPT from ``w0`` (:func:`~acvf_design.analysis.ocp.transcription.solve_start`), the curve window taken from ``w0``."""
         return solve_start(self.solver, w0, self.curve_bounds(w0, bounds), label)
 
     def rollout(self, start: Sequence[float], controls: np.ndarray, substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -319,3 +507,131 @@ class Transcription:
             accumulate = ca.Function("accumulate", [s, u], [ca.vertcat(s_next, s[3] + q)])
             self._rollouts[substeps] = accumulate.mapaccum("rollout", self.intervals * substeps)
         return self._rollouts[substeps]
+
+
+#: Slack on the band when the replayed optimum's settling time is measured (m). The NLP holds
+#: |e| <= band at the nodes only; between nodes and within IPOPT's tolerance the replay may exceed it
+#: by micrometres (reported as ``max_band_excursion_m``), which would otherwise read "did not settle".
+REPLAY_BAND_TOLERANCE = 1e-4
+
+
+def _history(tr: Transcription, states: np.ndarray, effort: np.ndarray, controls: np.ndarray, substeps: int) -> dict[str, np.ndarray]:
+    """Every :data:`HISTORY_KEYS` entry of the replay (law ``"ocp"``: ``chi_d = chi``, ``chi_tilde = 0``, α = 1)."""
+    n = states.shape[1]
+    e, chi_t = tr.path_values(states)
+    v_g = np.asarray(tr.ground_speed.map(n)(states), dtype=float).ravel()
+    fine_u = np.repeat(np.asarray(controls, dtype=float), substeps)
+    chi_dot = np.r_[fine_u, fine_u[-1:]]
+    history = {
+        "t": np.linspace(0.0, tr.horizon, n),
+        "x": states[0],
+        "y": states[1],
+        "chi": states[2],
+        "v_g": v_g,
+        "e": e,
+        "chi_t": chi_t,
+        "chi_d": states[2].copy(),
+        "chi_tilde": np.zeros(n),
+        "chi_c": states[2] + chi_dot,
+        "chi_dot": chi_dot,
+        "a_u": v_g * chi_dot,
+        "phi": bank_command(chi_dot, v_g, crab_cosine(states[2], tr.model.airspeed, *tr.model.wind)),
+        "effort": effort,
+    }
+    assert set(history) == set(HISTORY_KEYS)
+    return history
+
+
+def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substeps: int | None = None) -> tuple[SimResult, float]:
+    """The optimal control replayed with finer RK4 steps, as a :class:`SimResult`, and the largest |e| after t_s.
+
+    ``substeps`` defaults to the number that gives a step near the simulator's 1 ms. The settling time
+    is measured with the band widened by :data:`REPLAY_BAND_TOLERANCE`.
+    """
+    substeps = substeps or max(1, int(round(tr.h / DEFAULT_DT)))
+    states, effort = tr.rollout(problem.start, controls, substeps)
+    history = _history(tr, states, effort, controls, substeps)
+    t, e = history["t"], history["e"]
+    limit = problem.model.bank_limit
+    saturated = np.zeros_like(t) if limit is None else (np.abs(history["phi"]) >= limit * (1 - 1e-3)).astype(float)
+    metrics = metrics_from_history(
+        t, e, history["a_u"], float(effort[-1]), problem.band + REPLAY_BAND_TOLERANCE, phi=history["phi"], saturated=saturated
+    )
+    after = t >= problem.settle_by - 1e-12
+    excursion = float(np.max(np.abs(e[after]))) if np.any(after) else 0.0
+    sim = SimResult(
+        path=problem.spec.text,
+        law="ocp",
+        params={"settle_by": float(problem.settle_by), "intervals": float(tr.intervals)},
+        model=problem.model,
+        start=tuple(float(v) for v in problem.start),
+        dt=tr.h / substeps,
+        history=history,
+        metrics=metrics,
+        label=f"minimum effort (settle by {problem.settle_by:g} s)",
+    )
+    return sim, excursion
+
+
+def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajectory: SimResult) -> dict[str, Any] | None:
+    """What the optimum does near a curve's singular sets (``None`` for an explicit path).
+
+    Implicit curves: the NLP uses the smooth error ``s phi/|grad phi|``, which is not a distance near a
+    critical point of phi; the replayed optimum is checked against the guard regions of the generated law
+    (:func:`acvf_design.geometry.implicit.guard_summary`) and a warning is given where it enters one. Parametric
+    curves: at every node from ``t_s`` on, the NLP's error (at its own ``w*_k``) is compared with the error
+    at the true closest point (a dense global search); a difference means the window held the parameter
+    on another branch, and is a warning. The smallest ``F'/|r'|² = 1 - kappa e`` there is reported too.
+    """
+    spec = problem.spec
+    if isinstance(spec, ImplicitCurve):
+        return _implicit_checks(tr, trajectory)
+    if isinstance(spec, ParametricCurve):
+        return _parametric_checks(tr, problem, w)
+    return None
+
+
+def _implicit_checks(tr: Transcription, trajectory: SimResult) -> dict[str, Any]:
+    """The guard summary of the replayed optimum, with a warning when it enters a guard region."""
+    from acvf_design.geometry.implicit import guard_summary
+
+    warnings_: list[str] = []
+    h = trajectory.history
+    summary = guard_summary(tr.geometry, h["x"], h["y"])  # type: ignore[arg-type]
+    if summary["inside_guard"]:
+        near = ", ".join(f"({p['x']:g}, {p['y']:g}) {p['kind']}" for p in summary["critical_points"] if p["inside_disc"])
+        warnings_.append(
+            f"the optimum passes through the guard region of the law ({summary['inside_guard']} of {summary['samples']} replay samples"
+            + (f"; near {near}" if near else "")
+            + "): there the smooth error s*phi/|grad phi| the bound uses is not a distance"
+        )
+    return {"kind": "implicit", "error": "s*phi/|grad phi| (smooth, unguarded)", "guard": summary, "warnings": warnings_}
+
+
+def _parametric_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray) -> dict[str, Any]:
+    """The NLP's error at its own ``w*_k`` against the true closest point's, after ``t_s``, and the smallest ``F'/|r'|²``."""
+    from acvf_design.geometry.parametric import EVOLUTE_DELTA
+
+    warnings_: list[str] = []
+    states, _ = tr.unpack(w)
+    curve_w = tr.unpack_curve(w)
+    assert curve_w is not None
+    active = tr.active_nodes(problem.settle_by)
+    e_nlp = np.asarray(tr.path_terms.map(tr.intervals + 1)(states, curve_w.reshape(1, -1))[0], dtype=float).ravel()
+    e_true, _ = tr.path_values(states)
+    gap = float(np.max(np.abs(e_nlp[active] - e_true[active]))) if np.any(active) else 0.0
+    if gap > 1e-6:
+        warnings_.append(
+            f"at some node after t_s the NLP's closest-point parameter is not the true closest point (|e| differs by {gap:.3g} m): "
+            "the parameter window held it on another branch"
+        )
+    fp = np.asarray(tr.curve_rows.map(tr.intervals + 1)(states, curve_w.reshape(1, -1)), dtype=float)[1]
+    return {
+        "kind": "parametric",
+        "error": "signed distance to the closest point, w*_k a decision variable per node with (r(w*) - p).r' = 0",
+        "window_fraction": CURVE_WINDOW,
+        "max_error_gap_after_settle_by_m": gap,
+        "min_fp_ratio_after_settle_by": float(np.min(fp[active])) if np.any(active) else None,
+        "evolute_delta": EVOLUTE_DELTA,
+        "warnings": warnings_,
+    }
