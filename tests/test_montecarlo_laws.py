@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from acvf_design.analysis.montecarlo_laws import classify_samples, monte_carlo_laws
+from acvf_design.analysis.montecarlo import classify_samples, monte_carlo_laws
 from acvf_design.errors import ParameterError
 from acvf_design.sim.model import Model
 
@@ -65,7 +65,7 @@ def test_bad_requests_are_one_line_errors(kwargs):
 
 
 def test_chained_tail_samples_equal_runs_from_the_start_to_each_time():
-    from acvf_design.analysis.montecarlo_laws import TAIL_SAMPLES, _tail_samples
+    from acvf_design.analysis.montecarlo import TAIL_SAMPLES, _tail_samples
     from acvf_design.analysis.tune.objective import batch_backend, run_batch
     from acvf_design.laws.derive import derive
 

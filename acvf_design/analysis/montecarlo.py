@@ -1,25 +1,48 @@
 """Monte Carlo convergence: many initial conditions flown at once through the batched simulator.
 
-Starts are drawn with a scrambled Sobol sequence over a box in (position along the path x,
-tracking error e, course chi), placed at ``y = f(x) - e``; every case is flown with
-:func:`acvf_design.sim.simulate.simulate_batch` and the result is the fraction settled by the horizon,
-the settling-time distribution and the worst case (the last to settle, or one that never did).
+Starts are drawn with a scrambled Sobol sequence over a box in (position along the path x, tracking
+error e, course chi), placed at ``y = f(x) - e``.
+
+**One law** (:func:`monte_carlo`): every case is flown with :func:`acvf_design.sim.simulate.simulate_batch`
+and the result is the fraction settled by the horizon, the settling-time distribution and the worst case
+(the last to settle, or one that never did).
+
+**Every law** (:func:`monte_carlo_laws`): the starts are drawn once and every law flies every start in
+every wind of the set, one batch per law. Each start that has not settled by the horizon is flown again
+to ``extend`` times the horizon and classified from numbers, not prose:
+
+- ``slow``: it settles within the extended horizon (the time is kept; the run is flown on from its state at the horizon);
+- ``limit cycle``: e still crosses zero at least twice in the last third of the extended run with an
+  amplitude that does not decay (the largest |e| of the later half of those samples is at least half that of the earlier half);
+- ``steady offset``: |e| ends outside the band without crossing zero and without decaying (ratio > 0.8);
+- ``diverging``: the envelope grows by more than 1.5x;
+- ``converging``: none of these (|e| still decays at the end of the extended run);
+- ``failed``: the run left the path's domain or was not finite.
+
+The last four classes are read from e sampled at :data:`TAIL_SAMPLES` times over the last third of the
+extended run (batched runs ending at each time), for at most ``histories`` starts per law and wind (the
+rest are ``unclassified``). Beside each start the result keeps what may explain it: the start's |e| and
+course error, and the along-track ground speed (ground speed along the path's tangent at the start) — the
+slow tails of the vector-field laws decay like exp(−k v_g t) near the path, so a strong headwind
+(v_g → v_a − v_w) can make them slow without making them unstable.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+import warnings
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from acvf_design.analysis.sobol import sobol_box
-from acvf_design.errors import ParameterError
+from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.fileio import jsonable
-from acvf_design.laws.derive import Derivation
-from acvf_design.sim.model import Model
+from acvf_design.laws.derive import Derivation, derive
+from acvf_design.paths import PathSpec
+from acvf_design.sim.model import Model, ground_speed
 
 #: Quantiles of the settling time reported.
 QUANTILES = (0.0, 0.5, 0.9, 0.99, 1.0)
@@ -193,4 +216,450 @@ def monte_carlo(
     )
 
 
-__all__ = ["MonteCarloResult", "monte_carlo", "sobol_box"]
+#: Failure classes of :func:`monte_carlo_laws` (see the module docstring), in the order they are reported.
+CLASSES = ("slow", "converging", "limit cycle", "steady offset", "diverging", "failed", "unclassified")
+
+
+@dataclass(frozen=True)
+class WindCase:
+    """A steady wind: speed (m/s) and the direction it blows toward (radians from +x)."""
+
+    speed: float
+    direction: float
+
+    @property
+    def label(self) -> str:
+        """E.g. ``"8 m/s toward 180°"``."""
+        return f"{self.speed:g} m/s toward {math.degrees(self.direction):g}°" if self.speed else "no wind"
+
+    @property
+    def components(self) -> tuple[float, float]:
+        """(w_x, w_y) in m/s."""
+        return self.speed * math.cos(self.direction), self.speed * math.sin(self.direction)
+
+
+@dataclass
+class LawWindRun:
+    """One law in one wind over every start: arrays of length n (NaN where a value does not exist)."""
+
+    law: str
+    wind: WindCase
+    settling_times: np.ndarray
+    efforts: np.ndarray
+    final_errors: np.ndarray
+    peak_bank_deg: np.ndarray
+    saturation: np.ndarray
+    extended_times: np.ndarray
+    classes: list[str | None]
+    failures: list[str | None]
+
+    @property
+    def settled(self) -> np.ndarray:
+        """Mask of the starts settled by the horizon."""
+        return np.isfinite(self.settling_times)
+
+    def class_counts(self) -> dict[str, int]:
+        """How many unsettled starts fall in each class."""
+        return {c: sum(1 for k in self.classes if k == c) for c in CLASSES if any(k == c for k in self.classes)}
+
+
+@dataclass(repr=False)
+class LawsMonteCarlo:
+    """Every law from the same starts in the same winds (see the module docstring).
+
+    Attributes
+    ----------
+    path
+        The path's text.
+    model
+        Airspeed and limits (each wind replaces the model's wind).
+    box
+        The sampled box: ``x`` and ``e`` (m), ``chi_deg`` (deg).
+    starts
+        ``(n, 3)`` starts (chi in radians).
+    start_error, start_course_error
+        |e| (m) and |χ − χ_t| (radians) of each start.
+    along_speed
+        ``(len(winds), n)``: ground speed along the path's tangent at each start's x, per wind (m/s).
+    runs
+        One :class:`LawWindRun` per law and wind, law by law.
+    """
+
+    path: str
+    laws: list[str]
+    winds: list[WindCase]
+    model: Model
+    box: dict[str, list[float]]
+    n: int
+    seed: int
+    duration: float
+    dt: float
+    extend: float
+    starts: np.ndarray
+    start_error: np.ndarray
+    start_course_error: np.ndarray
+    along_speed: np.ndarray
+    runs: list[LawWindRun]
+    errors: dict[str, str] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        parts = ", ".join(
+            f"{law} {np.mean([np.mean(r.settled) for r in self.runs if r.law == law]):.0%}" for law in self.laws if law not in self.errors
+        )
+        return f"LawsMonteCarlo({self.n} starts x {len(self.winds)} winds on {self.path!r}, settled within {self.duration:g} s: {parts})"
+
+    def run(self, law: str, wind_index: int) -> LawWindRun:
+        """The run of ``law`` in wind ``wind_index``."""
+        return next(r for r in self.runs if r.law == law and r.wind == self.winds[wind_index])
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: per law and wind the fraction settled, settling-time quantiles, failure classes and what explains them."""
+        out_runs = []
+        for r in self.runs:
+            w = self.winds.index(r.wind)
+            times = r.settling_times[r.settled]
+            unsettled = ~r.settled
+            late = r.extended_times[np.isfinite(r.extended_times)]
+            out_runs.append(
+                {
+                    "law": r.law,
+                    "wind": {"speed": r.wind.speed, "direction_deg": math.degrees(r.wind.direction), "label": r.wind.label},
+                    "starts": self.n,
+                    "settled": int(np.sum(r.settled)),
+                    "settled_fraction": float(np.mean(r.settled)),
+                    "settling_time_quantiles_s": {f"p{q}": float(np.percentile(times, q)) for q in (0, 50, 90, 100)}
+                    if times.size
+                    else None,
+                    "settling_times_s": [float(t) if np.isfinite(t) else None for t in r.settling_times],
+                    "unsettled": int(np.sum(unsettled)),
+                    "classes": r.class_counts(),
+                    "latest_extended_settling_s": float(np.max(late)) if late.size else None,
+                    "median_start_error_m": {
+                        "settled": _median(self.start_error[r.settled]),
+                        "unsettled": _median(self.start_error[unsettled]),
+                    },
+                    "median_start_course_error_deg": {
+                        "settled": _median(np.degrees(self.start_course_error[r.settled])),
+                        "unsettled": _median(np.degrees(self.start_course_error[unsettled])),
+                    },
+                    "median_along_track_ground_speed_mps": {
+                        "all": _median(self.along_speed[w]),
+                        "settled": _median(self.along_speed[w][r.settled]),
+                        "unsettled": _median(self.along_speed[w][unsettled]),
+                    },
+                    "median_bank_saturation_fraction": _median(r.saturation),
+                    "median_peak_bank_deg": _median(r.peak_bank_deg),
+                    "median_effort": _median(r.efforts[r.settled]),
+                    "failures": [f for f in r.failures if f][:3],
+                }
+            )
+        return jsonable(
+            {
+                "path": self.path,
+                "laws": self.laws,
+                "winds": [{"speed": w.speed, "direction_deg": math.degrees(w.direction), "label": w.label} for w in self.winds],
+                "airspeed": self.model.airspeed,
+                "bank_limit_deg": math.degrees(self.model.bank_limit) if self.model.bank_limit is not None else None,
+                "roll_tau_s": self.model.roll_tau,
+                "design": "scrambled Sobol over (x, e, chi), y = f(x) - e; the same starts for every law and wind",
+                "box": self.box,
+                "starts": self.n,
+                "seed": self.seed,
+                "duration_s": self.duration,
+                "dt": self.dt,
+                "extended_horizon_s": self.extend * self.duration,
+                "classes": list(CLASSES),
+                "runs": out_runs,
+                "errors": self.errors,
+            }
+        )
+
+    def plot(self, ax: Any = None) -> Any:
+        """Per wind, each law's ECDF of settling time (a curve that stops below 1 = starts that did not settle); returns the figure."""
+        import matplotlib.pyplot as plt
+
+        from acvf_design.sim.plotting import law_color
+
+        k = len(self.winds)
+        if ax is None:
+            cols = min(k, 4)
+            rows = math.ceil(k / cols)
+            fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols + 1.6, 2.8 * rows), sharex=True, sharey=True, squeeze=False)
+            axes = list(axes.ravel())
+        else:
+            axes = list(np.atleast_1d(ax))
+            fig = axes[0].figure
+        for i, wind in enumerate(self.winds):
+            a = axes[i]
+            for law in self.laws:
+                if law in self.errors:
+                    continue
+                r = self.run(law, i)
+                times = np.sort(r.settling_times[r.settled])
+                xs = np.concatenate([[0.0], np.repeat(times, 2), [self.duration]])
+                ys = np.concatenate([[0.0, 0.0], np.repeat(np.arange(1, times.size + 1) / self.n, 2)])
+                a.plot(xs, ys[: xs.size], color=law_color(law), lw=1.6, label=law)
+            a.set_title(wind.label, fontsize=9)
+            a.set_xlim(0.0, self.duration)
+            a.set_ylim(0.0, 1.02)
+            a.grid(True, alpha=0.3)
+        for a in axes[k:]:
+            a.set_visible(False)
+        for a in axes[:k]:
+            if a.get_subplotspec().is_last_row():
+                a.set_xlabel("settling time (s)")
+            if a.get_subplotspec().is_first_col():
+                a.set_ylabel("fraction of starts settled")
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="center right", fontsize=8, frameon=False)
+        bank = f", bank limit {math.degrees(self.model.bank_limit):g}°" if self.model.bank_limit is not None else ""
+        fig.suptitle(f"{self.n} starts per wind, y = {self.path}, v_a = {self.model.airspeed:g} m/s{bank}", fontsize=10)
+        fig.tight_layout(rect=(0, 0, 1 - 1.4 / fig.get_figwidth(), 0.95))
+        return fig
+
+
+def _median(values: np.ndarray) -> float | None:
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    return float(np.median(values)) if values.size else None
+
+
+#: Samples of e over the last third of the extended horizon that a class is read from.
+TAIL_SAMPLES = 12
+
+#: Laws derived on path text in this process, by (text, law): each model and wind set of a study reuses them.
+_DERIVED: dict[tuple[str, str], Any] = {}
+
+
+def _derivation(path: PathSpec | str, spec: PathSpec, law: str) -> Any:
+    """``law`` derived on ``spec``; once per process where the path came as text (a derivation is immutable)."""
+    if not isinstance(path, str):
+        return derive(spec, law)
+    key = (path, law)
+    if key not in _DERIVED:
+        _DERIVED[key] = derive(spec, law)
+    return _DERIVED[key]
+
+
+def classify_samples(e: np.ndarray, band: float) -> str:
+    """The class of an unsettled run from its error sampled evenly over the last third of the extended run (see the module docstring)."""
+    e = np.asarray(e, dtype=float)
+    n = e.size
+    crossings = int(np.sum(np.signbit(e[1:]) != np.signbit(e[:-1])))
+    half = max(1, n // 2)
+    previous, last = np.max(np.abs(e[:half])), np.max(np.abs(e[half:]))
+    ratio = last / previous if previous > 0 else 1.0
+    if ratio > 1.5:
+        return "diverging"
+    if crossings >= 2 and ratio >= 0.5 and last > band:
+        return "limit cycle"
+    if crossings == 0 and ratio > 0.8:
+        return "steady offset"
+    return "converging"
+
+
+def _tail_samples(
+    derivation: Any,
+    backend: str,
+    starts: np.ndarray,
+    model: Model,
+    params: Mapping[str, float],
+    wind: tuple[np.ndarray, np.ndarray],
+    horizon: float,
+    dt: float,
+) -> np.ndarray | None:
+    """e at :data:`TAIL_SAMPLES` times over the last third of ``horizon`` (rows: starts), from batched runs ending at each time.
+
+    The runs are chained: each batch starts from the final states of the previous one and flies on to the next
+    sample time. The closed loop is autonomous and its state is (x, y, χ) (the effort integral does not feed
+    back), so the same RK4 steps are taken as by runs from t = 0 to each time, at a twelfth of the cost. A run
+    that fails stays failed (NaN from there on).
+    """
+    from acvf_design.analysis.tune.objective import run_batch
+
+    steps = int(round(horizon / dt))
+    ends = np.unique(np.round(np.linspace(2 * steps // 3, steps, TAIL_SAMPLES)).astype(int))
+    out = np.full((starts.shape[0], ends.size), np.nan)
+    state = np.array(starts, dtype=float)
+    alive = np.ones(starts.shape[0], dtype=bool)
+    done = 0
+    for k, end in enumerate(ends):
+        idx = np.flatnonzero(alive)
+        if idx.size == 0:
+            break
+        case_params = {name: (np.asarray(v)[idx] if np.ndim(v) else v) for name, v in params.items()}
+        with warnings.catch_warnings():  # a chained start's course is the run's own, unwrapped (beyond 2π is no units slip here)
+            warnings.filterwarnings("ignore", message="start course chi")
+            batch = run_batch(
+                derivation,
+                backend,
+                starts=state[idx],
+                model=model,
+                params=case_params,
+                duration=(end - done) * dt,
+                dt=dt,
+                wind=(np.asarray(wind[0])[idx], np.asarray(wind[1])[idx]),
+            )
+        for row, (j, m) in enumerate(zip(idx, batch.metrics, strict=True)):
+            if m is None:
+                alive[j] = False
+                continue
+            out[j, k] = m.final_error_m
+            state[j] = batch.final_state[row]
+        done = end
+    return out
+
+
+def monte_carlo_laws(
+    path: PathSpec | str,
+    laws: Sequence[str],
+    model: Model,
+    winds: Sequence[tuple[float, float]],
+    box: Mapping[str, Sequence[float]],
+    n: int = 16,
+    duration: float = 20.0,
+    dt: float = 1e-3,
+    seed: int = 7,
+    params: Mapping[str, Mapping[str, float]] | None = None,
+    extend: float = 3.0,
+    histories: int = 3,
+) -> LawsMonteCarlo:
+    """Fly every law from the same ``n`` Sobol starts in every wind (speed m/s, direction radians); classify the failures.
+
+    ``box``: ``x`` and ``e`` ranges (m) and ``chi`` (radians) of the starts; ``params``: law -> parameters
+    (default each law's own). A law that cannot be flown on the path is listed in ``errors``.
+    """
+    from acvf_design.analysis.tune.objective import batch_backend, run_batch
+    from acvf_design.paths import parse_path
+    from acvf_design.sim.metrics import SETTLING_BAND
+
+    if int(n) != n or n < 1:
+        raise ParameterError(f"Monte Carlo needs at least one start, got {n!r}")
+    if not winds:
+        raise ParameterError("Monte Carlo needs at least one wind")
+    spec = parse_path(path) if isinstance(path, str) else path
+    if spec.is_curve:
+        raise ParameterError("the per-law Monte Carlo draws starts at y = f(x) - e, so it needs an explicit path y = f(x)")
+    cases = [WindCase(float(s), float(d)) for s, d in winds]
+    for w in cases:
+        if w.speed >= model.airspeed:
+            raise ParameterError(f"wind {w.speed:g} m/s is at or above the airspeed {model.airspeed:g} m/s")
+    n = int(n)
+    points = sobol_box(n, [tuple(box["x"]), tuple(box["e"]), tuple(box["chi"])], seed)
+    geo = spec.evaluate(points[:, 0])
+    starts = np.column_stack([points[:, 0], geo["f"] - points[:, 1], points[:, 2]])
+    chi_t = np.arctan(geo["df"])
+    course_error = np.abs(np.arctan2(np.sin(points[:, 2] - chi_t), np.cos(points[:, 2] - chi_t)))
+    along = np.array([ground_speed(chi_t, model.airspeed, *w.components) for w in cases])
+    all_starts = np.tile(starts, (len(cases), 1))
+    wx = np.repeat([w.components[0] for w in cases], n)
+    wy = np.repeat([w.components[1] for w in cases], n)
+    runs: list[LawWindRun] = []
+    errors: dict[str, str] = {}
+    for law in laws:
+        try:
+            derivation = _derivation(path, spec, law)
+            backend = batch_backend(derivation)
+            law_params = dict((params or {}).get(law, {}))
+            batch = run_batch(
+                derivation, backend, starts=all_starts, model=model, params=law_params, duration=duration, dt=dt, wind=(wx, wy)
+            )
+        except AcvfError as exc:
+            errors[law] = " ".join(str(exc).split())
+            continue
+        metrics = batch.metrics
+        unsettled = [j for j, m in enumerate(metrics) if m is not None and not m.settled]
+        extended = np.full(len(metrics), np.nan)
+        if unsettled and extend > 1:
+            # Flown on from where the horizon left them (the loop is autonomous in (x, y, chi), so these are the same RK4
+            # steps as a run from t = 0): an unsettled run ends outside the band, so a settling time t' of the rest is
+            # the run's own settling time minus the horizon.
+            steps = int(round(duration / dt))
+            with warnings.catch_warnings():  # the course is the run's own, unwrapped (beyond 2π is no units slip here)
+                warnings.filterwarnings("ignore", message="start course chi")
+                again = run_batch(
+                    derivation,
+                    backend,
+                    starts=batch.final_state[unsettled],
+                    model=model,
+                    params=law_params,
+                    duration=(int(round(extend * duration / dt)) - steps) * dt,
+                    dt=dt,
+                    wind=(wx[unsettled], wy[unsettled]),
+                )
+            for j, m in zip(unsettled, again.metrics, strict=True):
+                if m is not None and m.settled and m.settling_time_s is not None:
+                    extended[j] = steps * dt + m.settling_time_s
+        classes: list[str | None] = [None] * len(metrics)
+        for j, m in enumerate(metrics):
+            if m is None:
+                classes[j] = "failed"
+            elif not m.settled:
+                classes[j] = "slow" if np.isfinite(extended[j]) else "unclassified"
+        todo: list[int] = []
+        for w_index in range(len(cases)):
+            todo += [j for j in range(w_index * n, (w_index + 1) * n) if classes[j] == "unclassified"][:histories]
+        if todo:
+            tail = _tail_samples(derivation, backend, all_starts[todo], model, law_params, (wx[todo], wy[todo]), extend * duration, dt)
+            for row, j in enumerate(todo):
+                classes[j] = "failed" if tail is None or not np.all(np.isfinite(tail[row])) else classify_samples(tail[row], SETTLING_BAND)
+
+        def values(key: str, sl: slice, metrics: list[Any] = metrics) -> np.ndarray:
+            out = []
+            for m in metrics[sl]:
+                v = None if m is None else getattr(m, key, None)
+                out.append(np.nan if v is None else float(v))
+            return np.array(out, dtype=float)
+
+        for w_index, w in enumerate(cases):
+            sl = slice(w_index * n, (w_index + 1) * n)
+            runs.append(
+                LawWindRun(
+                    law=law,
+                    wind=w,
+                    settling_times=np.array(
+                        [
+                            m.settling_time_s if m is not None and m.settled and m.settling_time_s is not None else np.nan
+                            for m in metrics[sl]
+                        ],
+                        dtype=float,
+                    ),
+                    efforts=values("control_effort", sl),
+                    final_errors=np.abs(values("final_error_m", sl)),
+                    peak_bank_deg=values("peak_bank_deg", sl),
+                    saturation=values("bank_saturation_fraction", sl),
+                    extended_times=extended[sl],
+                    classes=classes[sl],
+                    failures=list(batch.failures[sl]),
+                )
+            )
+    return LawsMonteCarlo(
+        path=spec.text,
+        laws=[law for law in laws if law not in errors],
+        winds=cases,
+        model=model,
+        box={"x": list(box["x"]), "e": list(box["e"]), "chi_deg": [math.degrees(c) for c in box["chi"]]},
+        n=n,
+        seed=int(seed),
+        duration=float(duration),
+        dt=float(dt),
+        extend=float(extend),
+        starts=starts,
+        start_error=np.abs(points[:, 1]),
+        start_course_error=course_error,
+        along_speed=along,
+        runs=runs,
+        errors=errors,
+    )
+
+
+__all__ = [
+    "CLASSES",
+    "LawWindRun",
+    "LawsMonteCarlo",
+    "MonteCarloResult",
+    "WindCase",
+    "classify_samples",
+    "monte_carlo",
+    "monte_carlo_laws",
+]

@@ -1,6 +1,6 @@
 """The per-law Monte Carlo section: every law from the same random starts in the same winds, and why starts fail.
 
-:func:`acvf_design.analysis.montecarlo_laws.monte_carlo_laws` flies the stability map's starts (scrambled Sobol
+:func:`acvf_design.analysis.montecarlo.monte_carlo_laws` flies the stability map's starts (scrambled Sobol
 over x, e and every course, the same seed) in calm air and in each wind of the map (speeds x
 directions), once in the paper's model and once with a 45° bank limit, every law with its own gains.
 Each start that has not settled by the horizon is flown to three times the horizon and classified
@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from acvf_design.analysis.montecarlo_laws import monte_carlo_laws
+from acvf_design.analysis.montecarlo import monte_carlo_laws
 from acvf_design.laws import get_law
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section

@@ -1,6 +1,6 @@
 """The per-law Monte Carlo study: every law from the same random starts in calm air and in the stability map's winds.
 
-:func:`acvf_design.analysis.montecarlo_laws.monte_carlo_laws` on the Table I sinusoid (v_a = 10 m/s), the
+:func:`acvf_design.analysis.montecarlo.monte_carlo_laws` on the Table I sinusoid (v_a = 10 m/s), the
 stability map's start box (x ∈ [−100, 100] m, e ∈ [−40, 40] m, every course; seed 7), winds 0 and 5 and
 8 m/s toward 0°, 90° and 180°, once in the paper's model and once with a 45° bank limit. Writes
 ``montecarlo_laws.json`` and one ECDF figure per model.
@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from acvf_design.analysis.montecarlo_laws import monte_carlo_laws
+from acvf_design.analysis.montecarlo import monte_carlo_laws
 from acvf_design.sim.model import Model
 from acvf_design.sim.scenarios import load_scenario
 from acvf_design.studies.registry import StudyResult, register
