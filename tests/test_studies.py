@@ -161,7 +161,7 @@ def test_sensitivity_findings_are_computed_from_the_rows():
     settles = [r["settling_time_s"] for r in resolved if r["settling_time_s"] is not None]
     assert ("settling times of" in finding) == bool(settles)  # at 0.5 s nothing settles: no settling time is claimed
     result.close()
-    from acvf_design.studies.sensitivity_findings import horizon_finding, nelson_finding
+    from acvf_design.studies.sensitivity import horizon_finding, nelson_finding
 
     rows = [
         {"kappa": 1.0, "eps": 1.0, "step_converged": True, "control_effort": 300.0, "settling_time_s": 4.2},
