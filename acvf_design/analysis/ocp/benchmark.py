@@ -25,8 +25,33 @@ def ocp_benchmark(intervals: int = DEFAULT_INTERVALS, settle_by: float = 4.24, r
     """Build and solve the Table I problem warm-started from the proposed law; times in s.
 
     The proposed law's closed-loop run (the warm start) is simulated once, outside the timing. Each
-    repeat builds a fresh :class:`Transcription` and solves it once. Returns the median and spread of
-    ``build_time_s``, ``solve_time_s`` and their sum over the repeats, the bound and IPOPT's status.
+    repeat builds a fresh :class:`Transcription` and solves it once.
+
+    Parameters
+    ----------
+    intervals
+        ``N``, the number of shooting intervals.
+    settle_by
+        The settle-by time (s).
+    repeats
+        How many times the NLP is built and solved (>= 1).
+
+    Returns
+    -------
+    dict
+        The median and spread of ``build_time_s``, ``solve_time_s`` and their sum over the repeats, the
+        time of the warm start's run, the bound, IPOPT's status and iteration count.
+
+    Raises
+    ------
+    ParameterError
+        For ``repeats < 1``.
+
+    Examples
+    --------
+    >>> out = ocp_benchmark(intervals=20, repeats=1)
+    >>> out["solver_status"], sorted(out["solve_time_s"])
+    ('Solve_Succeeded', ['max', 'median', 'min'])
     """
     if repeats < 1:
         raise ParameterError(f"repeats must be >= 1, got {repeats}")
@@ -106,10 +131,35 @@ def multistart_benchmark(
       ``acvf ocp`` sees: its workers start while the laws are flown);
     - ``parallel_stopped_warm``: the same again, each worker's NLP built (a Pareto front's later points).
 
-    Each variant reports ``wall_s``, ``multistart_wall_s`` (the solves alone), ``ratio_to_one_solve``
-    (``wall_s`` / ``one_solve_s``), ``meets_goal`` (that ratio <= :data:`MULTISTART_GOAL`), ``starts_run``,
-    ``starts_planned``, ``jobs``, ``effort_best_found`` and ``best_start``; ``same_best`` says whether
-    they all found the same objective (relative 1e-6).
+    Parameters
+    ----------
+    intervals
+        ``N``, the number of shooting intervals.
+    jobs
+        Worker processes of the parallel variants.
+    repeats
+        Solves of the proposed law's start that ``one_solve_s`` is the median of (>= 1).
+    all_starts
+        Also time the run without a stopping rule.
+    dt
+        RK4 step of the law runs (s).
+    laws
+        The laws flown (every registered law when ``None``; it must include ``proposed``).
+
+    Returns
+    -------
+    dict
+        Each variant's ``wall_s``, ``multistart_wall_s`` (the solves alone), ``ratio_to_one_solve``
+        (``wall_s`` / ``one_solve_s``), ``meets_goal`` (that ratio <= :data:`MULTISTART_GOAL`), ``starts_run``,
+        ``starts_planned``, ``jobs``, ``effort_best_found`` and ``best_start``; ``same_best`` says whether
+        they all found the same objective (relative 1e-6).
+
+    Raises
+    ------
+    ParameterError
+        For ``repeats < 1``.
+    RuntimeError
+        When the proposed law does not settle on Table I.
     """
     from acvf_design.analysis.ocp.multistart import DEFAULT_STOPPING
     from acvf_design.analysis.ocp.pool import close_pool, resolve_jobs, worker_pool

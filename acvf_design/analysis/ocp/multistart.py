@@ -63,13 +63,49 @@ HELD_MARK = "+held"
 
 
 def family(label: str) -> str:
-    """The start's family: a perturbed copy ``"<law>+perturbed#i"`` and a held-course start ``"<law>+held"`` belong to ``<law>``."""
+    """The start's family: a perturbed copy ``"<law>+perturbed#i"`` and a held-course start ``"<law>+held"`` belong to ``<law>``.
+
+    Parameters
+    ----------
+    label
+        A planned start's label.
+
+    Returns
+    -------
+    str
+        The law (or the caller's label) the start counts as, for the stopping rule.
+
+    Examples
+    --------
+    >>> family("npfg+perturbed#2"), family("npfg+held"), family("my start")
+    ('npfg', 'npfg', 'my start')
+    """
     label = label.split(PERTURBED_MARK, 1)[0]
     return label[: -len(HELD_MARK)] if label.endswith(HELD_MARK) else label
 
 
 def best_index(outcomes: Sequence[SolveOutcome]) -> int | None:
-    """Index of the lowest converged objective (the earliest on a tie), ``None`` when none converged."""
+    """Index of the lowest converged objective (the earliest on a tie), ``None`` when none converged.
+
+    Parameters
+    ----------
+    outcomes
+        The solved starts, in planned order.
+
+    Returns
+    -------
+    int or None
+        The index into ``outcomes``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp.transcription import SolveOutcome
+    >>> runs = [SolveOutcome("a", "Solve_Succeeded", True, 3.0, 10, 0.1, 0.0),
+    ...         SolveOutcome("b", "Infeasible_Problem_Detected", False, 1.0, 10, 0.1, 1.0),
+    ...         SolveOutcome("c", "Solve_Succeeded", True, 3.0, 12, 0.1, 0.0)]
+    >>> best_index(runs), best_index(runs[1:2])
+    (0, None)
+    """
     good = [(o.objective, i) for i, o in enumerate(outcomes) if o.success and o.objective is not None]
     return min(good)[1] if good else None
 
@@ -78,7 +114,7 @@ def best_index(outcomes: Sequence[SolveOutcome]) -> int | None:
 class StoppingRule:
     """Stop once the best objective has been reached by the starts of enough different families.
 
-    Attributes
+    Parameters
     ----------
     agreement
         Families that must reach the best objective while every converged start agrees on it (>= 1).
@@ -89,6 +125,21 @@ class StoppingRule:
     min_starts
         Never stop before this many planned starts (4: with two processes the fourth start runs beside
         the third, so it costs no extra wall time).
+
+    Raises
+    ------
+    ParameterError
+        For a count that is not a positive integer, ``agreement_several_optima < agreement`` or a negative ``rtol``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp.transcription import SolveOutcome
+    >>> rule = StoppingRule(agreement=2, min_starts=2)
+    >>> done = [SolveOutcome("proposed", "Solve_Succeeded", True, 300.9, 20, 0.1, 0.0)]
+    >>> rule.met(done)
+    False
+    >>> rule.met(done + [SolveOutcome("npfg", "Solve_Succeeded", True, 300.9, 25, 0.1, 0.0)])
+    True
     """
 
     agreement: int = 3
@@ -149,7 +200,23 @@ EVERY_START = "every planned start (no early stop)"
 
 
 def describe(rule: StoppingRule | None) -> str:
-    """``rule.describe()``, or :data:`EVERY_START` when there is no rule."""
+    """``rule.describe()``, or :data:`EVERY_START` when there is no rule.
+
+    Parameters
+    ----------
+    rule
+        The stopping rule in force, ``None`` for none.
+
+    Returns
+    -------
+    str
+        The rule in words.
+
+    Examples
+    --------
+    >>> describe(None)
+    'every planned start (no early stop)'
+    """
     return EVERY_START if rule is None else rule.describe()
 
 
@@ -175,7 +242,28 @@ class Plan:
 
 
 def finished(done: Sequence[SolveOutcome], plan: Plan, rule: StoppingRule | None) -> bool:
-    """Whether the prefix ``done`` ends the run: the whole plan, the rule met, or no initial start converged."""
+    """Whether the prefix ``done`` ends the run: the whole plan, the rule met, or no initial start converged.
+
+    Parameters
+    ----------
+    done
+        The outcomes of the plan's first starts, in planned order.
+    plan
+        The plan.
+    rule
+        The stopping rule, ``None`` to solve the whole plan.
+
+    Returns
+    -------
+    bool
+        True when no more starts are to be solved.
+
+    Examples
+    --------
+    >>> plan = Plan(["a", "b"], 2, lambda i: None)
+    >>> finished([], plan, None)
+    False
+    """
     if len(done) >= len(plan.labels):
         return True
     if len(done) == plan.initial and not any(o.success for o in done):
@@ -194,8 +282,42 @@ def run_plan(
 ) -> list[SolveOutcome]:
     """Solve the plan's starts until :func:`finished`; returns the prefix's outcomes in planned order.
 
-    With ``pool`` (and the NLP's packed ``description``) the starts are solved on its workers, as many at
-    a time as it has; without, one after another on ``tr``. ``progress`` gets each label as it is handed out.
+    Parameters
+    ----------
+    tr
+        The NLP the starts are solved on (in this process).
+    plan
+        The starts, in order.
+    bounds
+        ``lbx, ubx, lbg, ubg`` of the problem (:meth:`Transcription.bounds`).
+    rule
+        When to stop before the end of the plan; ``None`` solves every start.
+    pool
+        Worker processes to solve on, as many starts at a time as it has workers; ``None`` solves them
+        one after another on ``tr``.
+    description
+        The NLP's packed :class:`~.pool.NlpDescription` (needed with ``pool``).
+    progress
+        Called with each start's label as it is handed out.
+
+    Returns
+    -------
+    list of SolveOutcome
+        The shortest prefix of the plan that ends the run, in planned order.
+
+    Raises
+    ------
+    RuntimeError
+        When the workers stall with starts left to hand out (a bug, not a user error).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp.problem import OcpProblem
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=20)
+    >>> tr = Transcription(problem.spec, problem.model, problem.horizon, problem.intervals, max_iter=10)
+    >>> plan = Plan(["straight flight"], 1, lambda i: straight_guess(tr, problem.start))
+    >>> [o.label for o in run_plan(tr, plan, tr.bounds(problem.start, problem.settle_by), None)]
+    ['straight flight']
     """
     done: list[SolveOutcome] = []
     if pool is None:
@@ -269,9 +391,11 @@ def solve_ocp(
     problem
         The request.
     runs
-        Law runs to warm-start from (default: :func:`law_runs` of ``laws``, every registered law when ``None``).
+        Law runs to warm-start from (default: :func:`~.warm_starts.law_runs` of ``laws``).
+    laws
+        The laws flown for the default runs (every registered law when ``None``); not used with ``runs``.
     law_params
-        Per-law parameters for the default runs.
+        Per-law parameters for the default runs, ``{"proposed": {"k": 0.12}}``.
     extra_starts
         ``(label, w)`` decision vectors of this transcription's layout (e.g. a neighbour on a Pareto front).
     perturbations
@@ -281,9 +405,13 @@ def solve_ocp(
         Noise amplitude as a fraction of the start's RMS course rate.
     refine
         Solve again at ``2N`` from this solution and report the relative change.
+    seed
+        Seed of the perturbed copies' noise (one generator, drawn in planned order).
     transcription
         A prebuilt :class:`Transcription` of the same path, model, horizon and grid (reused across calls;
         worker processes build their own from its path, model, grid and ``max_iter``).
+    max_iter
+        IPOPT's iteration limit per start.
     progress
         Called with each start's label when it is handed out to be solved.
     jobs
@@ -296,10 +424,30 @@ def solve_ocp(
         Fraction of the settle-by time a held-course start flies straight before its law takes over
         (:data:`~acvf_design.analysis.ocp.warm_starts.HOLD_FRACTION`); ``None`` plans no held-course start.
 
+    Returns
+    -------
+    OcpResult
+        The best converged start's solution, its replay and 2N check, every start tried and every law beside it.
+
     Raises
     ------
     InfeasibleError
         When no start converges to a feasible point; the message carries IPOPT's statuses.
+    ParameterError
+        For a negative ``perturbations``, a ``hold`` outside [0, 1), a start where the path's error is
+        undefined, or a ``transcription`` built for another problem.
+
+    Examples
+    --------
+    Table I's path on a coarse grid (60 intervals), warm-started from the proposed law alone:
+
+    >>> from acvf_design.analysis.ocp import OcpProblem, solve_ocp
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=60)
+    >>> result = solve_ocp(problem, laws=["proposed"], perturbations=0, refine=False, hold=None)
+    >>> result.solver_status, result.best_start, round(result.effort_best_found)
+    ('Solve_Succeeded', 'proposed', 252)
+    >>> result.laws[0].ratio_to_best_found > 1.0
+    True
     """
     if perturbations < 0:
         raise ParameterError(f"perturbations must be >= 0, got {perturbations}")
@@ -483,7 +631,37 @@ def _result(
 def refine_solution(
     problem: OcpProblem, tr: Transcription, controls: np.ndarray, bound: float, max_iter: int = DEFAULT_MAX_ITER
 ) -> dict[str, Any]:
-    """Solve at ``2N`` from the ``N`` solution (each control held over two half-intervals, rolled out)."""
+    """Solve at ``2N`` from the ``N`` solution (each control held over two half-intervals, rolled out).
+
+    Parameters
+    ----------
+    problem
+        The request.
+    tr
+        The ``N``-interval transcription the solution came from.
+    controls
+        The solution's course rates ``(N,)`` (rad/s).
+    bound
+        Its effort (m²/s³), the reference of ``rel_diff``.
+    max_iter
+        IPOPT's iteration limit for the ``2N`` solve.
+
+    Returns
+    -------
+    dict
+        ``intervals`` (2N), ``bound`` (the 2N effort, ``None`` when it failed), ``rel_diff``, ``status``,
+        ``iterations``, ``build_time_s`` and ``solve_time_s``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp import OcpProblem, solve_ocp
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=60)
+    >>> result = solve_ocp(problem, laws=["proposed"], perturbations=0, refine=False, hold=None)
+    >>> tr = Transcription(problem.spec, problem.model, problem.horizon, problem.intervals)
+    >>> check = refine_solution(problem, tr, result.controls, result.effort_best_found)
+    >>> check["intervals"], check["rel_diff"] < 0.05
+    (120, True)
+    """
     fine = Transcription(problem.spec, problem.model, problem.horizon, 2 * tr.intervals, problem.forward, max_iter)  # type: ignore[arg-type]
     fine_controls = np.repeat(controls, 2)
     fine_states, _ = fine.rollout(problem.start, fine_controls)
@@ -509,7 +687,7 @@ BOUND_KIND = "best local optimum found from the warm starts (not a certified min
 class LawGap:
     """One law beside the best-found effort.
 
-    Attributes
+    Parameters
     ----------
     law
         The law's registered name.
@@ -523,6 +701,11 @@ class LawGap:
         ``control_effort`` / the best-found effort (a lower bound on the law's excess over the optimum).
     settles_by_deadline
         It settled by the problem's settle-by time (its run is then a feasible point, up to the discretisation).
+
+    Examples
+    --------
+    >>> LawGap("proposed", True, 4.25, 342.7, 342.7 / 300.9, False).to_dict()["ratio_to_best_found"] > 1
+    True
     """
 
     law: str
@@ -547,7 +730,27 @@ class LawGap:
 
 
 def law_gaps(runs: Sequence[LawRun], bound: float, settle_by: float) -> tuple[list[LawGap], dict[str, str]]:
-    """Every law that flew beside the best-found effort ``bound``, and ``{law: why}`` for those that failed."""
+    """Every law that flew beside the best-found effort ``bound``, and ``{law: why}`` for those that failed.
+
+    Parameters
+    ----------
+    runs
+        The law runs the starts came from.
+    bound
+        The best-found effort (m²/s³).
+    settle_by
+        The problem's settle-by time (s).
+
+    Returns
+    -------
+    tuple of (list of LawGap, dict)
+        One :class:`LawGap` per law that flew, and why each other law failed.
+
+    Examples
+    --------
+    >>> law_gaps([LawRun("npfg", None, "ParameterError: off the domain")], 300.0, 4.0)
+    ([], {'npfg': 'ParameterError: off the domain'})
+    """
     gaps = []
     skipped = {}
     for run in runs:

@@ -41,7 +41,30 @@ MAX_AUTO_JOBS = 8
 
 @dataclass(frozen=True)
 class NlpDescription:
-    """Everything a worker needs to build the same :class:`Transcription` as the caller's."""
+    """Everything a worker needs to build the same :class:`Transcription` as the caller's.
+
+    Parameters
+    ----------
+    spec
+        The path, without what it cached on use (:func:`bare_spec`).
+    model
+        Airspeed, wind and limits.
+    horizon
+        ``T`` in s.
+    intervals
+        ``N``.
+    forward
+        Whether the forward-flight rows are built.
+    max_iter
+        IPOPT's iteration limit per start.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp.problem import OcpProblem
+    >>> key, data = NlpDescription.of(OcpProblem("10*sin(0.05*x)", settle_by=4.24), max_iter=200).packed()
+    >>> len(key)
+    64
+    """
 
     spec: PathSpec
     model: Model
@@ -66,7 +89,25 @@ class NlpDescription:
 
 
 def bare_spec(spec: PathSpec) -> PathSpec:
-    """A copy of ``spec`` with its fields only, none of what it cached on use (generated code cannot be pickled)."""
+    """A copy of ``spec`` with its fields only, none of what it cached on use (generated code cannot be pickled).
+
+    Parameters
+    ----------
+    spec
+        The parsed path.
+
+    Returns
+    -------
+    PathSpec
+        The copy (``spec`` itself when it is not a dataclass).
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> spec = parse_path("10*sin(0.05*x)")
+    >>> bare_spec(spec).text == spec.text
+    True
+    """
     if not dataclasses.is_dataclass(spec):
         return spec
     bare = object.__new__(type(spec))
@@ -144,11 +185,11 @@ class _Running:
 
     def interrupt(self, signum: int, frame: Any) -> None:
         """Signal handler: stop the running task if it is the abandoned one (a no-op between tasks)."""
-        if abandon_requested(self):
+        if _abandon_requested(self):
             raise _Abandoned
 
 
-def abandon_requested(running: _Running) -> bool:
+def _abandon_requested(running: _Running) -> bool:
     """Whether the caller has abandoned the task now running."""
     return running.task is not None and running.task == running.abandon.value
 
@@ -157,7 +198,7 @@ def _run_task(cache: OrderedDict[str, Transcription], running: _Running, task_id
     try:
         try:
             running.task = task_id
-            if abandon_requested(running):  # abandoned before it began (the signal came too early to stop it)
+            if _abandon_requested(running):  # abandoned before it began (the signal came too early to stop it)
                 raise _Abandoned
             if kind == "solve":
                 return True, _solve_task(cache, payload)
@@ -403,8 +444,18 @@ _POOL: WorkerPool | None = None
 def worker_pool(processes: int, at_least: bool = False) -> WorkerPool:
     """The process-wide pool of ``processes`` workers (started on first use, resized in place after).
 
-    With ``at_least``, a pool that already has more workers is kept as it is (the caller hands out no more
-    than ``processes`` tasks at once), so that a short task list does not stop workers the next one needs.
+    Parameters
+    ----------
+    processes
+        Worker processes wanted.
+    at_least
+        Keep a pool that already has more workers as it is (the caller hands out no more than
+        ``processes`` tasks at once), so that a short task list does not stop workers the next one needs.
+
+    Returns
+    -------
+    WorkerPool
+        The pool, its missing workers started.
     """
     global _POOL
     if _POOL is None:
@@ -416,7 +467,12 @@ def worker_pool(processes: int, at_least: bool = False) -> WorkerPool:
 
 
 def close_pool() -> None:
-    """Stop the process-wide pool (it is started again on next use)."""
+    """Stop the process-wide pool (it is started again on next use).
+
+    Examples
+    --------
+    >>> close_pool()  # no pool running: nothing to stop
+    """
     global _POOL
     if _POOL is not None:
         _POOL.close()

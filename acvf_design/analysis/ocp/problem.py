@@ -77,11 +77,32 @@ def check_request(
 ) -> None:
     """Refuse a request that cannot be posed, each with a one-line :class:`ParameterError`.
 
+    Parameters
+    ----------
+    settle_by
+        ``t_s`` in s.
+    horizon
+        ``T`` in s.
+    intervals
+        ``N``, the number of shooting intervals (at most the limit in force, :func:`check_intervals`).
+    band
+        Half-width of the settling band in m.
+    start
+        ``(x, y, chi)``.
+
     Raises
     ------
     ParameterError
         Non-finite or non-positive settle-by time, one at or beyond the horizon, fewer than 2
         intervals, a non-positive band, or a start that is not three finite numbers.
+
+    Examples
+    --------
+    >>> check_request(4.24, 15.0, 750)
+    >>> check_request(4.24, 15.0, 1)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: the number of intervals must be an integer >= 2, got 1
     """
     if not (math.isfinite(horizon) and horizon > 0):
         raise ParameterError(f"horizon (duration) must be positive, got {horizon:g} s")
@@ -102,9 +123,12 @@ def check_request(
 
 @dataclass(frozen=True)
 class OcpProblem:
-    """One minimum-effort request.
+    """One minimum-effort request: the path, the settle-by time, the start, the model, the horizon and grid.
 
-    Attributes
+    The request is checked when it is made (:func:`check_request`), so a solve never starts from one that
+    cannot be posed.
+
+    Parameters
     ----------
     path
         Path text (parsed once by :func:`acvf_design.paths.parse_path`, so a curve is flown counter-clockwise)
@@ -126,6 +150,21 @@ class OcpProblem:
         Half-width of the settling band in m.
     forward
         Require ``cos(chi - chi_t) >= 0`` after ``t_s`` (fly the path in its direction).
+
+    Raises
+    ------
+    ParameterError
+        For a request that cannot be posed (:func:`check_request`), or a model with a roll lag.
+
+    Examples
+    --------
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=4.24)
+    >>> problem.horizon, problem.intervals, problem.step
+    (15.0, 750, 0.02)
+    >>> OcpProblem("10*sin(0.05*x)", settle_by=20.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: settle-by time 20 s must be shorter than the horizon 15 s
     """
 
     path: str | PathSpec

@@ -58,7 +58,7 @@ def _symbolic_terms(geom: Any, parametric: bool) -> dict[str, Any]:
     return {"e": geom.e, "chi_t": geom.chi_t}
 
 
-def casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: bool) -> tuple[Any, Any, list[Any]]:
+def _casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: bool) -> tuple[Any, Any, list[Any]]:
     """``e``, ``chi_t`` and the closest-point rows (empty unless parametric) as CasADi expressions of ``s`` (and ``wk``).
 
     Raises
@@ -90,7 +90,7 @@ def casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: bo
     return e_expr, chi_t_expr, curve_rows
 
 
-def curve_parameters(spec: PathSpec, states: np.ndarray) -> np.ndarray:
+def _curve_parameters(spec: PathSpec, states: np.ndarray) -> np.ndarray:
     """The closest parameter ``w*`` at each state (columns of ``states``), continuous on a closed curve."""
     from acvf_design.geometry.parametric import project_points, unwrap_parameter
 
@@ -98,7 +98,7 @@ def curve_parameters(spec: PathSpec, states: np.ndarray) -> np.ndarray:
     return unwrap_parameter(spec, project_points(spec, states[0], states[1]))
 
 
-def curve_row_bounds(active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _curve_row_bounds(active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on the closest-point rows ``(residual, fp_ratio)`` per node, flattened: ``= 0`` and ``>= delta`` where ``active``."""
     from acvf_design.geometry.parametric import EVOLUTE_DELTA
 
@@ -109,7 +109,7 @@ def curve_row_bounds(active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lower.ravel(), upper.ravel()
 
 
-def parameter_window(spec: PathSpec, w_start: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _parameter_window(spec: PathSpec, w_start: np.ndarray, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on the closest-point parameters: :data:`CURVE_WINDOW` around ``w_start`` where ``active``, fixed elsewhere.
 
     The window keeps the orthogonality condition on the closest point of the same branch, not a
@@ -135,7 +135,7 @@ MAX_VIOLATION = 1e-5
 class SolveOutcome:
     """What IPOPT returned from one warm start.
 
-    Attributes
+    Parameters
     ----------
     label
         The start's name (a law, ``"<law>+perturbed#i"``, ``"2N"`` or a caller's label).
@@ -153,6 +153,11 @@ class SolveOutcome:
         Largest violation of any constraint or variable bound (m or rad), ``None`` when not finite.
     w
         The returned decision vector (``None`` when not finite).
+
+    Examples
+    --------
+    >>> SolveOutcome("proposed", "Solve_Succeeded", True, 300.9, 20, 0.1, 1e-9).to_dict()["objective"]
+    300.9
     """
 
     label: str
@@ -191,7 +196,7 @@ def _violation(sol_w: np.ndarray, sol_g: np.ndarray, bounds: Mapping[str, np.nda
     return float(max(0.0, np.max(over, initial=0.0), np.max(fixed, initial=0.0)))
 
 
-def solve_start(solver: Any, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str = "") -> SolveOutcome:
+def _solve_start(solver: Any, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str = "") -> SolveOutcome:
     """Run the CasADi IPOPT ``solver`` from ``w0`` within ``bounds`` (``lbx, ubx, lbg, ubg``).
 
     Success means an accepted status (:data:`SUCCESS_STATUSES`), finite numbers and a violation
@@ -242,14 +247,36 @@ class Transcription:
         The path.
     model
         Airspeed, wind and the optional acceleration limit.
-    horizon, intervals
-        ``T`` and ``N``.
+    horizon
+        ``T`` in s.
+    intervals
+        ``N``, the number of shooting intervals.
     forward
         Add the forward-flight constraint ``cos(chi - chi_t)`` (bounded below by 0 after ``t_s``).
     max_iter
         IPOPT's iteration limit per start.
     ipopt_options
         Extra IPOPT options (``{"tol": 1e-9}``; the ``ipopt.`` prefix is added).
+
+    Raises
+    ------
+    ParameterError
+        When the path's error has no CasADi form, or depends on more than the position.
+
+    Examples
+    --------
+    One NLP, solved from straight flight within the bounds of a start and a settle-by time:
+
+    >>> from acvf_design.analysis.ocp.warm_starts import straight_guess
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> tr = Transcription(parse_path("10*sin(0.05*x)"), Model(), horizon=15.0, intervals=20)
+    >>> tr.n_w, tr.h
+    (83, 0.75)
+    >>> start = (0.0, 30.0, 0.0)
+    >>> outcome = tr.solve(straight_guess(tr, start), tr.bounds(start, settle_by=8.0), "straight")
+    >>> outcome.label, isinstance(outcome.success, bool)
+    ('straight', True)
     """
 
     def __init__(
@@ -322,7 +349,7 @@ class Transcription:
         s = ca.SX.sym("s", 3)
         wk = ca.SX.sym("wk")
         self.geometry = geometry(self.spec)
-        e_expr, chi_t_expr, curve_rows = casadi_path_terms(self.spec, self.geometry, s, wk, self.parametric)
+        e_expr, chi_t_expr, curve_rows = _casadi_path_terms(self.spec, self.geometry, s, wk, self.parametric)
         node_inputs = [s, wk] if self.parametric else [s]
         self.path_terms = ca.Function("path_terms", node_inputs, [e_expr, chi_t_expr])
         node_terms = [e_expr, ca.cos(s[2] - chi_t_expr)] if self.forward else [e_expr]
@@ -435,7 +462,7 @@ class Transcription:
             tangent = math.tan(float(self.model.bank_limit if bank_limit is None else bank_limit))
             lbg[bank], ubg[bank] = -tangent, tangent
         if self.parametric:
-            lbg[bank.stop :], ubg[bank.stop :] = curve_row_bounds(active)
+            lbg[bank.stop :], ubg[bank.stop :] = _curve_row_bounds(active)
         return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
 
     def _node_term_bounds(self, active: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:
@@ -454,7 +481,7 @@ class Transcription:
         At the nodes where the band holds (from ``t_s`` on) each ``w*_k`` may move within
         :data:`~acvf_design.analysis.ocp.transcription.CURVE_WINDOW` of the domain around ``w0``'s value (the
         start's closest parameter); before ``t_s`` the parameters do not enter any bounded row and are
-        fixed at ``w0``'s values (:func:`~acvf_design.analysis.ocp.transcription.parameter_window`).
+        fixed at ``w0``'s values.
         Explicit and implicit paths: ``bounds`` unchanged.
         """
         if not self.parametric:
@@ -462,7 +489,7 @@ class Transcription:
         out = {key: np.array(value, dtype=float, copy=True) for key, value in bounds.items()}
         first = self.n_states + self.intervals
         band_rows = out["lbg"][self.n_defects : self.n_defects + self.n_path : self.n_node_terms]
-        lower, upper = parameter_window(self.spec, np.asarray(w0, dtype=float)[first:], np.isfinite(band_rows))
+        lower, upper = _parameter_window(self.spec, np.asarray(w0, dtype=float)[first:], np.isfinite(band_rows))
         out["lbx"][first:] = lower
         out["ubx"][first:] = upper
         return out
@@ -471,7 +498,7 @@ class Transcription:
 
     def curve_parameters(self, states: np.ndarray) -> np.ndarray:
         """The closest parameter ``w*`` at each state (columns of ``states``), continuous on a closed curve."""
-        return curve_parameters(self.spec, states)
+        return _curve_parameters(self.spec, states)
 
     def path_values(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``e`` and ``chi_t`` at each state (columns of ``states``; the closest point found for a parametric curve)."""
@@ -482,8 +509,26 @@ class Transcription:
         return e, chi_t
 
     def solve(self, w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str = "") -> SolveOutcome:
-        """Run IPOPT from ``w0`` (:func:`~acvf_design.analysis.ocp.transcription.solve_start`), the curve window taken from ``w0``."""
-        return solve_start(self.solver, w0, self.curve_bounds(w0, bounds), label)
+        """Run IPOPT from ``w0`` within ``bounds``, the curve window taken from ``w0``.
+
+        Success means an accepted status (:data:`SUCCESS_STATUSES`), finite numbers and a violation
+        <= :data:`MAX_VIOLATION`; an evaluation error inside IPOPT is an unsuccessful outcome, not raised.
+
+        Parameters
+        ----------
+        w0
+            The warm start's decision vector (:meth:`pack`).
+        bounds
+            ``lbx, ubx, lbg, ubg`` (:meth:`bounds`).
+        label
+            The start's name, carried into the outcome.
+
+        Returns
+        -------
+        SolveOutcome
+            IPOPT's verdict, checked against the bounds.
+        """
+        return _solve_start(self.solver, w0, self.curve_bounds(w0, bounds), label)
 
     def rollout(self, start: Sequence[float], controls: np.ndarray, substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Integrate the shooting model from ``start`` under ``controls`` (held on each interval).
@@ -545,8 +590,33 @@ def _history(tr: Transcription, states: np.ndarray, effort: np.ndarray, controls
 def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substeps: int | None = None) -> tuple[SimResult, float]:
     """The optimal control replayed with finer RK4 steps, as a :class:`SimResult`, and the largest |e| after t_s.
 
-    ``substeps`` defaults to the number that gives a step near the simulator's 1 ms. The settling time
-    is measured with the band widened by :data:`REPLAY_BAND_TOLERANCE`.
+    The settling time is measured with the band widened by :data:`REPLAY_BAND_TOLERANCE`.
+
+    Parameters
+    ----------
+    tr
+        The transcription the controls belong to.
+    problem
+        The request (start, settle-by time, band, model).
+    controls
+        Course rates ``(N,)`` (rad/s), each held over its interval.
+    substeps
+        RK4 steps per interval; default the number that gives a step near the simulator's 1 ms.
+
+    Returns
+    -------
+    tuple of (SimResult, float)
+        The replay (law ``"ocp"``) and its largest ``|e|`` from ``t_s`` on (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.ocp.problem import OcpProblem
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=20)
+    >>> tr = Transcription(problem.spec, problem.model, problem.horizon, problem.intervals)
+    >>> sim, excursion = replay(tr, problem, np.zeros(20))
+    >>> sim.law, sim.history["t"].size
+    ('ocp', 15001)
     """
     substeps = substeps or max(1, int(round(tr.h / DEFAULT_DT)))
     states, effort = tr.rollout(problem.start, controls, substeps)
@@ -576,12 +646,41 @@ def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substep
 def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajectory: SimResult) -> dict[str, Any] | None:
     """What the optimum does near a curve's singular sets (``None`` for an explicit path).
 
+    Parameters
+    ----------
+    tr
+        The transcription solved.
+    problem
+        The request.
+    w
+        The optimum's decision vector.
+    trajectory
+        Its replay (:func:`replay`).
+
+    Returns
+    -------
+    dict or None
+        ``kind``, the error used, what was checked and ``warnings``.
+
+    Notes
+    -----
     Implicit curves: the NLP uses the smooth error ``s phi/|grad phi|``, which is not a distance near a
     critical point of phi; the replayed optimum is checked against the guard regions of the generated law
     (:func:`acvf_design.geometry.implicit.guard_summary`) and a warning is given where it enters one. Parametric
     curves: at every node from ``t_s`` on, the NLP's error (at its own ``w*_k``) is compared with the error
     at the true closest point (a dense global search); a difference means the window held the parameter
     on another branch, and is a warning. The smallest ``F'/|r'|² = 1 - kappa e`` there is reported too.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.ocp.problem import OcpProblem
+    >>> from acvf_design.analysis.ocp.warm_starts import straight_guess
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=20)
+    >>> tr = Transcription(problem.spec, problem.model, problem.horizon, problem.intervals)
+    >>> sim, _ = replay(tr, problem, np.zeros(20))
+    >>> curve_checks(tr, problem, straight_guess(tr, problem.start), sim) is None  # y = f(x): nothing to check
+    True
     """
     spec = problem.spec
     if isinstance(spec, ImplicitCurve):

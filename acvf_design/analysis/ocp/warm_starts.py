@@ -30,9 +30,9 @@ if TYPE_CHECKING:
 
 @dataclass
 class LawRun:
-    """One law's closed-loop run used as a warm start.
+    """One law's closed-loop run used as a warm start (:func:`law_runs`).
 
-    Attributes
+    Parameters
     ----------
     law
         The law's registered name.
@@ -42,6 +42,11 @@ class LawRun:
         Why it failed (``"<Exception>: message"``), ``None`` when it flew.
     simulate_time_s
         Wall time of the run (s).
+
+    Examples
+    --------
+    >>> LawRun("npfg", None, "ParameterError: off the domain").sim is None
+    True
     """
 
     law: str
@@ -64,14 +69,36 @@ def law_runs(
 
     Parameters
     ----------
+    path
+        The path (text or parsed spec).
+    start
+        ``(x, y, chi)``, chi in radians.
+    model
+        Airspeed, wind and limits.
     horizon
         Seconds flown; ``None`` takes the path's ``default_duration_s`` (15 s for ``y = f(x)``, 30 s for a curve).
+    laws
+        The laws' registered names; ``None`` flies every registered law.
     params
         Per-law parameters, ``{"proposed": {"k": 0.12}}``; laws not named fly their defaults.
+    dt
+        RK4 step of the runs (s).
     jobs
         Processes flying laws at once (the multi-start's worker pool, :mod:`.pool`); 1 flies them here, 0 one per core;
         never more than the laws or twice the usable cores (:func:`~.pool.resolve_jobs`).
         The runs come back in the laws' order either way.
+
+    Returns
+    -------
+    list of LawRun
+        One run per law, in the order of ``laws``.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.model import Model
+    >>> (run,) = law_runs("10*sin(0.05*x)", (0.0, 30.0, 0.0), Model(), horizon=2.0, laws=["proposed"])
+    >>> run.law, run.sim is not None, run.error
+    ('proposed', True, None)
     """
     from acvf_design.laws import law_names
 
@@ -110,6 +137,35 @@ def fly_law(
     Flown on the compiled kernel with the history recorded every :data:`~acvf_design.analysis.recorded.RECORD_DT`
     (a divisor of the OCP's 40 ms node spacing, so :func:`guess_from_history` reads recorded samples at the nodes);
     the metrics are the full-resolution run's. Where the kernel cannot fly it, the scalar run (every step recorded).
+
+    Parameters
+    ----------
+    path
+        The parsed path.
+    law
+        The law's registered name.
+    start
+        ``(x, y, chi)``, chi in radians.
+    model
+        Airspeed, wind and limits.
+    params
+        The law's parameters (the others at its defaults).
+    horizon
+        Seconds flown.
+    dt
+        RK4 step (s).
+
+    Returns
+    -------
+    LawRun
+        The run, or why it failed.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> fly_law(parse_path("10*sin(0.05*x)"), "no-such-law", (0.0, 30.0, 0.0), Model(), {}, 2.0, 1e-3).sim is None
+    True
     """
     from acvf_design.analysis.recorded import RECORD_DT, fly_recorded
 
@@ -122,7 +178,31 @@ def fly_law(
 
 
 def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> np.ndarray:
-    """A decision vector from a recorded run: its states at the nodes, the course rate as node differences."""
+    """A decision vector from a recorded run: its states at the nodes, the course rate as node differences.
+
+    Parameters
+    ----------
+    tr
+        The transcription whose layout the vector has.
+    history
+        The run's samples: ``t``, ``x``, ``y`` and ``chi`` (interpolated at the nodes).
+
+    Returns
+    -------
+    numpy.ndarray
+        The decision vector (:meth:`Transcription.pack`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> tr = Transcription(parse_path("10*sin(0.05*x)"), Model(), horizon=15.0, intervals=20)
+    >>> t = np.linspace(0.0, 15.0, 151)
+    >>> w = guess_from_history(tr, {"t": t, "x": 10.0 * t, "y": 0.0 * t, "chi": 0.0 * t})
+    >>> w.shape == (tr.n_w,)
+    True
+    """
     t = tr.times
     src_t = np.asarray(history["t"], dtype=float)
     states = np.vstack([np.interp(t, src_t, np.asarray(history[key], dtype=float)) for key in ("x", "y", "chi")])
@@ -131,7 +211,37 @@ def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> 
 
 
 def perturbed_guess(tr: Transcription, start: Sequence[float], base: np.ndarray, rng: np.random.Generator, scale: float) -> np.ndarray:
-    """The base guess's course rate plus smooth noise (1 s moving average, ``scale`` × its RMS), rolled out."""
+    """The base guess's course rate plus smooth noise (1 s moving average, ``scale`` × its RMS), rolled out.
+
+    Parameters
+    ----------
+    tr
+        The transcription.
+    start
+        ``(x, y, chi)`` the rollout starts from.
+    base
+        The decision vector perturbed.
+    rng
+        The generator the noise is drawn from.
+    scale
+        Noise amplitude as a fraction of the base's RMS course rate (0.1 rad/s when the base has none).
+
+    Returns
+    -------
+    numpy.ndarray
+        The perturbed course rates and the states they roll out to.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> tr = Transcription(parse_path("10*sin(0.05*x)"), Model(), horizon=15.0, intervals=20)
+    >>> base = straight_guess(tr, (0.0, 30.0, 0.0))
+    >>> w = perturbed_guess(tr, (0.0, 30.0, 0.0), base, np.random.default_rng(0), 0.25)
+    >>> bool(np.any(tr.unpack(w)[1] != 0.0))
+    True
+    """
     _, controls = tr.unpack(base)
     width = max(1, int(round(1.0 / tr.h)))
     noise = np.convolve(rng.standard_normal(tr.intervals + width - 1), np.ones(width) / width, mode="valid")
@@ -143,7 +253,29 @@ def perturbed_guess(tr: Transcription, start: Sequence[float], base: np.ndarray,
 
 
 def straight_guess(tr: Transcription, start: Sequence[float]) -> np.ndarray:
-    """Straight flight from ``start`` (zero course rate), rolled out: the start when no law flew."""
+    """Straight flight from ``start`` (zero course rate), rolled out: the start when no law flew.
+
+    Parameters
+    ----------
+    tr
+        The transcription.
+    start
+        ``(x, y, chi)``, chi in radians.
+
+    Returns
+    -------
+    numpy.ndarray
+        The decision vector.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> tr = Transcription(parse_path("10*sin(0.05*x)"), Model(), horizon=15.0, intervals=20)
+    >>> states, controls = tr.unpack(straight_guess(tr, (0.0, 30.0, 0.0)))
+    >>> float(states[1, -1]), float(abs(controls).max())
+    (30.0, 0.0)
+    """
     straight, _ = tr.rollout(start, np.zeros(tr.intervals))
     return tr.pack(straight, np.zeros(tr.intervals))
 
@@ -153,7 +285,30 @@ HOLD_FRACTION = 0.25
 
 
 def hold_intervals(tr: Transcription, settle_by: float, fraction: float | None = HOLD_FRACTION) -> int:
-    """Shooting intervals flown straight: ``fraction`` of ``settle_by``, rounded, at most ``N - 1`` (0: no held start)."""
+    """Shooting intervals flown straight: ``fraction`` of ``settle_by``, rounded, at most ``N - 1`` (0: no held start).
+
+    Parameters
+    ----------
+    tr
+        The transcription (its step ``h`` and ``N``).
+    settle_by
+        The settle-by time (s).
+    fraction
+        The fraction of ``settle_by`` held; ``None`` or 0 for none.
+
+    Returns
+    -------
+    int
+        The number of intervals.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> tr = Transcription(parse_path("10*sin(0.05*x)"), Model(), horizon=15.0, intervals=20)
+    >>> hold_intervals(tr, 8.0), hold_intervals(tr, 8.0, None)
+    (3, 0)
+    """
     if fraction is None or fraction <= 0 or settle_by <= 0:
         return 0
     return int(min(round(fraction * settle_by / tr.h), tr.intervals - 1))
@@ -166,6 +321,31 @@ def held_guess(tr: Transcription, problem: OcpProblem, run: LawRun, intervals: i
     steps give for a zero course rate); the law flies the rest of the horizon from its end, at the run's
     step and parameters. Where the law fails from there, the guess is straight flight
     over the whole horizon (the start is still solved: it is planned under its label).
+
+    Parameters
+    ----------
+    tr
+        The transcription.
+    problem
+        The request (start, model, path).
+    run
+        The law's run (its law, step and parameters are flown again).
+    intervals
+        Intervals of straight flight (:func:`hold_intervals`).
+
+    Returns
+    -------
+    numpy.ndarray
+        The decision vector.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp.problem import OcpProblem
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=20)
+    >>> tr = Transcription(problem.spec, problem.model, problem.horizon, problem.intervals)
+    >>> failed = LawRun("proposed", None, "failed")  # a law that did not fly: straight flight
+    >>> bool((held_guess(tr, problem, failed, 3) == straight_guess(tr, problem.start)).all())
+    True
     """
     if run.sim is None or intervals < 1:
         return straight_guess(tr, problem.start)
