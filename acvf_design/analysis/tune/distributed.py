@@ -152,6 +152,15 @@ def connect_client(address: str, timeout: float, *, need_workers: bool = True) -
     ConfigError
         When ``distributed`` is missing, the timeout is out of range, or the scheduler cannot be reached,
         is not one, or has no worker in time.
+
+    Examples
+    --------
+    The timeout is checked before anything is contacted:
+
+    >>> connect_client("tcp://scheduler:8786", timeout=0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ConfigError: --connect-timeout must be positive, got 0
     """
     timeout = check_connect_timeout(timeout)
     try:
@@ -176,19 +185,86 @@ def connect_client(address: str, timeout: float, *, need_workers: bool = True) -
 
 
 def evaluate_chunk(problem: TuneProblem, gains: dict[str, np.ndarray]) -> Evaluation:
-    """What a worker runs: :func:`~acvf_design.analysis.tune.objective.evaluate` of one chunk of candidates."""
+    """What a worker runs: :func:`~acvf_design.analysis.tune.objective.evaluate` of one chunk of candidates.
+
+    Parameters
+    ----------
+    problem
+        The tuning problem (sent to every worker once).
+    gains
+        ``{name: array of m}``, the chunk's candidates.
+
+    Returns
+    -------
+    Evaluation
+        The chunk's metrics and costs.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.tune import TuneProblem, scenario_set
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)]),
+    ...                       Model(10.0), settle_by=8.0, bank_limit=None, duration=10.0, dt=2e-3)
+    >>> evaluate_chunk(problem, {"k": np.array([0.1])}).cost.shape
+    (1,)
+    """
     return evaluate(problem, gains)
 
 
 def chunk_candidates(candidates: int, scenarios: int, workers: int) -> int:
-    """Candidates per chunk: a whole number of kernel blocks of runs, about :data:`CHUNKS_PER_WORKER` chunks per worker."""
+    """Candidates per chunk: a whole number of kernel blocks of runs, about :data:`CHUNKS_PER_WORKER` chunks per worker.
+
+    Parameters
+    ----------
+    candidates
+        Candidates in the generation.
+    scenarios
+        Scenarios each candidate flies.
+    workers
+        Workers of the cluster.
+
+    Returns
+    -------
+    int
+        Candidates per chunk (``candidates x scenarios`` of a chunk is a multiple of the kernel's block).
+
+    Examples
+    --------
+    >>> chunk_candidates(30, 1, 2), chunk_candidates(300, 4, 2)
+    (64, 80)
+    """
     unit = RUN_BLOCK // math.gcd(RUN_BLOCK, max(1, scenarios))
     wanted = max(1, workers) * CHUNKS_PER_WORKER
     return unit * max(1, math.ceil(candidates / (unit * wanted)))
 
 
 def concatenate(parts: list[Evaluation]) -> Evaluation:
-    """Evaluations of consecutive chunks as one (arrays joined along the candidates)."""
+    """Evaluations of consecutive chunks as one (arrays joined along the candidates).
+
+    Parameters
+    ----------
+    parts
+        The chunks' evaluations, in order.
+
+    Returns
+    -------
+    Evaluation
+        One evaluation of every candidate.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.tune import TuneProblem, scenario_set
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)]),
+    ...                       Model(10.0), settle_by=8.0, bank_limit=None, duration=10.0, dt=2e-3)
+    >>> one = evaluate_chunk(problem, {"k": np.array([0.1])})
+    >>> concatenate([one, one]).cost.shape
+    (2,)
+    """
     arrays = [f.name for f in dataclasses.fields(Evaluation) if f.name != "bank_source"]
     joined = {name: np.concatenate([getattr(p, name) for p in parts], axis=0) for name in arrays}
     sources = [p.bank_source for p in parts if p.bank_source != "none"]
@@ -198,11 +274,32 @@ def concatenate(parts: list[Evaluation]) -> Evaluation:
 class DaskEvaluator:
     """Generations of ``problem`` evaluated on the Dask scheduler at ``address`` (see the module docstring).
 
+    Parameters
+    ----------
+    problem
+        The tuning problem (scattered to every worker once).
+    address
+        ``tcp://HOST:PORT`` of the scheduler.
+    timeout
+        Seconds to wait for the scheduler and its first worker.
+
     Raises
     ------
     ConfigError
         When ``distributed`` is missing, ``timeout`` is not in (0, :data:`MAX_CONNECT_TIMEOUT_S`], or the scheduler
         cannot be reached, is not one, or has no worker within ``timeout`` seconds (:func:`connect_client`).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.tune import TuneProblem, scenario_set
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)]),
+    ...                       Model(10.0), settle_by=8.0, bank_limit=None, duration=10.0, dt=2e-3)
+    >>> DaskEvaluator(problem, "tcp://scheduler:8786", timeout=1e9)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ConfigError: --connect-timeout 1e+09 s is above the limit of 600 s
     """
 
     def __init__(self, problem: TuneProblem, address: str, timeout: float = 30.0) -> None:

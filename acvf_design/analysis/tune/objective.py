@@ -38,7 +38,22 @@ ROBUST = ("worst", "mean")
 
 @dataclass(frozen=True)
 class TuneCase:
-    """One scenario of the set: a start ``(x, y, chi)`` (chi in radians) and a steady wind (m/s, radians toward)."""
+    """One scenario of the set: a start and a steady wind.
+
+    Parameters
+    ----------
+    start
+        ``(x, y, chi)``, chi in radians.
+    wind_speed
+        Wind speed (m/s).
+    wind_direction
+        The direction the wind blows toward (radians from +x).
+
+    Examples
+    --------
+    >>> TuneCase((0.0, 30.0, 0.0), 5.0, 0.0).wind
+    (5.0, 0.0)
+    """
 
     start: tuple[float, float, float]
     wind_speed: float
@@ -63,7 +78,30 @@ class TuneCase:
 
 
 def scenario_set(starts: Sequence[Sequence[float]], winds: Sequence[tuple[float, float]]) -> list[TuneCase]:
-    """Every start with every wind: ``starts`` as (x, y, chi rad), ``winds`` as (speed m/s, direction rad)."""
+    """Every start with every wind.
+
+    Parameters
+    ----------
+    starts
+        ``(x, y, chi)`` starts, chi in radians.
+    winds
+        ``(speed, direction)`` winds, m/s and radians toward.
+
+    Returns
+    -------
+    list of TuneCase
+        Start by start, each with every wind.
+
+    Raises
+    ------
+    ParameterError
+        Without a start or a wind.
+
+    Examples
+    --------
+    >>> len(scenario_set([(0.0, 30.0, 0.0), (0.0, -30.0, 0.0)], [(0.0, 0.0), (5.0, 3.14)]))
+    4
+    """
     if not starts or not winds:
         raise ParameterError("a scenario set needs at least one start and one wind")
     return [TuneCase(tuple(float(v) for v in s), float(w[0]), float(w[1])) for s in starts for w in winds]  # type: ignore[arg-type]
@@ -73,7 +111,7 @@ def scenario_set(starts: Sequence[Sequence[float]], winds: Sequence[tuple[float,
 class TuneProblem:
     """What is tuned and what a candidate must do.
 
-    Attributes
+    Parameters
     ----------
     derivation
         The law derived on the path.
@@ -85,8 +123,10 @@ class TuneProblem:
         A feasible run settles (|e| <= 0.2 m to the end of the horizon) by this time (s).
     bank_limit
         A feasible run never banks beyond this (radians); ``None``: no bank constraint.
-    duration, dt
-        Horizon and RK4 step of the runs (s).
+    duration
+        Horizon of the runs (s).
+    dt
+        RK4 step of the runs (s).
     robust
         ``"worst"`` or ``"mean"`` over the scenarios.
     weight_settling
@@ -97,6 +137,26 @@ class TuneProblem:
     bank_tolerance
         The bank constraint is ``peak <= bank_limit + bank_tolerance`` (radians): the recorded bank is that of
         the RK4 step's average course rate, which can pass a limit every stage keeps by ~1e-3 degrees.
+    fixed_params
+        Law parameters held at these values in every run (not tuned).
+    backend
+        Batch backend; empty (the default) picks it on construction (:func:`batch_backend`).
+
+    Raises
+    ------
+    ParameterError
+        For an unknown ``robust``, a settle-by outside the horizon or at or below the margin, a bank limit
+        outside (0, 90) degrees, a negative weight or margin, or a wind at or above the airspeed.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> cases = scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)])
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), cases, Model(10.0), settle_by=8.0,
+    ...                       bank_limit=None, duration=10.0, dt=2e-3)
+    >>> problem.backend in ("compiled", "numpy")
+    True
     """
 
     derivation: Derivation
@@ -159,6 +219,22 @@ def batch_backend(derivation: Derivation) -> str:
 
     A tuning batch is small (a population, a few scenarios), so ``"auto"`` would often stay on NumPy; the kernel is
     built once (cached on disk) and pays for itself within the first generation.
+
+    Parameters
+    ----------
+    derivation
+        The law derived on the path.
+
+    Returns
+    -------
+    str
+        ``"compiled"`` or ``"numpy"``.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> batch_backend(derive("10*sin(0.05*x)", "proposed"))
+    'compiled'
     """
     from acvf_design.sim.closed_loop import Unsupported, check_supported
 
@@ -170,7 +246,31 @@ def batch_backend(derivation: Derivation) -> str:
 
 
 def run_batch(derivation: Derivation, backend: str, **kwargs: Any) -> Any:
-    """:func:`~acvf_design.sim.simulate.simulate_batch` on ``backend``; NumPy (with the usual one-line warning) where no compiler is found."""
+    """:func:`~acvf_design.sim.simulate.simulate_batch` on ``backend``; NumPy (with the usual one-line warning) where no compiler is found.
+
+    Parameters
+    ----------
+    derivation
+        The law derived on the path.
+    backend
+        ``"compiled"`` or ``"numpy"`` (:func:`batch_backend`).
+    **kwargs
+        :func:`~acvf_design.sim.simulate.simulate_batch`'s other arguments.
+
+    Returns
+    -------
+    BatchResult
+        The batch's metrics, failures and final states.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> batch = run_batch(derive("10*sin(0.05*x)", "proposed"), "compiled", starts=[(0.0, 30.0, 0.0)], model=Model(),
+    ...                   duration=1.0, dt=1e-3)
+    >>> len(batch.metrics)
+    1
+    """
     from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
     from acvf_design.sim.simulate import simulate_batch
 
@@ -182,7 +282,29 @@ def run_batch(derivation: Derivation, backend: str, **kwargs: Any) -> Any:
 
 
 def peak_bank(metrics: Metrics, case: TuneCase, airspeed: float) -> tuple[float, str]:
-    """Peak bank of a run (radians) and where it comes from (``"model"`` or ``"bound from peak |a_u|"``)."""
+    """Peak bank of a run (radians) and where it comes from (``"model"`` or ``"bound from peak |a_u|"``).
+
+    Parameters
+    ----------
+    metrics
+        The run's metrics.
+    case
+        Its scenario (the wind bounds the crab angle where the bank is bounded from ``peak_accel``).
+    airspeed
+        The airspeed (m/s).
+
+    Returns
+    -------
+    tuple of (float, str)
+        The bank and its source.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> bank, source = peak_bank(SimpleNamespace(peak_bank_deg=30.0), TuneCase((0.0, 0.0, 0.0), 0.0, 0.0), 10.0)
+    >>> round(bank, 4), source
+    (0.5236, 'model')
+    """
     reported = getattr(metrics, "peak_bank_deg", None)
     if reported is not None:
         return math.radians(float(reported)), "model"
@@ -191,7 +313,34 @@ def peak_bank(metrics: Metrics, case: TuneCase, airspeed: float) -> tuple[float,
 
 
 def simulate_candidates(problem: TuneProblem, gains: dict[str, np.ndarray], progress: Any = None) -> list[list[Metrics | None]]:
-    """Fly ``m`` candidates (``gains``: name -> array of m) on every case, as one batch of ``m x s`` runs."""
+    """Fly ``m`` candidates on every case, as one batch of ``m x s`` runs.
+
+    Parameters
+    ----------
+    problem
+        The tuning problem.
+    gains
+        ``{name: array of m}``, the candidates' gains.
+    progress
+        Passed to the batch (a callback of finished runs), or ``None``.
+
+    Returns
+    -------
+    list of list of Metrics or None
+        Per candidate, the metrics on each case (``None`` where a run failed).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> cases = scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)])
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), cases, Model(10.0), settle_by=8.0,
+    ...                       bank_limit=None, duration=10.0, dt=2e-3)
+    >>> runs = simulate_candidates(problem, {"k": np.array([0.1, 0.2])})
+    >>> len(runs), len(runs[0])
+    (2, 1)
+    """
     s = len(problem.cases)
     m = int(np.size(next(iter(gains.values()))))
     params: dict[str, Any] = {name: np.repeat(np.asarray(values, dtype=float).reshape(m), s) for name, values in gains.items()}
@@ -215,7 +364,32 @@ def simulate_candidates(problem: TuneProblem, gains: dict[str, np.ndarray], prog
 
 
 def evaluate(problem: TuneProblem, gains: dict[str, np.ndarray]) -> Evaluation:
-    """Fly and score ``m`` candidates (see the module docstring)."""
+    """Fly and score ``m`` candidates (see the module docstring).
+
+    Parameters
+    ----------
+    problem
+        The tuning problem.
+    gains
+        ``{name: array of m}``, the candidates' gains.
+
+    Returns
+    -------
+    Evaluation
+        The metrics of every run and each candidate's cost.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> cases = scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)])
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), cases, Model(10.0), settle_by=8.0,
+    ...                       bank_limit=None, duration=10.0, dt=2e-3)
+    >>> result = evaluate(problem, {"k": np.array([0.1, 0.2])})
+    >>> result.cost.shape, result.settled.shape
+    ((2,), (2, 1))
+    """
     runs = simulate_candidates(problem, gains)
     m, s = len(runs), len(problem.cases)
     shape = (m, s)

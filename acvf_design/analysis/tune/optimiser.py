@@ -259,7 +259,33 @@ def tune(
 
 
 def check_cases(problem: TuneProblem, gains: Mapping[str, float], dt: float) -> list[CaseCheck]:
-    """Fly ``gains`` on every case at ``dt`` and check the constraints (one batch; its metrics equal the single-run simulator's to 1e-12)."""
+    """Fly ``gains`` on every case at ``dt`` and check the constraints (one batch; its metrics equal the single-run simulator's to 1e-12).
+
+    Parameters
+    ----------
+    problem
+        The tuning problem (its cases, model and constraints).
+    gains
+        The gains flown (the other parameters at the problem's fixed values or the law's defaults).
+    dt
+        RK4 step (s).
+
+    Returns
+    -------
+    list of CaseCheck
+        One check per case, in the problem's order.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.tune import TuneProblem, scenario_set
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)]),
+    ...                       Model(10.0), settle_by=8.0, bank_limit=None, duration=10.0, dt=2e-3)
+    >>> (check,) = check_cases(problem, {"k": 0.12}, dt=1e-3)
+    >>> check.ok, round(check.metrics.settling_time_s, 2) < 8.0
+    (True, True)
+    """
     params = {**problem.fixed_params, **gains}
     starts = np.array([c.start for c in problem.cases], dtype=float)
     winds = np.array([c.wind for c in problem.cases], dtype=float)
@@ -291,6 +317,26 @@ def realised_peak_bank(history: Mapping[str, np.ndarray], model: Model) -> float
 
     φ = atan(v_g χ̇ / (g cos(χ − ψ))) inverts χ̇ = (g / v_g) tan φ cos(χ − ψ) exactly, so it is the bank
     flown whatever the model does to the command (limit, roll lag).
+
+    Parameters
+    ----------
+    history
+        The run's ``chi``, ``v_g`` and ``chi_dot`` samples.
+    model
+        Its airspeed and wind.
+
+    Returns
+    -------
+    float
+        The largest bank (radians).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.sim.model import GRAVITY, Model
+    >>> history = {"chi": np.zeros(2), "v_g": np.full(2, 10.0), "chi_dot": np.array([0.0, GRAVITY / 10.0])}
+    >>> round(float(np.degrees(realised_peak_bank(history, Model(10.0, 0.0, 0.0)))), 6)
+    45.0
     """
     wx, wy = model.wind
     cos_crab = crab_cosine(history["chi"], model.airspeed, wx, wy)
@@ -335,7 +381,27 @@ def _problem_dict(problem: TuneProblem, seed: int, popsize: int, maxiter: int, t
 
 @dataclass
 class CaseCheck:
-    """One scenario flown at the check step: metrics, realised peak bank (radians) and whether it meets the constraints."""
+    """One scenario flown at the check step: metrics, realised peak bank and whether it meets the constraints.
+
+    Parameters
+    ----------
+    case
+        The scenario.
+    metrics
+        Its run's metrics, ``None`` where it could not be flown.
+    peak_bank
+        The run's peak bank (radians), ``None`` where it could not be flown.
+    ok
+        It settled by the settle-by time within the bank limit.
+    error
+        Why it could not be flown, ``None`` when it was.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.tune.objective import TuneCase
+    >>> CaseCheck(TuneCase((0.0, 30.0, 0.0), 0.0, 0.0), None, None, False, "left the domain").to_dict()["error"]
+    'left the domain'
+    """
 
     case: TuneCase
     metrics: Metrics | None
@@ -402,6 +468,17 @@ class TuneResult:
         Candidates evaluated (each flies every scenario).
     elapsed_s
         Wall time of the optimisation (s).
+    extra
+        Further JSON fields the caller adds to :meth:`to_dict`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.tune import scenario_set, tune
+    >>> from acvf_design.sim.model import Model
+    >>> result = tune("10*sin(0.05*x)", "proposed", scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)]), Model(10.0),
+    ...               settle_by=4.0, duration=5.0, popsize=2, maxiter=1)
+    >>> result.law, len(result.tuned), "worst_effort" in result.summary()
+    ('proposed', 1, True)
     """
 
     law: str

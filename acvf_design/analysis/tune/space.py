@@ -45,16 +45,24 @@ SPAN = 20.0
 class GainSpace:
     """The tuned gains of one law and their bounds; vectors are log10 of the gains, in :attr:`names` order.
 
-    Attributes
+    Parameters
     ----------
     law
         The law's registered name.
     names
         The tuned parameters, in the law's order.
-    lower, upper
-        Bounds of each gain (its own unit).
+    lower
+        Lower bound of each gain (its own unit).
+    upper
+        Upper bound of each gain.
     defaults
         The law's defaults of every tuned gain: the paper's (or the flight stack's) values.
+
+    Examples
+    --------
+    >>> space = GainSpace("mine", ("k",), (0.01,), (1.0,), (0.1,))
+    >>> space.log_bounds, space.vector({"k": 10.0})
+    ([(-2.0, 0.0)], array([0.]))
     """
 
     law: str
@@ -105,10 +113,27 @@ def gain_space(law: Law | str, bounds: Mapping[str, tuple[float, float]] | None 
 
     Parameters
     ----------
+    law
+        The law (a registered name or a :class:`~acvf_design.laws.Law`).
     bounds
         ``{name: (low, high)}`` replacing the bounds of those gains (0 < low < high).
     only
         Tune only these gains (the others stay at their defaults).
+
+    Returns
+    -------
+    GainSpace
+        The gains searched and their bounds.
+
+    Raises
+    ------
+    ParameterError
+        For a parameter the law does not have, one that is never tuned, bad bounds, or no gain left to tune.
+
+    Examples
+    --------
+    >>> gain_space("proposed", only=["k"]).names
+    ('k',)
     """
     law_obj = get_law(law) if isinstance(law, str) else law
     declared = {p.name: p for p in law_obj.params}
