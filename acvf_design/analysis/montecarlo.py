@@ -70,6 +70,14 @@ class MonteCarloResult:
         Control effort, peak acceleration (m/s²) and final |e| (m) of each case, NaN for a failed run.
     failures
         Why each case failed (None where it ran), empty when none failed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> result = MonteCarloResult(2, 30.0, 1e-3, 0, {}, np.zeros((2, 3)), np.array([4.0, np.nan]), np.ones(2), np.ones(2),
+    ...                           np.array([0.0, 5.0]))
+    >>> result.settled_fraction, result.worst_index()
+    (0.5, 1)
     """
 
     n: int
@@ -176,7 +184,7 @@ def monte_carlo(
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
 ) -> MonteCarloResult:
-    """Fly ``n`` starts drawn over ``box`` (an object with ``x``, ``e``, ``chi`` ranges) and collect convergence.
+    """Fly ``n`` starts drawn over ``box`` and collect convergence.
 
     Parameters
     ----------
@@ -184,8 +192,41 @@ def monte_carlo(
         The derived law on the path (explicit paths only: starts are placed at ``y = f(x) - e``).
     params
         Law parameters (extra keys such as ``mu`` are ignored).
+    model
+        Airspeed, wind and limits.
+    box
+        The sampled box: an object with ``x``, ``e`` (m) and ``chi`` (radians) ranges
+        (:class:`~acvf_design.analysis.boxes.Box`).
     n
         Number of starts (>= 1).
+    duration
+        Horizon of every run (s).
+    dt
+        RK4 step (s).
+    seed
+        Seed of the Sobol scrambling.
+    progress
+        Called with ``(done, total)`` runs as the batch goes, or ``None``.
+
+    Returns
+    -------
+    MonteCarloResult
+        Each start's settling time, effort, peak acceleration and final error.
+
+    Raises
+    ------
+    ParameterError
+        For ``n < 1`` or a non-integer ``n``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> box = Box((0.0, 50.0), (-20.0, 20.0), (-1.0, 1.0))
+    >>> result = monte_carlo(derive("10*sin(0.05*x)", "proposed"), {}, Model(), box, n=4, duration=5.0)
+    >>> result.n, result.starts.shape
+    (4, (4, 3))
     """
     from acvf_design.sim.simulate import simulate_batch
 
@@ -222,7 +263,21 @@ CLASSES = ("slow", "converging", "limit cycle", "steady offset", "diverging", "f
 
 @dataclass(frozen=True)
 class WindCase:
-    """A steady wind: speed (m/s) and the direction it blows toward (radians from +x)."""
+    """A steady wind.
+
+    Parameters
+    ----------
+    speed
+        Wind speed (m/s).
+    direction
+        The direction it blows toward (radians from +x).
+
+    Examples
+    --------
+    >>> import math
+    >>> WindCase(8.0, math.pi).label
+    '8 m/s toward 180°'
+    """
 
     speed: float
     direction: float
@@ -240,7 +295,39 @@ class WindCase:
 
 @dataclass
 class LawWindRun:
-    """One law in one wind over every start: arrays of length n (NaN where a value does not exist)."""
+    """One law in one wind over every start: arrays of length n (NaN where a value does not exist).
+
+    Parameters
+    ----------
+    law
+        The law's registered name.
+    wind
+        The wind.
+    settling_times
+        Settling time of each start (s), NaN where it did not settle by the horizon.
+    efforts
+        Control effort of each start (m²/s³).
+    final_errors
+        Final |e| (m).
+    peak_bank_deg
+        Peak bank (degrees), where the model reports it.
+    saturation
+        Fraction of the run at the bank limit, where the model reports it.
+    extended_times
+        Settling time within the extended horizon of the starts unsettled at the horizon (s).
+    classes
+        The class of each unsettled start (:data:`CLASSES`), ``None`` for a settled one.
+    failures
+        Why each failed run failed, ``None`` where it ran.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> nan = np.array([np.nan])
+    >>> run = LawWindRun("proposed", WindCase(0.0, 0.0), nan, nan, nan, nan, nan, nan, ["slow"], [None])
+    >>> run.class_counts()
+    {'slow': 1}
+    """
 
     law: str
     wind: WindCase
@@ -271,10 +358,24 @@ class LawsMonteCarlo:
     ----------
     path
         The path's text.
+    laws
+        The laws flown (those that could be flown on the path).
+    winds
+        The winds.
     model
         Airspeed and limits (each wind replaces the model's wind).
     box
         The sampled box: ``x`` and ``e`` (m), ``chi_deg`` (deg).
+    n
+        Starts per wind.
+    seed
+        Seed of the Sobol scrambling.
+    duration
+        The horizon (s).
+    dt
+        RK4 step (s).
+    extend
+        The extended horizon, as a multiple of ``duration``.
     starts
         ``(n, 3)`` starts (chi in radians).
     start_error, start_course_error
@@ -283,6 +384,8 @@ class LawsMonteCarlo:
         ``(len(winds), n)``: ground speed along the path's tangent at each start's x, per wind (m/s).
     runs
         One :class:`LawWindRun` per law and wind, law by law.
+    errors
+        ``{law: why}`` for the laws that could not be flown on the path.
     """
 
     path: str
@@ -442,7 +545,28 @@ def _derivation(path: PathSpec | str, spec: PathSpec, law: str) -> Any:
 
 
 def classify_samples(e: np.ndarray, band: float) -> str:
-    """The class of an unsettled run from its error sampled evenly over the last third of the extended run (see the module docstring)."""
+    """The class of an unsettled run from its error sampled evenly over the last third of the extended run (see the module docstring).
+
+    Parameters
+    ----------
+    e
+        The error samples (m), in time order.
+    band
+        Half-width of the settling band (m).
+
+    Returns
+    -------
+    str
+        ``"diverging"``, ``"limit cycle"``, ``"steady offset"`` or ``"converging"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> classify_samples(np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0]), 0.2)
+    'limit cycle'
+    >>> classify_samples(np.array([3.0, 3.0, 3.0, 3.0]), 0.2)
+    'steady offset'
+    """
     e = np.asarray(e, dtype=float)
     n = e.size
     crossings = int(np.sum(np.signbit(e[1:]) != np.signbit(e[:-1])))
@@ -524,10 +648,52 @@ def monte_carlo_laws(
     extend: float = 3.0,
     histories: int = 3,
 ) -> LawsMonteCarlo:
-    """Fly every law from the same ``n`` Sobol starts in every wind (speed m/s, direction radians); classify the failures.
+    """Fly every law from the same ``n`` Sobol starts in every wind; classify the failures.
 
-    ``box``: ``x`` and ``e`` ranges (m) and ``chi`` (radians) of the starts; ``params``: law -> parameters
-    (default each law's own). A law that cannot be flown on the path is listed in ``errors``.
+    Parameters
+    ----------
+    path
+        An explicit path ``y = f(x)`` (text or parsed spec).
+    laws
+        The laws' registered names.
+    model
+        Airspeed and limits (each wind replaces its wind).
+    winds
+        ``(speed, direction)`` winds, m/s and radians toward.
+    box
+        ``{"x": ..., "e": ...}`` ranges (m) and ``"chi"`` (radians) of the starts.
+    n
+        Starts per wind (>= 1).
+    duration
+        The horizon (s).
+    dt
+        RK4 step (s).
+    seed
+        Seed of the Sobol scrambling.
+    params
+        ``{law: parameters}``; default each law's own.
+    extend
+        The extended horizon the unsettled starts are flown on to, as a multiple of ``duration``.
+    histories
+        Unclassified starts per law and wind whose error samples are flown and classified.
+
+    Returns
+    -------
+    LawsMonteCarlo
+        Every law's runs; a law that cannot be flown on the path is listed in ``errors``.
+
+    Raises
+    ------
+    ParameterError
+        For ``n < 1``, no wind, a wind at or above the airspeed, or a curve.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.model import Model
+    >>> box = {"x": (0.0, 50.0), "e": (-20.0, 20.0), "chi": (-1.0, 1.0)}
+    >>> mc = monte_carlo_laws("10*sin(0.05*x)", ["proposed"], Model(), [(0.0, 0.0)], box, n=4, duration=5.0)
+    >>> mc.laws, len(mc.runs), mc.run("proposed", 0).settling_times.shape
+    (['proposed'], 1, (4,))
     """
     from acvf_design.analysis.tune.objective import batch_backend, run_batch
     from acvf_design.paths import parse_path
