@@ -89,7 +89,30 @@ def _sweep(scen: Scenario, law: str, grid: Sequence[dict[str, float]], duration:
 def nelson_gains(
     duration: float | None = None, dt: float | None = None, kappas: Sequence[float] = NELSON_KAPPAS, epss: Sequence[float] = NELSON_EPSS
 ) -> StudyResult:
-    """Nelson's κ and ε on the Table I scenario, at the step and half the step, beside the published row."""
+    """Nelson's κ and ε on the Table I scenario, at the step and half the step, beside the published row.
+
+    Parameters
+    ----------
+    duration
+        Horizon of the runs (s); default the Table I scenario's.
+    dt
+        RK4 step (s); default the Table I scenario's.
+    kappas
+        The κ of the grid.
+    epss
+        The ε of the grid.
+
+    Returns
+    -------
+    StudyResult
+        ``sensitivity_nelson``: the rows, the data (published values, the finding) and the figure.
+
+    Examples
+    --------
+    >>> study = nelson_gains(duration=0.5, kappas=(1.0,), epss=(1.0,))
+    >>> study.name, len(study.rows)
+    ('sensitivity_nelson', 1)
+    """
     scen, horizon, step = _table1(duration, dt)
     grid = [{"kappa": float(kappa), "eps": float(eps)} for kappa in kappas for eps in epss]
     full = _sweep(scen, "nelson", grid, horizon, step)
@@ -156,7 +179,32 @@ def chattering(
     epss: Sequence[float] = CHATTER_EPSS,
     sign_dts: Sequence[float] = SIGN_DTS,
 ) -> StudyResult:
-    """ε → 0 for the sat laws (at the step and half of it) and the sign law (16) at several steps."""
+    """ε → 0 for the sat laws (at the step and half of it) and the sign law (16) at several steps.
+
+    Parameters
+    ----------
+    duration
+        Horizon of the runs (s); default the Table I scenario's.
+    dt
+        RK4 step (s); default the Table I scenario's.
+    laws
+        The sliding-mode laws whose ε goes to 0.
+    epss
+        The ε flown.
+    sign_dts
+        The steps the sign law is flown at (s).
+
+    Returns
+    -------
+    StudyResult
+        ``sensitivity_chattering``: the rows, the data (published values, the finding) and the figure.
+
+    Examples
+    --------
+    >>> study = chattering(duration=0.5, laws=("proposed",), epss=(1.0,), sign_dts=(1e-3,))
+    >>> study.name, len(study.rows)
+    ('sensitivity_chattering', 2)
+    """
     scen, horizon, step = _table1(duration, dt)
     rows: list[dict[str, Any]] = []
     for law in laws:
@@ -274,7 +322,30 @@ def _reach(scen: Scenario, law: str, longest: float, step: float, paper: float, 
 def horizon(
     duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS, horizons: Sequence[float] = HORIZONS
 ) -> StudyResult:
-    """Effort integrated to each horizon T (from one run to the longest), and the T matching the published effort."""
+    """Effort integrated to each horizon T (from one run to the longest), and the T matching the published effort.
+
+    Parameters
+    ----------
+    duration
+        The longest horizon flown (s); default the largest of ``horizons``.
+    dt
+        RK4 step (s); default the Table I scenario's.
+    laws
+        The laws flown.
+    horizons
+        The horizons the effort is read at (s).
+
+    Returns
+    -------
+    StudyResult
+        ``sensitivity_horizon``: the rows, the data (published values, the finding) and the figure.
+
+    Examples
+    --------
+    >>> study = horizon(duration=1.0, laws=("proposed",), horizons=(0.5, 1.0))
+    >>> [row["horizon_s"] for row in study.rows]
+    [0.5, 1.0, None]
+    """
     scen, _, step = _table1(None, dt)
     longest = float(duration if duration is not None else max(horizons))
     rows: list[dict[str, Any]] = []
@@ -333,7 +404,28 @@ EFFORT_DEFINITIONS: dict[str, tuple[str, Callable[[dict[str, np.ndarray], float]
 
 @register("sensitivity_effort_definition")
 def effort_definition(duration: float | None = None, dt: float | None = None, laws: Sequence[str] = FIG5_LAWS) -> StudyResult:
-    """The Table I effort under each definition of a_u (trapezoidal ∫a_u² dt over the recorded samples)."""
+    """The Table I effort under each definition of a_u (trapezoidal ∫a_u² dt over the recorded samples).
+
+    Parameters
+    ----------
+    duration
+        Horizon of the runs (s); default the Table I scenario's.
+    dt
+        RK4 step (s); default the Table I scenario's.
+    laws
+        The laws flown.
+
+    Returns
+    -------
+    StudyResult
+        ``sensitivity_effort_definition``: the rows, the data (published values, the finding) and the figure.
+
+    Examples
+    --------
+    >>> study = effort_definition(duration=0.5, laws=("proposed",))
+    >>> study.name, len(study.rows) == len(EFFORT_DEFINITIONS) + 1
+    ('sensitivity_effort_definition', True)
+    """
     scen, horizon_s, step = _table1(duration, dt)
     rows: list[dict[str, Any]] = []
     for law in laws:
@@ -443,7 +535,30 @@ ARCSINE_EPSS = (1.0, 0.3, 0.1)
 def arcsine_reconstructions(
     duration: float | None = None, dt: float | None = None, etas: Sequence[float] = ARCSINE_ETAS, epss: Sequence[float] = ARCSINE_EPSS
 ) -> StudyResult:
-    """What a reconstruction of [19] can give: three arcsine arguments, and (η, ε) for the registered one."""
+    """What a reconstruction of [19] can give: three arcsine arguments, and (η, ε) for the registered one.
+
+    Parameters
+    ----------
+    duration
+        Horizon of the runs (s); default the Table I scenario's.
+    dt
+        RK4 step (s); default the Table I scenario's.
+    etas
+        The η of the registered arcsine law's grid.
+    epss
+        The ε of that grid.
+
+    Returns
+    -------
+    StudyResult
+        ``sensitivity_arcsine``: the rows, the data (published values, the finding) and the figure.
+
+    Examples
+    --------
+    >>> study = arcsine_reconstructions(duration=0.5, etas=(1.0,), epss=(1.0,))
+    >>> study.name, len(study.rows)
+    ('sensitivity_arcsine', 4)
+    """
     scen, horizon_s, step = _table1(duration, dt)
     paper = scen.published.get("arcsine", {})
     rows: list[dict[str, Any]] = []
@@ -504,7 +619,27 @@ def _fmt_range(r: Sequence[float], unit: str, fmt: str = ".4g") -> str:
 
 
 def nelson_finding(rows: Sequence[Mapping[str, Any]], published: Mapping[str, float]) -> tuple[str, dict[str, Any]]:
-    """What the (κ, ε) grid of Nelson's law shows beside the published row."""
+    """What the (κ, ε) grid of Nelson's law shows beside the published row.
+
+    Parameters
+    ----------
+    rows
+        :func:`nelson_gains`' rows: ``kappa``, ``eps``, ``control_effort``, ``settling_time_s`` and ``step_converged``.
+    published
+        The published row's ``control_effort`` and ``settling_time_s``.
+
+    Returns
+    -------
+    tuple of (str, dict)
+        The finding in words and the numbers it states.
+
+    Examples
+    --------
+    >>> rows = [{"kappa": 1.0, "eps": 1.0, "control_effort": 400.0, "settling_time_s": 4.1, "step_converged": True}]
+    >>> finding, facts = nelson_finding(rows, {"control_effort": 1560.8, "settling_time_s": 4.11})
+    >>> finding.split(",")[0], facts["resolved_runs"]
+    ('The 1 resolved runs give efforts of 400 m²/s³', 1)
+    """
     resolved = [r for r in rows if r["step_converged"] and r["control_effort"] is not None]
     unresolved = [r for r in rows if not r["step_converged"] and r["control_effort"] is not None]
     efforts = _range([r["control_effort"] for r in resolved])
@@ -556,7 +691,28 @@ def nelson_finding(rows: Sequence[Mapping[str, Any]], published: Mapping[str, fl
 
 
 def chattering_finding(rows: Sequence[Mapping[str, Any]], stability_limit: float) -> tuple[str, dict[str, Any]]:
-    """What ε → 0 (sat laws, at the step and half of it) and the sign law at several steps show."""
+    """What ε → 0 (sat laws, at the step and half of it) and the sign law at several steps show.
+
+    Parameters
+    ----------
+    rows
+        :func:`chattering`'s rows: ``law``, ``switching`` (``"sat"`` or ``"sign"``), ``eps``, ``dt``,
+        ``rk4_stiffness``, ``control_effort`` and ``control_effort_half_step``.
+    stability_limit
+        RK4's stability limit on the negative real axis (:data:`RK4_REAL_STABILITY`).
+
+    Returns
+    -------
+    tuple of (str, dict)
+        The finding in words and the numbers it states.
+
+    Examples
+    --------
+    >>> rows = [{"law": "proposed", "switching": "sat", "eps": 1.0, "dt": 1e-3, "rk4_stiffness": 0.1,
+    ...          "control_effort": 340.0, "control_effort_half_step": 340.0}]
+    >>> chattering_finding(rows, RK4_REAL_STABILITY)[1]["sat_runs_rk4_stable"]
+    1
+    """
     sat = [r for r in rows if r["switching"] == "sat" and r["control_effort"] is not None and r["control_effort_half_step"] is not None]
     for r in sat:
         r_change = abs(r["control_effort_half_step"] - r["control_effort"]) / max(abs(r["control_effort"]), 1e-300)
@@ -608,7 +764,27 @@ def chattering_finding(rows: Sequence[Mapping[str, Any]], stability_limit: float
 
 
 def horizon_finding(rows: Sequence[Mapping[str, Any]]) -> tuple[str, dict[str, Any]]:
-    """How each law's effort grows with the horizon, and which horizon (if any in the run) matches its published effort."""
+    """How each law's effort grows with the horizon, and which horizon (if any in the run) matches its published effort.
+
+    Parameters
+    ----------
+    rows
+        :func:`horizon`'s rows: per law one row per ``horizon_s`` with its ``control_effort``, and a summary
+        row (``horizon_s`` ``None``) with ``horizon_reaching_paper_effort_s`` and ``paper_effort_at_15_s``.
+
+    Returns
+    -------
+    tuple of (str, dict)
+        The finding in words and the numbers it states.
+
+    Examples
+    --------
+    >>> rows = [{"law": "proposed", "horizon_s": 5.0, "control_effort": 300.0},
+    ...         {"law": "proposed", "horizon_s": 10.0, "control_effort": 340.0},
+    ...         {"law": "proposed", "horizon_s": None, "horizon_reaching_paper_effort_s": None, "paper_effort_at_15_s": None}]
+    >>> horizon_finding(rows)[0]
+    'proposed: effort grows at every longer horizon (300 at 5 s to 340 at 10 s); no published effort.'
+    """
     laws = sorted({r["law"] for r in rows})
     facts: dict[str, Any] = {}
     parts = []
