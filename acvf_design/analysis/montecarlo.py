@@ -155,7 +155,18 @@ class MonteCarloResult:
         )
 
     def plot(self, ax: Any = None) -> Any:
-        """Histogram of the settling times (s) of the settled cases; draws on ``ax`` (new figure when None), backend untouched."""
+        """Histogram of the settling times (s) of the settled cases; draws on ``ax`` (new figure when None), backend untouched.
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; a new figure when ``None``.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn on.
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -412,7 +423,20 @@ class LawsMonteCarlo:
         return f"LawsMonteCarlo({self.n} starts x {len(self.winds)} winds on {self.path!r}, settled within {self.duration:g} s: {parts})"
 
     def run(self, law: str, wind_index: int) -> LawWindRun:
-        """The run of ``law`` in wind ``wind_index``."""
+        """The run of ``law`` in wind ``wind_index``.
+
+        Parameters
+        ----------
+        law
+            The law's registered name.
+        wind_index
+            Index into :attr:`winds`.
+
+        Returns
+        -------
+        LawWindRun
+            The run.
+        """
         return next(r for r in self.runs if r.law == law and r.wind == self.winds[wind_index])
 
     def to_dict(self) -> dict[str, Any]:
@@ -478,7 +502,18 @@ class LawsMonteCarlo:
         )
 
     def plot(self, ax: Any = None) -> Any:
-        """Per wind, each law's ECDF of settling time (a curve that stops below 1 = starts that did not settle); returns the figure."""
+        """Per wind, each law's ECDF of settling time (a curve that stops below 1 = starts that did not settle); returns the figure.
+
+        Parameters
+        ----------
+        ax
+            One axes per wind to draw on; a new figure when ``None``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
+        """
         import matplotlib.pyplot as plt
 
         from acvf_design.sim.plotting import law_color

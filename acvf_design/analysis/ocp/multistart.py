@@ -162,7 +162,18 @@ class StoppingRule:
         return j_best + self.rtol * max(abs(j_best), 1.0)
 
     def agreeing_families(self, outcomes: Sequence[SolveOutcome]) -> int:
-        """How many families reached the best converged objective of ``outcomes`` (0 when none converged)."""
+        """How many families reached the best converged objective of ``outcomes`` (0 when none converged).
+
+        Parameters
+        ----------
+        outcomes
+            The solved starts of a prefix of the plan, in planned order.
+
+        Returns
+        -------
+        int
+            The number of families.
+        """
         best = best_index(outcomes)
         if best is None:
             return 0
@@ -170,7 +181,18 @@ class StoppingRule:
         return len({family(o.label) for o in outcomes if o.success and o.objective is not None and o.objective <= limit})
 
     def several_optima(self, outcomes: Sequence[SolveOutcome]) -> bool:
-        """Whether some converged start of ``outcomes`` stopped above the best (beyond ``rtol``)."""
+        """Whether some converged start of ``outcomes`` stopped above the best (beyond ``rtol``).
+
+        Parameters
+        ----------
+        outcomes
+            The solved starts of a prefix of the plan, in planned order.
+
+        Returns
+        -------
+        bool
+            True when a worse local optimum was reached.
+        """
         best = best_index(outcomes)
         if best is None:
             return False
@@ -178,11 +200,33 @@ class StoppingRule:
         return any(o.success and o.objective is not None and o.objective > limit for o in outcomes)
 
     def required(self, outcomes: Sequence[SolveOutcome]) -> int:
-        """Families the best must be reached by after this prefix."""
+        """Families the best must be reached by after this prefix.
+
+        Parameters
+        ----------
+        outcomes
+            The solved starts of a prefix of the plan, in planned order.
+
+        Returns
+        -------
+        int
+            ``agreement`` or ``agreement_several_optima``.
+        """
         return self.agreement_several_optima if self.several_optima(outcomes) else self.agreement
 
     def met(self, outcomes: Sequence[SolveOutcome]) -> bool:
-        """Whether the run may stop after this prefix of the plan."""
+        """Whether the run may stop after this prefix of the plan.
+
+        Parameters
+        ----------
+        outcomes
+            The solved starts of a prefix of the plan, in planned order.
+
+        Returns
+        -------
+        bool
+            True when the rule is met.
+        """
         return len(outcomes) >= self.min_starts and self.agreeing_families(outcomes) >= self.required(outcomes)
 
     def describe(self) -> str:
@@ -888,6 +932,16 @@ class OcpResult:
         """The optimum's lateral acceleration ``a_u(t)`` with the settle-by time marked; returns the figure.
 
         Draws on ``ax`` when given (the current backend is left as it is).
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; a new figure when ``None``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
         """
         import matplotlib.pyplot as plt
 

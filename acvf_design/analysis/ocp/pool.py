@@ -75,7 +75,20 @@ class NlpDescription:
 
     @classmethod
     def of(cls, tr: Any, max_iter: int) -> NlpDescription:
-        """The description of a transcription, or of a problem's (``spec``, ``model``, ``horizon``, ``intervals``, ``forward``)."""
+        """The description of a transcription, or of a problem's (``spec``, ``model``, ``horizon``, ``intervals``, ``forward``).
+
+        Parameters
+        ----------
+        tr
+            A :class:`Transcription` or an :class:`~.problem.OcpProblem`.
+        max_iter
+            IPOPT's iteration limit per start.
+
+        Returns
+        -------
+        NlpDescription
+            The description.
+        """
         return cls(bare_spec(tr.spec), tr.model, float(tr.horizon), int(tr.intervals), bool(tr.forward), int(max_iter))
 
     def build(self) -> Transcription:
@@ -312,7 +325,13 @@ class WorkerPool:
             self._workers.append(_Worker(self._context))
 
     def resize(self, processes: int) -> None:
-        """Keep ``processes`` workers: start the missing ones, or stop the extra ones (idle ones first)."""
+        """Keep ``processes`` workers: start the missing ones, or stop the extra ones (idle ones first).
+
+        Parameters
+        ----------
+        processes
+            Workers to keep.
+        """
         self.processes = int(processes)
         extra = len(self._workers) - self.processes
         for w in sorted(self._workers, key=lambda w: w.task is not None)[: max(0, extra)]:
@@ -333,7 +352,20 @@ class WorkerPool:
         return sum(1 for w in self._workers if w.task is None)
 
     def submit(self, kind: str, payload: Any) -> int:
-        """Send a task to an idle worker; returns its id. Call only when :meth:`idle` is positive."""
+        """Send a task to an idle worker; returns its id. Call only when :meth:`idle` is positive.
+
+        Parameters
+        ----------
+        kind
+            ``"solve"`` or ``"call"``.
+        payload
+            What the worker runs (see :func:`_worker_main`).
+
+        Returns
+        -------
+        int
+            The task's id.
+        """
         self.start()
         worker = next(w for w in self._workers if w.task is None)
         task_id = self._next_id
@@ -347,7 +379,13 @@ class WorkerPool:
         return task_id
 
     def prepare(self, description: tuple[str, bytes]) -> None:
-        """Have every idle worker build the described NLP now, ahead of its first solve (no reply, stays idle)."""
+        """Have every idle worker build the described NLP now, ahead of its first solve (no reply, stays idle).
+
+        Parameters
+        ----------
+        description
+            The NLP's packed description (:meth:`NlpDescription.packed`).
+        """
         for w in self._workers:
             if w.task is None:
                 try:
@@ -356,12 +394,42 @@ class WorkerPool:
                     pass
 
     def solve(self, description: tuple[str, bytes], w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str) -> int:
-        """Submit one warm start of the described NLP."""
+        """Submit one warm start of the described NLP.
+
+        Parameters
+        ----------
+        description
+            The NLP's packed description (:meth:`NlpDescription.packed`).
+        w0
+            The warm start's decision vector.
+        bounds
+            ``lbx, ubx, lbg, ubg``.
+        label
+            The start's name.
+
+        Returns
+        -------
+        int
+            The task's id.
+        """
         key, data = description
         return self.submit("solve", (key, data, np.asarray(w0, dtype=float), dict(bounds), label))
 
     def call(self, fn: Callable[..., Any], *args: Any) -> int:
-        """Submit ``fn(*args)`` (a module-level function and picklable arguments)."""
+        """Submit ``fn(*args)`` (a module-level function and picklable arguments).
+
+        Parameters
+        ----------
+        fn
+            A module-level function.
+        *args
+            Its picklable arguments.
+
+        Returns
+        -------
+        int
+            The task's id.
+        """
         return self.submit("call", (fn, args))
 
     def results(self) -> list[tuple[int, bool, Any]]:

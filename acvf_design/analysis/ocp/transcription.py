@@ -405,7 +405,18 @@ class Transcription:
         return np.linspace(0.0, self.horizon, self.intervals + 1)
 
     def active_nodes(self, settle_by: float) -> np.ndarray:
-        """Mask of the nodes at or after ``settle_by`` (where the band holds), with a relative slack of 1e-9."""
+        """Mask of the nodes at or after ``settle_by`` (where the band holds), with a relative slack of 1e-9.
+
+        Parameters
+        ----------
+        settle_by
+            ``t_s`` in s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Boolean mask over the ``N + 1`` nodes.
+        """
         return self.times >= settle_by - 1e-9 * max(1.0, self.horizon)
 
     def pack(self, states: np.ndarray, controls: np.ndarray, curve_w: np.ndarray | None = None) -> np.ndarray:
@@ -413,6 +424,20 @@ class Transcription:
 
         On a parametric curve the closest-point parameters ``curve_w`` ``(N+1,)`` follow; by default they
         are found from the states (:meth:`curve_parameters`).
+
+        Parameters
+        ----------
+        states
+            States ``(3, N+1)``.
+        controls
+            Course rates ``(N,)`` (rad/s).
+        curve_w
+            Closest-point parameters ``(N+1,)`` of a parametric curve; ``None`` finds them from the states.
+
+        Returns
+        -------
+        numpy.ndarray
+            The decision vector.
         """
         parts = [np.asarray(states, dtype=float).T.ravel(), np.asarray(controls, dtype=float).ravel()]
         if self.parametric:
@@ -420,13 +445,35 @@ class Transcription:
         return np.concatenate(parts)
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """States ``(3, N+1)`` and controls ``(N,)`` of a decision vector."""
+        """States ``(3, N+1)`` and controls ``(N,)`` of a decision vector.
+
+        Parameters
+        ----------
+        w
+            A decision vector.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            The states and the controls.
+        """
         w = np.asarray(w, dtype=float).ravel()
         end = self.n_states + self.intervals
         return w[: self.n_states].reshape(self.intervals + 1, 3).T.copy(), w[self.n_states : end].copy()
 
     def unpack_curve(self, w: np.ndarray) -> np.ndarray | None:
-        """The closest-point parameters ``(N+1,)`` of a decision vector (``None`` unless the path is parametric)."""
+        """The closest-point parameters ``(N+1,)`` of a decision vector (``None`` unless the path is parametric).
+
+        Parameters
+        ----------
+        w
+            A decision vector.
+
+        Returns
+        -------
+        numpy.ndarray or None
+            The closest-point parameters.
+        """
         if not self.parametric:
             return None
         return np.asarray(w, dtype=float).ravel()[self.n_states + self.intervals :].copy()
@@ -444,6 +491,24 @@ class Transcription:
         """``lbx, ubx, lbg, ubg`` for a start, settle-by time, band, acceleration limit and bank limit.
 
         ``bank_limit`` (rad) defaults to the model's; it applies only when the model has one (the rows exist).
+
+        Parameters
+        ----------
+        start
+            ``(x, y, chi)``, fixed at node 0.
+        settle_by
+            ``t_s`` in s: the band holds at the nodes from it on.
+        band
+            Half-width of the settling band (m).
+        a_max
+            Largest ``|a_u|`` (m/s²); used only when the model has ``a_max`` (the rows exist).
+        bank_limit
+            Largest bank (rad).
+
+        Returns
+        -------
+        dict
+            ``lbx``, ``ubx``, ``lbg`` and ``ubg``.
         """
         lbx = np.full(self.n_w, -np.inf)
         ubx = np.full(self.n_w, np.inf)
@@ -483,6 +548,18 @@ class Transcription:
         start's closest parameter); before ``t_s`` the parameters do not enter any bounded row and are
         fixed at ``w0``'s values.
         Explicit and implicit paths: ``bounds`` unchanged.
+
+        Parameters
+        ----------
+        w0
+            The start's decision vector.
+        bounds
+            The problem's bounds (:meth:`bounds`).
+
+        Returns
+        -------
+        dict
+            The bounds with the parameter window.
         """
         if not self.parametric:
             return dict(bounds)
@@ -497,11 +574,33 @@ class Transcription:
     # --- evaluating ------------------------------------------------------------------------------------
 
     def curve_parameters(self, states: np.ndarray) -> np.ndarray:
-        """The closest parameter ``w*`` at each state (columns of ``states``), continuous on a closed curve."""
+        """The closest parameter ``w*`` at each state (columns of ``states``), continuous on a closed curve.
+
+        Parameters
+        ----------
+        states
+            States ``(3, n)``: columns of ``(x, y, chi)``.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``w*`` per state.
+        """
         return _curve_parameters(self.spec, states)
 
     def path_values(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``e`` and ``chi_t`` at each state (columns of ``states``; the closest point found for a parametric curve)."""
+        """``e`` and ``chi_t`` at each state (columns of ``states``; the closest point found for a parametric curve).
+
+        Parameters
+        ----------
+        states
+            States ``(3, n)``: columns of ``(x, y, chi)``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``e`` (m) and ``chi_t`` (rad) per state.
+        """
         states = np.asarray(states, dtype=float)
         n = states.shape[1]
         args = [states, self.curve_parameters(states).reshape(1, -1)] if self.parametric else [states]
@@ -535,6 +634,20 @@ class Transcription:
 
         Returns the states at the ``N * substeps + 1`` sample times and the effort accumulated to each.
         With ``substeps > 1`` every interval is split into that many RK4 steps (a finer replay).
+
+        Parameters
+        ----------
+        start
+            ``(x, y, chi)``.
+        controls
+            Course rates ``(N,)`` (rad/s).
+        substeps
+            RK4 steps per interval.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            States ``(3, N * substeps + 1)`` and the effort accumulated to each sample.
         """
         initial = np.r_[np.asarray(start, dtype=float), 0.0]
         fine_u = np.repeat(np.asarray(controls, dtype=float).ravel(), substeps)

@@ -65,7 +65,18 @@ class TuneCase:
         return self.wind_speed * math.cos(self.wind_direction), self.wind_speed * math.sin(self.wind_direction)
 
     def model(self, base: Model) -> Model:
-        """``base`` (airspeed and limits) with this case's wind."""
+        """``base`` (airspeed and limits) with this case's wind.
+
+        Parameters
+        ----------
+        base
+            The model whose airspeed and limits are kept.
+
+        Returns
+        -------
+        Model
+            ``base`` in this case's wind.
+        """
         return Model(base.airspeed, self.wind_speed, self.wind_direction, base.a_max, base.bank_limit, base.roll_tau)
 
     def to_dict(self) -> dict[str, Any]:

@@ -527,7 +527,18 @@ class TuneResult:
         )
 
     def at_bounds(self, tolerance: float = 0.01) -> list[str]:
-        """The tuned gains within ``tolerance`` (in log10) of a search bound: widen those bounds (``--bounds``) to look further."""
+        """The tuned gains within ``tolerance`` (in log10) of a search bound: widen those bounds (``--bounds``) to look further.
+
+        Parameters
+        ----------
+        tolerance
+            Distance to a bound that counts as at it, in log10.
+
+        Returns
+        -------
+        list of str
+            The gains at a bound.
+        """
         out = []
         for name, lo, hi in zip(self.space.names, self.space.lower, self.space.upper, strict=True):
             z = math.log10(self.gains[name])
@@ -536,7 +547,18 @@ class TuneResult:
         return out
 
     def summary(self, which: str = "tuned") -> dict[str, Any]:
-        """Worst settling time, worst and mean effort, worst peak bank (deg) and whether all checks pass, of ``tuned`` or ``paper``."""
+        """Worst settling time, worst and mean effort, worst peak bank (deg) and whether all checks pass, of ``tuned`` or ``paper``.
+
+        Parameters
+        ----------
+        which
+            ``"tuned"`` (the tuned gains' check runs) or ``"paper"`` (the law's own gains').
+
+        Returns
+        -------
+        dict
+            The summary.
+        """
         checks = self.tuned if which == "tuned" else self.paper
         bank = _worst(checks, "peak_bank")
         return {
@@ -592,6 +614,16 @@ class TuneResult:
         """Two panels: the best cost per batch (log) and each scenario's (settling time, effort), tuned and the law's own gains.
 
         ``ax``: two axes to draw on (a new figure when None); returns the figure. The backend is left as it is.
+
+        Parameters
+        ----------
+        ax
+            Two axes to draw on; a new figure when ``None``.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn on.
         """
         import matplotlib.pyplot as plt
 

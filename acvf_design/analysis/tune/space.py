@@ -81,12 +81,34 @@ class GainSpace:
         return [(math.log10(lo), math.log10(hi)) for lo, hi in zip(self.lower, self.upper, strict=True)]
 
     def gains(self, z: np.ndarray) -> dict[str, np.ndarray]:
-        """Gains from log10 vectors ``z`` of shape ``(len(names),)`` or ``(len(names), m)``: name -> value(s)."""
+        """Gains from log10 vectors ``z`` of shape ``(len(names),)`` or ``(len(names), m)``: name -> value(s).
+
+        Parameters
+        ----------
+        z
+            log10 vectors, ``(len(names),)`` or ``(len(names), m)``.
+
+        Returns
+        -------
+        dict
+            ``{name: value(s)}``.
+        """
         z = np.asarray(z, dtype=float)
         return {name: np.power(10.0, z[i]) for i, name in enumerate(self.names)}
 
     def vector(self, gains: Mapping[str, float]) -> np.ndarray:
-        """log10 vector of ``gains`` (missing names take the defaults), clipped into the bounds."""
+        """log10 vector of ``gains`` (missing names take the defaults), clipped into the bounds.
+
+        Parameters
+        ----------
+        gains
+            ``{name: value}``; missing names take the defaults.
+
+        Returns
+        -------
+        numpy.ndarray
+            The log10 vector.
+        """
         values = [float(gains.get(n, d)) for n, d in zip(self.names, self.defaults, strict=True)]
         z = np.log10(values)
         lo, hi = np.array(self.log_bounds).T
