@@ -44,6 +44,9 @@ from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import PathSpec
 from acvf_design.sim.model import Model, ground_speed
 
+# --- one law -------------------------------------------------------------------------------------------
+
+
 #: Quantiles of the settling time reported.
 QUANTILES = (0.0, 0.5, 0.9, 0.99, 1.0)
 
@@ -266,6 +269,9 @@ def monte_carlo(
         final_errors=finals,
         failures=list(batch.failures),
     )
+
+
+# --- every law, in every wind --------------------------------------------------------------------------
 
 
 #: Failure classes of :func:`monte_carlo_laws` (see the module docstring), in the order they are reported.

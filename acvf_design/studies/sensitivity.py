@@ -604,6 +604,9 @@ SENSITIVITY_STUDIES: dict[str, Callable[..., StudyResult]] = {
 }
 
 
+# --- the findings, computed from the rows --------------------------------------------------------------
+
+
 #: Two settling times agree when they differ by less than this (s): the paper prints two decimals.
 SETTLE_MATCH_S = 0.01
 #: Halving the step changes a resolved run's effort by less than this fraction.

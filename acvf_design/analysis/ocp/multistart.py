@@ -56,6 +56,9 @@ from acvf_design.errors import InfeasibleError, ParameterError
 from acvf_design.fileio import jsonable
 from acvf_design.sim.simulate import SimResult
 
+# --- when a multi-start may stop -----------------------------------------------------------------------
+
+
 #: Separator between a law's name and the index of a perturbed copy of its run.
 PERTURBED_MARK = "+perturbed#"
 #: Suffix of a law's held-course start (:mod:`.warm_starts`).
@@ -264,6 +267,9 @@ def describe(rule: StoppingRule | None) -> str:
     return EVERY_START if rule is None else rule.describe()
 
 
+# --- the plan, run in order ----------------------------------------------------------------------------
+
+
 @dataclass
 class Plan:
     """The starts to solve, in order.
@@ -398,6 +404,9 @@ def run_plan(
     finally:
         pool.forget()  # starts still running are not needed: their results are dropped
     return done
+
+
+# --- solve_ocp -----------------------------------------------------------------------------------------
 
 
 Start = tuple[str, np.ndarray]
@@ -723,6 +732,9 @@ def refine_solution(
     }
 
 
+# --- the result ----------------------------------------------------------------------------------------
+
+
 #: What the reported best-found effort is (an upper bound on the true minimum).
 BOUND_KIND = "best local optimum found from the warm starts (not a certified minimum)"
 
@@ -867,7 +879,7 @@ class OcpResult:
     states: np.ndarray = field(repr=False)
     controls: np.ndarray = field(repr=False)
     curve: dict[str, Any] | None = None
-    stopping_rule: str = "every planned start (no early stop)"
+    stopping_rule: str = EVERY_START
     starts_planned: int = 0
     jobs: int = 1
     multistart_wall_time_s: float = 0.0

@@ -43,6 +43,9 @@ if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
 
 
+# --- what a path adds to the NLP -----------------------------------------------------------------------
+
+
 #: Half-width, as a fraction of the parameter domain, of the window each closest-point parameter of a
 #: parametric curve may move in around the start's value (an eighth: far from the far side of a loop,
 #: at T/2, and from the other branch at a figure-eight's crossing).
@@ -123,6 +126,9 @@ def _parameter_window(spec: PathSpec, w_start: np.ndarray, active: np.ndarray) -
     if not spec.closed:  # type: ignore[union-attr]
         lower, upper = np.clip(lower, lo, hi), np.clip(upper, lo, hi)
     return lower, upper
+
+
+# --- one solve from one warm start ---------------------------------------------------------------------
 
 
 #: IPOPT statuses accepted as a solution (``Solved_To_Acceptable_Level`` only with a small violation).
@@ -218,6 +224,9 @@ def _solve_start(solver: Any, w0: np.ndarray, bounds: Mapping[str, np.ndarray], 
     violation = _violation(w, g, bounds) if finite else None
     success = status in SUCCESS_STATUSES and finite and objective is not None and violation is not None and violation <= MAX_VIOLATION
     return SolveOutcome(label, status, success, objective, iterations, elapsed, violation, w if finite else None)
+
+
+# --- the NLP -------------------------------------------------------------------------------------------
 
 
 def _casadi() -> Any:
@@ -667,6 +676,9 @@ class Transcription:
         return self._rollouts[substeps]
 
 
+# --- the optimum replayed ------------------------------------------------------------------------------
+
+
 #: Slack on the band when the replayed optimum's settling time is measured (m). The NLP holds
 #: |e| <= band at the nodes only; between nodes and within IPOPT's tolerance the replay may exceed it
 #: by micrometres (reported as ``max_band_excursion_m``), which would otherwise read "did not settle".
@@ -754,6 +766,9 @@ def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substep
         label=f"minimum effort (settle by {problem.settle_by:g} s)",
     )
     return sim, excursion
+
+
+# --- what the optimum does near a curve's singular sets ------------------------------------------------
 
 
 def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajectory: SimResult) -> dict[str, Any] | None:

@@ -28,6 +28,9 @@ if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
 
 
+# --- the law runs --------------------------------------------------------------------------------------
+
+
 @dataclass
 class LawRun:
     """One law's closed-loop run used as a warm start (:func:`law_runs`).
@@ -177,6 +180,9 @@ def fly_law(
     return LawRun(law, sim, None, time.perf_counter() - t0)
 
 
+# --- decision vectors from runs ------------------------------------------------------------------------
+
+
 def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> np.ndarray:
     """A decision vector from a recorded run: its states at the nodes, the course rate as node differences.
 
@@ -278,6 +284,9 @@ def straight_guess(tr: Transcription, start: Sequence[float]) -> np.ndarray:
     """
     straight, _ = tr.rollout(start, np.zeros(tr.intervals))
     return tr.pack(straight, np.zeros(tr.intervals))
+
+
+# --- held-course starts --------------------------------------------------------------------------------
 
 
 #: Fraction of the settle-by time a held-course start flies straight before the law takes over.
