@@ -26,8 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from acvf_design.analysis.ocp.solve import SolveOutcome
-from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.analysis.ocp.transcription import SolveOutcome, Transcription
 from acvf_design.sim.model import Model
 from acvf_design.workload import cap_jobs
 
@@ -42,7 +41,30 @@ MAX_AUTO_JOBS = 8
 
 @dataclass(frozen=True)
 class NlpDescription:
-    """Everything a worker needs to build the same :class:`Transcription` as the caller's."""
+    """Everything a worker needs to build the same :class:`Transcription` as the caller's.
+
+    Parameters
+    ----------
+    spec
+        The path, without what it cached on use (:func:`bare_spec`).
+    model
+        Airspeed, wind and limits.
+    horizon
+        ``T`` in s.
+    intervals
+        ``N``.
+    forward
+        Whether the forward-flight rows are built.
+    max_iter
+        IPOPT's iteration limit per start.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp.problem import OcpProblem
+    >>> key, data = NlpDescription.of(OcpProblem("10*sin(0.05*x)", settle_by=4.24), max_iter=200).packed()
+    >>> len(key)
+    64
+    """
 
     spec: PathSpec
     model: Model
@@ -53,7 +75,20 @@ class NlpDescription:
 
     @classmethod
     def of(cls, tr: Any, max_iter: int) -> NlpDescription:
-        """The description of a transcription, or of a problem's (``spec``, ``model``, ``horizon``, ``intervals``, ``forward``)."""
+        """The description of a transcription, or of a problem's (``spec``, ``model``, ``horizon``, ``intervals``, ``forward``).
+
+        Parameters
+        ----------
+        tr
+            A :class:`Transcription` or an :class:`~.problem.OcpProblem`.
+        max_iter
+            IPOPT's iteration limit per start.
+
+        Returns
+        -------
+        NlpDescription
+            The description.
+        """
         return cls(bare_spec(tr.spec), tr.model, float(tr.horizon), int(tr.intervals), bool(tr.forward), int(max_iter))
 
     def build(self) -> Transcription:
@@ -67,7 +102,25 @@ class NlpDescription:
 
 
 def bare_spec(spec: PathSpec) -> PathSpec:
-    """A copy of ``spec`` with its fields only, none of what it cached on use (generated code cannot be pickled)."""
+    """A copy of ``spec`` with its fields only, none of what it cached on use (generated code cannot be pickled).
+
+    Parameters
+    ----------
+    spec
+        The parsed path.
+
+    Returns
+    -------
+    PathSpec
+        The copy (``spec`` itself when it is not a dataclass).
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> spec = parse_path("10*sin(0.05*x)")
+    >>> bare_spec(spec).text == spec.text
+    True
+    """
     if not dataclasses.is_dataclass(spec):
         return spec
     bare = object.__new__(type(spec))
@@ -145,11 +198,11 @@ class _Running:
 
     def interrupt(self, signum: int, frame: Any) -> None:
         """Signal handler: stop the running task if it is the abandoned one (a no-op between tasks)."""
-        if abandon_requested(self):
+        if _abandon_requested(self):
             raise _Abandoned
 
 
-def abandon_requested(running: _Running) -> bool:
+def _abandon_requested(running: _Running) -> bool:
     """Whether the caller has abandoned the task now running."""
     return running.task is not None and running.task == running.abandon.value
 
@@ -158,7 +211,7 @@ def _run_task(cache: OrderedDict[str, Transcription], running: _Running, task_id
     try:
         try:
             running.task = task_id
-            if abandon_requested(running):  # abandoned before it began (the signal came too early to stop it)
+            if _abandon_requested(running):  # abandoned before it began (the signal came too early to stop it)
                 raise _Abandoned
             if kind == "solve":
                 return True, _solve_task(cache, payload)
@@ -272,7 +325,13 @@ class WorkerPool:
             self._workers.append(_Worker(self._context))
 
     def resize(self, processes: int) -> None:
-        """Keep ``processes`` workers: start the missing ones, or stop the extra ones (idle ones first)."""
+        """Keep ``processes`` workers: start the missing ones, or stop the extra ones (idle ones first).
+
+        Parameters
+        ----------
+        processes
+            Workers to keep.
+        """
         self.processes = int(processes)
         extra = len(self._workers) - self.processes
         for w in sorted(self._workers, key=lambda w: w.task is not None)[: max(0, extra)]:
@@ -293,7 +352,20 @@ class WorkerPool:
         return sum(1 for w in self._workers if w.task is None)
 
     def submit(self, kind: str, payload: Any) -> int:
-        """Send a task to an idle worker; returns its id. Call only when :meth:`idle` is positive."""
+        """Send a task to an idle worker; returns its id. Call only when :meth:`idle` is positive.
+
+        Parameters
+        ----------
+        kind
+            ``"solve"`` or ``"call"``.
+        payload
+            What the worker runs (see :func:`_worker_main`).
+
+        Returns
+        -------
+        int
+            The task's id.
+        """
         self.start()
         worker = next(w for w in self._workers if w.task is None)
         task_id = self._next_id
@@ -307,7 +379,13 @@ class WorkerPool:
         return task_id
 
     def prepare(self, description: tuple[str, bytes]) -> None:
-        """Have every idle worker build the described NLP now, ahead of its first solve (no reply, stays idle)."""
+        """Have every idle worker build the described NLP now, ahead of its first solve (no reply, stays idle).
+
+        Parameters
+        ----------
+        description
+            The NLP's packed description (:meth:`NlpDescription.packed`).
+        """
         for w in self._workers:
             if w.task is None:
                 try:
@@ -316,12 +394,42 @@ class WorkerPool:
                     pass
 
     def solve(self, description: tuple[str, bytes], w0: np.ndarray, bounds: Mapping[str, np.ndarray], label: str) -> int:
-        """Submit one warm start of the described NLP."""
+        """Submit one warm start of the described NLP.
+
+        Parameters
+        ----------
+        description
+            The NLP's packed description (:meth:`NlpDescription.packed`).
+        w0
+            The warm start's decision vector.
+        bounds
+            ``lbx, ubx, lbg, ubg``.
+        label
+            The start's name.
+
+        Returns
+        -------
+        int
+            The task's id.
+        """
         key, data = description
         return self.submit("solve", (key, data, np.asarray(w0, dtype=float), dict(bounds), label))
 
     def call(self, fn: Callable[..., Any], *args: Any) -> int:
-        """Submit ``fn(*args)`` (a module-level function and picklable arguments)."""
+        """Submit ``fn(*args)`` (a module-level function and picklable arguments).
+
+        Parameters
+        ----------
+        fn
+            A module-level function.
+        *args
+            Its picklable arguments.
+
+        Returns
+        -------
+        int
+            The task's id.
+        """
         return self.submit("call", (fn, args))
 
     def results(self) -> list[tuple[int, bool, Any]]:
@@ -404,8 +512,18 @@ _POOL: WorkerPool | None = None
 def worker_pool(processes: int, at_least: bool = False) -> WorkerPool:
     """The process-wide pool of ``processes`` workers (started on first use, resized in place after).
 
-    With ``at_least``, a pool that already has more workers is kept as it is (the caller hands out no more
-    than ``processes`` tasks at once), so that a short task list does not stop workers the next one needs.
+    Parameters
+    ----------
+    processes
+        Worker processes wanted.
+    at_least
+        Keep a pool that already has more workers as it is (the caller hands out no more than
+        ``processes`` tasks at once), so that a short task list does not stop workers the next one needs.
+
+    Returns
+    -------
+    WorkerPool
+        The pool, its missing workers started.
     """
     global _POOL
     if _POOL is None:
@@ -417,7 +535,12 @@ def worker_pool(processes: int, at_least: bool = False) -> WorkerPool:
 
 
 def close_pool() -> None:
-    """Stop the process-wide pool (it is started again on next use)."""
+    """Stop the process-wide pool (it is started again on next use).
+
+    Examples
+    --------
+    >>> close_pool()  # no pool running: nothing to stop
+    """
     global _POOL
     if _POOL is not None:
         _POOL.close()

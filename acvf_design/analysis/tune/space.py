@@ -45,16 +45,24 @@ SPAN = 20.0
 class GainSpace:
     """The tuned gains of one law and their bounds; vectors are log10 of the gains, in :attr:`names` order.
 
-    Attributes
+    Parameters
     ----------
     law
         The law's registered name.
     names
         The tuned parameters, in the law's order.
-    lower, upper
-        Bounds of each gain (its own unit).
+    lower
+        Lower bound of each gain (its own unit).
+    upper
+        Upper bound of each gain.
     defaults
         The law's defaults of every tuned gain: the paper's (or the flight stack's) values.
+
+    Examples
+    --------
+    >>> space = GainSpace("mine", ("k",), (0.01,), (1.0,), (0.1,))
+    >>> space.log_bounds, space.vector({"k": 10.0})
+    ([(-2.0, 0.0)], array([0.]))
     """
 
     law: str
@@ -73,12 +81,34 @@ class GainSpace:
         return [(math.log10(lo), math.log10(hi)) for lo, hi in zip(self.lower, self.upper, strict=True)]
 
     def gains(self, z: np.ndarray) -> dict[str, np.ndarray]:
-        """Gains from log10 vectors ``z`` of shape ``(len(names),)`` or ``(len(names), m)``: name -> value(s)."""
+        """Gains from log10 vectors ``z`` of shape ``(len(names),)`` or ``(len(names), m)``: name -> value(s).
+
+        Parameters
+        ----------
+        z
+            log10 vectors, ``(len(names),)`` or ``(len(names), m)``.
+
+        Returns
+        -------
+        dict
+            ``{name: value(s)}``.
+        """
         z = np.asarray(z, dtype=float)
         return {name: np.power(10.0, z[i]) for i, name in enumerate(self.names)}
 
     def vector(self, gains: Mapping[str, float]) -> np.ndarray:
-        """log10 vector of ``gains`` (missing names take the defaults), clipped into the bounds."""
+        """log10 vector of ``gains`` (missing names take the defaults), clipped into the bounds.
+
+        Parameters
+        ----------
+        gains
+            ``{name: value}``; missing names take the defaults.
+
+        Returns
+        -------
+        numpy.ndarray
+            The log10 vector.
+        """
         values = [float(gains.get(n, d)) for n, d in zip(self.names, self.defaults, strict=True)]
         z = np.log10(values)
         lo, hi = np.array(self.log_bounds).T
@@ -105,10 +135,27 @@ def gain_space(law: Law | str, bounds: Mapping[str, tuple[float, float]] | None 
 
     Parameters
     ----------
+    law
+        The law (a registered name or a :class:`~acvf_design.laws.Law`).
     bounds
         ``{name: (low, high)}`` replacing the bounds of those gains (0 < low < high).
     only
         Tune only these gains (the others stay at their defaults).
+
+    Returns
+    -------
+    GainSpace
+        The gains searched and their bounds.
+
+    Raises
+    ------
+    ParameterError
+        For a parameter the law does not have, one that is never tuned, bad bounds, or no gain left to tune.
+
+    Examples
+    --------
+    >>> gain_space("proposed", only=["k"]).names
+    ('k',)
     """
     law_obj = get_law(law) if isinstance(law, str) else law
     declared = {p.name: p for p in law_obj.params}
