@@ -5,28 +5,64 @@ explicit path y = f(x), over (x, y) and (x, y, chi) for an implicit or parametri
 
 1. **Proposition 1** — V̇₁ < 0 on the sliding manifold χ = χ_d (:class:`~.checks.ManifoldCheck`);
    on explicit paths *proven* symbolically for every x and e ≠ 0 where SymPy reduces it
-   (:func:`~.proofs.manifold_sign_proof`), else certified with interval branch-and-bound on
+   (:func:`~.symbolic.manifold_sign_proof`), else certified with interval branch-and-bound on
    ``|e| >= e_min`` over the box (:class:`~.symbolic.IntervalCertificate`); the verdict names which.
 2. **Reaching condition (18)** — dχ̃/dt = −η·switch(χ̃/ε), proven by differentiating χ̃ along the
-   closed-loop vector field (:func:`~.proofs.reaching_field_proof`) and sampled (:class:`~.checks.ReachingCheck`).
+   closed-loop vector field (:func:`~.symbolic.reaching_field_proof`) and sampled (:class:`~.checks.ReachingCheck`).
 3. **Theorem 1** — the composite V = V₁ + μχ̃²/2 and its V̇ over the whole box (:class:`~.checks.CompositeCheck`);
    on explicit paths the worst samples are refined with IPOPT to a counterexample checked in interval
-   arithmetic (:class:`~.refine.CounterexampleSearch`), the run from the counterexample is flown and the
-   bound that holds for every μ is evaluated (:mod:`~.theorem1`); no sublevel set is certified
-   (:class:`~.region.RegionCheck` only estimates one). What is proven instead is the cascade
-   (:func:`~.cascade.cascade_section`); Monte Carlo starts are flown.
+   arithmetic (:class:`~.counterexample.CounterexampleSearch`), the run from the counterexample is flown and
+   the bound that holds for every μ is evaluated; no sublevel set is certified (:class:`~.region.RegionCheck`
+   only estimates one). What is proven instead is the cascade (:func:`~.cascade.cascade_section`); Monte
+   Carlo starts are flown.
 
-Modules: :mod:`~.common` (tolerance, statuses, trackers, provenance), :mod:`~.evaluate` (the closed
-loop on samples), :mod:`~.checks`, :mod:`~.symbolic`, :mod:`~.refine`, :mod:`~.region`,
-:mod:`~.cascade`, :mod:`~.proofs`, :mod:`~.theorem1`, :mod:`~.explicit` with :mod:`~.result`, :mod:`~.guards` and :mod:`~.curves` with
-:mod:`~.curve_result`, and :mod:`~.api` (:func:`verify`, which parses text once and dispatches).
+:func:`verify` takes its settings as one :class:`VerifyOptions` and returns one :class:`VerificationResult`
+with a typed result per claim (:class:`ManifoldClaim`, :class:`ReachingClaim`, :class:`CompositeClaim`,
+:class:`CascadeClaim`, :class:`RegionEstimate`, :class:`~acvf_design.analysis.montecarlo.MonteCarloResult`).
+
+Modules: :mod:`~.options` (the settings, limits and input checks), :mod:`~.violations` (the tolerance and
+the statuses), :mod:`~.evaluate` (the closed loop on samples), :mod:`~.checks` (the sampled checks and their
+trackers), :mod:`~.symbolic` (expressions, symbolic proofs, the interval certificate),
+:mod:`~.counterexample` (Theorem 1's counterexample: search, the bound for every μ, the run from it),
+:mod:`~.region`, :mod:`~.cascade`, :mod:`~.claims` (the result types, summary and verdict),
+:mod:`~.explicit` (the run on y = f(x)), :mod:`~.planar` (the run on curves, with the guard regions) and
+:mod:`~.api` (:func:`verify`, which parses text once and dispatches).
 """
 
 from acvf_design.analysis.boxes import BOX_MARGIN_FRACTION, BOX_MARGIN_M, Box, CurveBox
 from acvf_design.analysis.verify.api import verify
-from acvf_design.analysis.verify.cascade import local_mu_threshold
-from acvf_design.analysis.verify.common import (
+from acvf_design.analysis.verify.cascade import CascadeClaim, local_mu_threshold
+from acvf_design.analysis.verify.claims import (
+    CompositeClaim,
+    GuardRegions,
+    ManifoldClaim,
+    NormalisedErrorClaim,
+    Problem,
+    ReachingClaim,
+    Sampling,
+    VerificationResult,
+)
+from acvf_design.analysis.verify.counterexample import LEVEL_RATE, MAX_REFINED, AnyMuBound, CounterexampleRun
+from acvf_design.analysis.verify.options import (
+    CURVE_CHUNK,
+    DEFAULT_CHUNK,
+    DEFAULT_E_MIN,
+    DEFAULT_SAMPLES,
     MAX_SAMPLES,
+    VERIFIED_LAWS,
+    VerifyOptions,
+    require_verified_law,
+)
+from acvf_design.analysis.verify.planar import MEDIAL_TOLERANCE_M, medial_axis_mask
+from acvf_design.analysis.verify.region import RegionEstimate
+from acvf_design.analysis.verify.symbolic import (
+    E_BOX,
+    certify_manifold,
+    composite_expression,
+    interval_at,
+    manifold_expression,
+)
+from acvf_design.analysis.verify.violations import (
     STATUS_CERTIFIED,
     STATUS_COUNTEREXAMPLE,
     STATUS_NO_VIOLATION,
@@ -34,25 +70,9 @@ from acvf_design.analysis.verify.common import (
     STATUS_UNDECIDED,
     STATUSES,
     TOLERANCE,
-    VERIFIED_LAWS,
     Status,
     sampled_status,
-    versions,
     violation_mask,
-)
-from acvf_design.analysis.verify.curve_result import CurveVerificationResult
-from acvf_design.analysis.verify.curves import CURVE_CHUNK, DEFAULT_CURVE_SAMPLES, verify_curve
-from acvf_design.analysis.verify.explicit import DEFAULT_CHUNK, DEFAULT_SAMPLES, verify_path
-from acvf_design.analysis.verify.guards import MEDIAL_TOLERANCE_M, medial_axis_mask
-from acvf_design.analysis.verify.refine import LEVEL_RATE, MAX_REFINED
-from acvf_design.analysis.verify.result import VerificationResult
-from acvf_design.analysis.verify.symbolic import (
-    DEFAULT_E_MIN,
-    E_BOX,
-    certify_manifold,
-    composite_expression,
-    interval_at,
-    manifold_expression,
 )
 
 __all__ = [
@@ -60,37 +80,45 @@ __all__ = [
     "BOX_MARGIN_M",
     "CURVE_CHUNK",
     "DEFAULT_CHUNK",
-    "DEFAULT_CURVE_SAMPLES",
     "DEFAULT_E_MIN",
     "DEFAULT_SAMPLES",
     "E_BOX",
     "LEVEL_RATE",
     "MAX_REFINED",
-    "MEDIAL_TOLERANCE_M",
     "MAX_SAMPLES",
+    "MEDIAL_TOLERANCE_M",
     "STATUSES",
     "STATUS_CERTIFIED",
     "STATUS_COUNTEREXAMPLE",
     "STATUS_NOT_ATTEMPTED",
     "STATUS_NO_VIOLATION",
     "STATUS_UNDECIDED",
-    "VERIFIED_LAWS",
-    "Status",
     "TOLERANCE",
+    "VERIFIED_LAWS",
+    "AnyMuBound",
     "Box",
+    "CascadeClaim",
+    "CompositeClaim",
+    "CounterexampleRun",
     "CurveBox",
-    "CurveVerificationResult",
+    "GuardRegions",
+    "ManifoldClaim",
+    "NormalisedErrorClaim",
+    "Problem",
+    "ReachingClaim",
+    "RegionEstimate",
+    "Sampling",
+    "Status",
     "VerificationResult",
+    "VerifyOptions",
     "certify_manifold",
     "composite_expression",
     "interval_at",
     "local_mu_threshold",
     "manifold_expression",
     "medial_axis_mask",
+    "require_verified_law",
     "sampled_status",
     "verify",
-    "verify_curve",
-    "verify_path",
-    "versions",
     "violation_mask",
 ]

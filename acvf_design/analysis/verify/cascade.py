@@ -9,6 +9,7 @@ is input-to-state stable with a computed gain — and states what it proves.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,8 @@ from flint import arb
 from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.interval import Interval, IntervalDomainError, IntervalUnsupported, interval, interval_eval
-from acvf_design.analysis.verify.common import STATUS_CERTIFIED, STATUS_NOT_ATTEMPTED
+from acvf_design.analysis.verify.claims import Section, when
+from acvf_design.analysis.verify.violations import STATUS_CERTIFIED, STATUS_NOT_ATTEMPTED
 from acvf_design.codegen.load import load_program
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
@@ -79,6 +81,45 @@ def grad_norm_bound(derivation: Derivation, x_range: tuple[float, float], pieces
     return best
 
 
+@dataclass(kw_only=True)
+class CascadeClaim(Section):
+    """The cascade argument on an explicit path: every start converges; its constants are rigorous upper bounds.
+
+    Attributes
+    ----------
+    status
+        ``certified``, or ``not_attempted`` with the ``reason`` (the proofs it needs that did not hold).
+    time_to_boundary_layer_s
+        T₁: χ̃ is in the boundary layer |χ̃| <= ε (at 0 under the sign law) from then on.
+    decay_rate_in_layer_per_s
+        η/ε, the exponential rate of χ̃ inside the layer (None under the sign law).
+    iss_constant_per_rad
+        c of the ISS gain: e² decreases whenever |e| > −ln(1 − c|χ̃|)/k.
+    chi_tilde_iss_threshold_rad, time_to_iss_region_s
+        1/c (rounded down) and T₂, from when |χ̃| < 1/c.
+    grad_norm_bound, e_rate_bound_m_per_s, e_bound_until_iss_region_m
+        G >= |∇φ| on the box's x range, the bound G (v_a + v_w) on |ė| and on |e| before T₂ (None without G).
+    """
+
+    claim: str = "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)"
+    method: str = "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up"
+    status: str
+    reason: str | None = when("other")
+    scope: str | None = when("certified")
+    time_to_boundary_layer_s: float | None = when("certified")
+    decay_rate_in_layer_per_s: float | None = when("certified")
+    course_lipschitz_m_per_s: float | None = when("certified")
+    iss_constant_per_rad: float | None = when("certified")
+    iss_gain: str | None = when("certified")
+    chi_tilde_iss_threshold_rad: float | None = when("certified")
+    time_to_iss_region_s: float | None = when("certified")
+    grad_norm_bound: float | None = when("certified")
+    e_rate_bound_m_per_s: float | None = when("certified")
+    e_bound_until_iss_region_m: float | None = when("certified")
+    max_grad_norm_sampled: float | None = when("certified")
+    chart: str = "explicit"
+
+
 def cascade_section(
     law: SlidingModeLaw,
     gain: float,
@@ -89,7 +130,7 @@ def cascade_section(
     reaching_proof: Mapping[str, Any],
     manifold_proof: Mapping[str, Any],
     grad_bound: float | None,
-) -> dict[str, Any]:
+) -> CascadeClaim:
     """The cascade argument, checked: what it proves about convergence, with its constants as rigorous upper bounds.
 
     The argument (sat law; the sign law reaches χ̃ = 0 in finite time instead of decaying):
@@ -104,10 +145,6 @@ def cascade_section(
     3. |χ̃| < 1/c from T₂ on (computed), and decreases; before T₂ |ė| <= G (v_a + v_w), G >= |∇φ| on the
        box's x-range (interval enclosure). Hence e(t) → 0 and χ̃(t) → 0 from every start.
     """
-    out: dict[str, Any] = {
-        "claim": "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)",
-        "method": "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up",
-    }
     missing = [
         name
         for name, proof in (
@@ -122,7 +159,7 @@ def cascade_section(
     ):
         missing.append("the form edot = |grad phi| v_g sin(chi_t - chi) with |grad phi| = sqrt(1 + f'^2) (not shown)")
     if missing:
-        return {**out, "status": STATUS_NOT_ATTEMPTED, "reason": " and ".join(missing)}
+        return CascadeClaim(status=STATUS_NOT_ATTEMPTED, reason=" and ".join(missing))
     va, vw = arb(model.airspeed), arb(model.wind_speed)
     lipschitz = va + vw + vw * (1 + vw / (va * va - vw * vw).sqrt())
     # q (the program's |grad phi|) may differ from sqrt(1 + f'^2) by float rounding: q^2 >= (1 + f'^2)(1 - d), so c grows by 1/sqrt(1 - d)
@@ -145,7 +182,7 @@ def cascade_section(
         t_iss = max(arb(0), (arb.pi() - arb(threshold)) / eta)
         decay = None
     e_max = max(abs(box.e[0]), abs(box.e[1]))
-    out.update(
+    return CascadeClaim(
         status=STATUS_CERTIFIED,
         scope="every start (x0, e0, chi0) on y = f(x) while f is C^2 where flown; the e bound before T2 on the box's x-range",
         time_to_boundary_layer_s=_up(t_reach),
@@ -160,7 +197,6 @@ def cascade_section(
         e_bound_until_iss_region_m=None if grad_bound is None else _up(arb(e_max) + arb(grad_bound) * (va + vw) * t_iss),
         max_grad_norm_sampled=local["max_grad_norm"],
     )
-    return out
 
 
-__all__ = ["cascade_section", "grad_norm_bound", "local_mu_threshold"]
+__all__ = ["CascadeClaim", "cascade_section", "grad_norm_bound", "local_mu_threshold"]

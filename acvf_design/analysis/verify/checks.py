@@ -9,9 +9,9 @@ of (x, y) or (x, y, chi), the guard regions excluded through ``keep``):
 - :class:`ReachingCheck` — dχ̃/dt = −η·switch(χ̃/ε) and the literal reaching condition (18).
 
 A sample violates a claim where its rate exceeds the claim's ``limit``
-(:func:`acvf_design.analysis.verify.common.threshold` of the size of its terms). Where the largest
-value is tracked, :class:`~acvf_design.analysis.verify.common.TopK` keeps it with its sample point and
-:class:`~acvf_design.analysis.verify.common.Peak` with a record of the sample.
+(:func:`acvf_design.analysis.verify.violations.threshold` of the size of its terms). Where the largest
+value is tracked, :class:`TopK` keeps it with its sample point and :class:`Peak` with a record of the
+sample; :class:`Extent` bounds the violations in (x, y).
 """
 
 from __future__ import annotations
@@ -23,9 +23,81 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.analysis.verify.common import Extent, Peak, TopK, threshold
 from acvf_design.analysis.verify.symbolic import switch
+from acvf_design.analysis.verify.violations import threshold
 from acvf_design.laws import SlidingModeLaw
+
+
+class TopK:
+    """The ``k`` largest values seen so far, with their points (on a tie the later chunk wins)."""
+
+    def __init__(self, k: int, dims: int) -> None:
+        self.k = k
+        self.values = np.empty(0)
+        self.points = np.empty((0, dims))
+
+    def update(self, values: np.ndarray, points: np.ndarray) -> None:
+        """Take the chunk ``values`` (one per row of ``points``) into account."""
+        if self.k <= 0 or values.size == 0:
+            return
+        take = min(self.k, values.size)
+        idx = np.argpartition(values, values.size - take)[values.size - take :]
+        allv = np.concatenate([self.values, values[idx]])
+        allp = np.vstack([self.points, points[idx]])
+        keep = np.argsort(allv)[::-1][: self.k]
+        self.values, self.points = allv[keep], allp[keep]
+
+
+class Peak:
+    """The largest value seen so far among the kept samples, with a record of where (on a tie the first wins)."""
+
+    def __init__(self) -> None:
+        self.value = -math.inf
+        self.record: Any = None
+
+    def update(self, values: np.ndarray, keep: np.ndarray | None, record: Callable[[int], Any]) -> None:
+        """Take a chunk into account; ``record(i)`` describes sample ``i`` when it is the new largest."""
+        if keep is not None and not np.any(keep):
+            return
+        i = int(np.argmax(values if keep is None else np.where(keep, values, -np.inf)))
+        if values[i] > self.value:
+            self.value, self.record = float(values[i]), record(i)
+
+
+class Extent:
+    """Count, worst value and bounding box in (x, y) of the samples of a set (the violations of a check)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.lo = np.full(2, np.inf)
+        self.hi = np.full(2, -np.inf)
+        self.worst = -math.inf
+        self.worst_point: list[float] | None = None
+
+    def update(self, mask: np.ndarray, x: np.ndarray, y: np.ndarray, value: np.ndarray | None = None) -> None:
+        """Add the samples of a chunk where ``mask`` holds."""
+        if not np.any(mask):
+            return
+        self.count += int(np.count_nonzero(mask))
+        self.lo = np.minimum(self.lo, [np.min(x[mask]), np.min(y[mask])])
+        self.hi = np.maximum(self.hi, [np.max(x[mask]), np.max(y[mask])])
+        if value is not None:
+            i = int(np.argmax(np.where(mask, value, -np.inf)))
+            if value[i] > self.worst:
+                self.worst, self.worst_point = float(value[i]), [float(x[i]), float(y[i])]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form: the count, the x and y ranges and the worst value with its point."""
+        if not self.count:
+            return {"samples": 0, "x_range": None, "y_range": None}
+        out: dict[str, Any] = {
+            "samples": self.count,
+            "x_range": [float(self.lo[0]), float(self.hi[0])],
+            "y_range": [float(self.lo[1]), float(self.hi[1])],
+        }
+        if self.worst_point is not None:
+            out.update(max_value=self.worst, at={"x": self.worst_point[0], "y": self.worst_point[1]})
+        return out
 
 
 def _count(keep: np.ndarray | None, m: int) -> int:
@@ -294,8 +366,11 @@ class ReachingCheck:
 __all__ = [
     "CompositeCheck",
     "CompositeSamples",
+    "Extent",
     "ManifoldCheck",
     "ManifoldSamples",
+    "Peak",
     "ReachingCheck",
     "ReachingSamples",
+    "TopK",
 ]

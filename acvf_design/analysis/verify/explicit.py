@@ -9,7 +9,7 @@ estimate: no sublevel set is certified), Proposition 1 is proven symbolically (e
 interval branch-and-bound on the box), the reaching condition is proven along the vector field, the
 cascade argument is checked, and Monte Carlo starts are flown.
 
-Statuses are one of :class:`~acvf_design.analysis.verify.common.Status` — ``counterexample``,
+Statuses are one of :class:`~acvf_design.analysis.verify.violations.Status` — ``counterexample``,
 ``no_violation_sampled`` (empirical), ``certified`` (with ``proof``: symbolic or interval, and its
 ``scope``), ``undecided``, ``not_attempted`` — with the counts beside them. The top-level ``status`` is
 Theorem 1's composite claim, on explicit paths and curves alike; ``statuses`` has every check's.
@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterator, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,51 +28,47 @@ from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.sobol import sobol_chunks
 from acvf_design.analysis.verify.cascade import cascade_section, grad_norm_bound, local_mu_threshold
 from acvf_design.analysis.verify.checks import CompositeCheck, ManifoldCheck, ReachingCheck
-from acvf_design.analysis.verify.common import (
-    MAX_MC_STEPS,
-    MAX_SAMPLES,
+from acvf_design.analysis.verify.claims import (
+    CompositeClaim,
+    ManifoldClaim,
+    Problem,
+    ReachingClaim,
+    Sampling,
+    VerificationResult,
+    verdict_text,
+)
+from acvf_design.analysis.verify.counterexample import RUN_DT_S, Counterexample, CounterexampleSearch, Refiner, any_mu_witness, fly_from
+from acvf_design.analysis.verify.evaluate import PathEvaluator
+from acvf_design.analysis.verify.options import VerifyOptions, grid_size, progress_bar, require_verified_law
+from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
+from acvf_design.analysis.verify.symbolic import (
+    IntervalCertificate,
+    ManifoldCertificate,
+    composite_expression,
+    manifold_sign_proof,
+    param_symbols,
+    reaching_field_proof,
+    reaching_identity,
+    require_explicit,
+)
+from acvf_design.analysis.verify.violations import (
     STATUS_CERTIFIED,
     STATUS_COUNTEREXAMPLE,
     STATUS_NO_VIOLATION,
     STATUS_UNDECIDED,
     TOLERANCE,
     path_composite_limit,
-    progress_bar,
-    require_budget,
-    require_verified_law,
     sampled_status,
     threshold,
-    whole,
 )
-from acvf_design.analysis.verify.evaluate import PathEvaluator
-from acvf_design.analysis.verify.proofs import manifold_sign_proof, reaching_field_proof
-from acvf_design.analysis.verify.refine import CounterexampleSearch, Refiner
-from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
-from acvf_design.analysis.verify.result import VerificationResult, verdict_text
-from acvf_design.analysis.verify.symbolic import (
-    DEFAULT_E_MIN,
-    IntervalCertificate,
-    composite_expression,
-    param_symbols,
-    reaching_identity,
-    require_explicit,
-)
-from acvf_design.analysis.verify.theorem1 import RUN_DT_S, RUN_DURATION_S, any_mu_witness, fly_from
 from acvf_design.errors import ParameterError
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths.domain import check_defined
 from acvf_design.sim.model import Model
 
-#: Default number of samples.
-DEFAULT_SAMPLES = 2**16
-#: Samples evaluated at once (memory stays flat in the total).
-DEFAULT_CHUNK = 2**16
-
-
-def grid_size(n: int) -> int:
-    """Points per axis of the grid design of about ``n`` samples (the nearest cube, at least 2 per axis)."""
-    return max(2, int(round(n ** (1.0 / 3.0))))
+if TYPE_CHECKING:
+    from acvf_design.analysis.montecarlo import MonteCarloResult
 
 
 def design_chunks(design: str, n: int, chunk: int, box: Box, seed: int) -> Iterator[np.ndarray]:
@@ -110,27 +106,7 @@ class _PathChecks:
 
 
 def verify_path(
-    derivation: Derivation,
-    params: Mapping[str, float] | None = None,
-    model: Model | None = None,
-    box: Box | None = None,
-    *,
-    samples: int = DEFAULT_SAMPLES,
-    design: str = "sobol",
-    seed: int = 0,
-    chunk: int = DEFAULT_CHUNK,
-    worst: int = 5,
-    refine: bool = True,
-    certify: bool = True,
-    e_min: float = DEFAULT_E_MIN,
-    max_boxes: int = 20000,
-    montecarlo_cases: int = 0,
-    montecarlo_duration: float = 30.0,
-    montecarlo_dt: float = 1e-3,
-    progress: bool = False,
-    backend: str = "auto",
-    max_samples: int = MAX_SAMPLES,
-    run_duration: float = RUN_DURATION_S,
+    derivation: Derivation, params: Mapping[str, float] | None, model: Model | None, box: Box | None, options: VerifyOptions, progress: bool
 ) -> VerificationResult:
     """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a derived law on an explicit path.
 
@@ -143,39 +119,24 @@ def verify_path(
     model = model or Model()
     box = box or Box()
     resolved = derivation.analysis.resolve(params or {})
-    if design not in ("sobol", "grid"):
-        raise ParameterError(f"design must be 'sobol' or 'grid', got {design!r}")
-    samples, chunk, worst = whole("samples", samples), whole("chunk", chunk), whole("worst", worst)
-    if not (math.isfinite(e_min) and e_min > 0):
-        raise ParameterError(f"e_min must be positive, got {e_min:g} m")
-    total = samples if design == "sobol" else grid_size(samples) ** 3
-    require_budget("samples", total, max_samples, "raise max_samples (--max-samples) to run it anyway")
-    if montecarlo_cases:
-        if not (math.isfinite(montecarlo_duration) and montecarlo_duration > 0 and math.isfinite(montecarlo_dt) and montecarlo_dt > 0):
-            raise ParameterError(
-                f"the Monte Carlo horizon and step must be positive, got {montecarlo_duration:g} s and {montecarlo_dt:g} s"
-            )
-        require_budget(
-            "Monte Carlo RK4 steps (cases x duration / dt)",
-            montecarlo_cases * montecarlo_duration / montecarlo_dt,
-            MAX_MC_STEPS,
-            "use fewer --mc-cases or a larger --mc-dt",
-        )
+    options.check_for(curve=False)
+    o = options
+    samples, chunk, total = o.samples, o.chunk_for(curve=False), o.total_samples(curve=False)
     mu, gain, eps = resolved["mu"], resolved[sm_law.gain_name], resolved.get("eps")
     check_domain(derivation, box)
-    evaluator = PathEvaluator(derivation, resolved, model, backend, total)
+    evaluator = PathEvaluator(derivation, resolved, model, o.backend, total)
 
-    checks = _PathChecks(sm_law, resolved, box, worst, e_min)
+    checks = _PathChecks(sm_law, resolved, box, o.worst, o.e_min)
     bar = progress_bar(total, progress)
     t_sample = time.perf_counter()
-    for points in design_chunks(design, samples, chunk, box, seed):
+    for points in design_chunks(o.design, samples, chunk, box, o.seed):
         checks.update(points, evaluator(points[:, 0], points[:, 1], points[:, 2]))
         bar.update(points.shape[0])
     bar.close()
     t_sample = time.perf_counter() - t_sample
 
     t_refine = time.perf_counter()
-    refiner = Refiner(derivation, resolved, model, box) if refine else None
+    refiner = Refiner(derivation, resolved, model, box) if o.refine else None
     composite_expr = composite_expression(derivation, model)
     constants = param_symbols(derivation, resolved)
     composite_samples = checks.composite.finish()
@@ -183,29 +144,29 @@ def verify_path(
     region = checks.region.finish(evaluator, refiner, composite_expr, constants)
     t_refine = time.perf_counter() - t_refine
     local = local_mu_threshold(derivation, resolved, model, box)
-    composite = _composite_section(composite_samples, found, region, local, sm_law)
-    composite["any_mu"] = any_mu_witness(evaluator, sm_law, resolved, model, box, composite_expr, constants)
-    ce = composite["counterexample"]
-    composite["run_from_counterexample"] = (
-        fly_from(derivation, resolved, model, ce, run_duration, RUN_DT_S) if ce and run_duration > 0 else None
+    composite = _composite_claim(composite_samples, found, region, local, sm_law)
+    composite.any_mu = any_mu_witness(evaluator, sm_law, resolved, model, box, composite_expr, constants)
+    ce = composite.counterexample
+    composite.run_from_counterexample = (
+        fly_from(derivation, resolved, model, ce, o.run_duration, RUN_DT_S) if ce and o.run_duration > 0 else None
     )
 
     t_cert = time.perf_counter()
     sign_proof = manifold_sign_proof(derivation)
     certificate = None
-    if certify and sign_proof["status"] != STATUS_CERTIFIED:
-        certificate = IntervalCertificate(derivation, resolved, model, box, e_min, max_boxes).finish().to_dict()
+    if o.certify and sign_proof["status"] != STATUS_CERTIFIED:
+        certificate = IntervalCertificate(derivation, resolved, model, box, o.e_min, o.max_boxes).finish()
     t_cert = time.perf_counter() - t_cert
-    manifold = _manifold_section(checks.manifold, evaluator, sign_proof, certificate, e_min, resolved, model, box)
+    manifold = _manifold_claim(checks.manifold, evaluator, sign_proof, certificate, o.e_min, resolved, model, box)
     field_proof = reaching_field_proof(derivation, model)
-    reaching = _reaching_section(checks.reaching, sm_law, field_proof, reaching_identity(derivation), total)
+    reaching = _reaching_claim(checks.reaching, sm_law, field_proof, reaching_identity(derivation), total)
     cascade = cascade_section(sm_law, gain, eps, model, box, local, field_proof, sign_proof, grad_norm_bound(derivation, box.x))
 
     t_mc = time.perf_counter()
-    mc_dict = _montecarlo(derivation, resolved, model, box, montecarlo_cases, montecarlo_duration, montecarlo_dt, seed + 1, progress)
+    mc = _montecarlo(derivation, resolved, model, box, o.montecarlo_cases, o.montecarlo_duration, o.montecarlo_dt, o.seed + 1, progress)
     t_mc = time.perf_counter() - t_mc
 
-    verdict = verdict_text(composite, manifold, reaching, cascade, mc_dict, mu)
+    verdict = verdict_text(composite, manifold, reaching, cascade, mc.to_dict() if mc is not None else None, mu)
     timing = {
         "total": time.perf_counter() - started,
         "sampling": t_sample,
@@ -214,51 +175,49 @@ def verify_path(
         "montecarlo": t_mc,
         "samples_per_s": total / t_sample if t_sample > 0 else None,
     }
-    problem, sampling = _problem(derivation, resolved, model, box), _sampling(design, seed, samples, total, chunk)
-    statuses = {
-        "composite": composite["status"],
-        "manifold": manifold["status"],
-        "reaching": reaching["status"],
-        "cascade": cascade["status"],
-    }
     return VerificationResult(
-        problem, sampling, composite, manifold, reaching, cascade, mc_dict, composite["status"], verdict, timing, statuses
+        problem=_problem(derivation, resolved, model, box),
+        sampling=_sampling(o.design, o.seed, samples, total, chunk),
+        composite=composite,
+        manifold=manifold,
+        reaching=reaching,
+        cascade=cascade,
+        montecarlo=mc,
+        verdict=verdict,
+        timing=timing,
     )
 
 
-def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model, box: Box) -> dict[str, Any]:
-    """The JSON section naming what was verified: path, law, gains, airspeed, wind and box."""
-    return {
-        "path": derivation.spec.text,
-        "path_description": derivation.spec.describe(),
-        "law": derivation.law.name,
-        "params": dict(resolved),
-        "airspeed": model.airspeed,
-        "wind_speed": model.wind_speed,
-        "wind_direction_deg": math.degrees(model.wind_direction),
-        "a_max": model.a_max,
-        "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
-        "course_rate": "the model's course_rate (eq. (3), clipped by a_max / the bank limit where set)",
-        "box": box.to_dict(),
-    }
+def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model, box: Box) -> Problem:
+    """What was verified: path, law, gains, airspeed, wind and box."""
+    return Problem(
+        path=derivation.spec.text,
+        path_description=derivation.spec.describe(),
+        law=derivation.law.name,
+        params=dict(resolved),
+        airspeed=model.airspeed,
+        wind_speed=model.wind_speed,
+        wind_direction_deg=math.degrees(model.wind_direction),
+        a_max=model.a_max,
+        bank_limit_deg=None if model.bank_limit is None else math.degrees(model.bank_limit),
+        course_rate="the model's course_rate (eq. (3), clipped by a_max / the bank limit where set)",
+        box=box,
+    )
 
 
-def _sampling(design: str, seed: int, samples: int, total: int, chunk: int) -> dict[str, Any]:
-    """The JSON section of the sampling design."""
-    sampling: dict[str, Any] = {
-        "design": design,
-        "scrambled": design == "sobol",
-        "seed": seed,
-        "samples": total,
-        "chunk": chunk,
-        "dimensions": ["x", "e", "chi"],
-        "placement": "y = f(x) - e; v_g from the wind triangle along chi",
-    }
-    if design == "sobol" and total & (total - 1):
-        sampling["note"] = "Sobol balance properties are exact only for powers of two"
-    if design == "grid":
-        sampling["per_axis"] = grid_size(samples)
-    return sampling
+def _sampling(design: str, seed: int, samples: int, total: int, chunk: int) -> Sampling:
+    """The sampling design."""
+    return Sampling(
+        design=design,
+        scrambled=design == "sobol",
+        seed=seed,
+        samples=total,
+        chunk=chunk,
+        dimensions=["x", "e", "chi"],
+        placement="y = f(x) - e; v_g from the wind triangle along chi",
+        note="Sobol balance properties are exact only for powers of two" if design == "sobol" and total & (total - 1) else None,
+        per_axis=grid_size(samples) if design == "grid" else None,
+    )
 
 
 def _sliding_mode(derivation: Derivation) -> SlidingModeLaw:
@@ -276,86 +235,85 @@ def check_domain(derivation: Derivation, box: Box) -> None:
     check_defined(derivation.spec, box.x[0], box.x[1])
 
 
-def _composite_section(samples: Any, found: Any, region: RegionEstimate, local: dict[str, Any], law: SlidingModeLaw) -> dict[str, Any]:
-    """Theorem 1's JSON section."""
+def _composite_claim(samples: Any, found: Counterexample, region: RegionEstimate, local: dict[str, Any], law: SlidingModeLaw) -> CompositeClaim:
+    """Theorem 1's claim from the samples and the counterexample search."""
     total = samples.samples
-    return {
-        "claim": "Theorem 1's proof step: Vdot < 0 for (e, chi~) != 0 with V = e^2/2 + mu chi~^2/2 (eq. 21)",
-        "status": STATUS_COUNTEREXAMPLE if found.counterexample else STATUS_NO_VIOLATION,
-        "proof": "sampled, the worst samples refined with IPOPT, the counterexample's Vdot enclosed in interval arithmetic",
-        "scope": "the sampled (x, e, chi) box",
-        "samples": total,
-        "violations": samples.violations,
-        "violation_fraction": samples.violations / total,
-        "max_vdot": found.max_vdot,
-        "max_vdot_sampled": found.max_vdot_sampled,
-        "argmax": found.argmax,
-        "counterexample": found.counterexample,
-        "worst_samples": found.worst_samples,
-        "refinements": found.refinements,
-        "region": region.to_dict(),
-        "local_mu_threshold": local["threshold"] if law.switching == "sat" else None,
-        "local_analysis": local,
-        "tolerance": f"Vdot > {TOLERANCE:g} x (|e|(v_g + |edot|) + mu|chi~|(eta + |d chi~/dt|)) counts as a violation",
-    }
+    return CompositeClaim(
+        claim="Theorem 1's proof step: Vdot < 0 for (e, chi~) != 0 with V = e^2/2 + mu chi~^2/2 (eq. 21)",
+        status=STATUS_COUNTEREXAMPLE if found.counterexample else STATUS_NO_VIOLATION,
+        proof="sampled, the worst samples refined with IPOPT, the counterexample's Vdot enclosed in interval arithmetic",
+        scope="the sampled (x, e, chi) box",
+        samples=total,
+        violations=samples.violations,
+        violation_fraction=samples.violations / total,
+        max_vdot=found.max_vdot,
+        max_vdot_sampled=found.max_vdot_sampled,
+        argmax=found.argmax,
+        counterexample=found.counterexample,
+        worst_samples=found.worst_samples,
+        refinements=found.refinements,
+        region=region,
+        local_mu_threshold=local["threshold"] if law.switching == "sat" else None,
+        local_analysis=local,
+        tolerance=f"Vdot > {TOLERANCE:g} x (|e|(v_g + |edot|) + mu|chi~|(eta + |d chi~/dt|)) counts as a violation",
+    )
 
 
-def _manifold_section(
+def _manifold_claim(
     check: ManifoldCheck,
     evaluator: PathEvaluator,
     sign_proof: dict[str, Any],
-    certificate: dict[str, Any] | None,
+    certificate: ManifoldCertificate | None,
     e_min: float,
     params: Mapping[str, float],
     model: Model,
     box: Box,
-) -> dict[str, Any]:
-    """Proposition 1's JSON section: the symbolic sign proof, else the interval certificate (its scope named), and the samples."""
+) -> ManifoldClaim:
+    """Proposition 1's claim: the symbolic sign proof, else the interval certificate (its scope named), and the samples."""
     result = check.finish()
+    assert result.top_point is not None
     v1_point = evaluator.point(*result.top_point)
+    cert_status = certificate.status if certificate is not None else None
     if result.violations > 0:
         status, proof, scope = STATUS_COUNTEREXAMPLE, "sampled", "the sampled (x, e) box"
     elif sign_proof["status"] == STATUS_CERTIFIED:
         status, proof, scope = STATUS_CERTIFIED, "symbolic", sign_proof["scope"]
-    elif certificate is not None and certificate["status"] == STATUS_CERTIFIED:
+    elif cert_status == STATUS_CERTIFIED:
         status, proof = STATUS_CERTIFIED, "interval"
         scope = (
             f"x in [{box.x[0]:g}, {box.x[1]:g}] m, {e_min:g} <= |e| <= {max(abs(box.e[0]), abs(box.e[1])):g} m within the box, "
             f"k = {params.get('k')}, v_a = {model.airspeed:g} m/s, wind {model.wind_speed:g} m/s toward {math.degrees(model.wind_direction):g} deg"
         )
-    elif certificate is not None and certificate["status"] == STATUS_COUNTEREXAMPLE:
+    elif cert_status == STATUS_COUNTEREXAMPLE:
         status, proof, scope = STATUS_COUNTEREXAMPLE, "interval (a point with V1dot > 0 proven)", "the box"
-    elif certificate is not None and certificate["status"] == STATUS_UNDECIDED:
+    elif cert_status == STATUS_UNDECIDED:
         status, proof, scope = STATUS_UNDECIDED, "interval (budget spent)", "none"
     else:
         status, proof, scope = STATUS_NO_VIOLATION, "sampled", "the sampled (x, e) box"
-    return {
-        "claim": "Proposition 1: V1dot = e edot < 0 on the manifold chi = chi_d for e != 0 (eq. 10)",
-        "status": status,
-        "proof": proof,
-        "scope": scope,
-        "symbolic_proof": sign_proof,
-        "samples": result.samples,
-        "violations": result.violations,
-        "max_vdot": result.max_rate,
-        "max_vdot_abs_e_ge_e_min": result.max_rate_far if math.isfinite(result.max_rate_far) else None,
-        "e_min": e_min,
-        "argmax": {
+    return ManifoldClaim(
+        claim="Proposition 1: V1dot = e edot < 0 on the manifold chi = chi_d for e != 0 (eq. 10)",
+        status=status,
+        proof=proof,
+        scope=scope,
+        symbolic_proof=sign_proof,
+        samples=result.samples,
+        violations=result.violations,
+        max_vdot=result.max_rate,
+        max_vdot_abs_e_ge_e_min=result.max_rate_far if math.isfinite(result.max_rate_far) else None,
+        e_min=e_min,
+        argmax={
             "x": v1_point["x"],
             "y": v1_point["y"],
             "e": v1_point["e"],
             "chi_d": v1_point["chi_d"],
             "chi_d_deg": math.degrees(v1_point["chi_d"]),
         },
-        "certificate": certificate,
-        "ground_speed": "v_g along chi_d from the wind triangle",
-    }
+        certificate=certificate,
+    )
 
 
-def _reaching_section(
-    check: ReachingCheck, law: SlidingModeLaw, field_proof: dict[str, Any], program_identity: bool, total: int
-) -> dict[str, Any]:
-    """The reaching condition's JSON section: the proof along the vector field, the program's own identity, the sampled residuals of (18)."""
+def _reaching_claim(check: ReachingCheck, law: SlidingModeLaw, field_proof: dict[str, Any], program_identity: bool, total: int) -> ReachingClaim:
+    """The reaching condition: the proof along the vector field, the program's own identity, the sampled residuals of (18)."""
     result = check.finish()
     if law.switching == "sat":
         note = (
@@ -371,22 +329,22 @@ def _reaching_section(
         status, proof, scope = STATUS_CERTIFIED, "symbolic (along the closed-loop vector field)", field_proof["scope"]
     else:
         status, proof, scope = sampled_status(int(residual > 1e-6)), "sampled", "the sampled (x, e, chi) box"
-    return {
-        "claim": f"(18) as the law realises it: d chi~/dt = -eta {switch_text}, so Vdot2 = -eta chi~ {switch_text}",
-        "status": status,
-        "proof": proof,
-        "scope": scope,
-        "field_proof": field_proof,
-        "symbolic_identity": field_proof["status"] == STATUS_CERTIFIED,
-        "program_identity": program_identity,
-        "samples": total,
-        "max_abs_residual_sampled": residual,
-        "max_abs_vdot2_residual_sampled": result.max_abs_v2dot_residual,
-        "literal_18_violations": result.literal_violations,
-        "literal_18_holds_in_samples": result.literal_violations == 0,
-        "max_vdot2_plus_eta_abs_chi_tilde_outside_layer": result.max_outside_layer if math.isfinite(result.max_outside_layer) else None,
-        "note": note,
-    }
+    return ReachingClaim(
+        claim=f"(18) as the law realises it: d chi~/dt = -eta {switch_text}, so Vdot2 = -eta chi~ {switch_text}",
+        status=status,
+        proof=proof,
+        scope=scope,
+        field_proof=field_proof,
+        symbolic_identity=field_proof["status"] == STATUS_CERTIFIED,
+        program_identity=program_identity,
+        samples=total,
+        max_abs_residual_sampled=residual,
+        max_abs_vdot2_residual_sampled=result.max_abs_v2dot_residual,
+        literal_18_violations=result.literal_violations,
+        literal_18_holds_in_samples=result.literal_violations == 0,
+        max_vdot2_plus_eta_abs_chi_tilde_outside_layer=result.max_outside_layer if math.isfinite(result.max_outside_layer) else None,
+        note=note,
+    )
 
 
 def _montecarlo(
@@ -399,7 +357,7 @@ def _montecarlo(
     dt: float,
     seed: int,
     progress: bool,
-) -> dict[str, Any] | None:
+) -> MonteCarloResult | None:
     """The Monte Carlo check: ``cases`` closed-loop runs from Sobol starts in the box (None when ``cases`` is 0)."""
     if not cases:
         return None
@@ -412,7 +370,7 @@ def _montecarlo(
 
     mc = monte_carlo(derivation, params, model, box, n=cases, duration=duration, dt=dt, seed=seed, progress=step)
     bar.close()
-    return mc.to_dict()
+    return mc
 
 
-__all__ = ["DEFAULT_CHUNK", "DEFAULT_SAMPLES", "design_chunks", "grid_size", "verify_path"]
+__all__ = ["design_chunks", "verify_path"]

@@ -19,10 +19,11 @@ import numpy as np
 import sympy as sp
 
 from acvf_design.analysis.boxes import Box
-from acvf_design.analysis.verify.common import STATUS_NOT_ATTEMPTED, TopK, violates, violation_mask
+from acvf_design.analysis.verify.checks import TopK
+from acvf_design.analysis.verify.counterexample import MAX_REFINED, Refiner
 from acvf_design.analysis.verify.evaluate import PathEvaluator, point_dict
-from acvf_design.analysis.verify.refine import MAX_REFINED, Refiner
 from acvf_design.analysis.verify.symbolic import interval_at
+from acvf_design.analysis.verify.violations import STATUS_NOT_ATTEMPTED, violates, violation_mask
 
 
 @dataclass

@@ -1,9 +1,16 @@
-"""Counterexample search on an explicit path: the worst samples of V̇ refined with CasADi + IPOPT, then checked in interval arithmetic.
+"""Theorem 1's counterexample on an explicit path: found, checked in interval arithmetic, flown, and shown to hold for every μ.
 
-:class:`Refiner` holds the two local problems on the CasADi form of the analysis program (maximise
-V̇; minimise V over the violations, used by the region estimate); :class:`CounterexampleSearch`
-finishes the composite check's worst samples to the largest V̇ found and, where it is a violation,
-a counterexample with a rigorous enclosure of V̇ there.
+- :class:`Refiner` holds the two local problems on the CasADi form of the analysis program (maximise
+  V̇; minimise V over the violations, used by the region estimate); :class:`CounterexampleSearch`
+  finishes the composite check's worst samples to the largest V̇ found and, where it is a violation,
+  a counterexample with a rigorous enclosure of V̇ there.
+- :func:`any_mu_witness` — for every μ > 0 the composite V = e²/2 + μχ̃²/2 has V̇ > 0 somewhere: at
+  χ = χ_t − π/2 (flying straight away from the path on its right) ė = |∇φ| v_g >= v_a − v_w, so
+  e ė >= e (v_a − v_w), while μV̇₂ = −μηχ̃ switch(χ̃/ε) >= −μη|χ̃| >= −μηπ; hence
+  V̇ >= e (v_a − v_w) − μηπ > 0 once e > μηπ/(v_a − v_w). The bound needs the unlimited course model; the
+  witness point's V̇ is enclosed in interval arithmetic either way.
+- :func:`fly_from` — the closed loop flown from a state (the counterexample), with V along the run: the
+  proof's step fails there, but the run may still settle.
 """
 
 from __future__ import annotations
@@ -11,7 +18,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -20,9 +27,11 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.verify.checks import CompositeSamples
-from acvf_design.analysis.verify.common import violates
 from acvf_design.analysis.verify.evaluate import PathEvaluator, point_dict, rate_correction, turn_limited
 from acvf_design.analysis.verify.symbolic import interval_at
+from acvf_design.analysis.verify.violations import violates
+from acvf_design.fileio import jsonable
+from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.model import Model, ground_speed
 
@@ -30,6 +39,8 @@ from acvf_design.sim.model import Model, ground_speed
 LEVEL_RATE = 1e-3
 #: At most this many of the kept worst samples are refined (IPOPT, ray shrink); the rest are only reported.
 MAX_REFINED = 16
+#: RK4 step (s) of the run from the counterexample state (its default horizon: :data:`~acvf_design.analysis.verify.options.RUN_DURATION_S`).
+RUN_DT_S = 5e-3
 
 
 class Refiner:
@@ -167,4 +178,150 @@ class CounterexampleSearch:
         return Counterexample(best_value, float(top_values[0]), point_dict(max_ev), counterexample, worst_cases, refinements)
 
 
-__all__ = ["LEVEL_RATE", "MAX_REFINED", "Counterexample", "CounterexampleSearch", "Refiner"]
+@dataclass
+class AnyMuBound:
+    """The bound that makes V = e²/2 + μχ̃²/2 a Lyapunov function for no μ, evaluated at its witness point.
+
+    Attributes
+    ----------
+    claim
+        The bound, in words.
+    bound_applies
+        False where the model limits the turn (the bound needs the unlimited course rate).
+    e_threshold_m
+        μηπ/(v_a − v_w): V̇ > 0 at χ = χ_t − π/2 beyond this error (m).
+    point
+        The witness (x, e, chi, chi_deg) at twice the threshold (at least 1 m), in the middle of the box's x range.
+    vdot
+        V̇ at the witness point.
+    vdot_interval
+        Rigorous ``[lo, hi]`` of V̇ there, or None where it cannot be enclosed.
+    proven_by_interval_arithmetic
+        The enclosure's lower end is positive.
+    inside_box
+        The witness's e is inside the box.
+    """
+
+    claim: str
+    bound_applies: bool
+    e_threshold_m: float
+    point: dict[str, float]
+    vdot: float
+    vdot_interval: list[float] | None
+    proven_by_interval_arithmetic: bool
+    inside_box: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the keys of the result's ``composite.any_mu``)."""
+        return jsonable({f.name: getattr(self, f.name) for f in fields(self)})
+
+
+def any_mu_witness(
+    evaluator: PathEvaluator,
+    law: SlidingModeLaw,
+    params: Mapping[str, float],
+    model: Model,
+    box: Box,
+    composite_expr: sp.Expr,
+    constants: Mapping[sp.Symbol, float],
+) -> AnyMuBound:
+    """The point where V̇ > 0 for this μ, from the bound that holds for every μ."""
+    mu, gain = params["mu"], params[law.gain_name]
+    floor = model.airspeed - model.wind_speed
+    e_threshold = mu * gain * math.pi / floor
+    x = 0.5 * (box.x[0] + box.x[1])
+    e = max(2.0 * e_threshold, 1.0)
+    chi_t = evaluator.point(x, 0.0, 0.0)["chi_d"]  # on the path (e = 0) chi_d = chi_t
+    chi = chi_t - 0.5 * math.pi
+    enclosure = interval_at(composite_expr, constants, x, e, chi)
+    return AnyMuBound(
+        claim="for every mu > 0: Vdot >= e (v_a - v_w) - mu eta pi > 0 at chi = chi_t - pi/2 once e > mu eta pi/(v_a - v_w)",
+        bound_applies=not turn_limited(model),
+        e_threshold_m=e_threshold,
+        point={"x": x, "e": e, "chi": chi, "chi_deg": math.degrees(chi)},
+        vdot=evaluator.point(x, e, chi)["vdot"],
+        vdot_interval=list(enclosure) if enclosure else None,
+        proven_by_interval_arithmetic=bool(enclosure and enclosure[0] > 0),
+        inside_box=bool(box.e[0] <= e <= box.e[1]),
+    )
+
+
+@dataclass
+class CounterexampleRun:
+    """The closed loop flown from the counterexample state, with V = e²/2 + μχ̃²/2 along the run.
+
+    Attributes
+    ----------
+    start
+        The start (x, y, chi).
+    duration_s, dt_s
+        Horizon and RK4 step (s).
+    settled, settling_time_s, final_error_m
+        The run's metrics (settled: |e| <= 0.2 m from then on).
+    v_start, v_max, t_v_max_s, v_end
+        V at the start, its peak and when (s), and at the end.
+    v_rises_first
+        V grows over the first step (the proof's step fails there).
+    """
+
+    start: dict[str, float]
+    duration_s: float
+    dt_s: float
+    settled: bool
+    settling_time_s: float | None
+    final_error_m: float
+    v_start: float
+    v_max: float
+    t_v_max_s: float
+    v_rises_first: bool
+    v_end: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the keys of the result's ``composite.run_from_counterexample``)."""
+        return jsonable({f.name: getattr(self, f.name) for f in fields(self)})
+
+
+def fly_from(
+    derivation: Derivation, params: Mapping[str, float], model: Model, state: Mapping[str, float], duration: float, dt: float
+) -> CounterexampleRun:
+    """Fly the closed loop from ``state`` (its ``x``, ``y``, ``chi``) and record V = e²/2 + μχ̃²/2 along the run.
+
+    V is read at every step (its peak and first rise are taken over all of them), from the compiled kernel where it
+    can fly the run (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run simulator's to ~1e-12).
+    """
+    from acvf_design.analysis.recorded import fly_recorded
+
+    law_params = {k: v for k, v in params.items() if k != "mu"}
+    start = (state["x"], state["y"], state["chi"])
+    run = fly_recorded(derivation, start=start, model=model, params=law_params, duration=duration, dt=dt, record_dt=dt)
+    h = run.history
+    level = 0.5 * h["e"] ** 2 + 0.5 * params["mu"] * h["chi_tilde"] ** 2
+    i = int(np.argmax(level))
+    m = run.metrics
+    return CounterexampleRun(
+        start={"x": state["x"], "y": state["y"], "chi": state["chi"]},
+        duration_s=duration,
+        dt_s=dt,
+        settled=m.settled,
+        settling_time_s=m.settling_time_s,
+        final_error_m=m.final_error_m,
+        v_start=float(level[0]),
+        v_max=float(level[i]),
+        t_v_max_s=float(h["t"][i]),
+        v_rises_first=bool(level[min(1, level.size - 1)] > level[0]),
+        v_end=float(level[-1]),
+    )
+
+
+__all__ = [
+    "LEVEL_RATE",
+    "MAX_REFINED",
+    "RUN_DT_S",
+    "AnyMuBound",
+    "Counterexample",
+    "CounterexampleRun",
+    "CounterexampleSearch",
+    "Refiner",
+    "any_mu_witness",
+    "fly_from",
+]
