@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from acvf_design.analysis.ocp import CURVE_WINDOW, OcpProblem, Transcription, law_runs, solve_ocp
-from acvf_design.analysis.verify import Box, CurveBox, CurveVerificationResult, medial_axis_mask, verify, verify_curve
+from acvf_design.analysis.verify import Box, CurveBox, VerificationResult, VerifyOptions, medial_axis_mask, verify
 from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main
 from acvf_design.errors import ConfigError, ParameterError
@@ -138,18 +138,18 @@ def test_cli_ocp_on_a_curve_takes_the_direction(capsys):
 
 
 def test_phi_squared_is_a_lyapunov_function_near_the_cassini_saddle_and_normalised_e_squared_is_not():
-    r = verify_curve(CASSINI, samples=2**13)
-    assert r.manifold["lyapunov_function"] == "phi^2/2"
-    assert r.manifold["violations"] == 0 and r.statuses["manifold"] == "no_violation_sampled"
+    r = verify(CASSINI, options=VerifyOptions(samples=2**13))
+    assert r.manifold.lyapunov_function == "phi^2/2"
+    assert r.manifold.violations == 0 and r.statuses["manifold"] == "no_violation_sampled"
     e2 = r.manifold_e2
-    assert e2["violations"] > 20
-    region = e2["violation_region"]
+    assert e2 is not None and e2.violations > 20
+    region = e2.violation_region
     # growth only around the saddle (the prototype: within about +-19 x +-6 m)
     assert max(abs(v) for v in region["x_range"]) < 20.0 and max(abs(v) for v in region["y_range"]) < 7.0
     assert region["x_range"][1] - region["x_range"][0] > 20.0  # not only in the guard disc
-    names = [g["name"] for g in r.guards["regions"]]
+    names = [g["name"] for g in r.guards.regions]
     assert any("saddle of phi at (0, 0)" in n for n in names) and sum("minimum of phi" in n for n in names) == 2
-    assert r.reaching["max_abs_residual_sampled"] < 1e-9
+    assert r.reaching.max_abs_residual_sampled < 1e-9
     json.dumps(r.to_dict(), allow_nan=False)
 
 
@@ -173,12 +173,12 @@ def test_generalised_proposition_1_is_the_closed_form_on_the_manifold():
 
 
 def test_figure_eight_e_squared_decreases_outside_the_named_evolute_and_medial_axis():
-    r = verify_curve(EIGHT, samples=2**12)
-    assert r.manifold["lyapunov_function"] == "e^2/2" and r.manifold["violations"] == 0
+    r = verify(EIGHT, options=VerifyOptions(samples=2**12))
+    assert r.manifold.lyapunov_function == "e^2/2" and r.manifold.violations == 0
     assert r.manifold_e2 is None
-    names = [g["name"] for g in r.guards["regions"]]
+    names = [g["name"] for g in r.guards.regions]
     assert any(n.startswith("evolute") for n in names) and any(n.startswith("medial axis") for n in names)
-    assert r.manifold["projection_check_max_abs_w_star_minus_true"] < 1e-6
+    assert r.manifold.projection_check_max_abs_w_star_minus_true < 1e-6
 
 
 def test_medial_axis_is_the_set_of_points_with_two_closest_points():
@@ -190,12 +190,12 @@ def test_medial_axis_is_the_set_of_points_with_two_closest_points():
 
 
 def test_verify_dispatches_curves_and_refuses_an_explicit_box():
-    r = verify(CIRCLE, samples=256)
-    assert isinstance(r, CurveVerificationResult) and r.problem["kind"] == "implicit"
+    r = verify(CIRCLE, options=VerifyOptions(samples=256))
+    assert isinstance(r, VerificationResult) and r.problem.kind == "implicit" and r.is_curve
     with pytest.raises(ParameterError, match=r"\(x, y, chi\)"):
         verify(CIRCLE, box=Box())
     with pytest.raises(ParameterError, match="proposed, proposed-sign; .gvf. is not one of them"):
-        verify_curve(CIRCLE, law="gvf")  # the Lyapunov analysis is the sliding-mode (proposed) laws'
+        verify(CIRCLE, law="gvf")  # the Lyapunov analysis is the sliding-mode (proposed) laws'
     with pytest.raises(ParameterError, match="zero width"):
         CurveBox((1.0, 1.0), (0.0, 1.0))
 

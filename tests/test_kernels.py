@@ -268,11 +268,11 @@ def test_backend_names_and_unsupported_programs():
 
 
 def test_verify_samples_on_the_kernels_as_on_numpy():
-    from acvf_design.analysis.verify import verify
+    from acvf_design.analysis.verify import VerifyOptions, verify
 
     kw = dict(samples=4096, refine=False, certify=False)
-    ref = verify(PATH, "proposed", **kw, backend="numpy").to_dict()
-    out = verify(PATH, "proposed", **kw, backend="compiled").to_dict()
+    ref = verify(PATH, "proposed", options=VerifyOptions(**kw, backend="numpy")).to_dict()
+    out = verify(PATH, "proposed", options=VerifyOptions(**kw, backend="compiled")).to_dict()
     for part in ("composite", "manifold"):
         assert out[part]["max_vdot"] == pytest.approx(ref[part]["max_vdot"], rel=TOL, abs=TOL)
     ce_ref, ce_out = ref["composite"]["counterexample"], out["composite"]["counterexample"]

@@ -22,6 +22,7 @@ from acvf_design.analysis.verify import (
     STATUS_CERTIFIED,
     STATUS_COUNTEREXAMPLE,
     Box,
+    VerifyOptions,
     composite_expression,
     manifold_expression,
     verify,
@@ -34,6 +35,11 @@ from acvf_design.sim.model import Model, ground_speed
 PATH = "10*sin(0.05*x)"
 MODEL = Model.from_degrees(10.0, 5.0, 30.0)
 WX, WY = MODEL.wind
+
+
+def run(path, law="proposed", params=None, model=None, box=None, **settings):
+    """:func:`verify` with the settings of :class:`VerifyOptions` as keywords."""
+    return verify(path, law, params, model, box, options=VerifyOptions(**settings))
 
 
 def paper_vdot(x, y, chi, k=0.12, eta=1.0, eps=1.0, mu=1.0):
@@ -53,7 +59,7 @@ def paper_vdot(x, y, chi, k=0.12, eta=1.0, eps=1.0, mu=1.0):
 
 @pytest.fixture(scope="module")
 def default_result():
-    return verify(PATH, samples=8192, seed=3, montecarlo_cases=0)
+    return run(PATH, samples=8192, seed=3, montecarlo_cases=0)
 
 
 # ------------------------------------------------------------------------------------------
@@ -135,7 +141,7 @@ def test_composite_counterexample_matches_the_papers_closed_form_and_is_proven(d
 
 
 def test_sampled_violation_count_agrees_with_the_independent_formula():
-    result = verify(PATH, samples=4096, seed=11, refine=False, certify=False, worst=4096)
+    result = run(PATH, samples=4096, seed=11, refine=False, certify=False, worst=4096)
     worst = result.to_dict()["composite"]["worst_samples"]
     xs = np.array([w["x"] for w in worst])
     ys = np.array([w["y"] for w in worst])
@@ -143,8 +149,8 @@ def test_sampled_violation_count_agrees_with_the_independent_formula():
     independent = paper_vdot(xs, ys, chis)
     np.testing.assert_allclose(independent, [w["vdot"] for w in worst], rtol=1e-9, atol=1e-9)
     borderline = int(np.sum(np.abs(independent) < 1e-9))
-    assert abs(result.composite["violations"] - int(np.sum(independent > 0))) <= borderline
-    assert 0.2 < result.composite["violation_fraction"] < 0.8
+    assert abs(result.composite.violations - int(np.sum(independent > 0))) <= borderline
+    assert 0.2 < result.composite.violation_fraction < 0.8
 
 
 def test_manifold_is_proven_symbolically_and_matches_eq_10(default_result):
@@ -171,7 +177,7 @@ def test_the_interval_certificate_names_its_scope_where_the_symbolic_proof_does_
     """A path whose quotient SymPy cannot show positive falls back to the interval certificate, whose scope is the box."""
     path = "exp(0.01*x) + sin(x)/(x**2 + 1)"
     box = Box(x=(-20.0, 20.0), e=(-10.0, 10.0))
-    result = verify(path, box=box, samples=1024, refine=False, max_boxes=4000).to_dict()
+    result = run(path, box=box, samples=1024, refine=False, max_boxes=4000).to_dict()
     m = result["manifold"]
     assert m["symbolic_proof"]["status"] != STATUS_CERTIFIED
     assert m["certificate"] is not None and m["certificate"]["method"].startswith("python-flint")
@@ -188,13 +194,13 @@ def test_reaching_condition_is_proven_along_the_vector_field_and_18_fails_only_i
     assert r["max_abs_residual_sampled"] < 1e-9
     assert r["literal_18_violations"] > 0  # inside |chi~| < eps the sat law gives -eta chi~^2/eps > -eta|chi~|
     assert r["max_vdot2_plus_eta_abs_chi_tilde_outside_layer"] <= 1e-9
-    sign = verify(PATH, "proposed-sign", samples=2048, refine=False, certify=False).to_dict()["reaching"]
+    sign = run(PATH, "proposed-sign", samples=2048, refine=False, certify=False).to_dict()["reaching"]
     assert sign["status"] == STATUS_CERTIFIED and sign["literal_18_violations"] == 0
 
 
 def test_the_field_proof_is_independent_of_the_programs_own_course_rate_term():
     """Differentiating chi~ along the field catches a wrong chi_d_dot: a law program with the term scaled is not proven."""
-    from acvf_design.analysis.verify.proofs import field_residual, reaching_field_proof
+    from acvf_design.analysis.verify.symbolic import field_residual, reaching_field_proof
 
     derivation = derive(PATH)
     assert reaching_field_proof(derivation, MODEL)["status"] == STATUS_CERTIFIED
@@ -216,43 +222,44 @@ def test_the_field_proof_is_independent_of_the_programs_own_course_rate_term():
 
 def test_local_mu_threshold_separates_local_success_from_failure():
     small = Box(x=(-150.0, 150.0), e=(-1.0, 1.0))
-    base = verify(PATH, box=small, samples=2048, refine=False, certify=False)
-    threshold = base.composite["local_mu_threshold"]
+    base = run(PATH, box=small, samples=2048, refine=False, certify=False)
+    threshold = base.composite.local_mu_threshold
     # independent: max over the path of |grad phi| v_g(chi_t) eps / (4 k eta)
     xs = np.linspace(-150, 150, 4097)
     chi_t = np.arctan(0.5 * np.cos(0.05 * xs))
     expected = np.max(np.sqrt(1 + 0.25 * np.cos(0.05 * xs) ** 2) * ground_speed(chi_t, 10.0, WX, WY)) / (4 * 0.12)
     assert threshold == pytest.approx(expected, rel=1e-9)
-    below = verify(PATH, params={"mu": 0.5 * threshold}, box=small, samples=8192, worst=3)
-    above = verify(PATH, params={"mu": 1.5 * threshold}, box=small, samples=8192, worst=3)
+    below = run(PATH, params={"mu": 0.5 * threshold}, box=small, samples=8192, worst=3)
+    above = run(PATH, params={"mu": 1.5 * threshold}, box=small, samples=8192, worst=3)
     assert below.status == STATUS_COUNTEREXAMPLE
-    assert below.composite["region"]["c"] is None and below.composite["region"]["certified"] is False
-    assert below.composite["region"]["estimate"]["c"] < 1e-6  # violations arbitrarily close to the origin
-    assert above.status == "no_violation_sampled" and above.composite["samples"] == 8192 and above.composite["violations"] == 0
-    assert above.composite["region"]["estimate"]["limited_by"] == "the box's e range"
+    region = below.composite.region.to_dict()
+    assert region["c"] is None and region["certified"] is False
+    assert below.composite.region.c < 1e-6  # violations arbitrarily close to the origin
+    assert above.status == "no_violation_sampled" and above.composite.samples == 8192 and above.composite.violations == 0
+    assert above.composite.region.limited_by == "the box's e range"
     assert "no violation in 8192 samples" in above.verdict
 
 
 def test_region_estimate_is_below_every_sampled_violation():
     mu = 60.0
-    result = verify(PATH, params={"mu": mu}, samples=8192, worst=3, certify=False)
-    region = result.composite["region"]["estimate"]
+    result = run(PATH, params={"mu": mu}, samples=8192, worst=3, certify=False)
+    region = result.to_dict()["composite"]["region"]["estimate"]
     assert result.status == STATUS_COUNTEREXAMPLE and 0 < region["c"] < 0.5 * 40.0**2
     assert region["violation_proven"]
     # every sampled violation lies at a level >= c (checked on the worst samples, independently)
-    for w in result.composite["worst_samples"]:
+    for w in result.composite.worst_samples:
         level = 0.5 * w["e"] ** 2 + 0.5 * mu * w["chi_tilde"] ** 2
         assert level >= region["c"] - 1e-9
 
 
 def test_chunking_and_seeds_do_not_change_the_result():
     kw = {"samples": 3000, "refine": False, "certify": False, "seed": 5}
-    a = verify(PATH, chunk=3000, **kw).to_dict()
-    b = verify(PATH, chunk=256, **kw).to_dict()
+    a = run(PATH, chunk=3000, **kw).to_dict()
+    b = run(PATH, chunk=256, **kw).to_dict()
     for key in ("max_vdot", "violations"):
         assert a["composite"][key] == b["composite"][key]
     assert a["manifold"]["max_vdot"] == b["manifold"]["max_vdot"]
-    grid = verify(PATH, design="grid", samples=1000, refine=False, certify=False).to_dict()
+    grid = run(PATH, design="grid", samples=1000, refine=False, certify=False).to_dict()
     assert grid["sampling"]["per_axis"] == 10 and grid["composite"]["samples"] == 1000
 
 
@@ -306,7 +313,7 @@ def test_monte_carlo_fraction_distribution_and_worst_case():
 )
 def test_bad_verify_arguments_are_parameter_errors(kwargs, message):
     with pytest.raises(ParameterError, match=message):
-        verify(PATH, **kwargs)
+        run(PATH, **kwargs)
 
 
 def test_bad_boxes_are_parameter_errors():
@@ -411,16 +418,14 @@ def test_results_have_short_reprs_and_plot_without_touching_the_backend(default_
     import matplotlib
     import matplotlib.pyplot as plt
 
-    from acvf_design.analysis.verify import verify_curve
-
     backend = matplotlib.get_backend()
     text = repr(default_result)
     assert text.startswith("VerificationResult(") and "\n" not in text and len(text) < 300
     ax = default_result.plot()
-    assert ax.get_xlabel() == "x (m)" and ax.get_xlim() == tuple(default_result.problem["box"]["x"])
-    curve = verify_curve("implicit: x**2 + y**2 - 2500", samples=512, keep_points=50)
-    assert repr(curve).startswith("CurveVerificationResult(") and "\n" not in repr(curve)
-    curve.plot()
+    assert ax.get_xlabel() == "x (m)" and ax.get_xlim() == tuple(default_result.problem.box.x)
+    curve = run("implicit: x**2 + y**2 - 2500", samples=512, keep_points=50)
+    assert repr(curve).startswith("VerificationResult(") and "\n" not in repr(curve) and curve.is_curve
+    assert len(curve.points["excluded"]) <= 50 and curve.plot().get_ylabel() == "y (m)"
     mc = monte_carlo(derive(PATH), {"mu": 1.0}, MODEL, Box(x=(-100.0, -50.0), e=(-5.0, 5.0)), n=2, duration=2.0, dt=1e-2)
     assert repr(mc).startswith("MonteCarloResult(") and mc.plot().get_xlabel() == "settling time (s)"
     assert matplotlib.get_backend() == backend
@@ -464,7 +469,7 @@ def test_verify_flies_the_models_course_rate_like_the_simulator(model):
         assert got["vdot"] == pytest.approx(got["e"] * got["e_dot"] + got["chi_tilde"] * got["chi_tilde_dot"], rel=1e-9, abs=1e-9)
         clipped += abs(got["chi_tilde_dot"] - free.point(x, e, chi)["chi_tilde_dot"]) > 1e-9
     assert clipped > 0  # the limit binds somewhere, so the check is not vacuous
-    result = verify(PATH, model=model, samples=1024, refine=False, certify=False, run_duration=0).to_dict()
+    result = run(PATH, model=model, samples=1024, refine=False, certify=False, run_duration=0).to_dict()
     assert result["reaching"]["field_proof"]["status"] == "not_attempted" and result["cascade"]["status"] == "not_attempted"
     reaching = result["reaching"]
     if reaching["status"] == STATUS_COUNTEREXAMPLE:
@@ -477,17 +482,17 @@ def test_verify_flies_the_models_course_rate_like_the_simulator(model):
 
 def test_a_roll_lag_and_a_baseline_law_are_refused():
     with pytest.raises(ParameterError, match="roll_tau"):
-        verify(PATH, model=Model(10.0, 5.0, 0.5, roll_tau=0.3), samples=64)
+        run(PATH, model=Model(10.0, 5.0, 0.5, roll_tau=0.3), samples=64)
     with pytest.raises(ParameterError, match="'nelson' is not one of them"):
-        verify(PATH, "nelson", samples=64)
+        run(PATH, "nelson", samples=64)
 
 
 def test_the_sample_budget_is_stated_and_can_be_raised():
     with pytest.raises(ParameterError, match=r"samples: 1e\+11 exceeds the limit .*raise max_samples \(--max-samples\)"):
-        verify(PATH, samples=10**11)
+        run(PATH, samples=10**11)
     with pytest.raises(ParameterError, match="exceeds the limit 100"):
-        verify(PATH, samples=128, max_samples=100)
-    assert verify(PATH, samples=128, max_samples=128, refine=False, certify=False, run_duration=0).composite["samples"] == 128
+        run(PATH, samples=128, max_samples=100)
+    assert run(PATH, samples=128, max_samples=128, refine=False, certify=False, run_duration=0).composite.samples == 128
 
 
 @pytest.mark.parametrize(
@@ -557,6 +562,54 @@ def test_statuses_are_enum_values_and_the_verdict_states_what_was_computed(defau
     assert f"within {cas['time_to_boundary_layer_s']:.4g} s" in verdict and f"from t = {cas['time_to_iss_region_s']:.4g} s on" in verdict
 
 
+def test_the_result_has_one_typed_result_per_claim_and_its_json_keeps_the_keys(default_result):
+    from acvf_design.analysis.verify import CascadeClaim, CompositeClaim, ManifoldClaim, ReachingClaim, RegionEstimate
+
+    r = default_result
+    assert isinstance(r.composite, CompositeClaim) and isinstance(r.manifold, ManifoldClaim) and isinstance(r.reaching, ReachingClaim)
+    assert isinstance(r.cascade, CascadeClaim) and isinstance(r.composite.region, RegionEstimate) and not r.is_curve
+    assert r.composite.run_from_counterexample is not None and r.composite.run_from_counterexample.settled
+    assert r.composite.any_mu is not None and r.composite.any_mu.proven_by_interval_arithmetic
+    d = r.to_dict()
+    assert list(d) == ["status", "statuses", "verdict", "problem", "sampling", "composite", "manifold", "reaching", "cascade"] + [
+        "montecarlo",
+        "timing_s",
+        "versions",
+    ]
+    assert {"proof", "worst_samples", "region", "any_mu", "run_from_counterexample", "local_mu_threshold"} <= set(d["composite"])
+    assert "samples_checked" not in d["composite"] and "lyapunov_function" not in d["manifold"] and "kind" not in d["problem"]
+    assert d["composite"]["run_from_counterexample"]["settled"] is True and d["cascade"]["status"] == STATUS_CERTIFIED
+    assert "reason" not in d["cascade"] and {"a_max", "bank_limit_deg", "course_rate"} <= set(d["problem"])
+    json.dumps(d, allow_nan=False)
+    curve = run("implicit: x**2 + y**2 - 2500", samples=256).to_dict()
+    assert list(curve) == ["status", "statuses", "verdict", "problem", "sampling", "manifold", "manifold_e2", "composite", "reaching"] + [
+        "guards",
+        "timing_s",
+        "versions",
+    ]
+    assert {"samples_checked", "lyapunov_function", "rate", "samples_on_curve", "violation_region"} <= set(curve["manifold"])
+    assert not {"proof", "certificate", "symbolic_proof", "e_min"} & set(curve["manifold"])
+    assert set(curve["reaching"]) == {"claim", "status", "samples_checked", "max_abs_residual_sampled"}
+    assert {"kind", "direction"} <= set(curve["problem"]) and "a_max" not in curve["problem"]
+
+
+def test_settings_a_chart_does_not_use_are_refused_not_ignored():
+    import inspect
+
+    from acvf_design.analysis.verify import CurveBox
+
+    with pytest.raises(ParameterError, match="on an implicit or parametric curve montecarlo_cases does not apply"):
+        run("implicit: x**2 + y**2 - 2500", samples=64, montecarlo_cases=4)
+    with pytest.raises(ParameterError, match="on an explicit path keep_points does not apply"):
+        run(PATH, samples=64, keep_points=10)
+    with pytest.raises(ParameterError, match="pass a Box"):
+        verify(PATH, box=CurveBox((-1.0, 1.0), (-1.0, 1.0)))
+    with pytest.raises(ParameterError, match="montecarlo_cases must be 0 or more"):
+        VerifyOptions(montecarlo_cases=-1)
+    assert len(inspect.signature(verify).parameters) <= 12
+    assert VerifyOptions().chunk_for(curve=False) == 2**16 and VerifyOptions().chunk_for(curve=True) == 2**13
+
+
 def verify_run_settles(ce):
     """The settling time of a run from the counterexample, flown here with a finer step than verify's."""
     from acvf_design.sim.simulate import simulate
@@ -568,13 +621,11 @@ def verify_run_settles(ce):
 @pytest.mark.parametrize(("path", "message"), [("1/(x+50)", "x = -50"), ("log(x - 100)", "undefined"), ("tan(0.05*x)", "x = ")])
 def test_a_path_undefined_in_the_box_is_refused_before_sampling(path, message):
     with pytest.raises(PathDomainError, match=message):
-        verify(path, samples=64, refine=False, certify=False)
+        run(path, samples=64, refine=False, certify=False)
 
 
 def test_the_curve_verdict_states_the_computed_counts():
-    from acvf_design.analysis.verify import verify_curve
-
-    result = verify_curve("implicit: x**2/6400 + y**2/1600 - 1", samples=1024)
+    result = run("implicit: x**2/6400 + y**2/1600 - 1", samples=1024)
     d = result.to_dict()
     m, c, r = d["manifold"], d["composite"], d["reaching"]
     assert d["status"] == c["status"] == d["statuses"]["composite"]

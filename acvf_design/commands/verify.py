@@ -113,9 +113,8 @@ def verify(
     """
     import json
 
-    from acvf_design.analysis.verify import Box, CurveBox, verify_curve
+    from acvf_design.analysis.verify import Box, CurveBox, VerifyOptions, require_verified_law
     from acvf_design.analysis.verify import verify as run
-    from acvf_design.analysis.verify.common import require_verified_law
     from acvf_design.errors import ParameterError
     from acvf_design.fileio import atomic_write_text
     from acvf_design.laws import get_law
@@ -138,48 +137,34 @@ def verify(
     model = Model.from_degrees(airspeed, wind_speed, wind_direction, bank_limit_deg=bank_limit, roll_tau=roll_tau, a_max=a_max)
     spec = parse_path(path, direction=direction)  # the one parse of the text: the checks take the spec
     if spec.is_curve:
-        curve_result = verify_curve(
-            spec,
-            law_obj,
-            params,
-            model,
-            CurveBox.from_text(box) if box is not None else None,
-            samples=samples,
-            seed=seed,
-            progress=not as_json,
-            max_samples=max_samples,
+        # the curve checks sample (x, y) and (x, y, chi); the refinement, the certificate and the Monte Carlo runs are the explicit chart's
+        options = VerifyOptions(samples=samples, seed=seed, max_samples=max_samples)
+        result = run(
+            spec, law_obj, params, model, CurveBox.from_text(box) if box is not None else None, options=options, progress=not as_json
         )
-        payload = curve_result.to_dict()
+        payload = result.to_dict()
         payload["montecarlo"] = None
         payload["note"] = (
             "on curves the IPOPT refinement, the interval certificate and the Monte Carlo runs are not done "
             "(they work in the explicit path's (x, e) chart); see general_curves_table() for closed-loop runs on curves"
         )
-        if out is not None:
-            atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
-        emit(payload, as_json, curve_result.summary())
-        _exit_on_counterexample(payload, fail_on_counterexample)
-        return
-    result = run(
-        spec,
-        law_obj,
-        params,
-        model,
-        Box.from_text(box if box is not None else "-150,150,-40,40"),
-        samples=samples,
-        design=design,
-        seed=seed,
-        worst=worst,
-        refine=refine,
-        certify=certify,
-        e_min=e_min,
-        montecarlo_cases=mc_cases,
-        montecarlo_duration=mc_duration,
-        montecarlo_dt=mc_dt,
-        progress=not as_json,
-        max_samples=max_samples,
-    )
-    payload = result.to_dict()
+    else:
+        options = VerifyOptions(
+            samples=samples,
+            seed=seed,
+            max_samples=max_samples,
+            design=design,
+            worst=worst,
+            refine=refine,
+            certify=certify,
+            e_min=e_min,
+            montecarlo_cases=mc_cases,
+            montecarlo_duration=mc_duration,
+            montecarlo_dt=mc_dt,
+        )
+        box_obj = Box.from_text(box if box is not None else "-150,150,-40,40")
+        result = run(spec, law_obj, params, model, box_obj, options=options, progress=not as_json)
+        payload = result.to_dict()
     if out is not None:
         atomic_write_text(out, json.dumps(payload, indent=2, allow_nan=False) + "\n")
     emit(payload, as_json, result.summary())
@@ -188,7 +173,7 @@ def verify(
 
 def _exit_on_counterexample(payload: dict, enabled: bool) -> None:
     """Exit with status 1 when ``enabled`` and any check of ``payload`` found a counterexample."""
-    from acvf_design.analysis.verify.common import STATUS_COUNTEREXAMPLE
+    from acvf_design.analysis.verify import STATUS_COUNTEREXAMPLE
 
     if enabled and STATUS_COUNTEREXAMPLE in payload.get("statuses", {}).values():
         raise typer.Exit(1)

@@ -203,7 +203,7 @@ def _show_checks(sec: Section, checks: object) -> None:
                 ]
             )
         table.caption = (
-            "acvf_design.analysis.verify.curves: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
+            "acvf_design.analysis.verify.planar: V₁ = φ²/2 (implicit) or e²/2 (parametric) on the manifold; e²/2 with the normalised "
             "implicit error is sampled beside it and is not a Lyapunov function near a saddle of φ. Statuses are sampled "
             "(no_violation_sampled: no violation among the samples outside the guard regions; empirical, not a proof)."
         )

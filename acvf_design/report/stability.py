@@ -15,7 +15,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, STATUS_NO_VIOLATION, STATUS_NOT_ATTEMPTED, STATUSES, verify
+from acvf_design.analysis.verify import (
+    STATUS_CERTIFIED,
+    STATUS_COUNTEREXAMPLE,
+    STATUS_NO_VIOLATION,
+    STATUS_NOT_ATTEMPTED,
+    STATUSES,
+    VerifyOptions,
+    verify,
+)
 from acvf_design.errors import ParameterError
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
@@ -45,21 +53,12 @@ def _cases(ctx: Context) -> list[tuple[str, str, Any, Any, str]]:
 
 def build(ctx: Context, sec: Section) -> None:
     """Fill ``sec`` (see the module docstring)."""
-    s = ctx.settings
     cases = _cases(ctx)
     done = []
     for key, label, path, model, law in cases:
         with sec.part(f"verification of {label}"):
             ctx.step(f"stability: verify {key}")
-            result = verify(
-                path,
-                law,
-                {"mu": 1.0},
-                model,
-                samples=s.verify_samples,
-                montecarlo_cases=s.mc_cases,
-                montecarlo_duration=s.mc_duration_s,
-            )
+            result = verify(path, law, {"mu": 1.0}, model, options=_options(ctx, path))
             data = result.to_dict()
             data["label"] = label
             sec.put(["verification", key], data)
@@ -73,6 +72,14 @@ def build(ctx: Context, sec: Section) -> None:
     with sec.part("stability map"):
         ctx.step("stability: sweep map")
         _maps(ctx, sec)
+
+
+def _options(ctx: Context, path: Any) -> VerifyOptions:
+    """The verification settings of a case: the report's sample count; Monte Carlo starts on explicit paths (they are drawn at y = f(x) − e)."""
+    s = ctx.settings
+    if getattr(path, "is_curve", False):  # a user's curve (a PathSpec); the paper's paths are explicit
+        return VerifyOptions(samples=s.verify_samples)
+    return VerifyOptions(samples=s.verify_samples, montecarlo_cases=s.mc_cases, montecarlo_duration=s.mc_duration_s)
 
 
 def _counts(statuses: dict[str, str | None]) -> dict[str, int]:
@@ -209,7 +216,7 @@ def _tables(sec: Section, done: list[str]) -> None:
         "Proposition 1's proof: symbolic (every x, every e ≠ 0) or interval (on the box; the scope is in results.json). "
         "Cascade: the convergence argument — ISS c: e² decreases whenever |e| > −ln(1 − c|χ̃|)/k; |χ̃| < 1/c from the time shown. "
         "Local μ threshold: the quadratic part of V̇ at the origin is negative definite only for μ above it (sampled along the path). "
-        "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.analysis.verify.curves, guard regions excluded)."
+        "— : not reported by this check (curves are verified over (x, y, χ) by acvf_design.analysis.verify.planar, guard regions excluded)."
     )
     sec.table(table)
     table = Table(

@@ -21,13 +21,13 @@ def memory_child(samples: int) -> None:
     """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print peak RSS (MB) as JSON."""
     import resource
 
-    from acvf_design.analysis.verify import verify
+    from acvf_design.analysis.verify import VerifyOptions, verify
     from acvf_design.laws.derive import derive
 
     derivation = derive(TABLE1_PATH, "proposed")
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    out = verify(derivation, samples=samples, refine=False, certify=False, backend="compiled")
-    how = "acvf_design.analysis.verify.verify(samples, refine=False, certify=False, backend='compiled')"
+    out = verify(derivation, options=VerifyOptions(samples=samples, refine=False, certify=False, backend="compiled"))
+    how = "acvf_design.analysis.verify.verify(options=VerifyOptions(samples, refine=False, certify=False, backend='compiled'))"
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     record = {"peak_mb": peak, "vm_hwm_mb": vm_hwm_mb(), "after_imports_mb": before, "how": how, "status": out.to_dict().get("status")}
     print(json.dumps(jsonable(record)))

@@ -114,7 +114,7 @@ def curve_checks(
     intervals
         Shooting intervals over ``duration`` (750 over 30 s: h = 0.04 s; the 2N check is reported).
     samples
-        Sobol samples of each verification check (:func:`acvf_design.analysis.verify.verify_curve`).
+        Sobol samples of each verification check (:func:`acvf_design.analysis.verify.verify` on the curve).
     baselines
         Fly the laws of the curve scenarios :data:`BASELINE_SCENARIOS` (``acvf compare``).
 
@@ -133,7 +133,7 @@ def curve_checks(
     from tqdm import tqdm
 
     from acvf_design.analysis.ocp import LawRun, OcpProblem, law_runs, solve_ocp
-    from acvf_design.analysis.verify import verify_curve
+    from acvf_design.analysis.verify import VerifyOptions, verify
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
@@ -193,34 +193,33 @@ def curve_checks(
     verifications = {}
     for label in tqdm(VERIFY_CURVES, desc="curve verification", disable=not show, file=sys.stderr):
         case = by_label[label]
-        v = verify_curve(
-            parse_path(case.path, direction="ccw"), "proposed", None, model, samples=samples, keep_points=4000 if figure else 0
-        )
+        options = VerifyOptions(samples=samples, keep_points=4000 if figure else 0)
+        v = verify(parse_path(case.path, direction="ccw"), "proposed", None, model, options=options)
         verifications[label] = v
-        e2 = v.manifold_e2
+        e2, m = v.manifold_e2, v.manifold
         verify_rows.append(
             {
                 "curve": label,
                 "path": case.path,
-                "kind": v.problem["kind"],
+                "kind": v.problem.kind,
                 "direction": "ccw",
-                "lyapunov_function": v.manifold["lyapunov_function"],
-                "status": v.manifold["status"],
-                "violations": v.manifold["violations"],
-                "samples": v.manifold["samples"],
-                "samples_checked": v.manifold["samples_checked"],
-                "max_vdot": v.manifold["max_vdot"],
-                "box": v.problem["box"],
-                "excluded": [{"name": g["name"], "samples": g["manifold_samples"]} for g in v.guards["regions"]],
+                "lyapunov_function": m.lyapunov_function,
+                "status": m.status,
+                "violations": m.violations,
+                "samples": m.samples,
+                "samples_checked": m.samples_checked,
+                "max_vdot": m.max_vdot,
+                "box": v.problem.box.to_dict(),
+                "excluded": [{"name": g["name"], "samples": g["manifold_samples"]} for g in v.guards.regions] if v.guards else [],
                 "e2_normalised": None
                 if e2 is None
                 else {
-                    "violations": e2["violations"],
-                    "x_range": e2["violation_region"]["x_range"],
-                    "y_range": e2["violation_region"]["y_range"],
+                    "violations": e2.violations,
+                    "x_range": (e2.violation_region or {}).get("x_range"),
+                    "y_range": (e2.violation_region or {}).get("y_range"),
                 },
-                "composite_status": v.composite["status"],
-                "reaching_status": v.reaching["status"],
+                "composite_status": v.composite.status,
+                "reaching_status": v.reaching.status,
                 "verdict": v.verdict,
             }
         )
@@ -259,11 +258,11 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
         for k, line in enumerate(spec.polylines()):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         pts = cassini.points.get("e2_violations", np.empty((0, 2)))
-        ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2['violations']} samples)")
-        for region in cassini.guards["regions"]:
+        ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2.violations} samples)")
+        for region in cassini.guards.regions:
             if "radius_m" in region:
                 ax.add_patch(plt.Circle((region["x"], region["y"]), region["radius_m"], color="tab:blue", alpha=0.4))
-        ax.set_title(f"Cassini oval: φ²/2 {cassini.manifold['violations']} violations, e²/2 grows near the saddle", fontsize=9)
+        ax.set_title(f"Cassini oval: φ²/2 {cassini.manifold.violations} violations, e²/2 grows near the saddle", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.legend(fontsize=7, loc="upper right")
     ax.set(xlabel="x (m)", ylabel="y (m)")

@@ -239,21 +239,15 @@ def _verify_one(spec: Mapping[str, Any]) -> dict[str, Any]:
 
 def _verify_full(spec: Mapping[str, Any]) -> dict[str, Any]:
     """``[verify] method = "full"``: :func:`acvf_design.analysis.verify.verify` of the case (refinement and certificate as configured)."""
-    from acvf_design.analysis.verify import Box, verify
+    from acvf_design.analysis.verify import Box, VerifyOptions, verify
 
     v = spec["verify"]
     box = Box(tuple(v["x"]), tuple(v["e"]), (math.radians(v["chi_deg"][0]), math.radians(v["chi_deg"][1])))
+    options = VerifyOptions(
+        samples=v["samples"], seed=v["seed"], worst=v["worst"], refine=v["refine"], certify=v["certify"], e_min=v["e_min"]
+    )
     result = verify(
-        _derivation(spec["path"], spec["law"]),
-        params={**spec["params"], "mu": spec["mu"]},
-        model=model_of(spec),
-        box=box,
-        samples=v["samples"],
-        seed=v["seed"],
-        worst=v["worst"],
-        refine=v["refine"],
-        certify=v["certify"],
-        e_min=v["e_min"],
+        _derivation(spec["path"], spec["law"]), params={**spec["params"], "mu": spec["mu"]}, model=model_of(spec), box=box, options=options
     ).to_dict()
     c, m, r = result["composite"], result["manifold"], result["reaching"]
     ce = c["counterexample"] or {}

@@ -31,8 +31,9 @@ trackers), :mod:`~.symbolic` (expressions, symbolic proofs, the interval certifi
 
 from acvf_design.analysis.boxes import BOX_MARGIN_FRACTION, BOX_MARGIN_M, Box, CurveBox
 from acvf_design.analysis.verify.api import verify
-from acvf_design.analysis.verify.cascade import CascadeClaim, local_mu_threshold
+from acvf_design.analysis.verify.cascade import local_mu_threshold
 from acvf_design.analysis.verify.claims import (
+    CascadeClaim,
     CompositeClaim,
     GuardRegions,
     ManifoldClaim,

@@ -7,9 +7,9 @@ from collections.abc import Mapping
 from acvf_design.analysis.boxes import Box, CurveBox
 from acvf_design.analysis.verify.claims import VerificationResult
 from acvf_design.analysis.verify.evaluate import require_static_model
-from acvf_design.analysis.verify.explicit import verify_path
+from acvf_design.analysis.verify.explicit import run_explicit
 from acvf_design.analysis.verify.options import VerifyOptions, require_verified_law
-from acvf_design.analysis.verify.planar import verify_curve
+from acvf_design.analysis.verify.planar import run_curve
 from acvf_design.errors import ParameterError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation, derive
@@ -97,10 +97,10 @@ def verify(
     if derivation.spec.is_curve:
         if box is not None and not isinstance(box, CurveBox):
             raise ParameterError("on an implicit or parametric curve the box is over (x, y, chi): pass a CurveBox")
-        return verify_curve(derivation, params, model, box, options, progress)
+        return run_curve(derivation, params, model, box, options, progress)
     if isinstance(box, CurveBox):
         raise ParameterError("on an explicit path the box is over (x, e, chi): pass a Box")
-    return verify_path(derivation, params, model, box, options, progress)
+    return run_explicit(derivation, params, model, box, options, progress)
 
 
 __all__ = ["verify"]

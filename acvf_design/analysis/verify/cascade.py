@@ -9,7 +9,6 @@ is input-to-state stable with a computed gain — and states what it proves.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,7 +18,7 @@ from flint import arb
 from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.interval import Interval, IntervalDomainError, IntervalUnsupported, interval, interval_eval
-from acvf_design.analysis.verify.claims import Section, when
+from acvf_design.analysis.verify.claims import CascadeClaim
 from acvf_design.analysis.verify.violations import STATUS_CERTIFIED, STATUS_NOT_ATTEMPTED
 from acvf_design.codegen.load import load_program
 from acvf_design.laws import SlidingModeLaw
@@ -79,45 +78,6 @@ def grad_norm_bound(derivation: Derivation, x_range: tuple[float, float], pieces
         except (IntervalDomainError, IntervalUnsupported):
             return None
     return best
-
-
-@dataclass(kw_only=True)
-class CascadeClaim(Section):
-    """The cascade argument on an explicit path: every start converges; its constants are rigorous upper bounds.
-
-    Attributes
-    ----------
-    status
-        ``certified``, or ``not_attempted`` with the ``reason`` (the proofs it needs that did not hold).
-    time_to_boundary_layer_s
-        T₁: χ̃ is in the boundary layer |χ̃| <= ε (at 0 under the sign law) from then on.
-    decay_rate_in_layer_per_s
-        η/ε, the exponential rate of χ̃ inside the layer (None under the sign law).
-    iss_constant_per_rad
-        c of the ISS gain: e² decreases whenever |e| > −ln(1 − c|χ̃|)/k.
-    chi_tilde_iss_threshold_rad, time_to_iss_region_s
-        1/c (rounded down) and T₂, from when |χ̃| < 1/c.
-    grad_norm_bound, e_rate_bound_m_per_s, e_bound_until_iss_region_m
-        G >= |∇φ| on the box's x range, the bound G (v_a + v_w) on |ė| and on |e| before T₂ (None without G).
-    """
-
-    claim: str = "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)"
-    method: str = "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up"
-    status: str
-    reason: str | None = when("other")
-    scope: str | None = when("certified")
-    time_to_boundary_layer_s: float | None = when("certified")
-    decay_rate_in_layer_per_s: float | None = when("certified")
-    course_lipschitz_m_per_s: float | None = when("certified")
-    iss_constant_per_rad: float | None = when("certified")
-    iss_gain: str | None = when("certified")
-    chi_tilde_iss_threshold_rad: float | None = when("certified")
-    time_to_iss_region_s: float | None = when("certified")
-    grad_norm_bound: float | None = when("certified")
-    e_rate_bound_m_per_s: float | None = when("certified")
-    e_bound_until_iss_region_m: float | None = when("certified")
-    max_grad_norm_sampled: float | None = when("certified")
-    chart: str = "explicit"
 
 
 def cascade_section(
@@ -199,4 +159,4 @@ def cascade_section(
     )
 
 
-__all__ = ["CascadeClaim", "cascade_section", "grad_norm_bound", "local_mu_threshold"]
+__all__ = ["cascade_section", "grad_norm_bound", "local_mu_threshold"]

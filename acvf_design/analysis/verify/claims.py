@@ -6,7 +6,7 @@
   (:class:`~acvf_design.analysis.verify.region.RegionEstimate`), the bound for every μ
   (:class:`~acvf_design.analysis.verify.counterexample.AnyMuBound`) and the run from the counterexample
   (:class:`~acvf_design.analysis.verify.counterexample.CounterexampleRun`);
-- :class:`~acvf_design.analysis.verify.cascade.CascadeClaim` — the convergence argument (explicit paths);
+- :class:`CascadeClaim` — the convergence argument (explicit paths, :func:`~acvf_design.analysis.verify.cascade.cascade_section`);
 - :class:`NormalisedErrorClaim` and :class:`GuardRegions` — on curves, the normalised e²/2 shown beside V₁ = φ²/2
   and the named regions the checks exclude;
 - :class:`VerificationResult` — all of them, with the problem, the sampling, the Monte Carlo runs
@@ -33,7 +33,6 @@ from acvf_design.version import __version__
 if TYPE_CHECKING:
     from acvf_design.analysis.boxes import Box, CurveBox
     from acvf_design.analysis.montecarlo import MonteCarloResult
-    from acvf_design.analysis.verify.cascade import CascadeClaim
     from acvf_design.analysis.verify.counterexample import AnyMuBound, CounterexampleRun
     from acvf_design.analysis.verify.region import RegionEstimate
     from acvf_design.analysis.verify.symbolic import ManifoldCertificate
@@ -265,6 +264,47 @@ class ReachingClaim(Section):
 
 
 @dataclass(kw_only=True)
+class CascadeClaim(Section):
+    """The cascade argument on an explicit path: every start converges; its constants are rigorous upper bounds.
+
+    Attributes
+    ----------
+    status
+        ``certified``, or ``not_attempted`` with the ``reason`` (the proofs it needs that did not hold).
+    time_to_boundary_layer_s
+        T₁: χ̃ is in the boundary layer |χ̃| <= ε (at 0 under the sign law) from then on.
+    decay_rate_in_layer_per_s
+        η/ε, the exponential rate of χ̃ inside the layer (None under the sign law).
+    iss_constant_per_rad
+        c of the ISS gain: e² decreases whenever |e| > −ln(1 − c|χ̃|)/k.
+    chi_tilde_iss_threshold_rad, time_to_iss_region_s
+        1/c (rounded down) and T₂, from when |χ̃| < 1/c.
+    grad_norm_bound, e_rate_bound_m_per_s, e_bound_until_iss_region_m
+        G >= |∇φ| on the box's x range, the bound G (v_a + v_w) on |ė| and on |e| before T₂ (None without G).
+    """
+
+    claim: str = "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)"
+    method: str = (
+        "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up"
+    )
+    status: str
+    reason: str | None = when("other")
+    scope: str | None = when("certified")
+    time_to_boundary_layer_s: float | None = when("certified")
+    decay_rate_in_layer_per_s: float | None = when("certified")
+    course_lipschitz_m_per_s: float | None = when("certified")
+    iss_constant_per_rad: float | None = when("certified")
+    iss_gain: str | None = when("certified")
+    chi_tilde_iss_threshold_rad: float | None = when("certified")
+    time_to_iss_region_s: float | None = when("certified")
+    grad_norm_bound: float | None = when("certified")
+    e_rate_bound_m_per_s: float | None = when("certified")
+    e_bound_until_iss_region_m: float | None = when("certified")
+    max_grad_norm_sampled: float | None = when("certified")
+    chart: str = EXPLICIT
+
+
+@dataclass(kw_only=True)
 class GuardRegions(Section):
     """The named regions a curve's checks exclude (never silently), with the samples each excluded."""
 
@@ -369,7 +409,13 @@ class VerificationResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (no NaN: missing values are None; :attr:`points` are not included)."""
-        head = {"status": self.status, "statuses": self.statuses, "verdict": self.verdict, "problem": self.problem, "sampling": self.sampling}
+        head = {
+            "status": self.status,
+            "statuses": self.statuses,
+            "verdict": self.verdict,
+            "problem": self.problem,
+            "sampling": self.sampling,
+        }
         if self.is_curve:
             body = {"manifold": self.manifold, "manifold_e2": self.manifold_e2, "composite": self.composite, "reaching": self.reaching}
             body["guards"] = self.guards
@@ -486,11 +532,15 @@ def _path_summary(r: VerificationResult) -> str:
     return "\n".join(lines)
 
 
+#: The name of the direction in the summary: s (the sign of phi) on implicit curves, d (of travel) on parametric ones.
+_DIRECTION_SYMBOL = {"implicit": "s"}
+
+
 def _curve_summary(r: VerificationResult) -> str:
     p, m, c, s = r.problem, r.manifold, r.composite, r.sampling
     box = p.box.to_dict()
     lines = [
-        f"verify {p.law} on {p.path} ({p.kind}, {'s' if p.kind == 'implicit' else 'd'} = {p.direction:+d}): "
+        f"verify {p.law} on {p.path} ({p.kind}, {_DIRECTION_SYMBOL.get(p.kind or '', 'd')} = {p.direction:+d}): "
         f"k = {p.params.get('k')}, eta = {p.params.get('eta')}, eps = {p.params.get('eps')}, mu = {p.params['mu']}, "
         f"v_a = {p.airspeed:g} m/s, wind {p.wind_speed:g} m/s toward {p.wind_direction_deg:g} deg",
         f"  box: x {box['x']}, y {box['y']}, chi {[round(v, 3) for v in box['chi_deg']]} deg; "
@@ -569,7 +619,11 @@ def _theorem1_text(composite: CompositeClaim, mu: float) -> str:
             outcome = f"settles (|e| <= 0.2 m) at t = {run.settling_time_s:.3g} s"
         else:
             outcome = f"has not settled after {run.duration_s:g} s (final |e| = {abs(run.final_error_m):.3g} m)"
-        rise = f"V rises first, from {run.v_start:.4g} to {run.v_max:.4g} at t = {run.t_v_max_s:.3g} s" if run.v_rises_first else "V does not rise"
+        rise = (
+            f"V rises first, from {run.v_start:.4g} to {run.v_max:.4g} at t = {run.t_v_max_s:.3g} s"
+            if run.v_rises_first
+            else "V does not rise"
+        )
         parts.append(
             f"The theorem's conclusion is {'not refuted' if run.settled else 'not shown by this run'}: the run from the counterexample "
             f"state {outcome}; {rise}."
@@ -631,7 +685,11 @@ def _cascade_text(cascade: CascadeClaim) -> str:
 
 
 def curve_verdict(
-    manifold: ManifoldClaim, manifold_e2: NormalisedErrorClaim | None, composite: CompositeClaim, reaching: ReachingClaim, guards: GuardRegions
+    manifold: ManifoldClaim,
+    manifold_e2: NormalisedErrorClaim | None,
+    composite: CompositeClaim,
+    reaching: ReachingClaim,
+    guards: GuardRegions,
 ) -> str:
     """What holds and what does not on a curve, in a few sentences (the excluded guard regions named)."""
     names = "; ".join(f"{r['name']} ({r['manifold_samples']} samples)" for r in guards.regions if r["manifold_samples"])
@@ -674,6 +732,7 @@ def curve_verdict(
 __all__ = [
     "CURVE",
     "EXPLICIT",
+    "CascadeClaim",
     "CompositeClaim",
     "GuardRegions",
     "ManifoldClaim",

@@ -105,7 +105,7 @@ class _PathChecks:
         self.reaching.update(chi_tilde, out["chi_tilde_dot"], out["v2dot"])
 
 
-def verify_path(
+def run_explicit(
     derivation: Derivation, params: Mapping[str, float] | None, model: Model | None, box: Box | None, options: VerifyOptions, progress: bool
 ) -> VerificationResult:
     """Verify Proposition 1, the reaching condition (18) and Theorem 1 of a derived law on an explicit path.
@@ -235,7 +235,9 @@ def check_domain(derivation: Derivation, box: Box) -> None:
     check_defined(derivation.spec, box.x[0], box.x[1])
 
 
-def _composite_claim(samples: Any, found: Counterexample, region: RegionEstimate, local: dict[str, Any], law: SlidingModeLaw) -> CompositeClaim:
+def _composite_claim(
+    samples: Any, found: Counterexample, region: RegionEstimate, local: dict[str, Any], law: SlidingModeLaw
+) -> CompositeClaim:
     """Theorem 1's claim from the samples and the counterexample search."""
     total = samples.samples
     return CompositeClaim(
@@ -312,7 +314,9 @@ def _manifold_claim(
     )
 
 
-def _reaching_claim(check: ReachingCheck, law: SlidingModeLaw, field_proof: dict[str, Any], program_identity: bool, total: int) -> ReachingClaim:
+def _reaching_claim(
+    check: ReachingCheck, law: SlidingModeLaw, field_proof: dict[str, Any], program_identity: bool, total: int
+) -> ReachingClaim:
     """The reaching condition: the proof along the vector field, the program's own identity, the sampled residuals of (18)."""
     result = check.finish()
     if law.switching == "sat":
@@ -373,4 +377,4 @@ def _montecarlo(
     return mc
 
 
-__all__ = ["design_chunks", "verify_path"]
+__all__ = ["design_chunks", "run_explicit"]

@@ -284,7 +284,7 @@ class _CurveChecks:
         return {key: np.vstack(value) if value else np.empty((0, 2)) for key, value in self.kept.items()}
 
 
-def verify_curve(
+def run_curve(
     derivation: Derivation,
     params: Mapping[str, float] | None,
     model: Model | None,
@@ -448,4 +448,4 @@ def curve_claims(
     }
 
 
-__all__ = ["MEDIAL_TOLERANCE_M", "classify", "curve_claims", "grad_norm", "guard_regions", "medial_axis_mask", "verify_curve"]
+__all__ = ["MEDIAL_TOLERANCE_M", "classify", "curve_claims", "grad_norm", "guard_regions", "medial_axis_mask", "run_curve"]
