@@ -52,7 +52,22 @@ def _cases(ctx: Context) -> list[tuple[str, str, Any, Any, str]]:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring)."""
+    """Fill ``sec``: verify each case of :data:`PAPER_CASES` (or the user's path), then the headline, the tables and the map.
+
+    Parameters
+    ----------
+    ctx
+        The report's context: its settings (samples, Monte Carlo starts, the map's grid) and the user's path, if any.
+    sec
+        The Stability section; each case's :meth:`~acvf_design.analysis.verify.VerificationResult.to_dict` goes under
+        ``verification.KEY`` of ``results.json``.
+
+    Examples
+    --------
+    >>> from acvf_design.report.stability import PAPER_CASES
+    >>> [key for key, *_ in PAPER_CASES]
+    ['sinusoid', 'sinusoid_sign', 'parabola', 'cubic']
+    """
     cases = _cases(ctx)
     done = []
     for key, label, path, model, law in cases:
@@ -295,7 +310,28 @@ def _tables(sec: Section, done: list[str]) -> None:
 
 
 def readable_annotations(fig: Any) -> Any:
-    """Put the numbers printed on heat-map cells on a light box, so they read on light and dark cells alike."""
+    """Put the numbers printed on heat-map cells on a light box, so they read on light and dark cells alike.
+
+    Parameters
+    ----------
+    fig
+        A matplotlib Figure whose axes carry text annotations.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``, its texts black, 9 pt, on a white rounded box.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from acvf_design.report.stability import readable_annotations
+    >>> fig, ax = plt.subplots()
+    >>> _ = ax.text(0.5, 0.5, "0.93")
+    >>> readable_annotations(fig).axes[0].texts[0].get_color()
+    'black'
+    >>> plt.close(fig)
+    """
     for ax in fig.axes:
         for text in ax.texts:
             text.set_color("black")

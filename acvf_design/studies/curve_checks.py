@@ -27,7 +27,15 @@ BASELINE_SCENARIOS = ("curve_circle", "curve_ellipse_parametric")
 
 @dataclass
 class CurveChecks:
-    """The best-found minimum effort, the verification verdicts and the baselines on the curves, JSON-ready."""
+    """The best-found minimum effort, the verification verdicts and the baselines on the curves, JSON-ready.
+
+    Examples
+    --------
+    >>> from acvf_design.studies.curve_checks import CurveChecks
+    >>> checks = CurveChecks(ocp=[], verification=[], baselines=[], timing={"ocp": 0.0})
+    >>> checks, sorted(checks.to_dict())
+    (CurveChecks(0 bounds, 0 verifications, 0 baseline rows), ['baselines', 'ocp', 'timing_s', 'verification'])
+    """
 
     ocp: list[dict[str, Any]]
     verification: list[dict[str, Any]]
@@ -117,6 +125,19 @@ def curve_checks(
         Sobol samples of each verification check (:func:`acvf_design.analysis.verify.verify` on the curve).
     baselines
         Fly the laws of the curve scenarios :data:`BASELINE_SCENARIOS` (``acvf compare``).
+    duration
+        Horizon (s) of the law's runs, of the minimum-effort problem and of the baselines.
+    dt
+        Integration step (s) of the law's runs and of the baselines.
+    figure
+        Draw :func:`plot_curve_checks` (and keep the manifold samples it shows).
+    progress
+        Show progress bars on stderr; None: when stderr is a terminal.
+
+    Returns
+    -------
+    CurveChecks
+        The rows of the three tables, the timing and the figure (or None).
 
     Notes
     -----
@@ -245,6 +266,28 @@ def curve_checks(
 def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any]) -> Any:
     """Left: where e²/2 with the normalised error grows near the Cassini saddle (φ²/2 does not), with the guard
     discs; right: the minimum-effort optimum beside the proposed law on the circle and the ellipse (first direction).
+
+    Parameters
+    ----------
+    ocp_results
+        Per best-found row, ``(result, law run, label[, the law's effort])`` or None where it was not solved.
+    verifications
+        The :class:`~acvf_design.analysis.verify.VerificationResult` of each curve of :data:`VERIFY_CURVES`, by label
+        (the Cassini oval's, with kept points, fills the left panel).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels; those without data stay empty.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from acvf_design.studies.curve_checks import plot_curve_checks
+    >>> fig = plot_curve_checks([], {})
+    >>> len(fig.axes)
+    3
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 

@@ -29,9 +29,8 @@ trackers), :mod:`~.symbolic` (expressions, symbolic proofs, the interval certifi
 :mod:`~.api` (:func:`verify`, which parses text once and dispatches).
 """
 
-from acvf_design.analysis.boxes import BOX_MARGIN_FRACTION, BOX_MARGIN_M, Box, CurveBox
+from acvf_design.analysis.boxes import Box, CurveBox
 from acvf_design.analysis.verify.api import verify
-from acvf_design.analysis.verify.cascade import local_mu_threshold
 from acvf_design.analysis.verify.claims import (
     CascadeClaim,
     CompositeClaim,
@@ -43,26 +42,11 @@ from acvf_design.analysis.verify.claims import (
     Sampling,
     VerificationResult,
 )
-from acvf_design.analysis.verify.counterexample import LEVEL_RATE, MAX_REFINED, AnyMuBound, CounterexampleRun
-from acvf_design.analysis.verify.options import (
-    CURVE_CHUNK,
-    DEFAULT_CHUNK,
-    DEFAULT_E_MIN,
-    DEFAULT_SAMPLES,
-    MAX_SAMPLES,
-    VERIFIED_LAWS,
-    VerifyOptions,
-    require_verified_law,
-)
-from acvf_design.analysis.verify.planar import MEDIAL_TOLERANCE_M, medial_axis_mask
+from acvf_design.analysis.verify.counterexample import AnyMuBound, CounterexampleRun
+from acvf_design.analysis.verify.options import DEFAULT_SAMPLES, MAX_SAMPLES, VERIFIED_LAWS, VerifyOptions, require_verified_law
+from acvf_design.analysis.verify.planar import medial_axis_mask
 from acvf_design.analysis.verify.region import RegionEstimate
-from acvf_design.analysis.verify.symbolic import (
-    E_BOX,
-    certify_manifold,
-    composite_expression,
-    interval_at,
-    manifold_expression,
-)
+from acvf_design.analysis.verify.symbolic import E_BOX, composite_expression, manifold_expression
 from acvf_design.analysis.verify.violations import (
     STATUS_CERTIFIED,
     STATUS_COUNTEREXAMPLE,
@@ -72,22 +56,12 @@ from acvf_design.analysis.verify.violations import (
     STATUSES,
     TOLERANCE,
     Status,
-    sampled_status,
-    violation_mask,
 )
 
 __all__ = [
-    "BOX_MARGIN_FRACTION",
-    "BOX_MARGIN_M",
-    "CURVE_CHUNK",
-    "DEFAULT_CHUNK",
-    "DEFAULT_E_MIN",
     "DEFAULT_SAMPLES",
     "E_BOX",
-    "LEVEL_RATE",
-    "MAX_REFINED",
     "MAX_SAMPLES",
-    "MEDIAL_TOLERANCE_M",
     "STATUSES",
     "STATUS_CERTIFIED",
     "STATUS_COUNTEREXAMPLE",
@@ -112,14 +86,9 @@ __all__ = [
     "Status",
     "VerificationResult",
     "VerifyOptions",
-    "certify_manifold",
     "composite_expression",
-    "interval_at",
-    "local_mu_threshold",
     "manifold_expression",
     "medial_axis_mask",
     "require_verified_law",
-    "sampled_status",
     "verify",
-    "violation_mask",
 ]

@@ -222,7 +222,7 @@ class ManifoldCheck:
         return bad
 
     def finish(self) -> ManifoldSamples:
-        """The typed result."""
+        """The counts and largest rates of every chunk taken so far."""
         top_value = float(self.top.values[0]) if self.top is not None and self.top.values.size else None
         top_point = self.top.points[0].copy() if self.top is not None and self.top.values.size else None
         peak_value = self.peak.value if self.peak is not None else -math.inf
@@ -300,7 +300,7 @@ class CompositeCheck:
         return bad
 
     def finish(self) -> CompositeSamples:
-        """The typed result."""
+        """The counts and the largest V̇ of every chunk taken so far."""
         peak_value = self.peak.value if self.peak is not None else -math.inf
         peak_record = self.peak.record if self.peak is not None else None
         return CompositeSamples(self.samples, self.checked, self.violations, self.top.values, self.top.points, peak_value, peak_record)
@@ -359,7 +359,7 @@ class ReachingCheck:
             self.outside = max(self.outside, float(np.max(v2dot[outside] - literal[outside])))
 
     def finish(self) -> ReachingSamples:
-        """The typed result."""
+        """The largest residuals and the literal (18) violations of every chunk taken so far."""
         return ReachingSamples(self.v2dot_residual, self.rate_residual, self.literal_violations, self.outside)
 
 

@@ -287,7 +287,7 @@ def fly_from(
     """Fly the closed loop from ``state`` (its ``x``, ``y``, ``chi``) and record V = e²/2 + μχ̃²/2 along the run.
 
     V is read at every step (its peak and first rise are taken over all of them), from the compiled kernel where it
-    can fly the run (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run simulator's to ~1e-12).
+    can fly the run (:func:`~acvf_design.analysis.recorded.fly_recorded`), else from the single-run simulator.
     """
     from acvf_design.analysis.recorded import fly_recorded
 

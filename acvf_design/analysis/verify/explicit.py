@@ -206,7 +206,7 @@ def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model
 
 
 def _sampling(design: str, seed: int, samples: int, total: int, chunk: int) -> Sampling:
-    """The sampling design."""
+    """The design, the samples evaluated (a grid's cube) and their placement at y = f(x) − e."""
     return Sampling(
         design=design,
         scrambled=design == "sobol",

@@ -69,7 +69,27 @@ def require_budget(what: str, amount: float, limit: float, remedy: str) -> None:
 
 
 def require_verified_law(law: Any) -> None:
-    """Refuse a law whose Lyapunov analysis is not the paper's (the baselines have their own fields and no V to check)."""
+    """Refuse a law whose Lyapunov analysis is not the paper's (the baselines have their own fields and no V to check).
+
+    Parameters
+    ----------
+    law
+        A :class:`~acvf_design.laws.Law` or a law name.
+
+    Raises
+    ------
+    ParameterError
+        Unless the law is one of :data:`VERIFIED_LAWS`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import require_verified_law
+    >>> require_verified_law("proposed-sign")
+    >>> require_verified_law("nelson")
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: verify checks the paper's Lyapunov analysis, which is that of the laws proposed, proposed-sign; 'nelson' is not one of them
+    """
     name = getattr(law, "name", law)
     if name not in VERIFIED_LAWS:
         raise ParameterError(

@@ -78,9 +78,32 @@ MEDIAL_TOLERANCE_M = 0.05
 def medial_axis_mask(spec: PathSpec, x: np.ndarray, y: np.ndarray, tolerance: float = MEDIAL_TOLERANCE_M) -> np.ndarray:
     """True where the closest point of a parametric curve is not unique (to ``tolerance`` m): the medial axis.
 
-    On the 4000 trace samples the distance from each point has local minima along the curve; the point is
+    On the curve's trace samples the distance from each point has local minima along the curve; the point is
     on the medial axis when the second smallest of them is within ``tolerance`` of the smallest (local
     minima next to the smallest one, within a hundredth of the samples, are the same one).
+
+    Parameters
+    ----------
+    spec
+        A parametric curve (its trace is searched).
+    x, y
+        The points (m), arrays of one shape.
+    tolerance
+        How close (m) the second local minimum of the distance must come to the smallest.
+
+    Returns
+    -------
+    numpy.ndarray
+        A boolean array of the shape of ``x``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify import medial_axis_mask
+    >>> from acvf_design.paths import parse_path
+    >>> ellipse = parse_path("parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]")
+    >>> medial_axis_mask(ellipse, np.array([0.0, 30.0, 70.0, 0.0]), np.array([0.0, 0.0, 0.0, 20.0])).tolist()
+    [True, True, False, False]
     """
     trace = spec.trace
     pts = trace.points

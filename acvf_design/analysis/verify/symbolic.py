@@ -85,7 +85,33 @@ def reaching_identity(derivation: Derivation) -> bool:
 
 
 def manifold_expression(derivation: Derivation, model: Model) -> sp.Expr:
-    """V̇₁ on χ = χ_d as an expression in x, ``e_box`` and the gains, with v_g the ground speed along χ_d."""
+    """V̇₁ on χ = χ_d as an expression in x, ``e_box`` and the gains, with v_g the ground speed along χ_d.
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    model
+        Airspeed and wind (the ground speed along χ_d).
+
+    Returns
+    -------
+    sympy.Expr
+        V̇₁ with ``y = f(x) - e_box`` (:data:`E_BOX`), ready for interval evaluation over (x, e).
+
+    Raises
+    ------
+    ParameterError
+        On an implicit or parametric curve.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import manifold_expression
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> sorted(str(s) for s in manifold_expression(derive("0.008*x**2"), Model()).free_symbols)
+    ['e_box', 'k', 'x']
+    """
     require_explicit(derivation)
     wind_x, wind_y = model.wind
     chi_d = _on_box(derivation.program.expression("chi_d"), derivation)
@@ -99,6 +125,31 @@ def composite_expression(derivation: Derivation, model: Model) -> sp.Expr:
 
     With a turn limit in the model (``a_max``, ``bank_limit``) the realised course rate's difference
     from the commanded one is added (:func:`~acvf_design.analysis.verify.evaluate.rate_correction`).
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    model
+        Airspeed, wind and turn limits; a roll lag is refused.
+
+    Returns
+    -------
+    sympy.Expr
+        V̇ = e ė + μ χ̃ dχ̃/dt with ``y = f(x) - e_box`` (:data:`E_BOX`) and v_g from the wind triangle along chi.
+
+    Raises
+    ------
+    ParameterError
+        On an implicit or parametric curve, or for a model with ``roll_tau > 0``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import composite_expression
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> sorted(str(s) for s in composite_expression(derive("0.008*x**2"), Model()).free_symbols)
+    ['chi', 'e_box', 'eps', 'eta', 'k', 'mu', 'x']
     """
     require_explicit(derivation)
     require_static_model(model)
@@ -159,7 +210,7 @@ class ManifoldCertificate:
         return f"ManifoldCertificate({self.status!r}, |e| >= {self.e_min:g} m, {self.boxes} boxes)"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
+        """The JSON section ``manifold.certificate``: the region, the method, each region's proof record, the status and the boxes spent."""
         return {
             "e_min": self.e_min,
             "method": self.METHOD,

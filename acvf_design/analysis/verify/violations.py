@@ -8,12 +8,11 @@ The size of the terms is each claim's own:
   position term is ``|e|(v_g + |ė|)`` on explicit paths (``e ė`` bounded factor by factor) and ``|V̇₁|``
   on curves (V₁ is ``φ²/2`` or ``e²/2`` there, whose rate has no such factors);
 - V̇₁ on the manifold χ = χ_d: ``|φ| |∇φ| v_g`` (``φ²/2``) or ``|e| v_g`` (``e²/2``) on curves, and no
-  tolerance at all on explicit paths (a violation is ``V̇₁ > 0``, the count the explicit check has
-  always reported);
+  tolerance at all on explicit paths (a violation is ``V̇₁ > 0``: every positive sample counts, the strictest reading);
 - the literal reaching condition (18): ``V̇₂ > -η|χ̃| + TOLERANCE (η|χ̃| + |V̇₂|)``.
 
-The two position terms and the two manifold tolerances are kept as they were so that no reported
-number moves; they agree in what they claim (a violation is a positive rate beyond rounding).
+The charts' position terms and manifold tolerances differ in form, not in what they claim: a violation is a
+positive rate beyond rounding.
 """
 
 from __future__ import annotations
