@@ -43,17 +43,17 @@ EXPLICIT = "explicit"
 CURVE = "curve"
 
 
-def only(chart: str, default: Any = None) -> Any:
+def _only(chart: str, default: Any = None) -> Any:
     """A field that is part of the JSON of one chart only (:data:`EXPLICIT` or :data:`CURVE`)."""
     return field(default=default, metadata={"chart": chart})
 
 
-def when(status: str, default: Any = None) -> Any:
+def _when(status: str, default: Any = None) -> Any:
     """A field that is part of the JSON only when the claim is ``certified`` (``status`` "certified") or not ("other")."""
     return field(default=default, metadata={"when": status})
 
 
-def optional(default: Any = None) -> Any:
+def _optional(default: Any = None) -> Any:
     """A field that is left out of the JSON when it is None."""
     return field(default=default, metadata={"optional": True})
 
@@ -99,16 +99,16 @@ class Problem(Section):
 
     path: str
     path_description: str
-    kind: str | None = only(CURVE)
-    direction: int | None = only(CURVE)
+    kind: str | None = _only(CURVE)
+    direction: int | None = _only(CURVE)
     law: str
     params: dict[str, float]
     airspeed: float
     wind_speed: float
     wind_direction_deg: float
-    a_max: float | None = only(EXPLICIT)
-    bank_limit_deg: float | None = only(EXPLICIT)
-    course_rate: str | None = only(EXPLICIT)
+    a_max: float | None = _only(EXPLICIT)
+    bank_limit_deg: float | None = _only(EXPLICIT)
+    course_rate: str | None = _only(EXPLICIT)
     box: Box | CurveBox
     chart: str = EXPLICIT
 
@@ -124,8 +124,8 @@ class Sampling(Section):
     chunk: int
     dimensions: list[str] | dict[str, list[str]]
     placement: str
-    note: str | None = optional()
-    per_axis: int | None = optional()
+    note: str | None = _optional()
+    per_axis: int | None = _optional()
     chart: str = EXPLICIT
 
 
@@ -150,22 +150,22 @@ class ManifoldClaim(Section):
     """
 
     claim: str
-    lyapunov_function: str | None = only(CURVE)
-    rate: str | None = only(CURVE)
+    lyapunov_function: str | None = _only(CURVE)
+    rate: str | None = _only(CURVE)
     status: str
-    proof: str | None = only(EXPLICIT)
+    proof: str | None = _only(EXPLICIT)
     scope: str
-    symbolic_proof: dict[str, Any] | None = only(EXPLICIT)
+    symbolic_proof: dict[str, Any] | None = _only(EXPLICIT)
     samples: int
-    samples_checked: int | None = only(CURVE)
-    samples_on_curve: int | None = only(CURVE)
+    samples_checked: int | None = _only(CURVE)
+    samples_on_curve: int | None = _only(CURVE)
     violations: int
-    violation_region: dict[str, Any] | None = only(CURVE)
+    violation_region: dict[str, Any] | None = _only(CURVE)
     max_vdot: float | None
-    max_vdot_abs_e_ge_e_min: float | None = only(EXPLICIT)
-    e_min: float | None = only(EXPLICIT)
+    max_vdot_abs_e_ge_e_min: float | None = _only(EXPLICIT)
+    e_min: float | None = _only(EXPLICIT)
     argmax: dict[str, float] | None
-    certificate: ManifoldCertificate | None = only(EXPLICIT)
+    certificate: ManifoldCertificate | None = _only(EXPLICIT)
     ground_speed: str = "v_g along chi_d from the wind triangle"
     projection_check_max_abs_w_star_minus_true: float | None = field(default=None, metadata={"chart": CURVE, "optional": True})
     chart: str = EXPLICIT
@@ -207,24 +207,24 @@ class CompositeClaim(Section):
 
     claim: str
     status: str
-    proof: str | None = only(EXPLICIT)
+    proof: str | None = _only(EXPLICIT)
     scope: str
     samples: int
-    samples_checked: int | None = only(CURVE)
+    samples_checked: int | None = _only(CURVE)
     violations: int
-    violation_fraction: float | None = only(EXPLICIT)
+    violation_fraction: float | None = _only(EXPLICIT)
     max_vdot: float | None
-    max_vdot_sampled: float | None = only(EXPLICIT)
+    max_vdot_sampled: float | None = _only(EXPLICIT)
     argmax: dict[str, Any] | None
     counterexample: dict[str, Any] | None
-    worst_samples: list[dict[str, float]] | None = only(EXPLICIT)
-    refinements: list[dict[str, Any]] | None = only(EXPLICIT)
-    region: RegionEstimate | None = only(EXPLICIT)
-    local_mu_threshold: float | None = only(EXPLICIT)
-    local_analysis: dict[str, Any] | None = only(EXPLICIT)
-    tolerance: str | None = only(EXPLICIT)
-    any_mu: AnyMuBound | None = only(EXPLICIT)
-    run_from_counterexample: CounterexampleRun | None = only(EXPLICIT)
+    worst_samples: list[dict[str, float]] | None = _only(EXPLICIT)
+    refinements: list[dict[str, Any]] | None = _only(EXPLICIT)
+    region: RegionEstimate | None = _only(EXPLICIT)
+    local_mu_threshold: float | None = _only(EXPLICIT)
+    local_analysis: dict[str, Any] | None = _only(EXPLICIT)
+    tolerance: str | None = _only(EXPLICIT)
+    any_mu: AnyMuBound | None = _only(EXPLICIT)
+    run_from_counterexample: CounterexampleRun | None = _only(EXPLICIT)
     chart: str = EXPLICIT
 
 
@@ -247,19 +247,19 @@ class ReachingClaim(Section):
 
     claim: str
     status: str
-    proof: str | None = only(EXPLICIT)
-    scope: str | None = only(EXPLICIT)
-    field_proof: dict[str, Any] | None = only(EXPLICIT)
-    symbolic_identity: bool | None = only(EXPLICIT)
-    program_identity: bool | None = only(EXPLICIT)
-    samples: int | None = only(EXPLICIT)
-    samples_checked: int | None = only(CURVE)
+    proof: str | None = _only(EXPLICIT)
+    scope: str | None = _only(EXPLICIT)
+    field_proof: dict[str, Any] | None = _only(EXPLICIT)
+    symbolic_identity: bool | None = _only(EXPLICIT)
+    program_identity: bool | None = _only(EXPLICIT)
+    samples: int | None = _only(EXPLICIT)
+    samples_checked: int | None = _only(CURVE)
     max_abs_residual_sampled: float
-    max_abs_vdot2_residual_sampled: float | None = only(EXPLICIT)
-    literal_18_violations: int | None = only(EXPLICIT)
-    literal_18_holds_in_samples: bool | None = only(EXPLICIT)
-    max_vdot2_plus_eta_abs_chi_tilde_outside_layer: float | None = only(EXPLICIT)
-    note: str | None = only(EXPLICIT)
+    max_abs_vdot2_residual_sampled: float | None = _only(EXPLICIT)
+    literal_18_violations: int | None = _only(EXPLICIT)
+    literal_18_holds_in_samples: bool | None = _only(EXPLICIT)
+    max_vdot2_plus_eta_abs_chi_tilde_outside_layer: float | None = _only(EXPLICIT)
+    note: str | None = _only(EXPLICIT)
     chart: str = EXPLICIT
 
 
@@ -288,19 +288,19 @@ class CascadeClaim(Section):
         "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up"
     )
     status: str
-    reason: str | None = when("other")
-    scope: str | None = when("certified")
-    time_to_boundary_layer_s: float | None = when("certified")
-    decay_rate_in_layer_per_s: float | None = when("certified")
-    course_lipschitz_m_per_s: float | None = when("certified")
-    iss_constant_per_rad: float | None = when("certified")
-    iss_gain: str | None = when("certified")
-    chi_tilde_iss_threshold_rad: float | None = when("certified")
-    time_to_iss_region_s: float | None = when("certified")
-    grad_norm_bound: float | None = when("certified")
-    e_rate_bound_m_per_s: float | None = when("certified")
-    e_bound_until_iss_region_m: float | None = when("certified")
-    max_grad_norm_sampled: float | None = when("certified")
+    reason: str | None = _when("other")
+    scope: str | None = _when("certified")
+    time_to_boundary_layer_s: float | None = _when("certified")
+    decay_rate_in_layer_per_s: float | None = _when("certified")
+    course_lipschitz_m_per_s: float | None = _when("certified")
+    iss_constant_per_rad: float | None = _when("certified")
+    iss_gain: str | None = _when("certified")
+    chi_tilde_iss_threshold_rad: float | None = _when("certified")
+    time_to_iss_region_s: float | None = _when("certified")
+    grad_norm_bound: float | None = _when("certified")
+    e_rate_bound_m_per_s: float | None = _when("certified")
+    e_bound_until_iss_region_m: float | None = _when("certified")
+    max_grad_norm_sampled: float | None = _when("certified")
     chart: str = EXPLICIT
 
 
@@ -740,7 +740,6 @@ __all__ = [
     "Problem",
     "ReachingClaim",
     "Sampling",
-    "Section",
     "VerificationResult",
     "curve_verdict",
     "verdict_text",
