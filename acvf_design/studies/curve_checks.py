@@ -27,7 +27,15 @@ BASELINE_SCENARIOS = ("curve_circle", "curve_ellipse_parametric")
 
 @dataclass
 class CurveChecks:
-    """The best-found minimum effort, the verification verdicts and the baselines on the curves, JSON-ready."""
+    """The best-found minimum effort, the verification verdicts and the baselines on the curves, JSON-ready.
+
+    Examples
+    --------
+    >>> from acvf_design.studies.curve_checks import CurveChecks
+    >>> checks = CurveChecks(ocp=[], verification=[], baselines=[], timing={"ocp": 0.0})
+    >>> checks, sorted(checks.to_dict())
+    (CurveChecks(0 bounds, 0 verifications, 0 baseline rows), ['baselines', 'ocp', 'timing_s', 'verification'])
+    """
 
     ocp: list[dict[str, Any]]
     verification: list[dict[str, Any]]
@@ -114,9 +122,22 @@ def curve_checks(
     intervals
         Shooting intervals over ``duration`` (750 over 30 s: h = 0.04 s; the 2N check is reported).
     samples
-        Sobol samples of each verification check (:func:`acvf_design.analysis.verify.verify_curve`).
+        Sobol samples of each verification check (:func:`acvf_design.analysis.verify.verify` on the curve).
     baselines
         Fly the laws of the curve scenarios :data:`BASELINE_SCENARIOS` (``acvf compare``).
+    duration
+        Horizon (s) of the law's runs, of the minimum-effort problem and of the baselines.
+    dt
+        Integration step (s) of the law's runs and of the baselines.
+    figure
+        Draw :func:`plot_curve_checks` (and keep the manifold samples it shows).
+    progress
+        Show progress bars on stderr; None: when stderr is a terminal.
+
+    Returns
+    -------
+    CurveChecks
+        The rows of the three tables, the timing and the figure (or None).
 
     Notes
     -----
@@ -133,7 +154,7 @@ def curve_checks(
     from tqdm import tqdm
 
     from acvf_design.analysis.ocp import LawRun, OcpProblem, law_runs, solve_ocp
-    from acvf_design.analysis.verify import verify_curve
+    from acvf_design.analysis.verify import VerifyOptions, verify
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
 
@@ -193,34 +214,33 @@ def curve_checks(
     verifications = {}
     for label in tqdm(VERIFY_CURVES, desc="curve verification", disable=not show, file=sys.stderr):
         case = by_label[label]
-        v = verify_curve(
-            parse_path(case.path, direction="ccw"), "proposed", None, model, samples=samples, keep_points=4000 if figure else 0
-        )
+        options = VerifyOptions(samples=samples, keep_points=4000 if figure else 0)
+        v = verify(parse_path(case.path, direction="ccw"), "proposed", None, model, options=options)
         verifications[label] = v
-        e2 = v.manifold_e2
+        e2, m = v.manifold_e2, v.manifold
         verify_rows.append(
             {
                 "curve": label,
                 "path": case.path,
-                "kind": v.problem["kind"],
+                "kind": v.problem.kind,
                 "direction": "ccw",
-                "lyapunov_function": v.manifold["lyapunov_function"],
-                "status": v.manifold["status"],
-                "violations": v.manifold["violations"],
-                "samples": v.manifold["samples"],
-                "samples_checked": v.manifold["samples_checked"],
-                "max_vdot": v.manifold["max_vdot"],
-                "box": v.problem["box"],
-                "excluded": [{"name": g["name"], "samples": g["manifold_samples"]} for g in v.guards["regions"]],
+                "lyapunov_function": m.lyapunov_function,
+                "status": m.status,
+                "violations": m.violations,
+                "samples": m.samples,
+                "samples_checked": m.samples_checked,
+                "max_vdot": m.max_vdot,
+                "box": v.problem.box.to_dict(),
+                "excluded": [{"name": g["name"], "samples": g["manifold_samples"]} for g in v.guards.regions] if v.guards else [],
                 "e2_normalised": None
                 if e2 is None
                 else {
-                    "violations": e2["violations"],
-                    "x_range": e2["violation_region"]["x_range"],
-                    "y_range": e2["violation_region"]["y_range"],
+                    "violations": e2.violations,
+                    "x_range": (e2.violation_region or {}).get("x_range"),
+                    "y_range": (e2.violation_region or {}).get("y_range"),
                 },
-                "composite_status": v.composite["status"],
-                "reaching_status": v.reaching["status"],
+                "composite_status": v.composite.status,
+                "reaching_status": v.reaching.status,
                 "verdict": v.verdict,
             }
         )
@@ -246,6 +266,28 @@ def curve_checks(
 def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any]) -> Any:
     """Left: where e²/2 with the normalised error grows near the Cassini saddle (φ²/2 does not), with the guard
     discs; right: the minimum-effort optimum beside the proposed law on the circle and the ellipse (first direction).
+
+    Parameters
+    ----------
+    ocp_results
+        Per best-found row, ``(result, law run, label[, the law's effort])`` or None where it was not solved.
+    verifications
+        The :class:`~acvf_design.analysis.verify.VerificationResult` of each curve of :data:`VERIFY_CURVES`, by label
+        (the Cassini oval's, with kept points, fills the left panel).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels; those without data stay empty.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from acvf_design.studies.curve_checks import plot_curve_checks
+    >>> fig = plot_curve_checks([], {})
+    >>> len(fig.axes)
+    3
+    >>> plt.close(fig)
     """
     import matplotlib.pyplot as plt
 
@@ -259,11 +301,11 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
         for k, line in enumerate(spec.polylines()):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         pts = cassini.points.get("e2_violations", np.empty((0, 2)))
-        ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2['violations']} samples)")
-        for region in cassini.guards["regions"]:
+        ax.plot(pts[:, 0], pts[:, 1], ".", color="tab:red", ms=2, label=f"e²/2 grows on S ({cassini.manifold_e2.violations} samples)")
+        for region in cassini.guards.regions:
             if "radius_m" in region:
                 ax.add_patch(plt.Circle((region["x"], region["y"]), region["radius_m"], color="tab:blue", alpha=0.4))
-        ax.set_title(f"Cassini oval: φ²/2 {cassini.manifold['violations']} violations, e²/2 grows near the saddle", fontsize=9)
+        ax.set_title(f"Cassini oval: φ²/2 {cassini.manifold.violations} violations, e²/2 grows near the saddle", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.legend(fontsize=7, loc="upper right")
     ax.set(xlabel="x (m)", ylabel="y (m)")

@@ -18,7 +18,8 @@ from flint import arb
 from acvf_design import symbols as S
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.interval import Interval, IntervalDomainError, IntervalUnsupported, interval, interval_eval
-from acvf_design.analysis.verify.common import STATUS_CERTIFIED, STATUS_NOT_ATTEMPTED
+from acvf_design.analysis.verify.claims import CascadeClaim
+from acvf_design.analysis.verify.violations import STATUS_CERTIFIED, STATUS_NOT_ATTEMPTED
 from acvf_design.codegen.load import load_program
 from acvf_design.laws import SlidingModeLaw
 from acvf_design.laws.derive import Derivation
@@ -89,7 +90,7 @@ def cascade_section(
     reaching_proof: Mapping[str, Any],
     manifold_proof: Mapping[str, Any],
     grad_bound: float | None,
-) -> dict[str, Any]:
+) -> CascadeClaim:
     """The cascade argument, checked: what it proves about convergence, with its constants as rigorous upper bounds.
 
     The argument (sat law; the sign law reaches χ̃ = 0 in finite time instead of decaying):
@@ -104,10 +105,6 @@ def cascade_section(
     3. |χ̃| < 1/c from T₂ on (computed), and decreases; before T₂ |ė| <= G (v_a + v_w), G >= |∇φ| on the
        box's x-range (interval enclosure). Hence e(t) → 0 and χ̃(t) → 0 from every start.
     """
-    out: dict[str, Any] = {
-        "claim": "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)",
-        "method": "symbolic identities (Proposition 1's factorisation, the reaching identity) + closed-form bounds evaluated in arb, rounded up",
-    }
     missing = [
         name
         for name, proof in (
@@ -122,7 +119,7 @@ def cascade_section(
     ):
         missing.append("the form edot = |grad phi| v_g sin(chi_t - chi) with |grad phi| = sqrt(1 + f'^2) (not shown)")
     if missing:
-        return {**out, "status": STATUS_NOT_ATTEMPTED, "reason": " and ".join(missing)}
+        return CascadeClaim(status=STATUS_NOT_ATTEMPTED, reason=" and ".join(missing))
     va, vw = arb(model.airspeed), arb(model.wind_speed)
     lipschitz = va + vw + vw * (1 + vw / (va * va - vw * vw).sqrt())
     # q (the program's |grad phi|) may differ from sqrt(1 + f'^2) by float rounding: q^2 >= (1 + f'^2)(1 - d), so c grows by 1/sqrt(1 - d)
@@ -145,7 +142,7 @@ def cascade_section(
         t_iss = max(arb(0), (arb.pi() - arb(threshold)) / eta)
         decay = None
     e_max = max(abs(box.e[0]), abs(box.e[1]))
-    out.update(
+    return CascadeClaim(
         status=STATUS_CERTIFIED,
         scope="every start (x0, e0, chi0) on y = f(x) while f is C^2 where flown; the e bound before T2 on the box's x-range",
         time_to_boundary_layer_s=_up(t_reach),
@@ -160,7 +157,6 @@ def cascade_section(
         e_bound_until_iss_region_m=None if grad_bound is None else _up(arb(e_max) + arb(grad_bound) * (va + vw) * t_iss),
         max_grad_norm_sampled=local["max_grad_norm"],
     )
-    return out
 
 
 __all__ = ["cascade_section", "grad_norm_bound", "local_mu_threshold"]
