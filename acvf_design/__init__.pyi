@@ -9,8 +9,8 @@ from acvf_design.analysis.ocp import solve_ocp as solve_ocp
 from acvf_design.analysis.tune import TuneCase as TuneCase
 from acvf_design.analysis.tune import TuneResult as TuneResult
 from acvf_design.analysis.tune import tune as tune
-from acvf_design.analysis.verify import CurveVerificationResult as CurveVerificationResult
 from acvf_design.analysis.verify import VerificationResult as VerificationResult
+from acvf_design.analysis.verify import VerifyOptions as VerifyOptions
 from acvf_design.analysis.verify import verify as verify
 from acvf_design.laws import get_law as get_law
 from acvf_design.laws import law_names as law_names
@@ -32,9 +32,9 @@ from acvf_design.sim.results import SimResult as SimResult
 from acvf_design.sim.scenarios import load_scenario as load_scenario
 from acvf_design.sim.simulate import simulate as simulate
 from acvf_design.sim.simulate import simulate_batch as simulate_batch
-from acvf_design.sixdof.fly import FlightSetup as FlightSetup
-from acvf_design.sixdof.fly import fly as fly
-from acvf_design.sixdof.result import FlightResult as FlightResult
+from acvf_design.sixdof import FlightResult as FlightResult
+from acvf_design.sixdof import FlightSetup as FlightSetup
+from acvf_design.sixdof import fly as fly
 from acvf_design.sweep.config import SweepConfig as SweepConfig
 from acvf_design.sweep.run import SweepSummary as SweepSummary
 from acvf_design.sweep.run import run_sweep as run_sweep
@@ -67,7 +67,7 @@ __all__ = [
     "Comparison",
     "verify",
     "VerificationResult",
-    "CurveVerificationResult",
+    "VerifyOptions",
     "solve_ocp",
     "OcpProblem",
     "OcpResult",
