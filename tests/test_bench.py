@@ -11,7 +11,7 @@ import json
 
 import pytest
 
-from acvf_design.codegen.c_kernel.compiler import compiler_available
+from acvf_design.codegen.compiler import compiler_available
 from acvf_design.commands.cli import main
 from acvf_design.studies.benchmark import PAPER_PATHS, BenchSizes, table1_starts
 
@@ -101,7 +101,7 @@ def test_table1_starts_are_reproducible_and_include_the_paper_start():
 
 
 def test_bench_without_a_compiler_reports_nulls_with_the_reason(monkeypatch):
-    from acvf_design.codegen.c_kernel import compiler
+    from acvf_design.codegen import compiler
     from acvf_design.studies.benchmark import run_bench
 
     monkeypatch.setenv("ACVF_CC", "")

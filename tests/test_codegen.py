@@ -26,9 +26,9 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from acvf_design.codegen.c99.source import c_sources
-from acvf_design.codegen.casadi.function import casadi_function
+from acvf_design.codegen.casadi import casadi_function
 from acvf_design.codegen.load import load_program
-from acvf_design.codegen.python.module import numpy_source
+from acvf_design.codegen.python import numpy_source
 from acvf_design.laws import REQUIRED_OUTPUTS
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.laws.generate import generated_files
@@ -372,8 +372,8 @@ def test_generated_python_runs_with_sympy_and_casadi_blocked(module: str, tmp_pa
 #: Prints every generated text of a few paths as one JSON object (run under different hash seeds).
 GENERATE = """
 import json
-from acvf_design.codegen.python.module import numpy_source
-from acvf_design.codegen.c_kernel.source import batch_source, program_source
+from acvf_design.codegen.python import numpy_source
+from acvf_design.codegen.c_kernel import batch_source, program_source
 from acvf_design.laws.derive import derive
 from acvf_design.laws.generate import generated_files
 from acvf_design.sim.closed_loop import closed_loop_program

@@ -190,7 +190,7 @@ def _fresh_derive_state(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("law", ["proposed", "npfg"])
 def test_a_derivation_from_the_disk_cache_equals_a_fresh_one(tmp_path, monkeypatch, law):
-    from acvf_design.codegen.python.module import numpy_source
+    from acvf_design.codegen.python import numpy_source
     from acvf_design.geometry import geometry
 
     derive_module = _fresh_derive_state(tmp_path, monkeypatch)

@@ -17,7 +17,7 @@ import pytest
 
 from acvf_design.codegen.flight import GRAVITY, FlightOptions, flight_program
 from acvf_design.codegen.load import load_program
-from acvf_design.codegen.python.module import load_source, numpy_source
+from acvf_design.codegen.python import load_source, numpy_source
 from acvf_design.commands.derive import _family
 from acvf_design.errors import ParameterError, PathSyntaxError
 from acvf_design.laws.derive import derive
@@ -213,7 +213,7 @@ def test_two_paths_float_ned_link_into_one_program_and_pass_their_vectors(tmp_pa
 
 
 def test_casadi_command_equals_the_python_command() -> None:
-    from acvf_design.codegen.casadi.function import casadi_command
+    from acvf_design.codegen.casadi import casadi_command
 
     options = FlightOptions(frame="ned", bank_limit_deg=25)
     command, derivation = _command("A*sin(w*x)", options, A=10.0, w=0.05)

@@ -199,7 +199,7 @@ def _tiny_program(expr_of_x=None, name="tiny"):
 
 
 def test_a_planted_pyc_beside_a_generated_module_does_not_run(fresh, monkeypatch):
-    from acvf_design.codegen.python import module as pymodule
+    from acvf_design.codegen import python as pymodule
 
     cache = fresh / "cache"
     monkeypatch.setenv("ACVF_CACHE_DIR", str(cache))
@@ -219,7 +219,7 @@ def test_a_planted_pyc_beside_a_generated_module_does_not_run(fresh, monkeypatch
 def test_generated_modules_write_no_bytecode_and_show_their_own_source_in_tracebacks(fresh, monkeypatch):
     import traceback
 
-    from acvf_design.codegen.python import module as pymodule
+    from acvf_design.codegen import python as pymodule
 
     cache = fresh / "cache"
     monkeypatch.setenv("ACVF_CACHE_DIR", str(cache))
@@ -263,7 +263,7 @@ def test_a_planted_pyc_beside_a_numba_module_does_not_run(fresh, monkeypatch):
 
 
 def _compiler_or_skip():
-    from acvf_design.codegen.c_kernel import compiler
+    from acvf_design.codegen import compiler
 
     if not compiler.compiler_available():
         pytest.skip("no C compiler")
@@ -288,7 +288,7 @@ def _count_builds(compiler, monkeypatch):
 
 def test_a_planted_shared_library_is_not_loaded_but_rebuilt(fresh, monkeypatch):
     compiler = _compiler_or_skip()
-    from acvf_design.codegen.c_kernel.library import ProgramKernel
+    from acvf_design.codegen.c_kernel import ProgramKernel
 
     monkeypatch.setattr(compiler, "_LOADED", {})
     genuine, target = fresh / "genuine", fresh / "target"
@@ -313,7 +313,7 @@ def test_a_planted_shared_library_is_not_loaded_but_rebuilt(fresh, monkeypatch):
 
 def test_a_library_without_a_record_or_with_corrupted_bytes_is_rebuilt_once(fresh, monkeypatch):
     compiler = _compiler_or_skip()
-    from acvf_design.codegen.c_kernel.library import ProgramKernel
+    from acvf_design.codegen.c_kernel import ProgramKernel
 
     cache = fresh / "cache"
     monkeypatch.setenv("ACVF_CACHE_DIR", str(cache))

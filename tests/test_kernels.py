@@ -16,8 +16,8 @@ import pytest
 import sympy as sp
 
 from acvf_design.analysis.sampling import sample_vdot, sampling_program
-from acvf_design.codegen.c_kernel import compiler
-from acvf_design.codegen.c_kernel.library import ProgramKernel, program_kernel
+from acvf_design.codegen import compiler
+from acvf_design.codegen.c_kernel import ProgramKernel, program_kernel
 from acvf_design.codegen.load import load_program
 from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.laws.derive import derive
@@ -282,8 +282,8 @@ def test_verify_samples_on_the_kernels_as_on_numpy():
 
 
 def test_straight_line_code_from_the_disk_cache_prints_the_same_kernel(tmp_path, monkeypatch):
-    from acvf_design.codegen import common
-    from acvf_design.codegen.c_kernel.source import batch_source, program_source
+    from acvf_design.codegen import straight_line as common
+    from acvf_design.codegen.c_kernel import batch_source, program_source
     from acvf_design.sim.closed_loop import closed_loop_program
 
     monkeypatch.setenv("ACVF_CACHE_DIR", str(tmp_path))
@@ -331,8 +331,8 @@ def test_the_expression_store_loads_only_sympy_classes():
 
 def test_evaluation_only_program_kernel_has_the_same_outputs_and_no_sampler():
     """load_program's compiled backend builds no sampler (most of a build); a kernel with one serves evaluation too."""
-    from acvf_design.codegen.c_kernel import library
-    from acvf_design.codegen.c_kernel.source import program_source
+    from acvf_design.codegen import c_kernel as library
+    from acvf_design.codegen.c_kernel import program_source
     from acvf_design.codegen.load import load_program
     from acvf_design.laws.derive import derive
 

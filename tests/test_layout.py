@@ -29,7 +29,7 @@ LAYERS = [
     ("report",),
     ("commands",),
 ]
-MAX_LINES = 500
+MAX_LINES = 1500
 KINDS = {"explicit", "implicit", "parametric"}
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from acvf_design.codegen.c_kernel.compiler import compiler_available
+from acvf_design.codegen.compiler import compiler_available
 from acvf_design.laws.derive import derive
 from acvf_design.sim.batch import batch_kernel
 from acvf_design.sim.loop import ClosedLoop

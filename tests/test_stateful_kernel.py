@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from acvf_design.analysis.recorded import fly_recorded, recorded_terms
-from acvf_design.codegen.c_kernel.compiler import compiler_available
-from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS, batch_source
+from acvf_design.codegen.c_kernel import BATCH_ARRAYS, batch_source
+from acvf_design.codegen.compiler import compiler_available
 from acvf_design.geometry.parametric import closest_parameter
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import parse_path

@@ -549,7 +549,7 @@ def test_the_numpy_sampler_draws_the_compiled_samplers_states():
     import math
 
     from acvf_design.analysis.sampling import sample_vdot
-    from acvf_design.codegen.c_kernel.compiler import compiler_available
+    from acvf_design.codegen.compiler import compiler_available
     from acvf_design.laws.derive import derive
     from acvf_design.sim.model import Model
     from acvf_design.sweep.numpy_sampler import sample_vdot_numpy
@@ -592,7 +592,7 @@ def test_without_a_c_compiler_sampled_verify_cases_fall_back_to_numpy(tmp_path):
 
 
 def test_a_missing_compiler_is_a_crash_retried_not_a_stored_error(tmp_path, monkeypatch):
-    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
+    from acvf_design.codegen.compiler import CompilerUnavailable
 
     def no_compiler(specs, results):
         raise CompilerUnavailable("no C compiler found")

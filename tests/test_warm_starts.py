@@ -11,7 +11,7 @@ import pytest
 from acvf_design.analysis.ocp import Transcription, guess_from_history, law_runs
 from acvf_design.analysis.ocp.guesses import fly_law
 from acvf_design.analysis.recorded import RECORD_DT
-from acvf_design.codegen.c_kernel.compiler import compiler_available
+from acvf_design.codegen.compiler import compiler_available
 from acvf_design.paths import parse_path
 from acvf_design.sim.model import Model
 from acvf_design.sim.simulate import TABLE1_START, simulate

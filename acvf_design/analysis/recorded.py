@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
+from acvf_design.codegen.compiler import CompilerUnavailable
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec

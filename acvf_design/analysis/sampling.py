@@ -18,7 +18,7 @@ from typing import Any
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.codegen.c_kernel.library import ProgramKernel, program_kernel
+from acvf_design.codegen.c_kernel import ProgramKernel, program_kernel
 from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Program

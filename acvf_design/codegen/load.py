@@ -2,7 +2,7 @@
 
 ``"numpy"`` -- the generated NumPy function (arrays; the reference every other backend is tested against);
 ``"math"`` -- the generated scalar function on the standard library (fast single runs);
-``"compiled"`` -- the C array kernel (:class:`~acvf_design.codegen.c_kernel.library.ProgramKernel`);
+``"compiled"`` -- the C array kernel (:class:`~acvf_design.codegen.c_kernel.ProgramKernel`);
 ``"auto"`` -- compiled where it pays and a compiler exists, else NumPy with a one-line warning.
 Every callable takes the program's inputs positionally and its parameters by keyword, and returns
 ``{output: value}``.
@@ -15,9 +15,9 @@ from typing import Any
 
 import sympy as sp
 
-from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
-from acvf_design.codegen.c_kernel.library import kernel_built, program_kernel
-from acvf_design.codegen.python.module import python_function
+from acvf_design.codegen.c_kernel import kernel_built, program_kernel
+from acvf_design.codegen.compiler import CompilerUnavailable, warn_fallback
+from acvf_design.codegen.python import python_function
 from acvf_design.errors import ParameterError
 from acvf_design.program import Param, Program
 

@@ -6,17 +6,17 @@ from functools import lru_cache
 
 import jinja2
 
-from acvf_design.codegen.common import float_literal
+from acvf_design.codegen.straight_line import float_literal
 
-#: The backend folders that hold templates.
-BACKENDS = ("python", "c99", "c_kernel", "numba_kernel")
+#: The packages whose ``templates/`` folder holds templates: the kernels' and Python modules', and the C99 project's.
+TEMPLATE_PACKAGES = ("acvf_design.codegen", "acvf_design.codegen.c99")
 
 
 @lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
-    """Templates from each backend's ``templates/`` folder, with strict undefined names (template names are unique)."""
+    """Templates from each of :data:`TEMPLATE_PACKAGES`, with strict undefined names (template names are unique)."""
     env = jinja2.Environment(
-        loader=jinja2.ChoiceLoader([jinja2.PackageLoader(f"acvf_design.codegen.{backend}", "templates") for backend in BACKENDS]),
+        loader=jinja2.ChoiceLoader([jinja2.PackageLoader(package, "templates") for package in TEMPLATE_PACKAGES]),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         autoescape=False,

@@ -22,8 +22,8 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import MpmathPrinter
 
-from acvf_design.codegen.common import float_literal
-from acvf_design.codegen.python.module import load_source
+from acvf_design.codegen.python import load_source
+from acvf_design.codegen.straight_line import float_literal
 from acvf_design.program import Program
 
 #: Significant digits of the reference evaluation.

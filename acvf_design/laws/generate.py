@@ -14,9 +14,9 @@ import numpy as np
 
 from acvf_design import symbols as S
 from acvf_design.codegen.c99.source import CurveInit, c_sources
-from acvf_design.codegen.common import float_literal
 from acvf_design.codegen.flight import STATUS_BITS, STATUS_TEXT, FlightOptions, flight_program, frame_description
-from acvf_design.codegen.python.module import numpy_source
+from acvf_design.codegen.python import numpy_source
+from acvf_design.codegen.straight_line import float_literal
 from acvf_design.codegen.templating import render
 from acvf_design.codegen.vectors import vectors_csv
 from acvf_design.geometry.parametric import closest_parameter

@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel.compiler import (
+from acvf_design.codegen.c_kernel import BLOCK, STATE_ARRAY, batch_arrays, batch_source, check_backend
+from acvf_design.codegen.compiler import (
     BASELINE_FLAGS,
     CompilerUnavailable,
     build_library,
@@ -32,8 +33,6 @@ from acvf_design.codegen.c_kernel.compiler import (
     toolchain,
     warn_fallback,
 )
-from acvf_design.codegen.c_kernel.library import check_backend
-from acvf_design.codegen.c_kernel.source import BLOCK, STATE_ARRAY, batch_arrays, batch_source
 from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.closed_loop import (

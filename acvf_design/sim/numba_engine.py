@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
-from acvf_design.codegen.numba_kernel.source import batch_source
-from acvf_design.codegen.python.module import module_from_source
+from acvf_design.codegen.c_kernel import BATCH_ARRAYS
+from acvf_design.codegen.numba_kernel import batch_source
+from acvf_design.codegen.python import module_from_source
 from acvf_design.fileio import cache_dir, write_text_if_changed
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.batch import BatchState

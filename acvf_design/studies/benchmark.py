@@ -224,7 +224,7 @@ def run_bench(
     variants
         Also compare builds of the kernel (:func:`compare_variants`: ``-march``, vector width, libmvec).
     """
-    from acvf_design.codegen.c_kernel.compiler import BASELINE_FLAGS, compiler_available, default_threads, kernel_flags, toolchain
+    from acvf_design.codegen.compiler import BASELINE_FLAGS, compiler_available, default_threads, kernel_flags, toolchain
 
     say = progress or (lambda line: None)
     sizes = BenchSizes.quick() if quick else BenchSizes()
@@ -378,7 +378,7 @@ def run_bench(
     sk, build_v = _timed(lambda: sampler_kernel(derivation))
     sample_vdot(derivation, 1024, VDOT_BOX, threads=threads)
     res = sample_vdot(derivation, sizes.vdot_samples, VDOT_BOX, threads=threads)
-    from acvf_design.codegen.c_kernel.library import program_kernel
+    from acvf_design.codegen.c_kernel import program_kernel
 
     ev = program_kernel(derivation.analysis)
     rng = np.random.default_rng(1)

@@ -90,7 +90,7 @@ def handwritten_library() -> Any:
     """The compiled loop (built once per machine, cached like every kernel); raises ``CompilerUnavailable`` without a compiler."""
     global _LIB
     if _LIB is None:
-        from acvf_design.codegen.c_kernel.compiler import build_library
+        from acvf_design.codegen.compiler import build_library
 
         lib = build_library(HANDWRITTEN_SOURCE, HANDWRITTEN_FLAGS, label="handwritten_table1")
         fn = lib.acvf_handwritten

@@ -199,7 +199,7 @@ def _verify_one(spec: Mapping[str, Any]) -> dict[str, Any]:
     if v.get("method", "sample") == "full":
         return _verify_full(spec)
     from acvf_design.analysis.sampling import sample_vdot
-    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
+    from acvf_design.codegen.compiler import CompilerUnavailable, warn_fallback
 
     derivation = _derivation(spec["path"], spec["law"])
     if derivation.spec.is_curve:
@@ -342,7 +342,7 @@ def kernel_only(spec: Mapping[str, Any]) -> bool:
 
 def _user_error(exc: BaseException) -> bool:
     """Whether a case's failure is deterministic and stored: a user error, but not a missing or failing C compiler (this machine's)."""
-    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
+    from acvf_design.codegen.compiler import CompilerUnavailable
 
     return isinstance(exc, AcvfError) and not isinstance(exc, CompilerUnavailable)
 

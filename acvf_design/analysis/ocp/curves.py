@@ -43,7 +43,7 @@ def casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: bo
         When the error depends on more than ``x``, ``y`` (and ``w*``), or has no CasADi form.
     """
     from acvf_design import symbols as S
-    from acvf_design.codegen.casadi.function import to_casadi
+    from acvf_design.codegen.casadi import to_casadi
 
     env = {S.x: s[0], S.y: s[1]}
     if parametric:

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from acvf_design.analysis.tune.objective import Evaluation, TuneProblem, evaluate
-from acvf_design.codegen.c_kernel.source import BLOCK as RUN_BLOCK
+from acvf_design.codegen.c_kernel import BLOCK as RUN_BLOCK
 from acvf_design.errors import ConfigError
 
 #: Chunks per worker aimed at in each generation (so that a slow worker does not hold the generation back).

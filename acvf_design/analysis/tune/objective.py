@@ -171,7 +171,7 @@ def batch_backend(derivation: Derivation) -> str:
 
 def run_batch(derivation: Derivation, backend: str, **kwargs: Any) -> Any:
     """:func:`~acvf_design.sim.simulate.simulate_batch` on ``backend``; NumPy (with the usual one-line warning) where no compiler is found."""
-    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
+    from acvf_design.codegen.compiler import CompilerUnavailable, warn_fallback
     from acvf_design.sim.simulate import simulate_batch
 
     try:

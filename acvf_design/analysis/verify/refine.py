@@ -38,7 +38,7 @@ class Refiner:
     def __init__(self, derivation: Derivation, params: Mapping[str, float], model: Model, box: Box) -> None:
         import casadi as ca
 
-        from acvf_design.codegen.casadi.function import casadi_terms, to_casadi
+        from acvf_design.codegen.casadi import casadi_terms, to_casadi
 
         z = ca.SX.sym("z", 3)
         x, e, chi = z[0], z[1], z[2]

@@ -13,7 +13,7 @@ import sympy as sp
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
-from acvf_design.codegen.common import float_literal
+from acvf_design.codegen.straight_line import float_literal
 
 
 def c_literal(value: float, precision: str = "double") -> str:

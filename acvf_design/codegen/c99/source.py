@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from acvf_design.codegen.c99.printer import C99Printer, c_literal
-from acvf_design.codegen.common import straight_line
 from acvf_design.codegen.flight import STATUS_BITS, STATUS_TEXT, FlightOptions
+from acvf_design.codegen.straight_line import straight_line
 from acvf_design.codegen.templating import render
 from acvf_design.program import Program
 from acvf_design.version import __version__

@@ -448,4 +448,4 @@ def warn_fallback(reason: str) -> None:
     _WARNED.add(reason)
     message = f"acvf: compiled kernels unavailable ({' '.join(reason.split())}); using the NumPy path"
     # warn_explicit with no source line: the warning prints as exactly one line
-    warnings.warn_explicit(message, RuntimeWarning, filename="acvf_design.codegen.c_kernel.compiler", lineno=0)
+    warnings.warn_explicit(message, RuntimeWarning, filename="acvf_design.codegen.compiler", lineno=0)

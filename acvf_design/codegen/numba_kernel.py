@@ -5,9 +5,9 @@ No fastmath: results agree with NumPy to rounding.
 
 from __future__ import annotations
 
-from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
-from acvf_design.codegen.common import straight_line
-from acvf_design.codegen.python.printer import PythonMathPrinter
+from acvf_design.codegen.c_kernel import BATCH_ARRAYS
+from acvf_design.codegen.python import PythonMathPrinter
+from acvf_design.codegen.straight_line import straight_line
 from acvf_design.codegen.templating import render
 from acvf_design.program import Program
 from acvf_design.version import __version__

@@ -1,1 +1,0 @@
-"""The compiled kernels: batched closed-loop and array-evaluation C, built at run time and cached."""

@@ -1,1 +1,0 @@
-"""The batched closed-loop kernel as numba code (measured against the C kernel by ``acvf bench``)."""
