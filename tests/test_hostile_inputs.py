@@ -28,10 +28,9 @@ from acvf_design import symbols as S
 from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
 from acvf_design.fileio import aside_prefix, atomic_write_bytes, atomic_write_text, recover_folder, replace_folder
 from acvf_design.paths import parse_path
+from acvf_design.paths.critical_points import MAX_DEGREE, polynomial_critical_set, value_and_size
 from acvf_design.paths.domain import MAX_SECOND_DERIVATIVE, MAX_SLOPE, UndefinedRegions, check_defined, undefined_regions
 from acvf_design.paths.language import parse_expression
-from acvf_design.paths.magnitude import value_and_size
-from acvf_design.paths.polynomial import MAX_DEGREE, polynomial_critical_set
 from acvf_design.sim.limits import DEFAULT_MAX_STEPS, MAX_STEPS_ENV
 from acvf_design.sim.reference import simulate_reference
 from acvf_design.sim.simulate import simulate

@@ -33,7 +33,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.codegen.load import load_function
 from acvf_design.errors import ParameterError, PathDomainError
-from acvf_design.paths.polynomial import degree_bound
+from acvf_design.paths.critical_points import degree_bound
 from acvf_design.paths.specs import ExplicitPath, PathSpec
 
 #: Samples of f, f', f'' over the checked range.

@@ -13,7 +13,7 @@ from typing import Any
 import sympy as sp
 
 from acvf_design.errors import ParameterError, PathSyntaxError
-from acvf_design.paths.curves import explicit_path, parse_curve
+from acvf_design.paths.builders import explicit_path, parse_curve
 from acvf_design.paths.language import check_path_parameters, parse_direction, parse_expression, split_kind
 from acvf_design.paths.specs import ExplicitPath, PathSpec
 
@@ -24,7 +24,7 @@ def parse_path(
     """Parse path text into an :class:`ExplicitPath`, :class:`ImplicitCurve` or :class:`ParametricCurve`.
 
     ``direction`` (``"ccw"``, the default, or ``"cw"``) and ``options`` (``error_mode``, ``box``,
-    ``guard_radius``, ...) apply to curves (see :mod:`acvf_design.paths.curves`).
+    ``guard_radius``, ...) apply to curves (see :mod:`acvf_design.paths.builders`).
     ``path_params`` (``{"A": 10, "w": 0.05}``) declares the names of a path family ``A*sin(w*x)``:
     the only names admitted besides ``x``, with their defaults (run-time parameters of the generated
     code; the spec's domain checks run at the defaults). Families are explicit paths.

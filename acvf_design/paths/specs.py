@@ -333,3 +333,26 @@ class ParametricCurve(PathSpec):
             f"parametric curve: {'closed' if t.closed else 'open'}, length {t.length:.4g} m, {crossings}, min radius of curvature 1/kappa_max = {rho}",
             "  generated code keeps caller-owned state: pass w_prev = the last w_star (any value on the first call)",
         ]
+
+
+def flag_summary(history: dict[str, np.ndarray]) -> dict[str, Any] | None:
+    """What a run's curve flags say (``None`` when the law returned none): guard time, reseeds, jumps, evolute.
+
+    ``history`` is a :class:`~acvf_design.sim.simulate.SimResult` history (one sample per accepted step).
+    """
+    if "guard" not in history:
+        return None
+    t = np.asarray(history["t"], dtype=float)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    guard = np.asarray(history["guard"]) > 0.5
+    out: dict[str, Any] = {
+        "guard_at_start": bool(guard[0]),
+        "guard_samples": int(np.sum(guard)),
+        "time_in_guard_s": float(np.sum(guard) * dt),
+        "last_guard_time_s": float(t[np.flatnonzero(guard)[-1]]) if np.any(guard) else None,
+    }
+    for key in ("evolute", "reseeded", "jump"):
+        if key in history:
+            flags = np.asarray(history[key]) > 0.5
+            out[f"{key}_samples"] = int(np.sum(flags[1:]))  # the first sample warm-starts from the seed
+    return out

@@ -1,4 +1,4 @@
-"""Building curve specs: an implicit curve traced and checked for critical points, a parametric curve traced.
+"""Specs built from expressions: ``y = f(x)``, an implicit curve traced and checked for critical points, a parametric curve traced.
 
 ``implicit: x**2/6400 + y**2/1600 - 1`` is the zero set of ``phi(x, y)``, flown with direction ``s``;
 ``parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]`` is ``(X(t), Y(t))`` over a domain, flown with
@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
 import sympy as sp
 
 from acvf_design import symbols as S
@@ -136,26 +135,3 @@ def parse_curve(text: str, direction: str | int | None = None, **options: Any) -
         X, Y, lo, hi = parse_parametric_text(body)
         return parametric_path(X, Y, (lo, hi), direction if direction is not None else "ccw", text=text.strip())
     raise PathSyntaxError("not an implicit or parametric path")
-
-
-def flag_summary(history: dict[str, np.ndarray]) -> dict[str, Any] | None:
-    """What a run's curve flags say (``None`` when the law returned none): guard time, reseeds, jumps, evolute.
-
-    ``history`` is a :class:`~acvf_design.sim.simulate.SimResult` history (one sample per accepted step).
-    """
-    if "guard" not in history:
-        return None
-    t = np.asarray(history["t"], dtype=float)
-    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
-    guard = np.asarray(history["guard"]) > 0.5
-    out: dict[str, Any] = {
-        "guard_at_start": bool(guard[0]),
-        "guard_samples": int(np.sum(guard)),
-        "time_in_guard_s": float(np.sum(guard) * dt),
-        "last_guard_time_s": float(t[np.flatnonzero(guard)[-1]]) if np.any(guard) else None,
-    }
-    for key in ("evolute", "reseeded", "jump"):
-        if key in history:
-            flags = np.asarray(history[key]) > 0.5
-            out[f"{key}_samples"] = int(np.sum(flags[1:]))  # the first sample warm-starts from the seed
-    return out
