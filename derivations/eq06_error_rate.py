@@ -15,7 +15,7 @@ import sys
 import sympy as sp
 from _common import HOLDS, NOTE, PAPER_PATHS, Finding, chi, chi_t, f, is_zero, run, t, v_g, x
 
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.paths import explicit_path, parse_path
 
 
@@ -56,7 +56,7 @@ def check_package_generic_path() -> Finding:
     assert is_zero(geom.e_dot_chain - e_dot)
     slope, curvature = f(x).diff(x), f(x).diff(x, 2)
     assert is_zero(geom.chi_t_dot - curvature * v_g * sp.cos(chi) / (1 + slope**2)), geom.chi_t_dot
-    return Finding(HOLDS, "acvf_design.geometry.base gives the same e_dot, and chi_t_dot = f'' v_g cos(chi)/(1 + f'^2), for a generic f")
+    return Finding(HOLDS, "acvf_design.geometry.level_set gives the same e_dot, and chi_t_dot = f'' v_g cos(chi)/(1 + f'^2), for a generic f")
 
 
 def check_package_paper_paths() -> Finding:

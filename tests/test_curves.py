@@ -13,7 +13,7 @@ from acvf_design import symbols as S
 from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError, PathSyntaxError
-from acvf_design.geometry.base import CHI_T, GRAD, Geometry
+from acvf_design.geometry.level_set import CHI_T, GRAD, Geometry
 from acvf_design.laws.derive import derive
 from acvf_design.paths import ExplicitPath, ImplicitCurve, ParametricCurve, implicit_path, parse_direction, parse_path
 from acvf_design.sim.model import Model

@@ -13,7 +13,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.codegen.load import load_function, load_program
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws import REQUIRED_OUTPUTS, get_law
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import parse_path

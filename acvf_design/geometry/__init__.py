@@ -1,14 +1,13 @@
 """Geometry: the error map of a path -- signed error e, tangent course chi_t and their rates, derived symbolically.
 
-- :mod:`~acvf_design.geometry.base` -- the level-set map (explicit paths; the base of the others) and the course-hold guard;
-- :mod:`~acvf_design.geometry.implicit` -- implicit curves, guarded around the critical points of phi;
+- :mod:`~acvf_design.geometry.level_set` -- the level-set map of explicit paths and of implicit curves (guarded around the
+  critical points of phi), and the course-hold guard;
 - :mod:`~acvf_design.geometry.parametric` -- parametric curves, by closest-point projection with a caller-owned state.
 """
 
 from functools import singledispatch
 
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
-from acvf_design.geometry.implicit import ImplicitGeometry
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, ImplicitGeometry, hold_course
 from acvf_design.geometry.parametric import ParametricGeometry
 from acvf_design.paths.specs import ExplicitPath, ImplicitCurve, ParametricCurve, PathSpec
 

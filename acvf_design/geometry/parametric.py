@@ -51,7 +51,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.codegen.load import load_function, load_program
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
 from acvf_design.paths.specs import PathSpec
 from acvf_design.paths.tracing import ParametricTrace, parametric_derivatives, trace_parametric
 from acvf_design.program import Program

@@ -1,4 +1,4 @@
-"""The law interface: a law turns a path's :class:`~acvf_design.geometry.base.Geometry` into a Program.
+"""The law interface: a law turns a path's :class:`~acvf_design.geometry.level_set.Geometry` into a Program.
 
 Every law outputs at least ``e, chi_t, chi_t_dot, chi_d, chi_tilde, chi_c`` (the generated-code
 contract of ``docs/conventions.md``); the simulator flies ``chi_dot = alpha (chi_c - chi)``.
@@ -14,7 +14,7 @@ from typing import ClassVar
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, E, Geometry
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, E, Geometry
 from acvf_design.program import Param, Program
 
 #: Outputs every guidance program returns, in order.

@@ -25,7 +25,7 @@ from __future__ import annotations
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import closest_point, point_ahead_along, require_explicit
 from acvf_design.program import Param

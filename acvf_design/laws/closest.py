@@ -23,7 +23,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.base import E, Geometry
+from acvf_design.geometry.level_set import E, Geometry
 
 #: Newton steps of the closest-point projection (fixed; enough for < 1e-9 m residual on the paper's paths
 #: once within a few metres, and a monotone decrease of the distance far away).

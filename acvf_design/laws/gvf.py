@@ -21,8 +21,8 @@ which works for any level set φ (explicit or implicit) with raw φ, as Paparazz
 depends on how φ is written (``docs/curves.md`` §1).
 
 **Implicit curves** ``implicit: PHI`` (direction s): the same field on the same derived terms as the
-proposed law (φ, ∇φ, s from :class:`~acvf_design.geometry.base.Geometry`; the course-hold guard around the
-critical points of φ from :class:`~acvf_design.geometry.implicit.ImplicitGeometry`). Since
+proposed law (φ, ∇φ, s from :class:`~acvf_design.geometry.level_set.Geometry`; the course-hold guard around the
+critical points of φ from :class:`~acvf_design.geometry.level_set.ImplicitGeometry`). Since
 ṗ_d = |∇φ| (τ + k_e s φ n_left), the desired course is χ_d = χ_t + atan(k_e s φ). **Scale: the raw φ as
 typed, as Kapitanyuk and Paparazzi** (not the toolkit's normalised error): with the normalised error
 e = s φ/|∇φ| this is atan(k_e |∇φ| e), an effective gain k_e |∇φ| per metre, so the same k_e is a
@@ -54,7 +54,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.program import Param
 

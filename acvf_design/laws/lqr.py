@@ -26,7 +26,7 @@ import sympy as sp
 
 from acvf_design import symbols as S
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, GRAD, E, Geometry
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, GRAD, E, Geometry
 from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.program import Param
 

@@ -39,7 +39,7 @@ from __future__ import annotations
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import clip, lazy_max, lazy_min, path_projection
 from acvf_design.program import Param

@@ -22,7 +22,7 @@ from elsewhere on the curve: ``x**7*y**5 + x**6 + y**9 - 3*x*y - 1`` has gradien
 trace, but phi(0, 0) = -1 is not zero.
 
 The generated law holds course in a guard disc around each isolated critical point
-(:mod:`acvf_design.geometry.implicit`).
+(:mod:`acvf_design.geometry.level_set`).
 
 **Exact elimination** (:func:`polynomial_critical_set`). The critical points are the common real zeros of
 ``phi_x`` and ``phi_y``. Instead of ``sympy.solve`` (radical formulas: seconds to hours even for a cubic,

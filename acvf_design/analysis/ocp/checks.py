@@ -33,7 +33,7 @@ def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajecto
 
 def _implicit_checks(tr: Transcription, trajectory: SimResult) -> dict[str, Any]:
     """The guard summary of the replayed optimum, with a warning when it enters a guard region."""
-    from acvf_design.geometry.implicit import guard_summary
+    from acvf_design.geometry.level_set import guard_summary
 
     warnings_: list[str] = []
     h = trajectory.history
