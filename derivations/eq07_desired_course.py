@@ -18,7 +18,7 @@ from _common import HOLDS, NOTE, PAPER_GAINS, Finding, chi_t, k, paper_chi_d, ru
 from sympy.codegen.cfunctions import expm1
 
 from acvf_design.codegen.load import load_function
-from acvf_design.laws.proposed import arccosine_profile
+from acvf_design.laws.sliding_mode import arccosine_profile
 
 e_pos = sp.Symbol("e", positive=True)
 

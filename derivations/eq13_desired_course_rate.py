@@ -19,7 +19,7 @@ from _common import HOLDS, NOTE, PAPER_GAINS, PAPER_PATHS, Finding, chi, f, is_z
 
 from acvf_design.codegen.load import load_function, load_program
 from acvf_design.laws.derive import derive
-from acvf_design.laws.proposed import arccosine_profile
+from acvf_design.laws.sliding_mode import arccosine_profile
 from acvf_design.paths.language import real_derivative
 
 e_pos = sp.Symbol("e", positive=True)

@@ -3,15 +3,13 @@
 from __future__ import annotations
 
 from acvf_design.errors import ParameterError
-from acvf_design.laws.arcsine import ArcsineLaw
-from acvf_design.laws.base import REQUIRED_OUTPUTS, Law, SlidingModeLaw
+from acvf_design.laws.base import REQUIRED_OUTPUTS, Law
 from acvf_design.laws.carrot import CarrotLaw
 from acvf_design.laws.gvf import GvfLaw
 from acvf_design.laws.l1 import L1Law
 from acvf_design.laws.lqr import LqrLaw
-from acvf_design.laws.nelson import NelsonLaw
 from acvf_design.laws.npfg import NpfgLaw
-from acvf_design.laws.proposed import ProposedLaw, ProposedSignLaw
+from acvf_design.laws.sliding_mode import ArcsineLaw, NelsonLaw, ProposedLaw, ProposedSignLaw, SlidingModeLaw
 
 _LAWS: dict[str, type[Law]] = {
     cls.name: cls for cls in (ProposedLaw, ProposedSignLaw, NelsonLaw, ArcsineLaw, L1Law, NpfgLaw, GvfLaw, LqrLaw, CarrotLaw)

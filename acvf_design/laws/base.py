@@ -14,7 +14,7 @@ from typing import ClassVar
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, E, Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.program import Param, Program
 
 #: Outputs every guidance program returns, in order.
@@ -89,44 +89,3 @@ class Law(ABC):
             outputs=REQUIRED_OUTPUTS + self.extra_outputs() + geometry.extra_outputs(),
             header=header,
         )
-
-
-class SlidingModeLaw(Law):
-    """A vector field ``chi_d = chi_t + delta(e)`` flown with the sliding-mode course command of (16)/(19).
-
-    ``chi_c = chi + (chi_t_dot + delta'(e) e_dot - gain * switch(chi_tilde/eps)) / alpha`` so that
-    ``d/dt chi_tilde = -gain * switch(chi_tilde/eps)`` exactly, with ``switch`` = sat or sign.
-    """
-
-    gain_name: ClassVar[str] = "eta"
-    switching: ClassVar[str] = "sat"
-
-    @abstractmethod
-    def profile(self, e: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
-        """The offset ``delta(e)`` from the tangent and its derivative ``d delta / d e``."""
-
-    def param_symbol(self, name: str) -> sp.Symbol:
-        """The symbol of this law's parameter ``name``."""
-        return next(p.symbol for p in self.params if p.name == name)
-
-    def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        delta, slope = self.profile(E)
-        gain = self.param_symbol(self.gain_name)
-        alpha = self.param_symbol("alpha")
-        if self.switching == "sat":
-            switch = sat(CHI_TILDE / self.param_symbol("eps"))
-        else:
-            switch = sp.sign(CHI_TILDE)
-        chi_d = wrap(CHI_T + DELTA) if geometry.spec.wraps_course else CHI_T + DELTA
-        return [
-            (DELTA, delta),
-            (DELTA_DE, slope),
-            (CHI_D, chi_d),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
-            (CHI_D_DOT, CHI_T_DOT + DELTA_DE * E_DOT),
-            (OMEGA, CHI_D_DOT - gain * switch),
-            (CHI_C, S.chi + OMEGA / alpha),
-        ]
-
-    def extra_outputs(self) -> tuple[str, ...]:
-        return ("e_dot", "chi_d_dot", "ddelta_de", "omega")

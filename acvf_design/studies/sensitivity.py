@@ -31,9 +31,8 @@ import sympy as sp
 
 from acvf_design.analysis.recorded import fly_metrics, fly_recorded
 from acvf_design.laws import get_law
-from acvf_design.laws.arcsine import ArcsineLaw
-from acvf_design.laws.base import SlidingModeLaw
 from acvf_design.laws.derive import derive
+from acvf_design.laws.sliding_mode import ArcsineLaw, SlidingModeLaw
 from acvf_design.sim.scenarios import Scenario, load_scenario
 from acvf_design.sim.simulate import SimResult, simulate_batch
 from acvf_design.studies.paper import FIG5_LAWS
