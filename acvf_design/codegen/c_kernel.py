@@ -192,7 +192,7 @@ def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str]
 def program_source(program: Program, simd_declarations: Sequence[str] = (), sampler: bool = True) -> str:
     """A kernel evaluating every output of ``program`` over arrays, and (``sampler``) a sampler reducing one output to its maximum.
 
-    Without the sampler the library compiles in about a sixth of the time (the sampler's loop is most of it).
+    The sampler's loop is most of the build: callers that only evaluate leave it out.
     """
     options: list[object] = [list(simd_declarations)] if sampler else [list(simd_declarations), "no sampler"]
     return _cached_source("program", program, options, lambda: _program_source(program, simd_declarations, sampler))
@@ -241,8 +241,8 @@ class ProgramKernel:
     native
         Compile for this CPU (``-march=native``).
     sampler
-        Include :meth:`sample_max` (most of the build time: without it the library builds about six times
-        faster, for callers that only evaluate, such as a flight's guidance).
+        Include :meth:`sample_max` (most of the build time; callers that only evaluate, such as a
+        flight's guidance, leave it out).
     """
 
     def __init__(self, program: Program, native: bool = True, sampler: bool = True) -> None:

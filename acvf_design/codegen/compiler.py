@@ -8,8 +8,8 @@ SHA-256 of the library's bytes beside it (``NAME.so.sha256``); a library whose b
 record, or that has none, is never loaded but built again. They are
 loaded with :mod:`ctypes`, whose foreign calls release the GIL, so Python threads run them in parallel.
 
-Flags: ``-O2 -fno-math-errno -ffp-contract=off -fopenmp-simd`` (``-O3`` gave the same machine speed and the
-same results on the Table I kernels, and builds about 9 % slower). No fast-math: every operation is
+Flags: ``-O2 -fno-math-errno -ffp-contract=off -fopenmp-simd`` (``-O3`` is no faster on these kernels and
+builds slower). No fast-math: every operation is
 IEEE and in the source's order (``-ffp-contract=off`` forbids fused multiply-adds, which would round
 differently from NumPy). ``-fno-math-errno`` only drops ``errno`` updates, which no result depends on.
 On x86-64 glibc the vector variants of libm (libmvec) are declared so that ``omp simd`` loops call
@@ -272,9 +272,8 @@ def toolchain() -> Toolchain:
 def kernel_flags(native: bool = True, vector_math: bool = True) -> tuple[str, ...]:
     """Flags of the vectorised kernels on this toolchain; ``native`` adds :attr:`Toolchain.native_flags`.
 
-    Without ``-march=native`` GCC vectorises for SSE2 only and, on the Table I kernel, does not
-    vectorise at all (no speed-up over scalar); with it the loop runs on AVX-512 and libmvec's
-    8-wide variants (see ``acvf bench`` and the module notes).
+    Without ``-march=native`` GCC vectorises for SSE2 only, which does not pay on these kernels; with
+    it the loops use the CPU's widest vectors and libmvec's variants (``acvf bench`` measures both).
     """
     tc = toolchain()
     extra = tc.native_flags if native else ()

@@ -1,6 +1,6 @@
-"""The numba kernel's source: the closed-loop program's straight-line code (scalar ``math`` printer) in a ``prange`` loop.
+"""The batched RK4 kernel in numba: the closed-loop program's straight-line code (scalar ``math`` printer) in a ``prange`` loop.
 
-No fastmath: results agree with NumPy to rounding.
+No fastmath, so the results agree with NumPy to rounding; ``acvf bench`` times it against the C kernel.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""What every backend shares: the common-subexpression pass and exact float literals.
+"""Straight-line code every backend prints: the program's steps after common-subexpression elimination, and exact float literals.
 
 Floats are printed with ``repr`` so every constant round-trips exactly. The common-subexpression
 pass is the slow part of printing any backend (seconds for a long law), so its result is kept per
@@ -70,8 +70,8 @@ def straight_line(program: Program) -> list[Line]:
 
 
 #: Stand-ins for Min and Max while :func:`sympy.cse` rebuilds the trees: it rebuilds every node with its
-#: arguments evaluated, and an evaluated Min/Max compares its arguments pairwise (symbolically), which was
-#: half of the pass's time and changed nothing (the lines are the same with the stand-ins).
+#: arguments evaluated, and an evaluated Min/Max compares its arguments pairwise (symbolically), which is
+#: slow and changes nothing (the lines are the same with the stand-ins).
 _MIN, _MAX = sp.Function("acvf_cse_min", real=True), sp.Function("acvf_cse_max", real=True)
 
 

@@ -26,5 +26,5 @@ def environment() -> jinja2.Environment:
 
 
 def render(template: str, **context: object) -> str:
-    """Render ``template`` with ``context``."""
+    """The text of ``template`` (a file name in one of the ``templates/`` folders) filled in from ``context``."""
     return environment().get_template(template).render(**context)
