@@ -133,7 +133,7 @@ class CriticalPointReport:
     non_isolated
         Descriptions of critical sets that are curves or regions (guarded only by the gradient floor).
     method
-        ``"symbolic"`` (sympy.solve on a polynomial) or ``"numeric"`` (seeded scipy root).
+        ``"symbolic"`` (exact elimination on a polynomial, :func:`polynomial_critical_set`) or ``"numeric"`` (seeded scipy root).
     v_g_max, omega_max
         Speed (m/s) and turn-rate limit (rad/s) the radii are computed for.
     radius_estimate_m
