@@ -34,18 +34,14 @@ A parametric curve has no φ and is refused.
 
 Parameters: k_e = 1 1/m and k_n = 1 1/s, Paparazzi's defaults (``gvf_init``: ke = kn = 1). Note that
 Paparazzi's own line and sinusoid trajectories call the controller with 1e-2·k_e (an effective 0.01 1/m)
-while its ellipse uses k_e as is. On the Table I scenario (``acvf simulate --law gvf --param k_e=...``):
-k_e = 1 settles in 2.63 s with effort 1235.8 and a 88.4 m/s² peak; k_e = 0.12 (Table I's VF gain) in 4.01 s,
-369.0, 15.7 m/s² (for an explicit path GVF's offset is then atan(k_e e |∇φ|), close to Nelson's field);
-k_e = 0.01 (Paparazzi's effective sinusoid gain) does not settle within 15 s (final error 1.4 m).
+while its ellipse uses k_e as is; how the Table I run depends on k_e is in ``docs/baselines.md``.
 The command is a bank: Paparazzi commands roll = −atan(ω V_g / g) (its frame is clockwise). The law's
 output ``a_cmd`` = ω V_g is flown by the vehicle model as the coordinated turn at bank atan(a_cmd/g),
 whose course rate is ω cos(χ − ψ) with the true wind's crab angle (:func:`acvf_design.sim.model.course_rate`,
 the same realisation as L1 and NPFG); ``chi_c`` = χ + ω/α is that command in still air.
 
-The default k_e stays Paparazzi's ``gvf_init`` value (1), the comparison with the paper's Table I is made
-at it; the sinusoid's effective 0.01 does not settle, and gains that a guidance engineer would fly on
-this airframe come from ``acvf tune``.
+The default k_e stays Paparazzi's ``gvf_init`` value (1) and the comparison with the paper's Table I is
+made at it; gains that a guidance engineer would fly on this airframe come from ``acvf tune``.
 """
 
 from __future__ import annotations
