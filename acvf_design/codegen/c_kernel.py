@@ -70,12 +70,48 @@ BATCH_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_
 
 
 def batch_arrays(stateful: bool = False) -> tuple[str, ...]:
-    """Arrays of the batched kernel in pointer order: :data:`BATCH_ARRAYS`, then :data:`STATE_ARRAY` when ``stateful``."""
+    """Arrays of the batched kernel in pointer order: :data:`BATCH_ARRAYS`, then :data:`STATE_ARRAY` when ``stateful``.
+
+    Parameters
+    ----------
+    stateful
+        Whether the program carries a caller-owned state (:func:`is_stateful_program`).
+
+    Returns
+    -------
+    tuple of str
+        The array names.
+
+    Examples
+    --------
+    >>> batch_arrays(stateful=True)[-2:]
+    ('sat_count', 'w')
+    """
     return BATCH_ARRAYS + ((STATE_ARRAY,) if stateful else ())
 
 
 def is_stateful_program(program: Program) -> bool:
-    """Whether a closed-loop program carries a caller-owned state (inputs ``x, y, chi, w_prev``, last output ``w_star``)."""
+    """Whether a closed-loop program carries a caller-owned state (inputs ``x, y, chi, w_prev``, last output ``w_star``).
+
+    Parameters
+    ----------
+    program
+        A closed-loop program.
+
+    Returns
+    -------
+    bool
+        True for the closed loop of a parametric curve.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> is_stateful_program(program)
+    False
+    """
     return tuple(s.name for s in program.inputs) == ("x", "y", "chi", STATE_INPUT) and tuple(program.outputs) == BATCH_OUTPUTS + (STATE_OUTPUT,)
 
 
@@ -156,11 +192,42 @@ def _cached_source(kind: str, program: Program, options: list[object], make: Cal
 
 
 def batch_source(program: Program, simd: bool = True, simd_declarations: Sequence[str] = (), block: int = BLOCK) -> str:
-    """The batched RK4 kernel of a closed-loop program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat``).
+    """The batched RK4 kernel of a closed-loop program, as C source (kept on disk by its key).
 
     ``simd=False`` gives the scalar baseline: one case integrated at a time, no vector pragmas. A stateful
     program (inputs ``x, y, chi, w_prev``, outputs ending in ``w_star``) gets the per-case array ``w``
     (:func:`batch_arrays`), carried after each sample's first stage as :meth:`acvf_design.sim.loop.ClosedLoop.step` does.
+
+    Parameters
+    ----------
+    program
+        A closed-loop program with outputs :data:`BATCH_OUTPUTS` (and ``w_star`` after input ``w_prev``).
+    simd
+        Vectorise across cases (``omp simd`` blocks of ``block`` cases).
+    simd_declarations
+        The vector-math declarations of the toolchain (:meth:`~acvf_design.codegen.compiler.Toolchain.simd_declarations`).
+    block
+        Cases per vectorised block.
+
+    Returns
+    -------
+    str
+        The C translation unit.
+
+    Raises
+    ------
+    ValueError
+        If the program's outputs are not those of a closed loop.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, y, chi = sp.symbols("x y chi", real=True)
+    >>> steps = tuple((sp.Symbol(name, real=True), sp.Integer(0)) for name in BATCH_OUTPUTS)
+    >>> source = batch_source(Program("acvf_still", (x, y, chi), (), steps, BATCH_OUTPUTS))
+    >>> "acvf_still: batched RK4 kernel" in source
+    True
     """
     if tuple(program.outputs) != BATCH_OUTPUTS and not is_stateful_program(program):
         raise ValueError(f"a batch kernel needs outputs {BATCH_OUTPUTS} (and w_star after input w_prev), got {program.outputs}")
@@ -190,9 +257,32 @@ def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str]
 
 
 def program_source(program: Program, simd_declarations: Sequence[str] = (), sampler: bool = True) -> str:
-    """A kernel evaluating every output of ``program`` over arrays, and (``sampler``) a sampler reducing one output to its maximum.
+    """C source of a kernel evaluating every output of ``program`` over arrays (kept on disk by its key).
 
-    The sampler's loop is most of the build: callers that only evaluate leave it out.
+    Parameters
+    ----------
+    program
+        Any straight-line program.
+    simd_declarations
+        The vector-math declarations of the toolchain.
+    sampler
+        Add ``acvf_sample_max``, which reduces one output to its maximum over sampled states
+        (:meth:`ProgramKernel.sample_max`). Its loop is most of the build: callers that only evaluate
+        leave it out.
+
+    Returns
+    -------
+    str
+        The C translation unit.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> "acvf_sample_max" in program_source(program, sampler=False)
+    False
     """
     options: list[object] = [list(simd_declarations)] if sampler else [list(simd_declarations), "no sampler"]
     return _cached_source("program", program, options, lambda: _program_source(program, simd_declarations, sampler))
@@ -232,7 +322,7 @@ _SAMPLE_ARGTYPES.append(ctypes.POINTER(ctypes.c_double))
 
 
 class ProgramKernel:
-    """The compiled array kernel of ``program``.
+    """The compiled array kernel of ``program``: called like the generated NumPy function of the same program.
 
     Parameters
     ----------
@@ -243,6 +333,21 @@ class ProgramKernel:
     sampler
         Include :meth:`sample_max` (most of the build time; callers that only evaluate, such as a
         flight's guidance, leave it out).
+
+    Raises
+    ------
+    CompilerUnavailable
+        Without a working C compiler.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> from acvf_design.codegen.compiler import compiler_available
+    >>> print(ProgramKernel(program, sampler=False)([1.0, 2.5])["d"] if compiler_available() else "[2. 5.]")
+    [2. 5.]
     """
 
     def __init__(self, program: Program, native: bool = True, sampler: bool = True) -> None:
@@ -365,7 +470,35 @@ _PROGRAM_KERNELS: dict[tuple[Program, bool, bool], ProgramKernel] = {}
 def program_kernel(program: Program, native: bool = True, sampler: bool = True) -> ProgramKernel:
     """The :class:`ProgramKernel` of ``program``, built once per process (and compiled once per machine).
 
-    ``sampler=False`` asks only for evaluation: a kernel with the sampler already built here serves too.
+    Parameters
+    ----------
+    program
+        Any straight-line program.
+    native
+        Compile for this CPU.
+    sampler
+        Whether :meth:`ProgramKernel.sample_max` is needed; ``False`` asks only for evaluation, which a
+        kernel with the sampler already built here serves too.
+
+    Returns
+    -------
+    ProgramKernel
+        The kernel.
+
+    Raises
+    ------
+    CompilerUnavailable
+        Without a working C compiler.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> from acvf_design.codegen.compiler import compiler_available
+    >>> not compiler_available() or program_kernel(program, sampler=False) is program_kernel(program, sampler=False)
+    True
     """
     kernel = _PROGRAM_KERNELS.get((program, native, True))
     if kernel is None and not sampler:
@@ -377,13 +510,69 @@ def program_kernel(program: Program, native: bool = True, sampler: bool = True) 
 
 
 def kernel_built(program: Program) -> bool:
-    """Whether this process has already built a native kernel of ``program`` (with or without the sampler)."""
+    """Whether this process has already built a native kernel of ``program`` (with or without the sampler).
+
+    Parameters
+    ----------
+    program
+        Any straight-line program.
+
+    Returns
+    -------
+    bool
+        True once :func:`program_kernel` has built it here.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> kernel_built(Program("acvf_never_built", (x,), (), ((d, 3 * x),), ("d",)))
+    False
+    """
     return (program, True, True) in _PROGRAM_KERNELS or (program, True, False) in _PROGRAM_KERNELS
 
 
 def check_backend(backend: str) -> None:
-    """``backend`` must be ``"auto"``, ``"numpy"`` or ``"compiled"``."""
+    """Refuse a kernel backend other than ``"auto"``, ``"numpy"`` or ``"compiled"``.
+
+    Parameters
+    ----------
+    backend
+        The backend asked for.
+
+    Raises
+    ------
+    ParameterError
+        For any other name.
+
+    Examples
+    --------
+    >>> check_backend("auto")
+    >>> check_backend("gpu")
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: backend must be 'auto', 'numpy' or 'compiled', got 'gpu'
+    """
     from acvf_design.errors import ParameterError
 
     if backend not in ("auto", "numpy", "compiled"):
         raise ParameterError(f"backend must be 'auto', 'numpy' or 'compiled', got {backend!r}")
+
+
+__all__ = [
+    "BATCH_ARRAYS",
+    "BATCH_OUTPUTS",
+    "BLOCK",
+    "STATE_ARRAY",
+    "KernelPrinter",
+    "ProgramKernel",
+    "batch_arrays",
+    "batch_source",
+    "check_backend",
+    "is_stateful_program",
+    "kernel_built",
+    "program_kernel",
+    "program_source",
+]

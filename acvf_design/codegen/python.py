@@ -28,7 +28,15 @@ from acvf_design.version import __version__
 
 
 class PythonNumpyPrinter(NumPyPrinter):
-    """NumPy printer with exact floats and element-wise ``Min``/``Max``/``Piecewise``."""
+    """NumPy printer with exact floats and element-wise ``Min``/``Max``/``Piecewise``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> PythonNumpyPrinter({"fully_qualified_modules": True}).doprint(sp.Max(x, 0.1))
+    'numpy.maximum(0.1, x)'
+    """
 
     def _print_Float(self, expr: sp.Float) -> str:
         return float_literal(float(expr))
@@ -62,7 +70,15 @@ class PythonNumpyPrinter(NumPyPrinter):
 
 
 class PythonMathPrinter(PythonCodePrinter):
-    """Scalar Python printer on :mod:`math` with exact floats (``min``/``max``/conditional expressions)."""
+    """Scalar Python printer on :mod:`math` with exact floats (``min``/``max``/conditional expressions).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> PythonMathPrinter({"fully_qualified_modules": True}).doprint(x**sp.Rational(3, 2))
+    'math.pow(x, 3/2)'
+    """
 
     def _print_Float(self, expr: sp.Float) -> str:
         return float_literal(float(expr))
@@ -80,17 +96,63 @@ _LOADED: dict[str, ModuleType] = {}
 
 
 def python_function_name(program: Program) -> str:
-    """``acvf_guidance`` is printed as ``guidance``; other names lose the ``acvf_`` prefix too."""
+    """The name of ``program``'s function in a generated Python module: its name less the ``acvf_`` prefix.
+
+    Parameters
+    ----------
+    program
+        The program.
+
+    Returns
+    -------
+    str
+        ``"guidance"`` for ``acvf_guidance``.
+
+    Examples
+    --------
+    >>> from acvf_design.program import Program
+    >>> python_function_name(Program("acvf_guidance", (), (), (), ()))
+    'guidance'
+    """
     return program.name.removeprefix("acvf_")
 
 
 def numpy_source(program: Program, title: str | None = None, module: str = "numpy", flight: Program | None = None) -> str:
     """Source of a Python module defining the program as a function of NumPy arrays (or of floats).
 
-    ``module="math"`` prints a scalar version on the standard library, for fast single runs.
-    ``flight`` (a :func:`~acvf_design.codegen.flight.flight_program`) adds ``command(...)``, the
-    flight-stack outputs with a ``"status"`` word (NumPy module only).
     The output is deterministic: the same program gives byte-identical text.
+
+    Parameters
+    ----------
+    program
+        The program to print.
+    title
+        The module docstring's first line (default: the program's name and "generated guidance terms").
+    module
+        ``"numpy"`` (arrays; needs NumPy only) or ``"math"`` (a scalar version on the standard library,
+        for fast single runs).
+    flight
+        A :func:`~acvf_design.codegen.flight.flight_program` of the same guidance: adds ``command(...)``,
+        the flight-stack outputs with a ``"status"`` word (NumPy module only).
+
+    Returns
+    -------
+    str
+        The module's source.
+
+    Raises
+    ------
+    ValueError
+        For ``flight`` with ``module="math"``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> source = numpy_source(Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",)))
+    >>> "def double(x):" in source
+    True
     """
     settings = {"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False}
     printer = PythonNumpyPrinter(settings) if module == "numpy" else PythonMathPrinter(settings)
@@ -172,7 +234,25 @@ def module_from_source(source: str, name: str, filename: str | Path, register: b
 
 
 def load_source(source: str, label: str = "program") -> ModuleType:
-    """The generated module ``source``, written once to the cache folder (keyed by its hash) and run from the text itself."""
+    """The generated module ``source``, written once to the cache folder (keyed by its hash) and run from the text itself.
+
+    Parameters
+    ----------
+    source
+        Python source of the module.
+    label
+        Prefix of the cached file's name and of the module's name.
+
+    Returns
+    -------
+    ModuleType
+        The module, the same object for the same source within a process.
+
+    Examples
+    --------
+    >>> load_source("ANSWER = 42", label="example").ANSWER
+    42
+    """
     digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
     if digest in _LOADED:
         return _LOADED[digest]
@@ -189,6 +269,29 @@ def python_function(program: Program, module: str = "numpy") -> Callable[..., di
 
     Memoised per (program, module): printing a long program (a parametric curve's projection) is slow,
     and every simulation loads its law. Callers use :func:`acvf_design.codegen.load.load_program`.
+
+    Parameters
+    ----------
+    program
+        The program.
+    module
+        ``"numpy"`` or ``"math"`` (see :func:`numpy_source`).
+
+    Returns
+    -------
+    Callable
+        The function: the program's inputs positionally, its parameters by keyword, returning ``{output: value}``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> python_function(Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",)), "math")(1.5)
+    {'d': 3.0}
     """
     loaded = load_source(numpy_source(program, module=module), label=module)
     return getattr(loaded, python_function_name(program))
+
+
+__all__ = ["PythonMathPrinter", "PythonNumpyPrinter", "load_source", "module_from_source", "numpy_source", "python_function", "python_function_name"]
