@@ -270,10 +270,32 @@ def toolchain() -> Toolchain:
 
 
 def kernel_flags(native: bool = True, vector_math: bool = True) -> tuple[str, ...]:
-    """Flags of the vectorised kernels on this toolchain; ``native`` adds :attr:`Toolchain.native_flags`.
+    """Flags of the vectorised kernels on this toolchain.
 
     Without ``-march=native`` GCC vectorises for SSE2 only, which does not pay on these kernels; with
     it the loops use the CPU's widest vectors and libmvec's variants (``acvf bench`` measures both).
+
+    Parameters
+    ----------
+    native
+        Add :attr:`Toolchain.native_flags` (the flags for this CPU).
+    vector_math
+        Add :meth:`Toolchain.simd_flags` (where libmvec's variants are used).
+
+    Returns
+    -------
+    tuple of str
+        :data:`KERNEL_FLAGS` and the extras.
+
+    Raises
+    ------
+    CompilerUnavailable
+        Without a working C compiler.
+
+    Examples
+    --------
+    >>> not compiler_available() or kernel_flags(native=False, vector_math=False) == KERNEL_FLAGS
+    True
     """
     tc = toolchain()
     extra = tc.native_flags if native else ()

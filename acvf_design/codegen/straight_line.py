@@ -53,6 +53,25 @@ def straight_line(program: Program) -> list[Line]:
     Each step is eliminated on its own, with one running counter, so the result is deterministic
     and every temporary is assigned before its first use. Kept per process and on disk
     (:func:`cse_cache_path`); a cached result is the same lines, argument for argument.
+
+    Parameters
+    ----------
+    program
+        The program.
+
+    Returns
+    -------
+    list of Line
+        The assignments in order; ``output`` marks the program's own steps.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_example", (x,), (), ((d, sp.sin(x) ** 2 + sp.sin(x)),), ("d",))
+    >>> [(line.name, str(line.expr)) for line in straight_line(program)]
+    [('tmp0', 'sin(x)'), ('d', 'tmp0**2 + tmp0')]
     """
     steps = program.steps
     lines = _MEMO.get(steps)
@@ -182,8 +201,32 @@ def _load_lines(path: Path, key: str, steps: tuple[tuple[sp.Symbol, sp.Expr], ..
 
 
 def float_literal(value: float) -> str:
-    """``repr`` of a finite float (raises ValueError on NaN/inf, which generated code must not contain)."""
+    """``repr`` of a finite float: the text that reads back as the same double.
+
+    Parameters
+    ----------
+    value
+        The constant.
+
+    Returns
+    -------
+    str
+        Its literal.
+
+    Raises
+    ------
+    ValueError
+        On NaN or infinity, which generated code must not contain.
+
+    Examples
+    --------
+    >>> float_literal(0.1), float_literal(1e-300)
+    ('0.1', '1e-300')
+    """
     text = repr(float(value))
     if not math.isfinite(float(value)):
         raise ValueError(f"non-finite constant {text} in generated code")
     return text
+
+
+__all__ = ["Line", "float_literal", "straight_line"]
