@@ -177,7 +177,27 @@ class Geometry:
 
 
 def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> list[tuple[sp.Symbol, sp.Expr]]:
-    """``steps`` with ``omega = 0`` and ``chi_c = chi`` where ``guard > 0.5`` (every law holds course there)."""
+    """``steps`` with ``omega = 0`` and ``chi_c = chi`` where ``guard > 0.5`` (every law holds course there).
+
+    Parameters
+    ----------
+    steps
+        A law's program steps (``(symbol, expression)`` in order).
+    guard
+        The symbol of the guard step (1 inside the course-hold region).
+
+    Returns
+    -------
+    list of tuple
+        The steps, ``chi_c`` and ``omega`` wrapped in a ``Piecewise`` on the guard.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as S
+    >>> (_, chi_c), = hold_course([(S.real("chi_c"), S.chi + 1)], GUARD)
+    >>> chi_c
+    Piecewise((chi, guard > 1/2), (chi + 1, True))
+    """
     inside = guard > sp.Rational(1, 2)
     out = []
     for symbol, expr in steps:
@@ -196,7 +216,21 @@ GRADIENT_FLOOR_FRACTION = 1e-12
 
 
 class ImplicitGeometry(Geometry):
-    """Error map of an implicit curve with the course-hold guard around the critical points of phi."""
+    """Error map of an implicit curve with the course-hold guard around the critical points of phi.
+
+    Parameters
+    ----------
+    spec
+        The implicit curve (its critical points are analysed when it is parsed).
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("implicit: x**2 + y**2 - 2500"))
+    >>> type(circle).__name__, [point.kind for point in circle.critical.points]
+    ('ImplicitGeometry', ['minimum'])
+    """
 
     @cached_property
     def critical(self) -> CriticalPointReport:
@@ -274,9 +308,28 @@ class ImplicitGeometry(Geometry):
 def guard_summary(geom: ImplicitGeometry, x: Any, y: Any) -> dict[str, Any]:
     """Where points ``(x, y)`` meet the guard regions of an implicit curve (for trajectories and sample sets).
 
-    Returns a JSON-ready dict: ``samples``, ``inside_guard`` (how many lie in the guard region of the
-    generated law, by its own ``guard`` program step), and per critical point its location, type, guard
-    radius, the smallest distance of any point to it and how many points lie within its guard disc.
+    Parameters
+    ----------
+    geom
+        The implicit curve's geometry.
+    x, y
+        Coordinates of the points (m; arrays broadcast).
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``samples``, ``inside_guard`` (how many lie in the guard region of the generated law,
+        by its own ``guard`` program step), and per critical point its location, type, guard radius, the
+        smallest distance of any point to it and how many points lie within its guard disc.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("implicit: x**2 + y**2 - 2500"))
+    >>> summary = guard_summary(circle, [0.0, 50.0], [0.0, 0.0])
+    >>> summary["inside_guard"], summary["critical_points"][0]["guard_radius_m"]
+    (1, 2.0)
     """
     inside = guard_mask(geom, x, y)
     xs, ys = (np.ravel(np.asarray(v, dtype=float)) for v in np.broadcast_arrays(x, y))
@@ -297,7 +350,28 @@ def guard_summary(geom: ImplicitGeometry, x: Any, y: Any) -> dict[str, Any]:
 
 
 def guard_mask(geom: ImplicitGeometry, x: Any, y: Any) -> np.ndarray:
-    """True where ``(x, y)`` lies in the guard region (the program's ``guard`` step, evaluated with NumPy)."""
+    """True where ``(x, y)`` lies in the guard region (the program's ``guard`` step, evaluated with NumPy).
+
+    Parameters
+    ----------
+    geom
+        The implicit curve's geometry.
+    x, y
+        Coordinates of the points (m; arrays broadcast).
+
+    Returns
+    -------
+    numpy.ndarray
+        One bool per point, flattened.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("implicit: x**2 + y**2 - 2500"))
+    >>> guard_mask(circle, [0.0, 1.0, 50.0], [0.0, 0.5, 0.0])
+    array([ True,  True, False])
+    """
     steps = dict(geom.steps())
     fn = load_function({"guard": steps[GUARD].xreplace({GRAD: geom.grad_norm})}, (S.x, S.y))
     xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))

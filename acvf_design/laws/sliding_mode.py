@@ -27,6 +27,12 @@ class SlidingModeLaw(Law):
 
     ``chi_c = chi + (chi_t_dot + delta'(e) e_dot - gain * switch(chi_tilde/eps)) / alpha`` so that
     ``d/dt chi_tilde = -gain * switch(chi_tilde/eps)`` exactly, with ``switch`` = sat or sign.
+
+    Examples
+    --------
+    >>> law = NelsonLaw()
+    >>> law.gain_name, law.switching, law.param_symbol("kappa")
+    ('kappa', 'sat', kappa)
     """
 
     gain_name: ClassVar[str] = "eta"
@@ -76,6 +82,26 @@ def arccosine_profile(e: sp.Symbol, k: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
     ``pi/2 - acos(u) = asin(u)`` and ``1 - exp(-k|e|) = -expm1(-k|e|)``, so
     ``delta = sign(e) asin(-expm1(-k|e|))``; the slope ``k exp(-k|e|)/sqrt(1 - (1 - exp(-k|e|))^2)``
     is written ``k sqrt(E/(2 - E))`` with ``E = exp(-k|e|)``, finite at e = 0 and at |e| = 1e4.
+
+    Parameters
+    ----------
+    e
+        The error symbol.
+    k
+        The vector-field gain (symbol or number).
+
+    Returns
+    -------
+    tuple
+        ``(delta, d delta / d e)`` as SymPy expressions.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> e = sp.Symbol("e", real=True)
+    >>> delta, slope = arccosine_profile(e, 0.12)
+    >>> float(delta.subs(e, 0)), float(slope.subs(e, 0))
+    (0.0, 0.12)
     """
     big_e = sp.exp(-k * sp.Abs(e))
     delta = sp.sign(e) * sp.asin(-expm1(-k * sp.Abs(e)))
@@ -84,7 +110,13 @@ def arccosine_profile(e: sp.Symbol, k: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
 
 
 class ProposedLaw(SlidingModeLaw):
-    """Arccosine vector field with the saturated sliding-mode command, eqs. (7) and (19)."""
+    """Arccosine vector field with the saturated sliding-mode command, eqs. (7) and (19).
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in ProposedLaw.params]
+    [('k', 0.12), ('eta', 1.0), ('eps', 1.0), ('alpha', 1.0)]
+    """
 
     name = "proposed"
     title = "arccosine vector field, sliding-mode course command with sat (eqs. 7, 19)"
@@ -98,7 +130,13 @@ class ProposedLaw(SlidingModeLaw):
 
 
 class ProposedSignLaw(ProposedLaw):
-    """Arccosine vector field with the discontinuous sign command, eqs. (7) and (16)."""
+    """Arccosine vector field with the discontinuous sign command, eqs. (7) and (16).
+
+    Examples
+    --------
+    >>> ProposedSignLaw.switching, [p.name for p in ProposedSignLaw.params]
+    ('sign', ['k', 'eta', 'alpha'])
+    """
 
     name = "proposed-sign"
     title = "arccosine vector field, sliding-mode course command with sign (eqs. 7, 16)"
@@ -153,6 +191,11 @@ class NelsonLaw(SlidingModeLaw):
     κ = π/2 rad/s and ε = 0.1 rad. The last three are the values used by third-party reimplementations
     (``docs/baselines.md``); they could not be checked against the 2007 paper itself. The studies
     (:mod:`acvf_design.studies.sensitivity`) sweep κ and ε because the published row depends on them.
+
+    Examples
+    --------
+    >>> [(p.name, round(p.default, 4)) for p in NelsonLaw.params]
+    [('k', 0.12), ('chi_inf', 1.5708), ('kappa', 1.5708), ('eps', 0.1), ('alpha', 1.0)]
     """
 
     name = "nelson"
@@ -197,6 +240,11 @@ class ArcsineLaw(SlidingModeLaw):
     k/sqrt(1 − (ke)²) is unbounded at |e| = 1/k, which demands an unbounded turn rate as the vehicle enters
     the band. The field is flown with the same sliding-mode command (19) as the proposed law and the same
     η = 1, ε = 1 (paper §IV), so that the comparison isolates the shape of the field.
+
+    Examples
+    --------
+    >>> ArcsineLaw.reconstruction
+    True
     """
 
     name = "arcsine"

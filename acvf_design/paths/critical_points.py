@@ -500,7 +500,24 @@ class PolynomialCriticalSet:
 
 
 def degree_bound(expr: sp.Expr) -> float:
-    """An upper bound on the total degree of a polynomial ``expr`` in x and y, read from its tree (no expansion)."""
+    """An upper bound on the total degree of a polynomial ``expr`` in x and y, read from its tree (no expansion).
+
+    Parameters
+    ----------
+    expr
+        An expression in x and y.
+
+    Returns
+    -------
+    float
+        The bound; ``inf`` where ``expr`` is not a polynomial (a function, a negative power).
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as S
+    >>> degree_bound((S.x**2 * S.y + S.y**3) ** 4), degree_bound(1 / S.x)
+    (12.0, inf)
+    """
     if expr.is_Symbol:
         return 1.0
     if expr.is_Number or not expr.free_symbols:
@@ -577,7 +594,27 @@ def _real_roots(flint: object, r: object, var: int) -> list[object]:
 
 
 def polynomial_critical_set(phi: sp.Expr) -> tuple[PolynomialCriticalSet | None, str]:
-    """The critical set of a polynomial ``phi`` by exact elimination, or ``(None, why)`` outside the budget."""
+    """The critical set of a polynomial ``phi`` by exact elimination (see the module docstring), within the size budget.
+
+    Parameters
+    ----------
+    phi
+        A polynomial in x and y.
+
+    Returns
+    -------
+    tuple
+        ``(PolynomialCriticalSet, "")``, or ``(None, why)`` when ``phi`` is not a polynomial or is above
+        :data:`MAX_DEGREE` or :data:`MAX_BEZOUT` (the caller then searches numerically).
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as S
+    >>> polynomial_critical_set(S.x**2 - S.y**2 + 1)
+    (PolynomialCriticalSet(points=((0.0, 0.0),), families=()), '')
+    >>> polynomial_critical_set(S.x**30)[1]
+    'phi has degree up to 30, above the exact-solution budget of 24'
+    """
     if not phi.is_polynomial(S.x, S.y):
         return None, "phi is not a polynomial"
     flint = _flint()
@@ -658,13 +695,31 @@ def _polish(fa: _Float, fb: _Float, x: float, y: float) -> tuple[float, float] |
 
 
 def value_and_size(expr: sp.Expr, x: float, y: float) -> tuple[float, float]:
-    """``(value, size)`` of ``expr`` at ``(x, y)``: size is the sum of the magnitudes of its terms (mpmath, no overflow).
+    """``(value, size)`` of ``expr`` at ``(x, y)``: size is the sum of the magnitudes of its terms.
 
     A sum's size is the sum of its terms' sizes, a product's the product of its factors', a positive
     integer power's the power of its base's; a function ``g(u)`` (``sin``, ``exp``, ``u**-1``, ...) has
     size ``|g(u)| + |g'(u)| size(u)``: its own magnitude plus what the rounding of its argument moves
     it by. Rounding in evaluating ``expr`` is about ``eps * size``, so "zero" means ``|value| <= tol *
     size`` (relative to the terms at that point, whatever the scale elsewhere).
+
+    Parameters
+    ----------
+    expr
+        An expression in x and y.
+    x, y
+        The point.
+
+    Returns
+    -------
+    tuple of float
+        The value and the size (evaluated in mpmath where floats would overflow).
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as S
+    >>> value_and_size(S.x - S.y, 1e8, 1e8)
+    (0.0, 200000000.0)
     """
     return values_and_sizes((expr,), x, y)[0]
 
@@ -673,6 +728,24 @@ def values_and_sizes(exprs: tuple[sp.Expr, ...], x: float, y: float) -> list[tup
     """:func:`value_and_size` of several expressions at one point, sharing their common sub-expressions.
 
     In floats first; where anything overflows or is not finite, again in mpmath at 30 digits.
+
+    Parameters
+    ----------
+    exprs
+        Expressions in x and y.
+    x, y
+        The point.
+
+    Returns
+    -------
+    list of tuple
+        ``(value, size)`` of each expression.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as S
+    >>> values_and_sizes((S.x**2, S.x * S.y - 6), 3.0, 2.0)
+    [(9.0, 9.0), (0.0, 12.0)]
     """
     import mpmath
 
