@@ -41,10 +41,26 @@ def load_program(program: Program, backend: str = "numpy", *, samples: int | Non
         For ``"auto"``: how many evaluations are expected (``None``: many); fewer than
         :data:`AUTO_MIN_SAMPLES` stay on NumPy unless the kernel is already built in this process.
 
+    Returns
+    -------
+    Callable
+        The program's inputs positionally, its parameters by keyword (defaults where omitted on the
+        Python backends), returning ``{output: value}``.
+
     Raises
     ------
+    ParameterError
+        For an unknown backend.
     CompilerUnavailable
         For ``"compiled"`` without a working C compiler.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> load_program(Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",)), "math")(1.5)
+    {'d': 3.0}
     """
     if backend not in BACKENDS:
         raise ParameterError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -64,6 +80,32 @@ def load_program(program: Program, backend: str = "numpy", *, samples: int | Non
 def load_function(
     exprs: Mapping[str, sp.Expr], inputs: Sequence[sp.Symbol], params: Sequence[Param] = (), backend: str = "numpy"
 ) -> Callable[..., dict[str, Any]]:
-    """A function returning ``{name: expr}`` evaluated at ``inputs``: a one-step-per-output program, loaded."""
+    """A function returning ``{name: expr}`` evaluated at ``inputs``: a one-step-per-output program, loaded.
+
+    Parameters
+    ----------
+    exprs
+        The expressions, by output name.
+    inputs
+        The symbols the function takes, positionally.
+    params
+        Parameters it takes by keyword.
+    backend
+        As for :func:`load_program`.
+
+    Returns
+    -------
+    Callable
+        ``f(*inputs, **params) -> {name: value}``.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as S
+    >>> float(load_function({"r2": S.x**2 + S.y**2}, (S.x, S.y))(3.0, 4.0)["r2"])
+    25.0
+    """
     steps = tuple((sp.Symbol(name, real=True), expr) for name, expr in exprs.items())
     return load_program(Program("acvf_terms", tuple(inputs), tuple(params), steps, tuple(exprs)), backend)
+
+
+__all__ = ["AUTO_MIN_SAMPLES", "BACKENDS", "load_function", "load_program"]
