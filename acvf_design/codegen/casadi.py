@@ -40,7 +40,35 @@ def _unary(ca: Any) -> dict[type, Any]:
 
 
 def to_casadi(expr: sp.Expr, env: Mapping[sp.Symbol, Any], memo: dict[sp.Expr, Any] | None = None) -> Any:
-    """Convert a SymPy expression into CasADi (SX or MX), symbols looked up in ``env``."""
+    """A SymPy expression in CasADi (SX or MX), built node by node from the tree.
+
+    Parameters
+    ----------
+    expr
+        The expression (the functions and relations of the path language and the laws).
+    env
+        The CasADi value of each free symbol.
+    memo
+        Values of sub-expressions already converted, shared between calls (a program's steps).
+
+    Returns
+    -------
+    casadi.SX or casadi.MX or float
+        The expression's value.
+
+    Raises
+    ------
+    NotImplementedError
+        For a function with no CasADi form.
+
+    Examples
+    --------
+    >>> import casadi
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> to_casadi(sp.sin(x) + 1, {x: casadi.SX.sym("x")})
+    SX((1+sin(x)))
+    """
     ca = _casadi()
     memo = {} if memo is None else memo
     unary = _unary(ca)
@@ -111,7 +139,29 @@ def to_casadi(expr: sp.Expr, env: Mapping[sp.Symbol, Any], memo: dict[sp.Expr, A
 
 
 def casadi_terms(program: Program, env: Mapping[str, Any]) -> dict[str, Any]:
-    """Evaluate the program's steps on CasADi values ``env`` (inputs and parameters by name)."""
+    """The program's outputs evaluated on CasADi values (or floats).
+
+    Parameters
+    ----------
+    program
+        The program.
+    env
+        The value of every input and parameter, by name.
+
+    Returns
+    -------
+    dict
+        ``{output: value}``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> casadi_terms(program, {"x": 3.0})
+    {'d': 6.0}
+    """
     symbols: dict[sp.Symbol, Any] = {}
     for s in program.inputs:
         symbols[s] = env[s.name]
@@ -126,7 +176,28 @@ def casadi_terms(program: Program, env: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def casadi_function(program: Program) -> Any:
-    """The program as ``casadi.Function(name, [inputs..., params...], [outputs...])`` on SX."""
+    """The program as ``casadi.Function(name, [inputs..., params...], [outputs...])`` on SX.
+
+    Parameters
+    ----------
+    program
+        The program.
+
+    Returns
+    -------
+    casadi.Function
+        Inputs and outputs named as in the program.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_double", (x,), (), ((d, 2 * x),), ("d",))
+    >>> function = casadi_function(program)
+    >>> function.name_in(), float(function(1.5))
+    (['x'], 3.0)
+    """
     ca = _casadi()
     names = [s.name for s in program.inputs] + list(program.param_names)
     env = {name: ca.SX.sym(name) for name in names}
@@ -141,11 +212,31 @@ def casadi_function(program: Program) -> Any:
 
 
 def casadi_command(flight: Program) -> Any:
-    """A flight program (:func:`~acvf_design.codegen.flight.flight_program`) as a ``casadi.Function`` with a ``status`` output.
+    """A flight program as a ``casadi.Function`` with a ``status`` output.
 
-    Inputs: the flight inputs (frame, airspeed, wind, ``w_prev`` for curves) then the parameters; outputs:
-    the flight outputs less ``flags``, then ``status`` (the bits of the C code; on a non-finite input or
-    output the commands ``omega``, ``a_u``, ``phi_c`` are 0 and ``chi_c`` is the wrapped course input).
+    Parameters
+    ----------
+    flight
+        A :func:`~acvf_design.codegen.flight.flight_program`.
+
+    Returns
+    -------
+    casadi.Function
+        Inputs: the flight inputs (frame, airspeed, wind, ``w_prev`` for curves) then the parameters;
+        outputs: the flight outputs less ``flags``, then ``status`` (the bits of the C code; on a
+        non-finite input or output the commands ``omega``, ``a_u``, ``phi_c`` are 0 and ``chi_c`` is the
+        wrapped course input).
+
+    Examples
+    --------
+    >>> from acvf_design.codegen.flight import FlightOptions, flight_program
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.laws import get_law
+    >>> from acvf_design.paths import parse_path
+    >>> guidance = get_law("proposed").program(geometry(parse_path("0.008*x**2")))
+    >>> command = casadi_command(flight_program(guidance, FlightOptions()))
+    >>> command.name_in()[:4], command.name_out()[-1]
+    (['x', 'y', 'chi', 'v_g'], 'status')
     """
     ca = _casadi()
     names = [s.name for s in flight.inputs] + list(flight.param_names)
@@ -174,3 +265,6 @@ def casadi_command(flight: Program) -> Any:
             value = ca.if_else(bad, ca.if_else(finite(course), ca.atan2(ca.sin(course), ca.cos(course)), 0), value)
         result.append(value)
     return ca.Function(flight.name, [env[n] for n in names], [*result, status], names, [*outputs, "status"])
+
+
+__all__ = ["casadi_command", "casadi_function", "casadi_terms", "to_casadi"]
