@@ -233,10 +233,20 @@ def _probe_vector_math(cc: str, names: tuple[str, ...], native: tuple[str, ...] 
 def toolchain() -> Toolchain:
     """The compiler of this machine, its version and its vector-math support (probed once, then cached on disk).
 
+    Returns
+    -------
+    Toolchain
+        The compiler and what it can do; ``$ACVF_VECTOR_MATH=0`` leaves the vector math out.
+
     Raises
     ------
     CompilerUnavailable
         If there is no C compiler, or it cannot build a shared library.
+
+    Examples
+    --------
+    >>> not compiler_available() or toolchain() is toolchain()
+    True
     """
     cc = _find_cc()
     if cc is None:
@@ -303,7 +313,18 @@ def kernel_flags(native: bool = True, vector_math: bool = True) -> tuple[str, ..
 
 
 def default_threads() -> int:
-    """Threads for the kernels: ``$ACVF_THREADS`` or the CPUs this process may use."""
+    """Threads for the kernels: ``$ACVF_THREADS`` or the CPUs this process may use.
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Examples
+    --------
+    >>> default_threads() >= 1
+    True
+    """
     value = os.environ.get("ACVF_THREADS")
     if value:
         try:
@@ -317,7 +338,18 @@ def default_threads() -> int:
 
 
 def compiler_available() -> bool:
-    """Whether a C compiler is usable here (the first call probes it)."""
+    """Whether a C compiler is usable here (the first call probes it).
+
+    Returns
+    -------
+    bool
+        False where :func:`toolchain` raises :class:`CompilerUnavailable`.
+
+    Examples
+    --------
+    >>> isinstance(compiler_available(), bool)
+    True
+    """
     try:
         toolchain()
     except CompilerUnavailable:
@@ -340,10 +372,27 @@ def build_library(source: str, flags: tuple[str, ...], label: str = "kernel") ->
     label
         Prefix of the cached file name.
 
+    Returns
+    -------
+    ctypes.CDLL
+        The loaded library (the same object for the same source and flags within a process).
+
     Raises
     ------
     CompilerUnavailable
         If there is no compiler or the build fails (the compiler's message is included).
+
+    Examples
+    --------
+    >>> source = "double acvf_twice(double x) { return 2.0 * x; }"
+    >>> if compiler_available():
+    ...     import ctypes
+    ...     twice = build_library(source, ("-O2",), label="example").acvf_twice
+    ...     twice.restype, twice.argtypes = ctypes.c_double, [ctypes.c_double]
+    ...     print(twice(1.5))
+    ... else:
+    ...     print(3.0)
+    3.0
     """
     digest = _library_key(source, flags)
     if digest in _LOADED:
@@ -389,7 +438,24 @@ def library_path(source: str, flags: tuple[str, ...], label: str = "kernel") -> 
 
 
 def library_record(lib: Path) -> Path:
-    """The file beside ``lib`` that records the SHA-256 of its bytes and the key that names it (``NAME.so.sha256``)."""
+    """The file beside ``lib`` that records the SHA-256 of its bytes and the key that names it (``NAME.so.sha256``).
+
+    Parameters
+    ----------
+    lib
+        A cached shared library.
+
+    Returns
+    -------
+    Path
+        The record's path.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> library_record(Path("kernels/program_0123.so")).name
+    'program_0123.so.sha256'
+    """
     return lib.with_name(lib.name + ".sha256")
 
 
@@ -463,10 +529,43 @@ _WARNED: set[str] = set()
 
 
 def warn_fallback(reason: str) -> None:
-    """Warn once per reason, in one line, that the NumPy path is used instead of a compiled kernel."""
+    """Warn once per reason, in one line, that the NumPy path is used instead of a compiled kernel.
+
+    Parameters
+    ----------
+    reason
+        Why no compiled kernel is used (its whitespace is collapsed to single spaces).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warn_fallback("an example reason")
+    ...     warn_fallback("an example reason")
+    >>> [str(w.message) for w in caught]
+    ['acvf: compiled kernels unavailable (an example reason); using the NumPy path']
+    """
     if reason in _WARNED:
         return
     _WARNED.add(reason)
     message = f"acvf: compiled kernels unavailable ({' '.join(reason.split())}); using the NumPy path"
     # warn_explicit with no source line: the warning prints as exactly one line
     warnings.warn_explicit(message, RuntimeWarning, filename="acvf_design.codegen.compiler", lineno=0)
+
+
+__all__ = [
+    "BASELINE_FLAGS",
+    "KERNEL_FLAGS",
+    "CompilerUnavailable",
+    "Toolchain",
+    "build_library",
+    "compiler_available",
+    "default_threads",
+    "kernel_flags",
+    "library_path",
+    "library_record",
+    "library_verified",
+    "toolchain",
+    "warn_fallback",
+]

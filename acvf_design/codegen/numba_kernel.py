@@ -14,7 +14,28 @@ from acvf_design.version import __version__
 
 
 def batch_source(program: Program) -> str:
-    """Python source of the numba batched RK4 kernel of a closed-loop ``program``."""
+    """Python source of the numba batched RK4 kernel of a closed-loop ``program`` (numba is needed to run it, not to print it).
+
+    Parameters
+    ----------
+    program
+        A closed-loop program with the outputs of :data:`~acvf_design.codegen.c_kernel.BATCH_OUTPUTS`.
+
+    Returns
+    -------
+    str
+        The module's source.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.codegen.c_kernel import BATCH_OUTPUTS
+    >>> from acvf_design.program import Program
+    >>> x, y, chi = sp.symbols("x y chi", real=True)
+    >>> steps = tuple((sp.Symbol(name, real=True), sp.Integer(0)) for name in BATCH_OUTPUTS)
+    >>> "prange" in batch_source(Program("acvf_still", (x, y, chi), (), steps, BATCH_OUTPUTS))
+    True
+    """
     printer = PythonMathPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
     lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
     return render(
@@ -27,3 +48,6 @@ def batch_source(program: Program) -> str:
         lines=lines,
         arrays=BATCH_ARRAYS,
     )
+
+
+__all__ = ["batch_source"]
