@@ -14,7 +14,30 @@ from acvf_design.paths.specs import ExplicitPath, ImplicitCurve, ParametricCurve
 
 @singledispatch
 def geometry(spec: PathSpec) -> Geometry:
-    """The :class:`Geometry` of ``spec``: guarded implicit and closest-point parametric maps for curves."""
+    """The error map of ``spec``: the level-set map of an explicit path, the guarded map of an implicit curve, the closest-point map of a parametric curve.
+
+    Parameters
+    ----------
+    spec
+        A parsed path.
+
+    Returns
+    -------
+    Geometry
+        :class:`Geometry`, :class:`ImplicitGeometry` or :class:`ParametricGeometry`.
+
+    Raises
+    ------
+    TypeError
+        For a spec of another class.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> g = geometry(parse_path("0.008*x**2"))
+    >>> type(g).__name__, g.chi_t
+    ('Geometry', atan(0.016*x))
+    """
     raise TypeError(f"no geometry for {type(spec).__name__}")
 
 

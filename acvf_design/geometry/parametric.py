@@ -96,7 +96,21 @@ def _lt(a: sp.Expr, b: sp.Expr) -> sp.Basic:
 
 
 class ParametricGeometry(Geometry):
-    """Closest-point error map of a parametric curve with a caller-owned parameter state ``w``."""
+    """Closest-point error map of a parametric curve with a caller-owned parameter state ``w``.
+
+    Parameters
+    ----------
+    spec
+        The parametric curve.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]")
+    >>> [s.name for s in geometry(circle).inputs]
+    ['x', 'y', 'chi', 'v_g', 'w_prev']
+    """
 
     @cached_property
     def trace(self) -> ParametricTrace:
@@ -338,9 +352,28 @@ class ParametricGeometry(Geometry):
 
 
 def closest_parameter(spec: PathSpec, x: Any, y: Any) -> np.ndarray | float:
-    """The parameter of the closest of the curve's 4000 trace samples to ``(x, y)`` (scalars or arrays).
+    """The parameter of the closest of the curve's 4000 trace samples to ``(x, y)``.
 
     The caller-side start of the ``w`` state (a dense global search; the program refines it).
+
+    Parameters
+    ----------
+    spec
+        A parametric curve.
+    x, y
+        The points (m; scalars or arrays that broadcast).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The sample's parameter, a float for scalar ``x`` and ``y``.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> circle = parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]")
+    >>> round(closest_parameter(circle, 0.0, 60.0), 6)
+    1.570796
     """
     trace: ParametricTrace = spec.trace or trace_parametric(*spec.curve, *spec.domain)  # type: ignore[misc]
     xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
@@ -365,6 +398,26 @@ def project_points(spec: PathSpec, x: Any, y: Any) -> np.ndarray:
     The steps are the generated code's own (:meth:`ParametricGeometry.newton_step`, loaded once), so the
     caller side (the optimal-control problem's curve parameters, the verification samples) and the
     generated projection are one piece of machinery.
+
+    Parameters
+    ----------
+    spec
+        A parametric curve.
+    x, y
+        The points (m; arrays that broadcast).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``w*`` of each point.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.paths import parse_path
+    >>> circle = parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]")
+    >>> project_points(circle, np.array([60.0, 0.0]), np.array([0.0, -70.0])).round(6)
+    array([0.      , 4.712389])
     """
     geom = ParametricGeometry(spec)
     step = geom.newton_function()
@@ -376,7 +429,28 @@ def project_points(spec: PathSpec, x: Any, y: Any) -> np.ndarray:
 
 
 def unwrap_parameter(spec: PathSpec, w: np.ndarray) -> np.ndarray:
-    """A sequence of parameters made continuous (steps of less than half a period) on a closed curve."""
+    """A sequence of parameters made continuous (steps of less than half a period) on a closed curve.
+
+    Parameters
+    ----------
+    spec
+        A parametric curve (an open one is returned unchanged).
+    w
+        Parameters in order (a trajectory's).
+
+    Returns
+    -------
+    numpy.ndarray
+        The parameters, with whole periods added where the sequence wraps.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.paths import parse_path
+    >>> circle = parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]")
+    >>> unwrap_parameter(circle, np.array([6.2, 0.05])).round(4)
+    array([6.2   , 6.3332])
+    """
     w = np.asarray(w, dtype=float)
     if not spec.closed:
         return w
@@ -387,10 +461,26 @@ def unwrap_parameter(spec: PathSpec, w: np.ndarray) -> np.ndarray:
 def node_expressions(geom: ParametricGeometry) -> dict[str, sp.Expr]:
     """The closest-point terms as expressions in x, y and the symbol ``w_star`` (the optimal-control node terms).
 
-    ``e`` and ``chi_t`` are the program's (:meth:`ParametricGeometry.error_map`); ``residual`` is the
-    orthogonality condition written in metres, ``F/|r'| = (r - p)·r'/|r'|`` (zero at a closest point), and
-    ``fp_ratio`` is ``F'/|r'|² = 1 - kappa e`` (positive at a local minimum of the distance; the evolute is
-    where it vanishes).
+    Parameters
+    ----------
+    geom
+        The curve's geometry.
+
+    Returns
+    -------
+    dict
+        ``e`` and ``chi_t``, the program's (:meth:`ParametricGeometry.error_map`); ``residual``, the
+        orthogonality condition written in metres, ``F/|r'| = (r - p)·r'/|r'|`` (zero at a closest point);
+        and ``fp_ratio``, ``F'/|r'|² = 1 - kappa e`` (positive at a local minimum of the distance; the
+        evolute is where it vanishes).
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]")
+    >>> sorted(node_expressions(geometry(circle)))
+    ['chi_t', 'e', 'fp_ratio', 'residual']
     """
     r = geom.at(W_STAR)
     speed2 = r["dX"] ** 2 + r["dY"] ** 2
