@@ -41,12 +41,46 @@ ALPHA = Param(
 
 
 def wrap(angle: sp.Expr) -> sp.Expr:
-    """``angle`` wrapped to (-pi, pi] as ``atan2(sin a, cos a)`` (smooth, exact at the branch cut)."""
+    """``angle`` wrapped to (-pi, pi] as ``atan2(sin a, cos a)`` (smooth, exact at the branch cut).
+
+    Parameters
+    ----------
+    angle
+        An angle (rad), symbolic.
+
+    Returns
+    -------
+    sympy.Expr
+        The wrapped angle.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> wrap(sp.Symbol("a", real=True))
+    atan2(sin(a), cos(a))
+    """
     return sp.atan2(sp.sin(angle), sp.cos(angle))
 
 
 def sat(z: sp.Expr) -> sp.Expr:
-    """The saturation of eq. (20): ``z`` clipped to [-1, 1]."""
+    """The saturation of eq. (20): ``z`` clipped to [-1, 1].
+
+    Parameters
+    ----------
+    z
+        The argument, symbolic.
+
+    Returns
+    -------
+    sympy.Expr
+        ``Min(1, Max(-1, z))``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> sat(sp.Symbol("z", real=True)), sat(sp.Float(2.5))
+    (Min(1, Max(-1, z)), 1)
+    """
     return sp.Min(1, sp.Max(-1, z))
 
 
@@ -54,6 +88,13 @@ class Law(ABC):
     """A guidance law, defined once symbolically; every backend is generated from :meth:`program`.
 
     Subclasses set the class attributes and implement :meth:`law_steps`.
+
+    Examples
+    --------
+    >>> from acvf_design.laws import get_law
+    >>> law = get_law("proposed")
+    >>> isinstance(law, Law), law.name, law.reconstruction
+    (True, 'proposed', False)
     """
 
     name: ClassVar[str]
@@ -72,7 +113,28 @@ class Law(ABC):
         return ()
 
     def program(self, geometry: Geometry) -> Program:
-        """The law on ``geometry`` as a :class:`~acvf_design.program.Program` named ``acvf_guidance``."""
+        """The law on ``geometry`` as a :class:`~acvf_design.program.Program` named ``acvf_guidance``.
+
+        Parameters
+        ----------
+        geometry
+            The error map of the path (:func:`acvf_design.geometry.geometry`).
+
+        Returns
+        -------
+        Program
+            The geometry's steps, then the law's, with any course-hold guard applied; outputs
+            :data:`REQUIRED_OUTPUTS`, then the law's and the geometry's extra outputs.
+
+        Examples
+        --------
+        >>> from acvf_design.geometry import geometry
+        >>> from acvf_design.laws import get_law
+        >>> from acvf_design.paths import parse_path
+        >>> program = get_law("proposed").program(geometry(parse_path("0.008*x**2")))
+        >>> program.name, program.outputs[:6] == REQUIRED_OUTPUTS
+        ('acvf_guidance', True)
+        """
         steps = geometry.apply_guard(geometry.steps() + self.law_steps(geometry))
         header = (
             f"path: {geometry.spec.text}",

@@ -45,7 +45,13 @@ DELTA = Param(
 
 
 class CarrotLaw(Law):
-    """Carrot chasing: aim at the path point δ ahead (along the path) of the closest point, χ̇ = κ(χ_d − χ)."""
+    """Carrot chasing: aim at the path point δ ahead (along the path) of the closest point, χ̇ = κ(χ_d − χ).
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in CarrotLaw.params][:2]
+    [('kappa', 0.75), ('delta', 25.0)]
+    """
 
     name = "carrot"
     title = "carrot chasing: virtual target delta ahead along the path, chi_dot = kappa (chi_d - chi)"

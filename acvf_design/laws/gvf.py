@@ -64,7 +64,13 @@ OMEGA_D = S.real("gvf_omega_d")
 
 
 class GvfLaw(Law):
-    """Kapitanyuk et al. guiding vector field τ − k_e φ ∇φ with ω = ω_d + k_n (m × m̂_d) (Paparazzi defaults)."""
+    """Kapitanyuk et al. guiding vector field τ − k_e φ ∇φ with ω = ω_d + k_n (m × m̂_d) (Paparazzi defaults).
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in GvfLaw.params][:2]
+    [('k_e', 1.0), ('k_n', 1.0)]
+    """
 
     name = "gvf"
     title = "guiding vector field tau - k_e phi grad(phi), omega = omega_d + k_n (m x m_d) (Kapitanyuk et al.; Paparazzi gvf)"

@@ -62,7 +62,13 @@ NU1 = S.real("l1_nu1")
 
 
 class L1Law(Law):
-    """L1/NLGL (Park et al.; ArduPilot gains): a = 4ζ² V²/L1 sin η toward the path point at distance L1 = ζ T V/π."""
+    """L1/NLGL (Park et al.; ArduPilot gains): a = 4ζ² V²/L1 sin η toward the path point at distance L1 = ζ T V/π.
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in L1Law.params][:2]
+    [('period', 17.0), ('damping', 0.75)]
+    """
 
     name = "l1"
     title = "L1 (Park et al.; ArduPilot gains): a = K V^2/L1 sin(eta), K = 4 zeta^2, L1 = zeta T V/pi"

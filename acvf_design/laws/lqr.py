@@ -55,10 +55,29 @@ COURSE_ERROR = S.real("lqr_course_error")
 def design_gains(v_nominal: float = V_NOMINAL, q: tuple[float, float] = Q_WEIGHTS, r: float = R_WEIGHT) -> dict[str, float]:
     """LQR gains ``{"k_d", "k_chi"}`` for the linearised error dynamics at ``v_nominal`` (python-control ``lqr``).
 
+    Parameters
+    ----------
+    v_nominal
+        The ground speed the dynamics are linearised at (m/s).
+    q
+        State weights of the normal distance d (1/m²) and the course error ψ (1/rad²).
+    r
+        Weight of the course-rate input (s²/rad²).
+
+    Returns
+    -------
+    dict
+        ``{"k_d": ..., "k_chi": ...}`` (the law's parameters).
+
     Raises
     ------
     ParameterError
         For a non-positive speed, weight or control weight.
+
+    Examples
+    --------
+    >>> {name: round(value, 6) for name, value in design_gains().items()}
+    {'k_d': 0.1, 'k_chi': 1.732051}
     """
     if not (v_nominal > 0 and r > 0 and all(w > 0 for w in q)):
         raise ParameterError("LQR design needs a positive speed, positive state weights and a positive control weight")
@@ -72,7 +91,13 @@ def design_gains(v_nominal: float = V_NOMINAL, q: tuple[float, float] = Q_WEIGHT
 
 
 class LqrLaw(Law):
-    """LQR on the linearised cross-track / course-error dynamics, plus the curvature feed-forward χ̇_t."""
+    """LQR on the linearised cross-track / course-error dynamics, plus the curvature feed-forward χ̇_t.
+
+    Examples
+    --------
+    >>> [p.name for p in LqrLaw.params]
+    ['k_d', 'k_chi', 'alpha']
+    """
 
     name = "lqr"
     title = "LQR on linearised cross-track/course-error dynamics (python-control lqr) + curvature feed-forward"

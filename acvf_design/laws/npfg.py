@@ -73,7 +73,13 @@ def _feasibility(wind_cross: sp.Expr, wind_dot: sp.Expr, airspeed: sp.Expr, wind
 
 
 class NpfgLaw(Law):
-    """PX4 NPFG lateral guidance: track-error bound, look-ahead bearing, bearing feasibility, curvature feed-forward."""
+    """PX4 NPFG lateral guidance: track-error bound, look-ahead bearing, bearing feasibility, curvature feed-forward.
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in NpfgLaw.params][:2]
+    [('period', 10.0), ('damping', 0.7)]
+    """
 
     name = "npfg"
     title = "PX4 NPFG lateral guidance (track-error bound, look-ahead angle, bearing feasibility, curvature feed-forward)"
