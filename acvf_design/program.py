@@ -32,6 +32,12 @@ class Param:
         Where the default comes from (paper, flight stack, ...).
     constraint
         ``"positive"``, ``"nonnegative"`` or ``"real"``.
+
+    Examples
+    --------
+    >>> k = Param("k", 0.12, "vector-field gain, 1/m", "paper §IV")
+    >>> k.symbol, k.symbol.is_positive
+    (k, True)
     """
 
     name: str
@@ -50,7 +56,30 @@ class Param:
         return sp.Symbol(self.name, real=True)
 
     def check(self, value: float) -> float:
-        """``value`` as a float, or a :class:`ParameterError` saying why it is not allowed."""
+        """``value`` as a float, checked against :attr:`constraint`.
+
+        Parameters
+        ----------
+        value
+            The value asked for.
+
+        Returns
+        -------
+        float
+            The value.
+
+        Raises
+        ------
+        ParameterError
+            For a value that is not a finite number or breaks the constraint.
+
+        Examples
+        --------
+        >>> Param("k", 0.12, "gain", "example").check(-1)
+        Traceback (most recent call last):
+        ...
+        acvf_design.errors.ParameterError: k must be positive, got -1
+        """
         try:
             number = float(value)
         except (TypeError, ValueError):
@@ -82,6 +111,20 @@ class Program:
         Names of the assigned symbols that are returned, in order.
     header
         Lines that describe the program (source expression, law, ...), printed into generated files.
+
+    Raises
+    ------
+    ValueError
+        If a step uses a name before it is assigned, or an output is not assigned.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x, d, s = sp.symbols("x d s", real=True)
+    >>> k = Param("k", 0.5, "gain, 1/m", "example")
+    >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * x), (s, d + 1)), ("d", "s"))
+    >>> program.param_names, program.outputs
+    (('k',), ('d', 's'))
     """
 
     name: str
@@ -108,11 +151,51 @@ class Program:
         return tuple(p.name for p in self.params)
 
     def defaults(self) -> dict[str, float]:
-        """The default value of every parameter."""
+        """The default value of every parameter.
+
+        Returns
+        -------
+        dict
+            ``{name: default}``.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x, d, s = sp.symbols("x d s", real=True)
+        >>> k = Param("k", 0.5, "gain, 1/m", "example")
+        >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * x), (s, d + 1)), ("d", "s"))
+        >>> program.defaults()
+        {'k': 0.5}
+        """
         return {p.name: p.default for p in self.params}
 
     def resolve(self, values: Mapping[str, float] | None = None) -> dict[str, float]:
-        """Defaults overridden by ``values``, each checked; unknown names are an error."""
+        """The parameters' values: the defaults overridden by ``values``, each checked.
+
+        Parameters
+        ----------
+        values
+            Values by name (``None``: the defaults).
+
+        Returns
+        -------
+        dict
+            ``{name: value}`` for every parameter.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name or a value :meth:`Param.check` refuses.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x, d, s = sp.symbols("x d s", real=True)
+        >>> k = Param("k", 0.5, "gain, 1/m", "example")
+        >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * x), (s, d + 1)), ("d", "s"))
+        >>> program.resolve({"k": 2})
+        {'k': 2.0}
+        """
         values = dict(values or {})
         unknown = set(values) - set(self.param_names)
         if unknown:
@@ -120,7 +203,32 @@ class Program:
         return {p.name: p.check(values.get(p.name, p.default)) for p in self.params}
 
     def expression(self, name: str) -> sp.Expr:
-        """The output ``name`` with every earlier assignment substituted (inputs and parameters only)."""
+        """The output ``name`` with every earlier assignment substituted (inputs and parameters only).
+
+        Parameters
+        ----------
+        name
+            A step's name.
+
+        Returns
+        -------
+        sympy.Expr
+            The expression.
+
+        Raises
+        ------
+        KeyError
+            If no step has that name.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x, d, s = sp.symbols("x d s", real=True)
+        >>> k = Param("k", 0.5, "gain, 1/m", "example")
+        >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * x), (s, d + 1)), ("d", "s"))
+        >>> program.expression("s")
+        k*x + 1
+        """
         env: dict[sp.Symbol, sp.Expr] = {}
         for symbol, expr in self.steps:
             env[symbol] = expr.xreplace(env)
@@ -129,7 +237,29 @@ class Program:
         raise KeyError(name)
 
     def subset(self, outputs: Sequence[str], name: str | None = None) -> Program:
-        """The same program returning only ``outputs`` (steps no output needs are dropped)."""
+        """The same program returning only ``outputs`` (steps no output needs are dropped).
+
+        Parameters
+        ----------
+        outputs
+            The outputs to keep, in order.
+        name
+            The new program's name (default: the same).
+
+        Returns
+        -------
+        Program
+            The smaller program.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x, d, s = sp.symbols("x d s", real=True)
+        >>> k = Param("k", 0.5, "gain, 1/m", "example")
+        >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * x), (s, d + 1)), ("d", "s"))
+        >>> [symbol.name for symbol, _ in program.subset(["d"]).steps]
+        ['d']
+        """
         needed = set(outputs)
         kept: list[tuple[sp.Symbol, sp.Expr]] = []
         for symbol, expr in reversed(self.steps):

@@ -20,10 +20,42 @@ STATE_INPUTS: tuple[sp.Symbol, ...] = (x, y, chi, v_g)
 
 
 def param(name: str) -> sp.Symbol:
-    """The positive SymPy symbol for the gain or constant called ``name``."""
+    """The positive SymPy symbol for the gain or constant called ``name``.
+
+    Parameters
+    ----------
+    name
+        The symbol's name.
+
+    Returns
+    -------
+    sympy.Symbol
+        A positive symbol.
+
+    Examples
+    --------
+    >>> param("k").is_positive
+    True
+    """
     return sp.Symbol(name, positive=True)
 
 
 def real(name: str) -> sp.Symbol:
-    """A real SymPy symbol for an intermediate quantity called ``name``."""
+    """A real SymPy symbol for an intermediate quantity called ``name``.
+
+    Parameters
+    ----------
+    name
+        The symbol's name.
+
+    Returns
+    -------
+    sympy.Symbol
+        A real symbol.
+
+    Examples
+    --------
+    >>> real("e").is_real, real("e").is_positive
+    (True, None)
+    """
     return sp.Symbol(name, real=True)
