@@ -41,7 +41,18 @@ _UMASK_LOCK = threading.Lock()
 
 
 def current_umask() -> int:
-    """The process umask, read without changing it where the system allows (``/proc/self/status`` on Linux)."""
+    """The process umask, read without changing it where the system allows (``/proc/self/status`` on Linux).
+
+    Returns
+    -------
+    int
+        The umask bits.
+
+    Examples
+    --------
+    >>> 0 <= current_umask() <= 0o777
+    True
+    """
     try:
         with open("/proc/self/status", encoding="ascii") as handle:
             for line in handle:
@@ -65,8 +76,33 @@ def _final_mode(target: Path) -> int:
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``.
 
-    The file gets the mode of the file it replaces, or ``0o666`` less the umask when it is new. An
-    ``OSError`` that names no file (a full disk during the write) is raised again naming ``path``.
+    The file gets the mode of the file it replaces, or ``0o666`` less the umask when it is new.
+
+    Parameters
+    ----------
+    path
+        The file to write (its folder must exist).
+    data
+        The bytes.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        If the file cannot be written; one that names no file (a full disk during the write) is raised
+        again naming ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> atomic_write_bytes(folder / "a.bin", b"\\x00\\x01").read_bytes()
+    b'\\x00\\x01'
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -88,12 +124,50 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write UTF-8 ``text`` to ``path`` atomically (see :func:`atomic_write_bytes`)."""
+    """Write UTF-8 ``text`` to ``path`` atomically (see :func:`atomic_write_bytes`).
+
+    Parameters
+    ----------
+    path
+        The file to write (its folder must exist).
+    text
+        The text.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> atomic_write_text(folder / "a.txt", "ä\\n").read_text(encoding="utf-8")
+    'ä\\n'
+    """
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def write_text_if_changed(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` atomically unless the file already holds exactly that text (a cached source)."""
+    """Write ``text`` to ``path`` atomically unless the file already holds exactly that text (a cached source).
+
+    Parameters
+    ----------
+    path
+        The file.
+    text
+        The text it should hold.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> write_text_if_changed(folder / "a.py", "x = 1\\n")
+    >>> (folder / "a.py").read_text()
+    'x = 1\\n'
+    """
     target = Path(path)
     try:
         current = target.read_text(encoding="utf-8")
@@ -122,7 +196,24 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 def aside_prefix(target: Path) -> str:
-    """Name prefix of the aside copy of ``target`` that a two-rename :func:`replace_folder` makes."""
+    """Name prefix of the aside copy of ``target`` that a two-rename :func:`replace_folder` makes.
+
+    Parameters
+    ----------
+    target
+        The folder being replaced.
+
+    Returns
+    -------
+    str
+        ``.NAME.old-``.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> aside_prefix(Path("out/report"))
+    '.report.old-'
+    """
     return f".{target.name}.old-"
 
 
@@ -132,6 +223,28 @@ def replace_folder(new: str | os.PathLike[str], target: str | os.PathLike[str]) 
     A missing ``target`` takes one rename. An existing one is exchanged with ``new`` in one atomic step
     where the system can (Linux); elsewhere ``target`` is renamed aside to ``.NAME.old-*`` first, and a
     crash between the two renames is repaired by :func:`recover_folder`.
+
+    Parameters
+    ----------
+    new
+        The finished folder.
+    target
+        Where it goes.
+
+    Returns
+    -------
+    Path
+        ``target``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> (folder / "new").mkdir(); (folder / "new" / "index.html").touch()
+    >>> (folder / "report").mkdir()
+    >>> sorted(p.name for p in replace_folder(folder / "new", folder / "report").iterdir())
+    ['index.html']
     """
     new, target = Path(new), Path(target)
     recover_folder(target)
@@ -155,8 +268,26 @@ def replace_folder(new: str | os.PathLike[str], target: str | os.PathLike[str]) 
 def recover_folder(target: str | os.PathLike[str]) -> Path | None:
     """Put back the aside copy of ``target`` left by a :func:`replace_folder` cut off between its two renames.
 
-    Only when ``target`` is missing; the newest aside copy is restored (and returned), older ones are
-    left alone. ``None`` when there was nothing to do.
+    Only when ``target`` is missing; the newest aside copy is restored, older ones are left alone.
+
+    Parameters
+    ----------
+    target
+        The folder.
+
+    Returns
+    -------
+    Path or None
+        ``target`` when an aside copy was put back, else ``None``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> (folder / ".report.old-1234").mkdir()
+    >>> recover_folder(folder / "report") == folder / "report"
+    True
     """
     target = Path(target)
     if target.exists() or not target.parent.is_dir():
@@ -320,11 +451,30 @@ def pid_alive(pid: int) -> bool:
 
 
 def remove_stale_builds(target: str | os.PathLike[str]) -> list[Path]:
-    """Remove ``.NAME.building-*`` / ``.NAME.old-*`` folders beside ``target`` whose build is gone; returns what was removed.
+    """Remove ``.NAME.building-*`` / ``.NAME.old-*`` folders beside ``target`` whose build is gone.
 
     A folder is stale when the process id in its name no longer runs, or (no id in the name) when it is
     older than :data:`STALE_AGE_S`. An ``.old-*`` folder that is the only copy of the target (``target`` is
     missing: a crash between the two renames of a non-atomic swap) is renamed back to ``target`` instead.
+
+    Parameters
+    ----------
+    target
+        The folder whose leftovers are looked for.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> (folder / "report").mkdir()
+    >>> remove_stale_builds(folder / "report")
+    []
     """
     target = Path(target)
     removed: list[Path] = []
@@ -391,7 +541,24 @@ def cache_dir() -> Path:
 
 
 def write_checksummed(path: str | os.PathLike[str], body: str) -> None:
-    """Write ``body`` atomically under a first line holding its SHA-256, for a cache entry; a read-only cache is skipped."""
+    """Write ``body`` atomically under a first line holding its SHA-256, for a cache entry; a read-only cache is skipped.
+
+    Parameters
+    ----------
+    path
+        The entry's file (missing folders are made).
+    body
+        The text to keep.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> write_checksummed(folder / "cse" / "entry.json", '{"a": 1}')
+    >>> read_checksummed(folder / "cse" / "entry.json")
+    '{"a": 1}'
+    """
     target = Path(path)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -401,7 +568,28 @@ def write_checksummed(path: str | os.PathLike[str], body: str) -> None:
 
 
 def read_checksummed(path: str | os.PathLike[str]) -> str | None:
-    """The body :func:`write_checksummed` wrote at ``path``, or ``None`` when it is missing, unreadable or corrupted."""
+    """The body :func:`write_checksummed` wrote at ``path``.
+
+    Parameters
+    ----------
+    path
+        The entry's file.
+
+    Returns
+    -------
+    str or None
+        The body, or ``None`` when the file is missing, unreadable or corrupted (its checksum differs).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> (folder / "entry.json").write_text("0000\\n{}")
+    7
+    >>> read_checksummed(folder / "entry.json") is None
+    True
+    """
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError):
@@ -415,6 +603,22 @@ def jsonable(value: Any) -> Any:
 
     Dicts keep their order (keys become strings), tuples become lists, arrays nested lists and paths
     strings; anything else is returned as it is.
+
+    Parameters
+    ----------
+    value
+        Any value.
+
+    Returns
+    -------
+    object
+        The value with only JSON types inside (where it was made of the types above).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> jsonable({1: (np.float64(0.5), float("nan")), "a": np.array([True, False])})
+    {'1': [0.5, None], 'a': [True, False]}
     """
     if isinstance(value, dict):
         return {str(k): jsonable(v) for k, v in value.items()}
