@@ -35,7 +35,18 @@ PROGRAM_CACHE_FORMAT = 2
 
 @lru_cache(maxsize=1)
 def source_digest() -> str:
-    """Digest of every source file a derivation depends on (a change to any of them invalidates the cache)."""
+    """Digest of every source file a derivation depends on (a change to any of them invalidates the cache).
+
+    Returns
+    -------
+    str
+        A SHA-256 in hex, computed once per process.
+
+    Examples
+    --------
+    >>> len(source_digest())
+    64
+    """
     package = Path(__file__).resolve().parent.parent
     files = sorted(
         [*(package / "laws").glob("*.py"), *(package / "geometry").glob("*.py"), *(package / "paths").glob("*.py")]
@@ -58,6 +69,22 @@ def spec_fingerprint(spec: PathSpec) -> str | None:
     spec's own expression, memoised per process) or absent (the geometry then makes that same one), so it is
     fixed by the expression. A spec of another class, or one carrying another trace, has no fingerprint: it is
     derived every time.
+
+    Parameters
+    ----------
+    spec
+        A parsed path.
+
+    Returns
+    -------
+    str or None
+        The fingerprint.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> spec_fingerprint(parse_path("0.008*x**2")).split("\\0")[:2]
+    ['ExplicitPath', '0.008*x**2']
     """
     try:
         return _fingerprint(spec)
@@ -94,7 +121,24 @@ def _fingerprint(spec: PathSpec) -> str | None:
 def program_key(fingerprint: str, law_name: str, law_params: tuple[Param, ...]) -> str:
     """The cache key of the program of registered law ``law_name`` (with ``law_params``) on the path of ``fingerprint``.
 
-    ``fingerprint`` is :func:`spec_fingerprint` of the path.
+    Parameters
+    ----------
+    fingerprint
+        :func:`spec_fingerprint` of the path.
+    law_name
+        The registered law's name.
+    law_params
+        The law's parameters (their defaults, descriptions and sources are in the key).
+
+    Returns
+    -------
+    str
+        A SHA-256 in hex, which also covers the package, SymPy and Python versions and :func:`source_digest`.
+
+    Examples
+    --------
+    >>> len(program_key("ExplicitPath 0.008*x**2", "proposed", ()))
+    64
     """
     parts = [
         str(PROGRAM_CACHE_FORMAT),
@@ -155,7 +199,7 @@ def _decode(body: str, key: str) -> Program | None:
     return Program(str(data["name"]), inputs, params, steps, tuple(map(str, data["outputs"])), tuple(map(str, data["header"])))
 
 
-def load_program(key: str) -> Program | None:
+def _load(key: str) -> Program | None:
     """The cached program of ``key``, or ``None`` when missing, corrupted (checksum), stale (key) or invalid."""
     body = read_checksummed(_path(key))
     if body is None:
@@ -166,7 +210,7 @@ def load_program(key: str) -> Program | None:
         return None
 
 
-def store_program(key: str, program: Program) -> None:
+def _store(key: str, program: Program) -> None:
     """Write ``program`` under ``key`` (atomically; a program that cannot be stored, or a read-only cache, is skipped)."""
     body = _encode(program, key)
     if body is not None:
@@ -174,9 +218,37 @@ def store_program(key: str, program: Program) -> None:
 
 
 def cached_program(key: str, build: Callable[[], Program]) -> Program:
-    """The program of ``key`` from the cache, else ``build()`` (then stored)."""
-    program = load_program(key)
+    """The program of ``key`` from the cache, else ``build()`` (then stored).
+
+    An entry is used only when its checksum and key match and it rebuilds into a valid program; a program
+    that cannot be stored, or a read-only cache, costs only the derivation next time.
+
+    Parameters
+    ----------
+    key
+        :func:`program_key` of the program.
+    build
+        Derives the program.
+
+    Returns
+    -------
+    Program
+        The program.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> key = program_key("an example path", "an example law", ())
+    >>> cached_program(key, lambda: Program("acvf_example", (x,), (), ((d, 2 * x),), ("d",))).outputs
+    ('d',)
+    """
+    program = _load(key)
     if program is None:
         program = build()
-        store_program(key, program)
+        _store(key, program)
     return program
+
+
+__all__ = ["PROGRAM_CACHE_FORMAT", "cached_program", "program_key", "source_digest", "spec_fingerprint"]
