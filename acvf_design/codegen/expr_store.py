@@ -46,7 +46,17 @@ def _load_class(name: str) -> type:
 
 
 class Encoder:
-    """Collects expressions into one shared node table (equal subtrees are stored once)."""
+    """Collects expressions into one shared node table (equal subtrees are stored once).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> encoder = Encoder()
+    >>> roots = [encoder.add(sp.Max(x, 0) + sp.sin(x))]
+    >>> encoder.data()["nodes"][roots[0]][1]
+    'node'
+    """
 
     def __init__(self) -> None:
         self.classes: list[str] = []
@@ -62,7 +72,32 @@ class Encoder:
         return index
 
     def add(self, expr: sp.Basic) -> int:
-        """The index of ``expr`` in the node table (its subtrees first)."""
+        """The index of ``expr`` in the node table (its subtrees first).
+
+        Parameters
+        ----------
+        expr
+            A SymPy expression of classes defined in ``sympy``.
+
+        Returns
+        -------
+        int
+            The node's index.
+
+        Raises
+        ------
+        StoreError
+            For a ``Dummy``, a ``Wild``, a symbol subclass or another atom that cannot be stored.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x = sp.Symbol("x", real=True)
+        >>> encoder = Encoder()
+        >>> roots = [encoder.add(sp.Max(x, 0) + sp.sin(x))]
+        >>> encoder.add(x) < roots[0]
+        True
+        """
         index = self._node_index.get(expr)
         if index is not None:
             return index
@@ -92,7 +127,22 @@ class Encoder:
         return index
 
     def data(self) -> dict[str, Any]:
-        """The class and node tables (JSON-ready)."""
+        """The class and node tables (JSON-ready).
+
+        Returns
+        -------
+        dict
+            ``{"classes": [...], "nodes": [...]}``, the input of :func:`decode`.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x = sp.Symbol("x", real=True)
+        >>> encoder = Encoder()
+        >>> roots = [encoder.add(sp.Max(x, 0) + sp.sin(x))]
+        >>> sorted(encoder.data())
+        ['classes', 'nodes']
+        """
         return {"classes": self.classes, "nodes": self.nodes}
 
 
@@ -103,6 +153,27 @@ def rebuilds_exactly(encoder: Encoder, roots: list[int]) -> bool:
     number exactly, so equal data means the rebuilt trees are the encoded ones, node for node (a class
     whose constructor evaluates its arguments into another tree is caught), without printing both trees
     with ``srepr``, which orders the terms of every sum again and costs as much as deriving a law.
+
+    Parameters
+    ----------
+    encoder
+        The encoder holding the trees.
+    roots
+        Node indices of the trees to check.
+
+    Returns
+    -------
+    bool
+        True when the data may be stored.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> encoder = Encoder()
+    >>> roots = [encoder.add(sp.Max(x, 0) + sp.sin(x))]
+    >>> rebuilds_exactly(encoder, roots)
+    True
     """
     data = encoder.data()
     try:
@@ -115,12 +186,58 @@ def rebuilds_exactly(encoder: Encoder, roots: list[int]) -> bool:
 
 
 def round_trips(encoder: Encoder, exprs: list[sp.Basic], roots: list[int]) -> bool:
-    """Whether ``encoder``'s data rebuilds ``exprs`` (at node indices ``roots``) exactly (:func:`rebuilds_exactly`)."""
+    """Whether ``encoder``'s data rebuilds ``exprs`` (at node indices ``roots``) exactly (:func:`rebuilds_exactly`).
+
+    Parameters
+    ----------
+    encoder
+        The encoder holding the trees.
+    exprs
+        The expressions that were added.
+    roots
+        Their node indices.
+
+    Returns
+    -------
+    bool
+        True when the data may be stored.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> encoder = Encoder()
+    >>> roots = [encoder.add(sp.Max(x, 0) + sp.sin(x))]
+    >>> round_trips(encoder, [sp.Max(x, 0) + sp.sin(x)], roots)
+    True
+    """
     return len(exprs) == len(roots) and rebuilds_exactly(encoder, roots)
 
 
 def digest(exprs: Iterable[sp.Basic]) -> str:
-    """A SHA-256 of ``exprs`` in order: their classes, symbols with their assumptions and exact numbers (cheaper than ``srepr``)."""
+    """A SHA-256 of ``exprs`` in order: their classes, symbols with their assumptions and exact numbers (cheaper than ``srepr``).
+
+    Parameters
+    ----------
+    exprs
+        The expressions.
+
+    Returns
+    -------
+    str
+        The digest in hex.
+
+    Raises
+    ------
+    StoreError
+        For an expression that cannot be stored.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> digest([sp.Symbol("x", real=True)]) == digest([sp.Symbol("x", positive=True)])
+    False
+    """
     encoder = Encoder()
     roots = [encoder.add(expr) for expr in exprs]
     return hashlib.sha256(json.dumps([roots, encoder.data()], separators=(",", ":")).encode("utf-8")).hexdigest()
@@ -141,7 +258,32 @@ def _build(cls: type, args: tuple[sp.Basic, ...]) -> sp.Basic:
 
 
 def decode(data: dict[str, Any]) -> list[sp.Basic]:
-    """Every node of ``data`` (from :meth:`Encoder.data`), rebuilt; raises :class:`StoreError` on malformed data."""
+    """Every node of ``data`` (from :meth:`Encoder.data`), rebuilt without evaluating anything again.
+
+    Parameters
+    ----------
+    data
+        The class and node tables.
+
+    Returns
+    -------
+    list
+        The rebuilt node of each index, equal argument for argument to the one stored.
+
+    Raises
+    ------
+    StoreError
+        On malformed data or a class outside ``sympy``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> encoder = Encoder()
+    >>> roots = [encoder.add(sp.Max(x, 0) + sp.sin(x))]
+    >>> decode(encoder.data())[roots[0]] == sp.Max(x, 0) + sp.sin(x)
+    True
+    """
     try:
         classes = [_load_class(name) for name in data["classes"]]
         built: list[sp.Basic] = []
@@ -174,3 +316,6 @@ def decode(data: dict[str, Any]) -> list[sp.Basic]:
         raise
     except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
         raise StoreError(f"malformed expression data: {exc}") from exc
+
+
+__all__ = ["Encoder", "StoreError", "decode", "digest", "rebuilds_exactly", "round_trips"]
