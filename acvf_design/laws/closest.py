@@ -35,13 +35,53 @@ CLOSEST_SCAN = 25
 
 
 def require_explicit(geometry: Geometry, law_name: str) -> None:
-    """Raise a :class:`ParameterError` unless the path is explicit ``y = f(x)``."""
+    """Raise a :class:`ParameterError` unless the path is explicit ``y = f(x)``.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    law_name
+        The law asking, for the message.
+
+    Raises
+    ------
+    ParameterError
+        On an implicit or parametric curve.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> require_explicit(parabola, "carrot")
+    """
     if geometry.spec.is_curve:
         raise ParameterError(f"law {law_name!r} needs an explicit path y = f(x) (it projects onto the path by its abscissa)")
 
 
 def require_closest_point(geometry: Geometry, law_name: str) -> None:
-    """Raise a :class:`ParameterError` unless the path has a closest-point map (explicit, or a parametric curve)."""
+    """Raise a :class:`ParameterError` unless the path has a closest-point map (explicit, or a parametric curve).
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    law_name
+        The law asking, for the message.
+
+    Raises
+    ------
+    ParameterError
+        On an implicit curve, naming the parametric form.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"))
+    >>> require_closest_point(circle, "l1")
+    """
     if not geometry.spec.has_closest_point:
         raise ParameterError(
             f"law {law_name!r} needs the closest point of the path, which an implicit curve does not give: write the curve in "
@@ -50,7 +90,28 @@ def require_closest_point(geometry: Geometry, law_name: str) -> None:
 
 
 def f_at(geometry: Geometry, at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """``f``, ``f'`` and ``f''`` of the explicit path evaluated at ``at``."""
+    """``f``, ``f'`` and ``f''`` of the explicit path evaluated at ``at``.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    at
+        The abscissa (an expression or a number).
+
+    Returns
+    -------
+    tuple
+        ``(f, f', f'')`` there.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> [float(v) for v in f_at(parabola, 10)]
+    [0.8, 0.16, 0.016]
+    """
     spec = geometry.spec
     sub = {S.x: at}
     return spec.expr.xreplace(sub), spec.df.xreplace(sub), spec.d2f.xreplace(sub)
@@ -63,17 +124,69 @@ def lazy_min(*args: sp.Expr) -> sp.Expr:
     system): seconds for the large iterates of a fixed-step solver, where it decides nothing (every law's
     program on the paper's paths and curves is the same, node for node, built either way). The value is
     the same; only the attempt to simplify is skipped.
+
+    Parameters
+    ----------
+    *args
+        The arguments.
+
+    Returns
+    -------
+    sympy.Expr
+        ``Min(*args)``, unevaluated.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> lazy_min(sp.Integer(1), sp.Symbol("a"))
+    Min(1, a)
     """
     return sp.Min(*args, evaluate=False)
 
 
 def lazy_max(*args: sp.Expr) -> sp.Expr:
-    """``Max(*args)`` as written (see :func:`lazy_min`)."""
+    """``Max(*args)`` as written (see :func:`lazy_min`).
+
+    Parameters
+    ----------
+    *args
+        The arguments.
+
+    Returns
+    -------
+    sympy.Expr
+        ``Max(*args)``, unevaluated.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> lazy_max(sp.Integer(1), sp.Symbol("a"))
+    Max(1, a)
+    """
     return sp.Max(*args, evaluate=False)
 
 
 def clip(value: sp.Expr, lo: sp.Expr, hi: sp.Expr) -> sp.Expr:
-    """``value`` clipped to ``[lo, hi]``: ``Min(Max(value, lo), hi)``, built without SymPy's pairwise simplification."""
+    """``value`` clipped to ``[lo, hi]``: ``Min(Max(value, lo), hi)``, built without SymPy's pairwise simplification.
+
+    Parameters
+    ----------
+    value
+        The expression.
+    lo, hi
+        The bounds.
+
+    Returns
+    -------
+    sympy.Expr
+        The clipped expression.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> clip(sp.Symbol("v"), -1, 1)
+    Min(1, Max(-1, v))
+    """
     return lazy_min(lazy_max(value, lo), hi)
 
 
@@ -100,6 +213,15 @@ class Projection:
         Course of the tangent at the closest point, ``atan f'(X_c)``.
     residual
         The stationarity residual ``(X_c − x) + (f(X_c) − y) f'(X_c)`` (zero at an exact projection).
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> projection = closest_point(parabola)
+    >>> projection.xc, projection.distance
+    (cp_xc, cp_distance)
     """
 
     steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
@@ -127,6 +249,30 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
     ``(1 + f'²)/2`` (beyond the local centre of curvature ``F'`` may vanish: the step then becomes a damped
     Gauss-Newton step). Every iterate is clipped to ``[x − |e|, x + |e|]``, where the closest point must lie
     because the vertical foot ``(x, f(x))`` is at distance ``|e|``.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    n_steps
+        Newton steps after the scan.
+    prefix
+        Prefix of the names of the steps (several solves in one program need different ones).
+    scan
+        Abscissae of the global scan (1: start from ``X = x``).
+
+    Returns
+    -------
+    Projection
+        The steps and the symbols of the closest point.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> closest_point(parabola).chi_tc
+    cp_chi_t
     """
     x, y = S.x, S.y
     bound = sp.Abs(E)
@@ -183,6 +329,26 @@ def curve_closest_point(geometry: Geometry, prefix: str = "cp") -> Projection:
     The tangent is taken in the direction of travel ``d r'/|r'|``; the signed curvature
     ``d (X'Y'' - Y'X'')/|r'|³`` (> 0 turning counter-clockwise along the travel); the distance has the
     sign of the curve's ``e``; the residual is the orthogonality condition ``F/|r'|`` in metres.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    prefix
+        Prefix of the names of the steps (several solves in one program need different ones).
+
+    Returns
+    -------
+    Projection
+        The steps and symbols; ``slope`` is ``None``.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"))
+    >>> curve_closest_point(circle).slope is None
+    True
     """
     from acvf_design.geometry.parametric import ParametricGeometry
 
@@ -213,6 +379,26 @@ def path_projection(geometry: Geometry, law_name: str) -> Projection:
     ------
     ParameterError
         On an implicit curve (see :func:`require_closest_point`).
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    law_name
+        The law asking, for the message.
+
+    Returns
+    -------
+    Projection
+        The closest point's steps and symbols.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"))
+    >>> path_projection(circle, "npfg").xc
+    cp_xc
     """
     require_closest_point(geometry, law_name)
     if geometry.spec.has_projection_state:
@@ -235,6 +421,32 @@ def curve_point_at_distance(
     change brackets the point, refined by ``n_bisect`` bisection and ``n_newton`` Newton steps kept
     inside the bracket. Where no sign change is found (the curve never gets that far from the vehicle
     within the scan) the result is the last scanned point; callers use it only where ``|e| < radius``.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    projection
+        The closest point (:func:`curve_closest_point`).
+    radius
+        The distance (m; an expression).
+    n_bisect, n_newton
+        Bisection and Newton steps after the scan.
+    prefix
+        Prefix of the names of the steps (several solves in one program need different ones).
+
+    Returns
+    -------
+    tuple
+        ``(steps, x_ref, y_ref)``: the program steps and the symbols of the point's coordinates.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> circle = geometry(parse_path("parametric: 50*cos(t), 50*sin(t); t in [0, 2*pi]"))
+    >>> curve_point_at_distance(circle, curve_closest_point(circle), 20.0)[1:]
+    (ref_xr, ref_yr)
     """
     from acvf_design.geometry.parametric import W_STAR, ParametricGeometry
 
@@ -297,7 +509,32 @@ def curve_point_at_distance(
 def path_point_at_distance(
     geometry: Geometry, projection: Projection, radius: sp.Expr, prefix: str = "ref"
 ) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, sp.Symbol]:
-    """:func:`point_at_distance` on an explicit path, :func:`curve_point_at_distance` on a parametric curve."""
+    """:func:`point_at_distance` on an explicit path, :func:`curve_point_at_distance` on a parametric curve.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    projection
+        The closest point (:func:`path_projection`).
+    radius
+        The distance (m; an expression).
+    prefix
+        Prefix of the names of the steps (several solves in one program need different ones).
+
+    Returns
+    -------
+    tuple
+        ``(steps, x_ref, y_ref)``: the program steps and the symbols of the point's coordinates.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> path_point_at_distance(parabola, closest_point(parabola), 20.0)[1:]
+    (ref_xr, ref_yr)
+    """
     if geometry.spec.has_projection_state:
         return curve_point_at_distance(geometry, projection, radius, prefix=prefix)
     return point_at_distance(geometry, projection, radius, prefix=prefix)
@@ -313,7 +550,31 @@ def point_at_distance(
     ``n_newton`` Newton steps kept inside the bracket. Where the path is farther than ``radius`` the bracket
     is invalid and the caller must not use the result (see :class:`~acvf_design.laws.l1.L1Law`).
 
-    Returns the steps and the symbols of ``X_ref`` and ``f(X_ref)``.
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    projection
+        The closest point (:func:`closest_point`).
+    radius
+        The distance (m; an expression).
+    n_bisect, n_newton
+        Bisection and Newton steps.
+    prefix
+        Prefix of the names of the steps (several solves in one program need different ones).
+
+    Returns
+    -------
+    tuple
+        ``(steps, x_ref, y_ref)``: the program steps and the symbols of the point's coordinates.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> point_at_distance(parabola, closest_point(parabola), 20.0)[1:]
+    (ref_xr, ref_yr)
     """
     x, y = S.x, S.y
 
@@ -351,7 +612,28 @@ _GL5 = tuple((sp.Float(float(node)), sp.Float(float(weight))) for node, weight i
 
 
 def arc_length(geometry: Geometry, a: sp.Expr, b: sp.Expr) -> sp.Expr:
-    """Arc length of the explicit path from abscissa ``a`` to ``b`` by 5-point Gauss-Legendre quadrature."""
+    """Arc length of the explicit path from abscissa ``a`` to ``b`` by 5-point Gauss-Legendre quadrature.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    a, b
+        The abscissae (expressions or numbers).
+
+    Returns
+    -------
+    sympy.Expr
+        The quadrature.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> round(float(arc_length(parabola, 0, 10)), 9)
+    10.042504306
+    """
     half, mid = (b - a) / 2, (a + b) / 2
     total = sp.Integer(0)
     for node, weight in _GL5:
@@ -366,7 +648,33 @@ def point_ahead_along(
     """The point at arc length ``length`` ahead of the closest point, by Newton on the quadrature arc length.
 
     Starts from the first-order guess ``X_c + length/sqrt(1 + f'(X_c)²)``; each step solves
-    ``s(X) = length`` with ``s'(X) = sqrt(1 + f'(X)²)``. Returns the steps and the symbols of the point.
+    ``s(X) = length`` with ``s'(X) = sqrt(1 + f'(X)²)``.
+
+    Parameters
+    ----------
+    geometry
+        The path's error map.
+    projection
+        The closest point (:func:`closest_point`).
+    length
+        The arc length ahead (m; an expression).
+    n_newton
+        Newton steps.
+    prefix
+        Prefix of the names of the steps (several solves in one program need different ones).
+
+    Returns
+    -------
+    tuple
+        ``(steps, x_ref, y_ref)``: the program steps and the symbols of the point's coordinates.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> parabola = geometry(parse_path("0.008*x**2"))
+    >>> point_ahead_along(parabola, closest_point(parabola), 25.0)[1:]
+    (carrot_xt, carrot_yt)
     """
     current: sp.Expr = projection.xc + length / sp.sqrt(1 + projection.slope**2)
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
@@ -381,3 +689,25 @@ def point_ahead_along(
     x_t, y_t = S.real(f"{prefix}_xt"), S.real(f"{prefix}_yt")
     steps += [(x_t, current), (y_t, f_at(geometry, current)[0])]
     return steps, x_t, y_t
+
+
+__all__ = [
+    "CLOSEST_NEWTON_STEPS",
+    "CLOSEST_SCAN",
+    "CURVE_SCAN",
+    "Projection",
+    "arc_length",
+    "clip",
+    "closest_point",
+    "curve_closest_point",
+    "curve_point_at_distance",
+    "f_at",
+    "lazy_max",
+    "lazy_min",
+    "path_point_at_distance",
+    "path_projection",
+    "point_ahead_along",
+    "point_at_distance",
+    "require_closest_point",
+    "require_explicit",
+]
