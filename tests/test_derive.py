@@ -13,7 +13,7 @@ import sympy as sp
 from acvf_design import symbols as S
 from acvf_design.codegen.load import load_function, load_program
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws import REQUIRED_OUTPUTS, get_law
 from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import parse_path
@@ -190,7 +190,7 @@ def _fresh_derive_state(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("law", ["proposed", "npfg"])
 def test_a_derivation_from_the_disk_cache_equals_a_fresh_one(tmp_path, monkeypatch, law):
-    from acvf_design.codegen.python.module import numpy_source
+    from acvf_design.codegen.python import numpy_source
     from acvf_design.geometry import geometry
 
     derive_module = _fresh_derive_state(tmp_path, monkeypatch)

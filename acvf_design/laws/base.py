@@ -1,4 +1,4 @@
-"""The law interface: a law turns a path's :class:`~acvf_design.geometry.base.Geometry` into a Program.
+"""The law interface: a law turns a path's :class:`~acvf_design.geometry.level_set.Geometry` into a Program.
 
 Every law outputs at least ``e, chi_t, chi_t_dot, chi_d, chi_tilde, chi_c`` (the generated-code
 contract of ``docs/conventions.md``); the simulator flies ``chi_dot = alpha (chi_c - chi)``.
@@ -14,7 +14,7 @@ from typing import ClassVar
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import CHI_T, CHI_T_DOT, E_DOT, E, Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.program import Param, Program
 
 #: Outputs every guidance program returns, in order.
@@ -41,12 +41,46 @@ ALPHA = Param(
 
 
 def wrap(angle: sp.Expr) -> sp.Expr:
-    """``angle`` wrapped to (-pi, pi] as ``atan2(sin a, cos a)`` (smooth, exact at the branch cut)."""
+    """``angle`` wrapped to (-pi, pi] as ``atan2(sin a, cos a)`` (smooth, exact at the branch cut).
+
+    Parameters
+    ----------
+    angle
+        An angle (rad), symbolic.
+
+    Returns
+    -------
+    sympy.Expr
+        The wrapped angle.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> wrap(sp.Symbol("a", real=True))
+    atan2(sin(a), cos(a))
+    """
     return sp.atan2(sp.sin(angle), sp.cos(angle))
 
 
 def sat(z: sp.Expr) -> sp.Expr:
-    """The saturation of eq. (20): ``z`` clipped to [-1, 1]."""
+    """The saturation of eq. (20): ``z`` clipped to [-1, 1].
+
+    Parameters
+    ----------
+    z
+        The argument, symbolic.
+
+    Returns
+    -------
+    sympy.Expr
+        ``Min(1, Max(-1, z))``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> sat(sp.Symbol("z", real=True)), sat(sp.Float(2.5))
+    (Min(1, Max(-1, z)), 1)
+    """
     return sp.Min(1, sp.Max(-1, z))
 
 
@@ -54,6 +88,13 @@ class Law(ABC):
     """A guidance law, defined once symbolically; every backend is generated from :meth:`program`.
 
     Subclasses set the class attributes and implement :meth:`law_steps`.
+
+    Examples
+    --------
+    >>> from acvf_design.laws import get_law
+    >>> law = get_law("proposed")
+    >>> isinstance(law, Law), law.name, law.reconstruction
+    (True, 'proposed', False)
     """
 
     name: ClassVar[str]
@@ -72,7 +113,28 @@ class Law(ABC):
         return ()
 
     def program(self, geometry: Geometry) -> Program:
-        """The law on ``geometry`` as a :class:`~acvf_design.program.Program` named ``acvf_guidance``."""
+        """The law on ``geometry`` as a :class:`~acvf_design.program.Program` named ``acvf_guidance``.
+
+        Parameters
+        ----------
+        geometry
+            The error map of the path (:func:`acvf_design.geometry.geometry`).
+
+        Returns
+        -------
+        Program
+            The geometry's steps, then the law's, with any course-hold guard applied; outputs
+            :data:`REQUIRED_OUTPUTS`, then the law's and the geometry's extra outputs.
+
+        Examples
+        --------
+        >>> from acvf_design.geometry import geometry
+        >>> from acvf_design.laws import get_law
+        >>> from acvf_design.paths import parse_path
+        >>> program = get_law("proposed").program(geometry(parse_path("0.008*x**2")))
+        >>> program.name, program.outputs[:6] == REQUIRED_OUTPUTS
+        ('acvf_guidance', True)
+        """
         steps = geometry.apply_guard(geometry.steps() + self.law_steps(geometry))
         header = (
             f"path: {geometry.spec.text}",
@@ -89,44 +151,3 @@ class Law(ABC):
             outputs=REQUIRED_OUTPUTS + self.extra_outputs() + geometry.extra_outputs(),
             header=header,
         )
-
-
-class SlidingModeLaw(Law):
-    """A vector field ``chi_d = chi_t + delta(e)`` flown with the sliding-mode course command of (16)/(19).
-
-    ``chi_c = chi + (chi_t_dot + delta'(e) e_dot - gain * switch(chi_tilde/eps)) / alpha`` so that
-    ``d/dt chi_tilde = -gain * switch(chi_tilde/eps)`` exactly, with ``switch`` = sat or sign.
-    """
-
-    gain_name: ClassVar[str] = "eta"
-    switching: ClassVar[str] = "sat"
-
-    @abstractmethod
-    def profile(self, e: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
-        """The offset ``delta(e)`` from the tangent and its derivative ``d delta / d e``."""
-
-    def param_symbol(self, name: str) -> sp.Symbol:
-        """The symbol of this law's parameter ``name``."""
-        return next(p.symbol for p in self.params if p.name == name)
-
-    def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        delta, slope = self.profile(E)
-        gain = self.param_symbol(self.gain_name)
-        alpha = self.param_symbol("alpha")
-        if self.switching == "sat":
-            switch = sat(CHI_TILDE / self.param_symbol("eps"))
-        else:
-            switch = sp.sign(CHI_TILDE)
-        chi_d = wrap(CHI_T + DELTA) if geometry.spec.wraps_course else CHI_T + DELTA
-        return [
-            (DELTA, delta),
-            (DELTA_DE, slope),
-            (CHI_D, chi_d),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
-            (CHI_D_DOT, CHI_T_DOT + DELTA_DE * E_DOT),
-            (OMEGA, CHI_D_DOT - gain * switch),
-            (CHI_C, S.chi + OMEGA / alpha),
-        ]
-
-    def extra_outputs(self) -> tuple[str, ...]:
-        return ("e_dot", "chi_d_dot", "ddelta_de", "omega")

@@ -25,7 +25,7 @@ from __future__ import annotations
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import closest_point, point_ahead_along, require_explicit
 from acvf_design.program import Param
@@ -45,7 +45,13 @@ DELTA = Param(
 
 
 class CarrotLaw(Law):
-    """Carrot chasing: aim at the path point δ ahead (along the path) of the closest point, χ̇ = κ(χ_d − χ)."""
+    """Carrot chasing: aim at the path point δ ahead (along the path) of the closest point, χ̇ = κ(χ_d − χ).
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in CarrotLaw.params][:2]
+    [('kappa', 0.75), ('delta', 25.0)]
+    """
 
     name = "carrot"
     title = "carrot chasing: virtual target delta ahead along the path, chi_dot = kappa (chi_d - chi)"

@@ -37,7 +37,7 @@ E2DOT_ON_S = S.real("e2dot_manifold")
 def lyapunov_v1(geom: Geometry) -> tuple[str, sp.Expr]:
     """Proposition 1's V1 on ``geom`` and its name: ``phi^2/2`` for an implicit curve with the normalised error, else ``e^2/2``.
 
-    Each geometry says which (:meth:`~acvf_design.geometry.base.Geometry.lyapunov_v1`).
+    Each geometry says which (:meth:`~acvf_design.geometry.level_set.Geometry.lyapunov_v1`).
     """
     return geom.lyapunov_v1()
 

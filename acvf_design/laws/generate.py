@@ -30,7 +30,7 @@ from acvf_design import symbols as S
 from acvf_design.codegen.c99.project import c_project, file_names
 from acvf_design.codegen.c99.source import CurveInit
 from acvf_design.codegen.flight import FlightOptions, flight_program
-from acvf_design.codegen.python.module import numpy_source
+from acvf_design.codegen.python import numpy_source
 from acvf_design.errors import ParameterError
 from acvf_design.geometry.parametric import closest_parameter
 from acvf_design.laws import REQUIRED_OUTPUTS, Law

@@ -39,7 +39,7 @@ from __future__ import annotations
 import sympy as sp
 
 from acvf_design import symbols as S
-from acvf_design.geometry.base import Geometry
+from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import clip, lazy_max, lazy_min, path_projection
 from acvf_design.program import Param
@@ -73,7 +73,13 @@ def _feasibility(wind_cross: sp.Expr, wind_dot: sp.Expr, airspeed: sp.Expr, wind
 
 
 class NpfgLaw(Law):
-    """PX4 NPFG lateral guidance: track-error bound, look-ahead bearing, bearing feasibility, curvature feed-forward."""
+    """PX4 NPFG lateral guidance: track-error bound, look-ahead bearing, bearing feasibility, curvature feed-forward.
+
+    Examples
+    --------
+    >>> [(p.name, p.default) for p in NpfgLaw.params][:2]
+    [('period', 10.0), ('damping', 0.7)]
+    """
 
     name = "npfg"
     title = "PX4 NPFG lateral guidance (track-error bound, look-ahead angle, bearing feasibility, curvature feed-forward)"

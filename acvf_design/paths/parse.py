@@ -13,7 +13,7 @@ from typing import Any
 import sympy as sp
 
 from acvf_design.errors import ParameterError, PathSyntaxError
-from acvf_design.paths.curves import explicit_path, parse_curve
+from acvf_design.paths.builders import explicit_path, parse_curve
 from acvf_design.paths.language import check_path_parameters, parse_direction, parse_expression, split_kind
 from acvf_design.paths.specs import ExplicitPath, PathSpec
 
@@ -38,7 +38,7 @@ def parse_path(
         besides ``x``, with their defaults (run-time parameters of the generated code; the spec's domain
         checks run at the defaults). Families are explicit paths.
     **options
-        For a curve: ``error_mode``, ``box``, ``guard_radius``, ... (see :mod:`acvf_design.paths.curves`).
+        For a curve: ``error_mode``, ``box``, ``guard_radius``, ... (see :mod:`acvf_design.paths.builders`).
 
     Returns
     -------

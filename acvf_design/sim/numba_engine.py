@@ -1,7 +1,7 @@
 """The batched RK4 kernel as numba code emitted by the Python backend: the alternative to the C kernel.
 
 Kept so that ``acvf bench`` can measure both on the same closed-loop program (the C kernel won: see
-:mod:`acvf_design.studies.benchmark`). The source is printed by :mod:`acvf_design.codegen.numba_kernel.source`; numba's own compilation is cached next to
+:mod:`acvf_design.studies.benchmark`). The source is printed by :mod:`acvf_design.codegen.numba_kernel`; numba's own compilation is cached next to
 the generated module (in ``cache_dir()/kernels/__pycache__``, a folder :func:`~acvf_design.fileio.cache_dir`
 checks is private to this user, since numba's index and code files there are unpickled when loaded).
 The module itself is run from its source text, never imported from the cache (no ``.pyc`` is read or written).
@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS
-from acvf_design.codegen.numba_kernel.source import batch_source
-from acvf_design.codegen.python.module import module_from_source
+from acvf_design.codegen.c_kernel import BATCH_ARRAYS
+from acvf_design.codegen.numba_kernel import batch_source
+from acvf_design.codegen.python import module_from_source
 from acvf_design.fileio import cache_dir, write_text_if_changed
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.batch import BatchState
@@ -46,7 +46,7 @@ def load_module(source: str, label: str = "numba_batch") -> ModuleType:
     """Run generated ``source`` as a module registered under its name (numba's cache needs one), saved in the cache folder.
 
     The file is written for numba, whose cache is keyed by the file's contents; the module is compiled
-    from ``source`` itself (:func:`~acvf_design.codegen.python.module.module_from_source`).
+    from ``source`` itself (:func:`~acvf_design.codegen.python.module_from_source`).
     """
     digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:20]
     name = f"acvf_generated_{label}_{digest}"

@@ -70,7 +70,7 @@ def _casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: b
         When the error depends on more than ``x``, ``y`` (and ``w*``), or has no CasADi form.
     """
     from acvf_design import symbols as S
-    from acvf_design.codegen.casadi.function import to_casadi
+    from acvf_design.codegen.casadi import to_casadi
 
     env = {S.x: s[0], S.y: s[1]}
     if parametric:
@@ -794,7 +794,7 @@ def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajecto
     -----
     Implicit curves: the NLP uses the smooth error ``s phi/|grad phi|``, which is not a distance near a
     critical point of phi; the replayed optimum is checked against the guard regions of the generated law
-    (:func:`acvf_design.geometry.implicit.guard_summary`) and a warning is given where it enters one. Parametric
+    (:func:`acvf_design.geometry.level_set.guard_summary`) and a warning is given where it enters one. Parametric
     curves: at every node from ``t_s`` on, the NLP's error (at its own ``w*_k``) is compared with the error
     at the true closest point (a dense global search); a difference means the window held the parameter
     on another branch, and is a warning. The smallest ``F'/|r'|² = 1 - kappa e`` there is reported too.
@@ -820,7 +820,7 @@ def curve_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray, trajecto
 
 def _implicit_checks(tr: Transcription, trajectory: SimResult) -> dict[str, Any]:
     """The guard summary of the replayed optimum, with a warning when it enters a guard region."""
-    from acvf_design.geometry.implicit import guard_summary
+    from acvf_design.geometry.level_set import guard_summary
 
     warnings_: list[str] = []
     h = trajectory.history

@@ -6,7 +6,7 @@ kernel once, cached on its disk), then evaluates each generation as chunks of ca
 (:func:`evaluate_chunk`), gathered in order into one :class:`~acvf_design.analysis.tune.objective.Evaluation`.
 
 **Same numbers as the local run.** The batched kernel runs its cases in blocks of
-:data:`~acvf_design.codegen.c_kernel.source.BLOCK` (64), each block one vector loop whose last, partial
+:data:`~acvf_design.codegen.c_kernel.BLOCK` (64), each block one vector loop whose last, partial
 vector is computed apart (scalar libm rather than libmvec), so a run's last bits depend on its place
 within its block. A chunk therefore holds a whole number of blocks of runs (``candidates x scenarios``
 a multiple of 64; only the last chunk is partial): every run keeps its place, and the costs are equal to
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from acvf_design.analysis.tune.objective import Evaluation, TuneProblem, evaluate
-from acvf_design.codegen.c_kernel.source import BLOCK as RUN_BLOCK
+from acvf_design.codegen.c_kernel import BLOCK as RUN_BLOCK
 from acvf_design.errors import ConfigError
 
 #: Chunks per worker aimed at in each generation (so that a slow worker does not hold the generation back).

@@ -282,7 +282,7 @@ def run_batch(derivation: Derivation, backend: str, **kwargs: Any) -> Any:
     >>> len(batch.metrics)
     1
     """
-    from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable, warn_fallback
+    from acvf_design.codegen.compiler import CompilerUnavailable, warn_fallback
     from acvf_design.sim.simulate import simulate_batch
 
     try:

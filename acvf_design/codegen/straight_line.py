@@ -1,4 +1,4 @@
-"""What every backend shares: the common-subexpression pass and exact float literals.
+"""Straight-line code every backend prints: the program's steps after common-subexpression elimination, and exact float literals.
 
 Floats are printed with ``repr`` so every constant round-trips exactly. The common-subexpression
 pass is the slow part of printing any backend (seconds for a long law), so its result is kept per
@@ -53,6 +53,25 @@ def straight_line(program: Program) -> list[Line]:
     Each step is eliminated on its own, with one running counter, so the result is deterministic
     and every temporary is assigned before its first use. Kept per process and on disk
     (:func:`cse_cache_path`); a cached result is the same lines, argument for argument.
+
+    Parameters
+    ----------
+    program
+        The program.
+
+    Returns
+    -------
+    list of Line
+        The assignments in order; ``output`` marks the program's own steps.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_example", (x,), (), ((d, sp.sin(x) ** 2 + sp.sin(x)),), ("d",))
+    >>> [(line.name, str(line.expr)) for line in straight_line(program)]
+    [('tmp0', 'sin(x)'), ('d', 'tmp0**2 + tmp0')]
     """
     steps = program.steps
     lines = _MEMO.get(steps)
@@ -70,8 +89,8 @@ def straight_line(program: Program) -> list[Line]:
 
 
 #: Stand-ins for Min and Max while :func:`sympy.cse` rebuilds the trees: it rebuilds every node with its
-#: arguments evaluated, and an evaluated Min/Max compares its arguments pairwise (symbolically), which was
-#: half of the pass's time and changed nothing (the lines are the same with the stand-ins).
+#: arguments evaluated, and an evaluated Min/Max compares its arguments pairwise (symbolically), which is
+#: slow and changes nothing (the lines are the same with the stand-ins).
 _MIN, _MAX = sp.Function("acvf_cse_min", real=True), sp.Function("acvf_cse_max", real=True)
 
 
@@ -182,8 +201,32 @@ def _load_lines(path: Path, key: str, steps: tuple[tuple[sp.Symbol, sp.Expr], ..
 
 
 def float_literal(value: float) -> str:
-    """``repr`` of a finite float (raises ValueError on NaN/inf, which generated code must not contain)."""
+    """``repr`` of a finite float: the text that reads back as the same double.
+
+    Parameters
+    ----------
+    value
+        The constant.
+
+    Returns
+    -------
+    str
+        Its literal.
+
+    Raises
+    ------
+    ValueError
+        On NaN or infinity, which generated code must not contain.
+
+    Examples
+    --------
+    >>> float_literal(0.1), float_literal(1e-300)
+    ('0.1', '1e-300')
+    """
     text = repr(float(value))
     if not math.isfinite(float(value)):
         raise ValueError(f"non-finite constant {text} in generated code")
     return text
+
+
+__all__ = ["Line", "float_literal", "straight_line"]
