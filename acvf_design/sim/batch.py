@@ -184,6 +184,8 @@ class BatchKernel:
         bounds = np.linspace(0, n_steps + 1, slices + 1).astype(int)
         marks = None if record_at is None else np.asarray(record_at, dtype=int)
         recorded = None
+        slot: dict[int, int] = {}
+        kept: list[tuple[np.ndarray, np.ndarray]] = []
         if marks is not None:
             if marks.size and (marks[0] < 0 or marks[-1] > n_steps or np.any(np.diff(marks) <= 0)):
                 raise ValueError("record_at must be increasing step indices in [0, n_steps]")
@@ -191,6 +193,8 @@ class BatchKernel:
             state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ())
             recorded = np.empty((marks.size, n, len(state_names)))
             slot = {int(step): k for k, step in enumerate(marks)}
+            # one column view per state, filled array by array (a run recording every step stops thousands of times)
+            kept = [(recorded[:, :, c], arrays[name]) for c, name in enumerate(state_names)]
         # Case chunks: a few per thread (whole blocks), taken in turn so a busy core does not hold the rest back.
         blocks = math.ceil(n / BLOCK)
         pieces = min(blocks, threads * 4) if threads > 1 else 1
@@ -204,20 +208,24 @@ class BatchKernel:
         pool = ThreadPoolExecutor(threads) if threads > 1 and len(chunks) > 1 else None
         try:
             if recorded is not None and 0 in slot:
-                recorded[slot[0]] = np.stack([arrays[name] for name in state_names], axis=1)
-            for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+                for column, array in kept:
+                    column[slot[0]] = array
+            edges = [int(b) for b in bounds]
+            for i0, i1 in zip(edges[:-1], edges[1:], strict=True):
                 if i1 <= i0:
                     continue
                 if pool is None:
                     for lo, hi in chunks:
-                        work(lo, hi, int(i0), int(i1))
+                        work(lo, hi, i0, i1)
                 else:
-                    for future in [pool.submit(work, lo, hi, int(i0), int(i1)) for lo, hi in chunks]:
+                    for future in [pool.submit(work, lo, hi, i0, i1) for lo, hi in chunks]:
                         future.result()
-                if recorded is not None and int(i1) in slot:  # samples i0..i1-1 done: the state is step i1's
-                    recorded[slot[int(i1)]] = np.stack([arrays[name] for name in state_names], axis=1)
+                if recorded is not None and i1 in slot:  # samples i0..i1-1 done: the state is step i1's
+                    k = slot[i1]
+                    for column, array in kept:
+                        column[k] = array
                 if progress is not None:
-                    progress(min(int(i1), n_steps), n_steps)
+                    progress(min(i1, n_steps), n_steps)
         finally:
             if pool is not None:
                 pool.shutdown()

@@ -231,12 +231,12 @@ class ClosedLoop:
         ]
 
     def result(
-        self, start: tuple[float, float, float], dt: float, history: dict[str, np.ndarray], metrics: Metrics, label: str
+        self, start: tuple[float, float, float], dt: float, history: dict[str, np.ndarray], metrics: Metrics, label: str, engine: str = ""
     ) -> SimResult:
-        """The :class:`~acvf_design.sim.results.SimResult` of a single run of this loop (fixed-step or reference).
+        """The :class:`~acvf_design.sim.results.SimResult` of a single run of this loop, flown by ``engine``.
 
-        The bank metrics are filled in from the history (``phi`` and, when recorded, ``bank_saturated``;
-        else a sample counts as saturated where |φ| is at the limit).
+        Bank metrics the engine did not track are filled in from the history (``phi`` and, when recorded,
+        ``bank_saturated``; else a sample counts as saturated where |φ| is at the limit).
         """
         if metrics.peak_bank_deg is None and "phi" in history:
             saturated = history.get(SATURATION_KEY)
@@ -255,6 +255,7 @@ class ClosedLoop:
             metrics=metrics,
             label=label,
             spec=self.derivation.spec,
+            engine=engine,
         )
 
     def raise_undefined(self, state: Sequence[float], t: float) -> None:

@@ -151,7 +151,7 @@ def simulate_reference(
 
         settle = brentq(excess, float(history["t"][i]), float(history["t"][i + 1]), xtol=1e-13, rtol=4 * np.finfo(float).eps)
         metrics = dataclasses.replace(metrics, settling_time_s=float(settle))
-    return loop.result((x0, y0, chi0), sample_dt, history, metrics, label)
+    return loop.result((x0, y0, chi0), sample_dt, history, metrics, label, engine=f"reference ({method})")
 
 
 __all__ = ["REFERENCE_EVALUATIONS_BASE", "REFERENCE_EVALUATIONS_PER_S", "simulate_reference"]

@@ -55,6 +55,23 @@ class SimResult:
         The parsed path the run flew (``None`` where only the text is known); plotting draws it
         without parsing the text again. It is not pickled (a used spec holds generated functions):
         a result sent between processes arrives with ``spec = None`` and plotting parses ``path``.
+    engine
+        What flew the run: ``"compiled"`` (the batched C kernel, with the history recorded from it),
+        ``"scalar: <why>"`` (the Python loop, and why the kernel did not fly it), ``"reference (<method>)"``
+        (the adaptive :func:`~acvf_design.sim.reference.simulate_reference`); empty for a run built
+        elsewhere (an optimal control replayed).
+
+    Examples
+    --------
+    >>> import math
+    >>> from acvf_design.sim.simulate import simulate
+    >>> run = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=0.5, engine="scalar")
+    >>> run.history["t"].size, run.dt
+    (501, 0.001)
+    >>> run.engine
+    "scalar: asked for (engine='scalar')"
+    >>> print(repr(run).splitlines()[0])
+    SimResult(law='proposed', path='10*sin(0.05*x)', 501 samples over 0.5 s, dt = 0.001 s, engine scalar: asked for (engine='scalar'))
     """
 
     path: str
@@ -67,6 +84,7 @@ class SimResult:
     metrics: Metrics
     label: str = ""
     spec: PathSpec | None = field(default=None, compare=False)
+    engine: str = field(default="", compare=False)
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
@@ -76,8 +94,9 @@ class SimResult:
     def __repr__(self) -> str:
         m = self.metrics
         samples = len(self.history.get("t", ()))
+        engine = f", engine {self.engine}" if self.engine else ""
         return (
-            f"SimResult(law={self.law!r}, path={self.path!r}, {samples} samples over {m.duration_s:g} s, dt = {self.dt:g} s)\n"
+            f"SimResult(law={self.law!r}, path={self.path!r}, {samples} samples over {m.duration_s:g} s, dt = {self.dt:g} s{engine})\n"
             f"  {_settling_text(m)} (|e| <= {SETTLING_BAND:g} m), effort {m.control_effort:.4g} m²/s³, "
             f"peak |a_u| {m.peak_accel:.4g} m/s²"
         )

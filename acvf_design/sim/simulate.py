@@ -4,8 +4,18 @@ The state is ``(x, y, chi, J)`` with ``J = ∫ a_u² dt`` integrated alongside, 
 as accurate as the trajectory. The law is never re-typed: the right-hand side
 (:class:`~acvf_design.sim.loop.ClosedLoop`) calls the NumPy function generated from the law's
 :class:`~acvf_design.program.Program`, and every step is :func:`~acvf_design.sim.integrators.rk4_step`.
-The adaptive reference is :func:`~acvf_design.sim.reference.simulate_reference`; the result types
-are in :mod:`acvf_design.sim.results`.
+
+One engine flies a run: the compiled batched kernel (:mod:`acvf_design.sim.batch`), the same RK4 closed
+loop to ~1e-12 in milliseconds. :func:`simulate` records a single run from it: the kernel stops at the
+recorded steps and keeps the state ``(x, y, chi, J)`` there (and a parametric curve's carried
+closest-point parameter ``w``), and the other recorded terms (e, χ_c, a_u, ...) are evaluated at those
+states by one vectorised RK4 step of :class:`~acvf_design.sim.loop.ClosedLoop` over all samples at once:
+the values the scalar loop records there (a_u and χ̇ as the step's RK4 averages, the last sample's at the
+state itself). The scalar Python loop flies what the kernel cannot fly exactly as it would (no
+compiler, a roll lag, a path undefined within reach of the start, a kernel run that fails: the scalar
+run then raises its one-line error), and :attr:`SimResult.engine` says which ran and why. The adaptive
+reference is :func:`~acvf_design.sim.reference.simulate_reference`; the result types are in
+:mod:`acvf_design.sim.results`.
 """
 
 from __future__ import annotations
@@ -16,11 +26,14 @@ from typing import Any
 
 import numpy as np
 
+from acvf_design.codegen.c_kernel.compiler import CompilerUnavailable
 from acvf_design.errors import ParameterError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
-from acvf_design.sim.batch import compiled_batch
+from acvf_design.paths.domain import UndefinedRegions
+from acvf_design.sim.batch import batch_kernel, batch_result, check_model_supported, compiled_batch
+from acvf_design.sim.closed_loop import A_MAX, AIRSPEED, BANK_LIMIT, WIND_X, WIND_Y, Unsupported, check_supported
 from acvf_design.sim.limits import check_start_coordinates, check_steps, reach_regions, stop_if_entered
 from acvf_design.sim.loop import (
     DEFAULT_DT,
@@ -42,6 +55,13 @@ from acvf_design.sim.results import BatchResult, SimResult
 #: Samples per metric-tracker update in :func:`simulate_batch`.
 METRIC_BLOCK = 500
 
+#: Default spacing of a recorded history (s) where every step is not needed: a few samples per pixel of a
+#: report figure, and a divisor of the OCP's 40 ms node spacing (so a warm start reads recorded samples).
+RECORD_DT = 0.02
+
+#: The engines :func:`simulate` takes.
+ENGINES = ("auto", "compiled", "scalar")
+
 
 def simulate(
     path: PathSpec | str | Derivation,
@@ -53,8 +73,12 @@ def simulate(
     dt: float = DEFAULT_DT,
     label: str = "",
     max_steps: int | None = None,
+    *,
+    record_dt: float | None = None,
+    record_times: Sequence[float] = (),
+    engine: str = "auto",
 ) -> SimResult:
-    """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` with RK4 and record everything.
+    """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` with RK4 and record its history.
 
     Parameters
     ----------
@@ -67,7 +91,7 @@ def simulate(
         ``(x, y, chi)``: metres, metres and the course in **radians** (a course beyond ±2π warns that
         degrees were probably meant).
     model
-        Airspeed, wind and acceleration limit (default :class:`~acvf_design.sim.model.Model`).
+        Airspeed, wind and limits (default :class:`~acvf_design.sim.model.Model`).
     params
         Law parameters overriding the law's defaults.
     duration
@@ -78,6 +102,23 @@ def simulate(
         Legend label of the run.
     max_steps
         Step limit (default ``$ACVF_MAX_STEPS`` or :data:`~acvf_design.sim.limits.DEFAULT_MAX_STEPS`).
+    record_dt
+        Spacing of the recorded history (s, rounded to whole steps): ``None`` records every step; else
+        every ``record_dt`` s, the last step and the two steps around the settling time. The metrics are
+        the full-resolution run's either way. The scalar engine records every step whatever this is.
+        ``record_dt = duration`` keeps the metrics alone (and the first, last and settling samples).
+    record_times
+        Times (s, rounded to the nearest step) recorded as well, with ``record_dt``.
+    engine
+        ``"auto"``: the compiled kernel where it flies the run, else the scalar loop; ``"compiled"``:
+        the kernel or a :class:`~acvf_design.errors.ParameterError` saying why not; ``"scalar"``: the
+        Python loop (every step a call of :func:`~acvf_design.sim.integrators.rk4_step`).
+
+    Returns
+    -------
+    SimResult
+        The run: its history, metrics and parameters as flown; :attr:`~SimResult.engine` says which
+        engine flew it (``"compiled"``, or ``"scalar: <why>"``).
 
     Raises
     ------
@@ -85,8 +126,28 @@ def simulate(
         If the path is undefined at the start, or the run enters a region where it is undefined,
         singular, too steep or too sharply bent (:func:`~acvf_design.sim.limits.reach_regions`).
     ParameterError
-        For a non-positive gain, duration or step, wind at or above airspeed, or more steps than the limit.
+        For a non-positive gain, duration or step, wind at or above airspeed, more steps than the limit,
+        an unknown engine, or ``engine="compiled"`` on a run the kernel cannot fly.
+
+    Examples
+    --------
+    >>> import math
+    >>> run = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=1.0)
+    >>> run.history["t"].size  # every 1 ms step, t = 0 included
+    1001
+    >>> run.engine in ("compiled", "scalar: no C compiler found (set ACVF_CC, or install gcc or clang)")
+    True
+    >>> scalar = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=1.0, engine="scalar")
+    >>> abs(run.metrics.control_effort - scalar.metrics.control_effort) < 1e-9
+    True
+    >>> sparse = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=1.0, record_dt=0.1)
+    >>> sparse.metrics == run.metrics
+    True
     """
+    if engine not in ENGINES:
+        raise ParameterError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if record_dt is not None and not (math.isfinite(record_dt) and record_dt > 0):
+        raise ParameterError(f"record_dt must be positive, got {record_dt:g} s")
     derivation = resolve(path, law)
     model = model or Model()
     duration_s, n_steps = check_timing(duration, dt, derivation)
@@ -94,7 +155,143 @@ def simulate(
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)
     x0, y0, chi0 = check_start(derivation, start)
     regions = reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration_s)
-    state: tuple[float, ...] = (x0, y0, chi0, 0.0)
+    why = "asked for (engine='scalar')"
+    if engine != "scalar":
+        try:
+            extra = [int(round(t / dt)) for t in record_times]
+            return _fly_compiled(derivation, loop, (x0, y0, chi0), n_steps, dt, record_dt, extra, regions, label)
+        except _NotFlown as exc:
+            if engine == "compiled":
+                raise ParameterError(f"engine 'compiled' cannot fly this run: {exc}") from None
+            why = str(exc)
+    return _fly_scalar(loop, (x0, y0, chi0), n_steps, dt, regions, label, f"scalar: {why}")
+
+
+class _NotFlown(Exception):
+    """Why the compiled kernel does not fly a run (the scalar loop does)."""
+
+
+def _fly_compiled(
+    derivation: Derivation,
+    checked: ClosedLoop,
+    start: tuple[float, float, float],
+    n_steps: int,
+    dt: float,
+    record_dt: float | None,
+    extra: Sequence[int],
+    regions: UndefinedRegions,
+    label: str,
+) -> SimResult:
+    """The run on the compiled kernel with its history recorded (:func:`simulate`), or :class:`_NotFlown`.
+
+    A run recorded every step is one kernel run (its metrics are that run's); a sparser one is a
+    metrics run first, so that the two steps around the settling time can be recorded by the second.
+    """
+    model = checked.model
+    try:
+        check_supported(derivation, allow_state=True)
+        loop = ClosedLoop(derivation, model, checked.params)
+        check_model_supported(loop)
+    except Unsupported as exc:
+        raise _NotFlown(" ".join(str(exc).split())) from None
+    if regions:
+        raise _NotFlown("the path is undefined within reach of the start (the scalar loop stops where the run enters it)")
+    try:
+        kernel = batch_kernel(derivation, limited=model.a_max is not None, bank_limited=model.bank_limit is not None)
+    except CompilerUnavailable as exc:
+        raise _NotFlown(" ".join(str(exc).split())) from None
+    values: dict[str, Any] = dict(loop.params)
+    values[WIND_X.name], values[WIND_Y.name], values[AIRSPEED.name] = loop.wind_x, loop.wind_y, loop.airspeed
+    if model.a_max is not None:
+        values[A_MAX.name] = model.a_max
+    if model.bank_limit is not None:
+        values[BANK_LIMIT.name] = model.bank_limit
+    starts = np.array([start])
+    stride = 1 if record_dt is None else max(1, int(round(record_dt / dt)))
+    marks = list(extra)
+    if stride == 1:
+        metrics = None
+    else:
+        metrics = _kernel_metrics(derivation, kernel.run(starts, values, n_steps, dt, threads=1), n_steps, dt)
+        if metrics.settling_time_s is not None:  # the steps around it: read at t_s, the history is the every-step one
+            marks += [math.floor(metrics.settling_time_s / dt), math.ceil(metrics.settling_time_s / dt)]
+    steps = _sample_steps(n_steps, stride, marks)
+    out = kernel.run(starts, values, n_steps, dt, threads=1, record_at=steps)
+    if metrics is None:
+        metrics = _kernel_metrics(derivation, out, n_steps, dt)
+    assert out.recorded is not None
+    rec = out.recorded[:, 0, :]
+    w = rec[:, 4].copy() if rec.shape[1] > 4 else None
+    history = _recorded_terms(loop, rec[:, :3].copy(), rec[:, 3].copy(), steps, dt, last_is_final=True, w=w)
+    if history is None:
+        raise _NotFlown("a recorded value is not finite")
+    return loop.result(start, dt, history, metrics, label, engine="compiled")
+
+
+def _kernel_metrics(derivation: Derivation, state: Any, n_steps: int, dt: float) -> Metrics:
+    """The metrics of a one-case kernel run, or :class:`_NotFlown` with where it failed."""
+    batch = batch_result(derivation, state, n_steps, dt)
+    metrics = batch.metrics[0]
+    if metrics is None:
+        raise _NotFlown(f"the kernel run failed: {batch.failures[0]}")
+    return metrics
+
+
+def _sample_steps(n_steps: int, stride: int, extra: Sequence[int] = ()) -> np.ndarray:
+    """Step indices recorded: every ``stride``-th, the last one, and ``extra`` (sorted, unique)."""
+    marks = set(range(0, n_steps + 1, max(1, stride))) | {n_steps} | {int(i) for i in extra if 0 <= int(i) <= n_steps}
+    return np.array(sorted(marks), dtype=int)
+
+
+def _recorded_terms(
+    loop: ClosedLoop,
+    states: np.ndarray,
+    effort: np.ndarray,
+    steps: np.ndarray,
+    dt: float,
+    last_is_final: bool,
+    w: np.ndarray | None = None,
+) -> dict[str, np.ndarray] | None:
+    """The history of the scalar run at ``states`` (``(m, 3)``, at step indices ``steps``), every key it records.
+
+    A stateful law needs ``w`` (``(m,)``): the carried ``w_prev`` at each of those samples (the kernel's
+    recorded fifth column). ``None`` where a recorded value is not finite.
+    """
+    m = states.shape[0]
+    x, y, chi = states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
+    n_stepped = m - 1 if last_is_final else m
+    vec = ClosedLoop(loop.derivation, loop.model, loop.params)
+    if vec.stateful and (w is None or np.shape(w) != (m,)):
+        raise ValueError(f"a stateful law's recorded terms need its carried w at each of the {m} samples")
+    columns: dict[str, np.ndarray] = {}
+    keys = HISTORY_KEYS + vec.flag_keys
+    parts = []
+    if n_stepped:
+        if vec.stateful:
+            vec.w_prev = np.array(w[:n_stepped], dtype=float)
+        _, terms = vec.step((x[:n_stepped], y[:n_stepped], chi[:n_stepped], effort[:n_stepped]), dt)
+        parts.append((terms, n_stepped))
+    if last_is_final:
+        if vec.stateful:
+            vec.w_prev = np.array(w[-1:], dtype=float)
+        _, terms = vec.rhs(x[-1:], y[-1:], chi[-1:])
+        parts.append((terms, 1))
+    for key in keys:
+        if key in ("t", "x", "y", "chi", "effort"):
+            continue
+        columns[key] = np.concatenate([np.broadcast_to(np.asarray(terms[key], dtype=float), (n,)) for terms, n in parts])
+    columns.update(t=steps * dt, x=x, y=y, chi=chi, effort=effort)
+    history = {key: np.asarray(columns[key], dtype=float) for key in keys}
+    if not all(np.all(np.isfinite(history[key])) for key in ("x", "y", "e", "chi_c", "a_u")):
+        return None
+    return history
+
+
+def _fly_scalar(
+    loop: ClosedLoop, start: tuple[float, float, float], n_steps: int, dt: float, regions: UndefinedRegions, label: str, engine: str
+) -> SimResult:
+    """The run on the scalar loop (``loop`` evaluates floats): every step recorded, the one-line error where it is undefined."""
+    state: tuple[float, ...] = (*start, 0.0)
     records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS + loop.flag_keys}
     for i in range(n_steps + 1):
         t = i * dt
@@ -119,7 +316,7 @@ def simulate(
     history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
     loop.check_finite(history)
     metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]))
-    return loop.result((x0, y0, chi0), dt, history, metrics, label)
+    return loop.result(start, dt, history, metrics, label, engine=engine)
 
 
 def simulate_batch(
@@ -216,9 +413,11 @@ def simulate_batch(
 
 __all__ = [
     "DEFAULT_DT",
+    "ENGINES",
     "FLAG_KEYS",
     "HISTORY_KEYS",
     "METRIC_BLOCK",
+    "RECORD_DT",
     "TABLE1_START",
     "BatchResult",
     "ClosedLoop",
