@@ -220,39 +220,44 @@ def test_compare_under_a_bank_limit_reports_the_bank():
 
 
 def test_kernel_rows_and_recorded_runs_match_the_scalar_simulator():
-    """Metrics-only rows (compiled kernel) and runs recorded every 10 ms on it give the scalar run's numbers and samples."""
+    """Metrics-only rows and runs recorded every step or every 10 ms (compiled kernel) give the scalar loop's numbers and samples."""
     import numpy as np
 
+    from acvf_design.sim.simulate import simulate
+
     laws = ["proposed", "nelson"]
-    scalar = compare("table1", laws, duration=2.0)
+    scen = load_scenario("table1")
+    scalar = {law: simulate(scen.path, law, scen.start, scen.model, duration=2.0, label=law, engine="scalar") for law in laws}
+    every = compare("table1", laws, duration=2.0)
     tabulated = compare("table1", laws, duration=2.0, histories=False)
     recorded = compare("table1", laws, duration=2.0, histories=["nelson"], record_dt=0.01)
     for law in laws:
-        ref = scalar.row(law).metrics.to_dict()
-        for other in (tabulated, recorded):
-            assert other.row(law).params == scalar.row(law).params
+        ref = scalar[law].metrics.to_dict()
+        for other in (every, tabulated, recorded):
+            assert other.row(law).params == scalar[law].params
             for key, value in other.row(law).metrics.to_dict().items():
                 assert value == ref[key] if ref[key] is None else value == pytest.approx(ref[key], rel=1e-9, abs=1e-9), (law, key)
     assert all(row.result is None for row in tabulated.rows)
     assert recorded.row("proposed").result is None
-    run, full = recorded.row("nelson").result, scalar.row("nelson").result
-    assert run.dt == full.dt and run.history["t"][-1] == pytest.approx(2.0)
-    assert set(run.history) == set(full.history) and run.history["t"].size == 201
-    for key, values in run.history.items():
-        np.testing.assert_allclose(values, full.history[key][::10], rtol=1e-9, atol=1e-9, err_msg=key)
+    for run, stride in ((every.row("nelson").result, 1), (recorded.row("nelson").result, 10)):
+        full = scalar["nelson"]
+        assert run.dt == full.dt and run.history["t"][-1] == pytest.approx(2.0)
+        assert set(run.history) == set(full.history) and run.history["t"].size == 2000 // stride + 1
+        for key, values in run.history.items():
+            np.testing.assert_allclose(values, full.history[key][::stride], rtol=1e-9, atol=1e-9, err_msg=key)
 
 
 def test_a_recorded_run_the_kernel_cannot_fly_is_the_scalar_run():
     """A roll lag (the bank as a state) is not in the kernel: the run falls back to the scalar simulator, every step."""
     import dataclasses
 
-    from acvf_design.analysis.recorded import fly_metrics, fly_recorded
+    from acvf_design.sim.simulate import simulate
 
     scen = load_scenario("table1")
     model = dataclasses.replace(scen.model, bank_limit=math.radians(40.0), roll_tau=0.3)
-    run = fly_recorded(scen.path, "proposed", scen.start, model, duration=0.5, record_dt=0.1)
-    assert run.history["t"].size == 501
-    metrics, _ = fly_metrics(scen.path, "proposed", scen.start, model, duration=0.5)
-    assert metrics.control_effort == run.metrics.control_effort
+    run = simulate(scen.path, "proposed", scen.start, model, duration=0.5, record_dt=0.1)
+    assert run.history["t"].size == 501 and run.engine.startswith("scalar: a roll lag")
+    row = compare(dataclasses.replace(scen, model=model), ["proposed"], duration=0.5, histories=False).row("proposed")
+    assert row.metrics.control_effort == run.metrics.control_effort
     with pytest.raises(ParameterError, match="record_dt"):
         compare("table1", ["proposed"], duration=1.0, record_dt=0.0)

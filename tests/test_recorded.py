@@ -45,7 +45,7 @@ def test_recorded_states_are_the_scalar_runs_at_those_steps():
     scen, kernel, values = _setup()
     marks = np.array([0, 3, 100, 401, STEPS])
     out = kernel.run(np.array([scen.start]), values, STEPS, DT, threads=1, record_at=marks)
-    run = simulate(scen.path, "nelson", scen.start, scen.model, duration=STEPS * DT, dt=DT)
+    run = simulate(scen.path, "nelson", scen.start, scen.model, duration=STEPS * DT, dt=DT, engine="scalar")
     for col, key in enumerate(("x", "y", "chi", "effort")):
         np.testing.assert_allclose(out.recorded[:, 0, col], run.history[key][marks], rtol=1e-11, atol=1e-11, err_msg=key)
 

@@ -126,7 +126,7 @@ def test_every_step_is_the_shared_rk4_step(derivations):
     state = (*START, 0.0)
     for _ in range(3):
         state, _, _ = rk4_step(lambda s: loop.rhs(s[0], s[1], s[2]), state, 1e-3)
-    run = simulate(derivations["proposed"], start=START, model=MODEL, duration=3e-3, dt=1e-3)
+    run = simulate(derivations["proposed"], start=START, model=MODEL, duration=3e-3, dt=1e-3, engine="scalar")
     assert tuple(run.history[k][-1] for k in ("x", "y", "chi", "effort")) == state  # bit for bit
     batch = simulate_batch(derivations["proposed"], starts=[START, START], model=MODEL, duration=3e-3, dt=1e-3, backend="numpy")
     assert np.array_equal(batch.final_state, np.array([state[:3], state[:3]]))

@@ -9,7 +9,6 @@ from functools import cache
 import numpy as np
 import pytest
 
-from acvf_design.analysis.recorded import fly_recorded, recorded_terms
 from acvf_design.codegen.c_kernel.compiler import compiler_available
 from acvf_design.codegen.c_kernel.source import BATCH_ARRAYS, batch_source
 from acvf_design.geometry.parametric import closest_parameter
@@ -19,7 +18,7 @@ from acvf_design.sim.batch import batch_kernel
 from acvf_design.sim.closed_loop import Unsupported, check_supported, closed_loop_program
 from acvf_design.sim.loop import ClosedLoop
 from acvf_design.sim.model import Model
-from acvf_design.sim.simulate import simulate, simulate_batch
+from acvf_design.sim.simulate import _recorded_terms, simulate, simulate_batch
 
 pytestmark = pytest.mark.skipif(not compiler_available(), reason="no C compiler")
 
@@ -39,7 +38,7 @@ def _derivation(direction: str) -> Derivation:
 
 @cache
 def _scalar(direction: str, start: tuple[float, float, float]):
-    return simulate(_derivation(direction), start=start, model=Model(), duration=DURATION, dt=DT)
+    return simulate(_derivation(direction), start=start, model=Model(), duration=DURATION, dt=DT, engine="scalar")
 
 
 def _assert_metrics_equal(got, ref) -> None:
@@ -65,10 +64,12 @@ def test_figure_eight_on_the_kernel_is_the_scalar_run(direction):
     ref = _scalar(direction, START)
     batch = simulate_batch(_derivation(direction), starts=[START], model=Model(), duration=DURATION, dt=DT, backend="compiled")
     _assert_metrics_equal(batch.metrics[0], ref.metrics)
-    rec = fly_recorded(_derivation(direction), start=START, model=Model(), duration=DURATION, dt=DT, record_dt=0.05)
-    assert rec.history["t"].size < ref.history["t"].size  # recorded from the kernel run, not the scalar fallback
-    _assert_metrics_equal(rec.metrics, ref.metrics)
-    _assert_history_equal(rec, ref)
+    for record_dt in (0.05, None):  # every 50 ms (and around the settling time), then every step
+        rec = simulate(_derivation(direction), start=START, model=Model(), duration=DURATION, dt=DT, record_dt=record_dt)
+        assert rec.engine == "compiled"  # recorded from the kernel run, not the scalar fallback
+        assert (rec.history["t"].size < ref.history["t"].size) == (record_dt is not None)
+        _assert_metrics_equal(rec.metrics, ref.metrics)
+        _assert_history_equal(rec, ref)
 
 
 def test_a_reseeding_start_carries_w_as_the_scalar_run():
@@ -87,11 +88,12 @@ def test_a_reseeding_start_carries_w_as_the_scalar_run():
     assert w[0] == closest_parameter(derivation.spec, RESEED_START[0], RESEED_START[1])
     np.testing.assert_allclose(w[1:], ref.history["w_star"][:-1], rtol=TOL, atol=TOL)
     assert out["w"][0] == pytest.approx(ref.history["w_star"][-1], rel=TOL, abs=TOL)  # the last sample carries too
-    rec = fly_recorded(derivation, start=RESEED_START, model=Model(), duration=DURATION, dt=DT, record_dt=0.01)
+    rec = simulate(derivation, start=RESEED_START, model=Model(), duration=DURATION, dt=DT, record_dt=0.01)
+    assert rec.engine == "compiled"
     _assert_metrics_equal(rec.metrics, ref.metrics)
     _assert_history_equal(rec, ref)
     with pytest.raises(ValueError, match="carried w"):
-        recorded_terms(loop, out.recorded[:, 0, :3], out.recorded[:, 0, 3], marks, DT, last_is_final=True)
+        _recorded_terms(loop, out.recorded[:, 0, :3], out.recorded[:, 0, 3], marks, DT, last_is_final=True)
 
 
 def test_a_batch_of_starts_is_each_scalar_run():

@@ -10,11 +10,10 @@ import pytest
 
 from acvf_design.analysis.ocp import Transcription, guess_from_history, law_runs
 from acvf_design.analysis.ocp.guesses import fly_law
-from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.codegen.c_kernel.compiler import compiler_available
 from acvf_design.paths import parse_path
 from acvf_design.sim.model import Model
-from acvf_design.sim.simulate import TABLE1_START, simulate
+from acvf_design.sim.simulate import RECORD_DT, TABLE1_START, simulate
 
 PATH = "10*sin(0.05*x)"
 MODEL = Model.from_degrees(10.0, 5.0, 30.0)
@@ -26,7 +25,7 @@ DT = 2e-3
 def test_a_warm_start_has_the_scalar_runs_metrics_and_node_guess(law):
     spec = parse_path(PATH)
     run = fly_law(spec, law, TABLE1_START, MODEL, {}, HORIZON, DT)
-    scalar = simulate(spec, law, TABLE1_START, MODEL, duration=HORIZON, dt=DT)
+    scalar = simulate(spec, law, TABLE1_START, MODEL, duration=HORIZON, dt=DT, engine="scalar")
     assert run.error is None and run.sim is not None
     got, want = run.sim.metrics, scalar.metrics
     assert got.settled == want.settled
@@ -48,7 +47,7 @@ def test_a_run_the_kernel_cannot_fly_is_the_scalar_run():
     lagged = Model(MODEL.airspeed, MODEL.wind_speed, MODEL.wind_direction, None, math.radians(45.0), 0.3)  # a roll lag
     spec = parse_path(PATH)
     run = fly_law(spec, "proposed", TABLE1_START, lagged, {}, 2.0, DT)
-    scalar = simulate(spec, "proposed", TABLE1_START, lagged, duration=2.0, dt=DT)
+    scalar = simulate(spec, "proposed", TABLE1_START, lagged, duration=2.0, dt=DT, engine="scalar")
     assert run.sim is not None
     np.testing.assert_array_equal(run.sim.history["t"], scalar.history["t"])
     np.testing.assert_array_equal(run.sim.history["x"], scalar.history["x"])

@@ -2,11 +2,10 @@
 
 :func:`compare` runs every law of a :class:`~acvf_design.sim.scenarios.Scenario` (or the ones asked for)
 through the same fixed-step RK4 closed loop and returns a :class:`Comparison`: one :class:`CompareRow` per
-law with its metrics, the paper's value where it publishes one, and the run itself for plotting. Runs
-that are only tabulated take their metrics from the compiled batched kernel
-(:mod:`acvf_design.analysis.recorded`); runs kept for plotting are recorded by the scalar simulator
-(:func:`acvf_design.sim.simulate.simulate`, every step) or, with ``record_dt``, on the kernel every
-``record_dt`` seconds. A law that cannot be flown on the scenario (for example
+law with its metrics, the paper's value where it publishes one, and the run itself for plotting. Every
+run is :func:`acvf_design.sim.simulate.simulate`'s (the compiled kernel where it can fly it): runs that are
+only tabulated keep their metrics alone, runs kept for plotting their history, every step or, with
+``record_dt``, every ``record_dt`` seconds. A law that cannot be flown on the scenario (for example
 a closest-point law on a non-explicit path) gives a row with its error message, never a missing row or
 a NaN.
 """
@@ -18,7 +17,6 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from acvf_design.analysis.recorded import fly_metrics, fly_recorded
 from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.fileio import jsonable
 from acvf_design.laws import get_law
@@ -216,16 +214,14 @@ _Job = tuple[str, str, tuple[float, float, float], Any, dict[str, float], float,
 
 
 def _run_one(args: _Job) -> tuple[SimResult | None, Metrics | None, dict[str, float] | None, str | None]:
-    """``(run, metrics, params as flown, error)``: ``record`` True = every step (scalar run), a float = every that many s, False = metrics only."""
+    """``(run, metrics, params as flown, error)``: ``record`` True = every step, a float = every that many s, False = metrics only."""
     path, law, start, model, params, duration, dt, record = args
     try:
-        if record is False:
-            metrics, flown = fly_metrics(path, law, start, model, params, duration=duration, dt=dt)
-            return None, metrics, flown, None
-        if record is True:
-            result = simulate(path, law, start, model, params, duration=duration, dt=dt, label=law)
-        else:
-            result = fly_recorded(path, law, start, model, params, duration=duration, dt=dt, label=law, record_dt=float(record))
+        if record is False:  # the metrics alone: recorded at the first and last steps (and around the settling time)
+            result = simulate(path, law, start, model, params, duration=duration, dt=dt, record_dt=duration)
+            return None, result.metrics, dict(result.params), None
+        record_dt = None if record is True else float(record)
+        result = simulate(path, law, start, model, params, duration=duration, dt=dt, label=law, record_dt=record_dt)
         return result, result.metrics, dict(result.params), None
     except AcvfError as exc:
         return None, None, None, " ".join(str(exc).split())
@@ -277,6 +273,9 @@ def compare(
 ) -> Comparison:
     """Fly ``laws`` (default: the scenario's list) on ``scenario`` and collect one row per law.
 
+    Each law is one :func:`~acvf_design.sim.simulate.simulate` run with the scenario's start, model and
+    the law's parameter overrides; a law that cannot be flown gives a row with its one-line error.
+
     Parameters
     ----------
     scenario
@@ -294,12 +293,32 @@ def compare(
         Called with each law's name as it completes.
     histories
         Which rows keep their run (for plotting): all (``True``), none (``False``) or these laws. A row
-        without one takes its metrics from the compiled batched kernel
-        (:func:`~acvf_design.analysis.recorded.fly_metrics`, the scalar run's to ~1e-12).
+        without one keeps the run's metrics alone.
     record_dt
-        Record the kept runs every ``record_dt`` s on the kernel
-        (:func:`~acvf_design.analysis.recorded.fly_recorded`: the same samples, far faster); ``None``:
-        the scalar simulator records every step.
+        Record the kept runs every ``record_dt`` s (:func:`~acvf_design.sim.simulate.simulate`'s
+        ``record_dt``; the metrics are the full-resolution run's); ``None``: every step.
+
+    Returns
+    -------
+    Comparison
+        One :class:`CompareRow` per law, in the order asked for.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown law, no laws, a non-positive duration or ``record_dt``, or fewer than one worker.
+
+    Examples
+    --------
+    >>> result = compare("table1", ["proposed", "nelson"], duration=1.0, histories=False)
+    >>> [row.law for row in result.rows]
+    ['proposed', 'nelson']
+    >>> result.row("proposed").metrics.duration_s
+    1.0
+    >>> result.row("nelson").result is None  # metrics alone: no history kept
+    True
+    >>> print(result.table().splitlines()[0])
+    Table I / Fig. 5: sinusoid y = 10 sin(0.05 x), start (-100, -20) m at 90 deg, wind 5 m/s toward 30 deg
     """
     scen = load_scenario(scenario) if isinstance(scenario, str) else scenario
     names = list(laws) if laws is not None else list(scen.laws)

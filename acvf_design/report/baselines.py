@@ -1,7 +1,7 @@
 """The Baselines section: every registered law on every scenario (the paper's five, or the user's path).
 
 Runs come from :func:`acvf_design.analysis.compare.compare`, recorded on the compiled kernel every
-:data:`~acvf_design.analysis.recorded.RECORD_DT` (the metrics at every step); the comparisons are kept in the build context so
+:data:`~acvf_design.sim.simulate.RECORD_DT` (the metrics at every step); the comparisons are kept in the build context so
 that the Optimality section warm-starts the OCP from these very runs.
 """
 
@@ -10,12 +10,12 @@ from __future__ import annotations
 from typing import Any
 
 from acvf_design.analysis.compare import compare
-from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.laws import get_law, law_names
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario, scenario_names
+from acvf_design.sim.simulate import RECORD_DT
 
 #: Scenario order on the page: the comparison of §V first, then the figures' cases.
 PAPER_ORDER = ("table1", "parabola1", "parabola2", "polynomial1", "polynomial2")

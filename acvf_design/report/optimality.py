@@ -19,12 +19,12 @@ import numpy as np
 
 from acvf_design.analysis.compare import compare
 from acvf_design.analysis.ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
-from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.report.baselines import scenarios_of
 from acvf_design.report.context import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario
+from acvf_design.sim.simulate import RECORD_DT
 from acvf_design.studies.ocp_gap import default_intervals, gap_study
 
 #: Where the best-found trajectory and the law join the path further apart than this (m), the page says so.

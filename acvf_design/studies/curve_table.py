@@ -146,17 +146,17 @@ def general_curves_table(
     history_dt
         Spacing (s) of the recorded history behind the figure, the flags and the runs kept (``None``: ``dt``, every
         step). Each run is flown once at ``dt`` on the compiled kernel where it can
-        (:func:`~acvf_design.analysis.recorded.fly_recorded`: the single-run simulator's metrics and states to
+        (:func:`~acvf_design.sim.simulate.simulate` with ``record_dt``: the scalar loop's metrics and states to
         ~1e-12; the parametric curve's closest-point parameter is carried by the kernel), its history recorded
         every ``history_dt``; else by the single-run simulator, every step recorded. The flags are read from the
         recorded samples of that run, evenly spaced; each row says at which spacing (``flags_dt_s``).
     """
     from tqdm import tqdm
 
-    from acvf_design.analysis.recorded import fly_recorded
     from acvf_design.laws.derive import derive
     from acvf_design.paths import parse_path
     from acvf_design.sim.model import Model
+    from acvf_design.sim.simulate import simulate
 
     model = model or Model()
     jobs = [(case, direction) for case in cases for direction in directions]
@@ -171,7 +171,7 @@ def general_curves_table(
         start = (x0, y0, math.radians(chi_deg))
         label = f"{case.label}, {direction}"
         record_dt = dt if history_dt is None else max(history_dt, dt)
-        result = fly_recorded(derivation, law, start, model, params, duration=duration, dt=dt, label=label, record_dt=record_dt)
+        result = simulate(derivation, law, start, model, params, duration=duration, dt=dt, label=label, record_dt=record_dt)
         m = result.metrics
         metrics.append(m)
         flags, flags_dt = _evenly_spaced_flags(result.history, dt, record_dt)

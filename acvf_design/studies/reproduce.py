@@ -20,9 +20,8 @@ from typing import Any
 import numpy as np
 
 from acvf_design.analysis.compare import Comparison, compare
-from acvf_design.analysis.recorded import fly_recorded
 from acvf_design.sim.scenarios import load_scenario
-from acvf_design.sim.simulate import SimResult
+from acvf_design.sim.simulate import SimResult, simulate
 from acvf_design.studies.paper import FIG5_LAWS
 from acvf_design.studies.registry import StudyResult, register
 
@@ -130,7 +129,7 @@ def _two_cases(names: Sequence[str], law: str, duration: float | None, dt: float
     rows: list[dict[str, Any]] = []
     for name in names:
         scen = load_scenario(name)
-        result = fly_recorded(
+        result = simulate(
             scen.path,
             law,
             scen.start,

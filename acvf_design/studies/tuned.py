@@ -180,18 +180,16 @@ def ocp_front(
 ) -> list[dict[str, Any]]:
     """The OCP's best-found front under ``sc``'s model (bank limit included), warm-started from the tuned laws' runs."""
     from acvf_design.analysis.ocp import LawRun
-    from acvf_design.analysis.recorded import fly_recorded
+    from acvf_design.sim.simulate import simulate
     from acvf_design.studies.ocp_gap import pareto_front
 
     # warm starts need no 1 ms accuracy: the OCP re-solves every point from them; each law flies its derivation of the tune,
-    # on the compiled kernel (every step recorded, as the scalar run records them; the scalar run where the kernel cannot fly it)
+    # on the compiled kernel where it can fly the run (every step recorded, as the scalar loop records them)
     runs = []
     for law, r in tuned.items():
         began = time.perf_counter()
         try:
-            sim = fly_recorded(
-                derivation_on(sc, law), law, sc.start, sc.model, r.gains, duration=sc.duration, dt=WARM_START_DT, record_dt=WARM_START_DT
-            )
+            sim = simulate(derivation_on(sc, law), law, sc.start, sc.model, r.gains, duration=sc.duration, dt=WARM_START_DT)
         except Exception as exc:  # as law_runs: a law that fails here is skipped, with why
             runs.append(LawRun(law, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - began))
             continue
