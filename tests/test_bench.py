@@ -61,7 +61,8 @@ def test_bench_quick_json_reports_every_stage(capsys):
         assert "jsbsim" in fly["reason"] and out["fly_cases_per_s"] is None
     assert out["ratios"]["vdot_vs_baseline_rhs"] == pytest.approx(out["vdot_samples_per_s"] / base["rhs_evals_per_s"])
     assert out["sim_steps_per_s"] == pytest.approx(sizes.cases * sizes.steps / out["sim"]["wall_s"])
-    assert set(out["targets"]) == {"sim_vs_baseline", "vdot_vs_baseline_rhs", "peak_memory_mb"}
+    assert set(out["targets"]) == {"sim_vs_baseline", "vdot_vs_baseline_rhs", "peak_memory_mb", "simulate_table1_s"}
+    assert out["simulate"]["engine"] == "compiled" and out["simulate"]["control_effort"] == 342.7488841780638
     # the timed runs agree with each other
     assert base["max_rel_effort_difference_vs_kernel"] <= 1e-12 and generated["max_rel_effort_difference_vs_kernel"] <= 1e-12
     assert out["numpy"]["max_rel_effort_difference_vs_kernel"] <= 1e-12

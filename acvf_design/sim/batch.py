@@ -157,7 +157,16 @@ class BatchKernel:
         starts = np.asarray(starts, dtype=float)
         n = starts.shape[0]
         names = self.arrays
+        marks = None if record_at is None else np.asarray(record_at, dtype=int)
+        if marks is not None and marks.size and (marks[0] < 0 or marks[-1] > n_steps or np.any(np.diff(marks) <= 0)):
+            raise ValueError("record_at must be increasing step indices in [0, n_steps]")
+        state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ())
         arrays = {name: np.zeros(n) for name in names}
+        # A recorded run keeps its states as the rows of one block: one copy per recorded step (a run recorded
+        # at every step stops thousands of times).
+        block = np.zeros((len(state_names), n)) if marks is not None else None
+        if block is not None:
+            arrays.update({name: block[c] for c, name in enumerate(state_names)})
         arrays["x"][:] = starts[:, 0]
         arrays["y"][:] = starts[:, 1]
         arrays["chi"][:] = starts[:, 2]
@@ -182,55 +191,58 @@ class BatchKernel:
             slices = 100 if progress is not None else 1
         slices = max(1, min(slices, n_steps + 1))
         bounds = np.linspace(0, n_steps + 1, slices + 1).astype(int)
-        marks = None if record_at is None else np.asarray(record_at, dtype=int)
-        recorded = None
+        kept = None  # (recorded steps, len(state_names), n) while the run goes on
         slot: dict[int, int] = {}
-        kept: list[tuple[np.ndarray, np.ndarray]] = []
         if marks is not None:
-            if marks.size and (marks[0] < 0 or marks[-1] > n_steps or np.any(np.diff(marks) <= 0)):
-                raise ValueError("record_at must be increasing step indices in [0, n_steps]")
             bounds = np.union1d(bounds, marks)
-            state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ())
-            recorded = np.empty((marks.size, n, len(state_names)))
-            slot = {int(step): k for k, step in enumerate(marks)}
-            # one column view per state, filled array by array (a run recording every step stops thousands of times)
-            kept = [(recorded[:, :, c], arrays[name]) for c, name in enumerate(state_names)]
+            kept = np.empty((marks.size, len(state_names), n))
+            slot = dict(zip(marks.tolist(), range(marks.size)))
         # Case chunks: a few per thread (whole blocks), taken in turn so a busy core does not hold the rest back.
         blocks = math.ceil(n / BLOCK)
         pieces = min(blocks, threads * 4) if threads > 1 else 1
         per = math.ceil(blocks / pieces) * BLOCK
         chunks = [(lo, min(n, lo + per)) for lo in range(0, n, per)]
         fn = self._fn
+        # the arguments every call shares, converted once
+        shared = (ctypes.c_long(n_steps), ctypes.c_double(dt), ctypes.c_double(band), a_ptr, p_ptr)
+        calls = [(ctypes.c_long(lo), ctypes.c_long(hi)) for lo, hi in chunks]
 
-        def work(lo: int, hi: int, i0: int, i1: int) -> None:
-            fn(lo, hi, i0, i1, n_steps, dt, band, a_ptr, p_ptr)
+        def work(lo: ctypes.c_long, hi: ctypes.c_long, i0: int, i1: int) -> None:
+            fn(lo, hi, i0, i1, *shared)
 
+        edges = [int(b) for b in bounds.tolist()]
         pool = ThreadPoolExecutor(threads) if threads > 1 and len(chunks) > 1 else None
         try:
-            if recorded is not None and 0 in slot:
-                for column, array in kept:
-                    column[slot[0]] = array
-            edges = [int(b) for b in bounds]
-            for i0, i1 in zip(edges[:-1], edges[1:], strict=True):
-                if i1 <= i0:
-                    continue
-                if pool is None:
-                    for lo, hi in chunks:
-                        work(lo, hi, i0, i1)
-                else:
-                    for future in [pool.submit(work, lo, hi, i0, i1) for lo, hi in chunks]:
-                        future.result()
-                if recorded is not None and i1 in slot:  # samples i0..i1-1 done: the state is step i1's
-                    k = slot[i1]
-                    for column, array in kept:
-                        column[k] = array
-                if progress is not None:
-                    progress(min(i1, n_steps), n_steps)
+            if kept is not None and 0 in slot:
+                kept[slot[0]] = block
+            if pool is None and len(calls) == 1 and progress is None:  # one call per slice: the loop of a recorded single run
+                lo, hi = calls[0]
+                for i0, i1 in zip(edges[:-1], edges[1:], strict=True):
+                    if i1 > i0:
+                        fn(lo, hi, i0, i1, *shared)
+                        k = slot.get(i1)
+                        if k is not None:
+                            kept[k] = block
+            else:
+                for i0, i1 in zip(edges[:-1], edges[1:], strict=True):
+                    if i1 <= i0:
+                        continue
+                    if pool is None:
+                        for lo, hi in calls:
+                            work(lo, hi, i0, i1)
+                    else:
+                        for future in [pool.submit(work, lo, hi, i0, i1) for lo, hi in calls]:
+                            future.result()
+                    if kept is not None and i1 in slot:  # samples i0..i1-1 done: the state is step i1's
+                        kept[slot[i1]] = block
+                    if progress is not None:
+                        progress(min(i1, n_steps), n_steps)
         finally:
             if pool is not None:
                 pool.shutdown()
         # keep the parameter buffers alive until here
         del per_case
+        recorded = None if kept is None else np.ascontiguousarray(kept.transpose(0, 2, 1))
         return BatchState(arrays, recorded)
 
 

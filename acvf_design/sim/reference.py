@@ -74,12 +74,47 @@ def simulate_reference(
     Meant for smooth laws (the sat laws are continuous with a kink, which the step control handles); the
     discontinuous ``sign`` laws chatter and have no converged reference.
 
+    Parameters
+    ----------
+    path
+        A parsed path, path text or a :class:`~acvf_design.laws.derive.Derivation` (then ``law`` is ignored).
+    law
+        A law or its registered name.
+    start
+        ``(x, y, chi)``: metres, metres, radians.
+    model
+        Airspeed, wind and limits (default :class:`~acvf_design.sim.model.Model`); no roll lag.
+    params
+        Law parameters overriding the law's defaults.
+    duration
+        Simulated time (s); default the path's ``default_duration_s``.
+    sample_dt
+        Spacing of the recorded history (s).
+    method
+        The :func:`scipy.integrate.solve_ivp` method.
+    rtol, atol
+        Its relative and absolute tolerances.
+    label
+        Legend label of the run.
+
+    Returns
+    -------
+    SimResult
+        The run sampled every ``sample_dt``; its ``engine`` is ``"reference (<method>)"``.
+
     Raises
     ------
     PathDomainError
         If the path is undefined within reach of the start, or the law where the vehicle flies.
     ParameterError
-        For bad timing, gains, wind or start, or more samples than the step limit.
+        For bad timing, gains, wind or start, a roll lag, or more samples than the step limit.
+
+    Examples
+    --------
+    >>> import math
+    >>> ref = simulate_reference("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=0.5, sample_dt=0.01)
+    >>> ref.engine, ref.history["t"].size
+    ('reference (DOP853)', 51)
     """
     from scipy.integrate import solve_ivp
     from scipy.optimize import brentq

@@ -239,8 +239,8 @@ def _kernel_metrics(derivation: Derivation, state: Any, n_steps: int, dt: float)
 
 def _sample_steps(n_steps: int, stride: int, extra: Sequence[int] = ()) -> np.ndarray:
     """Step indices recorded: every ``stride``-th, the last one, and ``extra`` (sorted, unique)."""
-    marks = set(range(0, n_steps + 1, max(1, stride))) | {n_steps} | {int(i) for i in extra if 0 <= int(i) <= n_steps}
-    return np.array(sorted(marks), dtype=int)
+    extra = [int(i) for i in extra if 0 <= int(i) <= n_steps]
+    return np.unique(np.concatenate([np.arange(0, n_steps + 1, max(1, stride)), [n_steps], extra]).astype(int))
 
 
 def _recorded_terms(
@@ -333,14 +333,62 @@ def simulate_batch(
     backend: str = "auto",
     max_steps: int | None = None,
 ) -> BatchResult:
-    """Fly many cases at once: ``starts`` is ``(n, 3)`` of ``(x, y, chi)``; params may be arrays of length n.
+    """Fly many cases of one law on one path at once and keep their metrics (no histories).
 
-    Courses are in radians (beyond ±2π warns that degrees were probably meant); ``duration`` defaults
-    to the path's ``default_duration_s`` as in :func:`simulate`. ``wind = (w_x, w_y)`` and ``airspeed``
-    override the model per case. A case that leaves the path's domain stops there and is reported in
-    ``failures`` (its metrics are ``None``): never NaN. ``backend``: ``"compiled"`` runs the compiled
-    kernel of :mod:`acvf_design.sim.batch` (same results to 1e-12), ``"numpy"`` the loop below,
-    ``"auto"`` the kernel where it can (else NumPy). ``max_steps`` limits the steps as in :func:`simulate`.
+    Parameters
+    ----------
+    path
+        A parsed path, path text or a :class:`~acvf_design.laws.derive.Derivation` (then ``law`` is ignored).
+    law
+        A law or its registered name.
+    starts
+        ``(n, 3)`` of ``(x, y, chi)``: metres, metres, radians (beyond ±2π warns that degrees were
+        probably meant).
+    model
+        Airspeed, wind and limits shared by the cases (default :class:`~acvf_design.sim.model.Model`).
+    params
+        Law parameters: scalars, or arrays of length n (one value per case).
+    duration
+        Simulated time (s); default the path's ``default_duration_s``, as in :func:`simulate`.
+    dt
+        RK4 step (s).
+    wind
+        ``(w_x, w_y)`` arrays of length n overriding the model's wind per case (m/s).
+    airspeed
+        Array of length n overriding the model's airspeed per case (m/s).
+    progress
+        Called as ``progress(i, n_steps)`` while the run goes on.
+    backend
+        ``"compiled"``: the compiled kernel of :mod:`acvf_design.sim.batch` (the NumPy loop's numbers to
+        1e-12) or an error saying why not; ``"numpy"``: the vectorised NumPy loop; ``"auto"``: the kernel
+        where it can run the law and the run pays for a build
+        (:func:`~acvf_design.sim.batch.compiled_batch`), else NumPy.
+    max_steps
+        Step limit, as in :func:`simulate`.
+
+    Returns
+    -------
+    BatchResult
+        One :class:`~acvf_design.sim.metrics.Metrics` per case and the final states. A case that leaves
+        the path's domain stops there and is reported in ``failures`` (its metrics are ``None``): never NaN.
+
+    Raises
+    ------
+    ParameterError
+        For starts that are not ``(n, 3)`` finite numbers, bad timing, gains, airspeeds or wind at or above
+        the airspeed.
+    PathDomainError
+        If the path is undefined at a start.
+
+    Examples
+    --------
+    >>> import math
+    >>> batch = simulate_batch("10*sin(0.05*x)", "proposed", [(-100.0, -20.0, math.pi / 2), (-80.0, 15.0, 0.0)], duration=0.5)
+    >>> len(batch.metrics), batch.final_state.shape, batch.failures
+    (2, (2, 3), [None, None])
+    >>> one = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=0.5)
+    >>> abs(batch.metrics[0].control_effort - one.metrics.control_effort) < 1e-9
+    True
     """
     derivation = resolve(path, law)
     model = model or Model()

@@ -18,6 +18,9 @@ Stages (one progress line each on stderr):
    ``x ∈ [-150, 150] m, e ∈ [-40, 40] m, χ ∈ [-π, π]`` inside the kernel, reduced to its maximum
    (constant memory); and the same program on caller-supplied arrays (the interface ``verify`` uses).
 6. ``ocp`` -- :func:`acvf_design.analysis.ocp.ocp_benchmark` (build + solve of the Table I problem).
+   Before the kernels, ``simulate`` -- one warm :func:`acvf_design.sim.simulate.simulate` of Table I (15 s,
+   proposed law, every 1 ms step recorded), as a user calls it: the best of a few calls after a first one,
+   against :data:`TARGET_SIMULATE_S`, with the engine that flew it and its control effort.
 7. ``memory`` -- peak resident memory (``resource.getrusage``; ``VmHWM`` beside it) of a fresh
    process running a 10⁶-sample V̇ verification on the kernels (``verify`` without IPOPT refinement
    and interval certificate, whose cost does not grow with the samples). It runs first: Linux
@@ -55,6 +58,8 @@ VDOT_BOX = ((-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi))
 TARGET_SIM_RATIO = 2.0
 TARGET_VDOT_RATIO = 2.0
 TARGET_MEMORY_MB = 1024.0
+#: Target of issue 22: a warm single run of Table I (:func:`simulate_table1`) within this many seconds.
+TARGET_SIMULATE_S = 0.3
 
 
 @dataclass(frozen=True)
@@ -137,6 +142,51 @@ def _kernel_values(derivation: Any, kernel: Any) -> dict[str, Any]:
     values: dict[str, Any] = dict(derivation.program.defaults())
     values.update({WIND_X.name: wx, WIND_Y.name: wy, AIRSPEED.name: model.airspeed})
     return {name: values[name] for name in kernel.param_names}
+
+
+def simulate_table1(repeats: int = 3) -> dict[str, Any]:
+    """Time :func:`acvf_design.sim.simulate.simulate` of the Table I scenario as a user calls it (path text, defaults).
+
+    Parameters
+    ----------
+    repeats
+        Warm calls timed after the first one; the fastest is ``wall_s``.
+
+    Returns
+    -------
+    dict
+        ``first_s`` (the first call: derivation, kernel build or load), ``wall_s`` (the fastest warm call),
+        ``engine``, ``samples`` and ``control_effort`` of the run, and ``target_s``/``met``.
+
+    Examples
+    --------
+    >>> row = simulate_table1(repeats=1)
+    >>> row["samples"], row["target_s"]
+    (15001, 0.3)
+    """
+    from acvf_design.sim.scenarios import load_scenario
+    from acvf_design.sim.simulate import simulate
+
+    scen = load_scenario("table1")
+
+    def run() -> Any:
+        return simulate(scen.path, "proposed", scen.start, scen.model, duration=scen.duration, dt=scen.dt)
+
+    result, first = _timed(run)
+    wall = min(_timed(run)[1] for _ in range(max(1, repeats)))
+    return {
+        "scenario": scen.name,
+        "law": "proposed",
+        "duration_s": scen.duration,
+        "dt": scen.dt,
+        "samples": int(result.history["t"].size),
+        "engine": result.engine,
+        "control_effort": result.metrics.control_effort,
+        "first_s": first,
+        "wall_s": wall,
+        "target_s": TARGET_SIMULATE_S,
+        "met": wall < TARGET_SIMULATE_S,
+    }
 
 
 def _ocp(repeats: int) -> dict[str, Any]:
@@ -252,6 +302,14 @@ def run_bench(
         say(f"derive {path!r}: {derive_s[path]:.3f} s")
     out["derive_s"] = derive_s
     derivation = derivations[TABLE1_PATH]
+
+    # ---- simulate: one warm single run of Table I, as a user calls it ---------------------------------
+    try:
+        out["simulate"] = simulate_table1()
+        say(f"simulate Table I: {out['simulate']['wall_s']:.3f} s warm ({out['simulate']['engine']}; first {out['simulate']['first_s']:.2f} s)")
+    except Exception as exc:
+        out["simulate"] = {"wall_s": None, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
+        out["errors"]["simulate"] = out["simulate"]["error"]
 
     if not compiled:
         out.update(sim_steps_per_s=None, vdot_samples_per_s=None, reason="no C compiler: the compiled kernels are unavailable")
@@ -444,9 +502,19 @@ def run_bench(
         "sim_vs_baseline": {"target": TARGET_SIM_RATIO, "value": sim_ratio, "met": sim_ratio >= TARGET_SIM_RATIO},
         "vdot_vs_baseline_rhs": {"target": TARGET_VDOT_RATIO, "value": vdot_ratio, "met": vdot_ratio >= TARGET_VDOT_RATIO},
         "peak_memory_mb": {"target": TARGET_MEMORY_MB, "value": peak, "met": None if peak is None else peak <= TARGET_MEMORY_MB},
+        "simulate_table1_s": {"target": TARGET_SIMULATE_S, "value": out["simulate"].get("wall_s"), "met": out["simulate"].get("met")},
     }
     out["load_average"] = {"start": list(load_start), "end": list(os.getloadavg())}
     return jsonable(out)
+
+
+def _simulate_line(row: dict[str, Any]) -> str:
+    if row.get("wall_s") is None:
+        return f"  simulate Table I:     failed: {row.get('error')}"
+    return (
+        f"  simulate Table I:     {row['wall_s']:.3f} s warm (target < {row['target_s']:g} s: {'met' if row['met'] else 'NOT met'}; "
+        f"{row['samples']} samples, engine {row['engine']}, effort {row['control_effort']!r})"
+    )
 
 
 def summary(result: dict[str, Any]) -> str:
@@ -465,6 +533,7 @@ def summary(result: dict[str, Any]) -> str:
         f"  numba (same loop):    {result['numba'].get('sim_steps_per_s') or 0:.4g} steps/s",
         f"  NumPy path:           {result['numpy']['sim_steps_per_s']:.4g} steps/s",
         f"  V-dot sampling:       {result['vdot_samples_per_s']:.4g} states/s  ({r['vdot_vs_baseline_rhs']:.2f}x the baseline rhs rate)",
+        _simulate_line(result.get("simulate") or {}),
         f"  peak memory ({result['memory'].get('samples')}-sample V-dot verification): {result.get('peak_memory_mb')} MB",
     ]
     ocp = result.get("ocp", {})
