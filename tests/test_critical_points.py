@@ -170,4 +170,4 @@ def test_a_point_where_phi_is_not_differentiable_falls_in_the_guard_not_in_nan()
     assert values["chi_c"][0] == 0.3 and values["e"][0] == pytest.approx(-50.0)
     # the scalar simulator, whose math backend raises on 0/0, refuses in one line instead
     with pytest.raises(PathDomainError, match="undefined or not finite at x = 0, y = 0"):
-        simulate(der, "proposed", (0.0, 0.0, 0.0), duration=1.0)
+        simulate(der, "proposed", (0.0, 0.0, 0.0), duration=1.0, engine="scalar")

@@ -131,7 +131,11 @@ def test_a_failed_kernel_run_falls_back_to_the_scalar_run(monkeypatch):
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"engine": "numpy"}, "engine must be one of auto, compiled, scalar"), ({"record_dt": 0.0}, "record_dt must be positive")],
+    [
+        ({"engine": "numpy"}, "engine must be one of auto, compiled, scalar"),
+        ({"record_dt": 0.0}, "record_dt must be positive"),
+        ({"record_times": [float("nan")]}, "record_times must be finite"),
+    ],
 )
 def test_bad_engine_options_are_one_line_errors(kwargs, match):
     with pytest.raises(ParameterError, match=match):

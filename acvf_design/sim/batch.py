@@ -196,7 +196,7 @@ class BatchKernel:
         if marks is not None:
             bounds = np.union1d(bounds, marks)
             kept = np.empty((marks.size, len(state_names), n))
-            slot = dict(zip(marks.tolist(), range(marks.size)))
+            slot = dict(zip(marks.tolist(), range(marks.size), strict=True))
         # Case chunks: a few per thread (whole blocks), taken in turn so a busy core does not hold the rest back.
         blocks = math.ceil(n / BLOCK)
         pieces = min(blocks, threads * 4) if threads > 1 else 1

@@ -108,7 +108,8 @@ def simulate(
         the full-resolution run's either way. The scalar engine records every step whatever this is.
         ``record_dt = duration`` keeps the metrics alone (and the first, last and settling samples).
     record_times
-        Times (s, rounded to the nearest step) recorded as well, with ``record_dt``.
+        Times (s, rounded to the nearest step) recorded as well, with ``record_dt`` (times outside the
+        run are left out).
     engine
         ``"auto"``: the compiled kernel where it flies the run, else the scalar loop; ``"compiled"``:
         the kernel or a :class:`~acvf_design.errors.ParameterError` saying why not; ``"scalar"``: the
@@ -148,6 +149,9 @@ def simulate(
         raise ParameterError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if record_dt is not None and not (math.isfinite(record_dt) and record_dt > 0):
         raise ParameterError(f"record_dt must be positive, got {record_dt:g} s")
+    times = [float(t) for t in record_times]
+    if not all(math.isfinite(t) for t in times):
+        raise ParameterError("record_times must be finite times in seconds")
     derivation = resolve(path, law)
     model = model or Model()
     duration_s, n_steps = check_timing(duration, dt, derivation)
@@ -158,7 +162,7 @@ def simulate(
     why = "asked for (engine='scalar')"
     if engine != "scalar":
         try:
-            extra = [int(round(t / dt)) for t in record_times]
+            extra = [int(round(t / dt)) for t in times]
             return _fly_compiled(derivation, loop, (x0, y0, chi0), n_steps, dt, record_dt, extra, regions, label)
         except _NotFlown as exc:
             if engine == "compiled":
