@@ -36,6 +36,12 @@ class Model:
         Limit φ_max on the bank angle of a coordinated turn, radians in (0, π/2); ``None`` for none (the paper).
     roll_tau
         Time constant τ_φ of a first-order roll lag, s; 0 for an instantaneous bank (the default).
+
+    Examples
+    --------
+    >>> model = Model.from_degrees(10.0, 5.0, 30.0)  # Table I: 10 m/s, wind 5 m/s toward 30 degrees
+    >>> [round(w, 6) for w in model.wind]
+    [4.330127, 2.5]
     """
 
     airspeed: float = 10.0

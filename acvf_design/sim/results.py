@@ -156,6 +156,13 @@ class BatchResult:
         defined state.
     failures
         Per case, why it stopped (it left the path's domain or a value was not finite), else ``None``.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.simulate import simulate_batch
+    >>> batch = simulate_batch("sqrt(60 - x)", "proposed", [(50.0, 0.0, 0.0), (-100.0, 5.0, 0.0)], duration=3.0, backend="numpy")
+    >>> batch.metrics[0] is None, batch.failures[0].startswith("undefined or not finite"), batch.failures[1]
+    (True, True, None)
     """
 
     path: str

@@ -256,10 +256,27 @@ def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
 def load_scenario(name: str | Path) -> Scenario:
     """The shipped scenario ``name`` (see :func:`scenario_names`) or the TOML file at path ``name``.
 
+    Parameters
+    ----------
+    name
+        A shipped scenario's name, or the path of a TOML file (a :class:`~pathlib.Path`, or text ending in
+        ``.toml`` or holding a ``/``).
+
+    Returns
+    -------
+    Scenario
+        The checked scenario (its start course in radians).
+
     Raises
     ------
     ConfigError
         For an unknown name, an unreadable or malformed file, or a bad key or value.
+
+    Examples
+    --------
+    >>> scen = load_scenario("table1")
+    >>> scen.path, scen.duration, scen.dt, scen.published["proposed"]["control_effort"]
+    ('10*sin(0.05*x)', 15.0, 0.001, 342.5)
     """
     text_name = str(name)
     if isinstance(name, Path) or text_name.endswith(".toml") or "/" in text_name:
