@@ -44,7 +44,14 @@ def rk4_step(
 
     Returns
     -------
-    (new_state, extra_at_start, (k1, k2, k3, k4))
+    tuple
+        ``(new_state, extra_at_start, (k1, k2, k3, k4))``.
+
+    Examples
+    --------
+    >>> new, extra, _ = rk4_step(lambda s: ((s[0],), "start"), (1.0,), 0.1)  # ds/dt = s
+    >>> round(new[0], 8), extra  # e**0.1 = 1.10517092 to the step's fourth order
+    (1.10517083, 'start')
     """
     if isinstance(state, list):
         state = tuple(state)  # type: ignore[assignment]

@@ -310,7 +310,38 @@ def resolve(path: PathSpec | str | Derivation, law: Law | str) -> Derivation:
 
 
 def check_timing(duration: float | None, dt: float, derivation: Derivation) -> tuple[float, int]:
-    """``(duration, steps)``: ``duration`` (default: the path's :attr:`default_duration_s`) as whole steps of ``dt``."""
+    """``(duration, steps)``: ``duration`` (default: the path's :attr:`default_duration_s`) as whole steps of ``dt``.
+
+    Parameters
+    ----------
+    duration
+        Simulated time (s), or ``None`` for the path's default horizon.
+    dt
+        Step (s).
+    derivation
+        The run's derivation (its path gives the default horizon).
+
+    Returns
+    -------
+    tuple
+        ``(duration in s, number of steps)``.
+
+    Raises
+    ------
+    ParameterError
+        For a non-positive duration or step, a step longer than the duration, or a duration that is not
+        a whole number of steps.
+
+    Examples
+    --------
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> check_timing(None, 1e-3, derivation)
+    (15.0, 15000)
+    >>> check_timing(0.0105, 1e-3, derivation)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: duration 0.0105 s is not a whole number of steps of 0.001 s
+    """
     if duration is None:
         duration = derivation.spec.default_duration_s
     if not (math.isfinite(duration) and duration > 0):
@@ -339,7 +370,32 @@ def check_course_units(chi: Any, stacklevel: int = 3) -> None:
 
 
 def check_start(derivation: Derivation, start: Sequence[float]) -> tuple[float, float, float]:
-    """``start = (x, y, chi)`` as floats (chi in radians), checked finite, within ±1e7 m and where the path is defined."""
+    """``start = (x, y, chi)`` as floats (chi in radians), checked finite, within ±1e7 m and where the path is defined.
+
+    Parameters
+    ----------
+    derivation
+        The run's derivation (its path must be defined at the start).
+    start
+        ``(x, y, chi)``: metres, metres, radians (beyond ±2π warns that degrees were probably meant).
+
+    Returns
+    -------
+    tuple
+        ``(x, y, chi)`` as floats.
+
+    Raises
+    ------
+    ParameterError
+        For values that are not finite or beyond ±1e7 m.
+    PathDomainError
+        Where the path is undefined at ``x``.
+
+    Examples
+    --------
+    >>> check_start(resolve("10*sin(0.05*x)", "proposed"), (-100, -20, 1.5))
+    (-100.0, -20.0, 1.5)
+    """
     x0, y0, chi0 = (float(v) for v in start)
     if not all(math.isfinite(v) for v in (x0, y0, chi0)):
         raise ParameterError("start must be three finite numbers x, y, chi")
