@@ -154,8 +154,29 @@ def metrics_from_history(
 ) -> Metrics:
     """The :class:`Metrics` of one recorded run (samples ``t``, ``e``, ``a_u``; integrated ``effort``).
 
-    ``phi`` (bank flown, rad) and ``saturated`` (1 where the commanded bank was clipped, else 0) fill the
-    bank metrics when given.
+    Parameters
+    ----------
+    t, e, a_u
+        Sample times (s), tracking errors (m) and lateral accelerations (m/s²).
+    effort
+        The integrated control effort ∫a_u² dt of the run (m²/s³).
+    band
+        Half-width of the settling band (m).
+    phi
+        The bank flown at each sample (rad); with it the bank metrics are filled.
+    saturated
+        1 where the commanded bank was clipped, else 0 (with ``phi``).
+
+    Returns
+    -------
+    Metrics
+        Settling time (the band crossing interpolated between samples), effort, peaks, overshoot, errors.
+
+    Examples
+    --------
+    >>> m = metrics_from_history(np.array([0.0, 1.0, 2.0]), np.array([1.0, 0.3, 0.1]), np.array([0.5, -2.0, 0.1]), 3.0)
+    >>> m.settled, m.settling_time_s, m.peak_accel, m.final_error_m
+    (True, 1.5, 2.0, 0.1)
     """
     tracker = MetricTracker(1, band)
     tracker.update_block(np.asarray(t, dtype=float), np.reshape(e, (-1, 1)), np.reshape(a_u, (-1, 1)))
