@@ -18,13 +18,13 @@ Stages (one progress line each on stderr):
    ``x ∈ [-150, 150] m, e ∈ [-40, 40] m, χ ∈ [-π, π]`` inside the kernel, reduced to its maximum
    (constant memory); and the same program on caller-supplied arrays (the interface ``verify`` uses).
 6. ``ocp`` -- :func:`acvf_design.analysis.ocp.ocp_benchmark` (build + solve of the Table I problem).
-   Before the kernels, ``simulate`` -- one warm :func:`acvf_design.sim.simulate.simulate` of Table I (15 s,
-   proposed law, every 1 ms step recorded), as a user calls it: the best of a few calls after a first one,
-   against :data:`TARGET_SIMULATE_S`, with the engine that flew it and its control effort.
 7. ``memory`` -- peak resident memory (``resource.getrusage``; ``VmHWM`` beside it) of a fresh
    process running a 10⁶-sample V̇ verification on the kernels (``verify`` without IPOPT refinement
    and interval certificate, whose cost does not grow with the samples). It runs first: Linux
    carries a parent's resident size at spawn time into the child's ``ru_maxrss``.
+8. ``simulate`` -- one warm :func:`acvf_design.sim.simulate.simulate` of Table I (15 s, proposed law, every
+   1 ms step recorded), as a user calls it (:func:`simulate_table1`), against :data:`TARGET_SIMULATE_S`,
+   with the engine that flew it and its control effort. It runs after ``derive``, with or without a compiler.
 
 Compile times are measured and reported apart from the runs (builds are cached by source hash).
 A stage that fails (the OCP, the memory child) does not stop the others: its figures are ``None``, its
