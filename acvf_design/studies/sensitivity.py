@@ -32,12 +32,11 @@ from typing import Any, ClassVar
 import numpy as np
 import sympy as sp
 
-from acvf_design.analysis.recorded import fly_metrics, fly_recorded
 from acvf_design.laws import get_law
 from acvf_design.laws.derive import derive
 from acvf_design.laws.sliding_mode import ArcsineLaw, SlidingModeLaw
 from acvf_design.sim.scenarios import Scenario, load_scenario
-from acvf_design.sim.simulate import SimResult, simulate_batch
+from acvf_design.sim.simulate import RECORD_DT, SimResult, simulate, simulate_batch
 from acvf_design.studies.paper import FIG5_LAWS
 from acvf_design.studies.registry import StudyResult, register
 
@@ -70,7 +69,7 @@ def _sweep(scen: Scenario, law: str, grid: Sequence[dict[str, float]], duration:
     if len(grid) < BATCH_THRESHOLD:
         out = []
         for case in grid:
-            metrics, _ = fly_metrics(derivation, start=scen.start, model=scen.model, params={**scen.law_params(law), **case}, duration=duration, dt=dt)
+            metrics = simulate(derivation, start=scen.start, model=scen.model, params={**scen.law_params(law), **case}, duration=duration, dt=dt, record_dt=duration).metrics
             out.append({**case, **metrics.to_dict(), "failure": None})
         return out
     names = sorted({key for case in grid for key in case})
@@ -230,7 +229,7 @@ def chattering(
         n = horizon / sign_dt
         if abs(n - round(n)) > 1e-6 * n:
             continue
-        m, _ = fly_metrics(scen.path, "proposed-sign", scen.start, scen.model, scen.law_params("proposed-sign"), duration=horizon, dt=sign_dt)
+        m = simulate(scen.path, "proposed-sign", scen.start, scen.model, scen.law_params("proposed-sign"), duration=horizon, dt=sign_dt, record_dt=horizon).metrics
         rows.append(
             {
                 "law": "proposed-sign",
@@ -311,8 +310,8 @@ def _reach(scen: Scenario, law: str, longest: float, step: float, paper: float, 
     k = int(np.searchsorted(effort, paper))
     lo, hi = int(round(t[max(k - 1, 0)] / step)), int(round(t[min(k, t.size - 1)] / step))
     if hi - lo > 1:
-        kw = {"duration": longest, "dt": step, "record_dt": longest, "extra_steps": range(lo, hi + 1)}
-        fine = fly_recorded(scen.path, law, scen.start, scen.model, scen.law_params(law), **kw)
+        kw = {"duration": longest, "dt": step, "record_dt": longest, "record_times": [k * step for k in range(lo, hi + 1)]}
+        fine = simulate(scen.path, law, scen.start, scen.model, scen.law_params(law), **kw)
         t, effort = fine.history["t"], fine.history["effort"]
     return float(np.interp(paper, effort, t))
 
@@ -352,9 +351,9 @@ def horizon(
     for law in laws:
         # Recorded every HORIZON_RECORD_DT and at each horizon (the effort there is the run's own, not interpolated).
         marks = [int(round(t / step)) for t in horizons if t <= longest + 1e-9]
-        result = fly_recorded(
+        result = simulate(
             scen.path, law, scen.start, scen.model, scen.law_params(law), duration=longest, dt=step, label=law,
-            record_dt=HORIZON_RECORD_DT, extra_steps=marks,
+            record_dt=HORIZON_RECORD_DT, record_times=[k * step for k in marks],
         )
         runs[law] = result
         paper = scen.published.get(law, {}).get("control_effort")
@@ -429,7 +428,7 @@ def effort_definition(duration: float | None = None, dt: float | None = None, la
     rows: list[dict[str, Any]] = []
     for law in laws:
         # every step recorded (the trapezoid sums over every sample): one kernel run, the scalar run's history to ~1e-12
-        result = fly_recorded(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=horizon_s, dt=step, record_dt=step)
+        result = simulate(scen.path, law, scen.start, scen.model, scen.law_params(law), duration=horizon_s, dt=step)
         paper = scen.published.get(law, {}).get("control_effort")
         for key, (description, integrand) in EFFORT_DEFINITIONS.items():
             a_u = integrand(result.history, scen.model.airspeed)
@@ -564,7 +563,7 @@ def arcsine_reconstructions(
     runs = []
     for variant, description in _ArcsineVariant.VARIANTS.items():
         law = _ArcsineVariant(variant)
-        result = fly_recorded(derive(scen.path, law), start=scen.start, model=scen.model, duration=horizon_s, dt=step, label=law.name)
+        result = simulate(derive(scen.path, law), start=scen.start, model=scen.model, duration=horizon_s, dt=step, label=law.name, record_dt=RECORD_DT)
         runs.append(result)
         rows.append({"variant": variant, "field": description, "eta": 1.0, "eps": 1.0, **result.metrics.to_dict()})
     grid = [{"eta": float(eta), "eps": float(eps)} for eta in etas for eps in epss]

@@ -137,7 +137,7 @@ def fly_law(
 ) -> LawRun:
     """One law's run as a :class:`LawRun` (a failure recorded as ``"<Exception>: message"``, not raised).
 
-    Flown on the compiled kernel with the history recorded every :data:`~acvf_design.analysis.recorded.RECORD_DT`
+    Flown on the compiled kernel with the history recorded every :data:`~acvf_design.sim.simulate.RECORD_DT`
     (a divisor of the OCP's 40 ms node spacing, so :func:`guess_from_history` reads recorded samples at the nodes);
     the metrics are the full-resolution run's. Where the kernel cannot fly it, the scalar run (every step recorded).
 
@@ -170,11 +170,11 @@ def fly_law(
     >>> fly_law(parse_path("10*sin(0.05*x)"), "no-such-law", (0.0, 30.0, 0.0), Model(), {}, 2.0, 1e-3).sim is None
     True
     """
-    from acvf_design.analysis.recorded import RECORD_DT, fly_recorded
+    from acvf_design.sim.simulate import RECORD_DT, simulate
 
     t0 = time.perf_counter()
     try:
-        sim = fly_recorded(path, law, start, model, params, duration=horizon, dt=dt, record_dt=RECORD_DT)
+        sim = simulate(path, law, start, model, params, duration=horizon, dt=dt, record_dt=RECORD_DT)
     except Exception as exc:  # other engineers' laws may fail on some paths: skip them, say why
         return LawRun(law, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0)
     return LawRun(law, sim, None, time.perf_counter() - t0)

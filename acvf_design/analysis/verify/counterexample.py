@@ -287,13 +287,13 @@ def fly_from(
     """Fly the closed loop from ``state`` (its ``x``, ``y``, ``chi``) and record V = e²/2 + μχ̃²/2 along the run.
 
     V is read at every step (its peak and first rise are taken over all of them), from the compiled kernel where it
-    can fly the run (:func:`~acvf_design.analysis.recorded.fly_recorded`), else from the single-run simulator.
+    can fly the run (:func:`~acvf_design.sim.simulate.simulate`), else from the single-run simulator.
     """
-    from acvf_design.analysis.recorded import fly_recorded
+    from acvf_design.sim.simulate import simulate
 
     law_params = {k: v for k, v in params.items() if k != "mu"}
     start = (state["x"], state["y"], state["chi"])
-    run = fly_recorded(derivation, start=start, model=model, params=law_params, duration=duration, dt=dt, record_dt=dt)
+    run = simulate(derivation, start=start, model=model, params=law_params, duration=duration, dt=dt)
     h = run.history
     level = 0.5 * h["e"] ** 2 + 0.5 * params["mu"] * h["chi_tilde"] ** 2
     i = int(np.argmax(level))

@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from acvf_design.codegen.c99.source import CurveInit, c_sources
-from acvf_design.codegen.straight_line import float_literal
 from acvf_design.codegen.flight import STATUS_BITS, STATUS_TEXT, FlightOptions, frame_description
+from acvf_design.codegen.straight_line import float_literal
 from acvf_design.codegen.templating import render
 from acvf_design.codegen.vectors import vectors_csv
 from acvf_design.frames import ned_angle, xy_to_ne
