@@ -356,7 +356,7 @@ def test_a_failed_build_leaves_the_previous_report_untouched(tmp_path, monkeypat
     def broken_render(results, sections):
         raise OSError("disk full")
 
-    monkeypatch.setattr("acvf_design.report.render.render_html", broken_render)
+    monkeypatch.setattr("acvf_design.report.build.render_html", broken_render)
     with pytest.raises(OSError, match="disk full"):
         build_report(ReportOptions(out=target), progress=False)
     assert (target / "index.html").read_text(encoding="utf-8") == before

@@ -12,19 +12,11 @@ from typing import Any
 from acvf_design.analysis.compare import compare
 from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.laws import get_law, law_names
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
-from acvf_design.sim.scenarios import load_scenario, scenario_names
-
-#: Scenario order on the page: the comparison of §V first, then the figures' cases.
-PAPER_ORDER = ("table1", "parabola1", "parabola2", "polynomial1", "polynomial2")
-
-
-def paper_scenarios() -> list[str]:
-    """The shipped scenarios, Table I first."""
-    names = scenario_names()
-    return [n for n in PAPER_ORDER if n in names] + [n for n in names if n not in PAPER_ORDER]
+from acvf_design.sim.scenarios import load_scenario
+from acvf_design.studies.paper import paper_scenarios
 
 
 def scenarios_of(ctx: Context) -> list[Any]:
@@ -139,4 +131,4 @@ def build(ctx: Context, sec: Section) -> None:
         )
 
 
-__all__ = ["PAPER_ORDER", "build", "paper_scenarios", "scenarios_of"]
+__all__ = ["build", "scenarios_of"]

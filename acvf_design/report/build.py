@@ -1,4 +1,4 @@
-"""Build a report folder: run the sections, write ``results.json``, the page, the summary, and move it into place.
+"""Build a report folder: run the sections, write ``results.json``, render the page and the summary (jinja2), and move it into place.
 
 **Failure design.** The report is built in a temporary folder beside the target (``.NAME.building-*``)
 and moved into place only at the end, so a reader of ``DIR`` never sees half a report: ``DIR`` holds
@@ -17,7 +17,7 @@ are removed by the next build once their process is gone.
 
 **Parallel sections.** ``jobs > 1`` runs the sections in a process pool (:mod:`acvf_design.report.parallel`):
 each entry of :data:`SECTIONS` is a task, except the sections of one :data:`CHAINS` entry, which run in
-order in one worker and share its :class:`~acvf_design.report.context.Context` (Optimality reuses the runs
+order in one worker and share its :class:`~acvf_design.report.config.Context` (Optimality reuses the runs
 Baselines flew), and the sections of :data:`LAST` (Provenance, which records the others' run times), which
 run afterwards in this process. A new section registers by adding its ``(key, title, builder)`` line to
 :data:`SECTIONS`; it runs in parallel with the others unless it is put in a chain. ``results.json`` is the
@@ -32,7 +32,7 @@ import shutil
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,19 +42,19 @@ from acvf_design.fileio import atomic_write_text, replace_folder
 from acvf_design.report import (
     baselines,
     code,
-    curves,
+    general_curves_section,
     glance,
-    montecarlo_laws,
+    montecarlo_section,
     optimality,
     provenance,
     reproduction,
-    sixdof,
+    sixdof_section,
     stability,
-    tuned,
+    tuned_section,
 )
-from acvf_design.report.config import ReportOptions
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context, ReportOptions
 from acvf_design.report.section import FAILED, Section, jsonable
+from acvf_design.report.tables import Cell, fmt, resolve
 from acvf_design.version import __version__
 from acvf_design.workload import check_output_folder
 
@@ -67,11 +67,11 @@ SECTIONS: tuple[tuple[str, str, Callable[[Context, Section], None]], ...] = (
     ("reproduction", "Reproduction", reproduction.build),
     ("baselines", "Baselines", baselines.build),
     ("optimality", "Optimality gap", optimality.build),
-    ("tuned", "Tuned comparison", tuned.build),
+    ("tuned", "Tuned comparison", tuned_section.build),
     ("stability", "Stability", stability.build),
-    ("montecarlo_laws", "Monte Carlo, every law", montecarlo_laws.build),
-    ("general_curves", "General curves", curves.build),
-    ("sixdof", "On a 6-DoF airframe", sixdof.build),
+    ("montecarlo_laws", "Monte Carlo, every law", montecarlo_section.build),
+    ("general_curves", "General curves", general_curves_section.build),
+    ("sixdof", "On a 6-DoF airframe", sixdof_section.build),
     ("generated_code", "Generated code", code.build),
     ("provenance", "Provenance", provenance.build),
 )
@@ -149,7 +149,6 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
     from acvf_design.fileio import remove_stale_builds
     from acvf_design.report.parallel import previous_times, run_sections
-    from acvf_design.report.render import render_html, render_summary
 
     started = time.perf_counter()
     target = check_out(options.out)
@@ -203,6 +202,33 @@ def _move_into_place(tmp: Path, target: Path) -> None:
     replace_folder(tmp, target)
 
 
+def _environment(autoescape: bool) -> Any:
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("acvf_design.report", "templates"),
+        autoescape=autoescape,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["fmt"] = fmt
+    env.tests["cell"] = lambda value: isinstance(value, Cell)
+    env.globals["at"] = lambda results, key: resolve(results, key)
+    return env
+
+
+def render_html(results: dict[str, Any], sections: Sequence[Section]) -> str:
+    """The page: every section's blocks, with the report's header and table of contents."""
+    return _environment(True).get_template("index.html.j2").render(results=results, sections=sections, report=results["report"])
+
+
+def render_summary(results: dict[str, Any]) -> str:
+    """The short Markdown summary: what reproduces, the Table I gap, the stability verdicts, failures, run time."""
+    return _environment(False).get_template("summary.md.j2").render(results=results, report=results["report"], r=results)
+
+
 def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
     """Wall time (s) of a quick paper report built into a temporary folder (``acvf bench``'s report figure)."""
     from acvf_design.report.parallel import default_jobs
@@ -216,4 +242,4 @@ def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
     return {"what": "acvf report --quick", "wall_s": wall, "jobs": jobs, "sections_s": sections, "failed_parts": len(outcome.failed_parts)}
 
 
-__all__ = ["CHAINS", "LAST", "MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "time_quick_report"]
+__all__ = ["CHAINS", "LAST", "MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "render_html", "render_summary", "time_quick_report"]

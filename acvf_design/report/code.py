@@ -17,7 +17,7 @@ from acvf_design.fileio import atomic_write_text
 from acvf_design.laws.derive import derive
 from acvf_design.laws.generate import generated_files
 from acvf_design.paths import parse_path
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Block, Section
 from acvf_design.sim.scenarios import load_scenario
 

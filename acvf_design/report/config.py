@@ -1,4 +1,5 @@
-"""What a report runs: the user's request (:class:`ReportOptions`) and the study sizes (:class:`Settings`).
+"""What a report runs: the user's request (:class:`ReportOptions`), the study sizes (:class:`Settings`), and what the
+section builders share while it runs (:class:`Context`).
 
 Two sizes: the default (every study the report shows; ``acvf report`` prints how long each part
 took), and ``quick`` (short horizons, small samples: for tests and a
@@ -8,13 +9,16 @@ first look; its numbers are *not* the paper's comparison and the page says so).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from acvf_design.errors import ParameterError
 from acvf_design.paths import PathSpec, parse_path
 from acvf_design.sim.model import Model
 from acvf_design.sim.scenarios import Scenario
+from acvf_design.studies import general_curves, montecarlo_laws, ocp_gap, sensitivity
 
 
 @dataclass(frozen=True)
@@ -57,7 +61,7 @@ class Settings:
     curves_directions: tuple[str, ...]
     curves_verify_samples: int
     curves_baselines: bool
-    #: Step (s) of the recorded curve runs (figure, flags, warm starts); the metrics stay at 1 ms (see studies/curve_table.py).
+    #: Step (s) of the recorded curve runs (figure, flags, warm starts); the metrics stay at every step.
     curves_history_dt: float | None
     user_duration_s: float
 
@@ -72,33 +76,33 @@ DEFAULT = Settings(
     quick=False,
     horizon_s=None,
     baseline_scenarios=None,
-    nelson_kappas=(0.5, math.pi / 2, 3.0, 5.0, 10.0),
-    nelson_epss=(1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001),
-    chatter_epss=(1.0, 0.1, 0.01, 0.001, 0.0003, 0.0001),
-    sign_dts=(2e-3, 1e-3, 5e-4),
-    horizons=(5.0, 10.0, 15.0, 20.0, 30.0, 60.0),
-    arcsine_etas=(0.5, 1.0, 2.0),
-    arcsine_epss=(1.0, 0.3, 0.1),
-    front_fractions=(0.2, 0.3, 0.5, 0.8),
+    nelson_kappas=sensitivity.NELSON_KAPPAS,
+    nelson_epss=sensitivity.NELSON_EPSS,
+    chatter_epss=sensitivity.CHATTER_EPSS,
+    sign_dts=sensitivity.SIGN_DTS,
+    horizons=sensitivity.HORIZONS,
+    arcsine_etas=sensitivity.ARCSINE_ETAS,
+    arcsine_epss=sensitivity.ARCSINE_EPSS,
+    front_fractions=ocp_gap.DEFAULT_FRACTIONS,
     ocp_horizon_s=None,
-    front_perturbations=1,
-    ocp_perturbations=0,
+    front_perturbations=ocp_gap.FRONT_PERTURBATIONS,
+    ocp_perturbations=ocp_gap.BOUND_PERTURBATIONS,
     ocp_other_scenarios=True,
     verify_samples=2**16,
     mc_cases=64,
     mc_duration_s=20.0,
     map_k=(0.06, 0.12, 0.24),
     map_eta=(0.5, 1.0, 2.0),
-    map_wind_speeds=(0.0, 5.0, 8.0),
-    map_wind_directions_deg=(0.0, 90.0, 180.0),
-    map_starts=16,
-    map_duration_s=20.0,
+    map_wind_speeds=montecarlo_laws.WIND_SPEEDS,
+    map_wind_directions_deg=montecarlo_laws.WIND_DIRECTIONS_DEG,
+    map_starts=montecarlo_laws.STARTS,
+    map_duration_s=montecarlo_laws.DURATION_S,
     map_verify_samples=4096,
-    curves_duration_s=30.0,
+    curves_duration_s=general_curves.DURATION_S,
     curves_directions=("ccw", "cw"),
-    curves_verify_samples=2**14,
+    curves_verify_samples=general_curves.VERIFY_SAMPLES,
     curves_baselines=True,
-    curves_history_dt=0.01,
+    curves_history_dt=general_curves.HISTORY_DT,
     user_duration_s=30.0,
 )
 
@@ -132,9 +136,12 @@ QUICK = Settings(
     curves_directions=("ccw",),
     curves_verify_samples=1024,
     curves_baselines=False,
-    curves_history_dt=0.01,
+    curves_history_dt=general_curves.HISTORY_DT,
     user_duration_s=6.0,
 )
+
+#: Laws of the quick report's Monte Carlo and tuned sections.
+QUICK_LAWS = ("proposed", "gvf")
 
 
 @dataclass(frozen=True)
@@ -214,6 +221,40 @@ class ReportOptions:
         return "paper" if self.user is None else "user"
 
 
+@dataclass
+class Context:
+    """Shared state of one report build.
+
+    Attributes
+    ----------
+    options
+        The request.
+    folder
+        The folder being built (a temporary folder beside the final one).
+    comparisons
+        :class:`~acvf_design.analysis.compare.Comparison` of each scenario flown by the Baselines section, by
+        scenario name; later sections reuse these runs (e.g. as OCP warm starts) instead of flying them again.
+    results
+        The finished sections' entries of ``results.json``, by key.
+    """
+
+    options: ReportOptions
+    folder: Path
+    step: Callable[[str], None] = lambda _label: None
+    comparisons: dict[str, Any] = field(default_factory=dict)
+    results: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def settings(self) -> Settings:
+        """The study sizes."""
+        return self.options.settings
+
+    @property
+    def figures(self) -> Path:
+        """The figures folder."""
+        return self.folder / "figures"
+
+
 def check_duration(duration: float) -> float:
     """A finite positive horizon, or a :class:`ParameterError`."""
     if not (math.isfinite(duration) and duration > 0):
@@ -221,4 +262,4 @@ def check_duration(duration: float) -> float:
     return float(duration)
 
 
-__all__ = ["DEFAULT", "QUICK", "ReportOptions", "Settings", "UserCase", "check_duration"]
+__all__ = ["DEFAULT", "QUICK", "QUICK_LAWS", "Context", "ReportOptions", "Settings", "UserCase", "check_duration"]

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 
 #: How the page names the scenarios it quotes.

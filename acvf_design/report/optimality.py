@@ -3,8 +3,8 @@
 - Table I: :func:`acvf_design.studies.ocp_gap.gap_study` on a reduced settle-by grid (a few fractions of the
   horizon plus every law's own settling time), N = 25 intervals per second, with the 2N check at the
   proposed law's settling time.
-- The other paper scenarios (default report) and a user's path: :func:`acvf_design.analysis.ocp.solve_ocp` at
-  the proposed law's settling time, warm-started from the runs of the Baselines section, with the 2N check.
+- The other paper scenarios (default report) and a user's path: :func:`acvf_design.studies.ocp_gap.bound_at_settling`
+  at the proposed law's settling time, warm-started from the runs of the Baselines section, with the 2N check.
 
 Every best-found effort is the best local optimum found from the warm starts, not a certified minimum: an upper bound on
 the true minimum, so law / best found is a lower bound on the law's true excess over the optimum.
@@ -15,17 +15,15 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-import numpy as np
-
 from acvf_design.analysis.compare import compare
-from acvf_design.analysis.ocp import BOUND_KIND, LawRun, OcpProblem, solve_ocp
+from acvf_design.analysis.ocp import BOUND_KIND, LawRun
 from acvf_design.analysis.recorded import RECORD_DT
 from acvf_design.report.baselines import scenarios_of
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario
-from acvf_design.studies.ocp_gap import default_intervals, gap_study
+from acvf_design.studies.ocp_gap import bound_at_settling, gap_study
 
 #: Where the best-found trajectory and the law join the path further apart than this (m), the page says so.
 JOIN_NOTE_M = 10.0
@@ -149,33 +147,7 @@ def _law_runs(ctx: Context, sc: Any) -> list[LawRun]:
 
 
 def _bound_at_proposed(ctx: Context, sec: Section, sc: Any) -> None:
-    from acvf_design.errors import InfeasibleError
-
-    runs = _law_runs(ctx, sc)
-    proposed = next((r for r in runs if r.law == "proposed"), None)
-    if proposed is None or proposed.sim is None:
-        raise InfeasibleError(f"the proposed law could not be flown on {sc.name}: {proposed.error if proposed else 'not flown'}")
-    m = proposed.sim.metrics
-    horizon = proposed.sim.history["t"][-1]
-    if not m.settled or m.settling_time_s is None:
-        raise InfeasibleError(
-            f"the proposed law did not settle within {m.duration_s:g} s on {sc.name}, so there is no settle-by time to solve for"
-        )
-    t_s = float(m.settling_time_s)
-    problem = OcpProblem(sc.spec(), t_s, sc.start, sc.model, float(horizon), default_intervals(float(horizon)))
-    # every law's run and its perturbed copies (no held-course starts: half the solves, the same best found here)
-    result = solve_ocp(problem, runs=runs, perturbations=ctx.settings.ocp_perturbations, refine=True, hold=None)
-    data = result.to_dict()
-    data.pop("starts", None)
-    data["starts_tried"] = len(result.starts)
-    data["proposed"] = {
-        "settling_time_s": t_s,
-        "control_effort": m.control_effort,
-        "effort_over_best_found": m.control_effort / result.effort_best_found,
-    }
-    data["join_x_bound_m"] = float(np.interp(t_s, result.trajectory.history["t"], result.trajectory.history["x"]))
-    data["join_x_proposed_m"] = float(np.interp(t_s, proposed.sim.history["t"], proposed.sim.history["x"]))
-    sec.put(["bounds", sc.name], data)
+    sec.put(["bounds", sc.name], bound_at_settling(sc, _law_runs(ctx, sc), "proposed", ctx.settings.ocp_perturbations))
 
 
 def _bound_table(sec: Section) -> None:

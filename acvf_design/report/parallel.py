@@ -19,8 +19,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from acvf_design.report.config import ReportOptions
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context, ReportOptions
 from acvf_design.report.section import Section
 from acvf_design.workload import cap_jobs
 

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Cell, Table
 from acvf_design.studies import reproduce, sensitivity
+from acvf_design.studies.paper import FIG5_LAWS
 
-#: Laws of Table I, in the paper's order.
-TABLE1_LAWS = ("proposed", "nelson", "arcsine")
 _METRICS = (("settling_time_s", "settling"), ("control_effort", "effort"))
 
 
@@ -40,7 +39,7 @@ def build(ctx: Context, sec: Section) -> None:
     studies: dict[str, Any] = {}
     with sec.part("Table I"):
         ctx.step("reproduction: Table I")
-        studies["table1"] = reproduce.table1(duration=horizon, laws=TABLE1_LAWS)
+        studies["table1"] = reproduce.table1(duration=horizon)
         _store_table1(sec, studies["table1"])
     with sec.part("Sensitivity studies"):
         ctx.step("reproduction: sensitivity (Nelson gains)")
@@ -65,7 +64,7 @@ def build(ctx: Context, sec: Section) -> None:
         ctx.step("reproduction: Fig. 4")
         figs["fig4"] = reproduce.fig4_polynomial(duration=horizon)
         ctx.step("reproduction: Fig. 5")
-        figs["fig5"] = reproduce.fig5_comparison(duration=horizon, laws=reproduce.FIG5_LAWS)
+        figs["fig5"] = reproduce.fig5_comparison(duration=horizon)
         _store_figs(sec, figs)
     if "nelson" in studies:
         _show_sensitivity(sec, studies)
@@ -79,7 +78,7 @@ def build(ctx: Context, sec: Section) -> None:
 def _store_table1(sec: Section, study: Any) -> None:
     laws: dict[str, Any] = {}
     for row in study.rows:
-        if row["paper"] is None or row["law"] not in TABLE1_LAWS:
+        if row["paper"] is None or row["law"] not in FIG5_LAWS:
             continue
         entry = laws.setdefault(row["law"], {"reconstruction": row["reconstruction"], "settled": row["settled"], "error": row["error"]})
         entry[row["metric"]] = {k: row[k] for k in ("paper", "toolkit", "difference", "relative_difference", "reproduces")}
@@ -95,7 +94,7 @@ def _store_table1(sec: Section, study: Any) -> None:
             "laws": laws,
         },
     )
-    sec.put(["table1", "laws_in_order"], [law for law in TABLE1_LAWS if law in laws])
+    sec.put(["table1", "laws_in_order"], [law for law in FIG5_LAWS if law in laws])
 
 
 def _show_table1(sec: Section, study: Any) -> None:
@@ -464,16 +463,10 @@ def _show_figs(sec: Section, figs: dict[str, Any]) -> None:
         "fig3_parabolic": "Fig. 3: parabola y = 0.008x², the paper's two starts: (a) trajectory, (b) course, (c) error with zoom, (d) a_u.",
         "fig4_polynomial": "Fig. 4: cubic y = 0.0005x³ − 0.05x² + 0.5x, the paper's two starts.",
         "fig5_comparison": "Fig. 5: Table I sinusoid, the paper's three laws (* arcsine = RECONSTRUCTION).",
-        "fig5_all_laws": "Fig. 5 with every law of the toolkit (* arcsine = RECONSTRUCTION).",
     }
     for study in figs.values():
         for stem, fig in study.figures.items():
-            if stem == "fig5_all_laws":
-                import matplotlib.pyplot as plt
-
-                plt.close(fig)  # the Baselines section shows every law on every scenario
-                continue
             sec.figure(fig, stem, captions.get(stem, stem))
 
 
-__all__ = ["TABLE1_LAWS", "build"]
+__all__ = ["build"]

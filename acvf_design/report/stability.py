@@ -17,7 +17,7 @@ from typing import Any
 
 from acvf_design.analysis.verify import STATUS_CERTIFIED, STATUS_COUNTEREXAMPLE, STATUS_NO_VIOLATION, STATUS_NOT_ATTEMPTED, STATUSES, verify
 from acvf_design.errors import ParameterError
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario

@@ -40,6 +40,11 @@ from acvf_design.studies.curve_table import (
 from acvf_design.studies.ocp_gap import default_intervals
 from acvf_design.studies.registry import StudyResult, register
 
+#: Spacing (s) of the recorded curve runs behind the figure, the flags and the warm starts (the metrics stay at every step).
+HISTORY_DT = 0.01
+#: Sobol samples of each verification check on curves.
+VERIFY_SAMPLES = 2**14
+
 #: Nested row fields written as ``key.field`` CSV columns (left out where ``None``).
 _NESTED = ("start", "flags", "prototype")
 
@@ -50,9 +55,10 @@ def general_curves(
     dt: float | None = None,
     directions: Sequence[str] = ("ccw", "cw"),
     checks: bool = True,
-    samples: int = 2**14,
+    samples: int = VERIFY_SAMPLES,
     baselines: bool = True,
     progress: bool | None = None,
+    history_dt: float | None = HISTORY_DT,
 ) -> StudyResult:
     """General curves: the proposed law on a circle, an ellipse, a Cassini oval and a figure-eight, and the checks on curves.
 
@@ -69,10 +75,22 @@ def general_curves(
         Add :func:`curve_checks` (the best-found effort, the verification verdicts and, with ``baselines``, the baselines).
     samples
         Sobol samples of each verification check.
+    baselines
+        With ``checks``, also fly every law on the shipped curve scenarios.
+    progress
+        tqdm bars on stderr (default: when stderr is a terminal).
+    history_dt
+        Spacing (s) of the recorded histories (None: every step).
+
+    Returns
+    -------
+    StudyResult
+        ``general_curves.json`` (the rows and the checks), one CSV row per curve and direction, and the figures
+        ``general_curves`` and ``general_curves_checks``.
     """
     horizon = DURATION_S if duration is None else float(duration)
     step = DT_S if dt is None else float(dt)
-    table = general_curves_table(directions=directions, duration=horizon, dt=step, progress=progress)
+    table = general_curves_table(directions=directions, duration=horizon, dt=step, progress=progress, history_dt=history_dt)
     figures: dict[str, Any] = {"general_curves": table.figure}
     data: dict[str, Any] = {"study": "general_curves", "duration": horizon, "dt": step, "rows": table.rows, "checks": None}
     if checks:
@@ -107,9 +125,11 @@ __all__ = [
     "CURVES",
     "DT_S",
     "DURATION_S",
+    "HISTORY_DT",
     "OCP_CURVES",
     "PROTOTYPE_SOURCE",
     "VERIFY_CURVES",
+    "VERIFY_SAMPLES",
     "CurveCase",
     "CurveChecks",
     "GeneralCurvesResult",

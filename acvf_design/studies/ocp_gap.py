@@ -12,15 +12,12 @@ settling time, giving
   how far it is from the cheapest course-rate history that settles as fast.
 
 Bounds are the best local optima found, not certified minima; a settle-by time where no start
-converged is reported as infeasible with IPOPT's statuses, never as a number.
+converged is reported as infeasible with IPOPT's statuses, never as a number. "Settled" means |e| <= 0.2 m
+from t_s on, nothing about where the path is joined, so the best-found trajectory may join the path elsewhere
+than the laws do (the report says so where it does).
 
-What the minimum-effort problem allows: "settled" means |e| <= 0.2 m from t_s on, nothing about where the path is
-joined. On ``polynomial2`` (start (0, 50) above the cubic's S-bend) the best-found trajectory flies nearly
-straight over the bend and joins the path on its rising branch near x = 110 m by t_s = 9.2 s
-(53.8 m²/s³), while every law descends to the nearest point of the path and then flies the bend
-(~250 m²/s³ of its effort). Its large effort / best-found ratios there measure the settling definition as
-much as the laws. (Flying the path backwards is excluded by the forward-flight constraint of
-:mod:`acvf_design.analysis.ocp`.)
+:func:`bound_at_settling` is the cheaper check of the other scenarios: one solve at the proposed law's own
+settling time, warm-started from runs already flown.
 """
 
 from __future__ import annotations
@@ -36,23 +33,23 @@ import numpy as np
 from acvf_design.analysis.ocp import LawRun, OcpProblem, Transcription, law_runs, solve_ocp
 from acvf_design.errors import InfeasibleError
 from acvf_design.sim.plotting import law_color
-from acvf_design.sim.scenarios import Scenario, load_scenario, scenario_names
+from acvf_design.sim.scenarios import Scenario, load_scenario
+from acvf_design.studies.paper import paper_scenarios
 from acvf_design.studies.registry import StudyResult, register, write_study
 
 #: Shooting intervals per second of horizon in the study (h = 0.04 s; the 2N check is reported).
 INTERVALS_PER_SECOND = 25
 #: Fractions of the horizon always on the settle-by grid (the laws' settling times are added).
-DEFAULT_FRACTIONS = (0.14, 0.15, 0.16, 0.18, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+DEFAULT_FRACTIONS = (0.2, 0.3, 0.5, 0.8)
+#: Perturbed copies of each law start per point of a front.
+FRONT_PERTURBATIONS = 1
+#: Perturbed copies of each law start for :func:`bound_at_settling`.
+BOUND_PERTURBATIONS = 0
 
 
 def table1_scenario() -> Scenario:
     """The paper's §V comparison (Table I): y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s."""
     return load_scenario("table1")
-
-
-def paper_scenarios() -> list[str]:
-    """Names of the shipped scenarios (the paper's five cases)."""
-    return scenario_names()
 
 
 def default_intervals(horizon: float) -> int:
@@ -368,6 +365,55 @@ def gap_study(
     return GapStudy(sc, intervals, front, rows, runs, time.perf_counter() - t0, check)
 
 
+def bound_at_settling(sc: Scenario, runs: Sequence[LawRun], law: str = "proposed", perturbations: int = BOUND_PERTURBATIONS) -> dict[str, Any]:
+    """The best-found effort at ``law``'s own settling time on ``sc``, warm-started from ``runs``, with the 2N check.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    runs
+        Every law's run on ``sc`` (the warm starts; ``law``'s among them).
+    law
+        The law whose settling time is the settle-by time.
+    perturbations
+        Perturbed copies of each run as further starts (no held-course starts).
+
+    Returns
+    -------
+    dict
+        The OCP result's record without its starts, ``starts_tried``, the law's settling time, effort and effort over
+        the best found, and where each trajectory is along x at the settle-by time (``join_x_bound_m``,
+        ``join_x_proposed_m``).
+
+    Raises
+    ------
+    InfeasibleError
+        When ``law`` was not flown or did not settle within the horizon.
+    """
+    chosen = next((r for r in runs if r.law == law), None)
+    if chosen is None or chosen.sim is None:
+        raise InfeasibleError(f"the {law} law could not be flown on {sc.name}: {chosen.error if chosen else 'not flown'}")
+    m = chosen.sim.metrics
+    horizon = float(chosen.sim.history["t"][-1])
+    if not m.settled or m.settling_time_s is None:
+        raise InfeasibleError(f"the {law} law did not settle within {m.duration_s:g} s on {sc.name}, so there is no settle-by time to solve for")
+    t_s = float(m.settling_time_s)
+    problem = OcpProblem(sc.spec(), t_s, sc.start, sc.model, horizon, default_intervals(horizon))
+    result = solve_ocp(problem, runs=list(runs), perturbations=perturbations, refine=True, hold=None)
+    data = result.to_dict()
+    data.pop("starts", None)
+    data["starts_tried"] = len(result.starts)
+    data["proposed"] = {
+        "settling_time_s": t_s,
+        "control_effort": m.control_effort,
+        "effort_over_best_found": m.control_effort / result.effort_best_found,
+    }
+    data["join_x_bound_m"] = float(np.interp(t_s, result.trajectory.history["t"], result.trajectory.history["x"]))
+    data["join_x_proposed_m"] = float(np.interp(t_s, chosen.sim.history["t"], chosen.sim.history["x"]))
+    return data
+
+
 @register("ocp_gap")
 def gap_studies(
     scenarios: Sequence[str] | None = None,
@@ -379,7 +425,7 @@ def gap_studies(
     payload: dict[str, Any] = {"scenarios": []}
     figures: dict[str, Any] = {}
     for name in scenarios or paper_scenarios():
-        study = gap_study(load_scenario(name), intervals, laws, show_progress=show_progress)
+        study = gap_study(load_scenario(name), intervals, laws, perturbations=FRONT_PERTURBATIONS, show_progress=show_progress)
         figures[f"ocp_gap_{name}"] = study.plot()
         payload["scenarios"].append({**study.to_dict(), "figure": f"ocp_gap_{name}.png"})
     return StudyResult("ocp_gap", payload, figures=figures)
@@ -417,14 +463,17 @@ def study_main(argv: Sequence[str] | None = None) -> int:
 
 
 __all__ = [
+    "BOUND_PERTURBATIONS",
+    "DEFAULT_FRACTIONS",
+    "FRONT_PERTURBATIONS",
+    "INTERVALS_PER_SECOND",
     "FrontPoint",
     "GapRow",
-    "Scenario",
     "GapStudy",
+    "bound_at_settling",
     "gap_rows",
     "gap_studies",
     "gap_study",
-    "paper_scenarios",
     "pareto_front",
     "default_intervals",
     "settle_grid",

@@ -2,7 +2,7 @@
 
 Each study returns a :class:`~acvf_design.studies.registry.StudyResult` (JSON-ready data, rows for a CSV
 table, matplotlib figures) that :meth:`~acvf_design.studies.registry.StudyResult.write` saves atomically into a
-folder; the thin scripts in ``studies/`` and the report call these functions. Every number comes from this
+folder; ``acvf study NAME`` and the report's Reproduction section call these functions. Every number comes from this
 toolkit's simulator; the paper's published values are carried beside them (from the scenario files), never
 substituted for them.
 
@@ -57,11 +57,32 @@ def _reproduces(metric: str, paper: float, ours: float | None) -> bool | None:
 
 
 @register("table1")
-def table1(duration: float | None = None, dt: float | None = None, laws: Sequence[str] | None = None) -> StudyResult:
-    """Table I: for every law, the paper's value (where published), the toolkit's value and the difference.
+def table1(duration: float | None = None, dt: float | None = None, laws: Sequence[str] | None = FIG5_LAWS) -> StudyResult:
+    """Table I: for each law, the paper's value (where published), the toolkit's value and the difference.
 
     A row "reproduces" when the settling time is within 0.01 s and the effort within 1 % of the paper's.
     The arcsine row is a RECONSTRUCTION (its formula is not available); it is marked as such.
+
+    Parameters
+    ----------
+    duration
+        Horizon (s); default the scenario's 15 s.
+    dt
+        RK4 step (s); default the scenario's.
+    laws
+        The laws (default the paper's three; None: every law of the scenario).
+
+    Returns
+    -------
+    StudyResult
+        Two rows per law (settling time, effort) and the figure ``table1_paper_vs_toolkit``.
+
+    Examples
+    --------
+    >>> result = table1(duration=1.0, laws=["proposed"])
+    >>> [(row["metric"], row["reproduces"]) for row in result.rows]
+    [('settling_time_s', False), ('control_effort', False)]
+    >>> result.close()
     """
     comparison = compare("table1", laws, duration=duration, dt=dt, histories=False)
     rows: list[dict[str, Any]] = []
@@ -168,14 +189,29 @@ def fig4_polynomial(duration: float | None = None, dt: float | None = None, law:
 
 
 @register("fig5_comparison")
-def fig5_comparison(duration: float | None = None, dt: float | None = None, laws: Sequence[str] | None = None) -> StudyResult:
-    """Fig. 5: the Table I sinusoid with the paper's three laws, and a second figure with every law.
+def fig5_comparison(duration: float | None = None, dt: float | None = None, laws: Sequence[str] | None = FIG5_LAWS) -> StudyResult:
+    """Fig. 5: the Table I sinusoid with the paper's three laws, and, when others are flown, a second figure with every law.
 
     The arcsine law is a RECONSTRUCTION (marked ``*`` in the legend).
+
+    Parameters
+    ----------
+    duration
+        Horizon (s); default the scenario's 15 s.
+    dt
+        RK4 step (s); default the scenario's.
+    laws
+        The laws (default the paper's three; None: every law of the scenario, drawn in ``fig5_all_laws``).
+
+    Returns
+    -------
+    StudyResult
+        One row per law, the histories, the figure ``fig5_comparison`` and, with laws beyond the paper's, ``fig5_all_laws``.
     """
     comparison = compare("table1", laws, duration=duration, dt=dt, record_dt=HISTORY_STRIDE_S)
     figures = {"fig5_comparison": comparison.plot(laws=[name for name in FIG5_LAWS if any(r.law == name for r in comparison.rows)])}
-    figures["fig5_all_laws"] = comparison.plot()
+    if any(row.law not in FIG5_LAWS for row in comparison.rows):
+        figures["fig5_all_laws"] = comparison.plot()
     rows = [
         {"law": row.law, "reconstruction": row.reconstruction, "error": row.error, **(row.metrics.to_dict() if row.metrics else {})}
         for row in comparison.rows

@@ -26,6 +26,11 @@ from acvf_design.studies.registry import StudyResult, register
 
 #: The Table I scenario, designed for 10 m/s (path, start with the course in degrees, wind speed and direction).
 TABLE1 = {"path": "10*sin(0.05*x)", "start": (-100.0, -20.0, 90.0), "wind": (5.0, 30.0)}
+#: Horizon of the Table I run on the airframe (s), and the laws its figure draws (the table has every law flown).
+DURATION_S = 40.0
+FIGURE_LAWS = ("proposed", "nelson", "lqr")
+#: Horizon of the Sec. VI experiment (s).
+SEC6_DURATION_S = 30.0
 #: The metrics compared, kinematic vs 6-DoF.
 COMPARED = (
     "settling_time_2m_s",
@@ -95,15 +100,37 @@ def sixdof_table1(
     laws: Sequence[str] | None = None,
     aircraft: str = "J3Cub",
     airspeed: float = 25.0,
-    duration: float = 60.0,
+    duration: float = DURATION_S,
     turbulence: str = "light",
     seed: int = 1,
     dt: float | None = None,
-    figure_laws: Sequence[str] | None = None,
+    figure_laws: Sequence[str] | None = FIGURE_LAWS,
 ) -> StudyResult:
     """Table I scaled to the airframe's speed: every law on JSBSim and kinematically, with the carry-over finding.
 
-    ``figure_laws``: the laws drawn in the figure (default every law flown).
+    Parameters
+    ----------
+    laws
+        Laws to fly (None: every registered law).
+    aircraft
+        JSBSim aircraft.
+    airspeed
+        Airspeed (m/s) the scenario is scaled to.
+    duration
+        Horizon (s).
+    turbulence
+        Dryden turbulence level (``"none"``, ``"light"``, ...).
+    seed
+        Seed of the turbulence.
+    dt
+        Not used (the kinematic step is the 6-DoF layer's); accepted for the study command line.
+    figure_laws
+        The laws drawn in the figure (None: every law flown; a law not flown is left out).
+
+    Returns
+    -------
+    StudyResult
+        One row per law (kinematic beside 6-DoF metrics), the carry-over finding and the figure ``sixdof_table1``.
     """
     del dt  # the kinematic step is the 6-DoF layer's (KINEMATIC_DT); accepted for the study command line
     setup = FlightSetup(
@@ -151,10 +178,34 @@ def _figure(runs: list[Any]) -> Any:
 
 
 @register("sixdof_sec6")
-def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float = 30.0, dt: float | None = None) -> StudyResult:
-    """The paper's Sec. VI experiment: the law's reference on y = 0.8 sin(πx) at 0.3 m/s, tracked by a multirotor model."""
+def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float = SEC6_DURATION_S, dt: float | None = None) -> StudyResult:
+    """The paper's Sec. VI experiment: the law's reference on y = 0.8 sin(πx) at 0.3 m/s, tracked by a multirotor model.
+
+    Parameters
+    ----------
+    law
+        The law generating the reference.
+    bandwidth
+        Position bandwidth ω_n of the closed-loop multirotor (rad/s).
+    duration
+        Horizon (s).
+    dt
+        Step (s); default 0.01.
+
+    Returns
+    -------
+    StudyResult
+        The tracking metrics and the figure ``sixdof_sec6``.
+
+    Examples
+    --------
+    >>> result = sixdof_sec6(duration=1.0)
+    >>> sorted(result.figures)
+    ['sixdof_sec6']
+    >>> result.close()
+    """
     r = fly_multirotor(law, Multirotor(bandwidth=bandwidth), duration=duration, dt=dt or 0.01)
     return StudyResult("sixdof_sec6", r.to_dict(), [r.to_dict() | {"vehicle": None}], {"sixdof_sec6": r.plot()})
 
 
-__all__ = ["COMPARED", "TABLE1", "carry_over", "sixdof_sec6", "sixdof_table1"]
+__all__ = ["COMPARED", "DURATION_S", "FIGURE_LAWS", "SEC6_DURATION_S", "TABLE1", "carry_over", "sixdof_sec6", "sixdof_table1"]

@@ -6,7 +6,9 @@ bank limit, beside its own (published) gains, and each law's Pareto front over i
 - :func:`law_front` tunes one law at a sequence of settle-by times (each warm-started from the previous
   point's gains): the law's front, settling time against effort — a best-found front over its gains;
 - :func:`ocp_front` is the minimum-effort OCP's best-found front under the same bank limit
-  (:func:`acvf_design.studies.ocp_gap.pareto_front`), warm-started from the tuned laws' runs.
+  (:func:`acvf_design.studies.ocp_gap.pareto_front`), warm-started from the tuned laws' runs;
+- :func:`tuned_scenario` puts these together on one scenario of :data:`CASES`: what the report's Tuned
+  comparison section shows and the ``tuned`` study writes.
 
 Every point is a local optimum found by an optimiser (an upper bound on that law's, or any course-rate
 history's, least effort at that settling time), never a proven minimum.
@@ -27,12 +29,14 @@ from acvf_design.studies.registry import StudyResult, register
 
 #: Laws of the tuned comparison.
 TUNED_LAWS = ("proposed", "nelson", "npfg", "gvf", "l1")
-#: RK4 step of the tuned laws' runs that warm-start the OCP (s): half the OCP's 40 ms node spacing. The OCP re-solves
-#: every point from them; on the report's cases the front equals that from 5 ms warm starts to 1e-12 relative.
+#: RK4 step of the tuned laws' runs that warm-start the OCP (s): half the OCP's 40 ms node spacing (the OCP re-solves
+#: every point from them).
 WARM_START_DT = 2e-2
-#: Settle-by time and bank limit of the comparison (s, degrees).
+#: Settle-by time (s) of a scenario outside :data:`CASES`, and the bank limit of the comparison (degrees).
 SETTLE_BY_S = 6.0
 BANK_LIMIT_DEG = 45.0
+#: (scenario, settle-by time in s, extra settle-by times of the law fronts) of the comparison.
+CASES: tuple[tuple[str, float, tuple[float, ...]], ...] = (("table1", 6.0, (5.0, 8.0)), ("polynomial2", 20.0, ()))
 
 
 @dataclass(frozen=True)
@@ -50,8 +54,11 @@ class Budget:
         return dataclasses.asdict(self)
 
 
-#: The report's reduced budget (about 5 % of the command line's evaluations; see report/tuned.py).
-REPORT_BUDGET = Budget(popsize=5, maxiter=10, tol=1e-2, dt=5e-3, seed=1)
+#: The comparison's budget: about 1/8 of ``acvf tune``'s default evaluations, tuned at 5 ms. A larger budget can only
+#: find cheaper gains, so each tuned effort is an upper bound on what that law can do under these constraints.
+BUDGET = Budget(popsize=5, maxiter=10, tol=1e-2, dt=5e-3, seed=1)
+#: The quick report's minimal budget.
+QUICK_BUDGET = Budget(popsize=3, maxiter=3, tol=1e-2, dt=5e-3, seed=1)
 
 
 def limited(sc: Scenario, bank_limit_deg: float | None, roll_tau: float = 0.0) -> Scenario:
@@ -120,7 +127,7 @@ def row_of(result: TuneResult, best_found: float | None = None) -> dict[str, Any
 
 
 def tuned_table(
-    sc: Scenario, laws: Sequence[str] = TUNED_LAWS, settle_by: float = SETTLE_BY_S, budget: Budget = Budget()
+    sc: Scenario, laws: Sequence[str] = TUNED_LAWS, settle_by: float = SETTLE_BY_S, budget: Budget = BUDGET
 ) -> dict[str, TuneResult]:
     """Each law tuned on ``sc`` (the scenario's model carries the bank limit); a law that cannot be flown there is skipped."""
     from acvf_design.errors import AcvfError
@@ -265,59 +272,149 @@ def plot_fronts(fronts: dict[str, list[dict[str, Any]]], ocp: Sequence[dict[str,
     return fig
 
 
+def tuned_scenario(
+    sc: Scenario,
+    settle_by: float,
+    extra: Sequence[float] = (),
+    laws: Sequence[str] = TUNED_LAWS,
+    budget: Budget = BUDGET,
+    ocp: bool = True,
+    fronts: bool | None = None,
+) -> tuple[dict[str, Any], dict[str, TuneResult]]:
+    """Every law tuned on ``sc`` to settle by ``settle_by``, the OCP's front there, and each law's front over ``extra``.
+
+    Parameters
+    ----------
+    sc
+        The scenario, its model carrying the bank limit (see :func:`limited`).
+    settle_by
+        Settle-by time of the tuned table (s).
+    extra
+        Further settle-by times of the fronts (s).
+    laws
+        Laws to tune.
+    budget
+        Optimiser budget of each tune.
+    ocp
+        Solve the OCP's front (at ``settle_by`` and ``extra``).
+    fronts
+        Tune each law's front over ``extra`` (None: with ``ocp``).
+
+    Returns
+    -------
+    tuple
+        The scenario's data (title, path, horizon, settle-by time, one row per law, the OCP front, the best found at the
+        settle-by time and, where flown, ``fronts``), and the :class:`~acvf_design.analysis.tune.TuneResult` of each law.
+
+    Examples
+    --------
+    >>> sc = dataclasses.replace(limited(load_scenario("table1"), BANK_LIMIT_DEG), duration=3.0)
+    >>> data, tuned = tuned_scenario(sc, 2.0, laws=["gvf"], budget=Budget(popsize=1, maxiter=1, dt=2e-2), ocp=False)
+    >>> [row["law"] for row in data["rows"]], "fronts" in data
+    (['gvf'], False)
+    """
+    tuned = tuned_table(sc, laws, settle_by, budget)
+    times = sorted({settle_by, *extra})
+    ocp_points = ocp_front(sc, times, tuned) if ocp and tuned else []
+    bound = front_at(ocp_points, settle_by)
+    data: dict[str, Any] = {
+        "title": sc.title,
+        "path": sc.path,
+        "horizon_s": sc.duration,
+        "settle_by_s": settle_by,
+        "rows": [row_of(r, bound) for r in tuned.values()],
+        "ocp_front": ocp_points,
+        "best_found_at_settle_by": bound,
+    }
+    if extra and (ocp if fronts is None else fronts):
+        data["fronts"] = law_fronts(sc, tuned, extra, settle_by, budget)
+    return data, tuned
+
+
+def fronts_figure(name: str, data: dict[str, Any]) -> Any:
+    """The figure of a :func:`tuned_scenario` result with fronts: each law's front against the OCP's.
+
+    Parameters
+    ----------
+    name
+        The scenario's name (for the title).
+    data
+        The scenario's data from :func:`tuned_scenario` (with ``fronts``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        See :func:`plot_fronts`.
+    """
+    return plot_fronts(data["fronts"], data["ocp_front"], f"{name}: each law tuned at several settle-by times, bank limit {BANK_LIMIT_DEG:g}°")
+
+
 @register("tuned")
 def tuned_study(
-    scenarios: Sequence[str] = ("table1", "polynomial2"),
+    cases: Sequence[tuple[str, float, Sequence[float]]] = CASES,
     laws: Sequence[str] = TUNED_LAWS,
-    settle_by: float = SETTLE_BY_S,
-    bank_limit_deg: float = BANK_LIMIT_DEG,
-    front_times: Sequence[float] = (5.0, 6.0, 8.0, 10.0),
-    budget: Budget = Budget(),
+    budget: Budget = BUDGET,
     ocp: bool = True,
+    fronts: bool | None = None,
     duration: float | None = None,
     dt: float | None = None,
 ) -> StudyResult:
-    """Every law tuned to one settle-by time and bank limit on each scenario, its front over its gains, and the OCP front."""
+    """Every law tuned to each case's settle-by time under the bank limit, its front over its gains, and the OCP front.
+
+    Parameters
+    ----------
+    cases
+        ``(scenario, settle-by time s, extra settle-by times of the fronts)`` per scenario.
+    laws
+        Laws to tune.
+    budget
+        Optimiser budget of each tune.
+    ocp
+        Solve the OCP's front.
+    fronts
+        Tune each law's front (None: with ``ocp``).
+    duration
+        Override every scenario's horizon (s).
+    dt
+        Override the tuning step of ``budget`` (s).
+
+    Returns
+    -------
+    StudyResult
+        ``tuned.json`` (each scenario's data and tune results), one CSV row per scenario and law, and a front figure per
+        scenario with fronts.
+    """
     started = time.perf_counter()
     if dt is not None:
         budget = dataclasses.replace(budget, dt=dt)
-    payload: dict[str, Any] = {"settle_by_s": settle_by, "bank_limit_deg": bank_limit_deg, "budget": budget.to_dict(), "scenarios": {}}
+    payload: dict[str, Any] = {"bank_limit_deg": BANK_LIMIT_DEG, "budget": budget.to_dict(), "scenarios": {}}
     figures: dict[str, Any] = {}
     rows = []
-    for name in scenarios:
-        sc = limited(load_scenario(name), bank_limit_deg)
+    for name, settle_by, extra in cases:
+        sc = limited(load_scenario(name), BANK_LIMIT_DEG)
         if duration is not None:
             sc = dataclasses.replace(sc, duration=duration)
-        tuned = tuned_table(sc, laws, settle_by, budget)
-        times = sorted(set([*front_times, settle_by]))
-        times = [t for t in times if t < sc.duration]
-        ocp_points = ocp_front(sc, times, tuned) if ocp and tuned else []
-        bound = front_at(ocp_points, settle_by)
-        table = [row_of(r, bound) for r in tuned.values()]
-        fronts = law_fronts(sc, tuned, [t for t in times if t != settle_by], settle_by, budget)
-        payload["scenarios"][name] = {
-            "title": sc.title,
-            "path": sc.path,
-            "horizon_s": sc.duration,
-            "rows": table,
-            "fronts": fronts,
-            "ocp_front": ocp_points,
-            "tune": {law: r.to_dict() for law, r in tuned.items()},
-        }
-        rows += [{"scenario": name, "law": row["law"], **{k: v for k, v in row.items() if not isinstance(v, dict)}} for row in table]
-        figures[f"tuned_front_{name}"] = plot_fronts(fronts, ocp_points, f"{name}: tuned fronts, bank limit {bank_limit_deg:g}°")
+        data, tuned = tuned_scenario(sc, settle_by, extra, laws, budget, ocp, fronts)
+        payload["scenarios"][name] = {**data, "tune": {law: r.to_dict() for law, r in tuned.items()}}
+        rows += [{"scenario": name, "law": row["law"], **{k: v for k, v in row.items() if not isinstance(v, dict)}} for row in data["rows"]]
+        if "fronts" in data:
+            figures[f"tuned_front_{name}"] = fronts_figure(name, data)
     payload["elapsed_s"] = time.perf_counter() - started
     return StudyResult("tuned", payload, rows=rows, figures=figures)
 
 
 __all__ = [
     "BANK_LIMIT_DEG",
-    "REPORT_BUDGET",
+    "BUDGET",
+    "CASES",
+    "QUICK_BUDGET",
     "SETTLE_BY_S",
     "TUNED_LAWS",
+    "WARM_START_DT",
     "Budget",
     "derivation_on",
     "front_at",
+    "fronts_figure",
     "law_front",
     "law_fronts",
     "limited",
@@ -326,6 +423,7 @@ __all__ = [
     "plot_fronts",
     "row_of",
     "tune_on",
+    "tuned_scenario",
     "tuned_study",
     "tuned_table",
 ]

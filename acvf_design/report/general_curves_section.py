@@ -8,10 +8,11 @@ step (:func:`baselines_elsewhere`): the page says where those rows are.
 
 from __future__ import annotations
 
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.studies.general_curves import BASELINE_SCENARIOS, DT_S, curve_checks, general_curves_table
+from acvf_design.studies.ocp_gap import default_intervals
 
 
 def build(ctx: Context, sec: Section) -> None:
@@ -97,7 +98,7 @@ def build(ctx: Context, sec: Section) -> None:
         checks = curve_checks(
             result,
             directions=s.curves_directions,
-            intervals=max(2, round(25 * s.curves_duration_s)),
+            intervals=default_intervals(s.curves_duration_s),
             samples=s.curves_verify_samples,
             baselines=s.curves_baselines and not elsewhere,
             duration=s.curves_duration_s,

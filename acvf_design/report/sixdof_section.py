@@ -2,9 +2,8 @@
 
 - Table I: :func:`acvf_design.studies.sixdof.sixdof_table1`: the scenario scaled from 10 m/s to 25 m/s by
   s = (V/10)² (gains for dynamic similarity), every law with its defaults, JSBSim's J3Cub with the toolkit's
-  inner loop in light Dryden turbulence (seed 1) beside the bank-limited kinematic model. To keep the report
-  short the horizon is 40 s and the figure draws three laws (quick mode: 35 s and only those three laws: proposed,
-  nelson, lqr).
+  inner loop in light Dryden turbulence beside the bank-limited kinematic model, over the study's horizon; the
+  figure draws the study's three figure laws (quick mode: a shorter horizon and only those laws).
 - Sec. VI: :func:`acvf_design.studies.sixdof.sixdof_sec6`, the reduced-order multirotor at ω_n = 2 rad/s.
 
 The carry-over finding is computed from the table's numbers, never written by hand.
@@ -12,20 +11,26 @@ The carry-over finding is computed from the table's numbers, never written by ha
 
 from __future__ import annotations
 
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
+from acvf_design.studies.sixdof import DURATION_S, FIGURE_LAWS
 
-#: Horizon (s) and laws of the quick report (``None``: every law).
-QUICK = (35.0, ("proposed", "nelson", "lqr"))
-DEFAULT = (40.0, None)
-#: The laws drawn in the figure (the table has every law flown).
-FIGURE_LAWS = ("proposed", "nelson", "lqr")
+#: Horizon (s) of the quick report, which flies only the figure's laws.
+QUICK_DURATION_S = 35.0
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring)."""
-    duration, laws = QUICK if ctx.options.quick else DEFAULT
+    """Fly and render both 6-DoF studies.
+
+    Parameters
+    ----------
+    ctx
+        The report build.
+    sec
+        The section to fill.
+    """
+    duration, laws = (QUICK_DURATION_S, FIGURE_LAWS) if ctx.options.quick else (DURATION_S, None)
     sec.p(
         "The kinematic model turns at whatever rate the law asks for. Here each law's generated C code (compiled at run time, "
         "called through ctypes at 50 Hz) flies JSBSim's J3Cub (6-DoF, 100 Hz) through the toolkit's inner loop "
@@ -46,7 +51,7 @@ def build(ctx: Context, sec: Section) -> None:
 def _table1(ctx: Context, sec: Section, duration: float, laws: tuple[str, ...] | None) -> None:
     from acvf_design.studies.sixdof import sixdof_table1
 
-    study = sixdof_table1(laws=laws, duration=duration, turbulence="light", seed=1, figure_laws=FIGURE_LAWS)
+    study = sixdof_table1(laws=laws, duration=duration)
     data = study.data
     sec.put(["table1"], {k: data[k] for k in ("scenario", "setup", "rows", "carry_over")})
     sec.put(["table1", "laws_flown"], ", ".join(r["law"] for r in data["rows"]))
@@ -113,7 +118,7 @@ def _table1(ctx: Context, sec: Section, duration: float, laws: tuple[str, ...] |
 def _sec6(sec: Section) -> None:
     from acvf_design.studies.sixdof import sixdof_sec6
 
-    study = sixdof_sec6(duration=30.0)
+    study = sixdof_sec6()
     sec.put(["sec6"], study.data)
     sec.h3("Sec. VI: the flight experiment with a multirotor model")
     sec.p(

@@ -6,11 +6,9 @@ flight-stack) gains flown under the same limit, and the law's effort over the OC
 the settle-by time under the same limit. On Table I each law's Pareto front over its own gains (tuned at
 a few settle-by times) is drawn against the OCP's best-found front.
 
-Budget: the report tunes with a reduced differential-evolution budget
-(:data:`~acvf_design.studies.tuned.REPORT_BUDGET`: population 5 per gain, 10 generations, tuning step 5 ms;
-about 1/8 of ``acvf tune``'s default evaluations); every reported metric is a re-flight of the tuned
-gains at 1 ms (the simulator's step). A larger budget can only find cheaper gains, so each tuned
-effort is an upper bound on what that law can do under these constraints.
+The cases, the budget (:data:`~acvf_design.studies.tuned.BUDGET`) and every computation are
+:func:`acvf_design.studies.tuned.tuned_scenario`'s; every reported metric is a re-flight of the tuned gains at 1 ms
+(the simulator's step).
 """
 
 from __future__ import annotations
@@ -18,45 +16,38 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from acvf_design.report.context import Context
+from acvf_design.report.config import QUICK_LAWS, Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario
 from acvf_design.studies.tuned import (
     BANK_LIMIT_DEG,
-    REPORT_BUDGET,
+    BUDGET,
+    CASES,
+    QUICK_BUDGET,
     TUNED_LAWS,
     WARM_START_DT,
     Budget,
-    front_at,
-    law_fronts,
+    fronts_figure,
     limited,
-    ocp_front,
-    plot_fronts,
-    row_of,
-    tuned_table,
+    tuned_scenario,
 )
-
-#: (scenario, settle-by time in s, extra settle-by times of the fronts) of the default report.
-CASES = (("table1", 6.0, (5.0, 8.0)), ("polynomial2", 20.0, ()))
-#: Quick mode: Table I only, two laws, a minimal budget, no fronts.
-QUICK_LAWS = ("proposed", "gvf")
-QUICK_BUDGET = Budget(popsize=3, maxiter=3, tol=1e-2, dt=5e-3, seed=1)
 
 
 def _cases(ctx: Context) -> list[tuple[Any, float, tuple[float, ...]]]:
     if ctx.options.user is not None:
         sc = ctx.options.user.scenario(TUNED_LAWS)
         return [(limited(sc, BANK_LIMIT_DEG), round(0.5 * sc.duration, 6), ())]
-    if ctx.settings.quick:
-        return [(limited(load_scenario("table1"), BANK_LIMIT_DEG), 6.0, ())]
+    if ctx.settings.quick:  # the first case only, without fronts
+        name, t_s, _extra = CASES[0]
+        return [(limited(load_scenario(name), BANK_LIMIT_DEG), t_s, ())]
     return [(limited(load_scenario(name), BANK_LIMIT_DEG), t_s, extra) for name, t_s, extra in CASES]
 
 
 def build(ctx: Context, sec: Section) -> None:
     """Fill ``sec`` (see the module docstring)."""
     quick = ctx.settings.quick
-    budget = QUICK_BUDGET if quick else REPORT_BUDGET
+    budget = QUICK_BUDGET if quick else BUDGET
     laws = QUICK_LAWS if quick else TUNED_LAWS
     sec.put(["budget"], budget.to_dict())
     sec.put(["bank_limit_deg"], BANK_LIMIT_DEG)
@@ -90,18 +81,13 @@ def _scenario(
 ) -> None:
     if ctx.settings.quick and ctx.settings.horizon_s is not None and ctx.options.user is None:
         sc = dataclasses.replace(sc, duration=max(ctx.settings.horizon_s, settle_by + 2.0))
-    tuned = tuned_table(sc, laws, settle_by, budget)
+    ctx.step(f"tuned: {sc.name} (tunes, OCP front, fronts)")
+    data, _tuned = tuned_scenario(sc, settle_by, extra, laws, budget, ocp)
+    rows = data["rows"]
+    bound = data["best_found_at_settle_by"]
     times = sorted({settle_by, *extra})
-    ctx.step(f"tuned: OCP front on {sc.name}")
-    ocp_points = ocp_front(sc, times, tuned) if ocp and tuned else []
-    bound = front_at(ocp_points, settle_by)
-    rows = [row_of(r, bound) for r in tuned.values()]
     base = ["scenarios", sc.name]
-    sec.put(
-        base,
-        {"title": sc.title, "path": sc.path, "horizon_s": sc.duration, "settle_by_s": settle_by, "rows": rows, "ocp_front": ocp_points},
-    )
-    sec.put([*base, "best_found_at_settle_by"], bound)
+    sec.put(base, data)
     for i, row in enumerate(rows):
         sec.put([*base, "rows", i, "gains_text"], _gains_text(row["gains"]))
         sec.put([*base, "rows", i, "paper_gains_text"], _gains_text(row["paper_gains"]))
@@ -149,12 +135,9 @@ def _scenario(
         "settle in time are cheaper or dearer for a different task; the tuned row is the like-for-like comparison."
     )
     sec.table(table)
-    if extra and ocp:
-        ctx.step(f"tuned: fronts on {sc.name}")
-        fronts = law_fronts(sc, tuned, extra, settle_by, budget)
-        sec.put([*base, "fronts"], fronts)
+    if "fronts" in data:
         sec.figure(
-            plot_fronts(fronts, ocp_points, f"{sc.name}: each law tuned at several settle-by times, bank limit {BANK_LIMIT_DEG:g}°"),
+            fronts_figure(sc.name, data),
             f"front_{sc.name}",
             f"{sc.name}: each law's front over its own gains (tuned at settle-by {', '.join(f'{t:g}' for t in times)} s) against "
             "the OCP's best-found front under the same bank limit.",
@@ -218,4 +201,4 @@ def _summary(sec: Section) -> None:
         sec.p(text, *cells, kind="finding")
 
 
-__all__ = ["CASES", "QUICK_BUDGET", "QUICK_LAWS", "build"]
+__all__ = ["build"]

@@ -1,47 +1,32 @@
 """The per-law Monte Carlo section: every law from the same random starts in the same winds, and why starts fail.
 
-:func:`acvf_design.analysis.montecarlo_laws.monte_carlo_laws` flies the stability map's starts (scrambled Sobol
-over x, e and every course, the same seed) in calm air and in each wind of the map (speeds x
-directions), once in the paper's model and once with a 45° bank limit, every law with its own gains.
-Each start that has not settled by the horizon is flown to three times the horizon and classified
-(slow, converging, limit cycle, steady offset, diverging, failed); the sentences below are built from
-those counts and from the start's error and along-track ground speed, never written in advance.
+The runs are :func:`acvf_design.studies.montecarlo_laws.monte_carlo_model` (the study's start box, seed, step and
+models); this section sizes them (laws, winds, starts, horizon) and renders them. The sentences below are built from
+the failure classes and from the start's error and along-track ground speed, never written in advance.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from acvf_design.analysis.montecarlo_laws import monte_carlo_laws
 from acvf_design.laws import get_law
-from acvf_design.report.context import Context
+from acvf_design.report.config import QUICK_LAWS, Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
-from acvf_design.sim.model import Model
 from acvf_design.sim.scenarios import load_scenario
-
-#: Laws compared, and the quick report's.
-LAWS = ("proposed", "nelson", "npfg", "gvf", "l1")
-QUICK_LAWS = ("proposed", "gvf")
-#: The start box of the stability map: x and e (m), every course.
-BOX = {"x": (-100.0, 100.0), "e": (-40.0, 40.0), "chi": (-math.pi, math.pi)}
-SEED = 7
-#: RK4 step of these runs (s) and how much longer an unsettled start is flown again.
-DT = 5e-3
-EXTEND = 3.0
-BANK_LIMIT_DEG = 45.0
-
-
-def _winds(ctx: Context) -> list[tuple[float, float]]:
-    s = ctx.settings
-    winds = [(0.0, 0.0)] if 0.0 in s.map_wind_speeds or not s.quick else []
-    winds += [(v, math.radians(d)) for v in s.map_wind_speeds if v > 0 for d in s.map_wind_directions_deg]
-    return winds
+from acvf_design.studies.montecarlo_laws import LAWS, MODELS, monte_carlo_model, winds
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring)."""
+    """Fly and render the Monte Carlo of every law, once per model of the study.
+
+    Parameters
+    ----------
+    ctx
+        The report build (its sizes, and the user's path if any).
+    sec
+        The section to fill.
+    """
     s = ctx.settings
     if ctx.options.user is not None:
         u = ctx.options.user
@@ -49,15 +34,11 @@ def build(ctx: Context, sec: Section) -> None:
     else:
         path, airspeed = load_scenario("table1").path, load_scenario("table1").model.airspeed
     laws = QUICK_LAWS if s.quick else LAWS
-    winds = [w for w in _winds(ctx) if w[0] < airspeed]
-    models = (("paper", "the paper's model (no bank limit)", None), ("bank_limited", f"bank limit {BANK_LIMIT_DEG:g}°", BANK_LIMIT_DEG))
-    for key, label, bank in models:
+    wind_cases = winds(s.map_wind_speeds, s.map_wind_directions_deg, calm=0.0 in s.map_wind_speeds or not s.quick)
+    for key, label, bank in MODELS:
         with sec.part(f"Monte Carlo, {label}"):
             ctx.step(f"monte carlo: {key}")
-            model = Model(airspeed, 0.0, 0.0, bank_limit=math.radians(bank) if bank is not None else None)
-            mc = monte_carlo_laws(
-                path, laws, model, winds, BOX, n=s.map_starts, duration=s.map_duration_s, dt=DT, seed=SEED, extend=EXTEND, histories=1
-            )
+            mc = monte_carlo_model(path, airspeed, laws, wind_cases, bank, s.map_starts, s.map_duration_s)
             data = mc.to_dict()
             data["label"] = label
             sec.put(["models", key], data)
@@ -190,4 +171,4 @@ def _proposed_finding(sec: Section, key: str) -> None:
         sec.p(text, *cells, kind="finding")
 
 
-__all__ = ["BOX", "LAWS", "QUICK_LAWS", "build"]
+__all__ = ["build"]
