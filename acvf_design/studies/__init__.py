@@ -2,5 +2,5 @@
 
 Every study registers in :mod:`~acvf_design.studies.registry` and returns a
 :class:`~acvf_design.studies.registry.StudyResult`; :mod:`~acvf_design.studies.catalog` runs one by name
-(the scripts in the repository's ``studies/`` folder and the report call the same functions).
+(``acvf study NAME`` and the report's sections call the same functions).
 """

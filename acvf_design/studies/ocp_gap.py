@@ -35,7 +35,7 @@ from acvf_design.errors import InfeasibleError
 from acvf_design.sim.plotting import law_color
 from acvf_design.sim.scenarios import Scenario, load_scenario
 from acvf_design.studies.paper import paper_scenarios
-from acvf_design.studies.registry import StudyResult, register, write_study
+from acvf_design.studies.registry import StudyResult, register
 
 #: Shooting intervals per second of horizon in the study (h = 0.04 s; the 2N check is reported).
 INTERVALS_PER_SECOND = 25
@@ -431,37 +431,6 @@ def gap_studies(
     return StudyResult("ocp_gap", payload, figures=figures)
 
 
-def study_main(argv: Sequence[str] | None = None) -> int:
-    """Command line of ``studies/ocp_gap.py``: ``--out DIR [--scenario NAME ...] [--intervals N] [--laws A,B]``.
-
-    Prints the files written; bad input is one line on stderr and exit status 2. The command line only writes files,
-    so it draws with matplotlib's Agg backend.
-    """
-    import argparse
-    import sys
-
-    import matplotlib
-
-    from acvf_design.errors import ParameterError
-
-    parser = argparse.ArgumentParser(prog="ocp_gap.py", description=(__doc__ or "").split("\n")[0])
-    parser.add_argument("--out", required=True, help="folder for ocp_gap.json and the figures")
-    parser.add_argument("--scenario", action="append", default=None, help="scenario name (repeatable; default: all shipped)")
-    parser.add_argument("--intervals", type=int, default=None, help=f"shooting intervals (default {INTERVALS_PER_SECOND} per second)")
-    parser.add_argument("--laws", default=None, help="comma-separated laws (default: each scenario's)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    args = parser.parse_args(argv)
-
-    def build() -> StudyResult:
-        if args.intervals is not None and args.intervals < 2:
-            raise ParameterError(f"--intervals must be >= 2, got {args.intervals}")
-        laws = [n.strip() for n in args.laws.split(",") if n.strip()] if args.laws else None
-        return gap_studies(args.scenario, args.intervals, laws, show_progress=not args.quiet and sys.stderr.isatty())
-
-    matplotlib.use("Agg")  # a script only writes figures to files
-    return write_study("ocp_gap", build, args.out)
-
-
 __all__ = [
     "BOUND_PERTURBATIONS",
     "DEFAULT_FRACTIONS",
@@ -477,6 +446,5 @@ __all__ = [
     "pareto_front",
     "default_intervals",
     "settle_grid",
-    "study_main",
     "table1_scenario",
 ]

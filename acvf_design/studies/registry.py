@@ -1,10 +1,9 @@
-"""The study registry: what a study returns (:class:`StudyResult`) and the one table of studies by name.
+"""The study registry: what a study returns (:class:`StudyResult`) and the table of the studies imported so far.
 
 A study is a function returning a :class:`StudyResult`; its module records it here with
 ``@register("name")`` when it is imported. The registry imports no study module itself (the study modules
-import it), so :mod:`acvf_design.studies.catalog` imports every study module and offers the complete
-table: :func:`~acvf_design.studies.catalog.study_names`, :func:`~acvf_design.studies.catalog.run_study` and the
-thin scripts' command line :func:`~acvf_design.studies.catalog.study_main`.
+import it); :mod:`acvf_design.studies.catalog` names every study and its module, and imports a module when
+one of its studies is asked for.
 """
 
 from __future__ import annotations
@@ -101,25 +100,4 @@ def register(name: str) -> Callable[[_Study], _Study]:
     return record
 
 
-def write_study(name: str, build: Callable[[], StudyResult], out: str | Path) -> int:
-    """A study script's ending: build the result, write it to ``out`` and print each file.
-
-    Returns the exit status: 0, or 2 with a one-line error on stderr for bad input.
-    """
-    import sys
-
-    from acvf_design.errors import AcvfError
-
-    try:
-        result = build()
-        written = result.write(out)
-    except AcvfError as exc:
-        print(f"{name}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
-    result.close()
-    for path in written:
-        print(path)
-    return 0
-
-
-__all__ = ["STUDIES", "StudyResult", "register", "write_study"]
+__all__ = ["STUDIES", "StudyResult", "register"]
