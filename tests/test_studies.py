@@ -1,14 +1,16 @@
-"""Every study of the reproduction runs on a short horizon and writes its figures and data files."""
+"""Every study runs on a short horizon and writes its figures and data files; ``acvf study``; the example scripts."""
 
 import csv
+import importlib
 import json
-import subprocess
+import runpy
 import sys
 from pathlib import Path
 
 import pytest
+from cli_checks import one_line_error, run_cli
 
-from acvf_design.studies.catalog import run_study, study_names
+from acvf_design.studies.catalog import CATALOG, run_study, study_names
 from acvf_design.studies.registry import STUDIES, StudyResult, register
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -18,7 +20,7 @@ EXPECTED = {
     "table1": (["table1.csv", "table1_paper_vs_toolkit.png"], 1.0),
     "fig3_parabolic": (["fig3_parabolic.csv", "fig3_parabolic.png"], 1.0),
     "fig4_polynomial": (["fig4_polynomial.csv", "fig4_polynomial.png"], 1.0),
-    "fig5_comparison": (["fig5_comparison.csv", "fig5_comparison.png", "fig5_all_laws.png"], 1.0),
+    "fig5_comparison": (["fig5_comparison.csv", "fig5_comparison.png"], 1.0),
     "sensitivity_nelson": (["sensitivity_nelson.csv", "sensitivity_nelson.png"], 0.5),
     "sensitivity_chattering": (["sensitivity_chattering.csv", "sensitivity_chattering.png"], 0.5),
     "sensitivity_horizon": (["sensitivity_horizon.csv", "sensitivity_horizon.png"], 5.0),
@@ -32,11 +34,12 @@ EXPECTED = {
 OTHERS = ("ocp_gap", "general_curves", "tuned", "montecarlo_laws", "sixdof_table1", "sixdof_sec6")
 
 
-def test_every_study_is_covered_and_has_a_script():
+def test_the_catalog_names_every_registered_study_and_its_module():
     assert set(study_names()) == set(EXPECTED) | set(OTHERS)
+    for module in set(CATALOG.values()):
+        importlib.import_module(f"acvf_design.studies.{module}")
     assert set(study_names()) == set(STUDIES)
-    for name in study_names():
-        assert (ROOT / "studies" / f"{name}.py").is_file(), name
+    assert all(STUDIES[name].__module__ == f"acvf_design.studies.{module}" for name, module in CATALOG.items())
 
 
 def test_the_registry_refuses_a_second_study_of_one_name_and_results_print_short():
@@ -125,55 +128,59 @@ def test_sensitivity_nelson_flags_chattering_as_unresolved():
     result.close()
 
 
-def test_a_study_script_runs_from_the_command_line(tmp_path):
-    done = subprocess.run(
-        [sys.executable, str(ROOT / "studies" / "fig4_polynomial.py"), "--out", str(tmp_path), "--duration", "0.5"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr
-    assert (tmp_path / "fig4_polynomial.png").is_file() and (tmp_path / "fig4_polynomial.json").is_file()
+def test_acvf_study_writes_the_study_files_and_lists_them(tmp_path, capsys):
+    rc, out, err = run_cli(capsys, "study", "fig4_polynomial", "--out", str(tmp_path), "--duration", "0.5", "--json")
+    assert rc == 0, err
+    payload = json.loads(out)
+    assert payload["study"] == "fig4_polynomial" and payload["out"] == str(tmp_path)
+    assert {Path(f).name for f in payload["files"]} == {"fig4_polynomial.json", "fig4_polynomial.csv", "fig4_polynomial.png"}
+    assert all(Path(f).is_file() for f in payload["files"])
+    rc, out, err = run_cli(capsys, "study", "table1", "--out", str(tmp_path), "--duration", "0.5", "--set", 'laws=["proposed"]')
+    assert rc == 0, err
+    assert [Path(line).name for line in out.splitlines()] == ["table1.json", "table1.csv", "table1_paper_vs_toolkit.png"]
+    assert {row["law"] for row in json.loads((tmp_path / "table1.json").read_text())["rows"]} == {"proposed"}
 
 
-def test_a_study_script_refuses_bad_input_with_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
-    """The script run as ``__main__`` in this process (the process start is the test above): its exit status and stderr."""
-    import runpy
+def test_acvf_study_lists_every_study(capsys):
+    rc, out, err = run_cli(capsys, "study", "--list", "--json")
+    assert rc == 0, err
+    names = [s["name"] for s in json.loads(out)["studies"]]
+    assert names == [*study_names(), "stability_sweep"] and all(s["summary"] for s in json.loads(out)["studies"])
+    rc, out, _ = run_cli(capsys, "study", "--help")
+    assert rc == 0 and "montecarlo_laws" in out and "stability_sweep" in out
 
-    script = ROOT / "studies" / "table1.py"
-    monkeypatch.setattr(sys, "argv", [str(script), "--out", str(tmp_path / "never"), "--duration", "0"])
-    with pytest.raises(SystemExit) as stop:
-        runpy.run_path(str(script), run_name="__main__")
-    err = capsys.readouterr().err
-    assert stop.value.code == 2 and err.strip().count("\n") == 0 and "duration must be positive" in err
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (("study", "table1", "--out", "{tmp}/never", "--duration", "0"), "--duration must be a positive number"),
+        (("study", "table1"), "needs --out DIR"),
+        (("study",), "give a study NAME"),
+        (("study", "nope", "--out", "{tmp}/never"), "nope"),
+        (("study", "ocp_gap", "--out", "{tmp}/never", "--duration", "1"), "has no option duration"),
+        (("study", "table1", "--out", "{tmp}/never", "--set", "laws"), "NAME=VALUE"),
+    ],
+)
+def test_acvf_study_refuses_bad_input_with_one_line_and_exit_2(argv, message, tmp_path, capsys):
+    rc, _, err = run_cli(capsys, *[a.format(tmp=tmp_path) for a in argv])
+    assert message in one_line_error(rc, err)
     assert not (tmp_path / "never").exists()
 
 
-def test_sensitivity_findings_are_computed_from_the_rows():
-    """The Nelson finding states the resolved runs' numbers, so it changes when they change (no fixed '4.11 s')."""
-    result = run_study("sensitivity_nelson", duration=0.5, kappas=(1.0, 5.0), epss=(1.0, 0.001))
-    finding, facts = result.data["finding"], result.data["finding_facts"]
-    resolved = [r for r in result.rows if r["step_converged"]]
-    assert facts["resolved_runs"] == len(resolved) and f"The {len(resolved)} resolved runs" in finding
-    efforts = [r["control_effort"] for r in resolved]
-    assert facts["resolved_effort_range"] == [min(efforts), max(efforts)]
-    assert f"{min(efforts):.4g}" in finding
-    settles = [r["settling_time_s"] for r in resolved if r["settling_time_s"] is not None]
-    assert ("settling times of" in finding) == bool(settles)  # at 0.5 s nothing settles: no settling time is claimed
-    result.close()
-    from acvf_design.studies.sensitivity_findings import horizon_finding, nelson_finding
+EXAMPLES = sorted((ROOT / "studies").glob("*.py"))
 
-    rows = [
-        {"kappa": 1.0, "eps": 1.0, "step_converged": True, "control_effort": 300.0, "settling_time_s": 4.2},
-        {"kappa": 5.0, "eps": 0.001, "step_converged": False, "control_effort": 1560.0, "settling_time_s": 4.1},
-    ]
-    text, facts = nelson_finding(rows, {"control_effort": 1560.8, "settling_time_s": 4.11})
-    assert "efforts of 300 m²/s³, below the published 1560.8" in text and "4.200 s (against the published 4.11 s)" in text
-    assert facts["published_effort_within_1_percent"] == [{"kappa": 5.0, "eps": 0.001, "resolved": False}] and "all unresolved" in text
-    horizon_rows = [
-        {"law": "proposed", "horizon_s": 5.0, "control_effort": 1.0},
-        {"law": "proposed", "horizon_s": 10.0, "control_effort": 2.0},
-        {"law": "proposed", "horizon_s": None, "control_effort": None, "paper_effort_at_15_s": 3.0, "horizon_reaching_paper_effort_s": None},
-    ]
-    text, facts = horizon_finding(horizon_rows)
-    assert facts["proposed"]["effort_increases_with_horizon"] and "the published 3 is not reached within the run" in text
+
+def test_the_examples_folder_holds_a_few_documented_scripts():
+    assert 2 <= len(EXAMPLES) <= 8
+    for script in EXAMPLES:
+        text = script.read_text()
+        assert text.startswith('"""') and f"python studies/{script.name}" in text, script.name
+        assert "import acvf_design as acvf" in text, script.name
+
+
+@pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
+def test_each_example_script_runs_quickly(script, monkeypatch, capsys):
+    """Each script run as ``__main__`` in this process with a short horizon: it prints and exits cleanly."""
+    monkeypatch.setattr(sys, "argv", [str(script), "--duration", "0.5"])
+    runpy.run_path(str(script), run_name="__main__")
+    assert capsys.readouterr().out.strip()

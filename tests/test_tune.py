@@ -111,7 +111,7 @@ def test_the_tuned_study_writes_its_rows_fronts_and_figure(tmp_path):
 
     budget = Budget(popsize=2, maxiter=1, dt=5e-3)
     result = run_study(
-        "tuned", out=tmp_path, scenarios=["table1"], laws=["gvf"], front_times=(8.0,), budget=budget, ocp=False, duration=10.0
+        "tuned", out=tmp_path, cases=[("table1", 6.0, (8.0,))], laws=["gvf"], budget=budget, ocp=False, fronts=True, duration=10.0
     )
     result.close()
     data = json.loads((tmp_path / "tuned.json").read_text())

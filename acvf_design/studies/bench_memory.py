@@ -13,9 +13,6 @@ from typing import Any
 
 from acvf_design.fileio import jsonable
 
-#: The Table I path.
-TABLE1_PATH = "10*sin(0.05*x)"
-
 
 def memory_child(samples: int) -> None:
     """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print peak RSS (MB) as JSON."""
@@ -23,8 +20,9 @@ def memory_child(samples: int) -> None:
 
     from acvf_design.analysis.verify import verify
     from acvf_design.laws.derive import derive
+    from acvf_design.sim.scenarios import load_scenario
 
-    derivation = derive(TABLE1_PATH, "proposed")
+    derivation = derive(load_scenario("table1").path, "proposed")
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     out = verify(derivation, samples=samples, refine=False, certify=False, backend="compiled")
     how = "acvf_design.analysis.verify.verify(samples, refine=False, certify=False, backend='compiled')"

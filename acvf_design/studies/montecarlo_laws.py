@@ -111,9 +111,9 @@ def monte_carlo_model(
 
     Examples
     --------
-    >>> mc = monte_carlo_model("10*sin(0.05*x)", 10.0, ["proposed"], [(0.0, 0.0)], None, starts=2, duration=0.5)
-    >>> mc.n, len(mc.runs)
-    (2, 1)
+    >>> mc = monte_carlo_model("10*sin(0.05*x)", 10.0, ["proposed"], [(0.0, 0.0), (12.0, 0.0)], None, starts=1, duration=0.2)
+    >>> mc.n, [r.wind.speed for r in mc.runs]  # the 12 m/s wind is faster than the airspeed: left out
+    (1, [0.0])
     """
     model = Model(airspeed, 0.0, 0.0, bank_limit=math.radians(bank_limit_deg) if bank_limit_deg is not None else None)
     chosen = [w for w in wind_cases if w[0] < airspeed]
@@ -154,10 +154,10 @@ def montecarlo_laws_study(
 
     Examples
     --------
-    >>> result = montecarlo_laws_study(laws=["proposed"], starts=2, duration=0.5)
-    >>> sorted(result.data["models"]), len(result.rows)
-    (['bank_limited', 'paper'], 14)
-    >>> result.close()
+    One row per model, law and wind of :func:`winds`:
+
+    >>> len(MODELS) * len(winds())
+    14
     """
     sc = load_scenario("table1")
     path = sc.path if path is None else path

@@ -20,12 +20,33 @@ from typing import Any
 import numpy as np
 
 from acvf_design.laws import law_names
+from acvf_design.sim.scenarios import load_scenario
 from acvf_design.sixdof.fly import FlightSetup, fly
 from acvf_design.sixdof.multirotor import Multirotor, fly_multirotor
 from acvf_design.studies.registry import StudyResult, register
 
-#: The Table I scenario, designed for 10 m/s (path, start with the course in degrees, wind speed and direction).
-TABLE1 = {"path": "10*sin(0.05*x)", "start": (-100.0, -20.0, 90.0), "wind": (5.0, 30.0)}
+
+def table1_setup() -> dict[str, Any]:
+    """The shipped Table I scenario, designed for 10 m/s: its path, start (course in degrees) and wind (speed, degrees).
+
+    Returns
+    -------
+    dict
+        ``path``, ``start`` ``(x, y, chi_deg)`` and ``wind`` ``(speed m/s, direction deg)``.
+
+    Examples
+    --------
+    >>> table1_setup()
+    {'path': '10*sin(0.05*x)', 'start': (-100.0, -20.0, 90.0), 'wind': (5.0, 30.0)}
+    """
+    sc = load_scenario("table1")
+    x, y, chi = sc.start
+    return {
+        "path": sc.path,
+        "start": (x, y, round(math.degrees(chi), 9)),
+        "wind": (sc.model.wind_speed, round(math.degrees(sc.model.wind_direction), 9)),
+    }
+
 #: Horizon of the Table I run on the airframe (s), and the laws its figure draws (the table has every law flown).
 DURATION_S = 40.0
 FIGURE_LAWS = ("proposed", "nelson", "lqr")
@@ -133,20 +154,21 @@ def sixdof_table1(
         One row per law (kinematic beside 6-DoF metrics), the carry-over finding and the figure ``sixdof_table1``.
     """
     del dt  # the kinematic step is the 6-DoF layer's (KINEMATIC_DT); accepted for the study command line
+    table1 = table1_setup()
     setup = FlightSetup(
         aircraft=aircraft,
         airspeed=airspeed,
-        wind_speed=TABLE1["wind"][0],
-        wind_direction=math.radians(TABLE1["wind"][1]),
+        wind_speed=table1["wind"][0],
+        wind_direction=math.radians(table1["wind"][1]),
         duration=duration,
         turbulence=turbulence,
         seed=seed,
     )
-    x0, y0, chi_deg = TABLE1["start"]
+    x0, y0, chi_deg = table1["start"]
     rows: list[dict[str, Any]] = []
     runs = []
     for law in laws or law_names():
-        r = fly(TABLE1["path"], law, (x0, y0, math.radians(chi_deg)), setup, scale="auto")
+        r = fly(table1["path"], law, (x0, y0, math.radians(chi_deg)), setup, scale="auto")
         runs.append(r)
         row: dict[str, Any] = {"law": r.law}
         for key in COMPARED:
@@ -157,7 +179,7 @@ def sixdof_table1(
         row["wall_time_s"] = r.wall_time_s
         rows.append(row)
     data = {
-        "scenario": {**TABLE1, "scaled_path": runs[0].path, "scale": runs[0].scale, "notes": list(runs[0].notes)},
+        "scenario": {**table1, "scaled_path": runs[0].path, "scale": runs[0].scale, "notes": list(runs[0].notes)},
         "setup": setup.to_dict(),
         "rows": rows,
         "carry_over": carry_over(rows),
@@ -208,4 +230,4 @@ def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float =
     return StudyResult("sixdof_sec6", r.to_dict(), [r.to_dict() | {"vehicle": None}], {"sixdof_sec6": r.plot()})
 
 
-__all__ = ["COMPARED", "DURATION_S", "FIGURE_LAWS", "SEC6_DURATION_S", "TABLE1", "carry_over", "sixdof_sec6", "sixdof_table1"]
+__all__ = ["COMPARED", "DURATION_S", "FIGURE_LAWS", "SEC6_DURATION_S", "carry_over", "sixdof_sec6", "sixdof_table1", "table1_setup"]

@@ -309,7 +309,7 @@ def tuned_scenario(
     Examples
     --------
     >>> sc = dataclasses.replace(limited(load_scenario("table1"), BANK_LIMIT_DEG), duration=3.0)
-    >>> data, tuned = tuned_scenario(sc, 2.0, laws=["gvf"], budget=Budget(popsize=1, maxiter=1, dt=2e-2), ocp=False)
+    >>> data, tuned = tuned_scenario(sc, 2.0, laws=["gvf"], budget=Budget(popsize=2, maxiter=1, dt=2e-2), ocp=False)
     >>> [row["law"] for row in data["rows"]], "fronts" in data
     (['gvf'], False)
     """
