@@ -48,18 +48,70 @@ BOUND_PERTURBATIONS = 0
 
 
 def table1_scenario() -> Scenario:
-    """The paper's §V comparison (Table I): y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s."""
+    """The paper's §V comparison (Table I): y = 10 sin(0.05x) from (-100, -20, 90°), v_a = 10, wind 5 m/s toward 30°, 15 s.
+
+    Returns
+    -------
+    Scenario
+        The shipped ``table1`` scenario.
+
+    Examples
+    --------
+    >>> table1_scenario().duration
+    15.0
+    """
     return load_scenario("table1")
 
 
 def default_intervals(horizon: float) -> int:
-    """Shooting intervals for a study's horizon: :data:`INTERVALS_PER_SECOND` per second (N = 375 for Table I's 15 s)."""
+    """Shooting intervals for a horizon: :data:`INTERVALS_PER_SECOND` per second, at least 2.
+
+    Parameters
+    ----------
+    horizon
+        The horizon (s).
+
+    Returns
+    -------
+    int
+        The number of intervals.
+
+    Examples
+    --------
+    >>> default_intervals(15.0), default_intervals(0.01)
+    (375, 2)
+    """
     return max(2, int(round(INTERVALS_PER_SECOND * horizon)))
 
 
 @dataclass
 class FrontPoint:
-    """One settle-by time on the front: the best-found effort there, or why there is none."""
+    """One settle-by time on the front: the best-found effort there, or why there is none.
+
+    Attributes
+    ----------
+    settle_by
+        The settle-by time (s).
+    bound
+        The best-found effort (m²/s³), or None where no start converged.
+    status
+        IPOPT's status of the best start, or why the point has no bound.
+    best_start
+        The name of the start that gave the bound.
+    iterations
+        IPOPT iterations of that start.
+    solve_time_s
+        Wall time of the point's solves (s).
+    starts
+        Starts tried.
+    w
+        The solution's decision vector (the next point's warm start).
+
+    Examples
+    --------
+    >>> FrontPoint(6.0, None, "not attempted", None, 0, 0.0, 0).to_dict()["bound"] is None
+    True
+    """
 
     settle_by: float
     bound: float | None
@@ -71,7 +123,18 @@ class FrontPoint:
     w: np.ndarray | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record."""
+        """JSON-ready record (without the decision vector).
+
+        Returns
+        -------
+        dict
+            ``settle_by_s``, ``bound``, ``status``, ``best_start``, ``iterations``, ``solve_time_s``, ``starts``.
+
+        Examples
+        --------
+        >>> FrontPoint(6.0, 250.0, "Solve_Succeeded", "proposed", 12, 0.5, 3).to_dict()["settle_by_s"]
+        6.0
+        """
         return {
             "settle_by_s": self.settle_by,
             "bound": self.bound,
@@ -85,7 +148,30 @@ class FrontPoint:
 
 @dataclass
 class GapRow:
-    """One law beside the best-found effort at its own settling time."""
+    """One law beside the best-found effort at its own settling time.
+
+    Attributes
+    ----------
+    law
+        The law's name.
+    settled
+        Whether it settled within the horizon.
+    settling_time_s
+        Its settling time (s), or None.
+    control_effort
+        Its effort (m²/s³), or None when it was not flown.
+    bound_at_settling
+        The best-found effort at its settling time, or None.
+    ratio
+        Effort over the best found, or None.
+    note
+        Why a value is missing.
+
+    Examples
+    --------
+    >>> GapRow("proposed", True, 4.25, 342.7, 300.0, 342.7 / 300.0).to_dict()["effort_over_best_found"] > 1
+    True
+    """
 
     law: str
     settled: bool
@@ -96,7 +182,18 @@ class GapRow:
     note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record."""
+        """JSON-ready record (the ratio as ``effort_over_best_found``).
+
+        Returns
+        -------
+        dict
+            The fields by name.
+
+        Examples
+        --------
+        >>> sorted(GapRow("nelson", False, None, 30.0, None, None, "did not settle").to_dict())[:3]
+        ['bound_at_settling', 'control_effort', 'effort_over_best_found']
+        """
         return {
             "law": self.law,
             "settled": self.settled,
@@ -110,7 +207,30 @@ class GapRow:
 
 @dataclass
 class GapStudy:
-    """The front and the gap table of one scenario."""
+    """The front and the gap table of one scenario.
+
+    Attributes
+    ----------
+    scenario
+        The scenario.
+    intervals
+        Shooting intervals of every solve.
+    front
+        The front's points, by increasing settle-by time.
+    rows
+        One :class:`GapRow` per law.
+    runs
+        The laws' runs (the warm starts).
+    elapsed_s
+        Wall time of the study (s).
+    discretisation
+        The 2N check at one law's settling time, or None.
+
+    Examples
+    --------
+    >>> GapStudy(table1_scenario(), 375, [], [], []).to_dict()["intervals"]
+    375
+    """
 
     scenario: Scenario
     intervals: int
@@ -121,7 +241,18 @@ class GapStudy:
     discretisation: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary."""
+        """JSON-ready summary: the scenario, the grid, the front and the rows.
+
+        Returns
+        -------
+        dict
+            The summary (no runs, no decision vectors).
+
+        Examples
+        --------
+        >>> GapStudy(table1_scenario(), 375, [], [], []).to_dict()["start"]
+        {'x': -100.0, 'y': -20.0, 'chi_deg': 90.0}
+        """
         sc = self.scenario
         return {
             "scenario": sc.name,
@@ -140,7 +271,24 @@ class GapStudy:
         }
 
     def plot(self, ax: Any = None) -> Any:
-        """The front (best-found effort against settle-by time) with every settled law as a point; returns the figure."""
+        """The front (best-found effort against settle-by time) with every settled law as a point.
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on (None: a new figure).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+
+        Examples
+        --------
+        >>> row = GapRow("proposed", True, 4.25, 342.7, None, None)
+        >>> fig = GapStudy(table1_scenario(), 375, [FrontPoint(6.0, 250.0, "ok", "proposed", 1, 0.1, 1)], [row], []).plot()
+        >>> import matplotlib.pyplot as plt; plt.close(fig)
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -187,6 +335,27 @@ def settle_grid(
     """Settle-by times: ``fractions`` of the horizon, every settled law's settling time, and ``extra``; sorted, unique.
 
     A fraction within 1 µs of a law's settling time gives way to it (so each law's own time is on the grid).
+
+    Parameters
+    ----------
+    horizon
+        The horizon (s); only times strictly inside (0, horizon) are kept.
+    runs
+        The laws' runs.
+    extra
+        Further settle-by times (s).
+    fractions
+        Fractions of the horizon.
+
+    Returns
+    -------
+    list of float
+        The settle-by times (s).
+
+    Examples
+    --------
+    >>> settle_grid(15.0, [], extra=(4.5,))
+    [3.0, 4.5, 7.5, 12.0]
     """
     exact: set[float] = set(float(t) for t in extra)
     for run in runs:
@@ -217,14 +386,38 @@ def pareto_front(
     converges (shorter times are listed as not attempted). A second, increasing pass re-solves any
     point whose best-found effort exceeds its left neighbour's from that neighbour's (feasible) solution.
     The points plan no held-course copies (``solve_ocp(hold=None)``): the neighbours' solutions are the
-    front's other warm starts, and the copies doubled the solves for the same best found.
+    front's other warm starts.
 
     Parameters
     ----------
+    sc
+        The scenario (path, start, model, horizon).
+    settle_times
+        Settle-by times (s).
+    runs
+        The laws' runs (the warm starts).
+    intervals
+        Shooting intervals (None: :func:`default_intervals` of the horizon).
+    perturbations
+        Perturbed copies of each law start per point.
+    progress
+        Called with each settle-by time before it is solved.
     law_starts
         ``"all"``: every law run is a start at every point. ``"settled"``: only the laws that settle
         by that point's time (their runs are feasible points there), or every law where none does —
-        several times cheaper on long horizons; each law's own settling time still starts from it.
+        cheaper on long horizons; each law's own settling time still starts from it.
+    transcription
+        A transcription of ``sc`` to reuse (None: built here).
+
+    Returns
+    -------
+    list of FrontPoint
+        One point per settle-by time, by increasing time.
+
+    Examples
+    --------
+    >>> pareto_front(table1_scenario(), [], [], intervals=10)
+    []
     """
     if law_starts not in ("all", "settled"):
         raise ValueError(f"law_starts must be 'all' or 'settled', got {law_starts!r}")
@@ -300,7 +493,26 @@ def _solve_point(
 
 
 def gap_rows(runs: Sequence[LawRun], front: Sequence[FrontPoint]) -> list[GapRow]:
-    """Each law beside the best-found effort at its own settling time (looked up on ``front``)."""
+    """Each law beside the best-found effort at its own settling time (looked up on ``front``).
+
+    Parameters
+    ----------
+    runs
+        The laws' runs.
+    front
+        The front's points.
+
+    Returns
+    -------
+    list of GapRow
+        One row per run, in order.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.ocp import LawRun
+    >>> gap_rows([LawRun("nelson", None, "no kernel")], [])[0].note
+    'skipped: no kernel'
+    """
     by_time = {p.settle_by: p for p in front}
     rows = []
     for run in runs:
@@ -334,6 +546,38 @@ def gap_study(
 
     The discretisation is checked at one point — the settling time of the proposed law (else of the
     first law that settles) — by solving again at 2N (``GapStudy.discretisation``).
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    intervals
+        Shooting intervals (None: :func:`default_intervals` of the horizon).
+    laws
+        The laws (None: the scenario's).
+    fractions
+        Fractions of the horizon on the settle-by grid (see :func:`settle_grid`).
+    extra_times
+        Further settle-by times (s).
+    perturbations
+        Perturbed copies of each law start per point of the front.
+    law_starts
+        Which law runs start each point (see :func:`pareto_front`).
+    show_progress
+        A tqdm bar over the front's points on stderr.
+
+    Returns
+    -------
+    GapStudy
+        The front, the gap rows, the runs and the 2N check.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> sc = dataclasses.replace(table1_scenario(), duration=6.0)
+    >>> study = gap_study(sc, intervals=30, laws=["proposed"], fractions=(), show_progress=False)
+    >>> [(row.law, row.settled) for row in study.rows], len(study.front)
+    ([('proposed', True)], 1)
     """
     from tqdm import tqdm
 
@@ -383,13 +627,20 @@ def bound_at_settling(sc: Scenario, runs: Sequence[LawRun], law: str = "proposed
     -------
     dict
         The OCP result's record without its starts, ``starts_tried``, the law's settling time, effort and effort over
-        the best found, and where each trajectory is along x at the settle-by time (``join_x_bound_m``,
-        ``join_x_proposed_m``).
+        the best found (under ``proposed``), and where each trajectory is along x at the settle-by time
+        (``join_x_bound_m``, ``join_x_proposed_m``).
 
     Raises
     ------
     InfeasibleError
         When ``law`` was not flown or did not settle within the horizon.
+
+    Examples
+    --------
+    >>> bound_at_settling(table1_scenario(), [])
+    Traceback (most recent call last):
+        ...
+    acvf_design.errors.InfeasibleError: the proposed law could not be flown on table1: not flown
     """
     chosen = next((r for r in runs if r.law == law), None)
     if chosen is None or chosen.sim is None:
@@ -421,7 +672,33 @@ def gap_studies(
     laws: Sequence[str] | None = None,
     show_progress: bool = False,
 ) -> StudyResult:
-    """The gap study on each scenario (default: every shipped paper scenario): ``ocp_gap.json`` and ``ocp_gap_<scenario>.png``."""
+    """The gap study on each scenario (default: every shipped paper scenario): ``ocp_gap.json`` and ``ocp_gap_<scenario>.png``.
+
+    Each front has :data:`DEFAULT_FRACTIONS` and :data:`FRONT_PERTURBATIONS`, as the report's Table I front.
+
+    Parameters
+    ----------
+    scenarios
+        Scenario names (None: :func:`~acvf_design.studies.paper.paper_scenarios`).
+    intervals
+        Shooting intervals (None: 25 per second of each horizon).
+    laws
+        The laws (None: each scenario's).
+    show_progress
+        A tqdm bar per scenario on stderr.
+
+    Returns
+    -------
+    StudyResult
+        Each scenario's :meth:`GapStudy.to_dict` and its figure.
+
+    Examples
+    --------
+    >>> result = gap_studies(["table1"], intervals=30, laws=["proposed"])
+    >>> [item["scenario"] for item in result.data["scenarios"]], sorted(result.figures)
+    (['table1'], ['ocp_gap_table1'])
+    >>> result.close()
+    """
     payload: dict[str, Any] = {"scenarios": []}
     figures: dict[str, Any] = {}
     for name in scenarios or paper_scenarios():

@@ -41,7 +41,26 @@ CASES: tuple[tuple[str, float, tuple[float, ...]], ...] = (("table1", 6.0, (5.0,
 
 @dataclass(frozen=True)
 class Budget:
-    """Optimiser budget of one tune: population multiplier, generations, tolerance, tuning step (s), seed."""
+    """Optimiser budget of one tune.
+
+    Attributes
+    ----------
+    popsize
+        Differential evolution's population per gain.
+    maxiter
+        Generations.
+    tol
+        Relative convergence tolerance.
+    dt
+        RK4 step of the tuning runs (s); every result is flown again at 1 ms.
+    seed
+        Seed of the optimiser.
+
+    Examples
+    --------
+    >>> Budget(popsize=5, maxiter=10)
+    Budget(popsize=5, maxiter=10, tol=0.001, dt=0.002, seed=1)
+    """
 
     popsize: int = 10
     maxiter: int = 40
@@ -50,7 +69,18 @@ class Budget:
     seed: int = 1
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
+        """JSON-ready form.
+
+        Returns
+        -------
+        dict
+            The fields by name.
+
+        Examples
+        --------
+        >>> QUICK_BUDGET.to_dict()
+        {'popsize': 3, 'maxiter': 3, 'tol': 0.01, 'dt': 0.005, 'seed': 1}
+        """
         return dataclasses.asdict(self)
 
 
@@ -62,7 +92,27 @@ QUICK_BUDGET = Budget(popsize=3, maxiter=3, tol=1e-2, dt=5e-3, seed=1)
 
 
 def limited(sc: Scenario, bank_limit_deg: float | None, roll_tau: float = 0.0) -> Scenario:
-    """``sc`` with the bank limit (degrees) and roll lag (s) in its model."""
+    """``sc`` with a bank limit and a roll lag in its model.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    bank_limit_deg
+        Bank limit (degrees), or None for none.
+    roll_tau
+        Roll time constant (s); 0: the bank follows the command at once.
+
+    Returns
+    -------
+    Scenario
+        A copy of ``sc`` with the new model.
+
+    Examples
+    --------
+    >>> round(math.degrees(limited(load_scenario("table1"), 45.0).model.bank_limit), 9)
+    45.0
+    """
     m = sc.model
     bank = math.radians(bank_limit_deg) if bank_limit_deg is not None else None
     return dataclasses.replace(sc, model=type(m)(m.airspeed, m.wind_speed, m.wind_direction, m.a_max, bank, roll_tau))
@@ -74,7 +124,25 @@ _DERIVED: dict[tuple[str, str | None, str], Any] = {}
 
 
 def derivation_on(sc: Scenario, law: str) -> Any:
-    """``law`` derived on ``sc``'s path (in its direction), once per process."""
+    """``law`` derived on ``sc``'s path (in its direction), once per process.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    law
+        The law's name.
+
+    Returns
+    -------
+    Derivation
+        The derivation, cached by (path, direction, law).
+
+    Examples
+    --------
+    >>> derivation_on(load_scenario("table1"), "gvf") is derivation_on(load_scenario("table1"), "gvf")
+    True
+    """
     from acvf_design.laws.derive import derive
 
     key = (sc.path, sc.direction, law)
@@ -84,7 +152,32 @@ def derivation_on(sc: Scenario, law: str) -> Any:
 
 
 def tune_on(sc: Scenario, law: str, settle_by: float, budget: Budget, initial: dict[str, float] | None = None) -> TuneResult:
-    """Tune ``law`` on scenario ``sc`` (its start and wind; its model's limits), settled by ``settle_by``."""
+    """Tune ``law`` on scenario ``sc`` (its start and wind, its model's limits) to settle by ``settle_by``.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    law
+        The law's name.
+    settle_by
+        Settle-by time (s).
+    budget
+        Optimiser budget.
+    initial
+        Gains to start the search from (None: the law's own).
+
+    Returns
+    -------
+    TuneResult
+        The tuned gains, and the tuned and own gains flown again at 1 ms.
+
+    Examples
+    --------
+    >>> sc = dataclasses.replace(limited(load_scenario("table1"), 45.0), duration=3.0)
+    >>> sorted(tune_on(sc, "gvf", 2.0, Budget(popsize=2, maxiter=1, dt=2e-2)).gains)
+    ['k_e', 'k_n']
+    """
     cases = scenario_set([sc.start], [(sc.model.wind_speed, sc.model.wind_direction)])
     return tune(
         derivation_on(sc, law),
@@ -103,7 +196,27 @@ def tune_on(sc: Scenario, law: str, settle_by: float, budget: Budget, initial: d
 
 
 def row_of(result: TuneResult, best_found: float | None = None) -> dict[str, Any]:
-    """One table row: the law, tuned and own gains, their settling times, efforts, peak banks, and effort / best found."""
+    """One table row of a tuned law: tuned and own gains, their settling times and efforts, and effort / best found.
+
+    Parameters
+    ----------
+    result
+        The law's tune.
+    best_found
+        The OCP's best-found effort at the settle-by time (None: not solved).
+
+    Returns
+    -------
+    dict
+        JSON-ready row; ``effort_over_best_found`` is None where the tuned law misses the constraints or there is no bound.
+
+    Examples
+    --------
+    >>> sc = dataclasses.replace(limited(load_scenario("table1"), 45.0), duration=3.0)
+    >>> row = row_of(tune_on(sc, "gvf", 2.0, Budget(popsize=2, maxiter=1, dt=2e-2)))
+    >>> row["law"], row["effort_over_best_found"]
+    ('gvf', None)
+    """
     t, p = result.summary("tuned"), result.summary("paper")
     effort = t["worst_effort"] if t["meets_constraints"] else None
     return {
@@ -129,7 +242,30 @@ def row_of(result: TuneResult, best_found: float | None = None) -> dict[str, Any
 def tuned_table(
     sc: Scenario, laws: Sequence[str] = TUNED_LAWS, settle_by: float = SETTLE_BY_S, budget: Budget = BUDGET
 ) -> dict[str, TuneResult]:
-    """Each law tuned on ``sc`` (the scenario's model carries the bank limit); a law that cannot be flown there is skipped."""
+    """Each law tuned on ``sc`` (whose model carries the bank limit); a law that cannot be flown there is left out.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    laws
+        The laws to tune.
+    settle_by
+        Settle-by time (s).
+    budget
+        Optimiser budget.
+
+    Returns
+    -------
+    dict
+        ``{law: TuneResult}``.
+
+    Examples
+    --------
+    >>> sc = dataclasses.replace(limited(load_scenario("table1"), 45.0), duration=3.0)
+    >>> list(tuned_table(sc, ["gvf"], 2.0, Budget(popsize=2, maxiter=1, dt=2e-2)))
+    ['gvf']
+    """
     from acvf_design.errors import AcvfError
 
     out: dict[str, TuneResult] = {}
@@ -142,7 +278,32 @@ def tuned_table(
 
 
 def law_front(sc: Scenario, law: str, settle_bys: Sequence[float], budget: Budget, first: TuneResult | None = None) -> list[dict[str, Any]]:
-    """``law`` tuned at each settle-by time (ascending, each from the previous point's gains): one point per time."""
+    """``law`` tuned at each settle-by time, ascending, each from the previous point's gains: the law's front.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    law
+        The law's name.
+    settle_bys
+        Settle-by times (s).
+    budget
+        Optimiser budget.
+    first
+        A tune whose gains start the first point (None: the law's own gains).
+
+    Returns
+    -------
+    list of dict
+        One point per time: settle-by time, gains, settling time, effort, whether the constraints are met.
+
+    Examples
+    --------
+    >>> sc = dataclasses.replace(limited(load_scenario("table1"), 45.0), duration=3.0)
+    >>> [p["settle_by_s"] for p in law_front(sc, "gvf", [2.5, 2.0], Budget(popsize=2, maxiter=1, dt=2e-2))]
+    [2.0, 2.5]
+    """
     points = []
     previous = first.gains if first is not None else None
     for t_s in sorted(settle_bys):
@@ -165,7 +326,34 @@ def law_front(sc: Scenario, law: str, settle_bys: Sequence[float], budget: Budge
 def law_fronts(
     sc: Scenario, tuned: dict[str, TuneResult], settle_bys: Sequence[float], settle_by: float, budget: Budget
 ) -> dict[str, list[dict[str, Any]]]:
-    """Each tuned law's front: tuned again at every ``settle_bys`` time, with its ``settle_by`` tuning as a point, by settle-by time."""
+    """Each tuned law's front: tuned again at every time of ``settle_bys``, with its ``settle_by`` tune as one more point.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    tuned
+        ``{law: TuneResult}`` at ``settle_by`` (see :func:`tuned_table`).
+    settle_bys
+        The other settle-by times (s).
+    settle_by
+        The settle-by time of ``tuned`` (s).
+    budget
+        Optimiser budget.
+
+    Returns
+    -------
+    dict
+        ``{law: points sorted by settle-by time}`` (see :func:`law_front`).
+
+    Examples
+    --------
+    >>> sc = dataclasses.replace(limited(load_scenario("table1"), 45.0), duration=3.0)
+    >>> budget = Budget(popsize=2, maxiter=1, dt=2e-2)
+    >>> fronts = law_fronts(sc, tuned_table(sc, ["gvf"], 2.0, budget), [2.5], 2.0, budget)
+    >>> [p["settle_by_s"] for p in fronts["gvf"]]
+    [2.0, 2.5]
+    """
     fronts = {law: law_front(sc, law, settle_bys, budget, result) for law, result in tuned.items()}
     for law, result in tuned.items():
         s = result.summary("tuned")
@@ -185,7 +373,32 @@ def law_fronts(
 def ocp_front(
     sc: Scenario, settle_bys: Sequence[float], tuned: dict[str, TuneResult], intervals: int | None = None
 ) -> list[dict[str, Any]]:
-    """The OCP's best-found front under ``sc``'s model (bank limit included), warm-started from the tuned laws' runs."""
+    """The OCP's best-found front under ``sc``'s model (bank limit included), warm-started from the tuned laws' runs.
+
+    Each tuned law is flown at :data:`WARM_START_DT` (the OCP re-solves every point from these runs on its own grid); a law
+    that fails there is left out of the starts, with why.
+
+    Parameters
+    ----------
+    sc
+        The scenario.
+    settle_bys
+        Settle-by times (s).
+    tuned
+        ``{law: TuneResult}``: the warm starts.
+    intervals
+        Shooting intervals (None: 25 per second of horizon).
+
+    Returns
+    -------
+    list of dict
+        One point per settle-by time (see :class:`~acvf_design.studies.ocp_gap.FrontPoint`).
+
+    Examples
+    --------
+    >>> ocp_front(load_scenario("table1"), [], {})
+    []
+    """
     from acvf_design.analysis.ocp import LawRun
     from acvf_design.analysis.recorded import fly_recorded
     from acvf_design.studies.ocp_gap import pareto_front
@@ -208,7 +421,25 @@ def ocp_front(
 
 
 def front_at(front: Sequence[dict[str, Any]], t_s: float) -> float | None:
-    """The OCP bound of ``front`` at settle-by ``t_s`` (the point with that time), else None."""
+    """The OCP bound of ``front`` at settle-by time ``t_s``, else None.
+
+    Parameters
+    ----------
+    front
+        Points from :func:`ocp_front`.
+    t_s
+        The settle-by time (s).
+
+    Returns
+    -------
+    float or None
+        The bound of the point at that time.
+
+    Examples
+    --------
+    >>> front_at([{"settle_by_s": 6.0, "bound": 250.0}], 6.0), front_at([], 6.0)
+    (250.0, None)
+    """
     for p in front:
         if abs(p["settle_by_s"] - t_s) < 1e-9:
             return p["bound"]
@@ -216,7 +447,24 @@ def front_at(front: Sequence[dict[str, Any]], t_s: float) -> float | None:
 
 
 def non_dominated(points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The points (sorted by settling time) that no other point beats in both settling time and effort."""
+    """The points (sorted by settling time) that no other point beats in both settling time and effort.
+
+    Parameters
+    ----------
+    points
+        Dicts with ``settling_time_s`` and ``control_effort``.
+
+    Returns
+    -------
+    list of dict
+        The non-dominated points.
+
+    Examples
+    --------
+    >>> pts = [{"settling_time_s": 5.0, "control_effort": 300.0}, {"settling_time_s": 6.0, "control_effort": 310.0}]
+    >>> non_dominated(pts) == pts[:1]
+    True
+    """
     out: list[dict[str, Any]] = []
     for p in sorted(points, key=lambda p: (p["settling_time_s"], p["control_effort"])):
         if not out or p["control_effort"] < out[-1]["control_effort"]:
@@ -225,8 +473,29 @@ def non_dominated(points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def plot_fronts(fronts: dict[str, list[dict[str, Any]]], ocp: Sequence[dict[str, Any]], title: str, ax: Any = None) -> Any:
-    """Each law's tuned front (its non-dominated points, settling time vs effort) in its colour, dominated points hollow, and the
-    OCP's best-found front in black; returns the figure."""
+    """Each law's tuned front in its colour (dominated points hollow) and the OCP's best-found front in black.
+
+    Parameters
+    ----------
+    fronts
+        ``{law: points}`` (see :func:`law_fronts`).
+    ocp
+        The OCP's points (see :func:`ocp_front`).
+    title
+        The axes' title.
+    ax
+        Axes to draw on (None: a new figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Examples
+    --------
+    >>> fig = plot_fronts({"gvf": [{"settling_time_s": 5.0, "control_effort": 300.0, "meets_constraints": True}]}, [], "fronts")
+    >>> import matplotlib.pyplot as plt; plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     from acvf_design.sim.plotting import law_color
@@ -345,6 +614,14 @@ def fronts_figure(name: str, data: dict[str, Any]) -> Any:
     -------
     matplotlib.figure.Figure
         See :func:`plot_fronts`.
+
+    Examples
+    --------
+    >>> point = {"settle_by_s": 6.0, "settling_time_s": 5.9, "control_effort": 300.0, "meets_constraints": True}
+    >>> fig = fronts_figure("table1", {"fronts": {"gvf": [point]}, "ocp_front": []})
+    >>> fig.axes[0].get_title()
+    'table1: each law tuned at several settle-by times, bank limit 45°'
+    >>> import matplotlib.pyplot as plt; plt.close(fig)
     """
     return plot_fronts(data["fronts"], data["ocp_front"], f"{name}: each law tuned at several settle-by times, bank limit {BANK_LIMIT_DEG:g}°")
 
@@ -383,6 +660,12 @@ def tuned_study(
     StudyResult
         ``tuned.json`` (each scenario's data and tune results), one CSV row per scenario and law, and a front figure per
         scenario with fronts.
+
+    Examples
+    --------
+    >>> result = tuned_study([("table1", 2.0, ())], ["gvf"], Budget(popsize=2, maxiter=1, dt=2e-2), ocp=False, duration=3.0)
+    >>> [row["law"] for row in result.rows], sorted(result.figures)
+    (['gvf'], [])
     """
     started = time.perf_counter()
     if dt is not None:
