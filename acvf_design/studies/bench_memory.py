@@ -15,7 +15,17 @@ from acvf_design.fileio import jsonable
 
 
 def memory_child(samples: int) -> None:
-    """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print peak RSS (MB) as JSON."""
+    """Run in a fresh process: a V̇ verification of ``samples`` states on the kernels; print the peak RSS (MB) as JSON.
+
+    Parameters
+    ----------
+    samples
+        Sampled states.
+
+    Examples
+    --------
+    >>> memory_child(1024)  # doctest: +SKIP
+    """
     import resource
 
     from acvf_design.analysis.verify import verify
@@ -32,7 +42,19 @@ def memory_child(samples: int) -> None:
 
 
 def vm_hwm_mb() -> float | None:
-    """Peak resident set of this process image from ``/proc/self/status`` (``VmHWM``), MB; None where unavailable."""
+    """This process's peak resident memory (MB), from ``/proc/self/status`` (``VmHWM``), or None where it is not available.
+
+    Returns
+    -------
+    float or None
+        Megabytes.
+
+    Examples
+    --------
+    >>> value = vm_hwm_mb()
+    >>> value is None or value > 0
+    True
+    """
     try:
         with open("/proc/self/status", encoding="utf-8") as handle:
             for line in handle:
@@ -44,6 +66,22 @@ def vm_hwm_mb() -> float | None:
 
 
 def memory_run(samples: int) -> dict[str, Any]:
+    """The memory stage of ``acvf bench``: :func:`memory_child` in a fresh Python process.
+
+    Parameters
+    ----------
+    samples
+        Sampled states of the verification.
+
+    Returns
+    -------
+    dict
+        ``samples`` and what the child printed (its peak RSS in MB), or ``peak_mb`` None and the child's last error line.
+
+    Examples
+    --------
+    >>> memory_run(1024)  # doctest: +SKIP
+    """
     code = f"from acvf_design.studies.bench_memory import memory_child; memory_child({int(samples)})"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=False)
     if proc.returncode != 0:

@@ -87,7 +87,23 @@ _LIB: Any = None
 
 
 def handwritten_library() -> Any:
-    """The compiled loop (built once per machine, cached like every kernel); raises ``CompilerUnavailable`` without a compiler."""
+    """The compiled loop (built once per machine, cached like every kernel).
+
+    Returns
+    -------
+    ctypes function
+        ``acvf_handwritten`` with its argument types set.
+
+    Raises
+    ------
+    CompilerUnavailable
+        Without a C compiler.
+
+    Examples
+    --------
+    >>> handwritten_library() is handwritten_library()
+    True
+    """
     global _LIB
     if _LIB is None:
         from acvf_design.codegen.c_kernel.compiler import build_library
@@ -112,7 +128,36 @@ def handwritten_run(
     airspeed: float = 10.0,
     band: float = 0.2,
 ) -> dict[str, np.ndarray]:
-    """Fly ``starts`` (``(n, 3)`` of x, y, χ) on one core; returns ``J`` (m²/s³) and ``settle`` (s, NaN: not settled) per case."""
+    """Fly ``starts`` on one core with the hand-written loop: the effort and the settling time of each case.
+
+    Parameters
+    ----------
+    starts
+        ``(n, 3)`` array of x (m), y (m), χ (rad).
+    n_steps
+        RK4 steps of each case.
+    dt
+        RK4 step (s).
+    k, eta, eps
+        Gains of the proposed law.
+    wind
+        Wind components (w_x, w_y) in m/s (default Table I's, 5 m/s toward 30°).
+    airspeed
+        Airspeed v_a (m/s).
+    band
+        Settling band on |e| (m).
+
+    Returns
+    -------
+    dict
+        ``J``: effort (m²/s³) and ``settle``: settling time (s, NaN: not settled), one per case.
+
+    Examples
+    --------
+    >>> out = handwritten_run(np.array([[-100.0, -20.0, 1.5707963267948966]]), 100)
+    >>> out["J"].shape
+    (1,)
+    """
     fn = handwritten_library()
     starts = np.ascontiguousarray(starts, dtype=float)
     x0, y0, c0 = (np.ascontiguousarray(starts[:, i]) for i in range(3))

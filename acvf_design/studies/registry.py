@@ -33,6 +33,11 @@ class StudyResult:
         Flat rows for the CSV table (may be empty).
     figures
         ``{file stem: matplotlib Figure}``, written as PNG.
+
+    Examples
+    --------
+    >>> StudyResult("x", {"study": "x"}, [{"a": 1.0}])
+    StudyResult('x': 1 data keys, 1 rows, figures: none)
     """
 
     name: str
@@ -45,11 +50,42 @@ class StudyResult:
         return f"StudyResult({self.name!r}: {len(self.data)} data keys, {len(self.rows)} rows, figures: {figures})"
 
     def to_dict(self) -> dict[str, Any]:
-        """The data as strict JSON (what ``NAME.json`` holds)."""
+        """The data as strict JSON (what ``NAME.json`` holds).
+
+        Returns
+        -------
+        dict
+            The data, NaN and infinities as None.
+
+        Examples
+        --------
+        >>> StudyResult("x", {"v": float("nan")}).to_dict()
+        {'v': None}
+        """
         return jsonable(self.data)
 
     def write(self, out: str | Path, dpi: int = 120) -> list[Path]:
-        """Write ``NAME.json``, ``NAME.csv`` (when there are rows) and one PNG per figure into ``out``."""
+        """Write ``NAME.json``, ``NAME.csv`` (when there are rows) and one PNG per figure into ``out``, atomically.
+
+        Parameters
+        ----------
+        out
+            The folder (created if missing).
+        dpi
+            Resolution of the PNG files.
+
+        Returns
+        -------
+        list of Path
+            The files written.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> with tempfile.TemporaryDirectory() as folder:
+        ...     [p.name for p in StudyResult("x", {"v": 1}, [{"a": 1.0}]).write(folder)]
+        ['x.json', 'x.csv']
+        """
         folder = Path(out)
         written = [atomic_write_text(folder / f"{self.name}.json", json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")]
         if self.rows:
@@ -67,7 +103,12 @@ class StudyResult:
         return written
 
     def close(self) -> None:
-        """Release the figures' memory."""
+        """Release the figures' memory.
+
+        Examples
+        --------
+        >>> StudyResult("x", {}).close()
+        """
         import matplotlib.pyplot as plt
 
         for fig in self.figures.values():
@@ -89,7 +130,27 @@ _Study = TypeVar("_Study", bound=Callable[..., StudyResult])
 
 
 def register(name: str) -> Callable[[_Study], _Study]:
-    """Decorator: record the decorated function as study ``name`` (a second study of that name is an error)."""
+    """Decorator: record the decorated function as study ``name`` (a second study of that name is an error).
+
+    Parameters
+    ----------
+    name
+        The study's name (its ``acvf study`` NAME and its files' stem).
+
+    Returns
+    -------
+    callable
+        The decorator, which returns the function unchanged.
+
+    Examples
+    --------
+    >>> @register("example_study")
+    ... def example_study() -> StudyResult:
+    ...     return StudyResult("example_study", {})
+    >>> STUDIES["example_study"] is example_study
+    True
+    >>> del STUDIES["example_study"]
+    """
 
     def record(function: _Study) -> _Study:
         if name in STUDIES and STUDIES[name] is not function:

@@ -39,6 +39,27 @@ def history_sample(result: SimResult, stride_s: float = HISTORY_STRIDE_S, keys: 
     """The run's histories every ``stride_s`` seconds (for redrawing a figure from the data file).
 
     The stride is counted in the history's own samples (every RK4 step, or every few on the kernel).
+
+    Parameters
+    ----------
+    result
+        The run.
+    stride_s
+        Spacing of the samples kept (s).
+    keys
+        The histories kept.
+
+    Returns
+    -------
+    dict
+        ``{key: list of float}``.
+
+    Examples
+    --------
+    >>> import acvf_design as acvf
+    >>> run = acvf.simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, 1.5707963267948966), duration=0.1)
+    >>> len(history_sample(run, 0.05, ("t", "e"))["t"])
+    3
     """
     t = result.history["t"]
     spacing = float(t[1] - t[0]) if t.size > 1 else result.dt
@@ -178,13 +199,57 @@ def _two_cases(names: Sequence[str], law: str, duration: float | None, dt: float
 
 @register("fig3_parabolic")
 def fig3_parabolic(duration: float | None = None, dt: float | None = None, law: str = "proposed") -> StudyResult:
-    """Fig. 3: the parabola y = 0.008 x² from the paper's two starts (trajectory, course, error, a_u)."""
+    """Fig. 3: the parabola y = 0.008 x² from the paper's two starts (trajectory, course, error, a_u).
+
+    Parameters
+    ----------
+    duration
+        Horizon (s); default each scenario's.
+    dt
+        RK4 step (s); default each scenario's.
+    law
+        The law flown.
+
+    Returns
+    -------
+    StudyResult
+        One row per start, the histories and the figure ``fig3_parabolic``.
+
+    Examples
+    --------
+    >>> result = fig3_parabolic(duration=0.2)
+    >>> [row["scenario"] for row in result.rows]
+    ['parabola1', 'parabola2']
+    >>> result.close()
+    """
     return _two_cases(("parabola1", "parabola2"), law, duration, dt, "fig3_parabolic", f"Fig. 3: parabola y = 0.008 x², law {law}")
 
 
 @register("fig4_polynomial")
 def fig4_polynomial(duration: float | None = None, dt: float | None = None, law: str = "proposed") -> StudyResult:
-    """Fig. 4: the cubic y = 0.0005 x³ − 0.05 x² + 0.5 x from the paper's two starts."""
+    """Fig. 4: the cubic y = 0.0005 x³ − 0.05 x² + 0.5 x from the paper's two starts.
+
+    Parameters
+    ----------
+    duration
+        Horizon (s); default each scenario's.
+    dt
+        RK4 step (s); default each scenario's.
+    law
+        The law flown.
+
+    Returns
+    -------
+    StudyResult
+        One row per start, the histories and the figure ``fig4_polynomial``.
+
+    Examples
+    --------
+    >>> result = fig4_polynomial(duration=0.2)
+    >>> [row["scenario"] for row in result.rows]
+    ['polynomial1', 'polynomial2']
+    >>> result.close()
+    """
     return _two_cases(("polynomial1", "polynomial2"), law, duration, dt, "fig4_polynomial", f"Fig. 4: cubic path, law {law}")
 
 

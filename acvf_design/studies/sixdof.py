@@ -75,7 +75,26 @@ def _spearman(a: Sequence[float], b: Sequence[float]) -> float | None:
 
 
 def carry_over(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """How far the kinematic conclusions carry over, computed from the rows: settling in both, ranking, steady error."""
+    """How far the kinematic conclusions carry over, computed from the rows: settling in both, ranking, steady error.
+
+    Parameters
+    ----------
+    rows
+        One row per law of :func:`sixdof_table1` (``kinematic_*`` beside ``sixdof_*`` metrics).
+
+    Returns
+    -------
+    dict
+        The laws settled in both models or in one, the rank correlation of the settling times, the fastest law of each
+        model, the settling delays, the steady errors and a ``statement`` built from them.
+
+    Examples
+    --------
+    >>> row = {"law": "proposed", "kinematic_settling_time_2m_s": 9.0, "sixdof_settling_time_2m_s": 11.0,
+    ...        "kinematic_rms_final_third_m": 0.1, "sixdof_rms_final_third_m": 0.6}
+    >>> carry_over([row])["statement"]
+    '1 of 1 laws settle to ±2 m in both models; the 6-DoF settling time differs from the kinematic one by +2.0 to +2.0 s; the fastest kinematic law (proposed) is also the fastest on the airframe; for those, the steady error (RMS over the last third) is 0.60–0.60 m on the airframe against at most 0.10 m kinematically.'
+    """
     both = [r for r in rows if r["kinematic_settling_time_2m_s"] is not None and r["sixdof_settling_time_2m_s"] is not None]
     kin_only = [r["law"] for r in rows if r["kinematic_settling_time_2m_s"] is not None and r["sixdof_settling_time_2m_s"] is None]
     six_only = [r["law"] for r in rows if r["kinematic_settling_time_2m_s"] is None and r["sixdof_settling_time_2m_s"] is not None]
