@@ -87,6 +87,13 @@ def general_curves(
     StudyResult
         ``general_curves.json`` (the rows and the checks), one CSV row per curve and direction, and the figures
         ``general_curves`` and ``general_curves_checks``.
+
+    Examples
+    --------
+    >>> result = general_curves(duration=0.2, directions=("ccw",), checks=False, progress=False)
+    >>> [row["curve"] for row in result.rows][:2]
+    ['circle R = 50 m', 'ellipse 80 x 40 m']
+    >>> result.close()
     """
     horizon = DURATION_S if duration is None else float(duration)
     step = DT_S if dt is None else float(dt)

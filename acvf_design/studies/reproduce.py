@@ -272,6 +272,13 @@ def fig5_comparison(duration: float | None = None, dt: float | None = None, laws
     -------
     StudyResult
         One row per law, the histories, the figure ``fig5_comparison`` and, with laws beyond the paper's, ``fig5_all_laws``.
+
+    Examples
+    --------
+    >>> result = fig5_comparison(duration=0.2)
+    >>> [row["law"] for row in result.rows], sorted(result.figures)
+    (['proposed', 'nelson', 'arcsine'], ['fig5_comparison'])
+    >>> result.close()
     """
     comparison = compare("table1", laws, duration=duration, dt=dt, record_dt=HISTORY_STRIDE_S)
     figures = {"fig5_comparison": comparison.plot(laws=[name for name in FIG5_LAWS if any(r.law == name for r in comparison.rows)])}
