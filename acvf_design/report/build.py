@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from acvf_design.errors import ParameterError
-from acvf_design.fileio import atomic_write_text, replace_folder
+from acvf_design.fileio import atomic_write_text, jsonable, replace_folder
 from acvf_design.report import (
     baselines,
     code,
@@ -53,7 +53,7 @@ from acvf_design.report import (
     tuned_section,
 )
 from acvf_design.report.config import Context, ReportOptions
-from acvf_design.report.section import FAILED, Section, jsonable
+from acvf_design.report.section import FAILED, Section
 from acvf_design.report.tables import Cell, fmt, resolve
 from acvf_design.version import __version__
 from acvf_design.workload import check_output_folder

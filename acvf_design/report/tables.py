@@ -44,9 +44,33 @@ def fmt(value: Any, spec: str = "g4") -> str:
     """``value`` as shown on the page under ``spec``.
 
     Specs: ``fN`` fixed with N decimals; ``gN`` N significant digits; ``e3`` scientific; ``pctN`` a
-    fraction as a percentage with N decimals, ``dpctN`` the same with a sign (a relative difference); ``xN`` a ratio with N decimals and "×";
-    ``int`` a whole number; ``yesno`` a boolean; ``text`` the value as text; ``deg2`` radians shown
+    fraction as a percentage with N decimals, ``dpctN`` the same with a sign (a relative difference); ``xN`` a ratio with N
+    decimals and "×"; ``int`` a whole number; ``yesno`` a boolean; ``text`` the value as text; ``deg2`` radians shown
     in degrees with 2 decimals. ``None`` (and a non-finite float) is :data:`MISSING`.
+
+    Parameters
+    ----------
+    value
+        The value (a number, a boolean, text or None).
+    spec
+        One of :data:`FORMATS`.
+
+    Returns
+    -------
+    str
+        The text shown.
+
+    Raises
+    ------
+    ValueError
+        For an unknown spec.
+    TypeError
+        For a boolean under a numeric spec.
+
+    Examples
+    --------
+    >>> fmt(342.7488, "f1"), fmt(0.0007, "dpct2"), fmt(None, "f2"), fmt(True, "yesno")
+    ('342.7', '+0.07 %', '—', 'yes')
     """
     if spec not in FORMATS:
         raise ValueError(f"unknown format spec {spec!r}")
@@ -80,12 +104,51 @@ def fmt(value: Any, spec: str = "g4") -> str:
 
 
 def pointer(parts: Sequence[str | int]) -> str:
-    """The JSON pointer (RFC 6901) of ``parts``."""
+    """The JSON pointer (RFC 6901) of ``parts``.
+
+    Parameters
+    ----------
+    parts
+        Keys and list indices from the document's root.
+
+    Returns
+    -------
+    str
+        The pointer.
+
+    Examples
+    --------
+    >>> pointer(["reproduction", "table1", "laws", "a/b", 0])
+    '/reproduction/table1/laws/a~1b/0'
+    """
     return "".join("/" + str(p).replace("~", "~0").replace("/", "~1") for p in parts)
 
 
 def resolve(document: Any, key: str) -> Any:
-    """The value at JSON pointer ``key`` in ``document`` (``KeyError``/``IndexError`` when absent)."""
+    """The value at JSON pointer ``key`` in ``document``.
+
+    Parameters
+    ----------
+    document
+        A JSON document (dicts and lists).
+    key
+        A JSON pointer (``""``: the document itself).
+
+    Returns
+    -------
+    object
+        The value.
+
+    Raises
+    ------
+    KeyError, IndexError
+        When the pointer does not lead to a value.
+
+    Examples
+    --------
+    >>> resolve({"a": [{"b/c": 1.5}]}, "/a/0/b~1c")
+    1.5
+    """
     if key == "":
         return document
     if not key.startswith("/"):
@@ -104,7 +167,24 @@ def resolve(document: Any, key: str) -> Any:
 
 @dataclass(frozen=True)
 class Cell:
-    """One shown value: its text, and (for numbers) where it lives in ``results.json`` and how it was formatted."""
+    """One shown value: its text, and (for numbers) where it lives in ``results.json`` and how it was formatted.
+
+    Attributes
+    ----------
+    text
+        What the page shows.
+    key
+        JSON pointer of the value in ``results.json`` (None: plain text).
+    spec
+        The format spec the text was made with.
+    css
+        CSS class of the cell.
+
+    Examples
+    --------
+    >>> Cell("4.25", "/reproduction/t", "f2")
+    Cell(text='4.25', key='/reproduction/t', spec='f2', css='')
+    """
 
     text: str
     key: str | None = None
@@ -114,7 +194,28 @@ class Cell:
 
 @dataclass
 class Table:
-    """A table of cells; ``css`` classes per column (``"num"`` right-aligns)."""
+    """A table of cells.
+
+    Attributes
+    ----------
+    columns
+        The column names.
+    rows
+        The rows of cells.
+    caption
+        The caption under the table.
+    column_css
+        CSS class per column (``"num"`` right-aligns).
+    groups
+        Optional header row above the column names: ``(label, number of columns spanned)``.
+
+    Examples
+    --------
+    >>> table = Table(["law", "effort"], column_css=["", "num"])
+    >>> table.add(["proposed", Cell("342.7", "/t/effort", "f1")])
+    >>> len(table.rows)
+    1
+    """
 
     columns: list[str]
     rows: list[list[Cell]] = field(default_factory=list)
@@ -124,7 +225,25 @@ class Table:
     groups: list[tuple[str, int]] = field(default_factory=list)
 
     def add(self, cells: Sequence[Cell | str]) -> None:
-        """Append a row (plain strings become text cells)."""
+        """Append a row (plain strings become text cells).
+
+        Parameters
+        ----------
+        cells
+            One cell or string per column.
+
+        Raises
+        ------
+        ValueError
+            When the row has another number of cells than the table has columns.
+
+        Examples
+        --------
+        >>> Table(["law"]).add(["proposed", "extra"])
+        Traceback (most recent call last):
+            ...
+        ValueError: row of 2 cells in a table of 1 columns
+        """
         row = [c if isinstance(c, Cell) else Cell(str(c)) for c in cells]
         if len(row) != len(self.columns):
             raise ValueError(f"row of {len(row)} cells in a table of {len(self.columns)} columns")
