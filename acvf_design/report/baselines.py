@@ -20,7 +20,25 @@ from acvf_design.studies.paper import paper_scenarios
 
 
 def scenarios_of(ctx: Context) -> list[Any]:
-    """The scenarios this report flies (the paper's, or the user's path with every registered law)."""
+    """The scenarios this report flies: the paper's (or those of the quick report), or the user's path with every law.
+
+    Parameters
+    ----------
+    ctx
+        The report build.
+
+    Returns
+    -------
+    list of Scenario
+        In page order.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from acvf_design.report.config import ReportOptions
+    >>> [sc.name for sc in scenarios_of(Context(ReportOptions(Path("r"), quick=True), Path("r")))]
+    ['table1', 'parabola1']
+    """
     if ctx.options.user is not None:
         return [ctx.options.user.scenario(tuple(law_names()))]
     chosen = ctx.settings.baseline_scenarios
@@ -28,7 +46,21 @@ def scenarios_of(ctx: Context) -> list[Any]:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fly every law on every scenario; matrices of settling time and effort, a table and an overlay figure per scenario."""
+    """Fly every law on every scenario; matrices of settling time and effort, a table and an overlay figure per scenario.
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['baselines']
+    """
     s = ctx.settings
     scenarios = scenarios_of(ctx)
     sec.put(["horizon_override_s"], s.horizon_s if ctx.options.user is None else None)

@@ -84,7 +84,27 @@ LAST: tuple[str, ...] = ("glance", "provenance")
 
 @dataclass
 class ReportOutcome:
-    """What a build wrote: the folder, the page, the results, which parts failed, and how long it took."""
+    """What a build wrote: the folder, the page, the results, which parts failed, and how long it took.
+
+    Attributes
+    ----------
+    out
+        The report folder.
+    index
+        Its ``index.html``.
+    results
+        What ``results.json`` holds.
+    failed_parts
+        The parts that failed (section, part, kind, reason).
+    elapsed_s
+        Wall time of the build (s).
+
+    Examples
+    --------
+    >>> outcome = ReportOutcome(Path("r"), Path("r/index.html"), {"report": {"mode": "paper", "quick": True, "sections": []}}, [], 1.0)
+    >>> outcome.to_dict()["summary"]
+    'r/summary.md'
+    """
 
     out: Path
     index: Path
@@ -93,7 +113,19 @@ class ReportOutcome:
     elapsed_s: float
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (``acvf report --json``)."""
+        """JSON-ready summary (what ``acvf report --json`` prints).
+
+        Returns
+        -------
+        dict
+            The files written, the mode, each section's status, the failed parts and the time.
+
+        Examples
+        --------
+        >>> outcome = ReportOutcome(Path("r"), Path("r/index.html"), {"report": {"mode": "paper", "quick": True, "sections": []}}, [], 1.0)
+        >>> outcome.to_dict()["sections"]
+        {}
+        """
         return {
             "out": str(self.out),
             "index": str(self.index),
@@ -108,7 +140,30 @@ class ReportOutcome:
 
 
 def check_out(out: Path) -> Path:
-    """The absolute target folder, or a :class:`ParameterError` when it cannot (or must not) be replaced."""
+    """The absolute target folder, after checking that it may be replaced and that its parent can hold the build beside it.
+
+    Parameters
+    ----------
+    out
+        The ``--out`` folder.
+
+    Returns
+    -------
+    Path
+        The absolute folder.
+
+    Raises
+    ------
+    ParameterError
+        When ``out`` is a file, a folder that holds something other than a report, or cannot be created.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     check_out(Path(folder) / "report").name
+    'report'
+    """
     target = Path(os.path.abspath(out))
     if target.exists() and not target.is_dir():
         raise ParameterError(f"--out {out} exists and is not a folder")
@@ -125,7 +180,23 @@ def check_out(out: Path) -> Path:
 
 
 def is_report(folder: Path) -> bool:
-    """True when ``folder/results.json`` was written by :func:`build_report`."""
+    """True when ``folder/results.json`` was written by :func:`build_report`.
+
+    Parameters
+    ----------
+    folder
+        The folder.
+
+    Returns
+    -------
+    bool
+        Whether it holds a report.
+
+    Examples
+    --------
+    >>> is_report(Path("/nonexistent"))
+    False
+    """
     try:
         return MARKER in json.loads((folder / "results.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -141,6 +212,15 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
         The request (validated: see :mod:`acvf_design.commands.report`).
     progress
         A tqdm bar over the sections on stderr (only when stderr is a terminal).
+
+    Returns
+    -------
+    ReportOutcome
+        What was written and which parts failed.
+
+    Examples
+    --------
+    >>> outcome = build_report(ReportOptions(Path("report"), quick=True))  # doctest: +SKIP
     """
     import matplotlib
     from tqdm import tqdm
@@ -220,17 +300,66 @@ def _environment(autoescape: bool) -> Any:
 
 
 def render_html(results: dict[str, Any], sections: Sequence[Section]) -> str:
-    """The page: every section's blocks, with the report's header and table of contents."""
+    """The page: every section's blocks, with the report's header and table of contents.
+
+    Parameters
+    ----------
+    results
+        What ``results.json`` holds.
+    sections
+        The sections, in page order.
+
+    Returns
+    -------
+    str
+        ``index.html``.
+
+    Examples
+    --------
+    >>> results = {"report": {"mode": "paper", "quick": True, "sections": [], "failed_parts": [], "elapsed_s": 1.0}}
+    >>> render_html(results, [])  # doctest: +SKIP
+    """
     return _environment(True).get_template("index.html.j2").render(results=results, sections=sections, report=results["report"])
 
 
 def render_summary(results: dict[str, Any]) -> str:
-    """The short Markdown summary: what reproduces, the Table I gap, the stability verdicts, failures, run time."""
+    """The short Markdown summary: what reproduces, the Table I gap, the stability verdicts, failures, run time.
+
+    Parameters
+    ----------
+    results
+        What ``results.json`` holds.
+
+    Returns
+    -------
+    str
+        ``summary.md``.
+
+    Examples
+    --------
+    >>> render_summary({"report": {}})  # doctest: +SKIP
+    """
     return _environment(False).get_template("summary.md.j2").render(results=results, report=results["report"], r=results)
 
 
 def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
-    """Wall time (s) of a quick paper report built into a temporary folder (``acvf bench``'s report figure)."""
+    """Wall time (s) of a quick paper report built into a temporary folder (``acvf bench``'s report figure).
+
+    Parameters
+    ----------
+    jobs
+        Sections built at once (None: one per usable core).
+
+    Returns
+    -------
+    dict
+        The wall time, the jobs, each section's time and the number of failed parts.
+
+    Examples
+    --------
+    >>> time_quick_report(jobs=2)["what"]  # doctest: +SKIP
+    'acvf report --quick'
+    """
     from acvf_design.report.parallel import default_jobs
 
     jobs = jobs or default_jobs()

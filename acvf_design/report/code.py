@@ -25,7 +25,7 @@ from acvf_design.sim.scenarios import load_scenario
 MAX_RENDERED_CHARS = 220
 
 
-def render_latex(source: str, fontsize: int = 17) -> bytes | None:
+def _render_latex(source: str, fontsize: int = 17) -> bytes | None:
     """``source`` rendered as an SVG by matplotlib mathtext, or None where mathtext cannot parse it."""
     from acvf_design.sim.plotting import pyplot
 
@@ -45,7 +45,21 @@ def render_latex(source: str, fontsize: int = 17) -> bytes | None:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring)."""
+    """Fill the section (see the module docstring).
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['generated_code']
+    """
     import matplotlib
 
     spec = ctx.options.user.spec() if ctx.options.user is not None else parse_path(load_scenario("table1").path)
@@ -79,7 +93,7 @@ def build(ctx: Context, sec: Section) -> None:
     with matplotlib.rc_context({"svg.fonttype": "path"}):
         for i, term in enumerate(derivation.terms):
             source = f"{term.latex_name} = {sp.latex(term.expr)}"
-            image = render_latex(source) if len(source) <= MAX_RENDERED_CHARS else None
+            image = _render_latex(source) if len(source) <= MAX_RENDERED_CHARS else None
             src = sec.image(image, f"term_{i:02d}_{term.key}", "svg", term.label) if image else None
             rendered += image is not None
             terms.append({"key": term.key, "label": term.label, "equation": term.equation, "latex": source, "image": src})
@@ -95,4 +109,4 @@ def build(ctx: Context, sec: Section) -> None:
     sec.code(files["guidance.c"], title="guidance.c", language="c")
 
 
-__all__ = ["MAX_RENDERED_CHARS", "build", "render_latex"]
+__all__ = ["MAX_RENDERED_CHARS", "build"]

@@ -23,7 +23,16 @@ from acvf_design.studies import general_curves, montecarlo_laws, ocp_gap, sensit
 
 @dataclass(frozen=True)
 class Settings:
-    """Sizes of the studies (see the module docstring); every field is recorded in ``results.json``."""
+    """Sizes of the studies a report runs (see the module docstring); every field is recorded in ``results.json``.
+
+    The default sizes are the study modules' own constants (e.g. :data:`acvf_design.studies.ocp_gap.DEFAULT_FRACTIONS`);
+    :data:`QUICK` shrinks them for tests and a first look.
+
+    Examples
+    --------
+    >>> DEFAULT.front_fractions, QUICK.front_fractions
+    ((0.2, 0.3, 0.5, 0.8), (0.9,))
+    """
 
     quick: bool
     #: Horizon override of the reproduction and baseline runs (None: each scenario's own).
@@ -66,7 +75,18 @@ class Settings:
     user_duration_s: float
 
     def to_dict(self) -> dict[str, object]:
-        """JSON-ready form."""
+        """JSON-ready form (tuples as lists).
+
+        Returns
+        -------
+        dict
+            The fields by name.
+
+        Examples
+        --------
+        >>> QUICK.to_dict()["map_wind_directions_deg"]
+        [30.0, 210.0]
+        """
         from dataclasses import asdict
 
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
@@ -146,10 +166,28 @@ QUICK_LAWS = ("proposed", "gvf")
 
 @dataclass(frozen=True)
 class UserCase:
-    """A user's own path: the text, a start ``(x, y, chi)`` (chi in radians), the model and the horizon.
+    """A user's own path (``acvf report --path``): the text, a start, the model and the horizon.
 
-    ``parsed`` is the spec the command line made of the text (parsed once, at the edge); without it the
-    text is parsed on first use.
+    Attributes
+    ----------
+    path
+        The path's text.
+    start
+        ``(x, y, chi)`` in m, m and radians.
+    model
+        Airspeed and wind.
+    duration
+        Horizon (s).
+    direction
+        ``"ccw"`` or ``"cw"`` for a closed curve (None: its default).
+    parsed
+        The spec the command line made of the text (parsed once, at the edge); without it the text is parsed on first use.
+
+    Examples
+    --------
+    >>> case = UserCase("0.01*x**2", (-100.0, 20.0, 0.0), Model(), 30.0)
+    >>> case.scenario(("proposed",)).name
+    'user'
     """
 
     path: str
@@ -160,13 +198,40 @@ class UserCase:
     parsed: PathSpec | None = field(default=None, compare=False, repr=False)
 
     def spec(self) -> PathSpec:
-        """The parsed path, flown in this case's direction (curves only)."""
+        """The parsed path, flown in this case's direction (curves only).
+
+        Returns
+        -------
+        PathSpec
+            The spec (parsed once).
+
+        Examples
+        --------
+        >>> UserCase("0.01*x**2", (-100.0, 20.0, 0.0), Model(), 30.0).spec().text
+        '0.01*x**2'
+        """
         if self.parsed is None:
             object.__setattr__(self, "parsed", parse_path(self.path, direction=self.direction))
         return self.parsed  # type: ignore[return-value]
 
     def scenario(self, laws: tuple[str, ...]) -> Scenario:
-        """The case as a :class:`~acvf_design.sim.scenarios.Scenario` (name ``user``) flying ``laws``."""
+        """The case as a :class:`~acvf_design.sim.scenarios.Scenario` (name ``user``) flying ``laws``.
+
+        Parameters
+        ----------
+        laws
+            The laws of the scenario.
+
+        Returns
+        -------
+        Scenario
+            The scenario, its title saying what the user asked for.
+
+        Examples
+        --------
+        >>> UserCase("0.01*x**2", (-100.0, 20.0, 0.0), Model(), 30.0).scenario(("proposed", "lqr")).laws
+        ('proposed', 'lqr')
+        """
         x, y, chi = self.start
         title = (
             f"your path {self.path}{f' ({self.direction})' if self.direction else ''}, start ({x:g}, {y:g}) m at {math.degrees(chi):g} deg, "
@@ -202,6 +267,12 @@ class ReportOptions:
     jobs
         Sections built at once, in worker processes (1: one after another in this process; None: one per CPU).
         ``results.json`` does not depend on it, apart from the run times.
+
+    Examples
+    --------
+    >>> options = ReportOptions(Path("report"), quick=True)
+    >>> options.mode, options.settings is QUICK
+    ('paper', True)
     """
 
     out: Path
@@ -231,11 +302,19 @@ class Context:
         The request.
     folder
         The folder being built (a temporary folder beside the final one).
+    step
+        Called with a label as each step starts (the progress bar's postfix).
     comparisons
         :class:`~acvf_design.analysis.compare.Comparison` of each scenario flown by the Baselines section, by
         scenario name; later sections reuse these runs (e.g. as OCP warm starts) instead of flying them again.
     results
         The finished sections' entries of ``results.json``, by key.
+
+    Examples
+    --------
+    >>> ctx = Context(ReportOptions(Path("report")), Path("report.building"))
+    >>> ctx.figures, ctx.settings is DEFAULT
+    (PosixPath('report.building/figures'), True)
     """
 
     options: ReportOptions
@@ -256,7 +335,28 @@ class Context:
 
 
 def check_duration(duration: float) -> float:
-    """A finite positive horizon, or a :class:`ParameterError`."""
+    """A finite positive horizon, or a :class:`ParameterError`.
+
+    Parameters
+    ----------
+    duration
+        The horizon (s).
+
+    Returns
+    -------
+    float
+        The horizon.
+
+    Raises
+    ------
+    ParameterError
+        For zero, a negative or a non-finite horizon.
+
+    Examples
+    --------
+    >>> check_duration(6)
+    6.0
+    """
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"--duration must be a positive number of seconds, got {duration:g}")
     return float(duration)

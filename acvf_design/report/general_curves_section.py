@@ -16,7 +16,21 @@ from acvf_design.studies.ocp_gap import default_intervals
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec``; a ``--path`` report points to the default report instead."""
+    """Fill ``sec``; a ``--path`` report points to the default report instead.
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['general_curves']
+    """
     if ctx.options.user is not None:
         sec.put(["applies_to"], "the default report (acvf report without --path)")
         sec.p(
@@ -121,10 +135,27 @@ def build(ctx: Context, sec: Section) -> None:
 
 
 def baselines_elsewhere(ctx: Context) -> bool:
-    """True when the Baselines section flies the curve scenarios exactly as this section would (same horizon, 1 ms).
+    """True when the Baselines section flies the curve scenarios exactly as this section would (same horizon and step).
 
     The Baselines section flies every scenario of ``baseline_scenarios`` (None: every shipped scenario) at its own
     horizon unless ``horizon_s`` overrides it; the curve scenarios' horizon is the study's 30 s and their step 1 ms.
+
+    Parameters
+    ----------
+    ctx
+        The report build.
+
+    Returns
+    -------
+    bool
+        Whether the curve scenarios' runs are the Baselines section's.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from acvf_design.report.config import ReportOptions
+    >>> baselines_elsewhere(Context(ReportOptions(Path("r"), quick=True), Path("r")))
+    False
     """
     from acvf_design.sim.scenarios import load_scenario
 

@@ -22,7 +22,7 @@ _SCENARIO_NAMES = {"table1": "Table I", "polynomial2": "Polynomial case 2", "use
 READS = ("tuned", "reproduction", "optimality", "stability", "montecarlo_laws", "sixdof")
 
 
-def dig(data: Any, path: Sequence[str | int], default: Any = None) -> Any:
+def _dig(data: Any, path: Sequence[str | int], default: Any = None) -> Any:
     """``data[path[0]][path[1]]...``, or ``default`` where any step is missing."""
     node = data
     for part in path:
@@ -34,7 +34,21 @@ def dig(data: Any, path: Sequence[str | int], default: Any = None) -> Any:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill the block from ``ctx.results`` (run after every section it reads)."""
+    """Fill the block from ``ctx.results`` (run after every section it reads).
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['glance']
+    """
     results = ctx.results
     missing = [key for key in READS if _usable(results.get(key)) is None]
     sec.put(["sections_read"], [key for key in READS if key not in missing])
@@ -54,8 +68,8 @@ def _usable(entry: Mapping[str, Any] | None) -> Mapping[str, Any] | None:
 
 def _tuned(sec: Section, results: Mapping[str, Any]) -> None:
     """Which law is cheapest at equal settle-by with every law tuned, and against the best found."""
-    summaries = dig(_usable(results.get("tuned")), ["summary"], {})
-    bank = dig(results, ["tuned", "bank_limit_deg"])
+    summaries = _dig(_usable(results.get("tuned")), ["summary"], {})
+    bank = _dig(results, ["tuned", "bank_limit_deg"])
     for scenario, summary in summaries.items():
         base = ["tuned", scenario]
         title = _SCENARIO_NAMES.get(scenario, scenario)
@@ -76,7 +90,7 @@ def _tuned(sec: Section, results: Mapping[str, Any]) -> None:
 def _reproduction(sec: Section, results: Mapping[str, Any]) -> None:
     """How many of Table I's published numbers reproduce, and which do not."""
     rep = _usable(results.get("reproduction"))
-    laws = dig(rep, ["table1", "laws"])
+    laws = _dig(rep, ["table1", "laws"])
     if not laws:
         return
     cells, misses = 0, []
@@ -105,7 +119,7 @@ def _reproduction(sec: Section, results: Mapping[str, Any]) -> None:
 def _optimality(sec: Section, results: Mapping[str, Any]) -> None:
     """The proposed law (paper's gains) against the best-found minimum effort at its own settling time."""
     opt = _usable(results.get("optimality"))
-    rows = dig(opt, ["table1", "laws"], [])
+    rows = _dig(opt, ["table1", "laws"], [])
     row = next((r for r in rows if r.get("law") == "proposed" and r.get("effort_over_best_found") is not None), None)
     if row is None:
         return
@@ -124,17 +138,17 @@ def _optimality(sec: Section, results: Mapping[str, Any]) -> None:
 
 def _stability(sec: Section, results: Mapping[str, Any]) -> None:
     """What the stability checks proved and what they refuted."""
-    summary = dig(_usable(results.get("stability")), ["summary"])
+    summary = _dig(_usable(results.get("stability")), ["summary"])
     if not summary or not summary.get("cases"):
         return
     base = ["stability"]
     facts = {
         "source": "stability.summary",
         "cases": summary["cases"],
-        "cascade_proven": dig(summary, ["cascade", "certified"], 0),
-        "manifold_proven": dig(summary, ["manifold", "certified"], 0),
-        "reaching_proven": dig(summary, ["reaching", "certified"], 0),
-        "composite_counterexamples": dig(summary, ["composite", "counterexample"], 0),
+        "cascade_proven": _dig(summary, ["cascade", "certified"], 0),
+        "manifold_proven": _dig(summary, ["manifold", "certified"], 0),
+        "reaching_proven": _dig(summary, ["reaching", "certified"], 0),
+        "composite_counterexamples": _dig(summary, ["composite", "counterexample"], 0),
         "runs_from_counterexample": summary.get("runs_from_counterexample", 0),
         "runs_from_counterexample_settled": summary.get("runs_from_counterexample_settled", 0),
     }
@@ -155,7 +169,7 @@ def _stability(sec: Section, results: Mapping[str, Any]) -> None:
 
 def _failures(sec: Section, results: Mapping[str, Any]) -> None:
     """Where the proposed law fails to settle in the per-law Monte Carlo (strong wind), and why: one sentence per model."""
-    models = dig(_usable(results.get("montecarlo_laws")), ["models"], {})
+    models = _dig(_usable(results.get("montecarlo_laws")), ["models"], {})
     for model, data in models.items():
         runs = [r for r in data.get("runs", []) if r.get("law") == "proposed" and r.get("unsettled")]
         if not runs:
@@ -166,10 +180,10 @@ def _failures(sec: Section, results: Mapping[str, Any]) -> None:
             "source": f"montecarlo_laws.models.{model}",
             "model": data.get("label", model),
             "winds": [
-                {"wind": dig(r, ["wind", "label"]), "settled": r.get("settled"), "starts": r.get("starts"), "tail_time_constant_s": r.get("tail_time_constant_s")}
+                {"wind": _dig(r, ["wind", "label"]), "settled": r.get("settled"), "starts": r.get("starts"), "tail_time_constant_s": r.get("tail_time_constant_s")}
                 for r in runs
             ],
-            "all_slow": all(dig(r, ["classes", "slow"], 0) == r["unsettled"] for r in runs) and None not in latest,
+            "all_slow": all(_dig(r, ["classes", "slow"], 0) == r["unsettled"] for r in runs) and None not in latest,
             "latest_extended_settling_s": max((t for t in latest if t is not None), default=None),
             "extended_horizon_s": data.get("extended_horizon_s"),
         }
@@ -191,7 +205,7 @@ def _failures(sec: Section, results: Mapping[str, Any]) -> None:
 
 def _airframe(sec: Section, results: Mapping[str, Any]) -> None:
     """How far the kinematic conclusions carry over to the 6-DoF airframe."""
-    carry = dig(_usable(results.get("sixdof")), ["table1", "carry_over"])
+    carry = _dig(_usable(results.get("sixdof")), ["table1", "carry_over"])
     if not carry or not carry.get("statement"):
         return
     sec.put(["airframe"], {"source": "sixdof.table1.carry_over", "statement": carry["statement"]})
@@ -202,4 +216,4 @@ def _g(value: Any) -> str:
     return "—" if value is None else f"{value:.4g}"
 
 
-__all__ = ["READS", "build", "dig"]
+__all__ = ["READS", "build"]

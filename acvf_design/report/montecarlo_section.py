@@ -23,9 +23,15 @@ def build(ctx: Context, sec: Section) -> None:
     Parameters
     ----------
     ctx
-        The report build (its sizes, and the user's path if any).
+        The report build (its options, study sizes and the runs other sections flew).
     sec
         The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['montecarlo_laws']
     """
     s = ctx.settings
     if ctx.options.user is not None:

@@ -30,7 +30,21 @@ JOIN_NOTE_M = 10.0
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring)."""
+    """Fill the section (see the module docstring).
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['optimality']
+    """
     s = ctx.settings
     sec.put(["bound_kind"], BOUND_KIND)
     sec.p(

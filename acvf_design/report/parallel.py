@@ -28,7 +28,18 @@ Entry = tuple[str, str, Callable[[Context, Section], None]]
 
 
 def default_jobs() -> int:
-    """The CPUs this process may use (the default of ``acvf report --jobs``)."""
+    """The CPUs this process may use (the default of ``acvf report --jobs``).
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Examples
+    --------
+    >>> default_jobs() >= 1
+    True
+    """
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
@@ -65,7 +76,7 @@ def section_workers(jobs: int | None, tasks: int) -> int:
     return cap_jobs(0 if jobs is None else jobs, tasks, option="--jobs")
 
 
-def run_one(ctx: Context, entry: Entry) -> Section:
+def _run_one(ctx: Context, entry: Entry) -> Section:
     """Build one section in its guard (a failure of the whole section is recorded, not raised) and record its results."""
     key, title, builder = entry
     section = Section(key, title, ctx.figures)
@@ -87,7 +98,7 @@ def _task(options: ReportOptions, folder: Path, entries: Sequence[Entry]) -> lis
     ctx = Context(options=options, folder=folder)
     out = []
     for entry in entries:
-        section = run_one(ctx, entry)
+        section = _run_one(ctx, entry)
         out.append((section, ctx.results[section.key]))
     return out
 
@@ -102,7 +113,23 @@ def _tasks(sections: Sequence[Entry], chains: Sequence[Sequence[str]], last: Seq
 
 
 def previous_times(target: Path) -> dict[str, float]:
-    """Each section's run time (s) in the report already at ``target`` (empty when there is none): the pool's cost hints."""
+    """Each section's run time (s) in the report already at ``target`` (empty when there is none): the pool's cost hints.
+
+    Parameters
+    ----------
+    target
+        The report folder.
+
+    Returns
+    -------
+    dict
+        ``{section key: seconds}``.
+
+    Examples
+    --------
+    >>> previous_times(Path("/nonexistent"))
+    {}
+    """
     import json
 
     try:
@@ -121,10 +148,42 @@ def run_sections(
     bar: Any,
     hints: dict[str, float] | None = None,
 ) -> list[Section]:
-    """Every section, its entry in ``ctx.results`` in page order; returns the sections in page order.
+    """Every section, its entry in ``ctx.results`` in page order.
 
     ``hints`` (section key → expected seconds, e.g. :func:`previous_times`) orders the pool's tasks longest
     first, so that the longest one does not start last; without them chains go first, then page order.
+
+    Parameters
+    ----------
+    ctx
+        The build's context (its ``results`` receive each section's entry).
+    sections
+        ``(key, title, builder)`` in page order.
+    chains
+        Keys of sections that run in order in one worker, sharing its context.
+    last
+        Keys of sections that run after every other one, here.
+    jobs
+        Worker processes asked for (see :func:`section_workers`).
+    bar
+        A tqdm bar (its description and count follow the sections).
+    hints
+        Expected seconds per section key.
+
+    Returns
+    -------
+    list of Section
+        The sections in page order.
+
+    Examples
+    --------
+    >>> from tqdm import tqdm
+    >>> from acvf_design.report.config import ReportOptions
+    >>> def hello(ctx, sec):
+    ...     sec.put(["greeting"], "hello")
+    >>> ctx = Context(ReportOptions(Path("r")), Path("r"))
+    >>> [s.key for s in run_sections(ctx, [("hello", "Hello", hello)], [], [], 1, tqdm(disable=True))], ctx.results["hello"]["greeting"]
+    (['hello'], 'hello')
     """
     tasks = _tasks(sections, chains, last)
     jobs = section_workers(jobs, len(tasks))
@@ -135,7 +194,7 @@ def run_sections(
         for entry in sections:
             if entry[0] not in last:
                 bar.set_description(entry[1])
-                done[entry[0]] = run_one(ctx, entry)
+                done[entry[0]] = _run_one(ctx, entry)
                 bar.update(1)
     else:
         for section, result in _pool(ctx, tasks, jobs, bar):
@@ -144,7 +203,7 @@ def run_sections(
     for entry in sections:
         if entry[0] in last:
             bar.set_description(entry[1])
-            done[entry[0]] = run_one(ctx, entry)
+            done[entry[0]] = _run_one(ctx, entry)
             bar.update(1)
     ordered = {entry[0]: ctx.results[entry[0]] for entry in sections if entry[0] in ctx.results}
     ctx.results.clear()
@@ -182,7 +241,7 @@ def _pool(ctx: Context, tasks: list[list[Entry]], jobs: int, bar: Any) -> list[t
                     section.fail_all(RuntimeError(f"the worker building it died: {exc}"))
                     sections.append((section, section.finish()))
             except Exception:  # the task could not travel to a worker (or back): build it here instead
-                sections = [(section, ctx.results[section.key]) for section in (run_one(ctx, entry) for entry in futures[future])]
+                sections = [(section, ctx.results[section.key]) for section in (_run_one(ctx, entry) for entry in futures[future])]
             for pair in sections:
                 out.append(pair)
                 bar.update(1)
@@ -199,4 +258,4 @@ def _pool(ctx: Context, tasks: list[list[Entry]], jobs: int, bar: Any) -> list[t
     return out
 
 
-__all__ = ["default_jobs", "previous_times", "run_one", "run_sections", "section_workers"]
+__all__ = ["default_jobs", "previous_times", "run_sections", "section_workers"]

@@ -19,7 +19,18 @@ PACKAGES = ("numpy", "scipy", "sympy", "casadi", "control", "matplotlib", "jinja
 
 
 def versions() -> dict[str, str]:
-    """Python's and every :data:`PACKAGES` version ("not installed" where absent)."""
+    """Python's and every :data:`PACKAGES` version ("not installed" where absent).
+
+    Returns
+    -------
+    dict
+        ``{name: version}``, acvf_design's first.
+
+    Examples
+    --------
+    >>> list(versions())[:2]
+    ['acvf_design', 'python']
+    """
     out = {"acvf_design": __version__, "python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -49,8 +60,26 @@ def _git(root: Path) -> dict[str, object] | None:
 
 
 def git_commit(root: Path | None = None) -> dict[str, object]:
-    """The git commit of the checkout the package runs from -- or, for an installed copy (``pip install .``), of the
-    working directory when it is a checkout of this project -- and whether tracked files changed; "unknown" otherwise."""
+    """The git commit of the checkout the package runs from, and whether tracked files changed.
+
+    For an installed copy (``pip install .``) the working directory is tried too when it is a checkout of this project;
+    "unknown" otherwise.
+
+    Parameters
+    ----------
+    root
+        The checkout to ask (None: the package's, then the working directory).
+
+    Returns
+    -------
+    dict
+        ``commit``, ``dirty`` and ``checkout``.
+
+    Examples
+    --------
+    >>> git_commit(Path("/nonexistent"))
+    {'commit': 'unknown', 'dirty': None, 'checkout': None}
+    """
     candidates = [root] if root is not None else [Path(__file__).resolve().parents[2]]
     if root is None:
         cwd = Path.cwd()
@@ -67,7 +96,18 @@ def git_commit(root: Path | None = None) -> dict[str, object]:
 
 
 def machine() -> dict[str, object]:
-    """Cores, platform and processor."""
+    """Cores, platform and processor.
+
+    Returns
+    -------
+    dict
+        ``cpu_count``, ``usable_cores``, ``platform``, ``machine``, ``processor``, ``python_implementation``.
+
+    Examples
+    --------
+    >>> machine()["cpu_count"] >= 1
+    True
+    """
     try:
         usable = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux
@@ -83,7 +123,21 @@ def machine() -> dict[str, object]:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` from the environment and the finished sections' run times."""
+    """Fill ``sec`` from the environment and the finished sections' run times.
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['provenance']
+    """
     ctx.step("provenance")
     sec.put(["versions"], versions())
     sec.put(["git"], git_commit())

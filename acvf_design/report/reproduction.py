@@ -19,7 +19,21 @@ _METRICS = (("settling_time_s", "settling"), ("control_effort", "effort"))
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring); in a ``--path`` report, say that this applies to the paper only."""
+    """Fill the section (see the module docstring).
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['reproduction']
+    """
     if ctx.options.mode == "user":
         sec.put(["applies_to"], "the paper's scenarios only")
         sec.p(

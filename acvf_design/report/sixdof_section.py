@@ -26,9 +26,15 @@ def build(ctx: Context, sec: Section) -> None:
     Parameters
     ----------
     ctx
-        The report build.
+        The report build (its options, study sizes and the runs other sections flew).
     sec
         The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['sixdof']
     """
     duration, laws = (QUICK_DURATION_S, FIGURE_LAWS) if ctx.options.quick else (DURATION_S, None)
     sec.p(

@@ -45,7 +45,21 @@ def _cases(ctx: Context) -> list[tuple[Any, float, tuple[float, ...]]]:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fill ``sec`` (see the module docstring)."""
+    """Fill the section (see the module docstring).
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['tuned']
+    """
     quick = ctx.settings.quick
     budget = QUICK_BUDGET if quick else BUDGET
     laws = QUICK_LAWS if quick else TUNED_LAWS
