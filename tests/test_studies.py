@@ -184,3 +184,31 @@ def test_each_example_script_runs_quickly(script, monkeypatch, capsys):
     monkeypatch.setattr(sys, "argv", [str(script), "--duration", "0.5"])
     runpy.run_path(str(script), run_name="__main__")
     assert capsys.readouterr().out.strip()
+
+
+def test_acvf_study_stability_sweep_runs_the_reports_grids(tmp_path, capsys, monkeypatch):
+    """The sweep itself is tested in test_sweep.py; here only what the command passes and writes (a stand-in sweep)."""
+    import matplotlib.pyplot as plt
+
+    from acvf_design.report.config import DEFAULT
+    from acvf_design.sweep import stability_map
+
+    seen = {}
+
+    class Maps:
+        def to_dict(self):
+            return {"settings": {"k_values": list(seen["k_values"])}}
+
+        def plot(self):
+            return plt.figure()
+
+    def fake(store, **kwargs):
+        seen.update(kwargs, store=store)
+        return Maps()
+
+    monkeypatch.setattr(stability_map, "stability_maps", fake)
+    rc, out, err = run_cli(capsys, "study", "stability_sweep", "--out", str(tmp_path), "--duration", "2")
+    assert rc == 0, err
+    assert seen["k_values"] == DEFAULT.map_k and seen["wind_speeds"] == DEFAULT.map_wind_speeds and seen["duration"] == 2.0
+    assert seen["store"] == tmp_path / "stability_sweep.sqlite"
+    assert [Path(line).name for line in out.splitlines()] == ["stability_sweep.json", "stability_sweep.png"]

@@ -49,9 +49,12 @@ def study(
         raise ParameterError("give a study NAME (acvf study --list shows them)")
     if out is None:
         raise ParameterError(f"acvf study {name.value} needs --out DIR, the folder for its files")
-    for flag, value in (("--duration", duration), ("--dt", dt)):
-        if value is not None and not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"{flag} must be a positive number of seconds, got {value:g}")
+    from acvf_design.report.config import check_duration
+
+    if duration is not None:
+        check_duration(duration)
+    if dt is not None and not (math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"--dt must be a positive number of seconds, got {dt:g}")
     import matplotlib
 
     matplotlib.use("Agg")  # the command line only writes figures to files
