@@ -9,7 +9,6 @@ import typer
 
 from acvf_design.commands.options import JsonOption, emit
 
-ORDER = 80
 
 
 def bench(

@@ -11,24 +11,34 @@ from typing import Any
 
 from acvf_design.analysis.compare import compare
 from acvf_design.laws import get_law, law_names
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
-from acvf_design.sim.scenarios import load_scenario, scenario_names
+from acvf_design.sim.scenarios import load_scenario
 from acvf_design.sim.simulate import RECORD_DT
-
-#: Scenario order on the page: the comparison of §V first, then the figures' cases.
-PAPER_ORDER = ("table1", "parabola1", "parabola2", "polynomial1", "polynomial2")
-
-
-def paper_scenarios() -> list[str]:
-    """The shipped scenarios, Table I first."""
-    names = scenario_names()
-    return [n for n in PAPER_ORDER if n in names] + [n for n in names if n not in PAPER_ORDER]
+from acvf_design.studies.paper import paper_scenarios
 
 
 def scenarios_of(ctx: Context) -> list[Any]:
-    """The scenarios this report flies (the paper's, or the user's path with every registered law)."""
+    """The scenarios this report flies: the paper's (or those of the quick report), or the user's path with every law.
+
+    Parameters
+    ----------
+    ctx
+        The report build.
+
+    Returns
+    -------
+    list of Scenario
+        In page order.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from acvf_design.report.config import ReportOptions
+    >>> [sc.name for sc in scenarios_of(Context(ReportOptions(Path("r"), quick=True), Path("r")))]
+    ['table1', 'parabola1']
+    """
     if ctx.options.user is not None:
         return [ctx.options.user.scenario(tuple(law_names()))]
     chosen = ctx.settings.baseline_scenarios
@@ -36,7 +46,21 @@ def scenarios_of(ctx: Context) -> list[Any]:
 
 
 def build(ctx: Context, sec: Section) -> None:
-    """Fly every law on every scenario; matrices of settling time and effort, a table and an overlay figure per scenario."""
+    """Fly every law on every scenario; matrices of settling time and effort, a table and an overlay figure per scenario.
+
+    Parameters
+    ----------
+    ctx
+        The report build (its options, study sizes and the runs other sections flew).
+    sec
+        The section to fill.
+
+    Examples
+    --------
+    >>> from acvf_design.report.build import SECTIONS
+    >>> [key for key, _title, builder in SECTIONS if builder is build]
+    ['baselines']
+    """
     s = ctx.settings
     scenarios = scenarios_of(ctx)
     sec.put(["horizon_override_s"], s.horizon_s if ctx.options.user is None else None)
@@ -139,4 +163,4 @@ def build(ctx: Context, sec: Section) -> None:
         )
 
 
-__all__ = ["PAPER_ORDER", "build", "paper_scenarios", "scenarios_of"]
+__all__ = ["build", "scenarios_of"]

@@ -1,4 +1,4 @@
-"""Build a report folder: run the sections, write ``results.json``, the page, the summary, and move it into place.
+"""Build a report folder: run the sections, write ``results.json``, render the page and the summary (jinja2), and move it into place.
 
 **Failure design.** The report is built in a temporary folder beside the target (``.NAME.building-*``)
 and moved into place only at the end, so a reader of ``DIR`` never sees half a report: ``DIR`` holds
@@ -17,7 +17,7 @@ are removed by the next build once their process is gone.
 
 **Parallel sections.** ``jobs > 1`` runs the sections in a process pool (:mod:`acvf_design.report.parallel`):
 each entry of :data:`SECTIONS` is a task, except the sections of one :data:`CHAINS` entry, which run in
-order in one worker and share its :class:`~acvf_design.report.context.Context` (Optimality reuses the runs
+order in one worker and share its :class:`~acvf_design.report.config.Context` (Optimality reuses the runs
 Baselines flew), and the sections of :data:`LAST` (Provenance, which records the others' run times), which
 run afterwards in this process. A new section registers by adding its ``(key, title, builder)`` line to
 :data:`SECTIONS`; it runs in parallel with the others unless it is put in a chain. ``results.json`` is the
@@ -32,29 +32,29 @@ import shutil
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from acvf_design.errors import ParameterError
-from acvf_design.fileio import atomic_write_text, replace_folder
+from acvf_design.fileio import atomic_write_text, jsonable, replace_folder
 from acvf_design.report import (
     baselines,
     code,
-    curves,
+    general_curves_section,
     glance,
-    montecarlo_laws,
+    montecarlo_section,
     optimality,
     provenance,
     reproduction,
-    sixdof,
+    sixdof_section,
     stability,
-    tuned,
+    tuned_section,
 )
-from acvf_design.report.config import ReportOptions
-from acvf_design.report.context import Context
-from acvf_design.report.section import FAILED, Section, jsonable
+from acvf_design.report.config import Context, ReportOptions
+from acvf_design.report.section import FAILED, Section
+from acvf_design.report.tables import Cell, fmt, resolve
 from acvf_design.version import __version__
 from acvf_design.workload import check_output_folder
 
@@ -67,11 +67,11 @@ SECTIONS: tuple[tuple[str, str, Callable[[Context, Section], None]], ...] = (
     ("reproduction", "Reproduction", reproduction.build),
     ("baselines", "Baselines", baselines.build),
     ("optimality", "Optimality gap", optimality.build),
-    ("tuned", "Tuned comparison", tuned.build),
+    ("tuned", "Tuned comparison", tuned_section.build),
     ("stability", "Stability", stability.build),
-    ("montecarlo_laws", "Monte Carlo, every law", montecarlo_laws.build),
-    ("general_curves", "General curves", curves.build),
-    ("sixdof", "On a 6-DoF airframe", sixdof.build),
+    ("montecarlo_laws", "Monte Carlo, every law", montecarlo_section.build),
+    ("general_curves", "General curves", general_curves_section.build),
+    ("sixdof", "On a 6-DoF airframe", sixdof_section.build),
     ("generated_code", "Generated code", code.build),
     ("provenance", "Provenance", provenance.build),
 )
@@ -84,7 +84,27 @@ LAST: tuple[str, ...] = ("glance", "provenance")
 
 @dataclass
 class ReportOutcome:
-    """What a build wrote: the folder, the page, the results, which parts failed, and how long it took."""
+    """What a build wrote: the folder, the page, the results, which parts failed, and how long it took.
+
+    Attributes
+    ----------
+    out
+        The report folder.
+    index
+        Its ``index.html``.
+    results
+        What ``results.json`` holds.
+    failed_parts
+        The parts that failed (section, part, kind, reason).
+    elapsed_s
+        Wall time of the build (s).
+
+    Examples
+    --------
+    >>> outcome = ReportOutcome(Path("r"), Path("r/index.html"), {"report": {"mode": "paper", "quick": True, "sections": []}}, [], 1.0)
+    >>> outcome.to_dict()["summary"]
+    'r/summary.md'
+    """
 
     out: Path
     index: Path
@@ -93,7 +113,19 @@ class ReportOutcome:
     elapsed_s: float
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (``acvf report --json``)."""
+        """JSON-ready summary (what ``acvf report --json`` prints).
+
+        Returns
+        -------
+        dict
+            The files written, the mode, each section's status, the failed parts and the time.
+
+        Examples
+        --------
+        >>> outcome = ReportOutcome(Path("r"), Path("r/index.html"), {"report": {"mode": "paper", "quick": True, "sections": []}}, [], 1.0)
+        >>> outcome.to_dict()["sections"]
+        {}
+        """
         return {
             "out": str(self.out),
             "index": str(self.index),
@@ -108,7 +140,30 @@ class ReportOutcome:
 
 
 def check_out(out: Path) -> Path:
-    """The absolute target folder, or a :class:`ParameterError` when it cannot (or must not) be replaced."""
+    """The absolute target folder, after checking that it may be replaced and that its parent can hold the build beside it.
+
+    Parameters
+    ----------
+    out
+        The ``--out`` folder.
+
+    Returns
+    -------
+    Path
+        The absolute folder.
+
+    Raises
+    ------
+    ParameterError
+        When ``out`` is a file, a folder that holds something other than a report, or cannot be created.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     check_out(Path(folder) / "report").name
+    'report'
+    """
     target = Path(os.path.abspath(out))
     if target.exists() and not target.is_dir():
         raise ParameterError(f"--out {out} exists and is not a folder")
@@ -125,7 +180,23 @@ def check_out(out: Path) -> Path:
 
 
 def is_report(folder: Path) -> bool:
-    """True when ``folder/results.json`` was written by :func:`build_report`."""
+    """True when ``folder/results.json`` was written by :func:`build_report`.
+
+    Parameters
+    ----------
+    folder
+        The folder.
+
+    Returns
+    -------
+    bool
+        Whether it holds a report.
+
+    Examples
+    --------
+    >>> is_report(Path("/nonexistent"))
+    False
+    """
     try:
         return MARKER in json.loads((folder / "results.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -141,6 +212,15 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
         The request (validated: see :mod:`acvf_design.commands.report`).
     progress
         A tqdm bar over the sections on stderr (only when stderr is a terminal).
+
+    Returns
+    -------
+    ReportOutcome
+        What was written and which parts failed.
+
+    Examples
+    --------
+    >>> outcome = build_report(ReportOptions(Path("report"), quick=True))  # doctest: +SKIP
     """
     import matplotlib
     from tqdm import tqdm
@@ -149,7 +229,6 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
     from acvf_design.fileio import remove_stale_builds
     from acvf_design.report.parallel import previous_times, run_sections
-    from acvf_design.report.render import render_html, render_summary
 
     started = time.perf_counter()
     target = check_out(options.out)
@@ -203,8 +282,84 @@ def _move_into_place(tmp: Path, target: Path) -> None:
     replace_folder(tmp, target)
 
 
+def _environment(autoescape: bool) -> Any:
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("acvf_design.report", "templates"),
+        autoescape=autoescape,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["fmt"] = fmt
+    env.tests["cell"] = lambda value: isinstance(value, Cell)
+    env.globals["at"] = lambda results, key: resolve(results, key)
+    return env
+
+
+def render_html(results: dict[str, Any], sections: Sequence[Section]) -> str:
+    """The page: every section's blocks, with the report's header and table of contents.
+
+    Parameters
+    ----------
+    results
+        What ``results.json`` holds.
+    sections
+        The sections, in page order.
+
+    Returns
+    -------
+    str
+        ``index.html``.
+
+    Examples
+    --------
+    >>> results = {"report": {"mode": "paper", "quick": True, "sections": [], "failed_parts": [], "elapsed_s": 1.0}}
+    >>> render_html(results, [])  # doctest: +SKIP
+    """
+    return _environment(True).get_template("index.html.j2").render(results=results, sections=sections, report=results["report"])
+
+
+def render_summary(results: dict[str, Any]) -> str:
+    """The short Markdown summary: what reproduces, the Table I gap, the stability verdicts, failures, run time.
+
+    Parameters
+    ----------
+    results
+        What ``results.json`` holds.
+
+    Returns
+    -------
+    str
+        ``summary.md``.
+
+    Examples
+    --------
+    >>> render_summary({"report": {}})  # doctest: +SKIP
+    """
+    return _environment(False).get_template("summary.md.j2").render(results=results, report=results["report"], r=results)
+
+
 def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
-    """Wall time (s) of a quick paper report built into a temporary folder (``acvf bench``'s report figure)."""
+    """Wall time (s) of a quick paper report built into a temporary folder (``acvf bench``'s report figure).
+
+    Parameters
+    ----------
+    jobs
+        Sections built at once (None: one per usable core).
+
+    Returns
+    -------
+    dict
+        The wall time, the jobs, each section's time and the number of failed parts.
+
+    Examples
+    --------
+    >>> time_quick_report(jobs=2)["what"]  # doctest: +SKIP
+    'acvf report --quick'
+    """
     from acvf_design.report.parallel import default_jobs
 
     jobs = jobs or default_jobs()
@@ -216,4 +371,4 @@ def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
     return {"what": "acvf report --quick", "wall_s": wall, "jobs": jobs, "sections_s": sections, "failed_parts": len(outcome.failed_parts)}
 
 
-__all__ = ["CHAINS", "LAST", "MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "time_quick_report"]
+__all__ = ["CHAINS", "LAST", "MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "render_html", "render_summary", "time_quick_report"]

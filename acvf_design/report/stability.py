@@ -25,7 +25,7 @@ from acvf_design.analysis.verify import (
     verify,
 )
 from acvf_design.errors import ParameterError
-from acvf_design.report.context import Context
+from acvf_design.report.config import Context
 from acvf_design.report.section import Section
 from acvf_design.report.tables import Table
 from acvf_design.sim.scenarios import load_scenario

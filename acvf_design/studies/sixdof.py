@@ -20,12 +20,38 @@ from typing import Any
 import numpy as np
 
 from acvf_design.laws import law_names
+from acvf_design.sim.scenarios import load_scenario
 from acvf_design.sixdof.guided_flight import FlightSetup, fly
 from acvf_design.sixdof.multirotor import Multirotor, fly_multirotor
 from acvf_design.studies.registry import StudyResult, register
 
-#: The Table I scenario, designed for 10 m/s (path, start with the course in degrees, wind speed and direction).
-TABLE1 = {"path": "10*sin(0.05*x)", "start": (-100.0, -20.0, 90.0), "wind": (5.0, 30.0)}
+
+def table1_setup() -> dict[str, Any]:
+    """The shipped Table I scenario, designed for 10 m/s: its path, start (course in degrees) and wind (speed, degrees).
+
+    Returns
+    -------
+    dict
+        ``path``, ``start`` ``(x, y, chi_deg)`` and ``wind`` ``(speed m/s, direction deg)``.
+
+    Examples
+    --------
+    >>> table1_setup()
+    {'path': '10*sin(0.05*x)', 'start': (-100.0, -20.0, 90.0), 'wind': (5.0, 30.0)}
+    """
+    sc = load_scenario("table1")
+    x, y, chi = sc.start
+    return {
+        "path": sc.path,
+        "start": (x, y, round(math.degrees(chi), 9)),
+        "wind": (sc.model.wind_speed, round(math.degrees(sc.model.wind_direction), 9)),
+    }
+
+#: Horizon of the Table I run on the airframe (s), and the laws its figure draws (the table has every law flown).
+DURATION_S = 40.0
+FIGURE_LAWS = ("proposed", "nelson", "lqr")
+#: Horizon of the Sec. VI experiment (s).
+SEC6_DURATION_S = 30.0
 #: The metrics compared, kinematic vs 6-DoF.
 COMPARED = (
     "settling_time_2m_s",
@@ -49,7 +75,26 @@ def _spearman(a: Sequence[float], b: Sequence[float]) -> float | None:
 
 
 def carry_over(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """How far the kinematic conclusions carry over, computed from the rows: settling in both, ranking, steady error."""
+    """How far the kinematic conclusions carry over, computed from the rows: settling in both, ranking, steady error.
+
+    Parameters
+    ----------
+    rows
+        One row per law of :func:`sixdof_table1` (``kinematic_*`` beside ``sixdof_*`` metrics).
+
+    Returns
+    -------
+    dict
+        The laws settled in both models or in one, the rank correlation of the settling times, the fastest law of each
+        model, the settling delays, the steady errors and a ``statement`` built from them.
+
+    Examples
+    --------
+    >>> row = {"law": "proposed", "kinematic_settling_time_2m_s": 9.0, "sixdof_settling_time_2m_s": 11.0,
+    ...        "kinematic_rms_final_third_m": 0.1, "sixdof_rms_final_third_m": 0.6}
+    >>> carry_over([row])["statement"]
+    '1 of 1 laws settle to ±2 m in both models; the 6-DoF settling time differs from the kinematic one by +2.0 to +2.0 s; the fastest kinematic law (proposed) is also the fastest on the airframe; for those, the steady error (RMS over the last third) is 0.60–0.60 m on the airframe against at most 0.10 m kinematically.'
+    """
     both = [r for r in rows if r["kinematic_settling_time_2m_s"] is not None and r["sixdof_settling_time_2m_s"] is not None]
     kin_only = [r["law"] for r in rows if r["kinematic_settling_time_2m_s"] is not None and r["sixdof_settling_time_2m_s"] is None]
     six_only = [r["law"] for r in rows if r["kinematic_settling_time_2m_s"] is None and r["sixdof_settling_time_2m_s"] is not None]
@@ -95,31 +140,62 @@ def sixdof_table1(
     laws: Sequence[str] | None = None,
     aircraft: str = "J3Cub",
     airspeed: float = 25.0,
-    duration: float = 60.0,
+    duration: float = DURATION_S,
     turbulence: str = "light",
     seed: int = 1,
     dt: float | None = None,
-    figure_laws: Sequence[str] | None = None,
+    figure_laws: Sequence[str] | None = FIGURE_LAWS,
 ) -> StudyResult:
     """Table I scaled to the airframe's speed: every law on JSBSim and kinematically, with the carry-over finding.
 
-    ``figure_laws``: the laws drawn in the figure (default every law flown).
+    Parameters
+    ----------
+    laws
+        Laws to fly (None: every registered law).
+    aircraft
+        JSBSim aircraft.
+    airspeed
+        Airspeed (m/s) the scenario is scaled to.
+    duration
+        Horizon (s).
+    turbulence
+        Dryden turbulence level (``"none"``, ``"light"``, ...).
+    seed
+        Seed of the turbulence.
+    dt
+        Not used (the kinematic step is the 6-DoF layer's); accepted for the study command line.
+    figure_laws
+        The laws drawn in the figure (None: every law flown; a law not flown is left out).
+
+    Returns
+    -------
+    StudyResult
+        One row per law (kinematic beside 6-DoF metrics), the carry-over finding and the figure ``sixdof_table1``.
+
+    Examples
+    --------
+    JSBSim prints its banner on the first run, so the run is not a doctest:
+
+    >>> result = sixdof_table1(laws=["proposed"], duration=2.0, turbulence="none")  # doctest: +SKIP
+    >>> [row["law"] for row in result.rows], result.data["scenario"]["scale"] > 1  # doctest: +SKIP
+    (['proposed'], True)
     """
     del dt  # the kinematic step is the 6-DoF layer's (KINEMATIC_DT); accepted for the study command line
+    table1 = table1_setup()
     setup = FlightSetup(
         aircraft=aircraft,
         airspeed=airspeed,
-        wind_speed=TABLE1["wind"][0],
-        wind_direction=math.radians(TABLE1["wind"][1]),
+        wind_speed=table1["wind"][0],
+        wind_direction=math.radians(table1["wind"][1]),
         duration=duration,
         turbulence=turbulence,
         seed=seed,
     )
-    x0, y0, chi_deg = TABLE1["start"]
+    x0, y0, chi_deg = table1["start"]
     rows: list[dict[str, Any]] = []
     runs = []
     for law in laws or law_names():
-        r = fly(TABLE1["path"], law, (x0, y0, math.radians(chi_deg)), setup, scale="auto")
+        r = fly(table1["path"], law, (x0, y0, math.radians(chi_deg)), setup, scale="auto")
         runs.append(r)
         row: dict[str, Any] = {"law": r.law}
         for key in COMPARED:
@@ -130,7 +206,7 @@ def sixdof_table1(
         row["wall_time_s"] = r.wall_time_s
         rows.append(row)
     data = {
-        "scenario": {**TABLE1, "scaled_path": runs[0].path, "scale": runs[0].scale, "notes": list(runs[0].notes)},
+        "scenario": {**table1, "scaled_path": runs[0].path, "scale": runs[0].scale, "notes": list(runs[0].notes)},
         "setup": setup.to_dict(),
         "rows": rows,
         "carry_over": carry_over(rows),
@@ -151,10 +227,34 @@ def _figure(runs: list[Any]) -> Any:
 
 
 @register("sixdof_sec6")
-def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float = 30.0, dt: float | None = None) -> StudyResult:
-    """The paper's Sec. VI experiment: the law's reference on y = 0.8 sin(πx) at 0.3 m/s, tracked by a multirotor model."""
+def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float = SEC6_DURATION_S, dt: float | None = None) -> StudyResult:
+    """The paper's Sec. VI experiment: the law's reference on y = 0.8 sin(πx) at 0.3 m/s, tracked by a multirotor model.
+
+    Parameters
+    ----------
+    law
+        The law generating the reference.
+    bandwidth
+        Position bandwidth ω_n of the closed-loop multirotor (rad/s).
+    duration
+        Horizon (s).
+    dt
+        Step (s); default 0.01.
+
+    Returns
+    -------
+    StudyResult
+        The tracking metrics and the figure ``sixdof_sec6``.
+
+    Examples
+    --------
+    >>> result = sixdof_sec6(duration=1.0)
+    >>> sorted(result.figures)
+    ['sixdof_sec6']
+    >>> result.close()
+    """
     r = fly_multirotor(law, Multirotor(bandwidth=bandwidth), duration=duration, dt=dt or 0.01)
     return StudyResult("sixdof_sec6", r.to_dict(), [r.to_dict() | {"vehicle": None}], {"sixdof_sec6": r.plot()})
 
 
-__all__ = ["COMPARED", "TABLE1", "carry_over", "sixdof_sec6", "sixdof_table1"]
+__all__ = ["COMPARED", "DURATION_S", "FIGURE_LAWS", "SEC6_DURATION_S", "carry_over", "sixdof_sec6", "sixdof_table1", "table1_setup"]
