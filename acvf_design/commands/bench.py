@@ -10,7 +10,6 @@ import typer
 from acvf_design.commands.options import JsonOption, emit
 
 
-
 def bench(
     quick: Annotated[bool, typer.Option("--quick", help="Small sizes (a smoke run of every stage in seconds).")] = False,
     threads: Annotated[int | None, typer.Option("--threads", help="Threads of the compiled kernels (default: every CPU).")] = None,

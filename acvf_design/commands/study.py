@@ -13,7 +13,6 @@ import typer
 from acvf_design.commands.options import JsonOption, emit
 from acvf_design.studies.catalog import study_names
 
-
 #: The stability maps over gains and winds: a sweep (a later layer than the studies), sized as in the report.
 STABILITY_SWEEP = "stability_sweep"
 
