@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_program
 from acvf_design.commands.cli import main
 from acvf_design.errors import ParameterError, PathSyntaxError
@@ -28,7 +28,7 @@ COMPARED = ("e", "chi_t", "chi_t_dot", "chi_tilde", "chi_c", "e_dot", "omega")
 
 # --- §1 identities, symbolic, for a generic phi -------------------------------------------------------------
 
-PHI = sp.Function("phi")(S.x, S.y)
+PHI = sp.Function("phi")(sym.x, sym.y)
 
 
 def _generic(s: int, mode: str) -> Geometry:
@@ -72,11 +72,11 @@ def test_tangent_is_unit_orthogonal_to_gradient_and_phi_negative_on_the_left(s):
 
 def test_explicit_path_is_the_special_case_phi_f_minus_y():
     f = sp.Function("f")
-    phi = f(S.x) - S.y
-    geom = Geometry(ExplicitPath(text="f", f=f(S.x)))
+    phi = f(sym.x) - sym.y
+    geom = Geometry(ExplicitPath(text="f", f=f(sym.x)))
     assert geom.phi == phi
-    fp, fpp = sp.diff(f(S.x), S.x), sp.diff(f(S.x), S.x, 2)
-    assert sp.simplify(geom.chi_t_dot - fpp / (1 + fp**2) * S.v_g * sp.cos(S.chi)) == 0
+    fp, fpp = sp.diff(f(sym.x), sym.x), sp.diff(f(sym.x), sym.x, 2)
+    assert sp.simplify(geom.chi_t_dot - fpp / (1 + fp**2) * sym.v_g * sp.cos(sym.chi)) == 0
     # eq. (6): e_dot = v_g sin(chi_t - chi)/cos chi_t, with |grad phi| = 1/cos chi_t = sqrt(1 + f'^2)
     assert sp.simplify(geom.grad_norm - sp.sqrt(1 + fp**2)) == 0
     assert sp.simplify(sp.tan(geom.chi_t) - fp) == 0
@@ -90,7 +90,7 @@ def test_proposition_1_generalised_on_the_manifold(mode):
     phi = sp.Matrix([der.geometry.phi, der.geometry.phi_x, der.geometry.phi_y])
     from acvf_design.codegen.load import load_function
 
-    pf = load_function({"phi": phi[0], "px": phi[1], "py": phi[2]}, (S.x, S.y))
+    pf = load_function({"phi": phi[0], "px": phi[1], "py": phi[2]}, (sym.x, sym.y))
     rng = np.random.default_rng(3)
     x, y = rng.uniform(-150, 150, 400), rng.uniform(-150, 150, 400)
     v = 12.0
@@ -112,7 +112,7 @@ def test_proposition_1_generalised_on_the_manifold(mode):
 def test_curve_texts_parse_with_the_same_allow_list_and_columns_count_from_the_whole_text():
     spec = parse_path(ELLIPSE)
     assert isinstance(spec, ImplicitCurve) and spec.error_mode == "normalised"
-    assert spec.phi == S.x**2 / 6400 + S.y**2 / 1600 - 1
+    assert spec.phi == sym.x**2 / 6400 + sym.y**2 / 1600 - 1
     with pytest.raises(PathSyntaxError, match="unknown name 'z' at column 18"):
         parse_path("implicit: x**2 + z")
     with pytest.raises(PathSyntaxError, match="attribute access"):

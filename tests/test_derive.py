@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function, load_program
 from acvf_design.errors import ParameterError
 from acvf_design.geometry.level_set import Geometry
@@ -62,8 +62,8 @@ def test_terms_and_equation_numbers() -> None:
     assert numbers["chi_d_dot"] == "13" and numbers["chi_c_sign"] == "16" and numbers["chi_c"] == "19"
     assert numbers["v1dot_manifold"] == "10" and numbers["vdot"] == "23"
     assert d.program.outputs[: len(REQUIRED_OUTPUTS)] == REQUIRED_OUTPUTS
-    assert sp.simplify(d.term("e").expr - (sp.Float(0.008) * S.x**2 - S.y)) == 0
-    assert sp.simplify(d.term("chi_t").expr - sp.atan(sp.Float(0.016) * S.x)) == 0
+    assert sp.simplify(d.term("e").expr - (sp.Float(0.008) * sym.x**2 - sym.y)) == 0
+    assert sp.simplify(d.term("chi_t").expr - sp.atan(sp.Float(0.016) * sym.x)) == 0
 
 
 def test_markdown_has_every_term_in_latex() -> None:
@@ -79,11 +79,11 @@ def test_markdown_has_every_term_in_latex() -> None:
 def test_error_map_equals_chain_rule(text: str) -> None:
     geom = Geometry(parse_path(text))
     f = parse_path(text).expr
-    chain = sp.diff(f, S.x) * S.v_g * sp.cos(S.chi) - S.v_g * sp.sin(S.chi)
+    chain = sp.diff(f, sym.x) * sym.v_g * sp.cos(sym.chi) - sym.v_g * sp.sin(sym.chi)
     chain = chain.replace(sp.DiracDelta, lambda *a: sp.Integer(0))
     xs, ys, chis, speeds = _states(text, 50, seed=1)
-    closed = load_function({"e_dot": geom.e_dot, "chi_t_dot": geom.chi_t_dot}, S.STATE_INPUTS)(xs, ys, chis, speeds)
-    reference = load_function({"e_dot": chain, "chi_t_dot": geom.chi_t_dot_chain}, S.STATE_INPUTS)(xs, ys, chis, speeds)
+    closed = load_function({"e_dot": geom.e_dot, "chi_t_dot": geom.chi_t_dot}, sym.STATE_INPUTS)(xs, ys, chis, speeds)
+    reference = load_function({"e_dot": chain, "chi_t_dot": geom.chi_t_dot_chain}, sym.STATE_INPUTS)(xs, ys, chis, speeds)
     for key in ("e_dot", "chi_t_dot"):
         assert np.allclose(closed[key], reference[key], rtol=1e-10, atol=1e-12), key
 
@@ -303,7 +303,7 @@ def test_the_store_check_agrees_with_the_srepr_round_trip():
             return False
         return sp.srepr(nodes[root]) == sp.srepr(expr) and type(nodes[root]) is type(expr)
 
-    x = S.x
+    x = sym.x
     for expr, stored in [
         (sp.Min(x, 2 * x, evaluate=False), True),
         (sp.Piecewise((x, x > 0), (-x, True)), True),

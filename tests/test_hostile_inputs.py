@@ -24,7 +24,7 @@ import sympy as sp
 from cli_checks import one_line_error as _one_line_error
 from cli_checks import run_cli as _cli
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
 from acvf_design.fileio import aside_prefix, atomic_write_bytes, atomic_write_text, recover_folder, replace_folder
 from acvf_design.paths import parse_path
@@ -46,9 +46,9 @@ FALSE_REFUSAL = "implicit: x**7*y**5 + x**6 + y**9 - 3*x*y - 1"
 def _is_critical(phi: sp.Expr, x: float, y: float) -> bool:
     """An independent check at 40 digits: both partial derivatives vanish at (x, y) to within their term sizes."""
     with mpmath.workdps(40):
-        for g in (sp.diff(phi, S.x), sp.diff(phi, S.y)):
-            value = abs(complex(sp.N(g.subs({S.x: sp.Float(x, 40), S.y: sp.Float(y, 40)}), 40)))
-            size = float(sum(abs(complex(sp.N(t.subs({S.x: sp.Float(x, 40), S.y: sp.Float(y, 40)}), 40))) for t in sp.Add.make_args(sp.expand(g))))
+        for g in (sp.diff(phi, sym.x), sp.diff(phi, sym.y)):
+            value = abs(complex(sp.N(g.subs({sym.x: sp.Float(x, 40), sym.y: sp.Float(y, 40)}), 40)))
+            size = float(sum(abs(complex(sp.N(t.subs({sym.x: sp.Float(x, 40), sym.y: sp.Float(y, 40)}), 40))) for t in sp.Add.make_args(sp.expand(g))))
             if value > 1e-8 * max(size, 1e-300):
                 return False
     return True

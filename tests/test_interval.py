@@ -151,7 +151,7 @@ def test_real_powers_enclose(a, width, frac, q):
 @given(x0=st.floats(-150.0, 150.0), e0=st.floats(0.01, 40.0), dx=st.floats(0.0, 5.0), de=st.floats(0.0, 5.0), f=st.floats(0.0, 1.0))
 def test_the_manifold_rate_encloses_its_50_digit_value(x0, e0, dx, de, f):
     """Eq. (10) on the sine path, typed here with mpmath: the toolkit's enclosure over a box contains it at a point of the box."""
-    from acvf_design import symbols as S
+    from acvf_design import symbols as sym
     from acvf_design.analysis.verify import E_BOX, manifold_expression
     from acvf_design.laws.derive import derive
     from acvf_design.sim.model import Model
@@ -159,7 +159,7 @@ def test_the_manifold_rate_encloses_its_50_digit_value(x0, e0, dx, de, f):
     derivation = _DERIVATION.get("d") or _DERIVATION.setdefault("d", derive("10*sin(0.05*x)"))
     expr = _DERIVATION.get("m") or _DERIVATION.setdefault("m", manifold_expression(derivation, Model()))
     consts = {p.symbol: interval(v) for p, v in zip(derivation.analysis.params, (0.12, 1.0, 1.0, 1.0, 1.0), strict=True)}
-    box = {S.x: interval(x0, x0 + dx), E_BOX: interval(e0, e0 + de), **consts}
+    box = {sym.x: interval(x0, x0 + dx), E_BOX: interval(e0, e0 + de), **consts}
     enclosure = interval_eval(expr, box)
     x, e = mpmath.mpf(x0) + f * mpmath.mpf(dx), mpmath.mpf(e0) + f * mpmath.mpf(de)
     k, va, vw, psi = mpmath.mpf("0.12"), mpmath.mpf(10), mpmath.mpf(5), mpmath.radians(30)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_program
 from acvf_design.errors import PathDomainError
 from acvf_design.geometry.parametric import closest_parameter, project_points
@@ -42,7 +42,7 @@ def test_error_rate_at_the_closest_point_is_v_sin_of_the_course_difference(d):
     e = d * ((x - X) * dY - (y - Y) * dX) / speed
     F = (X - x) * dX + (Y - y) * dY
     Fp = sp.diff(F, w)
-    v, chi = S.v_g, S.chi
+    v, chi = sym.v_g, sym.chi
     w_dot = -(sp.diff(F, x) * v * sp.cos(chi) + sp.diff(F, y) * v * sp.sin(chi)) / Fp
     assert sp.simplify(w_dot - v * (dX * sp.cos(chi) + dY * sp.sin(chi)) / Fp) == 0
     e_dot = sp.diff(e, x) * v * sp.cos(chi) + sp.diff(e, y) * v * sp.sin(chi) + sp.diff(e, w) * w_dot

@@ -12,12 +12,12 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import AcvfError, PathDomainError, PathSyntaxError
 from acvf_design.paths import ExplicitPath, parse_path
 from acvf_design.paths.language import FUNCTIONS, MAX_DEPTH, MAX_TEXT_LENGTH, parse_expression
 
-x = S.x
+x = sym.x
 
 
 @pytest.mark.parametrize(

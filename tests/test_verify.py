@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.analysis.branch_and_bound import prove_negative
 from acvf_design.analysis.interval import IntervalDomainError, interval, interval_eval, lower, upper
 from acvf_design.analysis.montecarlo import monte_carlo
@@ -79,7 +79,7 @@ def test_interval_encloses_the_manifold_expression_on_random_boxes():
         x0 = rng.uniform(-150, 140)
         e0 = rng.uniform(0.05, 30)
         box_x, box_e = (x0, x0 + rng.uniform(0.1, 10)), (e0, e0 + rng.uniform(0.01, 5))
-        enclosure = interval_eval(expr, {S.x: interval(*box_x), E_BOX: interval(*box_e), k: interval(0.12)})
+        enclosure = interval_eval(expr, {sym.x: interval(*box_x), E_BOX: interval(*box_e), k: interval(0.12)})
         xs = rng.uniform(*box_x, 200)
         es = rng.uniform(*box_e, 200)
         ys = 10 * np.sin(0.05 * xs) - es
@@ -206,7 +206,7 @@ def test_the_field_proof_is_independent_of_the_programs_own_course_rate_term():
     assert reaching_field_proof(derivation, MODEL)["status"] == STATUS_CERTIFIED
     residual = field_residual(derivation, MODEL)
     # numerically at a point the residual is 0 (to rounding), and the turn limit makes it non-zero where it binds
-    point = {S.x: 10.0, S.y: 3.0, S.chi: 0.4, S.v_g: 12.0}
+    point = {sym.x: 10.0, sym.y: 3.0, sym.chi: 0.4, sym.v_g: 12.0}
     gains = {p.symbol: v for p, v in zip(derivation.analysis.params, (0.12, 1.0, 1.0, 1.0, 1.0), strict=True)}
     assert abs(float(residual.xreplace({**point, **gains}))) < 1e-12
     limited = Model(10.0, 5.0, math.radians(30.0), a_max=0.05)
@@ -214,7 +214,7 @@ def test_the_field_proof_is_independent_of_the_programs_own_course_rate_term():
     # a command whose course-rate term is off by 1 % is not proven, although the program's own chi~dot output is unchanged
     law = derivation.law
     chi_c = derivation.program.expression("chi_c")
-    wrong = chi_c + 0.01 * (chi_c - S.chi)
+    wrong = chi_c + 0.01 * (chi_c - sym.chi)
     assert reaching_field_proof(derivation, MODEL, command=wrong)["status"] == "undecided"
     assert abs(float(field_residual(derivation, MODEL, command=wrong).xreplace({**point, **gains}))) > 1e-6
     assert law.switching == "sat"
@@ -269,7 +269,7 @@ def test_composite_expression_agrees_with_the_sampled_program():
     consts = {p.symbol: v for p, v in zip(derivation.analysis.params, (0.12, 1.0, 1.0, 1.0, 1.0), strict=True)}
     for x, e, chi in ((3.0, 2.0, 0.4), (-80.0, -12.0, 2.9), (140.0, 35.0, -3.0)):
         enclosure = interval_eval(
-            expr, {S.x: interval(x), E_BOX: interval(e), S.chi: interval(chi), **{k: interval(v) for k, v in consts.items()}}
+            expr, {sym.x: interval(x), E_BOX: interval(e), sym.chi: interval(chi), **{k: interval(v) for k, v in consts.items()}}
         )
         value = float(paper_vdot(np.array(x), np.array(10 * math.sin(0.05 * x) - e), np.array(chi)))
         assert lower(enclosure) - 1e-9 <= value <= upper(enclosure) + 1e-9

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.c_kernel import ProgramKernel, program_kernel
 from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
@@ -28,7 +28,7 @@ from acvf_design.sim.closed_loop import AIRSPEED, MODEL_PARAMS, WIND_X, WIND_Y, 
 from acvf_design.sim.model import Model, ground_speed
 
 #: The sampled error coordinate of an explicit path (``y = f(x) - e_sample``).
-E_SAMPLE = S.real("e_sample")
+E_SAMPLE = sym.real("e_sample")
 
 
 def sampling_program(derivation: Derivation) -> Program:
@@ -58,11 +58,11 @@ def sampling_program(derivation: Derivation) -> Program:
     w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
     if spec.is_curve:
-        inputs = (S.x, S.y, S.chi)
+        inputs = (sym.x, sym.y, sym.chi)
     else:
-        inputs = (S.x, E_SAMPLE, S.chi)
-        steps.append((S.y, spec.expr - E_SAMPLE))
-    steps.append((S.v_g, ground_speed(S.chi, v_a, w_x, w_y, SymbolicNamespace)))
+        inputs = (sym.x, E_SAMPLE, sym.chi)
+        steps.append((sym.y, spec.expr - E_SAMPLE))
+    steps.append((sym.v_g, ground_speed(sym.chi, v_a, w_x, w_y, SymbolicNamespace)))
     return Program(
         name="acvf_vdot_sampler",
         inputs=inputs,

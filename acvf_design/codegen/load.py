@@ -100,8 +100,8 @@ def load_function(
 
     Examples
     --------
-    >>> from acvf_design import symbols as S
-    >>> float(load_function({"r2": S.x**2 + S.y**2}, (S.x, S.y))(3.0, 4.0)["r2"])
+    >>> from acvf_design import symbols as sym
+    >>> float(load_function({"r2": sym.x**2 + sym.y**2}, (sym.x, sym.y))(3.0, 4.0)["r2"])
     25.0
     """
     steps = tuple((sp.Symbol(name, real=True), expr) for name, expr in exprs.items())

@@ -7,7 +7,7 @@
 
 from functools import singledispatch
 
-from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, ImplicitGeometry, hold_course
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, PATH_ERROR, Geometry, ImplicitGeometry, hold_course
 from acvf_design.geometry.parametric import ParametricGeometry
 from acvf_design.paths.specs import ExplicitPath, ImplicitCurve, ParametricCurve, PathSpec
 
@@ -56,4 +56,4 @@ def _(spec: ParametricCurve) -> Geometry:
     return ParametricGeometry(spec)
 
 
-__all__ = ["CHI_T", "CHI_T_DOT", "E", "E_DOT", "GRAD", "GUARD", "Geometry", "ImplicitGeometry", "ParametricGeometry", "geometry", "hold_course"]
+__all__ = ["CHI_T", "CHI_T_DOT", "E_DOT", "GRAD", "GUARD", "PATH_ERROR", "Geometry", "ImplicitGeometry", "ParametricGeometry", "geometry", "hold_course"]

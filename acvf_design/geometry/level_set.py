@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function
 from acvf_design.paths.critical_points import CriticalPointReport, analyse_critical_points
 from acvf_design.paths.language import real_derivative
@@ -47,13 +47,13 @@ from acvf_design.paths.specs import PathSpec
 from acvf_design.paths.tracing import DEFAULT_BOX, trace_implicit
 
 # Names of the steps every geometry assigns (used by every law).
-E = S.real("e")
-CHI_T = S.real("chi_t")
+PATH_ERROR = sym.real("e")
+CHI_T = sym.real("chi_t")
 GRAD = sp.Symbol("grad_norm", positive=True)
-CHI_T_DOT = S.real("chi_t_dot")
-E_DOT = S.real("e_dot")
+CHI_T_DOT = sym.real("chi_t_dot")
+E_DOT = sym.real("e_dot")
 #: The guard flag a curve geometry assigns (1 inside a course-hold region).
-GUARD = S.real("guard")
+GUARD = sym.real("guard")
 
 
 @dataclass(frozen=True)
@@ -84,18 +84,18 @@ class Geometry:
 
     @cached_property
     def phi_x(self) -> sp.Expr:
-        return real_derivative(self.phi, S.x)
+        return real_derivative(self.phi, sym.x)
 
     @cached_property
     def phi_y(self) -> sp.Expr:
-        return real_derivative(self.phi, S.y)
+        return real_derivative(self.phi, sym.y)
 
     @cached_property
     def hessian(self) -> sp.Matrix:
         return sp.Matrix(
             [
-                [real_derivative(self.phi_x, S.x), real_derivative(self.phi_x, S.y)],
-                [real_derivative(self.phi_y, S.x), real_derivative(self.phi_y, S.y)],
+                [real_derivative(self.phi_x, sym.x), real_derivative(self.phi_x, sym.y)],
+                [real_derivative(self.phi_y, sym.x), real_derivative(self.phi_y, sym.y)],
             ]
         )
 
@@ -116,18 +116,18 @@ class Geometry:
     def e_dot_closed(self, chi_t: sp.Expr, grad_norm: sp.Expr) -> sp.Expr:
         """ė in closed form, written with the given chi_t and |grad phi| (symbols or expressions)."""
         if self.spec.error_mode == "raw":
-            return grad_norm * S.v_g * sp.sin(chi_t - S.chi)
-        c = sp.Matrix([sp.cos(S.chi), sp.sin(S.chi)])
+            return grad_norm * sym.v_g * sp.sin(chi_t - sym.chi)
+        c = sp.Matrix([sp.cos(sym.chi), sp.sin(sym.chi)])
         grad = sp.Matrix([self.phi_x, self.phi_y])
         curvature_term = (grad.T * self.hessian * c)[0]
-        return S.v_g * sp.sin(chi_t - S.chi) - self.e * S.v_g * curvature_term / grad_norm**2
+        return sym.v_g * sp.sin(chi_t - sym.chi) - self.e * sym.v_g * curvature_term / grad_norm**2
 
     @cached_property
     def chi_t_dot(self) -> sp.Expr:
         """χ̇_t = v_g (phi_x (Hc)_y - phi_y (Hc)_x) / |grad phi|², independent of s."""
-        c = sp.Matrix([sp.cos(S.chi), sp.sin(S.chi)])
+        c = sp.Matrix([sp.cos(sym.chi), sp.sin(sym.chi)])
         hc = self.hessian * c
-        return S.v_g * (self.phi_x * hc[1] - self.phi_y * hc[0]) / (self.phi_x**2 + self.phi_y**2)
+        return sym.v_g * (self.phi_x * hc[1] - self.phi_y * hc[0]) / (self.phi_x**2 + self.phi_y**2)
 
     @cached_property
     def e_dot(self) -> sp.Expr:
@@ -137,17 +137,17 @@ class Geometry:
     @cached_property
     def e_dot_chain(self) -> sp.Expr:
         """ė by the chain rule along ẋ = v_g cos chi, ẏ = v_g sin chi (for checking the closed form)."""
-        return real_derivative(self.e, S.x) * S.v_g * sp.cos(S.chi) + real_derivative(self.e, S.y) * S.v_g * sp.sin(S.chi)
+        return real_derivative(self.e, sym.x) * sym.v_g * sp.cos(sym.chi) + real_derivative(self.e, sym.y) * sym.v_g * sp.sin(sym.chi)
 
     @cached_property
     def chi_t_dot_chain(self) -> sp.Expr:
         """χ̇_t by the chain rule (for checking the closed form)."""
-        return real_derivative(self.chi_t, S.x) * S.v_g * sp.cos(S.chi) + real_derivative(self.chi_t, S.y) * S.v_g * sp.sin(S.chi)
+        return real_derivative(self.chi_t, sym.x) * sym.v_g * sp.cos(sym.chi) + real_derivative(self.chi_t, sym.y) * sym.v_g * sp.sin(sym.chi)
 
     def steps(self) -> list[tuple[sp.Symbol, sp.Expr]]:
         """Program steps assigning ``e``, ``chi_t``, ``grad_norm``, ``chi_t_dot`` and ``e_dot``."""
         return [
-            (E, self.e),
+            (PATH_ERROR, self.e),
             (CHI_T, self.chi_t),
             (GRAD, self.grad_norm),
             (CHI_T_DOT, self.chi_t_dot),
@@ -161,7 +161,7 @@ class Geometry:
     @property
     def inputs(self) -> tuple[sp.Symbol, ...]:
         """Inputs of the generated function: the state (a parametric curve adds its ``w_prev``)."""
-        return S.STATE_INPUTS
+        return sym.STATE_INPUTS
 
     def extra_outputs(self) -> tuple[str, ...]:
         """Outputs this geometry adds to every law's (``guard``, ``w_star``, ... for curves)."""
@@ -173,7 +173,7 @@ class Geometry:
 
     def lyapunov_v1(self) -> tuple[str, sp.Expr]:
         """Proposition 1's V1 on this path and its name: ``e^2/2`` (``phi^2/2`` for the normalised implicit error)."""
-        return "e^2/2", E**2 / 2
+        return "e^2/2", PATH_ERROR**2 / 2
 
 
 def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> list[tuple[sp.Symbol, sp.Expr]]:
@@ -193,8 +193,8 @@ def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> lis
 
     Examples
     --------
-    >>> from acvf_design import symbols as S
-    >>> (_, chi_c), = hold_course([(S.real("chi_c"), S.chi + 1)], GUARD)
+    >>> from acvf_design import symbols as sym
+    >>> (_, chi_c), = hold_course([(sym.real("chi_c"), sym.chi + 1)], GUARD)
     >>> chi_c
     Piecewise((chi, guard > 1/2), (chi + 1, True))
     """
@@ -202,7 +202,7 @@ def hold_course(steps: list[tuple[sp.Symbol, sp.Expr]], guard: sp.Symbol) -> lis
     out = []
     for symbol, expr in steps:
         if symbol.name == "chi_c":
-            expr = sp.Piecewise((S.chi, inside), (expr, True))
+            expr = sp.Piecewise((sym.chi, inside), (expr, True))
         elif symbol.name == "omega":
             expr = sp.Piecewise((sp.Integer(0), inside), (expr, True))
         out.append((symbol, expr))
@@ -266,7 +266,7 @@ class ImplicitGeometry(Geometry):
         terms = []
         for point in self.critical.points:
             if point.guard_radius_m > 0:
-                dx, dy = S.x - sp.Float(point.x), S.y - sp.Float(point.y)
+                dx, dy = sym.x - sp.Float(point.x), sym.y - sp.Float(point.y)
                 terms.append(dx**2 + dy**2 >= sp.Float(point.guard_radius_m) ** 2)
         g_min = self.critical.grad_min if self.critical.grad_min > 0 else self.grad_reference
         terms.append(GRAD >= sp.Float(GRADIENT_GUARD_FRACTION * g_min))
@@ -281,19 +281,19 @@ class ImplicitGeometry(Geometry):
             e = s * self.phi
         else:
             e = sp.Piecewise((s * self.phi / sp.Float(self.grad_reference), inside), (s * self.phi / g_safe, True))
-        c = sp.Matrix([sp.cos(S.chi), sp.sin(S.chi)])
+        c = sp.Matrix([sp.cos(sym.chi), sp.sin(sym.chi)])
         hc = self.hessian * c
-        chi_t_dot = S.v_g * (self.phi_x * hc[1] - self.phi_y * hc[0]) / g_safe**2
+        chi_t_dot = sym.v_g * (self.phi_x * hc[1] - self.phi_y * hc[0]) / g_safe**2
         if self.spec.error_mode == "raw":
-            e_dot = GRAD * S.v_g * sp.sin(CHI_T - S.chi)
+            e_dot = GRAD * sym.v_g * sp.sin(CHI_T - sym.chi)
         else:
             grad = sp.Matrix([self.phi_x, self.phi_y])
-            e_dot = S.v_g * sp.sin(CHI_T - S.chi) - E * S.v_g * (grad.T * hc)[0] / g_safe**2
+            e_dot = sym.v_g * sp.sin(CHI_T - sym.chi) - PATH_ERROR * sym.v_g * (grad.T * hc)[0] / g_safe**2
         return [
             (GRAD, self.grad_norm),
             (GUARD, sp.Piecewise((sp.Float(0.0), self.outside_condition()), (sp.Float(1.0), True))),
-            (E, e),
-            (CHI_T, sp.Piecewise((S.chi, inside), (self.chi_t, True))),
+            (PATH_ERROR, e),
+            (CHI_T, sp.Piecewise((sym.chi, inside), (self.chi_t, True))),
             (CHI_T_DOT, sp.Piecewise((sp.Integer(0), inside), (chi_t_dot, True))),
             (E_DOT, sp.Piecewise((sp.Integer(0), inside), (e_dot, True))),
         ]
@@ -373,7 +373,7 @@ def guard_mask(geom: ImplicitGeometry, x: Any, y: Any) -> np.ndarray:
     array([ True,  True, False])
     """
     steps = dict(geom.steps())
-    fn = load_function({"guard": steps[GUARD].xreplace({GRAD: geom.grad_norm})}, (S.x, S.y))
+    fn = load_function({"guard": steps[GUARD].xreplace({GRAD: geom.grad_norm})}, (sym.x, sym.y))
     xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     with np.errstate(all="ignore"):
         value = np.broadcast_to(np.asarray(fn(xs, ys)["guard"], dtype=float), xs.shape)
@@ -383,7 +383,7 @@ def guard_mask(geom: ImplicitGeometry, x: Any, y: Any) -> np.ndarray:
 __all__ = [
     "CHI_T",
     "CHI_T_DOT",
-    "E",
+    "PATH_ERROR",
     "E_DOT",
     "GRAD",
     "GUARD",

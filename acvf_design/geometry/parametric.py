@@ -49,19 +49,19 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function, load_program
-from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, E, Geometry, hold_course
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, GRAD, GUARD, PATH_ERROR, Geometry, hold_course
 from acvf_design.paths.specs import PathSpec
 from acvf_design.paths.tracing import ParametricTrace, parametric_derivatives, trace_parametric
 from acvf_design.program import Program
 
-W_PREV = S.real("w_prev")
-W_STAR = S.real("w_star")
-EVOLUTE = S.real("evolute")
-RESEEDED = S.real("reseeded")
-JUMP = S.real("jump")
-USE_GLOBAL = S.real("use_global")
+W_PREV = sym.real("w_prev")
+W_STAR = sym.real("w_star")
+EVOLUTE = sym.real("evolute")
+RESEEDED = sym.real("reseeded")
+JUMP = sym.real("jump")
+USE_GLOBAL = sym.real("use_global")
 
 #: Newton steps of each branch of the projection.
 NEWTON_STEPS = 4
@@ -80,7 +80,7 @@ PARAMETRIC_OUTPUTS = ("w_star", "guard", "evolute", "reseeded", "jump")
 
 
 def _sym(name: str) -> sp.Symbol:
-    return S.real(name)
+    return sym.real(name)
 
 
 def _min(*args: sp.Expr) -> sp.Expr:
@@ -119,7 +119,7 @@ class ParametricGeometry(Geometry):
 
     @property
     def inputs(self) -> tuple[sp.Symbol, ...]:
-        return S.STATE_INPUTS + (W_PREV,)
+        return sym.STATE_INPUTS + (W_PREV,)
 
     @cached_property
     def derivatives(self) -> dict[str, sp.Expr]:
@@ -145,7 +145,7 @@ class ParametricGeometry(Geometry):
 
     def at(self, w: sp.Expr) -> dict[str, sp.Expr]:
         """``X, Y, dX, dY, d2X, d2Y`` at parameter ``w``."""
-        return {key: expr.xreplace({S.t: w}) for key, expr in self.derivatives.items()}
+        return {key: expr.xreplace({sym.t: w}) for key, expr in self.derivatives.items()}
 
     def wrap(self, w: sp.Expr) -> sp.Expr:
         """``w`` into the domain: modulo the period on a closed curve, clamped on an open one."""
@@ -169,7 +169,7 @@ class ParametricGeometry(Geometry):
         names = {key: _sym(f"{prefix}_{key}") for key in ("X", "Y", "dX", "dY", "d2X", "d2Y", "speed2", "F", "Fp")}
         r = self.at(w)
         steps = [(names[key], r[key]) for key in ("X", "Y", "dX", "dY", "d2X", "d2Y")]
-        dxp, dyp = names["X"] - S.x, names["Y"] - S.y
+        dxp, dyp = names["X"] - sym.x, names["Y"] - sym.y
         steps += [
             (names["speed2"], names["dX"] ** 2 + names["dY"] ** 2),
             (names["F"], dxp * names["dX"] + dyp * names["dY"]),
@@ -188,7 +188,7 @@ class ParametricGeometry(Geometry):
         w = _sym("w_in")
         local_steps, local = self.local_steps(w, "n")
         steps = tuple(local_steps) + ((_sym("w_next"), self.newton_step(w, local)),)
-        return load_program(Program("acvf_newton_step", (S.x, S.y, w), (), steps, ("w_next",)))
+        return load_program(Program("acvf_newton_step", (sym.x, sym.y, w), (), steps, ("w_next",)))
 
     def _branch(self, start: sp.Symbol, tag: str) -> tuple[list[tuple[sp.Symbol, sp.Expr]], sp.Symbol, dict[str, sp.Symbol]]:
         """``NEWTON_STEPS`` Newton steps from ``start``; returns the steps, the result and the curve there."""
@@ -205,7 +205,7 @@ class ParametricGeometry(Geometry):
     @cached_property
     def coarse_count(self) -> int:
         """Number of baked samples of the global branch: 32..256 from total turning and curvature."""
-        fn = load_function(self.derivatives, (S.t,))
+        fn = load_function(self.derivatives, (sym.t,))
         w = np.linspace(self.lo, self.hi, 2001)
         v = fn(w)
         dX, dY = np.broadcast_to(v["dX"], w.shape), np.broadcast_to(v["dY"], w.shape)
@@ -221,7 +221,7 @@ class ParametricGeometry(Geometry):
         """``(w_j, X_j, Y_j)`` of the global branch."""
         m = self.coarse_count
         w = self.lo + self.span * np.arange(m) / m if self.spec.closed else np.linspace(self.lo, self.hi, m)
-        v = load_function(self.derivatives, (S.t,))(w)
+        v = load_function(self.derivatives, (sym.t,))(w)
         return w, np.broadcast_to(v["X"], w.shape), np.broadcast_to(v["Y"], w.shape)
 
     def projection_steps(self) -> list[tuple[sp.Symbol, sp.Expr]]:
@@ -232,12 +232,12 @@ class ParametricGeometry(Geometry):
         steps += warm_steps
         ws, xs, ys = self.coarse_samples()
         best_d, best_w = _sym("cd_0"), _sym("cw_0")
-        steps.append((best_d, (S.x - sp.Float(xs[0])) ** 2 + (S.y - sp.Float(ys[0])) ** 2))
+        steps.append((best_d, (sym.x - sp.Float(xs[0])) ** 2 + (sym.y - sp.Float(ys[0])) ** 2))
         steps.append((best_w, sp.Float(ws[0])))
         for j in range(1, len(ws)):
             d_j = _sym(f"cs_{j}")
             new_w, new_d = _sym(f"cw_{j}"), _sym(f"cd_{j}")
-            steps.append((d_j, (S.x - sp.Float(xs[j])) ** 2 + (S.y - sp.Float(ys[j])) ** 2))
+            steps.append((d_j, (sym.x - sp.Float(xs[j])) ** 2 + (sym.y - sp.Float(ys[j])) ** 2))
             steps.append((new_w, sp.Piecewise((sp.Float(ws[j]), _lt(d_j, best_d)), (best_w, True))))
             steps.append((new_d, _min(d_j, best_d)))
             best_w, best_d = new_w, new_d
@@ -247,8 +247,8 @@ class ParametricGeometry(Geometry):
         steps += global_steps
         d_warm, d_global, fpn_warm = _sym("d_warm"), _sym("d_global"), _sym("fpn_warm")
         steps += [
-            (d_warm, sp.sqrt((warm["X"] - S.x) ** 2 + (warm["Y"] - S.y) ** 2)),
-            (d_global, sp.sqrt((glob["X"] - S.x) ** 2 + (glob["Y"] - S.y) ** 2)),
+            (d_warm, sp.sqrt((warm["X"] - sym.x) ** 2 + (warm["Y"] - sym.y) ** 2)),
+            (d_global, sp.sqrt((glob["X"] - sym.x) ** 2 + (glob["Y"] - sym.y) ** 2)),
             (fpn_warm, warm["Fp"] / _max(warm["speed2"], sp.Float(self.speed_floor))),
         ]
         switch = sp.Or(_lt(fpn_warm, sp.Float(EVOLUTE_DELTA)), _lt(sp.Float(1 + SWITCH_REL) * d_global + sp.Float(SWITCH_ABS), d_warm))
@@ -270,9 +270,9 @@ class ParametricGeometry(Geometry):
         d = self.s
         speed2 = _max(r["speed2"], sp.Float(self.speed_floor))
         turn = (r["dX"] * r["d2Y"] - r["dY"] * r["d2X"]) / speed2
-        w_dot = S.v_g * (r["dX"] * sp.cos(S.chi) + r["dY"] * sp.sin(S.chi)) / _max(r["Fp"], sp.Float(EVOLUTE_DELTA) * speed2)
+        w_dot = sym.v_g * (r["dX"] * sp.cos(sym.chi) + r["dY"] * sp.sin(sym.chi)) / _max(r["Fp"], sp.Float(EVOLUTE_DELTA) * speed2)
         return {
-            "e": d * ((S.x - r["X"]) * r["dY"] - (S.y - r["Y"]) * r["dX"]) / sp.sqrt(speed2),
+            "e": d * ((sym.x - r["X"]) * r["dY"] - (sym.y - r["Y"]) * r["dX"]) / sp.sqrt(speed2),
             "chi_t": sp.atan2(d * r["dY"], d * r["dX"]),
             "chi_t_dot": turn * w_dot,
             "evolute": _lt(r["Fp"] / speed2, sp.Float(EVOLUTE_DELTA)),
@@ -283,7 +283,7 @@ class ParametricGeometry(Geometry):
         """The error map as expressions in x, y, chi, v_g and the symbol ``w_star`` (for the derivation's terms)."""
         r = dict(self.at(W_STAR))
         r["speed2"] = r["dX"] ** 2 + r["dY"] ** 2
-        r["Fp"] = r["speed2"] + (r["X"] - S.x) * r["d2X"] + (r["Y"] - S.y) * r["d2Y"]
+        r["Fp"] = r["speed2"] + (r["X"] - sym.x) * r["d2X"] + (r["Y"] - sym.y) * r["d2Y"]
         return self.error_map(r)
 
     @cached_property
@@ -304,7 +304,7 @@ class ParametricGeometry(Geometry):
         return sp.Integer(1)
 
     def e_dot_closed(self, chi_t: sp.Expr, grad_norm: sp.Expr) -> sp.Expr:
-        return S.v_g * sp.sin(chi_t - S.chi)
+        return sym.v_g * sp.sin(chi_t - sym.chi)
 
     @cached_property
     def chi_t_dot(self) -> sp.Expr:
@@ -319,7 +319,7 @@ class ParametricGeometry(Geometry):
             self.projection_steps()
             + local_steps
             + [
-                (E, terms["e"]),
+                (PATH_ERROR, terms["e"]),
                 (CHI_T, terms["chi_t"]),
                 (GRAD, self.grad_norm),
                 (EVOLUTE, sp.Piecewise((sp.Float(1.0), terms["evolute"]), (sp.Float(0.0), True))),
@@ -346,7 +346,7 @@ class ParametricGeometry(Geometry):
     def speed_range(self) -> tuple[float, float]:
         """``(min, max)`` of ``|r'|`` over 2001 samples of the domain (m per unit of t)."""
         w = np.linspace(self.lo, self.hi, 2001)
-        v = load_function(self.derivatives, (S.t,))(w)
+        v = load_function(self.derivatives, (sym.t,))(w)
         speed = np.hypot(np.broadcast_to(v["dX"], w.shape), np.broadcast_to(v["dY"], w.shape))
         return float(np.min(speed)), float(np.max(speed))
 
@@ -484,7 +484,7 @@ def node_expressions(geom: ParametricGeometry) -> dict[str, sp.Expr]:
     """
     r = geom.at(W_STAR)
     speed2 = r["dX"] ** 2 + r["dY"] ** 2
-    dxp, dyp = r["X"] - S.x, r["Y"] - S.y
+    dxp, dyp = r["X"] - sym.x, r["Y"] - sym.y
     return {
         "e": geom.e,
         "chi_t": geom.chi_t,

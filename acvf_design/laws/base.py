@@ -13,23 +13,23 @@ from typing import ClassVar
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.geometry.level_set import Geometry
 from acvf_design.program import Param, Program
 
 #: Outputs every guidance program returns, in order.
 REQUIRED_OUTPUTS = ("e", "chi_t", "chi_t_dot", "chi_d", "chi_tilde", "chi_c")
 
-CHI_D = S.real("chi_d")
-CHI_TILDE = S.real("chi_tilde")
-OMEGA = S.real("omega")
-CHI_C = S.real("chi_c")
+CHI_D = sym.real("chi_d")
+CHI_TILDE = sym.real("chi_tilde")
+OMEGA = sym.real("omega")
+CHI_C = sym.real("chi_c")
 #: The lateral acceleration (m/s²) of a law that commands a bank atan(a_cmd / g) (L1, NPFG, GVF): the
 #: vehicle model flies that coordinated turn (sim.model.course_rate) instead of α(χ_c − χ).
-A_CMD = S.real("a_cmd")
-DELTA = S.real("delta")
-DELTA_DE = S.real("ddelta_de")
-CHI_D_DOT = S.real("chi_d_dot")
+A_CMD = sym.real("a_cmd")
+DELTA = sym.real("delta")
+DELTA_DE = sym.real("ddelta_de")
+CHI_D_DOT = sym.real("chi_d_dot")
 
 #: The course-model constant of eq. (3); it cancels from chi_dot for every law here.
 ALPHA = Param(

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import closest_point, point_ahead_along, require_explicit
@@ -68,10 +68,10 @@ class CarrotLaw(Law):
         carrot_steps, x_t, y_t = point_ahead_along(geometry, proj, delta)
         steps += carrot_steps
         steps += [
-            (CHI_D, sp.atan2(y_t - S.y, x_t - S.x)),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (CHI_D, sp.atan2(y_t - sym.y, x_t - sym.x)),
+            (CHI_TILDE, wrap(sym.chi - CHI_D)),
             (OMEGA, -kappa * CHI_TILDE),
-            (CHI_C, S.chi + OMEGA / alpha),
+            (CHI_C, sym.chi + OMEGA / alpha),
         ]
         return steps
 

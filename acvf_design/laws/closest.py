@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.level_set import E, Geometry
+from acvf_design.geometry.level_set import PATH_ERROR, Geometry
 
 #: Newton steps of the closest-point projection (fixed; enough for < 1e-9 m residual on the paper's paths
 #: once within a few metres, and a monotone decrease of the distance far away).
@@ -113,7 +113,7 @@ def f_at(geometry: Geometry, at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     [0.8, 0.16, 0.016]
     """
     spec = geometry.spec
-    sub = {S.x: at}
+    sub = {sym.x: at}
     return spec.expr.xreplace(sub), spec.df.xreplace(sub), spec.d2f.xreplace(sub)
 
 
@@ -274,20 +274,20 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
     >>> closest_point(parabola).chi_tc
     cp_chi_t
     """
-    x, y = S.x, S.y
-    bound = sp.Abs(E)
+    x, y = sym.x, sym.y
+    bound = sp.Abs(PATH_ERROR)
     current: sp.Expr = x
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
     if scan > 1:
         half = (scan - 1) // 2
-        best_x, best_d = S.real(f"{prefix}_sx_{half}"), S.real(f"{prefix}_sd_{half}")
-        steps += [(best_x, x), (best_d, E**2)]
+        best_x, best_d = sym.real(f"{prefix}_sx_{half}"), sym.real(f"{prefix}_sd_{half}")
+        steps += [(best_x, x), (best_d, PATH_ERROR**2)]
         for j in range(scan):
             if j == half:
                 continue
             at = x + bound * sp.Rational(j - half, half)
             f_j = f_at(geometry, at)[0]
-            d_j, new_x, new_d = S.real(f"{prefix}_sq_{j}"), S.real(f"{prefix}_sx_{j}"), S.real(f"{prefix}_sd_{j}")
+            d_j, new_x, new_d = sym.real(f"{prefix}_sq_{j}"), sym.real(f"{prefix}_sx_{j}"), sym.real(f"{prefix}_sd_{j}")
             steps += [
                 (d_j, (at - x) ** 2 + (f_j - y) ** 2),
                 (new_x, sp.Piecewise((at, d_j < best_d), (best_x, True))),
@@ -301,12 +301,12 @@ def closest_point(geometry: Geometry, n_steps: int = CLOSEST_NEWTON_STEPS, prefi
         big_f = (current - x) + r * f1
         slope_sq = 1 + f1**2
         denom = lazy_max(slope_sq + r * f2, slope_sq / 2)
-        new = S.real(f"{prefix}_x{i + 1}")
+        new = sym.real(f"{prefix}_x{i + 1}")
         steps.append((new, clip(current - big_f / denom, x - bound, x + bound)))
         current = new
-    xc, yc, slope, norm = S.real(f"{prefix}_xc"), S.real(f"{prefix}_yc"), S.real(f"{prefix}_slope"), S.real(f"{prefix}_norm")
-    tx, ty, curv = S.real(f"{prefix}_tx"), S.real(f"{prefix}_ty"), S.real(f"{prefix}_curvature")
-    dist, chi_tc, residual = S.real(f"{prefix}_distance"), S.real(f"{prefix}_chi_t"), S.real(f"{prefix}_residual")
+    xc, yc, slope, norm = sym.real(f"{prefix}_xc"), sym.real(f"{prefix}_yc"), sym.real(f"{prefix}_slope"), sym.real(f"{prefix}_norm")
+    tx, ty, curv = sym.real(f"{prefix}_tx"), sym.real(f"{prefix}_ty"), sym.real(f"{prefix}_curvature")
+    dist, chi_tc, residual = sym.real(f"{prefix}_distance"), sym.real(f"{prefix}_chi_t"), sym.real(f"{prefix}_residual")
     f, f1, f2 = f_at(geometry, current)
     steps += [
         (xc, current),
@@ -355,9 +355,9 @@ def curve_closest_point(geometry: Geometry, prefix: str = "cp") -> Projection:
     assert isinstance(geometry, ParametricGeometry)
     c = geometry.closest_symbols()
     d = geometry.s
-    xc, yc, norm = S.real(f"{prefix}_xc"), S.real(f"{prefix}_yc"), S.real(f"{prefix}_norm")
-    tx, ty, curv = S.real(f"{prefix}_tx"), S.real(f"{prefix}_ty"), S.real(f"{prefix}_curvature")
-    dist, chi_tc, residual = S.real(f"{prefix}_distance"), S.real(f"{prefix}_chi_t"), S.real(f"{prefix}_residual")
+    xc, yc, norm = sym.real(f"{prefix}_xc"), sym.real(f"{prefix}_yc"), sym.real(f"{prefix}_norm")
+    tx, ty, curv = sym.real(f"{prefix}_tx"), sym.real(f"{prefix}_ty"), sym.real(f"{prefix}_curvature")
+    dist, chi_tc, residual = sym.real(f"{prefix}_distance"), sym.real(f"{prefix}_chi_t"), sym.real(f"{prefix}_residual")
     steps = (
         (xc, c["X"]),
         (yc, c["Y"]),
@@ -365,7 +365,7 @@ def curve_closest_point(geometry: Geometry, prefix: str = "cp") -> Projection:
         (tx, d * c["dX"] / norm),
         (ty, d * c["dY"] / norm),
         (curv, d * (c["dX"] * c["d2Y"] - c["dY"] * c["d2X"]) / norm**3),
-        (dist, tx * (yc - S.y) - ty * (xc - S.x)),
+        (dist, tx * (yc - sym.y) - ty * (xc - sym.x)),
         (chi_tc, sp.atan2(ty, tx)),
         (residual, c["F"] / norm),
     )
@@ -452,7 +452,7 @@ def curve_point_at_distance(
 
     assert isinstance(geometry, ParametricGeometry)
     d = geometry.s
-    x, y = S.x, S.y
+    x, y = sym.x, sym.y
 
     def at(w: sp.Expr) -> dict[str, sp.Expr]:
         return geometry.at(geometry.wrap(w))
@@ -461,15 +461,15 @@ def curve_point_at_distance(
         r = at(w)
         return (r["X"] - x) ** 2 + (r["Y"] - y) ** 2 - radius**2
 
-    reach = S.real(f"{prefix}_reach")
+    reach = sym.real(f"{prefix}_reach")
     limit = geometry.span / 2 if geometry.spec.closed else geometry.span
     steps: list[tuple[sp.Symbol, sp.Expr]] = [
         (reach, lazy_min(sp.Float(limit), 2 * (radius + sp.Abs(projection.distance)) / sp.Float(geometry.speed_range[0])))
     ]
-    ws, gs = [W_STAR], [S.real(f"{prefix}_g0")]
+    ws, gs = [W_STAR], [sym.real(f"{prefix}_g0")]
     steps.append((gs[0], g(W_STAR)))
     for j in range(1, CURVE_SCAN + 1):
-        w_j, g_j = S.real(f"{prefix}_w{j}"), S.real(f"{prefix}_gs{j}")
+        w_j, g_j = sym.real(f"{prefix}_w{j}"), sym.real(f"{prefix}_gs{j}")
         steps += [(w_j, W_STAR + d * reach * sp.Rational(j, CURVE_SCAN)), (g_j, g(w_j))]
         ws.append(w_j)
         gs.append(g_j)
@@ -477,12 +477,12 @@ def curve_point_at_distance(
     hi: sp.Expr = ws[-1]
     for j in range(CURVE_SCAN, 0, -1):  # descending: the last assignment is the first crossing
         crossed = sp.And(gs[j] >= 0, gs[j - 1] < 0)
-        new_lo, new_hi = S.real(f"{prefix}_blo{j}"), S.real(f"{prefix}_bhi{j}")
+        new_lo, new_hi = sym.real(f"{prefix}_blo{j}"), sym.real(f"{prefix}_bhi{j}")
         steps += [(new_lo, sp.Piecewise((ws[j - 1], crossed), (lo, True))), (new_hi, sp.Piecewise((ws[j], crossed), (hi, True)))]
         lo, hi = new_lo, new_hi
     for i in range(n_bisect):
-        mid, g_mid = S.real(f"{prefix}_m{i}"), S.real(f"{prefix}_g{i + 1}")
-        new_lo, new_hi = S.real(f"{prefix}_lo{i + 1}"), S.real(f"{prefix}_hi{i + 1}")
+        mid, g_mid = sym.real(f"{prefix}_m{i}"), sym.real(f"{prefix}_g{i + 1}")
+        new_lo, new_hi = sym.real(f"{prefix}_lo{i + 1}"), sym.real(f"{prefix}_hi{i + 1}")
         steps += [
             (mid, (lo + hi) / 2),
             (g_mid, g(mid)),
@@ -496,11 +496,11 @@ def curve_point_at_distance(
         r = at(current)
         value = (r["X"] - x) ** 2 + (r["Y"] - y) ** 2 - radius**2
         slope = 2 * ((r["X"] - x) * r["dX"] + (r["Y"] - y) * r["dY"])
-        new = S.real(f"{prefix}_x{i + 1}")
+        new = sym.real(f"{prefix}_x{i + 1}")
         step = sp.Piecewise((current - value / slope, sp.Abs(slope) > 0), (current, True))
         steps.append((new, clip(step, first, last)))
         current = new
-    x_ref, y_ref = S.real(f"{prefix}_xr"), S.real(f"{prefix}_yr")
+    x_ref, y_ref = sym.real(f"{prefix}_xr"), sym.real(f"{prefix}_yr")
     r = at(current)
     steps += [(x_ref, r["X"]), (y_ref, r["Y"])]
     return steps, x_ref, y_ref
@@ -576,7 +576,7 @@ def point_at_distance(
     >>> point_at_distance(parabola, closest_point(parabola), 20.0)[1:]
     (ref_xr, ref_yr)
     """
-    x, y = S.x, S.y
+    x, y = sym.x, sym.y
 
     def g(at: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
         f, f1, _ = f_at(geometry, at)
@@ -586,8 +586,8 @@ def point_at_distance(
     hi: sp.Expr = x + radius
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
     for i in range(n_bisect):
-        mid, g_mid = S.real(f"{prefix}_m{i}"), S.real(f"{prefix}_g{i}")
-        new_lo, new_hi = S.real(f"{prefix}_lo{i + 1}"), S.real(f"{prefix}_hi{i + 1}")
+        mid, g_mid = sym.real(f"{prefix}_m{i}"), sym.real(f"{prefix}_g{i}")
+        new_lo, new_hi = sym.real(f"{prefix}_lo{i + 1}"), sym.real(f"{prefix}_hi{i + 1}")
         steps += [
             (mid, (lo + hi) / 2),
             (g_mid, g(mid)[0]),
@@ -598,11 +598,11 @@ def point_at_distance(
     current: sp.Expr = (lo + hi) / 2
     for i in range(n_newton):
         value, slope = g(current)
-        new = S.real(f"{prefix}_x{i + 1}")
+        new = sym.real(f"{prefix}_x{i + 1}")
         step = sp.Piecewise((current - value / slope, slope > 0), (current, True))
         steps.append((new, clip(step, lo, hi)))
         current = new
-    x_ref, y_ref = S.real(f"{prefix}_xr"), S.real(f"{prefix}_yr")
+    x_ref, y_ref = sym.real(f"{prefix}_xr"), sym.real(f"{prefix}_yr")
     steps += [(x_ref, current), (y_ref, f_at(geometry, current)[0])]
     return steps, x_ref, y_ref
 
@@ -678,15 +678,15 @@ def point_ahead_along(
     """
     current: sp.Expr = projection.xc + length / sp.sqrt(1 + projection.slope**2)
     steps: list[tuple[sp.Symbol, sp.Expr]] = []
-    first = S.real(f"{prefix}_x0")
+    first = sym.real(f"{prefix}_x0")
     steps.append((first, current))
     current = first
     for i in range(n_newton):
         _, f1, _ = f_at(geometry, current)
-        new = S.real(f"{prefix}_x{i + 1}")
+        new = sym.real(f"{prefix}_x{i + 1}")
         steps.append((new, current - (arc_length(geometry, projection.xc, current) - length) / sp.sqrt(1 + f1**2)))
         current = new
-    x_t, y_t = S.real(f"{prefix}_xt"), S.real(f"{prefix}_yt")
+    x_t, y_t = sym.real(f"{prefix}_xt"), sym.real(f"{prefix}_yt")
     steps += [(x_t, current), (y_t, f_at(geometry, current)[0])]
     return steps, x_t, y_t
 

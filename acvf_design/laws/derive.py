@@ -14,9 +14,9 @@ from functools import cached_property
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError
-from acvf_design.geometry import CHI_T, E_DOT, GRAD, E, Geometry, geometry
+from acvf_design.geometry import CHI_T, E_DOT, GRAD, PATH_ERROR, Geometry, geometry
 from acvf_design.laws import Law, SlidingModeLaw, get_law
 from acvf_design.laws.base import CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA
 from acvf_design.laws.program_cache import cached_program, program_key, spec_fingerprint
@@ -26,12 +26,12 @@ from acvf_design.version import __version__
 
 MU = Param("mu", 1.0, "weight μ of the course error in the composite Lyapunov function (21)", "paper eq. (21)")
 
-V1DOT_MANIFOLD = S.real("v1dot_manifold")
-V2DOT = S.real("v2dot")
-VDOT = S.real("vdot")
-CHI_TILDE_DOT = S.real("chi_tilde_dot")
-E_DOT_ON_S = S.real("e_dot_manifold")
-E2DOT_ON_S = S.real("e2dot_manifold")
+V1DOT_MANIFOLD = sym.real("v1dot_manifold")
+V2DOT = sym.real("v2dot")
+VDOT = sym.real("vdot")
+CHI_TILDE_DOT = sym.real("chi_tilde_dot")
+E_DOT_ON_S = sym.real("e_dot_manifold")
+E2DOT_ON_S = sym.real("e2dot_manifold")
 
 
 def lyapunov_v1(geom: Geometry) -> tuple[str, sp.Expr]:
@@ -51,8 +51,8 @@ def lyapunov_v1_rate(geom: Geometry, chi: sp.Expr, e_dot: sp.Expr) -> sp.Expr:
     """
     name, _ = lyapunov_v1(geom)
     if name == "phi^2/2":
-        return geom.phi * S.v_g * (geom.phi_x * sp.cos(chi) + geom.phi_y * sp.sin(chi))
-    return E * e_dot
+        return geom.phi * sym.v_g * (geom.phi_x * sp.cos(chi) + geom.phi_y * sp.sin(chi))
+    return PATH_ERROR * e_dot
 
 
 @dataclass(frozen=True)
@@ -130,17 +130,17 @@ class Derivation:
         """
         if not isinstance(self.law, SlidingModeLaw):
             raise TypeError(f"law {self.law.name!r} has no sliding-manifold analysis")
-        e_dot_on_s = self.geometry.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
+        e_dot_on_s = self.geometry.e_dot_closed(CHI_T, GRAD).subs(sym.chi, CHI_D)
         curve = self.spec.is_curve
         v1_name, _ = lyapunov_v1(self.geometry)
         if v1_name == "phi^2/2":
             v1dot_manifold = lyapunov_v1_rate(self.geometry, CHI_D, E_DOT_ON_S)
-            v1dot = lyapunov_v1_rate(self.geometry, S.chi, E_DOT)
+            v1dot = lyapunov_v1_rate(self.geometry, sym.chi, E_DOT)
         else:
             v1dot_manifold = self.lyapunov_e_factor() * E_DOT_ON_S
-            v1dot = E * E_DOT
+            v1dot = PATH_ERROR * E_DOT
         steps = list(self.program.steps) + [
-            (CHI_TILDE_DOT, self.law.param_symbol("alpha") * (CHI_C - S.chi) - CHI_D_DOT),
+            (CHI_TILDE_DOT, self.law.param_symbol("alpha") * (CHI_C - sym.chi) - CHI_D_DOT),
             (E_DOT_ON_S, e_dot_on_s),
             (V1DOT_MANIFOLD, v1dot_manifold),
             (V2DOT, CHI_TILDE * CHI_TILDE_DOT),
@@ -149,7 +149,7 @@ class Derivation:
         outputs = ("e", "chi_tilde", "e_dot", "chi_tilde_dot", "e_dot_manifold", "v1dot_manifold", "v2dot", "vdot")
         if curve:
             # e e_dot on the manifold beside V1's rate (the two differ for phi^2/2), and the curve's flags
-            steps.append((E2DOT_ON_S, E * E_DOT_ON_S))
+            steps.append((E2DOT_ON_S, PATH_ERROR * E_DOT_ON_S))
             outputs += ("e2dot_manifold",) + self.geometry.extra_outputs()
         return Program(
             name="acvf_analysis",
@@ -166,7 +166,7 @@ class Derivation:
         For an implicit curve with the normalised error V₁ is φ²/2 (:func:`lyapunov_v1`), whose rate
         φ·∇φ·v is not a multiple of ė; :meth:`analysis` then uses :func:`lyapunov_v1_rate` instead.
         """
-        return E
+        return PATH_ERROR
 
     @property
     def lyapunov_function(self) -> str:
@@ -283,7 +283,7 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
             ]
         else:
             terms.append(Term("chi_c", "commanded course with sign", r"\chi_c", "16", chi_c))
-        e_dot_on_s = geom.e_dot_closed(CHI_T, GRAD).subs(S.chi, CHI_D)
+        e_dot_on_s = geom.e_dot_closed(CHI_T, GRAD).subs(sym.chi, CHI_D)
         v1_name, _ = lyapunov_v1(geom)
         rate = "φ φ̇ (V₁ = φ²/2)" if v1_name == "phi^2/2" else "e ė"
         terms += [
@@ -299,7 +299,7 @@ def _terms_for(law: Law, geom: Geometry, program: Program) -> tuple[Term, ...]:
                 f"composite V̇ = {rate} + μ χ̃ dχ̃/dt under the law",
                 r"\dot V",
                 "23",
-                lyapunov_v1_rate(geom, S.chi, E_DOT) + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (chi_c - S.chi) - CHI_D_DOT),
+                lyapunov_v1_rate(geom, sym.chi, E_DOT) + MU.symbol * CHI_TILDE * (law.param_symbol("alpha") * (chi_c - sym.chi) - CHI_D_DOT),
             ),
         ]
     else:

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.c99.project import c_project, file_names
 from acvf_design.codegen.c99.source import CurveInit
 from acvf_design.codegen.flight import FlightOptions, flight_program
@@ -196,7 +196,7 @@ def generated_folder(
     if derivation.spec.has_projection_state:
         d = derivation.geometry.derivatives
         spec = derivation.spec
-        curve = CurveInit(d["X"], d["Y"], d["dX"], d["dY"], d["d2X"], d["d2Y"], spec.domain, spec.closed, S.t)
+        curve = CurveInit(d["X"], d["Y"], d["dX"], d["dY"], d["d2X"], d["d2Y"], spec.domain, spec.closed, sym.t)
     drawn = _states_xy(derivation, n_vectors) if states is None else np.asarray(states, dtype=float)
     project = c_project(
         c_program,

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError
 from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
@@ -59,8 +59,8 @@ KE = Param(
 )
 KN = Param("k_n", 1.0, "heading gain k_n, 1/s", "Paparazzi gvf_init default kn = 1")
 
-FIELD_X, FIELD_Y = S.real("gvf_field_x"), S.real("gvf_field_y")
-OMEGA_D = S.real("gvf_omega_d")
+FIELD_X, FIELD_Y = sym.real("gvf_field_x"), sym.real("gvf_field_y")
+OMEGA_D = sym.real("gvf_omega_d")
 
 
 class GvfLaw(Law):
@@ -88,19 +88,19 @@ class GvfLaw(Law):
         field_x = s * (-phi_y) - k_e * phi * phi_x
         field_y = s * phi_x - k_e * phi * phi_y
         # Rate of atan2(field_y, field_x) along the ground velocity, exactly.
-        v = (S.v_g * sp.cos(S.chi), S.v_g * sp.sin(S.chi))
-        d_fx = sp.diff(field_x, S.x) * v[0] + sp.diff(field_x, S.y) * v[1]
-        d_fy = sp.diff(field_y, S.x) * v[0] + sp.diff(field_y, S.y) * v[1]
+        v = (sym.v_g * sp.cos(sym.chi), sym.v_g * sp.sin(sym.chi))
+        d_fx = sp.diff(field_x, sym.x) * v[0] + sp.diff(field_x, sym.y) * v[1]
+        d_fy = sp.diff(field_y, sym.x) * v[0] + sp.diff(field_y, sym.y) * v[1]
         return [
             (FIELD_X, field_x),
             (FIELD_Y, field_y),
             (CHI_D, sp.atan2(FIELD_Y, FIELD_X)),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (CHI_TILDE, wrap(sym.chi - CHI_D)),
             # |field|² = |grad phi|² (1 + k_e² phi²) >= 1 on an explicit path; the floor only acts at a critical point of phi
             (OMEGA_D, (FIELD_X * d_fy - FIELD_Y * d_fx) / sp.Max(FIELD_X**2 + FIELD_Y**2, sp.Float(1e-300))),
             (OMEGA, OMEGA_D - k_n * sp.sin(CHI_TILDE)),
-            (A_CMD, OMEGA * S.v_g),
-            (CHI_C, S.chi + OMEGA / alpha),
+            (A_CMD, OMEGA * sym.v_g),
+            (CHI_C, sym.chi + OMEGA / alpha),
         ]
 
     def extra_outputs(self) -> tuple[str, ...]:

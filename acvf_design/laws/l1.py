@@ -43,7 +43,7 @@ import math
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import clip, path_point_at_distance, path_projection
@@ -55,10 +55,10 @@ CAPTURE = Param(
     "capture", math.pi / 4, "largest approach angle to the path, rad", "ArduPilot AP_L1_Control: sin(ν1) clipped to ±0.7071 (45°)"
 )
 
-L1_DIST = S.real("l1_distance")
-ETA_L1 = S.real("eta_l1")
-BEARING = S.real("ref_bearing")
-NU1 = S.real("l1_nu1")
+L1_DIST = sym.real("l1_distance")
+ETA_L1 = sym.real("eta_l1")
+BEARING = sym.real("ref_bearing")
+NU1 = sym.real("l1_nu1")
 
 
 class L1Law(Law):
@@ -79,25 +79,25 @@ class L1Law(Law):
         period, damping, capture, alpha = (p.symbol for p in self.params)
         proj = path_projection(geometry, self.name)
         steps = list(proj.steps)
-        steps.append((L1_DIST, damping * period * S.v_g / sp.pi))
+        steps.append((L1_DIST, damping * period * sym.v_g / sp.pi))
         ref_steps, x_ref, y_ref = path_point_at_distance(geometry, proj, L1_DIST)
         steps += ref_steps
         # Bearing of the reference point relative to the tangent at the closest point; where the path is
         # farther than L1 there is no reference point and the approach is perpendicular before the clip.
         relative = sp.Piecewise(
-            (wrap(sp.atan2(y_ref - S.y, x_ref - S.x) - proj.chi_tc), sp.Abs(proj.distance) < L1_DIST),
+            (wrap(sp.atan2(y_ref - sym.y, x_ref - sym.x) - proj.chi_tc), sp.Abs(proj.distance) < L1_DIST),
             (sp.sign(proj.distance) * sp.pi / 2, True),
         )
         steps += [
             (NU1, clip(relative, -capture, capture)),
             (BEARING, proj.chi_tc + NU1),
             (CHI_D, BEARING),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (CHI_TILDE, wrap(sym.chi - CHI_D)),
             # ArduPilot: Nu = Nu1 + Nu2 (Nu2 the wrapped angle from the velocity to the track), not wrapped, then clipped
-            (ETA_L1, clip(NU1 + wrap(proj.chi_tc - S.chi), -sp.pi / 2, sp.pi / 2)),
-            (A_CMD, 4 * damping**2 * S.v_g**2 * sp.sin(ETA_L1) / L1_DIST),
-            (OMEGA, A_CMD / S.v_g),
-            (CHI_C, S.chi + OMEGA / alpha),
+            (ETA_L1, clip(NU1 + wrap(proj.chi_tc - sym.chi), -sp.pi / 2, sp.pi / 2)),
+            (A_CMD, 4 * damping**2 * sym.v_g**2 * sp.sin(ETA_L1) / L1_DIST),
+            (OMEGA, A_CMD / sym.v_g),
+            (CHI_C, sym.chi + OMEGA / alpha),
         ]
         return steps
 

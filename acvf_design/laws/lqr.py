@@ -24,9 +24,9 @@ import math
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError
-from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, GRAD, E, Geometry
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, GRAD, PATH_ERROR, Geometry
 from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.program import Param
 
@@ -48,8 +48,8 @@ KCHI = Param(
     "python-control lqr, Q = diag(1/25, 4), R = 4 (Bryson: 5 m, 0.5 rad, 0.5 rad/s), V = 10 m/s",
 )
 
-NORMAL_DISTANCE = S.real("lqr_distance")
-COURSE_ERROR = S.real("lqr_course_error")
+NORMAL_DISTANCE = sym.real("lqr_distance")
+COURSE_ERROR = sym.real("lqr_course_error")
 
 
 def design_gains(v_nominal: float = V_NOMINAL, q: tuple[float, float] = Q_WEIGHTS, r: float = R_WEIGHT) -> dict[str, float]:
@@ -108,14 +108,14 @@ class LqrLaw(Law):
         if not geometry.spec.has_level_set:
             raise ParameterError(f"law {self.name!r} needs a level-set path (explicit y = f(x) or implicit phi = 0)")
         k_d, k_chi, alpha = (p.symbol for p in self.params)
-        distance = E / GRAD if geometry.spec.error_mode == "raw" else E
+        distance = PATH_ERROR / GRAD if geometry.spec.error_mode == "raw" else PATH_ERROR
         return [
             (NORMAL_DISTANCE, distance),
-            (COURSE_ERROR, wrap(S.chi - CHI_T)),
+            (COURSE_ERROR, wrap(sym.chi - CHI_T)),
             (CHI_D, CHI_T + k_d * NORMAL_DISTANCE / k_chi),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (CHI_TILDE, wrap(sym.chi - CHI_D)),
             (OMEGA, CHI_T_DOT + k_d * NORMAL_DISTANCE - k_chi * COURSE_ERROR),
-            (CHI_C, S.chi + OMEGA / alpha),
+            (CHI_C, sym.chi + OMEGA / alpha),
         ]
 
     def extra_outputs(self) -> tuple[str, ...]:

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.geometry.level_set import Geometry
 from acvf_design.laws.base import A_CMD, ALPHA, CHI_C, CHI_D, CHI_TILDE, OMEGA, Law, wrap
 from acvf_design.laws.closest import clip, lazy_max, lazy_min, path_projection
@@ -56,7 +56,7 @@ NPFG_EPSILON = sp.Float(1e-6)
 
 
 def _r(name: str) -> sp.Symbol:
-    return S.real(f"npfg_{name}")
+    return sym.real(f"npfg_{name}")
 
 
 def _cross(a: tuple[sp.Expr, sp.Expr], b: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
@@ -90,7 +90,7 @@ class NpfgLaw(Law):
         period, damping, wx, wy, alpha = (p.symbol for p in self.params)
         proj = path_projection(geometry, self.name)
         steps = list(proj.steps)
-        c = (sp.cos(S.chi), sp.sin(S.chi))
+        c = (sp.cos(sym.chi), sp.sin(sym.chi))
         w = (wx, wy)
         t = (proj.tx, proj.ty)
         n_left = (-proj.ty, proj.tx)
@@ -108,14 +108,14 @@ class NpfgLaw(Law):
         )
         p_gain, time_const, proximity, air_dot_b = _r("p_gain"), _r("time_const"), _r("track_proximity"), _r("airspeed_on_bearing")
         steps += [
-            (air_x, S.v_g * c[0] - wx),
-            (air_y, S.v_g * c[1] - wy),
+            (air_x, sym.v_g * c[0] - wx),
+            (air_y, sym.v_g * c[1] - wy),
             (v_a, sp.sqrt(air_x**2 + air_y**2)),
             (w_speed, sp.sqrt(wx**2 + wy**2)),
             (e_t, -proj.distance),
             (p_gain, 4 * sp.pi * damping / period),
             (time_const, period * damping),
-            (e_b, sp.Piecewise((S.v_g * time_const, S.v_g > 1), (time_const * (S.v_g**2 + 1) / 2, True))),
+            (e_b, sp.Piecewise((sym.v_g * time_const, sym.v_g > 1), (time_const * (sym.v_g**2 + 1) / 2, True))),
             (e_bar, lazy_min(sp.Abs(e_t) / e_b, 1)),
             (theta, sp.pi / 2 * (e_bar - 1) ** 2),
             (proximity, sp.sin(theta) ** 2),
@@ -143,14 +143,14 @@ class NpfgLaw(Law):
             (kappa_p, proj.curvature / lazy_max(1 - proj.curvature * e_t, sp.Abs(proj.curvature) * MIN_RADIUS)),
             (
                 ff,
-                v_a * (1 + wdt / lazy_max(sp.sqrt(lazy_max(v_a**2 - wct**2, 0)), NPFG_EPSILON)) * kappa_p * lazy_max(S.v_g * _dot(c, t), 0),
+                v_a * (1 + wdt / lazy_max(sp.sqrt(lazy_max(v_a**2 - wct**2, 0)), NPFG_EPSILON)) * kappa_p * lazy_max(sym.v_g * _dot(c, t), 0),
             ),
             (accel, lat + feas * feas_t * proximity * ff),
             (A_CMD, accel),
             (CHI_D, sp.atan2(b_y, b_x)),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
-            (OMEGA, accel * (S.v_g - _dot(w, c)) / (v_a * S.v_g)),
-            (CHI_C, S.chi + OMEGA / alpha),
+            (CHI_TILDE, wrap(sym.chi - CHI_D)),
+            (OMEGA, accel * (sym.v_g - _dot(w, c)) / (v_a * sym.v_g)),
+            (CHI_C, sym.chi + OMEGA / alpha),
         ]
         return steps
 

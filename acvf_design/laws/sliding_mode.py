@@ -16,8 +16,8 @@ from typing import ClassVar
 import sympy as sp
 from sympy.codegen.cfunctions import expm1
 
-from acvf_design import symbols as S
-from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, E, Geometry
+from acvf_design import symbols as sym
+from acvf_design.geometry.level_set import CHI_T, CHI_T_DOT, E_DOT, PATH_ERROR, Geometry
 from acvf_design.laws.base import ALPHA, CHI_C, CHI_D, CHI_D_DOT, CHI_TILDE, DELTA, DELTA_DE, OMEGA, Law, sat, wrap
 from acvf_design.program import Param
 
@@ -47,7 +47,7 @@ class SlidingModeLaw(Law):
         return next(p.symbol for p in self.params if p.name == name)
 
     def law_steps(self, geometry: Geometry) -> list[tuple[sp.Symbol, sp.Expr]]:
-        delta, slope = self.profile(E)
+        delta, slope = self.profile(PATH_ERROR)
         gain = self.param_symbol(self.gain_name)
         alpha = self.param_symbol("alpha")
         if self.switching == "sat":
@@ -59,10 +59,10 @@ class SlidingModeLaw(Law):
             (DELTA, delta),
             (DELTA_DE, slope),
             (CHI_D, chi_d),
-            (CHI_TILDE, wrap(S.chi - CHI_D)),
+            (CHI_TILDE, wrap(sym.chi - CHI_D)),
             (CHI_D_DOT, CHI_T_DOT + DELTA_DE * E_DOT),
             (OMEGA, CHI_D_DOT - gain * switch),
-            (CHI_C, S.chi + OMEGA / alpha),
+            (CHI_C, sym.chi + OMEGA / alpha),
         ]
 
     def extra_outputs(self) -> tuple[str, ...]:

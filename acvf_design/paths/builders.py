@@ -14,7 +14,7 @@ from typing import Any
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError, PathSyntaxError
 from acvf_design.paths.critical_points import analyse_critical_points
 from acvf_design.paths.language import (
@@ -78,7 +78,7 @@ def implicit_path(
     """
     if error_mode not in ("normalised", "raw"):
         raise ParameterError(f"error_mode must be 'normalised' or 'raw', got {error_mode!r}")
-    extra = phi.free_symbols - {S.x, S.y}
+    extra = phi.free_symbols - {sym.x, sym.y}
     if extra:
         raise PathSyntaxError(f"phi may use only x and y, not {', '.join(sorted(s.name for s in extra))}")
     if not phi.free_symbols:
@@ -111,7 +111,7 @@ def parametric_path(
     """
     lo, hi = (float(v) for v in domain)
     for expr in (X, Y):
-        extra = expr.free_symbols - {S.t}
+        extra = expr.free_symbols - {sym.t}
         if extra:
             raise PathSyntaxError(f"a parametric coordinate may use only t, not {', '.join(sorted(s.name for s in extra))}")
     trace = trace_parametric(X, Y, lo, hi)

@@ -58,7 +58,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function
 from acvf_design.errors import PathDomainError
 from acvf_design.paths.language import real_derivative
@@ -201,15 +201,15 @@ class CriticalPointReport:
 
 def _derivatives(phi: sp.Expr) -> dict[str, sp.Expr]:
     """phi and its first and second derivatives (the second ones within :data:`SECOND_DERIVATIVE_NODES`)."""
-    px, py = real_derivative(phi, S.x), real_derivative(phi, S.y)
+    px, py = real_derivative(phi, sym.x), real_derivative(phi, sym.y)
     check_derivative_size((px, py), "phi")
-    second = (real_derivative(px, S.x), real_derivative(px, S.y), real_derivative(py, S.y))
+    second = (real_derivative(px, sym.x), real_derivative(px, sym.y), real_derivative(py, sym.y))
     check_derivative_size(second, "phi", SECOND_DERIVATIVE_NODES)
     return {"phi": phi, "phi_x": px, "phi_y": py, "phi_xx": second[0], "phi_xy": second[1], "phi_yy": second[2]}
 
 
 def _functions(phi: sp.Expr, exprs: dict[str, sp.Expr] | None = None) -> Any:
-    return load_function(exprs if exprs is not None else _derivatives(phi), (S.x, S.y))
+    return load_function(exprs if exprs is not None else _derivatives(phi), (sym.x, sym.y))
 
 
 def _eval(fn: Any, x: Any, y: Any) -> dict[str, np.ndarray]:
@@ -514,8 +514,8 @@ def degree_bound(expr: sp.Expr) -> float:
 
     Examples
     --------
-    >>> from acvf_design import symbols as S
-    >>> degree_bound((S.x**2 * S.y + S.y**3) ** 4), degree_bound(1 / S.x)
+    >>> from acvf_design import symbols as sym
+    >>> degree_bound((sym.x**2 * sym.y + sym.y**3) ** 4), degree_bound(1 / sym.x)
     (12.0, inf)
     """
     if expr.is_Symbol:
@@ -545,7 +545,7 @@ def _to_flint(flint: object, ctx: object, poly: sp.Poly) -> object:
 
 
 def _to_sympy(p: object) -> sp.Expr:
-    return sp.Add(*[sp.Rational(int(c.p), int(c.q)) * S.x**i * S.y**j for (i, j), c in p.to_dict().items()])  # type: ignore[attr-defined]
+    return sp.Add(*[sp.Rational(int(c.p), int(c.q)) * sym.x**i * sym.y**j for (i, j), c in p.to_dict().items()])  # type: ignore[attr-defined]
 
 
 class _Float:
@@ -609,13 +609,13 @@ def polynomial_critical_set(phi: sp.Expr) -> tuple[PolynomialCriticalSet | None,
 
     Examples
     --------
-    >>> from acvf_design import symbols as S
-    >>> polynomial_critical_set(S.x**2 - S.y**2 + 1)
+    >>> from acvf_design import symbols as sym
+    >>> polynomial_critical_set(sym.x**2 - sym.y**2 + 1)
     (PolynomialCriticalSet(points=((0.0, 0.0),), families=()), '')
-    >>> polynomial_critical_set(S.x**30)[1]
+    >>> polynomial_critical_set(sym.x**30)[1]
     'phi has degree up to 30, above the exact-solution budget of 24'
     """
-    if not phi.is_polynomial(S.x, S.y):
+    if not phi.is_polynomial(sym.x, sym.y):
         return None, "phi is not a polynomial"
     flint = _flint()
     if flint is None:
@@ -624,7 +624,7 @@ def polynomial_critical_set(phi: sp.Expr) -> tuple[PolynomialCriticalSet | None,
     if bound > MAX_DEGREE:
         return None, f"phi has degree up to {bound:g}, above the exact-solution budget of {MAX_DEGREE}"
     exact = sp.nsimplify(phi, rational=True)
-    poly = sp.Poly(exact, S.x, S.y)
+    poly = sp.Poly(exact, sym.x, sym.y)
     if not all(c.is_Rational for c in poly.coeffs()):
         return None, "phi has irrational coefficients"
     ctx = flint.fmpq_mpoly_ctx.get(("x", "y"), "lex")
@@ -717,8 +717,8 @@ def value_and_size(expr: sp.Expr, x: float, y: float) -> tuple[float, float]:
 
     Examples
     --------
-    >>> from acvf_design import symbols as S
-    >>> value_and_size(S.x - S.y, 1e8, 1e8)
+    >>> from acvf_design import symbols as sym
+    >>> value_and_size(sym.x - sym.y, 1e8, 1e8)
     (0.0, 200000000.0)
     """
     return values_and_sizes((expr,), x, y)[0]
@@ -743,20 +743,20 @@ def values_and_sizes(exprs: tuple[sp.Expr, ...], x: float, y: float) -> list[tup
 
     Examples
     --------
-    >>> from acvf_design import symbols as S
-    >>> values_and_sizes((S.x**2, S.x * S.y - 6), 3.0, 2.0)
+    >>> from acvf_design import symbols as sym
+    >>> values_and_sizes((sym.x**2, sym.x * sym.y - 6), 3.0, 2.0)
     [(9.0, 9.0), (0.0, 12.0)]
     """
     import mpmath
 
     try:
-        memo: dict = {S.x: (float(x), abs(float(x))), S.y: (float(y), abs(float(y)))}
+        memo: dict = {sym.x: (float(x), abs(float(x))), sym.y: (float(y), abs(float(y)))}
         out = [_walk(e, memo, _FLOATS) for e in exprs]
         if all(math.isfinite(v) and math.isfinite(m) for v, m in out):
             return [(float(v), float(m)) for v, m in out]
     except (OverflowError, ZeroDivisionError):
         pass
-    memo = {S.x: (mpmath.mpf(x), abs(mpmath.mpf(x))), S.y: (mpmath.mpf(y), abs(mpmath.mpf(y)))}
+    memo = {sym.x: (mpmath.mpf(x), abs(mpmath.mpf(x))), sym.y: (mpmath.mpf(y), abs(mpmath.mpf(y)))}
     with mpmath.workdps(30):
         return [(float(v), float(m)) for v, m in (_walk(e, memo, mpmath) for e in exprs)]
 

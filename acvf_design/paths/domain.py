@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function
 from acvf_design.errors import ParameterError, PathDomainError
 from acvf_design.paths.critical_points import degree_bound
@@ -121,7 +121,7 @@ def undefined_regions(spec: PathSpec, x_lo: float, x_hi: float, *, context: str 
         return UndefinedRegions(lo, hi)
     # a family (A*sin(w*x)) is checked at its parameters' defaults
     f, df, d2f = (expr.xreplace(spec.at_defaults) for expr in (spec.f, spec.df, spec.d2f))
-    fn = load_function({"f": f, "df": df, "d2f": d2f}, (S.x,))
+    fn = load_function({"f": f, "df": df, "d2f": d2f}, (sym.x,))
     where = f"within x in [{lo:.6g}, {hi:.6g}]" + (f" {context}" if context else "")
     if spec.parameters:
         where += " (path parameters at their defaults)"
@@ -244,7 +244,7 @@ def _symbolic_candidates(f: sp.Expr, lo: float, hi: float) -> list[float]:
     """Real roots in ``[lo, hi]`` of the polynomial zero sets of f (exact, python-flint), within a degree budget."""
     out: list[float] = []
     for u in _zero_sets(f):
-        if not u.free_symbols or not u.is_polynomial(S.x) or degree_bound(u) > MAX_SYMBOLIC_DEGREE:
+        if not u.free_symbols or not u.is_polynomial(sym.x) or degree_bound(u) > MAX_SYMBOLIC_DEGREE:
             continue  # the numeric search covers the rest
         out.extend(r for r in _real_roots(u) if lo <= r <= hi)
     return sorted(set(out))
@@ -255,7 +255,7 @@ def _real_roots(u: sp.Expr) -> list[float]:
         import flint
     except ImportError:  # pragma: no cover - a core dependency
         return []
-    poly = sp.Poly(sp.nsimplify(u, rational=True), S.x)
+    poly = sp.Poly(sp.nsimplify(u, rational=True), sym.x)
     if not all(c.is_Rational for c in poly.all_coeffs()) or poly.degree() <= 0:
         return []
     q = flint.fmpq_poly([flint.fmpq(int(c.p), int(c.q)) for c in reversed(poly.all_coeffs())])

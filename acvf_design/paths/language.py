@@ -21,7 +21,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError, PathSyntaxError
 
 #: Longest path text accepted (characters).
@@ -342,7 +342,7 @@ def parse_expression(
         raise PathSyntaxError(f"syntax error in {what} at column {column}: {reason}") from None
     except (ValueError, RecursionError, MemoryError) as exc:
         raise PathSyntaxError(f"{what} cannot be parsed: {type(exc).__name__}") from None
-    symbol_table = {"x": S.x, "y": S.y, "t": S.t}
+    symbol_table = {"x": sym.x, "y": sym.y, "t": sym.t}
     names = {name: symbol_table[name] for name in variables}
     names.update({name: parameter_symbol(name) for name in check_path_parameters(parameters)})
     builder = _Builder(stripped, names, offset)
@@ -477,7 +477,7 @@ def parse_parametric_text(body: str) -> tuple[sp.Expr, sp.Expr, float, float]:
     if len(coords) != 2:
         raise PathSyntaxError(f"a parametric path needs two coordinates X(t), Y(t) separated by ',': '{PARAMETRIC_FORM}'")
     X, Y = (parse_expression(_blank_except(body, a, b), ("t",), what="parametric coordinate") for a, b in coords)
-    if not (X.has(S.t) or Y.has(S.t)):
+    if not (X.has(sym.t) or Y.has(sym.t)):
         raise PathSyntaxError("a parametric path must depend on t")
     match = _DOMAIN.match(body[d0:d1])
     if match is None:

@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function
 from acvf_design.errors import PathDomainError
 from acvf_design.paths.critical_points import CriticalPointReport
@@ -229,17 +229,17 @@ class ExplicitPath(PathSpec):
 
     @property
     def phi(self) -> sp.Expr:
-        return self.f - S.y
+        return self.f - sym.y
 
     @cached_property
     def df(self) -> sp.Expr:
         """f'(x)."""
-        return real_derivative(self.f, S.x)
+        return real_derivative(self.f, sym.x)
 
     @cached_property
     def d2f(self) -> sp.Expr:
         """f''(x)."""
-        return real_derivative(self.df, S.x)
+        return real_derivative(self.df, sym.x)
 
     @cached_property
     def at_defaults(self) -> dict[sp.Symbol, sp.Float]:
@@ -250,7 +250,7 @@ class ExplicitPath(PathSpec):
     def _numeric(self) -> Callable[..., dict[str, np.ndarray]]:
         # a family is checked at its defaults (the generated code takes the parameters at run time)
         exprs = {"f": self.f, "df": self.df, "d2f": self.d2f}
-        return load_function({key: expr.xreplace(self.at_defaults) for key, expr in exprs.items()}, (S.x,))
+        return load_function({key: expr.xreplace(self.at_defaults) for key, expr in exprs.items()}, (sym.x,))
 
     def evaluate(self, x: Any) -> dict[str, np.ndarray]:
         """f, f' and f'' at ``x`` (scalar or array), family parameters at their defaults.

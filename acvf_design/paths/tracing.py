@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.codegen.load import load_function
 from acvf_design.errors import ParameterError, PathDomainError, PathSyntaxError
 from acvf_design.paths.language import real_derivative
@@ -146,9 +146,9 @@ def check_derivative_size(derivatives: tuple[sp.Expr, ...], what: str, limit: in
 
 
 def _grad_functions(phi: sp.Expr) -> Any:
-    gradient = (real_derivative(phi, S.x), real_derivative(phi, S.y))
+    gradient = (real_derivative(phi, sym.x), real_derivative(phi, sym.y))
     check_derivative_size(gradient, f"phi = {phi}" if tree_size(phi, 60) <= 60 else "phi")
-    return load_function({"phi": phi, "phi_x": gradient[0], "phi_y": gradient[1]}, (S.x, S.y))
+    return load_function({"phi": phi, "phi_x": gradient[0], "phi_y": gradient[1]}, (sym.x, sym.y))
 
 
 def _refine_onto_curve(fn: Any, pts: np.ndarray, steps: int = 3) -> np.ndarray:
@@ -307,8 +307,8 @@ class ParametricTrace:
 
 def parametric_derivatives(X: sp.Expr, Y: sp.Expr) -> dict[str, sp.Expr]:
     """``X, Y, X', Y', X'', Y''`` as expressions in t."""
-    dx, dy = real_derivative(X, S.t), real_derivative(Y, S.t)
-    return {"X": X, "Y": Y, "dX": dx, "dY": dy, "d2X": real_derivative(dx, S.t), "d2Y": real_derivative(dy, S.t)}
+    dx, dy = real_derivative(X, sym.t), real_derivative(Y, sym.t)
+    return {"X": X, "Y": Y, "dX": dx, "dY": dy, "d2X": real_derivative(dx, sym.t), "d2Y": real_derivative(dy, sym.t)}
 
 
 def _segment_crossings(points: np.ndarray, closed: bool) -> list[tuple[float, float]]:
@@ -350,7 +350,7 @@ def trace_parametric(X: sp.Expr, Y: sp.Expr, lo: float, hi: float) -> Parametric
         If the curve is undefined somewhere on its domain, or stops (``|r'| = 0``: a cusp or a
         stationary point, where the tangent and the projection are undefined).
     """
-    fn = load_function(parametric_derivatives(X, Y), (S.t,))
+    fn = load_function(parametric_derivatives(X, Y), (sym.t,))
     w = np.linspace(lo, hi, PARAMETRIC_SAMPLES + 1)
     v = _evaluate(fn, w)
     bad = ~np.all(np.isfinite(np.stack(list(v.values()))), axis=0)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Param, Program
 from acvf_design.sim.model import bank_command, bank_saturated, course_rate, crab_cosine, ground_speed, kinematics
@@ -107,7 +107,7 @@ def check_supported(derivation: Derivation, allow_state: bool = False) -> None:
     """
     program = derivation.program
     names = tuple(s.name for s in program.inputs)
-    state = tuple(s.name for s in S.STATE_INPUTS)
+    state = tuple(s.name for s in sym.STATE_INPUTS)
     if names not in ((state, state + (STATE_INPUT,)) if allow_state else (state,)):
         wanted = "(x, y, chi, v_g[, w_prev])" if allow_state else "(x, y, chi, v_g)"
         raise Unsupported(f"law {derivation.law.name!r} on '{derivation.spec.text}' takes inputs {names}, not {wanted}")
@@ -152,30 +152,30 @@ def closed_loop_program(
     model_params = MODEL_PARAMS + ((A_MAX,) if limited else ()) + ((BANK_LIMIT,) if bank_limited else ())
     w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
     bank_limit = BANK_LIMIT.symbol if bank_limited else None
-    chi_dot, a_u, cos_crab = S.real("chi_dot"), S.real("a_u"), S.real("cos_crab")
-    x_dot_expr, y_dot_expr = kinematics(S.chi, S.v_g, xp)
+    chi_dot, a_u, cos_crab = sym.real("chi_dot"), sym.real("a_u"), sym.real("cos_crab")
+    x_dot_expr, y_dot_expr = kinematics(sym.chi, sym.v_g, xp)
     rate = course_rate(
-        S.chi, chi_c, alpha, S.v_g, A_MAX.symbol if limited else None, xp, bank_limit=bank_limit, cos_crab=cos_crab, a_cmd=a_cmd
+        sym.chi, chi_c, alpha, sym.v_g, A_MAX.symbol if limited else None, xp, bank_limit=bank_limit, cos_crab=cos_crab, a_cmd=a_cmd
     )
     steps = (
-        ((S.v_g, ground_speed(S.chi, v_a, w_x, w_y, xp)),)
+        ((sym.v_g, ground_speed(sym.chi, v_a, w_x, w_y, xp)),)
         + guidance.steps
         + (
-            (cos_crab, crab_cosine(S.chi, v_a, w_x, w_y, xp)),
+            (cos_crab, crab_cosine(sym.chi, v_a, w_x, w_y, xp)),
             (chi_dot, rate),
-            (S.real("x_dot"), x_dot_expr),
-            (S.real("y_dot"), y_dot_expr),
-            (a_u, S.v_g * chi_dot),
-            (S.real("j_dot"), a_u * a_u),
-            (S.real("phi"), bank_command(chi_dot, S.v_g, cos_crab, xp)),
-            (S.real("bank_sat"), bank_saturated(S.chi, chi_c, alpha, S.v_g, cos_crab, bank_limit, xp, a_cmd)),
+            (sym.real("x_dot"), x_dot_expr),
+            (sym.real("y_dot"), y_dot_expr),
+            (a_u, sym.v_g * chi_dot),
+            (sym.real("j_dot"), a_u * a_u),
+            (sym.real("phi"), bank_command(chi_dot, sym.v_g, cos_crab, xp)),
+            (sym.real("bank_sat"), bank_saturated(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)),
         )
     )
     stateful = is_stateful(derivation)
     w_prev = next(s for s in guidance.inputs if s.name == STATE_INPUT) if stateful else None
     program = Program(
         name="acvf_closed_loop",
-        inputs=(S.x, S.y, S.chi) + ((w_prev,) if stateful else ()),
+        inputs=(sym.x, sym.y, sym.chi) + ((w_prev,) if stateful else ()),
         params=guidance.params + model_params,
         steps=steps,
         outputs=RATE_OUTPUTS + METRIC_OUTPUTS + ((STATE_OUTPUT,) if stateful else ()),

@@ -20,7 +20,7 @@ from collections.abc import Mapping
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.errors import ParameterError
 from acvf_design.paths import PathSpec, parse_path
 
@@ -198,7 +198,7 @@ def scale_path(spec: PathSpec, scale: float) -> PathSpec:
     if not (math.isfinite(scale) and scale > 0):
         raise ParameterError(f"scale must be positive, got {scale:g}")
     s = sp.Float(scale)
-    x, y = S.x, S.y
+    x, y = sym.x, sym.y
     if not spec.is_curve:
         text = path_text(sp.expand_mul(s * spec.expr.subs(x, x / s)))
         return parse_path(text)

@@ -69,10 +69,10 @@ def _casadi_path_terms(spec: PathSpec, geom: Any, s: Any, wk: Any, parametric: b
     ParameterError
         When the error depends on more than ``x``, ``y`` (and ``w*``), or has no CasADi form.
     """
-    from acvf_design import symbols as S
+    from acvf_design import symbols as sym
     from acvf_design.codegen.casadi import to_casadi
 
-    env = {S.x: s[0], S.y: s[1]}
+    env = {sym.x: s[0], sym.y: s[1]}
     if parametric:
         from acvf_design.geometry.parametric import W_STAR
 

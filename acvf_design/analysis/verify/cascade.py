@@ -15,7 +15,7 @@ import numpy as np
 import sympy as sp
 from flint import arb
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.interval import Interval, IntervalDomainError, IntervalUnsupported, interval, interval_eval
 from acvf_design.analysis.verify.claims import CascadeClaim
@@ -68,13 +68,13 @@ def _up(ball: arb) -> float:
 
 def grad_norm_bound(derivation: Derivation, x_range: tuple[float, float], pieces: int = 64) -> float | None:
     """A rigorous upper bound of |∇φ| = sqrt(1 + f'(x)²) over ``x_range`` (interval enclosures on ``pieces`` sub-intervals), or None."""
-    slope = sp.diff(derivation.spec.expr, S.x)
+    slope = sp.diff(derivation.spec.expr, sym.x)
     grad = sp.sqrt(1 + slope**2)
     edges = np.linspace(x_range[0], x_range[1], pieces + 1)
     best = 1.0
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         try:
-            best = max(best, interval_eval(grad, {S.x: interval(float(lo), float(hi))}).hi)
+            best = max(best, interval_eval(grad, {sym.x: interval(float(lo), float(hi))}).hi)
         except (IntervalDomainError, IntervalUnsupported):
             return None
     return best

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.verify.checks import CompositeSamples
 from acvf_design.analysis.verify.evaluate import PathEvaluator, point_dict, rate_correction, turn_limited
@@ -53,7 +53,7 @@ class Refiner:
 
         z = ca.SX.sym("z", 3)
         x, e, chi = z[0], z[1], z[2]
-        y = to_casadi(derivation.spec.expr, {S.x: x}) - e
+        y = to_casadi(derivation.spec.expr, {sym.x: x}) - e
         wind_x, wind_y = model.wind
         v_g = ground_speed(chi, model.airspeed, wind_x, wind_y, xp=ca)
         inputs = {"x": x, "y": y, "chi": chi, "v_g": v_g, **params}

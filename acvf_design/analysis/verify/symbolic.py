@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from acvf_design import symbols as S
+from acvf_design import symbols as sym
 from acvf_design.analysis.boxes import Box
 from acvf_design.analysis.branch_and_bound import PROOF_CERTIFIED, PROOF_REFUTED, prove_negative
 from acvf_design.analysis.interval import METHOD as INTERVAL_METHOD
@@ -61,7 +61,7 @@ def require_explicit(derivation: Derivation) -> None:
 
 def _on_box(expr: sp.Expr, derivation: Derivation) -> sp.Expr:
     """``expr`` with y = f(x) - e_box (so e becomes a coordinate of the box)."""
-    return expr.xreplace({S.y: derivation.spec.expr - E_BOX})
+    return expr.xreplace({sym.y: derivation.spec.expr - E_BOX})
 
 
 def switch(law: SlidingModeLaw, z: Any, xp: Any = np) -> Any:
@@ -117,7 +117,7 @@ def manifold_expression(derivation: Derivation, model: Model) -> sp.Expr:
     chi_d = _on_box(derivation.program.expression("chi_d"), derivation)
     v_g = ground_speed(chi_d, sp.Float(model.airspeed), sp.Float(wind_x), sp.Float(wind_y), xp=sp)
     expr = _on_box(derivation.analysis.expression("v1dot_manifold"), derivation)
-    return expr.xreplace({S.v_g: v_g, S.chi: chi_d})
+    return expr.xreplace({sym.v_g: v_g, sym.chi: chi_d})
 
 
 def composite_expression(derivation: Derivation, model: Model) -> sp.Expr:
@@ -154,15 +154,15 @@ def composite_expression(derivation: Derivation, model: Model) -> sp.Expr:
     require_explicit(derivation)
     require_static_model(model)
     wind_x, wind_y = model.wind
-    v_g = ground_speed(S.chi, sp.Float(model.airspeed), sp.Float(wind_x), sp.Float(wind_y), xp=sp)
+    v_g = ground_speed(sym.chi, sp.Float(model.airspeed), sp.Float(wind_x), sp.Float(wind_y), xp=sp)
     vdot = derivation.analysis.expression("vdot")
     if turn_limited(model):
         law = derivation.law
         assert isinstance(law, SlidingModeLaw)
         chi_c = derivation.program.expression("chi_c")
-        delta = rate_correction(model, S.chi, chi_c, law.param_symbol("alpha"), S.v_g, SymbolicNamespace)
+        delta = rate_correction(model, sym.chi, chi_c, law.param_symbol("alpha"), sym.v_g, SymbolicNamespace)
         vdot = vdot + MU.symbol * derivation.analysis.expression("chi_tilde") * delta
-    return _on_box(vdot, derivation).xreplace({S.v_g: v_g})
+    return _on_box(vdot, derivation).xreplace({sym.v_g: v_g})
 
 
 def param_symbols(derivation: Derivation, params: Mapping[str, float]) -> dict[sp.Symbol, float]:
@@ -173,7 +173,7 @@ def param_symbols(derivation: Derivation, params: Mapping[str, float]) -> dict[s
 def interval_at(expr: sp.Expr, constants: Mapping[sp.Symbol, float], x: float, e: float, chi: float) -> tuple[float, float] | None:
     """Rigorous enclosure ``(lo, hi)`` of ``expr`` at one point, or None where it cannot be enclosed."""
     env = {sym: interval(value) for sym, value in constants.items()}
-    env.update({S.x: interval(x), E_BOX: interval(e), S.chi: interval(chi)})
+    env.update({sym.x: interval(x), E_BOX: interval(e), sym.chi: interval(chi)})
     try:
         value = interval_eval(expr, env)
     except (IntervalUnsupported, IntervalDomainError):
@@ -257,7 +257,7 @@ class IntervalCertificate:
         statuses, total = [], 0
         for e_range in e_ranges:
             try:
-                proof = prove_negative(expr, [S.x, E_BOX], [box.x, e_range], constants, max_boxes=self.max_boxes)
+                proof = prove_negative(expr, [sym.x, E_BOX], [box.x, e_range], constants, max_boxes=self.max_boxes)
             except IntervalUnsupported as exc:
                 return ManifoldCertificate(STATUS_NOT_ATTEMPTED, e_min, total, regions, reason=str(exc))
             total += proof.boxes
@@ -300,7 +300,7 @@ def _no_expm1(expr: sp.Expr) -> sp.Expr:
 
 def _on_side(expr: sp.Expr, derivation: Derivation, sign: int) -> sp.Expr:
     """``expr`` at e = sign·ε (y = f(x) − e), with expm1 written as exp − 1."""
-    return _no_expm1(expr.xreplace({S.y: derivation.spec.expr - sign * EPS_POS}))
+    return _no_expm1(expr.xreplace({sym.y: derivation.spec.expr - sign * EPS_POS}))
 
 
 def _too_large(*exprs: sp.Expr) -> bool:
@@ -321,16 +321,16 @@ def manifold_sign_proof(derivation: Derivation) -> dict[str, Any]:
     k = law.param_symbol("k") if any(p.name == "k" for p in law.params) else None
     if k is None or not k.is_positive:
         return {**out, "status": STATUS_NOT_ATTEMPTED, "reason": "the law has no positive gain k"}
-    slope = sp.diff(derivation.spec.expr, S.x)
+    slope = sp.diff(derivation.spec.expr, sym.x)
     factors, offsets = [], []
     for sign in (1, -1):
-        side = _on_side(expr, derivation, sign).xreplace({S.v_g: _VG})
+        side = _on_side(expr, derivation, sign).xreplace({sym.v_g: _VG})
         q = sp.cancel(sp.powsimp(side / (-EPS_POS * _VG * (1 - sp.exp(-k * EPS_POS)))))
         # q = sqrt(A) (a principal root) with A - (1 + f'^2) a number d, |d| < 1/2 (float rounding of the
         # coefficients): then A >= 1 - |d| > 0; or SymPy shows q > 0 directly
         offset = sp.expand(q**2 - 1 - slope**2) if q.is_Pow and q.exp == sp.Rational(1, 2) else None
         root = offset is not None and offset.is_number and abs(float(offset)) < 0.5
-        if q.free_symbols - {S.x} or not (q.is_positive is True or root):
+        if q.free_symbols - {sym.x} or not (q.is_positive is True or root):
             return {
                 **out,
                 "status": STATUS_UNDECIDED,
@@ -340,8 +340,8 @@ def manifold_sign_proof(derivation: Derivation) -> dict[str, Any]:
         offsets.append(abs(float(offset)) if root else None)
     square = all(o is not None for o in offsets)
     # off the manifold: edot = v_g (f' cos chi - sin chi) = |grad phi| v_g sin(chi_t - chi), the form the cascade bounds
-    e_dot = derivation.analysis.expression("e_dot").xreplace({S.y: derivation.spec.expr - EPS_POS})
-    off_form = sp.expand(sp.expand_trig(e_dot - S.v_g * (slope * sp.cos(S.chi) - sp.sin(S.chi)))) == 0
+    e_dot = derivation.analysis.expression("e_dot").xreplace({sym.y: derivation.spec.expr - EPS_POS})
+    off_form = sp.expand(sp.expand_trig(e_dot - sym.v_g * (slope * sp.cos(sym.chi) - sp.sin(sym.chi)))) == 0
     return {
         **out,
         "status": STATUS_CERTIFIED,
@@ -367,18 +367,18 @@ def field_residual(derivation: Derivation, model: Model, command: sp.Expr | None
     chi_tilde = derivation.analysis.expression("chi_tilde")
     alpha, gain = law.param_symbol("alpha"), law.param_symbol(law.gain_name)
     wind_x, wind_y = model.wind
-    cos_crab = crab_cosine(S.chi, sp.Float(model.airspeed), sp.Float(wind_x), sp.Float(wind_y), SymbolicNamespace)
+    cos_crab = crab_cosine(sym.chi, sp.Float(model.airspeed), sp.Float(wind_x), sp.Float(wind_y), SymbolicNamespace)
     rate = course_rate(
-        S.chi,
+        sym.chi,
         chi_c,
         alpha,
-        S.v_g,
+        sym.v_g,
         model.a_max,
         SymbolicNamespace,
         bank_limit=model.bank_limit,
         cos_crab=cos_crab if model.bank_limit is not None else None,
     )
-    chi_d_rate = sp.diff(chi_d, S.x) * S.v_g * sp.cos(S.chi) + sp.diff(chi_d, S.y) * S.v_g * sp.sin(S.chi)
+    chi_d_rate = sp.diff(chi_d, sym.x) * sym.v_g * sp.cos(sym.chi) + sp.diff(chi_d, sym.y) * sym.v_g * sp.sin(sym.chi)
     switched = sat(chi_tilde / law.param_symbol("eps")) if law.switching == "sat" else sp.sign(chi_tilde)
     return rate - chi_d_rate + gain * switched
 
