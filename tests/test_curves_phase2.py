@@ -352,9 +352,9 @@ def test_curve_checks_gives_bounds_below_the_law_verdicts_and_a_figure():
 
 
 def test_curve_table_with_a_coarse_recording_keeps_the_metrics_and_states_of_the_fine_run():
-    from acvf_design.studies.curve_table import CURVES, general_curves_table
+    from acvf_design.studies.curve_table import curve_cases, general_curves_table
 
-    cases = (CURVES[0], CURVES[3])  # an implicit curve and the parametric figure-eight (its law carries a state), both on the kernel
+    cases = (curve_cases()[0], curve_cases()[3])  # an implicit curve and the parametric figure-eight (its law carries a state), both on the kernel
     fine = general_curves_table(cases, directions=("ccw",), duration=4.0, figure=False, progress=False)
     coarse = general_curves_table(cases, directions=("ccw",), duration=4.0, figure=False, progress=False, history_dt=0.01)
     for a, b in zip(fine.rows, coarse.rows, strict=True):

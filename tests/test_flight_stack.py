@@ -114,7 +114,7 @@ def test_bad_input_sets_the_status_never_a_silent_nan() -> None:
 
 
 def test_path_parameters_are_declared_names_only() -> None:
-    assert _family(["A=10"], "w=0.05") == {"A": 10.0, "w": 0.05}
+    assert _family(["A=10", "w=0.05"]) == {"A": 10.0, "w": 0.05}
     with pytest.raises(PathSyntaxError, match="unknown name 'B'"):
         parse_path("A*sin(B*x)", path_params={"A": 1.0})
     for bad in ({"x": 1.0}, {"sin": 1.0}, {"double": 1.0}, {"A": math.nan}, {"1A": 1.0}):
@@ -127,7 +127,7 @@ def test_path_parameters_are_declared_names_only() -> None:
     with pytest.raises(ParameterError, match="explicit paths"):
         parse_path("implicit: x**2 + y**2 - R", path_params={"R": 100.0})
     with pytest.raises(ParameterError):
-        _family(["A"], None)
+        _family(["A"])
     assert "defaults" in parse_path("A*x", path_params={"A": 2.0}).describe()
 
 

@@ -231,7 +231,7 @@ def _mp_value(node, t):
     """The 50-digit value of a tree at ``t``, from mpmath directly (real results only: a complex one raises ValueError)."""
     if node == T:
         return t
-    if node.is_Number or node is sp.pi:
+    if node.is_Number or node is sp.pi or node is sp.E:  # exp(1) folds to E
         return (
             mpmath.mpf(sp.Float(node, 60)) if not node.is_Float else mpmath.mpf(float(node)) if node._prec <= 53 else mpmath.mpf(str(node))
         )

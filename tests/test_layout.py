@@ -268,3 +268,38 @@ def test_missing_test_finder_finds_one():
     assert _missing_tests("`test_layout.py::test_no_such_thing` and `test_layout.py::test_missing_test_finder_finds_one`") == [
         "test_layout.py::test_no_such_thing"
     ]
+
+
+def _unlisted_modules(page: str, package: Path) -> list[str]:
+    """Modules of ``package`` whose file name is missing from the section of ``page`` for their top folder."""
+    sections: dict[str, str] = {}
+    current = None
+    for line in page.splitlines():
+        heading = re.match(r"\*\*(\w+)/?\*\*", line)
+        if heading:
+            current = heading.group(1)
+            sections[current] = ""
+        if current is not None:
+            sections[current] += line + "\n"
+    missing = []
+    for path in sorted(package.rglob("*.py")):
+        if path.name == "__init__.py":
+            continue
+        parts = path.relative_to(package).parts
+        folder = parts[0] if len(parts) > 1 else "foundation"
+        if path.name not in sections.get(folder, ""):
+            missing.append("/".join(parts))
+    return missing
+
+
+def test_docs_layout_lists_every_module_in_its_folder():
+    """docs/layout.md's module list is the tree: a module added, moved or merged without updating it fails here."""
+    missing = _unlisted_modules((ROOT / "docs" / "layout.md").read_text(encoding="utf-8"), PACKAGE)
+    assert not missing, f"docs/layout.md does not list {missing} under their folder"
+
+
+def test_unlisted_module_finder_finds_one(tmp_path: Path):
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "sim" / "loop.py").write_text("")
+    (tmp_path / "sim" / "new_engine.py").write_text("")
+    assert _unlisted_modules("**sim/**\n- `loop.py` — the loop\n", tmp_path) == ["sim/new_engine.py"]

@@ -2,7 +2,7 @@
 verdicts and the baselines flown on the curve scenarios, with their figure.
 
 See :mod:`acvf_design.studies.general_curves` for the study; the curves are those of
-:data:`acvf_design.studies.curve_table.CURVES`.
+:func:`acvf_design.studies.curve_table.curve_cases`.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.studies.curve_table import CURVES, DT_S, DURATION_S, GeneralCurvesResult, fmt_or_dash
+from acvf_design.studies.curve_table import DT_S, DURATION_S, GeneralCurvesResult, curve_cases, fmt_or_dash
 
-#: The curves whose best-found minimum effort is computed (circle and ellipse of :data:`CURVES`).
+#: The curves whose best-found minimum effort is computed (circle and ellipse of :func:`~acvf_design.studies.curve_table.curve_cases`).
 OCP_CURVES = ("circle R = 50 m", "ellipse 80 x 40 m")
 #: The curves verified: the three implicit ones (V1 = phi^2/2) and the figure-eight (parametric, e^2/2).
 VERIFY_CURVES = ("circle R = 50 m", "ellipse 80 x 40 m", "Cassini oval c = 40, a = 50", "figure-eight 60 x 30 m")
@@ -160,7 +160,7 @@ def curve_checks(
 
     model = Model()
     show = sys.stderr.isatty() if progress is None else progress
-    by_label = {case.label: case for case in CURVES}
+    by_label = {case.label: case for case in curve_cases()}
     timing: dict[str, float] = {}
 
     # --- best-found minimum effort ---------------------------------------------------------------------
@@ -297,7 +297,7 @@ def plot_curve_checks(ocp_results: Sequence[Any], verifications: dict[str, Any])
     ax = axes[0][0]
     cassini = verifications.get("Cassini oval c = 40, a = 50")
     if cassini is not None:
-        spec = parse_path(CURVES[2].path)
+        spec = parse_path(curve_cases()[2].path)
         for k, line in enumerate(spec.polylines()):
             ax.plot(line[:, 0], line[:, 1], "k--", lw=1.0, label="curve" if k == 0 else None)
         pts = cassini.points.get("e2_violations", np.empty((0, 2)))

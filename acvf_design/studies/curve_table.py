@@ -7,6 +7,7 @@ the figure-eight have no shipped scenario. See :mod:`acvf_design.studies.general
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from collections.abc import Sequence
@@ -44,24 +45,39 @@ class CurveCase:
         return cls(label, path if path is not None else scen.path, (x, y, round(math.degrees(chi), 9)), prototype)
 
 
-#: The curves of the report section, with the starts used in ``docs/curves.md`` Table A.
-CURVES: tuple[CurveCase, ...] = (
-    CurveCase.from_scenario("circle R = 50 m", "curve_circle", {"ccw": (14.68, 7, 1), "cw": (15.24, 12, 3)}),
-    # The scenario flies the ellipse in parametric form (the closest-point laws); this table flies its implicit form.
-    CurveCase.from_scenario(
-        "ellipse 80 x 40 m",
-        "curve_ellipse_parametric",
-        {"ccw": (11.96, 36, 6), "cw": (15.38, 21, 5)},
-        path="implicit: x**2/6400 + y**2/1600 - 1",
-    ),
-    CurveCase(
-        "Cassini oval c = 40, a = 50",
-        "implicit: (x**2 + y**2)**2 - 2*40**2*(x**2 - y**2) - (50**4 - 40**4)",
-        (0.0, 80.0, 0.0),
-        {"ccw": (15.49, 247, 16), "cw": (9.12, 146, 16)},
-    ),
-    CurveCase("figure-eight 60 x 30 m", "parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]", (90.0, 40.0, 180.0), None),
-)
+@functools.cache
+def curve_cases() -> tuple[CurveCase, ...]:
+    """The curves of the report section, with the starts used in ``docs/curves.md`` Table A.
+
+    Built on first use (two of them read a shipped scenario), so importing this module does no work.
+
+    Returns
+    -------
+    tuple of CurveCase
+        The circle, the ellipse (its implicit form), the Cassini oval and the figure-eight.
+
+    Examples
+    --------
+    >>> [case.label for case in curve_cases()][:2]
+    ['circle R = 50 m', 'ellipse 80 x 40 m']
+    """
+    return (
+        CurveCase.from_scenario("circle R = 50 m", "curve_circle", {"ccw": (14.68, 7, 1), "cw": (15.24, 12, 3)}),
+        # The scenario flies the ellipse in parametric form (the closest-point laws); this table flies its implicit form.
+        CurveCase.from_scenario(
+            "ellipse 80 x 40 m",
+            "curve_ellipse_parametric",
+            {"ccw": (11.96, 36, 6), "cw": (15.38, 21, 5)},
+            path="implicit: x**2/6400 + y**2/1600 - 1",
+        ),
+        CurveCase(
+            "Cassini oval c = 40, a = 50",
+            "implicit: (x**2 + y**2)**2 - 2*40**2*(x**2 - y**2) - (50**4 - 40**4)",
+            (0.0, 80.0, 0.0),
+            {"ccw": (15.49, 247, 16), "cw": (9.12, 146, 16)},
+        ),
+        CurveCase("figure-eight 60 x 30 m", "parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]", (90.0, 40.0, 180.0), None),
+    )
 
 
 @dataclass
@@ -116,7 +132,7 @@ class GeneralCurvesResult:
 
 
 def general_curves_table(
-    cases: Sequence[CurveCase] = CURVES,
+    cases: Sequence[CurveCase] | None = None,
     directions: Sequence[str] = ("ccw", "cw"),
     duration: float = DURATION_S,
     dt: float = DT_S,
@@ -132,7 +148,7 @@ def general_curves_table(
     Parameters
     ----------
     cases
-        Curves and starts (default :data:`CURVES`).
+        Curves and starts (default :func:`curve_cases`).
     directions
         ``"ccw"`` and/or ``"cw"``.
     duration, dt
@@ -159,6 +175,7 @@ def general_curves_table(
     from acvf_design.sim.simulate import simulate
 
     model = model or Model()
+    cases = curve_cases() if cases is None else cases
     jobs = [(case, direction) for case in cases for direction in directions]
     show = sys.stderr.isatty() if progress is None else progress
     rows: list[dict[str, Any]] = []
@@ -276,7 +293,7 @@ def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
 
 
 __all__ = [
-    "CURVES",
+    "curve_cases",
     "DT_S",
     "DURATION_S",
     "PROTOTYPE_SOURCE",

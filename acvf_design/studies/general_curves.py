@@ -27,12 +27,12 @@ from typing import Any
 
 from acvf_design.studies.curve_checks import BASELINE_SCENARIOS, OCP_CURVES, VERIFY_CURVES, CurveChecks, curve_checks, plot_curve_checks
 from acvf_design.studies.curve_table import (
-    CURVES,
     DT_S,
     DURATION_S,
     PROTOTYPE_SOURCE,
     CurveCase,
     GeneralCurvesResult,
+    curve_cases,
     general_curves_table,
     plot_general_curves,
     rows_markdown,
@@ -129,7 +129,7 @@ def _flat(row: dict[str, Any]) -> dict[str, Any]:
 
 __all__ = [
     "BASELINE_SCENARIOS",
-    "CURVES",
+    "curve_cases",
     "DT_S",
     "DURATION_S",
     "HISTORY_DT",
