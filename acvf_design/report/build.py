@@ -220,7 +220,14 @@ def build_report(options: ReportOptions, progress: bool = True) -> ReportOutcome
 
     Examples
     --------
-    >>> outcome = build_report(ReportOptions(Path("report"), quick=True))  # doctest: +SKIP
+    A quick report into ``report/`` (it flies every study at reduced size, so it takes a while; the test
+    suite builds one)::
+
+        from pathlib import Path
+        import acvf_design as acvf
+
+        outcome = acvf.build_report(acvf.ReportOptions(Path("report"), quick=True))
+        print(outcome)
     """
     import matplotlib
     from tqdm import tqdm
@@ -313,11 +320,6 @@ def render_html(results: dict[str, Any], sections: Sequence[Section]) -> str:
     -------
     str
         ``index.html``.
-
-    Examples
-    --------
-    >>> results = {"report": {"mode": "paper", "quick": True, "sections": [], "failed_parts": [], "elapsed_s": 1.0}}
-    >>> render_html(results, [])  # doctest: +SKIP
     """
     return _environment(True).get_template("index.html.j2").render(results=results, sections=sections, report=results["report"])
 
@@ -334,10 +336,6 @@ def render_summary(results: dict[str, Any]) -> str:
     -------
     str
         ``summary.md``.
-
-    Examples
-    --------
-    >>> render_summary({"report": {}})  # doctest: +SKIP
     """
     return _environment(False).get_template("summary.md.j2").render(results=results, report=results["report"], r=results)
 
@@ -354,11 +352,6 @@ def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
     -------
     dict
         The wall time, the jobs, each section's time and the number of failed parts.
-
-    Examples
-    --------
-    >>> time_quick_report(jobs=2)["what"]  # doctest: +SKIP
-    'acvf report --quick'
     """
     from acvf_design.report.parallel import default_jobs
 

@@ -22,9 +22,6 @@ def memory_child(samples: int) -> None:
     samples
         Sampled states.
 
-    Examples
-    --------
-    >>> memory_child(1024)  # doctest: +SKIP
     """
     import resource
 
@@ -78,9 +75,6 @@ def memory_run(samples: int) -> dict[str, Any]:
     dict
         ``samples`` and what the child printed (its peak RSS in MB), or ``peak_mb`` None and the child's last error line.
 
-    Examples
-    --------
-    >>> memory_run(1024)  # doctest: +SKIP
     """
     code = f"from acvf_design.studies.bench_memory import memory_child; memory_child({int(samples)})"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=False)

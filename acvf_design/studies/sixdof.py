@@ -174,10 +174,8 @@ def sixdof_table1(
 
     Examples
     --------
-    JSBSim prints its banner on the first run, so the run is not a doctest:
-
-    >>> result = sixdof_table1(laws=["proposed"], duration=2.0, turbulence="none")  # doctest: +SKIP
-    >>> [row["law"] for row in result.rows], result.data["scenario"]["scale"] > 1  # doctest: +SKIP
+    >>> result = sixdof_table1(laws=["proposed"], duration=2.0, turbulence="none")
+    >>> [row["law"] for row in result.rows], result.data["scenario"]["scale"] > 1
     (['proposed'], True)
     """
     del dt  # the kinematic step is the 6-DoF layer's (KINEMATIC_DT); accepted for the study command line
