@@ -117,6 +117,16 @@ class Comparison:
         Horizon and RK4 step used (s).
     rows
         One :class:`CompareRow` per law, in the order asked for.
+
+    Examples
+    --------
+    >>> comparison = compare("table1", ["proposed", "nelson"], duration=1.0, histories=["proposed"])
+    >>> comparison
+    Comparison(scenario='table1', 2 laws, 0 failed, 1 s at dt = 0.001 s)
+    >>> [run.law for run in comparison.results()]  # the runs kept for plotting
+    ['proposed']
+    >>> sorted(comparison.to_dict())
+    ['dt', 'duration', 'path', 'rows', 'scenario', 'setup', 'source', 'title']
     """
 
     scenario: Scenario
@@ -132,7 +142,33 @@ class Comparison:
         )
 
     def row(self, law: str) -> CompareRow:
-        """The row of ``law``."""
+        """The row of ``law``.
+
+        Parameters
+        ----------
+        law
+            The law's registered name, as in :attr:`CompareRow.law`.
+
+        Returns
+        -------
+        CompareRow
+            The first row of that law.
+
+        Raises
+        ------
+        KeyError
+            When no row is that law's.
+
+        Examples
+        --------
+        >>> comparison = compare("table1", ["proposed", "nelson"], duration=1.0, histories=False)
+        >>> comparison.row("nelson").law, comparison.row("nelson").metrics.duration_s
+        ('nelson', 1.0)
+        >>> comparison.row("l1")
+        Traceback (most recent call last):
+        ...
+        KeyError: 'l1'
+        """
         for row in self.rows:
             if row.law == law:
                 return row
@@ -160,7 +196,35 @@ class Comparison:
     def plot(self, ax: Any = None, laws: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)) -> Any:
         """The four panels of Figs. 3-5 with every completed run (or those of ``laws``) overlaid; returns the figure.
 
-        ``ax``: the four panels of an earlier figure to draw into. The matplotlib backend is left as it is.
+        Only rows that kept their run (:func:`compare`'s ``histories``) can be drawn; each is labelled
+        with the law's name (``*`` after a reconstruction) and the figure is titled with the scenario's
+        title. The matplotlib backend is left as it is.
+
+        Parameters
+        ----------
+        ax
+            The four matplotlib axes of an earlier figure to draw into (a 2x2 array or a sequence of
+            four, in panel order); ``None`` opens a new 2x2 figure with :mod:`matplotlib.pyplot`.
+        laws
+            Names of the laws whose runs are drawn; ``None``: every run kept.
+        zoom
+            ``(low, high)`` limits (m) of the inset on the tracking error
+            (:meth:`SimResult.plot <acvf_design.sim.results.SimResult.plot>`); ``None`` draws no inset.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure the panels belong to.
+
+        Examples
+        --------
+        >>> from matplotlib.figure import Figure
+        >>> comparison = compare("table1", ["proposed", "nelson"], duration=1.0)
+        >>> fig = Figure()
+        >>> comparison.plot(ax=fig.subplots(2, 2), laws=["proposed"]) is fig
+        True
+        >>> [text.get_text() for text in fig.legends[0].get_texts()]
+        ['proposed', 'path y = 10*sin(0.05*x)']
         """
         from acvf_design.sim.plotting import plot_runs
 

@@ -88,7 +88,45 @@ class Model:
         bank_limit_deg: float | None = None,
         roll_tau: float = 0.0,
     ) -> Model:
-        """A model with the wind direction and the bank limit given in degrees."""
+        """A model with the wind direction and the bank limit given in degrees.
+
+        The angles are converted with :func:`math.radians`; everything else is passed on to
+        :class:`Model` as it is, which checks the values.
+
+        Parameters
+        ----------
+        airspeed
+            v_a in m/s, ``0 < v_a <=`` :data:`MAX_AIRSPEED`.
+        wind_speed
+            v_w in m/s, ``0 <= v_w < v_a``.
+        wind_direction_deg
+            ψ_w in degrees, the direction the air moves toward, from +x counter-clockwise.
+        a_max
+            Limit on |a_u| = |v_g χ̇| in m/s²; ``None`` for none.
+        bank_limit_deg
+            Limit φ_max on the bank angle of a coordinated turn, degrees in (0, 90); ``None`` for none.
+        roll_tau
+            Time constant τ_φ of the first-order roll lag, s; 0 for an instantaneous bank.
+
+        Returns
+        -------
+        Model
+            The model, with :attr:`wind_direction` and :attr:`bank_limit` in radians.
+
+        Raises
+        ------
+        ParameterError
+            For a value :class:`Model` refuses (for example a wind at or above the airspeed).
+
+        Examples
+        --------
+        >>> import math
+        >>> model = Model.from_degrees(15.0, 3.0, 90.0, bank_limit_deg=30.0, roll_tau=0.2)
+        >>> model.wind_direction == math.radians(90.0), model.bank_limit == math.radians(30.0)
+        (True, True)
+        >>> model.a_max, model.roll_tau
+        (None, 0.2)
+        """
         bank = None if bank_limit_deg is None else math.radians(bank_limit_deg)
         return cls(airspeed, wind_speed, math.radians(wind_direction_deg), a_max, bank, roll_tau)
 

@@ -102,7 +102,36 @@ class SimResult:
         )
 
     def to_dict(self, include_history: bool = False) -> dict[str, Any]:
-        """Strict-JSON summary: configuration and metrics (the histories only when asked)."""
+        """Strict-JSON summary: configuration and metrics (the histories only when asked).
+
+        Parameters
+        ----------
+        include_history
+            Also put every recorded array of :attr:`history` under ``"history"`` (as lists); by
+            default the summary holds the configuration and the metrics alone.
+
+        Returns
+        -------
+        dict
+            ``path``, ``law``, ``label`` (the law's name when empty), ``params``, ``airspeed`` (m/s),
+            ``wind`` (``speed`` m/s, ``direction_deg``, components ``w_x``, ``w_y`` m/s), ``a_max`` (m/s²),
+            ``bank_limit_deg``, ``roll_tau_s``, ``start`` (``x``, ``y`` m, ``chi_deg``), ``dt`` (s), then the
+            keys of :meth:`~acvf_design.sim.metrics.Metrics.to_dict`; NumPy values become
+            Python ones and non-finite floats ``None`` (:func:`~acvf_design.fileio.jsonable`).
+
+        Examples
+        --------
+        >>> import json, math
+        >>> from acvf_design.sim.simulate import simulate
+        >>> run = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=0.1, engine="scalar")
+        >>> summary = run.to_dict()
+        >>> summary["law"], summary["start"], "history" in summary
+        ('proposed', {'x': -100.0, 'y': -20.0, 'chi_deg': 90.0}, False)
+        >>> full = run.to_dict(include_history=True)
+        >>> len(full["history"]["t"]) == run.history["t"].size
+        True
+        >>> _ = json.dumps(full, allow_nan=False)  # strict JSON
+        """
         wx, wy = self.model.wind
         out: dict[str, Any] = {
             "path": self.path,
@@ -133,6 +162,34 @@ class SimResult:
         Panels: (a) trajectory over the path, (b) course, (c) tracking error with a zoomed inset,
         (d) lateral acceleration. Pass the four axes of an earlier call (``fig.axes[:4]``) as ``ax``
         to overlay runs.
+
+        Parameters
+        ----------
+        ax
+            The four matplotlib axes to draw into (a 2x2 array or a sequence of four, in panel order);
+            ``None`` opens a new 2x2 figure with :mod:`matplotlib.pyplot`.
+        label
+            Legend label of the run; ``None`` (or empty): :attr:`label`, else the law's name.
+        zoom
+            ``(low, high)`` limits (m) of the inset on the tracking error, which shows t from 0.2 t_end
+            to t_end with the settling band ±0.2 m dashed; ``None`` draws no inset.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure the panels belong to.
+
+        Examples
+        --------
+        >>> import math
+        >>> from matplotlib.figure import Figure
+        >>> from acvf_design.sim.simulate import simulate
+        >>> run = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), duration=0.1, engine="scalar")
+        >>> fig = Figure()
+        >>> run.plot(ax=fig.subplots(2, 2), label="proposed, 0.1 s") is fig
+        True
+        >>> [ax.get_title() for ax in fig.axes]
+        ['(a) trajectory', '(b) course angle', '(c) tracking error', '(d) lateral acceleration']
         """
         from acvf_design.sim.plotting import plot_runs
 
@@ -202,7 +259,32 @@ class BatchResult:
         )
 
     def plot(self, ax: Any = None) -> Any:
-        """Histogram of the settling times of the cases that settled; returns the axes (the backend is left as it is)."""
+        """Histogram of the settling times of the cases that settled; returns the axes (the backend is left as it is).
+
+        The title names the law, the path and how many cases did not settle (failed ones included);
+        the histogram has ``min(50, max(5, int(sqrt(n))))`` bins for ``n`` settled cases.
+
+        Parameters
+        ----------
+        ax
+            A matplotlib axes to draw into; ``None`` opens a new figure with :mod:`matplotlib.pyplot`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes drawn into.
+
+        Examples
+        --------
+        >>> from matplotlib.figure import Figure
+        >>> from acvf_design.sim.simulate import simulate_batch
+        >>> batch = simulate_batch("0", "proposed", [(0.0, 0.5, 0.0), (0.0, -1.0, 0.0), (0.0, 2.0, 0.0)], duration=3.0, dt=0.01, backend="numpy")
+        >>> ax = Figure().subplots()
+        >>> batch.plot(ax=ax) is ax
+        True
+        >>> ax.get_title(), ax.get_xlabel()
+        ('proposed on 0: 1 of 3 not settled', 'settling time (s)')
+        """
         if ax is None:
             from acvf_design.sim.plotting import pyplot
 

@@ -122,6 +122,26 @@ class FlightSetup:
         Inner-loop gains.
     max_steps
         The step limit of the flight (:func:`check_flight_steps`); ``None``: ``$ACVF_MAX_STEPS`` or the default.
+
+    Raises
+    ------
+    ParameterError
+        For an airspeed, wind or bank limit the kinematic :class:`~acvf_design.sim.model.Model` refuses, an
+        unknown turbulence level, a duration that is not positive and finite or shorter than one guidance
+        step, rates that are not positive and finite, an altitude not above 2 × :data:`MIN_HEIGHT`, a JSBSim
+        rate that is not a whole multiple of the guidance rate, or a flight above the step limit.
+
+    Examples
+    --------
+    >>> setup = FlightSetup(airspeed=20.0, wind_speed=4.0, duration=30.0)
+    >>> setup.aircraft, [round(w, 3) for w in setup.wind]
+    ('J3Cub', [3.464, 2.0])
+    >>> round(setup.to_dict()["bank_limit_deg"], 9)
+    30.0
+    >>> FlightSetup(guidance_rate=30.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: JSBSim rate 100 Hz must be a whole multiple of the guidance rate 30 Hz
     """
 
     aircraft: str = "J3Cub"

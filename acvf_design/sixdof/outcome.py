@@ -188,6 +188,24 @@ class FlightResult:
         The parsed path (for drawing).
     wall_time_s
         Wall-clock time of both runs, s.
+
+    Examples
+    --------
+    :func:`~acvf_design.sixdof.guided_flight.fly` returns one after a flight; built by hand here from a
+    five-sample history (only the keys the metrics read; :meth:`plot` also needs ``bank_cmd``):
+
+    >>> from acvf_design.sixdof.guided_flight import FlightSetup
+    >>> t = np.linspace(0.0, 4.0, 5)
+    >>> history = {"t": t, "e": np.array([6.0, 3.0, 1.0, 0.5, 0.0]), "bank": np.zeros(5), "saturated": np.zeros(5, bool)}
+    >>> result = FlightResult(
+    ...     path="10*sin(0.05*x)", law="proposed", params={"k": 0.12}, start=(-100.0, -20.0, math.pi / 2), scale=1.0,
+    ...     notes=(), setup=FlightSetup(duration=4.0), trim={}, sixdof=run_metrics(**history), kinematic=None,
+    ...     sixdof_history=history, kinematic_history=None,
+    ... )
+    >>> result.sixdof.settling_time_2m_s, result.sixdof.final_error_m
+    (1.5, 0.0)
+    >>> result.to_dict()["start"]
+    {'x': -100.0, 'y': -20.0, 'chi_deg': 90.0}
     """
 
     path: str

@@ -141,20 +141,74 @@ class KeyLines:
 class SweepConfig:
     """A parsed and checked sweep configuration (see :data:`EXAMPLE_CONFIG`).
 
+    :func:`load_config`, :func:`parse_config` and :func:`config_from_dict` build one and check every value
+    (the TOML keys are those of the tables named below); constructing one directly checks nothing.
+
     Attributes
     ----------
     design
-        ``"grid"`` or ``"random"``.
+        ``[sweep] design``: ``"grid"`` (every combination of the parameters' lists) or ``"random"``
+        (``cases`` independent draws).
+    cases
+        ``[sweep] cases``: the number of draws of a random design (at least 1); ``None`` for a grid, whose
+        size is the product of its axes.
+    max_cases
+        ``[sweep] max_cases`` (or ``acvf sweep --max-cases``): the most cases the design may have
+        (:data:`MAX_CASES` by default), refused before any case is built; at most
+        :func:`planned_cases_limit`.
+    max_starts
+        ``[sweep] max_starts``: the most starts a ``random = n`` initial-condition set may draw per case
+        (:data:`MAX_STARTS` by default).
+    seed
+        ``[sweep] seed``: the seed of a random design's draws (a NumPy generator: a uniform draw for each
+        ``{min, max}`` parameter, a uniform choice for each list); a grid does not use it.
+    name
+        ``[sweep] name``: the sweep's name, a label (not part of :meth:`canonical`, so it changes no case's key
+        and not the digest).
+    compute
+        Which of ``metrics``, ``verify``, ``ocp``, ``fly`` each case computes, in that order (``ocp`` adds
+        ``metrics``).
     parameters
         Parameter name → list of values (grid axis or random choice) or ``{"min", "max"}`` (random uniform).
     initial_conditions
-        Set name → ``{"starts": [[x, y, chi_deg], ...]}`` or ``{"random": n, "x", "e", "chi_deg", "seed"}``.
-    compute
-        Which of ``metrics``, ``verify``, ``ocp``, ``fly`` each case computes.
+        Set name → ``{"starts": [[x, y, chi_deg], ...]}`` or ``{"random": n, "x", "e", "chi_deg", "seed"}``
+        (m, m, deg).
+    simulation
+        ``[simulation]``: ``duration`` (s) of each case's kinematic runs and their RK4 step ``dt`` (s);
+        15 s and 1 ms by default.
+    verify
+        ``[verify]``, filled in with its defaults by the check: ``method`` (``"sample"``: V̇ sampled on the
+        compiled kernel; ``"full"``: :func:`acvf_design.analysis.verify.verify` of each case), ``samples``,
+        the box ``x`` and ``e`` (``[low, high]``, m) and ``chi_deg`` (deg), the sampling ``seed``, and for
+        ``"full"`` only ``refine``, ``certify``, ``e_min`` (m) and ``worst``. Empty when built directly.
+    ocp
+        ``[ocp]``, filled in with its defaults by the check: ``settle_by`` (``"law"``: the law's first
+        settling time, or a time in s), ``intervals`` (the transcription's N) and ``perturbations``
+        (perturbed starts per law start). Empty when built directly.
     fly
         The ``[fly]`` options (:data:`acvf_design.sweep.compute.FLY_KEYS`): airframe, its airspeed (m/s), scale
         (``"auto"``, ``"none"`` or s), turbulence and seed, bank limit (deg; ``None``: the case's), duration (s),
         guidance rate (Hz).
+    source
+        The configuration's name in error messages (its file's path, or ``"<config>"``).
+    lines
+        The line of each key of the TOML text (:class:`KeyLines`), for error messages; none for a
+        configuration not read from text.
+
+    Examples
+    --------
+    A random design of three draws of ``k``, read from TOML text:
+
+    >>> text = '[sweep]\\ndesign = "random"\\ncases = 3\\nseed = 7\\n\\n[parameters]\\nk = {min = 0.06, max = 0.24}\\n'
+    >>> cfg = parse_config(text, "s.toml")
+    >>> cfg.design, cfg.cases, cfg.seed, cfg.parameters
+    ('random', 3, 7, {'k': {'min': 0.06, 'max': 0.24}})
+    >>> cfg.simulation, cfg.ocp
+    ({'duration': 15.0, 'dt': 0.001}, {'settle_by': 'law', 'intervals': 750, 'perturbations': 0})
+    >>> len(plan(cfg))
+    3
+    >>> cfg.where("sweep", "cases")
+    's.toml: sweep.cases (line 3)'
     """
 
     design: str = "grid"

@@ -167,8 +167,26 @@ class SweepSummary:
         Wall time of the computing part of the run (s).
     store, scheduler, config_hash, run_id
         The store's path, where the cases ran, the configuration's digest, this run's id.
+    failures
+        One line per case of this run that crashed, ``"<case key>: <exception type>: <message>"``, in the
+        order they came back (:meth:`to_dict` keeps the first 20).
     export
         The export file, when the caller wrote one.
+
+    Examples
+    --------
+    :func:`run_sweep` returns one; built by hand here, for a run that stored three of four cases and lost
+    one to a crash:
+
+    >>> summary = SweepSummary(
+    ...     cases_total=4, cases_done=3, cases_computed=3, cases_failed=1, cases_errors=0, seconds=1.5,
+    ...     store="sweep.sqlite", scheduler="in-process", config_hash="0" * 64, run_id="0123456789ab",
+    ...     failures=["1965278183b62719935337ce5cdb7ce6: RuntimeError: worker died"], cases_crashed=1, cases_attempted=4,
+    ... )
+    >>> summary
+    SweepSummary(3/4 cases in sweep.sqlite, 3 computed in 1.5 s, 1 crashed, 0 user errors; in-process)
+    >>> summary.cases_per_s, summary.to_dict()["failures"]
+    (2.0, ['1965278183b62719935337ce5cdb7ce6: RuntimeError: worker died'])
     """
 
     cases_total: int

@@ -861,6 +861,21 @@ class OcpResult:
         and how many starts were planned; ``starts_run`` (the property) is ``len(starts)``.
     jobs, multistart_wall_time_s
         Processes that solved the starts, and the wall time of the multi-start (refinement excluded), in s.
+
+    Examples
+    --------
+    :func:`solve_ocp` returns one; here Table I's path on a coarse grid (60 intervals), from the proposed
+    law's start alone and without the 2N check:
+
+    >>> from acvf_design.analysis.ocp import OcpProblem, solve_ocp
+    >>> problem = OcpProblem("10*sin(0.05*x)", settle_by=8.0, intervals=60)
+    >>> result = solve_ocp(problem, laws=["proposed"], perturbations=0, refine=False, hold=None)
+    >>> result.best_start, result.starts_run, result.refinement is None
+    ('proposed', 1, True)
+    >>> result.states.shape, result.controls.shape, result.trajectory.law
+    ((3, 61), (60,), 'ocp')
+    >>> result.to_dict()["effort_best_found"] == result.effort_best_found > 0
+    True
     """
 
     problem: OcpProblem

@@ -213,13 +213,54 @@ class VerifyOptions:
             )
 
     def chunk_for(self, curve: bool) -> int:
-        """The chunk size on an explicit path (``curve`` False) or a curve: :attr:`chunk`, else the chart's default."""
+        """The chunk size on an explicit path (``curve`` False) or a curve: :attr:`chunk`, else the chart's default.
+
+        Parameters
+        ----------
+        curve
+            ``True`` for an implicit or parametric curve, ``False`` for an explicit path y = f(x).
+
+        Returns
+        -------
+        int
+            Samples evaluated at once: :attr:`chunk` when set, else :data:`CURVE_CHUNK` on a curve and
+            :data:`DEFAULT_CHUNK` on an explicit path.
+
+        Examples
+        --------
+        >>> VerifyOptions().chunk_for(curve=False), VerifyOptions().chunk_for(curve=True)
+        (65536, 8192)
+        >>> VerifyOptions(chunk=4096).chunk_for(curve=True)
+        4096
+        """
         if self.chunk is not None:
             return self.chunk
         return CURVE_CHUNK if curve else DEFAULT_CHUNK
 
     def total_samples(self, curve: bool) -> int:
-        """The samples the verification evaluates: the design's on explicit paths (a grid's cube), twice :attr:`samples` on curves."""
+        """The samples the verification evaluates: the design's on explicit paths (a grid's cube), twice :attr:`samples` on curves.
+
+        Parameters
+        ----------
+        curve
+            ``True`` for an implicit or parametric curve (a manifold check and a composite check of
+            :attr:`samples` each), ``False`` for an explicit path y = f(x).
+
+        Returns
+        -------
+        int
+            On a curve ``2 * samples``; on an explicit path :attr:`samples` for the Sobol design, or
+            ``grid_size(samples) ** 3`` (:func:`grid_size`) for the grid.
+
+        Examples
+        --------
+        >>> VerifyOptions(samples=1000).total_samples(curve=True)
+        2000
+        >>> VerifyOptions(samples=1000).total_samples(curve=False)
+        1000
+        >>> VerifyOptions(samples=1100, design="grid").total_samples(curve=False)  # 10 points per axis
+        1000
+        """
         if curve:
             return 2 * self.samples
         return self.samples if self.design == "sobol" else grid_size(self.samples) ** 3
@@ -227,10 +268,30 @@ class VerifyOptions:
     def check_for(self, curve: bool) -> None:
         """Refuse a setting, changed from its default, that the chart does not use (``curve``: implicit or parametric), and too many samples.
 
+        Which chart each setting belongs to is :data:`APPLIES_TO`; the samples counted against
+        :attr:`max_samples` are :meth:`total_samples`. Returns ``None`` when nothing is refused.
+
+        Parameters
+        ----------
+        curve
+            ``True`` for an implicit or parametric curve, ``False`` for an explicit path y = f(x).
+
         Raises
         ------
         ParameterError
             Naming the first such setting, or the sample budget exceeded.
+
+        Examples
+        --------
+        >>> VerifyOptions(samples=512).check_for(curve=False)
+        >>> VerifyOptions(keep_points=10).check_for(curve=False)
+        Traceback (most recent call last):
+        ...
+        acvf_design.errors.ParameterError: on an explicit path keep_points does not apply (implicit and parametric curves only): leave it at its default
+        >>> VerifyOptions(samples=2**20, max_samples=2**20).check_for(curve=True)  # 2 * 2**20 samples on a curve
+        Traceback (most recent call last):
+        ...
+        acvf_design.errors.ParameterError: samples: 2.1e+06 exceeds the limit 1.05e+06; raise max_samples (--max-samples) to run it anyway
         """
         chart = "curve" if curve else "explicit"
         for f in fields(self):
