@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from acvf_design.errors import ParameterError
-from acvf_design.sixdof import frames
+from acvf_design.sixdof import jsbsim_frame
 from acvf_design.sixdof.aircraft import BUNDLED, open_fdm
 from acvf_design.sixdof.guided_flight import FlightSetup, fly, scenario
 from acvf_design.sixdof.outcome import settling_time
@@ -24,33 +24,33 @@ metres = st.floats(-5000, 5000, allow_nan=False)
 
 @given(angles)
 def test_course_round_trip(chi):
-    back = frames.course_from_ned(frames.course_to_ned(chi))
-    assert abs(frames.wrap(back - chi)) < 1e-12
+    back = jsbsim_frame.course_from_ned(jsbsim_frame.course_to_ned(chi))
+    assert abs(jsbsim_frame.wrap(back - chi)) < 1e-12
 
 
 def test_course_directions():
     # +x is east (NED 90 deg), +y is north (NED 0 deg); CCW in the toolkit is clockwise in NED
-    assert frames.course_to_ned(0.0) == pytest.approx(math.pi / 2)
-    assert frames.course_to_ned(math.pi / 2) == pytest.approx(0.0)
-    assert frames.course_to_ned(-math.pi / 2) == pytest.approx(math.pi)
-    assert frames.xy_to_ne(3.0, 4.0) == (4.0, 3.0)
-    assert frames.bank_from_roll(frames.roll_from_bank(0.3)) == 0.3
+    assert jsbsim_frame.course_to_ned(0.0) == pytest.approx(math.pi / 2)
+    assert jsbsim_frame.course_to_ned(math.pi / 2) == pytest.approx(0.0)
+    assert jsbsim_frame.course_to_ned(-math.pi / 2) == pytest.approx(math.pi)
+    assert jsbsim_frame.xy_to_ne(3.0, 4.0) == (4.0, 3.0)
+    assert jsbsim_frame.bank_from_roll(jsbsim_frame.roll_from_bank(0.3)) == 0.3
 
 
 @settings(max_examples=60)
 @given(metres, metres, st.floats(-1.0, 1.0), st.floats(-3.0, 3.0), st.floats(0.0, 3000.0))
 def test_latlon_round_trip(x, y, lat0, lon0, h):
     radius = 6378137.0 + h
-    lat, lon = frames.local_to_latlon(x, y, lat0, lon0, radius)
-    bx, by = frames.latlon_to_local(lat, lon, lat0, lon0, radius)
+    lat, lon = jsbsim_frame.local_to_latlon(x, y, lat0, lon0, radius)
+    bx, by = jsbsim_frame.latlon_to_local(lat, lon, lat0, lon0, radius)
     assert bx == pytest.approx(x, abs=1e-6)
     assert by == pytest.approx(y, abs=1e-6)
 
 
 def test_latlon_needs_the_altitude():
     # 6 km north at 914 m: leaving the altitude out of the radius costs about 0.9 m
-    lat, lon = frames.local_to_latlon(0.0, 6000.0, 0.0, 0.0, 6378137.0 + 914.0)
-    _, y_wrong = frames.latlon_to_local(lat, lon, 0.0, 0.0, 6378137.0)
+    lat, lon = jsbsim_frame.local_to_latlon(0.0, 6000.0, 0.0, 0.0, 6378137.0 + 914.0)
+    _, y_wrong = jsbsim_frame.latlon_to_local(lat, lon, 0.0, 0.0, 6378137.0)
     assert 0.7 < 6000.0 - y_wrong < 1.0
 
 
@@ -62,13 +62,13 @@ def test_trim_in_wind_holds_airspeed_and_sideslip(chi_deg, wind):
     speeds, betas, courses = [], [], []
     for _ in range(1000):  # 10 s with the trimmed controls held
         fdm.run()
-        speeds.append(frames.ft_to_m(fdm["velocities/vtrue-fps"]))
+        speeds.append(jsbsim_frame.ft_to_m(fdm["velocities/vtrue-fps"]))
         betas.append(fdm["aero/beta-deg"])
-        vx, vy = frames.ne_to_xy(fdm["velocities/v-north-fps"], fdm["velocities/v-east-fps"])
+        vx, vy = jsbsim_frame.ne_to_xy(fdm["velocities/v-north-fps"], fdm["velocities/v-east-fps"])
         courses.append(math.atan2(vy, vx))
     assert max(abs(v - 25.0) for v in speeds) < 0.2
     assert max(abs(b) for b in betas) < 0.5
-    assert abs(frames.wrap(courses[-1] - math.radians(chi_deg))) < math.radians(0.5)
+    assert abs(jsbsim_frame.wrap(courses[-1] - math.radians(chi_deg))) < math.radians(0.5)
 
 
 def test_unknown_aircraft_is_a_user_error(tmp_path):
@@ -140,10 +140,10 @@ def test_j3cub_tracks_the_scaled_table1_path():
 
 
 def test_sec6_multirotor_follows_the_reference():
-    from acvf_design.sixdof.multirotor import Multirotor, fly_multirotor
+    from acvf_design.sixdof.multirotor import Multirotor, simulate_multirotor
 
-    fast = fly_multirotor(duration=12.0, vehicle=Multirotor(bandwidth=4.0))
-    slow = fly_multirotor(duration=12.0, vehicle=Multirotor(bandwidth=1.0))
+    fast = simulate_multirotor(duration=12.0, vehicle=Multirotor(bandwidth=4.0))
+    slow = simulate_multirotor(duration=12.0, vehicle=Multirotor(bandwidth=1.0))
     assert fast.tracking_rms_m < slow.tracking_rms_m  # a lower bandwidth lags the reference more
     assert fast.tracking_max_m < 0.1
 

@@ -1,4 +1,4 @@
-"""The OCP's warm-start runs (acvf_design.analysis.ocp.warm_starts.fly_law): flown on the compiled kernel with the history
+"""The OCP's warm-start runs (acvf_design.analysis.ocp.warm_starts.simulate_law): flown on the compiled kernel with the history
 recorded every RECORD_DT, the same metrics and node guesses as the scalar run's; the scalar run where the kernel cannot fly it."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from acvf_design.analysis.ocp import Transcription, law_runs
-from acvf_design.analysis.ocp.warm_starts import fly_law, guess_from_history
+from acvf_design.analysis.ocp.warm_starts import guess_from_history, simulate_law
 from acvf_design.codegen.compiler import compiler_available
 from acvf_design.paths import parse_path
 from acvf_design.sim.model import Model
@@ -24,7 +24,7 @@ DT = 2e-3
 @pytest.mark.parametrize("law", ["proposed", "nelson"])
 def test_a_warm_start_has_the_scalar_runs_metrics_and_node_guess(law):
     spec = parse_path(PATH)
-    run = fly_law(spec, law, TABLE1_START, MODEL, {}, HORIZON, DT)
+    run = simulate_law(spec, law, TABLE1_START, MODEL, {}, HORIZON, DT)
     scalar = simulate(spec, law, TABLE1_START, MODEL, duration=HORIZON, dt=DT, engine="scalar")
     assert run.error is None and run.sim is not None
     got, want = run.sim.metrics, scalar.metrics
@@ -46,7 +46,7 @@ def test_a_warm_start_has_the_scalar_runs_metrics_and_node_guess(law):
 def test_a_run_the_kernel_cannot_fly_is_the_scalar_run():
     lagged = Model(MODEL.airspeed, MODEL.wind_speed, MODEL.wind_direction, None, math.radians(45.0), 0.3)  # a roll lag
     spec = parse_path(PATH)
-    run = fly_law(spec, "proposed", TABLE1_START, lagged, {}, 2.0, DT)
+    run = simulate_law(spec, "proposed", TABLE1_START, lagged, {}, 2.0, DT)
     scalar = simulate(spec, "proposed", TABLE1_START, lagged, duration=2.0, dt=DT, engine="scalar")
     assert run.sim is not None
     np.testing.assert_array_equal(run.sim.history["t"], scalar.history["t"])

@@ -1,6 +1,6 @@
 """Fly the generated guidance on a JSBSim 6-DoF airframe, lowest module first.
 
-- :mod:`~acvf_design.sixdof.frames` -- frames and units (toolkit x/y ↔ NED, lat/lon ↔ metres);
+- :mod:`~acvf_design.sixdof.jsbsim_frame` -- frames and units (toolkit x/y ↔ NED, lat/lon ↔ metres);
 - :mod:`~acvf_design.sixdof.aircraft` -- the bundled airframes offered, or a user's aircraft folder checked
   before JSBSim loads it;
 - :mod:`~acvf_design.sixdof.trim` -- trim in steady wind at the start state;

@@ -7,7 +7,7 @@ through ctypes: :func:`acvf_design.codegen.load.load_program` with ``backend="co
 φ_max (:func:`acvf_design.sim.model.bank_command`, the conversion of the bank-limited kinematic model), and
 the inner loop of :mod:`acvf_design.sixdof.inner_loop` flies it. The aircraft is trimmed in the steady wind
 at the start state (:mod:`acvf_design.sixdof.trim`); turbulence is JSBSim's own MIL-F-8785C Dryden model.
-Every frame conversion is in :mod:`acvf_design.sixdof.frames`.
+Every frame conversion is in :mod:`acvf_design.sixdof.jsbsim_frame`.
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ from acvf_design.sim.loop import check_params, raise_undefined, resolve
 from acvf_design.sim.model import Model, bank_command, crab_cosine
 from acvf_design.sim.simulate import simulate
 from acvf_design.sixdof.aircraft import open_fdm
-from acvf_design.sixdof.frames import FT, bank_from_roll, latlon_to_local, ne_to_xy, roll_from_bank, wrap
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
+from acvf_design.sixdof.jsbsim_frame import FT, bank_from_roll, latlon_to_local, ne_to_xy, roll_from_bank, wrap
 from acvf_design.sixdof.outcome import FlightResult, run_metrics
 from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
 from acvf_design.sixdof.trim import trim

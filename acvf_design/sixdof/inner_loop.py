@@ -9,7 +9,7 @@
 Every loop adds to the trimmed command, so the loop starts with no transient. Signs follow JSBSim:
 aileron + rolls right, elevator + pitches nose down, rudder + yaws nose left. Angles are NED (roll
 right wing down positive, pitch nose up positive); the conversion from the toolkit's signed bank is
-:func:`acvf_design.sixdof.frames.roll_from_bank`. The defaults fly J3Cub, c172p and c172x with the
+:func:`acvf_design.sixdof.jsbsim_frame.roll_from_bank`. The defaults fly J3Cub, c172p and c172x with the
 same gains at 50 Hz.
 """
 

@@ -206,7 +206,7 @@ def track_reference(ref: dict[str, np.ndarray], vehicle: Multirotor, start: tupl
     return out
 
 
-def fly_multirotor(
+def simulate_multirotor(
     law: str = "proposed",
     vehicle: Multirotor | None = None,
     params: dict[str, float] | None = None,
@@ -235,7 +235,7 @@ def fly_multirotor(
 
     Examples
     --------
-    >>> result = fly_multirotor("proposed", duration=2.0)
+    >>> result = simulate_multirotor("proposed", duration=2.0)
     >>> result.history["t"].size, result.tracking_rms_m < 0.2
     (201, True)
     """
@@ -279,4 +279,4 @@ def fly_multirotor(
     )
 
 
-__all__ = ["Multirotor", "MultirotorResult", "fly_multirotor", "track_reference"]
+__all__ = ["Multirotor", "MultirotorResult", "simulate_multirotor", "track_reference"]

@@ -16,7 +16,7 @@ from typing import Any
 
 from acvf_design.errors import InfeasibleError
 from acvf_design.sim.model import ground_speed, heading
-from acvf_design.sixdof.frames import course_to_ned, ft_to_m, m_to_ft, xy_to_ne
+from acvf_design.sixdof.jsbsim_frame import course_to_ned, ft_to_m, m_to_ft, xy_to_ne
 
 #: Largest airspeed error (m/s) and sideslip (deg) a trim may leave before it is refused.
 TRIM_AIRSPEED_TOL = 0.3

@@ -22,7 +22,7 @@ import numpy as np
 from acvf_design.laws import law_names
 from acvf_design.sim.scenarios import load_scenario
 from acvf_design.sixdof.guided_flight import FlightSetup, fly
-from acvf_design.sixdof.multirotor import Multirotor, fly_multirotor
+from acvf_design.sixdof.multirotor import Multirotor, simulate_multirotor
 from acvf_design.studies.registry import StudyResult, register
 
 
@@ -251,7 +251,7 @@ def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float =
     ['sixdof_sec6']
     >>> result.close()
     """
-    r = fly_multirotor(law, Multirotor(bandwidth=bandwidth), duration=duration, dt=dt or 0.01)
+    r = simulate_multirotor(law, Multirotor(bandwidth=bandwidth), duration=duration, dt=dt or 0.01)
     return StudyResult("sixdof_sec6", r.to_dict(), [r.to_dict() | {"vehicle": None}], {"sixdof_sec6": r.plot()})
 
 

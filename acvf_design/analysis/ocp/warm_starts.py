@@ -112,7 +112,7 @@ def law_runs(
     tasks = [(path, name, tuple(start), model, dict((params or {}).get(name, {})), float(horizon), dt) for name in names]
     n_jobs = resolve_jobs(jobs, len(tasks))
     if n_jobs == 1 or len(tasks) < 2:
-        return [fly_law(*task) for task in tasks]
+        return [simulate_law(*task) for task in tasks]
     pool = worker_pool(n_jobs, at_least=True)  # a multi-start's larger pool is kept for its starts
     bare = bare_spec(path)
     tasks = [(bare, *task[1:]) for task in tasks]
@@ -122,7 +122,7 @@ def law_runs(
         while len(runs) < len(tasks):
             while pool.idle() and len(index_of) < n_jobs and len(runs) + len(index_of) < len(tasks):
                 i = len(runs) + len(index_of)
-                index_of[pool.call(fly_law, *tasks[i])] = i
+                index_of[pool.call(simulate_law, *tasks[i])] = i
             for task_id, ok, value in pool.results():
                 i = index_of.pop(task_id, None)
                 if i is not None:
@@ -132,7 +132,7 @@ def law_runs(
     return [runs[i] for i in range(len(tasks))]
 
 
-def fly_law(
+def simulate_law(
     path: PathSpec, law: str, start: tuple[float, float, float], model: Model, params: dict[str, float], horizon: float, dt: float
 ) -> LawRun:
     """One law's run as a :class:`LawRun` (a failure recorded as ``"<Exception>: message"``, not raised).
@@ -167,7 +167,7 @@ def fly_law(
     --------
     >>> from acvf_design.paths import parse_path
     >>> from acvf_design.sim.model import Model
-    >>> fly_law(parse_path("10*sin(0.05*x)"), "no-such-law", (0.0, 30.0, 0.0), Model(), {}, 2.0, 1e-3).sim is None
+    >>> simulate_law(parse_path("10*sin(0.05*x)"), "no-such-law", (0.0, 30.0, 0.0), Model(), {}, 2.0, 1e-3).sim is None
     True
     """
     from acvf_design.sim.simulate import RECORD_DT, simulate
@@ -368,7 +368,7 @@ def held_guess(tr: Transcription, problem: OcpProblem, run: LawRun, intervals: i
     sim = run.sim
     dt = float(sim.dt)
     duration = math.ceil((tr.horizon - t_hold) / dt - 1e-6) * dt  # whole steps, to the horizon or just past it
-    flown = fly_law(problem.spec, run.law, state, problem.model, dict(sim.params), duration, dt)
+    flown = simulate_law(problem.spec, run.law, state, problem.model, dict(sim.params), duration, dt)
     if flown.sim is None:
         return straight_guess(tr, problem.start)
     history = flown.sim.history

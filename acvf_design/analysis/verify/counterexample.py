@@ -9,7 +9,7 @@
   e ė >= e (v_a − v_w), while μV̇₂ = −μηχ̃ switch(χ̃/ε) >= −μη|χ̃| >= −μηπ; hence
   V̇ >= e (v_a − v_w) − μηπ > 0 once e > μηπ/(v_a − v_w). The bound needs the unlimited course model; the
   witness point's V̇ is enclosed in interval arithmetic either way.
-- :func:`fly_from` — the closed loop flown from a state (the counterexample), with V along the run: the
+- :func:`run_from_counterexample` — the closed loop flown from a state (the counterexample), with V along the run: the
   proof's step fails there, but the run may still settle.
 """
 
@@ -281,7 +281,7 @@ class CounterexampleRun:
         return jsonable({f.name: getattr(self, f.name) for f in fields(self)})
 
 
-def fly_from(
+def run_from_counterexample(
     derivation: Derivation, params: Mapping[str, float], model: Model, state: Mapping[str, float], duration: float, dt: float
 ) -> CounterexampleRun:
     """Fly the closed loop from ``state`` (its ``x``, ``y``, ``chi``) and record V = e²/2 + μχ̃²/2 along the run.
@@ -323,5 +323,5 @@ __all__ = [
     "CounterexampleSearch",
     "Refiner",
     "any_mu_witness",
-    "fly_from",
+    "run_from_counterexample",
 ]

@@ -37,7 +37,14 @@ from acvf_design.analysis.verify.claims import (
     VerificationResult,
     verdict_text,
 )
-from acvf_design.analysis.verify.counterexample import RUN_DT_S, Counterexample, CounterexampleSearch, Refiner, any_mu_witness, fly_from
+from acvf_design.analysis.verify.counterexample import (
+    RUN_DT_S,
+    Counterexample,
+    CounterexampleSearch,
+    Refiner,
+    any_mu_witness,
+    run_from_counterexample,
+)
 from acvf_design.analysis.verify.evaluate import PathEvaluator
 from acvf_design.analysis.verify.options import VerifyOptions, grid_size, progress_bar, require_verified_law
 from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
@@ -148,7 +155,7 @@ def run_explicit(
     composite.any_mu = any_mu_witness(evaluator, sm_law, resolved, model, box, composite_expr, constants)
     ce = composite.counterexample
     composite.run_from_counterexample = (
-        fly_from(derivation, resolved, model, ce, o.run_duration, RUN_DT_S) if ce and o.run_duration > 0 else None
+        run_from_counterexample(derivation, resolved, model, ce, o.run_duration, RUN_DT_S) if ce and o.run_duration > 0 else None
     )
 
     t_cert = time.perf_counter()
