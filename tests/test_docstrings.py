@@ -1,7 +1,8 @@
 """The public API's docstrings, in the spirit of python-control's docstring test.
 
 For every function and class of the top-level namespace (``acvf_design.__all__``) and their public
-methods: every parameter of the signature is named in the numpydoc ``Parameters`` section (a class's
+methods, and for every function and class a module of the package lists in its ``__all__`` (what it
+declares public; what it does not list is internal): every parameter of the signature is named in the numpydoc ``Parameters`` section (a class's
 constructor parameters may be under ``Attributes``, as dataclasses document them); every top-level
 function that returns something has a ``Returns`` (or ``Yields``) section, and every top-level function
 and class an ``Examples`` section (which ``pytest --doctest-modules`` runs). Properties are attributes
@@ -10,7 +11,9 @@ and are left to the class.
 
 from __future__ import annotations
 
+import importlib
 import inspect
+import pkgutil
 import re
 
 import pytest
@@ -121,10 +124,53 @@ def _targets() -> list[tuple[str, object, str, bool]]:
 TARGETS = _targets()
 
 
+def _module_targets() -> list[tuple[str, object, str]]:
+    """``(module:name, object, kind)`` for every function and class a module defines and lists in its ``__all__``."""
+    out = []
+    for info in pkgutil.walk_packages(acvf.__path__, "acvf_design."):
+        module = importlib.import_module(info.name)
+        for name in getattr(module, "__all__", ()):
+            value = getattr(module, name, None)
+            if getattr(value, "__module__", None) != module.__name__:
+                continue  # re-exported: checked where it is defined
+            if inspect.isclass(value):
+                out.append((f"{info.name}:{name}", value, "class"))
+            elif inspect.isfunction(value):
+                out.append((f"{info.name}:{name}", value, "function"))
+    return out
+
+
+MODULE_TARGETS = _module_targets()
+
+
 @pytest.mark.parametrize(("label", "obj", "kind", "examples"), TARGETS, ids=[t[0] for t in TARGETS])
 def test_public_docstring_documents_every_parameter_the_result_and_an_example(label, obj, kind, examples):
     found = problems(obj, kind=kind, examples=examples)
     assert not found, f"{label}: " + "; ".join(found)
+
+
+@pytest.mark.parametrize(("label", "obj", "kind"), MODULE_TARGETS, ids=[t[0] for t in MODULE_TARGETS])
+def test_every_public_function_of_a_module_documents_its_parameters_its_result_and_an_example(label, obj, kind):
+    found = problems(obj, kind=kind, examples=True)
+    assert not found, f"{label}: " + "; ".join(found)
+
+
+def test_the_module_walk_finds_the_modules_public_functions():
+    labels = {label for label, _, _ in MODULE_TARGETS}
+    assert {"acvf_design.laws.generate:generate_code", "acvf_design.sim.simulate:simulate"} <= labels
+    assert not any(label.endswith(":simulate") and not label.startswith("acvf_design.sim.simulate") for label in labels)
+
+
+MODULES_WITHOUT_ALL = sorted(
+    info.name
+    for info in pkgutil.walk_packages(acvf.__path__, "acvf_design.")
+    if not info.ispkg and not hasattr(importlib.import_module(info.name), "__all__")
+)
+
+
+def test_every_module_declares_what_it_makes_public():
+    """A module's ``__all__`` says what is public (and so documented, above); everything else is internal."""
+    assert not MODULES_WITHOUT_ALL, f"no __all__ in {MODULES_WITHOUT_ALL}"
 
 
 def test_the_checker_sees_a_missing_parameter_a_missing_returns_and_a_missing_example():
