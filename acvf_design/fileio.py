@@ -434,6 +434,17 @@ _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<kind>building|old)-(?:(?P<pid>\d+)
 def pid_alive(pid: int) -> bool:
     """Whether process ``pid`` exists on this host (a process of another user counts as alive).
 
+    Parameters
+    ----------
+    pid
+        A process id.
+
+    Returns
+    -------
+    bool
+        ``True`` when the process runs (or may not be signalled: it belongs to another user), ``False``
+        when no process has that id.
+
     Examples
     --------
     >>> pid_alive(os.getpid())
@@ -522,6 +533,16 @@ def cache_dir() -> Path:
     ------
     ConfigError
         If neither the configured folder nor a private temporary one can be used.
+
+    Examples
+    --------
+    >>> import os
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from unittest import mock
+    >>> with tempfile.TemporaryDirectory() as folder, mock.patch.dict(os.environ, {"ACVF_CACHE_DIR": folder}):
+    ...     print(cache_dir() == Path(folder), sorted(p.name for p in cache_dir().iterdir()))
+    True ['cse', 'kernel_sources', 'kernels', 'programs']
     """
     root = os.environ.get("ACVF_CACHE_DIR")
     base = Path(root) if root else Path.home() / ".cache" / "acvf_design"
@@ -638,3 +659,19 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, os.PathLike):
         return os.fspath(value)
     return value
+
+
+__all__ = [
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "cache_dir",
+    "current_umask",
+    "jsonable",
+    "pid_alive",
+    "read_checksummed",
+    "recover_folder",
+    "remove_stale_builds",
+    "replace_folder",
+    "write_checksummed",
+    "write_text_if_changed",
+]

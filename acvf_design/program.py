@@ -274,3 +274,6 @@ class Program:
             outputs=tuple(outputs),
             header=self.header,
         )
+
+
+__all__ = ["Param", "Program"]

@@ -59,3 +59,6 @@ def real(name: str) -> sp.Symbol:
     (True, None)
     """
     return sp.Symbol(name, real=True)
+
+
+__all__ = ["STATE_INPUTS", "chi", "param", "real", "t", "v_g", "x", "y"]

@@ -22,6 +22,11 @@ MAX_JOBS_PER_CORE = 2
 def usable_cores() -> int:
     """The cores this process may run on (its CPU affinity where the platform has one).
 
+    Returns
+    -------
+    int
+        The number of cores (at least 1): the size of the affinity set, else ``os.cpu_count()``.
+
     Examples
     --------
     >>> usable_cores() >= 1
@@ -117,12 +122,24 @@ def check_size(value: float, limit: float, *, what: str, raise_with: str, estima
 
 
 def human_bytes(n: float) -> str:
-    """``n`` bytes in words (kB, MB, GB, TB).
+    """``n`` bytes in words (kB, MB, GB, TB, PB, EB).
+
+    Parameters
+    ----------
+    n
+        A size in bytes.
+
+    Returns
+    -------
+    str
+        The size to three significant digits in the largest decimal unit it reaches (kB below 1 MB).
 
     Examples
     --------
     >>> human_bytes(2.4e10)
     '24 GB'
+    >>> human_bytes(512)
+    '0.512 kB'
     """
     for unit, size in (("EB", 1e18), ("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
         if n >= size:

@@ -146,8 +146,13 @@ def test_a_full_disk_during_a_write_is_one_line_naming_the_file(tmp_path, capsys
 def test_a_full_disk_in_the_real_atomic_write_is_one_line_and_leaves_no_file(tmp_path, capsys, monkeypatch):
     import os
 
+    real_fsync = os.fsync
+
     def fsync(fd):
-        raise OSError(errno.ENOSPC, "No space left on device")
+        # only the output folder is full: the caches a cold run fills (programs, kernels) still write
+        if os.readlink(f"/proc/self/fd/{fd}").startswith(str(tmp_path)):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_fsync(fd)
 
     monkeypatch.setattr(os, "fsync", fsync)
     target = tmp_path / "v.json"

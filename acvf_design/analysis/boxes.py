@@ -103,6 +103,32 @@ class Box:
     """The sampled region of an explicit path: ranges of x (m), the tracking error e (m) and the course chi (rad).
 
     Every side must have positive width and stay within ±:data:`MAX_BOX_M` m; chi spans at most one turn.
+    The sides are stored as pairs of floats.
+
+    Attributes
+    ----------
+    x
+        ``(x_lo, x_hi)``, the along-path coordinate in m.
+    e
+        ``(e_lo, e_hi)``, the signed tracking error in m.
+    chi
+        ``(chi_lo, chi_hi)``, the course in rad (default a full turn).
+
+    Raises
+    ------
+    ParameterError
+        Naming a side that is not two finite numbers, has zero width, is reversed or reaches beyond
+        ±:data:`MAX_BOX_M` m, or a course side spanning more than one turn.
+
+    Examples
+    --------
+    >>> box = Box(x=(-100, 100), e=(-20, 20))
+    >>> box.bounds()[:2], box.full_circle
+    ([(-100.0, 100.0), (-20.0, 20.0)], True)
+    >>> Box(e=(5, 5))
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: box side e = [5, 5] has zero width
     """
 
     x: tuple[float, float] = (-150.0, 150.0)
@@ -149,7 +175,31 @@ class Box:
 
 @dataclass(frozen=True)
 class CurveBox:
-    """The sampled region for a curve: ranges of x and y (m) and of the course chi (rad)."""
+    """The sampled region for a curve: ranges of x and y (m) and of the course chi (rad).
+
+    Checked like :class:`Box`: every side of positive width, x and y within ±:data:`MAX_BOX_M` m, chi
+    at most one turn; the sides are stored as pairs of floats.
+
+    Attributes
+    ----------
+    x
+        ``(x_lo, x_hi)`` in m.
+    y
+        ``(y_lo, y_hi)`` in m.
+    chi
+        ``(chi_lo, chi_hi)``, the course in rad (default a full turn).
+
+    Raises
+    ------
+    ParameterError
+        Naming a side that is malformed, of zero width or reversed, or reaching beyond ±:data:`MAX_BOX_M` m.
+
+    Examples
+    --------
+    >>> box = CurveBox(x=(-50, 50), y=(-30, 30), chi=(0.0, 1.0))
+    >>> box.bounds(), box.full_circle
+    ([(-50.0, 50.0), (-30.0, 30.0), (0.0, 1.0)], False)
+    """
 
     x: tuple[float, float]
     y: tuple[float, float]
@@ -212,4 +262,4 @@ class CurveBox:
         return {"x": list(self.x), "y": list(self.y), "chi": list(self.chi), "chi_deg": [math.degrees(c) for c in self.chi]}
 
 
-__all__ = ["BOX_MARGIN_FRACTION", "BOX_MARGIN_M", "Box", "CurveBox", "check_sides", "parse_box_text"]
+__all__ = ["Box", "CurveBox"]

@@ -45,6 +45,16 @@ class ProofResult:
         the lower bound of its enclosure there.
     seconds
         Wall-clock time of the proof (s).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> proof = prove_negative(x**2 - 4, [x], [(-1.0, 1.0)])
+    >>> proof.status == PROOF_CERTIFIED, proof.max_upper < 0, proof.undecided_count
+    (True, True, 0)
+    >>> sorted(proof.to_dict())[:4]
+    ['boxes', 'max_upper_bound', 'proven', 'seconds']
     """
 
     status: str

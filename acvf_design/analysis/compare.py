@@ -61,6 +61,16 @@ class CompareRow:
         Why the law could not be flown on the scenario, else ``None``.
     result
         The run itself (histories, for plotting); ``None`` when it failed.
+
+    Examples
+    --------
+    >>> row = compare("table1", ["proposed"], duration=1.0).rows[0]
+    >>> row.law, row.error is None, row.metrics is not None
+    ('proposed', True, True)
+    >>> sorted(row.differences()) == sorted(row.published)
+    True
+    >>> row.to_dict()["law"]
+    'proposed'
     """
 
     law: str

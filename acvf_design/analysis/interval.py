@@ -39,11 +39,37 @@ METHOD = "python-flint arb balls, bounds rounded outward to floats"
 
 
 class IntervalUnsupported(NotImplementedError):
-    """The expression has a node with no interval form here."""
+    """The expression has a node with no interval form here.
+
+    Raised by :func:`interval_eval`; the expression cannot be bounded by this module at all (unlike
+    :class:`IntervalDomainError`, splitting the box does not help).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> try:
+    ...     interval_eval(sp.gamma(x), {x: interval(1.0, 2.0)})
+    ... except IntervalUnsupported:
+    ...     print("no interval form")
+    no interval form
+    """
 
 
 class IntervalDomainError(ArithmeticError):
-    """A node was evaluated on an interval that leaves its domain (the box must be split)."""
+    """A node was evaluated on an interval that leaves its domain (the box must be split).
+
+    Raised by :func:`interval_eval` and the :class:`Interval` operations: ``sqrt`` of a possibly negative
+    interval, ``log`` of a non-positive one, a division by an interval containing 0, an overflow ...
+
+    Examples
+    --------
+    >>> try:
+    ...     interval(1.0) / interval(-1.0, 1.0)
+    ... except IntervalDomainError as error:
+    ...     print(error)
+    division by an interval that contains 0
+    """
 
 
 def _down(ball: arb) -> float:
@@ -82,7 +108,27 @@ def _up(ball: arb) -> float:
 
 @dataclass(frozen=True, slots=True)
 class Interval:
-    """The closed interval ``[lo, hi]`` of reals (finite float endpoints, ``lo <= hi``)."""
+    """The closed interval ``[lo, hi]`` of reals (finite float endpoints, ``lo <= hi``).
+
+    The constructor does not check its endpoints; :func:`interval` does. ``+ - * /`` between intervals
+    return enclosures rounded outward (a division by an interval containing 0 raises
+    :class:`IntervalDomainError`).
+
+    Attributes
+    ----------
+    lo
+        The lower endpoint (a float at or below every value enclosed).
+    hi
+        The upper endpoint (a float at or above every value enclosed).
+
+    Examples
+    --------
+    >>> a = Interval(1.0, 2.0)
+    >>> a + Interval(-1.0, 1.0), a * Interval(-1.0, 3.0)
+    (Interval(0.0, 3.0), Interval(-2.0, 6.0))
+    >>> a.contains(1.5), a.is_point
+    (True, False)
+    """
 
     lo: float
     hi: float

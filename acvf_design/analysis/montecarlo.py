@@ -403,6 +403,16 @@ class LawsMonteCarlo:
         One :class:`LawWindRun` per law and wind, law by law.
     errors
         ``{law: why}`` for the laws that could not be flown on the path.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.model import Model
+    >>> box = {"x": (0.0, 50.0), "e": (-20.0, 20.0), "chi": (-1.0, 1.0)}
+    >>> mc = monte_carlo_laws("10*sin(0.05*x)", ["proposed"], Model(), [(0.0, 0.0)], box, n=4, duration=5.0)
+    >>> mc.n, mc.starts.shape, mc.along_speed.shape, mc.errors
+    (4, (4, 3), (1, 4), {})
+    >>> mc.run("proposed", 0).law
+    'proposed'
     """
 
     path: str
@@ -866,7 +876,6 @@ __all__ = [
     "LawsMonteCarlo",
     "MonteCarloResult",
     "WindCase",
-    "classify_samples",
     "monte_carlo",
     "monte_carlo_laws",
 ]

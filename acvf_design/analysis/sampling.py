@@ -89,6 +89,14 @@ class SampleResult:
         Number of samples, of non-finite values and of values above zero.
     seconds
         Wall time of the sampling.
+
+    Examples
+    --------
+    >>> result = SampleResult("vdot", -0.5, {"x": 1.0, "e_sample": 2.0, "chi": 0.0}, 100, 0, 0, 0.25)
+    >>> result.samples_per_s
+    400.0
+    >>> result.to_dict()["max"]
+    -0.5
     """
 
     output: str
@@ -119,7 +127,31 @@ class SampleResult:
 
 
 def sampler_kernel(derivation: Derivation) -> ProgramKernel:
-    """The compiled kernel of :func:`sampling_program` (built once per process)."""
+    """The compiled kernel of :func:`sampling_program` (built once per process).
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law on a path (it needs an analysis program).
+
+    Returns
+    -------
+    ProgramKernel
+        The C kernel of the sampling program, with its sampler (``sample_max``); the same object on
+        every later call with the same program.
+
+    Raises
+    ------
+    CompilerUnavailable
+        Without a working C compiler.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> kernel = sampler_kernel(derive("10*sin(0.05*x)", "proposed"))
+    >>> [s.name for s in kernel.program.inputs], kernel.sampler
+    (['x', 'e_sample', 'chi'], True)
+    """
     return program_kernel(sampling_program(derivation))
 
 
@@ -310,4 +342,4 @@ def sample_vdot_numpy(
     return SampleResult(output, best if best_index >= 0 else None, state, int(samples), nonfinite, positive, seconds)
 
 
-__all__ = ["SampleResult", "sample_vdot", "sample_vdot_numpy", "sampling_program"]
+__all__ = ["SampleResult", "sample_vdot", "sample_vdot_numpy", "sampler_kernel", "sampling_program"]

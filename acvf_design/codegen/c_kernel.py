@@ -125,6 +125,20 @@ class KernelPrinter(C99Printer):
     libm's ``fmin``/``fmax`` drop a NaN argument and are calls that stop vectorisation; the selects
     vectorise and propagate NaN as NumPy's ``minimum``/``maximum`` do, so a case that goes undefined
     is reported as failed on both paths.
+
+    Parameters
+    ----------
+    settings
+        SymPy printer settings (see :class:`sympy.printing.c.C99CodePrinter`).
+    precision
+        ``"double"`` or ``"float"`` (see :class:`~acvf_design.codegen.c99.printer.C99Printer`).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x, y = sp.symbols("x y", real=True)
+    >>> KernelPrinter().doprint(sp.Max(x, y, 0.5)), KernelPrinter().doprint(sp.sign(x))
+    ('acvf_max(0.5, acvf_max(x, y))', 'acvf_sign(x)')
     """
 
     def _print_Min(self, expr: sp.Min) -> str:

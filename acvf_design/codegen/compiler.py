@@ -72,7 +72,22 @@ VECTOR_MATH_OLD = ("sin", "cos", "exp", "log")
 
 
 class CompilerUnavailable(AcvfError, RuntimeError):
-    """No working C compiler (or a build failed): ``backend="auto"`` falls back to NumPy, ``"compiled"`` reports it."""
+    """No working C compiler (or a build failed): ``backend="auto"`` falls back to NumPy, ``"compiled"`` reports it.
+
+    Parameters
+    ----------
+    *args
+        The message (one line), as for :class:`Exception`.
+
+    Examples
+    --------
+    >>> from acvf_design.errors import AcvfError
+    >>> try:
+    ...     raise CompilerUnavailable("no C compiler found (set ACVF_CC, or install gcc or clang)")
+    ... except AcvfError as error:
+    ...     print(isinstance(error, RuntimeError), error)
+    True no C compiler found (set ACVF_CC, or install gcc or clang)
+    """
 
 
 @dataclass(frozen=True)
@@ -92,6 +107,14 @@ class Toolchain:
     native_flags
         The flags for this CPU that the compiler accepts (``-march=native`` and, on x86-64,
         ``-mprefer-vector-width=512``; empty where it accepts neither).
+
+    Examples
+    --------
+    >>> tc = Toolchain("gcc", "gcc (GCC) 12.2.0", "x86_64", vector_math=("sin", "cos", "exp"))
+    >>> tc.simd_flags()
+    ('-fno-builtin-sin', '-fno-builtin-cos', '-fno-tree-sink')
+    >>> Toolchain("cc", "cc 1.0", "aarch64").simd_flags()
+    ()
     """
 
     cc: str
@@ -433,6 +456,16 @@ def library_path(source: str, flags: tuple[str, ...], label: str = "kernel") -> 
     ------
     CompilerUnavailable
         If there is no C compiler.
+
+    Examples
+    --------
+    >>> source = "double acvf_twice(double x) { return 2.0 * x; }"
+    >>> if compiler_available():
+    ...     lib = library_path(source, ("-O2",), label="example")
+    ...     print(lib.parent.name, lib.name.startswith("example_"), lib.suffix)
+    ... else:
+    ...     print("kernels True .so")
+    kernels True .so
     """
     return cache_dir() / "kernels" / f"{label}_{_library_key(source, flags)}.so"
 
@@ -486,6 +519,21 @@ def library_verified(lib: Path, key: str) -> bool:
     bool
         False where the library or its record is missing, the record is unreadable or names another
         key, or the bytes differ: such a library must not be loaded.
+
+    Examples
+    --------
+    >>> import hashlib
+    >>> import json
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     lib = Path(folder) / "kernel_0123.so"
+    ...     _ = lib.write_bytes(b"not really a library")
+    ...     before = library_verified(lib, "0123")  # no record yet
+    ...     record = {"sha256": hashlib.sha256(lib.read_bytes()).hexdigest(), "key": "0123"}
+    ...     _ = library_record(lib).write_text(json.dumps(record))
+    ...     print(before, library_verified(lib, "0123"), library_verified(lib, "4567"))
+    False True False
     """
     try:
         record = json.loads(library_record(lib).read_text(encoding="utf-8"))

@@ -25,7 +25,21 @@ from sympy.functions.elementary.piecewise import ExprCondPair, Piecewise
 
 
 class StoreError(ValueError):
-    """An expression that cannot be stored, or stored data that does not describe one."""
+    """An expression that cannot be stored, or stored data that does not describe one.
+
+    Parameters
+    ----------
+    *args
+        The message, as for :class:`Exception`.
+
+    Examples
+    --------
+    >>> try:
+    ...     decode({"classes": ["os:system"], "nodes": []})
+    ... except StoreError as error:
+    ...     print(isinstance(error, ValueError), error)
+    True not a SymPy class: 'os:system'
+    """
 
 
 def _class_name(cls: type) -> str:

@@ -76,6 +76,21 @@ class FlightOptions:
         ``P_guidance`` in ``P_guidance.c``/``P_guidance.h``).
     bank_limit_deg
         Default bank limit (degrees, a run-time parameter ``bank_limit`` in radians), or ``None`` for none.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown frame or precision, a prefix that is not a C identifier of at most 31
+        characters, or a bank limit outside (0, 90) degrees.
+
+    Examples
+    --------
+    >>> FlightOptions().symbol_prefix, FlightOptions(prefix="px4", frame="ned").symbol_prefix
+    ('acvf', 'px4')
+    >>> FlightOptions(frame="enu")
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: frame must be one of xy, ned, got 'enu'
     """
 
     frame: str = "xy"
@@ -114,6 +129,39 @@ def flight_program(program: Program, options: FlightOptions, name: str = "acvf_c
     The guidance program's step names get the prefix ``g_`` (so ``chi_c`` is the wrapped command in the
     caller's frame); the inputs are the position, course and ground speed in that frame, the curve
     state (``w_prev``) if any, then the airspeed ``v_a`` and the wind.
+
+    Parameters
+    ----------
+    program
+        The toolkit-frame guidance program (:meth:`acvf_design.laws.base.Law.program`), with the inputs
+        ``x, y, chi, v_g``.
+    options
+        The frame and the bank limit (a run-time parameter ``bank_limit`` when one is given).
+    name
+        The flight program's name (the C entry point ``<prefix>_command``).
+
+    Returns
+    -------
+    Program
+        Outputs ``e, chi_t, chi_d, chi_tilde, chi_c, omega, a_u, phi_c``, then ``bank_limited`` (with a
+        bank limit), the curve outputs the program has (:data:`CURVE_OUTPUTS`) and ``flags``.
+
+    Raises
+    ------
+    ParameterError
+        If a bank limit is asked for and the program already has a parameter called ``bank_limit``.
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.laws import get_law
+    >>> from acvf_design.paths import parse_path
+    >>> guidance = get_law("proposed").program(geometry(parse_path("0.008*x**2")))
+    >>> flight = flight_program(guidance, FlightOptions(frame="ned", bank_limit_deg=30))
+    >>> [s.name for s in flight.inputs]
+    ['north', 'east', 'course', 'v_g', 'v_a', 'wind_n', 'wind_e']
+    >>> flight.outputs[-3:], flight.param_names[-1]
+    (('phi_c', 'bank_limited', 'flags'), 'bank_limit')
     """
     real = {s.name: s for s in program.inputs}
     x, y, chi, v_g = (real[n] for n in ("x", "y", "chi", "v_g"))
@@ -204,7 +252,25 @@ def flight_program(program: Program, options: FlightOptions, name: str = "acvf_c
 
 
 def frame_description(frame: str) -> str:
-    """One line on the frame of the flight-stack inputs and outputs."""
+    """One line on the frame of the flight-stack inputs and outputs.
+
+    Parameters
+    ----------
+    frame
+        ``"ned"``; anything else is described as ``"xy"``.
+
+    Returns
+    -------
+    str
+        The units, the sense of the angles and of a positive turn rate, and what the wind is.
+
+    Examples
+    --------
+    >>> frame_description("ned").split(";")[0]
+    'NED: north, east (m)'
+    >>> frame_description("xy").split(";")[0]
+    'xy: x, y (m)'
+    """
     if frame == "ned":
         return (
             "NED: north, east (m); course and angles clockwise from north (rad); wind (wind_n, wind_e) is the velocity "

@@ -30,6 +30,12 @@ from acvf_design.version import __version__
 class PythonNumpyPrinter(NumPyPrinter):
     """NumPy printer with exact floats and element-wise ``Min``/``Max``/``Piecewise``.
 
+    Parameters
+    ----------
+    settings
+        SymPy printer settings (see :class:`sympy.printing.numpy.NumPyPrinter`), e.g.
+        ``{"fully_qualified_modules": True}``.
+
     Examples
     --------
     >>> import sympy as sp
@@ -71,6 +77,12 @@ class PythonNumpyPrinter(NumPyPrinter):
 
 class PythonMathPrinter(PythonCodePrinter):
     """Scalar Python printer on :mod:`math` with exact floats (``min``/``max``/conditional expressions).
+
+    Parameters
+    ----------
+    settings
+        SymPy printer settings (see :class:`sympy.printing.pycode.PythonCodePrinter`), e.g.
+        ``{"fully_qualified_modules": True}``.
 
     Examples
     --------

@@ -31,7 +31,26 @@ TEMP_PREFIX = "tmp"
 
 @dataclass(frozen=True)
 class Line:
-    """One assignment of generated code: ``name = expr``; ``output`` marks the program's named steps."""
+    """One assignment of generated code: ``name = expr``; ``output`` marks the program's named steps.
+
+    Attributes
+    ----------
+    name
+        The assigned name: a step of the program, or a temporary ``tmpN``.
+    expr
+        The right-hand side, in the inputs, the parameters and the names assigned before it.
+    output
+        True for the program's own steps, False for the temporaries of common subexpressions.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> program = Program("acvf_example", (x,), (), ((d, sp.sin(x) ** 2 + sp.sin(x)),), ("d",))
+    >>> [(line.name, line.output) for line in straight_line(program)]
+    [('tmp0', False), ('d', True)]
+    """
 
     name: str
     expr: sp.Expr

@@ -44,7 +44,32 @@ def _mpmath_source(program: Program) -> str:
 
 
 def reference_values(program: Program, states: Sequence[Sequence[float]]) -> list[dict[str, float]]:
-    """The outputs of ``program`` (default parameters) at each state (one value per input), to :data:`DIGITS` digits, as floats."""
+    """The outputs of ``program`` (default parameters) at each state (one value per input), to :data:`DIGITS` digits, as floats.
+
+    The program is evaluated in mpmath at :data:`DIGITS` significant digits, then rounded to floats.
+
+    Parameters
+    ----------
+    program
+        The program.
+    states
+        One row per state, one value per input (in the program's input order).
+
+    Returns
+    -------
+    list of dict
+        One ``{output name: value}`` per state.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Param, Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> k = Param("k", 0.5, "gain, 1/m", "example")
+    >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * sp.sin(x)),), ("d",))
+    >>> reference_values(program, [[0.0], [1.0]])
+    [{'d': 0.0}, {'d': 0.42073549240394825}]
+    """
     evaluate = load_source(_mpmath_source(program), label="mpmath").evaluate
     rows = []
     with mpmath.workdps(DIGITS):
@@ -260,6 +285,18 @@ def vectors_csv(program: Program, states: Sequence[Sequence[float]], precision: 
     ------
     ValueError
         For an unknown precision.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Param, Program
+    >>> x, d = sp.symbols("x d", real=True)
+    >>> k = Param("k", 0.5, "gain, 1/m", "example")
+    >>> program = Program("acvf_example", (x,), (k,), ((d, k.symbol * sp.sin(x)),), ("d",))
+    >>> print(vectors_csv(program, [[0.0], [1.0]]), end="")
+    x,d,tol_d
+    0.0,0.0,0
+    1.0,0.42073549240394825,8e-16
     """
     if precision not in UNIT_ROUNDOFF:
         raise ValueError(f"precision must be one of {', '.join(UNIT_ROUNDOFF)}, got {precision!r}")

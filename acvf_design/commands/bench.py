@@ -114,5 +114,21 @@ def _extra_summary(result: dict[str, Any]) -> str:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``bench`` to ``app``."""
+    """Add ``acvf bench`` to ``app``.
+
+    Parameters
+    ----------
+    app
+        The typer app; :data:`acvf_design.commands.cli.COMMANDS` lists the modules whose commands it has.
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> register(app)
+    >>> [command.callback.__name__ for command in app.registered_commands]
+    ['bench']
+    """
     app.command()(bench)
+
+
+__all__ = ["register"]

@@ -66,6 +66,26 @@ def main(argv: list[str] | None = None) -> int:
     dropped when it ends in a one-line error (they only led up to it), shown at the end otherwise. Every
     other warning is shown at once, unchanged. An ``OSError`` that escapes a command (a full disk during a
     write) is a one-line error too.
+
+    Parameters
+    ----------
+    argv
+        The command line after ``acvf`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 on success, 2 for a one-line error of the user's input (on stderr, and as
+        ``{"error", "kind"}`` on stdout with ``--json``), 1 for an internal error or a command that
+        reports a failure, 130 when interrupted.
+
+    Examples
+    --------
+    >>> main(["--version", "laws"])  # doctest: +ELLIPSIS
+    acvf_design ...
+    0
+    >>> main(["no-such-command"])  # the error line goes to stderr
+    2
     """
     command = typer.main.get_command(app)
     args = sys.argv[1:] if argv is None else argv
@@ -168,6 +188,9 @@ def _numeric_warning(message: Any, category: type[Warning], filename: str) -> bo
         return False
     where = Path(filename).parts
     return "numpy" in where or "scipy" in where or " encountered in " in str(message)
+
+
+__all__ = ["COMMANDS", "app", "main", "os_error_line"]
 
 
 if __name__ == "__main__":

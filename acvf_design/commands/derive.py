@@ -154,4 +154,4 @@ def register(app: typer.Typer) -> None:
     app.command()(derive)
 
 
-__all__ = ["Frame", "Precision", "register"]
+__all__ = ["register"]

@@ -244,4 +244,4 @@ def register(app: typer.Typer) -> None:
     app.command()(fly)
 
 
-__all__ = ["Backend", "FlyLaw", "read_gains", "register"]
+__all__ = ["read_gains", "register"]

@@ -26,6 +26,22 @@ from acvf_design.laws import law_names
 class Choice(str, Enum):
     """A value from a fixed set: a ``str`` equal to its value, printed as its value.
 
+    The base of the commands' option enums (:class:`Direction`, :data:`LawName`, ...), so that typer
+    lists the values in ``--help`` and a member formats as the plain value in messages.
+
+    Parameters
+    ----------
+    value : str
+        The value of a member: ``Direction("cw")`` is ``Direction.cw``.
+    names, module, qualname, type, start, boundary
+        :class:`enum.Enum`'s functional API, which makes a new set of choices from this class (as
+        :data:`LawName` is made, its members read from the law registry); a set with members cannot be extended.
+
+    Raises
+    ------
+    ValueError
+        ``value`` is not one of the set's values.
+
     Examples
     --------
     >>> Direction("cw") == "cw", f"{Direction.cw}", str(Direction.cw)
@@ -38,12 +54,51 @@ class Choice(str, Enum):
 
 #: ``--law``: every registered law (``acvf laws`` lists them with their parameters).
 LawName = Choice("LawName", [(name, name) for name in law_names()], module=__name__, qualname="LawName")  # type: ignore[misc]
+LawName.__doc__ = """The ``--law`` choices: one member per registered law, named and valued by the law's name.
+
+Parameters
+----------
+value : str
+    A law name (:func:`acvf_design.laws.law_names`).
+names, module, qualname, type, start, boundary
+    :class:`enum.Enum`'s functional API (see :class:`Choice`); a set with members cannot be extended.
+
+Raises
+------
+ValueError
+    ``value`` is not a registered law.
+
+Examples
+--------
+>>> LawName("proposed"), f"{LawName.proposed}"
+(<LawName.proposed: 'proposed'>, 'proposed')
+>>> "proposed" in [law.value for law in LawName]
+True
+"""
 #: The law every command flies unless told otherwise: the paper's.
 PROPOSED = LawName("proposed")
 
 
 class Direction(Choice):
-    """The rotation sense an implicit or parametric curve is flown in."""
+    """The rotation sense an implicit or parametric curve is flown in: counter-clockwise or clockwise.
+
+    Parameters
+    ----------
+    value : str
+        ``"ccw"`` or ``"cw"``.
+    names, module, qualname, type, start, boundary
+        :class:`enum.Enum`'s functional API (see :class:`Choice`); a set with members cannot be extended.
+
+    Raises
+    ------
+    ValueError
+        ``value`` is neither.
+
+    Examples
+    --------
+    >>> Direction("ccw"), [d.value for d in Direction]
+    (<Direction.ccw: 'ccw'>, ['ccw', 'cw'])
+    """
 
     ccw = "ccw"
     cw = "cw"
@@ -229,7 +284,28 @@ def number_words(args: list[str], takes: dict[str, int]) -> list[str]:
 
 
 class NumberListCommand(TyperCommand):
-    """A typer command that also takes the comma form of its number options (:func:`number_words`)."""
+    """A typer command that also takes the comma form of its number options (:func:`number_words`).
+
+    :mod:`acvf_design.commands.cli` makes it the class of every ``acvf`` command: ``--start=-100,-20,90``
+    and ``--start -100,-20,90`` are read as ``--start -100 -20 90``.
+
+    Parameters
+    ----------
+    name, context_settings, callback, params, help, epilog, short_help, options_metavar, add_help_option, no_args_is_help, hidden, deprecated, rich_markup_mode, rich_help_panel
+        Those of :class:`typer.core.TyperCommand` (typer passes them from ``app.command(...)``).
+
+    Examples
+    --------
+    >>> app = typer.Typer()
+    >>> @app.command(cls=NumberListCommand)
+    ... def go(start: StartOption = START) -> None:
+    ...     print(start)
+    >>> command = typer.main.get_command(app)
+    >>> command.main(["--start=-100,-20,90"], standalone_mode=False)
+    (-100.0, -20.0, 90.0)
+    >>> command.main(["--start", "1", "2", "3"], standalone_mode=False)
+    (1.0, 2.0, 3.0)
+    """
 
     def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
         """Rewrite the comma forms, then parse as typer does.
@@ -634,20 +710,20 @@ __all__ = [
     "AirspeedOption",
     "AmaxOption",
     "BankLimitOption",
+    "Choice",
+    "Direction",
     "DirectionOption",
     "DurationOption",
     "JsonOption",
+    "LawName",
     "LawOption",
+    "NumberListCommand",
     "ParamOption",
     "PathOption",
     "RollTauOption",
     "StartOption",
     "StepOption",
     "WindOption",
-    "Choice",
-    "Direction",
-    "LawName",
-    "NumberListCommand",
     "check_plot_file",
     "emit",
     "format_numbers",

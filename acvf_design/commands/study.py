@@ -154,4 +154,4 @@ def register(app: typer.Typer) -> None:
     app.command()(study)
 
 
-__all__ = ["StudyName", "register", "study"]
+__all__ = ["register"]

@@ -230,4 +230,4 @@ def register(app: typer.Typer) -> None:
     app.command()(verify)
 
 
-__all__ = ["Design", "register"]
+__all__ = ["register"]

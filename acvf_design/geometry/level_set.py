@@ -70,6 +70,15 @@ class Geometry:
         Course of the path tangent at the error's reference point (eq. (5)).
     grad_norm
         ``|grad phi|`` (for an explicit path ``sqrt(1 + f'^2) = 1/cos chi_t``).
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> geom = Geometry(parse_path("0.008*x**2"))
+    >>> geom.e, geom.chi_t, geom.grad_norm
+    (0.008*x**2 - y, atan(0.016*x), sqrt(0.000256*x**2 + 1))
+    >>> [symbol.name for symbol, _ in geom.steps()]
+    ['e', 'chi_t', 'grad_norm', 'chi_t_dot', 'e_dot']
     """
 
     spec: PathSpec

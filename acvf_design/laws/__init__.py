@@ -17,7 +17,26 @@ _LAWS: dict[str, type[Law]] = {
 
 
 def register(cls: type[Law]) -> type[Law]:
-    """Add a law class to the registry (usable as a decorator)."""
+    """Add a law class to the registry under its ``name`` (usable as a decorator).
+
+    A class with the name of a registered law replaces it.
+
+    Parameters
+    ----------
+    cls
+        A :class:`~acvf_design.laws.base.Law` subclass with its class attributes set.
+
+    Returns
+    -------
+    type
+        ``cls`` itself, so that ``@register`` leaves the decorated class unchanged.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.carrot import CarrotLaw
+    >>> register(CarrotLaw) is CarrotLaw, type(get_law("carrot")).__name__
+    (True, 'CarrotLaw')
+    """
     _LAWS[cls.name] = cls
     return cls
 

@@ -151,3 +151,20 @@ class Law(ABC):
             outputs=REQUIRED_OUTPUTS + self.extra_outputs() + geometry.extra_outputs(),
             header=header,
         )
+
+
+__all__ = [
+    "ALPHA",
+    "A_CMD",
+    "CHI_C",
+    "CHI_D",
+    "CHI_D_DOT",
+    "CHI_TILDE",
+    "DELTA",
+    "DELTA_DE",
+    "OMEGA",
+    "REQUIRED_OUTPUTS",
+    "Law",
+    "sat",
+    "wrap",
+]

@@ -77,3 +77,6 @@ class CarrotLaw(Law):
 
     def extra_outputs(self) -> tuple[str, ...]:
         return ("omega", "cp_xc", "cp_distance", "cp_residual", "carrot_xt", "carrot_yt")
+
+
+__all__ = ["CarrotLaw"]

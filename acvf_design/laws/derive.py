@@ -38,6 +38,26 @@ def lyapunov_v1(geom: Geometry) -> tuple[str, sp.Expr]:
     """Proposition 1's V1 on ``geom`` and its name: ``phi^2/2`` for an implicit curve with the normalised error, else ``e^2/2``.
 
     Each geometry says which (:meth:`~acvf_design.geometry.level_set.Geometry.lyapunov_v1`).
+
+    Parameters
+    ----------
+    geom
+        The path's error map (:func:`acvf_design.geometry.geometry`).
+
+    Returns
+    -------
+    tuple of (str, sympy.Expr)
+        The name (``"e^2/2"`` or ``"phi^2/2"``) and V1 in the program's symbols (``e`` is the path-error
+        symbol; ``phi`` is written out in ``x`` and ``y``).
+
+    Examples
+    --------
+    >>> from acvf_design.geometry import geometry
+    >>> from acvf_design.paths import parse_path
+    >>> lyapunov_v1(geometry(parse_path("0.008*x**2")))
+    ('e^2/2', e**2/2)
+    >>> lyapunov_v1(geometry(parse_path("implicit: x**2 + y**2 - 100")))
+    ('phi^2/2', (x**2 + y**2 - 100)**2/2)
     """
     return geom.lyapunov_v1()
 
@@ -48,6 +68,30 @@ def lyapunov_v1_rate(geom: Geometry, chi: sp.Expr, e_dot: sp.Expr) -> sp.Expr:
     ``phi^2/2``: ``phi phi_dot`` with ``phi_dot = grad phi · v = v_g (phi_x cos chi + phi_y sin chi)`` (chain
     rule, written from phi itself, not from chi_t); ``e^2/2``: ``e e_dot``. On the manifold
     (``chi = chi_d``) the first is ``-|phi| |grad phi| v_g (1 - exp(-k|e|))`` (Proposition 1, generalised).
+
+    Parameters
+    ----------
+    geom
+        The path's error map (:func:`acvf_design.geometry.geometry`).
+    chi
+        The course flown (rad): the course symbol, or a law's desired course to evaluate on the manifold.
+    e_dot
+        The path error's rate along that course (used for ``e^2/2`` only).
+
+    Returns
+    -------
+    sympy.Expr
+        dV1/dt in the program's symbols.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> from acvf_design.geometry import E_DOT, geometry
+    >>> from acvf_design.paths import parse_path
+    >>> lyapunov_v1_rate(geometry(parse_path("0.008*x**2")), sym.chi, E_DOT)
+    e*e_dot
+    >>> lyapunov_v1_rate(geometry(parse_path("implicit: x**2 + y**2 - 100")), sym.chi, E_DOT)
+    v_g*(2*x*cos(chi) + 2*y*sin(chi))*(x**2 + y**2 - 100)
     """
     name, _ = lyapunov_v1(geom)
     if name == "phi^2/2":

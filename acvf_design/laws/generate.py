@@ -154,6 +154,16 @@ def generated_files(
     -------
     dict of str to str
         The files.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.paths import parse_path
+    >>> files = generated_files(derive(parse_path("0.008*x**2")), n_vectors=8)
+    >>> sorted(files)[:4]
+    ['Makefile', 'README.md', 'derivation.md', 'example_main.c']
+    >>> files["test_vectors.csv"].count("\\n") > 8
+    True
     """
     return generated_folder(derivation, options, n_vectors, states).files
 
@@ -186,6 +196,14 @@ def generated_folder(
     -------
     GeneratedFolder
         The files, the peak turn rate at the test states and the warnings.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.paths import parse_path
+    >>> folder = generated_folder(derive(parse_path("0.008*x**2")), n_vectors=8)
+    >>> "guidance.c" in folder, folder.warnings
+    (True, ())
     """
     options = options or FlightOptions()
     title = f"Guidance law '{derivation.law.name}' on the path {derivation.spec.text}"

@@ -105,3 +105,6 @@ class GvfLaw(Law):
 
     def extra_outputs(self) -> tuple[str, ...]:
         return ("omega", "a_cmd", "gvf_omega_d")
+
+
+__all__ = ["GvfLaw"]

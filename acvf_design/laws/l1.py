@@ -103,3 +103,6 @@ class L1Law(Law):
 
     def extra_outputs(self) -> tuple[str, ...]:
         return ("omega", "a_cmd", "l1_distance", "eta_l1", "cp_xc", "cp_distance", "cp_residual", "ref_xr")
+
+
+__all__ = ["L1Law"]

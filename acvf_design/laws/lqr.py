@@ -120,3 +120,6 @@ class LqrLaw(Law):
 
     def extra_outputs(self) -> tuple[str, ...]:
         return ("omega", "lqr_distance")
+
+
+__all__ = ["LqrLaw", "design_gains"]

@@ -156,3 +156,6 @@ class NpfgLaw(Law):
 
     def extra_outputs(self) -> tuple[str, ...]:
         return ("omega", "a_cmd", "npfg_accel", "npfg_track_error", "npfg_look_ahead", "npfg_feasibility", "cp_residual")
+
+
+__all__ = ["NpfgLaw"]

@@ -30,7 +30,31 @@ from acvf_design.paths.tracing import check_box, trace_implicit, trace_parametri
 
 
 def resolve_sign(direction: str | int | None, ccw_sign: int) -> int:
-    """The sign (s or d) for ``direction`` on a curve where ``ccw_sign`` flies counter-clockwise."""
+    """The sign (s or d) for ``direction`` on a curve where ``ccw_sign`` flies counter-clockwise.
+
+    Parameters
+    ----------
+    direction
+        ``"ccw"``, ``"cw"``, ``+1``/``-1`` (the sign itself) or ``None`` (counter-clockwise); see
+        :func:`~acvf_design.paths.language.parse_direction`.
+    ccw_sign
+        The sign (``+1`` or ``-1``) that flies the curve counter-clockwise (its trace's ``ccw_sign``).
+
+    Returns
+    -------
+    int
+        ``+1`` or ``-1``.
+
+    Raises
+    ------
+    ParameterError
+        For a direction :func:`~acvf_design.paths.language.parse_direction` refuses.
+
+    Examples
+    --------
+    >>> resolve_sign("ccw", -1), resolve_sign("cw", -1), resolve_sign(None, 1), resolve_sign(-1, 1)
+    (-1, 1, 1, -1)
+    """
     direction = parse_direction(direction)
     if direction is None or direction == "ccw":
         return ccw_sign
@@ -40,7 +64,26 @@ def resolve_sign(direction: str | int | None, ccw_sign: int) -> int:
 
 
 def explicit_path(expr: sp.Expr, text: str | None = None) -> ExplicitPath:
-    """The explicit path ``y = expr(x)``."""
+    """The explicit path ``y = expr(x)``, flown toward +x with the raw error ``e = f(x) - y``.
+
+    Parameters
+    ----------
+    expr
+        ``f``, a SymPy expression in ``x`` (:data:`acvf_design.symbols.x`).
+    text
+        The path's text (default: ``str(expr)``).
+
+    Returns
+    -------
+    ExplicitPath
+        The spec.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> explicit_path(sym.x**2 / 100).describe()
+    'explicit path y = x**2/100, flown toward +x (s = +1), raw error e = f(x) - y'
+    """
     return ExplicitPath(text=text if text is not None else str(expr), f=expr)
 
 
@@ -63,18 +106,39 @@ def implicit_path(
         The level-set function, an expression in ``x`` and ``y``.
     direction
         ``"ccw"``/``"cw"`` (decided on the traced contour's signed area) or the sign ``s`` itself.
+    text
+        The path's text (default: ``"implicit: PHI"``).
     error_mode
         ``"normalised"`` (``e = s phi/|grad phi|``, metres, the default) or ``"raw"`` (``e = s phi``).
     box
-        Mission box (default :data:`DEFAULT_BOX`).
+        Mission box ``(x_min, x_max, y_min, y_max)`` (m; default :data:`~acvf_design.paths.tracing.DEFAULT_BOX`).
     guard_radius
         Course-hold radius (m) around each isolated critical point.
+    v_g_max, omega_max
+        Largest ground speed (m/s) and turn-rate limit (rad/s) for the turn-limit radius reported
+        around each critical point.
+
+    Returns
+    -------
+    ImplicitCurve
+        The spec, with its trace, its critical-point report and its options.
 
     Raises
     ------
+    PathSyntaxError
+        If ``phi`` uses a name other than ``x`` and ``y``, or neither.
+    ParameterError
+        For an unknown ``error_mode``, a negative ``guard_radius`` or a bad box.
     PathDomainError
         If ``phi`` has no zero in the box, or a singular point (``phi = 0`` and ``grad phi = 0``)
         lies on the curve -- a self-intersection or a cusp, which the parametric form can fly.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> ellipse = implicit_path(sym.x**2 / 6400 + sym.y**2 / 1600 - 1, "cw")
+    >>> ellipse.kind, ellipse.direction, ellipse.error_mode
+    ('implicit', -1, 'normalised')
     """
     if error_mode not in ("normalised", "raw"):
         raise ParameterError(f"error_mode must be 'normalised' or 'raw', got {error_mode!r}")
@@ -104,10 +168,38 @@ def parametric_path(
 ) -> ParametricCurve:
     """The parametric curve ``(X(t), Y(t))``, ``t`` in ``domain``, as a :class:`~acvf_design.paths.specs.ParametricCurve` (closest-point error).
 
+    Parameters
+    ----------
+    X, Y
+        The coordinates (m), SymPy expressions in ``t`` (:data:`acvf_design.symbols.t`).
+    domain
+        ``(t_min, t_max)``.
+    direction
+        ``"ccw"``/``"cw"`` (decided on the traced curve's signed area) or the sign ``d`` itself
+        (``+1``: increasing t).
+    text
+        The path's text (default: ``"parametric: X, Y; t in [A, B]"``).
+
+    Returns
+    -------
+    ParametricCurve
+        The spec, with its trace (and whether the curve is closed).
+
     Raises
     ------
+    PathSyntaxError
+        If a coordinate uses a name other than ``t``.
     PathDomainError
         If the curve is undefined on its domain or stops (``|r'| = 0``).
+
+    Examples
+    --------
+    >>> import math
+    >>> import sympy as sp
+    >>> from acvf_design import symbols as sym
+    >>> ellipse = parametric_path(80 * sp.cos(sym.t), 40 * sp.sin(sym.t), (0, 2 * math.pi))
+    >>> ellipse.direction, ellipse.closed
+    (1, True)
     """
     lo, hi = (float(v) for v in domain)
     for expr in (X, Y):
@@ -123,7 +215,35 @@ def parametric_path(
 def parse_curve(text: str, direction: str | int | None = None, **options: Any) -> ImplicitCurve | ParametricCurve:
     """Parse ``implicit: ...`` or ``parametric: ...`` text (see the module docstring).
 
-    ``options`` go to :func:`implicit_path` (``error_mode``, ``box``, ``guard_radius``, ...).
+    Parameters
+    ----------
+    text
+        ``"implicit: PHI(x, y)"`` or ``"parametric: X(t), Y(t); t in [A, B]"``.
+    direction
+        ``"ccw"`` (the default), ``"cw"`` or the sign itself.
+    **options
+        For an implicit curve, the keywords of :func:`implicit_path` (``error_mode``, ``box``,
+        ``guard_radius``, ``v_g_max``, ``omega_max``); a parametric curve takes none.
+
+    Returns
+    -------
+    ImplicitCurve or ParametricCurve
+        The spec.
+
+    Raises
+    ------
+    PathSyntaxError
+        If the text is not a curve or is outside the safe path language.
+    ParameterError
+        For options given to a parametric curve.
+
+    Examples
+    --------
+    >>> parse_curve("implicit: x**2 + y**2 - 2500", error_mode="raw").error_mode
+    'raw'
+    >>> curve = parse_curve("parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]", "cw")
+    >>> curve.kind, curve.direction
+    ('parametric', -1)
     """
     kind, body = split_kind(text)
     if kind == "implicit":
@@ -135,3 +255,6 @@ def parse_curve(text: str, direction: str | int | None = None, **options: Any) -
         X, Y, lo, hi = parse_parametric_text(body)
         return parametric_path(X, Y, (lo, hi), direction if direction is not None else "ccw", text=text.strip())
     raise PathSyntaxError("not an implicit or parametric path")
+
+
+__all__ = ["explicit_path", "implicit_path", "parametric_path", "parse_curve", "resolve_sign"]

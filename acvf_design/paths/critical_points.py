@@ -102,6 +102,14 @@ class CriticalPoint:
         Whether it lies in the mission box.
     detail
         For degenerate points, how phi behaves around them.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> report = analyse_critical_points(sym.x**2 / 6400 + sym.y**2 / 1600 - 1, (-200.0, 200.0, -200.0, 200.0))
+    >>> point = report.points[0]
+    >>> point.kind, (point.x, point.y), point.distance_to_curve, point.guard_radius_m
+    ('minimum', (0.0, 0.0), 40.0, 2.0)
     """
 
     x: float
@@ -134,12 +142,25 @@ class CriticalPointReport:
         Descriptions of critical sets that are curves or regions (guarded only by the gradient floor).
     method
         ``"symbolic"`` (exact elimination on a polynomial, :func:`polynomial_critical_set`) or ``"numeric"`` (seeded scipy root).
+    box
+        Mission box ``(x_min, x_max, y_min, y_max)`` (m) searched.
     v_g_max, omega_max
         Speed (m/s) and turn-rate limit (rad/s) the radii are computed for.
     radius_estimate_m
         ``v_g,max / omega_max``, the turn-limit radius of an isotropic extremum.
     grad_min, grad_max, grad_median
         ``|grad phi|`` along the traced curve (the scale of phi; ``k_eff = k |grad phi|`` with the raw error).
+    notes
+        Remarks on how the points were found (why the numeric search was used, for example).
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> report = analyse_critical_points(sym.x**2 / 6400 + sym.y**2 / 1600 - 1, (-200.0, 200.0, -200.0, 200.0))
+    >>> report.method, len(report.points), report.radius_estimate_m
+    ('symbolic', 1, 15.0)
+    >>> print(report.summary().splitlines()[0])
+    critical points of phi (symbolic; box (-200.0, 200.0, -200.0, 200.0)): 1
     """
 
     points: tuple[CriticalPoint, ...]
@@ -221,7 +242,26 @@ def _eval(fn: Any, x: Any, y: Any) -> dict[str, np.ndarray]:
 
 
 def classify(eigenvalues: tuple[float, float], scale: float) -> str:
-    """``minimum``/``maximum``/``saddle`` from the Hessian eigenvalues, ``degenerate`` when one is ~0 vs ``scale``."""
+    """``minimum``/``maximum``/``saddle`` from the Hessian eigenvalues, ``degenerate`` when one is ~0 vs ``scale``.
+
+    Parameters
+    ----------
+    eigenvalues
+        The Hessian's eigenvalues ``(lo, hi)``, ascending.
+    scale
+        The size the eigenvalues are compared with: one whose magnitude is at most
+        :data:`DEGENERATE_TOLERANCE` times it counts as zero.
+
+    Returns
+    -------
+    str
+        ``"minimum"``, ``"maximum"``, ``"saddle"`` or ``"degenerate"``.
+
+    Examples
+    --------
+    >>> classify((1.0, 2.0), 1.0), classify((-1.0, 2.0), 1.0), classify((-2.0, -1.0), 1.0), classify((1e-9, 1.0), 1.0)
+    ('minimum', 'saddle', 'maximum', 'degenerate')
+    """
     lo, hi = eigenvalues
     tol = DEGENERATE_TOLERANCE * scale
     if abs(lo) <= tol or abs(hi) <= tol:
@@ -389,11 +429,31 @@ def analyse_critical_points(
         Ground speed (m/s) and turn-rate limit (rad/s) for the turn-limit radius.
     guard_radius
         Requested course-hold radius (m); each point's guard is capped at half its distance to the curve.
+    text
+        The path's text for error messages (default: ``"implicit: PHI"``).
+
+    Returns
+    -------
+    CriticalPointReport
+        The isolated points (classified, with their turn-limit and guard radii), the non-isolated
+        sets, the method used and ``|grad phi|`` along the curve.
 
     Raises
     ------
     PathDomainError
         If a critical point lies on the curve (``phi = 0`` there): a self-intersection or cusp.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> box = (-200.0, 200.0, -200.0, 200.0)
+    >>> report = analyse_critical_points(sym.x**2 / 6400 + sym.y**2 / 1600 - 1, box)
+    >>> [(p.kind, p.x, p.y) for p in report.points], report.method
+    ([('minimum', 0.0, 0.0)], 'symbolic')
+    >>> analyse_critical_points((sym.x**2 + sym.y**2) ** 2 - 2 * 50**2 * (sym.x**2 - sym.y**2), box)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathDomainError: ...
     """
     if trace is None:
         trace = trace_implicit(phi, box)
@@ -493,6 +553,13 @@ class PolynomialCriticalSet:
     families
         Non-isolated critical sets: the real curves ``g = 0`` of the square-free factors of
         ``gcd(phi_x, phi_y)``, as SymPy expressions in x and y.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> critical, _ = polynomial_critical_set((sym.x**2 + sym.y**2 - 1) ** 2)
+    >>> critical.points, critical.families
+    (((0.0, 0.0),), (x**2 + y**2 - 1,))
     """
 
     points: tuple[tuple[float, float], ...]

@@ -59,6 +59,15 @@ class UndefinedRegions:
     intervals
         Sorted, disjoint ``(x_a, x_b, message)``: each a one-line reason naming x (points are
         intervals of zero width, widened to the sample spacing around them).
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> regions = undefined_regions(parse_path("1/x"), -10, 10)
+    >>> bool(regions), len(regions.intervals)
+    (True, 1)
+    >>> regions.crossed(-5, -1) is None, regions.crossed(-1, 1) == regions.first()
+    (True, True)
     """
 
     lo: float
@@ -103,6 +112,15 @@ def check_defined(spec: PathSpec, x_lo: float, x_hi: float) -> None:
         Naming the first x where the path fails, what fails there, and the range checked.
     ParameterError
         If the range is not two finite numbers.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> check_defined(parse_path("0.008*x**2"), -100, 100)
+    >>> check_defined(parse_path("log(x)"), -5, 5)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathDomainError: path 'log(x)' is undefined or not finite at x = 0 (a singular point), within x in [-5, 5]
     """
     message = undefined_regions(spec, x_lo, x_hi).first()
     if message is not None:
@@ -112,7 +130,36 @@ def check_defined(spec: PathSpec, x_lo: float, x_hi: float) -> None:
 def undefined_regions(spec: PathSpec, x_lo: float, x_hi: float, *, context: str = "") -> UndefinedRegions:
     """Every region of ``[x_lo, x_hi]`` where the explicit path ``spec`` cannot be flown (empty for curves).
 
-    ``context`` ends each message: "within x in [lo, hi] {context}" (e.g. "that the run can reach").
+    The range is sampled (:data:`SAMPLES` points) and searched for singular points and poles; a path is
+    refused where f, f' or f'' is undefined or not finite, or beyond :data:`MAX_SLOPE` or
+    :data:`MAX_SECOND_DERIVATIVE`. A path family is checked at its parameters' defaults.
+
+    Parameters
+    ----------
+    spec
+        The path; curves (implicit, parametric) have no such regions.
+    x_lo, x_hi
+        The x-range (m) to check (either order).
+    context
+        Words that end each message: "within x in [lo, hi] {context}" (e.g. "that the run can reach").
+
+    Returns
+    -------
+    UndefinedRegions
+        The regions, sorted and merged (empty, and false, where the path can be flown everywhere).
+
+    Raises
+    ------
+    ParameterError
+        If the range is not two finite numbers.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> bool(undefined_regions(parse_path("0.008*x**2"), -100, 100))
+    False
+    >>> undefined_regions(parse_path("1/x"), -10, 10, context="that the run can reach").first()
+    "path '1/x' is undefined or not finite at x = 0 (a singular point), within x in [-10, 10] that the run can reach"
     """
     lo, hi = sorted((float(x_lo), float(x_hi)))
     if not (math.isfinite(lo) and math.isfinite(hi)):

@@ -269,11 +269,30 @@ class _Builder:
 def check_path_parameters(parameters: Mapping[str, float] | None) -> dict[str, float]:
     """Path-family parameters ``{name: default}`` checked: identifiers, not reserved, finite defaults.
 
+    Parameters
+    ----------
+    parameters
+        ``{name: default}`` (``None``: no parameters).
+
+    Returns
+    -------
+    dict of str to float
+        The same names, with the defaults as floats.
+
     Raises
     ------
     ParameterError
         For a name that is not an identifier, clashes with a variable, function, constant or a word of
         Python or C, or a default that is not a finite number.
+
+    Examples
+    --------
+    >>> check_path_parameters({"A": 10, "w": "0.05"})
+    {'A': 10.0, 'w': 0.05}
+    >>> check_path_parameters({"x": 1})
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: path parameter name 'x' is reserved; choose another
     """
     out: dict[str, float] = {}
     for name, value in (parameters or {}).items():
@@ -313,10 +332,28 @@ def parse_expression(
         Path-family parameters ``{name: default}`` the expression may name besides ``variables``
         (checked by :func:`check_path_parameters`); only these names are admitted.
 
+    Returns
+    -------
+    sympy.Expr
+        The expression, in the real symbols of :mod:`acvf_design.symbols` (and real parameter symbols).
+
     Raises
     ------
     PathSyntaxError
         For anything outside the language, naming the offending token and its 1-based column.
+    ParameterError
+        For a path parameter :func:`check_path_parameters` refuses.
+
+    Examples
+    --------
+    >>> parse_expression("0.008*x**2")
+    0.008*x**2
+    >>> parse_expression("A*sin(w*x)", parameters={"A": 10, "w": 0.05})
+    A*sin(w*x)
+    >>> parse_expression("x + y")
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathSyntaxError: unknown name 'y' at column 5: 'y'; allowed names: x, pi, E
     """
     if not isinstance(text, str):
         raise PathSyntaxError(f"{what} must be text, not {type(text).__name__}")
@@ -373,6 +410,25 @@ def real_derivative(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
     real argument (``|u|' = sign(u) u'``, ``sign' = 0``); SymPy's own rule would bring in ``re``,
     ``im`` and ``DiracDelta`` whenever it cannot prove ``u`` real (``abs(log(x))``), which no
     backend can print.
+
+    Parameters
+    ----------
+    expr
+        A real-valued SymPy expression.
+    var
+        The symbol to differentiate with respect to.
+
+    Returns
+    -------
+    sympy.Expr
+        The derivative.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design import symbols as sym
+    >>> real_derivative(sp.Abs(sp.log(sym.x)), sym.x)
+    sign(log(x))/x
     """
     real = expr.replace(sp.Abs, _RealAbs).replace(sp.sign, _RealSign)
     derivative = sp.diff(real, var).replace(_RealAbs, sp.Abs).replace(_RealSign, sp.sign)
@@ -393,10 +449,26 @@ DIRECTIONS = {"ccw": 1, "cw": -1}
 def parse_direction(direction: str | int | None) -> str | int | None:
     """``"ccw"``/``"cw"`` (any case), ``+1``/``-1`` (the sign s or d itself) or ``None`` (the default).
 
+    Parameters
+    ----------
+    direction
+        A direction word (``"ccw"``, ``"cw"``, ``"+1"``, ``"-1"``; any case, spaces ignored), the sign
+        ``+1``/``-1`` or ``None``.
+
+    Returns
+    -------
+    str, int or None
+        ``"ccw"`` or ``"cw"`` (lower case), ``+1`` or ``-1``, or ``None``.
+
     Raises
     ------
     ParameterError
         For anything else.
+
+    Examples
+    --------
+    >>> parse_direction(" CW "), parse_direction(-1), parse_direction(None)
+    ('cw', -1, None)
     """
     if direction is None:
         return None
@@ -421,6 +493,28 @@ def split_kind(text: str) -> tuple[str, str]:
 
     Blanking (rather than cutting) keeps every column of an error message counted from the start
     of the text the user typed.
+
+    Parameters
+    ----------
+    text
+        Path text, with or without an ``implicit:``, ``parametric:`` or ``explicit:`` prefix (any case).
+
+    Returns
+    -------
+    tuple of (str, str)
+        ``"implicit"``, ``"parametric"`` or ``"explicit"`` (text without a prefix), and the body.
+
+    Raises
+    ------
+    PathSyntaxError
+        If ``text`` is not a string.
+
+    Examples
+    --------
+    >>> split_kind("implicit: x**2 + y**2 - 1")
+    ('implicit', '          x**2 + y**2 - 1')
+    >>> split_kind("0.008*x**2")
+    ('explicit', '0.008*x**2')
     """
     if not isinstance(text, str):
         raise PathSyntaxError(f"path must be text, not {type(text).__name__}")
@@ -463,11 +557,26 @@ PARAMETRIC_FORM = "parametric: X(t), Y(t); t in [A, B]"
 def parse_parametric_text(body: str) -> tuple[sp.Expr, sp.Expr, float, float]:
     """``(X, Y, a, b)`` from the body of ``parametric: X(t), Y(t); t in [a, b]``.
 
+    Parameters
+    ----------
+    body
+        The text after the prefix (as :func:`split_kind` returns it, blanked prefix included).
+
+    Returns
+    -------
+    tuple
+        ``X`` and ``Y`` (SymPy expressions in ``t``) and the domain's bounds ``a < b`` (floats).
+
     Raises
     ------
     PathSyntaxError
         If the text does not have that form, an expression is outside the language, or the domain
         is not a finite interval with ``a < b``.
+
+    Examples
+    --------
+    >>> parse_parametric_text("80*cos(t), 40*sin(t); t in [0, 2*pi]")
+    (80*cos(t), 40*sin(t), 0.0, 6.283185307179586)
     """
     parts = _split_top(body, ";", 0, len(body))
     if len(parts) != 2:
@@ -497,3 +606,19 @@ def parse_parametric_text(body: str) -> tuple[sp.Expr, sp.Expr, float, float]:
     if not hi > lo:
         raise PathSyntaxError(f"the domain [A, B] needs A < B, got [{lo:g}, {hi:g}]")
     return X, Y, lo, hi
+
+
+__all__ = [
+    "FUNCTIONS",
+    "IMPLICIT_PREFIX",
+    "MAX_DEGREE",
+    "MAX_DEPTH",
+    "MAX_TEXT_LENGTH",
+    "PARAMETRIC_PREFIX",
+    "check_path_parameters",
+    "parse_direction",
+    "parse_expression",
+    "parse_parametric_text",
+    "real_derivative",
+    "split_kind",
+]

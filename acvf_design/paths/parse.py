@@ -86,3 +86,6 @@ def parse_path(
     if spec.df.has(sp.zoo, sp.nan, sp.oo, -sp.oo, sp.I):
         raise PathSyntaxError(f"path is not a real differentiable expression: its slope is {spec.df}")
     return spec
+
+
+__all__ = ["parse_path"]

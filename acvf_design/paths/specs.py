@@ -42,6 +42,14 @@ class CurveOptions:
     v_g_max, omega_max
         Largest ground speed (m/s) and turn-rate limit (rad/s) for the radius around each critical
         point inside which the demanded turn rate exceeds the limit.
+    extra
+        Further options kept with the curve (none are read by the toolkit itself).
+
+    Examples
+    --------
+    >>> options = CurveOptions(guard_radius=5.0)
+    >>> options.box, options.guard_radius, options.omega_max
+    ((-200.0, 200.0, -200.0, 200.0), 5.0, 1.0)
     """
 
     box: tuple[float, float, float, float] = DEFAULT_BOX
@@ -485,7 +493,28 @@ class ParametricCurve(PathSpec):
 def flag_summary(history: dict[str, np.ndarray]) -> dict[str, Any] | None:
     """What a run's curve flags say (``None`` when the law returned none): guard time, reseeds, jumps, evolute.
 
-    ``history`` is a :class:`~acvf_design.sim.simulate.SimResult` history (one sample per accepted step).
+    Parameters
+    ----------
+    history
+        A :class:`~acvf_design.sim.simulate.SimResult` history (one sample per accepted step): ``"t"``
+        (s) and the flag outputs ``"guard"`` and, for a parametric curve, ``"evolute"``,
+        ``"reseeded"`` and ``"jump"`` (1 where set).
+
+    Returns
+    -------
+    dict or None
+        ``guard_at_start``, ``guard_samples``, ``time_in_guard_s`` (samples times the first time step),
+        ``last_guard_time_s`` (``None`` when never in the guard) and ``<flag>_samples`` for each other
+        flag (the first sample left out: it warm-starts from the seed); ``None`` without a ``"guard"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> history = {"t": np.array([0.0, 0.1, 0.2, 0.3]), "guard": np.array([1.0, 1.0, 0.0, 0.0])}
+    >>> flag_summary(history)
+    {'guard_at_start': True, 'guard_samples': 2, 'time_in_guard_s': 0.2, 'last_guard_time_s': 0.1}
+    >>> flag_summary({"t": np.array([0.0])}) is None
+    True
     """
     if "guard" not in history:
         return None
@@ -503,3 +532,14 @@ def flag_summary(history: dict[str, np.ndarray]) -> dict[str, Any] | None:
             flags = np.asarray(history[key]) > 0.5
             out[f"{key}_samples"] = int(np.sum(flags[1:]))  # the first sample warm-starts from the seed
     return out
+
+
+__all__ = [
+    "DEFAULT_GUARD_RADIUS",
+    "CurveOptions",
+    "ExplicitPath",
+    "ImplicitCurve",
+    "ParametricCurve",
+    "PathSpec",
+    "flag_summary",
+]

@@ -55,6 +55,32 @@ def signed_area(points: np.ndarray) -> float:
 
 
 def check_box(box: tuple[float, float, float, float] | None) -> tuple[float, float, float, float]:
+    """``box`` as a tuple of four floats, checked; ``None`` is :data:`DEFAULT_BOX`.
+
+    Parameters
+    ----------
+    box
+        Mission box ``(x_min, x_max, y_min, y_max)`` (m), or ``None``.
+
+    Returns
+    -------
+    tuple of float
+        The box.
+
+    Raises
+    ------
+    ParameterError
+        Unless the box has four finite values with ``x_min < x_max`` and ``y_min < y_max``.
+
+    Examples
+    --------
+    >>> check_box(None), check_box([0, 10, -5, 5])
+    ((-200.0, 200.0, -200.0, 200.0), (0.0, 10.0, -5.0, 5.0))
+    >>> check_box((1, 0, 0, 1))
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: box must be finite (x_min, x_max, y_min, y_max) with min < max, got (1.0, 0.0, 0.0, 1.0)
+    """
     box = DEFAULT_BOX if box is None else tuple(float(v) for v in box)
     if len(box) != 4 or not all(math.isfinite(v) for v in box) or not (box[1] > box[0] and box[3] > box[2]):
         raise ParameterError(f"box must be finite (x_min, x_max, y_min, y_max) with min < max, got {box!r}")
@@ -67,7 +93,7 @@ def check_box(box: tuple[float, float, float, float] | None) -> tuple[float, flo
 
 @dataclass(frozen=True, eq=False)
 class ImplicitTrace:
-    """The zero contour of ``phi`` inside a box, refined onto the curve.
+    """The zero contour of ``phi`` inside a box, refined onto the curve (made by :func:`trace_implicit`).
 
     Attributes
     ----------
@@ -83,6 +109,13 @@ class ImplicitTrace:
         The ``s`` that flies the largest closed component counter-clockwise (``+1`` when none is closed).
     grad_min, grad_max, grad_median
         ``|grad phi|`` along the traced curve.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> trace = trace_implicit(sym.x**2 + sym.y**2 - 2500)
+    >>> len(trace.components), trace.is_closed, trace.ccw_sign, round(trace.grad_min, 3)
+    (1, True, 1, 100.0)
     """
 
     box: tuple[float, float, float, float]
@@ -134,7 +167,31 @@ def tree_size(expr: sp.Expr, limit: int | None = None) -> int:
 
 
 def check_derivative_size(derivatives: tuple[sp.Expr, ...], what: str, limit: int = MAX_DERIVATIVE_NODES) -> None:
-    """Refuse (:class:`~acvf_design.errors.PathSyntaxError`) derivatives whose trees add up to more than ``limit`` nodes."""
+    """Refuse (:class:`~acvf_design.errors.PathSyntaxError`) derivatives whose trees add up to more than ``limit`` nodes.
+
+    Parameters
+    ----------
+    derivatives
+        The derivative expressions.
+    what
+        What they are derivatives of, for the error message (``"phi"``, ``"phi = ..."``).
+    limit
+        The most expression-tree nodes they may have together.
+
+    Raises
+    ------
+    PathSyntaxError
+        If their trees add up to more than ``limit`` nodes (counting stops there).
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> check_derivative_size((2 * sym.x, 2 * sym.y), "phi")
+    >>> check_derivative_size((2 * sym.x, 2 * sym.y), "phi", limit=3)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathSyntaxError: phi is too large to analyse: its derivatives exceed 3 expression nodes ...
+    """
     total = 0
     for d in derivatives:
         total += tree_size(d, limit - total)
@@ -169,10 +226,36 @@ def _refine_onto_curve(fn: Any, pts: np.ndarray, steps: int = 3) -> np.ndarray:
 def trace_implicit(phi: sp.Expr, box: tuple[float, float, float, float] = DEFAULT_BOX) -> ImplicitTrace:
     """Trace the zero contour of ``phi`` over ``box`` (grown up to 125 times when it holds no zero).
 
+    The contour of phi on a :data:`TRACE_GRID` grid, its vertices moved onto ``phi = 0`` by Newton steps;
+    the result is cached for the same ``phi`` and box.
+
+    Parameters
+    ----------
+    phi
+        The level-set function, a SymPy expression in ``x`` and ``y``.
+    box
+        Mission box ``(x_min, x_max, y_min, y_max)`` (m).
+
+    Returns
+    -------
+    ImplicitTrace
+        The traced components, whether each is closed, their signed areas and ``|grad phi|`` on them.
+
     Raises
     ------
     PathDomainError
         If ``phi`` has no zero crossing in the box or in the grown boxes.
+    PathSyntaxError
+        If phi's first derivatives are larger than :data:`MAX_DERIVATIVE_NODES`.
+    ParameterError
+        For a box :func:`check_box` refuses.
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> trace = trace_implicit(sym.x**2 + sym.y**2 - 2500)
+    >>> trace.closed, round(trace.areas[0] / 2500, 2)
+    ((True,), 3.14)
     """
     import contourpy
 
@@ -258,7 +341,7 @@ def _finish_trace(fn: Any, box: tuple[float, float, float, float], lines: list[n
 
 @dataclass(frozen=True, eq=False)
 class ParametricTrace:
-    """The parametric curve sampled over its domain, with what the projection needs to know.
+    """The parametric curve sampled over its domain, with what the projection needs to know (made by :func:`trace_parametric`).
 
     Attributes
     ----------
@@ -280,6 +363,15 @@ class ParametricTrace:
         ``1/kappa_max`` over the samples (m; ``inf`` for a straight line).
     length
         Arc length (m).
+
+    Examples
+    --------
+    >>> import math
+    >>> import sympy as sp
+    >>> from acvf_design import symbols as sym
+    >>> trace = trace_parametric(60 * sp.sin(sym.t), 30 * sp.sin(2 * sym.t), 0.0, 2 * math.pi)
+    >>> trace.closed, trace.has_rotation, len(trace.self_intersections), trace.points.shape
+    (True, False, 1, (4000, 2))
     """
 
     w: np.ndarray
@@ -306,7 +398,25 @@ class ParametricTrace:
 
 
 def parametric_derivatives(X: sp.Expr, Y: sp.Expr) -> dict[str, sp.Expr]:
-    """``X, Y, X', Y', X'', Y''`` as expressions in t."""
+    """``X, Y, X', Y', X'', Y''`` as expressions in t.
+
+    Parameters
+    ----------
+    X, Y
+        The coordinates, SymPy expressions in ``t``.
+
+    Returns
+    -------
+    dict of str to sympy.Expr
+        ``{"X", "Y", "dX", "dY", "d2X", "d2Y"}`` (derivatives by :func:`~acvf_design.paths.language.real_derivative`).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design import symbols as sym
+    >>> parametric_derivatives(80 * sp.cos(sym.t), 40 * sp.sin(sym.t))["d2Y"]
+    -40*sin(t)
+    """
     dx, dy = real_derivative(X, sym.t), real_derivative(Y, sym.t)
     return {"X": X, "Y": Y, "dX": dx, "dY": dy, "d2X": real_derivative(dx, sym.t), "d2Y": real_derivative(dy, sym.t)}
 
@@ -344,11 +454,35 @@ def _segment_crossings(points: np.ndarray, closed: bool) -> list[tuple[float, fl
 def trace_parametric(X: sp.Expr, Y: sp.Expr, lo: float, hi: float) -> ParametricTrace:
     """Sample ``(X, Y)`` over ``[lo, hi]``: closedness, rotation sense, self-intersections, curvature.
 
+    :data:`PARAMETRIC_SAMPLES` evenly spaced parameters; the result is cached for the same curve and domain.
+
+    Parameters
+    ----------
+    X, Y
+        The coordinates (m), SymPy expressions in ``t``.
+    lo, hi
+        The domain of ``t``.
+
+    Returns
+    -------
+    ParametricTrace
+        The samples, whether the curve is closed, its rotation sense, self-intersections, smallest radius
+        of curvature and length.
+
     Raises
     ------
     PathDomainError
         If the curve is undefined somewhere on its domain, or stops (``|r'| = 0``: a cusp or a
         stationary point, where the tangent and the projection are undefined).
+
+    Examples
+    --------
+    >>> import math
+    >>> import sympy as sp
+    >>> from acvf_design import symbols as sym
+    >>> trace = trace_parametric(80 * sp.cos(sym.t), 40 * sp.sin(sym.t), 0.0, 2 * math.pi)
+    >>> trace.closed, trace.ccw_sign, round(trace.min_radius_of_curvature, 3), round(trace.length, 1)
+    (True, 1, 20.0, 387.5)
     """
     fn = load_function(parametric_derivatives(X, Y), (sym.t,))
     w = np.linspace(lo, hi, PARAMETRIC_SAMPLES + 1)
@@ -387,3 +521,15 @@ def trace_parametric(X: sp.Expr, Y: sp.Expr, lo: float, hi: float) -> Parametric
         min_radius_of_curvature=1.0 / kappa_max if kappa_max > 0 else math.inf,
         length=length,
     )
+
+
+__all__ = [
+    "DEFAULT_BOX",
+    "ImplicitTrace",
+    "ParametricTrace",
+    "check_box",
+    "check_derivative_size",
+    "parametric_derivatives",
+    "trace_implicit",
+    "trace_parametric",
+]

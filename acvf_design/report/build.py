@@ -351,7 +351,17 @@ def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
     Returns
     -------
     dict
-        The wall time, the jobs, each section's time and the number of failed parts.
+        ``wall_s`` (the build's wall time, s), ``jobs``, ``sections_s`` (each section's time, s) and
+        ``failed_parts`` (how many parts failed).
+
+    Examples
+    --------
+    The build runs every study of the quick report, far too long for an example, so it is shown, not run:
+    ``time_quick_report(jobs=2)`` returns ``{"what": "acvf report --quick", "wall_s": ..., "jobs": 2,
+    "sections_s": {...}, "failed_parts": 0}`` (one entry of ``sections_s`` per key of :data:`SECTIONS`):
+
+    >>> [key for key, _, _ in SECTIONS][-1]
+    'provenance'
     """
     from acvf_design.report.parallel import default_jobs
 
@@ -364,4 +374,4 @@ def time_quick_report(jobs: int | None = None) -> dict[str, Any]:
     return {"what": "acvf report --quick", "wall_s": wall, "jobs": jobs, "sections_s": sections, "failed_parts": len(outcome.failed_parts)}
 
 
-__all__ = ["CHAINS", "LAST", "MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "render_html", "render_summary", "time_quick_report"]
+__all__ = ["MARKER", "SECTIONS", "ReportOutcome", "build_report", "check_out", "is_report", "time_quick_report"]

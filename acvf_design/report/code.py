@@ -1,7 +1,7 @@
 """The Generated-code section: the derivation in LaTeX (source, and rendered by matplotlib mathtext where it can) and the C.
 
 The derivation is :func:`acvf_design.laws.derive.derive` of the proposed law on the Table I path (or the
-user's path); the files are :func:`acvf_design.laws.generate.generated_files`, written under ``code/`` in the
+user's path); the files are :func:`acvf_design.laws.generate.generate_code` (what ``acvf derive --out`` writes), written under ``code/`` in the
 report. The page must be readable offline, so no MathJax: each term's LaTeX source is shown in a
 ``<pre>`` block, with an SVG rendered by mathtext beside it where mathtext parses the expression.
 """
@@ -15,7 +15,7 @@ import sympy as sp
 
 from acvf_design.fileio import atomic_write_text
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import generated_files
+from acvf_design.laws.generate import generate_code
 from acvf_design.paths import parse_path
 from acvf_design.report.config import Context
 from acvf_design.report.section import Block, Section
@@ -65,7 +65,7 @@ def build(ctx: Context, sec: Section) -> None:
     spec = ctx.options.user.spec() if ctx.options.user is not None else parse_path(load_scenario("table1").path)
     ctx.step("generated code: derive")
     derivation = derive(spec, "proposed")
-    files = generated_files(derivation)
+    files = generate_code(derivation)  # the files `acvf derive --out` writes for the same path
     written = []
     for name, text in sorted(files.items()):
         atomic_write_text(ctx.folder / "code" / name, text)

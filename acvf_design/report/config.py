@@ -28,6 +28,56 @@ class Settings:
     The default sizes are the study modules' own constants (e.g. :data:`acvf_design.studies.ocp_gap.DEFAULT_FRACTIONS`);
     :data:`QUICK` shrinks them for tests and a first look.
 
+    Attributes
+    ----------
+    quick
+        These are the quick sizes (the Monte Carlo and tuned sections fly :data:`QUICK_LAWS`; the page says
+        the numbers are not the paper's comparison).
+    horizon_s
+        Horizon override (s) of the reproduction and baseline runs (``None``: each scenario's own).
+    nelson_kappas, nelson_epss
+        κ and ε of the Nelson-gains sensitivity study (:func:`~acvf_design.studies.sensitivity.nelson_gains`).
+    chatter_epss, sign_dts
+        ε and RK4 steps (s) of the chattering study (:func:`~acvf_design.studies.sensitivity.chattering`).
+    horizons
+        Horizons (s) of the horizon study (:func:`~acvf_design.studies.sensitivity.horizon`).
+    arcsine_etas, arcsine_epss
+        η and ε of the arcsine reconstructions (:func:`~acvf_design.studies.sensitivity.arcsine_reconstructions`).
+    baseline_scenarios
+        Scenarios of the Baselines section (``None``: every shipped scenario).
+    front_fractions
+        OCP: fractions of the horizon on the Table I front (the laws' settling times are added).
+    ocp_horizon_s
+        OCP: horizon (s) of the Table I front (``None``: the scenario's 15 s).
+    front_perturbations
+        OCP: perturbed copies of each law start per point of the Table I front.
+    ocp_perturbations
+        OCP: perturbed copies of each law start for the bound at the proposed law's settling time.
+    ocp_other_scenarios
+        OCP: also bound the proposed law on the other paper scenarios.
+    verify_samples
+        Samples of each check of the Stability section's verification.
+    mc_cases, mc_duration_s
+        Monte Carlo cases and their horizon (s) of that verification.
+    map_k, map_eta
+        Gains k (1/m) and η (rad/s) of the stability map over gains.
+    map_wind_speeds, map_wind_directions_deg
+        Wind speeds (m/s) and directions (deg, toward) of the wind map and of the laws' Monte Carlo section.
+    map_starts, map_duration_s
+        Starts per map cell (and per Monte Carlo wind) and their horizon (s).
+    map_verify_samples
+        V̇ samples per cell of the maps.
+    curves_duration_s, curves_directions
+        Horizon (s) and directions (``"ccw"``, ``"cw"``) of the general-curves section.
+    curves_verify_samples
+        Samples of each verification of the general-curves section.
+    curves_baselines
+        Fly the baselines on the curve scenarios in that section.
+    curves_history_dt
+        Step (s) of the recorded curve runs (figure, flags, warm starts); the metrics stay at every step.
+    user_duration_s
+        Horizon (s) of a user's own path (``acvf report --path``) when ``--duration`` is not given.
+
     Examples
     --------
     >>> DEFAULT.front_fractions, QUICK.front_fractions

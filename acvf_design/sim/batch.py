@@ -55,7 +55,23 @@ _ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes
 
 @dataclass
 class BatchState:
-    """Arrays of a batched run (one entry per case), named as :func:`~acvf_design.codegen.c_kernel.batch_arrays`."""
+    """Arrays of a batched run (one entry per case), named as :func:`~acvf_design.codegen.c_kernel.batch_arrays`.
+
+    ``state[name]`` is ``state.arrays[name]``.
+
+    Attributes
+    ----------
+    arrays
+        The kernel's arrays by name (``x``, ``y``, ``chi``, ``J``, ``alive``, ``settle``, ...), each of length n.
+    recorded
+        The states at the steps a run was asked to record (``record_at`` of :meth:`BatchKernel.run`), else ``None``.
+
+    Examples
+    --------
+    >>> state = BatchState({"x": np.array([1.0, 2.0])})
+    >>> state["x"], state.recorded
+    (array([1., 2.]), None)
+    """
 
     arrays: dict[str, np.ndarray]
     #: With ``record_at``: ``(len(record_at), n, 4)`` of ``x, y, chi, J`` at those steps (else ``None``); a stateful
@@ -91,6 +107,26 @@ class BatchKernel:
     bank_limited
         Fly the command as a coordinated turn with |φ| <= φ_max (then ``model_bank_limit`` is a per-case
         parameter); vector math is off by default here too, for the same reason as with ``a_max``.
+
+    Raises
+    ------
+    ValueError
+        For a ``variant`` other than ``"simd"`` or ``"scalar"``.
+    ~acvf_design.sim.closed_loop.Unsupported
+        For a law the kernels cannot run.
+    ~acvf_design.codegen.compiler.CompilerUnavailable
+        Where there is no C compiler.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> kernel = BatchKernel(resolve("10*sin(0.05*x)", "proposed"))
+    >>> kernel.param_names
+    ('k', 'eta', 'eps', 'alpha', 'model_w_x', 'model_w_y', 'model_v_a')
+    >>> params = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0, "model_w_x": 0.0, "model_w_y": 0.0, "model_v_a": 10.0}
+    >>> state = kernel.run(np.array([[-100.0, -20.0, 1.5], [0.0, 5.0, 0.0]]), params, n_steps=100, dt=0.01)
+    >>> state["alive"]
+    array([1., 1.])
     """
 
     def __init__(
@@ -253,7 +289,29 @@ def _kernel_key(derivation: Derivation, limited: bool, bank_limited: bool, varia
 
 
 def check_model_supported(loop: ClosedLoop) -> None:
-    """Raise :class:`~acvf_design.sim.closed_loop.Unsupported` for a model the kernels do not fly: a roll lag (the bank as a state)."""
+    """Raise :class:`~acvf_design.sim.closed_loop.Unsupported` for a model the kernels do not fly: a roll lag (the bank as a state).
+
+    Parameters
+    ----------
+    loop
+        The run's closed loop (its :attr:`~acvf_design.sim.loop.ClosedLoop.model` is checked).
+
+    Raises
+    ------
+    ~acvf_design.sim.closed_loop.Unsupported
+        Where ``loop.model.roll_tau > 0``.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> check_model_supported(ClosedLoop(derivation, Model(), {}))  # instantaneous bank: flown
+    >>> check_model_supported(ClosedLoop(derivation, Model(roll_tau=0.5), {}))
+    Traceback (most recent call last):
+    ...
+    acvf_design.sim.closed_loop.Unsupported: a roll lag (roll_tau = 0.5 s) makes the bank a state; the kernels fly an instantaneous bank
+    """
     if loop.model.roll_tau > 0:
         raise Unsupported(f"a roll lag (roll_tau = {loop.model.roll_tau:g} s) makes the bank a state; the kernels fly an instantaneous bank")
 
@@ -261,7 +319,33 @@ def check_model_supported(loop: ClosedLoop) -> None:
 def batch_kernel(
     derivation: Derivation, limited: bool = False, variant: str = "simd", native: bool = True, bank_limited: bool = False
 ) -> BatchKernel:
-    """The :class:`BatchKernel` of ``derivation``, built once per process (and compiled once per machine)."""
+    """The :class:`BatchKernel` of ``derivation``, built once per process (and compiled once per machine).
+
+    Parameters
+    ----------
+    derivation
+        The derived law.
+    limited
+        Clip the lateral acceleration to ``a_max`` (a per-case parameter).
+    variant
+        ``"simd"`` or ``"scalar"`` (see :class:`BatchKernel`).
+    native
+        Compile the vectorised kernel for this CPU (``-march=native``).
+    bank_limited
+        Limit the bank to φ_max (a per-case parameter).
+
+    Returns
+    -------
+    BatchKernel
+        The kernel; the same object for the same arguments within a process.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> batch_kernel(derivation) is batch_kernel(derivation)
+    True
+    """
     key = _kernel_key(derivation, limited, bank_limited, variant, native)
     kernel = _KERNELS.get(key)
     if kernel is None:
@@ -331,7 +415,32 @@ def run_batch(
 
 
 def batch_result(derivation: Derivation, state: BatchState, n_steps: int, dt: float) -> BatchResult:
-    """The :class:`~acvf_design.sim.results.BatchResult` of a kernel run (``state`` from :meth:`BatchKernel.run`)."""
+    """The :class:`~acvf_design.sim.results.BatchResult` of a kernel run (``state`` from :meth:`BatchKernel.run`).
+
+    Parameters
+    ----------
+    derivation
+        The derived law the kernel flew (names the path and the law of the result).
+    state
+        The kernel's arrays after the run.
+    n_steps, dt
+        Number and length (s) of the RK4 steps flown.
+
+    Returns
+    -------
+    BatchResult
+        Metrics per case (``None`` for a case that failed, with its reason in ``failures``) and the final states.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> params = {"k": 0.12, "eta": 1.0, "eps": 1.0, "alpha": 1.0, "model_w_x": 0.0, "model_w_y": 0.0, "model_v_a": 10.0}
+    >>> state = batch_kernel(derivation).run(np.array([[-100.0, -20.0, 1.5]]), params, n_steps=1000, dt=0.01)
+    >>> result = batch_result(derivation, state, 1000, 0.01)
+    >>> result.metrics[0].settled, result.failures
+    (True, [None])
+    """
     n = state["x"].size
     tracker = tracker_from_state(state, n_steps, dt)
     alive = state["alive"] != 0.0
@@ -373,6 +482,46 @@ def compiled_batch(
     kernel is already built in this process, or NumPy would take longer than a first build
     (:func:`numpy_seconds_estimate` >= :data:`AUTO_MIN_NUMPY_SECONDS`); without a compiler a
     one-line warning says NumPy is used. ``"compiled"``: the kernel or an error saying why not.
+
+    Parameters
+    ----------
+    derivation
+        The derived law.
+    loop
+        The simulator's :class:`~acvf_design.sim.loop.ClosedLoop` (checked parameters, wind, airspeed, limits).
+    starts
+        ``(n, 3)`` starts ``x, y, chi`` (m, m, rad).
+    n_steps, dt
+        Number and length (s) of the RK4 steps.
+    progress
+        Called as ``progress(i, n_steps)`` while it runs, or ``None``.
+    backend
+        ``"auto"``, ``"compiled"`` or ``"numpy"`` (always ``None``).
+
+    Returns
+    -------
+    BatchResult or None
+        The kernel's result, or ``None`` where the NumPy path is to run instead.
+
+    Raises
+    ------
+    ParameterError
+        With ``backend="compiled"`` for a law or model the kernels cannot run, or an unknown backend.
+    ~acvf_design.codegen.compiler.CompilerUnavailable
+        With ``backend="compiled"`` where there is no C compiler.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> loop = ClosedLoop(derivation, Model(), {})
+    >>> starts = np.array([[-100.0, -20.0, 1.5]])
+    >>> compiled_batch(derivation, loop, starts, 1000, 0.01, backend="numpy") is None
+    True
+    >>> result = compiled_batch(derivation, loop, starts, 1000, 0.01, backend="compiled")
+    >>> result.law, result.metrics[0].settled
+    ('proposed', True)
     """
     check_backend(backend)
     if backend == "numpy":
@@ -394,3 +543,6 @@ def compiled_batch(
             raise
         warn_fallback(str(exc))
         return None
+
+
+__all__ = ["BatchKernel", "BatchState", "batch_kernel", "batch_result", "check_model_supported", "compiled_batch"]

@@ -49,7 +49,20 @@ _ADDED = ("v_g", "cos_crab", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot", "phi",
 
 
 class SymbolicNamespace:
-    """The functions :mod:`acvf_design.sim.model` asks of its array namespace ``xp``, on SymPy expressions."""
+    """The functions :mod:`acvf_design.sim.model` asks of its array namespace ``xp``, on SymPy expressions.
+
+    Used as a namespace (the class itself, never an instance): ``cos``, ``sin``, ``sqrt``, ``tan``, ``atan``,
+    ``atan2``, ``sign``, ``fabs`` (:class:`sympy.Abs`), ``fmin`` (:class:`sympy.Min`) and ``fmax`` (:class:`sympy.Max`).
+
+    Examples
+    --------
+    >>> from acvf_design.sim.model import ground_speed
+    >>> v_a, chi = sp.symbols("v_a chi", positive=True)
+    >>> ground_speed(chi, v_a, 0, 0, SymbolicNamespace)
+    v_a
+    >>> SymbolicNamespace.fmin(chi, 1)
+    Min(1, chi)
+    """
 
     cos = staticmethod(sp.cos)
     sin = staticmethod(sp.sin)
@@ -80,6 +93,13 @@ class ClosedLoopProgram:
     stateful
         Whether the law carries a caller-owned state: the program then takes ``w_prev`` after ``chi`` and
         returns ``w_star`` last.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> loop = closed_loop_program(resolve("10*sin(0.05*x)", "proposed"))
+    >>> loop.law_params, loop.limited, loop.bank_limited, loop.stateful
+    (('k', 'eta', 'eps', 'alpha'), False, False, False)
     """
 
     program: Program
@@ -90,7 +110,19 @@ class ClosedLoopProgram:
 
 
 class Unsupported(ValueError):
-    """A program the compiled kernels cannot run (the NumPy path runs it)."""
+    """A program the compiled kernels cannot run (the NumPy path runs it).
+
+    A :class:`ValueError`, raised by :func:`check_supported` and :func:`closed_loop_program`.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> try:
+    ...     check_supported(resolve("parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]", "proposed"))
+    ... except Unsupported as error:
+    ...     print("refused:", isinstance(error, ValueError))
+    refused: True
+    """
 
 
 def is_stateful(derivation: Derivation) -> bool:
@@ -104,6 +136,29 @@ def check_supported(derivation: Derivation, allow_state: bool = False) -> None:
     With ``allow_state`` a stateful program is accepted too: inputs ``(x, y, chi, v_g, w_prev)`` and an output
     ``w_star`` (the C batch kernel carries it; callers that evaluate the program on recorded states must pass
     the carried ``w`` themselves, so the default refuses it).
+
+    Parameters
+    ----------
+    derivation
+        The derived law on its path.
+    allow_state
+        Accept a stateful program (inputs ``(x, y, chi, v_g, w_prev)``, output ``w_star``).
+
+    Raises
+    ------
+    Unsupported
+        For other inputs, a ``w_prev`` without ``w_star``, no ``chi_c`` output or ``alpha`` parameter, or a
+        law parameter named like a model parameter of the kernels (``model_w_x``, ...).
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> eight = resolve("parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]", "proposed")
+    >>> check_supported(eight, allow_state=True)  # accepted: returns None
+    >>> check_supported(eight)
+    Traceback (most recent call last):
+    ...
+    acvf_design.sim.closed_loop.Unsupported: law 'proposed' on 'parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]' takes inputs ('x', 'y', 'chi', 'v_g', 'w_prev'), not (x, y, chi, v_g)
     """
     program = derivation.program
     names = tuple(s.name for s in program.inputs)
@@ -138,6 +193,26 @@ def closed_loop_program(
         ``model_bank_limit`` becomes a parameter).
     allow_state
         Accept a stateful law (:func:`check_supported`); only a kernel that carries ``w`` may ask for it.
+
+    Returns
+    -------
+    ClosedLoopProgram
+        The program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat`` [, ``w_star``]) and its
+        parameter layout.
+
+    Raises
+    ------
+    Unsupported
+        Where :func:`check_supported` refuses the law, or the law assigns a name the closed loop needs.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> loop = closed_loop_program(resolve("10*sin(0.05*x)", "proposed"), bank_limited=True)
+    >>> loop.program.outputs
+    ('x_dot', 'y_dot', 'chi_dot', 'j_dot', 'e', 'a_u', 'phi', 'bank_sat')
+    >>> [p.name for p in loop.program.params]
+    ['k', 'eta', 'eps', 'alpha', 'model_w_x', 'model_w_y', 'model_v_a', 'model_bank_limit']
     """
     guidance = derivation.program
     check_supported(derivation, allow_state)
@@ -183,3 +258,18 @@ def closed_loop_program(
         + ("closed loop: model eqs. (2)-(3)" + (" with |a_u| <= a_max" if limited else "") + (" with |phi| <= phi_max" if bank_limited else ""),),
     )
     return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited, stateful)
+
+
+__all__ = [
+    "AIRSPEED",
+    "A_MAX",
+    "BANK_LIMIT",
+    "MODEL_PARAMS",
+    "WIND_X",
+    "WIND_Y",
+    "ClosedLoopProgram",
+    "SymbolicNamespace",
+    "Unsupported",
+    "check_supported",
+    "closed_loop_program",
+]

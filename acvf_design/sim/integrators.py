@@ -66,3 +66,6 @@ def rk4_step(
     k3, _ = rhs(_shift(state, dt / 2, k2))
     k4, _ = rhs(_shift(state, dt, k3))
     return _combine(state, dt, k1, k2, k3, k4), extra, (k1, k2, k3, k4)
+
+
+__all__ = ["rk4_step"]

@@ -37,7 +37,37 @@ MAX_BOX_M = 1e7
 
 
 def max_steps(value: int | None = None) -> int:
-    """The step limit in force: ``value`` if given, else ``$ACVF_MAX_STEPS``, else :data:`DEFAULT_MAX_STEPS`."""
+    """The step limit in force: ``value`` if given, else ``$ACVF_MAX_STEPS``, else :data:`DEFAULT_MAX_STEPS`.
+
+    Parameters
+    ----------
+    value
+        The limit asked for (a positive whole number of steps), or ``None`` for the environment's or the default.
+
+    Returns
+    -------
+    int
+        The largest number of RK4 steps a recorded run may take.
+
+    Raises
+    ------
+    ParameterError
+        For a limit that is not a positive whole number, or an ``ACVF_MAX_STEPS`` that is not a number.
+
+    Examples
+    --------
+    >>> import os
+    >>> from unittest import mock
+    >>> max_steps(500)
+    500
+    >>> with mock.patch.dict(os.environ, {MAX_STEPS_ENV: "2e6"}):
+    ...     max_steps()
+    2000000
+    >>> max_steps(0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: the step limit must be a positive whole number, got 0
+    """
     if value is None:
         text = os.environ.get(MAX_STEPS_ENV)
         if text is None:
@@ -52,7 +82,32 @@ def max_steps(value: int | None = None) -> int:
 
 
 def check_steps(n_steps: int, dt: float, limit: int | None = None, *, recorded: bool = True) -> None:
-    """Refuse a run of ``n_steps`` steps of ``dt`` above the step limit (:func:`max_steps`), with its cost."""
+    """Refuse a run of ``n_steps`` steps of ``dt`` above the step limit (:func:`max_steps`), with its cost.
+
+    Parameters
+    ----------
+    n_steps
+        Number of RK4 steps of the run.
+    dt
+        Step length (s), named in the message.
+    limit
+        The step limit, or ``None`` for :func:`max_steps`'s default.
+    recorded
+        Whether the run records every step (then the message gives the memory its histories would take).
+
+    Raises
+    ------
+    ParameterError
+        For more steps than the limit.
+
+    Examples
+    --------
+    >>> check_steps(15000, 1e-3)  # within the limit
+    >>> check_steps(2000, 1e-3, limit=1000, recorded=False)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: 2000 steps of 0.001 s (2 s) is above the limit of 1000 steps; shorten the duration, take a larger step, or raise the limit (--max-steps N or ACVF_MAX_STEPS=N)
+    """
     allowed = max_steps(limit)
     if n_steps <= allowed:
         return
@@ -94,10 +149,42 @@ def check_start_coordinates(x: Any, y: Any) -> None:
 def reach_regions(spec: Any, x_starts: Any, speed: float, duration: float) -> UndefinedRegions:
     """Where ``spec`` cannot be flown within reach of ``x_starts`` at ground speed ``<= speed`` (m/s) over ``duration`` (s).
 
+    Parameters
+    ----------
+    spec
+        The explicit path (a parsed :class:`~acvf_design.paths.PathSpec`).
+    x_starts
+        The start x of every case (m): a number or an array.
+    speed
+        The largest ground speed, m/s (``v_a + v_w``).
+    duration
+        The run's duration, s.
+
+    Returns
+    -------
+    UndefinedRegions
+        The regions over ``[min(x_starts) - reach, max(x_starts) + reach]``, reach = speed * duration.
+
     Raises
     ------
+    ParameterError
+        If ``speed * duration`` is not finite.
     PathDomainError
         If a start itself lies in such a region.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> spec = parse_path("sqrt(x)")
+    >>> reach_regions(spec, [30.0], 10.0, 2.0).intervals  # x in [10, 50]: clean
+    ()
+    >>> regions = reach_regions(spec, [10.0], 10.0, 2.0)
+    >>> regions.lo, regions.hi, len(regions.intervals)
+    (-10.0, 30.0, 1)
+    >>> reach_regions(spec, [-5.0], 10.0, 2.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathDomainError: path 'sqrt(x)' is undefined or not finite at x = 0 (a singular point), within x in [-25, 15] that the run can reach (the start x = -5 is in it)
     """
     xs = np.asarray(x_starts, dtype=float).ravel()
     reach = float(speed) * float(duration)
@@ -112,7 +199,32 @@ def reach_regions(spec: Any, x_starts: Any, speed: float, duration: float) -> Un
 
 
 def stop_if_entered(regions: UndefinedRegions, x_from: float, x_to: float, t: float) -> None:
-    """Raise :class:`~acvf_design.errors.PathDomainError` if a step from ``x_from`` to ``x_to`` (ending at ``t`` s) enters a region."""
+    """Raise :class:`~acvf_design.errors.PathDomainError` if a step from ``x_from`` to ``x_to`` (ending at ``t`` s) enters a region.
+
+    Parameters
+    ----------
+    regions
+        The regions the run may not enter (:func:`reach_regions`).
+    x_from, x_to
+        The x (m) at the start and at the end of the step.
+    t
+        The time at the end of the step, s.
+
+    Raises
+    ------
+    PathDomainError
+        If the step touches a region, naming where the run stopped.
+
+    Examples
+    --------
+    >>> from acvf_design.paths import parse_path
+    >>> regions = reach_regions(parse_path("sqrt(x)"), [10.0], 10.0, 2.0)
+    >>> stop_if_entered(regions, 10.0, 9.9, 0.01)  # clear of x = 0
+    >>> stop_if_entered(regions, 0.5, -0.5, 1.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathDomainError: run stopped at x = -0.5 (t = 1 s): path 'sqrt(x)' is undefined or not finite at x = 0 (a singular point), within x in [-10, 30] that the run can reach
+    """
     message = regions.crossed(x_from, x_to)
     if message is not None:
         raise PathDomainError(f"run stopped at x = {x_to:g} (t = {t:g} s): {message}")

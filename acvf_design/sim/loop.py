@@ -73,6 +73,20 @@ class ClosedLoop:
         Law parameters (scalars or arrays of the batch size), checked against the law.
     scalar
         Evaluate on floats with the ``math`` module (a single run) instead of NumPy arrays.
+
+    Raises
+    ------
+    ParameterError
+        For a parameter the law does not take or a value it refuses (:func:`check_params`).
+
+    Examples
+    --------
+    >>> loop = ClosedLoop(resolve("10*sin(0.05*x)", "proposed"), Model(), {"alpha": 2.0}, scalar=True)
+    >>> loop.params["alpha"], loop.params["k"]
+    (2.0, 0.12)
+    >>> (x, y, chi, effort), terms = loop.step((-100.0, -20.0, 1.5, 0.0), 0.01)
+    >>> round(y, 4), "e" in terms and "a_u" in terms
+    (-19.8812, True)
     """
 
     derivation: Derivation
@@ -277,6 +291,34 @@ def check_params(derivation: Derivation, params: Mapping[str, Any] | None, wind:
 
     A law that takes a wind estimate (parameters ``w_x``, ``w_y``, e.g. NPFG) gets ``wind`` (the model's
     true wind) where they are not given.
+
+    Parameters
+    ----------
+    derivation
+        The derived law whose parameters are checked.
+    params
+        Parameter values by name (floats, or arrays of the batch size); ``None`` for all defaults.
+    wind
+        ``(w_x, w_y)`` in m/s for a law's wind-estimate parameters, or ``None``.
+
+    Returns
+    -------
+    dict
+        Every parameter of the law: floats, or arrays where an array was given.
+
+    Raises
+    ------
+    ParameterError
+        For a parameter the law does not take, or a value outside its range.
+
+    Examples
+    --------
+    >>> check_params(resolve("10*sin(0.05*x)", "proposed"), {"alpha": 2.0})
+    {'k': 0.12, 'eta': 1.0, 'eps': 1.0, 'alpha': 2.0}
+    >>> check_params(resolve("10*sin(0.05*x)", "proposed"), {"gain": 2.0})
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: law 'proposed' has no parameter(s) gain; it takes k, eta, eps, alpha
     """
     program = derivation.program
     given = dict(params or {})
@@ -303,7 +345,26 @@ def check_params(derivation: Derivation, params: Mapping[str, Any] | None, wind:
 
 
 def resolve(path: PathSpec | str | Derivation, law: Law | str) -> Derivation:
-    """``path`` if it is already a derivation, else ``law`` derived on it (text is parsed here, once)."""
+    """``path`` if it is already a derivation, else ``law`` derived on it (text is parsed here, once).
+
+    Parameters
+    ----------
+    path
+        A path (its text or a parsed :class:`~acvf_design.paths.PathSpec`) or a derivation.
+    law
+        The law (its name or a :class:`~acvf_design.laws.Law`); unused when ``path`` is a derivation.
+
+    Returns
+    -------
+    Derivation
+        The law derived on the path.
+
+    Examples
+    --------
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> derivation.law.name, resolve(derivation, "ignored") is derivation
+    ('proposed', True)
+    """
     if isinstance(path, Derivation):
         return path
     return derive(path, law)
@@ -358,7 +419,25 @@ def check_timing(duration: float | None, dt: float, derivation: Derivation) -> t
 
 
 def check_course_units(chi: Any, stacklevel: int = 3) -> None:
-    """Warn (:class:`UserWarning`) where a start course is beyond ±2π: degrees were probably meant."""
+    """Warn (:class:`UserWarning`) where a start course is beyond ±2π: degrees were probably meant.
+
+    Parameters
+    ----------
+    chi
+        Start course(s), radians: a float or an array of them.
+    stacklevel
+        Passed on to :func:`warnings.warn`, so the warning points at the caller's caller.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> check_course_units(1.5)  # radians: silent
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     check_course_units(90.0)
+    >>> str(caught[0].message).split(":")[0]
+    'start course chi = 90 rad is beyond 2*pi'
+    """
     worst = float(np.max(np.abs(chi))) if np.size(chi) else 0.0
     if worst > 2 * math.pi:
         warnings.warn(
@@ -406,8 +485,46 @@ def check_start(derivation: Derivation, start: Sequence[float]) -> tuple[float, 
 
 
 def raise_undefined(derivation: Derivation, state: Sequence[float], t: float) -> None:
-    """Raise the :class:`~acvf_design.errors.PathDomainError` of a run of ``derivation`` that reached ``state`` at ``t``."""
+    """Raise the :class:`~acvf_design.errors.PathDomainError` of a run of ``derivation`` that reached ``state`` at ``t``.
+
+    Parameters
+    ----------
+    derivation
+        The run's derivation (its law and path name the error).
+    state
+        The state reached, ``(x, y, ...)`` in metres (only ``x`` and ``y`` are used).
+    t
+        The time it was reached, s.
+
+    Raises
+    ------
+    PathDomainError
+        Always.
+
+    Examples
+    --------
+    >>> raise_undefined(resolve("10*sin(0.05*x)", "proposed"), (1.0, 2.0), 0.5)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.PathDomainError: law 'proposed' on path '10*sin(0.05*x)' is undefined or not finite at x = 1, y = 2 (t = 0.5 s)
+    """
     raise PathDomainError(
         f"law {derivation.law.name!r} on path '{derivation.spec.text}' is undefined or not finite "
         f"at x = {state[0]:g}, y = {state[1]:g} (t = {t:g} s)"
     )
+
+
+__all__ = [
+    "DEFAULT_DT",
+    "FLAG_KEYS",
+    "HISTORY_KEYS",
+    "TABLE1_START",
+    "WIND_ESTIMATE_PARAMS",
+    "ClosedLoop",
+    "check_course_units",
+    "check_params",
+    "check_start",
+    "check_timing",
+    "raise_undefined",
+    "resolve",
+]

@@ -28,6 +28,35 @@ class Metrics:
     course rate, or the roll-lag state), ``bank_saturation_fraction`` the fraction of samples at which the
     commanded bank was at or beyond the bank limit (0 without a limit). Both are ``None`` where a
     backend did not track the bank.
+
+    Attributes
+    ----------
+    settled
+        Whether |e| ended inside the settling band (:data:`SETTLING_BAND`) and stayed there.
+    settling_time_s
+        Time from the start after which |e| stays within the band, s; ``None`` when not settled.
+    control_effort
+        The integrated control effort ∫a_u² dt, m²/s³.
+    peak_accel
+        The largest |a_u|, m/s².
+    overshoot_m
+        The largest error of the sign opposite to the initial error, m (0 if it never crosses).
+    rms_error_after_settling_m
+        RMS of e over the samples after settling, m; ``None`` when not settled.
+    final_error_m
+        The error at the last sample, m.
+    duration_s
+        Length of the run, s.
+    peak_bank_deg
+        The largest |φ| flown, degrees; ``None`` where not tracked.
+    bank_saturation_fraction
+        Fraction of the samples at which the bank command was clipped; ``None`` where not tracked.
+
+    Examples
+    --------
+    >>> m = Metrics(True, 1.5, 3.0, 2.0, 0.0, 0.1, 0.1, 2.0)
+    >>> m.to_dict()["settling_time_s"], m.peak_bank_deg
+    (1.5, None)
     """
 
     settled: bool
@@ -55,6 +84,14 @@ class MetricTracker:
         Number of cases.
     band
         Settling band half-width in metres.
+
+    Examples
+    --------
+    >>> tracker = MetricTracker(2)
+    >>> tracker.update(0.0, np.array([1.0, 0.1]), np.array([0.5, 0.0]))
+    >>> tracker.update_block(np.array([1.0, 2.0]), np.array([[0.3, 0.1], [0.1, 0.5]]), np.zeros((2, 2)))
+    >>> [(m.settled, m.settling_time_s, m.peak_accel) for m in tracker.results(np.array([1.0, 0.0]))]
+    [(True, 1.5, 0.5), (False, None, 0.0)]
     """
 
     def __init__(self, n: int, band: float = SETTLING_BAND) -> None:
@@ -187,9 +224,34 @@ def metrics_from_history(
 
 
 def with_bank(metrics: Metrics, peak_bank_rad: float, saturation_fraction: float | None) -> Metrics:
-    """``metrics`` with the bank metrics set: the peak |φ| (given in radians, stored in degrees) and the saturated fraction."""
+    """``metrics`` with the bank metrics set: the peak |φ| (given in radians, stored in degrees) and the saturated fraction.
+
+    Parameters
+    ----------
+    metrics
+        The metrics of the run.
+    peak_bank_rad
+        The largest |φ| flown, radians.
+    saturation_fraction
+        Fraction of the samples at which the bank command was clipped, or ``None``.
+
+    Returns
+    -------
+    Metrics
+        A copy of ``metrics`` with ``peak_bank_deg`` and ``bank_saturation_fraction`` set.
+
+    Examples
+    --------
+    >>> import math
+    >>> m = with_bank(Metrics(True, 1.5, 3.0, 2.0, 0.0, 0.1, 0.1, 2.0), math.radians(30.0), 0.25)
+    >>> round(m.peak_bank_deg, 9), m.bank_saturation_fraction
+    (30.0, 0.25)
+    """
     return dataclasses.replace(
         metrics,
         peak_bank_deg=math.degrees(peak_bank_rad),
         bank_saturation_fraction=None if saturation_fraction is None else float(saturation_fraction),
     )
+
+
+__all__ = ["SETTLING_BAND", "MetricTracker", "Metrics", "metrics_from_history", "with_bank"]

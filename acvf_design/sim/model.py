@@ -140,6 +140,29 @@ def ground_speed(chi: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np
     """v_g along course chi from the wind triangle: ``w·c + sqrt(v_a² - (w×c)²)``, c = (cos chi, sin chi).
 
     Positive for every course when the wind speed is below the airspeed (checked by :class:`Model`).
+
+    Parameters
+    ----------
+    chi
+        Course χ, radians from +x counter-clockwise (a float, an array or a symbol).
+    airspeed
+        v_a in m/s.
+    wind_x, wind_y
+        The wind components w_x, w_y in m/s.
+    xp
+        Array namespace (``numpy``, ``math``, ``casadi``, ...) whose ``cos``, ``sin`` and ``sqrt`` are used.
+
+    Returns
+    -------
+    Any
+        The ground speed v_g in m/s, of the kind of ``chi``.
+
+    Examples
+    --------
+    >>> float(ground_speed(0.0, 10.0, 3.0, 0.0))  # tailwind: v_a + v_w
+    13.0
+    >>> float(ground_speed(0.0, 10.0, 0.0, 6.0))  # crosswind: sqrt(10² - 6²)
+    8.0
     """
     c, s = xp.cos(chi), xp.sin(chi)
     along = wind_x * c + wind_y * s
@@ -148,7 +171,32 @@ def ground_speed(chi: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np
 
 
 def heading(chi: Any, v_g: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np) -> Any:
-    """Air-relative heading ψ_a that gives course chi (eq. (2) solved for ψ_a)."""
+    """Air-relative heading ψ_a that gives course chi (eq. (2) solved for ψ_a).
+
+    Parameters
+    ----------
+    chi
+        Course χ, radians.
+    v_g
+        The ground speed along ``chi`` (m/s), from :func:`ground_speed`.
+    airspeed
+        v_a in m/s (unused by the formula: the wind-triangle functions share one signature).
+    wind_x, wind_y
+        The wind components w_x, w_y in m/s.
+    xp
+        Array namespace whose ``atan2`` (or ``arctan2``), ``sin`` and ``cos`` are used.
+
+    Returns
+    -------
+    Any
+        ψ_a in radians, in (−π, π].
+
+    Examples
+    --------
+    >>> v_g = ground_speed(0.0, 10.0, 0.0, 6.0)
+    >>> round(float(heading(0.0, v_g, 10.0, 0.0, 6.0)), 6)  # crab into a wind from the left: atan2(-6, 8)
+    -0.643501
+    """
     atan2 = getattr(xp, "atan2", None) or xp.arctan2
     return atan2(v_g * xp.sin(chi) - wind_y, v_g * xp.cos(chi) - wind_x)
 
@@ -158,13 +206,60 @@ GRAVITY = 9.80665
 
 
 def crab_cosine(chi: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np) -> Any:
-    """cos(χ − ψ), ψ the air-relative heading that gives course χ: ``sqrt(v_a² − (w×c)²) / v_a`` (> 0 below v_w < v_a)."""
+    """cos(χ − ψ), ψ the air-relative heading that gives course χ: ``sqrt(v_a² − (w×c)²) / v_a`` (> 0 below v_w < v_a).
+
+    Parameters
+    ----------
+    chi
+        Course χ, radians.
+    airspeed
+        v_a in m/s.
+    wind_x, wind_y
+        The wind components w_x, w_y in m/s.
+    xp
+        Array namespace whose ``sin``, ``cos`` and ``sqrt`` are used.
+
+    Returns
+    -------
+    Any
+        The cosine of the crab angle, in (0, 1].
+
+    Examples
+    --------
+    >>> float(crab_cosine(0.0, 10.0, 0.0, 6.0))  # 8/10
+    0.8
+    >>> float(crab_cosine(0.0, 10.0, 3.0, 0.0))  # no crab in a tailwind
+    1.0
+    """
     cross = wind_x * xp.sin(chi) - wind_y * xp.cos(chi)
     return xp.sqrt(airspeed**2 - cross**2) / airspeed
 
 
 def bank_command(chi_dot: Any, v_g: Any, cos_crab: Any, xp: Any = np) -> Any:
-    """The bank φ_c = atan(v_g χ̇ / (g cos(χ − ψ))) of a coordinated turn that gives course rate χ̇ (radians)."""
+    """The bank φ_c = atan(v_g χ̇ / (g cos(χ − ψ))) of a coordinated turn that gives course rate χ̇ (radians).
+
+    Parameters
+    ----------
+    chi_dot
+        Course rate χ̇, rad/s.
+    v_g
+        Ground speed, m/s.
+    cos_crab
+        cos(χ − ψ) from :func:`crab_cosine`.
+    xp
+        Array namespace whose ``atan`` (or ``arctan``) is used.
+
+    Returns
+    -------
+    Any
+        The bank angle φ_c in radians, in (−π/2, π/2).
+
+    Examples
+    --------
+    >>> import math
+    >>> round(math.degrees(bank_command(GRAVITY / 10.0, 10.0, 1.0)), 6)  # v_g χ̇ = g: 45 degrees
+    45.0
+    """
     atan = getattr(xp, "atan", None) or xp.arctan
     return atan(v_g * chi_dot / (GRAVITY * cos_crab))
 
@@ -236,6 +331,25 @@ def course_rate(
         The bank actually flown (rad) when it is a state (roll lag); ``None`` when the bank follows the command at once.
     a_cmd
         The lateral acceleration (m/s²) whose bank atan(a_cmd / g) a bank-commanding law asks for; ``None`` for a course command.
+
+    Returns
+    -------
+    Any
+        The course rate χ̇ flown, rad/s.
+
+    Raises
+    ------
+    ValueError
+        With ``bank_limit``, ``phi`` or ``a_cmd`` but no ``cos_crab``.
+
+    Examples
+    --------
+    >>> import math
+    >>> course_rate(0.0, 0.5, 2.0, 10.0)  # α(χ_c − χ)
+    1.0
+    >>> limited = course_rate(0.0, 0.5, 2.0, 10.0, bank_limit=math.radians(30), cos_crab=1.0, xp=math)
+    >>> round(limited, 6)  # (g / v_g) tan 30°
+    0.566187
     """
     if (bank_limit is not None or phi is not None) and cos_crab is None:
         raise ValueError("course_rate needs cos_crab (crab_cosine(chi, v_a, w_x, w_y)) with a bank limit or a bank state")
@@ -253,20 +367,103 @@ def course_rate(
 def bank_target(
     chi: Any, chi_c: Any, alpha: Any, v_g: Any, cos_crab: Any, bank_limit: Any = None, xp: Any = np, a_cmd: Any = None
 ) -> Any:
-    """clip(φ_c, ±φ_max): the bank a roll lag converges to, φ_c = :func:`bank_command` of :func:`commanded_rate` (rad)."""
+    """clip(φ_c, ±φ_max): the bank a roll lag converges to, φ_c = :func:`bank_command` of :func:`commanded_rate` (rad).
+
+    Parameters
+    ----------
+    chi, chi_c
+        Course and commanded course, radians.
+    alpha
+        The course-model constant α, 1/s.
+    v_g
+        Ground speed, m/s.
+    cos_crab
+        cos(χ − ψ) from :func:`crab_cosine`.
+    bank_limit
+        φ_max in radians, or ``None`` for no limit.
+    xp
+        Array namespace (``numpy``, ``math``, ``casadi``, ...).
+    a_cmd
+        The lateral acceleration (m/s²) a bank-commanding law asks for; ``None`` for a course command.
+
+    Returns
+    -------
+    Any
+        The target bank in radians.
+
+    Examples
+    --------
+    >>> import math
+    >>> round(math.degrees(bank_target(0.0, 1.0, 1.0, 10.0, 1.0)), 4)  # atan(10 / g): unlimited
+    45.5593
+    >>> round(math.degrees(bank_target(0.0, 1.0, 1.0, 10.0, 1.0, bank_limit=math.radians(30))), 4)
+    30.0
+    """
     phi_c = bank_command(commanded_rate(chi, chi_c, alpha, v_g, cos_crab, a_cmd), v_g, cos_crab, xp)
     return phi_c if bank_limit is None else _clip(phi_c, bank_limit, xp)
 
 
 def roll_rate(phi: Any, target: Any, roll_tau: float) -> Any:
-    """φ̇ = (target − φ) / τ_φ: the first-order roll lag (rad/s)."""
+    """φ̇ = (target − φ) / τ_φ: the first-order roll lag (rad/s).
+
+    Parameters
+    ----------
+    phi
+        The bank flown, radians.
+    target
+        The bank the lag converges to (:func:`bank_target`), radians.
+    roll_tau
+        The time constant τ_φ, s (positive).
+
+    Returns
+    -------
+    Any
+        The roll rate φ̇ in rad/s.
+
+    Examples
+    --------
+    >>> roll_rate(0.1, 0.5, 0.2)
+    2.0
+    """
     return (target - phi) / roll_tau
 
 
 def bank_saturated(
     chi: Any, chi_c: Any, alpha: Any, v_g: Any, cos_crab: Any, bank_limit: Any, xp: Any = np, a_cmd: Any = None
 ) -> Any:
-    """1.0 where the commanded bank is beyond the limit (the command is clipped), else 0.0; zero without a limit."""
+    """1.0 where the commanded bank is beyond the limit (the command is clipped), else 0.0; zero without a limit.
+
+    Parameters
+    ----------
+    chi, chi_c
+        Course and commanded course, radians.
+    alpha
+        The course-model constant α, 1/s.
+    v_g
+        Ground speed, m/s.
+    cos_crab
+        cos(χ − ψ) from :func:`crab_cosine`.
+    bank_limit
+        φ_max in radians, or ``None`` for no limit.
+    xp
+        Array namespace: ``numpy`` (an array of 0.0/1.0), ``math`` (a float) or a symbolic one with
+        ``fabs``/``sign`` (a 0/1 expression).
+    a_cmd
+        The lateral acceleration (m/s²) a bank-commanding law asks for; ``None`` for a course command.
+
+    Returns
+    -------
+    Any
+        1.0 where the command is clipped by the bank limit, else 0.0.
+
+    Examples
+    --------
+    >>> import math
+    >>> bank_saturated(0.0, 1.0, 1.0, 10.0, 1.0, math.radians(30), xp=math)  # asks for 45.6 degrees
+    1.0
+    >>> bank_saturated(0.0, 0.1, 1.0, 10.0, 1.0, math.radians(30), xp=math)
+    0.0
+    """
     if bank_limit is None:
         return 0.0 * chi
     rate = commanded_rate(chi, chi_c, alpha, v_g, cos_crab, a_cmd)
@@ -280,5 +477,43 @@ def bank_saturated(
 
 
 def kinematics(chi: Any, v_g: Any, xp: Any = np) -> tuple[Any, Any]:
-    """(ẋ, ẏ) = v_g (cos chi, sin chi) (eq. (2))."""
+    """(ẋ, ẏ) = v_g (cos chi, sin chi) (eq. (2)).
+
+    Parameters
+    ----------
+    chi
+        Course χ, radians.
+    v_g
+        Ground speed, m/s.
+    xp
+        Array namespace whose ``cos`` and ``sin`` are used.
+
+    Returns
+    -------
+    tuple
+        ``(x_dot, y_dot)``, the ground velocity in m/s.
+
+    Examples
+    --------
+    >>> import math
+    >>> x_dot, y_dot = kinematics(math.pi / 2, 12.0)
+    >>> round(float(x_dot), 9), float(y_dot)
+    (0.0, 12.0)
+    """
     return v_g * xp.cos(chi), v_g * xp.sin(chi)
+
+
+__all__ = [
+    "GRAVITY",
+    "MAX_AIRSPEED",
+    "Model",
+    "bank_command",
+    "bank_saturated",
+    "bank_target",
+    "course_rate",
+    "crab_cosine",
+    "ground_speed",
+    "heading",
+    "kinematics",
+    "roll_rate",
+]

@@ -29,7 +29,18 @@ from acvf_design.sim.metrics import SETTLING_BAND
 
 
 def numba_available() -> bool:
-    """Whether numba can be imported."""
+    """Whether numba can be imported.
+
+    Returns
+    -------
+    bool
+        ``True`` where ``import numba`` succeeds.
+
+    Examples
+    --------
+    >>> isinstance(numba_available(), bool)
+    True
+    """
     try:
         import numba  # noqa: F401
     except ImportError:
@@ -58,7 +69,38 @@ def load_module(source: str, label: str = "numba_batch") -> ModuleType:
 
 
 class NumbaBatchKernel:
-    """The numba counterpart of :class:`~acvf_design.sim.batch.BatchKernel` (same arrays, same results)."""
+    """The numba counterpart of :class:`~acvf_design.sim.batch.BatchKernel` (same arrays, same results).
+
+    Building one prints the kernel's source and loads it (numba compiles it on the first :meth:`run`).
+
+    Parameters
+    ----------
+    derivation
+        The derived law; its closed loop is printed into the kernel.
+    limited
+        Clip the lateral acceleration to ``a_max`` (then ``model_a_max`` is a per-case parameter).
+    bank_limited
+        Limit the bank to φ_max (then ``model_bank_limit`` is a per-case parameter).
+
+    Raises
+    ------
+    ~acvf_design.sim.closed_loop.Unsupported
+        For a law the kernels cannot run (a stateful one among them).
+    ImportError
+        Where numba is not installed (:func:`numba_available`).
+
+    Examples
+    --------
+    >>> import os
+    >>> import tempfile
+    >>> from unittest import mock
+    >>> from acvf_design.sim.loop import resolve
+    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
+    >>> with tempfile.TemporaryDirectory() as folder, mock.patch.dict(os.environ, {"ACVF_CACHE_DIR": folder}):
+    ...     kernel = NumbaBatchKernel(derivation)
+    >>> kernel.param_names
+    ('k', 'eta', 'eps', 'alpha', 'model_w_x', 'model_w_y', 'model_v_a')
+    """
 
     def __init__(self, derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> None:
         self.closed_loop = closed_loop_program(derivation, limited, bank_limited)
@@ -83,3 +125,6 @@ class NumbaBatchKernel:
         p = np.stack([np.broadcast_to(np.asarray(params[name], dtype=float), (n,)) for name in self.param_names])
         self.module.batch(a, np.ascontiguousarray(p), 0, n, 0, n_steps + 1, n_steps, float(dt), float(band))
         return BatchState({name: a[i] for name, i in index.items()})
+
+
+__all__ = ["NumbaBatchKernel", "numba_available"]

@@ -19,14 +19,47 @@ from acvf_design.fileio import atomic_write_bytes
 
 
 def pyplot() -> Any:
-    """``matplotlib.pyplot``, imported on first use (the backend is left as it is)."""
+    """``matplotlib.pyplot``, imported on first use (the backend is left as it is).
+
+    Returns
+    -------
+    module
+        :mod:`matplotlib.pyplot`.
+
+    Examples
+    --------
+    >>> pyplot().__name__
+    'matplotlib.pyplot'
+    """
     import matplotlib.pyplot as plt
 
     return plt
 
 
 def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = 120) -> None:
-    """Write ``fig`` to ``path`` atomically, in the format its suffix names (PNG when there is none)."""
+    """Write ``fig`` to ``path`` atomically, in the format its suffix names (PNG when there is none).
+
+    Parameters
+    ----------
+    fig
+        A matplotlib figure.
+    path
+        The file to write; its suffix (``.png``, ``.pdf``, ``.svg``, ...) names the format.
+    dpi
+        Resolution of a raster format, dots per inch.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from matplotlib.figure import Figure
+    >>> fig = Figure(figsize=(2, 2))
+    >>> _ = fig.subplots().plot([0, 1], [0, 1])
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     save_figure(fig, Path(folder) / "line.svg")
+    ...     print((Path(folder) / "line.svg").read_text()[:5])
+    <?xml
+    """
     path = Path(path)
     buffer = io.BytesIO()
     fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi)
@@ -42,6 +75,21 @@ def law_color(law: str) -> str | None:
 
     ``"ocp"`` (the best-found minimum-effort run) is :data:`BEST_FOUND_COLOR`; ``None`` (the axes' own
     cycle) for a name that is not a registered law.
+
+    Parameters
+    ----------
+    law
+        A law's registered name, or ``"ocp"``.
+
+    Returns
+    -------
+    str or None
+        A matplotlib colour (``"C0"``.. ``"C9"`` or ``"k"``), or ``None``.
+
+    Examples
+    --------
+    >>> law_color("proposed"), law_color("ocp"), law_color("no such law")
+    ('C0', 'k', None)
     """
     from acvf_design.laws import law_names
 
@@ -64,7 +112,36 @@ def plot_runs(
 ) -> Any:
     """Overlay ``runs`` (:class:`~acvf_design.sim.results.SimResult`) on four panels; returns the figure.
 
-    ``axes``: the four panels of an earlier figure (a 2x2 array or ``fig.axes[:4]``) to draw into.
+    Each run is drawn in its law's colour (:func:`law_color`) where each law flies once, with the path
+    dashed under the trajectories and the settling band (±0.2 m) shaded on the error panel.
+
+    Parameters
+    ----------
+    runs
+        The runs to draw (:class:`~acvf_design.sim.results.SimResult`, with a history).
+    axes
+        The four panels of an earlier figure (a 2x2 array or ``fig.axes[:4]``) to draw into; ``None``
+        for a new :mod:`matplotlib.pyplot` figure.
+    labels
+        One legend entry per run; default each run's label, else its law.
+    zoom
+        The error range (m) of an inset that zooms on the last 80 % of the run; ``None`` for no inset.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn on.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from acvf_design.sim.simulate import simulate
+    >>> run = simulate("10*sin(0.05*x)", "proposed", duration=1.0, dt=0.01)
+    >>> fig = Figure()
+    >>> plot_runs([run], axes=fig.subplots(2, 2), zoom=None) is fig
+    True
+    >>> [ax.get_title() for ax in fig.axes]
+    ['(a) trajectory', '(b) course angle', '(c) tracking error', '(d) lateral acceleration']
     """
     if axes is None:
         fig, axes = pyplot().subplots(2, 2, figsize=(11, 8))
@@ -148,3 +225,6 @@ def _draw_paths(ax: Any, runs: Sequence[Any]) -> None:
 def degrees(value: float) -> float:
     """Radians to degrees (for labels)."""
     return math.degrees(value)
+
+
+__all__ = ["law_color", "plot_runs", "pyplot", "save_figure"]

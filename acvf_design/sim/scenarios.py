@@ -64,12 +64,36 @@ class Scenario:
 
     Attributes
     ----------
+    name
+        The scenario's name (a shipped one's is its file name without ``.toml``).
+    title
+        A one-line title for tables and figures.
+    source
+        Where the case comes from (the paper's table or figure, or ``"user scenario"``).
+    path
+        The path text (:func:`~acvf_design.paths.parse_path`).
     start
-        ``(x, y, chi)`` with chi in radians.
+        ``(x, y, chi)`` with x, y in metres and chi in radians.
+    model
+        The vehicle model: airspeed, wind and the optional limits.
+    duration
+        The horizon, s.
+    dt
+        The integration step, s.
+    laws
+        Names of the laws compared on it.
     params
         ``{law name: {parameter: value}}`` overrides.
     published
         ``{law name: {metric: value}}`` as printed in the paper.
+    direction
+        ``"ccw"`` or ``"cw"`` for an implicit or parametric curve; ``None`` for the default.
+
+    Examples
+    --------
+    >>> scenario = Scenario("demo", "A demo", "user scenario", "0.01*x**2", (-50.0, 0.0, 0.0), Model(), 10.0)
+    >>> scenario.dt, scenario.law_params("proposed"), scenario.to_dict()["start"]
+    (0.001, {}, {'x': -50.0, 'y': 0.0, 'chi_deg': 0.0})
     """
 
     name: str
@@ -123,7 +147,25 @@ def _scenario_dir() -> Any:
 
 
 def scenario_names(include_curves: bool = False) -> list[str]:
-    """Names of the shipped scenarios, sorted: the paper's (explicit paths), and the curve ones when ``include_curves``."""
+    """Names of the shipped scenarios, sorted: the paper's (explicit paths), and the curve ones when ``include_curves``.
+
+    Parameters
+    ----------
+    include_curves
+        Also list the scenarios on implicit and parametric curves.
+
+    Returns
+    -------
+    list of str
+        The names, each one :func:`load_scenario` takes.
+
+    Examples
+    --------
+    >>> scenario_names()
+    ['parabola1', 'parabola2', 'polynomial1', 'polynomial2', 'table1']
+    >>> [name for name in scenario_names(include_curves=True) if name.startswith("curve")]
+    ['curve_circle', 'curve_ellipse_parametric']
+    """
     from acvf_design.paths import split_kind
 
     names = []
@@ -178,7 +220,44 @@ def _table(where: str, data: dict[str, Any], key: str, allowed: set[str] | None,
 
 
 def parse_scenario(data: dict[str, Any], where: str = "scenario") -> Scenario:
-    """A :class:`Scenario` from parsed TOML ``data``; ``where`` names the file in error messages."""
+    """A :class:`Scenario` from parsed TOML ``data``; ``where`` names the file in error messages.
+
+    Every key is checked (see the module docstring for the layout); ``title`` defaults to the name,
+    ``source`` to ``"user scenario"``, ``dt`` to 1 ms and ``laws`` to every registered law.
+
+    Parameters
+    ----------
+    data
+        The parsed TOML document.
+    where
+        What the messages call the document (its file).
+
+    Returns
+    -------
+    Scenario
+        The scenario, with the start course and the model's angles in radians.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown or missing key, a bad path, value, law or parameter, naming ``where`` and the key.
+
+    Examples
+    --------
+    >>> data = {
+    ...     "name": "demo", "path": "0.01*x**2", "duration": 10.0, "laws": ["proposed", "l1"],
+    ...     "start": {"x": -50.0, "y": 0.0, "chi_deg": 0.0},
+    ...     "model": {"airspeed": 12.0, "wind_speed": 2.0, "wind_direction_deg": 90.0},
+    ... }
+    >>> scenario = parse_scenario(data, "demo.toml")
+    >>> scenario.title, scenario.source, scenario.dt, scenario.laws
+    ('demo', 'user scenario', 0.001, ('proposed', 'l1'))
+    >>> del data["model"]["wind_direction_deg"]
+    >>> parse_scenario(data, "demo.toml")
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ConfigError: demo.toml [model]: missing key 'wind_direction_deg'
+    """
     from acvf_design.laws import get_law, law_names
     from acvf_design.paths import parse_path
 

@@ -194,6 +194,24 @@ def scan_aircraft_folder(
         Naming the element, the file and its line: an ``<output>`` or ``<input>`` directive, a ``<child>``
         aircraft, a document type or entity declaration; or a file that is not well-formed XML, too large,
         unreadable, or more included files than :data:`MAX_FILES`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as root:
+    ...     folder = Path(root) / "Glider"
+    ...     folder.mkdir()
+    ...     xml = folder / "Glider.xml"
+    ...     _ = xml.write_text('<fdm_config name="Glider"><system file="Autopilot"/></fdm_config>')
+    ...     _ = (folder / "Autopilot.xml").write_text("<system/>")
+    ...     print(scan_aircraft_folder(folder, folder / "Engines", Path(root) / "systems"))
+    ...     _ = xml.write_text('<fdm_config name="Glider"><output type="CSV" name="log.csv"/></fdm_config>')
+    ...     try:
+    ...         scan_aircraft_folder(folder, folder / "Engines", Path(root) / "systems")
+    ...     except ParameterError as error:
+    ...         print(str(error).replace(root, "ROOT"))
+    2
+    aircraft folder ROOT/Glider: <output type="CSV" name="log.csv"> in Glider/Glider.xml (line 1) would make JSBSim write files or open sockets; remove it
     """
     folder = Path(folder)
     label = str(folder)
@@ -249,6 +267,12 @@ class Airframe:
         A cruise airspeed, m/s.
     description
         One line for people.
+
+    Examples
+    --------
+    >>> cub = BUNDLED["J3Cub"]
+    >>> cub.airspeeds, cub.default_airspeed
+    ((22.0, 30.0), 25.0)
     """
 
     name: str

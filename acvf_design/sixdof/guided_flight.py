@@ -216,6 +216,13 @@ class Scenario:
         The length scale applied (1 for none).
     notes
         What the scaling changed, for people.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> sc = Scenario(resolve("10*sin(0.05*x)", "proposed"), (-100.0, -20.0, 1.5708), {"alpha": 1.0})
+    >>> sc.scale, sc.notes, sc.derivation.law.name
+    (1.0, (), 'proposed')
     """
 
     derivation: Derivation

@@ -44,6 +44,21 @@ class InnerLoopGains:
         Elevator per rad of pitch error, per rad·s of its integral, per rad/s of pitch rate.
     speed_kp, speed_ki
         Throttle per m/s of airspeed error and per m of its integral.
+
+    Raises
+    ------
+    ParameterError
+        For a gain that is negative or not finite.
+
+    Examples
+    --------
+    >>> gains = InnerLoopGains(roll_kp=3.0)
+    >>> gains.roll_kp, gains.to_dict()["speed_ki"]
+    (3.0, 0.05)
+    >>> InnerLoopGains(alt_kp=-1.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: inner-loop gain alt_kp must be finite and non-negative, got -1.0
     """
 
     roll_kp: float = 4.0
@@ -120,6 +135,16 @@ class InnerLoop:
         The trimmed state (commands the loop adds to; target altitude and airspeed).
     dt
         Control period, s.
+
+    Examples
+    --------
+    >>> trim = TrimState(0.5, -0.1, 0.0, 0.0, 0.05, 0.05, 0.0, 25.0, 0.0, (0.0, 0.0), 300.0)
+    >>> loop = InnerLoop(InnerLoopGains(), trim, dt=0.02)
+    >>> level = {"phi": 0.0, "theta": 0.05, "p": 0.0, "q": 0.0, "r": 0.0, "beta": 0.0, "h": 300.0, "h_dot": 0.0, "airspeed": 25.0}
+    >>> loop.command(level, 0.0)  # on the trim: the trimmed commands
+    {'aileron': 0.0, 'elevator': -0.1, 'rudder': 0.0, 'throttle': 0.5}
+    >>> loop.command(level, 0.1)["aileron"] > 0  # a roll to the right: aileron +
+    True
     """
 
     gains: InnerLoopGains

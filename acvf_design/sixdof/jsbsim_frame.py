@@ -27,37 +27,156 @@ KT = 1852.0 / 3600.0
 
 
 def ft_to_m(value: float) -> float:
-    """Feet (or ft/s) to metres (or m/s)."""
+    """Feet (or ft/s) to metres (or m/s).
+
+    Parameters
+    ----------
+    value
+        A length in feet (or a speed in ft/s).
+
+    Returns
+    -------
+    float
+        The same in metres (or m/s).
+
+    Examples
+    --------
+    >>> ft_to_m(1000.0)
+    304.8
+    """
     return value * FT
 
 
 def m_to_ft(value: float) -> float:
-    """Metres (or m/s) to feet (or ft/s)."""
+    """Metres (or m/s) to feet (or ft/s).
+
+    Parameters
+    ----------
+    value
+        A length in metres (or a speed in m/s).
+
+    Returns
+    -------
+    float
+        The same in feet (or ft/s).
+
+    Examples
+    --------
+    >>> m_to_ft(0.3048), round(m_to_ft(100.0), 6)
+    (1.0, 328.08399)
+    """
     return value / FT
 
 
 def wrap(angle: float) -> float:
-    """``angle`` wrapped to (−π, π]."""
+    """``angle`` wrapped to (−π, π].
+
+    Parameters
+    ----------
+    angle
+        An angle, rad.
+
+    Returns
+    -------
+    float
+        The same direction as an angle in (−π, π], rad.
+
+    Examples
+    --------
+    >>> import math
+    >>> round(math.degrees(wrap(math.radians(270.0))), 9), wrap(math.pi) == math.pi
+    (-90.0, True)
+    """
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def course_to_ned(chi: float) -> float:
-    """Toolkit angle χ (rad, CCW from +x = east) → NED angle (rad, clockwise from north), in [0, 2π)."""
+    """Toolkit angle χ (rad, CCW from +x = east) → NED angle (rad, clockwise from north), in [0, 2π).
+
+    Parameters
+    ----------
+    chi
+        A course or heading in the toolkit's frame, rad (counter-clockwise from +x = east).
+
+    Returns
+    -------
+    float
+        The NED angle, rad (clockwise from north), in [0, 2π).
+
+    Examples
+    --------
+    >>> import math
+    >>> course_to_ned(math.pi / 2), course_to_ned(0.0) == math.pi / 2  # north, east
+    (0.0, True)
+    >>> math.degrees(course_to_ned(math.pi))  # west
+    270.0
+    """
     return ned_angle(chi) % (2 * math.pi)
 
 
 def course_from_ned(psi: float) -> float:
-    """NED angle (rad, clockwise from north) → toolkit angle (rad, CCW from +x = east), in (−π, π]."""
+    """NED angle (rad, clockwise from north) → toolkit angle (rad, CCW from +x = east), in (−π, π].
+
+    Parameters
+    ----------
+    psi
+        A course or heading in NED, rad (clockwise from north).
+
+    Returns
+    -------
+    float
+        The toolkit angle, rad (counter-clockwise from +x = east), wrapped by :func:`wrap`.
+
+    Examples
+    --------
+    >>> import math
+    >>> course_from_ned(0.0) == math.pi / 2, course_from_ned(math.pi / 2)  # north, east
+    (True, 0.0)
+    >>> course_from_ned(math.pi) == -math.pi / 2  # south
+    True
+    """
     return wrap(ned_angle(psi))
 
 
 def bank_from_roll(roll: float) -> float:
-    """NED roll φ (right wing down positive) → the toolkit's signed bank (positive turns left, CCW)."""
+    """NED roll φ (right wing down positive) → the toolkit's signed bank (positive turns left, CCW).
+
+    Parameters
+    ----------
+    roll
+        JSBSim's roll angle, rad (right wing down positive).
+
+    Returns
+    -------
+    float
+        The toolkit's signed bank, rad (``-roll``).
+
+    Examples
+    --------
+    >>> bank_from_roll(0.3)  # right wing down: a right (clockwise) turn
+    -0.3
+    """
     return ned_turn(roll)
 
 
 def roll_from_bank(bank: float) -> float:
-    """The toolkit's signed bank (positive turns left) → NED roll (right wing down positive)."""
+    """The toolkit's signed bank (positive turns left) → NED roll (right wing down positive).
+
+    Parameters
+    ----------
+    bank
+        The toolkit's signed bank, rad (positive turns left, counter-clockwise).
+
+    Returns
+    -------
+    float
+        JSBSim's roll angle, rad (``-bank``).
+
+    Examples
+    --------
+    >>> roll_from_bank(0.3), roll_from_bank(bank_from_roll(0.2))
+    (-0.3, 0.2)
+    """
     return ned_turn(bank)
 
 
@@ -66,6 +185,27 @@ def latlon_to_local(lat: float, lon: float, lat0: float, lon0: float, radius: fl
 
     ``radius`` is the distance from the Earth's centre to the vehicle (Earth radius **plus altitude**), m.
     The map is the local tangent plane's: north = (lat − lat0)·r, east = (lon − lon0)·r·cos(lat0).
+
+    Parameters
+    ----------
+    lat, lon
+        The vehicle's geocentric latitude and longitude, rad.
+    lat0, lon0
+        The origin's, rad.
+    radius
+        Distance from the Earth's centre to the vehicle, m.
+
+    Returns
+    -------
+    tuple of float
+        ``(x, y)``: metres east and north of the origin.
+
+    Examples
+    --------
+    >>> radius = 6_371_000.0 + 300.0
+    >>> x, y = latlon_to_local(100.0 / radius, 50.0 / radius, 0.0, 0.0, radius)
+    >>> round(x, 9), round(y, 9)
+    (50.0, 100.0)
     """
     north = (lat - lat0) * radius
     east = wrap(lon - lon0) * radius * math.cos(lat0)
@@ -73,7 +213,30 @@ def latlon_to_local(lat: float, lon: float, lat0: float, lon0: float, radius: fl
 
 
 def local_to_latlon(x: float, y: float, lat0: float, lon0: float, radius: float) -> tuple[float, float]:
-    """Toolkit ``(x, y)`` in metres about ``(lat0, lon0)`` → geocentric latitude/longitude (rad); inverse of :func:`latlon_to_local`."""
+    """Toolkit ``(x, y)`` in metres about ``(lat0, lon0)`` → geocentric latitude/longitude (rad); inverse of :func:`latlon_to_local`.
+
+    Parameters
+    ----------
+    x, y
+        Metres east and north of the origin.
+    lat0, lon0
+        The origin's geocentric latitude and longitude, rad.
+    radius
+        Distance from the Earth's centre to the vehicle, m.
+
+    Returns
+    -------
+    tuple of float
+        ``(lat, lon)``, rad.
+
+    Examples
+    --------
+    >>> radius = 6_371_000.0 + 300.0
+    >>> lat, lon = local_to_latlon(50.0, 100.0, 0.5, 0.1, radius)
+    >>> x, y = latlon_to_local(lat, lon, 0.5, 0.1, radius)
+    >>> round(x, 6), round(y, 6)
+    (50.0, 100.0)
+    """
     north, east = xy_to_ne(x, y)
     return lat0 + north / radius, lon0 + east / (radius * math.cos(lat0))
 

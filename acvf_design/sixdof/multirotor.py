@@ -49,6 +49,21 @@ class Multirotor:
         Yaw time constant τ_ψ, s.
     a_max
         Acceleration limit per axis, m/s².
+
+    Raises
+    ------
+    ParameterError
+        For a value that is not positive and finite.
+
+    Examples
+    --------
+    >>> vehicle = Multirotor(bandwidth=3.0)
+    >>> vehicle.damping, round(vehicle.to_dict()["bandwidth_hz"], 4)
+    (0.8, 0.4775)
+    >>> Multirotor(yaw_tau=0.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: multirotor yaw_tau must be positive, got 0.0
     """
 
     bandwidth: float = 2.0
@@ -87,7 +102,17 @@ class MultirotorResult:
     reference_path_rms_after_m
         The same for the reference trajectory.
     yaw_rms_deg
-        RMS yaw error (tracked − reference).
+        RMS yaw error (tracked − reference), degrees.
+    spec
+        The parsed path (drawn by :meth:`plot`), or ``None``.
+
+    Examples
+    --------
+    >>> result = MultirotorResult("0.8*sin(pi*x)", "proposed", {"k": 3.0}, Multirotor(), {}, tracking_rms_m=0.05)
+    >>> result
+    MultirotorResult(proposed on y = 0.8*sin(pi*x): tracking RMS 0.050 m, bandwidth 2 rad/s)
+    >>> result.to_dict()["vehicle"]["bandwidth"]
+    2.0
     """
 
     path: str
@@ -182,6 +207,14 @@ def track_reference(ref: dict[str, np.ndarray], vehicle: Multirotor, start: tupl
     -------
     dict of numpy.ndarray
         ``x``, ``y``, ``z`` and ``yaw`` at the reference's times.
+
+    Examples
+    --------
+    >>> t = np.arange(501) * 0.01
+    >>> hold = {"t": t, "x_ref": np.ones(t.size), "y_ref": np.zeros(t.size), "z_ref": np.ones(t.size), "yaw_ref": np.zeros(t.size)}
+    >>> out = track_reference(hold, Multirotor(), (0.0, 0.0, 1.0, 0.5))  # a 1 m step in x, a 0.5 rad yaw error
+    >>> float(out["x"][0]), round(float(out["x"][-1]), 3), round(float(out["yaw"][-1]), 4)
+    (0.0, 1.0, 0.0)
     """
     t = ref["t"]
     dt = float(t[1] - t[0])

@@ -72,6 +72,12 @@ class RunMetrics:
         after settling to ±2 m is at most 2 m by construction, this one is not).
     altitude_excursion_m, airspeed_excursion_mps, peak_sideslip_deg
         6-DoF only: the largest departure from the trimmed altitude and airspeed, and the largest |β|.
+
+    Examples
+    --------
+    >>> m = RunMetrics(12.5, 8.0, 0.4, 1.1, 0.05, 28.0, 0.3)
+    >>> m.to_dict()["settling_time_2m_s"], m.altitude_excursion_m
+    (12.5, None)
     """
 
     settling_time_2m_s: float | None

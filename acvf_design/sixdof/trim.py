@@ -41,6 +41,12 @@ class TrimState:
         ``(w_x, w_y)`` read back from the atmosphere, m/s.
     altitude
         Altitude above sea level, m.
+
+    Examples
+    --------
+    >>> state = TrimState(0.5, -0.1, 0.0, 0.0, 0.05, 0.05, 0.0, 25.0, 0.0, (0.0, 0.0), 300.0)
+    >>> state.to_dict()["throttle"], state.altitude
+    (0.5, 300.0)
     """
 
     throttle: float

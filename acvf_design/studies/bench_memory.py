@@ -21,7 +21,6 @@ def memory_child(samples: int) -> None:
     ----------
     samples
         Sampled states.
-
     """
     import resource
 
@@ -75,6 +74,12 @@ def memory_run(samples: int) -> dict[str, Any]:
     dict
         ``samples`` and what the child printed (its peak RSS in MB), or ``peak_mb`` None and the child's last error line.
 
+    Examples
+    --------
+    The child derives the Table I law and verifies it, too long for an example, so the call is shown, not run:
+    ``memory_run(1000)`` returns ``{"samples": 1000, "peak_mb": ..., "vm_hwm_mb": ..., "after_imports_mb": ...,
+    "how": ..., "status": ...}`` (megabytes; ``status``: the verification's), or ``{"peak_mb": None, "error": ...}``
+    when the child fails.
     """
     code = f"from acvf_design.studies.bench_memory import memory_child; memory_child({int(samples)})"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800, check=False)
@@ -84,4 +89,4 @@ def memory_run(samples: int) -> dict[str, Any]:
     return {"samples": samples, **json.loads(proc.stdout.strip().splitlines()[-1])}
 
 
-__all__ = ["memory_child", "memory_run", "vm_hwm_mb"]
+__all__ = ["memory_run"]

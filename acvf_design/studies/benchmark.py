@@ -64,7 +64,32 @@ TARGET_SIMULATE_S = 0.3
 
 @dataclass(frozen=True)
 class BenchSizes:
-    """Problem sizes of one bench run."""
+    """Problem sizes of one bench run (the defaults: the full run; :meth:`quick`: the smoke run).
+
+    Attributes
+    ----------
+    cases, steps
+        Initial conditions and 1 ms RK4 steps of the batched-kernel run (``sim``).
+    baseline_cases
+        Cases of the single-core scalar C loops (``baseline``, ``generated_scalar``).
+    numpy_cases, numpy_steps
+        Cases and steps of the NumPy path (``numpy``).
+    numba_cases
+        Cases of the numba loop (``numba``).
+    vdot_samples
+        States drawn in the verification box and reduced inside the kernel (``vdot``).
+    eval_samples
+        States evaluated on caller-supplied arrays (``vdot``'s ``arrays_samples_per_s``).
+    memory_samples
+        Samples of the V̇ verification whose peak memory is measured (``memory``).
+    ocp_repeats
+        Build-and-solve repetitions of the OCP (``ocp``; the median is reported).
+
+    Examples
+    --------
+    >>> BenchSizes().cases, BenchSizes.quick().cases
+    (10000, 512)
+    """
 
     cases: int = 10_000
     steps: int = 1_000
@@ -79,7 +104,13 @@ class BenchSizes:
 
     @classmethod
     def quick(cls) -> BenchSizes:
-        """Small sizes for a smoke run (the tests)."""
+        """Small sizes for a smoke run (the tests).
+
+        Returns
+        -------
+        BenchSizes
+            The sizes of ``acvf bench --quick``.
+        """
         return cls(
             cases=512,
             steps=100,
@@ -95,7 +126,27 @@ class BenchSizes:
 
 
 def table1_starts(n: int, seed: int = 0) -> np.ndarray:
-    """``n`` initial conditions around the Table I start: x ∈ [-150, -50] m, y ∈ [-40, 40] m, χ ∈ [-π, π)."""
+    """``n`` initial conditions around the Table I start: x ∈ [-150, -50] m, y ∈ [-40, 40] m, χ ∈ [-π, π).
+
+    Parameters
+    ----------
+    n
+        Number of initial conditions.
+    seed
+        Seed of the NumPy generator (the same seed gives the same starts).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n, 3)``: x (m), y (m), course χ (rad) per row; the first row is the Table I start
+        ``(-100, -20, π/2)``, the others uniform in the box.
+
+    Examples
+    --------
+    >>> starts = table1_starts(4)
+    >>> starts.shape, starts[0].tolist() == [-100.0, -20.0, math.pi / 2]
+    ((4, 3), True)
+    """
     rng = np.random.default_rng(seed)
     starts = np.column_stack([rng.uniform(-150.0, -50.0, n), rng.uniform(-40.0, 40.0, n), rng.uniform(-math.pi, math.pi, n)])
     starts[0] = (-100.0, -20.0, math.pi / 2)
@@ -273,6 +324,23 @@ def run_bench(
         Threads of the compiled kernels (default: every CPU this process may use).
     variants
         Also compare builds of the kernel (:func:`compare_variants`: ``-march``, vector width, libmvec).
+
+    Returns
+    -------
+    dict
+        One entry per stage (``memory``, ``derive_s``, ``simulate``, ``sim``, ``baseline``,
+        ``generated_scalar``, ``numba``, ``numpy``, ``vdot``, ``ocp``, ...), the headline rates
+        ``sim_steps_per_s`` and ``vdot_samples_per_s``, ``ratios``, ``ceiling`` and ``targets``, and
+        ``errors`` (failed stage: message). Without a C compiler the kernel stages are left out,
+        their rates are ``None`` and ``reason`` says why.
+
+    Examples
+    --------
+    A run (even with ``quick=True``) is too long for an example; these are the sizes ``quick`` runs at:
+
+    >>> sizes = BenchSizes.quick()
+    >>> sizes.cases, sizes.steps, sizes.vdot_samples
+    (512, 100, 200000)
     """
     from acvf_design.codegen.compiler import BASELINE_FLAGS, compiler_available, default_threads, kernel_flags, toolchain
 
@@ -518,7 +586,25 @@ def _simulate_line(row: dict[str, Any]) -> str:
 
 
 def summary(result: dict[str, Any]) -> str:
-    """The bench result for people: one line per figure."""
+    """The bench result for people: one line per figure.
+
+    Parameters
+    ----------
+    result
+        The object :func:`run_bench` returned.
+
+    Returns
+    -------
+    str
+        The text ``acvf bench`` prints without ``--json``: rates, ratios, memory, OCP, derive times and
+        one ``FAILED`` line per failed stage.
+
+    Examples
+    --------
+    >>> print(summary({"quick": True, "threads": 2, "sim_steps_per_s": None, "reason": "no C compiler"}))
+    acvf bench (quick): 2 threads
+      kernels: no C compiler
+    """
     lines = [f"acvf bench{' (quick)' if result.get('quick') else ''}: {result.get('threads')} threads"]
     if result.get("sim_steps_per_s") is None:
         lines.append(f"  kernels: {result.get('reason')}")
@@ -547,3 +633,17 @@ def summary(result: dict[str, Any]) -> str:
     for row in result.get("variants", []):
         lines.append(f"  build {row['build']}: {row['steps_per_s']:.4g} steps/s, {row['vs_baseline']:.2f}x the baseline (1 thread)")
     return "\n".join(lines)
+
+
+__all__ = [
+    "PAPER_PATHS",
+    "TARGET_MEMORY_MB",
+    "TARGET_SIMULATE_S",
+    "TARGET_SIM_RATIO",
+    "TARGET_VDOT_RATIO",
+    "BenchSizes",
+    "run_bench",
+    "simulate_table1",
+    "summary",
+    "table1_starts",
+]

@@ -29,6 +29,21 @@ BASELINE_SCENARIOS = ("curve_circle", "curve_ellipse_parametric")
 class CurveChecks:
     """The best-found minimum effort, the verification verdicts and the baselines on the curves, JSON-ready.
 
+    Attributes
+    ----------
+    ocp
+        One row per curve of :data:`OCP_CURVES` and direction: the law's settling time (s) and effort
+        (m²/s³), the best-found minimum effort, their ratio, the solver status, or ``error``.
+    verification
+        One row per curve of :data:`VERIFY_CURVES`: the Lyapunov function, the status and violations of the
+        manifold check, the box, the composite and reaching statuses and the verdict.
+    baselines
+        One row per law of each scenario of :data:`BASELINE_SCENARIOS` (``acvf compare``'s rows).
+    timing
+        Wall seconds of each part (``ocp``, ``verification``, ``baselines``); ``timing_s`` in :meth:`to_dict`.
+    figure
+        :func:`plot_curve_checks`'s figure, or ``None``.
+
     Examples
     --------
     >>> from acvf_design.studies.curve_checks import CurveChecks
@@ -148,6 +163,15 @@ def curve_checks(
     interval after ``t_s``; ``max_band_excursion_after_settle_by_m`` says by how much): the best found is that of a
     problem relaxed by up to one interval. A local optimum is an upper bound on that problem's minimum, so
     law / best found is a lower bound on the law's excess over the optimum.
+
+    Examples
+    --------
+    Even the smallest run verifies four curves, too long for an example, so it is shown, not run:
+    ``curve_checks(directions=(), samples=256, baselines=False, figure=False)`` gives
+    ``CurveChecks(0 bounds, 4 verifications, 0 baseline rows)``. The curves it verifies are:
+
+    >>> VERIFY_CURVES[-1], len(VERIFY_CURVES)
+    ('figure-eight 60 x 30 m', 4)
     """
     import time
 

@@ -28,7 +28,26 @@ PROTOTYPE_SOURCE = "docs/curves.md Table A (prototype, settle by the true distan
 
 @dataclass(frozen=True)
 class CurveCase:
-    """One curve of the study: a label, its path text, a start ``(x, y, chi_deg)`` and prototype values."""
+    """One curve of the study: a label, its path text, a start ``(x, y, chi_deg)`` and prototype values.
+
+    Attributes
+    ----------
+    label
+        The curve's name in the table and the figure.
+    path
+        The path text (``"implicit: ..."`` or ``"parametric: ...; t in [a, b]"``), as :func:`~acvf_design.paths.parse_path` reads it.
+    start
+        The start: x (m), y (m), course χ (degrees, counter-clockwise from +x).
+    prototype
+        The prototype's Table A values per direction (``"ccw"``, ``"cw"``): settling time (s), control effort
+        (m²/s³), peak acceleration (m/s²); ``None`` where the prototype has no row.
+
+    Examples
+    --------
+    >>> case = CurveCase("circle R = 50 m", "implicit: x**2 + y**2 - 2500", (90.0, 40.0, 180.0))
+    >>> case.start, case.prototype
+    ((90.0, 40.0, 180.0), None)
+    """
 
     label: str
     path: str
@@ -39,7 +58,24 @@ class CurveCase:
     def from_scenario(
         cls, label: str, name: str, prototype: dict[str, tuple[float, float, float]] | None = None, path: str | None = None
     ) -> CurveCase:
-        """The case of shipped scenario ``name``: its start (chi in degrees) and its path, or ``path``, another form of the same curve."""
+        """The case of shipped scenario ``name``: its start (chi in degrees) and its path, or ``path``, another form of the same curve.
+
+        Parameters
+        ----------
+        label
+            The curve's name in the table.
+        name
+            A shipped scenario (:func:`~acvf_design.sim.scenarios.load_scenario`).
+        prototype
+            The prototype's values per direction (see the class).
+        path
+            Another form of the scenario's curve to fly instead of its own path text.
+
+        Returns
+        -------
+        CurveCase
+            The case.
+        """
         scen = load_scenario(name)
         x, y, chi = scen.start
         return cls(label, path if path is not None else scen.path, (x, y, round(math.degrees(chi), 9)), prototype)
@@ -97,6 +133,14 @@ class GeneralCurvesResult:
     metrics
         The :class:`~acvf_design.sim.metrics.Metrics` of each row at the study's step (those of ``runs``: a run
         recorded every ``history_dt`` keeps the metrics of its every step); empty: those of ``runs``.
+
+    Examples
+    --------
+    >>> result = GeneralCurvesResult(rows=[{"settled": True}, {"settled": False}], runs=[])
+    >>> result
+    GeneralCurvesResult(2 runs, 1 settled)
+    >>> result.to_dict()
+    {'rows': [{'settled': True}, {'settled': False}]}
     """
 
     rows: list[dict[str, Any]]
@@ -155,6 +199,10 @@ def general_curves_table(
         Simulated time and RK4 step (s).
     model
         The vehicle :class:`~acvf_design.sim.model.Model` (default 10 m/s, wind 5 m/s toward 30°).
+    params
+        Gains of the law (default: the law's).
+    law
+        The guidance law flown (a registered law name).
     figure
         Draw the trajectories (one panel per curve).
     progress
@@ -166,6 +214,18 @@ def general_curves_table(
         ~1e-12; the parametric curve's closest-point parameter is carried by the kernel), its history recorded
         every ``history_dt``; else by the single-run simulator, every step recorded. The flags are read from the
         recorded samples of that run, evenly spaced; each row says at which spacing (``flags_dt_s``).
+
+    Returns
+    -------
+    GeneralCurvesResult
+        One row and one run per curve and direction, in that order, and the figure (``None`` without ``figure``).
+
+    Examples
+    --------
+    >>> result = general_curves_table(curve_cases()[:1], directions=("ccw",), duration=1.0, figure=False)
+    >>> row = result.rows[0]
+    >>> row["curve"], row["direction"], row["kind"], row["settled"]
+    ('circle R = 50 m', 'ccw', 'implicit', False)
     """
     from tqdm import tqdm
 
@@ -236,12 +296,49 @@ def _evenly_spaced_flags(history: dict[str, Any], dt: float, record_dt: float) -
 
 
 def fmt_or_dash(value: float | None, digits: int) -> str:
-    """``value`` with ``digits`` decimals, or "—" where there is none (the Markdown tables of the curve studies)."""
+    """``value`` with ``digits`` decimals, or "—" where there is none (the Markdown tables of the curve studies).
+
+    Parameters
+    ----------
+    value
+        The number, or ``None``.
+    digits
+        Decimals shown.
+
+    Returns
+    -------
+    str
+        The formatted number, or an em dash.
+
+    Examples
+    --------
+    >>> fmt_or_dash(14.6789, 2), fmt_or_dash(None, 2)
+    ('14.68', '—')
+    """
     return "—" if value is None else f"{value:.{digits}f}"
 
 
 def rows_markdown(rows: Sequence[dict[str, Any]]) -> str:
-    """Markdown table: curve, direction, start, settle / effort / peak (ours and the prototype's), flags."""
+    """Markdown table: curve, direction, start, settle / effort / peak (ours and the prototype's), flags.
+
+    Parameters
+    ----------
+    rows
+        Rows of :func:`general_curves_table` (:attr:`GeneralCurvesResult.rows`).
+
+    Returns
+    -------
+    str
+        A header, a rule and one line per row; an unsettled run's settle is ``> duration``.
+
+    Examples
+    --------
+    >>> row = {"curve": "circle R = 50 m", "direction": "ccw", "start": {"x": 90.0, "y": 40.0, "chi_deg": 180.0},
+    ...        "settled": True, "settling_time_s": 14.5, "duration_s": 30.0, "control_effort": 7.0, "peak_accel": 1.0,
+    ...        "prototype": None, "flags": {"guard_samples": 0}}
+    >>> print(rows_markdown([row]).splitlines()[-1])
+    | circle R = 50 m | ccw | (90, 40, 180) | 14.500 | 7.00 | 1.00 | — | none |
+    """
     lines = [
         "| curve | dir | start (x, y, χ0°) | settle (s) | effort (m²/s³) | peak (m/s²) | prototype settle / effort / peak | flags |",
         "|---|---|---|---|---|---|---|---|",
@@ -266,7 +363,29 @@ def rows_markdown(rows: Sequence[dict[str, Any]]) -> str:
 
 
 def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
-    """One panel per curve: the curve (dashed), each run's trajectory and start, equal axes."""
+    """One panel per curve: the curve (dashed), each run's trajectory and start, equal axes.
+
+    Parameters
+    ----------
+    cases
+        The curves, one panel each.
+    runs
+        :class:`~acvf_design.sim.simulate.SimResult` of the runs (labelled ``"<curve>, <direction>"``);
+        each is drawn in the panel of the curve it flew.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A new pyplot figure (the backend is left as it is).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> fig = plot_general_curves(curve_cases()[:2], [])
+    >>> [ax.get_title() for ax in fig.axes]
+    ['circle R = 50 m', 'ellipse 80 x 40 m']
+    >>> plt.close(fig)
+    """
     import matplotlib.pyplot as plt
 
     from acvf_design.paths import parse_path
@@ -293,12 +412,12 @@ def plot_general_curves(cases: Sequence[CurveCase], runs: Sequence[Any]) -> Any:
 
 
 __all__ = [
-    "curve_cases",
     "DT_S",
     "DURATION_S",
     "PROTOTYPE_SOURCE",
     "CurveCase",
     "GeneralCurvesResult",
+    "curve_cases",
     "fmt_or_dash",
     "general_curves_table",
     "plot_general_curves",

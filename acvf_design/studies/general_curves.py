@@ -129,7 +129,6 @@ def _flat(row: dict[str, Any]) -> dict[str, Any]:
 
 __all__ = [
     "BASELINE_SCENARIOS",
-    "curve_cases",
     "DT_S",
     "DURATION_S",
     "HISTORY_DT",
@@ -140,6 +139,7 @@ __all__ = [
     "CurveCase",
     "CurveChecks",
     "GeneralCurvesResult",
+    "curve_cases",
     "curve_checks",
     "general_curves",
     "general_curves_table",

@@ -717,11 +717,11 @@ __all__ = [
     "GapRow",
     "GapStudy",
     "bound_at_settling",
+    "default_intervals",
     "gap_rows",
     "gap_studies",
     "gap_study",
     "pareto_front",
-    "default_intervals",
     "settle_grid",
     "table1_scenario",
 ]

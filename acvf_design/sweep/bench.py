@@ -48,6 +48,13 @@ def sweep_benchmark(quick: bool = False, scalar_steps_per_s: float | None = None
     dict
         Cases, seconds, cases/s, RK4 steps/s and the scheduler; with ``command`` the command's wall time;
         with ``scalar_steps_per_s`` the comparison with scalar C and whether :data:`TARGET_VS_SCALAR_C` is met.
+
+    Examples
+    --------
+    A run (even with ``quick=True``) is too long for an example; the cases it times are those of:
+
+    >>> len(plan(parse_config(QUICK_EXAMPLE, "example.toml")))
+    216
     """
     text = QUICK_EXAMPLE if quick else EXAMPLE_CONFIG
     cfg = parse_config(text, "example.toml")
@@ -134,6 +141,14 @@ def fly_benchmark(quick: bool = False) -> dict[str, Any]:
     dict
         Cases flown, seconds, cases/s, the flights' JSBSim steps/s and JSBSim's own; without ``jsbsim``,
         ``cases_per_s`` None and the reason.
+
+    Examples
+    --------
+    The flights are too long for an example; the cases they fly are those of:
+
+    >>> cases = plan(parse_config(FLY_CONFIG, "bench-fly.toml"))
+    >>> [case.spec["params"]["k"] for case in cases], cases[0].spec["fly"]["aircraft"]
+    ([0.08, 0.12, 0.16, 0.24], 'J3Cub')
     """
     import importlib.util
 

@@ -478,6 +478,17 @@ def fly_case(spec: Mapping[str, Any], start: Sequence[float]) -> dict[str, Any]:
         The flat ``fly`` entry of the case's result: ``status`` (``"flown"``, or the error that stopped
         the flight), the airframe, airspeed, scale and turbulence, and the ``sixdof_*`` and ``kinematic_*``
         metrics (``None`` when not flown).
+
+    Examples
+    --------
+    A flight the setup refuses (here: far above the step limit) is the case's result, not an exception:
+
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> spec = plan(parse_config('[sweep]\\ncompute = ["fly"]\\n[fly]\\naircraft = "J3Cub"\\n'))[0].spec
+    >>> spec["fly"]["duration"] = 1e9
+    >>> entry = fly_case(spec, (-100.0, -20.0, math.pi / 2))
+    >>> entry["status"].split(":")[0], entry["aircraft"], entry["sixdof_settling_time_2m_s"]
+    ('ParameterError', 'J3Cub', None)
     """
     from acvf_design.sixdof.guided_flight import fly
 
@@ -566,6 +577,13 @@ def compute_batch(specs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         ``{"status": "crash", ...}`` for anything else, a missing or failing C compiler included (not
         stored, retried by the next run); ``seconds`` is the batch's wall time shared evenly among its
         cases, ``worker`` the host and process that computed it.
+
+    Examples
+    --------
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> cases = plan(parse_config("[parameters]\\nk = [0.08, 0.12]\\n[simulation]\\nduration = 1.0\\n"))
+    >>> [outcome["status"] for outcome in compute_batch([case.spec for case in cases])]
+    ['ok', 'ok']
     """
     started = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"

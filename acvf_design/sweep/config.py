@@ -305,6 +305,12 @@ class Case:
         Everything that determines the result: path, law, gains, wind, starts, what to compute and how.
     label
         Names that do not change the result (the initial-condition set's name).
+
+    Examples
+    --------
+    >>> case = plan(parse_config("[parameters]\\nk = [0.08, 0.12]\\n"))[0]
+    >>> len(case.key), case.spec["params"]["k"], case.label
+    (32, 0.08, {'initial_conditions': 'table1'})
     """
 
     key: str

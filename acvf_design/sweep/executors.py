@@ -60,6 +60,15 @@ def worker_init(parent: int, threads: int) -> None:
         The coordinator's process id.
     threads
         Kernel threads of this worker (``$ACVF_THREADS``; at least 1).
+
+    Examples
+    --------
+    It changes the process it runs in (signals, environment), so here it runs in a child:
+
+    >>> import subprocess, sys
+    >>> code = "import os; from acvf_design.sweep.executors import worker_init; worker_init(os.getppid(), 0); print(os.environ['ACVF_THREADS'])"
+    >>> subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    '1\\n'
     """
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -119,6 +128,13 @@ def local_results(batches: Sequence[Sequence[Case]], workers: int) -> Iterable[t
     ------
     tuple of (Case, dict)
         Each case of a finished batch and its outcome (:func:`acvf_design.sweep.compute.compute_batch`).
+
+    Examples
+    --------
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> cases = plan(parse_config("[parameters]\\nk = [0.08, 0.12]\\n[simulation]\\nduration = 1.0\\n"))
+    >>> [(case.spec["params"]["k"], outcome["status"]) for case, outcome in local_results([cases], workers=0)]
+    [(0.08, 'ok'), (0.12, 'ok')]
     """
     workers = local_workers(workers, len(batches))
     if workers == 0:
@@ -174,6 +190,17 @@ def dask_results(batches: Sequence[Sequence[Case]], address: str, timeout: float
     most 600 s); the scheduler is reached when the results are first asked for
     (:func:`~acvf_design.analysis.tune.distributed.connect_client`: an unreachable address, a listener that
     is not a Dask scheduler, or one without a worker within ``timeout`` is a one-line :class:`~acvf_design.errors.ConfigError`).
+
+    Examples
+    --------
+    A timeout above the limit is refused at once, before any scheduler is reached:
+
+    >>> from acvf_design.errors import ConfigError
+    >>> try:
+    ...     dask_results([], "tcp://127.0.0.1:8786", timeout=1e6)
+    ... except ConfigError as exc:
+    ...     print(exc)
+    --connect-timeout 1e+06 s is above the limit of 600 s
     """
     from acvf_design.analysis.tune.distributed import check_connect_timeout
 

@@ -94,6 +94,15 @@ def make_batches(cases: Sequence[Case], workers: int = 1) -> list[list[Case]]:
     -------
     list of list of Case
         The batches.
+
+    Examples
+    --------
+    Cases of one path and law form one group; two paths, two batches:
+
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> cases = plan(parse_config('[parameters]\\npath = ["0.008*x**2", "10*sin(0.05*x)"]\\nk = [0.08, 0.12]\\n'))
+    >>> [len(batch) for batch in make_batches(cases)]
+    [2, 2]
     """
     groups: dict[str, list[Case]] = {}
     for case in cases:
@@ -129,6 +138,14 @@ class SweepInterrupted(Exception):
         Cases of the plan.
     computed
         Cases this run computed and stored.
+
+    Examples
+    --------
+    >>> exc = SweepInterrupted(stored=40, total=216, computed=12)
+    >>> print(exc)
+    interrupted: 40 of 216 cases stored (12 this run), rerun to resume
+    >>> exc.stored, exc.total, exc.computed
+    (40, 216, 12)
     """
 
     def __init__(self, stored: int, total: int, computed: int) -> None:

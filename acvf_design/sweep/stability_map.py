@@ -32,6 +32,18 @@ class StabilityMaps:
         The same over ``wind_speed`` (m/s, rows) and ``wind_direction_deg`` (deg, columns) with the paper's gains.
     settings
         The path, the starts, the horizon (s) and step, the V̇ samples, and each run's summary.
+
+    Examples
+    --------
+    >>> maps = StabilityMaps(
+    ...     gains={"k": [0.08, 0.12], "eta": [1.0], "settled_fraction": [[1.0], [0.5]]},
+    ...     winds={"wind_speed": [0.0, 5.0], "wind_direction_deg": [0.0, 90.0], "settled_fraction": [[1.0, 1.0], [1.0, None]]},
+    ...     settings={"path": "10*sin(0.05*x)"},
+    ... )
+    >>> maps
+    StabilityMaps(path='10*sin(0.05*x)', gains 2 x 1 (k x eta), winds 2 x 2 (speed x direction))
+    >>> maps.to_dict()["winds"]["settled_fraction"]
+    [[1.0, 1.0], [1.0, None]]
     """
 
     gains: dict[str, Any]

@@ -452,6 +452,16 @@ def flatten_row(row: Mapping[str, Any]) -> dict[str, Any]:
     -------
     dict
         Column name to value.
+
+    Examples
+    --------
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> case = plan(parse_config("[parameters]\\nk = 0.12\\n"))[0]
+    >>> row = {"key": case.key, "status": "ok", "error": None, "spec": case.spec, "label": case.label,
+    ...        "seconds": 0.5, "worker": "host:1", "result": {"metrics": {"settled_fraction": 1.0}}}
+    >>> flat = flatten_row(row)
+    >>> flat["law"], flat["k"], flat["initial_conditions"], flat["metrics.settled_fraction"]
+    ('proposed', 0.12, 'table1', 1.0)
     """
     spec = row["spec"]
     flat: dict[str, Any] = {
@@ -496,6 +506,19 @@ def export_rows(rows: Sequence[Mapping[str, Any]], target: str | os.PathLike[str
         For another suffix.
     ConfigError
         For Parquet without ``pyarrow``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from acvf_design.sweep.config import parse_config, plan
+    >>> case = plan(parse_config("[parameters]\\nk = 0.12\\n"))[0]
+    >>> row = {"key": case.key, "status": "error", "error": "ParameterError: ...", "spec": case.spec,
+    ...        "label": case.label, "seconds": 0.0, "worker": "host:1", "result": None}
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     written = export_rows([row], Path(folder) / "cases.csv")
+    ...     header = written.read_text().splitlines()[0]
+    >>> header.split(",")[:5]
+    ['key', 'status', 'error', 'path', 'law']
     """
     path = Path(target)
     flat = [flatten_row(r) for r in rows]
@@ -540,10 +563,24 @@ def export_sweep(cfg: SweepConfig, store: str | os.PathLike[str], target: str | 
     -------
     pathlib.Path
         The file written.
+
+    Examples
+    --------
+    >>> import csv, tempfile
+    >>> from acvf_design.sweep.config import parse_config
+    >>> from acvf_design.sweep.run import run_sweep
+    >>> cfg = parse_config("[parameters]\\nk = [0.08, 0.12]\\n[simulation]\\nduration = 1.0\\n")
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     summary = run_sweep(cfg, Path(folder) / "store.sqlite", workers=0)
+    ...     written = export_sweep(cfg, Path(folder) / "store.sqlite", Path(folder) / "cases.csv")
+    ...     with written.open() as handle:
+    ...         table = list(csv.DictReader(handle))
+    >>> [(row["k"], row["status"]) for row in table]
+    [('0.08', 'ok'), ('0.12', 'ok')]
     """
     with SweepStore(store) as db:
         rows = db.rows(c.key for c in plan(cfg))
     return export_rows(rows, target)
 
 
-__all__ = ["PARQUET_SUFFIXES", "SweepStore", "export_rows", "export_sweep", "flatten_row", "require_parquet"]
+__all__ = ["PARQUET_SUFFIXES", "SweepStore", "export_rows", "export_sweep", "flatten_row"]

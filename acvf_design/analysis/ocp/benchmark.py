@@ -160,6 +160,16 @@ def multistart_benchmark(
         For ``repeats < 1``.
     RuntimeError
         When the proposed law does not settle on Table I.
+
+    Examples
+    --------
+    A run starts a worker process and solves every variant (seconds, even at a small ``N``), so only
+    the check of the arguments is run here:
+
+    >>> multistart_benchmark(intervals=20, repeats=0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: repeats must be >= 1, got 0
     """
     from acvf_design.analysis.ocp.multistart import DEFAULT_STOPPING
     from acvf_design.analysis.ocp.pool import close_pool, resolve_jobs, worker_pool
@@ -208,3 +218,6 @@ def multistart_benchmark(
         "same_best": bool(max(efforts) - min(efforts) <= 1e-6 * max(abs(min(efforts)), 1.0)),
         "goal_ratio": MULTISTART_GOAL,
     }
+
+
+__all__ = ["MULTISTART_GOAL", "multistart_benchmark", "ocp_benchmark"]

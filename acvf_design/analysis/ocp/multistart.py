@@ -983,3 +983,6 @@ class OcpResult:
         ax.set_title(f"best-found minimum effort on {self.problem.spec.text}", fontsize=9)
         ax.legend(fontsize=8)
         return fig
+
+
+__all__ = ["BOUND_KIND", "DEFAULT_STOPPING", "LawGap", "OcpResult", "StoppingRule", "refine_solution", "solve_ocp"]

@@ -306,7 +306,21 @@ class WorkerPool:
 
     :meth:`submit` sends a task to an idle worker, :meth:`results` waits for finished ones; a task whose
     worker died comes back as ``(task_id, False, "worker process died ...")``. :meth:`forget` drops
-    the results of running tasks nobody waits for any more.
+    the results of running tasks nobody waits for any more. The workers are ``spawn``-ed processes,
+    started by :meth:`start` (or the first :meth:`submit`), not by the constructor; the process-wide pool
+    is :func:`worker_pool`'s.
+
+    Parameters
+    ----------
+    processes
+        Worker processes to keep.
+
+    Examples
+    --------
+    >>> pool = WorkerPool(2)
+    >>> pool.processes, pool.idle()  # no worker is started before start() or the first submit()
+    (2, 0)
+    >>> pool.close()
     """
 
     def __init__(self, processes: int) -> None:
@@ -503,7 +517,18 @@ class WorkerPool:
 
 
 class WorkerStartError(RuntimeError):
-    """A worker process exited before it was ready (typically a script re-run by ``spawn`` without a main guard)."""
+    """A worker process exited before it was ready (typically a script re-run by ``spawn`` without a main guard).
+
+    Raised by :meth:`WorkerPool.results` (so by a multi-start with ``jobs > 1``), after the pool is closed.
+
+    Examples
+    --------
+    >>> try:
+    ...     raise WorkerStartError("an OCP worker process failed to start (exit code 1)")
+    ... except RuntimeError as error:
+    ...     print(type(error).__name__)
+    WorkerStartError
+    """
 
 
 _POOL: WorkerPool | None = None
@@ -524,6 +549,13 @@ def worker_pool(processes: int, at_least: bool = False) -> WorkerPool:
     -------
     WorkerPool
         The pool, its missing workers started.
+
+    Examples
+    --------
+    >>> pool = worker_pool(0)  # a pool with no workers (a multi-start asks for resolve_jobs(jobs) of them)
+    >>> worker_pool(0) is pool, pool.idle()
+    (True, 0)
+    >>> close_pool()
     """
     global _POOL
     if _POOL is None:
@@ -545,3 +577,15 @@ def close_pool() -> None:
     if _POOL is not None:
         _POOL.close()
         _POOL = None
+
+
+__all__ = [
+    "MAX_AUTO_JOBS",
+    "NlpDescription",
+    "WorkerPool",
+    "WorkerStartError",
+    "bare_spec",
+    "close_pool",
+    "resolve_jobs",
+    "worker_pool",
+]

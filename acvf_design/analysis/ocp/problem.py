@@ -194,3 +194,15 @@ class OcpProblem:
     def step(self) -> float:
         """``h = T / N`` in s."""
         return self.horizon / self.intervals  # type: ignore[operator]
+
+
+__all__ = [
+    "BYTES_PER_INTERVAL",
+    "DEFAULT_INTERVALS",
+    "DEFAULT_MAX_ITER",
+    "MAX_INTERVALS",
+    "MAX_INTERVALS_ENV",
+    "OcpProblem",
+    "check_intervals",
+    "check_request",
+]

@@ -862,3 +862,15 @@ def _parametric_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray) ->
         "evolute_delta": EVOLUTE_DELTA,
         "warnings": warnings_,
     }
+
+
+__all__ = [
+    "CURVE_WINDOW",
+    "MAX_VIOLATION",
+    "REPLAY_BAND_TOLERANCE",
+    "SUCCESS_STATUSES",
+    "SolveOutcome",
+    "Transcription",
+    "curve_checks",
+    "replay",
+]

@@ -375,3 +375,15 @@ def held_guess(tr: Transcription, problem: OcpProblem, run: LawRun, intervals: i
     joined = {key: np.r_[straight[i, :intervals], np.asarray(history[key], dtype=float)] for i, key in enumerate(("x", "y", "chi"))}
     joined["t"] = np.r_[tr.times[:intervals], t_hold + np.asarray(history["t"], dtype=float)]
     return guess_from_history(tr, joined)
+
+
+__all__ = [
+    "HOLD_FRACTION",
+    "LawRun",
+    "guess_from_history",
+    "held_guess",
+    "hold_intervals",
+    "law_runs",
+    "perturbed_guess",
+    "straight_guess",
+]

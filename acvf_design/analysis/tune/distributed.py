@@ -342,13 +342,4 @@ class DaskEvaluator:
         return {"scheduler": self.address, "workers": self.workers, "tasks": self.tasks}
 
 
-__all__ = [
-    "CHUNKS_PER_WORKER",
-    "MAX_CONNECT_TIMEOUT_S",
-    "DaskEvaluator",
-    "check_connect_timeout",
-    "chunk_candidates",
-    "concatenate",
-    "connect_client",
-    "evaluate_chunk",
-]
+__all__ = ["MAX_CONNECT_TIMEOUT_S", "DaskEvaluator", "check_connect_timeout", "connect_client"]

@@ -210,7 +210,50 @@ class TuneProblem:
 
 @dataclass
 class Evaluation:
-    """Metrics of ``m`` candidates on ``s`` scenarios (arrays of shape ``(m, s)``) and their costs (shape ``(m,)``)."""
+    """Metrics of ``m`` candidates on ``s`` scenarios (arrays of shape ``(m, s)``) and their costs (shape ``(m,)``).
+
+    Made by :func:`evaluate`. A run that failed has NaN metrics (and ``False`` for ``settled``).
+
+    Attributes
+    ----------
+    settled
+        Whether each run settled within the horizon (bool).
+    settling_time
+        Settling time of each run (s; NaN where it did not settle).
+    effort
+        Control effort ∫a_u² dt of each run (m²/s³).
+    peak_accel
+        Peak |a_u| of each run (m/s²).
+    peak_bank
+        Peak bank of each run (rad): the model's, or the upper bound from ``peak_accel``
+        (:func:`peak_bank`).
+    final_error
+        |e| at the end of each run (m).
+    feasible
+        Whether each run meets the settle-by time and the bank limit (``violation <= 0``).
+    violation
+        The relative constraint violation of each run (0 where feasible; see the module docstring).
+    scenario_cost
+        Cost of each run: effort (plus the settling-time term) where feasible, else
+        ``PENALTY x (1 + violation)``.
+    cost
+        Each candidate's cost, its scenario costs combined by their worst or their mean (``(m,)``).
+    bank_source
+        Where the banks come from: ``"model"``, ``"bound from peak |a_u|"``, or ``"none"`` when no run
+        was flown.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> cases = scenario_set([(0.0, 30.0, 0.0)], [(0.0, 0.0)])
+    >>> problem = TuneProblem(derive("10*sin(0.05*x)", "proposed"), cases, Model(10.0), settle_by=8.0,
+    ...                       bank_limit=None, duration=10.0, dt=2e-3)
+    >>> result = evaluate(problem, {"k": np.array([0.1, 0.2])})
+    >>> result.effort.shape, result.cost.shape, bool(np.all(result.violation >= 0))
+    ((2, 1), (2,), True)
+    """
 
     settled: np.ndarray
     settling_time: np.ndarray
@@ -447,8 +490,10 @@ __all__ = [
     "Evaluation",
     "TuneCase",
     "TuneProblem",
+    "batch_backend",
     "evaluate",
     "peak_bank",
+    "run_batch",
     "scenario_set",
     "simulate_candidates",
 ]

@@ -670,4 +670,4 @@ class TuneResult:
         return fig
 
 
-__all__ = ["CHECK_DT", "TUNE_DT", "CaseCheck", "TuneResult", "check_cases", "realised_peak_bank", "tune"]
+__all__ = ["CHECK_DT", "TUNE_DT", "CaseCheck", "TuneResult", "tune"]

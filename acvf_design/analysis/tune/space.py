@@ -190,4 +190,4 @@ def gain_space(law: Law | str, bounds: Mapping[str, tuple[float, float]] | None 
     )
 
 
-__all__ = ["BOUNDS", "FIXED", "SPAN", "GainSpace", "gain_space"]
+__all__ = ["BOUNDS", "GainSpace", "gain_space"]

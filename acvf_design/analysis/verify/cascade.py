@@ -34,6 +34,37 @@ def local_mu_threshold(derivation: Derivation, params: Mapping[str, float], mode
     definite iff μ > a ε /(4 s η). The threshold is the largest a/s over ``n`` points of the path in
     the box (sampled, so indicative). The sign law's −μη|χ̃| is first order and dominates near the
     origin for every μ > 0, so its threshold is 0.
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    params
+        The resolved law parameters (``eps`` and the gain η are read for the sat law).
+    model
+        Airspeed and wind (the ground speed along the path).
+    box
+        The verified box; its x range is sampled.
+    n
+        Points of the path sampled over the box's x range.
+
+    Returns
+    -------
+    dict
+        ``threshold`` (μ above which the quadratic part is negative definite; 0 under the sign law),
+        ``max_grad_norm`` (largest |∇φ| sampled), ``a_at_max`` (a = |∇φ| v_g, m/s, where a/s is largest),
+        ``slope_at_e0`` (s there, 1/m), ``at_x`` (its x, m) and ``path_points`` (``n``).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.analysis.verify.cascade import local_mu_threshold
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> local = local_mu_threshold(derivation, derivation.analysis.resolve({}), Model(), Box(), n=257)
+    >>> round(local["threshold"], 3), local["at_x"], local["slope_at_e0"]
+    (34.907, 0.0, 0.12)
     """
     law = derivation.law
     assert isinstance(law, SlidingModeLaw)
@@ -67,7 +98,30 @@ def _up(ball: arb) -> float:
 
 
 def grad_norm_bound(derivation: Derivation, x_range: tuple[float, float], pieces: int = 64) -> float | None:
-    """A rigorous upper bound of |∇φ| = sqrt(1 + f'(x)²) over ``x_range`` (interval enclosures on ``pieces`` sub-intervals), or None."""
+    """A rigorous upper bound of |∇φ| = sqrt(1 + f'(x)²) over ``x_range`` (interval enclosures on ``pieces`` sub-intervals), or None.
+
+    Parameters
+    ----------
+    derivation
+        A law derived on an explicit path y = f(x) (its path expression is differentiated).
+    x_range
+        ``(lo, hi)`` of x (m).
+    pieces
+        Sub-intervals of ``x_range``, each enclosed on its own (more: a tighter bound).
+
+    Returns
+    -------
+    float or None
+        The bound (at least 1), or None where f' cannot be enclosed on some piece (undefined there, or
+        a function interval arithmetic does not support).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.cascade import grad_norm_bound
+    >>> from acvf_design.laws.derive import derive
+    >>> round(grad_norm_bound(derive("10*sin(0.05*x)"), (-150.0, 150.0)), 6)  # sqrt(1 + 0.5**2)
+    1.118034
+    """
     slope = sp.diff(derivation.spec.expr, sym.x)
     grad = sp.sqrt(1 + slope**2)
     edges = np.linspace(x_range[0], x_range[1], pieces + 1)
@@ -104,6 +158,50 @@ def cascade_section(
        |e| > γ(|χ̃|) = −ln(1 − c|χ̃|)/k, c = L/(v_a − v_w) — an ISS gain, valid once |χ̃| < 1/c.
     3. |χ̃| < 1/c from T₂ on (computed), and decreases; before T₂ |ė| <= G (v_a + v_w), G >= |∇φ| on the
        box's x-range (interval enclosure). Hence e(t) → 0 and χ̃(t) → 0 from every start.
+
+    Parameters
+    ----------
+    law
+        The sliding-mode law (its ``switching``: ``sat`` or ``sign``).
+    gain
+        The switching gain η (rad/s).
+    eps
+        The boundary layer ε (rad) of the sat law; None under the sign law.
+    model
+        Airspeed and wind (v_a, v_w of the constants).
+    box
+        The verified box (its e range bounds |e| before T₂).
+    local
+        The result of :func:`local_mu_threshold` (its ``max_grad_norm`` is reported).
+    reaching_proof
+        The record of :func:`~acvf_design.analysis.verify.symbolic.reaching_field_proof`.
+    manifold_proof
+        The record of :func:`~acvf_design.analysis.verify.symbolic.manifold_sign_proof`.
+    grad_bound
+        G of :func:`grad_norm_bound` on the box's x range, or None (the e bounds are then None).
+
+    Returns
+    -------
+    CascadeClaim
+        ``certified`` with the constants, or ``not_attempted`` with the ``reason`` naming the proofs
+        that did not hold.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.analysis.verify.cascade import cascade_section, grad_norm_bound, local_mu_threshold
+    >>> from acvf_design.analysis.verify.symbolic import manifold_sign_proof, reaching_field_proof
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation, model, box = derive("10*sin(0.05*x)"), Model(), Box()
+    >>> params = derivation.analysis.resolve({})
+    >>> local = local_mu_threshold(derivation, params, model, box, n=257)
+    >>> proofs = reaching_field_proof(derivation, model), manifold_sign_proof(derivation)
+    >>> claim = cascade_section(derivation.law, 1.0, 1.0, model, box, local, *proofs, grad_norm_bound(derivation, box.x))
+    >>> claim.status, round(claim.time_to_boundary_layer_s, 4)  # (pi - eps)/eta
+    ('certified', 2.1416)
+    >>> cascade_section(derivation.law, 1.0, 1.0, model, box, local, {"status": "undecided"}, proofs[1], None).reason
+    'the reaching identity along the vector field (not proven)'
     """
     missing = [
         name

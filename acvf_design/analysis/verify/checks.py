@@ -29,7 +29,27 @@ from acvf_design.laws import SlidingModeLaw
 
 
 class TopK:
-    """The ``k`` largest values seen so far, with their points (on a tie the later chunk wins)."""
+    """The ``k`` largest values seen so far, with their points (on a tie the later chunk wins).
+
+    :attr:`values` holds them largest first, :attr:`points` the matching rows.
+
+    Parameters
+    ----------
+    k
+        How many to keep (0 or less: none).
+    dims
+        Coordinates per point.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import TopK
+    >>> top = TopK(2, dims=1)
+    >>> top.update(np.array([1.0, 5.0, 3.0]), np.array([[10.0], [50.0], [30.0]]))
+    >>> top.update(np.array([4.0]), np.array([[40.0]]))
+    >>> top.values.tolist(), top.points.ravel().tolist()
+    ([5.0, 4.0], [50.0, 40.0])
+    """
 
     def __init__(self, k: int, dims: int) -> None:
         self.k = k
@@ -135,6 +155,18 @@ class ManifoldSamples:
         The largest rate and its sample point (``top`` check), or None.
     peak_value, peak_record
         The largest rate and the record of its sample (``peak`` check), or -inf and None.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import ManifoldCheck
+    >>> check = ManifoldCheck()
+    >>> _ = check.update(np.array([-2.0, 0.5]), 0.0)
+    >>> result = check.finish()
+    >>> result
+    ManifoldSamples(1 violations of 2 checked, max rate 0.5)
+    >>> result.samples, result.top_value
+    (2, None)
     """
 
     samples: int
@@ -156,18 +188,36 @@ class ManifoldSamples:
 class ManifoldCheck:
     """Accumulates a Lyapunov rate sampled on the manifold χ = χ_d (V̇₁, or the normalised e²/2's on curves).
 
+    Each :meth:`update` takes one chunk of samples and returns its violation mask; :meth:`finish`
+    gives the :class:`ManifoldSamples` of every chunk taken.
+
     Parameters
     ----------
     e_min
-        Also track the largest rate where ``|e| >= e_min`` (explicit paths: the certified region).
+        Also track the largest rate where ``|e| >= e_min`` (m; explicit paths: the certified region).
     top
         Keep the largest rate with its sample point (``points`` of :meth:`update`).
+    dims
+        Coordinates per sample point (3 for (x, e, chi)), for ``top``.
     peak
         Keep the largest rate with ``record(i)`` of its sample.
     extent
         Track the violations' extent in (x, y).
     level_set
         Count the samples where the size of the rate's terms is 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import ManifoldCheck
+    >>> check = ManifoldCheck(e_min=1.0, top=True, dims=3)
+    >>> rate = np.array([-3.0, -1e-3, 0.2])
+    >>> points = np.array([[0.0, 5.0, 0.1], [1.0, 0.5, 0.2], [2.0, -0.2, 0.3]])
+    >>> check.update(rate, 0.0, points=points, abs_e=np.abs(points[:, 1])).tolist()
+    [False, False, True]
+    >>> result = check.finish()
+    >>> result.violations, result.max_rate, result.max_rate_far, result.top_point.tolist()
+    (1, 0.2, -3.0, [2.0, -0.2, 0.3])
     """
 
     def __init__(
@@ -247,6 +297,15 @@ class CompositeSamples:
         The ``worst`` largest V̇, largest first, with their sample points (empty when not kept).
     peak_value, peak_record
         The largest V̇ with the record of its sample (``peak`` check), or -inf and None.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import CompositeCheck
+    >>> check = CompositeCheck()
+    >>> _ = check.update(np.array([-1.0, 2.0, 3.0]), 0.0, keep=np.array([True, True, False]))
+    >>> check.finish()
+    CompositeSamples(1 violations of 2 checked)
     """
 
     samples: int
@@ -264,12 +323,30 @@ class CompositeSamples:
 class CompositeCheck:
     """Accumulates the composite V̇ = V̇₁ + μV̇₂ over the sampled box (Theorem 1).
 
+    Each :meth:`update` takes one chunk of samples and returns its violation mask; :meth:`finish`
+    gives the :class:`CompositeSamples` of every chunk taken.
+
     Parameters
     ----------
     worst
         Keep the ``worst`` largest V̇ with their sample points.
+    dims
+        Coordinates per sample point (3 for (x, e, chi) or (x, y, chi)).
     peak
         Keep the largest V̇ with ``record(i)`` of its sample.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import CompositeCheck
+    >>> check = CompositeCheck(worst=2, dims=3, peak=True)
+    >>> vdot = np.array([-1.0, 4.0, 2.0])
+    >>> points = np.arange(9.0).reshape(3, 3)
+    >>> check.update(vdot, 0.0, points=points, record=lambda i: {"sample": i}).tolist()
+    [False, True, True]
+    >>> result = check.finish()
+    >>> result.violations, result.top_values.tolist(), result.peak_record
+    (2, [4.0, 2.0], {'sample': 1})
     """
 
     def __init__(self, worst: int = 0, dims: int = 3, peak: bool = False) -> None:
@@ -320,6 +397,12 @@ class ReachingSamples:
         Samples where the literal (18), ``V̇₂ <= -η|χ̃|``, fails beyond rounding.
     max_outside_layer
         Largest ``V̇₂ + η|χ̃|`` where ``|χ̃| >= ε`` (-inf when no sample is outside the layer).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.checks import ReachingSamples
+    >>> ReachingSamples(0.0, 0.0, 2, 0.0)
+    ReachingSamples(residual 0, 2 literal (18) violations)
     """
 
     max_abs_v2dot_residual: float
@@ -332,7 +415,33 @@ class ReachingSamples:
 
 
 class ReachingCheck:
-    """Accumulates the reaching condition: dχ̃/dt against −η·switch(χ̃/ε), and V̇₂ against (18)."""
+    """Accumulates the reaching condition: dχ̃/dt against −η·switch(χ̃/ε), and V̇₂ against (18).
+
+    Each :meth:`update` takes one chunk of samples; :meth:`finish` gives the :class:`ReachingSamples`
+    of every chunk taken.
+
+    Parameters
+    ----------
+    law
+        The sliding-mode law (its ``switching``: ``sat`` or ``sign``).
+    gain
+        The switching gain η (rad/s).
+    eps
+        The boundary layer ε (rad) of the sat law; None under the sign law.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import ReachingCheck
+    >>> from acvf_design.laws import get_law
+    >>> check = ReachingCheck(get_law("proposed"), gain=1.0, eps=1.0)
+    >>> chi_tilde = np.array([-2.0, 0.5, 2.0])
+    >>> rate = -np.clip(chi_tilde, -1.0, 1.0)  # exactly -eta sat(chi~/eps)
+    >>> check.update(chi_tilde, rate, chi_tilde * rate)
+    >>> result = check.finish()
+    >>> result.max_abs_rate_residual, result.literal_violations  # (18) fails inside the layer under sat
+    (0.0, 1)
+    """
 
     def __init__(self, law: SlidingModeLaw, gain: float, eps: float | None) -> None:
         self.law, self.gain, self.eps = law, gain, eps
@@ -366,10 +475,8 @@ class ReachingCheck:
 __all__ = [
     "CompositeCheck",
     "CompositeSamples",
-    "Extent",
     "ManifoldCheck",
     "ManifoldSamples",
-    "Peak",
     "ReachingCheck",
     "ReachingSamples",
     "TopK",

@@ -95,7 +95,41 @@ class Section:
 
 @dataclass(kw_only=True)
 class Problem(Section):
-    """What was verified: path, law, gains (with μ), airspeed (m/s), wind (m/s, deg toward) and the box."""
+    """What was verified: path, law, gains (with μ), airspeed (m/s), wind (m/s, deg toward) and the box.
+
+    Attributes
+    ----------
+    path
+        The path's text, as parsed.
+    path_description
+        The path in words (:meth:`~acvf_design.paths.PathSpec.describe`).
+    kind, direction
+        Curves: ``"implicit"`` or ``"parametric"``, and the direction of travel (±1).
+    law
+        The law's name.
+    params
+        The resolved law parameters, with ``mu``.
+    airspeed
+        v_a (m/s).
+    wind_speed, wind_direction_deg
+        v_w (m/s) and the direction it blows toward (deg).
+    a_max, bank_limit_deg, course_rate
+        Explicit paths: the model's turn limits (m/s², deg; None when unlimited) and how the course rate is flown.
+    box
+        The sampled :class:`~acvf_design.analysis.boxes.Box` or :class:`~acvf_design.analysis.boxes.CurveBox`.
+    chart
+        :data:`EXPLICIT` or :data:`CURVE`: which chart's fields the JSON keeps.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.analysis.verify import Problem
+    >>> problem = Problem(path="10*sin(0.05*x)", path_description="y = 10 sin(0.05 x)", law="proposed",
+    ...                   params={"k": 0.12, "mu": 1.0}, airspeed=10.0, wind_speed=5.0, wind_direction_deg=30.0, box=Box())
+    >>> d = problem.to_dict()
+    >>> "kind" in d, d["a_max"], d["box"]["e"]  # no curve fields on an explicit path
+    (False, None, [-40.0, 40.0])
+    """
 
     path: str
     path_description: str
@@ -115,7 +149,39 @@ class Problem(Section):
 
 @dataclass(kw_only=True)
 class Sampling(Section):
-    """The sampling design: Sobol (scrambled, seeded) or grid, the samples, the chunk size, how samples are placed."""
+    """The sampling design: Sobol (scrambled, seeded) or grid, the samples, the chunk size, how samples are placed.
+
+    Attributes
+    ----------
+    design
+        ``"sobol"`` or ``"grid"``.
+    scrambled
+        Whether the Sobol points are scrambled.
+    seed
+        Seed of the scrambling.
+    samples
+        Samples evaluated (a grid's cube; per check on curves).
+    chunk
+        Samples evaluated at once.
+    dimensions
+        The sampled coordinates (on curves: per check, ``manifold`` and ``composite``).
+    placement
+        How a sample becomes a state (y = f(x) − e, the course, the ground speed).
+    note
+        A caveat about the design (left out of the JSON when None).
+    per_axis
+        Grid design: points per axis (left out of the JSON when None).
+    chart
+        :data:`EXPLICIT` or :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import Sampling
+    >>> sampling = Sampling(design="sobol", scrambled=True, seed=0, samples=1024, chunk=1024,
+    ...                     dimensions=["x", "e", "chi"], placement="y = f(x) - e")
+    >>> sorted(sampling.to_dict())  # note and per_axis are None: left out
+    ['chunk', 'design', 'dimensions', 'placement', 'samples', 'scrambled', 'seed']
+    """
 
     design: str
     scrambled: bool
@@ -147,6 +213,34 @@ class ManifoldClaim(Section):
         ``|e| >= e_min`` (None when not attempted).
     violation_region
         Curves: the violations' count, x and y ranges and worst value.
+    claim
+        The claim, in words.
+    lyapunov_function, rate
+        Curves: V₁ (``phi^2/2`` or ``e^2/2``) and its rate on the manifold, in words.
+    proof, scope
+        How the status was established and what it covers.
+    samples, samples_checked, samples_on_curve
+        Samples taken; on curves those outside the guard regions and those on the curve (V̇₁ = 0 there).
+    violations
+        Samples with V̇₁ above its limit.
+    max_vdot_abs_e_ge_e_min, e_min
+        Explicit paths: the largest sampled V̇₁ where ``|e| >= e_min``, and ``e_min`` (m).
+    ground_speed
+        How v_g is taken along χ_d.
+    projection_check_max_abs_w_star_minus_true
+        Parametric curves: the largest gap between the program's closest parameter and the true one
+        (left out of the JSON when None).
+    chart
+        :data:`EXPLICIT` or :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import ManifoldClaim
+    >>> claim = ManifoldClaim(claim="V1dot < 0 on chi = chi_d", status="no_violation_sampled", scope="the sampled box",
+    ...                       samples=256, violations=0, max_vdot=-0.5, argmax=None, chart="curve")
+    >>> d = claim.to_dict()
+    >>> d["samples"], "e_min" in d, "samples_checked" in d  # a curve's fields only
+    (256, False, True)
     """
 
     claim: str
@@ -173,7 +267,33 @@ class ManifoldClaim(Section):
 
 @dataclass(kw_only=True)
 class NormalisedErrorClaim(Section):
-    """On an implicit curve, e²/2 with the normalised e = s φ/|∇φ| on the manifold: shown beside V₁ = φ²/2, not claimed."""
+    """On an implicit curve, e²/2 with the normalised e = s φ/|∇φ| on the manifold: shown beside V₁ = φ²/2, not claimed.
+
+    Attributes
+    ----------
+    claim
+        What is shown, in words.
+    lyapunov_function
+        ``"e^2/2 (normalised e)"``.
+    status
+        ``counterexample`` or ``no_violation_sampled``.
+    violations
+        Samples where e²/2 grows on the manifold beyond rounding.
+    violation_region
+        The violations' count, x and y ranges and worst value.
+    max_vdot
+        The largest sampled rate of e²/2, or None.
+    chart
+        :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import NormalisedErrorClaim
+    >>> claim = NormalisedErrorClaim(claim="e^2/2 decreases", lyapunov_function="e^2/2 (normalised e)",
+    ...                              status="counterexample", violations=3, violation_region=None, max_vdot=0.2)
+    >>> claim.to_dict()["violations"], claim.chart
+    (3, 'curve')
+    """
 
     claim: str
     lyapunov_function: str
@@ -203,6 +323,34 @@ class CompositeClaim(Section):
         Explicit paths: the bound that makes V a Lyapunov function for no μ.
     run_from_counterexample
         Explicit paths: the closed loop flown from the counterexample, or None.
+    claim
+        The claim, in words.
+    proof, scope
+        Explicit paths: how the status was established; what the samples cover.
+    samples, samples_checked
+        Samples taken; on curves those outside the guard regions.
+    violations, violation_fraction
+        Samples with V̇ above its limit, and (explicit paths) their fraction.
+    max_vdot_sampled
+        Explicit paths: the largest V̇ among the samples, before refinement.
+    worst_samples, refinements
+        Explicit paths: the worst samples, largest V̇ first, and one record per IPOPT start.
+    local_mu_threshold, local_analysis
+        Explicit paths: μ above which V̇'s quadratic part at the origin is negative definite (sat law), and
+        the linearisation's record (:func:`~acvf_design.analysis.verify.cascade.local_mu_threshold`).
+    tolerance
+        Explicit paths: what counts as a violation, in words.
+    chart
+        :data:`EXPLICIT` or :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import CompositeClaim
+    >>> claim = CompositeClaim(claim="Vdot < 0", status="counterexample", scope="the sampled box", samples=1024,
+    ...                        violations=12, max_vdot=3.5, argmax=None, counterexample={"x": 1.0, "vdot": 3.5})
+    >>> d = claim.to_dict()
+    >>> d["status"], d["counterexample"]["vdot"], d["region"], "samples_checked" in d
+    ('counterexample', 3.5, None, False)
     """
 
     claim: str
@@ -243,6 +391,35 @@ class ReachingClaim(Section):
         Explicit paths: the symbolic proof record.
     literal_18_violations
         Explicit paths: samples where the literal (18), V̇₂ <= −η|χ̃|, fails.
+    claim
+        The claim, in words.
+    proof, scope
+        Explicit paths: how the status was established and what it covers.
+    symbolic_identity
+        Explicit paths: the identity is proven along the vector field (``field_proof`` certified).
+    program_identity
+        Explicit paths: the generated program's dχ̃/dt reduces to −η·switch(χ̃/ε)
+        (:func:`~acvf_design.analysis.verify.symbolic.reaching_identity`).
+    samples, samples_checked
+        Samples taken (explicit paths); on curves those outside the guard regions.
+    max_abs_vdot2_residual_sampled
+        Explicit paths: the largest sampled ``|V̇₂ + η χ̃ switch(χ̃/ε)|`` (rad²/s).
+    literal_18_holds_in_samples
+        Explicit paths: no sample fails the literal (18).
+    max_vdot2_plus_eta_abs_chi_tilde_outside_layer
+        Explicit paths: the largest ``V̇₂ + η|χ̃|`` where ``|χ̃| >= ε``, or None.
+    note
+        Explicit paths: how (18) reads under the law's switching.
+    chart
+        :data:`EXPLICIT` or :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import ReachingClaim
+    >>> claim = ReachingClaim(claim="d chi~/dt = -eta sat(chi~/eps)", status="no_violation_sampled",
+    ...                       samples_checked=512, max_abs_residual_sampled=0.0, chart="curve")
+    >>> claim.to_dict()
+    {'claim': 'd chi~/dt = -eta sat(chi~/eps)', 'status': 'no_violation_sampled', 'samples_checked': 512, 'max_abs_residual_sampled': 0.0}
     """
 
     claim: str
@@ -281,6 +458,28 @@ class CascadeClaim(Section):
         1/c (rounded down) and T₂, from when |χ̃| < 1/c.
     grad_norm_bound, e_rate_bound_m_per_s, e_bound_until_iss_region_m
         G >= |∇φ| on the box's x range, the bound G (v_a + v_w) on |ė| and on |e| before T₂ (None without G).
+    claim, method
+        What the argument proves and how, in words.
+    reason
+        ``not_attempted``: the proofs it needs that did not hold (in the JSON only then).
+    scope
+        ``certified``: the starts it covers. This and the constants are in the JSON only when certified.
+    course_lipschitz_m_per_s
+        L >= sup |d/dχ (v_g sin(χ_t − χ))| (m/s).
+    iss_gain
+        The ISS gain, in words.
+    max_grad_norm_sampled
+        The largest |∇φ| sampled along the path.
+    chart
+        :data:`EXPLICIT`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import CascadeClaim
+    >>> CascadeClaim(status="not_attempted", reason="the reaching identity (not proven)").to_dict()["reason"]
+    'the reaching identity (not proven)'
+    >>> sorted(CascadeClaim(status="certified", time_to_boundary_layer_s=2.14).to_dict())[:4]
+    ['chi_tilde_iss_threshold_rad', 'claim', 'course_lipschitz_m_per_s', 'decay_rate_in_layer_per_s']
     """
 
     claim: str = "every start converges: chi~ -> 0 and e -> 0 (the cascade replaces Theorem 1's composite argument)"
@@ -306,7 +505,26 @@ class CascadeClaim(Section):
 
 @dataclass(kw_only=True)
 class GuardRegions(Section):
-    """The named regions a curve's checks exclude (never silently), with the samples each excluded."""
+    """The named regions a curve's checks exclude (never silently), with the samples each excluded.
+
+    Attributes
+    ----------
+    regions
+        One record per region: its ``name`` (and where it is), ``manifold_samples`` and ``composite_samples``
+        (the samples of each check it excluded).
+    excluded_fraction_manifold, excluded_fraction_composite
+        The fraction of each check's samples excluded.
+    chart
+        :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import GuardRegions
+    >>> guards = GuardRegions(regions=[{"name": "gradient floor", "manifold_samples": 3, "composite_samples": 5}],
+    ...                       excluded_fraction_manifold=3 / 256, excluded_fraction_composite=5 / 256)
+    >>> guards.to_dict()["regions"][0]["name"], guards.chart
+    ('gradient floor', 'curve')
+    """
 
     regions: list[dict[str, Any]]
     excluded_fraction_manifold: float
@@ -571,7 +789,37 @@ def _g(value: float | None) -> str:
 def verdict_text(
     composite: CompositeClaim, manifold: ManifoldClaim, reaching: ReachingClaim, cascade: CascadeClaim, mc: dict[str, Any] | None, mu: float
 ) -> str:
-    """What holds and what does not on an explicit path, in a few sentences, each from the computed claims (``mc``: the Monte Carlo JSON)."""
+    """What holds and what does not on an explicit path, in a few sentences, each from the computed claims (``mc``: the Monte Carlo JSON).
+
+    Parameters
+    ----------
+    composite
+        Theorem 1's claim (its counterexample, the bound for every μ, the run from the counterexample).
+    manifold
+        Proposition 1's claim.
+    reaching
+        The reaching condition's claim.
+    cascade
+        The cascade argument.
+    mc
+        The Monte Carlo result's ``to_dict()``, or None when no runs were flown.
+    mu
+        The weight μ of V (compared with the local threshold).
+
+    Returns
+    -------
+    str
+        One line per claim, Theorem 1's first.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import verify, VerifyOptions
+    >>> from acvf_design.analysis.verify.claims import verdict_text
+    >>> r = verify("10*sin(0.05*x)", options=VerifyOptions(samples=256, refine=False, certify=False, run_duration=0))
+    >>> text = verdict_text(r.composite, r.manifold, r.reaching, r.cascade, None, mu=1.0)
+    >>> text == r.verdict, text.splitlines()[-1][:30]
+    (True, 'Proven (the cascade): chi~ ent')
+    """
     lines = [_theorem1_text(composite, mu)]
     threshold = composite.local_mu_threshold
     if threshold:
@@ -691,7 +939,35 @@ def curve_verdict(
     reaching: ReachingClaim,
     guards: GuardRegions,
 ) -> str:
-    """What holds and what does not on a curve, in a few sentences (the excluded guard regions named)."""
+    """What holds and what does not on a curve, in a few sentences (the excluded guard regions named).
+
+    Parameters
+    ----------
+    manifold
+        Proposition 1's claim with the curve's V₁.
+    manifold_e2
+        Implicit curves: the normalised e²/2 beside it, else None.
+    composite
+        Theorem 1's composite claim.
+    reaching
+        The reaching condition's claim.
+    guards
+        The excluded guard regions (those that excluded manifold samples are named).
+
+    Returns
+    -------
+    str
+        One line per claim, Proposition 1's first.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import verify, VerifyOptions
+    >>> from acvf_design.analysis.verify.claims import curve_verdict
+    >>> r = verify("implicit: x**2 + y**2 - 2500", options=VerifyOptions(samples=256))
+    >>> text = curve_verdict(r.manifold, r.manifold_e2, r.composite, r.reaching, r.guards)
+    >>> text == r.verdict, text.splitlines()[0][:40]
+    (True, 'Proposition 1 with V1 = phi^2/2: no viol')
+    """
     names = "; ".join(f"{r['name']} ({r['manifold_samples']} samples)" for r in guards.regions if r["manifold_samples"])
     lines = [
         f"Proposition 1 with V1 = {manifold.lyapunov_function}: "
@@ -743,5 +1019,4 @@ __all__ = [
     "VerificationResult",
     "curve_verdict",
     "verdict_text",
-    "versions",
 ]

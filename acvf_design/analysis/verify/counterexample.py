@@ -44,7 +44,36 @@ RUN_DT_S = 5e-3
 
 
 class Refiner:
-    """Local maximisation of V̇ and minimisation of V over violations, on the CasADi form of the analysis program."""
+    """Local maximisation of V̇ and minimisation of V over violations, on the CasADi form of the analysis program.
+
+    Both are IPOPT problems over (x, e, chi) bounded by the box; with a turn limit in the model the
+    realised course rate is used, as the evaluator and the simulators fly it.
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    params
+        The resolved law parameters, with ``mu``.
+    model
+        Airspeed, wind and turn limits.
+    box
+        The (x, e, chi) box bounding the search.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.counterexample import Refiner
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation, model, box = derive("10*sin(0.05*x)"), Model(), Box()
+    >>> params = derivation.analysis.resolve({})
+    >>> refiner = Refiner(derivation, params, model, box)
+    >>> point, status, iterations = refiner.maximise(np.array([0.0, 5.0, 0.0]))
+    >>> point.round(3).tolist(), status  # the largest V̇ is at the box's edge e = 40 m
+    ([0.0, 40.0, -0.63], 'Solve_Succeeded')
+    """
 
     def __init__(self, derivation: Derivation, params: Mapping[str, float], model: Model, box: Box) -> None:
         import casadi as ca
@@ -102,6 +131,12 @@ class Counterexample:
         The worst samples, largest V̇ first.
     refinements
         One record per IPOPT start.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.counterexample import Counterexample
+    >>> Counterexample(max_vdot=2.5, max_vdot_sampled=2.0, argmax={"x": 0.0}, counterexample={"vdot": 2.5})
+    Counterexample(counterexample, max V̇ = 2.5)
     """
 
     max_vdot: float
@@ -117,7 +152,46 @@ class Counterexample:
 
 
 class CounterexampleSearch:
-    """Refines the composite check's worst samples to the largest V̇ and checks it in interval arithmetic."""
+    """Refines the composite check's worst samples to the largest V̇ and checks it in interval arithmetic.
+
+    Parameters
+    ----------
+    evaluator
+        The closed loop on samples of (x, e, chi).
+    refiner
+        The IPOPT problems (:class:`Refiner`), or None to keep the sampled worst.
+    composite_expr
+        The composite V̇ as an expression (:func:`~acvf_design.analysis.verify.symbolic.composite_expression`),
+        enclosed at the counterexample.
+    constants
+        Its parameter symbols with their values (:func:`~acvf_design.analysis.verify.symbolic.param_symbols`).
+    mu
+        The weight μ of V = e²/2 + μχ̃²/2.
+    gain
+        The law's switching gain η (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.checks import CompositeCheck
+    >>> from acvf_design.analysis.verify.counterexample import CounterexampleSearch
+    >>> from acvf_design.analysis.verify.evaluate import PathEvaluator
+    >>> from acvf_design.analysis.verify.symbolic import composite_expression, param_symbols
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation, model, box = derive("10*sin(0.05*x)"), Model(), Box()
+    >>> params = derivation.analysis.resolve({})
+    >>> evaluator = PathEvaluator(derivation, params, model)
+    >>> points = np.array([[0.0, 5.0, 0.0], [10.0, -5.0, 1.0]])
+    >>> check = CompositeCheck(worst=2)
+    >>> _ = check.update(evaluator(*points.T)["vdot"], 0.0, points=points)
+    >>> search = CounterexampleSearch(evaluator, None, composite_expression(derivation, model),
+    ...                               param_symbols(derivation, params), mu=1.0, gain=1.0)
+    >>> found = search.finish(check.finish())
+    >>> round(found.max_vdot, 4), found.counterexample["proven_by_interval_arithmetic"]
+    (41.7871, True)
+    """
 
     def __init__(
         self,
@@ -200,6 +274,15 @@ class AnyMuBound:
         The enclosure's lower end is positive.
     inside_box
         The witness's e is inside the box.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import AnyMuBound
+    >>> bound = AnyMuBound(claim="Vdot > 0 once e > mu eta pi/(v_a - v_w)", bound_applies=True, e_threshold_m=0.63,
+    ...                    point={"x": 0.0, "e": 1.26, "chi": -1.1}, vdot=10.0, vdot_interval=[9.9, 10.1],
+    ...                    proven_by_interval_arithmetic=True, inside_box=True)
+    >>> bound.to_dict()["vdot_interval"]
+    [9.9, 10.1]
     """
 
     claim: str
@@ -225,7 +308,48 @@ def any_mu_witness(
     composite_expr: sp.Expr,
     constants: Mapping[sp.Symbol, float],
 ) -> AnyMuBound:
-    """The point where V̇ > 0 for this μ, from the bound that holds for every μ."""
+    """The point where V̇ > 0 for this μ, from the bound that holds for every μ.
+
+    The witness is at the middle of the box's x range, at χ = χ_t − π/2 and e twice the threshold
+    μηπ/(v_a − v_w) (at least 1 m); V̇ there is evaluated and enclosed in interval arithmetic.
+
+    Parameters
+    ----------
+    evaluator
+        The closed loop on samples of (x, e, chi).
+    law
+        The sliding-mode law (its gain's name).
+    params
+        The resolved law parameters, with ``mu``.
+    model
+        Airspeed, wind and turn limits (the bound needs an unlimited course rate).
+    box
+        The verified box.
+    composite_expr
+        The composite V̇ as an expression (:func:`~acvf_design.analysis.verify.symbolic.composite_expression`).
+    constants
+        Its parameter symbols with their values (:func:`~acvf_design.analysis.verify.symbolic.param_symbols`).
+
+    Returns
+    -------
+    AnyMuBound
+        The bound, the witness point and V̇ there with its enclosure.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.counterexample import any_mu_witness
+    >>> from acvf_design.analysis.verify.evaluate import PathEvaluator
+    >>> from acvf_design.analysis.verify.symbolic import composite_expression, param_symbols
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation, model, box = derive("10*sin(0.05*x)"), Model(), Box()
+    >>> params = derivation.analysis.resolve({})
+    >>> bound = any_mu_witness(PathEvaluator(derivation, params, model), derivation.law, params, model, box,
+    ...                        composite_expression(derivation, model), param_symbols(derivation, params))
+    >>> round(bound.e_threshold_m, 4), bound.proven_by_interval_arithmetic, bound.inside_box  # pi / (10 - 5)
+    (0.6283, True, True)
+    """
     mu, gain = params["mu"], params[law.gain_name]
     floor = model.airspeed - model.wind_speed
     e_threshold = mu * gain * math.pi / floor
@@ -262,6 +386,15 @@ class CounterexampleRun:
         V at the start, its peak and when (s), and at the end.
     v_rises_first
         V grows over the first step (the proof's step fails there).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import CounterexampleRun
+    >>> run = CounterexampleRun(start={"x": 0.0, "y": -5.0, "chi": 0.0}, duration_s=30.0, dt_s=0.005, settled=True,
+    ...                         settling_time_s=4.7, final_error_m=0.01, v_start=12.9, v_max=21.4, t_v_max_s=0.48,
+    ...                         v_rises_first=True, v_end=0.0)
+    >>> run.to_dict()["settling_time_s"]
+    4.7
     """
 
     start: dict[str, float]
@@ -288,6 +421,38 @@ def run_from_counterexample(
 
     V is read at every step (its peak and first rise are taken over all of them), from the compiled kernel where it
     can fly the run (:func:`~acvf_design.sim.simulate.simulate`), else from the single-run simulator.
+
+    Parameters
+    ----------
+    derivation
+        The law derived on an explicit path.
+    params
+        The resolved law parameters, with ``mu`` (the weight of V; not passed to the law).
+    model
+        Airspeed, wind and turn limits.
+    state
+        The start: ``x``, ``y`` (m) and ``chi`` (rad); other keys are ignored.
+    duration
+        Horizon of the run (s).
+    dt
+        RK4 step (s).
+
+    Returns
+    -------
+    CounterexampleRun
+        The start, the run's metrics and V along it.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.counterexample import run_from_counterexample
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation, model, box = derive("10*sin(0.05*x)"), Model(), Box()
+    >>> params = derivation.analysis.resolve({})
+    >>> run = run_from_counterexample(derivation, params, model, {"x": 0.0, "y": -5.0, "chi": 0.0}, duration=5.0, dt=5e-3)
+    >>> run.settled, run.v_rises_first, run.v_max > run.v_start
+    (True, True, True)
     """
     from acvf_design.sim.simulate import simulate
 
@@ -314,7 +479,6 @@ def run_from_counterexample(
 
 
 __all__ = [
-    "LEVEL_RATE",
     "MAX_REFINED",
     "RUN_DT_S",
     "AnyMuBound",

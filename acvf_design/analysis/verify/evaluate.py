@@ -34,7 +34,28 @@ from acvf_design.sim.model import Model, course_rate, crab_cosine, ground_speed
 
 
 def require_static_model(model: Model) -> None:
-    """Refuse a model with a roll lag: its bank is a state, and the verified state (x, e, χ) has none."""
+    """Refuse a model with a roll lag: its bank is a state, and the verified state (x, e, χ) has none.
+
+    Parameters
+    ----------
+    model
+        The vehicle model to verify with.
+
+    Raises
+    ------
+    ParameterError
+        When ``model.roll_tau > 0``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.evaluate import require_static_model
+    >>> from acvf_design.sim.model import Model
+    >>> require_static_model(Model())
+    >>> require_static_model(Model(roll_tau=0.5))
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: verify needs roll_tau = 0 (got 0.5 s): a roll lag adds a bank state the verified state (x, e, chi) does not have
+    """
     if model.roll_tau > 0:
         raise ParameterError(
             f"verify needs roll_tau = 0 (got {model.roll_tau:g} s): a roll lag adds a bank state the verified state (x, e, chi) does not have"
@@ -42,14 +63,62 @@ def require_static_model(model: Model) -> None:
 
 
 def turn_limited(model: Model) -> bool:
-    """True when the model limits the course rate (``a_max`` or ``bank_limit``)."""
+    """True when the model limits the course rate (``a_max`` or ``bank_limit``).
+
+    Parameters
+    ----------
+    model
+        The vehicle model.
+
+    Returns
+    -------
+    bool
+        Whether ``a_max`` or ``bank_limit`` is set.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.evaluate import turn_limited
+    >>> from acvf_design.sim.model import Model
+    >>> turn_limited(Model()), turn_limited(Model(a_max=5.0))
+    (False, True)
+    """
     return model.a_max is not None or model.bank_limit is not None
 
 
 def rate_correction(model: Model, chi: Any, chi_c: Any, alpha: Any, v_g: Any, xp: Any = np) -> Any:
     """The realised course rate minus the commanded one, :func:`~acvf_design.sim.model.course_rate` − α(χ_c − χ) (rad/s).
 
-    Zero where the model's limits are not reached; ``xp`` is NumPy, CasADi or a SymPy namespace.
+    Zero where the model's limits are not reached.
+
+    Parameters
+    ----------
+    model
+        Airspeed, wind and turn limits (``a_max``, ``bank_limit``).
+    chi
+        Course (rad).
+    chi_c
+        The law's commanded course (rad).
+    alpha
+        The law's course-rate gain α (1/s).
+    v_g
+        Ground speed (m/s).
+    xp
+        The namespace of the operations: NumPy, CasADi or a SymPy namespace
+        (:class:`~acvf_design.sim.closed_loop.SymbolicNamespace`).
+
+    Returns
+    -------
+    float, numpy.ndarray or expression
+        The correction to dχ̃/dt (rad/s), in the type of the inputs.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.evaluate import rate_correction
+    >>> from acvf_design.sim.model import Model
+    >>> float(rate_correction(Model(), 0.0, 1.0, 1.0, 10.0))  # no limit: no correction
+    0.0
+    >>> round(float(rate_correction(Model(a_max=1.0), 0.0, 1.0, 1.0, 10.0)), 6)  # 1 rad/s asked, a_max/v_g = 0.1 flown
+    -0.9
     """
     wind_x, wind_y = model.wind
     cos_crab = crab_cosine(chi, model.airspeed, wind_x, wind_y, xp) if model.bank_limit is not None else None
@@ -58,7 +127,40 @@ def rate_correction(model: Model, chi: Any, chi_c: Any, alpha: Any, v_g: Any, xp
 
 
 class PathEvaluator:
-    """Evaluates the analysis program of an explicit path on arrays of (x, e, chi) with the model's ground speed."""
+    """Evaluates the analysis program of an explicit path on arrays of (x, e, chi) with the model's ground speed.
+
+    Calling it (:meth:`__call__`) gives every program output at the samples; :meth:`point` does so at one point.
+
+    Parameters
+    ----------
+    derivation
+        A law derived on an explicit path y = f(x).
+    params
+        The resolved law parameters, with ``mu``.
+    model
+        Airspeed, wind and turn limits; a roll lag is refused.
+    backend
+        ``"numpy"`` (the generated NumPy code), ``"compiled"`` (the compiled array kernels) or ``"auto"``
+        (:func:`~acvf_design.codegen.load.load_program`).
+    samples
+        About how many samples will be evaluated (lets ``"auto"`` choose), or None.
+
+    Raises
+    ------
+    ParameterError
+        For a model with ``roll_tau > 0``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.evaluate import PathEvaluator
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> evaluator = PathEvaluator(derivation, derivation.analysis.resolve({}), Model())
+    >>> point = evaluator.point(0.0, 5.0, 0.0)  # x = 0, e = 5 m (y = -5 m), flying east
+    >>> point["y"], round(point["v_g"], 4), point["vdot"] > 0 > point["v1dot_manifold"]
+    (-5.0, 14.0126, True)
+    """
 
     def __init__(
         self, derivation: Derivation, params: Mapping[str, float], model: Model, backend: str = "numpy", samples: int | None = None
@@ -121,7 +223,27 @@ class PathEvaluator:
 
 
 def point_dict(ev: Mapping[str, float]) -> dict[str, float]:
-    """JSON-ready description of one evaluated point of an explicit path: where it is and its errors (angles also in degrees)."""
+    """JSON-ready description of one evaluated point of an explicit path: where it is and its errors (angles also in degrees).
+
+    Parameters
+    ----------
+    ev
+        One evaluated point with ``x``, ``y`` (m), ``chi`` (rad), ``e`` (m) and ``chi_tilde`` (rad), e.g.
+        :meth:`PathEvaluator.point`; other keys are left out.
+
+    Returns
+    -------
+    dict
+        ``x``, ``y``, ``chi``, ``chi_deg``, ``e``, ``chi_tilde`` and ``chi_tilde_deg``.
+
+    Examples
+    --------
+    >>> import math
+    >>> from acvf_design.analysis.verify.evaluate import point_dict
+    >>> d = point_dict({"x": 1.0, "y": -2.0, "chi": math.pi / 2, "e": 2.0, "chi_tilde": -math.pi / 4, "vdot": 3.0})
+    >>> d["chi_deg"], d["chi_tilde_deg"], "vdot" in d
+    (90.0, -45.0, False)
+    """
     return {
         "x": ev["x"],
         "y": ev["y"],
@@ -134,7 +256,37 @@ def point_dict(ev: Mapping[str, float]) -> dict[str, float]:
 
 
 class CurveEvaluator:
-    """The analysis program of a curve on arrays of (x, y, chi), with the ground speed from the wind triangle."""
+    """The analysis program of a curve on arrays of (x, y, chi), with the ground speed from the wind triangle.
+
+    Calling it (:meth:`__call__`) gives every program output at the samples; :meth:`projection` gives
+    the projection state of a parametric curve's samples.
+
+    Parameters
+    ----------
+    derivation
+        A law derived on an implicit or parametric curve.
+    params
+        The resolved law parameters, with ``mu``.
+    model
+        Airspeed, wind and turn limits; a roll lag is refused.
+
+    Raises
+    ------
+    ParameterError
+        For a model with ``roll_tau > 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.verify.evaluate import CurveEvaluator
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("implicit: x**2 + y**2 - 2500")
+    >>> evaluator = CurveEvaluator(derivation, derivation.analysis.resolve({}), Model())
+    >>> out = evaluator(np.array([60.0]), np.array([0.0]), np.array([0.0]))
+    >>> out["e"].round(4).tolist(), evaluator.projection(np.array([60.0]), np.array([0.0]))  # e = phi/|grad phi|
+    ([9.1667], None)
+    """
 
     def __init__(self, derivation: Derivation, params: Mapping[str, float], model: Model) -> None:
         self.derivation = derivation

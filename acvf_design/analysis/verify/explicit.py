@@ -119,6 +119,44 @@ def run_explicit(
 
     The arguments are those of :func:`acvf_design.analysis.verify.verify` (which parses text and
     derives the law); ``derivation`` must be of a sliding-mode law on y = f(x).
+
+    Parameters
+    ----------
+    derivation
+        The proposed (or proposed-sign) law derived on an explicit path y = f(x).
+    params
+        Law parameters and ``mu``; None for the defaults.
+    model
+        Airspeed, wind and turn limits; None for ``Model()``.
+    box
+        The (x, e, chi) :class:`~acvf_design.analysis.boxes.Box`; None for ``Box()``.
+    options
+        The settings (:class:`~acvf_design.analysis.verify.VerifyOptions`); a curve-only setting is refused.
+    progress
+        Show progress bars on stderr (when it is a terminal).
+
+    Returns
+    -------
+    VerificationResult
+        The composite, manifold, reaching and cascade claims, the Monte Carlo runs and the verdict.
+
+    Raises
+    ------
+    ParameterError
+        For a law other than the proposed ones, a curve, bad gains, too many samples or a setting explicit
+        paths do not use.
+    PathDomainError
+        Where the path or the closed loop is undefined in the box.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import VerifyOptions
+    >>> from acvf_design.analysis.verify.explicit import run_explicit
+    >>> from acvf_design.laws.derive import derive
+    >>> options = VerifyOptions(samples=256, refine=False, certify=False, run_duration=0)
+    >>> result = run_explicit(derive("10*sin(0.05*x)"), None, None, None, options, progress=False)
+    >>> result.statuses
+    {'composite': 'counterexample', 'manifold': 'certified', 'reaching': 'certified', 'cascade': 'certified'}
     """
     started = time.perf_counter()
     sm_law = _sliding_mode(derivation)
@@ -384,4 +422,4 @@ def _montecarlo(
     return mc
 
 
-__all__ = ["design_chunks", "run_explicit"]
+__all__ = ["run_explicit"]

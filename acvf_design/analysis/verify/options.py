@@ -98,7 +98,24 @@ def require_verified_law(law: Any) -> None:
 
 
 def grid_size(n: int) -> int:
-    """Points per axis of the grid design of about ``n`` samples (the nearest cube, at least 2 per axis)."""
+    """Points per axis of the grid design of about ``n`` samples (the nearest cube, at least 2 per axis).
+
+    Parameters
+    ----------
+    n
+        The number of samples asked for.
+
+    Returns
+    -------
+    int
+        The rounded cube root of ``n``, at least 2.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.options import grid_size
+    >>> grid_size(1000), grid_size(1100), grid_size(1)
+    (10, 10, 2)
+    """
     return max(2, int(round(n ** (1.0 / 3.0))))
 
 
@@ -304,7 +321,33 @@ class VerifyOptions:
 
 
 def progress_bar(total: int, enabled: bool, desc: str = "verify", unit: str = "samples") -> Any:
-    """A tqdm bar on stderr, shown only when ``enabled`` and stderr is a terminal."""
+    """A tqdm bar on stderr, shown only when ``enabled`` and stderr is a terminal.
+
+    Parameters
+    ----------
+    total
+        The count the bar runs to.
+    enabled
+        Show the bar (still hidden when stderr is not a terminal).
+    desc
+        The bar's label.
+    unit
+        What is counted; ``"samples"`` is shown with SI prefixes (k, M).
+
+    Returns
+    -------
+    tqdm.tqdm
+        The bar (disabled when not shown: its ``update`` and ``close`` still work).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.options import progress_bar
+    >>> bar = progress_bar(100, enabled=False)
+    >>> bar.disable, bar.total
+    (True, 100)
+    >>> bar.update(40)
+    >>> bar.close()
+    """
     from tqdm import tqdm
 
     return tqdm(
@@ -325,7 +368,5 @@ __all__ = [
     "VerifyOptions",
     "grid_size",
     "progress_bar",
-    "require_budget",
     "require_verified_law",
-    "whole",
 ]

@@ -320,11 +320,42 @@ def run_curve(
     The arguments are those of :func:`acvf_design.analysis.verify.verify` (which parses text and derives
     the law); ``box`` defaults to :meth:`CurveBox.around` the traced curve, every course.
 
+    Parameters
+    ----------
+    derivation
+        The proposed (or proposed-sign) law derived on an implicit or parametric curve.
+    params
+        Law parameters and ``mu``; None for the defaults.
+    model
+        Airspeed, wind and turn limits; None for ``Model()``.
+    box
+        The (x, y, chi) :class:`~acvf_design.analysis.boxes.CurveBox`; None for the default around the curve.
+    options
+        The settings (:class:`~acvf_design.analysis.verify.VerifyOptions`): ``samples`` per check, ``seed``,
+        ``chunk``, ``max_samples`` and ``keep_points``.
+    progress
+        Show a progress bar on stderr (when it is a terminal).
+
+    Returns
+    -------
+    VerificationResult
+        The manifold (and, on implicit curves, normalised e²/2), composite and reaching claims, the guard
+        regions, the verdict and the kept sample points.
+
     Raises
     ------
     ParameterError
         For an explicit path, a law without a manifold, bad gains, too many samples, or a setting the
         curve checks do not use (:meth:`~acvf_design.analysis.verify.VerifyOptions.check_for`).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import VerifyOptions
+    >>> from acvf_design.analysis.verify.planar import run_curve
+    >>> from acvf_design.laws.derive import derive
+    >>> result = run_curve(derive("implicit: x**2 + y**2 - 2500"), None, None, None, VerifyOptions(samples=256), progress=False)
+    >>> result.manifold.status, result.guards.regions[0]["name"]
+    ('no_violation_sampled', 'guard disc r = 2 m around the minimum of phi at (0, 0)')
     """
     started = time.perf_counter()
     _sliding_mode(derivation)
@@ -471,4 +502,4 @@ def curve_claims(
     }
 
 
-__all__ = ["MEDIAL_TOLERANCE_M", "classify", "curve_claims", "grad_norm", "guard_regions", "medial_axis_mask", "run_curve"]
+__all__ = ["MEDIAL_TOLERANCE_M", "medial_axis_mask", "run_curve"]

@@ -46,6 +46,16 @@ class RegionEstimate:
         True when a violation was found (its V̇ was then enclosed in interval arithmetic: ``enclosure``).
     enclosure
         Rigorous ``(lo, hi)`` of V̇ at the lowest violation, or None where it could not be enclosed.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import RegionEstimate
+    >>> estimate = RegionEstimate(c=800.0, limited_by="the box's e range", mu=1.0, violation=None)
+    >>> estimate
+    RegionEstimate(c = 800, limited by the box's e range)
+    >>> d = estimate.to_dict()
+    >>> d["certified"], d["c"], d["estimate"]["e_bound_m"]  # the JSON certifies no level
+    (False, None, 40.0)
     """
 
     c: float | None
@@ -87,7 +97,43 @@ class RegionEstimate:
 
 
 class RegionCheck:
-    """Accumulates the violations of smallest V = e²/2 + μχ̃²/2 and the course margin of the box."""
+    """Accumulates the violations of smallest V = e²/2 + μχ̃²/2 and the course margin of the box.
+
+    :meth:`update` takes one chunk of samples; :meth:`finish` shrinks and refines the kept violations
+    to the :class:`RegionEstimate`.
+
+    Parameters
+    ----------
+    box
+        The sampled (x, e, chi) box.
+    mu
+        The weight μ of V.
+    gain
+        The law's switching gain η (rad/s).
+    worst
+        How many violations of smallest V to keep.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.analysis.verify.evaluate import PathEvaluator
+    >>> from acvf_design.analysis.verify.region import RegionCheck
+    >>> from acvf_design.analysis.verify.symbolic import composite_expression, param_symbols
+    >>> from acvf_design.analysis.verify.violations import violation_mask
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation, model, box = derive("10*sin(0.05*x)"), Model(), Box()
+    >>> params = derivation.analysis.resolve({})
+    >>> evaluator = PathEvaluator(derivation, params, model)
+    >>> points = np.array([[0.0, 5.0, 0.0], [10.0, -5.0, 1.0], [20.0, 3.0, 2.0]])
+    >>> out = evaluator(*points.T)
+    >>> check = RegionCheck(box, mu=1.0, gain=1.0, worst=2)
+    >>> check.update(points, points[:, 1], out["chi_tilde"], out["chi_d"], violation_mask(out, 1.0, 1.0))
+    >>> estimate = check.finish(evaluator, None, composite_expression(derivation, model), param_symbols(derivation, params))
+    >>> estimate.limited_by, estimate.c < 1e-12  # the violations persist down to the origin
+    ('a violation (Vdot > 0) at that level', True)
+    """
 
     def __init__(self, box: Box, mu: float, gain: float, worst: int) -> None:
         self.box, self.mu, self.gain = box, mu, gain
@@ -188,4 +234,4 @@ def _level_bound(box: Box, mu: float, chi_margin: float) -> tuple[float | None, 
     return c_box, limited
 
 
-__all__ = ["RegionCheck", "RegionEstimate", "shrink_along_ray"]
+__all__ = ["RegionCheck", "RegionEstimate"]

@@ -54,7 +54,28 @@ E_BOX = sp.Symbol("e_box", real=True)
 
 
 def require_explicit(derivation: Derivation) -> None:
-    """Raise :class:`ParameterError` unless the derivation is on an explicit path y = f(x)."""
+    """Raise :class:`ParameterError` unless the derivation is on an explicit path y = f(x).
+
+    Parameters
+    ----------
+    derivation
+        A derived law.
+
+    Raises
+    ------
+    ParameterError
+        On an implicit or parametric curve.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import require_explicit
+    >>> from acvf_design.laws.derive import derive
+    >>> require_explicit(derive("10*sin(0.05*x)"))
+    >>> require_explicit(derive("implicit: x**2 + y**2 - 2500"))
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: verification samples explicit paths y = f(x); 'implicit: x**2 + y**2 - 2500' is implicit
+    """
     if derivation.spec.is_curve:
         raise ParameterError(f"verification samples explicit paths y = f(x); '{derivation.spec.text}' is {derivation.spec.kind}")
 
@@ -65,14 +86,62 @@ def _on_box(expr: sp.Expr, derivation: Derivation) -> sp.Expr:
 
 
 def switch(law: SlidingModeLaw, z: Any, xp: Any = np) -> Any:
-    """The law's switching function of ``z``: ``sat`` (clip to [-1, 1]) or ``sign``, in NumPy or SymPy (``xp``)."""
+    """The law's switching function of ``z``: ``sat`` (clip to [-1, 1]) or ``sign``, in NumPy or SymPy (``xp``).
+
+    Parameters
+    ----------
+    law
+        The sliding-mode law (its ``switching``: ``sat`` or ``sign``).
+    z
+        The argument: χ̃/ε under sat, χ̃ under sign (arrays, or an expression with ``xp`` SymPy).
+    xp
+        ``numpy`` or ``sympy``.
+
+    Returns
+    -------
+    numpy.ndarray or sympy.Expr
+        The switching function of ``z``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import sympy as sp
+    >>> from acvf_design.analysis.verify.symbolic import switch
+    >>> from acvf_design.laws import get_law
+    >>> z = np.array([-2.0, 0.5, 3.0])
+    >>> switch(get_law("proposed"), z).tolist(), switch(get_law("proposed-sign"), z).tolist()
+    ([-1.0, 0.5, 1.0], [-1.0, 1.0, 1.0])
+    >>> switch(get_law("proposed"), sp.Symbol("z"), sp)
+    Min(1, Max(-1, z))
+    """
     if law.switching == "sat":
         return sat(z) if xp is sp else np.clip(z, -1.0, 1.0)
     return sp.sign(z) if xp is sp else np.sign(z)
 
 
 def reaching_identity(derivation: Derivation) -> bool:
-    """True when the generated closed loop reduces symbolically to dχ̃/dt = −η·switch(χ̃/ε)."""
+    """True when the generated closed loop reduces symbolically to dχ̃/dt = −η·switch(χ̃/ε).
+
+    This checks the analysis program's own ``chi_tilde_dot`` term; :func:`reaching_field_proof` checks
+    it along the closed-loop vector field.
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on a path.
+
+    Returns
+    -------
+    bool
+        Whether the difference expands to 0.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import reaching_identity
+    >>> from acvf_design.laws.derive import derive
+    >>> reaching_identity(derive("10*sin(0.05*x)"))
+    True
+    """
     law = derivation.law
     assert isinstance(law, SlidingModeLaw)
     analysis = derivation.analysis
@@ -166,12 +235,60 @@ def composite_expression(derivation: Derivation, model: Model) -> sp.Expr:
 
 
 def param_symbols(derivation: Derivation, params: Mapping[str, float]) -> dict[sp.Symbol, float]:
-    """The analysis program's parameter symbols with their values."""
+    """The analysis program's parameter symbols with their values.
+
+    Parameters
+    ----------
+    derivation
+        A derived law.
+    params
+        Values by name (every parameter of the analysis program, e.g. ``derivation.analysis.resolve({})``).
+
+    Returns
+    -------
+    dict
+        ``{sympy.Symbol: value}``, the constants of :func:`interval_at` and the interval certificate.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import param_symbols
+    >>> from acvf_design.laws.derive import derive
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> param_symbols(derivation, derivation.analysis.resolve({}))
+    {k: 0.12, eta: 1.0, eps: 1.0, alpha: 1.0, mu: 1.0}
+    """
     return {p.symbol: params[p.name] for p in derivation.analysis.params}
 
 
 def interval_at(expr: sp.Expr, constants: Mapping[sp.Symbol, float], x: float, e: float, chi: float) -> tuple[float, float] | None:
-    """Rigorous enclosure ``(lo, hi)`` of ``expr`` at one point, or None where it cannot be enclosed."""
+    """Rigorous enclosure ``(lo, hi)`` of ``expr`` at one point, or None where it cannot be enclosed.
+
+    Parameters
+    ----------
+    expr
+        An expression in x, :data:`E_BOX`, chi and the parameters (e.g. :func:`composite_expression`).
+    constants
+        The parameter symbols with their values (:func:`param_symbols`).
+    x, e, chi
+        The point: position along the path (m), error (m) and course (rad).
+
+    Returns
+    -------
+    tuple of float or None
+        ``(lo, hi)`` containing the exact value, or None where interval arithmetic does not support a
+        function of ``expr`` or it is undefined there.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import composite_expression, interval_at, param_symbols
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> expr = composite_expression(derivation, Model())
+    >>> lo, hi = interval_at(expr, param_symbols(derivation, derivation.analysis.resolve({})), 0.0, 5.0, 0.0)
+    >>> round(lo, 6), 0 < hi - lo < 1e-9  # V̇ > 0 there, proven
+    (34.163316, True)
+    """
     env = {sym: interval(value) for sym, value in constants.items()}
     env.update({sym.x: interval(x), E_BOX: interval(e), sym.chi: interval(chi)})
     try:
@@ -196,6 +313,17 @@ class ManifoldCertificate:
         Interval evaluations spent over all regions.
     regions
         One JSON-ready proof record per region of e (its x and e ranges and the proof's statistics).
+    reason
+        Why the proof was not attempted, else None.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import ManifoldCertificate
+    >>> certificate = ManifoldCertificate("not_attempted", 0.01, 0, reason="the box has no |e| >= e_min")
+    >>> certificate
+    ManifoldCertificate('not_attempted', |e| >= 0.01 m, 0 boxes)
+    >>> certificate.to_dict()["reason"]
+    'the box has no |e| >= e_min'
     """
 
     status: str
@@ -222,7 +350,42 @@ class ManifoldCertificate:
 
 
 class IntervalCertificate:
-    """The interval branch-and-bound check of Proposition 1: V̇₁ < 0 on χ = χ_d for x in the box and ``|e| >= e_min``."""
+    """The interval branch-and-bound check of Proposition 1: V̇₁ < 0 on χ = χ_d for x in the box and ``|e| >= e_min``.
+
+    :meth:`finish` runs the proof on each region of e that meets the box and gives the :class:`ManifoldCertificate`.
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    params
+        The resolved law parameters.
+    model
+        Airspeed and wind (the ground speed along χ_d).
+    box
+        The box: its x range and e range are certified.
+    e_min
+        Smallest |e| (m) of the certified region (V̇₁ = 0 at e = 0).
+    max_boxes
+        Budget of the branch-and-bound (boxes per region of e).
+
+    Raises
+    ------
+    ParameterError
+        For a non-positive or non-finite ``e_min``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.boxes import Box
+    >>> from acvf_design.analysis.verify.symbolic import IntervalCertificate
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> box = Box(x=(0.0, 20.0), e=(-5.0, 5.0))
+    >>> certificate = IntervalCertificate(derivation, derivation.analysis.resolve({}), Model(), box, e_min=0.5).finish()
+    >>> certificate.status, len(certificate.regions)  # e in [0.5, 5] and [-5, -0.5]
+    ('certified', 2)
+    """
 
     def __init__(
         self,
@@ -308,7 +471,28 @@ def _too_large(*exprs: sp.Expr) -> bool:
 
 
 def manifold_sign_proof(derivation: Derivation) -> dict[str, Any]:
-    """The symbolic proof that V̇₁ < 0 on χ = χ_d for every x and e ≠ 0 (JSON-ready; ``status`` certified or undecided)."""
+    """The symbolic proof that V̇₁ < 0 on χ = χ_d for every x and e ≠ 0 (JSON-ready; ``status`` certified or undecided).
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+
+    Returns
+    -------
+    dict
+        ``method``, ``identity`` and ``status``: ``certified`` with the ``factor`` q(x), whether q² is
+        1 + f'² (and by how much it differs: ``factor_squared_offset``), whether ė off the manifold has the
+        form the cascade bounds, and the ``scope``; else ``undecided`` or ``not_attempted`` with a ``reason``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import manifold_sign_proof
+    >>> from acvf_design.laws.derive import derive
+    >>> proof = manifold_sign_proof(derive("10*sin(0.05*x)"))
+    >>> proof["status"], proof["factor"], proof["factor_squared_is_1_plus_fprime_squared"]
+    ('certified', 'sqrt(0.25*cos(0.05*x)**2 + 1)', True)
+    """
     law = derivation.law
     assert isinstance(law, SlidingModeLaw)
     expr = derivation.analysis.expression("v1dot_manifold")
@@ -357,7 +541,31 @@ def manifold_sign_proof(derivation: Derivation) -> dict[str, Any]:
 def field_residual(derivation: Derivation, model: Model, command: sp.Expr | None = None) -> sp.Expr:
     """dχ̃/dt along the closed-loop vector field plus η·switch(χ̃/ε), in x, y, χ, v_g and the gains (0 when (18) holds exactly).
 
-    ``command`` replaces the program's χ_c (to check that a wrong command is caught).
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    model
+        Airspeed, wind and turn limits (the course rate the model flies).
+    command
+        An expression to use instead of the program's χ_c (to check that a wrong command is caught), or None.
+
+    Returns
+    -------
+    sympy.Expr
+        The residual; it reduces to 0 on each side e = ±ε where (18) holds (:func:`reaching_field_proof`).
+
+    Examples
+    --------
+    >>> from acvf_design import symbols as sym
+    >>> from acvf_design.analysis.verify.symbolic import field_residual
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> residual = field_residual(derive("10*sin(0.05*x)"), Model())
+    >>> point = {sym.x: 0, sym.y: -5, sym.chi: 0, sym.v_g: 14}
+    >>> value = residual.subs(point).subs({s: 1 for s in residual.free_symbols - set(point)})
+    >>> abs(float(value.subs("k", 0.12))) < 1e-12  # k = 0.12, every other gain 1
+    True
     """
     law = derivation.law
     assert isinstance(law, SlidingModeLaw)
@@ -384,7 +592,35 @@ def field_residual(derivation: Derivation, model: Model, command: sp.Expr | None
 
 
 def reaching_field_proof(derivation: Derivation, model: Model, command: sp.Expr | None = None) -> dict[str, Any]:
-    """The symbolic proof of dχ̃/dt = −η·switch(χ̃/ε) along the closed-loop vector field (JSON-ready; ``command``: see :func:`field_residual`)."""
+    """The symbolic proof of dχ̃/dt = −η·switch(χ̃/ε) along the closed-loop vector field (JSON-ready; ``command``: see :func:`field_residual`).
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law derived on an explicit path y = f(x).
+    model
+        Airspeed, wind and turn limits; with a turn limit the proof is not attempted (where the limit
+        binds, (18) does not hold).
+    command
+        An expression to use instead of the program's χ_c, or None.
+
+    Returns
+    -------
+    dict
+        ``method`` and ``status``: ``certified`` with the ``scope``, else ``undecided`` or
+        ``not_attempted`` with a ``reason``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.symbolic import reaching_field_proof
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> reaching_field_proof(derivation, Model())["status"]
+    'certified'
+    >>> reaching_field_proof(derivation, Model(a_max=3.0))["status"]
+    'not_attempted'
+    """
     law = derivation.law
     assert isinstance(law, SlidingModeLaw)
     out: dict[str, Any] = {
@@ -411,14 +647,10 @@ def reaching_field_proof(derivation: Derivation, model: Model, command: sp.Expr 
 
 
 __all__ = [
-    "EPS_POS",
     "E_BOX",
-    "IntervalCertificate",
-    "MANIFOLD_SCOPE",
-    "ManifoldCertificate",
-    "REACHING_SCOPE",
     "SYMBOLIC_BUDGET_OPS",
-    "certify_manifold",
+    "IntervalCertificate",
+    "ManifoldCertificate",
     "composite_expression",
     "field_residual",
     "interval_at",

@@ -17,7 +17,30 @@ from acvf_design.codegen.straight_line import float_literal
 
 
 def c_literal(value: float, precision: str = "double") -> str:
-    """``value`` as a C literal: ``repr`` for double; the shortest round-tripping ``float`` text with ``f`` for float."""
+    """``value`` as a C literal: ``repr`` for double; the shortest round-tripping ``float`` text with ``f`` for float.
+
+    Parameters
+    ----------
+    value
+        The number.
+    precision
+        ``"double"`` or ``"float"``, the C type the literal is read as.
+
+    Returns
+    -------
+    str
+        The literal (a ``float`` one always has a ``.``, an exponent or ``nan``/``inf``, and the ``f`` suffix).
+
+    Raises
+    ------
+    ValueError
+        For a finite ``value`` that overflows ``float``.
+
+    Examples
+    --------
+    >>> c_literal(0.1), c_literal(0.1, "float"), c_literal(2, "float")
+    ('0.1', '0.1f', '2.0f')
+    """
     text = float_literal(value)
     if precision == "double":
         return text
@@ -30,7 +53,25 @@ def c_literal(value: float, precision: str = "double") -> str:
 
 
 class C99Printer(C99CodePrinter):
-    """C99 printer with exact floats, numeric constants and small integer powers as products."""
+    """C99 printer with exact floats, numeric constants and small integer powers as products.
+
+    Parameters
+    ----------
+    settings
+        SymPy printer settings (see :class:`sympy.printing.c.C99CodePrinter`).
+    precision
+        ``"double"`` or ``"float"``: with ``"float"`` the ``real`` type is ``float``, so the libm calls are
+        the ``f``-suffixed ones and the literals end in ``f``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> C99Printer().doprint(sp.sin(x) ** 2 + sp.pi * x + sp.Rational(1, 3))
+    '3.141592653589793*x + ((sin(x))*(sin(x))) + (1.0/3.0)'
+    >>> C99Printer(precision="float").doprint(sp.sin(x) ** 2 + sp.Rational(1, 3))
+    '((sinf(x))*(sinf(x))) + (1.0f/3.0f)'
+    """
 
     #: No ``M_PI``/``M_LN2``/``M_SQRT2``...: they are POSIX, not C99 (``-std=c99`` rejects them).
     math_macros: dict = {}

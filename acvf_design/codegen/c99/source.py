@@ -22,7 +22,40 @@ from acvf_design.version import __version__
 
 @dataclass(frozen=True)
 class CurveInit:
-    """What ``<prefix>_init_w`` needs: the curve ``X(t), Y(t)`` and its first derivatives, the domain, closed or not."""
+    """What ``<prefix>_init_w`` needs: the curve ``X(t), Y(t)`` and its first derivatives, the domain, closed or not.
+
+    ``<prefix>_init_w`` gives a parametric curve's caller-owned state its first value: the parameter of
+    the closest of evenly spaced samples of the curve.
+
+    Attributes
+    ----------
+    X, Y
+        The coordinates (m), SymPy expressions in ``variable``.
+    dX, dY
+        Their first derivatives.
+    d2X, d2Y
+        Their second derivatives.
+    domain
+        ``(A, B)``, the range of the parameter.
+    closed
+        Whether the curve ends where it starts (the parameter then wraps).
+    variable
+        The curve parameter's symbol (:data:`acvf_design.symbols.t`).
+
+    Examples
+    --------
+    >>> import math
+    >>> import sympy as sp
+    >>> from acvf_design import symbols as sym
+    >>> from acvf_design.paths.tracing import parametric_derivatives
+    >>> from acvf_design.program import Program
+    >>> d = parametric_derivatives(50 * sp.cos(sym.t), 50 * sp.sin(sym.t))
+    >>> curve = CurveInit(**d, domain=(0.0, 2 * math.pi), closed=True, variable=sym.t)
+    >>> e = sp.Symbol("e", real=True)
+    >>> c, h = c_sources(Program("acvf_guidance", (sym.x, sym.y), (), ((e, sym.x),), ("e",)), curve=curve)
+    >>> "acvf_init_w(" in c and "acvf_init_w(" in h
+    True
+    """
 
     X: sp.Expr
     Y: sp.Expr
