@@ -122,7 +122,7 @@ def test_without_a_compiler_the_scalar_loop_flies_and_says_why(monkeypatch):
 @needs_compiler
 def test_a_failed_kernel_run_falls_back_to_the_scalar_run(monkeypatch):
     def failed(derivation, state, n_steps, dt):
-        raise simulate_module._NotFlown("the kernel run failed: undefined or not finite at x = 1, y = 2 (t = 0.05 s)")
+        raise simulate_module._KernelCannotRun("the kernel run failed: undefined or not finite at x = 1, y = 2 (t = 0.05 s)")
 
     monkeypatch.setattr(simulate_module, "_kernel_metrics", failed)
     run = simulate(SINE, "proposed", START, MODEL, duration=0.1)

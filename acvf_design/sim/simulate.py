@@ -163,19 +163,19 @@ def simulate(
     if engine != "scalar":
         try:
             extra = [int(round(t / dt)) for t in times]
-            return _fly_compiled(derivation, loop, (x0, y0, chi0), n_steps, dt, record_dt, extra, regions, label)
-        except _NotFlown as exc:
+            return _run_compiled(derivation, loop, (x0, y0, chi0), n_steps, dt, record_dt, extra, regions, label)
+        except _KernelCannotRun as exc:
             if engine == "compiled":
                 raise ParameterError(f"engine 'compiled' cannot fly this run: {exc}") from None
             why = str(exc)
-    return _fly_scalar(loop, (x0, y0, chi0), n_steps, dt, regions, label, f"scalar: {why}")
+    return _run_scalar(loop, (x0, y0, chi0), n_steps, dt, regions, label, f"scalar: {why}")
 
 
-class _NotFlown(Exception):
+class _KernelCannotRun(Exception):
     """Why the compiled kernel does not fly a run (the scalar loop does)."""
 
 
-def _fly_compiled(
+def _run_compiled(
     derivation: Derivation,
     checked: ClosedLoop,
     start: tuple[float, float, float],
@@ -186,7 +186,7 @@ def _fly_compiled(
     regions: UndefinedRegions,
     label: str,
 ) -> SimResult:
-    """The run on the compiled kernel with its history recorded (:func:`simulate`), or :class:`_NotFlown`.
+    """The run on the compiled kernel with its history recorded (:func:`simulate`), or :class:`_KernelCannotRun`.
 
     A run recorded every step is one kernel run (its metrics are that run's); a sparser one is a
     metrics run first, so that the two steps around the settling time can be recorded by the second.
@@ -197,13 +197,13 @@ def _fly_compiled(
         loop = ClosedLoop(derivation, model, checked.params)
         check_model_supported(loop)
     except Unsupported as exc:
-        raise _NotFlown(" ".join(str(exc).split())) from None
+        raise _KernelCannotRun(" ".join(str(exc).split())) from None
     if regions:
-        raise _NotFlown("the path is undefined within reach of the start (the scalar loop stops where the run enters it)")
+        raise _KernelCannotRun("the path is undefined within reach of the start (the scalar loop stops where the run enters it)")
     try:
         kernel = batch_kernel(derivation, limited=model.a_max is not None, bank_limited=model.bank_limit is not None)
     except CompilerUnavailable as exc:
-        raise _NotFlown(" ".join(str(exc).split())) from None
+        raise _KernelCannotRun(" ".join(str(exc).split())) from None
     values: dict[str, Any] = dict(loop.params)
     values[WIND_X.name], values[WIND_Y.name], values[AIRSPEED.name] = loop.wind_x, loop.wind_y, loop.airspeed
     if model.a_max is not None:
@@ -228,16 +228,16 @@ def _fly_compiled(
     w = rec[:, 4].copy() if rec.shape[1] > 4 else None
     history = _recorded_terms(loop, rec[:, :3].copy(), rec[:, 3].copy(), steps, dt, last_is_final=True, w=w)
     if history is None:
-        raise _NotFlown("a recorded value is not finite")
+        raise _KernelCannotRun("a recorded value is not finite")
     return loop.result(start, dt, history, metrics, label, engine="compiled")
 
 
 def _kernel_metrics(derivation: Derivation, state: Any, n_steps: int, dt: float) -> Metrics:
-    """The metrics of a one-case kernel run, or :class:`_NotFlown` with where it failed."""
+    """The metrics of a one-case kernel run, or :class:`_KernelCannotRun` with where it failed."""
     batch = batch_result(derivation, state, n_steps, dt)
     metrics = batch.metrics[0]
     if metrics is None:
-        raise _NotFlown(f"the kernel run failed: {batch.failures[0]}")
+        raise _KernelCannotRun(f"the kernel run failed: {batch.failures[0]}")
     return metrics
 
 
@@ -291,7 +291,7 @@ def _recorded_terms(
     return history
 
 
-def _fly_scalar(
+def _run_scalar(
     loop: ClosedLoop, start: tuple[float, float, float], n_steps: int, dt: float, regions: UndefinedRegions, label: str, engine: str
 ) -> SimResult:
     """The run on the scalar loop (``loop`` evaluates floats): every step recorded, the one-line error where it is undefined."""
