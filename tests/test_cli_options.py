@@ -180,3 +180,18 @@ def test_a_result_printed_before_the_error_stays_the_only_object(capsys, monkeyp
     rc, out, err = run_cli(capsys, "laws", "--json")
     assert one_line_error(rc, err) == "acvf: error: no candidate met the constraints"
     assert json.loads(out) == {"feasible": False}
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "--start", "-100", "-20", "--json"],  # the next option read as the third number
+        ["simulate", "--wind", "5"],  # the numbers run out
+    ],
+)
+def test_an_option_short_of_numbers_says_how_many_it_needs(argv, capsys):
+    rc, out, err = run_cli(capsys, *argv)
+    line = one_line_error(rc, err)
+    assert "needs" in line and "numbers" in line, line
+    if "--json" in argv:
+        assert json.loads(out)["kind"] == "ParameterError"

@@ -234,6 +234,10 @@ def number_words(args: list[str], takes: dict[str, int]) -> list[str]:
     ['--start', '-100,-20,90']
     >>> number_words(["--box=-1,1,-2,2,0,90"], {"--box": 4, "--box-course": 2})
     ['--box', '-1', '1', '-2', '2', '--box-course', '0', '90']
+    >>> number_words(["--start", "-100", "-20", "--json"], {"--start": 3, "--json": 0})
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: --start needs 3 numbers X Y CHI_DEG (or X,Y,CHI_DEG), got '-100 -20 --json'
     """
     out: list[str] = []
     i = 0
@@ -274,9 +278,9 @@ def number_words(args: list[str], takes: dict[str, int]) -> list[str]:
         more = count - 1 if eq else count
         words = ([inline] if eq else []) + args[i : i + more]
         i += more
+        if len(words) < count or any(w.startswith("--") for w in words):  # short of numbers: say so, not "not a number"
+            raise ParameterError(f"{usage}, got {' '.join(words)!r}{_NOTES.get(name, '')}")
         if nargs == 1:
-            if len(words) < count or any(w.startswith("--") for w in words):
-                raise ParameterError(f"{usage}, got {' '.join(words)!r}{_NOTES.get(name, '')}")
             out += [name, ",".join(words)]
         else:
             out += [word, *args[i - more : i]]
