@@ -31,7 +31,7 @@ from acvf_design.codegen.load import load_program
 from acvf_design.codegen.python import numpy_source
 from acvf_design.laws import REQUIRED_OUTPUTS
 from acvf_design.laws.derive import Derivation, derive
-from acvf_design.laws.generate import generated_files
+from acvf_design.laws.generate import generated_folder
 from acvf_design.program import Program
 
 PAPER_PATHS = ("0.008*x**2", "0.0005*x**3 - 0.05*x**2 + 0.5*x", "10*sin(0.05*x)")
@@ -257,7 +257,7 @@ def test_generated_c_equals_python(text: str, tmp_path: Path) -> None:
 
 
 def test_generated_c_has_the_contract_api() -> None:
-    c_text, h_text = generated_files(derivation(PAPER_PATHS[0]))["guidance.c"], generated_files(derivation(PAPER_PATHS[0]))["guidance.h"]
+    c_text, h_text = generated_folder(derivation(PAPER_PATHS[0]))["guidance.c"], generated_folder(derivation(PAPER_PATHS[0]))["guidance.h"]
     assert "typedef struct { double k, eta, eps, alpha; } acvf_params;" in h_text
     assert "typedef struct { double e, chi_t, chi_t_dot, chi_d, chi_tilde, chi_c; } acvf_terms;" in h_text
     signature = "void acvf_guidance(double x, double y, double chi, double v_g, const acvf_params *p, acvf_terms *out)"
@@ -347,7 +347,7 @@ print(json.dumps(out))
 def test_generated_python_runs_with_sympy_and_casadi_blocked(module: str, tmp_path: Path) -> None:
     text = PAPER_PATHS[2]
     program = derivation(text).program
-    source = generated_files(derivation(text))["guidance.py"] if module == "numpy" else numpy_source(program, module="math")
+    source = generated_folder(derivation(text))["guidance.py"] if module == "numpy" else numpy_source(program, module="math")
     (tmp_path / "guidance.py").write_text(source)
     (tmp_path / "blocker.py").write_text(BLOCKER)
     xs = [-100.0, 0.0, 12.5, 80.0]
@@ -375,19 +375,19 @@ import json
 from acvf_design.codegen.python import numpy_source
 from acvf_design.codegen.c_kernel import batch_source, program_source
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import generated_files
+from acvf_design.laws.generate import generated_folder
 from acvf_design.sim.closed_loop import closed_loop_program
 
 out = {}
 for text in ("0.0005*x**3 - 0.05*x**2 + 0.5*x", "implicit: x**2/6400 + y**2/1600 - 1",
              "parametric: 60*sin(t), 30*sin(2*t); t in [0, 2*pi]"):
     derivation = derive(text)
-    for name, body in generated_files(derivation).items():
+    for name, body in generated_folder(derivation).items():
         out[f"{text} | {name}"] = body
     out[f"{text} | math module"] = numpy_source(derivation.program, module="math")
     if not text.startswith("parametric"):  # the batch kernel flies stateless error maps only
         out[f"{text} | batch kernel"] = batch_source(closed_loop_program(derivation).program)
-out["nelson | guidance.c"] = generated_files(derive("10*sin(0.05*x)", "nelson"))["guidance.c"]
+out["nelson | guidance.c"] = generated_folder(derive("10*sin(0.05*x)", "nelson"))["guidance.c"]
 out["analysis kernel"] = program_source(derive("10*sin(0.05*x)").analysis)
 print(json.dumps(out))
 """

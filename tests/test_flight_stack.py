@@ -21,7 +21,7 @@ from acvf_design.codegen.python import load_source, numpy_source
 from acvf_design.commands.derive import _family
 from acvf_design.errors import ParameterError, PathSyntaxError
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import generated_files
+from acvf_design.laws.generate import generated_folder
 from acvf_design.paths import parse_path
 from acvf_design.paths.language import MAX_DEGREE, parse_expression
 
@@ -156,7 +156,7 @@ def _write(folder: Path, files: dict[str, str]) -> None:
 
 @pytest.mark.skipif(COMPILER is None, reason="no C compiler on PATH")
 def test_the_folder_builds_and_passes_with_the_readme_command(tmp_path: Path) -> None:
-    files = generated_files(derive("10*sin(0.05*x)"), FlightOptions(bank_limit_deg=30), n_vectors=120)
+    files = generated_folder(derive("10*sin(0.05*x)"), FlightOptions(bank_limit_deg=30), n_vectors=120)
     _write(tmp_path / "out", files)
     readme = files["README.md"]
     command = readme.split("```sh\n", 1)[1].split("\n```", 1)[0].strip()
@@ -191,9 +191,9 @@ int main(void)
 @pytest.mark.slow
 @pytest.mark.skipif(COMPILER is None, reason="no C compiler on PATH")
 def test_two_paths_float_ned_link_into_one_program_and_pass_their_vectors(tmp_path: Path) -> None:
-    a = generated_files(derive("0.008*x**2"), FlightOptions(frame="ned", precision="float", prefix="para", bank_limit_deg=35), n_vectors=150)
+    a = generated_folder(derive("0.008*x**2"), FlightOptions(frame="ned", precision="float", prefix="para", bank_limit_deg=35), n_vectors=150)
     b_spec = "parametric: 80*cos(t), 40*sin(t); t in [0, 2*pi]"
-    b = generated_files(derive(b_spec), FlightOptions(frame="ned", precision="float", prefix="ell"), n_vectors=150)
+    b = generated_folder(derive(b_spec), FlightOptions(frame="ned", precision="float", prefix="ell"), n_vectors=150)
     _write(tmp_path / "a", a)
     _write(tmp_path / "b", b)
     assert "#ifndef PARA_H" in a["para_guidance.h"] and "float ell_init_w(float north, float east);" in b["ell_guidance.h"]
@@ -249,7 +249,7 @@ def test_float_code_agrees_along_the_papers_scenarios(scenario: str, tmp_path: P
     derivation = derive(sc.spec())
     for precision, frame in (("float", "ned"), ("double", "xy")):
         folder = tmp_path / precision
-        _write(folder, generated_files(derivation, FlightOptions(frame=frame, precision=precision, bank_limit_deg=45), states=states))
+        _write(folder, generated_folder(derivation, FlightOptions(frame=frame, precision=precision, bank_limit_deg=45), states=states))
         out = subprocess.run(["make", "-s", "check"], cwd=folder, capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, out.stderr + out.stdout
         assert "80 rows, 0 failed" in out.stdout

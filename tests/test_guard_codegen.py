@@ -26,7 +26,7 @@ from acvf_design.codegen.c99.project import TOLERANCE
 from acvf_design.codegen.flight import FlightOptions
 from acvf_design.commands.cli import main
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import MAX_TURN_RATE, generated_files, generated_folder
+from acvf_design.laws.generate import MAX_TURN_RATE, generated_folder
 
 PARABOLA = "0.008*x**2"
 TABLE1 = "10*sin(0.05*x)"
@@ -142,7 +142,7 @@ def test_an_ordinary_path_keeps_today_s_tolerance_and_the_output_is_deterministi
     # at most a few values (the far state |e| = 300 m, where asin(1 - e^(-k|e|)) loses digits), by a small factor
     assert widened.max() <= 5 and (widened > 1).sum() <= 4, {n: float(widened[:, i].max()) for i, n in enumerate(names)}
     assert not folder.warnings and folder.peak_turn_rate < MAX_TURN_RATE
-    assert generated_files(derivation, FlightOptions(precision=precision), n_vectors=120) == folder.files
+    assert dict(generated_folder(derivation, FlightOptions(precision=precision), n_vectors=120)) == folder.files  # the same bytes again
 
 
 def test_an_ordinary_path_prints_no_warning(capsys) -> None:

@@ -14,7 +14,7 @@ from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
 from acvf_design.laws import REQUIRED_OUTPUTS, SlidingModeLaw, get_law, law_names
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import generated_files
+from acvf_design.laws.generate import generated_folder
 from acvf_design.sim.model import Model, ground_speed
 from acvf_design.sim.simulate import simulate
 
@@ -189,7 +189,7 @@ def test_arcsine_is_a_labelled_reconstruction_that_differs_from_the_proposed_fie
     assert abs(float((d_a - d_p).subs(k).subs(e, 10.0))) > 0.05  # a different field
     derivation = derive(SINE, "arcsine")
     assert "Reconstruction" in derivation.markdown()
-    files = generated_files(derivation)
+    files = generated_folder(derivation)
     assert "RECONSTRUCTION" in files["guidance.c"] and "RECONSTRUCTION" in files["guidance.py"]
 
 
@@ -262,7 +262,7 @@ def _compile(tmp_path, name, files):
 @pytest.mark.parametrize("law", ALL_LAWS)
 def test_generated_c_compiles_cleanly_and_matches_python(law, tmp_path):
     derivation = derive(SINE, law)
-    lib = _compile(tmp_path, law, generated_files(derivation))
+    lib = _compile(tmp_path, law, generated_folder(derivation))
     params = _params(derivation)
     names = list(derivation.program.param_names)
 

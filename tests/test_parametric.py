@@ -17,7 +17,7 @@ from acvf_design.codegen.load import load_program
 from acvf_design.errors import PathDomainError
 from acvf_design.geometry.parametric import closest_parameter, project_points
 from acvf_design.laws.derive import derive
-from acvf_design.laws.generate import generated_files
+from acvf_design.laws.generate import generated_folder
 from acvf_design.paths import flag_summary, parse_path
 from acvf_design.sim.simulate import simulate
 
@@ -201,7 +201,7 @@ def test_halving_the_step_changes_settle_by_under_1_ms_and_effort_by_under_0_1_p
 
 def test_generated_code_carries_the_caller_owned_state_and_allocates_nothing(tmp_path):
     der = _derived(EIGHT)
-    files = generated_files(der)
+    files = generated_folder(der)
     header, source = files["guidance.h"], files["guidance.c"]
     assert "double w_prev, const acvf_params *p, acvf_terms *out" in header
     assert "w_star" in header and "guard" in header

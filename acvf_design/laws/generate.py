@@ -140,34 +140,6 @@ class GeneratedFolder(Mapping[str, str]):
         return f"GeneratedFolder({', '.join(self.files)}; peak turn rate {self.peak_turn_rate:.3g} rad/s; {len(self.warnings)} warnings)"
 
 
-def generated_files(
-    derivation: Derivation, options: FlightOptions | None = None, n_vectors: int = N_VECTORS, states: np.ndarray | None = None
-) -> dict[str, str]:
-    """``{file name: text}``: :func:`generated_folder`'s files as a plain dict.
-
-    Parameters
-    ----------
-    derivation, options, n_vectors, states
-        As for :func:`generated_folder`.
-
-    Returns
-    -------
-    dict of str to str
-        The files.
-
-    Examples
-    --------
-    >>> from acvf_design.laws.derive import derive
-    >>> from acvf_design.paths import parse_path
-    >>> files = generated_files(derive(parse_path("0.008*x**2")), n_vectors=8)
-    >>> sorted(files)[:4]
-    ['Makefile', 'README.md', 'derivation.md', 'example_main.c']
-    >>> files["test_vectors.csv"].count("\\n") > 8
-    True
-    """
-    return generated_folder(derivation, options, n_vectors, states).files
-
-
 def generated_folder(
     derivation: Derivation, options: FlightOptions | None = None, n_vectors: int = N_VECTORS, states: np.ndarray | None = None
 ) -> GeneratedFolder:
@@ -484,7 +456,6 @@ __all__ = [
     "GeneratedFolder",
     "check_replaceable",
     "generate_code",
-    "generated_files",
     "generated_folder",
     "is_derive_output",
     "write_generated",
