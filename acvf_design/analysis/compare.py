@@ -240,10 +240,7 @@ class Comparison:
 
         runs = [r for r in self.results() if laws is None or r.law in laws]
         labels = [_label(self.row(r.law)) for r in runs]
-        fig = plot_runs(runs, axes=ax, labels=labels, zoom=zoom)
-        fig.suptitle(self.scenario.title, fontsize=9)
-        fig.tight_layout(rect=(0, 0, 1, 0.97))
-        return fig
+        return plot_runs(runs, axes=ax, labels=labels, zoom=zoom, title=self.scenario.title)
 
     def table(self) -> str:
         """A plain-text table (settling, effort, peak, final error; the paper's values where published)."""

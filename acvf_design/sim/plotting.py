@@ -108,7 +108,11 @@ def run_colors(runs: Sequence[Any]) -> list[str | None]:
 
 
 def plot_runs(
-    runs: Sequence[Any], axes: Any = None, labels: Sequence[str] | None = None, zoom: tuple[float, float] | None = (-0.5, 0.5)
+    runs: Sequence[Any],
+    axes: Any = None,
+    labels: Sequence[str] | None = None,
+    zoom: tuple[float, float] | None = (-0.5, 0.5),
+    title: str | None = None,
 ) -> Any:
     """Overlay ``runs`` (:class:`~acvf_design.sim.results.SimResult`) on four panels; returns the figure.
 
@@ -126,6 +130,8 @@ def plot_runs(
         One legend entry per run; default each run's label, else its law.
     zoom
         The error range (m) of an inset that zooms on the last 80 % of the run; ``None`` for no inset.
+    title
+        The figure's title above the panels, or ``None`` for none.
 
     Returns
     -------
@@ -187,7 +193,9 @@ def plot_runs(
     bottom = min(0.2, 0.035 * rows + 0.01)
     if names:
         fig.legend(handles, names, loc="lower center", ncol=min(5, len(names)), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0.0, bottom, 1.0, 1.0))
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout(rect=(0.0, bottom, 1.0, 0.97 if title else 1.0))  # one layout: the legend's rows and the title kept clear
     return fig
 
 

@@ -189,9 +189,7 @@ def _two_cases(names: Sequence[str], law: str, duration: float | None, dt: float
         metrics = result.metrics.to_dict()
         cases.append({"scenario": scen.to_dict(), "metrics": metrics, "history": history_sample(result)})
         rows.append({"scenario": name, "law": law, **metrics})
-    fig = plot_runs(runs, labels=labels)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig = plot_runs(runs, labels=labels, title=title)
     data = {"study": study, "law": law, "cases": cases}
     return StudyResult(study, data, rows, {study: fig})
 

@@ -584,11 +584,8 @@ def arcsine_reconstructions(
     }
     from acvf_design.sim.plotting import plot_runs
 
-    fig = plot_runs(runs)
-    fig.suptitle(
-        f"arcsine RECONSTRUCTION candidates (paper [19]: {paper.get('settling_time_s')} s, {paper.get('control_effort')} m²/s³)", fontsize=9
-    )
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    title = f"arcsine RECONSTRUCTION candidates (paper [19]: {paper.get('settling_time_s')} s, {paper.get('control_effort')} m²/s³)"
+    fig = plot_runs(runs, title=title)
     return StudyResult("sensitivity_arcsine", data, rows, {"sensitivity_arcsine": fig})
 
 
