@@ -35,7 +35,7 @@ from acvf_design.sim.model import (
     crab_cosine,
     ground_speed,
     kinematics,
-    roll_rate,
+    roll_rates,
 )
 from acvf_design.sim.results import SimResult
 
@@ -98,6 +98,8 @@ class ClosedLoop:
     w_prev: Any = field(init=False, default=None, repr=False)
     #: The bank flown (rad) when it is a state (``model.roll_tau > 0``); ``None`` until first use (then wings level).
     phi: Any = field(init=False, default=None, repr=False)
+    #: The state of the roll delay's Padé approximant (rad) when the bank is a state; ``None`` until first use.
+    delay_state: Any = field(init=False, default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.xp = math if self.scalar else np
@@ -122,12 +124,13 @@ class ClosedLoop:
             self._guidance = load_program(self.derivation.program, backend="math" if self.scalar else "numpy")
         return self._guidance
 
-    def rhs(self, x: Any, y: Any, chi: Any, phi: Any = None) -> tuple[tuple[Any, ...], dict[str, Any]]:
-        """``((ẋ, ẏ, χ̇, J̇[, φ̇]), terms)`` at the given states; terms include ``v_g``, ``chi_dot``, ``a_u``, ``phi``.
+    def rhs(self, x: Any, y: Any, chi: Any, phi: Any = None, delay_state: Any = None) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        """``((ẋ, ẏ, χ̇, J̇[, φ̇, ḋ]), terms)`` at the given states; terms include ``v_g``, ``chi_dot``, ``a_u``, ``phi``.
 
-        The command is realised by :func:`~acvf_design.sim.model.course_rate` (bank limit and roll lag
-        of the model). With a roll lag (``model.roll_tau > 0``) the bank ``phi`` is a fifth state and
-        φ̇ is returned too; ``phi=None`` takes the carried bank :attr:`phi` (wings level at the start).
+        The command is realised by :func:`~acvf_design.sim.model.course_rate` (bank limit and roll
+        dynamics of the model). With a roll lag (``model.roll_tau > 0``) the bank ``phi`` and the delay's
+        state ``d`` (:func:`~acvf_design.sim.model.roll_rates`) are states five and six and their rates are
+        returned too; ``None`` takes the carried :attr:`phi` and :attr:`delay_state` (wings level at the start).
         With ``scalar=True`` the states are floats and a math domain error raises ``ValueError``.
         """
         xp = self.xp
@@ -138,9 +141,9 @@ class ClosedLoop:
         alpha, chi_c = self.params["alpha"], terms["chi_c"]
         a_cmd = terms["a_cmd"] if self.bank_law else None
         cos_crab = crab_cosine(chi, self.airspeed, self.wind_x, self.wind_y, xp)
-        lagged = model.roll_tau > 0
+        lagged = model.lagged
         if lagged and phi is None:
-            phi = self.bank_state(chi)
+            phi, delay_state = self.bank_state(chi)
         chi_dot = course_rate(
             chi, chi_c, alpha, v_g, model.a_max, xp, bank_limit=model.bank_limit, cos_crab=cos_crab, phi=phi if lagged else None, a_cmd=a_cmd
         )
@@ -152,14 +155,16 @@ class ClosedLoop:
         rates = (x_dot, y_dot, chi_dot, a_u * a_u)
         if lagged:
             target = bank_target(chi, chi_c, alpha, v_g, cos_crab, model.bank_limit, xp, a_cmd)
-            rates += (roll_rate(phi, target, model.roll_tau),)
+            rates += roll_rates(phi, delay_state, target, model.roll_tau, model.roll_rate_limit, model.roll_delay, model.bank_limit, xp)
         return rates, terms
 
-    def bank_state(self, chi: Any) -> Any:
-        """The carried bank of a roll-lagged run: wings level (0) on first use, shaped like ``chi``."""
+    def bank_state(self, chi: Any) -> tuple[Any, Any]:
+        """The carried ``(φ, d)`` of a roll-lagged run: wings level (0, 0) on first use, shaped like ``chi``."""
         if self.phi is None:
             self.phi = 0.0 if self.scalar else np.zeros_like(np.asarray(chi, dtype=float))
-        return self.phi
+        if self.delay_state is None:
+            self.delay_state = 0.0 * self.phi
+        return self.phi, self.delay_state
 
     def step(self, state: Sequence[Any], dt: float) -> tuple[tuple[Any, ...], dict[str, Any]]:
         """One RK4 step (:func:`~acvf_design.sim.integrators.rk4_step`) of ``state = (x, y, chi, J)``.
@@ -169,17 +174,18 @@ class ClosedLoop:
         follows the command at once, ``phi`` by the same average of the stages' banks (each within the
         limits, so the averages are too). Those first-stage terms are carried (:meth:`carry`)
         before the other stages run, so a stateful program's later stages and steps warm-start from
-        them. With a roll lag the bank is integrated in the same step and carried in :attr:`phi`.
+        them. With a roll lag the bank and the delay's state are integrated in the same step and carried
+        in :attr:`phi` and :attr:`delay_state`.
         """
         state = tuple(state)
-        lagged = self.model.roll_tau > 0
+        lagged = self.model.lagged
         self._stages: list[Mapping[str, Any]] = []
         if lagged:
-            phi = self.bank_state(state[2])
-            first = self.rhs(state[0], state[1], state[2], phi)
+            phi, delay_state = self.bank_state(state[2])
+            first = self.rhs(state[0], state[1], state[2], phi, delay_state)
             self.carry(first[1])
-            new_state, terms, ks = rk4_step(self._lagged_rates, state[:4] + (phi,), dt, first)
-            self.phi = new_state[4]
+            new_state, terms, ks = rk4_step(self._lagged_rates, state[:4] + (phi, delay_state), dt, first)
+            self.phi, self.delay_state = new_state[4], new_state[5]
             new_state = new_state[:4] + tuple(state[4:])
         else:
             first = self.rhs(state[0], state[1], state[2])
@@ -200,7 +206,7 @@ class ClosedLoop:
         return out
 
     def _lagged_rates(self, s: Sequence[Any]) -> tuple[tuple[Any, ...], dict[str, Any]]:
-        out = self.rhs(s[0], s[1], s[2], s[4])
+        out = self.rhs(s[0], s[1], s[2], s[4], s[5])
         self._stages.append(out[1])
         return out
 

@@ -36,6 +36,11 @@ class Model:
         Limit φ_max on the bank angle of a coordinated turn, radians in (0, π/2); ``None`` for none (the paper).
     roll_tau
         Time constant τ_φ of a first-order roll lag, s; 0 for an instantaneous bank (the default).
+    roll_rate_limit
+        Largest roll rate |φ̇| the lag flies, rad/s; ``None`` for none. Needs ``roll_tau > 0``.
+    roll_delay
+        Transport delay T_d of the bank command, s (first-order Padé, :func:`roll_rates`); 0 for none.
+        Needs ``roll_tau > 0``.
 
     Examples
     --------
@@ -55,6 +60,8 @@ class Model:
     a_max: float | None = None
     bank_limit: float | None = None
     roll_tau: float = 0.0
+    roll_rate_limit: float | None = None
+    roll_delay: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.airspeed) and self.airspeed > 0):
@@ -76,6 +83,17 @@ class Model:
             raise ParameterError(f"bank limit must be between 0 and 90 degrees, got {math.degrees(self.bank_limit):g} deg")
         if not (math.isfinite(self.roll_tau) and self.roll_tau >= 0):
             raise ParameterError(f"roll time constant must be non-negative, got {self.roll_tau:g} s")
+        if self.roll_rate_limit is not None and not (math.isfinite(self.roll_rate_limit) and self.roll_rate_limit > 0):
+            raise ParameterError(f"roll rate limit must be positive, got {math.degrees(self.roll_rate_limit):g} deg/s")
+        if not (math.isfinite(self.roll_delay) and self.roll_delay >= 0):
+            raise ParameterError(f"roll delay must be non-negative, got {self.roll_delay:g} s")
+        if self.roll_tau == 0 and (self.roll_rate_limit is not None or self.roll_delay > 0):
+            raise ParameterError("a roll rate limit or a roll delay needs a roll time constant (roll_tau > 0): the bank is a state only with a lag")
+
+    @property
+    def lagged(self) -> bool:
+        """Whether the bank is a state (``roll_tau > 0``): the runs then carry φ (and the delay's state)."""
+        return self.roll_tau > 0
 
     @classmethod
     def from_degrees(
@@ -87,6 +105,8 @@ class Model:
         *,
         bank_limit_deg: float | None = None,
         roll_tau: float = 0.0,
+        roll_rate_limit_deg_s: float | None = None,
+        roll_delay: float = 0.0,
     ) -> Model:
         """A model with the wind direction and the bank limit given in degrees.
 
@@ -107,6 +127,10 @@ class Model:
             Limit φ_max on the bank angle of a coordinated turn, degrees in (0, 90); ``None`` for none.
         roll_tau
             Time constant τ_φ of the first-order roll lag, s; 0 for an instantaneous bank.
+        roll_rate_limit_deg_s
+            Largest roll rate, degrees per second; ``None`` for none.
+        roll_delay
+            Transport delay of the bank command, s.
 
         Returns
         -------
@@ -128,7 +152,8 @@ class Model:
         (None, 0.2)
         """
         bank = None if bank_limit_deg is None else math.radians(bank_limit_deg)
-        return cls(airspeed, wind_speed, math.radians(wind_direction_deg), a_max, bank, roll_tau)
+        rate = None if roll_rate_limit_deg_s is None else math.radians(roll_rate_limit_deg_s)
+        return cls(airspeed, wind_speed, math.radians(wind_direction_deg), a_max, bank, roll_tau, rate, roll_delay)
 
     @property
     def wind(self) -> tuple[float, float]:
@@ -428,6 +453,71 @@ def roll_rate(phi: Any, target: Any, roll_tau: float) -> Any:
     return (target - phi) / roll_tau
 
 
+def roll_rates(
+    phi: Any,
+    delay_state: Any,
+    target: Any,
+    roll_tau: Any,
+    rate_limit: Any = None,
+    delay: Any = 0.0,
+    bank_limit: Any = None,
+    xp: Any = np,
+) -> tuple[Any, Any]:
+    """(φ̇, ḋ): the roll dynamics of :class:`Model`, a lag with an optional rate limit behind an optional delay.
+
+    The delay T_d is a first-order Padé approximant, exp(−sT_d) ≈ (1 − sT_d/2)/(1 + sT_d/2), written
+    with one state d: ḋ = 2(φ_t − d)/T_d and the delayed target 2d − φ_t (clipped to ±φ_max). The bank
+    then follows it, φ̇ = clip((φ_delayed − φ)/τ_φ, ±p_max). Without a delay ḋ = 0 and φ_delayed = φ_t.
+
+    Parameters
+    ----------
+    phi
+        The bank flown, radians.
+    delay_state
+        The delay's state d, radians (0 wings level at the start); unused without a delay.
+    target
+        The bank the lag converges to (:func:`bank_target`), radians.
+    roll_tau
+        The time constant τ_φ, s (positive).
+    rate_limit
+        Largest |φ̇|, rad/s; ``None`` for none.
+    delay
+        T_d in s; 0 for none (a Python number: it selects the form).
+    bank_limit
+        φ_max in radians, applied to the delayed target too; ``None`` for none.
+    xp
+        Array namespace (``numpy``, ``math``, ``casadi`` or the symbolic one of :mod:`acvf_design.sim.closed_loop`).
+
+    Returns
+    -------
+    tuple
+        ``(phi_dot, delay_dot)`` in rad/s.
+
+    Examples
+    --------
+    >>> roll_rates(0.1, 0.0, 0.5, 0.2)  # the plain lag: (0.5 - 0.1) / 0.2
+    (2.0, 0.0)
+    >>> import math
+    >>> phi_dot, _ = roll_rates(0.0, 0.0, 0.5, 0.1, rate_limit=math.radians(90), xp=math)
+    >>> round(math.degrees(phi_dot), 6)  # 5 rad/s asked, 90 deg/s flown
+    90.0
+    >>> roll_rates(0.0, 0.0, 0.5, 0.5, delay=0.1)  # Padé: the delayed target starts at 2d - target = -0.5
+    (-1.0, 10.0)
+    """
+    if delay:
+        delay_dot = 2.0 * (target - delay_state) / delay
+        delayed = 2.0 * delay_state - target
+        if bank_limit is not None:
+            delayed = _clip(delayed, bank_limit, xp)
+    else:
+        delay_dot = 0.0 * phi
+        delayed = target
+    phi_dot = (delayed - phi) / roll_tau
+    if rate_limit is not None:
+        phi_dot = _clip(phi_dot, rate_limit, xp)
+    return phi_dot, delay_dot
+
+
 def bank_saturated(
     chi: Any, chi_c: Any, alpha: Any, v_g: Any, cos_crab: Any, bank_limit: Any, xp: Any = np, a_cmd: Any = None
 ) -> Any:
@@ -516,4 +606,5 @@ __all__ = [
     "heading",
     "kinematics",
     "roll_rate",
+    "roll_rates",
 ]
