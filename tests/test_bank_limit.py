@@ -123,13 +123,15 @@ def test_batch_backends_fly_the_same_limited_model(backend):
     assert single.metrics.bank_saturation_fraction > 0.1  # the limit was active
 
 
-def test_roll_lag_runs_on_numpy_and_not_on_the_kernels():
-    model = Model(bank_limit=LIMIT, roll_tau=0.4)
+@pytest.mark.parametrize("extra", [{}, {"roll_rate_limit": 0.8, "roll_delay": 0.15}])
+def test_roll_dynamics_run_the_same_on_the_kernel_numpy_and_the_scalar_loop(extra):
+    model = Model(bank_limit=LIMIT, roll_tau=0.4, **extra)
     starts = np.array([[-100.0, -20.0, math.pi / 2], [-60.0, 30.0, 0.4]])
-    with pytest.raises(ParameterError, match="roll lag"):
-        simulate_batch(PATH, "proposed", starts, model, duration=2.0, backend="compiled")
-    batch = simulate_batch(PATH, "proposed", starts, model, duration=2.0, backend="auto")
+    compiled = simulate_batch(PATH, "proposed", starts, model, duration=2.0, backend="compiled")
+    batch = simulate_batch(PATH, "proposed", starts, model, duration=2.0, backend="numpy")
     for j, start in enumerate(starts):
+        assert compiled.metrics[j].control_effort == pytest.approx(batch.metrics[j].control_effort, rel=1e-12)
+        assert compiled.metrics[j].peak_bank_deg == pytest.approx(batch.metrics[j].peak_bank_deg, rel=1e-12)
         single = simulate(PATH, "proposed", tuple(start), model, duration=2.0)
         assert batch.metrics[j].control_effort == pytest.approx(single.metrics.control_effort, rel=1e-12)
         assert batch.final_state[j, 2] == pytest.approx(single.history["chi"][-1], rel=1e-12)

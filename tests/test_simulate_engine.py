@@ -90,14 +90,13 @@ def test_a_sparse_record_keeps_the_full_runs_metrics_and_the_steps_around_settli
     assert metrics_only.metrics == run.metrics and metrics_only.history["t"].size <= 4
 
 
-def test_a_roll_lag_is_flown_by_the_scalar_loop_and_says_so():
+def test_a_roll_lag_is_flown_by_the_compiled_kernel_as_the_scalar_loop_flies_it():
     lagged = dataclasses.replace(MODEL, bank_limit=math.radians(40.0), roll_tau=0.3)
     run = simulate(SINE, "proposed", START, lagged, duration=0.2, record_dt=0.05)
-    assert run.engine.startswith("scalar: a roll lag (roll_tau = 0.3 s)") and run.history["t"].size == 201
-    assert "engine scalar: a roll lag" in repr(run)
-    with pytest.raises(ParameterError, match="engine 'compiled' cannot fly this run: a roll lag") as err:
-        simulate(SINE, "proposed", START, lagged, duration=0.2, engine="compiled")
-    assert "\n" not in str(err.value)
+    scalar = simulate(SINE, "proposed", START, lagged, duration=0.2, engine="scalar")
+    assert run.engine == "compiled" and run.history["t"].size == 5
+    _assert_same_metrics(run.metrics, scalar.metrics)
+    assert np.allclose(run.history["phi"], scalar.history["phi"][::50], rtol=0, atol=1e-13)
 
 
 def test_a_path_undefined_within_reach_is_flown_by_the_scalar_loop_with_its_error():
@@ -111,7 +110,7 @@ def test_without_a_compiler_the_scalar_loop_flies_and_says_why(monkeypatch):
     def no_compiler(*args, **kwargs):
         raise CompilerUnavailable("no C compiler found (set ACVF_CC, or install gcc or clang)")
 
-    monkeypatch.setattr(simulate_module, "batch_kernel", no_compiler)
+    monkeypatch.setattr(simulate_module, "model_kernel", no_compiler)
     run = simulate(SINE, "proposed", START, MODEL, duration=0.1)
     assert run.engine == "scalar: no C compiler found (set ACVF_CC, or install gcc or clang)"
     assert run.metrics == simulate(SINE, "proposed", START, MODEL, duration=0.1, engine="scalar").metrics

@@ -69,13 +69,20 @@ STATE_INPUT, STATE_OUTPUT = "w_prev", "w_star"
 BATCH_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_sat")
 
 
-def batch_arrays(stateful: bool = False) -> tuple[str, ...]:
-    """Arrays of the batched kernel in pointer order: :data:`BATCH_ARRAYS`, then :data:`STATE_ARRAY` when ``stateful``.
+#: The bank states a closed loop with roll dynamics integrates: ``(input, rate output)`` pairs in state order
+#: (the bank φ, then the Padé delay's state); a program has the first one or both.
+ROLL_STATES = (("bank", "bank_dot"), ("bank_delay", "bank_delay_dot"))
+
+
+def batch_arrays(stateful: bool = False, bank_states: Sequence[str] = ()) -> tuple[str, ...]:
+    """Arrays of the batched kernel in pointer order: :data:`BATCH_ARRAYS`, :data:`STATE_ARRAY` when ``stateful``, then the bank states.
 
     Parameters
     ----------
     stateful
         Whether the program carries a caller-owned state (:func:`is_stateful_program`).
+    bank_states
+        The integrated bank states of a program with roll dynamics (:func:`bank_states`), in order.
 
     Returns
     -------
@@ -86,12 +93,31 @@ def batch_arrays(stateful: bool = False) -> tuple[str, ...]:
     --------
     >>> batch_arrays(stateful=True)[-2:]
     ('sat_count', 'w')
+    >>> batch_arrays(bank_states=("bank",))[-1]
+    'bank'
     """
-    return BATCH_ARRAYS + ((STATE_ARRAY,) if stateful else ())
+    return BATCH_ARRAYS + ((STATE_ARRAY,) if stateful else ()) + tuple(bank_states)
+
+
+def _layout(program: Program) -> tuple[bool, tuple[str, ...]] | None:
+    """``(stateful, bank state names)`` of a closed-loop program a batch kernel runs, ``None`` for another program."""
+    inputs = tuple(s.name for s in program.inputs)
+    outputs = tuple(program.outputs)
+    if inputs[:3] != ("x", "y", "chi") or outputs[: len(BATCH_OUTPUTS)] != BATCH_OUTPUTS:
+        return None
+    stateful = inputs[3:4] == (STATE_INPUT,)
+    if stateful != (outputs[len(BATCH_OUTPUTS) : len(BATCH_OUTPUTS) + 1] == (STATE_OUTPUT,)):
+        return None
+    banks = inputs[3 + stateful :]
+    rates = outputs[len(BATCH_OUTPUTS) + stateful :]
+    expected = ROLL_STATES[: len(banks)]
+    if len(banks) > len(ROLL_STATES) or banks != tuple(n for n, _ in expected) or rates != tuple(r for _, r in expected):
+        return None
+    return stateful, banks
 
 
 def is_stateful_program(program: Program) -> bool:
-    """Whether a closed-loop program carries a caller-owned state (inputs ``x, y, chi, w_prev``, last output ``w_star``).
+    """Whether a closed-loop program carries a caller-owned state (input ``w_prev`` after ``chi``, output ``w_star``).
 
     Parameters
     ----------
@@ -112,7 +138,35 @@ def is_stateful_program(program: Program) -> bool:
     >>> is_stateful_program(program)
     False
     """
-    return tuple(s.name for s in program.inputs) == ("x", "y", "chi", STATE_INPUT) and tuple(program.outputs) == BATCH_OUTPUTS + (STATE_OUTPUT,)
+    layout = _layout(program)
+    return bool(layout and layout[0])
+
+
+def bank_states(program: Program) -> tuple[str, ...]:
+    """The bank states a closed-loop program integrates (inputs from :data:`ROLL_STATES`): ``()`` for an instantaneous bank.
+
+    Parameters
+    ----------
+    program
+        A closed-loop program.
+
+    Returns
+    -------
+    tuple of str
+        ``()``, ``("bank",)`` or ``("bank", "bank_delay")``.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from acvf_design.program import Program
+    >>> x, y, chi, bank = sp.symbols("x y chi bank", real=True)
+    >>> outputs = BATCH_OUTPUTS + ("bank_dot",)
+    >>> steps = tuple((sp.Symbol(name, real=True), sp.Integer(0)) for name in outputs)
+    >>> bank_states(Program("acvf_lagged", (x, y, chi, bank), (), steps, outputs))
+    ('bank',)
+    """
+    layout = _layout(program)
+    return layout[1] if layout else ()
 
 
 #: Cases per block of the vectorised kernel: its arrays (about 27 doubles a case) stay in L1.
@@ -243,15 +297,17 @@ def batch_source(program: Program, simd: bool = True, simd_declarations: Sequenc
     >>> "acvf_still: batched RK4 kernel" in source
     True
     """
-    if tuple(program.outputs) != BATCH_OUTPUTS and not is_stateful_program(program):
-        raise ValueError(f"a batch kernel needs outputs {BATCH_OUTPUTS} (and w_star after input w_prev), got {program.outputs}")
+    if _layout(program) is None:
+        raise ValueError(
+            f"a batch kernel needs outputs {BATCH_OUTPUTS} (then w_star after input w_prev, then the bank states' rates), got {program.outputs}"
+        )
     options: list[object] = [bool(simd), list(simd_declarations), int(block)]
     return _cached_source("batch", program, options, lambda: _batch_source(program, simd, simd_declarations, block))
 
 
 def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str], block: int) -> str:
     lines, used = _lines(program)
-    stateful = is_stateful_program(program)
+    stateful, banks = _layout(program)  # type: ignore[misc]
     return render(
         "kernel_batch.c.j2",
         title=f"{program.name}: batched RK4 kernel" + ("" if simd else " (scalar baseline)"),
@@ -262,8 +318,9 @@ def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str]
         unused_inputs=[s.name for s in program.inputs if s.name not in used],
         outputs=program.outputs,
         lines=lines,
-        arrays=batch_arrays(stateful),
+        arrays=batch_arrays(stateful, banks),
         stateful=stateful,
+        banks=[{"name": name, "rate": rate} for name, rate in ROLL_STATES[: len(banks)]],
         simd=simd,
         simd_decls=list(simd_declarations) if simd else [],
         block=block,
@@ -578,6 +635,7 @@ def check_backend(backend: str) -> None:
 __all__ = [
     "BATCH_ARRAYS",
     "BATCH_OUTPUTS",
+    "ROLL_STATES",
     "BLOCK",
     "STATE_ARRAY",
     "KernelPrinter",
@@ -585,6 +643,7 @@ __all__ = [
     "batch_arrays",
     "batch_source",
     "check_backend",
+    "bank_states",
     "is_stateful_program",
     "kernel_built",
     "program_kernel",

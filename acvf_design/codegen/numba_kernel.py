@@ -5,7 +5,7 @@ No fastmath, so the results agree with NumPy to rounding; ``acvf bench`` times i
 
 from __future__ import annotations
 
-from acvf_design.codegen.c_kernel import BATCH_ARRAYS
+from acvf_design.codegen.c_kernel import ROLL_STATES, bank_states, batch_arrays
 from acvf_design.codegen.python import PythonMathPrinter
 from acvf_design.codegen.straight_line import straight_line
 from acvf_design.codegen.templating import render
@@ -19,7 +19,8 @@ def batch_source(program: Program) -> str:
     Parameters
     ----------
     program
-        A closed-loop program with the outputs of :data:`~acvf_design.codegen.c_kernel.BATCH_OUTPUTS`.
+        A closed-loop program with the outputs of :data:`~acvf_design.codegen.c_kernel.BATCH_OUTPUTS` (and the
+        rates of its bank states, :func:`~acvf_design.codegen.c_kernel.bank_states`, after them).
 
     Returns
     -------
@@ -38,6 +39,7 @@ def batch_source(program: Program) -> str:
     """
     printer = PythonMathPrinter({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
     lines = [{"name": line.name, "code": printer.doprint(line.expr)} for line in straight_line(program)]
+    banks = bank_states(program)
     return render(
         "kernel_batch_numba.py.j2",
         title=f"{program.name}: batched RK4 kernel (numba)",
@@ -46,7 +48,8 @@ def batch_source(program: Program) -> str:
         params=list(program.param_names),
         outputs=program.outputs,
         lines=lines,
-        arrays=BATCH_ARRAYS,
+        arrays=batch_arrays(False, banks),
+        banks=[{"name": name, "rate": rate} for name, rate in ROLL_STATES[: len(banks)]],
     )
 
 

@@ -42,6 +42,7 @@ from acvf_design.sim.closed_loop import (
     WIND_X,
     WIND_Y,
     ClosedLoopProgram,
+    RollForm,
     Unsupported,
     check_supported,
     closed_loop_program,
@@ -74,8 +75,9 @@ class BatchState:
     """
 
     arrays: dict[str, np.ndarray]
-    #: With ``record_at``: ``(len(record_at), n, 4)`` of ``x, y, chi, J`` at those steps (else ``None``); a stateful
-    #: kernel adds a fifth column, the carried ``w`` there (the ``w_prev`` of that step's first stage).
+    #: With ``record_at``: ``(len(record_at), n, k)`` of the states ``x, y, chi, J`` at those steps (else ``None``),
+    #: then, as the kernel has them, the carried ``w`` of a stateful law (the ``w_prev`` of that step's first
+    #: stage) and the bank states ``bank``, ``bank_delay`` (:attr:`BatchKernel.state_names` names the columns).
     recorded: np.ndarray | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -107,6 +109,9 @@ class BatchKernel:
     bank_limited
         Fly the command as a coordinated turn with |φ| <= φ_max (then ``model_bank_limit`` is a per-case
         parameter); vector math is off by default here too, for the same reason as with ``a_max``.
+    roll
+        Roll dynamics (:class:`~acvf_design.sim.closed_loop.RollForm`): the bank (and the delay's state) are
+        integrated per case from wings level, ``model_roll_tau`` (...) per-case parameters; vector math is off.
 
     Raises
     ------
@@ -138,17 +143,22 @@ class BatchKernel:
         vector_math: bool | None = None,
         extra_flags: tuple[str, ...] = (),
         bank_limited: bool = False,
+        roll: RollForm | None = None,
     ) -> None:
         if variant not in ("simd", "scalar"):
             raise ValueError(f"variant must be 'simd' or 'scalar', got {variant!r}")
         self.derivation = derivation
-        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited, bank_limited, allow_state=True)
-        #: The kernel's arrays in pointer order (a stateful law adds ``w``).
-        self.arrays = batch_arrays(self.closed_loop.stateful)
+        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited, bank_limited, allow_state=True, roll=roll)
+        banks = tuple(name for name, _ in roll.states) if roll else ()
+        #: The kernel's arrays in pointer order (a stateful law adds ``w``, roll dynamics ``bank`` [, ``bank_delay``]).
+        self.arrays = batch_arrays(self.closed_loop.stateful, banks)
+        #: The integrated states, in the column order of :attr:`BatchState.recorded`.
+        self.state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ()) + banks
         self.variant = variant
         tc = toolchain()
         simd = variant == "simd"
-        self.vector_math = bool(simd and (not (limited or bank_limited) if vector_math is None else vector_math) and tc.vector_math)
+        clipped = limited or bank_limited or roll is not None
+        self.vector_math = bool(simd and (not clipped if vector_math is None else vector_math) and tc.vector_math)
         decls = tc.simd_declarations() if self.vector_math else ()
         self.source = batch_source(self.closed_loop.program, simd=simd, simd_declarations=decls)
         self.flags = (kernel_flags(native, self.vector_math) if simd else BASELINE_FLAGS) + tuple(extra_flags)
@@ -195,7 +205,7 @@ class BatchKernel:
         marks = None if record_at is None else np.asarray(record_at, dtype=int)
         if marks is not None and marks.size and (marks[0] < 0 or marks[-1] > n_steps or np.any(np.diff(marks) <= 0)):
             raise ValueError("record_at must be increasing step indices in [0, n_steps]")
-        state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ())
+        state_names = self.state_names
         arrays = {name: np.zeros(n) for name in names}
         # A recorded run keeps its states as the rows of one block: one copy per recorded step (a run recorded
         # at every step stops thousands of times).
@@ -284,40 +294,19 @@ class BatchKernel:
 _KERNELS: dict[tuple[Any, ...], BatchKernel] = {}
 
 
-def _kernel_key(derivation: Derivation, limited: bool, bank_limited: bool, variant: str = "simd", native: bool = True) -> tuple[Any, ...]:
-    return (derivation.program, derivation.spec.text, limited, bank_limited, variant, native)
-
-
-def check_model_supported(loop: ClosedLoop) -> None:
-    """Raise :class:`~acvf_design.sim.closed_loop.Unsupported` for a model the kernels do not fly: a roll lag (the bank as a state).
-
-    Parameters
-    ----------
-    loop
-        The run's closed loop (its :attr:`~acvf_design.sim.loop.ClosedLoop.model` is checked).
-
-    Raises
-    ------
-    ~acvf_design.sim.closed_loop.Unsupported
-        Where ``loop.model.roll_tau > 0``.
-
-    Examples
-    --------
-    >>> from acvf_design.sim.loop import resolve
-    >>> from acvf_design.sim.model import Model
-    >>> derivation = resolve("10*sin(0.05*x)", "proposed")
-    >>> check_model_supported(ClosedLoop(derivation, Model(), {}))  # instantaneous bank: flown
-    >>> check_model_supported(ClosedLoop(derivation, Model(roll_tau=0.5), {}))
-    Traceback (most recent call last):
-    ...
-    acvf_design.sim.closed_loop.Unsupported: a roll lag (roll_tau = 0.5 s) makes the bank a state; the kernels fly an instantaneous bank
-    """
-    if loop.model.roll_tau > 0:
-        raise Unsupported(f"a roll lag (roll_tau = {loop.model.roll_tau:g} s) makes the bank a state; the kernels fly an instantaneous bank")
+def _kernel_key(
+    derivation: Derivation, limited: bool, bank_limited: bool, variant: str = "simd", native: bool = True, roll: RollForm | None = None
+) -> tuple[Any, ...]:
+    return (derivation.program, derivation.spec.text, limited, bank_limited, variant, native, roll)
 
 
 def batch_kernel(
-    derivation: Derivation, limited: bool = False, variant: str = "simd", native: bool = True, bank_limited: bool = False
+    derivation: Derivation,
+    limited: bool = False,
+    variant: str = "simd",
+    native: bool = True,
+    bank_limited: bool = False,
+    roll: RollForm | None = None,
 ) -> BatchKernel:
     """The :class:`BatchKernel` of ``derivation``, built once per process (and compiled once per machine).
 
@@ -333,6 +322,8 @@ def batch_kernel(
         Compile the vectorised kernel for this CPU (``-march=native``).
     bank_limited
         Limit the bank to φ_max (a per-case parameter).
+    roll
+        Roll dynamics (:class:`~acvf_design.sim.closed_loop.RollForm`), or ``None`` for an instantaneous bank.
 
     Returns
     -------
@@ -346,12 +337,81 @@ def batch_kernel(
     >>> batch_kernel(derivation) is batch_kernel(derivation)
     True
     """
-    key = _kernel_key(derivation, limited, bank_limited, variant, native)
+    key = _kernel_key(derivation, limited, bank_limited, variant, native, roll)
     kernel = _KERNELS.get(key)
     if kernel is None:
-        kernel = BatchKernel(derivation, limited, variant, native, bank_limited=bank_limited)
+        kernel = BatchKernel(derivation, limited, variant, native, bank_limited=bank_limited, roll=roll)
         _KERNELS[key] = kernel
     return kernel
+
+
+def model_kernel(derivation: Derivation, model: Any, variant: str = "simd", native: bool = True) -> BatchKernel:
+    """The :func:`batch_kernel` that flies ``model``: its acceleration limit, bank limit and roll dynamics.
+
+    Parameters
+    ----------
+    derivation
+        The derived law.
+    model
+        The vehicle model (:class:`~acvf_design.sim.model.Model`).
+    variant
+        ``"simd"`` or ``"scalar"`` (see :class:`BatchKernel`).
+    native
+        Compile the vectorised kernel for this CPU (``-march=native``).
+
+    Returns
+    -------
+    BatchKernel
+        The kernel (built once per process).
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> from acvf_design.sim.model import Model
+    >>> kernel = model_kernel(resolve("10*sin(0.05*x)", "proposed"), Model(roll_tau=0.5))
+    >>> kernel.state_names, kernel.param_names[-1]
+    (('x', 'y', 'chi', 'J', 'bank'), 'model_roll_tau')
+    """
+    return batch_kernel(
+        derivation, model.a_max is not None, variant, native, bank_limited=model.bank_limit is not None, roll=RollForm.of(model)
+    )
+
+
+def kernel_values(loop: ClosedLoop) -> dict[str, Any]:
+    """The per-case kernel parameters of ``loop``: its checked law parameters, wind, airspeed and model limits.
+
+    Parameters
+    ----------
+    loop
+        The simulator's :class:`~acvf_design.sim.loop.ClosedLoop` (``wind_x``, ``wind_y``, ``airspeed`` may be
+        per-case arrays).
+
+    Returns
+    -------
+    dict
+        Values by kernel parameter name (:attr:`BatchKernel.param_names` of :func:`model_kernel`).
+
+    Examples
+    --------
+    >>> from acvf_design.sim.loop import resolve
+    >>> from acvf_design.sim.model import Model
+    >>> values = kernel_values(ClosedLoop(resolve("10*sin(0.05*x)", "proposed"), Model(wind_speed=0.0, roll_tau=0.4), {}))
+    >>> values["model_v_a"], values["model_roll_tau"]
+    (10.0, 0.4)
+    """
+    model = loop.model
+    values: dict[str, Any] = dict(loop.params)
+    values[WIND_X.name] = loop.wind_x
+    values[WIND_Y.name] = loop.wind_y
+    values[AIRSPEED.name] = loop.airspeed
+    if model.a_max is not None:
+        values[A_MAX.name] = model.a_max
+    if model.bank_limit is not None:
+        values[BANK_LIMIT.name] = model.bank_limit
+    roll = RollForm.of(model)
+    if roll is not None:
+        values.update(roll.values(model))
+    return values
 
 
 def tracker_from_state(state: BatchState, n_steps: int, dt: float, band: float = SETTLING_BAND) -> MetricTracker:
@@ -379,6 +439,7 @@ def run_batch(
     n_steps: int,
     dt: float,
     progress: Callable[[int, int], None] | None = None,
+    band: float = SETTLING_BAND,
 ) -> BatchResult:
     """:func:`acvf_design.sim.simulate.simulate_batch` on the compiled kernel: the same :class:`~acvf_design.sim.results.BatchResult`.
 
@@ -389,28 +450,20 @@ def run_batch(
         starts from ``loop.w_prev`` where the loop carries one, else from the simulator's seed).
     loop
         The simulator's :class:`~acvf_design.sim.loop.ClosedLoop`: its checked parameters, per-case wind
-        ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max`` and ``bank_limit`` (a roll lag is
-        :class:`~acvf_design.sim.closed_loop.Unsupported`).
+        ``wind_x``/``wind_y``, ``airspeed`` and the model's ``a_max``, ``bank_limit`` and roll dynamics.
     starts
         ``(n, 3)`` starts.
     n_steps, dt
         Number and length of the RK4 steps.
     progress
         Called as ``progress(i, n_steps)`` while it runs.
+    band
+        Half-width of the settling band, m.
     """
-    check_model_supported(loop)
-    a_max, bank_limit = loop.model.a_max, loop.model.bank_limit
-    kernel = batch_kernel(derivation, limited=a_max is not None, bank_limited=bank_limit is not None)
-    values: dict[str, Any] = dict(loop.params)
-    values[WIND_X.name] = loop.wind_x
-    values[WIND_Y.name] = loop.wind_y
-    values[AIRSPEED.name] = loop.airspeed
-    if a_max is not None:
-        values[A_MAX.name] = a_max
-    if bank_limit is not None:
-        values[BANK_LIMIT.name] = bank_limit
+    kernel = model_kernel(derivation, loop.model)
+    values = kernel_values(loop)
     w0 = loop.w_prev if loop.stateful else None
-    state = kernel.run(starts, values, n_steps, dt, SETTLING_BAND, progress=progress, w0=w0)
+    state = kernel.run(starts, values, n_steps, dt, band, progress=progress, w0=w0)
     return batch_result(derivation, state, n_steps, dt)
 
 
@@ -474,6 +527,7 @@ def compiled_batch(
     dt: float,
     progress: Callable[[int, int], None] | None = None,
     backend: str = "auto",
+    band: float = SETTLING_BAND,
 ) -> BatchResult | None:
     """:func:`run_batch` if ``backend`` allows it and the kernel can run this law; else ``None`` (use NumPy).
 
@@ -497,6 +551,8 @@ def compiled_batch(
         Called as ``progress(i, n_steps)`` while it runs, or ``None``.
     backend
         ``"auto"``, ``"compiled"`` or ``"numpy"`` (always ``None``).
+    band
+        Half-width of the settling band, m.
 
     Returns
     -------
@@ -528,12 +584,12 @@ def compiled_batch(
         return None
     try:
         check_supported(derivation, allow_state=True)
-        check_model_supported(loop)
         if backend == "auto":
-            key = _kernel_key(derivation, loop.model.a_max is not None, loop.model.bank_limit is not None)
+            model = loop.model
+            key = _kernel_key(derivation, model.a_max is not None, model.bank_limit is not None, roll=RollForm.of(model))
             if key not in _KERNELS and numpy_seconds_estimate(starts.shape[0], n_steps) < AUTO_MIN_NUMPY_SECONDS:
                 return None
-        return run_batch(derivation, loop, starts, n_steps, dt, progress)
+        return run_batch(derivation, loop, starts, n_steps, dt, progress, band)
     except Unsupported as exc:
         if backend == "compiled":
             raise ParameterError(f"backend 'compiled' cannot run this law: {exc}") from None
@@ -545,4 +601,4 @@ def compiled_batch(
         return None
 
 
-__all__ = ["BatchKernel", "BatchState", "batch_kernel", "batch_result", "check_model_supported", "compiled_batch"]
+__all__ = ["BatchKernel", "BatchState", "batch_kernel", "batch_result", "compiled_batch", "kernel_values", "model_kernel"]

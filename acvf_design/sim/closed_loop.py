@@ -9,8 +9,13 @@ Inputs are the state ``(x, y, chi)``; every per-case value (the law's gains, the
 ``model_a_max``, and with a bank limit ``model_bank_limit``) is a parameter, so that one compiled kernel
 serves any batch. Outputs: ``x_dot, y_dot, chi_dot, j_dot`` (``j_dot = a_u²``, the effort integrand) and
 the terms the metrics need: ``e``, ``a_u``, ``phi`` (the bank of the turn flown, atan(v_g χ̇ / (g cos(χ − ψ))))
-and ``bank_sat`` (1 where the commanded bank is beyond the limit). A roll lag
-(the bank as a state) is not in the kernels: :class:`Unsupported` sends those runs to NumPy.
+and ``bank_sat`` (1 where the commanded bank is beyond the limit).
+
+With roll dynamics (:class:`RollForm`: the model's ``roll_tau > 0``) the bank is a state: the program takes
+the inputs ``bank`` (φ, rad) and, with a delay, ``bank_delay`` (the Padé state d) after ``chi``, returns their
+rates ``bank_dot`` and ``bank_delay_dot`` last (:func:`~acvf_design.sim.model.roll_rates`), and ``phi`` is
+the bank state itself; ``model_roll_tau`` (and ``model_roll_rate_limit``, ``model_roll_delay``) are
+per-case parameters after the others.
 
 A *stateful* law (a parametric curve's, which carries its closest-point parameter from call to call)
 takes one more input, ``w_prev``, and the closed loop one more output, ``w_star`` (:data:`STATE_OUTPUT`): the
@@ -20,13 +25,24 @@ kernel keeps ``w`` per case and carries it as :meth:`acvf_design.sim.loop.Closed
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import sympy as sp
 
 from acvf_design import symbols as sym
+from acvf_design.codegen.c_kernel import ROLL_STATES
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Param, Program
-from acvf_design.sim.model import bank_command, bank_saturated, course_rate, crab_cosine, ground_speed, kinematics
+from acvf_design.sim.model import (
+    bank_command,
+    bank_saturated,
+    bank_target,
+    course_rate,
+    crab_cosine,
+    ground_speed,
+    kinematics,
+    roll_rates,
+)
 
 #: State outputs in RK4 order (the effort J is the fourth state).
 RATE_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot")
@@ -42,10 +58,97 @@ WIND_Y = Param("model_w_y", 0.0, "true wind component along +y, m/s", "model eq.
 AIRSPEED = Param("model_v_a", 10.0, "airspeed v_a, m/s", "model eq. (2)")
 A_MAX = Param("model_a_max", 1.0, "limit on |a_u|, m/s^2", "model (optional limit)")
 BANK_LIMIT = Param("model_bank_limit", 0.7853981633974483, "bank limit phi_max of the coordinated turn, rad", "model (optional limit)")
+ROLL_TAU = Param("model_roll_tau", 0.5, "roll time constant tau_phi of the bank lag, s", "model (roll dynamics)")
+ROLL_RATE_LIMIT = Param("model_roll_rate_limit", 1.5707963267948966, "largest roll rate |phi_dot|, rad/s", "model (roll dynamics)")
+ROLL_DELAY = Param("model_roll_delay", 0.1, "transport delay of the bank command (first-order Pade), s", "model (roll dynamics)")
 MODEL_PARAMS = (WIND_X, WIND_Y, AIRSPEED)
 
 #: Names the closed loop adds after the law's steps.
-_ADDED = ("v_g", "cos_crab", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot", "phi", "bank_sat")
+_ADDED = ("v_g", "cos_crab", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot", "phi", "bank_sat", "bank_target", "bank_dot", "bank_delay_dot")
+
+
+@dataclass(frozen=True)
+class RollForm:
+    """Which roll dynamics a lagged closed-loop program has (the bank is a state whenever there is one).
+
+    Attributes
+    ----------
+    rate_limited
+        The roll rate is clipped to ``±model_roll_rate_limit``.
+    delayed
+        The bank command passes a first-order Padé delay (a second state, ``bank_delay``).
+
+    Examples
+    --------
+    >>> from acvf_design.sim.model import Model
+    >>> RollForm.of(Model(roll_tau=0.5, roll_delay=0.1))
+    RollForm(rate_limited=False, delayed=True)
+    >>> RollForm.of(Model()) is None
+    True
+    """
+
+    rate_limited: bool = False
+    delayed: bool = False
+
+    @classmethod
+    def of(cls, model: Any) -> RollForm | None:
+        """The roll form of ``model`` (a :class:`~acvf_design.sim.model.Model`), ``None`` for an instantaneous bank.
+
+        Parameters
+        ----------
+        model
+            The vehicle model.
+
+        Returns
+        -------
+        RollForm or None
+            ``None`` where ``model.roll_tau == 0``.
+
+        Examples
+        --------
+        >>> from acvf_design.sim.model import Model
+        >>> RollForm.of(Model(roll_tau=0.3, roll_rate_limit=1.0))
+        RollForm(rate_limited=True, delayed=False)
+        """
+        if not model.lagged:
+            return None
+        return cls(model.roll_rate_limit is not None, model.roll_delay > 0)
+
+    @property
+    def params(self) -> tuple[Param, ...]:
+        """The per-case parameters of these dynamics, in kernel order."""
+        return (ROLL_TAU,) + ((ROLL_RATE_LIMIT,) if self.rate_limited else ()) + ((ROLL_DELAY,) if self.delayed else ())
+
+    @property
+    def states(self) -> tuple[tuple[str, str], ...]:
+        """``(input, rate output)`` of the bank states (:data:`ROLL_STATES`): the bank, and the delay's with a delay."""
+        return ROLL_STATES[: 2 if self.delayed else 1]
+
+    def values(self, model: Any) -> dict[str, float]:
+        """The parameter values of ``model``'s roll dynamics by kernel name.
+
+        Parameters
+        ----------
+        model
+            The vehicle model (of this form).
+
+        Returns
+        -------
+        dict
+            ``model_roll_tau`` and, as the form has them, ``model_roll_rate_limit``, ``model_roll_delay``.
+
+        Examples
+        --------
+        >>> from acvf_design.sim.model import Model
+        >>> RollForm.of(Model(roll_tau=0.5)).values(Model(roll_tau=0.5))
+        {'model_roll_tau': 0.5}
+        """
+        out = {ROLL_TAU.name: float(model.roll_tau)}
+        if self.rate_limited:
+            out[ROLL_RATE_LIMIT.name] = float(model.roll_rate_limit)
+        if self.delayed:
+            out[ROLL_DELAY.name] = float(model.roll_delay)
+        return out
 
 
 class SymbolicNamespace:
@@ -92,7 +195,9 @@ class ClosedLoopProgram:
         Whether the bank is limited (``model_bank_limit`` is then the last parameter).
     stateful
         Whether the law carries a caller-owned state: the program then takes ``w_prev`` after ``chi`` and
-        returns ``w_star`` last.
+        returns ``w_star`` after the metric outputs.
+    roll
+        The roll dynamics (:class:`RollForm`), ``None`` for an instantaneous bank.
 
     Examples
     --------
@@ -107,6 +212,7 @@ class ClosedLoopProgram:
     limited: bool
     bank_limited: bool = False
     stateful: bool = False
+    roll: RollForm | None = None
 
 
 class Unsupported(ValueError):
@@ -170,13 +276,13 @@ def check_supported(derivation: Derivation, allow_state: bool = False) -> None:
         raise Unsupported(f"law {derivation.law.name!r} takes w_prev but returns no w_star")
     if "chi_c" not in program.outputs or "alpha" not in program.param_names:
         raise Unsupported(f"law {derivation.law.name!r} has no chi_c output or no course-model constant alpha")
-    clash = {p.name for p in MODEL_PARAMS + (A_MAX, BANK_LIMIT)} & set(program.param_names)
+    clash = {p.name for p in MODEL_PARAMS + (A_MAX, BANK_LIMIT, ROLL_TAU, ROLL_RATE_LIMIT, ROLL_DELAY)} & set(program.param_names)
     if clash:
         raise Unsupported(f"law {derivation.law.name!r} has parameters {sorted(clash)}, names the kernels reserve")
 
 
 def closed_loop_program(
-    derivation: Derivation, limited: bool = False, bank_limited: bool = False, allow_state: bool = False
+    derivation: Derivation, limited: bool = False, bank_limited: bool = False, allow_state: bool = False, roll: RollForm | None = None
 ) -> ClosedLoopProgram:
     """The closed loop of ``derivation``'s law in the model of :mod:`acvf_design.sim.model`.
 
@@ -193,12 +299,14 @@ def closed_loop_program(
         ``model_bank_limit`` becomes a parameter).
     allow_state
         Accept a stateful law (:func:`check_supported`); only a kernel that carries ``w`` may ask for it.
+    roll
+        Roll dynamics (the bank a state, :class:`RollForm`), or ``None`` for an instantaneous bank.
 
     Returns
     -------
     ClosedLoopProgram
-        The program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat`` [, ``w_star``]) and its
-        parameter layout.
+        The program (outputs ``x_dot, y_dot, chi_dot, j_dot, e, a_u, phi, bank_sat`` [, ``w_star``]
+        [, ``bank_dot`` [, ``bank_delay_dot``]]) and its parameter layout.
 
     Raises
     ------
@@ -213,6 +321,9 @@ def closed_loop_program(
     ('x_dot', 'y_dot', 'chi_dot', 'j_dot', 'e', 'a_u', 'phi', 'bank_sat')
     >>> [p.name for p in loop.program.params]
     ['k', 'eta', 'eps', 'alpha', 'model_w_x', 'model_w_y', 'model_v_a', 'model_bank_limit']
+    >>> lagged = closed_loop_program(resolve("10*sin(0.05*x)", "proposed"), roll=RollForm(delayed=True))
+    >>> [s.name for s in lagged.program.inputs], lagged.program.outputs[-2:]
+    (['x', 'y', 'chi', 'bank', 'bank_delay'], ('bank_dot', 'bank_delay_dot'))
     """
     guidance = derivation.program
     check_supported(derivation, allow_state)
@@ -224,13 +335,23 @@ def closed_loop_program(
     chi_c = next(s for s, _ in guidance.steps if s.name == "chi_c")
     # a law that commands a bank: its a_cmd is flown as the coordinated turn atan(a_cmd / g) (sim.model.commanded_rate)
     a_cmd = next((s for s, _ in guidance.steps if s.name == "a_cmd"), None) if "a_cmd" in guidance.outputs else None
-    model_params = MODEL_PARAMS + ((A_MAX,) if limited else ()) + ((BANK_LIMIT,) if bank_limited else ())
+    model_params = MODEL_PARAMS + ((A_MAX,) if limited else ()) + ((BANK_LIMIT,) if bank_limited else ()) + (roll.params if roll else ())
     w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
     bank_limit = BANK_LIMIT.symbol if bank_limited else None
     chi_dot, a_u, cos_crab = sym.real("chi_dot"), sym.real("a_u"), sym.real("cos_crab")
+    bank_states = tuple(sym.real(name) for name, _ in roll.states) if roll else ()
     x_dot_expr, y_dot_expr = kinematics(sym.chi, sym.v_g, xp)
     rate = course_rate(
-        sym.chi, chi_c, alpha, sym.v_g, A_MAX.symbol if limited else None, xp, bank_limit=bank_limit, cos_crab=cos_crab, a_cmd=a_cmd
+        sym.chi,
+        chi_c,
+        alpha,
+        sym.v_g,
+        A_MAX.symbol if limited else None,
+        xp,
+        bank_limit=bank_limit,
+        cos_crab=cos_crab,
+        phi=bank_states[0] if roll else None,
+        a_cmd=a_cmd,
     )
     steps = (
         ((sym.v_g, ground_speed(sym.chi, v_a, w_x, w_y, xp)),)
@@ -242,22 +363,65 @@ def closed_loop_program(
             (sym.real("y_dot"), y_dot_expr),
             (a_u, sym.v_g * chi_dot),
             (sym.real("j_dot"), a_u * a_u),
-            (sym.real("phi"), bank_command(chi_dot, sym.v_g, cos_crab, xp)),
+            (sym.real("phi"), bank_states[0] if roll else bank_command(chi_dot, sym.v_g, cos_crab, xp)),
             (sym.real("bank_sat"), bank_saturated(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)),
         )
     )
+    rate_outputs: tuple[str, ...] = ()
+    if roll:
+        target = sym.real("bank_target")
+        phi_dot, delay_dot = roll_rates(
+            bank_states[0],
+            bank_states[1] if roll.delayed else 0,
+            target,
+            ROLL_TAU.symbol,
+            ROLL_RATE_LIMIT.symbol if roll.rate_limited else None,
+            ROLL_DELAY.symbol if roll.delayed else 0,
+            bank_limit,
+            xp,
+        )
+        steps += ((target, bank_target(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)), (sym.real("bank_dot"), phi_dot))
+        if roll.delayed:
+            steps += ((sym.real("bank_delay_dot"), delay_dot),)
+        rate_outputs = tuple(rate_name for _, rate_name in roll.states)
     stateful = is_stateful(derivation)
     w_prev = next(s for s in guidance.inputs if s.name == STATE_INPUT) if stateful else None
     program = Program(
         name="acvf_closed_loop",
-        inputs=(sym.x, sym.y, sym.chi) + ((w_prev,) if stateful else ()),
+        inputs=(sym.x, sym.y, sym.chi) + ((w_prev,) if stateful else ()) + bank_states,
         params=guidance.params + model_params,
         steps=steps,
-        outputs=RATE_OUTPUTS + METRIC_OUTPUTS + ((STATE_OUTPUT,) if stateful else ()),
+        outputs=RATE_OUTPUTS + METRIC_OUTPUTS + ((STATE_OUTPUT,) if stateful else ()) + rate_outputs,
         header=guidance.header
-        + ("closed loop: model eqs. (2)-(3)" + (" with |a_u| <= a_max" if limited else "") + (" with |phi| <= phi_max" if bank_limited else ""),),
+        + (
+            "closed loop: model eqs. (2)-(3)"
+            + (" with |a_u| <= a_max" if limited else "")
+            + (" with |phi| <= phi_max" if bank_limited else "")
+            + (f" with roll dynamics ({describe_roll(roll)})" if roll else ""),
+        ),
     )
-    return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited, stateful)
+    return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited, stateful, roll)
+
+
+def describe_roll(roll: RollForm) -> str:
+    """A short description of roll dynamics for a generated file's header.
+
+    Parameters
+    ----------
+    roll
+        The roll form.
+
+    Returns
+    -------
+    str
+        For example ``"lag tau_phi, rate limit"``.
+
+    Examples
+    --------
+    >>> describe_roll(RollForm(rate_limited=True, delayed=True))
+    'lag tau_phi, rate limit, Pade delay'
+    """
+    return ", ".join(["lag tau_phi"] + (["rate limit"] if roll.rate_limited else []) + (["Pade delay"] if roll.delayed else []))
 
 
 __all__ = [
@@ -265,11 +429,16 @@ __all__ = [
     "A_MAX",
     "BANK_LIMIT",
     "MODEL_PARAMS",
+    "ROLL_DELAY",
+    "ROLL_RATE_LIMIT",
+    "ROLL_TAU",
     "WIND_X",
     "WIND_Y",
     "ClosedLoopProgram",
+    "RollForm",
     "SymbolicNamespace",
     "Unsupported",
     "check_supported",
     "closed_loop_program",
+    "describe_roll",
 ]

@@ -25,7 +25,7 @@ from acvf_design.laws.derive import Derivation, derive
 from acvf_design.paths import PathSpec
 from acvf_design.sim.integrators import rk4_step
 from acvf_design.sim.limits import check_start_coordinates
-from acvf_design.sim.metrics import Metrics, with_bank
+from acvf_design.sim.metrics import SETTLING_BAND, Metrics, with_bank
 from acvf_design.sim.model import (
     Model,
     bank_command,
@@ -251,7 +251,14 @@ class ClosedLoop:
         ]
 
     def result(
-        self, start: tuple[float, float, float], dt: float, history: dict[str, np.ndarray], metrics: Metrics, label: str, engine: str = ""
+        self,
+        start: tuple[float, float, float],
+        dt: float,
+        history: dict[str, np.ndarray],
+        metrics: Metrics,
+        label: str,
+        engine: str = "",
+        band: float = SETTLING_BAND,
     ) -> SimResult:
         """The :class:`~acvf_design.sim.results.SimResult` of a single run of this loop, flown by ``engine``.
 
@@ -276,6 +283,7 @@ class ClosedLoop:
             label=label,
             spec=self.derivation.spec,
             engine=engine,
+            band=band,
         )
 
     def raise_undefined(self, state: Sequence[float], t: float) -> None:

@@ -18,13 +18,13 @@ from typing import Any
 
 import numpy as np
 
-from acvf_design.codegen.c_kernel import BATCH_ARRAYS
+from acvf_design.codegen.c_kernel import batch_arrays
 from acvf_design.codegen.numba_kernel import batch_source
 from acvf_design.codegen.python import module_from_source
 from acvf_design.fileio import cache_dir, write_text_if_changed
 from acvf_design.laws.derive import Derivation
 from acvf_design.sim.batch import BatchState
-from acvf_design.sim.closed_loop import closed_loop_program
+from acvf_design.sim.closed_loop import RollForm, closed_loop_program
 from acvf_design.sim.metrics import SETTLING_BAND
 
 
@@ -48,9 +48,9 @@ def numba_available() -> bool:
     return True
 
 
-def numba_source(derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> str:
+def numba_source(derivation: Derivation, limited: bool = False, bank_limited: bool = False, roll: RollForm | None = None) -> str:
     """Python source of the numba batched kernel of ``derivation``'s closed loop."""
-    return batch_source(closed_loop_program(derivation, limited, bank_limited).program)
+    return batch_source(closed_loop_program(derivation, limited, bank_limited, roll=roll).program)
 
 
 def load_module(source: str, label: str = "numba_batch") -> ModuleType:
@@ -81,6 +81,8 @@ class NumbaBatchKernel:
         Clip the lateral acceleration to ``a_max`` (then ``model_a_max`` is a per-case parameter).
     bank_limited
         Limit the bank to φ_max (then ``model_bank_limit`` is a per-case parameter).
+    roll
+        Roll dynamics (:class:`~acvf_design.sim.closed_loop.RollForm`): the bank integrated from wings level.
 
     Raises
     ------
@@ -102,9 +104,10 @@ class NumbaBatchKernel:
     ('k', 'eta', 'eps', 'alpha', 'model_w_x', 'model_w_y', 'model_v_a')
     """
 
-    def __init__(self, derivation: Derivation, limited: bool = False, bank_limited: bool = False) -> None:
-        self.closed_loop = closed_loop_program(derivation, limited, bank_limited)
-        self.source = numba_source(derivation, limited, bank_limited)
+    def __init__(self, derivation: Derivation, limited: bool = False, bank_limited: bool = False, roll: RollForm | None = None) -> None:
+        self.closed_loop = closed_loop_program(derivation, limited, bank_limited, roll=roll)
+        self.arrays = batch_arrays(False, tuple(name for name, _ in roll.states) if roll else ())
+        self.source = numba_source(derivation, limited, bank_limited, roll)
         self.module = load_module(self.source)
 
     @property
@@ -116,8 +119,8 @@ class NumbaBatchKernel:
         """Fly every case of ``starts`` for ``n_steps`` RK4 steps of ``dt`` (all threads numba has)."""
         starts = np.asarray(starts, dtype=float)
         n = starts.shape[0]
-        a = np.zeros((len(BATCH_ARRAYS), n))
-        index = {name: i for i, name in enumerate(BATCH_ARRAYS)}
+        a = np.zeros((len(self.arrays), n))
+        index = {name: i for i, name in enumerate(self.arrays)}
         a[index["x"]], a[index["y"]], a[index["chi"]] = starts[:, 0], starts[:, 1], starts[:, 2]
         a[index["alive"]] = 1.0
         for name in ("settle", "fail_t", "fail_x", "fail_y"):

@@ -10,10 +10,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from acvf_design.errors import ParameterError, PathDomainError
+from acvf_design.errors import PathDomainError
 from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
@@ -83,7 +84,8 @@ def simulate_reference(
     start
         ``(x, y, chi)``: metres, metres, radians.
     model
-        Airspeed, wind and limits (default :class:`~acvf_design.sim.model.Model`); no roll lag.
+        Airspeed, wind, limits and roll dynamics (default :class:`~acvf_design.sim.model.Model`); with a roll
+        lag the state adds the bank (and the delay's state), wings level at the start.
     params
         Law parameters overriding the law's defaults.
     duration
@@ -107,7 +109,7 @@ def simulate_reference(
     PathDomainError
         If the path is undefined within reach of the start, or the law where the vehicle flies.
     ParameterError
-        For bad timing, gains, wind or start, a roll lag, or more samples than the step limit.
+        For bad timing, gains, wind or start, or more samples than the step limit.
 
     Examples
     --------
@@ -121,13 +123,17 @@ def simulate_reference(
 
     derivation = resolve(path, law)
     model = model or Model()
-    if model.roll_tau > 0:
-        raise ParameterError("the adaptive reference integrates (x, y, chi, J) only: it has no bank state, so roll_tau must be 0")
     duration, n_samples = check_timing(duration, sample_dt, derivation)
     check_steps(n_samples, sample_dt)
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)
     x0, y0, chi0 = check_start(derivation, start)
     regions = reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration)
+
+    lagged = model.lagged
+
+    def banks(s: Any) -> tuple[float, ...]:
+        """The bank states (φ, d) of a lagged run's state vector; none without a lag."""
+        return (float(s[4]), float(s[5])) if lagged else ()
 
     budget = int(REFERENCE_EVALUATIONS_BASE + REFERENCE_EVALUATIONS_PER_S * duration)
     calls = [0]
@@ -144,7 +150,7 @@ def simulate_reference(
             if message is not None:
                 raise _Entered(s, t, message)
         try:
-            deriv, _ = loop.rhs(float(s[0]), float(s[1]), float(s[2]))
+            deriv, _ = loop.rhs(*(float(v) for v in s[:3]), *banks(s))
         except (ValueError, ZeroDivisionError, OverflowError):
             raise _Undefined(s, t) from None
         if not all(math.isfinite(v) for v in deriv):
@@ -153,7 +159,7 @@ def simulate_reference(
 
     times = np.linspace(0.0, duration, n_samples + 1)
     try:
-        sol = solve_ivp(fun, (0.0, duration), [x0, y0, chi0, 0.0], method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
+        sol = solve_ivp(fun, (0.0, duration), [x0, y0, chi0, 0.0] + [0.0] * (2 if lagged else 0), method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
     except _Entered as exc:
         raise PathDomainError(f"run stopped at x = {exc.state[0]:g} (t = {exc.t:g} s): {exc.message}") from None
     except _Stalled as exc:
@@ -168,8 +174,8 @@ def simulate_reference(
         raise PathDomainError(f"adaptive integration of law {derivation.law.name!r} failed: {sol.message}")
     records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS}
     for j, t in enumerate(sol.t):
-        x, y, chi, effort = (float(v) for v in sol.y[:, j])
-        _, terms = loop.rhs(x, y, chi)
+        x, y, chi, effort = (float(v) for v in sol.y[:4, j])
+        _, terms = loop.rhs(x, y, chi, *banks(sol.y[:, j]))
         terms.update(t=float(t), x=x, y=y, chi=chi, effort=effort)
         for key in HISTORY_KEYS:
             records[key].append(terms[key])
@@ -182,7 +188,7 @@ def simulate_reference(
 
         def excess(t: float) -> float:
             state = sol.sol(t)
-            return abs(loop.rhs(float(state[0]), float(state[1]), float(state[2]))[1]["e"]) - SETTLING_BAND
+            return abs(loop.rhs(float(state[0]), float(state[1]), float(state[2]), *banks(state))[1]["e"]) - SETTLING_BAND
 
         settle = brentq(excess, float(history["t"][i]), float(history["t"][i + 1]), xtol=1e-13, rtol=4 * np.finfo(float).eps)
         metrics = dataclasses.replace(metrics, settling_time_s=float(settle))

@@ -20,6 +20,34 @@ if TYPE_CHECKING:
     from acvf_design.paths import PathSpec
 
 
+def band_note(history: dict[str, np.ndarray], band: float) -> str | None:
+    """A one-line note where a run never came within the settling band, else ``None``.
+
+    Parameters
+    ----------
+    history
+        The run's history (``e`` is read).
+    band
+        The settling band half-width, m.
+
+    Returns
+    -------
+    str or None
+        For example ``"never entered the ±0.2 m band (closest |e| = 0.61 m)"``.
+
+    Examples
+    --------
+    >>> band_note({"e": np.array([3.0, 1.0, 0.6, 0.9])}, 0.2)
+    'never entered the ±0.2 m band (closest |e| = 0.6 m)'
+    >>> band_note({"e": np.array([3.0, 0.1])}, 0.2) is None
+    True
+    """
+    e = np.abs(np.asarray(history.get("e", ()), dtype=float))
+    if e.size == 0 or float(np.min(e)) <= band:
+        return None
+    return f"never entered the ±{band:g} m band (closest |e| = {float(np.min(e)):.3g} m)"
+
+
 def _settling_text(m: Metrics) -> str:
     if m.settled and m.settling_time_s is not None:
         return f"settling time {m.settling_time_s:.4g} s"
@@ -60,6 +88,8 @@ class SimResult:
         ``"scalar: <why>"`` (the Python loop, and why the kernel did not fly it), ``"reference (<method>)"``
         (the adaptive :func:`~acvf_design.sim.reference.simulate_reference`); empty for a run built
         elsewhere (an optimal control replayed).
+    band
+        Half-width of the settling band the metrics used, m.
 
     Examples
     --------
@@ -85,6 +115,7 @@ class SimResult:
     label: str = ""
     spec: PathSpec | None = field(default=None, compare=False)
     engine: str = field(default="", compare=False)
+    band: float = SETTLING_BAND
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
@@ -97,7 +128,7 @@ class SimResult:
         engine = f", engine {self.engine}" if self.engine else ""
         return (
             f"SimResult(law={self.law!r}, path={self.path!r}, {samples} samples over {m.duration_s:g} s, dt = {self.dt:g} s{engine})\n"
-            f"  {_settling_text(m)} (|e| <= {SETTLING_BAND:g} m), effort {m.control_effort:.4g} m²/s³, "
+            f"  {_settling_text(m)} (|e| <= {self.band:g} m), effort {m.control_effort:.4g} m²/s³, "
             f"peak |a_u| {m.peak_accel:.4g} m/s²"
         )
 
@@ -115,7 +146,7 @@ class SimResult:
         dict
             ``path``, ``law``, ``label`` (the law's name when empty), ``params``, ``airspeed`` (m/s),
             ``wind`` (``speed`` m/s, ``direction_deg``, components ``w_x``, ``w_y`` m/s), ``a_max`` (m/s²),
-            ``bank_limit_deg``, ``roll_tau_s``, ``start`` (``x``, ``y`` m, ``chi_deg``), ``dt`` (s), then the
+            ``bank_limit_deg``, ``roll_tau_s``, ``roll_rate_limit_deg_s``, ``roll_delay_s``, ``band_m``, ``start`` (``x``, ``y`` m, ``chi_deg``), ``dt`` (s), then the
             keys of :meth:`~acvf_design.sim.metrics.Metrics.to_dict`; NumPy values become
             Python ones and non-finite floats ``None`` (:func:`~acvf_design.fileio.jsonable`).
 
@@ -148,6 +179,9 @@ class SimResult:
             "a_max": self.model.a_max,
             "bank_limit_deg": None if self.model.bank_limit is None else math.degrees(self.model.bank_limit),
             "roll_tau_s": self.model.roll_tau,
+            "roll_rate_limit_deg_s": None if self.model.roll_rate_limit is None else math.degrees(self.model.roll_rate_limit),
+            "roll_delay_s": self.model.roll_delay,
+            "band_m": self.band,
             "start": {"x": self.start[0], "y": self.start[1], "chi_deg": round(math.degrees(self.start[2]), 9)},
             "dt": self.dt,
             **self.metrics.to_dict(),
@@ -300,4 +334,4 @@ class BatchResult:
         return ax
 
 
-__all__ = ["BatchResult", "SimResult"]
+__all__ = ["BatchResult", "SimResult", "band_note"]

@@ -12,7 +12,7 @@ closest-point parameter ``w``), and the other recorded terms (e, χ_c, a_u, ...)
 states by one vectorised RK4 step of :class:`~acvf_design.sim.loop.ClosedLoop` over all samples at once:
 the values the scalar loop records there (a_u and χ̇ as the step's RK4 averages, the last sample's at the
 state itself). The scalar Python loop flies what the kernel cannot fly exactly as it would (no
-compiler, a roll lag, a path undefined within reach of the start, a kernel run that fails: the scalar
+compiler, a path undefined within reach of the start, a kernel run that fails: the scalar
 run then raises its one-line error), and :attr:`SimResult.engine` says which ran and why. The adaptive
 reference is :func:`~acvf_design.sim.reference.simulate_reference`; the result types are in
 :mod:`acvf_design.sim.results`.
@@ -32,8 +32,8 @@ from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
 from acvf_design.paths.domain import UndefinedRegions
-from acvf_design.sim.batch import batch_kernel, batch_result, check_model_supported, compiled_batch
-from acvf_design.sim.closed_loop import A_MAX, AIRSPEED, BANK_LIMIT, WIND_X, WIND_Y, Unsupported, check_supported
+from acvf_design.sim.batch import batch_result, compiled_batch, kernel_values, model_kernel
+from acvf_design.sim.closed_loop import Unsupported, check_supported
 from acvf_design.sim.limits import check_start_coordinates, check_steps, reach_regions, stop_if_entered
 from acvf_design.sim.loop import (
     DEFAULT_DT,
@@ -77,6 +77,7 @@ def simulate(
     record_dt: float | None = None,
     record_times: Sequence[float] = (),
     engine: str = "auto",
+    band: float = SETTLING_BAND,
 ) -> SimResult:
     """Fly ``law`` on ``path`` from ``start = (x, y, chi)`` with RK4 and record its history.
 
@@ -114,6 +115,8 @@ def simulate(
         ``"auto"``: the compiled kernel where it flies the run, else the scalar loop; ``"compiled"``:
         the kernel or a :class:`~acvf_design.errors.ParameterError` saying why not; ``"scalar"``: the
         Python loop (every step a call of :func:`~acvf_design.sim.integrators.rk4_step`).
+    band
+        Half-width of the settling band of the metrics, m (default 0.2 m, the paper's).
 
     Returns
     -------
@@ -127,8 +130,8 @@ def simulate(
         If the path is undefined at the start, or the run enters a region where it is undefined,
         singular, too steep or too sharply bent (:func:`~acvf_design.sim.limits.reach_regions`).
     ParameterError
-        For a non-positive gain, duration or step, wind at or above airspeed, more steps than the limit,
-        an unknown engine, or ``engine="compiled"`` on a run the kernel cannot fly.
+        For a non-positive gain, duration, step or band, wind at or above airspeed, more steps than the
+        limit, an unknown engine, or ``engine="compiled"`` on a run the kernel cannot fly.
 
     Examples
     --------
@@ -149,6 +152,7 @@ def simulate(
         raise ParameterError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if record_dt is not None and not (math.isfinite(record_dt) and record_dt > 0):
         raise ParameterError(f"record_dt must be positive, got {record_dt:g} s")
+    check_band(band)
     times = [float(t) for t in record_times]
     if not all(math.isfinite(t) for t in times):
         raise ParameterError("record_times must be finite times in seconds")
@@ -163,12 +167,44 @@ def simulate(
     if engine != "scalar":
         try:
             extra = [int(round(t / dt)) for t in times]
-            return _run_compiled(derivation, loop, (x0, y0, chi0), n_steps, dt, record_dt, extra, regions, label)
+            return _run_compiled(derivation, loop, (x0, y0, chi0), n_steps, dt, record_dt, extra, regions, label, band)
         except _KernelCannotRun as exc:
             if engine == "compiled":
                 raise ParameterError(f"engine 'compiled' cannot fly this run: {exc}") from None
             why = str(exc)
-    return _run_scalar(loop, (x0, y0, chi0), n_steps, dt, regions, label, f"scalar: {why}")
+    return _run_scalar(loop, (x0, y0, chi0), n_steps, dt, regions, label, f"scalar: {why}", band)
+
+
+def check_band(band: float) -> float:
+    """``band`` as a float, or a :class:`~acvf_design.errors.ParameterError` for a band that is not positive and finite.
+
+    Parameters
+    ----------
+    band
+        Half-width of the settling band, m.
+
+    Returns
+    -------
+    float
+        The band.
+
+    Raises
+    ------
+    ParameterError
+        For zero, a negative band, NaN or infinity.
+
+    Examples
+    --------
+    >>> check_band(1)
+    1.0
+    >>> check_band(0.0)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: settling band must be a positive number of metres, got 0
+    """
+    if not (isinstance(band, (int, float)) and math.isfinite(band) and band > 0):
+        raise ParameterError(f"settling band must be a positive number of metres, got {band:g}")
+    return float(band)
 
 
 class _KernelCannotRun(Exception):
@@ -185,6 +221,7 @@ def _run_compiled(
     extra: Sequence[int],
     regions: UndefinedRegions,
     label: str,
+    band: float = SETTLING_BAND,
 ) -> SimResult:
     """The run on the compiled kernel with its history recorded (:func:`simulate`), or :class:`_KernelCannotRun`.
 
@@ -195,41 +232,36 @@ def _run_compiled(
     try:
         check_supported(derivation, allow_state=True)
         loop = ClosedLoop(derivation, model, checked.params)
-        check_model_supported(loop)
     except Unsupported as exc:
         raise _KernelCannotRun(" ".join(str(exc).split())) from None
     if regions:
         raise _KernelCannotRun("the path is undefined within reach of the start (the scalar loop stops where the run enters it)")
     try:
-        kernel = batch_kernel(derivation, limited=model.a_max is not None, bank_limited=model.bank_limit is not None)
+        kernel = model_kernel(derivation, model)
     except CompilerUnavailable as exc:
         raise _KernelCannotRun(" ".join(str(exc).split())) from None
-    values: dict[str, Any] = dict(loop.params)
-    values[WIND_X.name], values[WIND_Y.name], values[AIRSPEED.name] = loop.wind_x, loop.wind_y, loop.airspeed
-    if model.a_max is not None:
-        values[A_MAX.name] = model.a_max
-    if model.bank_limit is not None:
-        values[BANK_LIMIT.name] = model.bank_limit
+    values = kernel_values(loop)
     starts = np.array([start])
     stride = 1 if record_dt is None else max(1, int(round(record_dt / dt)))
     marks = list(extra)
     if stride == 1:
         metrics = None
     else:
-        metrics = _kernel_metrics(derivation, kernel.run(starts, values, n_steps, dt, threads=1), n_steps, dt)
+        metrics = _kernel_metrics(derivation, kernel.run(starts, values, n_steps, dt, band, threads=1), n_steps, dt)
         if metrics.settling_time_s is not None:  # the steps around it: read at t_s, the history is the every-step one
             marks += [math.floor(metrics.settling_time_s / dt), math.ceil(metrics.settling_time_s / dt)]
     steps = _sample_steps(n_steps, stride, marks)
-    out = kernel.run(starts, values, n_steps, dt, threads=1, record_at=steps)
+    out = kernel.run(starts, values, n_steps, dt, band, threads=1, record_at=steps)
     if metrics is None:
         metrics = _kernel_metrics(derivation, out, n_steps, dt)
     assert out.recorded is not None
     rec = out.recorded[:, 0, :]
-    w = rec[:, 4].copy() if rec.shape[1] > 4 else None
-    history = _recorded_terms(loop, rec[:, :3].copy(), rec[:, 3].copy(), steps, dt, last_is_final=True, w=w)
+    column = {name: rec[:, c].copy() for c, name in enumerate(kernel.state_names)}
+    banks = tuple(column[name] for name in ("bank", "bank_delay") if name in column)
+    history = _recorded_terms(loop, rec[:, :3].copy(), column["J"], steps, dt, last_is_final=True, w=column.get("w"), banks=banks)
     if history is None:
         raise _KernelCannotRun("a recorded value is not finite")
-    return loop.result(start, dt, history, metrics, label, engine="compiled")
+    return loop.result(start, dt, history, metrics, label, engine="compiled", band=band)
 
 
 def _kernel_metrics(derivation: Derivation, state: Any, n_steps: int, dt: float) -> Metrics:
@@ -255,11 +287,13 @@ def _recorded_terms(
     dt: float,
     last_is_final: bool,
     w: np.ndarray | None = None,
+    banks: Sequence[np.ndarray] = (),
 ) -> dict[str, np.ndarray] | None:
     """The history of the scalar run at ``states`` (``(m, 3)``, at step indices ``steps``), every key it records.
 
     A stateful law needs ``w`` (``(m,)``): the carried ``w_prev`` at each of those samples (the kernel's
-    recorded fifth column). ``None`` where a recorded value is not finite.
+    recorded column ``w``); roll dynamics need ``banks``, the bank (and the delay's state) there.
+    ``None`` where a recorded value is not finite.
     """
     m = states.shape[0]
     x, y, chi = states[:, 0].copy(), states[:, 1].copy(), states[:, 2].copy()
@@ -273,11 +307,15 @@ def _recorded_terms(
     if n_stepped:
         if vec.stateful:
             vec.w_prev = np.array(w[:n_stepped], dtype=float)
+        if vec.model.lagged:
+            vec.phi, vec.delay_state = _bank_columns(banks, slice(0, n_stepped), m)
         _, terms = vec.step((x[:n_stepped], y[:n_stepped], chi[:n_stepped], effort[:n_stepped]), dt)
         parts.append((terms, n_stepped))
     if last_is_final:
         if vec.stateful:
             vec.w_prev = np.array(w[-1:], dtype=float)
+        if vec.model.lagged:
+            vec.phi, vec.delay_state = _bank_columns(banks, slice(m - 1, m), m)
         _, terms = vec.rhs(x[-1:], y[-1:], chi[-1:])
         parts.append((terms, 1))
     for key in keys:
@@ -291,8 +329,23 @@ def _recorded_terms(
     return history
 
 
+def _bank_columns(banks: Sequence[np.ndarray], rows: slice, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(φ, d)`` at the recorded ``rows``: the kernel's bank columns (``d`` zero without a delay)."""
+    if not banks or np.shape(banks[0]) != (m,):
+        raise ValueError(f"a lagged run's recorded terms need its bank at each of the {m} samples")
+    phi = np.array(banks[0][rows], dtype=float)
+    return phi, (np.array(banks[1][rows], dtype=float) if len(banks) > 1 else np.zeros_like(phi))
+
+
 def _run_scalar(
-    loop: ClosedLoop, start: tuple[float, float, float], n_steps: int, dt: float, regions: UndefinedRegions, label: str, engine: str
+    loop: ClosedLoop,
+    start: tuple[float, float, float],
+    n_steps: int,
+    dt: float,
+    regions: UndefinedRegions,
+    label: str,
+    engine: str,
+    band: float = SETTLING_BAND,
 ) -> SimResult:
     """The run on the scalar loop (``loop`` evaluates floats): every step recorded, the one-line error where it is undefined."""
     state: tuple[float, ...] = (*start, 0.0)
@@ -319,8 +372,8 @@ def _run_scalar(
         state = new_state
     history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
     loop.check_finite(history)
-    metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]))
-    return loop.result(start, dt, history, metrics, label, engine=engine)
+    metrics = metrics_from_history(history["t"], history["e"], history["a_u"], float(history["effort"][-1]), band)
+    return loop.result(start, dt, history, metrics, label, engine=engine, band=band)
 
 
 def simulate_batch(
@@ -336,6 +389,7 @@ def simulate_batch(
     progress: Callable[[int, int], None] | None = None,
     backend: str = "auto",
     max_steps: int | None = None,
+    band: float = SETTLING_BAND,
 ) -> BatchResult:
     """Fly many cases of one law on one path at once and keep their metrics (no histories).
 
@@ -369,6 +423,8 @@ def simulate_batch(
         (:func:`~acvf_design.sim.batch.compiled_batch`), else NumPy.
     max_steps
         Step limit, as in :func:`simulate`.
+    band
+        Half-width of the settling band of the metrics, m.
 
     Returns
     -------
@@ -396,6 +452,7 @@ def simulate_batch(
     """
     derivation = resolve(path, law)
     model = model or Model()
+    check_band(band)
     _, n_steps = check_timing(duration, dt, derivation)
     check_steps(n_steps, dt, max_steps, recorded=False)
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
@@ -420,13 +477,13 @@ def simulate_batch(
         raise ParameterError("wind speed is at or above the airspeed in some cases")
     derivation.spec.check_start(starts[:, 0])
     if backend != "numpy":
-        compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend)
+        compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend, band)
         if compiled is not None:
             return compiled
     state = [starts[:, 0].copy(), starts[:, 1].copy(), starts[:, 2].copy(), np.zeros(n)]
     alive = np.ones(n, dtype=bool)
     failures: list[str | None] = [None] * n
-    tracker = MetricTracker(n, SETTLING_BAND)
+    tracker = MetricTracker(n, band)
     report_every = max(1, n_steps // 100)
     # The tracker is updated once per block of samples (one vectorised pass instead of one per step).
     block = max(1, min(METRIC_BLOCK, n_steps + 1))
