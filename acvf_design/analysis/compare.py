@@ -20,10 +20,10 @@ from typing import Any
 from acvf_design.errors import AcvfError, ParameterError
 from acvf_design.fileio import jsonable
 from acvf_design.laws import get_law
-from acvf_design.sim.metrics import Metrics
+from acvf_design.sim.metrics import SETTLING_BAND, Metrics
 from acvf_design.sim.results import SimResult
 from acvf_design.sim.scenarios import Scenario, load_scenario
-from acvf_design.sim.simulate import simulate
+from acvf_design.sim.simulate import check_band, simulate
 from acvf_design.workload import cap_jobs
 
 #: Metric keys of a row, in table order.
@@ -127,6 +127,8 @@ class Comparison:
         Horizon and RK4 step used (s).
     rows
         One :class:`CompareRow` per law, in the order asked for.
+    band
+        Half-width of the settling band of the rows' metrics, m.
 
     Examples
     --------
@@ -136,13 +138,14 @@ class Comparison:
     >>> [run.law for run in comparison.results()]  # the runs kept for plotting
     ['proposed']
     >>> sorted(comparison.to_dict())
-    ['dt', 'duration', 'path', 'rows', 'scenario', 'setup', 'source', 'title']
+    ['band_m', 'dt', 'duration', 'path', 'rows', 'scenario', 'setup', 'source', 'title']
     """
 
     scenario: Scenario
     duration: float
     dt: float
     rows: list[CompareRow]
+    band: float = SETTLING_BAND
 
     def __repr__(self) -> str:
         failed = sum(row.metrics is None for row in self.rows)
@@ -198,6 +201,7 @@ class Comparison:
                 "path": self.scenario.path,
                 "duration": self.duration,
                 "dt": self.dt,
+                "band_m": self.band,
                 "setup": self.scenario.to_dict(),
                 "rows": [row.to_dict() for row in self.rows],
             }
@@ -251,6 +255,12 @@ class Comparison:
             title += f"; bank limited to {math.degrees(model.bank_limit):g} deg"
         if model.roll_tau > 0:
             title += f"; roll lag {model.roll_tau:g} s"
+            if model.roll_rate_limit is not None:
+                title += f", rate limit {math.degrees(model.roll_rate_limit):.4g} deg/s"
+            if model.roll_delay > 0:
+                title += f", delay {model.roll_delay:g} s"
+        if self.band != SETTLING_BAND:
+            title += f"; settling band ±{self.band:g} m"
         lines = [title, header, "-" * len(header)]
         for row in self.rows:
             if row.metrics is None:
@@ -281,18 +291,18 @@ def _label(row: CompareRow) -> str:
 
 
 #: A job of :func:`_run_one`: path, law, start, model, params, duration, dt and how to record (see :func:`compare`).
-_Job = tuple[str, str, tuple[float, float, float], Any, dict[str, float], float, float, bool | float]
+_Job = tuple[str, str, tuple[float, float, float], Any, dict[str, float], float, float, bool | float, float]
 
 
 def _run_one(args: _Job) -> tuple[SimResult | None, Metrics | None, dict[str, float] | None, str | None]:
     """``(run, metrics, params as flown, error)``: ``record`` True = every step, a float = every that many s, False = metrics only."""
-    path, law, start, model, params, duration, dt, record = args
+    path, law, start, model, params, duration, dt, record, band = args
     try:
         if record is False:  # the metrics alone: recorded at the first and last steps (and around the settling time)
-            result = simulate(path, law, start, model, params, duration=duration, dt=dt, record_dt=duration)
+            result = simulate(path, law, start, model, params, duration=duration, dt=dt, record_dt=duration, band=band)
             return None, result.metrics, dict(result.params), None
         record_dt = None if record is True else float(record)
-        result = simulate(path, law, start, model, params, duration=duration, dt=dt, label=law, record_dt=record_dt)
+        result = simulate(path, law, start, model, params, duration=duration, dt=dt, label=law, record_dt=record_dt, band=band)
         return result, result.metrics, dict(result.params), None
     except AcvfError as exc:
         return None, None, None, " ".join(str(exc).split())
@@ -341,6 +351,7 @@ def compare(
     progress: Callable[[str], None] | None = None,
     histories: bool | Sequence[str] = True,
     record_dt: float | None = None,
+    band: float = SETTLING_BAND,
 ) -> Comparison:
     """Fly ``laws`` (default: the scenario's list) on ``scenario`` and collect one row per law.
 
@@ -368,6 +379,8 @@ def compare(
     record_dt
         Record the kept runs every ``record_dt`` s (:func:`~acvf_design.sim.simulate.simulate`'s
         ``record_dt``; the metrics are the full-resolution run's); ``None``: every step.
+    band
+        Half-width of the settling band of every row's metrics, m.
 
     Returns
     -------
@@ -377,7 +390,7 @@ def compare(
     Raises
     ------
     ParameterError
-        For an unknown law, no laws, a non-positive duration or ``record_dt``, or fewer than one worker.
+        For an unknown law, no laws, a non-positive duration, band or ``record_dt``, or fewer than one worker.
 
     Examples
     --------
@@ -396,6 +409,7 @@ def compare(
     if not names:
         raise ParameterError("no laws to compare")
     law_objs = [get_law(name) for name in names]
+    band = check_band(band)
     horizon = float(duration if duration is not None else scen.duration)
     step = float(dt if dt is not None else scen.dt)
     if not (math.isfinite(horizon) and horizon > 0):
@@ -409,7 +423,7 @@ def compare(
         overrides = scen.law_params(name)
         overrides.update(dict((params or {}).get(name, {})))
         record: bool | float = (True if record_dt is None else float(record_dt)) if name in kept else False
-        jobs.append((path, name, scen.start, scen.model, overrides, horizon, step, record))
+        jobs.append((path, name, scen.start, scen.model, overrides, horizon, step, record, band))
     processes = compare_workers(workers, len(jobs))
     if processes > 1:
         from concurrent.futures import ProcessPoolExecutor
@@ -440,7 +454,7 @@ def compare(
                 result=result,
             )
         )
-    return Comparison(scen, horizon, step, rows)
+    return Comparison(scen, horizon, step, rows, band)
 
 
 __all__ = ["ROW_METRICS", "CompareRow", "Comparison", "compare"]

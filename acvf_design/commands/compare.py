@@ -7,7 +7,21 @@ from typing import Annotated
 
 import typer
 
-from acvf_design.commands.options import BankLimitOption, JsonOption, RollTauOption, check_plot_file, emit, with_bank, write_plot
+from acvf_design.commands.options import (
+    AircraftOption,
+    BandOption,
+    BankLimitOption,
+    JsonOption,
+    RollDelayOption,
+    RollRateOption,
+    RollTauOption,
+    VehicleFileOption,
+    check_plot_file,
+    emit,
+    with_bank,
+    with_roll,
+    write_plot,
+)
 
 
 def compare(
@@ -30,9 +44,15 @@ def compare(
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the four-panel figure of every run (PNG or SVG) here.")] = None,
     bank_limit: BankLimitOption = None,
     roll_tau: RollTauOption = 0.0,
+    roll_rate_limit: RollRateOption = None,
+    roll_delay: RollDelayOption = 0.0,
+    vehicle: VehicleFileOption = None,
+    aircraft: AircraftOption = None,
+    band: BandOption = 0.2,
     as_json: JsonOption = False,
 ) -> None:
     """Fly every law on a scenario and print settling time, effort, peak a_u and final error per law."""
+    import dataclasses
     import sys
 
     from tqdm import tqdm
@@ -44,6 +64,7 @@ def compare(
 
     plot = check_plot_file(plot)
     scen = with_bank(load_scenario(scenario), bank_limit, roll_tau)
+    scen = dataclasses.replace(scen, model=with_roll(scen.model, roll_rate_limit, roll_delay, vehicle, aircraft))
     names = [name.strip() for name in laws.split(",")] if laws is not None else list(scen.laws)
     if any(not name for name in names):
         raise ParameterError(f"--laws needs comma-separated law names, got {laws!r}")
@@ -54,7 +75,14 @@ def compare(
     try:
         # histories only for the figure: without --plot every law's metrics come from the compiled kernel
         result = run_compare(
-            scen, names, duration=duration, dt=dt, workers=workers, progress=lambda _name: bar.update(1), histories=plot is not None
+            scen,
+            names,
+            duration=duration,
+            dt=dt,
+            workers=workers,
+            progress=lambda _name: bar.update(1),
+            histories=plot is not None,
+            band=band,
         )
     finally:
         bar.close()

@@ -189,6 +189,29 @@ BankLimitOption = Annotated[
 RollTauOption = Annotated[
     float, typer.Option("--roll-tau", help="Roll time constant τ_φ (s) of a first-order lag on the bank; 0 = instantaneous.")
 ]
+RollRateOption = Annotated[
+    float | None,
+    typer.Option("--roll-rate-limit", help="Largest roll rate |φ̇| of the lag (deg/s); needs --roll-tau; default none."),
+]
+RollDelayOption = Annotated[
+    float,
+    typer.Option("--roll-delay", help="Transport delay of the bank command (s, first-order Padé); needs --roll-tau; default 0."),
+]
+VehicleFileOption = Annotated[
+    Path | None,
+    typer.Option("--model", help="Take the roll dynamics from this file: the JSON `acvf identify --json` prints."),
+]
+AircraftOption = Annotated[
+    str | None,
+    typer.Option(
+        "--aircraft",
+        help="Take the roll dynamics identified on this JSBSim aircraft (a bundled name or a folder) at --airspeed "
+        "(`acvf identify`; cached after the first time).",
+    ),
+]
+BandOption = Annotated[
+    float, typer.Option("--band", help="Half-width of the settling band (m); default 0.2, the paper's (with a roll lag try 1).")
+]
 
 #: Options that take a fixed list of numbers (the same in every command), by the names of the numbers.
 NUMBER_OPTIONS: dict[str, tuple[str, ...]] = {
@@ -571,6 +594,74 @@ def with_bank(scenario: Any, bank_limit: float | None = None, roll_tau: float = 
     )
 
 
+def with_roll(
+    model: Any,
+    roll_rate_limit: float | None = None,
+    roll_delay: float = 0.0,
+    model_file: Path | None = None,
+    aircraft: str | None = None,
+) -> Any:
+    """``model`` with the command line's roll dynamics: ``--roll-rate-limit``/``--roll-delay``, or an identified model.
+
+    ``--model FILE`` reads the roll dynamics identify wrote; ``--aircraft NAME`` identifies them on that
+    airframe at the model's airspeed (cached). Either replaces ``--roll-tau`` and the other roll options,
+    so giving both is refused.
+
+    Parameters
+    ----------
+    model
+        The :class:`~acvf_design.sim.model.Model` built from the other options (its ``roll_tau`` from ``--roll-tau``).
+    roll_rate_limit
+        ``--roll-rate-limit`` (deg/s), or ``None``.
+    roll_delay
+        ``--roll-delay`` (s).
+    model_file
+        ``--model``: identify's JSON, or ``None``.
+    aircraft
+        ``--aircraft``: a bundled JSBSim aircraft or a folder, or ``None``.
+
+    Returns
+    -------
+    Model
+        The model with its roll dynamics set.
+
+    Raises
+    ------
+    ParameterError
+        For ``--model`` with ``--aircraft``, either with a ``--roll-*`` option, or values :class:`Model` refuses.
+
+    Examples
+    --------
+    >>> from acvf_design.sim.model import Model
+    >>> with_roll(Model(roll_tau=0.4), roll_rate_limit=90.0).roll_rate_limit  # rad/s
+    1.5707963267948966
+    >>> with_roll(Model(), roll_delay=0.1)
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: a roll rate limit or a roll delay needs a roll time constant (roll_tau > 0): the bank is a state only with a lag
+    """
+    import dataclasses
+
+    from acvf_design.errors import ParameterError
+
+    given = model.roll_tau > 0 or roll_rate_limit is not None or roll_delay != 0.0
+    if model_file is not None and aircraft is not None:
+        raise ParameterError("give --model FILE or --aircraft NAME, not both: each sets the roll dynamics")
+    if (model_file is not None or aircraft is not None) and given:
+        option = "--model" if model_file is not None else "--aircraft"
+        raise ParameterError(f"{option} sets the roll dynamics: leave out --roll-tau, --roll-rate-limit and --roll-delay")
+    if model_file is not None:
+        from acvf_design.sixdof.identify import load_identification
+
+        return load_identification(model_file).apply(model)
+    if aircraft is not None:
+        from acvf_design.sixdof.identify import identify
+
+        return identify(aircraft, model.airspeed).apply(model)
+    rate = None if roll_rate_limit is None else math.radians(roll_rate_limit)
+    return dataclasses.replace(model, roll_rate_limit=rate, roll_delay=roll_delay)
+
+
 #: Whether this process's command has printed its JSON object (then an error that follows prints no second one).
 _printed_json = False
 
@@ -725,6 +816,12 @@ __all__ = [
     "ParamOption",
     "PathOption",
     "RollTauOption",
+    "RollRateOption",
+    "RollDelayOption",
+    "VehicleFileOption",
+    "AircraftOption",
+    "BandOption",
+    "with_roll",
     "StartOption",
     "StepOption",
     "WindOption",

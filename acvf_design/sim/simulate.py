@@ -531,6 +531,7 @@ __all__ = [
     "BatchResult",
     "ClosedLoop",
     "SimResult",
+    "check_band",
     "simulate",
     "simulate_batch",
     "simulate_reference",
