@@ -248,8 +248,8 @@ def test_kernel_rows_and_recorded_runs_match_the_scalar_simulator():
             np.testing.assert_allclose(values, full.history[key][::stride], rtol=1e-9, atol=1e-9, err_msg=key)
 
 
-def test_a_recorded_run_the_kernel_cannot_fly_is_the_scalar_run():
-    """A roll lag (the bank as a state) is not in the kernel: the run falls back to the scalar simulator, every step."""
+def test_a_lagged_row_is_the_recorded_kernel_run():
+    """A roll lag (the bank as a state) is flown by the kernel: a recorded run and a metrics-only row agree."""
     import dataclasses
 
     from acvf_design.sim.simulate import simulate
@@ -257,7 +257,7 @@ def test_a_recorded_run_the_kernel_cannot_fly_is_the_scalar_run():
     scen = load_scenario("table1")
     model = dataclasses.replace(scen.model, bank_limit=math.radians(40.0), roll_tau=0.3)
     run = simulate(scen.path, "proposed", scen.start, model, duration=0.5, record_dt=0.1)
-    assert run.history["t"].size == 501 and run.engine.startswith("scalar: a roll lag")
+    assert run.history["t"].size == 6 and run.engine == "compiled"
     row = compare(dataclasses.replace(scen, model=model), ["proposed"], duration=0.5, histories=False).row("proposed")
     assert row.metrics.control_effort == run.metrics.control_effort
     with pytest.raises(ParameterError, match="record_dt"):

@@ -190,3 +190,35 @@ def test_an_unreachable_scheduler_is_a_one_line_error(capsys):
     err = capsys.readouterr().err.strip()
     assert code == 2 and err.startswith("acvf: error: cannot reach the Dask scheduler at tcp://127.0.0.1:9") and "\n" not in err
     assert time.perf_counter() - started < 30
+
+
+def test_tune_with_a_roll_lag_and_a_band_returns_gains_that_meet_them(capsys):
+    from acvf_design.sim.simulate import simulate
+
+    assert (
+        main(
+            [
+                "tune",
+                "--roll-tau",
+                "0.35",
+                "--band",
+                "1",
+                "--bank-limit",
+                "60",
+                "--popsize",
+                "4",
+                "--maxiter",
+                "3",
+                "--dt",
+                "0.005",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert out["problem"]["band_m"] == 1.0 and out["problem"]["roll_tau_s"] == 0.35 and out["tuned_summary"]["meets_constraints"]
+    # flown again here, on its own: the lagged model, the 1 m band, the default 6 s settle-by and the 60 deg limit
+    model = Model(10.0, 5.0, math.radians(30.0), bank_limit=math.radians(60.0), roll_tau=0.35)
+    run = simulate("10*sin(0.05*x)", "proposed", (-100.0, -20.0, math.pi / 2), model, out["gains"], duration=15.0, band=1.0, record_dt=1.0)
+    assert run.metrics.settled and run.metrics.settling_time_s <= 6.0 and run.metrics.peak_bank_deg <= 60.0 + 1e-6

@@ -13,15 +13,20 @@ from acvf_design.commands.options import (
     PROPOSED,
     START,
     WIND,
+    AircraftOption,
     AirspeedOption,
     AmaxOption,
+    BandOption,
     BankLimitOption,
     DirectionOption,
     DurationOption,
     JsonOption,
     LawOption,
     PathOption,
+    RollDelayOption,
+    RollRateOption,
     RollTauOption,
+    VehicleFileOption,
     check_plot_file,
     emit,
     format_numbers,
@@ -29,6 +34,7 @@ from acvf_design.commands.options import (
     parse_start,
     parse_wind,
     value_of,
+    with_roll,
     write_plot,
 )
 
@@ -59,10 +65,15 @@ def tune(
     wind: WindsOption = None,
     airspeed: AirspeedOption = 10.0,
     settle_by: Annotated[
-        float, typer.Option("--settle-by", help="Every scenario must settle (|e| <= 0.2 m to the end) by this time (s).")
+        float, typer.Option("--settle-by", help="Every scenario must settle (|e| <= --band to the end) by this time (s).")
     ] = 6.0,
     bank_limit: BankLimitOption = None,
     roll_tau: RollTauOption = 0.0,
+    roll_rate_limit: RollRateOption = None,
+    roll_delay: RollDelayOption = 0.0,
+    vehicle: VehicleFileOption = None,
+    aircraft: AircraftOption = None,
+    band: BandOption = 0.2,
     a_max: AmaxOption = None,
     robust: Annotated[
         str, typer.Option("--robust", help="Combine the scenarios by their worst cost or their mean: worst | mean.")
@@ -138,6 +149,7 @@ def tune(
     only = [g.strip() for g in gains.split(",") if g.strip()] if gains else None
     spec = parse_path(path, direction=value_of(direction))
     model = Model(airspeed, winds[0][0], winds[0][1], a_max, math.radians(bank_limit) if bank_limit is not None else None, roll_tau)
+    model = with_roll(model, roll_rate_limit, roll_delay, vehicle, aircraft)
     result = run(
         spec,
         law_obj,
@@ -158,6 +170,7 @@ def tune(
         show_progress=sys.stderr.isatty(),
         scheduler=scheduler,
         connect_timeout=connect_timeout,
+        band=band,
     )
     if plot is not None:
         import matplotlib
@@ -178,7 +191,8 @@ def _text(result: object) -> str:
     assert isinstance(result, TuneResult)
     p = result.problem
     lines = [
-        f"{result.law} on {result.path}: tuned for least effort, settled by {p['settle_by_s']:g} s"
+        f"{result.law} on {result.path}: tuned for least effort, settled (|e| <= {p['band_m']:g} m) by {p['settle_by_s']:g} s"
+        + (f", roll lag {p['roll_tau_s']:g} s" if p["roll_tau_s"] else "")
         + (f", bank within {p['bank_limit_deg']:g} deg" if p["bank_limit_deg"] is not None else "")
         + f" ({p['robust']} of {len(p['scenarios'])} scenario(s); {result.evaluations} candidates, {result.elapsed_s:.1f} s)",
         "  gains (tuned / law's own): " + ", ".join(f"{k} = {v:.4g} / {result.paper_gains[k]:.4g}" for k, v in result.gains.items()),

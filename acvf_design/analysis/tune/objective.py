@@ -16,6 +16,7 @@ cos(χ − ψ)_min = sqrt(v_a² − v_w²)/v_a, an upper bound (so "within the l
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -77,7 +78,7 @@ class TuneCase:
         Model
             ``base`` in this case's wind.
         """
-        return Model(base.airspeed, self.wind_speed, self.wind_direction, base.a_max, base.bank_limit, base.roll_tau)
+        return dataclasses.replace(base, wind_speed=self.wind_speed, wind_direction=self.wind_direction)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (degrees, as on the command line)."""
@@ -131,7 +132,7 @@ class TuneProblem:
     model
         Airspeed and the vehicle's limits (``bank_limit``, ``roll_tau``, ``a_max``); each case sets the wind.
     settle_by
-        A feasible run settles (|e| <= 0.2 m to the end of the horizon) by this time (s).
+        A feasible run settles (|e| <= ``band`` to the end of the horizon) by this time (s).
     bank_limit
         A feasible run never banks beyond this (radians); ``None``: no bank constraint.
     duration
@@ -150,6 +151,9 @@ class TuneProblem:
         the RK4 step's average course rate, which can pass a limit every stage keeps by ~1e-3 degrees.
     fixed_params
         Law parameters held at these values in every run (not tuned).
+    band
+        Half-width of the settling band, m (default 0.2 m, the paper's; with a roll lag 1 m is reachable
+        where 0.2 m often is not).
     backend
         Batch backend; empty (the default) picks it on construction (:func:`batch_backend`).
 
@@ -182,6 +186,7 @@ class TuneProblem:
     settle_margin: float = 0.0
     bank_tolerance: float = BANK_TOLERANCE
     fixed_params: dict[str, float] = field(default_factory=dict)
+    band: float = SETTLING_BAND
     #: Batch backend: ``"compiled"`` where the law can run on the compiled kernel (set on construction), else ``"numpy"``.
     backend: str = field(default="", repr=False)
 
@@ -201,6 +206,8 @@ class TuneProblem:
                 f"settle-by {self.settle_by:g} s is at or below the settling margin of {self.settle_margin:g} s (room for the change "
                 f"from the tuning step to the check step); the smallest settle-by allowed is just above {self.settle_margin:g} s"
             )
+        if not (math.isfinite(self.band) and self.band > 0):
+            raise ParameterError(f"settling band must be a positive number of metres, got {self.band:g}")
         if not (math.isfinite(self.weight_settling) and self.weight_settling >= 0):
             raise ParameterError(f"settling-time weight must be non-negative, got {self.weight_settling:g}")
         for case in self.cases:
@@ -413,6 +420,7 @@ def simulate_candidates(problem: TuneProblem, gains: dict[str, np.ndarray], prog
         dt=problem.dt,
         wind=wind,
         progress=progress,
+        band=problem.band,
     )
     return [batch.metrics[i * s : (i + 1) * s] for i in range(m)]
 
@@ -475,7 +483,7 @@ def _violation(
     """Relative constraint violation per run (0 where feasible): lateness, final error when unsettled, bank excess."""
     target = problem.settle_by - problem.settle_margin
     late = np.where(settled, np.maximum(np.nan_to_num(t_s, nan=0.0) - target, 0.0) / target, 0.0)
-    unsettled = np.where(settled, 0.0, 1.0 + (problem.duration - target) / target + np.log1p(np.nan_to_num(final, nan=1e6) / SETTLING_BAND))
+    unsettled = np.where(settled, 0.0, 1.0 + (problem.duration - target) / target + np.log1p(np.nan_to_num(final, nan=1e6) / problem.band))
     over = np.zeros_like(late)
     if problem.bank_limit is not None:
         limit = problem.bank_limit + problem.bank_tolerance

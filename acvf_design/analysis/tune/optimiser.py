@@ -21,6 +21,7 @@ own gains (:class:`CaseCheck`), and the history of the search.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -37,7 +38,7 @@ from acvf_design.laws import Law
 from acvf_design.laws.derive import Derivation
 from acvf_design.paths import PathSpec
 from acvf_design.sim.loop import resolve
-from acvf_design.sim.metrics import Metrics
+from acvf_design.sim.metrics import SETTLING_BAND, Metrics
 from acvf_design.sim.model import GRAVITY, Model, crab_cosine
 
 #: Default step of the tuning runs (s); the result is checked at :data:`CHECK_DT`.
@@ -70,6 +71,7 @@ def tune(
     initial: Mapping[str, float] | None = None,
     scheduler: str | None = None,
     connect_timeout: float = 30.0,
+    band: float = SETTLING_BAND,
 ) -> TuneResult:
     """Tune ``law``'s gains on ``path`` for least effort over the scenario set ``cases`` (see the module docstring).
 
@@ -85,7 +87,7 @@ def tune(
         Airspeed and the vehicle's limits; with ``bank_limit`` given and ``model.bank_limit`` unset the
         model gets the limit too, so the runs fly the bank-limited vehicle where the model supports it.
     settle_by
-        Every scenario must settle (|e| <= 0.2 m to the end of the horizon) by this time (s).
+        Every scenario must settle (|e| <= ``band`` to the end of the horizon) by this time (s).
     bank_limit
         Largest bank allowed (radians); default the model's ``bank_limit`` (None: no bank constraint).
     duration
@@ -125,6 +127,8 @@ def tune(
         the same seed); ``None`` (default) evaluates it here as one batch.
     connect_timeout
         Seconds to wait for the scheduler.
+    band
+        Half-width of the settling band, m (default 0.2 m, the paper's).
 
     Returns
     -------
@@ -156,7 +160,7 @@ def tune(
     if bank_limit is None:
         bank_limit = model.bank_limit
     elif model.bank_limit is None:
-        model = Model(model.airspeed, model.wind_speed, model.wind_direction, model.a_max, bank_limit, model.roll_tau)
+        model = dataclasses.replace(model, bank_limit=bank_limit)
     horizon = float(duration if duration is not None else derivation.spec.default_duration_s)
     if int(popsize) != popsize or popsize < 2 or int(maxiter) != maxiter or maxiter < 1:
         raise ParameterError(f"popsize must be >= 2 and maxiter >= 1 (whole numbers), got {popsize!r} and {maxiter!r}")
@@ -173,6 +177,7 @@ def tune(
         robust,
         float(weight_settling),
         float(settle_margin),
+        band=float(band),
     )
     history: list[dict[str, Any]] = []
     best: dict[str, Any] = {"cost": math.inf, "z": None}
@@ -298,6 +303,7 @@ def check_cases(problem: TuneProblem, gains: Mapping[str, float], dt: float) -> 
         duration=problem.duration,
         dt=dt,
         wind=(winds[:, 0], winds[:, 1]),
+        band=problem.band,
     )
     checks = []
     for case, m, failure in zip(problem.cases, batch.metrics, batch.failures, strict=True):
@@ -360,6 +366,9 @@ def _problem_dict(problem: TuneProblem, seed: int, popsize: int, maxiter: int, t
         "bank_tolerance_deg": math.degrees(problem.bank_tolerance),
         "model_bank_limit_deg": math.degrees(m.bank_limit) if m.bank_limit is not None else None,
         "roll_tau_s": m.roll_tau,
+        "roll_rate_limit_deg_s": None if m.roll_rate_limit is None else math.degrees(m.roll_rate_limit),
+        "roll_delay_s": m.roll_delay,
+        "band_m": problem.band,
         "a_max": m.a_max,
         "airspeed": m.airspeed,
         "duration_s": problem.duration,
