@@ -678,3 +678,27 @@ def test_workers_die_with_a_killed_coordinator_and_ctrl_c_says_what_is_stored(tm
     assert proc.returncode == 130, err
     assert "Exception ignored" not in err and "Traceback" not in err, err
     assert f"interrupted: {stored} of 30 cases stored" in err and "rerun to resume" in err
+
+
+def test_roll_dynamics_and_the_band_reach_every_case(tmp_path):
+    import numpy as np
+
+    from acvf_design.sim.simulate import simulate_batch
+    from acvf_design.sweep.compute import case_starts, model_of
+
+    text = small_config().replace("[parameters]\n", "[parameters]\nroll_tau_s = 0.5\nroll_rate_limit_deg_s = 60.0\nroll_delay_s = 0.1\n")
+    text = text.replace("dt = 0.002\n", "dt = 0.002\nband = 1.0\n")
+    cfg = parse_config(text)
+    cases = plan(cfg)
+    assert all(c.spec["simulation"]["band"] == 1.0 for c in cases)
+    assert {c.key for c in cases}.isdisjoint(c.key for c in plan(parse_config(small_config())))
+    store = tmp_path / "lagged.db"
+    assert run_sweep(cfg, store, workers=0).cases_computed == 4
+    with SweepStore(store) as db:
+        rows = db.rows(c.key for c in cases)
+    for row in rows:
+        spec = row["spec"]
+        model = model_of(spec)
+        assert model.roll_tau == 0.5 and model.roll_delay == 0.1
+        alone = simulate_batch(spec["path"], spec["law"], case_starts(spec), model, spec["params"], duration=6.0, dt=0.002, band=1.0)
+        assert row["result"]["metrics"]["mean_effort"] == pytest.approx(np.mean([m.control_effort for m in alone.metrics]), rel=1e-12)

@@ -45,6 +45,10 @@ def sweep(
             help="When another run sharing the store has claimed some cases: wait until it stores them (default), or leave them to it.",
         ),
     ] = True,
+    band: Annotated[
+        float | None,
+        typer.Option("--band", help="Settling band half-width (m) of every case, in place of the config's [simulation] band (default 0.2)."),
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Run every case of CONFIG that is not yet in the store: plan -> run -> store.
@@ -81,6 +85,10 @@ def sweep(
     if export is not None and export.suffix.lower() in PARQUET_SUFFIXES:
         require_parquet()  # before the run, not after it
     cfg = load_config(config, max_cases=max_cases)
+    if band is not None:
+        from acvf_design.sim.simulate import check_band
+
+        cfg.simulation["band"] = check_band(band)
     if dry_run:
         cases = plan(cfg)
         with SweepStore(store) as db:

@@ -51,6 +51,7 @@ from typing import Any
 
 from acvf_design.errors import AcvfError, ParameterError, PathDomainError
 from acvf_design.fileio import jsonable
+from acvf_design.sim.metrics import SETTLING_BAND
 
 #: One compute: ``(specs, results) -> one entry per spec`` (a dict, or the exception of that case).
 BatchCompute = Callable[[Sequence[Mapping[str, Any]], Sequence[Mapping[str, Any]]], list[Any]]
@@ -101,7 +102,7 @@ def model_of(spec: Mapping[str, Any]) -> Any:
     ----------
     spec
         A case spec: ``airspeed``, ``wind_speed``, ``wind_direction_deg`` and optional ``model`` options
-        (``a_max``, ``bank_limit_deg``, ``roll_tau_s``).
+        (``a_max``, ``bank_limit_deg``, ``roll_tau_s``, ``roll_rate_limit_deg_s``, ``roll_delay_s``).
 
     Returns
     -------
@@ -123,6 +124,10 @@ def model_of(spec: Mapping[str, Any]) -> Any:
         extra["bank_limit"] = math.radians(float(options["bank_limit_deg"]))
     if options.get("roll_tau_s") is not None:
         extra["roll_tau"] = float(options["roll_tau_s"])
+    if options.get("roll_rate_limit_deg_s") is not None:
+        extra["roll_rate_limit"] = math.radians(float(options["roll_rate_limit_deg_s"]))
+    if options.get("roll_delay_s") is not None:
+        extra["roll_delay"] = float(options["roll_delay_s"])
     return Model(
         airspeed=float(spec["airspeed"]),
         wind_speed=float(spec["wind_speed"]),
@@ -175,7 +180,15 @@ def _simulate(spec: Mapping[str, Any], starts: Any, params: Mapping[str, Any], w
     sim = spec["simulation"]
     derivation = _derivation(spec["path"], spec["law"])
     return simulate_batch(
-        derivation, starts=starts, model=model_of(spec), params=params, duration=sim["duration"], dt=sim["dt"], wind=wind, airspeed=airspeed
+        derivation,
+        starts=starts,
+        model=model_of(spec),
+        params=params,
+        duration=sim["duration"],
+        dt=sim["dt"],
+        wind=wind,
+        airspeed=airspeed,
+        band=sim.get("band", SETTLING_BAND),
     )
 
 

@@ -33,7 +33,7 @@ from acvf_design.workload import human_bytes
 #: 2: ``verify`` samples V̇ on the compiled kernel by default (``method = "full"``: the complete verification).
 SCHEMA = 2
 #: Model options a case may set (``None``: the paper's model): acceleration limit (m/s²), bank limit (deg), roll lag (s).
-MODEL_OPTIONS = ("a_max", "bank_limit_deg", "roll_tau_s")
+MODEL_OPTIONS = ("a_max", "bank_limit_deg", "roll_tau_s", "roll_rate_limit_deg_s", "roll_delay_s")
 #: Largest design planned unless ``[sweep] max_cases`` (or ``acvf sweep --max-cases``) says otherwise: a
 #: planned case holds its spec in memory (:data:`PLAN_BYTES_PER_CASE`), so 200,000 cases are about 0.2 GB.
 MAX_CASES = 200_000
@@ -575,7 +575,7 @@ _TOP_LEVEL = {
     "sweep": ("design", "cases", "seed", "compute", "name", "max_cases", "max_starts"),
     "parameters": None,  # checked against the parameter names
     "initial_conditions": None,  # one table per named set
-    "simulation": ("duration", "dt"),
+    "simulation": ("duration", "dt", "band"),
     "verify": ("method", "samples", "x", "e", "chi_deg", "refine", "certify", "e_min", "seed", "worst"),
     "ocp": ("settle_by", "intervals", "perturbations"),
     "fly": FLY_KEYS,
@@ -771,6 +771,8 @@ def config_from_dict(
         "duration": _positive(cfg, ["simulation", "duration"], sim.get("duration", 15.0)),
         "dt": _positive(cfg, ["simulation", "dt"], sim.get("dt", 1e-3)),
     }
+    if "band" in sim:  # only when given: the case keys of a sweep without it stay as they were
+        cfg.simulation["band"] = _positive(cfg, ["simulation", "band"], sim["band"])
     if cfg.simulation["dt"] > cfg.simulation["duration"]:
         raise cfg.fail(["simulation", "dt"], "the step is longer than the duration")
 
@@ -985,9 +987,9 @@ def _check_value(cfg: SweepConfig, name: str, value: Any) -> Any:
     if name in ("wind_speed",):
         if number < 0:
             raise cfg.fail(key, f"wind speed must be non-negative, got {number:g}")
-    elif name == "roll_tau_s":
+    elif name in ("roll_tau_s", "roll_delay_s"):
         if number < 0:
-            raise cfg.fail(key, f"the roll time constant must be non-negative, got {number:g} s")
+            raise cfg.fail(key, f"{name} must be non-negative, got {number:g} s")
     elif name == "bank_limit_deg":
         if not 0 < number < 90:
             raise cfg.fail(key, f"the bank limit must be between 0 and 90 degrees, got {number:g}")
