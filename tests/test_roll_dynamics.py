@@ -17,7 +17,7 @@ from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
 from acvf_design.sim.closed_loop import RollForm
 from acvf_design.sim.loop import ClosedLoop, resolve
-from acvf_design.sim.model import Model
+from acvf_design.sim.model import Model, heading_course
 from acvf_design.sim.reference import simulate_reference
 from acvf_design.sim.results import band_note
 from acvf_design.sim.simulate import simulate, simulate_batch
@@ -159,3 +159,66 @@ def test_bad_roll_dynamics_are_refused_in_one_line(kwargs, message):
 def test_a_non_positive_band_is_refused():
     with pytest.raises(ParameterError, match="settling band must be a positive"):
         simulate(PATH, "proposed", START, duration=1.0, band=0.0)
+
+
+# ------------------------------------------------------------------------------------------
+# the whole wind envelope: the heading form
+# ------------------------------------------------------------------------------------------
+
+
+def test_the_heading_form_is_the_course_form_where_both_are_defined():
+    """Below the airspeed both forms fly the same vehicle: the heading form's run matches the course form's."""
+    model = Model(airspeed=10.0, wind_speed=6.0, wind_direction=0.7, bank_limit=math.radians(35.0), roll_tau=0.3)
+    derivation = resolve(PATH, "proposed")
+    start = np.array([[-100.0, -20.0, math.pi / 2], [-60.0, 25.0, 0.3]])
+    runs = {}
+    for heading in (False, True):
+        loop = ClosedLoop(derivation, model, {})
+        loop.heading = heading
+        from acvf_design.sim.simulate import _start_headings
+
+        angle = _start_headings(start[:, 2], loop.airspeed, loop.wind_x, loop.wind_y)[0] if heading else start[:, 2]
+        state = (start[:, 0].copy(), start[:, 1].copy(), angle, np.zeros(2))
+        for _ in range(400):
+            state, terms = loop.step(state, 0.01)
+        course = heading_course(state[2], loop.airspeed, loop.wind_x, loop.wind_y)[0] if heading else state[2]
+        runs[heading] = (state[0], state[1], state[3], course)
+    for a, b in zip(runs[False], runs[True], strict=True):
+        assert np.allclose(a, b, rtol=1e-7, atol=1e-7)
+
+
+@pytest.mark.parametrize("ratio", [1.0, 1.2, 1.5])
+@pytest.mark.parametrize("law", ["proposed", "npfg", "l1"])
+def test_winds_up_to_one_and_a_half_airspeeds_fly_alike_on_every_engine(ratio, law):
+    model = Model(airspeed=10.0, wind_speed=10.0 * ratio, wind_direction=math.radians(30.0), bank_limit=math.radians(35.0))
+    assert model.heading_form
+    scalar = simulate(PATH, law, (-100.0, -20.0, 0.0), model, duration=8.0, dt=0.01, engine="scalar")
+    compiled = simulate(PATH, law, (-100.0, -20.0, 0.0), model, duration=8.0, dt=0.01, record_dt=1.0)
+    assert compiled.engine == "compiled"
+    assert compiled.metrics.control_effort == pytest.approx(scalar.metrics.control_effort, rel=1e-12)
+    assert np.allclose(compiled.history["chi"], scalar.history["chi"][::100], atol=1e-12)
+    # the course is the ground track's: the state is the heading
+    assert np.allclose(np.tan(scalar.history["chi"][1:]), np.diff(scalar.history["y"]) / np.diff(scalar.history["x"]), rtol=0.05, atol=0.05)
+    batch = simulate_batch(PATH, law, [(-100.0, -20.0, 0.0), (-100.0, -20.0, math.pi + math.radians(30.0))], model, duration=8.0, dt=0.01)
+    assert batch.metrics[0].control_effort == pytest.approx(scalar.metrics.control_effort, rel=1e-12)
+    assert batch.metrics[1] is None and "cannot be flown in this wind" in batch.failures[1]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"wind_speed": 12.0}, "heading form, which needs a bank limit"),
+        ({"wind_speed": 16.0, "bank_limit": 0.6}, "above 1.5 x the airspeed"),
+        ({"wind_speed": 12.0, "bank_limit": 0.6, "a_max": 5.0}, "a_max is not flown in the heading form"),
+    ],
+)
+def test_winds_beyond_the_envelope_or_without_a_bank_limit_are_refused_in_one_line(kwargs, message):
+    with pytest.raises(ParameterError, match=message) as err:
+        Model(airspeed=10.0, **kwargs)
+    assert "\n" not in str(err.value)
+
+
+def test_a_start_course_the_wind_does_not_allow_is_refused_in_one_line():
+    model = Model(airspeed=10.0, wind_speed=12.0, wind_direction=0.0, bank_limit=0.6)
+    with pytest.raises(ParameterError, match="cannot be flown in a 12 m/s wind"):
+        simulate(PATH, "proposed", (-100.0, -20.0, math.pi), model, duration=1.0)

@@ -114,7 +114,7 @@ wind_direction_deg = [0.0, 180.0]
         ("[sweep]\ncompute = ['fly']\n[fly]\naircraft = 'Spitfire9'\n", "fly.aircraft (line 4): unknown aircraft 'Spitfire9'"),
         ("[sweep]\ncompute = ['fly']\n[fly]\nrate = 30.0\n", "fly.rate (line 4): JSBSim rate 100 Hz must be a whole multiple"),
         ("[sweep]\ncompute = ['fly']\n[fly]\nscale = 'big'\n", "fly.scale (line 4): must be 'auto', 'none' or a positive number"),
-        ("[sweep]\ncompute = ['fly']\n[fly]\nairspeed = 4.0\n", "fly.airspeed (line 4): in some cases: wind speed 5 m/s is at or above"),
+        ("[sweep]\ncompute = ['fly']\n[fly]\nairspeed = 3.0\n", "fly.airspeed (line 4): in some cases: wind speed 5 m/s is above 1.5 x the airspeed"),
     ],
 )
 def test_bad_configs_name_the_key_and_line(text, needle):

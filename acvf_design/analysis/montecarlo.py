@@ -29,6 +29,7 @@ slow tails of the vector-field laws decay like exp(−k v_g t) near the path, so
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -758,9 +759,8 @@ def monte_carlo_laws(
     if spec.is_curve:
         raise ParameterError("the per-law Monte Carlo draws starts at y = f(x) - e, so it needs an explicit path y = f(x)")
     cases = [WindCase(float(s), float(d)) for s, d in winds]
-    for w in cases:
-        if w.speed >= model.airspeed:
-            raise ParameterError(f"wind {w.speed:g} m/s is at or above the airspeed {model.airspeed:g} m/s")
+    for w in cases:  # each wind checked as the model flies it (from the airspeed up: the heading form, with a bank limit)
+        dataclasses.replace(model, wind_speed=w.speed, wind_direction=w.direction)
     n = int(n)
     points = sobol_box(n, [tuple(box["x"]), tuple(box["e"]), tuple(box["chi"])], seed)
     geo = spec.evaluate(points[:, 0])

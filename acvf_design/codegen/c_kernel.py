@@ -69,12 +69,14 @@ STATE_INPUT, STATE_OUTPUT = "w_prev", "w_star"
 BATCH_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot", "e", "a_u", "phi", "bank_sat")
 
 
+#: The third state of a closed loop: the course, or the heading in the heading form (a wind at or above the airspeed).
+ANGLES = ("chi", "psi")
 #: The bank states a closed loop with roll dynamics integrates: ``(input, rate output)`` pairs in state order
 #: (the bank φ, then the Padé delay's state); a program has the first one or both.
 ROLL_STATES = (("bank", "bank_dot"), ("bank_delay", "bank_delay_dot"))
 
 
-def batch_arrays(stateful: bool = False, bank_states: Sequence[str] = ()) -> tuple[str, ...]:
+def batch_arrays(stateful: bool = False, bank_states: Sequence[str] = (), angle: str = "chi") -> tuple[str, ...]:
     """Arrays of the batched kernel in pointer order: :data:`BATCH_ARRAYS`, :data:`STATE_ARRAY` when ``stateful``, then the bank states.
 
     Parameters
@@ -83,6 +85,8 @@ def batch_arrays(stateful: bool = False, bank_states: Sequence[str] = ()) -> tup
         Whether the program carries a caller-owned state (:func:`is_stateful_program`).
     bank_states
         The integrated bank states of a program with roll dynamics (:func:`bank_states`), in order.
+    angle
+        The third state: ``"chi"`` (the course) or, in the heading form, ``"psi"`` (the heading).
 
     Returns
     -------
@@ -96,14 +100,17 @@ def batch_arrays(stateful: bool = False, bank_states: Sequence[str] = ()) -> tup
     >>> batch_arrays(bank_states=("bank",))[-1]
     'bank'
     """
-    return BATCH_ARRAYS + ((STATE_ARRAY,) if stateful else ()) + tuple(bank_states)
+    arrays = BATCH_ARRAYS if angle == "chi" else tuple(angle if name == "chi" else name for name in BATCH_ARRAYS)
+    return arrays + ((STATE_ARRAY,) if stateful else ()) + tuple(bank_states)
 
 
 def _layout(program: Program) -> tuple[bool, tuple[str, ...]] | None:
     """``(stateful, bank state names)`` of a closed-loop program a batch kernel runs, ``None`` for another program."""
     inputs = tuple(s.name for s in program.inputs)
     outputs = tuple(program.outputs)
-    if inputs[:3] != ("x", "y", "chi") or outputs[: len(BATCH_OUTPUTS)] != BATCH_OUTPUTS:
+    angle = inputs[2] if len(inputs) > 2 and inputs[2] in ANGLES else "chi"
+    expected = tuple(f"{angle}_dot" if name == "chi_dot" else name for name in BATCH_OUTPUTS)
+    if inputs[:3] != ("x", "y", angle) or outputs[: len(BATCH_OUTPUTS)] != expected:
         return None
     stateful = inputs[3:4] == (STATE_INPUT,)
     if stateful != (outputs[len(BATCH_OUTPUTS) : len(BATCH_OUTPUTS) + 1] == (STATE_OUTPUT,)):
@@ -308,6 +315,7 @@ def batch_source(program: Program, simd: bool = True, simd_declarations: Sequenc
 def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str], block: int) -> str:
     lines, used = _lines(program)
     stateful, banks = _layout(program)  # type: ignore[misc]
+    angle = program.inputs[2].name
     return render(
         "kernel_batch.c.j2",
         title=f"{program.name}: batched RK4 kernel" + ("" if simd else " (scalar baseline)"),
@@ -318,7 +326,8 @@ def _batch_source(program: Program, simd: bool, simd_declarations: Sequence[str]
         unused_inputs=[s.name for s in program.inputs if s.name not in used],
         outputs=program.outputs,
         lines=lines,
-        arrays=batch_arrays(stateful, banks),
+        arrays=batch_arrays(stateful, banks, angle),
+        angle=angle,
         stateful=stateful,
         banks=[{"name": name, "rate": rate} for name, rate in ROLL_STATES[: len(banks)]],
         simd=simd,
@@ -635,6 +644,7 @@ def check_backend(backend: str) -> None:
 __all__ = [
     "BATCH_ARRAYS",
     "BATCH_OUTPUTS",
+    "ANGLES",
     "ROLL_STATES",
     "BLOCK",
     "STATE_ARRAY",

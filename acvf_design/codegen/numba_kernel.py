@@ -48,7 +48,8 @@ def batch_source(program: Program) -> str:
         params=list(program.param_names),
         outputs=program.outputs,
         lines=lines,
-        arrays=batch_arrays(False, banks),
+        arrays=batch_arrays(False, banks, program.inputs[2].name),
+        angle=program.inputs[2].name,
         banks=[{"name": name, "rate": rate} for name, rate in ROLL_STATES[: len(banks)]],
     )
 

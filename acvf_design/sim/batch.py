@@ -49,6 +49,7 @@ from acvf_design.sim.closed_loop import (
 )
 from acvf_design.sim.loop import ClosedLoop
 from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker, with_bank
+from acvf_design.sim.model import heading_course
 from acvf_design.sim.results import BatchResult
 
 _ARGTYPES = [ctypes.c_long] * 5 + [ctypes.c_double] * 2 + [ctypes.POINTER(ctypes.c_void_p)] * 2
@@ -112,6 +113,9 @@ class BatchKernel:
     roll
         Roll dynamics (:class:`~acvf_design.sim.closed_loop.RollForm`): the bank (and the delay's state) are
         integrated per case from wings level, ``model_roll_tau`` (...) per-case parameters; vector math is off.
+    heading
+        The heading form (winds at or above the airspeed; needs ``bank_limited``): the third state is the
+        heading ``psi`` and the starts' third column is the heading.
 
     Raises
     ------
@@ -144,16 +148,21 @@ class BatchKernel:
         extra_flags: tuple[str, ...] = (),
         bank_limited: bool = False,
         roll: RollForm | None = None,
+        heading: bool = False,
     ) -> None:
         if variant not in ("simd", "scalar"):
             raise ValueError(f"variant must be 'simd' or 'scalar', got {variant!r}")
         self.derivation = derivation
-        self.closed_loop: ClosedLoopProgram = closed_loop_program(derivation, limited, bank_limited, allow_state=True, roll=roll)
+        self.closed_loop: ClosedLoopProgram = closed_loop_program(
+            derivation, limited, bank_limited, allow_state=True, roll=roll, heading=heading
+        )
         banks = tuple(name for name, _ in roll.states) if roll else ()
+        #: The third state: ``"chi"`` (the course) or, in the heading form, ``"psi"`` (the heading).
+        self.angle = "psi" if heading else "chi"
         #: The kernel's arrays in pointer order (a stateful law adds ``w``, roll dynamics ``bank`` [, ``bank_delay``]).
-        self.arrays = batch_arrays(self.closed_loop.stateful, banks)
+        self.arrays = batch_arrays(self.closed_loop.stateful, banks, self.angle)
         #: The integrated states, in the column order of :attr:`BatchState.recorded`.
-        self.state_names = ("x", "y", "chi", "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ()) + banks
+        self.state_names = ("x", "y", self.angle, "J") + ((STATE_ARRAY,) if self.closed_loop.stateful else ()) + banks
         self.variant = variant
         tc = toolchain()
         simd = variant == "simd"
@@ -189,7 +198,7 @@ class BatchKernel:
         record_at: np.ndarray | None = None,
         w0: np.ndarray | None = None,
     ) -> BatchState:
-        """Fly every case of ``starts`` (``(n, 3)`` of ``x, y, chi``) for ``n_steps`` RK4 steps of ``dt``.
+        """Fly every case of ``starts`` (``(n, 3)`` of ``x, y`` and the angle state: χ, or ψ in the heading form) for ``n_steps`` RK4 steps of ``dt``.
 
         ``params`` maps every name of :attr:`param_names` to a scalar or an array of length n.
         ``progress(i, n_steps)`` is called between time slices (``slices`` of them, default 1, or 100
@@ -214,7 +223,7 @@ class BatchKernel:
             arrays.update({name: block[c] for c, name in enumerate(state_names)})
         arrays["x"][:] = starts[:, 0]
         arrays["y"][:] = starts[:, 1]
-        arrays["chi"][:] = starts[:, 2]
+        arrays[self.angle][:] = starts[:, 2]
         if self.closed_loop.stateful:
             if w0 is None:
                 from acvf_design.geometry.parametric import closest_parameter
@@ -295,9 +304,15 @@ _KERNELS: dict[tuple[Any, ...], BatchKernel] = {}
 
 
 def _kernel_key(
-    derivation: Derivation, limited: bool, bank_limited: bool, variant: str = "simd", native: bool = True, roll: RollForm | None = None
+    derivation: Derivation,
+    limited: bool,
+    bank_limited: bool,
+    variant: str = "simd",
+    native: bool = True,
+    roll: RollForm | None = None,
+    heading: bool = False,
 ) -> tuple[Any, ...]:
-    return (derivation.program, derivation.spec.text, limited, bank_limited, variant, native, roll)
+    return (derivation.program, derivation.spec.text, limited, bank_limited, variant, native, roll, heading)
 
 
 def batch_kernel(
@@ -307,6 +322,7 @@ def batch_kernel(
     native: bool = True,
     bank_limited: bool = False,
     roll: RollForm | None = None,
+    heading: bool = False,
 ) -> BatchKernel:
     """The :class:`BatchKernel` of ``derivation``, built once per process (and compiled once per machine).
 
@@ -324,6 +340,8 @@ def batch_kernel(
         Limit the bank to φ_max (a per-case parameter).
     roll
         Roll dynamics (:class:`~acvf_design.sim.closed_loop.RollForm`), or ``None`` for an instantaneous bank.
+    heading
+        The heading form (a wind at or above the airspeed; see :class:`BatchKernel`).
 
     Returns
     -------
@@ -337,16 +355,16 @@ def batch_kernel(
     >>> batch_kernel(derivation) is batch_kernel(derivation)
     True
     """
-    key = _kernel_key(derivation, limited, bank_limited, variant, native, roll)
+    key = _kernel_key(derivation, limited, bank_limited, variant, native, roll, heading)
     kernel = _KERNELS.get(key)
     if kernel is None:
-        kernel = BatchKernel(derivation, limited, variant, native, bank_limited=bank_limited, roll=roll)
+        kernel = BatchKernel(derivation, limited, variant, native, bank_limited=bank_limited, roll=roll, heading=heading)
         _KERNELS[key] = kernel
     return kernel
 
 
-def model_kernel(derivation: Derivation, model: Any, variant: str = "simd", native: bool = True) -> BatchKernel:
-    """The :func:`batch_kernel` that flies ``model``: its acceleration limit, bank limit and roll dynamics.
+def model_kernel(derivation: Derivation, model: Any, variant: str = "simd", native: bool = True, heading: bool | None = None) -> BatchKernel:
+    """The :func:`batch_kernel` that flies ``model``: its acceleration limit, bank limit, roll dynamics and form.
 
     Parameters
     ----------
@@ -358,6 +376,9 @@ def model_kernel(derivation: Derivation, model: Any, variant: str = "simd", nati
         ``"simd"`` or ``"scalar"`` (see :class:`BatchKernel`).
     native
         Compile the vectorised kernel for this CPU (``-march=native``).
+    heading
+        Fly the heading form; default ``model.heading_form`` (a batch whose per-case winds reach the airspeed
+        asks for it).
 
     Returns
     -------
@@ -372,8 +393,15 @@ def model_kernel(derivation: Derivation, model: Any, variant: str = "simd", nati
     >>> kernel.state_names, kernel.param_names[-1]
     (('x', 'y', 'chi', 'J', 'bank'), 'model_roll_tau')
     """
+    heading = model.heading_form if heading is None else heading
     return batch_kernel(
-        derivation, model.a_max is not None, variant, native, bank_limited=model.bank_limit is not None, roll=RollForm.of(model)
+        derivation,
+        model.a_max is not None,
+        variant,
+        native,
+        bank_limited=model.bank_limit is not None,
+        roll=RollForm.of(model),
+        heading=heading,
     )
 
 
@@ -460,14 +488,17 @@ def run_batch(
     band
         Half-width of the settling band, m.
     """
-    kernel = model_kernel(derivation, loop.model)
+    kernel = model_kernel(derivation, loop.model, heading=loop.heading)
     values = kernel_values(loop)
     w0 = loop.w_prev if loop.stateful else None
     state = kernel.run(starts, values, n_steps, dt, band, progress=progress, w0=w0)
-    return batch_result(derivation, state, n_steps, dt)
+    course = None
+    if loop.heading:
+        course = heading_course(state["psi"], loop.airspeed, loop.wind_x, loop.wind_y)[0]
+    return batch_result(derivation, state, n_steps, dt, course)
 
 
-def batch_result(derivation: Derivation, state: BatchState, n_steps: int, dt: float) -> BatchResult:
+def batch_result(derivation: Derivation, state: BatchState, n_steps: int, dt: float, course: np.ndarray | None = None) -> BatchResult:
     """The :class:`~acvf_design.sim.results.BatchResult` of a kernel run (``state`` from :meth:`BatchKernel.run`).
 
     Parameters
@@ -478,6 +509,8 @@ def batch_result(derivation: Derivation, state: BatchState, n_steps: int, dt: fl
         The kernel's arrays after the run.
     n_steps, dt
         Number and length (s) of the RK4 steps flown.
+    course
+        The final courses (rad) of a heading-form run (whose state is the heading); ``None``: the state's angle.
 
     Returns
     -------
@@ -505,7 +538,8 @@ def batch_result(derivation: Derivation, state: BatchState, n_steps: int, dt: fl
     failures: list[str | None] = [None] * n
     for j in np.flatnonzero(~alive):
         failures[j] = f"undefined or not finite at x = {state['fail_x'][j]:g}, y = {state['fail_y'][j]:g} (t = {state['fail_t'][j]:g} s)"
-    final = np.stack([state["x"], state["y"], state["chi"]], axis=1)
+    angle = state["chi"] if "chi" in state.arrays else state["psi"]
+    final = np.stack([state["x"], state["y"], angle if course is None else np.asarray(course, dtype=float)], axis=1)
     return BatchResult(derivation.spec.text, derivation.law.name, metrics, final, failures)
 
 
@@ -586,7 +620,7 @@ def compiled_batch(
         check_supported(derivation, allow_state=True)
         if backend == "auto":
             model = loop.model
-            key = _kernel_key(derivation, model.a_max is not None, model.bank_limit is not None, roll=RollForm.of(model))
+            key = _kernel_key(derivation, model.a_max is not None, model.bank_limit is not None, roll=RollForm.of(model), heading=loop.heading)
             if key not in _KERNELS and numpy_seconds_estimate(starts.shape[0], n_steps) < AUTO_MIN_NUMPY_SECONDS:
                 return None
         return run_batch(derivation, loop, starts, n_steps, dt, progress, band)

@@ -34,18 +34,26 @@ from acvf_design.codegen.c_kernel import ROLL_STATES
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Param, Program
 from acvf_design.sim.model import (
+    GRAVITY,
     bank_command,
+    bank_course_rate,
     bank_saturated,
     bank_target,
+    commanded_rate,
     course_rate,
     crab_cosine,
     ground_speed,
+    heading_course,
     kinematics,
     roll_rates,
 )
 
 #: State outputs in RK4 order (the effort J is the fourth state).
 RATE_OUTPUTS = ("x_dot", "y_dot", "chi_dot", "j_dot")
+#: State outputs of the heading form (a wind at or above the airspeed): the heading's rate in place of the course's.
+HEADING_RATE_OUTPUTS = ("x_dot", "y_dot", "psi_dot", "j_dot")
+#: The heading form's third state, the air-relative heading ψ (rad).
+PSI = sym.real("psi")
 #: Terms the online metrics need.
 METRIC_OUTPUTS = ("e", "a_u", "phi", "bank_sat")
 #: Input and output of a stateful law's caller-owned state (the closest-point parameter of a parametric curve).
@@ -64,7 +72,7 @@ ROLL_DELAY = Param("model_roll_delay", 0.1, "transport delay of the bank command
 MODEL_PARAMS = (WIND_X, WIND_Y, AIRSPEED)
 
 #: Names the closed loop adds after the law's steps.
-_ADDED = ("v_g", "cos_crab", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot", "phi", "bank_sat", "bank_target", "bank_dot", "bank_delay_dot")
+_ADDED = ("v_g", "cos_crab", "chi_dot", "x_dot", "y_dot", "a_u", "j_dot", "phi", "bank_sat", "bank_target", "bank_dot", "bank_delay_dot", "phi_c", "psi_dot")
 
 
 @dataclass(frozen=True)
@@ -282,7 +290,12 @@ def check_supported(derivation: Derivation, allow_state: bool = False) -> None:
 
 
 def closed_loop_program(
-    derivation: Derivation, limited: bool = False, bank_limited: bool = False, allow_state: bool = False, roll: RollForm | None = None
+    derivation: Derivation,
+    limited: bool = False,
+    bank_limited: bool = False,
+    allow_state: bool = False,
+    roll: RollForm | None = None,
+    heading: bool = False,
 ) -> ClosedLoopProgram:
     """The closed loop of ``derivation``'s law in the model of :mod:`acvf_design.sim.model`.
 
@@ -301,6 +314,9 @@ def closed_loop_program(
         Accept a stateful law (:func:`check_supported`); only a kernel that carries ``w`` may ask for it.
     roll
         Roll dynamics (the bank a state, :class:`RollForm`), or ``None`` for an instantaneous bank.
+    heading
+        The heading form (a wind at or above the airspeed): the third input is the heading ``psi`` and the
+        third output its rate ``psi_dot`` (:meth:`~acvf_design.sim.loop.ClosedLoop.heading_rhs`); needs ``bank_limited``.
 
     Returns
     -------
@@ -340,33 +356,38 @@ def closed_loop_program(
     bank_limit = BANK_LIMIT.symbol if bank_limited else None
     chi_dot, a_u, cos_crab = sym.real("chi_dot"), sym.real("a_u"), sym.real("cos_crab")
     bank_states = tuple(sym.real(name) for name, _ in roll.states) if roll else ()
-    x_dot_expr, y_dot_expr = kinematics(sym.chi, sym.v_g, xp)
-    rate = course_rate(
-        sym.chi,
-        chi_c,
-        alpha,
-        sym.v_g,
-        A_MAX.symbol if limited else None,
-        xp,
-        bank_limit=bank_limit,
-        cos_crab=cos_crab,
-        phi=bank_states[0] if roll else None,
-        a_cmd=a_cmd,
-    )
-    steps = (
-        ((sym.v_g, ground_speed(sym.chi, v_a, w_x, w_y, xp)),)
-        + guidance.steps
-        + (
-            (cos_crab, crab_cosine(sym.chi, v_a, w_x, w_y, xp)),
-            (chi_dot, rate),
-            (sym.real("x_dot"), x_dot_expr),
-            (sym.real("y_dot"), y_dot_expr),
-            (a_u, sym.v_g * chi_dot),
-            (sym.real("j_dot"), a_u * a_u),
-            (sym.real("phi"), bank_states[0] if roll else bank_command(chi_dot, sym.v_g, cos_crab, xp)),
-            (sym.real("bank_sat"), bank_saturated(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)),
+    if heading:
+        if not bank_limited or limited:
+            raise Unsupported("the heading form flies a bank limit and no a_max")
+        steps = _heading_steps(guidance, chi_c, alpha, a_cmd, bank_states, cos_crab, chi_dot, a_u)
+    else:
+        x_dot_expr, y_dot_expr = kinematics(sym.chi, sym.v_g, xp)
+        rate = course_rate(
+            sym.chi,
+            chi_c,
+            alpha,
+            sym.v_g,
+            A_MAX.symbol if limited else None,
+            xp,
+            bank_limit=bank_limit,
+            cos_crab=cos_crab,
+            phi=bank_states[0] if roll else None,
+            a_cmd=a_cmd,
         )
-    )
+        steps = (
+            ((sym.v_g, ground_speed(sym.chi, v_a, w_x, w_y, xp)),)
+            + guidance.steps
+            + (
+                (cos_crab, crab_cosine(sym.chi, v_a, w_x, w_y, xp)),
+                (chi_dot, rate),
+                (sym.real("x_dot"), x_dot_expr),
+                (sym.real("y_dot"), y_dot_expr),
+                (a_u, sym.v_g * chi_dot),
+                (sym.real("j_dot"), a_u * a_u),
+                (sym.real("phi"), bank_states[0] if roll else bank_command(chi_dot, sym.v_g, cos_crab, xp)),
+                (sym.real("bank_sat"), bank_saturated(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)),
+            )
+        )
     rate_outputs: tuple[str, ...] = ()
     if roll:
         target = sym.real("bank_target")
@@ -380,27 +401,66 @@ def closed_loop_program(
             bank_limit,
             xp,
         )
-        steps += ((target, bank_target(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)), (sym.real("bank_dot"), phi_dot))
+        if not heading:  # the heading form has its target already
+            steps += ((target, bank_target(sym.chi, chi_c, alpha, sym.v_g, cos_crab, bank_limit, xp, a_cmd)),)
+        steps += ((sym.real("bank_dot"), phi_dot),)
         if roll.delayed:
             steps += ((sym.real("bank_delay_dot"), delay_dot),)
         rate_outputs = tuple(rate_name for _, rate_name in roll.states)
     stateful = is_stateful(derivation)
     w_prev = next(s for s in guidance.inputs if s.name == STATE_INPUT) if stateful else None
+    angle = PSI if heading else sym.chi
     program = Program(
         name="acvf_closed_loop",
-        inputs=(sym.x, sym.y, sym.chi) + ((w_prev,) if stateful else ()) + bank_states,
+        inputs=(sym.x, sym.y, angle) + ((w_prev,) if stateful else ()) + bank_states,
         params=guidance.params + model_params,
         steps=steps,
-        outputs=RATE_OUTPUTS + METRIC_OUTPUTS + ((STATE_OUTPUT,) if stateful else ()) + rate_outputs,
+        outputs=(HEADING_RATE_OUTPUTS if heading else RATE_OUTPUTS) + METRIC_OUTPUTS + ((STATE_OUTPUT,) if stateful else ()) + rate_outputs,
         header=guidance.header
         + (
             "closed loop: model eqs. (2)-(3)"
+            + (" in the heading form (state psi)" if heading else "")
             + (" with |a_u| <= a_max" if limited else "")
             + (" with |phi| <= phi_max" if bank_limited else "")
             + (f" with roll dynamics ({describe_roll(roll)})" if roll else ""),
         ),
     )
     return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited, stateful, roll)
+
+
+def _heading_steps(
+    guidance: Program,
+    chi_c: sp.Symbol,
+    alpha: sp.Symbol,
+    a_cmd: sp.Symbol | None,
+    bank_states: tuple[sp.Symbol, ...],
+    cos_crab: sp.Symbol,
+    chi_dot: sp.Symbol,
+    a_u: sp.Symbol,
+) -> tuple[tuple[sp.Symbol, sp.Expr], ...]:
+    """The steps of the heading form, as :meth:`~acvf_design.sim.loop.ClosedLoop.heading_rhs` takes them."""
+    xp = SymbolicNamespace
+    w_x, w_y, v_a, limit = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol, BANK_LIMIT.symbol
+    chi_expr, v_g_expr, cos_expr = heading_course(PSI, v_a, w_x, w_y, xp)
+    phi_c, phi = sym.real("phi_c"), sym.real("phi")
+    target = sym.real("bank_target")
+    bank = bank_states[0] if bank_states else target
+    return (
+        (sym.chi, chi_expr),
+        (sym.v_g, v_g_expr),
+        (cos_crab, cos_expr),
+        *guidance.steps,
+        (phi_c, bank_command(commanded_rate(sym.chi, chi_c, alpha, sym.v_g, cos_crab, a_cmd), sym.v_g, cos_crab, xp)),
+        (target, xp.fmin(xp.fmax(phi_c, -limit), limit)),
+        (phi, bank),
+        (chi_dot, bank_course_rate(phi, sym.v_g, cos_crab, xp)),
+        (sym.real("psi_dot"), GRAVITY * xp.tan(phi) / v_a),
+        (sym.real("x_dot"), v_a * xp.cos(PSI) + w_x),
+        (sym.real("y_dot"), v_a * xp.sin(PSI) + w_y),
+        (a_u, sym.v_g * chi_dot),
+        (sym.real("j_dot"), a_u * a_u),
+        (sym.real("bank_sat"), (1 + xp.sign(xp.fabs(phi_c) - limit)) / 2),
+    )
 
 
 def describe_roll(roll: RollForm) -> str:

@@ -27,13 +27,17 @@ from acvf_design.sim.integrators import rk4_step
 from acvf_design.sim.limits import check_start_coordinates
 from acvf_design.sim.metrics import SETTLING_BAND, Metrics, with_bank
 from acvf_design.sim.model import (
+    GRAVITY,
     Model,
     bank_command,
+    bank_course_rate,
     bank_saturated,
     bank_target,
+    commanded_rate,
     course_rate,
     crab_cosine,
     ground_speed,
+    heading_course,
     kinematics,
     roll_rates,
 )
@@ -113,6 +117,8 @@ class ClosedLoop:
         wx, wy = self.model.wind
         self.params = check_params(self.derivation, self.params, wind=(wx, wy))
         self.wind_x, self.wind_y, self.airspeed = wx, wy, self.model.airspeed
+        #: The state's angle is the heading ψ (a wind at or above the airspeed), not the course χ.
+        self.heading = self.model.heading_form
 
     @property
     def guidance(self) -> Callable[..., dict[str, np.ndarray]]:
@@ -132,7 +138,10 @@ class ClosedLoop:
         state ``d`` (:func:`~acvf_design.sim.model.roll_rates`) are states five and six and their rates are
         returned too; ``None`` takes the carried :attr:`phi` and :attr:`delay_state` (wings level at the start).
         With ``scalar=True`` the states are floats and a math domain error raises ``ValueError``.
+        In the heading form (:attr:`heading`) the third state is the heading ψ (see :meth:`heading_rhs`).
         """
+        if self.heading:
+            return self.heading_rhs(x, y, chi, phi, delay_state)
         xp = self.xp
         model = self.model
         v_g = ground_speed(chi, self.airspeed, self.wind_x, self.wind_y, xp)
@@ -155,6 +164,39 @@ class ClosedLoop:
         rates = (x_dot, y_dot, chi_dot, a_u * a_u)
         if lagged:
             target = bank_target(chi, chi_c, alpha, v_g, cos_crab, model.bank_limit, xp, a_cmd)
+            rates += roll_rates(phi, delay_state, target, model.roll_tau, model.roll_rate_limit, model.roll_delay, model.bank_limit, xp)
+        return rates, terms
+
+    def heading_rhs(self, x: Any, y: Any, psi: Any, phi: Any = None, delay_state: Any = None) -> tuple[tuple[Any, ...], dict[str, Any]]:
+        """:meth:`rhs` in the heading form: ``((ẋ, ẏ, ψ̇, J̇[, φ̇, ḋ]), terms)`` at heading ``psi``.
+
+        The course and ground speed come from the heading (:func:`~acvf_design.sim.model.heading_course`),
+        the law commands as ever, and its command is flown as the bank φ = clip(φ_c, ±φ_max) (or the lagged
+        bank state) of a coordinated turn: ψ̇ = (g / v_a) tan φ, χ̇ = (g / v_g) tan φ cos(χ − ψ). The terms
+        hold the course ``chi`` and the heading ``psi``.
+        """
+        xp = self.xp
+        model = self.model
+        chi, v_g, cos_crab = heading_course(psi, self.airspeed, self.wind_x, self.wind_y, xp)
+        state = (self.state_input(x, y),) if self.stateful else ()
+        terms = dict(self.guidance(x, y, chi, v_g, *state, **self.params))
+        alpha, chi_c = self.params["alpha"], terms["chi_c"]
+        a_cmd = terms["a_cmd"] if self.bank_law else None
+        phi_c = bank_command(commanded_rate(chi, chi_c, alpha, v_g, cos_crab, a_cmd), v_g, cos_crab, xp)
+        target = bank_target(chi, chi_c, alpha, v_g, cos_crab, model.bank_limit, xp, a_cmd)
+        lagged = model.lagged
+        if lagged and phi is None:
+            phi, delay_state = self.bank_state(psi)
+        bank = phi if lagged else target
+        chi_dot = bank_course_rate(bank, v_g, cos_crab, xp)
+        psi_dot = GRAVITY * xp.tan(bank) / self.airspeed
+        x_dot = self.airspeed * xp.cos(psi) + self.wind_x
+        y_dot = self.airspeed * xp.sin(psi) + self.wind_y
+        a_u = v_g * chi_dot
+        saturated = (abs(phi_c) > model.bank_limit) * 1.0 if model.bank_limit is not None else 0.0 * psi
+        terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u, phi=bank, bank_saturated=saturated, cos_crab=cos_crab, chi=chi, psi=psi)
+        rates = (x_dot, y_dot, psi_dot, a_u * a_u)
+        if lagged:
             rates += roll_rates(phi, delay_state, target, model.roll_tau, model.roll_rate_limit, model.roll_delay, model.bank_limit, xp)
         return rates, terms
 
@@ -193,7 +235,10 @@ class ClosedLoop:
             new_state, terms, ks = rk4_step(self._rates, state, dt, first)
         terms = dict(terms)
         k2, k3, k4 = self._stages
-        terms["chi_dot"] = (ks[0][2] + 2.0 * ks[1][2] + 2.0 * ks[2][2] + ks[3][2]) / 6.0
+        if self.heading:  # the third state is the heading: the course rate is the stages' own
+            terms["chi_dot"] = (terms["chi_dot"] + 2.0 * k2["chi_dot"] + 2.0 * k3["chi_dot"] + k4["chi_dot"]) / 6.0
+        else:
+            terms["chi_dot"] = (ks[0][2] + 2.0 * ks[1][2] + 2.0 * ks[2][2] + ks[3][2]) / 6.0
         terms["a_u"] = (terms["a_u"] + 2.0 * k2["a_u"] + 2.0 * k3["a_u"] + k4["a_u"]) / 6.0
         if not lagged:
             terms["phi"] = (terms["phi"] + 2.0 * k2["phi"] + 2.0 * k3["phi"] + k4["phi"]) / 6.0

@@ -16,6 +16,8 @@ from acvf_design.errors import ParameterError
 
 #: Largest airspeed (m/s) a model takes: about Mach 3, far above any UAV, well below where the runs overflow.
 MAX_AIRSPEED = 1000.0
+#: Largest wind a model takes, as a multiple of its airspeed (winds from the airspeed up fly the heading form).
+MAX_WIND_RATIO = 1.5
 
 
 @dataclass(frozen=True)
@@ -27,7 +29,9 @@ class Model:
     airspeed
         v_a in m/s, ``0 < v_a <=`` :data:`MAX_AIRSPEED`.
     wind_speed
-        v_w in m/s, ``0 <= v_w < v_a``.
+        v_w in m/s, ``0 <= v_w <=`` :data:`MAX_WIND_RATIO` ``v_a``. From the airspeed up some courses cannot
+        be flown and others two ways, so the course is no longer a state: such a wind is flown in the
+        *heading form* (:attr:`heading_form`), whose state is the air-relative heading ψ, and needs a bank limit.
     wind_direction
         ψ_w in radians, the direction the air moves toward, from +x counter-clockwise.
     a_max
@@ -48,10 +52,12 @@ class Model:
     >>> model = Model(airspeed=15.0, wind_speed=3.0, wind_direction=math.radians(90), bank_limit=math.radians(30))
     >>> model.airspeed, model.wind_speed
     (15.0, 3.0)
+    >>> Model(airspeed=10.0, wind_speed=12.0, bank_limit=math.radians(30)).heading_form
+    True
     >>> Model(airspeed=10.0, wind_speed=12.0)
     Traceback (most recent call last):
     ...
-    acvf_design.errors.ParameterError: wind speed 12 m/s is at or above the airspeed 10 m/s: some courses cannot be flown (v_g <= 0)
+    acvf_design.errors.ParameterError: wind speed 12 m/s is at or above the airspeed 10 m/s: it is flown in the heading form, which needs a bank limit (a course-rate command at a 90 deg crab asks for an unbounded bank)
     """
 
     airspeed: float = 10.0
@@ -70,15 +76,21 @@ class Model:
             raise ParameterError(f"airspeed {self.airspeed:g} m/s is above {MAX_AIRSPEED:g} m/s, the largest this planar model takes")
         if not (math.isfinite(self.wind_speed) and self.wind_speed >= 0):
             raise ParameterError(f"wind speed must be non-negative, got {self.wind_speed:g} m/s")
-        if self.wind_speed >= self.airspeed:
+        if self.wind_speed > MAX_WIND_RATIO * self.airspeed:
             raise ParameterError(
-                f"wind speed {self.wind_speed:g} m/s is at or above the airspeed {self.airspeed:g} m/s: "
-                "some courses cannot be flown (v_g <= 0)"
+                f"wind speed {self.wind_speed:g} m/s is above {MAX_WIND_RATIO:g} x the airspeed {self.airspeed:g} m/s, the most the models fly"
+            )
+        if self.wind_speed >= self.airspeed and self.bank_limit is None:
+            raise ParameterError(
+                f"wind speed {self.wind_speed:g} m/s is at or above the airspeed {self.airspeed:g} m/s: it is flown in the heading form, "
+                "which needs a bank limit (a course-rate command at a 90 deg crab asks for an unbounded bank)"
             )
         if not math.isfinite(self.wind_direction):
             raise ParameterError("wind direction must be finite")
         if self.a_max is not None and not (math.isfinite(self.a_max) and self.a_max > 0):
             raise ParameterError(f"a_max must be positive, got {self.a_max:g} m/s^2")
+        if self.a_max is not None and self.wind_speed >= self.airspeed:
+            raise ParameterError("a_max is not flown in the heading form (a wind at or above the airspeed): limit the bank instead")
         if self.bank_limit is not None and not (math.isfinite(self.bank_limit) and 0 < self.bank_limit < math.pi / 2):
             raise ParameterError(f"bank limit must be between 0 and 90 degrees, got {math.degrees(self.bank_limit):g} deg")
         if not (math.isfinite(self.roll_tau) and self.roll_tau >= 0):
@@ -89,6 +101,11 @@ class Model:
             raise ParameterError(f"roll delay must be non-negative, got {self.roll_delay:g} s")
         if self.roll_tau == 0 and (self.roll_rate_limit is not None or self.roll_delay > 0):
             raise ParameterError("a roll rate limit or a roll delay needs a roll time constant (roll_tau > 0): the bank is a state only with a lag")
+
+    @property
+    def heading_form(self) -> bool:
+        """Whether the runs' state is the heading ψ rather than the course χ: a wind at or above the airspeed."""
+        return self.wind_speed >= self.airspeed
 
     @property
     def lagged(self) -> bool:
@@ -118,7 +135,7 @@ class Model:
         airspeed
             v_a in m/s, ``0 < v_a <=`` :data:`MAX_AIRSPEED`.
         wind_speed
-            v_w in m/s, ``0 <= v_w < v_a``.
+            v_w in m/s, ``0 <= v_w <= 1.5 v_a`` (from ``v_a`` up with a bank limit).
         wind_direction_deg
             ψ_w in degrees, the direction the air moves toward, from +x counter-clockwise.
         a_max
@@ -566,6 +583,93 @@ def bank_saturated(
     return (1 + xp.sign(demand - limit)) / 2
 
 
+def heading_course(psi: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np) -> tuple[Any, Any, Any]:
+    """``(χ, v_g, cos(χ − ψ))`` of the heading ψ: the ground velocity v_a (cos ψ, sin ψ) + w (eq. (2) read forward).
+
+    Defined for every heading and every wind: the heading form's state. ``cos(χ − ψ)`` is negative where
+    the wind blows the aircraft backwards along its heading (possible only at or above the airspeed).
+
+    Parameters
+    ----------
+    psi
+        Air-relative heading ψ, radians from +x counter-clockwise.
+    airspeed
+        v_a in m/s.
+    wind_x, wind_y
+        The wind components w_x, w_y in m/s.
+    xp
+        Array namespace whose ``cos``, ``sin``, ``sqrt`` and ``atan2`` (or ``arctan2``) are used.
+
+    Returns
+    -------
+    tuple
+        The course χ (rad), the ground speed v_g (m/s) and cos(χ − ψ).
+
+    Examples
+    --------
+    >>> chi, v_g, cos_crab = heading_course(0.0, 10.0, -15.0, 0.0)  # a headwind of 1.5 v_a: blown backwards
+    >>> round(float(chi), 6), float(v_g), float(cos_crab)
+    (3.141593, 5.0, -1.0)
+    """
+    atan2 = getattr(xp, "atan2", None) or xp.arctan2
+    along = airspeed + wind_x * xp.cos(psi) + wind_y * xp.sin(psi)
+    vx, vy = airspeed * xp.cos(psi) + wind_x, airspeed * xp.sin(psi) + wind_y
+    v_g = xp.sqrt(vx * vx + vy * vy)
+    return atan2(vy, vx), v_g, along / v_g
+
+
+def start_heading(chi: float, airspeed: float, wind_x: float, wind_y: float) -> float:
+    """The heading ψ that flies course ``chi`` in the wind, with a ground speed above zero (the heading form's start).
+
+    Parameters
+    ----------
+    chi
+        The start's course, radians.
+    airspeed
+        v_a in m/s.
+    wind_x, wind_y
+        The wind components in m/s.
+
+    Returns
+    -------
+    float
+        ψ in radians (the faster of the two headings where a wind above the airspeed allows two).
+
+    Raises
+    ------
+    ParameterError
+        Where no heading gives that course with v_g > 0 (the wind's cross component exceeds the airspeed,
+        or a wind above the airspeed blows straight against it).
+
+    Examples
+    --------
+    >>> import math
+    >>> round(math.degrees(start_heading(math.pi / 2, 10.0, 12.0, 0.0)), 4)  # a 12 m/s wind at v_a = 10: course 90 deg is not flyable
+    Traceback (most recent call last):
+    ...
+    acvf_design.errors.ParameterError: the start's course 90 deg cannot be flown in a 12 m/s wind at 10 m/s airspeed (the cross wind exceeds the airspeed); start on a course the wind allows
+    >>> round(math.degrees(start_heading(0.0, 10.0, 12.0, 0.0)), 4)  # downwind
+    0.0
+    """
+    c, s = math.cos(chi), math.sin(chi)
+    cross = wind_x * s - wind_y * c
+    along = wind_x * c + wind_y * s
+    speed = math.hypot(wind_x, wind_y)
+    reason = ""
+    if abs(cross) > airspeed:
+        reason = "the cross wind exceeds the airspeed"
+    else:
+        v_g = along + math.sqrt(airspeed**2 - cross**2)
+        if v_g <= 0:
+            reason = "the wind blows against it faster than the airspeed"
+        else:
+            return math.atan2(v_g * s - wind_y, v_g * c - wind_x)
+    raise ParameterError(
+        f"the start's course {math.degrees(chi):g} deg cannot be flown in a {speed:g} m/s wind at {airspeed:g} m/s airspeed "
+        f"({reason}); start on a course the wind allows"
+    )
+
+
 def kinematics(chi: Any, v_g: Any, xp: Any = np) -> tuple[Any, Any]:
     """(ẋ, ẏ) = v_g (cos chi, sin chi) (eq. (2)).
 
@@ -596,6 +700,7 @@ def kinematics(chi: Any, v_g: Any, xp: Any = np) -> tuple[Any, Any]:
 __all__ = [
     "GRAVITY",
     "MAX_AIRSPEED",
+    "MAX_WIND_RATIO",
     "Model",
     "bank_command",
     "bank_saturated",
@@ -604,7 +709,9 @@ __all__ = [
     "crab_cosine",
     "ground_speed",
     "heading",
+    "heading_course",
     "kinematics",
     "roll_rate",
     "roll_rates",
+    "start_heading",
 ]

@@ -48,7 +48,7 @@ from acvf_design.sim.loop import (
     resolve,
 )
 from acvf_design.sim.metrics import SETTLING_BAND, Metrics, MetricTracker, metrics_from_history
-from acvf_design.sim.model import MAX_AIRSPEED, Model
+from acvf_design.sim.model import MAX_AIRSPEED, MAX_WIND_RATIO, Model, heading_course, start_heading
 from acvf_design.sim.reference import simulate_reference
 from acvf_design.sim.results import BatchResult, SimResult
 
@@ -163,6 +163,8 @@ def simulate(
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)
     x0, y0, chi0 = check_start(derivation, start)
     regions = reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration_s)
+    if model.heading_form:  # the state's angle is the heading that flies the start's course
+        start_heading(chi0, model.airspeed, *model.wind)
     why = "asked for (engine='scalar')"
     if engine != "scalar":
         try:
@@ -241,7 +243,8 @@ def _run_compiled(
     except CompilerUnavailable as exc:
         raise _KernelCannotRun(" ".join(str(exc).split())) from None
     values = kernel_values(loop)
-    starts = np.array([start])
+    angle = start_heading(start[2], loop.airspeed, loop.wind_x, loop.wind_y) if loop.heading else start[2]
+    starts = np.array([(start[0], start[1], angle)])
     stride = 1 if record_dt is None else max(1, int(round(record_dt / dt)))
     marks = list(extra)
     if stride == 1:
@@ -302,7 +305,7 @@ def _recorded_terms(
     if vec.stateful and (w is None or np.shape(w) != (m,)):
         raise ValueError(f"a stateful law's recorded terms need its carried w at each of the {m} samples")
     columns: dict[str, np.ndarray] = {}
-    keys = HISTORY_KEYS + vec.flag_keys
+    keys = HISTORY_KEYS + vec.flag_keys + (("psi",) if vec.heading else ())
     parts = []
     if n_stepped:
         if vec.stateful:
@@ -319,14 +322,35 @@ def _recorded_terms(
         _, terms = vec.rhs(x[-1:], y[-1:], chi[-1:])
         parts.append((terms, 1))
     for key in keys:
-        if key in ("t", "x", "y", "chi", "effort"):
+        if key in ("t", "x", "y", "effort") or (key == "chi" and not vec.heading):
             continue
         columns[key] = np.concatenate([np.broadcast_to(np.asarray(terms[key], dtype=float), (n,)) for terms, n in parts])
-    columns.update(t=steps * dt, x=x, y=y, chi=chi, effort=effort)
+    columns.update(t=steps * dt, x=x, y=y, effort=effort)
+    if not vec.heading:
+        columns["chi"] = chi
     history = {key: np.asarray(columns[key], dtype=float) for key in keys}
     if not all(np.all(np.isfinite(history[key])) for key in ("x", "y", "e", "chi_c", "a_u")):
         return None
     return history
+
+
+def _start_headings(chi: np.ndarray, airspeed: Any, wind_x: Any, wind_y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The headings that fly the courses ``chi`` (:func:`~acvf_design.sim.model.start_heading`, every case at once) and where none does."""
+    c, s = np.cos(chi), np.sin(chi)
+    cross = wind_x * s - wind_y * c
+    root = np.sqrt(np.maximum(airspeed**2 - cross**2, 0.0))
+    v_g = wind_x * c + wind_y * s + root
+    infeasible = (np.abs(cross) > airspeed) | (v_g <= 0)
+    psi = np.arctan2(v_g * s - wind_y, v_g * c - wind_x)
+    return np.where(infeasible, np.nan, psi), infeasible
+
+
+def _mark_infeasible(batch: BatchResult, infeasible: np.ndarray) -> BatchResult:
+    """``batch`` with the cases whose start course the wind does not allow failed with that reason."""
+    for j in np.flatnonzero(infeasible):
+        batch.metrics[j] = None
+        batch.failures[j] = "the start's course cannot be flown in this wind (no heading gives it a ground speed above zero)"
+    return batch
 
 
 def _bank_columns(banks: Sequence[np.ndarray], rows: slice, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -348,8 +372,9 @@ def _run_scalar(
     band: float = SETTLING_BAND,
 ) -> SimResult:
     """The run on the scalar loop (``loop`` evaluates floats): every step recorded, the one-line error where it is undefined."""
-    state: tuple[float, ...] = (*start, 0.0)
-    records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS + loop.flag_keys}
+    angle = start_heading(start[2], loop.airspeed, loop.wind_x, loop.wind_y) if loop.heading else start[2]
+    state: tuple[float, ...] = (start[0], start[1], angle, 0.0)
+    records: dict[str, list[float]] = {key: [] for key in HISTORY_KEYS + loop.flag_keys + (("psi",) if loop.heading else ())}
     for i in range(n_steps + 1):
         t = i * dt
         try:
@@ -360,7 +385,9 @@ def _run_scalar(
                 loop.accept(terms)
         except (ValueError, ZeroDivisionError, OverflowError):
             loop.raise_undefined(state, t)
-        terms.update(t=t, x=state[0], y=state[1], chi=state[2], effort=state[3])
+        terms.update(t=t, x=state[0], y=state[1], effort=state[3])
+        if not loop.heading:
+            terms["chi"] = state[2]
         for key, values in records.items():
             values.append(terms[key])
         if i == n_steps:
@@ -473,13 +500,24 @@ def simulate_batch(
         if not np.all(np.isfinite(loop.airspeed) & (loop.airspeed > 0) & (loop.airspeed <= MAX_AIRSPEED)):
             raise ParameterError(f"airspeeds must be positive and at most {MAX_AIRSPEED:g} m/s in every case")
     speed = np.hypot(loop.wind_x, loop.wind_y)
+    if np.any(speed > MAX_WIND_RATIO * loop.airspeed):
+        raise ParameterError(f"wind speed is above {MAX_WIND_RATIO:g} x the airspeed in some cases, the most the models fly")
+    infeasible = np.zeros(n, dtype=bool)
     if np.any(speed >= loop.airspeed):
-        raise ParameterError("wind speed is at or above the airspeed in some cases")
+        if model.bank_limit is None or model.a_max is not None:
+            raise ParameterError(
+                "wind speed is at or above the airspeed in some cases: they are flown in the heading form, "
+                "which needs a bank limit and no a_max"
+            )
+        loop.heading = True
     derivation.spec.check_start(starts[:, 0])
+    if loop.heading:  # the third state is the heading that flies each start's course (NaN where none does)
+        starts = starts.copy()
+        starts[:, 2], infeasible = _start_headings(starts[:, 2], loop.airspeed, loop.wind_x, loop.wind_y)
     if backend != "numpy":
         compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend, band)
         if compiled is not None:
-            return compiled
+            return _mark_infeasible(compiled, infeasible)
     state = [starts[:, 0].copy(), starts[:, 1].copy(), starts[:, 2].copy(), np.zeros(n)]
     alive = np.ones(n, dtype=bool)
     failures: list[str | None] = [None] * n
@@ -517,7 +555,10 @@ def simulate_batch(
             progress(i, n_steps)
     results = loop.with_bank(tracker.results(state[3]))
     metrics: list[Metrics | None] = [m if alive[j] else None for j, m in enumerate(results)]
-    return BatchResult(derivation.spec.text, derivation.law.name, metrics, np.stack(state[:3], axis=1), failures)
+    final = np.stack(state[:3], axis=1)
+    if loop.heading:  # the state's angle is the heading: the final course is the ground track's
+        final[:, 2] = heading_course(state[2], loop.airspeed, loop.wind_x, loop.wind_y)[0]
+    return _mark_infeasible(BatchResult(derivation.spec.text, derivation.law.name, metrics, final, failures), infeasible)
 
 
 __all__ = [

@@ -529,10 +529,19 @@ def plan(cfg: SweepConfig) -> list[Case]:
             except ParameterError as exc:
                 raise cfg.fail(["parameters", p.name], str(exc)) from None
         if values["wind_speed"] >= values["airspeed"]:
-            raise cfg.fail(
-                ["parameters", "wind_speed"],
-                f"wind speed {values['wind_speed']:g} m/s is at or above the airspeed {values['airspeed']:g} m/s in some cases",
-            )
+            from acvf_design.sim.model import Model
+
+            bank = values.get("bank_limit_deg")
+            try:  # from the airspeed up the heading form flies it, with a bank limit and up to 1.5 v_a
+                Model(
+                    float(values["airspeed"]),
+                    float(values["wind_speed"]),
+                    0.0,
+                    values.get("a_max"),
+                    None if bank is None else math.radians(float(bank)),
+                )
+            except ParameterError as exc:
+                raise cfg.fail(["parameters", "wind_speed"], str(exc)) from None
         model = {name: float(values[name]) for name in MODEL_OPTIONS if values.get(name) is not None}
         ic_name = values["initial_conditions"]
         spec: dict[str, Any] = {

@@ -210,9 +210,8 @@ class TuneProblem:
             raise ParameterError(f"settling band must be a positive number of metres, got {self.band:g}")
         if not (math.isfinite(self.weight_settling) and self.weight_settling >= 0):
             raise ParameterError(f"settling-time weight must be non-negative, got {self.weight_settling:g}")
-        for case in self.cases:
-            if case.wind_speed >= self.model.airspeed:
-                raise ParameterError(f"wind {case.wind_speed:g} m/s is at or above the airspeed {self.model.airspeed:g} m/s")
+        for case in self.cases:  # each wind as the model flies it (from the airspeed up: the heading form, with a bank limit)
+            case.model(self.model)
 
 
 @dataclass
