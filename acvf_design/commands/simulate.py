@@ -104,6 +104,8 @@ def simulate(
         rate = "" if model.roll_rate_limit is None else f", rate limit {math.degrees(model.roll_rate_limit):.4g} deg/s"
         delay = f", delay {model.roll_delay:.3g} s" if model.roll_delay else ""
         roll = f", roll lag {model.roll_tau:.3g} s{rate}{delay}"
+    if model.heading_form:
+        roll += " (heading form: the wind is at or above the airspeed)"
     text = "\n".join(
         [
             f"{law_obj.name} on {spec.label()}, start {format_numbers(start)}, v_a = {airspeed:g} m/s, wind {format_numbers(wind)}{roll}",
