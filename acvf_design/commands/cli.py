@@ -20,7 +20,7 @@ from typing import Annotated, Any
 import typer
 from typer.core import TyperCommand
 
-from acvf_design.commands import bench, compare, derive, fly, laws, ocp, report, simulate, study, sweep, tune, verify
+from acvf_design.commands import bench, compare, derive, fly, identify, laws, ocp, report, simulate, study, sweep, tune, verify
 from acvf_design.commands.options import NumberListCommand, take_printed_json
 from acvf_design.errors import AcvfError
 from acvf_design.version import __version__
@@ -49,7 +49,7 @@ def _root(
 
 
 #: Every command, in the order ``acvf --help`` lists them; each module's ``register(app)`` adds its own.
-COMMANDS = (report, derive, simulate, fly, compare, ocp, tune, verify, sweep, study, bench, laws)
+COMMANDS = (report, derive, simulate, fly, identify, compare, ocp, tune, verify, sweep, study, bench, laws)
 
 for _module in COMMANDS:
     _module.register(app)

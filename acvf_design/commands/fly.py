@@ -111,18 +111,34 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+def _roll_line(ident: dict[str, Any]) -> str:
+    roll = ident["roll"]
+    rate = "no rate limit" if roll["rate_limit_deg_s"] is None else f"rate limit {roll['rate_limit_deg_s']:.0f} deg/s"
+    delay = f", delay {roll['delay_s']:.3f} s" if roll["delay_s"] else ""
+    return f"predicted: the kinematic model with the identified roll: tau = {roll['time_constant_s']:.3f} s, {rate}{delay} (fit RMS {roll['fit_rms_deg']:.2f} deg)"
+
+
 def _text(result: Any) -> str:
     d = result.to_dict()
     lines = [
         f"{d['law']} on y = {d['path']} ({d['setup']['aircraft']}, {d['setup']['airspeed']:g} m/s, turbulence {d['setup']['turbulence']})"
     ]
     lines += [f"  {note}" for note in d["notes"]]
-    lines.append(f"  {'':28s} {'kinematic':>10s} {'6-DoF':>10s}")
-    kin = d["kinematic"] or {}
+    if d["identification"] is not None:
+        lines.append("  " + _roll_line(d["identification"]))
+    runs = [(name, label) for name, label in (("kinematic", "kinematic"), ("predicted", "predicted"), ("sixdof", "6-DoF")) if d[name] is not None]
+    lines.append(f"  {'':28s} " + " ".join(f"{label:>10s}" for _, label in runs))
     for key, label in _ROWS:
-        lines.append(f"  {label:28s} {_fmt(kin.get(key)):>10s} {_fmt(d['sixdof'].get(key)):>10s}")
+        lines.append(f"  {label:28s} " + " ".join(f"{_fmt(d[name].get(key)):>10s}" for name, _ in runs))
+    for name, label in runs:
+        if name in d["behaviour"]:
+            lines.append(f"  {label + ':':11s}{d['behaviour'][name]['line']}")
     lines.append(f"  wall time {d['wall_time_s']:.2f} s")
     return "\n".join(lines)
+
+
+def _agreement_text(agreement: dict[str, Any]) -> str:
+    return "prediction vs airframe over the laws: " + agreement["statement"]
 
 
 def fly(
@@ -159,6 +175,13 @@ def fly(
         typer.Option("--backend", case_sensitive=False, help="How the generated guidance runs: C via ctypes, or Python (math or NumPy)."),
     ] = Backend.compiled,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the figure (track, error, bank) here (PNG or SVG).")] = None,
+    predicted: Annotated[
+        bool,
+        typer.Option(
+            "--predicted/--no-predicted",
+            help="Also fly the identified model (the kinematic model with the roll dynamics `acvf identify` finds on this airframe; cached).",
+        ),
+    ] = True,
     max_steps: Annotated[
         int | None,
         typer.Option("--max-steps", help="Most steps of one flight (JSBSim's or the kinematic run's); default $ACVF_MAX_STEPS or 1000000."),
@@ -168,8 +191,9 @@ def fly(
     """Fly a law on a path on a JSBSim 6-DoF airframe (trimmed in wind, own inner loop) beside the kinematic model."""
     from acvf_design.laws import get_law
     from acvf_design.sixdof.aircraft import resolve_aircraft
-    from acvf_design.sixdof.guided_flight import FlightSetup
+    from acvf_design.sixdof.guided_flight import FlightSetup, identify_roll
     from acvf_design.sixdof.guided_flight import fly as run
+    from acvf_design.studies.sixdof import flight_row, prediction_agreement
 
     began = time.perf_counter()
     law, backend = value_of(law), value_of(backend)
@@ -199,6 +223,7 @@ def fly(
         except ValueError:
             raise ParameterError(f"--scale must be auto, none or a number, got {scale!r}") from None
     laws = law_names() if law == "all" else [law]
+    ident = identify_roll(setup) if predicted else False  # once for every law (cached by airframe, speed, wind, gains)
     results = []
     for name in laws:
         law_obj = get_law(name)
@@ -208,7 +233,7 @@ def fly(
             params = {key: value for key, value in params.items() if key in names}
         else:
             params.update(gather_params(names, param))
-        results.append(run(path, law_obj, parse_start(start), setup, params, scale=scale_value))
+        results.append(run(path, law_obj, parse_start(start), setup, params, scale=scale_value, predicted=ident))
     if plot is not None:
         import matplotlib
 
@@ -217,13 +242,17 @@ def fly(
 
         save_figure(results[0].plot(), plot)
     wall = time.perf_counter() - began
+    text = "\n\n".join(_text(r) for r in results)
     if law == "all":
         payload: dict[str, Any] = {"laws": [r.to_dict() for r in results], "wall_time_s": wall}
         if gains is None:
             payload["gains"] = "each law's defaults (the paper's gains); pass --gains FILE.json for tuned ones"
+        if predicted:
+            payload["agreement"] = prediction_agreement([flight_row(r) for r in results])
+            text += "\n\n" + _agreement_text(payload["agreement"])
     else:
         payload = {**results[0].to_dict(), "wall_time_s": wall}
-    emit(payload, as_json, "\n\n".join(_text(r) for r in results) + f"\n(total wall time {wall:.2f} s)")
+    emit(payload, as_json, text + f"\n(total wall time {wall:.2f} s)")
 
 
 def register(app: typer.Typer) -> None:

@@ -30,9 +30,10 @@ from acvf_design.sim.loop import check_params, raise_undefined, resolve
 from acvf_design.sim.model import Model, bank_command, crab_cosine
 from acvf_design.sim.simulate import simulate
 from acvf_design.sixdof.aircraft import open_fdm
+from acvf_design.sixdof.identify import RollIdentification, identify
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
-from acvf_design.sixdof.jsbsim_frame import FT, bank_from_roll, latlon_to_local, ne_to_xy, roll_from_bank, wrap
-from acvf_design.sixdof.outcome import FlightResult, run_metrics
+from acvf_design.sixdof.jsbsim_frame import FT, bank_from_roll, read_state, roll_from_bank, wrap
+from acvf_design.sixdof.outcome import FlightResult, classify_run, run_metrics
 from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
 from acvf_design.sixdof.trim import trim
 from acvf_design.workload import human_bytes
@@ -310,29 +311,6 @@ def _set_turbulence(fdm: Any, level: str) -> None:
     fdm["atmosphere/turbulence/milspec/severity"] = severity
 
 
-def _state(fdm: Any, origin: tuple[float, float, float, float]) -> dict[str, float]:
-    """The measured state in the toolkit's frame and SI units (the loop's only reader of JSBSim)."""
-    lat0, lon0, x0, y0 = origin
-    radius = fdm["position/radius-to-vehicle-ft"] * FT  # Earth radius + altitude
-    dx, dy = latlon_to_local(fdm["position/lat-gc-rad"], fdm["position/long-gc-rad"], lat0, lon0, radius)
-    vx, vy = ne_to_xy(fdm["velocities/v-north-fps"] * FT, fdm["velocities/v-east-fps"] * FT)
-    return {
-        "x": x0 + dx,
-        "y": y0 + dy,
-        "chi": math.atan2(vy, vx),
-        "v_g": math.hypot(vx, vy),
-        "phi": fdm["attitude/phi-rad"],
-        "theta": fdm["attitude/theta-rad"],
-        "p": fdm["velocities/p-rad_sec"],
-        "q": fdm["velocities/q-rad_sec"],
-        "r": fdm["velocities/r-rad_sec"],
-        "beta": fdm["aero/beta-rad"],
-        "h": fdm["position/h-sl-ft"] * FT,
-        "h_dot": -fdm["velocities/v-down-fps"] * FT,
-        "airspeed": fdm["velocities/vtrue-fps"] * FT,
-    }
-
-
 _RECORDED = ("t", "x", "y", "chi", "e", "bank_cmd", "bank", "saturated", "h", "airspeed", "beta")
 
 
@@ -379,7 +357,7 @@ def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray],
     rec = {key: np.empty(n + 1) for key in _RECORDED}
     alpha = params["alpha"]
     for i in range(n + 1):
-        s = _state(fdm, origin)
+        s = read_state(fdm, origin)
         if stateful and w_prev is None:
             from acvf_design.geometry.parametric import closest_parameter
 
@@ -416,7 +394,7 @@ def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray],
     return rec, state_trim.to_dict()
 
 
-def kinematic_run(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
+def kinematic_run(sc: Scenario, setup: FlightSetup, model: Model | None = None) -> dict[str, np.ndarray]:
     """The kinematic run of ``sc`` from the same start (bank-limited model, RK4 at :data:`KINEMATIC_DT`), every step.
 
     Flown by the single-run simulator: the scenario's path is scaled to the airframe, so the batched kernel
@@ -428,13 +406,16 @@ def kinematic_run(sc: Scenario, setup: FlightSetup) -> dict[str, np.ndarray]:
         The scenario (law on the scaled path, start, parameters).
     setup
         The flight's setup: its airspeed, wind, bank limit, duration and step limit.
+    model
+        The vehicle model flown; ``None`` for ``setup.model`` (the predicted run passes it with the identified
+        roll dynamics, :meth:`~acvf_design.sixdof.identify.RollIdentification.apply`).
 
     Returns
     -------
     dict of numpy.ndarray
         ``t, x, y, chi, e, bank`` (rad, positive turns left) and ``saturated``, one value per RK4 step.
     """
-    model = setup.model
+    model = model or setup.model
     dt = KINEMATIC_DT
     duration = round(setup.duration / dt) * dt
     result = simulate(sc.derivation, start=sc.start, model=model, params=sc.params, duration=duration, dt=dt, max_steps=setup.max_steps)
@@ -456,6 +437,7 @@ def fly(
     params: Mapping[str, float] | None = None,
     scale: float | str | None = None,
     kinematic: bool = True,
+    predicted: bool | RollIdentification = False,
 ) -> FlightResult:
     """Fly ``law`` on ``path`` on a JSBSim 6-DoF airframe, with the kinematic run from the same start beside it.
 
@@ -484,12 +466,17 @@ def fly(
         and the gains for dynamic similarity (:mod:`acvf_design.sixdof.scaling`; ``"auto"``: s = (V/10)²).
     kinematic
         Whether to fly the bank-limited kinematic model from the same start beside the airframe.
+    predicted
+        Whether to fly the identified model as well (``predicted``): the kinematic model with the roll dynamics
+        identified on this airframe at this airspeed, in this wind and bank limit, with these inner-loop gains
+        (:func:`~acvf_design.sixdof.identify.identify`, cached); or the
+        :class:`~acvf_design.sixdof.identify.RollIdentification` to fly.
 
     Returns
     -------
     FlightResult
-        The metrics of both runs (``sixdof``, ``kinematic``), their histories, the trim, the setting
-        flown (after scaling) and notes.
+        The metrics of the runs (``sixdof``, ``kinematic``, ``predicted``), their histories and behaviour, the
+        trim, the identification, the setting flown (after scaling) and notes.
 
     Raises
     ------
@@ -516,11 +503,18 @@ def fly(
     rec, trim_state = fly_sixdof(sc, setup)
     targets = (trim_state["altitude"], trim_state["airspeed"])
     six = run_metrics(rec["t"], rec["e"], rec["bank"], rec["saturated"], rec["h"], rec["airspeed"], rec["beta"], targets)
-    kin_rec = kin = None
+    kin_rec = kin = pred_rec = pred = ident = None
     notes = list(sc.notes)
+    behaviour = {"sixdof": classify_run(rec["t"], rec["e"], rec["h"], trim_state["altitude"])}
+    if predicted is not False:
+        ident = predicted if isinstance(predicted, RollIdentification) else identify_roll(setup)
+        pred_rec = kinematic_run(sc, setup, ident.apply(setup.model))
+        pred = run_metrics(pred_rec["t"], pred_rec["e"], pred_rec["bank"], pred_rec["saturated"])
+        behaviour["predicted"] = classify_run(pred_rec["t"], pred_rec["e"])
     if kinematic:
         kin_rec = kinematic_run(sc, setup)
         kin = run_metrics(kin_rec["t"], kin_rec["e"], kin_rec["bank"], kin_rec["saturated"])
+        behaviour["kinematic"] = classify_run(kin_rec["t"], kin_rec["e"])
         if kin.peak_bank_deg > math.degrees(setup.bank_limit) + 0.01:
             notes.append(
                 f"the kinematic model flew a {kin.peak_bank_deg:.1f} deg bank, beyond the {math.degrees(setup.bank_limit):g} deg limit: "
@@ -541,7 +535,42 @@ def fly(
         kinematic_history=kin_rec,
         spec=sc.derivation.spec,
         wall_time_s=time.perf_counter() - began,
+        predicted=pred,
+        predicted_history=pred_rec,
+        identification=ident,
+        behaviour={k: behaviour[k] for k in ("kinematic", "predicted", "sixdof") if k in behaviour},
     )
 
 
-__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "check_flight_steps", "fly", "scenario"]
+def identify_roll(setup: FlightSetup) -> RollIdentification:
+    """The roll identification of ``setup``'s airframe, airspeed, wind, bank limit, altitude and inner-loop gains (cached).
+
+    Parameters
+    ----------
+    setup
+        The flight's setup.
+
+    Returns
+    -------
+    RollIdentification
+        :func:`~acvf_design.sixdof.identify.identify`'s result for it.
+
+    Examples
+    --------
+    >>> ident = identify_roll(FlightSetup(aircraft="J3Cub", airspeed=25.0))
+    >>> ident.aircraft, ident.airspeed_m_s, ident.wind_speed_m_s
+    ('J3Cub', 25.0, 5.0)
+    """
+    return identify(
+        setup.aircraft,
+        setup.airspeed,
+        (setup.wind_speed, math.degrees(setup.wind_direction)),
+        bank_limit_deg=math.degrees(setup.bank_limit),
+        altitude=setup.altitude,
+        gains=setup.gains,
+        guidance_rate=setup.guidance_rate,
+        fdm_rate=setup.fdm_rate,
+    )
+
+
+__all__ = ["KINEMATIC_DT", "TURBULENCE", "FlightSetup", "Scenario", "check_flight_steps", "fly", "identify_roll", "scenario"]

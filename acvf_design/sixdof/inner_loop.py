@@ -1,6 +1,9 @@
 """The inner loop that flies a bank command on a JSBSim airframe: four small loops, gains in one dataclass.
 
-- **roll**: PI on the bank error plus roll-rate damping → aileron;
+- **roll**: the bank command slew-limited (``roll_slew``, PX4's ``FW_PN_R_SLEW_MAX`` 90°/s), then PI on the bank
+  error plus roll-rate damping → aileron; the integrator runs only within ``roll_i_zone`` of the command and
+  not while the aileron is saturated the same way (anti-windup), so a long reversal at the bank limit does not
+  wind it up into an overshoot past the limit;
 - **yaw**: sideslip feedback plus yaw-rate damping (about the coordinated-turn rate g sin φ / V) → rudder;
 - **pitch**: altitude (PI, with climb-rate damping) → pitch command, plus the level-turn feed-forward
   ``k_turn (1/cos φ − 1)``; the pitch error through a PI with pitch-rate damping → elevator;
@@ -32,6 +35,13 @@ class InnerLoopGains:
     ----------
     roll_kp, roll_ki, roll_kd
         Aileron per rad of bank error, per rad·s of its integral, per rad/s of roll rate.
+    roll_slew
+        Largest rate of the bank command the roll loop follows, rad/s (0: not limited).
+    roll_i_zone
+        The bank error (rad) within which the roll integrator runs (0: everywhere).
+    roll_i_leak
+        Rate (1/s) at which the roll integrator decays while it does not run (outside ``roll_i_zone`` or with the
+        aileron saturated toward the error): a turn's integral does not push the next turn past the limit.
     yaw_k_beta, yaw_k_r
         Rudder per rad of sideslip and per rad/s of yaw rate beyond the coordinated-turn rate.
     alt_kp, alt_ki, alt_kd
@@ -61,9 +71,12 @@ class InnerLoopGains:
     acvf_design.errors.ParameterError: inner-loop gain alt_kp must be finite and non-negative, got -1.0
     """
 
-    roll_kp: float = 4.0
+    roll_kp: float = 6.0
     roll_ki: float = 1.0
-    roll_kd: float = 0.6
+    roll_kd: float = 0.9
+    roll_slew: float = math.radians(90.0)
+    roll_i_zone: float = math.radians(5.0)
+    roll_i_leak: float = 3.0
     yaw_k_beta: float = 2.0
     yaw_k_r: float = 1.0
     alt_kp: float = 0.02
@@ -153,6 +166,7 @@ class InnerLoop:
 
     def __post_init__(self) -> None:
         self.i_roll = 0.0
+        self.roll_ref: float | None = None
         self.i_alt = 0.0
         self.i_pitch = 0.0
         self.i_speed = 0.0
@@ -176,10 +190,17 @@ class InnerLoop:
             ``aileron``, ``elevator``, ``rudder`` in [-1, 1] and ``throttle`` in [0, 1].
         """
         g, t, dt = self.gains, self.trim, self.dt
-        # roll: PI on bank error, roll-rate damping
-        e_phi = roll_c - s["phi"]
-        self.i_roll = _clip(self.i_roll + e_phi * dt, -0.5, 0.5)
+        # roll: the command slew-limited, PI on the bank error (integrating near the command only), roll-rate damping
+        ref = s["phi"] if self.roll_ref is None else self.roll_ref
+        step = g.roll_slew * dt if g.roll_slew > 0 else math.inf
+        self.roll_ref = ref + _clip(roll_c - ref, -step, step)
+        e_phi = self.roll_ref - s["phi"]
         aileron = t.aileron + g.roll_kp * e_phi + g.roll_ki * self.i_roll - g.roll_kd * s["p"]
+        pushing = abs(aileron) >= 1.0 and e_phi * aileron > 0  # saturated toward the error: integrating winds up
+        if (g.roll_i_zone == 0 or abs(e_phi) < g.roll_i_zone) and not pushing:
+            self.i_roll = _clip(self.i_roll + e_phi * dt, -0.5, 0.5)
+        else:
+            self.i_roll *= math.exp(-g.roll_i_leak * dt)
         # yaw: sideslip to zero (nose toward the relative wind: rudder −), yaw rate beyond the turn's
         r_turn = GRAVITY * math.sin(s["phi"]) / max(s["airspeed"], 1.0)
         rudder = t.rudder - g.yaw_k_beta * s["beta"] + g.yaw_k_r * (s["r"] - r_turn)

@@ -17,6 +17,7 @@ Nothing else in :mod:`acvf_design.sixdof` converts a frame or a unit.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from acvf_design.frames import ne_to_xy, ned_angle, ned_turn, xy_to_ne
 
@@ -241,6 +242,53 @@ def local_to_latlon(x: float, y: float, lat0: float, lon0: float, radius: float)
     return lat0 + north / radius, lon0 + east / (radius * math.cos(lat0))
 
 
+def read_state(fdm: Any, origin: tuple[float, float, float, float]) -> dict[str, float]:
+    """The measured state of a JSBSim executive in the toolkit's frame and SI units (the flights' only reader of JSBSim).
+
+    Parameters
+    ----------
+    fdm
+        A ``jsbsim.FGFDMExec`` whose initial conditions have been run.
+    origin
+        ``(lat0, lon0, x0, y0)``: the latitude and longitude (rad) that are the toolkit position ``(x0, y0)`` (m).
+
+    Returns
+    -------
+    dict of str to float
+        ``x, y`` (m), ``chi`` (course, rad), ``v_g`` (m/s); ``phi, theta`` (NED roll and pitch, rad), ``p, q, r``
+        (rad/s), ``beta`` (rad), ``h`` (m above sea level), ``h_dot`` (m/s up) and ``airspeed`` (m/s).
+
+    Examples
+    --------
+    >>> from acvf_design.sixdof.aircraft import open_fdm
+    >>> from acvf_design.sixdof.trim import trim
+    >>> fdm = open_fdm("J3Cub", 0.01)
+    >>> _ = trim(fdm, 25.0, (0.0, 0.0), 0.0, 300.0)
+    >>> s = read_state(fdm, (fdm["position/lat-gc-rad"], fdm["position/long-gc-rad"], 10.0, 5.0))
+    >>> round(s["x"], 6), round(s["y"], 6), round(s["airspeed"], 1), round(s["h"])
+    (10.0, 5.0, 25.0, 300)
+    """
+    lat0, lon0, x0, y0 = origin
+    radius = fdm["position/radius-to-vehicle-ft"] * FT  # Earth radius + altitude
+    dx, dy = latlon_to_local(fdm["position/lat-gc-rad"], fdm["position/long-gc-rad"], lat0, lon0, radius)
+    vx, vy = ne_to_xy(fdm["velocities/v-north-fps"] * FT, fdm["velocities/v-east-fps"] * FT)
+    return {
+        "x": x0 + dx,
+        "y": y0 + dy,
+        "chi": math.atan2(vy, vx),
+        "v_g": math.hypot(vx, vy),
+        "phi": fdm["attitude/phi-rad"],
+        "theta": fdm["attitude/theta-rad"],
+        "p": fdm["velocities/p-rad_sec"],
+        "q": fdm["velocities/q-rad_sec"],
+        "r": fdm["velocities/r-rad_sec"],
+        "beta": fdm["aero/beta-rad"],
+        "h": fdm["position/h-sl-ft"] * FT,
+        "h_dot": -fdm["velocities/v-down-fps"] * FT,
+        "airspeed": fdm["velocities/vtrue-fps"] * FT,
+    }
+
+
 __all__ = [
     "FT",
     "KT",
@@ -252,6 +300,7 @@ __all__ = [
     "local_to_latlon",
     "m_to_ft",
     "ne_to_xy",
+    "read_state",
     "roll_from_bank",
     "wrap",
     "xy_to_ne",

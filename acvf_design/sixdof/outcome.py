@@ -165,6 +165,141 @@ def run_metrics(
     )
 
 
+#: Below the trimmed altitude by more than this (m) at some point, a run has lost its altitude.
+LOST_ALTITUDE_M = 30.0
+#: The envelope of |e| over the last quarter against the quarter before: above ``GROWING`` diverging, below ``SHRINKING`` slow.
+GROWING, SHRINKING = 1.25, 0.8
+
+
+@dataclass(frozen=True)
+class RunBehaviour:
+    """What a run did, in one word and one line: settled, slow, limit cycle, steady offset, diverging or lost altitude.
+
+    Attributes
+    ----------
+    kind
+        ``"settled"`` (to ±2 m within the first two thirds of the run), ``"slow"`` (settled later, or not settled
+        but |e| still shrinking), ``"limit cycle"`` (not settled, oscillating about the path with a steady
+        amplitude), ``"steady offset"`` (not settled, neither oscillating nor shrinking), ``"diverging"`` (|e|
+        growing at the end) or ``"lost altitude"`` (more than :data:`LOST_ALTITUDE_M` below the trimmed altitude).
+    line
+        The same for people, with its numbers.
+    period_s, amplitude_m
+        A limit cycle's period and amplitude (half its peak-to-peak) over the second half of the run.
+    offset_m
+        The mean error over the last third of the run.
+
+    Examples
+    --------
+    >>> RunBehaviour("settled", "settled to ±2 m at 12.0 s").to_dict()["kind"]
+    'settled'
+    """
+
+    kind: str
+    line: str
+    period_s: float | None = None
+    amplitude_m: float | None = None
+    offset_m: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict."""
+        return asdict(self)
+
+
+def _crossings(t: np.ndarray, x: np.ndarray, hysteresis: float) -> list[float]:
+    """Times where ``x`` crosses zero, counted only after it has gone beyond ±hysteresis on the other side."""
+    out: list[float] = []
+    side = 0
+    for ti, xi in zip(t, x, strict=True):
+        if xi > hysteresis and side <= 0:
+            if side < 0:
+                out.append(float(ti))
+            side = 1
+        elif xi < -hysteresis and side >= 0:
+            if side > 0:
+                out.append(float(ti))
+            side = -1
+    return out
+
+
+def classify_run(
+    t: np.ndarray,
+    e: np.ndarray,
+    altitude: np.ndarray | None = None,
+    altitude_target: float | None = None,
+    band: float = BANDS[0],
+) -> RunBehaviour:
+    """Classify a run from its history (:class:`RunBehaviour`): lost altitude, settled, diverging, limit cycle, slow or steady offset.
+
+    The first that holds, in that order: below the trimmed altitude by more than :data:`LOST_ALTITUDE_M`;
+    settled to ±``band`` within the first two thirds of the run; the largest |e| of the last quarter above
+    :data:`GROWING` times that of the quarter before (and outside the band); over the last half, an oscillation
+    about its mean (at least three crossings, with a hysteresis of 30 % of the amplitude) whose amplitude is
+    above half the band and the mean's size and is not shrinking; settled later, or |e| shrinking (the last
+    quarter's largest below :data:`SHRINKING` times the quarter before's); else a steady offset.
+
+    Parameters
+    ----------
+    t, e
+        Times (s) and path errors (m).
+    altitude, altitude_target
+        6-DoF only: the altitude flown and the trimmed altitude (m); ``None`` for a kinematic run.
+    band
+        The settling band, m (±2 m).
+
+    Returns
+    -------
+    RunBehaviour
+        The kind and a line that says it with its numbers.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 60.0, 601)
+    >>> classify_run(t, 20.0 * np.exp(-t / 5.0)).line
+    'settled to ±2 m at 11.5 s'
+    >>> classify_run(t, 4.0 * np.sin(2 * np.pi * t / 8.0)).line
+    'limit cycle: period 8.0 s, amplitude 4.0 m (not settled to ±2 m)'
+    >>> classify_run(t, 3.0 + 0.1 * np.sin(t)).kind, classify_run(t, np.exp(t / 10.0)).kind, classify_run(t, 30.0 - 0.4 * t).kind
+    ('steady offset', 'diverging', 'slow')
+    """
+    t, e = np.asarray(t, float), np.asarray(e, float)
+    t0, t1 = float(t[0]), float(t[-1])
+    span = t1 - t0
+    if altitude is not None and altitude_target is not None:
+        below = altitude_target - np.asarray(altitude, float)
+        i = int(np.argmax(below))
+        if below[i] > LOST_ALTITUDE_M:
+            return RunBehaviour("lost altitude", f"lost altitude: {below[i]:.0f} m below the trimmed altitude at {t[i]:.1f} s")
+    settled = settling_time(t, e, band)
+    offset = float(np.mean(e[t >= t0 + span * 2.0 / 3.0]))
+    if settled is not None and settled <= t0 + span * 2.0 / 3.0:
+        return RunBehaviour("settled", f"settled to ±{band:g} m at {settled:.1f} s", offset_m=offset)
+    q2, q3 = t0 + span / 2.0, t0 + span * 3.0 / 4.0
+    before, last = float(np.max(np.abs(e[(t >= q2) & (t < q3)]))), float(np.max(np.abs(e[t >= q3])))
+    if last > GROWING * before and last > band:
+        return RunBehaviour("diverging", f"diverging: max |e| {before:.1f} m -> {last:.1f} m over the last half", offset_m=offset)
+    shrinking = last < SHRINKING * before
+    half = e[t >= q2]
+    mean = float(np.mean(half))
+    amplitude = float(np.max(half) - np.min(half)) / 2.0
+    cross = _crossings(t[t >= q2], half - mean, 0.3 * amplitude)
+    if not shrinking and len(cross) >= 3 and amplitude >= 0.5 * abs(mean) and amplitude > band / 2.0:
+        period = 2.0 * (cross[-1] - cross[0]) / (len(cross) - 1)
+        return RunBehaviour(
+            "limit cycle",
+            f"limit cycle: period {period:.1f} s, amplitude {amplitude:.1f} m (not settled to ±{band:g} m)",
+            period_s=period,
+            amplitude_m=amplitude,
+            offset_m=offset,
+        )
+    if settled is not None:
+        return RunBehaviour("slow", f"slow: settled to ±{band:g} m only at {settled:.1f} s of {span:g} s", offset_m=offset)
+    if shrinking:
+        line = f"slow: |e| still shrinking ({before:.1f} m -> {last:.1f} m over the last half), not settled to ±{band:g} m"
+        return RunBehaviour("slow", line, offset_m=offset)
+    return RunBehaviour("steady offset", f"steady offset: mean e = {offset:+.1f} m over the last third (not settled to ±{band:g} m)", offset_m=offset)
+
+
 @dataclass
 class FlightResult:
     """A law flown on a JSBSim airframe and kinematically, from the same start.
@@ -193,7 +328,14 @@ class FlightResult:
     spec
         The parsed path (for drawing).
     wall_time_s
-        Wall-clock time of both runs, s.
+        Wall-clock time of the runs, s.
+    predicted, predicted_history
+        The :class:`RunMetrics` and history (as the kinematic run's) of the run on the identified model: the
+        kinematic model with the roll dynamics identified on the airframe; ``None`` when not run.
+    identification
+        The :class:`~acvf_design.sixdof.identify.RollIdentification` the predicted run flew, or ``None``.
+    behaviour
+        ``{"sixdof" | "kinematic" | "predicted": RunBehaviour}`` for the runs flown (:func:`classify_run`).
 
     Examples
     --------
@@ -228,6 +370,10 @@ class FlightResult:
     kinematic_history: dict[str, np.ndarray] | None = field(repr=False)
     spec: Any = field(default=None, repr=False)
     wall_time_s: float = 0.0
+    predicted: Any = None
+    predicted_history: dict[str, np.ndarray] | None = field(default=None, repr=False)
+    identification: Any = field(default=None, repr=False)
+    behaviour: dict[str, RunBehaviour] = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
         s = self.sixdof.settling_time_2m_s
@@ -236,7 +382,7 @@ class FlightResult:
         return f"FlightResult({self.law} on y = {self.path}, {self.setup.aircraft}: ±2 m in {fmt(s)} (kinematic {fmt(k)}))"
 
     def to_dict(self) -> dict[str, Any]:
-        """Strict-JSON dict: ``kinematic``, ``sixdof`` (metrics), ``wall_time_s`` and the setting of the runs."""
+        """Strict-JSON dict: ``kinematic``, ``predicted``, ``sixdof`` (metrics), ``behaviour``, ``identification``, ``wall_time_s`` and the setting."""
         return jsonable(
             {
                 "path": self.path,
@@ -248,7 +394,10 @@ class FlightResult:
                 "setup": self.setup.to_dict(),
                 "trim": self.trim,
                 "kinematic": self.kinematic.to_dict() if self.kinematic is not None else None,
+                "predicted": self.predicted.to_dict() if self.predicted is not None else None,
                 "sixdof": self.sixdof.to_dict(),
+                "behaviour": {name: b.to_dict() for name, b in self.behaviour.items()},
+                "identification": self.identification.to_dict(history=False) if self.identification is not None else None,
                 "wall_time_s": self.wall_time_s,
             }
         )
@@ -280,6 +429,11 @@ class FlightResult:
             a_track.plot(kin["x"], kin["y"], color="tab:blue", lw=1.2, label="kinematic")
             a_err.plot(kin["t"], kin["e"], color="tab:blue", lw=1.2, label="kinematic")
             a_bank.plot(kin["t"], np.degrees(kin["bank"]), color="tab:blue", lw=1.0, label="kinematic bank")
+        pred = self.predicted_history
+        if pred is not None:
+            a_track.plot(pred["x"], pred["y"], color="tab:green", lw=1.0, ls="--", label="predicted")
+            a_err.plot(pred["t"], pred["e"], color="tab:green", lw=1.0, ls="--", label="predicted")
+            a_bank.plot(pred["t"], np.degrees(pred["bank"]), color="tab:green", lw=0.9, ls="--", label="predicted bank")
         a_track.plot(six["x"], six["y"], color="tab:red", lw=1.2, label=f"6-DoF ({self.setup.aircraft})")
         a_track.plot([self.start[0]], [self.start[1]], "ko", ms=4)
         a_track.set(xlabel="x (m)", ylabel="y (m)", title=f"{self.law}: track over the path")
@@ -318,4 +472,4 @@ def _draw_path(ax: Any, spec: Any, xs: np.ndarray) -> None:
         return
 
 
-__all__ = ["FlightResult", "RunMetrics", "run_metrics", "settling_time"]
+__all__ = ["LOST_ALTITUDE_M", "FlightResult", "RunBehaviour", "RunMetrics", "classify_run", "run_metrics", "settling_time"]

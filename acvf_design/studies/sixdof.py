@@ -3,9 +3,12 @@
 ``sixdof_table1``: the paper's Table I scenario (y = 10 sin(0.05x), start (−100, −20) m, 90°, 5 m/s wind
 toward 30°) scaled from 10 m/s to the airframe's airspeed by s = (V/10)² with the gains scaled for dynamic
 similarity (:mod:`acvf_design.sixdof.scaling`), flown by every law with its defaults on JSBSim (J3Cub at
-25 m/s, light turbulence by default) and on the bank-limited kinematic model from the same start. The
-finding is computed from the numbers: which laws settle in both models, whether the kinematic ranking by
-settling time survives, and how the steady error grows.
+25 m/s, light turbulence by default), on the bank-limited kinematic model and on the identified model (the
+kinematic model with the roll dynamics identified on the airframe, :mod:`acvf_design.sixdof.identify`), all
+from the same start. The findings are computed from the numbers: which laws settle in both models, whether
+the kinematic ranking by settling time survives, how the steady error grows (:func:`carry_over`), and how
+well each model predicts the airframe's settling (:func:`prediction_agreement`: Spearman ρ over every law and
+the fraction of the laws settling on the airframe that a model puts within 15 %).
 
 ``sixdof_sec6``: the paper's Sec. VI experiment with the reduced-order multirotor
 (:mod:`acvf_design.sixdof.multirotor`).
@@ -14,6 +17,7 @@ settling time survives, and how the steady error grows.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -21,7 +25,7 @@ import numpy as np
 
 from acvf_design.laws import law_names
 from acvf_design.sim.scenarios import load_scenario
-from acvf_design.sixdof.guided_flight import FlightSetup, fly
+from acvf_design.sixdof.guided_flight import FlightSetup, fly, identify_roll
 from acvf_design.sixdof.multirotor import Multirotor, simulate_multirotor
 from acvf_design.studies.registry import StudyResult, register
 
@@ -135,6 +139,197 @@ def carry_over(rows: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+#: The models whose predictions are held against the airframe.
+MODELS = ("kinematic", "predicted")
+#: Item 4's targets: rank correlation of settling times, tolerance on a settling time, fraction of laws within it.
+RHO_TARGET, WITHIN, FRACTION_TARGET = 0.8, 0.15, 0.8
+
+
+def flight_row(result: Any) -> dict[str, Any]:
+    """One flight as a flat row: ``law``, then ``kinematic_*``, ``predicted_*`` and ``sixdof_*`` metrics and behaviours.
+
+    Parameters
+    ----------
+    result
+        A :class:`~acvf_design.sixdof.outcome.FlightResult` (its kinematic or predicted run may be missing: ``None``).
+
+    Returns
+    -------
+    dict
+        ``law``; ``{model}_{metric}`` for the metrics of :data:`COMPARED`; the airframe's excursions; ``{model}_behaviour``
+        (the behaviour's line) and ``{model}_behaviour_kind``; ``wall_time_s``.
+
+    Examples
+    --------
+    >>> from acvf_design.sixdof.outcome import FlightResult, run_metrics
+    >>> t = np.linspace(0.0, 4.0, 5)
+    >>> h = {"t": t, "e": np.array([6.0, 3.0, 1.0, 0.5, 0.0]), "bank": np.zeros(5), "saturated": np.zeros(5, bool)}
+    >>> r = FlightResult("0*x", "proposed", {}, (0.0, 0.0, 0.0), 1.0, (), FlightSetup(duration=4.0), {}, run_metrics(**h), None, h, None)
+    >>> row = flight_row(r)
+    >>> row["sixdof_settling_time_2m_s"], row["kinematic_settling_time_2m_s"], row["predicted_peak_bank_deg"]
+    (1.5, None, None)
+    """
+    row: dict[str, Any] = {"law": result.law}
+    runs = {"kinematic": result.kinematic, "predicted": result.predicted, "sixdof": result.sixdof}
+    for key in COMPARED:
+        for name, metrics in runs.items():
+            row[f"{name}_{key}"] = None if metrics is None else getattr(metrics, key)
+    for key in ("altitude_excursion_m", "airspeed_excursion_mps", "peak_sideslip_deg"):
+        row[f"sixdof_{key}"] = getattr(result.sixdof, key)
+    for name in runs:
+        behaviour = result.behaviour.get(name)
+        row[f"{name}_behaviour"] = None if behaviour is None else behaviour.line
+        row[f"{name}_behaviour_kind"] = None if behaviour is None else behaviour.kind
+    row["wall_time_s"] = result.wall_time_s
+    return row
+
+
+def rank_correlation(model: Sequence[float | None], airframe: Sequence[float | None]) -> float | None:
+    """Spearman ρ (``scipy.stats.spearmanr``) of two lists of settling times, a run that never settles ranked last (tied).
+
+    Parameters
+    ----------
+    model, airframe
+        Settling times (s) per law, ``None`` where the run did not settle.
+
+    Returns
+    -------
+    float or None
+        ρ; ``None`` for fewer than three laws or a list whose ranks are all tied.
+
+    Examples
+    --------
+    >>> rank_correlation([10.0, 20.0, None, 30.0], [12.0, 25.0, None, 28.0])
+    1.0
+    >>> rank_correlation([10.0, 20.0, 30.0], [None, None, None]) is None
+    True
+    """
+    from scipy.stats import spearmanr
+
+    a = [math.inf if v is None else float(v) for v in model]
+    b = [math.inf if v is None else float(v) for v in airframe]
+    if len(a) < 3 or len(set(a)) < 2 or len(set(b)) < 2:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rho = float(spearmanr(a, b).statistic)
+    return rho if math.isfinite(rho) else None
+
+
+def model_agreement(rows: Sequence[dict[str, Any]], model: str, band: str = "2m") -> dict[str, Any]:
+    """How well ``model``'s settling times predict the airframe's, over the rows (one per law).
+
+    Parameters
+    ----------
+    rows
+        :func:`flight_row` rows.
+    model
+        ``"kinematic"`` or ``"predicted"``.
+    band
+        ``"2m"`` or ``"5m"``: the settling band.
+
+    Returns
+    -------
+    dict
+        ``spearman`` (over every law, :func:`rank_correlation`), ``spearman_settled_both`` (over the laws that
+        settle on both), ``settled_airframe`` (laws), ``within`` (those the model settles within :data:`WITHIN`
+        of the airframe's time), ``fraction_within`` and ``laws``.
+
+    Examples
+    --------
+    >>> rows = [{"law": "a", "predicted_settling_time_2m_s": 10.0, "sixdof_settling_time_2m_s": 11.0},
+    ...         {"law": "b", "predicted_settling_time_2m_s": 20.0, "sixdof_settling_time_2m_s": 30.0},
+    ...         {"law": "c", "predicted_settling_time_2m_s": None, "sixdof_settling_time_2m_s": None}]
+    >>> m = model_agreement(rows, "predicted")
+    >>> m["spearman"], m["within"], m["fraction_within"]
+    (1.0, ['a'], 0.5)
+    """
+    key = f"settling_time_{band}_s"
+    pred = [r.get(f"{model}_{key}") for r in rows]
+    six = [r.get(f"sixdof_{key}") for r in rows]
+    both = [(p, a) for p, a in zip(pred, six, strict=True) if p is not None and a is not None]
+    settled = [r for r, a in zip(rows, six, strict=True) if a is not None]
+    within = [r["law"] for r, p, a in zip(rows, pred, six, strict=True) if a is not None and p is not None and abs(p - a) <= WITHIN * a]
+    return {
+        "spearman": rank_correlation(pred, six),
+        "spearman_settled_both": rank_correlation([p for p, _ in both], [a for _, a in both]),
+        "settled_both": len(both),
+        "settled_airframe": [r["law"] for r in settled],
+        "within": within,
+        "fraction_within": len(within) / len(settled) if settled else None,
+        "laws": len(rows),
+    }
+
+
+def _met(m: dict[str, Any]) -> bool:
+    return m["spearman"] is not None and m["spearman"] >= RHO_TARGET and m["fraction_within"] is not None and m["fraction_within"] >= FRACTION_TARGET
+
+
+def _better(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Whether ``a`` predicts better than ``b``: no worse on ρ and on the fraction within, better on one."""
+    ra, rb = (-2.0 if m["spearman"] is None else m["spearman"] for m in (a, b))
+    fa, fb = (-1.0 if m["fraction_within"] is None else m["fraction_within"] for m in (a, b))
+    return ra >= rb and fa >= fb and (ra > rb or fa > fb)
+
+
+def prediction_agreement(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """The kinematic and the identified model held against the airframe, settling to ±2 m (and ±5 m), with the targets.
+
+    Parameters
+    ----------
+    rows
+        :func:`flight_row` rows, one per law.
+
+    Returns
+    -------
+    dict
+        ``bands``: ``{"2m" | "5m": {"kinematic" | "predicted": model_agreement}}``; ``target`` (ρ, tolerance,
+        fraction); ``target_met`` (the identified model at ±2 m meets both), ``target_met_kinematic``,
+        ``predicted_better`` (the identified model no worse than the kinematic on ρ and the fraction and better on
+        one, at ±2 m) and a ``statement`` built from them.
+
+    Examples
+    --------
+    >>> rows = [{"law": n, "kinematic_settling_time_2m_s": k, "predicted_settling_time_2m_s": p, "sixdof_settling_time_2m_s": a}
+    ...         for n, k, p, a in (("a", 10.0, 12.0, 12.5), ("b", 9.0, 20.0, 21.0), ("c", 30.0, None, None))]
+    >>> agreement = prediction_agreement(rows)
+    >>> agreement["target_met"], agreement["predicted_better"], agreement["bands"]["2m"]["predicted"]["spearman"]
+    (True, True, 1.0)
+    """
+    bands = {band: {m: model_agreement(rows, m, band) for m in MODELS} for band in ("2m", "5m")}
+    b2 = bands["2m"]
+    met, met_kin, better = _met(b2["predicted"]), _met(b2["kinematic"]), _better(b2["predicted"], b2["kinematic"])
+    rho = lambda v: "undefined" if v is None else f"{v:.2f}"  # noqa: E731
+    pct = lambda m: "—" if m["fraction_within"] is None else f"{len(m['within'])} ({100 * m['fraction_within']:.0f} %)"  # noqa: E731
+    parts = []
+    for band in ("2m", "5m"):
+        p, k = bands[band]["predicted"], bands[band]["kinematic"]
+        parts.append(
+            f"settling to ±{band[0]} m, over the {p['laws']} laws (a run that never settles ranked last): Spearman ρ with the airframe "
+            f"{rho(p['spearman'])} for the identified model, {rho(k['spearman'])} for the kinematic one; of the "
+            f"{len(p['settled_airframe'])} laws that settle on the airframe, {pct(p)} settle within {100 * WITHIN:.0f} % of its time on "
+            f"the identified model, {pct(k)} on the kinematic one"
+        )
+    verdict = (
+        f"The target (ρ ≥ {RHO_TARGET:g} and ≥ {100 * FRACTION_TARGET:.0f} % within {100 * WITHIN:.0f} %, settling to ±2 m) is "
+        + ("met" if met else "not met")
+        + " by the identified model"
+        + (" and " if met_kin == met else ", while it is ")
+        + ("met" if met_kin else "not met")
+        + " by the kinematic one; the identified model predicts "
+        + ("better than" if better else "no better than")
+        + " the kinematic one."
+    )
+    return {
+        "bands": bands,
+        "target": {"spearman": RHO_TARGET, "within": WITHIN, "fraction_within": FRACTION_TARGET, "band": "2m"},
+        "target_met": met,
+        "target_met_kinematic": met_kin,
+        "predicted_better": better,
+        "statement": "; ".join(parts) + ". " + verdict,
+    }
+
+
 @register("sixdof_table1")
 def sixdof_table1(
     laws: Sequence[str] | None = None,
@@ -170,7 +365,9 @@ def sixdof_table1(
     Returns
     -------
     StudyResult
-        One row per law (kinematic beside 6-DoF metrics), the carry-over finding and the figure ``sixdof_table1``.
+        One row per law (:func:`flight_row`: kinematic, predicted and 6-DoF metrics), the identification, the
+        carry-over finding, the prediction's agreement (:func:`prediction_agreement`) and the figures
+        ``sixdof_table1`` and ``sixdof_identify`` (the roll fit).
 
     Examples
     --------
@@ -190,28 +387,21 @@ def sixdof_table1(
         seed=seed,
     )
     x0, y0, chi_deg = table1["start"]
-    rows: list[dict[str, Any]] = []
-    runs = []
-    for law in laws or law_names():
-        r = fly(table1["path"], law, (x0, y0, math.radians(chi_deg)), setup, scale="auto")
-        runs.append(r)
-        row: dict[str, Any] = {"law": r.law}
-        for key in COMPARED:
-            row[f"kinematic_{key}"] = getattr(r.kinematic, key)
-            row[f"sixdof_{key}"] = getattr(r.sixdof, key)
-        for key in ("altitude_excursion_m", "airspeed_excursion_mps", "peak_sideslip_deg"):
-            row[f"sixdof_{key}"] = getattr(r.sixdof, key)
-        row["wall_time_s"] = r.wall_time_s
-        rows.append(row)
+    ident = identify_roll(setup)
+    runs = [fly(table1["path"], law, (x0, y0, math.radians(chi_deg)), setup, scale="auto", predicted=ident) for law in laws or law_names()]
+    rows = [flight_row(r) for r in runs]
     data = {
         "scenario": {**table1, "scaled_path": runs[0].path, "scale": runs[0].scale, "notes": list(runs[0].notes)},
         "setup": setup.to_dict(),
+        "identification": ident.to_dict(history=False),
         "rows": rows,
         "carry_over": carry_over(rows),
+        "prediction": prediction_agreement(rows),
         "runs": [r.to_dict() for r in runs],
     }
     drawn = [r for r in runs if figure_laws is None or r.law in figure_laws] or runs[:1]
-    return StudyResult("sixdof_table1", data, rows, {"sixdof_table1": _figure(drawn)})
+    figures = {"sixdof_table1": _figure(drawn), "sixdof_identify": ident.plot()}
+    return StudyResult("sixdof_table1", data, rows, figures)
 
 
 def _figure(runs: list[Any]) -> Any:
@@ -255,4 +445,18 @@ def sixdof_sec6(law: str = "proposed", bandwidth: float = 2.0, duration: float =
     return StudyResult("sixdof_sec6", r.to_dict(), [r.to_dict() | {"vehicle": None}], {"sixdof_sec6": r.plot()})
 
 
-__all__ = ["COMPARED", "DURATION_S", "FIGURE_LAWS", "SEC6_DURATION_S", "carry_over", "sixdof_sec6", "sixdof_table1", "table1_setup"]
+__all__ = [
+    "COMPARED",
+    "DURATION_S",
+    "FIGURE_LAWS",
+    "MODELS",
+    "SEC6_DURATION_S",
+    "carry_over",
+    "flight_row",
+    "model_agreement",
+    "prediction_agreement",
+    "rank_correlation",
+    "sixdof_sec6",
+    "sixdof_table1",
+    "table1_setup",
+]
