@@ -206,8 +206,8 @@ class RollIdentification:
         >>> history = {"t": t, "command_deg": np.where(t > 0.5, 10.0, 0.0), "bank_deg": np.zeros_like(t)}
         >>> fit = RollFit(0.2, None, 0.0, 0.0)
         >>> ident = RollIdentification("J3Cub", 25.0, 0.0, 0.0, 30.0, fit, fit, {}, history)
-        >>> round(float(ident.model_response()[-1]), 2)  # 1.5 s after a 10 deg step with tau = 0.2 s
-        10.0
+        >>> round(float(ident.model_response()[-1]), 3)  # 1.46 s after a 10 deg step with tau = 0.2 s: 10 (1 - exp(-7.3))
+        9.993
         """
         if not self.history:
             raise ParameterError("this identification holds no history of its manoeuvre (the file had none)")
