@@ -57,8 +57,8 @@ MANOEUVRE: tuple[tuple[float, float], ...] = (
     (1.5, 0.67),  # doublet
     (1.5, -0.67),
     (3.0, 0.0),
-    (0.8, -1.0),  # short doublet at the limit
-    (0.8, 1.0),
+    (1.0, -0.33),  # short doublet, small: the banks near the path that decide the settling
+    (1.0, 0.33),
     (3.0, 0.0),
 )
 #: A first-order fit with more RMS error than this (deg) is poor: the delay is fitted as well. A first-order fit
@@ -73,7 +73,7 @@ BOUNDS = ((0.02, 5.0), (5.0, 720.0), (0.0, 1.0))
 #: The document's ``format`` and ``version`` (what :func:`load_identification` accepts).
 FORMAT, FORMAT_VERSION = "acvf_design roll identification", 1
 #: Bumped when the manoeuvre or the fit changes, so that cached identifications are made again.
-METHOD_VERSION = 2
+METHOD_VERSION = 3
 
 
 @dataclass(frozen=True)
