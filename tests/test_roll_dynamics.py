@@ -222,3 +222,19 @@ def test_a_start_course_the_wind_does_not_allow_is_refused_in_one_line():
     model = Model(airspeed=10.0, wind_speed=12.0, wind_direction=0.0, bank_limit=0.6)
     with pytest.raises(ParameterError, match="cannot be flown in a 12 m/s wind"):
         simulate(PATH, "proposed", (-100.0, -20.0, math.pi), model, duration=1.0)
+
+
+def test_a_model_file_gives_the_command_line_its_roll_dynamics(tmp_path, capsys):
+    import json
+
+    from acvf_design.commands.cli import main
+
+    model_file = tmp_path / "j3cub.json"
+    model_file.write_text(json.dumps({"roll": {"time_constant_s": 0.4, "rate_limit_deg_s": 60.0, "delay_s": 0.05, "fit_rms_deg": 1.0}}))
+    argv = ["simulate", "--model", str(model_file), "--bank-limit", "30", "--duration", "2", "--dt", "0.01", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["roll_tau_s"], out["roll_rate_limit_deg_s"], out["roll_delay_s"]) == (0.4, pytest.approx(60.0), 0.05)
+    assert main([*argv[:-1], "--roll-tau", "0.3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "acvf: error: --model sets the roll dynamics: leave out --roll-tau, --roll-rate-limit and --roll-delay"

@@ -657,7 +657,8 @@ def with_roll(
     if aircraft is not None:
         from acvf_design.sixdof.identify import identify
 
-        return identify(aircraft, model.airspeed).apply(model)
+        bank = 30.0 if model.bank_limit is None else math.degrees(model.bank_limit)
+        return identify(aircraft, model.airspeed, bank_limit_deg=bank).apply(model)
     rate = None if roll_rate_limit is None else math.radians(roll_rate_limit)
     return dataclasses.replace(model, roll_rate_limit=rate, roll_delay=roll_delay)
 
