@@ -5,6 +5,12 @@ The sampled program is the derivation's analysis program (``vdot``, ``v2dot``, `
 and, for an explicit path, ``y = f(x) - e`` so that states are drawn in ``(x, e, chi)`` as
 :mod:`acvf_design.analysis.verify` samples them. States come from a counter-based generator inside the
 kernel and only the maximum is kept, so a run of 4·10⁶ samples needs no array of that size.
+
+**With a roll lag** (``Model.lagged``) the bank φ is a state and the course rate is the bank's,
+χ̇ = (g/v_g) tan φ cos(χ − ψ), not the law's commanded α(χ_c − χ): :func:`lagged_sampling_program` samples
+``(x, e, chi, phi)`` and corrects χ̃'s rate, V̇₂ and V̇ by the difference (as
+:func:`acvf_design.analysis.verify.evaluate.rate_correction` does for a turn limit), and
+:func:`sample_vdot` takes a lagged model with a fourth side of the box for φ (default :func:`bank_range`).
 """
 
 from __future__ import annotations
@@ -25,10 +31,42 @@ from acvf_design.errors import ParameterError
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Program
 from acvf_design.sim.closed_loop import AIRSPEED, MODEL_PARAMS, WIND_X, WIND_Y, SymbolicNamespace
-from acvf_design.sim.model import Model, ground_speed
+from acvf_design.sim.model import Model, course_rate, crab_cosine, ground_speed
 
 #: The sampled error coordinate of an explicit path (``y = f(x) - e_sample``).
 E_SAMPLE = sym.real("e_sample")
+#: The sampled bank of a lagged model (rad), the fourth input of :func:`lagged_sampling_program`.
+PHI = sym.real("phi")
+#: The analysis outputs a roll lag changes (they carry χ̃'s rate, which is then the bank's course rate minus χ̇_d).
+LAGGED_OUTPUTS = ("chi_tilde_dot", "v2dot", "vdot")
+#: Bank range (rad) sampled for a lagged model without a bank limit: ±60°, beyond what the laws fly on the
+#: bundled scenarios (Table I's proposed law peaks near 53° without a lag, 60° with a 0.5 s lag).
+DEFAULT_BANK_RANGE = math.radians(60.0)
+
+
+def bank_range(model: Model) -> tuple[float, float]:
+    """The bank side of a lagged model's sampled box: ±φ_max with a bank limit, else ±:data:`DEFAULT_BANK_RANGE` (rad).
+
+    Parameters
+    ----------
+    model
+        The vehicle model.
+
+    Returns
+    -------
+    tuple of float
+        ``(lo, hi)`` in radians.
+
+    Examples
+    --------
+    >>> import math
+    >>> [round(math.degrees(v)) for v in bank_range(Model(roll_tau=0.5, bank_limit=math.radians(35)))]
+    [-35, 35]
+    >>> [round(math.degrees(v)) for v in bank_range(Model(roll_tau=0.5))]
+    [-60, 60]
+    """
+    limit = model.bank_limit if model.bank_limit is not None else DEFAULT_BANK_RANGE
+    return (-float(limit), float(limit))
 
 
 def sampling_program(derivation: Derivation) -> Program:
@@ -70,6 +108,72 @@ def sampling_program(derivation: Derivation) -> Program:
         steps=tuple(steps) + analysis.steps,
         outputs=analysis.outputs,
         header=analysis.header + (f"sampled on ({', '.join(s.name for s in inputs)}) with v_g from the wind triangle",),
+    )
+
+
+def lagged_sampling_program(derivation: Derivation) -> Program:
+    """:func:`sampling_program` with the bank φ a fourth input: the closed loop of a roll-lagged model at a given bank.
+
+    The course rate flown is the bank's, :func:`~acvf_design.sim.model.course_rate` with ``phi``; the
+    analysis program's χ̃ rate is the commanded one, α(χ_c − χ) − χ̇_d, so the difference
+    ``rate_correction`` = (g/v_g) tan φ cos(χ − ψ) − α(χ_c − χ) is added to ``chi_tilde_dot``, ``chi_tilde``
+    times it to ``v2dot`` and ``mu chi_tilde`` times it to ``vdot``; e, ė and the manifold outputs do not
+    involve the course rate and are unchanged. ``rate_correction`` is also the residual of the reaching
+    identity (18): the commanded rate realises dχ̃/dt = −η switch(χ̃/ε) exactly, the bank's in general does not.
+
+    Parameters
+    ----------
+    derivation
+        A sliding-mode law on a path whose analysis program computes the commanded course ``chi_c``.
+
+    Returns
+    -------
+    Program
+        Inputs ``x, e_sample, chi, phi`` (or ``x, y, chi, phi`` on a curve); the analysis outputs, with the
+        lagged ``chi_tilde_dot``, ``v2dot`` and ``vdot``, and ``rate_correction``.
+
+    Raises
+    ------
+    ParameterError
+        When the analysis program has no ``chi_c`` step.
+
+    Examples
+    --------
+    >>> from acvf_design.laws.derive import derive
+    >>> program = lagged_sampling_program(derive("10*sin(0.05*x)", "proposed"))
+    >>> [s.name for s in program.inputs], program.outputs[-1]
+    (['x', 'e_sample', 'chi', 'phi'], 'rate_correction')
+    """
+    base = sampling_program(derivation)
+    by_name = {s.name: s for s, _ in base.steps}
+    if "chi_c" not in by_name:
+        raise ParameterError(
+            f"the analysis program of {derivation.law.name!r} has no commanded course chi_c: its lagged closed loop cannot be sampled"
+        )
+    renamed = {by_name[name]: sym.real(f"{name}_commanded") for name in LAGGED_OUTPUTS}
+    steps = [(renamed.get(s, s), expr.xreplace(renamed)) for s, expr in base.steps]
+    w_x, w_y, v_a = WIND_X.symbol, WIND_Y.symbol, AIRSPEED.symbol
+    chi, chi_c, v_g = sym.chi, by_name["chi_c"], sym.v_g
+    params = {p.name: p.symbol for p in base.params}
+    alpha, mu = params["alpha"], params["mu"]
+    cos_crab = crab_cosine(chi, v_a, w_x, w_y, SymbolicNamespace)
+    flown = course_rate(chi, chi_c, alpha, v_g, None, SymbolicNamespace, cos_crab=cos_crab, phi=PHI)
+    correction = sym.real("rate_correction")
+    chi_tilde = by_name["chi_tilde"]
+    names = {name: by_name[name] for name in LAGGED_OUTPUTS}
+    steps += [
+        (correction, flown - course_rate(chi, chi_c, alpha, v_g)),
+        (names["chi_tilde_dot"], renamed[names["chi_tilde_dot"]] + correction),
+        (names["v2dot"], renamed[names["v2dot"]] + chi_tilde * correction),
+        (names["vdot"], renamed[names["vdot"]] + mu * chi_tilde * correction),
+    ]
+    return Program(
+        name="acvf_lagged_vdot_sampler",
+        inputs=(*base.inputs, PHI),
+        params=base.params,
+        steps=tuple(steps),
+        outputs=(*base.outputs, "rate_correction"),
+        header=base.header + ("with a roll lag: the bank phi is an input and chi flies (g / v_g) tan(phi) cos(chi - psi)",),
     )
 
 
@@ -158,7 +262,7 @@ def sampler_kernel(derivation: Derivation) -> ProgramKernel:
 def sample_vdot(
     derivation: Derivation,
     samples: int,
-    box: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] = ((-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi)),
+    box: tuple[tuple[float, float], ...] = ((-150.0, 150.0), (-40.0, 40.0), (-math.pi, math.pi)),
     model: Model | None = None,
     params: Mapping[str, float] | None = None,
     output: str = "vdot",
@@ -175,9 +279,11 @@ def sample_vdot(
     samples
         Number of states.
     box
-        ``(lo, hi)`` of each sampled coordinate.
+        ``(lo, hi)`` of each sampled coordinate; a lagged model's fourth, the bank φ (rad), defaults to
+        :func:`bank_range` when three are given.
     model
-        Airspeed and wind (default :class:`~acvf_design.sim.model.Model`).
+        Airspeed and wind (default :class:`~acvf_design.sim.model.Model`); with a roll lag the bank is sampled
+        too (:func:`lagged_sampling_program`) and a bank limit only bounds its side.
     params
         Law parameters and ``mu``; defaults are the law's.
     output
@@ -197,8 +303,9 @@ def sample_vdot(
     Raises
     ------
     ParameterError
-        For a model with a turn limit or a roll lag: the sampled program flies the commanded course rate,
-        so it would ignore them (:func:`acvf_design.analysis.verify.verify` flies the model's course rate).
+        For a model with a turn limit and no roll lag: the sampled program flies the commanded course rate,
+        so it would ignore it (:func:`acvf_design.analysis.verify.verify` flies the model's course rate); for
+        ``a_max`` with a roll lag.
 
     Examples
     --------
@@ -206,13 +313,13 @@ def sample_vdot(
     >>> result = sample_vdot(derive("10*sin(0.05*x)", "proposed"), 1000, seed=0)
     >>> result.samples, result.positive > 0  # the composite V-dot is positive somewhere in the default box
     (1000, True)
+    >>> lagged = sample_vdot(derive("10*sin(0.05*x)", "proposed"), 1000, model=Model(roll_tau=0.5), seed=0)
+    >>> sorted(lagged.state)  # the bank is sampled too
+    ['chi', 'e_sample', 'phi', 'x']
     """
     model = model or Model()
-    if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
-        raise ParameterError(
-            "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"
-        )
-    kernel = sampler_kernel(derivation)
+    program, box = _sampled(derivation, model, box)
+    kernel = program_kernel(program)
     resolved = derivation.analysis.resolve(params or {})
     wx, wy = model.wind
     values = {**resolved, WIND_X.name: wx, WIND_Y.name: wy, AIRSPEED.name: model.airspeed}
@@ -220,6 +327,22 @@ def sample_vdot(
     result = kernel.sample_max(output, box, values, int(samples), seed=seed, chunk=chunk, threads=threads)
     seconds = time.perf_counter() - started
     return SampleResult(output, result["max"], result["state"], result["samples"], result["nonfinite"], result["positive"], seconds)
+
+
+def _sampled(derivation: Derivation, model: Model, box: Any) -> tuple[Program, tuple[tuple[float, float], ...]]:
+    """The program :func:`sample_vdot` samples for ``model`` and the box with its bank side (a lagged model), or the refusal."""
+    if model.a_max is not None or (model.bank_limit is not None and not model.lagged):
+        raise ParameterError(
+            "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"
+            if not model.lagged
+            else "sample_vdot samples a roll-lagged model without a_max (the course rate of its bank is not clipped); use verify"
+        )
+    box = tuple(tuple(float(v) for v in side) for side in box)
+    if not model.lagged:
+        return sampling_program(derivation), box  # type: ignore[return-value]
+    if len(box) == 3:
+        box = (*box, bank_range(model))
+    return lagged_sampling_program(derivation), box  # type: ignore[return-value]
 
 
 # ---- the same sampling on NumPy (no C compiler) ----
@@ -261,7 +384,7 @@ def uniform(seed: int, counters: np.ndarray) -> np.ndarray:
 def sample_vdot_numpy(
     derivation: Derivation,
     samples: int,
-    box: tuple[tuple[float, float], tuple[float, float], tuple[float, float]],
+    box: tuple[tuple[float, float], ...],
     model: Model | None = None,
     params: Mapping[str, float] | None = None,
     output: str = "vdot",
@@ -292,7 +415,7 @@ def sample_vdot_numpy(
     Raises
     ------
     ParameterError
-        For a model with a turn limit or a roll lag (as :func:`sample_vdot`).
+        For a model :func:`sample_vdot` refuses.
 
     Examples
     --------
@@ -303,11 +426,7 @@ def sample_vdot_numpy(
     1000
     """
     model = model or Model()
-    if model.a_max is not None or model.bank_limit is not None or model.roll_tau > 0:
-        raise ParameterError(
-            "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"
-        )
-    program = sampling_program(derivation)
+    program, box = _sampled(derivation, model, box)
     if output not in program.outputs:
         raise KeyError(output)
     fn = load_program(program, "numpy")
@@ -342,4 +461,15 @@ def sample_vdot_numpy(
     return SampleResult(output, best if best_index >= 0 else None, state, int(samples), nonfinite, positive, seconds)
 
 
-__all__ = ["SampleResult", "sample_vdot", "sample_vdot_numpy", "sampler_kernel", "sampling_program"]
+__all__ = [
+    "DEFAULT_BANK_RANGE",
+    "LAGGED_OUTPUTS",
+    "PHI",
+    "SampleResult",
+    "bank_range",
+    "lagged_sampling_program",
+    "sample_vdot",
+    "sample_vdot_numpy",
+    "sampler_kernel",
+    "sampling_program",
+]

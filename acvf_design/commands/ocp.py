@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -33,15 +33,24 @@ from acvf_design.commands.options import (
     value_of,
 )
 
+#: The paper's settling band (m), :data:`acvf_design.sim.metrics.SETTLING_BAND` (not imported: the CLI starts without the simulator).
+SETTLING_BAND = 0.2
+
 if TYPE_CHECKING:
     from acvf_design.analysis.ocp import LawRun, OcpResult
+    from acvf_design.sim.model import Model
     from acvf_design.sim.simulate import SimResult
 
 
 SettleByOption = Annotated[
     float | None,
-    typer.Option("--settle-by", help="Settle within 0.2 m by this time (s) and stay; default the --law's own settling time."),
+    typer.Option(
+        "--settle-by",
+        help="Settle within --band by this time (s) and stay; default the --law's own settling time (with a roll lag the law "
+        "never brings into the band, its settling time without the lag).",
+    ),
 ]
+BandOption = Annotated[float, typer.Option("--band", help="Half-width of the settling band (m): |e| <= M from --settle-by on.")]
 IntervalsOption = Annotated[int, typer.Option("--intervals", help="Shooting intervals N (the 2N check doubles it).")]
 PerturbOption = Annotated[int, typer.Option("--perturbations", help="Perturbed warm starts per law trajectory.")]
 RefineOption = Annotated[bool, typer.Option("--refine/--no-refine", help="Check the discretisation by solving again at 2N.")]
@@ -67,6 +76,7 @@ def ocp(
     bank_limit: BankLimitOption = None,
     roll_tau: RollTauOption = 0.0,
     settle_by: SettleByOption = None,
+    band: BandOption = SETTLING_BAND,
     intervals: IntervalsOption = 750,
     perturbations: PerturbOption = 1,
     refine: RefineOption = True,
@@ -76,12 +86,13 @@ def ocp(
     all_starts: AllStartsOption = False,
     as_json: JsonOption = False,
 ) -> None:
-    """Minimum ∫a_u² dt over course-rate histories that settle within 0.2 m by --settle-by (CasADi + IPOPT).
+    """Minimum ∫a_u² dt over course-rate histories that settle within --band (0.2 m) by --settle-by (CasADi + IPOPT).
 
     Warm-started from every law's closed-loop run, each law flown after a held course (straight flight
     for a quarter of --settle-by) and perturbed copies; the result is the best
     local optimum found, not a certified minimum. The --law (with its --param values) is reported beside
-    it; an infeasible request is an error with IPOPT's status, never a number.
+    it; an infeasible request is an error with IPOPT's status, never a number. With --roll-tau the bank
+    is a state (wings level at the start) and the commanded bank the control, and the laws fly the same lag.
     """
     import sys
 
@@ -108,14 +119,17 @@ def ocp(
     spec = parse_path(path, direction=direction)
     duration = spec.default_duration_s if duration is None else duration
     # Refuse a malformed request before any law is flown (a missing --settle-by is checked later).
-    check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, start=start_state)
+    check_request(settle_by if settle_by is not None else 0.5 * duration, duration, intervals, band, start=start_state)
     if perturbations < 0:
         raise ParameterError(f"--perturbations must be >= 0, got {perturbations}")
-    runs = law_runs(spec, start_state, model, duration, _law_names(law, laws), {law: params}, dt, jobs=jobs)
+    # a model the problem refuses (a roll lag with a_max) is refused before any law is flown
+    OcpProblem(spec, settle_by if settle_by is not None else 0.5 * duration, start_state, model, duration, intervals, band)
+    runs = law_runs(spec, start_state, model, duration, _law_names(law, laws), {law: params}, dt, jobs=jobs, band=band)
     chosen = next(r for r in runs if r.law == law)
     if chosen.sim is None:
         raise ParameterError(f"law {law!r} failed on this scenario: {chosen.error}")
-    problem = OcpProblem(spec, _settle_by(chosen, settle_by, duration), start_state, model, duration, intervals)
+    deadline, why = _settle_by(chosen, settle_by, duration, band, spec, start_state, model, params, dt)
+    problem = OcpProblem(spec, deadline, start_state, model, duration, intervals, band)
     show = sys.stderr.isatty() and not as_json
     with tqdm(desc="ocp starts", unit="start", disable=not show, leave=False) as bar:
         stopping = None if all_starts else DEFAULT_STOPPING
@@ -126,7 +140,9 @@ def ocp(
         _write_plot(plot, result, chosen.sim, law)
     payload = result.to_dict()
     payload["law"] = next(g for g in result.laws if g.law == law).to_dict()
-    emit(payload, as_json, _text(result, start, wind))
+    if why:
+        payload["settle_by_source"] = why
+    emit(payload, as_json, _text(result, start, wind, why))
 
 
 def _law_names(law: str, laws: str | None) -> list[str]:
@@ -138,16 +154,44 @@ def _law_names(law: str, laws: str | None) -> list[str]:
     return names if law in names else [law, *names]
 
 
-def _settle_by(chosen: LawRun, settle_by: float | None, duration: float) -> float:
-    """``--settle-by``, or the chosen law's own settling time."""
+def _settle_by(
+    chosen: LawRun,
+    settle_by: float | None,
+    duration: float,
+    band: float,
+    spec: Any,
+    start: tuple[float, float, float],
+    model: Model,
+    params: dict[str, float],
+    dt: float,
+) -> tuple[float, str | None]:
+    """``--settle-by``, or the chosen law's own settling time, and where it came from when that is not plain.
+
+    With a roll lag under which the law never enters the band, the deadline is its settling time on the
+    same model without the lag (said in the result), so that ``acvf ocp --roll-tau S`` poses a problem.
+    """
+    import dataclasses
+
+    from acvf_design.analysis.ocp.warm_starts import simulate_law
     from acvf_design.errors import ParameterError
 
     if settle_by is not None:
-        return settle_by
+        return settle_by, None
     m = chosen.sim.metrics  # type: ignore[union-attr]
-    if not m.settled or m.settling_time_s is None:
-        raise ParameterError(f"law {chosen.law!r} does not settle within {duration:g} s; give --settle-by")
-    return float(m.settling_time_s)
+    if m.settled and m.settling_time_s is not None:
+        return float(m.settling_time_s), None
+    never = f"law {chosen.law!r} does not settle within {band:g} m in {duration:g} s"
+    if not model.lagged:
+        raise ParameterError(f"{never}; give --settle-by")
+    static = dataclasses.replace(model, roll_tau=0.0, roll_rate_limit=None, roll_delay=0.0)
+    free = simulate_law(spec, chosen.law, start, static, params, duration, dt, band)
+    fm = free.sim.metrics if free.sim is not None else None
+    if fm is None or not fm.settled or fm.settling_time_s is None:
+        raise ParameterError(f"{never}, with or without the roll lag; give --settle-by")
+    return float(fm.settling_time_s), (
+        f"{never} with the roll lag (final |e| {abs(m.final_error_m):.3g} m): --settle-by defaults to its settling time "
+        f"without the lag, {fm.settling_time_s:.4g} s"
+    )
 
 
 def _write_plot(plot: Path, result: OcpResult, sim: SimResult, law: str) -> None:
@@ -167,7 +211,7 @@ def _write_plot(plot: Path, result: OcpResult, sim: SimResult, law: str) -> None
         raise ParameterError(f"cannot write --plot {plot}: {exc.strerror or exc}") from None
 
 
-def _text(result: OcpResult, start: tuple[float, ...], wind: tuple[float, ...]) -> str:
+def _text(result: OcpResult, start: tuple[float, ...], wind: tuple[float, ...], why: str | None = None) -> str:
     """The human-readable report: the best-found effort, IPOPT, times, the 2N check, every law beside it, warnings."""
     from acvf_design.analysis.ocp import BOUND_KIND
 
@@ -176,6 +220,18 @@ def _text(result: OcpResult, start: tuple[float, ...], wind: tuple[float, ...]) 
     lines = [
         f"minimum effort to settle within {problem.band:g} m by {settle_by:.4g} s on path '{problem.spec.text}'"
         f" (start {format_numbers(start)}, wind {format_numbers(wind)}, {problem.horizon:g} s, N = {problem.intervals})",
+    ]
+    roll = result.to_dict().get("roll")
+    if roll is not None:
+        lines.append(
+            f"  roll lag:      tau = {roll['time_constant_s']:g} s"
+            + (f", rate limit {roll['rate_limit_deg_s']:g} deg/s" if roll["rate_limit_deg_s"] is not None else "")
+            + (f", delay {roll['delay_s']:g} s" if roll["delay_s"] else "")
+            + f", wings level at the start; {roll['formulation'].split(':', 1)[0]} transcription"
+        )
+    if why:
+        lines.append(f"  settle-by:     {why}")
+    lines += [
         f"  best found:    {result.effort_best_found:.2f} m²/s³  ({BOUND_KIND})",
         f"  IPOPT:         {result.solver_status}, {result.iterations} iterations, best start: {result.best_start}",
         f"  time:          build {result.build_time_s:.3f} s, solve {result.solve_time_s:.2f} s over {len(result.starts)} starts",

@@ -117,7 +117,10 @@ def verify(
     symbolically (else certifies it with interval branch-and-bound on the box); proves the reaching
     condition by differentiating χ̃ along the closed-loop vector field; checks the cascade argument
     (convergence from every start); and flies Monte Carlo starts. The model's a_max and bank limit are
-    flown as the simulator flies them; a roll lag is refused.
+    flown as the simulator flies them. With --roll-tau the proofs and (x, e, χ) samples are about the model
+    without the lag (τ = 0), the Monte Carlo starts fly the lag, and a "lag" section says per claim whether
+    it holds for the lagged model, was not shown, or fails (with a counterexample), from samples of
+    (x, e, χ, φ) and runs of the lagged closed loop from them (--mc-cases, --mc-duration, --mc-dt).
     Each check has a status — certified (with its proof, symbolic or interval, and scope), counterexample,
     no_violation_sampled (empirical), undecided or not_attempted — and its counts; the top-level status is
     Theorem 1's composite claim. With --fail-on-counterexample a counterexample in any check exits 1.

@@ -444,7 +444,8 @@ def solve_ocp(
     problem
         The request.
     runs
-        Law runs to warm-start from (default: :func:`~.warm_starts.law_runs` of ``laws``).
+        Law runs to warm-start from (default: :func:`~.warm_starts.law_runs` of ``laws``, their metrics
+        measured with the problem's band). Under a roll lag they should fly the same lagged model.
     laws
         The laws flown for the default runs (every registered law when ``None``); not used with ``runs``.
     law_params
@@ -512,7 +513,7 @@ def solve_ocp(
     n_jobs = resolve_jobs(jobs, planned) if planned >= 2 else 1  # never more workers than starts; one start needs none
     pool = worker_pool(n_jobs) if n_jobs > 1 else None  # the workers start while the runs and the NLP are prepared
     if runs is None:
-        runs = law_runs(problem.spec, problem.start, problem.model, problem.horizon, laws, law_params, jobs=n_jobs)
+        runs = law_runs(problem.spec, problem.start, problem.model, problem.horizon, laws, law_params, jobs=n_jobs, band=problem.band)
     description = NlpDescription.of(problem, max_iter).packed() if pool is not None else None
     if pool is not None and description is not None:
         pool.prepare(description)  # the workers build their NLP while this process builds its own
@@ -693,7 +694,7 @@ def refine_solution(
     tr
         The ``N``-interval transcription the solution came from.
     controls
-        The solution's course rates ``(N,)`` (rad/s).
+        The solution's course rates ``(N,)`` (rad/s); the commanded banks under a roll lag (``(2, N)`` with a delay).
     bound
         Its effort (m²/s³), the reference of ``rel_diff``.
     max_iter
@@ -716,7 +717,7 @@ def refine_solution(
     (120, True)
     """
     fine = Transcription(problem.spec, problem.model, problem.horizon, 2 * tr.intervals, problem.forward, max_iter)  # type: ignore[arg-type]
-    fine_controls = np.repeat(controls, 2)
+    fine_controls = np.repeat(controls, 2, axis=-1)
     fine_states, _ = fine.rollout(problem.start, fine_controls)
     bounds = fine.bounds(problem.start, problem.settle_by, problem.band, problem.model.a_max)
     outcome = fine.solve(fine.pack(fine_states, fine_controls), bounds, "2N")
@@ -737,6 +738,14 @@ def refine_solution(
 
 #: What the reported best-found effort is (an upper bound on the true minimum).
 BOUND_KIND = "best local optimum found from the warm starts (not a certified minimum)"
+#: How a roll lag is transcribed, by whether the model has a roll delay (the ``roll`` record of :meth:`OcpResult.to_dict`).
+LAG_FORMULATIONS = {
+    False: "exact: the bank a state with phi_dot = (phi_c - phi)/tau, the commanded bank the control, the rate limit "
+    "as |phi_c - phi|/tau <= p_max at the start of every interval (the simulator's trajectories, controls held per interval)",
+    True: "relaxation: the Pade delay state d and a second control v (the lag's target) between the bank and the delayed "
+    "target 2d - phi_c; it contains every trajectory the simulator's model flies and may also roll more slowly, "
+    "so its minimum is a lower bound on the simulator's",
+}
 
 
 @dataclass
@@ -916,44 +925,53 @@ class OcpResult:
         """JSON-ready summary (no histories, no NaN): what ``acvf ocp --json`` prints, less its ``law`` row."""
         p = self.problem
         traj = self.trajectory.metrics
-        return jsonable(
-            {
-                "effort_best_found": self.effort_best_found,
-                "bound_kind": BOUND_KIND,
-                "solver_status": self.solver_status,
-                "iterations": self.iterations,
-                "build_time_s": self.build_time_s,
-                "solve_time_s": self.solve_time_s,
-                "best_start": self.best_start,
-                "settle_by_s": p.settle_by,
-                "horizon_s": p.horizon,
-                "intervals": p.intervals,
-                "band_m": p.band,
-                "forward": p.forward,
-                "a_max": p.model.a_max,
-                "path": p.spec.text,
-                "start": {"x": p.start[0], "y": p.start[1], "chi_deg": round(math.degrees(p.start[2]), 9)},
-                "airspeed": p.model.airspeed,
-                "wind": {"speed": p.model.wind_speed, "direction_deg": round(math.degrees(p.model.wind_direction), 9)},
-                "discretisation": self.refinement,
-                "trajectory": {
-                    "replay_effort": traj.control_effort,
-                    "settling_time_s": traj.settling_time_s,
-                    "peak_accel": traj.peak_accel,
-                    "max_band_excursion_m": self.max_band_excursion_m,
-                    "replay_dt": self.trajectory.dt,
-                },
-                "stopping_rule": self.stopping_rule,
-                "starts_run": self.starts_run,
-                "starts_planned": self.starts_planned,
-                "jobs": self.jobs,
-                "multistart_wall_time_s": self.multistart_wall_time_s,
-                "starts": [s.to_dict() for s in self.starts],
-                "laws": [g.to_dict() for g in self.laws],
-                "skipped_laws": dict(self.skipped_laws),
-                "curve": self.curve,
+        out = {
+            "effort_best_found": self.effort_best_found,
+            "bound_kind": BOUND_KIND,
+            "solver_status": self.solver_status,
+            "iterations": self.iterations,
+            "build_time_s": self.build_time_s,
+            "solve_time_s": self.solve_time_s,
+            "best_start": self.best_start,
+            "settle_by_s": p.settle_by,
+            "horizon_s": p.horizon,
+            "intervals": p.intervals,
+            "band_m": p.band,
+            "forward": p.forward,
+            "a_max": p.model.a_max,
+            "path": p.spec.text,
+            "start": {"x": p.start[0], "y": p.start[1], "chi_deg": round(math.degrees(p.start[2]), 9)},
+            "airspeed": p.model.airspeed,
+            "wind": {"speed": p.model.wind_speed, "direction_deg": round(math.degrees(p.model.wind_direction), 9)},
+            "discretisation": self.refinement,
+            "trajectory": {
+                "replay_effort": traj.control_effort,
+                "settling_time_s": traj.settling_time_s,
+                "peak_accel": traj.peak_accel,
+                "max_band_excursion_m": self.max_band_excursion_m,
+                "replay_dt": self.trajectory.dt,
+            },
+            "stopping_rule": self.stopping_rule,
+            "starts_run": self.starts_run,
+            "starts_planned": self.starts_planned,
+            "jobs": self.jobs,
+            "multistart_wall_time_s": self.multistart_wall_time_s,
+            "starts": [s.to_dict() for s in self.starts],
+            "laws": [g.to_dict() for g in self.laws],
+            "skipped_laws": dict(self.skipped_laws),
+            "curve": self.curve,
+        }
+        model = p.model
+        if model.lagged:  # only under a roll lag: the keys of a run without one are as they were
+            out["roll"] = {
+                "time_constant_s": model.roll_tau,
+                "rate_limit_deg_s": None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
+                "delay_s": model.roll_delay,
+                "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
+                "formulation": LAG_FORMULATIONS[model.roll_delay > 0],
+                "initial_bank_deg": 0.0,
             }
-        )
+        return jsonable(out)
 
     def plot(self, ax: Any = None) -> Any:
         """The optimum's lateral acceleration ``a_u(t)`` with the settle-by time marked; returns the figure.

@@ -139,8 +139,11 @@ class OcpProblem:
         ``(x, y, chi)``, chi in radians.
     model
         Airspeed, wind, the optional ``a_max`` and the optional bank limit (the same bound on φ as the
-        simulator's coordinated turn, so the best found is the best under that limit). A roll lag is refused:
-        the transcription's control is the course rate, with no bank state.
+        simulator's coordinated turn, so the best found is the best under that limit). With a roll lag
+        (``model.lagged``) the bank φ (and the roll delay's Padé state d) are states and the commanded bank
+        the control, with the model's roll-rate limit as path constraints (:class:`~.transcription.Transcription`);
+        ``a_max`` together with a roll lag is refused (the simulator clips the course rate of a lagged bank,
+        a non-smooth map the transcription does not write).
     horizon
         ``T`` in s, the interval the effort is integrated over; ``None`` (the default) takes the
         path's ``default_duration_s`` (15 s for ``y = f(x)``, Table I's; 30 s for a curve), as ``acvf ocp`` does.
@@ -154,7 +157,7 @@ class OcpProblem:
     Raises
     ------
     ParameterError
-        For a request that cannot be posed (:func:`check_request`), or a model with a roll lag.
+        For a request that cannot be posed (:func:`check_request`), or a model with both a roll lag and ``a_max``.
 
     Examples
     --------
@@ -165,6 +168,8 @@ class OcpProblem:
     Traceback (most recent call last):
     ...
     acvf_design.errors.ParameterError: settle-by time 20 s must be shorter than the horizon 15 s
+    >>> OcpProblem("10*sin(0.05*x)", settle_by=4.24, model=Model(roll_tau=0.5), band=1.0).model.lagged
+    True
     """
 
     path: str | PathSpec
@@ -180,9 +185,10 @@ class OcpProblem:
         if self.horizon is None:
             object.__setattr__(self, "horizon", float(self.spec.default_duration_s))
         check_request(self.settle_by, self.horizon, self.intervals, self.band, self.start)  # type: ignore[arg-type]
-        if self.model.roll_tau > 0:
+        if self.model.lagged and self.model.a_max is not None:
             raise ParameterError(
-                f"the minimum-effort problem has no roll lag (roll time constant {self.model.roll_tau:g} s): its control is the course rate"
+                f"the minimum-effort problem takes a roll lag (roll time constant {self.model.roll_tau:g} s) or a_max, not both: "
+                "use the bank limit to bound the turn"
             )
 
     @cached_property

@@ -14,6 +14,11 @@ orthogonality condition ``(r(w*) - p)·r'/|r'| = 0`` and the local-minimum condi
 ``F'/|r'|² = 1 - kappa e >= delta``, and held within :data:`CURVE_WINDOW` of the domain around the warm
 start's value.
 
+**With a roll lag** (``model.lagged``) the bank is a state and the commanded bank the control
+(:class:`Transcription`'s "Roll dynamics"): the states are ``(x, y, χ, φ)`` — and the roll delay's Padé
+state ``d`` when ``model.roll_delay > 0`` — with the dynamics of :func:`~acvf_design.sim.model.roll_rates`,
+χ̇ = (g/v_g) tan φ cos(χ − ψ) (:func:`~acvf_design.sim.model.course_rate` with ``phi``) and φ(0) = d(0) = 0.
+
 A solve from one warm start (:meth:`Transcription.solve`) gives a :class:`SolveOutcome`: IPOPT's verdict,
 checked against the bounds. The optimum is replayed with finer RK4 steps as a
 :class:`~acvf_design.sim.simulate.SimResult` (:func:`replay`) and, on a curve, checked near the curve's
@@ -36,7 +41,17 @@ from acvf_design.fileio import jsonable
 from acvf_design.paths import ImplicitCurve, ParametricCurve
 from acvf_design.sim.integrators import rk4_step
 from acvf_design.sim.metrics import SETTLING_BAND, metrics_from_history
-from acvf_design.sim.model import GRAVITY, Model, bank_command, crab_cosine, ground_speed, kinematics
+from acvf_design.sim.model import (
+    GRAVITY,
+    Model,
+    bank_command,
+    course_rate,
+    crab_cosine,
+    ground_speed,
+    kinematics,
+    roll_rate,
+    roll_rates,
+)
 from acvf_design.sim.simulate import DEFAULT_DT, HISTORY_KEYS, SimResult
 
 if TYPE_CHECKING:
@@ -135,6 +150,16 @@ def _parameter_window(spec: PathSpec, w_start: np.ndarray, active: np.ndarray) -
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: Largest constraint violation accepted in a converged solution (m or rad: band, shooting defects, bounds).
 MAX_VIOLATION = 1e-5
+#: Largest RK4 step of the lagged shooting model, as a fraction of its fastest time constant (τ_φ, or T_d/2
+#: of the Padé delay): a longer interval is integrated in that many equal RK4 substeps.
+LAG_STEP_FRACTION = 0.5
+#: Weight (m²/s³ per s) of ∫ (1 − λ)² dt added to the solver's objective under a roll delay: λ, the fraction of
+#: the way from the bank to the delayed target, is otherwise free wherever the two agree (a flat direction
+#: that slows IPOPT); this selects the simulator's λ = 1 there. The reported objective is the effort alone.
+LAG_FRACTION_WEIGHT = 1e-3
+#: Bound on the commanded bank of a lagged model without a bank limit (rad): just inside ±π/2, where
+#: tan φ is finite (the simulator's target atan(...) is inside it too).
+UNLIMITED_BANK = math.pi / 2 - 1e-6
 
 
 @dataclass
@@ -250,6 +275,36 @@ class Transcription:
     limit (``2N``, bounded by ±tan φ_max: the simulator's coordinated turn, :func:`~acvf_design.sim.model.course_rate`)
     and, on a parametric curve, the closest-point rows (``2(N + 1)``).
 
+    **Roll dynamics** (``model.lagged``). Each node's state is ``(x, y, χ, φ)``, with the roll delay's
+    Padé state ``d`` fifth when ``model.roll_delay > 0`` (``n_x`` components, node-major in ``w``), and
+    each interval's control the commanded bank φ_c, held over it and bounded by ±φ_max (the model's bank
+    limit, else ±:data:`UNLIMITED_BANK`). The course rate is the bank's, χ̇ = (g/v_g) tan φ cos(χ − ψ)
+    (:func:`~acvf_design.sim.model.course_rate` with ``phi``), the effort ∫ (v_g χ̇)² dt, and φ(0) = d(0) = 0
+    (wings level, as the simulator starts). There are no acceleration or bank-tangent rows; ``a_max`` with
+    a lag is refused (:class:`~.problem.OcpProblem`). An interval longer than :data:`LAG_STEP_FRACTION`
+    of the fastest roll time constant is integrated in equal RK4 substeps (:attr:`lag_substeps`).
+
+    - *Lag, optional rate limit p_max* — exact. φ̇ = (φ_c − φ)/τ_φ (:func:`~acvf_design.sim.model.roll_rates`)
+      and the rate limit is the row (φ_c − φ_k)/τ_φ ∈ [−p_max, p_max] at the start of every interval
+      (``N`` rows): the bank relaxes monotonically toward the held φ_c, so |φ̇| is largest there and the
+      limit holds over the whole interval, with no clip in the dynamics. The simulator's
+      φ̇ = clip((φ_t − φ)/τ_φ, ±p_max) is the lag toward φ_c = φ + τ_φ φ̇, which meets both bounds, and
+      every feasible φ_c is flown by the simulator unclipped: the problem's trajectories are the
+      simulator's, up to the control being held over each interval.
+    - *Padé delay T_d* — a relaxation. ḋ = 2(φ_c − d)/T_d as in :func:`~acvf_design.sim.model.roll_rates`;
+      the simulator's lag target clip(2d − φ_c, ±φ_max), a clip, is replaced by v = φ + λ(2d − φ_c − φ)
+      with a second control λ ∈ [0, 1] per interval (``n_u = 2``): φ̇ = (v − φ)/τ_φ, v somewhere between
+      the bank and the delayed target, |v| ≤ φ_max at both ends of every interval (``2N`` rows) and, with
+      a rate limit, |v − φ|/τ_φ ≤ p_max there too (``2N`` rows: the target moves within an interval). The
+      simulator's target, φ + τ_φ φ̇, lies between the bank and the clipped delayed target, so every
+      trajectory the simulator's model flies is feasible; the relaxation may also roll more slowly than
+      the simulator (never past the delayed target), so its minimum is a lower bound on the simulator's,
+      not equal to it. IPOPT minimises the effort plus :data:`LAG_FRACTION_WEIGHT` ∫ (1 − λ)² dt (λ is
+      free wherever the bank meets the delayed target); the objective reported is the effort alone.
+
+    Either way a lagged trajectory is also one of the problem without the lag (its course rate is within
+    the bank limit), so the τ = 0 minimum is at most the lagged one; the best-found values are local
+    optima and need not be ordered so.
     Parameters
     ----------
     spec
@@ -270,7 +325,8 @@ class Transcription:
     Raises
     ------
     ParameterError
-        When the path's error has no CasADi form, or depends on more than the position.
+        When the path's error has no CasADi form, or depends on more than the position, or for a model
+        with both a roll lag and ``a_max``.
 
     Examples
     --------
@@ -286,6 +342,13 @@ class Transcription:
     >>> outcome = tr.solve(straight_guess(tr, start), tr.bounds(start, settle_by=8.0), "straight")
     >>> outcome.label, isinstance(outcome.success, bool)
     ('straight', True)
+
+    With a roll lag the bank is a fourth state (and a rate limit adds a row per interval):
+
+    >>> import math
+    >>> lagged = Transcription(parse_path("10*sin(0.05*x)"), Model(roll_tau=0.5, roll_rate_limit=math.radians(30)), 15.0, 20)
+    >>> lagged.n_x, lagged.n_u, lagged.n_w, lagged.n_rate, lagged.lag_substeps
+    (4, 1, 104, 20, 3)
     """
 
     def __init__(
@@ -299,15 +362,32 @@ class Transcription:
         ipopt_options: Mapping[str, Any] | None = None,
     ) -> None:
         t0 = time.perf_counter()
+        if model.lagged and model.a_max is not None:
+            raise ParameterError(
+                "the minimum-effort transcription takes a roll lag or a_max, not both: use the bank limit to bound the turn"
+            )
         self.spec, self.model, self.horizon, self.intervals, self.forward = spec, model, float(horizon), int(intervals), forward
         self.limited = model.a_max is not None
         self.bank_limited = model.bank_limit is not None
         self.h = self.horizon / self.intervals
+        self.lagged = model.lagged
+        self.delayed = self.lagged and model.roll_delay > 0
+        self.rate_limited = self.lagged and model.roll_rate_limit is not None
+        #: Components of a node's state, ``(x, y, chi[, phi[, d]])``, and of an interval's control, ``(u[, v])``.
+        self.n_x = 3 + int(self.lagged) + int(self.delayed)
+        self.n_u = 1 + int(self.delayed)
+        fastest = min(model.roll_tau, model.roll_delay / 2) if self.delayed else model.roll_tau
+        #: RK4 substeps per interval of the lagged model (1 without a lag).
+        self.lag_substeps = max(1, math.ceil(self.h / (LAG_STEP_FRACTION * fastest) - 1e-9)) if self.lagged else 1
         self.parametric = spec.has_projection_state
         w, states, controls, curve_w = self._variables()
         self._dynamics()
         self._path_functions()
         g, objective = self._constraints(states, controls, curve_w)
+        self._effort = None
+        if self.delayed:  # the effort alone, reported; the solver's objective adds the small pull of lam to 1
+            self._effort = _casadi().Function("effort", [w], [objective])
+            objective = objective + LAG_FRACTION_WEIGHT * self.h * _casadi().sumsqr(1 - controls[1, :])
         self.solver = self._solver(w, objective, g, max_iter, ipopt_options)
         self.build_time_s = time.perf_counter() - t0
         self._rollouts: dict[int, Any] = {}
@@ -315,20 +395,24 @@ class Transcription:
     # --- building ------------------------------------------------------------------------------------
 
     def _variables(self) -> tuple[Any, Any, Any, Any]:
-        """The decision vector ``w`` and its views: states ``(3, N+1)``, controls ``(1, N)``, curve parameters ``(1, N+1)``."""
+        """The decision vector ``w`` and its views: states ``(n_x, N+1)``, controls ``(n_u, N)``, curve parameters ``(1, N+1)``."""
         ca = _casadi()
         n = self.intervals
-        self.n_states = 3 * (n + 1)
+        self.n_states = self.n_x * (n + 1)
+        self.n_controls = self.n_u * n
         self.n_curve = n + 1 if self.parametric else 0
-        self.n_w = self.n_states + n + self.n_curve
+        self.n_w = self.n_states + self.n_controls + self.n_curve
         w = ca.MX.sym("w", self.n_w)
-        states = ca.reshape(w[: self.n_states], 3, n + 1)
-        controls = ca.reshape(w[self.n_states : self.n_states + n], 1, n)
-        curve_w = ca.reshape(w[self.n_states + n :], 1, n + 1) if self.parametric else None
+        states = ca.reshape(w[: self.n_states], self.n_x, n + 1)
+        controls = ca.reshape(w[self.n_states : self.n_states + self.n_controls], self.n_u, n)
+        curve_w = ca.reshape(w[self.n_states + self.n_controls :], 1, n + 1) if self.parametric else None
         return w, states, controls, curve_w
 
     def _dynamics(self) -> None:
         """``step(s, u, dt) -> (s_next, q)``: one RK4 step of the simulator's model (``xp = casadi``) and its effort."""
+        if self.lagged:
+            self._lagged_dynamics()
+            return
         ca = _casadi()
         model = self.model
         wx, wy = model.wind
@@ -349,6 +433,37 @@ class Transcription:
         # tan φ per unit course rate: tan φ = v_g χ̇ / (g cos(χ − ψ)) (sim.model.bank_command before its atan)
         v_g = ground_speed(s[2], model.airspeed, wx, wy, ca)
         self.bank_tangent = ca.Function("tan_bank_per_rate", [s], [v_g / (GRAVITY * crab_cosine(s[2], model.airspeed, wx, wy, ca))])
+
+    def _lagged_dynamics(self) -> None:
+        """``step(s, c, dt)`` of the lagged model: states ``(x, y, chi, phi[, d])``, controls ``(phi_c[, v])``, in :attr:`lag_substeps` RK4 steps."""
+        ca = _casadi()
+        model = self.model
+        wx, wy = model.wind
+        s = ca.SX.sym("s", self.n_x)
+        c = ca.SX.sym("c", self.n_u)
+        dt = ca.SX.sym("dt")
+
+        def rhs(state: Any) -> tuple[Any, None]:
+            chi, phi = state[2], state[3]
+            v_g = ground_speed(chi, model.airspeed, wx, wy, ca)
+            cos_crab = crab_cosine(chi, model.airspeed, wx, wy, ca)
+            chi_dot = course_rate(chi, chi, 1.0, v_g, None, ca, cos_crab=cos_crab, phi=phi)  # (g / v_g) tan φ cos(χ − ψ)
+            x_dot, y_dot = kinematics(chi, v_g, ca)
+            if self.delayed:
+                _, d_dot = roll_rates(phi, state[4], c[0], model.roll_tau, None, model.roll_delay, None, ca)
+                target = phi + c[1] * (2 * state[4] - c[0] - phi)  # between the bank and the delayed target 2d - phi_c
+                roll = [roll_rate(phi, target, model.roll_tau), d_dot]
+            else:
+                roll = [roll_rates(phi, 0.0, c[0], model.roll_tau, None, 0.0, None, ca)[0]]
+            a_u = v_g * chi_dot
+            return ca.vertcat(x_dot, y_dot, chi_dot, *roll, a_u * a_u), None
+
+        state = ca.vertcat(s, 0)
+        for _ in range(self.lag_substeps):
+            state, _, _ = rk4_step(rhs, state, dt / self.lag_substeps)
+        self.step = ca.Function("rk4_step", [s, c, dt], [state[: self.n_x], state[self.n_x]], ["s", "u", "dt"], ["s_next", "q"])
+        s3 = ca.SX.sym("s", 3)
+        self.ground_speed = ca.Function("v_g", [s3], [ground_speed(s3[2], model.airspeed, wx, wy, ca)])
 
     def _path_functions(self) -> None:
         """``path_terms(s[, w*]) -> (e, chi_t)``, the bounded node terms and, on a parametric curve, ``curve_rows``."""
@@ -372,22 +487,34 @@ class Transcription:
         """The constraint rows ``g`` (see the class docstring) and the objective ``J``, the summed RK4 quadratures."""
         ca = _casadi()
         n = self.intervals
-        node_args = [states, curve_w] if self.parametric else [states]
+        position = states[:3, :] if self.lagged else states
+        node_args = [position, curve_w] if self.parametric else [position]
         next_states, quadratures = self.step.map(n)(states[:, :n], controls, self.h)
         rows = [ca.vec(next_states - states[:, 1:]), ca.vec(self._node_terms.map(n + 1)(*node_args))]
         if self.limited:
             speeds = self.ground_speed.map(n + 1)(states)
             rows.append(ca.vec(ca.vertcat(speeds[:, :n] * controls, speeds[:, 1:] * controls)))
-        if self.bank_limited:
+        if self.bank_limited and not self.lagged:
             tangents = self.bank_tangent.map(n + 1)(states)
             rows.append(ca.vec(ca.vertcat(tangents[:, :n] * controls, tangents[:, 1:] * controls)))
+        tau = self.model.roll_tau
+        if self.delayed:  # the lag's target v = phi + lam (2d - phi_c - phi) at both ends of every interval
+            u, lam, phi, d = controls[0, :], controls[1, :], states[3, :], states[4, :]
+            targets = ca.vertcat(phi[:, :n] + lam * (2 * d[:, :n] - u - phi[:, :n]), phi[:, 1:] + lam * (2 * d[:, 1:] - u - phi[:, 1:]))
+            if self.rate_limited:  # phi_dot at both ends (the target moves within the interval)
+                rows.append(ca.vec((targets - ca.vertcat(phi[:, :n], phi[:, 1:])) / tau))
+            rows.append(ca.vec(targets))
+        elif self.rate_limited:  # (phi_c - phi_k) / tau at the start of every interval: |phi_dot| is largest there
+            rows.append(ca.vec((controls[0, :] - states[3, :n]) / tau))
         if self.parametric:
             rows.append(ca.vec(self.curve_rows.map(n + 1)(*node_args)))
         g = ca.vertcat(*rows)
-        self.n_defects = 3 * n
+        self.n_defects = self.n_x * n
         self.n_path = self.n_node_terms * (n + 1)
         self.n_accel = 2 * n if self.limited else 0
-        self.n_bank = 2 * n if self.bank_limited else 0
+        self.n_bank = 2 * n if self.bank_limited and not self.lagged else 0
+        self.n_rate = (2 * n if self.delayed else n) if self.rate_limited else 0
+        self.n_delay = 2 * n if self.delayed else 0
         self.n_g = int(g.shape[0])
         return g, ca.sum2(quadratures)
 
@@ -429,7 +556,7 @@ class Transcription:
         return self.times >= settle_by - 1e-9 * max(1.0, self.horizon)
 
     def pack(self, states: np.ndarray, controls: np.ndarray, curve_w: np.ndarray | None = None) -> np.ndarray:
-        """Decision vector from states ``(3, N+1)`` and controls ``(N,)``.
+        """Decision vector from states ``(n_x, N+1)`` and controls ``(N,)`` (``(n_u, N)`` with a roll delay).
 
         On a parametric curve the closest-point parameters ``curve_w`` ``(N+1,)`` follow; by default they
         are found from the states (:meth:`curve_parameters`).
@@ -437,9 +564,10 @@ class Transcription:
         Parameters
         ----------
         states
-            States ``(3, N+1)``.
+            States ``(n_x, N+1)``: ``(x, y, chi)``, with ``phi`` (and ``d``) under a roll lag.
         controls
-            Course rates ``(N,)`` (rad/s).
+            Course rates ``(N,)`` (rad/s); under a roll lag the commanded banks (rad), ``(2, N)`` rows
+            ``(phi_c, v)`` with a roll delay.
         curve_w
             Closest-point parameters ``(N+1,)`` of a parametric curve; ``None`` finds them from the states.
 
@@ -448,13 +576,15 @@ class Transcription:
         numpy.ndarray
             The decision vector.
         """
-        parts = [np.asarray(states, dtype=float).T.ravel(), np.asarray(controls, dtype=float).ravel()]
+        controls = np.asarray(controls, dtype=float)
+        flat = controls.ravel() if self.n_u == 1 else controls.reshape(self.n_u, self.intervals).T.ravel()
+        parts = [np.asarray(states, dtype=float).T.ravel(), flat]
         if self.parametric:
             parts.append(self.curve_parameters(states) if curve_w is None else np.asarray(curve_w, dtype=float).ravel())
         return np.concatenate(parts)
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """States ``(3, N+1)`` and controls ``(N,)`` of a decision vector.
+        """States ``(n_x, N+1)`` and controls ``(N,)`` (``(n_u, N)`` with a roll delay) of a decision vector.
 
         Parameters
         ----------
@@ -467,8 +597,12 @@ class Transcription:
             The states and the controls.
         """
         w = np.asarray(w, dtype=float).ravel()
-        end = self.n_states + self.intervals
-        return w[: self.n_states].reshape(self.intervals + 1, 3).T.copy(), w[self.n_states : end].copy()
+        end = self.n_states + self.n_controls
+        states = w[: self.n_states].reshape(self.intervals + 1, self.n_x).T.copy()
+        controls = w[self.n_states : end].copy()
+        if self.n_u > 1:
+            controls = controls.reshape(self.intervals, self.n_u).T.copy()
+        return states, controls
 
     def unpack_curve(self, w: np.ndarray) -> np.ndarray | None:
         """The closest-point parameters ``(N+1,)`` of a decision vector (``None`` unless the path is parametric).
@@ -485,7 +619,7 @@ class Transcription:
         """
         if not self.parametric:
             return None
-        return np.asarray(w, dtype=float).ravel()[self.n_states + self.intervals :].copy()
+        return np.asarray(w, dtype=float).ravel()[self.n_states + self.n_controls :].copy()
 
     # --- bounds ----------------------------------------------------------------------------------------
 
@@ -500,6 +634,8 @@ class Transcription:
         """``lbx, ubx, lbg, ubg`` for a start, settle-by time, band, acceleration limit and bank limit.
 
         ``bank_limit`` (rad) defaults to the model's; it applies only when the model has one (the rows exist).
+        Under a roll lag the bank and the delay's state start at 0, the commanded banks are bounded by
+        ``±bank_limit`` (or ±:data:`UNLIMITED_BANK` without one) and the rate rows by the roll-rate limit.
 
         Parameters
         ----------
@@ -522,6 +658,15 @@ class Transcription:
         lbx = np.full(self.n_w, -np.inf)
         ubx = np.full(self.n_w, np.inf)
         lbx[:3] = ubx[:3] = np.asarray(start, dtype=float)
+        if self.lagged:
+            lbx[3 : self.n_x] = ubx[3 : self.n_x] = 0.0  # wings level: phi(0) = d(0) = 0
+            limit = self.model.bank_limit if bank_limit is None else bank_limit
+            bank_bound = UNLIMITED_BANK if limit is None else float(limit)
+            commands = slice(self.n_states, self.n_states + self.n_controls, self.n_u)
+            lbx[commands], ubx[commands] = -bank_bound, bank_bound
+            if self.delayed:  # lam in [0, 1]: the target between the bank and the delayed target
+                fractions = slice(self.n_states + 1, self.n_states + self.n_controls, self.n_u)
+                lbx[fractions], ubx[fractions] = 0.0, 1.0
         lbg = np.zeros(self.n_g)
         ubg = np.zeros(self.n_g)
         active = self.active_nodes(settle_by)
@@ -532,11 +677,17 @@ class Transcription:
             limit = math.inf if a_max is None else float(a_max)
             lbg[accel], ubg[accel] = -limit, limit
         bank = slice(accel.stop, accel.stop + self.n_bank)
-        if self.bank_limited:
+        if self.n_bank:
             tangent = math.tan(float(self.model.bank_limit if bank_limit is None else bank_limit))
             lbg[bank], ubg[bank] = -tangent, tangent
+        rate = slice(bank.stop, bank.stop + self.n_rate)
+        if self.n_rate:
+            lbg[rate], ubg[rate] = -float(self.model.roll_rate_limit), float(self.model.roll_rate_limit)  # type: ignore[arg-type]
+        delay = slice(rate.stop, rate.stop + self.n_delay)
+        if self.n_delay:
+            lbg[delay], ubg[delay] = -bank_bound, bank_bound
         if self.parametric:
-            lbg[bank.stop :], ubg[bank.stop :] = _curve_row_bounds(active)
+            lbg[delay.stop :], ubg[delay.stop :] = _curve_row_bounds(active)
         return {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
 
     def _node_term_bounds(self, active: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:
@@ -573,7 +724,7 @@ class Transcription:
         if not self.parametric:
             return dict(bounds)
         out = {key: np.array(value, dtype=float, copy=True) for key, value in bounds.items()}
-        first = self.n_states + self.intervals
+        first = self.n_states + self.n_controls
         band_rows = out["lbg"][self.n_defects : self.n_defects + self.n_path : self.n_node_terms]
         lower, upper = _parameter_window(self.spec, np.asarray(w0, dtype=float)[first:], np.isfinite(band_rows))
         out["lbx"][first:] = lower
@@ -603,14 +754,14 @@ class Transcription:
         Parameters
         ----------
         states
-            States ``(3, n)``: columns of ``(x, y, chi)``.
+            States ``(3, n)``: columns of ``(x, y, chi)`` (further rows, the bank of a lagged model, are ignored).
 
         Returns
         -------
         tuple of numpy.ndarray
             ``e`` (m) and ``chi_t`` (rad) per state.
         """
-        states = np.asarray(states, dtype=float)
+        states = np.asarray(states, dtype=float)[:3]
         n = states.shape[1]
         args = [states, self.curve_parameters(states).reshape(1, -1)] if self.parametric else [states]
         e, chi_t = (np.asarray(v, dtype=float).ravel() for v in self.path_terms.map(n)(*args))
@@ -636,42 +787,47 @@ class Transcription:
         SolveOutcome
             IPOPT's verdict, checked against the bounds.
         """
-        return _solve_start(self.solver, w0, self.curve_bounds(w0, bounds), label)
+        outcome = _solve_start(self.solver, w0, self.curve_bounds(w0, bounds), label)
+        if self._effort is not None and outcome.w is not None:  # a roll delay: the effort without the lam term
+            outcome.objective = _finite_or_none(float(self._effort(outcome.w)))
+            outcome.success = outcome.success and outcome.objective is not None
+        return outcome
 
     def rollout(self, start: Sequence[float], controls: np.ndarray, substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Integrate the shooting model from ``start`` under ``controls`` (held on each interval).
 
         Returns the states at the ``N * substeps + 1`` sample times and the effort accumulated to each.
-        With ``substeps > 1`` every interval is split into that many RK4 steps (a finer replay).
+        With ``substeps > 1`` every interval is split into that many RK4 steps (a finer replay). Under a
+        roll lag the bank (and the delay's state) start wings level.
 
         Parameters
         ----------
         start
             ``(x, y, chi)``.
         controls
-            Course rates ``(N,)`` (rad/s).
+            Course rates ``(N,)`` (rad/s); the commanded banks under a roll lag (:meth:`pack`).
         substeps
             RK4 steps per interval.
 
         Returns
         -------
         tuple of numpy.ndarray
-            States ``(3, N * substeps + 1)`` and the effort accumulated to each sample.
+            States ``(n_x, N * substeps + 1)`` and the effort accumulated to each sample.
         """
-        initial = np.r_[np.asarray(start, dtype=float), 0.0]
-        fine_u = np.repeat(np.asarray(controls, dtype=float).ravel(), substeps)
-        out = np.asarray(self._rollout_function(substeps)(initial, fine_u.reshape(1, -1)), dtype=float)
-        out = np.hstack([initial.reshape(4, 1), out])
-        return out[:3], out[3]
+        initial = np.r_[np.asarray(start, dtype=float), np.zeros(self.n_x - 3), 0.0]
+        fine_u = np.repeat(np.asarray(controls, dtype=float).reshape(self.n_u, self.intervals), substeps, axis=1)
+        out = np.asarray(self._rollout_function(substeps)(initial, fine_u), dtype=float)
+        out = np.hstack([initial.reshape(self.n_x + 1, 1), out])
+        return out[: self.n_x], out[self.n_x]
 
     def _rollout_function(self, substeps: int) -> Any:
         """The step accumulated over ``N * substeps`` steps of ``h / substeps`` (built once per ``substeps``)."""
         if substeps not in self._rollouts:
             ca = _casadi()
-            s = ca.SX.sym("s", 4)
-            u = ca.SX.sym("u")
-            s_next, q = self.step(s[:3], u, self.h / substeps)
-            accumulate = ca.Function("accumulate", [s, u], [ca.vertcat(s_next, s[3] + q)])
+            s = ca.SX.sym("s", self.n_x + 1)
+            u = ca.SX.sym("u", self.n_u)
+            s_next, q = self.step(s[: self.n_x], u, self.h / substeps)
+            accumulate = ca.Function("accumulate", [s, u], [ca.vertcat(s_next, s[self.n_x] + q)])
             self._rollouts[substeps] = accumulate.mapaccum("rollout", self.intervals * substeps)
         return self._rollouts[substeps]
 
@@ -687,6 +843,8 @@ REPLAY_BAND_TOLERANCE = 1e-4
 
 def _history(tr: Transcription, states: np.ndarray, effort: np.ndarray, controls: np.ndarray, substeps: int) -> dict[str, np.ndarray]:
     """Every :data:`HISTORY_KEYS` entry of the replay (law ``"ocp"``: ``chi_d = chi``, ``chi_tilde = 0``, α = 1)."""
+    if tr.lagged:
+        return _lagged_history(tr, states, effort)
     n = states.shape[1]
     e, chi_t = tr.path_values(states)
     v_g = np.asarray(tr.ground_speed.map(n)(states), dtype=float).ravel()
@@ -712,10 +870,40 @@ def _history(tr: Transcription, states: np.ndarray, effort: np.ndarray, controls
     return history
 
 
+def _lagged_history(tr: Transcription, states: np.ndarray, effort: np.ndarray) -> dict[str, np.ndarray]:
+    """The replay's history under a roll lag: ``phi`` is the bank state, ``chi_dot`` its course rate at each sample."""
+    n = states.shape[1]
+    e, chi_t = tr.path_values(states)
+    model = tr.model
+    wind_x, wind_y = model.wind
+    chi, phi = states[2], states[3]
+    v_g = ground_speed(chi, model.airspeed, wind_x, wind_y)
+    chi_dot = course_rate(chi, chi, 1.0, v_g, cos_crab=crab_cosine(chi, model.airspeed, wind_x, wind_y), phi=phi)
+    history = {
+        "t": np.linspace(0.0, tr.horizon, n),
+        "x": states[0],
+        "y": states[1],
+        "chi": chi,
+        "v_g": v_g,
+        "e": e,
+        "chi_t": chi_t,
+        "chi_d": chi.copy(),
+        "chi_tilde": np.zeros(n),
+        "chi_c": chi + chi_dot,
+        "chi_dot": chi_dot,
+        "a_u": v_g * chi_dot,
+        "phi": phi.copy(),
+        "effort": effort,
+    }
+    assert set(history) == set(HISTORY_KEYS)
+    return history
+
+
 def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substeps: int | None = None) -> tuple[SimResult, float]:
     """The optimal control replayed with finer RK4 steps, as a :class:`SimResult`, and the largest |e| after t_s.
 
-    The settling time is measured with the band widened by :data:`REPLAY_BAND_TOLERANCE`.
+    The settling time is measured with the band widened by :data:`REPLAY_BAND_TOLERANCE`. Under a roll
+    lag ``phi`` is the bank state and a sample counts as saturated where the commanded bank is at the limit.
 
     Parameters
     ----------
@@ -724,7 +912,7 @@ def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substep
     problem
         The request (start, settle-by time, band, model).
     controls
-        Course rates ``(N,)`` (rad/s), each held over its interval.
+        Course rates ``(N,)`` (rad/s), each held over its interval; the commanded banks under a roll lag.
     substeps
         RK4 steps per interval; default the number that gives a step near the simulator's 1 ms.
 
@@ -748,7 +936,13 @@ def replay(tr: Transcription, problem: OcpProblem, controls: np.ndarray, substep
     history = _history(tr, states, effort, controls, substeps)
     t, e = history["t"], history["e"]
     limit = problem.model.bank_limit
-    saturated = np.zeros_like(t) if limit is None else (np.abs(history["phi"]) >= limit * (1 - 1e-3)).astype(float)
+    if limit is None:
+        saturated = np.zeros_like(t)
+    elif tr.lagged:  # the command at the limit, held over each interval
+        command = np.repeat(np.asarray(controls, dtype=float).reshape(tr.n_u, tr.intervals)[0], substeps)
+        saturated = (np.abs(np.r_[command, command[-1:]]) >= limit * (1 - 1e-3)).astype(float)
+    else:
+        saturated = (np.abs(history["phi"]) >= limit * (1 - 1e-3)).astype(float)
     metrics = metrics_from_history(
         t, e, history["a_u"], float(effort[-1]), problem.band + REPLAY_BAND_TOLERANCE, phi=history["phi"], saturated=saturated
     )
@@ -844,7 +1038,7 @@ def _parametric_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray) ->
     curve_w = tr.unpack_curve(w)
     assert curve_w is not None
     active = tr.active_nodes(problem.settle_by)
-    e_nlp = np.asarray(tr.path_terms.map(tr.intervals + 1)(states, curve_w.reshape(1, -1))[0], dtype=float).ravel()
+    e_nlp = np.asarray(tr.path_terms.map(tr.intervals + 1)(states[:3], curve_w.reshape(1, -1))[0], dtype=float).ravel()
     e_true, _ = tr.path_values(states)
     gap = float(np.max(np.abs(e_nlp[active] - e_true[active]))) if np.any(active) else 0.0
     if gap > 1e-6:
@@ -852,7 +1046,7 @@ def _parametric_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray) ->
             f"at some node after t_s the NLP's closest-point parameter is not the true closest point (|e| differs by {gap:.3g} m): "
             "the parameter window held it on another branch"
         )
-    fp = np.asarray(tr.curve_rows.map(tr.intervals + 1)(states, curve_w.reshape(1, -1)), dtype=float)[1]
+    fp = np.asarray(tr.curve_rows.map(tr.intervals + 1)(states[:3], curve_w.reshape(1, -1)), dtype=float)[1]
     return {
         "kind": "parametric",
         "error": "signed distance to the closest point, w*_k a decision variable per node with (r(w*) - p).r' = 0",
@@ -866,11 +1060,14 @@ def _parametric_checks(tr: Transcription, problem: OcpProblem, w: np.ndarray) ->
 
 __all__ = [
     "CURVE_WINDOW",
+    "LAG_FRACTION_WEIGHT",
+    "LAG_STEP_FRACTION",
     "MAX_VIOLATION",
     "REPLAY_BAND_TOLERANCE",
     "SUCCESS_STATUSES",
     "SolveOutcome",
     "Transcription",
+    "UNLIMITED_BANK",
     "curve_checks",
     "replay",
 ]

@@ -5,6 +5,10 @@ early as the laws do. When the settle-by time leaves room, a much cheaper optimu
 and further along, cutting across what the laws follow. A held-course start (:func:`held_guess`) holds
 the initial course for :data:`HOLD_FRACTION` of the settle-by time (whole shooting intervals), then flies
 the law, with the parameters its run was flown with, from where the straight flight left it.
+
+Under a roll lag the runs fly the lagged model (wings level at the start, as the transcription's
+φ(0) = d(0) = 0, and during a held course), and a run's recorded bank gives the transcription's bank
+states and, inverted through the lag, its commanded banks (:func:`lag_controls`).
 """
 
 from __future__ import annotations
@@ -18,8 +22,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from acvf_design.analysis.ocp.pool import bare_spec, resolve_jobs, worker_pool
-from acvf_design.analysis.ocp.transcription import Transcription
+from acvf_design.analysis.ocp.transcription import UNLIMITED_BANK, Transcription
 from acvf_design.paths import parse_path
+from acvf_design.sim.metrics import SETTLING_BAND, metrics_from_history
 from acvf_design.sim.model import Model, ground_speed, kinematics
 from acvf_design.sim.simulate import DEFAULT_DT, SimResult
 
@@ -67,6 +72,7 @@ def law_runs(
     params: Mapping[str, Mapping[str, float]] | None = None,
     dt: float = DEFAULT_DT,
     jobs: int = 1,
+    band: float = SETTLING_BAND,
 ) -> list[LawRun]:
     """Fly every law (default: every registered one) over the horizon; a law that fails is recorded, not raised.
 
@@ -90,6 +96,8 @@ def law_runs(
         Processes flying laws at once (the multi-start's worker pool, :mod:`.pool`); 1 flies them here, 0 one per core;
         never more than the laws or twice the usable cores (:func:`~.pool.resolve_jobs`).
         The runs come back in the laws' order either way.
+    band
+        Half-width of the settling band the runs' metrics are measured with (m; :func:`simulate_law`).
 
     Returns
     -------
@@ -109,7 +117,7 @@ def law_runs(
     if horizon is None:
         horizon = float(path.default_duration_s)
     names = list(laws) if laws is not None else law_names()
-    tasks = [(path, name, tuple(start), model, dict((params or {}).get(name, {})), float(horizon), dt) for name in names]
+    tasks = [(path, name, tuple(start), model, dict((params or {}).get(name, {})), float(horizon), dt, float(band)) for name in names]
     n_jobs = resolve_jobs(jobs, len(tasks))
     if n_jobs == 1 or len(tasks) < 2:
         return [simulate_law(*task) for task in tasks]
@@ -133,13 +141,22 @@ def law_runs(
 
 
 def simulate_law(
-    path: PathSpec, law: str, start: tuple[float, float, float], model: Model, params: dict[str, float], horizon: float, dt: float
+    path: PathSpec,
+    law: str,
+    start: tuple[float, float, float],
+    model: Model,
+    params: dict[str, float],
+    horizon: float,
+    dt: float,
+    band: float = SETTLING_BAND,
 ) -> LawRun:
     """One law's run as a :class:`LawRun` (a failure recorded as ``"<Exception>: message"``, not raised).
 
     Flown on the compiled kernel with the history recorded every :data:`~acvf_design.sim.simulate.RECORD_DT`
     (a divisor of the OCP's 40 ms node spacing, so :func:`guess_from_history` reads recorded samples at the nodes);
     the metrics are the full-resolution run's. Where the kernel cannot fly it, the scalar run (every step recorded).
+    With a ``band`` other than :data:`~acvf_design.sim.metrics.SETTLING_BAND` every step is recorded and the
+    metrics are measured again from the history with that band.
 
     Parameters
     ----------
@@ -157,6 +174,8 @@ def simulate_law(
         Seconds flown.
     dt
         RK4 step (s).
+    band
+        Half-width of the settling band of the run's metrics (m).
 
     Returns
     -------
@@ -170,14 +189,25 @@ def simulate_law(
     >>> simulate_law(parse_path("10*sin(0.05*x)"), "no-such-law", (0.0, 30.0, 0.0), Model(), {}, 2.0, 1e-3).sim is None
     True
     """
+    import dataclasses
+
     from acvf_design.sim.simulate import RECORD_DT, simulate
 
     t0 = time.perf_counter()
+    other_band = band != SETTLING_BAND
     try:
-        sim = simulate(path, law, start, model, params, duration=horizon, dt=dt, record_dt=RECORD_DT)
+        sim = simulate(path, law, start, model, params, duration=horizon, dt=dt, record_dt=None if other_band else RECORD_DT)
     except Exception as exc:  # other engineers' laws may fail on some paths: skip them, say why
         return LawRun(law, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0)
+    if other_band:
+        h, m = sim.history, sim.metrics
+        again = metrics_from_history(h["t"], h["e"], h["a_u"], m.control_effort, band)
+        sim = dataclasses.replace(sim, metrics=dataclasses.replace(m, **{k: getattr(again, k) for k in _BAND_METRICS}))
     return LawRun(law, sim, None, time.perf_counter() - t0)
+
+
+#: The metrics that depend on the settling band (measured again for another band).
+_BAND_METRICS = ("settled", "settling_time_s", "rms_error_after_settling_m")
 
 
 # --- decision vectors from runs ------------------------------------------------------------------------
@@ -186,12 +216,15 @@ def simulate_law(
 def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> np.ndarray:
     """A decision vector from a recorded run: its states at the nodes, the course rate as node differences.
 
+    Under a roll lag the bank ``phi`` of the history is the fourth state and the controls are the commanded
+    banks that carry it from node to node (:func:`lag_controls`, which also gives the delay's state).
+
     Parameters
     ----------
     tr
         The transcription whose layout the vector has.
     history
-        The run's samples: ``t``, ``x``, ``y`` and ``chi`` (interpolated at the nodes).
+        The run's samples: ``t``, ``x``, ``y`` and ``chi`` (interpolated at the nodes), and ``phi`` under a roll lag.
 
     Returns
     -------
@@ -212,8 +245,70 @@ def guess_from_history(tr: Transcription, history: Mapping[str, np.ndarray]) -> 
     t = tr.times
     src_t = np.asarray(history["t"], dtype=float)
     states = np.vstack([np.interp(t, src_t, np.asarray(history[key], dtype=float)) for key in ("x", "y", "chi")])
+    if tr.lagged:
+        phi = np.interp(t, src_t, np.asarray(history["phi"], dtype=float))
+        phi[0] = 0.0  # wings level at the start, as the simulator starts
+        roll_states, controls = lag_controls(tr, phi)
+        return tr.pack(np.vstack([states, roll_states]), controls)
     controls = np.diff(states[2]) / tr.h
     return tr.pack(states, controls)
+
+
+def lag_controls(tr: Transcription, phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The roll states and controls that carry the bank through ``phi`` at the nodes, within the bounds (a warm start).
+
+    The lag's exact solution over an interval, φ_{k+1} = v + (φ_k − v) e^{−h/τ}, is solved for the
+    target v, which is clipped to the bank bound and, with a rate limit, to φ_k ± τ p_max. Without a
+    delay the command is v. With a roll delay the command leads v by T_d (φ_c(t_k) = v(t_k + T_d)), the
+    Padé state is its exact first-order response from d(0) = 0, and the second control is the fraction
+    λ ∈ [0, 1] of the way from the bank to the delayed target 2d − φ_c nearest v (the transcription's
+    relaxation). The states need not meet the shooting defects: IPOPT closes them.
+
+    Parameters
+    ----------
+    tr
+        A transcription with a roll lag.
+    phi
+        The bank at the nodes, ``(N+1,)`` (rad).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The roll states ``(n_x - 3, N+1)`` (``phi``, and ``d`` with a delay) and the controls (``(N,)``, or
+        ``(2, N)`` rows ``(phi_c, lam)`` with a delay).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acvf_design.paths import parse_path
+    >>> from acvf_design.sim.model import Model
+    >>> tr = Transcription(parse_path("10*sin(0.05*x)"), Model(roll_tau=0.5), horizon=15.0, intervals=20)
+    >>> phi = 0.3 * (1 - np.exp(-tr.times / 0.5))  # the lag's response to a held 0.3 rad command
+    >>> roll, controls = lag_controls(tr, phi)
+    >>> roll.shape, bool(np.allclose(controls, 0.3))
+    ((1, 21), True)
+    """
+    model = tr.model
+    tau = model.roll_tau
+    phi = np.asarray(phi, dtype=float)
+    decay = math.exp(-tr.h / tau)
+    bound = model.bank_limit if model.bank_limit is not None else UNLIMITED_BANK
+    target = np.clip((phi[1:] - decay * phi[:-1]) / (1.0 - decay), -bound, bound)
+    if model.roll_rate_limit is not None:
+        reach = tau * model.roll_rate_limit
+        target = np.clip(target, phi[:-1] - reach, phi[:-1] + reach)
+    if not tr.delayed:
+        return phi.reshape(1, -1), target
+    t = tr.times[:-1]
+    command = np.clip(np.interp(t + model.roll_delay, t, target), -bound, bound)
+    pade = math.exp(-2.0 * tr.h / model.roll_delay)
+    d = np.zeros_like(phi)
+    for k in range(tr.intervals):
+        d[k + 1] = command[k] + (d[k] - command[k]) * pade
+    gap = 2.0 * d[:-1] - command - phi[:-1]  # from the bank to the delayed target
+    wide = np.abs(gap) > 1e-9
+    lam = np.clip(np.divide(target - phi[:-1], gap, out=np.ones_like(gap), where=wide), 0.0, 1.0)
+    return np.vstack([phi, d]), np.vstack([command, lam])
 
 
 def perturbed_guess(tr: Transcription, start: Sequence[float], base: np.ndarray, rng: np.random.Generator, scale: float) -> np.ndarray:
@@ -252,8 +347,14 @@ def perturbed_guess(tr: Transcription, start: Sequence[float], base: np.ndarray,
     width = max(1, int(round(1.0 / tr.h)))
     noise = np.convolve(rng.standard_normal(tr.intervals + width - 1), np.ones(width) / width, mode="valid")
     noise /= max(float(np.std(noise)), 1e-12)
-    rms = float(np.sqrt(np.mean(controls**2))) or 0.1
+    command = controls if tr.n_u == 1 else controls[0]
+    rms = float(np.sqrt(np.mean(command**2))) or 0.1
     perturbed = controls + scale * rms * noise
+    if tr.lagged:  # commanded banks, kept within the bank bound (a delay's second row, lam, is not perturbed)
+        bound = tr.model.bank_limit if tr.model.bank_limit is not None else UNLIMITED_BANK
+        perturbed = np.clip(command + scale * rms * noise, -bound, bound)
+        if tr.n_u > 1:
+            perturbed = np.vstack([perturbed, controls[1:]])
     states, _ = tr.rollout(start, perturbed)
     return tr.pack(states, perturbed)
 
@@ -282,8 +383,9 @@ def straight_guess(tr: Transcription, start: Sequence[float]) -> np.ndarray:
     >>> float(states[1, -1]), float(abs(controls).max())
     (30.0, 0.0)
     """
-    straight, _ = tr.rollout(start, np.zeros(tr.intervals))
-    return tr.pack(straight, np.zeros(tr.intervals))
+    zeros = np.zeros((tr.n_u, tr.intervals)) if tr.n_u > 1 else np.zeros(tr.intervals)
+    straight, _ = tr.rollout(start, zeros)
+    return tr.pack(straight, zeros)
 
 
 # --- held-course starts --------------------------------------------------------------------------------
@@ -374,6 +476,8 @@ def held_guess(tr: Transcription, problem: OcpProblem, run: LawRun, intervals: i
     history = flown.sim.history
     joined = {key: np.r_[straight[i, :intervals], np.asarray(history[key], dtype=float)] for i, key in enumerate(("x", "y", "chi"))}
     joined["t"] = np.r_[tr.times[:intervals], t_hold + np.asarray(history["t"], dtype=float)]
+    if tr.lagged:  # wings level while the course is held; the law's run starts wings level too
+        joined["phi"] = np.r_[np.zeros(intervals), np.asarray(history["phi"], dtype=float)]
     return guess_from_history(tr, joined)
 
 
@@ -383,6 +487,7 @@ __all__ = [
     "guess_from_history",
     "held_guess",
     "hold_intervals",
+    "lag_controls",
     "law_runs",
     "perturbed_guess",
     "straight_guess",

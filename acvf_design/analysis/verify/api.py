@@ -6,7 +6,6 @@ from collections.abc import Mapping
 
 from acvf_design.analysis.boxes import Box, CurveBox
 from acvf_design.analysis.verify.claims import VerificationResult
-from acvf_design.analysis.verify.evaluate import require_static_model
 from acvf_design.analysis.verify.explicit import run_explicit
 from acvf_design.analysis.verify.options import VerifyOptions, require_verified_law
 from acvf_design.analysis.verify.planar import run_curve
@@ -48,7 +47,9 @@ def verify(
         Law parameters and ``mu`` (μ of eq. (21)); defaults are the paper's (k 0.12, η 1, ε 1, μ 1).
     model
         Airspeed and wind (default 10 m/s, 5 m/s toward 30°); a turn limit (``a_max``, ``bank_limit``)
-        is flown as the simulator flies it.
+        is flown as the simulator flies it. With a roll lag (``model.lagged``) the proofs and samples of
+        (x, e, chi) are the model's without the lag (they are about τ = 0) and the result's ``lag`` section
+        says which claims hold for the lagged model (sampled over (x, e, chi, phi), and flown).
     box
         The sampled region: a :class:`~acvf_design.analysis.boxes.Box` over (x, e, chi) on explicit paths
         (default x ∈ [−150, 150] m, e ∈ [−40, 40] m, every course), a
@@ -65,14 +66,14 @@ def verify(
     -------
     VerificationResult
         One typed result per claim (``composite``, ``manifold``, ``reaching`` and, on explicit paths,
-        ``cascade`` and ``montecarlo``), the verdict, and ``to_dict()`` for JSON.
+        ``cascade`` and ``montecarlo``; ``lag`` with a roll lag), the verdict, and ``to_dict()`` for JSON.
 
     Raises
     ------
     ParameterError
         For μ <= 0 or another bad gain, a zero-width box, more samples than ``options.max_samples``, a law
-        other than the proposed ones, a model with a roll lag (``roll_tau > 0``), a box of the wrong kind, or
-        a setting the path's chart does not use.
+        other than the proposed ones, a roll lag with ``a_max``, a box of the wrong kind, or a setting the
+        path's chart does not use.
     PathDomainError
         Where the path or the closed loop is undefined in the box.
 
@@ -89,7 +90,6 @@ def verify(
     """
     options = options if options is not None else VerifyOptions()
     require_verified_law(path.law if isinstance(path, Derivation) else law)
-    require_static_model(model or Model())
     if isinstance(path, Derivation):
         derivation = path
     else:

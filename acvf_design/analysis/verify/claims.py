@@ -9,6 +9,9 @@
 - :class:`CascadeClaim` — the convergence argument (explicit paths, :func:`~acvf_design.analysis.verify.cascade.cascade_section`);
 - :class:`NormalisedErrorClaim` and :class:`GuardRegions` — on curves, the normalised e²/2 shown beside V₁ = φ²/2
   and the named regions the checks exclude;
+- :class:`LagSection` — with a roll lag (``Model.lagged``), which claims hold for the lagged model (one
+  :class:`LagClaim` each: holds, not shown, or fails with a counterexample); the claims above are then the
+  τ = 0 model's;
 - :class:`VerificationResult` — all of them, with the problem, the sampling, the Monte Carlo runs
   (:class:`~acvf_design.analysis.montecarlo.MonteCarloResult`) and the verdict.
 
@@ -115,6 +118,8 @@ class Problem(Section):
         v_w (m/s) and the direction it blows toward (deg).
     a_max, bank_limit_deg, course_rate
         Explicit paths: the model's turn limits (m/s², deg; None when unlimited) and how the course rate is flown.
+    roll_tau_s, roll_rate_limit_deg_s, roll_delay_s
+        With a roll lag: its time constant (s), rate limit (deg/s) and delay (s); left out of the JSON without one.
     box
         The sampled :class:`~acvf_design.analysis.boxes.Box` or :class:`~acvf_design.analysis.boxes.CurveBox`.
     chart
@@ -143,6 +148,9 @@ class Problem(Section):
     a_max: float | None = _only(EXPLICIT)
     bank_limit_deg: float | None = _only(EXPLICIT)
     course_rate: str | None = _only(EXPLICIT)
+    roll_tau_s: float | None = _optional()
+    roll_rate_limit_deg_s: float | None = _optional()
+    roll_delay_s: float | None = _optional()
     box: Box | CurveBox
     chart: str = EXPLICIT
 
@@ -532,6 +540,137 @@ class GuardRegions(Section):
     chart: str = CURVE
 
 
+#: A claim holds for the lagged model (proven, or with ``how`` saying it was sampled or simulated).
+LAG_HOLDS = "holds"
+#: Not shown for the lagged model: its proof needs a premise the lag breaks, and nothing replaced it.
+LAG_NOT_SHOWN = "not_shown"
+#: Fails for the lagged model: a counterexample is given.
+LAG_FAILS = "fails"
+#: The verdicts a :class:`LagClaim` takes.
+LAG_VERDICTS = (LAG_HOLDS, LAG_NOT_SHOWN, LAG_FAILS)
+#: What the τ = 0 analysis takes for granted and a roll lag breaks (the cascade's premise among it).
+LAG_PREMISE = (
+    "the tau = 0 analysis takes the course to follow the commanded course through eq. (3), chi_dot = alpha (chi_c - chi), "
+    "so that chi~ obeys the reaching identity; with the lag the course rate is the bank's, (g / v_g) tan(phi) cos(chi - psi), "
+    "and the bank lags the command"
+)
+
+
+@dataclass(kw_only=True)
+class LagClaim(Section):
+    """One claim of the verification read for the roll-lagged model: holds, not shown, or fails (with a counterexample).
+
+    Attributes
+    ----------
+    claim
+        The claim, in words, as it reads for the lagged model.
+    verdict
+        :data:`LAG_HOLDS`, :data:`LAG_NOT_SHOWN` or :data:`LAG_FAILS`.
+    how
+        How that was established (the τ = 0 proof that carries over, sampling, simulation) or why not.
+    samples, violations
+        Samples (or runs) checked and how many violated the claim (left out of the JSON when None).
+    counterexample
+        The state, with φ, where the claim fails, and the values that show it (left out when None).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.claims import LagClaim
+    >>> claim = LagClaim(claim="every start settles", verdict="fails", how="simulated", samples=8, violations=2,
+    ...                  counterexample={"x": 1.0, "final_error_m": 0.7})
+    >>> claim.to_dict()["verdict"], LagClaim(claim="c", verdict="holds", how="proof").to_dict()
+    ('fails', {'claim': 'c', 'verdict': 'holds', 'how': 'proof'})
+    """
+
+    claim: str
+    verdict: str
+    how: str
+    samples: int | None = _optional()
+    violations: int | None = _optional()
+    counterexample: dict[str, Any] | None = _optional()
+
+
+@dataclass(kw_only=True)
+class LagSection(Section):
+    """Which claims hold with a roll lag: the bank φ is then a state and the course follows it, not eq. (3).
+
+    The symbolic and interval proofs and the (x, e, χ) samples of the rest of the result are about the
+    τ = 0 model (the same airspeed, wind and bank limit, the course rate realised at once); this section
+    says, claim by claim, what carries over to the lagged model, from samples of (x, e, χ, φ) and runs of
+    the lagged closed loop.
+
+    Attributes
+    ----------
+    model
+        The roll dynamics: ``time_constant_s``, ``rate_limit_deg_s``, ``delay_s`` and ``bank_limit_deg``.
+    premise
+        The premise of the τ = 0 analysis that the lag breaks, in words.
+    kinematic_results
+        What the other sections of the result are about, in words.
+    manifold, reaching, composite, cascade, convergence
+        One :class:`LagClaim` each (Proposition 1, the reaching condition (18), Theorem 1's composite V̇,
+        the cascade argument, and the settling of runs of the lagged closed loop from sampled states).
+    sampling
+        The (x, e, χ, φ) samples and the runs: their count, seed, bank range and horizon.
+    montecarlo
+        What the result's Monte Carlo runs flew, in words (left out of the JSON when None).
+    chart
+        :data:`EXPLICIT` or :data:`CURVE`.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.claims import LagClaim, LagSection
+    >>> held = LagClaim(claim="V1dot < 0 on chi = chi_d", verdict="holds", how="the tau = 0 proof")
+    >>> section = LagSection(model={"time_constant_s": 0.5}, premise="p", kinematic_results="k", manifold=held,
+    ...                      reaching=held, composite=held, cascade=held, convergence=held, sampling={})
+    >>> section.verdicts["manifold"], sorted(section.to_dict())[:3]
+    ('holds', ['cascade', 'composite', 'convergence'])
+    """
+
+    model: dict[str, Any]
+    premise: str
+    kinematic_results: str
+    manifold: LagClaim
+    reaching: LagClaim
+    composite: LagClaim
+    cascade: LagClaim
+    convergence: LagClaim
+    sampling: dict[str, Any]
+    montecarlo: str | None = _optional()
+    chart: str = EXPLICIT
+
+    @property
+    def claims(self) -> dict[str, LagClaim]:
+        """The claims by name, in the order the summary lists them."""
+        return {
+            "manifold": self.manifold,
+            "reaching": self.reaching,
+            "composite": self.composite,
+            "cascade": self.cascade,
+            "convergence": self.convergence,
+        }
+
+    @property
+    def verdicts(self) -> dict[str, str]:
+        """Each claim's verdict for the lagged model (:data:`LAG_VERDICTS`)."""
+        return {name: claim.verdict for name, claim in self.claims.items()}
+
+    def lines(self) -> list[str]:
+        """The section in a few lines: the end of the verdict (and so of the summary) with a roll lag."""
+        tau = self.model["time_constant_s"]
+        out = [f"With the roll lag (tau = {tau:g} s): {self.kinematic_results}"]
+        names = {
+            "manifold": "Proposition 1",
+            "reaching": "reaching condition (18)",
+            "composite": "Theorem 1's composite Vdot",
+            "cascade": "cascade (convergence proof)",
+            "convergence": "lagged runs settle",
+        }
+        for name, claim in self.claims.items():
+            out.append(f"  {names[name]}: {claim.verdict.replace('_', ' ')}: {claim.how}")
+        return out
+
+
 @dataclass(kw_only=True)
 class VerificationResult:
     """Everything a verification found, one typed result per claim; :meth:`to_dict` is its strict-JSON form.
@@ -556,6 +695,9 @@ class VerificationResult:
         Implicit curves: the normalised e²/2 beside V₁ = φ²/2 (not claimed), else None.
     guards
         Curves: the excluded guard regions, else None.
+    lag
+        With a roll lag: which claims hold for the lagged model (:class:`LagSection`); the other sections are then
+        the τ = 0 model's. None without one (and left out of the JSON).
     verdict
         What holds and what does not, in a few sentences.
     timing
@@ -587,6 +729,7 @@ class VerificationResult:
     montecarlo: MonteCarloResult | None = None
     manifold_e2: NormalisedErrorClaim | None = None
     guards: GuardRegions | None = None
+    lag: LagSection | None = None
     verdict: str
     timing: dict[str, float | None]
     versions: dict[str, str] = field(default_factory=versions)
@@ -640,6 +783,8 @@ class VerificationResult:
         else:
             body = {"composite": self.composite, "manifold": self.manifold, "reaching": self.reaching, "cascade": self.cascade}
             body["montecarlo"] = self.montecarlo
+        if self.lag is not None:  # only with a roll lag: a run without one keeps its keys
+            body["lag"] = self.lag
         out = {**head, **body, "timing_s": self.timing, "versions": self.versions}
         return jsonable({key: value.to_dict() if hasattr(value, "to_dict") else value for key, value in out.items()})
 
@@ -1008,9 +1153,16 @@ def curve_verdict(
 __all__ = [
     "CURVE",
     "EXPLICIT",
+    "LAG_FAILS",
+    "LAG_HOLDS",
+    "LAG_NOT_SHOWN",
+    "LAG_PREMISE",
+    "LAG_VERDICTS",
     "CascadeClaim",
     "CompositeClaim",
     "GuardRegions",
+    "LagClaim",
+    "LagSection",
     "ManifoldClaim",
     "NormalisedErrorClaim",
     "Problem",

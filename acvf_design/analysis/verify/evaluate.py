@@ -15,12 +15,14 @@ model limits the turn (``Model.a_max``, ``Model.bank_limit``) the vehicle flies
 :func:`acvf_design.sim.model.course_rate` instead — the one realisation the simulators and the Monte
 Carlo runs use — so :func:`rate_correction` adds the difference to dχ̃/dt, V̇₂ and V̇
 (:meth:`PathEvaluator.__call__`, and the symbolic and CasADi forms of the composite V̇). A roll lag
-(``Model.roll_tau > 0``) adds a bank state the verified state (x, e, χ) does not have: it is refused
-(:func:`require_static_model`).
+(``Model.roll_tau > 0``) adds a bank state the verified state (x, e, χ) does not have: these evaluators
+refuse it (:func:`require_static_model`) and are given the model without it (:func:`without_lag`), while
+:class:`LaggedPathEvaluator` evaluates the lagged closed loop on samples of (x, e, χ, φ).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -60,6 +62,31 @@ def require_static_model(model: Model) -> None:
         raise ParameterError(
             f"verify needs roll_tau = 0 (got {model.roll_tau:g} s): a roll lag adds a bank state the verified state (x, e, chi) does not have"
         )
+
+
+def without_lag(model: Model) -> Model:
+    """The model with its roll dynamics removed (τ = 0, no rate limit or delay): the one the (x, e, χ) proofs are about.
+
+    Parameters
+    ----------
+    model
+        The vehicle model.
+
+    Returns
+    -------
+    Model
+        The same airspeed, wind and turn limits with the course rate realised at once (``model`` itself without a lag).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.evaluate import without_lag
+    >>> from acvf_design.sim.model import Model
+    >>> without_lag(Model(roll_tau=0.5)) == Model()
+    True
+    """
+    if not model.lagged:
+        return model
+    return dataclasses.replace(model, roll_tau=0.0, roll_rate_limit=None, roll_delay=0.0)
 
 
 def turn_limited(model: Model) -> bool:
@@ -222,6 +249,79 @@ class PathEvaluator:
         return {key: float(np.ravel(val)[0]) for key, val in out.items()}
 
 
+class LaggedPathEvaluator:
+    """The closed loop of a roll-lagged model on arrays of (x, e, chi, phi) of an explicit path (the bank φ a state).
+
+    Evaluates :func:`~acvf_design.analysis.sampling.lagged_sampling_program`: the analysis outputs with
+    χ̃'s rate, V̇₂ and V̇ taken along the course rate of the bank, (g/v_g) tan φ cos(χ − ψ), and
+    ``rate_correction``, that rate minus the commanded α(χ_c − χ) (the residual of (18)).
+
+    Parameters
+    ----------
+    derivation
+        A law derived on an explicit path y = f(x).
+    params
+        The resolved law parameters, with ``mu``.
+    model
+        Airspeed and wind (a bank limit bounds only the sampled φ); ``a_max`` is refused.
+    backend
+        ``"numpy"``, ``"compiled"`` or ``"auto"`` (:func:`~acvf_design.codegen.load.load_program`).
+    samples
+        About how many samples will be evaluated (lets ``"auto"`` choose), or None.
+
+    Raises
+    ------
+    ParameterError
+        For a model with ``a_max`` (the lagged course rate clipped by it is not sampled).
+
+    Examples
+    --------
+    >>> import math
+    >>> from acvf_design.analysis.verify.evaluate import LaggedPathEvaluator, PathEvaluator
+    >>> from acvf_design.laws.derive import derive
+    >>> from acvf_design.sim.model import Model
+    >>> derivation = derive("10*sin(0.05*x)")
+    >>> params = derivation.analysis.resolve({})
+    >>> lagged = LaggedPathEvaluator(derivation, params, Model(roll_tau=0.5)).point(0.0, 5.0, 0.0, 0.0)
+    >>> free = PathEvaluator(derivation, params, Model()).point(0.0, 5.0, 0.0)
+    >>> lagged["e_dot"] == free["e_dot"], lagged["chi_tilde_dot"] == free["chi_tilde_dot"] + lagged["rate_correction"]
+    (True, True)
+    """
+
+    def __init__(
+        self, derivation: Derivation, params: Mapping[str, float], model: Model, backend: str = "numpy", samples: int | None = None
+    ) -> None:
+        from acvf_design.analysis.sampling import lagged_sampling_program
+        from acvf_design.sim.closed_loop import AIRSPEED, WIND_X, WIND_Y
+
+        if model.a_max is not None:
+            raise ParameterError(
+                "verify samples a roll-lagged model without a_max (the course rate of its bank is not clipped): drop --a-max"
+            )
+        self.derivation = derivation
+        self.spec = derivation.spec
+        self.model = model
+        self.program = lagged_sampling_program(derivation)
+        self.function = load_program(self.program, backend, samples=samples)
+        wind_x, wind_y = model.wind
+        values = {**params, WIND_X.name: wind_x, WIND_Y.name: wind_y, AIRSPEED.name: model.airspeed}
+        self.values = {name: float(values[name]) for name in self.program.param_names}
+
+    def __call__(self, x: np.ndarray, e: np.ndarray, chi: np.ndarray, phi: np.ndarray) -> dict[str, np.ndarray]:
+        """Every output at the samples, with ``x``, ``y``, ``chi``, ``phi`` and ``v_g``."""
+        with np.errstate(all="ignore"):
+            raw = self.function(x, e, chi, phi, **self.values)
+        out = {key: np.broadcast_to(np.asarray(value, dtype=float), x.shape) for key, value in raw.items()}
+        wind_x, wind_y = self.model.wind
+        out.update(x=x, y=self.spec.evaluate(x)["f"] - e, chi=chi, phi=phi, v_g=ground_speed(chi, self.model.airspeed, wind_x, wind_y))
+        return out
+
+    def point(self, x: float, e: float, chi: float, phi: float) -> dict[str, float]:
+        """:meth:`__call__` at one point, as floats."""
+        out = self(*(np.array([v], dtype=float) for v in (x, e, chi, phi)))
+        return {key: float(np.ravel(val)[0]) for key, val in out.items()}
+
+
 def point_dict(ev: Mapping[str, float]) -> dict[str, float]:
     """JSON-ready description of one evaluated point of an explicit path: where it is and its errors (angles also in degrees).
 
@@ -332,4 +432,13 @@ class CurveEvaluator:
         return project_points(self.spec, x, y)
 
 
-__all__ = ["CurveEvaluator", "PathEvaluator", "point_dict", "rate_correction", "require_static_model", "turn_limited"]
+__all__ = [
+    "CurveEvaluator",
+    "LaggedPathEvaluator",
+    "PathEvaluator",
+    "point_dict",
+    "rate_correction",
+    "require_static_model",
+    "turn_limited",
+    "without_lag",
+]

@@ -9,6 +9,11 @@ estimate: no sublevel set is certified), Proposition 1 is proven symbolically (e
 interval branch-and-bound on the box), the reaching condition is proven along the vector field, the
 cascade argument is checked, and Monte Carlo starts are flown.
 
+With a roll lag (``Model.lagged``) every check above is run on the model without it
+(:func:`~acvf_design.analysis.verify.evaluate.without_lag`: its proofs are about τ = 0), the Monte Carlo
+starts fly the lag, and :func:`lag_section` says which claims hold for the lagged model, from samples
+of (x, e, χ, φ) and runs of the lagged closed loop from them.
+
 Statuses are one of :class:`~acvf_design.analysis.verify.violations.Status` — ``counterexample``,
 ``no_violation_sampled`` (empirical), ``certified`` (with ``proof``: symbolic or interval, and its
 ``scope``), ``undecided``, ``not_attempted`` — with the counts beside them. The top-level ``status`` is
@@ -29,7 +34,13 @@ from acvf_design.analysis.sobol import sobol_chunks
 from acvf_design.analysis.verify.cascade import cascade_section, grad_norm_bound, local_mu_threshold
 from acvf_design.analysis.verify.checks import CompositeCheck, ManifoldCheck, ReachingCheck
 from acvf_design.analysis.verify.claims import (
+    LAG_FAILS,
+    LAG_HOLDS,
+    LAG_NOT_SHOWN,
+    LAG_PREMISE,
     CompositeClaim,
+    LagClaim,
+    LagSection,
     ManifoldClaim,
     Problem,
     ReachingClaim,
@@ -45,7 +56,7 @@ from acvf_design.analysis.verify.counterexample import (
     any_mu_witness,
     run_from_counterexample,
 )
-from acvf_design.analysis.verify.evaluate import PathEvaluator
+from acvf_design.analysis.verify.evaluate import LaggedPathEvaluator, PathEvaluator, point_dict, without_lag
 from acvf_design.analysis.verify.options import VerifyOptions, grid_size, progress_bar, require_verified_law
 from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
 from acvf_design.analysis.verify.symbolic import (
@@ -162,6 +173,12 @@ def run_explicit(
     sm_law = _sliding_mode(derivation)
     require_explicit(derivation)
     model = model or Model()
+    lagged = model if model.lagged else None
+    if lagged is not None and lagged.a_max is not None:
+        raise ParameterError(
+            "verify takes a roll lag or a_max, not both (the course rate of a lagged bank is not clipped here): drop --a-max"
+        )
+    model = without_lag(model)  # the (x, e, chi) proofs and samples are about tau = 0
     box = box or Box()
     resolved = derivation.analysis.resolve(params or {})
     options.check_for(curve=False)
@@ -208,10 +225,20 @@ def run_explicit(
     cascade = cascade_section(sm_law, gain, eps, model, box, local, field_proof, sign_proof, grad_norm_bound(derivation, box.x))
 
     t_mc = time.perf_counter()
-    mc = _montecarlo(derivation, resolved, model, box, o.montecarlo_cases, o.montecarlo_duration, o.montecarlo_dt, o.seed + 1, progress)
+    flown = lagged or model  # the Monte Carlo starts fly the lag (wings level)
+    mc = _montecarlo(derivation, resolved, flown, box, o.montecarlo_cases, o.montecarlo_duration, o.montecarlo_dt, o.seed + 1, progress)
     t_mc = time.perf_counter() - t_mc
 
     verdict = verdict_text(composite, manifold, reaching, cascade, mc.to_dict() if mc is not None else None, mu)
+    lag = None
+    if lagged is not None:
+        t_lag = time.perf_counter()
+        lag = lag_section(derivation, resolved, lagged, box, o, manifold, cascade, progress)
+        lag.montecarlo = (
+            "the Monte Carlo starts above flew the lagged model, wings level (phi = 0) at the start" if mc is not None else None
+        )
+        verdict = "\n".join([verdict, *lag.lines()])
+        t_lag = time.perf_counter() - t_lag
     timing = {
         "total": time.perf_counter() - started,
         "sampling": t_sample,
@@ -220,14 +247,17 @@ def run_explicit(
         "montecarlo": t_mc,
         "samples_per_s": total / t_sample if t_sample > 0 else None,
     }
+    if lag is not None:
+        timing["lag"] = t_lag
     return VerificationResult(
-        problem=_problem(derivation, resolved, model, box),
+        problem=_problem(derivation, resolved, lagged or model, box),
         sampling=_sampling(o.design, o.seed, samples, total, chunk),
         composite=composite,
         manifold=manifold,
         reaching=reaching,
         cascade=cascade,
         montecarlo=mc,
+        lag=lag,
         verdict=verdict,
         timing=timing,
     )
@@ -246,6 +276,9 @@ def _problem(derivation: Derivation, resolved: Mapping[str, float], model: Model
         a_max=model.a_max,
         bank_limit_deg=None if model.bank_limit is None else math.degrees(model.bank_limit),
         course_rate="the model's course_rate (eq. (3), clipped by a_max / the bank limit where set)",
+        roll_tau_s=model.roll_tau if model.lagged else None,
+        roll_rate_limit_deg_s=None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
+        roll_delay_s=model.roll_delay if model.lagged else None,
         box=box,
     )
 
@@ -422,4 +455,237 @@ def _montecarlo(
     return mc
 
 
-__all__ = ["run_explicit"]
+# --- the roll-lagged model ---------------------------------------------------------------------------
+
+
+#: Largest |dχ̃/dt + η switch(χ̃/ε)| (rad/s) that still counts as the reaching identity holding (the τ = 0 check's).
+REACHING_RESIDUAL = 1e-6
+
+
+def lag_section(
+    derivation: Derivation,
+    params: Mapping[str, float],
+    model: Model,
+    box: Box,
+    options: VerifyOptions,
+    manifold: ManifoldClaim,
+    cascade: Any,
+    progress: bool = False,
+) -> LagSection:
+    """Which claims hold for the roll-lagged model: samples of (x, e, chi, phi) and runs of the lagged loop from them.
+
+    - Proposition 1 (V̇₁ < 0 on χ = χ_d) involves e, ė and χ_d, not the course rate: the τ = 0 result
+      (``manifold``) carries over as stated, though the lagged loop does not stay on χ = χ_d;
+    - the reaching condition (18) and Theorem 1's composite V̇ < 0 are sampled along the bank's course rate
+      (:class:`~acvf_design.analysis.verify.evaluate.LaggedPathEvaluator`) over the box with φ in
+      :func:`~acvf_design.analysis.sampling.bank_range`; the sample farthest from each is the counterexample;
+    - the cascade needs the reaching identity (its premise): not shown;
+    - ``options.montecarlo_cases`` runs of the lagged closed loop from Sobol starts in (x, e, χ, φ) (the
+      delay's state d = φ: the bank held) for ``options.montecarlo_duration`` s: the claim is that each
+      settles within the band by then, and an unsettled run is its counterexample.
+
+    Parameters
+    ----------
+    derivation
+        The proposed (or proposed-sign) law derived on an explicit path.
+    params
+        The resolved law parameters, with ``mu``.
+    model
+        The lagged model (``model.lagged``).
+    box
+        The (x, e, chi) box; the bank side is added.
+    options
+        The verification's settings (samples, seed, chunk, backend, the Monte Carlo cases, horizon and step).
+    manifold
+        The τ = 0 Proposition 1 claim.
+    cascade
+        The τ = 0 cascade claim.
+    progress
+        Show a progress bar of the runs on stderr (when it is a terminal).
+
+    Returns
+    -------
+    LagSection
+        One :class:`~acvf_design.analysis.verify.claims.LagClaim` per claim.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import VerifyOptions, verify
+    >>> from acvf_design.sim.model import Model
+    >>> options = VerifyOptions(samples=256, refine=False, certify=False, run_duration=0)
+    >>> r = verify("10*sin(0.05*x)", model=Model(roll_tau=0.5), options=options)
+    >>> r.lag.verdicts
+    {'manifold': 'holds', 'reaching': 'fails', 'composite': 'fails', 'cascade': 'not_shown', 'convergence': 'not_shown'}
+    """
+    from acvf_design.analysis.sampling import bank_range
+
+    sm_law = _sliding_mode(derivation)
+    mu, gain = params["mu"], params[sm_law.gain_name]
+    bank = bank_range(model)
+    bounds = [*box.bounds(), bank]
+    evaluator = LaggedPathEvaluator(derivation, params, model, options.backend, options.samples)
+    worst_v = worst_r = -math.inf
+    point_v = point_r = None
+    bad_v = bad_r = 0
+    for points in sobol_chunks(bounds, options.samples, options.chunk_for(curve=False), options.seed):
+        out = evaluator(points[:, 0], points[:, 1], points[:, 2], points[:, 3])
+        excess = out["vdot"] - path_composite_limit(out, mu, gain)
+        residual = np.abs(out["rate_correction"])
+        bad_v += int(np.sum(excess > 0))
+        bad_r += int(np.sum(residual > REACHING_RESIDUAL))
+        i, j = int(np.nanargmax(out["vdot"])), int(np.nanargmax(residual))
+        if out["vdot"][i] > worst_v:
+            worst_v, point_v = float(out["vdot"][i]), points[i]
+        if residual[j] > worst_r:
+            worst_r, point_r = float(residual[j]), points[j]
+    n = options.samples
+    switch_text = "sat(chi~/eps)" if sm_law.switching == "sat" else "sign(chi~)"
+    reaching = LagClaim(
+        claim=f"(18) with the lag: d chi~/dt = -eta {switch_text} along the bank's course rate",
+        verdict=LAG_FAILS if bad_r else LAG_HOLDS,
+        how=(
+            f"sampled over (x, e, chi, phi): at {bad_r} of {n} samples d chi~/dt differs from it by more than {REACHING_RESIDUAL:g} rad/s "
+            f"(up to {worst_r:.3g} rad/s): the bank, not the command, sets the course rate"
+            if bad_r
+            else f"sampled over (x, e, chi, phi): within {REACHING_RESIDUAL:g} rad/s at every one of {n} samples (not a proof)"
+        ),
+        samples=n,
+        violations=bad_r,
+        counterexample=_lag_point(evaluator, point_r, ("chi_tilde_dot", "rate_correction")) if bad_r else None,
+    )
+    composite = LagClaim(
+        claim="Theorem 1's proof step with the lag: Vdot < 0 for (e, chi~) != 0, V = e^2/2 + mu chi~^2/2, chi following the bank",
+        verdict=LAG_FAILS if bad_v else LAG_HOLDS,
+        how=(
+            f"sampled over (x, e, chi, phi): Vdot above its tolerance at {bad_v} of {n} samples (up to {worst_v:.6g} m^2/s; floating point)"
+            if bad_v
+            else f"sampled over (x, e, chi, phi): no violation in {n} samples (not a proof)"
+        ),
+        samples=n,
+        violations=bad_v,
+        counterexample=_lag_point(evaluator, point_v, ("vdot", "e_dot", "chi_tilde_dot")) if bad_v else None,
+    )
+    return LagSection(
+        model={
+            "time_constant_s": model.roll_tau,
+            "rate_limit_deg_s": None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
+            "delay_s": model.roll_delay,
+            "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
+        },
+        premise=LAG_PREMISE,
+        kinematic_results=(
+            "the proofs and (x, e, chi) samples above are about the tau = 0 model (the same airspeed, wind and bank limit; "
+            "eq. (3)); for the lagged model:"
+        ),
+        manifold=_lag_manifold(manifold),
+        reaching=reaching,
+        composite=composite,
+        cascade=LagClaim(
+            claim="the cascade: every start converges",
+            verdict=LAG_NOT_SHOWN,
+            how=f"its premise, the reaching identity, fails with the lag (the tau = 0 cascade is {cascade.status})",
+        ),
+        convergence=_lagged_runs(derivation, params, model, box, bank, options, progress),
+        sampling={
+            "design": "sobol",
+            "seed": options.seed,
+            "samples": n,
+            "dimensions": ["x", "e", "chi", "phi"],
+            "phi_deg": [math.degrees(v) for v in bank],
+            "runs": options.montecarlo_cases,
+            "run_duration_s": options.montecarlo_duration,
+            "run_dt_s": options.montecarlo_dt,
+            "run_seed": options.seed + 2,
+            "run_delay_state": "d = phi at the start (the bank held)",
+        },
+    )
+
+
+def _lag_point(evaluator: LaggedPathEvaluator, point: Any, keys: tuple[str, ...]) -> dict[str, float]:
+    """A lagged sample as a counterexample record: where it is (angles in degrees too) and ``keys`` there."""
+    ev = evaluator.point(*(float(v) for v in point))
+    record = point_dict(ev)
+    record.update(phi=ev["phi"], phi_deg=math.degrees(ev["phi"]))
+    record.update({key: ev[key] for key in keys})
+    if "rate_correction" in keys:  # the rate (18) asks for: the commanded one, -eta switch by the reaching identity
+        record["chi_tilde_dot_commanded"] = ev["chi_tilde_dot"] - ev["rate_correction"]
+    return record
+
+
+def _lag_manifold(manifold: ManifoldClaim) -> LagClaim:
+    """Proposition 1 with the lag: the τ = 0 result, which involves no course rate, as it stands."""
+    claim = "Proposition 1 with the lag: V1dot = e edot < 0 on chi = chi_d for e != 0"
+    caveat = "; the lagged loop does not stay on chi = chi_d (the reaching condition fails), so it no longer gives convergence"
+    if manifold.status == STATUS_CERTIFIED:
+        return LagClaim(
+            claim=claim, verdict=LAG_HOLDS, how=f"the tau = 0 {manifold.proof} proof: V1dot on chi = chi_d involves no bank{caveat}"
+        )
+    if manifold.status == STATUS_COUNTEREXAMPLE:
+        return LagClaim(
+            claim=claim, verdict=LAG_FAILS, how="the tau = 0 counterexample (it involves no bank)", counterexample=manifold.argmax
+        )
+    if manifold.status == STATUS_NO_VIOLATION:
+        return LagClaim(
+            claim=claim, verdict=LAG_HOLDS, how=f"sampled at tau = 0, not a proof (V1dot on chi = chi_d involves no bank){caveat}"
+        )
+    return LagClaim(claim=claim, verdict=LAG_NOT_SHOWN, how=f"the tau = 0 check is {manifold.status}")
+
+
+def _lagged_runs(
+    derivation: Derivation, params: Mapping[str, float], model: Model, box: Box, bank: tuple[float, float], o: VerifyOptions, progress: bool
+) -> LagClaim:
+    """Runs of the lagged closed loop from Sobol starts in (x, e, chi, phi): does each settle within the band by the horizon?"""
+    from acvf_design.analysis.sobol import sobol_box
+    from acvf_design.sim.loop import ClosedLoop
+    from acvf_design.sim.metrics import SETTLING_BAND, MetricTracker
+
+    claim = f"every start (x, e, chi, phi) in the box settles within {SETTLING_BAND:g} m by {o.montecarlo_duration:g} s (the lagged loop)"
+    n = o.montecarlo_cases
+    if not n:
+        return LagClaim(claim=claim, verdict=LAG_NOT_SHOWN, how="no runs flown (Monte Carlo cases = 0)")
+    points = sobol_box(n, [*box.bounds(), bank], o.seed + 2)
+    f = derivation.spec.evaluate(points[:, 0])["f"]
+    state = [points[:, 0].copy(), f - points[:, 1], points[:, 2].copy(), np.zeros(n)]
+    loop = ClosedLoop(derivation, model, {k: v for k, v in params.items() if k in derivation.program.param_names})
+    loop.phi, loop.delay_state = points[:, 3].copy(), points[:, 3].copy()  # a steady bank: the delay's state at it
+    dt = o.montecarlo_dt
+    n_steps = int(round(o.montecarlo_duration / dt))
+    tracker = MetricTracker(n, SETTLING_BAND)
+    alive = np.ones(n, dtype=bool)
+    bar = progress_bar(n_steps, progress, desc="lagged runs", unit="steps")
+    with np.errstate(all="ignore"):
+        for i in range(n_steps + 1):
+            if i < n_steps:
+                new_state, terms = loop.step(state, dt)
+            else:
+                _, terms = loop.rhs(*state[:3])
+            alive &= np.isfinite(terms["e"]) & np.isfinite(terms["a_u"])
+            tracker.update(i * dt, np.where(alive, terms["e"], np.inf), np.where(alive, terms["a_u"], 0.0))
+            if i < n_steps:
+                state = [np.where(alive, new, old) for new, old in zip(new_state, state, strict=True)]
+                bar.update(1)
+    bar.close()
+    metrics = tracker.results(state[3])
+    settled = np.array([m.settled for m in metrics]) & alive
+    finals = np.array([abs(m.final_error_m) for m in metrics])
+    how = f"simulated (RK4, dt = {dt:g} s, not a proof): {int(settled.sum())} of {n} runs settle"
+    if settled.all():
+        times = [m.settling_time_s for m in metrics]
+        return LagClaim(claim=claim, verdict=LAG_HOLDS, how=f"{how}, the last at {max(times):.3g} s", samples=n, violations=0)
+    worst = int(np.argmax(np.where(settled, -np.inf, np.where(alive, finals, np.inf))))
+    x, e, chi, phi = (float(v) for v in points[worst])
+    counterexample = {
+        "x": x,
+        "y": float(f[worst] - e),
+        "e": e,
+        "chi_deg": math.degrees(chi),
+        "phi_deg": math.degrees(phi),
+        "final_error_m": float(metrics[worst].final_error_m) if alive[worst] else None,
+        "finite": bool(alive[worst]),
+    }
+    if alive[worst]:
+        how += f"; the worst ends {abs(metrics[worst].final_error_m):.3g} m from the path"
+    return LagClaim(claim=claim, verdict=LAG_FAILS, how=how, samples=n, violations=int(n - settled.sum()), counterexample=counterexample)
+
+
+__all__ = ["lag_section", "run_explicit"]

@@ -51,8 +51,14 @@ from acvf_design.analysis.verify.checks import (
 )
 from acvf_design.analysis.verify.claims import (
     CURVE,
+    LAG_FAILS,
+    LAG_HOLDS,
+    LAG_NOT_SHOWN,
+    LAG_PREMISE,
     CompositeClaim,
     GuardRegions,
+    LagClaim,
+    LagSection,
     ManifoldClaim,
     NormalisedErrorClaim,
     Problem,
@@ -61,7 +67,7 @@ from acvf_design.analysis.verify.claims import (
     VerificationResult,
     curve_verdict,
 )
-from acvf_design.analysis.verify.evaluate import CurveEvaluator
+from acvf_design.analysis.verify.evaluate import CurveEvaluator, without_lag
 from acvf_design.analysis.verify.options import VerifyOptions, progress_bar, require_verified_law
 from acvf_design.analysis.verify.violations import curve_composite_limit, sampled_status, threshold
 from acvf_design.codegen.load import load_function
@@ -360,6 +366,8 @@ def run_curve(
     started = time.perf_counter()
     _sliding_mode(derivation)
     model = model or Model()
+    lagged = model if model.lagged else None
+    model = without_lag(model)  # the curve checks are about tau = 0
     box = box or CurveBox.around(derivation.spec)
     resolved = derivation.analysis.resolve(params or {})
     options.check_for(curve=True)
@@ -380,8 +388,72 @@ def run_curve(
         checks.v1.finish(), checks.e2.finish() if checks.phi_squared else None, checks.composite.finish(), checks.reaching.finish(),
         checks.projection.gap if checks.projection is not None else None, guard_regions(derivation), region_manifold, region_composite,
     )  # fmt: skip
+    if lagged is not None:
+        claims["lag"] = curve_lag_section(lagged, claims["manifold"])
+        claims["verdict"] = "\n".join([claims["verdict"], *claims["lag"].lines()])
+        problem = claims["problem"]
+        problem.roll_tau_s, problem.roll_delay_s = lagged.roll_tau, lagged.roll_delay
+        problem.roll_rate_limit_deg_s = None if lagged.roll_rate_limit is None else math.degrees(lagged.roll_rate_limit)
     timing = {"total": time.perf_counter() - started, "manifold": t_manifold, "composite": t_composite}
     return VerificationResult(**claims, timing=timing, points=checks.kept_points())
+
+
+def curve_lag_section(model: Model, manifold: ManifoldClaim) -> LagSection:
+    """What a curve's verification says for the roll-lagged model: Proposition 1 as sampled; the rest not shown.
+
+    The curve checks are run on the model without the lag; Proposition 1 involves no course rate, so its
+    samples read the same for the lagged model. The lagged closed loop itself is sampled and flown on
+    explicit paths only (:func:`~acvf_design.analysis.verify.explicit.lag_section`).
+
+    Parameters
+    ----------
+    model
+        The lagged model.
+    manifold
+        The curve's Proposition 1 claim (sampled at τ = 0).
+
+    Returns
+    -------
+    LagSection
+        The section (chart ``curve``).
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify import VerifyOptions, verify
+    >>> from acvf_design.sim.model import Model
+    >>> r = verify("implicit: x**2 + y**2 - 2500", model=Model(roll_tau=0.5), options=VerifyOptions(samples=256))
+    >>> r.lag.verdicts["manifold"], r.lag.verdicts["composite"]
+    ('holds', 'not_shown')
+    """
+    claim = "Proposition 1 with the lag: V1 decreases on chi = chi_d"
+    if manifold.violations:
+        held = LagClaim(
+            claim=claim, verdict=LAG_FAILS, how="the tau = 0 samples' counterexample (it involves no bank)", counterexample=manifold.argmax
+        )
+    else:
+        held = LagClaim(claim=claim, verdict=LAG_HOLDS, how="sampled at tau = 0, not a proof (V1dot on chi = chi_d involves no bank)")
+    elsewhere = "not sampled with the lag on curves (the lagged loop is sampled and flown on explicit paths y = f(x))"
+    return LagSection(
+        model={
+            "time_constant_s": model.roll_tau,
+            "rate_limit_deg_s": None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
+            "delay_s": model.roll_delay,
+            "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
+        },
+        premise=LAG_PREMISE,
+        kinematic_results="the samples above are about the tau = 0 model (the same airspeed, wind and bank limit; eq. (3)); for the lagged model:",
+        manifold=held,
+        reaching=LagClaim(claim="(18) with the lag", verdict=LAG_NOT_SHOWN, how=elsewhere),
+        composite=LagClaim(claim="Theorem 1's composite Vdot < 0 with the lag", verdict=LAG_NOT_SHOWN, how=elsewhere),
+        cascade=LagClaim(
+            claim="the cascade: every start converges",
+            verdict=LAG_NOT_SHOWN,
+            how="no cascade argument on curves; its premise fails with the lag",
+        ),
+        convergence=LagClaim(claim="lagged runs settle", verdict=LAG_NOT_SHOWN, how=elsewhere),
+        sampling={"dimensions": {"manifold": ["x", "y"]}, "bank": "not sampled"},
+        chart=CURVE,
+    )
 
 
 def _finite(value: float) -> float | None:
@@ -502,4 +574,4 @@ def curve_claims(
     }
 
 
-__all__ = ["MEDIAL_TOLERANCE_M", "medial_axis_mask", "run_curve"]
+__all__ = ["MEDIAL_TOLERANCE_M", "curve_lag_section", "medial_axis_mask", "run_curve"]
