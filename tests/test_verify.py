@@ -480,9 +480,9 @@ def test_verify_flies_the_models_course_rate_like_the_simulator(model):
     assert result["problem"]["a_max"] == model.a_max
 
 
-def test_a_roll_lag_and_a_baseline_law_are_refused():
-    with pytest.raises(ParameterError, match="roll_tau"):
-        run(PATH, model=Model(10.0, 5.0, 0.5, roll_tau=0.3), samples=64)
+def test_a_roll_lag_with_a_max_and_a_baseline_law_are_refused():
+    with pytest.raises(ParameterError, match="roll lag or a_max, not both"):
+        run(PATH, model=Model(10.0, 5.0, 0.5, a_max=5.0, roll_tau=0.3), samples=64)
     with pytest.raises(ParameterError, match="'nelson' is not one of them"):
         run(PATH, "nelson", samples=64)
 
@@ -500,7 +500,7 @@ def test_the_sample_budget_is_stated_and_can_be_raised():
     [
         (["verify", "--law", "nelson"], "'nelson' is not one of them"),
         (["verify", "--samples", "100000000000"], "exceeds the limit"),
-        (["verify", "--roll-tau", "0.5"], "roll_tau"),
+        (["verify", "--roll-tau", "0.5", "--a-max", "5"], "roll lag or a_max, not both"),
     ],
 )
 def test_cli_verify_refuses_in_one_line(capsys, argv, message):
