@@ -273,6 +273,8 @@ class LaggedPathEvaluator:
     ------
     ParameterError
         For a model with ``a_max`` (the lagged course rate clipped by it is not sampled).
+    PathDomainError
+        When called on samples where the lagged closed loop is not finite.
 
     Examples
     --------
@@ -308,10 +310,23 @@ class LaggedPathEvaluator:
         self.values = {name: float(values[name]) for name in self.program.param_names}
 
     def __call__(self, x: np.ndarray, e: np.ndarray, chi: np.ndarray, phi: np.ndarray) -> dict[str, np.ndarray]:
-        """Every output at the samples, with ``x``, ``y``, ``chi``, ``phi`` and ``v_g``."""
+        """Every output at the samples, with ``x``, ``y``, ``chi``, ``phi`` and ``v_g``.
+
+        Raises
+        ------
+        PathDomainError
+            Where V̇ or χ̃'s rate is not finite (naming the first such sample).
+        """
         with np.errstate(all="ignore"):
             raw = self.function(x, e, chi, phi, **self.values)
         out = {key: np.broadcast_to(np.asarray(value, dtype=float), x.shape) for key, value in raw.items()}
+        bad = ~(np.isfinite(out["vdot"]) & np.isfinite(out["chi_tilde_dot"]))
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise PathDomainError(
+                f"the lagged closed loop of {self.derivation.law.name!r} on '{self.spec.text}' is not finite at "
+                f"x = {x[i]:g}, e = {e[i]:g}, chi = {math.degrees(chi[i]):g} deg, phi = {math.degrees(phi[i]):g} deg"
+            )
         wind_x, wind_y = self.model.wind
         out.update(x=x, y=self.spec.evaluate(x)["f"] - e, chi=chi, phi=phi, v_g=ground_speed(chi, self.model.airspeed, wind_x, wind_y))
         return out
