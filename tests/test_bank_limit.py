@@ -154,4 +154,6 @@ def test_ocp_respects_the_same_bound():
     assert bounded.trajectory.metrics.peak_bank_deg <= limit + 1e-3
     assert bounded.effort_best_found > free.effort_best_found
     with pytest.raises(ParameterError, match="roll lag"):
-        OcpProblem(PATH, settle_by=10.0, model=Model(roll_tau=0.5))
+        OcpProblem(PATH, settle_by=10.0, model=Model(roll_tau=0.5, a_max=5.0))
+    with pytest.raises(ParameterError, match="course form .* undefined for a wind at or above the airspeed"):
+        OcpProblem(PATH, settle_by=10.0, model=Model(wind_speed=12.0, bank_limit=math.radians(35.0)))

@@ -331,6 +331,8 @@ def sample_vdot(
 
 def _sampled(derivation: Derivation, model: Model, box: Any) -> tuple[Program, tuple[tuple[float, float], ...]]:
     """The program :func:`sample_vdot` samples for ``model`` and the box with its bank side (a lagged model), or the refusal."""
+    if model.heading_form:
+        raise ParameterError("sample_vdot samples the course form (2)-(3), which is undefined for a wind at or above the airspeed")
     if model.a_max is not None or (model.bank_limit is not None and not model.lagged):
         raise ParameterError(
             "sample_vdot samples the commanded course rate (no a_max, bank limit or roll lag); use verify for a turn-limited model"

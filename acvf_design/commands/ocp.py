@@ -11,6 +11,7 @@ from acvf_design.commands.options import (
     PROPOSED,
     START,
     WIND,
+    AircraftOption,
     AirspeedOption,
     AmaxOption,
     BankLimitOption,
@@ -20,9 +21,12 @@ from acvf_design.commands.options import (
     LawOption,
     ParamOption,
     PathOption,
+    RollDelayOption,
+    RollRateOption,
     RollTauOption,
     StartOption,
     StepOption,
+    VehicleFileOption,
     WindOption,
     check_plot_file,
     emit,
@@ -31,6 +35,7 @@ from acvf_design.commands.options import (
     parse_start,
     parse_wind,
     value_of,
+    with_roll,
 )
 
 #: The paper's settling band (m), :data:`acvf_design.sim.metrics.SETTLING_BAND` (not imported: the CLI starts without the simulator).
@@ -75,6 +80,10 @@ def ocp(
     a_max: AmaxOption = None,
     bank_limit: BankLimitOption = None,
     roll_tau: RollTauOption = 0.0,
+    roll_rate_limit: RollRateOption = None,
+    roll_delay: RollDelayOption = 0.0,
+    vehicle: VehicleFileOption = None,
+    aircraft: AircraftOption = None,
     settle_by: SettleByOption = None,
     band: BandOption = SETTLING_BAND,
     intervals: IntervalsOption = 750,
@@ -115,6 +124,7 @@ def ocp(
     params = gather_params(tuple(p.name for p in law_obj.params), param)
     speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, speed, wind_direction, a_max, bank_limit_deg=bank_limit, roll_tau=roll_tau)
+    model = with_roll(model, roll_rate_limit, roll_delay, vehicle, aircraft)
     start_state = parse_start(start)
     spec = parse_path(path, direction=direction)
     duration = spec.default_duration_s if duration is None else duration

@@ -10,6 +10,7 @@ import typer
 from acvf_design.commands.options import (
     PROPOSED,
     WIND,
+    AircraftOption,
     AirspeedOption,
     AmaxOption,
     BankLimitOption,
@@ -18,13 +19,17 @@ from acvf_design.commands.options import (
     JsonOption,
     LawName,
     ParamOption,
+    RollDelayOption,
+    RollRateOption,
     RollTauOption,
+    VehicleFileOption,
     WindOption,
     emit,
     finite,
     gather_params,
     parse_wind,
     value_of,
+    with_roll,
 )
 
 
@@ -99,6 +104,10 @@ def verify(
     out: Annotated[Path | None, typer.Option("--out", help="Also write the full verification result (JSON) to this file.")] = None,
     bank_limit: BankLimitOption = None,
     roll_tau: RollTauOption = 0.0,
+    roll_rate_limit: RollRateOption = None,
+    roll_delay: RollDelayOption = 0.0,
+    vehicle: VehicleFileOption = None,
+    aircraft: AircraftOption = None,
     a_max: AmaxOption = None,
     fail_on_counterexample: Annotated[
         bool,
@@ -150,6 +159,7 @@ def verify(
         raise ParameterError(f"--mc-cases must be 0 or more, got {mc_cases}")
     wind_speed, wind_direction = parse_wind(wind)
     model = Model.from_degrees(airspeed, wind_speed, wind_direction, bank_limit_deg=bank_limit, roll_tau=roll_tau, a_max=a_max)
+    model = with_roll(model, roll_rate_limit, roll_delay, vehicle, aircraft)
     spec = parse_path(path, direction=direction)  # the one parse of the text: the checks take the spec
     sampled = _sampled_box(spec, box, box_course)
     if spec.is_curve:

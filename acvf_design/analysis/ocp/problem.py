@@ -185,6 +185,11 @@ class OcpProblem:
         if self.horizon is None:
             object.__setattr__(self, "horizon", float(self.spec.default_duration_s))
         check_request(self.settle_by, self.horizon, self.intervals, self.band, self.start)  # type: ignore[arg-type]
+        if self.model.heading_form:
+            raise ParameterError(
+                f"the minimum-effort problem is posed on the course form (2)-(3), which is undefined for a wind at or above the airspeed "
+                f"({self.model.wind_speed:g} m/s >= {self.model.airspeed:g} m/s): fly such winds with simulate"
+            )
         if self.model.lagged and self.model.a_max is not None:
             raise ParameterError(
                 f"the minimum-effort problem takes a roll lag (roll time constant {self.model.roll_tau:g} s) or a_max, not both: "

@@ -90,6 +90,11 @@ def verify(
     """
     options = options if options is not None else VerifyOptions()
     require_verified_law(path.law if isinstance(path, Derivation) else law)
+    if model is not None and model.heading_form:
+        raise ParameterError(
+            f"verify works on the course form (2)-(3), which is undefined for a wind at or above the airspeed ({model.wind_speed:g} m/s "
+            f">= {model.airspeed:g} m/s): fly such winds with simulate"
+        )
     if isinstance(path, Derivation):
         derivation = path
     else:
