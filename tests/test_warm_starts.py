@@ -43,15 +43,16 @@ def test_a_warm_start_has_the_scalar_runs_metrics_and_node_guess(law):
         assert np.count_nonzero(on_grid) == int(round(HORIZON / RECORD_DT)) + 1
 
 
-def test_a_run_the_kernel_cannot_fly_is_the_scalar_run():
+def test_a_lagged_warm_start_is_the_kernel_run_recorded_at_the_nodes():
     lagged = Model(MODEL.airspeed, MODEL.wind_speed, MODEL.wind_direction, None, math.radians(45.0), 0.3)  # a roll lag
     spec = parse_path(PATH)
     run = simulate_law(spec, "proposed", TABLE1_START, lagged, {}, 2.0, DT)
     scalar = simulate(spec, "proposed", TABLE1_START, lagged, duration=2.0, dt=DT, engine="scalar")
-    assert run.sim is not None
-    np.testing.assert_array_equal(run.sim.history["t"], scalar.history["t"])
-    np.testing.assert_array_equal(run.sim.history["x"], scalar.history["x"])
-    assert run.sim.metrics.control_effort == scalar.metrics.control_effort
+    assert run.sim is not None and run.sim.engine == "compiled"
+    every = np.searchsorted(scalar.history["t"], run.sim.history["t"])
+    np.testing.assert_allclose(run.sim.history["x"], scalar.history["x"][every], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(run.sim.history["phi"], scalar.history["phi"][every], rtol=0, atol=1e-12)
+    assert run.sim.metrics.control_effort == pytest.approx(scalar.metrics.control_effort, rel=1e-12)
 
 
 def test_a_law_that_fails_is_recorded_with_one_line():
