@@ -11,7 +11,7 @@ import pytest
 from acvf_design.errors import ParameterError
 from acvf_design.sim.model import Model, roll_rates
 from acvf_design.sixdof import RollIdentification, identify, load_identification
-from acvf_design.sixdof.identify import MANOEUVRE, POOR_FIT_DEG, fit_roll, roll_response
+from acvf_design.sixdof.identify import DELAY_GAIN, MANOEUVRE, fit_roll, roll_response
 from tests.cli_checks import json_error, one_line_error, run_cli
 
 
@@ -67,7 +67,9 @@ def test_j3cub_fit_is_within_3_degrees_and_flown_then_cached(cub, cache):
     assert cub.roll.fit_rms_deg < 3.0
     assert 0.05 < cub.roll.time_constant_s < 1.0
     assert cub.roll.rate_limit_deg_s is None or 10.0 < cub.roll.rate_limit_deg_s < 200.0
-    if cub.first_order.fit_rms_deg <= POOR_FIT_DEG:  # the delay is fitted only where first order is poor
+    if cub.roll.delay_s > 0:  # the delay is kept only where it lowers the first-order RMS by DELAY_GAIN
+        assert cub.roll.fit_rms_deg <= cub.first_order.fit_rms_deg * (1 - DELAY_GAIN)
+    else:
         assert cub.roll == cub.first_order
     # the history is the manoeuvre: its length and the commands' levels
     assert cub.history["t"][-1] == pytest.approx(sum(s for s, _ in MANOEUVRE))

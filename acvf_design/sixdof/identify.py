@@ -10,9 +10,9 @@ first-order Padé approximant),
 schedule of bank commands (:data:`MANOEUVRE`: steps to half the bank limit and to the limit, a reversal from
 one limit to the other, two doublets) through the same inner loop and at the same rates as
 :func:`acvf_design.sixdof.guided_flight.fly`, and fits the model to the bank flown with
-``scipy.optimize.least_squares``: first the lag and the rate limit (``delay_s`` 0), then, where that fit
-leaves more than :data:`POOR_FIT_DEG` RMS, the delay as well (kept when it lowers the RMS by at least
-:data:`DELAY_GAIN`). A rate limit the fit never reaches (leaving it out changes the RMS by less than
+``scipy.optimize.least_squares``: first the lag and the rate limit (``delay_s`` 0), then the delay as well,
+kept when it lowers the RMS by at least :data:`DELAY_GAIN` (the airframes' roll response has a dead time of
+0.15-0.35 s behind its lag, which the delayed fit captures with about half the first-order RMS). A rate limit the fit never reaches (leaving it out changes the RMS by less than
 :data:`RATE_LIMIT_GAIN`) is reported as ``None``. The model response is integrated with
 :func:`~acvf_design.sim.model.roll_rates` itself (RK4, the command held between guidance samples, as the
 airframe saw it), so the fitted numbers are those every backend flies.
@@ -61,10 +61,9 @@ MANOEUVRE: tuple[tuple[float, float], ...] = (
     (1.0, 0.33),
     (3.0, 0.0),
 )
-#: A first-order fit with more RMS error than this (deg) is poor: the delay is fitted as well. A first-order fit
-#: within it is kept: the Padé delay's inverse response (the delayed target starts at −φ_t) is not the airframe's.
-POOR_FIT_DEG = 3.0
-#: The delay is kept when it lowers the RMS error by at least this fraction.
+#: The delay is kept when it lowers the RMS error of the first-order fit by at least this fraction (the Padé
+#: delay's inverse response, the delayed target starting at −φ_t, is not the airframe's, so a delay that buys
+#: little is left out).
 DELAY_GAIN = 0.1
 #: The rate limit is reported (not ``None``) when leaving it out raises the RMS error by at least this fraction.
 RATE_LIMIT_GAIN = 0.02
@@ -73,7 +72,7 @@ BOUNDS = ((0.02, 5.0), (5.0, 720.0), (0.0, 1.0))
 #: The document's ``format`` and ``version`` (what :func:`load_identification` accepts).
 FORMAT, FORMAT_VERSION = "acvf_design roll identification", 1
 #: Bumped when the manoeuvre or the fit changes, so that cached identifications are made again.
-METHOD_VERSION = 3
+METHOD_VERSION = 4
 
 
 @dataclass(frozen=True)
@@ -654,11 +653,8 @@ def identify(
     limit = math.radians(bank_limit_deg)
     rec = fly_manoeuvre(aircraft, float(airspeed), (wx, wy), limit, altitude, gains, guidance_rate, fdm_rate)
     first = fit_roll(rec["t"], rec["command"], rec["bank"], limit)
-    kept = first
-    if first.fit_rms_deg > POOR_FIT_DEG:
-        delayed = fit_roll(rec["t"], rec["command"], rec["bank"], limit, delay=True)
-        if delayed.fit_rms_deg <= first.fit_rms_deg * (1 - DELAY_GAIN):
-            kept = delayed
+    delayed = fit_roll(rec["t"], rec["command"], rec["bank"], limit, delay=True)
+    kept = delayed if delayed.fit_rms_deg <= first.fit_rms_deg * (1 - DELAY_GAIN) else first
     history = {"t": rec["t"], "command_deg": np.degrees(rec["command"]), "bank_deg": np.degrees(rec["bank"])}
     result = RollIdentification(aircraft, float(airspeed), speed, direction, float(bank_limit_deg), kept, first, gains.to_dict(), history)
     if cache:
