@@ -30,8 +30,9 @@ EXPECTED = {
 
 
 #: The registered studies with options of their own, each run on a reduced set-up by a test below
-#: (``tuned`` and ``montecarlo_laws`` by tests/test_tune.py and tests/test_montecarlo_laws.py).
-OTHERS = ("ocp_gap", "general_curves", "tuned", "montecarlo_laws", "sixdof_table1", "sixdof_sec6")
+#: (``tuned``, ``montecarlo_laws`` and ``wind_envelope`` by tests/test_tune.py, tests/test_montecarlo_laws.py and
+#: tests/test_wind_envelope.py).
+OTHERS = ("ocp_gap", "general_curves", "tuned", "montecarlo_laws", "sixdof_table1", "sixdof_sec6", "wind_envelope")
 
 
 def test_the_catalog_names_every_registered_study_and_its_module():

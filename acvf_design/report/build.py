@@ -51,6 +51,7 @@ from acvf_design.report import (
     sixdof_section,
     stability,
     tuned_section,
+    wind_envelope_section,
 )
 from acvf_design.report.config import Context, ReportOptions
 from acvf_design.report.section import FAILED, Section
@@ -70,6 +71,7 @@ SECTIONS: tuple[tuple[str, str, Callable[[Context, Section], None]], ...] = (
     ("tuned", "Tuned comparison", tuned_section.build),
     ("stability", "Stability", stability.build),
     ("montecarlo_laws", "Monte Carlo, every law", montecarlo_section.build),
+    ("wind_envelope", "The whole wind envelope", wind_envelope_section.build),
     ("general_curves", "General curves", general_curves_section.build),
     ("sixdof", "On a 6-DoF airframe", sixdof_section.build),
     ("generated_code", "Generated code", code.build),

@@ -31,6 +31,7 @@ CATALOG: dict[str, str] = {
     "sixdof_sec6": "sixdof",
     "tuned": "tuned",
     "montecarlo_laws": "montecarlo_laws",
+    "wind_envelope": "wind_envelope",
 }
 
 
