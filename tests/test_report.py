@@ -218,6 +218,28 @@ def test_optimality_gap_is_a_ratio_to_the_bound(paper_report):
 
 
 @pytest.mark.slow
+def test_the_wind_envelope_section_says_which_laws_keep_bounded_drift(paper_report):
+    results = strict_json(paper_report / "results.json")
+    section = results["wind_envelope"]
+    env = section["envelope"]
+    assert section["sizes"]["quick"] is True and env["laws"] == ["proposed", "gvf"] and env["ratios"][-1] == 1.5
+    for law in env["laws"]:
+        runs = [r for r in env["runs"] if r["law"] == law]
+        for worst in env["worst"][law]:
+            at = [r for r in runs if r["ratio"] == worst["ratio"]]
+            assert worst["drift_m"] == max(r["drift_m"] for r in at) and worst["bounded"] == all(r["bounded"] for r in at)
+        up_to = env["verdicts"][law]["bounded_up_to"]
+        assert all(w["bounded"] for w in env["worst"][law] if up_to is not None and w["ratio"] <= up_to)
+    # above the airspeed in a cross wind the path cannot be held and no law keeps the drift bounded
+    assert all(h["holdable"] is None for h in env["holdable"] if h["ratio"] > 1.0 and h["direction_deg"] in (90.0, 270.0))
+    assert not any(r["bounded"] for r in env["runs"] if r["ratio"] > 1.0 and r["direction_deg"] in (90.0, 270.0))
+    groups = section["findings"]["groups"]
+    assert sorted(law for g in groups for law in g["laws"].split(", ")) == sorted(env["laws"])
+    html = (paper_report / "index.html").read_text(encoding="utf-8")
+    assert "Bounded drift in every wind direction" in html and (paper_report / "figures" / "wind_envelope_drift.png").is_file()
+
+
+@pytest.mark.slow
 def test_summary_repeats_the_page_numbers(paper_report):
     results = strict_json(paper_report / "results.json")
     summary = (paper_report / "summary.md").read_text(encoding="utf-8")

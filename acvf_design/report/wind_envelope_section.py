@@ -307,7 +307,7 @@ def _holdability(sec: Section) -> None:
         table.add(cells)
     table.caption = (
         "Whether a vehicle of this model could fly the path exactly in each wind: forward (along +x), backward, or no "
-        "(results.json gives the reason: a cross wind above the airspeed, a wind against the path faster than the airspeed, "
+        "(results.json gives the reason: a cross wind above the airspeed, a wind against the path at least as fast as the airspeed, "
         "or a bank above the limit for the path's curvature at that ground speed)."
     )
     sec.details("Where the path can be held at all")
