@@ -21,7 +21,8 @@ to ``extend`` times the horizon and classified from numbers, not prose:
 
 The last four classes are read from e sampled at :data:`TAIL_SAMPLES` times over the last third of the
 extended run (batched runs ending at each time), for at most ``histories`` starts per law and wind (the
-rest are ``unclassified``). Beside each start the result keeps what may explain it: the start's |e| and
+rest are ``unclassified``, and so are the unsettled runs in a wind at or above the airspeed: their state is
+the heading, which their final course does not give back, so they are not flown on). Beside each start the result keeps what may explain it: the start's |e| and
 course error, and the along-track ground speed (ground speed along the path's tangent at the start) — the
 slow tails of the vector-field laws decay like exp(−k v_g t) near the path, so a strong headwind
 (v_g → v_a − v_w) can make them slow without making them unstable.
@@ -767,10 +768,14 @@ def monte_carlo_laws(
     starts = np.column_stack([points[:, 0], geo["f"] - points[:, 1], points[:, 2]])
     chi_t = np.arctan(geo["df"])
     course_error = np.abs(np.arctan2(np.sin(points[:, 2] - chi_t), np.cos(points[:, 2] - chi_t)))
-    along = np.array([ground_speed(chi_t, model.airspeed, *w.components) for w in cases])
+    with np.errstate(invalid="ignore"):  # from the airspeed up the tangent course may not be flyable: NaN there
+        along = np.array([ground_speed(chi_t, model.airspeed, *w.components) for w in cases])
     all_starts = np.tile(starts, (len(cases), 1))
     wx = np.repeat([w.components[0] for w in cases], n)
     wy = np.repeat([w.components[1] for w in cases], n)
+    # From the airspeed up a run's state is its heading, which its final course does not give back (two headings may
+    # fly it): such runs are not flown on, and an unsettled one stays unclassified.
+    continuable = np.hypot(wx, wy) < model.airspeed
     runs: list[LawWindRun] = []
     errors: dict[str, str] = {}
     for law in laws:
@@ -785,7 +790,7 @@ def monte_carlo_laws(
             errors[law] = " ".join(str(exc).split())
             continue
         metrics = batch.metrics
-        unsettled = [j for j, m in enumerate(metrics) if m is not None and not m.settled]
+        unsettled = [j for j, m in enumerate(metrics) if m is not None and not m.settled and continuable[j]]
         extended = np.full(len(metrics), np.nan)
         if unsettled and extend > 1:
             # Flown on from where the horizon left them (the loop is autonomous in (x, y, chi), so these are the same RK4
@@ -815,7 +820,7 @@ def monte_carlo_laws(
                 classes[j] = "slow" if np.isfinite(extended[j]) else "unclassified"
         todo: list[int] = []
         for w_index in range(len(cases)):
-            todo += [j for j in range(w_index * n, (w_index + 1) * n) if classes[j] == "unclassified"][:histories]
+            todo += [j for j in range(w_index * n, (w_index + 1) * n) if classes[j] == "unclassified" and continuable[j]][:histories]
         if todo:
             tail = _tail_samples(derivation, backend, all_starts[todo], model, law_params, (wx[todo], wy[todo]), extend * duration, dt)
             for row, j in enumerate(todo):
