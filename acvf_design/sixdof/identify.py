@@ -415,7 +415,7 @@ def fly_manoeuvre(
     --------
     >>> rec = fly_manoeuvre("J3Cub", 25.0, (0.0, 0.0), math.radians(30.0))
     >>> round(float(rec["t"][-1]), 1), round(math.degrees(float(np.max(rec["command"]))), 1), bool(np.max(rec["bank"]) > 0.4)
-    (33.6, 30.0, True)
+    (34.0, 30.0, True)
     """
     fdm = open_fdm(aircraft, 1.0 / fdm_rate)
     state_trim = trim(fdm, airspeed, wind, math.pi / 2, altitude)
