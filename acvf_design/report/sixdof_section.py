@@ -47,7 +47,7 @@ def build(ctx: Context, sec: Section) -> None:
         "airspeed → throttle), with the law's course-rate command turned into the bank of a coordinated turn, limited to 30°. "
         "The kinematic run flies the same bank-limited conversion from the same start, with the bank following the command at "
         "once; the predicted run flies the same model with the roll dynamics identified on the airframe (a lag with a rate "
-        "limit, and a delay where the first-order fit is poor: acvf identify). Settling is to ±2 m and ±5 m: the paper's "
+        "limit, and a delay where it lowers the fit error by 10 % or more: acvf identify). Settling is to ±2 m and ±5 m: the paper's "
         "0.2 m band is finer than an airframe in turbulence holds.",
         kind="note",
     )
