@@ -180,7 +180,6 @@ def _settle_by(
     With a roll lag under which the law never enters the band, the deadline is its settling time on the
     same model without the lag (said in the result), so that ``acvf ocp --roll-tau S`` poses a problem.
     """
-    import dataclasses
 
     from acvf_design.analysis.ocp.warm_starts import simulate_law
     from acvf_design.errors import ParameterError
@@ -193,7 +192,7 @@ def _settle_by(
     never = f"law {chosen.law!r} does not settle within {band:g} m in {duration:g} s"
     if not model.lagged:
         raise ParameterError(f"{never}; give --settle-by")
-    static = dataclasses.replace(model, roll_tau=0.0, roll_rate_limit=None, roll_delay=0.0)
+    static = model.without_lag()
     free = simulate_law(spec, chosen.law, start, static, params, duration, dt, band)
     fm = free.sim.metrics if free.sim is not None else None
     if fm is None or not fm.settled or fm.settling_time_s is None:

@@ -6,6 +6,7 @@ the optimal-control problem use the same equations.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -106,6 +107,23 @@ class Model:
     def heading_form(self) -> bool:
         """Whether the runs' state is the heading ψ rather than the course χ: a wind at or above the airspeed."""
         return self.wind_speed >= self.airspeed
+
+    def without_lag(self) -> Model:
+        """This model with the bank following the command at once (no roll lag, rate limit or delay).
+
+        Returns
+        -------
+        Model
+            ``self`` where it has no roll lag, else a copy with ``roll_tau = 0``, no rate limit and no delay.
+
+        Examples
+        --------
+        >>> Model(roll_tau=0.5, roll_delay=0.1).without_lag() == Model()
+        True
+        """
+        if not self.lagged:
+            return self
+        return dataclasses.replace(self, roll_tau=0.0, roll_rate_limit=None, roll_delay=0.0)
 
     @property
     def lagged(self) -> bool:

@@ -32,7 +32,7 @@ from acvf_design.sim.simulate import simulate
 from acvf_design.sixdof.aircraft import open_fdm
 from acvf_design.sixdof.identify import RollIdentification, identify
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
-from acvf_design.sixdof.jsbsim_frame import FT, bank_from_roll, read_state, roll_from_bank, wrap
+from acvf_design.sixdof.jsbsim_frame import FT, bank_from_roll, fly_commands, read_state, roll_from_bank, wrap
 from acvf_design.sixdof.outcome import FlightResult, classify_run, run_metrics
 from acvf_design.sixdof.scaling import auto_scale, scale_params, scale_path, scale_start, time_scale
 from acvf_design.sixdof.trim import trim
@@ -389,13 +389,7 @@ def fly_sixdof(sc: Scenario, setup: FlightSetup) -> tuple[dict[str, np.ndarray],
             )
         if i == n:
             break
-        cmd = loop.command(s, roll_from_bank(bank_c))
-        fdm["fcs/aileron-cmd-norm"] = cmd["aileron"]
-        fdm["fcs/elevator-cmd-norm"] = cmd["elevator"]
-        fdm["fcs/rudder-cmd-norm"] = cmd["rudder"]
-        fdm["fcs/throttle-cmd-norm"] = cmd["throttle"]
-        for _ in range(substeps):
-            fdm.run()
+        fly_commands(fdm, loop.command(s, roll_from_bank(bank_c)), substeps)
     return rec, state_trim.to_dict()
 
 

@@ -42,7 +42,7 @@ from acvf_design.fileio import atomic_write_text, cache_dir, jsonable
 from acvf_design.sim.model import Model, roll_rates
 from acvf_design.sixdof.aircraft import BUNDLED, open_fdm, resolve_aircraft
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
-from acvf_design.sixdof.jsbsim_frame import bank_from_roll, read_state, roll_from_bank
+from acvf_design.sixdof.jsbsim_frame import bank_from_roll, fly_commands, read_state, roll_from_bank
 from acvf_design.sixdof.trim import trim
 from acvf_design.version import __version__
 
@@ -437,13 +437,7 @@ def fly_manoeuvre(
             raise InfeasibleError(f"the airframe lost its altitude in the roll manoeuvre (h = {s['h']:.0f} m at t = {ti:g} s)")
         if i == n:
             break
-        cmd = loop.command(s, roll_from_bank(command))
-        fdm["fcs/aileron-cmd-norm"] = cmd["aileron"]
-        fdm["fcs/elevator-cmd-norm"] = cmd["elevator"]
-        fdm["fcs/rudder-cmd-norm"] = cmd["rudder"]
-        fdm["fcs/throttle-cmd-norm"] = cmd["throttle"]
-        for _ in range(substeps):
-            fdm.run()
+        fly_commands(fdm, loop.command(s, roll_from_bank(command)), substeps)
     return rec
 
 

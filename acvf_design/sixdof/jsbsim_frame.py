@@ -289,12 +289,45 @@ def read_state(fdm: Any, origin: tuple[float, float, float, float]) -> dict[str,
     }
 
 
+def fly_commands(fdm: Any, commands: dict[str, float], substeps: int) -> None:
+    """Set the inner loop's normalised commands on the JSBSim ``fdm`` and run it ``substeps`` steps.
+
+    Parameters
+    ----------
+    fdm
+        A ``jsbsim.FGFDMExec``.
+    commands
+        ``aileron``, ``elevator``, ``rudder`` and ``throttle`` (JSBSim's normalised commands), as
+        :meth:`~acvf_design.sixdof.inner_loop.InnerLoop.command` gives them.
+    substeps
+        JSBSim steps to run with them held (one guidance step).
+
+    Examples
+    --------
+    >>> class Recorder(dict):
+    ...     runs = 0
+    ...     def run(self):
+    ...         Recorder.runs += 1
+    >>> fdm = Recorder()
+    >>> fly_commands(fdm, {"aileron": 0.1, "elevator": -0.2, "rudder": 0.0, "throttle": 0.6}, 2)
+    >>> fdm["fcs/aileron-cmd-norm"], Recorder.runs
+    (0.1, 2)
+    """
+    fdm["fcs/aileron-cmd-norm"] = commands["aileron"]
+    fdm["fcs/elevator-cmd-norm"] = commands["elevator"]
+    fdm["fcs/rudder-cmd-norm"] = commands["rudder"]
+    fdm["fcs/throttle-cmd-norm"] = commands["throttle"]
+    for _ in range(substeps):
+        fdm.run()
+
+
 __all__ = [
     "FT",
     "KT",
     "bank_from_roll",
     "course_from_ned",
     "course_to_ned",
+    "fly_commands",
     "ft_to_m",
     "latlon_to_local",
     "local_to_latlon",

@@ -22,7 +22,6 @@ refuse it (:func:`require_static_model`) and are given the model without it (:fu
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -84,9 +83,7 @@ def without_lag(model: Model) -> Model:
     >>> without_lag(Model(roll_tau=0.5)) == Model()
     True
     """
-    if not model.lagged:
-        return model
-    return dataclasses.replace(model, roll_tau=0.0, roll_rate_limit=None, roll_delay=0.0)
+    return model.without_lag()
 
 
 def turn_limited(model: Model) -> bool:
