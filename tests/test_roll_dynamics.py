@@ -238,3 +238,11 @@ def test_a_model_file_gives_the_command_line_its_roll_dynamics(tmp_path, capsys)
     assert main([*argv[:-1], "--roll-tau", "0.3"]) == 2
     err = capsys.readouterr().err.strip()
     assert err == "acvf: error: --model sets the roll dynamics: leave out --roll-tau, --roll-rate-limit and --roll-delay"
+
+
+def test_the_adaptive_reference_flies_the_heading_form_too():
+    model = Model(airspeed=10.0, wind_speed=13.0, wind_direction=math.radians(30.0), bank_limit=math.radians(35.0))
+    ref = simulate_reference(PATH, "npfg", (-100.0, -20.0, 0.0), model, duration=4.0, sample_dt=0.01)
+    run = simulate(PATH, "npfg", (-100.0, -20.0, 0.0), model, duration=4.0, dt=0.005)
+    assert run.metrics.control_effort == pytest.approx(ref.metrics.control_effort, rel=1e-5)
+    assert np.allclose(run.history["chi"][::2], ref.history["chi"], atol=1e-5)

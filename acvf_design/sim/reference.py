@@ -21,7 +21,7 @@ from acvf_design.paths import PathSpec
 from acvf_design.sim.limits import check_steps, reach_regions
 from acvf_design.sim.loop import DEFAULT_DT, HISTORY_KEYS, TABLE1_START, ClosedLoop, check_start, check_timing, resolve
 from acvf_design.sim.metrics import SETTLING_BAND, metrics_from_history
-from acvf_design.sim.model import Model
+from acvf_design.sim.model import Model, start_heading
 from acvf_design.sim.results import SimResult
 
 #: Right-hand-side evaluations :func:`simulate_reference` may spend (base + per simulated second) before it
@@ -127,6 +127,7 @@ def simulate_reference(
     check_steps(n_samples, sample_dt)
     loop = ClosedLoop(derivation, model, params or {}, scalar=True)
     x0, y0, chi0 = check_start(derivation, start)
+    angle0 = start_heading(chi0, loop.airspeed, loop.wind_x, loop.wind_y) if loop.heading else chi0
     regions = reach_regions(derivation.spec, [x0], model.airspeed + model.wind_speed, duration)
 
     lagged = model.lagged
@@ -159,7 +160,7 @@ def simulate_reference(
 
     times = np.linspace(0.0, duration, n_samples + 1)
     try:
-        sol = solve_ivp(fun, (0.0, duration), [x0, y0, chi0, 0.0] + [0.0] * (2 if lagged else 0), method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
+        sol = solve_ivp(fun, (0.0, duration), [x0, y0, angle0, 0.0] + [0.0] * (2 if lagged else 0), method=method, rtol=rtol, atol=atol, t_eval=times, dense_output=True)
     except _Entered as exc:
         raise PathDomainError(f"run stopped at x = {exc.state[0]:g} (t = {exc.t:g} s): {exc.message}") from None
     except _Stalled as exc:
@@ -176,7 +177,9 @@ def simulate_reference(
     for j, t in enumerate(sol.t):
         x, y, chi, effort = (float(v) for v in sol.y[:4, j])
         _, terms = loop.rhs(x, y, chi, *banks(sol.y[:, j]))
-        terms.update(t=float(t), x=x, y=y, chi=chi, effort=effort)
+        terms.update(t=float(t), x=x, y=y, effort=effort)
+        if not loop.heading:  # the heading form's terms hold the course already (the state is the heading)
+            terms["chi"] = chi
         for key in HISTORY_KEYS:
             records[key].append(terms[key])
     history = {key: np.asarray(values, dtype=float) for key, values in records.items()}
