@@ -27,8 +27,11 @@ def _text(d: dict[str, Any], written: list[str]) -> str:
         f"  kept:        {fit(roll)}",
     ]
     if d["delay_fitted"]:
-        lines.append(f"  first order: {fit(first)} (poor: the delay was fitted as well)")
-    lines.append("  apply it: acvf_design.sixdof.load_identification(FILE).apply(model) sets a Model's roll_tau, roll_rate_limit and roll_delay")
+        lines.append(f"  first order: {fit(first)} (the delay lowers its RMS by {1 - roll['fit_rms_deg'] / first['fit_rms_deg']:.0%}: kept)")
+    lines.append(
+        "  use it: --model FILE (this command's --json) on simulate, compare, tune, ocp, verify; from Python "
+        "acvf_design.sixdof.load_identification(FILE).apply(model)"
+    )
     lines += [f"  wrote {w}" for w in written]
     return "\n".join(lines)
 
