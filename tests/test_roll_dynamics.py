@@ -246,3 +246,21 @@ def test_the_adaptive_reference_flies_the_heading_form_too():
     run = simulate(PATH, "npfg", (-100.0, -20.0, 0.0), model, duration=4.0, dt=0.005)
     assert run.metrics.control_effort == pytest.approx(ref.metrics.control_effort, rel=1e-5)
     assert np.allclose(run.history["chi"][::2], ref.history["chi"], atol=1e-5)
+
+
+def test_a_model_file_gives_every_sweep_case_its_roll_dynamics(tmp_path):
+    import json
+
+    from acvf_design.commands.cli import main
+    from acvf_design.sweep import SweepStore, load_config, plan
+
+    model_file = tmp_path / "fit.json"
+    model_file.write_text(json.dumps({"roll": {"time_constant_s": 0.3, "rate_limit_deg_s": None, "delay_s": 0.1}}))
+    config = tmp_path / "sweep.toml"
+    config.write_text('[sweep]\ncompute = ["metrics"]\n[parameters]\nk = [0.12, 0.24]\n[simulation]\nduration = 3.0\ndt = 0.005\n')
+    store = tmp_path / "s.db"
+    assert main(["sweep", str(config), "--store", str(store), "--model", str(model_file), "--json"]) == 0
+    with SweepStore(store) as db:
+        rows = db.rows()
+    assert len(rows) == 2 and all(r["spec"]["model"] == {"roll_tau_s": 0.3, "roll_delay_s": 0.1} for r in rows)
+    assert {r["key"] for r in rows}.isdisjoint(c.key for c in plan(load_config(config)))  # other cases than the config's own

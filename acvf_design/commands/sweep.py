@@ -45,6 +45,14 @@ def sweep(
             help="When another run sharing the store has claimed some cases: wait until it stores them (default), or leave them to it.",
         ),
     ] = True,
+    vehicle: Annotated[
+        Path | None,
+        typer.Option(
+            "--model",
+            help="Every case flies the roll dynamics of this file (the JSON `acvf identify --json` prints), in place of the "
+            "config's roll_tau_s, roll_rate_limit_deg_s and roll_delay_s.",
+        ),
+    ] = None,
     band: Annotated[
         float | None,
         typer.Option("--band", help="Settling band half-width (m) of every case, in place of the config's [simulation] band (default 0.2)."),
@@ -85,6 +93,13 @@ def sweep(
     if export is not None and export.suffix.lower() in PARQUET_SUFFIXES:
         require_parquet()  # before the run, not after it
     cfg = load_config(config, max_cases=max_cases)
+    if vehicle is not None:
+        from acvf_design.sixdof.identify import load_identification
+
+        roll = load_identification(vehicle).roll
+        cfg.parameters.update(
+            roll_tau_s=[roll.time_constant_s], roll_rate_limit_deg_s=[roll.rate_limit_deg_s], roll_delay_s=[roll.delay_s]
+        )
     if band is not None:
         from acvf_design.sim.simulate import check_band
 
