@@ -174,7 +174,7 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
     from acvf_design.commands.cli import main
     from acvf_design.commands.fly import read_gains
 
-    assert main(["fly", "--wind", "30,0", "--airspeed", "25"]) == 2
+    assert main(["fly", "--wind", "30,0", "--airspeed", "25"]) == 2  # the start's 90 deg course: a cross wind above the airspeed
     assert main(["fly", "--turbulence", "stormy"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("acvf: error:") for line in err)
@@ -187,3 +187,15 @@ def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
     (tmp_path / "bad.json").write_text("[1, 2]")
     with pytest.raises(ParameterError):
         read_gains(tmp_path / "bad.json", "proposed")
+
+
+def test_a_wind_above_the_airspeed_is_flown_on_the_airframe_and_by_both_models(capsys):
+    """At 1.2 v_a the kinematic and identified models fly the heading form, the airframe flies the wind itself."""
+    from acvf_design.commands.cli import main
+
+    assert main(["fly", "--wind", "30,0", "--airspeed", "25", "--start=-100,-20,0", "--scale", "auto", "--duration", "30", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    six, pred, kin = out["sixdof"], out["predicted"], out["kinematic"]
+    assert all(m["peak_bank_deg"] <= 30.0 + 3.0 for m in (six, pred, kin))
+    # blown downwind by more than the airspeed, the three stay within a few metres of each other's error
+    assert abs(pred["max_final_third_m"] - six["max_final_third_m"]) < 0.25 * six["max_final_third_m"]

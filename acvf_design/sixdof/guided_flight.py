@@ -162,11 +162,6 @@ class FlightSetup:
 
     def __post_init__(self) -> None:
         Model(self.airspeed, self.wind_speed, self.wind_direction, bank_limit=self.bank_limit)  # the common checks
-        if self.wind_speed >= self.airspeed:
-            raise ParameterError(
-                f"wind speed {self.wind_speed:g} m/s is at or above the airspeed {self.airspeed:g} m/s: a 6-DoF flight starts trimmed on its "
-                "course in the wind triangle, so such winds are flown by the kinematic models only (acvf simulate --bank-limit)"
-            )
         if self.turbulence not in TURBULENCE:
             raise ParameterError(f"turbulence must be one of {', '.join(TURBULENCE)}, got {self.turbulence!r}")
         if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration) and self.duration > 0):

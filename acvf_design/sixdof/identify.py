@@ -418,7 +418,9 @@ def fly_manoeuvre(
     (34.0, 30.0, True)
     """
     fdm = open_fdm(aircraft, 1.0 / fdm_rate)
-    state_trim = trim(fdm, airspeed, wind, math.pi / 2, altitude)
+    # north (the toolkit's +y), or downwind where the wind is at or above the airspeed and north may not be flyable
+    course = math.atan2(wind[1], wind[0]) if math.hypot(*wind) >= airspeed else math.pi / 2
+    state_trim = trim(fdm, airspeed, wind, course, altitude)
     origin = (fdm["position/lat-gc-rad"], fdm["position/long-gc-rad"], 0.0, 0.0)
     dt = 1.0 / guidance_rate
     substeps = int(round(fdm_rate / guidance_rate))

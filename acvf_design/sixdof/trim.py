@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from acvf_design.errors import InfeasibleError
-from acvf_design.sim.model import ground_speed, heading
+from acvf_design.sim.model import start_heading
 from acvf_design.sixdof.jsbsim_frame import course_to_ned, ft_to_m, m_to_ft, xy_to_ne
 
 #: Largest airspeed error (m/s) and sideslip (deg) a trim may leave before it is refused.
@@ -88,8 +88,7 @@ def set_initial_conditions(fdm: Any, airspeed: float, wind: tuple[float, float],
         The air-relative heading, rad (toolkit frame).
     """
     wx, wy = wind
-    v_g = float(ground_speed(chi, airspeed, wx, wy, math))
-    psi_a = float(heading(chi, v_g, airspeed, wx, wy, math))
+    psi_a = start_heading(chi, airspeed, wx, wy)  # the faster heading where a wind above the airspeed allows two
     psi_ned = course_to_ned(psi_a)
     w_n, w_e = xy_to_ne(wx, wy)
     fdm["ic/lat-gc-rad"] = 0.0
