@@ -11,7 +11,7 @@ import pytest
 from acvf_design.errors import ParameterError
 from acvf_design.sim.model import Model, roll_rates
 from acvf_design.sixdof import RollIdentification, identify, load_identification
-from acvf_design.sixdof.identify import DELAY_GAIN, MANOEUVRE, fit_roll, roll_response
+from acvf_design.sixdof.identification import DELAY_GAIN, MANOEUVRE, fit_roll, roll_response
 from tests.cli_checks import json_error, one_line_error, run_cli
 
 

@@ -61,7 +61,7 @@ def identify(
 
     from acvf_design.fileio import atomic_write_text
     from acvf_design.sixdof.aircraft import resolve_aircraft
-    from acvf_design.sixdof.identify import identify as run
+    from acvf_design.sixdof.identification import identify as run
     from acvf_design.workload import check_output_folder
 
     if out is not None:

@@ -651,11 +651,11 @@ def with_roll(
         option = "--model" if model_file is not None else "--aircraft"
         raise ParameterError(f"{option} sets the roll dynamics: leave out --roll-tau, --roll-rate-limit and --roll-delay")
     if model_file is not None:
-        from acvf_design.sixdof.identify import load_identification
+        from acvf_design.sixdof.identification import load_identification
 
         return load_identification(model_file).apply(model)
     if aircraft is not None:
-        from acvf_design.sixdof.identify import identify
+        from acvf_design.sixdof.identification import identify
 
         bank = 30.0 if model.bank_limit is None else math.degrees(model.bank_limit)
         return identify(aircraft, model.airspeed, bank_limit_deg=bank).apply(model)

@@ -94,7 +94,7 @@ def sweep(
         require_parquet()  # before the run, not after it
     cfg = load_config(config, max_cases=max_cases)
     if vehicle is not None:
-        from acvf_design.sixdof.identify import load_identification
+        from acvf_design.sixdof.identification import load_identification
 
         roll = load_identification(vehicle).roll
         cfg.parameters.update(

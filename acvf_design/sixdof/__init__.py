@@ -8,7 +8,7 @@
 - :mod:`~acvf_design.sixdof.scaling` -- paths, starts and gains scaled from 10 m/s to an airframe's speed;
 - :mod:`~acvf_design.sixdof.outcome` -- the metrics of a run (settling to ±2 m / ±5 m, error after settling,
   bank, excursions), what it did in one line (settled, slow, limit cycle, ...) and :class:`FlightResult` with its figure;
-- :mod:`~acvf_design.sixdof.identify` -- :func:`identify`: the roll model (τ, rate limit, delay) fitted to bank
+- :mod:`~acvf_design.sixdof.identification` -- :func:`identify`: the roll model (τ, rate limit, delay) fitted to bank
   steps and doublets flown on the airframe (cached), :class:`RollIdentification` and :func:`load_identification`;
 - :mod:`~acvf_design.sixdof.guided_flight` -- :func:`fly`: the 6-DoF run with the kinematic and the identified
   model's runs beside it;
@@ -16,7 +16,7 @@
 """
 
 from acvf_design.sixdof.guided_flight import FlightSetup, fly
-from acvf_design.sixdof.identify import RollIdentification, identify, load_identification
+from acvf_design.sixdof.identification import RollIdentification, identify, load_identification
 from acvf_design.sixdof.outcome import FlightResult
 
 __all__ = ["FlightResult", "FlightSetup", "RollIdentification", "fly", "identify", "load_identification"]

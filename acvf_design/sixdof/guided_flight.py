@@ -30,7 +30,7 @@ from acvf_design.sim.loop import check_params, raise_undefined, resolve
 from acvf_design.sim.model import Model, bank_command, crab_cosine
 from acvf_design.sim.simulate import simulate
 from acvf_design.sixdof.aircraft import open_fdm
-from acvf_design.sixdof.identify import RollIdentification, identify
+from acvf_design.sixdof.identification import RollIdentification, identify
 from acvf_design.sixdof.inner_loop import InnerLoop, InnerLoopGains
 from acvf_design.sixdof.jsbsim_frame import FT, bank_from_roll, fly_commands, read_state, roll_from_bank, wrap
 from acvf_design.sixdof.outcome import FlightResult, classify_run, run_metrics
@@ -402,7 +402,7 @@ def kinematic_run(sc: Scenario, setup: FlightSetup, model: Model | None = None) 
         The flight's setup: its airspeed, wind, bank limit, duration and step limit.
     model
         The vehicle model flown; ``None`` for ``setup.model`` (the predicted run passes it with the identified
-        roll dynamics, :meth:`~acvf_design.sixdof.identify.RollIdentification.apply`).
+        roll dynamics, :meth:`~acvf_design.sixdof.identification.RollIdentification.apply`).
 
     Returns
     -------
@@ -463,8 +463,8 @@ def fly(
     predicted
         Whether to fly the identified model as well (``predicted``): the kinematic model with the roll dynamics
         identified on this airframe at this airspeed, in this wind and bank limit, with these inner-loop gains
-        (:func:`~acvf_design.sixdof.identify.identify`, cached); or the
-        :class:`~acvf_design.sixdof.identify.RollIdentification` to fly.
+        (:func:`~acvf_design.sixdof.identification.identify`, cached); or the
+        :class:`~acvf_design.sixdof.identification.RollIdentification` to fly.
 
     Returns
     -------
@@ -547,7 +547,7 @@ def identify_roll(setup: FlightSetup) -> RollIdentification:
     Returns
     -------
     RollIdentification
-        :func:`~acvf_design.sixdof.identify.identify`'s result for it.
+        :func:`~acvf_design.sixdof.identification.identify`'s result for it.
 
     Examples
     --------

@@ -333,7 +333,7 @@ class FlightResult:
         The :class:`RunMetrics` and history (as the kinematic run's) of the run on the identified model: the
         kinematic model with the roll dynamics identified on the airframe; ``None`` when not run.
     identification
-        The :class:`~acvf_design.sixdof.identify.RollIdentification` the predicted run flew, or ``None``.
+        The :class:`~acvf_design.sixdof.identification.RollIdentification` the predicted run flew, or ``None``.
     behaviour
         ``{"sixdof" | "kinematic" | "predicted": RunBehaviour}`` for the runs flown (:func:`classify_run`).
 

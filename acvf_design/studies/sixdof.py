@@ -4,7 +4,7 @@
 toward 30°) scaled from 10 m/s to the airframe's airspeed by s = (V/10)² with the gains scaled for dynamic
 similarity (:mod:`acvf_design.sixdof.scaling`), flown by every law with its defaults on JSBSim (J3Cub at
 25 m/s, light turbulence by default), on the bank-limited kinematic model and on the identified model (the
-kinematic model with the roll dynamics identified on the airframe, :mod:`acvf_design.sixdof.identify`), all
+kinematic model with the roll dynamics identified on the airframe, :mod:`acvf_design.sixdof.identification`), all
 from the same start. The findings are computed from the numbers: which laws settle in both models, whether
 the kinematic ranking by settling time survives, how the steady error grows (:func:`carry_over`), and how
 well each model predicts the airframe's settling (:func:`prediction_agreement`: Spearman ρ over every law and
