@@ -17,7 +17,7 @@ from acvf_design.codegen.load import load_program
 from acvf_design.errors import ParameterError
 from acvf_design.sim.closed_loop import RollForm
 from acvf_design.sim.loop import ClosedLoop, resolve
-from acvf_design.sim.model import Model, heading_course
+from acvf_design.sim.model import Model, heading_course, start_headings
 from acvf_design.sim.reference import simulate_reference
 from acvf_design.sim.results import band_note
 from acvf_design.sim.simulate import simulate, simulate_batch
@@ -175,9 +175,7 @@ def test_the_heading_form_is_the_course_form_where_both_are_defined():
     for heading in (False, True):
         loop = ClosedLoop(derivation, model, {})
         loop.heading = heading
-        from acvf_design.sim.simulate import _start_headings
-
-        angle = _start_headings(start[:, 2], loop.airspeed, loop.wind_x, loop.wind_y)[0] if heading else start[:, 2]
+        angle = start_headings(start[:, 2], loop.airspeed, loop.wind_x, loop.wind_y)[0] if heading else start[:, 2]
         state = (start[:, 0].copy(), start[:, 1].copy(), angle, np.zeros(2))
         for _ in range(400):
             state, terms = loop.step(state, 0.01)

@@ -34,7 +34,7 @@ from acvf_design.codegen.c_kernel import ROLL_STATES
 from acvf_design.laws.derive import Derivation
 from acvf_design.program import Param, Program
 from acvf_design.sim.model import (
-    GRAVITY,
+    bank_beyond_limit,
     bank_command,
     bank_course_rate,
     bank_saturated,
@@ -44,6 +44,7 @@ from acvf_design.sim.model import (
     crab_cosine,
     ground_speed,
     heading_course,
+    heading_rates,
     kinematics,
     roll_rates,
 )
@@ -131,6 +132,21 @@ class RollForm:
     def states(self) -> tuple[tuple[str, str], ...]:
         """``(input, rate output)`` of the bank states (:data:`ROLL_STATES`): the bank, and the delay's with a delay."""
         return ROLL_STATES[: 2 if self.delayed else 1]
+
+    def describe(self) -> str:
+        """A short description for a generated file's header, e.g. ``"lag tau_phi, rate limit, Pade delay"``.
+
+        Returns
+        -------
+        str
+            The parts these dynamics have.
+
+        Examples
+        --------
+        >>> RollForm(rate_limited=True, delayed=True).describe()
+        'lag tau_phi, rate limit, Pade delay'
+        """
+        return ", ".join(["lag tau_phi"] + (["rate limit"] if self.rate_limited else []) + (["Pade delay"] if self.delayed else []))
 
     def values(self, model: Any) -> dict[str, float]:
         """The parameter values of ``model``'s roll dynamics by kernel name.
@@ -422,7 +438,7 @@ def closed_loop_program(
             + (" in the heading form (state psi)" if heading else "")
             + (" with |a_u| <= a_max" if limited else "")
             + (" with |phi| <= phi_max" if bank_limited else "")
-            + (f" with roll dynamics ({describe_roll(roll)})" if roll else ""),
+            + (f" with roll dynamics ({roll.describe()})" if roll else ""),
         ),
     )
     return ClosedLoopProgram(program, guidance.param_names, limited, bank_limited, stateful, roll)
@@ -445,6 +461,7 @@ def _heading_steps(
     phi_c, phi = sym.real("phi_c"), sym.real("phi")
     target = sym.real("bank_target")
     bank = bank_states[0] if bank_states else target
+    x_dot, y_dot, psi_dot = heading_rates(PSI, phi, v_a, w_x, w_y, xp)
     return (
         (sym.chi, chi_expr),
         (sym.v_g, v_g_expr),
@@ -454,34 +471,13 @@ def _heading_steps(
         (target, xp.fmin(xp.fmax(phi_c, -limit), limit)),
         (phi, bank),
         (chi_dot, bank_course_rate(phi, sym.v_g, cos_crab, xp)),
-        (sym.real("psi_dot"), GRAVITY * xp.tan(phi) / v_a),
-        (sym.real("x_dot"), v_a * xp.cos(PSI) + w_x),
-        (sym.real("y_dot"), v_a * xp.sin(PSI) + w_y),
+        (sym.real("psi_dot"), psi_dot),
+        (sym.real("x_dot"), x_dot),
+        (sym.real("y_dot"), y_dot),
         (a_u, sym.v_g * chi_dot),
         (sym.real("j_dot"), a_u * a_u),
-        (sym.real("bank_sat"), (1 + xp.sign(xp.fabs(phi_c) - limit)) / 2),
+        (sym.real("bank_sat"), bank_beyond_limit(phi_c, limit, xp)),
     )
-
-
-def describe_roll(roll: RollForm) -> str:
-    """A short description of roll dynamics for a generated file's header.
-
-    Parameters
-    ----------
-    roll
-        The roll form.
-
-    Returns
-    -------
-    str
-        For example ``"lag tau_phi, rate limit"``.
-
-    Examples
-    --------
-    >>> describe_roll(RollForm(rate_limited=True, delayed=True))
-    'lag tau_phi, rate limit, Pade delay'
-    """
-    return ", ".join(["lag tau_phi"] + (["rate limit"] if roll.rate_limited else []) + (["Pade delay"] if roll.delayed else []))
 
 
 __all__ = [
@@ -500,5 +496,4 @@ __all__ = [
     "Unsupported",
     "check_supported",
     "closed_loop_program",
-    "describe_roll",
 ]

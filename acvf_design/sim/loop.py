@@ -27,8 +27,8 @@ from acvf_design.sim.integrators import rk4_step
 from acvf_design.sim.limits import check_start_coordinates
 from acvf_design.sim.metrics import SETTLING_BAND, Metrics, with_bank
 from acvf_design.sim.model import (
-    GRAVITY,
     Model,
+    bank_beyond_limit,
     bank_command,
     bank_course_rate,
     bank_saturated,
@@ -38,6 +38,7 @@ from acvf_design.sim.model import (
     crab_cosine,
     ground_speed,
     heading_course,
+    heading_rates,
     kinematics,
     roll_rates,
 )
@@ -189,11 +190,9 @@ class ClosedLoop:
             phi, delay_state = self.bank_state(psi)
         bank = phi if lagged else target
         chi_dot = bank_course_rate(bank, v_g, cos_crab, xp)
-        psi_dot = GRAVITY * xp.tan(bank) / self.airspeed
-        x_dot = self.airspeed * xp.cos(psi) + self.wind_x
-        y_dot = self.airspeed * xp.sin(psi) + self.wind_y
+        x_dot, y_dot, psi_dot = heading_rates(psi, bank, self.airspeed, self.wind_x, self.wind_y, xp)
         a_u = v_g * chi_dot
-        saturated = (abs(phi_c) > model.bank_limit) * 1.0 if model.bank_limit is not None else 0.0 * psi
+        saturated = bank_beyond_limit(phi_c, model.bank_limit, xp)  # the heading form always has a bank limit
         terms.update(v_g=v_g, chi_dot=chi_dot, a_u=a_u, phi=bank, bank_saturated=saturated, cos_crab=cos_crab, chi=chi, psi=psi)
         rates = (x_dot, y_dot, psi_dot, a_u * a_u)
         if lagged:

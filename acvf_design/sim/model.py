@@ -669,23 +669,108 @@ def start_heading(chi: float, airspeed: float, wind_x: float, wind_y: float) -> 
     >>> round(math.degrees(start_heading(0.0, 10.0, 12.0, 0.0)), 4)  # downwind
     0.0
     """
-    c, s = math.cos(chi), math.sin(chi)
-    cross = wind_x * s - wind_y * c
-    along = wind_x * c + wind_y * s
-    speed = math.hypot(wind_x, wind_y)
-    reason = ""
+    cross = wind_x * math.sin(chi) - wind_y * math.cos(chi)
     if abs(cross) > airspeed:
         reason = "the cross wind exceeds the airspeed"
     else:
-        v_g = along + math.sqrt(airspeed**2 - cross**2)
-        if v_g <= 0:
-            reason = "the wind blows against it faster than the airspeed"
-        else:
-            return math.atan2(v_g * s - wind_y, v_g * c - wind_x)
+        v_g = float(ground_speed(chi, airspeed, wind_x, wind_y, math))
+        if v_g > 0:
+            return float(heading(chi, v_g, airspeed, wind_x, wind_y, math))
+        reason = "the wind blows against it faster than the airspeed"
     raise ParameterError(
-        f"the start's course {math.degrees(chi):g} deg cannot be flown in a {speed:g} m/s wind at {airspeed:g} m/s airspeed "
-        f"({reason}); start on a course the wind allows"
+        f"the start's course {math.degrees(chi):g} deg cannot be flown in a {math.hypot(wind_x, wind_y):g} m/s wind at {airspeed:g} m/s "
+        f"airspeed ({reason}); start on a course the wind allows"
     )
+
+
+def start_headings(chi: np.ndarray, airspeed: Any, wind_x: Any, wind_y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`start_heading` of every case at once: the headings, NaN where no heading flies the course, and where.
+
+    Parameters
+    ----------
+    chi
+        The starts' courses, radians.
+    airspeed
+        v_a in m/s (a number or one per case).
+    wind_x, wind_y
+        The wind components in m/s (numbers or one per case).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(psi, infeasible)``: the headings (rad; NaN where infeasible) and a boolean array.
+
+    Examples
+    --------
+    >>> psi, infeasible = start_headings(np.array([0.0, np.pi / 2]), 10.0, 12.0, 0.0)
+    >>> float(psi[0]), infeasible.tolist()
+    (0.0, [False, True])
+    """
+    chi = np.asarray(chi, dtype=float)
+    with np.errstate(invalid="ignore"):  # a cross wind above the airspeed: NaN, infeasible
+        v_g = ground_speed(chi, airspeed, wind_x, wind_y)
+    infeasible = ~(v_g > 0)
+    psi = heading(chi, np.where(infeasible, 1.0, v_g), airspeed, wind_x, wind_y)
+    return np.where(infeasible, np.nan, psi), infeasible
+
+
+def heading_rates(psi: Any, phi: Any, airspeed: Any, wind_x: Any, wind_y: Any, xp: Any = np) -> tuple[Any, Any, Any]:
+    """``(ẋ, ẏ, ψ̇)`` of the heading form: ground velocity v_a (cos ψ, sin ψ) + w and the coordinated turn ψ̇ = (g / v_a) tan φ.
+
+    Parameters
+    ----------
+    psi
+        Air-relative heading ψ, radians.
+    phi
+        The bank flown, radians.
+    airspeed
+        v_a in m/s.
+    wind_x, wind_y
+        The wind components in m/s.
+    xp
+        Array namespace whose ``cos``, ``sin`` and ``tan`` are used.
+
+    Returns
+    -------
+    tuple
+        ``(x_dot, y_dot, psi_dot)`` in m/s, m/s and rad/s.
+
+    Examples
+    --------
+    >>> import math
+    >>> x_dot, y_dot, psi_dot = heading_rates(0.0, math.radians(45.0), 10.0, -15.0, 0.0, xp=math)
+    >>> x_dot, y_dot, round(psi_dot, 6)  # blown backwards at 5 m/s while turning at g / v_a
+    (-5.0, 0.0, 0.980665)
+    """
+    return airspeed * xp.cos(psi) + wind_x, airspeed * xp.sin(psi) + wind_y, GRAVITY * xp.tan(phi) / airspeed
+
+
+def bank_beyond_limit(phi_c: Any, bank_limit: Any, xp: Any = np) -> Any:
+    """1.0 where the commanded bank ``phi_c`` is beyond ±``bank_limit`` (it is clipped), else 0.0: the heading form's saturation.
+
+    Parameters
+    ----------
+    phi_c
+        The commanded bank, radians.
+    bank_limit
+        φ_max in radians.
+    xp
+        Array namespace: ``numpy``, ``math`` or a symbolic one with ``fabs``/``sign``.
+
+    Returns
+    -------
+    Any
+        1.0 where clipped, else 0.0.
+
+    Examples
+    --------
+    >>> import math
+    >>> bank_beyond_limit(0.9, 0.5, xp=math), bank_beyond_limit(-0.2, 0.5, xp=math)
+    (1.0, 0.0)
+    """
+    if xp in (np, math):
+        return (abs(phi_c) > bank_limit) * 1.0
+    return (1 + xp.sign(xp.fabs(phi_c) - bank_limit)) / 2
 
 
 def kinematics(chi: Any, v_g: Any, xp: Any = np) -> tuple[Any, Any]:
@@ -720,6 +805,7 @@ __all__ = [
     "MAX_AIRSPEED",
     "MAX_WIND_RATIO",
     "Model",
+    "bank_beyond_limit",
     "bank_command",
     "bank_saturated",
     "bank_target",
@@ -728,8 +814,10 @@ __all__ = [
     "ground_speed",
     "heading",
     "heading_course",
+    "heading_rates",
     "kinematics",
     "roll_rate",
     "roll_rates",
     "start_heading",
+    "start_headings",
 ]

@@ -48,7 +48,7 @@ from acvf_design.sim.loop import (
     resolve,
 )
 from acvf_design.sim.metrics import SETTLING_BAND, Metrics, MetricTracker, metrics_from_history
-from acvf_design.sim.model import MAX_AIRSPEED, MAX_WIND_RATIO, Model, heading_course, start_heading
+from acvf_design.sim.model import MAX_AIRSPEED, MAX_WIND_RATIO, Model, heading_course, start_heading, start_headings
 from acvf_design.sim.reference import simulate_reference
 from acvf_design.sim.results import BatchResult, SimResult
 
@@ -334,17 +334,6 @@ def _recorded_terms(
     return history
 
 
-def _start_headings(chi: np.ndarray, airspeed: Any, wind_x: Any, wind_y: Any) -> tuple[np.ndarray, np.ndarray]:
-    """The headings that fly the courses ``chi`` (:func:`~acvf_design.sim.model.start_heading`, every case at once) and where none does."""
-    c, s = np.cos(chi), np.sin(chi)
-    cross = wind_x * s - wind_y * c
-    root = np.sqrt(np.maximum(airspeed**2 - cross**2, 0.0))
-    v_g = wind_x * c + wind_y * s + root
-    infeasible = (np.abs(cross) > airspeed) | (v_g <= 0)
-    psi = np.arctan2(v_g * s - wind_y, v_g * c - wind_x)
-    return np.where(infeasible, np.nan, psi), infeasible
-
-
 def _mark_infeasible(batch: BatchResult, infeasible: np.ndarray) -> BatchResult:
     """``batch`` with the cases whose start course the wind does not allow failed with that reason."""
     for j in np.flatnonzero(infeasible):
@@ -513,7 +502,7 @@ def simulate_batch(
     derivation.spec.check_start(starts[:, 0])
     if loop.heading:  # the third state is the heading that flies each start's course (NaN where none does)
         starts = starts.copy()
-        starts[:, 2], infeasible = _start_headings(starts[:, 2], loop.airspeed, loop.wind_x, loop.wind_y)
+        starts[:, 2], infeasible = start_headings(starts[:, 2], loop.airspeed, loop.wind_x, loop.wind_y)
     if backend != "numpy":
         compiled = compiled_batch(derivation, loop, starts, n_steps, dt, progress, backend, band)
         if compiled is not None:
