@@ -86,6 +86,33 @@ def without_lag(model: Model) -> Model:
     return model.without_lag()
 
 
+def lag_model_dict(model: Model) -> dict[str, float | None]:
+    """The roll dynamics and bank limit a lag section is about, JSON-ready (degrees, seconds).
+
+    Parameters
+    ----------
+    model
+        The lagged vehicle model.
+
+    Returns
+    -------
+    dict
+        ``time_constant_s``, ``rate_limit_deg_s`` and ``bank_limit_deg`` (``None`` where there is none), ``delay_s``.
+
+    Examples
+    --------
+    >>> from acvf_design.analysis.verify.evaluate import lag_model_dict
+    >>> lag_model_dict(Model(roll_tau=0.5))
+    {'time_constant_s': 0.5, 'rate_limit_deg_s': None, 'delay_s': 0.0, 'bank_limit_deg': None}
+    """
+    return {
+        "time_constant_s": model.roll_tau,
+        "rate_limit_deg_s": None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
+        "delay_s": model.roll_delay,
+        "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
+    }
+
+
 def turn_limited(model: Model) -> bool:
     """True when the model limits the course rate (``a_max`` or ``bank_limit``).
 
@@ -450,6 +477,7 @@ __all__ = [
     "PathEvaluator",
     "point_dict",
     "rate_correction",
+    "lag_model_dict",
     "require_static_model",
     "turn_limited",
     "without_lag",

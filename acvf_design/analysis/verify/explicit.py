@@ -56,7 +56,7 @@ from acvf_design.analysis.verify.counterexample import (
     any_mu_witness,
     run_from_counterexample,
 )
-from acvf_design.analysis.verify.evaluate import LaggedPathEvaluator, PathEvaluator, point_dict, without_lag
+from acvf_design.analysis.verify.evaluate import LaggedPathEvaluator, PathEvaluator, lag_model_dict, point_dict, without_lag
 from acvf_design.analysis.verify.options import VerifyOptions, grid_size, progress_bar, require_verified_law
 from acvf_design.analysis.verify.region import RegionCheck, RegionEstimate
 from acvf_design.analysis.verify.symbolic import (
@@ -566,12 +566,7 @@ def lag_section(
         counterexample=_lag_point(evaluator, point_v, ("vdot", "e_dot", "chi_tilde_dot")) if bad_v else None,
     )
     return LagSection(
-        model={
-            "time_constant_s": model.roll_tau,
-            "rate_limit_deg_s": None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
-            "delay_s": model.roll_delay,
-            "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
-        },
+        model=lag_model_dict(model),
         premise=LAG_PREMISE,
         kinematic_results=(
             "the proofs and (x, e, chi) samples above are about the tau = 0 model (the same airspeed, wind and bank limit; "

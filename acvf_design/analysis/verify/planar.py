@@ -67,7 +67,7 @@ from acvf_design.analysis.verify.claims import (
     VerificationResult,
     curve_verdict,
 )
-from acvf_design.analysis.verify.evaluate import CurveEvaluator, without_lag
+from acvf_design.analysis.verify.evaluate import CurveEvaluator, lag_model_dict, without_lag
 from acvf_design.analysis.verify.options import VerifyOptions, progress_bar, require_verified_law
 from acvf_design.analysis.verify.violations import curve_composite_limit, sampled_status, threshold
 from acvf_design.codegen.load import load_function
@@ -434,12 +434,7 @@ def curve_lag_section(model: Model, manifold: ManifoldClaim) -> LagSection:
         held = LagClaim(claim=claim, verdict=LAG_HOLDS, how="sampled at tau = 0, not a proof (V1dot on chi = chi_d involves no bank)")
     elsewhere = "not sampled with the lag on curves (the lagged loop is sampled and flown on explicit paths y = f(x))"
     return LagSection(
-        model={
-            "time_constant_s": model.roll_tau,
-            "rate_limit_deg_s": None if model.roll_rate_limit is None else math.degrees(model.roll_rate_limit),
-            "delay_s": model.roll_delay,
-            "bank_limit_deg": None if model.bank_limit is None else math.degrees(model.bank_limit),
-        },
+        model=lag_model_dict(model),
         premise=LAG_PREMISE,
         kinematic_results="the samples above are about the tau = 0 model (the same airspeed, wind and bank limit; eq. (3)); for the lagged model:",
         manifold=held,
