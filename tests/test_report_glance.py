@@ -63,7 +63,28 @@ RESULTS = {
             }
         },
     },
-    "sixdof": {"status": "ok", "table1": {"carry_over": {"statement": "5 of 9 laws settle to ±2 m in both models."}}},
+    "sixdof": {
+        "status": "ok",
+        "table1": {
+            "carry_over": {"statement": "5 of 9 laws settle to ±2 m in both models."},
+            "prediction": {
+                "target_met": True,
+                "bands": {
+                    "2m": {
+                        "predicted": {"spearman": 0.93, "within": ["proposed", "nelson", "arcsine", "npfg", "lqr"], "settled_airframe": ["proposed", "nelson", "arcsine", "npfg", "lqr"]},
+                        "kinematic": {"spearman": 0.8, "within": ["proposed", "arcsine", "lqr"], "settled_airframe": ["proposed", "nelson", "arcsine", "npfg", "lqr"]},
+                    }
+                },
+            },
+        },
+    },
+    "wind_envelope": {
+        "status": "ok",
+        "findings": {
+            "groups": [{"ratio": 0.9, "laws": "proposed, arcsine, npfg"}, {"ratio": 0.25, "laws": "gvf"}],
+            "unholdable": {"winds": 10, "of": 36, "from_ratio": 1.0},
+        },
+    },
 }
 
 
@@ -87,6 +108,8 @@ def test_every_sentence_comes_from_the_numbers_it_quotes():
     assert "reaching condition proven on 3" in page and "fails on 4" in page
     assert "13 of 16 in 8 m/s toward 90°" in page and "settles by 29.6 s: slow, not unstable" in page and "4.0 s" in page
     assert "5 of 9 laws settle" in page
+    assert "meets the target" in page and "Spearman ρ 0.93 (kinematic model 0.80); 5 of 5 laws" in page and "(kinematic 3)" in page
+    assert "up to w/v_a = 0.9 for proposed, arcsine, npfg; up to w/v_a = 0.25 for gvf" in page and "in 10 of the 36 winds" in page
     # every quoted number is stored in the block's own data, with the section it came from
     assert sec.value(["tuned", "table1", "source"]) == "tuned.summary.table1"
     assert sec.value(["falls_short", "paper", "winds", 0, "settled"]) == 13
@@ -98,9 +121,11 @@ def test_other_numbers_give_other_sentences_and_missing_sections_are_named():
     changed["montecarlo_laws"]["models"]["paper"]["runs"][0].update(classes={"slow": 1}, unsettled=3)
     del changed["sixdof"]
     changed["stability"]["status"] = "failed"
+    changed["wind_envelope"]["findings"]["groups"] = [{"ratio": 0.5, "laws": "l1"}]
     texts, sec = _texts(changed)
     page = "\n".join(texts)
     assert "the cheapest is gvf at 250.0 m²/s³" in page
     assert "slow, not unstable" not in page and "some do not settle by 60 s" in page
-    assert "Stability, on" not in page and "On a 6-DoF airframe" not in page
+    assert "Stability, on" not in page and "On a 6-DoF airframe" not in page and "predict the airframe" not in page
+    assert "up to w/v_a = 0.5 for l1; from w = v_a up" in page
     assert sec.value(["sections_missing"]) == ["stability", "sixdof"]

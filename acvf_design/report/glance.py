@@ -19,7 +19,7 @@ from acvf_design.report.section import Section
 _SCENARIO_NAMES = {"table1": "Table I", "polynomial2": "Polynomial case 2", "user": "Your path"}
 
 #: Sections this block reads, in the order its sentences appear.
-READS = ("tuned", "reproduction", "optimality", "stability", "montecarlo_laws", "sixdof")
+READS = ("tuned", "reproduction", "optimality", "stability", "montecarlo_laws", "sixdof", "wind_envelope")
 
 
 def _dig(data: Any, path: Sequence[str | int], default: Any = None) -> Any:
@@ -52,7 +52,7 @@ def build(ctx: Context, sec: Section) -> None:
     results = ctx.results
     missing = [key for key in READS if _usable(results.get(key)) is None]
     sec.put(["sections_read"], [key for key in READS if key not in missing])
-    for part in (_tuned, _reproduction, _optimality, _stability, _failures, _airframe):
+    for part in (_tuned, _reproduction, _optimality, _stability, _failures, _prediction, _airframe, _wind_envelope):
         with sec.part(part.__name__.strip("_")):
             part(sec, results)
     if missing:
@@ -210,6 +210,51 @@ def _airframe(sec: Section, results: Mapping[str, Any]) -> None:
         return
     sec.put(["airframe"], {"source": "sixdof.table1.carry_over", "statement": carry["statement"]})
     sec.p("On a 6-DoF airframe (JSBSim): {}", sec.cell(["airframe", "statement"], "text"))
+
+
+def _prediction(sec: Section, results: Mapping[str, Any]) -> None:
+    """Whether the identified vehicle model predicts the airframe (settling to ±2 m), beside the kinematic model."""
+    prediction = _dig(_usable(results.get("sixdof")), ["table1", "prediction"])
+    bands = _dig(prediction, ["bands", "2m"])
+    if not bands or bands.get("predicted") is None or bands.get("kinematic") is None:
+        return
+    base = ["prediction"]
+    facts = {"source": "sixdof.table1.prediction", "target_met": bool(prediction.get("target_met"))}
+    for model in ("predicted", "kinematic"):
+        m = bands[model]
+        facts[model] = {"spearman": m.get("spearman"), "within": len(m.get("within") or []), "settled_airframe": len(m.get("settled_airframe") or [])}
+    sec.put(base, facts)
+    verdict = "meets" if facts["target_met"] else "does not meet"
+    sec.p(
+        "Does the design model predict the airframe? The vehicle model identified on JSBSim's J3Cub (acvf identify) "
+        + verdict
+        + " the target (ρ ≥ 0.8, ≥ 80 % of the settling laws within 15 %): ranking by settling time to ±2 m, Spearman ρ {} "
+        "(kinematic model {}); {} of {} laws that settle on the airframe within 15 % of its time (kinematic {}).",
+        sec.cell([*base, "predicted", "spearman"], "f2"),
+        sec.cell([*base, "kinematic", "spearman"], "f2"),
+        sec.cell([*base, "predicted", "within"], "int"),
+        sec.cell([*base, "predicted", "settled_airframe"], "int"),
+        sec.cell([*base, "kinematic", "within"], "int"),
+        kind="finding" if facts["target_met"] else "warning",
+    )
+
+
+def _wind_envelope(sec: Section, results: Mapping[str, Any]) -> None:
+    """Up to which wind each law keeps a bounded drift in every direction, from the wind-envelope section."""
+    findings = _dig(_usable(results.get("wind_envelope")), ["findings"])
+    if not findings or not findings.get("groups"):
+        return
+    base = ["wind_envelope"]
+    sec.put(base, {"source": "wind_envelope.findings", "groups": findings["groups"], "unholdable": findings.get("unholdable")})
+    parts = ["up to w/v_a = {} for {}" for _ in findings["groups"]]
+    cells = []
+    for i in range(len(findings["groups"])):
+        cells += [sec.cell([*base, "groups", i, "ratio"], "g3"), sec.cell([*base, "groups", i, "laws"], "text")]
+    text = "Winds up to 1.5 × the airspeed: bounded drift in every wind direction " + "; ".join(parts)
+    if findings.get("unholdable"):
+        text += "; from w = v_a up no vehicle of this model can hold the path in {} of the {} winds"
+        cells += [sec.cell([*base, "unholdable", "winds"], "int"), sec.cell([*base, "unholdable", "of"], "int")]
+    sec.p(text + ".", *cells)
 
 
 def _g(value: Any) -> str:

@@ -116,7 +116,7 @@ def carry_over(rows: list[dict[str, Any]]) -> dict[str, Any]:
     if delays:
         parts.append(f"the 6-DoF settling time differs from the kinematic one by {min(delays):+.1f} to {max(delays):+.1f} s")
     if rho is not None:
-        parts.append(f"the ranking by settling time has Spearman ρ = {rho:.2f} between the models")
+        parts.append(f"over those {len(both)} laws the ranking by settling time has Spearman ρ = {rho:.2f} between the kinematic model and the airframe")
     if best_kin is not None:
         same = "is also" if best_kin == best_six else f"is not ({best_six} is)"
         parts.append(f"the fastest kinematic law ({best_kin}) {same} the fastest on the airframe")
