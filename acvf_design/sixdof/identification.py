@@ -285,19 +285,20 @@ class RollIdentification:
         a_resp.plot(h["t"], h["bank_deg"], color="tab:red", lw=1.4, label=f"airframe ({self.aircraft})")
         a_resp.plot(h["t"], model, color="tab:blue", lw=1.1, label=_label(self.roll))
         if first is not None:
-            a_resp.plot(h["t"], first, color="tab:green", lw=0.9, ls=":", label="first order: " + _label(self.first_order))
-        a_resp.set(ylabel="bank (deg, + turns left)", title=f"roll identification: {self.aircraft} at {self.airspeed_m_s:g} m/s")
-        a_resp.legend(fontsize=8, loc="upper left", ncol=2)
+            a_resp.plot(h["t"], first, color="tab:green", lw=0.9, ls=":", label=_label(self.first_order, "first order"))
+        a_resp.set(ylabel="bank (deg, + turns left)", title=f"roll identification: {self.aircraft} at {self.airspeed_m_s:g} m/s", xlabel="")
+        # above the axes, off the data (the steps reach the bank limit, the top of the plot)
+        a_resp.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.08), ncol=2, frameon=False)
         a_err.plot(h["t"], np.asarray(h["bank_deg"]) - model, color="tab:blue", lw=1.0)
         a_err.axhline(0.0, color="0.6", lw=0.8, ls=":")
         a_err.set(xlabel="t (s)", ylabel="airframe − model (deg)")
         return fig
 
 
-def _label(fit: RollFit) -> str:
+def _label(fit: RollFit, name: str = "model") -> str:
     rate = "no rate limit" if fit.rate_limit_deg_s is None else f"p_max = {fit.rate_limit_deg_s:.0f}°/s"
     delay = f", T_d = {fit.delay_s:.3f} s" if fit.delay_s > 0 else ""
-    return f"model: τ = {fit.time_constant_s:.3f} s, {rate}{delay} (RMS {fit.fit_rms_deg:.2f}°)"
+    return f"{name}: τ = {fit.time_constant_s:.3f} s, {rate}{delay} (RMS {fit.fit_rms_deg:.2f}°)"
 
 
 def roll_response(
